@@ -1,0 +1,140 @@
+"""The pipeline: scene -> kinematics -> path -> cones -> phase terms -> checks -> model for the templates."""
+
+import math
+from dataclasses import dataclass
+
+import sympy as sp
+
+from . import cones, kinematics, path, phase
+from .errors import SceneError
+from .scene import S
+
+CHECK_POINTS = 41
+CHECK_TOL = 1e-9
+
+
+@dataclass
+class Derivation:
+    scene: object
+    kin: object
+    path: object
+    cone: object
+    phase: object
+    dq: list  # q'(s) expressions
+    ddq: list  # q''(s)
+    checks: dict  # name -> max residual found (Theorem 2 and position constraints)
+    internal: list  # s values (defaults) where the cone has internal forces
+    notes: list
+
+
+def derive(scene):
+    kin = kinematics.build(scene)
+    pth = path.solve(scene, kin)
+    cone = cones.build(scene, kin)
+    ph = phase.build(scene, kin, cone)
+    # tan and cot differentiate into large cancelling terms near their poles
+    # (x'' of the paper's block at theta = pi/2): write them as sin/cos first
+    pth.q = [e.replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a)).replace(sp.cot, lambda a: sp.cos(a) / sp.sin(a))
+             for e in pth.q]
+    dq = [sp.diff(e, S) for e in pth.q]
+    ddq = [sp.diff(e, S) for e in dq]
+    d = Derivation(scene, kin, pth, cone, ph, dq, ddq, {}, [], [])
+    _check_path(d)
+    _internal_forces(d)
+    return d
+
+
+def _param_sets(scene):
+    base = path.defaults(scene)
+    sets = [("defaults", base)]
+    for c in scene.cases:
+        sub = dict(base)
+        for k, v in c.parameters.items():
+            sub[scene.symbols[k]] = float(sp.N(v.subs(base)))
+        sets.append((f"case {c.name}", sub))
+    return sets
+
+
+def sample_points(scene, subs, n=CHECK_POINTS):
+    s0 = float(sp.N(scene.s_range[0].subs(subs)))
+    s1 = float(sp.N(scene.s_range[1].subs(subs)))
+    return [s0 + (s1 - s0) * i / (n - 1) for i in range(n)]
+
+
+def _check_path(d):
+    """Refuse a path that violates a contact constraint (position level and Eqn 14), naming it."""
+    sc, kin, ph = d.scene, d.kin, d.phase
+    qsyms = list(ph.q)
+    for label, subs in _param_sets(sc):
+        args = list(subs)
+        qf = sp.lambdify([S] + args, d.path.q, "math")
+        dqf = sp.lambdify([S] + args, d.dq, "math")
+        for ck, c in zip(kin.contacts, sc.contacts):
+            pos = sp.lambdify(qsyms + args, ck.position, "math")
+            rows = ck.rows
+            eq14 = sp.lambdify(ph.dq + qsyms + args,
+                               [kin.GcT[r, :].dot(sp.Matrix(ph.dq[:3])) - kin.Jc[r, :].dot(sp.Matrix(ph.dq[3:]))
+                                for r in rows], "math")
+            worst = 0.0
+            for s in sample_points(sc, subs):
+                vals = [subs[a] for a in args]
+                try:
+                    q = [float(v) for v in qf(s, *vals)]
+                    dq = [float(v) for v in dqf(s, *vals)]
+                except (ValueError, ZeroDivisionError, OverflowError, TypeError):
+                    continue  # outside the domain here; the C reports it at runtime
+                if not all(math.isfinite(v) for v in q + dq):
+                    continue
+                scale = 1.0 + max(abs(v) for v in q)
+                r1 = max(abs(v) for v in pos(*q, *vals)) / scale
+                r2 = max(abs(v) for v in eq14(*dq, *q, *vals)) / (scale * (1.0 + max(abs(v) for v in dq)))
+                worst = max(worst, r1, r2)
+                if r1 > CHECK_TOL:
+                    raise SceneError(sc.file, f"contact {c.name}",
+                                     f"the path violates this contact ({c.point_body}.{c.point} on "
+                                     f"{c.edge_body}.{c.edge}) at s = {s:.6g} with the {label}: position "
+                                     f"residual {r1:.3g}")
+                if r2 > CHECK_TOL:
+                    raise SceneError(sc.file, f"contact {c.name}",
+                                     f"the path violates Theorem 2 (Eqn 14) at this contact at s = {s:.6g} "
+                                     f"with the {label}: velocity residual {r2:.3g}")
+            d.checks[f"{c.name} ({label})"] = worst
+
+
+def _internal_forces(d):
+    """Sec. IV-B: is there lambda >= 0, lambda != 0 with sum lambda_k w_k = 0?
+
+    Checked with the default parameters along the path for the cone edges a
+    moving system uses (sliding contacts on the edge opposing slip for s_dot > 0)
+    and for a system at rest (every contact sticking: full cones).
+    """
+    import numpy as np
+    from scipy.optimize import linprog
+    sc, ph, cone = d.scene, d.phase, d.cone
+    subs = path.defaults(sc)
+    args = list(subs)
+    qf = sp.lambdify([S] + args, d.path.q, "math")
+    dqf = sp.lambdify([S] + args, d.dq, "math")
+    bf = sp.lambdify(list(ph.q) + args, [list(b) for b in cone.b], "math")
+    slipf = sp.lambdify(list(ph.dq) + list(ph.q) + args, [e for _, e in ph.slip], "math")
+    sliding = [n for n, _ in ph.slip]
+    d.internal = {"moving": [], "rest": []}
+    for s in sample_points(sc, subs, 21):
+        vals = [subs[a] for a in args]
+        try:
+            q, dq = qf(s, *vals), dqf(s, *vals)
+            B = np.array(bf(*q, *vals), dtype=float).T  # 3 x K object accelerations
+            slip = dict(zip(sliding, slipf(*dq, *q, *vals)))
+        except (ValueError, ZeroDivisionError, OverflowError, TypeError):
+            continue
+        if not np.all(np.isfinite(B)):
+            continue
+        keep = [k for k, (cn, sign, _) in enumerate(cone.edges)
+                if cn not in slip or slip[cn] == 0 or sign == (-1 if slip[cn] > 0 else 1)]
+        for label, cols in (("moving", keep), ("rest", list(range(B.shape[1])))):
+            Bk = B[:, cols]
+            K = Bk.shape[1]
+            res = linprog(np.zeros(K), A_eq=np.vstack([Bk, np.ones((1, K))]), b_eq=np.r_[np.zeros(3), 1.0],
+                          bounds=[(0, None)] * K, method="highs")
+            if res.status == 0:
+                d.internal[label].append(s)

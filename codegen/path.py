@@ -1,0 +1,235 @@
+"""The path q(s) (paper Sec. V-A): solved from the contact constraints where a
+closed form exists, otherwise given by the user; then checked (Theorem 2, Eqn 14).
+"""
+
+import math
+import signal
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .errors import SceneError
+from .kinematics import Q_O, arm_frames, rot
+from .scene import S
+
+SOLVE_SECONDS = 20
+
+
+@dataclass
+class Path:
+    q: list  # expressions in s for (x, y, theta, q_r...)
+    names: list
+    solved: dict  # coordinate -> how it was obtained ("s", "given", "solved: ...")
+    reach: list  # (expr, kind, where): domain conditions from sqrt/asin/acos/log
+
+
+class _Timeout(Exception):
+    pass
+
+
+@contextmanager
+def _time_limit(seconds):
+    def handler(signum, frame):
+        raise _Timeout()
+    old = signal.signal(signal.SIGALRM, handler)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def defaults(scene):
+    return {scene.symbols[p.name]: p.default for p in scene.params}
+
+
+def _num(e, subs):
+    try:
+        v = complex(sp.N(e.subs(subs), 17))
+    except (TypeError, ValueError, ZeroDivisionError):
+        return math.nan
+    return v.real if abs(v.imag) < 1e-9 * max(1.0, abs(v.real)) else math.nan
+
+
+def _ik_two_joints(scene, arm, point, target, qsyms):
+    """Closed-form inverse kinematics of a two-joint planar chain reaching a point.
+
+    Returns a list of candidate solutions {joint symbol: expr}. RR chains use the
+    law of cosines (sympy.solve does not finish on them); other pairs go to sympy.
+    """
+    j1, j2 = arm.joints
+    tip = sp.Matrix(arm.points[point])
+    if j1.type == "revolute" and j2.type == "revolute":
+        a0 = arm.base[2]
+        base = sp.Matrix(arm.base[:2])
+        p1 = base + rot(a0) * sp.Matrix(j1.offset)  # joint 1 position (fixed)
+        o2 = sp.Matrix(j2.offset)
+        dvec = target - p1
+        D2 = dvec.dot(dvec)
+        # |o2 + R(q2) tip|^2 = D2  ->  A cos q2 + B sin q2 = k
+        A = o2[0] * tip[0] + o2[1] * tip[1]
+        B = o2[1] * tip[0] - o2[0] * tip[1]
+        k = (D2 - o2.dot(o2) - tip.dot(tip)) / 2
+        base_ang = sp.atan2(B, A)
+        sols = []
+        for sign in (1, -1):
+            q2 = base_ang + sign * sp.acos(k / sp.sqrt(A**2 + B**2))
+            v = o2 + rot(q2) * tip
+            q1 = sp.atan2(dvec[1], dvec[0]) - sp.atan2(v[1], v[0]) - a0
+            sols.append({qsyms[j1.name]: q1, qsyms[j2.name]: q2})
+        return sols
+    o, phi = arm_frames(arm, qsyms)
+    p = o + rot(phi) * tip
+    eqs = list(p - target)
+    with _time_limit(SOLVE_SECONDS):
+        res = sp.solve(eqs, [qsyms[j1.name], qsyms[j2.name]], dict=True)
+    return res
+
+
+def solve(scene, kin):
+    """Build q(s): s itself, the user's expressions, then closed forms from the contacts."""
+    f = scene.file
+    sym = {"x": Q_O[0], "y": Q_O[1], "theta": Q_O[2]}
+    qsyms = {n: s for n, s in zip(scene.joint_names, kin.q_r)}
+    sym.update(qsyms)
+    known, how = {}, {}
+    if scene.s_coord:
+        known[sym[scene.s_coord]] = S
+        how[scene.s_coord] = "s"
+    for name, e in scene.given.items():
+        known[sym[name]] = e
+        how[name] = "given"
+    subs0 = defaults(scene)
+    s0 = float(sp.N(scene.s_range[0].subs(subs0)))
+    s1 = float(sp.N(scene.s_range[1].subs(subs0)))
+    if not (math.isfinite(s0) and math.isfinite(s1)) or s1 <= s0:
+        raise SceneError(f, "path.range", f"expected start < end with the default parameters, got [{s0}, {s1}]")
+
+    # 1. the object's pose from the environment contacts
+    obj_unknown = [sym[c] for c in ("x", "y", "theta") if sym[c] not in known]
+    env_eqs = []
+    for c, ck in zip(scene.contacts, kin.contacts):
+        if "environment" in (c.point_body, c.edge_body):
+            env_eqs += [e.subs(known) for e in ck.position]
+    if obj_unknown:
+        env_eqs = [e for e in env_eqs if e.free_symbols & set(obj_unknown)]
+        if len(env_eqs) < len(obj_unknown):
+            raise SceneError(f, "path.given", "the environment contacts do not fix the object's "
+                             f"{', '.join(str(u) for u in obj_unknown)}: give them as expressions in s")
+        sols = _solve_eqs(f, env_eqs, obj_unknown, "the object's pose")
+        sol = _pick(f, sols, obj_unknown, {}, subs0, s0, "object")
+        for u in obj_unknown:
+            known[u] = sp.simplify(sol[u])
+            how[str(u)] = "solved from the environment contacts"
+
+    # 2. each arm by inverse kinematics at its contacts
+    for arm in scene.arms:
+        unknown = [qsyms[j.name] for j in arm.joints if qsyms[j.name] not in known]
+        if not unknown:
+            continue
+        mine = [(c, ck) for c, ck in zip(scene.contacts, kin.contacts) if arm.name in (c.point_body, c.edge_body)]
+        sols = None
+        fixed = [(c, ck) for c, ck in mine if c.mode == "fixed"]
+        if len(unknown) == 2 and len(arm.joints) == 2 and fixed:
+            c, ck = fixed[0]
+            target = sp.Matrix([e for e in
+                                _world_at(scene, c, known)])
+            try:
+                sols = _ik_two_joints(scene, arm, c.point, target, qsyms)
+            except _Timeout:
+                sols = None
+        if sols is None:
+            eqs = [e.subs(known) for c, ck in mine for e in ck.position]
+            eqs = [e for e in eqs if e.free_symbols & set(unknown)]
+            sols = _solve_eqs(f, eqs, unknown, f"arm {arm.name}'s joints")
+        sol = _pick(f, sols, unknown, scene.branches.get(arm.name, {}), subs0, s0, arm.name)
+        for u in unknown:
+            known[u] = sol[u]
+            how[str(u)] = f"inverse kinematics at contact {', '.join(c.name for c, _ in mine)}"
+
+    names = ["x", "y", "theta"] + list(scene.joint_names)
+    q = []
+    for n in names:
+        if sym[n] not in known:
+            raise SceneError(f, f"path.given.{n}", "not fixed by the contacts: give it as an expression in s")
+        e = known[sym[n]]
+        # substitute remaining dependencies (e.g. robot solutions depend on the pose)
+        for _ in range(3):
+            e = e.subs(known)
+        q.append(e)
+    reach = []
+    for n, e in zip(names, q):
+        for a in sorted(e.atoms(sp.sqrt, sp.asin, sp.acos, sp.log, sp.Pow), key=sp.default_sort_key):
+            if isinstance(a, sp.Pow):
+                if a.exp.is_Rational and a.exp.q == 2:
+                    reach.append((a.base, "nonneg", n))
+            elif isinstance(a, (sp.asin, sp.acos)):
+                reach.append((a.args[0], "unit", n))
+            elif isinstance(a, sp.log):
+                reach.append((a.args[0], "pos", n))
+    return Path(q, names, how, _dedupe(reach))
+
+
+def _dedupe(reach):
+    out, seen = [], set()
+    for e, k, n in reach:
+        key = (sp.srepr(e), k)
+        if key not in seen:
+            seen.add(key)
+            out.append((e, k, n))
+    return out
+
+
+def _world_at(scene, c, known):
+    """World position of a fixed contact's 'at' point, in s."""
+    from .kinematics import X, Y, TH
+    body = c.edge_body
+    v = sp.Matrix(scene.points_of(body)[c.at])
+    if body == "object":
+        w = sp.Matrix([X, Y]) + rot(TH) * v
+    else:
+        w = v
+    return [e.subs(known) for e in w]
+
+
+def _solve_eqs(f, eqs, unknown, what):
+    try:
+        with _time_limit(SOLVE_SECONDS):
+            sols = sp.solve(eqs, unknown, dict=True)
+    except _Timeout:
+        raise SceneError(f, "path.given", f"SymPy found no closed form for {what} within {SOLVE_SECONDS} s: "
+                         f"give {', '.join(map(str, unknown))} as expressions in s") from None
+    except (NotImplementedError, ValueError, TypeError):
+        sols = []
+    sols = [s for s in sols if all(u in s for u in unknown)]
+    if not sols:
+        raise SceneError(f, "path.given", f"SymPy found no closed form for {what}: give "
+                         f"{', '.join(map(str, unknown))} as expressions in s")
+    return sols
+
+
+def _pick(f, sols, unknown, hint, subs0, s0, who):
+    """Choose among closed-form branches: real at the start, nearest to the user's hint."""
+    subs = dict(subs0)
+    subs[S] = s0
+    cands = []
+    for sol in sols:
+        vals = {str(u): _num(sol[u], subs) for u in unknown}
+        if all(math.isfinite(v) for v in vals.values()):
+            cands.append((sol, vals))
+    if not cands:
+        raise SceneError(f, f"path.branch.{who}", f"no real solution for {', '.join(map(str, unknown))} at the "
+                         f"start of the range (s = {s0:g}) with the default parameters: the {who} cannot reach")
+    if len(cands) == 1:
+        return cands[0][0]
+    if not hint:
+        listing = "; ".join(", ".join(f"{k} = {v:.4g}" for k, v in vals.items()) for _, vals in cands)
+        raise SceneError(f, f"path.branch.{who}", f"{len(cands)} branches ({listing}) at s = {s0:g}: choose one "
+                         f"with path.branch.{who} = {{ joint = value near the start }}")
+
+    def dist(vals):
+        return sum((vals[k] - v) ** 2 for k, v in hint.items() if k in vals)
+    cands.sort(key=lambda cv: dist(cv[1]))
+    return cands[0][0]
