@@ -23,8 +23,9 @@ class Derivation:
     dq: list  # q'(s) expressions
     ddq: list  # q''(s)
     checks: dict  # name -> max residual found (Theorem 2 and position constraints)
-    internal: list  # s values (defaults) where the cone has internal forces
+    internal: dict  # "moving"/"rest" -> s values (defaults) where the cone has internal forces
     notes: list
+    samples: list = None
 
 
 def derive(scene):
@@ -119,7 +120,8 @@ def _internal_forces(d):
     slipf = sp.lambdify(list(ph.dq) + list(ph.q) + args, [e for _, e in ph.slip], "math")
     sliding = [n for n, _ in ph.slip]
     d.internal = {"moving": [], "rest": []}
-    for s in sample_points(sc, subs, 21):
+    d.samples = sample_points(sc, subs, 41)
+    for s in d.samples:
         vals = [subs[a] for a in args]
         try:
             q, dq = qf(s, *vals), dqf(s, *vals)

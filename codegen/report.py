@@ -7,6 +7,21 @@ def _m(expr):
     return f"`{sp.sstr(expr)}`"
 
 
+def _runs(pts, samples):
+    """Contiguous runs of sampled points."""
+    inside = set(pts)
+    runs, cur = [], None
+    for s in samples:
+        if s in inside:
+            cur = [s, s] if cur is None else [cur[0], s]
+        elif cur is not None:
+            runs.append(cur)
+            cur = None
+    if cur is not None:
+        runs.append(cur)
+    return runs
+
+
 def render(d, mdl, source):
     sc, kin, ph = d.scene, d.kin, d.phase
     L = [f"# {sc.title}", "", f"Derived by contactgen {mdl['version']} from `{source}`. Do not edit: run `make generate`.", ""]
@@ -53,8 +68,9 @@ def render(d, mdl, source):
     for label, what in (("moving", "moving (s_dot > 0 sliding edges)"), ("rest", "at rest (all contacts sticking)")):
         pts = d.internal[label]
         if pts:
-            L.append(f"- {what}: internal forces exist at {len(pts)} of 21 sampled points "
-                     f"(s in [{min(pts):.4g}, {max(pts):.4g}]): there the s_ddot bounds are necessary "
+            runs = ", ".join(f"[{a:.4g}, {b:.4g}]" if a != b else f"{a:.4g}" for a, b in _runs(pts, d.samples))
+            L.append(f"- {what}: internal forces exist at {len(pts)} of {len(d.samples)} sampled points "
+                     f"(s in {runs}): there the s_ddot bounds are necessary "
                      "but not sufficient; the forces are not determined by the motion.")
         else:
             L.append(f"- {what}: none found at 21 sampled points.")

@@ -16,8 +16,6 @@
 #define PAPER_PR_TOL_SING 9.9999999999999998e-13      /* det(G_c G_c^T) / prod(diag) */
 #define PAPER_PR_TOL_PATH 9.9999999999999995e-08       /* Theorem 2 residual */
 #define PAPER_PR_NSLIDE_A (PAPER_PR_NSLIDE > 0 ? PAPER_PR_NSLIDE : 1)
-#define PAPER_PR_NREACH_A 2
-#define PAPER_PR_NTAU_A 2
 
 /* The kinematic quantities at one point of the path. */
 typedef struct {
@@ -193,8 +191,8 @@ static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER
     double dq[PAPER_PR_NQ], double ddq[PAPER_PR_NQ])
 {
     double s_min, s_max;
-    double r[PAPER_PR_NREACH_A];
-    double tau[PAPER_PR_NTAU_A];
+    double r[2];
+    double tau[2];
     int i, st;
     if (!paper_pr_finite(s)) {
         return PAPER_PR_NONFINITE;
@@ -206,7 +204,6 @@ static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER
     if (s < s_min || s > s_max) {
         return PAPER_PR_DOMAIN;
     }
-    r[0] = 0.0;
     const double rc0 = -p->by + p->h*sin(s) + 2.0*p->w*cos(s);
     r[0] = 1.0 - (rc0*rc0)/(p->lr*p->lr);
     r[1] = rc0/p->lr;
@@ -270,7 +267,6 @@ static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER
             return PAPER_PR_SINGULAR;
         }
     }
-    tau[0] = 0.5;
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->l*p->l);
     const double ta2 = cos(q[2]);
