@@ -195,6 +195,21 @@ def _world_at(scene, c, known):
 
 
 def _solve_eqs(f, eqs, unknown, what):
+    """Closed forms of the unknowns. With more equations than unknowns (a given
+    coordinate over-constrains the contacts), solve square subsets: the path
+    check then names the contact that the solution violates."""
+    import itertools
+    subsets = [eqs] + ([list(c) for c in itertools.combinations(eqs, len(unknown))]
+                       if len(eqs) > len(unknown) else [])
+    for sub in subsets:
+        sols = _solve_once(f, sub, unknown, what)
+        if sols:
+            return sols
+    raise SceneError(f, "path.given", f"SymPy found no closed form for {what}: give "
+                     f"{', '.join(map(str, unknown))} as expressions in s")
+
+
+def _solve_once(f, eqs, unknown, what):
     try:
         with _time_limit(SOLVE_SECONDS):
             sols = sp.solve(eqs, unknown, dict=True)
@@ -203,11 +218,7 @@ def _solve_eqs(f, eqs, unknown, what):
                          f"give {', '.join(map(str, unknown))} as expressions in s") from None
     except (NotImplementedError, ValueError, TypeError):
         sols = []
-    sols = [s for s in sols if all(u in s for u in unknown)]
-    if not sols:
-        raise SceneError(f, "path.given", f"SymPy found no closed form for {what}: give "
-                         f"{', '.join(map(str, unknown))} as expressions in s")
-    return sols
+    return [s for s in sols if all(u in s for u in unknown)]
 
 
 def _pick(f, sols, unknown, hint, subs0, s0, who):

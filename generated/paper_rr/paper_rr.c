@@ -67,10 +67,10 @@ int paper_rr_default_params(paper_rr_params *p)
     p->alpha = 0.1113;
     p->m = 1.0;
     p->g = 9.8100000000000005;
-    p->bx = -1.2;
+    p->bx = -1.0;
     p->by = 0.29999999999999999;
-    p->l1 = 0.5;
-    p->l2 = 0.5;
+    p->l1 = 0.59999999999999998;
+    p->l2 = 0.59999999999999998;
     p->Theta = 20.0;
     return PAPER_RR_OK;
 }
