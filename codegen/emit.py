@@ -75,7 +75,15 @@ def model(d, single=False, bake=False, source="scene.toml"):
     outs += [(f"k->u3[{r}]", ph.u3[r]) for r in range(m)]
     outs += [(f"k->b[{j}][{c}]", b[c]) for j, b in enumerate(cone.b) for c in range(3)]
     outs += [(f"k->slip[{j}]", e) for j, (_, e) in enumerate(ph.slip)]
-    blocks["kin"] = Block(printer, outs, ctype, "k")
+    # the kinematics with the path substituted, for prepare()
+    subst = {}
+    for i, v in enumerate(ph.q):
+        subst[v] = d.path.q[i]
+        subst[ph.dq[i]] = d.dq[i]
+        subst[ph.ddq[i]] = d.ddq[i]
+    fused = [(lv, sp.sympify(e).xreplace(subst)) for lv, e in outs]
+    fused += [(f"tau[{j}]", sp.sympify(e).xreplace(subst)) for j, (_, e) in enumerate(taus)]
+    blocks["fused"] = Block(printer, fused, ctype, "k")
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     outs += [(f"normal[{i}][{j}]", ck.n[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     blocks["contacts"] = Block(printer, outs, ctype, "ct")
@@ -114,6 +122,7 @@ def model(d, single=False, bake=False, source="scene.toml"):
         "cases": cases, "ncases": len(cases),
         "blocks": {k: b.lines for k, b in blocks.items()},
         "ops": {k: b.ops for k, b in blocks.items()},
+        "check_path": any(v == "given" for v in d.path.solved.values()),
         "internal_moving": bool(d.internal["moving"]), "internal_rest": bool(d.internal["rest"]),
     }
 

@@ -185,15 +185,24 @@ int paper_pr_range(const paper_pr_params *p, double *s_min, double *s_max)
     return PAPER_PR_OK;
 }
 
-/* Path q(s), q'(s), q''(s) with every domain check: range, reach of the closed
- * forms (square roots, asin/acos arguments), contacts on their edges. */
-static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER_PR_NQ],
-    double dq[PAPER_PR_NQ], double ddq[PAPER_PR_NQ])
+/* Sum of n values: non-finite if any is (or if they overflow, which is as bad). */
+static double paper_pr_sum(const double *v, int n)
+{
+    double acc = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) {
+        acc += v[i];
+    }
+    return acc;
+}
+
+/* Domain of the path at s: the range, and the reach of the closed forms
+ * (square roots, asin/acos arguments). */
+static int paper_pr_check_domain(const paper_pr_params *p, double s)
 {
     double s_min, s_max;
     double r[2];
-    double tau[2];
-    int i, st;
+    int st;
     if (!paper_pr_finite(s)) {
         return PAPER_PR_NONFINITE;
     }
@@ -213,6 +222,30 @@ static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER
     }
     if (!(r[1] >= -1.0 && r[1] <= 1.0)) { /* asin/acos in q2 */
         return PAPER_PR_DOMAIN;
+    }
+    return PAPER_PR_OK;
+}
+
+/* contact locations along their edges must be in [0, 1] */
+static int paper_pr_check_tau(const double *tau)
+{
+    int i;
+    for (i = 0; i < 2; ++i) {
+        if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
+            return PAPER_PR_DOMAIN;
+        }
+    }
+    return PAPER_PR_OK;
+}
+
+/* Path q(s), q'(s), q''(s) with every domain check. */
+static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER_PR_NQ],
+    double dq[PAPER_PR_NQ], double ddq[PAPER_PR_NQ])
+{
+    double tau[2];
+    int st = paper_pr_check_domain(p, s);
+    if (st != PAPER_PR_OK) {
+        return st;
     }
     const double pa0 = sin(s);
     const double pa1 = pa0*p->w;
@@ -262,10 +295,8 @@ static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER
     ddq[3] = ((1.0/4.0))*pa12*(pa22*pa22)*pa31 + pa17 + pa23*pa28 + (0.5)*pa25*(-4.0*pa6 - 2.0*pa8) - pa29 - pa30;
     ddq[4] = -pa10*pa27 + pa11*pa23*pa26*pa31;
 
-    for (i = 0; i < PAPER_PR_NQ; ++i) {
-        if (!paper_pr_finite(q[i]) || !paper_pr_finite(dq[i]) || !paper_pr_finite(ddq[i])) {
-            return PAPER_PR_SINGULAR;
-        }
+    if (!paper_pr_finite(paper_pr_sum(q, PAPER_PR_NQ) + paper_pr_sum(dq, PAPER_PR_NQ) + paper_pr_sum(ddq, PAPER_PR_NQ))) {
+        return PAPER_PR_SINGULAR;
     }
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->l*p->l);
@@ -280,169 +311,188 @@ static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER
     tau[0] = ta3*(ta6*(-ta5 - q[0]) + ta9*(p->d + ta8 - q[1]));
     tau[1] = ta3*(-ta6*(p->bx + p->lr*cos(q[4]) + q[3] + ta5 - q[0]) - ta9*(p->by + p->lr*sin(q[4]) - ta8 - q[1]));
 
-    for (i = 0; i < 2; ++i) { /* contact location along its edge, in [0, 1] */
-        if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
-            return PAPER_PR_DOMAIN;
-        }
-    }
-    return PAPER_PR_OK;
+    return paper_pr_check_tau(tau);
 }
 
-static int paper_pr_eval_kin(const paper_pr_params *p, const double q[PAPER_PR_NQ],
-    const double dq[PAPER_PR_NQ], const double ddq[PAPER_PR_NQ], paper_pr_kin *k)
+/* Everything Eqn 15 and 16 need at s, with the path substituted into the
+ * kinematics before CSE (so sin(asin(x)) and repeated trigonometry fold away). */
+static int paper_pr_prepare(const paper_pr_params *p, double s, paper_pr_kin *k)
 {
-    int i, j;
-    (void)p;
+    double tau[2];
+    double acc;
+    int st = paper_pr_check_domain(p, s);
+    if (st != PAPER_PR_OK) {
+        return st;
+    }
     k->slip[0] = 0.0;
     const double k0 = (1.0/(fabs(p->l)));
-    const double k1 = sin(q[2]);
+    const double k1 = sin(s);
     const double k2 = k1*p->l;
     const double k3 = k0*k2;
-    const double k4 = cos(q[2]);
+    const double k4 = cos(s);
     const double k5 = k4*p->l;
     const double k6 = k0*k5;
-    const double k7 = -q[1];
-    const double k8 = p->d + k7;
-    const double k9 = -k8;
-    const double k10 = k1*p->w - k5;
-    const double k11 = p->lr*sin(q[4]);
-    const double k12 = p->by + k11 + k7;
-    const double k13 = cos(q[4]);
-    const double k14 = k13*p->lr;
-    const double k15 = p->bx + k14 + q[3] - q[0];
-    const double k16 = dq[4]*k11;
-    const double k17 = dq[4]*k14;
-    const double k18 = dq[0]*k6;
-    const double k19 = dq[1]*k3;
-    const double k20 = k2 + k4*p->w;
-    const double k21 = (dq[4]*dq[4]);
-    const double k22 = -dq[1];
-    const double k23 = (1.0/(p->m));
-    const double k24 = sin(p->alpha);
-    const double k25 = k24*k6;
-    const double k26 = cos(p->alpha);
-    const double k27 = k26*k3;
-    const double k28 = k25 + k27;
-    const double k29 = -k28;
-    const double k30 = k24*k3;
-    const double k31 = k26*k6;
-    const double k32 = k30 - k31;
-    const double k33 = -k32;
-    const double k34 = 3.0*k23/((p->l*p->l) + (p->w*p->w));
-    const double k35 = k25 - k27;
-    const double k36 = k30 + k31;
-    const double k37 = k23*k24;
-    const double k38 = k23*k26;
-    const double k39 = -k20*k24;
-    const double k40 = -k35;
-    const double k41 = -k36;
+    const double k7 = k4*p->w;
+    const double k8 = k2 + k7;
+    const double k9 = -p->d + k8;
+    const double k10 = k1*p->w;
+    const double k11 = p->d/k1;
+    const double k12 = k11*k4;
+    const double k13 = -k10 - k12 + k5;
+    const double k14 = -k10 + k5;
+    const double k15 = -k14;
+    const double k16 = p->h*k1;
+    const double k17 = -k2;
+    const double k18 = k16 + k17 + k7;
+    const double k19 = p->h*k4 - k10 - k5;
+    const double k20 = 2.0*k7;
+    const double k21 = k16 + k20;
+    const double k22 = -p->by + k21;
+    const double k23 = (1.0/(p->lr));
+    const double k24 = (1.0/(p->lr*p->lr));
+    const double k25 = (k22*k22);
+    const double k26 = -k24*k25 + 1.0;
+    const double k27 = sqrt(k26);
+    const double k28 = (1.0/(k27));
+    const double k29 = k23*k28;
+    const double k30 = k22*k29;
+    const double k31 = p->h*k4;
+    const double k32 = -4.0*k10 + 2.0*k31;
+    const double k33 = (0.5)*k32;
+    const double k34 = k30*k33;
+    const double k35 = -2.0*k10 + k31;
+    const double k36 = k30*k35;
+    const double k37 = (k4*k4);
+    const double k38 = (k1*k1);
+    const double k39 = p->d/k38;
+    const double k40 = p->d + k37*k39;
+    const double k41 = -k8;
+    const double k42 = (1.0/(p->lr*p->lr*p->lr));
+    const double k43 = (1.0/(sqrt(k26)*k26));
+    const double k44 = -k21*k29 + k22*k33*k35*k42*k43;
+    const double k45 = (k35*k35);
+    const double k46 = (k4*k4*k4);
+    const double k47 = (1.0/(p->m));
+    const double k48 = sin(p->alpha);
+    const double k49 = k48*k6;
+    const double k50 = cos(p->alpha);
+    const double k51 = k3*k50;
+    const double k52 = k49 + k51;
+    const double k53 = -k52;
+    const double k54 = k3*k48;
+    const double k55 = k50*k6;
+    const double k56 = k54 - k55;
+    const double k57 = -k56;
+    const double k58 = -k9;
+    const double k59 = (p->l*p->l);
+    const double k60 = 3.0*k47/(k59 + (p->w*p->w));
+    const double k61 = k49 - k51;
+    const double k62 = k54 + k55;
+    const double k63 = k47*k48;
+    const double k64 = k47*k50;
+    const double k65 = k41*k48;
+    const double k66 = -k61;
+    const double k67 = -k62;
+    const double k68 = 2.0*k2;
+    const double k69 = 4.0*k59;
+    const double k70 = (1.0/((k37*k69 + k38*k69)));
+    const double k71 = 2.0*k5;
     k->GcT[0][0] = -k3;
     k->GcT[0][1] = k6;
-    k->GcT[0][2] = -k3*k9 - k6*q[0];
+    k->GcT[0][2] = -k13*k6 - k3*k9;
     k->GcT[1][0] = 0.0;
     k->GcT[1][1] = 1.0;
-    k->GcT[1][2] = k10;
+    k->GcT[1][2] = k15;
     k->GcT[2][0] = 1.0;
     k->GcT[2][1] = 0.0;
-    k->GcT[2][2] = -k12;
+    k->GcT[2][2] = -k18;
     k->GcT[3][0] = 0.0;
     k->GcT[3][1] = 1.0;
-    k->GcT[3][2] = k15;
+    k->GcT[3][2] = k19;
     k->u1[0] = 0.0;
     k->u1[1] = 0.0;
-    k->u1[2] = dq[3] - k16;
-    k->u1[3] = k17;
-    k->u2[0] = dq[2]*k18 + dq[2]*k19 - dq[2]*(dq[2]*(k3*q[0] - k6*k9) - k18 - k19);
-    k->u2[1] = -(dq[2]*dq[2])*k20;
-    k->u2[2] = -dq[2]*(-k17 - k22) + ddq[3] - ddq[4]*k11 - k14*k21;
-    k->u2[3] = -dq[2]*(dq[3] - dq[0] - k16) + ddq[4]*k13*p->lr - k11*k21;
+    k->u1[2] = -k16 - k20 + k34 - k36 + k40;
+    k->u1[3] = k35;
+    k->u2[0] = -k13*k3 + 2.0*k14*k3 + k6*k9 + 2.0*k6*(k17 + k40 - k7);
+    k->u2[1] = k41;
+    k->u2[2] = -2.0*p->d*k46/(k1*k1*k1) - 2.0*k12 - k14 + (0.5)*k22*k23*k28*(-2.0*k16 - 4.0*k7) - k22*k44 + (0.5)*k23*k28*k32*k35 + ((1.0/4.0))*k25*(k32*k32)*k42*k43 - k29*k45;
+    k->u2[3] = k18 - k22*k24*k45/k26 + k27*k44*p->lr - k34 + k36;
     k->u3[0] = p->g*k6;
     k->u3[1] = p->g;
     k->u3[2] = 0.0;
     k->u3[3] = p->g;
-    k->b[0][0] = k23*k29;
-    k->b[0][1] = k23*k33;
-    k->b[0][2] = k34*(-k29*k8 - k33*q[0]);
-    k->b[1][0] = k23*k35;
-    k->b[1][1] = k23*k36;
-    k->b[1][2] = k34*(-k35*k8 - k36*q[0]);
-    k->b[2][0] = -k37;
-    k->b[2][1] = k38;
-    k->b[2][2] = k34*(k10*k26 + k39);
-    k->b[3][0] = k37;
-    k->b[3][1] = k38;
-    k->b[3][2] = k34*(k10*k26 - k39);
-    k->b[4][0] = k23*k28;
-    k->b[4][1] = k23*k32;
-    k->b[4][2] = k34*(-k12*k28 + k15*k32);
-    k->b[5][0] = k23*k40;
-    k->b[5][1] = k23*k41;
-    k->b[5][2] = k34*(-k12*k40 + k15*k41);
-    k->slip[0] = -k3*(-dq[2]*q[0] - k22) - k6*(dq[2]*k9 + dq[0]);
-    k->slip[1] = -dq[2]*k20 - dq[0];
+    k->b[0][0] = k47*k53;
+    k->b[0][1] = k47*k57;
+    k->b[0][2] = k60*(-k13*k57 - k53*k58);
+    k->b[1][0] = k47*k61;
+    k->b[1][1] = k47*k62;
+    k->b[1][2] = k60*(-k13*k62 - k58*k61);
+    k->b[2][0] = -k63;
+    k->b[2][1] = k64;
+    k->b[2][2] = k60*(k15*k50 + k65);
+    k->b[3][0] = k63;
+    k->b[3][1] = k64;
+    k->b[3][2] = k60*(k15*k50 - k65);
+    k->b[4][0] = k47*k52;
+    k->b[4][1] = k47*k56;
+    k->b[4][2] = k60*(-k18*k52 + k19*k56);
+    k->b[5][0] = k47*k66;
+    k->b[5][1] = k47*k67;
+    k->b[5][2] = k60*(-k18*k66 + k19*k67);
+    k->slip[0] = -p->d*k6 - k0*k39*k46*p->l;
+    k->slip[1] = -k40;
+    tau[0] = k70*(p->d*k68 + 2.0*k11*k37*p->l);
+    tau[1] = k70*(-k68*(k16 - k68) - k71*(k31 - k71));
 
-    for (i = 0; i < PAPER_PR_NC; ++i) {
-        if (!paper_pr_finite(k->u1[i]) || !paper_pr_finite(k->u2[i]) || !paper_pr_finite(k->u3[i])) {
-            return PAPER_PR_SINGULAR;
-        }
-        for (j = 0; j < 3; ++j) {
-            if (!paper_pr_finite(k->GcT[i][j])) {
-                return PAPER_PR_SINGULAR;
-            }
-        }
-    }
-    for (i = 0; i < PAPER_PR_NGEN; ++i) {
-        for (j = 0; j < 3; ++j) {
-            if (!paper_pr_finite(k->b[i][j])) {
-                return PAPER_PR_SINGULAR;
-            }
-        }
-    }
-    for (i = 0; i < PAPER_PR_NSLIDE; ++i) {
-        if (!paper_pr_finite(k->slip[i])) {
-            return PAPER_PR_SINGULAR;
-        }
-    }
-    return PAPER_PR_OK;
-}
-
-static int paper_pr_prepare(const paper_pr_params *p, double s, paper_pr_kin *k)
-{
-    double q[PAPER_PR_NQ], dq[PAPER_PR_NQ], ddq[PAPER_PR_NQ];
-    int st = paper_pr_eval_path(p, s, q, dq, ddq);
+    st = paper_pr_check_tau(tau);
     if (st != PAPER_PR_OK) {
         return st;
     }
-    return paper_pr_eval_kin(p, q, dq, ddq, k);
+    acc = paper_pr_sum(&k->GcT[0][0], 3 * PAPER_PR_NC) + paper_pr_sum(k->u1, PAPER_PR_NC)
+        + paper_pr_sum(k->u2, PAPER_PR_NC) + paper_pr_sum(k->u3, PAPER_PR_NC)
+        + paper_pr_sum(&k->b[0][0], 3 * PAPER_PR_NGEN) + paper_pr_sum(k->slip, PAPER_PR_NSLIDE);
+    return paper_pr_finite(acc) ? PAPER_PR_OK : PAPER_PR_SINGULAR;
 }
 
-/* P = (G_c G_c^T)^-1 G_c, the left inverse of G_c^T, so that v = P u is the
- * object-space vector of a contact-space u. Refuses a singular G_c. */
-static int paper_pr_left_inverse(const paper_pr_kin *k, double Pm[3][PAPER_PR_NC])
+/* Adjugate and determinant of the Gram matrix G_c G_c^T; refuses a singular G_c. */
+static int paper_pr_gram(const paper_pr_kin *k, double a[3][3], double *det)
 {
-    double g[3][3], a[3][3], det;
+    double g[3][3];
     int i, j, r;
     for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
+        for (j = i; j < 3; ++j) {
             g[i][j] = 0.0;
             for (r = 0; r < PAPER_PR_NC; ++r) {
                 g[i][j] += k->GcT[r][i] * k->GcT[r][j];
             }
+            g[j][i] = g[i][j];
         }
     }
     a[0][0] = g[1][1] * g[2][2] - g[1][2] * g[2][1];
     a[0][1] = g[0][2] * g[2][1] - g[0][1] * g[2][2];
     a[0][2] = g[0][1] * g[1][2] - g[0][2] * g[1][1];
-    a[1][0] = g[1][2] * g[2][0] - g[1][0] * g[2][2];
+    a[1][0] = a[0][1];
     a[1][1] = g[0][0] * g[2][2] - g[0][2] * g[2][0];
     a[1][2] = g[0][2] * g[1][0] - g[0][0] * g[1][2];
-    a[2][0] = g[1][0] * g[2][1] - g[1][1] * g[2][0];
-    a[2][1] = g[0][1] * g[2][0] - g[0][0] * g[2][1];
+    a[2][0] = a[0][2];
+    a[2][1] = a[1][2];
     a[2][2] = g[0][0] * g[1][1] - g[0][1] * g[1][0];
-    det = g[0][0] * a[0][0] + g[0][1] * a[1][0] + g[0][2] * a[2][0];
+    *det = g[0][0] * a[0][0] + g[0][1] * a[1][0] + g[0][2] * a[2][0];
     /* Hadamard: 0 <= det <= prod(diag); a small ratio means G_c is (nearly) rank-deficient */
-    if (!(det > PAPER_PR_TOL_SING * g[0][0] * g[1][1] * g[2][2])) {
+    if (!(*det > PAPER_PR_TOL_SING * g[0][0] * g[1][1] * g[2][2])) {
         return PAPER_PR_SINGULAR;
+    }
+    return PAPER_PR_OK;
+}
+
+/* P = (G_c G_c^T)^-1 G_c, the left inverse of G_c^T: P u is the object-space
+ * vector of a contact-space u in the range of G_c^T. */
+static int paper_pr_left_inverse(const paper_pr_kin *k, double Pm[3][PAPER_PR_NC])
+{
+    double a[3][3], det;
+    int i, r, st = paper_pr_gram(k, a, &det);
+    if (st != PAPER_PR_OK) {
+        return st;
     }
     for (i = 0; i < 3; ++i) {
         for (r = 0; r < PAPER_PR_NC; ++r) {
@@ -452,26 +502,28 @@ static int paper_pr_left_inverse(const paper_pr_kin *k, double Pm[3][PAPER_PR_NC
     return PAPER_PR_OK;
 }
 
-/* v = P u; returns CONTACT if u is not in the range of G_c^T (Theorem 2 fails). */
-static int paper_pr_to_object(const paper_pr_kin *k, double Pm[3][PAPER_PR_NC],
-    const double u[PAPER_PR_NC], double v[3])
+/* v_i = P u_i for u1, u2, u3 (Eqn 16 through the left inverse of G_c^T). */
+static int paper_pr_object_terms(const paper_pr_kin *k, double v[3][3])
 {
-    double res = 0.0, un = 0.0, g;
-    int i, r;
+    const double *u[3];
+    double a[3][3], det, y[3];
+    int i, j, r, st = paper_pr_gram(k, a, &det);
+    if (st != PAPER_PR_OK) {
+        return st;
+    }
+    u[0] = k->u1;
+    u[1] = k->u2;
+    u[2] = k->u3;
     for (i = 0; i < 3; ++i) {
-        v[i] = 0.0;
-        for (r = 0; r < PAPER_PR_NC; ++r) {
-            v[i] += Pm[i][r] * u[r];
+        for (j = 0; j < 3; ++j) {
+            y[j] = 0.0;
+            for (r = 0; r < PAPER_PR_NC; ++r) {
+                y[j] += k->GcT[r][j] * u[i][r];
+            }
         }
-    }
-    for (r = 0; r < PAPER_PR_NC; ++r) {
-        g = k->GcT[r][0] * v[0] + k->GcT[r][1] * v[1] + k->GcT[r][2] * v[2] - u[r];
-        res += g * g;
-        un += u[r] * u[r];
-    }
-    if (res > PAPER_PR_TOL_PATH * PAPER_PR_TOL_PATH * (un + 1.0000000000000001e-30)
-        && res > 9.9999999999999992e-25) {
-        return PAPER_PR_CONTACT;
+        for (j = 0; j < 3; ++j) {
+            v[i][j] = (a[j][0] * y[0] + a[j][1] * y[1] + a[j][2] * y[2]) / det;
+        }
     }
     return PAPER_PR_OK;
 }
@@ -719,22 +771,6 @@ static int paper_pr_interval_for(paper_pr_kin *k, double v[3][3], double sd, dou
     return 1;
 }
 
-static int paper_pr_object_terms(paper_pr_kin *k, double v[3][3])
-{
-    double Pm[3][PAPER_PR_NC];
-    int st = paper_pr_left_inverse(k, Pm);
-    if (st == PAPER_PR_OK) {
-        st = paper_pr_to_object(k, Pm, k->u1, v[0]);
-    }
-    if (st == PAPER_PR_OK) {
-        st = paper_pr_to_object(k, Pm, k->u2, v[1]);
-    }
-    if (st == PAPER_PR_OK) {
-        st = paper_pr_to_object(k, Pm, k->u3, v[2]);
-    }
-    return st;
-}
-
 int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
     paper_pr_interval out[PAPER_PR_MAX_INTERVALS], int *n_out)
 {
@@ -838,7 +874,7 @@ int paper_pr_phase_alt(const paper_pr_params *p, double s, double u1[PAPER_PR_NC
     }
     st = paper_pr_eval_path(p, s, q, dq, ddq);
     if (st == PAPER_PR_OK) {
-        st = paper_pr_eval_kin(p, q, dq, ddq, &k);
+        st = paper_pr_prepare(p, s, &k);
     }
     if (st != PAPER_PR_OK) {
         return st;

@@ -189,15 +189,24 @@ int paper_rr_range(const paper_rr_params *p, double *s_min, double *s_max)
     return PAPER_RR_OK;
 }
 
-/* Path q(s), q'(s), q''(s) with every domain check: range, reach of the closed
- * forms (square roots, asin/acos arguments), contacts on their edges. */
-static int paper_rr_eval_path(const paper_rr_params *p, double s, double q[PAPER_RR_NQ],
-    double dq[PAPER_RR_NQ], double ddq[PAPER_RR_NQ])
+/* Sum of n values: non-finite if any is (or if they overflow, which is as bad). */
+static double paper_rr_sum(const double *v, int n)
+{
+    double acc = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) {
+        acc += v[i];
+    }
+    return acc;
+}
+
+/* Domain of the path at s: the range, and the reach of the closed forms
+ * (square roots, asin/acos arguments). */
+static int paper_rr_check_domain(const paper_rr_params *p, double s)
 {
     double s_min, s_max;
     double r[1];
-    double tau[2];
-    int i, st;
+    int st;
     if (!paper_rr_finite(s)) {
         return PAPER_RR_NONFINITE;
     }
@@ -216,6 +225,30 @@ static int paper_rr_eval_path(const paper_rr_params *p, double s, double q[PAPER
 
     if (!(r[0] >= -1.0 && r[0] <= 1.0)) { /* asin/acos in q1 */
         return PAPER_RR_DOMAIN;
+    }
+    return PAPER_RR_OK;
+}
+
+/* contact locations along their edges must be in [0, 1] */
+static int paper_rr_check_tau(const double *tau)
+{
+    int i;
+    for (i = 0; i < 2; ++i) {
+        if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
+            return PAPER_RR_DOMAIN;
+        }
+    }
+    return PAPER_RR_OK;
+}
+
+/* Path q(s), q'(s), q''(s) with every domain check. */
+static int paper_rr_eval_path(const paper_rr_params *p, double s, double q[PAPER_RR_NQ],
+    double dq[PAPER_RR_NQ], double ddq[PAPER_RR_NQ])
+{
+    double tau[2];
+    int st = paper_rr_check_domain(p, s);
+    if (st != PAPER_RR_OK) {
+        return st;
     }
     const double pa0 = sin(s);
     const double pa1 = pa0*p->w;
@@ -303,10 +336,8 @@ static int paper_rr_eval_path(const paper_rr_params *p, double s, double q[PAPER
     ddq[3] = -pa12*pa16*pa35 + pa16*pa33*pa59*pa61 + pa25*pa27*pa44*pa52*pa62*pa63 - pa25*pa62*pa63*pa64*pa65 - pa27*pa65*pa68 - pa28*pa54*pa69 - pa29*pa55*pa66 + pa35*pa36*(-pa33 - pa58) + pa36*pa37*pa59*pa61 - pa48*pa50*pa69 - pa49*pa68 - pa53*pa66;
     ddq[4] = pa45*pa67 + pa66;
 
-    for (i = 0; i < PAPER_RR_NQ; ++i) {
-        if (!paper_rr_finite(q[i]) || !paper_rr_finite(dq[i]) || !paper_rr_finite(ddq[i])) {
-            return PAPER_RR_SINGULAR;
-        }
+    if (!paper_rr_finite(paper_rr_sum(q, PAPER_RR_NQ) + paper_rr_sum(dq, PAPER_RR_NQ) + paper_rr_sum(ddq, PAPER_RR_NQ))) {
+        return PAPER_RR_SINGULAR;
     }
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->l*p->l);
@@ -323,172 +354,247 @@ static int paper_rr_eval_path(const paper_rr_params *p, double s, double q[PAPER
     tau[0] = ta3*(ta10*(p->d + ta7 + ta8 + ta9) + ta6*(-ta5 - q[0]));
     tau[1] = ta3*(-ta10*(p->by + p->l1*sin(q[3]) + p->l2*sin(ta11) + ta7 - ta8 - ta9) - ta6*(p->bx + p->l1*cos(q[3]) + p->l2*cos(ta11) + ta5 - q[0]));
 
-    for (i = 0; i < 2; ++i) { /* contact location along its edge, in [0, 1] */
-        if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
-            return PAPER_RR_DOMAIN;
-        }
-    }
-    return PAPER_RR_OK;
+    return paper_rr_check_tau(tau);
 }
 
-static int paper_rr_eval_kin(const paper_rr_params *p, const double q[PAPER_RR_NQ],
-    const double dq[PAPER_RR_NQ], const double ddq[PAPER_RR_NQ], paper_rr_kin *k)
+/* Everything Eqn 15 and 16 need at s, with the path substituted into the
+ * kinematics before CSE (so sin(asin(x)) and repeated trigonometry fold away). */
+static int paper_rr_prepare(const paper_rr_params *p, double s, paper_rr_kin *k)
 {
-    int i, j;
-    (void)p;
+    double tau[2];
+    double acc;
+    int st = paper_rr_check_domain(p, s);
+    if (st != PAPER_RR_OK) {
+        return st;
+    }
     k->slip[0] = 0.0;
     const double k0 = (1.0/(fabs(p->l)));
-    const double k1 = sin(q[2]);
+    const double k1 = sin(s);
     const double k2 = k1*p->l;
     const double k3 = k0*k2;
-    const double k4 = cos(q[2]);
+    const double k4 = cos(s);
     const double k5 = k4*p->l;
     const double k6 = k0*k5;
-    const double k7 = -q[1];
-    const double k8 = p->d + k7;
-    const double k9 = -k8;
-    const double k10 = k1*p->w - k5;
-    const double k11 = q[3] + q[4];
-    const double k12 = p->l2*sin(k11);
-    const double k13 = k12 + p->l1*sin(q[3]);
-    const double k14 = p->by + k13 + k7;
-    const double k15 = p->l2*cos(k11);
-    const double k16 = k15 + p->l1*cos(q[3]);
-    const double k17 = p->bx + k16 - q[0];
-    const double k18 = dq[4]*k12;
-    const double k19 = -k13;
-    const double k20 = dq[3]*k19 - k18;
-    const double k21 = dq[4]*k15;
-    const double k22 = dq[0]*k6;
-    const double k23 = dq[1]*k3;
-    const double k24 = k2 + k4*p->w;
-    const double k25 = -dq[3]*k16 - k21;
-    const double k26 = (1.0/(p->m));
-    const double k27 = sin(p->alpha);
-    const double k28 = k27*k6;
-    const double k29 = cos(p->alpha);
-    const double k30 = k29*k3;
-    const double k31 = k28 + k30;
-    const double k32 = -k31;
-    const double k33 = k27*k3;
-    const double k34 = k29*k6;
-    const double k35 = k33 - k34;
-    const double k36 = -k35;
-    const double k37 = 3.0*k26/((p->l*p->l) + (p->w*p->w));
-    const double k38 = k28 - k30;
-    const double k39 = k33 + k34;
-    const double k40 = k26*k27;
-    const double k41 = k26*k29;
-    const double k42 = -k24*k27;
-    const double k43 = -k38;
-    const double k44 = -k39;
+    const double k7 = -p->d;
+    const double k8 = k4*p->w;
+    const double k9 = k2 + k8;
+    const double k10 = k7 + k9;
+    const double k11 = k1*p->w;
+    const double k12 = -k5;
+    const double k13 = (1.0/(k1));
+    const double k14 = k13*k4;
+    const double k15 = p->d*k14;
+    const double k16 = k12 + k15;
+    const double k17 = k11 + k16;
+    const double k18 = -k17;
+    const double k19 = -k11 + k5;
+    const double k20 = -k19;
+    const double k21 = -p->by;
+    const double k22 = 2.0*k8;
+    const double k23 = p->h - p->l;
+    const double k24 = k1*k23;
+    const double k25 = k2 + k22 + k24;
+    const double k26 = k21 + k25;
+    const double k27 = k23*k4;
+    const double k28 = 2.0*k11;
+    const double k29 = p->bx + k28;
+    const double k30 = -k16 + k27 - k29;
+    const double k31 = (p->l1*p->l1);
+    const double k32 = (p->l2*p->l2);
+    const double k33 = (k26*k26);
+    const double k34 = (k30*k30);
+    const double k35 = -0.5*k31 - 0.5*k32 + (0.5)*k33 + (0.5)*k34;
+    const double k36 = 1.0/(fabs(p->l1)*fabs(p->l2));
+    const double k37 = k35*k36;
+    const double k38 = acos(k37) - atan2(0.0, p->l1*p->l2);
+    const double k39 = sin(k38);
+    const double k40 = k39*p->l2;
+    const double k41 = cos(k38);
+    const double k42 = k41*p->l2;
+    const double k43 = k42 + p->l1;
+    const double k44 = -atan2(k26, k30) + atan2(-k40, k43);
+    const double k45 = k38 + k44;
+    const double k46 = p->l2*sin(k45);
+    const double k47 = k46 + p->l1*sin(k44);
+    const double k48 = k21 + k47;
+    const double k49 = k48 + k9;
+    const double k50 = p->l2*cos(k45);
+    const double k51 = k50 + p->l1*cos(k44);
+    const double k52 = p->bx + k17 + k51;
+    const double k53 = 2.0*k5;
+    const double k54 = -4.0*k11 + 2.0*k27 + k53;
+    const double k55 = k26*k54;
+    const double k56 = (k1*k1);
+    const double k57 = (1.0/(k56));
+    const double k58 = (k4*k4);
+    const double k59 = 2.0*k2;
+    const double k60 = 2.0*k24 + k59 + 4.0*k8;
+    const double k61 = 2.0*p->d*k57*k58 + 2.0*p->d - k60;
+    const double k62 = k30*k61;
+    const double k63 = (0.5)*k55 + (0.5)*k62;
+    const double k64 = (1.0/(k31));
+    const double k65 = k64/k32;
+    const double k66 = -(k35*k35)*k65 + 1.0;
+    const double k67 = k36/sqrt(k66);
+    const double k68 = k63*k67;
+    const double k69 = k46*k68;
+    const double k70 = k27 - k28 + k5;
+    const double k71 = k33 + k34;
+    const double k72 = (1.0/(k71));
+    const double k73 = -k26;
+    const double k74 = p->d*k57*k58;
+    const double k75 = -k25 - k7 + k74;
+    const double k76 = (k39*k39);
+    const double k77 = k32*k76;
+    const double k78 = (k43*k43) + k77;
+    const double k79 = (1.0/(k78));
+    const double k80 = k77*k79;
+    const double k81 = k43*k68;
+    const double k82 = k42*k79;
+    const double k83 = k30*k70*k72 - k68*k80 + k72*k73*k75 - k81*k82;
+    const double k84 = k47*k83;
+    const double k85 = k69 + k84;
+    const double k86 = k50*k68;
+    const double k87 = p->d + k74;
+    const double k88 = -k2 - k8 + k87;
+    const double k89 = -k9;
+    const double k90 = 2.0*p->d;
+    const double k91 = (k4*k4*k4);
+    const double k92 = k91/(k1*k1*k1);
+    const double k93 = (1.0/(k71*k71));
+    const double k94 = k55 + k62;
+    const double k95 = -k94;
+    const double k96 = (1.0/(k66));
+    const double k97 = (k63*k63);
+    const double k98 = k64*k79;
+    const double k99 = k43/p->l2;
+    const double k100 = k67*(-0.5*k26*k60 + (0.5)*k30*(-4.0*p->d*k92 - 4.0*k15 - k54) + (0.5)*k54*k70 + (0.5)*k61*k75);
+    const double k101 = (0.5)*k37*k63*k94/(sqrt(k66)*k66);
+    const double k102 = k101*k98;
+    const double k103 = (2.0*k32*k39*k41*k68 - 2.0*k40*k81)/(k78*k78);
+    const double k104 = -k100*k43*k82 - k100*k80 - k102*k41*k99 - k102*k76 - k103*k42*k81 - k103*k68*k77 - k25*k30*k72 + k30*k70*k93*k95 + k39*k41*k64*k79*k96*k97 - k39*k96*k97*k98*k99 + k72*k73*(-k14*k90 - k70 - k90*k92) + k73*k75*k93*k95;
+    const double k105 = k51*k83 + k86;
+    const double k106 = k100 + k101*k65;
+    const double k107 = (1.0/(p->m));
+    const double k108 = sin(p->alpha);
+    const double k109 = k108*k6;
+    const double k110 = cos(p->alpha);
+    const double k111 = k110*k3;
+    const double k112 = k109 + k111;
+    const double k113 = -k112;
+    const double k114 = k108*k3;
+    const double k115 = k110*k6;
+    const double k116 = k114 - k115;
+    const double k117 = -k116;
+    const double k118 = -k10;
+    const double k119 = (p->l*p->l);
+    const double k120 = 3.0*k107/(k119 + (p->w*p->w));
+    const double k121 = k109 - k111;
+    const double k122 = k114 + k115;
+    const double k123 = k107*k108;
+    const double k124 = k107*k110;
+    const double k125 = k108*k89;
+    const double k126 = -k49;
+    const double k127 = -k121;
+    const double k128 = -k122;
+    const double k129 = 4.0*k119;
+    const double k130 = (1.0/((k129*k56 + k129*k58)));
     k->GcT[0][0] = -k3;
     k->GcT[0][1] = k6;
-    k->GcT[0][2] = -k3*k9 - k6*q[0];
+    k->GcT[0][2] = -k10*k3 - k18*k6;
     k->GcT[1][0] = 0.0;
     k->GcT[1][1] = 1.0;
-    k->GcT[1][2] = k10;
+    k->GcT[1][2] = k20;
     k->GcT[2][0] = 1.0;
     k->GcT[2][1] = 0.0;
-    k->GcT[2][2] = -k14;
+    k->GcT[2][2] = k49;
     k->GcT[3][0] = 0.0;
     k->GcT[3][1] = 1.0;
-    k->GcT[3][2] = k17;
+    k->GcT[3][2] = k52;
     k->u1[0] = 0.0;
     k->u1[1] = 0.0;
-    k->u1[2] = k20;
-    k->u1[3] = dq[3]*k16 + k21;
-    k->u2[0] = dq[2]*k22 + dq[2]*k23 - dq[2]*(dq[2]*(k3*q[0] - k6*k9) - k22 - k23);
-    k->u2[1] = -(dq[2]*dq[2])*k24;
-    k->u2[2] = dq[3]*k25 + dq[4]*(-dq[3]*k15 - k21) - dq[2]*(dq[1] + k25) + ddq[3]*k19 - ddq[4]*k12;
-    k->u2[3] = dq[3]*k20 + dq[4]*(-dq[3]*k12 - k18) - dq[2]*(dq[3]*k19 - dq[0] - k18) + ddq[3]*k16 + ddq[4]*k15;
+    k->u1[2] = k85;
+    k->u1[3] = k51*k83 + k86;
+    k->u2[0] = k10*k6 - k18*k3 + 2.0*k19*k3 + 2.0*k6*k88;
+    k->u2[1] = k89;
+    k->u2[2] = k104*k47 - k105*k83 + k105 + k106*k46 + k11 + k12 + k68*(-k50*k83 - k86);
+    k->u2[3] = k104*k51 + k106*k50 + k68*(k46*k83 + k69) - k69 + k83*k85 - k84 + k88;
     k->u3[0] = p->g*k6;
     k->u3[1] = p->g;
     k->u3[2] = 0.0;
     k->u3[3] = p->g;
-    k->b[0][0] = k26*k32;
-    k->b[0][1] = k26*k36;
-    k->b[0][2] = k37*(-k32*k8 - k36*q[0]);
-    k->b[1][0] = k26*k38;
-    k->b[1][1] = k26*k39;
-    k->b[1][2] = k37*(-k38*k8 - k39*q[0]);
-    k->b[2][0] = -k40;
-    k->b[2][1] = k41;
-    k->b[2][2] = k37*(k10*k29 + k42);
-    k->b[3][0] = k40;
-    k->b[3][1] = k41;
-    k->b[3][2] = k37*(k10*k29 - k42);
-    k->b[4][0] = k26*k31;
-    k->b[4][1] = k26*k35;
-    k->b[4][2] = k37*(-k14*k31 + k17*k35);
-    k->b[5][0] = k26*k43;
-    k->b[5][1] = k26*k44;
-    k->b[5][2] = k37*(-k14*k43 + k17*k44);
-    k->slip[0] = -k3*(-dq[2]*q[0] + dq[1]) - k6*(dq[2]*k9 + dq[0]);
-    k->slip[1] = -dq[2]*k24 - dq[0];
+    k->b[0][0] = k107*k113;
+    k->b[0][1] = k107*k117;
+    k->b[0][2] = k120*(-k113*k118 - k117*k18);
+    k->b[1][0] = k107*k121;
+    k->b[1][1] = k107*k122;
+    k->b[1][2] = k120*(-k118*k121 - k122*k18);
+    k->b[2][0] = -k123;
+    k->b[2][1] = k124;
+    k->b[2][2] = k120*(k110*k20 + k125);
+    k->b[3][0] = k123;
+    k->b[3][1] = k124;
+    k->b[3][2] = k120*(k110*k20 - k125);
+    k->b[4][0] = k107*k112;
+    k->b[4][1] = k107*k116;
+    k->b[4][2] = k120*(-k112*k126 + k116*k52);
+    k->b[5][0] = k107*k127;
+    k->b[5][1] = k107*k128;
+    k->b[5][2] = k120*(-k126*k127 + k128*k52);
+    k->slip[0] = -p->d*k0*k57*k91*p->l - p->d*k6;
+    k->slip[1] = -k87;
+    tau[0] = k130*(k13*k58*k90*p->l + k2*k90);
+    tau[1] = k130*(-k53*(k15 + k29 + k51 - k53) - k59*(-k22 - k48 - k59));
 
-    for (i = 0; i < PAPER_RR_NC; ++i) {
-        if (!paper_rr_finite(k->u1[i]) || !paper_rr_finite(k->u2[i]) || !paper_rr_finite(k->u3[i])) {
-            return PAPER_RR_SINGULAR;
-        }
-        for (j = 0; j < 3; ++j) {
-            if (!paper_rr_finite(k->GcT[i][j])) {
-                return PAPER_RR_SINGULAR;
-            }
-        }
-    }
-    for (i = 0; i < PAPER_RR_NGEN; ++i) {
-        for (j = 0; j < 3; ++j) {
-            if (!paper_rr_finite(k->b[i][j])) {
-                return PAPER_RR_SINGULAR;
-            }
-        }
-    }
-    for (i = 0; i < PAPER_RR_NSLIDE; ++i) {
-        if (!paper_rr_finite(k->slip[i])) {
-            return PAPER_RR_SINGULAR;
-        }
-    }
-    return PAPER_RR_OK;
-}
-
-static int paper_rr_prepare(const paper_rr_params *p, double s, paper_rr_kin *k)
-{
-    double q[PAPER_RR_NQ], dq[PAPER_RR_NQ], ddq[PAPER_RR_NQ];
-    int st = paper_rr_eval_path(p, s, q, dq, ddq);
+    st = paper_rr_check_tau(tau);
     if (st != PAPER_RR_OK) {
         return st;
     }
-    return paper_rr_eval_kin(p, q, dq, ddq, k);
+    acc = paper_rr_sum(&k->GcT[0][0], 3 * PAPER_RR_NC) + paper_rr_sum(k->u1, PAPER_RR_NC)
+        + paper_rr_sum(k->u2, PAPER_RR_NC) + paper_rr_sum(k->u3, PAPER_RR_NC)
+        + paper_rr_sum(&k->b[0][0], 3 * PAPER_RR_NGEN) + paper_rr_sum(k->slip, PAPER_RR_NSLIDE);
+    return paper_rr_finite(acc) ? PAPER_RR_OK : PAPER_RR_SINGULAR;
 }
 
-/* P = (G_c G_c^T)^-1 G_c, the left inverse of G_c^T, so that v = P u is the
- * object-space vector of a contact-space u. Refuses a singular G_c. */
-static int paper_rr_left_inverse(const paper_rr_kin *k, double Pm[3][PAPER_RR_NC])
+/* Adjugate and determinant of the Gram matrix G_c G_c^T; refuses a singular G_c. */
+static int paper_rr_gram(const paper_rr_kin *k, double a[3][3], double *det)
 {
-    double g[3][3], a[3][3], det;
+    double g[3][3];
     int i, j, r;
     for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
+        for (j = i; j < 3; ++j) {
             g[i][j] = 0.0;
             for (r = 0; r < PAPER_RR_NC; ++r) {
                 g[i][j] += k->GcT[r][i] * k->GcT[r][j];
             }
+            g[j][i] = g[i][j];
         }
     }
     a[0][0] = g[1][1] * g[2][2] - g[1][2] * g[2][1];
     a[0][1] = g[0][2] * g[2][1] - g[0][1] * g[2][2];
     a[0][2] = g[0][1] * g[1][2] - g[0][2] * g[1][1];
-    a[1][0] = g[1][2] * g[2][0] - g[1][0] * g[2][2];
+    a[1][0] = a[0][1];
     a[1][1] = g[0][0] * g[2][2] - g[0][2] * g[2][0];
     a[1][2] = g[0][2] * g[1][0] - g[0][0] * g[1][2];
-    a[2][0] = g[1][0] * g[2][1] - g[1][1] * g[2][0];
-    a[2][1] = g[0][1] * g[2][0] - g[0][0] * g[2][1];
+    a[2][0] = a[0][2];
+    a[2][1] = a[1][2];
     a[2][2] = g[0][0] * g[1][1] - g[0][1] * g[1][0];
-    det = g[0][0] * a[0][0] + g[0][1] * a[1][0] + g[0][2] * a[2][0];
+    *det = g[0][0] * a[0][0] + g[0][1] * a[1][0] + g[0][2] * a[2][0];
     /* Hadamard: 0 <= det <= prod(diag); a small ratio means G_c is (nearly) rank-deficient */
-    if (!(det > PAPER_RR_TOL_SING * g[0][0] * g[1][1] * g[2][2])) {
+    if (!(*det > PAPER_RR_TOL_SING * g[0][0] * g[1][1] * g[2][2])) {
         return PAPER_RR_SINGULAR;
+    }
+    return PAPER_RR_OK;
+}
+
+/* P = (G_c G_c^T)^-1 G_c, the left inverse of G_c^T: P u is the object-space
+ * vector of a contact-space u in the range of G_c^T. */
+static int paper_rr_left_inverse(const paper_rr_kin *k, double Pm[3][PAPER_RR_NC])
+{
+    double a[3][3], det;
+    int i, r, st = paper_rr_gram(k, a, &det);
+    if (st != PAPER_RR_OK) {
+        return st;
     }
     for (i = 0; i < 3; ++i) {
         for (r = 0; r < PAPER_RR_NC; ++r) {
@@ -498,26 +604,28 @@ static int paper_rr_left_inverse(const paper_rr_kin *k, double Pm[3][PAPER_RR_NC
     return PAPER_RR_OK;
 }
 
-/* v = P u; returns CONTACT if u is not in the range of G_c^T (Theorem 2 fails). */
-static int paper_rr_to_object(const paper_rr_kin *k, double Pm[3][PAPER_RR_NC],
-    const double u[PAPER_RR_NC], double v[3])
+/* v_i = P u_i for u1, u2, u3 (Eqn 16 through the left inverse of G_c^T). */
+static int paper_rr_object_terms(const paper_rr_kin *k, double v[3][3])
 {
-    double res = 0.0, un = 0.0, g;
-    int i, r;
+    const double *u[3];
+    double a[3][3], det, y[3];
+    int i, j, r, st = paper_rr_gram(k, a, &det);
+    if (st != PAPER_RR_OK) {
+        return st;
+    }
+    u[0] = k->u1;
+    u[1] = k->u2;
+    u[2] = k->u3;
     for (i = 0; i < 3; ++i) {
-        v[i] = 0.0;
-        for (r = 0; r < PAPER_RR_NC; ++r) {
-            v[i] += Pm[i][r] * u[r];
+        for (j = 0; j < 3; ++j) {
+            y[j] = 0.0;
+            for (r = 0; r < PAPER_RR_NC; ++r) {
+                y[j] += k->GcT[r][j] * u[i][r];
+            }
         }
-    }
-    for (r = 0; r < PAPER_RR_NC; ++r) {
-        g = k->GcT[r][0] * v[0] + k->GcT[r][1] * v[1] + k->GcT[r][2] * v[2] - u[r];
-        res += g * g;
-        un += u[r] * u[r];
-    }
-    if (res > PAPER_RR_TOL_PATH * PAPER_RR_TOL_PATH * (un + 1.0000000000000001e-30)
-        && res > 9.9999999999999992e-25) {
-        return PAPER_RR_CONTACT;
+        for (j = 0; j < 3; ++j) {
+            v[i][j] = (a[j][0] * y[0] + a[j][1] * y[1] + a[j][2] * y[2]) / det;
+        }
     }
     return PAPER_RR_OK;
 }
@@ -765,22 +873,6 @@ static int paper_rr_interval_for(paper_rr_kin *k, double v[3][3], double sd, dou
     return 1;
 }
 
-static int paper_rr_object_terms(paper_rr_kin *k, double v[3][3])
-{
-    double Pm[3][PAPER_RR_NC];
-    int st = paper_rr_left_inverse(k, Pm);
-    if (st == PAPER_RR_OK) {
-        st = paper_rr_to_object(k, Pm, k->u1, v[0]);
-    }
-    if (st == PAPER_RR_OK) {
-        st = paper_rr_to_object(k, Pm, k->u2, v[1]);
-    }
-    if (st == PAPER_RR_OK) {
-        st = paper_rr_to_object(k, Pm, k->u3, v[2]);
-    }
-    return st;
-}
-
 int paper_rr_bounds(const paper_rr_params *p, int mode, double s, double sd,
     paper_rr_interval out[PAPER_RR_MAX_INTERVALS], int *n_out)
 {
@@ -884,7 +976,7 @@ int paper_rr_phase_alt(const paper_rr_params *p, double s, double u1[PAPER_RR_NC
     }
     st = paper_rr_eval_path(p, s, q, dq, ddq);
     if (st == PAPER_RR_OK) {
-        st = paper_rr_eval_kin(p, q, dq, ddq, &k);
+        st = paper_rr_prepare(p, s, &k);
     }
     if (st != PAPER_RR_OK) {
         return st;

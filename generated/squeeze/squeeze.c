@@ -174,14 +174,23 @@ int squeeze_range(const squeeze_params *p, double *s_min, double *s_max)
     return SQUEEZE_OK;
 }
 
-/* Path q(s), q'(s), q''(s) with every domain check: range, reach of the closed
- * forms (square roots, asin/acos arguments), contacts on their edges. */
-static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE_NQ],
-    double dq[SQUEEZE_NQ], double ddq[SQUEEZE_NQ])
+/* Sum of n values: non-finite if any is (or if they overflow, which is as bad). */
+static double squeeze_sum(const double *v, int n)
+{
+    double acc = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) {
+        acc += v[i];
+    }
+    return acc;
+}
+
+/* Domain of the path at s: the range, and the reach of the closed forms
+ * (square roots, asin/acos arguments). */
+static int squeeze_check_domain(const squeeze_params *p, double s)
 {
     double s_min, s_max;
-    double tau[2];
-    int i, st;
+    int st;
     if (!squeeze_finite(s)) {
         return SQUEEZE_NONFINITE;
     }
@@ -193,6 +202,30 @@ static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE
         return SQUEEZE_DOMAIN;
     }
 
+    return SQUEEZE_OK;
+}
+
+/* contact locations along their edges must be in [0, 1] */
+static int squeeze_check_tau(const double *tau)
+{
+    int i;
+    for (i = 0; i < 2; ++i) {
+        if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
+            return SQUEEZE_DOMAIN;
+        }
+    }
+    return SQUEEZE_OK;
+}
+
+/* Path q(s), q'(s), q''(s) with every domain check. */
+static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE_NQ],
+    double dq[SQUEEZE_NQ], double ddq[SQUEEZE_NQ])
+{
+    double tau[2];
+    int st = squeeze_check_domain(p, s);
+    if (st != SQUEEZE_OK) {
+        return st;
+    }
     const double pa0 = (s*s);
     const double pa1 = 16.0*(s*s*s);
     const double pa2 = 2.0*p->turn;
@@ -236,10 +269,8 @@ static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE
     ddq[5] = 24.0*p->lift - pa17*pa9 - pa19 - pa20;
     ddq[6] = 4.0*p->e*pa16*pa7 - pa18;
 
-    for (i = 0; i < SQUEEZE_NQ; ++i) {
-        if (!squeeze_finite(q[i]) || !squeeze_finite(dq[i]) || !squeeze_finite(ddq[i])) {
-            return SQUEEZE_SINGULAR;
-        }
+    if (!squeeze_finite(squeeze_sum(q, SQUEEZE_NQ) + squeeze_sum(dq, SQUEEZE_NQ) + squeeze_sum(ddq, SQUEEZE_NQ))) {
+        return SQUEEZE_SINGULAR;
     }
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->b*p->b);
@@ -253,146 +284,164 @@ static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE
     tau[0] = ta3*(2.0*p->b*ta0*(q[3] + ta8 - q[0] + p->xl) - ta6*(q[4] + ta5 - q[1]));
     tau[1] = ta3*(ta6*(q[5] - ta5 - q[1]) - 2.0*ta7*(q[6] - ta8 - q[0] + p->xr));
 
-    for (i = 0; i < 2; ++i) { /* contact location along its edge, in [0, 1] */
-        if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
-            return SQUEEZE_DOMAIN;
-        }
-    }
-    return SQUEEZE_OK;
+    return squeeze_check_tau(tau);
 }
 
-static int squeeze_eval_kin(const squeeze_params *p, const double q[SQUEEZE_NQ],
-    const double dq[SQUEEZE_NQ], const double ddq[SQUEEZE_NQ], squeeze_kin *k)
+/* Everything Eqn 15 and 16 need at s, with the path substituted into the
+ * kinematics before CSE (so sin(asin(x)) and repeated trigonometry fold away). */
+static int squeeze_prepare(const squeeze_params *p, double s, squeeze_kin *k)
 {
-    int i, j;
-    (void)p;
+    double tau[2];
+    double acc;
+    int st = squeeze_check_domain(p, s);
+    if (st != SQUEEZE_OK) {
+        return st;
+    }
     k->slip[0] = 0.0;
-    const double k0 = -q[1];
-    const double k1 = k0 + q[4];
-    const double k2 = -q[0];
-    const double k3 = k2 + q[3] + p->xl;
-    const double k4 = k0 + q[5];
-    const double k5 = k2 + q[6] + p->xr;
-    const double k6 = -dq[1];
-    const double k7 = -dq[0];
-    const double k8 = (1.0/(p->m));
-    const double k9 = sin(q[2]);
-    const double k10 = p->b/fabs(p->b);
-    const double k11 = k10*sin(p->alpha);
-    const double k12 = k11*k9;
-    const double k13 = cos(q[2]);
-    const double k14 = k10*cos(p->alpha);
-    const double k15 = k13*k14;
-    const double k16 = k12 - k15;
-    const double k17 = -k16;
-    const double k18 = k11*k13;
-    const double k19 = k14*k9;
-    const double k20 = k18 + k19;
-    const double k21 = 3.0*k8/((p->a*p->a) + (p->b*p->b));
-    const double k22 = k12 + k15;
-    const double k23 = k18 - k19;
-    const double k24 = -k23;
-    const double k25 = -k20;
-    const double k26 = -k22;
+    const double k0 = 2.0*p->turn;
+    const double k1 = k0*s;
+    const double k2 = sin(k1);
+    const double k3 = p->a*k2;
+    const double k4 = (s*s);
+    const double k5 = 16.0*(s*s*s);
+    const double k6 = p->lift*(12.0*k4 - k5);
+    const double k7 = k5*p->lift;
+    const double k8 = 12.0*k4*p->lift;
+    const double k9 = k6 + k7 - k8;
+    const double k10 = k3 + k9;
+    const double k11 = cos(k1);
+    const double k12 = p->a*k11;
+    const double k13 = p->e*k11;
+    const double k14 = k13 - k6 - k7 + k8;
+    const double k15 = k14 + k3;
+    const double k16 = p->e*k2;
+    const double k17 = k12 - k16;
+    const double k18 = k0*k3;
+    const double k19 = k0*k12;
+    const double k20 = 48.0*k4;
+    const double k21 = k20*p->lift;
+    const double k22 = 24.0*p->lift*s;
+    const double k23 = k21 - k22;
+    const double k24 = k19 + k23;
+    const double k25 = k0*k13 + k18;
+    const double k26 = k0*k16;
+    const double k27 = (p->turn*p->turn);
+    const double k28 = 4.0*k27;
+    const double k29 = k12*k28;
+    const double k30 = p->lift*(-k20 + 24.0*s);
+    const double k31 = 96.0*p->lift*s - 24.0*p->lift;
+    const double k32 = (1.0/(p->m));
+    const double k33 = p->b*k2;
+    const double k34 = (1.0/(fabs(p->b)));
+    const double k35 = k34*sin(p->alpha);
+    const double k36 = k33*k35;
+    const double k37 = p->b*k11;
+    const double k38 = k34*cos(p->alpha);
+    const double k39 = k37*k38;
+    const double k40 = k36 - k39;
+    const double k41 = -k40;
+    const double k42 = k35*k37;
+    const double k43 = k33*k38;
+    const double k44 = k42 + k43;
+    const double k45 = -k10;
+    const double k46 = (p->b*p->b);
+    const double k47 = 3.0*k32/((p->a*p->a) + k46);
+    const double k48 = k36 + k39;
+    const double k49 = k42 - k43;
+    const double k50 = -k49;
+    const double k51 = -k44;
+    const double k52 = -k48;
+    const double k53 = (k2*k2);
+    const double k54 = 4.0*k46;
+    const double k55 = (1.0/(((k11*k11)*k54 + k53*k54)));
     k->GcT[0][0] = 1.0;
     k->GcT[0][1] = 0.0;
-    k->GcT[0][2] = -k1;
+    k->GcT[0][2] = k10;
     k->GcT[1][0] = 0.0;
     k->GcT[1][1] = 1.0;
-    k->GcT[1][2] = k3;
+    k->GcT[1][2] = -k12;
     k->GcT[2][0] = 1.0;
     k->GcT[2][1] = 0.0;
-    k->GcT[2][2] = -k4;
+    k->GcT[2][2] = -k15;
     k->GcT[3][0] = 0.0;
     k->GcT[3][1] = 1.0;
-    k->GcT[3][2] = k5;
-    k->u1[0] = dq[3];
-    k->u1[1] = dq[4];
-    k->u1[2] = dq[6];
-    k->u1[3] = dq[5];
-    k->u2[0] = -dq[2]*(-dq[4] - k6) + ddq[3];
-    k->u2[1] = -dq[2]*(dq[3] + k7) + ddq[4];
-    k->u2[2] = -dq[2]*(-dq[5] - k6) + ddq[6];
-    k->u2[3] = -dq[2]*(dq[6] + k7) + ddq[5];
+    k->GcT[3][2] = k17;
+    k->u1[0] = k18 + 1.0;
+    k->u1[1] = -k24;
+    k->u1[2] = 1.0 - k25;
+    k->u1[3] = k19 - k21 + k22 - k26;
+    k->u2[0] = -k0*(k24 + k30) + k29;
+    k->u2[1] = -k31;
+    k->u2[2] = 4.0*p->e*k2*k27 - k0*(-k19 + k23 + k26 + k30) - k29;
+    k->u2[3] = k0*k25 - k13*k28 - k28*k3 - k31;
     k->u3[0] = 0.0;
     k->u3[1] = p->g;
     k->u3[2] = 0.0;
     k->u3[3] = p->g;
-    k->b[0][0] = k17*k8;
-    k->b[0][1] = k20*k8;
-    k->b[0][2] = k21*(-k1*k17 + k20*k3);
-    k->b[1][0] = k22*k8;
-    k->b[1][1] = k24*k8;
-    k->b[1][2] = k21*(-k1*k22 + k24*k3);
-    k->b[2][0] = k16*k8;
-    k->b[2][1] = k25*k8;
-    k->b[2][2] = k21*(-k16*k4 + k25*k5);
-    k->b[3][0] = k26*k8;
-    k->b[3][1] = k23*k8;
-    k->b[3][2] = k21*(k23*k5 - k26*k4);
+    k->b[0][0] = k32*k41;
+    k->b[0][1] = k32*k44;
+    k->b[0][2] = k47*(-k12*k44 - k41*k45);
+    k->b[1][0] = k32*k48;
+    k->b[1][1] = k32*k50;
+    k->b[1][2] = k47*(-k12*k50 - k45*k48);
+    k->b[2][0] = k32*k40;
+    k->b[2][1] = k32*k51;
+    k->b[2][2] = k47*(-k15*k40 + k17*k51);
+    k->b[3][0] = k32*k52;
+    k->b[3][1] = k32*k49;
+    k->b[3][2] = k47*(-k15*k52 + k17*k49);
+    tau[0] = k55*(-2.0*k37*(-k37 - k9) + 2.0*k46*k53);
+    tau[1] = k55*(2.0*p->b*k11*(k14 + k37) - 2.0*k33*(-k16 - k33));
 
-    for (i = 0; i < SQUEEZE_NC; ++i) {
-        if (!squeeze_finite(k->u1[i]) || !squeeze_finite(k->u2[i]) || !squeeze_finite(k->u3[i])) {
-            return SQUEEZE_SINGULAR;
-        }
-        for (j = 0; j < 3; ++j) {
-            if (!squeeze_finite(k->GcT[i][j])) {
-                return SQUEEZE_SINGULAR;
-            }
-        }
-    }
-    for (i = 0; i < SQUEEZE_NGEN; ++i) {
-        for (j = 0; j < 3; ++j) {
-            if (!squeeze_finite(k->b[i][j])) {
-                return SQUEEZE_SINGULAR;
-            }
-        }
-    }
-    for (i = 0; i < SQUEEZE_NSLIDE; ++i) {
-        if (!squeeze_finite(k->slip[i])) {
-            return SQUEEZE_SINGULAR;
-        }
-    }
-    return SQUEEZE_OK;
-}
-
-static int squeeze_prepare(const squeeze_params *p, double s, squeeze_kin *k)
-{
-    double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
-    int st = squeeze_eval_path(p, s, q, dq, ddq);
+    st = squeeze_check_tau(tau);
     if (st != SQUEEZE_OK) {
         return st;
     }
-    return squeeze_eval_kin(p, q, dq, ddq, k);
+    acc = squeeze_sum(&k->GcT[0][0], 3 * SQUEEZE_NC) + squeeze_sum(k->u1, SQUEEZE_NC)
+        + squeeze_sum(k->u2, SQUEEZE_NC) + squeeze_sum(k->u3, SQUEEZE_NC)
+        + squeeze_sum(&k->b[0][0], 3 * SQUEEZE_NGEN) + squeeze_sum(k->slip, SQUEEZE_NSLIDE);
+    return squeeze_finite(acc) ? SQUEEZE_OK : SQUEEZE_SINGULAR;
 }
 
-/* P = (G_c G_c^T)^-1 G_c, the left inverse of G_c^T, so that v = P u is the
- * object-space vector of a contact-space u. Refuses a singular G_c. */
-static int squeeze_left_inverse(const squeeze_kin *k, double Pm[3][SQUEEZE_NC])
+/* Adjugate and determinant of the Gram matrix G_c G_c^T; refuses a singular G_c. */
+static int squeeze_gram(const squeeze_kin *k, double a[3][3], double *det)
 {
-    double g[3][3], a[3][3], det;
+    double g[3][3];
     int i, j, r;
     for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
+        for (j = i; j < 3; ++j) {
             g[i][j] = 0.0;
             for (r = 0; r < SQUEEZE_NC; ++r) {
                 g[i][j] += k->GcT[r][i] * k->GcT[r][j];
             }
+            g[j][i] = g[i][j];
         }
     }
     a[0][0] = g[1][1] * g[2][2] - g[1][2] * g[2][1];
     a[0][1] = g[0][2] * g[2][1] - g[0][1] * g[2][2];
     a[0][2] = g[0][1] * g[1][2] - g[0][2] * g[1][1];
-    a[1][0] = g[1][2] * g[2][0] - g[1][0] * g[2][2];
+    a[1][0] = a[0][1];
     a[1][1] = g[0][0] * g[2][2] - g[0][2] * g[2][0];
     a[1][2] = g[0][2] * g[1][0] - g[0][0] * g[1][2];
-    a[2][0] = g[1][0] * g[2][1] - g[1][1] * g[2][0];
-    a[2][1] = g[0][1] * g[2][0] - g[0][0] * g[2][1];
+    a[2][0] = a[0][2];
+    a[2][1] = a[1][2];
     a[2][2] = g[0][0] * g[1][1] - g[0][1] * g[1][0];
-    det = g[0][0] * a[0][0] + g[0][1] * a[1][0] + g[0][2] * a[2][0];
+    *det = g[0][0] * a[0][0] + g[0][1] * a[1][0] + g[0][2] * a[2][0];
     /* Hadamard: 0 <= det <= prod(diag); a small ratio means G_c is (nearly) rank-deficient */
-    if (!(det > SQUEEZE_TOL_SING * g[0][0] * g[1][1] * g[2][2])) {
+    if (!(*det > SQUEEZE_TOL_SING * g[0][0] * g[1][1] * g[2][2])) {
         return SQUEEZE_SINGULAR;
+    }
+    return SQUEEZE_OK;
+}
+
+/* P = (G_c G_c^T)^-1 G_c, the left inverse of G_c^T: P u is the object-space
+ * vector of a contact-space u in the range of G_c^T. */
+static int squeeze_left_inverse(const squeeze_kin *k, double Pm[3][SQUEEZE_NC])
+{
+    double a[3][3], det;
+    int i, r, st = squeeze_gram(k, a, &det);
+    if (st != SQUEEZE_OK) {
+        return st;
     }
     for (i = 0; i < 3; ++i) {
         for (r = 0; r < SQUEEZE_NC; ++r) {
@@ -402,26 +451,42 @@ static int squeeze_left_inverse(const squeeze_kin *k, double Pm[3][SQUEEZE_NC])
     return SQUEEZE_OK;
 }
 
-/* v = P u; returns CONTACT if u is not in the range of G_c^T (Theorem 2 fails). */
-static int squeeze_to_object(const squeeze_kin *k, double Pm[3][SQUEEZE_NC],
-    const double u[SQUEEZE_NC], double v[3])
+/* v_i = P u_i for u1, u2, u3 (Eqn 16 through the left inverse of G_c^T). */
+static int squeeze_object_terms(const squeeze_kin *k, double v[3][3])
 {
-    double res = 0.0, un = 0.0, g;
-    int i, r;
+    const double *u[3];
+    double a[3][3], det, y[3];
+    int i, j, r, st = squeeze_gram(k, a, &det);
+    if (st != SQUEEZE_OK) {
+        return st;
+    }
+    u[0] = k->u1;
+    u[1] = k->u2;
+    u[2] = k->u3;
     for (i = 0; i < 3; ++i) {
-        v[i] = 0.0;
-        for (r = 0; r < SQUEEZE_NC; ++r) {
-            v[i] += Pm[i][r] * u[r];
+        for (j = 0; j < 3; ++j) {
+            y[j] = 0.0;
+            for (r = 0; r < SQUEEZE_NC; ++r) {
+                y[j] += k->GcT[r][j] * u[i][r];
+            }
         }
-    }
-    for (r = 0; r < SQUEEZE_NC; ++r) {
-        g = k->GcT[r][0] * v[0] + k->GcT[r][1] * v[1] + k->GcT[r][2] * v[2] - u[r];
-        res += g * g;
-        un += u[r] * u[r];
-    }
-    if (res > SQUEEZE_TOL_PATH * SQUEEZE_TOL_PATH * (un + 1.0000000000000001e-30)
-        && res > 9.9999999999999992e-25) {
-        return SQUEEZE_CONTACT;
+        for (j = 0; j < 3; ++j) {
+            v[i][j] = (a[j][0] * y[0] + a[j][1] * y[1] + a[j][2] * y[2]) / det;
+        }
+        {
+            /* The path has user-given coordinates: check Theorem 2 (u_i in the
+             * range of G_c^T) with these parameters. A solved path satisfies it
+             * by construction. */
+            double res = 0.0, un = 0.0, g;
+            for (r = 0; r < SQUEEZE_NC; ++r) {
+                g = k->GcT[r][0] * v[i][0] + k->GcT[r][1] * v[i][1] + k->GcT[r][2] * v[i][2] - u[i][r];
+                res += g * g;
+                un += u[i][r] * u[i][r];
+            }
+            if (res > SQUEEZE_TOL_PATH * SQUEEZE_TOL_PATH * un && res > 9.9999999999999992e-25) {
+                return SQUEEZE_CONTACT;
+            }
+        }
     }
     return SQUEEZE_OK;
 }
@@ -669,22 +734,6 @@ static int squeeze_interval_for(squeeze_kin *k, double v[3][3], double sd, doubl
     return 1;
 }
 
-static int squeeze_object_terms(squeeze_kin *k, double v[3][3])
-{
-    double Pm[3][SQUEEZE_NC];
-    int st = squeeze_left_inverse(k, Pm);
-    if (st == SQUEEZE_OK) {
-        st = squeeze_to_object(k, Pm, k->u1, v[0]);
-    }
-    if (st == SQUEEZE_OK) {
-        st = squeeze_to_object(k, Pm, k->u2, v[1]);
-    }
-    if (st == SQUEEZE_OK) {
-        st = squeeze_to_object(k, Pm, k->u3, v[2]);
-    }
-    return st;
-}
-
 int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
     squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out)
 {
@@ -788,7 +837,7 @@ int squeeze_phase_alt(const squeeze_params *p, double s, double u1[SQUEEZE_NC],
     }
     st = squeeze_eval_path(p, s, q, dq, ddq);
     if (st == SQUEEZE_OK) {
-        st = squeeze_eval_kin(p, q, dq, ddq, &k);
+        st = squeeze_prepare(p, s, &k);
     }
     if (st != SQUEEZE_OK) {
         return st;
