@@ -84,7 +84,7 @@ static int first_change(double (*f)(const paper_pr_params *, double), const pape
 
 int main(void)
 {
-    static const double h_over_l[] = { 1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3 };
+    static const double h_over_l[] = { 1.0, 0.95, 0.9, 0.85, 0.8, 0.75, 0.3 };
     paper_pr_params p;
     double start[2], goal[2], s_min, s_max, worst = 0.0;
     int c, mode, i;

@@ -93,12 +93,12 @@ def _write(tmp_path, text, name="bad.toml"):
     (lambda t: t.replace('edge = "object.lower"', 'edge = "object.side"'), "contact[0].edge", "no edge object.side"),
     (lambda t: t.replace('sdd_bound = "Theta"', ''), "path.sdd_bound", "missing"),
     (lambda t: t.replace('[scene]', '[scene]\ncolour = "red"'), "scene.colour", "unknown key"),
-    (lambda t: t.replace('w = { value = 0.25,', 'w = { value = "wide",'), "parameters.w", "expected a finite number"),
+    (lambda t: t.replace('w = { value = 0.1,', 'w = { value = "wide",'), "parameters.w", "expected a finite number"),
     (lambda t: t.replace('branch = { arm = { q2 = 0.0 } }', ''), "path.branch.arm", "branches"),
     (lambda t: t.replace('type = "revolute"', 'type = "spherical"'), "arm[0].joints[1].type", "prismatic"),
     (lambda t: t + "\n[[contact]]\nname = \"A\"\n", "contact[3].name", "unique"),
     (lambda t: t.replace('[path]', '[path]\ngiven = { x = "s" }'), ("contact A", "contact B"), "violates"),
-    (lambda t: t.replace('lr = { value = 0.5,', 'lr = { value = 0.01,'), "path.branch.arm", "cannot reach"),
+    (lambda t: t.replace('lr = { value = 0.6,', 'lr = { value = 0.01,'), "path.branch.arm", "cannot reach"),
     (lambda t: t.replace("[parameters]", "[parameters\n"), "", "not valid TOML"),
 ])
 def test_a_mistake_in_a_scene_file_gets_an_error_naming_file_and_key(tmp_path, edit, key, words):

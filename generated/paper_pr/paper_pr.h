@@ -45,7 +45,7 @@ typedef struct {
     double l;  /* half-length of the block (m) */
     double d;  /* height of the step (m) */
     double h;  /* position of C along the upper face, from the bottom end (m); 0.3 l in Fig 3 */
-    double alpha;  /* friction angle at A, B and C (rad); calibrated: gives the paper's -10.83 in Fig 4 */
+    double alpha;  /* friction angle at A, B and C (rad) */
     double m;  /* mass of the block (kg) */
     double g;  /* gravity (m/s^2) */
     double bx;  /* x of the PR arm's prismatic rail origin (m) */

@@ -60,17 +60,17 @@ int paper_rr_default_params(paper_rr_params *p)
     if (!p) {
         return PAPER_RR_BAD_ARG;
     }
-    p->w = 0.25;
-    p->l = 0.5;
-    p->d = 0.10000000000000001;
-    p->h = 0.14999999999999999;
-    p->alpha = 0.1113;
+    p->w = 0.10000000000000001;
+    p->l = 1.0;
+    p->d = 0.84399999999999997;
+    p->h = 0.29999999999999999;
+    p->alpha = 0.29999999999999999;
     p->m = 1.0;
     p->g = 9.8100000000000005;
-    p->bx = -1.0;
-    p->by = 0.29999999999999999;
-    p->l1 = 0.59999999999999998;
-    p->l2 = 0.59999999999999998;
+    p->bx = -2.2000000000000002;
+    p->by = 0.59999999999999998;
+    p->l1 = 1.2;
+    p->l2 = 1.2;
     p->Theta = 20.0;
     return PAPER_RR_OK;
 }
@@ -177,11 +177,11 @@ int paper_rr_range(const paper_rr_params *p, double *s_min, double *s_max)
     if (st != PAPER_RR_OK) {
         return st;
     }
-    *s_min = 0.29999999999999999;
+    *s_min = asin((0.5)*p->d/p->l);
     *s_max = (0.5)*3.1415926535897931;
 
     if (!paper_rr_finite(*s_min) || !paper_rr_finite(*s_max)) {
-        return PAPER_RR_SINGULAR;
+        return PAPER_RR_DOMAIN; /* the range's expressions are undefined: no path */
     }
     if (!(*s_min < *s_max)) {
         return PAPER_RR_DOMAIN;
