@@ -20,10 +20,12 @@ venv: .venv/.done
 # Regenerate every scene's C under generated/ (deterministic, checked in)
 generate: venv
 	$(PY) -m codegen generate $(SCENES)
+	$(PY) -m codegen generate --single scenes/paper_pr.toml
 
 # Fail (with the diff) if generated/ is stale
 check-generated: venv
 	$(PY) -m codegen generate --check --quiet $(SCENES)
+	$(PY) -m codegen generate --check --quiet --single scenes/paper_pr.toml
 
 # The main job: generate, compile and run the paper's example
 demo: venv

@@ -27,7 +27,8 @@ def generate_scene(scene_file, out_root, single=False, bake=False):
     d = generate.derive(sc)
     suffix = ("_f32" if single else "") + ("_baked" if bake else "")
     outdir = Path(out_root) / (sc.name + suffix)
-    files, mdl = emit.render(d, outdir, single=single, bake=bake, source=_relative(scene_file))
+    files, mdl = emit.render(d, outdir, single=single, bake=bake, source=_relative(scene_file),
+                             prefix=sc.name + suffix)
     if not single and not bake:
         files[outdir / f"{sc.name}_report.md"] = report.render(d, mdl, _relative(scene_file))
     return files, d, mdl

@@ -43,7 +43,7 @@ class Block:
         self.ops = sum(sp.count_ops(e) for _, e in repl) + sum(sp.count_ops(e) for e in reduced)
 
 
-def model(d, single=False, bake=False, source="scene.toml"):
+def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     sc, kin, ph, cone = d.scene, d.kin, d.phase, d.cone
     ctype = "float" if single else "double"
     names = {S: "s"}
@@ -107,7 +107,7 @@ def model(d, single=False, bake=False, source="scene.toml"):
             "slide_index": slide.index(i) if i in slide else -1,
             "desc": f"{c.point_body}.{c.point} on {c.edge_body}.{c.edge}",
         })
-    pfx = sc.name
+    pfx = prefix or sc.name
     fa_rows = K * (K - 1) // 2 + K + 6 + 2 * max(0, m - 3)
     return {
         "version": __version__, "source": source, "title": sc.title,
@@ -127,13 +127,13 @@ def model(d, single=False, bake=False, source="scene.toml"):
     }
 
 
-def render(d, outdir, single=False, bake=False, source="scene.toml"):
+def render(d, outdir, single=False, bake=False, source="scene.toml", prefix=None):
     env = environment()
-    mdl = model(d, single=single, bake=bake, source=source)
+    mdl = model(d, single=single, bake=bake, source=source, prefix=prefix)
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     files = {}
     for tpl, ext in (("scene.h.j2", ".h"), ("scene.c.j2", ".c")):
         text = env.get_template(tpl).render(template=tpl, **mdl)
-        files[outdir / f"{d.scene.name}{ext}"] = text
+        files[outdir / f"{mdl['pfx']}{ext}"] = text
     return files, mdl

@@ -80,12 +80,13 @@ def _ik_two_joints(scene, arm, point, target, qsyms):
             q1 = sp.atan2(dvec[1], dvec[0]) - sp.atan2(v[1], v[0]) - a0
             sols.append({qsyms[j1.name]: q1, qsyms[j2.name]: q2})
         return sols
+    # solve for a symbolic target (fast), then substitute the target's path
     o, phi = arm_frames(arm, qsyms)
     p = o + rot(phi) * tip
-    eqs = list(p - target)
+    TX, TY = sp.symbols("target_x target_y", real=True)
     with _time_limit(SOLVE_SECONDS):
-        res = sp.solve(eqs, [qsyms[j1.name], qsyms[j2.name]], dict=True)
-    return res
+        res = sp.solve(list(p - sp.Matrix([TX, TY])), [qsyms[j1.name], qsyms[j2.name]], dict=True)
+    return [{k: v.subs({TX: target[0], TY: target[1]}) for k, v in r.items()} for r in res]
 
 
 def solve(scene, kin):

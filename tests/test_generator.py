@@ -18,9 +18,12 @@ PY = sys.executable
 WARN = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
 
-@pytest.mark.parametrize("scene_file", SCENES, ids=lambda p: p.stem)
-def test_checked_in_generated_code_is_not_stale(scene_file):
-    files, _, _ = cli.generate_scene(scene_file, ROOT / "generated")
+BUILDS = [(s, False) for s in SCENES] + [(ROOT / "scenes" / "paper_pr.toml", True)]
+
+
+@pytest.mark.parametrize("scene_file,single", BUILDS, ids=[s.stem + ("_f32" if f else "") for s, f in BUILDS])
+def test_checked_in_generated_code_is_not_stale(scene_file, single):
+    files, _, _ = cli.generate_scene(scene_file, ROOT / "generated", single=single)
     for path, text in files.items():
         assert path.exists(), f"{path} is missing: run `make generate`"
         assert path.read_text() == text, f"{path} is stale: run `make generate` and commit generated/"
@@ -54,6 +57,15 @@ def test_generated_c_compiles_without_warnings(cc, flags, scene_file, tmp_path):
     r = subprocess.run([cc] + WARN + flags + ["-c", str(src), "-o", str(tmp_path / "x.o")],
                        capture_output=True, text=True)
     assert r.returncode == 0, f"{cc} on {src.name}:\n{r.stderr}"
+
+
+def test_float_build_has_no_double_anywhere(tmp_path):
+    src = ROOT / "generated" / "paper_pr_f32" / "paper_pr_f32.c"
+    r = subprocess.run(["gcc"] + WARN + ["-Wdouble-promotion", "-Wfloat-conversion", "-Wconversion", "-c", str(src),
+                                         "-o", str(tmp_path / "f.o")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    text = src.read_text()
+    assert "double" not in text, "the float build mentions double"
 
 
 def test_generated_c_uses_no_heap_no_pow_no_globals():
