@@ -23,7 +23,11 @@ FUNCTIONS = {
     "pi": sp.pi,
 }
 OBJECT_COORDS = ("x", "y", "theta")
-RESERVED = set(FUNCTIONS) | {"s", "x", "y", "theta", "E", "I"}
+C_KEYWORDS = {"auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else", "enum",
+              "extern", "float", "for", "goto", "if", "inline", "int", "long", "register", "restrict", "return",
+              "short", "signed", "sizeof", "static", "struct", "switch", "typedef", "union", "unsigned", "void",
+              "volatile", "while", "_Bool", "_Complex", "_Imaginary"}
+RESERVED = set(FUNCTIONS) | {"s", "x", "y", "theta", "E", "I"} | C_KEYWORDS
 NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 MODES = ("fixed", "sliding")
 
@@ -432,8 +436,39 @@ def parse(data, path="<scene>"):
         cases.append(Case(cn, doc, over, st, go))
 
     _classify_params(params, symbols, mass, inertia, contacts, sdd_bound)
+    _check_default_values(r, params, symbols, mass, inertia, contacts, sdd_bound, ob)
     return Scene(str(path), name, title, params, symbols, mass, inertia, gravity, obj_points,
                  env_points, edges, arms, contacts, s_coord, s_range, sdd_bound, given, branches, cases)
+
+
+def _check_default_values(r, params, symbols, mass, inertia, contacts, bound, ob):
+    """Mass, inertia, friction angles and Theta must make sense with the default parameters."""
+    subs = {symbols[p.name]: p.default for p in params}
+
+    def val(e, key):
+        try:
+            v = complex(sp.N(e.subs(subs)))
+        except (TypeError, ValueError, ZeroDivisionError):
+            v = complex(math.nan)
+        if not math.isfinite(v.real) or abs(v.imag) > 1e-12:
+            r.fail(key, f"{sp.sstr(e)} is not a finite real number with the default parameters")
+        return v.real
+
+    m = val(mass, "object.mass")
+    if m <= 0:
+        r.fail("object.mass", f"the mass must be positive; it is {m:g} with the default parameters")
+    ikey = "object.inertia" if "inertia" in ob else "object.box"
+    i = val(inertia, ikey)
+    if i <= 0:
+        r.fail(ikey, f"the moment of inertia must be positive; it is {i:g} with the default parameters")
+    for k, c in enumerate(contacts):
+        a = val(c.friction, f"contact[{k}].friction")
+        if not (0 <= a < math.pi / 2):
+            r.fail(f"contact[{k}].friction", f"a friction angle (rad) must be in [0, pi/2); it is {a:g} "
+                   "with the default parameters")
+    t = val(bound, "path.sdd_bound")
+    if t <= 0:
+        r.fail("path.sdd_bound", f"Theta must be positive; it is {t:g} with the default parameters")
 
 
 def _points(r, tbl, key, ex, required=False):
