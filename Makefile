@@ -5,7 +5,7 @@ CFLAGS  ?= -std=c99 -O2 -Wall -Wextra -pedantic -Werror
 SCENES  := $(sort $(wildcard scenes/*.toml))
 BUILD   := build
 
-.PHONY: all venv generate check-generated demo test test-quick bench clean
+.PHONY: all venv generate check-generated demo test test-quick bench fuzz fuzz-long clean
 
 all: demo
 
@@ -44,6 +44,25 @@ test-quick: venv
 
 bench: venv
 	$(PY) bench/bench.py
+
+# libFuzzer + ASan + UBSan on every public function of every generated scene
+FUZZ_SECONDS ?= 600
+FUZZ_SCENES  := $(notdir $(wildcard generated/*))
+build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/%/%.c generated/%/%.h
+	@mkdir -p build/fuzz
+	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+	  -DSCENE=$* -DSCENE_UPPER=$$(echo $* | tr a-z A-Z) -DSCENE_REAL=$(if $(findstring _f32,$*),float,double) \
+	  -include generated/$*/$*.h \
+	  fuzz/fuzz_scene.c generated/$*/$*.c -lm -o $@
+
+fuzz: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES))
+	for s in $(FUZZ_SCENES); do ./build/fuzz/fuzz_$$s -runs=40000 -seed=1 -artifact_prefix=build/fuzz/ || exit 1; done
+
+# the long run: FUZZ_SECONDS per scene; prints how many inputs each tried
+fuzz-long: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES))
+	for s in $(FUZZ_SCENES); do mkdir -p build/fuzz/corpus_$$s; \
+	  ./build/fuzz/fuzz_$$s build/fuzz/corpus_$$s -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	    -artifact_prefix=build/fuzz/ 2>&1 | grep -E "number_of_executed_units|ERROR|property" ; done
 
 clean:
 	rm -rf $(BUILD)

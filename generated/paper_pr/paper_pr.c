@@ -784,8 +784,8 @@ int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
         return PAPER_PR_BAD_ARG;
     }
     *n_out = 0;
-    if (!paper_pr_finite(s) || !paper_pr_finite(sd)) {
-        return PAPER_PR_NONFINITE;
+    if (!paper_pr_finite(s) || !paper_pr_finite(sd * sd)) {
+        return PAPER_PR_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
     st = paper_pr_prepare(p, s, &k);
     if (st == PAPER_PR_OK) {
@@ -799,6 +799,9 @@ int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
     if (mode == PAPER_PR_MODE_PAPER || sd != 0.0) {
         int direction = (mode == PAPER_PR_MODE_PAPER || sd > 0.0) ? 1 : -1;
         if (paper_pr_interval_for(&k, v, sd, theta, direction, &lo, &hi)) {
+            if (!paper_pr_finite(lo) || !paper_pr_finite(hi)) {
+                return PAPER_PR_NONFINITE; /* overflow inside: never a non-finite bound with OK */
+            }
             out[0].lo = lo;
             out[0].hi = hi;
             *n_out = 1;
@@ -831,6 +834,12 @@ int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
         } else {
             out[*n_out] = piece[i];
             ++*n_out;
+        }
+    }
+    for (i = 0; i < *n_out; ++i) {
+        if (!paper_pr_finite(out[i].lo) || !paper_pr_finite(out[i].hi)) {
+            *n_out = 0;
+            return PAPER_PR_NONFINITE;
         }
     }
     return *n_out > 0 ? PAPER_PR_OK : PAPER_PR_INFEASIBLE;

@@ -884,8 +884,8 @@ int paper_rr_bounds(const paper_rr_params *p, int mode, double s, double sd,
         return PAPER_RR_BAD_ARG;
     }
     *n_out = 0;
-    if (!paper_rr_finite(s) || !paper_rr_finite(sd)) {
-        return PAPER_RR_NONFINITE;
+    if (!paper_rr_finite(s) || !paper_rr_finite(sd * sd)) {
+        return PAPER_RR_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
     st = paper_rr_prepare(p, s, &k);
     if (st == PAPER_RR_OK) {
@@ -899,6 +899,9 @@ int paper_rr_bounds(const paper_rr_params *p, int mode, double s, double sd,
     if (mode == PAPER_RR_MODE_PAPER || sd != 0.0) {
         int direction = (mode == PAPER_RR_MODE_PAPER || sd > 0.0) ? 1 : -1;
         if (paper_rr_interval_for(&k, v, sd, theta, direction, &lo, &hi)) {
+            if (!paper_rr_finite(lo) || !paper_rr_finite(hi)) {
+                return PAPER_RR_NONFINITE; /* overflow inside: never a non-finite bound with OK */
+            }
             out[0].lo = lo;
             out[0].hi = hi;
             *n_out = 1;
@@ -931,6 +934,12 @@ int paper_rr_bounds(const paper_rr_params *p, int mode, double s, double sd,
         } else {
             out[*n_out] = piece[i];
             ++*n_out;
+        }
+    }
+    for (i = 0; i < *n_out; ++i) {
+        if (!paper_rr_finite(out[i].lo) || !paper_rr_finite(out[i].hi)) {
+            *n_out = 0;
+            return PAPER_RR_NONFINITE;
         }
     }
     return *n_out > 0 ? PAPER_RR_OK : PAPER_RR_INFEASIBLE;

@@ -79,13 +79,12 @@ int squeeze_case(int i, squeeze_params *p, double start[2], double goal[2])
         return SQUEEZE_BAD_ARG;
     }
     (void)squeeze_default_params(p);
-    if (i == 0) { /* carry: from rest at x = 0 to rest at x = 0.5 */
-        start[0] = 0.0;
-        start[1] = 0.0;
-        goal[0] = 0.5;
-        goal[1] = 0.0;
+    /* carry: from rest at x = 0 to rest at x = 0.5 */
+    start[0] = 0.0;
+    start[1] = 0.0;
+    goal[0] = 0.5;
+    goal[1] = 0.0;
 
-    }
     return SQUEEZE_OK;
 }
 
@@ -463,9 +462,9 @@ static int squeeze_object_terms(const squeeze_kin *k, double v[3][3])
             /* The path has user-given coordinates: check Theorem 2 (u_i in the
              * range of G_c^T) with these parameters. A solved path satisfies it
              * by construction. */
-            double res = 0.0, un = 0.0, g;
+            double res = 0.0, un = 0.0;
             for (r = 0; r < SQUEEZE_NC; ++r) {
-                g = k->GcT[r][0] * v[i][0] + k->GcT[r][1] * v[i][1] + k->GcT[r][2] * v[i][2] - u[i][r];
+                const double g = k->GcT[r][0] * v[i][0] + k->GcT[r][1] * v[i][1] + k->GcT[r][2] * v[i][2] - u[i][r];
                 res += g * g;
                 un += u[i][r] * u[i][r];
             }
@@ -731,8 +730,8 @@ int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
         return SQUEEZE_BAD_ARG;
     }
     *n_out = 0;
-    if (!squeeze_finite(s) || !squeeze_finite(sd)) {
-        return SQUEEZE_NONFINITE;
+    if (!squeeze_finite(s) || !squeeze_finite(sd * sd)) {
+        return SQUEEZE_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
     st = squeeze_prepare(p, s, &k);
     if (st == SQUEEZE_OK) {
@@ -746,6 +745,9 @@ int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
     if (mode == SQUEEZE_MODE_PAPER || sd != 0.0) {
         int direction = (mode == SQUEEZE_MODE_PAPER || sd > 0.0) ? 1 : -1;
         if (squeeze_interval_for(&k, v, sd, theta, direction, &lo, &hi)) {
+            if (!squeeze_finite(lo) || !squeeze_finite(hi)) {
+                return SQUEEZE_NONFINITE; /* overflow inside: never a non-finite bound with OK */
+            }
             out[0].lo = lo;
             out[0].hi = hi;
             *n_out = 1;
@@ -778,6 +780,12 @@ int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
         } else {
             out[*n_out] = piece[i];
             ++*n_out;
+        }
+    }
+    for (i = 0; i < *n_out; ++i) {
+        if (!squeeze_finite(out[i].lo) || !squeeze_finite(out[i].hi)) {
+            *n_out = 0;
+            return SQUEEZE_NONFINITE;
         }
     }
     return *n_out > 0 ? SQUEEZE_OK : SQUEEZE_INFEASIBLE;

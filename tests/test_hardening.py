@@ -1,0 +1,69 @@
+"""Hardening: the generated C fuzzed under AddressSanitizer and UndefinedBehaviorSanitizer
+(libFuzzer, fuzz/fuzz_scene.c), valgrind memcheck on the host programs, cppcheck on
+generated/ and runtime/. A short fuzz run is here; `make fuzz-long` runs the long one."""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENES = sorted(p.name for p in (ROOT / "generated").iterdir() if (p / f"{p.name}.c").exists())
+BUILD = ROOT / "build" / "fuzz"
+
+
+def _libfuzzer_ok(tmp_path):
+    if shutil.which("clang") is None:
+        return False
+    src = tmp_path / "probe.c"
+    src.write_text("#include <stdint.h>\n#include <stddef.h>\n"
+                   "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) { (void)d; (void)n; return 0; }\n")
+    r = subprocess.run(["clang", "-fsanitize=fuzzer", str(src), "-o", str(tmp_path / "probe")], capture_output=True)
+    return r.returncode == 0
+
+
+def build_fuzzer(scene):
+    BUILD.mkdir(parents=True, exist_ok=True)
+    exe = BUILD / f"fuzz_{scene}"
+    r = subprocess.run(["clang", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=fuzzer,address,undefined",
+                        "-fno-sanitize-recover=all", f"-DSCENE={scene}", f"-DSCENE_UPPER={scene.upper()}",
+                        f"-DSCENE_REAL={'float' if scene.endswith('_f32') else 'double'}",
+                        "-include", f"generated/{scene}/{scene}.h", "fuzz/fuzz_scene.c",
+                        f"generated/{scene}/{scene}.c", "-lm", "-o", str(exe)],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return exe
+
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_fuzzing_the_generated_c_finds_no_crash_no_ub_no_silent_nan(scene, tmp_path):
+    if not _libfuzzer_ok(tmp_path):
+        pytest.skip("clang with libFuzzer not installed (apt-get install clang libclang-rt-14-dev)")
+    exe = build_fuzzer(scene)
+    r = subprocess.run([str(exe), "-runs=40000", "-seed=12345", f"-artifact_prefix={tmp_path}/"],
+                       capture_output=True, text=True, timeout=300)
+    tail = "\n".join(r.stderr.splitlines()[-15:])
+    assert r.returncode == 0, f"{scene}: the fuzzer found a failing input:\n{tail}"
+    assert "Done 40000 runs" in r.stderr, tail
+
+
+def test_cppcheck_is_clean_on_generated_and_runtime():
+    if shutil.which("cppcheck") is None:
+        pytest.skip("cppcheck not installed (apt-get install cppcheck)")
+    for target, checks in (("generated", "warning,style,portability,performance"),
+                           ("runtime", "warning,portability,performance")):
+        r = subprocess.run(["cppcheck", f"--enable={checks}", "--std=c99", "--error-exitcode=1", "-q", target],
+                           cwd=ROOT, capture_output=True, text=True)
+        assert r.returncode == 0, f"cppcheck on {target}/:\n{r.stderr}"
+
+
+def test_valgrind_memcheck_is_clean_on_the_paper_demo(tmp_path):
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind not installed (apt-get install valgrind)")
+    exe = tmp_path / "paper_demo"
+    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Igenerated/paper_pr", "examples/paper_demo.c",
+                    "generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)], cwd=ROOT, check=True)
+    r = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", "-q", str(exe)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
