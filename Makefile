@@ -27,12 +27,17 @@ check-generated: venv
 	$(PY) -m codegen generate --check --quiet $(SCENES)
 	$(PY) -m codegen generate --check --quiet --single scenes/paper_pr.toml
 
-# The main job: generate, compile and run the paper's example
+# The main job: generate, compile and run the paper's example: start intervals,
+# theta_crit, and both cases time-scaled by the phase-plane integrator
 demo: venv
 	$(PY) -m codegen generate scenes/paper_pr.toml
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) -Igenerated/paper_pr examples/paper_demo.c generated/paper_pr/paper_pr.c -lm -o $(BUILD)/paper_demo
+	$(CC) $(CFLAGS) -Iruntime -Igenerated/paper_pr examples/paper_plan.c runtime/cc_phase.c \
+	  generated/paper_pr/paper_pr.c -lm -o $(BUILD)/paper_plan
 	./$(BUILD)/paper_demo
+	@echo
+	./$(BUILD)/paper_plan
 
 # Every test (CI runs this)
 test: venv

@@ -1,0 +1,121 @@
+/*
+ * paper_plan.c - the paper's two cases (Fig 3 and Fig 4) planned with the
+ * phase-plane integrator, in both sliding-direction modes.  Prints for each:
+ * the status, the duration, every switch point and the extreme robot
+ * accelerations (resampled at 1 kHz).
+ *
+ * Build (from the repository root):
+ *   gcc -std=c99 -O2 -Wall -Wextra -pedantic -Werror -Iruntime -Igenerated/paper_pr \
+ *       examples/paper_plan.c runtime/cc_phase.c generated/paper_pr/paper_pr.c \
+ *       -o build/paper_plan -lm
+ * Exit status: 0 when all four plans succeed.
+ */
+#include <math.h>
+#include <stdio.h>
+
+#include "cc_phase.h"
+#include "paper_pr.h"
+
+#define PP_KNOTS   8192
+#define PP_WORK    65536
+#define PP_SAMPLES 8192
+#define PP_DT      1e-3
+#define PP_PERIOD  1e-3
+
+typedef struct { const paper_pr_params *p; int mode; } pp_ctx;
+
+static int pp_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const pp_ctx *c = (const pp_ctx *)ctx;
+    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS]; int i, st;
+    st = paper_pr_bounds(c->p, c->mode, s, sd, iv, n);
+    for (i = 0; st == 0 && i < *n; ++i) { lohi[i][0] = iv[i].lo; lohi[i][1] = iv[i].hi; }
+    return st;
+}
+
+static int pp_controls(const void *ctx, double s, double sd, double sdd,
+                       double *qr, double *dqr, double *ddqr)
+{
+    const pp_ctx *c = (const pp_ctx *)ctx;
+    return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
+}
+
+static const char *sw_name(int kind)
+{
+    switch (kind) {
+    case CC_SW_ACC_TO_DEC: return "forward -> goal curve";
+    case CC_SW_MVC_TOUCH: return "forward -> MVC backward curve";
+    case CC_SW_MVC_POINT: return "switch point on the MVC";
+    case CC_SW_RETREAT_BRAKE: return "backward acceleration -> braking";
+    case CC_SW_REST: return "at rest -> forward";
+    default: return "?";
+    }
+}
+
+/* buffers: static storage would do on a target; here one set, reused */
+typedef struct {
+    cc_knot traj[PP_KNOTS], work[PP_WORK], smp[PP_SAMPLES];
+    double qr[PP_SAMPLES * PAPER_PR_NQ_R], dqr[PP_SAMPLES * PAPER_PR_NQ_R],
+        ddqr[PP_SAMPLES * PAPER_PR_NQ_R];
+} buffers;
+
+static int run(int icase, int mode, const char *name, buffers *B)
+{
+    paper_pr_params p;
+    pp_ctx ctx;
+    double start[2], goal[2], smin, smax, amax[PAPER_PR_NQ_R], vmax[PAPER_PR_NQ_R], smin_t;
+    cc_config cfg;
+    cc_result res;
+    int st, i, j, ns = 0;
+
+    st = paper_pr_case(icase, &p, start, goal);
+    if (st == 0) st = paper_pr_range(&p, &smin, &smax);
+    if (st != 0) { printf("%s: scene error %d\n", name, st); return st; }
+    ctx.p = &p;
+    ctx.mode = mode;
+    st = cc_config_default(&cfg, smin, smax, PP_DT);
+    if (st == CC_OK)
+        st = cc_plan(&cfg, pp_bounds, &ctx, start[0], start[1], goal[0], goal[1],
+                     B->traj, PP_KNOTS, B->work, PP_WORK, &res);
+    printf("%s, h = %.2f l, %s mode: theta %.5f -> %.5f at rest: %s\n", name, p.h / p.l,
+           mode == PAPER_PR_MODE_PAPER ? "paper" : "consistent", start[0], goal[0],
+           cc_status_str(st));
+    if (st != CC_OK) {
+        printf("  no trajectory: phase %d, at (theta, theta_dot) = (%.5f, %.5f), closing status %d\n",
+               res.phase, res.fail_s, res.fail_sd, res.cb_status);
+        return st;
+    }
+    smin_t = start[0];
+    for (i = 0; i < res.n_knots; ++i)
+        if (B->traj[i].s < smin_t) smin_t = B->traj[i].s;
+    printf("  duration %.6f s; %s (lowest theta %.5f)\n", res.duration,
+           smin_t < start[0] ? "moves backward first" : "never moves backward", smin_t);
+    for (i = 0; i < res.n_switch; ++i)
+        printf("  switch %d at t = %.6f s: theta = %.6f, theta_dot = %+.6f  (%s)\n", i + 1,
+               res.sw[i].t, res.sw[i].s, res.sw[i].sd, sw_name(res.sw[i].kind));
+    st = cc_resample(B->traj, res.n_knots, PP_PERIOD, pp_controls, &ctx, PAPER_PR_NQ_R,
+                     B->smp, B->qr, B->dqr, B->ddqr, PP_SAMPLES, &ns);
+    if (st != CC_OK) { printf("  resample: %s\n", cc_status_str(st)); return st; }
+    for (j = 0; j < PAPER_PR_NQ_R; ++j) { amax[j] = 0.0; vmax[j] = 0.0; }
+    for (i = 0; i < ns; ++i)
+        for (j = 0; j < PAPER_PR_NQ_R; ++j) {
+            double a = B->ddqr[i * PAPER_PR_NQ_R + j], v = B->dqr[i * PAPER_PR_NQ_R + j];
+            if (fabs(a) > fabs(amax[j])) amax[j] = a;
+            if (fabs(v) > fabs(vmax[j])) vmax[j] = v;
+        }
+    printf("  robot (%d samples at %.0f Hz): extreme q1_ddot %+.4f m/s^2, q2_ddot %+.4f rad/s^2;"
+           " extreme q1_dot %+.4f m/s, q2_dot %+.4f rad/s\n",
+           ns, 1.0 / PP_PERIOD, amax[0], amax[1], vmax[0], vmax[1]);
+    return CC_OK;
+}
+
+int main(void)
+{
+    static buffers B;   /* one set of buffers (static storage, not a mutable global's state) */
+    int bad = 0;
+    bad |= run(0, PAPER_PR_MODE_PAPER, "fig3", &B) != CC_OK;
+    bad |= run(0, PAPER_PR_MODE_CONSISTENT, "fig3", &B) != CC_OK;
+    bad |= run(1, PAPER_PR_MODE_PAPER, "fig4", &B) != CC_OK;
+    bad |= run(1, PAPER_PR_MODE_CONSISTENT, "fig4", &B) != CC_OK;
+    return bad;
+}

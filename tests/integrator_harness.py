@@ -1,0 +1,404 @@
+"""Build and load runtime/cc_phase.c (plus toy bounds and, when present, the
+generated paper_pr scene with a 5-line adaptor) as a shared library via cffi.
+
+The C sources of the toy bounds and of the adaptor live here as strings so
+that the only C files in the tree are the runtime's.  The library is built
+with gcc into a cache directory under /tmp keyed by the sources' hash.
+"""
+import hashlib
+import os
+import re
+import subprocess
+import tempfile
+
+import cffi
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RUNTIME = os.path.join(ROOT, "runtime")
+PAPER_DIR = os.path.join(ROOT, "generated", "paper_pr")
+
+CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra",
+          "-pedantic", "-Werror"]
+
+TOY_C = r"""
+#include <math.h>
+#include "cc_phase.h"
+
+/* kind 0 "pendulum": s_ddot in [-a(s) + b sd^2, a(s) - c sd^2] with
+ *   a(s) = a0 + a1 sin(k s), clipped to [-Theta, Theta]; empty above the
+ *   max-velocity curve sd^2 = 2 a / (b + c).
+ * kind 1 "retreat": s_ddot in [-A, min(A, c1 (s1 - s) + c2 sd^2)]: at rest
+ *   right of s1 only backward accelerations are admissible.  With
+ *   static_eq != 0 the point {0} is added at rest (static equilibrium).
+ * kind 2: the constant interval [a0, a1].
+ */
+typedef struct {
+    int kind;
+    double a0, a1, k, b, c, Theta;
+    double A, c1, s1, c2;
+    int static_eq;
+    double s_min, s_max;
+    int calls;  /* unused by C (ctx is const); kept for layout */
+} toy_params;
+
+int toy_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const toy_params *p = (const toy_params *)ctx;
+    double lo, hi;
+    if (!p || !n) return 6;
+    *n = 0;
+    if (!isfinite(s) || !isfinite(sd)) return 3;
+    if (s < p->s_min || s > p->s_max) return 2;
+    if (p->kind == 0) {
+        double a = p->a0 + p->a1 * sin(p->k * s);
+        lo = -a + p->b * sd * sd;
+        hi = a - p->c * sd * sd;
+        if (lo < -p->Theta) lo = -p->Theta;
+        if (hi > p->Theta) hi = p->Theta;
+        if (lo > hi) return 1;
+        lohi[0][0] = lo; lohi[0][1] = hi; *n = 1;
+        return 0;
+    }
+    if (p->kind == 1) {
+        lo = -p->A;
+        hi = p->c1 * (p->s1 - s) + p->c2 * sd * sd;
+        if (hi > p->A) hi = p->A;
+        if (lo > hi) return 1;
+        lohi[0][0] = lo; lohi[0][1] = hi; *n = 1;
+        if (p->static_eq && sd == 0.0 && hi < 0.0) {
+            lohi[1][0] = 0.0; lohi[1][1] = 0.0; *n = 2;
+        }
+        return 0;
+    }
+    if (p->kind == 2) {            /* constant [a0, a1] */
+        if (p->a0 > p->a1) return 1;
+        lohi[0][0] = p->a0; lohi[0][1] = p->a1; *n = 1;
+        return 0;
+    }
+    return 6;
+}
+
+/* a fake 1-joint "robot": q = s, dq = sd, ddq = sdd */
+int toy_controls(const void *ctx, double s, double sd, double sdd,
+                 double *qr, double *dqr, double *ddqr)
+{
+    (void)ctx;
+    qr[0] = s; dqr[0] = sd; ddqr[0] = sdd;
+    return 0;
+}
+
+/* a callback that returns garbage, for the error tests */
+int bad_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    (void)ctx; (void)s; (void)sd;
+    lohi[0][0] = 1.0; lohi[0][1] = 0.0; *n = 1;
+    return 0;
+}
+int nan_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    (void)ctx; (void)s; (void)sd;
+    lohi[0][0] = -1.0; lohi[0][1] = NAN; *n = 1;
+    return 0;
+}
+"""
+
+ADAPTOR_C = r"""
+#include "paper_pr.h"
+#include "cc_phase.h"
+
+typedef struct { const paper_pr_params *p; int mode; } pp_ctx;
+
+int pp_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const pp_ctx *c = (const pp_ctx *)ctx;
+    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS]; int i, st;
+    st = paper_pr_bounds(c->p, c->mode, s, sd, iv, n);
+    for (i = 0; st == 0 && i < *n; ++i) { lohi[i][0] = iv[i].lo; lohi[i][1] = iv[i].hi; }
+    return st;
+}
+
+int pp_controls(const void *ctx, double s, double sd, double sdd,
+                double *qr, double *dqr, double *ddqr)
+{
+    const pp_ctx *c = (const pp_ctx *)ctx;
+    return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
+}
+"""
+
+CDEF_CC = r"""
+typedef int (*cc_bounds_fn)(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
+typedef int (*cc_controls_fn)(const void *ctx, double s, double sd, double sdd,
+                              double *qr, double *dqr, double *ddqr);
+typedef struct { double t, s, sd, sdd; } cc_knot;
+typedef struct {
+    double s_min, s_max; double dt; int policy; double sdd_fixed;
+    int allow_retreat; int max_switch_search; double mvc_ds; double sd_cap; double rest_eps;
+} cc_config;
+typedef struct { double t, s, sd; int kind; } cc_switch;
+typedef struct {
+    int status; int phase; int cb_status; double fail_s, fail_sd;
+    double duration; int n_knots; int n_switch; cc_switch sw[16];
+    int direct_status; int retreat_candidates; int retreat_last;
+} cc_result;
+int cc_config_default(cc_config *cfg, double s_min, double s_max, double dt);
+int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
+                 int dir, int policy, double sdd_fixed,
+                 double s0, double sd0, double t_end, int stop_at_rest,
+                 cc_knot *knots, int cap, int *n, cc_result *res);
+int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
+            double s_start, double sd_start, double s_goal, double sd_goal,
+            cc_knot *traj, int traj_cap, cc_knot *work, int work_cap, cc_result *res);
+int cc_eval(const cc_knot *traj, int n, double t, cc_knot *out);
+int cc_resample(const cc_knot *traj, int n, double period,
+                cc_controls_fn cf, const void *cctx, int nq_r,
+                cc_knot *samples, double *qr, double *dqr, double *ddqr,
+                int cap, int *n_samples);
+const char *cc_status_str(int status);
+
+typedef struct {
+    int kind; double a0, a1, k, b, c, Theta; double A, c1, s1, c2;
+    int static_eq; double s_min, s_max; int calls;
+} toy_params;
+int toy_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
+int toy_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr);
+int bad_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
+int nan_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
+"""
+
+CC_STATUS = dict(OK=0, INFEASIBLE=1, DOMAIN=2, NONFINITE=3, SINGULAR=4,
+                 BAD_PARAM=5, BAD_ARG=6, CONTACT=7, MAX_STEPS=8, STUCK=9,
+                 NO_SWITCH=10, CB_ERROR=11, NO_RETREAT=12)
+POLICY_MAX, POLICY_MIN, POLICY_FIXED = 0, 1, 2
+SW_ACC_TO_DEC, SW_MVC_TOUCH, SW_MVC_POINT, SW_RETREAT_BRAKE, SW_REST = 1, 2, 3, 4, 5
+
+
+def paper_available():
+    return (os.path.exists(os.path.join(PAPER_DIR, "paper_pr.h")) and
+            os.path.exists(os.path.join(PAPER_DIR, "paper_pr.c")))
+
+
+def _paper_cdef():
+    """cdef for the generated header: the params struct is copied from it."""
+    hdr = open(os.path.join(PAPER_DIR, "paper_pr.h")).read()
+    hdr = re.sub(r"/\*.*?\*/", "", hdr, flags=re.S)
+    m = re.search(r"typedef struct \{[^}]*\} paper_pr_params;", hdr)
+    nq = int(re.search(r"#define PAPER_PR_NQ\s+(\d+)", hdr).group(1))
+    nqr = int(re.search(r"#define PAPER_PR_NQ_R\s+(\d+)", hdr).group(1))
+    nc = int(re.search(r"#define PAPER_PR_NC\s+(\d+)", hdr).group(1))
+    nfa = int(re.search(r"#define PAPER_PR_FA_MAX_ROWS\s+(\d+)", hdr).group(1))
+    s = m.group(0) + """
+typedef struct { double lo; double hi; } paper_pr_interval;
+int paper_pr_default_params(paper_pr_params *p);
+int paper_pr_case(int i, paper_pr_params *p, double start[2], double goal[2]);
+int paper_pr_range(const paper_pr_params *p, double *s_min, double *s_max);
+int paper_pr_phase(const paper_pr_params *p, double s, double u1[%(nc)d], double u2[%(nc)d], double u3[%(nc)d]);
+int paper_pr_cone(const paper_pr_params *p, double s, int direction, double F_A[%(nfa)d][%(nc)d], int *n_rows, int *n_eq_rows);
+int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd, paper_pr_interval out[3], int *n_out);
+int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd, double qr[%(nqr)d], double dqr[%(nqr)d], double ddqr[%(nqr)d]);
+typedef struct { const paper_pr_params *p; int mode; } pp_ctx;
+int pp_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
+int pp_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr);
+""" % dict(nc=nc, nfa=nfa, nqr=nqr)
+    return s, dict(NQ=nq, NQ_R=nqr, NC=nc, FA_MAX_ROWS=nfa)
+
+
+class Lib:
+    def __init__(self, with_paper=None):
+        if with_paper is None:
+            with_paper = paper_available()
+        self.with_paper = with_paper
+        self.ffi = cffi.FFI()
+        self.ffi.cdef(CDEF_CC)
+        self.sizes = {}
+        srcs = [("cc_phase.c", open(os.path.join(RUNTIME, "cc_phase.c")).read()),
+                ("cc_phase.h", open(os.path.join(RUNTIME, "cc_phase.h")).read()),
+                ("toy.c", TOY_C)]
+        if with_paper:
+            cd, self.sizes = _paper_cdef()
+            self.ffi.cdef(cd)
+            srcs += [("paper_pr.c", open(os.path.join(PAPER_DIR, "paper_pr.c")).read()),
+                     ("paper_pr.h", open(os.path.join(PAPER_DIR, "paper_pr.h")).read()),
+                     ("adaptor.c", ADAPTOR_C)]
+        h = hashlib.sha1("".join(n + s for n, s in srcs).encode()).hexdigest()[:16]
+        bdir = os.path.join(tempfile.gettempdir(), "cc_phase_build_" + h)
+        so = os.path.join(bdir, "libccphase.so")
+        if not os.path.exists(so):
+            os.makedirs(bdir, exist_ok=True)
+            cfiles = []
+            for n, s in srcs:
+                if n in ("toy.c", "adaptor.c"):
+                    p = os.path.join(bdir, n)
+                    open(p, "w").write(s)
+                    cfiles.append(p)
+            cfiles.append(os.path.join(RUNTIME, "cc_phase.c"))
+            if with_paper:
+                cfiles.append(os.path.join(PAPER_DIR, "paper_pr.c"))
+            tmp = so + ".%d.tmp" % os.getpid()
+            cmd = ["gcc"] + CFLAGS + ["-I", RUNTIME] + (["-I", PAPER_DIR] if with_paper else []) + \
+                cfiles + ["-o", tmp, "-lm"]
+            subprocess.run(cmd, check=True, capture_output=True, text=True)
+            os.replace(tmp, so)
+        self.lib = self.ffi.dlopen(so)
+
+    # ---------------------------------------------------------------- helpers
+    def config(self, s_min, s_max, dt, **kw):
+        cfg = self.ffi.new("cc_config *")
+        st = self.lib.cc_config_default(cfg, s_min, s_max, dt)
+        assert st == 0, st
+        for k, v in kw.items():
+            setattr(cfg, k, v)
+        return cfg
+
+    def toy(self, kind=0, **kw):
+        p = self.ffi.new("toy_params *")
+        defaults = dict(kind=kind, a0=1.0, a1=0.5, k=3.0, b=0.5, c=1.0, Theta=1e9,
+                        A=10.0, c1=10.0, s1=0.0, c2=5.0, static_eq=0,
+                        s_min=-2.0, s_max=3.0)
+        defaults.update(kw)
+        for k, v in defaults.items():
+            setattr(p, k, v)
+        return p
+
+    def knots_to_arrays(self, kn, n):
+        import numpy as np
+        a = np.array([[kn[i].t, kn[i].s, kn[i].sd, kn[i].sdd] for i in range(n)])
+        return a.reshape(-1, 4)
+
+    def integrate(self, cfg, bf, ctx, dir, policy, s0, sd0, t_end, stop_at_rest=1,
+                  sdd_fixed=0.0, cap=200000):
+        kn = self.ffi.new("cc_knot[]", cap)
+        n = self.ffi.new("int *")
+        res = self.ffi.new("cc_result *")
+        st = self.lib.cc_integrate(cfg, bf, ctx, dir, policy, sdd_fixed, s0, sd0,
+                                   t_end, stop_at_rest, kn, cap, n, res)
+        return st, self.knots_to_arrays(kn, n[0]), res
+
+    def plan(self, cfg, bf, ctx, s0, sd0, sg, sdg, cap=200000, wcap=400000):
+        traj = self.ffi.new("cc_knot[]", cap)
+        work = self.ffi.new("cc_knot[]", wcap)
+        res = self.ffi.new("cc_result *")
+        st = self.lib.cc_plan(cfg, bf, ctx, s0, sd0, sg, sdg, traj, cap, work, wcap, res)
+        arr = self.knots_to_arrays(traj, res.n_knots) if st == 0 else None
+        return st, arr, res, traj
+
+    def resample(self, traj, n, period, cf=None, cctx=None, nq_r=1, cap=200000):
+        import numpy as np
+        ffi = self.ffi
+        smp = ffi.new("cc_knot[]", cap)
+        qr = ffi.new("double[]", cap * nq_r)
+        dqr = ffi.new("double[]", cap * nq_r)
+        ddqr = ffi.new("double[]", cap * nq_r)
+        ns = ffi.new("int *")
+        st = self.lib.cc_resample(traj, n, period, cf if cf is not None else ffi.NULL,
+                                  cctx if cctx is not None else ffi.NULL, nq_r,
+                                  smp, qr, dqr, ddqr, cap, ns)
+        if st != 0:
+            return st, None, None
+        m = ns[0]
+        S = self.knots_to_arrays(smp, m)
+        Q = None
+        if cf is not None:
+            Q = np.array([[qr[i], dqr[i], ddqr[i]] for i in range(m * nq_r)]).reshape(m, nq_r, 3)
+        return st, S, Q
+
+    def switches(self, res):
+        return [(res.sw[i].kind, res.sw[i].t, res.sw[i].s, res.sw[i].sd)
+                for i in range(res.n_switch)]
+
+    # ----------------------------------------------------------------- paper
+    def paper_case(self, i, mode):
+        ffi = self.ffi
+        p = ffi.new("paper_pr_params *")
+        start = ffi.new("double[2]")
+        goal = ffi.new("double[2]")
+        st = self.lib.paper_pr_case(i, p, start, goal)
+        assert st == 0, st
+        smin = ffi.new("double *")
+        smax = ffi.new("double *")
+        st = self.lib.paper_pr_range(p, smin, smax)
+        assert st == 0, st
+        ctx = ffi.new("pp_ctx *")
+        ctx.p = p
+        ctx.mode = mode
+        return dict(p=p, ctx=ctx, start=(start[0], start[1]), goal=(goal[0], goal[1]),
+                    s_min=smin[0], s_max=smax[0])
+
+    def paper_bounds(self, case, s, sd):
+        ffi = self.ffi
+        out = ffi.new("paper_pr_interval[3]")
+        n = ffi.new("int *")
+        st = self.lib.paper_pr_bounds(case["p"], case["ctx"].mode, s, sd, out, n)
+        return st, [(out[i].lo, out[i].hi) for i in range(n[0])]
+
+    def toy_bounds(self, ctx, s, sd):
+        lohi = self.ffi.new("double[3][2]")
+        n = self.ffi.new("int *")
+        st = self.lib.toy_bounds(ctx, s, sd, lohi, n)
+        return st, [(lohi[i][0], lohi[i][1]) for i in range(n[0])]
+
+
+_LIB = None
+
+
+def get_lib():
+    global _LIB
+    if _LIB is None:
+        _LIB = Lib()
+    return _LIB
+
+
+# ------------------------------------------------------------------ toppra
+def toppra_duration(L, case, s0, s1, n_grid=801, direction=1):
+    """Time-optimal duration rest-to-rest on [s0, s1] by toppra, fed the same
+    constraint as the generated bounds: the rows F_A (u1 s'' + u2 s_dot^2 + u3)
+    <= 0 from NAME_phase and NAME_cone(direction) as a linear constraint
+    (a = F_A u1, b = F_A u2, c = F_A u3), and |s''| <= Theta.
+    Returns
+    (duration, seconds spent in toppra)."""
+    import time
+    import numpy as np
+    import toppra
+    import toppra.algorithm as ta
+    import toppra.constraint as tc
+    ffi, lib = L.ffi, L.lib
+    NC, NFA = L.sizes["NC"], L.sizes["FA_MAX_ROWS"]
+    Theta = case["p"].Theta
+    u1 = ffi.new("double[%d]" % NC)
+    u2 = ffi.new("double[%d]" % NC)
+    u3 = ffi.new("double[%d]" % NC)
+    F = ffi.new("double[%d][%d]" % (NFA, NC))
+    nr = ffi.new("int *")
+    ne = ffi.new("int *")
+
+    def rows(s):
+        assert lib.paper_pr_phase(case["p"], s, u1, u2, u3) == 0
+        assert lib.paper_pr_cone(case["p"], s, direction, F, nr, ne) == 0
+        FA = np.frombuffer(ffi.buffer(F), dtype=np.float64).reshape(NFA, NC)[:nr[0]]
+        U = np.array([[u1[j], u2[j], u3[j]] for j in range(NC)])
+        R = np.zeros((NFA, 3))
+        R[:nr[0]] = FA @ U
+        return R
+
+    class PhaseConstraint(tc.LinearConstraint):
+        def __init__(self):
+            super().__init__()
+            self.identical = True
+            self.n_extra_vars = 0
+
+        def compute_constraint_params(self, path, gridpoints, *a, **k):
+            R = np.array([rows(s) for s in gridpoints])
+            N1 = len(gridpoints)
+            # tiny slack: the equality rows come as +/- pairs (F_A g <= 0)
+            return (R[:, :, 0], R[:, :, 1], R[:, :, 2], np.eye(NFA), 1e-9 * np.ones(NFA),
+                    np.tile([-Theta, Theta], (N1, 1)), None)
+
+    path = toppra.SplineInterpolator([s0, s1], [[s0], [s1]])
+    grid = np.linspace(s0, s1, n_grid)
+    t0 = time.perf_counter()
+    alg = ta.TOPPRA([PhaseConstraint()], path, gridpoints=grid, solver_wrapper="seidel")
+    sdd, sd, v, K = alg.compute_parameterization(0, 0, return_data=True)
+    el = time.perf_counter() - t0
+    if sd is None:
+        return None, el
+    sdv = np.asarray(sd)
+    return float(np.sum(2 * np.diff(grid) / (sdv[1:] + sdv[:-1]))), el
