@@ -52,7 +52,7 @@ bench: venv
 
 # libFuzzer + ASan + UBSan on every public function of every generated scene
 FUZZ_SECONDS ?= 600
-FUZZ_SCENES  := $(notdir $(wildcard generated/*))
+FUZZ_SCENES  := $(filter-out runtime,$(notdir $(wildcard generated/*)))
 build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/%/%.c generated/%/%.h
 	@mkdir -p build/fuzz
 	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
@@ -60,12 +60,18 @@ build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/%/%.c generated/%/%.h
 	  -include generated/$*/$*.h \
 	  fuzz/fuzz_scene.c generated/$*/$*.c -lm -o $@
 
-fuzz: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES))
+build/fuzz/fuzz_runtime: fuzz/fuzz_runtime.c runtime/cc_phase.c runtime/cc_phase.h generated/paper_pr/paper_pr.c
+	@mkdir -p build/fuzz
+	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+	  -Iruntime -Igenerated/paper_pr fuzz/fuzz_runtime.c runtime/cc_phase.c generated/paper_pr/paper_pr.c -lm -o $@
+
+fuzz: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime
 	for s in $(FUZZ_SCENES); do ./build/fuzz/fuzz_$$s -runs=40000 -seed=1 -artifact_prefix=build/fuzz/ || exit 1; done
+	./build/fuzz/fuzz_runtime -runs=600 -seed=1 -artifact_prefix=build/fuzz/
 
 # the long run: FUZZ_SECONDS per scene; prints how many inputs each tried
-fuzz-long: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES))
-	for s in $(FUZZ_SCENES); do mkdir -p build/fuzz/corpus_$$s; \
+fuzz-long: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime
+	for s in $(FUZZ_SCENES) runtime; do mkdir -p build/fuzz/corpus_$$s; echo "fuzz_$$s:"; \
 	  ./build/fuzz/fuzz_$$s build/fuzz/corpus_$$s -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
 	    -artifact_prefix=build/fuzz/ 2>&1 | grep -E "number_of_executed_units|ERROR|property" ; done
 

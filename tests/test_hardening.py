@@ -48,6 +48,69 @@ def test_fuzzing_the_generated_c_finds_no_crash_no_ub_no_silent_nan(scene, tmp_p
     assert "Done 40000 runs" in r.stderr, tail
 
 
+def test_fuzzing_the_integrator_finds_no_crash_no_ub_no_garbage(tmp_path):
+    """cc_plan / cc_integrate / cc_eval / cc_resample on the paper scene with fuzzed
+    parameters, states and steps, and with a callback that returns malformed data."""
+    if not _libfuzzer_ok(tmp_path):
+        pytest.skip("clang with libFuzzer not installed (apt-get install clang libclang-rt-14-dev)")
+    BUILD.mkdir(parents=True, exist_ok=True)
+    exe = BUILD / "fuzz_runtime"
+    r = subprocess.run(["clang", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=fuzzer,address,undefined",
+                        "-fno-sanitize-recover=all", "-Iruntime", "-Igenerated/paper_pr", "fuzz/fuzz_runtime.c",
+                        "runtime/cc_phase.c", "generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([str(exe), "-runs=600", "-seed=7", f"-artifact_prefix={tmp_path}/"],
+                       capture_output=True, text=True, timeout=600)
+    tail = "\n".join(r.stderr.splitlines()[-15:])
+    assert r.returncode == 0, f"the fuzzer found a failing input:\n{tail}"
+    assert "Done 600 runs" in r.stderr, tail
+
+
+PLAN_DRIVER = r"""
+#include <stdio.h>
+#include "cc_phase.h"
+#include "paper_pr.h"
+typedef struct { const paper_pr_params *p; int mode; } ctx_t;
+static int cb(const void *c, double s, double sd, double lohi[][2], int *n)
+{
+    const ctx_t *x = (const ctx_t *)c; paper_pr_interval iv[3]; int i, st = paper_pr_bounds(x->p, x->mode, s, sd, iv, n);
+    for (i = 0; st == 0 && i < *n; ++i) { lohi[i][0] = iv[i].lo; lohi[i][1] = iv[i].hi; }
+    return st;
+}
+static int ctl(const void *c, double s, double sd, double sdd, double *q, double *dq, double *ddq)
+{
+    return paper_pr_controls(((const ctx_t *)c)->p, s, sd, sdd, q, dq, ddq);
+}
+static cc_knot traj[20000], work[40000], smp[4000];
+static double q[8000], dq[8000], ddq[8000];
+int main(void)
+{
+    paper_pr_params p; double a[2], b[2], s0, s1; cc_config cfg; cc_result res; ctx_t c; int ns = 0, st;
+    paper_pr_case(1, &p, a, b); paper_pr_range(&p, &s0, &s1);
+    cc_config_default(&cfg, s0, s1, 5e-3);
+    c.p = &p; c.mode = 0;
+    st = cc_plan(&cfg, cb, &c, a[0], a[1], b[0], b[1], traj, 20000, work, 40000, &res);
+    if (st == 0) st = cc_resample(traj, res.n_knots, 1e-2, ctl, &c, PAPER_PR_NQ_R, smp, q, dq, ddq, 4000, &ns);
+    printf("%d %d %d\n", st, res.n_knots, ns);
+    return st;
+}
+"""
+
+
+def test_valgrind_memcheck_is_clean_on_the_integrator(tmp_path):
+    """Fig 4 (retreat, braking, forward, resampling with controls) under memcheck."""
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind not installed (apt-get install valgrind)")
+    (tmp_path / "plan.c").write_text(PLAN_DRIVER)
+    exe = tmp_path / "plan"
+    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Iruntime", "-Igenerated/paper_pr", str(tmp_path / "plan.c"),
+                    "runtime/cc_phase.c", "generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)], cwd=ROOT, check=True)
+    r = subprocess.run(["valgrind", "--error-exitcode=99", "--leak-check=full", "-q", str(exe)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, f"status/knots/samples {r.stdout}\n{r.stderr[-3000:]}"
+
+
 def test_cppcheck_is_clean_on_generated_and_runtime():
     if shutil.which("cppcheck") is None:
         pytest.skip("cppcheck not installed (apt-get install cppcheck)")

@@ -1,0 +1,204 @@
+/*
+ * libFuzzer harness for the phase-plane integrator (runtime/cc_phase.c).
+ *
+ * Two callbacks: the paper scene's generated bounds (with fuzzed parameters), and
+ * an adversarial callback that returns malformed data (too many intervals, lo > hi,
+ * NaN bounds, unknown status codes) chosen by the input. Properties (abort on
+ * violation; ASan and UBSan catch the rest):
+ * - every call returns a known status (0..12);
+ * - cc_plan with OK: knots finite, times non-decreasing, the last knot at the goal,
+ *   a finite duration; cc_resample / cc_eval with OK: finite outputs;
+ * - the adversarial callback's malformed data is refused (never OK built on it).
+ *
+ * Build: see the fuzz-runtime rule in the Makefile.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cc_phase.h"
+#include "paper_pr.h"
+
+#define CAP 3000
+#define CHECK(c) do { if (!(c)) { fprintf(stderr, "property failed at %s:%d: %s\n", __FILE__, __LINE__, #c); \
+    abort(); } } while (0)
+
+typedef struct {
+    const uint8_t *d;
+    size_t n, i;
+} stream;
+
+static int byte(stream *st)
+{
+    return st->i < st->n ? st->d[st->i++] : 0;
+}
+
+static double value(stream *st, double lo, double hi)
+{
+    int sel = byte(st), k;
+    uint8_t raw[8];
+    double v;
+    for (k = 0; k < 8; ++k) {
+        raw[k] = (uint8_t)byte(st);
+    }
+    memcpy(&v, raw, sizeof v);
+    switch (sel % 12) {
+    case 0: return NAN;
+    case 1: return INFINITY;
+    case 2: return -INFINITY;
+    case 3: return 0.0;
+    case 4: return 1e-300;
+    case 5: return -1e300;
+    case 6: return lo;
+    case 7: return hi;
+    case 8: return v;
+    default: return lo + (hi - lo) * (double)raw[0] / 255.0;
+    }
+}
+
+typedef struct {
+    const paper_pr_params *p;
+    int mode;
+} paper_ctx;
+
+static int paper_cb(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const paper_ctx *c = (const paper_ctx *)ctx;
+    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS];
+    int i, st = paper_pr_bounds(c->p, c->mode, s, sd, iv, n);
+    for (i = 0; st == 0 && i < *n; ++i) {
+        lohi[i][0] = iv[i].lo;
+        lohi[i][1] = iv[i].hi;
+    }
+    return st;
+}
+
+static int paper_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+{
+    const paper_ctx *c = (const paper_ctx *)ctx;
+    return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
+}
+
+/* adversarial: behaves like [-1, 1] except on one "bad call" where it returns junk */
+typedef struct {
+    int bad_call, kind;
+    int *calls;
+} evil_ctx;
+
+static int evil_cb(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const evil_ctx *c = (const evil_ctx *)ctx;
+    int call = (*c->calls)++;
+    (void)s;
+    (void)sd;
+    lohi[0][0] = -1.0;
+    lohi[0][1] = 1.0;
+    *n = 1;
+    if (call != c->bad_call) {
+        return 0;
+    }
+    switch (c->kind % 6) {
+    case 0: *n = 7; return 0;               /* too many intervals */
+    case 1: lohi[0][0] = 2.0; return 0;     /* lo > hi */
+    case 2: lohi[0][1] = NAN; return 0;     /* NaN bound */
+    case 3: return 42;                      /* unknown status */
+    case 4: *n = -1; return 0;              /* negative count */
+    default: *n = 0; return 0;              /* OK with an empty set */
+    }
+}
+
+static int known(int st)
+{
+    return st >= 0 && st <= 12;
+}
+
+static cc_knot traj[CAP], work[2 * CAP], samples[CAP];
+static double qr[CAP * PAPER_PR_NQ_R], dqr[CAP * PAPER_PR_NQ_R], ddqr[CAP * PAPER_PR_NQ_R];
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    stream st = { data, size, 0 };
+    paper_pr_params p;
+    paper_ctx pc;
+    cc_config cfg;
+    cc_result res;
+    double start[2], goal[2], s0, s1, dt;
+    int status, i, n = 0, which = byte(&st) % 3;
+
+    (void)paper_pr_case(byte(&st) % 2, &p, start, goal);
+    if (byte(&st) % 4 == 0) { /* perturb one parameter */
+        double *f = (double *)(void *)&p;
+        f[byte(&st) % (int)(sizeof p / sizeof(double))] *= value(&st, -2.0, 3.0);
+    }
+    (void)paper_pr_range(&p, &s0, &s1);
+    dt = value(&st, 2e-3, 0.05);
+    status = cc_config_default(&cfg, s0, s1, dt);
+    CHECK(known(status));
+    if (status != CC_OK) {
+        return 0;
+    }
+    cfg.max_switch_search = 200;
+    pc.p = &p;
+    pc.mode = byte(&st) % 2;
+
+    if (which == 2) { /* adversarial callback on a single curve */
+        int calls = 0;
+        evil_ctx ec;
+        ec.bad_call = byte(&st) % 20;
+        ec.kind = byte(&st);
+        ec.calls = &calls;
+        status = cc_integrate(&cfg, evil_cb, &ec, byte(&st) % 2 ? 1 : -1, CC_POLICY_MAX, 0.0,
+                              0.5 * (s0 + s1), 0.1, 100.0 * dt, 1, traj, CAP, &n, &res);
+        CHECK(known(status));
+        if (calls > ec.bad_call && ec.kind % 6 != 5) {
+            CHECK(status != CC_OK); /* the junk must have been refused */
+        }
+        return 0;
+    }
+    if (which == 1) {
+        start[0] = value(&st, s0, s1);
+        start[1] = value(&st, 0.0, 3.0);
+        goal[0] = value(&st, start[0], s1);
+        goal[1] = value(&st, 0.0, 3.0);
+    }
+    status = cc_plan(&cfg, paper_cb, &pc, start[0], start[1], goal[0], goal[1], traj, CAP, work, 2 * CAP, &res);
+    CHECK(known(status));
+    CHECK(res.status == status);
+    if (status != CC_OK) {
+        return 0;
+    }
+    CHECK(res.n_knots >= 1 && res.n_knots <= CAP);
+    CHECK(isfinite(res.duration) && res.duration >= 0.0);
+    for (i = 0; i < res.n_knots; ++i) {
+        CHECK(isfinite(traj[i].t) && isfinite(traj[i].s) && isfinite(traj[i].sd) && isfinite(traj[i].sdd));
+        if (i > 0) {
+            CHECK(traj[i].t >= traj[i - 1].t);
+        }
+    }
+    CHECK(fabs(traj[res.n_knots - 1].s - goal[0]) <= 1e-6 * (1.0 + fabs(goal[0])));
+    {
+        cc_knot k;
+        double t = value(&st, 0.0, res.duration);
+        status = cc_eval(traj, res.n_knots, t, &k);
+        CHECK(known(status));
+        if (status == CC_OK) {
+            CHECK(isfinite(k.s) && isfinite(k.sd) && isfinite(k.sdd));
+        }
+    }
+    {
+        int ns = 0;
+        double period = value(&st, 1e-3, 0.1);
+        status = cc_resample(traj, res.n_knots, period, paper_controls, &pc, PAPER_PR_NQ_R,
+                             samples, qr, dqr, ddqr, CAP, &ns);
+        CHECK(known(status));
+        if (status == CC_OK) {
+            CHECK(ns >= 1 && ns <= CAP);
+            for (i = 0; i < ns * PAPER_PR_NQ_R; ++i) {
+                CHECK(isfinite(qr[i]) && isfinite(dqr[i]) && isfinite(ddqr[i]));
+            }
+        }
+    }
+    return 0;
+}
