@@ -557,6 +557,8 @@ static int paper_pr_select(const paper_pr_kin *k, int direction, int idx[PAPER_P
  * found here at every call (no structure is assumed along the path): a pair of
  * generators spans a facet when all the others lie on one side of its plane. */
 typedef void (*paper_pr_row_fn)(void *ctx, const double nv[3], int eq);
+/* (the side classification below is written out twice on purpose: a shared
+ * helper that gcc does not inline costs 7% of a bounds call) */
 
 static void paper_pr_facets(double b[PAPER_PR_NGEN][3], const int idx[PAPER_PR_NGEN], int n,
     paper_pr_row_fn row, void *ctx)
@@ -1099,4 +1101,31 @@ int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd,
         }
     }
     return PAPER_PR_OK;
+}
+
+/* Adaptors for the phase-plane integrator (runtime/cc_phase.h): plain
+ * double arrays, so the generated code needs no runtime header. */
+int paper_pr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const paper_pr_cc_ctx *c = (const paper_pr_cc_ctx *)ctx;
+    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS];
+    int i, st;
+    if (!c || !lohi || !n) {
+        return PAPER_PR_BAD_ARG;
+    }
+    st = paper_pr_bounds(c->p, c->mode, s, sd, iv, n);
+    for (i = 0; st == PAPER_PR_OK && i < *n; ++i) {
+        lohi[i][0] = iv[i].lo;
+        lohi[i][1] = iv[i].hi;
+    }
+    return st;
+}
+
+int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+{
+    const paper_pr_cc_ctx *c = (const paper_pr_cc_ctx *)ctx;
+    if (!c) {
+        return PAPER_PR_BAD_ARG;
+    }
+    return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
 }

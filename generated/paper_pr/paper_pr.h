@@ -82,4 +82,14 @@ int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
 int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd,
     double qr[PAPER_PR_NQ_R], double dqr[PAPER_PR_NQ_R], double ddqr[PAPER_PR_NQ_R]);
 
+/* Adaptors for the phase-plane integrator: pass a paper_pr_cc_ctx as the callbacks'
+ * ctx (cc_bounds_fn and cc_controls_fn of runtime/cc_phase.h). */
+typedef struct {
+    const paper_pr_params *p;
+    int mode;
+} paper_pr_cc_ctx;
+int paper_pr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
+int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd,
+    double *qr, double *dqr, double *ddqr);
+
 #endif /* PAPER_PR_H */

@@ -82,4 +82,14 @@ int paper_pr_f32_bounds(const paper_pr_f32_params *p, int mode, float s, float s
 int paper_pr_f32_controls(const paper_pr_f32_params *p, float s, float sd, float sdd,
     float qr[PAPER_PR_F32_NQ_R], float dqr[PAPER_PR_F32_NQ_R], float ddqr[PAPER_PR_F32_NQ_R]);
 
+/* Adaptors for the phase-plane integrator: pass a paper_pr_f32_cc_ctx as the callbacks'
+ * ctx (cc_bounds_fn and cc_controls_fn of runtime/cc_phase.h). */
+typedef struct {
+    const paper_pr_f32_params *p;
+    int mode;
+} paper_pr_f32_cc_ctx;
+int paper_pr_f32_cc_bounds(const void *ctx, float s, float sd, float lohi[][2], int *n);
+int paper_pr_f32_cc_controls(const void *ctx, float s, float sd, float sdd,
+    float *qr, float *dqr, float *ddqr);
+
 #endif /* PAPER_PR_F32_H */

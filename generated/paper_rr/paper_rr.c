@@ -657,6 +657,8 @@ static int paper_rr_select(const paper_rr_kin *k, int direction, int idx[PAPER_R
  * found here at every call (no structure is assumed along the path): a pair of
  * generators spans a facet when all the others lie on one side of its plane. */
 typedef void (*paper_rr_row_fn)(void *ctx, const double nv[3], int eq);
+/* (the side classification below is written out twice on purpose: a shared
+ * helper that gcc does not inline costs 7% of a bounds call) */
 
 static void paper_rr_facets(double b[PAPER_RR_NGEN][3], const int idx[PAPER_RR_NGEN], int n,
     paper_rr_row_fn row, void *ctx)
@@ -1200,4 +1202,31 @@ int paper_rr_controls(const paper_rr_params *p, double s, double sd, double sdd,
         }
     }
     return PAPER_RR_OK;
+}
+
+/* Adaptors for the phase-plane integrator (runtime/cc_phase.h): plain
+ * double arrays, so the generated code needs no runtime header. */
+int paper_rr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const paper_rr_cc_ctx *c = (const paper_rr_cc_ctx *)ctx;
+    paper_rr_interval iv[PAPER_RR_MAX_INTERVALS];
+    int i, st;
+    if (!c || !lohi || !n) {
+        return PAPER_RR_BAD_ARG;
+    }
+    st = paper_rr_bounds(c->p, c->mode, s, sd, iv, n);
+    for (i = 0; st == PAPER_RR_OK && i < *n; ++i) {
+        lohi[i][0] = iv[i].lo;
+        lohi[i][1] = iv[i].hi;
+    }
+    return st;
+}
+
+int paper_rr_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+{
+    const paper_rr_cc_ctx *c = (const paper_rr_cc_ctx *)ctx;
+    if (!c) {
+        return PAPER_RR_BAD_ARG;
+    }
+    return paper_rr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
 }

@@ -83,4 +83,14 @@ int paper_rr_bounds(const paper_rr_params *p, int mode, double s, double sd,
 int paper_rr_controls(const paper_rr_params *p, double s, double sd, double sdd,
     double qr[PAPER_RR_NQ_R], double dqr[PAPER_RR_NQ_R], double ddqr[PAPER_RR_NQ_R]);
 
+/* Adaptors for the phase-plane integrator: pass a paper_rr_cc_ctx as the callbacks'
+ * ctx (cc_bounds_fn and cc_controls_fn of runtime/cc_phase.h). */
+typedef struct {
+    const paper_rr_params *p;
+    int mode;
+} paper_rr_cc_ctx;
+int paper_rr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
+int paper_rr_cc_controls(const void *ctx, double s, double sd, double sdd,
+    double *qr, double *dqr, double *ddqr);
+
 #endif /* PAPER_RR_H */

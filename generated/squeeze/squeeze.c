@@ -503,6 +503,8 @@ static int squeeze_select(const squeeze_kin *k, int direction, int idx[SQUEEZE_N
  * found here at every call (no structure is assumed along the path): a pair of
  * generators spans a facet when all the others lie on one side of its plane. */
 typedef void (*squeeze_row_fn)(void *ctx, const double nv[3], int eq);
+/* (the side classification below is written out twice on purpose: a shared
+ * helper that gcc does not inline costs 7% of a bounds call) */
 
 static void squeeze_facets(double b[SQUEEZE_NGEN][3], const int idx[SQUEEZE_NGEN], int n,
     squeeze_row_fn row, void *ctx)
@@ -1037,4 +1039,31 @@ int squeeze_controls(const squeeze_params *p, double s, double sd, double sdd,
         }
     }
     return SQUEEZE_OK;
+}
+
+/* Adaptors for the phase-plane integrator (runtime/cc_phase.h): plain
+ * double arrays, so the generated code needs no runtime header. */
+int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const squeeze_cc_ctx *c = (const squeeze_cc_ctx *)ctx;
+    squeeze_interval iv[SQUEEZE_MAX_INTERVALS];
+    int i, st;
+    if (!c || !lohi || !n) {
+        return SQUEEZE_BAD_ARG;
+    }
+    st = squeeze_bounds(c->p, c->mode, s, sd, iv, n);
+    for (i = 0; st == SQUEEZE_OK && i < *n; ++i) {
+        lohi[i][0] = iv[i].lo;
+        lohi[i][1] = iv[i].hi;
+    }
+    return st;
+}
+
+int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+{
+    const squeeze_cc_ctx *c = (const squeeze_cc_ctx *)ctx;
+    if (!c) {
+        return SQUEEZE_BAD_ARG;
+    }
+    return squeeze_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
 }

@@ -82,4 +82,14 @@ int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
 int squeeze_controls(const squeeze_params *p, double s, double sd, double sdd,
     double qr[SQUEEZE_NQ_R], double dqr[SQUEEZE_NQ_R], double ddqr[SQUEEZE_NQ_R]);
 
+/* Adaptors for the phase-plane integrator: pass a squeeze_cc_ctx as the callbacks'
+ * ctx (cc_bounds_fn and cc_controls_fn of runtime/cc_phase.h). */
+typedef struct {
+    const squeeze_params *p;
+    int mode;
+} squeeze_cc_ctx;
+int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
+int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd,
+    double *qr, double *dqr, double *ddqr);
+
 #endif /* SQUEEZE_H */
