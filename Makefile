@@ -5,7 +5,7 @@ CFLAGS  ?= -std=c99 -O2 -Wall -Wextra -pedantic -Werror
 SCENES  := $(sort $(wildcard scenes/*.toml))
 BUILD   := build
 
-.PHONY: all venv generate check-generated demo test test-quick bench fuzz fuzz-long clean
+.PHONY: all venv generate check-generated demo test test-quick bench fuzz fuzz-long cross qemu-test size clean
 
 all: demo
 
@@ -49,6 +49,14 @@ test-quick: venv
 
 bench: venv
 	$(PY) bench/bench.py
+
+# Cortex-M4F (and M33) builds under QEMU: docs/embedded.md
+cross:
+	$(MAKE) -f embedded/embedded.mk cross
+qemu-test: venv
+	$(MAKE) -f embedded/embedded.mk qemu-test PY=$(PY)
+size: venv
+	$(MAKE) -f embedded/embedded.mk size PY=$(PY)
 
 # libFuzzer + ASan + UBSan on every public function of every generated scene
 FUZZ_SECONDS ?= 600

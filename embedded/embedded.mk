@@ -1,0 +1,140 @@
+# embedded/embedded.mk - cross build of the paper's scene (bounds + integrator
+# + embedded/qemu_test.c) for Cortex-M4F and Cortex-M33, run under QEMU.
+# Call from the repository root:
+#   make -f embedded/embedded.mk cross       # build every target
+#   make -f embedded/embedded.mk qemu-test   # run under QEMU, compare with the host (pytest)
+#   make -f embedded/embedded.mk size        # figures: flash/RAM, stack, heap, instructions
+#   make -f embedded/embedded.mk qemu-run    # only run the Cortex-M programs (FULL=1: every plan)
+#   make -f embedded/embedded.mk fw          # the firmware example (-O2 and -Os)
+#   make -f embedded/embedded.mk nomalloc-check   # a program calling malloc must not link
+# Tools: gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm (Debian).
+PY       ?= .venv/bin/python
+HOSTCC   ?= gcc
+XCC      ?= arm-none-eabi-gcc
+QEMU     ?= qemu-system-arm
+# Builds: f32 = float scene + float runtime (-DCC_SINGLE, when the runtime
+# has it), mix = float scene + double runtime, f64 = double everything.
+# PLANS_* (bit 2 case + mode) says which of the paper's plans each build runs,
+# BUDGET_* caps a plan's bounds calls (0: no cap), so that every QEMU run stays
+# within seconds; FULL=1 runs every plan with no cap (slow), in build/embedded/full.
+ifeq ($(FULL),1)
+OUT      := build/embedded/full
+PLANS_m4f_f32 := 15
+PLANS_m4f_mix := 15
+PLANS_m4f_f64 := 7
+PLANS_m33_f32 := 15
+PLANS_m33_f64 := 1
+BUDGET   := 0
+else
+OUT      := build/embedded
+PLANS_m4f_f32 := 1
+PLANS_m4f_mix := 4
+PLANS_m4f_f64 := 1
+PLANS_m33_f32 := 1
+PLANS_m33_f64 := 0
+BUDGET   := 500000
+endif
+
+# qemu -icount shift: 2^5 ns of guest time per instruction
+ICOUNT   ?= 5
+WARN     := -std=c99 -O2 -Wall -Wextra -pedantic -Wdouble-promotion -Wfloat-conversion -Werror
+XFLAGS   := -ffunction-sections -fdata-sections --specs=picolibc.specs
+INC      := -Iruntime -Igenerated/paper_pr -Igenerated/paper_pr_f32
+# no heap: any reference to an allocator becomes an undefined __wrap_* symbol
+NOHEAP   := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
+# the float runtime, when runtime/cc_phase.h has it (else: double integrator)
+CC_SINGLE_FLAG := $(shell grep -q 'ifdef CC_SINGLE' runtime/cc_phase.h 2>/dev/null && echo -DCC_SINGLE)
+
+MCU_m4f  := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+MEM_m4f  := -Wl,--defsym=__flash=0x00000000 -Wl,--defsym=__flash_size=0x400000 \
+            -Wl,--defsym=__ram=0x20000000 -Wl,--defsym=__ram_size=0x400000
+QM_m4f   := -M mps2-an386 -cpu cortex-m4
+MCU_m33  := -mcpu=cortex-m33 -mthumb -mfloat-abi=hard -mfpu=fpv5-sp-d16
+MEM_m33  := -Wl,--defsym=__flash=0x10000000 -Wl,--defsym=__flash_size=0x200000 \
+            -Wl,--defsym=__ram=0x38000000 -Wl,--defsym=__ram_size=0x200000
+QM_m33   := -M mps2-an505 -cpu cortex-m33
+
+SCENE_f32 := generated/paper_pr_f32/paper_pr_f32.c
+SCENE_f64 := generated/paper_pr/paper_pr.c
+DEF_f32   := -DEMB_F32 $(CC_SINGLE_FLAG)
+DEF_f64   :=
+SCENE_mix := $(SCENE_f32)
+DEF_mix   := -DEMB_F32
+
+BUILDS   := m4f_f32 m4f_mix m4f_f64 m33_f32 m33_f64
+ELFS     := $(foreach b,$(BUILDS),$(OUT)/$(b)/test.elf)
+HOSTS    := $(OUT)/host_f32/test $(OUT)/host_mix/test $(OUT)/host_f64/test
+FW_ELFS  := $(OUT)/fw_O2/fw.elf $(OUT)/fw_Os/fw.elf
+
+.PHONY: fw cross host qemu-test qemu-run size nomalloc-check clean-embedded
+.SECONDARY:
+
+cross: $(ELFS) $(HOSTS) $(FW_ELFS)
+fw: $(FW_ELFS)
+host: $(HOSTS)
+
+# ---- Cortex-M: one object per module (-fstack-usage, call graph), then link
+# $(1) = m4f|m33, $(2) = f32|f64
+define XBUILD
+$(OUT)/$(1)_$(2)/scene.o: $(SCENE_$(2)) $(SCENE_$(2):.c=.h) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
+	$(XCC) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
+$(OUT)/$(1)_$(2)/cc_phase.o: runtime/cc_phase.c runtime/cc_phase.h embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
+	$(XCC) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
+$(OUT)/$(1)_$(2)/qemu_test.o: embedded/qemu_test.c embedded/embedded.mk runtime/cc_phase.h $(SCENE_$(2):.c=.h) $(OUT)/$(1)_$(2)/plans_$(PLANS_$(1)_$(2))_$(BUDGET) | $(OUT)/$(1)_$(2)/.d
+	$(XCC) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -DEMB_TARGET='"$(1)"' -DEMB_PLANS=$(PLANS_$(1)_$(2)) -DEMB_CALL_BUDGET=$(BUDGET) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
+$(OUT)/$(1)_$(2)/test.elf: $(OUT)/$(1)_$(2)/qemu_test.o $(OUT)/$(1)_$(2)/scene.o $(OUT)/$(1)_$(2)/cc_phase.o
+	$(XCC) $(MCU_$(1)) $(XFLAGS) --oslib=semihost --crt0=semihost -DPICOLIBC_DOUBLE_PRINTF_SCANF \
+	  $(MEM_$(1)) -Wl,--gc-sections $(NOHEAP) -Wl,-Map=$$@.map -o $$@ $$^ -lm
+endef
+$(foreach b,$(BUILDS),$(eval $(call XBUILD,$(firstword $(subst _, ,$(b))),$(lastword $(subst _, ,$(b))))))
+
+# ---- the firmware example (float; no stdio): flash of bounds + integrator
+FWC = $(XCC) $(MCU_m4f) $(WARN) -$* $(XFLAGS) $(INC) $(CC_SINGLE_FLAG) -fstack-usage -fcallgraph-info=su
+$(OUT)/fw_%/fw_example.o: embedded/fw_example.c runtime/cc_phase.h generated/paper_pr_f32/paper_pr_f32.h embedded/embedded.mk | $(OUT)/fw_%/.d
+	$(FWC) -c $< -o $@
+$(OUT)/fw_%/scene.o: $(SCENE_f32) generated/paper_pr_f32/paper_pr_f32.h embedded/embedded.mk | $(OUT)/fw_%/.d
+	$(FWC) -c $< -o $@
+$(OUT)/fw_%/cc_phase.o: runtime/cc_phase.c runtime/cc_phase.h embedded/embedded.mk | $(OUT)/fw_%/.d
+	$(FWC) -c $< -o $@
+$(OUT)/fw_%/fw.elf: $(OUT)/fw_%/fw_example.o $(OUT)/fw_%/scene.o $(OUT)/fw_%/cc_phase.o
+	$(XCC) $(MCU_m4f) $(XFLAGS) --oslib=semihost --crt0=semihost $(MEM_m4f) -Wl,--gc-sections $(NOHEAP) \
+	  -Wl,-Map=$@.map -o $@ $^ -lm
+
+# ---- host builds (glibc): the double one is the reference
+$(OUT)/host_%/test: embedded/qemu_test.c runtime/cc_phase.c runtime/cc_phase.h $(SCENE_f32) $(SCENE_f64) | $(OUT)/host_%/.d
+	$(HOSTCC) $(WARN) $(INC) -DEMB_HOST $(DEF_$*) -o $@ embedded/qemu_test.c $(SCENE_$*) runtime/cc_phase.c -lm
+
+$(OUT)/%/.d:
+	mkdir -p $(dir $@) && touch $@
+
+# stamp: rebuild qemu_test.o when its plan mask or budget changes
+$(foreach b,$(BUILDS),$(OUT)/$(b)/plans_$(PLANS_$(b))_$(BUDGET)):
+	@mkdir -p $(dir $@) && rm -f $(dir $@)plans_* && touch $@
+
+# ---- run every Cortex-M build under QEMU (semihosting), keep the output
+qemu-run: $(ELFS)
+	@set -e; for b in $(BUILDS); do t=$${b%_*}; \
+	  case $$t in m4f) qm="$(QM_m4f)";; m33) qm="$(QM_m33)";; esac; \
+	  rc=0; timeout -k 2 60 $(QEMU) $$qm -display none -monitor none -serial none \
+	    -chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0 \
+	    -icount shift=$(ICOUNT) -kernel $(OUT)/$$b/test.elf > $(OUT)/$$b/qemu.out || rc=$$?; \
+	  echo "$$b: exit status $$rc, $$(grep -c '^P' $(OUT)/$$b/qemu.out) bound points, $$(grep -c '^R' $(OUT)/$$b/qemu.out) plans"; \
+	  test $$rc = 0; done
+
+# run and compare with the host's double run
+qemu-test: cross qemu-run
+	$(PY) -m pytest -q tests/test_embedded.py
+
+# the link must fail when a module allocates
+nomalloc-check: | $(OUT)/nomalloc/.d
+	@printf '#include <stdlib.h>\nint main(void){ void *p = malloc(8); free(p); return p == 0; }\n' > $(OUT)/nomalloc/uses_malloc.c
+	@if $(XCC) $(MCU_m4f) $(XFLAGS) --oslib=semihost --crt0=semihost $(MEM_m4f) $(NOHEAP) \
+	    -o $(OUT)/nomalloc/uses_malloc.elf $(OUT)/nomalloc/uses_malloc.c 2> $(OUT)/nomalloc/link.err; then \
+	  echo "nomalloc-check: FAILED (a program calling malloc linked)"; exit 1; \
+	else echo "nomalloc-check: ok (malloc is refused: $$(grep -o 'undefined reference to .__wrap_malloc.' $(OUT)/nomalloc/link.err | head -1))"; fi
+
+size: cross
+	$(PY) bench/bench_embedded.py
+
+clean-embedded:
+	rm -rf $(OUT)

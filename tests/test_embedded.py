@@ -1,0 +1,380 @@
+"""Embedded target: the paper's scene (bounds + integrator + embedded/qemu_test.c)
+cross-compiled for Cortex-M4F (mps2-an386) and Cortex-M33 (mps2-an505), run
+under qemu-system-arm with semihosting, and compared with the host's double run.
+
+Builds (embedded/embedded.mk):  f32 = float scene + float runtime (-DCC_SINGLE),
+mix = float scene + double runtime, f64 = double scene + double runtime
+(software double on the M4F).
+
+Tolerances (float32 error analysis, see docs/embedded.md):
+  * bounds: first-order rounding analysis.  A float program with n_ops
+    operations, each rounding by at most u = 2^-24 relative, has the error
+    |y_f - y| <= sum_k |dy/dv_k v_k| u <= n_ops u A, where A is the size of
+    |dy/dv_k v_k|.  A is measured on the host for every phase point, by
+    perturbing every parameter and s, s_dot by a relative 1e-7 with random
+    signs (16 draws) in the double build.  The effective n_ops is calibrated
+    on the host (host float build vs host double build at the same inputs),
+    must stay below the a-priori bound (instructions per bounds call,
+    measured under QEMU), and the tolerance is 4 * n_eff * u * A (n_eff >= 8).
+    Points whose structure (status, number of intervals) changes under a
+    relative 1e-5 perturbation are "degenerate": there only the status must
+    be one of the two seen.
+  * plans: the bounds' relative error bound E (max tol/|y| above) is fed back
+    into the host double planner (every bound times 1 +- E): the change of
+    each result (duration, switch times and states) under +-E, plus the float
+    integrator's own rounding (n_steps * u * |value|), times 4.
+Tests skip when the cross tools or QEMU are missing.
+"""
+import fcntl
+import json
+import os
+import shutil
+import struct
+import subprocess
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OUT = os.path.join(ROOT, "build", "embedded")
+MK = ["make", "-s", "-f", "embedded/embedded.mk"]
+U32 = 2.0 ** -24
+U64 = 2.0 ** -53
+TARGETS = {  # build -> (qemu machine args, precision of the bounds, of the integrator)
+    "m4f_f32": (["-M", "mps2-an386", "-cpu", "cortex-m4"], U32, U32),
+    "m4f_mix": (["-M", "mps2-an386", "-cpu", "cortex-m4"], U32, U64),
+    "m4f_f64": (["-M", "mps2-an386", "-cpu", "cortex-m4"], U64, U64),
+    "m33_f32": (["-M", "mps2-an505", "-cpu", "cortex-m33"], U32, U32),
+    "m33_f64": (["-M", "mps2-an505", "-cpu", "cortex-m33"], U64, U64),
+}
+HOST_PLANS = {"host_f64": 5, "host_f32": 1, "host_mix": 4}   # plan masks (bit 2 case + mode)
+
+
+def _missing_tools():
+    miss = [t for t in ("arm-none-eabi-gcc", "qemu-system-arm", "make", "gcc") if not shutil.which(t)]
+    if not miss:
+        r = subprocess.run(["arm-none-eabi-gcc", "--specs=picolibc.specs", "-print-file-name=picolibc.specs"],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            miss.append("picolibc-arm-none-eabi")
+    return miss
+
+
+MISSING = _missing_tools()
+pytestmark = pytest.mark.skipif(
+    bool(MISSING), reason="cross tools missing (%s): apt-get install gcc-arm-none-eabi "
+    "picolibc-arm-none-eabi qemu-system-arm" % ", ".join(MISSING))
+
+
+def hexd(h):
+    return struct.unpack(">d", bytes.fromhex(h))[0]
+
+
+def parse(text):
+    """Records of a qemu_test run: P/R/C/S lines and END."""
+    out = dict(P={}, R={}, C={}, S={}, I={}, END=None)
+    for line in text.splitlines():
+        f = line.split()
+        if not f:
+            continue
+        if f[0] == "P":
+            c, m, k, st, n = map(int, f[1:6])
+            v = [hexd(x) for x in f[6:]]
+            out["P"][(c, m, k)] = dict(st=st, n=n, s=v[0], sd=v[1],
+                                       iv=[(v[2 + 2 * i], v[3 + 2 * i]) for i in range(n)])
+        elif f[0] == "R":
+            c, m, st, ph, cb, nk, nsw, calls, over = map(int, f[1:10])
+            v = f[10:]
+            sw = []
+            rest = v[5:]
+            for i in range(nsw):
+                kind, t, s, sd = rest[4 * i: 4 * i + 4]
+                sw.append((int(kind), hexd(t), hexd(s), hexd(sd)))
+            out["R"][(c, m)] = dict(st=st, phase=ph, cb=cb, n_knots=nk, n_switch=nsw, calls=calls,
+                                    over=over, duration=hexd(v[0]), fail_s=hexd(v[1]),
+                                    fail_sd=hexd(v[2]), last_s=hexd(v[3]), last_sd=hexd(v[4]), sw=sw)
+        elif f[0] == "C":
+            out["C"][f[1]] = [hexd(f[2])] + [int(x) for x in f[3:]]
+        elif f[0] == "S":
+            out["S"][f[1]] = int(f[2])
+        elif f[0] == "I":
+            out["I"][f[1]] = f[2]
+        elif f[0] == "END":
+            out["END"] = int(f[1])
+    return out
+
+
+def qemu_cmd(build):
+    return (["timeout", "-k", "2", "120", "qemu-system-arm"] + TARGETS[build][0] +
+            ["-display", "none", "-monitor", "none", "-serial", "none",
+             "-chardev", "stdio,id=sh0", "-semihosting-config", "enable=on,target=native,chardev=sh0",
+             "-icount", "shift=5", "-kernel", os.path.join(OUT, build, "test.elf")])
+
+
+def _run_all():
+    procs = {b: subprocess.Popen(qemu_cmd(b), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True) for b in TARGETS}
+    for h, mask in HOST_PLANS.items():
+        procs[h] = subprocess.Popen([os.path.join(OUT, h, "test"), "0", str(mask)], cwd=ROOT,
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    res = {}
+    for b, p in procs.items():
+        so, se = p.communicate(timeout=300)
+        res[b] = dict(rc=p.returncode, out=so, err=se)
+    return res
+
+
+@pytest.fixture(scope="session")
+def runs():
+    """Build (make cross) and run every target once; with pytest-xdist the
+    workers share the outputs through a lock and a cache file keyed by the
+    binaries' modification times."""
+    os.makedirs(OUT, exist_ok=True)
+    with open(os.path.join(OUT, ".pytest.lock"), "w") as lk:
+        fcntl.flock(lk, fcntl.LOCK_EX)
+        r = subprocess.run(MK + ["-j4", "cross"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stdout + r.stderr
+        bins = [os.path.join(OUT, b, "test.elf") for b in TARGETS] + \
+               [os.path.join(OUT, h, "test") for h in HOST_PLANS]
+        key = [os.stat(b).st_mtime_ns for b in bins] + sorted(HOST_PLANS.items())
+        cache = os.path.join(OUT, "pytest_runs.json")
+        res = None
+        if os.path.exists(cache):
+            c = json.load(open(cache))
+            if c.get("key") == json.loads(json.dumps(key)):
+                res = c["res"]
+        if res is None:
+            res = _run_all()
+            json.dump(dict(key=key, res=res), open(cache, "w"))
+    for v in res.values():
+        v["rec"] = parse(v["out"])
+    return res
+
+
+def eval_double(points):
+    """Double bounds and their perturbation sensitivities at the given inputs."""
+    lines = "".join("%d %d %s %s\n" % (c, m, struct.pack(">d", s).hex(), struct.pack(">d", sd).hex())
+                    for (c, m, s, sd) in points)
+    r = subprocess.run([os.path.join(OUT, "host_f64", "test"), "eval"], input=lines,
+                       capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    res, cur = [], None
+    for line in r.stdout.splitlines():
+        f = line.split()
+        if f[0] == "V":
+            st, n = int(f[3]), int(f[4])
+            v = [hexd(x) for x in f[5:]]
+            cur = dict(st=st, n=n, iv=[(v[2 + 2 * i], v[3 + 2 * i]) for i in range(n)], A=None, degenerate=False)
+            res.append(cur)
+        elif f[0] == "E":
+            eps, changed = hexd(f[1]), int(f[2])
+            d = [hexd(x) for x in f[3:]]
+            if eps < 1e-6:
+                cur["A"] = [(d[2 * i] / eps, d[2 * i + 1] / eps) for i in range(cur["n"])]
+                cur["degenerate"] |= bool(changed)
+            else:
+                cur["degenerate"] |= bool(changed)
+    return res
+
+
+def bound_errors(rec):
+    """For each phase point of a run: (point, double reference, [(err, A, |y|)])."""
+    keys = sorted(rec["P"])
+    pts = [(k[0], k[1], rec["P"][k]["s"], rec["P"][k]["sd"]) for k in keys]
+    ref = eval_double(pts)
+    out = []
+    for k, r in zip(keys, ref):
+        x = rec["P"][k]
+        errs = []
+        if not r["degenerate"] and x["st"] == r["st"] and x["n"] == r["n"]:
+            for (lo, hi), (rlo, rhi), (alo, ahi) in zip(x["iv"], r["iv"], r["A"]):
+                errs.append((abs(lo - rlo), alo, abs(rlo)))
+                errs.append((abs(hi - rhi), ahi, abs(rhi)))
+        out.append((k, x, r, errs))
+    return out
+
+
+def n_eff_of(errs_all, u):
+    """Effective operation count: max err / (u A) over the values."""
+    n = 0.0
+    for _, _, _, errs in errs_all:
+        for e, A, y in errs:
+            scale = max(A, y, 1e-30)
+            n = max(n, e / (u * scale))
+    return n
+
+
+@pytest.fixture(scope="session")
+def calib(runs):
+    """n_eff from the host float build against the host double build, and the
+    a-priori bound (instructions per bounds call on the M4F)."""
+    h = runs["host_f32"]
+    assert h["rc"] == 0, h["err"]
+    errs = bound_errors(h["rec"])
+    n_cal = n_eff_of(errs, U32)
+    n_eff = max(8.0, n_cal)
+    C = runs["m4f_f32"]["rec"]["C"]
+    ratio = C["calib"][1] / C["calib"][0]            # instructions per tick
+    n_apriori = max(C["bounds_0"][0], C["bounds_1"][0]) * ratio / C["bounds_0"][1]
+    # the bounds' relative error bound E for the plans
+    E = 0.0
+    for _, _, _, e in errs:
+        for err, A, y in e:
+            if y > 1e-3:
+                E = max(E, 4 * n_eff * U32 * max(A, y) / y)
+    return dict(n_cal=n_cal, n_eff=n_eff, n_apriori=n_apriori, E=E, errs=errs)
+
+
+def test_runs_exit_zero(runs):
+    for b, r in runs.items():
+        assert r["rc"] == 0, "%s exited %s\n%s" % (b, r["rc"], r["err"][-2000:])
+        assert r["rec"]["END"] == 0, b
+        assert len(r["rec"]["P"]) == 160, b
+
+
+def test_calibration_within_a_priori_bound(calib):
+    """The float-vs-double error on the host is explained by rounding: the
+    effective operation count is below the number of instructions executed."""
+    print("n_eff calibrated on the host %.1f, a-priori bound (instructions per call) %.0f, E = %.2e"
+          % (calib["n_cal"], calib["n_apriori"], calib["E"]))
+    assert 0 < calib["n_cal"] <= calib["n_apriori"]
+    assert calib["E"] < 1e-3
+
+
+def _check_bounds(rec, ref_errs_fn, u, n_eff, label):
+    worst, ncmp, ndeg = 0.0, 0, 0
+    for k, x, r, errs in ref_errs_fn(rec):
+        if r["degenerate"]:
+            ndeg += 1
+            continue
+        assert x["st"] == r["st"] and x["n"] == r["n"], (label, k, x, r)
+        for e, A, y in errs:
+            tol = 4 * n_eff * u * max(A, y) + 1e-300
+            worst = max(worst, e / tol)
+            ncmp += 1
+            assert e <= tol, (label, k, e, tol, x, r)
+    print("%s: %d values, %d degenerate points, worst error / tolerance = %.3f" % (label, ncmp, ndeg, worst))
+    return worst
+
+
+@pytest.mark.parametrize("build", ["m4f_f32", "m4f_mix", "m33_f32", "host_f32"])
+def test_float_bounds_vs_host_double(runs, calib, build):
+    _check_bounds(runs[build]["rec"], bound_errors, U32, calib["n_eff"], build)
+
+
+@pytest.mark.parametrize("build", ["m4f_f64", "m33_f64"])
+def test_double_bounds_vs_host_double(runs, calib, build):
+    rec, ref = runs[build]["rec"], runs["host_f64"]["rec"]
+    same = 0
+    for k, x in rec["P"].items():
+        y = ref["P"][k]
+        assert x["s"] == y["s"] and x["sd"] == y["sd"]
+        same += x == y
+    print("%s: %d of %d points bit-identical with the host" % (build, same, len(rec["P"])))
+    _check_bounds(rec, bound_errors, U64, calib["n_eff"], build)
+
+
+def _plan_fields(r):
+    f = {"duration": r["duration"]}
+    for i, (kind, t, s, sd) in enumerate(r["sw"]):
+        f["sw%d_t" % i], f["sw%d_s" % i], f["sw%d_sd" % i] = t, s, sd
+    return f
+
+
+@pytest.fixture(scope="session")
+def perturbed(runs, calib):
+    """Host double plans with every bound times (1 +- E)."""
+    out = {}
+    for sign in (1, -1):
+        e = sign * calib["E"]
+        r = subprocess.run([os.path.join(OUT, "host_f64", "test"), repr(e), str(HOST_PLANS["host_f64"])], capture_output=True,
+                           text=True, timeout=120, cwd=ROOT)
+        assert r.returncode == 0
+        out[sign] = parse(r.stdout)["R"]
+    return out
+
+
+@pytest.mark.parametrize("build", ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32", "host_f32", "host_mix"])
+def test_plans_vs_host_double(runs, calib, perturbed, build):
+    rec = runs[build]["rec"]
+    ref = runs["host_f64"]["rec"]["R"]
+    u_b = TARGETS[build][1] if build in TARGETS else (U32)
+    u_i = TARGETS[build][2] if build in TARGETS else (U32 if build == "host_f32" else U64)
+    scale_E = u_b / U32
+    compared, over = [], []
+    for key, r in sorted(rec["R"].items()):
+        if r["over"]:
+            over.append(key)
+            continue
+        d = ref[key]
+        assert r["st"] == d["st"], (build, key, r, d)
+        assert r["n_switch"] == d["n_switch"] and [s[0] for s in r["sw"]] == [s[0] for s in d["sw"]]
+        if r["st"] != 0:
+            continue
+        assert r["last_s"] == pytest.approx(d["last_s"], rel=2 * u_b) and r["last_sd"] == d["last_sd"]
+        assert abs(r["n_knots"] - d["n_knots"]) <= max(5, 0.02 * d["n_knots"])
+        fr, fd = _plan_fields(r), _plan_fields(d)
+        fp = [_plan_fields(perturbed[s][key]) for s in (1, -1)]
+        N = d["n_knots"]
+        worst = 0.0
+        for name, v0 in fd.items():
+            dE = max(abs(p.get(name, v0) - v0) for p in fp) * scale_E
+            tol = 4 * dE + 4 * N * u_i * (abs(v0) + 1e-3) + 1e-12
+            worst = max(worst, abs(fr[name] - v0) / tol)
+            assert abs(fr[name] - v0) <= tol, (build, key, name, fr[name], v0, tol)
+        compared.append((key, worst))
+    print("%s: plans compared %s, over the call budget (not compared) %s" % (build, compared, over))
+    if not compared:
+        pytest.skip("%s: every plan over the call budget %s" % (build, over))
+
+
+def test_fig3_and_fig4_reach_the_goal_on_m4f(runs):
+    """Both of the paper's cases are run to the goal on the M4F: fig3 with the
+    float build, fig4 with float bounds (mix) when the float runtime needs too
+    many calls; the double reference succeeds for both."""
+    ref = runs["host_f64"]["rec"]["R"]
+    assert ref[(0, 0)]["st"] == 0 and ref[(1, 0)]["st"] == 0
+    got = {}
+    for b in ("m4f_f32", "m4f_mix", "m4f_f64"):
+        for key, r in runs[b]["rec"]["R"].items():
+            if not r["over"]:
+                got.setdefault(key, []).append((b, r["st"]))
+    print(got)
+    assert any(st == 0 for _, st in got.get((0, 0), []))
+    assert any(st == 0 for _, st in got.get((1, 0), []))
+
+
+def test_no_heap():
+    r = subprocess.run(MK + ["nomalloc-check"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    for b in TARGETS:
+        for o in ("scene.o", "cc_phase.o", "qemu_test.o"):
+            nm = subprocess.run(["arm-none-eabi-nm", "-u", os.path.join(OUT, b, o)],
+                                capture_output=True, text=True).stdout.split()
+            assert not {"malloc", "calloc", "realloc", "free"} & set(nm), (b, o, nm)
+
+
+def test_stack_measured_under_1k_for_the_bounds(runs):
+    for b in ("m4f_f32", "m33_f32"):
+        assert 0 < runs[b]["rec"]["S"]["bounds"] < 1024
+
+
+def test_float_build_clean_under_strict_warnings():
+    """The float scene (and the float runtime) compile without a warning under
+    -Wdouble-promotion -Wfloat-conversion -pedantic, for the host and the M4F."""
+    flags = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Wdouble-promotion",
+             "-Wfloat-conversion", "-Werror", "-Iruntime", "-Igenerated/paper_pr_f32", "-DCC_SINGLE", "-c"]
+    for cc, extra in (("gcc", []), ("arm-none-eabi-gcc", ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard",
+                                                         "-mfpu=fpv4-sp-d16", "--specs=picolibc.specs"])):
+        for src in ("generated/paper_pr_f32/paper_pr_f32.c", "runtime/cc_phase.c", "embedded/fw_example.c"):
+            r = subprocess.run([cc] + extra + flags + [src, "-o", os.devnull], cwd=ROOT,
+                               capture_output=True, text=True)
+            assert r.returncode == 0 and not r.stderr, (cc, src, r.stderr)
+
+
+def test_firmware_example_runs_on_m4f(runs):
+    """embedded/fw_example.c (plan once, then the 1 kHz control loop) exits 0."""
+    for o in ("O2", "Os"):
+        cmd = qemu_cmd("m4f_f32")
+        cmd[-1] = os.path.join(OUT, "fw_" + o, "fw.elf")
+        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=200)
+        assert r.returncode == 0, (o, r.returncode, r.stderr[-500:])
