@@ -5,7 +5,7 @@ CFLAGS  ?= -std=c99 -O2 -Wall -Wextra -pedantic -Werror
 SCENES  := $(sort $(wildcard scenes/*.toml))
 BUILD   := build
 
-.PHONY: all venv generate check-generated demo test test-quick bench fuzz fuzz-long cross qemu-test size clean
+.PHONY: all venv generate check-generated demo figures test test-quick bench fuzz fuzz-long cross qemu-test size clean
 
 all: demo
 
@@ -47,8 +47,13 @@ test: venv
 test-quick: venv
 	$(PY) -m pytest -q -n 2 -m "not slow"
 
+# Phase portraits like the paper's Fig 3 and 4 and a strip of snapshots (docs/figures/*.png)
+figures: venv
+	MPLBACKEND=Agg $(PY) examples/figures.py
+
 bench: venv
 	$(PY) bench/bench.py
+	$(PY) bench/bench_integrator.py
 
 # Cortex-M4F (and M33) builds under QEMU: docs/embedded.md
 cross:

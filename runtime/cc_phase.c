@@ -144,12 +144,15 @@ fallback:
 
 /* Trend of the policy value along a curve (d s_ddot / dt) from the knot
  * before k0, or 0 at the start of a curve. */
-static cc_real trend(const cc_knot *prev, const cc_knot *k0)
+static cc_real trend(const cc_knot *kn, int i, int first)
 {
+    int j = i - 1;
     cc_real h;
-    if (prev == NULL) return CC_R(0.0);
-    h = k0->t - prev->t;
-    return (h > CC_R(0.0)) ? (k0->sdd - prev->sdd) / h : CC_R(0.0);
+    /* skip the knot that closes a jump or a switch (same time as kn[i]) */
+    while (j >= first && !(kn[i].t > kn[j].t)) --j;
+    if (j < first) return CC_R(0.0);
+    h = kn[i].t - kn[j].t;
+    return (kn[i].sdd - kn[j].sdd) / h;
 }
 
 /* Discontinuity of the bounds inside a step (e.g. where a constraint row's
@@ -160,45 +163,66 @@ static cc_real trend(const cc_knot *prev, const cc_knot *k0)
  * over the step (plus a tiny absolute term); for a smooth policy that gap is
  * O(h^2).  The step is then cut at the jump (bisection on the step length,
  * each trial a full RK4 step from k0) and crosses it with an Euler step of
- * the bisection's final width (~1e-12 h).  The step ends there, off the time
- * grid.  Returns 1 if it cut the step (s1, sd1, *h updated). */
+ * the bisection's final width, at least 1e-7 h.  The step ends there, off
+ * the time grid.  Returns 1 if it cut the step (s1, sd1, *h, *a_pre set). */
 static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *k0,
-                       cc_real slope, cc_real *h, cc_real *s1, cc_real *sd1)
+                       cc_real slope, cc_real *h, cc_real *s1, cc_real *sd1, cc_real *a_pre)
 {
-    cc_real a1, big, ha = CC_R(0.0), hb = *h, sa = k0->s, sda = k0->sd, aa = k0->sdd;
-    int it, st;
+    cc_real a1, big, ha = CC_R(0.0), hb = *h, sa = k0->s, sda = k0->sd, aa = k0->sdd, ab;
+    int it, st, hb_ok = 1;
     st = policy_eval_side(c, policy, fx, *s1, *sd1, motion_side(dir, *sd1, k0->sdd), &a1);
     if (st != CC_OK) return 0;
     big = CC_FABS(a1 - (k0->sdd + slope * *h));
     if (!(big > CC_R(4.0) * CC_FABS(slope * *h) + CC_R(1e-6) * (CC_R(1.0) + CC_FABS(k0->sdd))))
         return 0;
+    ab = a1;
     for (it = 0; it < JUMP_ITERS; ++it) {
         cc_real hm = CC_R(0.5) * (ha + hb), sm, sdm, am;
         st = rk4_step(c, dir, policy, fx, k0->s, k0->sd, k0->sdd, hm, &sm, &sdm);
         if (st == CC_OK)
             st = policy_eval_side(c, policy, fx, sm, sdm, motion_side(dir, sdm, k0->sdd), &am);
-        if (st != CC_OK) { hb = hm; continue; }
-        if (CC_FABS(am - (k0->sdd + slope * hm)) > CC_R(0.5) * big) hb = hm;
+        if (st != CC_OK) { hb = hm; hb_ok = 0; continue; }
+        if (CC_FABS(am - (k0->sdd + slope * hm)) > CC_R(0.5) * big) { hb = hm; ab = am; hb_ok = 1; }
         else { ha = hm; sa = sm; sda = sdm; aa = am; }
     }
     if (!(ha > CC_R(0.0))) return 0;   /* jump at the start: nothing to cut */
+    /* no step in the value across the bracket: the departure was smooth (e.g.
+     * no trend yet at the start of a curve), not a jump; keep the full step */
+    if (hb_ok && CC_FABS(ab - aa) < CC_R(0.25) * big) return 0;
     {
+        /* cross with at least 1e-7 of the step: a bound computed as a ratio
+         * whose denominator changes sign can pass through a numerical layer
+         * (~1e-12 wide in s in the paper's scene) on the far side of the
+         * jump; the knot after the jump must lie beyond it.  The Euler
+         * crossing costs at most w * |jump| in s_dot (~2e-9 at dt = 1 ms). */
         cc_real w = hb - ha, d = (cc_real)dir;
+        if (w < CC_R(1e-7) * *h) w = CC_R(1e-7) * *h;
+        if (ha + w > *h) w = *h - ha;
         *s1 = sa + w * d * sda;
         *sd1 = sda + w * d * aa;
-        *h = hb;
+        *h = ha + w;
+        *a_pre = aa;
     }
     return 1;
 }
 
+/* *cut = 1 when the step was cut at a jump of the bounds; *a_pre is then
+ * the policy value just before the jump (the left limit in the curve's time
+ * direction).  The caller stores the step end twice, like a switch: first
+ * with a_pre, then with the value after the jump, so that nothing
+ * (interpolation, resampling, crossing search) interpolates s_ddot across
+ * the jump. */
 static int advance(ictx *c, int dir, int policy, cc_real fx, const cc_knot *k0,
-                   cc_real slope, cc_real h, int stop_at_rest, cc_knot *k1, int *at_rest)
+                   cc_real slope, cc_real h, int stop_at_rest, cc_knot *k1, int *at_rest,
+                   int *cut, cc_real *a_pre)
 {
     cc_real s1 = CC_R(0.0), sd1 = CC_R(0.0);
     int st = rk4_step(c, dir, policy, fx, k0->s, k0->sd, k0->sdd, h, &s1, &sd1);
     *at_rest = 0;
+    *cut = 0;
+    *a_pre = k0->sdd;
     if (st != CC_OK) return st;
-    (void)cut_at_jump(c, dir, policy, fx, k0, slope, &h, &s1, &sd1);
+    *cut = cut_at_jump(c, dir, policy, fx, k0, slope, &h, &s1, &sd1, a_pre);
     if (stop_at_rest && k0->sd != CC_R(0.0) && sgn(sd1) != sgn(k0->sd)) {
         cc_real ha = CC_R(0.0), fa = k0->sd, hb = h, fb = sd1, hm = h, sm = s1, sdm = sd1;
         int it, side = 0;
@@ -224,6 +248,7 @@ static int advance(ictx *c, int dir, int policy, cc_real fx, const cc_knot *k0,
         }
         sd1 = CC_R(0.0);
         *at_rest = 1;
+        *cut = 0;   /* the rest point ends the step (rare: rest right at a jump) */
     }
     k1->t = k0->t + h;
     k1->s = s1;
@@ -257,13 +282,16 @@ static int segment(ictx *c, int dir, int policy, cc_real fx, cc_real t_end,
     *n = 1;
     for (;;) {
         cc_knot k1;
+        int cut;
+        cc_real a_pre;
         if (t_end > CC_R(0.0) && kn[*n - 1].t >= t_end) { *why = 0; return CC_OK; }
         if (*n >= cap) return CC_MAX_STEPS;
         h = c->cfg->dt;
         if (t_end > CC_R(0.0) && kn[*n - 1].t + h > t_end) h = t_end - kn[*n - 1].t;
-        st = advance(c, dir, policy, fx, &kn[*n - 1], trend(*n > 1 ? &kn[*n - 2] : NULL, &kn[*n - 1]),
-                      h, stop_at_rest, &k1, &at_rest);
+        st = advance(c, dir, policy, fx, &kn[*n - 1], trend(kn, *n - 1, 0),
+                      h, stop_at_rest, &k1, &at_rest, &cut, &a_pre);
         if (st != CC_OK) { *fs = kn[*n - 1].s; *fsd = kn[*n - 1].sd; return st; }
+        if (cut && *n + 1 >= cap) return CC_MAX_STEPS;
         *fs = k1.s; *fsd = k1.sd;
         /* at rest: the limit on the side the curve arrives from */
         st = policy_eval_side(c, policy, fx, k1.s, k1.sd,
@@ -271,6 +299,11 @@ static int segment(ictx *c, int dir, int policy, cc_real fx, cc_real t_end,
         if (st != CC_OK) {
             if (at_rest) { k1.sdd = kn[*n - 1].sdd; kn[(*n)++] = k1; *why = 1; return CC_OK; }
             return st;
+        }
+        if (cut) {   /* the knot before the jump (left limit), then the one after */
+            kn[*n] = k1;
+            kn[*n].sdd = a_pre;
+            (*n)++;
         }
         kn[(*n)++] = k1;
         if (at_rest) { *why = 1; return CC_OK; }
@@ -457,16 +490,18 @@ static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
     if (st != CC_OK) return st;
     nK = 1;
     for (;;) {
-        cc_knot k1;
-        cc_real fsd, ft, d1;
-        int fseg;
+        cc_knot k1, kx;
+        cc_real fsd, ft, d1, a_pre;
+        int fseg, cut;
         if (nK >= P->scap) return CC_MAX_STEPS;
-        st = advance(c, -1, CC_POLICY_MIN, CC_R(0.0), &K[nK - 1], trend(nK > 1 ? &K[nK - 2] : NULL, &K[nK - 1]),
-                      c->cfg->dt, 1, &k1, &at_rest);
+        st = advance(c, -1, CC_POLICY_MIN, CC_R(0.0), &K[nK - 1], trend(K, nK - 1, 0),
+                      c->cfg->dt, 1, &k1, &at_rest, &cut, &a_pre);
         if (st != CC_OK) return st;
         st = policy_eval(c, CC_POLICY_MIN, CC_R(0.0), k1.s, k1.sd, &k1.sdd);
         if (st != CC_OK && st != CC_INFEASIBLE) return st;
         if (st == CC_INFEASIBLE) k1.sdd = K[nK - 1].sdd;
+        kx = k1;                       /* the step's end as seen from its start */
+        if (cut) kx.sdd = a_pre;
         if (k1.s < F[0].s) return CC_NO_SWITCH;        /* passed the start */
         d1 = curve_at(F, nF, 1, 1, k1.s, &fsd, &ft, &fseg) ? (k1.sd - fsd) : -CC_R(1.0);
         if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
@@ -475,11 +510,11 @@ static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
             int it, i, seg2 = 0;
             for (it = 0; it < BISECT_ITERS; ++it) {
                 x = CC_R(0.5) * (a + b);
-                interp(&K[nK - 1], &k1, -1, x, &s, &sd, &sdd, &t);
+                interp(&K[nK - 1], &kx, -1, x, &s, &sd, &sdd, &t);
                 if ((curve_at(F, nF, 1, 1, s, &fsd, &ft, &fseg) ? sd - fsd : -CC_R(1.0)) < CC_R(0.0)) a = x;
                 else b = x;
             }
-            interp(&K[nK - 1], &k1, -1, b, &sc, &sdc, &sdd, &tau);
+            interp(&K[nK - 1], &kx, -1, b, &sc, &sdc, &sdd, &tau);
             if (!curve_at(F, nF, 1, 1, sc, &fsd, &tc, &seg2)) return CC_NO_SWITCH;
             /* truncate traj after F[seg2], add crossing knots */
             P->n = f0 + seg2 + 1;
@@ -507,6 +542,10 @@ static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
         }
         if (st == CC_INFEASIBLE || at_rest) return CC_NO_SWITCH;
         dprev = d1;
+        if (cut) {   /* the left limit at the jump, then the value after it */
+            if (nK + 1 >= P->scap) return CC_MAX_STEPS;
+            K[nK++] = kx;
+        }
         K[nK++] = k1;
     }
 }
@@ -564,28 +603,30 @@ static int forward_to_goal(plan *P)
         return CC_INFEASIBLE;
     }
     for (;;) {
-        cc_knot k0 = P->traj[P->n - 1], k1;
-        int st1;
-        cc_real d1;
-        if (P->n >= P->cap) {
+        cc_knot k0 = P->traj[P->n - 1], k1, kx;
+        int st1, cut;
+        cc_real d1, a_pre;
+        if (P->n + 1 >= P->cap) {
             set_fail(P->res, CC_MAX_STEPS, CC_PH_FORWARD, k0.s, k0.sd, c);
             return CC_MAX_STEPS;
         }
-        st = advance(c, 1, cfg->policy, cfg->sdd_fixed, &k0,
-                      trend(P->n - 1 > f0 ? &P->traj[P->n - 2] : NULL, &k0), cfg->dt, 1, &k1, &at_rest);
+        st = advance(c, 1, cfg->policy, cfg->sdd_fixed, &k0, trend(P->traj, P->n - 1, f0),
+                     cfg->dt, 1, &k1, &at_rest, &cut, &a_pre);
         if (st != CC_OK) { set_fail(P->res, st, CC_PH_FORWARD, k0.s, k0.sd, c); return st; }
         st1 = policy_eval(c, cfg->policy, cfg->sdd_fixed, k1.s, k1.sd, &k1.sdd);
         if (st1 != CC_OK) k1.sdd = k0.sdd;
+        kx = k1;                       /* the step's end as seen from its start */
+        if (cut) kx.sdd = a_pre;
         d1 = goal_diff(P, k1.s, k1.sd);
         if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
             cc_real a = CC_R(0.0), b = CC_R(1.0), x, s, sd, sdd, t;
             int it;
             for (it = 0; it < BISECT_ITERS; ++it) {
                 x = CC_R(0.5) * (a + b);
-                interp(&k0, &k1, 1, x, &s, &sd, &sdd, &t);
+                interp(&k0, &kx, 1, x, &s, &sd, &sdd, &t);
                 if (goal_diff(P, s, sd) < CC_R(0.0)) a = x; else b = x;
             }
-            interp(&k0, &k1, 1, b, &s, &sd, &sdd, &t);
+            interp(&k0, &kx, 1, b, &s, &sd, &sdd, &t);
             if (s > P->s_goal) s = P->s_goal;
             {
                 cc_real bsd, tau; int seg;
@@ -616,6 +657,7 @@ static int forward_to_goal(plan *P)
             continue;
         }
         if (st1 != CC_OK) { set_fail(P->res, st1, CC_PH_FORWARD, k1.s, k1.sd, c); return st1; }
+        if (cut) P->traj[P->n++] = kx;   /* left limit at the jump */
         P->traj[P->n++] = k1;
         dprev = d1;
     }
@@ -714,6 +756,7 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
     for (k = 1; k < nA; ++k) {
         int nb = 0;
         if (!(A[k].sd < CC_R(0.0))) break;
+        if (k + 1 < nA && !(A[k + 1].t > A[k].t)) continue;   /* left limit at a jump */
         if (policy_eval(c, CC_POLICY_MAX, CC_R(0.0), A[k].s, A[k].sd, &a) != CC_OK || !(a > CC_R(0.0))) continue;
         P->res->retreat_candidates++;
         if (k + 3 > P->cap) break;

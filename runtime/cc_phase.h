@@ -160,8 +160,11 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
             cc_result *res);
 
 /* State at time t on a planned trajectory (cubic Hermite between knots for s
- * and s_dot, linear for s_ddot within a knot interval; s_ddot is
- * discontinuous at switches, where two knots share a time). */
+ * and s_dot, linear for s_ddot within a knot interval).  s_ddot is
+ * discontinuous at switches and at detected jumps of the bounds, where two
+ * knots share a time and state (left limit first, then right limit); at
+ * that time cc_eval returns the right limit, and s_ddot is never
+ * interpolated across the pair. */
 int cc_eval(const cc_knot *traj, int n, cc_real t, cc_knot *out);
 
 /* Resample at t_k = k * period, k = 0..n_samples-1, up to and including the

@@ -31,6 +31,7 @@ TOY_C = r"""
  *   right of s1 only backward accelerations are admissible.  With
  *   static_eq != 0 the point {0} is added at rest (static equilibrium).
  * kind 2: the constant interval [a0, a1].
+ * kind 3: [-A, a0] for s < s1 and [-A, a1] for s >= s1 (a jump of the bound).
  */
 typedef struct {
     int kind;
@@ -68,6 +69,11 @@ int toy_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
         if (p->static_eq && sd == 0.0 && hi < 0.0) {
             lohi[1][0] = 0.0; lohi[1][1] = 0.0; *n = 2;
         }
+        return 0;
+    }
+    if (p->kind == 3) {            /* a jump in s: [-A, a0] for s < s1, [-A, a1] beyond */
+        hi = (s < p->s1) ? p->a0 : p->a1;
+        lohi[0][0] = -p->A; lohi[0][1] = hi; *n = 1;
         return 0;
     }
     if (p->kind == 2) {            /* constant [a0, a1] */
@@ -191,6 +197,7 @@ typedef struct { double lo; double hi; } paper_pr_interval;
 int paper_pr_default_params(paper_pr_params *p);
 int paper_pr_case(int i, paper_pr_params *p, double start[2], double goal[2]);
 int paper_pr_range(const paper_pr_params *p, double *s_min, double *s_max);
+int paper_pr_path(const paper_pr_params *p, double s, double q[%(nq)d], double dq[%(nq)d], double ddq[%(nq)d]);
 int paper_pr_phase(const paper_pr_params *p, double s, double u1[%(nc)d], double u2[%(nc)d], double u3[%(nc)d]);
 int paper_pr_cone(const paper_pr_params *p, double s, int direction, double F_A[%(nfa)d][%(nc)d], int *n_rows, int *n_eq_rows);
 int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd, paper_pr_interval out[3], int *n_out);
@@ -198,7 +205,7 @@ int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd,
 typedef struct { const paper_pr_params *p; int mode; } pp_ctx;
 int pp_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 int pp_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr);
-""" % dict(nc=nc, nfa=nfa, nqr=nqr)
+""" % dict(nc=nc, nfa=nfa, nqr=nqr, nq=nq)
     return s, dict(NQ=nq, NQ_R=nqr, NC=nc, FA_MAX_ROWS=nfa)
 
 

@@ -408,52 +408,247 @@ def test_fig3_consistent_mode_uses_the_forward_limit_at_the_goal(L):
     assert st_e == 0 and res_e.duration == pytest.approx(res_c.duration, rel=1e-6)
 
 
-def _dense_policy_reference(L, c, s0, s_goal):
-    """solve_ivp (DOP853) on the same policy with the same bounds: the goal
-    curve backward in time with the least s'' (from the limit s_dot -> 0+),
-    the forward curve with the greatest, the switch as an event."""
-    lo = lambda s, sd: L.paper_bounds(c, s, max(sd, 1e-12))[1][0][0]
-    hi = lambda s, sd: L.paper_bounds(c, s, max(sd, 1e-12))[1][-1][1]
-    opt = dict(rtol=1e-11, atol=1e-13, method="DOP853", dense_output=True)
-    B = solve_ivp(lambda t, y: [-y[1], -lo(y[0], y[1])], [0, 10], [s_goal, 0.0],
-                  events=_terminal(lambda t, y: y[0] - s0), **opt)
-    # the goal curve as s_dot(s) (s decreasing along B)
-    bs, bsd = B.y[0][::-1], B.y[1][::-1]
-    from scipy.interpolate import CubicSpline
-    vB = CubicSpline(bs, bsd)
-    F = solve_ivp(lambda t, y: [y[1], hi(y[0], y[1])], [0, 10], [s0, 0.0],
-                  events=_terminal(lambda t, y: y[1] - vB(y[0]) if y[0] > bs[0] else -1.0), **opt)
-    t_sw = F.t_events[0][0]
-    s_sw, sd_sw = F.y_events[0][0]
-    tB = brentq(lambda t: B.sol(t)[0] - s_sw, 0, B.t[-1], xtol=1e-14)
-    return t_sw, s_sw, sd_sw, t_sw + tB
+IVP = dict(rtol=1e-12, atol=1e-12, method="DOP853", dense_output=True, max_step=0.01)
+LAYER = 1e-10   # keep s this far from theta_crit on the piece's side
 
 
-def _terminal(f):
-    f.terminal = True
-    return f
+def _theta_crit_or_none(p):
+    x = p.d / (p.h + 2 * p.w * math.tan(p.alpha))
+    return math.asin(x) if 0 < x < 1 else None
+
+
+class _PolicyRef:
+    """max / min admissible s'' from the C bounds (via cffi), a solve_ivp
+    segment integrator with terminal events at rest, at meeting another curve,
+    at the jump of the bounds at theta_crit (the integration restarts there,
+    with the bounds evaluated on the far side), and at t_end."""
+
+    def __init__(self, L, c):
+        self.L, self.c = L, c
+        self.tc = _theta_crit_or_none(c["p"])
+        self.nfev = 0
+
+    def policy(self, pol, s, sd, side, piece):
+        if self.tc is not None and piece != 0:
+            s = max(s, self.tc + LAYER) if piece > 0 else min(s, self.tc - LAYER)
+        if sd == 0.0:
+            sd = side * 1e-9
+        # stages of a step that ends past the goal: stay in the domain (the
+        # step that holds the event is then rejected or refined by DOP853)
+        s = min(max(s, self.c["s_min"]), self.c["s_max"])
+        st, iv = self.L.paper_bounds(self.c, s, sd)
+        self.nfev += 1
+        if st != 0:
+            raise FloatingPointError("bounds status %d at (%r, %r)" % (st, s, sd))
+        return iv[-1][1] if pol == "max" else iv[0][0]
+
+    def segment(self, pol, direction, s0, sd0, side0, t_end=50.0, rest=False, meet=None,
+                s_stop=None):
+        """integrate in time direction `direction` from (s0, sd0); returns the
+        list of solve_ivp pieces [(t_offset, sol)] and the end (t, s, sd, why)."""
+        t_off, y = 0.0, np.array([s0, sd0], float)
+        pieces = []
+        side = side0
+        for _ in range(8):
+            piece = 0
+            if self.tc is not None:
+                ds = (y[0] - self.tc)
+                motion = direction * (np.sign(y[1]) if y[1] != 0 else side)
+                piece = int(np.sign(ds)) if abs(ds) > 1e-9 else int(motion)
+            def rhs(t, yy, piece=piece, side=side):
+                a = self.policy(pol, yy[0], yy[1], side, piece)
+                return [direction * yy[1], direction * a]
+            evs = []
+            if self.tc is not None:
+                # at a restart on theta_crit the event starts at zero: give it
+                # the sign of the side the curve moves to instead
+                e = lambda t, yy, ps=piece: (yy[0] - self.tc) if t > 0 else float(ps)
+                e.terminal = True
+                evs.append(("tc", e))
+            if rest:
+                e = lambda t, yy: yy[1] if t > 0 else float(side)
+                e.terminal = True
+                evs.append(("rest", e))
+            if meet is not None:
+                e = lambda t, yy: yy[1] - meet(yy[0])
+                e.terminal = True
+                e.direction = 1
+                evs.append(("meet", e))
+            if s_stop is not None:
+                e = lambda t, yy: yy[0] - s_stop
+                e.terminal = True
+                evs.append(("stop", e))
+            # an event at the start point itself does not count
+            sol = solve_ivp(rhs, [0, t_end - t_off], y, events=[e for _, e in evs],
+                            **IVP)
+            pieces.append((t_off, sol))
+            hit = [(sol.t_events[i][-1], i) for i in range(len(evs))
+                   if len(sol.t_events[i]) and sol.t_events[i][-1] > 1e-12]
+            if not hit:
+                if sol.status != 0:
+                    raise RuntimeError(sol.message)
+                return pieces, (t_off + sol.t[-1], sol.y[0, -1], sol.y[1, -1], "t_end")
+            te, i = min(hit)
+            ye = sol.sol(te)
+            name = evs[i][0]
+            if name == "tc":
+                t_off += te
+                y = np.array([self.tc, ye[1]])
+                continue
+            if name == "rest":
+                ye[1] = 0.0
+            return pieces, (t_off + te, ye[0], ye[1], name)
+        raise RuntimeError("too many pieces")
+
+
+def _at_s(pieces, s):
+    """s_dot and time on a segment (s monotone) at s"""
+    for t_off, sol in pieces:
+        s_a, s_b = sol.y[0, 0], sol.y[0, -1]
+        if min(s_a, s_b) <= s <= max(s_a, s_b):
+            t = brentq(lambda t: sol.sol(t)[0] - s, sol.t[0], sol.t[-1], xtol=1e-15, rtol=1e-15)
+            return sol.sol(t)[1], t_off + t
+    return None
+
+
+def _plan_reference(L, c, s0, s_goal, t_brake=None, s_low=None):
+    """the plan's policy by solve_ivp.  Direct (t_brake None): forward with the
+    greatest s'' from rest at s0 until it meets the goal curve (least s'',
+    backward in time from the goal at rest).  With t_brake (the C's brake time,
+    a grid choice of its retreat search): least s'' (moving backward) for
+    t_brake, greatest s'' until rest, then the direct plan from there.
+    Returns dict(T, t_rest, s_rest, t_sw, s_sw, sd_sw, nfev)."""
+    R = _PolicyRef(L, c)
+    out = {}
+    t0 = 0.0
+    if t_brake is not None:
+        _, e1 = R.segment("min", 1, s0, 0.0, -1, t_end=t_brake)
+        _, e2 = R.segment("max", 1, e1[1], e1[2], -1, rest=True)
+        assert e2[3] == "rest", e2
+        out.update(s_brake=e1[1], sd_brake=e1[2], t_rest=t_brake + e2[0], s_rest=e2[1])
+        s0, t0 = e2[1], t_brake + e2[0]
+    stop = (s_low if s_low is not None else s0) - 1e-3
+    B, eB = R.segment("min", -1, s_goal, 0.0, 1, rest=False, s_stop=stop)
+    meet = lambda s: (_at_s(B, s) or (-1.0,))[0] if s >= eB[1] else -1.0
+    F, eF = R.segment("max", 1, s0, 0.0, 1, meet=meet, rest=True)
+    if eF[3] != "meet":
+        raise RuntimeError("forward curve ended (%s) at %r" % (eF[3], eF[:3]))
+    _, tB = _at_s(B, eF[1])
+    out.update(T=t0 + eF[0] + tB, t_sw=t0 + eF[0], s_sw=eF[1], sd_sw=eF[2], nfev=R.nfev)
+    return out
+
+def _fit_order(dts, errs):
+    """least-squares slope of log|err| against log dt"""
+    return float(np.polyfit(np.log(dts), np.log(np.abs(errs)), 1)[0])
+
+
+def _ivp_compare(L, case, mode, dts):
+    """the C plan at each dt against the solve_ivp reference of the same
+    policy (the reference takes the C's retreat brake time, a grid choice of
+    its search, and integrates everything else itself).  Returns the rows
+    (dt, dT, ds_sw, dsd_sw, ds_rest) and the references."""
+    rows, refs = [], []
+    for dt in dts:
+        c, st, arr, res, _ = _paper_plan(L, case, mode, dt=dt)
+        assert st == 0
+        sw = L.switches(res)
+        if case == 0:
+            r = _plan_reference(L, c, c["start"][0], c["goal"][0])
+            ds_rest = 0.0
+        else:
+            r = _plan_reference(L, c, c["start"][0], c["goal"][0], t_brake=sw[0][1], s_low=sw[1][2])
+            ds_rest = sw[1][2] - r["s_rest"]
+        g = sw[-1]
+        assert g[0] == SW_ACC_TO_DEC
+        rows.append((dt, res.duration - r["T"], g[2] - r["s_sw"], g[3] - r["sd_sw"], ds_rest))
+        refs.append(r)
+    return np.array(rows), refs
 
 
 @paper
-@pytest.mark.xfail(reason="reference helper unfinished: the switch event of the "
-                   "solve_ivp run does not fire (IndexError); see the report", strict=False)
 @pytest.mark.parametrize("mode", MODE_IDS)
-def test_fig3_matches_solve_ivp_at_order_4(L, mode):
-    """(a) the fixed-step plan against the same policy by solve_ivp with the
-    switch as an event: the duration and the switch point converge at order
-    about 4 (RK4) down to the reference's own accuracy."""
-    c = L.paper_case(0, MODES[mode])
-    t_sw, s_sw, sd_sw, T = _dense_policy_reference(L, c, c["start"][0], c["goal"][0])
-    eT, es = [], []
-    for dt in (0.02, 0.01, 0.005):
-        _, st, arr, res, _ = _paper_plan(L, 0, mode, dt=dt)
+def test_fig3_converges_to_solve_ivp_reference(L, mode):
+    """(a) fig3: the fixed-step plan against the same policy by solve_ivp
+    (DOP853, rtol 1e-12, events at the switch).  Measured order about 2, not
+    4: the least admissible s'' along the goal curve has kinks where the
+    active constraint changes (e.g. at theta 1.2522 and 1.2828), and RK4 over
+    a step holding a kink of the right-hand side has an O(dt^2) error.  The
+    errors change sign with the kink's place in its step, so the order is a
+    least-squares fit over five step sizes."""
+    dts = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
+    E, refs = _ivp_compare(L, 0, mode, dts)
+    oT, os_, osd = (_fit_order(dts, E[:, k]) for k in (1, 2, 3))
+    print("fig3 %s: T_ref %.9f s; dT %s; fitted orders T %.2f, s_sw %.2f, sd_sw %.2f"
+          % (mode, refs[0]["T"], E[:, 1], oT, os_, osd))
+    assert refs[0]["T"] == pytest.approx(1.5128419, abs=1e-6)
+    assert min(oT, os_, osd) > 1.5, (oT, os_, osd)
+    assert np.all(np.abs(E[:, 1]) < 2e-6) and abs(E[-1, 1]) < 3e-8, E[:, 1]
+    assert abs(E[-1, 2]) < 3e-8 and abs(E[-1, 3]) < 3e-7
+
+
+@paper
+def test_fig4_paper_converges_to_solve_ivp_reference(L):
+    """(a) fig4, paper mode, every segment by solve_ivp: backward with the
+    least s'' until the C's brake time, braking to rest (event), forward with
+    the greatest s'' (event at theta_crit, where the bound jumps from 20 to
+    1.80, and the integration restarts there) until it meets the goal curve.
+    The braking segments have constant bounds: the rest point agrees to
+    1e-12.  The forward segment crosses the jump (located by the C to ~1e-12
+    of a step, crossed with an Euler step of 1e-7 dt: error ~2e-9) and a kink
+    of the greatest s'' at theta 1.0356: measured order about 2 (fit)."""
+    dts = [4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4]
+    E, refs = _ivp_compare(L, 1, "paper", dts)
+    oT, os_, osd = (_fit_order(dts, E[:, k]) for k in (1, 2, 3))
+    print("fig4 paper: T_ref %s; dT %s; fitted orders T %.2f, s_sw %.2f, sd_sw %.2f"
+          % ([r["T"] for r in refs], E[:, 1], oT, os_, osd))
+    assert np.all(np.abs(E[:, 4]) < 1e-12), E[:, 4]
+    assert min(oT, os_, osd) > 1.8, (oT, os_, osd)
+    assert np.all(np.abs(E[1:, 1]) < 2e-5) and np.all(np.abs(E[3:, 1]) < 2e-7), E[:, 1]
+
+
+@paper
+def test_fig4_consistent_close_to_solve_ivp_reference(L):
+    """(a) fig4, consistent mode (its retreat search costs O(1/dt^2): dt >= 1
+    ms here).  The braking segment's bounds are smooth: the rest point
+    converges at order about 4.  The forward segment has the jump and kinks
+    (order 2, erratic at these step sizes): its duration error is bounded."""
+    dts = [4e-3, 2e-3, 1e-3]
+    E, refs = _ivp_compare(L, 1, "consistent", dts)
+    print("fig4 consistent: dT %s, ds_rest %s" % (E[:, 1], E[:, 4]))
+    assert _fit_order(dts, E[:, 4]) > 3.5, E[:, 4]
+    assert np.all(np.abs(E[:, 1]) < 3e-5), E[:, 1]
+
+
+@paper
+def test_fig4_retreat_switch_is_first_order(L):
+    """The retreat switch (brake time) is a knot of the backward curve: the
+    first one from which the plan reaches the goal.  The boundary t* (the
+    least brake time from which the solve_ivp reference reaches the goal) is
+    found by bisection on the reference; the C's brake time lies within one
+    step after it: order 1 in dt."""
+    c = L.paper_case(1, MODES["paper"])
+
+    def works(tb):
+        try:
+            _plan_reference(L, c, c["start"][0], c["goal"][0], t_brake=tb, s_low=0.7)
+            return True
+        except (RuntimeError, FloatingPointError, AssertionError):
+            return False
+    a, b = 0.05, 0.2
+    assert not works(a) and works(b)
+    for _ in range(24):
+        m = 0.5 * (a + b)
+        if works(m):
+            b = m
+        else:
+            a = m
+    t_star = b
+    for dt in (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4):
+        _, st, arr, res, _ = _paper_plan(L, 1, "paper", dt=dt)
         assert st == 0
-        eT.append(abs(res.duration - T))
-        es.append(abs(res.sw[0].s - s_sw) + abs(res.sw[0].sd - sd_sw))
-    print("fig3 %s: T_ref %.9f, errors %s, orders %s" % (mode, T, eT, _order(eT)))
-    assert eT[-1] < 1e-6 * T, eT
-    assert np.all(_order(eT) > 3.0), (eT, _order(eT))
-    assert es[-1] < 1e-6
+        tb = res.sw[0].t
+        print("dt %.5f: C brake time %.6f, boundary t* %.7f" % (dt, tb, t_star))
+        assert -1e-6 <= tb - t_star <= dt + 1e-6, (dt, tb, t_star)
 
 
 # ---------------------------------------------------------- fig 4 and theta_crit
@@ -493,27 +688,37 @@ def test_fig4_backward_stop_forward(L, mode):
     assert _upper_at_rest(L, c, sw[1][2]) > 0
     # every knot's s'' is admissible at that knot (knots at rest: on the side
     # the curve moves)
-    for t_, s, sd, sdd in arr:
+    out = L.ffi.new("cc_knot *")
+    for i, (t_, s, sd, sdd) in enumerate(arr):
+        if i + 1 < len(arr) and arr[i + 1, 0] == t_ and sd != 0:
+            # the left limit at a switch or a jump of the bounds: the set just before
+            assert L.lib.cc_eval(traj, res.n_knots, t_ - 1e-9, out) == 0
+            s, sd = out.s, out.sd
         side = sd if sd != 0 else (1e-12 if t_ >= sw[1][1] else -1e-12)
         bst, iv = L.paper_bounds(c, s, side)
         assert bst == 0 and any(lo - 1e-6 <= sdd <= hi + 1e-6 for lo, hi in iv), (t_, s, sd, sdd, iv)
 
 
 @paper
-@pytest.mark.slow
-@pytest.mark.parametrize("mode", MODE_IDS)
-@pytest.mark.parametrize("h,expected", [(0.8, None), (0.9, 1.07054), (1.0, 0.91872)])
-def test_theta_crit_is_where_the_forward_start_vanishes(L, mode, h, expected):
-    """theta_crit = asin(d / (h + 2 w tan alpha)) (Sec. VI-C) is where the
-    greatest admissible s'' at rest changes sign (bisection on the C bounds),
-    and the integrator's start switches there: just below it the direct plan
-    starts forward, just above it cannot and the plan moves backward first."""
+@pytest.mark.parametrize("h,expected,direct_edge", [(0.9, 1.070541, 0.912308), (1.0, 0.918721, 0.750131)],
+                         ids=["h=0.9l", "h=l"])
+def test_theta_crit_first_motion(L, h, expected, direct_edge):
+    """(d) theta_crit = asin(d / (h + 2 w tan alpha)) (Sec. VI-C) is where the
+    greatest admissible s'' at rest (paper mode) changes sign (bisection on
+    the C bounds).  Just above it (+1e-3) no forward start exists: the direct
+    attempt is stuck at the start and the plan's first motion is backward.
+    Just below it (-1e-3) the first motion of the direct attempt is forward,
+    but that attempt stalls just past theta_crit (it arrives there slowly and
+    beyond it the greatest s'' near rest is negative), so the plan retreats
+    there too: the strategy does not switch at theta_crit.  Where the direct forward plan stops working is
+    checked with the solve_ivp reference of the same policy (direct_edge: the
+    C's value at dt = 1 ms, +/- 0.01).  Paper mode, dt = 2 ms (fast)."""
+    mode, dt = "paper", 2e-3
     c = L.paper_case(1, MODES[mode])
     c["p"].h = h * c["p"].l
     tc = _theta_crit(c["p"])
-    if expected is not None:
-        assert tc == pytest.approx(expected, abs=1e-5)
-    a, b = tc - 0.05, min(tc + 0.05, c["s_max"])
+    assert tc == pytest.approx(expected, abs=1e-6)
+    a, b = tc - 0.05, tc + 0.05
     assert _upper_at_rest(L, c, a) > 0 > _upper_at_rest(L, c, b)
     for _ in range(50):
         m = 0.5 * (a + b)
@@ -522,15 +727,33 @@ def test_theta_crit_is_where_the_forward_start_vanishes(L, mode, h, expected):
         else:
             b = m
     assert 0.5 * (a + b) == pytest.approx(tc, abs=1e-7)
-    for delta in (1e-3, 1e-2):
-        # below: the direct attempt moves forward (it may stall later: see docs)
-        _, st, arr, res, _ = _paper_plan(L, 1, mode, h=h, s_start=tc - delta, allow_retreat=0)
-        assert st == 0 or res.fail_s > tc - delta + 1e-6, (delta, st, res.fail_s)
-        # above: it cannot start forward; the plan moves backward first
-        _, st, arr, res, _ = _paper_plan(L, 1, mode, h=h, s_start=tc + delta)
-        assert res.direct_status == CC_STATUS["STUCK"]
-        assert st == 0, (L.ffi.string(L.lib.cc_status_str(st)), res.phase, res.fail_s)
-        assert arr[1, 1] < tc + delta and [x[0] for x in L.switches(res)][:2] == [SW_RETREAT_BRAKE, SW_REST]
+    # just above: stuck at the start, the plan moves backward first
+    _, st, arr, res, _ = _paper_plan(L, 1, mode, dt=dt, h=h, s_start=tc + 1e-3)
+    assert st == 0
+    assert res.direct_status == CC_STATUS["STUCK"]
+    assert arr[1, 2] < 0 and arr[1, 1] < tc + 1e-3
+    assert [x[0] for x in L.switches(res)][:2] == [SW_RETREAT_BRAKE, SW_REST]
+    # just below: the direct attempt's first motion is forward ...
+    cfg = L.config(c["s_min"], c["s_max"], dt)
+    st, kn, _ = L.integrate(cfg, L.lib.pp_bounds, c["ctx"], 1, POLICY_MAX, tc - 1e-3, 0.0, 10 * dt)
+    assert st == 0 and np.all(kn[1:, 2] > 0) and kn[-1, 1] > tc - 1e-3
+    # ... but it stalls later, so the plan's first motion is backward too
+    _, st, _, res, _ = _paper_plan(L, 1, mode, dt=dt, h=h, s_start=tc - 1e-3, allow_retreat=0)
+    # (it crosses theta_crit slowly, and beyond it the greatest s'' at low
+    # speed is negative: it comes to rest within a few mrad past theta_crit)
+    assert st == CC_STATUS["STUCK"] and tc < res.fail_s < tc + 0.01 and res.fail_sd == 0.0
+    _, st, arr, res, _ = _paper_plan(L, 1, mode, dt=dt, h=h, s_start=tc - 1e-3)
+    assert st == 0 and arr[1, 2] < 0
+    # where the direct forward plan stops working, by the solve_ivp reference
+    for s0, expect in ((direct_edge - 0.01, True), (direct_edge + 0.01, False)):
+        try:
+            _plan_reference(L, c, s0, c["goal"][0])
+            works = True
+        except (RuntimeError, FloatingPointError):
+            works = False
+        assert works == expect, (s0, works)
+        _, st, _, _, _ = _paper_plan(L, 1, mode, dt=dt, h=h, s_start=s0, allow_retreat=0)
+        assert (st == 0) == expect, (s0, st)
 
 
 @paper
@@ -638,9 +861,6 @@ def _lp_recheck(L, case, mode, period):
 @pytest.mark.parametrize("case", [0, 1], ids=["fig3", "fig4"])
 @pytest.mark.parametrize("mode", MODE_IDS)
 def test_trajectory_rechecked_with_lp_reference_coarse(L, case, mode):
-    if (case, mode) == (1, "consistent"):
-        pytest.xfail("known: one resampled point just past theta_crit (s'' linear "
-                     "across the interval cut at the bounds' jump); see the report")
     fails, n = _lp_recheck(L, case, mode, period=0.02)
     assert not fails, "%d of %d points infeasible:\n" % (len(fails), n) + "\n".join(fails[:10])
 
@@ -678,3 +898,51 @@ def test_duration_matches_toppra(L, case, mode):
     print("case %d %s: cc_phase %.6f s, toppra %.6f s" % (case, mode, T_cc, T_tp))
     assert T_tp is not None
     assert T_cc == pytest.approx(T_tp, rel=1e-2)
+
+
+# ------------------------------------------------------------- figures
+@paper
+def test_figures_script_writes_pngs(tmp_path):
+    """examples/figures.py (matplotlib, Agg) runs and writes non-empty PNGs."""
+    pytest.importorskip("matplotlib")
+    out = subprocess.run([os.path.join(ROOT, ".venv", "bin", "python"),
+                          os.path.join(ROOT, "examples", "figures.py"), str(tmp_path)],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    names = sorted(os.listdir(tmp_path))
+    assert names == ["fig3_phase.png", "fig4_phase.png", "fig4_strip.png"], names
+    for n in names:
+        data = open(tmp_path / n, "rb").read()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20000, (n, len(data))
+
+
+# ------------------------------------------- jumps of the bounds (toy)
+def test_jump_is_a_knot_pair_and_never_interpolated(L):
+    """Greatest s'' = 3 for s < 0.4, 1 beyond (kind 3): the exact motion from
+    rest is piecewise parabolic.  The step that holds the jump is cut there;
+    its end is stored twice (left limit 3, then 1), the state after the jump
+    is exact to ~1e-7 dt * jump, and neither cc_eval nor cc_resample gives an
+    s'' between 1 and 3 (no interpolation across the jump)."""
+    p = L.toy(3, a0=3.0, a1=1.0, s1=0.4, A=10.0)
+    dt = 0.01
+    cfg = L.config(-2, 3, dt)
+    st, arr, _ = L.integrate(cfg, L.lib.toy_bounds, p, 1, POLICY_MAX, 0.0, 0.0, 1.0)
+    assert st == 0
+    tj = math.sqrt(2 * 0.4 / 3.0)                  # time of the jump
+    i = np.where(np.diff(arr[:, 0]) == 0)[0]
+    assert len(i) == 1, i
+    i = i[0]
+    assert arr[i, 3] == 3.0 and arr[i + 1, 3] == 1.0
+    assert arr[i, 0] == pytest.approx(tj, abs=1e-7 * dt * 2 + 1e-12)
+    # exact state at the end: sd = 3 tj + (t - tj), s = 0.4 + 3 tj (t - tj) + (t - tj)^2 / 2
+    T = arr[-1, 0]
+    assert arr[-1, 2] == pytest.approx(3 * tj + (T - tj), abs=1e-8)
+    assert arr[-1, 1] == pytest.approx(0.4 + 3 * tj * (T - tj) + 0.5 * (T - tj) ** 2, abs=1e-8)
+    kn = L.ffi.new("cc_knot[]", len(arr))
+    for k, row in enumerate(arr):
+        kn[k].t, kn[k].s, kn[k].sd, kn[k].sdd = row
+    st, S, _ = L.resample(kn, len(arr), 1e-4)
+    assert st == 0
+    assert np.all((np.abs(S[:, 3] - 3.0) < 1e-12) | (np.abs(S[:, 3] - 1.0) < 1e-12)), \
+        S[(np.abs(S[:, 3] - 3.0) > 1e-12) & (np.abs(S[:, 3] - 1.0) > 1e-12)][:5]
+    assert np.all(S[S[:, 0] < tj - 1e-9, 3] == 3.0) and np.all(S[S[:, 0] >= arr[i, 0], 3] == 1.0)

@@ -1,0 +1,269 @@
+"""Benchmark of the phase-plane integrator (printed figures, not a timed test).
+
+In one run, for the paper's scene (generated/paper_pr):
+- the whole time-scaling of a case (default fig3: h = 0.3 l, 0.7 -> pi/2 at
+  rest) by cc_plan in compiled C (-O2; a small driver embedded below):
+  median wall time of repeated plans, the number of steps;
+- toppra 0.6.10 on the same constraint (u1, u2, u3 of paper_pr_phase and the
+  F_A rows of paper_pr_cone(+1) as a linear constraint, |s''| <= Theta; the
+  seidel solver), its grid refined until its duration is within 0.1 % of the
+  C's (equal accuracy): median wall time of repeats, with the constraint
+  arrays precomputed outside the timed region (toppra's solver only; this
+  favours toppra) and, for reference, including their evaluation;
+- the ratio of the two wall times;
+- callgrind instructions of cc_plan (--toggle-collect=cc_plan, inclusive,
+  bounds callback included), per integration step and per bounds call, with
+  GLIBC_TUNABLES=glibc.cpu.hwcaps=-FMA,-AVX2 (repeatable counts).
+
+Run: .venv/bin/python bench/bench_integrator.py [--case 0|1] [--mode 0|1] [--dt 1e-3]
+Aim (issue): at least 100 times faster than toppra at equal accuracy.
+"""
+import argparse
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+GEN = ROOT / "generated" / "paper_pr"
+RUNTIME = ROOT / "runtime"
+GLIBC = dict(os.environ, GLIBC_TUNABLES="glibc.cpu.hwcaps=-FMA,-AVX2")
+
+DRIVER = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "cc_phase.h"
+#include "paper_pr.h"
+
+#define NK 65536
+#define NW 262144
+#define NREP 1001
+
+typedef struct { const paper_pr_cc_ctx *inner; long *calls; } count_ctx;
+
+static int counting_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const count_ctx *c = (const count_ctx *)ctx;
+    ++*c->calls;
+    return paper_pr_cc_bounds(c->inner, s, sd, lohi, n);
+}
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+int main(int argc, char **argv)
+{
+    static cc_knot traj[NK], work[NW];
+    static double t[NREP];
+    int reps = argc > 1 ? atoi(argv[1]) : 51, icase = argc > 2 ? atoi(argv[2]) : 0;
+    int mode = argc > 3 ? atoi(argv[3]) : 0, r, st = 0;
+    double dt = argc > 4 ? atof(argv[4]) : 1e-3, start[2], goal[2], smin, smax;
+    long calls = 0;
+    paper_pr_params p;
+    paper_pr_cc_ctx ctx;
+    count_ctx cctx;
+    cc_config cfg;
+    cc_result res;
+    if (reps < 1) reps = 1;
+    if (reps > NREP) reps = NREP;
+    if (paper_pr_case(icase, &p, start, goal) != 0 || paper_pr_range(&p, &smin, &smax) != 0) return 2;
+    ctx.p = &p; ctx.mode = mode;
+    cctx.inner = &ctx; cctx.calls = &calls;
+    if (cc_config_default(&cfg, smin, smax, dt) != CC_OK) return 2;
+    /* one counted run */
+    st = cc_plan(&cfg, counting_bounds, &cctx, start[0], start[1], goal[0], goal[1],
+                 traj, NK, work, NW, &res);
+    if (st != CC_OK) { printf("status %d\n", st); return 1; }
+    printf("duration %.9f\nknots %d\nswitches %d\nbounds_calls %ld\n", res.duration, res.n_knots,
+           res.n_switch, calls);
+    for (r = 0; r < reps; ++r) {
+        struct timespec a, b;
+        clock_gettime(CLOCK_MONOTONIC, &a);
+        st |= cc_plan(&cfg, paper_pr_cc_bounds, &ctx, start[0], start[1], goal[0], goal[1],
+                      traj, NK, work, NW, &res);
+        clock_gettime(CLOCK_MONOTONIC, &b);
+        t[r] = (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
+    }
+    qsort(t, (size_t)reps, sizeof t[0], cmp);
+    printf("median_s %.9e\nmin_s %.9e\n", t[reps / 2], t[0]);
+    return st;
+}
+"""
+
+
+def build_driver(tmp):
+    src = Path(tmp) / "bench_cc_plan.c"
+    src.write_text(DRIVER)
+    exe = Path(tmp) / "bench_cc_plan"
+    cmd = ["gcc", "-std=c99", "-O2", "-g", "-Wall", "-Wextra", "-pedantic", "-Werror", "-I", str(RUNTIME),
+           "-I", str(GEN), str(src), str(RUNTIME / "cc_phase.c"), str(GEN / "paper_pr.c"),
+           "-o", str(exe), "-lm"]
+    subprocess.run(cmd, check=True)
+    return exe
+
+
+def parse(out):
+    return {k: float(v) for k, v in re.findall(r"^(\w+) (\S+)$", out, flags=re.M)}
+
+
+def run_c(exe, reps, case, mode, dt):
+    out = subprocess.run([str(exe), str(reps), str(case), str(mode), repr(dt)], capture_output=True,
+                         text=True, check=True).stdout
+    return parse(out)
+
+
+def callgrind(exe, case, mode, dt, tmp, fn="cc_plan"):
+    if shutil.which("valgrind") is None:
+        return None
+    outf = Path(tmp) / ("callgrind.%s.out" % fn)
+    subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=%s" % fn,
+                    "--callgrind-out-file=%s" % outf, str(exe), "1", str(case), str(mode), repr(dt)],
+                   env=GLIBC, capture_output=True, text=True, check=True)
+    txt = outf.read_text()
+    m = re.search(r"^summary:\s+(\d+)", txt, flags=re.M) or re.search(r"^totals:\s+(\d+)", txt, flags=re.M)
+    total = int(m.group(1))
+    # two cc_plan calls are collected (the counted run and the timed one)
+    return total / 2
+
+
+def toppra_setup(L, case, s0, s1):
+    """constraint rows of the same constraint as the generated bounds"""
+    ffi, lib = L.ffi, L.lib
+    NC, NFA = L.sizes["NC"], L.sizes["FA_MAX_ROWS"]
+    u1, u2, u3 = (ffi.new("double[%d]" % NC) for _ in range(3))
+    F = ffi.new("double[%d][%d]" % (NFA, NC))
+    nr, ne = ffi.new("int *"), ffi.new("int *")
+
+    def rows(s):
+        assert lib.paper_pr_phase(case["p"], s, u1, u2, u3) == 0
+        assert lib.paper_pr_cone(case["p"], s, 1, F, nr, ne) == 0
+        FA = np.frombuffer(ffi.buffer(F), dtype=np.float64).reshape(NFA, NC)[:nr[0]]
+        U = np.array([[u1[j], u2[j], u3[j]] for j in range(NC)])
+        R = np.zeros((NFA, 3))
+        R[:nr[0]] = FA @ U
+        return R
+    return rows, NFA
+
+
+def toppra_run(rows, NFA, Theta, s0, s1, n_grid, pre=True):
+    import toppra
+    import toppra.algorithm as ta
+    import toppra.constraint as tc
+
+    grid = np.linspace(s0, s1, n_grid)
+
+    class PhaseConstraint(tc.LinearConstraint):
+        def __init__(self, R):
+            super().__init__()
+            self.identical = True
+            self.n_extra_vars = 0
+            self.R = R
+
+        def compute_constraint_params(self, path, gridpoints, *a, **k):
+            R = self.R if self.R is not None else np.array([rows(s) for s in gridpoints])
+            N1 = len(gridpoints)
+            return (R[:, :, 0], R[:, :, 1], R[:, :, 2], np.eye(NFA), 1e-9 * np.ones(NFA),
+                    np.tile([-Theta, Theta], (N1, 1)), None)
+
+    R = np.array([rows(s) for s in grid]) if pre else None
+    path = toppra.SplineInterpolator([s0, s1], [[s0], [s1]])
+    t0 = time.perf_counter()
+    alg = ta.TOPPRA([PhaseConstraint(R)], path, gridpoints=grid, solver_wrapper="seidel")
+    sdd, sd, v, K = alg.compute_parameterization(0, 0, return_data=True)
+    el = time.perf_counter() - t0
+    if sd is None:
+        return None, el
+    sdv = np.asarray(sd)
+    return float(np.sum(2 * np.diff(grid) / (sdv[1:] + sdv[:-1]))), el
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--case", type=int, default=0)
+    ap.add_argument("--mode", type=int, default=0)
+    ap.add_argument("--dt", type=float, default=1e-3)
+    ap.add_argument("--reps", type=int, default=101)
+    ap.add_argument("--toppra-reps", type=int, default=5)
+    a = ap.parse_args()
+    if a.case != 0:
+        print("note: only fig3 (case 0) is a single s_dot >= 0 segment that toppra can time-scale")
+    from integrator_harness import get_lib
+    L = get_lib()
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = build_driver(tmp)
+        C = run_c(exe, a.reps, a.case, a.mode, a.dt)
+        ir = callgrind(exe, a.case, a.mode, a.dt, tmp)
+        ir_b = callgrind(exe, a.case, a.mode, a.dt, tmp, fn="paper_pr_cc_bounds")
+    steps = C["knots"] - 1 - C["switches"]   # knots minus the duplicated ones at switches
+    T_c = C["duration"]
+    print("cc_plan (compiled C, -O2), case %d, mode %d, dt = %g s:" % (a.case, a.mode, a.dt))
+    print("  duration %.9f s; %d knots (%d steps), %d switches, %d bounds calls (%.1f per step)"
+          % (T_c, C["knots"], steps, C["switches"], C["bounds_calls"], C["bounds_calls"] / steps))
+    print("  wall time: median %.1f us (min %.1f us) over %d plans"
+          % (1e6 * C["median_s"], 1e6 * C["min_s"], a.reps))
+    if ir is not None:
+        print("  callgrind (GLIBC_TUNABLES=glibc.cpu.hwcaps=-FMA,-AVX2): %.0f instructions per plan, "
+              "%.0f per step, %.0f per bounds call (bounds callback included)"
+              % (ir, ir / steps, ir / C["bounds_calls"]))
+        print("  of which the generated bounds (paper_pr_cc_bounds) %.0f per step; the integrator itself "
+              "%.0f per step" % (ir_b / steps, (ir - ir_b) / steps))
+    try:
+        import toppra  # noqa: F401
+    except ImportError:
+        print("toppra not installed")
+        return
+    case = L.paper_case(a.case, a.mode)
+    s0, s1 = case["start"][0], case["goal"][0]
+    rows, NFA = toppra_setup(L, case, s0, s1)
+    Theta = case["p"].Theta
+    n = 801
+    print("toppra (seidel), same constraint, grid refined to 0.1 % of the C's duration:")
+    n_ok_below = n
+    while True:
+        T_t, el = toppra_run(rows, NFA, Theta, s0, s1, n)
+        rel = (T_t - T_c) / T_c if T_t is not None else float("nan")
+        print("  N = %6d: duration %.6f s (%+.3f %%), %.3f s" % (n, T_t, 100 * rel, el))
+        if T_t is not None and abs(rel) <= 1e-3:
+            break
+        if n > 400000:
+            print("  not converged")
+            return
+        n_ok_below = n
+        n = 2 * n - 1
+    # the smallest grid (to ~3 %) within 0.1 %: bisect between the last two
+    lo, hi = n_ok_below, n
+    while hi - lo > 0.03 * hi:
+        mid = (lo + hi) // 2
+        T_m, el = toppra_run(rows, NFA, Theta, s0, s1, mid)
+        rel = (T_m - T_c) / T_c
+        print("  N = %6d: duration %.6f s (%+.3f %%), %.3f s" % (mid, T_m, 100 * rel, el))
+        if abs(rel) <= 1e-3:
+            hi = mid
+        else:
+            lo = mid
+    n = hi
+    tt = [toppra_run(rows, NFA, Theta, s0, s1, n)[1] for _ in range(a.toppra_reps)]
+    tt_all = [toppra_run(rows, NFA, Theta, s0, s1, n, pre=False)[1] for _ in range(max(1, a.toppra_reps // 2))]
+    med_t, med_all = statistics.median(tt), statistics.median(tt_all)
+    print("  N = %d: wall time median %.3f s (solver only, %d repeats); %.3f s with the constraint "
+          "rows evaluated through cffi" % (n, med_t, a.toppra_reps, med_all))
+    ratio = med_t / C["median_s"]
+    print("ratio toppra / cc_plan wall time at equal accuracy (0.1 %%): %.0f (aim >= 100: %s)"
+          % (ratio, "met" if ratio >= 100 else "NOT met"))
+
+
+if __name__ == "__main__":
+    main()
