@@ -111,6 +111,22 @@ def test_valgrind_memcheck_is_clean_on_the_integrator(tmp_path):
     assert r.returncode == 0, f"status/knots/samples {r.stdout}\n{r.stderr[-3000:]}"
 
 
+@pytest.mark.parametrize("build,args", [("host_f32", ["0", "0"]), ("host_mix", ["0", "0"]),
+                                        ("host_f64", ["0", "0"]), ("host_f64", ["0", "1"])],
+                         ids=["f32-bounds", "mix-bounds", "f64-bounds", "f64-fig3-plan"])
+def test_valgrind_memcheck_is_clean_on_the_embedded_host_test_programs(build, args):
+    """The host builds of embedded/qemu_test.c: the 160 bound points (and a plan)."""
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind not installed (apt-get install valgrind)")
+    exe = ROOT / "build" / "embedded" / build / "test"
+    r = subprocess.run(["make", "-s", "-f", "embedded/embedded.mk", str(exe.relative_to(ROOT))], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run(["valgrind", "--error-exitcode=99", "--leak-check=full", "-q", str(exe)] + args,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+
+
 def test_cppcheck_is_clean_on_generated_and_runtime():
     if shutil.which("cppcheck") is None:
         pytest.skip("cppcheck not installed (apt-get install cppcheck)")
