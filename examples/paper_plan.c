@@ -22,23 +22,7 @@
 #define PP_DT      1e-3
 #define PP_PERIOD  1e-3
 
-typedef struct { const paper_pr_params *p; int mode; } pp_ctx;
-
-static int pp_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
-{
-    const pp_ctx *c = (const pp_ctx *)ctx;
-    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS]; int i, st;
-    st = paper_pr_bounds(c->p, c->mode, s, sd, iv, n);
-    for (i = 0; st == 0 && i < *n; ++i) { lohi[i][0] = iv[i].lo; lohi[i][1] = iv[i].hi; }
-    return st;
-}
-
-static int pp_controls(const void *ctx, double s, double sd, double sdd,
-                       double *qr, double *dqr, double *ddqr)
-{
-    const pp_ctx *c = (const pp_ctx *)ctx;
-    return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
-}
+/* the callbacks are the generated adaptors paper_pr_cc_bounds / paper_pr_cc_controls */
 
 static const char *sw_name(int kind)
 {
@@ -62,7 +46,7 @@ typedef struct {
 static int run(int icase, int mode, const char *name, buffers *B)
 {
     paper_pr_params p;
-    pp_ctx ctx;
+    paper_pr_cc_ctx ctx;
     double start[2], goal[2], smin, smax, amax[PAPER_PR_NQ_R], vmax[PAPER_PR_NQ_R], smin_t;
     cc_config cfg;
     cc_result res;
@@ -75,7 +59,7 @@ static int run(int icase, int mode, const char *name, buffers *B)
     ctx.mode = mode;
     st = cc_config_default(&cfg, smin, smax, PP_DT);
     if (st == CC_OK)
-        st = cc_plan(&cfg, pp_bounds, &ctx, start[0], start[1], goal[0], goal[1],
+        st = cc_plan(&cfg, paper_pr_cc_bounds, &ctx, start[0], start[1], goal[0], goal[1],
                      B->traj, PP_KNOTS, B->work, PP_WORK, &res);
     printf("%s, h = %.2f l, %s mode: theta %.5f -> %.5f at rest: %s\n", name, p.h / p.l,
            mode == PAPER_PR_MODE_PAPER ? "paper" : "consistent", start[0], goal[0],
@@ -93,7 +77,7 @@ static int run(int icase, int mode, const char *name, buffers *B)
     for (i = 0; i < res.n_switch; ++i)
         printf("  switch %d at t = %.6f s: theta = %.6f, theta_dot = %+.6f  (%s)\n", i + 1,
                res.sw[i].t, res.sw[i].s, res.sw[i].sd, sw_name(res.sw[i].kind));
-    st = cc_resample(B->traj, res.n_knots, PP_PERIOD, pp_controls, &ctx, PAPER_PR_NQ_R,
+    st = cc_resample(B->traj, res.n_knots, PP_PERIOD, paper_pr_cc_controls, &ctx, PAPER_PR_NQ_R,
                      B->smp, B->qr, B->dqr, B->ddqr, PP_SAMPLES, &ns);
     if (st != CC_OK) { printf("  resample: %s\n", cc_status_str(st)); return st; }
     for (j = 0; j < PAPER_PR_NQ_R; ++j) { amax[j] = 0.0; vmax[j] = 0.0; }

@@ -25,23 +25,7 @@
 #define EX_DT      1e-3   /* integration step (s)              */
 
 /* ---- the 5-line adaptor from a generated scene to cc_bounds_fn ---------- */
-typedef struct { const paper_pr_params *p; int mode; } pp_ctx;
-
-static int pp_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
-{
-    const pp_ctx *c = (const pp_ctx *)ctx;
-    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS]; int i, st;
-    st = paper_pr_bounds(c->p, c->mode, s, sd, iv, n);
-    for (i = 0; st == 0 && i < *n; ++i) { lohi[i][0] = iv[i].lo; lohi[i][1] = iv[i].hi; }
-    return st;
-}
-
-static int pp_controls(const void *ctx, double s, double sd, double sdd,
-                       double *qr, double *dqr, double *ddqr)
-{
-    const pp_ctx *c = (const pp_ctx *)ctx;
-    return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
-}
+/* the callbacks are the generated adaptors paper_pr_cc_bounds / paper_pr_cc_controls */
 
 /* stand-in for the servo interface */
 static int send_command(int k, double t, const double qr[PAPER_PR_NQ_R],
@@ -68,7 +52,7 @@ static const char *sw_name(int kind)
 static int run_case(int icase, int mode, const char *name)
 {
     paper_pr_params p;
-    pp_ctx ctx;
+    paper_pr_cc_ctx ctx;
     double start[2], goal[2], smin, smax;
     cc_config cfg;
     cc_result res;
@@ -85,7 +69,7 @@ static int run_case(int icase, int mode, const char *name)
     st = cc_config_default(&cfg, smin, smax, EX_DT);
     if (st != CC_OK) return st;
 
-    st = cc_plan(&cfg, pp_bounds, &ctx, start[0], start[1], goal[0], goal[1],
+    st = cc_plan(&cfg, paper_pr_cc_bounds, &ctx, start[0], start[1], goal[0], goal[1],
                  traj, EX_KNOTS, work, EX_WORK, &res);
     printf("%s (mode %s): %s\n", name, mode ? "consistent" : "paper", cc_status_str(st));
     if (st != CC_OK) {
@@ -99,7 +83,7 @@ static int run_case(int icase, int mode, const char *name)
         printf("  switch %d: t=%.6f s=%.6f s_dot=%.6f  (%s)\n", i, res.sw[i].t,
                res.sw[i].s, res.sw[i].sd, sw_name(res.sw[i].kind));
 
-    st = cc_resample(traj, res.n_knots, EX_PERIOD, pp_controls, &ctx, PAPER_PR_NQ_R,
+    st = cc_resample(traj, res.n_knots, EX_PERIOD, paper_pr_cc_controls, &ctx, PAPER_PR_NQ_R,
                      smp, qr, dqr, ddqr, EX_SAMPLES, &ns);
     if (st != CC_OK) { printf("  resample: %s\n", cc_status_str(st)); return st; }
 
