@@ -59,9 +59,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
 
     blocks = {}
     blocks["range"] = Block(printer, [("*s_min", sc.s_range[0]), ("*s_max", sc.s_range[1])], ctype, "rg")
-    reach = []
-    for e, kind, coord in d.path.reach:
-        reach.append((e, kind, coord))
+    reach = d.path.reach
     blocks["reach"] = Block(printer, [(f"r[{i}]", e) for i, (e, _, _) in enumerate(reach)], ctype, "rc")
     outs = [(f"q[{i}]", e) for i, e in enumerate(d.path.q)]
     outs += [(f"dq[{i}]", e) for i, e in enumerate(d.dq)]

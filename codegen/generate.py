@@ -24,7 +24,6 @@ class Derivation:
     ddq: list  # q''(s)
     checks: dict  # name -> max residual found (Theorem 2 and position constraints)
     internal: dict  # "moving"/"rest" -> s values (defaults) where the cone has internal forces
-    notes: list
     samples: list = None
 
 
@@ -39,7 +38,7 @@ def derive(scene):
              for e in pth.q]
     dq = [sp.diff(e, S) for e in pth.q]
     ddq = [sp.diff(e, S) for e in dq]
-    d = Derivation(scene, kin, pth, cone, ph, dq, ddq, {}, [], [])
+    d = Derivation(scene, kin, pth, cone, ph, dq, ddq, {}, {})
     _check_path(d)
     _internal_forces(d)
     return d

@@ -46,7 +46,6 @@ class Kin:
     contacts: list
     GcT: sp.Matrix  # m x 3
     Jc: sp.Matrix  # m x nr
-    arm_tip_world: dict  # (arm, point) -> world position
 
 
 def arm_frames(arm, qsyms):
@@ -92,7 +91,6 @@ def build(scene):
         return rot(ends[body][1]) * v
 
     contacts, G_rows, J_rows = [], [], []
-    tips = {}
     for c in scene.contacts:
         pt_local = scene.points_of(c.point_body)[c.point]
         p = world(c.point_body, pt_local)
@@ -108,7 +106,6 @@ def build(scene):
             v_r = sp.zeros(2, nr)
         else:
             v_r = p.jacobian(sp.Matrix(q_r))  # the arm's side is always its point here
-            tips[(other, c.point)] = p
         ea = world(c.edge_body, e.a)
         if c.mode == "sliding":
             position = [sp.expand(n_out.dot(p - ea))]
@@ -131,4 +128,4 @@ def build(scene):
                                    position, tau, f"{c.edge_body}.{c.edge}"))
     GcT = sp.Matrix.vstack(*G_rows)
     Jc = sp.Matrix.vstack(*J_rows) if nr else sp.zeros(len(G_rows), 0)
-    return Kin(Q_O, q_r, contacts, GcT, Jc, tips)
+    return Kin(Q_O, q_r, contacts, GcT, Jc)
