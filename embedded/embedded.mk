@@ -27,10 +27,10 @@ PLANS_m33_f64 := 1
 BUDGET   := 0
 else
 OUT      := build/embedded
-PLANS_m4f_f32 := 1
+PLANS_m4f_f32 := 7
 PLANS_m4f_mix := 4
 PLANS_m4f_f64 := 1
-PLANS_m33_f32 := 1
+PLANS_m33_f32 := 5
 PLANS_m33_f64 := 0
 BUDGET   := 500000
 endif

@@ -165,10 +165,28 @@ static cc_real trend(const cc_knot *kn, int i, int first)
  * each trial a full RK4 step from k0) and crosses it with an Euler step of
  * the bisection's final width, at least 1e-7 h.  The step ends there, off
  * the time grid.  Returns 1 if it cut the step (s1, sd1, *h, *a_pre set). */
+/* Least width of the Euler step that crosses a jump: 1e-7 of the step (see
+ * below), and enough to move the state off its start by many units in the
+ * last place.  In double the first term decides; in float (CC_SINGLE) a
+ * crossing of 1e-7 h leaves s, s_dot and t unchanged, the next step finds
+ * the same jump at the same state, and the curve stalls there. */
+static cc_real jump_wmin(const cc_knot *k0, cc_real h)
+{
+    cc_real u = CC_R(16.0) * CC_EPS, w = CC_R(1e-7) * h, ws, wv, wt;
+    cc_real as = CC_FABS(k0->sd), av = CC_FABS(k0->sdd);
+    ws = (as > CC_R(0.0)) ? u * (CC_R(1.0) + CC_FABS(k0->s)) / as : h;
+    wv = (av > CC_R(0.0)) ? u * (CC_R(1.0) + as) / av : h;
+    if (wv < ws) ws = wv;          /* moving s or s_dot is enough ...      */
+    wt = u * (CC_R(1.0) + CC_FABS(k0->t));
+    if (ws < wt) ws = wt;          /* ... and the time must move too       */
+    if (w < ws) w = ws;
+    return (w < h) ? w : h;
+}
+
 static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *k0,
                        cc_real slope, cc_real *h, cc_real *s1, cc_real *sd1, cc_real *a_pre)
 {
-    cc_real a1, big, ha = CC_R(0.0), hb = *h, sa = k0->s, sda = k0->sd, aa = k0->sdd, ab;
+    cc_real a1, big, wmin, ha = CC_R(0.0), hb = *h, sa = k0->s, sda = k0->sd, aa = k0->sdd, ab;
     int it, st, hb_ok = 1;
     st = policy_eval_side(c, policy, fx, *s1, *sd1, motion_side(dir, *sd1, k0->sdd), &a1);
     if (st != CC_OK) return 0;
@@ -176,7 +194,8 @@ static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *
     if (!(big > CC_R(4.0) * CC_FABS(slope * *h) + CC_R(1e-6) * (CC_R(1.0) + CC_FABS(k0->sdd))))
         return 0;
     ab = a1;
-    for (it = 0; it < JUMP_ITERS; ++it) {
+    wmin = jump_wmin(k0, *h);
+    for (it = 0; it < JUMP_ITERS && hb - ha > CC_R(0.5) * wmin; ++it) {
         cc_real hm = CC_R(0.5) * (ha + hb), sm, sdm, am;
         st = rk4_step(c, dir, policy, fx, k0->s, k0->sd, k0->sdd, hm, &sm, &sdm);
         if (st == CC_OK)
@@ -196,7 +215,7 @@ static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *
          * jump; the knot after the jump must lie beyond it.  The Euler
          * crossing costs at most w * |jump| in s_dot (~2e-9 at dt = 1 ms). */
         cc_real w = hb - ha, d = (cc_real)dir;
-        if (w < CC_R(1e-7) * *h) w = CC_R(1e-7) * *h;
+        if (w < wmin) w = wmin;
         if (ha + w > *h) w = *h - ha;
         *s1 = sa + w * d * sda;
         *sd1 = sda + w * d * aa;
@@ -889,6 +908,16 @@ int cc_eval(const cc_knot *traj, int n, cc_real t, cc_knot *out)
     if (x < CC_R(0.0)) x = CC_R(0.0);
     if (x > CC_R(1.0)) x = CC_R(1.0);
     interp(&traj[lo], &traj[lo + 1], 1, x, &s, &sd, &sdd, &tt);
+    /* where s_dot keeps its sign over the interval, s is monotone on it: keep
+     * s between the knots' values (the cubic's rounding can step one unit in
+     * the last place past the end, e.g. past s_goal = s_max in float) */
+    if ((traj[lo].sd >= CC_R(0.0) && traj[lo + 1].sd >= CC_R(0.0)) ||
+        (traj[lo].sd <= CC_R(0.0) && traj[lo + 1].sd <= CC_R(0.0))) {
+        cc_real slo = traj[lo].s < traj[lo + 1].s ? traj[lo].s : traj[lo + 1].s;
+        cc_real shi = traj[lo].s < traj[lo + 1].s ? traj[lo + 1].s : traj[lo].s;
+        if (s < slo) s = slo;
+        if (s > shi) s = shi;
+    }
     out->t = t; out->s = s; out->sd = sd; out->sdd = sdd;
     return finite2(s, sd) && isfinite(sdd) ? CC_OK : CC_NONFINITE;
 }

@@ -46,7 +46,15 @@ TARGETS = {  # build -> (qemu machine args, precision of the bounds, of the inte
     "m33_f32": (["-M", "mps2-an505", "-cpu", "cortex-m33"], U32, U32),
     "m33_f64": (["-M", "mps2-an505", "-cpu", "cortex-m33"], U64, U64),
 }
-HOST_PLANS = {"host_f64": 5, "host_f32": 1, "host_mix": 4}   # plan masks (bit 2 case + mode)
+HOST_PLANS = {"host_f64": 15, "host_f32": 15, "host_mix": 12}   # plan masks (bit 2 case + mode)
+# Plans that are not continuous in their inputs: fig4 in consistent mode
+# starts backward and brakes at the first state of a scan along the backward
+# curve from which the rest of the plan works (docs/integrator.md).  Float
+# rounding moves that choice by some steps, and the plan with it, so the
+# error analysis does not apply: the status and the switch kinds must agree,
+# and the duration and the braking time to DISCRETE_REL.
+DISCRETE = {(1, 1)}
+DISCRETE_REL = 0.02
 
 
 def _missing_tools():
@@ -313,6 +321,12 @@ def test_plans_vs_host_double(runs, calib, perturbed, build):
         assert r["last_s"] == pytest.approx(d["last_s"], rel=2 * u_b) and r["last_sd"] == d["last_sd"]
         assert abs(r["n_knots"] - d["n_knots"]) <= max(5, 0.02 * d["n_knots"])
         fr, fd = _plan_fields(r), _plan_fields(d)
+        if key in DISCRETE:
+            # the first working braking point of a scan: a discrete choice
+            for name in ("duration", "sw0_t"):
+                assert fr[name] == pytest.approx(fd[name], rel=DISCRETE_REL), (build, key, name, fr[name], fd[name])
+            compared.append((key, "discrete"))
+            continue
         fp = [_plan_fields(perturbed[s][key]) for s in (1, -1)]
         N = d["n_knots"]
         worst = 0.0
@@ -328,19 +342,18 @@ def test_plans_vs_host_double(runs, calib, perturbed, build):
 
 
 def test_fig3_and_fig4_reach_the_goal_on_m4f(runs):
-    """Both of the paper's cases are run to the goal on the M4F: fig3 with the
-    float build, fig4 with float bounds (mix) when the float runtime needs too
-    many calls; the double reference succeeds for both."""
+    """Both of the paper's cases are run to the goal on the M4F by the
+    all-float build (float bounds and float integrator), within the call
+    budget, as the double reference does; fig3 in both modes."""
     ref = runs["host_f64"]["rec"]["R"]
-    assert ref[(0, 0)]["st"] == 0 and ref[(1, 0)]["st"] == 0
-    got = {}
-    for b in ("m4f_f32", "m4f_mix", "m4f_f64"):
-        for key, r in runs[b]["rec"]["R"].items():
-            if not r["over"]:
-                got.setdefault(key, []).append((b, r["st"]))
-    print(got)
-    assert any(st == 0 for _, st in got.get((0, 0), []))
-    assert any(st == 0 for _, st in got.get((1, 0), []))
+    for key in ((0, 0), (0, 1), (1, 0), (1, 1)):
+        assert ref[key]["st"] == 0, key
+    got = runs["m4f_f32"]["rec"]["R"]
+    for key in ((0, 0), (0, 1), (1, 0)):
+        assert key in got and not got[key]["over"] and got[key]["st"] == 0, (key, got.get(key))
+    # and with no more bounds calls than a few times the double run's
+    for key in ((0, 0), (1, 0)):
+        assert got[key]["calls"] <= 2 * ref[key]["calls"], (key, got[key]["calls"], ref[key]["calls"])
 
 
 def test_no_heap():

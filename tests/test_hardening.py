@@ -112,8 +112,9 @@ def test_valgrind_memcheck_is_clean_on_the_integrator(tmp_path):
 
 
 @pytest.mark.parametrize("build,args", [("host_f32", ["0", "0"]), ("host_mix", ["0", "0"]),
-                                        ("host_f64", ["0", "0"]), ("host_f64", ["0", "1"])],
-                         ids=["f32-bounds", "mix-bounds", "f64-bounds", "f64-fig3-plan"])
+                                        ("host_f64", ["0", "0"]), ("host_f64", ["0", "1"]),
+                                        ("host_f32", ["0", "5"])],
+                         ids=["f32-bounds", "mix-bounds", "f64-bounds", "f64-fig3-plan", "f32-fig3-fig4-plans"])
 def test_valgrind_memcheck_is_clean_on_the_embedded_host_test_programs(build, args):
     """The host builds of embedded/qemu_test.c: the 160 bound points (and a plan)."""
     if shutil.which("valgrind") is None:
