@@ -78,13 +78,19 @@ build/fuzz/fuzz_runtime: fuzz/fuzz_runtime.c runtime/cc_phase.c runtime/cc_phase
 	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
 	  -Iruntime -Igenerated/paper_pr fuzz/fuzz_runtime.c runtime/cc_phase.c generated/paper_pr/paper_pr.c -lm -o $@
 
-fuzz: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime
+build/fuzz/fuzz_runtime_f32: fuzz/fuzz_runtime.c runtime/cc_phase.c runtime/cc_phase.h generated/paper_pr_f32/paper_pr_f32.c
+	@mkdir -p build/fuzz
+	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+	  -DFUZZ_F32 -DCC_SINGLE -Iruntime -Igenerated/paper_pr_f32 fuzz/fuzz_runtime.c runtime/cc_phase.c generated/paper_pr_f32/paper_pr_f32.c -lm -o $@
+
+fuzz: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime build/fuzz/fuzz_runtime_f32
 	for s in $(FUZZ_SCENES); do ./build/fuzz/fuzz_$$s -runs=40000 -seed=1 -artifact_prefix=build/fuzz/ || exit 1; done
 	./build/fuzz/fuzz_runtime -runs=600 -seed=1 -artifact_prefix=build/fuzz/
+	./build/fuzz/fuzz_runtime_f32 -runs=600 -seed=1 -artifact_prefix=build/fuzz/
 
 # the long run: FUZZ_SECONDS per scene; prints how many inputs each tried
-fuzz-long: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime
-	for s in $(FUZZ_SCENES) runtime; do mkdir -p build/fuzz/corpus_$$s; echo "fuzz_$$s:"; \
+fuzz-long: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime build/fuzz/fuzz_runtime_f32
+	for s in $(FUZZ_SCENES) runtime runtime_f32; do mkdir -p build/fuzz/corpus_$$s; echo "fuzz_$$s:"; \
 	  ./build/fuzz/fuzz_$$s build/fuzz/corpus_$$s -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
 	    -artifact_prefix=build/fuzz/ 2>&1 | grep -E "number_of_executed_units|ERROR|property" ; done
 

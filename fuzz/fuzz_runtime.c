@@ -10,7 +10,9 @@
  *   a finite duration; cc_resample / cc_eval with OK: finite outputs;
  * - the adversarial callback's malformed data is refused (never OK built on it).
  *
- * Build: see the fuzz-runtime rule in the Makefile.
+ * Two builds (Makefile): double (the paper scene and the double runtime) and,
+ * with -DFUZZ_F32, float (generated/paper_pr_f32 and the runtime with
+ * -DCC_SINGLE).
  */
 #include <math.h>
 #include <stdint.h>
@@ -19,7 +21,21 @@
 #include <string.h>
 
 #include "cc_phase.h"
+#ifdef FUZZ_F32
+#include "paper_pr_f32.h"
+#define paper_pr_params paper_pr_f32_params
+#define paper_pr_interval paper_pr_f32_interval
+#define paper_pr_bounds paper_pr_f32_bounds
+#define paper_pr_controls paper_pr_f32_controls
+#define paper_pr_case paper_pr_f32_case
+#define paper_pr_range paper_pr_f32_range
+#define PAPER_PR_MAX_INTERVALS PAPER_PR_F32_MAX_INTERVALS
+#define PAPER_PR_NQ_R PAPER_PR_F32_NQ_R
+typedef float real;
+#else
 #include "paper_pr.h"
+typedef double real;
+#endif
 
 #define CAP 3000
 #define CHECK(c) do { if (!(c)) { fprintf(stderr, "property failed at %s:%d: %s\n", __FILE__, __LINE__, #c); \
@@ -58,12 +74,18 @@ static double value(stream *st, double lo, double hi)
     }
 }
 
+/* value() in the scene's precision */
+static real rv(stream *st, double lo, double hi)
+{
+    return (real)value(st, lo, hi);
+}
+
 typedef struct {
     const paper_pr_params *p;
     int mode;
 } paper_ctx;
 
-static int paper_cb(const void *ctx, double s, double sd, double lohi[][2], int *n)
+static int paper_cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
 {
     const paper_ctx *c = (const paper_ctx *)ctx;
     paper_pr_interval iv[PAPER_PR_MAX_INTERVALS];
@@ -75,7 +97,7 @@ static int paper_cb(const void *ctx, double s, double sd, double lohi[][2], int 
     return st;
 }
 
-static int paper_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+static int paper_controls(const void *ctx, cc_real s, cc_real sd, cc_real sdd, cc_real *qr, cc_real *dqr, cc_real *ddqr)
 {
     const paper_ctx *c = (const paper_ctx *)ctx;
     return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
@@ -87,7 +109,7 @@ typedef struct {
     int *calls;
 } evil_ctx;
 
-static int evil_cb(const void *ctx, double s, double sd, double lohi[][2], int *n)
+static int evil_cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
 {
     const evil_ctx *c = (const evil_ctx *)ctx;
     int call = (*c->calls)++;
@@ -115,7 +137,7 @@ static int known(int st)
 }
 
 static cc_knot traj[CAP], work[2 * CAP], samples[CAP];
-static double qr[CAP * PAPER_PR_NQ_R], dqr[CAP * PAPER_PR_NQ_R], ddqr[CAP * PAPER_PR_NQ_R];
+static cc_real qr[CAP * PAPER_PR_NQ_R], dqr[CAP * PAPER_PR_NQ_R], ddqr[CAP * PAPER_PR_NQ_R];
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -124,16 +146,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     paper_ctx pc;
     cc_config cfg;
     cc_result res;
-    double start[2], goal[2], s0, s1, dt;
+    real start[2], goal[2], s0, s1, dt;
     int status, i, n = 0, which = byte(&st) % 3;
 
     (void)paper_pr_case(byte(&st) % 2, &p, start, goal);
     if (byte(&st) % 4 == 0) { /* perturb one parameter */
-        double *f = (double *)(void *)&p;
-        f[byte(&st) % (int)(sizeof p / sizeof(double))] *= value(&st, -2.0, 3.0);
+        real *f = (real *)(void *)&p;
+        f[byte(&st) % (int)(sizeof p / sizeof(real))] *= rv(&st, -2.0, 3.0);
     }
     (void)paper_pr_range(&p, &s0, &s1);
-    dt = value(&st, 2e-3, 0.05);
+    dt = rv(&st, 2e-3, 0.05);
     status = cc_config_default(&cfg, s0, s1, dt);
     CHECK(known(status));
     if (status != CC_OK) {
@@ -149,8 +171,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         ec.bad_call = byte(&st) % 20;
         ec.kind = byte(&st);
         ec.calls = &calls;
-        status = cc_integrate(&cfg, evil_cb, &ec, byte(&st) % 2 ? 1 : -1, CC_POLICY_MAX, 0.0,
-                              0.5 * (s0 + s1), 0.1, 100.0 * dt, 1, traj, CAP, &n, &res);
+        status = cc_integrate(&cfg, evil_cb, &ec, byte(&st) % 2 ? 1 : -1, CC_POLICY_MAX, (cc_real)0.0,
+                              (cc_real)(0.5 * (s0 + s1)), (cc_real)0.1, (cc_real)(100.0 * dt), 1, traj, CAP, &n, &res);
         CHECK(known(status));
         if (calls > ec.bad_call && ec.kind % 6 != 5) {
             CHECK(status != CC_OK); /* the junk must have been refused */
@@ -158,10 +180,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     }
     if (which == 1) {
-        start[0] = value(&st, s0, s1);
-        start[1] = value(&st, 0.0, 3.0);
-        goal[0] = value(&st, start[0], s1);
-        goal[1] = value(&st, 0.0, 3.0);
+        start[0] = rv(&st, s0, s1);
+        start[1] = rv(&st, 0.0, 3.0);
+        goal[0] = rv(&st, start[0], s1);
+        goal[1] = rv(&st, 0.0, 3.0);
     }
     status = cc_plan(&cfg, paper_cb, &pc, start[0], start[1], goal[0], goal[1], traj, CAP, work, 2 * CAP, &res);
     CHECK(known(status));
@@ -180,7 +202,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     CHECK(fabs(traj[res.n_knots - 1].s - goal[0]) <= 1e-6 * (1.0 + fabs(goal[0])));
     {
         cc_knot k;
-        double t = value(&st, 0.0, res.duration);
+        cc_real t = (cc_real)value(&st, 0.0, (double)res.duration);
         status = cc_eval(traj, res.n_knots, t, &k);
         CHECK(known(status));
         if (status == CC_OK) {
@@ -189,7 +211,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     {
         int ns = 0;
-        double period = value(&st, 1e-3, 0.1);
+        cc_real period = (cc_real)value(&st, 1e-3, 0.1);
         status = cc_resample(traj, res.n_knots, period, paper_controls, &pc, PAPER_PR_NQ_R,
                              samples, qr, dqr, ddqr, CAP, &ns);
         CHECK(known(status));

@@ -233,7 +233,7 @@ static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *
  * the jump. */
 static int advance(ictx *c, int dir, int policy, cc_real fx, const cc_knot *k0,
                    cc_real slope, cc_real h, int stop_at_rest, cc_knot *k1, int *at_rest,
-                   int *cut, cc_real *a_pre)
+                   int *cut, cc_real *a_pre, cc_real *tcomp)
 {
     cc_real s1 = CC_R(0.0), sd1 = CC_R(0.0);
     int st = rk4_step(c, dir, policy, fx, k0->s, k0->sd, k0->sdd, h, &s1, &sd1);
@@ -269,7 +269,13 @@ static int advance(ictx *c, int dir, int policy, cc_real fx, const cc_knot *k0,
         *at_rest = 1;
         *cut = 0;   /* the rest point ends the step (rare: rest right at a jump) */
     }
-    k1->t = k0->t + h;
+    {   /* compensated (Kahan) sum of the step lengths: in float the plain
+         * sum drifts by ~1e-4 s over 1500 steps of 1 ms (each addition
+         * rounds by up to half an ulp of t, with the same sign) */
+        cc_real y = h - *tcomp, tn = k0->t + y;
+        *tcomp = (tn - k0->t) - y;
+        k1->t = tn;
+    }
     k1->s = s1;
     k1->sd = sd1;
     k1->sdd = k0->sdd;
@@ -293,7 +299,7 @@ static int segment(ictx *c, int dir, int policy, cc_real fx, cc_real t_end,
                    cc_real *fs, cc_real *fsd)
 {
     int st, at_rest;
-    cc_real h;
+    cc_real h, tcomp = CC_R(0.0);
     *n = 0; *why = -1; *fs = kn[0].s; *fsd = kn[0].sd;
     if (kn[0].sd == CC_R(0.0)) st = rest_depart(c, dir, policy, fx, kn[0].s, &kn[0].sdd);
     else st = policy_eval_side(c, policy, fx, kn[0].s, kn[0].sd, sgn(kn[0].sd), &kn[0].sdd);
@@ -308,7 +314,7 @@ static int segment(ictx *c, int dir, int policy, cc_real fx, cc_real t_end,
         h = c->cfg->dt;
         if (t_end > CC_R(0.0) && kn[*n - 1].t + h > t_end) h = t_end - kn[*n - 1].t;
         st = advance(c, dir, policy, fx, &kn[*n - 1], trend(kn, *n - 1, 0),
-                      h, stop_at_rest, &k1, &at_rest, &cut, &a_pre);
+                      h, stop_at_rest, &k1, &at_rest, &cut, &a_pre, &tcomp);
         if (st != CC_OK) { *fs = kn[*n - 1].s; *fsd = kn[*n - 1].sd; return st; }
         if (cut && *n + 1 >= cap) return CC_MAX_STEPS;
         *fs = k1.s; *fsd = k1.sd;
@@ -502,7 +508,7 @@ static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
     cc_knot *K = P->scratch;
     int nK = 0, nF = P->n - f0, at_rest, st;
     const cc_knot *F = P->traj + f0;
-    cc_real dprev = -CC_R(1.0);
+    cc_real dprev = -CC_R(1.0), tcomp = CC_R(0.0);
     if (P->scap < 2) return CC_MAX_STEPS;
     K[0].t = CC_R(0.0); K[0].s = ss; K[0].sd = sds;
     st = policy_eval(c, CC_POLICY_MIN, CC_R(0.0), ss, sds, &K[0].sdd);
@@ -514,7 +520,7 @@ static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
         int fseg, cut;
         if (nK >= P->scap) return CC_MAX_STEPS;
         st = advance(c, -1, CC_POLICY_MIN, CC_R(0.0), &K[nK - 1], trend(K, nK - 1, 0),
-                      c->cfg->dt, 1, &k1, &at_rest, &cut, &a_pre);
+                      c->cfg->dt, 1, &k1, &at_rest, &cut, &a_pre, &tcomp);
         if (st != CC_OK) return st;
         st = policy_eval(c, CC_POLICY_MIN, CC_R(0.0), k1.s, k1.sd, &k1.sdd);
         if (st != CC_OK && st != CC_INFEASIBLE) return st;
@@ -616,6 +622,7 @@ static int forward_to_goal(plan *P)
     ictx *c = P->c;
     const cc_config *cfg = c->cfg;
     int f0 = P->n - 1, at_rest, st;
+    cc_real tcomp = CC_R(0.0);
     cc_real dprev = goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
     if (dprev > CC_R(0.0)) {
         set_fail(P->res, CC_INFEASIBLE, CC_PH_FORWARD, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, c);
@@ -630,7 +637,7 @@ static int forward_to_goal(plan *P)
             return CC_MAX_STEPS;
         }
         st = advance(c, 1, cfg->policy, cfg->sdd_fixed, &k0, trend(P->traj, P->n - 1, f0),
-                     cfg->dt, 1, &k1, &at_rest, &cut, &a_pre);
+                     cfg->dt, 1, &k1, &at_rest, &cut, &a_pre, &tcomp);
         if (st != CC_OK) { set_fail(P->res, st, CC_PH_FORWARD, k0.s, k0.sd, c); return st; }
         st1 = policy_eval(c, cfg->policy, cfg->sdd_fixed, k1.s, k1.sd, &k1.sdd);
         if (st1 != CC_OK) k1.sdd = k0.sdd;
@@ -668,6 +675,7 @@ static int forward_to_goal(plan *P)
                 return st;
             }
             f0 = P->n - 1;
+            tcomp = CC_R(0.0);   /* the curve goes on from the switch point */
             dprev = goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
             if (dprev >= CC_R(0.0)) { /* switch point is above the goal curve */
                 set_fail(P->res, CC_INFEASIBLE, CC_PH_MVC, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, c);

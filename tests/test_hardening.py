@@ -48,23 +48,30 @@ def test_fuzzing_the_generated_c_finds_no_crash_no_ub_no_silent_nan(scene, tmp_p
     assert "Done 40000 runs" in r.stderr, tail
 
 
-def test_fuzzing_the_integrator_finds_no_crash_no_ub_no_garbage(tmp_path):
+@pytest.mark.parametrize("precision", ["f64", "f32"])
+def test_fuzzing_the_integrator_finds_no_crash_no_ub_no_garbage(precision, tmp_path):
     """cc_plan / cc_integrate / cc_eval / cc_resample on the paper scene with fuzzed
-    parameters, states and steps, and with a callback that returns malformed data."""
+    parameters, states and steps, and with a callback that returns malformed data;
+    the double runtime with the double scene, and the float runtime (-DCC_SINGLE)
+    with the float scene."""
     if not _libfuzzer_ok(tmp_path):
         pytest.skip("clang with libFuzzer not installed (apt-get install clang libclang-rt-14-dev)")
     BUILD.mkdir(parents=True, exist_ok=True)
-    exe = BUILD / "fuzz_runtime"
+    if precision == "f32":
+        exe, scene, extra = BUILD / "fuzz_runtime_f32", "paper_pr_f32", ["-DFUZZ_F32", "-DCC_SINGLE"]
+    else:
+        exe, scene, extra = BUILD / "fuzz_runtime", "paper_pr", []
     r = subprocess.run(["clang", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=fuzzer,address,undefined",
-                        "-fno-sanitize-recover=all", "-Iruntime", "-Igenerated/paper_pr", "fuzz/fuzz_runtime.c",
-                        "runtime/cc_phase.c", "generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)],
+                        "-fno-sanitize-recover=all"] + extra + ["-Iruntime", f"-Igenerated/{scene}", "fuzz/fuzz_runtime.c",
+                        "runtime/cc_phase.c", f"generated/{scene}/{scene}.c", "-lm", "-o", str(exe)],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    r = subprocess.run([str(exe), "-runs=600", "-seed=7", f"-artifact_prefix={tmp_path}/"],
+    runs = 600 if precision == "f64" else 3000
+    r = subprocess.run([str(exe), f"-runs={runs}", "-seed=7", f"-artifact_prefix={tmp_path}/"],
                        capture_output=True, text=True, timeout=600)
     tail = "\n".join(r.stderr.splitlines()[-15:])
     assert r.returncode == 0, f"the fuzzer found a failing input:\n{tail}"
-    assert "Done 600 runs" in r.stderr, tail
+    assert f"Done {runs} runs" in r.stderr, tail
 
 
 PLAN_DRIVER = r"""

@@ -946,3 +946,69 @@ def test_jump_is_a_knot_pair_and_never_interpolated(L):
     assert np.all((np.abs(S[:, 3] - 3.0) < 1e-12) | (np.abs(S[:, 3] - 1.0) < 1e-12)), \
         S[(np.abs(S[:, 3] - 3.0) > 1e-12) & (np.abs(S[:, 3] - 1.0) > 1e-12)][:5]
     assert np.all(S[S[:, 0] < tj - 1e-9, 3] == 3.0) and np.all(S[S[:, 0] >= arr[i, 0], 3] == 1.0)
+
+
+JUMP_DRIVER = r"""
+#include <stdio.h>
+#include "cc_phase.h"
+/* greatest s'' = 3 for s < S_JUMP, 1 beyond; counts the calls */
+typedef struct { long *calls; cc_real s_jump; } toy_ctx;
+static int cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
+{
+    const toy_ctx *c = (const toy_ctx *)ctx;
+    (void)sd;
+    ++*c->calls;
+    lohi[0][0] = CC_R(-10.0);
+    lohi[0][1] = s < c->s_jump ? CC_R(3.0) : CC_R(1.0);
+    *n = 1;
+    return 0;
+}
+static cc_knot kn[8000];
+int main(void)
+{
+    cc_config cfg; cc_result res; int n = 0, st, i, pairs = 0; long calls = 0;
+    toy_ctx c; c.calls = &calls; c.s_jump = CC_R(0.4);
+    st = cc_config_default(&cfg, CC_R(-2.0), CC_R(3.0), CC_R(1e-3));
+    if (st == 0)
+        st = cc_integrate(&cfg, cb, &c, 1, CC_POLICY_MAX, CC_R(0.0), CC_R(0.0), CC_R(0.0),
+                          CC_R(1.0), 1, kn, 8000, &n, &res);
+    for (i = 1; i < n; ++i) pairs += !(kn[i].t > kn[i - 1].t);
+    if (n < 1) return 1;
+    printf("%d %d %ld %d %.17g %.17g %.17g\n", st, n, calls, pairs,
+           (double)kn[n - 1].t, (double)kn[n - 1].s, (double)kn[n - 1].sd);
+    return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_jump_is_crossed_in_float_as_in_double(precision, tmp_path):
+    """The runtime in float (-DCC_SINGLE) crosses a jump of the bounds like the
+    double one: s'' = 3 up to s = 0.4, 1 beyond, from rest, dt = 1 ms, for 1 s.
+    Against the exact piecewise-parabolic motion.  (The Euler crossing used to
+    be 1e-7 dt wide; in float that moves neither s nor t, the curve stayed at
+    the jump, and the buffer filled with jump pairs: CC_MAX_STEPS, 620,000
+    calls.)  Tolerance: the integrator's rounding over N steps, 4 N u |value|,
+    with u = 2^-24 (float) or 2^-53 (double), plus the crossing's width."""
+    src = tmp_path / "jump.c"
+    src.write_text(JUMP_DRIVER)
+    exe = str(tmp_path / "jump")
+    flags = ["-DCC_SINGLE"] if precision == "float" else []
+    r = subprocess.run(["gcc"] + STRICT + flags + ["-I", RUNTIME, str(src), os.path.join(RUNTIME, "cc_phase.c"),
+                        "-o", exe, "-lm"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = subprocess.run([exe], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    f = out.stdout.split()
+    st, n, calls, pairs = map(int, f[:4])
+    T, s, sd = map(float, f[4:])
+    assert st == 0, CC_STATUS.get(st, st)
+    assert pairs == 1, pairs                        # one jump, stored as one knot pair
+    assert n <= 1000 + 3 and calls <= 6 * 1000 + 300, (n, calls)
+    tj = math.sqrt(2 * 0.4 / 3.0)
+    assert T == 1.0
+    u = 2.0 ** -24 if precision == "float" else 2.0 ** -53
+    wcross = 16 * u * 2 * 4 + 1e-7 * 1e-3 * 2      # crossing width (jump_wmin) times the jump, generously
+    tol = 4 * 1000 * u * 2.1 + wcross
+    assert sd == pytest.approx(3 * tj + (T - tj), abs=tol)
+    assert s == pytest.approx(0.4 + 3 * tj * (T - tj) + 0.5 * (T - tj) ** 2, abs=tol)
