@@ -27,7 +27,7 @@ PLANS_m33_f64 := 1
 BUDGET   := 0
 else
 OUT      := build/embedded
-PLANS_m4f_f32 := 7
+PLANS_m4f_f32 := 15
 PLANS_m4f_mix := 4
 PLANS_m4f_f64 := 1
 PLANS_m33_f32 := 5

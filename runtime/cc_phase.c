@@ -708,6 +708,7 @@ int cc_config_default(cc_config *cfg, cc_real s_min, cc_real s_max, cc_real dt)
     cfg->mvc_ds = (s_max - s_min) / CC_R(2000.0);
     cfg->sd_cap = CC_R(1e6);
     cfg->rest_eps = CC_R(1e-9);
+    cfg->retreat_stride = 16;
     return CC_OK;
 }
 
@@ -717,7 +718,8 @@ static int check_cfg(const cc_config *cfg)
         !isfinite(cfg->mvc_ds) || !isfinite(cfg->sd_cap) || !isfinite(cfg->rest_eps))
         return CC_NONFINITE;
     if (!(cfg->s_min < cfg->s_max) || !(cfg->dt > CC_R(0.0)) || !(cfg->mvc_ds > CC_R(0.0)) ||
-        !(cfg->sd_cap > CC_R(0.0)) || !(cfg->rest_eps > CC_R(0.0)) || cfg->max_switch_search < 1)
+        !(cfg->sd_cap > CC_R(0.0)) || !(cfg->rest_eps > CC_R(0.0)) || cfg->max_switch_search < 1 ||
+        cfg->retreat_stride < 1)
         return CC_BAD_ARG;
     if (cfg->policy != CC_POLICY_MAX && cfg->policy != CC_POLICY_FIXED) return CC_BAD_ARG;
     return CC_OK;
@@ -764,13 +766,70 @@ int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     return st;
 }
 
-/* Try the forward procedure starting at traj[P->n-1] (already with sdd). */
-static int plan_retreat(plan *P, cc_knot *A, int acap)
+/* Is knot k of the backward curve A a braking candidate: moving backward
+ * (s_dot < 0), not the left-limit knot of a jump, and braking (the greatest
+ * s_ddot > 0) admissible there?  Costs one bounds call. */
+static int retreat_candidate(ictx *c, const cc_knot *A, int nA, int k)
+{
+    cc_real a;
+    if (k + 1 < nA && !(A[k + 1].t > A[k].t)) return 0;
+    return policy_eval(c, CC_POLICY_MAX, CC_R(0.0), A[k].s, A[k].sd, &a) == CC_OK && a > CC_R(0.0);
+}
+
+/* The first candidate in [from, to), or -1. */
+static int retreat_next(ictx *c, const cc_knot *A, int nA, int from, int to)
+{
+    int k;
+    for (k = from; k < to; ++k)
+        if (retreat_candidate(c, A, nA, k)) return k;
+    return -1;
+}
+
+/* One retreat plan: backward along A to A[k], brake to rest, then forward to
+ * the goal.  Writes traj and the switches; returns CC_OK or why it failed
+ * (CC_MAX_STEPS also when traj is too short for it). */
+static int retreat_try(plan *P, const cc_knot *A, int k)
 {
     ictx *c = P->c;
     const cc_config *cfg = c->cfg;
-    int nA = 0, why, st, k, i, last = CC_NO_RETREAT, end_st;
-    cc_real fs, fsd, bfs, bfsd, a;
+    int nb = 0, why, st, i;
+    cc_real bfs, bfsd;
+    P->res->retreat_candidates++;
+    if (k + 3 > P->cap) return CC_MAX_STEPS;
+    for (i = 0; i <= k; ++i) P->traj[i] = A[i];
+    P->traj[k + 1] = A[k];
+    P->n = k + 2;
+    P->res->n_switch = 0;
+    add_switch(P, A[k].t, A[k].s, A[k].sd, CC_SW_RETREAT_BRAKE);
+    st = segment(c, 1, CC_POLICY_MAX, CC_R(0.0), CC_R(0.0), 1, P->traj + (P->n - 1), P->cap - (P->n - 1), &nb, &why, &bfs, &bfsd);
+    if (st != CC_OK || why != 1) return (st != CC_OK) ? st : CC_STUCK;
+    P->n += nb - 1;
+    /* at rest: continue with the forward policy */
+    if (P->n >= P->cap) return CC_MAX_STEPS;
+    P->traj[P->n] = P->traj[P->n - 1];
+    P->traj[P->n].sd = CC_R(0.0);
+    st = policy_eval(c, cfg->policy, cfg->sdd_fixed, P->traj[P->n].s, CC_R(0.0), &P->traj[P->n].sdd);
+    if (st != CC_OK || !(P->traj[P->n].sdd > CC_R(0.0))) return (st != CC_OK) ? st : CC_STUCK;
+    P->n++;
+    add_switch(P, P->traj[P->n - 1].t, P->traj[P->n - 1].s, CC_R(0.0), CC_SW_REST);
+    return forward_to_goal(P);
+}
+
+/* Search a backward start: move backward from traj[0] (at rest) with the
+ * least s_ddot, brake to rest, then go forward to the goal.  Candidates are
+ * probed every cfg->retreat_stride knots of the backward curve; after the
+ * first that works, bisection between it and the last that failed finds the
+ * boundary.  Braking too early does not carry the object back far enough,
+ * and braking later does: where the working candidates form one run, the
+ * boundary is the first working candidate, the one a full scan finds
+ * (retreat_stride = 1), with about N / stride + log2(stride) plans tried
+ * instead of N (docs/integrator.md). */
+static int plan_retreat(plan *P, cc_knot *A, int acap)
+{
+    ictx *c = P->c;
+    int nA = 0, why, st, k, kend, k_fail, k_ok = -1, last = CC_NO_RETREAT, end_st, tried_ok = 0;
+    int stride = c->cfg->retreat_stride;
+    cc_real fs, fsd;
     cc_knot start = P->traj[0];
     A[0] = start;
     st = segment(c, 1, CC_POLICY_MIN, CC_R(0.0), CC_R(0.0), 1, A, acap, &nA, &why, &fs, &fsd);
@@ -780,37 +839,49 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
         P->res->cb_status = end_st;
         return CC_NO_RETREAT;
     }
-    for (k = 1; k < nA; ++k) {
-        int nb = 0;
-        if (!(A[k].sd < CC_R(0.0))) break;
-        if (k + 1 < nA && !(A[k + 1].t > A[k].t)) continue;   /* left limit at a jump */
-        if (policy_eval(c, CC_POLICY_MAX, CC_R(0.0), A[k].s, A[k].sd, &a) != CC_OK || !(a > CC_R(0.0))) continue;
-        P->res->retreat_candidates++;
-        if (k + 3 > P->cap) break;
-        for (i = 0; i <= k; ++i) P->traj[i] = A[i];
-        P->traj[k + 1] = A[k];
-        P->n = k + 2;
-        P->res->n_switch = 0;
-        add_switch(P, A[k].t, A[k].s, A[k].sd, CC_SW_RETREAT_BRAKE);
-        st = segment(c, 1, CC_POLICY_MAX, CC_R(0.0), CC_R(0.0), 1, P->traj + (P->n - 1), P->cap - (P->n - 1), &nb, &why, &bfs, &bfsd);
-        if (st != CC_OK || why != 1) { last = (st != CC_OK) ? st : CC_STUCK; continue; }
-        P->n += nb - 1;
-        /* at rest: continue with the forward policy */
-        if (P->n >= P->cap) break;
-        P->traj[P->n] = P->traj[P->n - 1];
-        P->traj[P->n].sd = CC_R(0.0);
-        st = policy_eval(c, cfg->policy, cfg->sdd_fixed, P->traj[P->n].s, CC_R(0.0), &P->traj[P->n].sdd);
-        if (st != CC_OK || !(P->traj[P->n].sdd > CC_R(0.0))) { last = (st != CC_OK) ? st : CC_STUCK; continue; }
-        P->n++;
-        add_switch(P, P->traj[P->n - 1].t, P->traj[P->n - 1].s, CC_R(0.0), CC_SW_REST);
-        st = forward_to_goal(P);
+    for (kend = 1; kend < nA && A[kend].sd < CC_R(0.0); ++kend) { }
+    /* stride scan: the first candidate of each stride until one works */
+    k_fail = 0;
+    for (k = retreat_next(c, A, nA, 1, kend); k >= 0;
+         k = retreat_next(c, A, nA, kend - k > stride ? k + stride : kend, kend)) {
+        st = retreat_try(P, A, k);
+        if (st == CC_OK) { k_ok = k; tried_ok = 1; break; }
+        last = st;
+        k_fail = k;
+    }
+    if (k_ok < 0 && stride > 1) {
+        /* no probe worked (the working run may lie between two probes, or
+         * after the last one): try the candidates not probed, in order, as
+         * the full scan does; the first that works is the plan */
+        int p = retreat_next(c, A, nA, 1, kend);
+        for (k = retreat_next(c, A, nA, 1, kend); k >= 0; k = retreat_next(c, A, nA, k + 1, kend)) {
+            if (k == p) { p = retreat_next(c, A, nA, kend - p > stride ? p + stride : kend, kend); continue; }
+            st = retreat_try(P, A, k);
+            if (st == CC_OK) return CC_OK;
+            last = st;
+        }
+    }
+    if (k_ok >= 0) {
+        /* bisection over the candidates strictly between k_fail and k_ok */
+        for (;;) {
+            int m = k_fail + (k_ok - k_fail) / 2, cnd;
+            cnd = retreat_next(c, A, nA, m > k_fail ? m : k_fail + 1, k_ok);
+            if (cnd < 0) cnd = retreat_next(c, A, nA, k_fail + 1, m);
+            if (cnd < 0) break;
+            st = retreat_try(P, A, cnd);
+            if (st == CC_OK) { k_ok = cnd; tried_ok = 1; }
+            else { k_fail = cnd; last = st; tried_ok = 0; }
+        }
+        /* traj holds the last plan tried: rebuild the chosen one if needed */
+        if (!tried_ok) st = retreat_try(P, A, k_ok);
+        else st = CC_OK;
         if (st == CC_OK) return CC_OK;
         last = st;
     }
     P->res->n_switch = 0;
     /* fail state: where the backward curve ended; cb_status: what closed it
      * (CC_INFEASIBLE: max-velocity curve of the backward motion, CC_DOMAIN,
-     * CC_MAX_STEPS); retreat_candidates: states that admitted braking. */
+     * CC_MAX_STEPS); retreat_candidates: plans tried. */
     set_fail(P->res, CC_NO_RETREAT, CC_PH_RETREAT, fs, fsd, c);
     P->res->cb_status = end_st;
     P->res->retreat_last = last;

@@ -105,6 +105,9 @@ typedef struct {
     cc_real rest_eps;      /* > 0: at s_dot = 0 the bounds are evaluated at
                               s_dot = +/-rest_eps on the side the curve
                               moves on (one-sided limit; default 1e-9)     */
+    int    retreat_stride; /* retreat search: probe every this many knots of
+                              the backward curve, then bisect (>= 1; 1 is a
+                              full scan; default 16)                       */
 } cc_config;
 
 typedef struct {
@@ -129,8 +132,8 @@ typedef struct {
     int    n_switch;
     cc_switch sw[CC_MAX_SWITCHES];
     int    direct_status; /* status of the direct (no retreat) attempt      */
-    int    retreat_candidates; /* states on the backward curve that admitted
-                              braking (each one was tried)               */
+    int    retreat_candidates; /* retreat plans tried (braking states on the
+                              backward curve: every 16th, then bisection) */
     int    retreat_last;  /* status of the last failed retreat candidate    */
 } cc_result;
 

@@ -138,7 +138,7 @@ typedef int (*cc_controls_fn)(const void *ctx, double s, double sd, double sdd,
 typedef struct { double t, s, sd, sdd; } cc_knot;
 typedef struct {
     double s_min, s_max; double dt; int policy; double sdd_fixed;
-    int allow_retreat; int max_switch_search; double mvc_ds; double sd_cap; double rest_eps;
+    int allow_retreat; int max_switch_search; double mvc_ds; double sd_cap; double rest_eps; int retreat_stride;
 } cc_config;
 typedef struct { double t, s, sd; int kind; } cc_switch;
 typedef struct {

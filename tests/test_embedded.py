@@ -342,17 +342,18 @@ def test_plans_vs_host_double(runs, calib, perturbed, build):
 
 
 def test_fig3_and_fig4_reach_the_goal_on_m4f(runs):
-    """Both of the paper's cases are run to the goal on the M4F by the
-    all-float build (float bounds and float integrator), within the call
-    budget, as the double reference does; fig3 in both modes."""
+    """Both of the paper's cases, in both modes, are run to the goal on the
+    M4F by the all-float build (float bounds and float integrator), within
+    the call budget, as the double reference does."""
     ref = runs["host_f64"]["rec"]["R"]
-    for key in ((0, 0), (0, 1), (1, 0), (1, 1)):
+    keys = ((0, 0), (0, 1), (1, 0), (1, 1))
+    for key in keys:
         assert ref[key]["st"] == 0, key
     got = runs["m4f_f32"]["rec"]["R"]
-    for key in ((0, 0), (0, 1), (1, 0)):
+    for key in keys:
         assert key in got and not got[key]["over"] and got[key]["st"] == 0, (key, got.get(key))
-    # and with no more bounds calls than a few times the double run's
-    for key in ((0, 0), (1, 0)):
+    # and with no more bounds calls than twice the double run's
+    for key in keys:
         assert got[key]["calls"] <= 2 * ref[key]["calls"], (key, got[key]["calls"], ref[key]["calls"])
 
 

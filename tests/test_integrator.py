@@ -700,6 +700,31 @@ def test_fig4_backward_stop_forward(L, mode):
 
 
 @paper
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", MODE_IDS)
+def test_fig4_retreat_stride_finds_the_full_scans_candidate(L, mode):
+    """The retreat search probes every 16th braking state and bisects: on fig4
+    it picks the same brake knot as the full scan (retreat_stride = 1), so the
+    plans are identical, with far fewer plans tried.  Also at coarser and
+    finer dt (the candidate sets differ; at 4 ms the backward curve is
+    shorter than a stride, the only probe fails, and the search goes on
+    through the candidates not probed)."""
+    for dt in (1e-3, 2e-3, 4e-3, 5e-4):
+        _, st1, arr1, res1, _ = _paper_plan(L, 1, mode, dt=dt, retreat_stride=1)
+        _, st16, arr16, res16, _ = _paper_plan(L, 1, mode, dt=dt)
+        assert st1 == 0 and st16 == 0, (dt, st1, st16)
+        assert L.switches(res1) == L.switches(res16), dt
+        assert res1.duration == res16.duration and np.array_equal(arr1, arr16), dt
+        # probes up to the first working one, then log2(16) + 1 more
+        assert res16.retreat_candidates <= res1.retreat_candidates / 16 + 7, \
+            (dt, res16.retreat_candidates, res1.retreat_candidates)
+    cfg = L.config(0.0, 1.0, 1e-3, retreat_stride=0)
+    c = L.paper_case(1, MODES[mode])
+    st, _, _, _ = L.plan(cfg, L.lib.pp_bounds, c["ctx"], c["start"][0], 0.0, c["goal"][0], 0.0)
+    assert st == 6                                   # CC_BAD_ARG
+
+
+@paper
 @pytest.mark.parametrize("h,expected,direct_edge", [(0.9, 1.070541, 0.912308), (1.0, 0.918721, 0.750131)],
                          ids=["h=0.9l", "h=l"])
 def test_theta_crit_first_motion(L, h, expected, direct_edge):
