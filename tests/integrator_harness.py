@@ -131,36 +131,10 @@ int pp_controls(const void *ctx, double s, double sd, double sdd,
 }
 """
 
-CDEF_CC = r"""
-typedef int (*cc_bounds_fn)(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
-typedef int (*cc_controls_fn)(const void *ctx, double s, double sd, double sdd,
-                              double *qr, double *dqr, double *ddqr);
-typedef struct { double t, s, sd, sdd; } cc_knot;
-typedef struct {
-    double s_min, s_max; double dt; int policy; double sdd_fixed;
-    int allow_retreat; int max_switch_search; double mvc_ds; double sd_cap; double rest_eps; int retreat_stride;
-} cc_config;
-typedef struct { double t, s, sd; int kind; } cc_switch;
-typedef struct {
-    int status; int phase; int cb_status; double fail_s, fail_sd;
-    double duration; int n_knots; int n_switch; cc_switch sw[16];
-    int direct_status; int retreat_candidates; int retreat_last;
-} cc_result;
-int cc_config_default(cc_config *cfg, double s_min, double s_max, double dt);
-int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
-                 int dir, int policy, double sdd_fixed,
-                 double s0, double sd0, double t_end, int stop_at_rest,
-                 cc_knot *knots, int cap, int *n, cc_result *res);
-int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
-            double s_start, double sd_start, double s_goal, double sd_goal,
-            cc_knot *traj, int traj_cap, cc_knot *work, int work_cap, cc_result *res);
-int cc_eval(const cc_knot *traj, int n, double t, cc_knot *out);
-int cc_resample(const cc_knot *traj, int n, double period,
-                cc_controls_fn cf, const void *cctx, int nq_r,
-                cc_knot *samples, double *qr, double *dqr, double *ddqr,
-                int cap, int *n_samples);
-const char *cc_status_str(int status);
-
+# The runtime's declarations come from its header (preprocessed, as
+# tests/cload.py does for the generated ones), so that a changed struct can
+# never be read with a stale layout; the toy callbacks are declared here.
+CDEF_TOY = r"""
 typedef struct {
     int kind; double a0, a1, k, b, c, Theta; double A, c1, s1, c2;
     int static_eq; double s_min, s_max; int calls;
@@ -183,29 +157,24 @@ def paper_available():
             os.path.exists(os.path.join(PAPER_DIR, "paper_pr.c")))
 
 
+def _header_cdef(path):
+    """cffi declarations of a header: preprocessed without its #include lines."""
+    from cload import _cdef
+    return _cdef(open(path).read())
+
+
 def _paper_cdef():
-    """cdef for the generated header: the params struct is copied from it."""
+    """cdef for the generated header (preprocessed) and the adaptor below."""
     hdr = open(os.path.join(PAPER_DIR, "paper_pr.h")).read()
-    hdr = re.sub(r"/\*.*?\*/", "", hdr, flags=re.S)
-    m = re.search(r"typedef struct \{[^}]*\} paper_pr_params;", hdr)
     nq = int(re.search(r"#define PAPER_PR_NQ\s+(\d+)", hdr).group(1))
     nqr = int(re.search(r"#define PAPER_PR_NQ_R\s+(\d+)", hdr).group(1))
     nc = int(re.search(r"#define PAPER_PR_NC\s+(\d+)", hdr).group(1))
     nfa = int(re.search(r"#define PAPER_PR_FA_MAX_ROWS\s+(\d+)", hdr).group(1))
-    s = m.group(0) + """
-typedef struct { double lo; double hi; } paper_pr_interval;
-int paper_pr_default_params(paper_pr_params *p);
-int paper_pr_case(int i, paper_pr_params *p, double start[2], double goal[2]);
-int paper_pr_range(const paper_pr_params *p, double *s_min, double *s_max);
-int paper_pr_path(const paper_pr_params *p, double s, double q[%(nq)d], double dq[%(nq)d], double ddq[%(nq)d]);
-int paper_pr_phase(const paper_pr_params *p, double s, double u1[%(nc)d], double u2[%(nc)d], double u3[%(nc)d]);
-int paper_pr_cone(const paper_pr_params *p, double s, int direction, double F_A[%(nfa)d][%(nc)d], int *n_rows, int *n_eq_rows);
-int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd, paper_pr_interval out[3], int *n_out);
-int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd, double qr[%(nqr)d], double dqr[%(nqr)d], double ddqr[%(nqr)d]);
+    s = _header_cdef(os.path.join(PAPER_DIR, "paper_pr.h")) + """
 typedef struct { const paper_pr_params *p; int mode; } pp_ctx;
 int pp_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 int pp_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr);
-""" % dict(nc=nc, nfa=nfa, nqr=nqr, nq=nq)
+"""
     return s, dict(NQ=nq, NQ_R=nqr, NC=nc, FA_MAX_ROWS=nfa)
 
 
@@ -215,7 +184,7 @@ class Lib:
             with_paper = paper_available()
         self.with_paper = with_paper
         self.ffi = cffi.FFI()
-        self.ffi.cdef(CDEF_CC)
+        self.ffi.cdef(_header_cdef(os.path.join(RUNTIME, "cc_phase.h")) + CDEF_TOY)
         self.sizes = {}
         srcs = [("cc_phase.c", open(os.path.join(RUNTIME, "cc_phase.c")).read()),
                 ("cc_phase.h", open(os.path.join(RUNTIME, "cc_phase.h")).read()),
