@@ -20,17 +20,22 @@ def _relative(path):
         return p.name
 
 
-def generate_scene(scene_file, out_root, single=False, bake=False):
-    """Derive and render one scene; returns {path: text}, the derivation and the template model."""
+def generate_scene(scene_file, out_root, single=False, bake=False, precisions=None):
+    """Derive one scene once and render it in each precision of `precisions`
+    (default: float if `single`, else double); returns {path: text}, the
+    derivation and the template model of the last rendering."""
     from . import emit, generate, report, scene
     sc = scene.load(scene_file)
     d = generate.derive(sc)
-    suffix = ("_f32" if single else "") + ("_baked" if bake else "")
-    outdir = Path(out_root) / (sc.name + suffix)
-    files, mdl = emit.render(d, outdir, single=single, bake=bake, source=_relative(scene_file),
+    files, mdl = {}, None
+    for single in (precisions if precisions is not None else [single]):
+        suffix = ("_f32" if single else "") + ("_baked" if bake else "")
+        outdir = Path(out_root) / (sc.name + suffix)
+        f, mdl = emit.render(d, outdir, single=single, bake=bake, source=_relative(scene_file),
                              prefix=sc.name + suffix)
-    if not single and not bake:
-        files[outdir / f"{sc.name}_report.md"] = report.render(d, mdl, _relative(scene_file))
+        files.update(f)
+        if not single and not bake:
+            files[outdir / f"{sc.name}_report.md"] = report.render(d, mdl, _relative(scene_file))
     return files, d, mdl
 
 
@@ -41,6 +46,8 @@ def main(argv=None):
     g.add_argument("scenes", nargs="+", help="scene files (TOML)")
     g.add_argument("--out", default=str(ROOT / "generated"), help="output root (default: generated/)")
     g.add_argument("--single", action="store_true", help="single-precision (float) C")
+    g.add_argument("--both", action="store_true",
+                   help="double and single precision from one derivation (NAME/ and NAME_f32/)")
     g.add_argument("--bake", action="store_true", help="bake the default parameters in as constants")
     g.add_argument("--check", action="store_true", help="do not write: fail if the files on disk differ")
     g.add_argument("--quiet", action="store_true")
@@ -50,7 +57,8 @@ def main(argv=None):
     for sf in args.scenes:
         t0 = time.perf_counter()
         try:
-            files, d, mdl = generate_scene(sf, args.out, single=args.single, bake=args.bake)
+            files, d, mdl = generate_scene(sf, args.out, single=args.single, bake=args.bake,
+                                           precisions=[False, True] if args.both else None)
         except SceneError as e:
             print(f"error: {e}", file=sys.stderr)
             return 2

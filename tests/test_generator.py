@@ -29,6 +29,19 @@ def test_checked_in_generated_code_is_not_stale(scene_file, single):
         assert path.read_text() == text, f"{path} is stale: run `make generate` and commit generated/"
 
 
+def test_both_precisions_from_one_derivation_match_the_checked_in_code():
+    """`generate --both` (what `make generate` runs for paper_pr) renders the
+    double and the float C from one derivation: rendering must not change the
+    derivation, so both equal the checked-in files, which the test above
+    checks against separate derivations."""
+    files, _, _ = cli.generate_scene(ROOT / "scenes" / "paper_pr.toml", ROOT / "generated",
+                                     precisions=[False, True])
+    names = sorted(p.name for p in files)
+    assert names == ["paper_pr.c", "paper_pr.h", "paper_pr_f32.c", "paper_pr_f32.h", "paper_pr_report.md"], names
+    for path, text in files.items():
+        assert path.read_text() == text, f"{path} differs when rendered after the double build"
+
+
 @pytest.mark.slow
 def test_generation_is_byte_identical_across_hash_seeds(tmp_path):
     outs = []
