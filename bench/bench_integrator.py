@@ -139,57 +139,6 @@ def callgrind(exe, case, mode, dt, tmp, fn="cc_plan"):
     return total / 2
 
 
-def toppra_setup(L, case, s0, s1):
-    """constraint rows of the same constraint as the generated bounds"""
-    ffi, lib = L.ffi, L.lib
-    NC, NFA = L.sizes["NC"], L.sizes["FA_MAX_ROWS"]
-    u1, u2, u3 = (ffi.new("double[%d]" % NC) for _ in range(3))
-    F = ffi.new("double[%d][%d]" % (NFA, NC))
-    nr, ne = ffi.new("int *"), ffi.new("int *")
-
-    def rows(s):
-        assert lib.paper_pr_phase(case["p"], s, u1, u2, u3) == 0
-        assert lib.paper_pr_cone(case["p"], s, 1, F, nr, ne) == 0
-        FA = np.frombuffer(ffi.buffer(F), dtype=np.float64).reshape(NFA, NC)[:nr[0]]
-        U = np.array([[u1[j], u2[j], u3[j]] for j in range(NC)])
-        R = np.zeros((NFA, 3))
-        R[:nr[0]] = FA @ U
-        return R
-    return rows, NFA
-
-
-def toppra_run(rows, NFA, Theta, s0, s1, n_grid, pre=True):
-    import toppra
-    import toppra.algorithm as ta
-    import toppra.constraint as tc
-
-    grid = np.linspace(s0, s1, n_grid)
-
-    class PhaseConstraint(tc.LinearConstraint):
-        def __init__(self, R):
-            super().__init__()
-            self.identical = True
-            self.n_extra_vars = 0
-            self.R = R
-
-        def compute_constraint_params(self, path, gridpoints, *a, **k):
-            R = self.R if self.R is not None else np.array([rows(s) for s in gridpoints])
-            N1 = len(gridpoints)
-            return (R[:, :, 0], R[:, :, 1], R[:, :, 2], np.eye(NFA), 1e-9 * np.ones(NFA),
-                    np.tile([-Theta, Theta], (N1, 1)), None)
-
-    R = np.array([rows(s) for s in grid]) if pre else None
-    path = toppra.SplineInterpolator([s0, s1], [[s0], [s1]])
-    t0 = time.perf_counter()
-    alg = ta.TOPPRA([PhaseConstraint(R)], path, gridpoints=grid, solver_wrapper="seidel")
-    sdd, sd, v, K = alg.compute_parameterization(0, 0, return_data=True)
-    el = time.perf_counter() - t0
-    if sd is None:
-        return None, el
-    sdv = np.asarray(sd)
-    return float(np.sum(2 * np.diff(grid) / (sdv[1:] + sdv[:-1]))), el
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--case", type=int, default=0)
@@ -200,7 +149,7 @@ def main():
     a = ap.parse_args()
     if a.case != 0:
         print("note: only fig3 (case 0) is a single s_dot >= 0 segment that toppra can time-scale")
-    from integrator_harness import get_lib
+    from integrator_harness import get_lib, toppra_rows, toppra_run
     L = get_lib()
     with tempfile.TemporaryDirectory() as tmp:
         exe = build_driver(tmp)
@@ -227,7 +176,7 @@ def main():
         return
     case = L.paper_case(a.case, a.mode)
     s0, s1 = case["start"][0], case["goal"][0]
-    rows, NFA = toppra_setup(L, case, s0, s1)
+    rows, NFA = toppra_rows(L, case)
     Theta = case["p"].Theta
     n = 801
     print("toppra (seidel), same constraint, grid refined to 0.1 % of the C's duration:")

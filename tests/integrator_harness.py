@@ -324,27 +324,16 @@ def get_lib():
 
 
 # ------------------------------------------------------------------ toppra
-def toppra_duration(L, case, s0, s1, n_grid=801, direction=1):
-    """Time-optimal duration rest-to-rest on [s0, s1] by toppra, fed the same
-    constraint as the generated bounds: the rows F_A (u1 s'' + u2 s_dot^2 + u3)
-    <= 0 from NAME_phase and NAME_cone(direction) as a linear constraint
-    (a = F_A u1, b = F_A u2, c = F_A u3), and |s''| <= Theta.
-    Returns
-    (duration, seconds spent in toppra)."""
-    import time
+def toppra_rows(L, case, direction=1):
+    """rows(s) -> (n_rows, 3): the constraint rows of the generated bounds,
+    F_A (u1 s'' + u2 s_dot^2 + u3) <= 0 from NAME_phase and NAME_cone, as
+    [F_A u1, F_A u2, F_A u3] padded to FA_MAX_ROWS; and FA_MAX_ROWS."""
     import numpy as np
-    import toppra
-    import toppra.algorithm as ta
-    import toppra.constraint as tc
     ffi, lib = L.ffi, L.lib
     NC, NFA = L.sizes["NC"], L.sizes["FA_MAX_ROWS"]
-    Theta = case["p"].Theta
-    u1 = ffi.new("double[%d]" % NC)
-    u2 = ffi.new("double[%d]" % NC)
-    u3 = ffi.new("double[%d]" % NC)
+    u1, u2, u3 = (ffi.new("double[%d]" % NC) for _ in range(3))
     F = ffi.new("double[%d][%d]" % (NFA, NC))
-    nr = ffi.new("int *")
-    ne = ffi.new("int *")
+    nr, ne = ffi.new("int *"), ffi.new("int *")
 
     def rows(s):
         assert lib.paper_pr_phase(case["p"], s, u1, u2, u3) == 0
@@ -354,27 +343,50 @@ def toppra_duration(L, case, s0, s1, n_grid=801, direction=1):
         R = np.zeros((NFA, 3))
         R[:nr[0]] = FA @ U
         return R
+    return rows, NFA
+
+
+def toppra_run(rows, NFA, Theta, s0, s1, n_grid, pre=True):
+    """Time-optimal duration rest-to-rest on [s0, s1] by toppra (seidel) with
+    the rows as a linear constraint and |s''| <= Theta.  pre: evaluate the rows
+    before the timed region (times toppra's solver only).  Returns
+    (duration or None, seconds spent in toppra)."""
+    import time
+    import numpy as np
+    import toppra
+    import toppra.algorithm as ta
+    import toppra.constraint as tc
+
+    grid = np.linspace(s0, s1, n_grid)
 
     class PhaseConstraint(tc.LinearConstraint):
-        def __init__(self):
+        def __init__(self, R):
             super().__init__()
             self.identical = True
             self.n_extra_vars = 0
+            self.R = R
 
         def compute_constraint_params(self, path, gridpoints, *a, **k):
-            R = np.array([rows(s) for s in gridpoints])
+            R = self.R if self.R is not None else np.array([rows(s) for s in gridpoints])
             N1 = len(gridpoints)
             # tiny slack: the equality rows come as +/- pairs (F_A g <= 0)
             return (R[:, :, 0], R[:, :, 1], R[:, :, 2], np.eye(NFA), 1e-9 * np.ones(NFA),
                     np.tile([-Theta, Theta], (N1, 1)), None)
 
+    R = np.array([rows(s) for s in grid]) if pre else None
     path = toppra.SplineInterpolator([s0, s1], [[s0], [s1]])
-    grid = np.linspace(s0, s1, n_grid)
     t0 = time.perf_counter()
-    alg = ta.TOPPRA([PhaseConstraint()], path, gridpoints=grid, solver_wrapper="seidel")
+    alg = ta.TOPPRA([PhaseConstraint(R)], path, gridpoints=grid, solver_wrapper="seidel")
     sdd, sd, v, K = alg.compute_parameterization(0, 0, return_data=True)
     el = time.perf_counter() - t0
     if sd is None:
         return None, el
     sdv = np.asarray(sd)
     return float(np.sum(2 * np.diff(grid) / (sdv[1:] + sdv[:-1]))), el
+
+
+def toppra_duration(L, case, s0, s1, n_grid=801, direction=1):
+    """toppra's time-optimal duration on the generated constraint (rows
+    evaluated inside toppra's call).  Returns (duration, seconds)."""
+    rows, NFA = toppra_rows(L, case, direction)
+    return toppra_run(rows, NFA, case["p"].Theta, s0, s1, n_grid, pre=False)
