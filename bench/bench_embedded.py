@@ -1,7 +1,8 @@
 """Figures of the embedded builds (run `make -f embedded/embedded.mk size`).
 
 For the float (f32), mixed (float scene + double runtime) and double (f64)
-builds on the Cortex-M4F, and the float build on the Cortex-M33:
+builds on the Cortex-M4F, and the float builds on the Cortex-M33 and on
+RISC-V rv32imafc (when its tools are installed):
   * flash / RAM per module: arm-none-eabi-size of each object, and what each
     module contributes to the linked image (from the linker map, after
     --gc-sections: only what the test program uses);
@@ -27,8 +28,17 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OUT = os.path.join(ROOT, "build", "embedded")
-BUILDS = ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32"]
-QM = {"m4f": ["-M", "mps2-an386", "-cpu", "cortex-m4"], "m33": ["-M", "mps2-an505", "-cpu", "cortex-m33"]}
+QM = {"m4f": ["-M", "mps2-an386", "-cpu", "cortex-m4"], "m33": ["-M", "mps2-an505", "-cpu", "cortex-m33"],
+      "rv32": ["-M", "virt", "-cpu", "rv32", "-bios", "none"]}
+QEMU_BIN = {"m4f": "qemu-system-arm", "m33": "qemu-system-arm", "rv32": "qemu-system-riscv32"}
+TOOLS = {"m4f": "arm-none-eabi-", "m33": "arm-none-eabi-", "rv32": "riscv64-unknown-elf-"}
+RV_OK = bool(shutil.which("riscv64-unknown-elf-gcc") and shutil.which("qemu-system-riscv32"))
+BUILDS = ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32"] + (["rv32_f32"] if RV_OK else [])
+
+
+def tool(build, name):
+    """binutils of the build's target (fw_* builds are M4F)"""
+    return TOOLS.get(build.split("_")[0], "arm-none-eabi-") + name
 MODULES = ("scene.o", "cc_phase.o", "qemu_test.o")
 LINES = []
 
@@ -47,8 +57,8 @@ def hexd(h):
 
 
 # ------------------------------------------------------------------ sizes
-def obj_size(path):
-    r = run(["arm-none-eabi-size", "-A", path]).stdout
+def obj_size(path, build="m4f"):
+    r = run([tool(build, "size"), "-A", path]).stdout
     text = data = bss = 0
     for line in r.splitlines():
         f = line.split()
@@ -125,10 +135,12 @@ def parse_ci(path):
     return nodes, edges
 
 
-def elf_frames(elf):
-    """Own frame (prologue push/vpush/sub sp) and direct callees of every
-    function in the linked image (for library code without .su files)."""
-    dis = run(["arm-none-eabi-objdump", "-d", "--no-show-raw-insn", elf]).stdout
+def elf_frames(elf, build="m4f"):
+    """Own frame (prologue push/vpush/sub sp on ARM, add sp,sp,-N on RISC-V)
+    and direct callees of every function in the linked image (for library
+    code without .su files)."""
+    dis = run([tool(build, "objdump"), "-d", "--no-show-raw-insn", elf]).stdout
+    rv = build.startswith("rv32")
     frames, calls, cur = {}, {}, None
     for line in dis.splitlines():
         m = re.match(r"^[0-9a-f]+ <([^>]+)>:$", line)
@@ -138,6 +150,14 @@ def elf_frames(elf):
             calls[cur] = set()
             continue
         if cur is None:
+            continue
+        if rv:
+            m = re.search(r"\saddi?\s+sp,sp,-(\d+)", line)
+            if m:
+                frames[cur] += int(m.group(1))
+            m = re.search(r"\s(?:jal|j|call|tail)\s+(?:\w+,)?[0-9a-f]+ <([^>+]+)>", line)
+            if m and m.group(1) != cur:
+                calls[cur].add(m.group(1))
             continue
         m = re.search(r"\s(push|stmdb)(?:\.w)?\s+(?:sp!,\s*)?\{([^}]*)\}", line)
         if m:
@@ -185,7 +205,7 @@ def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
     src = open(os.path.join(ROOT, "generated", "paper_pr_f32" if f32 else "paper_pr",
                             "paper_pr_f32.c" if f32 else "paper_pr.c")).read()
     row_fns = set(re.findall(r"_facets\([^;]*?,\s*(\w+),\s*&", src))
-    frames, calls = elf_frames(os.path.join(d, elf))
+    frames, calls = elf_frames(os.path.join(d, elf), build)
 
     def indirect(caller):
         if "facets" in caller:
@@ -237,7 +257,8 @@ def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
 
 # ------------------------------------------------------------------ cost
 def qemu_run(build):
-    cmd = (["timeout", "-k", "2", "300", "qemu-system-arm"] + QM[build.split("_")[0]] +
+    t = build.split("_")[0]
+    cmd = (["timeout", "-k", "2", "300", QEMU_BIN[t]] + QM[t] +
            ["-display", "none", "-monitor", "none", "-serial", "none", "-chardev", "stdio,id=sh0",
             "-semihosting-config", "enable=on,target=native,chardev=sh0", "-icount", "shift=5",
             "-kernel", os.path.join(OUT, build, "test.elf")])
@@ -276,13 +297,16 @@ def main():
     if r.returncode:
         print(r.stdout + r.stderr)
         return 1
+    # the RISC-V build exists only when embedded.mk found its tools (picolibc too)
+    global BUILDS
+    BUILDS = [b for b in BUILDS if os.path.exists(os.path.join(OUT, b, "test.elf"))]
 
-    say("== Flash / RAM per module (bytes; -O2, Thumb-2)")
+    say("== Flash / RAM per module (bytes; -O2; Thumb-2 on the Cortex-M, RV32IMAFC with compressed instructions)")
     say("   object files (every function of the module):")
     say("   %-8s %-12s %8s %6s %6s" % ("build", "module", "text+ro", "data", "bss"))
     for b in BUILDS:
         for o in ("scene.o", "cc_phase.o"):
-            t, dd, bs = obj_size(os.path.join(OUT, b, o))
+            t, dd, bs = obj_size(os.path.join(OUT, b, o), b)
             say("   %-8s %-12s %8d %6d %6d" % (b, o, t, dd, bs))
     say("   linked test program after --gc-sections (flash = text+ro+data, RAM = data+bss):")
     for b in BUILDS:
@@ -319,7 +343,7 @@ def main():
         pubs = pubs_f32 if ("f32" in b or "mix" in b) else [p.replace("paper_pr_f32", "paper_pr")
                                                             for p in pubs_f32]
         rep = stack_report(b, pubs)
-        qrc, C, S, R = qemu_run(b) if b in ("m4f_f32", "m4f_mix", "m4f_f64", "m33_f32") else (0, {}, {}, {})
+        qrc, C, S, R = qemu_run(b)
         say("   %s:" % b)
         for p, (v, ch) in rep.items():
             say("     %-24s %5d   %s" % (p, v, " > ".join(ch[:8]) + (" ..." if len(ch) > 8 else "")))
@@ -342,13 +366,13 @@ def main():
     bad = []
     for b in BUILDS:
         for o in MODULES:
-            u = run(["arm-none-eabi-nm", "-u", os.path.join(OUT, b, o)]).stdout.split()
+            u = run([tool(b, "nm"), "-u", os.path.join(OUT, b, o)]).stdout.split()
             bad += [(b, o, s) for s in u if s in ("malloc", "calloc", "realloc", "free")]
     say("   every test program links with --wrap=malloc,calloc,realloc,free; allocator references "
         "in the modules: %s" % (bad or "none"))
 
     say("")
-    say("== Instructions (QEMU -icount, SysTick; calibration in parentheses)")
+    say("== Instructions (QEMU -icount: SysTick on the Cortex-M, minstret on RISC-V; calibration in parentheses)")
     for b in BUILDS:
         qrc, C, S, R = globals()["QEMU"][b]
         ipt = C["calib"][1] / C["calib"][0]

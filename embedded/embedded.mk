@@ -1,5 +1,6 @@
 # embedded/embedded.mk - cross build of the paper's scene (bounds + integrator
-# + embedded/qemu_test.c) for Cortex-M4F and Cortex-M33, run under QEMU.
+# + embedded/qemu_test.c) for Cortex-M4F, Cortex-M33 and RISC-V rv32imafc,
+# run under QEMU.
 # Call from the repository root:
 #   make -f embedded/embedded.mk cross       # build every target
 #   make -f embedded/embedded.mk qemu-test   # run under QEMU, compare with the host (pytest)
@@ -7,11 +8,15 @@
 #   make -f embedded/embedded.mk qemu-run    # only run the Cortex-M programs (FULL=1: every plan)
 #   make -f embedded/embedded.mk fw          # the firmware example (-O2 and -Os)
 #   make -f embedded/embedded.mk nomalloc-check   # a program calling malloc must not link
-# Tools: gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm (Debian).
+# Tools: gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm (Debian);
+# for RISC-V gcc-riscv64-unknown-elf picolibc-riscv64-unknown-elf
+# qemu-system-misc (its builds are skipped when the compiler is missing).
 PY       ?= .venv/bin/python
 HOSTCC   ?= gcc
 XCC      ?= arm-none-eabi-gcc
+RVCC     ?= riscv64-unknown-elf-gcc
 QEMU     ?= qemu-system-arm
+QEMU_RV  ?= qemu-system-riscv32
 # Builds: f32 = float scene + float runtime (-DCC_SINGLE, when the runtime
 # has it), mix = float scene + double runtime, f64 = double everything.
 # PLANS_* (bit 2 case + mode) says which of the paper's plans each build runs,
@@ -24,6 +29,7 @@ PLANS_m4f_mix := 15
 PLANS_m4f_f64 := 7
 PLANS_m33_f32 := 15
 PLANS_m33_f64 := 1
+PLANS_rv32_f32 := 15
 BUDGET   := 0
 else
 OUT      := build/embedded
@@ -32,6 +38,7 @@ PLANS_m4f_mix := 4
 PLANS_m4f_f64 := 1
 PLANS_m33_f32 := 5
 PLANS_m33_f64 := 0
+PLANS_rv32_f32 := 5
 BUDGET   := 500000
 endif
 
@@ -53,6 +60,15 @@ MCU_m33  := -mcpu=cortex-m33 -mthumb -mfloat-abi=hard -mfpu=fpv5-sp-d16
 MEM_m33  := -Wl,--defsym=__flash=0x10000000 -Wl,--defsym=__flash_size=0x200000 \
             -Wl,--defsym=__ram=0x38000000 -Wl,--defsym=__ram_size=0x200000
 QM_m33   := -M mps2-an505 -cpu cortex-m33
+# RISC-V rv32imafc (hardware single precision), QEMU's virt machine
+MCU_rv32 := -march=rv32imafc -mabi=ilp32f
+MEM_rv32 := -Wl,--defsym=__flash=0x80000000 -Wl,--defsym=__flash_size=0x200000 \
+            -Wl,--defsym=__ram=0x80200000 -Wl,--defsym=__ram_size=0x200000
+QM_rv32  := -M virt -cpu rv32 -bios none
+# compiler per target
+CC_m4f   := $(XCC)
+CC_m33   := $(XCC)
+CC_rv32  := $(RVCC)
 
 SCENE_f32 := generated/paper_pr_f32/paper_pr_f32.c
 SCENE_f64 := generated/paper_pr/paper_pr.c
@@ -61,7 +77,10 @@ DEF_f64   :=
 SCENE_mix := $(SCENE_f32)
 DEF_mix   := -DEMB_F32
 
-BUILDS   := m4f_f32 m4f_mix m4f_f64 m33_f32 m33_f64
+# the RISC-V build only when its compiler, picolibc and QEMU are installed
+RV_OK    := $(shell command -v $(QEMU_RV) >/dev/null 2>&1 && echo 'int x;' | \
+              $(RVCC) -march=rv32imafc -mabi=ilp32f --specs=picolibc.specs -x c -c -o /dev/null - 2>/dev/null && echo 1)
+BUILDS   := m4f_f32 m4f_mix m4f_f64 m33_f32 m33_f64 $(if $(RV_OK),rv32_f32)
 ELFS     := $(foreach b,$(BUILDS),$(OUT)/$(b)/test.elf)
 HOSTS    := $(OUT)/host_f32/test $(OUT)/host_mix/test $(OUT)/host_f64/test
 FW_ELFS  := $(OUT)/fw_O2/fw.elf $(OUT)/fw_Os/fw.elf
@@ -73,17 +92,17 @@ cross: $(ELFS) $(HOSTS) $(FW_ELFS)
 fw: $(FW_ELFS)
 host: $(HOSTS)
 
-# ---- Cortex-M: one object per module (-fstack-usage, call graph), then link
-# $(1) = m4f|m33, $(2) = f32|f64
+# ---- targets: one object per module (-fstack-usage, call graph), then link
+# $(1) = m4f|m33|rv32, $(2) = f32|f64|mix
 define XBUILD
 $(OUT)/$(1)_$(2)/scene.o: $(SCENE_$(2)) $(SCENE_$(2):.c=.h) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
-	$(XCC) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
+	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
 $(OUT)/$(1)_$(2)/cc_phase.o: runtime/cc_phase.c runtime/cc_phase.h embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
-	$(XCC) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
+	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
 $(OUT)/$(1)_$(2)/qemu_test.o: embedded/qemu_test.c embedded/embedded.mk runtime/cc_phase.h $(SCENE_$(2):.c=.h) $(OUT)/$(1)_$(2)/plans_$(PLANS_$(1)_$(2))_$(BUDGET) | $(OUT)/$(1)_$(2)/.d
-	$(XCC) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -DEMB_TARGET='"$(1)"' -DEMB_PLANS=$(PLANS_$(1)_$(2)) -DEMB_CALL_BUDGET=$(BUDGET) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
+	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -DEMB_TARGET='"$(1)"' -DEMB_PLANS=$(PLANS_$(1)_$(2)) -DEMB_CALL_BUDGET=$(BUDGET) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
 $(OUT)/$(1)_$(2)/test.elf: $(OUT)/$(1)_$(2)/qemu_test.o $(OUT)/$(1)_$(2)/scene.o $(OUT)/$(1)_$(2)/cc_phase.o
-	$(XCC) $(MCU_$(1)) $(XFLAGS) --oslib=semihost --crt0=semihost -DPICOLIBC_DOUBLE_PRINTF_SCANF \
+	$(CC_$(1)) $(MCU_$(1)) $(XFLAGS) --oslib=semihost --crt0=semihost -DPICOLIBC_DOUBLE_PRINTF_SCANF \
 	  $(MEM_$(1)) -Wl,--gc-sections $(NOHEAP) -Wl,-Map=$$@.map -o $$@ $$^ -lm
 endef
 $(foreach b,$(BUILDS),$(eval $(call XBUILD,$(firstword $(subst _, ,$(b))),$(lastword $(subst _, ,$(b))))))
@@ -114,8 +133,8 @@ $(foreach b,$(BUILDS),$(OUT)/$(b)/plans_$(PLANS_$(b))_$(BUDGET)):
 # ---- run every Cortex-M build under QEMU (semihosting), keep the output
 qemu-run: $(ELFS)
 	@set -e; for b in $(BUILDS); do t=$${b%_*}; \
-	  case $$t in m4f) qm="$(QM_m4f)";; m33) qm="$(QM_m33)";; esac; \
-	  rc=0; timeout -k 2 60 $(QEMU) $$qm -display none -monitor none -serial none \
+	  case $$t in m4f) qm="$(QM_m4f)"; q=$(QEMU);; m33) qm="$(QM_m33)"; q=$(QEMU);; rv32) qm="$(QM_rv32)"; q=$(QEMU_RV);; esac; \
+	  rc=0; timeout -k 2 60 $$q $$qm -display none -monitor none -serial none \
 	    -chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0 \
 	    -icount shift=$(ICOUNT) -kernel $(OUT)/$$b/test.elf > $(OUT)/$$b/qemu.out || rc=$$?; \
 	  echo "$$b: exit status $$rc, $$(grep -c '^P' $(OUT)/$$b/qemu.out) bound points, $$(grep -c '^R' $(OUT)/$$b/qemu.out) plans"; \

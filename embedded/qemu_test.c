@@ -1,12 +1,14 @@
 /*
- * qemu_test.c - the embedded test program for the paper's scene (paper_pr).
+ * qemu_test.c - the embedded test program for the paper's scene (paper_pr),
+ * for the Cortex-M (SysTick, Thumb-2) and RISC-V (minstret) targets.
  *
- * One source, four builds (embedded/embedded.mk):
+ * One source, several builds (embedded/embedded.mk):
  *   -DEMB_F32            float build: generated/paper_pr_f32 (+ runtime with
  *                        -DCC_SINGLE when the runtime has it)
  *   (default)            double build: generated/paper_pr + double runtime
- *   -DEMB_HOST           host build (gcc, glibc); otherwise a Cortex-M build
- *                        (picolibc + semihosting, run under qemu-system-arm)
+ *   -DEMB_HOST           host build (gcc, glibc); otherwise a target build
+ *                        (picolibc + semihosting, run under qemu-system-arm
+ *                        or qemu-system-riscv32)
  *
  * It prints, one record per line, with every real number as the 16 hex
  * digits of its IEEE double bit pattern (a float is widened exactly), so that
@@ -17,8 +19,8 @@
  *   P case mode k st n s sd lo0 hi0 .. bounds at a fixed phase point
  *   R case mode st phase cb n_knots n_switch ncalls over duration fail_s fail_sd
  *     last_s last_sd {kind t s sd}*    cc_plan of one of the paper's cases
- *   C name ticks [n ...]               cost figures (Cortex-M only, SysTick
- *                                      under qemu -icount)
+ *   C name ticks [n ...]               cost figures (targets only: SysTick
+ *                                      or minstret under qemu -icount)
  *   S name bytes                       measured stack (painted) per call
  *   END nbad                           nbad = failed self-checks (exit status)
  *
@@ -110,9 +112,32 @@ static void px(double x)
     printf(" %08lx%08lx", (unsigned long)(u >> 32), (unsigned long)(u & 0xffffffffu));
 }
 
-/* ---- cost: SysTick under qemu -icount (virtual time follows the executed
- * instructions; scale calibrated below on a loop of known length) --------- */
-#ifndef EMB_HOST
+/* ---- cost: SysTick (Cortex-M) or minstret (RISC-V) under qemu -icount
+ * (virtual time follows the executed instructions; scale calibrated below
+ * on a loop of known length) --------------------------------------------- */
+#if !defined(EMB_HOST) && defined(__riscv)
+/* RISC-V: minstret counts retired instructions (exact under qemu -icount);
+ * one tick = one instruction */
+static uint64_t ticks(void)
+{
+    uint32_t hi, lo, hi2;
+    do {
+        __asm__ volatile("csrr %0, minstreth" : "=r"(hi));
+        __asm__ volatile("csrr %0, minstret" : "=r"(lo));
+        __asm__ volatile("csrr %0, minstreth" : "=r"(hi2));
+    } while (hi != hi2);
+    return ((uint64_t)hi << 32) | lo;
+}
+
+static void ticks_start(void) { }
+
+/* exactly 2 n instructions in the loop body */
+__attribute__((noinline)) static void known_loop(uint32_t n)
+{
+    __asm__ volatile("1: addi %0, %0, -1\n\tbnez %0, 1b" : "+r"(n));
+}
+#define EMB_SP_ASM "mv %0, sp"
+#elif !defined(EMB_HOST)
 #define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
 #define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
 #define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
@@ -141,6 +166,10 @@ __attribute__((noinline)) static void known_loop(uint32_t n)
     __asm__ volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(n) : : "cc");
 }
 
+#define EMB_SP_ASM "mov %0, sp"
+#endif
+
+#ifndef EMB_HOST
 /* ---- stack: paint below the current sp, call, find the lowest touched word */
 #define PAINT_BYTES 8192u
 #define PAINT_WORD 0xC5C5C5C5u
@@ -150,7 +179,7 @@ __attribute__((noinline)) static void paint(uint32_t sp)
 {
     uint32_t *p = (uint32_t *)(uintptr_t)((sp - PAINT_BYTES) & ~3u);
     uint32_t *here;
-    __asm__ volatile("mov %0, sp" : "=r"(here));
+    __asm__ volatile(EMB_SP_ASM : "=r"(here));
     paint_low = p;
     while (p < here - 8) *p++ = PAINT_WORD;   /* stop below paint's own frame */
 }
@@ -165,7 +194,7 @@ static uint32_t stack_used(uint32_t sp)
 static uint32_t get_sp(void)
 {
     uint32_t sp;
-    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    __asm__ volatile(EMB_SP_ASM : "=r"(sp));
     return sp;
 }
 #endif

@@ -785,9 +785,12 @@ static int retreat_next(ictx *c, const cc_knot *A, int nA, int from, int to)
     return -1;
 }
 
-/* One retreat plan: backward along A to A[k], brake to rest, then forward to
- * the goal.  Writes traj and the switches; returns CC_OK or why it failed
- * (CC_MAX_STEPS also when traj is too short for it). */
+/* The start of one retreat plan: backward along A to A[k], then brake to
+ * rest.  Writes traj (ending at rest with the forward policy's s_ddot) and
+ * the switches; returns CC_OK, after which the caller goes forward to the
+ * goal (forward_to_goal is not called from here, so that its deep chain does
+ * not stack on this frame), or why it failed (CC_MAX_STEPS also when traj is
+ * too short for it). */
 static int retreat_try(plan *P, const cc_knot *A, int k)
 {
     ictx *c = P->c;
@@ -812,7 +815,7 @@ static int retreat_try(plan *P, const cc_knot *A, int k)
     if (st != CC_OK || !(P->traj[P->n].sdd > CC_R(0.0))) return (st != CC_OK) ? st : CC_STUCK;
     P->n++;
     add_switch(P, P->traj[P->n - 1].t, P->traj[P->n - 1].s, CC_R(0.0), CC_SW_REST);
-    return forward_to_goal(P);
+    return CC_OK;
 }
 
 /* Search a backward start: move backward from traj[0] (at rest) with the
@@ -845,6 +848,7 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
     for (k = retreat_next(c, A, nA, 1, kend); k >= 0;
          k = retreat_next(c, A, nA, kend - k > stride ? k + stride : kend, kend)) {
         st = retreat_try(P, A, k);
+        if (st == CC_OK) st = forward_to_goal(P);
         if (st == CC_OK) { k_ok = k; tried_ok = 1; break; }
         last = st;
         k_fail = k;
@@ -857,6 +861,7 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
         for (k = retreat_next(c, A, nA, 1, kend); k >= 0; k = retreat_next(c, A, nA, k + 1, kend)) {
             if (k == p) { p = retreat_next(c, A, nA, kend - p > stride ? p + stride : kend, kend); continue; }
             st = retreat_try(P, A, k);
+            if (st == CC_OK) st = forward_to_goal(P);
             if (st == CC_OK) return CC_OK;
             last = st;
         }
@@ -869,12 +874,16 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
             if (cnd < 0) cnd = retreat_next(c, A, nA, k_fail + 1, m);
             if (cnd < 0) break;
             st = retreat_try(P, A, cnd);
+            if (st == CC_OK) st = forward_to_goal(P);
             if (st == CC_OK) { k_ok = cnd; tried_ok = 1; }
             else { k_fail = cnd; last = st; tried_ok = 0; }
         }
         /* traj holds the last plan tried: rebuild the chosen one if needed */
-        if (!tried_ok) st = retreat_try(P, A, k_ok);
-        else st = CC_OK;
+        st = CC_OK;
+        if (!tried_ok) {
+            st = retreat_try(P, A, k_ok);
+            if (st == CC_OK) st = forward_to_goal(P);
+        }
         if (st == CC_OK) return CC_OK;
         last = st;
     }

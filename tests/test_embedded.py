@@ -1,6 +1,7 @@
 """Embedded target: the paper's scene (bounds + integrator + embedded/qemu_test.c)
-cross-compiled for Cortex-M4F (mps2-an386) and Cortex-M33 (mps2-an505), run
-under qemu-system-arm with semihosting, and compared with the host's double run.
+cross-compiled for Cortex-M4F (mps2-an386), Cortex-M33 (mps2-an505) and, when
+its tools are installed, RISC-V rv32imafc (QEMU's virt machine), run under QEMU
+with semihosting, and compared with the host's double run.
 
 Builds (embedded/embedded.mk):  f32 = float scene + float runtime (-DCC_SINGLE),
 mix = float scene + double runtime, f64 = double scene + double runtime
@@ -46,6 +47,23 @@ TARGETS = {  # build -> (qemu machine args, precision of the bounds, of the inte
     "m33_f32": (["-M", "mps2-an505", "-cpu", "cortex-m33"], U32, U32),
     "m33_f64": (["-M", "mps2-an505", "-cpu", "cortex-m33"], U64, U64),
 }
+# RISC-V rv32imafc (a third target) when its tools are installed
+def _rv_ok():
+    """compiler, picolibc and QEMU for RISC-V (as embedded/embedded.mk checks)"""
+    if not (shutil.which("riscv64-unknown-elf-gcc") and shutil.which("qemu-system-riscv32")):
+        return False
+    r = subprocess.run(["riscv64-unknown-elf-gcc", "-march=rv32imafc", "-mabi=ilp32f", "--specs=picolibc.specs",
+                        "-x", "c", "-c", "-o", os.devnull, "-"], input="int x;", capture_output=True, text=True)
+    return r.returncode == 0
+
+
+RV_OK = _rv_ok()
+if RV_OK:
+    TARGETS["rv32_f32"] = (["-M", "virt", "-cpu", "rv32", "-bios", "none"], U32, U32)
+QEMU_BIN = {"rv32": "qemu-system-riscv32"}   # else qemu-system-arm
+NM = {"rv32": "riscv64-unknown-elf-nm"}      # else arm-none-eabi-nm
+rv32 = pytest.mark.skipif(not RV_OK, reason="RISC-V tools missing: apt-get install gcc-riscv64-unknown-elf "
+                          "picolibc-riscv64-unknown-elf qemu-system-misc")
 HOST_PLANS = {"host_f64": 15, "host_f32": 15, "host_mix": 12}   # plan masks (bit 2 case + mode)
 # Plans that are not continuous in their inputs: fig4 in consistent mode
 # starts backward and brakes at the first state of a scan along the backward
@@ -112,7 +130,7 @@ def parse(text):
 
 
 def qemu_cmd(build):
-    return (["timeout", "-k", "2", "120", "qemu-system-arm"] + TARGETS[build][0] +
+    return (["timeout", "-k", "2", "120", QEMU_BIN.get(build.split("_")[0], "qemu-system-arm")] + TARGETS[build][0] +
             ["-display", "none", "-monitor", "none", "-serial", "none",
              "-chardev", "stdio,id=sh0", "-semihosting-config", "enable=on,target=native,chardev=sh0",
              "-icount", "shift=5", "-kernel", os.path.join(OUT, build, "test.elf")])
@@ -264,7 +282,7 @@ def _check_bounds(rec, ref_errs_fn, u, n_eff, label):
     return worst
 
 
-@pytest.mark.parametrize("build", ["m4f_f32", "m4f_mix", "m33_f32", "host_f32"])
+@pytest.mark.parametrize("build", ["m4f_f32", "m4f_mix", "m33_f32", pytest.param("rv32_f32", marks=rv32), "host_f32"])
 def test_float_bounds_vs_host_double(runs, calib, build):
     _check_bounds(runs[build]["rec"], bound_errors, U32, calib["n_eff"], build)
 
@@ -301,7 +319,8 @@ def perturbed(runs, calib):
     return out
 
 
-@pytest.mark.parametrize("build", ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32", "host_f32", "host_mix"])
+@pytest.mark.parametrize("build", ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32", pytest.param("rv32_f32", marks=rv32),
+                                   "host_f32", "host_mix"])
 def test_plans_vs_host_double(runs, calib, perturbed, build):
     rec = runs[build]["rec"]
     ref = runs["host_f64"]["rec"]["R"]
@@ -362,23 +381,28 @@ def test_no_heap():
     assert r.returncode == 0, r.stdout + r.stderr
     for b in TARGETS:
         for o in ("scene.o", "cc_phase.o", "qemu_test.o"):
-            nm = subprocess.run(["arm-none-eabi-nm", "-u", os.path.join(OUT, b, o)],
+            nm = subprocess.run([NM.get(b.split("_")[0], "arm-none-eabi-nm"), "-u", os.path.join(OUT, b, o)],
                                 capture_output=True, text=True).stdout.split()
             assert not {"malloc", "calloc", "realloc", "free"} & set(nm), (b, o, nm)
 
 
 def test_stack_measured_under_1k_for_the_bounds(runs):
-    for b in ("m4f_f32", "m33_f32"):
-        assert 0 < runs[b]["rec"]["S"]["bounds"] < 1024
+    for b in ("m4f_f32", "m33_f32", "rv32_f32"):
+        if b in TARGETS:
+            assert 0 < runs[b]["rec"]["S"]["bounds"] < 1024, b
 
 
 def test_float_build_clean_under_strict_warnings():
     """The float scene (and the float runtime) compile without a warning under
-    -Wdouble-promotion -Wfloat-conversion -pedantic, for the host and the M4F."""
+    -Wdouble-promotion -Wfloat-conversion -pedantic, for the host, the M4F and
+    (when installed) RISC-V."""
     flags = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Wdouble-promotion",
              "-Wfloat-conversion", "-Werror", "-Iruntime", "-Igenerated/paper_pr_f32", "-DCC_SINGLE", "-c"]
-    for cc, extra in (("gcc", []), ("arm-none-eabi-gcc", ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard",
-                                                         "-mfpu=fpv4-sp-d16", "--specs=picolibc.specs"])):
+    ccs = [("gcc", []), ("arm-none-eabi-gcc", ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard",
+                                              "-mfpu=fpv4-sp-d16", "--specs=picolibc.specs"])]
+    if RV_OK:
+        ccs.append(("riscv64-unknown-elf-gcc", ["-march=rv32imafc", "-mabi=ilp32f", "--specs=picolibc.specs"]))
+    for cc, extra in ccs:
         for src in ("generated/paper_pr_f32/paper_pr_f32.c", "runtime/cc_phase.c", "embedded/fw_example.c"):
             r = subprocess.run([cc] + extra + flags + [src, "-o", os.devnull], cwd=ROOT,
                                capture_output=True, text=True)
