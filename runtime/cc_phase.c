@@ -174,10 +174,14 @@ static cc_real jump_wmin(const cc_knot *k0, cc_real h)
 {
     cc_real u = CC_R(16.0) * CC_EPS, w = CC_R(1e-7) * h, ws, wv, wt;
     cc_real as = CC_FABS(k0->sd), av = CC_FABS(k0->sdd);
-    ws = (as > CC_R(0.0)) ? u * (CC_R(1.0) + CC_FABS(k0->s)) / as : h;
-    wv = (av > CC_R(0.0)) ? u * (CC_R(1.0) + as) / av : h;
-    if (wv < ws) ws = wv;          /* moving s or s_dot is enough ...      */
-    wt = u * (CC_R(1.0) + CC_FABS(k0->t));
+    /* relative: 16 ulps of s, of s_dot and of t (no absolute floor, so that
+     * in double the 1e-7 h decides whatever the scale of the state) */
+    ws = (as > CC_R(0.0)) ? u * CC_FABS(k0->s) / as : h;
+    wv = (av > CC_R(0.0)) ? u * as / av : h;
+    if (wv < ws) ws = wv;          /* moving s or s_dot is enough (the
+                                      caller checks that the end is past
+                                      the jump) ...                       */
+    wt = u * CC_FABS(k0->t);
     if (ws < wt) ws = wt;          /* ... and the time must move too       */
     if (w < ws) w = ws;
     return (w < h) ? w : h;
@@ -186,7 +190,7 @@ static cc_real jump_wmin(const cc_knot *k0, cc_real h)
 static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *k0,
                        cc_real slope, cc_real *h, cc_real *s1, cc_real *sd1, cc_real *a_pre)
 {
-    cc_real a1, big, wmin, ha = CC_R(0.0), hb = *h, sa = k0->s, sda = k0->sd, aa = k0->sdd, ab;
+    cc_real sb = *s1, sdb = *sd1, a1, big, wmin, ha = CC_R(0.0), hb = *h, sa = k0->s, sda = k0->sd, aa = k0->sdd, ab;
     int it, st, hb_ok = 1;
     st = policy_eval_side(c, policy, fx, *s1, *sd1, motion_side(dir, *sd1, k0->sdd), &a1);
     if (st != CC_OK) return 0;
@@ -201,7 +205,7 @@ static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *
         if (st == CC_OK)
             st = policy_eval_side(c, policy, fx, sm, sdm, motion_side(dir, sdm, k0->sdd), &am);
         if (st != CC_OK) { hb = hm; hb_ok = 0; continue; }
-        if (CC_FABS(am - (k0->sdd + slope * hm)) > CC_R(0.5) * big) { hb = hm; ab = am; hb_ok = 1; }
+        if (CC_FABS(am - (k0->sdd + slope * hm)) > CC_R(0.5) * big) { hb = hm; ab = am; hb_ok = 1; sb = sm; sdb = sdm; }
         else { ha = hm; sa = sm; sda = sdm; aa = am; }
     }
     if (!(ha > CC_R(0.0))) return 0;   /* jump at the start: nothing to cut */
@@ -221,6 +225,16 @@ static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *
         *sd1 = sda + w * d * aa;
         *h = ha + w;
         *a_pre = aa;
+        if (hb_ok) {
+            /* the Euler end must be past the jump: where |s_ddot| >> |s_dot|
+             * the crossing can move s_dot and leave s on the near side of a
+             * jump in s; then take the RK4 state at the bracket's far end */
+            cc_real ae;
+            if (policy_eval_side(c, policy, fx, *s1, *sd1, motion_side(dir, *sd1, k0->sdd), &ae) == CC_OK &&
+                CC_FABS(ae - aa) < CC_R(0.5) * CC_FABS(ab - aa)) {
+                *s1 = sb; *sd1 = sdb; *h = hb;
+            }
+        }
     }
     return 1;
 }
@@ -269,12 +283,13 @@ static int advance(ictx *c, int dir, int policy, cc_real fx, const cc_knot *k0,
         *at_rest = 1;
         *cut = 0;   /* the rest point ends the step (rare: rest right at a jump) */
     }
-    {   /* compensated (Kahan) sum of the step lengths: in float the plain
-         * sum drifts by ~1e-4 s over 1500 steps of 1 ms (each addition
-         * rounds by up to half an ulp of t, with the same sign) */
-        cc_real y = h - *tcomp, tn = k0->t + y;
-        *tcomp = (tn - k0->t) - y;
-        k1->t = tn;
+    {   /* compensated sum of the step lengths (Kahan, with Knuth's TwoSum
+         * for the error term): in float the plain sum drifts by ~1e-4 s over
+         * 1500 steps of 1 ms (each addition rounds by up to half an ulp of
+         * t, with the same sign) */
+        cc_real y = h - *tcomp, tn = k0->t + y, bp = tn - k0->t, ap = tn - bp;
+        *tcomp = -((k0->t - ap) + (y - bp));   /* TwoSum: exact for any y */
+        k1->t = (tn < k0->t) ? k0->t : tn;     /* times never decrease  */
     }
     k1->s = s1;
     k1->sd = sd1;
@@ -307,15 +322,17 @@ static int segment(ictx *c, int dir, int policy, cc_real fx, cc_real t_end,
     *n = 1;
     for (;;) {
         cc_knot k1;
-        int cut;
+        int cut, clipped = 0;
         cc_real a_pre;
         if (t_end > CC_R(0.0) && kn[*n - 1].t >= t_end) { *why = 0; return CC_OK; }
         if (*n >= cap) return CC_MAX_STEPS;
         h = c->cfg->dt;
-        if (t_end > CC_R(0.0) && kn[*n - 1].t + h > t_end) h = t_end - kn[*n - 1].t;
+        if (t_end > CC_R(0.0) && kn[*n - 1].t + h > t_end) { h = t_end - kn[*n - 1].t; clipped = 1; }
         st = advance(c, dir, policy, fx, &kn[*n - 1], trend(kn, *n - 1, 0),
                       h, stop_at_rest, &k1, &at_rest, &cut, &a_pre, &tcomp);
         if (st != CC_OK) { *fs = kn[*n - 1].s; *fsd = kn[*n - 1].sd; return st; }
+        /* end exactly at t_end (the compensated sum can land an ulp past it) */
+        if (t_end > CC_R(0.0) && ((clipped && !at_rest && !cut) || k1.t > t_end)) k1.t = t_end;
         if (cut && *n + 1 >= cap) return CC_MAX_STEPS;
         *fs = k1.s; *fsd = k1.sd;
         /* at rest: the limit on the side the curve arrives from */
@@ -785,6 +802,15 @@ static int retreat_next(ictx *c, const cc_knot *A, int nA, int from, int to)
     return -1;
 }
 
+/* The last candidate in [from, to), or -1. */
+static int retreat_prev(ictx *c, const cc_knot *A, int nA, int from, int to)
+{
+    int k;
+    for (k = to - 1; k >= from; --k)
+        if (retreat_candidate(c, A, nA, k)) return k;
+    return -1;
+}
+
 /* The start of one retreat plan: backward along A to A[k], then brake to
  * rest.  Writes traj (ending at rest with the forward policy's s_ddot) and
  * the switches; returns CC_OK, after which the caller goes forward to the
@@ -797,8 +823,8 @@ static int retreat_try(plan *P, const cc_knot *A, int k)
     const cc_config *cfg = c->cfg;
     int nb = 0, why, st, i;
     cc_real bfs, bfsd;
-    P->res->retreat_candidates++;
     if (k + 3 > P->cap) return CC_MAX_STEPS;
+    P->res->retreat_candidates++;
     for (i = 0; i <= k; ++i) P->traj[i] = A[i];
     P->traj[k + 1] = A[k];
     P->n = k + 2;
@@ -843,6 +869,7 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
         return CC_NO_RETREAT;
     }
     for (kend = 1; kend < nA && A[kend].sd < CC_R(0.0); ++kend) { }
+    if (kend > P->cap - 2) kend = P->cap - 2;   /* later brakes do not fit in traj */
     /* stride scan: the first candidate of each stride until one works */
     k_fail = 0;
     for (k = retreat_next(c, A, nA, 1, kend); k >= 0;
@@ -867,11 +894,12 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
         }
     }
     if (k_ok >= 0) {
-        /* bisection over the candidates strictly between k_fail and k_ok */
-        for (;;) {
+        /* bisection over the candidates strictly between k_fail and k_ok
+         * (none when the first probe, the first candidate, worked) */
+        while (k_fail > 0) {
             int m = k_fail + (k_ok - k_fail) / 2, cnd;
             cnd = retreat_next(c, A, nA, m > k_fail ? m : k_fail + 1, k_ok);
-            if (cnd < 0) cnd = retreat_next(c, A, nA, k_fail + 1, m);
+            if (cnd < 0) cnd = retreat_prev(c, A, nA, k_fail + 1, m);
             if (cnd < 0) break;
             st = retreat_try(P, A, cnd);
             if (st == CC_OK) st = forward_to_goal(P);

@@ -133,7 +133,9 @@ typedef struct {
     cc_switch sw[CC_MAX_SWITCHES];
     int    direct_status; /* status of the direct (no retreat) attempt      */
     int    retreat_candidates; /* retreat plans tried (braking states on the
-                              backward curve: every 16th, then bisection) */
+                              backward curve: every retreat_stride-th, then
+                              bisection; rebuilding the chosen plan counts
+                              again)                                     */
     int    retreat_last;  /* status of the last failed retreat candidate    */
 } cc_result;
 

@@ -975,46 +975,73 @@ def test_jump_is_a_knot_pair_and_never_interpolated(L):
 
 JUMP_DRIVER = r"""
 #include <stdio.h>
+#include <stdlib.h>
 #include "cc_phase.h"
-/* greatest s'' = 3 for s < S_JUMP, 1 beyond; counts the calls */
-typedef struct { long *calls; cc_real s_jump; } toy_ctx;
+/* greatest s'' = A_LO for s < S_JUMP, A_HI beyond; counts the calls.
+ * argv: s_jump a_lo a_hi s0 sd0 t_end */
+typedef struct { long *calls; cc_real s_jump, a_lo, a_hi; } toy_ctx;
 static int cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
 {
     const toy_ctx *c = (const toy_ctx *)ctx;
     (void)sd;
     ++*c->calls;
     lohi[0][0] = CC_R(-10.0);
-    lohi[0][1] = s < c->s_jump ? CC_R(3.0) : CC_R(1.0);
+    lohi[0][1] = s < c->s_jump ? c->a_lo : c->a_hi;
     *n = 1;
     return 0;
 }
 static cc_knot kn[8000];
-int main(void)
+int main(int argc, char **argv)
 {
-    cc_config cfg; cc_result res; int n = 0, st, i, pairs = 0; long calls = 0;
-    toy_ctx c; c.calls = &calls; c.s_jump = CC_R(0.4);
+    cc_config cfg; cc_result res; int n = 0, st, i, pairs = 0, below = 0, decr = 0; long calls = 0;
+    toy_ctx c;
+    if (argc != 7) return 2;
+    c.calls = &calls; c.s_jump = (cc_real)atof(argv[1]);
+    c.a_lo = (cc_real)atof(argv[2]); c.a_hi = (cc_real)atof(argv[3]);
     st = cc_config_default(&cfg, CC_R(-2.0), CC_R(3.0), CC_R(1e-3));
     if (st == 0)
-        st = cc_integrate(&cfg, cb, &c, 1, CC_POLICY_MAX, CC_R(0.0), CC_R(0.0), CC_R(0.0),
-                          CC_R(1.0), 1, kn, 8000, &n, &res);
-    for (i = 1; i < n; ++i) pairs += !(kn[i].t > kn[i - 1].t);
+        st = cc_integrate(&cfg, cb, &c, 1, CC_POLICY_MAX, CC_R(0.0), (cc_real)atof(argv[4]),
+                          (cc_real)atof(argv[5]), (cc_real)atof(argv[6]), 1, kn, 8000, &n, &res);
+    for (i = 1; i < n; ++i) {
+        decr += kn[i].t < kn[i - 1].t;
+        if (!(kn[i].t > kn[i - 1].t)) { ++pairs; below += kn[i].s < c.s_jump; }
+    }
     if (n < 1) return 1;
-    printf("%d %d %ld %d %.17g %.17g %.17g\n", st, n, calls, pairs,
+    printf("%d %d %ld %d %d %d %.17g %.17g %.17g\n", st, n, calls, pairs, below, decr,
            (double)kn[n - 1].t, (double)kn[n - 1].s, (double)kn[n - 1].sd);
     return 0;
 }
 """
 
 
+def _exact_jump(sj, alo, ahi, s0, sd0, T):
+    """s'' = alo until s = sj, then ahi: the state at time T"""
+    if alo == 0:
+        tj = (sj - s0) / sd0
+    else:
+        tj = (-sd0 + math.sqrt(sd0 ** 2 + 2 * alo * (sj - s0))) / alo
+    v = sd0 + alo * tj
+    return sj + v * (T - tj) + 0.5 * ahi * (T - tj) ** 2, v + ahi * (T - tj)
+
+
 @pytest.mark.parametrize("precision", ["double", "float"])
-def test_jump_is_crossed_in_float_as_in_double(precision, tmp_path):
+@pytest.mark.parametrize("case", ["from_rest", "slow_near_jump"])
+def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
     """The runtime in float (-DCC_SINGLE) crosses a jump of the bounds like the
-    double one: s'' = 3 up to s = 0.4, 1 beyond, from rest, dt = 1 ms, for 1 s.
-    Against the exact piecewise-parabolic motion.  (The Euler crossing used to
-    be 1e-7 dt wide; in float that moves neither s nor t, the curve stayed at
-    the jump, and the buffer filled with jump pairs: CC_MAX_STEPS, 620,000
-    calls.)  Tolerance: the integrator's rounding over N steps, 4 N u |value|,
-    with u = 2^-24 (float) or 2^-53 (double), plus the crossing's width."""
+    double one, against the exact piecewise-parabolic motion, dt = 1 ms.
+    from_rest: s'' = 3 up to s = 0.4, then 1, from rest, for 1 s.  (The Euler
+    crossing used to be 1e-7 dt wide; in float that moves neither s nor t, the
+    curve stayed at the jump, and the buffer filled with jump pairs:
+    CC_MAX_STEPS, 620,000 calls.)  slow_near_jump: s'' = 1, then 3 beyond
+    s = 0.3, from just below it with s_dot = 1e-3, for 50 ms: there the
+    crossing moves s_dot but not s, and the state after the jump must still
+    be past it.  Checks: one jump, stored as one knot pair whose second knot
+    is past the jump; times never decrease; the end exactly at t_end; the
+    state within the integrator's rounding over N steps, 4 N u |value|, plus
+    the crossing's width times the jump, plus, where the crossing cannot move
+    s (slow_near_jump), the error of the RK4 step over the bracket that the
+    runtime takes instead: at most |jump| / 3 times the jump's time in its
+    step (only the last RK4 stage sees the value after the jump)."""
     src = tmp_path / "jump.c"
     src.write_text(JUMP_DRIVER)
     exe = str(tmp_path / "jump")
@@ -1022,18 +1049,30 @@ def test_jump_is_crossed_in_float_as_in_double(precision, tmp_path):
     r = subprocess.run(["gcc"] + STRICT + flags + ["-I", RUNTIME, str(src), os.path.join(RUNTIME, "cc_phase.c"),
                         "-o", exe, "-lm"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    out = subprocess.run([exe], capture_output=True, text=True, timeout=60)
+    u = 2.0 ** -24 if precision == "float" else 2.0 ** -53
+    if case == "from_rest":
+        sj, alo, ahi, s0, sd0, t_end = 0.4, 3.0, 1.0, 0.0, 0.0, 1.0
+    else:
+        sj, alo, ahi, t_end = 0.3, 1.0, 3.0, 0.05
+        s0, sd0 = (0.3 - 1e-7, 1e-3) if precision == "float" else (0.3 - 1e-15, 1e-9)
+    out = subprocess.run([exe] + [repr(x) for x in (sj, alo, ahi, s0, sd0, t_end)],
+                         capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     f = out.stdout.split()
-    st, n, calls, pairs = map(int, f[:4])
-    T, s, sd = map(float, f[4:])
+    st, n, calls, pairs, below, decr = map(int, f[:6])
+    T, s, sd = map(float, f[6:])
     assert st == 0, CC_STATUS.get(st, st)
-    assert pairs == 1, pairs                        # one jump, stored as one knot pair
-    assert n <= 1000 + 3 and calls <= 6 * 1000 + 300, (n, calls)
-    tj = math.sqrt(2 * 0.4 / 3.0)
-    assert T == 1.0
-    u = 2.0 ** -24 if precision == "float" else 2.0 ** -53
-    wcross = 16 * u * 2 * 4 + 1e-7 * 1e-3 * 2      # crossing width (jump_wmin) times the jump, generously
-    tol = 4 * 1000 * u * 2.1 + wcross
-    assert sd == pytest.approx(3 * tj + (T - tj), abs=tol)
-    assert s == pytest.approx(0.4 + 3 * tj * (T - tj) + 0.5 * (T - tj) ** 2, abs=tol)
+    assert pairs == 1 and below == 0, (pairs, below)   # one jump, crossed
+    assert decr == 0
+    steps = t_end / 1e-3
+    assert n <= steps + 3 and calls <= 7 * steps + 300, (n, calls)
+    assert T == pytest.approx(t_end, rel=2 * u, abs=0) and T == float(np.float32(t_end) if precision == "float" else t_end)
+    s_x, sd_x = _exact_jump(sj, alo, ahi, s0, sd0, T)
+    wcross = 16 * u * 4 * 4 + 1e-7 * 1e-3 * 3      # crossing width (jump_wmin) times the jump, generously
+    tj = (-sd0 + math.sqrt(sd0 ** 2 + 2 * alo * (sj - s0))) / alo
+    if case == "slow_near_jump":
+        assert tj < 1e-3                             # the jump is in the first step
+        wcross += abs(ahi - alo) / 3 * tj
+    tol = 4 * steps * u * 2.1 + wcross
+    assert sd == pytest.approx(sd_x, abs=tol)
+    assert s == pytest.approx(s_x, abs=tol)
