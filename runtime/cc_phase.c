@@ -16,6 +16,10 @@ typedef struct {
     cc_bounds_fn bf;
     const void *ctx;
     int last_cb;          /* last non-zero status returned by bf           */
+    int junk;             /* bf returned malformed data at some call: the
+                             result is CC_CB_ERROR whatever else happened
+                             (a probe that swallows a failure, e.g. in a
+                             bisection, must not swallow this one)       */
 } ictx;
 
 #define BISECT_ITERS 60
@@ -46,12 +50,16 @@ static int policy_eval_side(ictx *c, int policy, cc_real sdd_fixed,
     if (st != 0) {
         c->last_cb = st;
         if (st >= 1 && st <= 7) return st;
+        c->junk = 1;
         return CC_CB_ERROR;
     }
-    if (n < 1 || n > CC_MAX_INTERVALS) return CC_CB_ERROR;
+    if (n < 1 || n > CC_MAX_INTERVALS) { c->junk = 1; return CC_CB_ERROR; }
     for (i = 0; i < n; ++i) {
-        if (!finite2(iv[i][0], iv[i][1]) || iv[i][0] > iv[i][1]) return CC_CB_ERROR;
-        if (i > 0 && iv[i - 1][1] > iv[i][0]) return CC_CB_ERROR;
+        if (!finite2(iv[i][0], iv[i][1]) || iv[i][0] > iv[i][1] ||
+            (i > 0 && iv[i - 1][1] > iv[i][0])) {
+            c->junk = 1;
+            return CC_CB_ERROR;
+        }
     }
     switch (policy) {
     case CC_POLICY_MAX: *sdd = iv[n - 1][1]; return CC_OK;
@@ -774,9 +782,10 @@ int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     if (st == CC_OK && cap < 1) st = CC_BAD_ARG;
     if (st == CC_OK && (!finite2(s0, sd0) || !finite2(t_end, sdd_fixed))) st = CC_NONFINITE;
     if (st != CC_OK) { res->status = st; return st; }
-    c.cfg = &cfg2; c.bf = bf; c.ctx = ctx; c.last_cb = 0;
+    c.cfg = &cfg2; c.bf = bf; c.ctx = ctx; c.last_cb = 0; c.junk = 0;
     knots[0].t = CC_R(0.0); knots[0].s = s0; knots[0].sd = sd0; knots[0].sdd = CC_R(0.0);
     st = segment(&c, dir, policy, sdd_fixed, t_end, stop_at_rest, knots, cap, n, &why, &fs, &fsd);
+    if (c.junk) st = CC_CB_ERROR;
     res->n_knots = *n;
     res->duration = (*n > 0) ? knots[*n - 1].t : CC_R(0.0);
     if (st != CC_OK) set_fail(res, st, CC_PH_FORWARD, fs, fsd, &c);
@@ -943,7 +952,7 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
                         s_goal < cfg->s_min || s_goal > cfg->s_max)) st = CC_DOMAIN;
     if (st == CC_OK && (!(s_goal > s_start) || sd_start < CC_R(0.0) || sd_goal < CC_R(0.0))) st = CC_BAD_ARG;
     if (st != CC_OK) { res->status = st; res->fail_s = s_start; res->fail_sd = sd_start; return st; }
-    c.cfg = cfg; c.bf = bf; c.ctx = ctx; c.last_cb = 0;
+    c.cfg = cfg; c.bf = bf; c.ctx = ctx; c.last_cb = 0; c.junk = 0;
 
     /* 1. goal curve: backward in time with the least s_ddot */
     work[0].t = CC_R(0.0); work[0].s = s_goal; work[0].sd = sd_goal; work[0].sdd = CC_R(0.0);
@@ -991,6 +1000,10 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
         st2 = plan_retreat(&P, work + nB, half);
         if (st2 == CC_OK) { st = CC_OK; res->status = CC_OK; res->phase = CC_PH_NONE; }
         else st = st2;
+    }
+    if (st == CC_OK && c.junk) {   /* malformed data somewhere: never OK on it */
+        st = CC_CB_ERROR;
+        set_fail(res, st, CC_PH_NONE, s_start, sd_start, &c);
     }
     if (st != CC_OK) { res->status = st; res->n_knots = 0; return st; }
     res->status = CC_OK;

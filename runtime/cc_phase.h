@@ -63,7 +63,9 @@ typedef double cc_real;
 #define CC_MAX_STEPS   8  /* step budget or buffer capacity exhausted       */
 #define CC_STUCK       9  /* came to rest (s_dot = 0) short of the goal     */
 #define CC_NO_SWITCH  10  /* no switch point found on the max-velocity curve*/
-#define CC_CB_ERROR   11  /* callback returned malformed data / unknown code*/
+#define CC_CB_ERROR   11  /* callback returned malformed data / unknown code
+                             (at any call: cc_plan and cc_integrate then fail
+                             even where the call was only a probe)          */
 #define CC_NO_RETREAT 12  /* retreat search found no working switch         */
 
 /* ---- policies ---------------------------------------------------------- */

@@ -1076,3 +1076,79 @@ def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
     tol = 4 * steps * u * 2.1 + wcross
     assert sd == pytest.approx(sd_x, abs=tol)
     assert s == pytest.approx(s_x, abs=tol)
+
+
+JUNK_DRIVER = r"""
+#include <stdio.h>
+#include <math.h>
+#include "cc_phase.h"
+/* s'' in [-10, 3] for s < 0.4, [-10, 1] beyond (a jump: cut, bisected,
+ * checked); on call number `bad` (if >= 0) the callback returns malformed
+ * data of kind `kind` instead */
+typedef struct { long *calls; long bad; int kind; } junk_ctx;
+static int cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
+{
+    const junk_ctx *c = (const junk_ctx *)ctx;
+    long k = (*c->calls)++;
+    (void)sd;
+    lohi[0][0] = CC_R(-10.0);
+    lohi[0][1] = s < CC_R(0.4) ? CC_R(3.0) : CC_R(1.0);
+    *n = 1;
+    if (k != c->bad) return 0;
+    switch (c->kind) {
+    case 0: *n = 7; return 0;             /* too many intervals */
+    case 1: lohi[0][0] = lohi[0][1] + CC_R(1.0); return 0;   /* lo > hi */
+    case 2: lohi[0][1] = (cc_real)NAN; return 0;
+    default: return 42;                   /* unknown status */
+    }
+}
+static cc_knot kn[20000], work[40000];
+int main(void)
+{
+    cc_config cfg; cc_result res; int n, st, kind, which; long calls, total, k, wrong = 0, tried = 0;
+    junk_ctx c;
+    if (cc_config_default(&cfg, CC_R(-1.0), CC_R(2.0), CC_R(1e-3)) != CC_OK) return 1;
+    for (which = 0; which < 2; ++which) {
+        c.calls = &calls; c.bad = -1; c.kind = 0; calls = 0; tried = 0; wrong = 0;
+        st = which == 0
+            ? cc_integrate(&cfg, cb, &c, 1, CC_POLICY_MAX, CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.8), 1, kn, 20000, &n, &res)
+            : cc_plan(&cfg, cb, &c, CC_R(0.0), CC_R(0.0), CC_R(1.0), CC_R(0.0), kn, 20000, work, 40000, &res);
+        if (st != CC_OK) return 2;
+        total = calls;
+        for (k = 0; k < total; ++k) {
+                kind = (int)(k % 4);      /* each call index with one kind */
+                c.bad = k; c.kind = kind; calls = 0;
+                st = which == 0
+                    ? cc_integrate(&cfg, cb, &c, 1, CC_POLICY_MAX, CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.8), 1, kn, 20000, &n, &res)
+                    : cc_plan(&cfg, cb, &c, CC_R(0.0), CC_R(0.0), CC_R(1.0), CC_R(0.0), kn, 20000, work, 40000, &res);
+                ++tried;
+                if (st != CC_CB_ERROR || res.status != CC_CB_ERROR) ++wrong;
+            }
+        printf("%s %ld %ld %ld\n", which == 0 ? "integrate" : "plan", total, tried, wrong);
+    }
+    return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_malformed_callback_data_at_any_call_fails_the_result(precision, tmp_path):
+    """Junk from the callback (too many intervals, lo > hi, NaN, an unknown
+    status) at any single call of a curve or a plan that crosses a jump of the
+    bounds gives CC_CB_ERROR, also where the call was only a probe (the jump's
+    bisection, the check after the crossing).  Found by the runtime fuzzer:
+    such probes used to swallow it and return OK."""
+    src = tmp_path / "junk.c"
+    src.write_text(JUNK_DRIVER)
+    exe = str(tmp_path / "junk")
+    flags = ["-DCC_SINGLE"] if precision == "float" else []
+    r = subprocess.run(["gcc"] + STRICT + flags + ["-I", RUNTIME, str(src), os.path.join(RUNTIME, "cc_phase.c"),
+                        "-o", exe, "-lm"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = subprocess.run([exe], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, (out.returncode, out.stdout, out.stderr)
+    rows = [l.split() for l in out.stdout.splitlines()]
+    assert [r_[0] for r_ in rows] == ["integrate", "plan"]
+    for name, total, tried, wrong in rows:
+        assert int(total) > 1000 and int(tried) == int(total), (name, total, tried)
+        assert int(wrong) == 0, (name, wrong, tried)
