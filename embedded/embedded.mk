@@ -5,7 +5,7 @@
 #   make -f embedded/embedded.mk cross       # build every target
 #   make -f embedded/embedded.mk qemu-test   # run under QEMU, compare with the host (pytest)
 #   make -f embedded/embedded.mk size        # figures: flash/RAM, stack, heap, instructions
-#   make -f embedded/embedded.mk qemu-run    # only run the Cortex-M programs (FULL=1: every plan)
+#   make -f embedded/embedded.mk qemu-run    # only run the target programs (FULL=1: every plan)
 #   make -f embedded/embedded.mk fw          # the firmware example (-O2 and -Os)
 #   make -f embedded/embedded.mk nomalloc-check   # a program calling malloc must not link
 # Tools: gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm (Debian);
@@ -21,7 +21,8 @@ QEMU_RV  ?= qemu-system-riscv32
 # has it), mix = float scene + double runtime, f64 = double everything.
 # PLANS_* (bit 2 case + mode) says which of the paper's plans each build runs,
 # BUDGET_* caps a plan's bounds calls (0: no cap), so that every QEMU run stays
-# within seconds; FULL=1 runs every plan with no cap (slow), in build/embedded/full.
+# within seconds; FULL=1 runs every plan on every target with no cap (about
+# 30 s), in build/embedded/full.
 ifeq ($(FULL),1)
 OUT      := build/embedded/full
 PLANS_m4f_f32 := 15

@@ -65,9 +65,8 @@ typedef double cc_real;
 #define EMB_DT    1e-3
 
 /* which plans run: bit 2 case + mode (case 0 fig3, 1 fig4; mode 0 paper,
- * 1 consistent).  fig4 "consistent" searches ~800 backward starts (about
- * 8e5 bounds calls, 4e9 instructions in float on a Cortex-M4F): only in the
- * full (slow) run. */
+ * 1 consistent).  fig4 "consistent" tries 39 backward starts (about 1.5e5
+ * bounds calls, 6.6e8 instructions in float on a Cortex-M4F). */
 #ifndef EMB_PLANS
 #define EMB_PLANS 15
 #endif
