@@ -20,6 +20,7 @@ typedef struct {
                              result is CC_CB_ERROR whatever else happened
                              (a probe that swallows a failure, e.g. in a
                              bisection, must not swallow this one)       */
+    cc_real junk_s, junk_sd; /* where it first did                        */
 } ictx;
 
 #define BISECT_ITERS 60
@@ -27,6 +28,13 @@ typedef struct {
 static int finite2(cc_real a, cc_real b) { return isfinite(a) && isfinite(b); }
 
 static int sgn(cc_real x) { return (x > CC_R(0.0)) - (x < CC_R(0.0)); }
+
+/* The callback returned malformed data at (s, sd): remember the first. */
+static int mark_junk(ictx *c, cc_real s, cc_real sd)
+{
+    if (!c->junk) { c->junk = 1; c->junk_s = s; c->junk_sd = sd; }
+    return CC_CB_ERROR;
+}
 
 /* Admissible-set evaluation and policy selection.
  *
@@ -50,16 +58,13 @@ static int policy_eval_side(ictx *c, int policy, cc_real sdd_fixed,
     if (st != 0) {
         c->last_cb = st;
         if (st >= 1 && st <= 7) return st;
-        c->junk = 1;
-        return CC_CB_ERROR;
+        return mark_junk(c, s, sd);
     }
-    if (n < 1 || n > CC_MAX_INTERVALS) { c->junk = 1; return CC_CB_ERROR; }
+    if (n < 1 || n > CC_MAX_INTERVALS) return mark_junk(c, s, sd);
     for (i = 0; i < n; ++i) {
         if (!finite2(iv[i][0], iv[i][1]) || iv[i][0] > iv[i][1] ||
-            (i > 0 && iv[i - 1][1] > iv[i][0])) {
-            c->junk = 1;
-            return CC_CB_ERROR;
-        }
+            (i > 0 && iv[i - 1][1] > iv[i][0]))
+            return mark_junk(c, s, sd);
     }
     switch (policy) {
     case CC_POLICY_MAX: *sdd = iv[n - 1][1]; return CC_OK;
@@ -198,7 +203,10 @@ static cc_real jump_wmin(const cc_knot *k0, cc_real h)
 static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *k0,
                        cc_real slope, cc_real *h, cc_real *s1, cc_real *sd1, cc_real *a_pre)
 {
-    cc_real sb = *s1, sdb = *sd1, a1, big, wmin, ha = CC_R(0.0), hb = *h, sa = k0->s, sda = k0->sd, aa = k0->sdd, ab;
+    /* (hg, sb, sdb): the nearest far end of the bracket whose evaluation
+     * succeeded, past the jump (at first the full step's end) */
+    cc_real sb = *s1, sdb = *sd1, hg = *h, a1, big, wmin, ha = CC_R(0.0), hb = *h, sa = k0->s, sda = k0->sd,
+            aa = k0->sdd, ab;
     int it, st, hb_ok = 1;
     st = policy_eval_side(c, policy, fx, *s1, *sd1, motion_side(dir, *sd1, k0->sdd), &a1);
     if (st != CC_OK) return 0;
@@ -213,7 +221,9 @@ static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *
         if (st == CC_OK)
             st = policy_eval_side(c, policy, fx, sm, sdm, motion_side(dir, sdm, k0->sdd), &am);
         if (st != CC_OK) { hb = hm; hb_ok = 0; continue; }
-        if (CC_FABS(am - (k0->sdd + slope * hm)) > CC_R(0.5) * big) { hb = hm; ab = am; hb_ok = 1; sb = sm; sdb = sdm; }
+        if (CC_FABS(am - (k0->sdd + slope * hm)) > CC_R(0.5) * big) {
+            hb = hm; ab = am; hb_ok = 1; hg = hm; sb = sm; sdb = sdm;
+        }
         else { ha = hm; sa = sm; sda = sdm; aa = am; }
     }
     if (!(ha > CC_R(0.0))) return 0;   /* jump at the start: nothing to cut */
@@ -233,14 +243,25 @@ static int cut_at_jump(ictx *c, int dir, int policy, cc_real fx, const cc_knot *
         *sd1 = sda + w * d * aa;
         *h = ha + w;
         *a_pre = aa;
-        if (hb_ok) {
-            /* the Euler end must be past the jump: where |s_ddot| >> |s_dot|
-             * the crossing can move s_dot and leave s on the near side of a
-             * jump in s; then take the RK4 state at the bracket's far end */
-            cc_real ae;
-            if (policy_eval_side(c, policy, fx, *s1, *sd1, motion_side(dir, *sd1, k0->sdd), &ae) == CC_OK &&
-                CC_FABS(ae - aa) < CC_R(0.5) * CC_FABS(ab - aa)) {
-                *s1 = sb; *sd1 = sdb; *h = hb;
+        {
+            /* the Euler end must be past the jump (the bisection's own test):
+             * where |s_ddot| >> |s_dot| the crossing can move s_dot and leave
+             * s on the near side of a jump in s.  Then the step ends at the
+             * nearest far end that evaluated past the jump, (hg, sb): its s
+             * from the RK4 trial (whose stages before the last are before
+             * the jump); its s_dot by Euler from the near end when that far
+             * end is the bracket's (the RK4 trial's s_dot is first order
+             * across the jump), unless that s_dot is again before the jump
+             * (a jump in s_dot), then the RK4 trial's. */
+            cc_real ae, sdx;
+            int ste = policy_eval_side(c, policy, fx, *s1, *sd1, motion_side(dir, *sd1, k0->sdd), &ae);
+            if (ste == CC_OK && CC_FABS(ae - (k0->sdd + slope * *h)) <= CC_R(0.5) * big) {
+                *s1 = sb; *sd1 = sdb; *h = hg;
+                if (hg - ha <= wmin) {
+                    sdx = sda + (hg - ha) * d * aa;
+                    ste = policy_eval_side(c, policy, fx, sb, sdx, motion_side(dir, sdx, k0->sdd), &ae);
+                    if (ste == CC_OK && CC_FABS(ae - (k0->sdd + slope * hg)) > CC_R(0.5) * big) *sd1 = sdx;
+                }
             }
         }
     }
@@ -312,6 +333,16 @@ static void set_fail(cc_result *r, int st, int phase, cc_real s, cc_real sd, con
     r->fail_s = s;
     r->fail_sd = sd;
     r->cb_status = c->last_cb;
+}
+
+/* The result of a curve or plan on which the callback returned junk:
+ * CC_CB_ERROR at the first such state, phase CC_PH_NONE (it may come from
+ * any phase, including a probe), no switches. */
+static int junk_fail(cc_result *r, const ictx *c)
+{
+    set_fail(r, CC_CB_ERROR, CC_PH_NONE, c->junk_s, c->junk_sd, c);
+    r->n_switch = 0;
+    return CC_CB_ERROR;
 }
 
 /* Integrate a segment from kn[0] (t, s, sd set; sdd is computed here).
@@ -783,11 +814,12 @@ int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     if (st == CC_OK && (!finite2(s0, sd0) || !finite2(t_end, sdd_fixed))) st = CC_NONFINITE;
     if (st != CC_OK) { res->status = st; return st; }
     c.cfg = &cfg2; c.bf = bf; c.ctx = ctx; c.last_cb = 0; c.junk = 0;
+    c.junk_s = s0; c.junk_sd = sd0;
     knots[0].t = CC_R(0.0); knots[0].s = s0; knots[0].sd = sd0; knots[0].sdd = CC_R(0.0);
     st = segment(&c, dir, policy, sdd_fixed, t_end, stop_at_rest, knots, cap, n, &why, &fs, &fsd);
-    if (c.junk) st = CC_CB_ERROR;
     res->n_knots = *n;
     res->duration = (*n > 0) ? knots[*n - 1].t : CC_R(0.0);
+    if (c.junk) return junk_fail(res, &c);
     if (st != CC_OK) set_fail(res, st, CC_PH_FORWARD, fs, fsd, &c);
     return st;
 }
@@ -953,10 +985,12 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     if (st == CC_OK && (!(s_goal > s_start) || sd_start < CC_R(0.0) || sd_goal < CC_R(0.0))) st = CC_BAD_ARG;
     if (st != CC_OK) { res->status = st; res->fail_s = s_start; res->fail_sd = sd_start; return st; }
     c.cfg = cfg; c.bf = bf; c.ctx = ctx; c.last_cb = 0; c.junk = 0;
+    c.junk_s = s_start; c.junk_sd = sd_start;
 
     /* 1. goal curve: backward in time with the least s_ddot */
     work[0].t = CC_R(0.0); work[0].s = s_goal; work[0].sd = sd_goal; work[0].sdd = CC_R(0.0);
     st = segment(&c, -1, CC_POLICY_MIN, CC_R(0.0), CC_R(0.0), 1, work, work_cap / 2, &nB, &why, &fs, &fsd);
+    if (c.junk) return junk_fail(res, &c);
     if (nB < 2 || (st != CC_OK && st != CC_INFEASIBLE && st != CC_DOMAIN && st != CC_MAX_STEPS)) {
         if (st == CC_OK) st = CC_STUCK;
         set_fail(res, st, CC_PH_GOAL, fs, fsd, &c);
@@ -1001,9 +1035,9 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
         if (st2 == CC_OK) { st = CC_OK; res->status = CC_OK; res->phase = CC_PH_NONE; }
         else st = st2;
     }
-    if (st == CC_OK && c.junk) {   /* malformed data somewhere: never OK on it */
-        st = CC_CB_ERROR;
-        set_fail(res, st, CC_PH_NONE, s_start, sd_start, &c);
+    if (c.junk) {   /* malformed data somewhere: never a result built on it */
+        res->n_knots = 0;
+        return junk_fail(res, &c);
     }
     if (st != CC_OK) { res->status = st; res->n_knots = 0; return st; }
     res->status = CC_OK;
@@ -1076,8 +1110,12 @@ int cc_resample(const cc_knot *traj, int n, cc_real period,
         if (st != CC_OK) return st;
         if (cf != NULL) {
             size_t off = (size_t)k * (size_t)nq_r;
+            int j;
             st = cf(cctx, samples[k].s, samples[k].sd, samples[k].sdd, qr + off, dqr + off, ddqr + off);
             if (st != 0) return (st >= 1 && st <= 7) ? st : CC_CB_ERROR;
+            for (j = 0; j < nq_r; ++j)   /* OK with a non-finite command: malformed */
+                if (!finite2(qr[off + (size_t)j], dqr[off + (size_t)j]) || !isfinite(ddqr[off + (size_t)j]))
+                    return CC_CB_ERROR;
         }
     }
     *n_samples = ns;

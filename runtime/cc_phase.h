@@ -125,7 +125,10 @@ typedef struct {
 
 typedef struct {
     int    status;        /* CC_OK or why it failed                         */
-    int    phase;         /* CC_PH_* where it failed (CC_PH_NONE on success)*/
+    int    phase;         /* CC_PH_* where it failed (CC_PH_NONE on success,
+                             and for CC_CB_ERROR, which may come from any
+                             phase; fail_s/fail_sd is then the first state
+                             at which the callback returned malformed data)*/
     int    cb_status;     /* last non-zero callback status (0 if none); for
                              CC_NO_RETREAT: what closed the backward curve */
     cc_real fail_s, fail_sd; /* state at which it failed                     */
@@ -178,7 +181,8 @@ int cc_eval(const cc_knot *traj, int n, cc_real t, cc_knot *out);
  * end time (the last sample is the end point if it does not fall on the
  * grid).  samples[k] receives (t, s, sd, sdd); if cf != NULL, qr/dqr/ddqr
  * receive nq_r values per sample (row k at offset k * nq_r).  cap is the
- * capacity in samples; CC_MAX_STEPS if too small. */
+ * capacity in samples; CC_MAX_STEPS if too small.  A controls callback that
+ * returns 0 with a non-finite value gives CC_CB_ERROR. */
 int cc_resample(const cc_knot *traj, int n, cc_real period,
                 cc_controls_fn cf, const void *cctx, int nq_r,
                 cc_knot *samples, cc_real *qr, cc_real *dqr, cc_real *ddqr,

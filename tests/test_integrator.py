@@ -978,16 +978,23 @@ JUMP_DRIVER = r"""
 #include <stdlib.h>
 #include "cc_phase.h"
 /* greatest s'' = A_LO for s < S_JUMP, A_HI beyond; counts the calls.
- * argv: s_jump a_lo a_hi s0 sd0 t_end */
-typedef struct { long *calls; cc_real s_jump, a_lo, a_hi; } toy_ctx;
+ * argv: s_jump a_lo a_hi s0 sd0 t_end [width value status]: optionally a
+ * thin zone [s_jump, s_jump + width) just past the jump where the greatest
+ * s'' is `value` (a numerical layer), or where the callback returns
+ * `status` if that is not 0 */
+typedef struct { long *calls; cc_real s_jump, a_lo, a_hi, width, value; int status; } toy_ctx;
 static int cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
 {
     const toy_ctx *c = (const toy_ctx *)ctx;
     (void)sd;
     ++*c->calls;
-    lohi[0][0] = CC_R(-10.0);
+    lohi[0][0] = CC_R(-30.0);
     lohi[0][1] = s < c->s_jump ? c->a_lo : c->a_hi;
     *n = 1;
+    if (s >= c->s_jump && s < c->s_jump + c->width) {
+        if (c->status != 0) { *n = 0; return c->status; }
+        lohi[0][1] = c->value;
+    }
     return 0;
 }
 static cc_knot kn[8000];
@@ -995,9 +1002,12 @@ int main(int argc, char **argv)
 {
     cc_config cfg; cc_result res; int n = 0, st, i, pairs = 0, below = 0, decr = 0; long calls = 0;
     toy_ctx c;
-    if (argc != 7) return 2;
+    if (argc != 7 && argc != 10) return 2;
     c.calls = &calls; c.s_jump = (cc_real)atof(argv[1]);
     c.a_lo = (cc_real)atof(argv[2]); c.a_hi = (cc_real)atof(argv[3]);
+    c.width = argc == 10 ? (cc_real)atof(argv[7]) : CC_R(0.0);
+    c.value = argc == 10 ? (cc_real)atof(argv[8]) : CC_R(0.0);
+    c.status = argc == 10 ? atoi(argv[9]) : 0;
     st = cc_config_default(&cfg, CC_R(-2.0), CC_R(3.0), CC_R(1e-3));
     if (st == 0)
         st = cc_integrate(&cfg, cb, &c, 1, CC_POLICY_MAX, CC_R(0.0), (cc_real)atof(argv[4]),
@@ -1005,6 +1015,7 @@ int main(int argc, char **argv)
     for (i = 1; i < n; ++i) {
         decr += kn[i].t < kn[i - 1].t;
         if (!(kn[i].t > kn[i - 1].t)) { ++pairs; below += kn[i].s < c.s_jump; }
+        if (c.width > CC_R(0.0) && c.status == 0 && kn[i].sdd == c.value) ++below;   /* a knot in the layer */
     }
     if (n < 1) return 1;
     printf("%d %d %ld %d %d %d %.17g %.17g %.17g\n", st, n, calls, pairs, below, decr,
@@ -1025,7 +1036,7 @@ def _exact_jump(sj, alo, ahi, s0, sd0, T):
 
 
 @pytest.mark.parametrize("precision", ["double", "float"])
-@pytest.mark.parametrize("case", ["from_rest", "slow_near_jump"])
+@pytest.mark.parametrize("case", ["from_rest", "slow_near_jump", "thin_layer", "failing_sliver"])
 def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
     """The runtime in float (-DCC_SINGLE) crosses a jump of the bounds like the
     double one, against the exact piecewise-parabolic motion, dt = 1 ms.
@@ -1041,7 +1052,15 @@ def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
     the crossing's width times the jump, plus, where the crossing cannot move
     s (slow_near_jump), the error of the RK4 step over the bracket that the
     runtime takes instead: at most |jump| / 3 times the jump's time in its
-    step (only the last RK4 stage sees the value after the jump)."""
+    step (only the last RK4 stage sees the value after the jump).
+    thin_layer: s'' = 20, then 1.8 beyond s = 0.5, with a layer of -20 just
+    past the jump, 1e-10 wide in s (the generated bounds have such layers
+    where a ratio's denominator changes sign): no knot may carry the layer's
+    value (double only: float cannot resolve it).  failing_sliver: the
+    callback fails (SINGULAR) on [0.3, 0.3 + 1e-7) just past the jump, as in
+    slow_near_jump: the step must still get past it.  Both were found by a
+    review: the check after the crossing used to take the layer for the far
+    side, and to be skipped when the bracket's far end had failed."""
     src = tmp_path / "jump.c"
     src.write_text(JUMP_DRIVER)
     exe = str(tmp_path / "jump")
@@ -1050,29 +1069,47 @@ def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
                         "-o", exe, "-lm"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     u = 2.0 ** -24 if precision == "float" else 2.0 ** -53
+    zone = []
     if case == "from_rest":
         sj, alo, ahi, s0, sd0, t_end = 0.4, 3.0, 1.0, 0.0, 0.0, 1.0
+    elif case == "thin_layer":
+        if precision == "float":
+            pytest.skip("a layer 1e-10 wide in s is below float resolution")
+        sj, alo, ahi, s0, sd0, t_end = 0.5, 20.0, 1.8, 0.0, 1.0, 0.5
+        zone = [1e-10, -20.0, 0]
     else:
         sj, alo, ahi, t_end = 0.3, 1.0, 3.0, 0.05
         s0, sd0 = (0.3 - 1e-7, 1e-3) if precision == "float" else (0.3 - 1e-15, 1e-9)
-    out = subprocess.run([exe] + [repr(x) for x in (sj, alo, ahi, s0, sd0, t_end)],
+        if case == "failing_sliver":
+            zone = [1e-7 if precision == "float" else 1e-14, 0.0, 4]
+    # the thin layer at 20 places of the jump within a step
+    for sj in ([sj + 1e-4 * k / 20 for k in range(20)] if case == "thin_layer" else [sj]):
+        _check_jump_run(exe, case, precision, sj, alo, ahi, s0, sd0, t_end, zone)
+
+
+def _check_jump_run(exe, case, precision, sj, alo, ahi, s0, sd0, t_end, zone):
+    u = 2.0 ** -24 if precision == "float" else 2.0 ** -53
+    out = subprocess.run([exe] + [repr(x) for x in (sj, alo, ahi, s0, sd0, t_end)] + [str(z) for z in zone],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     f = out.stdout.split()
     st, n, calls, pairs, below, decr = map(int, f[:6])
     T, s, sd = map(float, f[6:])
     assert st == 0, CC_STATUS.get(st, st)
-    assert pairs == 1 and below == 0, (pairs, below)   # one jump, crossed
+    assert pairs == 1 and below == 0, (sj, pairs, below)   # one jump, crossed
     assert decr == 0
     steps = t_end / 1e-3
     assert n <= steps + 3 and calls <= 7 * steps + 300, (n, calls)
     assert T == pytest.approx(t_end, rel=2 * u, abs=0) and T == float(np.float32(t_end) if precision == "float" else t_end)
     s_x, sd_x = _exact_jump(sj, alo, ahi, s0, sd0, T)
-    wcross = 16 * u * 4 * 4 + 1e-7 * 1e-3 * 3      # crossing width (jump_wmin) times the jump, generously
+    jump = abs(ahi - alo)
+    wcross = 16 * u * 16 + 2e-10 * jump               # crossing width (jump_wmin, bracket) times the jump
     tj = (-sd0 + math.sqrt(sd0 ** 2 + 2 * alo * (sj - s0))) / alo
     if case == "slow_near_jump":
         assert tj < 1e-3                             # the jump is in the first step
-        wcross += abs(ahi - alo) / 3 * tj
+        wcross += jump / 3 * tj                      # RK4 over the bracket, which starts at the step's start
+    if case == "failing_sliver":
+        wcross += jump / 3 * 1e-3                    # the far end that evaluated: at most the whole step
     tol = 4 * steps * u * 2.1 + wcross
     assert sd == pytest.approx(sd_x, abs=tol)
     assert s == pytest.approx(s_x, abs=tol)
@@ -1102,30 +1139,49 @@ static int cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
     default: return 42;                   /* unknown status */
     }
 }
-static cc_knot kn[20000], work[40000];
+static cc_knot kn[20000], work[40000], smp[2000];
+static cc_real q[2000], dq[2000], ddq[2000];
+/* a controls callback that returns OK with a non-finite command */
+static int bad_controls(const void *ctx, cc_real s, cc_real sd, cc_real sdd, cc_real *qr, cc_real *dqr, cc_real *ddqr)
+{
+    (void)ctx; (void)sd; (void)sdd;
+    qr[0] = s; dqr[0] = s > CC_R(0.5) ? (cc_real)NAN : CC_R(0.0); ddqr[0] = CC_R(0.0);
+    return 0;
+}
+static int run(int which, const cc_config *cfg, junk_ctx *c, cc_result *res)
+{
+    int n = 0;
+    if (which == 0)
+        return cc_integrate(cfg, cb, c, 1, CC_POLICY_MAX, CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.8), 1, kn, 20000, &n, res);
+    /* which 2: a plan that fails (its trajectory buffer is too short) */
+    return cc_plan(cfg, cb, c, CC_R(0.0), CC_R(0.0), CC_R(1.0), CC_R(0.0), kn, which == 1 ? 20000 : 300,
+                   work, 40000, res);
+}
 int main(void)
 {
-    cc_config cfg; cc_result res; int n, st, kind, which; long calls, total, k, wrong = 0, tried = 0;
+    static const char *name[3] = {"integrate", "plan", "failing_plan"};
+    cc_config cfg; cc_result res; int st, clean, kind, which, ns = 0; long calls, total, k, wrong, tried;
     junk_ctx c;
     if (cc_config_default(&cfg, CC_R(-1.0), CC_R(2.0), CC_R(1e-3)) != CC_OK) return 1;
-    for (which = 0; which < 2; ++which) {
+    for (which = 0; which < 3; ++which) {
         c.calls = &calls; c.bad = -1; c.kind = 0; calls = 0; tried = 0; wrong = 0;
-        st = which == 0
-            ? cc_integrate(&cfg, cb, &c, 1, CC_POLICY_MAX, CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.8), 1, kn, 20000, &n, &res)
-            : cc_plan(&cfg, cb, &c, CC_R(0.0), CC_R(0.0), CC_R(1.0), CC_R(0.0), kn, 20000, work, 40000, &res);
-        if (st != CC_OK) return 2;
+        clean = run(which, &cfg, &c, &res);
+        if ((clean == CC_OK) != (which < 2)) return 2;
         total = calls;
         for (k = 0; k < total; ++k) {
-                kind = (int)(k % 4);      /* each call index with one kind */
-                c.bad = k; c.kind = kind; calls = 0;
-                st = which == 0
-                    ? cc_integrate(&cfg, cb, &c, 1, CC_POLICY_MAX, CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.8), 1, kn, 20000, &n, &res)
-                    : cc_plan(&cfg, cb, &c, CC_R(0.0), CC_R(0.0), CC_R(1.0), CC_R(0.0), kn, 20000, work, 40000, &res);
-                ++tried;
-                if (st != CC_CB_ERROR || res.status != CC_CB_ERROR) ++wrong;
-            }
-        printf("%s %ld %ld %ld\n", which == 0 ? "integrate" : "plan", total, tried, wrong);
+            kind = (int)(k % 4);      /* each call index with one kind */
+            c.bad = k; c.kind = kind; calls = 0;
+            st = run(which, &cfg, &c, &res);
+            ++tried;
+            if (st != CC_CB_ERROR || res.status != CC_CB_ERROR || res.n_switch != 0) ++wrong;
+        }
+        printf("%s %d %ld %ld %ld\n", name[which], clean, total, tried, wrong);
     }
+    c.bad = -1; calls = 0;
+    st = run(1, &cfg, &c, &res);
+    if (st == CC_OK)
+        st = cc_resample(kn, res.n_knots, CC_R(1e-3), bad_controls, NULL, 1, smp, q, dq, ddq, 2000, &ns);
+    printf("resample %d\n", st);
     return 0;
 }
 """
@@ -1137,7 +1193,10 @@ def test_malformed_callback_data_at_any_call_fails_the_result(precision, tmp_pat
     status) at any single call of a curve or a plan that crosses a jump of the
     bounds gives CC_CB_ERROR, also where the call was only a probe (the jump's
     bisection, the check after the crossing).  Found by the runtime fuzzer:
-    such probes used to swallow it and return OK."""
+    such probes used to swallow it and return OK.  Also when the plan fails
+    anyway (its buffer too short): the status is CC_CB_ERROR, not the other
+    failure.  And cc_resample refuses a controls callback that returns OK with
+    a non-finite command (found by a review)."""
     src = tmp_path / "junk.c"
     src.write_text(JUNK_DRIVER)
     exe = str(tmp_path / "junk")
@@ -1148,7 +1207,9 @@ def test_malformed_callback_data_at_any_call_fails_the_result(precision, tmp_pat
     out = subprocess.run([exe], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, (out.returncode, out.stdout, out.stderr)
     rows = [l.split() for l in out.stdout.splitlines()]
-    assert [r_[0] for r_ in rows] == ["integrate", "plan"]
-    for name, total, tried, wrong in rows:
+    assert [r_[0] for r_ in rows] == ["integrate", "plan", "failing_plan", "resample"]
+    for name, clean, total, tried, wrong in rows[:3]:
         assert int(total) > 1000 and int(tried) == int(total), (name, total, tried)
-        assert int(wrong) == 0, (name, wrong, tried)
+        assert int(wrong) == 0, (name, wrong, tried)          # CC_CB_ERROR, no switches
+    assert int(rows[2][1]) == CC_STATUS["MAX_STEPS"]          # the failing plan, clean
+    assert int(rows[3][1]) == CC_STATUS["CB_ERROR"]           # controls OK with a NaN command
