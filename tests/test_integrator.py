@@ -1035,8 +1035,10 @@ def _exact_jump(sj, alo, ahi, s0, sd0, T):
     return sj + v * (T - tj) + 0.5 * ahi * (T - tj) ** 2, v + ahi * (T - tj)
 
 
-@pytest.mark.parametrize("precision", ["double", "float"])
-@pytest.mark.parametrize("case", ["from_rest", "slow_near_jump", "thin_layer", "failing_sliver"])
+# (a layer 1e-10 wide in s is below float resolution: thin_layer in double only)
+@pytest.mark.parametrize("case,precision", [(c, p) for c in ("from_rest", "slow_near_jump", "thin_layer",
+                                                             "failing_sliver")
+                                            for p in ("double", "float") if (c, p) != ("thin_layer", "float")])
 def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
     """The runtime in float (-DCC_SINGLE) crosses a jump of the bounds like the
     double one, against the exact piecewise-parabolic motion, dt = 1 ms.
@@ -1073,8 +1075,6 @@ def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
     if case == "from_rest":
         sj, alo, ahi, s0, sd0, t_end = 0.4, 3.0, 1.0, 0.0, 0.0, 1.0
     elif case == "thin_layer":
-        if precision == "float":
-            pytest.skip("a layer 1e-10 wide in s is below float resolution")
         sj, alo, ahi, s0, sd0, t_end = 0.5, 20.0, 1.8, 0.0, 1.0, 0.5
         zone = [1e-10, -20.0, 0]
     else:
