@@ -28,17 +28,10 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OUT = os.path.join(ROOT, "build", "embedded")
-QM = {"m4f": ["-M", "mps2-an386", "-cpu", "cortex-m4"], "m33": ["-M", "mps2-an505", "-cpu", "cortex-m33"],
-      "rv32": ["-M", "virt", "-cpu", "rv32", "-bios", "none"]}
-QEMU_BIN = {"m4f": "qemu-system-arm", "m33": "qemu-system-arm", "rv32": "qemu-system-riscv32"}
-TOOLS = {"m4f": "arm-none-eabi-", "m33": "arm-none-eabi-", "rv32": "riscv64-unknown-elf-"}
-RV_OK = bool(shutil.which("riscv64-unknown-elf-gcc") and shutil.which("qemu-system-riscv32"))
-BUILDS = ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32"] + (["rv32_f32"] if RV_OK else [])
+sys.path.insert(0, os.path.join(ROOT, "embedded"))
+from targets import qemu_cmd, rv_ok, tool  # noqa: E402  (QEMU machines, binutils per target)
 
-
-def tool(build, name):
-    """binutils of the build's target (fw_* builds are M4F)"""
-    return TOOLS.get(build.split("_")[0], "arm-none-eabi-") + name
+BUILDS = ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32"] + (["rv32_f32"] if rv_ok() else [])
 MODULES = ("scene.o", "cc_phase.o", "qemu_test.o")
 LINES = []
 
@@ -257,12 +250,7 @@ def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
 
 # ------------------------------------------------------------------ cost
 def qemu_run(build):
-    t = build.split("_")[0]
-    cmd = (["timeout", "-k", "2", "300", QEMU_BIN[t]] + QM[t] +
-           ["-display", "none", "-monitor", "none", "-serial", "none", "-chardev", "stdio,id=sh0",
-            "-semihosting-config", "enable=on,target=native,chardev=sh0", "-icount", "shift=5",
-            "-kernel", os.path.join(OUT, build, "test.elf")])
-    r = run(cmd)
+    r = run(qemu_cmd(build, os.path.join(OUT, build, "test.elf"), timeout=300))
     C, S, R = {}, {}, {}
     for line in r.stdout.splitlines():
         f = line.split()

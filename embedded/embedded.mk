@@ -53,6 +53,8 @@ NOHEAP   := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
 # the float runtime, when runtime/cc_phase.h has it (else: double integrator)
 CC_SINGLE_FLAG := $(shell grep -q 'ifdef CC_SINGLE' runtime/cc_phase.h 2>/dev/null && echo -DCC_SINGLE)
 
+# (the QEMU machines QM_* are also in embedded/targets.py, for the tests and
+# bench/bench_embedded.py: keep the two in step)
 MCU_m4f  := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 MEM_m4f  := -Wl,--defsym=__flash=0x00000000 -Wl,--defsym=__flash_size=0x400000 \
             -Wl,--defsym=__ram=0x20000000 -Wl,--defsym=__ram_size=0x400000

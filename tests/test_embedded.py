@@ -40,28 +40,21 @@ OUT = os.path.join(ROOT, "build", "embedded")
 MK = ["make", "-s", "-f", "embedded/embedded.mk"]
 U32 = 2.0 ** -24
 U64 = 2.0 ** -53
-TARGETS = {  # build -> (qemu machine args, precision of the bounds, of the integrator)
-    "m4f_f32": (["-M", "mps2-an386", "-cpu", "cortex-m4"], U32, U32),
-    "m4f_mix": (["-M", "mps2-an386", "-cpu", "cortex-m4"], U32, U64),
-    "m4f_f64": (["-M", "mps2-an386", "-cpu", "cortex-m4"], U64, U64),
-    "m33_f32": (["-M", "mps2-an505", "-cpu", "cortex-m33"], U32, U32),
-    "m33_f64": (["-M", "mps2-an505", "-cpu", "cortex-m33"], U64, U64),
+import sys
+sys.path.insert(0, os.path.join(ROOT, "embedded"))
+from targets import qemu_cmd as _qemu_cmd, rv_ok, tool  # noqa: E402  (QEMU machines, binutils per target)
+
+TARGETS = {  # build -> (precision of the bounds, of the integrator)
+    "m4f_f32": (U32, U32),
+    "m4f_mix": (U32, U64),
+    "m4f_f64": (U64, U64),
+    "m33_f32": (U32, U32),
+    "m33_f64": (U64, U64),
 }
 # RISC-V rv32imafc (a third target) when its tools are installed
-def _rv_ok():
-    """compiler, picolibc and QEMU for RISC-V (as embedded/embedded.mk checks)"""
-    if not (shutil.which("riscv64-unknown-elf-gcc") and shutil.which("qemu-system-riscv32")):
-        return False
-    r = subprocess.run(["riscv64-unknown-elf-gcc", "-march=rv32imafc", "-mabi=ilp32f", "--specs=picolibc.specs",
-                        "-x", "c", "-c", "-o", os.devnull, "-"], input="int x;", capture_output=True, text=True)
-    return r.returncode == 0
-
-
-RV_OK = _rv_ok()
+RV_OK = rv_ok()
 if RV_OK:
-    TARGETS["rv32_f32"] = (["-M", "virt", "-cpu", "rv32", "-bios", "none"], U32, U32)
-QEMU_BIN = {"rv32": "qemu-system-riscv32"}   # else qemu-system-arm
-NM = {"rv32": "riscv64-unknown-elf-nm"}      # else arm-none-eabi-nm
+    TARGETS["rv32_f32"] = (U32, U32)
 rv32 = pytest.mark.skipif(not RV_OK, reason="RISC-V tools missing: apt-get install gcc-riscv64-unknown-elf "
                           "picolibc-riscv64-unknown-elf qemu-system-misc")
 HOST_PLANS = {"host_f64": 15, "host_f32": 15, "host_mix": 12}   # plan masks (bit 2 case + mode)
@@ -130,10 +123,7 @@ def parse(text):
 
 
 def qemu_cmd(build):
-    return (["timeout", "-k", "2", "120", QEMU_BIN.get(build.split("_")[0], "qemu-system-arm")] + TARGETS[build][0] +
-            ["-display", "none", "-monitor", "none", "-serial", "none",
-             "-chardev", "stdio,id=sh0", "-semihosting-config", "enable=on,target=native,chardev=sh0",
-             "-icount", "shift=5", "-kernel", os.path.join(OUT, build, "test.elf")])
+    return _qemu_cmd(build, os.path.join(OUT, build, "test.elf"))
 
 
 def _run_all():
@@ -324,8 +314,8 @@ def perturbed(runs, calib):
 def test_plans_vs_host_double(runs, calib, perturbed, build):
     rec = runs[build]["rec"]
     ref = runs["host_f64"]["rec"]["R"]
-    u_b = TARGETS[build][1] if build in TARGETS else (U32)
-    u_i = TARGETS[build][2] if build in TARGETS else (U32 if build == "host_f32" else U64)
+    u_b = TARGETS[build][0] if build in TARGETS else (U32)
+    u_i = TARGETS[build][1] if build in TARGETS else (U32 if build == "host_f32" else U64)
     scale_E = u_b / U32
     compared, over = [], []
     for key, r in sorted(rec["R"].items()):
@@ -381,7 +371,7 @@ def test_no_heap():
     assert r.returncode == 0, r.stdout + r.stderr
     for b in TARGETS:
         for o in ("scene.o", "cc_phase.o", "qemu_test.o"):
-            nm = subprocess.run([NM.get(b.split("_")[0], "arm-none-eabi-nm"), "-u", os.path.join(OUT, b, o)],
+            nm = subprocess.run([tool(b, "nm"), "-u", os.path.join(OUT, b, o)],
                                 capture_output=True, text=True).stdout.split()
             assert not {"malloc", "calloc", "realloc", "free"} & set(nm), (b, o, nm)
 

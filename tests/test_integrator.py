@@ -973,6 +973,19 @@ def test_jump_is_a_knot_pair_and_never_interpolated(L):
     assert np.all(S[S[:, 0] < tj - 1e-9, 3] == 3.0) and np.all(S[S[:, 0] >= arr[i, 0], 3] == 1.0)
 
 
+def _build_driver(source, name, precision, tmp_path):
+    """A C driver of the runtime, built with the strict flags in double or
+    in float (-DCC_SINGLE); returns the executable's path."""
+    src = tmp_path / (name + ".c")
+    src.write_text(source)
+    exe = str(tmp_path / name)
+    flags = ["-DCC_SINGLE"] if precision == "float" else []
+    r = subprocess.run(["gcc"] + STRICT + flags + ["-I", RUNTIME, str(src), os.path.join(RUNTIME, "cc_phase.c"),
+                        "-o", exe, "-lm"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return exe
+
+
 JUMP_DRIVER = r"""
 #include <stdio.h>
 #include <stdlib.h>
@@ -1063,14 +1076,7 @@ def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
     slow_near_jump: the step must still get past it.  Both were found by a
     review: the check after the crossing used to take the layer for the far
     side, and to be skipped when the bracket's far end had failed."""
-    src = tmp_path / "jump.c"
-    src.write_text(JUMP_DRIVER)
-    exe = str(tmp_path / "jump")
-    flags = ["-DCC_SINGLE"] if precision == "float" else []
-    r = subprocess.run(["gcc"] + STRICT + flags + ["-I", RUNTIME, str(src), os.path.join(RUNTIME, "cc_phase.c"),
-                        "-o", exe, "-lm"], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    u = 2.0 ** -24 if precision == "float" else 2.0 ** -53
+    exe = _build_driver(JUMP_DRIVER, "jump", precision, tmp_path)
     zone = []
     if case == "from_rest":
         sj, alo, ahi, s0, sd0, t_end = 0.4, 3.0, 1.0, 0.0, 0.0, 1.0
@@ -1197,13 +1203,7 @@ def test_malformed_callback_data_at_any_call_fails_the_result(precision, tmp_pat
     anyway (its buffer too short): the status is CC_CB_ERROR, not the other
     failure.  And cc_resample refuses a controls callback that returns OK with
     a non-finite command (found by a review)."""
-    src = tmp_path / "junk.c"
-    src.write_text(JUNK_DRIVER)
-    exe = str(tmp_path / "junk")
-    flags = ["-DCC_SINGLE"] if precision == "float" else []
-    r = subprocess.run(["gcc"] + STRICT + flags + ["-I", RUNTIME, str(src), os.path.join(RUNTIME, "cc_phase.c"),
-                        "-o", exe, "-lm"], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
+    exe = _build_driver(JUNK_DRIVER, "junk", precision, tmp_path)
     out = subprocess.run([exe], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, (out.returncode, out.stdout, out.stderr)
     rows = [l.split() for l in out.stdout.splitlines()]
