@@ -18,28 +18,25 @@ PY = sys.executable
 WARN = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
 
-BUILDS = [(s, False) for s in SCENES] + [(ROOT / "scenes" / "paper_pr.toml", True)]
+# As `make generate` writes them: paper_pr in both precisions from one
+# derivation (`--both`), the other scenes in double; and paper_pr's float C
+# once more from a derivation of its own (`--single`), which must give the
+# same files, so rendering the double first does not change the derivation.
+PAPER = ROOT / "scenes" / "paper_pr.toml"
+BUILDS = [(s, [False, True] if s == PAPER else [False]) for s in SCENES] + [(PAPER, [True])]
 
 
-@pytest.mark.parametrize("scene_file,single", BUILDS, ids=[s.stem + ("_f32" if f else "") for s, f in BUILDS])
-def test_checked_in_generated_code_is_not_stale(scene_file, single):
-    files, _, _ = cli.generate_scene(scene_file, ROOT / "generated", single=single)
+@pytest.mark.parametrize("scene_file,precisions", BUILDS,
+                         ids=[s.stem + ("_both" if len(p) == 2 else "_f32" if p[0] else "") for s, p in BUILDS])
+def test_checked_in_generated_code_is_not_stale(scene_file, precisions):
+    files, _, _ = cli.generate_scene(scene_file, ROOT / "generated", precisions=precisions)
+    stem = scene_file.stem
+    expect = ({f"{stem}.c", f"{stem}.h", f"{stem}_report.md"} if False in precisions else set()) | \
+             ({f"{stem}_f32.c", f"{stem}_f32.h"} if True in precisions else set())
+    assert {p.name for p in files} == expect
     for path, text in files.items():
         assert path.exists(), f"{path} is missing: run `make generate`"
         assert path.read_text() == text, f"{path} is stale: run `make generate` and commit generated/"
-
-
-def test_both_precisions_from_one_derivation_match_the_checked_in_code():
-    """`generate --both` (what `make generate` runs for paper_pr) renders the
-    double and the float C from one derivation: rendering must not change the
-    derivation, so both equal the checked-in files, which the test above
-    checks against separate derivations."""
-    files, _, _ = cli.generate_scene(ROOT / "scenes" / "paper_pr.toml", ROOT / "generated",
-                                     precisions=[False, True])
-    names = sorted(p.name for p in files)
-    assert names == ["paper_pr.c", "paper_pr.h", "paper_pr_f32.c", "paper_pr_f32.h", "paper_pr_report.md"], names
-    for path, text in files.items():
-        assert path.read_text() == text, f"{path} differs when rendered after the double build"
 
 
 @pytest.mark.slow
