@@ -1,8 +1,22 @@
-"""Command line: python -m codegen generate SCENE.toml [...]"""
+"""Command line: contactgen generate SCENE.toml [...] | contactgen runtime -o DIR | contactgen simulate ...
+
+Conventions: output goes under the current directory (./generated/NAME/) or
+under -o/--out DIR, and the paths written are printed as given. Every failure is
+one line on stderr and exit status 2 (130 on Ctrl-C), never a traceback. A
+scene's files are written into a temporary directory beside the target and
+swapped into place in one step, so a reader or a kill at any moment finds the
+complete old set or the complete new set.
+"""
 
 import argparse
+import ctypes
+import ctypes.util
 import difflib
+import os
+import re
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -10,75 +24,293 @@ from . import __version__
 from .errors import SceneError
 
 ROOT = Path(__file__).resolve().parent.parent
+EXIT_ERROR, EXIT_INTERRUPTED, EXIT_STALE = 2, 130, 1
+_SAFE_PATH = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]*(/[A-Za-z0-9_][A-Za-z0-9_.+-]*)*")
 
 
-def _relative(path):
-    p = Path(path).resolve()
-    try:
-        return p.relative_to(ROOT).as_posix()
-    except ValueError:
-        return p.name
+class UsageError(Exception):
+    """A mistake on the command line or in the file system around it (one line, exit 2)."""
 
 
-def generate_scene(scene_file, out_root, single=False, bake=False, precisions=None):
-    """Derive one scene once and render it in each precision of `precisions`
-    (default: float if `single`, else double); returns {path: text}, the
-    derivation and the template model of the last rendering."""
+def source_name(scene_file):
+    """How a scene file is named inside the generated files: the relative path as given when it is
+    plain, else its base name; never an absolute path (output is the same on every machine) and never
+    anything that could end a C comment."""
+    text = str(scene_file)
+    if Path(text).is_absolute():
+        try:
+            text = Path(text).relative_to(Path.cwd()).as_posix()
+        except ValueError:
+            text = Path(text).name
+    if _SAFE_PATH.fullmatch(text) and ".." not in text.split("/"):
+        return text
+    base = Path(text).name
+    return base if _SAFE_PATH.fullmatch(base) else "a scene file"
+
+
+def generate_scene(scene_file, out_root, single=False, bake=False, precisions=None, log=None, source=None):
+    """Derive one scene once and render it in each precision of `precisions` (default: float if
+    `single`, else double). Writes nothing; returns ({path: text}, derivation, template model of the
+    last rendering)."""
     from . import emit, generate, report, scene
+    log = log or (lambda stage, seconds: None)
+    t0 = time.perf_counter()
     sc = scene.load(scene_file)
-    d = generate.derive(sc)
+    log("scene file", time.perf_counter() - t0)
+    d = generate.derive(sc, log=log)
     files, mdl = {}, None
+    src = source_name(scene_file if source is None else source)
     for single in (precisions if precisions is not None else [single]):
+        t0 = time.perf_counter()
         suffix = ("_f32" if single else "") + ("_baked" if bake else "")
         outdir = Path(out_root) / (sc.name + suffix)
-        f, mdl = emit.render(d, outdir, single=single, bake=bake, source=_relative(scene_file),
-                             prefix=sc.name + suffix)
+        f, mdl = emit.render(d, outdir, single=single, bake=bake, source=src, prefix=sc.name + suffix)
         files.update(f)
         if not single and not bake:
-            files[outdir / f"{sc.name}_report.md"] = report.render(d, mdl, _relative(scene_file))
+            files[outdir / f"{sc.name}_report.md"] = report.render(d, mdl, src)
+        log("printing " + ("float" if single else "double") + " C", time.perf_counter() - t0)
     return files, d, mdl
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m codegen", description=f"contactgen {__version__}")
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    g = sub.add_parser("generate", help="derive a scene and write its C under generated/")
-    g.add_argument("scenes", nargs="+", help="scene files (TOML)")
-    g.add_argument("--out", default=str(ROOT / "generated"), help="output root (default: generated/)")
-    g.add_argument("--single", action="store_true", help="single-precision (float) C")
-    g.add_argument("--both", action="store_true",
-                   help="double and single precision from one derivation (NAME/ and NAME_f32/)")
-    g.add_argument("--bake", action="store_true", help="bake the default parameters in as constants")
-    g.add_argument("--check", action="store_true", help="do not write: fail if the files on disk differ")
-    g.add_argument("--quiet", action="store_true")
-    args = ap.parse_args(argv)
+# -- atomic output --------------------------------------------------------------------------
 
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def _exchange(a, b):
+    """Swap two directories atomically (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    if fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (22, 38, 95):  # EINVAL, ENOSYS, EOPNOTSUPP: the file system cannot exchange
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+def _tmp_prefix(target):
+    return f".{target.name}.tmp-"
+
+
+def _remove_stale_temporaries(target):
+    """Temporaries of writers that died (their pid is gone) are removed."""
+    parent = target.parent
+    if not parent.is_dir():
+        return
+    for p in parent.glob(_tmp_prefix(target) + "*"):
+        m = re.fullmatch(re.escape(_tmp_prefix(target)) + r"(\d+)-\w+", p.name)
+        if not m:
+            continue
+        pid = int(m.group(1))
+        try:
+            os.kill(pid, 0)
+            alive = pid != os.getpid()
+        except ProcessLookupError:
+            alive = False
+        except PermissionError:
+            alive = True
+        if not alive:
+            shutil.rmtree(p, ignore_errors=True)
+
+
+def write_atomically(target, files):
+    """Write {name: text} as the complete contents of directory `target`, swapped in at once."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    _remove_stale_temporaries(target)
+    tmp = Path(tempfile.mkdtemp(prefix=_tmp_prefix(target) + f"{os.getpid()}-", dir=target.parent))
+    try:
+        for name, text in files.items():
+            with open(tmp / name, "w", encoding="utf-8", newline="") as fh:
+                fh.write(text)
+                fh.flush()
+                os.fsync(fh.fileno())
+        os.chmod(tmp, 0o755)
+        if target.is_dir() and not target.is_symlink():
+            if _exchange(tmp, target):
+                shutil.rmtree(tmp)  # tmp now holds the old set
+                return
+            old = tmp.with_name(tmp.name + "-old")  # fallback: two renames, a short window
+            os.rename(target, old)
+            os.rename(tmp, target)
+            shutil.rmtree(old)
+            return
+        if target.exists() or target.is_symlink():
+            raise UsageError(f"{target}: exists and is not a directory")
+        os.rename(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+# -- the commands ----------------------------------------------------------------------------
+
+def _check_out_dir(out):
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out}: --out is not a directory")
+    probe = out
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise UsageError(f"{out}: cannot write there (permission denied)")
+
+
+def cmd_generate(args):
+    precisions = [False, True] if args.both else None
+    verbose = args.verbose and not args.quiet
+    out = Path(args.out)
+    if not args.check:
+        _check_out_dir(out)
+    from . import scene
+    names = {}
+    for sf in args.scenes:  # refuse two scenes that write the same directory before deriving either
+        sc = scene.load(sf)
+        for suffix in ((["", "_f32"] if args.both else ["_f32" if args.single else ""])):
+            d = sc.name + suffix + ("_baked" if args.bake else "")
+            if d in names:
+                raise SceneError(sf, "scene.name", f"{sc.name!r}: {names[d]} writes {out / d} too in this call")
+            names[d] = sf
     stale = []
     for sf in args.scenes:
         t0 = time.perf_counter()
+
+        def log(stage, seconds, sf=sf):
+            if verbose:
+                print(f"{sf}: {stage} ({seconds:.2f} s)", file=sys.stderr, flush=True)
         try:
-            files, d, mdl = generate_scene(sf, args.out, single=args.single, bake=args.bake,
-                                           precisions=[False, True] if args.both else None)
-        except SceneError as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
+            files, _, _ = generate_scene(sf, out, single=args.single, bake=args.bake, precisions=precisions,
+                                         log=log)
+        except (SceneError, KeyboardInterrupt):
+            raise
+        except RecursionError:
+            raise SceneError(sf, "", "the scene is too deeply nested to derive") from None
+        except MemoryError:
+            raise SceneError(sf, "", "out of memory while deriving the scene") from None
+        except Exception as e:  # the last line of defence: one line naming the file, never a traceback
+            raise SceneError(sf, "", f"internal error while deriving ({type(e).__name__}: {str(e)[:160]}); "
+                             "please report it with the scene file") from None
+        by_dir = {}
         for path, text in files.items():
+            by_dir.setdefault(path.parent, {})[path.name] = text
+        for d, contents in by_dir.items():
             if args.check:
-                old = path.read_text() if path.exists() else ""
-                if old != text:
-                    stale.append(path)
-                    diff = difflib.unified_diff(old.splitlines(True), text.splitlines(True),
-                                                str(path), "regenerated", n=1)
-                    sys.stderr.writelines(list(diff)[:40])
+                stale += _compare(d, contents)
             else:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                path.write_text(text)
+                write_atomically(d, contents)
         if not args.quiet:
-            dt = time.perf_counter() - t0
             what = "checked" if args.check else "wrote"
-            print(f"{sf}: {what} {', '.join(_relative(p) for p in files)} ({dt:.1f} s)")
+            print(f"{sf}: {what} {', '.join(str(p) for p in files)} ({time.perf_counter() - t0:.1f} s)",
+                  flush=True)
     if stale:
-        print("error: generated files are stale: " + ", ".join(_relative(p) for p in stale)
+        print("error: generated files are stale: " + ", ".join(str(p) for p in stale)
               + "\nrun `make generate` to update them", file=sys.stderr)
-        return 1
+        return EXIT_STALE
     return 0
+
+
+def _compare(d, contents):
+    stale = []
+    for name, text in contents.items():
+        path = d / name
+        try:
+            old = path.read_text(encoding="utf-8") if path.is_file() else ""
+        except (OSError, UnicodeDecodeError):
+            old = ""
+        if old != text:
+            stale.append(path)
+            diff = difflib.unified_diff(old.splitlines(True), text.splitlines(True), str(path), "regenerated", n=1)
+            sys.stderr.writelines(list(diff)[:40])
+    return stale
+
+
+def runtime_sources():
+    """The scene-independent C (runtime/*.c, *.h) that ships with the generator."""
+    try:
+        from . import resources
+        base = resources.runtime_dir()
+    except ImportError:
+        base = ROOT / "runtime"
+    return sorted(p for p in Path(base).iterdir() if p.suffix in (".c", ".h") and p.name.startswith("cc_"))
+
+
+def cmd_runtime(args):
+    out = Path(args.out)
+    _check_out_dir(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for src in runtime_sources():
+        dst = out / src.name
+        tmp = dst.with_name(f".{dst.name}.tmp-{os.getpid()}")
+        shutil.copyfile(src, tmp)
+        os.replace(tmp, dst)
+        written.append(dst)
+    if not args.quiet:
+        print(f"runtime: wrote {', '.join(str(p) for p in written)}")
+    return 0
+
+
+def cmd_simulate(argv):
+    try:
+        from . import simulate
+    except ImportError as exc:
+        raise UsageError(f"simulate needs the simulation extra (pip install 'contactgen[sim]'): {exc}")
+    return simulate.main(argv)
+
+
+def parser():
+    ap = argparse.ArgumentParser(prog="contactgen", description="Symbolic code generator for dynamic contact "
+                                 "manipulation controllers: scene file -> SymPy -> allocation-free C.")
+    ap.add_argument("--version", action="version", version=f"contactgen {__version__}")
+    sub = ap.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
+    g = sub.add_parser("generate", help="derive scenes and write their C under ./generated/ (or -o DIR)")
+    g.add_argument("scenes", nargs="+", metavar="SCENE.toml", help="scene files (TOML)")
+    g.add_argument("-o", "--out", default="generated", help="output root (default: ./generated)")
+    g.add_argument("--single", action="store_true", help="single-precision (float) C, prefix NAME_f32")
+    g.add_argument("--both", action="store_true", help="double and float C from one derivation (NAME/, NAME_f32/)")
+    g.add_argument("--bake", action="store_true", help="bake the default parameters in as constants")
+    g.add_argument("--check", action="store_true", help="write nothing: fail if the files on disk differ")
+    g.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    g.add_argument("-v", "--verbose", action="store_true", help="show each stage of the derivation with its time")
+    rt = sub.add_parser("runtime", help="copy the scene-independent runtime C (cc_*.c, cc_*.h) into a directory")
+    rt.add_argument("-o", "--out", required=True, help="directory to copy into")
+    rt.add_argument("-q", "--quiet", action="store_true")
+    sub.add_parser("simulate", help="play a scene's plan in MuJoCo (contactgen simulate --help)", add_help=False)
+    return ap
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        if argv[:1] == ["simulate"]:
+            return cmd_simulate(argv[1:])
+        args = parser().parse_args(argv)
+        if args.cmd == "generate":
+            if args.single and args.both:
+                raise UsageError("--single and --both exclude each other")
+            return cmd_generate(args)
+        return cmd_runtime(args)
+    except SceneError as e:
+        print(f"error: {e}", file=sys.stderr)
+    except UsageError as e:
+        print(f"error: {e}", file=sys.stderr)
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except OSError as e:
+        where = e.filename or ""
+        print(f"error: {where}{': ' if where else ''}{e.strerror or e}", file=sys.stderr)
+    except RecursionError:
+        print("error: the scene is too deeply nested to derive", file=sys.stderr)
+    except MemoryError:
+        print("error: out of memory while deriving the scene", file=sys.stderr)
+    except Exception as e:  # the last line of defence: one line, never a traceback
+        print(f"error: internal error ({type(e).__name__}: {str(e)[:200]}); please report it with the scene file",
+              file=sys.stderr)
+    return EXIT_ERROR

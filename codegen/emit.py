@@ -129,7 +129,6 @@ def render(d, outdir, single=False, bake=False, source="scene.toml", prefix=None
     env = environment()
     mdl = model(d, single=single, bake=bake, source=source, prefix=prefix)
     outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
     files = {}
     for tpl, ext in (("scene.h.j2", ".h"), ("scene.c.j2", ".c")):
         text = env.get_template(tpl).render(template=tpl, **mdl)

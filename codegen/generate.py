@@ -27,20 +27,36 @@ class Derivation:
     samples: list = None
 
 
-def derive(scene):
+def derive(scene, log=None):
+    """The whole derivation; `log(stage, seconds)` is told of each stage as it ends."""
+    import time
+    log = log or (lambda stage, seconds: None)
+    t0 = time.perf_counter()
+
+    def done(stage):
+        nonlocal t0
+        log(stage, time.perf_counter() - t0)
+        t0 = time.perf_counter()
     kin = kinematics.build(scene)
+    done("kinematics (G_c^T, J_c)")
     pth = path.solve(scene, kin)
+    done("path q(s)")
     cone = cones.build(scene, kin)
+    done("friction cones")
     ph = phase.build(scene, kin, cone)
+    done("phase terms u1, u2, u3")
     # tan and cot differentiate into large cancelling terms near their poles
     # (x'' of the paper's block at theta = pi/2): write them as sin/cos first
     pth.q = [e.replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a)).replace(sp.cot, lambda a: sp.cos(a) / sp.sin(a))
              for e in pth.q]
     dq = [sp.diff(e, S) for e in pth.q]
     ddq = [sp.diff(e, S) for e in dq]
+    done("derivatives q', q''")
     d = Derivation(scene, kin, pth, cone, ph, dq, ddq, {}, {})
     _check_path(d)
+    done("checks (contacts, Theorem 2)")
     _internal_forces(d)
+    done("internal forces")
     return d
 
 

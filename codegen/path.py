@@ -120,7 +120,7 @@ def solve(scene, kin):
             raise SceneError(f, "path.given", "the environment contacts do not fix the object's "
                              f"{', '.join(str(u) for u in obj_unknown)}: give them as expressions in s")
         sols = _solve_eqs(f, env_eqs, obj_unknown, "the object's pose")
-        sol = _pick(f, sols, obj_unknown, {}, subs0, s0, "object")
+        sol = _pick(f, sols, obj_unknown, scene.branches.get("object", {}), subs0, s0, "object")
         for u in obj_unknown:
             known[u] = sp.simplify(sol[u])
             how[str(u)] = "solved from the environment contacts"

@@ -1,35 +1,71 @@
 """Scene files (TOML) -> validated plain data.
 
-The format is documented in docs/scene-format.md. Every mistake raises
-SceneError naming the file, the key and what was expected; nothing here lets a
-Python traceback reach a user.
+The format is documented in docs/scene-format.md. A scene file is data, never
+code: expression strings go through the whitelist parser of codegen/expr.py,
+free text is checked so that it cannot leave a C comment, names are checked
+against everything they could collide with in C and in the derivation, and
+sizes are bounded. Every mistake raises SceneError naming the file, the key and
+what was expected; nothing here lets a Python traceback reach a user.
 """
 
 import math
+import os
 import re
+import stat
 import tomllib
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import sympy as sp
-from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 
+from . import expr as expr_parser
 from .errors import SceneError
 
-# Names an expression may use besides the parameters (and s, in path expressions).
-FUNCTIONS = {
-    "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "asin": sp.asin, "acos": sp.acos,
-    "atan": sp.atan, "atan2": sp.atan2, "sqrt": sp.sqrt, "exp": sp.exp, "log": sp.log,
-    "pi": sp.pi,
-}
+S = sp.Symbol("s", real=True)
+
 OBJECT_COORDS = ("x", "y", "theta")
-C_KEYWORDS = {"auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else", "enum",
-              "extern", "float", "for", "goto", "if", "inline", "int", "long", "register", "restrict", "return",
-              "short", "signed", "sizeof", "static", "struct", "switch", "typedef", "union", "unsigned", "void",
-              "volatile", "while", "_Bool", "_Complex", "_Imaginary"}
-RESERVED = set(FUNCTIONS) | {"s", "x", "y", "theta", "E", "I"} | C_KEYWORDS
-NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 MODES = ("fixed", "sliding")
+
+MAX_FILE_BYTES = 1 << 20   # a scene file is a few kB; /dev/zero is not one
+MAX_NAME = 40              # characters of a name (C99 keeps 63 significant)
+MAX_TEXT = 200             # characters of a title or doc string (one line)
+MAX_ITEMS = 64             # parameters, points, edges, arms, joints, contacts, cases
+
+NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+SCENE_NAME_RE = re.compile(r"[a-z][a-z0-9_]*")
+
+# C and C++ keywords (the header is usable from C++), C11/C23 keywords included.
+C_KEYWORDS = frozenset("""
+    auto break case char const continue default do double else enum extern float for goto if inline int
+    long register restrict return short signed sizeof static struct switch typedef union unsigned void
+    volatile while _Bool _Complex _Imaginary _Alignas _Alignof _Atomic _Generic _Noreturn _Static_assert
+    _Thread_local bool true false alignas alignof constexpr nullptr static_assert thread_local typeof
+    typeof_unqual and and_eq asm bitand bitor catch char8_t char16_t char32_t class compl concept
+    consteval constinit const_cast co_await co_return co_yield decltype delete dynamic_cast explicit
+    export friend mutable namespace new noexcept not not_eq operator or or_eq private protected public
+    reinterpret_cast requires static_cast template this throw try typeid typename using virtual wchar_t
+    xor xor_eq
+""".split())
+# Object-like macros of <math.h>, <float.h> and the other standard headers a
+# firmware build is likely to include: a struct field of that name would be
+# replaced by the preprocessor.
+C_MACROS = frozenset("""
+    NAN INFINITY HUGE_VAL HUGE_VALF HUGE_VALL FP_NAN FP_INFINITE FP_ZERO FP_SUBNORMAL FP_NORMAL
+    FP_FAST_FMA FP_FAST_FMAF FP_FAST_FMAL FP_ILOGB0 FP_ILOGBNAN MATH_ERRNO MATH_ERREXCEPT
+    math_errhandling DECIMAL_DIG NULL EOF errno EDOM ERANGE EILSEQ assert offsetof
+    isfinite isinf isnan isnormal signbit fpclassify isgreater isgreaterequal isless islessequal
+    islessgreater isunordered complex imaginary I
+""".split())
+C_MACRO_PREFIXES = ("M_", "FLT_", "DBL_", "LDBL_", "FP_", "INT", "UINT", "SIZE_", "PTRDIFF_", "CC_", "cc_")
+# Names the derivation itself uses for its symbols (kinematics, path, phase).
+DERIVATION_NAMES = frozenset({"s", "x", "y", "theta", "target_x", "target_y", "E", "I"})
+DERIVATION_PREFIXES = ("d_", "dd_")
+
+
+# -- the plain data ---------------------------------------------------------------
+
+Vec2 = tuple[sp.Expr, sp.Expr]
 
 
 @dataclass
@@ -37,33 +73,33 @@ class Param:
     name: str
     default: float
     doc: str
-    kind: str  # "mass", "inertia", "friction", "bound" or "" (checked at runtime)
+    kind: str  # "mass", "inertia", "friction", "bound", "length" or "" (checked at runtime)
 
 
 @dataclass
 class Edge:
     name: str
     body: str
-    a: tuple  # first point (segment) or a point on the line, body frame (sympy exprs)
-    b: tuple  # second point (segment) or None for a line
-    normal: tuple  # outward unit normal in the body frame (sympy exprs)
+    a: Vec2                # first point (segment) or a point on the line, body frame
+    b: Vec2 | None         # second point (segment) or None for a line
+    normal: Vec2           # outward unit normal in the body frame
     is_segment: bool
 
 
 @dataclass
 class Joint:
     name: str
-    type: str  # "prismatic" | "revolute"
-    offset: tuple  # fixed translation in the current frame before the joint
-    axis: tuple  # prismatic direction in the current frame
+    type: str              # "prismatic" | "revolute"
+    offset: Vec2           # fixed translation in the current frame before the joint
+    axis: Vec2             # prismatic direction in the current frame
 
 
 @dataclass
 class Arm:
     name: str
-    base: tuple  # x, y, angle
-    joints: list
-    points: dict
+    base: tuple[sp.Expr, sp.Expr, sp.Expr]  # x, y, angle
+    joints: list[Joint]
+    points: dict[str, Vec2]
 
 
 @dataclass
@@ -74,17 +110,17 @@ class Contact:
     edge_body: str
     edge: str
     mode: str
-    friction: object  # sympy expr (friction angle, rad)
-    at: str | None  # for fixed contacts: the point of the edge's body the point stays on
+    friction: sp.Expr      # friction angle (rad)
+    at: str | None         # fixed contacts: the point of the edge's body the point stays on
 
 
 @dataclass
 class Case:
     name: str
     doc: str
-    parameters: dict
-    start: tuple
-    goal: tuple
+    parameters: dict[str, sp.Expr]
+    start: Vec2
+    goal: Vec2
 
 
 @dataclass
@@ -92,22 +128,22 @@ class Scene:
     file: str
     name: str
     title: str
-    params: list
-    symbols: dict  # parameter name -> sympy Symbol
-    mass: object
-    inertia: object
-    gravity: tuple
-    object_points: dict
-    env_points: dict
-    edges: dict  # (body, name) -> Edge
-    arms: list
-    contacts: list
+    params: list[Param]
+    symbols: dict[str, sp.Symbol]  # parameter name -> sympy Symbol
+    mass: sp.Expr
+    inertia: sp.Expr
+    gravity: Vec2
+    object_points: dict[str, Vec2]
+    env_points: dict[str, Vec2]
+    edges: dict[tuple[str, str], Edge]
+    arms: list[Arm]
+    contacts: list[Contact]
     s_coord: str | None
-    s_range: tuple
-    sdd_bound: object
-    given: dict  # coordinate name -> expr in s
-    branches: dict  # arm name -> {joint: value}
-    cases: list = field(default_factory=list)
+    s_range: Vec2
+    sdd_bound: sp.Expr
+    given: dict[str, sp.Expr]            # coordinate name -> expr in s
+    branches: dict[str, dict[str, float]]  # "object" or an arm's name -> {coordinate: value}
+    cases: list[Case] = field(default_factory=list)
 
     @property
     def joint_names(self):
@@ -124,7 +160,11 @@ class Scene:
         return None
 
 
+# -- reading values -----------------------------------------------------------------
+
 class _Reader:
+    """Typed access to the TOML data; every refusal names the file and the key."""
+
     def __init__(self, file):
         self.file = str(file)
 
@@ -138,7 +178,21 @@ class _Reader:
                 self.fail(key, "missing: expected a table")
             return {}
         if not isinstance(v, dict):
-            self.fail(key, f"expected a table, got {type(v).__name__}")
+            self.fail(key, f"expected a table, got {_kind(v)}")
+        if len(v) > MAX_ITEMS:
+            self.fail(key, f"more than {MAX_ITEMS} entries")
+        return v
+
+    def array(self, data, key, required=False):
+        v = data.get(key.split(".")[-1].split("[")[0])
+        if v is None:
+            if required:
+                self.fail(key, "missing: expected an array of tables")
+            return []
+        if not isinstance(v, list):
+            self.fail(key, f"expected an array of tables, got {_kind(v)}")
+        if len(v) > MAX_ITEMS:
+            self.fail(key, f"more than {MAX_ITEMS} entries")
         return v
 
     def known(self, data, key, allowed):
@@ -154,38 +208,55 @@ class _Reader:
                 self.fail(key, "missing: expected a string")
             return default
         if not isinstance(v, str):
-            self.fail(key, f"expected a string, got {type(v).__name__}")
+            self.fail(key, f"expected a string, got {_kind(v)}")
         return v
 
+    def text(self, data, key, default=""):
+        """Free text (a title or doc): one line that cannot leave a C comment."""
+        v = self.string(data, key, required=False, default=default)
+        _check_text(self, key, v)
+        return v
+
+    def name(self, value, key, what="a name"):
+        if not isinstance(value, str):
+            self.fail(key, f"expected {what} (a string), got {_kind(value)}")
+        if NAME_RE.fullmatch(value) is None:
+            self.fail(key, f"{value!r} is not an identifier: {what} is a letter followed by letters, digits and _")
+        if len(value) > MAX_NAME:
+            self.fail(key, f"{value[:20]!r}...: {what} has at most {MAX_NAME} characters")
+        return value
+
+    def number(self, value, key):
+        """A finite real number given as a TOML number."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(key, f"expected a number, got {_kind(value)}")
+        try:
+            f = float(value)
+        except OverflowError:
+            f = math.inf
+        if not math.isfinite(f) or abs(f) > expr_parser.MAX_LITERAL:
+            self.fail(key, f"expected a finite number of magnitude at most {expr_parser.MAX_LITERAL:g}")
+        return f
+
     def expr(self, value, key, names, allow_s=False):
-        """Parse a number or an expression string with the given names."""
+        """A number or an expression string over `names` (and s where allowed)."""
         if isinstance(value, bool):
             self.fail(key, "expected a number or an expression string, got a boolean")
         if isinstance(value, (int, float)):
-            if not math.isfinite(value):
-                self.fail(key, "expected a finite number")
-            return sp.nsimplify(value) if isinstance(value, int) else sp.Float(value, 17)
+            f = self.number(value, key)
+            return sp.nsimplify(int(value)) if isinstance(value, int) else sp.Float(f, 17)
         if not isinstance(value, str):
-            self.fail(key, f"expected a number or an expression string, got {type(value).__name__}")
-        local = dict(FUNCTIONS)
-        local.update(names)
+            self.fail(key, f"expected a number or an expression string, got {_kind(value)}")
+        allowed = dict(names)
         if allow_s:
-            local["s"] = S
+            allowed["s"] = S
         try:
-            e = parse_expr(value, local_dict=local, transformations=standard_transformations,
-                           evaluate=True)
-        except Exception as exc:  # sympy raises many kinds for bad syntax
-            self.fail(key, f"cannot parse expression {value!r}: {type(exc).__name__}")
-        if not isinstance(e, sp.Expr):
-            self.fail(key, f"expression {value!r} is not a scalar expression")
-        allowed = set(names.values()) | ({S} if allow_s else set())
-        bad = sorted(str(x) for x in e.free_symbols - allowed)
-        if bad:
-            extra = " and s" if allow_s else ""
-            self.fail(key, f"unknown name(s) {', '.join(bad)} in {value!r}; known: the parameters{extra}")
-        if e.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
-            self.fail(key, f"expression {value!r} is not finite")
-        return e
+            return expr_parser.parse(value, allowed)
+        except expr_parser.ExprError as exc:
+            shown = value if len(value) <= 60 else value[:57] + "..."
+            extra = ", s" if allow_s else ""
+            hint = f"; known names: the parameters{extra}, pi" if "unknown name" in str(exc) else ""
+            self.fail(key, f"cannot parse expression {shown!r}: {exc}{hint}")
 
     def vec(self, value, key, names, n=2, allow_s=False):
         if not isinstance(value, list) or len(value) != n:
@@ -193,65 +264,174 @@ class _Reader:
         return tuple(self.expr(v, f"{key}[{i}]", names, allow_s) for i, v in enumerate(value))
 
 
-S = sp.Symbol("s", real=True)
+def _kind(v):
+    return {dict: "a table", list: "an array", str: "a string", bool: "a boolean",
+            int: "an integer", float: "a float"}.get(type(v), type(v).__name__)
 
+
+_BAD_TEXT = ("/*", "*/", "//", "??")  # C comment delimiters (and trigraph starts)
+
+
+def _check_text(r, key, v):
+    if len(v) > MAX_TEXT:
+        r.fail(key, f"at most {MAX_TEXT} characters (one line of text)")
+    for ch in v:
+        cat = unicodedata.category(ch)
+        # control characters, line and paragraph separators, and format characters
+        # (bidirectional overrides could make a comment read as code in review)
+        if cat in ("Cc", "Cf", "Zl", "Zp", "Co", "Cs", "Cn"):
+            r.fail(key, f"one line of printable text: character U+{ord(ch):04X} is not allowed")
+    for bad in _BAD_TEXT:
+        if bad in v:
+            r.fail(key, f"{bad!r} is not allowed in text that goes into a C comment")
+    if v.endswith("\\"):
+        r.fail(key, "text may not end with a backslash")
+
+
+def _reserved_why(name, scene_name):
+    """Why `name` cannot name a parameter or joint, or None."""
+    if name in C_KEYWORDS:
+        return "a C or C++ keyword"
+    if name in C_MACROS or name.startswith(C_MACRO_PREFIXES):
+        return "a macro of the C library or of the runtime (<math.h>, <float.h>, CC_*)"
+    if name.upper().startswith(scene_name.upper() + "_") or name.upper() == scene_name.upper():
+        return f"the prefix of the scene's own {scene_name.upper()}_* macros and functions"
+    if name in expr_parser.FUNCTIONS or name in expr_parser.CONSTANTS:
+        return "a function or constant of the expressions"
+    if name in DERIVATION_NAMES or name.startswith(DERIVATION_PREFIXES):
+        return "a name the derivation uses (s, x, y, theta, d_*, dd_*, ...)"
+    return None
+
+
+# -- the file -------------------------------------------------------------------------
 
 def load(path):
     """Read and validate a scene file. Raises SceneError on any mistake."""
     path = Path(path)
-    r = _Reader(path)
     try:
-        text = path.read_bytes()
+        st = os.stat(path)
     except OSError as exc:
         raise SceneError(path, "", f"cannot read the file: {exc.strerror}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise SceneError(path, "", "is a directory, not a scene file")
+    if not stat.S_ISREG(st.st_mode):
+        raise SceneError(path, "", "not a regular file (a device, pipe or socket is not a scene file)")
+    if st.st_size > MAX_FILE_BYTES:
+        raise SceneError(path, "", f"larger than {MAX_FILE_BYTES // 1024} KiB: not a scene file")
     try:
-        data = tomllib.loads(text.decode("utf-8"))
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise SceneError(path, "", f"cannot read the file: {exc.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise SceneError(path, "", f"larger than {MAX_FILE_BYTES // 1024} KiB: not a scene file")
+    try:
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise SceneError(path, "", "not UTF-8 text") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(path, "", f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SceneError(path, "", "not a scene file: arrays or tables nested too deeply") from None
+    except (ValueError, OverflowError) as exc:  # e.g. an integer beyond Python's digit limit
+        raise SceneError(path, "", f"not valid TOML: {str(exc).splitlines()[0][:120]}") from None
     return parse(data, path)
 
 
 def parse(data, path="<scene>"):
+    """Validate the TOML data of a scene, section by section."""
     r = _Reader(path)
-    r.known(data, "", {"scene", "parameters", "object", "environment", "arm", "contact", "path",
-                       "case"})
-
-    sc = r.table(data, "scene")
-    r.known(sc, "scene", {"name", "title"})
-    name = r.string(sc, "scene.name")
-    if not re.match(r"^[a-z][a-z0-9_]*$", name):
-        r.fail("scene.name", f"{name!r}: expected lower-case letters, digits and _ (a C prefix)")
-    title = r.string(sc, "scene.title", required=False, default=name)
-
-    # -- parameters ---------------------------------------------------------
-    params, symbols = [], {}
-    for pname, pv in r.table(data, "parameters").items():
-        key = f"parameters.{pname}"
-        if not NAME_RE.match(pname) or pname in RESERVED:
-            r.fail(key, f"{pname!r} cannot be a parameter name (reserved or not an identifier)")
-        doc = ""
-        if isinstance(pv, dict):
-            r.known(pv, key, {"value", "doc"})
-            doc = pv.get("doc", "")
-            if not isinstance(doc, str):
-                r.fail(f"{key}.doc", "expected a string")
-            if "value" not in pv:
-                r.fail(f"{key}.value", "missing: expected a number")
-            pv = pv["value"]
-        if isinstance(pv, bool) or not isinstance(pv, (int, float)) or not math.isfinite(pv):
-            r.fail(key, "expected a finite number (or a table with value and doc)")
-        params.append(Param(pname, float(pv), doc, ""))
-        symbols[pname] = sp.Symbol(pname, real=True)
-    if not params:
-        r.fail("parameters", "expected at least one parameter")
+    r.known(data, "", {"scene", "parameters", "object", "environment", "arm", "contact", "path", "case"})
+    name, title = _parse_scene_table(r, data)
+    params, symbols = _parse_parameters(r, data, name)
 
     def ex(v, key, allow_s=False):
         return r.expr(v, key, symbols, allow_s)
 
-    # -- object -------------------------------------------------------------
     ob = r.table(data, "object")
+    mass, inertia, obj_points = _parse_object(r, ob, ex)
+    env = r.table(data, "environment", required=False)
+    r.known(env, "environment", {"points", "edges", "gravity"})
+    env_points = _points(r, env, "environment.points", ex)
+    gravity = r.vec(env.get("gravity", [0, -9.81]), "environment.gravity", symbols)
+    arms = _parse_arms(r, data, symbols, ex, name)
+
+    bodies = {"object": obj_points, "environment": env_points}
+    bodies.update({a.name: a.points for a in arms})
+    edges = {}
+    for body, tbl, key in (("object", ob, "object.edges"), ("environment", env, "environment.edges")):
+        for en, ev in r.table(tbl, key, required=False).items():
+            r.name(en, f"{key}.{en}", "an edge's name")
+            edges[(body, en)] = _edge(r, f"{key}.{en}", body, en, ev, bodies[body], ex)
+    contacts = _parse_contacts(r, data, bodies, edges, arms, ex)
+
+    pa = r.table(data, "path")
+    s_coord, s_range, sdd_bound, given, branches = _parse_path(r, pa, arms, symbols, ex)
+    cases = _parse_cases(r, data, symbols, ex)
+
+    sc = Scene(str(path), name, title, params, symbols, mass, inertia, gravity, obj_points,
+               env_points, edges, arms, contacts, s_coord, s_range, sdd_bound, given, branches, cases)
+    _classify_params(sc)
+    _check_values(r, sc, ob)
+    return sc
+
+
+# -- the sections ---------------------------------------------------------------------
+
+def _parse_scene_table(r, data):
+    sc = r.table(data, "scene")
+    r.known(sc, "scene", {"name", "title"})
+    name = r.string(sc, "scene.name")
+    if SCENE_NAME_RE.fullmatch(name) is None:
+        r.fail("scene.name", f"{name[:40]!r}: expected lower-case letters, digits and _ (a C prefix)")
+    if len(name) > MAX_NAME - 8:
+        r.fail("scene.name", f"at most {MAX_NAME - 8} characters (it prefixes every C name and file)")
+    title = r.text(sc, "scene.title", default=name)
+    return name, title
+
+
+def _box_lengths(data):
+    """Parameter names the box gives alone as its half-length or half-width: lengths, declared positive."""
+    ob = data.get("object")
+    box = ob.get("box") if isinstance(ob, dict) else None
+    if not isinstance(box, dict):
+        return set()
+    return {v.strip() for v in (box.get("half_length"), box.get("half_width"))
+            if isinstance(v, str) and NAME_RE.fullmatch(v.strip())}
+
+
+def _parse_parameters(r, data, scene_name):
+    params, symbols = [], {}
+    lengths = _box_lengths(data)
+    for pname, pv in r.table(data, "parameters").items():
+        key = f"parameters.{pname}"
+        r.name(pname, key, "a parameter's name")
+        why = _reserved_why(pname, scene_name)
+        if why:
+            r.fail(key, f"{pname!r} cannot be a parameter name: it is {why}")
+        doc = ""
+        if isinstance(pv, dict):
+            r.known(pv, key, {"value", "doc"})
+            doc = r.text(pv, f"{key}.doc")
+            if "value" not in pv:
+                r.fail(f"{key}.value", "missing: expected a number")
+            value = r.number(pv["value"], f"{key}.value")
+        else:
+            if isinstance(pv, bool) or not isinstance(pv, (int, float)):
+                r.fail(key, "expected a finite number (or a table with value and doc)")
+            value = r.number(pv, key)
+        if pname in lengths and value <= 0:  # the box's inertia and corners need it
+            r.fail(key, f"a length (the box's half-length or half-width) must be positive; it is {value:g}")
+        params.append(Param(pname, value, doc, ""))
+        symbols[pname] = sp.Symbol(pname, real=True)
+    if not params:
+        r.fail("parameters", "expected at least one parameter")
+    return params, symbols
+
+
+def _parse_object(r, ob, ex):
     r.known(ob, "object", {"mass", "inertia", "box", "points", "edges"})
     if "mass" not in ob:
         r.fail("object.mass", "missing: expected a number or an expression of the parameters")
@@ -266,83 +446,73 @@ def parse(data, path="<scene>"):
         for k in ("half_length", "half_width"):
             if k not in box:
                 r.fail(f"object.box.{k}", "missing: expected a number or expression")
-        hl, hw = ex(box["half_length"], "object.box.half_length"), ex(box["half_width"], "object.box.half_width")
+        hl = ex(box["half_length"], "object.box.half_length")
+        hw = ex(box["half_width"], "object.box.half_width")
         inertia = mass * (hl**2 + hw**2) / 3  # rectangle 2hl x 2hw about its centre
     else:
         r.fail("object.inertia", "missing: give inertia (about the centre of mass) or box")
-    obj_points = _points(r, ob, "object.points", ex)
+    return mass, inertia, _points(r, ob, "object.points", ex)
 
-    env = r.table(data, "environment", required=False)
-    r.known(env, "environment", {"points", "edges", "gravity"})
-    env_points = _points(r, env, "environment.points", ex, required=False)
 
-    gravity = r.vec(env.get("gravity", [0, -9.81]), "environment.gravity", symbols)
-
-    # -- arms ---------------------------------------------------------------
-    arms = []
-    arm_list = data.get("arm", [])
-    if not isinstance(arm_list, list):
-        r.fail("arm", "expected an array of tables: [[arm]]")
-    seen_joints = set()
-    for i, a in enumerate(arm_list):
+def _parse_arms(r, data, symbols, ex, scene_name):
+    arms, seen_joints = [], set()
+    for i, a in enumerate(r.array(data, "arm")):
         key = f"arm[{i}]"
         if not isinstance(a, dict):
             r.fail(key, "expected a table")
         r.known(a, key, {"name", "base", "joints", "points"})
-        aname = r.string(a, f"{key}.name")
-        if not NAME_RE.match(aname) or aname in ("object", "environment"):
-            r.fail(f"{key}.name", f"{aname!r} cannot name an arm")
+        aname = r.name(r.string(a, f"{key}.name"), f"{key}.name", "an arm's name")
+        if aname in ("object", "environment"):
+            r.fail(f"{key}.name", f"{aname!r} is a body of every scene: it cannot name an arm")
         if any(x.name == aname for x in arms):
             r.fail(f"{key}.name", f"arm {aname!r} defined twice")
         base = r.vec(a.get("base", [0, 0, 0]), f"{key}.base", symbols, n=3)
         jl = a.get("joints")
         if not isinstance(jl, list) or not jl:
             r.fail(f"{key}.joints", "expected a non-empty array of joint tables")
+        if len(jl) > MAX_ITEMS:
+            r.fail(f"{key}.joints", f"more than {MAX_ITEMS} joints")
         joints = []
         for k, j in enumerate(jl):
-            jk = f"{key}.joints[{k}]"
-            if not isinstance(j, dict):
-                r.fail(jk, "expected a table")
-            r.known(j, jk, {"name", "type", "offset", "axis"})
-            jn = r.string(j, f"{jk}.name")
-            if not NAME_RE.match(jn) or jn in RESERVED or jn in symbols or jn in seen_joints:
-                r.fail(f"{jk}.name", f"{jn!r} is reserved, a parameter, or used twice")
-            seen_joints.add(jn)
-            jt = r.string(j, f"{jk}.type")
-            if jt not in ("prismatic", "revolute"):
-                r.fail(f"{jk}.type", f"{jt!r}: expected \"prismatic\" or \"revolute\"")
-            off = r.vec(j.get("offset", [0, 0]), f"{jk}.offset", symbols)
-            axis = r.vec(j.get("axis", [1, 0]), f"{jk}.axis", symbols)
-            if jt == "revolute" and "axis" in j:
-                r.fail(f"{jk}.axis", "a revolute joint of a planar arm has no axis to give")
-            joints.append(Joint(jn, jt, off, axis))
-        pts = _points(r, a, f"{key}.points", ex)
-        arms.append(Arm(aname, base, joints, pts))
+            joints.append(_parse_joint(r, f"{key}.joints[{k}]", j, symbols, seen_joints, scene_name))
+        arms.append(Arm(aname, base, joints, _points(r, a, f"{key}.points", ex)))
+    return arms
 
-    bodies = {"object": obj_points, "environment": env_points}
-    bodies.update({a.name: a.points for a in arms})
 
-    # -- edges --------------------------------------------------------------
-    edges = {}
-    for body, tbl, key in (("object", ob, "object.edges"), ("environment", env, "environment.edges")):
-        for en, ev in r.table(tbl, key, required=False).items():
-            ek = f"{key}.{en}"
-            edges[(body, en)] = _edge(r, ek, body, en, ev, bodies[body], ex)
-    _check_object_edges(r, edges, params, symbols)
+def _parse_joint(r, jk, j, symbols, seen_joints, scene_name):
+    if not isinstance(j, dict):
+        r.fail(jk, "expected a table")
+    r.known(j, jk, {"name", "type", "offset", "axis"})
+    jn = r.name(r.string(j, f"{jk}.name"), f"{jk}.name", "a joint's name")
+    why = _reserved_why(jn, scene_name)
+    if why:
+        r.fail(f"{jk}.name", f"{jn!r} cannot name a joint: it is {why}")
+    if jn in symbols or jn in seen_joints:
+        r.fail(f"{jk}.name", f"{jn!r} is used twice (as a parameter or a joint)")
+    seen_joints.add(jn)
+    jt = r.string(j, f"{jk}.type")
+    if jt not in ("prismatic", "revolute"):
+        r.fail(f"{jk}.type", f"{jt[:20]!r}: expected \"prismatic\" or \"revolute\"")
+    if jt == "revolute" and "axis" in j:
+        r.fail(f"{jk}.axis", "a revolute joint of a planar arm has no axis to give")
+    off = r.vec(j.get("offset", [0, 0]), f"{jk}.offset", symbols)
+    axis = r.vec(j.get("axis", [1, 0]), f"{jk}.axis", symbols)
+    return Joint(jn, jt, off, axis)
 
-    # -- contacts -----------------------------------------------------------
+
+def _parse_contacts(r, data, bodies, edges, arms, ex):
     contacts = []
-    cl = data.get("contact")
-    if not isinstance(cl, list) or not cl:
+    cl = r.array(data, "contact")
+    if not cl:
         r.fail("contact", "missing: expected an array of tables [[contact]]")
     for i, c in enumerate(cl):
         key = f"contact[{i}]"
         if not isinstance(c, dict):
             r.fail(key, "expected a table")
         r.known(c, key, {"name", "point", "edge", "mode", "friction", "at"})
-        cn = r.string(c, f"{key}.name")
-        if not NAME_RE.match(cn) or any(x.name == cn for x in contacts):
-            r.fail(f"{key}.name", f"{cn!r}: expected a unique identifier")
+        cn = r.name(r.string(c, f"{key}.name"), f"{key}.name", "a contact's name")
+        if any(x.name == cn for x in contacts):
+            r.fail(f"{key}.name", f"{cn!r}: expected a unique name (contact {cn} is defined twice)")
         pb, pn = _ref(r, c, f"{key}.point", bodies, "point")
         eb, en = _ref(r, c, f"{key}.edge", bodies, "edge")
         if (eb, en) not in edges:
@@ -352,9 +522,11 @@ def parse(data, path="<scene>"):
             r.fail(key, "a contact is between two different bodies")
         if "object" not in (pb, eb):
             r.fail(key, "every contact must involve the object")
+        if eb not in ("object", "environment"):
+            r.fail(f"{key}.edge", "edges of arms are not supported yet: the arm's side must be a point")
         mode = r.string(c, f"{key}.mode")
         if mode not in MODES:
-            r.fail(f"{key}.mode", f"{mode!r}: expected \"fixed\" or \"sliding\"")
+            r.fail(f"{key}.mode", f"{mode[:20]!r}: expected \"fixed\" or \"sliding\"")
         if "friction" not in c:
             r.fail(f"{key}.friction", "missing: expected the friction angle (rad), a number or expression")
         fr = ex(c["friction"], f"{key}.friction")
@@ -369,19 +541,19 @@ def parse(data, path="<scene>"):
         elif "at" in c:
             r.fail(f"{key}.at", "only a fixed contact has an 'at' point")
         contacts.append(Contact(cn, pb, pn, eb, en, mode, fr, at))
-    for a in arms:
+    for i, a in enumerate(arms):
         if not any(a.name in (c.point_body, c.edge_body) for c in contacts):
-            r.fail(f"arm {a.name}", "the arm touches nothing: every arm needs a contact")
-    for c in contacts:
-        if c.edge_body not in ("object", "environment"):
-            r.fail(f"contact {c.name}.edge", "edges of arms are not supported yet: the arm's side must be a point")
+            r.fail(f"arm[{i}]", f"arm {a.name} touches nothing: every arm needs a contact")
+    return contacts
 
-    # -- path ---------------------------------------------------------------
-    pa = r.table(data, "path")
+
+def _parse_path(r, pa, arms, symbols, ex):
     r.known(pa, "path", {"s", "range", "sdd_bound", "given", "branch"})
     s_coord = pa.get("s")
     if s_coord is not None and s_coord not in OBJECT_COORDS:
-        r.fail("path.s", f"{s_coord!r}: expected one of {', '.join(OBJECT_COORDS)} (or omit it and give every coordinate)")
+        shown = repr(s_coord[:20]) if isinstance(s_coord, str) else _kind(s_coord)
+        r.fail("path.s", f"{shown}: expected one of {', '.join(OBJECT_COORDS)} "
+               "(or omit it and give every coordinate)")
     rng = pa.get("range")
     if not isinstance(rng, list) or len(rng) != 2:
         r.fail("path.range", "expected [start, end] (numbers or expressions of the parameters)")
@@ -389,7 +561,8 @@ def parse(data, path="<scene>"):
     if "sdd_bound" not in pa:
         r.fail("path.sdd_bound", "missing: expected the user bound Theta on |s''| (number or parameter)")
     sdd_bound = ex(pa["sdd_bound"], "path.sdd_bound")
-    coords = set(OBJECT_COORDS) | set(seen_joints)
+    joints = {j.name for a in arms for j in a.joints}
+    coords = set(OBJECT_COORDS) | joints
     given = {}
     for gn, gv in r.table(pa, "path.given", required=False).items():
         if gn not in coords:
@@ -399,91 +572,59 @@ def parse(data, path="<scene>"):
         given[gn] = ex(gv, f"path.given.{gn}", allow_s=True)
     branches = {}
     for an, bv in r.table(pa, "path.branch", required=False).items():
-        arm = next((a for a in arms if a.name == an), None)
-        if arm is None:
-            r.fail(f"path.branch.{an}", "not an arm of this scene")
+        if an == "object":
+            allowed = set(OBJECT_COORDS)
+        else:
+            arm = next((a for a in arms if a.name == an), None)
+            if arm is None:
+                names = ", ".join(["object"] + [a.name for a in arms])
+                r.fail(f"path.branch.{an}", f"not a body of this scene with coordinates; expected one of {names}")
+            allowed = {j.name for j in arm.joints}
         if not isinstance(bv, dict):
-            r.fail(f"path.branch.{an}", "expected a table of joint = value near the start")
-        jn = {j.name for j in arm.joints}
+            r.fail(f"path.branch.{an}", "expected a table of coordinate = value near the start")
         branches[an] = {}
         for k, v in bv.items():
-            if k not in jn:
-                r.fail(f"path.branch.{an}.{k}", f"not a joint of arm {an}")
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                r.fail(f"path.branch.{an}.{k}", "expected a number")
-            branches[an][k] = float(v)
+            if k not in allowed:
+                r.fail(f"path.branch.{an}.{k}", f"not a coordinate of {an}; expected one of "
+                       f"{', '.join(sorted(allowed))}")
+            branches[an][k] = r.number(v, f"path.branch.{an}.{k}")
+    return s_coord, s_range, sdd_bound, given, branches
 
-    # -- cases --------------------------------------------------------------
+
+def _parse_cases(r, data, symbols, ex):
     cases = []
-    cl = data.get("case", [])
-    if not isinstance(cl, list):
-        r.fail("case", "expected an array of tables [[case]]")
-    for i, c in enumerate(cl):
+    for i, c in enumerate(r.array(data, "case")):
         key = f"case[{i}]"
         if not isinstance(c, dict):
             r.fail(key, "expected a table")
         r.known(c, key, {"name", "doc", "parameters", "start", "goal"})
-        cn = r.string(c, f"{key}.name")
-        doc = r.string(c, f"{key}.doc", required=False, default="")
-        pv = r.table(c, f"{key}.parameters", required=False)
+        cn = r.name(r.string(c, f"{key}.name"), f"{key}.name", "a case's name")
+        if any(x.name == cn for x in cases):
+            r.fail(f"{key}.name", f"case {cn!r} is defined twice")
+        doc = r.text(c, f"{key}.doc")
         over = {}
-        for k, v in pv.items():
+        for k, v in r.table(c, f"{key}.parameters", required=False).items():
             if k not in symbols:
                 r.fail(f"{key}.parameters.{k}", "not a parameter of this scene")
             over[k] = ex(v, f"{key}.parameters.{k}")
-        st = r.vec(c.get("start"), f"{key}.start", symbols) if "start" in c else r.fail(f"{key}.start", "missing: expected [s, sdot]")
-        go = r.vec(c.get("goal"), f"{key}.goal", symbols) if "goal" in c else r.fail(f"{key}.goal", "missing: expected [s, sdot]")
-        cases.append(Case(cn, doc, over, st, go))
-
-    _classify_params(params, symbols, mass, inertia, contacts, sdd_bound)
-    _check_default_values(r, params, symbols, mass, inertia, contacts, sdd_bound, ob)
-    return Scene(str(path), name, title, params, symbols, mass, inertia, gravity, obj_points,
-                 env_points, edges, arms, contacts, s_coord, s_range, sdd_bound, given, branches, cases)
+        for k in ("start", "goal"):
+            if k not in c:
+                r.fail(f"{key}.{k}", "missing: expected [s, s_dot]")
+        cases.append(Case(cn, doc, over, r.vec(c["start"], f"{key}.start", symbols),
+                          r.vec(c["goal"], f"{key}.goal", symbols)))
+    return cases
 
 
-def _check_default_values(r, params, symbols, mass, inertia, contacts, bound, ob):
-    """Mass, inertia, friction angles and Theta must make sense with the default parameters."""
-    subs = {symbols[p.name]: p.default for p in params}
+# -- points, edges, references ----------------------------------------------------------
 
-    def val(e, key):
-        try:
-            v = complex(sp.N(e.subs(subs)))
-        except (TypeError, ValueError, ZeroDivisionError):
-            v = complex(math.nan)
-        if not math.isfinite(v.real) or abs(v.imag) > 1e-12:
-            r.fail(key, f"{sp.sstr(e)} is not a finite real number with the default parameters")
-        return v.real
-
-    m = val(mass, "object.mass")
-    if m <= 0:
-        r.fail("object.mass", f"the mass must be positive; it is {m:g} with the default parameters")
-    ikey = "object.inertia" if "inertia" in ob else "object.box"
-    i = val(inertia, ikey)
-    if i <= 0:
-        r.fail(ikey, f"the moment of inertia must be positive; it is {i:g} with the default parameters")
-    for k, c in enumerate(contacts):
-        a = val(c.friction, f"contact[{k}].friction")
-        if not (0 <= a < math.pi / 2):
-            r.fail(f"contact[{k}].friction", f"a friction angle (rad) must be in [0, pi/2); it is {a:g} "
-                   "with the default parameters")
-    t = val(bound, "path.sdd_bound")
-    if t <= 0:
-        r.fail("path.sdd_bound", f"Theta must be positive; it is {t:g} with the default parameters")
-
-
-def _points(r, tbl, key, ex, required=False):
+def _points(r, tbl, key, ex):
     pts = {}
-    for pn, pv in r.table(tbl, key, required=required).items():
-        if not NAME_RE.match(pn):
-            r.fail(f"{key}.{pn}", "a point name must be an identifier")
-        pts[pn] = tuple(ex(v, f"{key}.{pn}[{i}]") for i, v in enumerate(_pair(r, pv, f"{key}.{pn}")))
+    for pn, pv in r.table(tbl, key, required=False).items():
+        r.name(pn, f"{key}.{pn}", "a point's name")
+        if not isinstance(pv, list) or len(pv) != 2:
+            r.fail(f"{key}.{pn}", "expected [x, y]: two numbers or expressions")
+        pts[pn] = tuple(ex(v, f"{key}.{pn}[{i}]") for i, v in enumerate(pv))
     return pts
-
-
-def _pair(r, v, key):
-    if not isinstance(v, list) or len(v) != 2:
-        r.fail(key, "expected [x, y]: two numbers or expressions")
-    return v
 
 
 def _edge(r, key, body, name, ev, points, ex):
@@ -492,7 +633,7 @@ def _edge(r, key, body, name, ev, points, ex):
             r.fail(key, "expected [first_point, second_point] naming two points of the body")
         for x in ev:
             if x not in points:
-                r.fail(key, f"no point {x!r} on {body}; points: {', '.join(sorted(points)) or 'none'}")
+                r.fail(key, f"no point {x[:40]!r} on {body}; points: {', '.join(sorted(points)) or 'none'}")
         a, b = points[ev[0]], points[ev[1]]
         dx, dy = b[0] - a[0], b[1] - a[1]
         ln = sp.sqrt(dx**2 + dy**2)
@@ -509,41 +650,172 @@ def _edge(r, key, body, name, ev, points, ex):
     r.fail(key, "expected [point, point] (a segment) or {point, normal} (a line)")
 
 
-def _check_object_edges(r, edges, params, symbols):
-    """Object edges must face away from the centre of mass (catches reversed point order)."""
-    subs = {symbols[p.name]: p.default for p in params}
-    for (body, name), e in edges.items():
-        if body != "object":
-            continue
-        try:
-            ax, ay = (float(c.subs(subs)) for c in e.a)
-            nx, ny = (float(c.subs(subs)) for c in e.normal)
-        except (TypeError, ValueError, ZeroDivisionError):
-            r.fail(f"object.edges.{name}", "the edge is degenerate with the default parameters")
-        if not (math.isfinite(nx) and math.isfinite(ny)):
-            r.fail(f"object.edges.{name}", "the edge has zero length with the default parameters")
-        if nx * ax + ny * ay <= 0:
-            r.fail(f"object.edges.{name}", "its outward normal (on the right of first -> second) points "
-                   "towards the centre of mass: list its two points the other way round")
+def _pair(r, v, key):
+    if not isinstance(v, list) or len(v) != 2:
+        r.fail(key, "expected [x, y]: two numbers or expressions")
+    return v
 
 
 def _ref(r, c, key, bodies, what):
     v = r.string(c, key)
     if "." not in v:
-        r.fail(key, f"{v!r}: expected body.{what} (body: object, environment or an arm's name)")
+        r.fail(key, f"{v[:40]!r}: expected body.{what} (body: object, environment or an arm's name)")
     b, n = v.split(".", 1)
     if b not in bodies:
-        r.fail(key, f"no body {b!r}; bodies: {', '.join(bodies)}")
+        r.fail(key, f"no body {b[:40]!r}; bodies: {', '.join(bodies)}")
     if what == "point" and n not in bodies[b]:
-        r.fail(key, f"no point {n!r} on {b}; points: {', '.join(sorted(bodies[b])) or 'none'}")
+        r.fail(key, f"no point {n[:40]!r} on {b}; points: {', '.join(sorted(bodies[b])) or 'none'}")
     return b, n
 
 
-def _classify_params(params, symbols, mass, inertia, contacts, bound):
-    """Parameters that alone are the mass, inertia, a friction angle or the bound get runtime checks."""
+# -- checks with the default (and each case's) parameter values ---------------------------
+
+def _classify_params(sc):
+    """Parameters that alone are the mass, inertia, a friction angle, the bound or a box length get
+    runtime checks."""
     kinds = {}
-    for e, k in [(mass, "mass"), (inertia, "inertia"), (bound, "bound")] + [(c.friction, "friction") for c in contacts]:
+    for e, k in [(sc.mass, "mass"), (sc.inertia, "inertia"), (sc.sdd_bound, "bound")] + \
+            [(c.friction, "friction") for c in sc.contacts]:
         if isinstance(e, sp.Symbol):
             kinds[e.name] = k
-    for p in params:
+    for p in sc.params:
+        if sc.symbols[p.name].is_positive and p.name not in kinds:
+            kinds[p.name] = "length"
         p.kind = kinds.get(p.name, "")
+
+
+def _value(r, e, subs, key, label):
+    try:
+        v = complex(sp.N(e.subs(subs), 17))
+    except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+        v = complex(math.nan)
+    if not (math.isfinite(v.real) and math.isfinite(v.imag)) or abs(v.imag) > 1e-12 * max(1.0, abs(v.real)):
+        r.fail(key, f"{_short(e)} is not a finite real number with the {label}")
+    return v.real
+
+
+def _short(e):
+    t = sp.sstr(e)
+    return t if len(t) <= 60 else t[:57] + "..."
+
+
+def _param_sets(r, sc):
+    """(label, substitution) for the defaults and for each case (its overrides evaluated with the defaults)."""
+    base = {sc.symbols[p.name]: p.default for p in sc.params}
+    sets = [("default parameters", base, None)]
+    for i, c in enumerate(sc.cases):
+        sub = dict(base)
+        for k, v in c.parameters.items():
+            sub[sc.symbols[k]] = _value(r, v, base, f"case[{i}].parameters.{k}", "default parameters")
+            if sc.symbols[k].is_positive and sub[sc.symbols[k]] <= 0:
+                r.fail(f"case[{i}].parameters.{k}", f"a length must be positive; it is {sub[sc.symbols[k]]:g}")
+        sets.append((f"parameters of case {c.name}", sub, i))
+    return sets
+
+
+def _check_values(r, sc, ob):
+    """Every coordinate is a finite real number, mass, inertia, friction angles and Theta make sense,
+    fixed contacts' points lie on their edges, and each case starts and ends inside the range: with the
+    defaults and with every case's parameters."""
+    ikey = "object.inertia" if "inertia" in ob else "object.box"
+    for label, subs, ci in _param_sets(r, sc):
+        where = (lambda k: k) if ci is None else (lambda k, ci=ci: f"case[{ci}].parameters")
+        m = _value(r, sc.mass, subs, where("object.mass"), label)
+        if m <= 0:
+            r.fail(where("object.mass"), f"the mass must be positive; it is {m:g} with the {label}")
+        inertia = _value(r, sc.inertia, subs, where(ikey), label)
+        if inertia <= 0:
+            r.fail(where(ikey), f"the moment of inertia must be positive; it is {inertia:g} with the {label}")
+        for k, c in enumerate(sc.contacts):
+            a = _value(r, c.friction, subs, where(f"contact[{k}].friction"), label)
+            if not (0 <= a < math.pi / 2):
+                r.fail(where(f"contact[{k}].friction"), f"a friction angle (rad) must be in [0, pi/2); it is "
+                       f"{a:g} with the {label}")
+        t = _value(r, sc.sdd_bound, subs, where("path.sdd_bound"), label)
+        if t <= 0:
+            r.fail(where("path.sdd_bound"), f"Theta must be positive; it is {t:g} with the {label}")
+        lo = _value(r, sc.s_range[0], subs, where("path.range[0]"), label)
+        hi = _value(r, sc.s_range[1], subs, where("path.range[1]"), label)
+        if not lo < hi:
+            r.fail(where("path.range"), f"expected start < end with the {label}, got [{lo:.6g}, {hi:.6g}]")
+        _check_geometry(r, sc, subs, label, where)
+        if ci is not None:
+            _check_case_states(r, sc, ci, subs, label, lo, hi)
+    _check_object_edges(r, sc)
+
+
+def _check_geometry(r, sc, subs, label, where):
+    for body, pts in [("object", sc.object_points), ("environment", sc.env_points)] + \
+            [(a.name, a.points) for a in sc.arms]:
+        key = {"object": "object.points", "environment": "environment.points"}.get(body)
+        if key is None:
+            key = f"arm[{[a.name for a in sc.arms].index(body)}].points"
+        for pn, p in pts.items():
+            for i, e in enumerate(p):
+                _value(r, e, subs, where(f"{key}.{pn}[{i}]"), label)
+    for i, a in enumerate(sc.arms):
+        for j, e in enumerate(a.base):
+            _value(r, e, subs, where(f"arm[{i}].base[{j}]"), label)
+        for k, jt in enumerate(a.joints):
+            for what in ("offset", "axis"):
+                for j, e in enumerate(getattr(jt, what)):
+                    _value(r, e, subs, where(f"arm[{i}].joints[{k}].{what}[{j}]"), label)
+            ax = [_value(r, e, subs, where(f"arm[{i}].joints[{k}].axis"), label) for e in jt.axis]
+            if jt.type == "prismatic" and math.hypot(*ax) == 0:
+                r.fail(where(f"arm[{i}].joints[{k}].axis"), f"a prismatic joint's axis is zero with the {label}")
+    for j, e in enumerate(sc.gravity):
+        _value(r, e, subs, where(f"environment.gravity[{j}]"), label)
+    for (body, en), ed in sc.edges.items():
+        key = f"{body}.edges.{en}"
+        try:
+            n = [float(sp.N(c.subs(subs), 17)) for c in ed.normal]
+        except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+            n = [math.nan]
+        if not all(math.isfinite(v) for v in n):
+            r.fail(where(key), f"the edge has zero length (or its normal is zero) with the {label}")
+    for k, c in enumerate(sc.contacts):
+        if c.mode != "fixed":
+            continue
+        ed = sc.edges[(c.edge_body, c.edge)]
+        p = [float(sp.N(e.subs(subs), 17)) for e in sc.points_of(c.edge_body)[c.at]]
+        a = [float(sp.N(e.subs(subs), 17)) for e in ed.a]
+        n = [float(sp.N(e.subs(subs), 17)) for e in ed.normal]
+        scale = 1.0 + max(abs(v) for v in p + a)
+        off = (p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1]
+        if abs(off) > 1e-9 * scale:
+            r.fail(where(f"contact[{k}].at"), f"{c.edge_body}.{c.at} is {off:.3g} off the line of edge "
+                   f"{c.edge_body}.{c.edge} with the {label}: the point a fixed contact stays on must lie on "
+                   "its edge")
+        if ed.is_segment:
+            b = [float(sp.N(e.subs(subs), 17)) for e in ed.b]
+            d = [b[0] - a[0], b[1] - a[1]]
+            t = ((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / (d[0] ** 2 + d[1] ** 2)
+            if not (-1e-9 <= t <= 1 + 1e-9):
+                r.fail(where(f"contact[{k}].at"), f"{c.edge_body}.{c.at} lies on the line of edge "
+                       f"{c.edge_body}.{c.edge} but outside the segment with the {label}")
+
+
+def _check_case_states(r, sc, ci, subs, label, lo, hi):
+    c = sc.cases[ci]
+    for what, state in (("start", c.start), ("goal", c.goal)):
+        key = f"case[{ci}].{what}"
+        s = _value(r, state[0], subs, f"{key}[0]", label)
+        sd = _value(r, state[1], subs, f"{key}[1]", label)
+        tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+        if not (lo - tol <= s <= hi + tol):
+            r.fail(f"{key}[0]", f"s = {s:.6g} is outside the path's range [{lo:.6g}, {hi:.6g}] with the {label}")
+        if abs(sd) > 1e6:
+            r.fail(f"{key}[1]", f"s_dot = {sd:g} is not a plausible speed")
+
+
+def _check_object_edges(r, sc):
+    """Object edges must face away from the centre of mass (catches reversed point order)."""
+    subs = {sc.symbols[p.name]: p.default for p in sc.params}
+    for (body, name), e in sc.edges.items():
+        if body != "object":
+            continue
+        ax, ay = (float(sp.N(c.subs(subs), 17)) for c in e.a)
+        nx, ny = (float(sp.N(c.subs(subs), 17)) for c in e.normal)
+        if nx * ax + ny * ay <= 0:
+            r.fail(f"object.edges.{name}", "its outward normal (on the right of first -> second) points "
+                   "towards the centre of mass: list its two points the other way round")

@@ -29,7 +29,8 @@ BUILDS = [(s, [False, True] if s == PAPER else [False]) for s in SCENES] + [(PAP
 @pytest.mark.parametrize("scene_file,precisions", BUILDS,
                          ids=[s.stem + ("_both" if len(p) == 2 else "_f32" if p[0] else "") for s, p in BUILDS])
 def test_checked_in_generated_code_is_not_stale(scene_file, precisions):
-    files, _, _ = cli.generate_scene(scene_file, ROOT / "generated", precisions=precisions)
+    files, _, _ = cli.generate_scene(scene_file, ROOT / "generated", precisions=precisions,
+                                     source=scene_file.relative_to(ROOT).as_posix())
     stem = scene_file.stem
     expect = ({f"{stem}.c", f"{stem}.h", f"{stem}_report.md"} if False in precisions else set()) | \
              ({f"{stem}_f32.c", f"{stem}_f32.h"} if True in precisions else set())
@@ -110,12 +111,12 @@ def _write(tmp_path, text, name="bad.toml"):
 @pytest.mark.parametrize("edit,key,words", [
     (lambda t: t.replace('at = "object.C"', 'at = "object.Q"'), "contact[2].at", "no point 'Q'"),
     (lambda t: t.replace('mode = "fixed"', 'mode = "stuck"'), "contact[2].mode", "expected \"fixed\" or \"sliding\""),
-    (lambda t: t.replace('mass = "m"', 'mass = "mm"'), "object.mass", "unknown name(s) mm"),
+    (lambda t: t.replace('mass = "m"', 'mass = "mm"'), "object.mass", "unknown name 'mm'"),
     (lambda t: t.replace('lower = ["B", "T"]', 'lower = ["T", "B"]'), "object.edges.lower", "points towards the centre of mass"),
     (lambda t: t.replace('edge = "object.lower"', 'edge = "object.side"'), "contact[0].edge", "no edge object.side"),
     (lambda t: t.replace('sdd_bound = "Theta"', ''), "path.sdd_bound", "missing"),
     (lambda t: t.replace('[scene]', '[scene]\ncolour = "red"'), "scene.colour", "unknown key"),
-    (lambda t: t.replace('w = { value = 0.1,', 'w = { value = "wide",'), "parameters.w", "expected a finite number"),
+    (lambda t: t.replace('w = { value = 0.1,', 'w = { value = "wide",'), "parameters.w.value", "expected a number"),
     (lambda t: t.replace('branch = { arm = { q2 = 0.0 } }', ''), "path.branch.arm", "branches"),
     (lambda t: t.replace('type = "revolute"', 'type = "spherical"'), "arm[0].joints[1].type", "prismatic"),
     (lambda t: t + "\n[[contact]]\nname = \"A\"\n", "contact[3].name", "unique"),
