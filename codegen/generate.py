@@ -40,6 +40,7 @@ def derive(scene, log=None):
     kin = kinematics.build(scene)
     done("kinematics (G_c^T, J_c)")
     pth = path.solve(scene, kin)
+    _check_environment_edges(scene, pth)
     done("path q(s)")
     cone = cones.build(scene, kin)
     done("friction cones")
@@ -58,6 +59,34 @@ def derive(scene, log=None):
     _internal_forces(d)
     done("internal forces")
     return d
+
+
+def _check_environment_edges(scene, pth):
+    """An environment edge's outward normal must point at the object (its centre of mass) along the
+    path: a reversed normal would turn the contact force into a pull."""
+    subs = path.defaults(scene)
+    args = list(subs)
+    qf = sp.lambdify([S] + args, pth.q[:2], "math")
+    used = {(c.edge_body, c.edge) for c in scene.contacts}
+    for (body, name), e in scene.edges.items():
+        if body != "environment" or (body, name) not in used:
+            continue
+        a = [float(sp.N(v.subs(subs), 17)) for v in e.a]
+        n = [float(sp.N(v.subs(subs), 17)) for v in e.normal]
+        for s in sample_points(scene, subs):
+            try:
+                x, y = (float(v) for v in qf(s, *[subs[k] for k in args]))
+            except (ValueError, ZeroDivisionError, OverflowError, TypeError):
+                continue
+            if not (math.isfinite(x) and math.isfinite(y)):
+                continue
+            if (x - a[0]) * n[0] + (y - a[1]) * n[1] <= 0:
+                how = ("list its two points the other way round" if e.is_segment
+                       else "give the normal the other sign")
+                raise SceneError(scene.file, f"environment.edges.{name}", "its outward normal points away from "
+                                 f"the object (its centre of mass is behind the edge at s = {s:.6g} with the "
+                                 f"default parameters): {how}")
+            break
 
 
 def _param_sets(scene):

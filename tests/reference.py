@@ -23,6 +23,7 @@ evaluator, and every quantity is computed numerically with numpy:
   docs/c-interface.md ('paper' and 'consistent').
 """
 
+import ast
 import math
 from dataclasses import dataclass, field
 
@@ -37,17 +38,44 @@ _NAMESPACE = {name: getattr(math, name) for name in
 _NAMESPACE["pi"] = math.pi
 
 
+_BINARY = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
+           ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a ** b}
+_UNARY = {ast.UAdd: lambda a: +a, ast.USub: lambda a: -a}
+
+
 def evaluate(expr, values):
-    """A number, or a Python-syntax expression string of the parameters."""
+    """A number, or an expression string of the parameters (Python's arithmetic syntax).
+
+    Scene text is data: it is parsed into a syntax tree (ast.parse compiles nothing) and the tree
+    is walked over a whitelist of nodes (numbers, names, + - * / **, unary signs, calls of the math
+    functions), independently of the generator's own parser. Anything else is a ValueError."""
     if isinstance(expr, bool):
         raise TypeError(f"a boolean is not an expression: {expr!r}")
     if isinstance(expr, (int, float)):
         return float(expr)
-    if isinstance(expr, str):
-        ns = dict(_NAMESPACE)
-        ns.update(values)
-        return float(eval(compile(expr, "<scene expression>", "eval"), {"__builtins__": {}}, ns))
-    raise TypeError(f"not an expression: {expr!r}")
+    if not isinstance(expr, str) or len(expr) > 1000:
+        raise TypeError(f"not an expression: {expr!r}")
+    ns = dict(_NAMESPACE)
+    ns.update(values)
+
+    def walk(node, depth=0):
+        if depth > 64:
+            raise ValueError("expression nested too deeply")
+        if isinstance(node, ast.Expression):
+            return walk(node.body, depth + 1)
+        if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id in ns and not callable(ns[node.id]):
+            return float(ns[node.id])
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+            return float(_BINARY[type(node.op)](walk(node.left, depth + 1), walk(node.right, depth + 1)))
+        if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
+            return _UNARY[type(node.op)](walk(node.operand, depth + 1))
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and callable(ns.get(node.func.id))
+                and not node.keywords):
+            return float(ns[node.func.id](*[walk(a, depth + 1) for a in node.args]))
+        raise ValueError(f"not allowed in a scene expression: {ast.dump(node)[:60]}")
+    return walk(ast.parse(expr, mode="eval"))
 
 
 def default_values(data):

@@ -1,0 +1,140 @@
+"""Property tests of the scene-expression parser (codegen/expr.py).
+
+- Well-formed expressions over the whitelist, drawn at random as syntax trees, parse to exactly the
+  SymPy expression built from the same tree with SymPy's operators (what SymPy's own parser
+  produced before), and to the value the independent reference evaluator (tests/reference.py,
+  Python's ast) computes.
+- Random and hostile strings are refused or accepted within 1 s and never execute anything: a
+  sentinel file that the hostile fragments try to create is never created, and nothing but
+  ExprError ever escapes.
+"""
+
+import math
+import os
+import time
+from pathlib import Path
+
+import pytest
+import sympy as sp
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import reference as R
+from codegen import expr
+
+SYMS = {n: sp.Symbol(n, real=True) for n in ("a", "b", "h", "l")}
+VALUES = {"a": 0.7, "b": 1.3, "h": 0.4, "l": 2.1}
+SENTINEL = Path("/tmp/SENTINEL_contactgen_expr")
+
+# -- well-formed expressions: (text, SymPy built from the same tree) ----------------------------
+
+leaf = st.one_of(
+    st.sampled_from(sorted(SYMS)).map(lambda n: (n, SYMS[n])),
+    st.integers(1, 999).map(lambda i: (str(i), sp.Integer(i))),
+    st.sampled_from(["0.5", "2.5", "0.844", "1e-3", "3.25e2"]).map(lambda t: (t, sp.Float(t))),
+    st.just(("pi", sp.pi)),
+)
+
+UNARY_FUNCS = ["sin", "cos", "atan", "exp", "sqrt"]
+
+
+def _extend(children):
+    binary = st.tuples(st.sampled_from(["+", "-", "*", "/"]), children, children).map(
+        lambda t: (f"({t[1][0]} {t[0]} {t[2][0]})",
+                   {"+": lambda x, y: x + y, "-": lambda x, y: x - y, "*": lambda x, y: x * y,
+                    "/": lambda x, y: x / y}[t[0]](t[1][1], t[2][1])))
+    power = st.tuples(children, st.sampled_from(["2", "3", "-1", "0.5"])).map(
+        lambda t: (f"({t[0][0]})**{t[1]}", t[0][1] ** (sp.Integer(t[1]) if "." not in t[1] else sp.Float(t[1]))))
+    neg = children.map(lambda c: (f"-({c[0]})", -c[1]))
+    call = st.tuples(st.sampled_from(UNARY_FUNCS), children).map(
+        lambda t: (f"{t[0]}({t[1][0]})", getattr(sp, t[0])(t[1][1])))
+    atan2 = st.tuples(children, children).map(lambda t: (f"atan2({t[0][0]}, {t[1][0]})", sp.atan2(t[0][1], t[1][1])))
+    return st.one_of(binary, power, neg, call, atan2)
+
+
+trees = st.recursive(leaf, _extend, max_leaves=12)
+
+
+def _admissible(e):
+    if e.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
+        return False
+    return all(a == 0 or 1e-100 < abs(float(a)) < 1e100 for a in e.atoms(sp.Number))
+
+
+@settings(max_examples=300, deadline=1000, suppress_health_check=[HealthCheck.too_slow])
+@given(trees)
+def test_well_formed_expressions_parse_to_the_tree_built_with_sympy(tree):
+    text, want = tree
+    assume(_admissible(want))
+    assume(len(text) <= expr.MAX_LENGTH)
+    try:
+        got = expr.parse(text, SYMS)
+    except expr.ExprError as e:
+        # refused only for a stated bound (depth, a constant's magnitude, a non-real constant)
+        assert any(w in str(e) for w in ("nested", "constant", "finite real", "larger than")), (text, e)
+        return
+    assert got == want, (text, got, want)
+    # and the independent evaluator agrees on the value where it is a real number
+    try:
+        ref = R.evaluate(text, VALUES)
+    except (ValueError, ZeroDivisionError, OverflowError, TypeError):  # outside the reals
+        return
+    val = complex(sp.N(got.subs({SYMS[k]: v for k, v in VALUES.items()}), 17))
+    if math.isfinite(ref) and abs(val.imag) < 1e-12 and abs(ref) < 1e12:
+        assert val.real == pytest.approx(ref, rel=1e-9, abs=1e-12), text
+
+
+# -- hostile and random strings -------------------------------------------------------------------
+
+HOSTILE = [
+    f"__import__('os').system('touch {SENTINEL}')", f"open('{SENTINEL}', 'w')", "eval", "exec", "compile",
+    "lambda: 0", "().__class__.__bases__[0].__subclasses__()", "globals()", "getattr", "import os",
+    "9**9**9", "10**5000", "factorial(10**8)", "(", ")", "**", "*", "/", "-", "+", ",", ".", "[", "]", "{", "}",
+    "'", '"', "\\", "\n", "\x00", "\u202e", "m", "a", "pi", "sin(", "atan2(a, ", "1e308", "1e-320", "0x1f",
+    "1_000", "True", "None", "I", "E", "oo", "zoo", "nan", "Symbol('x')", "S(1)", "Integer(9)**99", "a if b else h",
+    "a @ b", "a // b", "a % b", "~a", "a ^ b", "a << 99", ";", "#", ":=", "await", "yield",
+]
+
+
+@settings(max_examples=400, deadline=1000, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(
+    st.lists(st.sampled_from(HOSTILE), min_size=1, max_size=8).map(" ".join),
+    st.lists(st.sampled_from(HOSTILE), min_size=1, max_size=8).map("".join),
+    st.text(max_size=200),
+    st.text(alphabet="0123456789.eE+-*/()asinco2 ,pi", max_size=120),
+))
+def test_hostile_strings_never_execute_and_are_decided_quickly(text):
+    t0 = time.perf_counter()
+    try:
+        v = expr.parse(text, SYMS)
+        assert isinstance(v, sp.Expr)
+        assert v.free_symbols <= set(SYMS.values())
+    except expr.ExprError:
+        pass
+    assert time.perf_counter() - t0 < 1.0, text
+    assert not SENTINEL.exists()
+
+
+def test_the_bounds_are_refused_in_milliseconds():
+    for text in ("9**9**9", "factorial(10**8)", "m*10**5000", "(" * 5000 + "m" + ")" * 5000,
+                 "+".join(["m"] * 5000), "2**2**2**2**2**2", "(10**60)**(10**60)"):
+        t0 = time.perf_counter()
+        with pytest.raises(expr.ExprError):
+            expr.parse(text, {"m": sp.Symbol("m", real=True)})
+        assert time.perf_counter() - t0 < 0.05, text
+
+
+def test_the_parser_module_calls_no_evaluator():
+    src = Path(expr.__file__).read_text()
+    code = "\n".join(ln for ln in src.splitlines() if not ln.lstrip().startswith(("#", "`")))
+    import re
+    calls = re.findall(r"(?<![\w.])(eval|exec|sympify|parse_expr|compile|__import__)\s*\(", code)
+    assert not calls, calls
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _no_sentinel():
+    if SENTINEL.exists():
+        os.unlink(SENTINEL)
+    yield
+    assert not SENTINEL.exists()
