@@ -7,3 +7,14 @@ Contact Manipulation": scene -> contact kinematics (G_c, J_c) -> friction cones
 """
 
 __version__ = "0.1.0"
+
+_API = ("build", "load", "Scene", "Plan", "StatusError", "CompileError", "ContactgenError")
+
+
+def __getattr__(name):
+    # contactgen.build and friends (codegen/api.py), imported on first use so that
+    # the command line does not load NumPy and cffi
+    if name in _API:
+        from . import api
+        return getattr(api, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -6,12 +6,11 @@ from pathlib import Path
 import jinja2
 import sympy as sp
 
-from . import __version__
+from . import __version__, resources
 from .printer import CPrinter
 from .scene import S
 
-ROOT = Path(__file__).resolve().parent.parent
-TEMPLATES = ROOT / "templates"
+TEMPLATES = resources.templates_dir()
 
 
 def environment():

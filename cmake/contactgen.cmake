@@ -1,0 +1,82 @@
+# contactgen_add_scene(<target> <scene.toml> [SINGLE] [OUTPUT_DIR dir])
+#
+# Runs the generator at build time (when the scene file or the templates
+# change) and builds a static library <target> of the scene's generated C and
+# the runtime (every runtime/cc_*.c, sorted). Linking <target> gives the
+# include directories of the generated header and of the runtime's headers,
+# -DCC_SINGLE for a SINGLE (float) build, C99 without extensions (-std=c99:
+# no fused multiply-adds) and libm. The generated files go to
+# OUTPUT_DIR/NAME/ (NAME_f32/ for SINGLE), by default
+# ${CMAKE_CURRENT_BINARY_DIR}/contactgen/<target>/. Properties of <target>:
+# CONTACTGEN_PREFIX (the C prefix, NAME or NAME_f32), CONTACTGEN_DIR (the
+# generated directory).
+#
+# The generator: the cache variable CONTACTGEN_EXECUTABLE, by default the
+# `contactgen` command found next to this package (the virtual environment it
+# is installed in, or the repository's .venv) or on PATH.
+include_guard(GLOBAL)
+if(CMAKE_VERSION VERSION_LESS 3.17)
+  message(FATAL_ERROR "contactgen's CMake package needs CMake 3.17 or newer")
+endif()
+
+# the data next to this file: ../runtime and ../templates both in the
+# repository and in an installed wheel (contactgen/cmake, contactgen/runtime)
+get_filename_component(_contactgen_root "${CMAKE_CURRENT_LIST_DIR}/.." ABSOLUTE)
+set(CONTACTGEN_RUNTIME_DIR "${_contactgen_root}/runtime" CACHE PATH "contactgen's runtime C")
+set(CONTACTGEN_TEMPLATES_DIR "${_contactgen_root}/templates" CACHE PATH "contactgen's templates")
+find_program(CONTACTGEN_EXECUTABLE contactgen
+  HINTS "${_contactgen_root}/.venv/bin" "${_contactgen_root}/../../../../bin"
+        "${_contactgen_root}/../../../../Scripts"
+  DOC "the contactgen command (the generator)")
+
+function(contactgen_add_scene target scene)
+  cmake_parse_arguments(PARSE_ARGV 2 ARG "SINGLE" "OUTPUT_DIR" "")
+  if(ARG_UNPARSED_ARGUMENTS)
+    message(FATAL_ERROR "contactgen_add_scene: unknown arguments ${ARG_UNPARSED_ARGUMENTS}")
+  endif()
+  if(NOT CONTACTGEN_EXECUTABLE)
+    message(FATAL_ERROR "contactgen_add_scene: no `contactgen` command found: "
+      "pip install contactgen, or set -DCONTACTGEN_EXECUTABLE=/path/to/contactgen")
+  endif()
+  get_filename_component(scene "${scene}" ABSOLUTE)
+  if(NOT EXISTS "${scene}")
+    message(FATAL_ERROR "contactgen_add_scene: no scene file ${scene}")
+  endif()
+  # the C prefix, needed now for the file names: [scene] name = "..."
+  file(READ "${scene}" _text)
+  string(REGEX MATCH "\\[scene\\][^[]*[\r\n][ \t]*name[ \t]*=[ \t]*[\"']([A-Za-z_][A-Za-z0-9_]*)[\"']" _m "${_text}")
+  if(NOT CMAKE_MATCH_1)
+    message(FATAL_ERROR "contactgen_add_scene: ${scene} has no [scene] name = \"...\"")
+  endif()
+  set(prefix "${CMAKE_MATCH_1}")
+  set(single_flag "")
+  if(ARG_SINGLE)
+    set(prefix "${prefix}_f32")
+    set(single_flag "--single")
+  endif()
+  if(ARG_OUTPUT_DIR)
+    get_filename_component(out "${ARG_OUTPUT_DIR}" ABSOLUTE BASE_DIR "${CMAKE_CURRENT_BINARY_DIR}")
+  else()
+    set(out "${CMAKE_CURRENT_BINARY_DIR}/contactgen/${target}")
+  endif()
+  set(gen "${out}/${prefix}")
+  file(GLOB _templates CONFIGURE_DEPENDS "${CONTACTGEN_TEMPLATES_DIR}/*.j2")
+  add_custom_command(
+    OUTPUT "${gen}/${prefix}.c" "${gen}/${prefix}.h"
+    COMMAND "${CONTACTGEN_EXECUTABLE}" generate "${scene}" --out "${out}" ${single_flag} --quiet
+    DEPENDS "${scene}" ${_templates}
+    COMMENT "contactgen: deriving ${prefix} from ${scene}"
+    VERBATIM)
+  file(GLOB _runtime CONFIGURE_DEPENDS "${CONTACTGEN_RUNTIME_DIR}/cc_*.c")
+  list(SORT _runtime)
+  add_library(${target} STATIC "${gen}/${prefix}.c" ${_runtime})
+  target_include_directories(${target} PUBLIC "${gen}" "${CONTACTGEN_RUNTIME_DIR}")
+  if(ARG_SINGLE)
+    target_compile_definitions(${target} PUBLIC CC_SINGLE)
+  endif()
+  set_target_properties(${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+    CONTACTGEN_PREFIX "${prefix}" CONTACTGEN_DIR "${gen}")
+  if(NOT MSVC)
+    target_link_libraries(${target} PUBLIC m)
+  endif()
+endfunction()

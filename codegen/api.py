@@ -1,0 +1,583 @@
+"""The Python API: a scene file in, its compiled C out, called with NumPy arrays.
+
+    import contactgen
+    sc = contactgen.build("my_scene.toml")          # generate + compile, cached
+    b = sc.bounds(s, s_dot, mode="consistent")      # arrays in, arrays out: one C call
+    plan = sc.plan(start=0.7, goal=1.5708, dt=1e-3)
+    cmds = plan.resample(1e-3)                      # the robot's q_r, q_r_dot, q_r_ddot
+
+build() derives the scene (SymPy) into a cache keyed by the scene file's bytes,
+the precision and the generator (its version and the digest of its sources and
+templates), then compiles the generated C, the runtime's cc_*.c and the
+array loops of vec.c with the system C compiler into one shared library that
+cffi opens (ABI mode: no Python headers needed). A second build() of the same
+scene reuses both. The cache is $CONTACTGEN_CACHE, else
+$XDG_CACHE_HOME/contactgen, else ~/.cache/contactgen; build(cache_dir=...)
+overrides it. The compiler is $CC, else `cc`.
+
+load(directory) does the same for C that is already generated (e.g. the
+repository's generated/NAME/), without SymPy.
+
+A call whose status is not OK raises StatusError naming the function, the
+status and the first failing point; bounds() treats INFEASIBLE (an empty
+admissible set, e.g. above the max-velocity curve) as an answer, not an error.
+Every call takes params= (None for the scene's defaults, a dict of overrides,
+or a struct from Scene.params()).
+"""
+
+import ast
+import hashlib
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+import tomllib
+from collections import namedtuple
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, resources
+
+STATUS_NAMES = {0: "OK", 1: "INFEASIBLE", 2: "DOMAIN", 3: "NONFINITE", 4: "SINGULAR", 5: "BAD_PARAM",
+                6: "BAD_ARG", 7: "CONTACT", 8: "MAX_STEPS", 9: "STUCK", 10: "NO_SWITCH", 11: "CB_ERROR",
+                12: "NO_RETREAT"}
+SWITCH_NAMES = {1: "ACC_TO_DEC", 2: "MVC_TOUCH", 3: "MVC_POINT", 4: "RETREAT_BRAKE", 5: "REST"}
+PHASE_NAMES = {0: "NONE", 1: "GOAL", 2: "FORWARD", 3: "MVC", 4: "MVC_BACK", 5: "RETREAT", 6: "BRAKE"}
+MODES = {"paper": 0, "consistent": 1}
+CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-pedantic", "-Werror"]
+
+
+def status_name(st):
+    return STATUS_NAMES.get(int(st), f"unknown status {int(st)}")
+
+
+class ContactgenError(RuntimeError):
+    """Base of the API's errors."""
+
+
+class CompileError(ContactgenError):
+    """The C compiler or preprocessor failed (the message has the command and its output)."""
+
+
+class StatusError(ContactgenError):
+    """A C function returned a status other than OK: .function, .status, .status_name, .index."""
+
+    def __init__(self, function, status, index=None, detail=""):
+        self.function, self.status, self.status_name, self.index = function, int(status), status_name(status), index
+        where = "" if index is None else f" at point {index}"
+        super().__init__(f"{function} returned {self.status_name} ({self.status}){where}{detail}")
+
+
+# ---------------------------------------------------------------- compiling
+
+def cache_dir(override=None):
+    """The cache root: the argument, else $CONTACTGEN_CACHE, else the user cache directory."""
+    if override is not None:
+        return Path(override)
+    if os.environ.get("CONTACTGEN_CACHE"):
+        return Path(os.environ["CONTACTGEN_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "contactgen"
+
+
+def compiler(cc=None):
+    """The C compiler: the argument, else $CC, else `cc`."""
+    return cc or os.environ.get("CC") or "cc"
+
+
+def _digest(parts):
+    h = hashlib.sha256()
+    for p in parts:
+        h.update(p if isinstance(p, bytes) else str(p).encode())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib", flags=(), cc=None):
+    """Compile C sources into one shared library, cached under out_dir by the
+    sources' and the include directories' headers' contents and the command.
+    Returns its path. Written atomically: concurrent builds are safe."""
+    cc = compiler(cc)
+    sources = [Path(s) for s in sources]
+    include_dirs = [Path(d) for d in include_dirs]
+    cmd_flags = CFLAGS + ["-shared"] + list(flags) + [f"-D{d}" for d in defines]
+    parts = [cc] + cmd_flags
+    for s in sources:
+        parts += [s.name, s.read_bytes()]
+    for d in include_dirs:
+        for h in sorted(d.glob("*.h")):
+            parts += [h.name, h.read_bytes()]
+    key = _digest(parts)[:16]
+    out_dir = Path(out_dir) if out_dir is not None else cache_dir() / "lib"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    so = out_dir / f"{stem}-{key}.so"
+    if so.exists():
+        return so
+    fd, tmp = tempfile.mkstemp(suffix=".so", prefix=f".{stem}-", dir=out_dir)
+    os.close(fd)
+    cmd = [cc] + cmd_flags + [x for d in include_dirs for x in ("-I", str(d))] + ["-o", tmp] + \
+        [str(s) for s in sources] + ["-lm"]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        os.unlink(tmp)
+        raise CompileError(f"{' '.join(cmd)}\nfailed:\n{r.stderr}")
+    os.replace(tmp, so)
+    return so
+
+
+def header_cdef(headers, defines=(), cc=None):
+    """cffi declarations of C headers: each header (and the project headers it
+    includes, from its own directory) is preprocessed without its system
+    #include <...> lines, so the sizes are substituted and the layout is the
+    header's own, never a hand-written copy."""
+    headers = [Path(h) for h in headers]
+    with tempfile.TemporaryDirectory(prefix="contactgen-cdef-") as tmp:
+        tmp = Path(tmp)
+        for d in sorted({h.parent for h in headers}):
+            for h in sorted(d.glob("*.h")):
+                text = h.read_text()
+                (tmp / h.name).write_text(re.sub(r"^\s*#\s*include\s*<[^>]*>.*$", "", text, flags=re.M))
+        driver = "".join(f'#include "{h.name}"\n' for h in headers)
+        cmd = [compiler(cc), "-E", "-P", "-x", "c", "-I", str(tmp)] + [f"-D{d}" for d in defines] + ["-"]
+        r = subprocess.run(cmd, input=driver, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise CompileError(f"preprocessing {', '.join(map(str, headers))} failed:\n{r.stderr}")
+    return r.stdout
+
+
+_OPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
+        ast.FloorDiv: lambda a, b: a // b, ast.LShift: lambda a, b: a << b, ast.RShift: lambda a, b: a >> b}
+
+
+def _int_expr(node, known):
+    """An integer constant expression of a #define (literals, earlier macros, + - * << >>, parentheses)."""
+    if isinstance(node, ast.Expression):
+        return _int_expr(node.body, known)
+    if isinstance(node, ast.Constant) and isinstance(node.value, int) and not isinstance(node.value, bool):
+        return node.value
+    if isinstance(node, ast.Name) and node.id in known:
+        return known[node.id]
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+        v = _int_expr(node.operand, known)
+        return -v if isinstance(node.op, ast.USub) else v
+    if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
+        return _OPS[type(node.op)](_int_expr(node.left, known), _int_expr(node.right, known))
+    raise ValueError("not an integer constant")
+
+
+def int_macros(header_text):
+    """The integer-valued object-like #defines of a header, in order (no eval)."""
+    out = {}
+    for m in re.finditer(r"^\s*#\s*define\s+(\w+)[ \t]+(.+?)\s*$", header_text, re.M):
+        val = re.sub(r"/\*.*?\*/|//.*$", "", m.group(2)).strip()
+        val = re.sub(r"\b(0[xX][0-9a-fA-F]+|\d+)[uUlL]+\b", r"\1", val)
+        if not val:
+            continue
+        try:
+            out[m.group(1)] = _int_expr(ast.parse(val, mode="eval"), out)
+        except (SyntaxError, ValueError, ZeroDivisionError, RecursionError):
+            continue
+    return out
+
+
+class Library:
+    """A compiled shared library opened through cffi, declared from headers."""
+
+    def __init__(self, so, cdef):
+        from cffi import FFI
+        self.so = Path(so)
+        self.ffi = FFI()
+        self.ffi.cdef(cdef)
+        self.lib = self.ffi.dlopen(str(self.so))
+
+
+# ---------------------------------------------------------------- results
+
+Bounds = namedtuple("Bounds", "lo hi n status")
+Bounds.__doc__ = """Admissible s'' per point: intervals [lo[..., k], hi[..., k]] for k < n (NaN beyond),
+status per point (OK, or INFEASIBLE with n = 0)."""
+PathValues = namedtuple("PathValues", "q dq ddq")
+Phase = namedtuple("Phase", "u1 u2 u3")
+Controls = namedtuple("Controls", "q_r q_r_dot q_r_ddot")
+Switch = namedtuple("Switch", "kind name t s s_dot")
+Case = namedtuple("Case", "params start goal")
+Samples = namedtuple("Samples", "t s s_dot s_ddot q_r q_r_dot q_r_ddot")
+
+
+def _lower_upper(b):
+    """The least and the greatest admissible s'' of a Bounds (NaN where empty)."""
+    lo = b.lo[..., 0]
+    k = np.clip(b.n - 1, 0, b.hi.shape[-1] - 1)
+    hi = np.take_along_axis(b.hi, k[..., None], axis=-1)[..., 0]
+    return lo, np.where(b.n > 0, hi, np.nan)
+
+
+Bounds.lower = property(lambda b: _lower_upper(b)[0], doc="least admissible s'' (NaN where empty)")
+Bounds.upper = property(lambda b: _lower_upper(b)[1], doc="greatest admissible s'' (NaN where empty)")
+
+
+class Plan:
+    """A planned time-scaling: arrays t, s, s_dot, s_ddot (the knots), the switch
+    points, and cc_result's fields (status, phase, duration, ...)."""
+
+    def __init__(self, scene, traj, n, res, ctx_keep):
+        self._scene, self._traj, self._n, self._keep = scene, traj, n, ctx_keep
+        ffi = scene.ffi
+        a = np.frombuffer(ffi.buffer(traj, n * ffi.sizeof("cc_knot")), dtype=scene.dtype).reshape(n, 4).copy()
+        self.t, self.s, self.s_dot, self.s_ddot = a[:, 0], a[:, 1], a[:, 2], a[:, 3]
+        self.status, self.status_name = int(res.status), status_name(res.status)
+        self.phase, self.phase_name = int(res.phase), PHASE_NAMES.get(int(res.phase), str(res.phase))
+        self.cb_status = int(res.cb_status)
+        self.fail_s, self.fail_sd = float(res.fail_s), float(res.fail_sd)
+        self.duration = float(res.duration)
+        self.n_knots = int(res.n_knots)
+        self.direct_status = int(res.direct_status)
+        self.retreat_candidates = int(res.retreat_candidates)
+        self.retreat_last = int(res.retreat_last)
+        self.switches = [Switch(int(w.kind), SWITCH_NAMES.get(int(w.kind), str(w.kind)), float(w.t), float(w.s),
+                                float(w.sd)) for w in (res.sw[i] for i in range(res.n_switch))]
+
+    @property
+    def ok(self):
+        return self.status == 0
+
+    def __repr__(self):
+        return (f"<Plan {self.status_name}: {self.n_knots} knots, duration {self.duration:.6g} s, "
+                f"{len(self.switches)} switches>")
+
+    def resample(self, period, controls=True):
+        """Samples at t_k = k period up to the end (the last sample is the end point),
+        with the robot's commands q_r, q_r_dot, q_r_ddot of shape (samples, NQ_R)."""
+        sc, ffi = self._scene, self._scene.ffi
+        if self.n_knots < 1:
+            raise StatusError("cc_resample", 6, detail=": the plan has no knots")
+        nr = sc.sizes["NQ_R"]
+        cap = int(np.floor(self.duration / float(period))) + 2 if period > 0 else 1
+        smp = ffi.new("cc_knot[]", max(cap, 1))
+        qr, dqr, ddqr = (ffi.new(f"{sc.real}[]", max(cap * nr, 1)) for _ in range(3))
+        ns = ffi.new("int *")
+        cf = sc.cfn("cc_controls") if controls else ffi.NULL
+        st = sc.lib.cc_resample(self._traj, self._n, period, cf, self._keep[0] if controls else ffi.NULL, nr,
+                                smp, qr, dqr, ddqr, max(cap, 1), ns)
+        if st != 0:
+            raise StatusError("cc_resample", st)
+        m = ns[0]
+        a = np.frombuffer(ffi.buffer(smp, m * ffi.sizeof("cc_knot")), dtype=sc.dtype).reshape(m, 4).copy()
+
+        def arr(x):
+            return np.frombuffer(ffi.buffer(x, m * nr * ffi.sizeof(sc.real)), dtype=sc.dtype).reshape(m, nr).copy()
+        Q = (arr(qr), arr(dqr), arr(ddqr)) if controls else (None, None, None)
+        return Samples(a[:, 0], a[:, 1], a[:, 2], a[:, 3], *Q)
+
+    def eval(self, t):
+        """(s, s_dot, s_ddot) at times t (cc_eval: cubic Hermite between knots)."""
+        sc, ffi = self._scene, self._scene.ffi
+        t = np.asarray(t, dtype=float)
+        out = np.empty(t.shape + (3,), dtype=sc.dtype)
+        k = ffi.new("cc_knot *")
+        for i, ti in np.ndenumerate(t):
+            st = sc.lib.cc_eval(self._traj, self._n, float(ti), k)
+            if st != 0:
+                raise StatusError("cc_eval", st, detail=f" at t = {ti!r}")
+            out[i] = (k.s, k.sd, k.sdd)
+        return out[..., 0], out[..., 1], out[..., 2]
+
+
+# ---------------------------------------------------------------- the scene
+
+class Scene:
+    """A generated scene compiled with the runtime: NumPy-vectorized calls.
+
+    Attributes: name (the C prefix), single (float build), dtype, sizes (NQ, NQ_R,
+    NC, NSLIDE, FA_MAX_ROWS, MAX_INTERVALS, NCASES, ...), macros (every integer
+    #define of the header), param_names, directory (the generated C), so (the
+    shared library), ffi and lib (cffi, for direct calls)."""
+
+    def __init__(self, directory, prefix=None, cache=None, cc=None):
+        directory = Path(directory)
+        self.name = prefix or directory.name
+        self.directory = directory
+        c, h = directory / f"{self.name}.c", directory / f"{self.name}.h"
+        if not (c.is_file() and h.is_file()):
+            raise FileNotFoundError(f"no generated C for {self.name!r} in {directory} ({c.name}, {h.name})")
+        header = h.read_text()
+        P = self.name.upper() + "_"
+        self.macros = int_macros(header)
+        self.sizes = {k[len(P):]: v for k, v in self.macros.items() if k.startswith(P)}
+        self.single = bool(re.search(rf"typedef struct {{\s*float lo;\s*float hi;\s*}} {self.name}_interval;",
+                                     header))
+        self.real = "float" if self.single else "double"
+        self.dtype = np.float32 if self.single else np.float64
+        rt = resources.runtime_dir()
+        defines = [f"CG_P={self.name}", f"CG_PU={self.name.upper()}", f"CG_REAL={self.real}"]
+        defines += ["CC_SINGLE"] if self.single else []
+        cdir = cache_dir(cache) / "lib"
+        self.so = compile_shared([c, resources.vec_source()] + resources.runtime_sources(), [directory, rt],
+                                 defines, cdir, stem=self.name, flags=["-include", str(h)], cc=cc)
+        cdef = header_cdef(resources.runtime_headers() + [h], ["CC_SINGLE"] if self.single else [], cc=cc)
+        cdef += _VEC_CDEF.replace("PFX", self.name).replace("REAL", self.real)
+        L = Library(self.so, cdef)
+        self.ffi, self.lib = L.ffi, L.lib
+        self.param_names = [n for n, _ in self.ffi.typeof(f"{self.name}_params").fields]
+        self.modes = {"paper": self.sizes.get("MODE_PAPER", 0), "consistent": self.sizes.get("MODE_CONSISTENT", 1)}
+        self._defaults = self.params()
+
+    def __repr__(self):
+        return f"<contactgen.Scene {self.name} ({self.real}) from {self.directory}>"
+
+    # -- access ---------------------------------------------------------------
+    def fn(self, name):
+        """The C function NAME_<name>."""
+        return getattr(self.lib, f"{self.name}_{name}")
+
+    def cfn(self, name):
+        return self.fn(name)
+
+    def _call(self, name, *args):
+        st = self.fn(name)(*args)
+        if st != 0:
+            raise StatusError(f"{self.name}_{name}", st)
+
+    # -- parameters -----------------------------------------------------------
+    def params(self, **overrides):
+        """A new parameter struct: the scene's defaults with these fields changed."""
+        p = self.ffi.new(f"{self.name}_params *")
+        self._call("default_params", p)
+        for k, v in overrides.items():
+            if k not in self.param_names:
+                raise KeyError(f"{self.name}_params has no field {k!r} (fields: {', '.join(self.param_names)})")
+            setattr(p, k, float(v))
+        return p
+
+    def param_dict(self, params=None):
+        p = self._p(params)
+        return {k: float(getattr(p, k)) for k in self.param_names}
+
+    def _p(self, params):
+        if params is None:
+            return self._defaults
+        if isinstance(params, dict):
+            return self.params(**params)
+        return params
+
+    def check_params(self, params=None):
+        """Raise StatusError unless the parameters are valid."""
+        self._call("check_params", self._p(params))
+
+    def case(self, i):
+        """Case i of the scene file: Case(params struct, (s, s_dot) start, (s, s_dot) goal)."""
+        p = self.ffi.new(f"{self.name}_params *")
+        a, b = self.ffi.new(f"{self.real}[2]"), self.ffi.new(f"{self.real}[2]")
+        self._call("case", int(i), p, a, b)
+        return Case(p, (float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+
+    @property
+    def ncases(self):
+        return self.sizes.get("NCASES", 0)
+
+    def range(self, params=None):
+        """(s_min, s_max): the path's domain with these parameters."""
+        a, b = self.ffi.new(f"{self.real} *"), self.ffi.new(f"{self.real} *")
+        self._call("range", self._p(params), a, b)
+        return float(a[0]), float(b[0])
+
+    # -- vectorized calls -----------------------------------------------------
+    def _in(self, *xs):
+        arrs = np.broadcast_arrays(*[np.asarray(x, dtype=self.dtype) for x in xs])
+        shape = arrs[0].shape
+        return shape, [np.ascontiguousarray(a.reshape(-1)) for a in arrs]
+
+    def _ptr(self, a, ctype=None):
+        return self.ffi.from_buffer(f"{ctype or self.real}[]", a)
+
+    def _raise_first(self, func, status, allowed=(0,)):
+        bad = ~np.isin(status, allowed)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise StatusError(f"{self.name}_{func}", status[i], i)
+
+    def _mode(self, mode):
+        return self.modes[mode] if isinstance(mode, str) else int(mode)
+
+    def bounds(self, s, s_dot, mode="paper", params=None, check=True):
+        """Admissible s'' at each (s, s_dot) (broadcast): Bounds(lo, hi, n, status), lo and hi of
+        shape (..., MAX_INTERVALS). One C call for the whole array. With check, a status other
+        than OK or INFEASIBLE raises StatusError; check=False returns every status."""
+        shape, (s_, sd_) = self._in(s, s_dot)
+        N, K = s_.size, self.sizes["MAX_INTERVALS"]
+        st = np.empty(N, dtype=np.intc)
+        n = np.empty(N, dtype=np.intc)
+        lo, hi = np.empty(N * K, dtype=self.dtype), np.empty(N * K, dtype=self.dtype)
+        r = self.fn("vec_bounds")(self._p(params), self._mode(mode), N, self._ptr(s_), self._ptr(sd_),
+                                  self._ptr(st, "int"), self._ptr(n, "int"), self._ptr(lo), self._ptr(hi))
+        if r != 0:
+            raise StatusError(f"{self.name}_vec_bounds", r)
+        if check:
+            self._raise_first("bounds", st, (0, 1))
+        return Bounds(lo.reshape(shape + (K,)), hi.reshape(shape + (K,)), n.reshape(shape), st.reshape(shape))
+
+    def _vec3(self, func, size, args, params, check):
+        shape, flat = self._in(*args)
+        N, m = flat[0].size, size
+        st = np.empty(N, dtype=np.intc)
+        outs = [np.empty(N * m, dtype=self.dtype) for _ in range(3)]
+        r = self.fn(f"vec_{func}")(self._p(params), N, *[self._ptr(a) for a in flat], self._ptr(st, "int"),
+                                    *[self._ptr(o) for o in outs])
+        if r != 0:
+            raise StatusError(f"{self.name}_vec_{func}", r)
+        if check:
+            self._raise_first(func, st)
+        return [o.reshape(shape + (m,)) for o in outs], st.reshape(shape)
+
+    def path(self, s, params=None, check=True):
+        """q(s), q'(s), q''(s) at each s: PathValues(q, dq, ddq), each of shape (..., NQ)."""
+        outs, _ = self._vec3("path", self.sizes["NQ"], (s,), params, check)
+        return PathValues(*outs)
+
+    def phase(self, s, params=None, check=True):
+        """The phase terms u1, u2, u3 (Eqn 15) at each s: Phase(u1, u2, u3), each (..., NC)."""
+        outs, _ = self._vec3("phase", self.sizes["NC"], (s,), params, check)
+        return Phase(*outs)
+
+    def controls(self, s, s_dot, s_ddot, params=None, check=True):
+        """The robot's q_r, q_r_dot, q_r_ddot realising (s, s_dot, s_ddot), each (..., NQ_R)."""
+        outs, _ = self._vec3("controls", self.sizes["NQ_R"], (s, s_dot, s_ddot), params, check)
+        return Controls(*outs)
+
+    def slip(self, s, params=None):
+        """Slip velocity per unit s_dot of each sliding contact at s (one point): array (NSLIDE,)."""
+        n = self.sizes["NSLIDE"]
+        a = self.ffi.new(f"{self.real}[{max(n, 1)}]")
+        self._call("slip", self._p(params), float(s), a if n else self.ffi.NULL)
+        return np.array([a[i] for i in range(n)], dtype=self.dtype)
+
+    def cone(self, s, direction=1, params=None):
+        """F_A at s (one point, Eqn 16) for a direction (+1, -1, 0): (F_A rows, number of equality rows)."""
+        R, C = self.sizes["FA_MAX_ROWS"], self.sizes["NC"]
+        F = self.ffi.new(f"{self.real}[{R}][{C}]")
+        nr, ne = self.ffi.new("int *"), self.ffi.new("int *")
+        self._call("cone", self._p(params), float(s), int(direction), F, nr, ne)
+        A = np.frombuffer(self.ffi.buffer(F), dtype=self.dtype).reshape(R, C)[:nr[0]].copy()
+        return A, int(ne[0])
+
+    # -- time-scaling ---------------------------------------------------------
+    def config(self, s_min, s_max, dt, **fields):
+        """A cc_config with the runtime's defaults for [s_min, s_max] and dt, these fields changed."""
+        cfg = self.ffi.new("cc_config *")
+        st = self.lib.cc_config_default(cfg, s_min, s_max, dt)
+        if st != 0:
+            raise StatusError("cc_config_default", st)
+        names = [n for n, _ in self.ffi.typeof("cc_config").fields]
+        for k, v in fields.items():
+            if k not in names:
+                raise KeyError(f"cc_config has no field {k!r} (fields: {', '.join(names)})")
+            setattr(cfg, k, v)
+        return cfg
+
+    def plan(self, start, goal, dt=1e-3, mode="paper", params=None, check=True, max_knots=1 << 22, **config):
+        """Time-scale the path from start to goal (each s, at rest, or (s, s_dot)) with the
+        phase-plane integrator (cc_plan) at step dt. config: cc_config fields (policy,
+        allow_retreat, ...). Returns a Plan; a failed plan raises StatusError with the
+        phase and state it failed at, unless check=False."""
+        p = self._p(params)
+        s0, sd0 = (float(start), 0.0) if np.ndim(start) == 0 else map(float, start)
+        s1, sd1 = (float(goal), 0.0) if np.ndim(goal) == 0 else map(float, goal)
+        smin, smax = self.range(p)
+        cfg = self.config(smin, smax, dt, **config)
+        ctx = self.ffi.new(f"{self.name}_cc_ctx *")
+        ctx.p, ctx.mode = p, self._mode(mode)
+        res = self.ffi.new("cc_result *")
+        # buffers: a guess, multiplied by 4 while the plan runs out of them (CC_MAX_STEPS)
+        cap = 8192
+        while True:
+            traj, work = self.ffi.new("cc_knot[]", cap), self.ffi.new("cc_knot[]", 4 * cap)
+            st = self.lib.cc_plan(cfg, self.cfn("cc_bounds"), ctx, s0, sd0, s1, sd1, traj, cap, work, 4 * cap, res)
+            if st != 8 or 4 * cap > max_knots:
+                break
+            cap *= 4
+        plan = Plan(self, traj, int(res.n_knots) if st == 0 else 0, res, (ctx, p, cfg))
+        if check and st != 0:
+            raise StatusError("cc_plan", st, detail=f" in phase {plan.phase_name} at s = {plan.fail_s!r}, "
+                              f"s_dot = {plan.fail_sd!r} (callback status {status_name(plan.cb_status)})")
+        return plan
+
+
+_VEC_CDEF = """
+int PFX_vec_bounds(const PFX_params *p, int mode, long n, const REAL *s, const REAL *sd,
+                   int *status, int *n_out, REAL *lo, REAL *hi);
+int PFX_vec_path(const PFX_params *p, long n, const REAL *s, int *status, REAL *q, REAL *dq, REAL *ddq);
+int PFX_vec_phase(const PFX_params *p, long n, const REAL *s, int *status, REAL *u1, REAL *u2, REAL *u3);
+int PFX_vec_controls(const PFX_params *p, long n, const REAL *s, const REAL *sd, const REAL *sdd,
+                     int *status, REAL *qr, REAL *dqr, REAL *ddqr);
+"""
+
+
+def load(directory, prefix=None, cache_dir=None, cc=None):
+    """Compile and open C that is already generated (directory/NAME.c, NAME.h; NAME defaults
+    to the directory's name), with the runtime. No SymPy."""
+    return Scene(directory, prefix=prefix, cache=cache_dir, cc=cc)
+
+
+def _generator_digest():
+    """The generator's identity for the cache key: its version and the bytes of its
+    Python sources and templates (an editable install changes without a new version)."""
+    here = Path(__file__).resolve().parent
+    files = sorted(here.glob("*.py")) + sorted(resources.templates_dir().glob("*.j2"))
+    return _digest([__version__] + [x for f in files for x in (f.name, f.read_bytes())])
+
+
+def generate(scene_file, out_root, single=False):
+    """Derive a scene and write its C into out_root/NAME/ (NAME_f32/ with single);
+    returns that directory. Scene errors raise codegen's SceneError."""
+    from . import emit
+    from . import generate as gen
+    from . import scene as scn
+    sc = scn.load(scene_file)
+    d = gen.derive(sc)
+    prefix = sc.name + ("_f32" if single else "")
+    outdir = Path(out_root) / prefix
+    files, _ = emit.render(d, outdir, single=single, source=Path(scene_file).name, prefix=prefix)
+    for path, text in files.items():
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(text)
+    return outdir
+
+
+def build(scene_file, single=False, cache_dir=None, cc=None):
+    """Generate (once, cached) and compile a scene file; returns its Scene.
+
+    The cache key is the scene file's bytes, the precision and the generator's
+    version and sources: the same file builds once per user and generator."""
+    scene_file = Path(scene_file)
+    data = scene_file.read_bytes()
+    root = _cache_root(cache_dir)
+    key = _digest([data, "single" if single else "double", _generator_digest()])[:20]
+    try:
+        name = tomllib.loads(data.decode())["scene"]["name"]
+    except Exception:
+        name = None  # the generator reports the problem, naming the file and key
+    entry = root / "scenes" / f"{scene_file.stem}-{key}"
+    prefix = (name or "") + ("_f32" if single else "")
+    gen_dir = entry / prefix
+    if not (name and (gen_dir / f"{prefix}.c").is_file() and (gen_dir / f"{prefix}.h").is_file()):
+        (root / "scenes").mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{scene_file.stem}-", dir=root / "scenes"))
+        try:
+            out = generate(scene_file, tmp, single=single)
+            prefix = out.name
+            try:
+                os.replace(tmp, entry)
+            except OSError:  # another process built it first: use theirs
+                if not (entry / prefix / f"{prefix}.c").is_file():
+                    raise
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
+        gen_dir = entry / prefix
+    return Scene(gen_dir, prefix=prefix, cache=root, cc=cc)
+
+
+def _cache_root(override):
+    return cache_dir(override)
