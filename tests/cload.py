@@ -6,32 +6,26 @@
     st, intervals = lib.bounds(p, "paper", 0.7, 0.0)
 
 Every method returns the C status first, then its outputs as numpy arrays
-(or Python lists). The header is run through the C preprocessor (without its
-#include lines) so that the sizes are substituted; its integer #defines are
-available as lib.macros and as attributes (lib.NQ, lib.OK, lib.DOMAIN, ...).
+(or Python lists). Compiling, declaring (the header through the C preprocessor, so that the
+sizes are substituted) and opening are contactgen's API (contactgen.load);
+the header's integer #defines are available as lib.macros and as attributes
+(lib.NQ, lib.OK, lib.DOMAIN, ...).
 """
 
-import hashlib
 import os
-import re
-import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy as np
-from cffi import FFI
+
+from contactgen import api  # the one loader: compile (cached), declare from the headers, dlopen
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = Path(os.environ.get("CONTACTGEN_GENERATED", ROOT / "generated"))  # override: test a copy
 BUILD = ROOT / "build" / "tests"
-CC = os.environ.get("CC", "gcc")
-CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
 _CACHE = {}
 
-
-class CompileError(RuntimeError):
-    pass
+CompileError = api.CompileError
 
 
 def sources(scene):
@@ -44,51 +38,9 @@ def available(scene):
     return c.is_file() and h.is_file()
 
 
-def _macros(text):
-    """Integer-valued #defines of the header (evaluated in order)."""
-    out = {}
-    for m in re.finditer(r"^\s*#\s*define\s+(\w+)\s+(.+?)\s*$", text, re.M):
-        name, val = m.group(1), re.sub(r"/\*.*?\*/|//.*$", "", m.group(2)).strip()
-        if not val:
-            continue
-        expr = re.sub(r"\b[A-Za-z_]\w*\b", lambda t: str(out[t.group(0)]) if t.group(0) in out else t.group(0), val)
-        try:
-            v = eval(expr, {"__builtins__": {}}, {})
-        except Exception:
-            continue
-        if isinstance(v, int):
-            out[name] = v
-    return out
-
-
-def _cdef(header_text):
-    stripped = "\n".join(line for line in header_text.splitlines()
-                         if not re.match(r"^\s*#\s*include\b", line))
-    r = subprocess.run([CC, "-E", "-P", "-x", "c", "-"], input=stripped, capture_output=True, text=True)
-    if r.returncode != 0:
-        raise CompileError(f"preprocessing the header failed:\n{r.stderr}")
-    return r.stdout
-
-
 def compile_scene(scene):
-    """Build generated/<scene>/<scene>.c into build/tests/<scene>/<hash>.so (atomic, reusable)."""
-    c, h = sources(scene)
-    if not (c.is_file() and h.is_file()):
-        raise FileNotFoundError(f"no generated code for scene {scene!r}: run `make generate`")
-    digest = hashlib.sha1(c.read_bytes() + h.read_bytes() + " ".join([CC] + CFLAGS).encode()).hexdigest()[:16]
-    out_dir = BUILD / scene
-    out_dir.mkdir(parents=True, exist_ok=True)
-    so = out_dir / f"lib{scene}-{digest}.so"
-    if not so.exists():
-        fd, tmp = tempfile.mkstemp(suffix=".so", dir=out_dir)
-        os.close(fd)
-        cmd = [CC] + CFLAGS + ["-I", str(c.parent), "-o", tmp, str(c), "-lm"]
-        r = subprocess.run(cmd, capture_output=True, text=True)
-        if r.returncode != 0:
-            os.unlink(tmp)
-            raise CompileError(f"{' '.join(cmd)}\nfailed:\n{r.stderr}")
-        os.replace(tmp, so)
-    return so
+    """The shared library of generated/<scene> (with the runtime), built by contactgen's API."""
+    return load(scene).so
 
 
 def load(scene):
@@ -102,21 +54,20 @@ MODES = {"paper": 0, "consistent": 1}
 
 
 class CScene:
+    """One point per call, status first: the tests' view of contactgen.Scene (self.api),
+    which owns the library; its vectorized calls are self.api.bounds(...) etc."""
+
     def __init__(self, scene):
         self.name = scene
-        self.so = compile_scene(scene)
-        header = sources(scene)[1].read_text()
-        self.macros = _macros(header)
-        self.ffi = FFI()
-        self.ffi.cdef(_cdef(header))
-        self.lib = self.ffi.dlopen(str(self.so))
-        P = scene.upper() + "_"
+        if not available(scene):
+            raise FileNotFoundError(f"no generated code for scene {scene!r}: run `make generate`")
+        self.api = api.load(GENERATED / scene, cache_dir=BUILD)
+        self.so, self.ffi, self.lib, self.macros = self.api.so, self.api.ffi, self.api.lib, self.api.macros
         self.prefix = scene + "_"
-        for k, v in self.macros.items():
-            if k.startswith(P):
-                setattr(self, k[len(P):], v)
+        for k, v in self.api.sizes.items():
+            setattr(self, k, v)
         self.modes = {"paper": self.MODE_PAPER, "consistent": self.MODE_CONSISTENT}
-        self.param_names = [name for name, _ in self.ffi.typeof(f"{scene}_params").fields]
+        self.param_names = list(self.api.param_names)
 
     def fn(self, name):
         return getattr(self.lib, self.prefix + name)

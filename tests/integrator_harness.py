@@ -2,23 +2,18 @@
 generated paper_pr scene with a 5-line adaptor) as a shared library via cffi.
 
 The C sources of the toy bounds and of the adaptor live here as strings so
-that the only C files in the tree are the runtime's.  The library is built
-with gcc into a cache directory under /tmp keyed by the sources' hash.
+that the only C files in the tree are the runtime's.  Compiling (cached by
+the sources' contents), declaring from the headers and opening are
+contactgen's API (codegen/api.py), as for tests/cload.py: one loader.
 """
 import hashlib
 import os
-import re
-import subprocess
-import tempfile
 
-import cffi
+from contactgen import api, resources
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUNTIME = os.path.join(ROOT, "runtime")
 PAPER_DIR = os.path.join(ROOT, "generated", "paper_pr")
-
-CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra",
-          "-pedantic", "-Werror"]
 
 TOY_C = r"""
 #include <math.h>
@@ -157,25 +152,22 @@ def paper_available():
             os.path.exists(os.path.join(PAPER_DIR, "paper_pr.c")))
 
 
-def _header_cdef(path):
-    """cffi declarations of a header: preprocessed without its #include lines."""
-    from cload import _cdef
-    return _cdef(open(path).read())
-
-
-def _paper_cdef():
-    """cdef for the generated header (preprocessed) and the adaptor below."""
+def _paper_sizes():
     hdr = open(os.path.join(PAPER_DIR, "paper_pr.h")).read()
-    nq = int(re.search(r"#define PAPER_PR_NQ\s+(\d+)", hdr).group(1))
-    nqr = int(re.search(r"#define PAPER_PR_NQ_R\s+(\d+)", hdr).group(1))
-    nc = int(re.search(r"#define PAPER_PR_NC\s+(\d+)", hdr).group(1))
-    nfa = int(re.search(r"#define PAPER_PR_FA_MAX_ROWS\s+(\d+)", hdr).group(1))
-    s = _header_cdef(os.path.join(PAPER_DIR, "paper_pr.h")) + """
+    m = api.int_macros(hdr)
+    return {k: m["PAPER_PR_" + k] for k in ("NQ", "NQ_R", "NC", "FA_MAX_ROWS")}
+
+
+CDEF_ADAPTOR = """
 typedef struct { const paper_pr_params *p; int mode; } pp_ctx;
 int pp_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 int pp_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr);
 """
-    return s, dict(NQ=nq, NQ_R=nqr, NC=nc, FA_MAX_ROWS=nfa)
+
+
+def _build_dir():
+    from cload import BUILD
+    return BUILD / "harness"
 
 
 class Lib:
@@ -183,38 +175,29 @@ class Lib:
         if with_paper is None:
             with_paper = paper_available()
         self.with_paper = with_paper
-        self.ffi = cffi.FFI()
-        self.ffi.cdef(_header_cdef(os.path.join(RUNTIME, "cc_phase.h")) + CDEF_TOY)
         self.sizes = {}
-        srcs = [("cc_phase.c", open(os.path.join(RUNTIME, "cc_phase.c")).read()),
-                ("cc_phase.h", open(os.path.join(RUNTIME, "cc_phase.h")).read()),
-                ("toy.c", TOY_C)]
+        bdir = _build_dir()
+        bdir.mkdir(parents=True, exist_ok=True)
+        strings = [("toy.c", TOY_C)] + ([("adaptor.c", ADAPTOR_C)] if with_paper else [])
+        cfiles = []
+        for name, text in strings:  # content-named, so concurrent runs never see a partial file
+            f = bdir / f"{name[:-2]}-{hashlib.sha1(text.encode()).hexdigest()[:12]}.c"
+            if not f.exists():
+                tmp = f.with_suffix(f".{os.getpid()}.tmp")
+                tmp.write_text(text)
+                os.replace(tmp, f)
+            cfiles.append(f)
+        cfiles += resources.runtime_sources()
+        incs, headers = [RUNTIME], list(resources.runtime_headers())
         if with_paper:
-            cd, self.sizes = _paper_cdef()
-            self.ffi.cdef(cd)
-            srcs += [("paper_pr.c", open(os.path.join(PAPER_DIR, "paper_pr.c")).read()),
-                     ("paper_pr.h", open(os.path.join(PAPER_DIR, "paper_pr.h")).read()),
-                     ("adaptor.c", ADAPTOR_C)]
-        h = hashlib.sha1("".join(n + s for n, s in srcs).encode()).hexdigest()[:16]
-        bdir = os.path.join(tempfile.gettempdir(), "cc_phase_build_" + h)
-        so = os.path.join(bdir, "libccphase.so")
-        if not os.path.exists(so):
-            os.makedirs(bdir, exist_ok=True)
-            cfiles = []
-            for n, s in srcs:
-                if n in ("toy.c", "adaptor.c"):
-                    p = os.path.join(bdir, n)
-                    open(p, "w").write(s)
-                    cfiles.append(p)
-            cfiles.append(os.path.join(RUNTIME, "cc_phase.c"))
-            if with_paper:
-                cfiles.append(os.path.join(PAPER_DIR, "paper_pr.c"))
-            tmp = so + ".%d.tmp" % os.getpid()
-            cmd = ["gcc"] + CFLAGS + ["-I", RUNTIME] + (["-I", PAPER_DIR] if with_paper else []) + \
-                cfiles + ["-o", tmp, "-lm"]
-            subprocess.run(cmd, check=True, capture_output=True, text=True)
-            os.replace(tmp, so)
-        self.lib = self.ffi.dlopen(so)
+            cfiles.append(os.path.join(PAPER_DIR, "paper_pr.c"))
+            incs.append(PAPER_DIR)
+            headers.append(os.path.join(PAPER_DIR, "paper_pr.h"))
+            self.sizes = _paper_sizes()
+        so = api.compile_shared(cfiles, incs, out_dir=bdir, stem="ccphase")
+        cdef = api.header_cdef(headers) + CDEF_TOY + (CDEF_ADAPTOR if with_paper else "")
+        L = api.Library(so, cdef)
+        self.ffi, self.lib = L.ffi, L.lib
 
     # ---------------------------------------------------------------- helpers
     def config(self, s_min, s_max, dt, **kw):
