@@ -4,16 +4,21 @@ CC      ?= gcc
 CFLAGS  ?= -std=c99 -O2 -Wall -Wextra -pedantic -Werror
 SCENES  := $(sort $(wildcard scenes/*.toml))
 BUILD   := build
+RUNTIME_C := $(sort $(wildcard runtime/cc_*.c))
 
 .PHONY: all venv generate check-generated demo figures test test-quick bench fuzz fuzz-long cross qemu-test size clean
 
 all: demo
 
-# Python environment with the pinned versions of pyproject.toml
+# Python environment with the pinned versions of pyproject.toml: .venv/.base has
+# what the generator and the demo need, .venv/.done adds the test extras
 venv: .venv/.done
-.venv/.done: pyproject.toml
-	python3 -m venv .venv
+.venv/.base: pyproject.toml
+	test -x .venv/bin/python || python3 -m venv .venv
 	.venv/bin/pip install -q --upgrade pip
+	.venv/bin/pip install -q -e .
+	touch $@
+.venv/.done: .venv/.base
 	.venv/bin/pip install -q -e '.[test]'
 	touch $@
 
@@ -29,15 +34,19 @@ check-generated: venv
 
 # The main job: generate, compile and run the paper's example: start intervals,
 # theta_crit, and both cases time-scaled by the phase-plane integrator
-demo: venv
-	$(PY) -m codegen generate scenes/paper_pr.toml
+demo: .venv/.base generated/paper_pr/paper_pr.c
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) -Igenerated/paper_pr examples/paper_demo.c generated/paper_pr/paper_pr.c -lm -o $(BUILD)/paper_demo
-	$(CC) $(CFLAGS) -Iruntime -Igenerated/paper_pr examples/paper_plan.c runtime/cc_phase.c \
+	$(CC) $(CFLAGS) -Iruntime -Igenerated/paper_pr examples/paper_plan.c $(RUNTIME_C) \
 	  generated/paper_pr/paper_pr.c -lm -o $(BUILD)/paper_plan
 	./$(BUILD)/paper_demo
 	@echo
 	./$(BUILD)/paper_plan
+
+# a scene is derived again only when its file or the generator is newer than its C
+GENERATOR := $(wildcard codegen/*.py templates/*.j2)
+generated/paper_pr/paper_pr.c: scenes/paper_pr.toml $(GENERATOR) | .venv/.base
+	$(PY) -m contactgen generate scenes/paper_pr.toml
 
 # Every test (CI runs this)
 test: venv
@@ -54,6 +63,7 @@ figures: venv
 bench: venv
 	$(PY) bench/bench.py
 	$(PY) bench/bench_integrator.py
+	$(PY) bench/bench_api.py
 
 # Cortex-M4F (and M33) builds under QEMU: docs/embedded.md
 cross:
