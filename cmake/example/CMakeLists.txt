@@ -5,6 +5,9 @@
 # On the M4F the program runs under QEMU: see CONTACTGEN_QEMU_MPS2 below.
 cmake_minimum_required(VERSION 3.17)
 project(contactgen_fw_example C)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE MinSizeRel CACHE STRING "build type (firmware: -Os)" FORCE)
+endif()
 
 # the package: an installed one (contactgen_DIR), else this repository's
 find_package(contactgen CONFIG QUIET)
