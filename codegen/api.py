@@ -127,15 +127,16 @@ def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib
     return so
 
 
-def header_cdef(headers, defines=(), cc=None):
+def header_cdef(headers, defines=(), cc=None, include_dirs=()):
     """cffi declarations of C headers: each header (and the project headers it
-    includes, from its own directory) is preprocessed without its system
-    #include <...> lines, so the sizes are substituted and the layout is the
-    header's own, never a hand-written copy."""
+    includes, from its own directory or include_dirs) is preprocessed without its
+    system #include <...> lines, so the sizes are substituted and the layout is
+    the header's own, never a hand-written copy."""
     headers = [Path(h) for h in headers]
+    dirs = list(dict.fromkeys([Path(d) for d in include_dirs] + [h.parent for h in headers]))
     with tempfile.TemporaryDirectory(prefix="contactgen-cdef-") as tmp:
         tmp = Path(tmp)
-        for d in sorted({h.parent for h in headers}):
+        for d in dirs:
             for h in sorted(d.glob("*.h")):
                 text = h.read_text()
                 (tmp / h.name).write_text(re.sub(r"^\s*#\s*include\s*<[^>]*>.*$", "", text, flags=re.M))
@@ -180,6 +181,14 @@ def int_macros(header_text):
         except (SyntaxError, ValueError, ZeroDivisionError, RecursionError):
             continue
     return out
+
+
+def _precision(header, prefix, include_dirs, cc):
+    """'float' or 'double': the type of the scene's interval ends, read from its header."""
+    from cffi import FFI
+    ffi = FFI()
+    ffi.cdef(header_cdef([header], cc=cc, include_dirs=include_dirs))
+    return ffi.typeof(f"{prefix}_interval").fields[0][1].type.cname
 
 
 class Library:
@@ -254,11 +263,11 @@ class Plan:
         if self.n_knots < 1:
             raise StatusError("cc_resample", 6, detail=": the plan has no knots")
         nr = sc.sizes["NQ_R"]
-        cap = int(np.floor(self.duration / float(period))) + 2 if period > 0 else 1
+        cap = int(np.floor(self.duration / float(period))) + 3 if period > 0 else 1
         smp = ffi.new("cc_knot[]", max(cap, 1))
         qr, dqr, ddqr = (ffi.new(f"{sc.real}[]", max(cap * nr, 1)) for _ in range(3))
         ns = ffi.new("int *")
-        cf = sc.cfn("cc_controls") if controls else ffi.NULL
+        cf = sc.fn("cc_controls") if controls else ffi.NULL
         st = sc.lib.cc_resample(self._traj, self._n, period, cf, self._keep[0] if controls else ffi.NULL, nr,
                                 smp, qr, dqr, ddqr, max(cap, 1), ns)
         if st != 0:
@@ -306,17 +315,17 @@ class Scene:
         P = self.name.upper() + "_"
         self.macros = int_macros(header)
         self.sizes = {k[len(P):]: v for k, v in self.macros.items() if k.startswith(P)}
-        self.single = bool(re.search(rf"typedef struct {{\s*float lo;\s*float hi;\s*}} {self.name}_interval;",
-                                     header))
+        rt = resources.runtime_dir()
+        self.single = _precision(h, self.name, [directory, rt], cc) == "float"
         self.real = "float" if self.single else "double"
         self.dtype = np.float32 if self.single else np.float64
-        rt = resources.runtime_dir()
         defines = [f"CG_P={self.name}", f"CG_PU={self.name.upper()}", f"CG_REAL={self.real}"]
         defines += ["CC_SINGLE"] if self.single else []
         cdir = cache_dir(cache) / "lib"
         self.so = compile_shared([c, resources.vec_source()] + resources.runtime_sources(), [directory, rt],
                                  defines, cdir, stem=self.name, flags=["-include", str(h)], cc=cc)
-        cdef = header_cdef(resources.runtime_headers() + [h], ["CC_SINGLE"] if self.single else [], cc=cc)
+        cdef = header_cdef(resources.runtime_headers() + [h], ["CC_SINGLE"] if self.single else [], cc=cc,
+                           include_dirs=[directory, rt])
         cdef += _VEC_CDEF.replace("PFX", self.name).replace("REAL", self.real)
         L = Library(self.so, cdef)
         self.ffi, self.lib = L.ffi, L.lib
@@ -331,9 +340,6 @@ class Scene:
     def fn(self, name):
         """The C function NAME_<name>."""
         return getattr(self.lib, f"{self.name}_{name}")
-
-    def cfn(self, name):
-        return self.fn(name)
 
     def _call(self, name, *args):
         st = self.fn(name)(*args)
@@ -476,11 +482,13 @@ class Scene:
             setattr(cfg, k, v)
         return cfg
 
-    def plan(self, start, goal, dt=1e-3, mode="paper", params=None, check=True, max_knots=1 << 22, **config):
+    def plan(self, start, goal, dt=1e-3, mode="paper", params=None, check=True, max_knots=1 << 20, **config):
         """Time-scale the path from start to goal (each s, at rest, or (s, s_dot)) with the
         phase-plane integrator (cc_plan) at step dt. config: cc_config fields (policy,
         allow_retreat, ...). Returns a Plan; a failed plan raises StatusError with the
-        phase and state it failed at, unless check=False."""
+        phase and state it failed at, unless check=False. The knot buffers start at 8192 (the
+        scratch at 4 times that) and grow by 4 while the plan runs out of them (CC_MAX_STEPS),
+        up to max_knots."""
         p = self._p(params)
         s0, sd0 = (float(start), 0.0) if np.ndim(start) == 0 else map(float, start)
         s1, sd1 = (float(goal), 0.0) if np.ndim(goal) == 0 else map(float, goal)
@@ -493,7 +501,7 @@ class Scene:
         cap = 8192
         while True:
             traj, work = self.ffi.new("cc_knot[]", cap), self.ffi.new("cc_knot[]", 4 * cap)
-            st = self.lib.cc_plan(cfg, self.cfn("cc_bounds"), ctx, s0, sd0, s1, sd1, traj, cap, work, 4 * cap, res)
+            st = self.lib.cc_plan(cfg, self.fn("cc_bounds"), ctx, s0, sd0, s1, sd1, traj, cap, work, 4 * cap, res)
             if st != 8 or 4 * cap > max_knots:
                 break
             cap *= 4
