@@ -43,10 +43,18 @@ demo: .venv/.base generated/paper_pr/paper_pr.c
 	@echo
 	./$(BUILD)/paper_plan
 
-# a scene is derived again only when its file or the generator is newer than its C
+# A scene is derived again only when its file or the generator is newer than its
+# C, and not even then when all of them are as committed (a fresh clone's file
+# times say nothing): the staleness test keeps the checked-in C current.
 GENERATOR := $(wildcard codegen/*.py templates/*.j2)
 generated/paper_pr/paper_pr.c: scenes/paper_pr.toml $(GENERATOR) | .venv/.base
-	$(PY) -m contactgen generate scenes/paper_pr.toml
+	@if git rev-parse --is-inside-work-tree >/dev/null 2>&1 && \
+	    git ls-files --error-unmatch $@ >/dev/null 2>&1 && \
+	    test -z "$$(git status --porcelain -- scenes/paper_pr.toml codegen templates generated/paper_pr)"; then \
+	  echo "generated/paper_pr: the checked-in C of the committed scene and generator, up to date"; \
+	  touch $@ generated/paper_pr/paper_pr.h; \
+	else echo "$(PY) -m contactgen generate scenes/paper_pr.toml"; \
+	  $(PY) -m contactgen generate scenes/paper_pr.toml; fi
 
 # Every test (CI runs this)
 test: venv

@@ -276,6 +276,25 @@ def test_make_demo_derives_only_a_stale_scene(tmp_path):
     assert "contactgen generate scenes/paper_pr.toml" in dry()
 
 
+def test_make_demo_does_not_derive_in_a_fresh_clone(tmp_path):
+    """In a clone every file time is the checkout's: the committed C of the committed scene is current."""
+    if not (shutil.which("git") and shutil.which("make")):
+        pytest.skip("git or make missing")
+    r = subprocess.run(["git", "clone", "-q", str(ROOT), str(tmp_path / "c")], capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot clone the repository: {r.stderr.strip()}")
+    c = tmp_path / "c"
+    os.utime(c / "scenes" / "paper_pr.toml")  # newer than its C, whatever the checkout order was
+    target = ["make", "-o", ".venv/.base", f"PY={sys.executable}", "generated/paper_pr/paper_pr.c"]
+    r = subprocess.run(target, cwd=c, capture_output=True, text=True)
+    assert r.returncode == 0 and "up to date" in r.stdout and "wrote" not in r.stdout, r.stdout + r.stderr
+    with open(c / "scenes" / "paper_pr.toml", "a") as f:  # an edit: derived again
+        f.write("\n# edited\n")
+    r = subprocess.run(target, cwd=c, capture_output=True, text=True)
+    assert r.returncode == 0 and "contactgen generate scenes/paper_pr.toml" in r.stdout and "wrote" in r.stdout, \
+        r.stdout + r.stderr
+
+
 def test_make_demo_installs_no_test_extras():
     r = subprocess.run(["make", "-n", "-B", "demo"], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
