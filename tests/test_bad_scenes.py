@@ -127,11 +127,11 @@ def test_bad_scene_error_names_the_key_exactly(path, tmp_path):
 def test_the_installed_command_line_refuses_a_hostile_file_without_running_it(tmp_path):
     """Through `python -m codegen` itself (a real process), as CI's make check-generated would run it."""
     bad = ROOT / "tests" / "bad_scenes" / "expr_import_os_system.toml"
-    r = subprocess.run([sys.executable, "-m", "codegen", "generate", str(bad), "-o", str(tmp_path / "o")],
+    r = subprocess.run([sys.executable, "-m", "contactgen", "generate", str(bad), "-o", str(tmp_path / "o")],
                        cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2, r.stderr
     assert "Traceback" not in r.stderr and "cannot parse expression" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "codegen", "generate", "--check", str(bad), "-o", str(tmp_path / "o")],
+    r = subprocess.run([sys.executable, "-m", "contactgen", "generate", "--check", str(bad), "-o", str(tmp_path / "o")],
                        cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2, r.stderr
     assert not SENTINEL.exists()

@@ -21,7 +21,7 @@ PAPER = ROOT / "scenes" / "paper_pr.toml"
 
 
 def run(args, cwd, timeout=120):
-    return subprocess.run([PY, "-m", "codegen"] + [str(a) for a in args], cwd=cwd, capture_output=True,
+    return subprocess.run([PY, "-m", "contactgen"] + [str(a) for a in args], cwd=cwd, capture_output=True,
                           text=True, timeout=timeout)
 
 
@@ -112,7 +112,7 @@ def test_two_scenes_with_the_same_name_in_one_call_are_an_error(tmp_path):
 
 
 def test_ctrl_c_exits_130_with_one_line(tmp_path):
-    p = subprocess.Popen([PY, "-m", "codegen", "generate", str(PAPER), "-o", str(tmp_path / "o")], cwd=tmp_path,
+    p = subprocess.Popen([PY, "-m", "contactgen", "generate", str(PAPER), "-o", str(tmp_path / "o")], cwd=tmp_path,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(1.5)  # past the imports, inside the derivation
     p.send_signal(signal.SIGINT)
@@ -147,7 +147,7 @@ def test_a_kill_at_any_moment_leaves_the_complete_old_or_the_complete_new_set(tm
             name.unlink()
         for k, v in old.items():
             (d / k).write_bytes(v)
-        p = subprocess.Popen([PY, "-m", "codegen", "generate", "-q", str(SQUEEZE), "-o", str(out)], cwd=tmp_path)
+        p = subprocess.Popen([PY, "-m", "contactgen", "generate", "-q", str(SQUEEZE), "-o", str(out)], cwd=tmp_path)
         time.sleep(rng.uniform(0.3, 2.5))
         p.send_signal(signal.SIGKILL)
         p.wait()

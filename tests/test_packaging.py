@@ -290,6 +290,8 @@ def test_make_demo_does_not_derive_in_a_fresh_clone(tmp_path):
     assert r.returncode == 0 and "up to date" in r.stdout and "wrote" not in r.stdout, r.stdout + r.stderr
     with open(c / "scenes" / "paper_pr.toml", "a") as f:  # an edit: derived again
         f.write("\n# edited\n")
+    later = (c / "generated" / "paper_pr" / "paper_pr.c").stat().st_mtime + 2  # not within one clock tick
+    os.utime(c / "scenes" / "paper_pr.toml", (later, later))
     r = subprocess.run(target, cwd=c, capture_output=True, text=True)
     assert r.returncode == 0 and "contactgen generate scenes/paper_pr.toml" in r.stdout and "wrote" in r.stdout, \
         r.stdout + r.stderr
