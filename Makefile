@@ -24,13 +24,13 @@ venv: .venv/.done
 
 # Regenerate every scene's C under generated/ (deterministic, checked in)
 generate: venv
-	$(PY) -m codegen generate $(filter-out scenes/paper_pr.toml,$(SCENES))
-	$(PY) -m codegen generate --both scenes/paper_pr.toml
+	$(PY) -m contactgen generate $(filter-out scenes/paper_pr.toml,$(SCENES))
+	$(PY) -m contactgen generate --both scenes/paper_pr.toml
 
 # Fail (with the diff) if generated/ is stale
 check-generated: venv
-	$(PY) -m codegen generate --check --quiet $(filter-out scenes/paper_pr.toml,$(SCENES))
-	$(PY) -m codegen generate --check --quiet --both scenes/paper_pr.toml
+	$(PY) -m contactgen generate --check --quiet $(filter-out scenes/paper_pr.toml,$(SCENES))
+	$(PY) -m contactgen generate --check --quiet --both scenes/paper_pr.toml
 
 # The main job: generate, compile and run the paper's example: start intervals,
 # theta_crit, and both cases time-scaled by the phase-plane integrator
