@@ -4,6 +4,9 @@ CC      ?= gcc
 CFLAGS  ?= -std=c99 -O2 -Wall -Wextra -pedantic -Werror
 SCENES  := $(sort $(wildcard scenes/*.toml))
 BUILD   := build
+# the runtime: every runtime/cc_*.c is linked (a new file needs no rule)
+RUNTIME_SRC := $(sort $(wildcard runtime/cc_*.c))
+RUNTIME_HDR := $(sort $(wildcard runtime/cc_*.h))
 
 .PHONY: all venv generate check-generated demo figures test test-quick bench fuzz fuzz-long cross qemu-test size clean
 
@@ -33,7 +36,7 @@ demo: venv
 	$(PY) -m codegen generate scenes/paper_pr.toml
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) -Igenerated/paper_pr examples/paper_demo.c generated/paper_pr/paper_pr.c -lm -o $(BUILD)/paper_demo
-	$(CC) $(CFLAGS) -Iruntime -Igenerated/paper_pr examples/paper_plan.c runtime/cc_phase.c \
+	$(CC) $(CFLAGS) -Iruntime -Igenerated/paper_pr examples/paper_plan.c $(RUNTIME_SRC) \
 	  generated/paper_pr/paper_pr.c -lm -o $(BUILD)/paper_plan
 	./$(BUILD)/paper_demo
 	@echo
@@ -64,35 +67,44 @@ size: venv
 	$(MAKE) -f embedded/embedded.mk size PY=$(PY)
 
 # libFuzzer + ASan + UBSan on every public function of every generated scene
+# and on the runtime.  A pattern rule replaces only the first % of each
+# prerequisite (generated/%/%.c would name generated/paper_pr/%.c), so the
+# scene's files are named through secondary expansion ($$*: the stem).
 FUZZ_SECONDS ?= 600
-FUZZ_SCENES  := $(filter-out runtime,$(notdir $(wildcard generated/*)))
-build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/%/%.c generated/%/%.h
+FUZZ_SCENES  := $(filter-out runtime,$(notdir $(patsubst %/,%,$(dir $(wildcard generated/*/*.c)))))
+FUZZ_CC      := clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+FUZZERS      := $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime build/fuzz/fuzz_runtime_f32
+.SECONDEXPANSION:
+$(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)): build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/$$*/$$*.c generated/$$*/$$*.h
 	@mkdir -p build/fuzz
-	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
-	  -DSCENE=$* -DSCENE_UPPER=$$(echo $* | tr a-z A-Z) -DSCENE_REAL=$(if $(findstring _f32,$*),float,double) \
-	  -include generated/$*/$*.h \
-	  fuzz/fuzz_scene.c generated/$*/$*.c -lm -o $@
+	$(FUZZ_CC) -DSCENE=$* -DSCENE_UPPER=$$(echo $* | tr a-z A-Z) -DSCENE_REAL=$(if $(findstring _f32,$*),float,double) \
+	  -include generated/$*/$*.h fuzz/fuzz_scene.c generated/$*/$*.c -lm -o $@
 
-build/fuzz/fuzz_runtime: fuzz/fuzz_runtime.c runtime/cc_phase.c runtime/cc_phase.h generated/paper_pr/paper_pr.c
+build/fuzz/fuzz_runtime: fuzz/fuzz_runtime.c $(RUNTIME_SRC) $(RUNTIME_HDR) generated/paper_pr/paper_pr.c generated/paper_pr/paper_pr.h
 	@mkdir -p build/fuzz
-	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
-	  -Iruntime -Igenerated/paper_pr fuzz/fuzz_runtime.c runtime/cc_phase.c generated/paper_pr/paper_pr.c -lm -o $@
+	$(FUZZ_CC) -Iruntime -Igenerated/paper_pr fuzz/fuzz_runtime.c $(RUNTIME_SRC) generated/paper_pr/paper_pr.c -lm -o $@
 
-build/fuzz/fuzz_runtime_f32: fuzz/fuzz_runtime.c runtime/cc_phase.c runtime/cc_phase.h generated/paper_pr_f32/paper_pr_f32.c
+build/fuzz/fuzz_runtime_f32: fuzz/fuzz_runtime.c $(RUNTIME_SRC) $(RUNTIME_HDR) generated/paper_pr_f32/paper_pr_f32.c generated/paper_pr_f32/paper_pr_f32.h
 	@mkdir -p build/fuzz
-	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
-	  -DFUZZ_F32 -DCC_SINGLE -Iruntime -Igenerated/paper_pr_f32 fuzz/fuzz_runtime.c runtime/cc_phase.c generated/paper_pr_f32/paper_pr_f32.c -lm -o $@
+	$(FUZZ_CC) -DFUZZ_F32 -DCC_SINGLE -Iruntime -Igenerated/paper_pr_f32 fuzz/fuzz_runtime.c $(RUNTIME_SRC) \
+	  generated/paper_pr_f32/paper_pr_f32.c -lm -o $@
 
-fuzz: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime build/fuzz/fuzz_runtime_f32
-	for s in $(FUZZ_SCENES); do ./build/fuzz/fuzz_$$s -runs=40000 -seed=1 -artifact_prefix=build/fuzz/ || exit 1; done
-	./build/fuzz/fuzz_runtime -runs=600 -seed=1 -artifact_prefix=build/fuzz/
-	./build/fuzz/fuzz_runtime_f32 -runs=600 -seed=1 -artifact_prefix=build/fuzz/
+# a short run of every fuzzer (FUZZ_RUNS inputs per scene; the runtime's
+# inputs are whole plans, FUZZ_RUNS / 64 of them)
+FUZZ_RUNS ?= 40000
+fuzz: $(FUZZERS)
+	for s in $(FUZZ_SCENES); do ./build/fuzz/fuzz_$$s -runs=$(FUZZ_RUNS) -seed=1 -artifact_prefix=build/fuzz/ || exit 1; done
+	./build/fuzz/fuzz_runtime -runs=$$(( $(FUZZ_RUNS) / 64 + 1 )) -seed=1 -artifact_prefix=build/fuzz/
+	./build/fuzz/fuzz_runtime_f32 -runs=$$(( $(FUZZ_RUNS) / 64 + 1 )) -seed=1 -artifact_prefix=build/fuzz/
 
-# the long run: FUZZ_SECONDS per scene; prints how many inputs each tried
-fuzz-long: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime build/fuzz/fuzz_runtime_f32
-	for s in $(FUZZ_SCENES) runtime runtime_f32; do mkdir -p build/fuzz/corpus_$$s; echo "fuzz_$$s:"; \
-	  ./build/fuzz/fuzz_$$s build/fuzz/corpus_$$s -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
-	    -artifact_prefix=build/fuzz/ 2>&1 | grep -E "number_of_executed_units|ERROR|property" ; done
+# the long run: FUZZ_SECONDS per fuzzer; prints how many inputs each tried,
+# and fails when one finds a failing input
+fuzz-long: $(FUZZERS)
+	@set -e; for s in $(FUZZ_SCENES) runtime runtime_f32; do mkdir -p build/fuzz/corpus_$$s; echo "fuzz_$$s:"; \
+	  rc=0; ./build/fuzz/fuzz_$$s build/fuzz/corpus_$$s -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	    -artifact_prefix=build/fuzz/ > build/fuzz/fuzz_$$s.log 2>&1 || rc=$$?; \
+	  grep -E "number_of_executed_units|ERROR|property" build/fuzz/fuzz_$$s.log || true; \
+	  if [ $$rc != 0 ]; then tail -20 build/fuzz/fuzz_$$s.log; exit $$rc; fi; done
 
 clean:
 	rm -rf $(BUILD)

@@ -50,6 +50,10 @@ XFLAGS   := -ffunction-sections -fdata-sections --specs=picolibc.specs
 INC      := -Iruntime -Igenerated/paper_pr -Igenerated/paper_pr_f32
 # no heap: any reference to an allocator becomes an undefined __wrap_* symbol
 NOHEAP   := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
+# the runtime: every runtime/cc_*.c, one object each (a new file needs no rule)
+RUNTIME_SRC := $(sort $(wildcard runtime/cc_*.c))
+RUNTIME_HDR := $(sort $(wildcard runtime/cc_*.h))
+RT_OBJ   := $(patsubst runtime/%.c,%.o,$(RUNTIME_SRC))
 # the float runtime, when runtime/cc_phase.h has it (else: double integrator)
 CC_SINGLE_FLAG := $(shell grep -q 'ifdef CC_SINGLE' runtime/cc_phase.h 2>/dev/null && echo -DCC_SINGLE)
 
@@ -100,11 +104,11 @@ host: $(HOSTS)
 define XBUILD
 $(OUT)/$(1)_$(2)/scene.o: $(SCENE_$(2)) $(SCENE_$(2):.c=.h) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
-$(OUT)/$(1)_$(2)/cc_phase.o: runtime/cc_phase.c runtime/cc_phase.h embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
+$(OUT)/$(1)_$(2)/cc_%.o: runtime/cc_%.c $(RUNTIME_HDR) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
-$(OUT)/$(1)_$(2)/qemu_test.o: embedded/qemu_test.c embedded/embedded.mk runtime/cc_phase.h $(SCENE_$(2):.c=.h) $(OUT)/$(1)_$(2)/plans_$(PLANS_$(1)_$(2))_$(BUDGET) | $(OUT)/$(1)_$(2)/.d
+$(OUT)/$(1)_$(2)/qemu_test.o: embedded/qemu_test.c embedded/embedded.mk $(RUNTIME_HDR) $(SCENE_$(2):.c=.h) $(OUT)/$(1)_$(2)/plans_$(PLANS_$(1)_$(2))_$(BUDGET) | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -DEMB_TARGET='"$(1)"' -DEMB_PLANS=$(PLANS_$(1)_$(2)) -DEMB_CALL_BUDGET=$(BUDGET) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
-$(OUT)/$(1)_$(2)/test.elf: $(OUT)/$(1)_$(2)/qemu_test.o $(OUT)/$(1)_$(2)/scene.o $(OUT)/$(1)_$(2)/cc_phase.o
+$(OUT)/$(1)_$(2)/test.elf: $(OUT)/$(1)_$(2)/qemu_test.o $(OUT)/$(1)_$(2)/scene.o $(addprefix $(OUT)/$(1)_$(2)/,$(RT_OBJ))
 	$(CC_$(1)) $(MCU_$(1)) $(XFLAGS) --oslib=semihost --crt0=semihost -DPICOLIBC_DOUBLE_PRINTF_SCANF \
 	  $(MEM_$(1)) -Wl,--gc-sections $(NOHEAP) -Wl,-Map=$$@.map -o $$@ $$^ -lm
 endef
@@ -112,19 +116,23 @@ $(foreach b,$(BUILDS),$(eval $(call XBUILD,$(firstword $(subst _, ,$(b))),$(last
 
 # ---- the firmware example (float; no stdio): flash of bounds + integrator
 FWC = $(XCC) $(MCU_m4f) $(WARN) -$* $(XFLAGS) $(INC) $(CC_SINGLE_FLAG) -fstack-usage -fcallgraph-info=su
-$(OUT)/fw_%/fw_example.o: embedded/fw_example.c runtime/cc_phase.h generated/paper_pr_f32/paper_pr_f32.h embedded/embedded.mk | $(OUT)/fw_%/.d
+$(OUT)/fw_%/fw_example.o: embedded/fw_example.c $(RUNTIME_HDR) generated/paper_pr_f32/paper_pr_f32.h embedded/embedded.mk | $(OUT)/fw_%/.d
 	$(FWC) -c $< -o $@
 $(OUT)/fw_%/scene.o: $(SCENE_f32) generated/paper_pr_f32/paper_pr_f32.h embedded/embedded.mk | $(OUT)/fw_%/.d
 	$(FWC) -c $< -o $@
-$(OUT)/fw_%/cc_phase.o: runtime/cc_phase.c runtime/cc_phase.h embedded/embedded.mk | $(OUT)/fw_%/.d
-	$(FWC) -c $< -o $@
-$(OUT)/fw_%/fw.elf: $(OUT)/fw_%/fw_example.o $(OUT)/fw_%/scene.o $(OUT)/fw_%/cc_phase.o
+# the runtime's objects, per optimisation level (a pattern rule has one stem)
+define FWRT
+$(OUT)/fw_$(1)/cc_%.o: runtime/cc_%.c $(RUNTIME_HDR) embedded/embedded.mk | $(OUT)/fw_$(1)/.d
+	$(XCC) $(MCU_m4f) $(WARN) -$(1) $(XFLAGS) $(INC) $(CC_SINGLE_FLAG) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
+endef
+$(foreach o,O2 Os,$(eval $(call FWRT,$(o))))
+$(OUT)/fw_%/fw.elf: $(OUT)/fw_%/fw_example.o $(OUT)/fw_%/scene.o $(addprefix $(OUT)/fw_%/,$(RT_OBJ))
 	$(XCC) $(MCU_m4f) $(XFLAGS) --oslib=semihost --crt0=semihost $(MEM_m4f) -Wl,--gc-sections $(NOHEAP) \
 	  -Wl,-Map=$@.map -o $@ $^ -lm
 
 # ---- host builds (glibc): the double one is the reference
-$(OUT)/host_%/test: embedded/qemu_test.c runtime/cc_phase.c runtime/cc_phase.h $(SCENE_f32) $(SCENE_f64) | $(OUT)/host_%/.d
-	$(HOSTCC) $(WARN) $(INC) -DEMB_HOST $(DEF_$*) -o $@ embedded/qemu_test.c $(SCENE_$*) runtime/cc_phase.c -lm
+$(OUT)/host_%/test: embedded/qemu_test.c $(RUNTIME_SRC) $(RUNTIME_HDR) $(SCENE_f32) $(SCENE_f64) | $(OUT)/host_%/.d
+	$(HOSTCC) $(WARN) $(INC) -DEMB_HOST $(DEF_$*) -o $@ embedded/qemu_test.c $(SCENE_$*) $(RUNTIME_SRC) -lm
 
 $(OUT)/%/.d:
 	mkdir -p $(dir $@) && touch $@

@@ -6,7 +6,7 @@
  *
  * Build (from the repository root):
  *   gcc -std=c99 -O2 -Wall -Wextra -pedantic -Werror -Iruntime -Igenerated/paper_pr \
- *       examples/paper_plan.c runtime/cc_phase.c generated/paper_pr/paper_pr.c \
+ *       examples/paper_plan.c runtime/cc_*.c generated/paper_pr/paper_pr.c \
  *       -o build/paper_plan -lm
  * Exit status: 0 when all four plans succeed.
  */

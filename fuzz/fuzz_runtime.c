@@ -5,7 +5,7 @@
  * an adversarial callback that returns malformed data (too many intervals, lo > hi,
  * NaN bounds, unknown status codes) chosen by the input. Properties (abort on
  * violation; ASan and UBSan catch the rest):
- * - every call returns a known status (0..12);
+ * - every call returns a known status (0..13);
  * - cc_plan with OK: knots finite, times non-decreasing, the last knot at the goal,
  *   a finite duration; cc_resample / cc_eval with OK: finite outputs;
  * - the adversarial callback's malformed data is refused (never OK built on it).
@@ -97,9 +97,13 @@ static int paper_cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], i
     return st;
 }
 
-static int paper_controls(const void *ctx, cc_real s, cc_real sd, cc_real sdd, cc_real *qr, cc_real *dqr, cc_real *ddqr)
+static int paper_controls(const void *ctx, cc_real s, cc_real sd, cc_real sdd, int nq_r, cc_real *qr, cc_real *dqr,
+                          cc_real *ddqr)
 {
     const paper_ctx *c = (const paper_ctx *)ctx;
+    if (nq_r != PAPER_PR_NQ_R) {
+        return CC_BAD_ARG;
+    }
     return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
 }
 
@@ -133,7 +137,7 @@ static int evil_cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], in
 
 static int known(int st)
 {
-    return st >= 0 && st <= 12;
+    return st >= 0 && st <= 13;
 }
 
 static cc_knot traj[CAP], work[2 * CAP], samples[CAP];

@@ -345,6 +345,53 @@ static int junk_fail(cc_result *r, const ictx *c)
     return CC_CB_ERROR;
 }
 
+/* Do knots k0 -> k1 (time step dt) integrate each other?  The increment
+ * of s against the integral of the cubic Hermite of s_dot (CC_KNOT_RTOL),
+ * the increment of s_dot against the trapezoid of s_ddot (CC_KNOT_VTOL;
+ * cc_phase.h); a pair (h = 0) must then share s and s_dot. */
+static int interval_ok(const cc_knot *k0, const cc_knot *k1, cc_real dt)
+{
+    cc_real h = k1->t - k0->t;
+    cc_real q = CC_R(0.5) * h * (k0->sd + k1->sd) + h * h / CC_R(12.0) * (k0->sdd - k1->sdd);
+    cc_real scale = CC_R(0.5) * dt * (CC_FABS(k0->sd) + CC_FABS(k1->sd)) +
+                    dt * dt / CC_R(12.0) * (CC_FABS(k0->sdd) + CC_FABS(k1->sdd));
+    cc_real e = CC_FABS((k1->s - k0->s) - q);
+    cc_real ev = CC_FABS((k1->sd - k0->sd) - CC_R(0.5) * h * (k0->sdd + k1->sdd));
+    cc_real scale_v = CC_R(0.5) * dt * (CC_FABS(k0->sdd) + CC_FABS(k1->sdd));
+    return e <= CC_KNOT_RTOL * scale + CC_R(64.0) * CC_EPS * (CC_FABS(k0->s) + CC_FABS(k1->s)) &&
+           ev <= CC_KNOT_VTOL * scale_v + CC_R(64.0) * CC_EPS * (CC_FABS(k0->sd) + CC_FABS(k1->sd));
+}
+
+/* Side on which knot i of kn[0..n-1] moves (for the set at s_dot = 0): its
+ * s_dot's sign, else the next knot's (leaving rest), else the previous
+ * knot's (arriving at rest), else the side its s_ddot pushes to. */
+static int knot_side(const cc_knot *kn, int n, int i)
+{
+    if (sgn(kn[i].sd) != 0) return sgn(kn[i].sd);
+    if (i + 1 < n && kn[i + 1].t > kn[i].t && sgn(kn[i + 1].sd) != 0) return sgn(kn[i + 1].sd);
+    if (i > 0 && sgn(kn[i - 1].sd) != 0) return sgn(kn[i - 1].sd);
+    return sgn(kn[i].sdd) != 0 ? sgn(kn[i].sdd) : 1;
+}
+
+/* The final check of a plan (CC_COARSE_DT otherwise): every interval
+ * integrates (interval_ok), and every knot's s_ddot is admissible at its
+ * state, within the tolerance of a fixed policy (one bounds call per knot;
+ * the first knot of a pair holds the left limit of a jump or a switch and
+ * is exempt).  *bad receives the first knot that fails. */
+static int check_knots(ictx *c, const cc_knot *kn, int n, int *bad)
+{
+    int i;
+    cc_real a;
+    for (i = 0; i < n; ++i) {
+        *bad = i;
+        if (i + 1 < n && !interval_ok(&kn[i], &kn[i + 1], c->cfg->dt)) return CC_COARSE_DT;
+        if (i + 1 < n && !(kn[i + 1].t > kn[i].t)) continue;   /* a left limit */
+        if (policy_eval_side(c, CC_POLICY_FIXED, kn[i].sdd, kn[i].s, kn[i].sd, knot_side(kn, n, i), &a) != CC_OK)
+            return c->junk ? CC_CB_ERROR : CC_COARSE_DT;
+    }
+    return CC_OK;
+}
+
 /* Integrate a segment from kn[0] (t, s, sd set; sdd is computed here).
  * *why: 0 = t_end reached, 1 = at rest.  Returns CC_OK or the stop reason;
  * *n is the number of valid knots; *fs, *fsd the failing state. */
@@ -604,6 +651,9 @@ static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
             if (st != CC_OK) fsdd = P->traj[P->n - 1].sdd;
             P->traj[P->n].t = tc; P->traj[P->n].s = sc; P->traj[P->n].sd = sdc;
             P->traj[P->n].sdd = fsdd; P->n++;
+            /* the backward curve's value there: evaluated, so that the knot
+             * is admissible (the interpolated sdd is off by O(dt^2)) */
+            if (policy_eval(c, CC_POLICY_MIN, CC_R(0.0), sc, sdc, &fsdd) == CC_OK) sdd = fsdd;
             P->traj[P->n] = P->traj[P->n - 1];
             P->traj[P->n].sdd = sdd; P->n++;
             st = add_switch(P, tc, sc, sdc, CC_SW_MVC_TOUCH);
@@ -662,7 +712,9 @@ static int mvc_switch(plan *P, int f0, cc_real s_hit)
                     st = mvc_back(P, f0, b, sdmm * (CC_R(1.0) - fac));
                     if (st == CC_OK) return CC_OK;
                     P->n = n_save; P->res->n_switch = nsw;
-                    if (st != CC_NO_SWITCH && st != CC_INFEASIBLE && st != CC_MAX_STEPS) return st;
+                    /* a buffer too short for the backward curve ends the
+                     * search: a longer one might have found the switch */
+                    if (st != CC_NO_SWITCH && st != CC_INFEASIBLE) return st;
                 }
             }
         }
@@ -699,6 +751,13 @@ static int forward_to_goal(plan *P)
         if (st1 != CC_OK) k1.sdd = k0.sdd;
         kx = k1;                       /* the step's end as seen from its start */
         if (cut) kx.sdd = a_pre;
+        if (st1 == CC_OK && !interval_ok(&k0, &kx, cfg->dt)) {
+            /* a step whose ends contradict each other: too coarse, or a
+             * curve chattering at s_dot = 0 (its RK stages on the other
+             * side of rest) that would creep on until the buffer is full */
+            set_fail(P->res, CC_COARSE_DT, CC_PH_FORWARD, k0.s, k0.sd, c);
+            return CC_COARSE_DT;
+        }
         d1 = goal_diff(P, k1.s, k1.sd);
         if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
             cc_real a = CC_R(0.0), b = CC_R(1.0), x, s, sd, sdd, t;
@@ -749,11 +808,22 @@ static int forward_to_goal(plan *P)
 /* ------------------------------------------------------------------------ */
 /* public API                                                               */
 /* ------------------------------------------------------------------------ */
+/* The least step in s that moves s: 64 units in the last place of the
+ * domain's largest |s| (or of 1).  dt and mvc_ds below it cannot make
+ * progress: a step at unit speed, or the MVC scan's step and its central
+ * difference (mvc_ds / 4), would be lost in the rounding of s. */
+static cc_real least_step(cc_real s_min, cc_real s_max)
+{
+    cc_real m = CC_FABS(s_min) > CC_FABS(s_max) ? CC_FABS(s_min) : CC_FABS(s_max);
+    return CC_R(64.0) * CC_EPS * (m > CC_R(1.0) ? m : CC_R(1.0));
+}
+
 int cc_config_default(cc_config *cfg, cc_real s_min, cc_real s_max, cc_real dt)
 {
     if (cfg == NULL) return CC_BAD_ARG;
     if (!finite2(s_min, s_max) || !isfinite(dt)) return CC_NONFINITE;
-    if (!(s_min < s_max) || !(dt > CC_R(0.0))) return CC_BAD_ARG;
+    if (!(s_min < s_max) || !(dt > least_step(s_min, s_max))) return CC_BAD_ARG;
+    if (!((s_max - s_min) / CC_R(2000.0) > CC_R(4.0) * least_step(s_min, s_max))) return CC_BAD_ARG;
     cfg->s_min = s_min;
     cfg->s_max = s_max;
     cfg->dt = dt;
@@ -768,14 +838,25 @@ int cc_config_default(cc_config *cfg, cc_real s_min, cc_real s_max, cc_real dt)
     return CC_OK;
 }
 
+/* A configuration is refused up front: CC_NONFINITE for a non-finite
+ * domain, dt or sdd_fixed (values, like the states); CC_BAD_ARG for a
+ * setting out of its range, NaN and inf included: s_min >= s_max; dt or
+ * mvc_ds / 4 not above least_step (no progress); sd_cap not above rest_eps
+ * (no MVC bracket); rest_eps not in (0, 1e-3] (a one-sided limit, not a
+ * speed); max_switch_search or retreat_stride < 1; allow_retreat not 0 or
+ * 1; an unknown policy. */
 static int check_cfg(const cc_config *cfg)
 {
-    if (!finite2(cfg->s_min, cfg->s_max) || !isfinite(cfg->dt) || !isfinite(cfg->sdd_fixed) ||
-        !isfinite(cfg->mvc_ds) || !isfinite(cfg->sd_cap) || !isfinite(cfg->rest_eps))
+    cc_real ls;
+    if (!finite2(cfg->s_min, cfg->s_max) || !isfinite(cfg->dt) || !isfinite(cfg->sdd_fixed))
         return CC_NONFINITE;
-    if (!(cfg->s_min < cfg->s_max) || !(cfg->dt > CC_R(0.0)) || !(cfg->mvc_ds > CC_R(0.0)) ||
-        !(cfg->sd_cap > CC_R(0.0)) || !(cfg->rest_eps > CC_R(0.0)) || cfg->max_switch_search < 1 ||
-        cfg->retreat_stride < 1)
+    if (!(cfg->s_min < cfg->s_max)) return CC_BAD_ARG;
+    ls = least_step(cfg->s_min, cfg->s_max);
+    if (!(cfg->dt > ls) || !(cfg->mvc_ds > CC_R(4.0) * ls) || !isfinite(cfg->mvc_ds) ||
+        !(cfg->rest_eps > CC_R(0.0)) || !(cfg->rest_eps <= CC_R(1e-3)) ||
+        !(cfg->sd_cap > cfg->rest_eps) || !isfinite(cfg->sd_cap) ||
+        cfg->max_switch_search < 1 || cfg->retreat_stride < 1 ||
+        (cfg->allow_retreat != 0 && cfg->allow_retreat != 1))
         return CC_BAD_ARG;
     if (cfg->policy != CC_POLICY_MAX && cfg->policy != CC_POLICY_FIXED) return CC_BAD_ARG;
     return CC_OK;
@@ -885,6 +966,18 @@ static int retreat_try(plan *P, const cc_knot *A, int k)
     return CC_OK;
 }
 
+/* One retreat plan, brake at A[k] (retreat_try, then forward_to_goal).  A
+ * buffer too short for it (CC_MAX_STEPS) fails the search at once: with a
+ * longer one this candidate might work, and the plan must not depend on the
+ * buffers' sizes (the same plan, or CC_MAX_STEPS). */
+static int try_candidate(plan *P, const cc_knot *A, int k)
+{
+    int st = retreat_try(P, A, k);
+    if (st == CC_OK) return forward_to_goal(P);
+    if (st == CC_MAX_STEPS) set_fail(P->res, st, CC_PH_BRAKE, A[k].s, A[k].sd, P->c);
+    return st;
+}
+
 /* Search a backward start: move backward from traj[0] (at rest) with the
  * least s_ddot, brake to rest, then go forward to the goal.  Candidates are
  * probed every cfg->retreat_stride knots of the backward curve; after the
@@ -904,19 +997,22 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
     A[0] = start;
     st = segment(c, 1, CC_POLICY_MIN, CC_R(0.0), CC_R(0.0), 1, A, acap, &nA, &why, &fs, &fsd);
     end_st = st;                      /* what closed the backward curve */
+    if (st == CC_MAX_STEPS) {         /* cut by the buffer: candidates missing */
+        set_fail(P->res, st, CC_PH_RETREAT, fs, fsd, c);
+        return st;
+    }
     if (nA < 2) {
         set_fail(P->res, CC_NO_RETREAT, CC_PH_RETREAT, fs, fsd, c);
         P->res->cb_status = end_st;
         return CC_NO_RETREAT;
     }
     for (kend = 1; kend < nA && A[kend].sd < CC_R(0.0); ++kend) { }
-    if (kend > P->cap - 2) kend = P->cap - 2;   /* later brakes do not fit in traj */
     /* stride scan: the first candidate of each stride until one works */
     k_fail = 0;
     for (k = retreat_next(c, A, nA, 1, kend); k >= 0;
          k = retreat_next(c, A, nA, kend - k > stride ? k + stride : kend, kend)) {
-        st = retreat_try(P, A, k);
-        if (st == CC_OK) st = forward_to_goal(P);
+        st = try_candidate(P, A, k);
+        if (st == CC_MAX_STEPS) return st;
         if (st == CC_OK) { k_ok = k; tried_ok = 1; break; }
         last = st;
         k_fail = k;
@@ -928,9 +1024,8 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
         int p = retreat_next(c, A, nA, 1, kend);
         for (k = retreat_next(c, A, nA, 1, kend); k >= 0; k = retreat_next(c, A, nA, k + 1, kend)) {
             if (k == p) { p = retreat_next(c, A, nA, kend - p > stride ? p + stride : kend, kend); continue; }
-            st = retreat_try(P, A, k);
-            if (st == CC_OK) st = forward_to_goal(P);
-            if (st == CC_OK) return CC_OK;
+            st = try_candidate(P, A, k);
+            if (st == CC_OK || st == CC_MAX_STEPS) return st;
             last = st;
         }
     }
@@ -942,24 +1037,22 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
             cnd = retreat_next(c, A, nA, m > k_fail ? m : k_fail + 1, k_ok);
             if (cnd < 0) cnd = retreat_prev(c, A, nA, k_fail + 1, m);
             if (cnd < 0) break;
-            st = retreat_try(P, A, cnd);
-            if (st == CC_OK) st = forward_to_goal(P);
+            st = try_candidate(P, A, cnd);
+            if (st == CC_MAX_STEPS) return st;
             if (st == CC_OK) { k_ok = cnd; tried_ok = 1; }
             else { k_fail = cnd; last = st; tried_ok = 0; }
         }
         /* traj holds the last plan tried: rebuild the chosen one if needed */
         st = CC_OK;
-        if (!tried_ok) {
-            st = retreat_try(P, A, k_ok);
-            if (st == CC_OK) st = forward_to_goal(P);
-        }
+        if (!tried_ok) st = try_candidate(P, A, k_ok);
+        if (st == CC_MAX_STEPS) return st;
         if (st == CC_OK) return CC_OK;
         last = st;
     }
     P->res->n_switch = 0;
     /* fail state: where the backward curve ended; cb_status: what closed it
-     * (CC_INFEASIBLE: max-velocity curve of the backward motion, CC_DOMAIN,
-     * CC_MAX_STEPS); retreat_candidates: plans tried. */
+     * (CC_INFEASIBLE: max-velocity curve of the backward motion, CC_DOMAIN);
+     * retreat_candidates: plans tried. */
     set_fail(P->res, CC_NO_RETREAT, CC_PH_RETREAT, fs, fsd, c);
     P->res->cb_status = end_st;
     P->res->retreat_last = last;
@@ -991,7 +1084,9 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     work[0].t = CC_R(0.0); work[0].s = s_goal; work[0].sd = sd_goal; work[0].sdd = CC_R(0.0);
     st = segment(&c, -1, CC_POLICY_MIN, CC_R(0.0), CC_R(0.0), 1, work, work_cap / 2, &nB, &why, &fs, &fsd);
     if (c.junk) return junk_fail(res, &c);
-    if (nB < 2 || (st != CC_OK && st != CC_INFEASIBLE && st != CC_DOMAIN && st != CC_MAX_STEPS)) {
+    /* the goal curve must end by itself (MVC, domain, rest): cut by the
+     * buffer, the forward curve could miss the part that is not there */
+    if (nB < 2 || (st != CC_OK && st != CC_INFEASIBLE && st != CC_DOMAIN)) {
         if (st == CC_OK) st = CC_STUCK;
         set_fail(res, st, CC_PH_GOAL, fs, fsd, &c);
         return st;
@@ -1025,14 +1120,21 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
 
     /* 3. retreat search: move backward, brake to rest, then go forward */
     if (cfg->allow_retreat && sd_start == CC_R(0.0) &&
-        (st == CC_STUCK || st == CC_INFEASIBLE || st == CC_NO_SWITCH)) {
+        (st == CC_STUCK || st == CC_INFEASIBLE || st == CC_NO_SWITCH || st == CC_COARSE_DT)) {
         int half = (work_cap - nB) / 2;
         int st2;
+        cc_result direct = *res;      /* the direct attempt's failure */
         P.scratch = work + nB + half; P.scap = work_cap - nB - half;
         P.n = 1;
         res->n_switch = 0;
         st2 = plan_retreat(&P, work + nB, half);
         if (st2 == CC_OK) { st = CC_OK; res->status = CC_OK; res->phase = CC_PH_NONE; }
+        else if (st == CC_COARSE_DT && st2 == CC_NO_RETREAT) {
+            /* no retreat works either, and the direct curve's steps
+             * contradicted each other: report that (lower dt) */
+            res->phase = direct.phase; res->fail_s = direct.fail_s;
+            res->fail_sd = direct.fail_sd; res->cb_status = direct.cb_status;
+        }
         else st = st2;
     }
     if (c.junk) {   /* malformed data somewhere: never a result built on it */
@@ -1040,6 +1142,16 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
         return junk_fail(res, &c);
     }
     if (st != CC_OK) { res->status = st; res->n_knots = 0; return st; }
+    {   /* the plan's knots must integrate each other and be admissible */
+        int bad = 0;
+        st = check_knots(&c, traj, P.n, &bad);
+        if (c.junk) return junk_fail(res, &c);
+        if (st != CC_OK) {
+            set_fail(res, st, CC_PH_CHECK, traj[bad].s, traj[bad].sd, &c);
+            res->n_switch = 0;
+            return st;
+        }
+    }
     res->status = CC_OK;
     res->phase = CC_PH_NONE;
     res->n_knots = P.n;
@@ -1111,7 +1223,7 @@ int cc_resample(const cc_knot *traj, int n, cc_real period,
         if (cf != NULL) {
             size_t off = (size_t)k * (size_t)nq_r;
             int j;
-            st = cf(cctx, samples[k].s, samples[k].sd, samples[k].sdd, qr + off, dqr + off, ddqr + off);
+            st = cf(cctx, samples[k].s, samples[k].sd, samples[k].sdd, nq_r, qr + off, dqr + off, ddqr + off);
             if (st != 0) return (st >= 1 && st <= 7) ? st : CC_CB_ERROR;
             for (j = 0; j < nq_r; ++j)   /* OK with a non-finite command: malformed */
                 if (!finite2(qr[off + (size_t)j], dqr[off + (size_t)j]) || !isfinite(ddqr[off + (size_t)j]))
@@ -1138,6 +1250,7 @@ const char *cc_status_str(int status)
     case CC_NO_SWITCH: return "no switch point on the max-velocity curve";
     case CC_CB_ERROR: return "callback returned malformed data";
     case CC_NO_RETREAT: return "no backward start reaches the goal";
+    case CC_COARSE_DT: return "knots inconsistent with each other: lower dt";
     default: return "unknown status";
     }
 }

@@ -6,17 +6,15 @@
  * recursion, no VLAs, no mutable globals; every function returns a status.
  * See docs/integrator.md for the scheme, its order and what is not done.
  *
- * Adapting a generated scene NAME (see docs/c-interface.md):
+ * A generated scene NAME ships the adaptors (see docs/c-interface.md):
+ * NAME_cc_bounds (a cc_bounds_fn) and NAME_cc_controls (a cc_controls_fn,
+ * which refuses an nq_r other than NAME_NQ_R), both with a
+ * NAME_cc_ctx { const NAME_params *p; int mode; } as ctx:
  *
- *   typedef struct { const NAME_params *p; int mode; } NAME_cc_ctx;
- *   static int NAME_cc_bounds(const void *ctx, double s, double sd,
- *                             double lohi[][2], int *n) {
- *       const NAME_cc_ctx *c = (const NAME_cc_ctx *)ctx;
- *       NAME_interval iv[NAME_MAX_INTERVALS]; int i, st;
- *       st = NAME_bounds(c->p, c->mode, s, sd, iv, n);
- *       for (i = 0; st == 0 && i < *n; ++i) { lohi[i][0] = iv[i].lo; lohi[i][1] = iv[i].hi; }
- *       return st;
- *   }
+ *   NAME_cc_ctx c = { &params, NAME_MODE_PAPER };
+ *   st = cc_plan(&cfg, NAME_cc_bounds, &c, s0, sd0, s1, sd1, traj, TCAP, work, WCAP, &res);
+ *   st = cc_resample(traj, res.n_knots, period, NAME_cc_controls, &c, NAME_NQ_R,
+ *                    samples, qr, dqr, ddqr, cap, &n_samples);
  *
  * The integrator's status codes 1..7 have the same values and meanings as
  * the generated NAME_* codes, so a callback's status passes through as is.
@@ -67,6 +65,10 @@ typedef double cc_real;
                              (at any call: cc_plan and cc_integrate then fail
                              even where the call was only a probe)          */
 #define CC_NO_RETREAT 12  /* retreat search found no working switch         */
+#define CC_COARSE_DT  13  /* the plan's knots contradict each other (s and
+                             s_dot do not integrate each other within
+                             CC_KNOT_RTOL) or a knot's s_ddot is not
+                             admissible: lower dt                         */
 
 /* ---- policies ---------------------------------------------------------- */
 #define CC_POLICY_MAX   0 /* greatest admissible s_ddot                     */
@@ -81,6 +83,29 @@ typedef double cc_real;
 #define CC_PH_MVC_BACK  4 /* backward (min) curve from an MVC switch point  */
 #define CC_PH_RETREAT   5 /* backward motion from the start (s_dot < 0)     */
 #define CC_PH_BRAKE     6 /* braking of the backward motion to rest         */
+#define CC_PH_CHECK     7 /* the final check of a plan's knots (CC_COARSE_DT)*/
+
+/* Consistency of a plan's knots (cc_plan returns CC_COARSE_DT otherwise).
+ * Over every knot interval [k0, k1] of length h, the increment of s must
+ * equal the integral of the cubic Hermite of s_dot that cc_eval uses,
+ *   h (sd0 + sd1) / 2 + h^2 (sdd0 - sdd1) / 12,
+ * within CC_KNOT_RTOL of the distance a full step dt travels at the
+ * interval's speeds, dt (|sd0| + |sd1|) / 2 + dt^2 (|sdd0| + |sdd1|) / 12,
+ * plus 64 units in the last place of s.  In the paper's scene the mismatch
+ * is below 1e-6 of that at dt <= 20 ms and at most 0.015 at dt = 0.2 s; the
+ * self-contradicting plans of dt = 0.3 s and 1 s (s at rest while s_dot
+ * grows) are 0.56 to 0.77 off.  And the increment of s_dot must equal the
+ * trapezoid h (sdd0 + sdd1) / 2 within CC_KNOT_VTOL of dt (|sdd0| +
+ * |sdd1|) / 2 (plus 64 ulps of s_dot): a step whose mean s_ddot lies
+ * between its ends' always passes (an Euler step too); one whose s_dot
+ * rises by more than a step's worth while both ends say it falls does not
+ * (a curve chattering at s_dot = 0, its RK stages on the other side of
+ * rest).  Paper plans: at most 0.09 at dt <= 20 ms, 0.8 at 0.2 s; the
+ * chatter 1.6.  Every knot's s_ddot must also lie in the callback's set at
+ * the knot (within 4096 ulps; the first knot of a pair, a left limit, is
+ * exempt). */
+#define CC_KNOT_RTOL CC_R(0.1)
+#define CC_KNOT_VTOL CC_R(1.0)
 
 /* Admissible s_ddot at (s, sd): writes *n (0..CC_MAX_INTERVALS) disjoint
  * sorted closed intervals lohi[i][0] <= lohi[i][1]; returns 0 when the set
@@ -88,9 +113,12 @@ typedef double cc_real;
 typedef int (*cc_bounds_fn)(const void *ctx, cc_real s, cc_real sd,
                             cc_real lohi[][2], int *n);
 
-/* Robot commands at (s, sd, sdd); each array holds nq_r doubles (the
- * integrator passes the nq_r given to cc_resample).  Returns 0 on success. */
-typedef int (*cc_controls_fn)(const void *ctx, cc_real s, cc_real sd, cc_real sdd,
+/* Robot commands at (s, sd, sdd): writes nq_r values to each of qr, dqr,
+ * ddqr.  nq_r is the capacity of each array, the nq_r given to cc_resample;
+ * a callback whose robot has a different number of joints must refuse it
+ * (return CC_BAD_ARG, as the generated NAME_cc_controls does when nq_r !=
+ * NAME_NQ_R) and write nothing.  Returns 0 on success. */
+typedef int (*cc_controls_fn)(const void *ctx, cc_real s, cc_real sd, cc_real sdd, int nq_r,
                               cc_real *qr, cc_real *dqr, cc_real *ddqr);
 
 typedef struct { cc_real t, s, sd, sdd; } cc_knot;
@@ -163,7 +191,13 @@ int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
 /* Plan a time-scaling from (s_start, sd_start) to (s_goal, sd_goal) with
  * s_goal > s_start, sd_start >= 0, sd_goal >= 0.  traj (capacity traj_cap)
  * receives the knots in time order; work (capacity work_cap) is scratch.
- * res receives the status, the failing state and the switch points. */
+ * res receives the status, the failing state and the switch points.
+ * The plan does not depend on the capacities: with enough it is the same
+ * plan, with too little CC_MAX_STEPS (at the first curve that does not fit;
+ * the goal curve takes at most work_cap / 2).  OK only when the knots pass
+ * the check of CC_KNOT_RTOL (else CC_COARSE_DT, phase CC_PH_CHECK or the
+ * curve whose step failed).  The configuration is checked first (CC_BAD_ARG:
+ * see check_cfg in cc_phase.c and docs/integrator.md). */
 int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
             cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
             cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
@@ -180,9 +214,11 @@ int cc_eval(const cc_knot *traj, int n, cc_real t, cc_knot *out);
 /* Resample at t_k = k * period, k = 0..n_samples-1, up to and including the
  * end time (the last sample is the end point if it does not fall on the
  * grid).  samples[k] receives (t, s, sd, sdd); if cf != NULL, qr/dqr/ddqr
- * receive nq_r values per sample (row k at offset k * nq_r).  cap is the
- * capacity in samples; CC_MAX_STEPS if too small.  A controls callback that
- * returns 0 with a non-finite value gives CC_CB_ERROR. */
+ * (each of cap * nq_r values) receive nq_r values per sample (row k at
+ * offset k * nq_r), and cf is told nq_r.  cap is the capacity in samples;
+ * CC_MAX_STEPS if too small.  A controls callback's status passes through
+ * (NAME_cc_controls: CC_BAD_ARG when nq_r != NAME_NQ_R); one that returns 0
+ * with a non-finite value gives CC_CB_ERROR. */
 int cc_resample(const cc_knot *traj, int n, cc_real period,
                 cc_controls_fn cf, const void *cctx, int nq_r,
                 cc_knot *samples, cc_real *qr, cc_real *dqr, cc_real *ddqr,

@@ -7,7 +7,7 @@
  *
  * Build (from the repository root):
  *   gcc -std=c99 -Wall -Wextra -pedantic -Werror -Iruntime -Igenerated/paper_pr \
- *       runtime/example_loop.c runtime/cc_phase.c generated/paper_pr/paper_pr.c \
+ *       runtime/example_loop.c runtime/cc_*.c generated/paper_pr/paper_pr.c \
  *       -o build/example_loop -lm
  *
  * Buffers are sized by the compile-time constants below and live on main's

@@ -5,6 +5,7 @@ The C sources of the toy bounds and of the adaptor live here as strings so
 that the only C files in the tree are the runtime's.  The library is built
 with gcc into a cache directory under /tmp keyed by the sources' hash.
 """
+import glob
 import hashlib
 import os
 import re
@@ -15,6 +16,9 @@ import cffi
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUNTIME = os.path.join(ROOT, "runtime")
+# every runtime/cc_*.c is linked, so that a new runtime file needs no edit here
+RUNTIME_SRCS = sorted(glob.glob(os.path.join(RUNTIME, "cc_*.c")))
+RUNTIME_HDRS = sorted(glob.glob(os.path.join(RUNTIME, "cc_*.h")))
 PAPER_DIR = os.path.join(ROOT, "generated", "paper_pr")
 
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra",
@@ -85,10 +89,11 @@ int toy_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
 }
 
 /* a fake 1-joint "robot": q = s, dq = sd, ddq = sdd */
-int toy_controls(const void *ctx, double s, double sd, double sdd,
+int toy_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
                  double *qr, double *dqr, double *ddqr)
 {
     (void)ctx;
+    if (nq_r != 1) return 6;
     qr[0] = s; dqr[0] = sd; ddqr[0] = sdd;
     return 0;
 }
@@ -123,10 +128,11 @@ int pp_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
     return st;
 }
 
-int pp_controls(const void *ctx, double s, double sd, double sdd,
+int pp_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
                 double *qr, double *dqr, double *ddqr)
 {
     const pp_ctx *c = (const pp_ctx *)ctx;
+    if (nq_r != PAPER_PR_NQ_R) return 6;
     return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
 }
 """
@@ -140,14 +146,14 @@ typedef struct {
     int static_eq; double s_min, s_max; int calls;
 } toy_params;
 int toy_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
-int toy_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr);
+int toy_controls(const void *ctx, double s, double sd, double sdd, int nq_r, double *qr, double *dqr, double *ddqr);
 int bad_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 int nan_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 """
 
 CC_STATUS = dict(OK=0, INFEASIBLE=1, DOMAIN=2, NONFINITE=3, SINGULAR=4,
                  BAD_PARAM=5, BAD_ARG=6, CONTACT=7, MAX_STEPS=8, STUCK=9,
-                 NO_SWITCH=10, CB_ERROR=11, NO_RETREAT=12)
+                 NO_SWITCH=10, CB_ERROR=11, NO_RETREAT=12, COARSE_DT=13)
 POLICY_MAX, POLICY_MIN, POLICY_FIXED = 0, 1, 2
 SW_ACC_TO_DEC, SW_MVC_TOUCH, SW_MVC_POINT, SW_RETREAT_BRAKE, SW_REST = 1, 2, 3, 4, 5
 
@@ -173,7 +179,7 @@ def _paper_cdef():
     s = _header_cdef(os.path.join(PAPER_DIR, "paper_pr.h")) + """
 typedef struct { const paper_pr_params *p; int mode; } pp_ctx;
 int pp_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
-int pp_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr);
+int pp_controls(const void *ctx, double s, double sd, double sdd, int nq_r, double *qr, double *dqr, double *ddqr);
 """
     return s, dict(NQ=nq, NQ_R=nqr, NC=nc, FA_MAX_ROWS=nfa)
 
@@ -186,9 +192,7 @@ class Lib:
         self.ffi = cffi.FFI()
         self.ffi.cdef(_header_cdef(os.path.join(RUNTIME, "cc_phase.h")) + CDEF_TOY)
         self.sizes = {}
-        srcs = [("cc_phase.c", open(os.path.join(RUNTIME, "cc_phase.c")).read()),
-                ("cc_phase.h", open(os.path.join(RUNTIME, "cc_phase.h")).read()),
-                ("toy.c", TOY_C)]
+        srcs = [(os.path.basename(p), open(p).read()) for p in RUNTIME_SRCS + RUNTIME_HDRS] + [("toy.c", TOY_C)]
         if with_paper:
             cd, self.sizes = _paper_cdef()
             self.ffi.cdef(cd)
@@ -206,7 +210,7 @@ class Lib:
                     p = os.path.join(bdir, n)
                     open(p, "w").write(s)
                     cfiles.append(p)
-            cfiles.append(os.path.join(RUNTIME, "cc_phase.c"))
+            cfiles += RUNTIME_SRCS
             if with_paper:
                 cfiles.append(os.path.join(PAPER_DIR, "paper_pr.c"))
             tmp = so + ".%d.tmp" % os.getpid()

@@ -27,6 +27,7 @@ Tolerances (float32 error analysis, see docs/embedded.md):
 Tests skip when the cross tools or QEMU are missing.
 """
 import fcntl
+import glob
 import json
 import os
 import shutil
@@ -37,6 +38,9 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OUT = os.path.join(ROOT, "build", "embedded")
+# the runtime's sources and their objects (embedded/embedded.mk links every runtime/cc_*.c)
+RT_SRCS = tuple(sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "runtime", "cc_*.c"))))
+RT_OBJS = tuple(os.path.basename(p)[:-2] + ".o" for p in RT_SRCS)
 MK = ["make", "-s", "-f", "embedded/embedded.mk"]
 U32 = 2.0 ** -24
 U64 = 2.0 ** -53
@@ -370,7 +374,7 @@ def test_no_heap():
     r = subprocess.run(MK + ["nomalloc-check"], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     for b in TARGETS:
-        for o in ("scene.o", "cc_phase.o", "qemu_test.o"):
+        for o in ("scene.o", "qemu_test.o") + RT_OBJS:
             nm = subprocess.run([tool(b, "nm"), "-u", os.path.join(OUT, b, o)],
                                 capture_output=True, text=True).stdout.split()
             assert not {"malloc", "calloc", "realloc", "free"} & set(nm), (b, o, nm)
@@ -393,7 +397,7 @@ def test_float_build_clean_under_strict_warnings():
     if RV_OK:
         ccs.append(("riscv64-unknown-elf-gcc", ["-march=rv32imafc", "-mabi=ilp32f", "--specs=picolibc.specs"]))
     for cc, extra in ccs:
-        for src in ("generated/paper_pr_f32/paper_pr_f32.c", "runtime/cc_phase.c", "embedded/fw_example.c"):
+        for src in ("generated/paper_pr_f32/paper_pr_f32.c", "embedded/fw_example.c") + RT_SRCS:
             r = subprocess.run([cc] + extra + flags + [src, "-o", os.devnull], cwd=ROOT,
                                capture_output=True, text=True)
             assert r.returncode == 0 and not r.stderr, (cc, src, r.stderr)

@@ -11,6 +11,8 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = sorted(p.name for p in (ROOT / "generated").iterdir() if (p / f"{p.name}.c").exists())
 BUILD = ROOT / "build" / "fuzz"
+# every runtime/cc_*.c, relative to ROOT (a new runtime file needs no edit here)
+RUNTIME_SRC = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "runtime").glob("cc_*.c"))
 
 
 def _libfuzzer_ok(tmp_path):
@@ -62,8 +64,8 @@ def test_fuzzing_the_integrator_finds_no_crash_no_ub_no_garbage(precision, tmp_p
     else:
         exe, scene, extra = BUILD / "fuzz_runtime", "paper_pr", []
     r = subprocess.run(["clang", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=fuzzer,address,undefined",
-                        "-fno-sanitize-recover=all"] + extra + ["-Iruntime", f"-Igenerated/{scene}", "fuzz/fuzz_runtime.c",
-                        "runtime/cc_phase.c", f"generated/{scene}/{scene}.c", "-lm", "-o", str(exe)],
+                        "-fno-sanitize-recover=all"] + extra + ["-Iruntime", f"-Igenerated/{scene}", "fuzz/fuzz_runtime.c"] +
+                       RUNTIME_SRC + [f"generated/{scene}/{scene}.c", "-lm", "-o", str(exe)],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     runs = 600 if precision == "f64" else 3000
@@ -85,8 +87,9 @@ static int cb(const void *c, double s, double sd, double lohi[][2], int *n)
     for (i = 0; st == 0 && i < *n; ++i) { lohi[i][0] = iv[i].lo; lohi[i][1] = iv[i].hi; }
     return st;
 }
-static int ctl(const void *c, double s, double sd, double sdd, double *q, double *dq, double *ddq)
+static int ctl(const void *c, double s, double sd, double sdd, int nq_r, double *q, double *dq, double *ddq)
 {
+    if (nq_r != PAPER_PR_NQ_R) return 6;
     return paper_pr_controls(((const ctx_t *)c)->p, s, sd, sdd, q, dq, ddq);
 }
 static cc_knot traj[20000], work[40000], smp[4000];
@@ -111,8 +114,8 @@ def test_valgrind_memcheck_is_clean_on_the_integrator(tmp_path):
         pytest.skip("valgrind not installed (apt-get install valgrind)")
     (tmp_path / "plan.c").write_text(PLAN_DRIVER)
     exe = tmp_path / "plan"
-    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Iruntime", "-Igenerated/paper_pr", str(tmp_path / "plan.c"),
-                    "runtime/cc_phase.c", "generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)], cwd=ROOT, check=True)
+    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Iruntime", "-Igenerated/paper_pr", str(tmp_path / "plan.c")] +
+                   RUNTIME_SRC + ["generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)], cwd=ROOT, check=True)
     r = subprocess.run(["valgrind", "--error-exitcode=99", "--leak-check=full", "-q", str(exe)],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, f"status/knots/samples {r.stdout}\n{r.stderr[-3000:]}"

@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from integrator_harness import (CC_STATUS, POLICY_FIXED, POLICY_MAX, POLICY_MIN,
-                                ROOT, RUNTIME, PAPER_DIR, SW_ACC_TO_DEC, SW_MVC_POINT,
+                                ROOT, RUNTIME, RUNTIME_SRCS, PAPER_DIR, SW_ACC_TO_DEC, SW_MVC_POINT,
                                 SW_MVC_TOUCH, SW_REST, SW_RETREAT_BRAKE, get_lib,
                                 paper_available, toppra_duration)
 
@@ -53,10 +53,10 @@ def _feasible_knots(L, bounds, arr, tol=1e-7):
 def test_runtime_compiles_strict(cc, tmp_path):
     if shutil.which(cc) is None:
         pytest.skip(cc + " not installed")
-    out = subprocess.run([cc] + STRICT + ["-c", os.path.join(RUNTIME, "cc_phase.c"),
-                                          "-o", str(tmp_path / "cc.o")],
-                         capture_output=True, text=True)
-    assert out.returncode == 0, out.stderr
+    for src in RUNTIME_SRCS:
+        out = subprocess.run([cc] + STRICT + ["-c", src, "-o", str(tmp_path / "cc.o")],
+                             capture_output=True, text=True)
+        assert out.returncode == 0, (src, out.stderr)
 
 
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
@@ -67,8 +67,7 @@ def test_example_loop_builds_and_runs(cc, tmp_path):
         pytest.skip("generated/paper_pr not present")
     exe = str(tmp_path / "loop")
     cmd = [cc] + STRICT + ["-I", RUNTIME, "-I", PAPER_DIR,
-                           os.path.join(RUNTIME, "example_loop.c"),
-                           os.path.join(RUNTIME, "cc_phase.c"),
+                           os.path.join(RUNTIME, "example_loop.c")] + RUNTIME_SRCS + [
                            os.path.join(PAPER_DIR, "paper_pr.c"), "-o", exe, "-lm"]
     # the generated file is not ours: only the runtime files must be -Wconversion clean
     cmd = [c for c in cmd if c not in ("-Wconversion", "-Wdouble-promotion", "-Wshadow")]
@@ -980,8 +979,8 @@ def _build_driver(source, name, precision, tmp_path):
     src.write_text(source)
     exe = str(tmp_path / name)
     flags = ["-DCC_SINGLE"] if precision == "float" else []
-    r = subprocess.run(["gcc"] + STRICT + flags + ["-I", RUNTIME, str(src), os.path.join(RUNTIME, "cc_phase.c"),
-                        "-o", exe, "-lm"], capture_output=True, text=True)
+    r = subprocess.run(["gcc"] + STRICT + flags + ["-I", RUNTIME, str(src)] + RUNTIME_SRCS +
+                       ["-o", exe, "-lm"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return exe
 
@@ -1148,9 +1147,10 @@ static int cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
 static cc_knot kn[20000], work[40000], smp[2000];
 static cc_real q[2000], dq[2000], ddq[2000];
 /* a controls callback that returns OK with a non-finite command */
-static int bad_controls(const void *ctx, cc_real s, cc_real sd, cc_real sdd, cc_real *qr, cc_real *dqr, cc_real *ddqr)
+static int bad_controls(const void *ctx, cc_real s, cc_real sd, cc_real sdd, int nq_r, cc_real *qr, cc_real *dqr, cc_real *ddqr)
 {
     (void)ctx; (void)sd; (void)sdd;
+    if (nq_r != 1) return 6;
     qr[0] = s; dqr[0] = s > CC_R(0.5) ? (cc_real)NAN : CC_R(0.0); ddqr[0] = CC_R(0.0);
     return 0;
 }

@@ -1121,10 +1121,11 @@ int paper_pr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], i
     return st;
 }
 
-int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
+    double *qr, double *dqr, double *ddqr)
 {
     const paper_pr_cc_ctx *c = (const paper_pr_cc_ctx *)ctx;
-    if (!c) {
+    if (!c || nq_r != PAPER_PR_NQ_R) {
         return PAPER_PR_BAD_ARG;
     }
     return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);

@@ -89,7 +89,7 @@ typedef struct {
     int mode;
 } paper_pr_cc_ctx;
 int paper_pr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
-int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd,
+int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
     double *qr, double *dqr, double *ddqr);
 
 #endif /* PAPER_PR_H */

@@ -1121,10 +1121,11 @@ int paper_pr_f32_cc_bounds(const void *ctx, float s, float sd, float lohi[][2], 
     return st;
 }
 
-int paper_pr_f32_cc_controls(const void *ctx, float s, float sd, float sdd, float *qr, float *dqr, float *ddqr)
+int paper_pr_f32_cc_controls(const void *ctx, float s, float sd, float sdd, int nq_r,
+    float *qr, float *dqr, float *ddqr)
 {
     const paper_pr_f32_cc_ctx *c = (const paper_pr_f32_cc_ctx *)ctx;
-    if (!c) {
+    if (!c || nq_r != PAPER_PR_F32_NQ_R) {
         return PAPER_PR_F32_BAD_ARG;
     }
     return paper_pr_f32_controls(c->p, s, sd, sdd, qr, dqr, ddqr);

@@ -89,7 +89,7 @@ typedef struct {
     int mode;
 } paper_pr_f32_cc_ctx;
 int paper_pr_f32_cc_bounds(const void *ctx, float s, float sd, float lohi[][2], int *n);
-int paper_pr_f32_cc_controls(const void *ctx, float s, float sd, float sdd,
+int paper_pr_f32_cc_controls(const void *ctx, float s, float sd, float sdd, int nq_r,
     float *qr, float *dqr, float *ddqr);
 
 #endif /* PAPER_PR_F32_H */

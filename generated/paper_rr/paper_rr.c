@@ -1222,10 +1222,11 @@ int paper_rr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], i
     return st;
 }
 
-int paper_rr_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+int paper_rr_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
+    double *qr, double *dqr, double *ddqr)
 {
     const paper_rr_cc_ctx *c = (const paper_rr_cc_ctx *)ctx;
-    if (!c) {
+    if (!c || nq_r != PAPER_RR_NQ_R) {
         return PAPER_RR_BAD_ARG;
     }
     return paper_rr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);

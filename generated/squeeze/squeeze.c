@@ -1059,10 +1059,11 @@ int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], in
     return st;
 }
 
-int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
+    double *qr, double *dqr, double *ddqr)
 {
     const squeeze_cc_ctx *c = (const squeeze_cc_ctx *)ctx;
-    if (!c) {
+    if (!c || nq_r != SQUEEZE_NQ_R) {
         return SQUEEZE_BAD_ARG;
     }
     return squeeze_controls(c->p, s, sd, sdd, qr, dqr, ddqr);

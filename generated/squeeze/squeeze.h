@@ -89,7 +89,7 @@ typedef struct {
     int mode;
 } squeeze_cc_ctx;
 int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
-int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd,
+int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
     double *qr, double *dqr, double *ddqr);
 
 #endif /* SQUEEZE_H */
