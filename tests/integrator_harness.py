@@ -6,6 +6,7 @@ that the only C files in the tree are the runtime's.  Compiling (cached by
 the sources' contents), declaring from the headers and opening are
 contactgen's API (codegen/api.py), as for tests/cload.py: one loader.
 """
+import glob
 import hashlib
 import os
 
@@ -13,6 +14,9 @@ from contactgen import api, resources
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUNTIME = os.path.join(ROOT, "runtime")
+# every runtime/cc_*.c is linked, so that a new runtime file needs no edit here
+RUNTIME_SRCS = sorted(glob.glob(os.path.join(RUNTIME, "cc_*.c")))
+RUNTIME_HDRS = sorted(glob.glob(os.path.join(RUNTIME, "cc_*.h")))
 PAPER_DIR = os.path.join(ROOT, "generated", "paper_pr")
 
 TOY_C = r"""
@@ -80,10 +84,11 @@ int toy_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
 }
 
 /* a fake 1-joint "robot": q = s, dq = sd, ddq = sdd */
-int toy_controls(const void *ctx, double s, double sd, double sdd,
+int toy_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
                  double *qr, double *dqr, double *ddqr)
 {
     (void)ctx;
+    if (nq_r != 1) return 6;
     qr[0] = s; dqr[0] = sd; ddqr[0] = sdd;
     return 0;
 }
@@ -118,10 +123,11 @@ int pp_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
     return st;
 }
 
-int pp_controls(const void *ctx, double s, double sd, double sdd,
+int pp_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
                 double *qr, double *dqr, double *ddqr)
 {
     const pp_ctx *c = (const pp_ctx *)ctx;
+    if (nq_r != PAPER_PR_NQ_R) return 6;
     return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
 }
 """
@@ -135,14 +141,14 @@ typedef struct {
     int static_eq; double s_min, s_max; int calls;
 } toy_params;
 int toy_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
-int toy_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr);
+int toy_controls(const void *ctx, double s, double sd, double sdd, int nq_r, double *qr, double *dqr, double *ddqr);
 int bad_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 int nan_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 """
 
 CC_STATUS = dict(OK=0, INFEASIBLE=1, DOMAIN=2, NONFINITE=3, SINGULAR=4,
                  BAD_PARAM=5, BAD_ARG=6, CONTACT=7, MAX_STEPS=8, STUCK=9,
-                 NO_SWITCH=10, CB_ERROR=11, NO_RETREAT=12)
+                 NO_SWITCH=10, CB_ERROR=11, NO_RETREAT=12, COARSE_DT=13)
 POLICY_MAX, POLICY_MIN, POLICY_FIXED = 0, 1, 2
 SW_ACC_TO_DEC, SW_MVC_TOUCH, SW_MVC_POINT, SW_RETREAT_BRAKE, SW_REST = 1, 2, 3, 4, 5
 
@@ -161,7 +167,7 @@ def _paper_sizes():
 CDEF_ADAPTOR = """
 typedef struct { const paper_pr_params *p; int mode; } pp_ctx;
 int pp_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
-int pp_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr);
+int pp_controls(const void *ctx, double s, double sd, double sdd, int nq_r, double *qr, double *dqr, double *ddqr);
 """
 
 
