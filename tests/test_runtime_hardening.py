@@ -318,10 +318,10 @@ def test_make_fuzz_builds_every_fuzzer_from_scratch_and_runs_it(tmp_path):
         pytest.skip("clang not installed")
     # a copy of the sources, so that build/fuzz starts empty and nothing of the tree is touched
     src = tmp_path / "tree"
-    for d in ("fuzz", "runtime", "generated"):
+    for d in ("fuzz", "runtime", "generated", "scenes"):
         shutil.copytree(os.path.join(ROOT, d), src / d)
     shutil.copy(os.path.join(ROOT, "Makefile"), src / "Makefile")
-    r = subprocess.run(["make", "fuzz", "FUZZ_RUNS=3000", "PY=true"], cwd=src, capture_output=True, text=True,
+    r = subprocess.run(["make", "-o", ".venv/.base", "fuzz", "FUZZ_RUNS=3000", "PY=true"], cwd=src, capture_output=True, text=True,
                        timeout=900)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
     scenes = sorted(p.name for p in (src / "generated").iterdir() if (p / (p.name + ".c")).exists())
