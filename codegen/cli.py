@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from . import __version__
-from .errors import SceneError
+from .errors import SceneError, UnprintableError
 
 ROOT = Path(__file__).resolve().parent.parent
 EXIT_ERROR, EXIT_INTERRUPTED, EXIT_STALE = 2, 130, 1
@@ -189,6 +189,9 @@ def cmd_generate(args):
                                          log=log)
         except (SceneError, KeyboardInterrupt):
             raise
+        except UnprintableError as e:
+            raise SceneError(sf, "", f"the derivation produced an expression C cannot spell ({e}); "
+                             "rewrite the scene's expressions with the documented functions") from None
         except RecursionError:
             raise SceneError(sf, "", "the scene is too deeply nested to derive") from None
         except MemoryError:

@@ -15,3 +15,7 @@ class SceneError(Exception):
         self.key = printable(key)
         self.message = message
         super().__init__(f"{self.file}: {self.key}: {message}" if key else f"{self.file}: {message}")
+
+
+class UnprintableError(ValueError):
+    """The derivation produced something the C printer has no spelling for (e.g. DiracDelta)."""

@@ -9,6 +9,8 @@
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
+from .errors import UnprintableError
+
 FUNCS = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "log", "fabs")
 
 
@@ -66,7 +68,17 @@ class CPrinter(C99CodePrinter):
         name = type(expr).__name__
         if name in FUNCS:
             return self._fn(name, *expr.args)
-        raise ValueError(f"no C spelling for {name}")
+        raise UnprintableError(f"no C spelling for {name}")
+
+    def _refuse(self, expr):
+        raise UnprintableError(f"no C spelling for {expr}")
+
+    # constants other than pi and e, the imaginary unit and the infinities never reach C
+    _print_NumberSymbol = _print_ImaginaryUnit = _print_Infinity = _print_NegativeInfinity = _refuse
+    _print_ComplexInfinity = _print_NaN = _refuse
+
+    def _print_not_supported(self, expr):
+        raise UnprintableError(f"no C spelling for {type(expr).__name__}")
 
     _print_sin = _print_cos = _print_tan = _print_asin = _print_acos = _print_atan = _print_Function
     _print_exp = _print_log = _print_Function

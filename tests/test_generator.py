@@ -8,6 +8,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+import sympy as sp
 
 from codegen import cli, scene
 from codegen.errors import SceneError
@@ -163,3 +164,17 @@ def test_check_mode_reports_stale_files_and_the_command_that_updates_them(tmp_pa
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 1
     assert "make generate" in r.stderr and c.name in r.stderr
+
+
+@pytest.mark.parametrize("make", [lambda x: sp.DiracDelta(x), lambda x: sp.Heaviside(x), lambda x: sp.besselj(0, x),
+                                  lambda x: sp.GoldenRatio * x, lambda x: sp.I * x, lambda x: sp.oo * x,
+                                  lambda x: sp.zoo + x, lambda x: sp.EulerGamma * x])
+def test_the_printer_refuses_what_c_cannot_spell(make):
+    """Scene text cannot name these (the whitelist parser refuses them); should a derivation produce
+    one, the printer refuses it instead of writing C that does not compile or means something else."""
+    from codegen.errors import UnprintableError
+    from codegen.printer import CPrinter
+    x = sp.Symbol("x", real=True)
+    with pytest.raises(UnprintableError):
+        CPrinter({x: "x"}).doprint(make(x))
+    assert CPrinter({x: "x"}).doprint(sp.pi * x + sp.E) == "3.1415926535897931*x + 2.7182818284590451"
