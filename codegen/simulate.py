@@ -1,0 +1,649 @@
+"""MuJoCo rollouts of a plan (docs/simulation.md).
+
+A scene file becomes a headless MuJoCo model in the x-z plane (the scene's y
+is MuJoCo's z; angles are counter-clockwise seen from -y, so every hinge has
+axis (0, -1, 0)):
+
+- the object: one body with slide x, slide z and a hinge, its mass and its
+  inertia about the centre of mass from the scene; its collision shape is the
+  box spanned by its points (every object point a contact uses must be a
+  corner of that box, so the corner touches exactly);
+- environment points: capsules across the plane of radius `radius`, centred
+  `radius` off the point along the outward normal of the edge they touch at
+  the plan's start pose, so that the start pose is exactly the touching pose;
+  environment edges: planes;
+- each arm: a planar chain of bodies (link mass and inertia from the
+  settings, gravity compensated like a real arm's controller does), each
+  joint driven by a position servo with a velocity reference,
+  force = kp (q_ref - q) + kv (q_ref_dot - q_dot), clipped to the force limit
+  (MuJoCo `position` actuators with kv; the control is q_ref + kv/kp q_ref_dot),
+  commands held for one control period (zero-order hold).  The arm's contact
+  points are capsules on its last link, offset like the environment's;
+- one explicit contact pair per scene contact, friction mu = tan(friction
+  angle) from the scene's parameters (never the planner's reduced angle),
+  with the settings' solref/solimp; no other collisions.
+
+Not supported (ValueError naming it): an object without a rectangular point
+set, a contact between an object point that is not a corner and an edge,
+edges of an arm, object points touching object edges, a path parameter that
+is not an object coordinate.
+
+The core API is data-only: `rollout(scene, plan, params, ...)` takes the
+scene (codegen.scene.load's result or a file), the parameter values of the
+physical scene (a dict of every parameter; the scene's defaults where
+missing) and the plan as numpy arrays at a control period, and returns a
+`Rollout` with s(t), every contact's gap, slip and force, the final state and
+the verdict against `Criteria`.
+"""
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import dataclass, field, asdict
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from . import kinematics, path as path_mod
+from . import scene as scene_mod
+from .errors import SceneError
+from .scene import S
+
+
+# ----------------------------------------------------------------- settings
+@dataclass
+class Settings:
+    """Engine and servo settings.  Gains are per joint type; kv comes from
+    the damping ratio zeta and the joint's own inertia at the start (the arm
+    alone): kv = 2 zeta sqrt(kp I)."""
+    timestep: float = 1e-3  # s
+    # contact compliance: MuJoCo's solref time constant (smaller is stiffer; >= 2
+    # timesteps) and solimp: impedance from 0 at first touch to 0.95 at a penetration
+    # of solimp_width (a hard onset, d0 = 0.95, makes the wedged block chatter:
+    # one-step impulses of ~100 N at every contact; docs/simulation.md)
+    solref_timeconst: float = 0.01  # s
+    solref_dampratio: float = 1.0
+    solimp_width: float = 0.002  # m
+    impratio: float = 1.0
+    cone: str = "elliptic"
+    integrator: str = "implicitfast"
+    kp_prismatic: float = 2e4  # N/m
+    kp_revolute: float = 1e4  # N m/rad
+    zeta: float = 1.0
+    force_limit: float = 500.0  # N (prismatic joints)
+    torque_limit: float = 500.0  # N m (revolute joints)
+    link_mass: float = 0.5  # kg per arm link
+    gravity_compensation: bool = True
+    radius: float = 0.002  # m: rounded environment points and arm tips
+    depth: float = 0.1  # m: half-depth of the object and the capsules across the plane
+    hold: float = 0.5  # s: end state held after the plan
+    record_every: int = 1  # record every n-th step
+
+
+@dataclass
+class Criteria:
+    goal_tol: float = 0.05  # rad (or m): |s - s_goal| at the end and throughout the hold
+    rest_speed: float = 0.05  # |s_dot| at the end of the hold
+    gap_tol: float = 0.005  # m: |gap| at every contact, from start to end of hold
+    slip_tol: float = 0.005  # m: slip at fixed contacts
+
+
+# ------------------------------------------------------------------ geometry
+def _values(scene, params):
+    vals = {p.name: float(p.default) for p in scene.params}
+    if params:
+        unknown = set(params) - set(vals)
+        if unknown:
+            raise ValueError(f"unknown parameters {sorted(unknown)}")
+        vals.update({k: float(v) for k, v in params.items()})
+    return vals
+
+
+def _num(expr, subs):
+    return float(sp.N(sp.sympify(expr).subs(subs)))
+
+
+def _rot(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s], [s, c]])
+
+
+class Geometry:
+    """The scene's numbers at one set of parameter values: object shape and
+    inertia, points, edges, arm chains, the path q(s) (solved symbolically by
+    codegen.path, independent of the generated C)."""
+
+    def __init__(self, scene, params=None):
+        self.scene = scene
+        self.values = _values(scene, params)
+        subs = {scene.symbols[k]: v for k, v in self.values.items()}
+        self.subs = subs
+        n = lambda e: _num(e, subs)  # noqa: E731
+        self.mass = n(scene.mass)
+        self.inertia = n(scene.inertia)
+        self.gravity = np.array([n(scene.gravity[0]), n(scene.gravity[1])])
+        self.obj_points = {k: np.array([n(v[0]), n(v[1])]) for k, v in scene.object_points.items()}
+        self.env_points = {k: np.array([n(v[0]), n(v[1])]) for k, v in scene.env_points.items()}
+        self.arm_points = {a.name: {k: np.array([n(v[0]), n(v[1])]) for k, v in a.points.items()}
+                           for a in scene.arms}
+        self.edges = {}
+        for key, e in scene.edges.items():
+            self.edges[key] = dict(a=np.array([n(e.a[0]), n(e.a[1])]),
+                                   b=None if e.b is None else np.array([n(e.b[0]), n(e.b[1])]),
+                                   normal=np.array([n(e.normal[0]), n(e.normal[1])]),
+                                   segment=e.is_segment)
+        for e in self.edges.values():
+            e["normal"] = e["normal"] / np.linalg.norm(e["normal"])
+        self.arms = []
+        for a in scene.arms:
+            joints = []
+            for j in a.joints:
+                ax = np.array([n(j.axis[0]), n(j.axis[1])])
+                joints.append(dict(name=j.name, type=j.type, offset=np.array([n(j.offset[0]), n(j.offset[1])]),
+                                   axis=ax / np.linalg.norm(ax)))
+            self.arms.append(dict(name=a.name, base=np.array([n(a.base[0]), n(a.base[1]), n(a.base[2])]),
+                                  joints=joints))
+        self.friction = {c.name: n(c.friction) for c in scene.contacts}
+        self.s_range = (n(scene.s_range[0]), n(scene.s_range[1]))
+        # the object's box: the bounding rectangle of its points, which must all lie on it
+        P = np.array(list(self.obj_points.values()))
+        lo, hi = P.min(axis=0), P.max(axis=0)
+        self.box_centre, self.box_half = (lo + hi) / 2, (hi - lo) / 2
+        if np.any(self.box_half <= 0):
+            raise ValueError("not supported: the object's points do not span a rectangle")
+        self.corners = [np.array([x, y]) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])]
+        # the path q(s), symbolic (codegen.path) then numeric
+        kin = kinematics.build(scene)
+        pth = path_mod.solve(scene, kin)
+        self.q_names = pth.names
+        self._q = sp.lambdify(S, [e.subs(subs) for e in pth.q], "math")
+        self._dq = sp.lambdify(S, [sp.diff(e, S).subs(subs) for e in pth.q], "math")
+        if scene.s_coord not in ("x", "y", "theta"):
+            raise ValueError("not supported: the path parameter must be an object coordinate")
+        self.s_index = ("x", "y", "theta").index(scene.s_coord)
+
+    def q(self, s):
+        return np.array(self._q(float(s)), float)
+
+    def dq(self, s):
+        return np.array(self._dq(float(s)), float)
+
+    def arm_frames(self, arm, q_r):
+        """World origin and angle of each joint's frame and of the end frame."""
+        o = self.arms[arm]["base"][:2].copy()
+        phi = self.arms[arm]["base"][2]
+        out = []
+        for j, qj in zip(self.arms[arm]["joints"], q_r):
+            o = o + _rot(phi) @ j["offset"]
+            out.append((o.copy(), phi))
+            if j["type"] == "prismatic":
+                o = o + _rot(phi) @ j["axis"] * qj
+            else:
+                phi = phi + qj
+        return out, (o, phi)
+
+
+# --------------------------------------------------------------------- model
+def _vec3(v2, y=0.0):
+    return f"{v2[0]:.17g} {y:.17g} {v2[1]:.17g}"
+
+
+def _quat(phi):
+    """MuJoCo quaternion of a planar rotation by phi (counter-clockwise in x-z seen from -y)."""
+    return f"{math.cos(phi / 2):.17g} 0 {-math.sin(phi / 2):.17g} 0"
+
+
+@dataclass
+class Model:
+    xml: str
+    model: object
+    geometry: Geometry
+    contacts: list  # per scene contact: dict(name, geom1, geom2, kind, ...)
+    arm_joints: list  # MuJoCo joint ids of the arm joints, scene order
+    arm_kp: np.ndarray
+    arm_kv: np.ndarray
+    q0: np.ndarray  # the plan's start configuration (x, y, theta, q_r...)
+
+
+def build_model(scene, params=None, s0=None, q_r0=None, settings=None):
+    """A MuJoCo model of the scene with exact touching geometry at s0 (the
+    path's start by default; q_r0 overrides the arm's start joints)."""
+    import mujoco
+    st = settings or Settings()
+    if isinstance(scene, (str, Path)):
+        scene = scene_mod.load(scene)
+    G = Geometry(scene, params)
+    s0 = G.s_range[0] if s0 is None else float(s0)
+    q0 = G.q(s0)
+    if q_r0 is not None:
+        q0[3:] = np.asarray(q_r0, float)
+    xo, yo, tho = q0[:3]
+    R0 = _rot(tho)
+    r = st.radius
+    nr = len(scene.joint_names)
+    q_r_start = dict(zip(scene.joint_names, q0[3:]))
+    # arm end frames at the start
+    ends = {}
+    for ai, a in enumerate(G.arms):
+        _, ends[a["name"]] = G.arm_frames(ai, [q_r_start[j["name"]] for j in a["joints"]])
+
+    def to_world(body, p):
+        if body == "object":
+            return np.array([xo, yo]) + R0 @ p
+        if body == "environment":
+            return p
+        o, phi = ends[body]
+        return o + _rot(phi) @ p
+
+    def dir_world(body, v):
+        if body == "object":
+            return R0 @ v
+        if body == "environment":
+            return v
+        return _rot(ends[body][1]) @ v
+
+    def to_local(body, p):
+        if body == "object":
+            return R0.T @ (p - np.array([xo, yo]))
+        if body == "environment":
+            return p
+        o, phi = ends[body]
+        return _rot(phi).T @ (p - o)
+
+    env_geoms, arm_geoms, contacts = [], {a["name"]: [] for a in G.arms}, []
+    for c in scene.contacts:
+        e = G.edges[(c.edge_body, c.edge)]
+        if c.edge_body not in ("object", "environment"):
+            raise ValueError(f"not supported: contact {c.name} on an edge of arm {c.edge_body}")
+        if c.point_body == c.edge_body or (c.point_body == "object" and c.edge_body != "environment"):
+            raise ValueError(f"not supported: contact {c.name} between {c.point_body} and {c.edge_body}")
+        n_out = dir_world(c.edge_body, e["normal"])
+        mu = math.tan(G.friction[c.name])
+        info = dict(name=c.name, mode=c.mode, point_body=c.point_body, point=c.point,
+                    edge_body=c.edge_body, edge=c.edge, mu=mu, at=c.at)
+        if c.point_body == "object":
+            pl = G.obj_points[c.point]
+            if not any(np.allclose(pl, k) for k in G.corners):
+                raise ValueError(f"not supported: contact {c.name}: object point {c.point} is not a corner of its box")
+            if e["segment"]:
+                raise ValueError(f"not supported: contact {c.name}: object corner on an environment segment")
+            gname = f"env_{c.edge}"
+            if gname not in [g[0] for g in env_geoms]:
+                env_geoms.append((gname, "plane", e["a"], e["normal"]))
+            info.update(geom1="object_box", geom2=gname, rounded=0.0)
+        else:
+            # a rounded point: capsule across the plane, centred r off the point along
+            # the edge's outward normal at the start pose
+            p_local = (G.env_points if c.point_body == "environment" else G.arm_points[c.point_body])[c.point]
+            pw = to_world(c.point_body, p_local)
+            centre = to_local(c.point_body, pw + r * n_out)
+            gname = f"{c.point_body}_{c.point}_{c.name}"
+            if c.point_body == "environment":
+                env_geoms.append((gname, "capsule", centre, None))
+            else:
+                arm_geoms[c.point_body].append((gname, centre))
+            info.update(geom1=gname, geom2="object_box" if c.edge_body == "object" else f"env_{c.edge}",
+                        rounded=r, centre_local=centre)
+            if c.edge_body == "environment":
+                gname2 = f"env_{c.edge}"
+                if gname2 not in [g[0] for g in env_geoms]:
+                    env_geoms.append((gname2, "plane", e["a"], e["normal"]))
+        if c.mode == "fixed":
+            at_w = to_world(c.edge_body, (G.obj_points if c.edge_body == "object" else G.env_points)[c.at])
+            info["slip_ref"] = to_local(c.edge_body, at_w + r * n_out)
+        contacts.append(info)
+
+    # --- XML
+    dep = st.depth
+    L = []
+    L.append(f'<mujoco model="{scene.name}">')
+    L.append(f'  <option timestep="{st.timestep:.17g}" gravity="{G.gravity[0]:.17g} 0 {G.gravity[1]:.17g}" '
+             f'integrator="{st.integrator}" cone="{st.cone}" impratio="{st.impratio:.17g}"/>')
+    L.append('  <default><geom contype="0" conaffinity="0"/></default>')
+    L.append('  <worldbody>')
+    for gname, kind, a, nrm in env_geoms:
+        if kind == "plane":
+            L.append(f'    <geom name="{gname}" type="plane" size="0 0 1" pos="{_vec3(a)}" '
+                     f'zaxis="{nrm[0]:.17g} 0 {nrm[1]:.17g}" rgba=".8 .8 .8 1"/>')
+        else:
+            L.append(f'    <geom name="{gname}" type="capsule" size="{r:.17g}" '
+                     f'fromto="{a[0]:.17g} {-dep:.17g} {a[1]:.17g} {a[0]:.17g} {dep:.17g} {a[1]:.17g}"/>')
+    # object: body at the origin, joints carry its pose
+    L.append('    <body name="object">')
+    L.append('      <joint name="obj_x" type="slide" axis="1 0 0"/>')
+    L.append('      <joint name="obj_y" type="slide" axis="0 0 1"/>')
+    L.append('      <joint name="obj_theta" type="hinge" axis="0 -1 0"/>')
+    Ii = G.inertia
+    L.append(f'      <inertial pos="0 0 0" mass="{G.mass:.17g}" diaginertia="{Ii:.17g} {Ii:.17g} {Ii:.17g}"/>')
+    bh = G.box_half
+    L.append(f'      <geom name="object_box" type="box" pos="{_vec3(G.box_centre)}" '
+             f'size="{bh[0]:.17g} {dep:.17g} {bh[1]:.17g}" mass="0" rgba=".2 .4 .8 1"/>')
+    L.append('    </body>')
+    # arms
+    for a in G.arms:
+        base = a["base"]
+        L.append(f'    <body name="{a["name"]}_base" pos="{_vec3(base[:2])}" quat="{_quat(base[2])}">')
+        depth_open = 1
+        js = a["joints"]
+        for k, j in enumerate(js):
+            nxt = js[k + 1]["offset"] if k + 1 < len(js) else None
+            gc = ' gravcomp="1"' if st.gravity_compensation else ""
+            L.append('  ' * depth_open + f'    <body name="{a["name"]}_{j["name"]}" pos="{_vec3(j["offset"])}"{gc}>')
+            depth_open += 1
+            ind = '  ' * depth_open + '  '
+            if j["type"] == "prismatic":
+                L.append(ind + f'<joint name="{j["name"]}" type="slide" axis="{_vec3(j["axis"])}"/>')
+            else:
+                L.append(ind + f'<joint name="{j["name"]}" type="hinge" axis="0 -1 0"/>')
+            # the link to the next joint (or to the end frame's farthest point)
+            if nxt is not None:
+                end = nxt
+            else:
+                pts = list(G.arm_points[a["name"]].values())
+                end = max(pts, key=lambda v: float(np.linalg.norm(v))) if pts else np.array([0.1, 0.0])
+            ln = max(float(np.linalg.norm(end)), 0.05)
+            mid = end / 2
+            Irod = st.link_mass * ln * ln / 12 + 1e-4
+            L.append(ind + f'<inertial pos="{_vec3(mid)}" mass="{st.link_mass:.17g}" '
+                     f'diaginertia="{Irod:.17g} {Irod:.17g} {Irod:.17g}"/>')
+            if np.linalg.norm(end) > 0:
+                L.append(ind + f'<geom type="capsule" size="0.01" fromto="0 0 0 {_vec3(end)}" '
+                         f'mass="0" rgba=".9 .5 .1 1"/>')
+        ind = '  ' * depth_open + '  '
+        for gname, centre in arm_geoms[a["name"]]:
+            L.append(ind + f'<geom name="{gname}" type="capsule" size="{r:.17g}" mass="0" '
+                     f'fromto="{centre[0]:.17g} {-dep:.17g} {centre[1]:.17g} {centre[0]:.17g} {dep:.17g} {centre[1]:.17g}"/>')
+        for _ in range(depth_open):
+            depth_open -= 1
+            L.append('  ' * depth_open + '    </body>')
+    L.append('  </worldbody>')
+    L.append('  <contact>')
+    tc, dr = st.solref_timeconst, st.solref_dampratio
+    si = f"0 0.95 {st.solimp_width:.17g} 0.5 2"
+    for c in contacts:
+        mu = c["mu"]
+        L.append(f'    <pair name="{c["name"]}" geom1="{c["geom1"]}" geom2="{c["geom2"]}" condim="3" '
+                 f'friction="{mu:.17g} {mu:.17g} 0.005 0.0001 0.0001" solref="{tc:.17g} {dr:.17g}" solimp="{si}"/>')
+    L.append('  </contact>')
+    L.append('  <actuator>')
+    for a in G.arms:
+        for j in a["joints"]:
+            lim = st.force_limit if j["type"] == "prismatic" else st.torque_limit
+            kp = st.kp_prismatic if j["type"] == "prismatic" else st.kp_revolute
+            L.append(f'    <position name="servo_{j["name"]}" joint="{j["name"]}" kp="{kp:.17g}" kv="1" '
+                     f'forcelimited="true" forcerange="{-lim:.17g} {lim:.17g}"/>')
+    L.append('  </actuator>')
+    L.append('</mujoco>')
+    xml = "\n".join(L) + "\n"
+    m = mujoco.MjModel.from_xml_string(xml)
+    # kv from the damping ratio and each joint's inertia (the arm alone, at the start)
+    jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, jn) for jn in scene.joint_names]
+    d = mujoco.MjData(m)
+    d.qpos[:3] = q0[:3]
+    for k, jid in enumerate(jids):
+        d.qpos[m.jnt_qposadr[jid]] = q0[3 + k]
+    mujoco.mj_forward(m, d)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)
+    kp = np.array([st.kp_prismatic if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE else st.kp_revolute
+                   for j in jids])
+    Ij = np.array([M[m.jnt_dofadr[j], m.jnt_dofadr[j]] for j in jids])
+    kv = 2 * st.zeta * np.sqrt(kp * Ij)
+    for k, jn in enumerate(scene.joint_names):
+        aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "servo_" + jn)
+        m.actuator_biasprm[aid, 2] = -kv[k]
+    for c in contacts:
+        c["g1"] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, c["geom1"])
+        c["g2"] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, c["geom2"])
+        c["edge_geom_body"] = c["edge_body"]
+    return Model(xml, m, G, contacts, jids, kp, kv, q0)
+
+
+# ------------------------------------------------------------------- rollout
+@dataclass
+class Rollout:
+    t: np.ndarray  # recorded times (s)
+    s: np.ndarray  # the rollout's s(t)
+    s_dot: np.ndarray
+    s_plan: np.ndarray  # the plan's s at the same times (held at the goal after the end)
+    q: np.ndarray  # (n, 3 + nq_r): object pose and arm joints
+    q_ref: np.ndarray  # (n, nq_r) the servo's position reference
+    gap: dict  # contact -> (n,) signed gap (m; > 0 separated, < 0 penetrating)
+    slip: dict  # fixed contact -> (n,) tangential slip of the point along the edge (m)
+    normal_force: dict  # contact -> (n,) normal force (N)
+    tangent_force: dict  # contact -> (n,) |tangential force| (N)
+    t_plan_end: float
+    final: dict
+    passed: bool
+    reasons: list
+    wall_time: float
+    settings: dict
+    criteria: dict
+    contact_names: list = field(default_factory=list)
+
+    @property
+    def real_time_factor(self):
+        return float(self.t[-1]) / self.wall_time if self.wall_time > 0 else math.inf
+
+    def summary(self):
+        f = self.final
+        lines = [f"{'PASS' if self.passed else 'FAIL'}: s_end = {f['s']:.4f} (goal {f['s_goal']:.4f}), "
+                 f"|s_dot| = {abs(f['s_dot']):.4f}, max |s - plan| = {f['max_track']:.4f}"]
+        for c in self.contact_names:
+            g = self.gap[c]
+            line = f"  {c}: gap max {1e3 * g.max():+.2f} mm min {1e3 * g.min():+.2f} mm, " \
+                   f"normal force max {self.normal_force[c].max():.2f} N"
+            if c in self.slip:
+                line += f", slip max {1e3 * np.abs(self.slip[c]).max():.2f} mm"
+            lines.append(line)
+        lines += ["  " + r for r in self.reasons]
+        lines.append(f"  wall {self.wall_time:.3f} s for {self.t[-1]:.3f} s simulated "
+                     f"(real-time factor {self.real_time_factor:.1f})")
+        return "\n".join(lines)
+
+
+def _as_scene(scene):
+    if isinstance(scene, (str, Path)):
+        return scene_mod.load(scene)
+    return scene
+
+
+def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None, model=None):
+    """Play plan (attributes t, s, sd, sdd, q_r, q_r_dot, q_r_ddot: numpy arrays
+    at a control period) on the MuJoCo model of scene with the physical
+    parameter values params, hold the end for settings.hold, and judge it."""
+    import mujoco
+    st = settings or Settings()
+    cr = criteria or Criteria()
+    scene = _as_scene(scene)
+    t_pl = np.asarray(plan.t, float)
+    q_r = np.atleast_2d(np.asarray(plan.q_r, float))
+    qd_r = np.atleast_2d(np.asarray(plan.q_r_dot, float))
+    s_pl = np.asarray(plan.s, float)
+    if model is None:
+        model = build_model(scene, params, s0=s_pl[0], q_r0=q_r[0], settings=st)
+    M, G = model.model, model.geometry
+    d = mujoco.MjData(M)
+    q0 = model.q0
+    dq0 = G.dq(s_pl[0]) * float(plan.sd[0])
+    obj_j = [mujoco.mj_name2id(M, mujoco.mjtObj.mjOBJ_JOINT, n) for n in ("obj_x", "obj_y", "obj_theta")]
+    qadr_o = [M.jnt_qposadr[j] for j in obj_j]
+    vadr_o = [M.jnt_dofadr[j] for j in obj_j]
+    qadr_r = [M.jnt_qposadr[j] for j in model.arm_joints]
+    vadr_r = [M.jnt_dofadr[j] for j in model.arm_joints]
+    d.qpos[qadr_o] = q0[:3]
+    d.qvel[vadr_o] = dq0[:3]
+    d.qpos[qadr_r] = q_r[0]
+    d.qvel[vadr_r] = qd_r[0]
+    ratio = model.arm_kv / model.arm_kp
+    period = float(t_pl[1] - t_pl[0]) if len(t_pl) > 1 else st.timestep
+    T_end = float(t_pl[-1])
+    n_steps = int(math.ceil((T_end + st.hold) / st.timestep - 1e-9))
+    s_goal = float(s_pl[-1]) if s_goal is None else float(s_goal)
+    names = [c["name"] for c in model.contacts]
+    rec_t, rec_q, rec_v, rec_ref = [], [], [], []
+    gaps = {n: [] for n in names}
+    slips = {c["name"]: [] for c in model.contacts if c["mode"] == "fixed"}
+    fn = {n: [] for n in names}
+    ft = {n: [] for n in names}
+    pair_of = {}
+    for i, c in enumerate(model.contacts):
+        pair_of[(c["g1"], c["g2"])] = pair_of[(c["g2"], c["g1"])] = c["name"]
+    f6 = np.zeros(6)
+    obj_bid = mujoco.mj_name2id(M, mujoco.mjtObj.mjOBJ_BODY, "object")
+
+    def body_frame(name):
+        if name == "environment":
+            return np.zeros(2), np.eye(2)
+        if name == "object":
+            bid = obj_bid
+        else:
+            bid = M.geom_bodyid[[c for c in model.contacts if c["point_body"] == name][0]["g1"]]
+        X = d.xmat[bid].reshape(3, 3)
+        return d.xpos[bid][[0, 2]], X[np.ix_([0, 2], [0, 2])]
+
+    def record():
+        rec_t.append(d.time)
+        rec_q.append(np.concatenate([d.qpos[qadr_o], d.qpos[qadr_r]]))
+        rec_v.append(np.concatenate([d.qvel[vadr_o], d.qvel[vadr_r]]))
+        for c in model.contacts:
+            # gap from the geometry of the sim's poses (planar, exact for these shapes)
+            eo, eR = body_frame(c["edge_body"])
+            e = G.edges[(c["edge_body"], c["edge"])]
+            nrm = eR @ e["normal"]
+            ea = eo + eR @ e["a"]
+            if c["rounded"] > 0:
+                pc = d.geom_xpos[c["g1"]][[0, 2]]
+                gp = float(nrm @ (pc - ea)) - c["rounded"]
+            else:
+                po, pR = body_frame("object")
+                pc = po + pR @ G.obj_points[c["point"]]
+                gp = float(nrm @ (pc - ea))
+            gaps[c["name"]].append(gp)
+            if c["mode"] == "fixed":
+                pc_local = eR.T @ (d.geom_xpos[c["g1"]][[0, 2]] - eo)
+                tdir = np.array([-e["normal"][1], e["normal"][0]])
+                slips[c["name"]].append(float(tdir @ (pc_local - c["slip_ref"])))
+        # contact forces: the sum over a pair's contacts, in the world, split
+        # along the first contact's normal
+        fw = {n: np.zeros(3) for n in names}
+        nw = {}
+        for i in range(d.ncon):
+            con = d.contact[i]
+            nm = pair_of.get((con.geom1, con.geom2))
+            if nm is None:
+                continue
+            mujoco.mj_contactForce(M, d, i, f6)
+            fr = con.frame.reshape(3, 3)
+            fw[nm] += fr.T @ f6[:3]
+            nw.setdefault(nm, fr[0].copy())
+        for n in names:
+            f_n = float(fw[n] @ nw[n]) if n in nw else 0.0
+            fn[n].append(f_n)
+            ft[n].append(float(np.linalg.norm(fw[n] - f_n * nw[n])) if n in nw else 0.0)
+        k = min(int(d.time / period + 1e-9), len(t_pl) - 1)
+        rec_ref.append(q_r[k].copy())
+
+    wall0 = time.perf_counter()
+    mujoco.mj_forward(M, d)
+    record()
+    for step in range(n_steps):
+        k = int(d.time / period + 1e-9)  # zero-order hold of the commands
+        if k < len(t_pl) - 1:
+            d.ctrl[:] = q_r[k] + ratio * qd_r[k]
+        else:
+            d.ctrl[:] = q_r[-1]
+        mujoco.mj_step(M, d)
+        if (step + 1) % st.record_every == 0 or step == n_steps - 1:
+            record()
+    wall = time.perf_counter() - wall0
+
+    t = np.array(rec_t)
+    Q = np.array(rec_q)
+    V = np.array(rec_v)
+    si = G.s_index
+    s = Q[:, si]
+    sdot = V[:, si]
+    s_plan = np.interp(t, t_pl, s_pl)
+    gap = {n: np.array(v) for n, v in gaps.items()}
+    slip = {n: np.array(v) for n, v in slips.items()}
+    fnd = {n: np.array(v) for n, v in fn.items()}
+    ftd = {n: np.array(v) for n, v in ft.items()}
+    hold = t >= T_end - 1e-9
+    reasons = []
+    final = dict(s=float(s[-1]), s_dot=float(sdot[-1]), s_goal=s_goal, q=Q[-1].tolist(),
+                 max_track=float(np.max(np.abs(s - s_plan))),
+                 max_hold_error=float(np.max(np.abs(s[hold] - s_goal))))
+    if abs(s[-1] - s_goal) > cr.goal_tol:
+        reasons.append(f"end: |s - s_goal| = {abs(s[-1] - s_goal):.4f} > {cr.goal_tol}")
+    if final["max_hold_error"] > cr.goal_tol:
+        reasons.append(f"hold: max |s - s_goal| = {final['max_hold_error']:.4f} > {cr.goal_tol}")
+    if abs(sdot[-1]) > cr.rest_speed:
+        reasons.append(f"not at rest: |s_dot| = {abs(sdot[-1]):.4f} > {cr.rest_speed}")
+    for n in names:
+        gm = float(np.max(np.abs(gap[n])))
+        if gm > cr.gap_tol:
+            i = int(np.argmax(np.abs(gap[n])))
+            reasons.append(f"contact {n}: |gap| = {1e3 * gm:.1f} mm > {1e3 * cr.gap_tol:.0f} mm at t = {t[i]:.3f} s")
+    for n in slip:
+        sm = float(np.max(np.abs(slip[n])))
+        if sm > cr.slip_tol:
+            i = int(np.argmax(np.abs(slip[n])))
+            reasons.append(f"contact {n}: slip = {1e3 * sm:.1f} mm > {1e3 * cr.slip_tol:.0f} mm at t = {t[i]:.3f} s")
+    return Rollout(t, s, sdot, s_plan, Q, np.array(rec_ref), gap, slip, fnd, ftd, T_end, final,
+                   not reasons, reasons, wall, asdict(st), asdict(cr), names)
+
+
+# ----------------------------------------------------------------------- CLI
+def _load_plan_file(path):
+    """A plan saved by numpy: an .npz with t, s, sd, sdd, q_r, q_r_dot, q_r_ddot."""
+    z = np.load(path)
+
+    class P:
+        pass
+    p = P()
+    for k in ("t", "s", "sd", "sdd", "q_r", "q_r_dot", "q_r_ddot"):
+        if k not in z:
+            raise ValueError(f"{path}: the plan has no array {k!r}")
+        setattr(p, k, z[k])
+    return p
+
+
+def main(argv=None) -> int:
+    """contactgen simulate SCENE.toml --plan PLAN.npz [options]"""
+    ap = argparse.ArgumentParser(prog="contactgen simulate",
+                                 description="Play a resampled plan on a MuJoCo model of the scene (headless).")
+    ap.add_argument("scene", help="the scene file (TOML)")
+    ap.add_argument("--plan", required=True,
+                    help=".npz with t, s, sd, sdd, q_r, q_r_dot, q_r_ddot (q_r arrays: samples x joints)")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help="a physical parameter of the scene (e.g. h=0.3); repeatable")
+    for f, v in asdict(Settings()).items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            ap.add_argument("--" + f.replace("_", "-"), type=type(v), default=v)
+    ap.add_argument("--save", help="write the rollout's arrays to this .npz")
+    a = ap.parse_args(argv)
+    try:
+        params = {}
+        for kv in a.param:
+            k, _, v = kv.partition("=")
+            params[k] = float(v)
+        st = Settings(**{f: getattr(a, f) for f, v in asdict(Settings()).items()
+                         if isinstance(v, (int, float)) and not isinstance(v, bool)})
+        res = rollout(a.scene, _load_plan_file(a.plan), params, st)
+    except (ValueError, OSError, SceneError) as exc:
+        print(f"contactgen simulate: {exc}", file=sys.stderr)
+        return 2
+    print(res.summary())
+    if a.save:
+        np.savez(a.save, t=res.t, s=res.s, s_plan=res.s_plan, q=res.q,
+                 **{f"gap_{k}": v for k, v in res.gap.items()},
+                 **{f"slip_{k}": v for k, v in res.slip.items()},
+                 **{f"fn_{k}": v for k, v in res.normal_force.items()})
+    return 0 if res.passed else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
