@@ -66,7 +66,7 @@ class Settings:
     solref_timeconst: float = 0.01  # s
     solref_dampratio: float = 1.0
     solimp_width: float = 0.002  # m
-    impratio: float = 1.0
+    impratio: float = 10.0
     cone: str = "elliptic"
     integrator: str = "implicitfast"
     kp_prismatic: float = 2e4  # N/m
@@ -80,6 +80,29 @@ class Settings:
     depth: float = 0.1  # m: half-depth of the object and the capsules across the plane
     hold: float = 0.5  # s: end state held after the plan
     record_every: int = 1  # record every n-th step
+
+
+def neighbourhood(base=None, timesteps=(1e-3, 5e-4), stiffness=((0.01, 0.002), (0.005, 0.001)),
+                  gains=(0.5, 2.0)):
+    """The engine and servo settings a plan must pass under: every timestep x
+    every contact stiffness (solref time constant, solimp width) x every
+    servo gain factor (both kp scaled; kv follows from zeta)."""
+    base = base or Settings()
+    out = []
+    for dt in timesteps:
+        for tc, wd in stiffness:
+            for g in gains:
+                d = asdict(base)
+                d.update(timestep=dt, solref_timeconst=tc, solimp_width=wd,
+                         kp_prismatic=base.kp_prismatic * g, kp_revolute=base.kp_revolute * g)
+                out.append(Settings(**d))
+    return out
+
+
+def label(st, base=None):
+    """A short name of a setting: dt, contact time constant, gain factor."""
+    base = base or Settings()
+    return f"dt={1e3 * st.timestep:g}ms tc={1e3 * st.solref_timeconst:g}ms gain={st.kp_revolute / base.kp_revolute:g}"
 
 
 @dataclass
@@ -292,7 +315,7 @@ def build_model(scene, params=None, s0=None, q_r0=None, settings=None):
                     env_geoms.append((gname2, "plane", e["a"], e["normal"]))
         if c.mode == "fixed":
             at_w = to_world(c.edge_body, (G.obj_points if c.edge_body == "object" else G.env_points)[c.at])
-            info["slip_ref"] = to_local(c.edge_body, at_w + r * n_out)
+            info["slip_ref"] = to_local(c.edge_body, at_w)
         contacts.append(info)
 
     # --- XML
@@ -523,7 +546,12 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                 gp = float(nrm @ (pc - ea))
             gaps[c["name"]].append(gp)
             if c["mode"] == "fixed":
-                pc_local = eR.T @ (d.geom_xpos[c["g1"]][[0, 2]] - eo)
+                # the planner's point (not the capsule's centre, which rolls
+                # r * (relative rotation) along the face) against the edge's at-point
+                po, pR = body_frame(c["point_body"])
+                pt = po + pR @ (G.env_points[c["point"]] if c["point_body"] == "environment"
+                                else G.arm_points[c["point_body"]][c["point"]])
+                pc_local = eR.T @ (pt - eo)
                 tdir = np.array([-e["normal"][1], e["normal"][0]])
                 slips[c["name"]].append(float(tdir @ (pc_local - c["slip_ref"])))
         # contact forces: the sum over a pair's contacts, in the world, split
