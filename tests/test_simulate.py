@@ -1,0 +1,194 @@
+"""MuJoCo rollouts of the plans (codegen/simulate.py, docs/simulation.md).
+
+References that do not reuse the simulator's own numbers: MuJoCo's collision
+geometry (mj_geomDistance) for the touching pose, the generated C's
+NAME_path for the start configuration, the generated bounds (through the
+planner) for the block's free motion, the scene file for the friction.
+"""
+import math
+import os
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (pip install -e '.[sim]')")
+
+import cload  # noqa: E402
+import sim_plans  # noqa: E402
+from codegen import scene as scene_mod  # noqa: E402
+from codegen import simulate as sim  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def scene_file(name):
+    return os.path.join(ROOT, "scenes", name + ".toml")
+
+
+@pytest.fixture(scope="module")
+def pr():
+    if not cload.available("paper_pr"):
+        pytest.skip("generated/paper_pr is missing: run `make generate`")
+    return sim_plans.planner("paper_pr"), scene_mod.load(scene_file("paper_pr"))
+
+
+@pytest.fixture(scope="module")
+def rr():
+    if not cload.available("paper_rr"):
+        pytest.skip("generated/paper_rr is missing: run `make generate`")
+    return sim_plans.planner("paper_rr"), scene_mod.load(scene_file("paper_rr"))
+
+
+def _mj_distance(mdl, q):
+    """Signed distance of every contact pair by MuJoCo's collision code at configuration q."""
+    m = mdl.model
+    d = mujoco.MjData(m)
+    d.qpos[:3] = q[:3]
+    for k, j in enumerate(mdl.arm_joints):
+        d.qpos[m.jnt_qposadr[j]] = q[3 + k]
+    mujoco.mj_forward(m, d)
+    return {c["name"]: mujoco.mj_geomDistance(m, d, c["g1"], c["g2"], 0.05, None) for c in mdl.contacts}
+
+
+@pytest.mark.parametrize("name,case", [("paper_pr", 0), ("paper_pr", 1), ("paper_rr", 0), ("paper_rr", 1)])
+def test_start_pose_is_the_touching_pose_by_mujocos_collision_geometry(name, case, request):
+    P, sc = request.getfixturevalue("pr" if name == "paper_pr" else "rr")
+    p, start, _ = P.case(case)
+    mdl = sim.build_model(sc, P.params_dict(p), s0=start[0])
+    dist = _mj_distance(mdl, mdl.q0)
+    for c, v in dist.items():
+        assert abs(v) < 1e-6, f"{name} case {case}: contact {c} is {v:.3e} m from touching at the start"
+    # and it is a real constraint: 1 mm off the path opens or closes the gaps
+    q = mdl.q0.copy()
+    q[1] += 1e-3
+    lifted = _mj_distance(mdl, q)
+    assert lifted["B"] == pytest.approx(1e-3, abs=1e-6), lifted
+
+
+def test_start_configuration_matches_the_generated_path(pr):
+    P, sc = pr
+    L = cload.load("paper_pr")
+    for i, h in ((0, 0.3), (1, 1.0)):
+        p, start, _ = P.case(i)
+        G = sim.Geometry(sc, P.params_dict(p))
+        for s in (start[0], 1.2, 1.5):
+            st, q, dq, _ = L.path(L.params(h=h), s)
+            assert st == 0
+            np.testing.assert_allclose(G.q(s), q, atol=1e-12, err_msg=f"case {i}, s = {s}")
+            np.testing.assert_allclose(G.dq(s), dq, atol=1e-9, err_msg=f"case {i}, s = {s}")
+
+
+def test_friction_is_the_scenes_not_the_planners(pr):
+    P, sc = pr
+    plan, info = P.plan(1, mode="consistent", delta=0.1)
+    assert info["params"]["alpha"] == pytest.approx(0.2)
+    mdl = sim.build_model(sc, info["scene_params"], s0=plan.s[0], q_r0=plan.q_r[0])
+    m = mdl.model
+    assert m.npair == 3
+    for k in range(m.npair):
+        assert m.pair_friction[k, 0] == pytest.approx(math.tan(0.3), rel=1e-12)
+        assert m.pair_friction[k, 1] == pytest.approx(math.tan(0.3), rel=1e-12)
+
+
+def test_arm_is_a_servo_with_force_limits_not_a_kinematic_drive(pr):
+    P, sc = pr
+    p, start, _ = P.case(0)
+    st = sim.Settings(kp_prismatic=3e4, kp_revolute=7e3, force_limit=111.0, torque_limit=22.0)
+    mdl = sim.build_model(sc, P.params_dict(p), s0=start[0], settings=st)
+    m = mdl.model
+    assert m.nmocap == 0 and m.nu == 2
+    assert list(m.actuator_gainprm[:, 0]) == [3e4, 7e3]
+    assert list(m.actuator_forcerange[:, 1]) == [111.0, 22.0]
+    assert np.all(m.actuator_biasprm[:, 2] < 0), "servo damping"
+    # the held arm yields to a load: 10 N on the prismatic joint moves it by about 10 / kp
+    d = mujoco.MjData(m)
+    d.qpos[3:] = mdl.q0[3:]
+    d.qpos[:3] = mdl.q0[:3] + np.array([5.0, 0, 0])  # the block far away
+    d.ctrl[:] = mdl.q0[3:]
+    d.qfrc_applied[3] = 10.0
+    for _ in range(3000):
+        mujoco.mj_step(m, d)
+    assert d.qpos[3] - mdl.q0[3] == pytest.approx(10.0 / 3e4, rel=0.02)
+
+
+def test_free_backward_motion_follows_the_generated_bounds(pr):
+    """Consistent-mode fig4 starts by letting the block fall back with no force
+    at the fingertip (the least s'' of the bounds).  MuJoCo's block, with the
+    arm following the plan, does the same to within 5 mrad for 0.45 s."""
+    P, sc = pr
+    plan, info = P.plan(1, mode="consistent")
+    r = sim.rollout(sc, plan, info["scene_params"])
+    w = r.t < 0.45
+    err = np.max(np.abs(r.s[w] - r.s_plan[w]))
+    assert err < 5e-3, f"free backward motion off the plan by {err:.4f} rad"
+    assert r.s_plan[w][-1] < plan.s[0] - 0.15, "the plan does fall back"
+    assert np.max(r.normal_force["C"][w]) < 1.0, "no fingertip force while falling back"
+
+
+def test_slow_direct_push_passes_and_the_same_push_fast_fails(pr):
+    """A quasi-static push (5 s) of fig3 passes: the model can do the task.
+    The same path in 0.4 s breaks contact."""
+    P, sc = pr
+    p, _, _ = P.case(0)
+    slow = sim.rollout(sc, P.direct(0, 5.0), P.params_dict(p))
+    assert slow.passed, slow.summary()
+    fast = sim.rollout(sc, P.direct(0, 0.4), P.params_dict(p))
+    assert not fast.passed, fast.summary()
+
+
+def _margin_plan(P, theta_plan=1.0):
+    plan, info = P.plan(0, mode="paper", overrides=dict(Theta=theta_plan))
+    assert plan is not None, info
+    return plan, info
+
+
+def test_fig3_with_the_acceleration_margin_passes_at_the_default_settings(pr):
+    P, sc = pr
+    plan, info = _margin_plan(P)
+    r = sim.rollout(sc, plan, info["scene_params"])
+    assert r.passed, r.summary()
+    assert abs(r.s[-1] - math.pi / 2) < 0.05
+    # and the zero-margin plan does not
+    plan0, info0 = P.plan(0, mode="paper")
+    r0 = sim.rollout(sc, plan0, info0["scene_params"])
+    assert not r0.passed, r0.summary()
+
+
+@pytest.mark.slow
+def test_fig3_margin_passes_and_negative_controls_fail_across_the_neighbourhood(pr):
+    P, sc = pr
+    plan, info = _margin_plan(P)
+    params = info["scene_params"]
+    zero, _ = P.plan(0, mode="paper")
+    fast = P.compressed(0, plan, 1.5, params=P.case(0)[0])
+    f4plan, f4info = P.plan(1, mode="paper")
+    direct = P.direct(1, f4plan.duration)
+    f4p = f4info["scene_params"]
+    bad = []
+    for st in sim.neighbourhood():
+        r = sim.rollout(sc, plan, params, st)
+        if not r.passed:
+            bad.append(f"margin plan fails at {sim.label(st)}: {r.reasons}")
+        for what, pl, pp in (("zero margin", zero, params), ("compressed x1.5", fast, params),
+                             ("fig4 direct", direct, f4p)):
+            if sim.rollout(sc, pl, pp, st).passed:
+                bad.append(f"{what} passes at {sim.label(st)}")
+    assert not bad, "\n".join(bad)
+
+
+def test_cli_plays_a_saved_plan(pr, tmp_path, capsys):
+    P, sc = pr
+    plan, info = _margin_plan(P)
+    f = tmp_path / "plan.npz"
+    np.savez(f, t=plan.t, s=plan.s, sd=plan.sd, sdd=plan.sdd, q_r=plan.q_r,
+             q_r_dot=plan.q_r_dot, q_r_ddot=plan.q_r_ddot)
+    assert sim.main([scene_file("paper_pr"), "--plan", str(f), "--param", "h=0.3",
+                     "--save", str(tmp_path / "out.npz")]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("PASS")
+    z = np.load(tmp_path / "out.npz")
+    assert abs(z["s"][-1] - math.pi / 2) < 0.05
+    # the physical h decides: the plan for h = 0.3 l played on h = l does not pass
+    assert sim.main([scene_file("paper_pr"), "--plan", str(f), "--param", "h=1.0"]) in (1, 2)
+    assert sim.main([scene_file("paper_pr"), "--plan", str(tmp_path / "missing.npz")]) == 2
+    assert sim.main([scene_file("paper_pr"), "--plan", str(f), "--param", "nope=1"]) == 2
