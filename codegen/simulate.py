@@ -511,66 +511,80 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     slips = {c["name"]: [] for c in model.contacts if c["mode"] == "fixed"}
     fn = {n: [] for n in names}
     ft = {n: [] for n in names}
-    pair_of = {}
+    pair_id = -np.ones((M.ngeom, M.ngeom), dtype=int)  # geom pair -> scene contact index
     for i, c in enumerate(model.contacts):
-        pair_of[(c["g1"], c["g2"])] = pair_of[(c["g2"], c["g1"])] = c["name"]
+        pair_id[c["g1"], c["g2"]] = pair_id[c["g2"], c["g1"]] = i
     f6 = np.zeros(6)
     obj_bid = mujoco.mj_name2id(M, mujoco.mjtObj.mjOBJ_BODY, "object")
 
-    def body_frame(name):
-        if name == "environment":
-            return np.zeros(2), np.eye(2)
-        if name == "object":
-            bid = obj_bid
-        else:
-            bid = M.geom_bodyid[[c for c in model.contacts if c["point_body"] == name][0]["g1"]]
-        X = d.xmat[bid].reshape(3, 3)
-        return d.xpos[bid][[0, 2]], X[np.ix_([0, 2], [0, 2])]
+    # per contact, the bodies and body-frame vectors of its edge and point
+    last_body = {}
+    for c in model.contacts:
+        if c["point_body"] not in ("object", "environment"):
+            last_body[c["point_body"]] = int(M.geom_bodyid[c["g1"]])
+    bid_of = dict(last_body, environment=-1, object=obj_bid)
+    prep = []
+    for c in model.contacts:
+        e = G.edges[(c["edge_body"], c["edge"])]
+        pts = {"object": G.obj_points, "environment": G.env_points}.get(c["point_body"]) or \
+            G.arm_points[c["point_body"]]
+        prep.append((c["name"], bid_of[c["edge_body"]], float(e["normal"][0]), float(e["normal"][1]),
+                     float(e["a"][0]), float(e["a"][1]), float(c["rounded"]), c["g1"],
+                     bid_of[c["point_body"]], float(pts[c["point"]][0]), float(pts[c["point"]][1]),
+                     c["mode"] == "fixed", c.get("slip_ref")))
+
+    def frame(bid):
+        """origin and (cos, sin) of a body's planar frame"""
+        if bid < 0:
+            return 0.0, 0.0, 1.0, 0.0
+        X = d.xmat[bid]
+        return float(d.xpos[bid, 0]), float(d.xpos[bid, 2]), float(X[0]), float(X[6])
 
     def record():
         rec_t.append(d.time)
         rec_q.append(np.concatenate([d.qpos[qadr_o], d.qpos[qadr_r]]))
         rec_v.append(np.concatenate([d.qvel[vadr_o], d.qvel[vadr_r]]))
-        for c in model.contacts:
+        for (name, eb, nx, ny, ax, ay, rad, g1, pb, px, py, fixed, sref) in prep:
             # gap from the geometry of the sim's poses (planar, exact for these shapes)
-            eo, eR = body_frame(c["edge_body"])
-            e = G.edges[(c["edge_body"], c["edge"])]
-            nrm = eR @ e["normal"]
-            ea = eo + eR @ e["a"]
-            if c["rounded"] > 0:
-                pc = d.geom_xpos[c["g1"]][[0, 2]]
-                gp = float(nrm @ (pc - ea)) - c["rounded"]
+            ox, oy, co, si = frame(eb)
+            wnx, wny = co * nx - si * ny, si * nx + co * ny
+            eax, eay = ox + co * ax - si * ay, oy + si * ax + co * ay
+            qx, qy, qc, qs = frame(pb)
+            ptx, pty = qx + qc * px - qs * py, qy + qs * px + qc * py  # the planner's point
+            if rad > 0:
+                gx, gy = float(d.geom_xpos[g1, 0]), float(d.geom_xpos[g1, 2])
+                gaps[name].append(wnx * (gx - eax) + wny * (gy - eay) - rad)
             else:
-                po, pR = body_frame("object")
-                pc = po + pR @ G.obj_points[c["point"]]
-                gp = float(nrm @ (pc - ea))
-            gaps[c["name"]].append(gp)
-            if c["mode"] == "fixed":
+                gaps[name].append(wnx * (ptx - eax) + wny * (pty - eay))
+            if fixed:
                 # the planner's point (not the capsule's centre, which rolls
                 # r * (relative rotation) along the face) against the edge's at-point
-                po, pR = body_frame(c["point_body"])
-                pt = po + pR @ (G.env_points[c["point"]] if c["point_body"] == "environment"
-                                else G.arm_points[c["point_body"]][c["point"]])
-                pc_local = eR.T @ (pt - eo)
-                tdir = np.array([-e["normal"][1], e["normal"][0]])
-                slips[c["name"]].append(float(tdir @ (pc_local - c["slip_ref"])))
+                dx, dy = ptx - ox, pty - oy
+                lx, ly = co * dx + si * dy, -si * dx + co * dy
+                slips[name].append(-ny * (lx - sref[0]) + nx * (ly - sref[1]))
         # contact forces: the sum over a pair's contacts, in the world, split
         # along the first contact's normal
-        fw = {n: np.zeros(3) for n in names}
-        nw = {}
-        for i in range(d.ncon):
-            con = d.contact[i]
-            nm = pair_of.get((con.geom1, con.geom2))
-            if nm is None:
+        nc = d.ncon
+        if nc:
+            con = d.contact
+            gid = con.geom[:nc]
+            frames = con.frame[:nc].reshape(nc, 3, 3)
+            f3 = np.zeros((nc, 3))
+            for i in range(nc):
+                mujoco.mj_contactForce(M, d, i, f6)
+                f3[i] = f6[:3]
+            fworld = np.einsum("kij,ki->kj", frames, f3)
+        for ci, n in enumerate(names):
+            sel = np.nonzero(pair_id[gid[:, 0], gid[:, 1]] == ci)[0] if nc else ()
+            if len(sel) == 0:
+                fn[n].append(0.0)
+                ft[n].append(0.0)
                 continue
-            mujoco.mj_contactForce(M, d, i, f6)
-            fr = con.frame.reshape(3, 3)
-            fw[nm] += fr.T @ f6[:3]
-            nw.setdefault(nm, fr[0].copy())
-        for n in names:
-            f_n = float(fw[n] @ nw[n]) if n in nw else 0.0
+            nrm = frames[sel[0], 0]
+            F = fworld[sel].sum(axis=0)
+            f_n = float(F @ nrm)
             fn[n].append(f_n)
-            ft[n].append(float(np.linalg.norm(fw[n] - f_n * nw[n])) if n in nw else 0.0)
+            ft[n].append(float(np.linalg.norm(F - f_n * nrm)))
         k = min(int(d.time / period + 1e-9), len(t_pl) - 1)
         rec_ref.append(q_r[k].copy())
 

@@ -1,0 +1,234 @@
+"""MuJoCo rollouts of the plans: figures and the measured map of margins
+(docs/simulation.md).
+
+    MPLBACKEND=Agg .venv/bin/python examples/sim_figures.py          # figures
+    .venv/bin/python examples/sim_figures.py --map                   # + the map
+
+Figures (docs/figures/): sim_fig3.png and sim_fig4.png, s(t) of the plan and
+of the rollout with each contact's state, with and without margins;
+sim_fig3.gif, an animation of block, step and arm from the fig3 rollout with
+its margin.  The map (docs/figures/sim_map.md): every plan (scene, case,
+mode, margins) against the neighbourhood of settings of
+codegen.simulate.neighbourhood(), pass count and the first reason of each
+failure, and the negative controls.
+"""
+import argparse
+import math
+import os
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
+import sim_plans  # noqa: E402
+from codegen import scene as scene_mod  # noqa: E402
+from codegen import simulate as sim  # noqa: E402
+
+FIG = ROOT / "docs" / "figures"
+# the base servo gains per scene: the RR arm's 1.2 m links need 4x the PR arm's
+# revolute gain for the same stiffness at the fingertip
+BASE = {"paper_pr": sim.Settings(), "paper_rr": sim.Settings(kp_revolute=4e4)}
+MARGIN_THETA = 1.0  # the plan's |s''| bound, chosen by the map below
+
+
+def load(name):
+    return sim_plans.planner(name), scene_mod.load(ROOT / "scenes" / (name + ".toml"))
+
+
+def states(r):
+    """Per contact: 0 touching, 1 separated (gap > 1 mm), 2 slipping (fixed
+    contacts: the planner's point slides faster than 1 cm/s)."""
+    out = {}
+    for c in r.contact_names:
+        s = (r.gap[c] > 1e-3).astype(int)
+        if c in r.slip:
+            v = np.gradient(r.slip[c], r.t)
+            s = np.where((s == 0) & (np.abs(v) > 0.01), 2, s)
+        out[c] = s
+    return out
+
+
+def plot_rollouts(rows, path, title):
+    """rows: (label, plan, rollout)."""
+    fig, axes = plt.subplots(len(rows), 1, figsize=(8, 3.2 * len(rows)), squeeze=False)
+    colors = {0: "#4a8", 1: "#d44", 2: "#e90"}
+    for ax, (lab, plan, r) in zip(axes[:, 0], rows):
+        ax.plot(plan.t, plan.s, "k--", lw=1.2, label="plan")
+        ax.plot(r.t, r.s, "b", lw=1.5, label="MuJoCo rollout")
+        ax.axhline(math.pi / 2, color="grey", lw=0.6)
+        ax.axvline(r.t_plan_end, color="grey", lw=0.6, ls=":")
+        lo = min(np.min(r.s), np.min(plan.s)) - 0.05
+        hi = min(max(np.max(r.s), math.pi / 2) + 0.05, 3.3)
+        st = states(r)
+        band = (hi - lo) * 0.06
+        for k, c in enumerate(r.contact_names):
+            y0 = lo - (k + 1) * band * 1.3
+            for val, col in colors.items():
+                m = st[c] == val
+                if m.any():
+                    ax.fill_between(r.t, y0, y0 + band, where=m, color=col, step="mid", lw=0)
+            ax.text(r.t[-1] * 1.01, y0 + band / 2, c, va="center", fontsize=8)
+        ax.set_ylim(lo - (len(r.contact_names) + 0.5) * band * 1.3, hi)
+        ax.set_ylabel("theta (rad)")
+        ax.set_title(f"{lab}: {'PASS' if r.passed else 'FAIL'}", fontsize=10)
+        ax.legend(loc="upper left", fontsize=8)
+    axes[-1, 0].set_xlabel("t (s)   [contact bands: green touching, red gap > 1 mm, orange slipping]")
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    print("wrote", path.relative_to(ROOT))
+
+
+def gif(sc, P, r, info, path, fps=25):
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    G = sim.Geometry(sc, info["scene_params"])
+    d = G.values["d"]
+    P_obj = np.array([G.obj_points[k] for k in ("B", "T", "U", "V")])
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.set_aspect("equal")
+    ax.set_xlim(-1.2, 1.0)
+    ax.set_ylim(-0.1, 2.1)
+    ax.axhline(0, color="k", lw=1)
+    ax.add_patch(plt.Polygon([[0, 0], [0, d], [0.6, d], [0.6, 0]], closed=True, color="#bbb"))
+    blk, = ax.fill([], [], color="#36c", alpha=0.8)
+    arm, = ax.plot([], [], "-o", color="#e80", lw=3, ms=4)
+    plan_ln, = ax.plot([], [], "k--", lw=1)
+    txt = ax.text(-1.15, 1.95, "", fontsize=9)
+    idx = np.searchsorted(r.t, np.arange(0, r.t[-1], 1.0 / fps))
+
+    def pose_poly(q):
+        R = np.array([[math.cos(q[2]), -math.sin(q[2])], [math.sin(q[2]), math.cos(q[2])]])
+        return (R @ P_obj.T).T + q[:2]
+
+    def frame(i):
+        k = idx[i]
+        q = r.q[k]
+        blk.set_xy(pose_poly(q))
+        joints, (o, phi) = G.arm_frames(0, q[3:])
+        pts = [G.arms[0]["base"][:2]] + [j[0] for j in joints]
+        tip = o + np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ \
+            next(iter(G.arm_points[G.arms[0]["name"]].values()))
+        pts.append(tip)
+        # the prismatic joint's carriage after its travel
+        pts = np.array(pts)
+        arm.set_data(pts[:, 0], pts[:, 1])
+        qp = G.q(np.interp(r.t[k], r.t, r.s_plan))
+        pp = pose_poly(qp)
+        plan_ln.set_data(np.append(pp[:, 0], pp[0, 0]), np.append(pp[:, 1], pp[0, 1]))
+        txt.set_text(f"t = {r.t[k]:.2f} s   theta = {r.s[k]:.3f} (plan {r.s_plan[k]:.3f}, dashed)")
+        return blk, arm, plan_ln, txt
+
+    anim = FuncAnimation(fig, frame, frames=len(idx), blit=True)
+    anim.save(path, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    print("wrote", path.relative_to(ROOT))
+
+
+def figures():
+    FIG.mkdir(parents=True, exist_ok=True)
+    P, sc = load("paper_pr")
+    st = BASE["paper_pr"]
+    z3, i3 = P.plan(0, mode="paper")
+    m3, mi3 = P.plan(0, mode="paper", overrides=dict(Theta=MARGIN_THETA))
+    r_z3 = sim.rollout(sc, z3, i3["scene_params"], st)
+    r_m3 = sim.rollout(sc, m3, mi3["scene_params"], st)
+    plot_rollouts([("fig3, zero margin (Theta = 20)", z3, r_z3),
+                   (f"fig3, acceleration margin (plan with Theta = {MARGIN_THETA:g})", m3, r_m3)],
+                  FIG / "sim_fig3.png", "paper_pr fig3 (h = 0.3 l), paper mode, MuJoCo at " + sim.label(st))
+    rows = []
+    for mode, delta, th in (("paper", 0.0, 20.0), ("consistent", 0.0, 20.0), ("consistent", 0.1, 10.0)):
+        pl, inf = P.plan(1, mode=mode, delta=delta, overrides=dict(Theta=th))
+        r = sim.rollout(sc, pl, inf["scene_params"], st)
+        rows.append((f"fig4, {mode} mode, delta = {delta:g}, Theta = {th:g}", pl, r))
+    plot_rollouts(rows, FIG / "sim_fig4.png", "paper_pr fig4 (h = l), MuJoCo at " + sim.label(st))
+    gif(sc, P, r_m3, mi3, FIG / "sim_fig3.gif")
+
+
+# ------------------------------------------------------------------------ map
+def plans_of_the_map():
+    """(scene, label, plan-maker) of every plan the map measures."""
+    out = []
+    for name in ("paper_pr", "paper_rr"):
+        P, _ = load(name)
+        thetas = (20.0, 5.0, 2.0, 1.0) if name == "paper_pr" else (20.0, 1.0)
+        for th in thetas:
+            for delta in ((0.0, 0.005) if name == "paper_pr" else (0.0,)):
+                out.append((name, f"fig3 paper Theta={th:g} delta={delta:g}",
+                            lambda P=P, th=th, delta=delta: P.plan(0, mode="paper", delta=delta,
+                                                                   overrides=dict(Theta=th))))
+        for mode in ("paper", "consistent"):
+            for th in (20.0, 10.0):
+                for delta in ((0.0, 0.05, 0.1, 0.2) if name == "paper_pr" else (0.0, 0.1)):
+                    out.append((name, f"fig4 {mode} Theta={th:g} delta={delta:g}",
+                                lambda P=P, mode=mode, th=th, delta=delta:
+                                P.plan(1, mode=mode, delta=delta, overrides=dict(Theta=th))))
+    return out
+
+
+def negative_controls(P):
+    m3, mi3 = P.plan(0, mode="paper", overrides=dict(Theta=MARGIN_THETA))
+    f4, fi4 = P.plan(1, mode="paper")
+    return [("fig3 margin plan compressed x1.5", P.compressed(0, m3, 1.5, params=P.case(0)[0]), mi3),
+            (f"fig4 pushed forward directly (quintic, {f4.duration:.3f} s)", P.direct(1, f4.duration), fi4),
+            (f"fig4 pushed forward directly (quintic, {3 * f4.duration:.3f} s)", P.direct(1, 3 * f4.duration), fi4)]
+
+
+def run_map(out_path):
+    lines = ["| scene | plan | duration (s) | passes | settings that fail: first reason |",
+             "|---|---|---|---|---|"]
+
+    def row(name, lab, plan, info, sc):
+        if plan is None:
+            lines.append(f"| {name} | {lab} | no plan (status {info['status']}) | - | - |")
+            print(lines[-1], flush=True)
+            return
+        fails, n = [], 0
+        for st in sim.neighbourhood(BASE[name]):
+            st.record_every = 2
+            r = sim.rollout(sc, plan, info["scene_params"], st)
+            n += 1
+            if not r.passed:
+                fails.append(f"{sim.label(st, BASE[name])}: {r.reasons[0]}")
+        passes = n - len(fails)
+        detail = "; ".join(fails[:2]) + (f"; ... ({len(fails)} in all)" if len(fails) > 2 else "")
+        lines.append(f"| {name} | {lab} | {plan.duration:.3f} | {passes}/{n} | {detail} |")
+        print(lines[-1], flush=True)
+
+    for name, lab, mk in plans_of_the_map():
+        P, sc = load(name)
+        plan, info = mk()
+        row(name, lab, plan, info, sc)
+    P, sc = load("paper_pr")
+    for lab, plan, info in negative_controls(P):
+        row("paper_pr", "negative control: " + lab, plan, info, sc)
+    text = ("<!-- written by examples/sim_figures.py --map; do not edit -->\n"
+            "Settings: codegen.simulate.neighbourhood(): timestep 1 and 0.5 ms x contact (solref "
+            "time constant, solimp width) (10 ms, 2 mm) and (5 ms, 1 mm) x servo gains 0.5 and 2 "
+            "times the base (PR: 2e4 N/m, 1e4 N m/rad; RR: 4e4 N m/rad).  Criteria: "
+            "codegen.simulate.Criteria() (goal within 0.05 rad at the end and through the 0.5 s hold, "
+            "|s_dot| < 0.05 at the end, |gap| and slip < 5 mm at every contact).\n\n"
+            + "\n".join(lines) + "\n")
+    out_path.write_text(text)
+    print("wrote", out_path.relative_to(ROOT))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--map", action="store_true", help="also measure the map (several minutes)")
+    ap.add_argument("--no-figures", action="store_true")
+    a = ap.parse_args()
+    if not a.no_figures:
+        figures()
+    if a.map:
+        run_map(FIG / "sim_map.md")
+
+
+if __name__ == "__main__":
+    main()
