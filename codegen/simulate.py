@@ -125,7 +125,10 @@ def _values(scene, params):
 
 
 def _num(expr, subs):
-    return float(sp.N(sp.sympify(expr).subs(subs)))
+    """A scene expression (already SymPy, never text) at the parameter values."""
+    if isinstance(expr, (int, float)):
+        return float(expr)
+    return float(sp.N(expr.subs(subs)))
 
 
 def _rot(a):
