@@ -50,10 +50,12 @@ test-quick: venv
 # Phase portraits like the paper's Fig 3 and 4 and a strip of snapshots (docs/figures/*.png)
 figures: venv
 	MPLBACKEND=Agg $(PY) examples/figures.py
+	MPLBACKEND=Agg $(PY) examples/sim_figures.py
 
 bench: venv
 	$(PY) bench/bench.py
 	$(PY) bench/bench_integrator.py
+	$(PY) bench/bench_sim.py
 
 # Cortex-M4F (and M33) builds under QEMU: docs/embedded.md
 cross:
