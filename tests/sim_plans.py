@@ -62,9 +62,9 @@ class Plan:
 
 
 class Planner:
-    def __init__(self, name):
+    def __init__(self, name, gdir=None):
         self.name = name
-        gdir = os.path.join(ROOT, "generated", name)
+        gdir = gdir or os.path.join(ROOT, "generated", name)
         hdr = open(os.path.join(gdir, name + ".h")).read()
         csrc = open(os.path.join(gdir, name + ".c")).read()
         adaptor = ADAPTOR.replace("@NAME@", name).replace("@UP@", name.upper())
@@ -119,19 +119,25 @@ class Planner:
     def params_dict(self, p):
         return {k: float(getattr(p, k)) for k, _ in self.ffi.typeof(self.name + "_params").fields}
 
-    def plan(self, index, mode="paper", delta=0.0, dt=1e-3, period=1e-3, overrides=None):
-        """Plan case index with the planner's alpha lowered by delta.  Returns
-        (Plan or None, info dict: status, duration, switches, params of the
-        plan, the scene's params of the case)."""
+    def plan(self, index, mode="paper", delta=0.0, dt=1e-3, period=1e-3, overrides=None,
+             plan_overrides=None, s_min=None):
+        """Plan case index with the planner's alpha lowered by delta.  overrides
+        change the scene (planner and simulator), plan_overrides only the
+        planner's parameters.  Returns (Plan or None, info dict: status,
+        duration, switches, params of the plan, the scene's params of the case)."""
         ffi, lib = self.ffi, self.lib
         p0, start, goal = self.case(index, **(overrides or {}))
         scene_params = self.params_dict(p0)
         p, _, _ = self.case(index, **(overrides or {}))
         p.alpha = p0.alpha - delta
+        for k, v in (plan_overrides or {}).items():
+            setattr(p, k, float(v))
         smin, smax = ffi.new("double *"), ffi.new("double *")
         assert self.fn("range")(p, smin, smax) == 0
         cfg = ffi.new("cc_config *")
-        assert lib.cc_config_default(cfg, smin[0], smax[0], dt) == 0
+        # s_min: keep the plan above it (a retreat then brakes before it)
+        lo = smin[0] if s_min is None else max(smin[0], float(s_min))
+        assert lib.cc_config_default(cfg, lo, smax[0], dt) == 0
         ctx = ffi.new("sp_ctx *")
         ctx.p, ctx.mode = p, MODES[mode]
         cap, wcap = 200000, 400000
