@@ -97,6 +97,11 @@ def gif(sc, P, r, info, path, fps=25):
     ax.set_ylim(-0.1, 2.1)
     ax.axhline(0, color="k", lw=1)
     ax.add_patch(plt.Polygon([[0, 0], [0, d], [0.6, d], [0.6, 0]], closed=True, color="#bbb"))
+    a0 = G.arms[0]
+    if a0["joints"][0]["type"] == "prismatic":
+        b, phi = a0["base"][:2], a0["base"][2]
+        ax_dir = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ a0["joints"][0]["axis"]
+        ax.plot(*np.array([b - 3 * ax_dir, b + 3 * ax_dir]).T, color="#888", lw=1, ls="-.")
     blk, = ax.fill([], [], color="#36c", alpha=0.8)
     arm, = ax.plot([], [], "-o", color="#e80", lw=3, ms=4)
     plan_ln, = ax.plot([], [], "k--", lw=1)
@@ -112,11 +117,12 @@ def gif(sc, P, r, info, path, fps=25):
         q = r.q[k]
         blk.set_xy(pose_poly(q))
         joints, (o, phi) = G.arm_frames(0, q[3:])
-        pts = [G.arms[0]["base"][:2]] + [j[0] for j in joints]
+        pts = [j[0] for j in joints]
+        if G.arms[0]["joints"][0]["type"] == "prismatic":
+            pts = pts[1:]  # the carriage onwards; the rail is drawn once
         tip = o + np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ \
             next(iter(G.arm_points[G.arms[0]["name"]].values()))
         pts.append(tip)
-        # the prismatic joint's carriage after its travel
         pts = np.array(pts)
         arm.set_data(pts[:, 0], pts[:, 1])
         qp = G.q(np.interp(r.t[k], r.t, r.s_plan))
