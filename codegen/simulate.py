@@ -66,6 +66,7 @@ class Settings:
     solref_timeconst: float = 0.01  # s
     solref_dampratio: float = 1.0
     solimp_width: float = 0.002  # m
+    solimp_d0: float = 0.0  # impedance at first touch (0.95: the hard onset, for comparison)
     impratio: float = 10.0
     cone: str = "elliptic"
     integrator: str = "implicitfast"
@@ -387,7 +388,7 @@ def build_model(scene, params=None, s0=None, q_r0=None, settings=None):
     L.append('  </worldbody>')
     L.append('  <contact>')
     tc, dr = st.solref_timeconst, st.solref_dampratio
-    si = f"0 0.95 {st.solimp_width:.17g} 0.5 2"
+    si = f"{st.solimp_d0:.17g} 0.95 {st.solimp_width:.17g} 0.5 2"
     for c in contacts:
         mu = c["mu"]
         L.append(f'    <pair name="{c["name"]}" geom1="{c["geom1"]}" geom2="{c["geom2"]}" condim="3" '

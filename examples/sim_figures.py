@@ -225,11 +225,30 @@ def run_map(out_path):
     print("wrote", out_path.relative_to(ROOT))
 
 
+def chatter():
+    """The contact onset: a quasi-static push of fig3 (3 s quintic) with the
+    impedance starting at 0 (the default) and at 0.95 (a hard onset): how often
+    each contact's normal force switches between zero and non-zero in
+    t = 0.5..2.5 s, and its peak."""
+    P, sc = load("paper_pr")
+    p, _, _ = P.case(0)
+    for d0 in (0.0, 0.95):
+        r = sim.rollout(sc, P.direct(0, 3.0), P.params_dict(p), sim.Settings(solimp_d0=d0))
+        w = (r.t > 0.5) & (r.t < 2.5)
+        sw = {c: int(np.sum(np.abs(np.diff((r.normal_force[c][w] > 0).astype(int))))) for c in r.contact_names}
+        pk = {c: round(float(r.normal_force[c][w].max()), 1) for c in r.contact_names}
+        print(f"solimp d0 = {d0:g}: on/off switches {sw}, peak normal force (N) {pk}, "
+              f"{'PASS' if r.passed else 'FAIL'}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--map", action="store_true", help="also measure the map (several minutes)")
     ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--chatter", action="store_true", help="the contact-onset comparison")
     a = ap.parse_args()
+    if a.chatter:
+        chatter()
     if not a.no_figures:
         figures()
     if a.map:
