@@ -241,14 +241,34 @@ def chatter():
               f"{'PASS' if r.passed else 'FAIL'}")
 
 
+def fig4_trace():
+    """Where fig4 fails (default settings): s, the plan, the fingertip's gap,
+    slip and |f_t|/f_n at C, the normal forces at A and C."""
+    P, sc = load("paper_pr")
+    for mode in ("paper", "consistent"):
+        pl, info = P.plan(1, mode=mode)
+        r = sim.rollout(sc, pl, info["scene_params"])
+        sw = [(k, round(t, 3), round(s, 4)) for k, t, s, _ in info["switches"]]
+        print(f"fig4 {mode} mode: switches (kind, t, s) {sw}")
+        for tq in (0.1, 0.2, 0.3, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8, 1.0):
+            k = int(np.searchsorted(r.t, tq))
+            ratio = r.tangent_force["C"][k] / r.normal_force["C"][k] if r.normal_force["C"][k] > 1 else float("nan")
+            print(f"  t = {r.t[k]:.3f}: s = {r.s[k]:.4f} plan {r.s_plan[k]:.4f}; C gap {1e3 * r.gap['C'][k]:+.1f} mm, "
+                  f"slip {1e3 * r.slip['C'][k]:+.1f} mm, |f_t|/f_n {ratio:.3f}; normal force A "
+                  f"{r.normal_force['A'][k]:.1f} N, C {r.normal_force['C'][k]:.1f} N")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--map", action="store_true", help="also measure the map (several minutes)")
     ap.add_argument("--no-figures", action="store_true")
     ap.add_argument("--chatter", action="store_true", help="the contact-onset comparison")
+    ap.add_argument("--fig4-trace", action="store_true", help="where fig4 fails")
     a = ap.parse_args()
     if a.chatter:
         chatter()
+    if a.fig4_trace:
+        fig4_trace()
     if not a.no_figures:
         figures()
     if a.map:
