@@ -493,6 +493,8 @@ class Scene:
         s0, sd0 = (float(start), 0.0) if np.ndim(start) == 0 else map(float, start)
         s1, sd1 = (float(goal), 0.0) if np.ndim(goal) == 0 else map(float, goal)
         smin, smax = self.range(p)
+        # a narrower domain than the path's may be asked for (e.g. keep a retreat above s_min)
+        smin, smax = config.pop("s_min", smin), config.pop("s_max", smax)
         cfg = self.config(smin, smax, dt, **config)
         ctx = self.ffi.new(f"{self.name}_cc_ctx *")
         ctx.p, ctx.mode = p, self._mode(mode)
