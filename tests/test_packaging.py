@@ -285,13 +285,16 @@ def test_make_demo_does_not_derive_in_a_fresh_clone(tmp_path):
         pytest.skip(f"cannot clone the repository: {r.stderr.strip()}")
     c = tmp_path / "c"
     os.utime(c / "scenes" / "paper_pr.toml")  # newer than its C, whatever the checkout order was
-    target = ["make", "-o", ".venv/.base", f"PY={sys.executable}", "generated/paper_pr/paper_pr.c"]
+    # PY stands in for the generator: a derivation would print WOULD-DERIVE and write nothing
+    target = ["make", "-o", ".venv/.base", "PY=echo WOULD-DERIVE", "generated/paper_pr/paper_pr.c"]
     r = subprocess.run(target, cwd=c, capture_output=True, text=True)
-    assert r.returncode == 0 and "up to date" in r.stdout and "wrote" not in r.stdout, r.stdout + r.stderr
+    assert r.returncode == 0 and "up to date" in r.stdout and "WOULD-DERIVE" not in r.stdout, r.stdout + r.stderr
     with open(c / "scenes" / "paper_pr.toml", "a") as f:  # an edit: derived again
         f.write("\n# edited\n")
+    t = (c / "generated" / "paper_pr" / "paper_pr.c").stat().st_mtime + 5  # newer, whatever the clock's tick
+    os.utime(c / "scenes" / "paper_pr.toml", (t, t))
     r = subprocess.run(target, cwd=c, capture_output=True, text=True)
-    assert r.returncode == 0 and "contactgen generate scenes/paper_pr.toml" in r.stdout and "wrote" in r.stdout, \
+    assert r.returncode == 0 and "WOULD-DERIVE -m contactgen generate scenes/paper_pr.toml" in r.stdout, \
         r.stdout + r.stderr
 
 
