@@ -274,6 +274,20 @@ def test_build_generates_into_a_cache_and_reuses_it(tmp_path, monkeypatch):
         api.build(changed, cache_dir=tmp_path)
 
 
+def test_build_single_is_the_float_c(tmp_path):
+    scene = cload.ROOT / "scenes" / "squeeze.toml"
+    if not scene.is_file():
+        pytest.skip("scenes/squeeze.toml is gone")
+    f32 = api.build(scene, single=True, cache_dir=tmp_path)
+    assert f32.single and f32.name.endswith("_f32") and "float" in (f32.directory / f"{f32.name}.h").read_text()
+    f64 = cload.require("squeeze").api
+    s = np.linspace(*f64.range(), 9)[1:-1]
+    b32, b64 = f32.bounds(s, 0.3), f64.bounds(s, 0.3)
+    np.testing.assert_array_equal(b32.status, b64.status)
+    np.testing.assert_allclose(b32.lower, b64.lower, rtol=1e-4, atol=1e-4)
+    np.testing.assert_allclose(b32.upper, b64.upper, rtol=1e-4, atol=1e-4)
+
+
 def test_cache_location(monkeypatch, tmp_path):
     monkeypatch.setenv("CONTACTGEN_CACHE", str(tmp_path / "c"))
     assert api.cache_dir() == tmp_path / "c"
