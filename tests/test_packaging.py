@@ -7,9 +7,8 @@
   network is needed; contactgen itself only from the wheel), `contactgen` and
   `python -m contactgen` work with the current directory outside the repository;
 * the README's section "Use it on your own scene" run there, block by block: its
-  files written, its commands run, its sample outputs compared with the real ones
-  (waiting on the CLI of issue 10 item 2 for `contactgen runtime`: skipped, saying
-  so, until it lands); its Python part also against this environment's package;
+  files written, its commands run, its sample outputs compared with the real ones;
+  its Python part also against this environment's package;
   its numbers against the closed-form bang-bang plan;
 * the `make demo` output block of the README against examples/paper_demo.c and
   paper_plan.c compiled from the checked-in C;
@@ -158,9 +157,7 @@ def _cli_has_runtime(py, env, cwd):
 
 def test_the_readme_own_scene_section_from_the_wheel(fresh):
     py, env, work = fresh
-    if not _cli_has_runtime(py, env, work):
-        pytest.skip("waiting on the CLI of issue 10 item 2 (`contactgen runtime -o DIR`, generate into ./generated/): "
-                    "the lead's branch; runs once it is merged")
+    assert _cli_has_runtime(py, env, work), "the installed wheel has no `contactgen runtime`"
     run_steps(work, env)
 
 
@@ -285,15 +282,16 @@ def test_make_demo_does_not_derive_in_a_fresh_clone(tmp_path):
         pytest.skip(f"cannot clone the repository: {r.stderr.strip()}")
     c = tmp_path / "c"
     os.utime(c / "scenes" / "paper_pr.toml")  # newer than its C, whatever the checkout order was
-    target = ["make", "-o", ".venv/.base", f"PY={sys.executable}", "generated/paper_pr/paper_pr.c"]
+    # PY stands in for the generator: a derivation would print WOULD-DERIVE and write nothing
+    target = ["make", "-o", ".venv/.base", "PY=echo WOULD-DERIVE", "generated/paper_pr/paper_pr.c"]
     r = subprocess.run(target, cwd=c, capture_output=True, text=True)
-    assert r.returncode == 0 and "up to date" in r.stdout and "wrote" not in r.stdout, r.stdout + r.stderr
+    assert r.returncode == 0 and "up to date" in r.stdout and "WOULD-DERIVE" not in r.stdout, r.stdout + r.stderr
     with open(c / "scenes" / "paper_pr.toml", "a") as f:  # an edit: derived again
         f.write("\n# edited\n")
-    later = (c / "generated" / "paper_pr" / "paper_pr.c").stat().st_mtime + 2  # not within one clock tick
-    os.utime(c / "scenes" / "paper_pr.toml", (later, later))
+    t = (c / "generated" / "paper_pr" / "paper_pr.c").stat().st_mtime + 5  # newer, whatever the clock's tick
+    os.utime(c / "scenes" / "paper_pr.toml", (t, t))
     r = subprocess.run(target, cwd=c, capture_output=True, text=True)
-    assert r.returncode == 0 and "contactgen generate scenes/paper_pr.toml" in r.stdout and "wrote" in r.stdout, \
+    assert r.returncode == 0 and "WOULD-DERIVE -m contactgen generate scenes/paper_pr.toml" in r.stdout, \
         r.stdout + r.stderr
 
 
