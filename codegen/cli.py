@@ -284,6 +284,7 @@ def parser():
     rt = sub.add_parser("runtime", help="copy the scene-independent runtime C (cc_*.c, cc_*.h) into a directory")
     rt.add_argument("-o", "--out", required=True, help="directory to copy into")
     rt.add_argument("-q", "--quiet", action="store_true")
+    sub.add_parser("cmake-dir", help="print the directory of the CMake package (for -Dcontactgen_DIR=...)")
     sub.add_parser("simulate", help="play a scene's plan in MuJoCo (contactgen simulate --help)", add_help=False)
     return ap
 
@@ -298,6 +299,10 @@ def main(argv=None):
             if args.single and args.both:
                 raise UsageError("--single and --both exclude each other")
             return cmd_generate(args)
+        if args.cmd == "cmake-dir":
+            from . import resources
+            print(resources.cmake_dir())
+            return 0
         return cmd_runtime(args)
     except SceneError as e:
         print(f"error: {e}", file=sys.stderr)

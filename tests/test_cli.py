@@ -175,3 +175,9 @@ def test_source_names_in_generated_files_are_plain():
     assert cli.source_name("/abs/elsewhere/x.toml") == "x.toml"
     assert cli.source_name("../up/x.toml") == "x.toml"
     assert cli.source_name("we*ird/x */y*.toml") == "a scene file"
+
+
+def test_cmake_dir_prints_the_cmake_package(tmp_path):
+    r = run(["cmake-dir"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (Path(r.stdout.strip()) / "contactgenConfig.cmake").is_file()

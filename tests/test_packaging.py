@@ -90,8 +90,16 @@ def run_steps(cwd, env, only_python=False):
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory):
     d = tmp_path_factory.mktemp("wheel")
+    # built from a copy of the package's sources: setuptools writes build/ and *.egg-info beside the
+    # sources, and two test workers building from the repository at once would collide there
+    src = d / "src"
+    src.mkdir()
+    for f in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / f, src / f)
+    for sub in ("codegen", "templates", "runtime", "cmake"):
+        shutil.copytree(ROOT / sub, src / sub, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
-                        "-w", str(d), str(ROOT)], capture_output=True, text=True, cwd=d)
+                        "-w", str(d), str(src)], capture_output=True, text=True, cwd=d)
     assert r.returncode == 0, f"building the wheel failed:\n{r.stdout}\n{r.stderr}"
     (w,) = d.glob("contactgen-*.whl")
     return w
