@@ -206,7 +206,7 @@ def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
     def indirect(caller):
         if "facets" in caller:
             return [byname.get(f, f) for f in row_fns]
-        if caller.startswith("runtime/") or caller.startswith("cc_"):
+        if caller.startswith(("runtime/", "cc_", "ccp_")):
             return [byname.get(cb, cb)]
         return []
 

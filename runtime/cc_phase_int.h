@@ -1,0 +1,141 @@
+/*
+ * cc_phase_int.h - declarations shared by the integrator's files (private:
+ * not for callers; the API is cc_phase.h).
+ *
+ *   cc_phase_step.c    stepping and event location: the admissible set and
+ *                      the policy, RK4 steps, jumps of the bounds, landing
+ *                      at rest, one curve (cc_integrate), dense output
+ *   cc_phase_plan.c    planning: goal and forward curves, the MVC search,
+ *                      the retreat search, the check of the knots (cc_plan)
+ *   cc_phase_sample.c  sampling and evaluation (cc_eval, cc_resample)
+ */
+#ifndef CC_PHASE_INT_H
+#define CC_PHASE_INT_H
+
+#include "cc_phase.h"
+
+#include <math.h>
+#include <stddef.h>
+
+/* ---- thresholds, each with its reason ----------------------------------- */
+/* bisections of a crossing, a curve lookup or the MVC: 2^-60 of the
+ * bracket, below the last place of any state in double */
+#define CCP_BISECT_ITERS 60
+/* bisections of a jump's place in a step (about 24 reach the crossing
+ * width in double; the cap bounds the float case) */
+#define CCP_JUMP_ITERS 40
+/* a jump: the policy value departs from its linear trend by more than 4
+ * times the trend's own change over the step (O(h^2) when smooth) ... */
+#define CCP_JUMP_GAP CC_R(4.0)
+/* ... plus 1e-6 (1 + |s_ddot|): departures below are rounding, not jumps */
+#define CCP_JUMP_ABS CC_R(1e-6)
+/* a trial is past the jump when it departs by more than half the jump */
+#define CCP_JUMP_PAST CC_R(0.5)
+/* the value steps by less than a quarter of the departure across the final
+ * bracket: a smooth departure (no trend yet), not a jump */
+#define CCP_JUMP_SMOOTH CC_R(0.25)
+/* the jump's Euler crossing is at least 1e-7 of the step wide: beyond the
+ * ~1e-12 numerical layer of a ratio whose denominator changes sign ... */
+#define CCP_JUMP_WREL CC_R(1e-7)
+/* ... and wide enough to move s, s_dot and t by 16 units in the last place
+ * (in float 1e-7 of a step does not move them: the curve would stall) */
+#define CCP_JUMP_ULPS CC_R(16.0)
+/* a fixed s_ddot (and a knot's, in the final check) is admissible within
+ * 4096 units in the last place: the rounding of a bound's evaluation */
+#define CCP_FIXED_ULPS CC_R(4096.0)
+/* landing on s_dot = 0: regula falsi iterations, and its stop when s_dot is
+ * within 64 ulps of the step's start speed or the bracket within 4 ulps */
+#define CCP_REST_ITERS 60
+#define CCP_REST_ULPS CC_R(64.0)
+#define CCP_REST_HULPS CC_R(4.0)
+/* a time compensated sum step and a knot check's rounding: 64 ulps */
+#define CCP_KNOT_ULPS CC_R(64.0)
+/* the least step that moves s: 64 ulps of max(1, |s_min|, |s_max|) */
+#define CCP_LEAST_ULPS CC_R(64.0)
+/* a Hermite s_dot beyond its knots by more than a quarter of their range
+ * (plus 4096 ulps) overshoots in a stiff interval: linear instead */
+#define CCP_HERM_OVERSHOOT CC_R(0.25)
+/* the MVC's central difference takes a quarter of the scan step */
+#define CCP_MVC_DEL CC_R(0.25)
+/* bisections of a sign change of g along the MVC (2^-30 of a scan step) */
+#define CCP_MVC_REFINE_ITERS 30
+/* the least capacity of traj and work: a start, a switch pair, an end */
+#define CCP_MIN_CAP 8
+/* resampling: more than 1e9 samples is a runaway period; the grid count
+ * allows 16 ulps of T / period and the end point 4096 ulps of T */
+#define CCP_MAX_SAMPLES CC_R(1e9)
+#define CCP_GRID_ULPS CC_R(16.0)
+#define CCP_END_ULPS CC_R(4096.0)
+/* defaults of cc_config_default: the MVC scanned on a 2000-point grid of
+ * the domain, the bracket of its bisection up to s_dot = 1e6, the
+ * one-sided limit at rest 1e-9, a retreat probe every 16 knots */
+#define CCP_MVC_POINTS 2000
+#define CCP_SD_CAP CC_R(1e6)
+#define CCP_REST_EPS CC_R(1e-9)
+#define CCP_REST_EPS_MAX CC_R(1e-3)
+#define CCP_RETREAT_STRIDE 16
+
+static inline int ccp_finite2(cc_real a, cc_real b) { return isfinite(a) && isfinite(b); }
+static inline int ccp_sgn(cc_real x) { return (x > CC_R(0.0)) - (x < CC_R(0.0)); }
+
+/* ---- shared state --------------------------------------------------------- */
+/* one call's context (lives on the caller's stack) */
+typedef struct {
+    const cc_config *cfg;
+    cc_bounds_fn bf;
+    const void *ctx;
+    int last_cb;          /* last non-zero status returned by bf           */
+    int junk;             /* bf returned malformed data at some call: the
+                             result is CC_CB_ERROR whatever else happened
+                             (a probe that swallows a failure, e.g. in a
+                             bisection, must not swallow this one)       */
+    cc_real junk_s, junk_sd; /* where it first did                        */
+} ccp_ctx;
+
+/* a curve being integrated: time direction, policy, and its compensated
+ * time sum (reset where the curve starts anew) */
+typedef struct {
+    ccp_ctx *c;
+    int dir;              /* +1 forward in time, -1 backward               */
+    int policy;           /* CC_POLICY_*                                   */
+    cc_real fx;           /* s_ddot of CC_POLICY_FIXED                     */
+    int stop_at_rest;     /* land on s_dot = 0 and stop there              */
+    cc_real tcomp;        /* compensation of the time sum                  */
+} ccp_curve;
+
+/* one step's end: k1 (its sdd is the step start's), landed at rest, cut at
+ * a jump (then a_pre is the value just before it, the left limit) */
+typedef struct {
+    cc_knot k1;
+    int at_rest, cut;
+    cc_real a_pre;
+} ccp_step;
+
+/* how a segment ended: knots written, why (0: t_end, 1: at rest, -1:
+ * failed), and the state where it stopped */
+typedef struct {
+    int n, why;
+    cc_real fs, fsd;
+} ccp_seg;
+
+/* ---- cc_phase_step.c ------------------------------------------------------ */
+void ccp_ctx_init(ccp_ctx *c, const cc_config *cfg, cc_bounds_fn bf, const void *ctx, cc_real s, cc_real sd);
+void ccp_curve_init(ccp_curve *cv, ccp_ctx *c, int dir, int policy, cc_real fx);
+int ccp_eval_side(ccp_ctx *c, int policy, cc_real sdd_fixed, cc_real s, cc_real sd, int side, cc_real *sdd);
+int ccp_eval(ccp_ctx *c, int policy, cc_real sdd_fixed, cc_real s, cc_real sd, cc_real *sdd);
+int ccp_motion_side(int dir, cc_real sd, cc_real sdd);
+cc_real ccp_trend(const cc_knot *kn, int i, int first);
+int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_step *o);
+int ccp_segment(ccp_curve *cv, cc_real t_end, cc_knot *kn, int cap, ccp_seg *o);
+void ccp_interp(const cc_knot *k0, const cc_knot *k1, int dir, cc_real x,
+                cc_real *s, cc_real *sd, cc_real *sdd, cc_real *t);
+int ccp_curve_at(const cc_knot *kn, int n, int dir, int inc, cc_real s,
+                 cc_real *sd, cc_real *t, int *seg);
+int ccp_interval_ok(const cc_knot *k0, const cc_knot *k1, cc_real dt);
+void ccp_set_fail(cc_result *r, int st, int phase, cc_real s, cc_real sd, const ccp_ctx *c);
+int ccp_junk_fail(cc_result *r, const ccp_ctx *c);
+void ccp_res_init(cc_result *r);
+cc_real ccp_least_step(cc_real s_min, cc_real s_max);
+int ccp_check_cfg(const cc_config *cfg);
+
+#endif /* CC_PHASE_INT_H */

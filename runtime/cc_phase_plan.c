@@ -1,0 +1,737 @@
+/*
+ * cc_phase_plan.c - planning with the phase-plane integrator: the goal and
+ * forward curves and their switch (Sec. V-B), the search along the
+ * max-velocity curve (Bobrow), the search for a backward start (Fig 4), and
+ * the final check of the knots (cc_plan, cc_config_default).
+ * C99, no heap, no recursion, no VLAs, no mutable globals.
+ * See cc_phase.h for the API and docs/integrator.md for the method.
+ */
+#include "cc_phase_int.h"
+
+/* offsets below the MVC at which the backward curve from a switch point is
+ * tried, in turn: on the MVC itself the set is a single point or empty */
+static const cc_real mvc_offsets[4] = { CC_R(1e-9), CC_R(1e-6), CC_R(1e-4), CC_R(1e-2) };
+
+/* ------------------------------------------------------------------------ */
+/* planner state                                                            */
+/* ------------------------------------------------------------------------ */
+typedef struct {
+    ccp_ctx *c;
+    cc_knot *traj; int cap; int n;
+    const cc_knot *B; int nB;   /* goal curve, reversed time, s decreasing */
+    cc_knot *scratch; int scap;  /* for MVC backward curves               */
+    cc_real s_goal, sd_goal;
+    int B_rest;                  /* goal curve came back to rest          */
+    cc_result *res;
+} plan;
+
+static int add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind)
+{
+    cc_result *r = P->res;
+    if (r->n_switch >= CC_MAX_SWITCHES) return CC_MAX_STEPS;
+    r->sw[r->n_switch].t = t;
+    r->sw[r->n_switch].s = s;
+    r->sw[r->n_switch].sd = sd;
+    r->sw[r->n_switch].kind = kind;
+    r->n_switch++;
+    return CC_OK;
+}
+
+/* sd - beta(s) for the goal curve; +1 beyond the goal, -1 left of its end. */
+static cc_real goal_diff(const plan *P, cc_real s, cc_real sd)
+{
+    cc_real b, t; int seg;
+    if (s >= P->s_goal) return (sd >= P->sd_goal) ? CC_R(1.0) : -CC_R(1.0);
+    if (!ccp_curve_at(P->B, P->nB, -1, 0, s, &b, &t, &seg)) return P->B_rest ? CC_R(1.0) : -CC_R(1.0);
+    return sd - b;
+}
+
+/* Append the goal curve from the crossing state (s_c, sd_c) at time t_c.
+ * sddf: forward policy value at the crossing (left limit). */
+static int join_goal(plan *P, cc_real t_c, cc_real s_c, cc_real sd_c, cc_real sddf)
+{
+    cc_real b, tau, a;
+    int seg, i, st;
+    cc_knot k;
+    if (!ccp_curve_at(P->B, P->nB, -1, 0, s_c, &b, &tau, &seg)) {
+        /* crossing exactly at the goal */
+        seg = 0; tau = P->B[0].t; b = P->B[0].sd;
+    }
+    if (P->n + seg + 3 > P->cap) return CC_MAX_STEPS;
+    k.t = t_c; k.s = s_c; k.sd = sd_c; k.sdd = sddf;
+    P->traj[P->n++] = k;
+    st = ccp_eval(P->c, CC_POLICY_MIN, CC_R(0.0), s_c, sd_c, &a);
+    if (st != CC_OK) a = P->B[seg].sdd + CC_R(0.0);
+    k.sdd = a;
+    P->traj[P->n++] = k;
+    for (i = seg; i >= 0; --i) {
+        k = P->B[i];
+        k.t = t_c + (tau - P->B[i].t);
+        if (k.t < P->traj[P->n - 1].t) k.t = P->traj[P->n - 1].t;
+        P->traj[P->n++] = k;
+    }
+    P->traj[P->n - 1].s = P->s_goal;
+    P->traj[P->n - 1].sd = P->sd_goal;
+    return add_switch(P, t_c, s_c, sd_c, CC_SW_ACC_TO_DEC);
+}
+
+/* ------------------------------------------------------------------------ */
+/* the max-velocity curve (Bobrow)                                          */
+/* ------------------------------------------------------------------------ */
+/* largest feasible sd at s (bisection); *sdm = feasible lower end. */
+static int mvc_sd(plan *P, cc_real s, cc_real sd_hint, cc_real *sdm)
+{
+    ccp_ctx *c = P->c;
+    cc_real lo = CC_R(0.0), hi, a;
+    int st, it;
+    st = ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), s, CC_R(0.0), &a);
+    if (st != CC_OK) return st;
+    hi = (sd_hint > CC_R(0.0)) ? CC_R(2.0) * sd_hint : CC_R(1.0);
+    for (;;) {
+        st = ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), s, hi, &a);
+        if (st == CC_INFEASIBLE) break;
+        if (st != CC_OK) return st;
+        lo = hi;
+        if (hi >= c->cfg->sd_cap) return CC_NO_SWITCH; /* MVC vanished */
+        hi = CC_R(2.0) * hi;
+        if (hi > c->cfg->sd_cap) hi = c->cfg->sd_cap;
+    }
+    for (it = 0; it < CCP_BISECT_ITERS; ++it) {
+        cc_real mid = CC_R(0.5) * (lo + hi);
+        st = ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), s, mid, &a);
+        if (st == CC_OK) lo = mid;
+        else if (st == CC_INFEASIBLE) hi = mid;
+        else return st;
+    }
+    *sdm = lo;
+    return CC_OK;
+}
+
+/* g(s) = a/sd_mvc - d sd_mvc/ds (central difference, step del). */
+static int mvc_g(plan *P, cc_real s, cc_real del, cc_real *g, cc_real *sdm)
+{
+    cc_real sm0, sm1, a;
+    int st = mvc_sd(P, s, CC_R(0.0), sdm);
+    if (st != CC_OK) return st;
+    st = mvc_sd(P, s - del, *sdm, &sm0);
+    if (st != CC_OK) return st;
+    st = mvc_sd(P, s + del, *sdm, &sm1);
+    if (st != CC_OK) return st;
+    st = ccp_eval(P->c, CC_POLICY_MAX, CC_R(0.0), s, *sdm, &a);
+    if (st != CC_OK) return st;
+    if (*sdm <= CC_R(0.0)) return CC_NO_SWITCH;
+    *g = a / *sdm - (sm1 - sm0) / (CC_R(2.0) * del);
+    return CC_OK;
+}
+
+/* The backward curve K[0..nK-1] (from the switch point (ss, sds)) crosses
+ * the forward curve traj[f0..n-1] in its step K[nK-1] -> kx: locate the
+ * crossing, truncate traj there and append the backward curve (reversed)
+ * and the switch point. */
+static int mvc_cross(plan *P, int f0, const cc_knot *K, int nK, const cc_knot *kx, cc_real ss, cc_real sds)
+{
+    ccp_ctx *c = P->c;
+    const cc_knot *F = P->traj + f0;
+    int nF = P->n - f0, it, i, fseg, seg2 = 0, st;
+    cc_real a = CC_R(0.0), b = CC_R(1.0), x, s, sd, sdd, t, tc, sc, sdc, fsd, ft, fsdd, tau;
+    for (it = 0; it < CCP_BISECT_ITERS; ++it) {
+        x = CC_R(0.5) * (a + b);
+        ccp_interp(&K[nK - 1], kx, -1, x, &s, &sd, &sdd, &t);
+        if ((ccp_curve_at(F, nF, 1, 1, s, &fsd, &ft, &fseg) ? sd - fsd : -CC_R(1.0)) < CC_R(0.0)) a = x;
+        else b = x;
+    }
+    ccp_interp(&K[nK - 1], kx, -1, b, &sc, &sdc, &sdd, &tau);
+    if (!ccp_curve_at(F, nF, 1, 1, sc, &fsd, &tc, &seg2)) return CC_NO_SWITCH;
+    /* truncate traj after F[seg2], add crossing knots */
+    P->n = f0 + seg2 + 1;
+    if (P->n + nK + 4 > P->cap) return CC_MAX_STEPS;
+    st = ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), sc, sdc, &fsdd);
+    if (st != CC_OK) fsdd = P->traj[P->n - 1].sdd;
+    P->traj[P->n].t = tc; P->traj[P->n].s = sc; P->traj[P->n].sd = sdc;
+    P->traj[P->n].sdd = fsdd; P->n++;
+    /* the backward curve's value there: evaluated, so that the knot is
+     * admissible (the interpolated sdd is off by O(dt^2)) */
+    if (ccp_eval(c, CC_POLICY_MIN, CC_R(0.0), sc, sdc, &fsdd) == CC_OK) sdd = fsdd;
+    P->traj[P->n] = P->traj[P->n - 1];
+    P->traj[P->n].sdd = sdd; P->n++;
+    st = add_switch(P, tc, sc, sdc, CC_SW_MVC_TOUCH);
+    if (st != CC_OK) return st;
+    for (i = nK - 1; i >= 0; --i) {
+        cc_knot k = K[i];
+        k.t = tc + (tau - K[i].t);
+        P->traj[P->n++] = k;
+    }
+    /* duplicate the switch point with the forward policy's s_ddot */
+    st = ccp_eval(c, c->cfg->policy, c->cfg->sdd_fixed, ss, sds, &fsdd);
+    if (st != CC_OK) return st;
+    P->traj[P->n] = P->traj[P->n - 1];
+    P->traj[P->n].sdd = fsdd;
+    P->n++;
+    return add_switch(P, P->traj[P->n - 1].t, ss, sds, CC_SW_MVC_POINT);
+}
+
+/* From a switch point (s*, sd*) on the MVC integrate backward in time with
+ * the least s_ddot until the curve meets the forward curve traj[f0..n-1].
+ * On success rewrites traj (truncate + append) and returns CC_OK. */
+static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
+{
+    ccp_ctx *c = P->c;
+    cc_knot *K = P->scratch;
+    int nK = 0, st;
+    const cc_knot *F = P->traj + f0;
+    cc_real dprev = -CC_R(1.0);
+    ccp_curve bk;
+    ccp_curve_init(&bk, c, -1, CC_POLICY_MIN, CC_R(0.0));
+    if (P->scap < 2) return CC_MAX_STEPS;
+    K[0].t = CC_R(0.0); K[0].s = ss; K[0].sd = sds;
+    st = ccp_eval(c, CC_POLICY_MIN, CC_R(0.0), ss, sds, &K[0].sdd);
+    if (st != CC_OK) return st;
+    nK = 1;
+    for (;;) {
+        ccp_step o;
+        cc_knot kx;
+        cc_real fsd, ft, d1;
+        int fseg;
+        if (nK >= P->scap) return CC_MAX_STEPS;
+        st = ccp_advance(&bk, &K[nK - 1], ccp_trend(K, nK - 1, 0), c->cfg->dt, &o);
+        if (st != CC_OK) return st;
+        st = ccp_eval(c, CC_POLICY_MIN, CC_R(0.0), o.k1.s, o.k1.sd, &o.k1.sdd);
+        if (st != CC_OK && st != CC_INFEASIBLE) return st;
+        if (st == CC_INFEASIBLE) o.k1.sdd = K[nK - 1].sdd;
+        kx = o.k1;                     /* the step's end as seen from its start */
+        if (o.cut) kx.sdd = o.a_pre;
+        if (o.k1.s < F[0].s) return CC_NO_SWITCH;        /* passed the start */
+        d1 = ccp_curve_at(F, P->n - f0, 1, 1, o.k1.s, &fsd, &ft, &fseg) ? (o.k1.sd - fsd) : -CC_R(1.0);
+        if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) return mvc_cross(P, f0, K, nK, &kx, ss, sds);
+        if (st == CC_INFEASIBLE || o.at_rest) return CC_NO_SWITCH;
+        dprev = d1;
+        if (o.cut) {   /* the left limit at the jump, then the value after it */
+            if (nK + 1 >= P->scap) return CC_MAX_STEPS;
+            K[nK++] = kx;
+        }
+        K[nK++] = o.k1;
+    }
+}
+
+/* A sign change of g on [a, b] (a < b, or a == b at the scan's first point):
+ * refine it, and try the backward curve from the MVC there, just below it.
+ * Returns CC_OK (traj continues at the switch point), CC_NO_SWITCH to go on
+ * scanning, or an error. */
+static int mvc_try(plan *P, int f0, cc_real a, cc_real b, int refine)
+{
+    cc_real m, gm, sdmm, del = CCP_MVC_DEL * P->c->cfg->mvc_ds;
+    int it, k, st;
+    for (it = 0; refine && it < CCP_MVC_REFINE_ITERS; ++it) {
+        m = CC_R(0.5) * (a + b);
+        st = mvc_g(P, m, del, &gm, &sdmm);
+        if (st != CC_OK) break;
+        if (gm > CC_R(0.0)) a = m; else b = m;
+    }
+    st = mvc_sd(P, b, CC_R(0.0), &sdmm);
+    if (st != CC_OK) return CC_NO_SWITCH;
+    for (k = 0; k < (int)(sizeof mvc_offsets / sizeof mvc_offsets[0]); ++k) {
+        int n_save = P->n, nsw = P->res->n_switch;
+        st = mvc_back(P, f0, b, sdmm * (CC_R(1.0) - mvc_offsets[k]));
+        if (st == CC_OK) return CC_OK;
+        P->n = n_save; P->res->n_switch = nsw;
+        /* a buffer too short for the backward curve ends the search: a
+         * longer one might have found the switch */
+        if (st != CC_NO_SWITCH && st != CC_INFEASIBLE) return st;
+    }
+    return CC_NO_SWITCH;
+}
+
+/* Bobrow-style search along the MVC from s_hit; on success traj continues
+ * at a switch point (last knot, forward policy s_ddot). */
+static int mvc_switch(plan *P, int f0, cc_real s_hit)
+{
+    const cc_config *cfg = P->c->cfg;
+    cc_real ds = cfg->mvc_ds, del = CCP_MVC_DEL * cfg->mvc_ds, gprev = CC_R(0.0), sprev = s_hit, sdm = CC_R(0.0),
+            g = CC_R(0.0);
+    int j, st, have = 0;
+    for (j = 0; j <= cfg->max_switch_search; ++j) {
+        cc_real s = s_hit + ds * (cc_real)j;
+        if (s + del > cfg->s_max || s > P->s_goal) break;
+        st = mvc_g(P, s, del, &g, &sdm);
+        if (st != CC_OK) { P->res->fail_s = s; P->res->fail_sd = sdm; return st; }
+        if ((j == 0 && g <= CC_R(0.0)) || (have && gprev > CC_R(0.0) && g <= CC_R(0.0))) {
+            st = mvc_try(P, f0, sprev, s, j > 0);
+            if (st != CC_NO_SWITCH) return st;
+        }
+        gprev = g; sprev = s; have = 1;
+    }
+    P->res->fail_s = s_hit;
+    return CC_NO_SWITCH;
+}
+
+/* ------------------------------------------------------------------------ */
+/* the forward curve                                                        */
+/* ------------------------------------------------------------------------ */
+/* The forward step k0 -> kx crosses the goal curve: locate the crossing and
+ * append the goal curve from there. */
+static int goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx)
+{
+    ccp_ctx *c = P->c;
+    const cc_config *cfg = c->cfg;
+    cc_real a = CC_R(0.0), b = CC_R(1.0), x, s, sd, sdd, t, bsd, tau;
+    int it, st, seg;
+    for (it = 0; it < CCP_BISECT_ITERS; ++it) {
+        x = CC_R(0.5) * (a + b);
+        ccp_interp(k0, kx, 1, x, &s, &sd, &sdd, &t);
+        if (goal_diff(P, s, sd) < CC_R(0.0)) a = x; else b = x;
+    }
+    ccp_interp(k0, kx, 1, b, &s, &sd, &sdd, &t);
+    if (s > P->s_goal) s = P->s_goal;
+    if (ccp_curve_at(P->B, P->nB, -1, 0, s, &bsd, &tau, &seg)) sd = bsd;
+    else sd = P->sd_goal;
+    st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, s, sd, &sdd);
+    if (st != CC_OK) sdd = k0->sdd;
+    st = join_goal(P, t, s, sd, sdd);
+    if (st != CC_OK) ccp_set_fail(P->res, st, CC_PH_FORWARD, s, sd, c);
+    return st;
+}
+
+/* The forward curve ran into the empty set at k0 (above the MVC): search
+ * the MVC for a switch point (traj then continues there: *f0, *dprev). */
+static int mvc_detour(plan *P, int *f0, cc_real s_hit, cc_real *dprev)
+{
+    int nsw = P->res->n_switch, st = mvc_switch(P, *f0, s_hit);
+    if (st != CC_OK) {
+        P->res->n_switch = nsw;
+        ccp_set_fail(P->res, st, CC_PH_MVC, P->res->fail_s, P->res->fail_sd, P->c);
+        return st;
+    }
+    *f0 = P->n - 1;
+    *dprev = goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
+    if (*dprev >= CC_R(0.0)) { /* switch point is above the goal curve */
+        ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_MVC, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, P->c);
+        return CC_INFEASIBLE;
+    }
+    return CC_OK;
+}
+
+/* Forward from traj[n-1] (its sdd = forward policy) to the goal curve. */
+static int forward_to_goal(plan *P)
+{
+    ccp_ctx *c = P->c;
+    const cc_config *cfg = c->cfg;
+    int f0 = P->n - 1, st;
+    ccp_curve fw;
+    cc_real dprev = goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
+    ccp_curve_init(&fw, c, 1, cfg->policy, cfg->sdd_fixed);
+    if (dprev > CC_R(0.0)) {
+        ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_FORWARD, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, c);
+        return CC_INFEASIBLE;
+    }
+    for (;;) {
+        cc_knot k0 = P->traj[P->n - 1], kx;
+        ccp_step o;
+        int st1;
+        cc_real d1;
+        if (P->n + 1 >= P->cap) {
+            ccp_set_fail(P->res, CC_MAX_STEPS, CC_PH_FORWARD, k0.s, k0.sd, c);
+            return CC_MAX_STEPS;
+        }
+        st = ccp_advance(&fw, &k0, ccp_trend(P->traj, P->n - 1, f0), cfg->dt, &o);
+        if (st != CC_OK) { ccp_set_fail(P->res, st, CC_PH_FORWARD, k0.s, k0.sd, c); return st; }
+        st1 = ccp_eval(c, cfg->policy, cfg->sdd_fixed, o.k1.s, o.k1.sd, &o.k1.sdd);
+        if (st1 != CC_OK) o.k1.sdd = k0.sdd;
+        kx = o.k1;                     /* the step's end as seen from its start */
+        if (o.cut) kx.sdd = o.a_pre;
+        if (st1 == CC_OK && !ccp_interval_ok(&k0, &kx, cfg->dt)) {
+            /* a step whose ends contradict each other: too coarse, or a
+             * curve chattering at s_dot = 0 (its RK stages on the other
+             * side of rest) that would creep on until the buffer is full */
+            ccp_set_fail(P->res, CC_COARSE_DT, CC_PH_FORWARD, k0.s, k0.sd, c);
+            return CC_COARSE_DT;
+        }
+        d1 = goal_diff(P, o.k1.s, o.k1.sd);
+        if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) return goal_cross(P, &k0, &kx);
+        if (o.at_rest) { ccp_set_fail(P->res, CC_STUCK, CC_PH_FORWARD, o.k1.s, o.k1.sd, c); return CC_STUCK; }
+        if (st1 == CC_INFEASIBLE && cfg->policy == CC_POLICY_MAX && k0.sd > CC_R(0.0)) {
+            st = mvc_detour(P, &f0, k0.s, &dprev);
+            if (st != CC_OK) return st;
+            fw.tcomp = CC_R(0.0);   /* the curve goes on from the switch point */
+            continue;
+        }
+        if (st1 != CC_OK) { ccp_set_fail(P->res, st1, CC_PH_FORWARD, o.k1.s, o.k1.sd, c); return st1; }
+        if (o.cut) P->traj[P->n++] = kx;   /* left limit at the jump */
+        P->traj[P->n++] = o.k1;
+        dprev = d1;
+    }
+}
+
+/* ------------------------------------------------------------------------ */
+/* the retreat search (a backward start, Fig 4)                             */
+/* ------------------------------------------------------------------------ */
+/* the backward curve A[0..nA-1] and its braking candidates before kend */
+typedef struct {
+    const cc_knot *A;
+    int nA, kend, stride;
+    int last;             /* status of the last failed candidate           */
+} rsearch;
+
+/* Is knot k of the backward curve A a braking candidate: moving backward
+ * (s_dot < 0), not the left-limit knot of a jump, and braking (the greatest
+ * s_ddot > 0) admissible there?  Costs one bounds call. */
+static int retreat_candidate(ccp_ctx *c, const rsearch *R, int k)
+{
+    cc_real a;
+    if (k + 1 < R->nA && !(R->A[k + 1].t > R->A[k].t)) return 0;
+    return ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), R->A[k].s, R->A[k].sd, &a) == CC_OK && a > CC_R(0.0);
+}
+
+/* The first candidate in [from, to), or -1. */
+static int retreat_next(ccp_ctx *c, const rsearch *R, int from, int to)
+{
+    int k;
+    for (k = from; k < to; ++k)
+        if (retreat_candidate(c, R, k)) return k;
+    return -1;
+}
+
+/* The last candidate in [from, to), or -1. */
+static int retreat_prev(ccp_ctx *c, const rsearch *R, int from, int to)
+{
+    int k;
+    for (k = to - 1; k >= from; --k)
+        if (retreat_candidate(c, R, k)) return k;
+    return -1;
+}
+
+/* the next probe after candidate k: one stride on, or the last knot */
+static int next_probe(ccp_ctx *c, const rsearch *R, int k)
+{
+    return retreat_next(c, R, R->kend - k > R->stride ? k + R->stride : R->kend, R->kend);
+}
+
+/* The start of one retreat plan: backward along A to A[k], then brake to
+ * rest.  Writes traj (ending at rest with the forward policy's s_ddot) and
+ * the switches; returns CC_OK, after which the caller goes forward to the
+ * goal (forward_to_goal is not called from here, so that its deep chain does
+ * not stack on this frame), or why it failed (CC_MAX_STEPS also when traj is
+ * too short for it). */
+static int retreat_try(plan *P, const cc_knot *A, int k)
+{
+    ccp_ctx *c = P->c;
+    const cc_config *cfg = c->cfg;
+    int st, i;
+    ccp_curve br;
+    ccp_seg o;
+    if (k + 3 > P->cap) return CC_MAX_STEPS;
+    P->res->retreat_candidates++;
+    for (i = 0; i <= k; ++i) P->traj[i] = A[i];
+    P->traj[k + 1] = A[k];
+    P->n = k + 2;
+    P->res->n_switch = 0;
+    add_switch(P, A[k].t, A[k].s, A[k].sd, CC_SW_RETREAT_BRAKE);
+    ccp_curve_init(&br, c, 1, CC_POLICY_MAX, CC_R(0.0));
+    st = ccp_segment(&br, CC_R(0.0), P->traj + (P->n - 1), P->cap - (P->n - 1), &o);
+    if (st != CC_OK || o.why != 1) return (st != CC_OK) ? st : CC_STUCK;
+    P->n += o.n - 1;
+    /* at rest: continue with the forward policy */
+    if (P->n >= P->cap) return CC_MAX_STEPS;
+    P->traj[P->n] = P->traj[P->n - 1];
+    P->traj[P->n].sd = CC_R(0.0);
+    st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, P->traj[P->n].s, CC_R(0.0), &P->traj[P->n].sdd);
+    if (st != CC_OK || !(P->traj[P->n].sdd > CC_R(0.0))) return (st != CC_OK) ? st : CC_STUCK;
+    P->n++;
+    add_switch(P, P->traj[P->n - 1].t, P->traj[P->n - 1].s, CC_R(0.0), CC_SW_REST);
+    return CC_OK;
+}
+
+/* One retreat plan, brake at A[k] (retreat_try, then forward_to_goal).  A
+ * buffer too short for it (CC_MAX_STEPS) fails the search at once: with a
+ * longer one this candidate might work, and the plan must not depend on the
+ * buffers' sizes (the same plan, or CC_MAX_STEPS).  Other failures are
+ * remembered in R->last. */
+static int try_candidate(plan *P, rsearch *R, int k)
+{
+    int st = retreat_try(P, R->A, k);
+    if (st == CC_OK) st = forward_to_goal(P);
+    else if (st == CC_MAX_STEPS) ccp_set_fail(P->res, st, CC_PH_BRAKE, R->A[k].s, R->A[k].sd, P->c);
+    if (st != CC_OK && st != CC_MAX_STEPS) R->last = st;
+    return st;
+}
+
+/* No probe worked (the working run may lie between two probes, or after the
+ * last one): try the candidates not probed, in order, as the full scan
+ * does; the first that works is the plan.  CC_NO_RETREAT if none. */
+static int retreat_rest(plan *P, rsearch *R)
+{
+    ccp_ctx *c = P->c;
+    int k, st, p = retreat_next(c, R, 1, R->kend);
+    for (k = retreat_next(c, R, 1, R->kend); k >= 0; k = retreat_next(c, R, k + 1, R->kend)) {
+        if (k == p) { p = next_probe(c, R, p); continue; }
+        st = try_candidate(P, R, k);
+        if (st == CC_OK || st == CC_MAX_STEPS) return st;
+    }
+    return CC_NO_RETREAT;
+}
+
+/* A probe k_ok works and k_fail (0: none before it) does not: bisection over
+ * the candidates strictly between them finds the first that works; traj
+ * then holds that plan. */
+static int retreat_bisect(plan *P, rsearch *R, int k_fail, int k_ok)
+{
+    ccp_ctx *c = P->c;
+    int st, tried_ok = 1;
+    while (k_fail > 0) {
+        int m = k_fail + (k_ok - k_fail) / 2, cnd;
+        cnd = retreat_next(c, R, m > k_fail ? m : k_fail + 1, k_ok);
+        if (cnd < 0) cnd = retreat_prev(c, R, k_fail + 1, m);
+        if (cnd < 0) break;
+        st = try_candidate(P, R, cnd);
+        if (st == CC_MAX_STEPS) return st;
+        if (st == CC_OK) { k_ok = cnd; tried_ok = 1; }
+        else { k_fail = cnd; tried_ok = 0; }
+    }
+    /* traj holds the last plan tried: rebuild the chosen one if needed */
+    st = tried_ok ? CC_OK : try_candidate(P, R, k_ok);
+    return st == CC_OK || st == CC_MAX_STEPS ? st : CC_NO_RETREAT;
+}
+
+/* The candidates of R->A: the stride scan (the first candidate of each
+ * stride until one works), then bisection, or the candidates not probed. */
+static int retreat_search(plan *P, rsearch *R)
+{
+    ccp_ctx *c = P->c;
+    int k, st, k_fail = 0;
+    for (R->kend = 1; R->kend < R->nA && R->A[R->kend].sd < CC_R(0.0); ++R->kend) { }
+    for (k = retreat_next(c, R, 1, R->kend); k >= 0; k = next_probe(c, R, k)) {
+        st = try_candidate(P, R, k);
+        if (st == CC_OK) return retreat_bisect(P, R, k_fail, k);
+        if (st == CC_MAX_STEPS) return st;
+        k_fail = k;
+    }
+    return R->stride > 1 ? retreat_rest(P, R) : CC_NO_RETREAT;
+}
+
+/* Search a backward start: move backward from traj[0] (at rest) with the
+ * least s_ddot, brake to rest, then go forward to the goal.  Candidates are
+ * probed every cfg->retreat_stride knots of the backward curve; after the
+ * first that works, bisection between it and the last that failed finds the
+ * boundary.  Braking too early does not carry the object back far enough,
+ * and braking later does: where the working candidates form one run, the
+ * boundary is the first working candidate, the one a full scan finds
+ * (retreat_stride = 1), with about N / stride + log2(stride) plans tried
+ * instead of N (docs/integrator.md).  A is scratch of acap knots. */
+static int plan_retreat(plan *P, cc_knot *A, int acap)
+{
+    ccp_ctx *c = P->c;
+    int st, end_st;
+    ccp_curve bw;
+    ccp_seg o;
+    rsearch R;
+    A[0] = P->traj[0];
+    ccp_curve_init(&bw, c, 1, CC_POLICY_MIN, CC_R(0.0));
+    st = ccp_segment(&bw, CC_R(0.0), A, acap, &o);
+    end_st = st;                      /* what closed the backward curve */
+    if (st == CC_MAX_STEPS) {         /* cut by the buffer: candidates missing */
+        ccp_set_fail(P->res, st, CC_PH_RETREAT, o.fs, o.fsd, c);
+        return st;
+    }
+    R.A = A; R.nA = o.n; R.kend = 1; R.stride = c->cfg->retreat_stride; R.last = CC_NO_RETREAT;
+    st = (o.n < 2) ? CC_NO_RETREAT : retreat_search(P, &R);
+    if (st == CC_OK || st == CC_MAX_STEPS) return st;
+    P->res->n_switch = 0;
+    /* fail state: where the backward curve ended; cb_status: what closed it
+     * (CC_INFEASIBLE: max-velocity curve of the backward motion, CC_DOMAIN);
+     * retreat_candidates: plans tried. */
+    ccp_set_fail(P->res, CC_NO_RETREAT, CC_PH_RETREAT, o.fs, o.fsd, c);
+    P->res->cb_status = end_st;
+    if (o.n >= 2) P->res->retreat_last = R.last;
+    return CC_NO_RETREAT;
+}
+
+/* ------------------------------------------------------------------------ */
+/* the check of a plan's knots                                              */
+/* ------------------------------------------------------------------------ */
+/* Side on which knot i of kn[0..n-1] moves (for the set at s_dot = 0): its
+ * s_dot's sign, else the next knot's (leaving rest), else the previous
+ * knot's (arriving at rest), else the side its s_ddot pushes to. */
+static int knot_side(const cc_knot *kn, int n, int i)
+{
+    if (ccp_sgn(kn[i].sd) != 0) return ccp_sgn(kn[i].sd);
+    if (i + 1 < n && kn[i + 1].t > kn[i].t && ccp_sgn(kn[i + 1].sd) != 0) return ccp_sgn(kn[i + 1].sd);
+    if (i > 0 && ccp_sgn(kn[i - 1].sd) != 0) return ccp_sgn(kn[i - 1].sd);
+    return ccp_sgn(kn[i].sdd) != 0 ? ccp_sgn(kn[i].sdd) : 1;
+}
+
+/* The final check of a plan (CC_COARSE_DT otherwise): every interval
+ * integrates (ccp_interval_ok), and every knot's s_ddot is admissible at its
+ * state, within the tolerance of a fixed policy (one bounds call per knot;
+ * the first knot of a pair holds the left limit of a jump or a switch and
+ * is exempt).  *bad receives the first knot that fails. */
+static int check_knots(ccp_ctx *c, const cc_knot *kn, int n, int *bad)
+{
+    int i;
+    cc_real a;
+    for (i = 0; i < n; ++i) {
+        *bad = i;
+        if (i + 1 < n && !ccp_interval_ok(&kn[i], &kn[i + 1], c->cfg->dt)) return CC_COARSE_DT;
+        if (i + 1 < n && !(kn[i + 1].t > kn[i].t)) continue;   /* a left limit */
+        if (ccp_eval_side(c, CC_POLICY_FIXED, kn[i].sdd, kn[i].s, kn[i].sd, knot_side(kn, n, i), &a) != CC_OK)
+            return c->junk ? CC_CB_ERROR : CC_COARSE_DT;
+    }
+    return CC_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* public API                                                               */
+/* ------------------------------------------------------------------------ */
+int cc_config_default(cc_config *cfg, cc_real s_min, cc_real s_max, cc_real dt)
+{
+    cc_real ls;
+    if (cfg == NULL) return CC_BAD_ARG;
+    if (!ccp_finite2(s_min, s_max) || !isfinite(dt)) return CC_NONFINITE;
+    if (!(s_min < s_max)) return CC_BAD_ARG;
+    ls = ccp_least_step(s_min, s_max);
+    if (!(dt > ls) || !((s_max - s_min) / (cc_real)CCP_MVC_POINTS * CCP_MVC_DEL > ls)) return CC_BAD_ARG;
+    cfg->s_min = s_min;
+    cfg->s_max = s_max;
+    cfg->dt = dt;
+    cfg->policy = CC_POLICY_MAX;
+    cfg->sdd_fixed = CC_R(0.0);
+    cfg->allow_retreat = 1;
+    cfg->max_switch_search = CCP_MVC_POINTS;
+    cfg->mvc_ds = (s_max - s_min) / (cc_real)CCP_MVC_POINTS;
+    cfg->sd_cap = CCP_SD_CAP;
+    cfg->rest_eps = CCP_REST_EPS;
+    cfg->retreat_stride = CCP_RETREAT_STRIDE;
+    return CC_OK;
+}
+
+/* cc_plan's arguments: CC_OK, or the status that refuses them */
+static int plan_args(const cc_config *cfg, const cc_real ends[4], int traj_cap, int work_cap)
+{
+    int st = ccp_check_cfg(cfg);
+    if (st == CC_OK && (!ccp_finite2(ends[0], ends[1]) || !ccp_finite2(ends[2], ends[3]))) st = CC_NONFINITE;
+    if (st == CC_OK && (traj_cap < CCP_MIN_CAP || work_cap < CCP_MIN_CAP)) st = CC_BAD_ARG;
+    if (st == CC_OK && (ends[0] < cfg->s_min || ends[0] > cfg->s_max ||
+                        ends[2] < cfg->s_min || ends[2] > cfg->s_max)) st = CC_DOMAIN;
+    if (st == CC_OK && (!(ends[2] > ends[0]) || ends[1] < CC_R(0.0) || ends[3] < CC_R(0.0))) st = CC_BAD_ARG;
+    return st;
+}
+
+/* 1. The goal curve: backward in time from the goal with the least s_ddot,
+ * in the first half of work.  It must end by itself (MVC, domain, rest): cut
+ * by the buffer, the forward curve could miss the part that is not there. */
+static int plan_goal(plan *P, cc_knot *work, int work_cap)
+{
+    ccp_ctx *c = P->c;
+    ccp_curve gc;
+    ccp_seg o;
+    int st;
+    work[0].t = CC_R(0.0); work[0].s = P->s_goal; work[0].sd = P->sd_goal; work[0].sdd = CC_R(0.0);
+    ccp_curve_init(&gc, c, -1, CC_POLICY_MIN, CC_R(0.0));
+    st = ccp_segment(&gc, CC_R(0.0), work, work_cap / 2, &o);
+    if (c->junk) return CC_CB_ERROR;
+    if (o.n < 2 || (st != CC_OK && st != CC_INFEASIBLE && st != CC_DOMAIN)) {
+        if (st == CC_OK) st = CC_STUCK;
+        ccp_set_fail(P->res, st, CC_PH_GOAL, o.fs, o.fsd, c);
+        return st;
+    }
+    if (!(work[1].sd > CC_R(0.0))) {
+        /* the least s_ddot at the goal is >= 0: it cannot be reached from
+         * below (s < s_goal) with s_dot >= 0 */
+        ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_GOAL, P->s_goal, P->sd_goal, c);
+        return CC_INFEASIBLE;
+    }
+    P->B = work; P->nB = o.n;
+    P->scratch = work + o.n; P->scap = work_cap - o.n;
+    P->B_rest = (st == CC_OK && o.why == 1);
+    return CC_OK;
+}
+
+/* 2. The direct forward attempt from (s_start, sd_start). */
+static int plan_direct(plan *P, cc_real s_start, cc_real sd_start)
+{
+    ccp_ctx *c = P->c;
+    const cc_config *cfg = c->cfg;
+    cc_real a;
+    int st;
+    P->traj[0].t = CC_R(0.0); P->traj[0].s = s_start; P->traj[0].sd = sd_start; P->traj[0].sdd = CC_R(0.0);
+    st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, s_start, sd_start, &a);
+    if (st == CC_OK && (sd_start > CC_R(0.0) || a > CC_R(0.0))) {
+        P->traj[0].sdd = a;
+        P->n = 1;
+        return forward_to_goal(P);
+    }
+    if (st == CC_OK) st = CC_STUCK;
+    ccp_set_fail(P->res, st, CC_PH_FORWARD, s_start, sd_start, c);
+    return st;
+}
+
+/* 3. The retreat search after a direct attempt that failed with st: move
+ * backward, brake to rest, then go forward (in the rest of work, halved
+ * between the backward curve and the MVC scratch). */
+static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st)
+{
+    cc_result *res = P->res;
+    int nB = P->nB, half = (work_cap - nB) / 2, st2, phase = res->phase, cb = res->cb_status;
+    cc_real fs = res->fail_s, fsd = res->fail_sd;   /* the direct attempt's failure */
+    P->scratch = work + nB + half; P->scap = work_cap - nB - half;
+    P->n = 1;
+    res->n_switch = 0;
+    st2 = plan_retreat(P, work + nB, half);
+    if (st2 == CC_OK) { res->status = CC_OK; res->phase = CC_PH_NONE; return CC_OK; }
+    if (st == CC_COARSE_DT && st2 == CC_NO_RETREAT) {
+        /* no retreat works either, and the direct curve's steps
+         * contradicted each other: report that (lower dt) */
+        res->phase = phase; res->fail_s = fs; res->fail_sd = fsd; res->cb_status = cb;
+        return st;
+    }
+    return st2;
+}
+
+/* 4. The result: the knots must integrate each other and be admissible. */
+static int plan_finish(plan *P)
+{
+    cc_result *res = P->res;
+    int bad = 0, st = check_knots(P->c, P->traj, P->n, &bad);
+    if (P->c->junk) return ccp_junk_fail(res, P->c);
+    if (st != CC_OK) {
+        ccp_set_fail(res, st, CC_PH_CHECK, P->traj[bad].s, P->traj[bad].sd, P->c);
+        res->n_switch = 0;
+        return st;
+    }
+    res->status = CC_OK;
+    res->phase = CC_PH_NONE;
+    res->n_knots = P->n;
+    res->duration = P->traj[P->n - 1].t;
+    return CC_OK;
+}
+
+int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
+            cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
+            cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
+            cc_result *res)
+{
+    ccp_ctx c;
+    plan P;
+    cc_real ends[4];
+    int st;
+    if (cfg == NULL || bf == NULL || traj == NULL || work == NULL || res == NULL) return CC_BAD_ARG;
+    ccp_res_init(res);
+    ends[0] = s_start; ends[1] = sd_start; ends[2] = s_goal; ends[3] = sd_goal;
+    st = plan_args(cfg, ends, traj_cap, work_cap);
+    if (st != CC_OK) { res->status = st; res->fail_s = s_start; res->fail_sd = sd_start; return st; }
+    ccp_ctx_init(&c, cfg, bf, ctx, s_start, sd_start);
+    P.c = &c; P.traj = traj; P.cap = traj_cap; P.n = 0;
+    P.s_goal = s_goal; P.sd_goal = sd_goal; P.res = res;
+    st = plan_goal(&P, work, work_cap);
+    if (c.junk) return ccp_junk_fail(res, &c);
+    if (st != CC_OK) return st;
+    st = plan_direct(&P, s_start, sd_start);
+    res->direct_status = st;
+    if (cfg->allow_retreat && sd_start == CC_R(0.0) &&
+        (st == CC_STUCK || st == CC_INFEASIBLE || st == CC_NO_SWITCH || st == CC_COARSE_DT))
+        st = plan_backward_start(&P, work, work_cap, st);
+    if (c.junk) {   /* malformed data somewhere: never a result built on it */
+        res->n_knots = 0;
+        return ccp_junk_fail(res, &c);
+    }
+    if (st != CC_OK) { res->status = st; res->n_knots = 0; return st; }
+    return plan_finish(&P);
+}

@@ -1,0 +1,589 @@
+/*
+ * cc_phase_step.c - stepping and event location of the phase-plane
+ * integrator: the admissible set and the policy, RK4 steps, jumps of the
+ * bounds, landing at rest, one curve (cc_integrate), Hermite dense output.
+ * C99, no heap, no recursion, no VLAs, no mutable globals.
+ * See cc_phase.h for the API and docs/integrator.md for the method.
+ */
+#include "cc_phase_int.h"
+
+void ccp_ctx_init(ccp_ctx *c, const cc_config *cfg, cc_bounds_fn bf, const void *ctx, cc_real s, cc_real sd)
+{
+    c->cfg = cfg; c->bf = bf; c->ctx = ctx; c->last_cb = 0; c->junk = 0;
+    c->junk_s = s; c->junk_sd = sd;
+}
+
+void ccp_curve_init(ccp_curve *cv, ccp_ctx *c, int dir, int policy, cc_real fx)
+{
+    cv->c = c; cv->dir = dir; cv->policy = policy; cv->fx = fx;
+    cv->stop_at_rest = 1; cv->tcomp = CC_R(0.0);
+}
+
+/* The callback returned malformed data at (s, sd): remember the first. */
+static int mark_junk(ccp_ctx *c, cc_real s, cc_real sd)
+{
+    if (!c->junk) { c->junk = 1; c->junk_s = s; c->junk_sd = sd; }
+    return CC_CB_ERROR;
+}
+
+/* The callback's intervals are well formed: 1..3, finite, sorted, disjoint. */
+static int set_ok(cc_real iv[][2], int n)
+{
+    int i;
+    if (n < 1 || n > CC_MAX_INTERVALS) return 0;
+    for (i = 0; i < n; ++i) {
+        if (!ccp_finite2(iv[i][0], iv[i][1]) || iv[i][0] > iv[i][1] ||
+            (i > 0 && iv[i - 1][1] > iv[i][0]))
+            return 0;
+    }
+    return 1;
+}
+
+/* Admissible-set evaluation and policy selection.
+ *
+ * At rest (sd == 0 exactly) the set of a mode whose friction edges follow
+ * the sign of s_dot is the union of the sets of every motion (forward,
+ * backward, static).  A curve that arrives at or leaves rest on one side
+ * moves with that side's edges, so the set it must use there is the
+ * one-sided limit s_dot -> 0+ (side > 0) or 0- (side < 0).  The callback is
+ * then called at s_dot = side * rest_eps; side = 0 asks for the set at rest
+ * itself.  This keeps the integrator scene-agnostic: it knows only that the
+ * callback may be discontinuous at s_dot = 0. */
+int ccp_eval_side(ccp_ctx *c, int policy, cc_real sdd_fixed, cc_real s, cc_real sd, int side, cc_real *sdd)
+{
+    cc_real iv[CC_MAX_INTERVALS][2];
+    int n = 0, st, i;
+    if (!ccp_finite2(s, sd)) return CC_NONFINITE;
+    if (s < c->cfg->s_min || s > c->cfg->s_max) return CC_DOMAIN;
+    if (sd == CC_R(0.0) && side != 0) sd = (cc_real)side * c->cfg->rest_eps;
+    st = c->bf(c->ctx, s, sd, iv, &n);
+    if (st != 0) {
+        c->last_cb = st;
+        if (st >= CC_INFEASIBLE && st <= CC_CONTACT) return st;
+        return mark_junk(c, s, sd);
+    }
+    if (!set_ok(iv, n)) return mark_junk(c, s, sd);
+    switch (policy) {
+    case CC_POLICY_MAX: *sdd = iv[n - 1][1]; return CC_OK;
+    case CC_POLICY_MIN: *sdd = iv[0][0]; return CC_OK;
+    case CC_POLICY_FIXED: {
+        cc_real tol = CCP_FIXED_ULPS * CC_EPS * (CC_R(1.0) + CC_FABS(sdd_fixed));
+        for (i = 0; i < n; ++i)
+            if (sdd_fixed >= iv[i][0] - tol && sdd_fixed <= iv[i][1] + tol) {
+                *sdd = sdd_fixed;
+                return CC_OK;
+            }
+        return CC_INFEASIBLE;
+    }
+    default: return CC_BAD_ARG;
+    }
+}
+
+/* The usual case: a state on a curve moving forward (s_dot >= 0). */
+int ccp_eval(ccp_ctx *c, int policy, cc_real sdd_fixed, cc_real s, cc_real sd, cc_real *sdd)
+{
+    return ccp_eval_side(c, policy, sdd_fixed, s, sd, 1, sdd);
+}
+
+/* Side of the motion of a curve at knot (sd, sdd) integrated in time
+ * direction dir: the sign of s_dot, or at rest the side it leaves to. */
+int ccp_motion_side(int dir, cc_real sd, cc_real sdd)
+{
+    int sg = ccp_sgn(sd);
+    if (sg != 0) return sg;
+    sg = dir * ccp_sgn(sdd);
+    return sg != 0 ? sg : 1;
+}
+
+/* Policy value at a rest point (s, 0) from which curve cv leaves: the
+ * preferred side is the one the policy pushes to (MAX forward in time and
+ * MIN backward in time leave to s_dot > 0); if the value there does not
+ * leave to that side, the other side is tried. */
+static int rest_depart(const ccp_curve *cv, cc_real s, cc_real *sdd)
+{
+    int pref, st, st2, dir = cv->dir;
+    cc_real a = CC_R(0.0), b = CC_R(0.0), fx = cv->fx;
+    if (cv->policy == CC_POLICY_MAX) pref = dir;
+    else if (cv->policy == CC_POLICY_MIN) pref = -dir;
+    else pref = (dir * ccp_sgn(fx) != 0) ? dir * ccp_sgn(fx) : 1;
+    st = ccp_eval_side(cv->c, cv->policy, fx, s, CC_R(0.0), pref, &a);
+    if (st == CC_OK && dir * ccp_sgn(a) == pref) { *sdd = a; return CC_OK; }
+    st2 = ccp_eval_side(cv->c, cv->policy, fx, s, CC_R(0.0), -pref, &b);
+    if (st2 == CC_OK && dir * ccp_sgn(b) == -pref) { *sdd = b; return CC_OK; }
+    if (st == CC_OK) { *sdd = a; return CC_OK; }
+    return st;
+}
+
+/* One classical RK4 step of  s' = dir*sd,  sd' = dir*a(s, sd)  with step h
+ * from k0 (k0->sdd: the policy value there).  When an inner stage is outside
+ * the admissible set or the domain, falls back to an explicit Euler step
+ * (first order locally; documented).  Returns CC_OK or a hard error. */
+static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, cc_real *s1, cc_real *sd1)
+{
+    ccp_ctx *c = cv->c;
+    int policy = cv->policy;
+    cc_real fx = cv->fx, s = k0->s, sd = k0->sd, d = (cc_real)cv->dir;
+    cc_real k1s = d * sd, k1v = d * k0->sdd, k2s, k2v, k3s, k3v, k4s, k4v, a;
+    int st, side = ccp_motion_side(cv->dir, sd, k0->sdd);
+    st = ccp_eval_side(c, policy, fx, s + CC_R(0.5) * h * k1s, sd + CC_R(0.5) * h * k1v, side, &a);
+    if (st != CC_OK) goto fallback;
+    k2s = d * (sd + CC_R(0.5) * h * k1v); k2v = d * a;
+    st = ccp_eval_side(c, policy, fx, s + CC_R(0.5) * h * k2s, sd + CC_R(0.5) * h * k2v, side, &a);
+    if (st != CC_OK) goto fallback;
+    k3s = d * (sd + CC_R(0.5) * h * k2v); k3v = d * a;
+    st = ccp_eval_side(c, policy, fx, s + h * k3s, sd + h * k3v, side, &a);
+    if (st != CC_OK) goto fallback;
+    k4s = d * (sd + h * k3v); k4v = d * a;
+    *s1 = s + h / CC_R(6.0) * (k1s + CC_R(2.0) * k2s + CC_R(2.0) * k3s + k4s);
+    *sd1 = sd + h / CC_R(6.0) * (k1v + CC_R(2.0) * k2v + CC_R(2.0) * k3v + k4v);
+    return ccp_finite2(*s1, *sd1) ? CC_OK : CC_NONFINITE;
+fallback:
+    if (st == CC_INFEASIBLE || st == CC_DOMAIN) {
+        *s1 = s + h * k1s;
+        *sd1 = sd + h * k1v;
+        return ccp_finite2(*s1, *sd1) ? CC_OK : CC_NONFINITE;
+    }
+    return st;
+}
+
+/* Trend of the policy value along a curve (d s_ddot / dt) from the knot
+ * before kn[i], or 0 at the start of a curve. */
+cc_real ccp_trend(const cc_knot *kn, int i, int first)
+{
+    int j = i - 1;
+    cc_real h;
+    /* skip the knot that closes a jump or a switch (same time as kn[i]) */
+    while (j >= first && !(kn[i].t > kn[j].t)) --j;
+    if (j < first) return CC_R(0.0);
+    h = kn[i].t - kn[j].t;
+    return (kn[i].sdd - kn[j].sdd) / h;
+}
+
+/* ------------------------------------------------------------------------ */
+/* jumps of the bounds inside a step                                        */
+/* ------------------------------------------------------------------------ */
+/* Discontinuity of the bounds inside a step (e.g. where a constraint row's
+ * s_ddot coefficient changes sign, theta_crit in the paper's scene).  RK4
+ * across a jump is first order, and the error is amplified along unstable
+ * extremals.  A jump is declared when the policy value at the step's end
+ * departs from the linear trend by more than CCP_JUMP_GAP times the trend's
+ * own change over the step (plus CCP_JUMP_ABS); for a smooth policy that gap
+ * is O(h^2).  The step is then cut at the jump (bisection on the step
+ * length, each trial a full RK4 step from k0) and crosses it with an Euler
+ * step of the bisection's final width, at least jump_wmin.  The step ends
+ * there, off the time grid. */
+
+/* a trial end of the step: its length, state and policy value */
+typedef struct { cc_real h, s, sd, a; } trial;
+
+/* what a jump's search knows: the curve, the step's start, the trend, and
+ * the departure at the full step's end */
+typedef struct { const ccp_curve *cv; const cc_knot *k0; cc_real slope, big; } jump;
+
+/* Least width of the Euler step that crosses a jump: 1e-7 of the step, and
+ * enough to move the state off its start by many units in the last place.
+ * In double the first term decides; in float (CC_SINGLE) a crossing of
+ * 1e-7 h leaves s, s_dot and t unchanged, the next step finds the same jump
+ * at the same state, and the curve stalls there. */
+static cc_real jump_wmin(const cc_knot *k0, cc_real h)
+{
+    cc_real u = CCP_JUMP_ULPS * CC_EPS, w = CCP_JUMP_WREL * h, ws, wv, wt;
+    cc_real as = CC_FABS(k0->sd), av = CC_FABS(k0->sdd);
+    /* relative: 16 ulps of s, of s_dot and of t (no absolute floor, so that
+     * in double the 1e-7 h decides whatever the scale of the state) */
+    ws = (as > CC_R(0.0)) ? u * CC_FABS(k0->s) / as : h;
+    wv = (av > CC_R(0.0)) ? u * as / av : h;
+    if (wv < ws) ws = wv;          /* moving s or s_dot is enough (the
+                                      caller checks that the end is past
+                                      the jump) ...                       */
+    wt = u * CC_FABS(k0->t);
+    if (ws < wt) ws = wt;          /* ... and the time must move too       */
+    if (w < ws) w = ws;
+    return (w < h) ? w : h;
+}
+
+/* the policy value a at step length h departs from the trend: past the jump */
+static int past(const jump *J, cc_real h, cc_real a)
+{
+    return CC_FABS(a - (J->k0->sdd + J->slope * h)) > CCP_JUMP_PAST * J->big;
+}
+
+/* the policy value at state (s, sd) of the curve (its side of motion) */
+static int value_at(const jump *J, cc_real s, cc_real sd, cc_real *a)
+{
+    const ccp_curve *cv = J->cv;
+    return ccp_eval_side(cv->c, cv->policy, cv->fx, s, sd, ccp_motion_side(cv->dir, sd, J->k0->sdd), a);
+}
+
+/* Bisection of the step length between near (before the jump) and far
+ * (past it, or failing to evaluate: far_ok = 0).  good: the nearest far end
+ * that evaluated past the jump. */
+static void jump_bisect(const jump *J, cc_real wmin, trial *near, trial *far, int *far_ok, trial *good)
+{
+    int it, st;
+    for (it = 0; it < CCP_JUMP_ITERS && far->h - near->h > CC_R(0.5) * wmin; ++it) {
+        trial m;
+        m.h = CC_R(0.5) * (near->h + far->h);
+        m.a = CC_R(0.0);
+        st = rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd);
+        if (st == CC_OK) st = value_at(J, m.s, m.sd, &m.a);
+        if (st != CC_OK) { far->h = m.h; *far_ok = 0; continue; }
+        if (past(J, m.h, m.a)) { *far = m; *far_ok = 1; *good = m; }
+        else *near = m;
+    }
+}
+
+/* Cross the jump from near with an Euler step of at least wmin: a bound
+ * computed as a ratio whose denominator changes sign can pass through a
+ * numerical layer (~1e-12 wide in s in the paper's scene) on the far side of
+ * the jump; the knot after the jump must lie beyond it.  The Euler crossing
+ * costs at most w * |jump| in s_dot (~2e-9 at dt = 1 ms).  Then the Euler
+ * end must be past the jump (the bisection's own test): where |s_ddot| >>
+ * |s_dot| the crossing can move s_dot and leave s on the near side of a jump
+ * in s.  Then the step ends at the nearest far end that evaluated past the
+ * jump (good): its s from the RK4 trial (whose stages before the last are
+ * before the jump); its s_dot by Euler from the near end when that far end is
+ * within the crossing width (the RK4 trial's s_dot is first order across the
+ * jump), unless that s_dot is again before the jump (a jump in s_dot), then
+ * the RK4 trial's. */
+static void jump_cross(const jump *J, const trial *near, const trial *far, const trial *good,
+                       cc_real wmin, trial *end)
+{
+    cc_real w = far->h - near->h, d = (cc_real)J->cv->dir, ae, sdx;
+    int st;
+    if (w < wmin) w = wmin;
+    if (near->h + w > end->h) w = end->h - near->h;
+    end->s = near->s + w * d * near->sd;
+    end->sd = near->sd + w * d * near->a;
+    end->h = near->h + w;
+    st = value_at(J, end->s, end->sd, &ae);
+    if (st == CC_OK && !past(J, end->h, ae)) {
+        end->s = good->s; end->sd = good->sd; end->h = good->h;
+        if (good->h - near->h <= wmin) {
+            sdx = near->sd + (good->h - near->h) * d * near->a;
+            st = value_at(J, good->s, sdx, &ae);
+            if (st == CC_OK && past(J, good->h, ae)) end->sd = sdx;
+        }
+    }
+}
+
+/* Cut the step k0 -> end (length end->h, state end->s, end->sd) at a jump
+ * of the policy value.  Returns 1 if it cut the step (end and *a_pre, the
+ * value just before the jump, set). */
+static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, trial *end, cc_real *a_pre)
+{
+    jump J;
+    trial near, far, good;
+    cc_real a1, wmin;
+    int far_ok = 1;
+    J.cv = cv; J.k0 = k0; J.slope = slope; J.big = CC_R(0.0);
+    if (value_at(&J, end->s, end->sd, &a1) != CC_OK) return 0;
+    J.big = CC_FABS(a1 - (k0->sdd + slope * end->h));
+    if (!(J.big > CCP_JUMP_GAP * CC_FABS(slope * end->h) + CCP_JUMP_ABS * (CC_R(1.0) + CC_FABS(k0->sdd))))
+        return 0;
+    near.h = CC_R(0.0); near.s = k0->s; near.sd = k0->sd; near.a = k0->sdd;
+    far = *end; far.a = a1;
+    good = far;
+    wmin = jump_wmin(k0, end->h);
+    jump_bisect(&J, wmin, &near, &far, &far_ok, &good);
+    if (!(near.h > CC_R(0.0))) return 0;   /* jump at the start: nothing to cut */
+    /* no step in the value across the bracket: the departure was smooth (e.g.
+     * no trend yet at the start of a curve), not a jump; keep the full step */
+    if (far_ok && CC_FABS(far.a - near.a) < CCP_JUMP_SMOOTH * J.big) return 0;
+    jump_cross(&J, &near, &far, &good, wmin, end);
+    *a_pre = near.a;
+    return 1;
+}
+
+/* ------------------------------------------------------------------------ */
+/* one step and one curve                                                   */
+/* ------------------------------------------------------------------------ */
+/* The step k0 -> (h, s1, sd1) changed the sign of s_dot: shorten it (Illinois
+ * regula falsi on h) to land on s_dot = 0. */
+static int land_at_rest(const ccp_curve *cv, const cc_knot *k0, trial *end)
+{
+    cc_real ha = CC_R(0.0), fa = k0->sd, hb = end->h, fb = end->sd, hm = end->h, sm = end->s, sdm = end->sd;
+    cc_real tol = CCP_REST_ULPS * CC_EPS * (CC_R(1.0) + CC_FABS(k0->sd));
+    int it, side = 0, st;
+    if (end->sd == CC_R(0.0)) return CC_OK;
+    for (it = 0; it < CCP_REST_ITERS; ++it) {
+        hm = hb - fb * (hb - ha) / (fb - fa);
+        if (!(hm > ha && hm < hb)) hm = CC_R(0.5) * (ha + hb);
+        st = rk4_step(cv, k0, hm, &sm, &sdm);
+        if (st != CC_OK) return st;
+        if (CC_FABS(sdm) <= tol || hb - ha <= CCP_REST_HULPS * CC_EPS * end->h) break;
+        if (ccp_sgn(sdm) == ccp_sgn(fa)) {
+            ha = hm; fa = sdm;
+            if (side == -1) fb *= CC_R(0.5);
+            side = -1;
+        } else {
+            hb = hm; fb = sdm;
+            if (side == 1) fa *= CC_R(0.5);
+            side = 1;
+        }
+    }
+    end->h = hm; end->s = sm;
+    return CC_OK;
+}
+
+/* t0 + h as a compensated sum (Kahan, with Knuth's TwoSum for the error
+ * term): in float the plain sum drifts by ~1e-4 s over 1500 steps of 1 ms
+ * (each addition rounds by up to half an ulp of t, with the same sign). */
+static cc_real time_sum(cc_real t0, cc_real h, cc_real *tcomp)
+{
+    cc_real y = h - *tcomp, tn = t0 + y, bp = tn - t0, ap = tn - bp;
+    *tcomp = -((t0 - ap) + (y - bp));   /* TwoSum: exact for any y */
+    return (tn < t0) ? t0 : tn;        /* times never decrease  */
+}
+
+/* Advance k0 by h (k0->sdd must hold the policy at k0).  If the curve stops
+ * at rest and s_dot changes sign, the step is shortened to land on s_dot =
+ * 0, and o->at_rest is set.  o->cut = 1 when the step was cut at a jump of
+ * the bounds; o->a_pre is then the policy value just before the jump (the
+ * left limit in the curve's time direction).  The caller stores the step end
+ * twice, like a switch: first with a_pre, then with the value after the
+ * jump, so that nothing (interpolation, resampling, crossing search)
+ * interpolates s_ddot across the jump.  o->k1.sdd is k0's. */
+int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_step *o)
+{
+    trial end;
+    int st;
+    end.h = h; end.s = CC_R(0.0); end.sd = CC_R(0.0); end.a = CC_R(0.0);
+    st = rk4_step(cv, k0, h, &end.s, &end.sd);
+    o->at_rest = 0;
+    o->cut = 0;
+    o->a_pre = k0->sdd;
+    if (st != CC_OK) return st;
+    o->cut = cut_at_jump(cv, k0, slope, &end, &o->a_pre);
+    if (cv->stop_at_rest && k0->sd != CC_R(0.0) && ccp_sgn(end.sd) != ccp_sgn(k0->sd)) {
+        st = land_at_rest(cv, k0, &end);
+        if (st != CC_OK) return st;
+        end.sd = CC_R(0.0);
+        o->at_rest = 1;
+        o->cut = 0;   /* the rest point ends the step (rare: rest right at a jump) */
+    }
+    o->k1.t = time_sum(k0->t, end.h, &cv->tcomp);
+    o->k1.s = end.s;
+    o->k1.sd = end.sd;
+    o->k1.sdd = k0->sdd;
+    return CC_OK;
+}
+
+/* Integrate a segment of curve cv from kn[0] (t, s, sd set; sdd is computed
+ * here) until t_end (if > 0), rest (o->why = 1), a failure or cap knots.
+ * Returns CC_OK or the stop reason; o->n is the number of valid knots,
+ * o->fs, o->fsd the state where it stopped. */
+int ccp_segment(ccp_curve *cv, cc_real t_end, cc_knot *kn, int cap, ccp_seg *o)
+{
+    ccp_ctx *c = cv->c;
+    int st, *n = &o->n;
+    o->n = 0; o->why = -1; o->fs = kn[0].s; o->fsd = kn[0].sd;
+    cv->tcomp = CC_R(0.0);
+    if (kn[0].sd == CC_R(0.0)) st = rest_depart(cv, kn[0].s, &kn[0].sdd);
+    else st = ccp_eval_side(c, cv->policy, cv->fx, kn[0].s, kn[0].sd, ccp_sgn(kn[0].sd), &kn[0].sdd);
+    if (st != CC_OK) return st;
+    *n = 1;
+    for (;;) {
+        ccp_step p;
+        int clipped = 0;
+        cc_real h;
+        if (t_end > CC_R(0.0) && kn[*n - 1].t >= t_end) { o->why = 0; return CC_OK; }
+        if (*n >= cap) return CC_MAX_STEPS;
+        h = c->cfg->dt;
+        if (t_end > CC_R(0.0) && kn[*n - 1].t + h > t_end) { h = t_end - kn[*n - 1].t; clipped = 1; }
+        st = ccp_advance(cv, &kn[*n - 1], ccp_trend(kn, *n - 1, 0), h, &p);
+        if (st != CC_OK) { o->fs = kn[*n - 1].s; o->fsd = kn[*n - 1].sd; return st; }
+        /* end exactly at t_end (the compensated sum can land an ulp past it) */
+        if (t_end > CC_R(0.0) && ((clipped && !p.at_rest && !p.cut) || p.k1.t > t_end)) p.k1.t = t_end;
+        if (p.cut && *n + 1 >= cap) return CC_MAX_STEPS;
+        o->fs = p.k1.s; o->fsd = p.k1.sd;
+        /* at rest: the limit on the side the curve arrives from */
+        st = ccp_eval_side(c, cv->policy, cv->fx, p.k1.s, p.k1.sd,
+                           ccp_motion_side(cv->dir, kn[*n - 1].sd, kn[*n - 1].sdd), &p.k1.sdd);
+        if (st != CC_OK) {
+            if (p.at_rest) { p.k1.sdd = kn[*n - 1].sdd; kn[(*n)++] = p.k1; o->why = 1; return CC_OK; }
+            return st;
+        }
+        if (p.cut) {   /* the knot before the jump (left limit), then the one after */
+            kn[*n] = p.k1;
+            kn[*n].sdd = p.a_pre;
+            (*n)++;
+        }
+        kn[(*n)++] = p.k1;
+        if (p.at_rest) { o->why = 1; return CC_OK; }
+        if (t_end > CC_R(0.0) && p.k1.t >= t_end) { o->why = 0; return CC_OK; }
+    }
+}
+
+/* ------------------------------------------------------------------------ */
+/* results, configuration                                                   */
+/* ------------------------------------------------------------------------ */
+void ccp_set_fail(cc_result *r, int st, int phase, cc_real s, cc_real sd, const ccp_ctx *c)
+{
+    r->status = st;
+    r->phase = phase;
+    r->fail_s = s;
+    r->fail_sd = sd;
+    r->cb_status = c->last_cb;
+}
+
+/* The result of a curve or plan on which the callback returned junk:
+ * CC_CB_ERROR at the first such state, phase CC_PH_NONE (it may come from
+ * any phase, including a probe), no switches. */
+int ccp_junk_fail(cc_result *r, const ccp_ctx *c)
+{
+    ccp_set_fail(r, CC_CB_ERROR, CC_PH_NONE, c->junk_s, c->junk_sd, c);
+    r->n_switch = 0;
+    return CC_CB_ERROR;
+}
+
+void ccp_res_init(cc_result *r)
+{
+    int i;
+    r->status = CC_OK; r->phase = CC_PH_NONE; r->cb_status = 0;
+    r->fail_s = CC_R(0.0); r->fail_sd = CC_R(0.0); r->duration = CC_R(0.0);
+    r->n_knots = 0; r->n_switch = 0; r->direct_status = CC_OK;
+    r->retreat_candidates = 0; r->retreat_last = CC_OK;
+    for (i = 0; i < CC_MAX_SWITCHES; ++i) {
+        r->sw[i].t = CC_R(0.0); r->sw[i].s = CC_R(0.0); r->sw[i].sd = CC_R(0.0); r->sw[i].kind = 0;
+    }
+}
+
+/* The least step in s that moves s: CCP_LEAST_ULPS units in the last place
+ * of the domain's largest |s| (or of 1).  dt and mvc_ds below it cannot
+ * make progress: a step at unit speed, or the MVC scan's step and its
+ * central difference (mvc_ds / 4), would be lost in the rounding of s. */
+cc_real ccp_least_step(cc_real s_min, cc_real s_max)
+{
+    cc_real m = CC_FABS(s_min) > CC_FABS(s_max) ? CC_FABS(s_min) : CC_FABS(s_max);
+    return CCP_LEAST_ULPS * CC_EPS * (m > CC_R(1.0) ? m : CC_R(1.0));
+}
+
+/* A configuration is refused up front: CC_NONFINITE for a non-finite
+ * domain, dt or sdd_fixed (values, like the states); CC_BAD_ARG for a
+ * setting out of its range, NaN and inf included: s_min >= s_max; dt or
+ * mvc_ds / 4 not above the least step (no progress); sd_cap not above
+ * rest_eps (no MVC bracket); rest_eps not in (0, 1e-3] (a one-sided limit,
+ * not a speed); max_switch_search or retreat_stride < 1; allow_retreat not
+ * 0 or 1; an unknown policy. */
+int ccp_check_cfg(const cc_config *cfg)
+{
+    cc_real ls;
+    if (!ccp_finite2(cfg->s_min, cfg->s_max) || !isfinite(cfg->dt) || !isfinite(cfg->sdd_fixed))
+        return CC_NONFINITE;
+    if (!(cfg->s_min < cfg->s_max)) return CC_BAD_ARG;
+    ls = ccp_least_step(cfg->s_min, cfg->s_max);
+    if (!(cfg->dt > ls) || !(cfg->mvc_ds * CCP_MVC_DEL > ls) || !isfinite(cfg->mvc_ds) ||
+        !(cfg->rest_eps > CC_R(0.0)) || !(cfg->rest_eps <= CCP_REST_EPS_MAX) ||
+        !(cfg->sd_cap > cfg->rest_eps) || !isfinite(cfg->sd_cap) ||
+        cfg->max_switch_search < 1 || cfg->retreat_stride < 1 ||
+        (cfg->allow_retreat != 0 && cfg->allow_retreat != 1))
+        return CC_BAD_ARG;
+    if (cfg->policy != CC_POLICY_MAX && cfg->policy != CC_POLICY_FIXED) return CC_BAD_ARG;
+    return CC_OK;
+}
+
+int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
+                 int dir, int policy, cc_real sdd_fixed,
+                 cc_real s0, cc_real sd0, cc_real t_end, int stop_at_rest,
+                 cc_knot *knots, int cap, int *n, cc_result *res)
+{
+    ccp_ctx c;
+    ccp_curve cv;
+    ccp_seg o;
+    cc_config cfg2;
+    int st;
+    if (cfg == NULL || bf == NULL || knots == NULL || n == NULL || res == NULL) return CC_BAD_ARG;
+    ccp_res_init(res);
+    *n = 0;
+    cfg2 = *cfg;
+    cfg2.policy = CC_POLICY_MAX; /* integrate() takes the policy argument */
+    st = ccp_check_cfg(&cfg2);
+    if (st == CC_OK && (dir != 1 && dir != -1)) st = CC_BAD_ARG;
+    if (st == CC_OK && policy != CC_POLICY_MAX && policy != CC_POLICY_MIN && policy != CC_POLICY_FIXED) st = CC_BAD_ARG;
+    if (st == CC_OK && cap < 1) st = CC_BAD_ARG;
+    if (st == CC_OK && (!ccp_finite2(s0, sd0) || !ccp_finite2(t_end, sdd_fixed))) st = CC_NONFINITE;
+    if (st != CC_OK) { res->status = st; return st; }
+    ccp_ctx_init(&c, &cfg2, bf, ctx, s0, sd0);
+    ccp_curve_init(&cv, &c, dir, policy, sdd_fixed);
+    cv.stop_at_rest = stop_at_rest;
+    knots[0].t = CC_R(0.0); knots[0].s = s0; knots[0].sd = sd0; knots[0].sdd = CC_R(0.0);
+    st = ccp_segment(&cv, t_end, knots, cap, &o);
+    *n = o.n;
+    res->n_knots = *n;
+    res->duration = (*n > 0) ? knots[*n - 1].t : CC_R(0.0);
+    if (c.junk) return ccp_junk_fail(res, &c);
+    if (st != CC_OK) ccp_set_fail(res, st, CC_PH_FORWARD, o.fs, o.fsd, &c);
+    return st;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Hermite dense output and curve lookup                                    */
+/* ------------------------------------------------------------------------ */
+static cc_real herm(cc_real p0, cc_real m0, cc_real p1, cc_real m1, cc_real h, cc_real x)
+{
+    cc_real x2 = x * x, x3 = x2 * x;
+    return (CC_R(2.0) * x3 - CC_R(3.0) * x2 + CC_R(1.0)) * p0 + (x3 - CC_R(2.0) * x2 + x) * h * m0 +
+           (-CC_R(2.0) * x3 + CC_R(3.0) * x2) * p1 + (x3 - x2) * h * m1;
+}
+
+/* State at fraction x of the interval k0 -> k1 of a curve whose time runs in
+ * direction dir (ds/dt = dir*sd, dsd/dt = dir*sdd). */
+void ccp_interp(const cc_knot *k0, const cc_knot *k1, int dir, cc_real x,
+                cc_real *s, cc_real *sd, cc_real *sdd, cc_real *t)
+{
+    cc_real h = k1->t - k0->t, d = (cc_real)dir;
+    *s = herm(k0->s, d * k0->sd, k1->s, d * k1->sd, h, x);
+    *sd = herm(k0->sd, d * k0->sdd, k1->sd, d * k1->sdd, h, x);
+    {   /* guard against Hermite overshoot in stiff intervals */
+        cc_real lo = (k0->sd < k1->sd) ? k0->sd : k1->sd;
+        cc_real hi = (k0->sd < k1->sd) ? k1->sd : k0->sd;
+        cc_real m = CCP_HERM_OVERSHOOT * (hi - lo) + CCP_FIXED_ULPS * CC_EPS * (CC_R(1.0) + CC_FABS(hi));
+        if (*sd < lo - m || *sd > hi + m) *sd = k0->sd + x * (k1->sd - k0->sd);
+    }
+    *sdd = k0->sdd + x * (k1->sdd - k0->sdd);
+    *t = k0->t + x * h;
+}
+
+/* Curve kn[0..n-1] with s monotone (increasing if inc) and sd >= 0.  If s is
+ * within the curve's s range, sets sd, t (interpolated) and *seg (interval
+ * index) and returns 1; else 0. */
+int ccp_curve_at(const cc_knot *kn, int n, int dir, int inc, cc_real s,
+                 cc_real *sd, cc_real *t, int *seg)
+{
+    int lo = 0, hi = n - 1, it;
+    cc_real a = CC_R(0.0), b = CC_R(1.0), x = CC_R(0.0), ss, sdd;
+    if (n < 2) return 0;
+    if (inc) { if (s < kn[0].s || s > kn[n - 1].s) return 0; }
+    else { if (s > kn[0].s || s < kn[n - 1].s) return 0; }
+    while (hi - lo > 1) {
+        int mid = lo + (hi - lo) / 2;
+        if ((inc && kn[mid].s <= s) || (!inc && kn[mid].s >= s)) lo = mid; else hi = mid;
+    }
+    for (it = 0; it < CCP_BISECT_ITERS; ++it) {
+        x = CC_R(0.5) * (a + b);
+        ccp_interp(&kn[lo], &kn[lo + 1], dir, x, &ss, sd, &sdd, t);
+        if ((inc && ss < s) || (!inc && ss > s)) a = x; else b = x;
+    }
+    x = CC_R(0.5) * (a + b);
+    ccp_interp(&kn[lo], &kn[lo + 1], dir, x, &ss, sd, &sdd, t);
+    *seg = lo;
+    return 1;
+}
+
+/* Do knots k0 -> k1 (time step dt) integrate each other?  The increment
+ * of s against the integral of the cubic Hermite of s_dot (CC_KNOT_RTOL),
+ * the increment of s_dot against the trapezoid of s_ddot (CC_KNOT_VTOL;
+ * cc_phase.h); a pair (h = 0) must then share s and s_dot. */
+int ccp_interval_ok(const cc_knot *k0, const cc_knot *k1, cc_real dt)
+{
+    cc_real h = k1->t - k0->t;
+    cc_real q = CC_R(0.5) * h * (k0->sd + k1->sd) + h * h / CC_R(12.0) * (k0->sdd - k1->sdd);
+    cc_real scale = CC_R(0.5) * dt * (CC_FABS(k0->sd) + CC_FABS(k1->sd)) +
+                    dt * dt / CC_R(12.0) * (CC_FABS(k0->sdd) + CC_FABS(k1->sdd));
+    cc_real e = CC_FABS((k1->s - k0->s) - q);
+    cc_real ev = CC_FABS((k1->sd - k0->sd) - CC_R(0.5) * h * (k0->sdd + k1->sdd));
+    cc_real scale_v = CC_R(0.5) * dt * (CC_FABS(k0->sdd) + CC_FABS(k1->sdd));
+    return e <= CC_KNOT_RTOL * scale + CCP_KNOT_ULPS * CC_EPS * (CC_FABS(k0->s) + CC_FABS(k1->s)) &&
+           ev <= CC_KNOT_VTOL * scale_v + CCP_KNOT_ULPS * CC_EPS * (CC_FABS(k0->sd) + CC_FABS(k1->sd));
+}
