@@ -20,8 +20,14 @@
 typedef double cc_real;
 #endif
 
-#define FW_KNOTS 4096       /* trajectory knots: 1 ms steps, ~2 s          */
-#define FW_WORK  8192       /* integrator scratch                          */
+/* Static buffers sized from a dry run on the host in the same precision
+ * (cc_plan_size, float runtime, this plan: case 0, paper mode, dt = 1 ms):
+ * it needs 1517 trajectory and 3094 work knots; with a margin of a third
+ * for the target's libm and other parameter sets (docs/c-interface.md,
+ * "Sizing the plan buffers"; a test keeps these at least 1.25 times the
+ * dry run's).  A plan that needs more returns CC_MAX_STEPS. */
+#define FW_KNOTS 2048       /* trajectory knots (16 bytes each in float)   */
+#define FW_WORK  4096       /* integrator scratch                          */
 #define FW_PERIOD 1e-3f     /* control period (s)                          */
 
 static cc_knot traj[FW_KNOTS], work[FW_WORK];   /* static: not on the stack */

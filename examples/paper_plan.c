@@ -16,8 +16,9 @@
 #include "cc_phase.h"
 #include "paper_pr.h"
 
-#define PP_KNOTS   8192
-#define PP_WORK    65536
+/* The dry run's room (cc_plan_size): what this host affords.  Each plan then
+ * runs in exactly the capacities the dry run reports. */
+#define PP_ROOM    65536
 #define PP_SAMPLES 8192
 #define PP_DT      1e-3
 #define PP_PERIOD  1e-3
@@ -38,7 +39,7 @@ static const char *sw_name(int kind)
 
 /* buffers: static storage would do on a target; here one set, reused */
 typedef struct {
-    cc_knot traj[PP_KNOTS], work[PP_WORK], smp[PP_SAMPLES];
+    cc_knot traj[PP_ROOM], work[PP_ROOM], smp[PP_SAMPLES];
     double qr[PP_SAMPLES * PAPER_PR_NQ_R], dqr[PP_SAMPLES * PAPER_PR_NQ_R],
         ddqr[PP_SAMPLES * PAPER_PR_NQ_R];
 } buffers;
@@ -50,7 +51,8 @@ static int run(int icase, int mode, const char *name, buffers *B)
     double start[2], goal[2], smin, smax, amax[PAPER_PR_NQ_R], vmax[PAPER_PR_NQ_R], smin_t;
     cc_config cfg;
     cc_result res;
-    int st, i, j, ns = 0;
+    cc_problem pb;
+    int st, i, j, ns = 0, traj_need = 0, work_need = 0;
 
     st = paper_pr_case(icase, &p, start, goal);
     if (st == 0) st = paper_pr_range(&p, &smin, &smax);
@@ -58,9 +60,13 @@ static int run(int icase, int mode, const char *name, buffers *B)
     ctx.p = &p;
     ctx.mode = mode;
     st = cc_config_default(&cfg, smin, smax, PP_DT);
+    /* the buffer sizes this plan needs (a dry run), then the plan in exactly those */
+    pb.cfg = &cfg; pb.bf = paper_pr_cc_bounds; pb.ctx = &ctx;
+    pb.s_start = start[0]; pb.sd_start = start[1]; pb.s_goal = goal[0]; pb.sd_goal = goal[1];
+    if (st == CC_OK) st = cc_plan_size(&pb, B->traj, PP_ROOM, B->work, PP_ROOM, &traj_need, &work_need);
     if (st == CC_OK)
         st = cc_plan(&cfg, paper_pr_cc_bounds, &ctx, start[0], start[1], goal[0], goal[1],
-                     B->traj, PP_KNOTS, B->work, PP_WORK, &res);
+                     B->traj, traj_need, B->work, work_need, &res);
     printf("%s, h = %.2f l, %s mode: theta %.5f -> %.5f at rest: %s\n", name, p.h / p.l,
            mode == PAPER_PR_MODE_PAPER ? "paper" : "consistent", start[0], goal[0],
            cc_status_str(st));
@@ -74,6 +80,7 @@ static int run(int icase, int mode, const char *name, buffers *B)
         if (B->traj[i].s < smin_t) smin_t = B->traj[i].s;
     printf("  duration %.6f s; %s (lowest theta %.5f)\n", res.duration,
            smin_t < start[0] ? "moves backward first" : "never moves backward", smin_t);
+    printf("  buffers (cc_plan_size): %d trajectory knots, %d work knots\n", traj_need, work_need);
     for (i = 0; i < res.n_switch; ++i)
         printf("  switch %d at t = %.6f s: theta = %.6f, theta_dot = %+.6f  (%s)\n", i + 1,
                res.sw[i].t, res.sw[i].s, res.sw[i].sd, sw_name(res.sw[i].kind));

@@ -203,6 +203,30 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
             cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
             cc_result *res);
 
+/* ---- buffer sizes: a dry run (as CasADi's work-size queries) ----------- */
+/* A planning problem: what cc_plan takes besides its buffers. */
+typedef struct {
+    const cc_config *cfg;
+    cc_bounds_fn bf;
+    const void *ctx;
+    cc_real s_start, sd_start, s_goal, sd_goal;
+} cc_problem;
+
+/* The least capacities with which cc_plan solves pb.  Plans pb with the
+ * caller's buffers (as large as can be afforded, e.g. on a host), then
+ * bisects traj_cap and work_cap.  A plan does not depend on the capacities
+ * (cc_plan), so with traj_cap >= *traj_need and work_cap >= *work_need
+ * cc_plan returns this same plan, and with one less in either CC_MAX_STEPS.
+ * Returns cc_plan's status with the full buffers (CC_MAX_STEPS: they are
+ * too small themselves); *traj_need and *work_need are set when it is CC_OK
+ * (else 0).  Costs about log2(traj_cap) + log2(work_cap) + 1 plans (the
+ * callback must be a function of (s, s_dot) only).  The sizes hold for pb:
+ * on a microcontroller, size static buffers from a dry run of each
+ * parameter set on the host with the same precision, plus a margin
+ * (docs/c-interface.md). */
+int cc_plan_size(const cc_problem *pb, cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
+                 int *traj_need, int *work_need);
+
 /* State at time t on a planned trajectory (cubic Hermite between knots for s
  * and s_dot, linear for s_ddot within a knot interval).  s_ddot is
  * discontinuous at switches and at detected jumps of the bounds, where two

@@ -8,6 +8,7 @@
  *   cc_phase_plan.c    planning: goal and forward curves, the MVC search,
  *                      the retreat search, the check of the knots (cc_plan)
  *   cc_phase_sample.c  sampling and evaluation (cc_eval, cc_resample)
+ *   cc_phase_size.c    the buffer sizes a plan needs (cc_plan_size)
  */
 #ifndef CC_PHASE_INT_H
 #define CC_PHASE_INT_H

@@ -10,16 +10,17 @@
  *       runtime/example_loop.c runtime/cc_*.c generated/paper_pr/paper_pr.c \
  *       -o build/example_loop -lm
  *
- * Buffers are sized by the compile-time constants below and live on main's
- * stack (about 0.3 MB); on a small target make them static or shrink them.
+ * The plan's buffers are sized by a dry run (cc_plan_size) in the room
+ * below (static storage), and each plan runs in exactly the capacities it
+ * reports; on a small target use static buffers of the sizes a dry run on
+ * the host gave, plus a margin (docs/c-interface.md).
  */
 #include <stdio.h>
 
 #include "cc_phase.h"
 #include "paper_pr.h"
 
-#define EX_KNOTS   4096   /* trajectory knots (dt = 1 ms)       */
-#define EX_WORK    8192   /* scratch knots                     */
+#define EX_ROOM    16384  /* the dry run's room, knots per buffer */
 #define EX_SAMPLES 2048   /* control samples (2 s at 1 kHz)    */
 #define EX_PERIOD  1e-3   /* control period (s)                */
 #define EX_DT      1e-3   /* integration step (s)              */
@@ -49,17 +50,22 @@ static const char *sw_name(int kind)
     }
 }
 
-static int run_case(int icase, int mode, const char *name)
+typedef struct {
+    cc_knot traj[EX_ROOM], work[EX_ROOM], smp[EX_SAMPLES];
+    double qr[EX_SAMPLES * PAPER_PR_NQ_R], dqr[EX_SAMPLES * PAPER_PR_NQ_R], ddqr[EX_SAMPLES * PAPER_PR_NQ_R];
+} buffers;
+
+static int run_case(int icase, int mode, const char *name, buffers *B)
 {
     paper_pr_params p;
     paper_pr_cc_ctx ctx;
     double start[2], goal[2], smin, smax;
     cc_config cfg;
     cc_result res;
-    cc_knot traj[EX_KNOTS], work[EX_WORK], smp[EX_SAMPLES];
-    double qr[EX_SAMPLES * PAPER_PR_NQ_R], dqr[EX_SAMPLES * PAPER_PR_NQ_R],
-        ddqr[EX_SAMPLES * PAPER_PR_NQ_R];
-    int st, i, ns = 0;
+    cc_problem pb;
+    cc_knot *traj = B->traj, *smp = B->smp;
+    double *qr = B->qr, *dqr = B->dqr, *ddqr = B->ddqr;
+    int st, i, ns = 0, traj_need = 0, work_need = 0;
 
     st = paper_pr_case(icase, &p, start, goal);
     if (st == 0) st = paper_pr_range(&p, &smin, &smax);
@@ -69,8 +75,12 @@ static int run_case(int icase, int mode, const char *name)
     st = cc_config_default(&cfg, smin, smax, EX_DT);
     if (st != CC_OK) return st;
 
-    st = cc_plan(&cfg, paper_pr_cc_bounds, &ctx, start[0], start[1], goal[0], goal[1],
-                 traj, EX_KNOTS, work, EX_WORK, &res);
+    pb.cfg = &cfg; pb.bf = paper_pr_cc_bounds; pb.ctx = &ctx;
+    pb.s_start = start[0]; pb.sd_start = start[1]; pb.s_goal = goal[0]; pb.sd_goal = goal[1];
+    st = cc_plan_size(&pb, traj, EX_ROOM, B->work, EX_ROOM, &traj_need, &work_need);
+    if (st == CC_OK)
+        st = cc_plan(&cfg, paper_pr_cc_bounds, &ctx, start[0], start[1], goal[0], goal[1],
+                     traj, traj_need, B->work, work_need, &res);
     printf("%s (mode %s): %s\n", name, mode ? "consistent" : "paper", cc_status_str(st));
     if (st != CC_OK) {
         printf("  no trajectory: status %d at (s, s_dot) = (%.5f, %.5f), phase %d, "
@@ -78,7 +88,8 @@ static int run_case(int icase, int mode, const char *name)
                st, res.fail_s, res.fail_sd, res.phase, res.cb_status, res.retreat_candidates);
         return st;
     }
-    printf("  duration %.6f s, %d knots, %d switch(es)\n", res.duration, res.n_knots, res.n_switch);
+    printf("  duration %.6f s, %d knots, %d switch(es); buffers %d + %d knots (cc_plan_size)\n",
+           res.duration, res.n_knots, res.n_switch, traj_need, work_need);
     for (i = 0; i < res.n_switch; ++i)
         printf("  switch %d: t=%.6f s=%.6f s_dot=%.6f  (%s)\n", i, res.sw[i].t,
                res.sw[i].s, res.sw[i].sd, sw_name(res.sw[i].kind));
@@ -100,9 +111,10 @@ static int run_case(int icase, int mode, const char *name)
 
 int main(void)
 {
-    int st3 = run_case(0, PAPER_PR_MODE_PAPER, "fig3");
-    int st3c = run_case(0, PAPER_PR_MODE_CONSISTENT, "fig3");
-    int st4 = run_case(1, PAPER_PR_MODE_PAPER, "fig4");
-    int st4c = run_case(1, PAPER_PR_MODE_CONSISTENT, "fig4");
+    static buffers B;   /* one set, reused: static storage, not on the stack */
+    int st3 = run_case(0, PAPER_PR_MODE_PAPER, "fig3", &B);
+    int st3c = run_case(0, PAPER_PR_MODE_CONSISTENT, "fig3", &B);
+    int st4 = run_case(1, PAPER_PR_MODE_PAPER, "fig4", &B);
+    int st4c = run_case(1, PAPER_PR_MODE_CONSISTENT, "fig4", &B);
     return (st3 == CC_OK && st3c == CC_OK && st4 == CC_OK && st4c == CC_OK) ? 0 : 1;
 }

@@ -8,7 +8,9 @@ built with clang under AddressSanitizer and UndefinedBehaviorSanitizer
   admissible, and CC_COARSE_DT ("lower dt") otherwise;
 - buffers that are too short end the plan promptly with CC_MAX_STEPS, and
   inconsistent settings are refused up front with CC_BAD_ARG;
-- `make fuzz` builds and runs every fuzzer from a clean build directory.
+- `make fuzz` builds and runs every fuzzer from a clean build directory;
+- cc_plan_size (issue 10 item 5) gives the least buffers: enough for the
+  same plan, one knot less of either is CC_MAX_STEPS.
 
 The expected numbers come from the scene (its bounds, called from Python
 through the test harness) and from the exact motion, not from the runtime.
@@ -116,6 +118,18 @@ int main(int argc, char **argv)
             printf(" %.17g %.17g %.17g", q[(ns / 2) * nq + i], dq[(ns / 2) * nq + i], ddq[(ns / 2) * nq + i]);
         printf("\n");
         free(smp); free(q); free(dq); free(ddq); free(traj);
+        return 0;
+    }
+    if (!strcmp(argv[1], "size") && argc == 5) {           /* size CASE MODE DT: cc_plan_size */
+        cc_problem pb;
+        int tn = 0, wn = 0;
+        cc_knot *bt = (cc_knot *)malloc(sizeof(cc_knot) * 20000), *bw = (cc_knot *)malloc(sizeof(cc_knot) * 40000);
+        if (set_up(&S, atoi(argv[2]), atoi(argv[3]), atof(argv[4])) != CC_OK || !bt || !bw) return 3;
+        pb.cfg = &S.cfg; pb.bf = counted; pb.ctx = &S.cc;
+        pb.s_start = S.a[0]; pb.sd_start = S.a[1]; pb.s_goal = S.b[0]; pb.sd_goal = S.b[1];
+        st = cc_plan_size(&pb, bt, 20000, bw, 40000, &tn, &wn);
+        printf("%d %d %d\n", st, tn, wn);
+        free(bt); free(bw);
         return 0;
     }
     if (!strcmp(argv[1], "cfg") && argc == 4) {            /* cfg FIELD VALUE: one setting changed */
@@ -306,6 +320,69 @@ def test_config_default_refuses_a_domain_too_narrow_for_its_scan(drv):
     below the rounding of s: CC_BAD_ARG; a domain 1e3 wide is fine there."""
     assert int(run(drv, "cfg", "domain", 1e-3).split()[0]) == CC_STATUS["BAD_ARG"]
     assert int(run(drv, "cfg", "domain", 1e3).split()[0]) == 0
+
+
+# ------------------------------------------------------ buffer sizes (issue 10)
+@pytest.mark.parametrize("case,mode", [(0, 0), (0, 1), (1, 0), (1, 1)],
+                         ids=["fig3-paper", "fig3-consistent", "fig4-paper", "fig4-consistent"])
+def test_plan_size_suffices_and_one_less_is_max_steps(drv, case, mode):
+    """cc_plan_size's capacities give the plan of the full buffers (same
+    duration, switches and knot count), in buffers of exactly that size (on
+    the heap, so that ASan sees a write past them); one knot less of either
+    gives CC_MAX_STEPS."""
+    full, _ = plan(drv, case, mode, 1e-3)
+    assert full["st"] == 0
+    st, tn, wn = map(int, run(drv, "size", case, mode, 1e-3).split())
+    assert st == 0 and tn >= full["n"] and wn > 0, (st, tn, wn)
+    got, _ = plan(drv, case, mode, 1e-3, tcap=tn, wcap=wn)
+    assert got["st"] == 0 and got["duration"] == full["duration"] and got["sw"] == full["sw"] and got["n"] == full["n"]
+    for tcap, wcap in ((tn - 1, wn), (tn, wn - 1)):
+        r, _ = plan(drv, case, mode, 1e-3, tcap=tcap, wcap=wcap)
+        assert r["st"] == CC_STATUS["MAX_STEPS"], (tcap, wcap, r)
+
+
+FW_SIZE = r"""
+#include <stdio.h>
+#include "cc_phase.h"
+#include "paper_pr_f32.h"
+static cc_knot traj[20000], work[40000];
+int main(void)
+{
+    paper_pr_f32_params p; paper_pr_f32_cc_ctx ctx; float a[2], b[2], s0, s1; cc_config cfg; cc_problem pb;
+    int tn = 0, wn = 0, st = paper_pr_f32_case(0, &p, a, b);
+    if (st == 0) st = paper_pr_f32_range(&p, &s0, &s1);
+    if (st == 0) st = cc_config_default(&cfg, s0, s1, 1e-3f);
+    ctx.p = &p; ctx.mode = PAPER_PR_F32_MODE_PAPER;
+    pb.cfg = &cfg; pb.bf = paper_pr_f32_cc_bounds; pb.ctx = &ctx;
+    pb.s_start = a[0]; pb.sd_start = a[1]; pb.s_goal = b[0]; pb.sd_goal = b[1];
+    if (st == 0) st = cc_plan_size(&pb, traj, 20000, work, 40000, &tn, &wn);
+    printf("%d %d %d\n", st, tn, wn);
+    return 0;
+}
+"""
+
+
+def test_firmware_example_buffers_hold_the_dry_runs_sizes_with_a_margin(tmp_path):
+    """embedded/fw_example.c sizes its static buffers from a dry run on the
+    host with the float runtime (its plan: case 0, paper mode, dt = 1 ms):
+    FW_KNOTS and FW_WORK must be at least 1.25 times what cc_plan_size
+    reports (the margin covers the target's libm and other parameters)."""
+    import re
+    f32 = os.path.join(ROOT, "generated", "paper_pr_f32")
+    if not os.path.exists(os.path.join(f32, "paper_pr_f32.c")):
+        pytest.skip("generated/paper_pr_f32 not present")
+    (tmp_path / "fw_size.c").write_text(FW_SIZE)
+    exe = tmp_path / "fw_size"
+    r = subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-DCC_SINGLE",
+                        "-I", RUNTIME, "-I", f32, str(tmp_path / "fw_size.c")] + RUNTIME_SRCS +
+                       [os.path.join(f32, "paper_pr_f32.c"), "-lm", "-o", str(exe)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    st, tn, wn = map(int, subprocess.run([str(exe)], capture_output=True, text=True, timeout=120).stdout.split())
+    assert st == 0
+    src = open(os.path.join(ROOT, "embedded", "fw_example.c")).read()
+    knots = int(re.search(r"#define FW_KNOTS\s+(\d+)", src).group(1))
+    work = int(re.search(r"#define FW_WORK\s+(\d+)", src).group(1))
+    assert knots >= 1.25 * tn and work >= 1.25 * wn, (knots, tn, work, wn)
 
 
 # ------------------------------------------------------------------ item 10
