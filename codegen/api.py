@@ -40,11 +40,21 @@ import numpy as np
 
 from . import __version__, resources
 
-STATUS_NAMES = {0: "OK", 1: "INFEASIBLE", 2: "DOMAIN", 3: "NONFINITE", 4: "SINGULAR", 5: "BAD_PARAM",
-                6: "BAD_ARG", 7: "CONTACT", 8: "MAX_STEPS", 9: "STUCK", 10: "NO_SWITCH", 11: "CB_ERROR",
-                12: "NO_RETREAT"}
-SWITCH_NAMES = {1: "ACC_TO_DEC", 2: "MVC_TOUCH", 3: "MVC_POINT", 4: "RETREAT_BRAKE", 5: "REST"}
-PHASE_NAMES = {0: "NONE", 1: "GOAL", 2: "FORWARD", 3: "MVC", 4: "MVC_BACK", 5: "RETREAT", 6: "BRAKE"}
+def _runtime_names():
+    """The runtime's status, switch and phase names from cc_phase.h itself (one source of truth)."""
+    text = (resources.runtime_dir() / "cc_phase.h").read_text()
+    status, switch, phase = {}, {}, {}
+    block = text[text.index("---- status codes"):text.index("---- policies")]
+    for name, val in re.findall(r"^#define CC_(\w+)\s+(\d+)", block, re.M):
+        status[int(val)] = name
+    for name, val in re.findall(r"^#define CC_SW_(\w+)\s+(\d+)", text, re.M):
+        switch[int(val)] = name
+    for name, val in re.findall(r"^#define CC_PH_(\w+)\s+(\d+)", text, re.M):
+        phase[int(val)] = name
+    return status, switch, phase
+
+
+STATUS_NAMES, SWITCH_NAMES, PHASE_NAMES = _runtime_names()
 MODES = {"paper": 0, "consistent": 1}
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
