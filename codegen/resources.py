@@ -44,8 +44,9 @@ def runtime_sources():
 
 
 def runtime_headers():
-    """Every runtime/cc_*.h, sorted."""
-    return sorted(runtime_dir().glob("cc_*.h"))
+    """The public runtime/cc_*.h, sorted: the ones an API declares (private *_int.h headers, which the
+    runtime's own files include, are left out)."""
+    return sorted(h for h in runtime_dir().glob("cc_*.h") if not h.name.endswith("_int.h"))
 
 
 def cmake_dir():
