@@ -41,3 +41,14 @@ def rv_ok():
     r = subprocess.run(["riscv64-unknown-elf-gcc", "-march=rv32imafc", "-mabi=ilp32f", "--specs=picolibc.specs",
                         "-x", "c", "-c", "-o", os.devnull, "-"], input="int x;", capture_output=True, text=True)
     return r.returncode == 0
+
+
+def arm_missing(extra=()):
+    """What the Cortex-M builds lack here: missing commands, and picolibc for arm-none-eabi."""
+    miss = [t for t in ("arm-none-eabi-gcc",) + tuple(extra) if not shutil.which(t)]
+    if "arm-none-eabi-gcc" not in miss:
+        r = subprocess.run(["arm-none-eabi-gcc", "--specs=picolibc.specs", "-print-file-name=picolibc.specs"],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            miss.append("picolibc-arm-none-eabi")
+    return miss

@@ -22,22 +22,15 @@ import pytest
 import cload
 
 ROOT = cload.ROOT
+sys.path.insert(0, str(ROOT / "embedded"))
+from targets import arm_missing  # noqa: E402  (the cross tools, as tests/test_embedded.py checks them)
+
 CMAKE = shutil.which("cmake")
 CONTACTGEN = Path(sys.executable).parent / "contactgen"
 pytestmark = [
     pytest.mark.skipif(CMAKE is None, reason="cmake missing: apt-get install cmake"),
     pytest.mark.skipif(not CONTACTGEN.exists(), reason=f"no contactgen command next to {sys.executable}: make venv"),
 ]
-
-
-def _arm_missing():
-    miss = [t for t in ("arm-none-eabi-gcc",) if not shutil.which(t)]
-    if not miss:
-        r = subprocess.run(["arm-none-eabi-gcc", "--specs=picolibc.specs", "-print-file-name=picolibc.specs"],
-                           capture_output=True, text=True)
-        if r.returncode != 0:
-            miss.append("picolibc-arm-none-eabi")
-    return miss
 
 
 def run(cmd, **kw):
@@ -70,7 +63,7 @@ def test_fw_example_for_the_host(tmp_path):
 
 @pytest.mark.slow
 def test_fw_example_for_the_cortex_m4f_under_qemu(tmp_path):
-    miss = _arm_missing()
+    miss = arm_missing()
     if miss:
         pytest.skip(f"cross tools missing ({', '.join(miss)}): apt-get install gcc-arm-none-eabi picolibc-arm-none-eabi")
     b = tmp_path / "m4f"

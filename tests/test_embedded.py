@@ -46,7 +46,7 @@ U32 = 2.0 ** -24
 U64 = 2.0 ** -53
 import sys
 sys.path.insert(0, os.path.join(ROOT, "embedded"))
-from targets import qemu_cmd as _qemu_cmd, rv_ok, tool  # noqa: E402  (QEMU machines, binutils per target)
+from targets import arm_missing, qemu_cmd as _qemu_cmd, rv_ok, tool  # noqa: E402  (QEMU machines, binutils per target)
 
 TARGETS = {  # build -> (precision of the bounds, of the integrator)
     "m4f_f32": (U32, U32),
@@ -72,17 +72,7 @@ DISCRETE = {(1, 1)}
 DISCRETE_REL = 0.02
 
 
-def _missing_tools():
-    miss = [t for t in ("arm-none-eabi-gcc", "qemu-system-arm", "make", "gcc") if not shutil.which(t)]
-    if not miss:
-        r = subprocess.run(["arm-none-eabi-gcc", "--specs=picolibc.specs", "-print-file-name=picolibc.specs"],
-                           capture_output=True, text=True)
-        if r.returncode != 0:
-            miss.append("picolibc-arm-none-eabi")
-    return miss
-
-
-MISSING = _missing_tools()
+MISSING = arm_missing(("qemu-system-arm", "make", "gcc"))
 pytestmark = pytest.mark.skipif(
     bool(MISSING), reason="cross tools missing (%s): apt-get install gcc-arm-none-eabi "
     "picolibc-arm-none-eabi qemu-system-arm" % ", ".join(MISSING))
