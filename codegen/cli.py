@@ -48,14 +48,15 @@ def source_name(scene_file):
     return base if _SAFE_PATH.fullmatch(base) else "a scene file"
 
 
-def generate_scene(scene_file, out_root, single=False, bake=False, precisions=None, log=None, source=None):
+def generate_scene(scene_file, out_root, single=False, bake=False, precisions=None, log=None, source=None,
+                   loaded=None):
     """Derive one scene once and render it in each precision of `precisions` (default: float if
     `single`, else double). Writes nothing; returns ({path: text}, derivation, template model of the
-    last rendering)."""
+    last rendering). `loaded`: the scene file's Scene when the caller has read it already."""
     from . import emit, generate, report, scene
     log = log or (lambda stage, seconds: None)
     t0 = time.perf_counter()
-    sc = scene.load(scene_file)
+    sc = loaded if loaded is not None else scene.load(scene_file)
     log("scene file", time.perf_counter() - t0)
     d = generate.derive(sc, log=log)
     files, mdl = {}, None
@@ -169,9 +170,9 @@ def cmd_generate(args):
     if not args.check:
         _check_out_dir(out)
     from . import scene
-    names = {}
+    names, loaded = {}, {}
     for sf in args.scenes:  # refuse two scenes that write the same directory before deriving either
-        sc = scene.load(sf)
+        sc = loaded[sf] = scene.load(sf)
         for suffix in ((["", "_f32"] if args.both else ["_f32" if args.single else ""])):
             d = sc.name + suffix + ("_baked" if args.bake else "")
             if d in names:
@@ -186,7 +187,7 @@ def cmd_generate(args):
                 print(f"{sf}: {stage} ({seconds:.2f} s)", file=sys.stderr, flush=True)
         try:
             files, _, _ = generate_scene(sf, out, single=args.single, bake=args.bake, precisions=precisions,
-                                         log=log)
+                                         log=log, loaded=loaded[sf])
         except (SceneError, KeyboardInterrupt):
             raise
         except UnprintableError as e:
