@@ -62,8 +62,9 @@ def test_runtime_copies_the_runtime_c(tmp_path):
     r = run(["runtime", "-o", "fw/lib"], tmp_path)
     assert r.returncode == 0, r.stderr
     names = sorted(p.name for p in (tmp_path / "fw" / "lib").iterdir())
-    assert "cc_phase.c" in names and "cc_phase.h" in names
     assert all(n.startswith("cc_") for n in names)
+    assert names == sorted(p.name for p in (ROOT / "runtime").glob("cc_*.[ch]")), names
+    assert "cc_phase.h" in names
 
 
 @pytest.mark.parametrize("what", ["directory", "dev_zero", "missing", "fifo"])
