@@ -456,6 +456,9 @@ typedef struct {
     cc_knot *scratch; int scap;  /* for MVC backward curves               */
     cc_real s_goal, sd_goal;
     int B_rest;                  /* goal curve came back to rest          */
+    cc_real t_limit;             /* a forward curve past this time stops
+                                    with CC_MAX_STEPS (a retreat probe that
+                                    is already slower than the best plan) */
     cc_result *res;
 } plan;
 
@@ -740,6 +743,7 @@ static int forward_to_goal(plan *P)
             continue;
         }
         if (st1 != CC_OK) { set_fail(P->res, st1, CC_PH_FORWARD, k1.s, k1.sd, c); return st1; }
+        if (k1.t > P->t_limit) { set_fail(P->res, CC_MAX_STEPS, CC_PH_FORWARD, k1.s, k1.sd, c); return CC_MAX_STEPS; }
         if (cut) P->traj[P->n++] = kx;   /* left limit at the jump */
         P->traj[P->n++] = k1;
         dprev = d1;
@@ -759,23 +763,27 @@ int cc_config_default(cc_config *cfg, cc_real s_min, cc_real s_max, cc_real dt)
     cfg->dt = dt;
     cfg->policy = CC_POLICY_MAX;
     cfg->sdd_fixed = CC_R(0.0);
-    cfg->allow_retreat = 1;
+    cfg->allow_retreat = CC_RETREAT_ALWAYS;
     cfg->max_switch_search = 2000;
     cfg->mvc_ds = (s_max - s_min) / CC_R(2000.0);
     cfg->sd_cap = CC_R(1e6);
     cfg->rest_eps = CC_R(1e-9);
     cfg->retreat_stride = 16;
+    cfg->retreat_probes = 64;
+    cfg->retreat_tol = CC_R(1e-6);
     return CC_OK;
 }
 
 static int check_cfg(const cc_config *cfg)
 {
     if (!finite2(cfg->s_min, cfg->s_max) || !isfinite(cfg->dt) || !isfinite(cfg->sdd_fixed) ||
-        !isfinite(cfg->mvc_ds) || !isfinite(cfg->sd_cap) || !isfinite(cfg->rest_eps))
+        !isfinite(cfg->mvc_ds) || !isfinite(cfg->sd_cap) || !isfinite(cfg->rest_eps) ||
+        !isfinite(cfg->retreat_tol))
         return CC_NONFINITE;
     if (!(cfg->s_min < cfg->s_max) || !(cfg->dt > CC_R(0.0)) || !(cfg->mvc_ds > CC_R(0.0)) ||
         !(cfg->sd_cap > CC_R(0.0)) || !(cfg->rest_eps > CC_R(0.0)) || cfg->max_switch_search < 1 ||
-        cfg->retreat_stride < 1)
+        cfg->retreat_stride < 1 || cfg->retreat_probes < 0 || !(cfg->retreat_tol > CC_R(0.0)) ||
+        cfg->allow_retreat < CC_RETREAT_NEVER || cfg->allow_retreat > CC_RETREAT_ALWAYS)
         return CC_BAD_ARG;
     if (cfg->policy != CC_POLICY_MAX && cfg->policy != CC_POLICY_FIXED) return CC_BAD_ARG;
     return CC_OK;
@@ -788,6 +796,7 @@ static void res_init(cc_result *r)
     r->fail_s = CC_R(0.0); r->fail_sd = CC_R(0.0); r->duration = CC_R(0.0);
     r->n_knots = 0; r->n_switch = 0; r->direct_status = CC_OK;
     r->retreat_candidates = 0; r->retreat_last = CC_OK;
+    r->retreat_t_lo = CC_R(0.0); r->retreat_t_hi = CC_R(0.0); r->opt_gap = CC_R(0.0);
     for (i = 0; i < CC_MAX_SWITCHES; ++i) {
         r->sw[i].t = CC_R(0.0); r->sw[i].s = CC_R(0.0); r->sw[i].sd = CC_R(0.0); r->sw[i].kind = 0;
     }
@@ -843,34 +852,47 @@ static int retreat_next(ictx *c, const cc_knot *A, int nA, int from, int to)
     return -1;
 }
 
-/* The last candidate in [from, to), or -1. */
-static int retreat_prev(ictx *c, const cc_knot *A, int nA, int from, int to)
-{
-    int k;
-    for (k = to - 1; k >= from; --k)
-        if (retreat_candidate(c, A, nA, k)) return k;
-    return -1;
-}
-
-/* The start of one retreat plan: backward along A to A[k], then brake to
- * rest.  Writes traj (ending at rest with the forward policy's s_ddot) and
- * the switches; returns CC_OK, after which the caller goes forward to the
- * goal (forward_to_goal is not called from here, so that its deep chain does
- * not stack on this frame), or why it failed (CC_MAX_STEPS also when traj is
- * too short for it). */
-static int retreat_try(plan *P, const cc_knot *A, int k)
+/* The start of one retreat plan that brakes at time tb of the backward
+ * curve A: A up to its last knot at or before tb (the right limit of a jump
+ * pair), one shortened step of the least s_ddot to tb when tb lies past that
+ * knot, then braking with the greatest s_ddot to rest.  Writes traj (ending
+ * at rest with the forward policy's s_ddot) and the switches; returns CC_OK,
+ * after which the caller goes forward to the goal (forward_to_goal is not
+ * called from here, so that its deep chain does not stack on this frame),
+ * or why it failed (CC_STUCK where braking is not admissible at tb or the
+ * curve came to rest before it; CC_MAX_STEPS also when traj is too short). */
+static int retreat_try(plan *P, const cc_knot *A, int nA, cc_real tb)
 {
     ictx *c = P->c;
     const cc_config *cfg = c->cfg;
-    int nb = 0, why, st, i;
-    cc_real bfs, bfsd;
-    if (k + 3 > P->cap) return CC_MAX_STEPS;
+    int nb = 0, why, st, i, j = 0, lo = 0, hi = nA - 1;
+    cc_real bfs, bfsd, a;
+    cc_knot L;
+    /* j: the last knot with t <= tb (binary search; times never decrease) */
+    while (lo < hi) {
+        int m = lo + (hi - lo + 1) / 2;
+        if (A[m].t <= tb) lo = m; else hi = m - 1;
+    }
+    j = lo;
+    if (j + 4 > P->cap) return CC_MAX_STEPS;
     P->res->retreat_candidates++;
-    for (i = 0; i <= k; ++i) P->traj[i] = A[i];
-    P->traj[k + 1] = A[k];
-    P->n = k + 2;
+    for (i = 0; i <= j; ++i) P->traj[i] = A[i];
+    P->n = j + 1;
     P->res->n_switch = 0;
-    add_switch(P, A[k].t, A[k].s, A[k].sd, CC_SW_RETREAT_BRAKE);
+    if (tb > A[j].t) {
+        st = segment(c, 1, CC_POLICY_MIN, CC_R(0.0), tb, 1, P->traj + j, P->cap - j, &nb, &why, &bfs, &bfsd);
+        if (st != CC_OK) return st;
+        if (why != 0) return CC_STUCK;      /* at rest before tb */
+        P->n = j + nb;
+    }
+    L = P->traj[P->n - 1];
+    if (!(L.sd < CC_R(0.0))) return CC_STUCK;
+    st = policy_eval(c, CC_POLICY_MAX, CC_R(0.0), L.s, L.sd, &a);
+    if (st != CC_OK) return st;
+    if (!(a > CC_R(0.0))) return CC_STUCK;  /* braking is not admissible here */
+    if (P->n + 3 > P->cap) return CC_MAX_STEPS;
+    P->traj[P->n++] = L;                    /* the brake knot (sdd set below) */
+    add_switch(P, L.t, L.s, L.sd, CC_SW_RETREAT_BRAKE);
     st = segment(c, 1, CC_POLICY_MAX, CC_R(0.0), CC_R(0.0), 1, P->traj + (P->n - 1), P->cap - (P->n - 1), &nb, &why, &bfs, &bfsd);
     if (st != CC_OK || why != 1) return (st != CC_OK) ? st : CC_STUCK;
     P->n += nb - 1;
@@ -885,21 +907,45 @@ static int retreat_try(plan *P, const cc_knot *A, int k)
     return CC_OK;
 }
 
-/* Search a backward start: move backward from traj[0] (at rest) with the
- * least s_ddot, brake to rest, then go forward to the goal.  Candidates are
- * probed every cfg->retreat_stride knots of the backward curve; after the
- * first that works, bisection between it and the last that failed finds the
- * boundary.  Braking too early does not carry the object back far enough,
- * and braking later does: where the working candidates form one run, the
- * boundary is the first working candidate, the one a full scan finds
- * (retreat_stride = 1), with about N / stride + log2(stride) plans tried
- * instead of N (docs/integrator.md). */
-static int plan_retreat(plan *P, cc_knot *A, int acap)
+#define CC_BIG CC_R(1e30)   /* the duration of a retreat that fails */
+
+/* The whole retreat plan braking at tb: its status, *T its duration (CC_BIG
+ * when it fails). */
+static int retreat_plan(plan *P, const cc_knot *A, int nA, cc_real tb, cc_real *T)
+{
+    int st = retreat_try(P, A, nA, tb);
+    if (st == CC_OK) st = forward_to_goal(P);
+    *T = (st == CC_OK) ? P->traj[P->n - 1].t : CC_BIG;
+    return st;
+}
+
+/* The fastest retreat: move backward from traj[0] (at rest) with the least
+ * s_ddot, brake to rest at some time tb, then go forward to the goal.
+ *
+ * Why this family and this search (docs/integrator.md): between the
+ * reversals of an optimal plan s'' is extremal (bang-bang in the phase
+ * plane), so a plan with one reversal is fixed by its brake time tb, and
+ * its duration T(tb) is a function of one variable.  It is sampled at every
+ * retreat_stride-th braking state of the backward curve (a probe costs one
+ * plan; probes stop where tb alone exceeds the best duration found, since
+ * no later brake can beat it), and the best probe, between its neighbouring
+ * probes, is refined by golden-section search over tb in continuous time
+ * down to retreat_tol.  Where no probe works, the candidates between them
+ * are tried in order (the working brake times may form a run shorter than a
+ * stride) and the first that works is refined the same way.
+ *
+ * T_best in: the direct plan's duration (CC_BIG when it failed).  Returns
+ * CC_OK with traj holding the best retreat when one beats T_best;
+ * CC_NO_RETREAT when none works, or (with T_best < CC_BIG) when none beats
+ * the direct plan, which the caller then rebuilds. */
+static int plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_best)
 {
     ictx *c = P->c;
-    int nA = 0, why, st, k, kend, k_fail, k_ok = -1, last = CC_NO_RETREAT, end_st, tried_ok = 0;
+    int nA = 0, why, st, k, kend, last = CC_NO_RETREAT, end_st;
+    int kb = -1, kb_prev = -1, kb_next = -1, prev = -1, after = 0, it, last_is_best = 0;
     int stride = c->cfg->retreat_stride;
-    cc_real fs, fsd;
+    cc_real fs, fsd, T, Ta = CC_BIG, Tb = CC_BIG, Tprev = CC_BIG;
+    cc_real a, b, x, fx, fa, fb;
     cc_knot start = P->traj[0];
     A[0] = start;
     st = segment(c, 1, CC_POLICY_MIN, CC_R(0.0), CC_R(0.0), 1, A, acap, &nA, &why, &fs, &fsd);
@@ -910,59 +956,94 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
         return CC_NO_RETREAT;
     }
     for (kend = 1; kend < nA && A[kend].sd < CC_R(0.0); ++kend) { }
-    if (kend > P->cap - 2) kend = P->cap - 2;   /* later brakes do not fit in traj */
-    /* stride scan: the first candidate of each stride until one works */
-    k_fail = 0;
+    if (kend > P->cap - 4) kend = P->cap - 4;   /* later brakes do not fit in traj */
+    /* at most retreat_probes probes: the cost stays O(1/dt) */
+    if (c->cfg->retreat_probes > 0 && kend / stride > c->cfg->retreat_probes)
+        stride = (kend + c->cfg->retreat_probes - 1) / c->cfg->retreat_probes;
+    /* probes: every stride-th braking state */
     for (k = retreat_next(c, A, nA, 1, kend); k >= 0;
          k = retreat_next(c, A, nA, kend - k > stride ? k + stride : kend, kend)) {
-        st = retreat_try(P, A, k);
-        if (st == CC_OK) st = forward_to_goal(P);
-        if (st == CC_OK) { k_ok = k; tried_ok = 1; break; }
-        last = st;
-        k_fail = k;
+        if (A[k].t >= T_best) break;           /* no later brake is faster */
+        P->t_limit = T_best;                   /* nor a plan slower than the best */
+        st = retreat_plan(P, A, nA, A[k].t, &T);
+        if (st != CC_OK) last = st;
+        if (T < T_best) {
+            T_best = T; kb = k; kb_prev = prev; Ta = Tprev; after = 1; last_is_best = 1;
+        } else {
+            if (after) { kb_next = k; Tb = T; }
+            after = 0; last_is_best = 0;
+        }
+        prev = k; Tprev = T;
     }
-    if (k_ok < 0 && stride > 1) {
-        /* no probe worked (the working run may lie between two probes, or
-         * after the last one): try the candidates not probed, in order, as
-         * the full scan does; the first that works is the plan */
-        int p = retreat_next(c, A, nA, 1, kend);
-        for (k = retreat_next(c, A, nA, 1, kend); k >= 0; k = retreat_next(c, A, nA, k + 1, kend)) {
-            if (k == p) { p = retreat_next(c, A, nA, kend - p > stride ? p + stride : kend, kend); continue; }
-            st = retreat_try(P, A, k);
-            if (st == CC_OK) st = forward_to_goal(P);
-            if (st == CC_OK) return CC_OK;
-            last = st;
+    if (kb < 0 && stride > 1 && !(T_best < CC_BIG)) {
+        /* no probe worked: the candidates not probed, in order; the first
+         * that works is bracketed by its neighbouring candidates */
+        int p = retreat_next(c, A, nA, 1, kend), kp = -1;
+        for (k = p; k >= 0; k = retreat_next(c, A, nA, k + 1, kend)) {
+            if (A[k].t >= T_best) break;
+            if (k == p) { p = retreat_next(c, A, nA, kend - p > stride ? p + stride : kend, kend); kp = k; continue; }
+            P->t_limit = T_best;
+            st = retreat_plan(P, A, nA, A[k].t, &T);
+            if (st == CC_OK) {
+                T_best = T; kb = k; kb_prev = kp; kb_next = retreat_next(c, A, nA, k + 1, kend);
+                last_is_best = 1;
+                break;
+            }
+            last = st; kp = k;
         }
     }
-    if (k_ok >= 0) {
-        /* bisection over the candidates strictly between k_fail and k_ok
-         * (none when the first probe, the first candidate, worked) */
-        while (k_fail > 0) {
-            int m = k_fail + (k_ok - k_fail) / 2, cnd;
-            cnd = retreat_next(c, A, nA, m > k_fail ? m : k_fail + 1, k_ok);
-            if (cnd < 0) cnd = retreat_prev(c, A, nA, k_fail + 1, m);
-            if (cnd < 0) break;
-            st = retreat_try(P, A, cnd);
-            if (st == CC_OK) st = forward_to_goal(P);
-            if (st == CC_OK) { k_ok = cnd; tried_ok = 1; }
-            else { k_fail = cnd; last = st; tried_ok = 0; }
-        }
-        /* traj holds the last plan tried: rebuild the chosen one if needed */
-        st = CC_OK;
-        if (!tried_ok) {
-            st = retreat_try(P, A, k_ok);
-            if (st == CC_OK) st = forward_to_goal(P);
-        }
-        if (st == CC_OK) return CC_OK;
-        last = st;
+    P->res->retreat_last = last;
+    if (kb < 0) {
+        P->res->n_switch = 0;
+        if (T_best < CC_BIG) return CC_NO_RETREAT;   /* the direct plan is faster */
+        /* fail state: where the backward curve ended; cb_status: what closed
+         * it (CC_INFEASIBLE: max-velocity curve of the backward motion,
+         * CC_DOMAIN, CC_MAX_STEPS); retreat_candidates: plans tried. */
+        set_fail(P->res, CC_NO_RETREAT, CC_PH_RETREAT, fs, fsd, c);
+        P->res->cb_status = end_st;
+        return CC_NO_RETREAT;
     }
+    /* golden-section search for the least T(tb) on [a, b] around x, the best
+     * probe; a failing plan counts as CC_BIG */
+    P->t_limit = CC_BIG;                       /* the bracket needs true durations */
+    a = (kb_prev >= 0) ? A[kb_prev].t : A[kb > 1 ? kb - 1 : 0].t;
+    b = (kb_next >= 0) ? A[kb_next].t : A[kend - 1].t;
+    fa = Ta; fb = Tb;
+    x = A[kb].t; fx = T_best;
+    for (it = 0; it < 200 && b - a > c->cfg->retreat_tol; ++it) {
+        cc_real u = (x - a > b - x) ? x - CC_R(0.3819660112501051) * (x - a)
+                                    : x + CC_R(0.3819660112501051) * (b - x);
+        if (!(u > a && u < b) || u == x) break;   /* the bracket is at rounding level */
+        st = retreat_plan(P, A, nA, u, &T);
+        if (st != CC_OK) last = st;
+        if (T < fx) {
+            if (u < x) { b = x; fb = fx; } else { a = x; fa = fx; }
+            x = u; fx = T; last_is_best = 1;
+        } else {
+            if (u < x) { a = u; fa = T; } else { b = u; fb = T; }
+            last_is_best = 0;
+        }
+    }
+    P->res->retreat_t_lo = a;
+    P->res->retreat_t_hi = b;
+    if (fa < CC_BIG && fb < CC_BIG) {
+        /* convex T: T >= fx - |secant slope from a| (b - x) on [x, b] and
+         * T >= fx - (secant slope to b) (x - a) on [a, x] */
+        cc_real g1 = (x > a) ? (fa - fx) / (x - a) * (b - x) : CC_R(0.0);
+        cc_real g2 = (b > x) ? (fb - fx) / (b - x) * (x - a) : CC_R(0.0);
+        P->res->opt_gap = (g1 > g2) ? g1 : g2;
+    } else {
+        P->res->opt_gap = -CC_R(1.0);
+    }
+    P->res->retreat_last = last;
+    if (last_is_best) return CC_OK;
+    /* traj holds the last plan tried: rebuild the chosen one */
+    st = retreat_plan(P, A, nA, x, &T);
+    if (st == CC_OK) return CC_OK;
     P->res->n_switch = 0;
-    /* fail state: where the backward curve ended; cb_status: what closed it
-     * (CC_INFEASIBLE: max-velocity curve of the backward motion, CC_DOMAIN,
-     * CC_MAX_STEPS); retreat_candidates: plans tried. */
     set_fail(P->res, CC_NO_RETREAT, CC_PH_RETREAT, fs, fsd, c);
     P->res->cb_status = end_st;
-    P->res->retreat_last = last;
+    P->res->retreat_last = st;
     return CC_NO_RETREAT;
 }
 
@@ -1005,7 +1086,7 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     P.c = &c; P.traj = traj; P.cap = traj_cap; P.n = 0;
     P.B = work; P.nB = nB;
     P.scratch = work + nB; P.scap = work_cap - nB;
-    P.s_goal = s_goal; P.sd_goal = sd_goal; P.res = res;
+    P.s_goal = s_goal; P.sd_goal = sd_goal; P.res = res; P.t_limit = CC_BIG;
     P.B_rest = (st == CC_OK && why == 1);
 
     /* 2. direct forward attempt */
@@ -1023,16 +1104,29 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     }
     res->direct_status = st;
 
-    /* 3. retreat search: move backward, brake to rest, then go forward */
-    if (cfg->allow_retreat && sd_start == CC_R(0.0) &&
-        (st == CC_STUCK || st == CC_INFEASIBLE || st == CC_NO_SWITCH)) {
+    /* 3. retreat search: move backward, brake to rest, then go forward;
+     * with CC_RETREAT_ALWAYS also when the direct plan works (the faster
+     * one is returned) */
+    if (cfg->allow_retreat != CC_RETREAT_NEVER && sd_start == CC_R(0.0) &&
+        (st == CC_STUCK || st == CC_INFEASIBLE || st == CC_NO_SWITCH ||
+         (st == CC_OK && cfg->allow_retreat == CC_RETREAT_ALWAYS))) {
         int half = (work_cap - nB) / 2;
-        int st2;
+        int st2, direct_ok = (st == CC_OK);
+        cc_real T_direct = direct_ok ? traj[P.n - 1].t : CC_BIG;
         P.scratch = work + nB + half; P.scap = work_cap - nB - half;
         P.n = 1;
         res->n_switch = 0;
-        st2 = plan_retreat(&P, work + nB, half);
+        st2 = plan_retreat(&P, work + nB, half, T_direct);
         if (st2 == CC_OK) { st = CC_OK; res->status = CC_OK; res->phase = CC_PH_NONE; }
+        else if (direct_ok) {
+            /* no retreat is faster: rebuild the direct plan (the search
+             * overwrote traj and the scratch half of work) */
+            P.scratch = work + nB; P.scap = work_cap - nB;
+            P.n = 1; res->n_switch = 0; P.t_limit = CC_BIG;
+            res->retreat_t_lo = CC_R(0.0); res->retreat_t_hi = CC_R(0.0); res->opt_gap = CC_R(0.0);
+            traj[0].t = CC_R(0.0); traj[0].s = s_start; traj[0].sd = sd_start; traj[0].sdd = a;
+            st = forward_to_goal(&P);
+        }
         else st = st2;
     }
     if (c.junk) {   /* malformed data somewhere: never a result built on it */

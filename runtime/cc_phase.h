@@ -100,7 +100,8 @@ typedef struct {
     cc_real dt;            /* fixed time step, > 0                           */
     int    policy;        /* forward policy: CC_POLICY_MAX or _FIXED        */
     cc_real sdd_fixed;     /* s_ddot for CC_POLICY_FIXED                     */
-    int    allow_retreat; /* 1: search a backward start when needed         */
+    int    allow_retreat; /* CC_RETREAT_* below: when to search the plans
+                              that move backward first (default ALWAYS)    */
     int    max_switch_search; /* MVC: scan at most this many s points        */
     cc_real mvc_ds;        /* MVC scan step in s (> 0)                       */
     cc_real sd_cap;        /* bracket for the MVC bisection (> 0)            */
@@ -110,7 +111,22 @@ typedef struct {
     int    retreat_stride; /* retreat search: probe every this many knots of
                               the backward curve, then bisect (>= 1; 1 is a
                               full scan; default 16)                       */
+    int    retreat_probes; /* at most this many probes (the stride grows to
+                              fit; 0: no limit; default 64), which keeps
+                              the search O(1/dt)                           */
+    cc_real retreat_tol;   /* > 0: the golden-section search over the brake
+                              time stops when its bracket is this narrow (s;
+                              default 1e-6)                                */
 } cc_config;
+
+/* cc_config.allow_retreat.  A retreat is a plan that moves backward from the
+ * start at rest with the least s_ddot, brakes with the greatest s_ddot to
+ * rest, then goes forward as the direct plan does; cc_plan takes the fastest
+ * over the brake time (docs/integrator.md). */
+#define CC_RETREAT_NEVER   0 /* the direct plan only                        */
+#define CC_RETREAT_IF_STUCK 1 /* retreats only when the direct plan fails   */
+#define CC_RETREAT_ALWAYS  2 /* the fastest of the direct plan and every
+                                retreat (from rest)                         */
 
 typedef struct {
     cc_real t, s, sd;      /* where the switch happens                       */
@@ -139,9 +155,17 @@ typedef struct {
     int    direct_status; /* status of the direct (no retreat) attempt      */
     int    retreat_candidates; /* retreat plans tried (braking states on the
                               backward curve: every retreat_stride-th, then
-                              bisection; rebuilding the chosen plan counts
-                              again)                                     */
+                              the golden-section search; rebuilding the
+                              chosen plan counts again)                   */
     int    retreat_last;  /* status of the last failed retreat candidate    */
+    cc_real retreat_t_lo, retreat_t_hi; /* the final bracket of the brake
+                              time around the chosen one (0, 0 when the plan
+                              does not retreat)                            */
+    cc_real opt_gap;       /* how much faster than the returned plan a retreat
+                              braking inside that bracket can be, if its
+                              duration is convex there (secant bound; 0 when
+                              the plan does not retreat, -1 when a bracket
+                              end failed and nothing is bounded)            */
 } cc_result;
 
 /* Fill cfg with defaults for the domain [s_min, s_max] and step dt. */

@@ -58,14 +58,19 @@ if RV_OK:
 rv32 = pytest.mark.skipif(not RV_OK, reason="RISC-V tools missing: apt-get install gcc-riscv64-unknown-elf "
                           "picolibc-riscv64-unknown-elf qemu-system-misc")
 HOST_PLANS = {"host_f64": 15, "host_f32": 15, "host_mix": 12}   # plan masks (bit 2 case + mode)
-# Plans that are not continuous in their inputs: fig4 in consistent mode
-# starts backward and brakes at the first state of a scan along the backward
-# curve from which the rest of the plan works (docs/integrator.md).  Float
-# rounding moves that choice by some steps, and the plan with it, so the
-# error analysis does not apply: the status and the switch kinds must agree,
-# and the duration and the braking time to DISCRETE_REL.
-DISCRETE = {(1, 1)}
-DISCRETE_REL = 0.02
+# Plans whose switch points are a minimiser: fig4 retreats, and brakes at the
+# brake time that minimises the plan's duration T(t_brake) (golden-section
+# search, docs/integrator.md).  T is flat there (T'' ~ 450 s^-1), so rounding
+# noise e in T moves the minimiser by about sqrt(2 e / T''), far more than
+# the linear error model of the bounds' perturbation predicts, and the
+# switch points with it (measured: 9e-5 rad at the goal switch in the mixed
+# build, 3.8e-3 relative in the goal switch's theta_dot in the all-float
+# build, consistent mode).  The duration stays well conditioned: it is
+# compared under the error model; the switch points to OPT_REL.  (Before the
+# search, fig4 consistent took the first working brake knot of a scan, a
+# discrete choice compared to 2 % in duration and brake time.)
+OPTIMISED = {(1, 0), (1, 1)}
+OPT_REL = 1e-2
 
 
 def _missing_tools():
@@ -330,18 +335,14 @@ def test_plans_vs_host_double(runs, calib, perturbed, build):
         assert r["last_s"] == pytest.approx(d["last_s"], rel=2 * u_b) and r["last_sd"] == d["last_sd"]
         assert abs(r["n_knots"] - d["n_knots"]) <= max(5, 0.02 * d["n_knots"])
         fr, fd = _plan_fields(r), _plan_fields(d)
-        if key in DISCRETE:
-            # the first working braking point of a scan: a discrete choice
-            for name in ("duration", "sw0_t"):
-                assert fr[name] == pytest.approx(fd[name], rel=DISCRETE_REL), (build, key, name, fr[name], fd[name])
-            compared.append((key, "discrete"))
-            continue
         fp = [_plan_fields(perturbed[s][key]) for s in (1, -1)]
         N = d["n_knots"]
         worst = 0.0
         for name, v0 in fd.items():
             dE = max(abs(p.get(name, v0) - v0) for p in fp) * scale_E
             tol = 4 * dE + 4 * N * u_i * (abs(v0) + 1e-3) + 1e-12
+            if key in OPTIMISED and name != "duration":
+                tol = max(tol, OPT_REL * (abs(v0) + 1e-3))
             worst = max(worst, abs(fr[name] - v0) / tol)
             assert abs(fr[name] - v0) <= tol, (build, key, name, fr[name], v0, tol)
         compared.append((key, worst))

@@ -620,35 +620,35 @@ def test_fig4_consistent_close_to_solve_ivp_reference(L):
 
 
 @paper
-def test_fig4_retreat_switch_is_first_order(L):
-    """The retreat switch (brake time) is a knot of the backward curve: the
-    first one from which the plan reaches the goal.  The boundary t* (the
-    least brake time from which the solve_ivp reference reaches the goal) is
-    found by bisection on the reference; the C's brake time lies within one
-    step after it: order 1 in dt."""
-    c = L.paper_case(1, MODES["paper"])
+@pytest.mark.parametrize("mode", MODE_IDS)
+def test_fig4_brake_time_is_the_solve_ivp_optimum(L, mode):
+    """The retreat's brake time is the minimiser of the plan's duration
+    T(t_brake) (golden-section search in the C): the same minimum is found by
+    scipy's bounded minimiser over the solve_ivp reference of the whole plan
+    (least s'' for t_brake, greatest s'' to rest, the direct plan from
+    there).  T is flat at its minimum, so the brake times agree less closely
+    than the durations (measured at 1 ms: 1.6e-7 s / 2.3e-7 s in T, 1.3e-5 s
+    / 3e-6 s in t_brake, paper / consistent mode)."""
+    from scipy.optimize import minimize_scalar
+    c = L.paper_case(1, MODES[mode])
+    _, st, arr, res, _ = _paper_plan(L, 1, mode, dt=1e-3)
+    assert st == 0 and res.sw[0].kind == SW_RETREAT_BRAKE
+    tb = res.sw[0].t
 
-    def works(tb):
+    def T(x):
         try:
-            _plan_reference(L, c, c["start"][0], c["goal"][0], t_brake=tb, s_low=0.7)
-            return True
+            return _plan_reference(L, c, c["start"][0], c["goal"][0], t_brake=x, s_low=0.7)["T"]
         except (RuntimeError, FloatingPointError, AssertionError):
-            return False
-    a, b = 0.05, 0.2
-    assert not works(a) and works(b)
-    for _ in range(24):
-        m = 0.5 * (a + b)
-        if works(m):
-            b = m
-        else:
-            a = m
-    t_star = b
-    for dt in (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4):
-        _, st, arr, res, _ = _paper_plan(L, 1, "paper", dt=dt)
-        assert st == 0
-        tb = res.sw[0].t
-        print("dt %.5f: C brake time %.6f, boundary t* %.7f" % (dt, tb, t_star))
-        assert -1e-6 <= tb - t_star <= dt + 1e-6, (dt, tb, t_star)
+            return 10.0
+    o = minimize_scalar(T, bounds=(tb - 0.004, tb + 0.004), method="bounded", options=dict(xatol=1e-7))
+    print("fig4 %s: C t_brake %.7f T %.9f; solve_ivp optimum t_brake %.7f T %.9f"
+          % (mode, tb, res.duration, o.x, o.fun))
+    assert tb - 0.004 + 1e-4 < o.x < tb + 0.004 - 1e-4          # an interior minimum
+    assert abs(res.duration - o.fun) < 1e-6, (res.duration, o.fun)
+    assert abs(tb - o.x) < 1e-4, (tb, o.x)
+    # the search's own bracket and the bound it states
+    assert res.retreat_t_lo <= tb <= res.retreat_t_hi and res.retreat_t_hi - res.retreat_t_lo <= 2e-6
+    assert 0 <= res.opt_gap < 1e-8
 
 
 # ---------------------------------------------------------- fig 4 and theta_crit
@@ -702,26 +702,26 @@ def test_fig4_backward_stop_forward(L, mode):
 @paper
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", MODE_IDS)
-def test_fig4_retreat_stride_finds_the_full_scans_candidate(L, mode):
-    """The retreat search probes every 16th braking state and bisects: on fig4
-    it picks the same brake knot as the full scan (retreat_stride = 1), so the
-    plans are identical, with far fewer plans tried.  Also at coarser and
-    finer dt (the candidate sets differ; at 4 ms the backward curve is
-    shorter than a stride, the only probe fails, and the search goes on
-    through the candidates not probed)."""
-    for dt in (1e-3, 2e-3, 4e-3, 5e-4):
-        _, st1, arr1, res1, _ = _paper_plan(L, 1, mode, dt=dt, retreat_stride=1)
+def test_fig4_retreat_probes_find_the_full_scans_optimum(L, mode):
+    """The retreat search probes at most 64 braking states of the backward
+    curve (every 16th or more) and refines the best by golden-section search:
+    on fig4 it finds the optimum of the full scan (every braking state probed,
+    retreat_stride = 1, no probe limit), to well below the search's tolerance
+    in duration, with far fewer plans tried.  Bad settings are refused."""
+    for dt in ((1e-3, 2e-3) if mode == "paper" else (2e-3, 4e-3)):
+        _, st1, arr1, res1, _ = _paper_plan(L, 1, mode, dt=dt, retreat_stride=1, retreat_probes=0)
         _, st16, arr16, res16, _ = _paper_plan(L, 1, mode, dt=dt)
         assert st1 == 0 and st16 == 0, (dt, st1, st16)
-        assert L.switches(res1) == L.switches(res16), dt
-        assert res1.duration == res16.duration and np.array_equal(arr1, arr16), dt
-        # probes up to the first working one, then log2(16) + 1 more
-        assert res16.retreat_candidates <= res1.retreat_candidates / 16 + 7, \
+        assert [x[0] for x in L.switches(res1)] == [x[0] for x in L.switches(res16)], dt
+        assert res16.duration == pytest.approx(res1.duration, abs=1e-9), (dt, res16.duration, res1.duration)
+        assert res16.sw[0].t == pytest.approx(res1.sw[0].t, abs=1e-4), dt
+        assert res16.retreat_candidates < res1.retreat_candidates / 2, \
             (dt, res16.retreat_candidates, res1.retreat_candidates)
-    cfg = L.config(0.0, 1.0, 1e-3, retreat_stride=0)
     c = L.paper_case(1, MODES[mode])
-    st, _, _, _ = L.plan(cfg, L.lib.pp_bounds, c["ctx"], c["start"][0], 0.0, c["goal"][0], 0.0)
-    assert st == 6                                   # CC_BAD_ARG
+    for bad in (dict(retreat_stride=0), dict(retreat_probes=-1), dict(retreat_tol=0.0), dict(allow_retreat=3)):
+        cfg = L.config(0.0, 1.0, 1e-3, **bad)
+        st, _, _, _ = L.plan(cfg, L.lib.pp_bounds, c["ctx"], c["start"][0], 0.0, c["goal"][0], 0.0)
+        assert st == 6, bad                                   # CC_BAD_ARG
 
 
 @paper
@@ -1169,6 +1169,9 @@ int main(void)
     cc_config cfg; cc_result res; int st, clean, kind, which, ns = 0; long calls, total, k, wrong, tried;
     junk_ctx c;
     if (cc_config_default(&cfg, CC_R(-1.0), CC_R(2.0), CC_R(1e-3)) != CC_OK) return 1;
+    /* the direct plan only: the retreat search (CC_RETREAT_ALWAYS) would
+     * multiply the calls, and this driver re-runs the plan once per call */
+    cfg.allow_retreat = CC_RETREAT_IF_STUCK;
     for (which = 0; which < 3; ++which) {
         c.calls = &calls; c.bad = -1; c.kind = 0; calls = 0; tried = 0; wrong = 0;
         clean = run(which, &cfg, &c, &res);

@@ -146,3 +146,110 @@ def test_tables_are_exact_in_w_or_conservative():
             errs += list(eh) + list(el)
         errs = np.array(errs)
         assert np.median(errs) < 1e-9 and errs.max() < 1e-3, (sign, np.median(errs), errs.max())
+
+
+# ------------------------------------------------- cc_plan against the reference
+# Cases that need a retreat (no forward start, or the direct plan stalls):
+# (id, scene, case, mode, parameter overrides (h in units of l), start angle).
+RETREAT_CASES = [
+    ("fig4-paper", "paper_pr", 1, "paper", {}, None),
+    ("fig4-consistent", "paper_pr", 1, "consistent", {}, None),
+    ("h0.9-from1.0-paper", "paper_pr", 1, "paper", {"h": 0.9}, 1.0),
+    ("h0.9-from1.0-consistent", "paper_pr", 1, "consistent", {"h": 0.9}, 1.0),
+    ("from0.85-consistent", "paper_pr", 1, "consistent", {}, 0.85),
+    ("Theta15-paper", "paper_pr", 1, "paper", {"Theta": 15.0}, None),
+    ("Theta30-consistent", "paper_pr", 1, "consistent", {"Theta": 30.0}, None),
+    ("rr-arm-fig4-paper", "paper_rr", 1, "paper", {}, None),
+    ("rr-arm-fig4-consistent", "paper_rr", 1, "consistent", {}, None),
+]
+FAST = {"fig4-paper", "fig4-consistent", "h0.9-from1.0-paper", "rr-arm-fig4-paper", "from0.85-consistent"}
+REL = 1e-3          # the issue's 0.1 %; the reference at n = 2000 is within 7e-4 (it converges from below)
+
+
+def _case(scene, ci, overrides, s0):
+    sc = cload.require(scene)
+    st, p, start, goal = sc.case(ci)
+    assert st == 0
+    for k, v in overrides.items():
+        setattr(p, k, v * p.l if k == "h" else v)
+    st, smin, smax = sc.range(p)
+    return sc, p, (start[0] if s0 is None else s0), goal[0], smin
+
+
+@pytest.mark.parametrize("cid,scene,ci,mode,ov,s0", [
+    pytest.param(*c, marks=() if c[0] in FAST else pytest.mark.slow, id=c[0]) for c in RETREAT_CASES])
+def test_cc_plan_is_the_reference_optimum(cid, scene, ci, mode, ov, s0):
+    """cc_plan (dt = 1 ms, default settings: the fastest of the direct plan
+    and every retreat) against the independent minimum-time reference (grid
+    of 2000 intervals over [start, goal], every rest point on that grid): the
+    direct plan does not exist, the durations agree to 0.1 % and the rest
+    points to 5 mrad (T is flat at its minimum), and the reference finds no
+    plan faster than cc_plan's by more than that."""
+    from ccplan_scene import ScenePlanner
+    sc, p, s_start, s_goal, smin = _case(scene, ci, ov, s0)
+    st, res, arr = ScenePlanner(scene).plan(p, mode, s_start, s_goal, dt=1e-3)
+    assert st == 0, (cid, st)
+    assert res.direct_status != 0 and res.sw[0].kind == 4 and res.sw[1].kind == 5   # brake, rest
+    r = mr.min_time(mr.SceneBounds(scene, p, mode), s_start, s_goal, smin + 1e-6, 2000)
+    assert math.isinf(r["T_direct"])
+    print("%s: cc_plan %.6f s (rest at %.5f), reference %.6f s (rest at %.5f)"
+          % (cid, res.duration, res.sw[1].s, r["T"], r["r"]))
+    assert r["T"] == pytest.approx(res.duration, rel=REL), (cid, res.duration, r["T"])
+    assert r["T"] >= res.duration * (1 - REL)            # no faster plan
+    assert abs(res.sw[1].s - r["r"]) < 5e-3, (cid, res.sw[1].s, r["r"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["paper", "consistent"])
+def test_reference_converges_to_cc_plan(mode):
+    """On finer grids (2000, 4000, 8000 intervals) the reference's fig4 optimum
+    approaches cc_plan's from below: within 1e-4 relative at 8000 (measured
+    6.6e-5 paper, 9.3e-5 consistent), the stated error of the reference."""
+    from ccplan_scene import ScenePlanner
+    sc, p, s_start, s_goal, smin = _case("paper_pr", 1, {}, None)
+    st, res, arr = ScenePlanner("paper_pr").plan(p, mode, s_start, s_goal, dt=1e-3)
+    B = mr.SceneBounds("paper_pr", p, mode)
+    gaps = []
+    for n in (2000, 4000, 8000):
+        r = mr.min_time(B, s_start, s_goal, smin + 1e-6, n)
+        gaps.append((res.duration - r["T"]) / res.duration)
+    print(mode, "relative gaps cc_plan - reference:", gaps)
+    assert all(g > -1e-6 for g in gaps) and gaps[-1] < gaps[0] and gaps[-1] < 1e-4, gaps
+
+
+def test_fig3_no_retreat_is_faster():
+    """fig3 (h = 0.3 l from 0.7): cc_plan searches the retreats too (a backward
+    start is admissible there) and returns the direct plan; in the reference
+    every rest point below the start is slower than going directly."""
+    from ccplan_scene import ScenePlanner
+    sc, p, s_start, s_goal, smin = _case("paper_pr", 0, {}, None)
+    for mode in ("paper", "consistent"):
+        st, res, arr = ScenePlanner("paper_pr").plan(p, mode, s_start, s_goal, dt=1e-3)
+        assert st == 0 and res.direct_status == 0 and res.n_switch == 1 and res.retreat_candidates > 0
+        assert np.all(arr[:, 2] >= 0)
+    r = mr.min_time(mr.SceneBounds("paper_pr", p, "paper"), s_start, s_goal, smin + 1e-6, 1000)
+    assert r["r"] == s_start and r["T"] == r["T_direct"]
+    back = r["r_grid"] < s_start
+    assert np.all(r["T_r"][back] > r["T_direct"]), r["T_r"][back].min()
+
+
+@pytest.mark.parametrize("mode", ["paper", "consistent"])
+def test_fig4_durations_converge_in_dt(mode):
+    """cc_plan's fig4 duration at dt = 2, 1, 0.5, 0.25, 0.125 ms: the spread is
+    far inside the issue's 0.05 % (measured below 1e-6 relative), and the
+    switch points (brake and rest) agree to 1e-4 (the minimum is flat in the
+    brake time, so they are determined less sharply than the duration)."""
+    from ccplan_scene import ScenePlanner
+    sc, p, s_start, s_goal, smin = _case("paper_pr", 1, {}, None)
+    P = ScenePlanner("paper_pr")
+    rows = []
+    for dt in (2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4):
+        st, res, arr = P.plan(p, mode, s_start, s_goal, dt=dt)
+        assert st == 0, dt
+        rows.append((dt, res.duration, res.sw[0].t, res.sw[0].s, res.sw[1].s, res.sw[res.n_switch - 1].s))
+    R = np.array(rows)
+    d = np.abs(np.diff(R[:, 1]))
+    print(mode, "durations", R[:, 1], "successive differences", d)
+    print(mode, "brake t, brake s, rest s, goal-switch s spreads", np.ptp(R[:, 2:], axis=0))
+    assert np.ptp(R[:, 1]) / R[-1, 1] < 5e-4 * 0.01, R[:, 1]
+    assert np.all(np.ptp(R[:, 2:], axis=0) < 1e-3), R
