@@ -71,6 +71,7 @@ int main(int argc, char **argv)
     int reps = argc > 1 ? atoi(argv[1]) : 51, icase = argc > 2 ? atoi(argv[2]) : 0;
     int mode = argc > 3 ? atoi(argv[3]) : 0, r, st = 0;
     double dt = argc > 4 ? atof(argv[4]) : 1e-3, start[2], goal[2], smin, smax;
+    int retreat = argc > 5 ? atoi(argv[5]) : CC_RETREAT_ALWAYS;
     long calls = 0;
     paper_pr_params p;
     paper_pr_cc_ctx ctx;
@@ -83,6 +84,7 @@ int main(int argc, char **argv)
     ctx.p = &p; ctx.mode = mode;
     cctx.inner = &ctx; cctx.calls = &calls;
     if (cc_config_default(&cfg, smin, smax, dt) != CC_OK) return 2;
+    cfg.allow_retreat = retreat;
     /* one counted run */
     st = cc_plan(&cfg, counting_bounds, &cctx, start[0], start[1], goal[0], goal[1],
                  traj, NK, work, NW, &res);
@@ -119,8 +121,15 @@ def parse(out):
     return {k: float(v) for k, v in re.findall(r"^(\w+) (\S+)$", out, flags=re.M)}
 
 
-def run_c(exe, reps, case, mode, dt):
-    out = subprocess.run([str(exe), str(reps), str(case), str(mode), repr(dt)], capture_output=True,
+# toppra time-scales monotone motions only: the ratio compares it with
+# cc_plan's monotone class (CC_RETREAT_IF_STUCK = 1: on fig3 the direct
+# plan).  The default CC_RETREAT_ALWAYS also checks that no retreat is faster
+# (docs/integrator.md); its figures are printed as well.
+RETREAT_IF_STUCK, RETREAT_ALWAYS = 1, 2
+
+
+def run_c(exe, reps, case, mode, dt, retreat=RETREAT_IF_STUCK):
+    out = subprocess.run([str(exe), str(reps), str(case), str(mode), repr(dt), str(retreat)], capture_output=True,
                          text=True, check=True).stdout
     return parse(out)
 
@@ -130,7 +139,8 @@ def callgrind(exe, case, mode, dt, tmp, fn="cc_plan"):
         return None
     outf = Path(tmp) / ("callgrind.%s.out" % fn)
     subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=%s" % fn,
-                    "--callgrind-out-file=%s" % outf, str(exe), "1", str(case), str(mode), repr(dt)],
+                    "--callgrind-out-file=%s" % outf, str(exe), "1", str(case), str(mode), repr(dt),
+                    str(RETREAT_IF_STUCK)],
                    env=GLIBC, capture_output=True, text=True, check=True)
     txt = outf.read_text()
     m = re.search(r"^summary:\s+(\d+)", txt, flags=re.M) or re.search(r"^totals:\s+(\d+)", txt, flags=re.M)
@@ -154,15 +164,19 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         exe = build_driver(tmp)
         C = run_c(exe, a.reps, a.case, a.mode, a.dt)
+        CA = run_c(exe, a.reps, a.case, a.mode, a.dt, RETREAT_ALWAYS)
         ir = callgrind(exe, a.case, a.mode, a.dt, tmp)
         ir_b = callgrind(exe, a.case, a.mode, a.dt, tmp, fn="paper_pr_cc_bounds")
     steps = C["knots"] - 1 - C["switches"]   # knots minus the duplicated ones at switches
     T_c = C["duration"]
-    print("cc_plan (compiled C, -O2), case %d, mode %d, dt = %g s:" % (a.case, a.mode, a.dt))
+    print("cc_plan (compiled C, -O2), case %d, mode %d, dt = %g s, allow_retreat = CC_RETREAT_IF_STUCK "
+          "(monotone plans, as toppra's):" % (a.case, a.mode, a.dt))
     print("  duration %.9f s; %d knots (%d steps), %d switches, %d bounds calls (%.1f per step)"
           % (T_c, C["knots"], steps, C["switches"], C["bounds_calls"], C["bounds_calls"] / steps))
     print("  wall time: median %.1f us (min %.1f us) over %d plans"
           % (1e6 * C["median_s"], 1e6 * C["min_s"], a.reps))
+    print("  with the default CC_RETREAT_ALWAYS (also checks every retreat): duration %.9f s, %d bounds "
+          "calls, wall time median %.1f us" % (CA["duration"], CA["bounds_calls"], 1e6 * CA["median_s"]))
     if ir is not None:
         print("  callgrind (GLIBC_TUNABLES=glibc.cpu.hwcaps=-FMA,-AVX2): %.0f instructions per plan, "
               "%.0f per step, %.0f per bounds call (bounds callback included)"
