@@ -253,3 +253,23 @@ def test_fig4_durations_converge_in_dt(mode):
     print(mode, "brake t, brake s, rest s, goal-switch s spreads", np.ptp(R[:, 2:], axis=0))
     assert np.ptp(R[:, 1]) / R[-1, 1] < 5e-4 * 0.01, R[:, 1]
     assert np.all(np.ptp(R[:, 2:], axis=0) < 1e-3), R
+
+
+def test_retreat_settings():
+    """CC_RETREAT_NEVER (0): fig4 has no plan (no forward start); IF_STUCK
+    (1): fig3 is the direct plan with no retreat tried, fig4 the same plan as
+    with the default ALWAYS (2), whose fig3 plan is the direct one too."""
+    from ccplan_scene import ScenePlanner
+    P = ScenePlanner("paper_pr")
+    for ci in (0, 1):
+        sc, p, s_start, s_goal, smin = _case("paper_pr", ci, {}, None)
+        for mode in ("paper", "consistent"):
+            got = {}
+            for ar in (0, 1, 2):
+                st, res, arr = P.plan(p, mode, s_start, s_goal, dt=2e-3, allow_retreat=ar)
+                got[ar] = (st, res.duration, [(res.sw[i].kind, res.sw[i].t) for i in range(res.n_switch)],
+                           res.retreat_candidates)
+            if ci == 0:
+                assert got[0][:3] == got[1][:3] == got[2][:3] and got[1][3] == 0 and got[2][3] > 0, got
+            else:
+                assert got[0][0] == 9 and got[1][:3] == got[2][:3] and got[1][0] == 0, got   # CC_STUCK
