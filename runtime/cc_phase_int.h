@@ -69,12 +69,16 @@
 #define CCP_END_ULPS CC_R(4096.0)
 /* defaults of cc_config_default: the MVC scanned on a 2000-point grid of
  * the domain, the bracket of its bisection up to s_dot = 1e6, the
- * one-sided limit at rest 1e-9, a retreat probe every 16 knots */
+ * one-sided limit at rest 1e-9, a retreat probe every 16 knots, at most 64
+ * probes (the stride grows to fit: the search stays O(1/dt)), and the
+ * golden-section search over the brake time down to a bracket of 1e-6 s */
 #define CCP_MVC_POINTS 2000
 #define CCP_SD_CAP CC_R(1e6)
 #define CCP_REST_EPS CC_R(1e-9)
 #define CCP_REST_EPS_MAX CC_R(1e-3)
 #define CCP_RETREAT_STRIDE 16
+#define CCP_RETREAT_PROBES 64
+#define CCP_RETREAT_TOL CC_R(1e-6)
 
 static inline int ccp_finite2(cc_real a, cc_real b) { return isfinite(a) && isfinite(b); }
 static inline int ccp_sgn(cc_real x) { return (x > CC_R(0.0)) - (x < CC_R(0.0)); }

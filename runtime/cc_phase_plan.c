@@ -22,8 +22,21 @@ typedef struct {
     cc_knot *scratch; int scap;  /* for MVC backward curves               */
     cc_real s_goal, sd_goal;
     int B_rest;                  /* goal curve came back to rest          */
+    cc_real t_limit;             /* a forward curve past this time stops
+                                    with CCP_SLOWER (a retreat probe that is
+                                    already slower than the best plan)    */
     cc_result *res;
 } plan;
+
+/* internal: a retreat probe abandoned because it is slower than the best
+ * plan so far (never returned by the API) */
+#define CCP_SLOWER (-1)
+/* the duration of a retreat that fails */
+#define CCP_BIG CC_R(1e30)
+/* golden-section ratio 2 - phi */
+#define CCP_GOLD CC_R(0.3819660112501051)
+/* golden-section steps at most (the bracket shrinks by 0.618 per step) */
+#define CCP_GOLD_ITERS 200
 
 static int add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind)
 {
@@ -355,6 +368,7 @@ static int forward_to_goal(plan *P)
             continue;
         }
         if (st1 != CC_OK) { ccp_set_fail(P->res, st1, CC_PH_FORWARD, o.k1.s, o.k1.sd, c); return st1; }
+        if (o.k1.t > P->t_limit) return CCP_SLOWER;
         if (o.cut) P->traj[P->n++] = kx;   /* left limit at the jump */
         P->traj[P->n++] = o.k1;
         dprev = d1;
@@ -364,11 +378,16 @@ static int forward_to_goal(plan *P)
 /* ------------------------------------------------------------------------ */
 /* the retreat search (a backward start, Fig 4)                             */
 /* ------------------------------------------------------------------------ */
-/* the backward curve A[0..nA-1] and its braking candidates before kend */
+/* the backward curve A[0..nA-1], its braking candidates before kend, and
+ * the search's state: the best plan so far and its neighbouring probes */
 typedef struct {
     const cc_knot *A;
     int nA, kend, stride;
     int last;             /* status of the last failed candidate           */
+    cc_real T_best;       /* the best duration so far (CCP_BIG: none)      */
+    int kb, kb_prev, kb_next;  /* best probe, the probes before and after it */
+    cc_real Ta, Tb;       /* their durations (CCP_BIG: failed, or none)    */
+    int built;            /* traj holds the best plan                      */
 } rsearch;
 
 /* Is knot k of the backward curve A a braking candidate: moving backward
@@ -390,41 +409,59 @@ static int retreat_next(ccp_ctx *c, const rsearch *R, int from, int to)
     return -1;
 }
 
-/* The last candidate in [from, to), or -1. */
-static int retreat_prev(ccp_ctx *c, const rsearch *R, int from, int to)
-{
-    int k;
-    for (k = to - 1; k >= from; --k)
-        if (retreat_candidate(c, R, k)) return k;
-    return -1;
-}
-
 /* the next probe after candidate k: one stride on, or the last knot */
 static int next_probe(ccp_ctx *c, const rsearch *R, int k)
 {
     return retreat_next(c, R, R->kend - k > R->stride ? k + R->stride : R->kend, R->kend);
 }
 
-/* The start of one retreat plan: backward along A to A[k], then brake to
- * rest.  Writes traj (ending at rest with the forward policy's s_ddot) and
- * the switches; returns CC_OK, after which the caller goes forward to the
- * goal (forward_to_goal is not called from here, so that its deep chain does
- * not stack on this frame), or why it failed (CC_MAX_STEPS also when traj is
- * too short for it). */
-static int retreat_try(plan *P, const cc_knot *A, int k)
+/* The backward part of a retreat that brakes at time tb: A up to its last
+ * knot at or before tb (the right limit of a jump pair), then one shortened
+ * step of the least s_ddot to tb when tb lies past that knot.  CC_STUCK if
+ * the curve is at rest by tb or braking is not admissible there. */
+static int retreat_to(plan *P, const rsearch *R, cc_real tb)
+{
+    ccp_ctx *c = P->c;
+    int i, lo = 0, hi = R->nA - 1, st;
+    ccp_curve bw;
+    ccp_seg o;
+    cc_real a;
+    while (lo < hi) {              /* the last knot with t <= tb */
+        int m = lo + (hi - lo + 1) / 2;
+        if (R->A[m].t <= tb) lo = m; else hi = m - 1;
+    }
+    if (lo + 4 > P->cap) return CC_MAX_STEPS;
+    for (i = 0; i <= lo; ++i) P->traj[i] = R->A[i];
+    P->n = lo + 1;
+    if (tb > R->A[lo].t) {
+        ccp_curve_init(&bw, c, 1, CC_POLICY_MIN, CC_R(0.0));
+        st = ccp_segment(&bw, tb, P->traj + lo, P->cap - lo, &o);
+        if (st != CC_OK) return st;
+        if (o.why != 0) return CC_STUCK;          /* at rest before tb */
+        P->n = lo + o.n;
+    }
+    if (!(P->traj[P->n - 1].sd < CC_R(0.0))) return CC_STUCK;
+    st = ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), P->traj[P->n - 1].s, P->traj[P->n - 1].sd, &a);
+    if (st != CC_OK) return st;
+    return (a > CC_R(0.0)) ? CC_OK : CC_STUCK;
+}
+
+/* The rest of a retreat's start: from traj[n-1] (moving backward) brake to
+ * rest with the greatest s_ddot; traj then ends at rest with the forward
+ * policy's s_ddot, and the caller goes forward to the goal
+ * (forward_to_goal is not called from here, so that its deep chain does
+ * not stack on this frame). */
+static int retreat_brake(plan *P)
 {
     ccp_ctx *c = P->c;
     const cc_config *cfg = c->cfg;
-    int st, i;
+    int st;
     ccp_curve br;
     ccp_seg o;
-    if (k + 3 > P->cap) return CC_MAX_STEPS;
-    P->res->retreat_candidates++;
-    for (i = 0; i <= k; ++i) P->traj[i] = A[i];
-    P->traj[k + 1] = A[k];
-    P->n = k + 2;
-    P->res->n_switch = 0;
-    add_switch(P, A[k].t, A[k].s, A[k].sd, CC_SW_RETREAT_BRAKE);
+    cc_knot L = P->traj[P->n - 1];
+    if (P->n + 3 > P->cap) return CC_MAX_STEPS;
+    P->traj[P->n++] = L;                          /* the brake knot */
+    add_switch(P, L.t, L.s, L.sd, CC_SW_RETREAT_BRAKE);
     ccp_curve_init(&br, c, 1, CC_POLICY_MAX, CC_R(0.0));
     st = ccp_segment(&br, CC_R(0.0), P->traj + (P->n - 1), P->cap - (P->n - 1), &o);
     if (st != CC_OK || o.why != 1) return (st != CC_OK) ? st : CC_STUCK;
@@ -440,83 +477,151 @@ static int retreat_try(plan *P, const cc_knot *A, int k)
     return CC_OK;
 }
 
-/* One retreat plan, brake at A[k] (retreat_try, then forward_to_goal).  A
- * buffer too short for it (CC_MAX_STEPS) fails the search at once: with a
- * longer one this candidate might work, and the plan must not depend on the
- * buffers' sizes (the same plan, or CC_MAX_STEPS).  Other failures are
- * remembered in R->last. */
-static int try_candidate(plan *P, rsearch *R, int k)
+/* One whole retreat plan braking at tb; *T its duration (CCP_BIG when it
+ * fails or is abandoned as slower than P->t_limit).  A buffer too short for
+ * it (CC_MAX_STEPS) fails the search at once: with a longer one this plan
+ * might work, and the plan must not depend on the buffers' sizes (the same
+ * plan, or CC_MAX_STEPS).  Other failures are remembered in R->last. */
+static int try_at(plan *P, rsearch *R, cc_real tb, cc_real *T)
 {
-    int st = retreat_try(P, R->A, k);
+    int st;
+    P->res->retreat_candidates++;
+    P->res->n_switch = 0;
+    st = retreat_to(P, R, tb);
+    if (st == CC_OK) st = retreat_brake(P);
     if (st == CC_OK) st = forward_to_goal(P);
-    else if (st == CC_MAX_STEPS) ccp_set_fail(P->res, st, CC_PH_BRAKE, R->A[k].s, R->A[k].sd, P->c);
-    if (st != CC_OK && st != CC_MAX_STEPS) R->last = st;
+    else if (st == CC_MAX_STEPS) ccp_set_fail(P->res, st, CC_PH_BRAKE, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, P->c);
+    if (st != CC_OK && st != CC_MAX_STEPS && st != CCP_SLOWER) R->last = st;
+    *T = (st == CC_OK) ? P->traj[P->n - 1].t : CCP_BIG;
     return st;
 }
 
+/* The probes: every stride-th braking state, stopping where the brake time
+ * alone exceeds the best duration (no later brake is faster); a probe's
+ * forward curve is abandoned once it is slower than the best.  Records the
+ * best probe and the probes around it. */
+static int retreat_probe(plan *P, rsearch *R)
+{
+    ccp_ctx *c = P->c;
+    int k, st, prev = -1, after = 0;
+    cc_real T, Tprev = CCP_BIG;
+    for (k = retreat_next(c, R, 1, R->kend); k >= 0; k = next_probe(c, R, k)) {
+        if (R->A[k].t >= R->T_best) break;
+        P->t_limit = R->T_best;
+        st = try_at(P, R, R->A[k].t, &T);
+        if (st == CC_MAX_STEPS) return st;
+        if (T < R->T_best) {
+            R->T_best = T; R->kb = k; R->kb_prev = prev; R->Ta = Tprev; R->built = 1; after = 1;
+        } else {
+            if (after) { R->kb_next = k; R->Tb = T; }
+            after = 0; R->built = 0;
+        }
+        prev = k; Tprev = T;
+    }
+    return CC_OK;
+}
+
 /* No probe worked (the working run may lie between two probes, or after the
- * last one): try the candidates not probed, in order, as the full scan
- * does; the first that works is the plan.  CC_NO_RETREAT if none. */
+ * last one): the candidates not probed, in order, as a full scan does; the
+ * first that works is the best, bracketed by its neighbouring candidates. */
 static int retreat_rest(plan *P, rsearch *R)
 {
     ccp_ctx *c = P->c;
-    int k, st, p = retreat_next(c, R, 1, R->kend);
-    for (k = retreat_next(c, R, 1, R->kend); k >= 0; k = retreat_next(c, R, k + 1, R->kend)) {
-        if (k == p) { p = next_probe(c, R, p); continue; }
-        st = try_candidate(P, R, k);
-        if (st == CC_OK || st == CC_MAX_STEPS) return st;
-    }
-    return CC_NO_RETREAT;
-}
-
-/* A probe k_ok works and k_fail (0: none before it) does not: bisection over
- * the candidates strictly between them finds the first that works; traj
- * then holds that plan. */
-static int retreat_bisect(plan *P, rsearch *R, int k_fail, int k_ok)
-{
-    ccp_ctx *c = P->c;
-    int st, tried_ok = 1;
-    while (k_fail > 0) {
-        int m = k_fail + (k_ok - k_fail) / 2, cnd;
-        cnd = retreat_next(c, R, m > k_fail ? m : k_fail + 1, k_ok);
-        if (cnd < 0) cnd = retreat_prev(c, R, k_fail + 1, m);
-        if (cnd < 0) break;
-        st = try_candidate(P, R, cnd);
+    int k, st, p = retreat_next(c, R, 1, R->kend), kp = -1;
+    cc_real T;
+    for (k = p; k >= 0; k = retreat_next(c, R, k + 1, R->kend)) {
+        if (R->A[k].t >= R->T_best) break;
+        if (k == p) { p = next_probe(c, R, p); kp = k; continue; }
+        P->t_limit = R->T_best;
+        st = try_at(P, R, R->A[k].t, &T);
         if (st == CC_MAX_STEPS) return st;
-        if (st == CC_OK) { k_ok = cnd; tried_ok = 1; }
-        else { k_fail = cnd; tried_ok = 0; }
+        if (st == CC_OK) {
+            R->T_best = T; R->kb = k; R->kb_prev = kp; R->built = 1;
+            R->kb_next = retreat_next(c, R, k + 1, R->kend);
+            return CC_OK;
+        }
+        kp = k;
     }
-    /* traj holds the last plan tried: rebuild the chosen one if needed */
-    st = tried_ok ? CC_OK : try_candidate(P, R, k_ok);
-    return st == CC_OK || st == CC_MAX_STEPS ? st : CC_NO_RETREAT;
+    return CC_OK;
 }
 
-/* The candidates of R->A: the stride scan (the first candidate of each
- * stride until one works), then bisection, or the candidates not probed. */
+/* The bound on a better plan inside the final bracket [a, b] around x: if
+ * T is convex there, T >= fx - |secant slope from a| (b - x) on [x, b] and
+ * T >= fx - (secant slope to b) (x - a) on [a, x].  -1 if an end failed. */
+static cc_real gap_bound(cc_real a, cc_real x, cc_real b, const cc_real f[3])
+{
+    cc_real g1, g2;
+    if (!(f[0] < CCP_BIG) || !(f[2] < CCP_BIG)) return -CC_R(1.0);
+    g1 = (x > a) ? (f[0] - f[1]) / (x - a) * (b - x) : CC_R(0.0);
+    g2 = (b > x) ? (f[2] - f[1]) / (b - x) * (x - a) : CC_R(0.0);
+    return (g1 > g2) ? g1 : g2;
+}
+
+/* Golden-section search for the least T(tb) on the bracket of the best
+ * probe (its neighbouring probes, or the backward curve's ends), in
+ * continuous time, until the bracket is retreat_tol wide; a failing plan
+ * counts as CCP_BIG.  Reports the bracket and the gap bound; traj holds the
+ * best plan on return (rebuilt if the last one tried was not it). */
+static int retreat_golden(plan *P, rsearch *R)
+{
+    const cc_knot *A = R->A;
+    cc_real a, b, x, f[3], u, T;   /* f: T(a), T(x), T(b) */
+    int it, st;
+    P->t_limit = CCP_BIG;          /* the bracket needs true durations */
+    a = (R->kb_prev >= 0) ? A[R->kb_prev].t : A[R->kb > 1 ? R->kb - 1 : 0].t;
+    b = (R->kb_next >= 0) ? A[R->kb_next].t : A[R->kend - 1].t;
+    x = A[R->kb].t;
+    f[0] = R->Ta; f[1] = R->T_best; f[2] = R->Tb;
+    for (it = 0; it < CCP_GOLD_ITERS && b - a > P->c->cfg->retreat_tol; ++it) {
+        u = (x - a > b - x) ? x - CCP_GOLD * (x - a) : x + CCP_GOLD * (b - x);
+        if (!(u > a && u < b) || u == x) break;   /* the bracket is at rounding level */
+        st = try_at(P, R, u, &T);
+        if (st == CC_MAX_STEPS) return st;
+        R->built = (T < f[1]);
+        if (T < f[1]) {
+            if (u < x) { b = x; f[2] = f[1]; } else { a = x; f[0] = f[1]; }
+            x = u; f[1] = T;
+        } else if (u < x) { a = u; f[0] = T; }
+        else { b = u; f[2] = T; }
+    }
+    P->res->retreat_t_lo = a;
+    P->res->retreat_t_hi = b;
+    P->res->opt_gap = gap_bound(a, x, b, f);
+    R->T_best = f[1];
+    if (R->built) return CC_OK;
+    st = try_at(P, R, x, &T);               /* rebuild the chosen plan */
+    return (st == CC_OK || st == CC_MAX_STEPS) ? st : CC_NO_RETREAT;
+}
+
+/* The search over the brake time: probes, the candidates between them when
+ * none works, then golden-section refinement of the best.  CC_NO_RETREAT
+ * when no retreat works or (R->T_best given) none beats the direct plan. */
 static int retreat_search(plan *P, rsearch *R)
 {
-    ccp_ctx *c = P->c;
-    int k, st, k_fail = 0;
+    const cc_config *cfg = P->c->cfg;
+    int st, direct_ok = (R->T_best < CCP_BIG);
     for (R->kend = 1; R->kend < R->nA && R->A[R->kend].sd < CC_R(0.0); ++R->kend) { }
-    for (k = retreat_next(c, R, 1, R->kend); k >= 0; k = next_probe(c, R, k)) {
-        st = try_candidate(P, R, k);
-        if (st == CC_OK) return retreat_bisect(P, R, k_fail, k);
-        if (st == CC_MAX_STEPS) return st;
-        k_fail = k;
-    }
-    return R->stride > 1 ? retreat_rest(P, R) : CC_NO_RETREAT;
+    /* at most retreat_probes probes: the cost stays O(1/dt) */
+    if (cfg->retreat_probes > 0 && R->kend / R->stride > cfg->retreat_probes)
+        R->stride = (R->kend + cfg->retreat_probes - 1) / cfg->retreat_probes;
+    st = retreat_probe(P, R);
+    if (st == CC_OK && R->kb < 0 && R->stride > 1 && !direct_ok) st = retreat_rest(P, R);
+    if (st != CC_OK) return st;
+    if (R->kb < 0) return CC_NO_RETREAT;
+    return retreat_golden(P, R);
 }
 
-/* Search a backward start: move backward from traj[0] (at rest) with the
- * least s_ddot, brake to rest, then go forward to the goal.  Candidates are
- * probed every cfg->retreat_stride knots of the backward curve; after the
- * first that works, bisection between it and the last that failed finds the
- * boundary.  Braking too early does not carry the object back far enough,
- * and braking later does: where the working candidates form one run, the
- * boundary is the first working candidate, the one a full scan finds
- * (retreat_stride = 1), with about N / stride + log2(stride) plans tried
- * instead of N (docs/integrator.md).  A is scratch of acap knots. */
-static int plan_retreat(plan *P, cc_knot *A, int acap)
+/* Search the fastest backward start (docs/integrator.md, Planning): move
+ * backward from traj[0] (at rest) with the least s_ddot, brake to rest at
+ * the brake time tb, then go forward to the goal.  Between the reversals the
+ * time-optimal s_ddot is extremal (the maximum principle in the phase
+ * plane), so such a plan is fixed by tb and its duration T(tb) is a function
+ * of one variable; it is sampled at the braking states of the backward curve
+ * and its least value refined by golden-section search.  T_direct: the
+ * direct plan's duration (CCP_BIG when it failed).  A is scratch of acap
+ * knots.  CC_OK with traj holding the best retreat; CC_NO_RETREAT when none
+ * works, or none beats T_direct (the caller rebuilds the direct plan). */
+static int plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct)
 {
     ccp_ctx *c = P->c;
     int st, end_st;
@@ -532,7 +637,9 @@ static int plan_retreat(plan *P, cc_knot *A, int acap)
         return st;
     }
     R.A = A; R.nA = o.n; R.kend = 1; R.stride = c->cfg->retreat_stride; R.last = CC_NO_RETREAT;
+    R.T_best = T_direct; R.kb = R.kb_prev = R.kb_next = -1; R.Ta = R.Tb = CCP_BIG; R.built = 0;
     st = (o.n < 2) ? CC_NO_RETREAT : retreat_search(P, &R);
+    P->t_limit = CCP_BIG;
     if (st == CC_OK || st == CC_MAX_STEPS) return st;
     P->res->n_switch = 0;
     /* fail state: where the backward curve ended; cb_status: what closed it
@@ -593,12 +700,14 @@ int cc_config_default(cc_config *cfg, cc_real s_min, cc_real s_max, cc_real dt)
     cfg->dt = dt;
     cfg->policy = CC_POLICY_MAX;
     cfg->sdd_fixed = CC_R(0.0);
-    cfg->allow_retreat = 1;
+    cfg->allow_retreat = CC_RETREAT_ALWAYS;
     cfg->max_switch_search = CCP_MVC_POINTS;
     cfg->mvc_ds = (s_max - s_min) / (cc_real)CCP_MVC_POINTS;
     cfg->sd_cap = CCP_SD_CAP;
     cfg->rest_eps = CCP_REST_EPS;
     cfg->retreat_stride = CCP_RETREAT_STRIDE;
+    cfg->retreat_probes = CCP_RETREAT_PROBES;
+    cfg->retreat_tol = CCP_RETREAT_TOL;
     return CC_OK;
 }
 
@@ -663,19 +772,31 @@ static int plan_direct(plan *P, cc_real s_start, cc_real sd_start)
     return st;
 }
 
-/* 3. The retreat search after a direct attempt that failed with st: move
+/* 3. The retreat search after a direct attempt that ended with st: move
  * backward, brake to rest, then go forward (in the rest of work, halved
- * between the backward curve and the MVC scratch). */
+ * between the backward curve and the MVC scratch).  When the direct plan
+ * worked (CC_RETREAT_ALWAYS) and no retreat is faster, it is rebuilt. */
 static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st)
 {
     cc_result *res = P->res;
     int nB = P->nB, half = (work_cap - nB) / 2, st2, phase = res->phase, cb = res->cb_status;
     cc_real fs = res->fail_s, fsd = res->fail_sd;   /* the direct attempt's failure */
+    cc_real T_direct = (st == CC_OK) ? P->traj[P->n - 1].t : CCP_BIG;
+    cc_knot k0 = P->traj[0];
     P->scratch = work + nB + half; P->scap = work_cap - nB - half;
     P->n = 1;
     res->n_switch = 0;
-    st2 = plan_retreat(P, work + nB, half);
+    st2 = plan_retreat(P, work + nB, half, T_direct);
     if (st2 == CC_OK) { res->status = CC_OK; res->phase = CC_PH_NONE; return CC_OK; }
+    if (st == CC_OK && st2 == CC_NO_RETREAT) {
+        /* the direct plan is the fastest: rebuild it (the search overwrote
+         * traj and the scratch part of work) */
+        P->scratch = work + nB; P->scap = work_cap - nB;
+        P->traj[0] = k0; P->n = 1;
+        res->n_switch = 0;
+        res->retreat_t_lo = res->retreat_t_hi = res->opt_gap = CC_R(0.0);
+        return forward_to_goal(P);
+    }
     if (st == CC_COARSE_DT && st2 == CC_NO_RETREAT) {
         /* no retreat works either, and the direct curve's steps
          * contradicted each other: report that (lower dt) */
@@ -719,14 +840,15 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     if (st != CC_OK) { res->status = st; res->fail_s = s_start; res->fail_sd = sd_start; return st; }
     ccp_ctx_init(&c, cfg, bf, ctx, s_start, sd_start);
     P.c = &c; P.traj = traj; P.cap = traj_cap; P.n = 0;
-    P.s_goal = s_goal; P.sd_goal = sd_goal; P.res = res;
+    P.s_goal = s_goal; P.sd_goal = sd_goal; P.res = res; P.t_limit = CCP_BIG;
     st = plan_goal(&P, work, work_cap);
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) return st;
     st = plan_direct(&P, s_start, sd_start);
     res->direct_status = st;
-    if (cfg->allow_retreat && sd_start == CC_R(0.0) &&
-        (st == CC_STUCK || st == CC_INFEASIBLE || st == CC_NO_SWITCH || st == CC_COARSE_DT))
+    if (cfg->allow_retreat != CC_RETREAT_NEVER && sd_start == CC_R(0.0) &&
+        (st == CC_STUCK || st == CC_INFEASIBLE || st == CC_NO_SWITCH || st == CC_COARSE_DT ||
+         (st == CC_OK && cfg->allow_retreat == CC_RETREAT_ALWAYS)))
         st = plan_backward_start(&P, work, work_cap, st);
     if (c.junk) {   /* malformed data somewhere: never a result built on it */
         res->n_knots = 0;

@@ -444,6 +444,7 @@ void ccp_res_init(cc_result *r)
     r->fail_s = CC_R(0.0); r->fail_sd = CC_R(0.0); r->duration = CC_R(0.0);
     r->n_knots = 0; r->n_switch = 0; r->direct_status = CC_OK;
     r->retreat_candidates = 0; r->retreat_last = CC_OK;
+    r->retreat_t_lo = CC_R(0.0); r->retreat_t_hi = CC_R(0.0); r->opt_gap = CC_R(0.0);
     for (i = 0; i < CC_MAX_SWITCHES; ++i) {
         r->sw[i].t = CC_R(0.0); r->sw[i].s = CC_R(0.0); r->sw[i].sd = CC_R(0.0); r->sw[i].kind = 0;
     }
@@ -476,8 +477,9 @@ int ccp_check_cfg(const cc_config *cfg)
     if (!(cfg->dt > ls) || !(cfg->mvc_ds * CCP_MVC_DEL > ls) || !isfinite(cfg->mvc_ds) ||
         !(cfg->rest_eps > CC_R(0.0)) || !(cfg->rest_eps <= CCP_REST_EPS_MAX) ||
         !(cfg->sd_cap > cfg->rest_eps) || !isfinite(cfg->sd_cap) ||
-        cfg->max_switch_search < 1 || cfg->retreat_stride < 1 ||
-        (cfg->allow_retreat != 0 && cfg->allow_retreat != 1))
+        cfg->max_switch_search < 1 || cfg->retreat_stride < 1 || cfg->retreat_probes < 0 ||
+        !(cfg->retreat_tol > CC_R(0.0)) || !isfinite(cfg->retreat_tol) ||
+        cfg->allow_retreat < CC_RETREAT_NEVER || cfg->allow_retreat > CC_RETREAT_ALWAYS)
         return CC_BAD_ARG;
     if (cfg->policy != CC_POLICY_MAX && cfg->policy != CC_POLICY_FIXED) return CC_BAD_ARG;
     return CC_OK;

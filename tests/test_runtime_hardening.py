@@ -145,6 +145,8 @@ int main(int argc, char **argv)
         else if (!strcmp(f, "retreat_stride")) S.cfg.retreat_stride = (int)v;
         else if (!strcmp(f, "max_switch_search")) S.cfg.max_switch_search = (int)v;
         else if (!strcmp(f, "allow_retreat")) S.cfg.allow_retreat = (int)v;
+        else if (!strcmp(f, "retreat_probes")) S.cfg.retreat_probes = (int)v;
+        else if (!strcmp(f, "retreat_tol")) S.cfg.retreat_tol = v;
         else if (!strcmp(f, "policy")) S.cfg.policy = (int)v;
         else if (!strcmp(f, "domain")) st0 = cc_config_default(&S.cfg, 1e9, 1e9 + v, 1e-3);  /* width v at |s| = 1e9 */
         else return 4;
@@ -267,14 +269,15 @@ def test_every_ok_plan_integrates_and_is_admissible(drv, dt):
 
 
 def test_paper_plans_at_1ms_are_unchanged(drv):
-    """The README's durations and switch points (dt = 1 ms)."""
-    want = {(0, 0): 1.512842, (0, 1): 1.512842, (1, 0): 0.785927, (1, 1): 1.109536}
+    """The README's durations and switch points (dt = 1 ms; fig4 with the
+    optimal retreat of issue 11, before it 0.785927 and 1.109536 s)."""
+    want = {(0, 0): 1.512842, (0, 1): 1.512842, (1, 0): 0.715507, (1, 1): 1.052834}
     for (case, mode), T in want.items():
         r, _ = plan(drv, case, mode, 1e-3)
         assert r["st"] == 0 and r["duration"] == T, (case, mode, r)
     r, _ = plan(drv, 1, 0, 1e-3)
     assert [sw[0] for sw in r["sw"]] == [4, 5, 1]
-    assert r["sw"][2][1:] == (0.770121, 1.568298, 0.316117)
+    assert r["sw"][2][1:] == (0.607145, 1.453373, 2.167238)
 
 
 # ------------------------------------------------------------------ item 9
@@ -302,7 +305,8 @@ def test_short_buffers_end_promptly_with_max_steps(drv, case, mode):
     ("mvc_ds", 0), ("mvc_ds", -1e-3), ("mvc_ds", "nan"), ("mvc_ds", "inf"), ("mvc_ds", 1e-17),
     ("sd_cap", 0), ("sd_cap", "inf"), ("sd_cap", 1e-10), ("sd_cap", "nan"),
     ("rest_eps", 0), ("rest_eps", -1e-9), ("rest_eps", "nan"), ("rest_eps", 0.01),
-    ("retreat_stride", 0), ("max_switch_search", 0), ("allow_retreat", 2), ("policy", 1),
+    ("retreat_stride", 0), ("max_switch_search", 0), ("allow_retreat", 3), ("allow_retreat", -1),
+    ("retreat_probes", -1), ("retreat_tol", 0), ("retreat_tol", "nan"), ("policy", 1),
     ("dt", 1e-300), ("dt", 64 * 2.0 ** -52 * 0.99), ("dt", -1e-3), ("dt", 0)])
 def test_inconsistent_settings_are_refused_up_front(drv, field, value):
     """CC_BAD_ARG before any bounds call.  dt and mvc_ds must exceed 64 units
