@@ -4,19 +4,19 @@
     st, res, arr = P.plan(params, "paper", s0, sg, dt=1e-3, **cfg_fields)
     P.calls                      # bounds calls of that plan
 
-The runtime and the scene's C are compiled together into build/tests/<scene>/.
+The runtime and the scene's C are compiled together into build/tests/<scene>/ by
+contactgen's API (compile, declare from the headers, open: one loader).
 Used by tests/test_mintime.py to compare cc_plan with the independent
 minimum-time reference on scenes other than paper_pr.
 """
 import hashlib
 import os
-import subprocess
 import tempfile
 
 import numpy as np
-from cffi import FFI
 
 import cload
+from contactgen import api
 
 RUNTIME = cload.ROOT / "runtime"
 
@@ -42,33 +42,21 @@ class ScenePlanner:
         c, h = cload.sources(scene)
         rdir = RUNTIME if runtime is None else runtime
         rt = sorted(rdir.glob("cc_*.c"))
-        hdrs = sorted(rdir.glob("cc_*.h"))
         count_c = COUNT_C.format(name=scene)
-        blob = b"".join(p.read_bytes() for p in [c, h] + rt + hdrs) + count_c.encode()
-        digest = hashlib.sha1(blob + " ".join(cload.CFLAGS).encode()).hexdigest()[:16]
         out = cload.BUILD / scene
         out.mkdir(parents=True, exist_ok=True)
-        so = out / f"libccplan_{scene}-{digest}.so"
-        if not so.exists():
-            fd, tmp = tempfile.mkstemp(suffix=".so", dir=out)
+        cnt = out / f"count_{scene}-{hashlib.sha1(count_c.encode()).hexdigest()[:12]}.c"
+        if not cnt.exists():  # content-named: concurrent workers never read a partial file
+            fd, tmp = tempfile.mkstemp(suffix=".c", dir=out)
             os.close(fd)
-            fd, csrc = tempfile.mkstemp(suffix=".c", dir=out)
-            os.close(fd)
-            open(csrc, "w").write(count_c)
-            cmd = ([cload.CC] + cload.CFLAGS + ["-I", str(c.parent), "-I", str(rdir), "-o", tmp, str(c), csrc]
-                   + [str(p) for p in rt] + ["-lm"])
-            r = subprocess.run(cmd, capture_output=True, text=True)
-            os.unlink(csrc)
-            if r.returncode != 0:
-                os.unlink(tmp)
-                raise cload.CompileError(r.stderr)
-            os.replace(tmp, so)
-        self.ffi = FFI()
-        self.ffi.cdef(cload._cdef((rdir / "cc_phase.h").read_text()))
-        self.ffi.cdef(cload._cdef(h.read_text()) + f"""
+            open(tmp, "w").write(count_c)
+            os.replace(tmp, cnt)
+        so = api.compile_shared([c, cnt] + rt, [c.parent, rdir], out_dir=out, stem=f"libccplan_{scene}")
+        cdef = api.header_cdef([rdir / "cc_phase.h", h]) + f"""
 typedef struct {{ const {scene}_cc_ctx *inner; long *calls; }} {scene}_count_ctx;
-int {scene}_count_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);""")
-        self.lib = self.ffi.dlopen(str(so))
+int {scene}_count_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);"""
+        L = api.Library(so, cdef)
+        self.ffi, self.lib = L.ffi, L.lib
         self.bounds_fn = getattr(self.lib, f"{scene}_cc_bounds")
 
     def params(self, p_cload):

@@ -52,13 +52,12 @@ two or more reversals, a w-range at some s that does not contain rest.
 import hashlib
 import math
 import os
-import subprocess
 import tempfile
 
 import numpy as np
-from cffi import FFI
 
 import cload
+from contactgen import api
 
 REST_EPS = 1e-9
 
@@ -94,28 +93,19 @@ int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s
 }}
 """
         c, h = cload.sources(scene)
-        digest = hashlib.sha1(c.read_bytes() + h.read_bytes() + src.encode()).hexdigest()[:16]
         out = cload.BUILD / scene
         out.mkdir(parents=True, exist_ok=True)
-        so = out / f"libbatch_{scene}-{digest}.so"
-        if not so.exists():
-            fd, csrc = tempfile.mkstemp(suffix=".c", dir=out)
+        loop = out / f"batch_{scene}-{hashlib.sha1(src.encode()).hexdigest()[:12]}.c"
+        if not loop.exists():  # content-named: concurrent workers never read a partial file
+            fd, tmp = tempfile.mkstemp(suffix=".c", dir=out)
             os.close(fd)
-            open(csrc, "w").write(src)
-            fd, tmp = tempfile.mkstemp(suffix=".so", dir=out)
-            os.close(fd)
-            cmd = [cload.CC] + cload.CFLAGS + ["-I", str(c.parent), "-o", tmp, csrc, str(c), "-lm"]
-            r = subprocess.run(cmd, capture_output=True, text=True)
-            os.unlink(csrc)
-            if r.returncode != 0:
-                os.unlink(tmp)
-                raise cload.CompileError(r.stderr)
-            os.replace(tmp, so)
-        self.ffi = FFI()
-        self.ffi.cdef(cload._cdef(h.read_text()) + f"""
+            open(tmp, "w").write(src)
+            os.replace(tmp, loop)
+        so = api.compile_shared([loop, c], [c.parent], out_dir=out, stem=f"libbatch_{scene}")
+        L = api.Library(so, api.header_cdef([h]) + f"""
 int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s,
                         const double *sd, int *st, double *lo, double *hi);""")
-        self.lib = self.ffi.dlopen(str(so))
+        self.ffi, self.lib = L.ffi, L.lib
         self.fn = getattr(self.lib, f"{name}_batch_bounds")
         # the params struct of cload's ffi, copied into this ffi's type
         self.pp = self.ffi.new(f"{name}_params *")
