@@ -4,6 +4,9 @@ CC      ?= gcc
 CFLAGS  ?= -std=c99 -O2 -Wall -Wextra -pedantic -Werror
 SCENES  := $(sort $(wildcard scenes/*.toml))
 BUILD   := build
+# the scene-independent C every generated scene links (cone library, integrator)
+RUNTIME_SRC := $(sort $(wildcard runtime/cc_*.c))
+RUNTIME_H   := $(sort $(wildcard runtime/cc_*.h))
 
 .PHONY: all venv generate check-generated demo figures test test-quick bench fuzz fuzz-long cross qemu-test size clean
 
@@ -32,8 +35,9 @@ check-generated: venv
 demo: venv
 	$(PY) -m codegen generate scenes/paper_pr.toml
 	@mkdir -p $(BUILD)
-	$(CC) $(CFLAGS) -Igenerated/paper_pr examples/paper_demo.c generated/paper_pr/paper_pr.c -lm -o $(BUILD)/paper_demo
-	$(CC) $(CFLAGS) -Iruntime -Igenerated/paper_pr examples/paper_plan.c runtime/cc_phase.c \
+	$(CC) $(CFLAGS) -Iruntime -Igenerated/paper_pr examples/paper_demo.c generated/paper_pr/paper_pr.c \
+	  $(RUNTIME_SRC) -lm -o $(BUILD)/paper_demo
+	$(CC) $(CFLAGS) -Iruntime -Igenerated/paper_pr examples/paper_plan.c $(RUNTIME_SRC) \
 	  generated/paper_pr/paper_pr.c -lm -o $(BUILD)/paper_plan
 	./$(BUILD)/paper_demo
 	@echo
@@ -66,22 +70,22 @@ size: venv
 # libFuzzer + ASan + UBSan on every public function of every generated scene
 FUZZ_SECONDS ?= 600
 FUZZ_SCENES  := $(filter-out runtime,$(notdir $(wildcard generated/*)))
-build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/%/%.c generated/%/%.h
+build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/%/%.c generated/%/%.h $(RUNTIME_SRC) $(RUNTIME_H)
 	@mkdir -p build/fuzz
 	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
 	  -DSCENE=$* -DSCENE_UPPER=$$(echo $* | tr a-z A-Z) -DSCENE_REAL=$(if $(findstring _f32,$*),float,double) \
-	  -include generated/$*/$*.h \
-	  fuzz/fuzz_scene.c generated/$*/$*.c -lm -o $@
+	  -include generated/$*/$*.h -Iruntime \
+	  fuzz/fuzz_scene.c generated/$*/$*.c $(RUNTIME_SRC) -lm -o $@
 
-build/fuzz/fuzz_runtime: fuzz/fuzz_runtime.c runtime/cc_phase.c runtime/cc_phase.h generated/paper_pr/paper_pr.c
+build/fuzz/fuzz_runtime: fuzz/fuzz_runtime.c $(RUNTIME_SRC) $(RUNTIME_H) generated/paper_pr/paper_pr.c
 	@mkdir -p build/fuzz
 	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
-	  -Iruntime -Igenerated/paper_pr fuzz/fuzz_runtime.c runtime/cc_phase.c generated/paper_pr/paper_pr.c -lm -o $@
+	  -Iruntime -Igenerated/paper_pr fuzz/fuzz_runtime.c $(RUNTIME_SRC) generated/paper_pr/paper_pr.c -lm -o $@
 
-build/fuzz/fuzz_runtime_f32: fuzz/fuzz_runtime.c runtime/cc_phase.c runtime/cc_phase.h generated/paper_pr_f32/paper_pr_f32.c
+build/fuzz/fuzz_runtime_f32: fuzz/fuzz_runtime.c $(RUNTIME_SRC) $(RUNTIME_H) generated/paper_pr_f32/paper_pr_f32.c
 	@mkdir -p build/fuzz
 	clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
-	  -DFUZZ_F32 -DCC_SINGLE -Iruntime -Igenerated/paper_pr_f32 fuzz/fuzz_runtime.c runtime/cc_phase.c generated/paper_pr_f32/paper_pr_f32.c -lm -o $@
+	  -DFUZZ_F32 -DCC_SINGLE -Iruntime -Igenerated/paper_pr_f32 fuzz/fuzz_runtime.c $(RUNTIME_SRC) generated/paper_pr_f32/paper_pr_f32.c -lm -o $@
 
 fuzz: $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime build/fuzz/fuzz_runtime_f32
 	for s in $(FUZZ_SCENES); do ./build/fuzz/fuzz_$$s -runs=40000 -seed=1 -artifact_prefix=build/fuzz/ || exit 1; done

@@ -41,8 +41,9 @@ def generation_times(tmp):
 
 def build_bench(name, tmp):
     exe = tmp / f"bench_{name}"
-    subprocess.run(["gcc", "-std=c99", "-O2", f"-DSCENE={name}", "-include", f"generated/{name}/{name}.h",
-                    "bench/bench_bounds.c", f"generated/{name}/{name}.c", "-lm", "-o", str(exe)],
+    runtime = [str(p.relative_to(ROOT)) for p in sorted((ROOT / "runtime").glob("cc_*.c"))]
+    subprocess.run(["gcc", "-std=c99", "-O2", f"-DSCENE={name}", "-include", f"generated/{name}/{name}.h", "-Iruntime",
+                    "bench/bench_bounds.c", f"generated/{name}/{name}.c"] + runtime + ["-lm", "-o", str(exe)],
                    cwd=ROOT, check=True)
     return exe
 

@@ -32,7 +32,9 @@ sys.path.insert(0, os.path.join(ROOT, "embedded"))
 from targets import qemu_cmd, rv_ok, tool  # noqa: E402  (QEMU machines, binutils per target)
 
 BUILDS = ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32"] + (["rv32_f32"] if rv_ok() else [])
-MODULES = ("scene.o", "cc_phase.o", "qemu_test.o")
+RUNTIME = tuple(os.path.basename(f)[:-2] + ".o" for f in sorted(__import__("glob").glob(os.path.join(ROOT, "runtime", "cc_*.c"))))
+CONE = tuple(o for o in RUNTIME if o.startswith("cc_cone"))  # the scene-independent part of the bounds
+MODULES = ("scene.o",) + RUNTIME + ("qemu_test.o",)
 LINES = []
 
 
@@ -293,7 +295,7 @@ def main():
     say("   object files (every function of the module):")
     say("   %-8s %-12s %8s %6s %6s" % ("build", "module", "text+ro", "data", "bss"))
     for b in BUILDS:
-        for o in ("scene.o", "cc_phase.o"):
+        for o in ("scene.o",) + RUNTIME:
             t, dd, bs = obj_size(os.path.join(OUT, b, o), b)
             say("   %-8s %-12s %8d %6d %6d" % (b, o, t, dd, bs))
     say("   linked test program after --gc-sections (flash = text+ro+data, RAM = data+bss):")
@@ -306,21 +308,22 @@ def main():
             tot = [x + y for x, y in zip(tot, t)]
             if t[0] + t[1] + t[2] >= 16:
                 say("     %-22s flash %6d  RAM %7d" % (k, t[0] + t[1], t[1] + t[2]))
-        core = [c.get(k, [0, 0, 0]) for k in ("scene.o", "cc_phase.o", "libm")]
+        core = [c.get(k, [0, 0, 0]) for k in ("scene.o",) + RUNTIME + ("libm",)]
         fl = sum(x[0] + x[1] for x in core)
         say("     %-22s flash %6d  (+ libgcc %d: soft double, and the test's printing)" %
-            ("scene+integrator+libm", fl, sum(c.get("libgcc.a", [0, 0])[:2])))
+            ("scene+runtime+libm", fl, sum(c.get("libgcc.a", [0, 0])[:2])))
         say("     %-22s flash %6d  RAM %7d (RAM: static knot buffers of the test)" %
             ("total", tot[0] + tot[1], tot[1] + tot[2]))
 
     say("   firmware example embedded/fw_example.c (float scene + float runtime, no stdio; M4F):")
     for o in ("O2", "Os"):
         c = map_contrib(os.path.join(OUT, "fw_" + o, "fw.elf.map"))
-        core = sum(c.get(k, [0, 0, 0])[0] + c.get(k, [0, 0, 0])[1] for k in ("scene.o", "cc_phase.o", "libm"))
+        core = sum(c.get(k, [0, 0, 0])[0] + c.get(k, [0, 0, 0])[1] for k in ("scene.o",) + RUNTIME + ("libm",))
         tot = sum(v[0] + v[1] for v in c.values())
-        say("     -%s: scene %d + integrator %d + libm %d = %d bytes of flash for bounds + integrator "
-            "(aim < 16384: %s); whole image %d (libgcc %d, crt0/libc %d)" %
-            (o, sum(c.get("scene.o", [0, 0])[:2]), sum(c.get("cc_phase.o", [0, 0])[:2]),
+        say("     -%s: scene %d + cone library %d + integrator %d + libm %d = %d bytes of flash for bounds + "
+            "integrator (aim < 16384: %s); whole image %d (libgcc %d, crt0/libc %d)" %
+            (o, sum(c.get("scene.o", [0, 0])[:2]), sum(sum(c.get(k, [0, 0])[:2]) for k in CONE),
+             sum(sum(c.get(k, [0, 0])[:2]) for k in RUNTIME if k not in CONE),
              sum(c.get("libm", [0, 0])[:2]), core, "ok" if core < 16384 else "over", tot,
              sum(c.get("libgcc.a", [0, 0])[:2]), sum(c.get("libc", [0, 0])[:2]) + sum(c.get("crt0", [0, 0])[:2])))
     say("")
@@ -341,7 +344,7 @@ def main():
         globals().setdefault("QEMU", {})[b] = (qrc, C, S, R)
     for o in ("O2", "Os"):
         rep = stack_report("fw_" + o, ["main", "paper_pr_f32_bounds", "cc_plan", "cc_eval", "paper_pr_f32_controls"],
-                           cis=["fw_example.ci", "scene.ci", "cc_phase.ci"],
+                           cis=["fw_example.ci", "scene.ci"] + [o.replace(".o", ".ci") for o in RUNTIME],
                            elf="fw.elf", cb="fw_bounds")
         say("   firmware example -%s:" % o)
         for p, (v, ch) in rep.items():

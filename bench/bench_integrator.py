@@ -109,7 +109,7 @@ def build_driver(tmp):
     src.write_text(DRIVER)
     exe = Path(tmp) / "bench_cc_plan"
     cmd = ["gcc", "-std=c99", "-O2", "-g", "-Wall", "-Wextra", "-pedantic", "-Werror", "-I", str(RUNTIME),
-           "-I", str(GEN), str(src), str(RUNTIME / "cc_phase.c"), str(GEN / "paper_pr.c"),
+           "-I", str(GEN), str(src)] + [str(f) for f in sorted(RUNTIME.glob("cc_*.c"))] + [str(GEN / "paper_pr.c"),
            "-o", str(exe), "-lm"]
     subprocess.run(cmd, check=True)
     return exe

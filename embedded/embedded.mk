@@ -73,6 +73,10 @@ CC_m4f   := $(XCC)
 CC_m33   := $(XCC)
 CC_rv32  := $(RVCC)
 
+# the scene-independent C (cone library, integrator): one object per file
+RT_SRC    := $(sort $(wildcard runtime/cc_*.c))
+RT_H      := $(sort $(wildcard runtime/cc_*.h))
+RT_OBJ    := $(notdir $(RT_SRC:.c=.o))
 SCENE_f32 := generated/paper_pr_f32/paper_pr_f32.c
 SCENE_f64 := generated/paper_pr/paper_pr.c
 DEF_f32   := -DEMB_F32 $(CC_SINGLE_FLAG)
@@ -100,31 +104,34 @@ host: $(HOSTS)
 define XBUILD
 $(OUT)/$(1)_$(2)/scene.o: $(SCENE_$(2)) $(SCENE_$(2):.c=.h) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
-$(OUT)/$(1)_$(2)/cc_phase.o: runtime/cc_phase.c runtime/cc_phase.h embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
+$(OUT)/$(1)_$(2)/cc_%.o: runtime/cc_%.c $(RT_H) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
-$(OUT)/$(1)_$(2)/qemu_test.o: embedded/qemu_test.c embedded/embedded.mk runtime/cc_phase.h $(SCENE_$(2):.c=.h) $(OUT)/$(1)_$(2)/plans_$(PLANS_$(1)_$(2))_$(BUDGET) | $(OUT)/$(1)_$(2)/.d
+$(OUT)/$(1)_$(2)/qemu_test.o: embedded/qemu_test.c embedded/embedded.mk $(RT_H) $(SCENE_$(2):.c=.h) $(OUT)/$(1)_$(2)/plans_$(PLANS_$(1)_$(2))_$(BUDGET) | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -DEMB_TARGET='"$(1)"' -DEMB_PLANS=$(PLANS_$(1)_$(2)) -DEMB_CALL_BUDGET=$(BUDGET) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
-$(OUT)/$(1)_$(2)/test.elf: $(OUT)/$(1)_$(2)/qemu_test.o $(OUT)/$(1)_$(2)/scene.o $(OUT)/$(1)_$(2)/cc_phase.o
+$(OUT)/$(1)_$(2)/test.elf: $(OUT)/$(1)_$(2)/qemu_test.o $(OUT)/$(1)_$(2)/scene.o $(addprefix $(OUT)/$(1)_$(2)/,$(RT_OBJ))
 	$(CC_$(1)) $(MCU_$(1)) $(XFLAGS) --oslib=semihost --crt0=semihost -DPICOLIBC_DOUBLE_PRINTF_SCANF \
 	  $(MEM_$(1)) -Wl,--gc-sections $(NOHEAP) -Wl,-Map=$$@.map -o $$@ $$^ -lm
 endef
 $(foreach b,$(BUILDS),$(eval $(call XBUILD,$(firstword $(subst _, ,$(b))),$(lastword $(subst _, ,$(b))))))
 
 # ---- the firmware example (float; no stdio): flash of bounds + integrator
-FWC = $(XCC) $(MCU_m4f) $(WARN) -$* $(XFLAGS) $(INC) $(CC_SINGLE_FLAG) -fstack-usage -fcallgraph-info=su
-$(OUT)/fw_%/fw_example.o: embedded/fw_example.c runtime/cc_phase.h generated/paper_pr_f32/paper_pr_f32.h embedded/embedded.mk | $(OUT)/fw_%/.d
-	$(FWC) -c $< -o $@
-$(OUT)/fw_%/scene.o: $(SCENE_f32) generated/paper_pr_f32/paper_pr_f32.h embedded/embedded.mk | $(OUT)/fw_%/.d
-	$(FWC) -c $< -o $@
-$(OUT)/fw_%/cc_phase.o: runtime/cc_phase.c runtime/cc_phase.h embedded/embedded.mk | $(OUT)/fw_%/.d
-	$(FWC) -c $< -o $@
-$(OUT)/fw_%/fw.elf: $(OUT)/fw_%/fw_example.o $(OUT)/fw_%/scene.o $(OUT)/fw_%/cc_phase.o
+FWC = $(XCC) $(MCU_m4f) $(WARN) -$(1) $(XFLAGS) $(INC) $(CC_SINGLE_FLAG) -fstack-usage -fcallgraph-info=su
+define FWBUILD
+$(OUT)/fw_$(1)/fw_example.o: embedded/fw_example.c $(RT_H) generated/paper_pr_f32/paper_pr_f32.h embedded/embedded.mk | $(OUT)/fw_$(1)/.d
+	$(FWC) -c $$< -o $$@
+$(OUT)/fw_$(1)/scene.o: $(SCENE_f32) generated/paper_pr_f32/paper_pr_f32.h $(RT_H) embedded/embedded.mk | $(OUT)/fw_$(1)/.d
+	$(FWC) -c $$< -o $$@
+$(OUT)/fw_$(1)/cc_%.o: runtime/cc_%.c $(RT_H) embedded/embedded.mk | $(OUT)/fw_$(1)/.d
+	$(FWC) -c $$< -o $$@
+$(OUT)/fw_$(1)/fw.elf: $(OUT)/fw_$(1)/fw_example.o $(OUT)/fw_$(1)/scene.o $(addprefix $(OUT)/fw_$(1)/,$(RT_OBJ))
 	$(XCC) $(MCU_m4f) $(XFLAGS) --oslib=semihost --crt0=semihost $(MEM_m4f) -Wl,--gc-sections $(NOHEAP) \
-	  -Wl,-Map=$@.map -o $@ $^ -lm
+	  -Wl,-Map=$$@.map -o $$@ $$^ -lm
+endef
+$(foreach o,O2 Os,$(eval $(call FWBUILD,$(o))))
 
 # ---- host builds (glibc): the double one is the reference
-$(OUT)/host_%/test: embedded/qemu_test.c runtime/cc_phase.c runtime/cc_phase.h $(SCENE_f32) $(SCENE_f64) | $(OUT)/host_%/.d
-	$(HOSTCC) $(WARN) $(INC) -DEMB_HOST $(DEF_$*) -o $@ embedded/qemu_test.c $(SCENE_$*) runtime/cc_phase.c -lm
+$(OUT)/host_%/test: embedded/qemu_test.c $(RT_SRC) $(RT_H) $(SCENE_f32) $(SCENE_f64) | $(OUT)/host_%/.d
+	$(HOSTCC) $(WARN) $(INC) -DEMB_HOST $(DEF_$*) -o $@ embedded/qemu_test.c $(SCENE_$*) $(RT_SRC) -lm
 
 $(OUT)/%/.d:
 	mkdir -p $(dir $@) && touch $@

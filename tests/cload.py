@@ -24,6 +24,7 @@ from cffi import FFI
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = Path(os.environ.get("CONTACTGEN_GENERATED", ROOT / "generated"))  # override: test a copy
 BUILD = ROOT / "build" / "tests"
+RUNTIME = ROOT / "runtime"
 CC = os.environ.get("CC", "gcc")
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
@@ -37,6 +38,11 @@ class CompileError(RuntimeError):
 def sources(scene):
     d = GENERATED / scene
     return d / f"{scene}.c", d / f"{scene}.h"
+
+
+def runtime_sources():
+    """The scene-independent C every scene links (sorted runtime/cc_*.c)."""
+    return sorted(RUNTIME.glob("cc_*.c"))
 
 
 def available(scene):
@@ -75,14 +81,16 @@ def compile_scene(scene):
     c, h = sources(scene)
     if not (c.is_file() and h.is_file()):
         raise FileNotFoundError(f"no generated code for scene {scene!r}: run `make generate`")
-    digest = hashlib.sha1(c.read_bytes() + h.read_bytes() + " ".join([CC] + CFLAGS).encode()).hexdigest()[:16]
+    rt = runtime_sources()
+    blob = b"".join(f.read_bytes() for f in [c, h] + rt + sorted(RUNTIME.glob("cc_*.h")))
+    digest = hashlib.sha1(blob + " ".join([CC] + CFLAGS).encode()).hexdigest()[:16]
     out_dir = BUILD / scene
     out_dir.mkdir(parents=True, exist_ok=True)
     so = out_dir / f"lib{scene}-{digest}.so"
     if not so.exists():
         fd, tmp = tempfile.mkstemp(suffix=".so", dir=out_dir)
         os.close(fd)
-        cmd = [CC] + CFLAGS + ["-I", str(c.parent), "-o", tmp, str(c), "-lm"]
+        cmd = [CC] + CFLAGS + ["-I", str(c.parent), "-I", str(RUNTIME), "-o", tmp, str(c)] + [str(f) for f in rt] + ["-lm"]
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode != 0:
             os.unlink(tmp)
@@ -117,6 +125,7 @@ class CScene:
                 setattr(self, k[len(P):], v)
         self.modes = {"paper": self.MODE_PAPER, "consistent": self.MODE_CONSISTENT}
         self.param_names = [name for name, _ in self.ffi.typeof(f"{scene}_params").fields]
+        self.real = self.ffi.typeof(f"{scene}_params").fields[0][1].type.cname  # double, or float (_f32)
 
     def fn(self, name):
         return getattr(self.lib, self.prefix + name)
@@ -152,19 +161,19 @@ class CScene:
 
     def case(self, i):
         p = self.ffi.new(f"{self.name}_params *")
-        st_ = self.ffi.new("double[2]")
-        go = self.ffi.new("double[2]")
+        st_ = self.ffi.new(f"{self.real}[2]")
+        go = self.ffi.new(f"{self.real}[2]")
         st = self.fn("case")(i, p, st_, go)
         return st, p, (st_[0], st_[1]), (go[0], go[1])
 
     # -- path ---------------------------------------------------------------
     def range(self, p):
-        a, b = self.ffi.new("double *"), self.ffi.new("double *")
+        a, b = self.ffi.new(f"{self.real} *"), self.ffi.new(f"{self.real} *")
         st = self.fn("range")(p, a, b)
         return st, a[0], b[0]
 
     def _arr(self, n):
-        return self.ffi.new(f"double[{max(n, 1)}]")
+        return self.ffi.new(f"{self.real}[{max(n, 1)}]")
 
     def _np(self, a, n):
         return np.array([a[i] for i in range(n)], dtype=float)
@@ -194,7 +203,7 @@ class CScene:
         return st, (self._np(a, n) if n else np.zeros(0))
 
     def cone(self, p, s, direction):
-        F = self.ffi.new(f"double[{self.FA_MAX_ROWS}][{self.NC}]")
+        F = self.ffi.new(f"{self.real}[{self.FA_MAX_ROWS}][{self.NC}]")
         nr, ne = self.ffi.new("int *"), self.ffi.new("int *")
         st = self.fn("cone")(p, float(s), int(direction), F, nr, ne)
         rows = max(0, min(nr[0], self.FA_MAX_ROWS))

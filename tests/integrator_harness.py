@@ -5,6 +5,7 @@ The C sources of the toy bounds and of the adaptor live here as strings so
 that the only C files in the tree are the runtime's.  The library is built
 with gcc into a cache directory under /tmp keyed by the sources' hash.
 """
+import glob
 import hashlib
 import os
 import re
@@ -186,9 +187,8 @@ class Lib:
         self.ffi = cffi.FFI()
         self.ffi.cdef(_header_cdef(os.path.join(RUNTIME, "cc_phase.h")) + CDEF_TOY)
         self.sizes = {}
-        srcs = [("cc_phase.c", open(os.path.join(RUNTIME, "cc_phase.c")).read()),
-                ("cc_phase.h", open(os.path.join(RUNTIME, "cc_phase.h")).read()),
-                ("toy.c", TOY_C)]
+        runtime = sorted(glob.glob(os.path.join(RUNTIME, "cc_*.[ch]")))  # the integrator and the cone library
+        srcs = [(os.path.basename(f), open(f).read()) for f in runtime] + [("toy.c", TOY_C)]
         if with_paper:
             cd, self.sizes = _paper_cdef()
             self.ffi.cdef(cd)
@@ -206,7 +206,7 @@ class Lib:
                     p = os.path.join(bdir, n)
                     open(p, "w").write(s)
                     cfiles.append(p)
-            cfiles.append(os.path.join(RUNTIME, "cc_phase.c"))
+            cfiles += [f for f in runtime if f.endswith(".c")]
             if with_paper:
                 cfiles.append(os.path.join(PAPER_DIR, "paper_pr.c"))
             tmp = so + ".%d.tmp" % os.getpid()

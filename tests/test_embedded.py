@@ -393,7 +393,8 @@ def test_float_build_clean_under_strict_warnings():
     if RV_OK:
         ccs.append(("riscv64-unknown-elf-gcc", ["-march=rv32imafc", "-mabi=ilp32f", "--specs=picolibc.specs"]))
     for cc, extra in ccs:
-        for src in ("generated/paper_pr_f32/paper_pr_f32.c", "runtime/cc_phase.c", "embedded/fw_example.c"):
+        runtime = [str(p.relative_to(ROOT)) for p in sorted((ROOT / "runtime").glob("cc_*.c"))]
+        for src in ["generated/paper_pr_f32/paper_pr_f32.c", "embedded/fw_example.c"] + runtime:
             r = subprocess.run([cc] + extra + flags + [src, "-o", os.devnull], cwd=ROOT,
                                capture_output=True, text=True)
             assert r.returncode == 0 and not r.stderr, (cc, src, r.stderr)

@@ -64,14 +64,15 @@ def test_generated_c_compiles_without_warnings(cc, flags, scene_file, tmp_path):
         pytest.skip(f"{cc} not installed (apt-get install {'gcc-arm-none-eabi' if 'arm' in cc else cc})")
     name = scene_file.stem
     src = ROOT / "generated" / name / f"{name}.c"
-    r = subprocess.run([cc] + WARN + flags + ["-c", str(src), "-o", str(tmp_path / "x.o")],
+    r = subprocess.run([cc] + WARN + flags + ["-I", str(ROOT / "runtime"), "-c", str(src), "-o", str(tmp_path / "x.o")],
                        capture_output=True, text=True)
     assert r.returncode == 0, f"{cc} on {src.name}:\n{r.stderr}"
 
 
 def test_float_build_has_no_double_anywhere(tmp_path):
     src = ROOT / "generated" / "paper_pr_f32" / "paper_pr_f32.c"
-    r = subprocess.run(["gcc"] + WARN + ["-Wdouble-promotion", "-Wfloat-conversion", "-Wconversion", "-c", str(src),
+    r = subprocess.run(["gcc"] + WARN + ["-Wdouble-promotion", "-Wfloat-conversion", "-Wconversion",
+                                         "-I", str(ROOT / "runtime"), "-c", str(src),
                                          "-o", str(tmp_path / "f.o")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     text = src.read_text()

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+RUNTIME_SRC = [str(p.relative_to(ROOT)) for p in sorted((ROOT / "runtime").glob("cc_*.c"))]  # every scene links these
 SCENES = sorted(p.name for p in (ROOT / "generated").iterdir() if (p / f"{p.name}.c").exists())
 BUILD = ROOT / "build" / "fuzz"
 
@@ -29,8 +30,8 @@ def build_fuzzer(scene):
     r = subprocess.run(["clang", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=fuzzer,address,undefined",
                         "-fno-sanitize-recover=all", f"-DSCENE={scene}", f"-DSCENE_UPPER={scene.upper()}",
                         f"-DSCENE_REAL={'float' if scene.endswith('_f32') else 'double'}",
-                        "-include", f"generated/{scene}/{scene}.h", "fuzz/fuzz_scene.c",
-                        f"generated/{scene}/{scene}.c", "-lm", "-o", str(exe)],
+                        "-include", f"generated/{scene}/{scene}.h", "-Iruntime", "fuzz/fuzz_scene.c",
+                        f"generated/{scene}/{scene}.c"] + RUNTIME_SRC + ["-lm", "-o", str(exe)],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return exe
@@ -62,8 +63,8 @@ def test_fuzzing_the_integrator_finds_no_crash_no_ub_no_garbage(precision, tmp_p
     else:
         exe, scene, extra = BUILD / "fuzz_runtime", "paper_pr", []
     r = subprocess.run(["clang", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=fuzzer,address,undefined",
-                        "-fno-sanitize-recover=all"] + extra + ["-Iruntime", f"-Igenerated/{scene}", "fuzz/fuzz_runtime.c",
-                        "runtime/cc_phase.c", f"generated/{scene}/{scene}.c", "-lm", "-o", str(exe)],
+                        "-fno-sanitize-recover=all"] + extra + ["-Iruntime", f"-Igenerated/{scene}", "fuzz/fuzz_runtime.c"]
+                       + RUNTIME_SRC + [f"generated/{scene}/{scene}.c", "-lm", "-o", str(exe)],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     runs = 600 if precision == "f64" else 3000
@@ -111,8 +112,8 @@ def test_valgrind_memcheck_is_clean_on_the_integrator(tmp_path):
         pytest.skip("valgrind not installed (apt-get install valgrind)")
     (tmp_path / "plan.c").write_text(PLAN_DRIVER)
     exe = tmp_path / "plan"
-    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Iruntime", "-Igenerated/paper_pr", str(tmp_path / "plan.c"),
-                    "runtime/cc_phase.c", "generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)], cwd=ROOT, check=True)
+    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Iruntime", "-Igenerated/paper_pr", str(tmp_path / "plan.c")]
+                   + RUNTIME_SRC + ["generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)], cwd=ROOT, check=True)
     r = subprocess.run(["valgrind", "--error-exitcode=99", "--leak-check=full", "-q", str(exe)],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, f"status/knots/samples {r.stdout}\n{r.stderr[-3000:]}"
@@ -149,8 +150,8 @@ def test_valgrind_memcheck_is_clean_on_the_paper_demo(tmp_path):
     if shutil.which("valgrind") is None:
         pytest.skip("valgrind not installed (apt-get install valgrind)")
     exe = tmp_path / "paper_demo"
-    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Igenerated/paper_pr", "examples/paper_demo.c",
-                    "generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)], cwd=ROOT, check=True)
+    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Iruntime", "-Igenerated/paper_pr", "examples/paper_demo.c",
+                    "generated/paper_pr/paper_pr.c"] + RUNTIME_SRC + ["-lm", "-o", str(exe)], cwd=ROOT, check=True)
     r = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", "-q", str(exe)],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

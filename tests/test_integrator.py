@@ -4,6 +4,7 @@ Analytic toy bounds (tests/integrator_harness.py) against scipy's solve_ivp,
 then the generated paper_pr scene (skipped when generated/paper_pr is absent).
 Run:  .venv/bin/python -m pytest tests/test_integrator.py -q
 """
+import glob
 import math
 import os
 import shutil
@@ -67,9 +68,8 @@ def test_example_loop_builds_and_runs(cc, tmp_path):
         pytest.skip("generated/paper_pr not present")
     exe = str(tmp_path / "loop")
     cmd = [cc] + STRICT + ["-I", RUNTIME, "-I", PAPER_DIR,
-                           os.path.join(RUNTIME, "example_loop.c"),
-                           os.path.join(RUNTIME, "cc_phase.c"),
-                           os.path.join(PAPER_DIR, "paper_pr.c"), "-o", exe, "-lm"]
+                           os.path.join(RUNTIME, "example_loop.c")] + \
+        sorted(glob.glob(os.path.join(RUNTIME, "cc_*.c"))) + [os.path.join(PAPER_DIR, "paper_pr.c"), "-o", exe, "-lm"]
     # the generated file is not ours: only the runtime files must be -Wconversion clean
     cmd = [c for c in cmd if c not in ("-Wconversion", "-Wdouble-promotion", "-Wshadow")]
     out = subprocess.run(cmd, capture_output=True, text=True)

@@ -180,9 +180,10 @@ def test_baked_parameters_give_the_runtime_build_s_bounds(tmp_path):
     (tmp_path / "main.c").write_text(BAKED_MAIN)
     exe = tmp_path / "cmp"
     r = subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror",
-                        f"-I{ROOT / 'generated' / 'paper_pr'}", f"-I{out / 'paper_pr_baked'}", str(tmp_path / "main.c"),
-                        str(ROOT / "generated/paper_pr/paper_pr.c"), str(out / "paper_pr_baked/paper_pr_baked.c"),
-                        "-lm", "-o", str(exe)], capture_output=True, text=True)
+                        f"-I{ROOT / 'generated' / 'paper_pr'}", f"-I{out / 'paper_pr_baked'}", f"-I{ROOT / 'runtime'}",
+                        str(tmp_path / "main.c"), str(ROOT / "generated/paper_pr/paper_pr.c"),
+                        str(out / "paper_pr_baked/paper_pr_baked.c")]
+                       + [str(f) for f in sorted((ROOT / "runtime").glob("cc_*.c"))] + ["-lm", "-o", str(exe)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     r = subprocess.run([str(exe)], capture_output=True, text=True)
     assert r.returncode == 0, f"{r.stdout.strip()} phase points differ between the baked and the runtime build"

@@ -8,14 +8,10 @@
 
 #include <math.h>
 
-/* Tolerances, relative to the scale of the quantities compared. */
-#define PAPER_PR_TOL_CLASSIFY 9.9999999999999998e-13  /* generator on a facet plane */
-#define PAPER_PR_TOL_PARALLEL 1e-10  /* two generators parallel */
-#define PAPER_PR_TOL_ZERO 1e-13      /* coefficient of s_ddot is zero */
-#define PAPER_PR_TOL_FEAS 1e-10      /* constraint slack */
-#define PAPER_PR_TOL_SING 9.9999999999999998e-13      /* det(G_c G_c^T) / prod(diag) */
-#define PAPER_PR_TOL_PATH 9.9999999999999995e-08       /* Theorem 2 residual */
+#include "cc_cone.h"
+
 #define PAPER_PR_NSLIDE_A (PAPER_PR_NSLIDE > 0 ? PAPER_PR_NSLIDE : 1)
+typedef char paper_pr_fits_cc_cone[(PAPER_PR_NGEN <= CC_CONE_MAX_GEN && PAPER_PR_NC <= CC_CONE_MAX_NC) ? 1 : -1];
 
 /* The kinematic quantities at one point of the path. */
 typedef struct {
@@ -36,23 +32,6 @@ static const int paper_pr_slide_index[PAPER_PR_NCONTACT] = { 0, 1, -1 };
 static int paper_pr_finite(double v)
 {
     return isfinite(v) != 0;
-}
-
-static double paper_pr_dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void paper_pr_cross3(const double a[3], const double b[3], double c[3])
-{
-    c[0] = a[1] * b[2] - a[2] * b[1];
-    c[1] = a[2] * b[0] - a[0] * b[2];
-    c[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static double paper_pr_norm3(const double a[3])
-{
-    return sqrt(paper_pr_dot3(a, a));
 }
 
 int paper_pr_default_params(paper_pr_params *p)
@@ -456,332 +435,28 @@ static int paper_pr_prepare(const paper_pr_params *p, double s, paper_pr_kin *k)
     return paper_pr_finite(acc) ? PAPER_PR_OK : PAPER_PR_SINGULAR;
 }
 
-/* Adjugate and determinant of the Gram matrix G_c G_c^T; refuses a singular G_c. */
-static int paper_pr_gram(const paper_pr_kin *k, double a[3][3], double *det)
+/* The cone library's view of k (runtime/cc_cone.h). */
+static void paper_pr_view(const paper_pr_kin *k, cc_cone_kin *v)
 {
-    double g[3][3];
-    int i, j, r;
-    for (i = 0; i < 3; ++i) {
-        for (j = i; j < 3; ++j) {
-            g[i][j] = 0.0;
-            for (r = 0; r < PAPER_PR_NC; ++r) {
-                g[i][j] += k->GcT[r][i] * k->GcT[r][j];
-            }
-            g[j][i] = g[i][j];
-        }
-    }
-    a[0][0] = g[1][1] * g[2][2] - g[1][2] * g[2][1];
-    a[0][1] = g[0][2] * g[2][1] - g[0][1] * g[2][2];
-    a[0][2] = g[0][1] * g[1][2] - g[0][2] * g[1][1];
-    a[1][0] = a[0][1];
-    a[1][1] = g[0][0] * g[2][2] - g[0][2] * g[2][0];
-    a[1][2] = g[0][2] * g[1][0] - g[0][0] * g[1][2];
-    a[2][0] = a[0][2];
-    a[2][1] = a[1][2];
-    a[2][2] = g[0][0] * g[1][1] - g[0][1] * g[1][0];
-    *det = g[0][0] * a[0][0] + g[0][1] * a[1][0] + g[0][2] * a[2][0];
-    /* Hadamard: 0 <= det <= prod(diag); a small ratio means G_c is (nearly) rank-deficient */
-    if (!(*det > PAPER_PR_TOL_SING * g[0][0] * g[1][1] * g[2][2])) {
-        return PAPER_PR_SINGULAR;
-    }
-    return PAPER_PR_OK;
-}
-
-/* P = (G_c G_c^T)^-1 G_c, the left inverse of G_c^T: P u is the object-space
- * vector of a contact-space u in the range of G_c^T. */
-static int paper_pr_left_inverse(const paper_pr_kin *k, double Pm[3][PAPER_PR_NC])
-{
-    double a[3][3], det;
-    int i, r, st = paper_pr_gram(k, a, &det);
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
-    for (i = 0; i < 3; ++i) {
-        for (r = 0; r < PAPER_PR_NC; ++r) {
-            Pm[i][r] = (a[i][0] * k->GcT[r][0] + a[i][1] * k->GcT[r][1] + a[i][2] * k->GcT[r][2]) / det;
-        }
-    }
-    return PAPER_PR_OK;
-}
-
-/* v_i = P u_i for u1, u2, u3 (Eqn 16 through the left inverse of G_c^T). */
-static int paper_pr_object_terms(const paper_pr_kin *k, double v[3][3])
-{
-    const double *u[3];
-    double a[3][3], det, y[3];
-    int i, j, r, st = paper_pr_gram(k, a, &det);
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
-    u[0] = k->u1;
-    u[1] = k->u2;
-    u[2] = k->u3;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            y[j] = 0.0;
-            for (r = 0; r < PAPER_PR_NC; ++r) {
-                y[j] += k->GcT[r][j] * u[i][r];
-            }
-        }
-        for (j = 0; j < 3; ++j) {
-            v[i][j] = (a[j][0] * y[0] + a[j][1] * y[1] + a[j][2] * y[2]) / det;
-        }
-    }
-    return PAPER_PR_OK;
-}
-
-/* The cone edges used for a direction: +1 (s_dot > 0), -1 (s_dot < 0) or
- * 0 (every contact sticking: full cones). Fixed contacts use both edges; a
- * sliding contact the one whose tangential part opposes the slip. */
-static int paper_pr_select(const paper_pr_kin *k, int direction, int idx[PAPER_PR_NGEN])
-{
-    int c, n = 0;
-    for (c = 0; c < PAPER_PR_NCONTACT; ++c) {
-        int j = paper_pr_slide_index[c];
-        double sl = j >= 0 ? k->slip[j] * (double)direction : 0.0;
-        if (j < 0 || direction == 0 || sl == 0.0) {
-            idx[n++] = 2 * c;
-            idx[n++] = 2 * c + 1;
-        } else if (sl > 0.0) {
-            idx[n++] = 2 * c + 1; /* slip along +t: friction along -t */
-        } else {
-            idx[n++] = 2 * c;
-        }
-    }
-    return n;
-}
-
-/* Face normals of the cone generated by b[idx[0..n-1]] in R^3 (object
- * accelerations), streamed to row(): inequality rows nv . a <= 0, or equality
- * rows nv . a = 0 where the cone spans a subspace. The facet structure is
- * found here at every call (no structure is assumed along the path): a pair of
- * generators spans a facet when all the others lie on one side of its plane. */
-typedef void (*paper_pr_row_fn)(void *ctx, const double nv[3], int eq);
-/* (the side classification below is written out twice on purpose: a shared
- * helper that gcc does not inline costs 7% of a bounds call) */
-
-static void paper_pr_facets(double b[PAPER_PR_NGEN][3], const int idx[PAPER_PR_NGEN], int n,
-    paper_pr_row_fn row, void *ctx)
-{
-    double len[PAPER_PR_NGEN], c[3], plane[3], big = 0.0;
-    int i, j, k, pairs = 0, coplanar = 0;
-    for (i = 0; i < n; ++i) {
-        len[i] = paper_pr_norm3(b[idx[i]]);
-        if (len[i] > big) {
-            big = len[i];
-        }
-    }
-    for (i = 0; i < n; ++i) {
-        if (len[i] <= PAPER_PR_TOL_PARALLEL * big) {
-            len[i] = 0.0; /* a zero generator adds nothing */
-        }
-    }
-    for (i = 0; i < n; ++i) {
-        for (j = i + 1; j < n; ++j) {
-            double cn;
-            int pos = 0, neg = 0;
-            if (len[i] == 0.0 || len[j] == 0.0) {
-                continue;
-            }
-            paper_pr_cross3(b[idx[i]], b[idx[j]], c);
-            cn = paper_pr_norm3(c);
-            if (cn <= PAPER_PR_TOL_PARALLEL * len[i] * len[j]) {
-                continue;
-            }
-            ++pairs;
-            c[0] /= cn;
-            c[1] /= cn;
-            c[2] /= cn;
-            for (k = 0; k < n; ++k) {
-                double d;
-                if (k == i || k == j || len[k] == 0.0) {
-                    continue;
-                }
-                d = paper_pr_dot3(c, b[idx[k]]) / len[k];
-                if (d > PAPER_PR_TOL_CLASSIFY) {
-                    pos = 1;
-                } else if (d < -PAPER_PR_TOL_CLASSIFY) {
-                    neg = 1;
-                }
-            }
-            if (pos && neg) {
-                continue;
-            }
-            if (!pos && !neg) {
-                if (!coplanar) {
-                    plane[0] = c[0];
-                    plane[1] = c[1];
-                    plane[2] = c[2];
-                    coplanar = 1;
-                }
-                continue;
-            }
-            if (pos) {
-                c[0] = -c[0];
-                c[1] = -c[1];
-                c[2] = -c[2];
-            }
-            row(ctx, c, 0);
-        }
-    }
-    if (coplanar) {
-        /* rank 2: the plane is an equality; the sector's sides are in-plane facets */
-        row(ctx, plane, 1);
-        for (i = 0; i < n; ++i) {
-            double cn;
-            int pos = 0, neg = 0;
-            if (len[i] == 0.0) {
-                continue;
-            }
-            paper_pr_cross3(plane, b[idx[i]], c);
-            cn = paper_pr_norm3(c);
-            c[0] /= cn;
-            c[1] /= cn;
-            c[2] /= cn;
-            for (k = 0; k < n; ++k) {
-                double d;
-                if (k == i || len[k] == 0.0) {
-                    continue;
-                }
-                d = paper_pr_dot3(c, b[idx[k]]) / len[k];
-                if (d > PAPER_PR_TOL_CLASSIFY) {
-                    pos = 1;
-                } else if (d < -PAPER_PR_TOL_CLASSIFY) {
-                    neg = 1;
-                }
-            }
-            if (pos && neg) {
-                continue; /* the generators span the whole plane on both sides */
-            }
-            if (pos) {
-                c[0] = -c[0];
-                c[1] = -c[1];
-                c[2] = -c[2];
-            }
-            row(ctx, c, 0);
-        }
-    } else if (pairs == 0) {
-        /* rank 0 or 1: a point, a ray or a line */
-        double d[3] = { 0.0, 0.0, 0.0 }, e[3], u[3], w[3], un;
-        int first = -1, opposite = 0;
-        for (i = 0; i < n; ++i) {
-            if (len[i] == 0.0) {
-                continue;
-            }
-            if (first < 0) {
-                first = i;
-                d[0] = b[idx[i]][0] / len[i];
-                d[1] = b[idx[i]][1] / len[i];
-                d[2] = b[idx[i]][2] / len[i];
-            } else if (paper_pr_dot3(d, b[idx[i]]) < 0.0) {
-                opposite = 1;
-            }
-        }
-        if (first < 0) {
-            for (i = 0; i < 3; ++i) {
-                e[0] = e[1] = e[2] = 0.0;
-                e[i] = 1.0;
-                row(ctx, e, 1);
-            }
-            return;
-        }
-        /* two unit vectors orthogonal to d */
-        e[0] = e[1] = e[2] = 0.0;
-        i = fabs(d[0]) <= fabs(d[1]) ? (fabs(d[0]) <= fabs(d[2]) ? 0 : 2)
-                                         : (fabs(d[1]) <= fabs(d[2]) ? 1 : 2);
-        e[i] = 1.0;
-        paper_pr_cross3(d, e, u);
-        un = paper_pr_norm3(u);
-        u[0] /= un;
-        u[1] /= un;
-        u[2] /= un;
-        paper_pr_cross3(d, u, w);
-        row(ctx, u, 1);
-        row(ctx, w, 1);
-        if (!opposite) {
-            d[0] = -d[0];
-            d[1] = -d[1];
-            d[2] = -d[2];
-            row(ctx, d, 0);
-        }
-    }
-}
-
-/* Bounds on s_ddot from rows nv . (v1 s_ddot + v2 s_dot^2 + v3) <= 0 (Eqn 16). */
-typedef struct {
-    double v1[3], v2[3], v3[3];
-    double sd2, lo, hi;
-    double s1, s23; /* scales */
-    int empty;
-} paper_pr_bctx;
-
-static void paper_pr_bound_row(void *vctx, const double nv[3], int eq)
-{
-    paper_pr_bctx *c = (paper_pr_bctx *)vctx;
-    double a = paper_pr_dot3(nv, c->v1);
-    double b = paper_pr_dot3(nv, c->v2) * c->sd2 + paper_pr_dot3(nv, c->v3);
-    double x;
-    if (fabs(a) <= PAPER_PR_TOL_ZERO * c->s1) {
-        if (eq ? fabs(b) > PAPER_PR_TOL_FEAS * c->s23 : b > PAPER_PR_TOL_FEAS * c->s23) {
-            c->empty = 1;
-        }
-        return;
-    }
-    x = -b / a;
-    if (eq || a > 0.0) {
-        if (x < c->hi) {
-            c->hi = x;
-        }
-    }
-    if (eq || a < 0.0) {
-        if (x > c->lo) {
-            c->lo = x;
-        }
-    }
-}
-
-/* The s_ddot interval for one set of cone edges; returns 1 if non-empty. */
-static int paper_pr_interval_for(paper_pr_kin *k, double v[3][3], double sd, double theta,
-    int direction, double *lo, double *hi)
-{
-    paper_pr_bctx c;
-    int idx[PAPER_PR_NGEN], n, i;
-    double slack;
-    for (i = 0; i < 3; ++i) {
-        c.v1[i] = v[0][i];
-        c.v2[i] = v[1][i];
-        c.v3[i] = v[2][i];
-    }
-    c.sd2 = sd * sd;
-    c.lo = -theta;
-    c.hi = theta;
-    c.s1 = paper_pr_norm3(c.v1);
-    c.s23 = paper_pr_norm3(c.v2) * c.sd2 + paper_pr_norm3(c.v3) + c.s1 * theta;
-    c.empty = 0;
-    n = paper_pr_select(k, direction, idx);
-    paper_pr_facets(k->b, idx, n, paper_pr_bound_row, &c);
-    if (c.empty) {
-        return 0;
-    }
-    slack = PAPER_PR_TOL_FEAS * ((fabs(c.lo) > 1.0 ? fabs(c.lo) : 1.0));
-    if (c.lo > c.hi) {
-        if (c.lo - c.hi > slack) {
-            return 0;
-        }
-        c.lo = c.hi = 0.5 * (c.lo + c.hi);
-    }
-    *lo = c.lo;
-    *hi = c.hi;
-    return 1;
+    v->nc = PAPER_PR_NC;
+    v->ncontact = PAPER_PR_NCONTACT;
+    v->slide_index = paper_pr_slide_index;
+    v->GcT = &k->GcT[0][0];
+    v->u1 = k->u1;
+    v->u2 = k->u2;
+    v->u3 = k->u3;
+    v->b = (const double (*)[3])k->b;
+    v->slip = k->slip;
+    v->check_path = 0;
 }
 
 int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
     paper_pr_interval out[PAPER_PR_MAX_INTERVALS], int *n_out)
 {
     paper_pr_kin k;
-    double v[3][3], theta, lo, hi;
-    paper_pr_interval piece[3];
-    int st, n = 0, i;
+    cc_cone_kin view;
+    double v[3][3], theta, lohi[CC_CONE_MAX_INTERVALS][2];
+    int st, i;
     if (!p || !out || !n_out || (mode != PAPER_PR_MODE_PAPER && mode != PAPER_PR_MODE_CONSISTENT)) {
         return PAPER_PR_BAD_ARG;
     }
@@ -790,61 +465,21 @@ int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
         return PAPER_PR_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
     st = paper_pr_prepare(p, s, &k);
+    paper_pr_view(&k, &view);
     if (st == PAPER_PR_OK) {
-        st = paper_pr_object_terms(&k, v);
+        st = cc_cone_object_terms(&view, v);
     }
     if (st != PAPER_PR_OK) {
         return st;
     }
     theta = p->Theta;
 
-    if (mode == PAPER_PR_MODE_PAPER || sd != 0.0) {
-        int direction = (mode == PAPER_PR_MODE_PAPER || sd > 0.0) ? 1 : -1;
-        if (paper_pr_interval_for(&k, v, sd, theta, direction, &lo, &hi)) {
-            if (!paper_pr_finite(lo) || !paper_pr_finite(hi)) {
-                return PAPER_PR_NONFINITE; /* overflow inside: never a non-finite bound with OK */
-            }
-            out[0].lo = lo;
-            out[0].hi = hi;
-            *n_out = 1;
-            return PAPER_PR_OK;
-        }
-        return PAPER_PR_INFEASIBLE;
-    }
-    /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
-     * s_ddot = 0, forward sliding for s_ddot > 0 */
-    if (paper_pr_interval_for(&k, v, sd, theta, -1, &lo, &hi) && lo <= 0.0) {
-        piece[n].lo = lo;
-        piece[n].hi = hi < 0.0 ? hi : 0.0;
-        ++n;
-    }
-    if (paper_pr_interval_for(&k, v, sd, theta, 0, &lo, &hi) && lo <= 0.0 && hi >= 0.0) {
-        piece[n].lo = 0.0;
-        piece[n].hi = 0.0;
-        ++n;
-    }
-    if (paper_pr_interval_for(&k, v, sd, theta, 1, &lo, &hi) && hi >= 0.0) {
-        piece[n].lo = lo > 0.0 ? lo : 0.0;
-        piece[n].hi = hi;
-        ++n;
-    }
-    for (i = 0; i < n; ++i) {
-        if (*n_out > 0 && piece[i].lo <= out[*n_out - 1].hi) {
-            if (piece[i].hi > out[*n_out - 1].hi) {
-                out[*n_out - 1].hi = piece[i].hi;
-            }
-        } else {
-            out[*n_out] = piece[i];
-            ++*n_out;
-        }
-    }
+    st = cc_cone_bounds(&view, (const double (*)[3])v, mode, sd, theta, lohi, n_out);
     for (i = 0; i < *n_out; ++i) {
-        if (!paper_pr_finite(out[i].lo) || !paper_pr_finite(out[i].hi)) {
-            *n_out = 0;
-            return PAPER_PR_NONFINITE;
-        }
+        out[i].lo = lohi[i][0];
+        out[i].hi = lohi[i][1];
     }
-    return *n_out > 0 ? PAPER_PR_OK : PAPER_PR_INFEASIBLE;
+    return st;
 }
 
 int paper_pr_path(const paper_pr_params *p, double s, double q[PAPER_PR_NQ],
@@ -957,124 +592,23 @@ int paper_pr_slip(const paper_pr_params *p, double s, double *slip)
     return PAPER_PR_OK;
 }
 
-/* Collects F_A rows in contact space: row = nv P (normalised), skipping duplicates. */
-typedef struct {
-    double (*F)[PAPER_PR_NC];
-    double Pm[3][PAPER_PR_NC];
-    int n, neq, cap;
-    int eq_pass;
-} paper_pr_fctx;
-
-static void paper_pr_store(void *vctx, const double nv[3], int eq)
-{
-    paper_pr_fctx *c = (paper_pr_fctx *)vctx;
-    double row[PAPER_PR_NC], len = 0.0;
-    int r, i, sgn;
-    if (eq != c->eq_pass) {
-        return;
-    }
-    for (r = 0; r < PAPER_PR_NC; ++r) {
-        row[r] = nv[0] * c->Pm[0][r] + nv[1] * c->Pm[1][r] + nv[2] * c->Pm[2][r];
-        len += row[r] * row[r];
-    }
-    len = sqrt(len);
-    if (!(len > 0.0)) {
-        return;
-    }
-    for (r = 0; r < PAPER_PR_NC; ++r) {
-        row[r] /= len;
-    }
-    for (i = 0; i < c->n; ++i) {
-        double diff = 0.0;
-        for (r = 0; r < PAPER_PR_NC; ++r) {
-            diff += fabs(c->F[i][r] - row[r]);
-        }
-        if (diff < PAPER_PR_TOL_CLASSIFY * 100.0) {
-            return;
-        }
-    }
-    for (sgn = 0; sgn < (eq ? 2 : 1) && c->n < c->cap; ++sgn) {
-        for (r = 0; r < PAPER_PR_NC; ++r) {
-            c->F[c->n][r] = sgn ? -row[r] : row[r];
-        }
-        ++c->n;
-        if (eq) {
-            ++c->neq;
-        }
-    }
-}
-
 int paper_pr_cone(const paper_pr_params *p, double s, int direction,
     double F_A[PAPER_PR_FA_MAX_ROWS][PAPER_PR_NC], int *n_rows, int *n_eq_rows)
 {
     paper_pr_kin k;
-    paper_pr_fctx c;
-    int idx[PAPER_PR_NGEN], n, st, i, r, it;
+    cc_cone_kin view;
+    int st;
     if (!p || !F_A || !n_rows || !n_eq_rows || direction < -1 || direction > 1) {
         return PAPER_PR_BAD_ARG;
     }
     *n_rows = 0;
     *n_eq_rows = 0;
     st = paper_pr_prepare(p, s, &k);
-    if (st == PAPER_PR_OK) {
-        st = paper_pr_left_inverse(&k, c.Pm);
-    }
     if (st != PAPER_PR_OK) {
         return st;
     }
-    c.F = F_A;
-    c.n = 0;
-    c.neq = 0;
-    c.cap = PAPER_PR_FA_MAX_ROWS;
-    n = paper_pr_select(&k, direction, idx);
-    c.eq_pass = 0;
-    paper_pr_facets(k.b, idx, n, paper_pr_store, &c);
-    c.eq_pass = 1;
-    paper_pr_facets(k.b, idx, n, paper_pr_store, &c);
-    /* A lies in range(G_c^T): the null space of G_c gives equality rows
-     * (Gram-Schmidt on the columns of I - G_c^T P). */
-    for (it = 0; it < PAPER_PR_NC - 3; ++it) {
-        double best[PAPER_PR_NC], bestn = 0.0;
-        for (i = 0; i < PAPER_PR_NC; ++i) {
-            double col[PAPER_PR_NC], cn = 0.0;
-            int j;
-            for (r = 0; r < PAPER_PR_NC; ++r) {
-                col[r] = (r == i ? 1.0 : 0.0)
-                    - (k.GcT[r][0] * c.Pm[0][i] + k.GcT[r][1] * c.Pm[1][i] + k.GcT[r][2] * c.Pm[2][i]);
-            }
-            for (j = c.n - c.neq; j < c.n; j += 2) {
-                double dd = 0.0;
-                for (r = 0; r < PAPER_PR_NC; ++r) {
-                    dd += F_A[j][r] * col[r];
-                }
-                for (r = 0; r < PAPER_PR_NC; ++r) {
-                    col[r] -= dd * F_A[j][r];
-                }
-            }
-            for (r = 0; r < PAPER_PR_NC; ++r) {
-                cn += col[r] * col[r];
-            }
-            if (cn > bestn) {
-                bestn = cn;
-                for (r = 0; r < PAPER_PR_NC; ++r) {
-                    best[r] = col[r];
-                }
-            }
-        }
-        if (!(bestn > 9.9999999999999995e-21) || c.n + 2 > c.cap) {
-            break;
-        }
-        bestn = sqrt(bestn);
-        for (r = 0; r < PAPER_PR_NC; ++r) {
-            F_A[c.n][r] = best[r] / bestn;
-            F_A[c.n + 1][r] = -best[r] / bestn;
-        }
-        c.n += 2;
-        c.neq += 2;
-    }
-    *n_rows = c.n;
-    *n_eq_rows = c.neq;
-    return PAPER_PR_OK;
+    paper_pr_view(&k, &view);
+    return cc_cone_rows(&view, direction, &F_A[0][0], PAPER_PR_FA_MAX_ROWS, n_rows, n_eq_rows);
 }
 
 int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd,

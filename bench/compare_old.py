@@ -1,0 +1,160 @@
+"""The generated bounds against those of an older commit's generated C (issue 12 item 5).
+
+    .venv/bin/python bench/compare_old.py [--rev 8502d36] [--points 4000]
+
+For every shipped scene (and paper_pr's float build) the old generated/NAME/NAME.c
+is read from git, compiled into a library of its own and called at the same phase
+points as today's code (every parameter set of the scene: the defaults and each
+case; both modes; s over the range and a little beyond, s_dot in [-3, 3] with a
+fifth at rest). Prints, per scene, the statuses that differ, the largest relative
+difference of the bounds |new - old| / max(1, |old|) and of F_A (cone, all three
+directions). Exit status 1 when a status differs or a difference exceeds --tol.
+tests/test_cc_cone.py runs it on fewer points; it skips when git or the commit is
+missing.
+"""
+
+import argparse
+import hashlib
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+
+import cload  # noqa: E402
+
+REV = "8502d36"
+SCENES = ["paper_pr", "paper_pr_f32", "paper_rr", "squeeze"]
+
+
+def git_file(rev, path):
+    r = subprocess.run(["git", "show", f"{rev}:{path}"], cwd=ROOT, capture_output=True)
+    if r.returncode != 0:
+        return None
+    return r.stdout
+
+
+def old_scene(rev, name, tmp):
+    """A cload.CScene-like object for the old generated C of one scene (None if git lacks it)."""
+    c = git_file(rev, f"generated/{name}/{name}.c")
+    h = git_file(rev, f"generated/{name}/{name}.h")
+    if c is None or h is None:
+        return None
+    d = Path(tmp) / f"old_{name}" / name
+    d.mkdir(parents=True, exist_ok=True)
+    (d / f"{name}.c").write_bytes(c)
+    (d / f"{name}.h").write_bytes(h)
+    so = d / f"lib{name}_old.so"
+    cmd = [cload.CC] + cload.CFLAGS + ["-I", str(d), "-o", str(so), str(d / f"{name}.c"), "-lm"]
+    subprocess.run(cmd, check=True, capture_output=True)
+    obj = cload.CScene.__new__(cload.CScene)
+    header = h.decode()
+    from cffi import FFI
+    obj.name = name
+    obj.so = so
+    obj.macros = cload._macros(header)
+    obj.ffi = FFI()
+    obj.ffi.cdef(cload._cdef(header))
+    obj.lib = obj.ffi.dlopen(str(so))
+    obj.prefix = name + "_"
+    P = name.upper() + "_"
+    for k, v in obj.macros.items():
+        if k.startswith(P):
+            setattr(obj, k[len(P):], v)
+    obj.modes = {"paper": obj.MODE_PAPER, "consistent": obj.MODE_CONSISTENT}
+    obj.param_names = [n for n, _ in obj.ffi.typeof(f"{name}_params").fields]
+    obj.real = obj.ffi.typeof(f"{name}_params").fields[0][1].type.cname
+    return obj
+
+
+def param_sets(lib):
+    sets = [("defaults", lib.param_dict(lib.default_params()))]
+    for i in range(lib.NCASES):
+        st, p, _, _ = lib.case(i)
+        if st == lib.OK:
+            sets.append((f"case {i}", lib.param_dict(p)))
+    return sets
+
+
+def points(lib, p, n, seed):
+    st, s0, s1 = lib.range(p)
+    if st != lib.OK:
+        return []
+    rng = np.random.default_rng(seed)
+    w = s1 - s0
+    s = np.concatenate([np.linspace(s0, s1, n // 2), rng.uniform(s0 - 0.02 * w, s1 + 0.02 * w, n - n // 2)])
+    sd = rng.uniform(-3.0, 3.0, n)
+    sd[::5] = 0.0
+    return list(zip(s, sd))
+
+
+def rel(a, b):
+    return abs(a - b) / max(1.0, abs(b))
+
+
+def compare(name, rev=REV, npts=4000, tmp=None):
+    """{'status': [mismatches], 'bounds': max rel diff, 'cone': max abs diff, 'n': calls} or None (no old C)."""
+    own = tempfile.TemporaryDirectory() if tmp is None else None
+    tmp = tmp or own.name
+    old = old_scene(rev, name, tmp)
+    if old is None:
+        return None
+    new = cload.load(name)
+    out = {"status": [], "bounds": 0.0, "cone": 0.0, "n": 0}
+    for label, values in param_sets(new):
+        pn, po = new.params_from(values), old.params_from(values)
+        for i, (s, sd) in enumerate(points(new, pn, npts, seed=int(hashlib.sha1(label.encode()).hexdigest()[:6], 16))):
+            for mode in ("paper", "consistent"):
+                a, b = new.bounds(pn, mode, s, sd), old.bounds(po, mode, s, sd)
+                out["n"] += 1
+                if a[0] != b[0] or len(a[1]) != len(b[1]):
+                    out["status"].append(f"{name} {label} {mode} s={s!r} sd={sd!r}: new {a}, old {b}")
+                    continue
+                for (lo, hi), (lo0, hi0) in zip(a[1], b[1]):
+                    out["bounds"] = max(out["bounds"], rel(lo, lo0), rel(hi, hi0))
+            if i % 20 == 0:
+                for direction in (-1, 0, 1):
+                    a, b = new.cone(pn, s, direction), old.cone(po, s, direction)
+                    if a[0] != b[0] or a[1].shape != b[1].shape or a[2] != b[2]:
+                        out["status"].append(f"{name} {label} cone({direction}) s={s!r}: new status {a[0]} "
+                                             f"rows {a[1].shape} eq {a[2]}, old {b[0]} {b[1].shape} {b[2]}")
+                    elif a[1].size:
+                        out["cone"] = max(out["cone"], float(np.max(np.abs(a[1] - b[1]))))
+    if own:
+        own.cleanup()
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rev", default=REV)
+    ap.add_argument("--points", type=int, default=4000, help="phase points per parameter set")
+    ap.add_argument("--tol", type=float, default=1e-14, help="largest relative difference allowed (double)")
+    ap.add_argument("--tol-f32", type=float, default=1e-6, help="the same for the float build")
+    a = ap.parse_args()
+    bad = False
+    print(f"bounds against the generated C of {a.rev} ({a.points} points per parameter set, both modes)")
+    for name in SCENES:
+        if not cload.available(name):
+            continue
+        r = compare(name, a.rev, a.points)
+        if r is None:
+            print(f"  {name:<13} no generated C at {a.rev}")
+            continue
+        tol = a.tol_f32 if name.endswith("_f32") else a.tol
+        ok = not r["status"] and r["bounds"] <= tol and r["cone"] <= max(tol, 1e-12)
+        bad |= not ok
+        print(f"  {name:<13} {r['n']:6d} calls: {len(r['status'])} statuses differ; bounds max rel diff "
+              f"{r['bounds']:.2e}; F_A max diff {r['cone']:.2e}  {'ok' if ok else 'FAIL'}")
+        for m in r["status"][:5]:
+            print("     ", m)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,617 @@
+/*
+ * cc_cone.c - face normals of the acceleration cone and the s'' bounds
+ * (Eqn 16), scene-independent: see cc_cone.h.
+ */
+#include "cc_cone.h"
+
+#include <math.h>
+
+#if CC_CONE_F32
+#define L(x) (x##f)
+#define SQRT sqrtf
+#define FABS fabsf
+#define ISFINITE(x) (isfinite(x) != 0)
+/* Tolerances, relative to the scale of the quantities compared. */
+#define TOL_CLASSIFY 1e-6f   /* a generator on a facet plane */
+#define TOL_PARALLEL 1e-5f   /* two generators parallel */
+#define TOL_ZERO 1e-6f       /* the coefficient of s_ddot is zero */
+#define TOL_FEAS 1e-5f       /* constraint slack */
+#define TOL_SING 1e-6f       /* det(G_c G_c^T) / prod(diag) */
+#define TOL_PATH 1e-3f       /* Theorem 2 residual */
+#define TOL_PATH_ABS 1e-12f  /* Theorem 2 residual^2 that counts as zero */
+#define TOL_NULL 1e-10f      /* squared norm of a null-space column that counts as zero */
+#else
+#define L(x) (x)
+#define SQRT sqrt
+#define FABS fabs
+#define ISFINITE(x) (isfinite(x) != 0)
+#define TOL_CLASSIFY 1e-12
+#define TOL_PARALLEL 1e-10
+#define TOL_ZERO 1e-13
+#define TOL_FEAS 1e-10
+#define TOL_SING 1e-12
+#define TOL_PATH 1e-07
+#define TOL_PATH_ABS 1e-24
+#define TOL_NULL 1e-20
+#endif
+
+/* ---- small vector helpers ------------------------------------------------ */
+
+static cc_real dot3(const cc_real a[3], const cc_real b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void cross3(const cc_real a[3], const cc_real b[3], cc_real c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static cc_real norm3(const cc_real a[3])
+{
+    return SQRT(dot3(a, a));
+}
+
+static void scale3(cc_real a[3], cc_real f)
+{
+    a[0] *= f;
+    a[1] *= f;
+    a[2] *= f;
+}
+
+/* ---- where the face normals go: an s'' interval, or a list of rows ------- */
+
+typedef struct {
+    int kind;                      /* SINK_INTERVAL, SINK_LIST or SINK_CONTACT */
+    /* SINK_INTERVAL: rows nv . (v1 s_ddot + v2 s_dot^2 + v3) <= 0 */
+    cc_real v1[3], v2[3], v3[3];
+    cc_real sd2, lo, hi;
+    cc_real s1, s23;               /* scales */
+    int empty;
+    /* SINK_LIST: object-space rows; SINK_CONTACT: contact-space rows nv P of one pass */
+    cc_real (*rows)[3];
+    int *eq;
+    cc_real *F;
+    const cc_real (*Pm)[CC_CONE_MAX_NC];
+    int nc, eq_pass, neq;
+    int n, cap, overflow;
+} sink;
+
+#define SINK_INTERVAL 0
+#define SINK_LIST 1
+#define SINK_CONTACT 2
+
+static void bound_row(sink *c, const cc_real nv[3], int eq)
+{
+    cc_real a = dot3(nv, c->v1);
+    cc_real b = dot3(nv, c->v2) * c->sd2 + dot3(nv, c->v3);
+    cc_real x;
+    if (FABS(a) <= TOL_ZERO * c->s1) {
+        if (eq ? FABS(b) > TOL_FEAS * c->s23 : b > TOL_FEAS * c->s23) {
+            c->empty = 1;
+        }
+        return;
+    }
+    x = -b / a;
+    if (eq || a > L(0.0)) {
+        if (x < c->hi) {
+            c->hi = x;
+        }
+    }
+    if (eq || a < L(0.0)) {
+        if (x > c->lo) {
+            c->lo = x;
+        }
+    }
+}
+
+/* row = nv P (normalised, P the left inverse of G_c^T), skipping duplicates;
+ * an equality row as a +/- pair */
+static void store(sink *c, const cc_real nv[3], int eq)
+{
+    cc_real row[CC_CONE_MAX_NC], len = L(0.0), *F = c->F;
+    const int nc = c->nc;
+    int r, i, sgn;
+    if (eq != c->eq_pass) {
+        return;
+    }
+    for (r = 0; r < nc; ++r) {
+        row[r] = nv[0] * c->Pm[0][r] + nv[1] * c->Pm[1][r] + nv[2] * c->Pm[2][r];
+        len += row[r] * row[r];
+    }
+    len = SQRT(len);
+    if (!(len > L(0.0))) {
+        return;
+    }
+    for (r = 0; r < nc; ++r) {
+        row[r] /= len;
+    }
+    for (i = 0; i < c->n; ++i) {
+        cc_real diff = L(0.0);
+        for (r = 0; r < nc; ++r) {
+            diff += FABS(F[i * nc + r] - row[r]);
+        }
+        if (diff < TOL_CLASSIFY * L(100.0)) {
+            return;
+        }
+    }
+    for (sgn = 0; sgn < (eq ? 2 : 1) && c->n < c->cap; ++sgn) {
+        for (r = 0; r < nc; ++r) {
+            F[c->n * nc + r] = sgn ? -row[r] : row[r];
+        }
+        ++c->n;
+        if (eq) {
+            ++c->neq;
+        }
+    }
+}
+
+static void emit(sink *c, const cc_real nv[3], int eq)
+{
+    if (c->kind == SINK_INTERVAL) {
+        bound_row(c, nv, eq);
+    } else if (c->kind == SINK_CONTACT) {
+        store(c, nv, eq);
+    } else if (c->n < c->cap) {
+        c->rows[c->n][0] = nv[0];
+        c->rows[c->n][1] = nv[1];
+        c->rows[c->n][2] = nv[2];
+        c->eq[c->n] = eq;
+        ++c->n;
+    } else {
+        c->overflow = 1;
+    }
+}
+
+/* ---- facet enumeration ----------------------------------------------------- */
+
+/* Which side of the plane with unit normal c the generators other than i and
+ * j lie on: bit 1 some above, bit 2 some below (both: not a facet). */
+static int sides(const cc_real (*b)[3], const int *idx, const cc_real *len, int n, const cc_real c[3], int i,
+                 int j)
+{
+    int k, s = 0;
+    for (k = 0; k < n; ++k) {
+        cc_real d;
+        if (k == i || k == j || len[k] == L(0.0)) {
+            continue;
+        }
+        d = dot3(c, b[idx[k]]) / len[k];
+        if (d > TOL_CLASSIFY) {
+            s |= 1;
+        } else if (d < -TOL_CLASSIFY) {
+            s |= 2;
+        }
+    }
+    return s;
+}
+
+/* rank 0 or 1: a point, a ray or a line */
+static void low_rank(const cc_real (*b)[3], const int *idx, const cc_real *len, int n, sink *out)
+{
+    cc_real d[3] = { L(0.0), L(0.0), L(0.0) }, e[3], u[3], w[3], un;
+    int i, first = -1, opposite = 0;
+    for (i = 0; i < n; ++i) {
+        if (len[i] == L(0.0)) {
+            continue;
+        }
+        if (first < 0) {
+            first = i;
+            d[0] = b[idx[i]][0] / len[i];
+            d[1] = b[idx[i]][1] / len[i];
+            d[2] = b[idx[i]][2] / len[i];
+        } else if (dot3(d, b[idx[i]]) < L(0.0)) {
+            opposite = 1;
+        }
+    }
+    if (first < 0) {
+        for (i = 0; i < 3; ++i) {
+            e[0] = e[1] = e[2] = L(0.0);
+            e[i] = L(1.0);
+            emit(out, e, 1);
+        }
+        return;
+    }
+    /* two unit vectors orthogonal to d */
+    e[0] = e[1] = e[2] = L(0.0);
+    i = FABS(d[0]) <= FABS(d[1]) ? (FABS(d[0]) <= FABS(d[2]) ? 0 : 2) : (FABS(d[1]) <= FABS(d[2]) ? 1 : 2);
+    e[i] = L(1.0);
+    cross3(d, e, u);
+    un = norm3(u);
+    u[0] /= un;
+    u[1] /= un;
+    u[2] /= un;
+    cross3(d, u, w);
+    emit(out, u, 1);
+    emit(out, w, 1);
+    if (!opposite) {
+        scale3(d, L(-1.0));
+        emit(out, d, 0);
+    }
+}
+
+/* The face normals of cone(b[idx[0..n-1]]), streamed to out.  The facet
+ * structure is found at every call: no structure is assumed along the path. */
+static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
+{
+    cc_real len[CC_CONE_MAX_GEN], c[3], plane[3], big = L(0.0);
+    int i, j, s, pairs = 0, coplanar = 0;
+    for (i = 0; i < n; ++i) {
+        len[i] = norm3(b[idx[i]]);
+        if (len[i] > big) {
+            big = len[i];
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        if (len[i] <= TOL_PARALLEL * big) {
+            len[i] = L(0.0); /* a zero generator adds nothing */
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        for (j = i + 1; j < n; ++j) {
+            cc_real cn;
+            if (len[i] == L(0.0) || len[j] == L(0.0)) {
+                continue;
+            }
+            cross3(b[idx[i]], b[idx[j]], c);
+            cn = norm3(c);
+            if (cn <= TOL_PARALLEL * len[i] * len[j]) {
+                continue;
+            }
+            ++pairs;
+            c[0] /= cn;
+            c[1] /= cn;
+            c[2] /= cn;
+            s = sides(b, idx, len, n, c, i, j);
+            if (s == 3) {
+                continue;
+            }
+            if (s == 0) {
+                if (!coplanar) {
+                    plane[0] = c[0];
+                    plane[1] = c[1];
+                    plane[2] = c[2];
+                    coplanar = 1;
+                }
+                continue;
+            }
+            if (s == 1) {
+                scale3(c, L(-1.0));
+            }
+            emit(out, c, 0);
+        }
+    }
+    if (coplanar) {
+        /* rank 2: the plane is an equality; the sector's sides are in-plane facets */
+        emit(out, plane, 1);
+        for (i = 0; i < n; ++i) {
+            cc_real cn;
+            if (len[i] == L(0.0)) {
+                continue;
+            }
+            cross3(plane, b[idx[i]], c);
+            cn = norm3(c);
+            c[0] /= cn;
+            c[1] /= cn;
+            c[2] /= cn;
+            s = sides(b, idx, len, n, c, i, i);
+            if (s == 3) {
+                continue; /* the generators span the whole plane on both sides */
+            }
+            if (s == 1) {
+                scale3(c, L(-1.0));
+            }
+            emit(out, c, 0);
+        }
+    } else if (pairs == 0) {
+        low_rank(b, idx, len, n, out);
+    }
+}
+
+int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)[3], int *eq, int cap,
+                   int *n_rows)
+{
+    sink c;
+    if (!b || !idx || !rows || !eq || !n_rows || n < 0 || n > CC_CONE_MAX_GEN) {
+        return CC_CONE_BAD_ARG;
+    }
+    *n_rows = 0;
+    c.kind = SINK_LIST;
+    c.rows = rows;
+    c.eq = eq;
+    c.n = 0;
+    c.cap = cap;
+    c.overflow = 0;
+    facets(b, idx, n, &c);
+    *n_rows = c.n;
+    return c.overflow ? CC_CONE_BAD_ARG : CC_CONE_OK;
+}
+
+/* ---- edges and intervals --------------------------------------------------- */
+
+int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN])
+{
+    int c, n = 0;
+    for (c = 0; c < k->ncontact && 2 * c + 1 < CC_CONE_MAX_GEN; ++c) {
+        int j = k->slide_index[c];
+        cc_real sl = j >= 0 ? k->slip[j] * (cc_real)direction : L(0.0);
+        if (j < 0 || direction == 0 || sl == L(0.0)) {
+            idx[n++] = 2 * c;
+            idx[n++] = 2 * c + 1;
+        } else if (sl > L(0.0)) {
+            idx[n++] = 2 * c + 1; /* slip along +t: friction along -t */
+        } else {
+            idx[n++] = 2 * c;
+        }
+    }
+    return n;
+}
+
+int cc_cone_interval(const cc_cone_kin *k, const cc_real v[3][3], cc_real sd, cc_real theta, int direction,
+                     cc_real *lo, cc_real *hi)
+{
+    sink c;
+    int idx[CC_CONE_MAX_GEN], n, i;
+    cc_real slack;
+    c.kind = SINK_INTERVAL;
+    for (i = 0; i < 3; ++i) {
+        c.v1[i] = v[0][i];
+        c.v2[i] = v[1][i];
+        c.v3[i] = v[2][i];
+    }
+    c.sd2 = sd * sd;
+    c.lo = -theta;
+    c.hi = theta;
+    c.s1 = norm3(c.v1);
+    c.s23 = norm3(c.v2) * c.sd2 + norm3(c.v3) + c.s1 * theta;
+    c.empty = 0;
+    n = cc_cone_select(k, direction, idx);
+    facets(k->b, idx, n, &c);
+    if (c.empty) {
+        return 0;
+    }
+    slack = TOL_FEAS * ((FABS(c.lo) > L(1.0) ? FABS(c.lo) : L(1.0)));
+    if (c.lo > c.hi) {
+        if (c.lo - c.hi > slack) {
+            return 0;
+        }
+        c.lo = c.hi = L(0.5) * (c.lo + c.hi);
+    }
+    *lo = c.lo;
+    *hi = c.hi;
+    return 1;
+}
+
+/* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
+ * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
+static int at_rest(const cc_cone_kin *k, const cc_real v[3][3], cc_real theta,
+                   cc_real out[CC_CONE_MAX_INTERVALS][2], int *n_out)
+{
+    cc_real piece[3][2], lo, hi;
+    int n = 0, i;
+    if (cc_cone_interval(k, v, L(0.0), theta, -1, &lo, &hi) && lo <= L(0.0)) {
+        piece[n][0] = lo;
+        piece[n][1] = hi < L(0.0) ? hi : L(0.0);
+        ++n;
+    }
+    if (cc_cone_interval(k, v, L(0.0), theta, 0, &lo, &hi) && lo <= L(0.0) && hi >= L(0.0)) {
+        piece[n][0] = L(0.0);
+        piece[n][1] = L(0.0);
+        ++n;
+    }
+    if (cc_cone_interval(k, v, L(0.0), theta, 1, &lo, &hi) && hi >= L(0.0)) {
+        piece[n][0] = lo > L(0.0) ? lo : L(0.0);
+        piece[n][1] = hi;
+        ++n;
+    }
+    for (i = 0; i < n; ++i) {
+        if (*n_out > 0 && piece[i][0] <= out[*n_out - 1][1]) {
+            if (piece[i][1] > out[*n_out - 1][1]) {
+                out[*n_out - 1][1] = piece[i][1];
+            }
+        } else {
+            out[*n_out][0] = piece[i][0];
+            out[*n_out][1] = piece[i][1];
+            ++*n_out;
+        }
+    }
+    for (i = 0; i < *n_out; ++i) {
+        if (!ISFINITE(out[i][0]) || !ISFINITE(out[i][1])) {
+            *n_out = 0;
+            return CC_CONE_NONFINITE;
+        }
+    }
+    return *n_out > 0 ? CC_CONE_OK : CC_CONE_INFEASIBLE;
+}
+
+int cc_cone_bounds(const cc_cone_kin *k, const cc_real v[3][3], int mode, cc_real sd, cc_real theta,
+                   cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    cc_real lo, hi;
+    if (!k || !v || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
+        return CC_CONE_BAD_ARG;
+    }
+    *n = 0;
+    if (mode == CC_CONE_MODE_PAPER || sd != L(0.0)) {
+        int direction = (mode == CC_CONE_MODE_PAPER || sd > L(0.0)) ? 1 : -1;
+        if (!cc_cone_interval(k, v, sd, theta, direction, &lo, &hi)) {
+            return CC_CONE_INFEASIBLE;
+        }
+        if (!ISFINITE(lo) || !ISFINITE(hi)) {
+            return CC_CONE_NONFINITE; /* overflow inside: never a non-finite bound with OK */
+        }
+        lohi[0][0] = lo;
+        lohi[0][1] = hi;
+        *n = 1;
+        return CC_CONE_OK;
+    }
+    return at_rest(k, v, theta, lohi, n);
+}
+
+/* ---- G_c: Gram matrix, object-space terms ---------------------------------- */
+
+int cc_cone_gram(const cc_cone_kin *k, cc_real a[3][3], cc_real *det)
+{
+    cc_real g[3][3];
+    int i, j, r;
+    for (i = 0; i < 3; ++i) {
+        for (j = i; j < 3; ++j) {
+            g[i][j] = L(0.0);
+            for (r = 0; r < k->nc; ++r) {
+                g[i][j] += k->GcT[3 * r + i] * k->GcT[3 * r + j];
+            }
+            g[j][i] = g[i][j];
+        }
+    }
+    a[0][0] = g[1][1] * g[2][2] - g[1][2] * g[2][1];
+    a[0][1] = g[0][2] * g[2][1] - g[0][1] * g[2][2];
+    a[0][2] = g[0][1] * g[1][2] - g[0][2] * g[1][1];
+    a[1][0] = a[0][1];
+    a[1][1] = g[0][0] * g[2][2] - g[0][2] * g[2][0];
+    a[1][2] = g[0][2] * g[1][0] - g[0][0] * g[1][2];
+    a[2][0] = a[0][2];
+    a[2][1] = a[1][2];
+    a[2][2] = g[0][0] * g[1][1] - g[0][1] * g[1][0];
+    *det = g[0][0] * a[0][0] + g[0][1] * a[1][0] + g[0][2] * a[2][0];
+    /* Hadamard: 0 <= det <= prod(diag); a small ratio means G_c is (nearly) rank-deficient */
+    if (!(*det > TOL_SING * g[0][0] * g[1][1] * g[2][2])) {
+        return CC_CONE_SINGULAR;
+    }
+    return CC_CONE_OK;
+}
+
+/* Theorem 2 for a user-given path: u in the range of G_c^T, i.e. G_c^T v = u */
+static int in_range(const cc_cone_kin *k, const cc_real v[3], const cc_real *u)
+{
+    cc_real res = L(0.0), un = L(0.0);
+    int r;
+    for (r = 0; r < k->nc; ++r) {
+        const cc_real *g = &k->GcT[3 * r];
+        const cc_real e = g[0] * v[0] + g[1] * v[1] + g[2] * v[2] - u[r];
+        res += e * e;
+        un += u[r] * u[r];
+    }
+    return !(res > TOL_PATH * TOL_PATH * un && res > TOL_PATH_ABS);
+}
+
+int cc_cone_object_terms(const cc_cone_kin *k, cc_real v[3][3])
+{
+    const cc_real *u[3];
+    cc_real a[3][3], det, y[3];
+    int i, j, r, st;
+    if (!k || !v || k->nc < 3 || k->nc > CC_CONE_MAX_NC) {
+        return CC_CONE_BAD_ARG;
+    }
+    st = cc_cone_gram(k, a, &det);
+    if (st != CC_CONE_OK) {
+        return st;
+    }
+    u[0] = k->u1;
+    u[1] = k->u2;
+    u[2] = k->u3;
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            y[j] = L(0.0);
+            for (r = 0; r < k->nc; ++r) {
+                y[j] += k->GcT[3 * r + j] * u[i][r];
+            }
+        }
+        for (j = 0; j < 3; ++j) {
+            v[i][j] = (a[j][0] * y[0] + a[j][1] * y[1] + a[j][2] * y[2]) / det;
+        }
+        if (k->check_path && !in_range(k, v[i], u[i])) {
+            return CC_CONE_CONTACT;
+        }
+    }
+    return CC_CONE_OK;
+}
+
+/* ---- F_A in contact space -------------------------------------------------- */
+
+/* A lies in range(G_c^T): the null space of G_c gives equality rows
+ * (Gram-Schmidt on the columns of I - G_c^T P). */
+static void null_rows(const cc_cone_kin *k, sink *c)
+{
+    const int nc = k->nc;
+    cc_real *F = c->F;
+    int it, i, j, r;
+    for (it = 0; it < nc - 3; ++it) {
+        cc_real best[CC_CONE_MAX_NC], bestn = L(0.0);
+        for (i = 0; i < nc; ++i) {
+            cc_real col[CC_CONE_MAX_NC], cn = L(0.0);
+            for (r = 0; r < nc; ++r) {
+                const cc_real *g = &k->GcT[3 * r];
+                col[r] = (r == i ? L(1.0) : L(0.0)) - (g[0] * c->Pm[0][i] + g[1] * c->Pm[1][i] + g[2] * c->Pm[2][i]);
+            }
+            for (j = c->n - c->neq; j < c->n; j += 2) {
+                cc_real dd = L(0.0);
+                for (r = 0; r < nc; ++r) {
+                    dd += F[j * nc + r] * col[r];
+                }
+                for (r = 0; r < nc; ++r) {
+                    col[r] -= dd * F[j * nc + r];
+                }
+            }
+            for (r = 0; r < nc; ++r) {
+                cn += col[r] * col[r];
+            }
+            if (cn > bestn) {
+                bestn = cn;
+                for (r = 0; r < nc; ++r) {
+                    best[r] = col[r];
+                }
+            }
+        }
+        if (!(bestn > TOL_NULL) || c->n + 2 > c->cap) {
+            break;
+        }
+        bestn = SQRT(bestn);
+        for (r = 0; r < nc; ++r) {
+            F[c->n * nc + r] = best[r] / bestn;
+            F[(c->n + 1) * nc + r] = -best[r] / bestn;
+        }
+        c->n += 2;
+        c->neq += 2;
+    }
+}
+
+int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int *n_rows, int *n_eq_rows)
+{
+    cc_real Pm[3][CC_CONE_MAX_NC], a[3][3], det;
+    sink c;
+    int idx[CC_CONE_MAX_GEN], n, i, r, st;
+    if (!k || !F_A || !n_rows || !n_eq_rows || direction < -1 || direction > 1 || k->nc < 3
+        || k->nc > CC_CONE_MAX_NC) {
+        return CC_CONE_BAD_ARG;
+    }
+    *n_rows = 0;
+    *n_eq_rows = 0;
+    st = cc_cone_gram(k, a, &det);
+    if (st != CC_CONE_OK) {
+        return st;
+    }
+    /* P = (G_c G_c^T)^-1 G_c, the left inverse of G_c^T */
+    for (i = 0; i < 3; ++i) {
+        for (r = 0; r < k->nc; ++r) {
+            const cc_real *g = &k->GcT[3 * r];
+            Pm[i][r] = (a[i][0] * g[0] + a[i][1] * g[1] + a[i][2] * g[2]) / det;
+        }
+    }
+    c.kind = SINK_CONTACT;
+    c.F = F_A;
+    c.Pm = (const cc_real (*)[CC_CONE_MAX_NC])Pm;
+    c.nc = k->nc;
+    c.n = 0;
+    c.neq = 0;
+    c.cap = cap;
+    n = cc_cone_select(k, direction, idx);
+    for (c.eq_pass = 0; c.eq_pass < 2; ++c.eq_pass) { /* inequality rows first */
+        facets(k->b, idx, n, &c);
+    }
+    null_rows(k, &c);
+    *n_rows = c.n;
+    *n_eq_rows = c.neq;
+    return CC_CONE_OK;
+}

@@ -1,0 +1,136 @@
+/*
+ * cc_cone.h - the scene-independent part of the s'' bounds (Eqn 16): the face
+ * normals of the object-space cone cone(b_k) from its generators, the s''
+ * interval they leave, the union at rest in consistent mode, and F_A in
+ * contact space.  A generated scene computes the symbolic quantities at s
+ * (a cc_cone_kin) and calls these functions.
+ *
+ * C99, <math.h> only, no heap, no recursion, no VLAs, no mutable globals;
+ * every function returns a status.  Status codes and modes have the values
+ * of the generated NAME_* codes, so a status passes through as is.
+ *
+ * Precision: cc_real is double, or float where CC_SINGLE (or CC_CONE_SINGLE)
+ * is defined.  The float functions have their own names (suffix _f32), so a
+ * float scene linked with the double library fails to link instead of
+ * running with the wrong types.  runtime/cc_cone.c builds the precision of
+ * its compile flags, runtime/cc_cone_f32.c the float one when the flags do
+ * not already: link every runtime/cc_*.c and each scene finds its library.
+ */
+#ifndef CC_CONE_H
+#define CC_CONE_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if defined(CC_SINGLE) || defined(CC_CONE_SINGLE)
+#define CC_CONE_F32 1
+#else
+#define CC_CONE_F32 0
+#endif
+
+/* cc_real: the same typedef as runtime/cc_phase.h's (include that one first
+ * when a file needs both). */
+#if !defined(CC_PHASE_H) && !defined(CC_REAL_DEFINED)
+#define CC_REAL_DEFINED
+#if CC_CONE_F32
+typedef float cc_real;
+#else
+typedef double cc_real;
+#endif
+#endif
+#if defined(CC_PHASE_H) && CC_CONE_F32 && !defined(CC_SINGLE)
+#error "cc_phase.h's cc_real is double here: a float scene with the double integrator includes only cc_cone.h"
+#endif
+
+#if CC_CONE_F32
+#define cc_cone_select cc_cone_select_f32
+#define cc_cone_facets cc_cone_facets_f32
+#define cc_cone_interval cc_cone_interval_f32
+#define cc_cone_bounds cc_cone_bounds_f32
+#define cc_cone_gram cc_cone_gram_f32
+#define cc_cone_object_terms cc_cone_object_terms_f32
+#define cc_cone_rows cc_cone_rows_f32
+#endif
+
+/* Capacities of the library's local arrays (a scene checks its sizes
+ * against them at compile time). */
+#define CC_CONE_MAX_GEN 16  /* generators: 2 per contact */
+#define CC_CONE_MAX_NC 16   /* contact-space dimension (rows of G_c^T) */
+/* face normals of a cone of n generators: pairs, in-plane sides, 3 for a point */
+#define CC_CONE_MAX_FACETS(n) ((n) * ((n) - 1) / 2 + (n) + 3)
+
+/* Status codes (the generated NAME_* values) */
+#define CC_CONE_OK 0
+#define CC_CONE_INFEASIBLE 1
+#define CC_CONE_NONFINITE 3
+#define CC_CONE_SINGULAR 4
+#define CC_CONE_BAD_ARG 6
+#define CC_CONE_CONTACT 7
+
+/* Sliding-direction modes (NAME_MODE_*) */
+#define CC_CONE_MODE_PAPER 0
+#define CC_CONE_MODE_CONSISTENT 1
+
+#define CC_CONE_MAX_INTERVALS 3
+
+/* What Eqn 15 and 16 need at one s, as a scene computes it. */
+typedef struct {
+    int nc;                   /* rows of G_c^T: 3..CC_CONE_MAX_NC */
+    int ncontact;             /* contacts; generators 2c (e+) and 2c+1 (e-) belong to contact c */
+    const int *slide_index;   /* per contact: its index in slip, or -1 (fixed contact) */
+    const cc_real *GcT;       /* nc x 3, row-major: G_c^T (Eqn 3) */
+    const cc_real *u1;        /* nc: Eqn 15 */
+    const cc_real *u2;
+    const cc_real *u3;
+    const cc_real (*b)[3];    /* 2 ncontact object-space generators M^-1 w_k */
+    const cc_real *slip;      /* per sliding contact: slip velocity per unit s_dot */
+    int check_path;           /* 1: check Theorem 2 (u_i in the range of G_c^T): a user-given path */
+} cc_cone_kin;
+
+/* The generators used for a direction: +1 (s_dot > 0), -1 (s_dot < 0), 0 (all
+ * contacts sticking: full cones).  Fixed contacts use both edges, a sliding
+ * contact the one opposing its slip.  Writes idx, returns how many. */
+int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN]);
+
+/* Face normals of cone(b[idx[0..n-1]]) in R^3, found from the generators (a
+ * pair spans a facet when all others lie on one side of its plane): rows
+ * nv . a <= 0 (eq[i] = 0) or nv . a = 0 (eq[i] = 1, a cone that spans a
+ * subspace).  Unit rows; at most CC_CONE_MAX_FACETS(n).  BAD_ARG when cap is
+ * too small for them or n is out of range. */
+int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)[3], int *eq, int cap,
+                   int *n_rows);
+
+/* The s'' interval of nv . (v[0] s'' + v[1] sd^2 + v[2]) <= 0 over the faces
+ * of the cone of the direction's generators, inside [-theta, theta]: 1 and
+ * [*lo, *hi] when non-empty, else 0. */
+int cc_cone_interval(const cc_cone_kin *k, const cc_real v[3][3], cc_real sd, cc_real theta, int direction,
+                     cc_real *lo, cc_real *hi);
+
+/* The admissible s'' at (s, sd) for a mode: 1 to 3 sorted disjoint intervals
+ * lohi[0..*n-1] (consistent mode at rest: backward sliding, sticking at 0,
+ * forward sliding).  OK, INFEASIBLE (*n = 0), NONFINITE (an overflow inside),
+ * BAD_ARG. */
+int cc_cone_bounds(const cc_cone_kin *k, const cc_real v[3][3], int mode, cc_real sd, cc_real theta,
+                   cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
+
+/* Adjugate a and determinant of the Gram matrix G_c G_c^T; SINGULAR when
+ * det is below CC_CONE tolerance of its Hadamard bound (G_c rank-deficient). */
+int cc_cone_gram(const cc_cone_kin *k, cc_real a[3][3], cc_real *det);
+
+/* v_i = (G_c G_c^T)^-1 G_c u_i for u1, u2, u3: the object-space terms of
+ * Eqn 15.  SINGULAR, or CONTACT when check_path is set and a u_i is not in
+ * the range of G_c^T. */
+int cc_cone_object_terms(const cc_cone_kin *k, cc_real v[3][3]);
+
+/* F_A in contact space (Eqn 16) for a direction: unit rows F_A g <= 0 of the
+ * cone A = G_c^T cone(b), inequality rows first, then equality rows as +/-
+ * pairs (the plane of a rank-2 cone, the null space of G_c).  F_A is
+ * cap x nc, row-major. */
+int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int *n_rows, int *n_eq_rows);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* CC_CONE_H */
