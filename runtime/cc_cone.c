@@ -6,7 +6,24 @@
 
 #include <math.h>
 
-#if CC_CONE_F32
+#ifdef CC_CONE_SINGLE
+/* The float build's file-scope names differ from the double build's, so that
+ * whole-program analysers (cppcheck) tell the two apart. */
+#define dot3 dot3_f32
+#define cross3 cross3_f32
+#define norm3 norm3_f32
+#define scale3 scale3_f32
+#define bound_row bound_row_f32
+#define store store_f32
+#define emit emit_f32
+#define sides sides_f32
+#define unit_row unit_row_f32
+#define low_rank low_rank_f32
+#define facets facets_f32
+#define at_rest at_rest_f32
+#define in_range in_range_f32
+#define null_rows null_rows_f32
+#define sink sink_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
 #define FABS fabsf
@@ -37,24 +54,24 @@
 
 /* ---- small vector helpers ------------------------------------------------ */
 
-static cc_real dot3(const cc_real a[3], const cc_real b[3])
+static cc_real dot3(const cc_real *a, const cc_real *b)
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-static void cross3(const cc_real a[3], const cc_real b[3], cc_real c[3])
+static void cross3(const cc_real *a, const cc_real *b, cc_real *c)
 {
     c[0] = a[1] * b[2] - a[2] * b[1];
     c[1] = a[2] * b[0] - a[0] * b[2];
     c[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-static cc_real norm3(const cc_real a[3])
+static cc_real norm3(const cc_real *a)
 {
     return SQRT(dot3(a, a));
 }
 
-static void scale3(cc_real a[3], cc_real f)
+static void scale3(cc_real *a, cc_real f)
 {
     a[0] *= f;
     a[1] *= f;
@@ -167,65 +184,78 @@ static void emit(sink *c, const cc_real nv[3], int eq)
 
 /* ---- facet enumeration ----------------------------------------------------- */
 
-/* Which side of the plane with unit normal c the generators other than i and
- * j lie on: bit 1 some above, bit 2 some below (both: not a facet). */
-static int sides(const cc_real (*b)[3], const int *idx, const cc_real *len, int n, const cc_real c[3], int i,
-                 int j)
+/* Which side of the plane with normal c (length cn) the unit generators u
+ * other than i and j lie on: bit 1 some above, bit 2 some below (both: not a
+ * facet, and the scan stops). */
+static int sides(const cc_real (*u)[3], const int *live, int n, const cc_real c[3], cc_real cn, int i, int j)
 {
+    const cc_real tol = TOL_CLASSIFY * cn;
     int k, s = 0;
-    for (k = 0; k < n; ++k) {
+    for (k = 0; k < n && s != 3; ++k) {
         cc_real d;
-        if (k == i || k == j || len[k] == L(0.0)) {
+        if (k == i || k == j || !live[k]) {
             continue;
         }
-        d = dot3(c, b[idx[k]]) / len[k];
-        if (d > TOL_CLASSIFY) {
+        d = dot3(c, u[k]);
+        if (d > tol) {
             s |= 1;
-        } else if (d < -TOL_CLASSIFY) {
+        } else if (d < -tol) {
             s |= 2;
         }
     }
     return s;
 }
 
-/* rank 0 or 1: a point, a ray or a line */
-static void low_rank(const cc_real (*b)[3], const int *idx, const cc_real *len, int n, sink *out)
+/* c / cn, negated when the generators lie above (the row points away from the cone) */
+static void unit_row(cc_real *c, cc_real cn, int flip)
 {
-    cc_real d[3] = { L(0.0), L(0.0), L(0.0) }, e[3], u[3], w[3], un;
-    int i, first = -1, opposite = 0;
+    c[0] /= cn;
+    c[1] /= cn;
+    c[2] /= cn;
+    if (flip) {
+        scale3(c, L(-1.0));
+    }
+}
+
+/* rank 0 or 1: a point, a ray or a line */
+static void low_rank(const cc_real (*u)[3], const int *live, int n, sink *out)
+{
+    cc_real d[3] = { L(0.0), L(0.0), L(0.0) }, e[3] = { L(0.0), L(0.0), L(0.0) }, w[3] = { L(0.0), L(0.0), L(0.0) };
+    cc_real x[3], wn;
+    int i, axis, first = -1, opposite = 0;
     for (i = 0; i < n; ++i) {
-        if (len[i] == L(0.0)) {
+        if (!live[i]) {
             continue;
         }
         if (first < 0) {
             first = i;
-            d[0] = b[idx[i]][0] / len[i];
-            d[1] = b[idx[i]][1] / len[i];
-            d[2] = b[idx[i]][2] / len[i];
-        } else if (dot3(d, b[idx[i]]) < L(0.0)) {
+            d[0] = u[i][0];
+            d[1] = u[i][1];
+            d[2] = u[i][2];
+        } else if (dot3(d, u[i]) < L(0.0)) {
             opposite = 1;
         }
     }
     if (first < 0) {
-        for (i = 0; i < 3; ++i) {
+        for (axis = 0; axis < 3; ++axis) {
             e[0] = e[1] = e[2] = L(0.0);
-            e[i] = L(1.0);
+            e[axis] = L(1.0);
             emit(out, e, 1);
         }
         return;
     }
-    /* two unit vectors orthogonal to d */
-    e[0] = e[1] = e[2] = L(0.0);
-    i = FABS(d[0]) <= FABS(d[1]) ? (FABS(d[0]) <= FABS(d[2]) ? 0 : 2) : (FABS(d[1]) <= FABS(d[2]) ? 1 : 2);
-    e[i] = L(1.0);
-    cross3(d, e, u);
-    un = norm3(u);
-    u[0] /= un;
-    u[1] /= un;
-    u[2] /= un;
-    cross3(d, u, w);
-    emit(out, u, 1);
+    /* two unit vectors orthogonal to d: d x (the axis least along d), and d x that */
+    axis = FABS(d[0]) <= FABS(d[1]) ? (FABS(d[0]) <= FABS(d[2]) ? 0 : 2) : (FABS(d[1]) <= FABS(d[2]) ? 1 : 2);
+    w[0] = axis == 0 ? L(0.0) : (axis == 1 ? -d[2] : d[1]); /* w = d x e_axis */
+    w[1] = axis == 1 ? L(0.0) : (axis == 0 ? d[2] : -d[0]);
+    w[2] = axis == 2 ? L(0.0) : (axis == 0 ? -d[1] : d[0]);
+    wn = norm3(w);
+    unit_row(w, wn, 0);
+    x[0] = d[1] * w[2] - d[2] * w[1]; /* x = d x w */
+    x[1] = d[2] * w[0] - d[0] * w[2];
+    x[2] = d[0] * w[1] - d[1] * w[0];
     emit(out, w, 1);
+    emit(out, x, 1);
     if (!opposite) {
         scale3(d, L(-1.0));
         emit(out, d, 0);
@@ -233,11 +263,12 @@ static void low_rank(const cc_real (*b)[3], const int *idx, const cc_real *len, 
 }
 
 /* The face normals of cone(b[idx[0..n-1]]), streamed to out.  The facet
- * structure is found at every call: no structure is assumed along the path. */
+ * structure is found at every call: no structure is assumed along the path.
+ * The generators are scaled to unit length first (a zero one adds nothing). */
 static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
 {
-    cc_real len[CC_CONE_MAX_GEN], c[3], plane[3], big = L(0.0);
-    int i, j, s, pairs = 0, coplanar = 0;
+    cc_real u[CC_CONE_MAX_GEN][3], len[CC_CONE_MAX_GEN], c[3], plane[3], big = L(0.0), cn;
+    int live[CC_CONE_MAX_GEN], i, j, s, pairs = 0, coplanar = 0;
     for (i = 0; i < n; ++i) {
         len[i] = norm3(b[idx[i]]);
         if (len[i] > big) {
@@ -245,29 +276,31 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
         }
     }
     for (i = 0; i < n; ++i) {
-        if (len[i] <= TOL_PARALLEL * big) {
-            len[i] = L(0.0); /* a zero generator adds nothing */
+        live[i] = len[i] > TOL_PARALLEL * big;
+        if (live[i]) {
+            u[i][0] = b[idx[i]][0] / len[i];
+            u[i][1] = b[idx[i]][1] / len[i];
+            u[i][2] = b[idx[i]][2] / len[i];
         }
     }
     for (i = 0; i < n; ++i) {
-        for (j = i + 1; j < n; ++j) {
-            cc_real cn;
-            if (len[i] == L(0.0) || len[j] == L(0.0)) {
+        for (j = i + 1; j < n && live[i]; ++j) {
+            if (!live[j]) {
                 continue;
             }
+            /* the row from the generators as given (not the unit ones): the
+             * bounds stay bitwise those of the pre-library code */
             cross3(b[idx[i]], b[idx[j]], c);
             cn = norm3(c);
             if (cn <= TOL_PARALLEL * len[i] * len[j]) {
                 continue;
             }
             ++pairs;
-            c[0] /= cn;
-            c[1] /= cn;
-            c[2] /= cn;
-            s = sides(b, idx, len, n, c, i, j);
+            s = sides((const cc_real (*)[3])u, live, n, c, cn, i, j);
             if (s == 3) {
                 continue;
             }
+            unit_row(c, cn, s == 1);
             if (s == 0) {
                 if (!coplanar) {
                     plane[0] = c[0];
@@ -277,9 +310,6 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
                 }
                 continue;
             }
-            if (s == 1) {
-                scale3(c, L(-1.0));
-            }
             emit(out, c, 0);
         }
     }
@@ -287,33 +317,27 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
         /* rank 2: the plane is an equality; the sector's sides are in-plane facets */
         emit(out, plane, 1);
         for (i = 0; i < n; ++i) {
-            cc_real cn;
-            if (len[i] == L(0.0)) {
+            if (!live[i]) {
                 continue;
             }
             cross3(plane, b[idx[i]], c);
             cn = norm3(c);
-            c[0] /= cn;
-            c[1] /= cn;
-            c[2] /= cn;
-            s = sides(b, idx, len, n, c, i, i);
+            s = sides((const cc_real (*)[3])u, live, n, c, cn, i, i);
             if (s == 3) {
                 continue; /* the generators span the whole plane on both sides */
             }
-            if (s == 1) {
-                scale3(c, L(-1.0));
-            }
+            unit_row(c, cn, s == 1);
             emit(out, c, 0);
         }
     } else if (pairs == 0) {
-        low_rank(b, idx, len, n, out);
+        low_rank((const cc_real (*)[3])u, live, n, out);
     }
 }
 
 int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)[3], int *eq, int cap,
                    int *n_rows)
 {
-    sink c;
+    sink c = { 0 };
     if (!b || !idx || !rows || !eq || !n_rows || n < 0 || n > CC_CONE_MAX_GEN) {
         return CC_CONE_BAD_ARG;
     }
@@ -352,7 +376,7 @@ int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN]
 int cc_cone_interval(const cc_cone_kin *k, const cc_real v[3][3], cc_real sd, cc_real theta, int direction,
                      cc_real *lo, cc_real *hi)
 {
-    sink c;
+    sink c = { 0 };
     int idx[CC_CONE_MAX_GEN], n, i;
     cc_real slack;
     c.kind = SINK_INTERVAL;
@@ -580,7 +604,7 @@ static void null_rows(const cc_cone_kin *k, sink *c)
 int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int *n_rows, int *n_eq_rows)
 {
     cc_real Pm[3][CC_CONE_MAX_NC], a[3][3], det;
-    sink c;
+    sink c = { 0 };
     int idx[CC_CONE_MAX_GEN], n, i, r, st;
     if (!k || !F_A || !n_rows || !n_eq_rows || direction < -1 || direction > 1 || k->nc < 3
         || k->nc > CC_CONE_MAX_NC) {

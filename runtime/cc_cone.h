@@ -23,27 +23,19 @@
 extern "C" {
 #endif
 
-#if defined(CC_SINGLE) || defined(CC_CONE_SINGLE)
-#define CC_CONE_F32 1
-#else
-#define CC_CONE_F32 0
+#if defined(CC_SINGLE) && !defined(CC_CONE_SINGLE)
+#define CC_CONE_SINGLE /* the build's float switch */
 #endif
 
-/* cc_real: the same typedef as runtime/cc_phase.h's (include that one first
- * when a file needs both). */
-#if !defined(CC_PHASE_H) && !defined(CC_REAL_DEFINED)
-#define CC_REAL_DEFINED
-#if CC_CONE_F32
+/* cc_real: double, or float (runtime/cc_phase.h has the same switch: a file
+ * that needs the integrator and the cone library includes one of them). */
+#ifdef CC_CONE_SINGLE
 typedef float cc_real;
 #else
 typedef double cc_real;
 #endif
-#endif
-#if defined(CC_PHASE_H) && CC_CONE_F32 && !defined(CC_SINGLE)
-#error "cc_phase.h's cc_real is double here: a float scene with the double integrator includes only cc_cone.h"
-#endif
 
-#if CC_CONE_F32
+#ifdef CC_CONE_SINGLE
 #define cc_cone_select cc_cone_select_f32
 #define cc_cone_facets cc_cone_facets_f32
 #define cc_cone_interval cc_cone_interval_f32

@@ -27,6 +27,7 @@ Tolerances (float32 error analysis, see docs/embedded.md):
 Tests skip when the cross tools or QEMU are missing.
 """
 import fcntl
+import glob
 import json
 import os
 import shutil
@@ -393,7 +394,7 @@ def test_float_build_clean_under_strict_warnings():
     if RV_OK:
         ccs.append(("riscv64-unknown-elf-gcc", ["-march=rv32imafc", "-mabi=ilp32f", "--specs=picolibc.specs"]))
     for cc, extra in ccs:
-        runtime = [str(p.relative_to(ROOT)) for p in sorted((ROOT / "runtime").glob("cc_*.c"))]
+        runtime = sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "runtime", "cc_*.c")))
         for src in ["generated/paper_pr_f32/paper_pr_f32.c", "embedded/fw_example.c"] + runtime:
             r = subprocess.run([cc] + extra + flags + [src, "-o", os.devnull], cwd=ROOT,
                                capture_output=True, text=True)
