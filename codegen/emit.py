@@ -1,6 +1,5 @@
 """Derivation -> plain data for the templates -> C files (byte-identical for the same input)."""
 
-import math
 from pathlib import Path
 
 import jinja2
@@ -26,21 +25,53 @@ def environment():
 
 
 class Block:
-    """One CSE'd block of straight-line C: temporaries, then output assignments."""
+    """One CSE'd block of straight-line C: temporaries, then output assignments.
 
-    def __init__(self, printer, outputs, ctype, prefix="t"):
+    With `invariant` (the parameter symbols), the temporaries that depend on
+    the parameters alone are split off into `hoisted`: assignments to
+    `c[j]` that NAME_prepare runs once per parameter set; the block's own
+    lines read them from `c[j]`.
+    """
+
+    def __init__(self, printer, outputs, ctype, prefix="t", invariant=None):
         # outputs: list of (C lvalue, sympy expr)
         exprs = [sp.sympify(e) for _, e in outputs]
         repl, reduced = sp.cse(exprs, symbols=sp.numbered_symbols(prefix), order="canonical")
-        self.lines = []
+        self.lines, self.hoisted = [], []
+        inv = set(invariant) if invariant is not None else None
+        named = []
         for t, e in repl:
-            printer.names[t] = str(t)
-            self.lines.append(f"const {ctype} {t} = {printer.doprint(e)};")
+            if inv is not None and e.free_symbols <= inv:
+                inv.add(t)
+                name = f"c[{len(self.hoisted)}]"
+                self.hoisted.append(f"{name} = {printer.doprint(e)};")
+            else:
+                name = str(t)
+                self.lines.append(f"const {ctype} {t} = {printer.doprint(e)};")
+            printer.names[t] = name
+            named.append(t)
         for (lv, _), e in zip(outputs, reduced):
             self.lines.append(f"{lv} = {printer.doprint(e)};")
-        for t, _ in repl:
+        for t in named:
             del printer.names[t]
         self.ops = sum(sp.count_ops(e) for _, e in repl) + sum(sp.count_ops(e) for e in reduced)
+
+
+def _rows(items, width=88):
+    """Comma-separated items wrapped into lines (an initializer's body)."""
+    rows, cur = [], ""
+    for i, it in enumerate(items):
+        piece = it + ("," if i < len(items) - 1 else "")
+        if cur and len(cur) + 1 + len(piece) > width:
+            rows.append(cur)
+            cur = piece
+        else:
+            cur = f"{cur} {piece}" if cur else piece
+    return rows + ([cur] if cur else [])
+
+
+REACH_TEST = {"nonneg": "!({r} >= {z})", "unit": "!({r} >= -{o} && {r} <= {o})", "pos": "!({r} > {z})"}
+REACH_WHY = {"nonneg": "square root", "unit": "asin/acos", "pos": "log"}
 
 
 def model(d, single=False, bake=False, source="scene.toml", prefix=None):
@@ -56,38 +87,51 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         names[ph.ddq[i]] = f"ddq[{i}]"
     nq, nr, m, K = len(ph.q), len(kin.q_r), kin.GcT.shape[0], len(cone.b)
     slide = [i for i, c in enumerate(sc.contacts) if c.mode == "sliding"]
+    check_path = any(v == "given" for v in d.path.solved.values())
+    lit = printer._lit
 
     blocks = {}
     blocks["range"] = Block(printer, [("*s_min", sc.s_range[0]), ("*s_max", sc.s_range[1])], ctype, "rg")
     reach = d.path.reach
     blocks["reach"] = Block(printer, [(f"r[{i}]", e) for i, (e, _, _) in enumerate(reach)], ctype, "rc")
+    reach_tests = [{"test": REACH_TEST[k].format(r=f"r[{i}]", z=lit(0), o=lit(1)), "why": f"{REACH_WHY[k]} in {n}"}
+                   for i, (_, k, n) in enumerate(reach)]
     outs = [(f"q[{i}]", e) for i, e in enumerate(d.path.q)]
     outs += [(f"dq[{i}]", e) for i, e in enumerate(d.dq)]
     outs += [(f"ddq[{i}]", e) for i, e in enumerate(d.ddq)]
     blocks["path"] = Block(printer, outs, ctype, "pa")
     taus = [(i, ck.tau) for i, ck in enumerate(kin.contacts) if ck.tau is not None]
     blocks["tau"] = Block(printer, [(f"tau[{j}]", e) for j, (_, e) in enumerate(taus)], ctype, "ta")
-    outs = [(f"k->GcT[{r}][{c}]", kin.GcT[r, c]) for r in range(m) for c in range(3)]
-    outs += [(f"k->u1[{r}]", ph.u1[r]) for r in range(m)]
-    outs += [(f"k->u2[{r}]", ph.u2[r]) for r in range(m)]
-    outs += [(f"k->u3[{r}]", ph.u3[r]) for r in range(m)]
-    outs += [(f"k->b[{j}][{c}]", b[c]) for j, b in enumerate(cone.b) for c in range(3)]
-    outs += [(f"k->slip[{j}]", e) for j, (_, e) in enumerate(ph.slip)]
-    # the kinematics with the path substituted, for prepare()
+    # robot-side u1, u2, u3 of Eqn 15 in the configuration (after the path block)
+    outs = [(f"u{i + 1}[{r}]", u[r]) for i, u in enumerate((ph.u1, ph.u2, ph.u3)) for r in range(m)]
+    blocks["phase"] = Block(printer, outs, ctype, "ph")
+    # what the bounds need at s, with the path substituted before CSE (so
+    # sin(asin(x)) and repeated trigonometry fold away): G_c^T, the object-side
+    # terms v of Eqn 15 (u_i = G_c^T v_i: v1 = q_o', v2 = q_o'', v3 = -M^-1 n_o;
+    # accurate where the robot-side form cancels, near a reach limit), the cone
+    # generators M^-1 w_k, the slip, and where the contacts are on their edges
     subst = {}
     for i, v in enumerate(ph.q):
         subst[v] = d.path.q[i]
         subst[ph.dq[i]] = d.dq[i]
         subst[ph.ddq[i]] = d.ddq[i]
+    v3 = -cone.Minv_no
+    outs = [(f"k->GcT[{r}][{c}]", kin.GcT[r, c]) for r in range(m) for c in range(3)]
+    outs += [(f"k->v[0][{c}]", d.dq[c]) for c in range(3)]
+    outs += [(f"k->v[1][{c}]", d.ddq[c]) for c in range(3)]
+    outs += [(f"k->v[2][{c}]", v3[c]) for c in range(3)]
+    outs += [(f"k->b[{j}][{c}]", b[c]) for j, b in enumerate(cone.b) for c in range(3)]
+    outs += [(f"k->slip[{j}]", e) for j, (_, e) in enumerate(ph.slip)]
+    outs += [(f"tau[{j}]", e) for j, (_, e) in enumerate(taus)]
     fused = [(lv, sp.sympify(e).xreplace(subst)) for lv, e in outs]
-    fused += [(f"tau[{j}]", sp.sympify(e).xreplace(subst)) for j, (_, e) in enumerate(taus)]
-    blocks["fused"] = Block(printer, fused, ctype, "k")
+    params = [sc.symbols[p.name] for p in sc.params]
+    blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     outs += [(f"normal[{i}][{j}]", ck.n[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     blocks["contacts"] = Block(printer, outs, ctype, "ct")
     checks = [("mass", sc.mass), ("inertia", sc.inertia), ("bound", sc.sdd_bound)]
     checks += [(f"friction of contact {c.name}", c.friction) for c in sc.contacts]
-    blocks["theta"] = Block(printer, [("theta", sc.sdd_bound)], ctype, "th")
+    blocks["theta"] = Block(printer, [("pp->theta", sc.sdd_bound)], ctype, "th")
     blocks["pchk"] = Block(printer, [(f"v[{i}]", e) for i, (_, e) in enumerate(checks)], ctype, "pc")
 
     cases = []
@@ -110,17 +154,18 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     return {
         "version": __version__, "source": source, "title": sc.title,
         "pfx": pfx, "PFX": pfx.upper(), "real": ctype, "single": single, "bake": bake,
-        "lit": printer._lit, "fn": (lambda n: n + "f") if single else (lambda n: n),
-        "params": [{"name": p.name, "default": printer._lit(p.default), "doc": p.doc} for p in sc.params],
+        "lit": lit,
+        "params": [{"name": p.name, "default": lit(p.default), "doc": p.doc} for p in sc.params],
+        "param_rows": _rows([f"p->{p.name}" for p in sc.params]),
         "coords": d.path.names, "nq": nq, "nr": nr, "nc": m, "ncontact": len(sc.contacts),
         "nslide": len(slide), "ngen": K, "fa_rows": fa_rows, "contacts": contacts,
-        "reach": [{"kind": k, "coord": n} for _, k, n in reach], "nreach": len(reach),
-        "taus": [{"contact": sc.contacts[i].name} for i, _ in taus], "ntau": len(taus),
+        "reach": reach_tests, "nreach": len(reach),
+        "ntau": len(taus), "nhoist": len(blocks["kin"].hoisted), "hoisted": blocks["kin"].hoisted,
         "checks": [name for name, _ in checks], "nchecks": len(checks),
         "cases": cases, "ncases": len(cases),
         "blocks": {k: b.lines for k, b in blocks.items()},
         "ops": {k: b.ops for k, b in blocks.items()},
-        "check_path": any(v == "given" for v in d.path.solved.values()),
+        "check_path": check_path,
         "internal_moving": bool(d.internal["moving"]), "internal_rest": bool(d.internal["rest"]),
     }
 

@@ -373,7 +373,7 @@ int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN]
     return n;
 }
 
-int cc_cone_interval(const cc_cone_kin *k, const cc_real v[3][3], cc_real sd, cc_real theta, int direction,
+int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
                      cc_real *lo, cc_real *hi)
 {
     sink c = { 0 };
@@ -410,7 +410,7 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real v[3][3], cc_real sd, cc
 
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
  * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
-static int at_rest(const cc_cone_kin *k, const cc_real v[3][3], cc_real theta,
+static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
                    cc_real out[CC_CONE_MAX_INTERVALS][2], int *n_out)
 {
     cc_real piece[3][2], lo, hi;
@@ -450,7 +450,7 @@ static int at_rest(const cc_cone_kin *k, const cc_real v[3][3], cc_real theta,
     return *n_out > 0 ? CC_CONE_OK : CC_CONE_INFEASIBLE;
 }
 
-int cc_cone_bounds(const cc_cone_kin *k, const cc_real v[3][3], int mode, cc_real sd, cc_real theta,
+int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                    cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     cc_real lo, hi;
@@ -518,6 +518,20 @@ static int in_range(const cc_cone_kin *k, const cc_real v[3], const cc_real *u)
         un += u[r] * u[r];
     }
     return !(res > TOL_PATH * TOL_PATH * un && res > TOL_PATH_ABS);
+}
+
+int cc_cone_check(const cc_cone_kin *k, const cc_real (*v)[3])
+{
+    cc_real a[3][3], det;
+    int st;
+    if (!k || !v || k->nc < 3 || k->nc > CC_CONE_MAX_NC) {
+        return CC_CONE_BAD_ARG;
+    }
+    st = cc_cone_gram(k, a, &det);
+    if (st == CC_CONE_OK && k->check_path && (!in_range(k, v[0], k->u1) || !in_range(k, v[1], k->u2))) {
+        return CC_CONE_CONTACT;
+    }
+    return st;
 }
 
 int cc_cone_object_terms(const cc_cone_kin *k, cc_real v[3][3])
@@ -637,5 +651,44 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
     null_rows(k, &c);
     *n_rows = c.n;
     *n_eq_rows = c.neq;
+    return CC_CONE_OK;
+}
+
+/* ---- checks of a scene's numbers ------------------------------------------- */
+
+int cc_cone_finite(const cc_real *v, int n)
+{
+    cc_real acc = L(0.0);
+    int i;
+    for (i = 0; i < n; ++i) {
+        acc += v[i];
+    }
+    return ISFINITE(acc);
+}
+
+int cc_cone_unit_interval(const cc_real *v, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!(v[i] >= L(0.0) && v[i] <= L(1.0))) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int cc_cone_check_params(const cc_real *v, int npos, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!ISFINITE(v[i])) {
+            return CC_CONE_BAD_PARAM;
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        if (i < npos ? !(v[i] > L(0.0)) : !(v[i] >= L(0.0) && v[i] < L(1.5707963267948966))) {
+            return CC_CONE_BAD_PARAM;
+        }
+    }
     return CC_CONE_OK;
 }

@@ -42,6 +42,10 @@ typedef double cc_real;
 #define cc_cone_bounds cc_cone_bounds_f32
 #define cc_cone_gram cc_cone_gram_f32
 #define cc_cone_object_terms cc_cone_object_terms_f32
+#define cc_cone_check cc_cone_check_f32
+#define cc_cone_finite cc_cone_finite_f32
+#define cc_cone_unit_interval cc_cone_unit_interval_f32
+#define cc_cone_check_params cc_cone_check_params_f32
 #define cc_cone_rows cc_cone_rows_f32
 #endif
 
@@ -56,6 +60,7 @@ typedef double cc_real;
 #define CC_CONE_OK 0
 #define CC_CONE_INFEASIBLE 1
 #define CC_CONE_NONFINITE 3
+#define CC_CONE_BAD_PARAM 5
 #define CC_CONE_SINGULAR 4
 #define CC_CONE_BAD_ARG 6
 #define CC_CONE_CONTACT 7
@@ -96,14 +101,14 @@ int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)
 /* The s'' interval of nv . (v[0] s'' + v[1] sd^2 + v[2]) <= 0 over the faces
  * of the cone of the direction's generators, inside [-theta, theta]: 1 and
  * [*lo, *hi] when non-empty, else 0. */
-int cc_cone_interval(const cc_cone_kin *k, const cc_real v[3][3], cc_real sd, cc_real theta, int direction,
+int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
                      cc_real *lo, cc_real *hi);
 
 /* The admissible s'' at (s, sd) for a mode: 1 to 3 sorted disjoint intervals
  * lohi[0..*n-1] (consistent mode at rest: backward sliding, sticking at 0,
  * forward sliding).  OK, INFEASIBLE (*n = 0), NONFINITE (an overflow inside),
  * BAD_ARG. */
-int cc_cone_bounds(const cc_cone_kin *k, const cc_real v[3][3], int mode, cc_real sd, cc_real theta,
+int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                    cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
 
 /* Adjugate a and determinant of the Gram matrix G_c G_c^T; SINGULAR when
@@ -115,11 +120,26 @@ int cc_cone_gram(const cc_cone_kin *k, cc_real a[3][3], cc_real *det);
  * the range of G_c^T. */
 int cc_cone_object_terms(const cc_cone_kin *k, cc_real v[3][3]);
 
+/* The checks of object-side terms v (v1 = q_o', v2 = q_o'', v3 = -M^-1 n_o,
+ * so that u_i = G_c^T v_i): SINGULAR where G_c is rank-deficient (as
+ * cc_cone_gram), and with check_path CONTACT where the robot-side u1, u2
+ * differ from G_c^T v1, G_c^T v2 (the path violates a contact). */
+int cc_cone_check(const cc_cone_kin *k, const cc_real (*v)[3]);
+
 /* F_A in contact space (Eqn 16) for a direction: unit rows F_A g <= 0 of the
  * cone A = G_c^T cone(b), inequality rows first, then equality rows as +/-
  * pairs (the plane of a rank-2 cone, the null space of G_c).  F_A is
  * cap x nc, row-major. */
 int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int *n_rows, int *n_eq_rows);
+
+/* Checks a generated scene makes on its numbers: */
+/* 1 when v[0..n-1] are finite (their sum is: an overflow is as bad) */
+int cc_cone_finite(const cc_real *v, int n);
+/* 1 when every v[i] is in [0, 1] (a contact on its edge) */
+int cc_cone_unit_interval(const cc_real *v, int n);
+/* OK when v[0..npos-1] > 0 (mass, inertia, Theta) and v[npos..n-1] are
+ * friction angles in [0, pi/2); BAD_PARAM otherwise (or non-finite) */
+int cc_cone_check_params(const cc_real *v, int npos, int n);
 
 #ifdef __cplusplus
 }

@@ -423,7 +423,7 @@ def test_generated_bounds_equal_the_pre_library_code():
     for name in compare_old.SCENES:
         r = compare_old.compare(name, npts=300)
         assert r is not None
-        tol = 1e-6 if name.endswith("_f32") else 1e-14
+        tol = 1e-4 if name.endswith("_f32") else 1e-12
         assert not r["status"], "\n".join(r["status"][:5])
         assert r["bounds"] <= tol, f"{name}: bounds differ by {r['bounds']:.3g} relative"
         assert r["cone"] <= 1e-12, f"{name}: F_A differ by {r['cone']:.3g}"

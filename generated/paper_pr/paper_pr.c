@@ -10,29 +10,21 @@
 
 #include "cc_cone.h"
 
-#define PAPER_PR_NSLIDE_A (PAPER_PR_NSLIDE > 0 ? PAPER_PR_NSLIDE : 1)
 typedef char paper_pr_fits_cc_cone[(PAPER_PR_NGEN <= CC_CONE_MAX_GEN && PAPER_PR_NC <= CC_CONE_MAX_NC) ? 1 : -1];
 
-/* The kinematic quantities at one point of the path. */
+/* What the bounds need at one s: Eqn 15 in its object-side form u_i = G_c^T v_i */
 typedef struct {
     double GcT[PAPER_PR_NC][3];   /* Eqn 3: G_c^T q_o_dot = J_c q_r_dot */
-    double u1[PAPER_PR_NC];       /* Eqn 15 */
-    double u2[PAPER_PR_NC];
-    double u3[PAPER_PR_NC];
+    double v[3][3];              /* q_o', q_o'', -M^-1 n_o */
     double b[PAPER_PR_NGEN][3];   /* M^-1 w_k: object accelerations of the cone edges */
-    double slip[PAPER_PR_NSLIDE_A];  /* slip velocity per unit s_dot at sliding contacts */
+    double slip[PAPER_PR_NSLIDE > 0 ? PAPER_PR_NSLIDE : 1];  /* slip velocity per unit s_dot */
 } paper_pr_kin;
 
-/* Contacts: index of the sliding contact (or -1), in scene order. */
-/* contact A: environment.apex on object.lower, sliding, rows 0 of G_c^T; edges 0 (+), 1 (-) */
-/* contact B: object.B on environment.floor, sliding, rows 1 of G_c^T; edges 2 (+), 3 (-) */
-/* contact C: arm.tip on object.upper, fixed, rows 2, 3 of G_c^T; edges 4 (+), 5 (-) */
+/* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
+/* A: environment.apex on object.lower, sliding, rows 0 of G_c^T */
+/* B: object.B on environment.floor, sliding, rows 1 of G_c^T */
+/* C: arm.tip on object.upper, fixed, rows 2, 3 of G_c^T */
 static const int paper_pr_slide_index[PAPER_PR_NCONTACT] = { 0, 1, -1 };
-
-static int paper_pr_finite(double v)
-{
-    return isfinite(v) != 0;
-}
 
 int paper_pr_default_params(paper_pr_params *p)
 {
@@ -81,42 +73,17 @@ int paper_pr_case(int i, paper_pr_params *p, double start[2], double goal[2])
 int paper_pr_check_params(const paper_pr_params *p)
 {
     double v[6];
-    int i;
     if (!p) {
         return PAPER_PR_BAD_ARG;
     }
-    if (!paper_pr_finite(p->w)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (!paper_pr_finite(p->l)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (!paper_pr_finite(p->d)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (!paper_pr_finite(p->h)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (!paper_pr_finite(p->alpha)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (!paper_pr_finite(p->m)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (!paper_pr_finite(p->g)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (!paper_pr_finite(p->bx)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (!paper_pr_finite(p->by)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (!paper_pr_finite(p->lr)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (!paper_pr_finite(p->Theta)) {
-        return PAPER_PR_NONFINITE;
+    {
+        const double all[11] = {
+            p->w, p->l, p->d, p->h, p->alpha, p->m, p->g, p->bx, p->by, p->lr, p->Theta
+
+        };
+        if (!cc_cone_finite(all, 11)) {
+            return PAPER_PR_NONFINITE;
+        }
     }
     v[0] = p->m;
     v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w));
@@ -125,71 +92,58 @@ int paper_pr_check_params(const paper_pr_params *p)
     v[4] = p->alpha;
     v[5] = p->alpha;
 
-    for (i = 0; i < 6; ++i) {
-        if (!paper_pr_finite(v[i])) {
-            return PAPER_PR_BAD_PARAM;
-        }
-    }
-    /* mass, inertia, bound, friction of contact A, friction of contact B, friction of contact C */
-    if (!(v[0] > 0.0) || !(v[1] > 0.0) || !(v[2] > 0.0)) {
-        return PAPER_PR_BAD_PARAM;
-    }
-    for (i = 3; i < 6; ++i) {
-        if (!(v[i] >= 0.0 && v[i] < 1.5707963267948966)) {
-            return PAPER_PR_BAD_PARAM;
-        }
-    }
-    return PAPER_PR_OK;
+    /* mass, inertia, bound, friction of contact A, friction of contact B, friction of contact C: positive, then friction angles in [0, pi/2) */
+    return cc_cone_check_params(v, 3, 6);
 }
 
 int paper_pr_range(const paper_pr_params *p, double *s_min, double *s_max)
 {
-    int st;
-    if (!p || !s_min || !s_max) {
-        return PAPER_PR_BAD_ARG;
-    }
-    st = paper_pr_check_params(p);
+    int st = (!p || !s_min || !s_max) ? PAPER_PR_BAD_ARG : paper_pr_check_params(p);
     if (st != PAPER_PR_OK) {
         return st;
     }
     *s_min = asin((0.5)*p->d/p->l);
     *s_max = (0.5)*3.1415926535897931;
 
-    if (!paper_pr_finite(*s_min) || !paper_pr_finite(*s_max)) {
-        return PAPER_PR_DOMAIN; /* the range's expressions are undefined: no path */
-    }
-    if (!(*s_min < *s_max)) {
-        return PAPER_PR_DOMAIN;
-    }
-    return PAPER_PR_OK;
+    /* undefined range expressions (NaN) or an empty range: no path */
+    return isfinite(*s_min) && isfinite(*s_max) && *s_min < *s_max ? PAPER_PR_OK : PAPER_PR_DOMAIN;
 }
 
-/* Sum of n values: non-finite if any is (or if they overflow, which is as bad). */
-static double paper_pr_sum(const double *v, int n)
+int paper_pr_prepare(const paper_pr_params *p, paper_pr_prepared *pp)
 {
-    double acc = 0.0;
-    int i;
-    for (i = 0; i < n; ++i) {
-        acc += v[i];
-    }
-    return acc;
-}
-
-/* Domain of the path at s: the range, and the reach of the closed forms
- * (square roots, asin/acos arguments). */
-static int paper_pr_check_domain(const paper_pr_params *p, double s)
-{
-    double s_min, s_max;
-    double r[2];
-    int st;
-    if (!paper_pr_finite(s)) {
-        return PAPER_PR_NONFINITE;
-    }
-    st = paper_pr_range(p, &s_min, &s_max);
+    double *c;
+    int st = (!p || !pp) ? PAPER_PR_BAD_ARG : paper_pr_range(p, &pp->s_min, &pp->s_max);
     if (st != PAPER_PR_OK) {
         return st;
     }
-    if (s < s_min || s > s_max) {
+    pp->p = *p;
+    c = pp->c; /* the kinematics' terms that depend on the parameters alone */
+    c[0] = (1.0/(fabs(p->l)));
+    c[1] = p->h - p->l;
+    c[2] = 2.0*p->d;
+    c[3] = (1.0/(p->m));
+    c[4] = sin(p->alpha);
+    c[5] = cos(p->alpha);
+    c[6] = (p->l*p->l);
+    c[7] = 3.0*c[3]/(c[6] + (p->w*p->w));
+    c[8] = c[3]*c[4];
+    c[9] = c[3]*c[5];
+    c[10] = 4.0*c[6];
+
+    pp->theta = p->Theta;
+
+    return PAPER_PR_OK;
+}
+
+/* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
+static int paper_pr_domain(const paper_pr_prepared *pp, double s)
+{
+    const paper_pr_params *p = &pp->p;
+    double r[2];
+    if (!isfinite(s)) {
+        return PAPER_PR_NONFINITE;
+    }
+    if (s < pp->s_min || s > pp->s_max) {
         return PAPER_PR_DOMAIN;
     }
     const double rc0 = sin(s);
@@ -203,27 +157,17 @@ static int paper_pr_check_domain(const paper_pr_params *p, double s)
     if (!(r[1] >= -1.0 && r[1] <= 1.0)) { /* asin/acos in q2 */
         return PAPER_PR_DOMAIN;
     }
+    (void)p;
     return PAPER_PR_OK;
 }
 
-/* contact locations along their edges must be in [0, 1] */
-static int paper_pr_check_tau(const double *tau)
-{
-    int i;
-    for (i = 0; i < 2; ++i) {
-        if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
-            return PAPER_PR_DOMAIN;
-        }
-    }
-    return PAPER_PR_OK;
-}
-
-/* Path q(s), q'(s), q''(s) with every domain check. */
-static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER_PR_NQ],
+/* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
+static int paper_pr_eval_path(const paper_pr_prepared *pp, double s, double q[PAPER_PR_NQ],
     double dq[PAPER_PR_NQ], double ddq[PAPER_PR_NQ])
 {
+    const paper_pr_params *p = &pp->p;
     double tau[2];
-    int st = paper_pr_check_domain(p, s);
+    int st = paper_pr_domain(pp, s);
     if (st != PAPER_PR_OK) {
         return st;
     }
@@ -275,9 +219,6 @@ static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER
     ddq[3] = (0.5)*pa13*pa19*pa25*(2.0*pa11 + 2.0*pa6 + 4.0*pa7) + ((1.0/4.0))*pa14*(pa23*pa23)*pa30*pa31 + (0.5)*pa19*pa23*pa25*pa27 - pa26 - pa29;
     ddq[4] = -pa12*pa28 - pa13*pa24*pa27*pa30*pa31;
 
-    if (!paper_pr_finite(paper_pr_sum(q, PAPER_PR_NQ) + paper_pr_sum(dq, PAPER_PR_NQ) + paper_pr_sum(ddq, PAPER_PR_NQ))) {
-        return PAPER_PR_SINGULAR;
-    }
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->l*p->l);
     const double ta2 = cos(q[2]);
@@ -291,190 +232,192 @@ static int paper_pr_eval_path(const paper_pr_params *p, double s, double q[PAPER
     tau[0] = ta3*(ta6*(-ta5 - q[0]) + ta9*(p->d + ta8 - q[1]));
     tau[1] = ta3*(-ta6*(p->bx + p->lr*cos(q[4]) + q[3] + ta5 - q[0]) - ta9*(p->by + p->lr*sin(q[4]) - ta8 - q[1]));
 
-    return paper_pr_check_tau(tau);
+    (void)p;
+    if (!cc_cone_finite(q, PAPER_PR_NQ) || !cc_cone_finite(dq, PAPER_PR_NQ) || !cc_cone_finite(ddq, PAPER_PR_NQ)) {
+        return PAPER_PR_SINGULAR;
+    }
+    return cc_cone_unit_interval(tau, 2) ? PAPER_PR_OK : PAPER_PR_DOMAIN;
 }
 
-/* Everything Eqn 15 and 16 need at s, with the path substituted into the
- * kinematics before CSE (so sin(asin(x)) and repeated trigonometry fold away). */
-static int paper_pr_prepare(const paper_pr_params *p, double s, paper_pr_kin *k)
+/* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
+static int paper_pr_robot_side(const paper_pr_prepared *pp, double s, double u1[PAPER_PR_NC],
+    double u2[PAPER_PR_NC], double u3[PAPER_PR_NC])
 {
+    const paper_pr_params *p = &pp->p;
+    double q[PAPER_PR_NQ], dq[PAPER_PR_NQ], ddq[PAPER_PR_NQ];
+    int st = paper_pr_eval_path(pp, s, q, dq, ddq);
+    if (st != PAPER_PR_OK) {
+        return st;
+    }
+    const double ph0 = sin(q[4]);
+    const double ph1 = dq[4]*p->lr;
+    const double ph2 = ph0*ph1;
+    const double ph3 = cos(q[4]);
+    const double ph4 = ph1*ph3;
+    const double ph5 = cos(q[2]);
+    const double ph6 = (1.0/(fabs(p->l)));
+    const double ph7 = p->l*ph5*ph6;
+    const double ph8 = dq[0]*ph7;
+    const double ph9 = p->l*sin(q[2]);
+    const double ph10 = ph6*ph9;
+    const double ph11 = dq[1]*ph10;
+    const double ph12 = (dq[4]*dq[4])*p->lr;
+    u1[0] = 0.0;
+    u1[1] = 0.0;
+    u1[2] = dq[3] - ph2;
+    u1[3] = ph4;
+    u2[0] = dq[2]*ph11 + dq[2]*ph8 - dq[2]*(dq[2]*(ph10*q[0] - ph7*(-p->d + q[1])) - ph11 - ph8);
+    u2[1] = -(dq[2]*dq[2])*(ph5*p->w + ph9);
+    u2[2] = -dq[2]*(dq[1] - ph4) + ddq[3] - ddq[4]*p->lr*ph0 - ph12*ph3;
+    u2[3] = -dq[2]*(dq[3] - dq[0] - ph2) + ddq[4]*p->lr*ph3 - ph0*ph12;
+    u3[0] = p->g*ph7;
+    u3[1] = p->g;
+    u3[2] = 0.0;
+    u3[3] = p->g;
+
+    (void)p;
+    return cc_cone_finite(u1, PAPER_PR_NC) && cc_cone_finite(u2, PAPER_PR_NC) && cc_cone_finite(u3, PAPER_PR_NC)
+        ? PAPER_PR_OK : PAPER_PR_SINGULAR;
+}
+
+/* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
+static int paper_pr_at(const paper_pr_prepared *pp, double s, paper_pr_kin *k, cc_cone_kin *view)
+{
+    const paper_pr_params *p = &pp->p;
+    const double *c = pp->c;
     double tau[2];
-    double acc;
-    int st = paper_pr_check_domain(p, s);
+    int st = paper_pr_domain(pp, s);
     if (st != PAPER_PR_OK) {
         return st;
     }
     k->slip[0] = 0.0;
-    const double k0 = (1.0/(fabs(p->l)));
     const double k1 = sin(s);
     const double k2 = k1*p->l;
-    const double k3 = k0*k2;
+    const double k3 = c[0]*k2;
     const double k4 = cos(s);
     const double k5 = k4*p->l;
-    const double k6 = k0*k5;
-    const double k7 = -p->d;
-    const double k8 = k4*p->w;
-    const double k9 = k2 + k8;
-    const double k10 = k7 + k9;
+    const double k6 = c[0]*k5;
+    const double k7 = k4*p->w;
+    const double k8 = k2 + k7;
+    const double k9 = -p->d + k8;
+    const double k10 = k1*p->w;
     const double k11 = p->d/k1;
     const double k12 = k11*k4;
-    const double k13 = k1*p->w;
-    const double k14 = k13 - k5;
-    const double k15 = -k12 - k14;
-    const double k16 = -k13 + k5;
-    const double k17 = -k16;
-    const double k18 = p->h - p->l;
-    const double k19 = k1*k18;
-    const double k20 = k19 + k8;
-    const double k21 = k18*k4;
-    const double k22 = -k21;
-    const double k23 = -k13 - k22;
-    const double k24 = (k4*k4);
-    const double k25 = (k1*k1);
-    const double k26 = p->d/k25;
-    const double k27 = k24*k26;
-    const double k28 = k19 + k2 + 2.0*k8;
-    const double k29 = -2.0*k1*p->w + k21 + k5;
-    const double k30 = -k29;
-    const double k31 = p->by - k28;
-    const double k32 = (1.0/(p->lr*p->lr));
-    const double k33 = (k31*k31);
-    const double k34 = -k32*k33 + 1.0;
-    const double k35 = sqrt(k34);
-    const double k36 = 1.0/(k35*p->lr);
-    const double k37 = k31*k36;
-    const double k38 = 2.0*k5;
-    const double k39 = 4.0*k1*p->w - 2.0*k21 - k38;
-    const double k40 = (0.5)*k39;
-    const double k41 = k30*k37 - k37*k40;
-    const double k42 = p->d + k27;
-    const double k43 = -k9;
-    const double k44 = k30*k40;
-    const double k45 = 1.0/((sqrt(k34)*k34)*(p->lr*p->lr*p->lr));
-    const double k46 = -k28*k36 - k31*k44*k45;
-    const double k47 = (k30*k30);
-    const double k48 = (k4*k4*k4);
-    const double k49 = 2.0*k2;
-    const double k50 = (1.0/(p->m));
-    const double k51 = sin(p->alpha);
-    const double k52 = k51*k6;
-    const double k53 = cos(p->alpha);
-    const double k54 = k3*k53;
-    const double k55 = k52 + k54;
-    const double k56 = -k55;
-    const double k57 = k3*k51;
-    const double k58 = k53*k6;
-    const double k59 = k57 - k58;
-    const double k60 = -k59;
-    const double k61 = -k10;
-    const double k62 = (p->l*p->l);
-    const double k63 = 3.0*k50/(k62 + (p->w*p->w));
-    const double k64 = k52 - k54;
-    const double k65 = k57 + k58;
-    const double k66 = k50*k51;
-    const double k67 = k50*k53;
-    const double k68 = k43*k51;
-    const double k69 = -k64;
-    const double k70 = -k65;
-    const double k71 = 4.0*k62;
-    const double k72 = (1.0/((k24*k71 + k25*k71)));
+    const double k13 = -k10 - k12 + k5;
+    const double k14 = -k10 + k5;
+    const double k15 = -k14;
+    const double k17 = k1*c[1];
+    const double k18 = k17 + k7;
+    const double k19 = -c[1]*k4;
+    const double k20 = -k10 - k19;
+    const double k21 = (k4*k4);
+    const double k22 = (k1*k1);
+    const double k23 = p->d/k22;
+    const double k24 = p->d + k21*k23;
+    const double k25 = (k4*k4*k4);
+    const double k27 = -k8;
+    const double k30 = c[4]*k6;
+    const double k32 = k3*c[5];
+    const double k33 = k30 + k32;
+    const double k34 = -k33;
+    const double k35 = c[4]*k3;
+    const double k36 = c[5]*k6;
+    const double k37 = k35 - k36;
+    const double k38 = -k37;
+    const double k39 = -k9;
+    const double k42 = k30 - k32;
+    const double k43 = k35 + k36;
+    const double k46 = k27*c[4];
+    const double k47 = -k42;
+    const double k48 = -k43;
+    const double k50 = (1.0/((k21*c[10] + k22*c[10])));
     k->GcT[0][0] = -k3;
     k->GcT[0][1] = k6;
-    k->GcT[0][2] = -k10*k3 - k15*k6;
+    k->GcT[0][2] = -k13*k6 - k3*k9;
     k->GcT[1][0] = 0.0;
     k->GcT[1][1] = 1.0;
-    k->GcT[1][2] = k17;
+    k->GcT[1][2] = k15;
     k->GcT[2][0] = 1.0;
     k->GcT[2][1] = 0.0;
-    k->GcT[2][2] = -k20;
+    k->GcT[2][2] = -k18;
     k->GcT[3][0] = 0.0;
     k->GcT[3][1] = 1.0;
-    k->GcT[3][2] = k23;
-    k->u1[0] = 0.0;
-    k->u1[1] = 0.0;
-    k->u1[2] = k27 - k28 - k41 - k7;
-    k->u1[3] = k29;
-    k->u2[0] = k10*k6 - k15*k3 + 2.0*k16*k3 + 2.0*k6*(-k2 + k42 - k8);
-    k->u2[1] = k43;
-    k->u2[2] = -2.0*p->d*k48/(k1*k1*k1) - 2.0*k12 + k14 + k31*k46 + ((1.0/4.0))*k33*(k39*k39)*k45 + k36*k44 - k36*k47 + (0.5)*k37*(2.0*k19 + k49 + 4.0*k8);
-    k->u2[3] = k20 + k31*k32*k47/k34 + k35*k46*p->lr + k41;
-    k->u3[0] = p->g*k6;
-    k->u3[1] = p->g;
-    k->u3[2] = 0.0;
-    k->u3[3] = p->g;
-    k->b[0][0] = k50*k56;
-    k->b[0][1] = k50*k60;
-    k->b[0][2] = k63*(-k15*k60 - k56*k61);
-    k->b[1][0] = k50*k64;
-    k->b[1][1] = k50*k65;
-    k->b[1][2] = k63*(-k15*k65 - k61*k64);
-    k->b[2][0] = -k66;
-    k->b[2][1] = k67;
-    k->b[2][2] = k63*(k17*k53 + k68);
-    k->b[3][0] = k66;
-    k->b[3][1] = k67;
-    k->b[3][2] = k63*(k17*k53 - k68);
-    k->b[4][0] = k50*k55;
-    k->b[4][1] = k50*k59;
-    k->b[4][2] = k63*(-k20*k55 + k23*k59);
-    k->b[5][0] = k50*k69;
-    k->b[5][1] = k50*k70;
-    k->b[5][2] = k63*(-k20*k69 + k23*k70);
-    k->slip[0] = -p->d*k6 - k0*k26*k48*p->l;
-    k->slip[1] = -k42;
-    tau[0] = k72*(p->d*k49 + 2.0*k11*k24*p->l);
-    tau[1] = k72*(-k38*(-k22 - k5) - k49*(k19 - k2));
+    k->GcT[3][2] = k20;
+    k->v[0][0] = -k2 + k24 - k7;
+    k->v[0][1] = k14;
+    k->v[0][2] = 1.0;
+    k->v[1][0] = -2.0*k12 - k14 - k25*c[2]/(k1*k1*k1);
+    k->v[1][1] = k27;
+    k->v[1][2] = 0.0;
+    k->v[2][0] = 0.0;
+    k->v[2][1] = p->g;
+    k->v[2][2] = 0.0;
+    k->b[0][0] = c[3]*k34;
+    k->b[0][1] = c[3]*k38;
+    k->b[0][2] = c[7]*(-k13*k38 - k34*k39);
+    k->b[1][0] = c[3]*k42;
+    k->b[1][1] = c[3]*k43;
+    k->b[1][2] = c[7]*(-k13*k43 - k39*k42);
+    k->b[2][0] = -c[8];
+    k->b[2][1] = c[9];
+    k->b[2][2] = c[7]*(k15*c[5] + k46);
+    k->b[3][0] = c[8];
+    k->b[3][1] = c[9];
+    k->b[3][2] = c[7]*(k15*c[5] - k46);
+    k->b[4][0] = c[3]*k33;
+    k->b[4][1] = c[3]*k37;
+    k->b[4][2] = c[7]*(-k18*k33 + k20*k37);
+    k->b[5][0] = c[3]*k47;
+    k->b[5][1] = c[3]*k48;
+    k->b[5][2] = c[7]*(-k18*k47 + k20*k48);
+    k->slip[0] = -p->d*k6 - c[0]*k23*k25*p->l;
+    k->slip[1] = -k24;
+    tau[0] = k50*(2.0*k11*k21*p->l + k2*c[2]);
+    tau[1] = k50*(-2.0*k2*(k17 - k2) - 2.0*k5*(-k19 - k5));
 
-    st = paper_pr_check_tau(tau);
-    if (st != PAPER_PR_OK) {
-        return st;
+    (void)p;
+    if (!cc_cone_unit_interval(tau, 2)) {
+        return PAPER_PR_DOMAIN;
     }
-    acc = paper_pr_sum(&k->GcT[0][0], 3 * PAPER_PR_NC) + paper_pr_sum(k->u1, PAPER_PR_NC)
-        + paper_pr_sum(k->u2, PAPER_PR_NC) + paper_pr_sum(k->u3, PAPER_PR_NC)
-        + paper_pr_sum(&k->b[0][0], 3 * PAPER_PR_NGEN) + paper_pr_sum(k->slip, PAPER_PR_NSLIDE);
-    return paper_pr_finite(acc) ? PAPER_PR_OK : PAPER_PR_SINGULAR;
+    if (!cc_cone_finite(&k->GcT[0][0], 3 * PAPER_PR_NC) || !cc_cone_finite(&k->v[0][0], 9)
+        || !cc_cone_finite(&k->b[0][0], 3 * PAPER_PR_NGEN) || !cc_cone_finite(k->slip, PAPER_PR_NSLIDE)) {
+        return PAPER_PR_SINGULAR;
+    }
+    view->nc = PAPER_PR_NC;
+    view->ncontact = PAPER_PR_NCONTACT;
+    view->slide_index = paper_pr_slide_index;
+    view->GcT = &k->GcT[0][0];
+    view->u1 = view->u2 = view->u3 = 0;
+    view->b = (const double (*)[3])k->b;
+    view->slip = k->slip;
+    view->check_path = 0;
+    return st != PAPER_PR_OK ? st : cc_cone_check(view, (const double (*)[3])k->v);
 }
 
-/* The cone library's view of k (runtime/cc_cone.h). */
-static void paper_pr_view(const paper_pr_kin *k, cc_cone_kin *v)
+/* A parameter set checked and prepared (NAME_prepare), or the status that refuses it */
+static int paper_pr_begin(const paper_pr_params *p, double s, paper_pr_prepared *pp)
 {
-    v->nc = PAPER_PR_NC;
-    v->ncontact = PAPER_PR_NCONTACT;
-    v->slide_index = paper_pr_slide_index;
-    v->GcT = &k->GcT[0][0];
-    v->u1 = k->u1;
-    v->u2 = k->u2;
-    v->u3 = k->u3;
-    v->b = (const double (*)[3])k->b;
-    v->slip = k->slip;
-    v->check_path = 0;
+    return isfinite(s) ? paper_pr_prepare(p, pp) : PAPER_PR_NONFINITE;
 }
 
-int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
+int paper_pr_bounds_prepared(const paper_pr_prepared *pp, int mode, double s, double sd,
     paper_pr_interval out[PAPER_PR_MAX_INTERVALS], int *n_out)
 {
     paper_pr_kin k;
     cc_cone_kin view;
-    double v[3][3], theta, lohi[CC_CONE_MAX_INTERVALS][2];
+    double lohi[CC_CONE_MAX_INTERVALS][2];
     int st, i;
-    if (!p || !out || !n_out || (mode != PAPER_PR_MODE_PAPER && mode != PAPER_PR_MODE_CONSISTENT)) {
+    if (!pp || !out || !n_out || (mode != PAPER_PR_MODE_PAPER && mode != PAPER_PR_MODE_CONSISTENT)) {
         return PAPER_PR_BAD_ARG;
     }
     *n_out = 0;
-    if (!paper_pr_finite(s) || !paper_pr_finite(sd * sd)) {
+    if (!isfinite(s) || !isfinite(sd * sd)) {
         return PAPER_PR_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
-    st = paper_pr_prepare(p, s, &k);
-    paper_pr_view(&k, &view);
+    st = paper_pr_at(pp, s, &k, &view);
     if (st == PAPER_PR_OK) {
-        st = cc_cone_object_terms(&view, v);
+        st = cc_cone_bounds(&view, (const double (*)[3])k.v, mode, sd, pp->theta, lohi, n_out);
     }
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
-    theta = p->Theta;
-
-    st = cc_cone_bounds(&view, (const double (*)[3])v, mode, sd, theta, lohi, n_out);
     for (i = 0; i < *n_out; ++i) {
         out[i].lo = lohi[i][0];
         out[i].hi = lohi[i][1];
@@ -482,67 +425,64 @@ int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
     return st;
 }
 
+int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
+    paper_pr_interval out[PAPER_PR_MAX_INTERVALS], int *n_out)
+{
+    paper_pr_prepared pp;
+    int st;
+    if (!p || !out || !n_out || (mode != PAPER_PR_MODE_PAPER && mode != PAPER_PR_MODE_CONSISTENT)) {
+        return PAPER_PR_BAD_ARG;
+    }
+    *n_out = 0;
+    if (!isfinite(s) || !isfinite(sd * sd)) {
+        return PAPER_PR_NONFINITE;
+    }
+    st = paper_pr_begin(p, s, &pp);
+    return st != PAPER_PR_OK ? st : paper_pr_bounds_prepared(&pp, mode, s, sd, out, n_out);
+}
+
 int paper_pr_path(const paper_pr_params *p, double s, double q[PAPER_PR_NQ],
     double dq[PAPER_PR_NQ], double ddq[PAPER_PR_NQ])
 {
-    if (!p || !q || !dq || !ddq) {
-        return PAPER_PR_BAD_ARG;
-    }
-    return paper_pr_eval_path(p, s, q, dq, ddq);
+    paper_pr_prepared pp;
+    int st = (!p || !q || !dq || !ddq) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
+    return st != PAPER_PR_OK ? st : paper_pr_eval_path(&pp, s, q, dq, ddq);
 }
 
 int paper_pr_phase(const paper_pr_params *p, double s, double u1[PAPER_PR_NC],
     double u2[PAPER_PR_NC], double u3[PAPER_PR_NC])
 {
-    paper_pr_kin k;
-    int i, st;
-    if (!p || !u1 || !u2 || !u3) {
-        return PAPER_PR_BAD_ARG;
-    }
-    st = paper_pr_prepare(p, s, &k);
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
-    for (i = 0; i < PAPER_PR_NC; ++i) {
-        u1[i] = k.u1[i];
-        u2[i] = k.u2[i];
-        u3[i] = k.u3[i];
-    }
-    return PAPER_PR_OK;
+    paper_pr_prepared pp;
+    int st = (!p || !u1 || !u2 || !u3) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
+    return st != PAPER_PR_OK ? st : paper_pr_robot_side(&pp, s, u1, u2, u3);
 }
 
 int paper_pr_phase_alt(const paper_pr_params *p, double s, double u1[PAPER_PR_NC],
     double u2[PAPER_PR_NC])
 {
+    paper_pr_prepared pp;
     paper_pr_kin k;
-    double q[PAPER_PR_NQ], dq[PAPER_PR_NQ], ddq[PAPER_PR_NQ];
-    int i, st;
-    if (!p || !u1 || !u2) {
-        return PAPER_PR_BAD_ARG;
-    }
-    st = paper_pr_eval_path(p, s, q, dq, ddq);
+    cc_cone_kin view;
+    int i, st = (!p || !u1 || !u2) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
     if (st == PAPER_PR_OK) {
-        st = paper_pr_prepare(p, s, &k);
+        st = paper_pr_at(&pp, s, &k, &view);
     }
-    if (st != PAPER_PR_OK) {
-        return st;
+    for (i = 0; st == PAPER_PR_OK && i < PAPER_PR_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
+        u1[i] = k.GcT[i][0] * k.v[0][0] + k.GcT[i][1] * k.v[0][1] + k.GcT[i][2] * k.v[0][2];
+        u2[i] = k.GcT[i][0] * k.v[1][0] + k.GcT[i][1] * k.v[1][1] + k.GcT[i][2] * k.v[1][2];
     }
-    for (i = 0; i < PAPER_PR_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
-        u1[i] = k.GcT[i][0] * dq[0] + k.GcT[i][1] * dq[1] + k.GcT[i][2] * dq[2];
-        u2[i] = k.GcT[i][0] * ddq[0] + k.GcT[i][1] * ddq[1] + k.GcT[i][2] * ddq[2];
-    }
-    return PAPER_PR_OK;
+    return st;
 }
 
 int paper_pr_contacts(const paper_pr_params *p, double s, double pos[PAPER_PR_NCONTACT][2],
     double normal[PAPER_PR_NCONTACT][2])
 {
+    paper_pr_prepared pp;
     double q[PAPER_PR_NQ], dq[PAPER_PR_NQ], ddq[PAPER_PR_NQ];
-    int st, i;
-    if (!p || !pos || !normal) {
-        return PAPER_PR_BAD_ARG;
+    int st = (!p || !pos || !normal) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
+    if (st == PAPER_PR_OK) {
+        st = paper_pr_eval_path(&pp, s, q, dq, ddq);
     }
-    st = paper_pr_eval_path(p, s, q, dq, ddq);
     if (st != PAPER_PR_OK) {
         return st;
     }
@@ -566,35 +506,29 @@ int paper_pr_contacts(const paper_pr_params *p, double s, double pos[PAPER_PR_NC
     normal[2][0] = ct5;
     normal[2][1] = -ct6;
 
-    for (i = 0; i < PAPER_PR_NCONTACT; ++i) {
-        if (!paper_pr_finite(pos[i][0]) || !paper_pr_finite(pos[i][1]) || !paper_pr_finite(normal[i][0])
-            || !paper_pr_finite(normal[i][1])) {
-            return PAPER_PR_SINGULAR;
-        }
-    }
-    return PAPER_PR_OK;
+    return cc_cone_finite(&pos[0][0], 2 * PAPER_PR_NCONTACT) && cc_cone_finite(&normal[0][0], 2 * PAPER_PR_NCONTACT)
+        ? PAPER_PR_OK : PAPER_PR_SINGULAR;
 }
 
 int paper_pr_slip(const paper_pr_params *p, double s, double *slip)
 {
+    paper_pr_prepared pp;
     paper_pr_kin k;
-    int i, st;
-    if (!p || (!slip && PAPER_PR_NSLIDE > 0)) {
-        return PAPER_PR_BAD_ARG;
+    cc_cone_kin view;
+    int i, st = (!p || (!slip && PAPER_PR_NSLIDE > 0)) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
+    if (st == PAPER_PR_OK) {
+        st = paper_pr_at(&pp, s, &k, &view);
     }
-    st = paper_pr_prepare(p, s, &k);
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
-    for (i = 0; i < PAPER_PR_NSLIDE; ++i) {
+    for (i = 0; st == PAPER_PR_OK && i < PAPER_PR_NSLIDE; ++i) {
         slip[i] = k.slip[i];
     }
-    return PAPER_PR_OK;
+    return st;
 }
 
 int paper_pr_cone(const paper_pr_params *p, double s, int direction,
     double F_A[PAPER_PR_FA_MAX_ROWS][PAPER_PR_NC], int *n_rows, int *n_eq_rows)
 {
+    paper_pr_prepared pp;
     paper_pr_kin k;
     cc_cone_kin view;
     int st;
@@ -603,51 +537,42 @@ int paper_pr_cone(const paper_pr_params *p, double s, int direction,
     }
     *n_rows = 0;
     *n_eq_rows = 0;
-    st = paper_pr_prepare(p, s, &k);
-    if (st != PAPER_PR_OK) {
-        return st;
+    st = paper_pr_begin(p, s, &pp);
+    if (st == PAPER_PR_OK) {
+        st = paper_pr_at(&pp, s, &k, &view);
     }
-    paper_pr_view(&k, &view);
-    return cc_cone_rows(&view, direction, &F_A[0][0], PAPER_PR_FA_MAX_ROWS, n_rows, n_eq_rows);
+    return st != PAPER_PR_OK ? st : cc_cone_rows(&view, direction, &F_A[0][0], PAPER_PR_FA_MAX_ROWS, n_rows, n_eq_rows);
 }
 
 int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd,
     double qr[PAPER_PR_NQ_R], double dqr[PAPER_PR_NQ_R], double ddqr[PAPER_PR_NQ_R])
 {
+    paper_pr_prepared pp;
     double q[PAPER_PR_NQ], dq[PAPER_PR_NQ], ddq[PAPER_PR_NQ];
-    int i, st;
-    if (!p || !qr || !dqr || !ddqr) {
-        return PAPER_PR_BAD_ARG;
+    int i, st = (!p || !qr || !dqr || !ddqr) ? PAPER_PR_BAD_ARG : PAPER_PR_OK;
+    if (st == PAPER_PR_OK && (!isfinite(sd) || !isfinite(sdd))) {
+        st = PAPER_PR_NONFINITE;
     }
-    if (!paper_pr_finite(sd) || !paper_pr_finite(sdd)) {
-        return PAPER_PR_NONFINITE;
+    if (st == PAPER_PR_OK) {
+        st = paper_pr_begin(p, s, &pp);
     }
-    st = paper_pr_eval_path(p, s, q, dq, ddq);
-    if (st != PAPER_PR_OK) {
-        return st;
+    if (st == PAPER_PR_OK) {
+        st = paper_pr_eval_path(&pp, s, q, dq, ddq);
     }
-    for (i = 0; i < PAPER_PR_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
+    for (i = 0; st == PAPER_PR_OK && i < PAPER_PR_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
         qr[i] = q[3 + i];
         dqr[i] = dq[3 + i] * sd;
         ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
-        if (!paper_pr_finite(dqr[i]) || !paper_pr_finite(ddqr[i])) {
-            return PAPER_PR_NONFINITE;
-        }
+        st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? PAPER_PR_OK : PAPER_PR_NONFINITE;
     }
-    return PAPER_PR_OK;
+    return st;
 }
 
 /* Adaptors for the phase-plane integrator (runtime/cc_phase.h): plain
- * double arrays, so the generated code needs no runtime header. */
-int paper_pr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+ * double arrays, so the generated code needs no integrator header. */
+static int paper_pr_cc_out(int st, const paper_pr_interval *iv, double lohi[][2], const int *n)
 {
-    const paper_pr_cc_ctx *c = (const paper_pr_cc_ctx *)ctx;
-    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS];
-    int i, st;
-    if (!c || !lohi || !n) {
-        return PAPER_PR_BAD_ARG;
-    }
-    st = paper_pr_bounds(c->p, c->mode, s, sd, iv, n);
+    int i;
     for (i = 0; st == PAPER_PR_OK && i < *n; ++i) {
         lohi[i][0] = iv[i].lo;
         lohi[i][1] = iv[i].hi;
@@ -655,11 +580,23 @@ int paper_pr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], i
     return st;
 }
 
-int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+int paper_pr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
 {
     const paper_pr_cc_ctx *c = (const paper_pr_cc_ctx *)ctx;
-    if (!c) {
+    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS];
+    if (!c || !lohi || !n) {
         return PAPER_PR_BAD_ARG;
     }
-    return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
+    return paper_pr_cc_out(paper_pr_bounds(c->p, c->mode, s, sd, iv, n), iv, lohi, n);
 }
+
+int paper_pr_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const paper_pr_cc_pctx *c = (const paper_pr_cc_pctx *)ctx;
+    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS];
+    if (!c || !lohi || !n) {
+        return PAPER_PR_BAD_ARG;
+    }
+    return paper_pr_cc_out(paper_pr_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
+}
+

@@ -18,6 +18,7 @@
 #define PAPER_PR_FA_MAX_ROWS 29
 #define PAPER_PR_MAX_INTERVALS 3
 #define PAPER_PR_NCASES 2
+#define PAPER_PR_NPREP 11          /* parameter-only terms kept by paper_pr_prepare */
 #define PAPER_PR_BAKED 0          /* 1: parameters are compile-time constants */
 /* Internal forces (Sec. IV-B) found with the default parameters: the bounds
  * are then necessary but not sufficient; the controller must also choose the
@@ -59,6 +60,15 @@ typedef struct {
     double hi;
 } paper_pr_interval;
 
+/* A parameter set checked once (paper_pr_prepare): its copy, the path's range,
+ * Theta, and the kinematics' terms that depend on the parameters alone. */
+typedef struct {
+    paper_pr_params p;
+    double s_min, s_max;
+    double theta;
+    double c[PAPER_PR_NPREP];
+} paper_pr_prepared;
+
 int paper_pr_default_params(paper_pr_params *p);
 /* Case i of the scene file: its parameters (from the defaults) and its start and goal (s, s_dot). */
 int paper_pr_case(int i, paper_pr_params *p, double start[2], double goal[2]);
@@ -79,6 +89,11 @@ int paper_pr_cone(const paper_pr_params *p, double s, int direction,
     double F_A[PAPER_PR_FA_MAX_ROWS][PAPER_PR_NC], int *n_rows, int *n_eq_rows);
 int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
     paper_pr_interval out[PAPER_PR_MAX_INTERVALS], int *n_out);
+/* The parameter and range checks once per parameter set: paper_pr_prepare gives
+ * check_params' and range's status; bounds_prepared is bounds on that set. */
+int paper_pr_prepare(const paper_pr_params *p, paper_pr_prepared *pp);
+int paper_pr_bounds_prepared(const paper_pr_prepared *pp, int mode, double s, double sd,
+    paper_pr_interval out[PAPER_PR_MAX_INTERVALS], int *n_out);
 int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd,
     double qr[PAPER_PR_NQ_R], double dqr[PAPER_PR_NQ_R], double ddqr[PAPER_PR_NQ_R]);
 
@@ -91,5 +106,11 @@ typedef struct {
 int paper_pr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
 int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd,
     double *qr, double *dqr, double *ddqr);
+/* The bounds callback on a prepared parameter set: ctx is a paper_pr_cc_pctx. */
+typedef struct {
+    const paper_pr_prepared *pp;
+    int mode;
+} paper_pr_cc_pctx;
+int paper_pr_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n);
 
 #endif /* PAPER_PR_H */

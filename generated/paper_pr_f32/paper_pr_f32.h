@@ -18,6 +18,7 @@
 #define PAPER_PR_F32_FA_MAX_ROWS 29
 #define PAPER_PR_F32_MAX_INTERVALS 3
 #define PAPER_PR_F32_NCASES 2
+#define PAPER_PR_F32_NPREP 11          /* parameter-only terms kept by paper_pr_f32_prepare */
 #define PAPER_PR_F32_BAKED 0          /* 1: parameters are compile-time constants */
 /* Internal forces (Sec. IV-B) found with the default parameters: the bounds
  * are then necessary but not sufficient; the controller must also choose the
@@ -59,6 +60,15 @@ typedef struct {
     float hi;
 } paper_pr_f32_interval;
 
+/* A parameter set checked once (paper_pr_f32_prepare): its copy, the path's range,
+ * Theta, and the kinematics' terms that depend on the parameters alone. */
+typedef struct {
+    paper_pr_f32_params p;
+    float s_min, s_max;
+    float theta;
+    float c[PAPER_PR_F32_NPREP];
+} paper_pr_f32_prepared;
+
 int paper_pr_f32_default_params(paper_pr_f32_params *p);
 /* Case i of the scene file: its parameters (from the defaults) and its start and goal (s, s_dot). */
 int paper_pr_f32_case(int i, paper_pr_f32_params *p, float start[2], float goal[2]);
@@ -79,6 +89,11 @@ int paper_pr_f32_cone(const paper_pr_f32_params *p, float s, int direction,
     float F_A[PAPER_PR_F32_FA_MAX_ROWS][PAPER_PR_F32_NC], int *n_rows, int *n_eq_rows);
 int paper_pr_f32_bounds(const paper_pr_f32_params *p, int mode, float s, float sd,
     paper_pr_f32_interval out[PAPER_PR_F32_MAX_INTERVALS], int *n_out);
+/* The parameter and range checks once per parameter set: paper_pr_f32_prepare gives
+ * check_params' and range's status; bounds_prepared is bounds on that set. */
+int paper_pr_f32_prepare(const paper_pr_f32_params *p, paper_pr_f32_prepared *pp);
+int paper_pr_f32_bounds_prepared(const paper_pr_f32_prepared *pp, int mode, float s, float sd,
+    paper_pr_f32_interval out[PAPER_PR_F32_MAX_INTERVALS], int *n_out);
 int paper_pr_f32_controls(const paper_pr_f32_params *p, float s, float sd, float sdd,
     float qr[PAPER_PR_F32_NQ_R], float dqr[PAPER_PR_F32_NQ_R], float ddqr[PAPER_PR_F32_NQ_R]);
 
@@ -91,5 +106,11 @@ typedef struct {
 int paper_pr_f32_cc_bounds(const void *ctx, float s, float sd, float lohi[][2], int *n);
 int paper_pr_f32_cc_controls(const void *ctx, float s, float sd, float sdd,
     float *qr, float *dqr, float *ddqr);
+/* The bounds callback on a prepared parameter set: ctx is a paper_pr_f32_cc_pctx. */
+typedef struct {
+    const paper_pr_f32_prepared *pp;
+    int mode;
+} paper_pr_f32_cc_pctx;
+int paper_pr_f32_cc_bounds_prepared(const void *ctx, float s, float sd, float lohi[][2], int *n);
 
 #endif /* PAPER_PR_F32_H */

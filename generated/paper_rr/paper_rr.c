@@ -10,29 +10,21 @@
 
 #include "cc_cone.h"
 
-#define PAPER_RR_NSLIDE_A (PAPER_RR_NSLIDE > 0 ? PAPER_RR_NSLIDE : 1)
 typedef char paper_rr_fits_cc_cone[(PAPER_RR_NGEN <= CC_CONE_MAX_GEN && PAPER_RR_NC <= CC_CONE_MAX_NC) ? 1 : -1];
 
-/* The kinematic quantities at one point of the path. */
+/* What the bounds need at one s: Eqn 15 in its object-side form u_i = G_c^T v_i */
 typedef struct {
     double GcT[PAPER_RR_NC][3];   /* Eqn 3: G_c^T q_o_dot = J_c q_r_dot */
-    double u1[PAPER_RR_NC];       /* Eqn 15 */
-    double u2[PAPER_RR_NC];
-    double u3[PAPER_RR_NC];
+    double v[3][3];              /* q_o', q_o'', -M^-1 n_o */
     double b[PAPER_RR_NGEN][3];   /* M^-1 w_k: object accelerations of the cone edges */
-    double slip[PAPER_RR_NSLIDE_A];  /* slip velocity per unit s_dot at sliding contacts */
+    double slip[PAPER_RR_NSLIDE > 0 ? PAPER_RR_NSLIDE : 1];  /* slip velocity per unit s_dot */
 } paper_rr_kin;
 
-/* Contacts: index of the sliding contact (or -1), in scene order. */
-/* contact A: environment.apex on object.lower, sliding, rows 0 of G_c^T; edges 0 (+), 1 (-) */
-/* contact B: object.B on environment.floor, sliding, rows 1 of G_c^T; edges 2 (+), 3 (-) */
-/* contact C: arm.tip on object.upper, fixed, rows 2, 3 of G_c^T; edges 4 (+), 5 (-) */
+/* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
+/* A: environment.apex on object.lower, sliding, rows 0 of G_c^T */
+/* B: object.B on environment.floor, sliding, rows 1 of G_c^T */
+/* C: arm.tip on object.upper, fixed, rows 2, 3 of G_c^T */
 static const int paper_rr_slide_index[PAPER_RR_NCONTACT] = { 0, 1, -1 };
-
-static int paper_rr_finite(double v)
-{
-    return isfinite(v) != 0;
-}
 
 int paper_rr_default_params(paper_rr_params *p)
 {
@@ -82,45 +74,17 @@ int paper_rr_case(int i, paper_rr_params *p, double start[2], double goal[2])
 int paper_rr_check_params(const paper_rr_params *p)
 {
     double v[6];
-    int i;
     if (!p) {
         return PAPER_RR_BAD_ARG;
     }
-    if (!paper_rr_finite(p->w)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->l)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->d)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->h)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->alpha)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->m)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->g)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->bx)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->by)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->l1)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->l2)) {
-        return PAPER_RR_NONFINITE;
-    }
-    if (!paper_rr_finite(p->Theta)) {
-        return PAPER_RR_NONFINITE;
+    {
+        const double all[12] = {
+            p->w, p->l, p->d, p->h, p->alpha, p->m, p->g, p->bx, p->by, p->l1, p->l2, p->Theta
+
+        };
+        if (!cc_cone_finite(all, 12)) {
+            return PAPER_RR_NONFINITE;
+        }
     }
     v[0] = p->m;
     v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w));
@@ -129,71 +93,58 @@ int paper_rr_check_params(const paper_rr_params *p)
     v[4] = p->alpha;
     v[5] = p->alpha;
 
-    for (i = 0; i < 6; ++i) {
-        if (!paper_rr_finite(v[i])) {
-            return PAPER_RR_BAD_PARAM;
-        }
-    }
-    /* mass, inertia, bound, friction of contact A, friction of contact B, friction of contact C */
-    if (!(v[0] > 0.0) || !(v[1] > 0.0) || !(v[2] > 0.0)) {
-        return PAPER_RR_BAD_PARAM;
-    }
-    for (i = 3; i < 6; ++i) {
-        if (!(v[i] >= 0.0 && v[i] < 1.5707963267948966)) {
-            return PAPER_RR_BAD_PARAM;
-        }
-    }
-    return PAPER_RR_OK;
+    /* mass, inertia, bound, friction of contact A, friction of contact B, friction of contact C: positive, then friction angles in [0, pi/2) */
+    return cc_cone_check_params(v, 3, 6);
 }
 
 int paper_rr_range(const paper_rr_params *p, double *s_min, double *s_max)
 {
-    int st;
-    if (!p || !s_min || !s_max) {
-        return PAPER_RR_BAD_ARG;
-    }
-    st = paper_rr_check_params(p);
+    int st = (!p || !s_min || !s_max) ? PAPER_RR_BAD_ARG : paper_rr_check_params(p);
     if (st != PAPER_RR_OK) {
         return st;
     }
     *s_min = asin((0.5)*p->d/p->l);
     *s_max = (0.5)*3.1415926535897931;
 
-    if (!paper_rr_finite(*s_min) || !paper_rr_finite(*s_max)) {
-        return PAPER_RR_DOMAIN; /* the range's expressions are undefined: no path */
-    }
-    if (!(*s_min < *s_max)) {
-        return PAPER_RR_DOMAIN;
-    }
-    return PAPER_RR_OK;
+    /* undefined range expressions (NaN) or an empty range: no path */
+    return isfinite(*s_min) && isfinite(*s_max) && *s_min < *s_max ? PAPER_RR_OK : PAPER_RR_DOMAIN;
 }
 
-/* Sum of n values: non-finite if any is (or if they overflow, which is as bad). */
-static double paper_rr_sum(const double *v, int n)
+int paper_rr_prepare(const paper_rr_params *p, paper_rr_prepared *pp)
 {
-    double acc = 0.0;
-    int i;
-    for (i = 0; i < n; ++i) {
-        acc += v[i];
-    }
-    return acc;
-}
-
-/* Domain of the path at s: the range, and the reach of the closed forms
- * (square roots, asin/acos arguments). */
-static int paper_rr_check_domain(const paper_rr_params *p, double s)
-{
-    double s_min, s_max;
-    double r[1];
-    int st;
-    if (!paper_rr_finite(s)) {
-        return PAPER_RR_NONFINITE;
-    }
-    st = paper_rr_range(p, &s_min, &s_max);
+    double *c;
+    int st = (!p || !pp) ? PAPER_RR_BAD_ARG : paper_rr_range(p, &pp->s_min, &pp->s_max);
     if (st != PAPER_RR_OK) {
         return st;
     }
-    if (s < s_min || s > s_max) {
+    pp->p = *p;
+    c = pp->c; /* the kinematics' terms that depend on the parameters alone */
+    c[0] = (1.0/(fabs(p->l)));
+    c[1] = -p->by;
+    c[2] = p->h - p->l;
+    c[3] = (1.0/(p->m));
+    c[4] = sin(p->alpha);
+    c[5] = cos(p->alpha);
+    c[6] = (p->l*p->l);
+    c[7] = 3.0*c[3]/(c[6] + (p->w*p->w));
+    c[8] = c[3]*c[4];
+    c[9] = c[3]*c[5];
+    c[10] = 4.0*c[6];
+
+    pp->theta = p->Theta;
+
+    return PAPER_RR_OK;
+}
+
+/* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
+static int paper_rr_domain(const paper_rr_prepared *pp, double s)
+{
+    const paper_rr_params *p = &pp->p;
+    double r[1];
+    if (!isfinite(s)) {
+        return PAPER_RR_NONFINITE;
+    }
+    if (s < pp->s_min || s > pp->s_max) {
         return PAPER_RR_DOMAIN;
     }
     const double rc0 = sin(s);
@@ -205,27 +156,17 @@ static int paper_rr_check_domain(const paper_rr_params *p, double s)
     if (!(r[0] >= -1.0 && r[0] <= 1.0)) { /* asin/acos in q1 */
         return PAPER_RR_DOMAIN;
     }
+    (void)p;
     return PAPER_RR_OK;
 }
 
-/* contact locations along their edges must be in [0, 1] */
-static int paper_rr_check_tau(const double *tau)
-{
-    int i;
-    for (i = 0; i < 2; ++i) {
-        if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
-            return PAPER_RR_DOMAIN;
-        }
-    }
-    return PAPER_RR_OK;
-}
-
-/* Path q(s), q'(s), q''(s) with every domain check. */
-static int paper_rr_eval_path(const paper_rr_params *p, double s, double q[PAPER_RR_NQ],
+/* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
+static int paper_rr_eval_path(const paper_rr_prepared *pp, double s, double q[PAPER_RR_NQ],
     double dq[PAPER_RR_NQ], double ddq[PAPER_RR_NQ])
 {
+    const paper_rr_params *p = &pp->p;
     double tau[2];
-    int st = paper_rr_check_domain(p, s);
+    int st = paper_rr_domain(pp, s);
     if (st != PAPER_RR_OK) {
         return st;
     }
@@ -315,9 +256,6 @@ static int paper_rr_eval_path(const paper_rr_params *p, double s, double q[PAPER
     ddq[3] = -pa12*pa16*pa35 + pa16*pa33*pa59*pa61 + pa25*pa27*pa44*pa52*pa62*pa63 - pa25*pa62*pa63*pa64*pa65 - pa27*pa65*pa68 - pa28*pa54*pa69 - pa29*pa55*pa66 + pa35*pa36*(-pa33 - pa58) + pa36*pa37*pa59*pa61 - pa48*pa50*pa69 - pa49*pa68 - pa53*pa66;
     ddq[4] = pa45*pa67 + pa66;
 
-    if (!paper_rr_finite(paper_rr_sum(q, PAPER_RR_NQ) + paper_rr_sum(dq, PAPER_RR_NQ) + paper_rr_sum(ddq, PAPER_RR_NQ))) {
-        return PAPER_RR_SINGULAR;
-    }
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->l*p->l);
     const double ta2 = cos(q[2]);
@@ -333,248 +271,207 @@ static int paper_rr_eval_path(const paper_rr_params *p, double s, double q[PAPER
     tau[0] = ta3*(ta10*(p->d + ta7 + ta8 + ta9) + ta6*(-ta5 - q[0]));
     tau[1] = ta3*(-ta10*(p->by + p->l1*sin(q[3]) + p->l2*sin(ta11) + ta7 - ta8 - ta9) - ta6*(p->bx + p->l1*cos(q[3]) + p->l2*cos(ta11) + ta5 - q[0]));
 
-    return paper_rr_check_tau(tau);
+    (void)p;
+    if (!cc_cone_finite(q, PAPER_RR_NQ) || !cc_cone_finite(dq, PAPER_RR_NQ) || !cc_cone_finite(ddq, PAPER_RR_NQ)) {
+        return PAPER_RR_SINGULAR;
+    }
+    return cc_cone_unit_interval(tau, 2) ? PAPER_RR_OK : PAPER_RR_DOMAIN;
 }
 
-/* Everything Eqn 15 and 16 need at s, with the path substituted into the
- * kinematics before CSE (so sin(asin(x)) and repeated trigonometry fold away). */
-static int paper_rr_prepare(const paper_rr_params *p, double s, paper_rr_kin *k)
+/* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
+static int paper_rr_robot_side(const paper_rr_prepared *pp, double s, double u1[PAPER_RR_NC],
+    double u2[PAPER_RR_NC], double u3[PAPER_RR_NC])
 {
+    const paper_rr_params *p = &pp->p;
+    double q[PAPER_RR_NQ], dq[PAPER_RR_NQ], ddq[PAPER_RR_NQ];
+    int st = paper_rr_eval_path(pp, s, q, dq, ddq);
+    if (st != PAPER_RR_OK) {
+        return st;
+    }
+    const double ph0 = q[3] + q[4];
+    const double ph1 = p->l2*sin(ph0);
+    const double ph2 = dq[4]*ph1;
+    const double ph3 = -p->l1*sin(q[3]) - ph1;
+    const double ph4 = dq[3]*ph3 - ph2;
+    const double ph5 = p->l2*cos(ph0);
+    const double ph6 = dq[4]*ph5;
+    const double ph7 = p->l1*cos(q[3]) + ph5;
+    const double ph8 = cos(q[2]);
+    const double ph9 = (1.0/(fabs(p->l)));
+    const double ph10 = p->l*ph8*ph9;
+    const double ph11 = dq[0]*ph10;
+    const double ph12 = p->l*sin(q[2]);
+    const double ph13 = ph12*ph9;
+    const double ph14 = dq[1]*ph13;
+    const double ph15 = -dq[3]*ph7 - ph6;
+    u1[0] = 0.0;
+    u1[1] = 0.0;
+    u1[2] = ph4;
+    u1[3] = dq[3]*ph7 + ph6;
+    u2[0] = dq[2]*ph11 + dq[2]*ph14 - dq[2]*(dq[2]*(-ph10*(-p->d + q[1]) + ph13*q[0]) - ph11 - ph14);
+    u2[1] = -(dq[2]*dq[2])*(ph12 + ph8*p->w);
+    u2[2] = dq[3]*ph15 + dq[4]*(-dq[3]*ph5 - ph6) - dq[2]*(dq[1] + ph15) + ddq[3]*ph3 - ddq[4]*ph1;
+    u2[3] = dq[3]*ph4 + dq[4]*(-dq[3]*ph1 - ph2) - dq[2]*(dq[3]*ph3 - dq[0] - ph2) + ddq[3]*ph7 + ddq[4]*ph5;
+    u3[0] = p->g*ph10;
+    u3[1] = p->g;
+    u3[2] = 0.0;
+    u3[3] = p->g;
+
+    (void)p;
+    return cc_cone_finite(u1, PAPER_RR_NC) && cc_cone_finite(u2, PAPER_RR_NC) && cc_cone_finite(u3, PAPER_RR_NC)
+        ? PAPER_RR_OK : PAPER_RR_SINGULAR;
+}
+
+/* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
+static int paper_rr_at(const paper_rr_prepared *pp, double s, paper_rr_kin *k, cc_cone_kin *view)
+{
+    const paper_rr_params *p = &pp->p;
+    const double *c = pp->c;
     double tau[2];
-    double acc;
-    int st = paper_rr_check_domain(p, s);
+    int st = paper_rr_domain(pp, s);
     if (st != PAPER_RR_OK) {
         return st;
     }
     k->slip[0] = 0.0;
-    const double k0 = (1.0/(fabs(p->l)));
     const double k1 = sin(s);
     const double k2 = k1*p->l;
-    const double k3 = k0*k2;
+    const double k3 = c[0]*k2;
     const double k4 = cos(s);
     const double k5 = k4*p->l;
-    const double k6 = k0*k5;
-    const double k7 = -p->d;
-    const double k8 = k4*p->w;
-    const double k9 = k2 + k8;
-    const double k10 = k7 + k9;
-    const double k11 = k1*p->w;
-    const double k12 = -k5;
-    const double k13 = (1.0/(k1));
-    const double k14 = k13*k4;
-    const double k15 = p->d*k14;
-    const double k16 = k12 + k15;
-    const double k17 = k11 + k16;
-    const double k18 = -k17;
-    const double k19 = -k11 + k5;
-    const double k20 = -k19;
-    const double k21 = -p->by;
-    const double k22 = 2.0*k8;
-    const double k23 = p->h - p->l;
-    const double k24 = k1*k23;
-    const double k25 = k2 + k22 + k24;
-    const double k26 = k21 + k25;
-    const double k27 = k23*k4;
-    const double k28 = 2.0*k11;
-    const double k29 = p->bx + k28;
-    const double k30 = -k16 + k27 - k29;
-    const double k31 = (p->l1*p->l1);
-    const double k32 = (p->l2*p->l2);
-    const double k33 = (k26*k26);
-    const double k34 = (k30*k30);
-    const double k35 = -0.5*k31 - 0.5*k32 + (0.5)*k33 + (0.5)*k34;
-    const double k36 = 1.0/(fabs(p->l1)*fabs(p->l2));
-    const double k37 = k35*k36;
-    const double k38 = acos(k37) - atan2(0.0, p->l1*p->l2);
-    const double k39 = sin(k38);
-    const double k40 = k39*p->l2;
-    const double k41 = cos(k38);
-    const double k42 = k41*p->l2;
-    const double k43 = k42 + p->l1;
-    const double k44 = -atan2(k26, k30) + atan2(-k40, k43);
-    const double k45 = k38 + k44;
-    const double k46 = p->l2*sin(k45);
-    const double k47 = k46 + p->l1*sin(k44);
-    const double k48 = k21 + k47;
-    const double k49 = k48 + k9;
-    const double k50 = p->l2*cos(k45);
-    const double k51 = k50 + p->l1*cos(k44);
-    const double k52 = p->bx + k17 + k51;
-    const double k53 = 2.0*k5;
-    const double k54 = -4.0*k11 + 2.0*k27 + k53;
-    const double k55 = k26*k54;
-    const double k56 = (k1*k1);
-    const double k57 = (1.0/(k56));
-    const double k58 = (k4*k4);
+    const double k6 = c[0]*k5;
+    const double k7 = k4*p->w;
+    const double k8 = k2 + k7;
+    const double k9 = -p->d + k8;
+    const double k10 = k1*p->w;
+    const double k11 = p->d/k1;
+    const double k12 = k11*k4;
+    const double k13 = k12 - k5;
+    const double k14 = k10 + k13;
+    const double k15 = -k14;
+    const double k16 = -k10 + k5;
+    const double k17 = -k16;
+    const double k20 = c[1] + 2.0*k7;
+    const double k21 = k1*c[2] + k2 + k20;
+    const double k22 = p->bx + 2.0*k10;
+    const double k23 = -k13 + c[2]*k4 - k22;
+    const double k24 = acos(((0.5)*(k21*k21) + (0.5)*(k23*k23) - 0.5*(p->l1*p->l1) - 0.5*(p->l2*p->l2))/(fabs(p->l1)*fabs(p->l2))) - atan2(0.0, p->l1*p->l2);
+    const double k25 = -atan2(k21, k23) + atan2(-p->l2*sin(k24), p->l1 + p->l2*cos(k24));
+    const double k26 = k24 + k25;
+    const double k27 = p->l1*sin(k25) + p->l2*sin(k26);
+    const double k28 = c[1] + k27 + k8;
+    const double k29 = p->l1*cos(k25) + p->l2*cos(k26);
+    const double k30 = p->bx + k14 + k29;
+    const double k31 = (k4*k4);
+    const double k32 = (k1*k1);
+    const double k33 = p->d/k32;
+    const double k34 = p->d + k31*k33;
+    const double k35 = (k4*k4*k4);
+    const double k36 = -k8;
+    const double k39 = c[4]*k6;
+    const double k41 = k3*c[5];
+    const double k42 = k39 + k41;
+    const double k43 = -k42;
+    const double k44 = k3*c[4];
+    const double k45 = c[5]*k6;
+    const double k46 = k44 - k45;
+    const double k47 = -k46;
+    const double k48 = -k9;
+    const double k51 = k39 - k41;
+    const double k52 = k44 + k45;
+    const double k55 = k36*c[4];
+    const double k56 = -k28;
+    const double k57 = -k51;
+    const double k58 = -k52;
     const double k59 = 2.0*k2;
-    const double k60 = 2.0*k24 + k59 + 4.0*k8;
-    const double k61 = 2.0*p->d*k57*k58 + 2.0*p->d - k60;
-    const double k62 = k30*k61;
-    const double k63 = (0.5)*k55 + (0.5)*k62;
-    const double k64 = (1.0/(k31));
-    const double k65 = k64/k32;
-    const double k66 = -(k35*k35)*k65 + 1.0;
-    const double k67 = k36/sqrt(k66);
-    const double k68 = k63*k67;
-    const double k69 = k46*k68;
-    const double k70 = k27 - k28 + k5;
-    const double k71 = k33 + k34;
-    const double k72 = (1.0/(k71));
-    const double k73 = -k26;
-    const double k74 = p->d*k57*k58;
-    const double k75 = -k25 - k7 + k74;
-    const double k76 = (k39*k39);
-    const double k77 = k32*k76;
-    const double k78 = (k43*k43) + k77;
-    const double k79 = (1.0/(k78));
-    const double k80 = k77*k79;
-    const double k81 = k43*k68;
-    const double k82 = k42*k79;
-    const double k83 = k30*k70*k72 - k68*k80 + k72*k73*k75 - k81*k82;
-    const double k84 = k47*k83;
-    const double k85 = k69 + k84;
-    const double k86 = k50*k68;
-    const double k87 = p->d + k74;
-    const double k88 = -k2 - k8 + k87;
-    const double k89 = -k9;
-    const double k90 = 2.0*p->d;
-    const double k91 = (k4*k4*k4);
-    const double k92 = k91/(k1*k1*k1);
-    const double k93 = (1.0/(k71*k71));
-    const double k94 = k55 + k62;
-    const double k95 = -k94;
-    const double k96 = (1.0/(k66));
-    const double k97 = (k63*k63);
-    const double k98 = k64*k79;
-    const double k99 = k43/p->l2;
-    const double k100 = k67*(-0.5*k26*k60 + (0.5)*k30*(-4.0*p->d*k92 - 4.0*k15 - k54) + (0.5)*k54*k70 + (0.5)*k61*k75);
-    const double k101 = (0.5)*k37*k63*k94/(sqrt(k66)*k66);
-    const double k102 = k101*k98;
-    const double k103 = (2.0*k32*k39*k41*k68 - 2.0*k40*k81)/(k78*k78);
-    const double k104 = -k100*k43*k82 - k100*k80 - k102*k41*k99 - k102*k76 - k103*k42*k81 - k103*k68*k77 - k25*k30*k72 + k30*k70*k93*k95 + k39*k41*k64*k79*k96*k97 - k39*k96*k97*k98*k99 + k72*k73*(-k14*k90 - k70 - k90*k92) + k73*k75*k93*k95;
-    const double k105 = k51*k83 + k86;
-    const double k106 = k100 + k101*k65;
-    const double k107 = (1.0/(p->m));
-    const double k108 = sin(p->alpha);
-    const double k109 = k108*k6;
-    const double k110 = cos(p->alpha);
-    const double k111 = k110*k3;
-    const double k112 = k109 + k111;
-    const double k113 = -k112;
-    const double k114 = k108*k3;
-    const double k115 = k110*k6;
-    const double k116 = k114 - k115;
-    const double k117 = -k116;
-    const double k118 = -k10;
-    const double k119 = (p->l*p->l);
-    const double k120 = 3.0*k107/(k119 + (p->w*p->w));
-    const double k121 = k109 - k111;
-    const double k122 = k114 + k115;
-    const double k123 = k107*k108;
-    const double k124 = k107*k110;
-    const double k125 = k108*k89;
-    const double k126 = -k49;
-    const double k127 = -k121;
-    const double k128 = -k122;
-    const double k129 = 4.0*k119;
-    const double k130 = (1.0/((k129*k56 + k129*k58)));
+    const double k61 = (1.0/((k31*c[10] + k32*c[10])));
+    const double k62 = 2.0*k5;
     k->GcT[0][0] = -k3;
     k->GcT[0][1] = k6;
-    k->GcT[0][2] = -k10*k3 - k18*k6;
+    k->GcT[0][2] = -k15*k6 - k3*k9;
     k->GcT[1][0] = 0.0;
     k->GcT[1][1] = 1.0;
-    k->GcT[1][2] = k20;
+    k->GcT[1][2] = k17;
     k->GcT[2][0] = 1.0;
     k->GcT[2][1] = 0.0;
-    k->GcT[2][2] = k49;
+    k->GcT[2][2] = k28;
     k->GcT[3][0] = 0.0;
     k->GcT[3][1] = 1.0;
-    k->GcT[3][2] = k52;
-    k->u1[0] = 0.0;
-    k->u1[1] = 0.0;
-    k->u1[2] = k85;
-    k->u1[3] = k51*k83 + k86;
-    k->u2[0] = k10*k6 - k18*k3 + 2.0*k19*k3 + 2.0*k6*k88;
-    k->u2[1] = k89;
-    k->u2[2] = k104*k47 - k105*k83 + k105 + k106*k46 + k11 + k12 + k68*(-k50*k83 - k86);
-    k->u2[3] = k104*k51 + k106*k50 + k68*(k46*k83 + k69) - k69 + k83*k85 - k84 + k88;
-    k->u3[0] = p->g*k6;
-    k->u3[1] = p->g;
-    k->u3[2] = 0.0;
-    k->u3[3] = p->g;
-    k->b[0][0] = k107*k113;
-    k->b[0][1] = k107*k117;
-    k->b[0][2] = k120*(-k113*k118 - k117*k18);
-    k->b[1][0] = k107*k121;
-    k->b[1][1] = k107*k122;
-    k->b[1][2] = k120*(-k118*k121 - k122*k18);
-    k->b[2][0] = -k123;
-    k->b[2][1] = k124;
-    k->b[2][2] = k120*(k110*k20 + k125);
-    k->b[3][0] = k123;
-    k->b[3][1] = k124;
-    k->b[3][2] = k120*(k110*k20 - k125);
-    k->b[4][0] = k107*k112;
-    k->b[4][1] = k107*k116;
-    k->b[4][2] = k120*(-k112*k126 + k116*k52);
-    k->b[5][0] = k107*k127;
-    k->b[5][1] = k107*k128;
-    k->b[5][2] = k120*(-k126*k127 + k128*k52);
-    k->slip[0] = -p->d*k0*k57*k91*p->l - p->d*k6;
-    k->slip[1] = -k87;
-    tau[0] = k130*(k13*k58*k90*p->l + k2*k90);
-    tau[1] = k130*(-k53*(k15 + k29 + k51 - k53) - k59*(-k22 - k48 - k59));
+    k->GcT[3][2] = k30;
+    k->v[0][0] = -k2 + k34 - k7;
+    k->v[0][1] = k16;
+    k->v[0][2] = 1.0;
+    k->v[1][0] = -2.0*p->d*k35/(k1*k1*k1) - 2.0*k12 - k16;
+    k->v[1][1] = k36;
+    k->v[1][2] = 0.0;
+    k->v[2][0] = 0.0;
+    k->v[2][1] = p->g;
+    k->v[2][2] = 0.0;
+    k->b[0][0] = c[3]*k43;
+    k->b[0][1] = c[3]*k47;
+    k->b[0][2] = c[7]*(-k15*k47 - k43*k48);
+    k->b[1][0] = c[3]*k51;
+    k->b[1][1] = c[3]*k52;
+    k->b[1][2] = c[7]*(-k15*k52 - k48*k51);
+    k->b[2][0] = -c[8];
+    k->b[2][1] = c[9];
+    k->b[2][2] = c[7]*(k17*c[5] + k55);
+    k->b[3][0] = c[8];
+    k->b[3][1] = c[9];
+    k->b[3][2] = c[7]*(k17*c[5] - k55);
+    k->b[4][0] = c[3]*k42;
+    k->b[4][1] = c[3]*k46;
+    k->b[4][2] = c[7]*(k30*k46 - k42*k56);
+    k->b[5][0] = c[3]*k57;
+    k->b[5][1] = c[3]*k58;
+    k->b[5][2] = c[7]*(k30*k58 - k56*k57);
+    k->slip[0] = -p->d*k6 - c[0]*k33*k35*p->l;
+    k->slip[1] = -k34;
+    tau[0] = k61*(p->d*k59 + 2.0*k11*k31*p->l);
+    tau[1] = k61*(-k59*(-k20 - k27 - k59) - k62*(k12 + k22 + k29 - k62));
 
-    st = paper_rr_check_tau(tau);
-    if (st != PAPER_RR_OK) {
-        return st;
+    (void)p;
+    if (!cc_cone_unit_interval(tau, 2)) {
+        return PAPER_RR_DOMAIN;
     }
-    acc = paper_rr_sum(&k->GcT[0][0], 3 * PAPER_RR_NC) + paper_rr_sum(k->u1, PAPER_RR_NC)
-        + paper_rr_sum(k->u2, PAPER_RR_NC) + paper_rr_sum(k->u3, PAPER_RR_NC)
-        + paper_rr_sum(&k->b[0][0], 3 * PAPER_RR_NGEN) + paper_rr_sum(k->slip, PAPER_RR_NSLIDE);
-    return paper_rr_finite(acc) ? PAPER_RR_OK : PAPER_RR_SINGULAR;
+    if (!cc_cone_finite(&k->GcT[0][0], 3 * PAPER_RR_NC) || !cc_cone_finite(&k->v[0][0], 9)
+        || !cc_cone_finite(&k->b[0][0], 3 * PAPER_RR_NGEN) || !cc_cone_finite(k->slip, PAPER_RR_NSLIDE)) {
+        return PAPER_RR_SINGULAR;
+    }
+    view->nc = PAPER_RR_NC;
+    view->ncontact = PAPER_RR_NCONTACT;
+    view->slide_index = paper_rr_slide_index;
+    view->GcT = &k->GcT[0][0];
+    view->u1 = view->u2 = view->u3 = 0;
+    view->b = (const double (*)[3])k->b;
+    view->slip = k->slip;
+    view->check_path = 0;
+    return st != PAPER_RR_OK ? st : cc_cone_check(view, (const double (*)[3])k->v);
 }
 
-/* The cone library's view of k (runtime/cc_cone.h). */
-static void paper_rr_view(const paper_rr_kin *k, cc_cone_kin *v)
+/* A parameter set checked and prepared (NAME_prepare), or the status that refuses it */
+static int paper_rr_begin(const paper_rr_params *p, double s, paper_rr_prepared *pp)
 {
-    v->nc = PAPER_RR_NC;
-    v->ncontact = PAPER_RR_NCONTACT;
-    v->slide_index = paper_rr_slide_index;
-    v->GcT = &k->GcT[0][0];
-    v->u1 = k->u1;
-    v->u2 = k->u2;
-    v->u3 = k->u3;
-    v->b = (const double (*)[3])k->b;
-    v->slip = k->slip;
-    v->check_path = 0;
+    return isfinite(s) ? paper_rr_prepare(p, pp) : PAPER_RR_NONFINITE;
 }
 
-int paper_rr_bounds(const paper_rr_params *p, int mode, double s, double sd,
+int paper_rr_bounds_prepared(const paper_rr_prepared *pp, int mode, double s, double sd,
     paper_rr_interval out[PAPER_RR_MAX_INTERVALS], int *n_out)
 {
     paper_rr_kin k;
     cc_cone_kin view;
-    double v[3][3], theta, lohi[CC_CONE_MAX_INTERVALS][2];
+    double lohi[CC_CONE_MAX_INTERVALS][2];
     int st, i;
-    if (!p || !out || !n_out || (mode != PAPER_RR_MODE_PAPER && mode != PAPER_RR_MODE_CONSISTENT)) {
+    if (!pp || !out || !n_out || (mode != PAPER_RR_MODE_PAPER && mode != PAPER_RR_MODE_CONSISTENT)) {
         return PAPER_RR_BAD_ARG;
     }
     *n_out = 0;
-    if (!paper_rr_finite(s) || !paper_rr_finite(sd * sd)) {
+    if (!isfinite(s) || !isfinite(sd * sd)) {
         return PAPER_RR_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
-    st = paper_rr_prepare(p, s, &k);
-    paper_rr_view(&k, &view);
+    st = paper_rr_at(pp, s, &k, &view);
     if (st == PAPER_RR_OK) {
-        st = cc_cone_object_terms(&view, v);
+        st = cc_cone_bounds(&view, (const double (*)[3])k.v, mode, sd, pp->theta, lohi, n_out);
     }
-    if (st != PAPER_RR_OK) {
-        return st;
-    }
-    theta = p->Theta;
-
-    st = cc_cone_bounds(&view, (const double (*)[3])v, mode, sd, theta, lohi, n_out);
     for (i = 0; i < *n_out; ++i) {
         out[i].lo = lohi[i][0];
         out[i].hi = lohi[i][1];
@@ -582,67 +479,64 @@ int paper_rr_bounds(const paper_rr_params *p, int mode, double s, double sd,
     return st;
 }
 
+int paper_rr_bounds(const paper_rr_params *p, int mode, double s, double sd,
+    paper_rr_interval out[PAPER_RR_MAX_INTERVALS], int *n_out)
+{
+    paper_rr_prepared pp;
+    int st;
+    if (!p || !out || !n_out || (mode != PAPER_RR_MODE_PAPER && mode != PAPER_RR_MODE_CONSISTENT)) {
+        return PAPER_RR_BAD_ARG;
+    }
+    *n_out = 0;
+    if (!isfinite(s) || !isfinite(sd * sd)) {
+        return PAPER_RR_NONFINITE;
+    }
+    st = paper_rr_begin(p, s, &pp);
+    return st != PAPER_RR_OK ? st : paper_rr_bounds_prepared(&pp, mode, s, sd, out, n_out);
+}
+
 int paper_rr_path(const paper_rr_params *p, double s, double q[PAPER_RR_NQ],
     double dq[PAPER_RR_NQ], double ddq[PAPER_RR_NQ])
 {
-    if (!p || !q || !dq || !ddq) {
-        return PAPER_RR_BAD_ARG;
-    }
-    return paper_rr_eval_path(p, s, q, dq, ddq);
+    paper_rr_prepared pp;
+    int st = (!p || !q || !dq || !ddq) ? PAPER_RR_BAD_ARG : paper_rr_begin(p, s, &pp);
+    return st != PAPER_RR_OK ? st : paper_rr_eval_path(&pp, s, q, dq, ddq);
 }
 
 int paper_rr_phase(const paper_rr_params *p, double s, double u1[PAPER_RR_NC],
     double u2[PAPER_RR_NC], double u3[PAPER_RR_NC])
 {
-    paper_rr_kin k;
-    int i, st;
-    if (!p || !u1 || !u2 || !u3) {
-        return PAPER_RR_BAD_ARG;
-    }
-    st = paper_rr_prepare(p, s, &k);
-    if (st != PAPER_RR_OK) {
-        return st;
-    }
-    for (i = 0; i < PAPER_RR_NC; ++i) {
-        u1[i] = k.u1[i];
-        u2[i] = k.u2[i];
-        u3[i] = k.u3[i];
-    }
-    return PAPER_RR_OK;
+    paper_rr_prepared pp;
+    int st = (!p || !u1 || !u2 || !u3) ? PAPER_RR_BAD_ARG : paper_rr_begin(p, s, &pp);
+    return st != PAPER_RR_OK ? st : paper_rr_robot_side(&pp, s, u1, u2, u3);
 }
 
 int paper_rr_phase_alt(const paper_rr_params *p, double s, double u1[PAPER_RR_NC],
     double u2[PAPER_RR_NC])
 {
+    paper_rr_prepared pp;
     paper_rr_kin k;
-    double q[PAPER_RR_NQ], dq[PAPER_RR_NQ], ddq[PAPER_RR_NQ];
-    int i, st;
-    if (!p || !u1 || !u2) {
-        return PAPER_RR_BAD_ARG;
-    }
-    st = paper_rr_eval_path(p, s, q, dq, ddq);
+    cc_cone_kin view;
+    int i, st = (!p || !u1 || !u2) ? PAPER_RR_BAD_ARG : paper_rr_begin(p, s, &pp);
     if (st == PAPER_RR_OK) {
-        st = paper_rr_prepare(p, s, &k);
+        st = paper_rr_at(&pp, s, &k, &view);
     }
-    if (st != PAPER_RR_OK) {
-        return st;
+    for (i = 0; st == PAPER_RR_OK && i < PAPER_RR_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
+        u1[i] = k.GcT[i][0] * k.v[0][0] + k.GcT[i][1] * k.v[0][1] + k.GcT[i][2] * k.v[0][2];
+        u2[i] = k.GcT[i][0] * k.v[1][0] + k.GcT[i][1] * k.v[1][1] + k.GcT[i][2] * k.v[1][2];
     }
-    for (i = 0; i < PAPER_RR_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
-        u1[i] = k.GcT[i][0] * dq[0] + k.GcT[i][1] * dq[1] + k.GcT[i][2] * dq[2];
-        u2[i] = k.GcT[i][0] * ddq[0] + k.GcT[i][1] * ddq[1] + k.GcT[i][2] * ddq[2];
-    }
-    return PAPER_RR_OK;
+    return st;
 }
 
 int paper_rr_contacts(const paper_rr_params *p, double s, double pos[PAPER_RR_NCONTACT][2],
     double normal[PAPER_RR_NCONTACT][2])
 {
+    paper_rr_prepared pp;
     double q[PAPER_RR_NQ], dq[PAPER_RR_NQ], ddq[PAPER_RR_NQ];
-    int st, i;
-    if (!p || !pos || !normal) {
-        return PAPER_RR_BAD_ARG;
+    int st = (!p || !pos || !normal) ? PAPER_RR_BAD_ARG : paper_rr_begin(p, s, &pp);
+    if (st == PAPER_RR_OK) {
+        st = paper_rr_eval_path(&pp, s, q, dq, ddq);
     }
-    st = paper_rr_eval_path(p, s, q, dq, ddq);
     if (st != PAPER_RR_OK) {
         return st;
     }
@@ -667,35 +561,29 @@ int paper_rr_contacts(const paper_rr_params *p, double s, double pos[PAPER_RR_NC
     normal[2][0] = ct6;
     normal[2][1] = -ct7;
 
-    for (i = 0; i < PAPER_RR_NCONTACT; ++i) {
-        if (!paper_rr_finite(pos[i][0]) || !paper_rr_finite(pos[i][1]) || !paper_rr_finite(normal[i][0])
-            || !paper_rr_finite(normal[i][1])) {
-            return PAPER_RR_SINGULAR;
-        }
-    }
-    return PAPER_RR_OK;
+    return cc_cone_finite(&pos[0][0], 2 * PAPER_RR_NCONTACT) && cc_cone_finite(&normal[0][0], 2 * PAPER_RR_NCONTACT)
+        ? PAPER_RR_OK : PAPER_RR_SINGULAR;
 }
 
 int paper_rr_slip(const paper_rr_params *p, double s, double *slip)
 {
+    paper_rr_prepared pp;
     paper_rr_kin k;
-    int i, st;
-    if (!p || (!slip && PAPER_RR_NSLIDE > 0)) {
-        return PAPER_RR_BAD_ARG;
+    cc_cone_kin view;
+    int i, st = (!p || (!slip && PAPER_RR_NSLIDE > 0)) ? PAPER_RR_BAD_ARG : paper_rr_begin(p, s, &pp);
+    if (st == PAPER_RR_OK) {
+        st = paper_rr_at(&pp, s, &k, &view);
     }
-    st = paper_rr_prepare(p, s, &k);
-    if (st != PAPER_RR_OK) {
-        return st;
-    }
-    for (i = 0; i < PAPER_RR_NSLIDE; ++i) {
+    for (i = 0; st == PAPER_RR_OK && i < PAPER_RR_NSLIDE; ++i) {
         slip[i] = k.slip[i];
     }
-    return PAPER_RR_OK;
+    return st;
 }
 
 int paper_rr_cone(const paper_rr_params *p, double s, int direction,
     double F_A[PAPER_RR_FA_MAX_ROWS][PAPER_RR_NC], int *n_rows, int *n_eq_rows)
 {
+    paper_rr_prepared pp;
     paper_rr_kin k;
     cc_cone_kin view;
     int st;
@@ -704,51 +592,42 @@ int paper_rr_cone(const paper_rr_params *p, double s, int direction,
     }
     *n_rows = 0;
     *n_eq_rows = 0;
-    st = paper_rr_prepare(p, s, &k);
-    if (st != PAPER_RR_OK) {
-        return st;
+    st = paper_rr_begin(p, s, &pp);
+    if (st == PAPER_RR_OK) {
+        st = paper_rr_at(&pp, s, &k, &view);
     }
-    paper_rr_view(&k, &view);
-    return cc_cone_rows(&view, direction, &F_A[0][0], PAPER_RR_FA_MAX_ROWS, n_rows, n_eq_rows);
+    return st != PAPER_RR_OK ? st : cc_cone_rows(&view, direction, &F_A[0][0], PAPER_RR_FA_MAX_ROWS, n_rows, n_eq_rows);
 }
 
 int paper_rr_controls(const paper_rr_params *p, double s, double sd, double sdd,
     double qr[PAPER_RR_NQ_R], double dqr[PAPER_RR_NQ_R], double ddqr[PAPER_RR_NQ_R])
 {
+    paper_rr_prepared pp;
     double q[PAPER_RR_NQ], dq[PAPER_RR_NQ], ddq[PAPER_RR_NQ];
-    int i, st;
-    if (!p || !qr || !dqr || !ddqr) {
-        return PAPER_RR_BAD_ARG;
+    int i, st = (!p || !qr || !dqr || !ddqr) ? PAPER_RR_BAD_ARG : PAPER_RR_OK;
+    if (st == PAPER_RR_OK && (!isfinite(sd) || !isfinite(sdd))) {
+        st = PAPER_RR_NONFINITE;
     }
-    if (!paper_rr_finite(sd) || !paper_rr_finite(sdd)) {
-        return PAPER_RR_NONFINITE;
+    if (st == PAPER_RR_OK) {
+        st = paper_rr_begin(p, s, &pp);
     }
-    st = paper_rr_eval_path(p, s, q, dq, ddq);
-    if (st != PAPER_RR_OK) {
-        return st;
+    if (st == PAPER_RR_OK) {
+        st = paper_rr_eval_path(&pp, s, q, dq, ddq);
     }
-    for (i = 0; i < PAPER_RR_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
+    for (i = 0; st == PAPER_RR_OK && i < PAPER_RR_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
         qr[i] = q[3 + i];
         dqr[i] = dq[3 + i] * sd;
         ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
-        if (!paper_rr_finite(dqr[i]) || !paper_rr_finite(ddqr[i])) {
-            return PAPER_RR_NONFINITE;
-        }
+        st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? PAPER_RR_OK : PAPER_RR_NONFINITE;
     }
-    return PAPER_RR_OK;
+    return st;
 }
 
 /* Adaptors for the phase-plane integrator (runtime/cc_phase.h): plain
- * double arrays, so the generated code needs no runtime header. */
-int paper_rr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+ * double arrays, so the generated code needs no integrator header. */
+static int paper_rr_cc_out(int st, const paper_rr_interval *iv, double lohi[][2], const int *n)
 {
-    const paper_rr_cc_ctx *c = (const paper_rr_cc_ctx *)ctx;
-    paper_rr_interval iv[PAPER_RR_MAX_INTERVALS];
-    int i, st;
-    if (!c || !lohi || !n) {
-        return PAPER_RR_BAD_ARG;
-    }
-    st = paper_rr_bounds(c->p, c->mode, s, sd, iv, n);
+    int i;
     for (i = 0; st == PAPER_RR_OK && i < *n; ++i) {
         lohi[i][0] = iv[i].lo;
         lohi[i][1] = iv[i].hi;
@@ -756,11 +635,23 @@ int paper_rr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], i
     return st;
 }
 
-int paper_rr_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+int paper_rr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
 {
     const paper_rr_cc_ctx *c = (const paper_rr_cc_ctx *)ctx;
-    if (!c) {
+    paper_rr_interval iv[PAPER_RR_MAX_INTERVALS];
+    if (!c || !lohi || !n) {
         return PAPER_RR_BAD_ARG;
     }
-    return paper_rr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
+    return paper_rr_cc_out(paper_rr_bounds(c->p, c->mode, s, sd, iv, n), iv, lohi, n);
 }
+
+int paper_rr_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const paper_rr_cc_pctx *c = (const paper_rr_cc_pctx *)ctx;
+    paper_rr_interval iv[PAPER_RR_MAX_INTERVALS];
+    if (!c || !lohi || !n) {
+        return PAPER_RR_BAD_ARG;
+    }
+    return paper_rr_cc_out(paper_rr_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
+}
+

@@ -18,6 +18,7 @@
 #define PAPER_RR_FA_MAX_ROWS 29
 #define PAPER_RR_MAX_INTERVALS 3
 #define PAPER_RR_NCASES 2
+#define PAPER_RR_NPREP 11          /* parameter-only terms kept by paper_rr_prepare */
 #define PAPER_RR_BAKED 0          /* 1: parameters are compile-time constants */
 /* Internal forces (Sec. IV-B) found with the default parameters: the bounds
  * are then necessary but not sufficient; the controller must also choose the
@@ -60,6 +61,15 @@ typedef struct {
     double hi;
 } paper_rr_interval;
 
+/* A parameter set checked once (paper_rr_prepare): its copy, the path's range,
+ * Theta, and the kinematics' terms that depend on the parameters alone. */
+typedef struct {
+    paper_rr_params p;
+    double s_min, s_max;
+    double theta;
+    double c[PAPER_RR_NPREP];
+} paper_rr_prepared;
+
 int paper_rr_default_params(paper_rr_params *p);
 /* Case i of the scene file: its parameters (from the defaults) and its start and goal (s, s_dot). */
 int paper_rr_case(int i, paper_rr_params *p, double start[2], double goal[2]);
@@ -80,6 +90,11 @@ int paper_rr_cone(const paper_rr_params *p, double s, int direction,
     double F_A[PAPER_RR_FA_MAX_ROWS][PAPER_RR_NC], int *n_rows, int *n_eq_rows);
 int paper_rr_bounds(const paper_rr_params *p, int mode, double s, double sd,
     paper_rr_interval out[PAPER_RR_MAX_INTERVALS], int *n_out);
+/* The parameter and range checks once per parameter set: paper_rr_prepare gives
+ * check_params' and range's status; bounds_prepared is bounds on that set. */
+int paper_rr_prepare(const paper_rr_params *p, paper_rr_prepared *pp);
+int paper_rr_bounds_prepared(const paper_rr_prepared *pp, int mode, double s, double sd,
+    paper_rr_interval out[PAPER_RR_MAX_INTERVALS], int *n_out);
 int paper_rr_controls(const paper_rr_params *p, double s, double sd, double sdd,
     double qr[PAPER_RR_NQ_R], double dqr[PAPER_RR_NQ_R], double ddqr[PAPER_RR_NQ_R]);
 
@@ -92,5 +107,11 @@ typedef struct {
 int paper_rr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
 int paper_rr_cc_controls(const void *ctx, double s, double sd, double sdd,
     double *qr, double *dqr, double *ddqr);
+/* The bounds callback on a prepared parameter set: ctx is a paper_rr_cc_pctx. */
+typedef struct {
+    const paper_rr_prepared *pp;
+    int mode;
+} paper_rr_cc_pctx;
+int paper_rr_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n);
 
 #endif /* PAPER_RR_H */

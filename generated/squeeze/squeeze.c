@@ -10,28 +10,21 @@
 
 #include "cc_cone.h"
 
-#define SQUEEZE_NSLIDE_A (SQUEEZE_NSLIDE > 0 ? SQUEEZE_NSLIDE : 1)
 typedef char squeeze_fits_cc_cone[(SQUEEZE_NGEN <= CC_CONE_MAX_GEN && SQUEEZE_NC <= CC_CONE_MAX_NC) ? 1 : -1];
 
-/* The kinematic quantities at one point of the path. */
+/* What the bounds need at one s: Eqn 15 in its object-side form u_i = G_c^T v_i */
 typedef struct {
     double GcT[SQUEEZE_NC][3];   /* Eqn 3: G_c^T q_o_dot = J_c q_r_dot */
-    double u1[SQUEEZE_NC];       /* Eqn 15 */
-    double u2[SQUEEZE_NC];
-    double u3[SQUEEZE_NC];
+    double v[3][3];              /* q_o', q_o'', -M^-1 n_o */
     double b[SQUEEZE_NGEN][3];   /* M^-1 w_k: object accelerations of the cone edges */
-    double slip[SQUEEZE_NSLIDE_A];  /* slip velocity per unit s_dot at sliding contacts */
+    double slip[SQUEEZE_NSLIDE > 0 ? SQUEEZE_NSLIDE : 1];  /* slip velocity per unit s_dot */
+    double u[3][SQUEEZE_NC];     /* robot-side u1, u2, u3: checked against G_c^T v (Theorem 2) */
 } squeeze_kin;
 
-/* Contacts: index of the sliding contact (or -1), in scene order. */
-/* contact left: left.tip on object.left, fixed, rows 0, 1 of G_c^T; edges 0 (+), 1 (-) */
-/* contact right: right.tip on object.right, fixed, rows 2, 3 of G_c^T; edges 2 (+), 3 (-) */
+/* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
+/* left: left.tip on object.left, fixed, rows 0, 1 of G_c^T */
+/* right: right.tip on object.right, fixed, rows 2, 3 of G_c^T */
 static const int squeeze_slide_index[SQUEEZE_NCONTACT] = { -1, -1 };
-
-static int squeeze_finite(double v)
-{
-    return isfinite(v) != 0;
-}
 
 int squeeze_default_params(squeeze_params *p)
 {
@@ -70,42 +63,17 @@ int squeeze_case(int i, squeeze_params *p, double start[2], double goal[2])
 int squeeze_check_params(const squeeze_params *p)
 {
     double v[5];
-    int i;
     if (!p) {
         return SQUEEZE_BAD_ARG;
     }
-    if (!squeeze_finite(p->a)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->b)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->e)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->m)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->g)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->alpha)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->xl)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->xr)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->lift)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->turn)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->Theta)) {
-        return SQUEEZE_NONFINITE;
+    {
+        const double all[11] = {
+            p->a, p->b, p->e, p->m, p->g, p->alpha, p->xl, p->xr, p->lift, p->turn, p->Theta
+
+        };
+        if (!cc_cone_finite(all, 11)) {
+            return SQUEEZE_NONFINITE;
+        }
     }
     v[0] = p->m;
     v[1] = ((1.0/3.0))*p->m*((p->a*p->a) + (p->b*p->b));
@@ -113,94 +81,67 @@ int squeeze_check_params(const squeeze_params *p)
     v[3] = p->alpha;
     v[4] = p->alpha;
 
-    for (i = 0; i < 5; ++i) {
-        if (!squeeze_finite(v[i])) {
-            return SQUEEZE_BAD_PARAM;
-        }
-    }
-    /* mass, inertia, bound, friction of contact left, friction of contact right */
-    if (!(v[0] > 0.0) || !(v[1] > 0.0) || !(v[2] > 0.0)) {
-        return SQUEEZE_BAD_PARAM;
-    }
-    for (i = 3; i < 5; ++i) {
-        if (!(v[i] >= 0.0 && v[i] < 1.5707963267948966)) {
-            return SQUEEZE_BAD_PARAM;
-        }
-    }
-    return SQUEEZE_OK;
+    /* mass, inertia, bound, friction of contact left, friction of contact right: positive, then friction angles in [0, pi/2) */
+    return cc_cone_check_params(v, 3, 5);
 }
 
 int squeeze_range(const squeeze_params *p, double *s_min, double *s_max)
 {
-    int st;
-    if (!p || !s_min || !s_max) {
-        return SQUEEZE_BAD_ARG;
-    }
-    st = squeeze_check_params(p);
+    int st = (!p || !s_min || !s_max) ? SQUEEZE_BAD_ARG : squeeze_check_params(p);
     if (st != SQUEEZE_OK) {
         return st;
     }
     *s_min = 0.0;
     *s_max = 0.5;
 
-    if (!squeeze_finite(*s_min) || !squeeze_finite(*s_max)) {
-        return SQUEEZE_DOMAIN; /* the range's expressions are undefined: no path */
-    }
-    if (!(*s_min < *s_max)) {
-        return SQUEEZE_DOMAIN;
-    }
-    return SQUEEZE_OK;
+    /* undefined range expressions (NaN) or an empty range: no path */
+    return isfinite(*s_min) && isfinite(*s_max) && *s_min < *s_max ? SQUEEZE_OK : SQUEEZE_DOMAIN;
 }
 
-/* Sum of n values: non-finite if any is (or if they overflow, which is as bad). */
-static double squeeze_sum(const double *v, int n)
+int squeeze_prepare(const squeeze_params *p, squeeze_prepared *pp)
 {
-    double acc = 0.0;
-    int i;
-    for (i = 0; i < n; ++i) {
-        acc += v[i];
-    }
-    return acc;
-}
-
-/* Domain of the path at s: the range, and the reach of the closed forms
- * (square roots, asin/acos arguments). */
-static int squeeze_check_domain(const squeeze_params *p, double s)
-{
-    double s_min, s_max;
-    int st;
-    if (!squeeze_finite(s)) {
-        return SQUEEZE_NONFINITE;
-    }
-    st = squeeze_range(p, &s_min, &s_max);
+    double *c;
+    int st = (!p || !pp) ? SQUEEZE_BAD_ARG : squeeze_range(p, &pp->s_min, &pp->s_max);
     if (st != SQUEEZE_OK) {
         return st;
     }
-    if (s < s_min || s > s_max) {
+    pp->p = *p;
+    c = pp->c; /* the kinematics' terms that depend on the parameters alone */
+    c[0] = 2.0*p->turn;
+    c[1] = (1.0/(p->m));
+    c[2] = (1.0/(fabs(p->b)));
+    c[3] = c[2]*sin(p->alpha);
+    c[4] = c[2]*cos(p->alpha);
+    c[5] = (p->b*p->b);
+    c[6] = 3.0*c[1]/((p->a*p->a) + c[5]);
+    c[7] = 2.0*c[5];
+    c[8] = 4.0*c[5];
+
+    pp->theta = p->Theta;
+
+    return SQUEEZE_OK;
+}
+
+/* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
+static int squeeze_domain(const squeeze_prepared *pp, double s)
+{
+    if (!isfinite(s)) {
+        return SQUEEZE_NONFINITE;
+    }
+    if (s < pp->s_min || s > pp->s_max) {
         return SQUEEZE_DOMAIN;
     }
 
     return SQUEEZE_OK;
 }
 
-/* contact locations along their edges must be in [0, 1] */
-static int squeeze_check_tau(const double *tau)
-{
-    int i;
-    for (i = 0; i < 2; ++i) {
-        if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
-            return SQUEEZE_DOMAIN;
-        }
-    }
-    return SQUEEZE_OK;
-}
-
-/* Path q(s), q'(s), q''(s) with every domain check. */
-static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE_NQ],
+/* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
+static int squeeze_eval_path(const squeeze_prepared *pp, double s, double q[SQUEEZE_NQ],
     double dq[SQUEEZE_NQ], double ddq[SQUEEZE_NQ])
 {
+    const squeeze_params *p = &pp->p;
     double tau[2];
-    int st = squeeze_check_domain(p, s);
+    int st = squeeze_domain(pp, s);
     if (st != SQUEEZE_OK) {
         return st;
     }
@@ -246,9 +187,6 @@ static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE
     ddq[5] = p->lift*pa14 - pa17*pa8 - pa19;
     ddq[6] = 4.0*p->e*pa16*pa6 - pa18;
 
-    if (!squeeze_finite(squeeze_sum(q, SQUEEZE_NQ) + squeeze_sum(dq, SQUEEZE_NQ) + squeeze_sum(ddq, SQUEEZE_NQ))) {
-        return SQUEEZE_SINGULAR;
-    }
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->b*p->b);
     const double ta2 = cos(q[2]);
@@ -261,22 +199,55 @@ static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE
     tau[0] = ta3*(2.0*p->b*ta0*(q[3] + ta8 - q[0] + p->xl) - ta6*(q[4] + ta5 - q[1]));
     tau[1] = ta3*(ta6*(q[5] - ta5 - q[1]) - 2.0*ta7*(q[6] - ta8 - q[0] + p->xr));
 
-    return squeeze_check_tau(tau);
+    (void)p;
+    if (!cc_cone_finite(q, SQUEEZE_NQ) || !cc_cone_finite(dq, SQUEEZE_NQ) || !cc_cone_finite(ddq, SQUEEZE_NQ)) {
+        return SQUEEZE_SINGULAR;
+    }
+    return cc_cone_unit_interval(tau, 2) ? SQUEEZE_OK : SQUEEZE_DOMAIN;
 }
 
-/* Everything Eqn 15 and 16 need at s, with the path substituted into the
- * kinematics before CSE (so sin(asin(x)) and repeated trigonometry fold away). */
-static int squeeze_prepare(const squeeze_params *p, double s, squeeze_kin *k)
+/* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
+static int squeeze_robot_side(const squeeze_prepared *pp, double s, double u1[SQUEEZE_NC],
+    double u2[SQUEEZE_NC], double u3[SQUEEZE_NC])
 {
+    const squeeze_params *p = &pp->p;
+    double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
+    int st = squeeze_eval_path(pp, s, q, dq, ddq);
+    if (st != SQUEEZE_OK) {
+        return st;
+    }
+    const double ph0 = -dq[1];
+    const double ph1 = -dq[0];
+    u1[0] = dq[3];
+    u1[1] = dq[4];
+    u1[2] = dq[6];
+    u1[3] = dq[5];
+    u2[0] = -dq[2]*(-dq[4] - ph0) + ddq[3];
+    u2[1] = -dq[2]*(dq[3] + ph1) + ddq[4];
+    u2[2] = -dq[2]*(-dq[5] - ph0) + ddq[6];
+    u2[3] = -dq[2]*(dq[6] + ph1) + ddq[5];
+    u3[0] = 0.0;
+    u3[1] = p->g;
+    u3[2] = 0.0;
+    u3[3] = p->g;
+
+    (void)p;
+    return cc_cone_finite(u1, SQUEEZE_NC) && cc_cone_finite(u2, SQUEEZE_NC) && cc_cone_finite(u3, SQUEEZE_NC)
+        ? SQUEEZE_OK : SQUEEZE_SINGULAR;
+}
+
+/* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
+static int squeeze_at(const squeeze_prepared *pp, double s, squeeze_kin *k, cc_cone_kin *view)
+{
+    const squeeze_params *p = &pp->p;
+    const double *c = pp->c;
     double tau[2];
-    double acc;
-    int st = squeeze_check_domain(p, s);
+    int st = squeeze_domain(pp, s);
     if (st != SQUEEZE_OK) {
         return st;
     }
     k->slip[0] = 0.0;
-    const double k0 = 2.0*p->turn;
-    const double k1 = k0*s;
+    const double k1 = c[0]*s;
     const double k2 = sin(k1);
     const double k3 = p->a*k2;
     const double k4 = cos(k1);
@@ -285,39 +256,23 @@ static int squeeze_prepare(const squeeze_params *p, double s, squeeze_kin *k)
     const double k7 = k3 + k6;
     const double k8 = p->e*k2;
     const double k9 = k5 - k8;
-    const double k10 = k0*k3;
-    const double k11 = k0*k5;
-    const double k12 = -48.0*(s*s) + 24.0*s;
-    const double k13 = k0*k6 + k10;
-    const double k14 = -k0*k8 + k11;
-    const double k15 = 24.0 - 96.0*s;
-    const double k16 = (p->turn*p->turn);
-    const double k17 = 4.0*k16;
-    const double k18 = (1.0/(p->m));
-    const double k19 = p->b*k2;
-    const double k20 = (1.0/(fabs(p->b)));
-    const double k21 = k20*sin(p->alpha);
-    const double k22 = k19*k21;
-    const double k23 = p->b*k4;
-    const double k24 = k20*cos(p->alpha);
-    const double k25 = k23*k24;
-    const double k26 = k22 - k25;
+    const double k11 = p->b*k2;
+    const double k14 = k11*c[3];
+    const double k15 = p->b*k4;
+    const double k17 = k15*c[4];
+    const double k18 = k14 - k17;
+    const double k19 = -k18;
+    const double k20 = c[3]*k15;
+    const double k21 = k11*c[4];
+    const double k22 = k20 + k21;
+    const double k25 = k14 + k17;
+    const double k26 = k20 - k21;
     const double k27 = -k26;
-    const double k28 = k21*k23;
-    const double k29 = k19*k24;
-    const double k30 = k28 + k29;
-    const double k31 = (p->b*p->b);
-    const double k32 = 3.0*k18/((p->a*p->a) + k31);
-    const double k33 = k22 + k25;
-    const double k34 = k28 - k29;
-    const double k35 = -k34;
-    const double k36 = -k30;
-    const double k37 = -k33;
-    const double k38 = (k2*k2);
-    const double k39 = 2.0*k31;
-    const double k40 = (k4*k4);
-    const double k41 = 4.0*k31;
-    const double k42 = (1.0/((k38*k41 + k40*k41)));
+    const double k28 = -k22;
+    const double k29 = -k25;
+    const double k30 = (k2*k2);
+    const double k32 = (k4*k4);
+    const double k34 = (1.0/((k30*c[8] + k32*c[8])));
     k->GcT[0][0] = 1.0;
     k->GcT[0][1] = 0.0;
     k->GcT[0][2] = k3;
@@ -330,83 +285,77 @@ static int squeeze_prepare(const squeeze_params *p, double s, squeeze_kin *k)
     k->GcT[3][0] = 0.0;
     k->GcT[3][1] = 1.0;
     k->GcT[3][2] = k9;
-    k->u1[0] = k10 + 1.0;
-    k->u1[1] = -k11 + k12*p->lift;
-    k->u1[2] = 1.0 - k13;
-    k->u1[3] = k12*p->lift + k14;
-    k->u2[0] = 0.0;
-    k->u2[1] = k15*p->lift;
-    k->u2[2] = 4.0*p->e*k16*k2 + k0*k14 - k17*k5;
-    k->u2[3] = k0*k13 + k15*p->lift - k17*k3 - k17*k6;
-    k->u3[0] = 0.0;
-    k->u3[1] = p->g;
-    k->u3[2] = 0.0;
-    k->u3[3] = p->g;
-    k->b[0][0] = k18*k27;
-    k->b[0][1] = k18*k30;
-    k->b[0][2] = k32*(k27*k3 - k30*k5);
-    k->b[1][0] = k18*k33;
-    k->b[1][1] = k18*k35;
-    k->b[1][2] = k32*(k3*k33 - k35*k5);
-    k->b[2][0] = k18*k26;
-    k->b[2][1] = k18*k36;
-    k->b[2][2] = k32*(-k26*k7 + k36*k9);
-    k->b[3][0] = k18*k37;
-    k->b[3][1] = k18*k34;
-    k->b[3][2] = k32*(k34*k9 - k37*k7);
-    tau[0] = k42*(k38*k39 + k39*k40);
-    tau[1] = k42*(2.0*p->b*k4*(k23 + k6) - 2.0*k19*(-k19 - k8));
+    k->v[0][0] = 1.0;
+    k->v[0][1] = p->lift*(-48.0*(s*s) + 24.0*s);
+    k->v[0][2] = c[0];
+    k->v[1][0] = 0.0;
+    k->v[1][1] = p->lift*(24.0 - 96.0*s);
+    k->v[1][2] = 0.0;
+    k->v[2][0] = 0.0;
+    k->v[2][1] = p->g;
+    k->v[2][2] = 0.0;
+    k->b[0][0] = c[1]*k19;
+    k->b[0][1] = c[1]*k22;
+    k->b[0][2] = c[6]*(k19*k3 - k22*k5);
+    k->b[1][0] = c[1]*k25;
+    k->b[1][1] = c[1]*k27;
+    k->b[1][2] = c[6]*(k25*k3 - k27*k5);
+    k->b[2][0] = c[1]*k18;
+    k->b[2][1] = c[1]*k28;
+    k->b[2][2] = c[6]*(-k18*k7 + k28*k9);
+    k->b[3][0] = c[1]*k29;
+    k->b[3][1] = c[1]*k26;
+    k->b[3][2] = c[6]*(k26*k9 - k29*k7);
+    tau[0] = k34*(k30*c[7] + c[7]*k32);
+    tau[1] = k34*(2.0*p->b*k4*(k15 + k6) - 2.0*k11*(-k11 - k8));
 
-    st = squeeze_check_tau(tau);
-    if (st != SQUEEZE_OK) {
-        return st;
+    (void)p;
+    if (!cc_cone_unit_interval(tau, 2)) {
+        return SQUEEZE_DOMAIN;
     }
-    acc = squeeze_sum(&k->GcT[0][0], 3 * SQUEEZE_NC) + squeeze_sum(k->u1, SQUEEZE_NC)
-        + squeeze_sum(k->u2, SQUEEZE_NC) + squeeze_sum(k->u3, SQUEEZE_NC)
-        + squeeze_sum(&k->b[0][0], 3 * SQUEEZE_NGEN) + squeeze_sum(k->slip, SQUEEZE_NSLIDE);
-    return squeeze_finite(acc) ? SQUEEZE_OK : SQUEEZE_SINGULAR;
+    if (!cc_cone_finite(&k->GcT[0][0], 3 * SQUEEZE_NC) || !cc_cone_finite(&k->v[0][0], 9)
+        || !cc_cone_finite(&k->b[0][0], 3 * SQUEEZE_NGEN) || !cc_cone_finite(k->slip, SQUEEZE_NSLIDE)) {
+        return SQUEEZE_SINGULAR;
+    }
+    /* user-given path coordinates: Theorem 2 is checked with these parameters */
+    st = squeeze_robot_side(pp, s, k->u[0], k->u[1], k->u[2]);
+    view->nc = SQUEEZE_NC;
+    view->ncontact = SQUEEZE_NCONTACT;
+    view->slide_index = squeeze_slide_index;
+    view->GcT = &k->GcT[0][0];
+    view->u1 = k->u[0];
+    view->u2 = k->u[1];
+    view->u3 = k->u[2];
+    view->b = (const double (*)[3])k->b;
+    view->slip = k->slip;
+    view->check_path = 1;
+    return st != SQUEEZE_OK ? st : cc_cone_check(view, (const double (*)[3])k->v);
 }
 
-/* The cone library's view of k (runtime/cc_cone.h). */
-static void squeeze_view(const squeeze_kin *k, cc_cone_kin *v)
+/* A parameter set checked and prepared (NAME_prepare), or the status that refuses it */
+static int squeeze_begin(const squeeze_params *p, double s, squeeze_prepared *pp)
 {
-    v->nc = SQUEEZE_NC;
-    v->ncontact = SQUEEZE_NCONTACT;
-    v->slide_index = squeeze_slide_index;
-    v->GcT = &k->GcT[0][0];
-    v->u1 = k->u1;
-    v->u2 = k->u2;
-    v->u3 = k->u3;
-    v->b = (const double (*)[3])k->b;
-    v->slip = k->slip;
-    v->check_path = 1;
+    return isfinite(s) ? squeeze_prepare(p, pp) : SQUEEZE_NONFINITE;
 }
 
-int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
+int squeeze_bounds_prepared(const squeeze_prepared *pp, int mode, double s, double sd,
     squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out)
 {
     squeeze_kin k;
     cc_cone_kin view;
-    double v[3][3], theta, lohi[CC_CONE_MAX_INTERVALS][2];
+    double lohi[CC_CONE_MAX_INTERVALS][2];
     int st, i;
-    if (!p || !out || !n_out || (mode != SQUEEZE_MODE_PAPER && mode != SQUEEZE_MODE_CONSISTENT)) {
+    if (!pp || !out || !n_out || (mode != SQUEEZE_MODE_PAPER && mode != SQUEEZE_MODE_CONSISTENT)) {
         return SQUEEZE_BAD_ARG;
     }
     *n_out = 0;
-    if (!squeeze_finite(s) || !squeeze_finite(sd * sd)) {
+    if (!isfinite(s) || !isfinite(sd * sd)) {
         return SQUEEZE_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
-    st = squeeze_prepare(p, s, &k);
-    squeeze_view(&k, &view);
+    st = squeeze_at(pp, s, &k, &view);
     if (st == SQUEEZE_OK) {
-        st = cc_cone_object_terms(&view, v);
+        st = cc_cone_bounds(&view, (const double (*)[3])k.v, mode, sd, pp->theta, lohi, n_out);
     }
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    theta = p->Theta;
-
-    st = cc_cone_bounds(&view, (const double (*)[3])v, mode, sd, theta, lohi, n_out);
     for (i = 0; i < *n_out; ++i) {
         out[i].lo = lohi[i][0];
         out[i].hi = lohi[i][1];
@@ -414,67 +363,64 @@ int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
     return st;
 }
 
+int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
+    squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out)
+{
+    squeeze_prepared pp;
+    int st;
+    if (!p || !out || !n_out || (mode != SQUEEZE_MODE_PAPER && mode != SQUEEZE_MODE_CONSISTENT)) {
+        return SQUEEZE_BAD_ARG;
+    }
+    *n_out = 0;
+    if (!isfinite(s) || !isfinite(sd * sd)) {
+        return SQUEEZE_NONFINITE;
+    }
+    st = squeeze_begin(p, s, &pp);
+    return st != SQUEEZE_OK ? st : squeeze_bounds_prepared(&pp, mode, s, sd, out, n_out);
+}
+
 int squeeze_path(const squeeze_params *p, double s, double q[SQUEEZE_NQ],
     double dq[SQUEEZE_NQ], double ddq[SQUEEZE_NQ])
 {
-    if (!p || !q || !dq || !ddq) {
-        return SQUEEZE_BAD_ARG;
-    }
-    return squeeze_eval_path(p, s, q, dq, ddq);
+    squeeze_prepared pp;
+    int st = (!p || !q || !dq || !ddq) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
+    return st != SQUEEZE_OK ? st : squeeze_eval_path(&pp, s, q, dq, ddq);
 }
 
 int squeeze_phase(const squeeze_params *p, double s, double u1[SQUEEZE_NC],
     double u2[SQUEEZE_NC], double u3[SQUEEZE_NC])
 {
-    squeeze_kin k;
-    int i, st;
-    if (!p || !u1 || !u2 || !u3) {
-        return SQUEEZE_BAD_ARG;
-    }
-    st = squeeze_prepare(p, s, &k);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    for (i = 0; i < SQUEEZE_NC; ++i) {
-        u1[i] = k.u1[i];
-        u2[i] = k.u2[i];
-        u3[i] = k.u3[i];
-    }
-    return SQUEEZE_OK;
+    squeeze_prepared pp;
+    int st = (!p || !u1 || !u2 || !u3) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
+    return st != SQUEEZE_OK ? st : squeeze_robot_side(&pp, s, u1, u2, u3);
 }
 
 int squeeze_phase_alt(const squeeze_params *p, double s, double u1[SQUEEZE_NC],
     double u2[SQUEEZE_NC])
 {
+    squeeze_prepared pp;
     squeeze_kin k;
-    double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
-    int i, st;
-    if (!p || !u1 || !u2) {
-        return SQUEEZE_BAD_ARG;
-    }
-    st = squeeze_eval_path(p, s, q, dq, ddq);
+    cc_cone_kin view;
+    int i, st = (!p || !u1 || !u2) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
     if (st == SQUEEZE_OK) {
-        st = squeeze_prepare(p, s, &k);
+        st = squeeze_at(&pp, s, &k, &view);
     }
-    if (st != SQUEEZE_OK) {
-        return st;
+    for (i = 0; st == SQUEEZE_OK && i < SQUEEZE_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
+        u1[i] = k.GcT[i][0] * k.v[0][0] + k.GcT[i][1] * k.v[0][1] + k.GcT[i][2] * k.v[0][2];
+        u2[i] = k.GcT[i][0] * k.v[1][0] + k.GcT[i][1] * k.v[1][1] + k.GcT[i][2] * k.v[1][2];
     }
-    for (i = 0; i < SQUEEZE_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
-        u1[i] = k.GcT[i][0] * dq[0] + k.GcT[i][1] * dq[1] + k.GcT[i][2] * dq[2];
-        u2[i] = k.GcT[i][0] * ddq[0] + k.GcT[i][1] * ddq[1] + k.GcT[i][2] * ddq[2];
-    }
-    return SQUEEZE_OK;
+    return st;
 }
 
 int squeeze_contacts(const squeeze_params *p, double s, double pos[SQUEEZE_NCONTACT][2],
     double normal[SQUEEZE_NCONTACT][2])
 {
+    squeeze_prepared pp;
     double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
-    int st, i;
-    if (!p || !pos || !normal) {
-        return SQUEEZE_BAD_ARG;
+    int st = (!p || !pos || !normal) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
+    if (st == SQUEEZE_OK) {
+        st = squeeze_eval_path(&pp, s, q, dq, ddq);
     }
-    st = squeeze_eval_path(p, s, q, dq, ddq);
     if (st != SQUEEZE_OK) {
         return st;
     }
@@ -490,35 +436,29 @@ int squeeze_contacts(const squeeze_params *p, double s, double pos[SQUEEZE_NCONT
     normal[1][0] = -ct1;
     normal[1][1] = -ct2;
 
-    for (i = 0; i < SQUEEZE_NCONTACT; ++i) {
-        if (!squeeze_finite(pos[i][0]) || !squeeze_finite(pos[i][1]) || !squeeze_finite(normal[i][0])
-            || !squeeze_finite(normal[i][1])) {
-            return SQUEEZE_SINGULAR;
-        }
-    }
-    return SQUEEZE_OK;
+    return cc_cone_finite(&pos[0][0], 2 * SQUEEZE_NCONTACT) && cc_cone_finite(&normal[0][0], 2 * SQUEEZE_NCONTACT)
+        ? SQUEEZE_OK : SQUEEZE_SINGULAR;
 }
 
 int squeeze_slip(const squeeze_params *p, double s, double *slip)
 {
+    squeeze_prepared pp;
     squeeze_kin k;
-    int i, st;
-    if (!p || (!slip && SQUEEZE_NSLIDE > 0)) {
-        return SQUEEZE_BAD_ARG;
+    cc_cone_kin view;
+    int i, st = (!p || (!slip && SQUEEZE_NSLIDE > 0)) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
+    if (st == SQUEEZE_OK) {
+        st = squeeze_at(&pp, s, &k, &view);
     }
-    st = squeeze_prepare(p, s, &k);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    for (i = 0; i < SQUEEZE_NSLIDE; ++i) {
+    for (i = 0; st == SQUEEZE_OK && i < SQUEEZE_NSLIDE; ++i) {
         slip[i] = k.slip[i];
     }
-    return SQUEEZE_OK;
+    return st;
 }
 
 int squeeze_cone(const squeeze_params *p, double s, int direction,
     double F_A[SQUEEZE_FA_MAX_ROWS][SQUEEZE_NC], int *n_rows, int *n_eq_rows)
 {
+    squeeze_prepared pp;
     squeeze_kin k;
     cc_cone_kin view;
     int st;
@@ -527,51 +467,42 @@ int squeeze_cone(const squeeze_params *p, double s, int direction,
     }
     *n_rows = 0;
     *n_eq_rows = 0;
-    st = squeeze_prepare(p, s, &k);
-    if (st != SQUEEZE_OK) {
-        return st;
+    st = squeeze_begin(p, s, &pp);
+    if (st == SQUEEZE_OK) {
+        st = squeeze_at(&pp, s, &k, &view);
     }
-    squeeze_view(&k, &view);
-    return cc_cone_rows(&view, direction, &F_A[0][0], SQUEEZE_FA_MAX_ROWS, n_rows, n_eq_rows);
+    return st != SQUEEZE_OK ? st : cc_cone_rows(&view, direction, &F_A[0][0], SQUEEZE_FA_MAX_ROWS, n_rows, n_eq_rows);
 }
 
 int squeeze_controls(const squeeze_params *p, double s, double sd, double sdd,
     double qr[SQUEEZE_NQ_R], double dqr[SQUEEZE_NQ_R], double ddqr[SQUEEZE_NQ_R])
 {
+    squeeze_prepared pp;
     double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
-    int i, st;
-    if (!p || !qr || !dqr || !ddqr) {
-        return SQUEEZE_BAD_ARG;
+    int i, st = (!p || !qr || !dqr || !ddqr) ? SQUEEZE_BAD_ARG : SQUEEZE_OK;
+    if (st == SQUEEZE_OK && (!isfinite(sd) || !isfinite(sdd))) {
+        st = SQUEEZE_NONFINITE;
     }
-    if (!squeeze_finite(sd) || !squeeze_finite(sdd)) {
-        return SQUEEZE_NONFINITE;
+    if (st == SQUEEZE_OK) {
+        st = squeeze_begin(p, s, &pp);
     }
-    st = squeeze_eval_path(p, s, q, dq, ddq);
-    if (st != SQUEEZE_OK) {
-        return st;
+    if (st == SQUEEZE_OK) {
+        st = squeeze_eval_path(&pp, s, q, dq, ddq);
     }
-    for (i = 0; i < SQUEEZE_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
+    for (i = 0; st == SQUEEZE_OK && i < SQUEEZE_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
         qr[i] = q[3 + i];
         dqr[i] = dq[3 + i] * sd;
         ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
-        if (!squeeze_finite(dqr[i]) || !squeeze_finite(ddqr[i])) {
-            return SQUEEZE_NONFINITE;
-        }
+        st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? SQUEEZE_OK : SQUEEZE_NONFINITE;
     }
-    return SQUEEZE_OK;
+    return st;
 }
 
 /* Adaptors for the phase-plane integrator (runtime/cc_phase.h): plain
- * double arrays, so the generated code needs no runtime header. */
-int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+ * double arrays, so the generated code needs no integrator header. */
+static int squeeze_cc_out(int st, const squeeze_interval *iv, double lohi[][2], const int *n)
 {
-    const squeeze_cc_ctx *c = (const squeeze_cc_ctx *)ctx;
-    squeeze_interval iv[SQUEEZE_MAX_INTERVALS];
-    int i, st;
-    if (!c || !lohi || !n) {
-        return SQUEEZE_BAD_ARG;
-    }
-    st = squeeze_bounds(c->p, c->mode, s, sd, iv, n);
+    int i;
     for (i = 0; st == SQUEEZE_OK && i < *n; ++i) {
         lohi[i][0] = iv[i].lo;
         lohi[i][1] = iv[i].hi;
@@ -579,11 +510,23 @@ int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], in
     return st;
 }
 
-int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
 {
     const squeeze_cc_ctx *c = (const squeeze_cc_ctx *)ctx;
-    if (!c) {
+    squeeze_interval iv[SQUEEZE_MAX_INTERVALS];
+    if (!c || !lohi || !n) {
         return SQUEEZE_BAD_ARG;
     }
-    return squeeze_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
+    return squeeze_cc_out(squeeze_bounds(c->p, c->mode, s, sd, iv, n), iv, lohi, n);
 }
+
+int squeeze_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const squeeze_cc_pctx *c = (const squeeze_cc_pctx *)ctx;
+    squeeze_interval iv[SQUEEZE_MAX_INTERVALS];
+    if (!c || !lohi || !n) {
+        return SQUEEZE_BAD_ARG;
+    }
+    return squeeze_cc_out(squeeze_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
+}
+

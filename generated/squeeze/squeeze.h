@@ -18,6 +18,7 @@
 #define SQUEEZE_FA_MAX_ROWS 18
 #define SQUEEZE_MAX_INTERVALS 3
 #define SQUEEZE_NCASES 1
+#define SQUEEZE_NPREP 9          /* parameter-only terms kept by squeeze_prepare */
 #define SQUEEZE_BAKED 0          /* 1: parameters are compile-time constants */
 /* Internal forces (Sec. IV-B) found with the default parameters: the bounds
  * are then necessary but not sufficient; the controller must also choose the
@@ -59,6 +60,15 @@ typedef struct {
     double hi;
 } squeeze_interval;
 
+/* A parameter set checked once (squeeze_prepare): its copy, the path's range,
+ * Theta, and the kinematics' terms that depend on the parameters alone. */
+typedef struct {
+    squeeze_params p;
+    double s_min, s_max;
+    double theta;
+    double c[SQUEEZE_NPREP];
+} squeeze_prepared;
+
 int squeeze_default_params(squeeze_params *p);
 /* Case i of the scene file: its parameters (from the defaults) and its start and goal (s, s_dot). */
 int squeeze_case(int i, squeeze_params *p, double start[2], double goal[2]);
@@ -79,6 +89,11 @@ int squeeze_cone(const squeeze_params *p, double s, int direction,
     double F_A[SQUEEZE_FA_MAX_ROWS][SQUEEZE_NC], int *n_rows, int *n_eq_rows);
 int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
     squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out);
+/* The parameter and range checks once per parameter set: squeeze_prepare gives
+ * check_params' and range's status; bounds_prepared is bounds on that set. */
+int squeeze_prepare(const squeeze_params *p, squeeze_prepared *pp);
+int squeeze_bounds_prepared(const squeeze_prepared *pp, int mode, double s, double sd,
+    squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out);
 int squeeze_controls(const squeeze_params *p, double s, double sd, double sdd,
     double qr[SQUEEZE_NQ_R], double dqr[SQUEEZE_NQ_R], double ddqr[SQUEEZE_NQ_R]);
 
@@ -91,5 +106,11 @@ typedef struct {
 int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
 int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd,
     double *qr, double *dqr, double *ddqr);
+/* The bounds callback on a prepared parameter set: ctx is a squeeze_cc_pctx. */
+typedef struct {
+    const squeeze_prepared *pp;
+    int mode;
+} squeeze_cc_pctx;
+int squeeze_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n);
 
 #endif /* SQUEEZE_H */
