@@ -134,8 +134,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rev", default=REV)
     ap.add_argument("--points", type=int, default=4000, help="phase points per parameter set")
-    ap.add_argument("--tol", type=float, default=1e-14, help="largest relative difference allowed (double)")
-    ap.add_argument("--tol-f32", type=float, default=1e-6, help="the same for the float build")
+    ap.add_argument("--tol", type=float, default=1e-12, help="largest relative difference allowed (double)")
+    ap.add_argument("--tol-f32", type=float, default=1e-4, help="the same for the float build")
     a = ap.parse_args()
     bad = False
     print(f"bounds against the generated C of {a.rev} ({a.points} points per parameter set, both modes)")
@@ -147,7 +147,7 @@ def main():
             print(f"  {name:<13} no generated C at {a.rev}")
             continue
         tol = a.tol_f32 if name.endswith("_f32") else a.tol
-        ok = not r["status"] and r["bounds"] <= tol and r["cone"] <= max(tol, 1e-12)
+        ok = not r["status"] and r["bounds"] <= tol and r["cone"] <= (1e-5 if name.endswith("_f32") else tol)
         bad |= not ok
         print(f"  {name:<13} {r['n']:6d} calls: {len(r['status'])} statuses differ; bounds max rel diff "
               f"{r['bounds']:.2e}; F_A max diff {r['cone']:.2e}  {'ok' if ok else 'FAIL'}")

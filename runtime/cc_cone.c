@@ -22,6 +22,7 @@
 #define facets facets_f32
 #define at_rest at_rest_f32
 #define in_range in_range_f32
+#define singular singular_f32
 #define null_rows null_rows_f32
 #define sink sink_f32
 #define L(x) (x##f)
@@ -187,21 +188,16 @@ static void emit(sink *c, const cc_real nv[3], int eq)
 /* Which side of the plane with normal c (length cn) the unit generators u
  * other than i and j lie on: bit 1 some above, bit 2 some below (both: not a
  * facet, and the scan stops). */
-static int sides(const cc_real (*u)[3], const int *live, int n, const cc_real c[3], cc_real cn, int i, int j)
+static int sides(const cc_real (*u)[3], int n, const cc_real c[3], cc_real cn, int i, int j)
 {
     const cc_real tol = TOL_CLASSIFY * cn;
     int k, s = 0;
     for (k = 0; k < n && s != 3; ++k) {
-        cc_real d;
-        if (k == i || k == j || !live[k]) {
+        const cc_real d = c[0] * u[k][0] + c[1] * u[k][1] + c[2] * u[k][2];
+        if (k == i || k == j) {
             continue;
         }
-        d = dot3(c, u[k]);
-        if (d > tol) {
-            s |= 1;
-        } else if (d < -tol) {
-            s |= 2;
-        }
+        s |= (d > tol) | ((d < -tol) << 1);
     }
     return s;
 }
@@ -218,15 +214,12 @@ static void unit_row(cc_real *c, cc_real cn, int flip)
 }
 
 /* rank 0 or 1: a point, a ray or a line */
-static void low_rank(const cc_real (*u)[3], const int *live, int n, sink *out)
+static void low_rank(const cc_real (*u)[3], int n, sink *out)
 {
     cc_real d[3] = { L(0.0), L(0.0), L(0.0) }, e[3] = { L(0.0), L(0.0), L(0.0) }, w[3] = { L(0.0), L(0.0), L(0.0) };
     cc_real x[3], wn;
     int i, axis, first = -1, opposite = 0;
     for (i = 0; i < n; ++i) {
-        if (!live[i]) {
-            continue;
-        }
         if (first < 0) {
             first = i;
             d[0] = u[i][0];
@@ -267,62 +260,55 @@ static void low_rank(const cc_real (*u)[3], const int *live, int n, sink *out)
  * The generators are scaled to unit length first (a zero one adds nothing). */
 static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
 {
-    cc_real u[CC_CONE_MAX_GEN][3], len[CC_CONE_MAX_GEN], c[3], plane[3], big = L(0.0), cn;
-    int live[CC_CONE_MAX_GEN], i, j, s, pairs = 0, coplanar = 0;
+    cc_real g[CC_CONE_MAX_GEN][3], u[CC_CONE_MAX_GEN][3], len[CC_CONE_MAX_GEN], c[3], plane[3], big = L(0.0), cn;
+    int i, j, s, m = 0, pairs = 0, coplanar = 0;
     for (i = 0; i < n; ++i) {
         len[i] = norm3(b[idx[i]]);
         if (len[i] > big) {
             big = len[i];
         }
     }
-    for (i = 0; i < n; ++i) {
-        live[i] = len[i] > TOL_PARALLEL * big;
-        if (live[i]) {
-            u[i][0] = b[idx[i]][0] / len[i];
-            u[i][1] = b[idx[i]][1] / len[i];
-            u[i][2] = b[idx[i]][2] / len[i];
+    for (i = 0; i < n; ++i) { /* the generators that count, as given (g) and of unit length (u) */
+        if (len[i] > TOL_PARALLEL * big) {
+            for (j = 0; j < 3; ++j) {
+                g[m][j] = b[idx[i]][j];
+                u[m][j] = b[idx[i]][j] / len[i];
+            }
+            len[m++] = len[i];
         }
     }
-    for (i = 0; i < n; ++i) {
-        for (j = i + 1; j < n && live[i]; ++j) {
-            if (!live[j]) {
-                continue;
-            }
+    for (i = 0; i < m; ++i) {
+        for (j = i + 1; j < m; ++j) {
             /* the row from the generators as given (not the unit ones): the
              * bounds stay bitwise those of the pre-library code */
-            cross3(b[idx[i]], b[idx[j]], c);
+            cross3(g[i], g[j], c);
             cn = norm3(c);
             if (cn <= TOL_PARALLEL * len[i] * len[j]) {
                 continue;
             }
             ++pairs;
-            s = sides((const cc_real (*)[3])u, live, n, c, cn, i, j);
+            s = sides((const cc_real (*)[3])u, m, c, cn, i, j);
             if (s == 3) {
                 continue;
             }
             unit_row(c, cn, s == 1);
-            if (s == 0) {
-                if (!coplanar) {
-                    plane[0] = c[0];
-                    plane[1] = c[1];
-                    plane[2] = c[2];
-                    coplanar = 1;
-                }
-                continue;
+            if (s != 0) {
+                emit(out, c, 0);
+            } else if (!coplanar) {
+                plane[0] = c[0];
+                plane[1] = c[1];
+                plane[2] = c[2];
+                coplanar = 1;
             }
-            emit(out, c, 0);
         }
     }
     if (coplanar) {
         /* rank 2: the plane is an equality; the sector's sides are in-plane facets */
         emit(out, plane, 1);
-        for (i = 0; i < n; ++i) {
-            if (!live[i]) {
-                continue;
-            }
-            cross3(plane, b[idx[i]], c);
+        for (i = 0; i < m; ++i) {
+            cross3(plane, g[i], c);
             cn = norm3(c);
-            s = sides((const cc_real (*)[3])u, live, n, c, cn, i, i);
+            s = sides((const cc_real (*)[3])u, m, c, cn, i, i);
             if (s == 3) {
                 continue; /* the generators span the whole plane on both sides */
             }
@@ -330,7 +316,7 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
             emit(out, c, 0);
         }
     } else if (pairs == 0) {
-        low_rank((const cc_real (*)[3])u, live, n, out);
+        low_rank((const cc_real (*)[3])u, m, out);
     }
 }
 
@@ -506,6 +492,24 @@ int cc_cone_gram(const cc_cone_kin *k, cc_real a[3][3], cc_real *det)
     return CC_CONE_OK;
 }
 
+/* cc_cone_gram's test alone (the same determinant, without the adjugate's other entries) */
+static int singular(const cc_cone_kin *k)
+{
+    cc_real g00 = L(0.0), g01 = L(0.0), g02 = L(0.0), g11 = L(0.0), g12 = L(0.0), g22 = L(0.0);
+    int r;
+    for (r = 0; r < k->nc; ++r) {
+        const cc_real *x = &k->GcT[3 * r];
+        g00 += x[0] * x[0];
+        g01 += x[0] * x[1];
+        g02 += x[0] * x[2];
+        g11 += x[1] * x[1];
+        g12 += x[1] * x[2];
+        g22 += x[2] * x[2];
+    }
+    return !(g00 * (g11 * g22 - g12 * g12) + g01 * (g02 * g12 - g01 * g22) + g02 * (g01 * g12 - g02 * g11)
+             > TOL_SING * g00 * g11 * g22);
+}
+
 /* Theorem 2 for a user-given path: u in the range of G_c^T, i.e. G_c^T v = u */
 static int in_range(const cc_cone_kin *k, const cc_real v[3], const cc_real *u)
 {
@@ -522,12 +526,11 @@ static int in_range(const cc_cone_kin *k, const cc_real v[3], const cc_real *u)
 
 int cc_cone_check(const cc_cone_kin *k, const cc_real (*v)[3])
 {
-    cc_real a[3][3], det;
     int st;
     if (!k || !v || k->nc < 3 || k->nc > CC_CONE_MAX_NC) {
         return CC_CONE_BAD_ARG;
     }
-    st = cc_cone_gram(k, a, &det);
+    st = singular(k) ? CC_CONE_SINGULAR : CC_CONE_OK;
     if (st == CC_CONE_OK && k->check_path && (!in_range(k, v[0], k->u1) || !in_range(k, v[1], k->u2))) {
         return CC_CONE_CONTACT;
     }

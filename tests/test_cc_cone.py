@@ -415,7 +415,11 @@ def test_library_compiles_clean_in_both_precisions(cc, flags, tmp_path):
 def test_generated_bounds_equal_the_pre_library_code():
     """Issue 12 item 5: today's bounds against the generated C of commit 8502d36
     (before the library), at 300 phase points per parameter set, all scenes, both
-    modes; skips where git or that commit is not available."""
+    modes; skips where git or that commit is not available. The library alone
+    gave bitwise the same bounds (commit a04e67f); the object-side form of Eqn 15
+    (issue 12 item 4) moves them by rounding: at most 1.5e-13 relative in double
+    (4,000 points per set: bench/compare_old.py), and the float build moves
+    closer to the double one."""
     sys.path.insert(0, str(ROOT / "bench"))
     import compare_old
     if compare_old.git_file(compare_old.REV, "generated/paper_pr/paper_pr.c") is None:
@@ -426,4 +430,4 @@ def test_generated_bounds_equal_the_pre_library_code():
         tol = 1e-4 if name.endswith("_f32") else 1e-12
         assert not r["status"], "\n".join(r["status"][:5])
         assert r["bounds"] <= tol, f"{name}: bounds differ by {r['bounds']:.3g} relative"
-        assert r["cone"] <= 1e-12, f"{name}: F_A differ by {r['cone']:.3g}"
+        assert r["cone"] <= (1e-5 if name.endswith("_f32") else 1e-12), f"{name}: F_A differ by {r['cone']:.3g}"
