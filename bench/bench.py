@@ -48,17 +48,18 @@ def build_bench(name, tmp):
     return exe
 
 
-def c_ns(exe, mode):
-    r = subprocess.run([str(exe), str(mode), "200"], capture_output=True, text=True, check=True)
+def c_ns(exe, mode, prep=0):
+    r = subprocess.run([str(exe), str(mode), "200", str(prep)], capture_output=True, text=True, check=True)
     return float(r.stdout.split()[0])
 
 
-def c_instructions(exe, mode, tmp):
+def c_instructions(exe, mode, tmp, prep=0):
     if shutil.which("valgrind") is None:
         return None
     out = tmp / "cg.out"
-    r = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--toggle-collect=run_points",
-                        str(exe), str(mode), "1"], capture_output=True, text=True, env=GLIBC)
+    fn = "run_points_prepared" if prep else "run_points"
+    r = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={fn}",
+                        str(exe), str(mode), "1", str(prep)], capture_output=True, text=True, env=GLIBC)
     for line in r.stderr.splitlines():
         if "Collected" in line:
             return int(line.split()[-1]) / (9 * 1000)  # 9 runs x 1,000 points
@@ -105,8 +106,10 @@ def main():
             print(f"  {k:<12} {v:6.2f} s")
         print(f"  aim: paper_pr under 10 s -> {'met' if gen.get('paper_pr', 99) < 10 else 'NOT met'}\n")
 
-        print("C bounds per call (gcc -O2; 1,000 phase points, s_dot in [-2, 2] with 20% at rest)")
-        print(f"  {'scene':<12} {'mode':<11} {'ns/call':>8} {'instr/call':>11} {'LP ms/pt':>9} {'LP/C':>9}")
+        print("C bounds per call (gcc -O2; 1,000 phase points, s_dot in [-2, 2] with 20% at rest);")
+        print("  'prepared': NAME_bounds_prepared on a NAME_prepare'd parameter set, else NAME_bounds")
+        print(f"  {'scene':<12} {'mode':<11} {'ns/call':>8} {'instr/call':>11} {'prepared':>9} {'instr':>7} "
+              f"{'LP ms/pt':>9} {'LP/C':>9}")
         for sf in SCENES:
             name = sf.stem
             exe = build_bench(name, tmp)
@@ -116,13 +119,15 @@ def main():
                 lp = None
                 print(f"  ({name}: LP reference unavailable: {type(exc).__name__}: {exc})")
             for mode, label in ((0, "paper"), (1, "consistent")):
-                ns = c_ns(exe, mode)
-                ins = c_instructions(exe, mode, tmp)
-                ratio = f"{lp * 1e9 / ns:9.0f}" if lp else "        -"
+                ns, nsp = c_ns(exe, mode), c_ns(exe, mode, 1)
+                ins, insp = c_instructions(exe, mode, tmp), c_instructions(exe, mode, tmp, 1)
+                ratio = f"{lp * 1e9 / nsp:9.0f}" if lp else "        -"
                 lps = f"{lp * 1e3:9.2f}" if lp else "        -"
                 ins_s = f"{ins:11.0f}" if ins else "          -"
-                print(f"  {name:<12} {label:<11} {ns:8.1f} {ins_s} {lps} {ratio}")
-        print("\n  aims: under 250 ns a call; LP/C at least 10,000")
+                insp_s = f"{insp:7.0f}" if insp else "      -"
+                print(f"  {name:<12} {label:<11} {ns:8.1f} {ins_s} {nsp:9.1f} {insp_s} {lps} {ratio}")
+        print("\n  aims: under 250 ns a call; LP/C (against the prepared call) at least 10,000;")
+        print("  instructions per prepared call (issue 12): at most 1,500 paper mode, 2,000 consistent mode")
         print("  (LP per point: the reference's finite-difference path point and its two LPs, paper mode)")
 
 

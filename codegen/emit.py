@@ -57,11 +57,11 @@ class Block:
         self.ops = sum(sp.count_ops(e) for _, e in repl) + sum(sp.count_ops(e) for e in reduced)
 
 
-def _rows(items, width=88):
-    """Comma-separated items wrapped into lines (an initializer's body)."""
+def _rows(items, width=88, sep=","):
+    """Items joined by sep, wrapped into lines (an initializer's body, a long sum)."""
     rows, cur = [], ""
     for i, it in enumerate(items):
-        piece = it + ("," if i < len(items) - 1 else "")
+        piece = it + (sep if i < len(items) - 1 else "")
         if cur and len(cur) + 1 + len(piece) > width:
             rows.append(cur)
             cur = piece
@@ -124,6 +124,8 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     outs += [(f"k->slip[{j}]", e) for j, (_, e) in enumerate(ph.slip)]
     outs += [(f"tau[{j}]", e) for j, (_, e) in enumerate(taus)]
     fused = [(lv, sp.sympify(e).xreplace(subst)) for lv, e in outs]
+    # one sum of every output: non-finite if any is (SINGULAR)
+    kin_sum = _rows([lv for lv, _ in outs if not lv.startswith("tau")], sep=" +")
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
@@ -165,7 +167,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         "cases": cases, "ncases": len(cases),
         "blocks": {k: b.lines for k, b in blocks.items()},
         "ops": {k: b.ops for k, b in blocks.items()},
-        "check_path": check_path,
+        "check_path": check_path, "kin_sum": kin_sum,
         "internal_moving": bool(d.internal["moving"]), "internal_rest": bool(d.internal["rest"]),
     }
 

@@ -286,7 +286,7 @@ static int paper_pr_f32_at(const paper_pr_f32_prepared *pp, float s, paper_pr_f3
 {
     const paper_pr_f32_params *p = &pp->p;
     const float *c = pp->c;
-    float tau[2];
+    float tau[2], acc;
     int st = paper_pr_f32_domain(pp, s);
     if (st != PAPER_PR_F32_OK) {
         return st;
@@ -380,8 +380,14 @@ static int paper_pr_f32_at(const paper_pr_f32_prepared *pp, float s, paper_pr_f3
     if (!cc_cone_unit_interval(tau, 2)) {
         return PAPER_PR_F32_DOMAIN;
     }
-    if (!cc_cone_finite(&k->GcT[0][0], 3 * PAPER_PR_F32_NC) || !cc_cone_finite(&k->v[0][0], 9)
-        || !cc_cone_finite(&k->b[0][0], 3 * PAPER_PR_F32_NGEN) || !cc_cone_finite(k->slip, PAPER_PR_F32_NSLIDE)) {
+    acc = k->GcT[0][0] + k->GcT[0][1] + k->GcT[0][2] + k->GcT[1][0] + k->GcT[1][1] +
+        k->GcT[1][2] + k->GcT[2][0] + k->GcT[2][1] + k->GcT[2][2] + k->GcT[3][0] +
+        k->GcT[3][1] + k->GcT[3][2] + k->v[0][0] + k->v[0][1] + k->v[0][2] + k->v[1][0] +
+        k->v[1][1] + k->v[1][2] + k->v[2][0] + k->v[2][1] + k->v[2][2] + k->b[0][0] +
+        k->b[0][1] + k->b[0][2] + k->b[1][0] + k->b[1][1] + k->b[1][2] + k->b[2][0] +
+        k->b[2][1] + k->b[2][2] + k->b[3][0] + k->b[3][1] + k->b[3][2] + k->b[4][0] +
+        k->b[4][1] + k->b[4][2] + k->b[5][0] + k->b[5][1] + k->b[5][2] + k->slip[0] + k->slip[1];
+    if (!isfinite(acc)) {
         return PAPER_PR_F32_SINGULAR;
     }
     view->nc = PAPER_PR_F32_NC;

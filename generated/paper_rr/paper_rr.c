@@ -327,7 +327,7 @@ static int paper_rr_at(const paper_rr_prepared *pp, double s, paper_rr_kin *k, c
 {
     const paper_rr_params *p = &pp->p;
     const double *c = pp->c;
-    double tau[2];
+    double tau[2], acc;
     int st = paper_rr_domain(pp, s);
     if (st != PAPER_RR_OK) {
         return st;
@@ -433,8 +433,14 @@ static int paper_rr_at(const paper_rr_prepared *pp, double s, paper_rr_kin *k, c
     if (!cc_cone_unit_interval(tau, 2)) {
         return PAPER_RR_DOMAIN;
     }
-    if (!cc_cone_finite(&k->GcT[0][0], 3 * PAPER_RR_NC) || !cc_cone_finite(&k->v[0][0], 9)
-        || !cc_cone_finite(&k->b[0][0], 3 * PAPER_RR_NGEN) || !cc_cone_finite(k->slip, PAPER_RR_NSLIDE)) {
+    acc = k->GcT[0][0] + k->GcT[0][1] + k->GcT[0][2] + k->GcT[1][0] + k->GcT[1][1] +
+        k->GcT[1][2] + k->GcT[2][0] + k->GcT[2][1] + k->GcT[2][2] + k->GcT[3][0] +
+        k->GcT[3][1] + k->GcT[3][2] + k->v[0][0] + k->v[0][1] + k->v[0][2] + k->v[1][0] +
+        k->v[1][1] + k->v[1][2] + k->v[2][0] + k->v[2][1] + k->v[2][2] + k->b[0][0] +
+        k->b[0][1] + k->b[0][2] + k->b[1][0] + k->b[1][1] + k->b[1][2] + k->b[2][0] +
+        k->b[2][1] + k->b[2][2] + k->b[3][0] + k->b[3][1] + k->b[3][2] + k->b[4][0] +
+        k->b[4][1] + k->b[4][2] + k->b[5][0] + k->b[5][1] + k->b[5][2] + k->slip[0] + k->slip[1];
+    if (!isfinite(acc)) {
         return PAPER_RR_SINGULAR;
     }
     view->nc = PAPER_RR_NC;

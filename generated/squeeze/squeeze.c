@@ -241,7 +241,7 @@ static int squeeze_at(const squeeze_prepared *pp, double s, squeeze_kin *k, cc_c
 {
     const squeeze_params *p = &pp->p;
     const double *c = pp->c;
-    double tau[2];
+    double tau[2], acc;
     int st = squeeze_domain(pp, s);
     if (st != SQUEEZE_OK) {
         return st;
@@ -313,8 +313,13 @@ static int squeeze_at(const squeeze_prepared *pp, double s, squeeze_kin *k, cc_c
     if (!cc_cone_unit_interval(tau, 2)) {
         return SQUEEZE_DOMAIN;
     }
-    if (!cc_cone_finite(&k->GcT[0][0], 3 * SQUEEZE_NC) || !cc_cone_finite(&k->v[0][0], 9)
-        || !cc_cone_finite(&k->b[0][0], 3 * SQUEEZE_NGEN) || !cc_cone_finite(k->slip, SQUEEZE_NSLIDE)) {
+    acc = k->GcT[0][0] + k->GcT[0][1] + k->GcT[0][2] + k->GcT[1][0] + k->GcT[1][1] +
+        k->GcT[1][2] + k->GcT[2][0] + k->GcT[2][1] + k->GcT[2][2] + k->GcT[3][0] +
+        k->GcT[3][1] + k->GcT[3][2] + k->v[0][0] + k->v[0][1] + k->v[0][2] + k->v[1][0] +
+        k->v[1][1] + k->v[1][2] + k->v[2][0] + k->v[2][1] + k->v[2][2] + k->b[0][0] +
+        k->b[0][1] + k->b[0][2] + k->b[1][0] + k->b[1][1] + k->b[1][2] + k->b[2][0] +
+        k->b[2][1] + k->b[2][2] + k->b[3][0] + k->b[3][1] + k->b[3][2];
+    if (!isfinite(acc)) {
         return SQUEEZE_SINGULAR;
     }
     /* user-given path coordinates: Theorem 2 is checked with these parameters */
