@@ -1,13 +1,13 @@
 """The pipeline: scene -> kinematics -> path -> cones -> phase terms -> checks -> model for the templates."""
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import sympy as sp
 
 from . import cones, kinematics, path, phase
 from .errors import SceneError
-from .scene import S
+from .scene import S, Scene
 
 CHECK_POINTS = 41
 CHECK_TOL = 1e-9
@@ -15,16 +15,17 @@ CHECK_TOL = 1e-9
 
 @dataclass
 class Derivation:
-    scene: object
-    kin: object
-    path: object
-    cone: object
-    phase: object
-    dq: list  # q'(s) expressions
-    ddq: list  # q''(s)
-    checks: dict  # name -> max residual found (Theorem 2 and position constraints)
-    internal: dict  # "moving"/"rest" -> s values (defaults) where the cone has internal forces
-    samples: list = None
+    """What one scene's derivation hands to the emitter and the report."""
+    scene: Scene
+    kin: kinematics.Kin
+    path: path.Path
+    cone: cones.Cone
+    phase: phase.Phase
+    dq: list[sp.Expr]  # q'(s) expressions
+    ddq: list[sp.Expr]  # q''(s)
+    checks: dict[str, float]  # name -> max residual found (Theorem 2 and position constraints)
+    internal: dict[str, list[float]]  # "moving"/"rest" -> s values (defaults) where the cone has internal forces
+    samples: list[float] = field(default_factory=list)  # s values of the internal-force scan
 
 
 def derive(scene):

@@ -16,6 +16,7 @@
 #define bound_row bound_row_f32
 #define store store_f32
 #define emit emit_f32
+#define list list_f32
 #define sides sides_f32
 #define unit_row unit_row_f32
 #define low_rank low_rank_f32
@@ -81,25 +82,25 @@ static void scale3(cc_real *a, cc_real f)
 
 /* ---- where the face normals go: an s'' interval, or a list of rows ------- */
 
-typedef struct {
-    int kind;                      /* SINK_INTERVAL, SINK_LIST or SINK_CONTACT */
-    /* SINK_INTERVAL: rows nv . (v1 s_ddot + v2 s_dot^2 + v3) <= 0 */
+typedef struct sink sink;
+struct sink {
+    /* rows nv . (v1 s_ddot + v2 s_dot^2 + v3) <= 0 update an s'' interval, unless
+     * other is set: then each row goes to other (a list, or F_A in contact
+     * space; a pointer, so that a program that only asks for bounds links
+     * neither) */
+    void (*other)(sink *c, const cc_real nv[3], int eq);
     cc_real v1[3], v2[3], v3[3];
     cc_real sd2, lo, hi;
     cc_real s1, s23;               /* scales */
     int empty;
-    /* SINK_LIST: object-space rows; SINK_CONTACT: contact-space rows nv P of one pass */
+    /* a list of object-space rows; or contact-space rows nv P of one pass */
     cc_real (*rows)[3];
     int *eq;
     cc_real *F;
     const cc_real (*Pm)[CC_CONE_MAX_NC];
     int nc, eq_pass, neq;
     int n, cap, overflow;
-} sink;
-
-#define SINK_INTERVAL 0
-#define SINK_LIST 1
-#define SINK_CONTACT 2
+};
 
 static void bound_row(sink *c, const cc_real nv[3], int eq)
 {
@@ -166,13 +167,9 @@ static void store(sink *c, const cc_real nv[3], int eq)
     }
 }
 
-static void emit(sink *c, const cc_real nv[3], int eq)
+static void list(sink *c, const cc_real nv[3], int eq)
 {
-    if (c->kind == SINK_INTERVAL) {
-        bound_row(c, nv, eq);
-    } else if (c->kind == SINK_CONTACT) {
-        store(c, nv, eq);
-    } else if (c->n < c->cap) {
+    if (c->n < c->cap) {
         c->rows[c->n][0] = nv[0];
         c->rows[c->n][1] = nv[1];
         c->rows[c->n][2] = nv[2];
@@ -180,6 +177,15 @@ static void emit(sink *c, const cc_real nv[3], int eq)
         ++c->n;
     } else {
         c->overflow = 1;
+    }
+}
+
+static void emit(sink *c, const cc_real nv[3], int eq)
+{
+    if (c->other) {
+        c->other(c, nv, eq);
+    } else {
+        bound_row(c, nv, eq);
     }
 }
 
@@ -260,7 +266,8 @@ static void low_rank(const cc_real (*u)[3], int n, sink *out)
  * The generators are scaled to unit length first (a zero one adds nothing). */
 static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
 {
-    cc_real g[CC_CONE_MAX_GEN][3], u[CC_CONE_MAX_GEN][3], len[CC_CONE_MAX_GEN], c[3], plane[3], big = L(0.0), cn;
+    cc_real g[CC_CONE_MAX_GEN][3], u[CC_CONE_MAX_GEN][3], len[CC_CONE_MAX_GEN] = { L(0.0) }, c[3], plane[3];
+    cc_real big = L(0.0), cn;
     int i, j, s, m = 0, pairs = 0, coplanar = 0;
     for (i = 0; i < n; ++i) {
         len[i] = norm3(b[idx[i]]);
@@ -328,7 +335,7 @@ int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)
         return CC_CONE_BAD_ARG;
     }
     *n_rows = 0;
-    c.kind = SINK_LIST;
+    c.other = list;
     c.rows = rows;
     c.eq = eq;
     c.n = 0;
@@ -365,7 +372,6 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
     sink c = { 0 };
     int idx[CC_CONE_MAX_GEN], n, i;
     cc_real slack;
-    c.kind = SINK_INTERVAL;
     for (i = 0; i < 3; ++i) {
         c.v1[i] = v[0][i];
         c.v2[i] = v[1][i];
@@ -640,7 +646,7 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
             Pm[i][r] = (a[i][0] * g[0] + a[i][1] * g[1] + a[i][2] * g[2]) / det;
         }
     }
-    c.kind = SINK_CONTACT;
+    c.other = store;
     c.F = F_A;
     c.Pm = (const cc_real (*)[CC_CONE_MAX_NC])Pm;
     c.nc = k->nc;
