@@ -266,8 +266,8 @@ static void low_rank(const cc_real (*u)[3], int n, sink *out)
  * The generators are scaled to unit length first (a zero one adds nothing). */
 static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
 {
-    cc_real g[CC_CONE_MAX_GEN][3], u[CC_CONE_MAX_GEN][3], len[CC_CONE_MAX_GEN] = { L(0.0) }, c[3], plane[3];
-    cc_real big = L(0.0), cn;
+    cc_real u[CC_CONE_MAX_GEN][3], len[CC_CONE_MAX_GEN] = { L(0.0) }, c[3], plane[3], big = L(0.0), cn;
+    const cc_real *g[CC_CONE_MAX_GEN];
     int i, j, s, m = 0, pairs = 0, coplanar = 0;
     for (i = 0; i < n; ++i) {
         len[i] = norm3(b[idx[i]]);
@@ -277,9 +277,9 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
     }
     for (i = 0; i < n; ++i) { /* the generators that count, as given (g) and of unit length (u) */
         if (len[i] > TOL_PARALLEL * big) {
+            g[m] = b[idx[i]];
             for (j = 0; j < 3; ++j) {
-                g[m][j] = b[idx[i]][j];
-                u[m][j] = b[idx[i]][j] / len[i];
+                u[m][j] = g[m][j] / len[i];
             }
             len[m++] = len[i];
         }

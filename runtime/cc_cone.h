@@ -51,8 +51,12 @@ typedef double cc_real;
 
 /* Capacities of the library's local arrays (a scene checks its sizes
  * against them at compile time). */
-#define CC_CONE_MAX_GEN 16  /* generators: 2 per contact */
-#define CC_CONE_MAX_NC 16   /* contact-space dimension (rows of G_c^T) */
+#ifndef CC_CONE_MAX_GEN
+#define CC_CONE_MAX_GEN 8   /* generators: 2 per contact (raise with -D for more contacts: stack grows) */
+#endif
+#ifndef CC_CONE_MAX_NC
+#define CC_CONE_MAX_NC 8    /* contact-space dimension (rows of G_c^T) */
+#endif
 /* face normals of a cone of n generators: pairs, in-plane sides, 3 for a point */
 #define CC_CONE_MAX_FACETS(n) ((n) * ((n) - 1) / 2 + (n) + 3)
 
