@@ -26,6 +26,7 @@
 #define singular singular_f32
 #define null_rows null_rows_f32
 #define sink sink_f32
+#define rowbuf rowbuf_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
 #define FABS fabsf
@@ -84,28 +85,32 @@ static void scale3(cc_real *a, cc_real f)
 
 typedef struct sink sink;
 struct sink {
-    /* rows nv . (v1 s_ddot + v2 s_dot^2 + v3) <= 0 update an s'' interval, unless
-     * other is set: then each row goes to other (a list, or F_A in contact
-     * space; a pointer, so that a program that only asks for bounds links
-     * neither) */
+    /* rows nv . (v1 s_ddot + w) <= 0, w = v2 s_dot^2 + v3, update an s''
+     * interval, unless other is set: then each row goes to other (a list, or
+     * F_A in contact space, in *aux; a pointer, so that a program that only
+     * asks for bounds links neither) */
     void (*other)(sink *c, const cc_real nv[3], int eq);
-    cc_real v1[3], v2[3], v3[3];
-    cc_real sd2, lo, hi;
+    void *aux;
+    cc_real v1[3], w[3];
+    cc_real lo, hi;
     cc_real s1, s23;               /* scales */
     int empty;
-    /* a list of object-space rows; or contact-space rows nv P of one pass */
+};
+
+/* where other puts the rows: a list of object-space rows, or contact-space rows nv P of one pass */
+typedef struct {
     cc_real (*rows)[3];
     int *eq;
     cc_real *F;
     const cc_real (*Pm)[CC_CONE_MAX_NC];
     int nc, eq_pass, neq;
     int n, cap, overflow;
-};
+} rowbuf;
 
 static void bound_row(sink *c, const cc_real nv[3], int eq)
 {
     cc_real a = dot3(nv, c->v1);
-    cc_real b = dot3(nv, c->v2) * c->sd2 + dot3(nv, c->v3);
+    cc_real b = dot3(nv, c->w);
     cc_real x;
     if (FABS(a) <= TOL_ZERO * c->s1) {
         if (eq ? FABS(b) > TOL_FEAS * c->s23 : b > TOL_FEAS * c->s23) {
@@ -128,8 +133,9 @@ static void bound_row(sink *c, const cc_real nv[3], int eq)
 
 /* row = nv P (normalised, P the left inverse of G_c^T), skipping duplicates;
  * an equality row as a +/- pair */
-static void store(sink *c, const cc_real nv[3], int eq)
+static void store(sink *s, const cc_real nv[3], int eq)
 {
+    rowbuf *c = (rowbuf *)s->aux;
     cc_real row[CC_CONE_MAX_NC], len = L(0.0), *F = c->F;
     const int nc = c->nc;
     int r, i, sgn;
@@ -167,8 +173,9 @@ static void store(sink *c, const cc_real nv[3], int eq)
     }
 }
 
-static void list(sink *c, const cc_real nv[3], int eq)
+static void list(sink *s, const cc_real nv[3], int eq)
 {
+    rowbuf *c = (rowbuf *)s->aux;
     if (c->n < c->cap) {
         c->rows[c->n][0] = nv[0];
         c->rows[c->n][1] = nv[1];
@@ -331,19 +338,19 @@ int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)
                    int *n_rows)
 {
     sink c = { 0 };
+    rowbuf r = { 0 };
     if (!b || !idx || !rows || !eq || !n_rows || n < 0 || n > CC_CONE_MAX_GEN) {
         return CC_CONE_BAD_ARG;
     }
     *n_rows = 0;
     c.other = list;
-    c.rows = rows;
-    c.eq = eq;
-    c.n = 0;
-    c.cap = cap;
-    c.overflow = 0;
+    c.aux = &r;
+    r.rows = rows;
+    r.eq = eq;
+    r.cap = cap;
     facets(b, idx, n, &c);
-    *n_rows = c.n;
-    return c.overflow ? CC_CONE_BAD_ARG : CC_CONE_OK;
+    *n_rows = r.n;
+    return r.overflow ? CC_CONE_BAD_ARG : CC_CONE_OK;
 }
 
 /* ---- edges and intervals --------------------------------------------------- */
@@ -372,16 +379,15 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
     sink c = { 0 };
     int idx[CC_CONE_MAX_GEN], n, i;
     cc_real slack;
+    const cc_real sd2 = sd * sd;
     for (i = 0; i < 3; ++i) {
         c.v1[i] = v[0][i];
-        c.v2[i] = v[1][i];
-        c.v3[i] = v[2][i];
+        c.w[i] = v[1][i] * sd2 + v[2][i];
     }
-    c.sd2 = sd * sd;
     c.lo = -theta;
     c.hi = theta;
     c.s1 = norm3(c.v1);
-    c.s23 = norm3(c.v2) * c.sd2 + norm3(c.v3) + c.s1 * theta;
+    c.s23 = norm3(v[1]) * sd2 + norm3(v[2]) + c.s1 * theta;
     c.empty = 0;
     n = cc_cone_select(k, direction, idx);
     facets(k->b, idx, n, &c);
@@ -579,7 +585,7 @@ int cc_cone_object_terms(const cc_cone_kin *k, cc_real v[3][3])
 
 /* A lies in range(G_c^T): the null space of G_c gives equality rows
  * (Gram-Schmidt on the columns of I - G_c^T P). */
-static void null_rows(const cc_cone_kin *k, sink *c)
+static void null_rows(const cc_cone_kin *k, rowbuf *c)
 {
     const int nc = k->nc;
     cc_real *F = c->F;
@@ -628,6 +634,7 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
 {
     cc_real Pm[3][CC_CONE_MAX_NC], a[3][3], det;
     sink c = { 0 };
+    rowbuf rb = { 0 };
     int idx[CC_CONE_MAX_GEN], n, i, r, st;
     if (!k || !F_A || !n_rows || !n_eq_rows || direction < -1 || direction > 1 || k->nc < 3
         || k->nc > CC_CONE_MAX_NC) {
@@ -647,19 +654,18 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
         }
     }
     c.other = store;
-    c.F = F_A;
-    c.Pm = (const cc_real (*)[CC_CONE_MAX_NC])Pm;
-    c.nc = k->nc;
-    c.n = 0;
-    c.neq = 0;
-    c.cap = cap;
+    c.aux = &rb;
+    rb.F = F_A;
+    rb.Pm = (const cc_real (*)[CC_CONE_MAX_NC])Pm;
+    rb.nc = k->nc;
+    rb.cap = cap;
     n = cc_cone_select(k, direction, idx);
-    for (c.eq_pass = 0; c.eq_pass < 2; ++c.eq_pass) { /* inequality rows first */
+    for (rb.eq_pass = 0; rb.eq_pass < 2; ++rb.eq_pass) { /* inequality rows first */
         facets(k->b, idx, n, &c);
     }
-    null_rows(k, &c);
-    *n_rows = c.n;
-    *n_eq_rows = c.neq;
+    null_rows(k, &rb);
+    *n_rows = rb.n;
+    *n_eq_rows = rb.neq;
     return CC_CONE_OK;
 }
 

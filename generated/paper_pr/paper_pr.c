@@ -486,9 +486,7 @@ int paper_pr_contacts(const paper_pr_params *p, double s, double pos[PAPER_PR_NC
     paper_pr_prepared pp;
     double q[PAPER_PR_NQ], dq[PAPER_PR_NQ], ddq[PAPER_PR_NQ];
     int st = (!p || !pos || !normal) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
-    if (st == PAPER_PR_OK) {
-        st = paper_pr_eval_path(&pp, s, q, dq, ddq);
-    }
+    st = st != PAPER_PR_OK ? st : paper_pr_eval_path(&pp, s, q, dq, ddq);
     if (st != PAPER_PR_OK) {
         return st;
     }
@@ -559,12 +557,8 @@ int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd,
     if (st == PAPER_PR_OK && (!isfinite(sd) || !isfinite(sdd))) {
         st = PAPER_PR_NONFINITE;
     }
-    if (st == PAPER_PR_OK) {
-        st = paper_pr_begin(p, s, &pp);
-    }
-    if (st == PAPER_PR_OK) {
-        st = paper_pr_eval_path(&pp, s, q, dq, ddq);
-    }
+    st = st != PAPER_PR_OK ? st : paper_pr_begin(p, s, &pp);
+    st = st != PAPER_PR_OK ? st : paper_pr_eval_path(&pp, s, q, dq, ddq);
     for (i = 0; st == PAPER_PR_OK && i < PAPER_PR_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
         qr[i] = q[3 + i];
         dqr[i] = dq[3 + i] * sd;
@@ -606,3 +600,11 @@ int paper_pr_cc_bounds_prepared(const void *ctx, double s, double sd, double loh
     return paper_pr_cc_out(paper_pr_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
 }
 
+int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+{
+    const paper_pr_cc_ctx *c = (const paper_pr_cc_ctx *)ctx;
+    if (!c) {
+        return PAPER_PR_BAD_ARG;
+    }
+    return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
+}

@@ -487,9 +487,7 @@ int paper_pr_f32_contacts(const paper_pr_f32_params *p, float s, float pos[PAPER
     paper_pr_f32_prepared pp;
     float q[PAPER_PR_F32_NQ], dq[PAPER_PR_F32_NQ], ddq[PAPER_PR_F32_NQ];
     int st = (!p || !pos || !normal) ? PAPER_PR_F32_BAD_ARG : paper_pr_f32_begin(p, s, &pp);
-    if (st == PAPER_PR_F32_OK) {
-        st = paper_pr_f32_eval_path(&pp, s, q, dq, ddq);
-    }
+    st = st != PAPER_PR_F32_OK ? st : paper_pr_f32_eval_path(&pp, s, q, dq, ddq);
     if (st != PAPER_PR_F32_OK) {
         return st;
     }
@@ -560,12 +558,8 @@ int paper_pr_f32_controls(const paper_pr_f32_params *p, float s, float sd, float
     if (st == PAPER_PR_F32_OK && (!isfinite(sd) || !isfinite(sdd))) {
         st = PAPER_PR_F32_NONFINITE;
     }
-    if (st == PAPER_PR_F32_OK) {
-        st = paper_pr_f32_begin(p, s, &pp);
-    }
-    if (st == PAPER_PR_F32_OK) {
-        st = paper_pr_f32_eval_path(&pp, s, q, dq, ddq);
-    }
+    st = st != PAPER_PR_F32_OK ? st : paper_pr_f32_begin(p, s, &pp);
+    st = st != PAPER_PR_F32_OK ? st : paper_pr_f32_eval_path(&pp, s, q, dq, ddq);
     for (i = 0; st == PAPER_PR_F32_OK && i < PAPER_PR_F32_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
         qr[i] = q[3 + i];
         dqr[i] = dq[3 + i] * sd;
@@ -607,3 +601,11 @@ int paper_pr_f32_cc_bounds_prepared(const void *ctx, float s, float sd, float lo
     return paper_pr_f32_cc_out(paper_pr_f32_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
 }
 
+int paper_pr_f32_cc_controls(const void *ctx, float s, float sd, float sdd, float *qr, float *dqr, float *ddqr)
+{
+    const paper_pr_f32_cc_ctx *c = (const paper_pr_f32_cc_ctx *)ctx;
+    if (!c) {
+        return PAPER_PR_F32_BAD_ARG;
+    }
+    return paper_pr_f32_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
+}

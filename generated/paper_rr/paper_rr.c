@@ -540,9 +540,7 @@ int paper_rr_contacts(const paper_rr_params *p, double s, double pos[PAPER_RR_NC
     paper_rr_prepared pp;
     double q[PAPER_RR_NQ], dq[PAPER_RR_NQ], ddq[PAPER_RR_NQ];
     int st = (!p || !pos || !normal) ? PAPER_RR_BAD_ARG : paper_rr_begin(p, s, &pp);
-    if (st == PAPER_RR_OK) {
-        st = paper_rr_eval_path(&pp, s, q, dq, ddq);
-    }
+    st = st != PAPER_RR_OK ? st : paper_rr_eval_path(&pp, s, q, dq, ddq);
     if (st != PAPER_RR_OK) {
         return st;
     }
@@ -614,12 +612,8 @@ int paper_rr_controls(const paper_rr_params *p, double s, double sd, double sdd,
     if (st == PAPER_RR_OK && (!isfinite(sd) || !isfinite(sdd))) {
         st = PAPER_RR_NONFINITE;
     }
-    if (st == PAPER_RR_OK) {
-        st = paper_rr_begin(p, s, &pp);
-    }
-    if (st == PAPER_RR_OK) {
-        st = paper_rr_eval_path(&pp, s, q, dq, ddq);
-    }
+    st = st != PAPER_RR_OK ? st : paper_rr_begin(p, s, &pp);
+    st = st != PAPER_RR_OK ? st : paper_rr_eval_path(&pp, s, q, dq, ddq);
     for (i = 0; st == PAPER_RR_OK && i < PAPER_RR_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
         qr[i] = q[3 + i];
         dqr[i] = dq[3 + i] * sd;
@@ -661,3 +655,11 @@ int paper_rr_cc_bounds_prepared(const void *ctx, double s, double sd, double loh
     return paper_rr_cc_out(paper_rr_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
 }
 
+int paper_rr_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+{
+    const paper_rr_cc_ctx *c = (const paper_rr_cc_ctx *)ctx;
+    if (!c) {
+        return PAPER_RR_BAD_ARG;
+    }
+    return paper_rr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
+}

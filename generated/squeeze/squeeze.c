@@ -423,9 +423,7 @@ int squeeze_contacts(const squeeze_params *p, double s, double pos[SQUEEZE_NCONT
     squeeze_prepared pp;
     double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
     int st = (!p || !pos || !normal) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
-    if (st == SQUEEZE_OK) {
-        st = squeeze_eval_path(&pp, s, q, dq, ddq);
-    }
+    st = st != SQUEEZE_OK ? st : squeeze_eval_path(&pp, s, q, dq, ddq);
     if (st != SQUEEZE_OK) {
         return st;
     }
@@ -488,12 +486,8 @@ int squeeze_controls(const squeeze_params *p, double s, double sd, double sdd,
     if (st == SQUEEZE_OK && (!isfinite(sd) || !isfinite(sdd))) {
         st = SQUEEZE_NONFINITE;
     }
-    if (st == SQUEEZE_OK) {
-        st = squeeze_begin(p, s, &pp);
-    }
-    if (st == SQUEEZE_OK) {
-        st = squeeze_eval_path(&pp, s, q, dq, ddq);
-    }
+    st = st != SQUEEZE_OK ? st : squeeze_begin(p, s, &pp);
+    st = st != SQUEEZE_OK ? st : squeeze_eval_path(&pp, s, q, dq, ddq);
     for (i = 0; st == SQUEEZE_OK && i < SQUEEZE_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
         qr[i] = q[3 + i];
         dqr[i] = dq[3 + i] * sd;
@@ -535,3 +529,11 @@ int squeeze_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi
     return squeeze_cc_out(squeeze_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
 }
 
+int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd, double *qr, double *dqr, double *ddqr)
+{
+    const squeeze_cc_ctx *c = (const squeeze_cc_ctx *)ctx;
+    if (!c) {
+        return SQUEEZE_BAD_ARG;
+    }
+    return squeeze_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
+}
