@@ -8,8 +8,8 @@ RISC-V rv32imafc (when its tools are installed):
     --gc-sections: only what the test program uses);
   * worst-case stack of each public function: -fstack-usage frames summed
     along the deepest chain of the -fcallgraph-info call graph; indirect calls
-    resolved by hand (the scene's facet enumeration calls its row callback,
-    the integrator calls the bounds adaptor); library functions (libm, libgcc)
+    resolved by hand (the cone library's facet enumeration hands rows to a
+    list or contact-space sink, the integrator calls the bounds adaptor); library functions (libm, libgcc)
     from their prologues in the linked image, following their direct calls;
     beside it the stack measured in QEMU by painting;
   * no heap: the link uses --wrap=malloc,calloc,realloc,free, and a program
@@ -205,6 +205,8 @@ def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
     def indirect(caller):
         if "facets" in caller:
             return [byname.get(f, f) for f in row_fns]
+        if "emit" in caller:  # the cone library's row sinks (runtime/cc_cone.c)
+            return [byname.get(f, f) for f in ("list", "store", "list_f32", "store_f32")]
         if caller.startswith("runtime/") or caller.startswith("cc_"):
             return [byname.get(cb, cb)]
         return []
