@@ -38,7 +38,8 @@ check-generated: venv
 # theta_crit, and both cases time-scaled by the phase-plane integrator
 demo: .venv/.base generated/paper_pr/paper_pr.c
 	@mkdir -p $(BUILD)
-	$(CC) $(CFLAGS) -Igenerated/paper_pr examples/paper_demo.c generated/paper_pr/paper_pr.c -lm -o $(BUILD)/paper_demo
+	$(CC) $(CFLAGS) -Iruntime -Igenerated/paper_pr examples/paper_demo.c generated/paper_pr/paper_pr.c \
+	  $(RUNTIME_SRC) -lm -o $(BUILD)/paper_demo
 	$(CC) $(CFLAGS) -Iruntime -Igenerated/paper_pr examples/paper_plan.c $(RUNTIME_SRC) \
 	  generated/paper_pr/paper_pr.c -lm -o $(BUILD)/paper_plan
 	./$(BUILD)/paper_demo
@@ -94,10 +95,10 @@ FUZZ_SCENES  := $(filter-out runtime,$(notdir $(patsubst %/,%,$(dir $(wildcard g
 FUZZ_CC      := clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 FUZZERS      := $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime build/fuzz/fuzz_runtime_f32
 .SECONDEXPANSION:
-$(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)): build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/$$*/$$*.c generated/$$*/$$*.h
+$(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)): build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/$$*/$$*.c generated/$$*/$$*.h $(RUNTIME_SRC) $(RUNTIME_HDR)
 	@mkdir -p build/fuzz
 	$(FUZZ_CC) -DSCENE=$* -DSCENE_UPPER=$$(echo $* | tr a-z A-Z) -DSCENE_REAL=$(if $(findstring _f32,$*),float,double) \
-	  -include generated/$*/$*.h fuzz/fuzz_scene.c generated/$*/$*.c -lm -o $@
+	  -include generated/$*/$*.h -Iruntime fuzz/fuzz_scene.c generated/$*/$*.c $(RUNTIME_SRC) -lm -o $@
 
 build/fuzz/fuzz_runtime: fuzz/fuzz_runtime.c $(RUNTIME_SRC) $(RUNTIME_HDR) generated/paper_pr/paper_pr.c generated/paper_pr/paper_pr.h
 	@mkdir -p build/fuzz

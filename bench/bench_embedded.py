@@ -8,8 +8,8 @@ RISC-V rv32imafc (when its tools are installed):
     --gc-sections: only what the test program uses);
   * worst-case stack of each public function: -fstack-usage frames summed
     along the deepest chain of the -fcallgraph-info call graph; indirect calls
-    resolved by hand (the scene's facet enumeration calls its row callback,
-    the integrator calls the bounds adaptor); library functions (libm, libgcc)
+    resolved by hand (the cone library's facet enumeration hands rows to a
+    list or contact-space sink, the integrator calls the bounds adaptor); library functions (libm, libgcc)
     from their prologues in the linked image, following their direct calls;
     beside it the stack measured in QEMU by painting;
   * no heap: the link uses --wrap=malloc,calloc,realloc,free, and a program
@@ -33,9 +33,9 @@ sys.path.insert(0, os.path.join(ROOT, "embedded"))
 from targets import qemu_cmd, rv_ok, tool  # noqa: E402  (QEMU machines, binutils per target)
 
 BUILDS = ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32"] + (["rv32_f32"] if rv_ok() else [])
-# the runtime's objects: one per runtime/cc_*.c (embedded/embedded.mk links them all)
-RT_OBJS = tuple(sorted(os.path.basename(p)[:-2] + ".o" for p in glob.glob(os.path.join(ROOT, "runtime", "cc_*.c"))))
-MODULES = ("scene.o",) + RT_OBJS + ("qemu_test.o",)
+RUNTIME = tuple(os.path.basename(f)[:-2] + ".o" for f in sorted(__import__("glob").glob(os.path.join(ROOT, "runtime", "cc_*.c"))))
+CONE = tuple(o for o in RUNTIME if o.startswith("cc_cone"))  # the scene-independent part of the bounds
+MODULES = ("scene.o",) + RUNTIME + ("qemu_test.o",)
 LINES = []
 
 
@@ -206,7 +206,9 @@ def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
     def indirect(caller):
         if "facets" in caller:
             return [byname.get(f, f) for f in row_fns]
-        if caller.startswith(("runtime/", "cc_", "ccp_")):
+        if "emit" in caller:  # the cone library's row sinks (runtime/cc_cone.c)
+            return [byname.get(f, f) for f in ("list", "store", "list_f32", "store_f32")]
+        if caller.startswith("runtime/") or caller.startswith("cc_"):
             return [byname.get(cb, cb)]
         return []
 
@@ -296,7 +298,7 @@ def main():
     say("   object files (every function of the module):")
     say("   %-8s %-12s %8s %6s %6s" % ("build", "module", "text+ro", "data", "bss"))
     for b in BUILDS:
-        for o in ("scene.o",) + RT_OBJS:
+        for o in ("scene.o",) + RUNTIME:
             t, dd, bs = obj_size(os.path.join(OUT, b, o), b)
             say("   %-8s %-12s %8d %6d %6d" % (b, o, t, dd, bs))
     say("   linked test program after --gc-sections (flash = text+ro+data, RAM = data+bss):")
@@ -309,21 +311,22 @@ def main():
             tot = [x + y for x, y in zip(tot, t)]
             if t[0] + t[1] + t[2] >= 16:
                 say("     %-22s flash %6d  RAM %7d" % (k, t[0] + t[1], t[1] + t[2]))
-        core = [c.get(k, [0, 0, 0]) for k in ("scene.o", "libm") + RT_OBJS]
+        core = [c.get(k, [0, 0, 0]) for k in ("scene.o",) + RUNTIME + ("libm",)]
         fl = sum(x[0] + x[1] for x in core)
         say("     %-22s flash %6d  (+ libgcc %d: soft double, and the test's printing)" %
-            ("scene+integrator+libm", fl, sum(c.get("libgcc.a", [0, 0])[:2])))
+            ("scene+runtime+libm", fl, sum(c.get("libgcc.a", [0, 0])[:2])))
         say("     %-22s flash %6d  RAM %7d (RAM: static knot buffers of the test)" %
             ("total", tot[0] + tot[1], tot[1] + tot[2]))
 
     say("   firmware example embedded/fw_example.c (float scene + float runtime, no stdio; M4F):")
     for o in ("O2", "Os"):
         c = map_contrib(os.path.join(OUT, "fw_" + o, "fw.elf.map"))
-        core = sum(c.get(k, [0, 0, 0])[0] + c.get(k, [0, 0, 0])[1] for k in ("scene.o", "libm") + RT_OBJS)
+        core = sum(c.get(k, [0, 0, 0])[0] + c.get(k, [0, 0, 0])[1] for k in ("scene.o",) + RUNTIME + ("libm",))
         tot = sum(v[0] + v[1] for v in c.values())
-        say("     -%s: scene %d + integrator %d + libm %d = %d bytes of flash for bounds + integrator "
-            "(aim < 16384: %s); whole image %d (libgcc %d, crt0/libc %d)" %
-            (o, sum(c.get("scene.o", [0, 0])[:2]), sum(sum(c.get(k, [0, 0])[:2]) for k in RT_OBJS),
+        say("     -%s: scene %d + cone library %d + integrator %d + libm %d = %d bytes of flash for bounds + "
+            "integrator (aim < 16384: %s); whole image %d (libgcc %d, crt0/libc %d)" %
+            (o, sum(c.get("scene.o", [0, 0])[:2]), sum(sum(c.get(k, [0, 0])[:2]) for k in CONE),
+             sum(sum(c.get(k, [0, 0])[:2]) for k in RUNTIME if k not in CONE),
              sum(c.get("libm", [0, 0])[:2]), core, "ok" if core < 16384 else "over", tot,
              sum(c.get("libgcc.a", [0, 0])[:2]), sum(c.get("libc", [0, 0])[:2]) + sum(c.get("crt0", [0, 0])[:2])))
     say("")
@@ -344,7 +347,7 @@ def main():
         globals().setdefault("QEMU", {})[b] = (qrc, C, S, R)
     for o in ("O2", "Os"):
         rep = stack_report("fw_" + o, ["main", "paper_pr_f32_bounds", "cc_plan", "cc_eval", "paper_pr_f32_controls"],
-                           cis=["fw_example.ci", "scene.ci"] + [o[:-2] + ".ci" for o in RT_OBJS],
+                           cis=["fw_example.ci", "scene.ci"] + [o.replace(".o", ".ci") for o in RUNTIME],
                            elf="fw.elf", cb="fw_bounds")
         say("   firmware example -%s:" % o)
         for p, (v, ch) in rep.items():

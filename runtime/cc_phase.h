@@ -31,14 +31,28 @@ extern "C" {
  * callbacks then take and return float (use a float build of the scene,
  * e.g. generated/paper_pr_f32).  CC_R(x) spells a literal in cc_real. */
 #ifdef CC_SINGLE
+#define CC_PHASE_REAL_KIND 1
+#else
+#define CC_PHASE_REAL_KIND 2
+#endif
+#if defined(CC_REAL_KIND) && CC_REAL_KIND != CC_PHASE_REAL_KIND
+#error "cc_phase.h and cc_cone.h are included with different precisions (CC_SINGLE)"
+#endif
+#ifndef CC_REAL_KIND
+#define CC_REAL_KIND CC_PHASE_REAL_KIND /* 1: float, 2: double; the one typedef of cc_real */
+#ifdef CC_SINGLE
 typedef float cc_real;
+#else
+typedef double cc_real;
+#endif
+#endif
+#ifdef CC_SINGLE
 #define CC_R(x) (x##f)
 #define CC_FABS fabsf
 #define CC_SQRT sqrtf
 #define CC_FLOOR floorf
 #define CC_EPS 1.1920929e-07f      /* FLT_EPSILON */
 #else
-typedef double cc_real;
 #define CC_R(x) (x)
 #define CC_FABS fabs
 #define CC_SQRT sqrt

@@ -33,6 +33,11 @@ def sources(scene):
     return d / f"{scene}.c", d / f"{scene}.h"
 
 
+def runtime_sources():
+    """The scene-independent C every scene links (sorted runtime/cc_*.c)."""
+    return sorted(RUNTIME.glob("cc_*.c"))
+
+
 def available(scene):
     c, h = sources(scene)
     return c.is_file() and h.is_file()
@@ -103,19 +108,19 @@ class CScene:
 
     def case(self, i):
         p = self.ffi.new(f"{self.name}_params *")
-        st_ = self.ffi.new("double[2]")
-        go = self.ffi.new("double[2]")
+        st_ = self.ffi.new(f"{self.real}[2]")
+        go = self.ffi.new(f"{self.real}[2]")
         st = self.fn("case")(i, p, st_, go)
         return st, p, (st_[0], st_[1]), (go[0], go[1])
 
     # -- path ---------------------------------------------------------------
     def range(self, p):
-        a, b = self.ffi.new("double *"), self.ffi.new("double *")
+        a, b = self.ffi.new(f"{self.real} *"), self.ffi.new(f"{self.real} *")
         st = self.fn("range")(p, a, b)
         return st, a[0], b[0]
 
     def _arr(self, n):
-        return self.ffi.new(f"double[{max(n, 1)}]")
+        return self.ffi.new(f"{self.real}[{max(n, 1)}]")
 
     def _np(self, a, n):
         return np.array([a[i] for i in range(n)], dtype=float)
@@ -145,7 +150,7 @@ class CScene:
         return st, (self._np(a, n) if n else np.zeros(0))
 
     def cone(self, p, s, direction):
-        F = self.ffi.new(f"double[{self.FA_MAX_ROWS}][{self.NC}]")
+        F = self.ffi.new(f"{self.real}[{self.FA_MAX_ROWS}][{self.NC}]")
         nr, ne = self.ffi.new("int *"), self.ffi.new("int *")
         st = self.fn("cone")(p, float(s), int(direction), F, nr, ne)
         rows = max(0, min(nr[0], self.FA_MAX_ROWS))

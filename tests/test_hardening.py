@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+RUNTIME_SRC = [str(p.relative_to(ROOT)) for p in sorted((ROOT / "runtime").glob("cc_*.c"))]  # every scene links these
 SCENES = sorted(p.name for p in (ROOT / "generated").iterdir() if (p / f"{p.name}.c").exists())
 BUILD = ROOT / "build" / "fuzz"
 # every runtime/cc_*.c, relative to ROOT (a new runtime file needs no edit here)
@@ -31,8 +32,8 @@ def build_fuzzer(scene):
     r = subprocess.run(["clang", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=fuzzer,address,undefined",
                         "-fno-sanitize-recover=all", f"-DSCENE={scene}", f"-DSCENE_UPPER={scene.upper()}",
                         f"-DSCENE_REAL={'float' if scene.endswith('_f32') else 'double'}",
-                        "-include", f"generated/{scene}/{scene}.h", "fuzz/fuzz_scene.c",
-                        f"generated/{scene}/{scene}.c", "-lm", "-o", str(exe)],
+                        "-include", f"generated/{scene}/{scene}.h", "-Iruntime", "fuzz/fuzz_scene.c",
+                        f"generated/{scene}/{scene}.c"] + RUNTIME_SRC + ["-lm", "-o", str(exe)],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return exe
@@ -152,8 +153,8 @@ def test_valgrind_memcheck_is_clean_on_the_paper_demo(tmp_path):
     if shutil.which("valgrind") is None:
         pytest.skip("valgrind not installed (apt-get install valgrind)")
     exe = tmp_path / "paper_demo"
-    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Igenerated/paper_pr", "examples/paper_demo.c",
-                    "generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)], cwd=ROOT, check=True)
+    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Iruntime", "-Igenerated/paper_pr", "examples/paper_demo.c",
+                    "generated/paper_pr/paper_pr.c"] + RUNTIME_SRC + ["-lm", "-o", str(exe)], cwd=ROOT, check=True)
     r = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", "-q", str(exe)],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

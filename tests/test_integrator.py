@@ -4,6 +4,7 @@ Analytic toy bounds (tests/integrator_harness.py) against scipy's solve_ivp,
 then the generated paper_pr scene (skipped when generated/paper_pr is absent).
 Run:  .venv/bin/python -m pytest tests/test_integrator.py -q
 """
+import glob
 import math
 import os
 import shutil

@@ -8,51 +8,23 @@
 
 #include <math.h>
 
-/* Tolerances, relative to the scale of the quantities compared. */
-#define SQUEEZE_TOL_CLASSIFY 9.9999999999999998e-13  /* generator on a facet plane */
-#define SQUEEZE_TOL_PARALLEL 1e-10  /* two generators parallel */
-#define SQUEEZE_TOL_ZERO 1e-13      /* coefficient of s_ddot is zero */
-#define SQUEEZE_TOL_FEAS 1e-10      /* constraint slack */
-#define SQUEEZE_TOL_SING 9.9999999999999998e-13      /* det(G_c G_c^T) / prod(diag) */
-#define SQUEEZE_TOL_PATH 9.9999999999999995e-08       /* Theorem 2 residual */
-#define SQUEEZE_NSLIDE_A (SQUEEZE_NSLIDE > 0 ? SQUEEZE_NSLIDE : 1)
+#include "cc_cone.h"
 
-/* The kinematic quantities at one point of the path. */
+typedef char squeeze_fits_cc_cone[(SQUEEZE_NGEN <= CC_CONE_MAX_GEN && SQUEEZE_NC <= CC_CONE_MAX_NC) ? 1 : -1];
+
+/* What the bounds need at one s: Eqn 15 in its object-side form u_i = G_c^T v_i */
 typedef struct {
     double GcT[SQUEEZE_NC][3];   /* Eqn 3: G_c^T q_o_dot = J_c q_r_dot */
-    double u1[SQUEEZE_NC];       /* Eqn 15 */
-    double u2[SQUEEZE_NC];
-    double u3[SQUEEZE_NC];
+    double v[3][3];              /* q_o', q_o'', -M^-1 n_o */
     double b[SQUEEZE_NGEN][3];   /* M^-1 w_k: object accelerations of the cone edges */
-    double slip[SQUEEZE_NSLIDE_A];  /* slip velocity per unit s_dot at sliding contacts */
+    double slip[SQUEEZE_NSLIDE > 0 ? SQUEEZE_NSLIDE : 1];  /* slip velocity per unit s_dot */
+    double u[3][SQUEEZE_NC];     /* robot-side u1, u2, u3: checked against G_c^T v (Theorem 2) */
 } squeeze_kin;
 
-/* Contacts: index of the sliding contact (or -1), in scene order. */
-/* contact left: left.tip on object.left, fixed, rows 0, 1 of G_c^T; edges 0 (+), 1 (-) */
-/* contact right: right.tip on object.right, fixed, rows 2, 3 of G_c^T; edges 2 (+), 3 (-) */
+/* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
+/* left: left.tip on object.left, fixed, rows 0, 1 of G_c^T */
+/* right: right.tip on object.right, fixed, rows 2, 3 of G_c^T */
 static const int squeeze_slide_index[SQUEEZE_NCONTACT] = { -1, -1 };
-
-static int squeeze_finite(double v)
-{
-    return isfinite(v) != 0;
-}
-
-static double squeeze_dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void squeeze_cross3(const double a[3], const double b[3], double c[3])
-{
-    c[0] = a[1] * b[2] - a[2] * b[1];
-    c[1] = a[2] * b[0] - a[0] * b[2];
-    c[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static double squeeze_norm3(const double a[3])
-{
-    return sqrt(squeeze_dot3(a, a));
-}
 
 int squeeze_default_params(squeeze_params *p)
 {
@@ -91,42 +63,17 @@ int squeeze_case(int i, squeeze_params *p, double start[2], double goal[2])
 int squeeze_check_params(const squeeze_params *p)
 {
     double v[5];
-    int i;
     if (!p) {
         return SQUEEZE_BAD_ARG;
     }
-    if (!squeeze_finite(p->a)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->b)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->e)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->m)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->g)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->alpha)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->xl)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->xr)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->lift)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->turn)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (!squeeze_finite(p->Theta)) {
-        return SQUEEZE_NONFINITE;
+    {
+        const double all[11] = {
+            p->a, p->b, p->e, p->m, p->g, p->alpha, p->xl, p->xr, p->lift, p->turn, p->Theta
+
+        };
+        if (!cc_cone_finite(all, 11)) {
+            return SQUEEZE_NONFINITE;
+        }
     }
     v[0] = p->m;
     v[1] = ((1.0/3.0))*p->m*((p->a*p->a) + (p->b*p->b));
@@ -134,94 +81,67 @@ int squeeze_check_params(const squeeze_params *p)
     v[3] = p->alpha;
     v[4] = p->alpha;
 
-    for (i = 0; i < 5; ++i) {
-        if (!squeeze_finite(v[i])) {
-            return SQUEEZE_BAD_PARAM;
-        }
-    }
-    /* mass, inertia, bound, friction of contact left, friction of contact right */
-    if (!(v[0] > 0.0) || !(v[1] > 0.0) || !(v[2] > 0.0)) {
-        return SQUEEZE_BAD_PARAM;
-    }
-    for (i = 3; i < 5; ++i) {
-        if (!(v[i] >= 0.0 && v[i] < 1.5707963267948966)) {
-            return SQUEEZE_BAD_PARAM;
-        }
-    }
-    return SQUEEZE_OK;
+    /* mass, inertia, bound, friction of contact left, friction of contact right: positive, then friction angles in [0, pi/2) */
+    return cc_cone_check_params(v, 3, 5);
 }
 
 int squeeze_range(const squeeze_params *p, double *s_min, double *s_max)
 {
-    int st;
-    if (!p || !s_min || !s_max) {
-        return SQUEEZE_BAD_ARG;
-    }
-    st = squeeze_check_params(p);
+    int st = (!p || !s_min || !s_max) ? SQUEEZE_BAD_ARG : squeeze_check_params(p);
     if (st != SQUEEZE_OK) {
         return st;
     }
     *s_min = 0.0;
     *s_max = 0.5;
 
-    if (!squeeze_finite(*s_min) || !squeeze_finite(*s_max)) {
-        return SQUEEZE_DOMAIN; /* the range's expressions are undefined: no path */
-    }
-    if (!(*s_min < *s_max)) {
-        return SQUEEZE_DOMAIN;
-    }
-    return SQUEEZE_OK;
+    /* undefined range expressions (NaN) or an empty range: no path */
+    return isfinite(*s_min) && isfinite(*s_max) && *s_min < *s_max ? SQUEEZE_OK : SQUEEZE_DOMAIN;
 }
 
-/* Sum of n values: non-finite if any is (or if they overflow, which is as bad). */
-static double squeeze_sum(const double *v, int n)
+int squeeze_prepare(const squeeze_params *p, squeeze_prepared *pp)
 {
-    double acc = 0.0;
-    int i;
-    for (i = 0; i < n; ++i) {
-        acc += v[i];
-    }
-    return acc;
-}
-
-/* Domain of the path at s: the range, and the reach of the closed forms
- * (square roots, asin/acos arguments). */
-static int squeeze_check_domain(const squeeze_params *p, double s)
-{
-    double s_min, s_max;
-    int st;
-    if (!squeeze_finite(s)) {
-        return SQUEEZE_NONFINITE;
-    }
-    st = squeeze_range(p, &s_min, &s_max);
+    double *c;
+    int st = (!p || !pp) ? SQUEEZE_BAD_ARG : squeeze_range(p, &pp->s_min, &pp->s_max);
     if (st != SQUEEZE_OK) {
         return st;
     }
-    if (s < s_min || s > s_max) {
+    pp->p = *p;
+    c = pp->c; /* the kinematics' terms that depend on the parameters alone */
+    c[0] = 2.0*p->turn;
+    c[1] = (1.0/(p->m));
+    c[2] = (1.0/(fabs(p->b)));
+    c[3] = c[2]*sin(p->alpha);
+    c[4] = c[2]*cos(p->alpha);
+    c[5] = (p->b*p->b);
+    c[6] = 3.0*c[1]/((p->a*p->a) + c[5]);
+    c[7] = 2.0*c[5];
+    c[8] = 4.0*c[5];
+
+    pp->theta = p->Theta;
+
+    return SQUEEZE_OK;
+}
+
+/* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
+static int squeeze_domain(const squeeze_prepared *pp, double s)
+{
+    if (!isfinite(s)) {
+        return SQUEEZE_NONFINITE;
+    }
+    if (s < pp->s_min || s > pp->s_max) {
         return SQUEEZE_DOMAIN;
     }
 
     return SQUEEZE_OK;
 }
 
-/* contact locations along their edges must be in [0, 1] */
-static int squeeze_check_tau(const double *tau)
-{
-    int i;
-    for (i = 0; i < 2; ++i) {
-        if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
-            return SQUEEZE_DOMAIN;
-        }
-    }
-    return SQUEEZE_OK;
-}
-
-/* Path q(s), q'(s), q''(s) with every domain check. */
-static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE_NQ],
+/* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
+static int squeeze_eval_path(const squeeze_prepared *pp, double s, double q[SQUEEZE_NQ],
     double dq[SQUEEZE_NQ], double ddq[SQUEEZE_NQ])
 {
+    const squeeze_params *p = &pp->p;
     double tau[2];
-    int st = squeeze_check_domain(p, s);
+    int st = squeeze_domain(pp, s);
     if (st != SQUEEZE_OK) {
         return st;
     }
@@ -267,9 +187,6 @@ static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE
     ddq[5] = p->lift*pa14 - pa17*pa8 - pa19;
     ddq[6] = 4.0*p->e*pa16*pa6 - pa18;
 
-    if (!squeeze_finite(squeeze_sum(q, SQUEEZE_NQ) + squeeze_sum(dq, SQUEEZE_NQ) + squeeze_sum(ddq, SQUEEZE_NQ))) {
-        return SQUEEZE_SINGULAR;
-    }
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->b*p->b);
     const double ta2 = cos(q[2]);
@@ -282,22 +199,55 @@ static int squeeze_eval_path(const squeeze_params *p, double s, double q[SQUEEZE
     tau[0] = ta3*(2.0*p->b*ta0*(q[3] + ta8 - q[0] + p->xl) - ta6*(q[4] + ta5 - q[1]));
     tau[1] = ta3*(ta6*(q[5] - ta5 - q[1]) - 2.0*ta7*(q[6] - ta8 - q[0] + p->xr));
 
-    return squeeze_check_tau(tau);
+    (void)p;
+    if (!cc_cone_finite(q, SQUEEZE_NQ) || !cc_cone_finite(dq, SQUEEZE_NQ) || !cc_cone_finite(ddq, SQUEEZE_NQ)) {
+        return SQUEEZE_SINGULAR;
+    }
+    return cc_cone_unit_interval(tau, 2) ? SQUEEZE_OK : SQUEEZE_DOMAIN;
 }
 
-/* Everything Eqn 15 and 16 need at s, with the path substituted into the
- * kinematics before CSE (so sin(asin(x)) and repeated trigonometry fold away). */
-static int squeeze_prepare(const squeeze_params *p, double s, squeeze_kin *k)
+/* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
+static int squeeze_robot_side(const squeeze_prepared *pp, double s, double u1[SQUEEZE_NC],
+    double u2[SQUEEZE_NC], double u3[SQUEEZE_NC])
 {
-    double tau[2];
-    double acc;
-    int st = squeeze_check_domain(p, s);
+    const squeeze_params *p = &pp->p;
+    double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
+    int st = squeeze_eval_path(pp, s, q, dq, ddq);
+    if (st != SQUEEZE_OK) {
+        return st;
+    }
+    const double ph0 = -dq[1];
+    const double ph1 = -dq[0];
+    u1[0] = dq[3];
+    u1[1] = dq[4];
+    u1[2] = dq[6];
+    u1[3] = dq[5];
+    u2[0] = -dq[2]*(-dq[4] - ph0) + ddq[3];
+    u2[1] = -dq[2]*(dq[3] + ph1) + ddq[4];
+    u2[2] = -dq[2]*(-dq[5] - ph0) + ddq[6];
+    u2[3] = -dq[2]*(dq[6] + ph1) + ddq[5];
+    u3[0] = 0.0;
+    u3[1] = p->g;
+    u3[2] = 0.0;
+    u3[3] = p->g;
+
+    (void)p;
+    return cc_cone_finite(u1, SQUEEZE_NC) && cc_cone_finite(u2, SQUEEZE_NC) && cc_cone_finite(u3, SQUEEZE_NC)
+        ? SQUEEZE_OK : SQUEEZE_SINGULAR;
+}
+
+/* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
+static int squeeze_at(const squeeze_prepared *pp, double s, squeeze_kin *k, cc_cone_kin *view)
+{
+    const squeeze_params *p = &pp->p;
+    const double *c = pp->c;
+    double tau[2], acc;
+    int st = squeeze_domain(pp, s);
     if (st != SQUEEZE_OK) {
         return st;
     }
     k->slip[0] = 0.0;
-    const double k0 = 2.0*p->turn;
-    const double k1 = k0*s;
+    const double k1 = c[0]*s;
     const double k2 = sin(k1);
     const double k3 = p->a*k2;
     const double k4 = cos(k1);
@@ -306,39 +256,23 @@ static int squeeze_prepare(const squeeze_params *p, double s, squeeze_kin *k)
     const double k7 = k3 + k6;
     const double k8 = p->e*k2;
     const double k9 = k5 - k8;
-    const double k10 = k0*k3;
-    const double k11 = k0*k5;
-    const double k12 = -48.0*(s*s) + 24.0*s;
-    const double k13 = k0*k6 + k10;
-    const double k14 = -k0*k8 + k11;
-    const double k15 = 24.0 - 96.0*s;
-    const double k16 = (p->turn*p->turn);
-    const double k17 = 4.0*k16;
-    const double k18 = (1.0/(p->m));
-    const double k19 = p->b*k2;
-    const double k20 = (1.0/(fabs(p->b)));
-    const double k21 = k20*sin(p->alpha);
-    const double k22 = k19*k21;
-    const double k23 = p->b*k4;
-    const double k24 = k20*cos(p->alpha);
-    const double k25 = k23*k24;
-    const double k26 = k22 - k25;
+    const double k11 = p->b*k2;
+    const double k14 = k11*c[3];
+    const double k15 = p->b*k4;
+    const double k17 = k15*c[4];
+    const double k18 = k14 - k17;
+    const double k19 = -k18;
+    const double k20 = c[3]*k15;
+    const double k21 = k11*c[4];
+    const double k22 = k20 + k21;
+    const double k25 = k14 + k17;
+    const double k26 = k20 - k21;
     const double k27 = -k26;
-    const double k28 = k21*k23;
-    const double k29 = k19*k24;
-    const double k30 = k28 + k29;
-    const double k31 = (p->b*p->b);
-    const double k32 = 3.0*k18/((p->a*p->a) + k31);
-    const double k33 = k22 + k25;
-    const double k34 = k28 - k29;
-    const double k35 = -k34;
-    const double k36 = -k30;
-    const double k37 = -k33;
-    const double k38 = (k2*k2);
-    const double k39 = 2.0*k31;
-    const double k40 = (k4*k4);
-    const double k41 = 4.0*k31;
-    const double k42 = (1.0/((k38*k41 + k40*k41)));
+    const double k28 = -k22;
+    const double k29 = -k25;
+    const double k30 = (k2*k2);
+    const double k32 = (k4*k4);
+    const double k34 = (1.0/((k30*c[8] + k32*c[8])));
     k->GcT[0][0] = 1.0;
     k->GcT[0][1] = 0.0;
     k->GcT[0][2] = k3;
@@ -351,509 +285,145 @@ static int squeeze_prepare(const squeeze_params *p, double s, squeeze_kin *k)
     k->GcT[3][0] = 0.0;
     k->GcT[3][1] = 1.0;
     k->GcT[3][2] = k9;
-    k->u1[0] = k10 + 1.0;
-    k->u1[1] = -k11 + k12*p->lift;
-    k->u1[2] = 1.0 - k13;
-    k->u1[3] = k12*p->lift + k14;
-    k->u2[0] = 0.0;
-    k->u2[1] = k15*p->lift;
-    k->u2[2] = 4.0*p->e*k16*k2 + k0*k14 - k17*k5;
-    k->u2[3] = k0*k13 + k15*p->lift - k17*k3 - k17*k6;
-    k->u3[0] = 0.0;
-    k->u3[1] = p->g;
-    k->u3[2] = 0.0;
-    k->u3[3] = p->g;
-    k->b[0][0] = k18*k27;
-    k->b[0][1] = k18*k30;
-    k->b[0][2] = k32*(k27*k3 - k30*k5);
-    k->b[1][0] = k18*k33;
-    k->b[1][1] = k18*k35;
-    k->b[1][2] = k32*(k3*k33 - k35*k5);
-    k->b[2][0] = k18*k26;
-    k->b[2][1] = k18*k36;
-    k->b[2][2] = k32*(-k26*k7 + k36*k9);
-    k->b[3][0] = k18*k37;
-    k->b[3][1] = k18*k34;
-    k->b[3][2] = k32*(k34*k9 - k37*k7);
-    tau[0] = k42*(k38*k39 + k39*k40);
-    tau[1] = k42*(2.0*p->b*k4*(k23 + k6) - 2.0*k19*(-k19 - k8));
+    k->v[0][0] = 1.0;
+    k->v[0][1] = p->lift*(-48.0*(s*s) + 24.0*s);
+    k->v[0][2] = c[0];
+    k->v[1][0] = 0.0;
+    k->v[1][1] = p->lift*(24.0 - 96.0*s);
+    k->v[1][2] = 0.0;
+    k->v[2][0] = 0.0;
+    k->v[2][1] = p->g;
+    k->v[2][2] = 0.0;
+    k->b[0][0] = c[1]*k19;
+    k->b[0][1] = c[1]*k22;
+    k->b[0][2] = c[6]*(k19*k3 - k22*k5);
+    k->b[1][0] = c[1]*k25;
+    k->b[1][1] = c[1]*k27;
+    k->b[1][2] = c[6]*(k25*k3 - k27*k5);
+    k->b[2][0] = c[1]*k18;
+    k->b[2][1] = c[1]*k28;
+    k->b[2][2] = c[6]*(-k18*k7 + k28*k9);
+    k->b[3][0] = c[1]*k29;
+    k->b[3][1] = c[1]*k26;
+    k->b[3][2] = c[6]*(k26*k9 - k29*k7);
+    tau[0] = k34*(k30*c[7] + c[7]*k32);
+    tau[1] = k34*(2.0*p->b*k4*(k15 + k6) - 2.0*k11*(-k11 - k8));
 
-    st = squeeze_check_tau(tau);
-    if (st != SQUEEZE_OK) {
-        return st;
+    (void)p;
+    if (!cc_cone_unit_interval(tau, 2)) {
+        return SQUEEZE_DOMAIN;
     }
-    acc = squeeze_sum(&k->GcT[0][0], 3 * SQUEEZE_NC) + squeeze_sum(k->u1, SQUEEZE_NC)
-        + squeeze_sum(k->u2, SQUEEZE_NC) + squeeze_sum(k->u3, SQUEEZE_NC)
-        + squeeze_sum(&k->b[0][0], 3 * SQUEEZE_NGEN) + squeeze_sum(k->slip, SQUEEZE_NSLIDE);
-    return squeeze_finite(acc) ? SQUEEZE_OK : SQUEEZE_SINGULAR;
-}
-
-/* Adjugate and determinant of the Gram matrix G_c G_c^T; refuses a singular G_c. */
-static int squeeze_gram(const squeeze_kin *k, double a[3][3], double *det)
-{
-    double g[3][3];
-    int i, j, r;
-    for (i = 0; i < 3; ++i) {
-        for (j = i; j < 3; ++j) {
-            g[i][j] = 0.0;
-            for (r = 0; r < SQUEEZE_NC; ++r) {
-                g[i][j] += k->GcT[r][i] * k->GcT[r][j];
-            }
-            g[j][i] = g[i][j];
-        }
-    }
-    a[0][0] = g[1][1] * g[2][2] - g[1][2] * g[2][1];
-    a[0][1] = g[0][2] * g[2][1] - g[0][1] * g[2][2];
-    a[0][2] = g[0][1] * g[1][2] - g[0][2] * g[1][1];
-    a[1][0] = a[0][1];
-    a[1][1] = g[0][0] * g[2][2] - g[0][2] * g[2][0];
-    a[1][2] = g[0][2] * g[1][0] - g[0][0] * g[1][2];
-    a[2][0] = a[0][2];
-    a[2][1] = a[1][2];
-    a[2][2] = g[0][0] * g[1][1] - g[0][1] * g[1][0];
-    *det = g[0][0] * a[0][0] + g[0][1] * a[1][0] + g[0][2] * a[2][0];
-    /* Hadamard: 0 <= det <= prod(diag); a small ratio means G_c is (nearly) rank-deficient */
-    if (!(*det > SQUEEZE_TOL_SING * g[0][0] * g[1][1] * g[2][2])) {
+    acc = k->GcT[0][0] + k->GcT[0][1] + k->GcT[0][2] + k->GcT[1][0] + k->GcT[1][1] +
+        k->GcT[1][2] + k->GcT[2][0] + k->GcT[2][1] + k->GcT[2][2] + k->GcT[3][0] +
+        k->GcT[3][1] + k->GcT[3][2] + k->v[0][0] + k->v[0][1] + k->v[0][2] + k->v[1][0] +
+        k->v[1][1] + k->v[1][2] + k->v[2][0] + k->v[2][1] + k->v[2][2] + k->b[0][0] +
+        k->b[0][1] + k->b[0][2] + k->b[1][0] + k->b[1][1] + k->b[1][2] + k->b[2][0] +
+        k->b[2][1] + k->b[2][2] + k->b[3][0] + k->b[3][1] + k->b[3][2];
+    if (!isfinite(acc)) {
         return SQUEEZE_SINGULAR;
     }
-    return SQUEEZE_OK;
+    /* user-given path coordinates: Theorem 2 is checked with these parameters */
+    st = squeeze_robot_side(pp, s, k->u[0], k->u[1], k->u[2]);
+    view->nc = SQUEEZE_NC;
+    view->ncontact = SQUEEZE_NCONTACT;
+    view->slide_index = squeeze_slide_index;
+    view->GcT = &k->GcT[0][0];
+    view->u1 = k->u[0];
+    view->u2 = k->u[1];
+    view->u3 = k->u[2];
+    view->b = (const double (*)[3])k->b;
+    view->slip = k->slip;
+    view->check_path = 1;
+    return st != SQUEEZE_OK ? st : cc_cone_check(view, (const double (*)[3])k->v);
 }
 
-/* P = (G_c G_c^T)^-1 G_c, the left inverse of G_c^T: P u is the object-space
- * vector of a contact-space u in the range of G_c^T. */
-static int squeeze_left_inverse(const squeeze_kin *k, double Pm[3][SQUEEZE_NC])
+/* A parameter set checked and prepared (NAME_prepare), or the status that refuses it */
+static int squeeze_begin(const squeeze_params *p, double s, squeeze_prepared *pp)
 {
-    double a[3][3], det;
-    int i, r, st = squeeze_gram(k, a, &det);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    for (i = 0; i < 3; ++i) {
-        for (r = 0; r < SQUEEZE_NC; ++r) {
-            Pm[i][r] = (a[i][0] * k->GcT[r][0] + a[i][1] * k->GcT[r][1] + a[i][2] * k->GcT[r][2]) / det;
-        }
-    }
-    return SQUEEZE_OK;
+    return isfinite(s) ? squeeze_prepare(p, pp) : SQUEEZE_NONFINITE;
 }
 
-/* v_i = P u_i for u1, u2, u3 (Eqn 16 through the left inverse of G_c^T). */
-static int squeeze_object_terms(const squeeze_kin *k, double v[3][3])
+int squeeze_bounds_prepared(const squeeze_prepared *pp, int mode, double s, double sd,
+    squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out)
 {
-    const double *u[3];
-    double a[3][3], det, y[3];
-    int i, j, r, st = squeeze_gram(k, a, &det);
-    if (st != SQUEEZE_OK) {
-        return st;
+    squeeze_kin k;
+    cc_cone_kin view;
+    double lohi[CC_CONE_MAX_INTERVALS][2];
+    int st, i;
+    if (!pp || !out || !n_out || (mode != SQUEEZE_MODE_PAPER && mode != SQUEEZE_MODE_CONSISTENT)) {
+        return SQUEEZE_BAD_ARG;
     }
-    u[0] = k->u1;
-    u[1] = k->u2;
-    u[2] = k->u3;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            y[j] = 0.0;
-            for (r = 0; r < SQUEEZE_NC; ++r) {
-                y[j] += k->GcT[r][j] * u[i][r];
-            }
-        }
-        for (j = 0; j < 3; ++j) {
-            v[i][j] = (a[j][0] * y[0] + a[j][1] * y[1] + a[j][2] * y[2]) / det;
-        }
-        {
-            /* The path has user-given coordinates: check Theorem 2 (u_i in the
-             * range of G_c^T) with these parameters. A solved path satisfies it
-             * by construction. */
-            double res = 0.0, un = 0.0;
-            for (r = 0; r < SQUEEZE_NC; ++r) {
-                const double g = k->GcT[r][0] * v[i][0] + k->GcT[r][1] * v[i][1] + k->GcT[r][2] * v[i][2] - u[i][r];
-                res += g * g;
-                un += u[i][r] * u[i][r];
-            }
-            if (res > SQUEEZE_TOL_PATH * SQUEEZE_TOL_PATH * un && res > 9.9999999999999992e-25) {
-                return SQUEEZE_CONTACT;
-            }
-        }
+    *n_out = 0;
+    if (!isfinite(s) || !isfinite(sd * sd)) {
+        return SQUEEZE_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
-    return SQUEEZE_OK;
-}
-
-/* The cone edges used for a direction: +1 (s_dot > 0), -1 (s_dot < 0) or
- * 0 (every contact sticking: full cones). Fixed contacts use both edges; a
- * sliding contact the one whose tangential part opposes the slip. */
-static int squeeze_select(const squeeze_kin *k, int direction, int idx[SQUEEZE_NGEN])
-{
-    int c, n = 0;
-    for (c = 0; c < SQUEEZE_NCONTACT; ++c) {
-        int j = squeeze_slide_index[c];
-        double sl = j >= 0 ? k->slip[j] * (double)direction : 0.0;
-        if (j < 0 || direction == 0 || sl == 0.0) {
-            idx[n++] = 2 * c;
-            idx[n++] = 2 * c + 1;
-        } else if (sl > 0.0) {
-            idx[n++] = 2 * c + 1; /* slip along +t: friction along -t */
-        } else {
-            idx[n++] = 2 * c;
-        }
+    st = squeeze_at(pp, s, &k, &view);
+    if (st == SQUEEZE_OK) {
+        st = cc_cone_bounds(&view, (const double (*)[3])k.v, mode, sd, pp->theta, lohi, n_out);
     }
-    return n;
-}
-
-/* Face normals of the cone generated by b[idx[0..n-1]] in R^3 (object
- * accelerations), streamed to row(): inequality rows nv . a <= 0, or equality
- * rows nv . a = 0 where the cone spans a subspace. The facet structure is
- * found here at every call (no structure is assumed along the path): a pair of
- * generators spans a facet when all the others lie on one side of its plane. */
-typedef void (*squeeze_row_fn)(void *ctx, const double nv[3], int eq);
-/* (the side classification below is written out twice on purpose: a shared
- * helper that gcc does not inline costs 7% of a bounds call) */
-
-static void squeeze_facets(double b[SQUEEZE_NGEN][3], const int idx[SQUEEZE_NGEN], int n,
-    squeeze_row_fn row, void *ctx)
-{
-    double len[SQUEEZE_NGEN], c[3], plane[3], big = 0.0;
-    int i, j, k, pairs = 0, coplanar = 0;
-    for (i = 0; i < n; ++i) {
-        len[i] = squeeze_norm3(b[idx[i]]);
-        if (len[i] > big) {
-            big = len[i];
-        }
+    for (i = 0; i < *n_out; ++i) {
+        out[i].lo = lohi[i][0];
+        out[i].hi = lohi[i][1];
     }
-    for (i = 0; i < n; ++i) {
-        if (len[i] <= SQUEEZE_TOL_PARALLEL * big) {
-            len[i] = 0.0; /* a zero generator adds nothing */
-        }
-    }
-    for (i = 0; i < n; ++i) {
-        for (j = i + 1; j < n; ++j) {
-            double cn;
-            int pos = 0, neg = 0;
-            if (len[i] == 0.0 || len[j] == 0.0) {
-                continue;
-            }
-            squeeze_cross3(b[idx[i]], b[idx[j]], c);
-            cn = squeeze_norm3(c);
-            if (cn <= SQUEEZE_TOL_PARALLEL * len[i] * len[j]) {
-                continue;
-            }
-            ++pairs;
-            c[0] /= cn;
-            c[1] /= cn;
-            c[2] /= cn;
-            for (k = 0; k < n; ++k) {
-                double d;
-                if (k == i || k == j || len[k] == 0.0) {
-                    continue;
-                }
-                d = squeeze_dot3(c, b[idx[k]]) / len[k];
-                if (d > SQUEEZE_TOL_CLASSIFY) {
-                    pos = 1;
-                } else if (d < -SQUEEZE_TOL_CLASSIFY) {
-                    neg = 1;
-                }
-            }
-            if (pos && neg) {
-                continue;
-            }
-            if (!pos && !neg) {
-                if (!coplanar) {
-                    plane[0] = c[0];
-                    plane[1] = c[1];
-                    plane[2] = c[2];
-                    coplanar = 1;
-                }
-                continue;
-            }
-            if (pos) {
-                c[0] = -c[0];
-                c[1] = -c[1];
-                c[2] = -c[2];
-            }
-            row(ctx, c, 0);
-        }
-    }
-    if (coplanar) {
-        /* rank 2: the plane is an equality; the sector's sides are in-plane facets */
-        row(ctx, plane, 1);
-        for (i = 0; i < n; ++i) {
-            double cn;
-            int pos = 0, neg = 0;
-            if (len[i] == 0.0) {
-                continue;
-            }
-            squeeze_cross3(plane, b[idx[i]], c);
-            cn = squeeze_norm3(c);
-            c[0] /= cn;
-            c[1] /= cn;
-            c[2] /= cn;
-            for (k = 0; k < n; ++k) {
-                double d;
-                if (k == i || len[k] == 0.0) {
-                    continue;
-                }
-                d = squeeze_dot3(c, b[idx[k]]) / len[k];
-                if (d > SQUEEZE_TOL_CLASSIFY) {
-                    pos = 1;
-                } else if (d < -SQUEEZE_TOL_CLASSIFY) {
-                    neg = 1;
-                }
-            }
-            if (pos && neg) {
-                continue; /* the generators span the whole plane on both sides */
-            }
-            if (pos) {
-                c[0] = -c[0];
-                c[1] = -c[1];
-                c[2] = -c[2];
-            }
-            row(ctx, c, 0);
-        }
-    } else if (pairs == 0) {
-        /* rank 0 or 1: a point, a ray or a line */
-        double d[3] = { 0.0, 0.0, 0.0 }, e[3], u[3], w[3], un;
-        int first = -1, opposite = 0;
-        for (i = 0; i < n; ++i) {
-            if (len[i] == 0.0) {
-                continue;
-            }
-            if (first < 0) {
-                first = i;
-                d[0] = b[idx[i]][0] / len[i];
-                d[1] = b[idx[i]][1] / len[i];
-                d[2] = b[idx[i]][2] / len[i];
-            } else if (squeeze_dot3(d, b[idx[i]]) < 0.0) {
-                opposite = 1;
-            }
-        }
-        if (first < 0) {
-            for (i = 0; i < 3; ++i) {
-                e[0] = e[1] = e[2] = 0.0;
-                e[i] = 1.0;
-                row(ctx, e, 1);
-            }
-            return;
-        }
-        /* two unit vectors orthogonal to d */
-        e[0] = e[1] = e[2] = 0.0;
-        i = fabs(d[0]) <= fabs(d[1]) ? (fabs(d[0]) <= fabs(d[2]) ? 0 : 2)
-                                         : (fabs(d[1]) <= fabs(d[2]) ? 1 : 2);
-        e[i] = 1.0;
-        squeeze_cross3(d, e, u);
-        un = squeeze_norm3(u);
-        u[0] /= un;
-        u[1] /= un;
-        u[2] /= un;
-        squeeze_cross3(d, u, w);
-        row(ctx, u, 1);
-        row(ctx, w, 1);
-        if (!opposite) {
-            d[0] = -d[0];
-            d[1] = -d[1];
-            d[2] = -d[2];
-            row(ctx, d, 0);
-        }
-    }
-}
-
-/* Bounds on s_ddot from rows nv . (v1 s_ddot + v2 s_dot^2 + v3) <= 0 (Eqn 16). */
-typedef struct {
-    double v1[3], v2[3], v3[3];
-    double sd2, lo, hi;
-    double s1, s23; /* scales */
-    int empty;
-} squeeze_bctx;
-
-static void squeeze_bound_row(void *vctx, const double nv[3], int eq)
-{
-    squeeze_bctx *c = (squeeze_bctx *)vctx;
-    double a = squeeze_dot3(nv, c->v1);
-    double b = squeeze_dot3(nv, c->v2) * c->sd2 + squeeze_dot3(nv, c->v3);
-    double x;
-    if (fabs(a) <= SQUEEZE_TOL_ZERO * c->s1) {
-        if (eq ? fabs(b) > SQUEEZE_TOL_FEAS * c->s23 : b > SQUEEZE_TOL_FEAS * c->s23) {
-            c->empty = 1;
-        }
-        return;
-    }
-    x = -b / a;
-    if (eq || a > 0.0) {
-        if (x < c->hi) {
-            c->hi = x;
-        }
-    }
-    if (eq || a < 0.0) {
-        if (x > c->lo) {
-            c->lo = x;
-        }
-    }
-}
-
-/* The s_ddot interval for one set of cone edges; returns 1 if non-empty. */
-static int squeeze_interval_for(squeeze_kin *k, double v[3][3], double sd, double theta,
-    int direction, double *lo, double *hi)
-{
-    squeeze_bctx c;
-    int idx[SQUEEZE_NGEN], n, i;
-    double slack;
-    for (i = 0; i < 3; ++i) {
-        c.v1[i] = v[0][i];
-        c.v2[i] = v[1][i];
-        c.v3[i] = v[2][i];
-    }
-    c.sd2 = sd * sd;
-    c.lo = -theta;
-    c.hi = theta;
-    c.s1 = squeeze_norm3(c.v1);
-    c.s23 = squeeze_norm3(c.v2) * c.sd2 + squeeze_norm3(c.v3) + c.s1 * theta;
-    c.empty = 0;
-    n = squeeze_select(k, direction, idx);
-    squeeze_facets(k->b, idx, n, squeeze_bound_row, &c);
-    if (c.empty) {
-        return 0;
-    }
-    slack = SQUEEZE_TOL_FEAS * ((fabs(c.lo) > 1.0 ? fabs(c.lo) : 1.0));
-    if (c.lo > c.hi) {
-        if (c.lo - c.hi > slack) {
-            return 0;
-        }
-        c.lo = c.hi = 0.5 * (c.lo + c.hi);
-    }
-    *lo = c.lo;
-    *hi = c.hi;
-    return 1;
+    return st;
 }
 
 int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
     squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out)
 {
-    squeeze_kin k;
-    double v[3][3], theta, lo, hi;
-    squeeze_interval piece[3];
-    int st, n = 0, i;
+    squeeze_prepared pp;
+    int st;
     if (!p || !out || !n_out || (mode != SQUEEZE_MODE_PAPER && mode != SQUEEZE_MODE_CONSISTENT)) {
         return SQUEEZE_BAD_ARG;
     }
     *n_out = 0;
-    if (!squeeze_finite(s) || !squeeze_finite(sd * sd)) {
-        return SQUEEZE_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
+    if (!isfinite(s) || !isfinite(sd * sd)) {
+        return SQUEEZE_NONFINITE;
     }
-    st = squeeze_prepare(p, s, &k);
-    if (st == SQUEEZE_OK) {
-        st = squeeze_object_terms(&k, v);
-    }
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    theta = p->Theta;
-
-    if (mode == SQUEEZE_MODE_PAPER || sd != 0.0) {
-        int direction = (mode == SQUEEZE_MODE_PAPER || sd > 0.0) ? 1 : -1;
-        if (squeeze_interval_for(&k, v, sd, theta, direction, &lo, &hi)) {
-            if (!squeeze_finite(lo) || !squeeze_finite(hi)) {
-                return SQUEEZE_NONFINITE; /* overflow inside: never a non-finite bound with OK */
-            }
-            out[0].lo = lo;
-            out[0].hi = hi;
-            *n_out = 1;
-            return SQUEEZE_OK;
-        }
-        return SQUEEZE_INFEASIBLE;
-    }
-    /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
-     * s_ddot = 0, forward sliding for s_ddot > 0 */
-    if (squeeze_interval_for(&k, v, sd, theta, -1, &lo, &hi) && lo <= 0.0) {
-        piece[n].lo = lo;
-        piece[n].hi = hi < 0.0 ? hi : 0.0;
-        ++n;
-    }
-    if (squeeze_interval_for(&k, v, sd, theta, 0, &lo, &hi) && lo <= 0.0 && hi >= 0.0) {
-        piece[n].lo = 0.0;
-        piece[n].hi = 0.0;
-        ++n;
-    }
-    if (squeeze_interval_for(&k, v, sd, theta, 1, &lo, &hi) && hi >= 0.0) {
-        piece[n].lo = lo > 0.0 ? lo : 0.0;
-        piece[n].hi = hi;
-        ++n;
-    }
-    for (i = 0; i < n; ++i) {
-        if (*n_out > 0 && piece[i].lo <= out[*n_out - 1].hi) {
-            if (piece[i].hi > out[*n_out - 1].hi) {
-                out[*n_out - 1].hi = piece[i].hi;
-            }
-        } else {
-            out[*n_out] = piece[i];
-            ++*n_out;
-        }
-    }
-    for (i = 0; i < *n_out; ++i) {
-        if (!squeeze_finite(out[i].lo) || !squeeze_finite(out[i].hi)) {
-            *n_out = 0;
-            return SQUEEZE_NONFINITE;
-        }
-    }
-    return *n_out > 0 ? SQUEEZE_OK : SQUEEZE_INFEASIBLE;
+    st = squeeze_begin(p, s, &pp);
+    return st != SQUEEZE_OK ? st : squeeze_bounds_prepared(&pp, mode, s, sd, out, n_out);
 }
 
 int squeeze_path(const squeeze_params *p, double s, double q[SQUEEZE_NQ],
     double dq[SQUEEZE_NQ], double ddq[SQUEEZE_NQ])
 {
-    if (!p || !q || !dq || !ddq) {
-        return SQUEEZE_BAD_ARG;
-    }
-    return squeeze_eval_path(p, s, q, dq, ddq);
+    squeeze_prepared pp;
+    int st = (!p || !q || !dq || !ddq) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
+    return st != SQUEEZE_OK ? st : squeeze_eval_path(&pp, s, q, dq, ddq);
 }
 
 int squeeze_phase(const squeeze_params *p, double s, double u1[SQUEEZE_NC],
     double u2[SQUEEZE_NC], double u3[SQUEEZE_NC])
 {
-    squeeze_kin k;
-    int i, st;
-    if (!p || !u1 || !u2 || !u3) {
-        return SQUEEZE_BAD_ARG;
-    }
-    st = squeeze_prepare(p, s, &k);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    for (i = 0; i < SQUEEZE_NC; ++i) {
-        u1[i] = k.u1[i];
-        u2[i] = k.u2[i];
-        u3[i] = k.u3[i];
-    }
-    return SQUEEZE_OK;
+    squeeze_prepared pp;
+    int st = (!p || !u1 || !u2 || !u3) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
+    return st != SQUEEZE_OK ? st : squeeze_robot_side(&pp, s, u1, u2, u3);
 }
 
 int squeeze_phase_alt(const squeeze_params *p, double s, double u1[SQUEEZE_NC],
     double u2[SQUEEZE_NC])
 {
+    squeeze_prepared pp;
     squeeze_kin k;
-    double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
-    int i, st;
-    if (!p || !u1 || !u2) {
-        return SQUEEZE_BAD_ARG;
-    }
-    st = squeeze_eval_path(p, s, q, dq, ddq);
+    cc_cone_kin view;
+    int i, st = (!p || !u1 || !u2) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
     if (st == SQUEEZE_OK) {
-        st = squeeze_prepare(p, s, &k);
+        st = squeeze_at(&pp, s, &k, &view);
     }
-    if (st != SQUEEZE_OK) {
-        return st;
+    for (i = 0; st == SQUEEZE_OK && i < SQUEEZE_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
+        u1[i] = k.GcT[i][0] * k.v[0][0] + k.GcT[i][1] * k.v[0][1] + k.GcT[i][2] * k.v[0][2];
+        u2[i] = k.GcT[i][0] * k.v[1][0] + k.GcT[i][1] * k.v[1][1] + k.GcT[i][2] * k.v[1][2];
     }
-    for (i = 0; i < SQUEEZE_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
-        u1[i] = k.GcT[i][0] * dq[0] + k.GcT[i][1] * dq[1] + k.GcT[i][2] * dq[2];
-        u2[i] = k.GcT[i][0] * ddq[0] + k.GcT[i][1] * ddq[1] + k.GcT[i][2] * ddq[2];
-    }
-    return SQUEEZE_OK;
+    return st;
 }
 
 int squeeze_contacts(const squeeze_params *p, double s, double pos[SQUEEZE_NCONTACT][2],
     double normal[SQUEEZE_NCONTACT][2])
 {
+    squeeze_prepared pp;
     double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
-    int st, i;
-    if (!p || !pos || !normal) {
-        return SQUEEZE_BAD_ARG;
-    }
-    st = squeeze_eval_path(p, s, q, dq, ddq);
+    int st = (!p || !pos || !normal) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
+    st = st != SQUEEZE_OK ? st : squeeze_eval_path(&pp, s, q, dq, ddq);
     if (st != SQUEEZE_OK) {
         return st;
     }
@@ -869,194 +439,94 @@ int squeeze_contacts(const squeeze_params *p, double s, double pos[SQUEEZE_NCONT
     normal[1][0] = -ct1;
     normal[1][1] = -ct2;
 
-    for (i = 0; i < SQUEEZE_NCONTACT; ++i) {
-        if (!squeeze_finite(pos[i][0]) || !squeeze_finite(pos[i][1]) || !squeeze_finite(normal[i][0])
-            || !squeeze_finite(normal[i][1])) {
-            return SQUEEZE_SINGULAR;
-        }
-    }
-    return SQUEEZE_OK;
+    return cc_cone_finite(&pos[0][0], 2 * SQUEEZE_NCONTACT) && cc_cone_finite(&normal[0][0], 2 * SQUEEZE_NCONTACT)
+        ? SQUEEZE_OK : SQUEEZE_SINGULAR;
 }
 
 int squeeze_slip(const squeeze_params *p, double s, double *slip)
 {
+    squeeze_prepared pp;
     squeeze_kin k;
-    int i, st;
-    if (!p || (!slip && SQUEEZE_NSLIDE > 0)) {
-        return SQUEEZE_BAD_ARG;
+    cc_cone_kin view;
+    int i, st = (!p || (!slip && SQUEEZE_NSLIDE > 0)) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
+    if (st == SQUEEZE_OK) {
+        st = squeeze_at(&pp, s, &k, &view);
     }
-    st = squeeze_prepare(p, s, &k);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    for (i = 0; i < SQUEEZE_NSLIDE; ++i) {
+    for (i = 0; st == SQUEEZE_OK && i < SQUEEZE_NSLIDE; ++i) {
         slip[i] = k.slip[i];
     }
-    return SQUEEZE_OK;
-}
-
-/* Collects F_A rows in contact space: row = nv P (normalised), skipping duplicates. */
-typedef struct {
-    double (*F)[SQUEEZE_NC];
-    double Pm[3][SQUEEZE_NC];
-    int n, neq, cap;
-    int eq_pass;
-} squeeze_fctx;
-
-static void squeeze_store(void *vctx, const double nv[3], int eq)
-{
-    squeeze_fctx *c = (squeeze_fctx *)vctx;
-    double row[SQUEEZE_NC], len = 0.0;
-    int r, i, sgn;
-    if (eq != c->eq_pass) {
-        return;
-    }
-    for (r = 0; r < SQUEEZE_NC; ++r) {
-        row[r] = nv[0] * c->Pm[0][r] + nv[1] * c->Pm[1][r] + nv[2] * c->Pm[2][r];
-        len += row[r] * row[r];
-    }
-    len = sqrt(len);
-    if (!(len > 0.0)) {
-        return;
-    }
-    for (r = 0; r < SQUEEZE_NC; ++r) {
-        row[r] /= len;
-    }
-    for (i = 0; i < c->n; ++i) {
-        double diff = 0.0;
-        for (r = 0; r < SQUEEZE_NC; ++r) {
-            diff += fabs(c->F[i][r] - row[r]);
-        }
-        if (diff < SQUEEZE_TOL_CLASSIFY * 100.0) {
-            return;
-        }
-    }
-    for (sgn = 0; sgn < (eq ? 2 : 1) && c->n < c->cap; ++sgn) {
-        for (r = 0; r < SQUEEZE_NC; ++r) {
-            c->F[c->n][r] = sgn ? -row[r] : row[r];
-        }
-        ++c->n;
-        if (eq) {
-            ++c->neq;
-        }
-    }
+    return st;
 }
 
 int squeeze_cone(const squeeze_params *p, double s, int direction,
     double F_A[SQUEEZE_FA_MAX_ROWS][SQUEEZE_NC], int *n_rows, int *n_eq_rows)
 {
+    squeeze_prepared pp;
     squeeze_kin k;
-    squeeze_fctx c;
-    int idx[SQUEEZE_NGEN], n, st, i, r, it;
+    cc_cone_kin view;
+    int st;
     if (!p || !F_A || !n_rows || !n_eq_rows || direction < -1 || direction > 1) {
         return SQUEEZE_BAD_ARG;
     }
     *n_rows = 0;
     *n_eq_rows = 0;
-    st = squeeze_prepare(p, s, &k);
+    st = squeeze_begin(p, s, &pp);
     if (st == SQUEEZE_OK) {
-        st = squeeze_left_inverse(&k, c.Pm);
+        st = squeeze_at(&pp, s, &k, &view);
     }
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    c.F = F_A;
-    c.n = 0;
-    c.neq = 0;
-    c.cap = SQUEEZE_FA_MAX_ROWS;
-    n = squeeze_select(&k, direction, idx);
-    c.eq_pass = 0;
-    squeeze_facets(k.b, idx, n, squeeze_store, &c);
-    c.eq_pass = 1;
-    squeeze_facets(k.b, idx, n, squeeze_store, &c);
-    /* A lies in range(G_c^T): the null space of G_c gives equality rows
-     * (Gram-Schmidt on the columns of I - G_c^T P). */
-    for (it = 0; it < SQUEEZE_NC - 3; ++it) {
-        double best[SQUEEZE_NC], bestn = 0.0;
-        for (i = 0; i < SQUEEZE_NC; ++i) {
-            double col[SQUEEZE_NC], cn = 0.0;
-            int j;
-            for (r = 0; r < SQUEEZE_NC; ++r) {
-                col[r] = (r == i ? 1.0 : 0.0)
-                    - (k.GcT[r][0] * c.Pm[0][i] + k.GcT[r][1] * c.Pm[1][i] + k.GcT[r][2] * c.Pm[2][i]);
-            }
-            for (j = c.n - c.neq; j < c.n; j += 2) {
-                double dd = 0.0;
-                for (r = 0; r < SQUEEZE_NC; ++r) {
-                    dd += F_A[j][r] * col[r];
-                }
-                for (r = 0; r < SQUEEZE_NC; ++r) {
-                    col[r] -= dd * F_A[j][r];
-                }
-            }
-            for (r = 0; r < SQUEEZE_NC; ++r) {
-                cn += col[r] * col[r];
-            }
-            if (cn > bestn) {
-                bestn = cn;
-                for (r = 0; r < SQUEEZE_NC; ++r) {
-                    best[r] = col[r];
-                }
-            }
-        }
-        if (!(bestn > 9.9999999999999995e-21) || c.n + 2 > c.cap) {
-            break;
-        }
-        bestn = sqrt(bestn);
-        for (r = 0; r < SQUEEZE_NC; ++r) {
-            F_A[c.n][r] = best[r] / bestn;
-            F_A[c.n + 1][r] = -best[r] / bestn;
-        }
-        c.n += 2;
-        c.neq += 2;
-    }
-    *n_rows = c.n;
-    *n_eq_rows = c.neq;
-    return SQUEEZE_OK;
+    return st != SQUEEZE_OK ? st : cc_cone_rows(&view, direction, &F_A[0][0], SQUEEZE_FA_MAX_ROWS, n_rows, n_eq_rows);
 }
 
 int squeeze_controls(const squeeze_params *p, double s, double sd, double sdd,
     double qr[SQUEEZE_NQ_R], double dqr[SQUEEZE_NQ_R], double ddqr[SQUEEZE_NQ_R])
 {
+    squeeze_prepared pp;
     double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
-    int i, st;
-    if (!p || !qr || !dqr || !ddqr) {
-        return SQUEEZE_BAD_ARG;
+    int i, st = (!p || !qr || !dqr || !ddqr) ? SQUEEZE_BAD_ARG : SQUEEZE_OK;
+    if (st == SQUEEZE_OK && (!isfinite(sd) || !isfinite(sdd))) {
+        st = SQUEEZE_NONFINITE;
     }
-    if (!squeeze_finite(sd) || !squeeze_finite(sdd)) {
-        return SQUEEZE_NONFINITE;
-    }
-    st = squeeze_eval_path(p, s, q, dq, ddq);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    for (i = 0; i < SQUEEZE_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
+    st = st != SQUEEZE_OK ? st : squeeze_begin(p, s, &pp);
+    st = st != SQUEEZE_OK ? st : squeeze_eval_path(&pp, s, q, dq, ddq);
+    for (i = 0; st == SQUEEZE_OK && i < SQUEEZE_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
         qr[i] = q[3 + i];
         dqr[i] = dq[3 + i] * sd;
         ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
-        if (!squeeze_finite(dqr[i]) || !squeeze_finite(ddqr[i])) {
-            return SQUEEZE_NONFINITE;
-        }
+        st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? SQUEEZE_OK : SQUEEZE_NONFINITE;
     }
-    return SQUEEZE_OK;
+    return st;
 }
 
 /* Adaptors for the phase-plane integrator (runtime/cc_phase.h): plain
- * double arrays, so the generated code needs no runtime header. */
-int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+ * double arrays, so the generated code needs no integrator header. */
+static int squeeze_cc_out(int st, const squeeze_interval *iv, double lohi[][2], const int *n)
 {
-    const squeeze_cc_ctx *c = (const squeeze_cc_ctx *)ctx;
-    squeeze_interval iv[SQUEEZE_MAX_INTERVALS];
-    int i, st;
-    if (!c || !lohi || !n) {
-        return SQUEEZE_BAD_ARG;
-    }
-    st = squeeze_bounds(c->p, c->mode, s, sd, iv, n);
+    int i;
     for (i = 0; st == SQUEEZE_OK && i < *n; ++i) {
         lohi[i][0] = iv[i].lo;
         lohi[i][1] = iv[i].hi;
     }
     return st;
+}
+
+int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const squeeze_cc_ctx *c = (const squeeze_cc_ctx *)ctx;
+    squeeze_interval iv[SQUEEZE_MAX_INTERVALS];
+    if (!c || !lohi || !n) {
+        return SQUEEZE_BAD_ARG;
+    }
+    return squeeze_cc_out(squeeze_bounds(c->p, c->mode, s, sd, iv, n), iv, lohi, n);
+}
+
+int squeeze_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const squeeze_cc_pctx *c = (const squeeze_cc_pctx *)ctx;
+    squeeze_interval iv[SQUEEZE_MAX_INTERVALS];
+    if (!c || !lohi || !n) {
+        return SQUEEZE_BAD_ARG;
+    }
+    return squeeze_cc_out(squeeze_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
 }
 
 int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,

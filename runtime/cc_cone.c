@@ -1,0 +1,709 @@
+/*
+ * cc_cone.c - face normals of the acceleration cone and the s'' bounds
+ * (Eqn 16), scene-independent: see cc_cone.h.
+ */
+#include "cc_cone.h"
+
+#include <math.h>
+
+#ifdef CC_CONE_SINGLE
+/* The float build's file-scope names differ from the double build's, so that
+ * whole-program analysers (cppcheck) tell the two apart. */
+#define dot3 dot3_f32
+#define cross3 cross3_f32
+#define norm3 norm3_f32
+#define scale3 scale3_f32
+#define bound_row bound_row_f32
+#define store store_f32
+#define emit emit_f32
+#define list list_f32
+#define sides sides_f32
+#define unit_row unit_row_f32
+#define low_rank low_rank_f32
+#define facets facets_f32
+#define at_rest at_rest_f32
+#define in_range in_range_f32
+#define singular singular_f32
+#define null_rows null_rows_f32
+#define sink sink_f32
+#define rowbuf rowbuf_f32
+#define L(x) (x##f)
+#define SQRT sqrtf
+#define FABS fabsf
+#define ISFINITE(x) (isfinite(x) != 0)
+/* Tolerances, relative to the scale of the quantities compared. */
+#define TOL_CLASSIFY 1e-6f   /* a generator on a facet plane */
+#define TOL_PARALLEL 1e-5f   /* two generators parallel */
+#define TOL_ZERO 1e-6f       /* the coefficient of s_ddot is zero */
+#define TOL_FEAS 1e-5f       /* constraint slack */
+#define TOL_SING 1e-6f       /* det(G_c G_c^T) / prod(diag) */
+#define TOL_PATH 1e-3f       /* Theorem 2 residual */
+#define TOL_PATH_ABS 1e-12f  /* Theorem 2 residual^2 that counts as zero */
+#define TOL_NULL 1e-10f      /* squared norm of a null-space column that counts as zero */
+#else
+#define L(x) (x)
+#define SQRT sqrt
+#define FABS fabs
+#define ISFINITE(x) (isfinite(x) != 0)
+#define TOL_CLASSIFY 1e-12
+#define TOL_PARALLEL 1e-10
+#define TOL_ZERO 1e-13
+#define TOL_FEAS 1e-10
+#define TOL_SING 1e-12
+#define TOL_PATH 1e-07
+#define TOL_PATH_ABS 1e-24
+#define TOL_NULL 1e-20
+#endif
+
+/* ---- small vector helpers ------------------------------------------------ */
+
+static cc_real dot3(const cc_real *a, const cc_real *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void cross3(const cc_real *a, const cc_real *b, cc_real *c)
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static cc_real norm3(const cc_real *a)
+{
+    return SQRT(dot3(a, a));
+}
+
+static void scale3(cc_real *a, cc_real f)
+{
+    a[0] *= f;
+    a[1] *= f;
+    a[2] *= f;
+}
+
+/* ---- where the face normals go: an s'' interval, or a list of rows ------- */
+
+typedef struct sink sink;
+struct sink {
+    /* rows nv . (v1 s_ddot + w) <= 0, w = v2 s_dot^2 + v3, update an s''
+     * interval, unless other is set: then each row goes to other (a list, or
+     * F_A in contact space, in *aux; a pointer, so that a program that only
+     * asks for bounds links neither) */
+    void (*other)(sink *c, const cc_real nv[3], int eq);
+    void *aux;
+    cc_real v1[3], w[3];
+    cc_real lo, hi;
+    cc_real s1, s23;               /* scales */
+    int empty;
+};
+
+/* where other puts the rows: a list of object-space rows, or contact-space rows nv P of one pass */
+typedef struct {
+    cc_real (*rows)[3];
+    int *eq;
+    cc_real *F;
+    const cc_real (*Pm)[CC_CONE_MAX_NC];
+    int nc, eq_pass, neq;
+    int n, cap, overflow;
+} rowbuf;
+
+static void bound_row(sink *c, const cc_real nv[3], int eq)
+{
+    cc_real a = dot3(nv, c->v1);
+    cc_real b = dot3(nv, c->w);
+    cc_real x;
+    if (FABS(a) <= TOL_ZERO * c->s1) {
+        if (eq ? FABS(b) > TOL_FEAS * c->s23 : b > TOL_FEAS * c->s23) {
+            c->empty = 1;
+        }
+        return;
+    }
+    x = -b / a;
+    if (eq || a > L(0.0)) {
+        if (x < c->hi) {
+            c->hi = x;
+        }
+    }
+    if (eq || a < L(0.0)) {
+        if (x > c->lo) {
+            c->lo = x;
+        }
+    }
+}
+
+/* row = nv P (normalised, P the left inverse of G_c^T), skipping duplicates;
+ * an equality row as a +/- pair */
+static void store(sink *s, const cc_real nv[3], int eq)
+{
+    rowbuf *c = (rowbuf *)s->aux;
+    cc_real row[CC_CONE_MAX_NC], len = L(0.0), *F = c->F;
+    const int nc = c->nc;
+    int r, i, sgn;
+    if (eq != c->eq_pass) {
+        return;
+    }
+    for (r = 0; r < nc; ++r) {
+        row[r] = nv[0] * c->Pm[0][r] + nv[1] * c->Pm[1][r] + nv[2] * c->Pm[2][r];
+        len += row[r] * row[r];
+    }
+    len = SQRT(len);
+    if (!(len > L(0.0))) {
+        return;
+    }
+    for (r = 0; r < nc; ++r) {
+        row[r] /= len;
+    }
+    for (i = 0; i < c->n; ++i) {
+        cc_real diff = L(0.0);
+        for (r = 0; r < nc; ++r) {
+            diff += FABS(F[i * nc + r] - row[r]);
+        }
+        if (diff < TOL_CLASSIFY * L(100.0)) {
+            return;
+        }
+    }
+    for (sgn = 0; sgn < (eq ? 2 : 1) && c->n < c->cap; ++sgn) {
+        for (r = 0; r < nc; ++r) {
+            F[c->n * nc + r] = sgn ? -row[r] : row[r];
+        }
+        ++c->n;
+        if (eq) {
+            ++c->neq;
+        }
+    }
+}
+
+static void list(sink *s, const cc_real nv[3], int eq)
+{
+    rowbuf *c = (rowbuf *)s->aux;
+    if (c->n < c->cap) {
+        c->rows[c->n][0] = nv[0];
+        c->rows[c->n][1] = nv[1];
+        c->rows[c->n][2] = nv[2];
+        c->eq[c->n] = eq;
+        ++c->n;
+    } else {
+        c->overflow = 1;
+    }
+}
+
+static void emit(sink *c, const cc_real nv[3], int eq)
+{
+    if (c->other) {
+        c->other(c, nv, eq);
+    } else {
+        bound_row(c, nv, eq);
+    }
+}
+
+/* ---- facet enumeration ----------------------------------------------------- */
+
+/* Which side of the plane with normal c (length cn) the unit generators u
+ * other than i and j lie on: bit 1 some above, bit 2 some below (both: not a
+ * facet, and the scan stops). */
+static int sides(const cc_real (*u)[3], int n, const cc_real c[3], cc_real cn, int i, int j)
+{
+    const cc_real tol = TOL_CLASSIFY * cn;
+    int k, s = 0;
+    for (k = 0; k < n && s != 3; ++k) {
+        const cc_real d = c[0] * u[k][0] + c[1] * u[k][1] + c[2] * u[k][2];
+        if (k == i || k == j) {
+            continue;
+        }
+        s |= (d > tol) | ((d < -tol) << 1);
+    }
+    return s;
+}
+
+/* c / cn, negated when the generators lie above (the row points away from the cone) */
+static void unit_row(cc_real *c, cc_real cn, int flip)
+{
+    c[0] /= cn;
+    c[1] /= cn;
+    c[2] /= cn;
+    if (flip) {
+        scale3(c, L(-1.0));
+    }
+}
+
+/* rank 0 or 1: a point, a ray or a line */
+static void low_rank(const cc_real (*u)[3], int n, sink *out)
+{
+    cc_real d[3] = { L(0.0), L(0.0), L(0.0) }, e[3] = { L(0.0), L(0.0), L(0.0) }, w[3] = { L(0.0), L(0.0), L(0.0) };
+    cc_real x[3], wn;
+    int i, axis, first = -1, opposite = 0;
+    for (i = 0; i < n; ++i) {
+        if (first < 0) {
+            first = i;
+            d[0] = u[i][0];
+            d[1] = u[i][1];
+            d[2] = u[i][2];
+        } else if (dot3(d, u[i]) < L(0.0)) {
+            opposite = 1;
+        }
+    }
+    if (first < 0) {
+        for (axis = 0; axis < 3; ++axis) {
+            e[0] = e[1] = e[2] = L(0.0);
+            e[axis] = L(1.0);
+            emit(out, e, 1);
+        }
+        return;
+    }
+    /* two unit vectors orthogonal to d: d x (the axis least along d), and d x that */
+    axis = FABS(d[0]) <= FABS(d[1]) ? (FABS(d[0]) <= FABS(d[2]) ? 0 : 2) : (FABS(d[1]) <= FABS(d[2]) ? 1 : 2);
+    w[0] = axis == 0 ? L(0.0) : (axis == 1 ? -d[2] : d[1]); /* w = d x e_axis */
+    w[1] = axis == 1 ? L(0.0) : (axis == 0 ? d[2] : -d[0]);
+    w[2] = axis == 2 ? L(0.0) : (axis == 0 ? -d[1] : d[0]);
+    wn = norm3(w);
+    unit_row(w, wn, 0);
+    x[0] = d[1] * w[2] - d[2] * w[1]; /* x = d x w */
+    x[1] = d[2] * w[0] - d[0] * w[2];
+    x[2] = d[0] * w[1] - d[1] * w[0];
+    emit(out, w, 1);
+    emit(out, x, 1);
+    if (!opposite) {
+        scale3(d, L(-1.0));
+        emit(out, d, 0);
+    }
+}
+
+/* The face normals of cone(b[idx[0..n-1]]), streamed to out.  The facet
+ * structure is found at every call: no structure is assumed along the path.
+ * The generators are scaled to unit length first (a zero one adds nothing). */
+static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
+{
+    cc_real u[CC_CONE_MAX_GEN][3], len[CC_CONE_MAX_GEN] = { L(0.0) }, c[3], plane[3], big = L(0.0), cn;
+    const cc_real *g[CC_CONE_MAX_GEN];
+    int i, j, s, m = 0, pairs = 0, coplanar = 0;
+    for (i = 0; i < n; ++i) {
+        len[i] = norm3(b[idx[i]]);
+        if (len[i] > big) {
+            big = len[i];
+        }
+    }
+    for (i = 0; i < n; ++i) { /* the generators that count, as given (g) and of unit length (u) */
+        if (len[i] > TOL_PARALLEL * big) {
+            g[m] = b[idx[i]];
+            for (j = 0; j < 3; ++j) {
+                u[m][j] = g[m][j] / len[i];
+            }
+            len[m++] = len[i];
+        }
+    }
+    for (i = 0; i < m; ++i) {
+        for (j = i + 1; j < m; ++j) {
+            /* the row from the generators as given (not the unit ones): the
+             * bounds stay bitwise those of the pre-library code */
+            cross3(g[i], g[j], c);
+            cn = norm3(c);
+            if (cn <= TOL_PARALLEL * len[i] * len[j]) {
+                continue;
+            }
+            ++pairs;
+            s = sides((const cc_real (*)[3])u, m, c, cn, i, j);
+            if (s == 3) {
+                continue;
+            }
+            unit_row(c, cn, s == 1);
+            if (s != 0) {
+                emit(out, c, 0);
+            } else if (!coplanar) {
+                plane[0] = c[0];
+                plane[1] = c[1];
+                plane[2] = c[2];
+                coplanar = 1;
+            }
+        }
+    }
+    if (coplanar) {
+        /* rank 2: the plane is an equality; the sector's sides are in-plane facets */
+        emit(out, plane, 1);
+        for (i = 0; i < m; ++i) {
+            cross3(plane, g[i], c);
+            cn = norm3(c);
+            s = sides((const cc_real (*)[3])u, m, c, cn, i, i);
+            if (s == 3) {
+                continue; /* the generators span the whole plane on both sides */
+            }
+            unit_row(c, cn, s == 1);
+            emit(out, c, 0);
+        }
+    } else if (pairs == 0) {
+        low_rank((const cc_real (*)[3])u, m, out);
+    }
+}
+
+int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)[3], int *eq, int cap,
+                   int *n_rows)
+{
+    sink c = { 0 };
+    rowbuf r = { 0 };
+    if (!b || !idx || !rows || !eq || !n_rows || n < 0 || n > CC_CONE_MAX_GEN) {
+        return CC_CONE_BAD_ARG;
+    }
+    *n_rows = 0;
+    c.other = list;
+    c.aux = &r;
+    r.rows = rows;
+    r.eq = eq;
+    r.cap = cap;
+    facets(b, idx, n, &c);
+    *n_rows = r.n;
+    return r.overflow ? CC_CONE_BAD_ARG : CC_CONE_OK;
+}
+
+/* ---- edges and intervals --------------------------------------------------- */
+
+int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN])
+{
+    int c, n = 0;
+    for (c = 0; c < k->ncontact && 2 * c + 1 < CC_CONE_MAX_GEN; ++c) {
+        int j = k->slide_index[c];
+        cc_real sl = j >= 0 ? k->slip[j] * (cc_real)direction : L(0.0);
+        if (j < 0 || direction == 0 || sl == L(0.0)) {
+            idx[n++] = 2 * c;
+            idx[n++] = 2 * c + 1;
+        } else if (sl > L(0.0)) {
+            idx[n++] = 2 * c + 1; /* slip along +t: friction along -t */
+        } else {
+            idx[n++] = 2 * c;
+        }
+    }
+    return n;
+}
+
+int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
+                     cc_real *lo, cc_real *hi)
+{
+    sink c = { 0 };
+    int idx[CC_CONE_MAX_GEN], n, i;
+    cc_real slack;
+    const cc_real sd2 = sd * sd;
+    for (i = 0; i < 3; ++i) {
+        c.v1[i] = v[0][i];
+        c.w[i] = v[1][i] * sd2 + v[2][i];
+    }
+    c.lo = -theta;
+    c.hi = theta;
+    c.s1 = norm3(c.v1);
+    c.s23 = norm3(v[1]) * sd2 + norm3(v[2]) + c.s1 * theta;
+    c.empty = 0;
+    n = cc_cone_select(k, direction, idx);
+    facets(k->b, idx, n, &c);
+    if (c.empty) {
+        return 0;
+    }
+    slack = TOL_FEAS * ((FABS(c.lo) > L(1.0) ? FABS(c.lo) : L(1.0)));
+    if (c.lo > c.hi) {
+        if (c.lo - c.hi > slack) {
+            return 0;
+        }
+        c.lo = c.hi = L(0.5) * (c.lo + c.hi);
+    }
+    *lo = c.lo;
+    *hi = c.hi;
+    return 1;
+}
+
+/* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
+ * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
+static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
+                   cc_real out[CC_CONE_MAX_INTERVALS][2], int *n_out)
+{
+    cc_real piece[3][2], lo, hi;
+    int n = 0, i;
+    if (cc_cone_interval(k, v, L(0.0), theta, -1, &lo, &hi) && lo <= L(0.0)) {
+        piece[n][0] = lo;
+        piece[n][1] = hi < L(0.0) ? hi : L(0.0);
+        ++n;
+    }
+    if (cc_cone_interval(k, v, L(0.0), theta, 0, &lo, &hi) && lo <= L(0.0) && hi >= L(0.0)) {
+        piece[n][0] = L(0.0);
+        piece[n][1] = L(0.0);
+        ++n;
+    }
+    if (cc_cone_interval(k, v, L(0.0), theta, 1, &lo, &hi) && hi >= L(0.0)) {
+        piece[n][0] = lo > L(0.0) ? lo : L(0.0);
+        piece[n][1] = hi;
+        ++n;
+    }
+    for (i = 0; i < n; ++i) {
+        if (*n_out > 0 && piece[i][0] <= out[*n_out - 1][1]) {
+            if (piece[i][1] > out[*n_out - 1][1]) {
+                out[*n_out - 1][1] = piece[i][1];
+            }
+        } else {
+            out[*n_out][0] = piece[i][0];
+            out[*n_out][1] = piece[i][1];
+            ++*n_out;
+        }
+    }
+    for (i = 0; i < *n_out; ++i) {
+        if (!ISFINITE(out[i][0]) || !ISFINITE(out[i][1])) {
+            *n_out = 0;
+            return CC_CONE_NONFINITE;
+        }
+    }
+    return *n_out > 0 ? CC_CONE_OK : CC_CONE_INFEASIBLE;
+}
+
+int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                   cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    cc_real lo, hi;
+    if (!k || !v || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
+        return CC_CONE_BAD_ARG;
+    }
+    *n = 0;
+    if (mode == CC_CONE_MODE_PAPER || sd != L(0.0)) {
+        int direction = (mode == CC_CONE_MODE_PAPER || sd > L(0.0)) ? 1 : -1;
+        if (!cc_cone_interval(k, v, sd, theta, direction, &lo, &hi)) {
+            return CC_CONE_INFEASIBLE;
+        }
+        if (!ISFINITE(lo) || !ISFINITE(hi)) {
+            return CC_CONE_NONFINITE; /* overflow inside: never a non-finite bound with OK */
+        }
+        lohi[0][0] = lo;
+        lohi[0][1] = hi;
+        *n = 1;
+        return CC_CONE_OK;
+    }
+    return at_rest(k, v, theta, lohi, n);
+}
+
+/* ---- G_c: Gram matrix, object-space terms ---------------------------------- */
+
+int cc_cone_gram(const cc_cone_kin *k, cc_real a[3][3], cc_real *det)
+{
+    cc_real g[3][3];
+    int i, j, r;
+    for (i = 0; i < 3; ++i) {
+        for (j = i; j < 3; ++j) {
+            g[i][j] = L(0.0);
+            for (r = 0; r < k->nc; ++r) {
+                g[i][j] += k->GcT[3 * r + i] * k->GcT[3 * r + j];
+            }
+            g[j][i] = g[i][j];
+        }
+    }
+    a[0][0] = g[1][1] * g[2][2] - g[1][2] * g[2][1];
+    a[0][1] = g[0][2] * g[2][1] - g[0][1] * g[2][2];
+    a[0][2] = g[0][1] * g[1][2] - g[0][2] * g[1][1];
+    a[1][0] = a[0][1];
+    a[1][1] = g[0][0] * g[2][2] - g[0][2] * g[2][0];
+    a[1][2] = g[0][2] * g[1][0] - g[0][0] * g[1][2];
+    a[2][0] = a[0][2];
+    a[2][1] = a[1][2];
+    a[2][2] = g[0][0] * g[1][1] - g[0][1] * g[1][0];
+    *det = g[0][0] * a[0][0] + g[0][1] * a[1][0] + g[0][2] * a[2][0];
+    /* Hadamard: 0 <= det <= prod(diag); a small ratio means G_c is (nearly) rank-deficient */
+    if (!(*det > TOL_SING * g[0][0] * g[1][1] * g[2][2])) {
+        return CC_CONE_SINGULAR;
+    }
+    return CC_CONE_OK;
+}
+
+/* cc_cone_gram's test alone (the same determinant, without the adjugate's other entries) */
+static int singular(const cc_cone_kin *k)
+{
+    cc_real g00 = L(0.0), g01 = L(0.0), g02 = L(0.0), g11 = L(0.0), g12 = L(0.0), g22 = L(0.0);
+    int r;
+    for (r = 0; r < k->nc; ++r) {
+        const cc_real *x = &k->GcT[3 * r];
+        g00 += x[0] * x[0];
+        g01 += x[0] * x[1];
+        g02 += x[0] * x[2];
+        g11 += x[1] * x[1];
+        g12 += x[1] * x[2];
+        g22 += x[2] * x[2];
+    }
+    return !(g00 * (g11 * g22 - g12 * g12) + g01 * (g02 * g12 - g01 * g22) + g02 * (g01 * g12 - g02 * g11)
+             > TOL_SING * g00 * g11 * g22);
+}
+
+/* Theorem 2 for a user-given path: u in the range of G_c^T, i.e. G_c^T v = u */
+static int in_range(const cc_cone_kin *k, const cc_real v[3], const cc_real *u)
+{
+    cc_real res = L(0.0), un = L(0.0);
+    int r;
+    for (r = 0; r < k->nc; ++r) {
+        const cc_real *g = &k->GcT[3 * r];
+        const cc_real e = g[0] * v[0] + g[1] * v[1] + g[2] * v[2] - u[r];
+        res += e * e;
+        un += u[r] * u[r];
+    }
+    return !(res > TOL_PATH * TOL_PATH * un && res > TOL_PATH_ABS);
+}
+
+int cc_cone_check(const cc_cone_kin *k, const cc_real (*v)[3])
+{
+    int st;
+    if (!k || !v || k->nc < 3 || k->nc > CC_CONE_MAX_NC) {
+        return CC_CONE_BAD_ARG;
+    }
+    st = singular(k) ? CC_CONE_SINGULAR : CC_CONE_OK;
+    if (st == CC_CONE_OK && k->check_path && (!in_range(k, v[0], k->u1) || !in_range(k, v[1], k->u2))) {
+        return CC_CONE_CONTACT;
+    }
+    return st;
+}
+
+int cc_cone_object_terms(const cc_cone_kin *k, cc_real v[3][3])
+{
+    const cc_real *u[3];
+    cc_real a[3][3], det, y[3];
+    int i, j, r, st;
+    if (!k || !v || k->nc < 3 || k->nc > CC_CONE_MAX_NC) {
+        return CC_CONE_BAD_ARG;
+    }
+    st = cc_cone_gram(k, a, &det);
+    if (st != CC_CONE_OK) {
+        return st;
+    }
+    u[0] = k->u1;
+    u[1] = k->u2;
+    u[2] = k->u3;
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            y[j] = L(0.0);
+            for (r = 0; r < k->nc; ++r) {
+                y[j] += k->GcT[3 * r + j] * u[i][r];
+            }
+        }
+        for (j = 0; j < 3; ++j) {
+            v[i][j] = (a[j][0] * y[0] + a[j][1] * y[1] + a[j][2] * y[2]) / det;
+        }
+        if (k->check_path && !in_range(k, v[i], u[i])) {
+            return CC_CONE_CONTACT;
+        }
+    }
+    return CC_CONE_OK;
+}
+
+/* ---- F_A in contact space -------------------------------------------------- */
+
+/* A lies in range(G_c^T): the null space of G_c gives equality rows
+ * (Gram-Schmidt on the columns of I - G_c^T P). */
+static void null_rows(const cc_cone_kin *k, rowbuf *c)
+{
+    const int nc = k->nc;
+    cc_real *F = c->F;
+    int it, i, j, r;
+    for (it = 0; it < nc - 3; ++it) {
+        cc_real best[CC_CONE_MAX_NC], bestn = L(0.0);
+        for (i = 0; i < nc; ++i) {
+            cc_real col[CC_CONE_MAX_NC], cn = L(0.0);
+            for (r = 0; r < nc; ++r) {
+                const cc_real *g = &k->GcT[3 * r];
+                col[r] = (r == i ? L(1.0) : L(0.0)) - (g[0] * c->Pm[0][i] + g[1] * c->Pm[1][i] + g[2] * c->Pm[2][i]);
+            }
+            for (j = c->n - c->neq; j < c->n; j += 2) {
+                cc_real dd = L(0.0);
+                for (r = 0; r < nc; ++r) {
+                    dd += F[j * nc + r] * col[r];
+                }
+                for (r = 0; r < nc; ++r) {
+                    col[r] -= dd * F[j * nc + r];
+                }
+            }
+            for (r = 0; r < nc; ++r) {
+                cn += col[r] * col[r];
+            }
+            if (cn > bestn) {
+                bestn = cn;
+                for (r = 0; r < nc; ++r) {
+                    best[r] = col[r];
+                }
+            }
+        }
+        if (!(bestn > TOL_NULL) || c->n + 2 > c->cap) {
+            break;
+        }
+        bestn = SQRT(bestn);
+        for (r = 0; r < nc; ++r) {
+            F[c->n * nc + r] = best[r] / bestn;
+            F[(c->n + 1) * nc + r] = -best[r] / bestn;
+        }
+        c->n += 2;
+        c->neq += 2;
+    }
+}
+
+int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int *n_rows, int *n_eq_rows)
+{
+    cc_real Pm[3][CC_CONE_MAX_NC], a[3][3], det;
+    sink c = { 0 };
+    rowbuf rb = { 0 };
+    int idx[CC_CONE_MAX_GEN], n, i, r, st;
+    if (!k || !F_A || !n_rows || !n_eq_rows || direction < -1 || direction > 1 || k->nc < 3
+        || k->nc > CC_CONE_MAX_NC) {
+        return CC_CONE_BAD_ARG;
+    }
+    *n_rows = 0;
+    *n_eq_rows = 0;
+    st = cc_cone_gram(k, a, &det);
+    if (st != CC_CONE_OK) {
+        return st;
+    }
+    /* P = (G_c G_c^T)^-1 G_c, the left inverse of G_c^T */
+    for (i = 0; i < 3; ++i) {
+        for (r = 0; r < k->nc; ++r) {
+            const cc_real *g = &k->GcT[3 * r];
+            Pm[i][r] = (a[i][0] * g[0] + a[i][1] * g[1] + a[i][2] * g[2]) / det;
+        }
+    }
+    c.other = store;
+    c.aux = &rb;
+    rb.F = F_A;
+    rb.Pm = (const cc_real (*)[CC_CONE_MAX_NC])Pm;
+    rb.nc = k->nc;
+    rb.cap = cap;
+    n = cc_cone_select(k, direction, idx);
+    for (rb.eq_pass = 0; rb.eq_pass < 2; ++rb.eq_pass) { /* inequality rows first */
+        facets(k->b, idx, n, &c);
+    }
+    null_rows(k, &rb);
+    *n_rows = rb.n;
+    *n_eq_rows = rb.neq;
+    return CC_CONE_OK;
+}
+
+/* ---- checks of a scene's numbers ------------------------------------------- */
+
+int cc_cone_finite(const cc_real *v, int n)
+{
+    cc_real acc = L(0.0);
+    int i;
+    for (i = 0; i < n; ++i) {
+        acc += v[i];
+    }
+    return ISFINITE(acc);
+}
+
+int cc_cone_unit_interval(const cc_real *v, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!(v[i] >= L(0.0) && v[i] <= L(1.0))) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int cc_cone_check_params(const cc_real *v, int npos, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!ISFINITE(v[i])) {
+            return CC_CONE_BAD_PARAM;
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        if (i < npos ? !(v[i] > L(0.0)) : !(v[i] >= L(0.0) && v[i] < L(1.5707963267948966))) {
+            return CC_CONE_BAD_PARAM;
+        }
+    }
+    return CC_CONE_OK;
+}
