@@ -73,6 +73,7 @@ class CScene:
             setattr(self, k, v)
         self.modes = {"paper": self.MODE_PAPER, "consistent": self.MODE_CONSISTENT}
         self.param_names = list(self.api.param_names)
+        self.real = self.api.real  # double, or float (_f32)
 
     def fn(self, name):
         return getattr(self.lib, self.prefix + name)
