@@ -131,6 +131,10 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     outs += [(f"normal[{i}][{j}]", ck.n[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     blocks["contacts"] = Block(printer, outs, ctype, "ct")
     checks = [("mass", sc.mass), ("inertia", sc.inertia), ("bound", sc.sdd_bound)]
+    # parameters declared positive (the derivation assumed it: |l| became l) are checked like the mass
+    checks += [(f"positive parameter {p.name}", sc.symbols[p.name]) for p in sc.params
+               if sc.symbols[p.name].is_positive]
+    npos = len(checks)
     checks += [(f"friction of contact {c.name}", c.friction) for c in sc.contacts]
     blocks["theta"] = Block(printer, [("pp->theta", sc.sdd_bound)], ctype, "th")
     blocks["pchk"] = Block(printer, [(f"v[{i}]", e) for i, (_, e) in enumerate(checks)], ctype, "pc")
@@ -162,7 +166,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         "nslide": len(slide), "ngen": K, "fa_rows": fa_rows, "contacts": contacts,
         "reach": reach_tests, "nreach": len(reach),
         "ntau": len(taus), "nhoist": len(blocks["kin"].hoisted), "hoisted": blocks["kin"].hoisted,
-        "checks": [name for name, _ in checks], "nchecks": len(checks),
+        "checks": [name for name, _ in checks], "nchecks": len(checks), "npos": npos,
         "cases": cases, "ncases": len(cases),
         "blocks": {k: b.lines for k, b in blocks.items()},
         "ops": {k: b.ops for k, b in blocks.items()},

@@ -73,7 +73,7 @@ class Param:
     name: str
     default: float
     doc: str
-    kind: str  # "mass", "inertia", "friction", "bound", "length" or "" (checked at runtime)
+    kind: str  # "mass", "inertia", "friction", "bound", "positive" or "" (checked at runtime)
 
 
 @dataclass
@@ -411,21 +411,29 @@ def _parse_parameters(r, data, scene_name):
         why = _reserved_why(pname, scene_name)
         if why:
             r.fail(key, f"{pname!r} cannot be a parameter name: it is {why}")
-        doc = ""
+        doc, positive = "", pname in lengths
         if isinstance(pv, dict):
-            r.known(pv, key, {"value", "doc"})
+            r.known(pv, key, {"value", "doc", "positive"})
             doc = r.text(pv, f"{key}.doc")
             if "value" not in pv:
                 r.fail(f"{key}.value", "missing: expected a number")
             value = r.number(pv["value"], f"{key}.value")
+            if "positive" in pv:
+                if not isinstance(pv["positive"], bool):
+                    r.fail(f"{key}.positive", f"expected true or false, got {_kind(pv['positive'])}")
+                if pname in lengths and not pv["positive"]:
+                    r.fail(f"{key}.positive", "the box's half-length and half-width are lengths: positive")
+                positive = pv["positive"]
         else:
             if isinstance(pv, bool) or not isinstance(pv, (int, float)):
                 r.fail(key, "expected a finite number (or a table with value and doc)")
             value = r.number(pv, key)
-        if pname in lengths and value <= 0:  # the box's inertia and corners need it
-            r.fail(key, f"a length (the box's half-length or half-width) must be positive; it is {value:g}")
+        if positive and value <= 0:
+            what = "a length (the box's half-length or half-width)" if pname in lengths else "declared positive"
+            r.fail(key, f"{what}: the value must be positive; it is {value:g}")
         params.append(Param(pname, value, doc, ""))
-        symbols[pname] = sp.Symbol(pname, real=True)
+        # positive parameters are declared so to SymPy (no |l| in the output) and checked at runtime
+        symbols[pname] = sp.Symbol(pname, positive=True) if positive else sp.Symbol(pname, real=True)
     if not params:
         r.fail("parameters", "expected at least one parameter")
     return params, symbols
@@ -680,7 +688,7 @@ def _classify_params(sc):
             kinds[e.name] = k
     for p in sc.params:
         if sc.symbols[p.name].is_positive and p.name not in kinds:
-            kinds[p.name] = "length"
+            kinds[p.name] = "positive"
         p.kind = kinds.get(p.name, "")
 
 
@@ -708,7 +716,7 @@ def _param_sets(r, sc):
         for k, v in c.parameters.items():
             sub[sc.symbols[k]] = _value(r, v, base, f"case[{i}].parameters.{k}", "default parameters")
             if sc.symbols[k].is_positive and sub[sc.symbols[k]] <= 0:
-                r.fail(f"case[{i}].parameters.{k}", f"a length must be positive; it is {sub[sc.symbols[k]]:g}")
+                r.fail(f"case[{i}].parameters.{k}", f"the parameter is positive; it is {sub[sc.symbols[k]]:g}")
         sets.append((f"parameters of case {c.name}", sub, i))
     return sets
 

@@ -27,23 +27,11 @@ extern "C" {
 #define CC_CONE_SINGLE /* the build's float switch */
 #endif
 
-/* cc_real: double, or float (runtime/cc_phase.h has the same switch; whichever
- * header comes first declares it, and the two must agree on the precision). */
-#ifdef CC_CONE_SINGLE
-#define CC_CONE_REAL_KIND 1
-#else
-#define CC_CONE_REAL_KIND 2
-#endif
-#if defined(CC_REAL_KIND) && CC_REAL_KIND != CC_CONE_REAL_KIND
+/* cc_real: double, or float (runtime/cc_real.h, shared with runtime/cc_phase.h;
+ * the two must agree on the precision in one translation unit). */
+#include "cc_real.h"
+#if defined(CC_CONE_SINGLE) ? !CC_REAL_IS_FLOAT : CC_REAL_IS_FLOAT
 #error "cc_cone.h and cc_phase.h are included with different precisions (CC_SINGLE)"
-#endif
-#ifndef CC_REAL_KIND
-#define CC_REAL_KIND CC_CONE_REAL_KIND /* 1: float, 2: double; the one typedef of cc_real */
-#ifdef CC_CONE_SINGLE
-typedef float cc_real;
-#else
-typedef double cc_real;
-#endif
 #endif
 
 #ifdef CC_CONE_SINGLE

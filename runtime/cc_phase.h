@@ -30,21 +30,9 @@ extern "C" {
  * Define CC_SINGLE (e.g. -DCC_SINGLE) to build the runtime in float; the
  * callbacks then take and return float (use a float build of the scene,
  * e.g. generated/paper_pr_f32).  CC_R(x) spells a literal in cc_real. */
-#ifdef CC_SINGLE
-#define CC_PHASE_REAL_KIND 1
-#else
-#define CC_PHASE_REAL_KIND 2
-#endif
-#if defined(CC_REAL_KIND) && CC_REAL_KIND != CC_PHASE_REAL_KIND
+#include "cc_real.h"
+#if defined(CC_SINGLE) ? !CC_REAL_IS_FLOAT : CC_REAL_IS_FLOAT
 #error "cc_phase.h and cc_cone.h are included with different precisions (CC_SINGLE)"
-#endif
-#ifndef CC_REAL_KIND
-#define CC_REAL_KIND CC_PHASE_REAL_KIND /* 1: float, 2: double; the one typedef of cc_real */
-#ifdef CC_SINGLE
-typedef float cc_real;
-#else
-typedef double cc_real;
-#endif
 #endif
 #ifdef CC_SINGLE
 #define CC_R(x) (x##f)

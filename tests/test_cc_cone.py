@@ -20,6 +20,8 @@ import pytest
 from cffi import FFI
 from scipy.optimize import linprog
 
+from contactgen import api
+
 ROOT = Path(__file__).resolve().parent.parent
 RUNTIME = ROOT / "runtime"
 BUILD = ROOT / "build" / "tests" / "cc_cone"
@@ -39,7 +41,8 @@ def lib(precision):
         return _LIBS[precision]
     src = RUNTIME / ("cc_cone_f32.c" if precision == "float" else "cc_cone.c")
     hdr = (RUNTIME / "cc_cone.h").read_text()
-    blob = (RUNTIME / "cc_cone.c").read_bytes() + hdr.encode() + src.name.encode()
+    blob = (RUNTIME / "cc_cone.c").read_bytes() + hdr.encode() + (RUNTIME / "cc_real.h").read_bytes() + \
+        src.name.encode()
     BUILD.mkdir(parents=True, exist_ok=True)
     so = BUILD / f"libcc_cone_{precision}_{hashlib.sha1(blob).hexdigest()[:12]}.so"
     if not so.exists():
@@ -47,10 +50,8 @@ def lib(precision):
         subprocess.run(["gcc"] + STRICT + ["-fPIC", "-shared", "-I", str(RUNTIME), str(src), "-o", tmp, "-lm"],
                        check=True, capture_output=True, text=True)
         os.replace(tmp, so)
-    stripped = "\n".join(line for line in hdr.splitlines() if not line.lstrip().startswith("#include"))
-    defs = ["-DCC_CONE_SINGLE"] if precision == "float" else []
-    cdef = subprocess.run(["gcc", "-E", "-P", "-x", "c"] + defs + ["-"], input=stripped, capture_output=True,
-                          text=True, check=True).stdout
+    defs = ["CC_CONE_SINGLE"] if precision == "float" else []
+    cdef = api.header_cdef([RUNTIME / "cc_cone.h"], defs)  # the header's own layout (and cc_real.h's)
     ffi = FFI()
     ffi.cdef(cdef)
     out = (ffi, ffi.dlopen(str(so)), "_f32" if precision == "float" else "")

@@ -569,6 +569,29 @@ def test_status_bad_param_mass(scene):
 
 
 @pytest.mark.parametrize("scene", SCENE_IDS)
+def test_status_bad_param_positive_lengths(scene):
+    """The box's half-length and half-width, and parameters declared `positive` in the scene file,
+    were positive symbols in the derivation (|l| is l in the C): a value <= 0 is BAD_PARAM, never
+    a silently wrong bound."""
+    S = setup(scene)
+    box = S.data["object"].get("box", {})
+    ks = sorted({v for v in box.values() if isinstance(v, str) and v in S.data["parameters"]} |
+                {k for k, v in S.data["parameters"].items() if isinstance(v, dict) and v.get("positive")})
+    if not ks:
+        pytest.skip(f"{scene}: no parameter is declared positive")
+    s = 0.5 * (S.a + S.b)
+    bad = []
+    for k in ks:
+        for v in (0.0, -1e-3, -1.0):
+            p = S.lib.params(**{k: v})
+            for name, st in [("check_params", S.lib.check_params(p)), ("bounds", S.lib.bounds(p, 0, s, 0.0)[0]),
+                             ("cone", S.lib.cone(p, s, 1)[0])]:
+                if st != S.lib.BAD_PARAM:
+                    bad.append(f"{scene}_{name} with {k} = {v!r} returned {st}, expected BAD_PARAM")
+    assert not bad, listing(bad)
+
+
+@pytest.mark.parametrize("scene", SCENE_IDS)
 def test_status_bad_param_friction_angle(scene):
     S = setup(scene)
     ks = sorted({k for c in S.data["contact"] for k in [_symbol_param(S.data, c["friction"])] if k})

@@ -72,7 +72,7 @@ int paper_pr_case(int i, paper_pr_params *p, double start[2], double goal[2])
 
 int paper_pr_check_params(const paper_pr_params *p)
 {
-    double v[6];
+    double v[8];
     if (!p) {
         return PAPER_PR_BAD_ARG;
     }
@@ -88,12 +88,14 @@ int paper_pr_check_params(const paper_pr_params *p)
     v[0] = p->m;
     v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w));
     v[2] = p->Theta;
-    v[3] = p->alpha;
-    v[4] = p->alpha;
+    v[3] = p->w;
+    v[4] = p->l;
     v[5] = p->alpha;
+    v[6] = p->alpha;
+    v[7] = p->alpha;
 
-    /* mass, inertia, bound, friction of contact A, friction of contact B, friction of contact C: positive, then friction angles in [0, pi/2) */
-    return cc_cone_check_params(v, 3, 6);
+    /* mass, inertia, bound, positive parameter w, positive parameter l, friction of contact A, friction of contact B, friction of contact C: positive, then friction angles in [0, pi/2) */
+    return cc_cone_check_params(v, 5, 8);
 }
 
 int paper_pr_range(const paper_pr_params *p, double *s_min, double *s_max)
@@ -118,17 +120,16 @@ int paper_pr_prepare(const paper_pr_params *p, paper_pr_prepared *pp)
     }
     pp->p = *p;
     c = pp->c; /* the kinematics' terms that depend on the parameters alone */
-    c[0] = (1.0/(fabs(p->l)));
-    c[1] = p->h - p->l;
-    c[2] = 2.0*p->d;
-    c[3] = (1.0/(p->m));
-    c[4] = sin(p->alpha);
-    c[5] = cos(p->alpha);
-    c[6] = (p->l*p->l);
-    c[7] = 3.0*c[3]/(c[6] + (p->w*p->w));
-    c[8] = c[3]*c[4];
-    c[9] = c[3]*c[5];
-    c[10] = 4.0*c[6];
+    c[0] = p->h - p->l;
+    c[1] = 2.0*p->d;
+    c[2] = (1.0/(p->m));
+    c[3] = sin(p->alpha);
+    c[4] = cos(p->alpha);
+    c[5] = (p->l*p->l);
+    c[6] = 3.0*c[2]/(c[5] + (p->w*p->w));
+    c[7] = c[2]*c[3];
+    c[8] = c[2]*c[4];
+    c[9] = 4.0*c[5];
 
     pp->theta = p->Theta;
 
@@ -255,22 +256,19 @@ static int paper_pr_robot_side(const paper_pr_prepared *pp, double s, double u1[
     const double ph3 = cos(q[4]);
     const double ph4 = ph1*ph3;
     const double ph5 = cos(q[2]);
-    const double ph6 = (1.0/(fabs(p->l)));
-    const double ph7 = p->l*ph5*ph6;
-    const double ph8 = dq[0]*ph7;
-    const double ph9 = p->l*sin(q[2]);
-    const double ph10 = ph6*ph9;
-    const double ph11 = dq[1]*ph10;
-    const double ph12 = (dq[4]*dq[4])*p->lr;
+    const double ph6 = dq[0]*ph5;
+    const double ph7 = sin(q[2]);
+    const double ph8 = dq[1]*ph7;
+    const double ph9 = (dq[4]*dq[4])*p->lr;
     u1[0] = 0.0;
     u1[1] = 0.0;
     u1[2] = dq[3] - ph2;
     u1[3] = ph4;
-    u2[0] = dq[2]*ph11 + dq[2]*ph8 - dq[2]*(dq[2]*(ph10*q[0] - ph7*(-p->d + q[1])) - ph11 - ph8);
-    u2[1] = -(dq[2]*dq[2])*(ph5*p->w + ph9);
-    u2[2] = -dq[2]*(dq[1] - ph4) + ddq[3] - ddq[4]*p->lr*ph0 - ph12*ph3;
-    u2[3] = -dq[2]*(dq[3] - dq[0] - ph2) + ddq[4]*p->lr*ph3 - ph0*ph12;
-    u3[0] = p->g*ph7;
+    u2[0] = dq[2]*ph6 + dq[2]*ph8 - dq[2]*(dq[2]*(-ph5*(-p->d + q[1]) + ph7*q[0]) - ph6 - ph8);
+    u2[1] = -(dq[2]*dq[2])*(p->l*ph7 + ph5*p->w);
+    u2[2] = -dq[2]*(dq[1] - ph4) + ddq[3] - ddq[4]*p->lr*ph0 - ph3*ph9;
+    u2[3] = -dq[2]*(dq[3] - dq[0] - ph2) + ddq[4]*p->lr*ph3 - ph0*ph9;
+    u3[0] = p->g*ph5;
     u3[1] = p->g;
     u3[2] = 0.0;
     u3[3] = p->g;
@@ -291,89 +289,88 @@ static int paper_pr_at(const paper_pr_prepared *pp, double s, paper_pr_kin *k, c
         return st;
     }
     k->slip[0] = 0.0;
-    const double k1 = sin(s);
-    const double k2 = k1*p->l;
-    const double k3 = c[0]*k2;
-    const double k4 = cos(s);
-    const double k5 = k4*p->l;
-    const double k6 = c[0]*k5;
-    const double k7 = k4*p->w;
-    const double k8 = k2 + k7;
-    const double k9 = -p->d + k8;
-    const double k10 = k1*p->w;
-    const double k11 = p->d/k1;
-    const double k12 = k11*k4;
-    const double k13 = -k10 - k12 + k5;
-    const double k14 = -k10 + k5;
-    const double k15 = -k14;
-    const double k17 = k1*c[1];
-    const double k18 = k17 + k7;
-    const double k19 = -c[1]*k4;
-    const double k20 = -k10 - k19;
-    const double k21 = (k4*k4);
-    const double k22 = (k1*k1);
-    const double k23 = p->d/k22;
-    const double k24 = p->d + k21*k23;
-    const double k25 = (k4*k4*k4);
-    const double k27 = -k8;
-    const double k30 = c[4]*k6;
-    const double k32 = k3*c[5];
-    const double k33 = k30 + k32;
-    const double k34 = -k33;
-    const double k35 = c[4]*k3;
-    const double k36 = c[5]*k6;
-    const double k37 = k35 - k36;
-    const double k38 = -k37;
-    const double k39 = -k9;
-    const double k42 = k30 - k32;
-    const double k43 = k35 + k36;
-    const double k46 = k27*c[4];
-    const double k47 = -k42;
-    const double k48 = -k43;
-    const double k50 = (1.0/((k21*c[10] + k22*c[10])));
-    k->GcT[0][0] = -k3;
-    k->GcT[0][1] = k6;
-    k->GcT[0][2] = -k13*k6 - k3*k9;
+    const double k0 = sin(s);
+    const double k1 = cos(s);
+    const double k2 = k0*p->l;
+    const double k3 = k1*p->w;
+    const double k4 = k2 + k3;
+    const double k5 = -p->d + k4;
+    const double k6 = k0*p->w;
+    const double k7 = k1*p->l;
+    const double k8 = (1.0/(k0));
+    const double k9 = p->d*k1;
+    const double k10 = k8*k9;
+    const double k11 = -k10 - k6 + k7;
+    const double k12 = -k6 + k7;
+    const double k13 = -k12;
+    const double k15 = k0*c[0];
+    const double k16 = k15 + k3;
+    const double k17 = -k1*c[0];
+    const double k18 = -k17 - k6;
+    const double k19 = (k1*k1);
+    const double k20 = (k0*k0);
+    const double k21 = p->d/k20;
+    const double k22 = p->d + k19*k21;
+    const double k23 = (k1*k1*k1);
+    const double k25 = -k4;
+    const double k28 = k1*c[3];
+    const double k30 = k0*c[4];
+    const double k31 = k28 + k30;
+    const double k32 = -k31;
+    const double k33 = k0*c[3];
+    const double k34 = k1*c[4];
+    const double k35 = k33 - k34;
+    const double k36 = -k35;
+    const double k37 = -k5;
+    const double k40 = k28 - k30;
+    const double k41 = k33 + k34;
+    const double k44 = k25*c[3];
+    const double k45 = -k40;
+    const double k46 = -k41;
+    const double k48 = (1.0/((k19*c[9] + k20*c[9])));
+    k->GcT[0][0] = -k0;
+    k->GcT[0][1] = k1;
+    k->GcT[0][2] = -k0*k5 - k1*k11;
     k->GcT[1][0] = 0.0;
     k->GcT[1][1] = 1.0;
-    k->GcT[1][2] = k15;
+    k->GcT[1][2] = k13;
     k->GcT[2][0] = 1.0;
     k->GcT[2][1] = 0.0;
-    k->GcT[2][2] = -k18;
+    k->GcT[2][2] = -k16;
     k->GcT[3][0] = 0.0;
     k->GcT[3][1] = 1.0;
-    k->GcT[3][2] = k20;
-    k->v[0][0] = -k2 + k24 - k7;
-    k->v[0][1] = k14;
+    k->GcT[3][2] = k18;
+    k->v[0][0] = -k2 + k22 - k3;
+    k->v[0][1] = k12;
     k->v[0][2] = 1.0;
-    k->v[1][0] = -2.0*k12 - k14 - k25*c[2]/(k1*k1*k1);
-    k->v[1][1] = k27;
+    k->v[1][0] = -2.0*k10 - k12 - k23*c[1]/(k0*k0*k0);
+    k->v[1][1] = k25;
     k->v[1][2] = 0.0;
     k->v[2][0] = 0.0;
     k->v[2][1] = p->g;
     k->v[2][2] = 0.0;
-    k->b[0][0] = c[3]*k34;
-    k->b[0][1] = c[3]*k38;
-    k->b[0][2] = c[7]*(-k13*k38 - k34*k39);
-    k->b[1][0] = c[3]*k42;
-    k->b[1][1] = c[3]*k43;
-    k->b[1][2] = c[7]*(-k13*k43 - k39*k42);
-    k->b[2][0] = -c[8];
-    k->b[2][1] = c[9];
-    k->b[2][2] = c[7]*(k15*c[5] + k46);
-    k->b[3][0] = c[8];
-    k->b[3][1] = c[9];
-    k->b[3][2] = c[7]*(k15*c[5] - k46);
-    k->b[4][0] = c[3]*k33;
-    k->b[4][1] = c[3]*k37;
-    k->b[4][2] = c[7]*(-k18*k33 + k20*k37);
-    k->b[5][0] = c[3]*k47;
-    k->b[5][1] = c[3]*k48;
-    k->b[5][2] = c[7]*(-k18*k47 + k20*k48);
-    k->slip[0] = -p->d*k6 - c[0]*k23*k25*p->l;
-    k->slip[1] = -k24;
-    tau[0] = k50*(2.0*k11*k21*p->l + k2*c[2]);
-    tau[1] = k50*(-2.0*k2*(k17 - k2) - 2.0*k5*(-k19 - k5));
+    k->b[0][0] = c[2]*k32;
+    k->b[0][1] = c[2]*k36;
+    k->b[0][2] = c[6]*(-k11*k36 - k32*k37);
+    k->b[1][0] = c[2]*k40;
+    k->b[1][1] = c[2]*k41;
+    k->b[1][2] = c[6]*(-k11*k41 - k37*k40);
+    k->b[2][0] = -c[7];
+    k->b[2][1] = c[8];
+    k->b[2][2] = c[6]*(k13*c[4] + k44);
+    k->b[3][0] = c[7];
+    k->b[3][1] = c[8];
+    k->b[3][2] = c[6]*(k13*c[4] - k44);
+    k->b[4][0] = c[2]*k31;
+    k->b[4][1] = c[2]*k35;
+    k->b[4][2] = c[6]*(-k16*k31 + k18*k35);
+    k->b[5][0] = c[2]*k45;
+    k->b[5][1] = c[2]*k46;
+    k->b[5][2] = c[6]*(-k16*k45 + k18*k46);
+    k->slip[0] = -k21*k23 - k9;
+    k->slip[1] = -k22;
+    tau[0] = k48*(k19*c[1]*k8*p->l + k2*c[1]);
+    tau[1] = k48*(-2.0*k2*(k15 - k2) - 2.0*k7*(-k17 - k7));
 
     (void)p;
     if (!cc_cone_unit_interval(tau, 2)) {
@@ -492,23 +489,18 @@ int paper_pr_contacts(const paper_pr_params *p, double s, double pos[PAPER_PR_NC
     }
     const double ct0 = sin(q[2]);
     const double ct1 = cos(q[2]);
-    const double ct2 = ct1*p->l;
-    const double ct3 = ct0*p->l;
-    const double ct4 = (1.0/(fabs(p->l)));
-    const double ct5 = ct3*ct4;
-    const double ct6 = ct2*ct4;
     pos[0][0] = 0.0;
     pos[0][1] = p->d;
-    pos[1][0] = ct0*p->w - ct2 + q[0];
-    pos[1][1] = -ct1*p->w - ct3 + q[1];
+    pos[1][0] = ct0*p->w - ct1*p->l + q[0];
+    pos[1][1] = -ct0*p->l - ct1*p->w + q[1];
     pos[2][0] = p->bx + p->lr*cos(q[4]) + q[3];
     pos[2][1] = p->by + p->lr*sin(q[4]);
-    normal[0][0] = -ct5;
-    normal[0][1] = ct6;
+    normal[0][0] = -ct0;
+    normal[0][1] = ct1;
     normal[1][0] = 0.0;
     normal[1][1] = 1.0;
-    normal[2][0] = ct5;
-    normal[2][1] = -ct6;
+    normal[2][0] = ct0;
+    normal[2][1] = -ct1;
 
     return cc_cone_finite(&pos[0][0], 2 * PAPER_PR_NCONTACT) && cc_cone_finite(&normal[0][0], 2 * PAPER_PR_NCONTACT)
         ? PAPER_PR_OK : PAPER_PR_SINGULAR;

@@ -18,7 +18,7 @@
 #define PAPER_PR_FA_MAX_ROWS 29
 #define PAPER_PR_MAX_INTERVALS 3
 #define PAPER_PR_NCASES 2
-#define PAPER_PR_NPREP 11          /* parameter-only terms kept by paper_pr_prepare */
+#define PAPER_PR_NPREP 10          /* parameter-only terms kept by paper_pr_prepare */
 #define PAPER_PR_BAKED 0          /* 1: parameters are compile-time constants */
 /* Internal forces (Sec. IV-B) found with the default parameters: the bounds
  * are then necessary but not sufficient; the controller must also choose the

@@ -62,7 +62,7 @@ int squeeze_case(int i, squeeze_params *p, double start[2], double goal[2])
 
 int squeeze_check_params(const squeeze_params *p)
 {
-    double v[5];
+    double v[7];
     if (!p) {
         return SQUEEZE_BAD_ARG;
     }
@@ -78,11 +78,13 @@ int squeeze_check_params(const squeeze_params *p)
     v[0] = p->m;
     v[1] = ((1.0/3.0))*p->m*((p->a*p->a) + (p->b*p->b));
     v[2] = p->Theta;
-    v[3] = p->alpha;
-    v[4] = p->alpha;
+    v[3] = p->a;
+    v[4] = p->b;
+    v[5] = p->alpha;
+    v[6] = p->alpha;
 
-    /* mass, inertia, bound, friction of contact left, friction of contact right: positive, then friction angles in [0, pi/2) */
-    return cc_cone_check_params(v, 3, 5);
+    /* mass, inertia, bound, positive parameter a, positive parameter b, friction of contact left, friction of contact right: positive, then friction angles in [0, pi/2) */
+    return cc_cone_check_params(v, 5, 7);
 }
 
 int squeeze_range(const squeeze_params *p, double *s_min, double *s_max)
@@ -109,13 +111,12 @@ int squeeze_prepare(const squeeze_params *p, squeeze_prepared *pp)
     c = pp->c; /* the kinematics' terms that depend on the parameters alone */
     c[0] = 2.0*p->turn;
     c[1] = (1.0/(p->m));
-    c[2] = (1.0/(fabs(p->b)));
-    c[3] = c[2]*sin(p->alpha);
-    c[4] = c[2]*cos(p->alpha);
-    c[5] = (p->b*p->b);
-    c[6] = 3.0*c[1]/((p->a*p->a) + c[5]);
-    c[7] = 2.0*c[5];
-    c[8] = 4.0*c[5];
+    c[2] = sin(p->alpha);
+    c[3] = cos(p->alpha);
+    c[4] = (p->b*p->b);
+    c[5] = 3.0*c[1]/((p->a*p->a) + c[4]);
+    c[6] = 2.0*c[4];
+    c[7] = 4.0*c[4];
 
     pp->theta = p->Theta;
 
@@ -256,23 +257,22 @@ static int squeeze_at(const squeeze_prepared *pp, double s, squeeze_kin *k, cc_c
     const double k7 = k3 + k6;
     const double k8 = p->e*k2;
     const double k9 = k5 - k8;
-    const double k11 = p->b*k2;
-    const double k14 = k11*c[3];
-    const double k15 = p->b*k4;
-    const double k17 = k15*c[4];
-    const double k18 = k14 - k17;
-    const double k19 = -k18;
-    const double k20 = c[3]*k15;
-    const double k21 = k11*c[4];
-    const double k22 = k20 + k21;
-    const double k25 = k14 + k17;
-    const double k26 = k20 - k21;
-    const double k27 = -k26;
-    const double k28 = -k22;
-    const double k29 = -k25;
-    const double k30 = (k2*k2);
-    const double k32 = (k4*k4);
-    const double k34 = (1.0/((k30*c[8] + k32*c[8])));
+    const double k12 = c[2]*k2;
+    const double k14 = c[3]*k4;
+    const double k15 = k12 - k14;
+    const double k16 = -k15;
+    const double k17 = c[2]*k4;
+    const double k18 = c[3]*k2;
+    const double k19 = k17 + k18;
+    const double k22 = k12 + k14;
+    const double k23 = k17 - k18;
+    const double k24 = -k23;
+    const double k25 = -k19;
+    const double k26 = -k22;
+    const double k27 = (k2*k2);
+    const double k29 = (k4*k4);
+    const double k31 = (1.0/((k27*c[7] + k29*c[7])));
+    const double k32 = p->b*k2;
     k->GcT[0][0] = 1.0;
     k->GcT[0][1] = 0.0;
     k->GcT[0][2] = k3;
@@ -294,20 +294,20 @@ static int squeeze_at(const squeeze_prepared *pp, double s, squeeze_kin *k, cc_c
     k->v[2][0] = 0.0;
     k->v[2][1] = p->g;
     k->v[2][2] = 0.0;
-    k->b[0][0] = c[1]*k19;
-    k->b[0][1] = c[1]*k22;
-    k->b[0][2] = c[6]*(k19*k3 - k22*k5);
-    k->b[1][0] = c[1]*k25;
-    k->b[1][1] = c[1]*k27;
-    k->b[1][2] = c[6]*(k25*k3 - k27*k5);
-    k->b[2][0] = c[1]*k18;
-    k->b[2][1] = c[1]*k28;
-    k->b[2][2] = c[6]*(-k18*k7 + k28*k9);
-    k->b[3][0] = c[1]*k29;
-    k->b[3][1] = c[1]*k26;
-    k->b[3][2] = c[6]*(k26*k9 - k29*k7);
-    tau[0] = k34*(k30*c[7] + c[7]*k32);
-    tau[1] = k34*(2.0*p->b*k4*(k15 + k6) - 2.0*k11*(-k11 - k8));
+    k->b[0][0] = c[1]*k16;
+    k->b[0][1] = c[1]*k19;
+    k->b[0][2] = c[5]*(k16*k3 - k19*k5);
+    k->b[1][0] = c[1]*k22;
+    k->b[1][1] = c[1]*k24;
+    k->b[1][2] = c[5]*(k22*k3 - k24*k5);
+    k->b[2][0] = c[1]*k15;
+    k->b[2][1] = c[1]*k25;
+    k->b[2][2] = c[5]*(-k15*k7 + k25*k9);
+    k->b[3][0] = c[1]*k26;
+    k->b[3][1] = c[1]*k23;
+    k->b[3][2] = c[5]*(k23*k9 - k26*k7);
+    tau[0] = k31*(k27*c[6] + c[6]*k29);
+    tau[1] = k31*(2.0*p->b*k4*(p->b*k4 + k6) - 2.0*k32*(-k32 - k8));
 
     (void)p;
     if (!cc_cone_unit_interval(tau, 2)) {
@@ -427,17 +427,16 @@ int squeeze_contacts(const squeeze_params *p, double s, double pos[SQUEEZE_NCONT
     if (st != SQUEEZE_OK) {
         return st;
     }
-    const double ct0 = p->b/fabs(p->b);
-    const double ct1 = ct0*cos(q[2]);
-    const double ct2 = ct0*sin(q[2]);
+    const double ct0 = cos(q[2]);
+    const double ct1 = sin(q[2]);
     pos[0][0] = q[3] + p->xl;
     pos[0][1] = q[4];
     pos[1][0] = q[6] + p->xr;
     pos[1][1] = q[5];
-    normal[0][0] = ct1;
-    normal[0][1] = ct2;
-    normal[1][0] = -ct1;
-    normal[1][1] = -ct2;
+    normal[0][0] = ct0;
+    normal[0][1] = ct1;
+    normal[1][0] = -ct0;
+    normal[1][1] = -ct1;
 
     return cc_cone_finite(&pos[0][0], 2 * SQUEEZE_NCONTACT) && cc_cone_finite(&normal[0][0], 2 * SQUEEZE_NCONTACT)
         ? SQUEEZE_OK : SQUEEZE_SINGULAR;

@@ -18,7 +18,7 @@
 #define SQUEEZE_FA_MAX_ROWS 18
 #define SQUEEZE_MAX_INTERVALS 3
 #define SQUEEZE_NCASES 1
-#define SQUEEZE_NPREP 9          /* parameter-only terms kept by squeeze_prepare */
+#define SQUEEZE_NPREP 8          /* parameter-only terms kept by squeeze_prepare */
 #define SQUEEZE_BAKED 0          /* 1: parameters are compile-time constants */
 /* Internal forces (Sec. IV-B) found with the default parameters: the bounds
  * are then necessary but not sufficient; the controller must also choose the
