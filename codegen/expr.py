@@ -126,7 +126,7 @@ class _Parser:
             op = self.take().text
             t = self.peek()
             w = self.unary()
-            if op == "/" and w == 0:
+            if op == "/" and w.is_number and complex(sp.N(w)) == 0:
                 raise ExprError(f"division by zero at position {t.pos + 1}")
             v = self.node(v * w if op == "*" else v / w)
         return v
@@ -188,7 +188,7 @@ class _Parser:
         self.depth -= 1
         if len(args) != arity:
             raise ExprError(f"{name.text} takes {arity} argument{'s' if arity > 1 else ''}, got {len(args)}")
-        if name.text == "log" and args[0] == 0:
+        if name.text == "log" and args[0].is_number and complex(sp.N(args[0])) == 0:
             raise ExprError("log(0) is not finite")
         return self.node(fn(*args))
 
@@ -238,7 +238,7 @@ def _bounded(v):
         if not (math.isfinite(z.real) and math.isfinite(z.imag)) or abs(z.imag) > 1e-15 * max(1.0, abs(z.real)):
             raise ExprError(f"the expression is not a finite real number ({sp.sstr(v)[:40]})")
     for a in v.atoms(sp.Number):
-        if a != 0 and not (1 / MAX_MAGNITUDE < abs(float(a)) < MAX_MAGNITUDE):
+        if float(a) != 0.0 and not (1 / MAX_MAGNITUDE < abs(float(a)) < MAX_MAGNITUDE):  # Float(0) != 0 in SymPy
             raise ExprError(f"a constant of the expression is outside [1e-100, 1e100]: {float(a):.3g}")
     return v
 

@@ -31,7 +31,7 @@ SENTINEL = Path("/tmp/SENTINEL_contactgen_expr")
 leaf = st.one_of(
     st.sampled_from(sorted(SYMS)).map(lambda n: (n, SYMS[n])),
     st.integers(1, 999).map(lambda i: (str(i), sp.Integer(i))),
-    st.sampled_from(["0.5", "2.5", "0.844", "1e-3", "3.25e2"]).map(lambda t: (t, sp.Float(t))),
+    st.sampled_from(["0.5", "2.5", "0.844", "1e-3", "3.25e2", "0.0"]).map(lambda t: (t, sp.Float(t))),
     st.just(("pi", sp.pi)),
 )
 
@@ -138,3 +138,13 @@ def _no_sentinel():
         os.unlink(SENTINEL)
     yield
     assert not SENTINEL.exists()
+
+
+def test_zero_literals_are_numbers_not_out_of_range_constants():
+    """SymPy's Float(0) != 0: a zero written as 0.0 is a number like 0, and division by it is refused."""
+    m = sp.Symbol("m", real=True)
+    assert float(expr.parse("0.0", {})) == 0.0 and float(expr.parse("-0.0", {})) == 0.0
+    assert expr.parse("m*0.0 + 1", {"m": m}) == 1
+    for text in ("1/0.0", "m/(2.5 - 2.5)", "log(0.0)"):
+        with pytest.raises(expr.ExprError):
+            expr.parse(text, {"m": m})
