@@ -1,6 +1,10 @@
 """The generated bounds against those of an older commit's generated C (issue 12 item 5).
 
-    .venv/bin/python bench/compare_old.py [--rev 8502d36] [--points 4000]
+    .venv/bin/python bench/compare_old.py [--rev 8502d36] [--points 4000] [--tol 1e-12]
+
+A --rev after the cone library (issue 12) is compiled with that commit's
+runtime/cc_cone* (e.g. --rev 16b540e --tol 0 --tol-f32 0: the bounds with zero
+margins, issue 13, are bitwise those of the code before the margins).
 
 For every shipped scene (and paper_pr's float build) the old generated/NAME/NAME.c
 is read from git, compiled into a library of its own and called at the same phase
@@ -50,7 +54,16 @@ def old_scene(rev, name, tmp):
     d.mkdir(parents=True, exist_ok=True)
     (d / f"{name}.c").write_bytes(c)
     (d / f"{name}.h").write_bytes(h)
-    so = api.compile_shared([d / f"{name}.c"], [d], out_dir=d, stem=f"lib{name}_old")
+    sources = [d / f"{name}.c"]
+    if b'#include "cc_cone.h"' in c:
+        # C after the cone library (issue 12): that commit's runtime/cc_cone*, compiled in
+        for f in ("cc_cone.h", "cc_cone.c", "cc_cone_f32.c"):
+            text = git_file(rev, f"runtime/{f}")
+            if text is not None:
+                (d / f).write_bytes(text)
+                if f.endswith(".c"):
+                    sources.append(d / f)
+    so = api.compile_shared(sources, [d], out_dir=d, stem=f"lib{name}_old")
     obj = cload.CScene.__new__(cload.CScene)
     header = h.decode()
     L = api.Library(so, api.header_cdef([d / f"{name}.h"]))

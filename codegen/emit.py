@@ -150,6 +150,14 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
             "slide_index": slide.index(i) if i in slide else -1,
             "desc": f"{c.point_body}.{c.point} on {c.edge_body}.{c.edge}",
         })
+    # margins (docs/c-interface.md, "Margins"): a friction margin for every
+    # contact, a minimum normal force at each fixed contact with a robot
+    arm_names = {a.name for a in sc.arms}
+    margins = [{"field": f"margin_fmin_{c.name}", "contact": i, "name": c.name}
+               for i, c in enumerate(sc.contacts)
+               if c.mode == "fixed" and (c.point_body in arm_names or c.edge_body in arm_names)]
+    by_contact = {m["contact"]: m["field"] for m in margins}
+    fmin_init = [f"p->{by_contact[i]}" if i in by_contact else lit(0) for i in range(len(sc.contacts))]
     pfx = prefix or sc.name
     fa_rows = K * (K - 1) // 2 + K + 6 + 2 * max(0, m - 3)
     return {
@@ -164,6 +172,10 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         "ntau": len(taus), "nhoist": len(blocks["kin"].hoisted), "hoisted": blocks["kin"].hoisted,
         "checks": [name for name, _ in checks], "nchecks": len(checks),
         "cases": cases, "ncases": len(cases),
+        "margins": margins, "fmin_init": fmin_init,
+        "all_rows": _rows([f"p->{p.name}" for p in sc.params] + ["p->margin_delta"]
+                          + [f"p->{g['field']}" for g in margins]),
+        "nall": len(sc.params) + 1 + len(margins),
         "blocks": {k: b.lines for k, b in blocks.items()},
         "ops": {k: b.ops for k, b in blocks.items()},
         "check_path": check_path, "kin_sum": kin_sum,

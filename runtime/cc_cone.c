@@ -29,6 +29,8 @@
 #define rowbuf rowbuf_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
+#define SIN sinf
+#define COS cosf
 #define FABS fabsf
 #define ISFINITE(x) (isfinite(x) != 0)
 /* Tolerances, relative to the scale of the quantities compared. */
@@ -43,6 +45,8 @@
 #else
 #define L(x) (x)
 #define SQRT sqrt
+#define SIN sin
+#define COS cos
 #define FABS fabs
 #define ISFINITE(x) (isfinite(x) != 0)
 #define TOL_CLASSIFY 1e-12
@@ -703,6 +707,69 @@ int cc_cone_check_params(const cc_real *v, int npos, int n)
     for (i = 0; i < n; ++i) {
         if (i < npos ? !(v[i] > L(0.0)) : !(v[i] >= L(0.0) && v[i] < L(1.5707963267948966))) {
             return CC_CONE_BAD_PARAM;
+        }
+    }
+    return CC_CONE_OK;
+}
+
+/* ---- margins ---------------------------------------------------------------- */
+
+int cc_cone_margins(const cc_real *alpha, const cc_real *fmin, cc_real delta, int ncontact, cc_real (*mg)[3],
+                    int *any)
+{
+    int c, nz = 0;
+    if (!alpha || !fmin || ncontact < 0) {
+        return CC_CONE_BAD_ARG;
+    }
+    if (!ISFINITE(delta) || !(delta >= L(0.0))) {
+        return CC_CONE_BAD_PARAM;
+    }
+    nz = delta != L(0.0);
+    for (c = 0; c < ncontact; ++c) {
+        const cc_real a = alpha[c];
+        if (!ISFINITE(a) || !ISFINITE(fmin[c]) || !(fmin[c] >= L(0.0)) || !(a - delta >= L(0.0))
+            || !(a < L(1.5707963267948966))) {
+            return CC_CONE_BAD_PARAM;
+        }
+        nz |= fmin[c] != L(0.0);
+    }
+    for (c = 0; mg && c < ncontact; ++c) {
+        const cc_real a = alpha[c];
+        if (delta != L(0.0)) { /* then a >= delta > 0 and a < pi/2: sin(2a) > 0 */
+            const cc_real s2 = SIN(L(2.0) * a);
+            mg[c][0] = SIN(L(2.0) * a - delta) / s2;
+            mg[c][1] = SIN(delta) / s2;
+        } else {
+            mg[c][0] = L(1.0);
+            mg[c][1] = L(0.0);
+        }
+        mg[c][2] = fmin[c] / (L(2.0) * COS(a));
+    }
+    if (any) {
+        *any = nz;
+    }
+    return CC_CONE_OK;
+}
+
+int cc_cone_apply_margins(int ncontact, const cc_real (*mg)[3], cc_real (*b)[3], cc_real v3[3])
+{
+    int c, i;
+    if (!mg || !b || !v3 || ncontact < 0 || 2 * ncontact > CC_CONE_MAX_GEN) {
+        return CC_CONE_BAD_ARG;
+    }
+    for (c = 0; c < ncontact; ++c) {
+        cc_real *bp = b[2 * c], *bm = b[2 * c + 1];
+        if (mg[c][2] != L(0.0)) { /* (b+ + b-) / (2 cos a) = M^-1 (n, r x n) */
+            for (i = 0; i < 3; ++i) {
+                v3[i] -= mg[c][2] * (bp[i] + bm[i]);
+            }
+        }
+        if (mg[c][1] != L(0.0)) {
+            for (i = 0; i < 3; ++i) {
+                const cc_real p = bp[i], m = bm[i];
+                bp[i] = mg[c][0] * p + mg[c][1] * m;
+                bm[i] = mg[c][1] * p + mg[c][0] * m;
+            }
         }
     }
     return CC_CONE_OK;

@@ -58,6 +58,8 @@ typedef double cc_real;
 #define cc_cone_unit_interval cc_cone_unit_interval_f32
 #define cc_cone_check_params cc_cone_check_params_f32
 #define cc_cone_rows cc_cone_rows_f32
+#define cc_cone_margins cc_cone_margins_f32
+#define cc_cone_apply_margins cc_cone_apply_margins_f32
 #endif
 
 /* Capacities of the library's local arrays (a scene checks its sizes
@@ -155,6 +157,22 @@ int cc_cone_unit_interval(const cc_real *v, int n);
 /* OK when v[0..npos-1] > 0 (mass, inertia, Theta) and v[npos..n-1] are
  * friction angles in [0, pi/2); BAD_PARAM otherwise (or non-finite) */
 int cc_cone_check_params(const cc_real *v, int npos, int n);
+
+/* Margins (docs/c-interface.md, "Margins"): a friction margin delta (every
+ * friction angle alpha_c becomes alpha_c - delta) and a minimum normal force
+ * fmin[c] at contact c (the force there is fmin[c] n_c plus its cone).
+ * cc_cone_margins checks them (finite, delta >= 0, fmin >= 0, alpha_c - delta
+ * >= 0 at every contact: BAD_PARAM otherwise) and, with mg non-NULL, writes
+ * per contact the mixing and shift coefficients mg[c] = { sin(2a - delta) /
+ * sin(2a), sin(delta) / sin(2a), fmin / (2 cos a) } (a = alpha_c; { 1, 0, .. }
+ * when delta is 0) and *any = 1 when a margin is non-zero.
+ * cc_cone_apply_margins applies them to the generators b (2 ncontact) and to
+ * v3 = -M^-1 n_o of one s: first v3 -= mg[c][2] (b[2c] + b[2c+1]), the shift
+ * by fmin[c] M^-1 (n_c, r_c x n_c), then the edges of angle a - delta,
+ * b[2c] <- mg[c][0] b[2c] + mg[c][1] b[2c+1] (and the other way round). */
+int cc_cone_margins(const cc_real *alpha, const cc_real *fmin, cc_real delta, int ncontact, cc_real (*mg)[3],
+                    int *any);
+int cc_cone_apply_margins(int ncontact, const cc_real (*mg)[3], cc_real (*b)[3], cc_real v3[3]);
 
 #ifdef __cplusplus
 }

@@ -73,6 +73,7 @@ class CScene:
             setattr(self, k, v)
         self.modes = {"paper": self.MODE_PAPER, "consistent": self.MODE_CONSISTENT}
         self.param_names = list(self.api.param_names)
+        self.real = self.api.real
 
     def fn(self, name):
         return getattr(self.lib, self.prefix + name)
@@ -94,10 +95,11 @@ class CScene:
         return p
 
     def params_from(self, values):
-        """A params struct with exactly these values (a dict of every field)."""
+        """A params struct with exactly these values (a dict of every field; the
+        margin_* fields the generator adds default to 0 when values leaves them out)."""
         p = self.default_params()
         for k in self.param_names:
-            setattr(p, k, float(values[k]))
+            setattr(p, k, float(values[k] if k in values or not k.startswith("margin_") else 0.0))
         return p
 
     def param_dict(self, p):

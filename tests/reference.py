@@ -21,6 +21,12 @@ evaluator, and every quantity is computed numerically with numpy:
 
   minimising and maximising s''. The two sliding-direction modes are those of
   docs/c-interface.md ('paper' and 'consistent').
+
+Margins (docs/c-interface.md, "Margins"), read from the values' margin_delta
+and margin_fmin_<contact> (0 when absent): every friction angle is
+alpha - margin_delta, and a fixed contact with an arm gets one more force, its
+normal n with a multiplier lambda_n >= margin_fmin_<contact> (so the force
+there is lambda_n n + lambda_+ e_+ + lambda_- e_-, i.e. f_min n plus the cone).
 """
 
 import ast
@@ -92,6 +98,18 @@ def case_values(data, case):
     out = dict(base)
     for k, v in case.get("parameters", {}).items():
         out[k] = evaluate(v, base)
+    return out
+
+
+def margin_fields(data):
+    """The margin fields the generator adds to a scene's params: margin_delta, and
+    margin_fmin_<contact> for each fixed contact between the object and an arm."""
+    arms = {a["name"] for a in data.get("arm", [])}
+    out = ["margin_delta"]
+    for c in data["contact"]:
+        bodies = {c["point"].split(".", 1)[0], c["edge"].split(".", 1)[0]}
+        if c["mode"] == "fixed" and bodies & arms:
+            out.append(f"margin_fmin_{c['name']}")
     return out
 
 
@@ -240,6 +258,13 @@ class Model:
             self.contacts.append(Contact(c["name"], pb, self.points[pb][pn], eb, self.edges[(eb, en)],
                                          c["mode"], ev(c["friction"]), at))
         self.sliding = [c for c in self.contacts if c.mode == "sliding"]
+        # margins: 0 unless the values set them
+        self.delta = float(values.get("margin_delta", 0.0))
+        self.fmin = {}
+        for f in margin_fields(data)[1:]:
+            v = float(values.get(f, 0.0))
+            if v > 0.0:
+                self.fmin[f[len("margin_fmin_"):]] = v
 
         pa = data["path"]
         self.s_range = (ev(pa["range"][0]), ev(pa["range"][1]))
@@ -288,7 +313,8 @@ class Model:
         n = -n_edge if c.edge_body == "object" else n_edge
         t = perp(n)
         r = pos - np.array([q[0], q[1]])
-        ca, sa = math.cos(c.alpha + widen), math.sin(c.alpha + widen)
+        a = c.alpha - self.delta + widen  # the planner's friction angle
+        ca, sa = math.cos(a), math.sin(a)
         if c.mode == "sliding":
             res = np.array([float(np.dot(pos - e_pt, n_edge))])
         else:
@@ -419,14 +445,18 @@ def generators(pp, motion):
 def _system(pp, sd, motion):
     m, inertia = pp.model.mass, pp.model.inertia
     gens = generators(pp, motion)
-    W = np.array([st.wrench(f) for st, f in gens]).T.reshape(3, len(gens))  # 3 x K
+    # margins: the normal of each contact with a least normal force, lambda_n >= f_min
+    extra = [(st, st.n, pp.model.fmin[st.name]) for st in pp.contacts if st.name in pp.model.fmin]
+    cols = [st.wrench(f) for st, f in gens] + [st.wrench(n) for st, n, _ in extra]
+    W = np.array(cols).T.reshape(3, len(cols))  # 3 x K
     a = np.array([m * pp.dq[0], m * pp.dq[1], inertia * pp.dq[2]])
     c = np.array([m * pp.ddq[0], m * pp.ddq[1], inertia * pp.ddq[2]]) * sd * sd
     g = np.array([m * pp.model.gravity[0], m * pp.model.gravity[1], 0.0])
     # a s'' - W lambda = g - c
     A_eq = np.hstack([a.reshape(3, 1), -W])
     b_eq = g - c
-    return A_eq, b_eq
+    lam = [(0, None)] * len(gens) + [(fm, None) for _, _, fm in extra]
+    return A_eq, b_eq, lam
 
 
 class ReferenceLPError(RuntimeError):
@@ -448,9 +478,9 @@ def _lp(cvec, A_eq, b_eq, bounds):
 
 def sdd_interval(pp, sd, motion, lo, hi):
     """[min, max] of s'' in [lo, hi] for which the object's dynamics hold with the given edges, or None."""
-    A_eq, b_eq = _system(pp, sd, motion)
+    A_eq, b_eq, lam = _system(pp, sd, motion)
     K = A_eq.shape[1]
-    bounds = [(lo, hi)] + [(0, None)] * (K - 1)
+    bounds = [(lo, hi)] + lam
     c = np.zeros(K)
     c[0] = 1.0
     r1 = _lp(c, A_eq, b_eq, bounds)
@@ -464,19 +494,19 @@ def sdd_interval(pp, sd, motion, lo, hi):
 
 def _feasible_at(pp, sd, motion, sdd):
     """(sdd, sdd) if the dynamics hold at this one s'' (a single feasibility LP), else None."""
-    A_eq, b_eq = _system(pp, sd, motion)
+    A_eq, b_eq, lam = _system(pp, sd, motion)
     K = A_eq.shape[1]
-    r = _lp(np.zeros(K), A_eq, b_eq, [(sdd, sdd)] + [(0, None)] * (K - 1))
+    r = _lp(np.zeros(K), A_eq, b_eq, [(sdd, sdd)] + lam)
     return None if r is None else (float(sdd), float(sdd))
 
 
 def residual(pp, sd, motion, lo, hi):
     """Least violation (1-norm of the equation residual, relative) of the dynamics for s'' in [lo, hi]."""
-    A_eq, b_eq = _system(pp, sd, motion)
+    A_eq, b_eq, lam = _system(pp, sd, motion)
     K = A_eq.shape[1]
     A = np.hstack([A_eq, np.eye(3), -np.eye(3)])
     c = np.r_[np.zeros(K), np.ones(6)]
-    bounds = [(lo, hi)] + [(0, None)] * (K - 1 + 6)
+    bounds = [(lo, hi)] + lam + [(0, None)] * 6
     res = linprog(c, A_eq=A, b_eq=b_eq, bounds=bounds, method="highs", options=HIGHS)
     if res.status != 0:
         raise ReferenceLPError(f"residual LP failed: {res.message}")

@@ -81,6 +81,8 @@ def test_default_params_match_scene_file(scene):
     lib = cload.require(scene)
     data = cload.scene_data(scene)
     want = R.default_values(data)
+    # the margins the generator adds (docs/c-interface.md, "Margins"): 0 by default
+    want.update({k: 0.0 for k in R.margin_fields(data)})
     got = lib.param_dict(lib.default_params())
     assert set(got) == set(want), f"{scene}: params fields {sorted(got)} vs scene parameters {sorted(want)}"
     bad = [f"{k}: C {got[k]!r}, scene {want[k]!r}" for k in want if got[k] != pytest.approx(want[k], rel=1e-15)]

@@ -42,6 +42,8 @@ int paper_pr_default_params(paper_pr_params *p)
     p->by = 0.65000000000000002;
     p->lr = 0.59999999999999998;
     p->Theta = 20.0;
+    p->margin_delta = 0.0;
+    p->margin_fmin_C = 0.0;
     return PAPER_PR_OK;
 }
 
@@ -70,18 +72,28 @@ int paper_pr_case(int i, paper_pr_params *p, double start[2], double goal[2])
     return PAPER_PR_OK;
 }
 
+/* The margins checked (finite, >= 0, no friction angle below 0) and their coefficients */
+static int paper_pr_margins(const paper_pr_params *p, const double alpha[PAPER_PR_NCONTACT], double (*mg)[3],
+    int *any)
+{
+    const double fmin[PAPER_PR_NCONTACT] = { 0.0, 0.0, p->margin_fmin_C };
+    return cc_cone_margins(alpha, fmin, p->margin_delta, PAPER_PR_NCONTACT, mg, any);
+}
+
 int paper_pr_check_params(const paper_pr_params *p)
 {
+    int st;
     double v[6];
     if (!p) {
         return PAPER_PR_BAD_ARG;
     }
     {
-        const double all[11] = {
-            p->w, p->l, p->d, p->h, p->alpha, p->m, p->g, p->bx, p->by, p->lr, p->Theta
+        const double all[13] = { /* the parameters and the margins */
+            p->w, p->l, p->d, p->h, p->alpha, p->m, p->g, p->bx, p->by, p->lr, p->Theta,
+            p->margin_delta, p->margin_fmin_C
 
         };
-        if (!cc_cone_finite(all, 11)) {
+        if (!cc_cone_finite(all, 13)) {
             return PAPER_PR_NONFINITE;
         }
     }
@@ -93,7 +105,8 @@ int paper_pr_check_params(const paper_pr_params *p)
     v[5] = p->alpha;
 
     /* mass, inertia, bound, friction of contact A, friction of contact B, friction of contact C: positive, then friction angles in [0, pi/2) */
-    return cc_cone_check_params(v, 3, 6);
+    st = cc_cone_check_params(v, 3, 6);
+    return st != PAPER_PR_OK ? st : paper_pr_margins(p, &v[3], 0, 0);
 }
 
 int paper_pr_range(const paper_pr_params *p, double *s_min, double *s_max)
@@ -132,7 +145,17 @@ int paper_pr_prepare(const paper_pr_params *p, paper_pr_prepared *pp)
 
     pp->theta = p->Theta;
 
-    return PAPER_PR_OK;
+    {
+        double v[6]; /* the friction angles, for the margins */
+        v[0] = p->m;
+        v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w));
+        v[2] = p->Theta;
+        v[3] = p->alpha;
+        v[4] = p->alpha;
+        v[5] = p->alpha;
+
+        return paper_pr_margins(p, &v[3], pp->mg, &pp->margins);
+    }
 }
 
 /* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
@@ -388,6 +411,9 @@ static int paper_pr_at(const paper_pr_prepared *pp, double s, paper_pr_kin *k, c
         k->b[4][1] + k->b[4][2] + k->b[5][0] + k->b[5][1] + k->b[5][2] + k->slip[0] + k->slip[1];
     if (!isfinite(acc)) {
         return PAPER_PR_SINGULAR;
+    }
+    if (pp->margins) { /* the friction angles alpha - delta and the shift by f_min (cc_cone_margins) */
+        (void)cc_cone_apply_margins(PAPER_PR_NCONTACT, (const double (*)[3])pp->mg, k->b, k->v[2]);
     }
     view->nc = PAPER_PR_NC;
     view->ncontact = PAPER_PR_NCONTACT;

@@ -40,7 +40,8 @@
 #define PAPER_PR_MODE_PAPER 0       /* edges opposing the slip of s_dot > 0, always */
 #define PAPER_PR_MODE_CONSISTENT 1  /* edges follow sign(s_dot), and sign(s_ddot) at rest */
 
-/* Runtime parameters (defaults from paper_pr_default_params) */
+/* Runtime parameters (defaults from paper_pr_default_params); the margin fields
+ * come last, after the scene's own parameters */
 typedef struct {
     double w;  /* half-width of the block (m) */
     double l;  /* half-length of the block (m) */
@@ -53,6 +54,9 @@ typedef struct {
     double by;  /* height of the PR arm's prismatic rail (m) */
     double lr;  /* length of the arm's second (revolute) link (m) */
     double Theta;  /* user bound on |theta''| (rad/s^2) */
+    /* Margins (docs/c-interface.md, "Margins"), 0 by default: the bounds are then the plain model's */
+    double margin_delta;  /* friction margin (rad): every friction angle is alpha - margin_delta */
+    double margin_fmin_C;  /* least normal force at C (N): the force there is this times n plus its cone */
 } paper_pr_params;
 
 typedef struct {
@@ -67,6 +71,8 @@ typedef struct {
     double s_min, s_max;
     double theta;
     double c[PAPER_PR_NPREP];
+    double mg[PAPER_PR_NCONTACT][3];  /* the margins' coefficients (cc_cone_margins) */
+    int margins;              /* 1: a margin is non-zero */
 } paper_pr_prepared;
 
 int paper_pr_default_params(paper_pr_params *p);

@@ -43,6 +43,8 @@ int paper_pr_f32_default_params(paper_pr_f32_params *p)
     p->by = 0.65f;
     p->lr = 0.6f;
     p->Theta = 20.0f;
+    p->margin_delta = 0.0f;
+    p->margin_fmin_C = 0.0f;
     return PAPER_PR_F32_OK;
 }
 
@@ -71,18 +73,28 @@ int paper_pr_f32_case(int i, paper_pr_f32_params *p, float start[2], float goal[
     return PAPER_PR_F32_OK;
 }
 
+/* The margins checked (finite, >= 0, no friction angle below 0) and their coefficients */
+static int paper_pr_f32_margins(const paper_pr_f32_params *p, const float alpha[PAPER_PR_F32_NCONTACT], float (*mg)[3],
+    int *any)
+{
+    const float fmin[PAPER_PR_F32_NCONTACT] = { 0.0f, 0.0f, p->margin_fmin_C };
+    return cc_cone_margins(alpha, fmin, p->margin_delta, PAPER_PR_F32_NCONTACT, mg, any);
+}
+
 int paper_pr_f32_check_params(const paper_pr_f32_params *p)
 {
+    int st;
     float v[6];
     if (!p) {
         return PAPER_PR_F32_BAD_ARG;
     }
     {
-        const float all[11] = {
-            p->w, p->l, p->d, p->h, p->alpha, p->m, p->g, p->bx, p->by, p->lr, p->Theta
+        const float all[13] = { /* the parameters and the margins */
+            p->w, p->l, p->d, p->h, p->alpha, p->m, p->g, p->bx, p->by, p->lr, p->Theta,
+            p->margin_delta, p->margin_fmin_C
 
         };
-        if (!cc_cone_finite(all, 11)) {
+        if (!cc_cone_finite(all, 13)) {
             return PAPER_PR_F32_NONFINITE;
         }
     }
@@ -94,7 +106,8 @@ int paper_pr_f32_check_params(const paper_pr_f32_params *p)
     v[5] = p->alpha;
 
     /* mass, inertia, bound, friction of contact A, friction of contact B, friction of contact C: positive, then friction angles in [0, pi/2) */
-    return cc_cone_check_params(v, 3, 6);
+    st = cc_cone_check_params(v, 3, 6);
+    return st != PAPER_PR_F32_OK ? st : paper_pr_f32_margins(p, &v[3], 0, 0);
 }
 
 int paper_pr_f32_range(const paper_pr_f32_params *p, float *s_min, float *s_max)
@@ -133,7 +146,17 @@ int paper_pr_f32_prepare(const paper_pr_f32_params *p, paper_pr_f32_prepared *pp
 
     pp->theta = p->Theta;
 
-    return PAPER_PR_F32_OK;
+    {
+        float v[6]; /* the friction angles, for the margins */
+        v[0] = p->m;
+        v[1] = ((1.0f/3.0f))*p->m*((p->l*p->l) + (p->w*p->w));
+        v[2] = p->Theta;
+        v[3] = p->alpha;
+        v[4] = p->alpha;
+        v[5] = p->alpha;
+
+        return paper_pr_f32_margins(p, &v[3], pp->mg, &pp->margins);
+    }
 }
 
 /* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
@@ -389,6 +412,9 @@ static int paper_pr_f32_at(const paper_pr_f32_prepared *pp, float s, paper_pr_f3
         k->b[4][1] + k->b[4][2] + k->b[5][0] + k->b[5][1] + k->b[5][2] + k->slip[0] + k->slip[1];
     if (!isfinite(acc)) {
         return PAPER_PR_F32_SINGULAR;
+    }
+    if (pp->margins) { /* the friction angles alpha - delta and the shift by f_min (cc_cone_margins) */
+        (void)cc_cone_apply_margins(PAPER_PR_F32_NCONTACT, (const float (*)[3])pp->mg, k->b, k->v[2]);
     }
     view->nc = PAPER_PR_F32_NC;
     view->ncontact = PAPER_PR_F32_NCONTACT;

@@ -43,6 +43,8 @@ int paper_rr_default_params(paper_rr_params *p)
     p->l1 = 1.2;
     p->l2 = 1.2;
     p->Theta = 20.0;
+    p->margin_delta = 0.0;
+    p->margin_fmin_C = 0.0;
     return PAPER_RR_OK;
 }
 
@@ -71,18 +73,28 @@ int paper_rr_case(int i, paper_rr_params *p, double start[2], double goal[2])
     return PAPER_RR_OK;
 }
 
+/* The margins checked (finite, >= 0, no friction angle below 0) and their coefficients */
+static int paper_rr_margins(const paper_rr_params *p, const double alpha[PAPER_RR_NCONTACT], double (*mg)[3],
+    int *any)
+{
+    const double fmin[PAPER_RR_NCONTACT] = { 0.0, 0.0, p->margin_fmin_C };
+    return cc_cone_margins(alpha, fmin, p->margin_delta, PAPER_RR_NCONTACT, mg, any);
+}
+
 int paper_rr_check_params(const paper_rr_params *p)
 {
+    int st;
     double v[6];
     if (!p) {
         return PAPER_RR_BAD_ARG;
     }
     {
-        const double all[12] = {
-            p->w, p->l, p->d, p->h, p->alpha, p->m, p->g, p->bx, p->by, p->l1, p->l2, p->Theta
+        const double all[14] = { /* the parameters and the margins */
+            p->w, p->l, p->d, p->h, p->alpha, p->m, p->g, p->bx, p->by, p->l1, p->l2, p->Theta,
+            p->margin_delta, p->margin_fmin_C
 
         };
-        if (!cc_cone_finite(all, 12)) {
+        if (!cc_cone_finite(all, 14)) {
             return PAPER_RR_NONFINITE;
         }
     }
@@ -94,7 +106,8 @@ int paper_rr_check_params(const paper_rr_params *p)
     v[5] = p->alpha;
 
     /* mass, inertia, bound, friction of contact A, friction of contact B, friction of contact C: positive, then friction angles in [0, pi/2) */
-    return cc_cone_check_params(v, 3, 6);
+    st = cc_cone_check_params(v, 3, 6);
+    return st != PAPER_RR_OK ? st : paper_rr_margins(p, &v[3], 0, 0);
 }
 
 int paper_rr_range(const paper_rr_params *p, double *s_min, double *s_max)
@@ -133,7 +146,17 @@ int paper_rr_prepare(const paper_rr_params *p, paper_rr_prepared *pp)
 
     pp->theta = p->Theta;
 
-    return PAPER_RR_OK;
+    {
+        double v[6]; /* the friction angles, for the margins */
+        v[0] = p->m;
+        v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w));
+        v[2] = p->Theta;
+        v[3] = p->alpha;
+        v[4] = p->alpha;
+        v[5] = p->alpha;
+
+        return paper_rr_margins(p, &v[3], pp->mg, &pp->margins);
+    }
 }
 
 /* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
@@ -442,6 +465,9 @@ static int paper_rr_at(const paper_rr_prepared *pp, double s, paper_rr_kin *k, c
         k->b[4][1] + k->b[4][2] + k->b[5][0] + k->b[5][1] + k->b[5][2] + k->slip[0] + k->slip[1];
     if (!isfinite(acc)) {
         return PAPER_RR_SINGULAR;
+    }
+    if (pp->margins) { /* the friction angles alpha - delta and the shift by f_min (cc_cone_margins) */
+        (void)cc_cone_apply_margins(PAPER_RR_NCONTACT, (const double (*)[3])pp->mg, k->b, k->v[2]);
     }
     view->nc = PAPER_RR_NC;
     view->ncontact = PAPER_RR_NCONTACT;

@@ -40,7 +40,8 @@
 #define PAPER_RR_MODE_PAPER 0       /* edges opposing the slip of s_dot > 0, always */
 #define PAPER_RR_MODE_CONSISTENT 1  /* edges follow sign(s_dot), and sign(s_ddot) at rest */
 
-/* Runtime parameters (defaults from paper_rr_default_params) */
+/* Runtime parameters (defaults from paper_rr_default_params); the margin fields
+ * come last, after the scene's own parameters */
 typedef struct {
     double w;  /* half-width of the block (m) */
     double l;  /* half-length of the block (m) */
@@ -54,6 +55,9 @@ typedef struct {
     double l1;  /* upper arm length (m) */
     double l2;  /* forearm length (m) */
     double Theta;  /* user bound on |theta''| (rad/s^2) */
+    /* Margins (docs/c-interface.md, "Margins"), 0 by default: the bounds are then the plain model's */
+    double margin_delta;  /* friction margin (rad): every friction angle is alpha - margin_delta */
+    double margin_fmin_C;  /* least normal force at C (N): the force there is this times n plus its cone */
 } paper_rr_params;
 
 typedef struct {
@@ -68,6 +72,8 @@ typedef struct {
     double s_min, s_max;
     double theta;
     double c[PAPER_RR_NPREP];
+    double mg[PAPER_RR_NCONTACT][3];  /* the margins' coefficients (cc_cone_margins) */
+    int margins;              /* 1: a margin is non-zero */
 } paper_rr_prepared;
 
 int paper_rr_default_params(paper_rr_params *p);

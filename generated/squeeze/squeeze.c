@@ -42,6 +42,9 @@ int squeeze_default_params(squeeze_params *p)
     p->lift = 0.20000000000000001;
     p->turn = 0.29999999999999999;
     p->Theta = 5.0;
+    p->margin_delta = 0.0;
+    p->margin_fmin_left = 0.0;
+    p->margin_fmin_right = 0.0;
     return SQUEEZE_OK;
 }
 
@@ -60,18 +63,28 @@ int squeeze_case(int i, squeeze_params *p, double start[2], double goal[2])
     return SQUEEZE_OK;
 }
 
+/* The margins checked (finite, >= 0, no friction angle below 0) and their coefficients */
+static int squeeze_margins(const squeeze_params *p, const double alpha[SQUEEZE_NCONTACT], double (*mg)[3],
+    int *any)
+{
+    const double fmin[SQUEEZE_NCONTACT] = { p->margin_fmin_left, p->margin_fmin_right };
+    return cc_cone_margins(alpha, fmin, p->margin_delta, SQUEEZE_NCONTACT, mg, any);
+}
+
 int squeeze_check_params(const squeeze_params *p)
 {
+    int st;
     double v[5];
     if (!p) {
         return SQUEEZE_BAD_ARG;
     }
     {
-        const double all[11] = {
-            p->a, p->b, p->e, p->m, p->g, p->alpha, p->xl, p->xr, p->lift, p->turn, p->Theta
+        const double all[14] = { /* the parameters and the margins */
+            p->a, p->b, p->e, p->m, p->g, p->alpha, p->xl, p->xr, p->lift, p->turn, p->Theta,
+            p->margin_delta, p->margin_fmin_left, p->margin_fmin_right
 
         };
-        if (!cc_cone_finite(all, 11)) {
+        if (!cc_cone_finite(all, 14)) {
             return SQUEEZE_NONFINITE;
         }
     }
@@ -82,7 +95,8 @@ int squeeze_check_params(const squeeze_params *p)
     v[4] = p->alpha;
 
     /* mass, inertia, bound, friction of contact left, friction of contact right: positive, then friction angles in [0, pi/2) */
-    return cc_cone_check_params(v, 3, 5);
+    st = cc_cone_check_params(v, 3, 5);
+    return st != SQUEEZE_OK ? st : squeeze_margins(p, &v[3], 0, 0);
 }
 
 int squeeze_range(const squeeze_params *p, double *s_min, double *s_max)
@@ -119,7 +133,16 @@ int squeeze_prepare(const squeeze_params *p, squeeze_prepared *pp)
 
     pp->theta = p->Theta;
 
-    return SQUEEZE_OK;
+    {
+        double v[5]; /* the friction angles, for the margins */
+        v[0] = p->m;
+        v[1] = ((1.0/3.0))*p->m*((p->a*p->a) + (p->b*p->b));
+        v[2] = p->Theta;
+        v[3] = p->alpha;
+        v[4] = p->alpha;
+
+        return squeeze_margins(p, &v[3], pp->mg, &pp->margins);
+    }
 }
 
 /* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
@@ -321,6 +344,9 @@ static int squeeze_at(const squeeze_prepared *pp, double s, squeeze_kin *k, cc_c
         k->b[2][1] + k->b[2][2] + k->b[3][0] + k->b[3][1] + k->b[3][2];
     if (!isfinite(acc)) {
         return SQUEEZE_SINGULAR;
+    }
+    if (pp->margins) { /* the friction angles alpha - delta and the shift by f_min (cc_cone_margins) */
+        (void)cc_cone_apply_margins(SQUEEZE_NCONTACT, (const double (*)[3])pp->mg, k->b, k->v[2]);
     }
     /* user-given path coordinates: Theorem 2 is checked with these parameters */
     st = squeeze_robot_side(pp, s, k->u[0], k->u[1], k->u[2]);

@@ -40,7 +40,8 @@
 #define SQUEEZE_MODE_PAPER 0       /* edges opposing the slip of s_dot > 0, always */
 #define SQUEEZE_MODE_CONSISTENT 1  /* edges follow sign(s_dot), and sign(s_ddot) at rest */
 
-/* Runtime parameters (defaults from squeeze_default_params) */
+/* Runtime parameters (defaults from squeeze_default_params); the margin fields
+ * come last, after the scene's own parameters */
 typedef struct {
     double a;  /* half-width of the block (m) */
     double b;  /* half-height of the block (m) */
@@ -53,6 +54,10 @@ typedef struct {
     double lift;  /* height gained over the path (m) */
     double turn;  /* rotation over the path (rad) */
     double Theta;  /* user bound on |x''| (m/s^2) */
+    /* Margins (docs/c-interface.md, "Margins"), 0 by default: the bounds are then the plain model's */
+    double margin_delta;  /* friction margin (rad): every friction angle is alpha - margin_delta */
+    double margin_fmin_left;  /* least normal force at left (N): the force there is this times n plus its cone */
+    double margin_fmin_right;  /* least normal force at right (N): the force there is this times n plus its cone */
 } squeeze_params;
 
 typedef struct {
@@ -67,6 +72,8 @@ typedef struct {
     double s_min, s_max;
     double theta;
     double c[SQUEEZE_NPREP];
+    double mg[SQUEEZE_NCONTACT][3];  /* the margins' coefficients (cc_cone_margins) */
+    int margins;              /* 1: a margin is non-zero */
 } squeeze_prepared;
 
 int squeeze_default_params(squeeze_params *p);
