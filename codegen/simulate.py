@@ -118,6 +118,8 @@ class Criteria:
 def _values(scene, params):
     vals = {p.name: float(p.default) for p in scene.params}
     if params:
+        # the generated params' margin_* fields are the planner's margins, not physics: ignored
+        params = {k: v for k, v in params.items() if not k.startswith(scene_mod.MARGIN_PREFIX)}
         unknown = set(params) - set(vals)
         if unknown:
             raise ValueError(f"unknown parameters {sorted(unknown)}")

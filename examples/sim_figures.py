@@ -178,6 +178,27 @@ def plans_of_the_map():
     return out
 
 
+def fmin_plans():
+    """(scene, label, plan-maker) of the plans with a least fingertip force f_min at C
+    (the generated bounds' margin_fmin_C; the simulator keeps the scene's parameters)."""
+    out = []
+    for name in ("paper_pr", "paper_rr"):
+        P, _ = load(name)
+        for th in (20.0, 1.0):
+            for fm in (0.2, 0.5, 0.7):
+                out.append((name, f"fig3 paper Theta={th:g} f_min={fm:g}",
+                            lambda P=P, th=th, fm=fm: P.plan(0, mode="paper", overrides=dict(Theta=th),
+                                                             plan_overrides=dict(margin_fmin_C=fm))))
+        if name != "paper_pr":
+            continue
+        for mode in ("paper", "consistent"):
+            for th, fm in ((20.0, 0.5), (20.0, 2.0), (20.0, 5.0), (10.0, 2.0)):
+                out.append((name, f"fig4 {mode} Theta={th:g} f_min={fm:g}",
+                            lambda P=P, mode=mode, th=th, fm=fm:
+                            P.plan(1, mode=mode, overrides=dict(Theta=th), plan_overrides=dict(margin_fmin_C=fm))))
+    return out
+
+
 def negative_controls(P):
     m3, mi3 = P.plan(0, mode="paper", overrides=dict(Theta=MARGIN_THETA))
     f4, fi4 = P.plan(1, mode="paper")
@@ -186,7 +207,7 @@ def negative_controls(P):
             (f"fig4 pushed forward directly (quintic, {3 * f4.duration:.3f} s)", P.direct(1, 3 * f4.duration), fi4)]
 
 
-def run_map(out_path):
+def run_map(out_path, plans=None, controls=True):
     lines = ["| scene | plan | duration (s) | passes | settings that fail: first reason |",
              "|---|---|---|---|---|"]
 
@@ -207,12 +228,12 @@ def run_map(out_path):
         lines.append(f"| {name} | {lab} | {plan.duration:.3f} | {passes}/{n} | {detail} |")
         print(lines[-1], flush=True)
 
-    for name, lab, mk in plans_of_the_map():
+    for name, lab, mk in (plans_of_the_map() + fmin_plans() if plans is None else plans):
         P, sc = load(name)
         plan, info = mk()
         row(name, lab, plan, info, sc)
     P, sc = load("paper_pr")
-    for lab, plan, info in negative_controls(P):
+    for lab, plan, info in (negative_controls(P) if controls else []):
         row("paper_pr", "negative control: " + lab, plan, info, sc)
     text = ("<!-- written by examples/sim_figures.py --map; do not edit -->\n"
             "Settings: codegen.simulate.neighbourhood(): timestep 1 and 0.5 ms x contact (solref "
@@ -262,6 +283,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--map", action="store_true", help="also measure the map (several minutes)")
     ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--fmin-map", action="store_true",
+                    help="the map of the f_min plans alone (docs/figures/sim_map_fmin.md)")
     ap.add_argument("--chatter", action="store_true", help="the contact-onset comparison")
     ap.add_argument("--fig4-trace", action="store_true", help="where fig4 fails")
     a = ap.parse_args()
@@ -273,6 +296,8 @@ def main():
         figures()
     if a.map:
         run_map(FIG / "sim_map.md")
+    if a.fmin_map:
+        run_map(FIG / "sim_map_fmin.md", plans=fmin_plans(), controls=False)
 
 
 if __name__ == "__main__":

@@ -249,3 +249,14 @@ def test_fig3_with_fmin_1N_cannot_rest_at_the_goal(mode):
     st, ivs = lib.bounds(lp_p, mode, b, 0.0)
     assert st == lib.OK and ivs and ref.intervals
     assert ivs[0][0] > 0.01 and B.close(ivs[0][0], ref.intervals[0][0]), (ivs, ref.intervals)
+
+
+def test_simulator_takes_the_scene_physics_not_the_planner_margins():
+    """codegen.simulate gets a plan's whole params dict: its margin_* fields are the planner's, ignored there."""
+    from codegen import scene as scene_mod
+    from codegen import simulate
+    sc = scene_mod.load(cload.ROOT / "scenes" / "paper_pr.toml")
+    v = simulate._values(sc, {"alpha": 0.25, "margin_delta": 0.1, "margin_fmin_C": 1.0})
+    assert v["alpha"] == 0.25 and not any(k.startswith("margin_") for k in v)
+    with pytest.raises(ValueError):
+        simulate._values(sc, {"no_such": 1.0})
