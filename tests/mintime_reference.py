@@ -101,7 +101,9 @@ int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s
             os.close(fd)
             open(tmp, "w").write(src)
             os.replace(tmp, loop)
-        so = api.compile_shared([loop, c], [c.parent], out_dir=out, stem=f"libbatch_{scene}")
+        rt = cload.ROOT / "runtime"  # the generated C calls the cone library (runtime/cc_cone*)
+        so = api.compile_shared([loop, c, rt / "cc_cone.c", rt / "cc_cone_f32.c"], [c.parent, rt], out_dir=out,
+                                stem=f"libbatch_{scene}")
         L = api.Library(so, api.header_cdef([h]) + f"""
 int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s,
                         const double *sd, int *st, double *lo, double *hi);""")

@@ -225,7 +225,7 @@ def test_readme_demo_output_is_the_programs_output(tmp_path):
     flags = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"]
     rt = sorted(str(p) for p in (ROOT / "runtime").glob("cc_*.c"))
     exe = {}
-    for name, extra in (("paper_demo", []), ("paper_plan", rt)):
+    for name, extra in (("paper_demo", rt), ("paper_plan", rt)):  # as `make demo`: the runtime with both
         exe[name] = tmp_path / name
         subprocess.run([CC] + flags + ["-I", str(ROOT / "runtime"), "-I", str(gen), str(ROOT / "examples" / f"{name}.c"),
                         str(gen / "paper_pr.c")] + extra + ["-lm", "-o", str(exe[name])], check=True)
