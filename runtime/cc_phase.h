@@ -160,6 +160,19 @@ typedef struct {
     cc_real retreat_tol;   /* > 0: the golden-section search over the brake
                               time stops when its bracket is this narrow (s;
                               default 1e-6)                                */
+    cc_real sdd_margin;    /* >= 0 (default 0): a safety margin in s_ddot.  The
+                              planner uses the callback's set shrunk at both
+                              ends of every interval [lo, hi] by
+                                m = sdd_margin + sdd_margin_frac (hi - lo),
+                              i.e. [lo + m, hi - m]; an interval narrower
+                              than 2 m is dropped (no interval left: the
+                              state is INFEASIBLE for the planner, as where
+                              the callback's set is empty).  Every curve,
+                              the MVC, the retreat and the final check of
+                              the knots use the shrunk set; zero margins
+                              give exactly the plan without them           */
+    cc_real sdd_margin_frac; /* in [0, 0.5) (default 0): the margin's part
+                              proportional to each interval's width        */
 } cc_config;
 
 /* cc_config.allow_retreat.  A retreat is a plan that moves backward from the

@@ -79,6 +79,9 @@
 #define CCP_RETREAT_STRIDE 16
 #define CCP_RETREAT_PROBES 64
 #define CCP_RETREAT_TOL CC_R(1e-6)
+/* a margin's fraction of an interval's width is below one half: at one half
+ * or more every interval would shrink to nothing (or a point) */
+#define CCP_MARGIN_FRAC_MAX CC_R(0.5)
 
 static inline int ccp_finite2(cc_real a, cc_real b) { return isfinite(a) && isfinite(b); }
 static inline int ccp_sgn(cc_real x) { return (x > CC_R(0.0)) - (x < CC_R(0.0)); }

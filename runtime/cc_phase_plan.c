@@ -708,6 +708,8 @@ int cc_config_default(cc_config *cfg, cc_real s_min, cc_real s_max, cc_real dt)
     cfg->retreat_stride = CCP_RETREAT_STRIDE;
     cfg->retreat_probes = CCP_RETREAT_PROBES;
     cfg->retreat_tol = CCP_RETREAT_TOL;
+    cfg->sdd_margin = CC_R(0.0);
+    cfg->sdd_margin_frac = CC_R(0.0);
     return CC_OK;
 }
 

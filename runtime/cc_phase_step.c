@@ -39,6 +39,29 @@ static int set_ok(cc_real iv[][2], int n)
     return 1;
 }
 
+/* The planner's set: every interval [lo, hi] shrunk to [lo + m, hi - m]
+ * with m = sdd_margin + sdd_margin_frac (hi - lo) (cc_config); one with
+ * lo + m > hi - m (narrower than 2 m) is dropped.  Returns how many are
+ * kept (0: empty).  The width is taken as frac hi - frac lo, which cannot
+ * overflow for finite ends (frac < 0.5); an m that overflows drops the
+ * interval (lo + m = inf > hi - m = -inf).  Shrinking keeps the intervals
+ * sorted and disjoint. */
+static int shrink_set(const cc_config *cfg, cc_real iv[][2], int n)
+{
+    int i, k = 0;
+    cc_real f = cfg->sdd_margin_frac, m, lo, hi;
+    for (i = 0; i < n; ++i) {
+        m = cfg->sdd_margin + (f * iv[i][1] - f * iv[i][0]);
+        lo = iv[i][0] + m;
+        hi = iv[i][1] - m;
+        if (!(lo <= hi)) continue;
+        iv[k][0] = lo;
+        iv[k][1] = hi;
+        ++k;
+    }
+    return k;
+}
+
 /* Admissible-set evaluation and policy selection.
  *
  * At rest (sd == 0 exactly) the set of a mode whose friction edges follow
@@ -63,6 +86,11 @@ int ccp_eval_side(ccp_ctx *c, int policy, cc_real sdd_fixed, cc_real s, cc_real 
         return mark_junk(c, s, sd);
     }
     if (!set_ok(iv, n)) return mark_junk(c, s, sd);
+    /* a safety margin (zero margins: the callback's set as it is, bitwise) */
+    if (c->cfg->sdd_margin != CC_R(0.0) || c->cfg->sdd_margin_frac != CC_R(0.0)) {
+        n = shrink_set(c->cfg, iv, n);
+        if (n == 0) { c->last_cb = CC_INFEASIBLE; return CC_INFEASIBLE; }
+    }
     switch (policy) {
     case CC_POLICY_MAX: *sdd = iv[n - 1][1]; return CC_OK;
     case CC_POLICY_MIN: *sdd = iv[0][0]; return CC_OK;
@@ -466,7 +494,9 @@ cc_real ccp_least_step(cc_real s_min, cc_real s_max)
  * mvc_ds / 4 not above the least step (no progress); sd_cap not above
  * rest_eps (no MVC bracket); rest_eps not in (0, 1e-3] (a one-sided limit,
  * not a speed); max_switch_search or retreat_stride < 1; allow_retreat not
- * 0 or 1; an unknown policy. */
+ * 0 or 1; an unknown policy; sdd_margin not finite and >= 0,
+ * sdd_margin_frac not in [0, 0.5) (a margin of half the width or more would
+ * drop every interval). */
 int ccp_check_cfg(const cc_config *cfg)
 {
     cc_real ls;
@@ -479,7 +509,9 @@ int ccp_check_cfg(const cc_config *cfg)
         !(cfg->sd_cap > cfg->rest_eps) || !isfinite(cfg->sd_cap) ||
         cfg->max_switch_search < 1 || cfg->retreat_stride < 1 || cfg->retreat_probes < 0 ||
         !(cfg->retreat_tol > CC_R(0.0)) || !isfinite(cfg->retreat_tol) ||
-        cfg->allow_retreat < CC_RETREAT_NEVER || cfg->allow_retreat > CC_RETREAT_ALWAYS)
+        cfg->allow_retreat < CC_RETREAT_NEVER || cfg->allow_retreat > CC_RETREAT_ALWAYS ||
+        !(cfg->sdd_margin >= CC_R(0.0)) || !isfinite(cfg->sdd_margin) ||
+        !(cfg->sdd_margin_frac >= CC_R(0.0)) || !(cfg->sdd_margin_frac < CCP_MARGIN_FRAC_MAX))
         return CC_BAD_ARG;
     if (cfg->policy != CC_POLICY_MAX && cfg->policy != CC_POLICY_FIXED) return CC_BAD_ARG;
     return CC_OK;

@@ -106,6 +106,34 @@ int nan_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
     lohi[0][0] = -1.0; lohi[0][1] = NAN; *n = 1;
     return 0;
 }
+
+/* another callback's set shrunk by a safety margin, as the callback's author
+ * would do it (the reference for cc_config.sdd_margin / sdd_margin_frac):
+ * [lo, hi] -> [lo + m, hi - m], m = margin + frac (hi - lo) (the width
+ * spelled frac hi - frac lo, as documented in the runtime, so that the two
+ * agree bitwise); an interval with lo + m > hi - m is dropped, none left:
+ * INFEASIBLE (1) */
+typedef struct {
+    int (*inner)(const void *ctx, double s, double sd, double lohi[][2], int *n);
+    const void *ictx;
+    double margin, frac;
+} margin_ctx;
+
+int margin_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
+{
+    const margin_ctx *c = (const margin_ctx *)ctx;
+    double in[3][2];
+    int i, k = 0, m = 0, st = c->inner(c->ictx, s, sd, in, &m);
+    *n = 0;
+    if (st != 0) return st;
+    for (i = 0; i < m && i < 3; ++i) {
+        double w = c->margin + (c->frac * in[i][1] - c->frac * in[i][0]);
+        double lo = in[i][0] + w, hi = in[i][1] - w;
+        if (lo <= hi) { lohi[k][0] = lo; lohi[k][1] = hi; ++k; }
+    }
+    *n = k;
+    return k > 0 ? 0 : 1;
+}
 """
 
 ADAPTOR_C = r"""
@@ -144,6 +172,12 @@ int toy_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 int toy_controls(const void *ctx, double s, double sd, double sdd, int nq_r, double *qr, double *dqr, double *ddqr);
 int bad_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 int nan_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
+typedef struct {
+    int (*inner)(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
+    const void *ictx;
+    double margin, frac;
+} margin_ctx;
+int margin_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 """
 
 CC_STATUS = dict(OK=0, INFEASIBLE=1, DOMAIN=2, NONFINITE=3, SINGULAR=4,

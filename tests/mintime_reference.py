@@ -57,7 +57,7 @@ import tempfile
 import numpy as np
 
 import cload
-from contactgen import api
+from contactgen import api, resources
 
 REST_EPS = 1e-9
 
@@ -101,7 +101,9 @@ int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s
             os.close(fd)
             open(tmp, "w").write(src)
             os.replace(tmp, loop)
-        so = api.compile_shared([loop, c], [c.parent], out_dir=out, stem=f"libbatch_{scene}")
+        # the generated bounds call the cone library (runtime/cc_cone): link the runtime
+        so = api.compile_shared([loop, c] + resources.runtime_sources(), [c.parent, resources.runtime_dir()],
+                                out_dir=out, stem=f"libbatch_{scene}")
         L = api.Library(so, api.header_cdef([h]) + f"""
 int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s,
                         const double *sd, int *st, double *lo, double *hi);""")

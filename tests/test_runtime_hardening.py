@@ -148,6 +148,8 @@ int main(int argc, char **argv)
         else if (!strcmp(f, "retreat_probes")) S.cfg.retreat_probes = (int)v;
         else if (!strcmp(f, "retreat_tol")) S.cfg.retreat_tol = v;
         else if (!strcmp(f, "policy")) S.cfg.policy = (int)v;
+        else if (!strcmp(f, "sdd_margin")) S.cfg.sdd_margin = v;
+        else if (!strcmp(f, "sdd_margin_frac")) S.cfg.sdd_margin_frac = v;
         else if (!strcmp(f, "domain")) st0 = cc_config_default(&S.cfg, 1e9, 1e9 + v, 1e-3);  /* width v at |s| = 1e9 */
         else return 4;
         st = plan(&S, 4000, 8000, &traj, &res);
@@ -307,7 +309,10 @@ def test_short_buffers_end_promptly_with_max_steps(drv, case, mode):
     ("rest_eps", 0), ("rest_eps", -1e-9), ("rest_eps", "nan"), ("rest_eps", 0.01),
     ("retreat_stride", 0), ("max_switch_search", 0), ("allow_retreat", 3), ("allow_retreat", -1),
     ("retreat_probes", -1), ("retreat_tol", 0), ("retreat_tol", "nan"), ("policy", 1),
-    ("dt", 1e-300), ("dt", 64 * 2.0 ** -52 * 0.99), ("dt", -1e-3), ("dt", 0)])
+    ("dt", 1e-300), ("dt", 64 * 2.0 ** -52 * 0.99), ("dt", -1e-3), ("dt", 0),
+    ("sdd_margin", -1e-12), ("sdd_margin", "nan"), ("sdd_margin", "inf"), ("sdd_margin", "-inf"),
+    ("sdd_margin_frac", -1e-12), ("sdd_margin_frac", 0.5), ("sdd_margin_frac", 1.0),
+    ("sdd_margin_frac", "nan"), ("sdd_margin_frac", "inf")])
 def test_inconsistent_settings_are_refused_up_front(drv, field, value):
     """CC_BAD_ARG before any bounds call.  dt and mvc_ds must exceed 64 units
     in the last place of max(1, |s_min|, |s_max|) (4 times that for mvc_ds,
