@@ -30,6 +30,20 @@
 #define CCP_JUMP_GAP CC_R(4.0)
 /* ... plus 1e-6 (1 + |s_ddot|): departures below are rounding, not jumps */
 #define CCP_JUMP_ABS CC_R(1e-6)
+/* two jumps in one step: after locating one, look for an earlier one in
+ * the part of the step before it, at most this many times (3 jumps within
+ * one step of the paper's scene would be bounds rows crossing at one s) */
+#define CCP_JUMP_MULTI 3
+/* ... at a state 4 crossing widths before the jump found: clear of the
+ * numerical layer next to it (about a crossing wide in float) */
+#define CCP_JUMP_SEP CC_R(4.0)
+/* ... departing there by more than a tenth of the departure at the step's
+ * end (less: rounding, or the curve's own bend near rest, not a jump) */
+#define CCP_JUMP_EARLIER CC_R(0.1)
+/* ... and only behind a departure of 1e-3 (1 + |s_ddot|) or more: far above
+ * the rounding of float bounds (3e-6 in the paper's scene near pi/2, which
+ * passes the CCP_JUMP_ABS test and would be chased step after step) */
+#define CCP_JUMP_MULTI_MIN CC_R(1e-3)
 /* a trial is past the jump when it departs by more than half the jump */
 #define CCP_JUMP_PAST CC_R(0.5)
 /* the value steps by less than a quarter of the departure across the final

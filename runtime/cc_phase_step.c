@@ -146,7 +146,8 @@ static int rest_depart(const ccp_curve *cv, cc_real s, cc_real *sdd)
  * from k0 (k0->sdd: the policy value there).  When an inner stage is outside
  * the admissible set or the domain, falls back to an explicit Euler step
  * (first order locally; documented).  Returns CC_OK or a hard error. */
-static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, cc_real *s1, cc_real *sd1)
+static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, cc_real *s1, cc_real *sd1,
+                    cc_real *a_mid)
 {
     ccp_ctx *c = cv->c;
     int policy = cv->policy;
@@ -159,6 +160,7 @@ static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, cc_real *
     st = ccp_eval_side(c, policy, fx, s + CC_R(0.5) * h * k2s, sd + CC_R(0.5) * h * k2v, side, &a);
     if (st != CC_OK) goto fallback;
     k3s = d * (sd + CC_R(0.5) * h * k2v); k3v = d * a;
+    if (a_mid != NULL) *a_mid = a;   /* the policy near the step's middle */
     st = ccp_eval_side(c, policy, fx, s + h * k3s, sd + h * k3v, side, &a);
     if (st != CC_OK) goto fallback;
     k4s = d * (sd + h * k3v); k4v = d * a;
@@ -175,16 +177,20 @@ fallback:
 }
 
 /* Trend of the policy value along a curve (d s_ddot / dt) from the knot
- * before kn[i], or 0 at the start of a curve. */
+ * before kn[i], or 0 at the start of a curve.  Right after a knot pair (a
+ * jump or a switch: knots at kn[i]'s time) it is the trend up to the pair's
+ * first knot, the left limit: the slope through the jump itself (jump / cut
+ * step) would raise the next step's jump threshold above a second jump
+ * within dt of the first, which was then integrated through. */
 cc_real ccp_trend(const cc_knot *kn, int i, int first)
 {
-    int j = i - 1;
+    int j = i - 1, e = i;
     cc_real h;
-    /* skip the knot that closes a jump or a switch (same time as kn[i]) */
-    while (j >= first && !(kn[i].t > kn[j].t)) --j;
+    /* skip the knots at kn[i]'s time; e: the earliest of them */
+    while (j >= first && !(kn[i].t > kn[j].t)) e = j--;
     if (j < first) return CC_R(0.0);
-    h = kn[i].t - kn[j].t;
-    return (kn[i].sdd - kn[j].sdd) / h;
+    h = kn[e].t - kn[j].t;
+    return (kn[e].sdd - kn[j].sdd) / h;
 }
 
 /* ------------------------------------------------------------------------ */
@@ -253,7 +259,7 @@ static void jump_bisect(const jump *J, cc_real wmin, trial *near, trial *far, in
         trial m;
         m.h = CC_R(0.5) * (near->h + far->h);
         m.a = CC_R(0.0);
-        st = rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd);
+        st = rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL);
         if (st == CC_OK) st = value_at(J, m.s, m.sd, &m.a);
         if (st != CC_OK) { far->h = m.h; *far_ok = 0; continue; }
         if (past(J, m.h, m.a)) { *far = m; *far_ok = 1; *good = m; }
@@ -295,10 +301,75 @@ static void jump_cross(const jump *J, const trial *near, const trial *far, const
     }
 }
 
+/* The value a at step length h departs from the trend by more than a
+ * smooth policy can (CCP_JUMP_GAP, CCP_JUMP_ABS): *dep receives the
+ * departure. */
+static int departs(const jump *J, cc_real h, cc_real a, cc_real *dep)
+{
+    const cc_knot *k0 = J->k0;
+    *dep = CC_FABS(a - (k0->sdd + J->slope * h));
+    return *dep > CCP_JUMP_GAP * CC_FABS(J->slope * h) + CCP_JUMP_ABS * (CC_R(1.0) + CC_FABS(k0->sdd));
+}
+
+/* Jumps that cancel within the step (a window of the bounds narrower than
+ * a step: up and back down) leave the end on the trend.  The RK4 stage
+ * nearest the step's middle (the third, at h / 2) sees such a window when
+ * the window holds that stage: if its value departs, the half step (an RK4
+ * trial of length h / 2) becomes the far end of the search, *far.  Returns
+ * 1 then (J->big set).  A window that holds no stage goes unseen. */
+static int mid_departs(jump *J, cc_real a_mid, trial *far)
+{
+    trial m;
+    cc_real dep;
+    if (!departs(J, CC_R(0.5) * far->h, a_mid, &dep)) return 0;
+    m.h = CC_R(0.5) * far->h;
+    m.a = CC_R(0.0);
+    if (rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL) != CC_OK || value_at(J, m.s, m.sd, &m.a) != CC_OK ||
+        !departs(J, m.h, m.a, &dep))
+        return 0;
+    J->big = dep;
+    *far = m;
+    return 1;
+}
+
+/* Locate the first jump in the step: bisect, and while the state a little
+ * before the jump found (CCP_JUMP_SEP crossing widths before its near end:
+ * not the numerical layer that can lie right before a jump, which in float
+ * is about a crossing wide) departs from the trend, an earlier jump lies
+ * there (two jumps in one step, the later one the larger departure):
+ * bisect again up to that state (at most CCP_JUMP_MULTI times; one RK4
+ * trial and one value per jump found). */
+static void jump_first(jump *J, cc_real wmin, trial *near, trial *far, int *far_ok, trial *good)
+{
+    /* a step that crosses rest (its end on the other side of s_dot = 0, where
+     * a mode's set may switch) is left to the landing at rest; a departure
+     * below CCP_JUMP_MULTI_MIN is not searched for a second jump */
+    int k, crosses = ccp_sgn(far->sd) != ccp_sgn(J->k0->sd);
+    int small = !(J->big > CCP_JUMP_MULTI_MIN * (CC_R(1.0) + CC_FABS(J->k0->sdd)));
+    cc_real dep;
+    trial m;
+    jump_bisect(J, wmin, near, far, far_ok, good);
+    for (k = 0; !crosses && !small && k < CCP_JUMP_MULTI; ++k) {
+        m.h = near->h - CCP_JUMP_SEP * wmin;
+        m.a = CC_R(0.0);
+        if (!(m.h > CC_R(0.0)) || rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL) != CC_OK ||
+            value_at(J, m.s, m.sd, &m.a) != CC_OK || !departs(J, m.h, m.a, &dep) ||
+            !(dep > CCP_JUMP_EARLIER * J->big))
+            return;
+        *far = m;
+        *good = m;
+        *far_ok = 1;
+        J->big = dep;
+        near->h = CC_R(0.0); near->s = J->k0->s; near->sd = J->k0->sd; near->a = J->k0->sdd;
+        jump_bisect(J, wmin, near, far, far_ok, good);
+    }
+}
+
 /* Cut the step k0 -> end (length end->h, state end->s, end->sd) at a jump
- * of the policy value.  Returns 1 if it cut the step (end and *a_pre, the
- * value just before the jump, set). */
-static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, trial *end, cc_real *a_pre)
+ * of the policy value (the first, when there are several).  Returns 1 if
+ * it cut the step (end and *a_pre, the value just before the jump, set). */
+static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real a_mid, trial *end,
+                       cc_real *a_pre)
 {
     jump J;
     trial near, far, good;
@@ -306,14 +377,12 @@ static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, tr
     int far_ok = 1;
     J.cv = cv; J.k0 = k0; J.slope = slope; J.big = CC_R(0.0);
     if (value_at(&J, end->s, end->sd, &a1) != CC_OK) return 0;
-    J.big = CC_FABS(a1 - (k0->sdd + slope * end->h));
-    if (!(J.big > CCP_JUMP_GAP * CC_FABS(slope * end->h) + CCP_JUMP_ABS * (CC_R(1.0) + CC_FABS(k0->sdd))))
-        return 0;
-    near.h = CC_R(0.0); near.s = k0->s; near.sd = k0->sd; near.a = k0->sdd;
     far = *end; far.a = a1;
+    if (!departs(&J, end->h, a1, &J.big) && !mid_departs(&J, a_mid, &far)) return 0;
+    near.h = CC_R(0.0); near.s = k0->s; near.sd = k0->sd; near.a = k0->sdd;
     good = far;
     wmin = jump_wmin(k0, end->h);
-    jump_bisect(&J, wmin, &near, &far, &far_ok, &good);
+    jump_first(&J, wmin, &near, &far, &far_ok, &good);
     if (!(near.h > CC_R(0.0))) return 0;   /* jump at the start: nothing to cut */
     /* no step in the value across the bracket: the departure was smooth (e.g.
      * no trend yet at the start of a curve), not a jump; keep the full step */
@@ -337,7 +406,7 @@ static int land_at_rest(const ccp_curve *cv, const cc_knot *k0, trial *end)
     for (it = 0; it < CCP_REST_ITERS; ++it) {
         hm = hb - fb * (hb - ha) / (fb - fa);
         if (!(hm > ha && hm < hb)) hm = CC_R(0.5) * (ha + hb);
-        st = rk4_step(cv, k0, hm, &sm, &sdm);
+        st = rk4_step(cv, k0, hm, &sm, &sdm, NULL);
         if (st != CC_OK) return st;
         if (CC_FABS(sdm) <= tol || hb - ha <= CCP_REST_HULPS * CC_EPS * end->h) break;
         if (ccp_sgn(sdm) == ccp_sgn(fa)) {
@@ -377,12 +446,13 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
     trial end;
     int st;
     end.h = h; end.s = CC_R(0.0); end.sd = CC_R(0.0); end.a = CC_R(0.0);
-    st = rk4_step(cv, k0, h, &end.s, &end.sd);
+    cc_real a_mid = CC_R(0.0);
+    st = rk4_step(cv, k0, h, &end.s, &end.sd, &a_mid);
     o->at_rest = 0;
     o->cut = 0;
     o->a_pre = k0->sdd;
     if (st != CC_OK) return st;
-    o->cut = cut_at_jump(cv, k0, slope, &end, &o->a_pre);
+    o->cut = cut_at_jump(cv, k0, slope, a_mid, &end, &o->a_pre);
     if (cv->stop_at_rest && k0->sd != CC_R(0.0) && ccp_sgn(end.sd) != ccp_sgn(k0->sd)) {
         st = land_at_rest(cv, k0, &end);
         if (st != CC_OK) return st;

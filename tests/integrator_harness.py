@@ -31,6 +31,8 @@ TOY_C = r"""
  *   static_eq != 0 the point {0} is added at rest (static equilibrium).
  * kind 2: the constant interval [a0, a1].
  * kind 3: [-A, a0] for s < s1 and [-A, a1] for s >= s1 (a jump of the bound).
+ * kind 4: [-A, a0] for s < s1, [-A, a1] for s1 <= s < k, [-A, b] for s >= k
+ *   (two jumps, as close as one likes).
  */
 typedef struct {
     int kind;
@@ -72,6 +74,11 @@ int toy_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
     }
     if (p->kind == 3) {            /* a jump in s: [-A, a0] for s < s1, [-A, a1] beyond */
         hi = (s < p->s1) ? p->a0 : p->a1;
+        lohi[0][0] = -p->A; lohi[0][1] = hi; *n = 1;
+        return 0;
+    }
+    if (p->kind == 4) {            /* two jumps in s: [-A, a0], [-A, a1] from s1, [-A, b] from k */
+        hi = (s < p->s1) ? p->a0 : (s < p->k) ? p->a1 : p->b;
         lohi[0][0] = -p->A; lohi[0][1] = hi; *n = 1;
         return 0;
     }

@@ -329,3 +329,65 @@ def test_no_faster_plan_inside_the_shrunk_set(mode):
         print(mode, margin, frac, "cc_plan %.6f s, reference %.6f s" % (res.duration, r["T"]))
         assert r["T"] == pytest.approx(res.duration, rel=1e-3)
         assert r["T"] >= res.duration * (1 - 1e-3)
+
+
+# ---------------------------------------------------------------- float build
+FLOAT_DRIVER = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "cc_phase.h"
+#include "SCENE.h"
+static cc_knot traj[20000], work[40000];
+int main(int argc, char **argv)
+{
+    SCENE_params p; SCENE_cc_ctx ctx; cc_real a[2], b[2], s0, s1; cc_config cfg; cc_result res;
+    int st;
+    if (argc != 5) return 2;
+    st = SCENE_case(atoi(argv[1]), &p, a, b);
+    if (st == 0) st = SCENE_range(&p, &s0, &s1);
+    if (st == 0) st = cc_config_default(&cfg, s0, s1, (cc_real)1e-3);
+    cfg.sdd_margin = (cc_real)atof(argv[3]);
+    cfg.sdd_margin_frac = (cc_real)atof(argv[4]);
+    ctx.p = &p; ctx.mode = atoi(argv[2]);
+    if (st == 0) st = cc_plan(&cfg, SCENE_cc_bounds, &ctx, a[0], a[1], b[0], b[1], traj, 20000, work, 40000, &res);
+    printf("%d %.9g\n", st, st == 0 ? (double)res.duration : 0.0);
+    return 0;
+}
+"""
+
+
+@paper
+def test_float_build_plans_with_a_margin(tmp_path):
+    """the float runtime (-DCC_SINGLE, generated/paper_pr_f32) plans fig3 and
+    fig4 with margins, and its durations agree with the double build's to
+    1e-4 relative (measured 1.5e-5 at most; tests/test_embedded.py compares
+    the margin-free plans under its error model)"""
+    import os
+    import subprocess
+    from integrator_harness import ROOT, RUNTIME, RUNTIME_SRCS
+    exes = {}
+    for scene, single in (("paper_pr", False), ("paper_pr_f32", True)):
+        d = os.path.join(ROOT, "generated", scene)
+        if not os.path.exists(os.path.join(d, scene + ".c")):
+            pytest.skip("generated/%s not present" % scene)
+        src = tmp_path / ("drv_%s.c" % scene)
+        src.write_text(FLOAT_DRIVER.replace("SCENE", scene))
+        exe = tmp_path / ("drv_" + scene)
+        flags = ["-DCC_SINGLE", "-Wdouble-promotion", "-Wfloat-conversion", "-Wconversion"] if single else []
+        r = subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"] + flags +
+                           ["-I", RUNTIME, "-I", d, str(src)] + RUNTIME_SRCS + [os.path.join(d, scene + ".c"),
+                                                                                 "-lm", "-o", str(exe)],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        exes[single] = str(exe)
+    for case, mode, margin, frac in ((0, 0, 0.01, 0.0), (0, 1, 0.0, 2e-4), (1, 0, 0.5, 0.0), (1, 1, 0.0, 0.02),
+                                     (1, 1, 0.5, 0.0)):
+        out = {}
+        for single, exe in exes.items():
+            r = subprocess.run([exe, str(case), str(mode), repr(margin), repr(frac)], capture_output=True,
+                               text=True, timeout=120)
+            st, T = r.stdout.split()
+            out[single] = (int(st), float(T))
+        print(case, mode, margin, frac, out)
+        assert out[True][0] == 0 and out[False][0] == 0, (case, mode, out)
+        assert out[True][1] == pytest.approx(out[False][1], rel=1e-4), (case, mode, margin, frac, out)
