@@ -314,14 +314,20 @@ static int departs(const jump *J, cc_real h, cc_real a, cc_real *dep)
 /* Jumps that cancel within the step (a window of the bounds narrower than
  * a step: up and back down) leave the end on the trend.  The RK4 stage
  * nearest the step's middle (the third, at h / 2) sees such a window when
- * the window holds that stage: if its value departs, the half step (an RK4
- * trial of length h / 2) becomes the far end of the search, *far.  Returns
- * 1 then (J->big set).  A window that holds no stage goes unseen. */
+ * the window holds that stage: if its value departs from the chord between
+ * the step's ends by more than CCP_JUMP_GAP times the change along the
+ * trend and along the chord (smooth: O(h^2); no trend is needed, so the
+ * first step of a curve is not a false alarm), the half step (an RK4 trial
+ * of length h / 2) becomes the far end of the search, *far, if it departs
+ * from the trend.  Returns 1 then (J->big set).  A window that holds no
+ * stage goes unseen. */
 static int mid_departs(jump *J, cc_real a_mid, trial *far)
 {
     trial m;
-    cc_real dep;
-    if (!departs(J, CC_R(0.5) * far->h, a_mid, &dep)) return 0;
+    cc_real dep, a0 = J->k0->sdd, lim;
+    lim = CCP_JUMP_GAP * (CC_FABS(J->slope * far->h) + CC_FABS(far->a - a0)) +
+          CCP_JUMP_ABS * (CC_R(1.0) + CC_FABS(a0));
+    if (!(CC_FABS(a_mid - CC_R(0.5) * (a0 + far->a)) > lim)) return 0;
     m.h = CC_R(0.5) * far->h;
     m.a = CC_R(0.0);
     if (rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL) != CC_OK || value_at(J, m.s, m.sd, &m.a) != CC_OK ||
@@ -350,6 +356,10 @@ static void jump_first(jump *J, cc_real wmin, trial *near, trial *far, int *far_
     trial m;
     jump_bisect(J, wmin, near, far, far_ok, good);
     for (k = 0; !crosses && !small && k < CCP_JUMP_MULTI; ++k) {
+        /* only behind a jump: a bracket without a step in the value is a
+         * smooth departure (cut_at_jump keeps the full step), whose probes
+         * would depart too (by half, each time) */
+        if (*far_ok && CC_FABS(far->a - near->a) < CCP_JUMP_SMOOTH * J->big) return;
         m.h = near->h - CCP_JUMP_SEP * wmin;
         m.a = CC_R(0.0);
         if (!(m.h > CC_R(0.0)) || rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL) != CC_OK ||
