@@ -101,7 +101,7 @@ int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s
             os.close(fd)
             open(tmp, "w").write(src)
             os.replace(tmp, loop)
-        # the generated bounds call the cone library (runtime/cc_cone): link the runtime
+        # the scene's C links the scene-independent runtime (the cone library)
         so = api.compile_shared([loop, c] + resources.runtime_sources(), [c.parent, resources.runtime_dir()],
                                 out_dir=out, stem=f"libbatch_{scene}")
         L = api.Library(so, api.header_cdef([h]) + f"""
