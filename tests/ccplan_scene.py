@@ -9,9 +9,6 @@ contactgen's API (compile, declare from the headers, open: one loader).
 Used by tests/test_mintime.py to compare cc_plan with the independent
 minimum-time reference on scenes other than paper_pr.
 """
-import hashlib
-import os
-import tempfile
 
 import numpy as np
 
@@ -44,13 +41,7 @@ class ScenePlanner:
         rt = sorted(rdir.glob("cc_*.c"))
         count_c = COUNT_C.format(name=scene)
         out = cload.BUILD / scene
-        out.mkdir(parents=True, exist_ok=True)
-        cnt = out / f"count_{scene}-{hashlib.sha1(count_c.encode()).hexdigest()[:12]}.c"
-        if not cnt.exists():  # content-named: concurrent workers never read a partial file
-            fd, tmp = tempfile.mkstemp(suffix=".c", dir=out)
-            os.close(fd)
-            open(tmp, "w").write(count_c)
-            os.replace(tmp, cnt)
+        cnt = cload.source_file(out, f"count_{scene}", count_c)
         so = api.compile_shared([c, cnt] + rt, [c.parent, rdir], out_dir=out, stem=f"libccplan_{scene}")
         cdef = api.header_cdef([rdir / "cc_phase.h", h]) + f"""
 typedef struct {{ const {scene}_cc_ctx *inner; long *calls; }} {scene}_count_ctx;

@@ -12,7 +12,9 @@ the header's integer #defines are available as lib.macros and as attributes
 (lib.NQ, lib.OK, lib.DOMAIN, ...).
 """
 
+import hashlib
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +28,21 @@ BUILD = ROOT / "build" / "tests"
 _CACHE = {}
 
 CompileError = api.CompileError
+
+
+def source_file(out_dir, stem, text):
+    """C source text as a file named by its content under out_dir (written atomically, so that
+    concurrent test workers never compile a partial file); returns its path."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    f = out_dir / f"{stem}-{hashlib.sha1(text.encode()).hexdigest()[:12]}.c"
+    if not f.exists():
+        fd, tmp = tempfile.mkstemp(suffix=".c", dir=out_dir)
+        os.close(fd)
+        with open(tmp, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, f)
+    return f
 
 
 def sources(scene):

@@ -49,10 +49,7 @@ Scope (what it does not do): goals or starts with s_dot != 0, plans with
 two or more reversals, a w-range at some s that does not contain rest.
 """
 
-import hashlib
 import math
-import os
-import tempfile
 
 import numpy as np
 
@@ -94,13 +91,7 @@ int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s
 """
         c, h = cload.sources(scene)
         out = cload.BUILD / scene
-        out.mkdir(parents=True, exist_ok=True)
-        loop = out / f"batch_{scene}-{hashlib.sha1(src.encode()).hexdigest()[:12]}.c"
-        if not loop.exists():  # content-named: concurrent workers never read a partial file
-            fd, tmp = tempfile.mkstemp(suffix=".c", dir=out)
-            os.close(fd)
-            open(tmp, "w").write(src)
-            os.replace(tmp, loop)
+        loop = cload.source_file(out, f"batch_{scene}", src)
         # the scene's C links the scene-independent runtime (the cone library)
         so = api.compile_shared([loop, c] + resources.runtime_sources(), [c.parent, resources.runtime_dir()],
                                 out_dir=out, stem=f"libbatch_{scene}")
