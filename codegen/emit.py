@@ -23,6 +23,16 @@ def environment():
     )
 
 
+def _expr(e):
+    """A derived quantity as a SymPy expression: SymPy objects as they are, Python numbers as SymPy
+    numbers; text is refused (scene text never reaches the printer, and nothing here parses)."""
+    if isinstance(e, sp.Basic):
+        return e
+    if isinstance(e, bool) or not isinstance(e, (int, float)):
+        raise TypeError(f"not a derived expression: {type(e).__name__}")
+    return sp.Integer(e) if isinstance(e, int) else sp.Float(e)
+
+
 class Block:
     """One CSE'd block of straight-line C: temporaries, then output assignments.
 
@@ -34,7 +44,7 @@ class Block:
 
     def __init__(self, printer, outputs, ctype, prefix="t", invariant=None):
         # outputs: list of (C lvalue, sympy expr)
-        exprs = [sp.sympify(e) for _, e in outputs]
+        exprs = [_expr(e) for _, e in outputs]
         repl, reduced = sp.cse(exprs, symbols=sp.numbered_symbols(prefix), order="canonical")
         self.lines, self.hoisted = [], []
         inv = set(invariant) if invariant is not None else None
@@ -122,7 +132,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     outs += [(f"k->b[{j}][{c}]", b[c]) for j, b in enumerate(cone.b) for c in range(3)]
     outs += [(f"k->slip[{j}]", e) for j, (_, e) in enumerate(ph.slip)]
     outs += [(f"tau[{j}]", e) for j, (_, e) in enumerate(taus)]
-    fused = [(lv, sp.sympify(e).xreplace(subst)) for lv, e in outs]
+    fused = [(lv, _expr(e).xreplace(subst)) for lv, e in outs]
     # one sum of every output: non-finite if any is (SINGULAR)
     kin_sum = _rows([lv for lv, _ in outs if not lv.startswith("tau")], sep=" +")
     params = [sc.symbols[p.name] for p in sc.params]
