@@ -290,7 +290,7 @@ class Plan:
         Q = (arr(qr), arr(dqr), arr(ddqr)) if controls else (None, None, None)
         return Samples(a[:, 0], a[:, 1], a[:, 2], a[:, 3], *Q)
 
-    def eval(self, t):
+    def at(self, t):
         """(s, s_dot, s_ddot) at times t (cc_eval: cubic Hermite between knots)."""
         sc, ffi = self._scene, self._scene.ffi
         t = np.asarray(t, dtype=float)

@@ -186,7 +186,7 @@ def test_plan_equals_the_runtime_driven_directly(paper, icase, mode):
     smp = plan.resample(1e-3)
     assert abs(smp.t[-1] - plan.t[-1]) < 1e-12 and np.allclose(np.diff(smp.t[:-1]), 1e-3)
     assert smp.q_r.shape == (len(smp.t), paper.sizes["NQ_R"])
-    s_, sd_, _ = plan.eval(plan.t[[3, 7]])  # at knot times: the knots
+    s_, sd_, _ = plan.at(plan.t[[3, 7]])  # at knot times: the knots
     np.testing.assert_allclose(np.stack([s_, sd_]), np.stack([plan.s[[3, 7]], plan.s_dot[[3, 7]]]), rtol=1e-12)
     # the commands are the scene's controls at the resampled states
     C = paper.controls(smp.s, smp.s_dot, smp.s_ddot, params=c.params)
