@@ -290,6 +290,23 @@ def parser():
     return ap
 
 
+def run():
+    """The console script and ``python -m contactgen``: main() as a process.
+
+    A Ctrl-C that lands inside code run by exec() (SciPy's lazy imports do that) leaves
+    CPython marked as killed by SIGINT even after main() has handled it, and the process
+    would then end with -SIGINT instead of 130. Handled interrupts end with _exit(130)."""
+    rc = main()
+    if rc == EXIT_INTERRUPTED:
+        for f in (sys.stdout, sys.stderr):
+            try:
+                f.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(EXIT_INTERRUPTED)
+    return rc
+
+
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     try:

@@ -112,14 +112,29 @@ def test_two_scenes_with_the_same_name_in_one_call_are_an_error(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_ctrl_c_exits_130_with_one_line(tmp_path):
-    p = subprocess.Popen([PY, "-m", "contactgen", "generate", str(PAPER), "-o", str(tmp_path / "o")], cwd=tmp_path,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)  # past the imports, inside the derivation
+def _interrupt_after(tmp_path, delay, i):
+    p = subprocess.Popen([PY, "-m", "contactgen", "generate", str(PAPER), "-o", str(tmp_path / f"o{i}")],
+                         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=60)
-    assert p.returncode == 130, err
-    assert "Traceback" not in err and err.strip().splitlines()[-1] == "error: interrupted"
+    return p.returncode, err
+
+
+def test_ctrl_c_exits_130_with_one_line(tmp_path):
+    """Ctrl-C at many points of a run (imports done, SymPy, SciPy's exec-based lazy imports,
+    writing): each handled interrupt is exit 130 and one line, never -SIGINT or a traceback."""
+    interrupted = 0
+    for i, delay in enumerate((0.4, 0.8, 1.2, 1.6, 2.0, 2.3, 2.6, 3.0)):
+        rc, err = _interrupt_after(tmp_path, delay, i)
+        if rc == 0:  # finished before the signal: nothing to check
+            assert not err.strip(), err
+            continue
+        assert rc == 130, (delay, rc, err)
+        assert "Traceback" not in err and err.strip().splitlines() == ["error: interrupted"], (delay, err)
+        assert not (tmp_path / f"o{i}").exists()
+        interrupted += 1
+    assert interrupted >= 3
 
 
 def test_check_writes_nothing(tmp_path):

@@ -137,7 +137,7 @@ def test_the_wheel_holds_the_package_data(wheel):
     assert not need - names, f"missing from the wheel: {sorted(need - names)}"
     assert not any(n.startswith("codegen/") for n in names), "the wheel installs a top-level `codegen`"
     ep = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith("entry_points.txt"))).decode()
-    assert re.search(r"^contactgen = contactgen\.cli:main$", ep, re.M), ep
+    assert re.search(r"^contactgen = contactgen\.cli:run$", ep, re.M), ep
 
 
 def test_the_installed_wheel_generates_outside_the_repository(fresh):
