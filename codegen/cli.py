@@ -8,6 +8,7 @@ swapped into place in one step, so a reader or a kill at any moment finds the
 complete old set or the complete new set.
 """
 
+import _thread
 import argparse
 import ctypes
 import ctypes.util
@@ -15,6 +16,7 @@ import difflib
 import os
 import re
 import shutil
+import signal
 import sys
 import tempfile
 import time
@@ -296,7 +298,23 @@ def run():
     A Ctrl-C that lands inside code run by exec() (SciPy's lazy imports do that) leaves
     CPython marked as killed by SIGINT even after main() has handled it, and the process
     would then end with -SIGINT instead of 130. Handled interrupts end with _exit(130)."""
-    rc = main()
+    default_hook = sys.unraisablehook
+
+    def redeliver(u):  # a Ctrl-C that lands in a finalizer is "ignored" by CPython: deliver it again
+        if u.exc_type is not None and issubclass(u.exc_type, KeyboardInterrupt):
+            _thread.interrupt_main()
+        else:
+            default_hook(u)
+    sys.unraisablehook = redeliver
+    try:
+        rc = main()
+    except KeyboardInterrupt:  # landed after main()'s own handler had run
+        print("error: interrupted", file=sys.stderr)
+        rc = EXIT_INTERRUPTED
+    try:  # the work is done: a late Ctrl-C must not turn its status into -SIGINT at shutdown
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except (ValueError, OSError):
+        pass
     if rc == EXIT_INTERRUPTED:
         for f in (sys.stdout, sys.stderr):
             try:

@@ -125,14 +125,16 @@ def test_ctrl_c_exits_130_with_one_line(tmp_path):
     """Ctrl-C at many points of a run (imports done, SymPy, SciPy's exec-based lazy imports,
     writing): each handled interrupt is exit 130 and one line, never -SIGINT or a traceback."""
     interrupted = 0
-    for i, delay in enumerate((0.4, 0.8, 1.2, 1.6, 2.0, 2.3, 2.6, 3.0)):
+    for i, delay in enumerate((0.4, 0.8, 1.2, 1.6, 2.0, 2.3, 2.6, 2.8, 3.0, 3.2, 3.5)):
         rc, err = _interrupt_after(tmp_path, delay, i)
         if rc == 0:  # finished before the signal: nothing to check
             assert not err.strip(), err
             continue
         assert rc == 130, (delay, rc, err)
         assert "Traceback" not in err and err.strip().splitlines() == ["error: interrupted"], (delay, err)
-        assert not (tmp_path / f"o{i}").exists()
+        if (tmp_path / f"o{i}").exists():  # interrupted after the swap: the output must be whole
+            r = run(["generate", "--check", PAPER, "-o", tmp_path / f"o{i}"], tmp_path)
+            assert r.returncode == 0, (delay, r.stderr[:3000])
         interrupted += 1
     assert interrupted >= 3
 
