@@ -107,6 +107,31 @@ def label(st, base=None):
 
 
 @dataclass
+class Controller:
+    """The controller the rollout uses (docs/simulation.md, "The controller").
+
+    kind "open": the plan's commands by time, q_ref(t), q_ref_dot(t), zero-order
+    hold at the control period (open loop).
+
+    kind "phase": time-scaling feedback.  The commands are indexed by a plan time
+    tau that the controller advances from the object's measured s: every control
+    period, the block's lead over the plan in time, e = (s - s_plan(tau)) /
+    s_dot_plan(tau) (0 where |s_dot_plan| < speed_floor, e.g. at a turnaround),
+    sets the rate dtau/dt = clip(1 + e / time_constant, rate_min, rate_max); the
+    servo gets q_r(tau) and q_r_dot(tau) dtau/dt.  When the block lags, the
+    arm's motion waits for it instead of running on; when it runs ahead, the arm
+    catches up.  The rollout then ends when tau reaches the plan's end (or at
+    max_stretch times its duration), and the hold follows.
+    """
+    kind: str = "open"
+    time_constant: float = 0.05  # s
+    rate_min: float = 0.0
+    rate_max: float = 2.0
+    speed_floor: float = 0.05  # rad/s (or m/s)
+    max_stretch: float = 3.0
+
+
+@dataclass
 class Criteria:
     goal_tol: float = 0.05  # rad (or m): |s - s_goal| at the end and throughout the hold
     rest_speed: float = 0.05  # |s_dot| at the end of the hold
@@ -479,12 +504,17 @@ def _as_scene(scene):
     return scene
 
 
-def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None, model=None):
+def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None, model=None,
+            controller=None):
     """Play plan (attributes t, s, sd, sdd, q_r, q_r_dot, q_r_ddot: numpy arrays
     at a control period) on the MuJoCo model of scene with the physical
-    parameter values params, hold the end for settings.hold, and judge it."""
+    parameter values params through the controller (Controller(), open loop in
+    time, by default), hold the end for settings.hold, and judge it."""
     import mujoco
     st = settings or Settings()
+    ctl = controller or Controller()
+    if ctl.kind not in ("open", "phase"):
+        raise ValueError(f"unknown controller kind {ctl.kind!r} (open, phase)")
     cr = criteria or Criteria()
     scene = _as_scene(scene)
     t_pl = np.asarray(plan.t, float)
@@ -510,6 +540,9 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     period = float(t_pl[1] - t_pl[0]) if len(t_pl) > 1 else st.timestep
     T_end = float(t_pl[-1])
     n_steps = int(math.ceil((T_end + st.hold) / st.timestep - 1e-9))
+    sd_pl = np.asarray(plan.sd, float)
+    if ctl.kind == "phase":
+        n_steps = int(math.ceil((ctl.max_stretch * T_end + st.hold) / st.timestep - 1e-9))
     s_goal = float(s_pl[-1]) if s_goal is None else float(s_goal)
     names = [c["name"] for c in model.contacts]
     rec_t, rec_q, rec_v, rec_ref = [], [], [], []
@@ -591,21 +624,56 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
             f_n = float(F @ nrm)
             fn[n].append(f_n)
             ft[n].append(float(np.linalg.norm(F - f_n * nrm)))
-        k = min(int(d.time / period + 1e-9), len(t_pl) - 1)
-        rec_ref.append(q_r[k].copy())
+        rec_ref.append(cmd["q"].copy())
+        rec_tau.append(cmd["tau"])
 
+    def interp_rows(A, x):
+        """rows of A (samples x joints) at plan time x, linear between samples"""
+        u = min(max(x / period, 0.0), len(t_pl) - 1.0)
+        i = min(int(u), len(t_pl) - 2) if len(t_pl) > 1 else 0
+        w = u - i
+        return A[i] if len(t_pl) == 1 else (1 - w) * A[i] + w * A[i + 1]
+
+    cmd = dict(q=q_r[0].copy(), tau=0.0)
+    rec_tau = []
+    steps_per_ctrl = max(1, int(round(period / st.timestep)))
+    tau, t_done, si_o = 0.0, None, G.s_index
     wall0 = time.perf_counter()
     mujoco.mj_forward(M, d)
     record()
     for step in range(n_steps):
-        k = int(d.time / period + 1e-9)  # zero-order hold of the commands
-        if k < len(t_pl) - 1:
-            d.ctrl[:] = q_r[k] + ratio * qd_r[k]
-        else:
-            d.ctrl[:] = q_r[-1]
+        if ctl.kind == "open":
+            k = int(d.time / period + 1e-9)  # zero-order hold of the commands
+            if k < len(t_pl) - 1:
+                d.ctrl[:] = q_r[k] + ratio * qd_r[k]
+                cmd["q"], cmd["tau"] = q_r[k], t_pl[k]
+            else:
+                d.ctrl[:] = q_r[-1]
+                cmd["q"], cmd["tau"] = q_r[-1], T_end
+                if t_done is None:
+                    t_done = d.time
+        elif step % steps_per_ctrl == 0:
+            if tau < T_end:
+                s_m, sd_m = float(d.qpos[qadr_o[si_o]]), float(d.qvel[vadr_o[si_o]])
+                s_ref, sd_ref = float(np.interp(tau, t_pl, s_pl)), float(np.interp(tau, t_pl, sd_pl))
+                lead = (s_m - s_ref) / sd_ref if abs(sd_ref) >= ctl.speed_floor else 0.0
+                rate = min(max(1.0 + lead / ctl.time_constant, ctl.rate_min), ctl.rate_max)
+                tau_next = min(tau + rate * period, T_end)
+                cmd["q"], cmd["tau"] = interp_rows(q_r, tau), tau
+                d.ctrl[:] = cmd["q"] + ratio * interp_rows(qd_r, tau) * rate
+                tau = tau_next
+            else:
+                d.ctrl[:] = q_r[-1]
+                cmd["q"], cmd["tau"] = q_r[-1], T_end
+                if t_done is None:
+                    t_done = d.time
+        if ctl.kind == "phase" and t_done is not None and d.time >= t_done + st.hold - 1e-9:
+            break
         mujoco.mj_step(M, d)
         if (step + 1) % st.record_every == 0 or step == n_steps - 1:
             record()
+    if t_done is None:
+        t_done = d.time
     wall = time.perf_counter() - wall0
 
     t = np.array(rec_t)
@@ -614,7 +682,9 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     si = G.s_index
     s = Q[:, si]
     sdot = V[:, si]
-    s_plan = np.interp(t, t_pl, s_pl)
+    # the plan at the same times: by time (open loop) or at the controller's plan time tau
+    s_plan = np.interp(np.array(rec_tau) if ctl.kind == "phase" else t, t_pl, s_pl)
+    T_end = float(t_done) if ctl.kind == "phase" else T_end
     gap = {n: np.array(v) for n, v in gaps.items()}
     slip = {n: np.array(v) for n, v in slips.items()}
     fnd = {n: np.array(v) for n, v in fn.items()}
