@@ -129,6 +129,10 @@ class Controller:
     rate_max: float = 2.0
     speed_floor: float = 0.05  # rad/s (or m/s)
     max_stretch: float = 3.0
+    # feed-forward joint forces from the rigid model (either kind): J^T f for the force f
+    # on the object at each robot contact (rigid_contact_forces at the plan's s, s_dot, s''),
+    # plus the arm's own M(q) q_r_ddot; added to the servo's output (MuJoCo qfrc_applied)
+    feedforward: bool = False
 
 
 @dataclass
@@ -214,6 +218,7 @@ class Geometry:
         self.q_names = pth.names
         self._q = sp.lambdify(S, [e.subs(subs) for e in pth.q], "math")
         self._dq = sp.lambdify(S, [sp.diff(e, S).subs(subs) for e in pth.q], "math")
+        self._ddq = sp.lambdify(S, [sp.diff(e, S, 2).subs(subs) for e in pth.q], "math")
         if scene.s_coord not in ("x", "y", "theta"):
             raise ValueError("not supported: the path parameter must be an object coordinate")
         self.s_index = ("x", "y", "theta").index(scene.s_coord)
@@ -223,6 +228,9 @@ class Geometry:
 
     def dq(self, s):
         return np.array(self._dq(float(s)), float)
+
+    def ddq(self, s):
+        return np.array(self._ddq(float(s)), float)
 
     def arm_frames(self, arm, q_r):
         """World origin and angle of each joint's frame and of the end frame."""
@@ -237,6 +245,90 @@ class Geometry:
             else:
                 phi = phi + qj
         return out, (o, phi)
+
+
+# ------------------------------------------------- rigid-model contact forces
+def _perp(v):
+    return np.array([-v[1], v[0]])
+
+
+def _body_frame(G, body, q):
+    """origin and rotation of body (object, environment or an arm's end frame) at configuration q"""
+    if body == "object":
+        return q[:2], _rot(q[2])
+    if body == "environment":
+        return np.zeros(2), np.eye(2)
+    k = [a["name"] for a in G.arms].index(body)
+    names = [j["name"] for j in G.arms[k]["joints"]]
+    qr = dict(zip(G.q_names[3:], q[3:]))
+    _, (o, phi) = G.arm_frames(k, [qr[n] for n in names])
+    return o, _rot(phi)
+
+
+def rigid_contact_forces(G, s, sd, sdd, f_min=None):
+    """The forces on the object (world, per contact name) of the rigid model at
+    (s, s_dot, s''): Newton-Euler of the object with each sliding contact's
+    force on the friction-cone edge that opposes its actual slip (the
+    'consistent' sense; at s_dot = 0 the sense of s''), fixed contacts anywhere
+    in their cone with at least f_min[name] along the normal, the scene's own
+    friction angles.  Of the forces that balance (internal forces of a wedge
+    leave a family), the one with the least force at the robot's contacts (an
+    LP, scipy's HiGHS).  Returns (dict name -> 2-vector, residual): a residual
+    > 0 is the least-squares misfit where no such forces exist."""
+    from scipy.optimize import linprog, nnls
+    sc = G.scene
+    q, dq, ddq = G.q(s), G.dq(s), G.ddq(s)
+    motion = sd if abs(sd) > 1e-9 else sdd
+    cols, owner, lo = [], [], []
+    for c in sc.contacts:
+        e = G.edges[(c.edge_body, c.edge)]
+        pts = {"object": G.obj_points, "environment": G.env_points}.get(c.point_body) or G.arm_points[c.point_body]
+        o, R = _body_frame(G, c.point_body, q)
+        P = o + R @ pts[c.point]
+        _, Re = _body_frame(G, c.edge_body, q)
+        n_out = Re @ e["normal"]
+        n = -n_out if c.edge_body == "object" else n_out  # the force direction on the object
+        t = _perp(n)
+        a = G.friction[c.name]
+        r = P - q[:2]
+        ep, em = n * math.cos(a) + t * math.sin(a), n * math.cos(a) - t * math.sin(a)
+        gens = []
+        if c.mode == "fixed":
+            gens = [ep, em]
+        else:
+            # the object's material point at P against the other body (environment or arm)
+            v = dq[:2] + dq[2] * _perp(r)
+            if c.point_body != "object" and c.point_body != "environment" or c.edge_body not in ("object", "environment"):
+                pass  # arm-side sliding: the arm's own velocity is not subtracted here (not in the paper's scenes)
+            slip = float(t @ v) * motion
+            gens = [em if slip > 0 else ep]
+        for k, f in enumerate(gens):
+            cols.append(np.array([f[0], f[1], r[0] * f[1] - r[1] * f[0]]))
+            owner.append((c.name, f))
+            lo.append(0.0)
+        fm = (f_min or {}).get(c.name, 0.0)
+        if fm > 0:
+            cols.append(np.array([n[0], n[1], r[0] * n[1] - r[1] * n[0]]))
+            owner.append((c.name, n))
+            lo.append(fm)
+    W = np.array(cols).T
+    acc = dq * sdd + ddq * sd * sd
+    b = np.array([G.mass * acc[0], G.mass * acc[1], G.inertia * acc[2]]) - \
+        np.array([G.mass * G.gravity[0], G.mass * G.gravity[1], 0.0])
+    robot = [0.0 if name in ("",) else
+             (1.0 if next(c for c in sc.contacts if c.name == name).point_body not in ("object", "environment")
+              else 1e-3) for name, _ in owner]
+    res = linprog(np.array(robot), A_eq=W, b_eq=b, bounds=list(zip(lo, [None] * len(lo))), method="highs")
+    if res.status == 0:
+        lam, resid = res.x, 0.0
+    else:
+        shift = W @ np.array(lo)
+        x, rn = nnls(W, b - shift)
+        lam, resid = x + np.array(lo), float(rn)
+    out = {c.name: np.zeros(2) for c in sc.contacts}
+    for (name, f), lk in zip(owner, lam):
+        out[name] = out[name] + lk * f
+    return out, resid
 
 
 # --------------------------------------------------------------------- model
@@ -635,6 +727,32 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
         return A[i] if len(t_pl) == 1 else (1 - w) * A[i] + w * A[i + 1]
 
     cmd = dict(q=q_r[0].copy(), tau=0.0)
+    ff = None
+    if ctl.feedforward:
+        robot_c = [c for c in model.contacts if c["point_body"] not in ("object", "environment")]
+        sdd_pl = np.asarray(plan.sdd, float)
+        ff = {c["name"]: np.array([rigid_contact_forces(G, s_pl[i], sd_pl[i], sdd_pl[i])[0][c["name"]]
+                                   for i in range(len(t_pl))]) for c in robot_c}
+        qdd_r = np.atleast_2d(np.asarray(plan.q_r_ddot, float))
+        jacp = np.zeros((3, M.nv))
+        Mfull = np.zeros((M.nv, M.nv))
+        lim = np.array([st.force_limit if M.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE else st.torque_limit
+                        for j in model.arm_joints])
+        tip = {c["name"]: (bid_of[c["point_body"]],
+                           (G.arm_points[c["point_body"]])[c["point"]]) for c in robot_c}
+
+    def feedforward(x):
+        """joint forces at plan time x: J^T f at each robot contact plus M_rr q_r_ddot"""
+        mujoco.mj_fullM(M, d, Mfull)
+        tau_ff = Mfull[np.ix_(vadr_r, vadr_r)] @ interp_rows(qdd_r, x)
+        for name, F in ff.items():
+            bid, pl_local = tip[name]
+            ox, oy, co, si = frame(bid)
+            pw = np.array([ox + co * pl_local[0] - si * pl_local[1], 0.0, oy + si * pl_local[0] + co * pl_local[1]])
+            mujoco.mj_jac(M, d, jacp, None, pw, bid)
+            f = interp_rows(F, x)
+            tau_ff = tau_ff + jacp[0, vadr_r] * f[0] + jacp[2, vadr_r] * f[1]
+        return np.clip(tau_ff, -lim, lim)
     rec_tau = []
     steps_per_ctrl = max(1, int(round(period / st.timestep)))
     tau, t_done, si_o = 0.0, None, G.s_index
@@ -647,9 +765,13 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
             if k < len(t_pl) - 1:
                 d.ctrl[:] = q_r[k] + ratio * qd_r[k]
                 cmd["q"], cmd["tau"] = q_r[k], t_pl[k]
+                if ff is not None:
+                    d.qfrc_applied[vadr_r] = feedforward(t_pl[k])
             else:
                 d.ctrl[:] = q_r[-1]
                 cmd["q"], cmd["tau"] = q_r[-1], T_end
+                if ff is not None:
+                    d.qfrc_applied[vadr_r] = feedforward(T_end)
                 if t_done is None:
                     t_done = d.time
         elif step % steps_per_ctrl == 0:
@@ -661,10 +783,14 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                 tau_next = min(tau + rate * period, T_end)
                 cmd["q"], cmd["tau"] = interp_rows(q_r, tau), tau
                 d.ctrl[:] = cmd["q"] + ratio * interp_rows(qd_r, tau) * rate
+                if ff is not None:
+                    d.qfrc_applied[vadr_r] = feedforward(tau)
                 tau = tau_next
             else:
                 d.ctrl[:] = q_r[-1]
                 cmd["q"], cmd["tau"] = q_r[-1], T_end
+                if ff is not None:
+                    d.qfrc_applied[vadr_r] = feedforward(T_end)
                 if t_done is None:
                     t_done = d.time
         if ctl.kind == "phase" and t_done is not None and d.time >= t_done + st.hold - 1e-9:
