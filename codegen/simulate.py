@@ -840,6 +840,72 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                    not reasons, reasons, wall, asdict(st), asdict(cr), names)
 
 
+# ----------------------------------------------------------- planning a case
+@dataclass
+class PlanArrays:
+    """A resampled plan: t, s, sd, sdd (m,) and q_r, q_r_dot, q_r_ddot (m, nq_r)."""
+    t: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    q_r: np.ndarray
+    q_r_dot: np.ndarray
+    q_r_ddot: np.ndarray
+
+    @property
+    def duration(self):
+        return float(self.t[-1])
+
+
+def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0.0, plan_params=None,
+              dt=1e-3, period=1e-3, generated=None):
+    """Plan a case of the scene file (its name or index) through the Python API
+    (codegen.api.build: generated and compiled once, cached; or api.load of the
+    already generated directory `generated`) with the margins: f_min (N) on every
+    margin_fmin_<contact> field (a float, or a dict contact -> N), delta on
+    margin_delta, sdd_margin on cc_config.sdd_margin; plan_params change the
+    planner's parameters only (e.g. {"Theta": 1}).  Resampled at period with the
+    robot's commands.  Returns (PlanArrays, info): info has status, duration,
+    switches, the planner's params and the physical params of the case (what
+    rollout takes).  A plan that fails raises api.StatusError."""
+    from . import api
+    scene_file = Path(scene_file)
+    sc = scene_mod.load(scene_file)
+    names = [c.name for c in sc.cases]
+    if isinstance(case, str) and not case.isdigit():
+        if case not in names:
+            raise ValueError(f"{scene_file.name}: no case {case!r} (cases: {', '.join(names) or 'none'})")
+        index = names.index(case)
+    else:
+        index = int(case)
+        if not 0 <= index < len(names):
+            raise ValueError(f"{scene_file.name}: no case {index} ({len(names)} cases)")
+    lib = api.load(generated) if generated else api.build(scene_file)
+    c = lib.case(index)
+    physical = lib.param_dict(c.params)
+    p = lib.case(index).params
+    fm_fields = [k for k in lib.param_names if k.startswith(scene_mod.MARGIN_PREFIX + "fmin_")]
+    fm = f_min if isinstance(f_min, dict) else {k[len(scene_mod.MARGIN_PREFIX + "fmin_"):]: f_min for k in fm_fields}
+    for name, v in fm.items():
+        field_name = scene_mod.MARGIN_PREFIX + "fmin_" + name
+        if field_name not in fm_fields:
+            raise ValueError(f"{scene_file.name}: no robot contact {name!r} with a force margin "
+                             f"(fields: {', '.join(fm_fields) or 'none'})")
+        setattr(p, field_name, float(v))
+    if delta:
+        setattr(p, scene_mod.MARGIN_PREFIX + "delta", float(delta))
+    for k, v in (plan_params or {}).items():
+        if k not in lib.param_names:
+            raise ValueError(f"{scene_file.name}: no parameter {k!r}")
+        setattr(p, k, float(v))
+    pl = lib.plan(c.start, c.goal, dt=dt, mode=mode, params=p, sdd_margin=float(sdd_margin))
+    r = pl.resample(period)
+    info = dict(status=pl.status, duration=pl.duration, case=names[index], mode=mode,
+                switches=[(w.name, w.t, w.s, w.s_dot) for w in pl.switches],
+                params=lib.param_dict(p), scene_params=physical)
+    return PlanArrays(r.t, r.s, r.s_dot, r.s_ddot, r.q_r, r.q_r_dot, r.q_r_ddot), info
+
+
 # ----------------------------------------------------------------------- CLI
 def _load_plan_file(path):
     """A plan saved by numpy: an .npz with t, s, sd, sdd, q_r, q_r_dot, q_r_ddot."""
@@ -860,23 +926,61 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="contactgen simulate",
                                  description="Play a resampled plan on a MuJoCo model of the scene (headless).")
     ap.add_argument("scene", help="the scene file (TOML)")
-    ap.add_argument("--plan", required=True,
-                    help=".npz with t, s, sd, sdd, q_r, q_r_dot, q_r_ddot (q_r arrays: samples x joints)")
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--plan",
+                     help=".npz with t, s, sd, sdd, q_r, q_r_dot, q_r_ddot (q_r arrays: samples x joints)")
+    src.add_argument("--case", help="plan this case of the scene (its name or index) through the Python API")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                    help="a physical parameter of the scene (e.g. h=0.3); repeatable")
+                    help="a physical parameter of the scene (e.g. h=0.3); repeatable (with --case: the "
+                         "case's own values by default)")
+    pg = ap.add_argument_group("planning a --case")
+    pg.add_argument("--mode", choices=("paper", "consistent"), default="paper")
+    pg.add_argument("--f-min", type=float, default=0.0, help="least normal force at every robot contact (N)")
+    pg.add_argument("--delta", type=float, default=0.0, help="friction margin (rad): the planner's alpha - delta")
+    pg.add_argument("--sdd-margin", type=float, default=0.0, help="cc_config.sdd_margin (rad/s^2)")
+    pg.add_argument("--plan-param", action="append", default=[], metavar="NAME=VALUE",
+                    help="a parameter of the planner only (e.g. Theta=1); repeatable")
+    pg.add_argument("--dt", type=float, default=1e-3, help="the planner's step (s)")
+    pg.add_argument("--period", type=float, default=1e-3, help="the control period of the commands (s)")
+    pg.add_argument("--generated", help="the scene's generated C directory (default: generate and cache)")
+    cg = ap.add_argument_group("the controller (docs/simulation.md)")
+    cg.add_argument("--controller", choices=("open", "phase"), default="open")
+    cg.add_argument("--time-constant", type=float, default=Controller().time_constant)
+    cg.add_argument("--feedforward", action="store_true", help="joint forces from the rigid model")
     for f, v in asdict(Settings()).items():
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             ap.add_argument("--" + f.replace("_", "-"), type=type(v), default=v)
     ap.add_argument("--save", help="write the rollout's arrays to this .npz")
     a = ap.parse_args(argv)
+    def pairs(items, what):
+        out = {}
+        for kv in items:
+            k, eq, v = kv.partition("=")
+            if not eq:
+                raise ValueError(f"{what} {kv!r}: NAME=VALUE expected")
+            out[k] = float(v)
+        return out
+
     try:
-        params = {}
-        for kv in a.param:
-            k, _, v = kv.partition("=")
-            params[k] = float(v)
+        params = pairs(a.param, "--param")
         st = Settings(**{f: getattr(a, f) for f, v in asdict(Settings()).items()
                          if isinstance(v, (int, float)) and not isinstance(v, bool)})
-        res = rollout(a.scene, _load_plan_file(a.plan), params, st)
+        ctl = Controller(kind=a.controller, time_constant=a.time_constant, feedforward=a.feedforward)
+        if a.case is not None:
+            from .api import ContactgenError
+            try:
+                plan, info = plan_case(a.scene, a.case, mode=a.mode, f_min=a.f_min, delta=a.delta,
+                                       sdd_margin=a.sdd_margin, plan_params=pairs(a.plan_param, "--plan-param"),
+                                       dt=a.dt, period=a.period, generated=a.generated)
+            except ContactgenError as exc:
+                raise ValueError(f"planning case {a.case}: {exc}") from exc
+            print(f"plan: case {info['case']}, {a.mode} mode, f_min {a.f_min:g} N, delta {a.delta:g}, "
+                  f"sdd_margin {a.sdd_margin:g}: duration {info['duration']:.4f} s, "
+                  f"switches {', '.join(f'{k} at t = {t:.3f}' for k, t, _, _ in info['switches']) or 'none'}")
+            params = dict(info["scene_params"], **params)
+        else:
+            plan = _load_plan_file(a.plan)
+        res = rollout(a.scene, plan, params, st, controller=ctl)
     except (ValueError, OSError, SceneError) as exc:
         print(f"contactgen simulate: {exc}", file=sys.stderr)
         return 2

@@ -246,6 +246,46 @@ def run_map(out_path, plans=None, controls=True):
     print("wrote", out_path.relative_to(ROOT))
 
 
+CONTROLLERS = (("open loop", sim.Controller()),
+               ("open loop + feed-forward", sim.Controller(feedforward=True)),
+               ("phase (T = 20 ms) + feed-forward", sim.Controller("phase", time_constant=0.02, feedforward=True)))
+
+
+def controller_map(out_path):
+    """Every controller of CONTROLLERS against the neighbourhood, for the margin and
+    zero-margin plans of fig3, fig4 in both modes (zero margin and f_min = 2 N) and the
+    negative controls (docs/simulation.md, "The controller")."""
+    P, sc = load("paper_pr")
+    m3, mi3 = P.plan(0, mode="paper", overrides=dict(Theta=MARGIN_THETA))
+    plans = [("fig3 paper Theta=20 (zero margin)",) + P.plan(0, mode="paper"),
+             (f"fig3 paper Theta={MARGIN_THETA:g}", m3, mi3),
+             ("fig4 consistent zero margin",) + P.plan(1, mode="consistent"),
+             ("fig4 consistent f_min=2",) + P.plan(1, mode="consistent", plan_overrides=dict(margin_fmin_C=2.0)),
+             ("fig4 paper zero margin",) + P.plan(1, mode="paper")]
+    f4, fi4 = P.plan(1, mode="paper")
+    plans += [("negative: fig3 Theta=1 compressed x1.5", P.compressed(0, m3, 1.5, params=P.case(0)[0]), mi3),
+              (f"negative: fig4 direct (quintic, {f4.duration:.3f} s)", P.direct(1, f4.duration), fi4)]
+    lines = ["| plan | duration (s) | " + " | ".join(c for c, _ in CONTROLLERS) + " |",
+             "|---|---|" + "---|" * len(CONTROLLERS)]
+    for lab, plan, info in plans:
+        cells = []
+        for _, ctl in CONTROLLERS:
+            n, ends = 0, []
+            for st in sim.neighbourhood(BASE["paper_pr"]):
+                st.record_every = 2
+                r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
+                n += r.passed
+                ends.append(r.final["s"])
+            cells.append(f"{n}/8 (s_end {min(ends):.2f} ... {max(ends):.2f})")
+        lines.append(f"| {lab} | {plan.duration:.3f} | " + " | ".join(cells) + " |")
+        print(lines[-1], flush=True)
+    text = ("<!-- written by examples/sim_figures.py --controller-map; do not edit -->\n"
+            "paper_pr, the 8 settings of codegen.simulate.neighbourhood(), codegen.simulate.Criteria(); "
+            "passes out of 8 and the range of the final s.\n\n" + "\n".join(lines) + "\n")
+    out_path.write_text(text)
+    print("wrote", out_path.relative_to(ROOT))
+
+
 def chatter():
     """The contact onset: a quasi-static push of fig3 (3 s quintic) with the
     impedance starting at 0 (the default) and at 0.95 (a hard onset): how often
@@ -287,7 +327,11 @@ def main():
                     help="the map of the f_min plans alone (docs/figures/sim_map_fmin.md)")
     ap.add_argument("--chatter", action="store_true", help="the contact-onset comparison")
     ap.add_argument("--fig4-trace", action="store_true", help="where fig4 fails")
+    ap.add_argument("--controller-map", action="store_true",
+                    help="the controllers against the neighbourhood (docs/figures/sim_map_controllers.md)")
     a = ap.parse_args()
+    if a.controller_map:
+        controller_map(FIG / "sim_map_controllers.md")
     if a.chatter:
         chatter()
     if a.fig4_trace:
