@@ -125,3 +125,107 @@ def case_index(P, name):
     from codegen import scene as scene_mod
     sc = scene_mod.load(os.path.join(ROOT, "scenes", P.name + ".toml"))
     return [c.name for c in sc.cases].index(name)
+
+
+# ------------------------------------------------ a planner with force bounds
+def _curve(B, s, sd, dt, sign_t, pick, motion, stop, n_max=20000):
+    """Integrate s'' = pick(B(s, sd, motion)) from (s, sd), forward (sign_t = +1) or
+    backward (-1) in time, with a midpoint step, until stop(s, sd) or no s'' is
+    feasible.  Returns arrays (s, sd, sdd) in the order integrated."""
+    S, SD, SDD = [s], [sd], []
+    for _ in range(n_max):
+        iv = B(s, sd, motion)
+        if iv is None or iv[0] > iv[1] + 1e-9:
+            break
+        a = pick(iv)
+        sm, sdm = s + 0.5 * sign_t * dt * sd, sd + 0.5 * sign_t * dt * a
+        ivm = B(sm, sdm, motion)
+        if ivm is None or ivm[0] > ivm[1] + 1e-9:
+            break
+        am = pick(ivm)
+        s, sd = s + sign_t * dt * sdm, sd + sign_t * dt * am
+        SDD.append(am)
+        S.append(s)
+        SD.append(sd)
+        if stop(s, sd):
+            break
+    SDD.append(SDD[-1] if SDD else 0.0)
+    return np.array(S), np.array(SD), np.array(SDD)
+
+
+def _cross(sa, sda, sb, sdb):
+    """First index i of curve a (s, sd samples) where it crosses curve b
+    (interpolated in s), or None."""
+    order = np.argsort(sb)
+    sb_, sdb_ = sb[order], sdb[order]
+    inside = (sa >= sb_[0]) & (sa <= sb_[-1])
+    diff = sda - np.interp(sa, sb_, sdb_)
+    for i in range(1, len(sa)):
+        if inside[i] and inside[i - 1] and np.sign(diff[i]) != np.sign(diff[i - 1]):
+            return i
+    return None
+
+
+def force_bounded_plan(scene_file, generated, case, f_max, theta=None, dt=1e-3, period=1e-3,
+                       s_step=0.005):
+    """A rest-to-rest plan of a case that must retreat first (fig4) from the rigid
+    model's admissible s'' with every contact force bounded by f_max (N) and the
+    consistent friction sense (codegen.simulate.rigid_sdd_interval): fall back at
+    the least s'', brake at the greatest to rest at s_r, push forward at the
+    greatest and brake at the least into the goal; s_r is the highest rest point
+    from which the forward curve reaches the goal's braking curve (searched in
+    steps of s_step below the start).  Not time-optimal in the generated
+    runtime's sense (a Python phase-plane sketch of what the planner would need);
+    the robot's commands from the generated NAME_controls.  Returns (Plan, info)
+    or (None, info)."""
+    from codegen import scene as scene_mod, simulate as sim
+    sc = scene_mod.load(scene_file)
+    lib = api.load(generated)
+    c = lib.case(case)
+    G = sim.Geometry(sc, lib.param_dict(c.params))
+    th = float(c.params.Theta) if theta is None else theta
+    (s0, _), (sg, _) = c.start, c.goal
+    smin, smax = lib.range(c.params)
+
+    def B(s, sd, motion):
+        if not smin <= s <= smax:
+            return None
+        m = motion if abs(sd) < 1e-12 else (1 if sd > 0 else -1)
+        return sim.rigid_sdd_interval(G, s, sd, m, f_max=f_max, theta=th)
+
+    lo, hi = (lambda iv: iv[0]), (lambda iv: iv[1])
+    fall = _curve(B, s0, 0.0, dt, +1, lo, -1, lambda s, sd: sd >= 0 or s <= smin + 1e-6)
+    goal = _curve(B, sg, 0.0, dt, -1, lo, +1, lambda s, sd: s <= smin + 1e-6 or sd <= 0)
+    info = dict(f_max=f_max, theta=th, tried=[])
+    best = None
+    s_r = s0 - s_step
+    while s_r > max(smin, float(fall[0].min())):
+        up = _curve(B, s_r, 0.0, dt, +1, hi, +1, lambda s, sd: sd <= 0 or s >= sg)
+        i = _cross(up[0], up[1], goal[0], goal[1])
+        info["tried"].append((round(s_r, 4), i is not None))
+        if i is not None:
+            brake = _curve(B, s_r, 0.0, dt, -1, hi, -1, lambda s, sd: s >= s0 or sd >= 0)
+            j = _cross(fall[0], fall[1], brake[0], brake[1])
+            if j is not None:
+                best = (s_r, up, i, brake, j)
+                break
+        s_r -= s_step
+    if best is None:
+        return None, info
+    s_r, up, i, brake, j = best
+    # the pieces in time order: fall[:j], brake reversed from the crossing, up[:i], goal reversed
+    kb = _cross(brake[0], brake[1], fall[0], fall[1]) or len(brake[0]) - 1
+    kg = _cross(goal[0], goal[1], up[0], up[1]) or len(goal[0]) - 1
+    pieces = [(fall[0][:j], fall[1][:j], fall[2][:j]),
+              (brake[0][:kb][::-1], brake[1][:kb][::-1], brake[2][:kb][::-1]),
+              (up[0][1:i], up[1][1:i], up[2][1:i]),
+              (goal[0][:kg][::-1], goal[1][:kg][::-1], goal[2][:kg][::-1])]
+    s = np.concatenate([p[0] for p in pieces])
+    sd = np.concatenate([p[1] for p in pieces])
+    sdd = np.concatenate([p[2] for p in pieces])
+    t_knots = np.arange(len(s)) * dt
+    t = np.arange(0.0, t_knots[-1] + 1e-12, period)
+    si, sdi, sddi = (np.interp(t, t_knots, x) for x in (s, sd, sdd))
+    ctl = lib.controls(si, sdi, sddi, params=c.params)
+    info.update(s_rest=s_r, duration=float(t[-1]), scene_params=lib.param_dict(c.params))
+    return Plan(t, si, sdi, sddi, ctl.q_r, ctl.q_r_dot, ctl.q_r_ddot), info

@@ -192,3 +192,106 @@ def test_cli_plays_a_saved_plan(pr, tmp_path, capsys):
     assert sim.main([scene_file("paper_pr"), "--plan", str(f), "--param", "h=1.0"]) in (1, 2)
     assert sim.main([scene_file("paper_pr"), "--plan", str(tmp_path / "missing.npz")]) == 2
     assert sim.main([scene_file("paper_pr"), "--plan", str(f), "--param", "nope=1"]) == 2
+
+
+# ------------------------------------------------------ the rigid model, the controllers
+def _lib(name="paper_pr"):
+    from contactgen import api
+    return api.load(os.path.join(ROOT, "generated", name))
+
+
+@pytest.mark.parametrize("case", [0, 1])
+def test_rigid_model_of_the_feedforward_matches_the_generated_bounds(pr, case):
+    """codegen.simulate's own Newton-Euler LP (numpy and scipy on the scene's
+    geometry, no generated code) gives the generated C's consistent-mode bounds
+    at 40 phase points of each case, and its forces balance the object."""
+    P, sc = pr
+    lib = _lib()
+    c = lib.case(case)
+    G = sim.Geometry(sc, lib.param_dict(c.params))
+    smin, smax = lib.range(c.params)
+    rng = np.random.default_rng(13 + case)
+    s = rng.uniform(smin + 0.02, smax - 0.02, 40)
+    sd = rng.uniform(-2.5, 2.5, 40)
+    b = lib.bounds(s, sd, mode="consistent", params=c.params)
+    checked = 0
+    for i in range(40):
+        if b.status[i] != 0 or b.n[i] != 1 or abs(sd[i]) < 1e-3:
+            continue
+        iv = sim.rigid_sdd_interval(G, s[i], sd[i], 1 if sd[i] > 0 else -1, theta=float(c.params.Theta))
+        assert iv is not None, (s[i], sd[i])
+        np.testing.assert_allclose(iv, (b.lo[i, 0], b.hi[i, 0]), atol=1e-7, err_msg=f"s = {s[i]}, s_dot = {sd[i]}")
+        mid = 0.5 * (iv[0] + iv[1])
+        f, resid = sim.rigid_contact_forces(G, s[i], sd[i], mid)
+        assert resid == 0.0
+        # Newton-Euler by hand: the sum of the forces and the gravity is m a
+        q, dq, ddq = G.q(s[i]), G.dq(s[i]), G.ddq(s[i])
+        acc = dq[:3] * mid + ddq[:3] * sd[i] ** 2
+        np.testing.assert_allclose(sum(f.values()) + G.mass * G.gravity, G.mass * acc[:2], atol=1e-7)
+        checked += 1
+    assert checked >= 25
+
+
+def test_fig4_plans_need_wedge_forces_the_bounds_do_not_cap(pr):
+    """Why fig4 fails (docs/simulation.md): its plan rides Theta through the
+    self-locking wedge, where the rigid model needs kilonewtons at the fingertip;
+    with every contact force capped at 50 N, the block cannot be pushed forward
+    from rest at theta = 0.75 at all, nor accelerated forward at 0.95 at 1 rad/s."""
+    P, sc = pr
+    plan, info = P.plan(1, mode="consistent")
+    G = sim.Geometry(sc, info["scene_params"])
+    k = np.arange(0, len(plan.t), 4)
+    fC = [np.linalg.norm(sim.rigid_contact_forces(G, plan.s[i], plan.sd[i], plan.sdd[i])[0]["C"]) for i in k]
+    assert max(fC) > 1000.0, max(fC)
+    assert sim.rigid_sdd_interval(G, 0.75, 0.0, +1, theta=20.0) == pytest.approx((-20.0, 20.0))
+    assert sim.rigid_sdd_interval(G, 0.75, 0.0, +1, f_max=50.0, theta=20.0)[1] < 0
+    assert sim.rigid_sdd_interval(G, 0.95, 1.0, +1, f_max=50.0, theta=20.0)[1] < -5
+
+
+def test_phase_controller_indexes_the_commands_by_the_blocks_progress(pr):
+    """The time-scaling feedback plays the fig3 margin plan to the goal at the
+    default settings; its plan time runs behind the clock (the block lags the
+    servo), and the default controller is still the open loop in time."""
+    P, sc = pr
+    plan, info = _margin_plan(P)
+    r = sim.rollout(sc, plan, info["scene_params"], controller=sim.Controller("phase"))
+    assert r.passed, r.summary()
+    assert r.t_plan_end > plan.duration + 0.05
+    r_open = sim.rollout(sc, plan, info["scene_params"])
+    assert r_open.t_plan_end == pytest.approx(plan.duration)
+    with pytest.raises(ValueError, match="controller kind"):
+        sim.rollout(sc, plan, info["scene_params"], controller=sim.Controller("closed"))
+
+
+@pytest.mark.slow
+def test_fig4_fails_with_every_controller(pr):
+    """fig4 (consistent mode, zero margin and f_min = 2 N) fails at the default
+    settings open loop, with the rigid model's feed-forward, and with the
+    time-scaling feedback and the feed-forward."""
+    P, sc = pr
+    for po in ({}, {"margin_fmin_C": 2.0}):
+        plan, info = P.plan(1, mode="consistent", plan_overrides=po)
+        for ctl in (sim.Controller(), sim.Controller(feedforward=True),
+                    sim.Controller("phase", time_constant=0.02, feedforward=True)):
+            r = sim.rollout(sc, plan, info["scene_params"], controller=ctl)
+            assert not r.passed, (po, ctl)
+            assert abs(r.s[-1] - math.pi / 2) > 0.3, (po, ctl, r.s[-1])
+
+
+def test_cli_plans_a_case_itself(pr, capsys):
+    gen = os.path.join(ROOT, "generated", "paper_pr")
+    f = scene_file("paper_pr")
+    assert sim.main([f, "--case", "fig3", "--plan-param", "Theta=1", "--generated", gen]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("plan: case fig3, paper mode") and "duration 2.42" in out and "\nPASS" in out
+    # the margins reach the planner: f_min 0.5 N plans longer (2.684 s, docs/simulation.md)
+    assert sim.main([f, "--case", "0", "--plan-param", "Theta=1", "--f-min", "0.5", "--generated", gen]) == 0
+    assert "duration 2.68" in capsys.readouterr().out
+    assert sim.main([f, "--case", "fig3", "--generated", gen]) == 1  # zero margin
+    assert "\nFAIL" in capsys.readouterr().out
+    assert sim.main([f, "--case", "nope", "--generated", gen]) == 2
+    assert sim.main([f, "--case", "fig3", "--delta", "0.05", "--generated", gen]) == 2  # no plan (INFEASIBLE)
+    with pytest.raises(SystemExit) as e:  # argparse: --plan and --case exclude each other
+        sim.main([f, "--case", "fig3", "--plan", "x.npz"])
+    assert e.value.code == 2
+    capsys.readouterr()
