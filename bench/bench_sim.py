@@ -24,17 +24,27 @@ import sim_plans  # noqa: E402
 from codegen import scene as scene_mod  # noqa: E402
 from codegen import simulate as sim  # noqa: E402
 
-PLANS = [  # (scene, label, case, mode, delta, Theta of the plan)
-    ("paper_pr", "fig3 zero margin", 0, "paper", 0.0, 20.0),
-    ("paper_pr", "fig3 Theta 5", 0, "paper", 0.0, 5.0),
-    ("paper_pr", "fig3 Theta 2", 0, "paper", 0.0, 2.0),
-    ("paper_pr", "fig3 Theta 1", 0, "paper", 0.0, 1.0),
-    ("paper_pr", "fig3 delta 0.005", 0, "paper", 0.005, 20.0),
-    ("paper_pr", "fig4 zero margin", 1, "consistent", 0.0, 20.0),
-    ("paper_pr", "fig4 delta 0.1", 1, "consistent", 0.1, 20.0),
-    ("paper_pr", "fig4 delta 0.1 Theta 10", 1, "consistent", 0.1, 10.0),
-    ("paper_rr", "fig3 zero margin", 0, "paper", 0.0, 20.0),
-    ("paper_rr", "fig3 Theta 1", 0, "paper", 0.0, 1.0),
+PLANS = [  # (scene, label, case, mode, delta, Theta of the plan, planner-only params, cc_config fields)
+    ("paper_pr", "fig3 zero margin", 0, "paper", 0.0, 20.0, {}, {}),
+    ("paper_pr", "fig3 Theta 5", 0, "paper", 0.0, 5.0, {}, {}),
+    ("paper_pr", "fig3 Theta 2", 0, "paper", 0.0, 2.0, {}, {}),
+    ("paper_pr", "fig3 Theta 1", 0, "paper", 0.0, 1.0, {}, {}),
+    ("paper_pr", "fig3 delta 0.005", 0, "paper", 0.005, 20.0, {}, {}),
+    ("paper_pr", "fig3 f_min 0.5", 0, "paper", 0.0, 20.0, {"margin_fmin_C": 0.5}, {}),
+    ("paper_pr", "fig3 Theta 1 f_min 0.5", 0, "paper", 0.0, 1.0, {"margin_fmin_C": 0.5}, {}),
+    ("paper_pr", "fig3 sdd_margin 1", 0, "paper", 0.0, 20.0, {}, {"sdd_margin": 1.0}),
+    ("paper_pr", "fig4 zero margin", 1, "consistent", 0.0, 20.0, {}, {}),
+    ("paper_pr", "fig4 delta 0.1", 1, "consistent", 0.1, 20.0, {}, {}),
+    ("paper_pr", "fig4 delta 0.1 Theta 10", 1, "consistent", 0.1, 10.0, {}, {}),
+    ("paper_pr", "fig4 f_min 2", 1, "consistent", 0.0, 20.0, {"margin_fmin_C": 2.0}, {}),
+    ("paper_pr", "fig4 sdd_margin 1", 1, "consistent", 0.0, 20.0, {}, {"sdd_margin": 1.0}),
+    ("paper_rr", "fig3 zero margin", 0, "paper", 0.0, 20.0, {}, {}),
+    ("paper_rr", "fig3 Theta 1", 0, "paper", 0.0, 1.0, {}, {}),
+]
+CONTROLLED = [  # (scene, plan label, controller label, controller): wall time of the other controllers
+    ("paper_pr", "fig3 Theta 1", "phase", sim.Controller("phase")),
+    ("paper_pr", "fig3 Theta 1", "open + feed-forward", sim.Controller(feedforward=True)),
+    ("paper_pr", "fig4 zero margin", "open + feed-forward", sim.Controller(feedforward=True)),
 ]
 
 
@@ -48,15 +58,17 @@ def main():
           f"hold 0.5 s, median of {a.repeat}")
     print(f"{'scene':9s} {'plan':26s} {'duration':>9s} {'cost':>8s} {'verdict':>7s} {'wall':>8s} "
           f"{'RTF':>6s} {'mj_step only':>13s}")
-    for name, lab, case, mode, delta, th in PLANS:
+    plans = {}
+    for name, lab, case, mode, delta, th, po, cfg in PLANS:
         P = sim_plans.planner(name)
         sc = scene_mod.load(ROOT / "scenes" / (name + ".toml"))
-        plan, info = P.plan(case, mode=mode, delta=delta, overrides=dict(Theta=th))
+        plan, info = P.plan(case, mode=mode, delta=delta, overrides=dict(Theta=th), plan_overrides=po, config=cfg)
         key = (name, case, mode)
         if plan is None:
             print(f"{name:9s} {lab:26s} no plan (status {info['status']})")
             continue
-        if delta == 0.0 and th == 20.0:
+        plans[(name, lab)] = (sc, plan, info)
+        if delta == 0.0 and th == 20.0 and not po and not cfg:
             zero[key] = plan.duration
         cost = f"{plan.duration - zero[key]:+.3f}" if key in zero else "-"
         st = base[name]
@@ -80,6 +92,21 @@ def main():
               f"{wall:7.3f}s {r.t[-1] / wall:6.1f} {step_only:12.3f}s")
     print("cost: the plan's duration minus the zero-margin plan's (same scene, case and mode); "
           "RTF: simulated / wall time of the whole rollout")
+    print()
+    print(f"{'scene':9s} {'plan':26s} {'controller':22s} {'verdict':>7s} {'wall':>8s} {'RTF':>6s}")
+    for name, lab, clab, ctl in CONTROLLED:
+        if (name, lab) not in plans:
+            continue
+        sc, plan, info = plans[(name, lab)]
+        st = base[name]
+        walls = []
+        for _ in range(a.repeat):
+            r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
+            walls.append(r.wall_time)
+        wall = statistics.median(walls)
+        print(f"{name:9s} {lab:26s} {clab:22s} {'PASS' if r.passed else 'fail':>7s} {wall:7.3f}s "
+              f"{r.t[-1] / wall:6.1f}")
+    print("feed-forward: the wall time includes the rigid model's LP at every plan sample (scipy HiGHS)")
 
 
 if __name__ == "__main__":

@@ -265,14 +265,16 @@ def _body_frame(G, body, q):
     return o, _rot(phi)
 
 
-def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None):
+def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None, f_min=None, delta=0.0):
     """[min, max] of s'' at (s, s_dot) for the rigid model of rigid_contact_forces
     (sliding contacts on the cone edge against the slip of the given motion sign,
     fixed contacts in their cone), with every contact's force bounded by
     f_max[name] (N: the sum of its cone multipliers; a float for every contact)
-    and |s''| <= theta; None where no s'' is feasible.  Two LPs (HiGHS)."""
+    and |s''| <= theta, at least f_min[name] along each named contact's normal and
+    friction angles reduced by delta (the planner's margins, here in the rigid
+    model); None where no s'' is feasible.  Two LPs (HiGHS)."""
     from scipy.optimize import linprog
-    W, owner, lo = _rigid_columns(G, s, motion)
+    W, owner, lo = _rigid_columns(G, s, motion, f_min, delta)
     q, dq, ddq = G.q(s), G.dq(s), G.ddq(s)
     Mv = np.array([G.mass, G.mass, G.inertia])
     # [-M dq | W] [s''; lambda] = M ddq sd^2 - m g
@@ -296,7 +298,7 @@ def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None):
     return float(r1.x[0]), float(r2.x[0]) if r2.status == 0 else float(r1.x[0])
 
 
-def _rigid_columns(G, s, motion, f_min=None):
+def _rigid_columns(G, s, motion, f_min=None, delta=0.0):
     """Unit-multiplier wrenches (3 x K) on the object at q(s), their contacts and
     directions, and the multipliers' lower bounds (rigid_contact_forces)."""
     sc = G.scene
@@ -311,7 +313,7 @@ def _rigid_columns(G, s, motion, f_min=None):
         n_out = Re @ e["normal"]
         n = -n_out if c.edge_body == "object" else n_out  # the force direction on the object
         t = _perp(n)
-        a = G.friction[c.name]
+        a = G.friction[c.name] - delta
         r = P - q[:2]
         ep, em = n * math.cos(a) + t * math.sin(a), n * math.cos(a) - t * math.sin(a)
         if c.mode == "fixed" or motion == 0:
@@ -348,7 +350,8 @@ def rigid_contact_forces(G, s, sd, sdd, f_min=None):
     sc = G.scene
     q, dq, ddq = G.q(s), G.dq(s), G.ddq(s)
     motion = sd if abs(sd) > 1e-9 else sdd
-    W, owner, lo = _rigid_columns(G, s, 1 if motion > 0 else -1, f_min)
+    # at rest with s'' = 0 (a hold) every contact sticks: full cones
+    W, owner, lo = _rigid_columns(G, s, 0 if motion == 0 else (1 if motion > 0 else -1), f_min)
     acc = dq * sdd + ddq * sd * sd
     b = np.array([G.mass * acc[0], G.mass * acc[1], G.inertia * acc[2]]) - \
         np.array([G.mass * G.gravity[0], G.mass * G.gravity[1], 0.0])
@@ -770,6 +773,8 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
         sdd_pl = np.asarray(plan.sdd, float)
         ff = {c["name"]: np.array([rigid_contact_forces(G, s_pl[i], sd_pl[i], sdd_pl[i])[0][c["name"]]
                                    for i in range(len(t_pl))]) for c in robot_c}
+        hold_f = rigid_contact_forces(G, s_pl[-1], 0.0, 0.0)[0]
+        ff_hold = {c["name"]: hold_f[c["name"]] for c in robot_c}
         qdd_r = np.atleast_2d(np.asarray(plan.q_r_ddot, float))
         jacp = np.zeros((3, M.nv))
         Mfull = np.zeros((M.nv, M.nv))
@@ -779,15 +784,16 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                            (G.arm_points[c["point_body"]])[c["point"]]) for c in robot_c}
 
     def feedforward(x):
-        """joint forces at plan time x: J^T f at each robot contact plus M_rr q_r_ddot"""
+        """joint forces at plan time x: J^T f at each robot contact plus M_rr q_r_ddot;
+        x None: the hold at the goal (at rest, s'' = 0, sticking contacts)"""
         mujoco.mj_fullM(M, d, Mfull)
-        tau_ff = Mfull[np.ix_(vadr_r, vadr_r)] @ interp_rows(qdd_r, x)
-        for name, F in ff.items():
+        tau_ff = Mfull[np.ix_(vadr_r, vadr_r)] @ (interp_rows(qdd_r, x) if x is not None else 0 * qdd_r[-1])
+        for name, F in (ff.items() if x is not None else ff_hold.items()):
             bid, pl_local = tip[name]
             ox, oy, co, si = frame(bid)
             pw = np.array([ox + co * pl_local[0] - si * pl_local[1], 0.0, oy + si * pl_local[0] + co * pl_local[1]])
             mujoco.mj_jac(M, d, jacp, None, pw, bid)
-            f = interp_rows(F, x)
+            f = interp_rows(F, x) if x is not None else F
             tau_ff = tau_ff + jacp[0, vadr_r] * f[0] + jacp[2, vadr_r] * f[1]
         return np.clip(tau_ff, -lim, lim)
     rec_tau = []
@@ -808,7 +814,7 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                 d.ctrl[:] = q_r[-1]
                 cmd["q"], cmd["tau"] = q_r[-1], T_end
                 if ff is not None:
-                    d.qfrc_applied[vadr_r] = feedforward(T_end)
+                    d.qfrc_applied[vadr_r] = feedforward(None)
                 if t_done is None:
                     t_done = d.time
         elif step % steps_per_ctrl == 0:
@@ -827,7 +833,7 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                 d.ctrl[:] = q_r[-1]
                 cmd["q"], cmd["tau"] = q_r[-1], T_end
                 if ff is not None:
-                    d.qfrc_applied[vadr_r] = feedforward(T_end)
+                    d.qfrc_applied[vadr_r] = feedforward(None)
                 if t_done is None:
                     t_done = d.time
         if ctl.kind == "phase" and t_done is not None and d.time >= t_done + st.hold - 1e-9:

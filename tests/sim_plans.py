@@ -52,10 +52,10 @@ class Planner:
         return self.sc.param_dict(p)
 
     def plan(self, index, mode="paper", delta=0.0, dt=1e-3, period=1e-3, overrides=None,
-             plan_overrides=None, s_min=None):
+             plan_overrides=None, s_min=None, config=None):
         """Plan case index with the planner's alpha lowered by delta.  overrides
         change the scene (planner and simulator), plan_overrides only the
-        planner's parameters.  Returns (Plan or None, info dict: status,
+        planner's parameters, config cc_config fields (e.g. sdd_margin).  Returns (Plan or None, info dict: status,
         duration, switches, params of the plan, the scene's params of the case)."""
         p0, start, goal = self.case(index, **(overrides or {}))
         scene_params = self.params_dict(p0)
@@ -66,7 +66,8 @@ class Planner:
         smin, smax = self.sc.range(p)
         # s_min: keep the plan above it (a retreat then brakes before it)
         lo = smin if s_min is None else max(smin, float(s_min))
-        pl = self.sc.plan(start, goal, dt=dt, mode=mode, params=p, check=False, s_min=lo, s_max=smax)
+        pl = self.sc.plan(start, goal, dt=dt, mode=mode, params=p, check=False, s_min=lo, s_max=smax,
+                          **(config or {}))
         info = dict(status=pl.status, params=self.params_dict(p), scene_params=scene_params,
                     start=start, goal=goal, mode=mode, delta=delta,
                     switches=[(w.kind, w.t, w.s, w.s_dot) for w in pl.switches])
@@ -167,14 +168,17 @@ def _cross(sa, sda, sb, sdb):
 
 
 def force_bounded_plan(scene_file, generated, case, f_max, theta=None, dt=1e-3, period=1e-3,
-                       s_step=0.005):
+                       s_step=0.005, s_rest=None, margin=0.0, s_rest_max=None, f_min=None, delta=0.0):
     """A rest-to-rest plan of a case that must retreat first (fig4) from the rigid
     model's admissible s'' with every contact force bounded by f_max (N) and the
     consistent friction sense (codegen.simulate.rigid_sdd_interval): fall back at
     the least s'', brake at the greatest to rest at s_r, push forward at the
     greatest and brake at the least into the goal; s_r is the highest rest point
     from which the forward curve reaches the goal's braking curve (searched in
-    steps of s_step below the start).  Not time-optimal in the generated
+    steps of s_step below the start or from s_rest_max down, or s_rest alone); margin > 0 plans with
+    lo + margin and hi - margin instead (the interval narrower than 2 margin:
+    infeasible); f_min (contact -> N) and delta (rad) as in
+    codegen.simulate.rigid_sdd_interval.  Not time-optimal in the generated
     runtime's sense (a Python phase-plane sketch of what the planner would need);
     the robot's commands from the generated NAME_controls.  Returns (Plan, info)
     or (None, info)."""
@@ -191,14 +195,17 @@ def force_bounded_plan(scene_file, generated, case, f_max, theta=None, dt=1e-3, 
         if not smin <= s <= smax:
             return None
         m = motion if abs(sd) < 1e-12 else (1 if sd > 0 else -1)
-        return sim.rigid_sdd_interval(G, s, sd, m, f_max=f_max, theta=th)
+        iv = sim.rigid_sdd_interval(G, s, sd, m, f_max=f_max, theta=th, f_min=f_min, delta=delta)
+        if iv is None or iv[1] - iv[0] < 2 * margin:
+            return None
+        return iv[0] + margin, iv[1] - margin
 
     lo, hi = (lambda iv: iv[0]), (lambda iv: iv[1])
     fall = _curve(B, s0, 0.0, dt, +1, lo, -1, lambda s, sd: sd >= 0 or s <= smin + 1e-6)
     goal = _curve(B, sg, 0.0, dt, -1, lo, +1, lambda s, sd: s <= smin + 1e-6 or sd <= 0)
     info = dict(f_max=f_max, theta=th, tried=[])
     best = None
-    s_r = s0 - s_step
+    s_r = (s0 - s_step if s_rest_max is None else float(s_rest_max)) if s_rest is None else float(s_rest)
     while s_r > max(smin, float(fall[0].min())):
         up = _curve(B, s_r, 0.0, dt, +1, hi, +1, lambda s, sd: sd <= 0 or s >= sg)
         i = _cross(up[0], up[1], goal[0], goal[1])
@@ -209,6 +216,8 @@ def force_bounded_plan(scene_file, generated, case, f_max, theta=None, dt=1e-3, 
             if j is not None:
                 best = (s_r, up, i, brake, j)
                 break
+        if s_rest is not None:
+            break
         s_r -= s_step
     if best is None:
         return None, info
