@@ -286,6 +286,47 @@ def controller_map(out_path):
     print("wrote", out_path.relative_to(ROOT))
 
 
+FORCE_BOUNDED = (  # (f_max N, margin rad/s^2, f_min at C N, delta rad) of the force-bounded sketch planner
+    (50.0, 0.0, 0.0, 0.0), (200.0, 0.0, 0.0, 0.0), (200.0, 0.5, 2.0, 0.05))
+
+
+def force_bounded_map(out_path):
+    """fig4 planned by tests/sim_plans.force_bounded_plan (the rigid model's bounds
+    with every contact force capped: what the planner would need) and played with
+    the open loop plus feed-forward across the neighbourhood."""
+    P, sc = load("paper_pr")
+    lines = ["| f_max (N) | margin | f_min C (N) | delta | rest at | duration (s) | "
+             + " | ".join(c for c, _ in CONTROLLERS[1:]) + " |", "|---|---|---|---|---|---|" + "---|" * 2]
+    for fmax, margin, fmin, delta in FORCE_BOUNDED:
+        plan, info = sim_plans.force_bounded_plan(ROOT / "scenes" / "paper_pr.toml", ROOT / "generated" / "paper_pr",
+                                                  1, fmax, dt=2e-3, s_step=0.05, margin=margin,
+                                                  f_min={"C": fmin} if fmin else None, delta=delta)
+        head = f"| {fmax:g} | {margin:g} | {fmin:g} | {delta:g} |"
+        if plan is None:
+            lines.append(head + f" no plan (rest tried down to {info['tried'][-1][0] if info['tried'] else '-'}) | - | - | - |")
+            print(lines[-1], flush=True)
+            continue
+        cells = []
+        for _, ctl in CONTROLLERS[1:]:
+            n, ends, first = 0, [], ""
+            for st in sim.neighbourhood(BASE["paper_pr"]):
+                st.record_every = 2
+                r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
+                n += r.passed
+                ends.append(r.final["s"])
+                first = first or (r.reasons[0] if r.reasons else "")
+            cells.append(f"{n}/8 (s_end {min(ends):.2f} ... {max(ends):.2f}; {first})")
+        lines.append(head + f" {info['s_rest']:.3f} | {plan.duration:.3f} | " + " | ".join(cells) + " |")
+        print(lines[-1], flush=True)
+    text = ("<!-- written by examples/sim_figures.py --force-bounded; do not edit -->\n"
+            "paper_pr fig4 planned by tests/sim_plans.py:force_bounded_plan (the rigid model's s'' bounds with "
+            "every contact force <= f_max, planner step 2 ms, rest points tried every 0.05 rad below the start), "
+            "the 8 settings of codegen.simulate.neighbourhood(); passes out of 8, the range of the final s and "
+            "the first failure's first reason.\n\n" + "\n".join(lines) + "\n")
+    out_path.write_text(text)
+    print("wrote", out_path.relative_to(ROOT))
+
+
 def chatter():
     """The contact onset: a quasi-static push of fig3 (3 s quintic) with the
     impedance starting at 0 (the default) and at 0.95 (a hard onset): how often
@@ -329,7 +370,11 @@ def main():
     ap.add_argument("--fig4-trace", action="store_true", help="where fig4 fails")
     ap.add_argument("--controller-map", action="store_true",
                     help="the controllers against the neighbourhood (docs/figures/sim_map_controllers.md)")
+    ap.add_argument("--force-bounded", action="store_true",
+                    help="fig4 with the force-bounded sketch planner (docs/figures/sim_map_force.md)")
     a = ap.parse_args()
+    if a.force_bounded:
+        force_bounded_map(FIG / "sim_map_force.md")
     if a.controller_map:
         controller_map(FIG / "sim_map_controllers.md")
     if a.chatter:

@@ -295,3 +295,31 @@ def test_cli_plans_a_case_itself(pr, capsys):
         sim.main([f, "--case", "fig3", "--plan", "x.npz"])
     assert e.value.code == 2
     capsys.readouterr()
+
+
+def test_fig3_consistent_mode_plans_the_same_and_passes(pr):
+    """fig3 goes forward only, so both friction senses give the same plan (the
+    acceptance in paper mode holds in consistent mode with the same rollouts)."""
+    P, sc = pr
+    a, _ = _margin_plan(P)
+    b, info = P.plan(0, mode="consistent", overrides=dict(Theta=1.0))
+    np.testing.assert_allclose(b.s, a.s, atol=1e-9)
+    np.testing.assert_allclose(b.q_r, a.q_r, atol=1e-9)
+    r = sim.rollout(sc, b, info["scene_params"])
+    assert r.passed, r.summary()
+
+
+@pytest.mark.slow
+def test_rr_arm_fig3_margin_passes_and_zero_margin_fails_across_the_neighbourhood(rr):
+    P, sc = rr
+    base = sim.Settings(kp_revolute=4e4)  # the RR arm's 1.2 m links: docs/simulation.md
+    plan, info = P.plan(0, mode="paper", overrides=dict(Theta=1.0))
+    zero, zinfo = P.plan(0, mode="paper")
+    bad = []
+    for st in sim.neighbourhood(base):
+        r = sim.rollout(sc, plan, info["scene_params"], st)
+        if not r.passed:
+            bad.append(f"RR margin plan fails at {sim.label(st, base)}: {r.reasons}")
+        if sim.rollout(sc, zero, zinfo["scene_params"], st).passed:
+            bad.append(f"RR zero margin passes at {sim.label(st, base)}")
+    assert not bad, "\n".join(bad)
