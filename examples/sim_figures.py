@@ -7,7 +7,8 @@
 Figures (docs/figures/): sim_fig3.png and sim_fig4.png, s(t) of the plan and
 of the rollout with each contact's state, with and without margins;
 sim_fig3.gif, an animation of block, step and arm from the fig3 rollout with
-its margin.  The map (docs/figures/sim_map.md): every plan (scene, case,
+its margin.  --controller-map and --force-bounded: the maps of docs/simulation.md,
+"Why fig4 fails".  The map (docs/figures/sim_map.md): every plan (scene, case,
 mode, margins) against the neighbourhood of settings of
 codegen.simulate.neighbourhood(), pass count and the first reason of each
 failure, and the negative controls.
@@ -153,6 +154,9 @@ def figures():
         pl, inf = P.plan(1, mode=mode, delta=delta, overrides=dict(Theta=th))
         r = sim.rollout(sc, pl, inf["scene_params"], st)
         rows.append((f"fig4, {mode} mode, delta = {delta:g}, Theta = {th:g}", pl, r))
+    pl, inf = P.plan(1, mode="consistent", plan_overrides=dict(margin_fmin_C=2.0))
+    r = sim.rollout(sc, pl, inf["scene_params"], st, controller=sim.Controller(feedforward=True))
+    rows.append(("fig4, consistent mode, f_min = 2 N, open loop + feed-forward", pl, r))
     plot_rollouts(rows, FIG / "sim_fig4.png", "paper_pr fig4 (h = l), MuJoCo at " + sim.label(st))
     gif(sc, P, r_m3, mi3, FIG / "sim_fig3.gif")
 
@@ -314,7 +318,7 @@ def force_bounded_map(out_path):
                 r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
                 n += r.passed
                 ends.append(r.final["s"])
-                first = first or (r.reasons[0] if r.reasons else "")
+                first = first or (r.reasons[0].replace("|", "\\|") if r.reasons else "")
             cells.append(f"{n}/8 (s_end {min(ends):.2f} ... {max(ends):.2f}; {first})")
         lines.append(head + f" {info['s_rest']:.3f} | {plan.duration:.3f} | " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
