@@ -766,6 +766,7 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
         w = u - i
         return A[i] if len(t_pl) == 1 else (1 - w) * A[i] + w * A[i + 1]
 
+    wall0 = time.perf_counter()  # the wall time includes the feed-forward's LPs
     cmd = dict(q=q_r[0].copy(), tau=0.0)
     ff = None
     if ctl.feedforward:
@@ -799,7 +800,6 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     rec_tau = []
     steps_per_ctrl = max(1, int(round(period / st.timestep)))
     tau, t_done, si_o = 0.0, None, G.s_index
-    wall0 = time.perf_counter()
     mujoco.mj_forward(M, d)
     record()
     for step in range(n_steps):
