@@ -107,6 +107,35 @@ def label(st, base=None):
 
 
 @dataclass
+class Controller:
+    """The controller the rollout uses (docs/simulation.md, "The controller").
+
+    kind "open": the plan's commands by time, q_ref(t), q_ref_dot(t), zero-order
+    hold at the control period (open loop).
+
+    kind "phase": time-scaling feedback.  The commands are indexed by a plan time
+    tau that the controller advances from the object's measured s: every control
+    period, the block's lead over the plan in time, e = (s - s_plan(tau)) /
+    s_dot_plan(tau) (0 where |s_dot_plan| < speed_floor, e.g. at a turnaround),
+    sets the rate dtau/dt = clip(1 + e / time_constant, rate_min, rate_max); the
+    servo gets q_r(tau) and q_r_dot(tau) dtau/dt.  When the block lags, the
+    arm's motion waits for it instead of running on; when it runs ahead, the arm
+    catches up.  The rollout then ends when tau reaches the plan's end (or at
+    max_stretch times its duration), and the hold follows.
+    """
+    kind: str = "open"
+    time_constant: float = 0.05  # s
+    rate_min: float = 0.0
+    rate_max: float = 2.0
+    speed_floor: float = 0.05  # rad/s (or m/s)
+    max_stretch: float = 3.0
+    # feed-forward joint forces from the rigid model (either kind): J^T f for the force f
+    # on the object at each robot contact (rigid_contact_forces at the plan's s, s_dot, s''),
+    # plus the arm's own M(q) q_r_ddot; added to the servo's output (MuJoCo qfrc_applied)
+    feedforward: bool = False
+
+
+@dataclass
 class Criteria:
     goal_tol: float = 0.05  # rad (or m): |s - s_goal| at the end and throughout the hold
     rest_speed: float = 0.05  # |s_dot| at the end of the hold
@@ -189,6 +218,7 @@ class Geometry:
         self.q_names = pth.names
         self._q = sp.lambdify(S, [e.subs(subs) for e in pth.q], "math")
         self._dq = sp.lambdify(S, [sp.diff(e, S).subs(subs) for e in pth.q], "math")
+        self._ddq = sp.lambdify(S, [sp.diff(e, S, 2).subs(subs) for e in pth.q], "math")
         if scene.s_coord not in ("x", "y", "theta"):
             raise ValueError("not supported: the path parameter must be an object coordinate")
         self.s_index = ("x", "y", "theta").index(scene.s_coord)
@@ -198,6 +228,9 @@ class Geometry:
 
     def dq(self, s):
         return np.array(self._dq(float(s)), float)
+
+    def ddq(self, s):
+        return np.array(self._ddq(float(s)), float)
 
     def arm_frames(self, arm, q_r):
         """World origin and angle of each joint's frame and of the end frame."""
@@ -212,6 +245,130 @@ class Geometry:
             else:
                 phi = phi + qj
         return out, (o, phi)
+
+
+# ------------------------------------------------- rigid-model contact forces
+def _perp(v):
+    return np.array([-v[1], v[0]])
+
+
+def _body_frame(G, body, q):
+    """origin and rotation of body (object, environment or an arm's end frame) at configuration q"""
+    if body == "object":
+        return q[:2], _rot(q[2])
+    if body == "environment":
+        return np.zeros(2), np.eye(2)
+    k = [a["name"] for a in G.arms].index(body)
+    names = [j["name"] for j in G.arms[k]["joints"]]
+    qr = dict(zip(G.q_names[3:], q[3:]))
+    _, (o, phi) = G.arm_frames(k, [qr[n] for n in names])
+    return o, _rot(phi)
+
+
+def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None, f_min=None, delta=0.0):
+    """[min, max] of s'' at (s, s_dot) for the rigid model of rigid_contact_forces
+    (sliding contacts on the cone edge against the slip of the given motion sign,
+    fixed contacts in their cone), with every contact's force bounded by
+    f_max[name] (N: the sum of its cone multipliers; a float for every contact)
+    and |s''| <= theta, at least f_min[name] along each named contact's normal and
+    friction angles reduced by delta (the planner's margins, here in the rigid
+    model); None where no s'' is feasible.  Two LPs (HiGHS)."""
+    from scipy.optimize import linprog
+    W, owner, lo = _rigid_columns(G, s, motion, f_min, delta)
+    q, dq, ddq = G.q(s), G.dq(s), G.ddq(s)
+    Mv = np.array([G.mass, G.mass, G.inertia])
+    # [-M dq | W] [s''; lambda] = M ddq sd^2 - m g
+    A = np.hstack([(-Mv * dq[:3]).reshape(3, 1), W])
+    b = Mv * ddq[:3] * sd * sd - np.array([G.mass * G.gravity[0], G.mass * G.gravity[1], 0.0])
+    bounds = [(-theta, theta) if theta else (-1e4, 1e4)] + list(zip(lo, [None] * len(lo)))
+    A_ub, b_ub = None, None
+    if f_max is not None:
+        names = [c.name for c in G.scene.contacts]
+        fm = f_max if isinstance(f_max, dict) else {n: float(f_max) for n in names}
+        rows = []
+        for n, v in fm.items():
+            rows.append(np.r_[0.0, [1.0 if o == n else 0.0 for o, _ in owner]])
+        A_ub, b_ub = np.array(rows), np.array(list(fm.values()))
+    c = np.zeros(A.shape[1])
+    c[0] = 1.0
+    r1 = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A, b_eq=b, bounds=bounds, method="highs")
+    if r1.status != 0:
+        return None
+    r2 = linprog(-c, A_ub=A_ub, b_ub=b_ub, A_eq=A, b_eq=b, bounds=bounds, method="highs")
+    return float(r1.x[0]), float(r2.x[0]) if r2.status == 0 else float(r1.x[0])
+
+
+def _rigid_columns(G, s, motion, f_min=None, delta=0.0):
+    """Unit-multiplier wrenches (3 x K) on the object at q(s), their contacts and
+    directions, and the multipliers' lower bounds (rigid_contact_forces)."""
+    sc = G.scene
+    q, dq = G.q(s), G.dq(s)
+    cols, owner, lo = [], [], []
+    for c in sc.contacts:
+        e = G.edges[(c.edge_body, c.edge)]
+        pts = {"object": G.obj_points, "environment": G.env_points}.get(c.point_body) or G.arm_points[c.point_body]
+        o, R = _body_frame(G, c.point_body, q)
+        P = o + R @ pts[c.point]
+        _, Re = _body_frame(G, c.edge_body, q)
+        n_out = Re @ e["normal"]
+        n = -n_out if c.edge_body == "object" else n_out  # the force direction on the object
+        t = _perp(n)
+        a = G.friction[c.name] - delta
+        r = P - q[:2]
+        ep, em = n * math.cos(a) + t * math.sin(a), n * math.cos(a) - t * math.sin(a)
+        if c.mode == "fixed" or motion == 0:
+            gens = [ep, em]
+        else:
+            # the object's material point at P against the environment (the paper's
+            # scenes slide only object points on the environment and the environment's
+            # points on the object)
+            v = dq[:2] + dq[2] * _perp(r)
+            gens = [em if float(t @ v) * motion > 0 else ep]
+        for f in gens:
+            cols.append(np.array([f[0], f[1], r[0] * f[1] - r[1] * f[0]]))
+            owner.append((c.name, f))
+            lo.append(0.0)
+        fm = (f_min or {}).get(c.name, 0.0)
+        if fm > 0:
+            cols.append(np.array([n[0], n[1], r[0] * n[1] - r[1] * n[0]]))
+            owner.append((c.name, n))
+            lo.append(fm)
+    return np.array(cols).T, owner, lo
+
+
+def rigid_contact_forces(G, s, sd, sdd, f_min=None):
+    """The forces on the object (world, per contact name) of the rigid model at
+    (s, s_dot, s''): Newton-Euler of the object with each sliding contact's
+    force on the friction-cone edge that opposes its actual slip (the
+    'consistent' sense; at s_dot = 0 the sense of s''), fixed contacts anywhere
+    in their cone with at least f_min[name] along the normal, the scene's own
+    friction angles.  Of the forces that balance (internal forces of a wedge
+    leave a family), the one with the least force at the robot's contacts (an
+    LP, scipy's HiGHS).  Returns (dict name -> 2-vector, residual): a residual
+    > 0 is the least-squares misfit where no such forces exist."""
+    from scipy.optimize import linprog, nnls
+    sc = G.scene
+    q, dq, ddq = G.q(s), G.dq(s), G.ddq(s)
+    motion = sd if abs(sd) > 1e-9 else sdd
+    # at rest with s'' = 0 (a hold) every contact sticks: full cones
+    W, owner, lo = _rigid_columns(G, s, 0 if motion == 0 else (1 if motion > 0 else -1), f_min)
+    acc = dq * sdd + ddq * sd * sd
+    b = np.array([G.mass * acc[0], G.mass * acc[1], G.inertia * acc[2]]) - \
+        np.array([G.mass * G.gravity[0], G.mass * G.gravity[1], 0.0])
+    on_robot = {c.name for c in sc.contacts if c.point_body not in ("object", "environment")}
+    # the least force at the robot's contacts (and, of those, a little the least elsewhere)
+    weight = [1.0 if name in on_robot else 1e-3 for name, _ in owner]
+    res = linprog(np.array(weight), A_eq=W, b_eq=b, bounds=list(zip(lo, [None] * len(lo))), method="highs")
+    if res.status == 0:
+        lam, resid = res.x, 0.0
+    else:
+        shift = W @ np.array(lo)
+        x, rn = nnls(W, b - shift)
+        lam, resid = x + np.array(lo), float(rn)
+    out = {c.name: np.zeros(2) for c in sc.contacts}
+    for (name, f), lk in zip(owner, lam):
+        out[name] = out[name] + lk * f
+    return out, resid
 
 
 # --------------------------------------------------------------------- model
@@ -479,12 +636,17 @@ def _as_scene(scene):
     return scene
 
 
-def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None, model=None):
+def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None, model=None,
+            controller=None):
     """Play plan (attributes t, s, sd, sdd, q_r, q_r_dot, q_r_ddot: numpy arrays
     at a control period) on the MuJoCo model of scene with the physical
-    parameter values params, hold the end for settings.hold, and judge it."""
+    parameter values params through the controller (Controller(), open loop in
+    time, by default), hold the end for settings.hold, and judge it."""
     import mujoco
     st = settings or Settings()
+    ctl = controller or Controller()
+    if ctl.kind not in ("open", "phase"):
+        raise ValueError(f"unknown controller kind {ctl.kind!r} (open, phase)")
     cr = criteria or Criteria()
     scene = _as_scene(scene)
     t_pl = np.asarray(plan.t, float)
@@ -510,6 +672,9 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     period = float(t_pl[1] - t_pl[0]) if len(t_pl) > 1 else st.timestep
     T_end = float(t_pl[-1])
     n_steps = int(math.ceil((T_end + st.hold) / st.timestep - 1e-9))
+    sd_pl = np.asarray(plan.sd, float)
+    if ctl.kind == "phase":
+        n_steps = int(math.ceil((ctl.max_stretch * T_end + st.hold) / st.timestep - 1e-9))
     s_goal = float(s_pl[-1]) if s_goal is None else float(s_goal)
     names = [c["name"] for c in model.contacts]
     rec_t, rec_q, rec_v, rec_ref = [], [], [], []
@@ -591,21 +756,93 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
             f_n = float(F @ nrm)
             fn[n].append(f_n)
             ft[n].append(float(np.linalg.norm(F - f_n * nrm)))
-        k = min(int(d.time / period + 1e-9), len(t_pl) - 1)
-        rec_ref.append(q_r[k].copy())
+        rec_ref.append(cmd["q"].copy())
+        rec_tau.append(cmd["tau"])
 
-    wall0 = time.perf_counter()
+    def interp_rows(A, x):
+        """rows of A (samples x joints) at plan time x, linear between samples"""
+        u = min(max(x / period, 0.0), len(t_pl) - 1.0)
+        i = min(int(u), len(t_pl) - 2) if len(t_pl) > 1 else 0
+        w = u - i
+        return A[i] if len(t_pl) == 1 else (1 - w) * A[i] + w * A[i + 1]
+
+    wall0 = time.perf_counter()  # the wall time includes the feed-forward's LPs
+    cmd = dict(q=q_r[0].copy(), tau=0.0)
+    ff = None
+    if ctl.feedforward:
+        robot_c = [c for c in model.contacts if c["point_body"] not in ("object", "environment")]
+        sdd_pl = np.asarray(plan.sdd, float)
+        ff = {c["name"]: np.array([rigid_contact_forces(G, s_pl[i], sd_pl[i], sdd_pl[i])[0][c["name"]]
+                                   for i in range(len(t_pl))]) for c in robot_c}
+        hold_f = rigid_contact_forces(G, s_pl[-1], 0.0, 0.0)[0]
+        ff_hold = {c["name"]: hold_f[c["name"]] for c in robot_c}
+        qdd_r = np.atleast_2d(np.asarray(plan.q_r_ddot, float))
+        jacp = np.zeros((3, M.nv))
+        Mfull = np.zeros((M.nv, M.nv))
+        lim = np.array([st.force_limit if M.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE else st.torque_limit
+                        for j in model.arm_joints])
+        tip = {c["name"]: (bid_of[c["point_body"]],
+                           (G.arm_points[c["point_body"]])[c["point"]]) for c in robot_c}
+
+    def feedforward(x):
+        """joint forces at plan time x: J^T f at each robot contact plus M_rr q_r_ddot;
+        x None: the hold at the goal (at rest, s'' = 0, sticking contacts)"""
+        mujoco.mj_fullM(M, d, Mfull)
+        tau_ff = Mfull[np.ix_(vadr_r, vadr_r)] @ (interp_rows(qdd_r, x) if x is not None else 0 * qdd_r[-1])
+        for name, F in (ff.items() if x is not None else ff_hold.items()):
+            bid, pl_local = tip[name]
+            ox, oy, co, si = frame(bid)
+            pw = np.array([ox + co * pl_local[0] - si * pl_local[1], 0.0, oy + si * pl_local[0] + co * pl_local[1]])
+            mujoco.mj_jac(M, d, jacp, None, pw, bid)
+            f = interp_rows(F, x) if x is not None else F
+            tau_ff = tau_ff + jacp[0, vadr_r] * f[0] + jacp[2, vadr_r] * f[1]
+        return np.clip(tau_ff, -lim, lim)
+    rec_tau = []
+    steps_per_ctrl = max(1, int(round(period / st.timestep)))
+    tau, t_done, si_o = 0.0, None, G.s_index
     mujoco.mj_forward(M, d)
     record()
     for step in range(n_steps):
-        k = int(d.time / period + 1e-9)  # zero-order hold of the commands
-        if k < len(t_pl) - 1:
-            d.ctrl[:] = q_r[k] + ratio * qd_r[k]
-        else:
-            d.ctrl[:] = q_r[-1]
+        if ctl.kind == "open":
+            k = int(d.time / period + 1e-9)  # zero-order hold of the commands
+            if k < len(t_pl) - 1:
+                d.ctrl[:] = q_r[k] + ratio * qd_r[k]
+                cmd["q"], cmd["tau"] = q_r[k], t_pl[k]
+                if ff is not None:
+                    d.qfrc_applied[vadr_r] = feedforward(t_pl[k])
+            else:
+                d.ctrl[:] = q_r[-1]
+                cmd["q"], cmd["tau"] = q_r[-1], T_end
+                if ff is not None:
+                    d.qfrc_applied[vadr_r] = feedforward(None)
+                if t_done is None:
+                    t_done = d.time
+        elif step % steps_per_ctrl == 0:
+            if tau < T_end:
+                s_m, sd_m = float(d.qpos[qadr_o[si_o]]), float(d.qvel[vadr_o[si_o]])
+                s_ref, sd_ref = float(np.interp(tau, t_pl, s_pl)), float(np.interp(tau, t_pl, sd_pl))
+                lead = (s_m - s_ref) / sd_ref if abs(sd_ref) >= ctl.speed_floor else 0.0
+                rate = min(max(1.0 + lead / ctl.time_constant, ctl.rate_min), ctl.rate_max)
+                tau_next = min(tau + rate * period, T_end)
+                cmd["q"], cmd["tau"] = interp_rows(q_r, tau), tau
+                d.ctrl[:] = cmd["q"] + ratio * interp_rows(qd_r, tau) * rate
+                if ff is not None:
+                    d.qfrc_applied[vadr_r] = feedforward(tau)
+                tau = tau_next
+            else:
+                d.ctrl[:] = q_r[-1]
+                cmd["q"], cmd["tau"] = q_r[-1], T_end
+                if ff is not None:
+                    d.qfrc_applied[vadr_r] = feedforward(None)
+                if t_done is None:
+                    t_done = d.time
+        if ctl.kind == "phase" and t_done is not None and d.time >= t_done + st.hold - 1e-9:
+            break
         mujoco.mj_step(M, d)
         if (step + 1) % st.record_every == 0 or step == n_steps - 1:
             record()
+    if t_done is None:
+        t_done = d.time
     wall = time.perf_counter() - wall0
 
     t = np.array(rec_t)
@@ -614,7 +851,9 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     si = G.s_index
     s = Q[:, si]
     sdot = V[:, si]
-    s_plan = np.interp(t, t_pl, s_pl)
+    # the plan at the same times: by time (open loop) or at the controller's plan time tau
+    s_plan = np.interp(np.array(rec_tau) if ctl.kind == "phase" else t, t_pl, s_pl)
+    T_end = float(t_done) if ctl.kind == "phase" else T_end
     gap = {n: np.array(v) for n, v in gaps.items()}
     slip = {n: np.array(v) for n, v in slips.items()}
     fnd = {n: np.array(v) for n, v in fn.items()}
@@ -644,6 +883,72 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                    not reasons, reasons, wall, asdict(st), asdict(cr), names)
 
 
+# ----------------------------------------------------------- planning a case
+@dataclass
+class PlanArrays:
+    """A resampled plan: t, s, sd, sdd (m,) and q_r, q_r_dot, q_r_ddot (m, nq_r)."""
+    t: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    q_r: np.ndarray
+    q_r_dot: np.ndarray
+    q_r_ddot: np.ndarray
+
+    @property
+    def duration(self):
+        return float(self.t[-1])
+
+
+def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0.0, plan_params=None,
+              dt=1e-3, period=1e-3, generated=None):
+    """Plan a case of the scene file (its name or index) through the Python API
+    (codegen.api.build: generated and compiled once, cached; or api.load of the
+    already generated directory `generated`) with the margins: f_min (N) on every
+    margin_fmin_<contact> field (a float, or a dict contact -> N), delta on
+    margin_delta, sdd_margin on cc_config.sdd_margin; plan_params change the
+    planner's parameters only (e.g. {"Theta": 1}).  Resampled at period with the
+    robot's commands.  Returns (PlanArrays, info): info has status, duration,
+    switches, the planner's params and the physical params of the case (what
+    rollout takes).  A plan that fails raises api.StatusError."""
+    from . import api
+    scene_file = Path(scene_file)
+    sc = scene_mod.load(scene_file)
+    names = [c.name for c in sc.cases]
+    if isinstance(case, str) and not case.isdigit():
+        if case not in names:
+            raise ValueError(f"{scene_file.name}: no case {case!r} (cases: {', '.join(names) or 'none'})")
+        index = names.index(case)
+    else:
+        index = int(case)
+        if not 0 <= index < len(names):
+            raise ValueError(f"{scene_file.name}: no case {index} ({len(names)} cases)")
+    lib = api.load(generated) if generated else api.build(scene_file)
+    c = lib.case(index)
+    physical = lib.param_dict(c.params)
+    p = lib.case(index).params
+    fm_fields = [k for k in lib.param_names if k.startswith(scene_mod.MARGIN_PREFIX + "fmin_")]
+    fm = f_min if isinstance(f_min, dict) else {k[len(scene_mod.MARGIN_PREFIX + "fmin_"):]: f_min for k in fm_fields}
+    for name, v in fm.items():
+        field_name = scene_mod.MARGIN_PREFIX + "fmin_" + name
+        if field_name not in fm_fields:
+            raise ValueError(f"{scene_file.name}: no robot contact {name!r} with a force margin "
+                             f"(fields: {', '.join(fm_fields) or 'none'})")
+        setattr(p, field_name, float(v))
+    if delta:
+        setattr(p, scene_mod.MARGIN_PREFIX + "delta", float(delta))
+    for k, v in (plan_params or {}).items():
+        if k not in lib.param_names:
+            raise ValueError(f"{scene_file.name}: no parameter {k!r}")
+        setattr(p, k, float(v))
+    pl = lib.plan(c.start, c.goal, dt=dt, mode=mode, params=p, sdd_margin=float(sdd_margin))
+    r = pl.resample(period)
+    info = dict(status=pl.status, duration=pl.duration, case=names[index], mode=mode,
+                switches=[(w.name, w.t, w.s, w.s_dot) for w in pl.switches],
+                params=lib.param_dict(p), scene_params=physical)
+    return PlanArrays(r.t, r.s, r.s_dot, r.s_ddot, r.q_r, r.q_r_dot, r.q_r_ddot), info
+
+
 # ----------------------------------------------------------------------- CLI
 def _load_plan_file(path):
     """A plan saved by numpy: an .npz with t, s, sd, sdd, q_r, q_r_dot, q_r_ddot."""
@@ -664,23 +969,61 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="contactgen simulate",
                                  description="Play a resampled plan on a MuJoCo model of the scene (headless).")
     ap.add_argument("scene", help="the scene file (TOML)")
-    ap.add_argument("--plan", required=True,
-                    help=".npz with t, s, sd, sdd, q_r, q_r_dot, q_r_ddot (q_r arrays: samples x joints)")
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--plan",
+                     help=".npz with t, s, sd, sdd, q_r, q_r_dot, q_r_ddot (q_r arrays: samples x joints)")
+    src.add_argument("--case", help="plan this case of the scene (its name or index) through the Python API")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                    help="a physical parameter of the scene (e.g. h=0.3); repeatable")
+                    help="a physical parameter of the scene (e.g. h=0.3); repeatable (with --case: the "
+                         "case's own values by default)")
+    pg = ap.add_argument_group("planning a --case")
+    pg.add_argument("--mode", choices=("paper", "consistent"), default="paper")
+    pg.add_argument("--f-min", type=float, default=0.0, help="least normal force at every robot contact (N)")
+    pg.add_argument("--delta", type=float, default=0.0, help="friction margin (rad): the planner's alpha - delta")
+    pg.add_argument("--sdd-margin", type=float, default=0.0, help="cc_config.sdd_margin (rad/s^2)")
+    pg.add_argument("--plan-param", action="append", default=[], metavar="NAME=VALUE",
+                    help="a parameter of the planner only (e.g. Theta=1); repeatable")
+    pg.add_argument("--dt", type=float, default=1e-3, help="the planner's step (s)")
+    pg.add_argument("--period", type=float, default=1e-3, help="the control period of the commands (s)")
+    pg.add_argument("--generated", help="the scene's generated C directory (default: generate and cache)")
+    cg = ap.add_argument_group("the controller (docs/simulation.md)")
+    cg.add_argument("--controller", choices=("open", "phase"), default="open")
+    cg.add_argument("--time-constant", type=float, default=Controller().time_constant)
+    cg.add_argument("--feedforward", action="store_true", help="joint forces from the rigid model")
     for f, v in asdict(Settings()).items():
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             ap.add_argument("--" + f.replace("_", "-"), type=type(v), default=v)
     ap.add_argument("--save", help="write the rollout's arrays to this .npz")
     a = ap.parse_args(argv)
+    def pairs(items, what):
+        out = {}
+        for kv in items:
+            k, eq, v = kv.partition("=")
+            if not eq:
+                raise ValueError(f"{what} {kv!r}: NAME=VALUE expected")
+            out[k] = float(v)
+        return out
+
     try:
-        params = {}
-        for kv in a.param:
-            k, _, v = kv.partition("=")
-            params[k] = float(v)
+        params = pairs(a.param, "--param")
         st = Settings(**{f: getattr(a, f) for f, v in asdict(Settings()).items()
                          if isinstance(v, (int, float)) and not isinstance(v, bool)})
-        res = rollout(a.scene, _load_plan_file(a.plan), params, st)
+        ctl = Controller(kind=a.controller, time_constant=a.time_constant, feedforward=a.feedforward)
+        if a.case is not None:
+            from .api import ContactgenError
+            try:
+                plan, info = plan_case(a.scene, a.case, mode=a.mode, f_min=a.f_min, delta=a.delta,
+                                       sdd_margin=a.sdd_margin, plan_params=pairs(a.plan_param, "--plan-param"),
+                                       dt=a.dt, period=a.period, generated=a.generated)
+            except ContactgenError as exc:
+                raise ValueError(f"planning case {a.case}: {exc}") from exc
+            print(f"plan: case {info['case']}, {a.mode} mode, f_min {a.f_min:g} N, delta {a.delta:g}, "
+                  f"sdd_margin {a.sdd_margin:g}: duration {info['duration']:.4f} s, "
+                  f"switches {', '.join(f'{k} at t = {t:.3f}' for k, t, _, _ in info['switches']) or 'none'}")
+            params = dict(info["scene_params"], **params)
+        else:
+            plan = _load_plan_file(a.plan)
+        res = rollout(a.scene, plan, params, st, controller=ctl)
     except (ValueError, OSError, SceneError) as exc:
         print(f"contactgen simulate: {exc}", file=sys.stderr)
         return 2

@@ -7,7 +7,8 @@
 Figures (docs/figures/): sim_fig3.png and sim_fig4.png, s(t) of the plan and
 of the rollout with each contact's state, with and without margins;
 sim_fig3.gif, an animation of block, step and arm from the fig3 rollout with
-its margin.  The map (docs/figures/sim_map.md): every plan (scene, case,
+its margin.  --controller-map and --force-bounded: the maps of docs/simulation.md,
+"Why fig4 fails".  The map (docs/figures/sim_map.md): every plan (scene, case,
 mode, margins) against the neighbourhood of settings of
 codegen.simulate.neighbourhood(), pass count and the first reason of each
 failure, and the negative controls.
@@ -153,6 +154,9 @@ def figures():
         pl, inf = P.plan(1, mode=mode, delta=delta, overrides=dict(Theta=th))
         r = sim.rollout(sc, pl, inf["scene_params"], st)
         rows.append((f"fig4, {mode} mode, delta = {delta:g}, Theta = {th:g}", pl, r))
+    pl, inf = P.plan(1, mode="consistent", plan_overrides=dict(margin_fmin_C=2.0))
+    r = sim.rollout(sc, pl, inf["scene_params"], st, controller=sim.Controller(feedforward=True))
+    rows.append(("fig4, consistent mode, f_min = 2 N, open loop + feed-forward", pl, r))
     plot_rollouts(rows, FIG / "sim_fig4.png", "paper_pr fig4 (h = l), MuJoCo at " + sim.label(st))
     gif(sc, P, r_m3, mi3, FIG / "sim_fig3.gif")
 
@@ -246,6 +250,87 @@ def run_map(out_path, plans=None, controls=True):
     print("wrote", out_path.relative_to(ROOT))
 
 
+CONTROLLERS = (("open loop", sim.Controller()),
+               ("open loop + feed-forward", sim.Controller(feedforward=True)),
+               ("phase (T = 20 ms) + feed-forward", sim.Controller("phase", time_constant=0.02, feedforward=True)))
+
+
+def controller_map(out_path):
+    """Every controller of CONTROLLERS against the neighbourhood, for the margin and
+    zero-margin plans of fig3, fig4 in both modes (zero margin and f_min = 2 N) and the
+    negative controls (docs/simulation.md, "The controller")."""
+    P, sc = load("paper_pr")
+    m3, mi3 = P.plan(0, mode="paper", overrides=dict(Theta=MARGIN_THETA))
+    plans = [("fig3 paper Theta=20 (zero margin)",) + P.plan(0, mode="paper"),
+             (f"fig3 paper Theta={MARGIN_THETA:g}", m3, mi3),
+             ("fig4 consistent zero margin",) + P.plan(1, mode="consistent"),
+             ("fig4 consistent f_min=2",) + P.plan(1, mode="consistent", plan_overrides=dict(margin_fmin_C=2.0)),
+             ("fig4 paper zero margin",) + P.plan(1, mode="paper")]
+    f4, fi4 = P.plan(1, mode="paper")
+    plans += [("negative: fig3 Theta=1 compressed x1.5", P.compressed(0, m3, 1.5, params=P.case(0)[0]), mi3),
+              (f"negative: fig4 direct (quintic, {f4.duration:.3f} s)", P.direct(1, f4.duration), fi4)]
+    lines = ["| plan | duration (s) | " + " | ".join(c for c, _ in CONTROLLERS) + " |",
+             "|---|---|" + "---|" * len(CONTROLLERS)]
+    for lab, plan, info in plans:
+        cells = []
+        for _, ctl in CONTROLLERS:
+            n, ends = 0, []
+            for st in sim.neighbourhood(BASE["paper_pr"]):
+                st.record_every = 2
+                r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
+                n += r.passed
+                ends.append(r.final["s"])
+            cells.append(f"{n}/8 (s_end {min(ends):.2f} ... {max(ends):.2f})")
+        lines.append(f"| {lab} | {plan.duration:.3f} | " + " | ".join(cells) + " |")
+        print(lines[-1], flush=True)
+    text = ("<!-- written by examples/sim_figures.py --controller-map; do not edit -->\n"
+            "paper_pr, the 8 settings of codegen.simulate.neighbourhood(), codegen.simulate.Criteria(); "
+            "passes out of 8 and the range of the final s.\n\n" + "\n".join(lines) + "\n")
+    out_path.write_text(text)
+    print("wrote", out_path.relative_to(ROOT))
+
+
+FORCE_BOUNDED = (  # (f_max N, margin rad/s^2, f_min at C N, delta rad) of the force-bounded sketch planner
+    (50.0, 0.0, 0.0, 0.0), (200.0, 0.0, 0.0, 0.0), (200.0, 0.5, 2.0, 0.05))
+
+
+def force_bounded_map(out_path):
+    """fig4 planned by tests/sim_plans.force_bounded_plan (the rigid model's bounds
+    with every contact force capped: what the planner would need) and played with
+    the open loop plus feed-forward across the neighbourhood."""
+    P, sc = load("paper_pr")
+    lines = ["| f_max (N) | margin | f_min C (N) | delta | rest at | duration (s) | "
+             + " | ".join(c for c, _ in CONTROLLERS[1:]) + " |", "|---|---|---|---|---|---|" + "---|" * 2]
+    for fmax, margin, fmin, delta in FORCE_BOUNDED:
+        plan, info = sim_plans.force_bounded_plan(ROOT / "scenes" / "paper_pr.toml", ROOT / "generated" / "paper_pr",
+                                                  1, fmax, dt=2e-3, s_step=0.05, margin=margin,
+                                                  f_min={"C": fmin} if fmin else None, delta=delta)
+        head = f"| {fmax:g} | {margin:g} | {fmin:g} | {delta:g} |"
+        if plan is None:
+            lines.append(head + f" no plan (rest tried down to {info['tried'][-1][0] if info['tried'] else '-'}) | - | - | - |")
+            print(lines[-1], flush=True)
+            continue
+        cells = []
+        for _, ctl in CONTROLLERS[1:]:
+            n, ends, first = 0, [], ""
+            for st in sim.neighbourhood(BASE["paper_pr"]):
+                st.record_every = 2
+                r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
+                n += r.passed
+                ends.append(r.final["s"])
+                first = first or (r.reasons[0].replace("|", "\\|") if r.reasons else "")
+            cells.append(f"{n}/8 (s_end {min(ends):.2f} ... {max(ends):.2f}; {first})")
+        lines.append(head + f" {info['s_rest']:.3f} | {plan.duration:.3f} | " + " | ".join(cells) + " |")
+        print(lines[-1], flush=True)
+    text = ("<!-- written by examples/sim_figures.py --force-bounded; do not edit -->\n"
+            "paper_pr fig4 planned by tests/sim_plans.py:force_bounded_plan (the rigid model's s'' bounds with "
+            "every contact force <= f_max, planner step 2 ms, rest points tried every 0.05 rad below the start), "
+            "the 8 settings of codegen.simulate.neighbourhood(); passes out of 8, the range of the final s and "
+            "the first failure's first reason.\n\n" + "\n".join(lines) + "\n")
+    out_path.write_text(text)
+    print("wrote", out_path.relative_to(ROOT))
+
+
 def chatter():
     """The contact onset: a quasi-static push of fig3 (3 s quintic) with the
     impedance starting at 0 (the default) and at 0.95 (a hard onset): how often
@@ -287,7 +372,15 @@ def main():
                     help="the map of the f_min plans alone (docs/figures/sim_map_fmin.md)")
     ap.add_argument("--chatter", action="store_true", help="the contact-onset comparison")
     ap.add_argument("--fig4-trace", action="store_true", help="where fig4 fails")
+    ap.add_argument("--controller-map", action="store_true",
+                    help="the controllers against the neighbourhood (docs/figures/sim_map_controllers.md)")
+    ap.add_argument("--force-bounded", action="store_true",
+                    help="fig4 with the force-bounded sketch planner (docs/figures/sim_map_force.md)")
     a = ap.parse_args()
+    if a.force_bounded:
+        force_bounded_map(FIG / "sim_map_force.md")
+    if a.controller_map:
+        controller_map(FIG / "sim_map_controllers.md")
     if a.chatter:
         chatter()
     if a.fig4_trace:
