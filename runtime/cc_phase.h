@@ -71,6 +71,11 @@ extern "C" {
                              s_dot do not integrate each other within
                              CC_KNOT_RTOL) or a knot's s_ddot is not
                              admissible: lower dt                         */
+#define CC_TWO_REVERSALS 14 /* no plan with at most one backward run from the
+                             start exists, but one that goes forward to the
+                             direct curve's rest point (fail_s) and retreats
+                             from there does (two reversals of s_dot from
+                             rest): not planned                           */
 
 /* ---- policies ---------------------------------------------------------- */
 #define CC_POLICY_MAX   0 /* greatest admissible s_ddot                     */
@@ -164,9 +169,11 @@ typedef struct {
 } cc_config;
 
 /* cc_config.allow_retreat.  A retreat is a plan that moves backward from the
- * start at rest with the least s_ddot, brakes with the greatest s_ddot to
+ * start with the least s_ddot (a start moving forward first brakes to rest
+ * with the least s_ddot and turns), brakes with the greatest s_ddot to
  * rest, then goes forward as the direct plan does; cc_plan takes the fastest
- * over the brake time (docs/integrator.md). */
+ * over the brake time (docs/integrator.md).  Directions are those towards
+ * the goal ("forward") and away from it ("backward"). */
 #define CC_RETREAT_NEVER   0 /* the direct plan only                        */
 #define CC_RETREAT_IF_STUCK 1 /* retreats only when the direct plan fails   */
 #define CC_RETREAT_ALWAYS  2 /* the fastest of the direct plan and every
@@ -182,6 +189,8 @@ typedef struct {
 #define CC_SW_MVC_POINT    3 /* switch point on the MVC: min -> max        */
 #define CC_SW_RETREAT_BRAKE 4 /* backward acceleration -> braking (s_dot<0)*/
 #define CC_SW_REST         5 /* at rest: braking -> forward                */
+#define CC_SW_REVERSE      6 /* at rest: a start moving forward braked to
+                                rest (least s_ddot) and turns backward     */
 
 typedef struct {
     int    status;        /* CC_OK or why it failed                         */
@@ -228,8 +237,14 @@ int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
                  cc_real s0, cc_real sd0, cc_real t_end, int stop_at_rest,
                  cc_knot *knots, int cap, int *n, cc_result *res);
 
-/* Plan a time-scaling from (s_start, sd_start) to (s_goal, sd_goal) with
- * s_goal > s_start, sd_start >= 0, sd_goal >= 0.  traj (capacity traj_cap)
+/* Plan a time-scaling from (s_start, sd_start) to (s_goal, sd_goal), with
+ * s_goal != s_start, sd_start of either sign, and sd_goal zero or of the
+ * sign of s_goal - s_start (else CC_BAD_ARG).  A goal below the start is
+ * planned as the same problem in -s (a change of variables of the bounds,
+ * exact for any bounds: docs/integrator.md); a start moving away from the
+ * goal brakes (at once, or after retreating further: the retreat search;
+ * with CC_RETREAT_NEVER at once) and has no direct plan (direct_status
+ * CC_STUCK).  traj (capacity traj_cap)
  * receives the knots in time order; work (capacity work_cap) is scratch.
  * res receives the status, the failing state and the switch points.
  * The plan does not depend on the capacities: with enough it is the same

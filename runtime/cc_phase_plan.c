@@ -382,7 +382,9 @@ static int forward_to_goal(plan *P)
  * the search's state: the best plan so far and its neighbouring probes */
 typedef struct {
     const cc_knot *A;
-    int nA, kend, stride;
+    int nA, kbeg, kend, stride; /* candidates: A[kbeg..kend-1]             */
+    int krev;             /* > 0: A[krev] is the rest point where a start
+                             moving forward (s_dot > 0) turned backward  */
     int last;             /* status of the last failed candidate           */
     cc_real T_best;       /* the best duration so far (CCP_BIG: none)      */
     int kb, kb_prev, kb_next;  /* best probe, the probes before and after it */
@@ -488,6 +490,8 @@ static int try_at(plan *P, rsearch *R, cc_real tb, cc_real *T)
     P->res->retreat_candidates++;
     P->res->n_switch = 0;
     st = retreat_to(P, R, tb);
+    if (st == CC_OK && R->krev > 0)
+        st = add_switch(P, R->A[R->krev].t, R->A[R->krev].s, CC_R(0.0), CC_SW_REVERSE);
     if (st == CC_OK) st = retreat_brake(P);
     if (st == CC_OK) st = forward_to_goal(P);
     else if (st == CC_MAX_STEPS) ccp_set_fail(P->res, st, CC_PH_BRAKE, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, P->c);
@@ -505,7 +509,7 @@ static int retreat_probe(plan *P, rsearch *R)
     ccp_ctx *c = P->c;
     int k, st, prev = -1, after = 0;
     cc_real T, Tprev = CCP_BIG;
-    for (k = retreat_next(c, R, 1, R->kend); k >= 0; k = next_probe(c, R, k)) {
+    for (k = retreat_next(c, R, R->kbeg, R->kend); k >= 0; k = next_probe(c, R, k)) {
         if (R->A[k].t >= R->T_best) break;
         P->t_limit = R->T_best;
         st = try_at(P, R, R->A[k].t, &T);
@@ -527,7 +531,7 @@ static int retreat_probe(plan *P, rsearch *R)
 static int retreat_rest(plan *P, rsearch *R)
 {
     ccp_ctx *c = P->c;
-    int k, st, p = retreat_next(c, R, 1, R->kend), kp = -1;
+    int k, st, p = retreat_next(c, R, R->kbeg, R->kend), kp = -1;
     cc_real T;
     for (k = p; k >= 0; k = retreat_next(c, R, k + 1, R->kend)) {
         if (R->A[k].t >= R->T_best) break;
@@ -600,10 +604,12 @@ static int retreat_search(plan *P, rsearch *R)
 {
     const cc_config *cfg = P->c->cfg;
     int st, direct_ok = (R->T_best < CCP_BIG);
-    for (R->kend = 1; R->kend < R->nA && R->A[R->kend].sd < CC_R(0.0); ++R->kend) { }
+    int nc;
+    for (R->kend = R->kbeg > 0 ? R->kbeg : 1; R->kend < R->nA && R->A[R->kend].sd < CC_R(0.0); ++R->kend) { }
+    nc = R->kend - R->kbeg;
     /* at most retreat_probes probes: the cost stays O(1/dt) */
-    if (cfg->retreat_probes > 0 && R->kend / R->stride > cfg->retreat_probes)
-        R->stride = (R->kend + cfg->retreat_probes - 1) / cfg->retreat_probes;
+    if (cfg->retreat_probes > 0 && nc / R->stride > cfg->retreat_probes)
+        R->stride = (nc + cfg->retreat_probes - 1) / cfg->retreat_probes;
     st = retreat_probe(P, R);
     if (st == CC_OK && R->kb < 0 && R->stride > 1 && !direct_ok) st = retreat_rest(P, R);
     if (st != CC_OK) return st;
@@ -611,34 +617,70 @@ static int retreat_search(plan *P, rsearch *R)
     return retreat_golden(P, R);
 }
 
-/* Search the fastest backward start (docs/integrator.md, Planning): move
- * backward from traj[0] (at rest) with the least s_ddot, brake to rest at
- * the brake time tb, then go forward to the goal.  Between the reversals the
- * time-optimal s_ddot is extremal (the maximum principle in the phase
- * plane), so such a plan is fixed by tb and its duration T(tb) is a function
- * of one variable; it is sampled at the braking states of the backward curve
- * and its least value refined by golden-section search.  T_direct: the
- * direct plan's duration (CCP_BIG when it failed).  A is scratch of acap
- * knots.  CC_OK with traj holding the best retreat; CC_NO_RETREAT when none
- * works, or none beats T_direct (the caller rebuilds the direct plan). */
-static int plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct)
+/* The backward curve of the retreats from traj[0], in A (capacity acap):
+ * the least s_ddot forward in time.  From a start moving forward (s_dot >
+ * 0) it first brakes to rest (the least s_ddot stops soonest) and turns
+ * there (a knot pair: arrival, departure); from a start at rest or moving
+ * backward it starts at once.  *kbeg: the first braking candidate (0 when
+ * the start moves backward: braking at once is a plan), *krev: the turning
+ * knot (0: none).  Returns the status that closed the curve (*o). */
+static int retreat_curve(plan *P, cc_knot *A, int acap, ccp_seg *o, int *kbeg, int *krev)
 {
     ccp_ctx *c = P->c;
-    int st, end_st;
     ccp_curve bw;
-    ccp_seg o;
-    rsearch R;
+    int st, n1;
     A[0] = P->traj[0];
     ccp_curve_init(&bw, c, 1, CC_POLICY_MIN, CC_R(0.0));
-    st = ccp_segment(&bw, CC_R(0.0), A, acap, &o);
+    *krev = 0;
+    *kbeg = (A[0].sd < CC_R(0.0)) ? 0 : 1;
+    if (!(A[0].sd > CC_R(0.0))) return ccp_segment(&bw, CC_R(0.0), A, acap, o);
+    st = ccp_segment(&bw, CC_R(0.0), A, acap, o);
+    if (st != CC_OK || o->why != 1) return (st != CC_OK) ? st : CC_STUCK;
+    n1 = o->n;
+    if (n1 + 2 > acap) return CC_MAX_STEPS;
+    A[n1] = A[n1 - 1];                 /* the departure knot at the turn */
+    A[n1].sd = CC_R(0.0);
+    st = ccp_segment(&bw, CC_R(0.0), A + n1, acap - n1, o);
+    o->n += n1;
+    *krev = n1;
+    *kbeg = n1 + 1;
+    return st;
+}
+
+/* Search the fastest backward start (docs/integrator.md, Planning): move
+ * backward from traj[0] with the least s_ddot (from a start moving forward:
+ * brake to rest first), brake to rest at the brake time tb, then go forward
+ * to the goal.  Between the reversals the time-optimal s_ddot is extremal
+ * (the maximum principle in the phase plane), so such a plan is fixed by tb
+ * and its duration T(tb) is a function of one variable; it is sampled at
+ * the braking states of the backward curve and its least value refined by
+ * golden-section search.  T_direct: the direct plan's duration (CCP_BIG
+ * when it failed).  only_now: try braking at tb = 0 only (a start moving
+ * backward with CC_RETREAT_NEVER).  A is scratch of acap knots.  CC_OK with
+ * traj holding the best retreat; CC_NO_RETREAT when none works, or none
+ * beats T_direct (the caller rebuilds the direct plan). */
+static int plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int only_now)
+{
+    ccp_ctx *c = P->c;
+    int st, end_st, kbeg, krev;
+    ccp_seg o;
+    rsearch R;
+    cc_real T;
+    st = retreat_curve(P, A, acap, &o, &kbeg, &krev);
     end_st = st;                      /* what closed the backward curve */
     if (st == CC_MAX_STEPS) {         /* cut by the buffer: candidates missing */
         ccp_set_fail(P->res, st, CC_PH_RETREAT, o.fs, o.fsd, c);
         return st;
     }
-    R.A = A; R.nA = o.n; R.kend = 1; R.stride = c->cfg->retreat_stride; R.last = CC_NO_RETREAT;
+    R.A = A; R.nA = o.n; R.kbeg = kbeg; R.krev = krev; R.kend = 1; R.stride = c->cfg->retreat_stride;
+    R.last = CC_NO_RETREAT;
     R.T_best = T_direct; R.kb = R.kb_prev = R.kb_next = -1; R.Ta = R.Tb = CCP_BIG; R.built = 0;
-    st = (o.n < 2) ? CC_NO_RETREAT : retreat_search(P, &R);
+    if (only_now) {
+        st = (o.n < 1) ? CC_NO_RETREAT : try_at(P, &R, A[0].t, &T);
+        if (st != CC_OK && st != CC_MAX_STEPS) st = CC_NO_RETREAT;
+    } else {
+        st = (o.n < 2 || kbeg >= o.n) ? CC_NO_RETREAT : retreat_search(P, &R);
+    }
     P->t_limit = CCP_BIG;
     if (st == CC_OK || st == CC_MAX_STEPS) return st;
     P->res->n_switch = 0;
@@ -721,7 +763,9 @@ static int plan_args(const cc_config *cfg, const cc_real ends[4], int traj_cap, 
     if (st == CC_OK && (traj_cap < CCP_MIN_CAP || work_cap < CCP_MIN_CAP)) st = CC_BAD_ARG;
     if (st == CC_OK && (ends[0] < cfg->s_min || ends[0] > cfg->s_max ||
                         ends[2] < cfg->s_min || ends[2] > cfg->s_max)) st = CC_DOMAIN;
-    if (st == CC_OK && (!(ends[2] > ends[0]) || ends[1] < CC_R(0.0) || ends[3] < CC_R(0.0))) st = CC_BAD_ARG;
+    /* a goal apart from the start, reached moving towards it or at rest */
+    if (st == CC_OK && (!(ends[2] != ends[0]) || (ends[2] > ends[0] ? ends[3] < CC_R(0.0) : ends[3] > CC_R(0.0))))
+        st = CC_BAD_ARG;
     return st;
 }
 
@@ -763,6 +807,11 @@ static int plan_direct(plan *P, cc_real s_start, cc_real sd_start)
     cc_real a;
     int st;
     P->traj[0].t = CC_R(0.0); P->traj[0].s = s_start; P->traj[0].sd = sd_start; P->traj[0].sdd = CC_R(0.0);
+    if (sd_start < CC_R(0.0)) {
+        /* moving away from the goal: no direct plan (it must brake first) */
+        ccp_set_fail(P->res, CC_STUCK, CC_PH_FORWARD, s_start, sd_start, c);
+        return CC_STUCK;
+    }
     st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, s_start, sd_start, &a);
     if (st == CC_OK && (sd_start > CC_R(0.0) || a > CC_R(0.0))) {
         P->traj[0].sdd = a;
@@ -774,11 +823,29 @@ static int plan_direct(plan *P, cc_real s_start, cc_real sd_start)
     return st;
 }
 
+/* A plan with two reversals: the direct curve came to rest at (fs, 0)
+ * beyond the start and no retreat from the start works; does one from
+ * there?  CC_TWO_REVERSALS if so (such plans are not returned: going
+ * forward to the stall point is not shown to be the fastest first leg),
+ * else CC_NO_RETREAT. */
+static int two_reversals(plan *P, cc_knot *A, int acap, cc_real fs)
+{
+    int st;
+    P->traj[0].t = CC_R(0.0); P->traj[0].s = fs; P->traj[0].sd = CC_R(0.0); P->traj[0].sdd = CC_R(0.0);
+    P->n = 1;
+    P->res->n_switch = 0;
+    st = plan_retreat(P, A, acap, CCP_BIG, 0);
+    P->res->n_switch = 0;
+    if (st == CC_MAX_STEPS) return st;
+    return (st == CC_OK) ? CC_TWO_REVERSALS : CC_NO_RETREAT;
+}
+
 /* 3. The retreat search after a direct attempt that ended with st: move
  * backward, brake to rest, then go forward (in the rest of work, halved
  * between the backward curve and the MVC scratch).  When the direct plan
- * worked (CC_RETREAT_ALWAYS) and no retreat is faster, it is rebuilt. */
-static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st)
+ * worked (CC_RETREAT_ALWAYS) and no retreat is faster, it is rebuilt.
+ * only_now: a start moving backward with CC_RETREAT_NEVER (brake at once). */
+static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st, int only_now)
 {
     cc_result *res = P->res;
     int nB = P->nB, half = (work_cap - nB) / 2, st2, phase = res->phase, cb = res->cb_status;
@@ -788,8 +855,22 @@ static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st)
     P->scratch = work + nB + half; P->scap = work_cap - nB - half;
     P->n = 1;
     res->n_switch = 0;
-    st2 = plan_retreat(P, work + nB, half, T_direct);
+    st2 = plan_retreat(P, work + nB, half, T_direct, only_now);
     if (st2 == CC_OK) { res->status = CC_OK; res->phase = CC_PH_NONE; return CC_OK; }
+    if (st == CC_STUCK && st2 == CC_NO_RETREAT && !only_now && phase == CC_PH_FORWARD &&
+        fsd == CC_R(0.0) && fs > k0.s) {
+        int last = res->retreat_last;
+        cc_real rs = res->fail_s, rsd = res->fail_sd;
+        int rcb = res->cb_status;
+        st2 = two_reversals(P, work + nB, half, fs);
+        res->retreat_last = last;
+        if (st2 == CC_TWO_REVERSALS) {
+            ccp_set_fail(res, CC_TWO_REVERSALS, CC_PH_RETREAT, fs, CC_R(0.0), P->c);
+            return st2;
+        }
+        if (st2 == CC_MAX_STEPS) return st2;
+        res->fail_s = rs; res->fail_sd = rsd; res->cb_status = rcb; res->phase = CC_PH_RETREAT;
+    }
     if (st == CC_OK && st2 == CC_NO_RETREAT) {
         /* the direct plan is the fastest: rebuild it (the search overwrote
          * traj and the scratch part of work) */
@@ -826,20 +907,15 @@ static int plan_finish(plan *P)
     return CC_OK;
 }
 
-int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
-            cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
-            cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
-            cc_result *res)
+/* cc_plan with s_goal > s_start (the arguments checked) */
+static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
+                   cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
+                   cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
+                   cc_result *res)
 {
     ccp_ctx c;
     plan P;
-    cc_real ends[4];
     int st;
-    if (cfg == NULL || bf == NULL || traj == NULL || work == NULL || res == NULL) return CC_BAD_ARG;
-    ccp_res_init(res);
-    ends[0] = s_start; ends[1] = sd_start; ends[2] = s_goal; ends[3] = sd_goal;
-    st = plan_args(cfg, ends, traj_cap, work_cap);
-    if (st != CC_OK) { res->status = st; res->fail_s = s_start; res->fail_sd = sd_start; return st; }
     ccp_ctx_init(&c, cfg, bf, ctx, s_start, sd_start);
     P.c = &c; P.traj = traj; P.cap = traj_cap; P.n = 0;
     P.s_goal = s_goal; P.sd_goal = sd_goal; P.res = res; P.t_limit = CCP_BIG;
@@ -848,14 +924,82 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     if (st != CC_OK) return st;
     st = plan_direct(&P, s_start, sd_start);
     res->direct_status = st;
-    if (cfg->allow_retreat != CC_RETREAT_NEVER && sd_start == CC_R(0.0) &&
+    if (sd_start < CC_R(0.0))     /* moving backward: brake first (the retreat family) */
+        st = plan_backward_start(&P, work, work_cap, st, cfg->allow_retreat == CC_RETREAT_NEVER);
+    else if (cfg->allow_retreat != CC_RETREAT_NEVER &&
         (st == CC_STUCK || st == CC_INFEASIBLE || st == CC_NO_SWITCH || st == CC_COARSE_DT ||
          (st == CC_OK && cfg->allow_retreat == CC_RETREAT_ALWAYS)))
-        st = plan_backward_start(&P, work, work_cap, st);
+        st = plan_backward_start(&P, work, work_cap, st, 0);
     if (c.junk) {   /* malformed data somewhere: never a result built on it */
         res->n_knots = 0;
         return ccp_junk_fail(res, &c);
     }
     if (st != CC_OK) { res->status = st; res->n_knots = 0; return st; }
     return plan_finish(&P);
+}
+
+/* A goal below the start: the same problem in sigma = -s (time unchanged),
+ * whose admissible set at (sigma, sigma_dot) is the callback's at (-sigma,
+ * -sigma_dot), negated: [lo, hi] -> [-hi, -lo], the intervals in reverse
+ * order.  This is a change of variables, exact for any bounds (it does not
+ * assume them symmetric); the one-sided limit at rest is taken on the side
+ * the motion is on in either variable. */
+typedef struct { cc_bounds_fn bf; const void *ctx; } mirror_ctx;
+
+static int mirror_bounds(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
+{
+    const mirror_ctx *m = (const mirror_ctx *)ctx;
+    cc_real iv[CC_MAX_INTERVALS][2];
+    int k, nn = 0, st = m->bf(m->ctx, CC_R(0.0) - s, CC_R(0.0) - sd, iv, &nn);
+    *n = nn;
+    if (st != 0 || nn < 0 || nn > CC_MAX_INTERVALS) return st;   /* checked by the caller */
+    for (k = 0; k < nn; ++k) {
+        lohi[k][0] = CC_R(0.0) - iv[nn - 1 - k][1];
+        lohi[k][1] = CC_R(0.0) - iv[nn - 1 - k][0];
+    }
+    return 0;
+}
+
+/* back from sigma to s: every state (s, s_dot, s_ddot) changes sign */
+static void unmirror(cc_knot *traj, int n, cc_result *res)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        traj[i].s = CC_R(0.0) - traj[i].s;
+        traj[i].sd = CC_R(0.0) - traj[i].sd;
+        traj[i].sdd = CC_R(0.0) - traj[i].sdd;
+    }
+    res->fail_s = CC_R(0.0) - res->fail_s;
+    res->fail_sd = CC_R(0.0) - res->fail_sd;
+    for (i = 0; i < res->n_switch && i < CC_MAX_SWITCHES; ++i) {
+        res->sw[i].s = CC_R(0.0) - res->sw[i].s;
+        res->sw[i].sd = CC_R(0.0) - res->sw[i].sd;
+    }
+}
+
+int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
+            cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
+            cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
+            cc_result *res)
+{
+    cc_real ends[4];
+    cc_config mc;
+    mirror_ctx m;
+    int st;
+    if (cfg == NULL || bf == NULL || traj == NULL || work == NULL || res == NULL) return CC_BAD_ARG;
+    ccp_res_init(res);
+    ends[0] = s_start; ends[1] = sd_start; ends[2] = s_goal; ends[3] = sd_goal;
+    st = plan_args(cfg, ends, traj_cap, work_cap);
+    if (st != CC_OK) { res->status = st; res->fail_s = s_start; res->fail_sd = sd_start; return st; }
+    if (s_goal > s_start)
+        return plan_up(cfg, bf, ctx, s_start, sd_start, s_goal, sd_goal, traj, traj_cap, work, work_cap, res);
+    mc = *cfg;
+    mc.s_min = CC_R(0.0) - cfg->s_max;
+    mc.s_max = CC_R(0.0) - cfg->s_min;
+    mc.sdd_fixed = CC_R(0.0) - cfg->sdd_fixed;
+    m.bf = bf; m.ctx = ctx;
+    st = plan_up(&mc, mirror_bounds, &m, CC_R(0.0) - s_start, CC_R(0.0) - sd_start,
+                 CC_R(0.0) - s_goal, CC_R(0.0) - sd_goal, traj, traj_cap, work, work_cap, res);
+    unmirror(traj, (st == CC_OK) ? res->n_knots : 0, res);
+    return st;
 }

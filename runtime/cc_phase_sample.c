@@ -98,6 +98,7 @@ const char *cc_status_str(int status)
     case CC_CB_ERROR: return "callback returned malformed data";
     case CC_NO_RETREAT: return "no backward start reaches the goal";
     case CC_COARSE_DT: return "knots inconsistent with each other: lower dt";
+    case CC_TWO_REVERSALS: return "only a plan with two reversals reaches the goal (not planned)";
     default: return "unknown status";
     }
 }

@@ -45,8 +45,22 @@ value); durations are computed on a sequence of grids and extrapolated
 is stated as the reference's error.  Where the bounds jump in s (theta_crit)
 the jump is located to one grid interval, which is also first order.
 
-Scope (what it does not do): goals or starts with s_dot != 0, plans with
-two or more reversals, a w-range at some s that does not contain rest.
+Moving ends (tests/test_phase_plane.py).  A goal moving forward
+(sd_goal > 0) ends the forward pieces' controllable sets at w = sd_goal^2
+instead of rest.  A start moving forward (sd_start > 0) starts the direct
+pass at w = sd_start^2.  A start moving backward (sd_start < 0) has no
+direct plan; its backward piece (reversed time, as above) ends at w =
+sd_start^2 at the start instead of rest, the rest point r strictly below
+the start.  A goal below the start is the same problem in sigma = -s:
+mirrored(bounds) is the admissible set at (sigma, sigma_dot) = (-s, -s_dot),
+negated (an exact change of variables: no symmetry of the bounds assumed).
+Plans with two reversals from rest (forward to a rest point r1, back to r2,
+forward to the goal): min_time2, a minimum over r1 of a forward rest-to-rest
+piece and a one-reversal plan from r1.
+
+Scope (what it does not do): a start moving forward followed by a retreat
+(only its direct plan, and the value of a given turning point), plans with
+three or more reversals, a w-range at some s that does not contain rest.
 """
 
 import math
@@ -264,18 +278,21 @@ def _inside_segments(w, glo, ghi, a1, b1):
     return None, None
 
 
-def forward_times(tab, K, ds, starts):
-    """Greedy forward passes from rest at grid indices `starts` (array) to
-    the last grid point; returns the durations (inf where rest at the start
-    is not controllable or a pass stalls)."""
+def forward_times(tab, K, ds, starts, w0=0.0):
+    """Greedy forward passes from rest (or from w = w0) at grid indices
+    `starts` (array) to the last grid point; returns the durations (inf where
+    the start is not controllable or a pass stalls)."""
     kmin, kmax = K
     W, HI = tab["W"], tab["HI"]
     N = W.shape[0]
     starts = np.asarray(starts)
     M = starts.size
     tol = 1e-9
-    alive = (kmin[starts] <= tol) & (kmax[starts] >= 0)
-    w = np.zeros(M)
+    if w0 == 0:
+        alive = (kmin[starts] <= tol) & (kmax[starts] >= 0)
+    else:
+        alive = (kmin[starts] <= w0 + tol * (1 + w0)) & (kmax[starts] >= w0 - tol * (1 + w0))
+    w = np.full(M, float(w0))
     T = np.where(alive, 0.0, np.inf)
     k0 = int(starts.min()) if M else N
     for k in range(k0, N - 1):
@@ -314,44 +331,62 @@ def profile(tab, K, ds, start):
 
 
 # ---------------------------------------------------------------- plans
-def min_time(bounds, s_start, s_goal, s_lo, n, J=8, sd_cap=50.0, retreat=True, coarse=8):
-    """Minimum time from rest at s_start to rest at s_goal (> s_start) over
-    the direct plan and every plan with one reversal whose rest point r lies
-    in [s_lo, s_start] on a grid of n intervals over [s_start, s_goal]
-    (extended backward with the same spacing).  Returns a dict: T (the
-    optimum), r (its rest point), T_direct, and the curve (r_grid, T(r))."""
+def mirrored(bounds):
+    """The admissible set in sigma = -s: at (sigma, sigma_dot) the set of
+    -s'' for s'' admissible at (-sigma, -sigma_dot), i.e. [-hi, -lo]."""
+    def mb(s, sd):
+        ok, lo, hi = bounds(-np.asarray(s, float), -np.asarray(sd, float))
+        return ok, -hi, -lo
+    return mb
+
+
+def min_time(bounds, s_start, s_goal, s_lo, n, J=8, sd_cap=50.0, retreat=True, coarse=8,
+             sd_start=0.0, sd_goal=0.0):
+    """Minimum time from (s_start, sd_start) to (s_goal, sd_goal) (s_goal >
+    s_start, sd_goal >= 0) over the direct plan and every plan with one
+    reversal whose rest point r lies in [s_lo, s_start] on a grid of n
+    intervals over [s_start, s_goal] (extended backward with the same
+    spacing).  sd_start > 0: the direct plan only; sd_start < 0: no direct
+    plan, r < s_start.  Returns a dict: T (the optimum), r (its rest point),
+    T_direct, and the curve (r_grid, T(r))."""
+    assert s_goal > s_start and sd_goal >= 0
     ds = (s_goal - s_start) / n
-    nb = int(math.floor((s_start - s_lo) / ds + 1e-9)) if retreat else 0
+    nb = int(math.floor((s_start - s_lo) / ds + 1e-9)) if retreat and sd_start <= 0 else 0
     ys = s_start + ds * np.arange(-nb, n + 1)
     i0 = nb                                   # index of s_start
     # forward pieces r -> goal: s increasing, s_dot > 0
     tf = tables(bounds, ys, +1.0, J, sd_cap)
-    Kf = controllable(tf, ds)
+    Kf = controllable(tf, ds, w_end=sd_goal ** 2)
     out = dict(ds=ds, n=n)
-    if not retreat or nb == 0:
-        Tf = forward_times(tf, Kf, ds, np.array([i0]))
+    if sd_start < 0 and nb == 0:
+        raise ValueError("a start moving backward needs the retreat (s_lo below the start)")
+    if nb == 0:
+        Tf = forward_times(tf, Kf, ds, np.array([i0]), w0=sd_start ** 2)
         out.update(T=float(Tf[0]), r=s_start, T_direct=float(Tf[0]), r_grid=np.array([s_start]),
                    T_r=Tf)
         return out
     # backward pieces start -> r in reversed time: s increasing from r to the
-    # start, admissible s'' at s_dot = -sqrt(w)
+    # start (arriving there at rest, or at |sd_start|), admissible s'' at
+    # s_dot = -sqrt(w)
     yb = ys[:i0 + 1]
     tb = tables(bounds, yb, -1.0, J, sd_cap)
-    Kb = controllable(tb, ds)
+    Kb = controllable(tb, ds, w_end=sd_start ** 2)
     # coarse scan of the rest points, then every grid point near the best
-    cand = np.arange(0, i0 + 1, coarse)
-    if cand[-1] != i0:
-        cand = np.append(cand, i0)
+    top = i0 if sd_start == 0 else i0 - 1     # moving backward: r below the start
+    cand = np.arange(0, top + 1, coarse)
+    if cand[-1] != top:
+        cand = np.append(cand, top)
     T_c = _total(tf, Kf, tb, Kb, ds, cand, i0)
     best = cand[int(np.argmin(T_c))]
-    fine = np.arange(max(0, best - 2 * coarse), min(i0, best + 2 * coarse) + 1)
+    fine = np.arange(max(0, best - 2 * coarse), min(top, best + 2 * coarse) + 1)
     T_fi = _total(tf, Kf, tb, Kb, ds, fine, i0)
     allc = np.concatenate([cand, fine])
     allT = np.concatenate([T_c, T_fi])
     order = np.argsort(allc)
     allc, allT = allc[order], allT[order]
     j = int(np.argmin(allT))
-    out.update(T=float(allT[j]), r=float(ys[allc[j]]), T_direct=float(allT[allc == i0][0]),
+    T_direct = float(allT[allc == i0][0]) if sd_start == 0 else math.inf
+    out.update(T=float(allT[j]), r=float(ys[allc[j]]), T_direct=T_direct,
                r_grid=ys[allc], T_r=allT, i_best=int(allc[j]))
     return out
 
@@ -363,6 +398,29 @@ def _total(tf, Kf, tb, Kb, ds, cand, i0):
     if back.any():
         Tb[back] = forward_times(tb, Kb, ds, cand[back])
     return Tf + Tb
+
+
+def min_time2(bounds, s_start, s_goal, s_lo, s_hi, ds, r1s, **kw):
+    """Plans with two reversals from rest: forward from s_start to rest at
+    r1 (in (s_start, s_hi]), back to a rest point r2 >= s_lo, forward to the
+    goal: min over the rest points r1 in r1s of T_fwd(s_start -> r1) (a
+    monotone rest-to-rest piece) + min_time(r1 -> s_goal) (direct or one
+    reversal), each on a grid of spacing about ds.  Returns (T, r1, [(r1,
+    T1, T2)])."""
+    rows = []
+    for r1 in r1s:
+        assert s_start < r1 <= s_hi
+        n1 = max(2, int(round((r1 - s_start) / ds)))
+        t1 = min_time(bounds, s_start, r1, s_start, n1, retreat=False, **kw)["T"]
+        n2 = max(2, int(round(abs(s_goal - r1) / ds)))
+        if s_goal > r1:
+            t2 = min_time(bounds, r1, s_goal, s_lo, n2, **kw)["T"]
+        else:
+            t2 = math.inf
+        rows.append((r1, t1, t2))
+    tot = [a + b for _, a, b in rows]
+    j = int(np.argmin(tot))
+    return float(tot[j]), rows[j][0], rows
 
 
 def converged(bounds, s_start, s_goal, s_lo, ns=(1000, 2000, 4000), **kw):

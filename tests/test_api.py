@@ -218,8 +218,8 @@ def test_plan_knots_are_admissible_by_the_lp(paper):
 def test_plan_failure_raises_with_its_state(paper):
     a, b = paper.range()
     with pytest.raises(api.StatusError, match=r"cc_plan returned BAD_ARG"):
-        paper.plan(b - 0.1, a + 0.1)  # goal before the start
-    plan = paper.plan(b - 0.1, a + 0.1, check=False)
+        paper.plan(a + 0.1, a + 0.1)  # goal at the start
+    plan = paper.plan(a + 0.1, a + 0.1, check=False)
     assert plan.status_name == "BAD_ARG" and not plan.ok and len(plan.t) == 0
     with pytest.raises(KeyError, match="cc_config has no field"):
         paper.plan(a + 0.1, b - 0.1, no_such_field=1)

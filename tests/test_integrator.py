@@ -254,8 +254,11 @@ def test_bad_inputs_give_status(L):
     assert L.plan(cfg, lib.toy_bounds, p, nan, 0.0, 1.0, 0.0)[0] == CC_STATUS["NONFINITE"]
     assert L.plan(cfg, lib.toy_bounds, p, 0.0, 0.0, float("inf"), 0.0)[0] == CC_STATUS["NONFINITE"]
     assert L.plan(cfg, lib.toy_bounds, p, -5.0, 0.0, 1.0, 0.0)[0] == CC_STATUS["DOMAIN"]
-    assert L.plan(cfg, lib.toy_bounds, p, 1.0, 0.0, 0.0, 0.0)[0] == CC_STATUS["BAD_ARG"]
-    assert L.plan(cfg, lib.toy_bounds, p, 0.0, -1.0, 1.0, 0.0)[0] == CC_STATUS["BAD_ARG"]
+    # a goal at the start, or reached moving away from the start (a goal
+    # below the start and a start moving backward are planned: test_phase_plane.py)
+    assert L.plan(cfg, lib.toy_bounds, p, 1.0, 0.0, 1.0, 0.0)[0] == CC_STATUS["BAD_ARG"]
+    assert L.plan(cfg, lib.toy_bounds, p, 0.0, 0.0, 1.0, -0.5)[0] == CC_STATUS["BAD_ARG"]
+    assert L.plan(cfg, lib.toy_bounds, p, 1.0, 0.0, 0.0, 0.5)[0] == CC_STATUS["BAD_ARG"]
     assert L.plan(cfg, lib.bad_bounds, p, 0.0, 0.0, 1.0, 0.0)[0] == CC_STATUS["CB_ERROR"]
     assert L.plan(cfg, lib.nan_bounds, p, 0.0, 0.0, 1.0, 0.0)[0] == CC_STATUS["CB_ERROR"]
     bad = L.config(-2, 3, 0.01)
