@@ -88,7 +88,7 @@ int main(int argc, char **argv)
     /* one counted run */
     st = cc_plan(&cfg, counting_bounds, &cctx, start[0], start[1], goal[0], goal[1],
                  traj, NK, work, NW, &res);
-    if (st != CC_OK) { printf("status %d\n", st); return 1; }
+    if (st != CC_OK) { printf("status %d\nbounds_calls %ld\n", st, calls); return reps > 1; }
     printf("duration %.9f\nknots %d\nswitches %d\nbounds_calls %ld\n", res.duration, res.n_knots,
            res.n_switch, calls);
     for (r = 0; r < reps; ++r) {
@@ -125,22 +125,38 @@ def parse(out):
 # cc_plan's monotone class (CC_RETREAT_IF_STUCK = 1: on fig3 the direct
 # plan).  The default CC_RETREAT_ALWAYS also checks that no retreat is faster
 # (docs/integrator.md); its figures are printed as well.
-RETREAT_IF_STUCK, RETREAT_ALWAYS = 1, 2
+RETREAT_NEVER, RETREAT_IF_STUCK, RETREAT_ALWAYS = 0, 1, 2
 
 
 def run_c(exe, reps, case, mode, dt, retreat=RETREAT_IF_STUCK):
     out = subprocess.run([str(exe), str(reps), str(case), str(mode), repr(dt), str(retreat)], capture_output=True,
-                         text=True, check=True).stdout
+                         text=True, check=reps > 1).stdout
     return parse(out)
 
 
-def callgrind(exe, case, mode, dt, tmp, fn="cc_plan"):
+def calls_table(exe, dt):
+    """bounds calls per plan for fig3 and fig4 in both modes and the three
+    settings of allow_retreat (a plan on a microcontroller must stay
+    affordable: what the optimal search costs against the direct plan)"""
+    print("bounds calls per plan (dt = %g s; NEVER: the direct plan only; a failed plan's status in brackets):" % dt)
+    print("  %-22s %16s %16s %16s %8s" % ("case", "NEVER", "IF_STUCK", "ALWAYS", "ALWAYS/IF_STUCK"))
+    for case, name in ((0, "fig3"), (1, "fig4")):
+        for mode, mname in ((0, "paper"), (1, "consistent")):
+            row = []
+            for r in (RETREAT_NEVER, RETREAT_IF_STUCK, RETREAT_ALWAYS):
+                o = run_c(exe, 1, case, mode, dt, r)
+                row.append((int(o["bounds_calls"]), int(o.get("status", 0))))
+            cells = ["%d%s" % (c, " [%d]" % st if st else "") for c, st in row]
+            print("  %-22s %16s %16s %16s %8.2f" % ("%s %s" % (name, mname), *cells, row[2][0] / row[1][0]))
+
+
+def callgrind(exe, case, mode, dt, tmp, fn="cc_plan", retreat=RETREAT_IF_STUCK):
     if shutil.which("valgrind") is None:
         return None
     outf = Path(tmp) / ("callgrind.%s.out" % fn)
     subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=%s" % fn,
                     "--callgrind-out-file=%s" % outf, str(exe), "1", str(case), str(mode), repr(dt),
-                    str(RETREAT_IF_STUCK)],
+                    str(retreat)],
                    env=GLIBC, capture_output=True, text=True, check=True)
     txt = outf.read_text()
     m = re.search(r"^summary:\s+(\d+)", txt, flags=re.M) or re.search(r"^totals:\s+(\d+)", txt, flags=re.M)
@@ -167,6 +183,8 @@ def main():
         CA = run_c(exe, a.reps, a.case, a.mode, a.dt, RETREAT_ALWAYS)
         ir = callgrind(exe, a.case, a.mode, a.dt, tmp)
         ir_b = callgrind(exe, a.case, a.mode, a.dt, tmp, fn="paper_pr_cc_bounds")
+        ir_a = callgrind(exe, a.case, a.mode, a.dt, tmp, retreat=RETREAT_ALWAYS)
+        calls_table(exe, a.dt)
     steps = C["knots"] - 1 - C["switches"]   # knots minus the duplicated ones at switches
     T_c = C["duration"]
     print("cc_plan (compiled C, -O2), case %d, mode %d, dt = %g s, allow_retreat = CC_RETREAT_IF_STUCK "
@@ -183,6 +201,8 @@ def main():
               % (ir, ir / steps, ir / C["bounds_calls"]))
         print("  of which the generated bounds (paper_pr_cc_bounds) %.0f per step; the integrator itself "
               "%.0f per step" % (ir_b / steps, (ir - ir_b) / steps))
+        print("  callgrind with CC_RETREAT_ALWAYS: %.0f instructions per plan (%.2f times IF_STUCK)"
+              % (ir_a, ir_a / ir))
     try:
         import toppra  # noqa: F401
     except ImportError:
@@ -224,8 +244,12 @@ def main():
     print("  N = %d: wall time median %.3f s (solver only, %d repeats); %.3f s with the constraint "
           "rows evaluated through cffi" % (n, med_t, a.toppra_reps, med_all))
     ratio = med_t / C["median_s"]
-    print("ratio toppra / cc_plan wall time at equal accuracy (0.1 %%): %.0f (aim >= 100: %s)"
+    print("ratio toppra / cc_plan wall time at equal accuracy (0.1 %%), like for like (the monotone class "
+          "toppra solves: CC_RETREAT_IF_STUCK, on fig3 the direct plan): %.0f (aim >= 100: %s)"
           % (ratio, "met" if ratio >= 100 else "NOT met"))
+    ratio_a = med_t / CA["median_s"]
+    print("ratio toppra / cc_plan with the default CC_RETREAT_ALWAYS (which also proves that no retreat is "
+          "faster, a larger class than toppra's): %.0f (aim >= 100: %s)" % (ratio_a, "met" if ratio_a >= 100 else "NOT met"))
 
 
 if __name__ == "__main__":

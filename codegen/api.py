@@ -494,7 +494,8 @@ class Scene:
 
     def plan(self, start, goal, dt=1e-3, mode="paper", params=None, check=True, max_knots=1 << 20, **config):
         """Time-scale the path from start to goal (each s, at rest, or (s, s_dot)) with the
-        phase-plane integrator (cc_plan) at step dt. config: cc_config fields (policy,
+        phase-plane integrator (cc_plan) at step dt. The goal may lie below the start; the
+        start may move either way; the goal's s_dot is zero or towards it (docs/integrator.md). config: cc_config fields (policy,
         allow_retreat, ...). Returns a Plan; a failed plan raises StatusError with the
         phase and state it failed at, unless check=False. The knot buffers start at 8192 (the
         scratch at 4 times that) and grow by 4 while the plan runs out of them (CC_MAX_STEPS),

@@ -110,7 +110,8 @@ extern "C" {
  * rest).  Paper plans: at most 0.09 at dt <= 20 ms, 0.8 at 0.2 s; the
  * chatter 1.6.  Every knot's s_ddot must also lie in the callback's set at
  * the knot (within 4096 ulps; the first knot of a pair, a left limit, is
- * exempt). */
+ * exempt, or checked in place of the second where the state lies on its
+ * side of the jump: a curve integrated backward in time, reversed). */
 #define CC_KNOT_RTOL CC_R(0.1)
 #define CC_KNOT_VTOL CC_R(1.0)
 

@@ -35,6 +35,9 @@ typedef struct {
 #define CCP_BIG CC_R(1e30)
 /* golden-section ratio 2 - phi */
 #define CCP_GOLD CC_R(0.3819660112501051)
+/* the lower bound of retreat_floor is used with this relative slack (the
+ * rounding and the O(dt^4) quadrature of two curves' times; far above) */
+#define CCP_FLOOR_SLACK CC_R(1e-6)
 /* golden-section steps at most (the bracket shrinks by 0.618 per step) */
 #define CCP_GOLD_ITERS 200
 
@@ -280,6 +283,26 @@ static int mvc_switch(plan *P, int f0, cc_real s_hit)
 /* ------------------------------------------------------------------------ */
 /* the forward curve                                                        */
 /* ------------------------------------------------------------------------ */
+/* A lower bound on the time from a state below the goal curve at s* (or
+ * from rest at r <= s*) to the goal: the goal curve's time from s* to the
+ * goal (for the retreats, s* is the start, or the turning point of a start
+ * moving forward, which every retreat's rest point r lies below).  The last forward curve, from rest at r, first meets the goal
+ * curve at s_c and runs below it before: if s_c <= s* the plan still needs
+ * tau_B(s_c) >= tau_B(s*), else it spends at least tau_B(s*) - tau_B(s_c)
+ * on [s*, s_c] (its s_dot is below the goal curve's there) plus tau_B(s_c)
+ * after.  Where the goal curve ends above s* (at the MVC) the crossing lies
+ * above its end and the bound is the time from there; where it came back
+ * to rest (the goal is met from any state below its end), 0. */
+static cc_real goal_time(const plan *P, cc_real s_star)
+{
+    cc_real sd, t;
+    int seg;
+    if (P->B_rest || P->nB < 1) return CC_R(0.0);
+    if (!(s_star >= P->B[P->nB - 1].s)) return P->B[P->nB - 1].t;
+    if (ccp_curve_at(P->B, P->nB, -1, 0, s_star, &sd, &t, &seg)) return t;
+    return CC_R(0.0);
+}
+
 /* The forward step k0 -> kx crosses the goal curve: locate the crossing and
  * append the goal curve from there. */
 static int goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx)
@@ -369,6 +392,10 @@ static int forward_to_goal(plan *P)
         }
         if (st1 != CC_OK) { ccp_set_fail(P->res, st1, CC_PH_FORWARD, o.k1.s, o.k1.sd, c); return st1; }
         if (o.k1.t > P->t_limit) return CCP_SLOWER;
+        /* a probe that cannot beat the best any more (below the goal curve,
+         * the rest takes at least its time from here) */
+        if (P->t_limit < CCP_BIG && o.k1.t + goal_time(P, o.k1.s) * (CC_R(1.0) - CCP_FLOOR_SLACK) > P->t_limit)
+            return CCP_SLOWER;
         if (o.cut) P->traj[P->n++] = kx;   /* left limit at the jump */
         P->traj[P->n++] = o.k1;
         dprev = d1;
@@ -389,6 +416,8 @@ typedef struct {
     cc_real T_best;       /* the best duration so far (CCP_BIG: none)      */
     int kb, kb_prev, kb_next;  /* best probe, the probes before and after it */
     cc_real Ta, Tb;       /* their durations (CCP_BIG: failed, or none)    */
+    cc_real tau0;         /* a lower bound on the time every retreat needs
+                             after its brake time (goal_time)         */
     int built;            /* traj holds the best plan                      */
 } rsearch;
 
@@ -511,6 +540,10 @@ static int retreat_probe(plan *P, rsearch *R)
     cc_real T, Tprev = CCP_BIG;
     for (k = retreat_next(c, R, R->kbeg, R->kend); k >= 0; k = next_probe(c, R, k)) {
         if (R->A[k].t >= R->T_best) break;
+        /* no later brake can beat the best (its duration is at least
+         * A[k].t + tau0, which grows with k): stop, unless this probe is
+         * the bracket's end after the best one */
+        if (!after && R->A[k].t + R->tau0 * (CC_R(1.0) - CCP_FLOOR_SLACK) >= R->T_best) break;
         P->t_limit = R->T_best;
         st = try_at(P, R, R->A[k].t, &T);
         if (st == CC_MAX_STEPS) return st;
@@ -617,6 +650,18 @@ static int retreat_search(plan *P, rsearch *R)
     return retreat_golden(P, R);
 }
 
+/* How far in time the backward curve of the retreats needs to go: a brake
+ * time tb of a retreat turning below s* needs tb + goal_time(s*) < T_direct
+ * to win (0: no limit, when the direct plan failed; a tiny positive time
+ * when nothing can win, which leaves no candidate). */
+static cc_real retreat_horizon(const plan *P, cc_real s_star, cc_real T_direct)
+{
+    cc_real h;
+    if (!(T_direct < CCP_BIG)) return CC_R(0.0);
+    h = T_direct - goal_time(P, s_star) * (CC_R(1.0) - CCP_FLOOR_SLACK);
+    return (h > P->c->cfg->dt) ? h + P->c->cfg->dt : P->c->cfg->dt;
+}
+
 /* The backward curve of the retreats from traj[0], in A (capacity acap):
  * the least s_ddot forward in time.  From a start moving forward (s_dot >
  * 0) it first brakes to rest (the least s_ddot stops soonest) and turns
@@ -624,7 +669,7 @@ static int retreat_search(plan *P, rsearch *R)
  * backward it starts at once.  *kbeg: the first braking candidate (0 when
  * the start moves backward: braking at once is a plan), *krev: the turning
  * knot (0: none).  Returns the status that closed the curve (*o). */
-static int retreat_curve(plan *P, cc_knot *A, int acap, ccp_seg *o, int *kbeg, int *krev)
+static int retreat_curve(plan *P, cc_knot *A, int acap, cc_real T_direct, ccp_seg *o, int *kbeg, int *krev)
 {
     ccp_ctx *c = P->c;
     ccp_curve bw;
@@ -633,14 +678,14 @@ static int retreat_curve(plan *P, cc_knot *A, int acap, ccp_seg *o, int *kbeg, i
     ccp_curve_init(&bw, c, 1, CC_POLICY_MIN, CC_R(0.0));
     *krev = 0;
     *kbeg = (A[0].sd < CC_R(0.0)) ? 0 : 1;
-    if (!(A[0].sd > CC_R(0.0))) return ccp_segment(&bw, CC_R(0.0), A, acap, o);
+    if (!(A[0].sd > CC_R(0.0))) return ccp_segment(&bw, retreat_horizon(P, A[0].s, T_direct), A, acap, o);
     st = ccp_segment(&bw, CC_R(0.0), A, acap, o);
     if (st != CC_OK || o->why != 1) return (st != CC_OK) ? st : CC_STUCK;
     n1 = o->n;
     if (n1 + 2 > acap) return CC_MAX_STEPS;
     A[n1] = A[n1 - 1];                 /* the departure knot at the turn */
     A[n1].sd = CC_R(0.0);
-    st = ccp_segment(&bw, CC_R(0.0), A + n1, acap - n1, o);
+    st = ccp_segment(&bw, retreat_horizon(P, A[n1].s, T_direct), A + n1, acap - n1, o);
     o->n += n1;
     *krev = n1;
     *kbeg = n1 + 1;
@@ -666,7 +711,7 @@ static int plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int onl
     ccp_seg o;
     rsearch R;
     cc_real T;
-    st = retreat_curve(P, A, acap, &o, &kbeg, &krev);
+    st = retreat_curve(P, A, acap, T_direct, &o, &kbeg, &krev);
     end_st = st;                      /* what closed the backward curve */
     if (st == CC_MAX_STEPS) {         /* cut by the buffer: candidates missing */
         ccp_set_fail(P->res, st, CC_PH_RETREAT, o.fs, o.fsd, c);
@@ -675,6 +720,7 @@ static int plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int onl
     R.A = A; R.nA = o.n; R.kbeg = kbeg; R.krev = krev; R.kend = 1; R.stride = c->cfg->retreat_stride;
     R.last = CC_NO_RETREAT;
     R.T_best = T_direct; R.kb = R.kb_prev = R.kb_next = -1; R.Ta = R.Tb = CCP_BIG; R.built = 0;
+    R.tau0 = goal_time(P, A[krev].s);
     if (only_now) {
         st = (o.n < 1) ? CC_NO_RETREAT : try_at(P, &R, A[0].t, &T);
         if (st != CC_OK && st != CC_MAX_STEPS) st = CC_NO_RETREAT;
@@ -711,7 +757,8 @@ static int knot_side(const cc_knot *kn, int n, int i)
  * integrates (ccp_interval_ok), and every knot's s_ddot is admissible at its
  * state, within the tolerance of a fixed policy (one bounds call per knot;
  * the first knot of a pair holds the left limit of a jump or a switch and
- * is exempt).  *bad receives the first knot that fails. */
+ * is exempt, unless the state is on its side of the jump: then it is
+ * checked in place of the second).  *bad receives the first knot that fails. */
 static int check_knots(ccp_ctx *c, const cc_knot *kn, int n, int *bad)
 {
     int i;
@@ -720,8 +767,15 @@ static int check_knots(ccp_ctx *c, const cc_knot *kn, int n, int *bad)
         *bad = i;
         if (i + 1 < n && !ccp_interval_ok(&kn[i], &kn[i + 1], c->cfg->dt)) return CC_COARSE_DT;
         if (i + 1 < n && !(kn[i + 1].t > kn[i].t)) continue;   /* a left limit */
-        if (ccp_eval_side(c, CC_POLICY_FIXED, kn[i].sdd, kn[i].s, kn[i].sd, knot_side(kn, n, i), &a) != CC_OK)
-            return c->junk ? CC_CB_ERROR : CC_COARSE_DT;
+        if (ccp_eval_side(c, CC_POLICY_FIXED, kn[i].sdd, kn[i].s, kn[i].sd, knot_side(kn, n, i), &a) != CC_OK) {
+            /* the right limit of a pair whose state lies on the left
+             * limit's side of the jump (a curve integrated backward in
+             * time, its knots reversed: the goal curve, an MVC backward
+             * curve): the left limit must be admissible there instead */
+            if (c->junk || !(i > 0 && !(kn[i].t > kn[i - 1].t)) ||
+                ccp_eval_side(c, CC_POLICY_FIXED, kn[i - 1].sdd, kn[i].s, kn[i].sd, knot_side(kn, n, i), &a) != CC_OK)
+                return c->junk ? CC_CB_ERROR : CC_COARSE_DT;
+        }
     }
     return CC_OK;
 }

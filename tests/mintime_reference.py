@@ -351,7 +351,7 @@ def min_time(bounds, s_start, s_goal, s_lo, n, J=8, sd_cap=50.0, retreat=True, c
     T_direct, and the curve (r_grid, T(r))."""
     assert s_goal > s_start and sd_goal >= 0
     ds = (s_goal - s_start) / n
-    nb = int(math.floor((s_start - s_lo) / ds + 1e-9)) if retreat and sd_start <= 0 else 0
+    nb = max(0, int(math.floor((s_start - s_lo) / ds + 1e-9))) if retreat and sd_start <= 0 else 0
     ys = s_start + ds * np.arange(-nb, n + 1)
     i0 = nb                                   # index of s_start
     # forward pieces r -> goal: s increasing, s_dot > 0
