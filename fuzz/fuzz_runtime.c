@@ -5,7 +5,7 @@
  * an adversarial callback that returns malformed data (too many intervals, lo > hi,
  * NaN bounds, unknown status codes) chosen by the input. Properties (abort on
  * violation; ASan and UBSan catch the rest):
- * - every call returns a known status (0..13);
+ * - every call returns a known status (0..CC_TWO_REVERSALS, the last code);
  * - cc_plan with OK: knots finite, times non-decreasing, the last knot at the goal,
  *   a finite duration; cc_resample / cc_eval with OK: finite outputs;
  * - the adversarial callback's malformed data is refused (never OK built on it).
@@ -137,7 +137,7 @@ static int evil_cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], in
 
 static int known(int st)
 {
-    return st >= 0 && st <= 13;
+    return st >= 0 && st <= CC_TWO_REVERSALS;
 }
 
 static cc_knot traj[CAP], work[2 * CAP], samples[CAP];
@@ -184,10 +184,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     }
     if (which == 1) {
+        /* either direction, starts moving either way, goals moving (towards
+         * the goal: accepted; away from it: BAD_ARG) */
         start[0] = rv(&st, s0, s1);
-        start[1] = rv(&st, 0.0, 3.0);
-        goal[0] = rv(&st, start[0], s1);
-        goal[1] = rv(&st, 0.0, 3.0);
+        start[1] = rv(&st, -3.0, 3.0);
+        goal[0] = rv(&st, s0, s1);
+        goal[1] = rv(&st, -3.0, 3.0);
     }
     status = cc_plan(&cfg, paper_cb, &pc, start[0], start[1], goal[0], goal[1], traj, CAP, work, 2 * CAP, &res);
     CHECK(known(status));

@@ -972,6 +972,7 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     int st;
     ccp_ctx_init(&c, cfg, bf, ctx, s_start, sd_start);
     P.c = &c; P.traj = traj; P.cap = traj_cap; P.n = 0;
+    P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = s_goal; P.sd_goal = sd_goal; P.res = res; P.t_limit = CCP_BIG;
     st = plan_goal(&P, work, work_cap);
     if (c.junk) return ccp_junk_fail(res, &c);

@@ -272,3 +272,9 @@ def test_two_reversals_is_a_named_status(toy2lib):
     p.e, p.d = -0.3, 0.2
     st = lib.cc_plan(cfg, lib.toy2_bounds, p, 0.5, 0.0, 2.0, 0.0, traj, 100000, work, 400000, res)
     assert st == 0 and [res.sw[i].kind for i in range(res.n_switch)][:2] == [SW_BRAKE, SW_REST], st
+
+
+def test_new_names_reach_the_api():
+    """the new status and switch kind are read from cc_phase.h by the API"""
+    assert api.STATUS_NAMES[TWO_REVERSALS] == "TWO_REVERSALS" and api.status_name(TWO_REVERSALS) == "TWO_REVERSALS"
+    assert api.SWITCH_NAMES[SW_REVERSE] == "REVERSE"
