@@ -278,3 +278,35 @@ def test_new_names_reach_the_api():
     """the new status and switch kind are read from cc_phase.h by the API"""
     assert api.STATUS_NAMES[TWO_REVERSALS] == "TWO_REVERSALS" and api.status_name(TWO_REVERSALS) == "TWO_REVERSALS"
     assert api.SWITCH_NAMES[SW_REVERSE] == "REVERSE"
+
+
+@pytest.mark.parametrize("ci,mode,s0,sd0,sg", [(1, "consistent", 1.5, 0.0, 0.7), (1, "paper", None, -0.5, None),
+                                             (1, "paper", None, 0.3, None)])
+def test_the_plan_does_not_depend_on_the_buffers(P, ci, mode, s0, sd0, sg):
+    """the new problems keep cc_plan's contract: cc_plan_size's least buffers
+    give the same plan (bytes), one knot less in either gives CC_MAX_STEPS"""
+    ffi, lib = P.ffi, P.lib
+    sc, p, start, goal, smin = _case("paper_pr", ci, {}, None)
+    s0 = start if s0 is None else s0
+    sg = goal if sg is None else sg
+    pp = P.params(p)
+    ctx = ffi.new("paper_pr_cc_ctx *", {"p": pp, "mode": sc.modes[mode]})
+    _, a, b = sc.range(p)
+    cfg = ffi.new("cc_config *")
+    assert lib.cc_config_default(cfg, a, b, 1e-3) == 0
+    pb = ffi.new("cc_problem *", {"cfg": cfg, "bf": lib.paper_pr_cc_bounds, "ctx": ctx, "s_start": s0,
+                                  "sd_start": sd0, "s_goal": sg, "sd_goal": 0.0})
+    big = 200000
+    traj, work = ffi.new("cc_knot[]", big), ffi.new("cc_knot[]", 2 * big)
+    tn, wn = ffi.new("int *"), ffi.new("int *")
+    assert lib.cc_plan_size(pb, traj, big, work, 2 * big, tn, wn) == 0
+    res = ffi.new("cc_result *")
+
+    def run(nt, nw):
+        t, w = ffi.new("cc_knot[]", nt), ffi.new("cc_knot[]", nw)
+        st = lib.cc_plan(cfg, lib.paper_pr_cc_bounds, ctx, s0, sd0, sg, 0.0, t, nt, w, nw, res)
+        return st, bytes(ffi.buffer(t, res.n_knots * ffi.sizeof("cc_knot"))) if st == 0 else b""
+    st_big, k_big = run(big, 2 * big)
+    st_least, k_least = run(tn[0], wn[0])
+    assert st_big == 0 and st_least == 0 and k_big == k_least
+    assert run(tn[0] - 1, wn[0])[0] == 8 and run(tn[0], wn[0] - 1)[0] == 8
