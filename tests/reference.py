@@ -64,7 +64,10 @@ def evaluate(expr, values):
     ns = dict(_NAMESPACE)
     ns.update(values)
 
-    def walk(node, depth=0):
+    def walk(node, depth=0):  # every value + 0.0: the reals have no signed zero (SymPy neither)
+        return _walk(node, depth) + 0.0
+
+    def _walk(node, depth):
         if depth > 64:
             raise ValueError("expression nested too deeply")
         if isinstance(node, ast.Expression):
