@@ -79,7 +79,7 @@ def _rows(items, width=88, sep=","):
     return rows + ([cur] if cur else [])
 
 
-REACH_TEST = {"nonneg": "!({r} >= {z})", "unit": "!({r} >= -{o} && {r} <= {o})", "pos": "!({r} > {z})"}
+REACH_KIND = {"nonneg": 0, "unit": 1, "pos": 2}  # CC_SCENE_REACH_* of runtime/cc_scene.h
 REACH_WHY = {"nonneg": "square root", "unit": "asin/acos", "pos": "log"}
 
 
@@ -103,8 +103,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     blocks["range"] = Block(printer, [("*s_min", sc.s_range[0]), ("*s_max", sc.s_range[1])], ctype, "rg")
     reach = d.path.reach
     blocks["reach"] = Block(printer, [(f"r[{i}]", e) for i, (e, _, _) in enumerate(reach)], ctype, "rc")
-    reach_tests = [{"test": REACH_TEST[k].format(r=f"r[{i}]", z=lit(0), o=lit(1)), "why": f"{REACH_WHY[k]} in {n}"}
-                   for i, (_, k, n) in enumerate(reach)]
+    reach_kinds = [{"kind": REACH_KIND[k], "why": f"{REACH_WHY[k]} in {n}"} for _, k, n in reach]
     outs = [(f"q[{i}]", e) for i, e in enumerate(d.path.q)]
     outs += [(f"dq[{i}]", e) for i, e in enumerate(d.dq)]
     outs += [(f"ddq[{i}]", e) for i, e in enumerate(d.ddq)]
@@ -131,10 +130,8 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     outs += [(f"k->v[2][{c}]", v3[c]) for c in range(3)]
     outs += [(f"k->b[{j}][{c}]", b[c]) for j, b in enumerate(cone.b) for c in range(3)]
     outs += [(f"k->slip[{j}]", e) for j, (_, e) in enumerate(ph.slip)]
-    outs += [(f"tau[{j}]", e) for j, (_, e) in enumerate(taus)]
+    outs += [(f"k->tau[{j}]", e) for j, (_, e) in enumerate(taus)]
     fused = [(lv, _expr(e).xreplace(subst)) for lv, e in outs]
-    # one sum of every output: non-finite if any is (SINGULAR)
-    kin_sum = _rows([lv for lv, _ in outs if not lv.startswith("tau")], sep=" +")
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
@@ -146,7 +143,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
                if sc.symbols[p.name].is_positive]
     npos = len(checks)
     checks += [(f"friction of contact {c.name}", c.friction) for c in sc.contacts]
-    blocks["theta"] = Block(printer, [("pp->theta", sc.sdd_bound)], ctype, "th")
+    blocks["theta"] = Block(printer, [("theta", sc.sdd_bound)], ctype, "th")
     blocks["pchk"] = Block(printer, [(f"v[{i}]", e) for i, (_, e) in enumerate(checks)], ctype, "pc")
 
     cases = []
@@ -174,7 +171,21 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     fmin_init = [f"p->{by_contact[i]}" if i in by_contact else lit(0) for i in range(len(sc.contacts))]
     pfx = prefix or sc.name
     fa_rows = K * (K - 1) // 2 + K + 6 + 2 * max(0, m - 3)
+    nparams, nall = len(sc.params), len(sc.params) + 1 + len(margins)
+    all_fields = [p.name for p in sc.params] + ["margin_delta"] + [g["field"] for g in margins]
+    check_lines = [f"all[{i}] = p->{f};" for i, f in enumerate(all_fields)] + blocks["pchk"].lines
+    check_lines += [f"fmin[{i}] = {v};" for i, v in enumerate(fmin_init)]
+    defaults = [lit(p.default) for p in sc.params] + [lit(0)] * (1 + len(margins))
+    fields = _rows(all_fields)
+    param_fields = [f"{ctype} {fields[0]}" if len(fields) == 1 else f"{ctype} {fields[0]}"] + \
+        [f"    {r}" for r in fields[1:]]
+    param_fields[-1] += ";"
+    desc_sizes = [nq, m, len(sc.contacts), len(slide), K, len(taus), len(reach), nall, nparams, npos, len(checks),
+                  int(check_path)]
+    nw_args = [nq, m, K, len(slide), len(taus), len(reach), nall, len(checks), len(sc.contacts), int(check_path)]
     return {
+        "check_rows": _rows(check_lines, sep=""), "default_rows": _rows(defaults), "param_fields": param_fields,
+        "desc_sizes": desc_sizes, "nw_args": nw_args,
         "version": __version__, "source": source, "title": sc.title,
         "pfx": pfx, "PFX": pfx.upper(), "real": ctype, "single": single, "bake": bake,
         "lit": lit,
@@ -182,7 +193,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         "param_rows": _rows([f"p->{p.name}" for p in sc.params]),
         "coords": d.path.names, "nq": nq, "nr": nr, "nc": m, "ncontact": len(sc.contacts),
         "nslide": len(slide), "ngen": K, "fa_rows": fa_rows, "contacts": contacts,
-        "reach": reach_tests, "nreach": len(reach),
+        "reach": reach_kinds,
         "ntau": len(taus), "nhoist": len(blocks["kin"].hoisted), "hoisted": blocks["kin"].hoisted,
         "checks": [name for name, _ in checks], "nchecks": len(checks), "npos": npos,
         "cases": cases, "ncases": len(cases),
@@ -192,7 +203,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         "nall": len(sc.params) + 1 + len(margins),
         "blocks": {k: b.lines for k, b in blocks.items()},
         "ops": {k: b.ops for k, b in blocks.items()},
-        "check_path": check_path, "kin_sum": kin_sum,
+        "check_path": check_path,
         "internal_moving": bool(d.internal["moving"]), "internal_rest": bool(d.internal["rest"]),
     }
 

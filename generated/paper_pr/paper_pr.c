@@ -7,52 +7,31 @@
 #include "paper_pr.h"
 
 #include <math.h>
+#include <stddef.h>
 
-#include "cc_cone.h"
+#include "cc_scene.h"
 
+/* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, nreach, checks, contacts, check_path */
+#define PAPER_PR_NW CC_SCENE_NW(5, 4, 6, 2, 2, 2, 13, 8, 3, 0)
 typedef char paper_pr_fits_cc_cone[(PAPER_PR_NGEN <= CC_CONE_MAX_GEN && PAPER_PR_NC <= CC_CONE_MAX_NC) ? 1 : -1];
-
-/* What the bounds need at one s: Eqn 15 in its object-side form u_i = G_c^T v_i */
-typedef struct {
-    double GcT[PAPER_PR_NC][3];   /* Eqn 3: G_c^T q_o_dot = J_c q_r_dot */
-    double v[3][3];              /* q_o', q_o'', -M^-1 n_o */
-    double b[PAPER_PR_NGEN][3];   /* M^-1 w_k: object accelerations of the cone edges */
-    double slip[PAPER_PR_NSLIDE > 0 ? PAPER_PR_NSLIDE : 1];  /* slip velocity per unit s_dot */
-} paper_pr_kin;
 
 /* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
 /* A: environment.apex on object.lower, sliding, rows 0 of G_c^T */
 /* B: object.B on environment.floor, sliding, rows 1 of G_c^T */
 /* C: arm.tip on object.upper, fixed, rows 2, 3 of G_c^T */
 static const int paper_pr_slide_index[PAPER_PR_NCONTACT] = { 0, 1, -1 };
+/* square root in q1, asin/acos in q2 */
+static const int paper_pr_reach_kind[2] = { 0, 1 };
+/* The defaults: w, l, d, h, alpha, m, g, bx, by, lr, Theta, then the margins (0) */
+static const paper_pr_params paper_pr_defaults = {
+    0.10000000000000001, 1.0, 0.84399999999999997, 0.29999999999999999, 0.29999999999999999,
+    1.0, 9.8100000000000005, 0.0, 0.65000000000000002, 0.59999999999999998, 20.0, 0.0, 0.0
 
-int paper_pr_default_params(paper_pr_params *p)
-{
-    if (!p) {
-        return PAPER_PR_BAD_ARG;
-    }
-    p->w = 0.10000000000000001;
-    p->l = 1.0;
-    p->d = 0.84399999999999997;
-    p->h = 0.29999999999999999;
-    p->alpha = 0.29999999999999999;
-    p->m = 1.0;
-    p->g = 9.8100000000000005;
-    p->bx = 0.0;
-    p->by = 0.65000000000000002;
-    p->lr = 0.59999999999999998;
-    p->Theta = 20.0;
-    p->margin_delta = 0.0;
-    p->margin_fmin_C = 0.0;
-    return PAPER_PR_OK;
-}
+};
 
-int paper_pr_case(int i, paper_pr_params *p, double start[2], double goal[2])
+/* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
+static void paper_pr_k_cases(int i, paper_pr_params *p, double *start, double *goal)
 {
-    if (!p || !start || !goal || i < 0 || i >= PAPER_PR_NCASES) {
-        return PAPER_PR_BAD_ARG;
-    }
-    (void)paper_pr_default_params(p);
     if (i == 0) { /* fig3: h = 0.3 l, from rest at theta = 0.7 to rest at pi/2 */
         p->h = 0.29999999999999999*p->l;
         start[0] = 0.69999999999999996;
@@ -69,70 +48,39 @@ int paper_pr_case(int i, paper_pr_params *p, double start[2], double goal[2])
         goal[1] = 0.0;
 
     }
-    return PAPER_PR_OK;
+    (void)i; (void)p; (void)start; (void)goal;
 }
 
-/* The margins checked (finite, >= 0, no friction angle below 0) and their coefficients */
-static int paper_pr_margins(const paper_pr_params *p, const double alpha[PAPER_PR_NCONTACT], double (*mg)[3],
-    int *any)
+/* Every parameter (finite), then mass, inertia, bound, positive parameter w, positive parameter l, friction of contact A, friction of contact B, friction of contact C (positive, then friction angles),
+ * and the least normal force of each contact */
+static void paper_pr_k_checks(const void *vp, double *all, double *v, double *fmin)
 {
-    const double fmin[PAPER_PR_NCONTACT] = { 0.0, 0.0, p->margin_fmin_C };
-    return cc_cone_margins(alpha, fmin, p->margin_delta, PAPER_PR_NCONTACT, mg, any);
+    const paper_pr_params *p = (const paper_pr_params *)vp;
+    all[0] = p->w; all[1] = p->l; all[2] = p->d; all[3] = p->h; all[4] = p->alpha;
+    all[5] = p->m; all[6] = p->g; all[7] = p->bx; all[8] = p->by; all[9] = p->lr;
+    all[10] = p->Theta; all[11] = p->margin_delta; all[12] = p->margin_fmin_C; v[0] = p->m;
+    v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w)); v[2] = p->Theta; v[3] = p->w;
+    v[4] = p->l; v[5] = p->alpha; v[6] = p->alpha; v[7] = p->alpha; fmin[0] = 0.0;
+    fmin[1] = 0.0; fmin[2] = p->margin_fmin_C;
+
 }
 
-int paper_pr_check_params(const paper_pr_params *p)
+static void paper_pr_k_range(const void *vp, double *s_min, double *s_max)
 {
-    int st;
-    double v[8];
-    if (!p) {
-        return PAPER_PR_BAD_ARG;
-    }
-    {
-        const double all[13] = { /* the parameters and the margins */
-            p->w, p->l, p->d, p->h, p->alpha, p->m, p->g, p->bx, p->by, p->lr, p->Theta,
-            p->margin_delta, p->margin_fmin_C
-
-        };
-        if (!cc_cone_finite(all, 13)) {
-            return PAPER_PR_NONFINITE;
-        }
-    }
-    v[0] = p->m;
-    v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w));
-    v[2] = p->Theta;
-    v[3] = p->w;
-    v[4] = p->l;
-    v[5] = p->alpha;
-    v[6] = p->alpha;
-    v[7] = p->alpha;
-
-    /* mass, inertia, bound, positive parameter w, positive parameter l, friction of contact A, friction of contact B, friction of contact C: positive, then friction angles in [0, pi/2) */
-    st = cc_cone_check_params(v, 5, 8);
-    return st != PAPER_PR_OK ? st : paper_pr_margins(p, &v[5], 0, 0);
-}
-
-int paper_pr_range(const paper_pr_params *p, double *s_min, double *s_max)
-{
-    int st = (!p || !s_min || !s_max) ? PAPER_PR_BAD_ARG : paper_pr_check_params(p);
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
+    const paper_pr_params *p = (const paper_pr_params *)vp;
     *s_min = asin((0.5)*p->d/p->l);
     *s_max = (0.5)*3.1415926535897931;
 
-    /* undefined range expressions (NaN) or an empty range: no path */
-    return isfinite(*s_min) && isfinite(*s_max) && *s_min < *s_max ? PAPER_PR_OK : PAPER_PR_DOMAIN;
+    (void)p;
 }
 
-int paper_pr_prepare(const paper_pr_params *p, paper_pr_prepared *pp)
+/* The kinematics' terms that depend on the parameters alone, and Theta */
+static double paper_pr_k_prep(void *vpp, const void *vp)
 {
-    double *c;
-    int st = (!p || !pp) ? PAPER_PR_BAD_ARG : paper_pr_range(p, &pp->s_min, &pp->s_max);
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
+    paper_pr_prepared *pp = (paper_pr_prepared *)vpp;
+    const paper_pr_params *p = (const paper_pr_params *)vp;
+    double *c = pp->c, theta;
     pp->p = *p;
-    c = pp->c; /* the kinematics' terms that depend on the parameters alone */
     c[0] = p->h - p->l;
     c[1] = 2.0*p->d;
     c[2] = (1.0/(p->m));
@@ -144,59 +92,27 @@ int paper_pr_prepare(const paper_pr_params *p, paper_pr_prepared *pp)
     c[8] = c[2]*c[4];
     c[9] = 4.0*c[5];
 
-    pp->theta = p->Theta;
+    theta = p->Theta;
 
-    {
-        double v[8]; /* the friction angles, for the margins */
-        v[0] = p->m;
-        v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w));
-        v[2] = p->Theta;
-        v[3] = p->w;
-        v[4] = p->l;
-        v[5] = p->alpha;
-        v[6] = p->alpha;
-        v[7] = p->alpha;
-
-        return paper_pr_margins(p, &v[5], pp->mg, &pp->margins);
-    }
+    return theta;
 }
 
-/* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
-static int paper_pr_domain(const paper_pr_prepared *pp, double s)
+/* The arguments of the closed forms' square roots, asin/acos and logs at s */
+static void paper_pr_k_reach(const void *vpp, double s, double *r)
 {
-    const paper_pr_params *p = &pp->p;
-    double r[2];
-    if (!isfinite(s)) {
-        return PAPER_PR_NONFINITE;
-    }
-    if (s < pp->s_min || s > pp->s_max) {
-        return PAPER_PR_DOMAIN;
-    }
+    const paper_pr_params *p = &((const paper_pr_prepared *)vpp)->p;
     const double rc0 = sin(s);
     const double rc1 = p->by - p->l*rc0 - rc0*(p->h - p->l) - 2.0*p->w*cos(s);
     r[0] = 1.0 - (rc1*rc1)/(p->lr*p->lr);
     r[1] = rc1/p->lr;
 
-    if (!(r[0] >= 0.0)) { /* square root in q1 */
-        return PAPER_PR_DOMAIN;
-    }
-    if (!(r[1] >= -1.0 && r[1] <= 1.0)) { /* asin/acos in q2 */
-        return PAPER_PR_DOMAIN;
-    }
     (void)p;
-    return PAPER_PR_OK;
 }
 
-/* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
-static int paper_pr_eval_path(const paper_pr_prepared *pp, double s, double q[PAPER_PR_NQ],
-    double dq[PAPER_PR_NQ], double ddq[PAPER_PR_NQ])
+/* q(s), q'(s), q''(s), and where the contacts are on their edges */
+static void paper_pr_k_path(const void *vpp, double s, double *q, double *dq, double *ddq, double *tau)
 {
-    const paper_pr_params *p = &pp->p;
-    double tau[2];
-    int st = paper_pr_domain(pp, s);
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
+    const paper_pr_params *p = &((const paper_pr_prepared *)vpp)->p;
     const double pa0 = sin(s);
     const double pa1 = pa0*p->w;
     const double pa2 = cos(s);
@@ -258,23 +174,14 @@ static int paper_pr_eval_path(const paper_pr_prepared *pp, double s, double q[PA
     tau[0] = ta3*(ta6*(-ta5 - q[0]) + ta9*(p->d + ta8 - q[1]));
     tau[1] = ta3*(-ta6*(p->bx + p->lr*cos(q[4]) + q[3] + ta5 - q[0]) - ta9*(p->by + p->lr*sin(q[4]) - ta8 - q[1]));
 
-    (void)p;
-    if (!cc_cone_finite(q, PAPER_PR_NQ) || !cc_cone_finite(dq, PAPER_PR_NQ) || !cc_cone_finite(ddq, PAPER_PR_NQ)) {
-        return PAPER_PR_SINGULAR;
-    }
-    return cc_cone_unit_interval(tau, 2) ? PAPER_PR_OK : PAPER_PR_DOMAIN;
+    (void)p; (void)tau;
 }
 
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
-static int paper_pr_robot_side(const paper_pr_prepared *pp, double s, double u1[PAPER_PR_NC],
-    double u2[PAPER_PR_NC], double u3[PAPER_PR_NC])
+static void paper_pr_k_phase(const void *vpp, const double *q, const double *dq, const double *ddq,
+    double *u1, double *u2, double *u3)
 {
-    const paper_pr_params *p = &pp->p;
-    double q[PAPER_PR_NQ], dq[PAPER_PR_NQ], ddq[PAPER_PR_NQ];
-    int st = paper_pr_eval_path(pp, s, q, dq, ddq);
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
+    const paper_pr_params *p = &((const paper_pr_prepared *)vpp)->p;
     const double ph0 = sin(q[4]);
     const double ph1 = dq[4]*p->lr;
     const double ph2 = ph0*ph1;
@@ -298,22 +205,36 @@ static int paper_pr_robot_side(const paper_pr_prepared *pp, double s, double u1[
     u3[2] = 0.0;
     u3[3] = p->g;
 
-    (void)p;
-    return cc_cone_finite(u1, PAPER_PR_NC) && cc_cone_finite(u2, PAPER_PR_NC) && cc_cone_finite(u3, PAPER_PR_NC)
-        ? PAPER_PR_OK : PAPER_PR_SINGULAR;
+    (void)p; (void)q; (void)dq; (void)ddq;
+}
+
+/* Contact locations (world) and unit normals of the force on the object */
+static void paper_pr_k_contacts(const void *vpp, const double *q, double (*pos)[2], double (*normal)[2])
+{
+    const paper_pr_params *p = &((const paper_pr_prepared *)vpp)->p;
+    const double ct0 = sin(q[2]);
+    const double ct1 = cos(q[2]);
+    pos[0][0] = 0.0;
+    pos[0][1] = p->d;
+    pos[1][0] = ct0*p->w - ct1*p->l + q[0];
+    pos[1][1] = -ct0*p->l - ct1*p->w + q[1];
+    pos[2][0] = p->bx + p->lr*cos(q[4]) + q[3];
+    pos[2][1] = p->by + p->lr*sin(q[4]);
+    normal[0][0] = -ct0;
+    normal[0][1] = ct1;
+    normal[1][0] = 0.0;
+    normal[1][1] = 1.0;
+    normal[2][0] = ct0;
+    normal[2][1] = -ct1;
+
+    (void)p; (void)q;
 }
 
 /* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
-static int paper_pr_at(const paper_pr_prepared *pp, double s, paper_pr_kin *k, cc_cone_kin *view)
+static void paper_pr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
 {
-    const paper_pr_params *p = &pp->p;
-    const double *c = pp->c;
-    double tau[2], acc;
-    int st = paper_pr_domain(pp, s);
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
-    k->slip[0] = 0.0;
+    const paper_pr_params *p = &((const paper_pr_prepared *)vpp)->p;
+    const double *c = ((const paper_pr_prepared *)vpp)->c;
     const double k0 = sin(s);
     const double k1 = cos(s);
     const double k2 = k0*p->l;
@@ -394,238 +315,17 @@ static int paper_pr_at(const paper_pr_prepared *pp, double s, paper_pr_kin *k, c
     k->b[5][2] = c[6]*(-k16*k45 + k18*k46);
     k->slip[0] = -k21*k23 - k9;
     k->slip[1] = -k22;
-    tau[0] = k48*(k19*c[1]*k8*p->l + k2*c[1]);
-    tau[1] = k48*(-2.0*k2*(k15 - k2) - 2.0*k7*(-k17 - k7));
+    k->tau[0] = k48*(k19*c[1]*k8*p->l + k2*c[1]);
+    k->tau[1] = k48*(-2.0*k2*(k15 - k2) - 2.0*k7*(-k17 - k7));
 
-    (void)p;
-    if (!cc_cone_unit_interval(tau, 2)) {
-        return PAPER_PR_DOMAIN;
-    }
-    acc = k->GcT[0][0] + k->GcT[0][1] + k->GcT[0][2] + k->GcT[1][0] + k->GcT[1][1] +
-        k->GcT[1][2] + k->GcT[2][0] + k->GcT[2][1] + k->GcT[2][2] + k->GcT[3][0] +
-        k->GcT[3][1] + k->GcT[3][2] + k->v[0][0] + k->v[0][1] + k->v[0][2] + k->v[1][0] +
-        k->v[1][1] + k->v[1][2] + k->v[2][0] + k->v[2][1] + k->v[2][2] + k->b[0][0] +
-        k->b[0][1] + k->b[0][2] + k->b[1][0] + k->b[1][1] + k->b[1][2] + k->b[2][0] +
-        k->b[2][1] + k->b[2][2] + k->b[3][0] + k->b[3][1] + k->b[3][2] + k->b[4][0] +
-        k->b[4][1] + k->b[4][2] + k->b[5][0] + k->b[5][1] + k->b[5][2] + k->slip[0] + k->slip[1];
-    if (!isfinite(acc)) {
-        return PAPER_PR_SINGULAR;
-    }
-    if (pp->margins) { /* the friction angles alpha - delta and the shift by f_min (cc_cone_margins) */
-        (void)cc_cone_apply_margins(PAPER_PR_NCONTACT, (const double (*)[3])pp->mg, k->b, k->v[2]);
-    }
-    view->nc = PAPER_PR_NC;
-    view->ncontact = PAPER_PR_NCONTACT;
-    view->slide_index = paper_pr_slide_index;
-    view->GcT = &k->GcT[0][0];
-    view->u1 = view->u2 = view->u3 = 0;
-    view->b = (const double (*)[3])k->b;
-    view->slip = k->slip;
-    view->check_path = 0;
-    return st != PAPER_PR_OK ? st : cc_cone_check(view, (const double (*)[3])k->v);
+    (void)p; (void)c;
 }
 
-/* A parameter set checked and prepared (NAME_prepare), or the status that refuses it */
-static int paper_pr_begin(const paper_pr_params *p, double s, paper_pr_prepared *pp)
-{
-    return isfinite(s) ? paper_pr_prepare(p, pp) : PAPER_PR_NONFINITE;
-}
-
-int paper_pr_bounds_prepared(const paper_pr_prepared *pp, int mode, double s, double sd,
-    paper_pr_interval out[PAPER_PR_MAX_INTERVALS], int *n_out)
-{
-    paper_pr_kin k;
-    cc_cone_kin view;
-    double lohi[CC_CONE_MAX_INTERVALS][2];
-    int st, i;
-    if (!pp || !out || !n_out || (mode != PAPER_PR_MODE_PAPER && mode != PAPER_PR_MODE_CONSISTENT)) {
-        return PAPER_PR_BAD_ARG;
-    }
-    *n_out = 0;
-    if (!isfinite(s) || !isfinite(sd * sd)) {
-        return PAPER_PR_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
-    }
-    st = paper_pr_at(pp, s, &k, &view);
-    if (st == PAPER_PR_OK) {
-        st = cc_cone_bounds(&view, (const double (*)[3])k.v, mode, sd, pp->theta, lohi, n_out);
-    }
-    for (i = 0; i < *n_out; ++i) {
-        out[i].lo = lohi[i][0];
-        out[i].hi = lohi[i][1];
-    }
-    return st;
-}
-
-int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
-    paper_pr_interval out[PAPER_PR_MAX_INTERVALS], int *n_out)
-{
-    paper_pr_prepared pp;
-    int st;
-    if (!p || !out || !n_out || (mode != PAPER_PR_MODE_PAPER && mode != PAPER_PR_MODE_CONSISTENT)) {
-        return PAPER_PR_BAD_ARG;
-    }
-    *n_out = 0;
-    if (!isfinite(s) || !isfinite(sd * sd)) {
-        return PAPER_PR_NONFINITE;
-    }
-    st = paper_pr_begin(p, s, &pp);
-    return st != PAPER_PR_OK ? st : paper_pr_bounds_prepared(&pp, mode, s, sd, out, n_out);
-}
-
-int paper_pr_path(const paper_pr_params *p, double s, double q[PAPER_PR_NQ],
-    double dq[PAPER_PR_NQ], double ddq[PAPER_PR_NQ])
-{
-    paper_pr_prepared pp;
-    int st = (!p || !q || !dq || !ddq) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
-    return st != PAPER_PR_OK ? st : paper_pr_eval_path(&pp, s, q, dq, ddq);
-}
-
-int paper_pr_phase(const paper_pr_params *p, double s, double u1[PAPER_PR_NC],
-    double u2[PAPER_PR_NC], double u3[PAPER_PR_NC])
-{
-    paper_pr_prepared pp;
-    int st = (!p || !u1 || !u2 || !u3) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
-    return st != PAPER_PR_OK ? st : paper_pr_robot_side(&pp, s, u1, u2, u3);
-}
-
-int paper_pr_phase_alt(const paper_pr_params *p, double s, double u1[PAPER_PR_NC],
-    double u2[PAPER_PR_NC])
-{
-    paper_pr_prepared pp;
-    paper_pr_kin k;
-    cc_cone_kin view;
-    int i, st = (!p || !u1 || !u2) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
-    if (st == PAPER_PR_OK) {
-        st = paper_pr_at(&pp, s, &k, &view);
-    }
-    for (i = 0; st == PAPER_PR_OK && i < PAPER_PR_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
-        u1[i] = k.GcT[i][0] * k.v[0][0] + k.GcT[i][1] * k.v[0][1] + k.GcT[i][2] * k.v[0][2];
-        u2[i] = k.GcT[i][0] * k.v[1][0] + k.GcT[i][1] * k.v[1][1] + k.GcT[i][2] * k.v[1][2];
-    }
-    return st;
-}
-
-int paper_pr_contacts(const paper_pr_params *p, double s, double pos[PAPER_PR_NCONTACT][2],
-    double normal[PAPER_PR_NCONTACT][2])
-{
-    paper_pr_prepared pp;
-    double q[PAPER_PR_NQ], dq[PAPER_PR_NQ], ddq[PAPER_PR_NQ];
-    int st = (!p || !pos || !normal) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
-    st = st != PAPER_PR_OK ? st : paper_pr_eval_path(&pp, s, q, dq, ddq);
-    if (st != PAPER_PR_OK) {
-        return st;
-    }
-    const double ct0 = sin(q[2]);
-    const double ct1 = cos(q[2]);
-    pos[0][0] = 0.0;
-    pos[0][1] = p->d;
-    pos[1][0] = ct0*p->w - ct1*p->l + q[0];
-    pos[1][1] = -ct0*p->l - ct1*p->w + q[1];
-    pos[2][0] = p->bx + p->lr*cos(q[4]) + q[3];
-    pos[2][1] = p->by + p->lr*sin(q[4]);
-    normal[0][0] = -ct0;
-    normal[0][1] = ct1;
-    normal[1][0] = 0.0;
-    normal[1][1] = 1.0;
-    normal[2][0] = ct0;
-    normal[2][1] = -ct1;
-
-    return cc_cone_finite(&pos[0][0], 2 * PAPER_PR_NCONTACT) && cc_cone_finite(&normal[0][0], 2 * PAPER_PR_NCONTACT)
-        ? PAPER_PR_OK : PAPER_PR_SINGULAR;
-}
-
-int paper_pr_slip(const paper_pr_params *p, double s, double *slip)
-{
-    paper_pr_prepared pp;
-    paper_pr_kin k;
-    cc_cone_kin view;
-    int i, st = (!p || (!slip && PAPER_PR_NSLIDE > 0)) ? PAPER_PR_BAD_ARG : paper_pr_begin(p, s, &pp);
-    if (st == PAPER_PR_OK) {
-        st = paper_pr_at(&pp, s, &k, &view);
-    }
-    for (i = 0; st == PAPER_PR_OK && i < PAPER_PR_NSLIDE; ++i) {
-        slip[i] = k.slip[i];
-    }
-    return st;
-}
-
-int paper_pr_cone(const paper_pr_params *p, double s, int direction,
-    double F_A[PAPER_PR_FA_MAX_ROWS][PAPER_PR_NC], int *n_rows, int *n_eq_rows)
-{
-    paper_pr_prepared pp;
-    paper_pr_kin k;
-    cc_cone_kin view;
-    int st;
-    if (!p || !F_A || !n_rows || !n_eq_rows || direction < -1 || direction > 1) {
-        return PAPER_PR_BAD_ARG;
-    }
-    *n_rows = 0;
-    *n_eq_rows = 0;
-    st = paper_pr_begin(p, s, &pp);
-    if (st == PAPER_PR_OK) {
-        st = paper_pr_at(&pp, s, &k, &view);
-    }
-    return st != PAPER_PR_OK ? st : cc_cone_rows(&view, direction, &F_A[0][0], PAPER_PR_FA_MAX_ROWS, n_rows, n_eq_rows);
-}
-
-int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd,
-    double qr[PAPER_PR_NQ_R], double dqr[PAPER_PR_NQ_R], double ddqr[PAPER_PR_NQ_R])
-{
-    paper_pr_prepared pp;
-    double q[PAPER_PR_NQ], dq[PAPER_PR_NQ], ddq[PAPER_PR_NQ];
-    int i, st = (!p || !qr || !dqr || !ddqr) ? PAPER_PR_BAD_ARG : PAPER_PR_OK;
-    if (st == PAPER_PR_OK && (!isfinite(sd) || !isfinite(sdd))) {
-        st = PAPER_PR_NONFINITE;
-    }
-    st = st != PAPER_PR_OK ? st : paper_pr_begin(p, s, &pp);
-    st = st != PAPER_PR_OK ? st : paper_pr_eval_path(&pp, s, q, dq, ddq);
-    for (i = 0; st == PAPER_PR_OK && i < PAPER_PR_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
-        qr[i] = q[3 + i];
-        dqr[i] = dq[3 + i] * sd;
-        ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
-        st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? PAPER_PR_OK : PAPER_PR_NONFINITE;
-    }
-    return st;
-}
-
-/* Adaptors for the phase-plane integrator (runtime/cc_phase.h): plain
- * double arrays, so the generated code needs no integrator header. */
-static int paper_pr_cc_out(int st, const paper_pr_interval *iv, double lohi[][2], const int *n)
-{
-    int i;
-    for (i = 0; st == PAPER_PR_OK && i < *n; ++i) {
-        lohi[i][0] = iv[i].lo;
-        lohi[i][1] = iv[i].hi;
-    }
-    return st;
-}
-
-int paper_pr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
-{
-    const paper_pr_cc_ctx *c = (const paper_pr_cc_ctx *)ctx;
-    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS];
-    if (!c || !lohi || !n) {
-        return PAPER_PR_BAD_ARG;
-    }
-    return paper_pr_cc_out(paper_pr_bounds(c->p, c->mode, s, sd, iv, n), iv, lohi, n);
-}
-
-int paper_pr_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n)
-{
-    const paper_pr_cc_pctx *c = (const paper_pr_cc_pctx *)ctx;
-    paper_pr_interval iv[PAPER_PR_MAX_INTERVALS];
-    if (!c || !lohi || !n) {
-        return PAPER_PR_BAD_ARG;
-    }
-    return paper_pr_cc_out(paper_pr_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
-}
-
-int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
-    double *qr, double *dqr, double *ddqr)
-{
-    const paper_pr_cc_ctx *c = (const paper_pr_cc_ctx *)ctx;
-    if (!c || nq_r != PAPER_PR_NQ_R) {
-        return PAPER_PR_BAD_ARG;
-    }
-    return paper_pr_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
-}
+/* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
+static const cc_scene_desc paper_pr_desc = {
+    5, 4, 3, 2, 6, 2, 2, 13, 11, 5, 8, 0, paper_pr_slide_index, paper_pr_reach_kind,
+    offsetof(paper_pr_prepared, s_min), offsetof(paper_pr_prepared, s_max), offsetof(paper_pr_prepared, theta),
+    offsetof(paper_pr_prepared, margins), offsetof(paper_pr_prepared, mg), paper_pr_k_checks, paper_pr_k_range,
+    paper_pr_k_prep, paper_pr_k_reach, paper_pr_k_path, paper_pr_k_kin, paper_pr_k_phase, paper_pr_k_contacts
+};
+CC_SCENE_DEFINE(paper_pr, PAPER_PR, paper_pr_desc, paper_pr_defaults, paper_pr_k_cases);

@@ -7,6 +7,8 @@
 #ifndef PAPER_PR_H
 #define PAPER_PR_H
 
+#include "cc_scene_api.h" /* CC_SCENE_DECLARE: the functions every scene has (docs/c-interface.md) */
+
 /* Sizes */
 #define PAPER_PR_NQ 5            /* configuration: x, y, theta, q1, q2 */
 #define PAPER_PR_NQ_O 3
@@ -40,83 +42,27 @@
 #define PAPER_PR_MODE_PAPER 0       /* edges opposing the slip of s_dot > 0, always */
 #define PAPER_PR_MODE_CONSISTENT 1  /* edges follow sign(s_dot), and sign(s_ddot) at rest */
 
-/* Runtime parameters (defaults from paper_pr_default_params); the margin fields
- * come last, after the scene's own parameters */
+/* Runtime parameters (defaults from paper_pr_default_params):
+ *   w: half-width of the block (m)
+ *   l: half-length of the block (m)
+ *   d: height of the step (m)
+ *   h: position of C along the upper face, from the bottom end (m); 0.3 l in Fig 3
+ *   alpha: friction angle at A, B and C (rad)
+ *   m: mass of the block (kg)
+ *   g: gravity (m/s^2)
+ *   bx: x of the PR arm's prismatic rail origin (m)
+ *   by: height of the PR arm's prismatic rail (m)
+ *   lr: length of the arm's second (revolute) link (m)
+ *   Theta: user bound on |theta''| (rad/s^2)
+ * then the margins (docs/c-interface.md, "Margins"), 0 by default (the plain model's bounds):
+ *   margin_delta: friction margin (rad): every friction angle is alpha - margin_delta
+ *   margin_fmin_C: least normal force at C (N): the force there is this times n plus its cone
+ */
 typedef struct {
-    double w;  /* half-width of the block (m) */
-    double l;  /* half-length of the block (m) */
-    double d;  /* height of the step (m) */
-    double h;  /* position of C along the upper face, from the bottom end (m); 0.3 l in Fig 3 */
-    double alpha;  /* friction angle at A, B and C (rad) */
-    double m;  /* mass of the block (kg) */
-    double g;  /* gravity (m/s^2) */
-    double bx;  /* x of the PR arm's prismatic rail origin (m) */
-    double by;  /* height of the PR arm's prismatic rail (m) */
-    double lr;  /* length of the arm's second (revolute) link (m) */
-    double Theta;  /* user bound on |theta''| (rad/s^2) */
-    /* Margins (docs/c-interface.md, "Margins"), 0 by default: the bounds are then the plain model's */
-    double margin_delta;  /* friction margin (rad): every friction angle is alpha - margin_delta */
-    double margin_fmin_C;  /* least normal force at C (N): the force there is this times n plus its cone */
+    double w, l, d, h, alpha, m, g, bx, by, lr, Theta, margin_delta, margin_fmin_C;
+
 } paper_pr_params;
 
-typedef struct {
-    double lo;
-    double hi;
-} paper_pr_interval;
-
-/* A parameter set checked once (paper_pr_prepare): its copy, the path's range,
- * Theta, and the kinematics' terms that depend on the parameters alone. */
-typedef struct {
-    paper_pr_params p;
-    double s_min, s_max;
-    double theta;
-    double c[PAPER_PR_NPREP];
-    double mg[PAPER_PR_NCONTACT][3];  /* the margins' coefficients (cc_cone_margins) */
-    int margins;              /* 1: a margin is non-zero */
-} paper_pr_prepared;
-
-int paper_pr_default_params(paper_pr_params *p);
-/* Case i of the scene file: its parameters (from the defaults) and its start and goal (s, s_dot). */
-int paper_pr_case(int i, paper_pr_params *p, double start[2], double goal[2]);
-int paper_pr_check_params(const paper_pr_params *p);
-int paper_pr_range(const paper_pr_params *p, double *s_min, double *s_max);
-int paper_pr_path(const paper_pr_params *p, double s, double q[PAPER_PR_NQ],
-    double dq[PAPER_PR_NQ], double ddq[PAPER_PR_NQ]);
-int paper_pr_phase(const paper_pr_params *p, double s, double u1[PAPER_PR_NC],
-    double u2[PAPER_PR_NC], double u3[PAPER_PR_NC]);
-int paper_pr_phase_alt(const paper_pr_params *p, double s, double u1[PAPER_PR_NC],
-    double u2[PAPER_PR_NC]);
-/* Contact locations (world) and unit normals of the force on the object, in scene order. */
-int paper_pr_contacts(const paper_pr_params *p, double s, double pos[PAPER_PR_NCONTACT][2],
-    double normal[PAPER_PR_NCONTACT][2]);
-/* slip: NSLIDE values (NULL allowed when NSLIDE is 0) */
-int paper_pr_slip(const paper_pr_params *p, double s, double *slip);
-int paper_pr_cone(const paper_pr_params *p, double s, int direction,
-    double F_A[PAPER_PR_FA_MAX_ROWS][PAPER_PR_NC], int *n_rows, int *n_eq_rows);
-int paper_pr_bounds(const paper_pr_params *p, int mode, double s, double sd,
-    paper_pr_interval out[PAPER_PR_MAX_INTERVALS], int *n_out);
-/* The parameter and range checks once per parameter set: paper_pr_prepare gives
- * check_params' and range's status; bounds_prepared is bounds on that set. */
-int paper_pr_prepare(const paper_pr_params *p, paper_pr_prepared *pp);
-int paper_pr_bounds_prepared(const paper_pr_prepared *pp, int mode, double s, double sd,
-    paper_pr_interval out[PAPER_PR_MAX_INTERVALS], int *n_out);
-int paper_pr_controls(const paper_pr_params *p, double s, double sd, double sdd,
-    double qr[PAPER_PR_NQ_R], double dqr[PAPER_PR_NQ_R], double ddqr[PAPER_PR_NQ_R]);
-
-/* Adaptors for the phase-plane integrator: pass a paper_pr_cc_ctx as the callbacks'
- * ctx (cc_bounds_fn and cc_controls_fn of runtime/cc_phase.h). */
-typedef struct {
-    const paper_pr_params *p;
-    int mode;
-} paper_pr_cc_ctx;
-int paper_pr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
-int paper_pr_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
-    double *qr, double *dqr, double *ddqr);
-/* The bounds callback on a prepared parameter set: ctx is a paper_pr_cc_pctx. */
-typedef struct {
-    const paper_pr_prepared *pp;
-    int mode;
-} paper_pr_cc_pctx;
-int paper_pr_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n);
+CC_SCENE_DECLARE(paper_pr, PAPER_PR, double);
 
 #endif /* PAPER_PR_H */

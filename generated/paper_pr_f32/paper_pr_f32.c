@@ -7,53 +7,31 @@
 #include "paper_pr_f32.h"
 
 #include <math.h>
+#include <stddef.h>
 
-#define CC_CONE_SINGLE /* the float functions of the cone library */
-#include "cc_cone.h"
+#define CC_CONE_SINGLE /* the float functions of the scene and cone libraries */
+#include "cc_scene.h"
 
+/* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, nreach, checks, contacts, check_path */
+#define PAPER_PR_F32_NW CC_SCENE_NW(5, 4, 6, 2, 2, 2, 13, 8, 3, 0)
 typedef char paper_pr_f32_fits_cc_cone[(PAPER_PR_F32_NGEN <= CC_CONE_MAX_GEN && PAPER_PR_F32_NC <= CC_CONE_MAX_NC) ? 1 : -1];
-
-/* What the bounds need at one s: Eqn 15 in its object-side form u_i = G_c^T v_i */
-typedef struct {
-    float GcT[PAPER_PR_F32_NC][3];   /* Eqn 3: G_c^T q_o_dot = J_c q_r_dot */
-    float v[3][3];              /* q_o', q_o'', -M^-1 n_o */
-    float b[PAPER_PR_F32_NGEN][3];   /* M^-1 w_k: object accelerations of the cone edges */
-    float slip[PAPER_PR_F32_NSLIDE > 0 ? PAPER_PR_F32_NSLIDE : 1];  /* slip velocity per unit s_dot */
-} paper_pr_f32_kin;
 
 /* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
 /* A: environment.apex on object.lower, sliding, rows 0 of G_c^T */
 /* B: object.B on environment.floor, sliding, rows 1 of G_c^T */
 /* C: arm.tip on object.upper, fixed, rows 2, 3 of G_c^T */
 static const int paper_pr_f32_slide_index[PAPER_PR_F32_NCONTACT] = { 0, 1, -1 };
+/* square root in q1, asin/acos in q2 */
+static const int paper_pr_f32_reach_kind[2] = { 0, 1 };
+/* The defaults: w, l, d, h, alpha, m, g, bx, by, lr, Theta, then the margins (0) */
+static const paper_pr_f32_params paper_pr_f32_defaults = {
+    0.1f, 1.0f, 0.844f, 0.3f, 0.3f, 1.0f, 9.81f, 0.0f, 0.65f, 0.6f, 20.0f, 0.0f, 0.0f
 
-int paper_pr_f32_default_params(paper_pr_f32_params *p)
-{
-    if (!p) {
-        return PAPER_PR_F32_BAD_ARG;
-    }
-    p->w = 0.1f;
-    p->l = 1.0f;
-    p->d = 0.844f;
-    p->h = 0.3f;
-    p->alpha = 0.3f;
-    p->m = 1.0f;
-    p->g = 9.81f;
-    p->bx = 0.0f;
-    p->by = 0.65f;
-    p->lr = 0.6f;
-    p->Theta = 20.0f;
-    p->margin_delta = 0.0f;
-    p->margin_fmin_C = 0.0f;
-    return PAPER_PR_F32_OK;
-}
+};
 
-int paper_pr_f32_case(int i, paper_pr_f32_params *p, float start[2], float goal[2])
+/* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
+static void paper_pr_f32_k_cases(int i, paper_pr_f32_params *p, float *start, float *goal)
 {
-    if (!p || !start || !goal || i < 0 || i >= PAPER_PR_F32_NCASES) {
-        return PAPER_PR_F32_BAD_ARG;
-    }
-    (void)paper_pr_f32_default_params(p);
     if (i == 0) { /* fig3: h = 0.3 l, from rest at theta = 0.7 to rest at pi/2 */
         p->h = 0.3f*p->l;
         start[0] = 0.7f;
@@ -70,70 +48,39 @@ int paper_pr_f32_case(int i, paper_pr_f32_params *p, float start[2], float goal[
         goal[1] = 0.0f;
 
     }
-    return PAPER_PR_F32_OK;
+    (void)i; (void)p; (void)start; (void)goal;
 }
 
-/* The margins checked (finite, >= 0, no friction angle below 0) and their coefficients */
-static int paper_pr_f32_margins(const paper_pr_f32_params *p, const float alpha[PAPER_PR_F32_NCONTACT], float (*mg)[3],
-    int *any)
+/* Every parameter (finite), then mass, inertia, bound, positive parameter w, positive parameter l, friction of contact A, friction of contact B, friction of contact C (positive, then friction angles),
+ * and the least normal force of each contact */
+static void paper_pr_f32_k_checks(const void *vp, float *all, float *v, float *fmin)
 {
-    const float fmin[PAPER_PR_F32_NCONTACT] = { 0.0f, 0.0f, p->margin_fmin_C };
-    return cc_cone_margins(alpha, fmin, p->margin_delta, PAPER_PR_F32_NCONTACT, mg, any);
+    const paper_pr_f32_params *p = (const paper_pr_f32_params *)vp;
+    all[0] = p->w; all[1] = p->l; all[2] = p->d; all[3] = p->h; all[4] = p->alpha;
+    all[5] = p->m; all[6] = p->g; all[7] = p->bx; all[8] = p->by; all[9] = p->lr;
+    all[10] = p->Theta; all[11] = p->margin_delta; all[12] = p->margin_fmin_C; v[0] = p->m;
+    v[1] = ((1.0f/3.0f))*p->m*((p->l*p->l) + (p->w*p->w)); v[2] = p->Theta; v[3] = p->w;
+    v[4] = p->l; v[5] = p->alpha; v[6] = p->alpha; v[7] = p->alpha; fmin[0] = 0.0f;
+    fmin[1] = 0.0f; fmin[2] = p->margin_fmin_C;
+
 }
 
-int paper_pr_f32_check_params(const paper_pr_f32_params *p)
+static void paper_pr_f32_k_range(const void *vp, float *s_min, float *s_max)
 {
-    int st;
-    float v[8];
-    if (!p) {
-        return PAPER_PR_F32_BAD_ARG;
-    }
-    {
-        const float all[13] = { /* the parameters and the margins */
-            p->w, p->l, p->d, p->h, p->alpha, p->m, p->g, p->bx, p->by, p->lr, p->Theta,
-            p->margin_delta, p->margin_fmin_C
-
-        };
-        if (!cc_cone_finite(all, 13)) {
-            return PAPER_PR_F32_NONFINITE;
-        }
-    }
-    v[0] = p->m;
-    v[1] = ((1.0f/3.0f))*p->m*((p->l*p->l) + (p->w*p->w));
-    v[2] = p->Theta;
-    v[3] = p->w;
-    v[4] = p->l;
-    v[5] = p->alpha;
-    v[6] = p->alpha;
-    v[7] = p->alpha;
-
-    /* mass, inertia, bound, positive parameter w, positive parameter l, friction of contact A, friction of contact B, friction of contact C: positive, then friction angles in [0, pi/2) */
-    st = cc_cone_check_params(v, 5, 8);
-    return st != PAPER_PR_F32_OK ? st : paper_pr_f32_margins(p, &v[5], 0, 0);
-}
-
-int paper_pr_f32_range(const paper_pr_f32_params *p, float *s_min, float *s_max)
-{
-    int st = (!p || !s_min || !s_max) ? PAPER_PR_F32_BAD_ARG : paper_pr_f32_check_params(p);
-    if (st != PAPER_PR_F32_OK) {
-        return st;
-    }
+    const paper_pr_f32_params *p = (const paper_pr_f32_params *)vp;
     *s_min = asinf((0.5f)*p->d/p->l);
     *s_max = (0.5f)*3.14159265f;
 
-    /* undefined range expressions (NaN) or an empty range: no path */
-    return isfinite(*s_min) && isfinite(*s_max) && *s_min < *s_max ? PAPER_PR_F32_OK : PAPER_PR_F32_DOMAIN;
+    (void)p;
 }
 
-int paper_pr_f32_prepare(const paper_pr_f32_params *p, paper_pr_f32_prepared *pp)
+/* The kinematics' terms that depend on the parameters alone, and Theta */
+static float paper_pr_f32_k_prep(void *vpp, const void *vp)
 {
-    float *c;
-    int st = (!p || !pp) ? PAPER_PR_F32_BAD_ARG : paper_pr_f32_range(p, &pp->s_min, &pp->s_max);
-    if (st != PAPER_PR_F32_OK) {
-        return st;
-    }
+    paper_pr_f32_prepared *pp = (paper_pr_f32_prepared *)vpp;
+    const paper_pr_f32_params *p = (const paper_pr_f32_params *)vp;
+    float *c = pp->c, theta;
     pp->p = *p;
-    c = pp->c; /* the kinematics' terms that depend on the parameters alone */
     c[0] = p->h - p->l;
     c[1] = 2.0f*p->d;
     c[2] = (1.0f/(p->m));
@@ -145,59 +92,27 @@ int paper_pr_f32_prepare(const paper_pr_f32_params *p, paper_pr_f32_prepared *pp
     c[8] = c[2]*c[4];
     c[9] = 4.0f*c[5];
 
-    pp->theta = p->Theta;
+    theta = p->Theta;
 
-    {
-        float v[8]; /* the friction angles, for the margins */
-        v[0] = p->m;
-        v[1] = ((1.0f/3.0f))*p->m*((p->l*p->l) + (p->w*p->w));
-        v[2] = p->Theta;
-        v[3] = p->w;
-        v[4] = p->l;
-        v[5] = p->alpha;
-        v[6] = p->alpha;
-        v[7] = p->alpha;
-
-        return paper_pr_f32_margins(p, &v[5], pp->mg, &pp->margins);
-    }
+    return theta;
 }
 
-/* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
-static int paper_pr_f32_domain(const paper_pr_f32_prepared *pp, float s)
+/* The arguments of the closed forms' square roots, asin/acos and logs at s */
+static void paper_pr_f32_k_reach(const void *vpp, float s, float *r)
 {
-    const paper_pr_f32_params *p = &pp->p;
-    float r[2];
-    if (!isfinite(s)) {
-        return PAPER_PR_F32_NONFINITE;
-    }
-    if (s < pp->s_min || s > pp->s_max) {
-        return PAPER_PR_F32_DOMAIN;
-    }
+    const paper_pr_f32_params *p = &((const paper_pr_f32_prepared *)vpp)->p;
     const float rc0 = sinf(s);
     const float rc1 = p->by - p->l*rc0 - rc0*(p->h - p->l) - 2.0f*p->w*cosf(s);
     r[0] = 1.0f - (rc1*rc1)/(p->lr*p->lr);
     r[1] = rc1/p->lr;
 
-    if (!(r[0] >= 0.0f)) { /* square root in q1 */
-        return PAPER_PR_F32_DOMAIN;
-    }
-    if (!(r[1] >= -1.0f && r[1] <= 1.0f)) { /* asin/acos in q2 */
-        return PAPER_PR_F32_DOMAIN;
-    }
     (void)p;
-    return PAPER_PR_F32_OK;
 }
 
-/* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
-static int paper_pr_f32_eval_path(const paper_pr_f32_prepared *pp, float s, float q[PAPER_PR_F32_NQ],
-    float dq[PAPER_PR_F32_NQ], float ddq[PAPER_PR_F32_NQ])
+/* q(s), q'(s), q''(s), and where the contacts are on their edges */
+static void paper_pr_f32_k_path(const void *vpp, float s, float *q, float *dq, float *ddq, float *tau)
 {
-    const paper_pr_f32_params *p = &pp->p;
-    float tau[2];
-    int st = paper_pr_f32_domain(pp, s);
-    if (st != PAPER_PR_F32_OK) {
-        return st;
-    }
+    const paper_pr_f32_params *p = &((const paper_pr_f32_prepared *)vpp)->p;
     const float pa0 = sinf(s);
     const float pa1 = pa0*p->w;
     const float pa2 = cosf(s);
@@ -259,23 +174,14 @@ static int paper_pr_f32_eval_path(const paper_pr_f32_prepared *pp, float s, floa
     tau[0] = ta3*(ta6*(-ta5 - q[0]) + ta9*(p->d + ta8 - q[1]));
     tau[1] = ta3*(-ta6*(p->bx + p->lr*cosf(q[4]) + q[3] + ta5 - q[0]) - ta9*(p->by + p->lr*sinf(q[4]) - ta8 - q[1]));
 
-    (void)p;
-    if (!cc_cone_finite(q, PAPER_PR_F32_NQ) || !cc_cone_finite(dq, PAPER_PR_F32_NQ) || !cc_cone_finite(ddq, PAPER_PR_F32_NQ)) {
-        return PAPER_PR_F32_SINGULAR;
-    }
-    return cc_cone_unit_interval(tau, 2) ? PAPER_PR_F32_OK : PAPER_PR_F32_DOMAIN;
+    (void)p; (void)tau;
 }
 
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
-static int paper_pr_f32_robot_side(const paper_pr_f32_prepared *pp, float s, float u1[PAPER_PR_F32_NC],
-    float u2[PAPER_PR_F32_NC], float u3[PAPER_PR_F32_NC])
+static void paper_pr_f32_k_phase(const void *vpp, const float *q, const float *dq, const float *ddq,
+    float *u1, float *u2, float *u3)
 {
-    const paper_pr_f32_params *p = &pp->p;
-    float q[PAPER_PR_F32_NQ], dq[PAPER_PR_F32_NQ], ddq[PAPER_PR_F32_NQ];
-    int st = paper_pr_f32_eval_path(pp, s, q, dq, ddq);
-    if (st != PAPER_PR_F32_OK) {
-        return st;
-    }
+    const paper_pr_f32_params *p = &((const paper_pr_f32_prepared *)vpp)->p;
     const float ph0 = sinf(q[4]);
     const float ph1 = dq[4]*p->lr;
     const float ph2 = ph0*ph1;
@@ -299,22 +205,36 @@ static int paper_pr_f32_robot_side(const paper_pr_f32_prepared *pp, float s, flo
     u3[2] = 0.0f;
     u3[3] = p->g;
 
-    (void)p;
-    return cc_cone_finite(u1, PAPER_PR_F32_NC) && cc_cone_finite(u2, PAPER_PR_F32_NC) && cc_cone_finite(u3, PAPER_PR_F32_NC)
-        ? PAPER_PR_F32_OK : PAPER_PR_F32_SINGULAR;
+    (void)p; (void)q; (void)dq; (void)ddq;
+}
+
+/* Contact locations (world) and unit normals of the force on the object */
+static void paper_pr_f32_k_contacts(const void *vpp, const float *q, float (*pos)[2], float (*normal)[2])
+{
+    const paper_pr_f32_params *p = &((const paper_pr_f32_prepared *)vpp)->p;
+    const float ct0 = sinf(q[2]);
+    const float ct1 = cosf(q[2]);
+    pos[0][0] = 0.0f;
+    pos[0][1] = p->d;
+    pos[1][0] = ct0*p->w - ct1*p->l + q[0];
+    pos[1][1] = -ct0*p->l - ct1*p->w + q[1];
+    pos[2][0] = p->bx + p->lr*cosf(q[4]) + q[3];
+    pos[2][1] = p->by + p->lr*sinf(q[4]);
+    normal[0][0] = -ct0;
+    normal[0][1] = ct1;
+    normal[1][0] = 0.0f;
+    normal[1][1] = 1.0f;
+    normal[2][0] = ct0;
+    normal[2][1] = -ct1;
+
+    (void)p; (void)q;
 }
 
 /* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
-static int paper_pr_f32_at(const paper_pr_f32_prepared *pp, float s, paper_pr_f32_kin *k, cc_cone_kin *view)
+static void paper_pr_f32_k_kin(const void *vpp, float s, const cc_scene_kin *k)
 {
-    const paper_pr_f32_params *p = &pp->p;
-    const float *c = pp->c;
-    float tau[2], acc;
-    int st = paper_pr_f32_domain(pp, s);
-    if (st != PAPER_PR_F32_OK) {
-        return st;
-    }
-    k->slip[0] = 0.0f;
+    const paper_pr_f32_params *p = &((const paper_pr_f32_prepared *)vpp)->p;
+    const float *c = ((const paper_pr_f32_prepared *)vpp)->c;
     const float k0 = sinf(s);
     const float k1 = cosf(s);
     const float k2 = k0*p->l;
@@ -395,238 +315,17 @@ static int paper_pr_f32_at(const paper_pr_f32_prepared *pp, float s, paper_pr_f3
     k->b[5][2] = c[6]*(-k16*k45 + k18*k46);
     k->slip[0] = -k21*k23 - k9;
     k->slip[1] = -k22;
-    tau[0] = k48*(k19*c[1]*k8*p->l + k2*c[1]);
-    tau[1] = k48*(-2.0f*k2*(k15 - k2) - 2.0f*k7*(-k17 - k7));
+    k->tau[0] = k48*(k19*c[1]*k8*p->l + k2*c[1]);
+    k->tau[1] = k48*(-2.0f*k2*(k15 - k2) - 2.0f*k7*(-k17 - k7));
 
-    (void)p;
-    if (!cc_cone_unit_interval(tau, 2)) {
-        return PAPER_PR_F32_DOMAIN;
-    }
-    acc = k->GcT[0][0] + k->GcT[0][1] + k->GcT[0][2] + k->GcT[1][0] + k->GcT[1][1] +
-        k->GcT[1][2] + k->GcT[2][0] + k->GcT[2][1] + k->GcT[2][2] + k->GcT[3][0] +
-        k->GcT[3][1] + k->GcT[3][2] + k->v[0][0] + k->v[0][1] + k->v[0][2] + k->v[1][0] +
-        k->v[1][1] + k->v[1][2] + k->v[2][0] + k->v[2][1] + k->v[2][2] + k->b[0][0] +
-        k->b[0][1] + k->b[0][2] + k->b[1][0] + k->b[1][1] + k->b[1][2] + k->b[2][0] +
-        k->b[2][1] + k->b[2][2] + k->b[3][0] + k->b[3][1] + k->b[3][2] + k->b[4][0] +
-        k->b[4][1] + k->b[4][2] + k->b[5][0] + k->b[5][1] + k->b[5][2] + k->slip[0] + k->slip[1];
-    if (!isfinite(acc)) {
-        return PAPER_PR_F32_SINGULAR;
-    }
-    if (pp->margins) { /* the friction angles alpha - delta and the shift by f_min (cc_cone_margins) */
-        (void)cc_cone_apply_margins(PAPER_PR_F32_NCONTACT, (const float (*)[3])pp->mg, k->b, k->v[2]);
-    }
-    view->nc = PAPER_PR_F32_NC;
-    view->ncontact = PAPER_PR_F32_NCONTACT;
-    view->slide_index = paper_pr_f32_slide_index;
-    view->GcT = &k->GcT[0][0];
-    view->u1 = view->u2 = view->u3 = 0;
-    view->b = (const float (*)[3])k->b;
-    view->slip = k->slip;
-    view->check_path = 0;
-    return st != PAPER_PR_F32_OK ? st : cc_cone_check(view, (const float (*)[3])k->v);
+    (void)p; (void)c;
 }
 
-/* A parameter set checked and prepared (NAME_prepare), or the status that refuses it */
-static int paper_pr_f32_begin(const paper_pr_f32_params *p, float s, paper_pr_f32_prepared *pp)
-{
-    return isfinite(s) ? paper_pr_f32_prepare(p, pp) : PAPER_PR_F32_NONFINITE;
-}
-
-int paper_pr_f32_bounds_prepared(const paper_pr_f32_prepared *pp, int mode, float s, float sd,
-    paper_pr_f32_interval out[PAPER_PR_F32_MAX_INTERVALS], int *n_out)
-{
-    paper_pr_f32_kin k;
-    cc_cone_kin view;
-    float lohi[CC_CONE_MAX_INTERVALS][2];
-    int st, i;
-    if (!pp || !out || !n_out || (mode != PAPER_PR_F32_MODE_PAPER && mode != PAPER_PR_F32_MODE_CONSISTENT)) {
-        return PAPER_PR_F32_BAD_ARG;
-    }
-    *n_out = 0;
-    if (!isfinite(s) || !isfinite(sd * sd)) {
-        return PAPER_PR_F32_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
-    }
-    st = paper_pr_f32_at(pp, s, &k, &view);
-    if (st == PAPER_PR_F32_OK) {
-        st = cc_cone_bounds(&view, (const float (*)[3])k.v, mode, sd, pp->theta, lohi, n_out);
-    }
-    for (i = 0; i < *n_out; ++i) {
-        out[i].lo = lohi[i][0];
-        out[i].hi = lohi[i][1];
-    }
-    return st;
-}
-
-int paper_pr_f32_bounds(const paper_pr_f32_params *p, int mode, float s, float sd,
-    paper_pr_f32_interval out[PAPER_PR_F32_MAX_INTERVALS], int *n_out)
-{
-    paper_pr_f32_prepared pp;
-    int st;
-    if (!p || !out || !n_out || (mode != PAPER_PR_F32_MODE_PAPER && mode != PAPER_PR_F32_MODE_CONSISTENT)) {
-        return PAPER_PR_F32_BAD_ARG;
-    }
-    *n_out = 0;
-    if (!isfinite(s) || !isfinite(sd * sd)) {
-        return PAPER_PR_F32_NONFINITE;
-    }
-    st = paper_pr_f32_begin(p, s, &pp);
-    return st != PAPER_PR_F32_OK ? st : paper_pr_f32_bounds_prepared(&pp, mode, s, sd, out, n_out);
-}
-
-int paper_pr_f32_path(const paper_pr_f32_params *p, float s, float q[PAPER_PR_F32_NQ],
-    float dq[PAPER_PR_F32_NQ], float ddq[PAPER_PR_F32_NQ])
-{
-    paper_pr_f32_prepared pp;
-    int st = (!p || !q || !dq || !ddq) ? PAPER_PR_F32_BAD_ARG : paper_pr_f32_begin(p, s, &pp);
-    return st != PAPER_PR_F32_OK ? st : paper_pr_f32_eval_path(&pp, s, q, dq, ddq);
-}
-
-int paper_pr_f32_phase(const paper_pr_f32_params *p, float s, float u1[PAPER_PR_F32_NC],
-    float u2[PAPER_PR_F32_NC], float u3[PAPER_PR_F32_NC])
-{
-    paper_pr_f32_prepared pp;
-    int st = (!p || !u1 || !u2 || !u3) ? PAPER_PR_F32_BAD_ARG : paper_pr_f32_begin(p, s, &pp);
-    return st != PAPER_PR_F32_OK ? st : paper_pr_f32_robot_side(&pp, s, u1, u2, u3);
-}
-
-int paper_pr_f32_phase_alt(const paper_pr_f32_params *p, float s, float u1[PAPER_PR_F32_NC],
-    float u2[PAPER_PR_F32_NC])
-{
-    paper_pr_f32_prepared pp;
-    paper_pr_f32_kin k;
-    cc_cone_kin view;
-    int i, st = (!p || !u1 || !u2) ? PAPER_PR_F32_BAD_ARG : paper_pr_f32_begin(p, s, &pp);
-    if (st == PAPER_PR_F32_OK) {
-        st = paper_pr_f32_at(&pp, s, &k, &view);
-    }
-    for (i = 0; st == PAPER_PR_F32_OK && i < PAPER_PR_F32_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
-        u1[i] = k.GcT[i][0] * k.v[0][0] + k.GcT[i][1] * k.v[0][1] + k.GcT[i][2] * k.v[0][2];
-        u2[i] = k.GcT[i][0] * k.v[1][0] + k.GcT[i][1] * k.v[1][1] + k.GcT[i][2] * k.v[1][2];
-    }
-    return st;
-}
-
-int paper_pr_f32_contacts(const paper_pr_f32_params *p, float s, float pos[PAPER_PR_F32_NCONTACT][2],
-    float normal[PAPER_PR_F32_NCONTACT][2])
-{
-    paper_pr_f32_prepared pp;
-    float q[PAPER_PR_F32_NQ], dq[PAPER_PR_F32_NQ], ddq[PAPER_PR_F32_NQ];
-    int st = (!p || !pos || !normal) ? PAPER_PR_F32_BAD_ARG : paper_pr_f32_begin(p, s, &pp);
-    st = st != PAPER_PR_F32_OK ? st : paper_pr_f32_eval_path(&pp, s, q, dq, ddq);
-    if (st != PAPER_PR_F32_OK) {
-        return st;
-    }
-    const float ct0 = sinf(q[2]);
-    const float ct1 = cosf(q[2]);
-    pos[0][0] = 0.0f;
-    pos[0][1] = p->d;
-    pos[1][0] = ct0*p->w - ct1*p->l + q[0];
-    pos[1][1] = -ct0*p->l - ct1*p->w + q[1];
-    pos[2][0] = p->bx + p->lr*cosf(q[4]) + q[3];
-    pos[2][1] = p->by + p->lr*sinf(q[4]);
-    normal[0][0] = -ct0;
-    normal[0][1] = ct1;
-    normal[1][0] = 0.0f;
-    normal[1][1] = 1.0f;
-    normal[2][0] = ct0;
-    normal[2][1] = -ct1;
-
-    return cc_cone_finite(&pos[0][0], 2 * PAPER_PR_F32_NCONTACT) && cc_cone_finite(&normal[0][0], 2 * PAPER_PR_F32_NCONTACT)
-        ? PAPER_PR_F32_OK : PAPER_PR_F32_SINGULAR;
-}
-
-int paper_pr_f32_slip(const paper_pr_f32_params *p, float s, float *slip)
-{
-    paper_pr_f32_prepared pp;
-    paper_pr_f32_kin k;
-    cc_cone_kin view;
-    int i, st = (!p || (!slip && PAPER_PR_F32_NSLIDE > 0)) ? PAPER_PR_F32_BAD_ARG : paper_pr_f32_begin(p, s, &pp);
-    if (st == PAPER_PR_F32_OK) {
-        st = paper_pr_f32_at(&pp, s, &k, &view);
-    }
-    for (i = 0; st == PAPER_PR_F32_OK && i < PAPER_PR_F32_NSLIDE; ++i) {
-        slip[i] = k.slip[i];
-    }
-    return st;
-}
-
-int paper_pr_f32_cone(const paper_pr_f32_params *p, float s, int direction,
-    float F_A[PAPER_PR_F32_FA_MAX_ROWS][PAPER_PR_F32_NC], int *n_rows, int *n_eq_rows)
-{
-    paper_pr_f32_prepared pp;
-    paper_pr_f32_kin k;
-    cc_cone_kin view;
-    int st;
-    if (!p || !F_A || !n_rows || !n_eq_rows || direction < -1 || direction > 1) {
-        return PAPER_PR_F32_BAD_ARG;
-    }
-    *n_rows = 0;
-    *n_eq_rows = 0;
-    st = paper_pr_f32_begin(p, s, &pp);
-    if (st == PAPER_PR_F32_OK) {
-        st = paper_pr_f32_at(&pp, s, &k, &view);
-    }
-    return st != PAPER_PR_F32_OK ? st : cc_cone_rows(&view, direction, &F_A[0][0], PAPER_PR_F32_FA_MAX_ROWS, n_rows, n_eq_rows);
-}
-
-int paper_pr_f32_controls(const paper_pr_f32_params *p, float s, float sd, float sdd,
-    float qr[PAPER_PR_F32_NQ_R], float dqr[PAPER_PR_F32_NQ_R], float ddqr[PAPER_PR_F32_NQ_R])
-{
-    paper_pr_f32_prepared pp;
-    float q[PAPER_PR_F32_NQ], dq[PAPER_PR_F32_NQ], ddq[PAPER_PR_F32_NQ];
-    int i, st = (!p || !qr || !dqr || !ddqr) ? PAPER_PR_F32_BAD_ARG : PAPER_PR_F32_OK;
-    if (st == PAPER_PR_F32_OK && (!isfinite(sd) || !isfinite(sdd))) {
-        st = PAPER_PR_F32_NONFINITE;
-    }
-    st = st != PAPER_PR_F32_OK ? st : paper_pr_f32_begin(p, s, &pp);
-    st = st != PAPER_PR_F32_OK ? st : paper_pr_f32_eval_path(&pp, s, q, dq, ddq);
-    for (i = 0; st == PAPER_PR_F32_OK && i < PAPER_PR_F32_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
-        qr[i] = q[3 + i];
-        dqr[i] = dq[3 + i] * sd;
-        ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
-        st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? PAPER_PR_F32_OK : PAPER_PR_F32_NONFINITE;
-    }
-    return st;
-}
-
-/* Adaptors for the phase-plane integrator (runtime/cc_phase.h): plain
- * float arrays, so the generated code needs no integrator header. */
-static int paper_pr_f32_cc_out(int st, const paper_pr_f32_interval *iv, float lohi[][2], const int *n)
-{
-    int i;
-    for (i = 0; st == PAPER_PR_F32_OK && i < *n; ++i) {
-        lohi[i][0] = iv[i].lo;
-        lohi[i][1] = iv[i].hi;
-    }
-    return st;
-}
-
-int paper_pr_f32_cc_bounds(const void *ctx, float s, float sd, float lohi[][2], int *n)
-{
-    const paper_pr_f32_cc_ctx *c = (const paper_pr_f32_cc_ctx *)ctx;
-    paper_pr_f32_interval iv[PAPER_PR_F32_MAX_INTERVALS];
-    if (!c || !lohi || !n) {
-        return PAPER_PR_F32_BAD_ARG;
-    }
-    return paper_pr_f32_cc_out(paper_pr_f32_bounds(c->p, c->mode, s, sd, iv, n), iv, lohi, n);
-}
-
-int paper_pr_f32_cc_bounds_prepared(const void *ctx, float s, float sd, float lohi[][2], int *n)
-{
-    const paper_pr_f32_cc_pctx *c = (const paper_pr_f32_cc_pctx *)ctx;
-    paper_pr_f32_interval iv[PAPER_PR_F32_MAX_INTERVALS];
-    if (!c || !lohi || !n) {
-        return PAPER_PR_F32_BAD_ARG;
-    }
-    return paper_pr_f32_cc_out(paper_pr_f32_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
-}
-
-int paper_pr_f32_cc_controls(const void *ctx, float s, float sd, float sdd, int nq_r,
-    float *qr, float *dqr, float *ddqr)
-{
-    const paper_pr_f32_cc_ctx *c = (const paper_pr_f32_cc_ctx *)ctx;
-    if (!c || nq_r != PAPER_PR_F32_NQ_R) {
-        return PAPER_PR_F32_BAD_ARG;
-    }
-    return paper_pr_f32_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
-}
+/* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
+static const cc_scene_desc paper_pr_f32_desc = {
+    5, 4, 3, 2, 6, 2, 2, 13, 11, 5, 8, 0, paper_pr_f32_slide_index, paper_pr_f32_reach_kind,
+    offsetof(paper_pr_f32_prepared, s_min), offsetof(paper_pr_f32_prepared, s_max), offsetof(paper_pr_f32_prepared, theta),
+    offsetof(paper_pr_f32_prepared, margins), offsetof(paper_pr_f32_prepared, mg), paper_pr_f32_k_checks, paper_pr_f32_k_range,
+    paper_pr_f32_k_prep, paper_pr_f32_k_reach, paper_pr_f32_k_path, paper_pr_f32_k_kin, paper_pr_f32_k_phase, paper_pr_f32_k_contacts
+};
+CC_SCENE_DEFINE(paper_pr_f32, PAPER_PR_F32, paper_pr_f32_desc, paper_pr_f32_defaults, paper_pr_f32_k_cases);

@@ -7,6 +7,8 @@
 #ifndef PAPER_PR_F32_H
 #define PAPER_PR_F32_H
 
+#include "cc_scene_api.h" /* CC_SCENE_DECLARE: the functions every scene has (docs/c-interface.md) */
+
 /* Sizes */
 #define PAPER_PR_F32_NQ 5            /* configuration: x, y, theta, q1, q2 */
 #define PAPER_PR_F32_NQ_O 3
@@ -40,83 +42,27 @@
 #define PAPER_PR_F32_MODE_PAPER 0       /* edges opposing the slip of s_dot > 0, always */
 #define PAPER_PR_F32_MODE_CONSISTENT 1  /* edges follow sign(s_dot), and sign(s_ddot) at rest */
 
-/* Runtime parameters (defaults from paper_pr_f32_default_params); the margin fields
- * come last, after the scene's own parameters */
+/* Runtime parameters (defaults from paper_pr_f32_default_params):
+ *   w: half-width of the block (m)
+ *   l: half-length of the block (m)
+ *   d: height of the step (m)
+ *   h: position of C along the upper face, from the bottom end (m); 0.3 l in Fig 3
+ *   alpha: friction angle at A, B and C (rad)
+ *   m: mass of the block (kg)
+ *   g: gravity (m/s^2)
+ *   bx: x of the PR arm's prismatic rail origin (m)
+ *   by: height of the PR arm's prismatic rail (m)
+ *   lr: length of the arm's second (revolute) link (m)
+ *   Theta: user bound on |theta''| (rad/s^2)
+ * then the margins (docs/c-interface.md, "Margins"), 0 by default (the plain model's bounds):
+ *   margin_delta: friction margin (rad): every friction angle is alpha - margin_delta
+ *   margin_fmin_C: least normal force at C (N): the force there is this times n plus its cone
+ */
 typedef struct {
-    float w;  /* half-width of the block (m) */
-    float l;  /* half-length of the block (m) */
-    float d;  /* height of the step (m) */
-    float h;  /* position of C along the upper face, from the bottom end (m); 0.3 l in Fig 3 */
-    float alpha;  /* friction angle at A, B and C (rad) */
-    float m;  /* mass of the block (kg) */
-    float g;  /* gravity (m/s^2) */
-    float bx;  /* x of the PR arm's prismatic rail origin (m) */
-    float by;  /* height of the PR arm's prismatic rail (m) */
-    float lr;  /* length of the arm's second (revolute) link (m) */
-    float Theta;  /* user bound on |theta''| (rad/s^2) */
-    /* Margins (docs/c-interface.md, "Margins"), 0 by default: the bounds are then the plain model's */
-    float margin_delta;  /* friction margin (rad): every friction angle is alpha - margin_delta */
-    float margin_fmin_C;  /* least normal force at C (N): the force there is this times n plus its cone */
+    float w, l, d, h, alpha, m, g, bx, by, lr, Theta, margin_delta, margin_fmin_C;
+
 } paper_pr_f32_params;
 
-typedef struct {
-    float lo;
-    float hi;
-} paper_pr_f32_interval;
-
-/* A parameter set checked once (paper_pr_f32_prepare): its copy, the path's range,
- * Theta, and the kinematics' terms that depend on the parameters alone. */
-typedef struct {
-    paper_pr_f32_params p;
-    float s_min, s_max;
-    float theta;
-    float c[PAPER_PR_F32_NPREP];
-    float mg[PAPER_PR_F32_NCONTACT][3];  /* the margins' coefficients (cc_cone_margins) */
-    int margins;              /* 1: a margin is non-zero */
-} paper_pr_f32_prepared;
-
-int paper_pr_f32_default_params(paper_pr_f32_params *p);
-/* Case i of the scene file: its parameters (from the defaults) and its start and goal (s, s_dot). */
-int paper_pr_f32_case(int i, paper_pr_f32_params *p, float start[2], float goal[2]);
-int paper_pr_f32_check_params(const paper_pr_f32_params *p);
-int paper_pr_f32_range(const paper_pr_f32_params *p, float *s_min, float *s_max);
-int paper_pr_f32_path(const paper_pr_f32_params *p, float s, float q[PAPER_PR_F32_NQ],
-    float dq[PAPER_PR_F32_NQ], float ddq[PAPER_PR_F32_NQ]);
-int paper_pr_f32_phase(const paper_pr_f32_params *p, float s, float u1[PAPER_PR_F32_NC],
-    float u2[PAPER_PR_F32_NC], float u3[PAPER_PR_F32_NC]);
-int paper_pr_f32_phase_alt(const paper_pr_f32_params *p, float s, float u1[PAPER_PR_F32_NC],
-    float u2[PAPER_PR_F32_NC]);
-/* Contact locations (world) and unit normals of the force on the object, in scene order. */
-int paper_pr_f32_contacts(const paper_pr_f32_params *p, float s, float pos[PAPER_PR_F32_NCONTACT][2],
-    float normal[PAPER_PR_F32_NCONTACT][2]);
-/* slip: NSLIDE values (NULL allowed when NSLIDE is 0) */
-int paper_pr_f32_slip(const paper_pr_f32_params *p, float s, float *slip);
-int paper_pr_f32_cone(const paper_pr_f32_params *p, float s, int direction,
-    float F_A[PAPER_PR_F32_FA_MAX_ROWS][PAPER_PR_F32_NC], int *n_rows, int *n_eq_rows);
-int paper_pr_f32_bounds(const paper_pr_f32_params *p, int mode, float s, float sd,
-    paper_pr_f32_interval out[PAPER_PR_F32_MAX_INTERVALS], int *n_out);
-/* The parameter and range checks once per parameter set: paper_pr_f32_prepare gives
- * check_params' and range's status; bounds_prepared is bounds on that set. */
-int paper_pr_f32_prepare(const paper_pr_f32_params *p, paper_pr_f32_prepared *pp);
-int paper_pr_f32_bounds_prepared(const paper_pr_f32_prepared *pp, int mode, float s, float sd,
-    paper_pr_f32_interval out[PAPER_PR_F32_MAX_INTERVALS], int *n_out);
-int paper_pr_f32_controls(const paper_pr_f32_params *p, float s, float sd, float sdd,
-    float qr[PAPER_PR_F32_NQ_R], float dqr[PAPER_PR_F32_NQ_R], float ddqr[PAPER_PR_F32_NQ_R]);
-
-/* Adaptors for the phase-plane integrator: pass a paper_pr_f32_cc_ctx as the callbacks'
- * ctx (cc_bounds_fn and cc_controls_fn of runtime/cc_phase.h). */
-typedef struct {
-    const paper_pr_f32_params *p;
-    int mode;
-} paper_pr_f32_cc_ctx;
-int paper_pr_f32_cc_bounds(const void *ctx, float s, float sd, float lohi[][2], int *n);
-int paper_pr_f32_cc_controls(const void *ctx, float s, float sd, float sdd, int nq_r,
-    float *qr, float *dqr, float *ddqr);
-/* The bounds callback on a prepared parameter set: ctx is a paper_pr_f32_cc_pctx. */
-typedef struct {
-    const paper_pr_f32_prepared *pp;
-    int mode;
-} paper_pr_f32_cc_pctx;
-int paper_pr_f32_cc_bounds_prepared(const void *ctx, float s, float sd, float lohi[][2], int *n);
+CC_SCENE_DECLARE(paper_pr_f32, PAPER_PR_F32, float);
 
 #endif /* PAPER_PR_F32_H */

@@ -7,6 +7,8 @@
 #ifndef PAPER_RR_H
 #define PAPER_RR_H
 
+#include "cc_scene_api.h" /* CC_SCENE_DECLARE: the functions every scene has (docs/c-interface.md) */
+
 /* Sizes */
 #define PAPER_RR_NQ 5            /* configuration: x, y, theta, q1, q2 */
 #define PAPER_RR_NQ_O 3
@@ -40,84 +42,28 @@
 #define PAPER_RR_MODE_PAPER 0       /* edges opposing the slip of s_dot > 0, always */
 #define PAPER_RR_MODE_CONSISTENT 1  /* edges follow sign(s_dot), and sign(s_ddot) at rest */
 
-/* Runtime parameters (defaults from paper_rr_default_params); the margin fields
- * come last, after the scene's own parameters */
+/* Runtime parameters (defaults from paper_rr_default_params):
+ *   w: half-width of the block (m)
+ *   l: half-length of the block (m)
+ *   d: height of the step (m)
+ *   h: position of C along the upper face, from the bottom end (m); 0.3 l in Fig 3
+ *   alpha: friction angle at A, B and C (rad)
+ *   m: mass of the block (kg)
+ *   g: gravity (m/s^2)
+ *   bx: x of the RR arm's shoulder (m)
+ *   by: height of the RR arm's shoulder (m)
+ *   l1: upper arm length (m)
+ *   l2: forearm length (m)
+ *   Theta: user bound on |theta''| (rad/s^2)
+ * then the margins (docs/c-interface.md, "Margins"), 0 by default (the plain model's bounds):
+ *   margin_delta: friction margin (rad): every friction angle is alpha - margin_delta
+ *   margin_fmin_C: least normal force at C (N): the force there is this times n plus its cone
+ */
 typedef struct {
-    double w;  /* half-width of the block (m) */
-    double l;  /* half-length of the block (m) */
-    double d;  /* height of the step (m) */
-    double h;  /* position of C along the upper face, from the bottom end (m); 0.3 l in Fig 3 */
-    double alpha;  /* friction angle at A, B and C (rad) */
-    double m;  /* mass of the block (kg) */
-    double g;  /* gravity (m/s^2) */
-    double bx;  /* x of the RR arm's shoulder (m) */
-    double by;  /* height of the RR arm's shoulder (m) */
-    double l1;  /* upper arm length (m) */
-    double l2;  /* forearm length (m) */
-    double Theta;  /* user bound on |theta''| (rad/s^2) */
-    /* Margins (docs/c-interface.md, "Margins"), 0 by default: the bounds are then the plain model's */
-    double margin_delta;  /* friction margin (rad): every friction angle is alpha - margin_delta */
-    double margin_fmin_C;  /* least normal force at C (N): the force there is this times n plus its cone */
+    double w, l, d, h, alpha, m, g, bx, by, l1, l2, Theta, margin_delta, margin_fmin_C;
+
 } paper_rr_params;
 
-typedef struct {
-    double lo;
-    double hi;
-} paper_rr_interval;
-
-/* A parameter set checked once (paper_rr_prepare): its copy, the path's range,
- * Theta, and the kinematics' terms that depend on the parameters alone. */
-typedef struct {
-    paper_rr_params p;
-    double s_min, s_max;
-    double theta;
-    double c[PAPER_RR_NPREP];
-    double mg[PAPER_RR_NCONTACT][3];  /* the margins' coefficients (cc_cone_margins) */
-    int margins;              /* 1: a margin is non-zero */
-} paper_rr_prepared;
-
-int paper_rr_default_params(paper_rr_params *p);
-/* Case i of the scene file: its parameters (from the defaults) and its start and goal (s, s_dot). */
-int paper_rr_case(int i, paper_rr_params *p, double start[2], double goal[2]);
-int paper_rr_check_params(const paper_rr_params *p);
-int paper_rr_range(const paper_rr_params *p, double *s_min, double *s_max);
-int paper_rr_path(const paper_rr_params *p, double s, double q[PAPER_RR_NQ],
-    double dq[PAPER_RR_NQ], double ddq[PAPER_RR_NQ]);
-int paper_rr_phase(const paper_rr_params *p, double s, double u1[PAPER_RR_NC],
-    double u2[PAPER_RR_NC], double u3[PAPER_RR_NC]);
-int paper_rr_phase_alt(const paper_rr_params *p, double s, double u1[PAPER_RR_NC],
-    double u2[PAPER_RR_NC]);
-/* Contact locations (world) and unit normals of the force on the object, in scene order. */
-int paper_rr_contacts(const paper_rr_params *p, double s, double pos[PAPER_RR_NCONTACT][2],
-    double normal[PAPER_RR_NCONTACT][2]);
-/* slip: NSLIDE values (NULL allowed when NSLIDE is 0) */
-int paper_rr_slip(const paper_rr_params *p, double s, double *slip);
-int paper_rr_cone(const paper_rr_params *p, double s, int direction,
-    double F_A[PAPER_RR_FA_MAX_ROWS][PAPER_RR_NC], int *n_rows, int *n_eq_rows);
-int paper_rr_bounds(const paper_rr_params *p, int mode, double s, double sd,
-    paper_rr_interval out[PAPER_RR_MAX_INTERVALS], int *n_out);
-/* The parameter and range checks once per parameter set: paper_rr_prepare gives
- * check_params' and range's status; bounds_prepared is bounds on that set. */
-int paper_rr_prepare(const paper_rr_params *p, paper_rr_prepared *pp);
-int paper_rr_bounds_prepared(const paper_rr_prepared *pp, int mode, double s, double sd,
-    paper_rr_interval out[PAPER_RR_MAX_INTERVALS], int *n_out);
-int paper_rr_controls(const paper_rr_params *p, double s, double sd, double sdd,
-    double qr[PAPER_RR_NQ_R], double dqr[PAPER_RR_NQ_R], double ddqr[PAPER_RR_NQ_R]);
-
-/* Adaptors for the phase-plane integrator: pass a paper_rr_cc_ctx as the callbacks'
- * ctx (cc_bounds_fn and cc_controls_fn of runtime/cc_phase.h). */
-typedef struct {
-    const paper_rr_params *p;
-    int mode;
-} paper_rr_cc_ctx;
-int paper_rr_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
-int paper_rr_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
-    double *qr, double *dqr, double *ddqr);
-/* The bounds callback on a prepared parameter set: ctx is a paper_rr_cc_pctx. */
-typedef struct {
-    const paper_rr_prepared *pp;
-    int mode;
-} paper_rr_cc_pctx;
-int paper_rr_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n);
+CC_SCENE_DECLARE(paper_rr, PAPER_RR, double);
 
 #endif /* PAPER_RR_H */

@@ -7,122 +7,70 @@
 #include "squeeze.h"
 
 #include <math.h>
+#include <stddef.h>
 
-#include "cc_cone.h"
+#include "cc_scene.h"
 
+/* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, nreach, checks, contacts, check_path */
+#define SQUEEZE_NW CC_SCENE_NW(7, 4, 4, 0, 2, 0, 14, 7, 2, 1)
 typedef char squeeze_fits_cc_cone[(SQUEEZE_NGEN <= CC_CONE_MAX_GEN && SQUEEZE_NC <= CC_CONE_MAX_NC) ? 1 : -1];
-
-/* What the bounds need at one s: Eqn 15 in its object-side form u_i = G_c^T v_i */
-typedef struct {
-    double GcT[SQUEEZE_NC][3];   /* Eqn 3: G_c^T q_o_dot = J_c q_r_dot */
-    double v[3][3];              /* q_o', q_o'', -M^-1 n_o */
-    double b[SQUEEZE_NGEN][3];   /* M^-1 w_k: object accelerations of the cone edges */
-    double slip[SQUEEZE_NSLIDE > 0 ? SQUEEZE_NSLIDE : 1];  /* slip velocity per unit s_dot */
-    double u[3][SQUEEZE_NC];     /* robot-side u1, u2, u3: checked against G_c^T v (Theorem 2) */
-} squeeze_kin;
 
 /* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
 /* left: left.tip on object.left, fixed, rows 0, 1 of G_c^T */
 /* right: right.tip on object.right, fixed, rows 2, 3 of G_c^T */
 static const int squeeze_slide_index[SQUEEZE_NCONTACT] = { -1, -1 };
+/* The defaults: a, b, e, m, g, alpha, xl, xr, lift, turn, Theta, then the margins (0) */
+static const squeeze_params squeeze_defaults = {
+    0.10000000000000001, 0.14999999999999999, 0.029999999999999999, 0.5, 9.8100000000000005,
+    0.40000000000000002, -0.5, 1.0, 0.20000000000000001, 0.29999999999999999, 5.0, 0.0, 0.0,
+    0.0
 
-int squeeze_default_params(squeeze_params *p)
+};
+
+/* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
+static void squeeze_k_cases(int i, squeeze_params *p, double *start, double *goal)
 {
-    if (!p) {
-        return SQUEEZE_BAD_ARG;
+    if (i == 0) { /* carry: from rest at x = 0 to rest at x = 0.5 */
+        start[0] = 0.0;
+        start[1] = 0.0;
+        goal[0] = 0.5;
+        goal[1] = 0.0;
+
     }
-    p->a = 0.10000000000000001;
-    p->b = 0.14999999999999999;
-    p->e = 0.029999999999999999;
-    p->m = 0.5;
-    p->g = 9.8100000000000005;
-    p->alpha = 0.40000000000000002;
-    p->xl = -0.5;
-    p->xr = 1.0;
-    p->lift = 0.20000000000000001;
-    p->turn = 0.29999999999999999;
-    p->Theta = 5.0;
-    p->margin_delta = 0.0;
-    p->margin_fmin_left = 0.0;
-    p->margin_fmin_right = 0.0;
-    return SQUEEZE_OK;
+    (void)i; (void)p; (void)start; (void)goal;
 }
 
-int squeeze_case(int i, squeeze_params *p, double start[2], double goal[2])
+/* Every parameter (finite), then mass, inertia, bound, positive parameter a, positive parameter b, friction of contact left, friction of contact right (positive, then friction angles),
+ * and the least normal force of each contact */
+static void squeeze_k_checks(const void *vp, double *all, double *v, double *fmin)
 {
-    if (!p || !start || !goal || i < 0 || i >= SQUEEZE_NCASES) {
-        return SQUEEZE_BAD_ARG;
-    }
-    (void)squeeze_default_params(p);
-    /* carry: from rest at x = 0 to rest at x = 0.5 */
-    start[0] = 0.0;
-    start[1] = 0.0;
-    goal[0] = 0.5;
-    goal[1] = 0.0;
+    const squeeze_params *p = (const squeeze_params *)vp;
+    all[0] = p->a; all[1] = p->b; all[2] = p->e; all[3] = p->m; all[4] = p->g;
+    all[5] = p->alpha; all[6] = p->xl; all[7] = p->xr; all[8] = p->lift; all[9] = p->turn;
+    all[10] = p->Theta; all[11] = p->margin_delta; all[12] = p->margin_fmin_left;
+    all[13] = p->margin_fmin_right; v[0] = p->m;
+    v[1] = ((1.0/3.0))*p->m*((p->a*p->a) + (p->b*p->b)); v[2] = p->Theta; v[3] = p->a;
+    v[4] = p->b; v[5] = p->alpha; v[6] = p->alpha; fmin[0] = p->margin_fmin_left;
+    fmin[1] = p->margin_fmin_right;
 
-    return SQUEEZE_OK;
 }
 
-/* The margins checked (finite, >= 0, no friction angle below 0) and their coefficients */
-static int squeeze_margins(const squeeze_params *p, const double alpha[SQUEEZE_NCONTACT], double (*mg)[3],
-    int *any)
+static void squeeze_k_range(const void *vp, double *s_min, double *s_max)
 {
-    const double fmin[SQUEEZE_NCONTACT] = { p->margin_fmin_left, p->margin_fmin_right };
-    return cc_cone_margins(alpha, fmin, p->margin_delta, SQUEEZE_NCONTACT, mg, any);
-}
-
-int squeeze_check_params(const squeeze_params *p)
-{
-    int st;
-    double v[7];
-    if (!p) {
-        return SQUEEZE_BAD_ARG;
-    }
-    {
-        const double all[14] = { /* the parameters and the margins */
-            p->a, p->b, p->e, p->m, p->g, p->alpha, p->xl, p->xr, p->lift, p->turn, p->Theta,
-            p->margin_delta, p->margin_fmin_left, p->margin_fmin_right
-
-        };
-        if (!cc_cone_finite(all, 14)) {
-            return SQUEEZE_NONFINITE;
-        }
-    }
-    v[0] = p->m;
-    v[1] = ((1.0/3.0))*p->m*((p->a*p->a) + (p->b*p->b));
-    v[2] = p->Theta;
-    v[3] = p->a;
-    v[4] = p->b;
-    v[5] = p->alpha;
-    v[6] = p->alpha;
-
-    /* mass, inertia, bound, positive parameter a, positive parameter b, friction of contact left, friction of contact right: positive, then friction angles in [0, pi/2) */
-    st = cc_cone_check_params(v, 5, 7);
-    return st != SQUEEZE_OK ? st : squeeze_margins(p, &v[5], 0, 0);
-}
-
-int squeeze_range(const squeeze_params *p, double *s_min, double *s_max)
-{
-    int st = (!p || !s_min || !s_max) ? SQUEEZE_BAD_ARG : squeeze_check_params(p);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
+    const squeeze_params *p = (const squeeze_params *)vp;
     *s_min = 0.0;
     *s_max = 0.5;
 
-    /* undefined range expressions (NaN) or an empty range: no path */
-    return isfinite(*s_min) && isfinite(*s_max) && *s_min < *s_max ? SQUEEZE_OK : SQUEEZE_DOMAIN;
+    (void)p;
 }
 
-int squeeze_prepare(const squeeze_params *p, squeeze_prepared *pp)
+/* The kinematics' terms that depend on the parameters alone, and Theta */
+static double squeeze_k_prep(void *vpp, const void *vp)
 {
-    double *c;
-    int st = (!p || !pp) ? SQUEEZE_BAD_ARG : squeeze_range(p, &pp->s_min, &pp->s_max);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
+    squeeze_prepared *pp = (squeeze_prepared *)vpp;
+    const squeeze_params *p = (const squeeze_params *)vp;
+    double *c = pp->c, theta;
     pp->p = *p;
-    c = pp->c; /* the kinematics' terms that depend on the parameters alone */
     c[0] = 2.0*p->turn;
     c[1] = (1.0/(p->m));
     c[2] = sin(p->alpha);
@@ -132,45 +80,15 @@ int squeeze_prepare(const squeeze_params *p, squeeze_prepared *pp)
     c[6] = 2.0*c[4];
     c[7] = 4.0*c[4];
 
-    pp->theta = p->Theta;
+    theta = p->Theta;
 
-    {
-        double v[7]; /* the friction angles, for the margins */
-        v[0] = p->m;
-        v[1] = ((1.0/3.0))*p->m*((p->a*p->a) + (p->b*p->b));
-        v[2] = p->Theta;
-        v[3] = p->a;
-        v[4] = p->b;
-        v[5] = p->alpha;
-        v[6] = p->alpha;
-
-        return squeeze_margins(p, &v[5], pp->mg, &pp->margins);
-    }
+    return theta;
 }
 
-/* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
-static int squeeze_domain(const squeeze_prepared *pp, double s)
+/* q(s), q'(s), q''(s), and where the contacts are on their edges */
+static void squeeze_k_path(const void *vpp, double s, double *q, double *dq, double *ddq, double *tau)
 {
-    if (!isfinite(s)) {
-        return SQUEEZE_NONFINITE;
-    }
-    if (s < pp->s_min || s > pp->s_max) {
-        return SQUEEZE_DOMAIN;
-    }
-
-    return SQUEEZE_OK;
-}
-
-/* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
-static int squeeze_eval_path(const squeeze_prepared *pp, double s, double q[SQUEEZE_NQ],
-    double dq[SQUEEZE_NQ], double ddq[SQUEEZE_NQ])
-{
-    const squeeze_params *p = &pp->p;
-    double tau[2];
-    int st = squeeze_domain(pp, s);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
+    const squeeze_params *p = &((const squeeze_prepared *)vpp)->p;
     const double pa0 = (s*s);
     const double pa1 = p->lift*(12.0*pa0 - 16.0*(s*s*s)) + 0.29999999999999999;
     const double pa2 = 2.0*p->turn;
@@ -225,23 +143,14 @@ static int squeeze_eval_path(const squeeze_prepared *pp, double s, double q[SQUE
     tau[0] = ta3*(2.0*p->b*ta0*(q[3] + ta8 - q[0] + p->xl) - ta6*(q[4] + ta5 - q[1]));
     tau[1] = ta3*(ta6*(q[5] - ta5 - q[1]) - 2.0*ta7*(q[6] - ta8 - q[0] + p->xr));
 
-    (void)p;
-    if (!cc_cone_finite(q, SQUEEZE_NQ) || !cc_cone_finite(dq, SQUEEZE_NQ) || !cc_cone_finite(ddq, SQUEEZE_NQ)) {
-        return SQUEEZE_SINGULAR;
-    }
-    return cc_cone_unit_interval(tau, 2) ? SQUEEZE_OK : SQUEEZE_DOMAIN;
+    (void)p; (void)tau;
 }
 
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
-static int squeeze_robot_side(const squeeze_prepared *pp, double s, double u1[SQUEEZE_NC],
-    double u2[SQUEEZE_NC], double u3[SQUEEZE_NC])
+static void squeeze_k_phase(const void *vpp, const double *q, const double *dq, const double *ddq,
+    double *u1, double *u2, double *u3)
 {
-    const squeeze_params *p = &pp->p;
-    double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
-    int st = squeeze_eval_path(pp, s, q, dq, ddq);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
+    const squeeze_params *p = &((const squeeze_prepared *)vpp)->p;
     const double ph0 = -dq[1];
     const double ph1 = -dq[0];
     u1[0] = dq[3];
@@ -257,22 +166,32 @@ static int squeeze_robot_side(const squeeze_prepared *pp, double s, double u1[SQ
     u3[2] = 0.0;
     u3[3] = p->g;
 
-    (void)p;
-    return cc_cone_finite(u1, SQUEEZE_NC) && cc_cone_finite(u2, SQUEEZE_NC) && cc_cone_finite(u3, SQUEEZE_NC)
-        ? SQUEEZE_OK : SQUEEZE_SINGULAR;
+    (void)p; (void)q; (void)dq; (void)ddq;
+}
+
+/* Contact locations (world) and unit normals of the force on the object */
+static void squeeze_k_contacts(const void *vpp, const double *q, double (*pos)[2], double (*normal)[2])
+{
+    const squeeze_params *p = &((const squeeze_prepared *)vpp)->p;
+    const double ct0 = cos(q[2]);
+    const double ct1 = sin(q[2]);
+    pos[0][0] = q[3] + p->xl;
+    pos[0][1] = q[4];
+    pos[1][0] = q[6] + p->xr;
+    pos[1][1] = q[5];
+    normal[0][0] = ct0;
+    normal[0][1] = ct1;
+    normal[1][0] = -ct0;
+    normal[1][1] = -ct1;
+
+    (void)p; (void)q;
 }
 
 /* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
-static int squeeze_at(const squeeze_prepared *pp, double s, squeeze_kin *k, cc_cone_kin *view)
+static void squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
 {
-    const squeeze_params *p = &pp->p;
-    const double *c = pp->c;
-    double tau[2], acc;
-    int st = squeeze_domain(pp, s);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    k->slip[0] = 0.0;
+    const squeeze_params *p = &((const squeeze_prepared *)vpp)->p;
+    const double *c = ((const squeeze_prepared *)vpp)->c;
     const double k1 = c[0]*s;
     const double k2 = sin(k1);
     const double k3 = p->a*k2;
@@ -331,237 +250,17 @@ static int squeeze_at(const squeeze_prepared *pp, double s, squeeze_kin *k, cc_c
     k->b[3][0] = c[1]*k26;
     k->b[3][1] = c[1]*k23;
     k->b[3][2] = c[5]*(k23*k9 - k26*k7);
-    tau[0] = k31*(k27*c[6] + c[6]*k29);
-    tau[1] = k31*(2.0*p->b*k4*(p->b*k4 + k6) - 2.0*k32*(-k32 - k8));
+    k->tau[0] = k31*(k27*c[6] + c[6]*k29);
+    k->tau[1] = k31*(2.0*p->b*k4*(p->b*k4 + k6) - 2.0*k32*(-k32 - k8));
 
-    (void)p;
-    if (!cc_cone_unit_interval(tau, 2)) {
-        return SQUEEZE_DOMAIN;
-    }
-    acc = k->GcT[0][0] + k->GcT[0][1] + k->GcT[0][2] + k->GcT[1][0] + k->GcT[1][1] +
-        k->GcT[1][2] + k->GcT[2][0] + k->GcT[2][1] + k->GcT[2][2] + k->GcT[3][0] +
-        k->GcT[3][1] + k->GcT[3][2] + k->v[0][0] + k->v[0][1] + k->v[0][2] + k->v[1][0] +
-        k->v[1][1] + k->v[1][2] + k->v[2][0] + k->v[2][1] + k->v[2][2] + k->b[0][0] +
-        k->b[0][1] + k->b[0][2] + k->b[1][0] + k->b[1][1] + k->b[1][2] + k->b[2][0] +
-        k->b[2][1] + k->b[2][2] + k->b[3][0] + k->b[3][1] + k->b[3][2];
-    if (!isfinite(acc)) {
-        return SQUEEZE_SINGULAR;
-    }
-    if (pp->margins) { /* the friction angles alpha - delta and the shift by f_min (cc_cone_margins) */
-        (void)cc_cone_apply_margins(SQUEEZE_NCONTACT, (const double (*)[3])pp->mg, k->b, k->v[2]);
-    }
-    /* user-given path coordinates: Theorem 2 is checked with these parameters */
-    st = squeeze_robot_side(pp, s, k->u[0], k->u[1], k->u[2]);
-    view->nc = SQUEEZE_NC;
-    view->ncontact = SQUEEZE_NCONTACT;
-    view->slide_index = squeeze_slide_index;
-    view->GcT = &k->GcT[0][0];
-    view->u1 = k->u[0];
-    view->u2 = k->u[1];
-    view->u3 = k->u[2];
-    view->b = (const double (*)[3])k->b;
-    view->slip = k->slip;
-    view->check_path = 1;
-    return st != SQUEEZE_OK ? st : cc_cone_check(view, (const double (*)[3])k->v);
+    (void)p; (void)c;
 }
 
-/* A parameter set checked and prepared (NAME_prepare), or the status that refuses it */
-static int squeeze_begin(const squeeze_params *p, double s, squeeze_prepared *pp)
-{
-    return isfinite(s) ? squeeze_prepare(p, pp) : SQUEEZE_NONFINITE;
-}
-
-int squeeze_bounds_prepared(const squeeze_prepared *pp, int mode, double s, double sd,
-    squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out)
-{
-    squeeze_kin k;
-    cc_cone_kin view;
-    double lohi[CC_CONE_MAX_INTERVALS][2];
-    int st, i;
-    if (!pp || !out || !n_out || (mode != SQUEEZE_MODE_PAPER && mode != SQUEEZE_MODE_CONSISTENT)) {
-        return SQUEEZE_BAD_ARG;
-    }
-    *n_out = 0;
-    if (!isfinite(s) || !isfinite(sd * sd)) {
-        return SQUEEZE_NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
-    }
-    st = squeeze_at(pp, s, &k, &view);
-    if (st == SQUEEZE_OK) {
-        st = cc_cone_bounds(&view, (const double (*)[3])k.v, mode, sd, pp->theta, lohi, n_out);
-    }
-    for (i = 0; i < *n_out; ++i) {
-        out[i].lo = lohi[i][0];
-        out[i].hi = lohi[i][1];
-    }
-    return st;
-}
-
-int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
-    squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out)
-{
-    squeeze_prepared pp;
-    int st;
-    if (!p || !out || !n_out || (mode != SQUEEZE_MODE_PAPER && mode != SQUEEZE_MODE_CONSISTENT)) {
-        return SQUEEZE_BAD_ARG;
-    }
-    *n_out = 0;
-    if (!isfinite(s) || !isfinite(sd * sd)) {
-        return SQUEEZE_NONFINITE;
-    }
-    st = squeeze_begin(p, s, &pp);
-    return st != SQUEEZE_OK ? st : squeeze_bounds_prepared(&pp, mode, s, sd, out, n_out);
-}
-
-int squeeze_path(const squeeze_params *p, double s, double q[SQUEEZE_NQ],
-    double dq[SQUEEZE_NQ], double ddq[SQUEEZE_NQ])
-{
-    squeeze_prepared pp;
-    int st = (!p || !q || !dq || !ddq) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
-    return st != SQUEEZE_OK ? st : squeeze_eval_path(&pp, s, q, dq, ddq);
-}
-
-int squeeze_phase(const squeeze_params *p, double s, double u1[SQUEEZE_NC],
-    double u2[SQUEEZE_NC], double u3[SQUEEZE_NC])
-{
-    squeeze_prepared pp;
-    int st = (!p || !u1 || !u2 || !u3) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
-    return st != SQUEEZE_OK ? st : squeeze_robot_side(&pp, s, u1, u2, u3);
-}
-
-int squeeze_phase_alt(const squeeze_params *p, double s, double u1[SQUEEZE_NC],
-    double u2[SQUEEZE_NC])
-{
-    squeeze_prepared pp;
-    squeeze_kin k;
-    cc_cone_kin view;
-    int i, st = (!p || !u1 || !u2) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
-    if (st == SQUEEZE_OK) {
-        st = squeeze_at(&pp, s, &k, &view);
-    }
-    for (i = 0; st == SQUEEZE_OK && i < SQUEEZE_NC; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
-        u1[i] = k.GcT[i][0] * k.v[0][0] + k.GcT[i][1] * k.v[0][1] + k.GcT[i][2] * k.v[0][2];
-        u2[i] = k.GcT[i][0] * k.v[1][0] + k.GcT[i][1] * k.v[1][1] + k.GcT[i][2] * k.v[1][2];
-    }
-    return st;
-}
-
-int squeeze_contacts(const squeeze_params *p, double s, double pos[SQUEEZE_NCONTACT][2],
-    double normal[SQUEEZE_NCONTACT][2])
-{
-    squeeze_prepared pp;
-    double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
-    int st = (!p || !pos || !normal) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
-    st = st != SQUEEZE_OK ? st : squeeze_eval_path(&pp, s, q, dq, ddq);
-    if (st != SQUEEZE_OK) {
-        return st;
-    }
-    const double ct0 = cos(q[2]);
-    const double ct1 = sin(q[2]);
-    pos[0][0] = q[3] + p->xl;
-    pos[0][1] = q[4];
-    pos[1][0] = q[6] + p->xr;
-    pos[1][1] = q[5];
-    normal[0][0] = ct0;
-    normal[0][1] = ct1;
-    normal[1][0] = -ct0;
-    normal[1][1] = -ct1;
-
-    return cc_cone_finite(&pos[0][0], 2 * SQUEEZE_NCONTACT) && cc_cone_finite(&normal[0][0], 2 * SQUEEZE_NCONTACT)
-        ? SQUEEZE_OK : SQUEEZE_SINGULAR;
-}
-
-int squeeze_slip(const squeeze_params *p, double s, double *slip)
-{
-    squeeze_prepared pp;
-    squeeze_kin k;
-    cc_cone_kin view;
-    int i, st = (!p || (!slip && SQUEEZE_NSLIDE > 0)) ? SQUEEZE_BAD_ARG : squeeze_begin(p, s, &pp);
-    if (st == SQUEEZE_OK) {
-        st = squeeze_at(&pp, s, &k, &view);
-    }
-    for (i = 0; st == SQUEEZE_OK && i < SQUEEZE_NSLIDE; ++i) {
-        slip[i] = k.slip[i];
-    }
-    return st;
-}
-
-int squeeze_cone(const squeeze_params *p, double s, int direction,
-    double F_A[SQUEEZE_FA_MAX_ROWS][SQUEEZE_NC], int *n_rows, int *n_eq_rows)
-{
-    squeeze_prepared pp;
-    squeeze_kin k;
-    cc_cone_kin view;
-    int st;
-    if (!p || !F_A || !n_rows || !n_eq_rows || direction < -1 || direction > 1) {
-        return SQUEEZE_BAD_ARG;
-    }
-    *n_rows = 0;
-    *n_eq_rows = 0;
-    st = squeeze_begin(p, s, &pp);
-    if (st == SQUEEZE_OK) {
-        st = squeeze_at(&pp, s, &k, &view);
-    }
-    return st != SQUEEZE_OK ? st : cc_cone_rows(&view, direction, &F_A[0][0], SQUEEZE_FA_MAX_ROWS, n_rows, n_eq_rows);
-}
-
-int squeeze_controls(const squeeze_params *p, double s, double sd, double sdd,
-    double qr[SQUEEZE_NQ_R], double dqr[SQUEEZE_NQ_R], double ddqr[SQUEEZE_NQ_R])
-{
-    squeeze_prepared pp;
-    double q[SQUEEZE_NQ], dq[SQUEEZE_NQ], ddq[SQUEEZE_NQ];
-    int i, st = (!p || !qr || !dqr || !ddqr) ? SQUEEZE_BAD_ARG : SQUEEZE_OK;
-    if (st == SQUEEZE_OK && (!isfinite(sd) || !isfinite(sdd))) {
-        st = SQUEEZE_NONFINITE;
-    }
-    st = st != SQUEEZE_OK ? st : squeeze_begin(p, s, &pp);
-    st = st != SQUEEZE_OK ? st : squeeze_eval_path(&pp, s, q, dq, ddq);
-    for (i = 0; st == SQUEEZE_OK && i < SQUEEZE_NQ_R; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
-        qr[i] = q[3 + i];
-        dqr[i] = dq[3 + i] * sd;
-        ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
-        st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? SQUEEZE_OK : SQUEEZE_NONFINITE;
-    }
-    return st;
-}
-
-/* Adaptors for the phase-plane integrator (runtime/cc_phase.h): plain
- * double arrays, so the generated code needs no integrator header. */
-static int squeeze_cc_out(int st, const squeeze_interval *iv, double lohi[][2], const int *n)
-{
-    int i;
-    for (i = 0; st == SQUEEZE_OK && i < *n; ++i) {
-        lohi[i][0] = iv[i].lo;
-        lohi[i][1] = iv[i].hi;
-    }
-    return st;
-}
-
-int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n)
-{
-    const squeeze_cc_ctx *c = (const squeeze_cc_ctx *)ctx;
-    squeeze_interval iv[SQUEEZE_MAX_INTERVALS];
-    if (!c || !lohi || !n) {
-        return SQUEEZE_BAD_ARG;
-    }
-    return squeeze_cc_out(squeeze_bounds(c->p, c->mode, s, sd, iv, n), iv, lohi, n);
-}
-
-int squeeze_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n)
-{
-    const squeeze_cc_pctx *c = (const squeeze_cc_pctx *)ctx;
-    squeeze_interval iv[SQUEEZE_MAX_INTERVALS];
-    if (!c || !lohi || !n) {
-        return SQUEEZE_BAD_ARG;
-    }
-    return squeeze_cc_out(squeeze_bounds_prepared(c->pp, c->mode, s, sd, iv, n), iv, lohi, n);
-}
-
-int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
-    double *qr, double *dqr, double *ddqr)
-{
-    const squeeze_cc_ctx *c = (const squeeze_cc_ctx *)ctx;
-    if (!c || nq_r != SQUEEZE_NQ_R) {
-        return SQUEEZE_BAD_ARG;
-    }
-    return squeeze_controls(c->p, s, sd, sdd, qr, dqr, ddqr);
-}
+/* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
+static const cc_scene_desc squeeze_desc = {
+    7, 4, 2, 0, 4, 2, 0, 14, 11, 5, 7, 1, squeeze_slide_index, 0,
+    offsetof(squeeze_prepared, s_min), offsetof(squeeze_prepared, s_max), offsetof(squeeze_prepared, theta),
+    offsetof(squeeze_prepared, margins), offsetof(squeeze_prepared, mg), squeeze_k_checks, squeeze_k_range,
+    squeeze_k_prep, 0, squeeze_k_path, squeeze_k_kin, squeeze_k_phase, squeeze_k_contacts
+};
+CC_SCENE_DEFINE(squeeze, SQUEEZE, squeeze_desc, squeeze_defaults, squeeze_k_cases);

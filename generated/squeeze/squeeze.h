@@ -7,6 +7,8 @@
 #ifndef SQUEEZE_H
 #define SQUEEZE_H
 
+#include "cc_scene_api.h" /* CC_SCENE_DECLARE: the functions every scene has (docs/c-interface.md) */
+
 /* Sizes */
 #define SQUEEZE_NQ 7            /* configuration: x, y, theta, q1, q2, q3, q4 */
 #define SQUEEZE_NQ_O 3
@@ -40,84 +42,29 @@
 #define SQUEEZE_MODE_PAPER 0       /* edges opposing the slip of s_dot > 0, always */
 #define SQUEEZE_MODE_CONSISTENT 1  /* edges follow sign(s_dot), and sign(s_ddot) at rest */
 
-/* Runtime parameters (defaults from squeeze_default_params); the margin fields
- * come last, after the scene's own parameters */
+/* Runtime parameters (defaults from squeeze_default_params):
+ *   a: half-width of the block (m)
+ *   b: half-height of the block (m)
+ *   e: height of the right finger's contact above the left one's (m)
+ *   m: mass (kg)
+ *   g: gravity (m/s^2)
+ *   alpha: friction angle at both fingers (rad)
+ *   xl: x of the left finger's base (m)
+ *   xr: x of the right finger's base (m)
+ *   lift: height gained over the path (m)
+ *   turn: rotation over the path (rad)
+ *   Theta: user bound on |x''| (m/s^2)
+ * then the margins (docs/c-interface.md, "Margins"), 0 by default (the plain model's bounds):
+ *   margin_delta: friction margin (rad): every friction angle is alpha - margin_delta
+ *   margin_fmin_left: least normal force at left (N): the force there is this times n plus its cone
+ *   margin_fmin_right: least normal force at right (N): the force there is this times n plus its cone
+ */
 typedef struct {
-    double a;  /* half-width of the block (m) */
-    double b;  /* half-height of the block (m) */
-    double e;  /* height of the right finger's contact above the left one's (m) */
-    double m;  /* mass (kg) */
-    double g;  /* gravity (m/s^2) */
-    double alpha;  /* friction angle at both fingers (rad) */
-    double xl;  /* x of the left finger's base (m) */
-    double xr;  /* x of the right finger's base (m) */
-    double lift;  /* height gained over the path (m) */
-    double turn;  /* rotation over the path (rad) */
-    double Theta;  /* user bound on |x''| (m/s^2) */
-    /* Margins (docs/c-interface.md, "Margins"), 0 by default: the bounds are then the plain model's */
-    double margin_delta;  /* friction margin (rad): every friction angle is alpha - margin_delta */
-    double margin_fmin_left;  /* least normal force at left (N): the force there is this times n plus its cone */
-    double margin_fmin_right;  /* least normal force at right (N): the force there is this times n plus its cone */
+    double a, b, e, m, g, alpha, xl, xr, lift, turn, Theta, margin_delta, margin_fmin_left,
+        margin_fmin_right;
+
 } squeeze_params;
 
-typedef struct {
-    double lo;
-    double hi;
-} squeeze_interval;
-
-/* A parameter set checked once (squeeze_prepare): its copy, the path's range,
- * Theta, and the kinematics' terms that depend on the parameters alone. */
-typedef struct {
-    squeeze_params p;
-    double s_min, s_max;
-    double theta;
-    double c[SQUEEZE_NPREP];
-    double mg[SQUEEZE_NCONTACT][3];  /* the margins' coefficients (cc_cone_margins) */
-    int margins;              /* 1: a margin is non-zero */
-} squeeze_prepared;
-
-int squeeze_default_params(squeeze_params *p);
-/* Case i of the scene file: its parameters (from the defaults) and its start and goal (s, s_dot). */
-int squeeze_case(int i, squeeze_params *p, double start[2], double goal[2]);
-int squeeze_check_params(const squeeze_params *p);
-int squeeze_range(const squeeze_params *p, double *s_min, double *s_max);
-int squeeze_path(const squeeze_params *p, double s, double q[SQUEEZE_NQ],
-    double dq[SQUEEZE_NQ], double ddq[SQUEEZE_NQ]);
-int squeeze_phase(const squeeze_params *p, double s, double u1[SQUEEZE_NC],
-    double u2[SQUEEZE_NC], double u3[SQUEEZE_NC]);
-int squeeze_phase_alt(const squeeze_params *p, double s, double u1[SQUEEZE_NC],
-    double u2[SQUEEZE_NC]);
-/* Contact locations (world) and unit normals of the force on the object, in scene order. */
-int squeeze_contacts(const squeeze_params *p, double s, double pos[SQUEEZE_NCONTACT][2],
-    double normal[SQUEEZE_NCONTACT][2]);
-/* slip: NSLIDE values (NULL allowed when NSLIDE is 0) */
-int squeeze_slip(const squeeze_params *p, double s, double *slip);
-int squeeze_cone(const squeeze_params *p, double s, int direction,
-    double F_A[SQUEEZE_FA_MAX_ROWS][SQUEEZE_NC], int *n_rows, int *n_eq_rows);
-int squeeze_bounds(const squeeze_params *p, int mode, double s, double sd,
-    squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out);
-/* The parameter and range checks once per parameter set: squeeze_prepare gives
- * check_params' and range's status; bounds_prepared is bounds on that set. */
-int squeeze_prepare(const squeeze_params *p, squeeze_prepared *pp);
-int squeeze_bounds_prepared(const squeeze_prepared *pp, int mode, double s, double sd,
-    squeeze_interval out[SQUEEZE_MAX_INTERVALS], int *n_out);
-int squeeze_controls(const squeeze_params *p, double s, double sd, double sdd,
-    double qr[SQUEEZE_NQ_R], double dqr[SQUEEZE_NQ_R], double ddqr[SQUEEZE_NQ_R]);
-
-/* Adaptors for the phase-plane integrator: pass a squeeze_cc_ctx as the callbacks'
- * ctx (cc_bounds_fn and cc_controls_fn of runtime/cc_phase.h). */
-typedef struct {
-    const squeeze_params *p;
-    int mode;
-} squeeze_cc_ctx;
-int squeeze_cc_bounds(const void *ctx, double s, double sd, double lohi[][2], int *n);
-int squeeze_cc_controls(const void *ctx, double s, double sd, double sdd, int nq_r,
-    double *qr, double *dqr, double *ddqr);
-/* The bounds callback on a prepared parameter set: ctx is a squeeze_cc_pctx. */
-typedef struct {
-    const squeeze_prepared *pp;
-    int mode;
-} squeeze_cc_pctx;
-int squeeze_cc_bounds_prepared(const void *ctx, double s, double sd, double lohi[][2], int *n);
+CC_SCENE_DECLARE(squeeze, SQUEEZE, double);
 
 #endif /* SQUEEZE_H */

@@ -1,0 +1,313 @@
+/*
+ * cc_scene.c - the glue between a generated scene's symbolic kernels and the
+ * cone library, written once for every scene: see cc_scene.h.
+ */
+#include "cc_scene.h"
+
+#include <math.h>
+
+#ifdef CC_CONE_SINGLE
+/* file-scope names of the float build (whole-program analysers tell the two apart) */
+#define field field_f32
+#define field_c field_c_f32
+#define domain domain_f32
+#define eval_path eval_path_f32
+#define robot_side robot_side_f32
+#define kin_at kin_at_f32
+#define begin begin_f32
+#define scratch_n scratch_n_f32
+#define L(x) (x##f)
+#else
+#define L(x) (x)
+#endif
+
+#define OK CC_CONE_OK
+#define SINGULAR CC_CONE_SINGULAR
+#define NONFINITE CC_CONE_NONFINITE
+#define BAD_ARG CC_CONE_BAD_ARG
+#define DOMAIN CC_SCENE_DOMAIN
+
+/* The scratch of a path or kinematics call: tau, or the reach of the closed forms */
+static int scratch_n(const cc_scene_desc *d)
+{
+    const int n = d->ntau > d->nreach ? d->ntau : d->nreach;
+    return n > 1 ? n : 1;
+}
+
+/* A field of the scene's NAME_prepared, at its offset (cc_scene_desc) */
+static cc_real *field(void *pp, size_t off)
+{
+    return (cc_real *)(void *)((char *)pp + off);
+}
+
+static const cc_real *field_c(const void *pp, size_t off)
+{
+    return (const cc_real *)(const void *)((const char *)pp + off);
+}
+
+
+int cc_scene_check_params(const cc_scene_desc *d, const void *p, cc_real *w)
+{
+    cc_real *all = w, *v = w + d->nall, *fmin = v + d->nchecks;
+    int st;
+    if (!p) {
+        return BAD_ARG;
+    }
+    d->checks(p, all, v, fmin);
+    if (!cc_cone_finite(all, d->nall)) {
+        return NONFINITE;
+    }
+    st = cc_cone_check_params(v, d->npos, d->nchecks); /* positive, then friction angles in [0, pi/2) */
+    return st != OK ? st : cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact, 0, 0);
+}
+
+int cc_scene_range(const cc_scene_desc *d, const void *p, cc_real *s_min, cc_real *s_max, cc_real *w)
+{
+    int st = (!p || !s_min || !s_max) ? BAD_ARG : cc_scene_check_params(d, p, w);
+    if (st != OK) {
+        return st;
+    }
+    d->range(p, s_min, s_max);
+    /* undefined range expressions (NaN) or an empty range: no path */
+    return isfinite(*s_min) && isfinite(*s_max) && *s_min < *s_max ? OK : DOMAIN;
+}
+
+int cc_scene_prepare(const cc_scene_desc *d, const void *p, void *pp, cc_real *w)
+{
+    int st = (!p || !pp) ? BAD_ARG : cc_scene_range(d, p, field(pp, d->off_s_min), field(pp, d->off_s_max), w);
+    if (st != OK) {
+        return st;
+    }
+    *field(pp, d->off_theta) = d->prep(pp, p);
+    /* w still holds the checks' values: the friction angles and f_min for the margins */
+    return cc_cone_margins(&w[d->nall + d->npos], &w[d->nall + d->nchecks], w[d->idelta], d->ncontact,
+                           (cc_real (*)[3])field(pp, d->off_mg), (int *)(void *)((char *)pp + d->off_margins));
+}
+
+/* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
+static int domain(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *r)
+{
+    int i;
+    if (!isfinite(s)) {
+        return NONFINITE;
+    }
+    if (s < *field_c(pp, d->off_s_min) || s > *field_c(pp, d->off_s_max)) {
+        return DOMAIN;
+    }
+    if (d->nreach > 0) {
+        d->reach(pp, s, r);
+    }
+    for (i = 0; i < d->nreach; ++i) {
+        const int k = d->reach_kind[i];
+        if (k == CC_SCENE_REACH_NONNEG ? !(r[i] >= L(0.0))
+            : k == CC_SCENE_REACH_UNIT ? !(r[i] >= L(-1.0) && r[i] <= L(1.0)) : !(r[i] > L(0.0))) {
+            return DOMAIN;
+        }
+    }
+    return OK;
+}
+
+/* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
+static int eval_path(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *q, cc_real *dq, cc_real *ddq,
+                     cc_real *scratch)
+{
+    int st = domain(d, pp, s, scratch);
+    if (st != OK) {
+        return st;
+    }
+    d->path(pp, s, q, dq, ddq, scratch);
+    if (!cc_cone_finite(q, d->nq) || !cc_cone_finite(dq, d->nq) || !cc_cone_finite(ddq, d->nq)) {
+        return SINGULAR;
+    }
+    return cc_cone_unit_interval(scratch, d->ntau) ? OK : DOMAIN;
+}
+
+/* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' (w: 3 nq + the scratch) */
+static int robot_side(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *u1, cc_real *u2, cc_real *u3,
+                      cc_real *w)
+{
+    cc_real *q = w, *dq = w + d->nq, *ddq = w + 2 * d->nq;
+    int st = eval_path(d, pp, s, q, dq, ddq, w + 3 * d->nq);
+    if (st != OK) {
+        return st;
+    }
+    d->phase(pp, q, dq, ddq, u1, u2, u3);
+    return cc_cone_finite(u1, d->nc) && cc_cone_finite(u2, d->nc) && cc_cone_finite(u3, d->nc) ? OK : SINGULAR;
+}
+
+/* Everything Eqn 16 needs at s, in w (cc_scene_kin's order), and the cone library's view of it */
+static int kin_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w, cc_cone_kin *view)
+{
+    const int nk = 3 * d->nc + 9 + 3 * d->ngen + d->nslide; /* G_c^T, v, b, slip */
+    cc_real *scratch = w + nk, *u = scratch + scratch_n(d);
+    cc_scene_kin k;
+    int st = domain(d, pp, s, scratch);
+    if (st != OK) {
+        return st;
+    }
+    k.GcT = (cc_real (*)[3])w;
+    k.v = k.GcT + d->nc;
+    k.b = k.v + 3;
+    k.slip = &k.b[d->ngen][0];
+    k.tau = scratch;
+    d->kin(pp, s, &k);
+    if (!cc_cone_unit_interval(scratch, d->ntau)) {
+        return DOMAIN;
+    }
+    if (!cc_cone_finite(w, nk)) { /* one sum of every output: non-finite if any is */
+        return SINGULAR;
+    }
+    if (*(const int *)(const void *)((const char *)pp + d->off_margins)) {
+        /* the friction angles alpha - delta and the shift by f_min (cc_cone_margins) */
+        (void)cc_cone_apply_margins(d->ncontact, (const cc_real (*)[3])field_c(pp, d->off_mg), k.b, k.v[2]);
+    }
+    view->nc = d->nc;
+    view->ncontact = d->ncontact;
+    view->slide_index = d->slide_index;
+    view->GcT = w;
+    view->u1 = view->u2 = view->u3 = 0;
+    view->b = (const cc_real (*)[3])k.b;
+    view->slip = k.slip;
+    view->check_path = d->check_path;
+    if (d->check_path) { /* user-given path coordinates: Theorem 2 is checked with these parameters */
+        view->u1 = u;
+        view->u2 = u + d->nc;
+        view->u3 = u + 2 * d->nc;
+        st = robot_side(d, pp, s, u, u + d->nc, u + 2 * d->nc, u + 3 * d->nc);
+    }
+    return st != OK ? st : cc_cone_check(view, (const cc_real (*)[3])k.v);
+}
+
+/* A parameter set checked and prepared (cc_scene_prepare), or the status that refuses it */
+static int begin(const cc_scene_desc *d, const void *p, cc_real s, void *pp, cc_real *w)
+{
+    return isfinite(s) ? cc_scene_prepare(d, p, pp, w) : NONFINITE;
+}
+
+int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+                             cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    cc_cone_kin view;
+    int st;
+    if (!pp || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
+        return BAD_ARG;
+    }
+    *n = 0;
+    if (!isfinite(s) || !isfinite(sd * sd)) {
+        return NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
+    }
+    st = kin_at(d, pp, s, w, &view);
+    if (st == OK) {
+        st = cc_cone_bounds(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd, *field_c(pp, d->off_theta),
+                            lohi, n);
+    }
+    return st;
+}
+
+int cc_scene_bounds(const cc_scene_desc *d, const void *p, void *pp, int mode, cc_real s, cc_real sd,
+                    cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    int st;
+    if (!p || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
+        return BAD_ARG;
+    }
+    *n = 0;
+    if (!isfinite(s) || !isfinite(sd * sd)) {
+        return NONFINITE;
+    }
+    st = begin(d, p, s, pp, w);
+    return st != OK ? st : cc_scene_bounds_prepared(d, pp, mode, s, sd, w, lohi, n);
+}
+
+int cc_scene_path(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real *q, cc_real *dq,
+                  cc_real *ddq, cc_real *w)
+{
+    int st = (!p || !q || !dq || !ddq) ? BAD_ARG : begin(d, p, s, pp, w);
+    return st != OK ? st : eval_path(d, pp, s, q, dq, ddq, w);
+}
+
+int cc_scene_phase(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real *u1, cc_real *u2,
+                   cc_real *u3, cc_real *w)
+{
+    int st = (!p || !u1 || !u2 || !u3) ? BAD_ARG : begin(d, p, s, pp, w);
+    return st != OK ? st : robot_side(d, pp, s, u1, u2, u3, w);
+}
+
+int cc_scene_phase_alt(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real *u1, cc_real *u2,
+                       cc_real *w)
+{
+    cc_cone_kin view;
+    const cc_real *v = &w[3 * d->nc];
+    int i, st = (!p || !u1 || !u2) ? BAD_ARG : begin(d, p, s, pp, w);
+    if (st == OK) {
+        st = kin_at(d, pp, s, w, &view);
+    }
+    for (i = 0; st == OK && i < d->nc; ++i) { /* object-side forms: G_c^T q_o', G_c^T q_o'' */
+        const cc_real *g = &w[3 * i];
+        u1[i] = g[0] * v[0] + g[1] * v[1] + g[2] * v[2];
+        u2[i] = g[0] * v[3] + g[1] * v[4] + g[2] * v[5];
+    }
+    return st;
+}
+
+int cc_scene_contacts(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real (*pos)[2],
+                      cc_real (*normal)[2], cc_real *w)
+{
+    int st = (!p || !pos || !normal) ? BAD_ARG : begin(d, p, s, pp, w);
+    st = st != OK ? st : eval_path(d, pp, s, w, w + d->nq, w + 2 * d->nq, w + 3 * d->nq);
+    if (st != OK) {
+        return st;
+    }
+    d->contacts(pp, w, pos, normal);
+    return cc_cone_finite(&pos[0][0], 2 * d->ncontact) && cc_cone_finite(&normal[0][0], 2 * d->ncontact)
+        ? OK : SINGULAR;
+}
+
+int cc_scene_slip(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real *slip, cc_real *w)
+{
+    cc_cone_kin view;
+    int i, st = (!p || (!slip && d->nslide > 0)) ? BAD_ARG : begin(d, p, s, pp, w);
+    if (st == OK) {
+        st = kin_at(d, pp, s, w, &view);
+    }
+    for (i = 0; st == OK && i < d->nslide; ++i) {
+        slip[i] = view.slip[i];
+    }
+    return st;
+}
+
+int cc_scene_cone(const cc_scene_desc *d, const void *p, void *pp, cc_real s, int direction, cc_real *F_A,
+                  int cap, int *n_rows, int *n_eq_rows, cc_real *w)
+{
+    cc_cone_kin view;
+    int st;
+    if (!p || !F_A || !n_rows || !n_eq_rows || direction < -1 || direction > 1) {
+        return BAD_ARG;
+    }
+    *n_rows = 0;
+    *n_eq_rows = 0;
+    st = begin(d, p, s, pp, w);
+    if (st == OK) {
+        st = kin_at(d, pp, s, w, &view);
+    }
+    return st != OK ? st : cc_cone_rows(&view, direction, F_A, cap, n_rows, n_eq_rows);
+}
+
+int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real sd, cc_real sdd,
+                      cc_real *qr, cc_real *dqr, cc_real *ddqr, cc_real *w)
+{
+    const cc_real *q = w, *dq = w + d->nq, *ddq = w + 2 * d->nq;
+    int i, st = (!p || !qr || !dqr || !ddqr) ? BAD_ARG : OK;
+    if (st == OK && (!isfinite(sd) || !isfinite(sdd))) {
+        st = NONFINITE;
+    }
+    st = st != OK ? st : begin(d, p, s, pp, w);
+    st = st != OK ? st : eval_path(d, pp, s, w, w + d->nq, w + 2 * d->nq, w + 3 * d->nq);
+    for (i = 0; st == OK && i < d->nq - 3; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
+        qr[i] = q[3 + i];
+        dqr[i] = dq[3 + i] * sd;
+        ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
+        st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? OK : NONFINITE;
+    }
+    return st;
+}
