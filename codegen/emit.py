@@ -100,7 +100,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     lit = printer._lit
 
     blocks = {}
-    blocks["range"] = Block(printer, [("*s_min", sc.s_range[0]), ("*s_max", sc.s_range[1])], ctype, "rg")
+    blocks["range"] = Block(printer, [("range[0]", sc.s_range[0]), ("range[1]", sc.s_range[1])], ctype, "rg")
     reach = d.path.reach
     blocks["reach"] = Block(printer, [(f"r[{i}]", e) for i, (e, _, _) in enumerate(reach)], ctype, "rc")
     reach_kinds = [{"kind": REACH_KIND[k], "why": f"{REACH_WHY[k]} in {n}"} for _, k, n in reach]
@@ -131,6 +131,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     outs += [(f"k->b[{j}][{c}]", b[c]) for j, b in enumerate(cone.b) for c in range(3)]
     outs += [(f"k->slip[{j}]", e) for j, (_, e) in enumerate(ph.slip)]
     outs += [(f"k->tau[{j}]", e) for j, (_, e) in enumerate(taus)]
+    outs += [(f"k->r[{i}]", e) for i, (e, _, _) in enumerate(reach)]
     fused = [(lv, _expr(e).xreplace(subst)) for lv, e in outs]
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
@@ -143,7 +144,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
                if sc.symbols[p.name].is_positive]
     npos = len(checks)
     checks += [(f"friction of contact {c.name}", c.friction) for c in sc.contacts]
-    blocks["theta"] = Block(printer, [("theta", sc.sdd_bound)], ctype, "th")
+    blocks["theta"] = Block(printer, [(f"const {ctype} theta", sc.sdd_bound)], ctype, "th")
     blocks["pchk"] = Block(printer, [(f"v[{i}]", e) for i, (_, e) in enumerate(checks)], ctype, "pc")
 
     cases = []
@@ -152,7 +153,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         # case values may use other parameters: evaluate them from the defaults first
         cb = Block(printer, [(lv, e) for lv, e in over] + [("start[0]", c.start[0]), ("start[1]", c.start[1]),
                                                          ("goal[0]", c.goal[0]), ("goal[1]", c.goal[1])], ctype, "cs")
-        cases.append({"name": c.name, "doc": c.doc, "block": cb.lines})
+        cases.append({"name": c.name, "doc": c.doc, "block": _rows(cb.lines, width=100, sep="")})
 
     contacts = []
     for i, (c, ck) in enumerate(zip(sc.contacts, kin.contacts)):

@@ -11,6 +11,8 @@
 #define field field_f32
 #define field_c field_c_f32
 #define domain domain_f32
+#define on_path on_path_f32
+#define in_reach in_reach_f32
 #define eval_path eval_path_f32
 #define robot_side robot_side_f32
 #define kin_at kin_at_f32
@@ -27,11 +29,10 @@
 #define BAD_ARG CC_CONE_BAD_ARG
 #define DOMAIN CC_SCENE_DOMAIN
 
-/* The scratch of a path or kinematics call: tau, or the reach of the closed forms */
+/* The scratch of a path or kinematics call: tau, then the reach of the closed forms */
 static int scratch_n(const cc_scene_desc *d)
 {
-    const int n = d->ntau > d->nreach ? d->ntau : d->nreach;
-    return n > 1 ? n : 1;
+    return d->ntau + d->nreach > 1 ? d->ntau + d->nreach : 1;
 }
 
 /* A field of the scene's NAME_prepared, at its offset (cc_scene_desc) */
@@ -53,7 +54,7 @@ int cc_scene_check_params(const cc_scene_desc *d, const void *p, cc_real *w)
     if (!p) {
         return BAD_ARG;
     }
-    d->checks(p, all, v, fmin);
+    d->checks(p, all, v, fmin, fmin + d->ncontact);
     if (!cc_cone_finite(all, d->nall)) {
         return NONFINITE;
     }
@@ -67,7 +68,8 @@ int cc_scene_range(const cc_scene_desc *d, const void *p, cc_real *s_min, cc_rea
     if (st != OK) {
         return st;
     }
-    d->range(p, s_min, s_max);
+    *s_min = w[d->nall + d->nchecks + d->ncontact];
+    *s_max = w[d->nall + d->nchecks + d->ncontact + 1];
     /* undefined range expressions (NaN) or an empty range: no path */
     return isfinite(*s_min) && isfinite(*s_max) && *s_min < *s_max ? OK : DOMAIN;
 }
@@ -78,25 +80,17 @@ int cc_scene_prepare(const cc_scene_desc *d, const void *p, void *pp, cc_real *w
     if (st != OK) {
         return st;
     }
-    *field(pp, d->off_theta) = d->prep(pp, p);
+    memcpy((char *)pp + d->off_p, p, d->size_p);
+    *field(pp, d->off_theta) = d->prep(p, field(pp, d->off_c));
     /* w still holds the checks' values: the friction angles and f_min for the margins */
     return cc_cone_margins(&w[d->nall + d->npos], &w[d->nall + d->nchecks], w[d->idelta], d->ncontact,
                            (cc_real (*)[3])field(pp, d->off_mg), (int *)(void *)((char *)pp + d->off_margins));
 }
 
-/* s inside the range and the reach of the closed forms (square roots, asin/acos arguments) */
-static int domain(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *r)
+/* r inside the reach of the closed forms (square roots, asin/acos arguments, logs) */
+static int in_reach(const cc_scene_desc *d, const cc_real *r)
 {
     int i;
-    if (!isfinite(s)) {
-        return NONFINITE;
-    }
-    if (s < *field_c(pp, d->off_s_min) || s > *field_c(pp, d->off_s_max)) {
-        return DOMAIN;
-    }
-    if (d->nreach > 0) {
-        d->reach(pp, s, r);
-    }
     for (i = 0; i < d->nreach; ++i) {
         const int k = d->reach_kind[i];
         if (k == CC_SCENE_REACH_NONNEG ? !(r[i] >= L(0.0))
@@ -105,6 +99,26 @@ static int domain(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *r)
         }
     }
     return OK;
+}
+
+/* s finite and inside the range */
+static int on_path(const cc_scene_desc *d, const void *pp, cc_real s)
+{
+    if (!isfinite(s)) {
+        return NONFINITE;
+    }
+    return s < *field_c(pp, d->off_s_min) || s > *field_c(pp, d->off_s_max) ? DOMAIN : OK;
+}
+
+/* s inside the range and the reach of the closed forms */
+static int domain(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *r)
+{
+    int st = on_path(d, pp, s);
+    if (st == OK && d->nreach > 0) {
+        d->reach(pp, s, r);
+        st = in_reach(d, r);
+    }
+    return st;
 }
 
 /* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
@@ -141,7 +155,7 @@ static int kin_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w,
     const int nk = 3 * d->nc + 9 + 3 * d->ngen + d->nslide; /* G_c^T, v, b, slip */
     cc_real *scratch = w + nk, *u = scratch + scratch_n(d);
     cc_scene_kin k;
-    int st = domain(d, pp, s, scratch);
+    int st = on_path(d, pp, s);
     if (st != OK) {
         return st;
     }
@@ -150,8 +164,9 @@ static int kin_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w,
     k.b = k.v + 3;
     k.slip = &k.b[d->ngen][0];
     k.tau = scratch;
+    k.r = scratch + d->ntau;
     d->kin(pp, s, &k);
-    if (!cc_cone_unit_interval(scratch, d->ntau)) {
+    if (in_reach(d, k.r) != OK || !cc_cone_unit_interval(scratch, d->ntau)) {
         return DOMAIN;
     }
     if (!cc_cone_finite(w, nk)) { /* one sum of every output: non-finite if any is */

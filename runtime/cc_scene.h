@@ -22,6 +22,7 @@
 #define CC_SCENE_H
 
 #include <stddef.h>
+#include <string.h>
 
 #include "cc_cone.h"
 #include "cc_scene_api.h"
@@ -59,6 +60,7 @@ typedef struct {
     cc_real (*b)[3];    /* ngen: M^-1 w_k, the object accelerations of the cone edges */
     cc_real *slip;      /* nslide: slip velocity per unit s_dot */
     cc_real *tau;       /* ntau: where the contacts are on their edges (in [0, 1]) */
+    cc_real *r;         /* nreach: the closed forms' reach (as the reach kernel: one CSE with the rest) */
 } cc_scene_kin;
 
 /* A scene: its sizes, where NAME_prepared keeps what the library reads, and
@@ -69,11 +71,12 @@ typedef struct {
     int check_path;                   /* 1: user-given path coordinates (Theorem 2 checked) */
     const int *slide_index;           /* per contact: its index in slip, or -1 (fixed) */
     const int *reach_kind;            /* nreach CC_SCENE_REACH_* */
-    size_t off_s_min, off_s_max, off_theta, off_margins, off_mg;  /* offsetof in NAME_prepared */
-    /* all[nall] (every parameter: finite), v[nchecks] (positive, then friction angles), fmin[ncontact] */
-    void (*checks)(const void *p, cc_real *all, cc_real *v, cc_real *fmin);
-    void (*range)(const void *p, cc_real *s_min, cc_real *s_max);
-    cc_real (*prep)(void *pp, const void *p);  /* copies p into pp, the parameter-only terms; Theta */
+    size_t size_p;                    /* sizeof(NAME_params) */
+    size_t off_s_min, off_s_max, off_theta, off_margins, off_mg, off_p, off_c;  /* offsetof in NAME_prepared */
+    /* all[nall] (every parameter: finite), v[nchecks] (positive, then friction angles), fmin[ncontact],
+     * range[2] (the path's s_min, s_max: read once the checks pass) */
+    void (*checks)(const void *p, cc_real *all, cc_real *v, cc_real *fmin, cc_real *range);
+    cc_real (*prep)(const void *p, cc_real *c);  /* the parameter-only terms c; returns Theta */
     void (*reach)(const void *pp, cc_real s, cc_real *r);  /* r[nreach] (NULL when nreach is 0) */
     void (*path)(const void *pp, cc_real s, cc_real *q, cc_real *dq, cc_real *ddq, cc_real *tau);
     void (*kin)(const void *pp, cc_real s, const cc_scene_kin *k);  /* the path substituted */
@@ -83,12 +86,12 @@ typedef struct {
 } cc_scene_desc;
 
 /* The reals of w a call needs: the checks; or the path (3 nq) and a scratch
- * of max(ntau, nreach, 1); or the kinematics, its scratch and, with
+ * of ntau + nreach (at least 1); or the kinematics, its scratch and, with
  * check_path, the robot-side u (3 nc) and a path */
 #define CC_SCENE_MAX_(a, b) ((a) > (b) ? (a) : (b))
-#define CC_SCENE_SCRATCH_(ntau, nreach) CC_SCENE_MAX_(CC_SCENE_MAX_(ntau, nreach), 1)
+#define CC_SCENE_SCRATCH_(ntau, nreach) CC_SCENE_MAX_((ntau) + (nreach), 1)
 #define CC_SCENE_NW(nq, nc, ngen, nslide, ntau, nreach, nall, nchecks, ncontact, check_path) \
-    CC_SCENE_MAX_(CC_SCENE_MAX_((nall) + (nchecks) + (ncontact), 3 * (nq) + CC_SCENE_SCRATCH_(ntau, nreach)), \
+    CC_SCENE_MAX_(CC_SCENE_MAX_((nall) + (nchecks) + (ncontact) + 2, 3 * (nq) + CC_SCENE_SCRATCH_(ntau, nreach)), \
                   3 * (nc) + 9 + 3 * (ngen) + (nslide) + CC_SCENE_SCRATCH_(ntau, nreach) \
                   + (check_path) * (3 * (nc) + 3 * (nq) + CC_SCENE_SCRATCH_(ntau, nreach)))
 

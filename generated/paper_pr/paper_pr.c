@@ -26,34 +26,25 @@ static const int paper_pr_reach_kind[2] = { 0, 1 };
 static const paper_pr_params paper_pr_defaults = {
     0.10000000000000001, 1.0, 0.84399999999999997, 0.29999999999999999, 0.29999999999999999,
     1.0, 9.8100000000000005, 0.0, 0.65000000000000002, 0.59999999999999998, 20.0, 0.0, 0.0
-
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
 static void paper_pr_k_cases(int i, paper_pr_params *p, double *start, double *goal)
 {
     if (i == 0) { /* fig3: h = 0.3 l, from rest at theta = 0.7 to rest at pi/2 */
-        p->h = 0.29999999999999999*p->l;
-        start[0] = 0.69999999999999996;
-        start[1] = 0.0;
-        goal[0] = (0.5)*3.1415926535897931;
-        goal[1] = 0.0;
-
+        p->h = 0.29999999999999999*p->l; start[0] = 0.69999999999999996; start[1] = 0.0;
+        goal[0] = (0.5)*3.1415926535897931; goal[1] = 0.0;
     }
     if (i == 1) { /* fig4: h = l, from rest at theta = pi/3 to rest at pi/2 */
-        p->h = p->l;
-        start[0] = ((1.0/3.0))*3.1415926535897931;
-        start[1] = 0.0;
-        goal[0] = (0.5)*3.1415926535897931;
-        goal[1] = 0.0;
-
+        p->h = p->l; start[0] = ((1.0/3.0))*3.1415926535897931; start[1] = 0.0;
+        goal[0] = (0.5)*3.1415926535897931; goal[1] = 0.0;
     }
     (void)i; (void)p; (void)start; (void)goal;
 }
 
 /* Every parameter (finite), then mass, inertia, bound, positive parameter w, positive parameter l, friction of contact A, friction of contact B, friction of contact C (positive, then friction angles),
- * and the least normal force of each contact */
-static void paper_pr_k_checks(const void *vp, double *all, double *v, double *fmin)
+ * the least normal force of each contact, and the path's range */
+static void paper_pr_k_checks(const void *vp, double *all, double *v, double *fmin, double *range)
 {
     const paper_pr_params *p = (const paper_pr_params *)vp;
     all[0] = p->w; all[1] = p->l; all[2] = p->d; all[3] = p->h; all[4] = p->alpha;
@@ -62,25 +53,15 @@ static void paper_pr_k_checks(const void *vp, double *all, double *v, double *fm
     v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w)); v[2] = p->Theta; v[3] = p->w;
     v[4] = p->l; v[5] = p->alpha; v[6] = p->alpha; v[7] = p->alpha; fmin[0] = 0.0;
     fmin[1] = 0.0; fmin[2] = p->margin_fmin_C;
-
-}
-
-static void paper_pr_k_range(const void *vp, double *s_min, double *s_max)
-{
-    const paper_pr_params *p = (const paper_pr_params *)vp;
-    *s_min = asin((0.5)*p->d/p->l);
-    *s_max = (0.5)*3.1415926535897931;
-
-    (void)p;
+    /* the path's range (read once the checks pass) */
+    range[0] = asin((0.5)*p->d/p->l);
+    range[1] = (0.5)*3.1415926535897931;
 }
 
 /* The kinematics' terms that depend on the parameters alone, and Theta */
-static double paper_pr_k_prep(void *vpp, const void *vp)
+static double paper_pr_k_prep(const void *vp, double *c)
 {
-    paper_pr_prepared *pp = (paper_pr_prepared *)vpp;
     const paper_pr_params *p = (const paper_pr_params *)vp;
-    double *c = pp->c, theta;
-    pp->p = *p;
     c[0] = p->h - p->l;
     c[1] = 2.0*p->d;
     c[2] = (1.0/(p->m));
@@ -91,9 +72,7 @@ static double paper_pr_k_prep(void *vpp, const void *vp)
     c[7] = c[2]*c[3];
     c[8] = c[2]*c[4];
     c[9] = 4.0*c[5];
-
-    theta = p->Theta;
-
+    const double theta = p->Theta;
     return theta;
 }
 
@@ -105,8 +84,7 @@ static void paper_pr_k_reach(const void *vpp, double s, double *r)
     const double rc1 = p->by - p->l*rc0 - rc0*(p->h - p->l) - 2.0*p->w*cos(s);
     r[0] = 1.0 - (rc1*rc1)/(p->lr*p->lr);
     r[1] = rc1/p->lr;
-
-    (void)p;
+    (void)p; (void)s;
 }
 
 /* q(s), q'(s), q''(s), and where the contacts are on their edges */
@@ -160,7 +138,6 @@ static void paper_pr_k_path(const void *vpp, double s, double *q, double *dq, do
     ddq[2] = 0.0;
     ddq[3] = (0.5)*pa13*pa19*pa25*(2.0*pa11 + 2.0*pa6 + 4.0*pa7) + ((1.0/4.0))*pa14*(pa23*pa23)*pa30*pa31 + (0.5)*pa19*pa23*pa25*pa27 - pa26 - pa29;
     ddq[4] = -pa12*pa28 - pa13*pa24*pa27*pa30*pa31;
-
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->l*p->l);
     const double ta2 = cos(q[2]);
@@ -173,8 +150,7 @@ static void paper_pr_k_path(const void *vpp, double s, double *q, double *dq, do
     const double ta9 = 2.0*ta7;
     tau[0] = ta3*(ta6*(-ta5 - q[0]) + ta9*(p->d + ta8 - q[1]));
     tau[1] = ta3*(-ta6*(p->bx + p->lr*cos(q[4]) + q[3] + ta5 - q[0]) - ta9*(p->by + p->lr*sin(q[4]) - ta8 - q[1]));
-
-    (void)p; (void)tau;
+    (void)p; (void)s; (void)tau;
 }
 
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
@@ -204,7 +180,6 @@ static void paper_pr_k_phase(const void *vpp, const double *q, const double *dq,
     u3[1] = p->g;
     u3[2] = 0.0;
     u3[3] = p->g;
-
     (void)p; (void)q; (void)dq; (void)ddq;
 }
 
@@ -226,7 +201,6 @@ static void paper_pr_k_contacts(const void *vpp, const double *q, double (*pos)[
     normal[1][1] = 1.0;
     normal[2][0] = ct0;
     normal[2][1] = -ct1;
-
     (void)p; (void)q;
 }
 
@@ -274,6 +248,7 @@ static void paper_pr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     const double k45 = -k40;
     const double k46 = -k41;
     const double k48 = (1.0/((k19*c[9] + k20*c[9])));
+    const double k49 = p->by - k15 - k2 - 2.0*k3;
     k->GcT[0][0] = -k0;
     k->GcT[0][1] = k1;
     k->GcT[0][2] = -k0*k5 - k1*k11;
@@ -317,15 +292,16 @@ static void paper_pr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     k->slip[1] = -k22;
     k->tau[0] = k48*(k19*c[1]*k8*p->l + k2*c[1]);
     k->tau[1] = k48*(-2.0*k2*(k15 - k2) - 2.0*k7*(-k17 - k7));
-
-    (void)p; (void)c;
+    k->r[0] = -(k49*k49)/(p->lr*p->lr) + 1.0;
+    k->r[1] = k49/p->lr;
+    (void)p; (void)s; (void)c;
 }
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
 static const cc_scene_desc paper_pr_desc = {
     5, 4, 3, 2, 6, 2, 2, 13, 11, 5, 8, 0, paper_pr_slide_index, paper_pr_reach_kind,
-    offsetof(paper_pr_prepared, s_min), offsetof(paper_pr_prepared, s_max), offsetof(paper_pr_prepared, theta),
-    offsetof(paper_pr_prepared, margins), offsetof(paper_pr_prepared, mg), paper_pr_k_checks, paper_pr_k_range,
-    paper_pr_k_prep, paper_pr_k_reach, paper_pr_k_path, paper_pr_k_kin, paper_pr_k_phase, paper_pr_k_contacts
+    sizeof(paper_pr_params), offsetof(paper_pr_prepared, s_min), offsetof(paper_pr_prepared, s_max),
+    offsetof(paper_pr_prepared, theta), offsetof(paper_pr_prepared, margins), offsetof(paper_pr_prepared, mg),
+    offsetof(paper_pr_prepared, p), offsetof(paper_pr_prepared, c), paper_pr_k_checks, paper_pr_k_prep, paper_pr_k_reach, paper_pr_k_path, paper_pr_k_kin, paper_pr_k_phase, paper_pr_k_contacts
 };
 CC_SCENE_DEFINE(paper_pr, PAPER_PR, paper_pr_desc, paper_pr_defaults, paper_pr_k_cases);

@@ -60,7 +60,6 @@
  */
 typedef struct {
     double w, l, d, h, alpha, m, g, bx, by, lr, Theta, margin_delta, margin_fmin_C;
-
 } paper_pr_params;
 
 CC_SCENE_DECLARE(paper_pr, PAPER_PR, double);

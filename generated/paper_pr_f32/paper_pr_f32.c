@@ -26,34 +26,24 @@ static const int paper_pr_f32_reach_kind[2] = { 0, 1 };
 /* The defaults: w, l, d, h, alpha, m, g, bx, by, lr, Theta, then the margins (0) */
 static const paper_pr_f32_params paper_pr_f32_defaults = {
     0.1f, 1.0f, 0.844f, 0.3f, 0.3f, 1.0f, 9.81f, 0.0f, 0.65f, 0.6f, 20.0f, 0.0f, 0.0f
-
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
 static void paper_pr_f32_k_cases(int i, paper_pr_f32_params *p, float *start, float *goal)
 {
     if (i == 0) { /* fig3: h = 0.3 l, from rest at theta = 0.7 to rest at pi/2 */
-        p->h = 0.3f*p->l;
-        start[0] = 0.7f;
-        start[1] = 0.0f;
-        goal[0] = (0.5f)*3.14159265f;
-        goal[1] = 0.0f;
-
+        p->h = 0.3f*p->l; start[0] = 0.7f; start[1] = 0.0f; goal[0] = (0.5f)*3.14159265f; goal[1] = 0.0f;
     }
     if (i == 1) { /* fig4: h = l, from rest at theta = pi/3 to rest at pi/2 */
-        p->h = p->l;
-        start[0] = ((1.0f/3.0f))*3.14159265f;
-        start[1] = 0.0f;
-        goal[0] = (0.5f)*3.14159265f;
+        p->h = p->l; start[0] = ((1.0f/3.0f))*3.14159265f; start[1] = 0.0f; goal[0] = (0.5f)*3.14159265f;
         goal[1] = 0.0f;
-
     }
     (void)i; (void)p; (void)start; (void)goal;
 }
 
 /* Every parameter (finite), then mass, inertia, bound, positive parameter w, positive parameter l, friction of contact A, friction of contact B, friction of contact C (positive, then friction angles),
- * and the least normal force of each contact */
-static void paper_pr_f32_k_checks(const void *vp, float *all, float *v, float *fmin)
+ * the least normal force of each contact, and the path's range */
+static void paper_pr_f32_k_checks(const void *vp, float *all, float *v, float *fmin, float *range)
 {
     const paper_pr_f32_params *p = (const paper_pr_f32_params *)vp;
     all[0] = p->w; all[1] = p->l; all[2] = p->d; all[3] = p->h; all[4] = p->alpha;
@@ -62,25 +52,15 @@ static void paper_pr_f32_k_checks(const void *vp, float *all, float *v, float *f
     v[1] = ((1.0f/3.0f))*p->m*((p->l*p->l) + (p->w*p->w)); v[2] = p->Theta; v[3] = p->w;
     v[4] = p->l; v[5] = p->alpha; v[6] = p->alpha; v[7] = p->alpha; fmin[0] = 0.0f;
     fmin[1] = 0.0f; fmin[2] = p->margin_fmin_C;
-
-}
-
-static void paper_pr_f32_k_range(const void *vp, float *s_min, float *s_max)
-{
-    const paper_pr_f32_params *p = (const paper_pr_f32_params *)vp;
-    *s_min = asinf((0.5f)*p->d/p->l);
-    *s_max = (0.5f)*3.14159265f;
-
-    (void)p;
+    /* the path's range (read once the checks pass) */
+    range[0] = asinf((0.5f)*p->d/p->l);
+    range[1] = (0.5f)*3.14159265f;
 }
 
 /* The kinematics' terms that depend on the parameters alone, and Theta */
-static float paper_pr_f32_k_prep(void *vpp, const void *vp)
+static float paper_pr_f32_k_prep(const void *vp, float *c)
 {
-    paper_pr_f32_prepared *pp = (paper_pr_f32_prepared *)vpp;
     const paper_pr_f32_params *p = (const paper_pr_f32_params *)vp;
-    float *c = pp->c, theta;
-    pp->p = *p;
     c[0] = p->h - p->l;
     c[1] = 2.0f*p->d;
     c[2] = (1.0f/(p->m));
@@ -91,9 +71,7 @@ static float paper_pr_f32_k_prep(void *vpp, const void *vp)
     c[7] = c[2]*c[3];
     c[8] = c[2]*c[4];
     c[9] = 4.0f*c[5];
-
-    theta = p->Theta;
-
+    const float theta = p->Theta;
     return theta;
 }
 
@@ -105,8 +83,7 @@ static void paper_pr_f32_k_reach(const void *vpp, float s, float *r)
     const float rc1 = p->by - p->l*rc0 - rc0*(p->h - p->l) - 2.0f*p->w*cosf(s);
     r[0] = 1.0f - (rc1*rc1)/(p->lr*p->lr);
     r[1] = rc1/p->lr;
-
-    (void)p;
+    (void)p; (void)s;
 }
 
 /* q(s), q'(s), q''(s), and where the contacts are on their edges */
@@ -160,7 +137,6 @@ static void paper_pr_f32_k_path(const void *vpp, float s, float *q, float *dq, f
     ddq[2] = 0.0f;
     ddq[3] = (0.5f)*pa13*pa19*pa25*(2.0f*pa11 + 2.0f*pa6 + 4.0f*pa7) + ((1.0f/4.0f))*pa14*(pa23*pa23)*pa30*pa31 + (0.5f)*pa19*pa23*pa25*pa27 - pa26 - pa29;
     ddq[4] = -pa12*pa28 - pa13*pa24*pa27*pa30*pa31;
-
     const float ta0 = sinf(q[2]);
     const float ta1 = 4.0f*(p->l*p->l);
     const float ta2 = cosf(q[2]);
@@ -173,8 +149,7 @@ static void paper_pr_f32_k_path(const void *vpp, float s, float *q, float *dq, f
     const float ta9 = 2.0f*ta7;
     tau[0] = ta3*(ta6*(-ta5 - q[0]) + ta9*(p->d + ta8 - q[1]));
     tau[1] = ta3*(-ta6*(p->bx + p->lr*cosf(q[4]) + q[3] + ta5 - q[0]) - ta9*(p->by + p->lr*sinf(q[4]) - ta8 - q[1]));
-
-    (void)p; (void)tau;
+    (void)p; (void)s; (void)tau;
 }
 
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
@@ -204,7 +179,6 @@ static void paper_pr_f32_k_phase(const void *vpp, const float *q, const float *d
     u3[1] = p->g;
     u3[2] = 0.0f;
     u3[3] = p->g;
-
     (void)p; (void)q; (void)dq; (void)ddq;
 }
 
@@ -226,7 +200,6 @@ static void paper_pr_f32_k_contacts(const void *vpp, const float *q, float (*pos
     normal[1][1] = 1.0f;
     normal[2][0] = ct0;
     normal[2][1] = -ct1;
-
     (void)p; (void)q;
 }
 
@@ -274,6 +247,7 @@ static void paper_pr_f32_k_kin(const void *vpp, float s, const cc_scene_kin *k)
     const float k45 = -k40;
     const float k46 = -k41;
     const float k48 = (1.0f/((k19*c[9] + k20*c[9])));
+    const float k49 = p->by - k15 - k2 - 2.0f*k3;
     k->GcT[0][0] = -k0;
     k->GcT[0][1] = k1;
     k->GcT[0][2] = -k0*k5 - k1*k11;
@@ -317,15 +291,16 @@ static void paper_pr_f32_k_kin(const void *vpp, float s, const cc_scene_kin *k)
     k->slip[1] = -k22;
     k->tau[0] = k48*(k19*c[1]*k8*p->l + k2*c[1]);
     k->tau[1] = k48*(-2.0f*k2*(k15 - k2) - 2.0f*k7*(-k17 - k7));
-
-    (void)p; (void)c;
+    k->r[0] = -(k49*k49)/(p->lr*p->lr) + 1.0f;
+    k->r[1] = k49/p->lr;
+    (void)p; (void)s; (void)c;
 }
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
 static const cc_scene_desc paper_pr_f32_desc = {
     5, 4, 3, 2, 6, 2, 2, 13, 11, 5, 8, 0, paper_pr_f32_slide_index, paper_pr_f32_reach_kind,
-    offsetof(paper_pr_f32_prepared, s_min), offsetof(paper_pr_f32_prepared, s_max), offsetof(paper_pr_f32_prepared, theta),
-    offsetof(paper_pr_f32_prepared, margins), offsetof(paper_pr_f32_prepared, mg), paper_pr_f32_k_checks, paper_pr_f32_k_range,
-    paper_pr_f32_k_prep, paper_pr_f32_k_reach, paper_pr_f32_k_path, paper_pr_f32_k_kin, paper_pr_f32_k_phase, paper_pr_f32_k_contacts
+    sizeof(paper_pr_f32_params), offsetof(paper_pr_f32_prepared, s_min), offsetof(paper_pr_f32_prepared, s_max),
+    offsetof(paper_pr_f32_prepared, theta), offsetof(paper_pr_f32_prepared, margins), offsetof(paper_pr_f32_prepared, mg),
+    offsetof(paper_pr_f32_prepared, p), offsetof(paper_pr_f32_prepared, c), paper_pr_f32_k_checks, paper_pr_f32_k_prep, paper_pr_f32_k_reach, paper_pr_f32_k_path, paper_pr_f32_k_kin, paper_pr_f32_k_phase, paper_pr_f32_k_contacts
 };
 CC_SCENE_DEFINE(paper_pr_f32, PAPER_PR_F32, paper_pr_f32_desc, paper_pr_f32_defaults, paper_pr_f32_k_cases);

@@ -60,7 +60,6 @@
  */
 typedef struct {
     float w, l, d, h, alpha, m, g, bx, by, lr, Theta, margin_delta, margin_fmin_C;
-
 } paper_pr_f32_params;
 
 CC_SCENE_DECLARE(paper_pr_f32, PAPER_PR_F32, float);

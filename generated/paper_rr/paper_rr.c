@@ -27,34 +27,25 @@ static const paper_rr_params paper_rr_defaults = {
     0.10000000000000001, 1.0, 0.84399999999999997, 0.29999999999999999, 0.29999999999999999,
     1.0, 9.8100000000000005, -2.2000000000000002, 0.59999999999999998, 1.2, 1.2, 20.0, 0.0,
     0.0
-
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
 static void paper_rr_k_cases(int i, paper_rr_params *p, double *start, double *goal)
 {
     if (i == 0) { /* fig3: h = 0.3 l, from rest at theta = 0.7 to rest at pi/2 */
-        p->h = 0.29999999999999999*p->l;
-        start[0] = 0.69999999999999996;
-        start[1] = 0.0;
-        goal[0] = (0.5)*3.1415926535897931;
-        goal[1] = 0.0;
-
+        p->h = 0.29999999999999999*p->l; start[0] = 0.69999999999999996; start[1] = 0.0;
+        goal[0] = (0.5)*3.1415926535897931; goal[1] = 0.0;
     }
     if (i == 1) { /* fig4: h = l, from rest at theta = pi/3 to rest at pi/2 */
-        p->h = p->l;
-        start[0] = ((1.0/3.0))*3.1415926535897931;
-        start[1] = 0.0;
-        goal[0] = (0.5)*3.1415926535897931;
-        goal[1] = 0.0;
-
+        p->h = p->l; start[0] = ((1.0/3.0))*3.1415926535897931; start[1] = 0.0;
+        goal[0] = (0.5)*3.1415926535897931; goal[1] = 0.0;
     }
     (void)i; (void)p; (void)start; (void)goal;
 }
 
 /* Every parameter (finite), then mass, inertia, bound, positive parameter w, positive parameter l, positive parameter l1, positive parameter l2, friction of contact A, friction of contact B, friction of contact C (positive, then friction angles),
- * and the least normal force of each contact */
-static void paper_rr_k_checks(const void *vp, double *all, double *v, double *fmin)
+ * the least normal force of each contact, and the path's range */
+static void paper_rr_k_checks(const void *vp, double *all, double *v, double *fmin, double *range)
 {
     const paper_rr_params *p = (const paper_rr_params *)vp;
     all[0] = p->w; all[1] = p->l; all[2] = p->d; all[3] = p->h; all[4] = p->alpha;
@@ -64,41 +55,32 @@ static void paper_rr_k_checks(const void *vp, double *all, double *v, double *fm
     v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w)); v[2] = p->Theta; v[3] = p->w;
     v[4] = p->l; v[5] = p->l1; v[6] = p->l2; v[7] = p->alpha; v[8] = p->alpha;
     v[9] = p->alpha; fmin[0] = 0.0; fmin[1] = 0.0; fmin[2] = p->margin_fmin_C;
-
-}
-
-static void paper_rr_k_range(const void *vp, double *s_min, double *s_max)
-{
-    const paper_rr_params *p = (const paper_rr_params *)vp;
-    *s_min = asin((0.5)*p->d/p->l);
-    *s_max = (0.5)*3.1415926535897931;
-
-    (void)p;
+    /* the path's range (read once the checks pass) */
+    range[0] = asin((0.5)*p->d/p->l);
+    range[1] = (0.5)*3.1415926535897931;
 }
 
 /* The kinematics' terms that depend on the parameters alone, and Theta */
-static double paper_rr_k_prep(void *vpp, const void *vp)
+static double paper_rr_k_prep(const void *vp, double *c)
 {
-    paper_rr_prepared *pp = (paper_rr_prepared *)vpp;
     const paper_rr_params *p = (const paper_rr_params *)vp;
-    double *c = pp->c, theta;
-    pp->p = *p;
     c[0] = -p->by;
     c[1] = p->h - p->l;
     c[2] = (p->l1*p->l1);
     c[3] = (p->l2*p->l2);
-    c[4] = 2.0*p->d;
-    c[5] = (1.0/(p->m));
-    c[6] = sin(p->alpha);
-    c[7] = cos(p->alpha);
-    c[8] = (p->l*p->l);
-    c[9] = 3.0*c[5]/(c[8] + (p->w*p->w));
-    c[10] = c[5]*c[6];
-    c[11] = c[5]*c[7];
-    c[12] = 4.0*c[8];
-
-    theta = p->Theta;
-
+    c[4] = 1.0/(c[2]*c[3]);
+    c[5] = (1.0/(p->l1));
+    c[6] = (1.0/(p->l2));
+    c[7] = 2.0*p->d;
+    c[8] = (1.0/(p->m));
+    c[9] = sin(p->alpha);
+    c[10] = cos(p->alpha);
+    c[11] = (p->l*p->l);
+    c[12] = 3.0*c[8]/(c[11] + (p->w*p->w));
+    c[13] = c[8]*c[9];
+    c[14] = c[8]*c[10];
+    c[15] = 4.0*c[11];
+    const double theta = p->Theta;
     return theta;
 }
 
@@ -115,8 +97,7 @@ static void paper_rr_k_reach(const void *vpp, double s, double *r)
     const double rc6 = -0.5*rc0 - 0.5*rc1 + (0.5)*((-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)*(-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)) + (0.5)*((-p->bx - p->d/tan(s) + p->l*rc3 - rc2*rc4 + rc3*rc5)*(-p->bx - p->d/tan(s) + p->l*rc3 - rc2*rc4 + rc3*rc5));
     r[0] = 1.0 - (rc6*rc6)/(rc0*rc1);
     r[1] = rc6/(p->l1*p->l2);
-
-    (void)p;
+    (void)p; (void)s;
 }
 
 /* q(s), q'(s), q''(s), and where the contacts are on their edges */
@@ -208,7 +189,6 @@ static void paper_rr_k_path(const void *vpp, double s, double *q, double *dq, do
     ddq[2] = 0.0;
     ddq[3] = -pa12*pa16*pa36 + pa16*pa34*pa61 - pa18*pa22*pa57*(pa62 + pa63 + pa64 + pa65) - pa18*pa51*pa56*pa68 - pa26*pa47*pa69 - 0.5*pa29*pa53*pa54*pa69 - pa34*pa40 + pa36*pa38*(-pa34 - pa60) + pa37*pa39 + pa38*pa39*pa61 - pa50*pa66 - (1.0/4.0)*pa23*(pa51*pa51)*pa55*pa67/(p->l1*p->l1*p->l1*p->l1);
     ddq[4] = pa54*pa66 + pa52*pa67*pa68/(p->l1*p->l1*p->l1);
-
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->l*p->l);
     const double ta2 = cos(q[2]);
@@ -223,8 +203,7 @@ static void paper_rr_k_path(const void *vpp, double s, double *q, double *dq, do
     const double ta11 = q[3] + q[4];
     tau[0] = ta3*(ta10*(p->d + ta7 + ta8 + ta9) + ta6*(-ta5 - q[0]));
     tau[1] = ta3*(-ta10*(p->by + p->l1*sin(q[3]) + p->l2*sin(ta11) + ta7 - ta8 - ta9) - ta6*(p->bx + p->l1*cos(q[3]) + p->l2*cos(ta11) + ta5 - q[0]));
-
-    (void)p; (void)tau;
+    (void)p; (void)s; (void)tau;
 }
 
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
@@ -257,7 +236,6 @@ static void paper_rr_k_phase(const void *vpp, const double *q, const double *dq,
     u3[1] = p->g;
     u3[2] = 0.0;
     u3[3] = p->g;
-
     (void)p; (void)q; (void)dq; (void)ddq;
 }
 
@@ -280,7 +258,6 @@ static void paper_rr_k_contacts(const void *vpp, const double *q, double (*pos)[
     normal[1][1] = 1.0;
     normal[2][0] = ct0;
     normal[2][1] = -ct1;
-
     (void)p; (void)q;
 }
 
@@ -297,102 +274,107 @@ static void paper_rr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     const double k5 = -p->d + k4;
     const double k6 = k0*p->w;
     const double k7 = k1*p->l;
-    const double k8 = (1.0/(k0));
-    const double k9 = p->d*k1;
-    const double k10 = k8*k9;
-    const double k11 = k10 - k7;
-    const double k12 = k11 + k6;
-    const double k13 = -k12;
-    const double k14 = -k6 + k7;
-    const double k15 = -k14;
-    const double k18 = c[0] + 2.0*k3;
-    const double k19 = k0*c[1] + k18 + k2;
-    const double k20 = p->bx + 2.0*k6;
-    const double k21 = k1*c[1] - k11 - k20;
-    const double k24 = (0.5)*(k19*k19) + (0.5)*(k21*k21) - 0.5*c[2] - 0.5*c[3];
-    const double k25 = k24/p->l1;
-    const double k26 = -atan2(k19, k21) + atan2(-p->l2*sqrt(1.0 - (k24*k24)/(c[2]*c[3])), k25 + p->l1);
-    const double k27 = k26 + acos(k25/p->l2);
-    const double k28 = p->l1*sin(k26) + p->l2*sin(k27);
-    const double k29 = c[0] + k28 + k4;
-    const double k30 = p->l1*cos(k26) + p->l2*cos(k27);
-    const double k31 = p->bx + k12 + k30;
-    const double k32 = (k1*k1);
-    const double k33 = (k0*k0);
-    const double k34 = p->d/k33;
-    const double k35 = p->d + k32*k34;
-    const double k36 = (k1*k1*k1);
-    const double k38 = -k4;
-    const double k41 = k1*c[6];
-    const double k43 = k0*c[7];
-    const double k44 = k41 + k43;
-    const double k45 = -k44;
-    const double k46 = k0*c[6];
-    const double k47 = k1*c[7];
-    const double k48 = k46 - k47;
-    const double k49 = -k48;
-    const double k50 = -k5;
-    const double k53 = k41 - k43;
-    const double k54 = k46 + k47;
-    const double k57 = k38*c[6];
-    const double k58 = -k29;
-    const double k59 = -k53;
-    const double k60 = -k54;
-    const double k61 = 2.0*k2;
-    const double k63 = (1.0/((k32*c[12] + k33*c[12])));
-    const double k64 = 2.0*k7;
+    const double k8 = -k7;
+    const double k9 = (1.0/(k0));
+    const double k10 = p->d*k1;
+    const double k11 = k10*k9;
+    const double k12 = k11 + k8;
+    const double k13 = k12 + k6;
+    const double k14 = -k13;
+    const double k15 = -k6 + k7;
+    const double k16 = -k15;
+    const double k19 = c[0] + 2.0*k3;
+    const double k20 = k0*c[1] + k19 + k2;
+    const double k21 = p->bx + 2.0*k6;
+    const double k22 = -k1*c[1] + k21;
+    const double k23 = -k12 - k22;
+    const double k26 = -0.5*(k20*k20) + (0.5)*c[2] + (0.5)*c[3];
+    const double k27 = (0.5)*(k23*k23) - k26;
+    const double k30 = k27*c[5];
+    const double k31 = -atan2(k20, k23) + atan2(-p->l2*sqrt(-(k27*k27)*c[4] + 1.0), k30 + p->l1);
+    const double k33 = k31 + acos(k30*c[6]);
+    const double k34 = p->l1*sin(k31) + p->l2*sin(k33);
+    const double k35 = c[0] + k34 + k4;
+    const double k36 = p->l1*cos(k31) + p->l2*cos(k33);
+    const double k37 = p->bx + k13 + k36;
+    const double k38 = (k1*k1);
+    const double k39 = (k0*k0);
+    const double k40 = p->d/k39;
+    const double k41 = p->d + k38*k40;
+    const double k42 = (k1*k1*k1);
+    const double k44 = -k4;
+    const double k47 = k1*c[9];
+    const double k49 = k0*c[10];
+    const double k50 = k47 + k49;
+    const double k51 = -k50;
+    const double k52 = k0*c[9];
+    const double k53 = k1*c[10];
+    const double k54 = k52 - k53;
+    const double k55 = -k54;
+    const double k56 = -k5;
+    const double k59 = k47 - k49;
+    const double k60 = k52 + k53;
+    const double k63 = k44*c[9];
+    const double k64 = -k35;
+    const double k65 = -k59;
+    const double k66 = -k60;
+    const double k67 = 2.0*k2;
+    const double k69 = (1.0/((k38*c[15] + k39*c[15])));
+    const double k70 = 2.0*k7;
+    const double k71 = -k26 + (0.5)*((-p->d/tan(s) - k22 - k8)*(-p->d/tan(s) - k22 - k8));
     k->GcT[0][0] = -k0;
     k->GcT[0][1] = k1;
-    k->GcT[0][2] = -k0*k5 - k1*k13;
+    k->GcT[0][2] = -k0*k5 - k1*k14;
     k->GcT[1][0] = 0.0;
     k->GcT[1][1] = 1.0;
-    k->GcT[1][2] = k15;
+    k->GcT[1][2] = k16;
     k->GcT[2][0] = 1.0;
     k->GcT[2][1] = 0.0;
-    k->GcT[2][2] = k29;
+    k->GcT[2][2] = k35;
     k->GcT[3][0] = 0.0;
     k->GcT[3][1] = 1.0;
-    k->GcT[3][2] = k31;
-    k->v[0][0] = -k2 - k3 + k35;
-    k->v[0][1] = k14;
+    k->GcT[3][2] = k37;
+    k->v[0][0] = -k2 - k3 + k41;
+    k->v[0][1] = k15;
     k->v[0][2] = 1.0;
-    k->v[1][0] = -2.0*k10 - k14 - k36*c[4]/(k0*k0*k0);
-    k->v[1][1] = k38;
+    k->v[1][0] = -2.0*k11 - k15 - k42*c[7]/(k0*k0*k0);
+    k->v[1][1] = k44;
     k->v[1][2] = 0.0;
     k->v[2][0] = 0.0;
     k->v[2][1] = p->g;
     k->v[2][2] = 0.0;
-    k->b[0][0] = c[5]*k45;
-    k->b[0][1] = c[5]*k49;
-    k->b[0][2] = c[9]*(-k13*k49 - k45*k50);
-    k->b[1][0] = c[5]*k53;
-    k->b[1][1] = c[5]*k54;
-    k->b[1][2] = c[9]*(-k13*k54 - k50*k53);
-    k->b[2][0] = -c[10];
-    k->b[2][1] = c[11];
-    k->b[2][2] = c[9]*(k15*c[7] + k57);
-    k->b[3][0] = c[10];
-    k->b[3][1] = c[11];
-    k->b[3][2] = c[9]*(k15*c[7] - k57);
-    k->b[4][0] = c[5]*k44;
-    k->b[4][1] = c[5]*k48;
-    k->b[4][2] = c[9]*(k31*k48 - k44*k58);
-    k->b[5][0] = c[5]*k59;
-    k->b[5][1] = c[5]*k60;
-    k->b[5][2] = c[9]*(k31*k60 - k58*k59);
-    k->slip[0] = -k34*k36 - k9;
-    k->slip[1] = -k35;
-    k->tau[0] = k63*(p->d*k61 + k32*c[4]*k8*p->l);
-    k->tau[1] = k63*(-k61*(-k18 - k28 - k61) - k64*(k10 + k20 + k30 - k64));
-
-    (void)p; (void)c;
+    k->b[0][0] = c[8]*k51;
+    k->b[0][1] = c[8]*k55;
+    k->b[0][2] = c[12]*(-k14*k55 - k51*k56);
+    k->b[1][0] = c[8]*k59;
+    k->b[1][1] = c[8]*k60;
+    k->b[1][2] = c[12]*(-k14*k60 - k56*k59);
+    k->b[2][0] = -c[13];
+    k->b[2][1] = c[14];
+    k->b[2][2] = c[12]*(k16*c[10] + k63);
+    k->b[3][0] = c[13];
+    k->b[3][1] = c[14];
+    k->b[3][2] = c[12]*(k16*c[10] - k63);
+    k->b[4][0] = c[8]*k50;
+    k->b[4][1] = c[8]*k54;
+    k->b[4][2] = c[12]*(k37*k54 - k50*k64);
+    k->b[5][0] = c[8]*k65;
+    k->b[5][1] = c[8]*k66;
+    k->b[5][2] = c[12]*(k37*k66 - k64*k65);
+    k->slip[0] = -k10 - k40*k42;
+    k->slip[1] = -k41;
+    k->tau[0] = k69*(p->d*k67 + k38*c[7]*k9*p->l);
+    k->tau[1] = k69*(-k67*(-k19 - k34 - k67) - k70*(k11 + k21 + k36 - k70));
+    k->r[0] = -c[4]*(k71*k71) + 1.0;
+    k->r[1] = c[5]*c[6]*k71;
+    (void)p; (void)s; (void)c;
 }
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
 static const cc_scene_desc paper_rr_desc = {
     5, 4, 3, 2, 6, 2, 2, 14, 12, 7, 10, 0, paper_rr_slide_index, paper_rr_reach_kind,
-    offsetof(paper_rr_prepared, s_min), offsetof(paper_rr_prepared, s_max), offsetof(paper_rr_prepared, theta),
-    offsetof(paper_rr_prepared, margins), offsetof(paper_rr_prepared, mg), paper_rr_k_checks, paper_rr_k_range,
-    paper_rr_k_prep, paper_rr_k_reach, paper_rr_k_path, paper_rr_k_kin, paper_rr_k_phase, paper_rr_k_contacts
+    sizeof(paper_rr_params), offsetof(paper_rr_prepared, s_min), offsetof(paper_rr_prepared, s_max),
+    offsetof(paper_rr_prepared, theta), offsetof(paper_rr_prepared, margins), offsetof(paper_rr_prepared, mg),
+    offsetof(paper_rr_prepared, p), offsetof(paper_rr_prepared, c), paper_rr_k_checks, paper_rr_k_prep, paper_rr_k_reach, paper_rr_k_path, paper_rr_k_kin, paper_rr_k_phase, paper_rr_k_contacts
 };
 CC_SCENE_DEFINE(paper_rr, PAPER_RR, paper_rr_desc, paper_rr_defaults, paper_rr_k_cases);

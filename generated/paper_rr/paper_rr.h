@@ -20,7 +20,7 @@
 #define PAPER_RR_FA_MAX_ROWS 29
 #define PAPER_RR_MAX_INTERVALS 3
 #define PAPER_RR_NCASES 2
-#define PAPER_RR_NPREP 13          /* parameter-only terms kept by paper_rr_prepare */
+#define PAPER_RR_NPREP 16          /* parameter-only terms kept by paper_rr_prepare */
 #define PAPER_RR_BAKED 0          /* 1: parameters are compile-time constants */
 /* Internal forces (Sec. IV-B) found with the default parameters: the bounds
  * are then necessary but not sufficient; the controller must also choose the
@@ -61,7 +61,6 @@
  */
 typedef struct {
     double w, l, d, h, alpha, m, g, bx, by, l1, l2, Theta, margin_delta, margin_fmin_C;
-
 } paper_rr_params;
 
 CC_SCENE_DECLARE(paper_rr, PAPER_RR, double);

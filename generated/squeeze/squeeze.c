@@ -24,25 +24,20 @@ static const squeeze_params squeeze_defaults = {
     0.10000000000000001, 0.14999999999999999, 0.029999999999999999, 0.5, 9.8100000000000005,
     0.40000000000000002, -0.5, 1.0, 0.20000000000000001, 0.29999999999999999, 5.0, 0.0, 0.0,
     0.0
-
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
 static void squeeze_k_cases(int i, squeeze_params *p, double *start, double *goal)
 {
     if (i == 0) { /* carry: from rest at x = 0 to rest at x = 0.5 */
-        start[0] = 0.0;
-        start[1] = 0.0;
-        goal[0] = 0.5;
-        goal[1] = 0.0;
-
+        start[0] = 0.0; start[1] = 0.0; goal[0] = 0.5; goal[1] = 0.0;
     }
     (void)i; (void)p; (void)start; (void)goal;
 }
 
 /* Every parameter (finite), then mass, inertia, bound, positive parameter a, positive parameter b, friction of contact left, friction of contact right (positive, then friction angles),
- * and the least normal force of each contact */
-static void squeeze_k_checks(const void *vp, double *all, double *v, double *fmin)
+ * the least normal force of each contact, and the path's range */
+static void squeeze_k_checks(const void *vp, double *all, double *v, double *fmin, double *range)
 {
     const squeeze_params *p = (const squeeze_params *)vp;
     all[0] = p->a; all[1] = p->b; all[2] = p->e; all[3] = p->m; all[4] = p->g;
@@ -52,25 +47,15 @@ static void squeeze_k_checks(const void *vp, double *all, double *v, double *fmi
     v[1] = ((1.0/3.0))*p->m*((p->a*p->a) + (p->b*p->b)); v[2] = p->Theta; v[3] = p->a;
     v[4] = p->b; v[5] = p->alpha; v[6] = p->alpha; fmin[0] = p->margin_fmin_left;
     fmin[1] = p->margin_fmin_right;
-
-}
-
-static void squeeze_k_range(const void *vp, double *s_min, double *s_max)
-{
-    const squeeze_params *p = (const squeeze_params *)vp;
-    *s_min = 0.0;
-    *s_max = 0.5;
-
-    (void)p;
+    /* the path's range (read once the checks pass) */
+    range[0] = 0.0;
+    range[1] = 0.5;
 }
 
 /* The kinematics' terms that depend on the parameters alone, and Theta */
-static double squeeze_k_prep(void *vpp, const void *vp)
+static double squeeze_k_prep(const void *vp, double *c)
 {
-    squeeze_prepared *pp = (squeeze_prepared *)vpp;
     const squeeze_params *p = (const squeeze_params *)vp;
-    double *c = pp->c, theta;
-    pp->p = *p;
     c[0] = 2.0*p->turn;
     c[1] = (1.0/(p->m));
     c[2] = sin(p->alpha);
@@ -79,9 +64,7 @@ static double squeeze_k_prep(void *vpp, const void *vp)
     c[5] = 3.0*c[1]/((p->a*p->a) + c[4]);
     c[6] = 2.0*c[4];
     c[7] = 4.0*c[4];
-
-    theta = p->Theta;
-
+    const double theta = p->Theta;
     return theta;
 }
 
@@ -130,7 +113,6 @@ static void squeeze_k_path(const void *vpp, double s, double *q, double *dq, dou
     ddq[4] = pa15 + pa19;
     ddq[5] = p->lift*pa14 - pa17*pa8 - pa19;
     ddq[6] = 4.0*p->e*pa16*pa6 - pa18;
-
     const double ta0 = sin(q[2]);
     const double ta1 = 4.0*(p->b*p->b);
     const double ta2 = cos(q[2]);
@@ -142,8 +124,7 @@ static void squeeze_k_path(const void *vpp, double s, double *q, double *dq, dou
     const double ta8 = p->a*ta2 + ta7;
     tau[0] = ta3*(2.0*p->b*ta0*(q[3] + ta8 - q[0] + p->xl) - ta6*(q[4] + ta5 - q[1]));
     tau[1] = ta3*(ta6*(q[5] - ta5 - q[1]) - 2.0*ta7*(q[6] - ta8 - q[0] + p->xr));
-
-    (void)p; (void)tau;
+    (void)p; (void)s; (void)tau;
 }
 
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
@@ -165,7 +146,6 @@ static void squeeze_k_phase(const void *vpp, const double *q, const double *dq, 
     u3[1] = p->g;
     u3[2] = 0.0;
     u3[3] = p->g;
-
     (void)p; (void)q; (void)dq; (void)ddq;
 }
 
@@ -183,7 +163,6 @@ static void squeeze_k_contacts(const void *vpp, const double *q, double (*pos)[2
     normal[0][1] = ct1;
     normal[1][0] = -ct0;
     normal[1][1] = -ct1;
-
     (void)p; (void)q;
 }
 
@@ -252,15 +231,14 @@ static void squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     k->b[3][2] = c[5]*(k23*k9 - k26*k7);
     k->tau[0] = k31*(k27*c[6] + c[6]*k29);
     k->tau[1] = k31*(2.0*p->b*k4*(p->b*k4 + k6) - 2.0*k32*(-k32 - k8));
-
-    (void)p; (void)c;
+    (void)p; (void)s; (void)c;
 }
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
 static const cc_scene_desc squeeze_desc = {
     7, 4, 2, 0, 4, 2, 0, 14, 11, 5, 7, 1, squeeze_slide_index, 0,
-    offsetof(squeeze_prepared, s_min), offsetof(squeeze_prepared, s_max), offsetof(squeeze_prepared, theta),
-    offsetof(squeeze_prepared, margins), offsetof(squeeze_prepared, mg), squeeze_k_checks, squeeze_k_range,
-    squeeze_k_prep, 0, squeeze_k_path, squeeze_k_kin, squeeze_k_phase, squeeze_k_contacts
+    sizeof(squeeze_params), offsetof(squeeze_prepared, s_min), offsetof(squeeze_prepared, s_max),
+    offsetof(squeeze_prepared, theta), offsetof(squeeze_prepared, margins), offsetof(squeeze_prepared, mg),
+    offsetof(squeeze_prepared, p), offsetof(squeeze_prepared, c), squeeze_k_checks, squeeze_k_prep, 0, squeeze_k_path, squeeze_k_kin, squeeze_k_phase, squeeze_k_contacts
 };
 CC_SCENE_DEFINE(squeeze, SQUEEZE, squeeze_desc, squeeze_defaults, squeeze_k_cases);

@@ -62,7 +62,6 @@
 typedef struct {
     double a, b, e, m, g, alpha, xl, xr, lift, turn, Theta, margin_delta, margin_fmin_left,
         margin_fmin_right;
-
 } squeeze_params;
 
 CC_SCENE_DECLARE(squeeze, SQUEEZE, double);
