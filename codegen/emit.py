@@ -1,6 +1,8 @@
 """Derivation -> plain data for the templates -> C files (byte-identical for the same input)."""
 
+from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import Callable
 
 import jinja2
 import sympy as sp
@@ -83,6 +85,93 @@ REACH_KIND = {"nonneg": 0, "unit": 1, "pos": 2}  # CC_SCENE_REACH_* of runtime/c
 REACH_WHY = {"nonneg": "square root", "unit": "asin/acos", "pos": "log"}
 
 
+@dataclass(frozen=True)
+class ParamView:
+    """A runtime parameter as the header documents it."""
+    name: str
+    default: str  # the C literal
+    doc: str
+
+
+@dataclass(frozen=True)
+class ContactView:
+    """A contact as the scene file's comment lists it."""
+    name: str
+    mode: str  # "fixed" or "sliding"
+    rows: list[int]  # its rows of G_c^T
+    slide_index: int  # its index in slip, or -1 (fixed)
+    desc: str  # which point on which edge
+
+
+@dataclass(frozen=True)
+class ReachView:
+    """A closed form's reach condition (cc_scene.h, CC_SCENE_REACH_*)."""
+    kind: int
+    why: str
+
+
+@dataclass(frozen=True)
+class MarginView:
+    """The least normal force parameter of a fixed contact with a robot."""
+    field: str  # its NAME_params field
+    contact: int
+    name: str
+
+
+@dataclass(frozen=True)
+class CaseView:
+    """A scene file's case: its C lines over the defaults."""
+    name: str
+    doc: str
+    block: list[str]
+
+
+@dataclass(frozen=True)
+class TemplateModel:
+    """Everything the templates read, as printed C text and sizes (Python computes, templates loop)."""
+    version: str
+    source: str
+    title: str
+    pfx: str
+    PFX: str
+    real: str  # "double" or "float"
+    single: bool
+    bake: bool
+    lit: Callable[[float], str]  # a number as a C literal of the precision
+    params: list[ParamView]
+    coords: list[str]
+    param_fields: list[str]  # the NAME_params body
+    default_rows: list[str]  # its initializer
+    check_rows: list[str]  # the checks kernel's assignments
+    nq: int
+    nr: int
+    nc: int
+    ncontact: int
+    nslide: int
+    ngen: int
+    fa_rows: int
+    ntau: int
+    ncases: int
+    desc_sizes: list[int]  # cc_scene_desc's sizes, in its order
+    nw_args: list[int]  # CC_SCENE_NW's arguments
+    contacts: list[ContactView]
+    reach: list[ReachView]
+    margins: list[MarginView]
+    cases: list[CaseView]
+    checks: list[str]  # what the positive and friction checks are, in order
+    nhoist: int
+    hoisted: list[str]  # NAME_prepare's parameter-only terms
+    blocks: dict[str, list[str]]  # each CSE'd block's C lines
+    ops: dict[str, int]  # each block's operation count (the report)
+    check_path: bool
+    internal_moving: bool
+    internal_rest: bool
+
+    def context(self):
+        """The template variables (the fields, one level deep: views stay objects)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
 def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     sc, kin, ph, cone = d.scene, d.kin, d.phase, d.cone
     ctype = "float" if single else "double"
@@ -103,7 +192,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     blocks["range"] = Block(printer, [("range[0]", sc.s_range[0]), ("range[1]", sc.s_range[1])], ctype, "rg")
     reach = d.path.reach
     blocks["reach"] = Block(printer, [(f"r[{i}]", e) for i, (e, _, _) in enumerate(reach)], ctype, "rc")
-    reach_kinds = [{"kind": REACH_KIND[k], "why": f"{REACH_WHY[k]} in {n}"} for _, k, n in reach]
+    reach_kinds = [ReachView(REACH_KIND[k], f"{REACH_WHY[k]} in {n}") for _, k, n in reach]
     outs = [(f"q[{i}]", e) for i, e in enumerate(d.path.q)]
     outs += [(f"dq[{i}]", e) for i, e in enumerate(d.dq)]
     outs += [(f"ddq[{i}]", e) for i, e in enumerate(d.ddq)]
@@ -153,60 +242,44 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         # case values may use other parameters: evaluate them from the defaults first
         cb = Block(printer, [(lv, e) for lv, e in over] + [("start[0]", c.start[0]), ("start[1]", c.start[1]),
                                                          ("goal[0]", c.goal[0]), ("goal[1]", c.goal[1])], ctype, "cs")
-        cases.append({"name": c.name, "doc": c.doc, "block": _rows(cb.lines, width=100, sep="")})
+        cases.append(CaseView(c.name, c.doc, _rows(cb.lines, width=100, sep="")))
 
     contacts = []
     for i, (c, ck) in enumerate(zip(sc.contacts, kin.contacts)):
-        contacts.append({
-            "name": c.name, "mode": c.mode, "fixed": c.mode == "fixed", "rows": ck.rows,
-            "slide_index": slide.index(i) if i in slide else -1,
-            "desc": f"{c.point_body}.{c.point} on {c.edge_body}.{c.edge}",
-        })
+        contacts.append(ContactView(c.name, c.mode, list(ck.rows), slide.index(i) if i in slide else -1,
+                                    f"{c.point_body}.{c.point} on {c.edge_body}.{c.edge}"))
     # margins (docs/c-interface.md, "Margins"): a friction margin for every
     # contact, a minimum normal force at each fixed contact with a robot
     arm_names = {a.name for a in sc.arms}
-    margins = [{"field": f"margin_fmin_{c.name}", "contact": i, "name": c.name}
-               for i, c in enumerate(sc.contacts)
+    margins = [MarginView(f"margin_fmin_{c.name}", i, c.name) for i, c in enumerate(sc.contacts)
                if c.mode == "fixed" and (c.point_body in arm_names or c.edge_body in arm_names)]
-    by_contact = {m["contact"]: m["field"] for m in margins}
+    by_contact = {g.contact: g.field for g in margins}
     fmin_init = [f"p->{by_contact[i]}" if i in by_contact else lit(0) for i in range(len(sc.contacts))]
     pfx = prefix or sc.name
     fa_rows = K * (K - 1) // 2 + K + 6 + 2 * max(0, m - 3)
     nparams, nall = len(sc.params), len(sc.params) + 1 + len(margins)
-    all_fields = [p.name for p in sc.params] + ["margin_delta"] + [g["field"] for g in margins]
+    all_fields = [p.name for p in sc.params] + ["margin_delta"] + [g.field for g in margins]
     check_lines = [f"all[{i}] = p->{f};" for i, f in enumerate(all_fields)] + blocks["pchk"].lines
     check_lines += [f"fmin[{i}] = {v};" for i, v in enumerate(fmin_init)]
     defaults = [lit(p.default) for p in sc.params] + [lit(0)] * (1 + len(margins))
-    fields = _rows(all_fields)
-    param_fields = [f"{ctype} {fields[0]}" if len(fields) == 1 else f"{ctype} {fields[0]}"] + \
-        [f"    {r}" for r in fields[1:]]
+    field_rows = _rows(all_fields)
+    param_fields = [f"{ctype} {field_rows[0]}"] + [f"    {r}" for r in field_rows[1:]]
     param_fields[-1] += ";"
     desc_sizes = [nq, m, len(sc.contacts), len(slide), K, len(taus), len(reach), nall, nparams, npos, len(checks),
                   int(check_path)]
     nw_args = [nq, m, K, len(slide), len(taus), len(reach), nall, len(checks), len(sc.contacts), int(check_path)]
-    return {
-        "check_rows": _rows(check_lines, sep=""), "default_rows": _rows(defaults), "param_fields": param_fields,
-        "desc_sizes": desc_sizes, "nw_args": nw_args,
-        "version": __version__, "source": source, "title": sc.title,
-        "pfx": pfx, "PFX": pfx.upper(), "real": ctype, "single": single, "bake": bake,
-        "lit": lit,
-        "params": [{"name": p.name, "default": lit(p.default), "doc": p.doc} for p in sc.params],
-        "param_rows": _rows([f"p->{p.name}" for p in sc.params]),
-        "coords": d.path.names, "nq": nq, "nr": nr, "nc": m, "ncontact": len(sc.contacts),
-        "nslide": len(slide), "ngen": K, "fa_rows": fa_rows, "contacts": contacts,
-        "reach": reach_kinds,
-        "ntau": len(taus), "nhoist": len(blocks["kin"].hoisted), "hoisted": blocks["kin"].hoisted,
-        "checks": [name for name, _ in checks], "nchecks": len(checks), "npos": npos,
-        "cases": cases, "ncases": len(cases),
-        "margins": margins, "fmin_init": fmin_init,
-        "all_rows": _rows([f"p->{p.name}" for p in sc.params] + ["p->margin_delta"]
-                          + [f"p->{g['field']}" for g in margins]),
-        "nall": len(sc.params) + 1 + len(margins),
-        "blocks": {k: b.lines for k, b in blocks.items()},
-        "ops": {k: b.ops for k, b in blocks.items()},
-        "check_path": check_path,
-        "internal_moving": bool(d.internal["moving"]), "internal_rest": bool(d.internal["rest"]),
-    }
+    return TemplateModel(
+        version=__version__, source=source, title=sc.title, pfx=pfx, PFX=pfx.upper(), real=ctype,
+        single=single, bake=bake, lit=lit,
+        params=[ParamView(p.name, lit(p.default), p.doc) for p in sc.params], coords=list(d.path.names),
+        param_fields=param_fields, default_rows=_rows(defaults), check_rows=_rows(check_lines, sep=""),
+        nq=nq, nr=nr, nc=m, ncontact=len(sc.contacts), nslide=len(slide), ngen=K, fa_rows=fa_rows,
+        ntau=len(taus), ncases=len(cases), desc_sizes=desc_sizes, nw_args=nw_args,
+        contacts=contacts, reach=reach_kinds, margins=margins, cases=cases, checks=[name for name, _ in checks],
+        nhoist=len(blocks["kin"].hoisted), hoisted=blocks["kin"].hoisted,
+        blocks={k: b.lines for k, b in blocks.items()}, ops={k: b.ops for k, b in blocks.items()}, check_path=check_path,
+        internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]),
+    )
 
 
 def render(d, outdir, single=False, bake=False, source="scene.toml", prefix=None):
@@ -215,6 +288,6 @@ def render(d, outdir, single=False, bake=False, source="scene.toml", prefix=None
     outdir = Path(outdir)
     files = {}
     for tpl, ext in (("scene.h.j2", ".h"), ("scene.c.j2", ".c")):
-        text = env.get_template(tpl).render(template=tpl, **mdl)
-        files[outdir / f"{mdl['pfx']}{ext}"] = text
+        text = env.get_template(tpl).render(template=tpl, **mdl.context())
+        files[outdir / f"{mdl.pfx}{ext}"] = text
     return files, mdl

@@ -24,7 +24,7 @@ def _runs(pts, samples):
 
 def render(d, mdl, source):
     sc, kin, ph = d.scene, d.kin, d.phase
-    L = [f"# {sc.title}", "", f"Derived by contactgen {mdl['version']} from `{source}`. Do not edit: run `make generate`.", ""]
+    L = [f"# {sc.title}", "", f"Derived by contactgen {mdl.version} from `{source}`. Do not edit: run `make generate`.", ""]
     L += ["## Configuration and path", "",
           f"q = ({', '.join(d.path.names)}); s is {sc.s_coord or 'a path parameter'} in "
           f"[{sp.sstr(sc.s_range[0])}, {sp.sstr(sc.s_range[1])}].", ""]
@@ -75,7 +75,7 @@ def render(d, mdl, source):
         else:
             L.append(f"- {what}: none found at 21 sampled points.")
     L += ["", "## Generated code size (operations after CSE)", ""]
-    for k, v in mdl["ops"].items():
+    for k, v in mdl.ops.items():
         L.append(f"- {k}: {v}")
     L.append("")
     return "\n".join(L)
