@@ -92,10 +92,11 @@ int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s
         c, h = cload.sources(scene)
         out = cload.BUILD / scene
         loop = cload.source_file(out, f"batch_{scene}", src)
-        # the scene's C links the scene-independent runtime (the cone library)
+        # the scene's C links the scene-independent runtime (the scene and cone libraries); its header
+        # includes the runtime's cc_scene_api.h
         so = api.compile_shared([loop, c] + resources.runtime_sources(), [c.parent, resources.runtime_dir()],
                                 out_dir=out, stem=f"libbatch_{scene}")
-        L = api.Library(so, api.header_cdef([h]) + f"""
+        L = api.Library(so, api.header_cdef([h], include_dirs=[resources.runtime_dir()]) + f"""
 int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s,
                         const double *sd, int *st, double *lo, double *hi);""")
         self.ffi, self.lib = L.ffi, L.lib
