@@ -202,18 +202,21 @@ static void emit(sink *c, const cc_real nv[3], int eq)
 
 /* ---- facet enumeration ----------------------------------------------------- */
 
-/* Which side of the plane with normal c (length cn) the unit generators u
- * other than i and j lie on: bit 1 some above, bit 2 some below (both: not a
- * facet, and the scan stops). */
-static int sides(const cc_real (*u)[3], int n, const cc_real c[3], cc_real cn, int i, int j)
+/* Which side of the plane with normal c (length cn) the generators g other
+ * than i and j lie on, each against a tolerance of its length len[k] (the
+ * test of the unit generator, without dividing): bit 1 some above, bit 2 some
+ * below (both: not a facet, and the scan stops). */
+static int sides(const cc_real *const *g, const cc_real *len, int n, const cc_real c[3], cc_real cn, int i, int j)
 {
-    const cc_real tol = TOL_CLASSIFY * cn;
+    const cc_real t = TOL_CLASSIFY * cn;
     int k, s = 0;
     for (k = 0; k < n && s != 3; ++k) {
-        const cc_real d = c[0] * u[k][0] + c[1] * u[k][1] + c[2] * u[k][2];
+        cc_real d, tol;
         if (k == i || k == j) {
             continue;
         }
+        d = c[0] * g[k][0] + c[1] * g[k][1] + c[2] * g[k][2];
+        tol = t * len[k];
         s |= (d > tol) | ((d < -tol) << 1);
     }
     return s;
@@ -230,29 +233,27 @@ static void unit_row(cc_real *c, cc_real cn, int flip)
     }
 }
 
-/* rank 0 or 1: a point, a ray or a line */
-static void low_rank(const cc_real (*u)[3], int n, sink *out)
+/* rank 0 or 1: a point, a ray or a line (g: the m generators that count, len their lengths) */
+static void low_rank(const cc_real *const *g, const cc_real *len, int n, sink *out)
 {
     cc_real d[3] = { L(0.0), L(0.0), L(0.0) }, e[3] = { L(0.0), L(0.0), L(0.0) }, w[3] = { L(0.0), L(0.0), L(0.0) };
     cc_real x[3], wn;
-    int i, axis, first = -1, opposite = 0;
-    for (i = 0; i < n; ++i) {
-        if (first < 0) {
-            first = i;
-            d[0] = u[i][0];
-            d[1] = u[i][1];
-            d[2] = u[i][2];
-        } else if (dot3(d, u[i]) < L(0.0)) {
-            opposite = 1;
-        }
-    }
-    if (first < 0) {
+    int i, axis, opposite = 0;
+    if (n == 0) {
         for (axis = 0; axis < 3; ++axis) {
             e[0] = e[1] = e[2] = L(0.0);
             e[axis] = L(1.0);
             emit(out, e, 1);
         }
         return;
+    }
+    for (i = 0; i < 3; ++i) {
+        d[i] = g[0][i] / len[0];
+    }
+    for (i = 1; i < n; ++i) {
+        if (dot3(d, g[i]) < L(0.0)) {
+            opposite = 1;
+        }
     }
     /* two unit vectors orthogonal to d: d x (the axis least along d), and d x that */
     axis = FABS(d[0]) <= FABS(d[1]) ? (FABS(d[0]) <= FABS(d[2]) ? 0 : 2) : (FABS(d[1]) <= FABS(d[2]) ? 1 : 2);
@@ -274,10 +275,12 @@ static void low_rank(const cc_real (*u)[3], int n, sink *out)
 
 /* The face normals of cone(b[idx[0..n-1]]), streamed to out.  The facet
  * structure is found at every call: no structure is assumed along the path.
- * The generators are scaled to unit length first (a zero one adds nothing). */
+ * Generators shorter than TOL_PARALLEL of the longest add nothing; the others
+ * are classified as unit vectors would be (tolerances scaled by their lengths),
+ * and the rows are computed from them as given. */
 static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
 {
-    cc_real u[CC_CONE_MAX_GEN][3], len[CC_CONE_MAX_GEN] = { L(0.0) }, c[3], plane[3], big = L(0.0), cn;
+    cc_real len[CC_CONE_MAX_GEN], c[3], plane[3], big = L(0.0), cn;
     const cc_real *g[CC_CONE_MAX_GEN];
     int i, j, s, m = 0, pairs = 0, coplanar = 0;
     for (i = 0; i < n; ++i) {
@@ -286,26 +289,21 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
             big = len[i];
         }
     }
-    for (i = 0; i < n; ++i) { /* the generators that count, as given (g) and of unit length (u) */
+    for (i = 0; i < n; ++i) { /* the generators that count */
         if (len[i] > TOL_PARALLEL * big) {
             g[m] = b[idx[i]];
-            for (j = 0; j < 3; ++j) {
-                u[m][j] = g[m][j] / len[i];
-            }
             len[m++] = len[i];
         }
     }
     for (i = 0; i < m; ++i) {
         for (j = i + 1; j < m; ++j) {
-            /* the row from the generators as given (not the unit ones): the
-             * bounds stay bitwise those of the pre-library code */
             cross3(g[i], g[j], c);
             cn = norm3(c);
             if (cn <= TOL_PARALLEL * len[i] * len[j]) {
                 continue;
             }
             ++pairs;
-            s = sides((const cc_real (*)[3])u, m, c, cn, i, j);
+            s = sides(g, len, m, c, cn, i, j);
             if (s == 3) {
                 continue;
             }
@@ -326,7 +324,7 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
         for (i = 0; i < m; ++i) {
             cross3(plane, g[i], c);
             cn = norm3(c);
-            s = sides((const cc_real (*)[3])u, m, c, cn, i, i);
+            s = sides(g, len, m, c, cn, i, i);
             if (s == 3) {
                 continue; /* the generators span the whole plane on both sides */
             }
@@ -334,7 +332,7 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
             emit(out, c, 0);
         }
     } else if (pairs == 0) {
-        low_rank((const cc_real (*)[3])u, m, out);
+        low_rank(g, len, m, out);
     }
 }
 
@@ -677,12 +675,19 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
 
 int cc_cone_finite(const cc_real *v, int n)
 {
-    cc_real acc = L(0.0);
+    /* four partial sums (independent additions: a quarter of the loop's steps) */
+    cc_real a0 = L(0.0), a1 = L(0.0), a2 = L(0.0), a3 = L(0.0);
     int i;
-    for (i = 0; i < n; ++i) {
-        acc += v[i];
+    for (i = 0; i + 3 < n; i += 4) {
+        a0 += v[i];
+        a1 += v[i + 1];
+        a2 += v[i + 2];
+        a3 += v[i + 3];
     }
-    return ISFINITE(acc);
+    for (; i < n; ++i) {
+        a0 += v[i];
+    }
+    return ISFINITE((a0 + a1) + (a2 + a3));
 }
 
 int cc_cone_unit_interval(const cc_real *v, int n)
