@@ -8,8 +8,10 @@ RISC-V rv32imafc (when its tools are installed):
     --gc-sections: only what the test program uses);
   * worst-case stack of each public function: -fstack-usage frames summed
     along the deepest chain of the -fcallgraph-info call graph; indirect calls
-    resolved by hand (the cone library's facet enumeration hands rows to a
-    list or contact-space sink, the integrator calls the bounds adaptor); library functions (libm, libgcc)
+    resolved by hand (the scene library calls the scene's kernels through its
+    cc_scene_desc: the deepest kernel counts; the cone library's facet
+    enumeration hands rows to a list or contact-space sink; the integrator
+    calls the bounds adaptor); library functions (libm, libgcc)
     from their prologues in the linked image, following their direct calls;
     beside it the stack measured in QEMU by painting;
   * no heap: the link uses --wrap=malloc,calloc,realloc,free, and a program
@@ -197,17 +199,16 @@ def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
     for k, (name, sz, kind) in nodes.items():
         if sz is not None:
             byname.setdefault(name, k)
-    f32 = "f64" not in build
-    src = open(os.path.join(ROOT, "generated", "paper_pr_f32" if f32 else "paper_pr",
-                            "paper_pr_f32.c" if f32 else "paper_pr.c")).read()
-    row_fns = set(re.findall(r"_facets\([^;]*?,\s*(\w+),\s*&", src))
+    # the generated scene's kernels (NAME_k_*): what the scene library (runtime/cc_scene.c) calls
+    # through the descriptor's function pointers (cc_scene_desc)
+    kernels = sorted(k for k, (name, sz, kind) in nodes.items() if sz is not None and re.search(r"_k_\w+$", name))
     frames, calls = elf_frames(os.path.join(d, elf), build)
 
     def indirect(caller):
-        if "facets" in caller:
-            return [byname.get(f, f) for f in row_fns]
         if "emit" in caller:  # the cone library's row sinks (runtime/cc_cone.c)
             return [byname.get(f, f) for f in ("list", "store", "list_f32", "store_f32")]
+        if "cc_scene" in caller:  # a cc_scene_desc kernel: the deepest of the scene's
+            return kernels
         if caller.startswith("runtime/") or caller.startswith("cc_"):
             return [byname.get(cb, cb)]
         return []

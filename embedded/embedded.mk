@@ -76,6 +76,8 @@ CC_rv32  := $(RVCC)
 # the scene-independent C (cone library, integrator): one object per file
 RT_SRC    := $(sort $(wildcard runtime/cc_*.c))
 RT_H      := $(sort $(wildcard runtime/cc_*.h))
+# the float wrappers (cc_cone_f32.c, cc_scene_f32.c) #include their double file: every runtime .c is a dependency
+RT_C     := $(wildcard runtime/cc_*.c)
 RT_OBJ    := $(notdir $(RT_SRC:.c=.o))
 SCENE_f32 := generated/paper_pr_f32/paper_pr_f32.c
 SCENE_f64 := generated/paper_pr/paper_pr.c
@@ -104,7 +106,7 @@ host: $(HOSTS)
 define XBUILD
 $(OUT)/$(1)_$(2)/scene.o: $(SCENE_$(2)) $(SCENE_$(2):.c=.h) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
-$(OUT)/$(1)_$(2)/cc_%.o: runtime/cc_%.c $(RT_H) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
+$(OUT)/$(1)_$(2)/cc_%.o: runtime/cc_%.c $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
 $(OUT)/$(1)_$(2)/qemu_test.o: embedded/qemu_test.c embedded/embedded.mk $(RT_H) $(SCENE_$(2):.c=.h) $(OUT)/$(1)_$(2)/plans_$(PLANS_$(1)_$(2))_$(BUDGET) | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -DEMB_TARGET='"$(1)"' -DEMB_PLANS=$(PLANS_$(1)_$(2)) -DEMB_CALL_BUDGET=$(BUDGET) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
@@ -121,7 +123,7 @@ $(OUT)/fw_$(1)/fw_example.o: embedded/fw_example.c $(RT_H) generated/paper_pr_f3
 	$(FWC) -c $$< -o $$@
 $(OUT)/fw_$(1)/scene.o: $(SCENE_f32) generated/paper_pr_f32/paper_pr_f32.h $(RT_H) embedded/embedded.mk | $(OUT)/fw_$(1)/.d
 	$(FWC) -c $$< -o $$@
-$(OUT)/fw_$(1)/cc_%.o: runtime/cc_%.c $(RT_H) embedded/embedded.mk | $(OUT)/fw_$(1)/.d
+$(OUT)/fw_$(1)/cc_%.o: runtime/cc_%.c $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/fw_$(1)/.d
 	$(FWC) -c $$< -o $$@
 $(OUT)/fw_$(1)/fw.elf: $(OUT)/fw_$(1)/fw_example.o $(OUT)/fw_$(1)/scene.o $(addprefix $(OUT)/fw_$(1)/,$(RT_OBJ))
 	$(XCC) $(MCU_m4f) $(XFLAGS) --oslib=semihost --crt0=semihost $(MEM_m4f) -Wl,--gc-sections $(NOHEAP) \
