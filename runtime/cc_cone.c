@@ -206,7 +206,7 @@ static void emit(sink *c, const cc_real nv[3], int eq)
  * than i and j lie on, each against a tolerance of its length len[k] (the
  * test of the unit generator, without dividing): bit 1 some above, bit 2 some
  * below (both: not a facet, and the scan stops). */
-static int sides(const cc_real *const *g, const cc_real *len, int n, const cc_real c[3], cc_real cn, int i, int j)
+static inline int sides(const cc_real *const *g, const cc_real *len, int n, const cc_real c[3], cc_real cn, int i, int j)
 {
     const cc_real t = TOL_CLASSIFY * cn;
     int k, s = 0;
