@@ -73,6 +73,7 @@ static double paper_pr_k_prep(const void *vp, double *c)
     c[8] = c[2]*c[4];
     c[9] = 4.0*c[5];
     const double theta = p->Theta;
+    (void)p; /* unused where the parameters are baked */
     return theta;
 }
 

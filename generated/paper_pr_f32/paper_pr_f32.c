@@ -72,6 +72,7 @@ static float paper_pr_f32_k_prep(const void *vp, float *c)
     c[8] = c[2]*c[4];
     c[9] = 4.0f*c[5];
     const float theta = p->Theta;
+    (void)p; /* unused where the parameters are baked */
     return theta;
 }
 

@@ -81,6 +81,7 @@ static double paper_rr_k_prep(const void *vp, double *c)
     c[14] = c[8]*c[10];
     c[15] = 4.0*c[11];
     const double theta = p->Theta;
+    (void)p; /* unused where the parameters are baked */
     return theta;
 }
 

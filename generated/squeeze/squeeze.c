@@ -65,6 +65,7 @@ static double squeeze_k_prep(const void *vp, double *c)
     c[6] = 2.0*c[4];
     c[7] = 4.0*c[4];
     const double theta = p->Theta;
+    (void)p; /* unused where the parameters are baked */
     return theta;
 }
 
