@@ -800,6 +800,13 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     rec_tau = []
     steps_per_ctrl = max(1, int(round(period / st.timestep)))
     tau, t_done, si_o = 0.0, None, G.s_index
+
+    def hold_end(t_done):  # past the plan's end: hold its last command; returns when that began
+        d.ctrl[:] = q_r[-1]
+        cmd["q"], cmd["tau"] = q_r[-1], T_end
+        if ff is not None:
+            d.qfrc_applied[vadr_r] = feedforward(None)
+        return d.time if t_done is None else t_done
     mujoco.mj_forward(M, d)
     record()
     for step in range(n_steps):
@@ -811,12 +818,7 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                 if ff is not None:
                     d.qfrc_applied[vadr_r] = feedforward(t_pl[k])
             else:
-                d.ctrl[:] = q_r[-1]
-                cmd["q"], cmd["tau"] = q_r[-1], T_end
-                if ff is not None:
-                    d.qfrc_applied[vadr_r] = feedforward(None)
-                if t_done is None:
-                    t_done = d.time
+                t_done = hold_end(t_done)
         elif step % steps_per_ctrl == 0:
             if tau < T_end:
                 s_m, sd_m = float(d.qpos[qadr_o[si_o]]), float(d.qvel[vadr_o[si_o]])
@@ -830,12 +832,7 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                     d.qfrc_applied[vadr_r] = feedforward(tau)
                 tau = tau_next
             else:
-                d.ctrl[:] = q_r[-1]
-                cmd["q"], cmd["tau"] = q_r[-1], T_end
-                if ff is not None:
-                    d.qfrc_applied[vadr_r] = feedforward(None)
-                if t_done is None:
-                    t_done = d.time
+                t_done = hold_end(t_done)
         if ctl.kind == "phase" and t_done is not None and d.time >= t_done + st.hold - 1e-9:
             break
         mujoco.mj_step(M, d)
