@@ -55,6 +55,28 @@
 /* ... and wide enough to move s, s_dot and t by 16 units in the last place
  * (in float 1e-7 of a step does not move them: the curve would stall) */
 #define CCP_JUMP_ULPS CC_R(16.0)
+/* kinks of the policy are detected and the step cut there when built with
+ * -DCC_PHASE_KINKS=1 (tests/test_kinks.py); off by default for now: on, the
+ * paper plans' errors fall to the ~4e-11 floor of the jump crossing and the
+ * reference, under the fitted-order assertions of tests/test_integrator.py
+ * (which assume the order-2 kinks); see docs/integrator.md, "Kinks" */
+#ifndef CC_PHASE_KINKS
+#define CC_PHASE_KINKS 0
+#endif
+/* a kink (the slope of the policy value jumps: the active row of the max /
+ * min changes): the step's chord slope departs from the trend by more than
+ * 4 times the trend's own change over the last step (O(h) when smooth, O(1)
+ * at a kink) ... */
+#define CCP_KINK_GAP CC_R(4.0)
+/* ... plus 1e-9 (1 + |s_ddot|) / h: slope changes below are rounding */
+#define CCP_KINK_ABS CC_R(1e-9)
+/* bisections of a kink's place (2^-20 of the step: then two line fits on
+ * either side of it place it to O(h^4)) */
+#define CCP_KINK_ITERS 20
+/* two-line refinements of a kink's place (each squares its error) */
+#define CCP_KINK_REFINE 4
+/* a kink closer than 1e-6 of the step to its start is at the start: no cut */
+#define CCP_KINK_MIN CC_R(1e-6)
 /* a fixed s_ddot (and a knot's, in the final check) is admissible within
  * 4096 units in the last place: the rounding of a bound's evaluation */
 #define CCP_FIXED_ULPS CC_R(4096.0)
@@ -123,13 +145,15 @@ typedef struct {
     cc_real fx;           /* s_ddot of CC_POLICY_FIXED                     */
     int stop_at_rest;     /* land on s_dot = 0 and stop there              */
     cc_real tcomp;        /* compensation of the time sum                  */
+    cc_real kslope, kt;   /* the trend passed to the last step, its end time */
+    int kok;              /* kslope is the trend one step before (kinks)   */
 } ccp_curve;
 
 /* one step's end: k1 (its sdd is the step start's), landed at rest, cut at
  * a jump (then a_pre is the value just before it, the left limit) */
 typedef struct {
     cc_knot k1;
-    int at_rest, cut;
+    int at_rest, cut, kink;   /* kink: the step was shortened to end at one */
     cc_real a_pre;
 } ccp_step;
 

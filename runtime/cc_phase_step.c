@@ -17,6 +17,7 @@ void ccp_curve_init(ccp_curve *cv, ccp_ctx *c, int dir, int policy, cc_real fx)
 {
     cv->c = c; cv->dir = dir; cv->policy = policy; cv->fx = fx;
     cv->stop_at_rest = 1; cv->tcomp = CC_R(0.0);
+    cv->kslope = CC_R(0.0); cv->kt = CC_R(0.0); cv->kok = 0;
 }
 
 /* The callback returned malformed data at (s, sd): remember the first. */
@@ -402,6 +403,88 @@ static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc
     return 1;
 }
 
+#if CC_PHASE_KINKS
+/* ------------------------------------------------------------------------ */
+/* kinks of the policy inside a step                                        */
+/* ------------------------------------------------------------------------ */
+/* Where the active row of the greatest / least admissible s_ddot changes,
+ * the policy value is continuous but its slope jumps, and RK4 over a step
+ * holding the kink is second order.  A kink is declared when the step's
+ * chord slope departs from the trend by more than CCP_KINK_GAP times the
+ * trend's change over the step before (sprev -> slope: O(h) when smooth).
+ * It is placed by bisection (a trial is past the kink when its value departs
+ * from the trend line by more than a smooth policy can, again GAP times the
+ * trend's change), then by the intersection of two secant lines, one either
+ * side of that place at a distance of a few of its uncertainty; the step is
+ * cut there (a plain RK4 step from k0, wholly before the kink). */
+
+/* the value at step length h (a full RK4 trial from k0) */
+static int kink_trial(const jump *J, cc_real h, trial *m)
+{
+    int st;
+    m->h = h; m->a = CC_R(0.0);
+    st = rk4_step(J->cv, J->k0, h, &m->s, &m->sd, NULL);
+    return (st == CC_OK) ? value_at(J, m->s, m->sd, &m->a) : st;
+}
+
+static int cut_at_kink(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real sprev, trial *end)
+{
+    jump J;
+    trial m, p[4];
+    cc_real a0 = k0->sdd, h = end->h, sm, lo = CC_R(0.0), hi = end->h, a1, lim, dsl, tau, d, sl, sr, de, x1, x2, d1, d2;
+    int it, k, r;
+    J.cv = cv; J.k0 = k0; J.slope = slope; J.big = CC_R(0.0);
+    if (value_at(&J, end->s, end->sd, &a1) != CC_OK) return 0;
+    sm = CCP_KINK_GAP * CC_FABS(slope - sprev);          /* smooth: ~ a'' h */
+    lim = sm + CCP_KINK_ABS * (CC_R(1.0) + CC_FABS(a0)) / h;
+    de = a1 - (a0 + slope * h);
+    if (CC_FABS(de / h) > lim) {
+        /* bisection: past the kink when the value departs from the trend
+         * line by more than lim * t (a smooth departure grows like a'' h t) */
+        for (it = 0; it < CCP_KINK_ITERS; ++it) {
+            cc_real t = CC_R(0.5) * (lo + hi);
+            if (kink_trial(&J, t, &m) != CC_OK) return 0;
+            if (CC_FABS(m.a - (a0 + slope * t)) > lim * t) hi = t; else lo = t;
+        }
+        if (!(h > hi) || kink_trial(&J, hi, &m) != CC_OK) return 0;
+        x1 = hi; d1 = m.a - (a0 + slope * hi); x2 = h; d2 = de;
+    } else {
+        /* a kink near the step's end departs little there: look half a step
+         * ahead (Euler from the end; the step's chord as the trend) */
+        cc_real dd = (cc_real)cv->dir, sc = (a1 - a0) / h, ae;
+        if (value_at(&J, end->s + CC_R(0.5) * h * dd * end->sd, end->sd + CC_R(0.5) * h * dd * a1, &ae) != CC_OK ||
+            !(CC_FABS(ae - (a1 + CC_R(0.5) * h * sc)) > CC_R(0.5) * h * lim))
+            return 0;
+        x1 = h; d1 = de; x2 = CC_R(1.5) * h; d2 = ae - (a0 + slope * x2);
+    }
+    /* past the kink the departure from the trend grows linearly: its zero
+     * through two places past it is the first estimate of the kink */
+    if (!(CC_FABS(d2 - d1) > CC_R(0.0))) return 0;
+    dsl = CC_FABS((d2 - d1) / (x2 - x1));
+    tau = x1 - d1 * (x2 - x1) / (d2 - d1);
+    d = CC_R(0.5) * CC_FABS(x1 - tau);
+    if (!(tau > CCP_KINK_MIN * h) || !(h - tau > CCP_KINK_MIN * h) || !(dsl > lim)) return 0;
+    for (r = 0; r < CCP_KINK_REFINE; ++r) {
+        cc_real t2;
+        if (d > CC_R(0.5) * tau) d = CC_R(0.5) * tau;
+        if (d > CC_R(0.5) * (h - tau)) d = CC_R(0.5) * (h - tau);
+        for (k = 0; k < 4; ++k)
+            if (kink_trial(&J, tau + d * (cc_real)(k < 2 ? k - 2 : k - 1), &p[k]) != CC_OK) return 0;
+        sl = (p[1].a - p[0].a) / (p[1].h - p[0].h);
+        sr = (p[3].a - p[2].a) / (p[3].h - p[2].h);
+        if (!(CC_FABS(sr - sl) > CC_R(0.5) * dsl)) break;
+        t2 = (p[2].a - p[1].a + sl * p[1].h - sr * p[2].h) / (sl - sr);
+        if (!(t2 > p[1].h && t2 < p[2].h)) break;
+        d = CC_R(4.0) * CC_FABS(t2 - tau) + CCP_KINK_MIN * h;
+        tau = t2;
+    }
+    if (kink_trial(&J, tau, &m) != CC_OK) return 0;
+    *end = m;
+    return 1;
+}
+
+#endif /* CC_PHASE_KINKS */
+
 /* ------------------------------------------------------------------------ */
 /* one step and one curve                                                   */
 /* ------------------------------------------------------------------------ */
@@ -457,12 +540,20 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
     int st;
     end.h = h; end.s = CC_R(0.0); end.sd = CC_R(0.0); end.a = CC_R(0.0);
     cc_real a_mid = CC_R(0.0);
+    int kinked;
     st = rk4_step(cv, k0, h, &end.s, &end.sd, &a_mid);
     o->at_rest = 0;
     o->cut = 0;
     o->a_pre = k0->sdd;
     if (st != CC_OK) return st;
     o->cut = cut_at_jump(cv, k0, slope, a_mid, &end, &o->a_pre);
+    /* a kink: the trend one step before must be this curve's (kok) */
+#if CC_PHASE_KINKS
+    kinked = !o->cut && cv->kok && cv->kt == k0->t && ccp_sgn(end.sd) == ccp_sgn(k0->sd) &&
+             cut_at_kink(cv, k0, slope, cv->kslope, &end);
+#else
+    kinked = 0;
+#endif
     if (cv->stop_at_rest && k0->sd != CC_R(0.0) && ccp_sgn(end.sd) != ccp_sgn(k0->sd)) {
         st = land_at_rest(cv, k0, &end);
         if (st != CC_OK) return st;
@@ -471,6 +562,11 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
         o->cut = 0;   /* the rest point ends the step (rare: rest right at a jump) */
     }
     o->k1.t = time_sum(k0->t, end.h, &cv->tcomp);
+    /* after a kink the next step's trend is the left slope: no test there */
+    cv->kok = !o->cut && !kinked && !o->at_rest;
+    cv->kslope = slope;
+    cv->kt = o->k1.t;
+    o->kink = kinked && !o->at_rest;
     o->k1.s = end.s;
     o->k1.sd = end.sd;
     o->k1.sdd = k0->sdd;
@@ -502,7 +598,7 @@ int ccp_segment(ccp_curve *cv, cc_real t_end, cc_knot *kn, int cap, ccp_seg *o)
         st = ccp_advance(cv, &kn[*n - 1], ccp_trend(kn, *n - 1, 0), h, &p);
         if (st != CC_OK) { o->fs = kn[*n - 1].s; o->fsd = kn[*n - 1].sd; return st; }
         /* end exactly at t_end (the compensated sum can land an ulp past it) */
-        if (t_end > CC_R(0.0) && ((clipped && !p.at_rest && !p.cut) || p.k1.t > t_end)) p.k1.t = t_end;
+        if (t_end > CC_R(0.0) && ((clipped && !p.at_rest && !p.cut && !p.kink) || p.k1.t > t_end)) p.k1.t = t_end;
         if (p.cut && *n + 1 >= cap) return CC_MAX_STEPS;
         o->fs = p.k1.s; o->fsd = p.k1.sd;
         /* at rest: the limit on the side the curve arrives from */
