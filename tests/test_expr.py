@@ -9,6 +9,7 @@
   ExprError ever escapes.
 """
 
+import ast
 import math
 import os
 import time
@@ -83,7 +84,6 @@ def _well_conditioned(text):
     (y = 0, x < 0, where a rounding residue such as sin(pi) = 1.2e-16 flips pi to -pi), cannot be
     compared with the exact value. Those trees are checked by their structure only. Judged on the
     text's own calls (SymPy has folded them away in the tree)."""
-    import ast
     for node in ast.walk(ast.parse(text, mode="eval")):
         if not isinstance(node, ast.Call):
             continue
