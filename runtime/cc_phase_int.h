@@ -55,13 +55,19 @@
 /* ... and wide enough to move s, s_dot and t by 16 units in the last place
  * (in float 1e-7 of a step does not move them: the curve would stall) */
 #define CCP_JUMP_ULPS CC_R(16.0)
-/* kinks of the policy are detected and the step cut there when built with
- * -DCC_PHASE_KINKS=1 (tests/test_kinks.py); off by default for now: on, the
- * paper plans' errors fall to the ~4e-11 floor of the jump crossing and the
- * reference, under the fitted-order assertions of tests/test_integrator.py
- * (which assume the order-2 kinks); see docs/integrator.md, "Kinks" */
+/* kinks of the policy (docs/integrator.md, "Kinks") are detected and the
+ * step cut there by default in double (the paper plans' duration errors at
+ * dt = 1 ms fall from ~4e-8 to ~2e-9 s, at 2 to 14 % more bounds calls per plan); in float
+ * (CC_SINGLE) not: the bounds' rounding (~3e-6 relative) is far above the
+ * test's 1e-9 and would be taken for kinks, and float's own error (~3e-5 s
+ * on fig3) is far above what the cuts gain.  -DCC_PHASE_KINKS=0 / 1 forces
+ * either (tests/test_kinks.py builds both) */
 #ifndef CC_PHASE_KINKS
+#ifdef CC_SINGLE
 #define CC_PHASE_KINKS 0
+#else
+#define CC_PHASE_KINKS 1
+#endif
 #endif
 /* a kink (the slope of the policy value jumps: the active row of the max /
  * min changes): the step's chord slope departs from the trend by more than
@@ -155,6 +161,8 @@ typedef struct {
     cc_knot k1;
     int at_rest, cut, kink;   /* kink: the step was shortened to end at one */
     cc_real a_pre;
+    int a1_ok;                /* a1 is the policy value at k1 (the step whole) */
+    cc_real a1;
 } ccp_step;
 
 /* how a segment ended: knots written, why (0: t_end, 1: at rest, -1:

@@ -211,7 +211,9 @@ static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
         if (nK >= P->scap) return CC_MAX_STEPS;
         st = ccp_advance(&bk, &K[nK - 1], ccp_trend(K, nK - 1, 0), c->cfg->dt, &o);
         if (st != CC_OK) return st;
-        st = ccp_eval(c, CC_POLICY_MIN, CC_R(0.0), o.k1.s, o.k1.sd, &o.k1.sdd);
+        /* the step's own end value when it holds (moving: either side) */
+        if (o.a1_ok && o.k1.sd != CC_R(0.0)) { o.k1.sdd = o.a1; st = CC_OK; }
+        else st = ccp_eval(c, CC_POLICY_MIN, CC_R(0.0), o.k1.s, o.k1.sd, &o.k1.sdd);
         if (st != CC_OK && st != CC_INFEASIBLE) return st;
         if (st == CC_INFEASIBLE) o.k1.sdd = K[nK - 1].sdd;
         kx = o.k1;                     /* the step's end as seen from its start */
@@ -370,7 +372,8 @@ static int forward_to_goal(plan *P)
         }
         st = ccp_advance(&fw, &k0, ccp_trend(P->traj, P->n - 1, f0), cfg->dt, &o);
         if (st != CC_OK) { ccp_set_fail(P->res, st, CC_PH_FORWARD, k0.s, k0.sd, c); return st; }
-        st1 = ccp_eval(c, cfg->policy, cfg->sdd_fixed, o.k1.s, o.k1.sd, &o.k1.sdd);
+        if (o.a1_ok && o.k1.sd != CC_R(0.0)) { o.k1.sdd = o.a1; st1 = CC_OK; }
+        else st1 = ccp_eval(c, cfg->policy, cfg->sdd_fixed, o.k1.s, o.k1.sd, &o.k1.sdd);
         if (st1 != CC_OK) o.k1.sdd = k0.sdd;
         kx = o.k1;                     /* the step's end as seen from its start */
         if (o.cut) kx.sdd = o.a_pre;

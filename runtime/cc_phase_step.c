@@ -377,19 +377,19 @@ static void jump_first(jump *J, cc_real wmin, trial *near, trial *far, int *far_
 }
 
 /* Cut the step k0 -> end (length end->h, state end->s, end->sd) at a jump
- * of the policy value (the first, when there are several).  Returns 1 if
- * it cut the step (end and *a_pre, the value just before the jump, set). */
+ * of the policy value (the first, when there are several); end->a is the
+ * value at the full step's end.  Returns 1 if it cut the step (end and
+ * *a_pre, the value just before the jump, set). */
 static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real a_mid, trial *end,
                        cc_real *a_pre)
 {
     jump J;
     trial near, far, good;
-    cc_real a1, wmin;
+    cc_real wmin;
     int far_ok = 1;
     J.cv = cv; J.k0 = k0; J.slope = slope; J.big = CC_R(0.0);
-    if (value_at(&J, end->s, end->sd, &a1) != CC_OK) return 0;
-    far = *end; far.a = a1;
-    if (!departs(&J, end->h, a1, &J.big) && !mid_departs(&J, a_mid, &far)) return 0;
+    far = *end;
+    if (!departs(&J, end->h, end->a, &J.big) && !mid_departs(&J, a_mid, &far)) return 0;
     near.h = CC_R(0.0); near.s = k0->s; near.sd = k0->sd; near.a = k0->sdd;
     good = far;
     wmin = jump_wmin(k0, end->h);
@@ -434,7 +434,7 @@ static int cut_at_kink(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc
     cc_real a0 = k0->sdd, h = end->h, sm, lo = CC_R(0.0), hi = end->h, a1, lim, dsl, tau, d, sl, sr, de, x1, x2, d1, d2;
     int it, k, r;
     J.cv = cv; J.k0 = k0; J.slope = slope; J.big = CC_R(0.0);
-    if (value_at(&J, end->s, end->sd, &a1) != CC_OK) return 0;
+    a1 = end->a;                                 /* the value at the step's end */
     sm = CCP_KINK_GAP * CC_FABS(slope - sprev);          /* smooth: ~ a'' h */
     lim = sm + CCP_KINK_ABS * (CC_R(1.0) + CC_FABS(a0)) / h;
     de = a1 - (a0 + slope * h);
@@ -540,16 +540,21 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
     int st;
     end.h = h; end.s = CC_R(0.0); end.sd = CC_R(0.0); end.a = CC_R(0.0);
     cc_real a_mid = CC_R(0.0);
-    int kinked;
+    int kinked, a1_ok;
     st = rk4_step(cv, k0, h, &end.s, &end.sd, &a_mid);
     o->at_rest = 0;
     o->cut = 0;
     o->a_pre = k0->sdd;
     if (st != CC_OK) return st;
-    o->cut = cut_at_jump(cv, k0, slope, a_mid, &end, &o->a_pre);
+    /* the value at the step's end on the side of its motion: what the jump
+     * and kink tests look at, and the end knot's value when the step is kept
+     * whole; a failure there is left to the caller's own evaluation */
+    a1_ok = ccp_eval_side(cv->c, cv->policy, cv->fx, end.s, end.sd,
+                          ccp_motion_side(cv->dir, end.sd, k0->sdd), &end.a) == CC_OK;
+    o->cut = a1_ok && cut_at_jump(cv, k0, slope, a_mid, &end, &o->a_pre);
     /* a kink: the trend one step before must be this curve's (kok) */
 #if CC_PHASE_KINKS
-    kinked = !o->cut && cv->kok && cv->kt == k0->t && ccp_sgn(end.sd) == ccp_sgn(k0->sd) &&
+    kinked = a1_ok && !o->cut && cv->kok && cv->kt == k0->t && ccp_sgn(end.sd) == ccp_sgn(k0->sd) &&
              cut_at_kink(cv, k0, slope, cv->kslope, &end);
 #else
     kinked = 0;
@@ -570,6 +575,11 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
     o->k1.s = end.s;
     o->k1.sd = end.sd;
     o->k1.sdd = k0->sdd;
+    /* the end value holds for the end knot when the step is whole and the
+     * caller's side of motion (k0's) is the end's */
+    o->a1_ok = a1_ok && !o->cut && !kinked && !o->at_rest &&
+               ccp_motion_side(cv->dir, k0->sd, k0->sdd) == ccp_motion_side(cv->dir, end.sd, k0->sdd);
+    o->a1 = end.a;
     return CC_OK;
 }
 
@@ -602,8 +612,9 @@ int ccp_segment(ccp_curve *cv, cc_real t_end, cc_knot *kn, int cap, ccp_seg *o)
         if (p.cut && *n + 1 >= cap) return CC_MAX_STEPS;
         o->fs = p.k1.s; o->fsd = p.k1.sd;
         /* at rest: the limit on the side the curve arrives from */
-        st = ccp_eval_side(c, cv->policy, cv->fx, p.k1.s, p.k1.sd,
-                           ccp_motion_side(cv->dir, kn[*n - 1].sd, kn[*n - 1].sdd), &p.k1.sdd);
+        if (p.a1_ok) { p.k1.sdd = p.a1; st = CC_OK; }
+        else st = ccp_eval_side(c, cv->policy, cv->fx, p.k1.s, p.k1.sd,
+                                ccp_motion_side(cv->dir, kn[*n - 1].sd, kn[*n - 1].sdd), &p.k1.sdd);
         if (st != CC_OK) {
             if (p.at_rest) { p.k1.sdd = kn[*n - 1].sdd; kn[(*n)++] = p.k1; o->why = 1; return CC_OK; }
             return st;

@@ -572,12 +572,14 @@ def _ivp_compare(L, case, mode, dts):
 @pytest.mark.parametrize("mode", MODE_IDS)
 def test_fig3_converges_to_solve_ivp_reference(L, mode):
     """(a) fig3: the fixed-step plan against the same policy by solve_ivp
-    (DOP853, rtol 1e-12, events at the switch).  Measured order about 2, not
-    4: the least admissible s'' along the goal curve has kinks where the
-    active constraint changes (e.g. at theta 1.2522 and 1.2828), and RK4 over
-    a step holding a kink of the right-hand side has an O(dt^2) error.  The
-    errors change sign with the kink's place in its step, so the order is a
-    least-squares fit over five step sizes."""
+    (DOP853, rtol 1e-12, events at the switch).  The least admissible s''
+    along the goal curve has kinks where the active constraint changes (e.g.
+    at theta 1.2522 and 1.2828); the integrator cuts its steps there
+    (CC_PHASE_KINKS, the default), so the errors are 40 times smaller than
+    without (measured without: 1.2e-6 s at dt = 8 ms, 4.1e-8 s at 1 ms).
+    They change sign with the kinks' places in their steps, so the order is a
+    least-squares fit over five step sizes (2.2 measured: the kinks are cut
+    at their located places, and what is left is no clean power of dt)."""
     dts = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
     E, refs = _ivp_compare(L, 0, mode, dts)
     oT, os_, osd = (_fit_order(dts, E[:, k]) for k in (1, 2, 3))
@@ -585,8 +587,10 @@ def test_fig3_converges_to_solve_ivp_reference(L, mode):
           % (mode, refs[0]["T"], E[:, 1], oT, os_, osd))
     assert refs[0]["T"] == pytest.approx(1.5128419, abs=1e-6)
     assert min(oT, os_, osd) > 1.5, (oT, os_, osd)
-    assert np.all(np.abs(E[:, 1]) < 2e-6) and abs(E[-1, 1]) < 3e-8, E[:, 1]
-    assert abs(E[-1, 2]) < 3e-8 and abs(E[-1, 3]) < 3e-7
+    # measured: |dT| at most 3.2e-8 s (dt = 8 ms), 4.2e-11 s at 0.5 ms
+    assert np.all(np.abs(E[:, 1]) < 1e-7) and abs(E[-1, 1]) < 1e-9, E[:, 1]
+    assert np.all(np.abs(E[3:, 1]) < 5e-9), E[:, 1]
+    assert abs(E[-1, 2]) < 1e-9 and abs(E[-1, 3]) < 1e-8, E[-1]
 
 
 @paper
@@ -598,15 +602,22 @@ def test_fig4_paper_converges_to_solve_ivp_reference(L):
     The braking segments have constant bounds: the rest point agrees to
     1e-12.  The forward segment crosses the jump (located by the C to ~1e-12
     of a step, crossed with an Euler step of 1e-7 dt: error ~2e-9) and a kink
-    of the greatest s'' at theta 1.0356: measured order about 2 (fit)."""
+    of the greatest s'' at theta 1.0356, which the integrator cuts its step at
+    (CC_PHASE_KINKS, the default).  The duration errors are then at the floor
+    of the jump's crossing and the reference (~4e-11 s) from dt = 1 ms down,
+    so they are asserted, not their slope (without the kink cuts: order about
+    2, 1.6e-6 s at dt = 4 ms, 2.1e-8 s at 0.5 ms)."""
     dts = [4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4]
     E, refs = _ivp_compare(L, 1, "paper", dts)
     oT, os_, osd = (_fit_order(dts, E[:, k]) for k in (1, 2, 3))
     print("fig4 paper: T_ref %s; dT %s; fitted orders T %.2f, s_sw %.2f, sd_sw %.2f"
           % ([r["T"] for r in refs], E[:, 1], oT, os_, osd))
     assert np.all(np.abs(E[:, 4]) < 1e-12), E[:, 4]
-    assert min(oT, os_, osd) > 1.8, (oT, os_, osd)
-    assert np.all(np.abs(E[1:, 1]) < 2e-5) and np.all(np.abs(E[3:, 1]) < 2e-7), E[:, 1]
+    # measured: |dT| 6.1e-10, 5.5e-9, 1.6e-10, 6.2e-11, 4.3e-11 s (dt = 4 .. 0.25 ms);
+    # the switch 7.9e-8 in s and 7.3e-7 in s_dot at 2 ms, below 5e-10 / 5e-9 from 1 ms
+    assert np.all(np.abs(E[:, 1]) < 2e-8) and np.all(np.abs(E[2:, 1]) < 5e-10), E[:, 1]
+    assert np.all(np.abs(E[:, 2]) < 3e-7) and np.all(np.abs(E[2:, 2]) < 2e-9), E[:, 2]
+    assert np.all(np.abs(E[:, 3]) < 3e-6) and np.all(np.abs(E[2:, 3]) < 2e-8), E[:, 3]
 
 
 @paper
@@ -614,12 +625,14 @@ def test_fig4_consistent_close_to_solve_ivp_reference(L):
     """(a) fig4, consistent mode (its retreat search costs O(1/dt^2): dt >= 1
     ms here).  The braking segment's bounds are smooth: the rest point
     converges at order about 4.  The forward segment has the jump and kinks
-    (order 2, erratic at these step sizes): its duration error is bounded."""
+    (cut at, CC_PHASE_KINKS): its duration error is bounded (measured 9.6e-7,
+    4.4e-7, 3.9e-9 s at dt = 4, 2, 1 ms; without the cuts 1.8e-7, 6.1e-7,
+    2.3e-7 s, which fails the bound at 1 ms)."""
     dts = [4e-3, 2e-3, 1e-3]
     E, refs = _ivp_compare(L, 1, "consistent", dts)
     print("fig4 consistent: dT %s, ds_rest %s" % (E[:, 1], E[:, 4]))
     assert _fit_order(dts, E[:, 4]) > 3.5, E[:, 4]
-    assert np.all(np.abs(E[:, 1]) < 3e-5), E[:, 1]
+    assert np.all(np.abs(E[:, 1]) < 3e-6) and abs(E[-1, 1]) < 3e-8, E[:, 1]
 
 
 @paper

@@ -272,14 +272,15 @@ def test_every_ok_plan_integrates_and_is_admissible(drv, dt):
 
 def test_paper_plans_at_1ms_are_unchanged(drv):
     """The README's durations and switch points (dt = 1 ms; fig4 with the
-    optimal retreat of issue 11, before it 0.785927 and 1.109536 s)."""
-    want = {(0, 0): 1.512842, (0, 1): 1.512842, (1, 0): 0.715507, (1, 1): 1.052834}
+    optimal retreat of issue 11, before it 0.785927 and 1.109536 s; fig4
+    consistent 1.052834 s before the kink cuts)."""
+    want = {(0, 0): 1.512842, (0, 1): 1.512842, (1, 0): 0.715507, (1, 1): 1.052833}
     for (case, mode), T in want.items():
         r, _ = plan(drv, case, mode, 1e-3)
         assert r["st"] == 0 and r["duration"] == T, (case, mode, r)
     r, _ = plan(drv, 1, 0, 1e-3)
     assert [sw[0] for sw in r["sw"]] == [4, 5, 1]
-    assert r["sw"][2][1:] == (0.607145, 1.453373, 2.167238)
+    assert r["sw"][2][1:] == (0.607209, 1.453512, 2.165955)
 
 
 # ------------------------------------------------------------------ item 9
