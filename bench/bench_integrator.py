@@ -106,11 +106,12 @@ int main(int argc, char **argv)
 """
 
 
-def build_driver(tmp):
+def build_driver(tmp, defines=()):
     src = Path(tmp) / "bench_cc_plan.c"
     src.write_text(DRIVER)
-    exe = Path(tmp) / "bench_cc_plan"
-    cmd = ["gcc", "-std=c99", "-O2", "-g", "-Wall", "-Wextra", "-pedantic", "-Werror", "-I", str(RUNTIME),
+    exe = Path(tmp) / ("bench_cc_plan" + "".join("_" + d.replace("=", "") for d in defines))
+    cmd = ["gcc", "-std=c99", "-O2", "-g", "-Wall", "-Wextra", "-pedantic", "-Werror", *["-D" + d for d in defines],
+           "-I", str(RUNTIME),
            "-I", str(GEN), str(src), *[str(p) for p in sorted(RUNTIME.glob("cc_*.c"))], str(GEN / "paper_pr.c"),
            "-o", str(exe), "-lm"]
     subprocess.run(cmd, check=True)
@@ -150,6 +151,31 @@ def calls_table(exe, dt):
             print("  %-22s %16s %16s %16s %8.2f" % ("%s %s" % (name, mname), *cells, row[2][0] / row[1][0]))
 
 
+def kinks_cost(exe, exe0, dt, reps):
+    """what the kink cuts (CC_PHASE_KINKS, the default in double) cost: the
+    bounds calls per plan and fig3's median wall time, with and without,
+    in this run"""
+    print("kink cuts (docs/integrator.md, \"Kinks\"): bounds calls per plan with the default "
+          "CC_RETREAT_ALWAYS, on / off (-DCC_PHASE_KINKS=0), and the duration:")
+    for case, name in ((0, "fig3"), (1, "fig4")):
+        for mode, mname in ((0, "paper"), (1, "consistent")):
+            on = run_c(exe, 1, case, mode, dt, RETREAT_ALWAYS)
+            off = run_c(exe0, 1, case, mode, dt, RETREAT_ALWAYS)
+            print("  %-18s %8d / %8d (%+.1f %%); T %.9f / %.9f s"
+                  % ("%s %s" % (name, mname), on["bounds_calls"], off["bounds_calls"],
+                     100 * (on["bounds_calls"] / off["bounds_calls"] - 1), on["duration"], off["duration"]))
+    on = run_c(exe, reps, 0, 0, dt, RETREAT_ALWAYS)
+    off = run_c(exe0, reps, 0, 0, dt, RETREAT_ALWAYS)
+    print("  fig3 paper wall time median %.1f / %.1f us (%.2f times; wall time on a shared machine is noisy)"
+          % (1e6 * on["median_s"], 1e6 * off["median_s"], on["median_s"] / off["median_s"]))
+    with tempfile.TemporaryDirectory() as tmp:
+        for case, mode, name in ((0, 0, "fig3 paper"), (1, 1, "fig4 consistent")):
+            i1 = callgrind(exe, case, mode, dt, tmp, retreat=RETREAT_ALWAYS)
+            i0 = callgrind(exe0, case, mode, dt, tmp, retreat=RETREAT_ALWAYS)
+            if i1 is not None:
+                print("  %s callgrind instructions per plan %.4g / %.4g (%.2f times)" % (name, i1, i0, i1 / i0))
+
+
 def callgrind(exe, case, mode, dt, tmp, fn="cc_plan", retreat=RETREAT_IF_STUCK):
     if shutil.which("valgrind") is None:
         return None
@@ -185,6 +211,7 @@ def main():
         ir_b = callgrind(exe, a.case, a.mode, a.dt, tmp, fn="paper_pr_cc_bounds")
         ir_a = callgrind(exe, a.case, a.mode, a.dt, tmp, retreat=RETREAT_ALWAYS)
         calls_table(exe, a.dt)
+        kinks_cost(exe, build_driver(tmp, ["CC_PHASE_KINKS=0"]), a.dt, a.reps)
     steps = C["knots"] - 1 - C["switches"]   # knots minus the duplicated ones at switches
     T_c = C["duration"]
     print("cc_plan (compiled C, -O2), case %d, mode %d, dt = %g s, allow_retreat = CC_RETREAT_IF_STUCK "

@@ -236,9 +236,13 @@ def test_fig3_no_retreat_is_faster():
 @pytest.mark.parametrize("mode", ["paper", "consistent"])
 def test_fig4_durations_converge_in_dt(mode):
     """cc_plan's fig4 duration at dt = 2, 1, 0.5, 0.25, 0.125 ms: the spread is
-    far inside the issue's 0.05 % (measured below 1e-6 relative), and the
-    switch points (brake and rest) agree to 1e-4 (the minimum is flat in the
-    brake time, so they are determined less sharply than the duration)."""
+    far inside the issue's 0.05 % (measured 8e-9 relative in paper mode and
+    4.2e-7 in consistent mode, where the 2 ms plan is the outlier), the
+    successive differences fall to the ~4e-11 s floor by 0.25 ms, and the
+    switch points (brake and rest) agree to 2e-5 (the minimum is flat in the
+    brake time, so they are determined less sharply than the duration).
+    Before the kink cuts (CC_PHASE_KINKS=0): 4e-7 relative and spreads up to
+    2.7e-4 rad, the successive differences falling at order about 2."""
     from ccplan_scene import ScenePlanner
     sc, p, s_start, s_goal, smin = _case("paper_pr", 1, {}, None)
     P = ScenePlanner("paper_pr")
@@ -251,8 +255,9 @@ def test_fig4_durations_converge_in_dt(mode):
     d = np.abs(np.diff(R[:, 1]))
     print(mode, "durations", R[:, 1], "successive differences", d)
     print(mode, "brake t, brake s, rest s, goal-switch s spreads", np.ptp(R[:, 2:], axis=0))
-    assert np.ptp(R[:, 1]) / R[-1, 1] < 5e-4 * 0.01, R[:, 1]
-    assert np.all(np.ptp(R[:, 2:], axis=0) < 1e-3), R
+    assert np.ptp(R[:, 1]) / R[-1, 1] < 1e-6, R[:, 1]
+    assert np.all(d[2:] < 1e-9), d
+    assert np.all(np.ptp(R[:, 2:], axis=0) < 1e-4), R
 
 
 def test_retreat_settings():
