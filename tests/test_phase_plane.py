@@ -113,33 +113,46 @@ def test_start_moving_forward_direct_is_the_reference(P, mode):
     assert res.duration < res0.duration          # a running start is faster
 
 
-def test_start_moving_forward_then_retreat(P):
+@pytest.mark.parametrize("mode", ["paper", pytest.param("consistent", marks=pytest.mark.slow)])
+def test_start_moving_forward_then_retreat(P, mode):
     """fig4 with theta_dot = +0.3 at the start: the direct curve stalls; the
     plan brakes to rest with the least s'' (turn, CC_SW_REVERSE), retreats,
-    brakes and goes forward.  Its duration is the reference's for that
-    turning point (the braking time to it + the optimum from rest there),
-    and turning later (at rest points beyond, the forward piece braking less
-    hard) is slower in the reference."""
+    brakes and goes forward.  A plan of this class turns at some rest point
+    r >= r1 (r1: the hardest braking's, the nearest any motion can turn at)
+    and then is the one-reversal optimum from rest at r, so the optimum over
+    the class is min over r of T_first(r) + T*(r) by the reference (the first
+    leg from (s0, 0.3) to rest at r, the rest with its own retreat).  Every
+    turning point the first leg can reach is scanned (r1 ... r1 + 1.8e-3:
+    beyond, even braking least cannot stop the block before the at-rest set
+    closes, and the reference finds no first leg): the hardest braking is the
+    fastest, and cc_plan's duration is its total.  Measured (paper): totals
+    0.731261, 0.732345, 0.733695, 0.735017 ... 0.741567 s at r1 + 0, 3e-4,
+    6e-4, 9e-4 ... 1.8e-3; cc_plan 0.731373 s (consistent: 1.070731 ...
+    1.082629 s, cc_plan 1.070943 s)."""
     sc, p, s0, sg, smin = _case("paper_pr", 1, {}, None)
-    st, res, arr = P.plan(p, "paper", s0, sg, dt=1e-3, sd0=0.3)
-    assert st == 0 and res.direct_status == STUCK and _kinds(res)[:3] == [SW_REVERSE, SW_BRAKE, SW_REST], _kinds(res)
+    st, res, arr = P.plan(p, mode, s0, sg, dt=1e-3, sd0=0.3)
+    assert st == 0 and res.direct_status != 0 and _kinds(res)[:3] == [SW_REVERSE, SW_BRAKE, SW_REST], \
+        (res.direct_status, _kinds(res))
     r1, t1 = res.sw[0].s, res.sw[0].t
     assert r1 > s0 and np.all(arr[arr[:, 0] < t1, 2] >= 0)
-    B = mr.SceneBounds("paper_pr", p, "paper")
+    B = mr.SceneBounds("paper_pr", p, mode)
+    n1 = 200
+    # cc_plan's own first leg, against the reference's
+    fwd = mr.min_time(B, s0, r1 + 1e-4, s0, n1, retreat=False, sd_start=0.3)["T"]
+    assert fwd == pytest.approx(t1, abs=1e-3), (fwd, t1)
     tots = []
-    for dr in (0.0, 0.01, 0.03):
-        n1 = 200
-        if dr == 0.0:
-            a = t1                                      # the hardest braking: cc_plan's own first leg,
-            fwd = mr.min_time(B, s0, r1 + 1e-4, s0, n1, retreat=False, sd_start=0.3)["T"]
-            assert fwd == pytest.approx(t1, abs=1e-3), (fwd, t1)   # checked against the reference's
-        else:
-            a = mr.min_time(B, s0, r1 + dr, s0, n1, retreat=False, sd_start=0.3)["T"]
-        rest = mr.min_time(B, r1 + dr, sg, smin + 1e-6, 2000)["T"]
-        tots.append(a + rest)
-    print("turning at r1 + (0, 0.01, 0.03):", tots, "cc_plan", res.duration)
+    drs = [0.0, 3e-4, 6e-4, 9e-4, 1.2e-3, 1.5e-3, 1.8e-3]
+    for dr in drs:
+        a = t1 if dr == 0.0 else mr.min_time(B, s0, r1 + dr, s0, n1, retreat=False, sd_start=0.3)["T"]
+        tots.append(a + mr.min_time(B, r1 + dr, sg, smin + 1e-6, 2000)["T"] if math.isfinite(a) else math.inf)
+    beyond = mr.min_time(B, s0, r1 + 2.5e-3, s0, n1, retreat=False, sd_start=0.3)["T"]
+    print(mode, "turning at r1 +", drs, ":", tots, "cc_plan", res.duration, "beyond:", beyond)
     assert tots[0] == pytest.approx(res.duration, rel=REL)
-    assert min(tots[1:]) >= res.duration * (1 - REL)
+    assert all(math.isfinite(x) for x in tots[:5]), tots       # the scan covers reachable turning points
+    assert not math.isfinite(beyond)                              # ... and ends where they end
+    assert min(tots[1:]) >= res.duration * (1 - REL), tots
+    fin = [x for x in tots if math.isfinite(x)]
+    assert np.all(np.diff(fin) > 0), fin                           # turning later is ever slower
 
 
 # --------------------------------------------------- a goal moving forward
