@@ -965,18 +965,22 @@ static int plan_finish(plan *P)
 }
 
 /* cc_plan with s_goal > s_start (the arguments checked) */
-static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
-                   cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
-                   cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
-                   cc_result *res)
+/* the buffers cc_plan was given */
+typedef struct { cc_knot *traj; int traj_cap; cc_knot *work; int work_cap; } plan_bufs;
+
+/* A plan with s_goal > s_start; ends = (s_start, sd_start, s_goal, sd_goal). */
+static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const cc_real ends[4],
+                   const plan_bufs *b, cc_result *res)
 {
     ccp_ctx c;
     plan P;
-    int st;
+    cc_knot *work = b->work;
+    cc_real s_start = ends[0], sd_start = ends[1];
+    int st, work_cap = b->work_cap;
     ccp_ctx_init(&c, cfg, bf, ctx, s_start, sd_start);
-    P.c = &c; P.traj = traj; P.cap = traj_cap; P.n = 0;
+    P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
-    P.s_goal = s_goal; P.sd_goal = sd_goal; P.res = res; P.t_limit = CCP_BIG;
+    P.s_goal = ends[2]; P.sd_goal = ends[3]; P.res = res; P.t_limit = CCP_BIG;
     st = plan_goal(&P, work, work_cap);
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) return st;
@@ -1040,24 +1044,25 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
             cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
             cc_result *res)
 {
-    cc_real ends[4];
+    cc_real ends[4], mends[4];
     cc_config mc;
     mirror_ctx m;
-    int st;
+    plan_bufs b;
+    int st, k;
     if (cfg == NULL || bf == NULL || traj == NULL || work == NULL || res == NULL) return CC_BAD_ARG;
     ccp_res_init(res);
     ends[0] = s_start; ends[1] = sd_start; ends[2] = s_goal; ends[3] = sd_goal;
     st = plan_args(cfg, ends, traj_cap, work_cap);
     if (st != CC_OK) { res->status = st; res->fail_s = s_start; res->fail_sd = sd_start; return st; }
-    if (s_goal > s_start)
-        return plan_up(cfg, bf, ctx, s_start, sd_start, s_goal, sd_goal, traj, traj_cap, work, work_cap, res);
+    b.traj = traj; b.traj_cap = traj_cap; b.work = work; b.work_cap = work_cap;
+    if (s_goal > s_start) return plan_up(cfg, bf, ctx, ends, &b, res);
     mc = *cfg;
     mc.s_min = CC_R(0.0) - cfg->s_max;
     mc.s_max = CC_R(0.0) - cfg->s_min;
     mc.sdd_fixed = CC_R(0.0) - cfg->sdd_fixed;
     m.bf = bf; m.ctx = ctx;
-    st = plan_up(&mc, mirror_bounds, &m, CC_R(0.0) - s_start, CC_R(0.0) - sd_start,
-                 CC_R(0.0) - s_goal, CC_R(0.0) - sd_goal, traj, traj_cap, work, work_cap, res);
+    for (k = 0; k < 4; ++k) mends[k] = CC_R(0.0) - ends[k];
+    st = plan_up(&mc, mirror_bounds, &m, mends, &b, res);
     unmirror(traj, (st == CC_OK) ? res->n_knots : 0, res);
     return st;
 }
