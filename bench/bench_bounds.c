@@ -1,7 +1,8 @@
 /*
  * Cost of NAME_bounds per call. Build with -DSCENE=name -include generated/name/name.h.
  * Usage: bench_bounds MODE REPS [P] -> prints ns per call (median of 9 runs) and a checksum;
- * P = 1: NAME_bounds_prepared on a NAME_prepare'd parameter set (run_points_prepared).
+ * P = 1: NAME_bounds_prepared on a NAME_prepare'd parameter set (run_points_prepared);
+ * P = 2: NAME_bounds_cached on it, one cache over the whole walk (run_points_cached).
  * Phase points: a fixed grid over the path's range, s_dot in [-2, 2] with zeros.
  */
 #define _POSIX_C_SOURCE 199309L
@@ -56,13 +57,28 @@ __attribute__((noinline)) double run_points_prepared(const F(prepared) *p, int m
     return acc;
 }
 
+__attribute__((noinline)) double run_points_cached(const F(prepared) *p, cc_bounds_cache *cache, int mode,
+                                                  const double *s, const double *sd, int n)
+{
+    F(interval) iv[3];
+    double acc = 0.0;
+    int i, k;
+    for (i = 0; i < n; ++i) {
+        if (F(bounds_cached)(p, cache, mode, s[i], sd[i], iv, &k) == 0) {
+            acc += iv[0].lo + iv[k - 1].hi;
+        }
+    }
+    return acc;
+}
+
 int main(int argc, char **argv)
 {
     static double s[NPTS], sd[NPTS], t[NRUNS];
     F(params) p;
     F(prepared) pp;
+    cc_bounds_cache cache = { 0 };
     double s0, s1, acc = 0.0;
-    int mode = argc > 1 ? atoi(argv[1]) : 0, reps = argc > 2 ? atoi(argv[2]) : 200, prep = argc > 3 && atoi(argv[3]), r, i;
+    int mode = argc > 1 ? atoi(argv[1]) : 0, reps = argc > 2 ? atoi(argv[2]) : 200, prep = argc > 3 ? atoi(argv[3]) : 0, r, i;
     F(default_params)(&p);
     F(prepare)(&p, &pp);
     F(range)(&p, &s0, &s1);
@@ -74,11 +90,12 @@ int main(int argc, char **argv)
         double t0 = now();
         int k;
         for (k = 0; k < reps; ++k) {
-            acc += prep ? run_points_prepared(&pp, mode, s, sd, NPTS) : run_points(&p, mode, s, sd, NPTS);
+            acc += prep == 2 ? run_points_cached(&pp, &cache, mode, s, sd, NPTS)
+                 : prep ? run_points_prepared(&pp, mode, s, sd, NPTS) : run_points(&p, mode, s, sd, NPTS);
         }
         t[r] = (now() - t0) / ((double)reps * NPTS) * 1e9;
     }
     qsort(t, NRUNS, sizeof t[0], cmp);
-    printf("%.1f %.17g\n", t[NRUNS / 2], acc);
+    printf("%.1f %.17g %lu %lu\n", t[NRUNS / 2], acc, cache.hits, cache.misses);
     return 0;
 }

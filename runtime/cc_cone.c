@@ -21,12 +21,17 @@
 #define unit_row unit_row_f32
 #define low_rank low_rank_f32
 #define facets facets_f32
+#define cached_facets cached_facets_f32
 #define at_rest at_rest_f32
 #define in_range in_range_f32
 #define singular singular_f32
 #define null_rows null_rows_f32
 #define sink sink_f32
 #define rowbuf rowbuf_f32
+#define record record_f32
+#define warm warm_f32
+#define whole_space whole_space_f32
+#define interval interval_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
 #define SIN sinf
@@ -42,6 +47,7 @@
 #define TOL_PATH 1e-3f       /* Theorem 2 residual */
 #define TOL_PATH_ABS 1e-12f  /* Theorem 2 residual^2 that counts as zero */
 #define TOL_NULL 1e-10f      /* squared norm of a null-space column that counts as zero */
+#define TOL_WARM 1e-2f       /* a cached facet's margin (TOL_WARM^2 = 100 TOL_CLASSIFY) */
 #else
 #define L(x) (x)
 #define SQRT sqrt
@@ -57,6 +63,7 @@
 #define TOL_PATH 1e-07
 #define TOL_PATH_ABS 1e-24
 #define TOL_NULL 1e-20
+#define TOL_WARM 1e-5        /* a cached facet's margin (TOL_WARM^2 = 100 TOL_CLASSIFY) */
 #endif
 
 /* ---- small vector helpers ------------------------------------------------ */
@@ -278,7 +285,9 @@ static void low_rank(const cc_real *const *g, const cc_real *len, int n, sink *o
  * Generators shorter than TOL_PARALLEL of the longest add nothing; the others
  * are classified as unit vectors would be (tolerances scaled by their lengths),
  * and the rows are computed from them as given. */
-static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
+static void record(cc_bounds_cache_dir *rec, const int *idx, int n, int m, int coplanar);
+
+static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache_dir *rec)
 {
     cc_real len[CC_CONE_MAX_GEN], c[3], plane[3], big = L(0.0), cn;
     const cc_real *g[CC_CONE_MAX_GEN];
@@ -310,6 +319,14 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
             unit_row(c, cn, s == 1);
             if (s != 0) {
                 emit(out, c, 0);
+                if (rec && rec->nf < CC_CONE_MAX_GEN) { /* (positions in g: those of idx while m == n) */
+                    rec->fi[rec->nf] = (signed char)i;
+                    rec->fj[rec->nf] = (signed char)j;
+                    rec->flip[rec->nf] = (signed char)(s == 1);
+                }
+                if (rec) {
+                    ++rec->nf;
+                }
             } else if (!coplanar) {
                 plane[0] = c[0];
                 plane[1] = c[1];
@@ -334,6 +351,143 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
     } else if (pairs == 0) {
         low_rank(g, len, m, out);
     }
+    if (rec) {
+        record(rec, idx, n, m, coplanar || pairs == 0);
+    }
+}
+
+/* ---- warm start (cc_bounds_cache.h) -----------------------------------------
+ *
+ * The cache keeps the facets a full enumeration found, when they are the
+ * edges of a convex polygon (the cross-section of a pointed cone) that every
+ * generator is a vertex of but at most one.  At the next s they are used only
+ * if each is verified with a margin: the pair's cross product c is not
+ * parallel to within TOL_WARM (|c| > TOL_WARM |g_i| |g_j|) and every other
+ * generator lies on the facet's inner side by more than TOL_WARM |c| |g_k|.
+ * Then the full enumeration would find exactly these facets, in this order:
+ * each passes its test (TOL_WARM > TOL_CLASSIFY); a pair of two vertices not
+ * adjacent, or of a vertex a and the interior generator b, has the two
+ * neighbours n1, n2 of a on opposite sides of its plane, each at least
+ * sin|a n1| sin(angle n1 a b) > TOL_WARM^2 = 100 TOL_CLASSIFY from it (b is
+ * TOL_WARM inside the facet a n1: sin|a b| sin(angle n1 a b) > TOL_WARM), so
+ * it is rejected; no pair is coplanar and no generator is dropped as short.
+ * (Two interior generators are not cached: the argument does not cover the
+ * pair of them.)  The rows are computed from the generators as the
+ * enumeration computes them, so the interval is the same to the bit. */
+
+/* The enumeration's facets as a cache entry, or an empty entry (n = 0) when
+ * they are not such a polygon (rank below 3, a short generator, too few or
+ * too many facets, a vertex not of degree 2, more than one interior point). */
+static void record(cc_bounds_cache_dir *rec, const int *idx, int n, int m, int degenerate)
+{
+    int deg[CC_CONE_MAX_GEN] = { 0 }, f, i, verts = 0, ok = !degenerate && m == n && rec->nf >= 3
+                                                               && rec->nf <= n;
+    for (f = 0; ok && f < rec->nf; ++f) {
+        ++deg[(int)rec->fi[f]];
+        ++deg[(int)rec->fj[f]];
+    }
+    for (i = 0; ok && i < n; ++i) {
+        ok = deg[i] == 0 || deg[i] == 2;
+        verts += deg[i] == 2;
+        rec->sel[i] = (signed char)idx[i];
+    }
+    /* or four generators that span the whole space (no facet: nf = 0) */
+    rec->n = (signed char)((ok && verts == rec->nf && n - verts <= 1)
+                           || (!degenerate && m == n && n == 4 && rec->nf == 0) ? n : 0);
+}
+
+/* Four generators that span R^3 positively with a margin: the coefficients
+ * of 0 = sum lambda_k g_k (Cramer: the triple products of the other three)
+ * all of one sign, each above TOL_WARM |g_i| |g_j| |g_k|.  Every pair (i, j)
+ * then has the other two on opposite sides of its plane (lambda_k d_k +
+ * lambda_l d_l = 0, d = (g_i x g_j) . g), by more than TOL_WARM |g_i x g_j|
+ * |g_k|, and is no facet: the enumeration finds none, as cached. */
+static int whole_space(const cc_real *const *g, const cc_real *len)
+{
+    cc_real c[3], e[3], lam[4], m[4];
+    int k, pos = 0, neg = 0;
+    cross3(g[0], g[1], c);
+    cross3(g[2], g[3], e);
+    lam[0] = dot3(e, g[1]);  /* det(g1, g2, g3) */
+    lam[1] = -dot3(e, g[0]); /* -det(g0, g2, g3) */
+    lam[2] = dot3(c, g[3]);  /* det(g0, g1, g3) */
+    lam[3] = -dot3(c, g[2]); /* -det(g0, g1, g2) */
+    m[0] = len[1] * len[2] * len[3];
+    m[1] = len[0] * len[2] * len[3];
+    m[2] = len[0] * len[1] * len[3];
+    m[3] = len[0] * len[1] * len[2];
+    for (k = 0; k < 4; ++k) {
+        pos += lam[k] > TOL_WARM * m[k];
+        neg += lam[k] < -TOL_WARM * m[k];
+    }
+    return pos == 4 || neg == 4;
+}
+
+/* The cached facets of rec verified at the generators b[idx] and streamed to
+ * out (1), or out untouched (0: the caller enumerates). */
+static int warm(const cc_real (*b)[3], const int *idx, int n, sink *out, const cc_bounds_cache_dir *rec)
+{
+    cc_real len[CC_CONE_MAX_GEN], rows[CC_CONE_MAX_GEN][3], big = L(0.0), cn;
+    const cc_real *g[CC_CONE_MAX_GEN];
+    int i, f, k;
+    if (rec->n != n) {
+        return 0;
+    }
+    for (i = 0; i < n; ++i) {
+        if (rec->sel[i] != idx[i]) {
+            return 0;
+        }
+        g[i] = b[idx[i]];
+        len[i] = norm3(g[i]);
+        if (len[i] > big) {
+            big = len[i];
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        if (!(len[i] > TOL_PARALLEL * big)) {
+            return 0; /* the enumeration would drop it */
+        }
+    }
+    if (rec->nf == 0) {
+        return whole_space(g, len); /* (record: n is 4) */
+    }
+    for (f = 0; f < rec->nf; ++f) {
+        const int a = rec->fi[f], c = rec->fj[f], flip = rec->flip[f];
+        cc_real *r = rows[f], t;
+        cross3(g[a], g[c], r);
+        cn = norm3(r);
+        if (!(cn > TOL_WARM * len[a] * len[c])) {
+            return 0;
+        }
+        t = TOL_WARM * cn;
+        for (k = 0; k < n; ++k) {
+            const cc_real d = r[0] * g[k][0] + r[1] * g[k][1] + r[2] * g[k][2];
+            if (k != a && k != c && !(flip ? d > t * len[k] : d < -t * len[k])) {
+                return 0;
+            }
+        }
+        unit_row(r, cn, flip);
+    }
+    for (f = 0; f < rec->nf; ++f) {
+        emit(out, rows[f], 0);
+    }
+    return 1;
+}
+
+/* The facets of cone(b[idx]) streamed to out, from the cache's entry when it
+ * verifies, else enumerated (and the entry refilled) */
+static void cached_facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
+                          int direction)
+{
+    cc_bounds_cache_dir *rec = &cache->dir[direction + 1];
+    if (warm(b, idx, n, out, rec)) {
+        ++cache->hits;
+        return;
+    }
+    ++cache->misses;
+    rec->n = 0;
+    rec->nf = 0;
+    facets(b, idx, n, out, rec);
 }
 
 int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)[3], int *eq, int cap,
@@ -350,7 +504,7 @@ int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)
     r.rows = rows;
     r.eq = eq;
     r.cap = cap;
-    facets(b, idx, n, &c);
+    facets(b, idx, n, &c, 0);
     *n_rows = r.n;
     return r.overflow ? CC_CONE_BAD_ARG : CC_CONE_OK;
 }
@@ -375,8 +529,17 @@ int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN]
     return n;
 }
 
+static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
+                    cc_bounds_cache *cache, cc_real *lo, cc_real *hi);
+
 int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
                      cc_real *lo, cc_real *hi)
+{
+    return interval(k, v, sd, theta, direction, 0, lo, hi);
+}
+
+static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
+                    cc_bounds_cache *cache, cc_real *lo, cc_real *hi)
 {
     sink c = { 0 };
     int idx[CC_CONE_MAX_GEN], n, i;
@@ -392,7 +555,11 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
     c.s23 = norm3(v[1]) * sd2 + norm3(v[2]) + c.s1 * theta;
     c.empty = 0;
     n = cc_cone_select(k, direction, idx);
-    facets(k->b, idx, n, &c);
+    if (cache) {
+        cached_facets(k->b, idx, n, &c, cache, direction);
+    } else {
+        facets(k->b, idx, n, &c, 0);
+    }
     if (c.empty) {
         return 0;
     }
@@ -410,22 +577,22 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
 
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
  * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
-static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
+static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta, cc_bounds_cache *cache,
                    cc_real out[CC_CONE_MAX_INTERVALS][2], int *n_out)
 {
     cc_real piece[3][2], lo, hi;
     int n = 0, i;
-    if (cc_cone_interval(k, v, L(0.0), theta, -1, &lo, &hi) && lo <= L(0.0)) {
+    if (interval(k, v, L(0.0), theta, -1, cache, &lo, &hi) && lo <= L(0.0)) {
         piece[n][0] = lo;
         piece[n][1] = hi < L(0.0) ? hi : L(0.0);
         ++n;
     }
-    if (cc_cone_interval(k, v, L(0.0), theta, 0, &lo, &hi) && lo <= L(0.0) && hi >= L(0.0)) {
+    if (interval(k, v, L(0.0), theta, 0, cache, &lo, &hi) && lo <= L(0.0) && hi >= L(0.0)) {
         piece[n][0] = L(0.0);
         piece[n][1] = L(0.0);
         ++n;
     }
-    if (cc_cone_interval(k, v, L(0.0), theta, 1, &lo, &hi) && hi >= L(0.0)) {
+    if (interval(k, v, L(0.0), theta, 1, cache, &lo, &hi) && hi >= L(0.0)) {
         piece[n][0] = lo > L(0.0) ? lo : L(0.0);
         piece[n][1] = hi;
         ++n;
@@ -453,6 +620,12 @@ static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
 int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                    cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
+    return cc_cone_bounds_cached(k, v, mode, sd, theta, 0, lohi, n);
+}
+
+int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                          cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
     cc_real lo, hi;
     if (!k || !v || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
         return CC_CONE_BAD_ARG;
@@ -460,7 +633,7 @@ int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_rea
     *n = 0;
     if (mode == CC_CONE_MODE_PAPER || sd != L(0.0)) {
         int direction = (mode == CC_CONE_MODE_PAPER || sd > L(0.0)) ? 1 : -1;
-        if (!cc_cone_interval(k, v, sd, theta, direction, &lo, &hi)) {
+        if (!interval(k, v, sd, theta, direction, cache, &lo, &hi)) {
             return CC_CONE_INFEASIBLE;
         }
         if (!ISFINITE(lo) || !ISFINITE(hi)) {
@@ -471,7 +644,7 @@ int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_rea
         *n = 1;
         return CC_CONE_OK;
     }
-    return at_rest(k, v, theta, lohi, n);
+    return at_rest(k, v, theta, cache, lohi, n);
 }
 
 /* ---- G_c: Gram matrix, object-space terms ---------------------------------- */
@@ -663,7 +836,7 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
     rb.cap = cap;
     n = cc_cone_select(k, direction, idx);
     for (rb.eq_pass = 0; rb.eq_pass < 2; ++rb.eq_pass) { /* inequality rows first */
-        facets(k->b, idx, n, &c);
+        facets(k->b, idx, n, &c, 0);
     }
     null_rows(k, &rb);
     *n_rows = rb.n;

@@ -30,6 +30,7 @@ extern "C" {
 /* cc_real: double, or float (runtime/cc_real.h, shared with runtime/cc_phase.h;
  * the two must agree on the precision in one translation unit). */
 #include "cc_real.h"
+#include "cc_bounds_cache.h" /* cc_bounds_cache (and CC_CONE_MAX_GEN) */
 #if defined(CC_CONE_SINGLE) ? !CC_REAL_IS_FLOAT : CC_REAL_IS_FLOAT
 #error "cc_cone.h and cc_phase.h are included with different precisions (CC_SINGLE)"
 #endif
@@ -39,6 +40,7 @@ extern "C" {
 #define cc_cone_facets cc_cone_facets_f32
 #define cc_cone_interval cc_cone_interval_f32
 #define cc_cone_bounds cc_cone_bounds_f32
+#define cc_cone_bounds_cached cc_cone_bounds_cached_f32
 #define cc_cone_gram cc_cone_gram_f32
 #define cc_cone_object_terms cc_cone_object_terms_f32
 #define cc_cone_check cc_cone_check_f32
@@ -115,6 +117,12 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
  * BAD_ARG. */
 int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                    cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
+
+/* cc_cone_bounds with a warm start (cc_bounds_cache.h): the same results,
+ * bitwise, and the same statuses; cache is read and updated (NULL: no
+ * cache, cc_cone_bounds itself). */
+int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                          cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
 
 /* Adjugate a and determinant of the Gram matrix G_c G_c^T; SINGULAR when
  * det is below CC_CONE tolerance of its Hadamard bound (G_c rank-deficient). */

@@ -17,6 +17,7 @@
 #define robot_side robot_side_f32
 #define kin_at kin_at_f32
 #define begin begin_f32
+#define prep_set prep_set_f32
 #define scratch_n scratch_n_f32
 #define L(x) (x##f)
 #else
@@ -47,44 +48,62 @@ static const cc_real *field_c(const void *pp, size_t off)
 }
 
 
-int cc_scene_check_params(const cc_scene_desc *d, const void *p, cc_real *w)
+/* The checks of a parameter set (the statuses of cc_scene_range, in its
+ * order) and, when they pass, the set prepared in pp.  The margins' mixing
+ * coefficients mg (a cos, and a sin per contact with a friction margin) are
+ * computed only when a margin is set or with all_mg: nothing reads them
+ * otherwise (kin_at applies them only when pp's margins flag is set), so a
+ * call on an unprepared set does not pay for them. */
+static int prep_set(const cc_scene_desc *d, const void *p, void *pp, cc_real *w, int all_mg)
 {
-    cc_real *all = w, *v = w + d->nall, *fmin = v + d->nchecks;
-    int st;
-    if (!p) {
-        return BAD_ARG;
-    }
-    d->checks(p, all, v, fmin, fmin + d->ncontact);
+    cc_real *all = w, *v = w + d->nall, *fmin = v + d->nchecks, *range = fmin + d->ncontact;
+    int st, any = 0;
+    d->checks(p, all, v, fmin, range);
     if (!cc_cone_finite(all, d->nall)) {
         return NONFINITE;
     }
     st = cc_cone_check_params(v, d->npos, d->nchecks); /* positive, then friction angles in [0, pi/2) */
-    return st != OK ? st : cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact, 0, 0);
+    st = st != OK ? st : cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact, 0, &any);
+    if (st != OK || !pp) {
+        return st;
+    }
+    /* undefined range expressions (NaN) or an empty range: no path */
+    if (!(isfinite(range[0]) && isfinite(range[1]) && range[0] < range[1])) {
+        return DOMAIN;
+    }
+    *field(pp, d->off_s_min) = range[0];
+    *field(pp, d->off_s_max) = range[1];
+    memcpy((char *)pp + d->off_p, p, d->size_p);
+    *field(pp, d->off_theta) = d->prep(p, field(pp, d->off_c));
+    *(int *)(void *)((char *)pp + d->off_margins) = any;
+    if (any || all_mg) {
+        (void)cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact,
+                              (cc_real (*)[3])field(pp, d->off_mg), 0);
+    }
+    return OK;
+}
+
+int cc_scene_check_params(const cc_scene_desc *d, const void *p, cc_real *w)
+{
+    return p ? prep_set(d, p, 0, w, 0) : BAD_ARG;
 }
 
 int cc_scene_range(const cc_scene_desc *d, const void *p, cc_real *s_min, cc_real *s_max, cc_real *w)
 {
-    int st = (!p || !s_min || !s_max) ? BAD_ARG : cc_scene_check_params(d, p, w);
+    const cc_real *range = w + d->nall + d->nchecks + d->ncontact;
+    int st = (!p || !s_min || !s_max) ? BAD_ARG : prep_set(d, p, 0, w, 0);
     if (st != OK) {
         return st;
     }
-    *s_min = w[d->nall + d->nchecks + d->ncontact];
-    *s_max = w[d->nall + d->nchecks + d->ncontact + 1];
+    *s_min = range[0];
+    *s_max = range[1];
     /* undefined range expressions (NaN) or an empty range: no path */
     return isfinite(*s_min) && isfinite(*s_max) && *s_min < *s_max ? OK : DOMAIN;
 }
 
 int cc_scene_prepare(const cc_scene_desc *d, const void *p, void *pp, cc_real *w)
 {
-    int st = (!p || !pp) ? BAD_ARG : cc_scene_range(d, p, field(pp, d->off_s_min), field(pp, d->off_s_max), w);
-    if (st != OK) {
-        return st;
-    }
-    memcpy((char *)pp + d->off_p, p, d->size_p);
-    *field(pp, d->off_theta) = d->prep(p, field(pp, d->off_c));
-    /* w still holds the checks' values: the friction angles and f_min for the margins */
-    return cc_cone_margins(&w[d->nall + d->npos], &w[d->nall + d->nchecks], w[d->idelta], d->ncontact,
-                           (cc_real (*)[3])field(pp, d->off_mg), (int *)(void *)((char *)pp + d->off_margins));
+    return (!p || !pp) ? BAD_ARG : prep_set(d, p, pp, w, 1);
 }
 
 /* r inside the reach of the closed forms (square roots, asin/acos arguments, logs) */
@@ -196,11 +215,17 @@ static int kin_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w,
 /* A parameter set checked and prepared (cc_scene_prepare), or the status that refuses it */
 static int begin(const cc_scene_desc *d, const void *p, cc_real s, void *pp, cc_real *w)
 {
-    return isfinite(s) ? cc_scene_prepare(d, p, pp, w) : NONFINITE;
+    return isfinite(s) ? prep_set(d, p, pp, w, 0) : NONFINITE;
 }
 
 int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
                              cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    return cc_scene_bounds_cached(d, pp, mode, s, sd, 0, w, lohi, n);
+}
+
+int cc_scene_bounds_cached(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+                           cc_bounds_cache *cache, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     cc_cone_kin view;
     int st;
@@ -213,8 +238,8 @@ int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, c
     }
     st = kin_at(d, pp, s, w, &view);
     if (st == OK) {
-        st = cc_cone_bounds(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd, *field_c(pp, d->off_theta),
-                            lohi, n);
+        st = cc_cone_bounds_cached(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd,
+                                   *field_c(pp, d->off_theta), cache, lohi, n);
     }
     return st;
 }

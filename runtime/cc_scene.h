@@ -36,6 +36,7 @@ extern "C" {
 #define cc_scene_range cc_scene_range_f32
 #define cc_scene_prepare cc_scene_prepare_f32
 #define cc_scene_bounds_prepared cc_scene_bounds_prepared_f32
+#define cc_scene_bounds_cached cc_scene_bounds_cached_f32
 #define cc_scene_bounds cc_scene_bounds_f32
 #define cc_scene_path cc_scene_path_f32
 #define cc_scene_phase cc_scene_phase_f32
@@ -102,6 +103,8 @@ int cc_scene_range(const cc_scene_desc *d, const void *p, cc_real *s_min, cc_rea
 int cc_scene_prepare(const cc_scene_desc *d, const void *p, void *pp, cc_real *w);
 int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
                              cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
+int cc_scene_bounds_cached(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+                           cc_bounds_cache *cache, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
 int cc_scene_bounds(const cc_scene_desc *d, const void *p, void *pp, int mode, cc_real s, cc_real sd,
                     cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
 int cc_scene_path(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real *q, cc_real *dq,
@@ -141,6 +144,11 @@ int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s
         cc_real w[U##_NW], lohi[CC_CONE_MAX_INTERVALS][2]; \
         return !out ? U##_BAD_ARG : P##_out_(cc_scene_bounds_prepared(&D, pp, mode, s, sd, w, lohi, n_out), \
                                              lohi, out, n_out); } \
+    int P##_bounds_cached(const P##_prepared *pp, cc_bounds_cache *cache, int mode, cc_real s, cc_real sd, \
+                          P##_interval out[U##_MAX_INTERVALS], int *n_out) { \
+        cc_real w[U##_NW], lohi[CC_CONE_MAX_INTERVALS][2]; \
+        return !out ? U##_BAD_ARG : P##_out_(cc_scene_bounds_cached(&D, pp, mode, s, sd, cache, w, lohi, n_out), \
+                                             lohi, out, n_out); } \
     int P##_bounds(const P##_params *p, int mode, cc_real s, cc_real sd, P##_interval out[U##_MAX_INTERVALS], \
                    int *n_out) { \
         P##_prepared pp; cc_real w[U##_NW], lohi[CC_CONE_MAX_INTERVALS][2]; \
@@ -171,6 +179,9 @@ int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s
     int P##_cc_bounds_prepared(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n) { \
         const P##_cc_pctx *c = (const P##_cc_pctx *)ctx; cc_real w[U##_NW]; \
         return !c || !lohi ? U##_BAD_ARG : cc_scene_bounds_prepared(&D, c->pp, c->mode, s, sd, w, lohi, n); } \
+    int P##_cc_bounds_cached(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n) { \
+        const P##_cc_cctx *c = (const P##_cc_cctx *)ctx; cc_real w[U##_NW]; \
+        return !c || !lohi ? U##_BAD_ARG : cc_scene_bounds_cached(&D, c->pp, c->mode, s, sd, c->cache, w, lohi, n); } \
     int P##_cc_controls(const void *ctx, cc_real s, cc_real sd, cc_real sdd, int nq_r, cc_real *qr, \
                         cc_real *dqr, cc_real *ddqr) { \
         const P##_cc_ctx *c = (const P##_cc_ctx *)ctx; \

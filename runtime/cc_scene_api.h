@@ -10,6 +10,8 @@
 #ifndef CC_SCENE_API_H
 #define CC_SCENE_API_H
 
+#include "cc_bounds_cache.h" /* cc_bounds_cache: the warm start of NAME_bounds_cached */
+
 /* P: the scene's prefix, U: the same in upper case (its macros), R: its real type.
  * P##_params is the scene's own (its parameters); U##_NPREP, U##_NCONTACT,
  * U##_NQ, U##_NQ_R, U##_NC, U##_FA_MAX_ROWS, U##_MAX_INTERVALS its sizes. */
@@ -34,12 +36,18 @@
     int P##_prepare(const P##_params *p, P##_prepared *pp); \
     int P##_bounds_prepared(const P##_prepared *pp, int mode, R s, R sd, P##_interval out[U##_MAX_INTERVALS], \
                             int *n_out); \
+    /* bounds_prepared with a warm start the caller owns (cc_bounds_cache.h; zeroed: empty): \
+     * the same results, bitwise, usually cheaper along a path walked in small steps of s */ \
+    int P##_bounds_cached(const P##_prepared *pp, cc_bounds_cache *cache, int mode, R s, R sd, \
+                          P##_interval out[U##_MAX_INTERVALS], int *n_out); \
     int P##_controls(const P##_params *p, R s, R sd, R sdd, R qr[U##_NQ_R], R dqr[U##_NQ_R], R ddqr[U##_NQ_R]); \
     /* adaptors for the phase-plane integrator (cc_bounds_fn, cc_controls_fn of cc_phase.h) */ \
     typedef struct { const P##_params *p; int mode; } P##_cc_ctx; \
     typedef struct { const P##_prepared *pp; int mode; } P##_cc_pctx; \
     int P##_cc_bounds(const void *ctx, R s, R sd, R lohi[][2], int *n); \
     int P##_cc_bounds_prepared(const void *ctx, R s, R sd, R lohi[][2], int *n); \
+    typedef struct { const P##_prepared *pp; int mode; cc_bounds_cache *cache; } P##_cc_cctx; \
+    int P##_cc_bounds_cached(const void *ctx, R s, R sd, R lohi[][2], int *n); \
     int P##_cc_controls(const void *ctx, R s, R sd, R sdd, int nq_r, R *qr, R *dqr, R *ddqr)
 
 #endif /* CC_SCENE_API_H */

@@ -1,0 +1,40 @@
+/*
+ * cc_bounds_cache.h - a caller-owned warm start for the s'' bounds: the facet
+ * structure of the cone of the last call, per direction, so that the next call
+ * at a nearby s can check it (cheaply) instead of enumerating every pair of
+ * generators.  Plain data, no reals: the same type serves the float and the
+ * double library, and a scene's header can name it without cc_cone.h.
+ *
+ * A zeroed struct (cc_bounds_cache c = { 0 }, or memset) is an empty cache.
+ * It is mutable state the caller owns and passes non-const: one per thread
+ * of calls, and one per parameter set and scene (a cache filled by another
+ * scene is checked like any other, so it is never wrong, only cold).  The
+ * results of a cached call are bitwise those of the uncached call: the
+ * cached facets are used only when they are verified at the new s with a
+ * margin wide enough that the full enumeration must find exactly them
+ * (runtime/cc_cone.c, "warm start"); otherwise the call enumerates and
+ * refills the cache.
+ */
+#ifndef CC_BOUNDS_CACHE_H
+#define CC_BOUNDS_CACHE_H
+
+#ifndef CC_CONE_MAX_GEN
+#define CC_CONE_MAX_GEN 8   /* generators: 2 per contact (raise with -D for more contacts: stack grows) */
+#endif
+
+/* The facets of one direction's cone: pairs (fi[f], fj[f]) of positions in
+ * the selection sel[0..n-1] of generators, flip[f] = 1 when the row is
+ * negated; n = 0: nothing cached. */
+typedef struct {
+    signed char n, nf;
+    signed char sel[CC_CONE_MAX_GEN];
+    signed char fi[CC_CONE_MAX_GEN], fj[CC_CONE_MAX_GEN], flip[CC_CONE_MAX_GEN];
+} cc_bounds_cache_dir;
+
+typedef struct {
+    cc_bounds_cache_dir dir[3];  /* direction -1, 0, +1 (cc_cone_select) */
+    unsigned long hits;          /* cone intervals answered from the cache */
+    unsigned long misses;        /* cone intervals that enumerated (and refilled it) */
+} cc_bounds_cache;
+
+#endif /* CC_BOUNDS_CACHE_H */
