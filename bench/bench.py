@@ -57,7 +57,7 @@ def c_instructions(exe, mode, tmp, prep=0):
     if shutil.which("valgrind") is None:
         return None
     out = tmp / "cg.out"
-    fn = "run_points_prepared" if prep else "run_points"
+    fn = {0: "run_points", 1: "run_points_prepared", 2: "run_points_cached"}[prep]
     r = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={fn}",
                         str(exe), str(mode), "1", str(prep)], capture_output=True, text=True, env=GLIBC)
     for line in r.stderr.splitlines():
@@ -107,9 +107,10 @@ def main():
         print(f"  aim: paper_pr under 10 s -> {'met' if gen.get('paper_pr', 99) < 10 else 'NOT met'}\n")
 
         print("C bounds per call (gcc -O2; 1,000 phase points, s_dot in [-2, 2] with 20% at rest);")
-        print("  'prepared': NAME_bounds_prepared on a NAME_prepare'd parameter set, else NAME_bounds")
+        print("  'prepared': NAME_bounds_prepared on a NAME_prepare'd parameter set, else NAME_bounds;")
+        print("  'cached': NAME_bounds_cached on it, one cc_bounds_cache over the walk (the points in order of s)")
         print(f"  {'scene':<12} {'mode':<11} {'ns/call':>8} {'instr/call':>11} {'prepared':>9} {'instr':>7} "
-              f"{'LP ms/pt':>9} {'LP/C':>9}")
+              f"{'cached':>7} {'instr':>7} {'LP ms/pt':>9} {'LP/C':>9}")
         for sf in SCENES:
             name = sf.stem
             exe = build_bench(name, tmp)
@@ -119,15 +120,19 @@ def main():
                 lp = None
                 print(f"  ({name}: LP reference unavailable: {type(exc).__name__}: {exc})")
             for mode, label in ((0, "paper"), (1, "consistent")):
-                ns, nsp = c_ns(exe, mode), c_ns(exe, mode, 1)
+                ns, nsp, nsc = c_ns(exe, mode), c_ns(exe, mode, 1), c_ns(exe, mode, 2)
                 ins, insp = c_instructions(exe, mode, tmp), c_instructions(exe, mode, tmp, 1)
+                insc = c_instructions(exe, mode, tmp, 2)
                 ratio = f"{lp * 1e9 / nsp:9.0f}" if lp else "        -"
                 lps = f"{lp * 1e3:9.2f}" if lp else "        -"
                 ins_s = f"{ins:11.0f}" if ins else "          -"
                 insp_s = f"{insp:7.0f}" if insp else "      -"
-                print(f"  {name:<12} {label:<11} {ns:8.1f} {ins_s} {nsp:9.1f} {insp_s} {lps} {ratio}")
+                insc_s = f"{insc:7.0f}" if insc else "      -"
+                print(f"  {name:<12} {label:<11} {ns:8.1f} {ins_s} {nsp:9.1f} {insp_s} {nsc:7.1f} {insc_s} "
+                      f"{lps} {ratio}")
         print("\n  aims: under 250 ns a call; LP/C (against the prepared call) at least 10,000;")
         print("  instructions per prepared call (issue 12): at most 1,500 paper mode, 2,000 consistent mode")
+        print("  (the cached call gives bitwise the prepared call's results: tests/test_bounds_cache.py)")
         print("  (LP per point: the reference's finite-difference path point and its two LPs, paper mode)")
 
 

@@ -207,6 +207,12 @@ def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
     def indirect(caller):
         if "emit" in caller:  # the cone library's row sinks (runtime/cc_cone.c)
             return [byname.get(f, f) for f in ("list", "store", "list_f32", "store_f32")]
+        # the facets and cone bounds behind a function pointer: the functions listed here are all
+        # uncached (NAME_bounds_cached, the warm start, is not in the table), so the plain ones
+        if re.search(r"\binterval(_f32)?(\.\w+)?$", caller.split(":")[-1]):
+            return [byname.get(f, f) for f in ("plain_facets", "plain_facets_f32") if f in byname]
+        if re.search(r"\bbounds_at(_f32)?(\.\w+)?$", caller.split(":")[-1]):
+            return [byname.get(f, f) for f in ("plain_cone", "plain_cone_f32") if f in byname] + kernels
         if "cc_scene" in caller:  # a cc_scene_desc kernel: the deepest of the scene's
             return kernels
         if caller.startswith("runtime/") or caller.startswith("cc_"):
@@ -375,6 +381,12 @@ def main():
         for m in (0, 1):
             t, n = C["bounds_%d" % m][0], C["bounds_%d" % m][1]
             say("     bounds, mode %d: %8.0f instructions per call (mean of %d)" % (m, t * ipt / n, n))
+        for m in (0, 1):
+            if "bounds_prepared_%d" % m in C:
+                tp, n = C["bounds_prepared_%d" % m]
+                tc = C["bounds_cached_%d" % m][0]
+                say("     bounds_prepared, mode %d: %8.0f; bounds_cached: %8.0f instructions per call (mean of %d)"
+                    % (m, tp * ipt / n, tc * ipt / n, n))
         t, steps, calls, st = C["integrate"]
         per_call = C["bounds_0"][0] * ipt / C["bounds_0"][1]
         say("     integrator step (RK4, policy max, fig3): %8.0f instructions per step incl. %.1f bounds "

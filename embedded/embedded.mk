@@ -104,7 +104,7 @@ host: $(HOSTS)
 # ---- targets: one object per module (-fstack-usage, call graph), then link
 # $(1) = m4f|m33|rv32, $(2) = f32|f64|mix
 define XBUILD
-$(OUT)/$(1)_$(2)/scene.o: $(SCENE_$(2)) $(SCENE_$(2):.c=.h) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
+$(OUT)/$(1)_$(2)/scene.o: $(SCENE_$(2)) $(SCENE_$(2):.c=.h) $(RT_H) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
 $(OUT)/$(1)_$(2)/cc_%.o: runtime/cc_%.c $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@

@@ -449,6 +449,28 @@ int main(int argc, char **argv)
             t1 = ticks();
             printf("C bounds_%d", m); px((double)(t1 - t0)); printf(" %d\n", NB);
         }
+        /* the same points on a prepared set, without and with the warm start
+         * (one cache for the walk: s moves by 1/98 of the range per call) */
+        {
+            SC(prepared) pp;
+            cc_bounds_cache cache;
+            memset(&cache, 0, sizeof cache);
+            (void)SC(prepare)(&p, &pp);
+            for (m = 0; m < 4; ++m) {
+                t0 = ticks();
+                for (k = 0; k < NB; ++k) {
+                    s = smin + (smax - smin) * (real)(k % 97 + 1) / (real)98;
+                    if (m < 2) {
+                        (void)SC(bounds_prepared)(&pp, m, s, (real)(k % 5) * (real)0.5, iv, &n);
+                    } else {
+                        (void)SC(bounds_cached)(&pp, &cache, m - 2, s, (real)(k % 5) * (real)0.5, iv, &n);
+                    }
+                }
+                t1 = ticks();
+                printf("C bounds_%s_%d", m < 2 ? "prepared" : "cached", m % 2); px((double)(t1 - t0));
+                printf(" %d\n", NB);
+            }
+        }
         /* integrator: cc_integrate forward (policy max) for 200 steps of fig3;
          * the calls count gives the bounds' share */
         ctx.p = &p; ctx.mode = 0; ctx.calls = &calls; ctx.eps = 0.0;

@@ -22,6 +22,9 @@
 #define low_rank low_rank_f32
 #define facets facets_f32
 #define cached_facets cached_facets_f32
+#define plain_facets plain_facets_f32
+#define bounds_with bounds_with_f32
+#define facets_fn facets_fn_f32
 #define at_rest at_rest_f32
 #define in_range in_range_f32
 #define singular singular_f32
@@ -106,6 +109,7 @@ struct sink {
     cc_real lo, hi;
     cc_real s1, s23;               /* scales */
     int empty;
+    cc_bounds_cache_dir *rec;      /* non-NULL: facets notes its facets there (the warm start) */
 };
 
 /* where other puts the rows: a list of object-space rows, or contact-space rows nv P of one pass */
@@ -285,9 +289,7 @@ static void low_rank(const cc_real *const *g, const cc_real *len, int n, sink *o
  * Generators shorter than TOL_PARALLEL of the longest add nothing; the others
  * are classified as unit vectors would be (tolerances scaled by their lengths),
  * and the rows are computed from them as given. */
-static void record(cc_bounds_cache_dir *rec, const int *idx, int n, int m, int coplanar);
-
-static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache_dir *rec)
+static int facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
 {
     cc_real len[CC_CONE_MAX_GEN], c[3], plane[3], big = L(0.0), cn;
     const cc_real *g[CC_CONE_MAX_GEN];
@@ -319,12 +321,13 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_b
             unit_row(c, cn, s == 1);
             if (s != 0) {
                 emit(out, c, 0);
-                if (rec && rec->nf < CC_CONE_MAX_GEN) { /* (positions in g: those of idx while m == n) */
-                    rec->fi[rec->nf] = (signed char)i;
-                    rec->fj[rec->nf] = (signed char)j;
-                    rec->flip[rec->nf] = (signed char)(s == 1);
-                }
-                if (rec) {
+                if (out->rec) { /* (positions in g: those of idx while m == n) */
+                    cc_bounds_cache_dir *rec = out->rec;
+                    if (rec->nf < CC_CONE_MAX_GEN) {
+                        rec->fi[rec->nf] = (signed char)i;
+                        rec->fj[rec->nf] = (signed char)j;
+                        rec->flip[rec->nf] = (signed char)(s == 1);
+                    }
                     ++rec->nf;
                 }
             } else if (!coplanar) {
@@ -351,9 +354,7 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_b
     } else if (pairs == 0) {
         low_rank(g, len, m, out);
     }
-    if (rec) {
-        record(rec, idx, n, m, coplanar || pairs == 0);
-    }
+    return m == n && !coplanar && pairs > 0; /* rank 3, no generator dropped */
 }
 
 /* ---- warm start (cc_bounds_cache.h) -----------------------------------------
@@ -378,10 +379,9 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_b
 /* The enumeration's facets as a cache entry, or an empty entry (n = 0) when
  * they are not such a polygon (rank below 3, a short generator, too few or
  * too many facets, a vertex not of degree 2, more than one interior point). */
-static void record(cc_bounds_cache_dir *rec, const int *idx, int n, int m, int degenerate)
+static void record(cc_bounds_cache_dir *rec, const int *idx, int n, int regular)
 {
-    int deg[CC_CONE_MAX_GEN] = { 0 }, f, i, verts = 0, ok = !degenerate && m == n && rec->nf >= 3
-                                                               && rec->nf <= n;
+    int deg[CC_CONE_MAX_GEN] = { 0 }, f, i, verts = 0, ok = regular && rec->nf >= 3 && rec->nf <= n;
     for (f = 0; ok && f < rec->nf; ++f) {
         ++deg[(int)rec->fi[f]];
         ++deg[(int)rec->fj[f]];
@@ -392,8 +392,8 @@ static void record(cc_bounds_cache_dir *rec, const int *idx, int n, int m, int d
         rec->sel[i] = (signed char)idx[i];
     }
     /* or four generators that span the whole space (no facet: nf = 0) */
-    rec->n = (signed char)((ok && verts == rec->nf && n - verts <= 1)
-                           || (!degenerate && m == n && n == 4 && rec->nf == 0) ? n : 0);
+    rec->n = (signed char)((ok && verts == rec->nf && n - verts <= 1) || (regular && n == 4 && rec->nf == 0)
+                           ? n : 0);
 }
 
 /* Four generators that span R^3 positively with a margin: the coefficients
@@ -487,8 +487,22 @@ static void cached_facets(const cc_real (*b)[3], const int *idx, int n, sink *ou
     ++cache->misses;
     rec->n = 0;
     rec->nf = 0;
-    facets(b, idx, n, out, rec);
+    out->rec = rec;
+    record(rec, idx, n, facets(b, idx, n, out));
+    out->rec = 0;
 }
+
+/* the enumeration alone (the uncached calls: none of the warm start's code is linked for them) */
+static void plain_facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
+                         int direction)
+{
+    (void)cache;
+    (void)direction;
+    (void)facets(b, idx, n, out);
+}
+
+typedef void (*facets_fn)(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
+                          int direction);
 
 int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)[3], int *eq, int cap,
                    int *n_rows)
@@ -504,7 +518,7 @@ int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)
     r.rows = rows;
     r.eq = eq;
     r.cap = cap;
-    facets(b, idx, n, &c, 0);
+    (void)facets(b, idx, n, &c);
     *n_rows = r.n;
     return r.overflow ? CC_CONE_BAD_ARG : CC_CONE_OK;
 }
@@ -530,16 +544,16 @@ int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN]
 }
 
 static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
-                    cc_bounds_cache *cache, cc_real *lo, cc_real *hi);
+                    cc_bounds_cache *cache, facets_fn fac, cc_real *lo, cc_real *hi);
 
 int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
                      cc_real *lo, cc_real *hi)
 {
-    return interval(k, v, sd, theta, direction, 0, lo, hi);
+    return interval(k, v, sd, theta, direction, 0, plain_facets, lo, hi);
 }
 
 static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
-                    cc_bounds_cache *cache, cc_real *lo, cc_real *hi)
+                    cc_bounds_cache *cache, facets_fn fac, cc_real *lo, cc_real *hi)
 {
     sink c = { 0 };
     int idx[CC_CONE_MAX_GEN], n, i;
@@ -555,11 +569,7 @@ static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_
     c.s23 = norm3(v[1]) * sd2 + norm3(v[2]) + c.s1 * theta;
     c.empty = 0;
     n = cc_cone_select(k, direction, idx);
-    if (cache) {
-        cached_facets(k->b, idx, n, &c, cache, direction);
-    } else {
-        facets(k->b, idx, n, &c, 0);
-    }
+    fac(k->b, idx, n, &c, cache, direction);
     if (c.empty) {
         return 0;
     }
@@ -578,21 +588,21 @@ static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
  * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
 static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta, cc_bounds_cache *cache,
-                   cc_real out[CC_CONE_MAX_INTERVALS][2], int *n_out)
+                   facets_fn fac, cc_real out[CC_CONE_MAX_INTERVALS][2], int *n_out)
 {
     cc_real piece[3][2], lo, hi;
     int n = 0, i;
-    if (interval(k, v, L(0.0), theta, -1, cache, &lo, &hi) && lo <= L(0.0)) {
+    if (interval(k, v, L(0.0), theta, -1, cache, fac, &lo, &hi) && lo <= L(0.0)) {
         piece[n][0] = lo;
         piece[n][1] = hi < L(0.0) ? hi : L(0.0);
         ++n;
     }
-    if (interval(k, v, L(0.0), theta, 0, cache, &lo, &hi) && lo <= L(0.0) && hi >= L(0.0)) {
+    if (interval(k, v, L(0.0), theta, 0, cache, fac, &lo, &hi) && lo <= L(0.0) && hi >= L(0.0)) {
         piece[n][0] = L(0.0);
         piece[n][1] = L(0.0);
         ++n;
     }
-    if (interval(k, v, L(0.0), theta, 1, cache, &lo, &hi) && hi >= L(0.0)) {
+    if (interval(k, v, L(0.0), theta, 1, cache, fac, &lo, &hi) && hi >= L(0.0)) {
         piece[n][0] = lo > L(0.0) ? lo : L(0.0);
         piece[n][1] = hi;
         ++n;
@@ -617,14 +627,23 @@ static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta, c
     return *n_out > 0 ? CC_CONE_OK : CC_CONE_INFEASIBLE;
 }
 
+static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                       cc_bounds_cache *cache, facets_fn fac, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
+
 int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                    cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
-    return cc_cone_bounds_cached(k, v, mode, sd, theta, 0, lohi, n);
+    return bounds_with(k, v, mode, sd, theta, 0, plain_facets, lohi, n);
 }
 
 int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                           cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    return bounds_with(k, v, mode, sd, theta, cache, cache ? cached_facets : plain_facets, lohi, n);
+}
+
+static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                       cc_bounds_cache *cache, facets_fn fac, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     cc_real lo, hi;
     if (!k || !v || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
@@ -633,7 +652,7 @@ int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode,
     *n = 0;
     if (mode == CC_CONE_MODE_PAPER || sd != L(0.0)) {
         int direction = (mode == CC_CONE_MODE_PAPER || sd > L(0.0)) ? 1 : -1;
-        if (!interval(k, v, sd, theta, direction, cache, &lo, &hi)) {
+        if (!interval(k, v, sd, theta, direction, cache, fac, &lo, &hi)) {
             return CC_CONE_INFEASIBLE;
         }
         if (!ISFINITE(lo) || !ISFINITE(hi)) {
@@ -644,7 +663,7 @@ int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode,
         *n = 1;
         return CC_CONE_OK;
     }
-    return at_rest(k, v, theta, cache, lohi, n);
+    return at_rest(k, v, theta, cache, fac, lohi, n);
 }
 
 /* ---- G_c: Gram matrix, object-space terms ---------------------------------- */
@@ -836,7 +855,7 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
     rb.cap = cap;
     n = cc_cone_select(k, direction, idx);
     for (rb.eq_pass = 0; rb.eq_pass < 2; ++rb.eq_pass) { /* inequality rows first */
-        facets(k->b, idx, n, &c, 0);
+        (void)facets(k->b, idx, n, &c);
     }
     null_rows(k, &rb);
     *n_rows = rb.n;

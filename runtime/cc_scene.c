@@ -18,6 +18,9 @@
 #define kin_at kin_at_f32
 #define begin begin_f32
 #define prep_set prep_set_f32
+#define plain_cone plain_cone_f32
+#define bounds_at bounds_at_f32
+#define cone_fn cone_fn_f32
 #define scratch_n scratch_n_f32
 #define L(x) (x##f)
 #else
@@ -218,14 +221,36 @@ static int begin(const cc_scene_desc *d, const void *p, cc_real s, void *pp, cc_
     return isfinite(s) ? prep_set(d, p, pp, w, 0) : NONFINITE;
 }
 
+typedef int (*cone_fn)(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                       cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
+
+/* cc_cone_bounds as a cone_fn (the uncached calls link none of the warm start) */
+static int plain_cone(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                      cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    (void)cache;
+    return cc_cone_bounds(k, v, mode, sd, theta, lohi, n);
+}
+
+static int bounds_at(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+                     cc_bounds_cache *cache, cone_fn cone, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2],
+                     int *n);
+
 int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
                              cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
-    return cc_scene_bounds_cached(d, pp, mode, s, sd, 0, w, lohi, n);
+    return bounds_at(d, pp, mode, s, sd, 0, plain_cone, w, lohi, n);
 }
 
 int cc_scene_bounds_cached(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
                            cc_bounds_cache *cache, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    return bounds_at(d, pp, mode, s, sd, cache, cc_cone_bounds_cached, w, lohi, n);
+}
+
+static int bounds_at(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+                     cc_bounds_cache *cache, cone_fn cone, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2],
+                     int *n)
 {
     cc_cone_kin view;
     int st;
@@ -238,8 +263,8 @@ int cc_scene_bounds_cached(const cc_scene_desc *d, const void *pp, int mode, cc_
     }
     st = kin_at(d, pp, s, w, &view);
     if (st == OK) {
-        st = cc_cone_bounds_cached(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd,
-                                   *field_c(pp, d->off_theta), cache, lohi, n);
+        st = cone(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd, *field_c(pp, d->off_theta), cache, lohi,
+                  n);
     }
     return st;
 }
