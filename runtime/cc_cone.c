@@ -31,9 +31,7 @@
 #define null_rows null_rows_f32
 #define sink sink_f32
 #define rowbuf rowbuf_f32
-#define record record_f32
-#define warm warm_f32
-#define whole_space whole_space_f32
+#define chirotope chirotope_f32
 #define interval interval_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
@@ -50,7 +48,7 @@
 #define TOL_PATH 1e-3f       /* Theorem 2 residual */
 #define TOL_PATH_ABS 1e-12f  /* Theorem 2 residual^2 that counts as zero */
 #define TOL_NULL 1e-10f      /* squared norm of a null-space column that counts as zero */
-#define TOL_WARM 1e-2f       /* a cached facet's margin (TOL_WARM^2 = 100 TOL_CLASSIFY) */
+#define TOL_WARM 1e-4f       /* a triple product's margin for the warm start (100 TOL_CLASSIFY) */
 #else
 #define L(x) (x)
 #define SQRT sqrt
@@ -66,7 +64,7 @@
 #define TOL_PATH 1e-07
 #define TOL_PATH_ABS 1e-24
 #define TOL_NULL 1e-20
-#define TOL_WARM 1e-5        /* a cached facet's margin (TOL_WARM^2 = 100 TOL_CLASSIFY) */
+#define TOL_WARM 1e-10       /* a triple product's margin for the warm start (100 TOL_CLASSIFY) */
 #endif
 
 /* ---- small vector helpers ------------------------------------------------ */
@@ -289,7 +287,7 @@ static void low_rank(const cc_real *const *g, const cc_real *len, int n, sink *o
  * Generators shorter than TOL_PARALLEL of the longest add nothing; the others
  * are classified as unit vectors would be (tolerances scaled by their lengths),
  * and the rows are computed from them as given. */
-static int facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
+static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
 {
     cc_real len[CC_CONE_MAX_GEN], c[3], plane[3], big = L(0.0), cn;
     const cc_real *g[CC_CONE_MAX_GEN];
@@ -354,142 +352,102 @@ static int facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
     } else if (pairs == 0) {
         low_rank(g, len, m, out);
     }
-    return m == n && !coplanar && pairs > 0; /* rank 3, no generator dropped */
 }
 
 /* ---- warm start (cc_bounds_cache.h) -----------------------------------------
  *
- * The cache keeps the facets a full enumeration found, when they are the
- * edges of a convex polygon (the cross-section of a pointed cone) that every
- * generator is a vertex of but at most one.  At the next s they are used only
- * if each is verified with a margin: the pair's cross product c is not
- * parallel to within TOL_WARM (|c| > TOL_WARM |g_i| |g_j|) and every other
- * generator lies on the facet's inner side by more than TOL_WARM |c| |g_k|.
- * Then the full enumeration would find exactly these facets, in this order:
- * each passes its test (TOL_WARM > TOL_CLASSIFY); a pair of two vertices not
- * adjacent, or of a vertex a and the interior generator b, has the two
- * neighbours n1, n2 of a on opposite sides of its plane, each at least
- * sin|a n1| sin(angle n1 a b) > TOL_WARM^2 = 100 TOL_CLASSIFY from it (b is
- * TOL_WARM inside the facet a n1: sin|a b| sin(angle n1 a b) > TOL_WARM), so
- * it is rejected; no pair is coplanar and no generator is dropped as short.
- * (Two interior generators are not cached: the argument does not cover the
- * pair of them.)  The rows are computed from the generators as the
- * enumeration computes them, so the interval is the same to the bit. */
+ * For 3 to CC_BOUNDS_CACHE_GEN generators (the paper's scenes: 4 while
+ * moving, one edge per sliding contact and two per fixed one, 6 at rest with
+ * every contact sticking) every decision of the enumeration is the sign of a
+ * triple product: pair (i, j) against generator k tests
+ * d = (g_i x g_j) . g_k, which is +/- det(g_i, g_j, g_k) up to rounding.  When
+ * every det(g_i, g_j, g_k) exceeds TOL_WARM |g_i| |g_j| |g_k| in magnitude
+ * (TOL_WARM = 100 TOL_CLASSIFY, far above the rounding), each d is clear of
+ * its tolerance TOL_CLASSIFY |g_i x g_j| |g_k| (|g_i x g_j| <= |g_i| |g_j|),
+ * no pair is parallel to TOL_PARALLEL (|g_i x g_j| >= |det| / |g_k|), and so
+ * the signs of the C(n, 3) determinants decide every test: which pairs are
+ * facets, which rows are flipped, that no pair is coplanar (the cone is
+ * pointed or the whole space).  The cache keeps the signs and the facets of
+ * an enumeration; a later call whose determinants have the same signs, each
+ * with the margin, and drops no generator as short, gets exactly those facets
+ * from the enumeration, so they are emitted without it, their rows computed
+ * from the generators as the enumeration computes them: the interval is the
+ * same to the bit.  Anything else (more generators, a margin not met, a
+ * change of sign) enumerates and refills the entry. */
 
-/* The enumeration's facets as a cache entry, or an empty entry (n = 0) when
- * they are not such a polygon (rank below 3, a short generator, too few or
- * too many facets, a vertex not of degree 2, more than one interior point). */
-static void record(cc_bounds_cache_dir *rec, const int *idx, int n, int regular)
+/* The signs of the triple products det(g_i, g_j, g_k), i < j < k, of
+ * g = b[idx[0..n-1]] as bits (n from 3 to CC_BOUNDS_CACHE_GEN), or -1 when
+ * one is within the margin or a generator would be dropped as short */
+static long chirotope(const cc_real (*b)[3], const int *idx, int n)
 {
-    int deg[CC_CONE_MAX_GEN] = { 0 }, f, i, verts = 0, ok = regular && rec->nf >= 3 && rec->nf <= n;
-    for (f = 0; ok && f < rec->nf; ++f) {
-        ++deg[(int)rec->fi[f]];
-        ++deg[(int)rec->fj[f]];
-    }
-    for (i = 0; ok && i < n; ++i) {
-        ok = deg[i] == 0 || deg[i] == 2;
-        verts += deg[i] == 2;
-        rec->sel[i] = (signed char)idx[i];
-    }
-    /* or four generators that span the whole space (no facet: nf = 0) */
-    rec->n = (signed char)((ok && verts == rec->nf && n - verts <= 1) || (regular && n == 4 && rec->nf == 0)
-                           ? n : 0);
-}
-
-/* Four generators that span R^3 positively with a margin: the coefficients
- * of 0 = sum lambda_k g_k (Cramer: the triple products of the other three)
- * all of one sign, each above TOL_WARM |g_i| |g_j| |g_k|.  Every pair (i, j)
- * then has the other two on opposite sides of its plane (lambda_k d_k +
- * lambda_l d_l = 0, d = (g_i x g_j) . g), by more than TOL_WARM |g_i x g_j|
- * |g_k|, and is no facet: the enumeration finds none, as cached. */
-static int whole_space(const cc_real *const *g, const cc_real *len)
-{
-    cc_real c[3], e[3], lam[4], m[4];
-    int k, pos = 0, neg = 0;
-    cross3(g[0], g[1], c);
-    cross3(g[2], g[3], e);
-    lam[0] = dot3(e, g[1]);  /* det(g1, g2, g3) */
-    lam[1] = -dot3(e, g[0]); /* -det(g0, g2, g3) */
-    lam[2] = dot3(c, g[3]);  /* det(g0, g1, g3) */
-    lam[3] = -dot3(c, g[2]); /* -det(g0, g1, g2) */
-    m[0] = len[1] * len[2] * len[3];
-    m[1] = len[0] * len[2] * len[3];
-    m[2] = len[0] * len[1] * len[3];
-    m[3] = len[0] * len[1] * len[2];
-    for (k = 0; k < 4; ++k) {
-        pos += lam[k] > TOL_WARM * m[k];
-        neg += lam[k] < -TOL_WARM * m[k];
-    }
-    return pos == 4 || neg == 4;
-}
-
-/* The cached facets of rec verified at the generators b[idx] and streamed to
- * out (1), or out untouched (0: the caller enumerates). */
-static int warm(const cc_real (*b)[3], const int *idx, int n, sink *out, const cc_bounds_cache_dir *rec)
-{
-    cc_real len[CC_CONE_MAX_GEN], rows[CC_CONE_MAX_GEN][3], big = L(0.0), cn;
-    const cc_real *g[CC_CONE_MAX_GEN];
-    int i, f, k;
-    if (rec->n != n) {
-        return 0;
+    cc_real len[CC_CONE_MAX_GEN], c[3], big = L(0.0);
+    long bits = 0;
+    int i, j, k, t = 0;
+    if (n < 3 || n > CC_BOUNDS_CACHE_GEN) {
+        return -1;
     }
     for (i = 0; i < n; ++i) {
-        if (rec->sel[i] != idx[i]) {
-            return 0;
-        }
-        g[i] = b[idx[i]];
-        len[i] = norm3(g[i]);
+        len[i] = norm3(b[idx[i]]);
         if (len[i] > big) {
             big = len[i];
         }
     }
     for (i = 0; i < n; ++i) {
         if (!(len[i] > TOL_PARALLEL * big)) {
-            return 0; /* the enumeration would drop it */
+            return -1; /* the enumeration would drop it */
         }
     }
-    if (rec->nf == 0) {
-        return whole_space(g, len); /* (record: n is 4) */
-    }
-    for (f = 0; f < rec->nf; ++f) {
-        const int a = rec->fi[f], c = rec->fj[f], flip = rec->flip[f];
-        cc_real *r = rows[f], t;
-        cross3(g[a], g[c], r);
-        cn = norm3(r);
-        if (!(cn > TOL_WARM * len[a] * len[c])) {
-            return 0;
-        }
-        t = TOL_WARM * cn;
-        for (k = 0; k < n; ++k) {
-            const cc_real d = r[0] * g[k][0] + r[1] * g[k][1] + r[2] * g[k][2];
-            if (k != a && k != c && !(flip ? d > t * len[k] : d < -t * len[k])) {
-                return 0;
+    for (i = 0; i < n; ++i) {
+        for (j = i + 1; j + 1 < n; ++j) {
+            const cc_real lij = TOL_WARM * len[i] * len[j];
+            cross3(b[idx[i]], b[idx[j]], c);
+            for (k = j + 1; k < n; ++k, ++t) {
+                const cc_real d = dot3(c, b[idx[k]]);
+                if (!(FABS(d) > lij * len[k])) {
+                    return -1;
+                }
+                bits |= (long)(d > L(0.0)) << t;
             }
         }
-        unit_row(r, cn, flip);
     }
-    for (f = 0; f < rec->nf; ++f) {
-        emit(out, rows[f], 0);
-    }
-    return 1;
+    return bits;
 }
 
-/* The facets of cone(b[idx]) streamed to out, from the cache's entry when it
- * verifies, else enumerated (and the entry refilled) */
+/* The facets of cone(b[idx]) streamed to out, from the cache's entry when the
+ * signs match, else enumerated (and the entry refilled) */
 static void cached_facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
                           int direction)
 {
     cc_bounds_cache_dir *rec = &cache->dir[direction + 1];
-    if (warm(b, idx, n, out, rec)) {
+    const long bits = chirotope(b, idx, n);
+    int f, i, same = bits >= 0 && rec->n == n && rec->signs == bits;
+    for (i = 0; same && i < n; ++i) {
+        same = rec->sel[i] == idx[i];
+    }
+    if (same) {
         ++cache->hits;
+        for (f = 0; f < rec->nf; ++f) {
+            cc_real c[3], cn;
+            cross3(b[idx[(int)rec->fi[f]]], b[idx[(int)rec->fj[f]]], c);
+            cn = norm3(c);
+            unit_row(c, cn, rec->flip[f]);
+            bound_row(out, c, 0); /* (the cache serves the intervals only: no other sink) */
+        }
         return;
     }
     ++cache->misses;
     rec->n = 0;
     rec->nf = 0;
     out->rec = rec;
-    record(rec, idx, n, facets(b, idx, n, out));
+    facets(b, idx, n, out);
     out->rec = 0;
+    if (bits >= 0 && rec->nf <= CC_CONE_MAX_GEN) { /* the margins hold: these are the facets of the signs */
+        rec->n = (signed char)n;
+        rec->signs = bits;
+        for (i = 0; i < n; ++i) {
+            rec->sel[i] = (signed char)idx[i];
+        }
+    }
 }
 
 /* the enumeration alone (the uncached calls: none of the warm start's code is linked for them) */
@@ -498,7 +456,7 @@ static void plain_facets(const cc_real (*b)[3], const int *idx, int n, sink *out
 {
     (void)cache;
     (void)direction;
-    (void)facets(b, idx, n, out);
+    facets(b, idx, n, out);
 }
 
 typedef void (*facets_fn)(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
@@ -518,7 +476,7 @@ int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)
     r.rows = rows;
     r.eq = eq;
     r.cap = cap;
-    (void)facets(b, idx, n, &c);
+    facets(b, idx, n, &c);
     *n_rows = r.n;
     return r.overflow ? CC_CONE_BAD_ARG : CC_CONE_OK;
 }
@@ -555,7 +513,7 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
 static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
                     cc_bounds_cache *cache, facets_fn fac, cc_real *lo, cc_real *hi)
 {
-    sink c = { 0 };
+    sink c; /* every field set below */
     int idx[CC_CONE_MAX_GEN], n, i;
     cc_real slack;
     const cc_real sd2 = sd * sd;
@@ -568,6 +526,9 @@ static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_
     c.s1 = norm3(c.v1);
     c.s23 = norm3(v[1]) * sd2 + norm3(v[2]) + c.s1 * theta;
     c.empty = 0;
+    c.other = 0;
+    c.aux = 0;
+    c.rec = 0;
     n = cc_cone_select(k, direction, idx);
     fac(k->b, idx, n, &c, cache, direction);
     if (c.empty) {
@@ -855,7 +816,7 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
     rb.cap = cap;
     n = cc_cone_select(k, direction, idx);
     for (rb.eq_pass = 0; rb.eq_pass < 2; ++rb.eq_pass) { /* inequality rows first */
-        (void)facets(k->b, idx, n, &c);
+        facets(k->b, idx, n, &c);
     }
     null_rows(k, &rb);
     *n_rows = rb.n;

@@ -18,8 +18,10 @@
 #define kin_at kin_at_f32
 #define begin begin_f32
 #define prep_set prep_set_f32
+#define params_ok params_ok_f32
 #define plain_cone plain_cone_f32
 #define bounds_at bounds_at_f32
+#define bounds_checked bounds_checked_f32
 #define cone_fn cone_fn_f32
 #define scratch_n scratch_n_f32
 #define L(x) (x##f)
@@ -51,6 +53,30 @@ static const cc_real *field_c(const void *pp, size_t off)
 }
 
 
+/* The checks of cc_cone_check_params and cc_cone_margins in one pass, on
+ * values whose parameters are finite (all[]): v[0..npos-1] positive and
+ * finite, v[npos..nchecks-1] friction angles in [0, pi/2), the friction
+ * margin delta >= 0 and below each contact's angle v[npos + c], each f_min
+ * finite and >= 0.  Every failure is BAD_PARAM, as theirs; *any: a margin is
+ * set. */
+static int params_ok(const cc_scene_desc *d, const cc_real *all, const cc_real *v, const cc_real *fmin, int *any)
+{
+    const cc_real delta = all[d->idelta];
+    int i, bad = !(delta >= L(0.0)), nz = delta != L(0.0);
+    for (i = 0; i < d->npos; ++i) {
+        bad |= !(v[i] > L(0.0) && isfinite(v[i]));
+    }
+    for (; i < d->nchecks; ++i) {
+        bad |= !(v[i] >= L(0.0) && v[i] < L(1.5707963267948966));
+    }
+    for (i = 0; i < d->ncontact; ++i) {
+        bad |= !(fmin[i] >= L(0.0) && isfinite(fmin[i]) && v[d->npos + i] - delta >= L(0.0));
+        nz |= fmin[i] != L(0.0);
+    }
+    *any = nz;
+    return bad ? CC_CONE_BAD_PARAM : OK;
+}
+
 /* The checks of a parameter set (the statuses of cc_scene_range, in its
  * order) and, when they pass, the set prepared in pp.  The margins' mixing
  * coefficients mg (a cos, and a sin per contact with a friction margin) are
@@ -65,8 +91,7 @@ static int prep_set(const cc_scene_desc *d, const void *p, void *pp, cc_real *w,
     if (!cc_cone_finite(all, d->nall)) {
         return NONFINITE;
     }
-    st = cc_cone_check_params(v, d->npos, d->nchecks); /* positive, then friction angles in [0, pi/2) */
-    st = st != OK ? st : cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact, 0, &any);
+    st = params_ok(d, all, v, fmin, &any);
     if (st != OK || !pp) {
         return st;
     }
@@ -235,6 +260,9 @@ static int plain_cone(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_
 static int bounds_at(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
                      cc_bounds_cache *cache, cone_fn cone, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2],
                      int *n);
+static int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+                          cc_bounds_cache *cache, cone_fn cone, cc_real *w,
+                          cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
 
 int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
                              cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
@@ -252,8 +280,6 @@ static int bounds_at(const cc_scene_desc *d, const void *pp, int mode, cc_real s
                      cc_bounds_cache *cache, cone_fn cone, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2],
                      int *n)
 {
-    cc_cone_kin view;
-    int st;
     if (!pp || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
         return BAD_ARG;
     }
@@ -261,7 +287,16 @@ static int bounds_at(const cc_scene_desc *d, const void *pp, int mode, cc_real s
     if (!isfinite(s) || !isfinite(sd * sd)) {
         return NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
-    st = kin_at(d, pp, s, w, &view);
+    return bounds_checked(d, pp, mode, s, sd, cache, cone, w, lohi, n);
+}
+
+/* bounds_at once its arguments are checked */
+static int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+                          cc_bounds_cache *cache, cone_fn cone, cc_real *w,
+                          cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    cc_cone_kin view;
+    int st = kin_at(d, pp, s, w, &view);
     if (st == OK) {
         st = cone(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd, *field_c(pp, d->off_theta), cache, lohi,
                   n);
@@ -281,7 +316,7 @@ int cc_scene_bounds(const cc_scene_desc *d, const void *p, void *pp, int mode, c
         return NONFINITE;
     }
     st = begin(d, p, s, pp, w);
-    return st != OK ? st : cc_scene_bounds_prepared(d, pp, mode, s, sd, w, lohi, n);
+    return st != OK ? st : bounds_checked(d, pp, mode, s, sd, 0, plain_cone, w, lohi, n);
 }
 
 int cc_scene_path(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real *q, cc_real *dq,

@@ -1,7 +1,11 @@
 """The warm start of the bounds (runtime/cc_bounds_cache.h, issue 12 item 6):
 NAME_bounds_cached / cc_cone_bounds_cached give bitwise the results of the
 uncached calls, and the plans made through the cached adaptor are bitwise the
-plans of today's prepared adaptor.
+plans of today's prepared adaptor.  (The cache keeps a cone's facets with the
+signs of its generators' triple products; a later cone with the same signs,
+each clear of zero by TOL_WARM, gets them without the enumeration.  The
+near-degenerate cones below put a triple product on either side of that
+margin.)
 
 - cone level, double and float: every cone of tests/test_cc_cone.py (random,
   pointed, rank 2, a line, a ray, zero and duplicated generators, half and
@@ -57,9 +61,10 @@ def near_degenerate(rng):
 def walk_cases():
     rng = np.random.default_rng(12)
     cases = tc.EVEN + near_degenerate(rng)
-    # six generators (consistent mode at rest: the three edge sets)
+    # six generators (consistent mode at rest: every contact sticking), and eight (never cached)
     for i in range(3):
         cases.append((f"six-{i}", rng.normal(size=(3, 6)) + np.array([[0], [0], [2.0]])))
+    cases.append(("eight", rng.normal(size=(3, 8)) + np.array([[0], [0], [2.0]])))
     return cases
 
 
@@ -261,5 +266,4 @@ def test_every_scene_cached_walk_is_bitwise_the_prepared(scene):
     f = out.split()
     calls, differ, hits = int(f[2]), int(f[4]), int(f[6])
     assert differ == 0, out
-    if scene != "squeeze":  # squeeze's two opposed grasps: its cone is no pointed polygon, never cached
-        assert hits > 0.3 * calls, out
+    assert hits > 0.5 * calls, out
