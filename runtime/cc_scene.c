@@ -61,16 +61,16 @@ static const cc_real *field_c(const void *pp, size_t off)
  * set. */
 static int params_ok(const cc_scene_desc *d, const cc_real *all, const cc_real *v, const cc_real *fmin, int *any)
 {
-    const cc_real delta = all[d->idelta];
+    const cc_real delta = all[d->idelta], inf = (cc_real)HUGE_VAL; /* (x < inf: x finite or -inf, not NaN) */
     int i, bad = !(delta >= L(0.0)), nz = delta != L(0.0);
     for (i = 0; i < d->npos; ++i) {
-        bad |= !(v[i] > L(0.0) && isfinite(v[i]));
+        bad |= !(v[i] > L(0.0) && v[i] < inf);
     }
     for (; i < d->nchecks; ++i) {
         bad |= !(v[i] >= L(0.0) && v[i] < L(1.5707963267948966));
     }
     for (i = 0; i < d->ncontact; ++i) {
-        bad |= !(fmin[i] >= L(0.0) && isfinite(fmin[i]) && v[d->npos + i] - delta >= L(0.0));
+        bad |= !(fmin[i] >= L(0.0) && fmin[i] < inf && v[d->npos + i] - delta >= L(0.0));
         nz |= fmin[i] != L(0.0);
     }
     *any = nz;
