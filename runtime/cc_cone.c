@@ -32,6 +32,9 @@
 #define sink sink_f32
 #define rowbuf rowbuf_f32
 #define chirotope chirotope_f32
+#define cached_row cached_row_f32
+#define rowlog rowlog_f32
+#define log_row log_row_f32
 #define interval interval_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
@@ -107,7 +110,6 @@ struct sink {
     cc_real lo, hi;
     cc_real s1, s23;               /* scales */
     int empty;
-    cc_bounds_cache_dir *rec;      /* non-NULL: facets notes its facets there (the warm start) */
 };
 
 /* where other puts the rows: a list of object-space rows, or contact-space rows nv P of one pass */
@@ -200,6 +202,10 @@ static void list(sink *s, const cc_real nv[3], int eq)
     }
 }
 
+/* (one out-of-line copy, bound_row inlined in it, whatever the callers: flash) */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
 static void emit(sink *c, const cc_real nv[3], int eq)
 {
     if (c->other) {
@@ -319,15 +325,6 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
             unit_row(c, cn, s == 1);
             if (s != 0) {
                 emit(out, c, 0);
-                if (out->rec) { /* (positions in g: those of idx while m == n) */
-                    cc_bounds_cache_dir *rec = out->rec;
-                    if (rec->nf < CC_CONE_MAX_GEN) {
-                        rec->fi[rec->nf] = (signed char)i;
-                        rec->fj[rec->nf] = (signed char)j;
-                        rec->flip[rec->nf] = (signed char)(s == 1);
-                    }
-                    ++rec->nf;
-                }
             } else if (!coplanar) {
                 plane[0] = c[0];
                 plane[1] = c[1];
@@ -413,41 +410,103 @@ static long chirotope(const cc_real (*b)[3], const int *idx, int n)
     return bits;
 }
 
+/* A facet row of the cache's entry, as the enumeration computes it: the
+ * unit cross product of the pair, negated with flip */
+static void cached_row(const cc_real (*b)[3], const int *idx, const cc_bounds_cache_dir *rec, int f, cc_real c[3])
+{
+    cross3(b[idx[(int)rec->fi[f]]], b[idx[(int)rec->fj[f]]], c);
+    unit_row(c, norm3(c), rec->flip[f]);
+}
+
+/* The rows of an enumeration on their way to the interval (cached_facets
+ * collects them in aux: at most CC_CONE_MAX_GEN inequality rows, else none) */
+typedef struct {
+    cc_real rows[CC_CONE_MAX_GEN][3];
+    int n;
+} rowlog;
+
+static void log_row(sink *c, const cc_real nv[3], int eq)
+{
+    rowlog *r = (rowlog *)c->aux;
+    c->other = 0; /* the row to the interval, then back to this log */
+    emit(c, nv, eq);
+    c->other = log_row;
+    if (eq || r->n >= CC_CONE_MAX_GEN) {
+        r->n = CC_CONE_MAX_GEN + 1; /* not a pointed cone's facets: not cached */
+        return;
+    }
+    r->rows[r->n][0] = nv[0];
+    r->rows[r->n][1] = nv[1];
+    r->rows[r->n][2] = nv[2];
+    ++r->n;
+}
+
 /* The facets of cone(b[idx]) streamed to out, from the cache's entry when the
- * signs match, else enumerated (and the entry refilled) */
+ * signs match, else enumerated: then each row of the enumeration is matched
+ * to its pair (the two generators nearest its plane; the flip from the sign),
+ * and the entry is refilled only when every row is recomputed from its pair
+ * bit for bit */
 static void cached_facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
                           int direction)
 {
     cc_bounds_cache_dir *rec = &cache->dir[direction + 1];
     const long bits = chirotope(b, idx, n);
-    int f, i, same = bits >= 0 && rec->n == n && rec->signs == bits;
+    rowlog log;
+    cc_real c[3];
+    int f, i, k, same = bits >= 0 && rec->n == n && rec->signs == bits;
     for (i = 0; same && i < n; ++i) {
         same = rec->sel[i] == idx[i];
     }
     if (same) {
         ++cache->hits;
         for (f = 0; f < rec->nf; ++f) {
-            cc_real c[3], cn;
-            cross3(b[idx[(int)rec->fi[f]]], b[idx[(int)rec->fj[f]]], c);
-            cn = norm3(c);
-            unit_row(c, cn, rec->flip[f]);
-            bound_row(out, c, 0); /* (the cache serves the intervals only: no other sink) */
+            cached_row(b, idx, rec, f, c);
+            emit(out, c, 0);
         }
         return;
     }
     ++cache->misses;
     rec->n = 0;
-    rec->nf = 0;
-    out->rec = rec;
+    log.n = 0;
+    out->other = log_row;
+    out->aux = &log;
     facets(b, idx, n, out);
-    out->rec = 0;
-    if (bits >= 0 && rec->nf <= CC_CONE_MAX_GEN) { /* the margins hold: these are the facets of the signs */
-        rec->n = (signed char)n;
-        rec->signs = bits;
-        for (i = 0; i < n; ++i) {
-            rec->sel[i] = (signed char)idx[i];
+    out->other = 0;
+    out->aux = 0;
+    if (bits < 0 || log.n > CC_CONE_MAX_GEN) {
+        return; /* a margin not met, or rows no pointed cone has */
+    }
+    for (f = 0; f < log.n; ++f) {
+        const cc_real *r = log.rows[f];
+        cc_real dmin[2] = { L(-1.0), L(-1.0) };
+        int at[2] = { 0, 0 };
+        for (k = 0; k < n; ++k) { /* the two generators nearest the row's plane (relative distance) */
+            const cc_real dk = FABS(dot3(r, b[idx[k]])) / norm3(b[idx[k]]);
+            if (dmin[0] < L(0.0) || dk < dmin[0]) {
+                dmin[1] = dmin[0];
+                at[1] = at[0];
+                dmin[0] = dk;
+                at[0] = k;
+            } else if (dmin[1] < L(0.0) || dk < dmin[1]) {
+                dmin[1] = dk;
+                at[1] = k;
+            }
+        }
+        rec->fi[f] = (signed char)(at[0] < at[1] ? at[0] : at[1]);
+        rec->fj[f] = (signed char)(at[0] < at[1] ? at[1] : at[0]);
+        cross3(b[idx[(int)rec->fi[f]]], b[idx[(int)rec->fj[f]]], c);
+        rec->flip[f] = (signed char)(dot3(c, r) < L(0.0));
+        cached_row(b, idx, rec, f, c);
+        if (c[0] != r[0] || c[1] != r[1] || c[2] != r[2]) {
+            return; /* not this pair's row to the bit: not cached */
         }
     }
+    rec->nf = (signed char)log.n;
+    rec->signs = bits;
+    for (i = 0; i < n; ++i) {
+        rec->sel[i] = (signed char)idx[i];
+    }
+    rec->n = (signed char)n;
 }
 
 /* the enumeration alone (the uncached calls: none of the warm start's code is linked for them) */
@@ -528,7 +587,6 @@ static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_
     c.empty = 0;
     c.other = 0;
     c.aux = 0;
-    c.rec = 0;
     n = cc_cone_select(k, direction, idx);
     fac(k->b, idx, n, &c, cache, direction);
     if (c.empty) {

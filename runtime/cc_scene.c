@@ -18,7 +18,6 @@
 #define kin_at kin_at_f32
 #define begin begin_f32
 #define prep_set prep_set_f32
-#define params_ok params_ok_f32
 #define plain_cone plain_cone_f32
 #define bounds_at bounds_at_f32
 #define bounds_checked bounds_checked_f32
@@ -53,30 +52,6 @@ static const cc_real *field_c(const void *pp, size_t off)
 }
 
 
-/* The checks of cc_cone_check_params and cc_cone_margins in one pass, on
- * values whose parameters are finite (all[]): v[0..npos-1] positive and
- * finite, v[npos..nchecks-1] friction angles in [0, pi/2), the friction
- * margin delta >= 0 and below each contact's angle v[npos + c], each f_min
- * finite and >= 0.  Every failure is BAD_PARAM, as theirs; *any: a margin is
- * set. */
-static int params_ok(const cc_scene_desc *d, const cc_real *all, const cc_real *v, const cc_real *fmin, int *any)
-{
-    const cc_real delta = all[d->idelta], inf = (cc_real)HUGE_VAL; /* (x < inf: x finite or -inf, not NaN) */
-    int i, bad = !(delta >= L(0.0)), nz = delta != L(0.0);
-    for (i = 0; i < d->npos; ++i) {
-        bad |= !(v[i] > L(0.0) && v[i] < inf);
-    }
-    for (; i < d->nchecks; ++i) {
-        bad |= !(v[i] >= L(0.0) && v[i] < L(1.5707963267948966));
-    }
-    for (i = 0; i < d->ncontact; ++i) {
-        bad |= !(fmin[i] >= L(0.0) && fmin[i] < inf && v[d->npos + i] - delta >= L(0.0));
-        nz |= fmin[i] != L(0.0);
-    }
-    *any = nz;
-    return bad ? CC_CONE_BAD_PARAM : OK;
-}
-
 /* The checks of a parameter set (the statuses of cc_scene_range, in its
  * order) and, when they pass, the set prepared in pp.  The margins' mixing
  * coefficients mg (a cos, and a sin per contact with a friction margin) are
@@ -91,7 +66,8 @@ static int prep_set(const cc_scene_desc *d, const void *p, void *pp, cc_real *w,
     if (!cc_cone_finite(all, d->nall)) {
         return NONFINITE;
     }
-    st = params_ok(d, all, v, fmin, &any);
+    st = cc_cone_check_params(v, d->npos, d->nchecks); /* positive, then friction angles in [0, pi/2) */
+    st = st != OK ? st : cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact, 0, &any);
     if (st != OK || !pp) {
         return st;
     }
