@@ -15,7 +15,8 @@
  * - with status OK every output is finite (never a silent NaN);
  * - bounds: OK means 1..3 disjoint sorted intervals inside [-Theta, Theta];
  *   INFEASIBLE means n_out = 0 (the clipping to [-Theta, Theta] is checked by the LP tests);
- * - cone: 0 <= n_eq_rows <= n_rows <= FA_MAX_ROWS, n_eq_rows even.
+ * - cone: 0 <= n_eq_rows <= n_rows <= FA_MAX_ROWS, n_eq_rows even;
+ * - bounds_cached (the warm start) gives bitwise bounds_prepared's results and status.
  */
 #include <math.h>
 #include <stdint.h>
@@ -188,6 +189,26 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 CHECK(isfinite(iv[k].lo) && isfinite(iv[k].hi) && iv[k].lo <= iv[k].hi);
                 if (k > 0) {
                     CHECK(iv[k - 1].hi < iv[k].lo);
+                }
+            }
+        }
+    }
+    {
+        /* the warm start: bitwise the prepared call, at s and a few points after it (one cache) */
+        F(prepared) pp;
+        cc_bounds_cache cache;
+        memset(&cache, 0, sizeof cache);
+        if (F(prepare)(&p, &pp) == 0) {
+            int j;
+            for (j = 0; j < 4; ++j) {
+                F(interval) a[M(MAX_INTERVALS)], b[M(MAX_INTERVALS)];
+                int na = -1, nb = -1, sa, sb;
+                const real sj = s + (real)j * (real)1e-3 * (pp.s_max - pp.s_min);
+                sa = F(bounds_prepared)(&pp, mode, sj, sd, a, &na);
+                sb = F(bounds_cached)(&pp, &cache, mode, sj, sd, b, &nb);
+                CHECK(sa == sb && na == nb);
+                if (sa == 0) {
+                    CHECK(memcmp(a, b, sizeof a[0] * (size_t)na) == 0);
                 }
             }
         }
