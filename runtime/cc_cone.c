@@ -21,12 +21,21 @@
 #define unit_row unit_row_f32
 #define low_rank low_rank_f32
 #define facets facets_f32
+#define cached_facets cached_facets_f32
+#define plain_facets plain_facets_f32
+#define bounds_with bounds_with_f32
+#define facets_fn facets_fn_f32
 #define at_rest at_rest_f32
 #define in_range in_range_f32
 #define singular singular_f32
 #define null_rows null_rows_f32
 #define sink sink_f32
 #define rowbuf rowbuf_f32
+#define chirotope chirotope_f32
+#define cached_row cached_row_f32
+#define rowlog rowlog_f32
+#define log_row log_row_f32
+#define interval interval_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
 #define SIN sinf
@@ -42,6 +51,7 @@
 #define TOL_PATH 1e-3f       /* Theorem 2 residual */
 #define TOL_PATH_ABS 1e-12f  /* Theorem 2 residual^2 that counts as zero */
 #define TOL_NULL 1e-10f      /* squared norm of a null-space column that counts as zero */
+#define TOL_WARM 1e-4f       /* a triple product's margin for the warm start (100 TOL_CLASSIFY) */
 #else
 #define L(x) (x)
 #define SQRT sqrt
@@ -57,6 +67,7 @@
 #define TOL_PATH 1e-07
 #define TOL_PATH_ABS 1e-24
 #define TOL_NULL 1e-20
+#define TOL_WARM 1e-10       /* a triple product's margin for the warm start (100 TOL_CLASSIFY) */
 #endif
 
 /* ---- small vector helpers ------------------------------------------------ */
@@ -191,6 +202,10 @@ static void list(sink *s, const cc_real nv[3], int eq)
     }
 }
 
+/* (one out-of-line copy, bound_row inlined in it, whatever the callers: flash) */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
 static void emit(sink *c, const cc_real nv[3], int eq)
 {
     if (c->other) {
@@ -336,6 +351,176 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
     }
 }
 
+/* ---- warm start (cc_bounds_cache.h) -----------------------------------------
+ *
+ * For 3 to CC_BOUNDS_CACHE_GEN generators (the paper's scenes: 4 while
+ * moving, one edge per sliding contact and two per fixed one, 6 at rest with
+ * every contact sticking) every decision of the enumeration is the sign of a
+ * triple product: pair (i, j) against generator k tests
+ * d = (g_i x g_j) . g_k, which is +/- det(g_i, g_j, g_k) up to rounding.  When
+ * every det(g_i, g_j, g_k) exceeds TOL_WARM |g_i| |g_j| |g_k| in magnitude
+ * (TOL_WARM = 100 TOL_CLASSIFY, far above the rounding), each d is clear of
+ * its tolerance TOL_CLASSIFY |g_i x g_j| |g_k| (|g_i x g_j| <= |g_i| |g_j|),
+ * no pair is parallel to TOL_PARALLEL (|g_i x g_j| >= |det| / |g_k|), and so
+ * the signs of the C(n, 3) determinants decide every test: which pairs are
+ * facets, which rows are flipped, that no pair is coplanar (the cone is
+ * pointed or the whole space).  The cache keeps the signs and the facets of
+ * an enumeration; a later call whose determinants have the same signs, each
+ * with the margin, and drops no generator as short, gets exactly those facets
+ * from the enumeration, so they are emitted without it, their rows computed
+ * from the generators as the enumeration computes them: the interval is the
+ * same to the bit.  Anything else (more generators, a margin not met, a
+ * change of sign) enumerates and refills the entry. */
+
+/* The signs of the triple products det(g_i, g_j, g_k), i < j < k, of
+ * g = b[idx[0..n-1]] as bits (n from 3 to CC_BOUNDS_CACHE_GEN), or -1 when
+ * one is within the margin or a generator would be dropped as short */
+static long chirotope(const cc_real (*b)[3], const int *idx, int n)
+{
+    cc_real len[CC_CONE_MAX_GEN], c[3], big = L(0.0);
+    long bits = 0;
+    int i, j, k, t = 0;
+    if (n < 3 || n > CC_BOUNDS_CACHE_GEN) {
+        return -1;
+    }
+    for (i = 0; i < n; ++i) {
+        len[i] = norm3(b[idx[i]]);
+        if (len[i] > big) {
+            big = len[i];
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        if (!(len[i] > TOL_PARALLEL * big)) {
+            return -1; /* the enumeration would drop it */
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        for (j = i + 1; j + 1 < n; ++j) {
+            const cc_real lij = TOL_WARM * len[i] * len[j];
+            cross3(b[idx[i]], b[idx[j]], c);
+            for (k = j + 1; k < n; ++k, ++t) {
+                const cc_real d = dot3(c, b[idx[k]]);
+                if (!(FABS(d) > lij * len[k])) {
+                    return -1;
+                }
+                bits |= (long)(d > L(0.0)) << t;
+            }
+        }
+    }
+    return bits;
+}
+
+/* A facet row of the cache's entry, as the enumeration computes it: the
+ * unit cross product of the pair, negated with flip */
+static void cached_row(const cc_real (*b)[3], const int *idx, const cc_bounds_cache_dir *rec, int f, cc_real c[3])
+{
+    cross3(b[idx[(int)rec->fi[f]]], b[idx[(int)rec->fj[f]]], c);
+    unit_row(c, norm3(c), rec->flip[f]);
+}
+
+/* The rows of an enumeration on their way to the interval (cached_facets
+ * collects them in aux: at most CC_CONE_MAX_GEN inequality rows, else none) */
+typedef struct {
+    cc_real rows[CC_CONE_MAX_GEN][3];
+    int n;
+} rowlog;
+
+static void log_row(sink *c, const cc_real nv[3], int eq)
+{
+    rowlog *r = (rowlog *)c->aux;
+    c->other = 0; /* the row to the interval, then back to this log */
+    emit(c, nv, eq);
+    c->other = log_row;
+    if (eq || r->n >= CC_CONE_MAX_GEN) {
+        r->n = CC_CONE_MAX_GEN + 1; /* not a pointed cone's facets: not cached */
+        return;
+    }
+    r->rows[r->n][0] = nv[0];
+    r->rows[r->n][1] = nv[1];
+    r->rows[r->n][2] = nv[2];
+    ++r->n;
+}
+
+/* The facets of cone(b[idx]) streamed to out, from the cache's entry when the
+ * signs match, else enumerated: then each row of the enumeration is matched
+ * to its pair (the two generators nearest its plane; the flip from the sign),
+ * and the entry is refilled only when every row is recomputed from its pair
+ * bit for bit */
+static void cached_facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
+                          int direction)
+{
+    cc_bounds_cache_dir *rec = &cache->dir[direction + 1];
+    const long bits = chirotope(b, idx, n);
+    rowlog log;
+    cc_real c[3];
+    int f, i, k, same = bits >= 0 && rec->n == n && rec->signs == bits;
+    for (i = 0; same && i < n; ++i) {
+        same = rec->sel[i] == idx[i];
+    }
+    if (same) {
+        ++cache->hits;
+        for (f = 0; f < rec->nf; ++f) {
+            cached_row(b, idx, rec, f, c);
+            emit(out, c, 0);
+        }
+        return;
+    }
+    ++cache->misses;
+    rec->n = 0;
+    log.n = 0;
+    out->other = log_row;
+    out->aux = &log;
+    facets(b, idx, n, out);
+    out->other = 0;
+    out->aux = 0;
+    if (bits < 0 || log.n > CC_CONE_MAX_GEN) {
+        return; /* a margin not met, or rows no pointed cone has */
+    }
+    for (f = 0; f < log.n; ++f) {
+        const cc_real *r = log.rows[f];
+        cc_real dmin[2] = { L(-1.0), L(-1.0) };
+        int at[2] = { 0, 0 };
+        for (k = 0; k < n; ++k) { /* the two generators nearest the row's plane (relative distance) */
+            const cc_real dk = FABS(dot3(r, b[idx[k]])) / norm3(b[idx[k]]);
+            if (dmin[0] < L(0.0) || dk < dmin[0]) {
+                dmin[1] = dmin[0];
+                at[1] = at[0];
+                dmin[0] = dk;
+                at[0] = k;
+            } else if (dmin[1] < L(0.0) || dk < dmin[1]) {
+                dmin[1] = dk;
+                at[1] = k;
+            }
+        }
+        rec->fi[f] = (signed char)(at[0] < at[1] ? at[0] : at[1]);
+        rec->fj[f] = (signed char)(at[0] < at[1] ? at[1] : at[0]);
+        cross3(b[idx[(int)rec->fi[f]]], b[idx[(int)rec->fj[f]]], c);
+        rec->flip[f] = (signed char)(dot3(c, r) < L(0.0));
+        cached_row(b, idx, rec, f, c);
+        if (c[0] != r[0] || c[1] != r[1] || c[2] != r[2]) {
+            return; /* not this pair's row to the bit: not cached */
+        }
+    }
+    rec->nf = (signed char)log.n;
+    rec->signs = bits;
+    for (i = 0; i < n; ++i) {
+        rec->sel[i] = (signed char)idx[i];
+    }
+    rec->n = (signed char)n;
+}
+
+/* the enumeration alone (the uncached calls: none of the warm start's code is linked for them) */
+static void plain_facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
+                         int direction)
+{
+    (void)cache;
+    (void)direction;
+    facets(b, idx, n, out);
+}
+
+typedef void (*facets_fn)(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
+                          int direction);
+
 int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)[3], int *eq, int cap,
                    int *n_rows)
 {
@@ -375,10 +560,19 @@ int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN]
     return n;
 }
 
+static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
+                    cc_bounds_cache *cache, facets_fn fac, cc_real *lo, cc_real *hi);
+
 int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
                      cc_real *lo, cc_real *hi)
 {
-    sink c = { 0 };
+    return interval(k, v, sd, theta, direction, 0, plain_facets, lo, hi);
+}
+
+static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
+                    cc_bounds_cache *cache, facets_fn fac, cc_real *lo, cc_real *hi)
+{
+    sink c; /* every field set below */
     int idx[CC_CONE_MAX_GEN], n, i;
     cc_real slack;
     const cc_real sd2 = sd * sd;
@@ -391,8 +585,10 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
     c.s1 = norm3(c.v1);
     c.s23 = norm3(v[1]) * sd2 + norm3(v[2]) + c.s1 * theta;
     c.empty = 0;
+    c.other = 0;
+    c.aux = 0;
     n = cc_cone_select(k, direction, idx);
-    facets(k->b, idx, n, &c);
+    fac(k->b, idx, n, &c, cache, direction);
     if (c.empty) {
         return 0;
     }
@@ -410,22 +606,22 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
 
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
  * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
-static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
-                   cc_real out[CC_CONE_MAX_INTERVALS][2], int *n_out)
+static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta, cc_bounds_cache *cache,
+                   facets_fn fac, cc_real out[CC_CONE_MAX_INTERVALS][2], int *n_out)
 {
     cc_real piece[3][2], lo, hi;
     int n = 0, i;
-    if (cc_cone_interval(k, v, L(0.0), theta, -1, &lo, &hi) && lo <= L(0.0)) {
+    if (interval(k, v, L(0.0), theta, -1, cache, fac, &lo, &hi) && lo <= L(0.0)) {
         piece[n][0] = lo;
         piece[n][1] = hi < L(0.0) ? hi : L(0.0);
         ++n;
     }
-    if (cc_cone_interval(k, v, L(0.0), theta, 0, &lo, &hi) && lo <= L(0.0) && hi >= L(0.0)) {
+    if (interval(k, v, L(0.0), theta, 0, cache, fac, &lo, &hi) && lo <= L(0.0) && hi >= L(0.0)) {
         piece[n][0] = L(0.0);
         piece[n][1] = L(0.0);
         ++n;
     }
-    if (cc_cone_interval(k, v, L(0.0), theta, 1, &lo, &hi) && hi >= L(0.0)) {
+    if (interval(k, v, L(0.0), theta, 1, cache, fac, &lo, &hi) && hi >= L(0.0)) {
         piece[n][0] = lo > L(0.0) ? lo : L(0.0);
         piece[n][1] = hi;
         ++n;
@@ -450,8 +646,23 @@ static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
     return *n_out > 0 ? CC_CONE_OK : CC_CONE_INFEASIBLE;
 }
 
+static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                       cc_bounds_cache *cache, facets_fn fac, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
+
 int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                    cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    return bounds_with(k, v, mode, sd, theta, 0, plain_facets, lohi, n);
+}
+
+int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                          cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    return bounds_with(k, v, mode, sd, theta, cache, cache ? cached_facets : plain_facets, lohi, n);
+}
+
+static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                       cc_bounds_cache *cache, facets_fn fac, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     cc_real lo, hi;
     if (!k || !v || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
@@ -460,7 +671,7 @@ int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_rea
     *n = 0;
     if (mode == CC_CONE_MODE_PAPER || sd != L(0.0)) {
         int direction = (mode == CC_CONE_MODE_PAPER || sd > L(0.0)) ? 1 : -1;
-        if (!cc_cone_interval(k, v, sd, theta, direction, &lo, &hi)) {
+        if (!interval(k, v, sd, theta, direction, cache, fac, &lo, &hi)) {
             return CC_CONE_INFEASIBLE;
         }
         if (!ISFINITE(lo) || !ISFINITE(hi)) {
@@ -471,7 +682,7 @@ int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_rea
         *n = 1;
         return CC_CONE_OK;
     }
-    return at_rest(k, v, theta, lohi, n);
+    return at_rest(k, v, theta, cache, fac, lohi, n);
 }
 
 /* ---- G_c: Gram matrix, object-space terms ---------------------------------- */
