@@ -261,8 +261,9 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     all_fields = [p.name for p in sc.params] + ["margin_delta"] + [g.field for g in margins]
     check_lines = [f"all[{i}] = p->{f};" for i, f in enumerate(all_fields)] + blocks["pchk"].lines
     check_lines += [f"fmin[{i}] = {v};" for i, v in enumerate(fmin_init)]
-    defaults = [lit(p.default) for p in sc.params] + [lit(0)] * (1 + len(margins))
-    field_rows = _rows(all_fields)
+    # margin_fmax (the force cap, cc_lp.h) last and outside `all`: +inf is allowed (no cap)
+    defaults = [lit(p.default) for p in sc.params] + [lit(0)] * (2 + len(margins))
+    field_rows = _rows(all_fields + ["margin_fmax"])
     param_fields = [f"{ctype} {field_rows[0]}"] + [f"    {r}" for r in field_rows[1:]]
     param_fields[-1] += ";"
     desc_sizes = [nq, m, len(sc.contacts), len(slide), K, len(taus), len(reach), nall, nparams, npos, len(checks),

@@ -6,6 +6,8 @@
 
 #include <math.h>
 
+#include "cc_lp.h"
+
 #ifdef CC_CONE_SINGLE
 /* file-scope names of the float build (whole-program analysers tell the two apart) */
 #define field field_f32
@@ -59,7 +61,8 @@ int cc_scene_check_params(const cc_scene_desc *d, const void *p, cc_real *w)
         return NONFINITE;
     }
     st = cc_cone_check_params(v, d->npos, d->nchecks); /* positive, then friction angles in [0, pi/2) */
-    return st != OK ? st : cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact, 0, 0);
+    st = st != OK ? st : cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact, 0, 0);
+    return st != OK ? st : cc_lp_caps(&v[d->npos], fmin, all[d->idelta], *field_c(p, d->off_fmax), d->ncontact, 0, 0);
 }
 
 int cc_scene_range(const cc_scene_desc *d, const void *p, cc_real *s_min, cc_real *s_max, cc_real *w)
@@ -83,8 +86,11 @@ int cc_scene_prepare(const cc_scene_desc *d, const void *p, void *pp, cc_real *w
     memcpy((char *)pp + d->off_p, p, d->size_p);
     *field(pp, d->off_theta) = d->prep(p, field(pp, d->off_c));
     /* w still holds the checks' values: the friction angles and f_min for the margins */
-    return cc_cone_margins(&w[d->nall + d->npos], &w[d->nall + d->nchecks], w[d->idelta], d->ncontact,
-                           (cc_real (*)[3])field(pp, d->off_mg), (int *)(void *)((char *)pp + d->off_margins));
+    st = cc_cone_margins(&w[d->nall + d->npos], &w[d->nall + d->nchecks], w[d->idelta], d->ncontact,
+                         (cc_real (*)[3])field(pp, d->off_mg), (int *)(void *)((char *)pp + d->off_margins));
+    return st != OK ? st : cc_lp_caps(&w[d->nall + d->npos], &w[d->nall + d->nchecks], w[d->idelta],
+                                      *field_c(p, d->off_fmax), d->ncontact, field(pp, d->off_cap),
+                                      (int *)(void *)((char *)pp + d->off_capped));
 }
 
 /* r inside the reach of the closed forms (square roots, asin/acos arguments, logs) */
@@ -212,7 +218,10 @@ int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, c
         return NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
     st = kin_at(d, pp, s, w, &view);
-    if (st == OK) {
+    if (st == OK && *(const int *)(const void *)((const char *)pp + d->off_capped)) { /* margin_fmax: an LP */
+        st = cc_lp_bounds(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd, *field_c(pp, d->off_theta),
+                          field_c(pp, d->off_cap), lohi, n);
+    } else if (st == OK) {
         st = cc_cone_bounds(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd, *field_c(pp, d->off_theta),
                             lohi, n);
     }

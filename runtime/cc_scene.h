@@ -83,6 +83,9 @@ typedef struct {
     void (*phase)(const void *pp, const cc_real *q, const cc_real *dq, const cc_real *ddq, cc_real *u1,
                   cc_real *u2, cc_real *u3);  /* Eqn 15, robot side */
     void (*contacts)(const void *pp, const cc_real *q, cc_real (*pos)[2], cc_real (*normal)[2]);
+    /* the force cap (cc_lp.h): margin_fmax's offsetof in NAME_params; capped (int) and cap[ncontact] in
+     * NAME_prepared */
+    size_t off_fmax, off_capped, off_cap;
 } cc_scene_desc;
 
 /* The reals of w a call needs: the checks; or the path (3 nq) and a scratch

@@ -18,7 +18,7 @@
     /* a parameter set checked once (P##_prepare): the path's range, Theta, whether a margin \
      * is set, a copy of the set, the kinematics' parameter-only terms, the margins' coefficients */ \
     typedef struct { R s_min, s_max, theta; int margins; P##_params p; R c[U##_NPREP]; \
-                     R mg[U##_NCONTACT][3]; } P##_prepared; \
+                     R mg[U##_NCONTACT][3]; int capped; R cap[U##_NCONTACT]; } P##_prepared; \
     int P##_default_params(P##_params *p); \
     int P##_case(int i, P##_params *p, R start[2], R goal[2]); \
     int P##_check_params(const P##_params *p); \

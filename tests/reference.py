@@ -27,6 +27,9 @@ and margin_fmin_<contact> (0 when absent): every friction angle is
 alpha - margin_delta, and a fixed contact with an arm gets one more force, its
 normal n with a multiplier lambda_n >= margin_fmin_<contact> (so the force
 there is lambda_n n + lambda_+ e_+ + lambda_- e_-, i.e. f_min n plus the cone).
+The force cap margin_fmax (0 or +inf when absent: none) bounds every contact's
+normal force: n . (sum of that contact's forces) <= margin_fmax, one inequality
+per contact, the coefficients n . e of its force columns computed here.
 """
 
 import ast
@@ -268,6 +271,8 @@ class Model:
             v = float(values.get(f, 0.0))
             if v > 0.0:
                 self.fmin[f[len("margin_fmin_"):]] = v
+        fmax = float(values.get("margin_fmax", 0.0))
+        self.fmax = fmax if 0.0 < fmax < math.inf else None
 
         pa = data["path"]
         self.s_range = (ev(pa["range"][0]), ev(pa["range"][1]))
@@ -459,19 +464,29 @@ def _system(pp, sd, motion):
     A_eq = np.hstack([a.reshape(3, 1), -W])
     b_eq = g - c
     lam = [(0, None)] * len(gens) + [(fm, None) for _, _, fm in extra]
-    return A_eq, b_eq, lam
+    if pp.model.fmax is None:
+        return A_eq, b_eq, lam, None
+    # the cap: each contact's normal force n . sum_k lambda_k f_k <= f_max
+    owners = [st for st, _ in gens] + [st for st, _, _ in extra]
+    dirs = [f for _, f in gens] + [n for _, n, _ in extra]
+    rows = [[0.0] + [float(np.dot(st.n, f)) if o.name == st.name else 0.0 for o, f in zip(owners, dirs)]
+            for st in pp.contacts]
+    return A_eq, b_eq, lam, (np.array(rows), np.full(len(rows), pp.model.fmax))
 
 
 class ReferenceLPError(RuntimeError):
     pass
 
 
-def _lp(cvec, A_eq, b_eq, bounds):
-    res = linprog(cvec, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ds", options=HIGHS)
+def _lp(cvec, A_eq, b_eq, bounds, ub=None):
+    A_ub, b_ub = ub if ub is not None else (None, None)
+    res = linprog(cvec, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ds",
+                  options=HIGHS)
     if res.status == 2:
         return None
     if res.status != 0:
-        res = linprog(cvec, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm", options=HIGHS)
+        res = linprog(cvec, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm",
+                      options=HIGHS)
         if res.status == 2:
             return None
         if res.status != 0:
@@ -481,15 +496,15 @@ def _lp(cvec, A_eq, b_eq, bounds):
 
 def sdd_interval(pp, sd, motion, lo, hi):
     """[min, max] of s'' in [lo, hi] for which the object's dynamics hold with the given edges, or None."""
-    A_eq, b_eq, lam = _system(pp, sd, motion)
+    A_eq, b_eq, lam, ub = _system(pp, sd, motion)
     K = A_eq.shape[1]
     bounds = [(lo, hi)] + lam
     c = np.zeros(K)
     c[0] = 1.0
-    r1 = _lp(c, A_eq, b_eq, bounds)
+    r1 = _lp(c, A_eq, b_eq, bounds, ub)
     if r1 is None:
         return None
-    r2 = _lp(-c, A_eq, b_eq, bounds)
+    r2 = _lp(-c, A_eq, b_eq, bounds, ub)
     if r2 is None:  # numerically borderline: the first LP said feasible
         return (float(r1.x[0]), float(r1.x[0]))
     return (float(r1.x[0]), float(r2.x[0]))
@@ -497,20 +512,21 @@ def sdd_interval(pp, sd, motion, lo, hi):
 
 def _feasible_at(pp, sd, motion, sdd):
     """(sdd, sdd) if the dynamics hold at this one s'' (a single feasibility LP), else None."""
-    A_eq, b_eq, lam = _system(pp, sd, motion)
+    A_eq, b_eq, lam, ub = _system(pp, sd, motion)
     K = A_eq.shape[1]
-    r = _lp(np.zeros(K), A_eq, b_eq, [(sdd, sdd)] + lam)
+    r = _lp(np.zeros(K), A_eq, b_eq, [(sdd, sdd)] + lam, ub)
     return None if r is None else (float(sdd), float(sdd))
 
 
 def residual(pp, sd, motion, lo, hi):
     """Least violation (1-norm of the equation residual, relative) of the dynamics for s'' in [lo, hi]."""
-    A_eq, b_eq, lam = _system(pp, sd, motion)
+    A_eq, b_eq, lam, ub = _system(pp, sd, motion)
     K = A_eq.shape[1]
     A = np.hstack([A_eq, np.eye(3), -np.eye(3)])
     c = np.r_[np.zeros(K), np.ones(6)]
     bounds = [(lo, hi)] + lam + [(0, None)] * 6
-    res = linprog(c, A_eq=A, b_eq=b_eq, bounds=bounds, method="highs", options=HIGHS)
+    A_ub, b_ub = (np.hstack([ub[0], np.zeros((len(ub[1]), 6))]), ub[1]) if ub is not None else (None, None)
+    res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A, b_eq=b_eq, bounds=bounds, method="highs", options=HIGHS)
     if res.status != 0:
         raise ReferenceLPError(f"residual LP failed: {res.message}")
     scale = max(1.0, float(np.abs(b_eq).max()), float(np.abs(A_eq[:, 0]).max()) * max(abs(lo), abs(hi)))

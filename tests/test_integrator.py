@@ -839,7 +839,7 @@ def _blocking_contacts(R, pp, sd, motion, sdd, tol):
         gens = R.generators(pp, motion)
         gens = [g for g in gens if g[0].name != stc.name] + [(stc, stc.e_plus), (stc, stc.e_minus)]
         W = np.array([s_.wrench(f) for s_, f in gens]).T
-        A_eq, b_eq, _ = R._system(pp, sd, motion)
+        A_eq, b_eq = R._system(pp, sd, motion)[:2]
         A = np.hstack([A_eq[:, :1], -W])
         r = linprog(np.zeros(A.shape[1]), A_eq=A, b_eq=b_eq,
                     bounds=[(sdd - tol, sdd + tol)] + [(0, None)] * W.shape[1], method="highs")

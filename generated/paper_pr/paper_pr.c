@@ -25,7 +25,8 @@ static const int paper_pr_reach_kind[2] = { 0, 1 };
 /* The defaults: w, l, d, h, alpha, m, g, bx, by, lr, Theta, then the margins (0) */
 static const paper_pr_params paper_pr_defaults = {
     0.10000000000000001, 1.0, 0.84399999999999997, 0.29999999999999999, 0.29999999999999999,
-    1.0, 9.8100000000000005, 0.0, 0.65000000000000002, 0.59999999999999998, 20.0, 0.0, 0.0
+    1.0, 9.8100000000000005, 0.0, 0.65000000000000002, 0.59999999999999998, 20.0, 0.0, 0.0,
+    0.0
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
@@ -303,6 +304,7 @@ static const cc_scene_desc paper_pr_desc = {
     5, 4, 3, 2, 6, 2, 2, 13, 11, 5, 8, 0, paper_pr_slide_index, paper_pr_reach_kind,
     sizeof(paper_pr_params), offsetof(paper_pr_prepared, s_min), offsetof(paper_pr_prepared, s_max),
     offsetof(paper_pr_prepared, theta), offsetof(paper_pr_prepared, margins), offsetof(paper_pr_prepared, mg),
-    offsetof(paper_pr_prepared, p), offsetof(paper_pr_prepared, c), paper_pr_k_checks, paper_pr_k_prep, paper_pr_k_reach, paper_pr_k_path, paper_pr_k_kin, paper_pr_k_phase, paper_pr_k_contacts
+    offsetof(paper_pr_prepared, p), offsetof(paper_pr_prepared, c), paper_pr_k_checks, paper_pr_k_prep, paper_pr_k_reach, paper_pr_k_path, paper_pr_k_kin, paper_pr_k_phase, paper_pr_k_contacts,
+    offsetof(paper_pr_params, margin_fmax), offsetof(paper_pr_prepared, capped), offsetof(paper_pr_prepared, cap)
 };
 CC_SCENE_DEFINE(paper_pr, PAPER_PR, paper_pr_desc, paper_pr_defaults, paper_pr_k_cases);

@@ -25,7 +25,7 @@ static const int paper_pr_f32_slide_index[PAPER_PR_F32_NCONTACT] = { 0, 1, -1 };
 static const int paper_pr_f32_reach_kind[2] = { 0, 1 };
 /* The defaults: w, l, d, h, alpha, m, g, bx, by, lr, Theta, then the margins (0) */
 static const paper_pr_f32_params paper_pr_f32_defaults = {
-    0.1f, 1.0f, 0.844f, 0.3f, 0.3f, 1.0f, 9.81f, 0.0f, 0.65f, 0.6f, 20.0f, 0.0f, 0.0f
+    0.1f, 1.0f, 0.844f, 0.3f, 0.3f, 1.0f, 9.81f, 0.0f, 0.65f, 0.6f, 20.0f, 0.0f, 0.0f, 0.0f
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
@@ -302,6 +302,7 @@ static const cc_scene_desc paper_pr_f32_desc = {
     5, 4, 3, 2, 6, 2, 2, 13, 11, 5, 8, 0, paper_pr_f32_slide_index, paper_pr_f32_reach_kind,
     sizeof(paper_pr_f32_params), offsetof(paper_pr_f32_prepared, s_min), offsetof(paper_pr_f32_prepared, s_max),
     offsetof(paper_pr_f32_prepared, theta), offsetof(paper_pr_f32_prepared, margins), offsetof(paper_pr_f32_prepared, mg),
-    offsetof(paper_pr_f32_prepared, p), offsetof(paper_pr_f32_prepared, c), paper_pr_f32_k_checks, paper_pr_f32_k_prep, paper_pr_f32_k_reach, paper_pr_f32_k_path, paper_pr_f32_k_kin, paper_pr_f32_k_phase, paper_pr_f32_k_contacts
+    offsetof(paper_pr_f32_prepared, p), offsetof(paper_pr_f32_prepared, c), paper_pr_f32_k_checks, paper_pr_f32_k_prep, paper_pr_f32_k_reach, paper_pr_f32_k_path, paper_pr_f32_k_kin, paper_pr_f32_k_phase, paper_pr_f32_k_contacts,
+    offsetof(paper_pr_f32_params, margin_fmax), offsetof(paper_pr_f32_prepared, capped), offsetof(paper_pr_f32_prepared, cap)
 };
 CC_SCENE_DEFINE(paper_pr_f32, PAPER_PR_F32, paper_pr_f32_desc, paper_pr_f32_defaults, paper_pr_f32_k_cases);

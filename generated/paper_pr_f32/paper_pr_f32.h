@@ -37,6 +37,7 @@
 #define PAPER_PR_F32_BAD_PARAM 5    /* a parameter out of range */
 #define PAPER_PR_F32_BAD_ARG 6      /* NULL pointer, unknown mode or direction */
 #define PAPER_PR_F32_CONTACT 7      /* the path violates a contact constraint with these parameters */
+#define PAPER_PR_F32_LP_LIMIT 8     /* margin_fmax's LP (cc_lp.h) reached its iteration cap */
 
 /* Sliding-direction modes of paper_pr_f32_bounds */
 #define PAPER_PR_F32_MODE_PAPER 0       /* edges opposing the slip of s_dot > 0, always */
@@ -57,9 +58,11 @@
  * then the margins (docs/c-interface.md, "Margins"), 0 by default (the plain model's bounds):
  *   margin_delta: friction margin (rad): every friction angle is alpha - margin_delta
  *   margin_fmin_C: least normal force at C (N): the force there is this times n plus its cone
+ *   margin_fmax: greatest normal force at every contact (N; 0 or +inf: no cap): the s'' bounds become
+ *     an LP (cc_lp.h); paper_pr_f32_cone's F_A stays the uncapped cone's
  */
 typedef struct {
-    float w, l, d, h, alpha, m, g, bx, by, lr, Theta, margin_delta, margin_fmin_C;
+    float w, l, d, h, alpha, m, g, bx, by, lr, Theta, margin_delta, margin_fmin_C, margin_fmax;
 } paper_pr_f32_params;
 
 CC_SCENE_DECLARE(paper_pr_f32, PAPER_PR_F32, float);

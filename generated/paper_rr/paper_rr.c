@@ -26,7 +26,7 @@ static const int paper_rr_reach_kind[2] = { 0, 1 };
 static const paper_rr_params paper_rr_defaults = {
     0.10000000000000001, 1.0, 0.84399999999999997, 0.29999999999999999, 0.29999999999999999,
     1.0, 9.8100000000000005, -2.2000000000000002, 0.59999999999999998, 1.2, 1.2, 20.0, 0.0,
-    0.0
+    0.0, 0.0
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
@@ -376,6 +376,7 @@ static const cc_scene_desc paper_rr_desc = {
     5, 4, 3, 2, 6, 2, 2, 14, 12, 7, 10, 0, paper_rr_slide_index, paper_rr_reach_kind,
     sizeof(paper_rr_params), offsetof(paper_rr_prepared, s_min), offsetof(paper_rr_prepared, s_max),
     offsetof(paper_rr_prepared, theta), offsetof(paper_rr_prepared, margins), offsetof(paper_rr_prepared, mg),
-    offsetof(paper_rr_prepared, p), offsetof(paper_rr_prepared, c), paper_rr_k_checks, paper_rr_k_prep, paper_rr_k_reach, paper_rr_k_path, paper_rr_k_kin, paper_rr_k_phase, paper_rr_k_contacts
+    offsetof(paper_rr_prepared, p), offsetof(paper_rr_prepared, c), paper_rr_k_checks, paper_rr_k_prep, paper_rr_k_reach, paper_rr_k_path, paper_rr_k_kin, paper_rr_k_phase, paper_rr_k_contacts,
+    offsetof(paper_rr_params, margin_fmax), offsetof(paper_rr_prepared, capped), offsetof(paper_rr_prepared, cap)
 };
 CC_SCENE_DEFINE(paper_rr, PAPER_RR, paper_rr_desc, paper_rr_defaults, paper_rr_k_cases);

@@ -23,7 +23,7 @@ static const int squeeze_slide_index[SQUEEZE_NCONTACT] = { -1, -1 };
 static const squeeze_params squeeze_defaults = {
     0.10000000000000001, 0.14999999999999999, 0.029999999999999999, 0.5, 9.8100000000000005,
     0.40000000000000002, -0.5, 1.0, 0.20000000000000001, 0.29999999999999999, 5.0, 0.0, 0.0,
-    0.0
+    0.0, 0.0
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
@@ -240,6 +240,7 @@ static const cc_scene_desc squeeze_desc = {
     7, 4, 2, 0, 4, 2, 0, 14, 11, 5, 7, 1, squeeze_slide_index, 0,
     sizeof(squeeze_params), offsetof(squeeze_prepared, s_min), offsetof(squeeze_prepared, s_max),
     offsetof(squeeze_prepared, theta), offsetof(squeeze_prepared, margins), offsetof(squeeze_prepared, mg),
-    offsetof(squeeze_prepared, p), offsetof(squeeze_prepared, c), squeeze_k_checks, squeeze_k_prep, 0, squeeze_k_path, squeeze_k_kin, squeeze_k_phase, squeeze_k_contacts
+    offsetof(squeeze_prepared, p), offsetof(squeeze_prepared, c), squeeze_k_checks, squeeze_k_prep, 0, squeeze_k_path, squeeze_k_kin, squeeze_k_phase, squeeze_k_contacts,
+    offsetof(squeeze_params, margin_fmax), offsetof(squeeze_prepared, capped), offsetof(squeeze_prepared, cap)
 };
 CC_SCENE_DEFINE(squeeze, SQUEEZE, squeeze_desc, squeeze_defaults, squeeze_k_cases);

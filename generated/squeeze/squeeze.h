@@ -37,6 +37,7 @@
 #define SQUEEZE_BAD_PARAM 5    /* a parameter out of range */
 #define SQUEEZE_BAD_ARG 6      /* NULL pointer, unknown mode or direction */
 #define SQUEEZE_CONTACT 7      /* the path violates a contact constraint with these parameters */
+#define SQUEEZE_LP_LIMIT 8     /* margin_fmax's LP (cc_lp.h) reached its iteration cap */
 
 /* Sliding-direction modes of squeeze_bounds */
 #define SQUEEZE_MODE_PAPER 0       /* edges opposing the slip of s_dot > 0, always */
@@ -58,10 +59,12 @@
  *   margin_delta: friction margin (rad): every friction angle is alpha - margin_delta
  *   margin_fmin_left: least normal force at left (N): the force there is this times n plus its cone
  *   margin_fmin_right: least normal force at right (N): the force there is this times n plus its cone
+ *   margin_fmax: greatest normal force at every contact (N; 0 or +inf: no cap): the s'' bounds become
+ *     an LP (cc_lp.h); squeeze_cone's F_A stays the uncapped cone's
  */
 typedef struct {
     double a, b, e, m, g, alpha, xl, xr, lift, turn, Theta, margin_delta, margin_fmin_left,
-        margin_fmin_right;
+        margin_fmin_right, margin_fmax;
 } squeeze_params;
 
 CC_SCENE_DECLARE(squeeze, SQUEEZE, double);

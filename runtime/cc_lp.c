@@ -1,0 +1,421 @@
+/*
+ * cc_lp.c - the s'' bounds with a force cap per contact: a small dense
+ * two-phase simplex (Bland's rule) and the modes of cc_cone_bounds around it.
+ * See cc_lp.h.
+ */
+#include "cc_lp.h"
+
+#include <math.h>
+
+#ifdef CC_CONE_SINGLE
+/* the float build's file-scope names (whole-program analysers tell the two apart) */
+#define tableau tableau_f32
+#define pivot pivot_f32
+#define simplex simplex_f32
+#define objective objective_f32
+#define value_of value_of_f32
+#define lp_interval lp_interval_f32
+#define L(x) (x##f)
+#define FABS fabsf
+#define COS cosf
+#define TOL_PIV 1e-6f    /* a pivot element (rows scaled to unit max-norm) */
+#define TOL_COST 1e-6f   /* a reduced cost that counts as negative */
+#define TOL_FEAS 1e-5f   /* phase 1's residual, relative to the right-hand side's scale */
+#else
+#define L(x) (x)
+#define FABS fabs
+#define COS cos
+#define TOL_PIV 1e-11
+#define TOL_COST 1e-12
+#define TOL_FEAS 1e-10
+#endif
+
+#define MAXR (CC_LP_MAX_EQ + CC_LP_MAX_UB)
+#define MAXC (CC_LP_MAX_VARS + CC_LP_MAX_UB + CC_LP_MAX_EQ)
+
+/* The dense tableau: m rows over ncol columns (the variables, the slacks of
+ * the inequalities, the artificials of the equalities from art on) and the
+ * right-hand side in column ncol; d the reduced costs, d[ncol] = -objective. */
+typedef struct {
+    cc_real t[MAXR][MAXC + 1];
+    cc_real d[MAXC + 1];
+    int basis[MAXR];
+    int m, ncol, art, iter;
+} tableau;
+
+static void pivot(tableau *T, int r, int j)
+{
+    const int nc = T->ncol;
+    const cc_real p = T->t[r][j];
+    cc_real f;
+    int i, k;
+    for (k = 0; k <= nc; ++k) {
+        T->t[r][k] /= p;
+    }
+    T->t[r][j] = L(1.0);
+    for (i = 0; i < T->m; ++i) {
+        f = T->t[i][j];
+        if (i != r && f != L(0.0)) {
+            for (k = 0; k <= nc; ++k) {
+                T->t[i][k] -= f * T->t[r][k];
+            }
+            T->t[i][j] = L(0.0);
+        }
+    }
+    f = T->d[j];
+    if (f != L(0.0)) {
+        for (k = 0; k <= nc; ++k) {
+            T->d[k] -= f * T->t[r][k];
+        }
+        T->d[j] = L(0.0);
+    }
+    T->basis[r] = j;
+}
+
+/* Minimise over the columns below nallow (the artificials are barred after
+ * phase 1): Bland's rule, the entering column the first with a negative
+ * reduced cost, the leaving row the least ratio, ties to the least basic index. */
+static int simplex(tableau *T, int nallow)
+{
+    for (;;) {
+        cc_real best = L(0.0);
+        int i, j, r = -1;
+        for (j = 0; j < nallow && !(T->d[j] < -TOL_COST); ++j) {
+        }
+        if (j == nallow) {
+            return CC_LP_OK;
+        }
+        if (T->iter >= CC_LP_MAX_ITER) {
+            return CC_LP_LIMIT;
+        }
+        for (i = 0; i < T->m; ++i) {
+            const cc_real a = T->t[i][j];
+            if (a > TOL_PIV) {
+                const cc_real rhs = T->t[i][T->ncol];
+                const cc_real ratio = rhs > L(0.0) ? rhs / a : L(0.0); /* round-off below 0: degenerate */
+                if (r < 0 || ratio < best || (ratio == best && T->basis[i] < T->basis[r])) {
+                    r = i;
+                    best = ratio;
+                }
+            }
+        }
+        if (r < 0) {
+            return CC_LP_UNBOUNDED;
+        }
+        pivot(T, r, j);
+        ++T->iter;
+    }
+}
+
+/* The reduced costs of minimising sign * x[j] at the current basis */
+static void objective(tableau *T, int j, cc_real sign)
+{
+    int i, k;
+    for (k = 0; k <= T->ncol; ++k) {
+        T->d[k] = L(0.0);
+    }
+    T->d[j] = sign;
+    for (i = 0; i < T->m; ++i) {
+        if (T->basis[i] == j) {
+            for (k = 0; k <= T->ncol; ++k) {
+                T->d[k] -= sign * T->t[i][k];
+            }
+        }
+    }
+}
+
+static cc_real value_of(const tableau *T, int j)
+{
+    int i;
+    for (i = 0; i < T->m; ++i) {
+        if (T->basis[i] == j) {
+            return T->t[i][T->ncol] > L(0.0) ? T->t[i][T->ncol] : L(0.0);
+        }
+    }
+    return L(0.0);
+}
+
+int cc_lp_range(int n, int meq, const cc_real *Aeq, const cc_real *beq, int mub, const cc_real *Aub,
+                const cc_real *bub, int j, cc_real *lo, cc_real *hi)
+{
+    tableau T;
+    cc_real scale, rhs_scale = L(1.0), infeas = L(0.0);
+    int i, k, r, st, nub = 0, neq = 0;
+    if (!lo || !hi || n < 1 || n > CC_LP_MAX_VARS || meq < 0 || meq > CC_LP_MAX_EQ || mub < 0
+        || mub > CC_LP_MAX_UB || j < 0 || j >= n || (meq > 0 && (!Aeq || !beq)) || (mub > 0 && (!Aub || !bub))) {
+        return CC_LP_BAD_ARG;
+    }
+    if ((meq > 0 && (!cc_cone_finite(Aeq, meq * n) || !cc_cone_finite(beq, meq)))
+        || (mub > 0 && (!cc_cone_finite(Aub, mub * n) || !cc_cone_finite(bub, mub)))) {
+        return CC_LP_BAD_ARG;
+    }
+    for (i = 0; i < mub; ++i) {
+        if (!(bub[i] >= L(0.0))) {
+            return CC_LP_BAD_ARG;
+        }
+    }
+    /* the rows: inequalities (slack basic), then equalities (artificial basic),
+     * each scaled to unit max-norm, an all-zero row left out (or infeasible) */
+    T.m = 0;
+    for (i = 0; i < mub; ++i) {
+        for (k = 0, scale = L(0.0); k < n; ++k) {
+            scale = FABS(Aub[i * n + k]) > scale ? FABS(Aub[i * n + k]) : scale;
+        }
+        if (scale > L(0.0)) {
+            for (k = 0; k < n; ++k) {
+                T.t[T.m][k] = Aub[i * n + k] / scale;
+            }
+            T.t[T.m][MAXC] = bub[i] / scale; /* (moved to column ncol below) */
+            ++T.m;
+            ++nub;
+        }
+    }
+    for (i = 0; i < meq; ++i) {
+        for (k = 0, scale = L(0.0); k < n; ++k) {
+            scale = FABS(Aeq[i * n + k]) > scale ? FABS(Aeq[i * n + k]) : scale;
+        }
+        if (!(scale > L(0.0))) {
+            if (FABS(beq[i]) > TOL_FEAS) {
+                return CC_LP_INFEASIBLE;
+            }
+            continue;
+        }
+        for (k = 0; k < n; ++k) {
+            T.t[T.m][k] = Aeq[i * n + k] / scale;
+        }
+        T.t[T.m][MAXC] = beq[i] / scale;
+        if (T.t[T.m][MAXC] < L(0.0)) {
+            for (k = 0; k < n; ++k) {
+                T.t[T.m][k] = -T.t[T.m][k];
+            }
+            T.t[T.m][MAXC] = -T.t[T.m][MAXC];
+        }
+        ++T.m;
+        ++neq;
+    }
+    T.art = n + nub;
+    T.ncol = n + nub + neq;
+    T.iter = 0;
+    for (r = 0; r < T.m; ++r) {
+        const cc_real rhs = T.t[r][MAXC];
+        for (k = n; k <= T.ncol; ++k) {
+            T.t[r][k] = L(0.0);
+        }
+        T.t[r][T.ncol] = rhs;
+        T.t[r][r < nub ? n + r : T.art + (r - nub)] = L(1.0);
+        T.basis[r] = r < nub ? n + r : T.art + (r - nub);
+        rhs_scale = rhs > rhs_scale ? rhs : rhs_scale;
+    }
+    /* phase 1: minimise the sum of the artificials */
+    for (k = 0; k <= T.ncol; ++k) {
+        T.d[k] = L(0.0);
+    }
+    for (r = nub; r < T.m; ++r) {
+        for (k = 0; k < T.art; ++k) {
+            T.d[k] -= T.t[r][k];
+        }
+        T.d[T.ncol] -= T.t[r][T.ncol];
+    }
+    st = simplex(&T, T.ncol);
+    if (st != CC_LP_OK) {
+        return st == CC_LP_UNBOUNDED ? CC_LP_LIMIT : st; /* (phase 1 is bounded below by 0) */
+    }
+    for (r = 0; r < T.m; ++r) {
+        if (T.basis[r] >= T.art) {
+            infeas += FABS(T.t[r][T.ncol]);
+        }
+    }
+    if (infeas > TOL_FEAS * rhs_scale) {
+        return CC_LP_INFEASIBLE;
+    }
+    /* artificials still basic (at ~0): pivot them out, or drop their row (redundant) */
+    for (r = 0; r < T.m; ++r) {
+        if (T.basis[r] >= T.art) {
+            int best = -1;
+            cc_real amax = TOL_PIV;
+            for (k = 0; k < T.art; ++k) {
+                if (FABS(T.t[r][k]) > amax) {
+                    amax = FABS(T.t[r][k]);
+                    best = k;
+                }
+            }
+            if (best >= 0) {
+                T.t[r][T.ncol] = L(0.0);
+                pivot(&T, r, best);
+            } else {
+                for (k = 0; k <= T.ncol; ++k) {
+                    T.t[r][k] = L(0.0);
+                }
+            }
+        }
+    }
+    /* phase 2: min x[j], then max x[j] from the optimum of the first */
+    objective(&T, j, L(1.0));
+    st = simplex(&T, T.art);
+    if (st != CC_LP_OK) {
+        return st;
+    }
+    *lo = value_of(&T, j);
+    objective(&T, j, L(-1.0));
+    st = simplex(&T, T.art);
+    if (st != CC_LP_OK) {
+        return st;
+    }
+    *hi = value_of(&T, j);
+    if (*hi < *lo) {
+        *hi = *lo;
+    }
+    return CC_LP_OK;
+}
+
+int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, cc_real fmax, int ncontact,
+               cc_real *cap, int *capped)
+{
+    int c, on;
+    if (!alpha || !fmin || ncontact < 0) {
+        return CC_LP_BAD_ARG;
+    }
+    if (isnan(fmax)) {
+        return CC_CONE_NONFINITE;
+    }
+    if (!(fmax >= L(0.0))) {
+        return CC_CONE_BAD_PARAM;
+    }
+    on = fmax > L(0.0) && isfinite(fmax);
+    for (c = 0; on && c < ncontact; ++c) {
+        if (!(fmax >= fmin[c])) {
+            return CC_CONE_BAD_PARAM;
+        }
+    }
+    for (c = 0; cap && c < ncontact; ++c) {
+        /* alpha - delta in [0, pi/2) (cc_cone_margins has checked it): the cosine is positive */
+        cap[c] = on ? (fmax - fmin[c]) / COS(alpha[c] - delta) : fmax;
+    }
+    if (capped) {
+        *capped = on;
+    }
+    return CC_LP_OK;
+}
+
+/* [lo, hi] of s'' in [-theta, theta] for the direction's edges within the caps */
+static int lp_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
+                       const cc_real *cap, cc_real *lo, cc_real *hi)
+{
+    cc_real Aeq[CC_LP_MAX_EQ * CC_LP_MAX_VARS], beq[CC_LP_MAX_EQ], Aub[CC_LP_MAX_UB * CC_LP_MAX_VARS];
+    cc_real bub[CC_LP_MAX_UB], tlo, thi;
+    const cc_real sd2 = sd * sd;
+    int idx[CC_CONE_MAX_GEN], n, nv, mub = 0, c, i, r, st;
+    n = cc_cone_select(k, direction, idx);
+    nv = n + 1; /* the edges' multipliers, then t = s'' + theta in [0, 2 theta] */
+    for (r = 0; r < 3; ++r) { /* sum_k b_k lambda_k - v1 t = v2 sd^2 + v3 - v1 theta */
+        for (i = 0; i < n; ++i) {
+            Aeq[r * nv + i] = k->b[idx[i]][r];
+        }
+        Aeq[r * nv + n] = -v[0][r];
+        beq[r] = v[1][r] * sd2 + v[2][r] - v[0][r] * theta;
+    }
+    for (c = 0; c < k->ncontact && mub < CC_LP_MAX_UB - 1; ++c) {
+        int any = 0;
+        if (!isfinite(cap[c])) {
+            continue;
+        }
+        for (i = 0; i < n; ++i) {
+            Aub[mub * nv + i] = idx[i] / 2 == c ? L(1.0) : L(0.0);
+            any |= idx[i] / 2 == c;
+        }
+        Aub[mub * nv + n] = L(0.0);
+        bub[mub] = cap[c];
+        mub += any;
+    }
+    for (i = 0; i < n; ++i) {
+        Aub[mub * nv + i] = L(0.0);
+    }
+    Aub[mub * nv + n] = L(1.0);
+    bub[mub++] = L(2.0) * theta;
+    st = cc_lp_range(nv, 3, Aeq, beq, mub, Aub, bub, n, &tlo, &thi);
+    if (st == CC_LP_BAD_ARG) {
+        st = CC_CONE_NONFINITE; /* the only way a scene's numbers get here unfit: an overflow */
+    }
+    if (st != CC_LP_OK) {
+        return st;
+    }
+    *lo = tlo - theta;
+    *hi = thi - theta;
+    *lo = *lo < -theta ? -theta : *lo;
+    *hi = *hi > theta ? theta : *hi;
+    return CC_LP_OK;
+}
+
+int cc_lp_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                 const cc_real *cap, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    cc_real piece[3][2], lo, hi;
+    int np = 0, i, st;
+    if (!k || !v || !cap || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)
+        || k->ncontact < 0 || 2 * k->ncontact > CC_CONE_MAX_GEN) {
+        return CC_CONE_BAD_ARG;
+    }
+    *n = 0;
+    if (mode == CC_CONE_MODE_PAPER || sd != L(0.0)) {
+        const int direction = (mode == CC_CONE_MODE_PAPER || sd > L(0.0)) ? 1 : -1;
+        st = lp_interval(k, v, sd, theta, direction, cap, &lo, &hi);
+        if (st != CC_LP_OK) {
+            return st;
+        }
+        if (!isfinite(lo) || !isfinite(hi)) {
+            return CC_CONE_NONFINITE;
+        }
+        lohi[0][0] = lo;
+        lohi[0][1] = hi;
+        *n = 1;
+        return CC_CONE_OK;
+    }
+    /* consistent mode at rest (as cc_cone.c): backward sliding for s'' < 0,
+     * sticking at s'' = 0, forward sliding for s'' > 0, merged where they touch */
+    st = lp_interval(k, v, L(0.0), theta, -1, cap, &lo, &hi);
+    if (st == CC_LP_OK && lo <= L(0.0)) {
+        piece[np][0] = lo;
+        piece[np][1] = hi < L(0.0) ? hi : L(0.0);
+        ++np;
+    }
+    st = st == CC_LP_INFEASIBLE ? CC_LP_OK : st;
+    if (st == CC_LP_OK) {
+        st = lp_interval(k, v, L(0.0), theta, 0, cap, &lo, &hi);
+        if (st == CC_LP_OK && lo <= L(0.0) && hi >= L(0.0)) {
+            piece[np][0] = L(0.0);
+            piece[np][1] = L(0.0);
+            ++np;
+        }
+        st = st == CC_LP_INFEASIBLE ? CC_LP_OK : st;
+    }
+    if (st == CC_LP_OK) {
+        st = lp_interval(k, v, L(0.0), theta, 1, cap, &lo, &hi);
+        if (st == CC_LP_OK && hi >= L(0.0)) {
+            piece[np][0] = lo > L(0.0) ? lo : L(0.0);
+            piece[np][1] = hi;
+            ++np;
+        }
+        st = st == CC_LP_INFEASIBLE ? CC_LP_OK : st;
+    }
+    if (st != CC_LP_OK) {
+        return st;
+    }
+    for (i = 0; i < np; ++i) {
+        if (*n > 0 && piece[i][0] <= lohi[*n - 1][1]) {
+            if (piece[i][1] > lohi[*n - 1][1]) {
+                lohi[*n - 1][1] = piece[i][1];
+            }
+        } else {
+            lohi[*n][0] = piece[i][0];
+            lohi[*n][1] = piece[i][1];
+            ++*n;
+        }
+    }
+    for (i = 0; i < *n; ++i) {
+        if (!isfinite(lohi[i][0]) || !isfinite(lohi[i][1])) {
+            *n = 0;
+            return CC_CONE_NONFINITE;
+        }
+    }
+    return *n > 0 ? CC_CONE_OK : CC_CONE_INFEASIBLE;
+}
