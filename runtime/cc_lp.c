@@ -204,7 +204,9 @@ int cc_lp_range(int n, int meq, const cc_real *Aeq, const cc_real *beq, int mub,
         T.t[r][T.ncol] = rhs;
         T.t[r][r < nub ? n + r : T.art + (r - nub)] = L(1.0);
         T.basis[r] = r < nub ? n + r : T.art + (r - nub);
-        rhs_scale = rhs > rhs_scale ? rhs : rhs_scale;
+        if (r >= nub) { /* phase 1's tolerance: the scale of the equalities' right-hand sides */
+            rhs_scale = rhs > rhs_scale ? rhs : rhs_scale;
+        }
     }
     /* phase 1: minimise the sum of the artificials */
     for (k = 0; k <= T.ncol; ++k) {
