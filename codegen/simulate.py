@@ -898,12 +898,13 @@ class PlanArrays:
 
 
 def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0.0, plan_params=None,
-              dt=1e-3, period=1e-3, generated=None):
+              dt=1e-3, period=1e-3, generated=None, f_max=0.0):
     """Plan a case of the scene file (its name or index) through the Python API
     (codegen.api.build: generated and compiled once, cached; or api.load of the
     already generated directory `generated`) with the margins: f_min (N) on every
     margin_fmin_<contact> field (a float, or a dict contact -> N), delta on
-    margin_delta, sdd_margin on cc_config.sdd_margin; plan_params change the
+    margin_delta, f_max (N) on margin_fmax (every contact's normal force at most
+    f_max; 0 or inf: no cap), sdd_margin on cc_config.sdd_margin; plan_params change the
     planner's parameters only (e.g. {"Theta": 1}).  Resampled at period with the
     robot's commands.  Returns (PlanArrays, info): info has status, duration,
     switches, the planner's params and the physical params of the case (what
@@ -934,6 +935,8 @@ def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0
         setattr(p, field_name, float(v))
     if delta:
         setattr(p, scene_mod.MARGIN_PREFIX + "delta", float(delta))
+    if f_max:
+        setattr(p, scene_mod.MARGIN_PREFIX + "fmax", float(f_max))
     for k, v in (plan_params or {}).items():
         if k not in lib.param_names:
             raise ValueError(f"{scene_file.name}: no parameter {k!r}")
@@ -977,6 +980,8 @@ def main(argv=None) -> int:
     pg.add_argument("--mode", choices=("paper", "consistent"), default="paper")
     pg.add_argument("--f-min", type=float, default=0.0, help="least normal force at every robot contact (N)")
     pg.add_argument("--delta", type=float, default=0.0, help="friction margin (rad): the planner's alpha - delta")
+    pg.add_argument("--f-max", type=float, default=0.0,
+                    help="greatest normal force at every contact (N; 0: no cap): margin_fmax")
     pg.add_argument("--sdd-margin", type=float, default=0.0, help="cc_config.sdd_margin (rad/s^2)")
     pg.add_argument("--plan-param", action="append", default=[], metavar="NAME=VALUE",
                     help="a parameter of the planner only (e.g. Theta=1); repeatable")
@@ -1011,10 +1016,11 @@ def main(argv=None) -> int:
             try:
                 plan, info = plan_case(a.scene, a.case, mode=a.mode, f_min=a.f_min, delta=a.delta,
                                        sdd_margin=a.sdd_margin, plan_params=pairs(a.plan_param, "--plan-param"),
-                                       dt=a.dt, period=a.period, generated=a.generated)
+                                       dt=a.dt, period=a.period, generated=a.generated, f_max=a.f_max)
             except ContactgenError as exc:
                 raise ValueError(f"planning case {a.case}: {exc}") from exc
             print(f"plan: case {info['case']}, {a.mode} mode, f_min {a.f_min:g} N, delta {a.delta:g}, "
+                  + (f"f_max {a.f_max:g} N, " if a.f_max else "") +
                   f"sdd_margin {a.sdd_margin:g}: duration {info['duration']:.4f} s, "
                   f"switches {', '.join(f'{k} at t = {t:.3f}' for k, t, _, _ in info['switches']) or 'none'}")
             params = dict(info["scene_params"], **params)

@@ -331,6 +331,53 @@ def force_bounded_map(out_path):
     print("wrote", out_path.relative_to(ROOT))
 
 
+FMAX_PLANS = (  # (mode, f_max N, Theta rad/s^2, f_min at C N, delta rad): fig4 through cc_plan with margin_fmax
+    ("consistent", 100.0, 20.0, 0.0, 0.0), ("consistent", 150.0, 20.0, 0.0, 0.0),
+    ("consistent", 200.0, 20.0, 0.0, 0.0), ("consistent", 200.0, 20.0, 2.0, 0.05),
+    ("paper", 200.0, 20.0, 0.0, 0.0))
+FMAX_CONTROLLERS = (("open loop", sim.Controller()), ("open loop + feed-forward", sim.Controller(feedforward=True)))
+
+
+def fmax_map(out_path):
+    """fig4 planned through the real pipeline with the force cap (codegen.simulate.plan_case
+    with f_max: margin_fmax of the generated bounds, cc_plan) and played across the
+    neighbourhood with the controllers of FMAX_CONTROLLERS."""
+    P, sc = load("paper_pr")
+    lines = ["| mode | f_max (N) | Theta | f_min C (N) | delta | duration (s) | rest at | "
+             + " | ".join(c for c, _ in FMAX_CONTROLLERS) + " |", "|---|---|---|---|---|---|---|" + "---|" * 2]
+    for mode, fmax, theta, fmin, delta in FMAX_PLANS:
+        head = f"| {mode} | {fmax:g} | {theta:g} | {fmin:g} | {delta:g} |"
+        try:
+            plan, info = sim.plan_case(ROOT / "scenes" / "paper_pr.toml", "fig4", mode=mode, f_max=fmax,
+                                       f_min=fmin, delta=delta, plan_params={"Theta": theta},
+                                       generated=ROOT / "generated" / "paper_pr")
+        except Exception as exc:  # noqa: BLE001 (api.StatusError: no plan)
+            lines.append(head + f" no plan ({exc}) | - | - | - |")
+            print(lines[-1], flush=True)
+            continue
+        rest = [s for k, _, s, _ in info["switches"] if k == "REST"]
+        cells = []
+        for _, ctl in FMAX_CONTROLLERS:
+            n, ends, first = 0, [], ""
+            for st in sim.neighbourhood(BASE["paper_pr"]):
+                st.record_every = 2
+                r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
+                n += r.passed
+                ends.append(r.final["s"])
+                first = first or (r.reasons[0].replace("|", "\\|") if r.reasons else "")
+            cells.append(f"{n}/8 (s_end {min(ends):.2f} ... {max(ends):.2f}; {first})")
+        lines.append(head + f" {plan.duration:.3f} | {rest[0] if rest else float('nan'):.3f} | " + " | ".join(cells) + " |")
+        print(lines[-1], flush=True)
+    text = ("<!-- written by examples/sim_figures.py --fmax-map; do not edit -->\n"
+            "paper_pr fig4 planned by cc_plan through the Python API with the force cap margin_fmax "
+            "(every contact's normal force <= f_max in the generated bounds; codegen.simulate.plan_case(..., "
+            "f_max=...)), planner step 1 ms, the 8 settings of codegen.simulate.neighbourhood(), "
+            "codegen.simulate.Criteria(); passes out of 8, the range of the final s and the first failure's "
+            "first reason.\n\n" + "\n".join(lines) + "\n")
+    out_path.write_text(text)
+    print("wrote", out_path.relative_to(ROOT))
+
+
 def chatter():
     """The contact onset: a quasi-static push of fig3 (3 s quintic) with the
     impedance starting at 0 (the default) and at 0.95 (a hard onset): how often
@@ -376,7 +423,11 @@ def main():
                     help="the controllers against the neighbourhood (docs/figures/sim_map_controllers.md)")
     ap.add_argument("--force-bounded", action="store_true",
                     help="fig4 with the force-bounded sketch planner (docs/figures/sim_map_force.md)")
+    ap.add_argument("--fmax-map", action="store_true",
+                    help="fig4 planned with the force cap margin_fmax (docs/figures/sim_map_fmax.md)")
     a = ap.parse_args()
+    if a.fmax_map:
+        fmax_map(FIG / "sim_map_fmax.md")
     if a.force_bounded:
         force_bounded_map(FIG / "sim_map_force.md")
     if a.controller_map:

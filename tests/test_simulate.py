@@ -289,6 +289,12 @@ def test_cli_plans_a_case_itself(pr, capsys):
     assert "duration 2.68" in capsys.readouterr().out
     assert sim.main([f, "--case", "fig3", "--generated", gen]) == 1  # zero margin
     assert "\nFAIL" in capsys.readouterr().out
+    # the force cap reaches the planner: fig4 (consistent) with f_max 200 N plans longer than without
+    # (1.176 s against 1.053 s: tests/test_fmax.py, docs/simulation.md) and fails in the rollout
+    assert sim.main([f, "--case", "fig4", "--mode", "consistent", "--f-max", "200", "--generated", gen]) == 1
+    out = capsys.readouterr().out
+    assert "f_max 200 N" in out and "duration 1.17" in out and "\nFAIL" in out, out
+    assert sim.main([f, "--case", "fig4", "--f-max", "-1", "--generated", gen]) == 2  # BAD_PARAM
     assert sim.main([f, "--case", "nope", "--generated", gen]) == 2
     assert sim.main([f, "--case", "fig3", "--delta", "0.05", "--generated", gen]) == 2  # no plan (INFEASIBLE)
     with pytest.raises(SystemExit) as e:  # argparse: --plan and --case exclude each other
