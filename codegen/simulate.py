@@ -265,11 +265,13 @@ def _body_frame(G, body, q):
     return o, _rot(phi)
 
 
-def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None, f_min=None, delta=0.0):
+def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None, f_min=None, delta=0.0, cap="multipliers"):
     """[min, max] of s'' at (s, s_dot) for the rigid model of rigid_contact_forces
     (sliding contacts on the cone edge against the slip of the given motion sign,
     fixed contacts in their cone), with every contact's force bounded by
-    f_max[name] (N: the sum of its cone multipliers; a float for every contact)
+    f_max[name] (N; a float for every contact): with cap="multipliers" the sum of
+    its cone multipliers (tests/sim_plans.py's sketch), with cap="normal" its
+    normal force (the generated bounds' margin_fmax: docs/c-interface.md)
     and |s''| <= theta, at least f_min[name] along each named contact's normal and
     friction angles reduced by delta (the planner's margins, here in the rigid
     model); None where no s'' is feasible.  Two LPs (HiGHS)."""
@@ -286,8 +288,10 @@ def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None, f_min=None, del
         names = [c.name for c in G.scene.contacts]
         fm = f_max if isinstance(f_max, dict) else {n: float(f_max) for n in names}
         rows = []
+        normal = {c.name: _contact_normal(G, c, q) for c in G.scene.contacts}
         for n, v in fm.items():
-            rows.append(np.r_[0.0, [1.0 if o == n else 0.0 for o, _ in owner]])
+            rows.append(np.r_[0.0, [(1.0 if cap == "multipliers" else float(normal[n] @ f)) if o == n else 0.0
+                                    for o, f in owner]])
         A_ub, b_ub = np.array(rows), np.array(list(fm.values()))
     c = np.zeros(A.shape[1])
     c[0] = 1.0
@@ -296,6 +300,14 @@ def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None, f_min=None, del
         return None
     r2 = linprog(-c, A_ub=A_ub, b_ub=b_ub, A_eq=A, b_eq=b, bounds=bounds, method="highs")
     return float(r1.x[0]), float(r2.x[0]) if r2.status == 0 else float(r1.x[0])
+
+
+def _contact_normal(G, c, q):
+    """The unit normal of contact c's force on the object at configuration q (world)."""
+    e = G.edges[(c.edge_body, c.edge)]
+    _, Re = _body_frame(G, c.edge_body, q)
+    n_out = Re @ e["normal"]
+    return -n_out if c.edge_body == "object" else n_out
 
 
 def _rigid_columns(G, s, motion, f_min=None, delta=0.0):

@@ -331,10 +331,12 @@ def force_bounded_map(out_path):
     print("wrote", out_path.relative_to(ROOT))
 
 
-FMAX_PLANS = (  # (mode, f_max N, Theta rad/s^2, f_min at C N, delta rad): fig4 through cc_plan with margin_fmax
-    ("consistent", 100.0, 20.0, 0.0, 0.0), ("consistent", 150.0, 20.0, 0.0, 0.0),
-    ("consistent", 200.0, 20.0, 0.0, 0.0), ("consistent", 200.0, 20.0, 2.0, 0.05),
-    ("paper", 200.0, 20.0, 0.0, 0.0))
+FMAX_PLANS = (  # (mode, f_max N, Theta rad/s^2, f_min at C N, delta rad, cc_config.sdd_margin rad/s^2):
+    # fig4 through cc_plan with margin_fmax
+    ("consistent", 100.0, 20.0, 0.0, 0.0, 0.0), ("consistent", 150.0, 20.0, 0.0, 0.0, 0.0),
+    ("consistent", 200.0, 20.0, 0.0, 0.0, 0.0), ("consistent", 200.0, 20.0, 2.0, 0.05, 0.0),
+    ("consistent", 100.0, 20.0, 0.0, 0.0, 0.25), ("consistent", 100.0, 20.0, 0.0, 0.0, 0.5),
+    ("paper", 200.0, 20.0, 0.0, 0.0, 0.0))
 FMAX_CONTROLLERS = (("open loop", sim.Controller()), ("open loop + feed-forward", sim.Controller(feedforward=True)))
 
 
@@ -343,13 +345,13 @@ def fmax_map(out_path):
     with f_max: margin_fmax of the generated bounds, cc_plan) and played across the
     neighbourhood with the controllers of FMAX_CONTROLLERS."""
     P, sc = load("paper_pr")
-    lines = ["| mode | f_max (N) | Theta | f_min C (N) | delta | duration (s) | rest at | "
-             + " | ".join(c for c, _ in FMAX_CONTROLLERS) + " |", "|---|---|---|---|---|---|---|" + "---|" * 2]
-    for mode, fmax, theta, fmin, delta in FMAX_PLANS:
-        head = f"| {mode} | {fmax:g} | {theta:g} | {fmin:g} | {delta:g} |"
+    lines = ["| mode | f_max (N) | Theta | f_min C (N) | delta | sdd_margin | duration (s) | rest at | "
+             + " | ".join(c for c, _ in FMAX_CONTROLLERS) + " |", "|---|---|---|---|---|---|---|---|" + "---|" * 2]
+    for mode, fmax, theta, fmin, delta, margin in FMAX_PLANS:
+        head = f"| {mode} | {fmax:g} | {theta:g} | {fmin:g} | {delta:g} | {margin:g} |"
         try:
             plan, info = sim.plan_case(ROOT / "scenes" / "paper_pr.toml", "fig4", mode=mode, f_max=fmax,
-                                       f_min=fmin, delta=delta, plan_params={"Theta": theta},
+                                       f_min=fmin, delta=delta, plan_params={"Theta": theta}, sdd_margin=margin,
                                        generated=ROOT / "generated" / "paper_pr")
         except Exception as exc:  # noqa: BLE001 (api.StatusError: no plan)
             lines.append(head + f" no plan ({exc}) | - | - | - |")

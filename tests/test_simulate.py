@@ -232,6 +232,39 @@ def test_rigid_model_of_the_feedforward_matches_the_generated_bounds(pr, case):
     assert checked >= 25
 
 
+@pytest.mark.parametrize("case,f_max", [(0, 20.0), (1, 100.0), (1, 40.0)])
+def test_rigid_model_with_a_normal_force_cap_matches_the_generated_capped_bounds(pr, case, f_max):
+    """The simulator's Newton-Euler LP with every normal force <= f_max (cap="normal")
+    against the generated bounds with margin_fmax = f_max (the LP of runtime/cc_lp.c),
+    consistent mode, 40 random phase points; some of them empty in both."""
+    P, sc = pr
+    lib = _lib()
+    c = lib.case(case)
+    G = sim.Geometry(sc, lib.param_dict(c.params))
+    d = lib.param_dict(c.params)
+    d["margin_fmax"] = f_max
+    p = lib.params(**d)
+    smin, smax = lib.range(p)
+    rng = np.random.default_rng(29 + case)
+    s = rng.uniform(smin + 0.02, smax - 0.02, 40)
+    sd = rng.uniform(-2.5, 2.5, 40)
+    b = lib.bounds(s, sd, mode="consistent", params=p)
+    checked = empty = 0
+    for i in range(40):
+        if abs(sd[i]) < 1e-3 or b.status[i] not in (0, 1):
+            continue
+        iv = sim.rigid_sdd_interval(G, s[i], sd[i], 1 if sd[i] > 0 else -1, f_max=f_max,
+                                    theta=float(p.Theta), cap="normal")
+        if b.status[i] == 1:
+            assert iv is None or iv[1] - iv[0] < 1e-7, (s[i], sd[i], iv)
+            empty += 1
+            continue
+        assert iv is not None, (s[i], sd[i])
+        np.testing.assert_allclose(iv, (b.lo[i, 0], b.hi[i, 0]), atol=1e-6, err_msg=f"s = {s[i]}, s_dot = {sd[i]}")
+        checked += 1
+    assert checked >= 15
+
+
 def test_fig4_plans_need_wedge_forces_the_bounds_do_not_cap(pr):
     """Why fig4 fails (docs/simulation.md): its plan rides Theta through the
     self-locking wedge, where the rigid model needs kilonewtons at the fingertip;
