@@ -15,6 +15,8 @@
 #define objective objective_f32
 #define value_of value_of_f32
 #define lp_interval lp_interval_f32
+#define add_row add_row_f32
+#define solve solve_f32
 #define L(x) (x##f)
 #define FABS fabsf
 #define COS cosf
@@ -39,7 +41,7 @@
 typedef struct {
     cc_real t[MAXR][MAXC + 1];
     cc_real d[MAXC + 1];
-    int basis[MAXR];
+    int basis[MAXR], eq[MAXR];
     int m, ncol, art, iter;
 } tableau;
 
@@ -135,12 +137,125 @@ static cc_real value_of(const tableau *T, int j)
     return L(0.0);
 }
 
+/* One row of the problem into the tableau, scaled to unit max-norm: an
+ * inequality a x <= rhs (rhs >= 0) or an equality a x = rhs (its sign made
+ * rhs >= 0).  An all-zero row is left out (INFEASIBLE for an equality with
+ * rhs != 0). */
+static int add_row(tableau *T, const cc_real *a, int n, cc_real rhs, int eq)
+{
+    cc_real scale = L(0.0), sign;
+    int k;
+    for (k = 0; k < n; ++k) {
+        scale = FABS(a[k]) > scale ? FABS(a[k]) : scale;
+    }
+    if (!(scale > L(0.0))) {
+        return eq && FABS(rhs) > TOL_FEAS ? CC_LP_INFEASIBLE : CC_LP_OK;
+    }
+    sign = rhs < L(0.0) ? L(-1.0) : L(1.0); /* (an inequality's rhs is >= 0) */
+    for (k = 0; k < n; ++k) {
+        T->t[T->m][k] = sign * a[k] / scale;
+    }
+    T->t[T->m][MAXC] = sign * rhs / scale; /* (moved to column ncol by solve) */
+    T->eq[T->m] = eq;
+    ++T->m;
+    return CC_LP_OK;
+}
+
+/* min and max of x[j] over the rows of T (add_row) and x >= 0 */
+static int solve(tableau *T, int n, int j, cc_real *lo, cc_real *hi)
+{
+    cc_real rhs_scale = L(1.0), infeas = L(0.0);
+    int k, r, st, nub = 0, neq = 0;
+    for (r = 0; r < T->m; ++r) {
+        nub += !T->eq[r];
+    }
+    T->art = n + nub;
+    T->ncol = n + nub;
+    T->iter = 0;
+    for (r = 0; r < T->m; ++r) { /* slacks basic in the inequalities, artificials in the equalities */
+        const cc_real rhs = T->t[r][MAXC];
+        const int col = T->eq[r] ? T->art + neq++ : n + (r - neq);
+        for (k = n; k <= MAXC; ++k) {
+            T->t[r][k] = L(0.0);
+        }
+        T->t[r][col] = L(1.0);
+        T->basis[r] = col;
+        T->t[r][MAXC] = rhs;
+        if (T->eq[r]) { /* phase 1's tolerance: the scale of the equalities' right-hand sides */
+            rhs_scale = rhs > rhs_scale ? rhs : rhs_scale;
+        }
+    }
+    T->ncol = n + nub + neq;
+    for (r = 0; r < T->m; ++r) {
+        T->t[r][T->ncol] = T->t[r][MAXC];
+    }
+    /* phase 1: minimise the sum of the artificials */
+    for (k = 0; k <= T->ncol; ++k) {
+        T->d[k] = L(0.0);
+    }
+    for (r = 0; r < T->m; ++r) {
+        for (k = 0; T->eq[r] && k < T->art; ++k) {
+            T->d[k] -= T->t[r][k];
+        }
+        T->d[T->ncol] -= T->eq[r] ? T->t[r][T->ncol] : L(0.0);
+    }
+    st = simplex(T, T->ncol);
+    if (st != CC_LP_OK) {
+        return st == CC_LP_UNBOUNDED ? CC_LP_LIMIT : st; /* (phase 1 is bounded below by 0) */
+    }
+    for (r = 0; r < T->m; ++r) {
+        if (T->basis[r] >= T->art) {
+            infeas += FABS(T->t[r][T->ncol]);
+        }
+    }
+    if (infeas > TOL_FEAS * rhs_scale) {
+        return CC_LP_INFEASIBLE;
+    }
+    /* artificials still basic (at ~0): pivot them out, or drop their row (redundant) */
+    for (r = 0; r < T->m; ++r) {
+        if (T->basis[r] >= T->art) {
+            int best = -1;
+            cc_real amax = TOL_PIV;
+            for (k = 0; k < T->art; ++k) {
+                if (FABS(T->t[r][k]) > amax) {
+                    amax = FABS(T->t[r][k]);
+                    best = k;
+                }
+            }
+            if (best >= 0) {
+                T->t[r][T->ncol] = L(0.0);
+                pivot(T, r, best);
+            } else {
+                for (k = 0; k <= T->ncol; ++k) {
+                    T->t[r][k] = L(0.0);
+                }
+            }
+        }
+    }
+    /* phase 2: min x[j], then max x[j] from the optimum of the first */
+    objective(T, j, L(1.0));
+    st = simplex(T, T->art);
+    if (st != CC_LP_OK) {
+        return st;
+    }
+    *lo = value_of(T, j);
+    objective(T, j, L(-1.0));
+    st = simplex(T, T->art);
+    if (st != CC_LP_OK) {
+        return st;
+    }
+    *hi = value_of(T, j);
+    if (*hi < *lo) {
+        *hi = *lo;
+    }
+    return CC_LP_OK;
+}
+
 int cc_lp_range(int n, int meq, const cc_real *Aeq, const cc_real *beq, int mub, const cc_real *Aub,
                 const cc_real *bub, int j, cc_real *lo, cc_real *hi)
 {
     tableau T;
-    cc_real scale, rhs_scale = L(1.0), infeas = L(0.0);
-    int i, k, r, st, nub = 0, neq = 0;
+    int i, st = CC_LP_OK;
     if (!lo || !hi || n < 1 || n > CC_LP_MAX_VARS || meq < 0 || meq > CC_LP_MAX_EQ || mub < 0
         || mub > CC_LP_MAX_UB || j < 0 || j >= n || (meq > 0 && (!Aeq || !beq)) || (mub > 0 && (!Aub || !bub))) {
         return CC_LP_BAD_ARG;
@@ -154,120 +269,14 @@ int cc_lp_range(int n, int meq, const cc_real *Aeq, const cc_real *beq, int mub,
             return CC_LP_BAD_ARG;
         }
     }
-    /* the rows: inequalities (slack basic), then equalities (artificial basic),
-     * each scaled to unit max-norm, an all-zero row left out (or infeasible) */
     T.m = 0;
-    for (i = 0; i < mub; ++i) {
-        for (k = 0, scale = L(0.0); k < n; ++k) {
-            scale = FABS(Aub[i * n + k]) > scale ? FABS(Aub[i * n + k]) : scale;
-        }
-        if (scale > L(0.0)) {
-            for (k = 0; k < n; ++k) {
-                T.t[T.m][k] = Aub[i * n + k] / scale;
-            }
-            T.t[T.m][MAXC] = bub[i] / scale; /* (moved to column ncol below) */
-            ++T.m;
-            ++nub;
-        }
+    for (i = 0; st == CC_LP_OK && i < mub; ++i) {
+        st = add_row(&T, &Aub[i * n], n, bub[i], 0);
     }
-    for (i = 0; i < meq; ++i) {
-        for (k = 0, scale = L(0.0); k < n; ++k) {
-            scale = FABS(Aeq[i * n + k]) > scale ? FABS(Aeq[i * n + k]) : scale;
-        }
-        if (!(scale > L(0.0))) {
-            if (FABS(beq[i]) > TOL_FEAS) {
-                return CC_LP_INFEASIBLE;
-            }
-            continue;
-        }
-        for (k = 0; k < n; ++k) {
-            T.t[T.m][k] = Aeq[i * n + k] / scale;
-        }
-        T.t[T.m][MAXC] = beq[i] / scale;
-        if (T.t[T.m][MAXC] < L(0.0)) {
-            for (k = 0; k < n; ++k) {
-                T.t[T.m][k] = -T.t[T.m][k];
-            }
-            T.t[T.m][MAXC] = -T.t[T.m][MAXC];
-        }
-        ++T.m;
-        ++neq;
+    for (i = 0; st == CC_LP_OK && i < meq; ++i) {
+        st = add_row(&T, &Aeq[i * n], n, beq[i], 1);
     }
-    T.art = n + nub;
-    T.ncol = n + nub + neq;
-    T.iter = 0;
-    for (r = 0; r < T.m; ++r) {
-        const cc_real rhs = T.t[r][MAXC];
-        for (k = n; k <= T.ncol; ++k) {
-            T.t[r][k] = L(0.0);
-        }
-        T.t[r][T.ncol] = rhs;
-        T.t[r][r < nub ? n + r : T.art + (r - nub)] = L(1.0);
-        T.basis[r] = r < nub ? n + r : T.art + (r - nub);
-        if (r >= nub) { /* phase 1's tolerance: the scale of the equalities' right-hand sides */
-            rhs_scale = rhs > rhs_scale ? rhs : rhs_scale;
-        }
-    }
-    /* phase 1: minimise the sum of the artificials */
-    for (k = 0; k <= T.ncol; ++k) {
-        T.d[k] = L(0.0);
-    }
-    for (r = nub; r < T.m; ++r) {
-        for (k = 0; k < T.art; ++k) {
-            T.d[k] -= T.t[r][k];
-        }
-        T.d[T.ncol] -= T.t[r][T.ncol];
-    }
-    st = simplex(&T, T.ncol);
-    if (st != CC_LP_OK) {
-        return st == CC_LP_UNBOUNDED ? CC_LP_LIMIT : st; /* (phase 1 is bounded below by 0) */
-    }
-    for (r = 0; r < T.m; ++r) {
-        if (T.basis[r] >= T.art) {
-            infeas += FABS(T.t[r][T.ncol]);
-        }
-    }
-    if (infeas > TOL_FEAS * rhs_scale) {
-        return CC_LP_INFEASIBLE;
-    }
-    /* artificials still basic (at ~0): pivot them out, or drop their row (redundant) */
-    for (r = 0; r < T.m; ++r) {
-        if (T.basis[r] >= T.art) {
-            int best = -1;
-            cc_real amax = TOL_PIV;
-            for (k = 0; k < T.art; ++k) {
-                if (FABS(T.t[r][k]) > amax) {
-                    amax = FABS(T.t[r][k]);
-                    best = k;
-                }
-            }
-            if (best >= 0) {
-                T.t[r][T.ncol] = L(0.0);
-                pivot(&T, r, best);
-            } else {
-                for (k = 0; k <= T.ncol; ++k) {
-                    T.t[r][k] = L(0.0);
-                }
-            }
-        }
-    }
-    /* phase 2: min x[j], then max x[j] from the optimum of the first */
-    objective(&T, j, L(1.0));
-    st = simplex(&T, T.art);
-    if (st != CC_LP_OK) {
-        return st;
-    }
-    *lo = value_of(&T, j);
-    objective(&T, j, L(-1.0));
-    st = simplex(&T, T.art);
-    if (st != CC_LP_OK) {
-        return st;
-    }
-    *hi = value_of(&T, j);
-    if (*hi < *lo) {
-        *hi = *lo;
-    }
-    return CC_LP_OK;
+    return st != CC_LP_OK ? st : solve(&T, n, j, lo, hi);
 }
 
 int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, cc_real fmax, int ncontact,
@@ -299,45 +308,43 @@ int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, cc_real
     return CC_LP_OK;
 }
 
-/* [lo, hi] of s'' in [-theta, theta] for the direction's edges within the caps */
+/* [lo, hi] of s'' in [-theta, theta] for the direction's edges within the caps
+ * (the rows go straight into the tableau: no copy of the problem on the stack) */
 static int lp_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
                        const cc_real *cap, cc_real *lo, cc_real *hi)
 {
-    cc_real Aeq[CC_LP_MAX_EQ * CC_LP_MAX_VARS], beq[CC_LP_MAX_EQ], Aub[CC_LP_MAX_UB * CC_LP_MAX_VARS];
-    cc_real bub[CC_LP_MAX_UB], tlo, thi;
+    tableau T;
+    cc_real row[CC_LP_MAX_VARS], tlo, thi;
     const cc_real sd2 = sd * sd;
-    int idx[CC_CONE_MAX_GEN], n, nv, mub = 0, c, i, r, st;
+    int idx[CC_CONE_MAX_GEN], n, nv, c, i, r, st = CC_LP_OK;
     n = cc_cone_select(k, direction, idx);
     nv = n + 1; /* the edges' multipliers, then t = s'' + theta in [0, 2 theta] */
-    for (r = 0; r < 3; ++r) { /* sum_k b_k lambda_k - v1 t = v2 sd^2 + v3 - v1 theta */
-        for (i = 0; i < n; ++i) {
-            Aeq[r * nv + i] = k->b[idx[i]][r];
-        }
-        Aeq[r * nv + n] = -v[0][r];
-        beq[r] = v[1][r] * sd2 + v[2][r] - v[0][r] * theta;
-    }
-    for (c = 0; c < k->ncontact && mub < CC_LP_MAX_UB - 1; ++c) {
+    T.m = 0;
+    for (c = 0; st == CC_LP_OK && c < k->ncontact; ++c) { /* sum of contact c's multipliers <= cap_c */
         int any = 0;
         if (!isfinite(cap[c])) {
             continue;
         }
         for (i = 0; i < n; ++i) {
-            Aub[mub * nv + i] = idx[i] / 2 == c ? L(1.0) : L(0.0);
+            row[i] = idx[i] / 2 == c ? L(1.0) : L(0.0);
             any |= idx[i] / 2 == c;
         }
-        Aub[mub * nv + n] = L(0.0);
-        bub[mub] = cap[c];
-        mub += any;
+        row[n] = L(0.0);
+        st = any ? add_row(&T, row, nv, cap[c], 0) : CC_LP_OK;
     }
-    for (i = 0; i < n; ++i) {
-        Aub[mub * nv + i] = L(0.0);
+    for (i = 0; i < n; ++i) { /* t <= 2 theta */
+        row[i] = L(0.0);
     }
-    Aub[mub * nv + n] = L(1.0);
-    bub[mub++] = L(2.0) * theta;
-    st = cc_lp_range(nv, 3, Aeq, beq, mub, Aub, bub, n, &tlo, &thi);
-    if (st == CC_LP_BAD_ARG) {
-        st = CC_CONE_NONFINITE; /* the only way a scene's numbers get here unfit: an overflow */
+    row[n] = L(1.0);
+    st = st == CC_LP_OK ? add_row(&T, row, nv, L(2.0) * theta, 0) : st;
+    for (r = 0; st == CC_LP_OK && r < 3; ++r) { /* sum_k b_k lambda_k - v1 t = v2 sd^2 + v3 - v1 theta */
+        for (i = 0; i < n; ++i) {
+            row[i] = k->b[idx[i]][r];
+        }
+        row[n] = -v[0][r];
+        st = add_row(&T, row, nv, v[1][r] * sd2 + v[2][r] - v[0][r] * theta, 1);
     }
+    st = st == CC_LP_OK ? solve(&T, nv, n, &tlo, &thi) : st;
     if (st != CC_LP_OK) {
         return st;
     }

@@ -42,7 +42,7 @@ extern "C" {
 
 /* Fixed maximum sizes of cc_lp_range (the tableau lives on the stack:
  * (CC_LP_MAX_EQ + CC_LP_MAX_UB) x (CC_LP_MAX_VARS + CC_LP_MAX_UB + CC_LP_MAX_EQ + 1)
- * reals, 10 x 25 with the defaults).  The bounds use CC_CONE_MAX_GEN edge
+ * reals, 8 x 18 with the defaults: 576 bytes in float, 1152 in double).  The bounds use CC_CONE_MAX_GEN edge
  * multipliers and s'', 3 equalities, one cap per contact and s'''s range. */
 #define CC_LP_MAX_VARS (CC_CONE_MAX_GEN + 1)
 #define CC_LP_MAX_EQ 3
