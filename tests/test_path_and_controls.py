@@ -83,6 +83,7 @@ def test_default_params_match_scene_file(scene):
     want = R.default_values(data)
     # the margins the generator adds (docs/c-interface.md, "Margins"): 0 by default
     want.update({k: 0.0 for k in R.margin_fields(data)})
+    want["margin_fmax"] = 0.0  # the force cap (0: none)
     got = lib.param_dict(lib.default_params())
     assert set(got) == set(want), f"{scene}: params fields {sorted(got)} vs scene parameters {sorted(want)}"
     bad = [f"{k}: C {got[k]!r}, scene {want[k]!r}" for k in want if got[k] != pytest.approx(want[k], rel=1e-15)]
@@ -537,7 +538,8 @@ def test_status_nonfinite_parameter(scene):
     bad = []
     s = 0.5 * (S.a + S.b)
     for k in S.lib.param_names:
-        for v in (math.nan, math.inf):
+        # margin_fmax = +inf is allowed: no cap (tests/test_fmax.py checks NaN there)
+        for v in (math.nan,) if k == "margin_fmax" else (math.nan, math.inf):
             p = S.lib.params(**{k: v})
             for name, st in [("check_params", S.lib.check_params(p)), ("bounds", S.lib.bounds(p, 0, s, 0.0)[0]),
                              ("path", S.lib.path(p, s)[0])]:
