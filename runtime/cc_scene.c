@@ -6,6 +6,8 @@
 
 #include <math.h>
 
+#include "cc_lp.h"
+
 #ifdef CC_CONE_SINGLE
 /* file-scope names of the float build (whole-program analysers tell the two apart) */
 #define field field_f32
@@ -68,6 +70,10 @@ static int prep_set(const cc_scene_desc *d, const void *p, void *pp, cc_real *w,
     }
     st = cc_cone_check_params(v, d->npos, d->nchecks); /* positive, then friction angles in [0, pi/2) */
     st = st != OK ? st : cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact, 0, &any);
+    /* margin_fmax: the caps per contact (and whether any is set: then the bounds are an LP) */
+    st = st != OK ? st : cc_lp_caps(&v[d->npos], fmin, all[d->idelta], *field_c(p, d->off_fmax), d->ncontact,
+                                    pp ? field(pp, d->off_cap) : 0,
+                                    pp ? (int *)(void *)((char *)pp + d->off_capped) : 0);
     if (st != OK || !pp) {
         return st;
     }
@@ -273,7 +279,10 @@ static int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_r
 {
     cc_cone_kin view;
     int st = kin_at(d, pp, s, w, &view);
-    if (st == OK) {
+    if (st == OK && *(const int *)(const void *)((const char *)pp + d->off_capped)) { /* margin_fmax: an LP */
+        st = cc_lp_bounds(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd, *field_c(pp, d->off_theta),
+                          field_c(pp, d->off_cap), lohi, n);
+    } else if (st == OK) {
         st = cone(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd, *field_c(pp, d->off_theta), cache, lohi,
                   n);
     }
