@@ -72,8 +72,12 @@ int main(int argc, char **argv)
     int mode = argc > 3 ? atoi(argv[3]) : 0, r, st = 0;
     double dt = argc > 4 ? atof(argv[4]) : 1e-3, start[2], goal[2], smin, smax;
     int retreat = argc > 5 ? atoi(argv[5]) : CC_RETREAT_ALWAYS;
+    int cached = argc > 6 ? atoi(argv[6]) : 0;   /* 1: the prepared, warm-started adaptor */
     long calls = 0;
     paper_pr_params p;
+    paper_pr_prepared pp;
+    cc_bounds_cache cache = { 0 };
+    paper_pr_cc_cctx cctx2;
     paper_pr_cc_ctx ctx;
     count_ctx cctx;
     cc_config cfg;
@@ -81,7 +85,9 @@ int main(int argc, char **argv)
     if (reps < 1) reps = 1;
     if (reps > NREP) reps = NREP;
     if (paper_pr_case(icase, &p, start, goal) != 0 || paper_pr_range(&p, &smin, &smax) != 0) return 2;
+    if (paper_pr_prepare(&p, &pp) != 0) return 2;
     ctx.p = &p; ctx.mode = mode;
+    cctx2.pp = &pp; cctx2.mode = mode; cctx2.cache = &cache;
     cctx.inner = &ctx; cctx.calls = &calls;
     if (cc_config_default(&cfg, smin, smax, dt) != CC_OK) return 2;
     cfg.allow_retreat = retreat;
@@ -94,13 +100,18 @@ int main(int argc, char **argv)
     for (r = 0; r < reps; ++r) {
         struct timespec a, b;
         clock_gettime(CLOCK_MONOTONIC, &a);
-        st |= cc_plan(&cfg, paper_pr_cc_bounds, &ctx, start[0], start[1], goal[0], goal[1],
-                      traj, NK, work, NW, &res);
+        if (cached)
+            st |= cc_plan(&cfg, paper_pr_cc_bounds_cached, &cctx2, start[0], start[1], goal[0], goal[1],
+                          traj, NK, work, NW, &res);
+        else
+            st |= cc_plan(&cfg, paper_pr_cc_bounds, &ctx, start[0], start[1], goal[0], goal[1],
+                          traj, NK, work, NW, &res);
         clock_gettime(CLOCK_MONOTONIC, &b);
         t[r] = (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
     }
     qsort(t, (size_t)reps, sizeof t[0], cmp);
-    printf("median_s %.9e\nmin_s %.9e\n", t[reps / 2], t[0]);
+    printf("median_s %.9e\nmin_s %.9e\ntimed_duration %.17e\ntimed_knots %d\n", t[reps / 2], t[0],
+           res.duration, res.n_knots);
     return st;
 }
 """
@@ -129,8 +140,9 @@ def parse(out):
 RETREAT_NEVER, RETREAT_IF_STUCK, RETREAT_ALWAYS = 0, 1, 2
 
 
-def run_c(exe, reps, case, mode, dt, retreat=RETREAT_IF_STUCK):
-    out = subprocess.run([str(exe), str(reps), str(case), str(mode), repr(dt), str(retreat)], capture_output=True,
+def run_c(exe, reps, case, mode, dt, retreat=RETREAT_IF_STUCK, cached=0):
+    out = subprocess.run([str(exe), str(reps), str(case), str(mode), repr(dt), str(retreat), str(cached)],
+                         capture_output=True,
                          text=True, check=reps > 1).stdout
     return parse(out)
 
@@ -207,6 +219,8 @@ def main():
         exe = build_driver(tmp)
         C = run_c(exe, a.reps, a.case, a.mode, a.dt)
         CA = run_c(exe, a.reps, a.case, a.mode, a.dt, RETREAT_ALWAYS)
+        CC = run_c(exe, a.reps, a.case, a.mode, a.dt, RETREAT_IF_STUCK, cached=1)
+        CAC = run_c(exe, a.reps, a.case, a.mode, a.dt, RETREAT_ALWAYS, cached=1)
         ir = callgrind(exe, a.case, a.mode, a.dt, tmp)
         ir_b = callgrind(exe, a.case, a.mode, a.dt, tmp, fn="paper_pr_cc_bounds")
         ir_a = callgrind(exe, a.case, a.mode, a.dt, tmp, retreat=RETREAT_ALWAYS)
@@ -222,6 +236,11 @@ def main():
           % (1e6 * C["median_s"], 1e6 * C["min_s"], a.reps))
     print("  with the default CC_RETREAT_ALWAYS (also checks every retreat): duration %.9f s, %d bounds "
           "calls, wall time median %.1f us" % (CA["duration"], CA["bounds_calls"], 1e6 * CA["median_s"]))
+    same = all(x["timed_duration"] == y["timed_duration"] and x["timed_knots"] == y["timed_knots"]
+               for x, y in ((C, CC), (CA, CAC)))
+    print("  through the prepared, warm-started adaptor (paper_pr_cc_bounds_cached; the same duration to the bit "
+          "and the same knots: %s): wall time median %.1f us (IF_STUCK), %.1f us (ALWAYS)"
+          % ("yes" if same else "NO", 1e6 * CC["median_s"], 1e6 * CAC["median_s"]))
     if ir is not None:
         print("  callgrind (GLIBC_TUNABLES=glibc.cpu.hwcaps=-FMA,-AVX2): %.0f instructions per plan, "
               "%.0f per step, %.0f per bounds call (bounds callback included)"
@@ -277,6 +296,8 @@ def main():
     ratio_a = med_t / CA["median_s"]
     print("ratio toppra / cc_plan with the default CC_RETREAT_ALWAYS (which also proves that no retreat is "
           "faster, a larger class than toppra's): %.0f (aim >= 100: %s)" % (ratio_a, "met" if ratio_a >= 100 else "NOT met"))
+    print("the same two ratios through the prepared, warm-started adaptor: %.0f and %.0f"
+          % (med_t / CC["median_s"], med_t / CAC["median_s"]))
 
 
 if __name__ == "__main__":
