@@ -312,14 +312,7 @@ def force_bounded_map(out_path):
             continue
         cells = []
         for _, ctl in CONTROLLERS[1:]:
-            n, ends, first = 0, [], ""
-            for st in sim.neighbourhood(BASE["paper_pr"]):
-                st.record_every = 2
-                r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
-                n += r.passed
-                ends.append(r.final["s"])
-                first = first or (r.reasons[0].replace("|", "\\|") if r.reasons else "")
-            cells.append(f"{n}/8 (s_end {min(ends):.2f} ... {max(ends):.2f}; {first})")
+            cells.append(_map_cell(sc, plan, info, ctl))
         lines.append(head + f" {info['s_rest']:.3f} | {plan.duration:.3f} | " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
     text = ("<!-- written by examples/sim_figures.py --force-bounded; do not edit -->\n"
@@ -360,14 +353,7 @@ def fmax_map(out_path):
         rest = [s for k, _, s, _ in info["switches"] if k == "REST"]
         cells = []
         for _, ctl in FMAX_CONTROLLERS:
-            n, ends, first = 0, [], ""
-            for st in sim.neighbourhood(BASE["paper_pr"]):
-                st.record_every = 2
-                r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
-                n += r.passed
-                ends.append(r.final["s"])
-                first = first or (r.reasons[0].replace("|", "\\|") if r.reasons else "")
-            cells.append(f"{n}/8 (s_end {min(ends):.2f} ... {max(ends):.2f}; {first})")
+            cells.append(_map_cell(sc, plan, info, ctl))
         lines.append(head + f" {plan.duration:.3f} | {rest[0] if rest else float('nan'):.3f} | " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
     text = ("<!-- written by examples/sim_figures.py --fmax-map; do not edit -->\n"
@@ -378,6 +364,20 @@ def fmax_map(out_path):
             "first reason.\n\n" + "\n".join(lines) + "\n")
     out_path.write_text(text)
     print("wrote", out_path.relative_to(ROOT))
+
+
+def _map_cell(sc, plan, info, ctl):
+    """one cell of a map: the plan under controller ctl in the 8 settings of
+    the neighbourhood: passes, the range of the final s, the first failure's
+    first reason"""
+    n, ends, first = 0, [], ""
+    for st in sim.neighbourhood(BASE["paper_pr"]):
+        st.record_every = 2
+        r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
+        n += r.passed
+        ends.append(r.final["s"])
+        first = first or (r.reasons[0].replace("|", "\\|") if r.reasons else "")
+    return f"{n}/8 (s_end {min(ends):.2f} ... {max(ends):.2f}; {first})"
 
 
 def chatter():

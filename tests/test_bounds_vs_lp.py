@@ -247,6 +247,23 @@ def report(problems, what, g, limit=12):
     return f"{n} of {len(g.rows)} phase points: {what}\n{head}{more}"
 
 
+def assert_grid_matches_lp(g, what):
+    """A margin or cap grid (tests/test_margins.py, tests/test_fmax.py) against
+    the LP: enough points, every status OK or INFEASIBLE, the same
+    feasibility, the same interval ends.  what names the grid's setting."""
+    assert len(g.rows) >= 1000, f"{g.scene} {g.mode}: only {len(g.rows)} phase points"
+    assert len(g.skipped) <= 5, g.skipped
+    bad = [f"{where(g, r)}: status {r.status}" for r in g.rows if r.status not in (g.lib.OK, g.lib.INFEASIBLE)]
+    assert not bad, report(bad, f"error status with {what}", g)
+    feas = [x for x in (feasibility_problem(g, r) for r in g.rows) if x]
+    assert not feas, report(feas, f"feasibility differs from the LP with {what}", g)
+    vals = []
+    for r in g.rows:
+        if r.status == g.lib.OK and r.civs and r.ref.intervals:
+            vals += compare_values(g, r)
+    assert not vals, report(vals, f"interval ends differ from the LP with {what}", g)
+
+
 # ---------------------------------------------------------------------------
 
 

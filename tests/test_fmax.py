@@ -77,18 +77,7 @@ def cap_grid(key, mode):
 
 @pytest.mark.parametrize("key,mode", KEYS, ids=IDS)
 def test_capped_bounds_match_lp(key, mode):
-    g = cap_grid(key, mode)
-    assert len(g.rows) >= 1000, f"{key} {mode}: only {len(g.rows)} phase points"
-    assert len(g.skipped) <= 5, g.skipped
-    bad = [f"{B.where(g, r)}: status {r.status}" for r in g.rows if r.status not in (g.lib.OK, g.lib.INFEASIBLE)]
-    assert not bad, B.report(bad, "error status with the cap", g)
-    feas = [x for x in (B.feasibility_problem(g, r) for r in g.rows) if x]
-    assert not feas, B.report(feas, "feasibility differs from the LP with the cap", g)
-    vals = []
-    for r in g.rows:
-        if r.status == g.lib.OK and r.civs and r.ref.intervals:
-            vals += B.compare_values(g, r)
-    assert not vals, B.report(vals, "interval ends differ from the LP with the cap", g)
+    B.assert_grid_matches_lp(cap_grid(key, mode), "the cap")
 
 
 @pytest.mark.parametrize("key,mode", KEYS, ids=IDS)

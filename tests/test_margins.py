@@ -67,18 +67,7 @@ def margin_grid(scene, mode):
 
 @pytest.mark.parametrize("scene,mode", KEYS, ids=IDS)
 def test_margin_bounds_match_lp(scene, mode):
-    g = margin_grid(scene, mode)
-    assert len(g.rows) >= 1000, f"{scene} {mode}: only {len(g.rows)} phase points"
-    assert len(g.skipped) <= 5, g.skipped
-    bad = [f"{B.where(g, r)}: status {r.status}" for r in g.rows if r.status not in (g.lib.OK, g.lib.INFEASIBLE)]
-    assert not bad, B.report(bad, "error status with margins", g)
-    feas = [x for x in (B.feasibility_problem(g, r) for r in g.rows) if x]
-    assert not feas, B.report(feas, "feasibility differs from the LP with margins", g)
-    vals = []
-    for r in g.rows:
-        if r.status == g.lib.OK and r.civs and r.ref.intervals:
-            vals += B.compare_values(g, r)
-    assert not vals, B.report(vals, "interval ends differ from the LP with margins", g)
+    B.assert_grid_matches_lp(margin_grid(scene, mode), "margins")
 
 
 @pytest.mark.parametrize("scene,mode", KEYS, ids=IDS)
