@@ -11,7 +11,10 @@
  * defaults and each field is replaced by the next record with probability 1/2.
  *
  * The properties (abort on violation; ASan and UBSan abort on memory errors and UB):
- * - every function returns a known status code (0..7);
+ * - every function returns a known status code (0..7), the bounds also
+ *   NAME_LP_LIMIT (8) when a force cap is set (margin_fmax > 0 and finite: the
+ *   LP's pivot cap, reached with absurd magnitudes, e.g. Theta 5e-324 and a
+ *   cap of 1.7e308);
  * - with status OK every output is finite (never a silent NaN);
  * - bounds: OK means 1..3 disjoint sorted intervals inside [-Theta, Theta];
  *   INFEASIBLE means n_out = 0 (the clipping to [-Theta, Theta] is checked by the LP tests);
@@ -176,7 +179,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     {
         F(interval) iv[M(MAX_INTERVALS)];
         status = F(bounds)(&p, mode, s, sd, iv, &n);
-        CHECK(known(status));
+        CHECK(known(status) || (status == M(LP_LIMIT) && p.margin_fmax > 0 && isfinite(p.margin_fmax)));
         if (mode == 2) {
             CHECK(status == 6);
         }

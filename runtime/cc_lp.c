@@ -350,8 +350,15 @@ static int lp_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, 
     }
     *lo = tlo - theta;
     *hi = thi - theta;
-    *lo = *lo < -theta ? -theta : *lo;
-    *hi = *hi > theta ? theta : *hi;
+    /* both ends into [-theta, theta]: an optimum an ulp past its bound (t
+     * just above 2 theta, found by the fuzzer with a subnormal theta and
+     * caps) is the bound; and a min an ulp above the max (a one-point set)
+     * is that point */
+    *lo = *lo < -theta ? -theta : (*lo > theta ? theta : *lo);
+    *hi = *hi > theta ? theta : (*hi < -theta ? -theta : *hi);
+    if (*lo > *hi) {
+        *lo = *hi = L(0.5) * *lo + L(0.5) * *hi;
+    }
     return CC_LP_OK;
 }
 

@@ -186,6 +186,32 @@ def test_cap_parameter_checks(scene):
     assert lib.LP_LIMIT == 8
 
 
+def test_subnormal_theta_and_caps_give_a_valid_interval():
+    """Found by the fuzzer (fuzz-long): Theta, margin_delta, margin_fmin_C and
+    margin_fmax all 5e-324 (subnormal), g = 0: the LP's optimum of t = s'' +
+    Theta came out an ulp past 2 Theta, and the bounds said OK with lo > hi.
+    Both ends are now clamped into [-Theta, Theta]: OK with lo <= hi there,
+    or INFEASIBLE, over a sweep of tiny caps and Thetas."""
+    lib = cload.require("paper_pr")
+    base = dict(R.parameter_sets(cload.scene_data("paper_pr")))["defaults"]
+    tiny = 4.9406564584124654e-324
+    bad = []
+    for theta in (tiny, 1e-320, 1e-300, 1.0):
+        for fmax in (tiny, 1e-320, 1e-300):
+            over = dict(d=4.0284021602407776e-87, h=0.0, g=0.0, bx=0.0, by=0.65, lr=-0.6, Theta=theta,
+                        margin_delta=tiny, margin_fmin_C=tiny, margin_fmax=fmax)
+            p = lib.params_from({**base, **over})
+            for mode in (0, 1):
+                for sd in (4.0401839219400281e-87, 0.0, -1e-300, 1.0):
+                    st, ivs = lib.bounds(p, mode, 0.43565024362426458, sd)
+                    ok = (st == lib.INFEASIBLE and not ivs) or (
+                        st == lib.OK and 1 <= len(ivs) and all(
+                            math.isfinite(lo) and math.isfinite(hi) and -theta <= lo <= hi <= theta for lo, hi in ivs))
+                    if st not in (lib.OK, lib.INFEASIBLE, lib.BAD_PARAM) or not (ok or st == lib.BAD_PARAM):
+                        bad.append((theta, fmax, mode, sd, st, ivs))
+    assert not bad, bad
+
+
 # ---------------------------------------------------------------- cc_lp_range
 
 def _lp_range(lib, A_eq, b_eq, A_ub, b_ub, j):
