@@ -247,6 +247,25 @@ def report(problems, what, g, limit=12):
     return f"{n} of {len(g.rows)} phase points: {what}\n{head}{more}"
 
 
+def knots_outside_lp(plan, model, qf, a, b, mode, tol=2e-3, stride=1):
+    """The knots of a plan (every stride-th) whose s'' is outside the LP's
+    admissible set at their state, as messages; at s_dot = 0 the set on the
+    side the plan leaves to or arrives from (as in tests/test_integrator.py)."""
+    fails = []
+    n = len(plan.t)
+    for i in range(0, n, stride):
+        s, sd, sdd = float(plan.s[i]), float(plan.s_dot[i]), float(plan.s_ddot[i])
+        if sd == 0.0:
+            j = i + 1 if i + 1 < n else i - 1
+            sd = math.copysign(1e-12, float(plan.s_dot[j]))
+            if mode == "paper":
+                sd = abs(sd)
+        pp = R.path_point(model, qf, min(max(s, a), b), a, b)
+        ref = R.bounds(pp, sd, mode)
+        if not any(lo - tol <= sdd <= hi + tol for lo, hi in ref.intervals):
+            fails.append(f"knot {i}: t={plan.t[i]:.6f} s={s:.6f} s_dot={sd:.6g} s''={sdd:.5g}: LP {ref.intervals}")
+    return fails
+
 def assert_grid_matches_lp(g, what):
     """A margin or cap grid (tests/test_margins.py, tests/test_fmax.py) against
     the LP: enough points, every status OK or INFEASIBLE, the same

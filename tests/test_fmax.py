@@ -312,20 +312,7 @@ def test_fig4_with_a_cap_plans_and_every_knot_is_admissible_for_the_lp(mode):
     lp_p = lib.params_from(d)
     qf = lib.qfun(lp_p)
     a, b = sc.range(p1)
-    tol = 2e-3
-    fails = []
-    n = len(plan1.t)
-    for i in range(0, n, max(1, n // 300)):
-        s, sd, sdd = float(plan1.s[i]), float(plan1.s_dot[i]), float(plan1.s_ddot[i])
-        if sd == 0.0:
-            j = i + 1 if i + 1 < n else i - 1
-            sd = math.copysign(1e-12, float(plan1.s_dot[j]))
-            if mode == "paper":
-                sd = abs(sd)
-        pp = R.path_point(model, qf, min(max(s, a), b), a, b)
-        ref = R.bounds(pp, sd, mode)
-        if not any(lo - tol <= sdd <= hi + tol for lo, hi in ref.intervals):
-            fails.append(f"knot {i}: t={plan1.t[i]:.6f} s={s:.6f} s_dot={sd:.6g} s''={sdd:.5g}: LP {ref.intervals}")
+    fails = B.knots_outside_lp(plan1, model, qf, a, b, mode, stride=max(1, len(plan1.t) // 300))
     assert not fails, f"{len(fails)} knots outside the LP's set with the cap:\n" + "\n".join(fails[:10])
     smp = plan1.resample(1e-3)
     assert np.all(np.isfinite(smp.q_r)) and np.all(np.isfinite(smp.q_r_ddot))

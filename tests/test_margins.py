@@ -20,7 +20,6 @@ bench/compare_old.py --rev 16b540e --tol 0 --tol-f32 0.)
 """
 
 import functools
-import math
 
 import numpy as np
 import pytest
@@ -178,20 +177,8 @@ def test_fig3_with_fmin_plans_longer_and_every_knot_is_admissible_for_the_lp(mod
     lp_p = lib.params_from(values)
     qf = lib.qfun(lp_p)
     a, b = sc.range(p1)
-    tol = 2e-3
-    fails = []
+    fails = B.knots_outside_lp(plan1, model, qf, a, b, mode)
     n = len(plan1.t)
-    for i in range(n):
-        s, sd, sdd = float(plan1.s[i]), float(plan1.s_dot[i]), float(plan1.s_ddot[i])
-        if sd == 0.0:
-            j = i + 1 if i + 1 < n else i - 1
-            sd = math.copysign(1e-12, float(plan1.s_dot[j]))  # the side it leaves to / arrives from
-            if mode == "paper":
-                sd = abs(sd)
-        pp = R.path_point(model, qf, min(max(s, a), b), a, b)
-        ref = R.bounds(pp, sd, mode)
-        if not any(lo - tol <= sdd <= hi + tol for lo, hi in ref.intervals):
-            fails.append(f"knot {i}: t={plan1.t[i]:.6f} s={s:.6f} s_dot={sd:.6g} s''={sdd:.5g}: LP {ref.intervals}")
     assert not fails, f"{len(fails)} of {n} knots outside the LP's set with margins:\n" + "\n".join(fails[:10])
     # resample and controls: q_r integrates q_r_dot (trapezoid), finite everywhere
     smp = plan1.resample(1e-3)
