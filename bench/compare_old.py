@@ -1,6 +1,7 @@
 """The generated bounds against those of an older commit's generated C (issue 12 item 5).
 
     .venv/bin/python bench/compare_old.py [--rev 8502d36] [--points 4000] [--tol 1e-12] [--worst N]
+                                          [--param margin_delta=0.05 ...]
 
 A --rev after the cone library (issue 12) is compiled with that commit's
 runtime/cc_cone* (e.g. --rev 16b540e --tol 0 --tol-f32 0: the bounds with zero
@@ -45,10 +46,12 @@ def git_file(rev, path):
 
 
 def runtime_files(rev):
-    """The runtime files a generated scene of rev compiles with: cc_cone*, cc_scene*, cc_real.h."""
+    """The runtime files a generated scene of rev compiles with: cc_cone*, cc_scene*, cc_lp* (the force
+    cap's LP, where rev has it) and every runtime header (cc_real.h, cc_bounds_cache.h, ...)."""
     r = subprocess.run(["git", "ls-tree", "--name-only", rev, "runtime/"], cwd=ROOT, capture_output=True, text=True)
     names = [Path(f).name for f in r.stdout.split()] if r.returncode == 0 else []
-    return sorted(f for f in names if f.startswith(("cc_cone", "cc_scene")) or f == "cc_real.h")
+    return sorted(f for f in names if f.startswith(("cc_cone", "cc_scene", "cc_lp"))
+                  or (f.startswith("cc_") and f.endswith(".h")))
 
 
 def old_scene(rev, name, tmp):
@@ -113,8 +116,9 @@ def rel(a, b):
     return abs(a - b) / max(1.0, abs(b))
 
 
-def compare(name, rev=REV, npts=4000, tmp=None, nworst=0):
-    """{'status': [mismatches], 'bounds': max rel diff, 'cone': max abs diff, 'n': calls, 'worst': the nworst
+def compare(name, rev=REV, npts=4000, tmp=None, nworst=0, over=None):
+    """Over every parameter set with the fields of `over` set (where the scene has them; the
+    old C ignores fields it does not have): {'status': [mismatches], 'bounds': max rel diff, 'cone': max abs diff, 'n': calls, 'worst': the nworst
     largest differences as (rel, parameter set, mode, s, s_dot, new (lo, hi), old (lo, hi))} or None (no old C)."""
     own = tempfile.TemporaryDirectory() if tmp is None else None
     tmp = tmp or own.name
@@ -124,6 +128,7 @@ def compare(name, rev=REV, npts=4000, tmp=None, nworst=0):
     new = cload.load(name)
     out = {"status": [], "bounds": 0.0, "cone": 0.0, "n": 0, "worst": []}
     for label, values in param_sets(new):
+        values = {**values, **{k: v for k, v in (over or {}).items() if k in values}}
         pn, po = new.params_from(values), old.params_from(values)
         for i, (s, sd) in enumerate(points(new, pn, npts, seed=int(hashlib.sha1(label.encode()).hexdigest()[:6], 16))):
             for mode in ("paper", "consistent"):
@@ -220,16 +225,26 @@ def main():
     ap.add_argument("--points", type=int, default=4000, help="phase points per parameter set")
     ap.add_argument("--tol", type=float, default=1e-12, help="largest relative difference allowed (double)")
     ap.add_argument("--tol-f32", type=float, default=1e-4, help="the same for the float build")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help="set this field in every parameter set of both C (where the scene has it), e.g. "
+                         "margin_delta=0.05 margin_fmax=100; repeatable")
     ap.add_argument("--worst", type=int, default=0, help="print the points of the N largest differences")
     ap.add_argument("--exact", action="store_true",
                     help="with --worst: each of those bounds against a 40-digit evaluation of the derivation")
     a = ap.parse_args()
+    over = {}
+    for kv in a.param:
+        k, eq, v = kv.partition("=")
+        if not eq:
+            ap.error(f"--param {kv!r}: NAME=VALUE expected")
+        over[k] = float(v)
     bad = False
-    print(f"bounds against the generated C of {a.rev} ({a.points} points per parameter set, both modes)")
+    print(f"bounds against the generated C of {a.rev} ({a.points} points per parameter set, both modes"
+          + (", " + ", ".join(f"{k} = {v:g}" for k, v in over.items()) if over else "") + ")")
     for name in SCENES:
         if not cload.available(name):
             continue
-        r = compare(name, a.rev, a.points, nworst=a.worst)
+        r = compare(name, a.rev, a.points, nworst=a.worst, over=over)
         if r is None:
             print(f"  {name:<13} no generated C at {a.rev}")
             continue

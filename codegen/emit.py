@@ -249,7 +249,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         contacts.append(ContactView(c.name, c.mode, list(ck.rows), slide.index(i) if i in slide else -1,
                                     f"{c.point_body}.{c.point} on {c.edge_body}.{c.edge}"))
     # margins (docs/c-interface.md, "Margins"): a friction margin for every
-    # contact, a minimum normal force at each fixed contact with a robot
+    # contact and one per contact, a minimum normal force at each fixed contact with a robot
     arm_names = {a.name for a in sc.arms}
     margins = [MarginView(f"margin_fmin_{c.name}", i, c.name) for i, c in enumerate(sc.contacts)
                if c.mode == "fixed" and (c.point_body in arm_names or c.edge_body in arm_names)]
@@ -257,12 +257,15 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     fmin_init = [f"p->{by_contact[i]}" if i in by_contact else lit(0) for i in range(len(sc.contacts))]
     pfx = prefix or sc.name
     fa_rows = K * (K - 1) // 2 + K + 6 + 2 * max(0, m - 3)
-    nparams, nall = len(sc.params), len(sc.params) + 1 + len(margins)
-    all_fields = [p.name for p in sc.params] + ["margin_delta"] + [g.field for g in margins]
+    # margin_delta, then one friction margin per contact right after it (the runtime reads
+    # margin_delta_<contact c> at all[idelta + 1 + c]: cc_scene.c, prep_set), then the f_min fields
+    delta_fields = [f"margin_delta_{c.name}" for c in sc.contacts]
+    nparams, nall = len(sc.params), len(sc.params) + 1 + len(delta_fields) + len(margins)
+    all_fields = [p.name for p in sc.params] + ["margin_delta"] + delta_fields + [g.field for g in margins]
     check_lines = [f"all[{i}] = p->{f};" for i, f in enumerate(all_fields)] + blocks["pchk"].lines
     check_lines += [f"fmin[{i}] = {v};" for i, v in enumerate(fmin_init)]
     # margin_fmax (the force cap, cc_lp.h) last and outside `all`: +inf is allowed (no cap)
-    defaults = [lit(p.default) for p in sc.params] + [lit(0)] * (2 + len(margins))
+    defaults = [lit(p.default) for p in sc.params] + [lit(0)] * (2 + len(delta_fields) + len(margins))
     field_rows = _rows(all_fields + ["margin_fmax"])
     param_fields = [f"{ctype} {field_rows[0]}"] + [f"    {r}" for r in field_rows[1:]]
     param_fields[-1] += ";"

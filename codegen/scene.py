@@ -62,7 +62,7 @@ C_MACRO_PREFIXES = ("M_", "FLT_", "DBL_", "LDBL_", "FP_", "INT", "UINT", "SIZE_"
 DERIVATION_NAMES = frozenset({"s", "x", "y", "theta", "target_x", "target_y", "E", "I"})
 DERIVATION_PREFIXES = ("d_", "dd_")
 # The fields the generator adds to every scene's params struct (margin_delta,
-# margin_fmin_<contact>: docs/c-interface.md, "Margins").
+# margin_delta_<contact>, margin_fmin_<contact>, margin_fmax: docs/c-interface.md, "Margins").
 MARGIN_PREFIX = "margin_"
 
 
@@ -304,7 +304,8 @@ def _reserved_why(name, scene_name):
     if name in DERIVATION_NAMES or name.startswith(DERIVATION_PREFIXES):
         return "a name the derivation uses (s, x, y, theta, d_*, dd_*, ...)"
     if name.startswith(MARGIN_PREFIX):
-        return "a margin field the generator adds to every scene (margin_delta, margin_fmin_<contact>)"
+        return ("a margin field the generator adds to every scene (margin_delta, margin_delta_<contact>, "
+                "margin_fmin_<contact>, margin_fmax)")
     return None
 
 

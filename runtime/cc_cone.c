@@ -930,8 +930,8 @@ int cc_cone_check_params(const cc_real *v, int npos, int n)
 
 /* ---- margins ---------------------------------------------------------------- */
 
-int cc_cone_margins(const cc_real *alpha, const cc_real *fmin, cc_real delta, int ncontact, cc_real (*mg)[3],
-                    int *any)
+int cc_cone_margins(const cc_real *alpha, const cc_real *fmin, cc_real delta, const cc_real *dc, int ncontact,
+                    cc_real (*mg)[3], int *any)
 {
     int c, nz = 0;
     if (!alpha || !fmin || ncontact < 0) {
@@ -942,19 +942,20 @@ int cc_cone_margins(const cc_real *alpha, const cc_real *fmin, cc_real delta, in
     }
     nz = delta != L(0.0);
     for (c = 0; c < ncontact; ++c) {
-        const cc_real a = alpha[c];
-        if (!ISFINITE(a) || !ISFINITE(fmin[c]) || !(fmin[c] >= L(0.0)) || !(a - delta >= L(0.0))
-            || !(a < L(1.5707963267948966))) {
+        const cc_real a = alpha[c], e = dc ? dc[c] : L(0.0);
+        /* the friction angle of contact c: a - (delta + dc[c]), exactly a - delta when dc[c] is 0 */
+        if (!ISFINITE(a) || !ISFINITE(fmin[c]) || !(fmin[c] >= L(0.0)) || !ISFINITE(e) || !(e >= L(0.0))
+            || !(a - (delta + e) >= L(0.0)) || !(a < L(1.5707963267948966))) {
             return CC_CONE_BAD_PARAM;
         }
-        nz |= fmin[c] != L(0.0);
+        nz |= fmin[c] != L(0.0) || e != L(0.0);
     }
     for (c = 0; mg && c < ncontact; ++c) {
-        const cc_real a = alpha[c];
-        if (delta != L(0.0)) { /* then a >= delta > 0 and a < pi/2: sin(2a) > 0 */
+        const cc_real a = alpha[c], t = delta + (dc ? dc[c] : L(0.0));
+        if (t != L(0.0)) { /* then a >= t > 0 and a < pi/2: sin(2a) > 0 */
             const cc_real s2 = SIN(L(2.0) * a);
-            mg[c][0] = SIN(L(2.0) * a - delta) / s2;
-            mg[c][1] = SIN(delta) / s2;
+            mg[c][0] = SIN(L(2.0) * a - t) / s2;
+            mg[c][1] = SIN(t) / s2;
         } else {
             mg[c][0] = L(1.0);
             mg[c][1] = L(0.0);

@@ -154,20 +154,22 @@ int cc_cone_unit_interval(const cc_real *v, int n);
  * friction angles in [0, pi/2); BAD_PARAM otherwise (or non-finite) */
 int cc_cone_check_params(const cc_real *v, int npos, int n);
 
-/* Margins (docs/c-interface.md, "Margins"): a friction margin delta (every
- * friction angle alpha_c becomes alpha_c - delta) and a minimum normal force
+/* Margins (docs/c-interface.md, "Margins"): a friction margin delta for every
+ * contact and dc[c] at contact c (the friction angle alpha_c becomes alpha_c -
+ * (delta + dc[c]); dc NULL: 0 at every contact) and a minimum normal force
  * fmin[c] at contact c (the force there is fmin[c] n_c plus its cone).
- * cc_cone_margins checks them (finite, delta >= 0, fmin >= 0, alpha_c - delta
- * >= 0 at every contact: BAD_PARAM otherwise) and, with mg non-NULL, writes
- * per contact the mixing and shift coefficients mg[c] = { sin(2a - delta) /
- * sin(2a), sin(delta) / sin(2a), fmin / (2 cos a) } (a = alpha_c; { 1, 0, .. }
- * when delta is 0) and *any = 1 when a margin is non-zero.
+ * cc_cone_margins checks them (finite, delta >= 0, dc[c] >= 0, fmin >= 0,
+ * alpha_c - (delta + dc[c]) >= 0 at every contact: BAD_PARAM otherwise) and,
+ * with mg non-NULL, writes per contact the mixing and shift coefficients
+ * mg[c] = { sin(2a - t) / sin(2a), sin(t) / sin(2a), fmin / (2 cos a) } (a =
+ * alpha_c, t = delta + dc[c]; { 1, 0, .. } when t is 0) and *any = 1 when a
+ * margin is non-zero.
  * cc_cone_apply_margins applies them to the generators b (2 ncontact) and to
  * v3 = -M^-1 n_o of one s: first v3 -= mg[c][2] (b[2c] + b[2c+1]), the shift
- * by fmin[c] M^-1 (n_c, r_c x n_c), then the edges of angle a - delta,
+ * by fmin[c] M^-1 (n_c, r_c x n_c), then the edges of angle a - t,
  * b[2c] <- mg[c][0] b[2c] + mg[c][1] b[2c+1] (and the other way round). */
-int cc_cone_margins(const cc_real *alpha, const cc_real *fmin, cc_real delta, int ncontact, cc_real (*mg)[3],
-                    int *any);
+int cc_cone_margins(const cc_real *alpha, const cc_real *fmin, cc_real delta, const cc_real *dc, int ncontact,
+                    cc_real (*mg)[3], int *any);
 int cc_cone_apply_margins(int ncontact, const cc_real (*mg)[3], cc_real (*b)[3], cc_real v3[3]);
 
 #ifdef __cplusplus

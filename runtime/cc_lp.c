@@ -279,8 +279,8 @@ int cc_lp_range(int n, int meq, const cc_real *Aeq, const cc_real *beq, int mub,
     return st != CC_LP_OK ? st : solve(&T, n, j, lo, hi);
 }
 
-int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, cc_real fmax, int ncontact,
-               cc_real *cap, int *capped)
+int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, const cc_real *dc, cc_real fmax,
+               int ncontact, cc_real *cap, int *capped)
 {
     int c, on;
     if (!alpha || !fmin || ncontact < 0) {
@@ -299,8 +299,8 @@ int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, cc_real
         }
     }
     for (c = 0; cap && c < ncontact; ++c) {
-        /* alpha - delta in [0, pi/2) (cc_cone_margins has checked it): the cosine is positive */
-        cap[c] = on ? (fmax - fmin[c]) / COS(alpha[c] - delta) : fmax;
+        /* alpha - (delta + dc[c]) in [0, pi/2) (cc_cone_margins has checked it): the cosine is positive */
+        cap[c] = on ? (fmax - fmin[c]) / COS(alpha[c] - (delta + (dc ? dc[c] : L(0.0)))) : fmax;
     }
     if (capped) {
         *capped = on;

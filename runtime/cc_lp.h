@@ -13,9 +13,10 @@
  *                            sum_{k of contact c} lambda_k <= cap_c,
  *
  * b_k the object accelerations of the unit cone edges (cc_cone_kin; their
- * friction angle alpha_c - delta once the margins are applied), so that the
- * normal force at c is f_min,c + cos(alpha_c - delta) sum_k lambda_k and
- * cap_c = (f_max - f_min,c) / cos(alpha_c - delta) (cc_lp_caps).  The edges a
+ * friction angle alpha_c - delta_c once the margins are applied, delta_c =
+ * margin_delta + margin_delta_<c>), so that the normal force at c is
+ * f_min,c + cos(alpha_c - delta_c) sum_k lambda_k and
+ * cap_c = (f_max - f_min,c) / cos(alpha_c - delta_c) (cc_lp_caps).  The edges a
  * direction uses, the modes and the union at rest are those of cc_cone_bounds
  * (cc_cone_select; at rest in consistent mode backward sliding for s'' <= 0,
  * sticking at 0, forward sliding for s'' >= 0, merged where they touch).
@@ -68,12 +69,13 @@ int cc_lp_range(int n, int meq, const cc_real *Aeq, const cc_real *beq, int mub,
                 const cc_real *bub, int j, cc_real *lo, cc_real *hi);
 
 /* The caps of the multipliers from the margins: fmax (N, the bound on each
- * contact's normal force; 0 or +inf: no cap), fmin[c] (N) and alpha[c] - delta
- * (rad) per contact.  NONFINITE for a NaN fmax, BAD_PARAM for fmax < 0 or
- * below a contact's fmin; with cap non-NULL writes cap[c] = (fmax - fmin[c]) /
- * cos(alpha[c] - delta) and *capped = 1 when there is a cap (0 otherwise). */
-int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, cc_real fmax, int ncontact,
-               cc_real *cap, int *capped);
+ * contact's normal force; 0 or +inf: no cap), fmin[c] (N) and the friction
+ * angle alpha[c] - (delta + dc[c]) (rad; dc NULL: 0) per contact.  NONFINITE
+ * for a NaN fmax, BAD_PARAM for fmax < 0 or below a contact's fmin; with cap
+ * non-NULL writes cap[c] = (fmax - fmin[c]) / cos(alpha[c] - (delta + dc[c]))
+ * and *capped = 1 when there is a cap (0 otherwise). */
+int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, const cc_real *dc, cc_real fmax,
+               int ncontact, cc_real *cap, int *capped);
 
 /* cc_cone_bounds with the caps (cap[c] per contact; +inf: none at c): the
  * admissible s'' at (s, sd) for a mode, 1 to 3 sorted disjoint intervals.

@@ -69,10 +69,12 @@ static int prep_set(const cc_scene_desc *d, const void *p, void *pp, cc_real *w,
         return NONFINITE;
     }
     st = cc_cone_check_params(v, d->npos, d->nchecks); /* positive, then friction angles in [0, pi/2) */
-    st = st != OK ? st : cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact, 0, &any);
+    /* margin_delta (all[idelta]), then margin_delta_<contact> per contact (all[idelta + 1 + c]) */
+    st = st != OK ? st : cc_cone_margins(&v[d->npos], fmin, all[d->idelta], &all[d->idelta + 1], d->ncontact, 0,
+                                         &any);
     /* margin_fmax: the caps per contact (and whether any is set: then the bounds are an LP) */
-    st = st != OK ? st : cc_lp_caps(&v[d->npos], fmin, all[d->idelta], *field_c(p, d->off_fmax), d->ncontact,
-                                    pp ? field(pp, d->off_cap) : 0,
+    st = st != OK ? st : cc_lp_caps(&v[d->npos], fmin, all[d->idelta], &all[d->idelta + 1],
+                                    *field_c(p, d->off_fmax), d->ncontact, pp ? field(pp, d->off_cap) : 0,
                                     pp ? (int *)(void *)((char *)pp + d->off_capped) : 0);
     if (st != OK || !pp) {
         return st;
@@ -87,7 +89,7 @@ static int prep_set(const cc_scene_desc *d, const void *p, void *pp, cc_real *w,
     *field(pp, d->off_theta) = d->prep(p, field(pp, d->off_c));
     *(int *)(void *)((char *)pp + d->off_margins) = any;
     if (any || all_mg) {
-        (void)cc_cone_margins(&v[d->npos], fmin, all[d->idelta], d->ncontact,
+        (void)cc_cone_margins(&v[d->npos], fmin, all[d->idelta], &all[d->idelta + 1], d->ncontact,
                               (cc_real (*)[3])field(pp, d->off_mg), 0);
     }
     return OK;

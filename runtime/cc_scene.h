@@ -68,7 +68,9 @@ typedef struct {
  * its kernels.  p is the scene's NAME_params, pp its NAME_prepared. */
 typedef struct {
     int nq, nc, ncontact, nslide, ngen, ntau, nreach;
-    int nall, idelta, npos, nchecks;  /* checks: all parameters, margin_delta's index, positive, all */
+    /* checks: all parameters, margin_delta's index in them (margin_delta_<contact c> at idelta + 1 + c),
+     * positive, all */
+    int nall, idelta, npos, nchecks;
     int check_path;                   /* 1: user-given path coordinates (Theorem 2 checked) */
     const int *slide_index;           /* per contact: its index in slip, or -1 (fixed) */
     const int *reach_kind;            /* nreach CC_SCENE_REACH_* */

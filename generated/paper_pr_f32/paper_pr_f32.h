@@ -56,13 +56,20 @@
  *   lr: length of the arm's second (revolute) link (m)
  *   Theta: user bound on |theta''| (rad/s^2)
  * then the margins (docs/c-interface.md, "Margins"), 0 by default (the plain model's bounds):
- *   margin_delta: friction margin (rad): every friction angle is alpha - margin_delta
+ *   margin_delta: friction margin (rad) at every contact
+ *   margin_delta_A: friction margin (rad) at A alone: its friction angle is
+ *     alpha_A - (margin_delta + margin_delta_A)
+ *   margin_delta_B: friction margin (rad) at B alone: its friction angle is
+ *     alpha_B - (margin_delta + margin_delta_B)
+ *   margin_delta_C: friction margin (rad) at C alone: its friction angle is
+ *     alpha_C - (margin_delta + margin_delta_C)
  *   margin_fmin_C: least normal force at C (N): the force there is this times n plus its cone
  *   margin_fmax: greatest normal force at every contact (N; 0 or +inf: no cap): the s'' bounds become
  *     an LP (cc_lp.h); paper_pr_f32_cone's F_A stays the uncapped cone's
  */
 typedef struct {
-    float w, l, d, h, alpha, m, g, bx, by, lr, Theta, margin_delta, margin_fmin_C, margin_fmax;
+    float w, l, d, h, alpha, m, g, bx, by, lr, Theta, margin_delta, margin_delta_A,
+        margin_delta_B, margin_delta_C, margin_fmin_C, margin_fmax;
 } paper_pr_f32_params;
 
 CC_SCENE_DECLARE(paper_pr_f32, PAPER_PR_F32, float);

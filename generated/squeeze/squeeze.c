@@ -12,7 +12,7 @@
 #include "cc_scene.h"
 
 /* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, nreach, checks, contacts, check_path */
-#define SQUEEZE_NW CC_SCENE_NW(7, 4, 4, 0, 2, 0, 14, 7, 2, 1)
+#define SQUEEZE_NW CC_SCENE_NW(7, 4, 4, 0, 2, 0, 16, 7, 2, 1)
 typedef char squeeze_fits_cc_cone[(SQUEEZE_NGEN <= CC_CONE_MAX_GEN && SQUEEZE_NC <= CC_CONE_MAX_NC) ? 1 : -1];
 
 /* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
@@ -23,7 +23,7 @@ static const int squeeze_slide_index[SQUEEZE_NCONTACT] = { -1, -1 };
 static const squeeze_params squeeze_defaults = {
     0.10000000000000001, 0.14999999999999999, 0.029999999999999999, 0.5, 9.8100000000000005,
     0.40000000000000002, -0.5, 1.0, 0.20000000000000001, 0.29999999999999999, 5.0, 0.0, 0.0,
-    0.0, 0.0
+    0.0, 0.0, 0.0, 0.0
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
@@ -42,8 +42,9 @@ static void squeeze_k_checks(const void *vp, double *all, double *v, double *fmi
     const squeeze_params *p = (const squeeze_params *)vp;
     all[0] = p->a; all[1] = p->b; all[2] = p->e; all[3] = p->m; all[4] = p->g;
     all[5] = p->alpha; all[6] = p->xl; all[7] = p->xr; all[8] = p->lift; all[9] = p->turn;
-    all[10] = p->Theta; all[11] = p->margin_delta; all[12] = p->margin_fmin_left;
-    all[13] = p->margin_fmin_right; v[0] = p->m;
+    all[10] = p->Theta; all[11] = p->margin_delta; all[12] = p->margin_delta_left;
+    all[13] = p->margin_delta_right; all[14] = p->margin_fmin_left;
+    all[15] = p->margin_fmin_right; v[0] = p->m;
     v[1] = ((1.0/3.0))*p->m*((p->a*p->a) + (p->b*p->b)); v[2] = p->Theta; v[3] = p->a;
     v[4] = p->b; v[5] = p->alpha; v[6] = p->alpha; fmin[0] = p->margin_fmin_left;
     fmin[1] = p->margin_fmin_right;
@@ -237,7 +238,7 @@ static void squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
 static const cc_scene_desc squeeze_desc = {
-    7, 4, 2, 0, 4, 2, 0, 14, 11, 5, 7, 1, squeeze_slide_index, 0,
+    7, 4, 2, 0, 4, 2, 0, 16, 11, 5, 7, 1, squeeze_slide_index, 0,
     sizeof(squeeze_params), offsetof(squeeze_prepared, s_min), offsetof(squeeze_prepared, s_max),
     offsetof(squeeze_prepared, theta), offsetof(squeeze_prepared, margins), offsetof(squeeze_prepared, mg),
     offsetof(squeeze_prepared, p), offsetof(squeeze_prepared, c), squeeze_k_checks, squeeze_k_prep, 0, squeeze_k_path, squeeze_k_kin, squeeze_k_phase, squeeze_k_contacts,

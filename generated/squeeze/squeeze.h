@@ -56,15 +56,19 @@
  *   turn: rotation over the path (rad)
  *   Theta: user bound on |x''| (m/s^2)
  * then the margins (docs/c-interface.md, "Margins"), 0 by default (the plain model's bounds):
- *   margin_delta: friction margin (rad): every friction angle is alpha - margin_delta
+ *   margin_delta: friction margin (rad) at every contact
+ *   margin_delta_left: friction margin (rad) at left alone: its friction angle is
+ *     alpha_left - (margin_delta + margin_delta_left)
+ *   margin_delta_right: friction margin (rad) at right alone: its friction angle is
+ *     alpha_right - (margin_delta + margin_delta_right)
  *   margin_fmin_left: least normal force at left (N): the force there is this times n plus its cone
  *   margin_fmin_right: least normal force at right (N): the force there is this times n plus its cone
  *   margin_fmax: greatest normal force at every contact (N; 0 or +inf: no cap): the s'' bounds become
  *     an LP (cc_lp.h); squeeze_cone's F_A stays the uncapped cone's
  */
 typedef struct {
-    double a, b, e, m, g, alpha, xl, xr, lift, turn, Theta, margin_delta, margin_fmin_left,
-        margin_fmin_right, margin_fmax;
+    double a, b, e, m, g, alpha, xl, xr, lift, turn, Theta, margin_delta, margin_delta_left,
+        margin_delta_right, margin_fmin_left, margin_fmin_right, margin_fmax;
 } squeeze_params;
 
 CC_SCENE_DECLARE(squeeze, SQUEEZE, double);
