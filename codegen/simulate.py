@@ -914,8 +914,11 @@ def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0
     """Plan a case of the scene file (its name or index) through the Python API
     (codegen.api.build: generated and compiled once, cached; or api.load of the
     already generated directory `generated`) with the margins: f_min (N) on every
-    margin_fmin_<contact> field (a float, or a dict contact -> N), delta on
-    margin_delta, f_max (N) on margin_fmax (every contact's normal force at most
+    margin_fmin_<contact> field (a float, or a dict contact -> N), delta (rad) on
+    margin_delta (a float: every contact's friction angle alpha_c - delta) or on
+    margin_delta_<contact> (a dict contact -> rad, e.g. {"C": 0.05}: those contacts
+    alone; the global margin_delta then stays 0 unless plan_params sets it),
+    f_max (N) on margin_fmax (every contact's normal force at most
     f_max; 0 or inf: no cap), sdd_margin on cc_config.sdd_margin; plan_params change the
     planner's parameters only (e.g. {"Theta": 1}).  Resampled at period with the
     robot's commands.  Returns (PlanArrays, info): info has status, duration,
@@ -945,7 +948,15 @@ def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0
             raise ValueError(f"{scene_file.name}: no robot contact {name!r} with a force margin "
                              f"(fields: {', '.join(fm_fields) or 'none'})")
         setattr(p, field_name, float(v))
-    if delta:
+    if isinstance(delta, dict):
+        dc_prefix = scene_mod.MARGIN_PREFIX + "delta_"
+        dc_fields = [k for k in lib.param_names if k.startswith(dc_prefix)]
+        for name, v in delta.items():
+            if dc_prefix + name not in dc_fields:
+                raise ValueError(f"{scene_file.name}: no contact {name!r} with a friction margin "
+                                 f"(fields: {', '.join(dc_fields) or 'none'})")
+            setattr(p, dc_prefix + name, float(v))
+    elif delta:
         setattr(p, scene_mod.MARGIN_PREFIX + "delta", float(delta))
     if f_max:
         setattr(p, scene_mod.MARGIN_PREFIX + "fmax", float(f_max))
@@ -991,7 +1002,11 @@ def main(argv=None) -> int:
     pg = ap.add_argument_group("planning a --case")
     pg.add_argument("--mode", choices=("paper", "consistent"), default="paper")
     pg.add_argument("--f-min", type=float, default=0.0, help="least normal force at every robot contact (N)")
-    pg.add_argument("--delta", type=float, default=0.0, help="friction margin (rad): the planner's alpha - delta")
+    pg.add_argument("--delta", type=float, default=0.0,
+                    help="friction margin (rad) at every contact: the planner's alpha - delta (margin_delta)")
+    pg.add_argument("--delta-contact", action="append", default=[], metavar="CONTACT=RAD",
+                    help="friction margin (rad) at one contact, added to --delta there (margin_delta_<contact>), "
+                         "e.g. C=0.05; repeatable")
     pg.add_argument("--f-max", type=float, default=0.0,
                     help="greatest normal force at every contact (N; 0: no cap): margin_fmax")
     pg.add_argument("--sdd-margin", type=float, default=0.0, help="cc_config.sdd_margin (rad/s^2)")
@@ -1025,13 +1040,18 @@ def main(argv=None) -> int:
         ctl = Controller(kind=a.controller, time_constant=a.time_constant, feedforward=a.feedforward)
         if a.case is not None:
             from .api import ContactgenError
+            dc = pairs(a.delta_contact, "--delta-contact")
+            pp = pairs(a.plan_param, "--plan-param")
+            if dc and a.delta:
+                pp.setdefault(scene_mod.MARGIN_PREFIX + "delta", a.delta)  # the global margin with the per-contact
             try:
-                plan, info = plan_case(a.scene, a.case, mode=a.mode, f_min=a.f_min, delta=a.delta,
-                                       sdd_margin=a.sdd_margin, plan_params=pairs(a.plan_param, "--plan-param"),
+                plan, info = plan_case(a.scene, a.case, mode=a.mode, f_min=a.f_min, delta=dc or a.delta,
+                                       sdd_margin=a.sdd_margin, plan_params=pp,
                                        dt=a.dt, period=a.period, generated=a.generated, f_max=a.f_max)
             except ContactgenError as exc:
                 raise ValueError(f"planning case {a.case}: {exc}") from exc
             print(f"plan: case {info['case']}, {a.mode} mode, f_min {a.f_min:g} N, delta {a.delta:g}, "
+                  + "".join(f"delta_{k} {v:g}, " for k, v in dc.items())
                   + (f"f_max {a.f_max:g} N, " if a.f_max else "") +
                   f"sdd_margin {a.sdd_margin:g}: duration {info['duration']:.4f} s, "
                   f"switches {', '.join(f'{k} at t = {t:.3f}' for k, t, _, _ in info['switches']) or 'none'}")

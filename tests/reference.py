@@ -22,9 +22,9 @@ evaluator, and every quantity is computed numerically with numpy:
   minimising and maximising s''. The two sliding-direction modes are those of
   docs/c-interface.md ('paper' and 'consistent').
 
-Margins (docs/c-interface.md, "Margins"), read from the values' margin_delta
-and margin_fmin_<contact> (0 when absent): every friction angle is
-alpha - margin_delta, and a fixed contact with an arm gets one more force, its
+Margins (docs/c-interface.md, "Margins"), read from the values' margin_delta,
+margin_delta_<contact> and margin_fmin_<contact> (0 when absent): the friction
+angle of contact c is alpha_c - margin_delta - margin_delta_c, and a fixed contact with an arm gets one more force, its
 normal n with a multiplier lambda_n >= margin_fmin_<contact> (so the force
 there is lambda_n n + lambda_+ e_+ + lambda_- e_-, i.e. f_min n plus the cone).
 The force cap margin_fmax (0 or +inf when absent: none) bounds every contact's
@@ -108,10 +108,11 @@ def case_values(data, case):
 
 
 def margin_fields(data):
-    """The margin fields the generator adds to a scene's params: margin_delta, and
-    margin_fmin_<contact> for each fixed contact between the object and an arm."""
+    """The margin fields the generator adds to a scene's params (margin_fmax aside): margin_delta,
+    margin_delta_<contact> for every contact, and margin_fmin_<contact> for each fixed contact
+    between the object and an arm."""
     arms = {a["name"] for a in data.get("arm", [])}
-    out = ["margin_delta"]
+    out = ["margin_delta"] + [f"margin_delta_{c['name']}" for c in data["contact"]]
     for c in data["contact"]:
         bodies = {c["point"].split(".", 1)[0], c["edge"].split(".", 1)[0]}
         if c["mode"] == "fixed" and bodies & arms:
@@ -266,8 +267,10 @@ class Model:
         self.sliding = [c for c in self.contacts if c.mode == "sliding"]
         # margins: 0 unless the values set them
         self.delta = float(values.get("margin_delta", 0.0))
+        # per contact (margin_delta_<contact>): added to margin_delta at that contact only
+        self.delta_c = {c["name"]: float(values.get(f"margin_delta_{c['name']}", 0.0)) for c in data["contact"]}
         self.fmin = {}
-        for f in margin_fields(data)[1:]:
+        for f in [f for f in margin_fields(data) if f.startswith("margin_fmin_")]:
             v = float(values.get(f, 0.0))
             if v > 0.0:
                 self.fmin[f[len("margin_fmin_"):]] = v
@@ -321,7 +324,7 @@ class Model:
         n = -n_edge if c.edge_body == "object" else n_edge
         t = perp(n)
         r = pos - np.array([q[0], q[1]])
-        a = c.alpha - self.delta + widen  # the planner's friction angle
+        a = c.alpha - self.delta - self.delta_c[c.name] + widen  # the planner's friction angle
         ca, sa = math.cos(a), math.sin(a)
         if c.mode == "sliding":
             res = np.array([float(np.dot(pos - e_pt, n_edge))])

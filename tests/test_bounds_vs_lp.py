@@ -250,13 +250,15 @@ def report(problems, what, g, limit=12):
 def knots_outside_lp(plan, model, qf, a, b, mode, tol=2e-3, stride=1):
     """The knots of a plan (every stride-th) whose s'' is outside the LP's
     admissible set at their state, as messages; at s_dot = 0 the set on the
-    side the plan leaves to or arrives from (as in tests/test_integrator.py)."""
+    side the plan leaves to or arrives from (as in tests/test_integrator.py):
+    a rest inside the plan is two knots at the same t, the first ending the
+    segment that arrives (its s'' that segment's), the second starting the next."""
     fails = []
     n = len(plan.t)
     for i in range(0, n, stride):
         s, sd, sdd = float(plan.s[i]), float(plan.s_dot[i]), float(plan.s_ddot[i])
         if sd == 0.0:
-            j = i + 1 if i + 1 < n else i - 1
+            j = i + 1 if i + 1 < n and plan.t[i + 1] > plan.t[i] else i - 1
             sd = math.copysign(1e-12, float(plan.s_dot[j]))
             if mode == "paper":
                 sd = abs(sd)
@@ -281,6 +283,39 @@ def assert_grid_matches_lp(g, what):
         if r.status == g.lib.OK and r.civs and r.ref.intervals:
             vals += compare_values(g, r)
     assert not vals, report(vals, f"interval ends differ from the LP with {what}", g)
+
+
+F32_TOL = 2e-3  # the float build: |f32 - LP| <= F32_TOL * max(1, |LP|)
+
+
+def assert_float_grid_matches_lp(g, f32, what, min_checked=300):
+    """The float build f32 of g's scene at g's phase points and parameters against g's
+    reference (tests/test_fmax.py, tests/test_margin_delta_contact.py): every status OK or
+    INFEASIBLE; each LP interval wider than 1e-3 matched by a float interval to F32_TOL;
+    where the LP is empty, at most a float sliver (1e-3)."""
+    p32 = f32.params_from(g.values)
+    assert len(g.rows) >= 1000
+    bad, checked = [], 0
+    for r64 in g.rows:
+        st, civs, n = f32.bounds_raw(p32, g.mode, r64.s, r64.sd)
+        r = Row(r64.s, r64.sd, st, civs[:max(0, min(n, f32.MAX_INTERVALS))], n, r64.ref, r64.pp)
+        if r.status not in (f32.OK, f32.INFEASIBLE):
+            bad.append(f"{where(g, r)}: status {r.status}")
+            continue
+        lp = [iv for iv in R.merge(r.ref.intervals, 1e-6) if iv[1] - iv[0] > 1e-3]
+        cc = R.merge(r.civs, 1e-6) if r.status == f32.OK else []
+        if not lp:
+            # where the LP has nothing wide, the float C may have at most a sliver
+            if width(cc) > 1e-3 and not r.ref.intervals:
+                bad.append(f"{where(g, r)}: f32 {fmt(cc)}, LP empty")
+            continue
+        for lo, hi in lp:
+            checked += 1
+            if not any(abs(x - lo) <= F32_TOL * max(1, abs(lo)) and abs(y - hi) <= F32_TOL * max(1, abs(hi))
+                       for x, y in cc):
+                bad.append(f"{where(g, r)}: LP {fmt([(lo, hi)])}, f32 {fmt(cc)}")
+    assert checked > min_checked
+    assert not bad, report(bad, f"float build differs from the LP with {what}", g)
 
 
 # ---------------------------------------------------------------------------

@@ -101,40 +101,13 @@ def test_the_cap_changes_the_bounds(key, mode):
         assert emptied >= len(g.rows) // 2
 
 
-F32_TOL = 2e-3  # |f32 - LP| <= F32_TOL * max(1, |LP|)
-
-
 @pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("key", ["pr-fig3-20N", "pr-fig4-100N", "pr-fig4-40N-margins"])
 def test_float_build_capped_bounds_match_lp(key, mode):
     """The float C at the double grid's phase points against its reference (the reference's path
     derivatives are finite differences of the double build's q(s): of the float one they would be
     off by 1e-2)."""
-    g = cap_grid(key, mode)
-    f32 = cload.require("paper_pr_f32")
-    p32 = f32.params_from(g.values)
-    assert len(g.rows) >= 1000
-    bad, checked = [], 0
-    for r64 in g.rows:
-        st, civs, n = f32.bounds_raw(p32, mode, r64.s, r64.sd)
-        r = B.Row(r64.s, r64.sd, st, civs[:max(0, min(n, f32.MAX_INTERVALS))], n, r64.ref, r64.pp)
-        if r.status not in (f32.OK, f32.INFEASIBLE):
-            bad.append(f"{B.where(g, r)}: status {r.status}")
-            continue
-        lp = [iv for iv in R.merge(r.ref.intervals, 1e-6) if iv[1] - iv[0] > 1e-3]
-        cc = R.merge(r.civs, 1e-6) if r.status == f32.OK else []
-        if not lp:
-            # where the LP has nothing wide, the float C may have at most a sliver
-            if B.width(cc) > 1e-3 and not r.ref.intervals:
-                bad.append(f"{B.where(g, r)}: f32 {B.fmt(cc)}, LP empty")
-            continue
-        for lo, hi in lp:
-            checked += 1
-            if not any(abs(x - lo) <= F32_TOL * max(1, abs(lo)) and abs(y - hi) <= F32_TOL * max(1, abs(hi))
-                       for x, y in cc):
-                bad.append(f"{B.where(g, r)}: LP {B.fmt([(lo, hi)])}, f32 {B.fmt(cc)}")
-    assert checked > 300
-    assert not bad, B.report(bad, "float build differs from the LP with the cap", g)
+    B.assert_float_grid_matches_lp(cap_grid(key, mode), cload.require("paper_pr_f32"), "the cap")
 
 
 @pytest.mark.parametrize("scene", ["paper_pr", "paper_pr_f32", "paper_rr", "squeeze"])

@@ -95,7 +95,7 @@ def test_margin_parameter_checks(scene):
     data = cload.scene_data(scene)
     base = _values(scene, margins=False)
     alphas = [R.evaluate(c["friction"], base) for c in data["contact"]]
-    fmins = R.margin_fields(data)[1:]
+    fmins = [f for f in R.margin_fields(data) if f.startswith("margin_fmin_")]
     s = 0.5 * sum(lib.range(lib.params_from(base))[1:])
     bad_sets = [{"margin_delta": min(alphas) + 1e-9}, {"margin_delta": -1e-3}]
     bad_sets += [{f: -0.1} for f in fmins]
