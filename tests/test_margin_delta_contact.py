@@ -253,3 +253,36 @@ def test_fig4_with_delta_at_C_in_the_float_build():
 def test_plan_case_refuses_an_unknown_contact():
     with pytest.raises(ValueError, match="no contact 'D'"):
         _plan_case(delta={"D": 0.05}, generated=cload.GENERATED / "paper_pr")
+
+
+def test_simulate_command_line_takes_delta_contact(monkeypatch, capsys):
+    """contactgen simulate --case fig4 --delta 0.01 --delta-contact C=0.05: the plan gets
+    margin_delta 0.01 and margin_delta_C 0.05 (the rollout itself is replaced here: the
+    command line's wiring only, no MuJoCo run); an unknown contact is exit status 2."""
+    from codegen import simulate
+    seen = {}
+    real = simulate.plan_case
+
+    def plan_case(*a, **kw):
+        plan, info = real(*a, **kw)
+        seen.update(info["params"])
+        return plan, info
+
+    class Done:
+        passed = True
+
+        def summary(self):
+            return "(no rollout)"
+
+    monkeypatch.setattr(simulate, "plan_case", plan_case)
+    monkeypatch.setattr(simulate, "rollout", lambda *a, **kw: Done())
+    args = [str(cload.ROOT / "scenes" / "paper_pr.toml"), "--case", "fig4", "--mode", "consistent",
+            "--generated", str(cload.GENERATED / "paper_pr"), "--f-max", "100", "--delta", "0.01"]
+    assert simulate.main(args + ["--delta-contact", "C=0.05"]) == 0
+    out = capsys.readouterr().out
+    assert "delta 0.01, delta_C 0.05, f_max 100 N" in out, out
+    assert seen["margin_delta"] == 0.01 and seen["margin_delta_C"] == 0.05
+    assert seen["margin_delta_A"] == seen["margin_delta_B"] == 0.0
+    assert simulate.main(args + ["--delta-contact", "D=0.05"]) == 2
+    assert "no contact 'D'" in capsys.readouterr().err
+    assert simulate.main(args + ["--delta-contact", "C"]) == 2
