@@ -112,10 +112,11 @@ class ReachView:
 
 @dataclass(frozen=True)
 class MarginView:
-    """The least normal force parameter of a fixed contact with a robot."""
+    """The least normal force parameter of a contact."""
     field: str  # its NAME_params field
     contact: int
     name: str
+    slides: bool  # a contact that can slide: its force on the friction edge while it does
 
 
 @dataclass(frozen=True)
@@ -249,10 +250,9 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         contacts.append(ContactView(c.name, c.mode, list(ck.rows), slide.index(i) if i in slide else -1,
                                     f"{c.point_body}.{c.point} on {c.edge_body}.{c.edge}"))
     # margins (docs/c-interface.md, "Margins"): a friction margin for every
-    # contact and one per contact, a minimum normal force at each fixed contact with a robot
-    arm_names = {a.name for a in sc.arms}
-    margins = [MarginView(f"margin_fmin_{c.name}", i, c.name) for i, c in enumerate(sc.contacts)
-               if c.mode == "fixed" and (c.point_body in arm_names or c.edge_body in arm_names)]
+    # contact and one per contact, a minimum normal force at every contact (at a
+    # sliding one along its friction edge: cc_cone_slide_fmin)
+    margins = [MarginView(f"margin_fmin_{c.name}", i, c.name, i in slide) for i, c in enumerate(sc.contacts)]
     by_contact = {g.contact: g.field for g in margins}
     fmin_init = [f"p->{by_contact[i]}" if i in by_contact else lit(0) for i in range(len(sc.contacts))]
     pfx = prefix or sc.name

@@ -133,6 +133,12 @@ class Controller:
     # on the object at each robot contact (rigid_contact_forces at the plan's s, s_dot, s''),
     # plus the arm's own M(q) q_r_ddot; added to the servo's output (MuJoCo qfrc_applied)
     feedforward: bool = False
+    # the feed-forward's forces chosen within the plan's margins: {"f_min": {contact: N},
+    # "delta": {contact: rad}} (rigid_contact_forces); where no force is (the state off the
+    # plan's), without them.  None: the scene's cones
+    ff_margins: dict = None
+    # phase: the time-scaling acts from this plan time on (before it the plan's own clock)
+    phase_from: float = 0.0
 
 
 @dataclass
@@ -325,7 +331,7 @@ def _rigid_columns(G, s, motion, f_min=None, delta=0.0):
         n_out = Re @ e["normal"]
         n = -n_out if c.edge_body == "object" else n_out  # the force direction on the object
         t = _perp(n)
-        a = G.friction[c.name] - delta
+        a = G.friction[c.name] - (delta.get(c.name, 0.0) if isinstance(delta, dict) else delta)
         r = P - q[:2]
         ep, em = n * math.cos(a) + t * math.sin(a), n * math.cos(a) - t * math.sin(a)
         if c.mode == "fixed" or motion == 0:
@@ -336,25 +342,27 @@ def _rigid_columns(G, s, motion, f_min=None, delta=0.0):
             # points on the object)
             v = dq[:2] + dq[2] * _perp(r)
             gens = [em if float(t @ v) * motion > 0 else ep]
+        fm = (f_min or {}).get(c.name, 0.0)
         for f in gens:
             cols.append(np.array([f[0], f[1], r[0] * f[1] - r[1] * f[0]]))
             owner.append((c.name, f))
-            lo.append(0.0)
-        fm = (f_min or {}).get(c.name, 0.0)
-        if fm > 0:
+            # sliding: the one edge carries the least normal force (its multiplier >= f_min / cos a)
+            lo.append(fm / math.cos(a) if fm > 0 and len(gens) == 1 else 0.0)
+        if fm > 0 and len(gens) == 2:
             cols.append(np.array([n[0], n[1], r[0] * n[1] - r[1] * n[0]]))
             owner.append((c.name, n))
             lo.append(fm)
     return np.array(cols).T, owner, lo
 
 
-def rigid_contact_forces(G, s, sd, sdd, f_min=None):
+def rigid_contact_forces(G, s, sd, sdd, f_min=None, delta=0.0):
     """The forces on the object (world, per contact name) of the rigid model at
     (s, s_dot, s''): Newton-Euler of the object with each sliding contact's
     force on the friction-cone edge that opposes its actual slip (the
     'consistent' sense; at s_dot = 0 the sense of s''), fixed contacts anywhere
-    in their cone with at least f_min[name] along the normal, the scene's own
-    friction angles.  Of the forces that balance (internal forces of a wedge
+    in their cone with at least f_min[name] along the normal (a sliding contact:
+    on its edge with at least that normal force), the scene's own friction angles
+    less delta (rad; a dict: per contact).  Of the forces that balance (internal forces of a wedge
     leave a family), the one with the least force at the robot's contacts (an
     LP, scipy's HiGHS).  Returns (dict name -> 2-vector, residual): a residual
     > 0 is the least-squares misfit where no such forces exist."""
@@ -363,7 +371,7 @@ def rigid_contact_forces(G, s, sd, sdd, f_min=None):
     q, dq, ddq = G.q(s), G.dq(s), G.ddq(s)
     motion = sd if abs(sd) > 1e-9 else sdd
     # at rest with s'' = 0 (a hold) every contact sticks: full cones
-    W, owner, lo = _rigid_columns(G, s, 0 if motion == 0 else (1 if motion > 0 else -1), f_min)
+    W, owner, lo = _rigid_columns(G, s, 0 if motion == 0 else (1 if motion > 0 else -1), f_min, delta)
     acc = dq * sdd + ddq * sd * sd
     b = np.array([G.mass * acc[0], G.mass * acc[1], G.inertia * acc[2]]) - \
         np.array([G.mass * G.gravity[0], G.mass * G.gravity[1], 0.0])
@@ -784,8 +792,16 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     if ctl.feedforward:
         robot_c = [c for c in model.contacts if c["point_body"] not in ("object", "environment")]
         sdd_pl = np.asarray(plan.sdd, float)
-        ff = {c["name"]: np.array([rigid_contact_forces(G, s_pl[i], sd_pl[i], sdd_pl[i])[0][c["name"]]
-                                   for i in range(len(t_pl))]) for c in robot_c}
+        fm = dict(ctl.ff_margins or {})
+
+        def ff_forces(i):
+            f, res = rigid_contact_forces(G, s_pl[i], sd_pl[i], sdd_pl[i], f_min=fm.get("f_min"),
+                                          delta=fm.get("delta", 0.0))
+            if res > 0 and fm:
+                f, res = rigid_contact_forces(G, s_pl[i], sd_pl[i], sdd_pl[i])
+            return f
+        ffs = [ff_forces(i) for i in range(len(t_pl))]
+        ff = {c["name"]: np.array([f[c["name"]] for f in ffs]) for c in robot_c}
         hold_f = rigid_contact_forces(G, s_pl[-1], 0.0, 0.0)[0]
         ff_hold = {c["name"]: hold_f[c["name"]] for c in robot_c}
         qdd_r = np.atleast_2d(np.asarray(plan.q_r_ddot, float))
@@ -835,7 +851,7 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
             if tau < T_end:
                 s_m, sd_m = float(d.qpos[qadr_o[si_o]]), float(d.qvel[vadr_o[si_o]])
                 s_ref, sd_ref = float(np.interp(tau, t_pl, s_pl)), float(np.interp(tau, t_pl, sd_pl))
-                lead = (s_m - s_ref) / sd_ref if abs(sd_ref) >= ctl.speed_floor else 0.0
+                lead = (s_m - s_ref) / sd_ref if abs(sd_ref) >= ctl.speed_floor and tau >= ctl.phase_from else 0.0
                 rate = min(max(1.0 + lead / ctl.time_constant, ctl.rate_min), ctl.rate_max)
                 tau_next = min(tau + rate * period, T_end)
                 cmd["q"], cmd["tau"] = interp_rows(q_r, tau), tau
@@ -913,8 +929,9 @@ def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0
               dt=1e-3, period=1e-3, generated=None, f_max=0.0):
     """Plan a case of the scene file (its name or index) through the Python API
     (codegen.api.build: generated and compiled once, cached; or api.load of the
-    already generated directory `generated`) with the margins: f_min (N) on every
-    margin_fmin_<contact> field (a float, or a dict contact -> N), delta (rad) on
+    already generated directory `generated`) with the margins: f_min (N) on the
+    margin_fmin_<contact> fields (a float: every contact with a robot; a dict contact
+    -> N: those contacts, the environment's too, e.g. {"A": 3, "B": 3}), delta (rad) on
     margin_delta (a float: every contact's friction angle alpha_c - delta) or on
     margin_delta_<contact> (a dict contact -> rad, e.g. {"C": 0.05}: those contacts
     alone; the global margin_delta then stays 0 unless plan_params sets it),
@@ -941,7 +958,10 @@ def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0
     physical = lib.param_dict(c.params)
     p = lib.case(index).params
     fm_fields = [k for k in lib.param_names if k.startswith(scene_mod.MARGIN_PREFIX + "fmin_")]
-    fm = f_min if isinstance(f_min, dict) else {k[len(scene_mod.MARGIN_PREFIX + "fmin_"):]: f_min for k in fm_fields}
+    # a float: every contact with a robot (the fingertip); a dict: any contact (e.g. {"A": 3, "B": 3})
+    arm_names = {a.name for a in sc.arms}
+    robot = [c.name for c in sc.contacts if c.point_body in arm_names or c.edge_body in arm_names]
+    fm = f_min if isinstance(f_min, dict) else {name: f_min for name in robot}
     for name, v in fm.items():
         field_name = scene_mod.MARGIN_PREFIX + "fmin_" + name
         if field_name not in fm_fields:
@@ -1002,6 +1022,9 @@ def main(argv=None) -> int:
     pg = ap.add_argument_group("planning a --case")
     pg.add_argument("--mode", choices=("paper", "consistent"), default="paper")
     pg.add_argument("--f-min", type=float, default=0.0, help="least normal force at every robot contact (N)")
+    pg.add_argument("--f-min-contact", action="append", default=[], metavar="CONTACT=N",
+                    help="least normal force (N) at one contact, the environment's too (margin_fmin_<contact>), "
+                         "e.g. A=3; repeatable; replaces --f-min at that contact")
     pg.add_argument("--delta", type=float, default=0.0,
                     help="friction margin (rad) at every contact: the planner's alpha - delta (margin_delta)")
     pg.add_argument("--delta-contact", action="append", default=[], metavar="CONTACT=RAD",
@@ -1041,17 +1064,26 @@ def main(argv=None) -> int:
         if a.case is not None:
             from .api import ContactgenError
             dc = pairs(a.delta_contact, "--delta-contact")
+            fc = pairs(a.f_min_contact, "--f-min-contact")
+            if fc:
+                sc_ = scene_mod.load(a.scene)
+                arm_names = {x.name for x in sc_.arms}
+                fm = {c.name: a.f_min for c in sc_.contacts if c.point_body in arm_names or c.edge_body in arm_names}
+                fm = {k: v for k, v in fm.items() if v} | fc
+            else:
+                fm = a.f_min
             pp = pairs(a.plan_param, "--plan-param")
             if dc and a.delta:
                 pp.setdefault(scene_mod.MARGIN_PREFIX + "delta", a.delta)  # the global margin with the per-contact
             try:
-                plan, info = plan_case(a.scene, a.case, mode=a.mode, f_min=a.f_min, delta=dc or a.delta,
+                plan, info = plan_case(a.scene, a.case, mode=a.mode, f_min=fm, delta=dc or a.delta,
                                        sdd_margin=a.sdd_margin, plan_params=pp,
                                        dt=a.dt, period=a.period, generated=a.generated, f_max=a.f_max)
             except ContactgenError as exc:
                 raise ValueError(f"planning case {a.case}: {exc}") from exc
             print(f"plan: case {info['case']}, {a.mode} mode, f_min {a.f_min:g} N, delta {a.delta:g}, "
                   + "".join(f"delta_{k} {v:g}, " for k, v in dc.items())
+                  + "".join(f"f_min_{k} {v:g} N, " for k, v in fc.items())
                   + (f"f_max {a.f_max:g} N, " if a.f_max else "") +
                   f"sdd_margin {a.sdd_margin:g}: duration {info['duration']:.4f} s, "
                   f"switches {', '.join(f'{k} at t = {t:.3f}' for k, t, _, _ in info['switches']) or 'none'}")

@@ -366,6 +366,55 @@ def fmax_map(out_path):
     print("wrote", out_path.relative_to(ROOT))
 
 
+# fig4 with margins at single contacts (margin_delta_<c>, margin_fmin_<c> of the environment's
+# contacts): (f_max N, {contact: delta rad}, {contact: f_min N}), consistent mode, Theta 20
+CONTACT_PLANS = (
+    (100.0, {}, {}), (100.0, {"C": 0.05}, {}), (100.0, {}, {"A": 3.0, "B": 3.0}),
+    (100.0, {"C": 0.05}, {"A": 3.0}), (100.0, {"C": 0.05}, {"A": 2.0}), (120.0, {"C": 0.05}, {"A": 3.0}),
+    (100.0, {"C": 0.05}, {"A": 5.0}), (150.0, {"C": 0.05}, {"A": 3.0, "B": 3.0}),
+    (100.0, {"C": 0.05}, {"A": 3.0, "B": 3.0}))
+
+
+def contact_map(out_path):
+    """fig4 (consistent mode) planned by cc_plan with the force cap and margins at
+    single contacts, across the neighbourhood: open loop with the feed-forward of the
+    scene's cones, the same with the feed-forward's forces inside the plan's margins
+    (Controller.ff_margins), and that with the time-scaling feedback from the plan's rest
+    on (Controller kind phase, phase_from)."""
+    P, sc = load("paper_pr")
+    heads = ("open loop + feed-forward", "+ feed-forward within the margins",
+             "+ phase feedback from the rest (T = 50 ms)")
+    lines = ["| f_max (N) | delta at | f_min at (N) | duration (s) | rest at | " + " | ".join(heads) + " |",
+             "|---|---|---|---|---|" + "---|" * len(heads)]
+    for fmax, dc, fm in CONTACT_PLANS:
+        head = (f"| {fmax:g} | {', '.join(f'{k} {v:g}' for k, v in dc.items()) or '-'} | "
+                f"{', '.join(f'{k} {v:g}' for k, v in fm.items()) or '-'} |")
+        try:
+            plan, info = sim.plan_case(ROOT / "scenes" / "paper_pr.toml", "fig4", mode="consistent", f_max=fmax,
+                                       delta=dc or 0.0, f_min=fm or 0.0, generated=ROOT / "generated" / "paper_pr")
+        except Exception as exc:  # noqa: BLE001 (api.StatusError: no plan)
+            lines.append(head + f" no plan ({exc}) |" + " - |" * (1 + len(heads)))
+            print(lines[-1], flush=True)
+            continue
+        rest = [(t, s) for k, t, s, _ in info["switches"] if k == "REST"]
+        margins = {"f_min": fm or None, "delta": dc or 0.0}
+        ctls = (sim.Controller(feedforward=True), sim.Controller(feedforward=True, ff_margins=margins),
+                sim.Controller("phase", feedforward=True, ff_margins=margins, phase_from=rest[0][0] if rest else 0.0))
+        cells = [_map_cell(sc, plan, info, ctl) for ctl in ctls]
+        lines.append(head + f" {plan.duration:.3f} | {rest[0][1] if rest else float('nan'):.3f} | "
+                     + " | ".join(cells) + " |")
+        print(lines[-1], flush=True)
+    text = ("<!-- written by examples/sim_figures.py --contact-map; do not edit -->\n"
+            "paper_pr fig4, consistent mode, planned by cc_plan through the Python API with the force cap "
+            "margin_fmax and margins at single contacts (margin_delta_<contact>, margin_fmin_<contact>, the "
+            "environment's too: codegen.simulate.plan_case(..., delta={...}, f_min={...})), planner step 1 ms, "
+            "Theta 20, the 8 settings of codegen.simulate.neighbourhood(), codegen.simulate.Criteria(); passes "
+            "out of 8, the range of the final s and the first failure's first reason.\n\n"
+            + "\n".join(lines) + "\n")
+    out_path.write_text(text)
+    print("wrote", out_path.relative_to(ROOT))
+
+
 def _map_cell(sc, plan, info, ctl):
     """one cell of a map: the plan under controller ctl in the 8 settings of
     the neighbourhood: passes, the range of the final s, the first failure's
@@ -427,7 +476,11 @@ def main():
                     help="fig4 with the force-bounded sketch planner (docs/figures/sim_map_force.md)")
     ap.add_argument("--fmax-map", action="store_true",
                     help="fig4 planned with the force cap margin_fmax (docs/figures/sim_map_fmax.md)")
+    ap.add_argument("--contact-map", action="store_true",
+                    help="fig4 with margins at single contacts (docs/figures/sim_map_contact.md)")
     a = ap.parse_args()
+    if a.contact_map:
+        contact_map(FIG / "sim_map_contact.md")
     if a.fmax_map:
         fmax_map(FIG / "sim_map_fmax.md")
     if a.force_bounded:

@@ -588,6 +588,9 @@ static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_
     c.other = 0;
     c.aux = 0;
     n = cc_cone_select(k, direction, idx);
+    if (k->mg && cc_cone_slide_fmin(k, idx, n, c.w)) {
+        c.s23 = norm3(v[1]) * sd2 + norm3(c.w) + norm3(v[2]) + c.s1 * theta;
+    }
     fac(k->b, idx, n, &c, cache, direction);
     if (c.empty) {
         return 0;
@@ -968,7 +971,8 @@ int cc_cone_margins(const cc_real *alpha, const cc_real *fmin, cc_real delta, co
     return CC_CONE_OK;
 }
 
-int cc_cone_apply_margins(int ncontact, const cc_real (*mg)[3], cc_real (*b)[3], cc_real v3[3])
+int cc_cone_apply_margins(int ncontact, const int *slide_index, const cc_real (*mg)[3], cc_real (*b)[3],
+                          cc_real v3[3])
 {
     int c, i;
     if (!mg || !b || !v3 || ncontact < 0 || 2 * ncontact > CC_CONE_MAX_GEN) {
@@ -976,7 +980,9 @@ int cc_cone_apply_margins(int ncontact, const cc_real (*mg)[3], cc_real (*b)[3],
     }
     for (c = 0; c < ncontact; ++c) {
         cc_real *bp = b[2 * c], *bm = b[2 * c + 1];
-        if (mg[c][2] != L(0.0)) { /* (b+ + b-) / (2 cos a) = M^-1 (n, r x n) */
+        /* (b+ + b-) / (2 cos a) = M^-1 (n, r x n); a contact that can slide is
+         * shifted per direction instead (cc_cone_slide_fmin) */
+        if (mg[c][2] != L(0.0) && !(slide_index && slide_index[c] >= 0)) {
             for (i = 0; i < 3; ++i) {
                 v3[i] -= mg[c][2] * (bp[i] + bm[i]);
             }
@@ -990,4 +996,33 @@ int cc_cone_apply_margins(int ncontact, const cc_real (*mg)[3], cc_real (*b)[3],
         }
     }
     return CC_CONE_OK;
+}
+
+int cc_cone_slide_fmin(const cc_cone_kin *k, const int *idx, int n, cc_real w[3])
+{
+    int i, j, r, any = 0;
+    if (!k || !k->mg || !k->slide_index || !idx || !w) {
+        return 0;
+    }
+    for (i = 0; i < n; ++i) {
+        const int c = idx[i] / 2;
+        const cc_real *m = k->mg[c];
+        cc_real e;
+        int both = 0;
+        if (c < 0 || c >= k->ncontact || k->slide_index[c] < 0 || m[2] == L(0.0)) {
+            continue;
+        }
+        for (j = 0; j < n; ++j) {
+            both |= j != i && idx[j] / 2 == c;
+        }
+        /* m[0] + m[1] = cos(a - t) / cos a, m[2] = fmin / (2 cos a): the normal
+         * force fmin on the one edge is fmin / cos(a - t) times it, on both
+         * (sticking) half of that on each, which is fmin n */
+        e = (both ? m[2] : L(2.0) * m[2]) / (m[0] + m[1]);
+        for (r = 0; r < 3; ++r) {
+            w[r] -= e * k->b[idx[i]][r];
+        }
+        any = 1;
+    }
+    return any;
 }

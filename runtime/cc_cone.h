@@ -50,6 +50,7 @@ extern "C" {
 #define cc_cone_rows cc_cone_rows_f32
 #define cc_cone_margins cc_cone_margins_f32
 #define cc_cone_apply_margins cc_cone_apply_margins_f32
+#define cc_cone_slide_fmin cc_cone_slide_fmin_f32
 #endif
 
 /* Capacities of the library's local arrays (a scene checks its sizes
@@ -90,6 +91,8 @@ typedef struct {
     const cc_real (*b)[3];    /* 2 ncontact object-space generators M^-1 w_k */
     const cc_real *slip;      /* per sliding contact: slip velocity per unit s_dot */
     int check_path;           /* 1: check Theorem 2 (u_i in the range of G_c^T): a user-given path */
+    const cc_real (*mg)[3];   /* the margins' coefficients (cc_cone_margins) when a least normal force is
+                                 set at a contact that can slide (cc_cone_slide_fmin), else NULL */
 } cc_cone_kin;
 
 /* The generators used for a direction: +1 (s_dot > 0), -1 (s_dot < 0), 0 (all
@@ -165,12 +168,23 @@ int cc_cone_check_params(const cc_real *v, int npos, int n);
  * alpha_c, t = delta + dc[c]; { 1, 0, .. } when t is 0) and *any = 1 when a
  * margin is non-zero.
  * cc_cone_apply_margins applies them to the generators b (2 ncontact) and to
- * v3 = -M^-1 n_o of one s: first v3 -= mg[c][2] (b[2c] + b[2c+1]), the shift
- * by fmin[c] M^-1 (n_c, r_c x n_c), then the edges of angle a - t,
- * b[2c] <- mg[c][0] b[2c] + mg[c][1] b[2c+1] (and the other way round). */
+ * v3 = -M^-1 n_o of one s: first, at each contact that cannot slide
+ * (slide_index[c] < 0; slide_index NULL: every contact), v3 -= mg[c][2]
+ * (b[2c] + b[2c+1]), the shift by fmin[c] M^-1 (n_c, r_c x n_c), then at every
+ * contact the edges of angle a - t, b[2c] <- mg[c][0] b[2c] + mg[c][1] b[2c+1]
+ * (and the other way round).
+ * At a contact that can slide the force of a sliding direction lies on one
+ * edge, so its least normal force depends on the direction's edges:
+ * cc_cone_slide_fmin (with k->mg set) subtracts from w (= v2 sd^2 + v3) the
+ * shift of the direction's selection idx[0..n-1] (cc_cone_select): fmin[c] /
+ * cos(a - t) times the one edge of a sliding contact (its normal force is then
+ * fmin[c] plus the edge's), fmin[c] n_c where both edges are used (sticking).
+ * Returns 1 when it shifted w. */
 int cc_cone_margins(const cc_real *alpha, const cc_real *fmin, cc_real delta, const cc_real *dc, int ncontact,
                     cc_real (*mg)[3], int *any);
-int cc_cone_apply_margins(int ncontact, const cc_real (*mg)[3], cc_real (*b)[3], cc_real v3[3]);
+int cc_cone_apply_margins(int ncontact, const int *slide_index, const cc_real (*mg)[3], cc_real (*b)[3],
+                          cc_real v3[3]);
+int cc_cone_slide_fmin(const cc_cone_kin *k, const int *idx, int n, cc_real w[3]);
 
 #ifdef __cplusplus
 }

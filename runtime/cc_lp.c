@@ -316,8 +316,15 @@ static int lp_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, 
     tableau T;
     cc_real row[CC_LP_MAX_VARS], tlo, thi;
     const cc_real sd2 = sd * sd;
+    cc_real w[3];
     int idx[CC_CONE_MAX_GEN], n, nv, c, i, r, st = CC_LP_OK;
     n = cc_cone_select(k, direction, idx);
+    for (r = 0; r < 3; ++r) {
+        w[r] = v[1][r] * sd2 + v[2][r];
+    }
+    if (k->mg) {
+        (void)cc_cone_slide_fmin(k, idx, n, w); /* a least normal force at a sliding contact */
+    }
     nv = n + 1; /* the edges' multipliers, then t = s'' + theta in [0, 2 theta] */
     T.m = 0;
     for (c = 0; st == CC_LP_OK && c < k->ncontact; ++c) { /* sum of contact c's multipliers <= cap_c */
@@ -342,7 +349,7 @@ static int lp_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, 
             row[i] = k->b[idx[i]][r];
         }
         row[n] = -v[0][r];
-        st = add_row(&T, row, nv, v[1][r] * sd2 + v[2][r] - v[0][r] * theta, 1);
+        st = add_row(&T, row, nv, w[r] - v[0][r] * theta, 1);
     }
     st = st == CC_LP_OK ? solve(&T, nv, n, &tlo, &thi) : st;
     if (st != CC_LP_OK) {

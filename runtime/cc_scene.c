@@ -186,7 +186,7 @@ static int kin_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w,
     const int nk = 3 * d->nc + 9 + 3 * d->ngen + d->nslide; /* G_c^T, v, b, slip */
     cc_real *scratch = w + nk, *u = scratch + scratch_n(d);
     cc_scene_kin k;
-    int st = on_path(d, pp, s);
+    int i, st = on_path(d, pp, s);
     if (st != OK) {
         return st;
     }
@@ -205,7 +205,15 @@ static int kin_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w,
     }
     if (*(const int *)(const void *)((const char *)pp + d->off_margins)) {
         /* the friction angles alpha - delta and the shift by f_min (cc_cone_margins) */
-        (void)cc_cone_apply_margins(d->ncontact, (const cc_real (*)[3])field_c(pp, d->off_mg), k.b, k.v[2]);
+        (void)cc_cone_apply_margins(d->ncontact, d->slide_index, (const cc_real (*)[3])field_c(pp, d->off_mg),
+                                    k.b, k.v[2]);
+    }
+    view->mg = 0;
+    for (i = 0; i < d->ncontact; ++i) { /* a least normal force at a contact that can slide */
+        if (d->slide_index[i] >= 0 && *(const int *)(const void *)((const char *)pp + d->off_margins)
+            && ((const cc_real (*)[3])field_c(pp, d->off_mg))[i][2] != L(0.0)) {
+            view->mg = (const cc_real (*)[3])field_c(pp, d->off_mg);
+        }
     }
     view->nc = d->nc;
     view->ncontact = d->ncontact;

@@ -24,9 +24,12 @@ evaluator, and every quantity is computed numerically with numpy:
 
 Margins (docs/c-interface.md, "Margins"), read from the values' margin_delta,
 margin_delta_<contact> and margin_fmin_<contact> (0 when absent): the friction
-angle of contact c is alpha_c - margin_delta - margin_delta_c, and a fixed contact with an arm gets one more force, its
+angle of contact c is alpha_c - margin_delta - margin_delta_c, and a contact that uses
+both edges (a fixed contact, or any contact while it sticks) gets one more force, its
 normal n with a multiplier lambda_n >= margin_fmin_<contact> (so the force
-there is lambda_n n + lambda_+ e_+ + lambda_- e_-, i.e. f_min n plus the cone).
+there is lambda_n n + lambda_+ e_+ + lambda_- e_-, i.e. f_min n plus the cone);
+a sliding contact's one edge e gets the lower bound lambda_e >= f_min / (n . e)
+instead (its normal force is at least f_min).
 The force cap margin_fmax (0 or +inf when absent: none) bounds every contact's
 normal force: n . (sum of that contact's forces) <= margin_fmax, one inequality
 per contact, the coefficients n . e of its force columns computed here.
@@ -109,15 +112,9 @@ def case_values(data, case):
 
 def margin_fields(data):
     """The margin fields the generator adds to a scene's params (margin_fmax aside): margin_delta,
-    margin_delta_<contact> for every contact, and margin_fmin_<contact> for each fixed contact
-    between the object and an arm."""
-    arms = {a["name"] for a in data.get("arm", [])}
+    margin_delta_<contact> for every contact, and margin_fmin_<contact> for every contact."""
     out = ["margin_delta"] + [f"margin_delta_{c['name']}" for c in data["contact"]]
-    for c in data["contact"]:
-        bodies = {c["point"].split(".", 1)[0], c["edge"].split(".", 1)[0]}
-        if c["mode"] == "fixed" and bodies & arms:
-            out.append(f"margin_fmin_{c['name']}")
-    return out
+    return out + [f"margin_fmin_{c['name']}" for c in data["contact"]]
 
 
 def parameter_sets(data):
@@ -456,8 +453,15 @@ def generators(pp, motion):
 def _system(pp, sd, motion):
     m, inertia = pp.model.mass, pp.model.inertia
     gens = generators(pp, motion)
-    # margins: the normal of each contact with a least normal force, lambda_n >= f_min
-    extra = [(st, st.n, pp.model.fmin[st.name]) for st in pp.contacts if st.name in pp.model.fmin]
+    # margins: a least normal force f_min; where a contact uses both edges one more force,
+    # its normal with lambda_n >= f_min; a sliding contact's one edge e: lambda_e >= f_min / (n . e)
+    fmin = {k: v for k, v in pp.model.fmin.items() if v > 0}
+    edges = {}
+    for st, _ in gens:
+        edges[st.name] = edges.get(st.name, 0) + 1
+    extra = [(st, st.n, fmin[st.name]) for st in pp.contacts if st.name in fmin and edges.get(st.name) == 2]
+    lam_gens = [(fmin[st.name] / float(np.dot(st.n, f)), None) if st.name in fmin and edges[st.name] == 1
+                else (0, None) for st, f in gens]
     cols = [st.wrench(f) for st, f in gens] + [st.wrench(n) for st, n, _ in extra]
     W = np.array(cols).T.reshape(3, len(cols))  # 3 x K
     a = np.array([m * pp.dq[0], m * pp.dq[1], inertia * pp.dq[2]])
@@ -466,7 +470,7 @@ def _system(pp, sd, motion):
     # a s'' - W lambda = g - c
     A_eq = np.hstack([a.reshape(3, 1), -W])
     b_eq = g - c
-    lam = [(0, None)] * len(gens) + [(fm, None) for _, _, fm in extra]
+    lam = lam_gens + [(fm, None) for _, _, fm in extra]
     if pp.model.fmax is None:
         return A_eq, b_eq, lam, None
     # the cap: each contact's normal force n . sum_k lambda_k f_k <= f_max

@@ -13,7 +13,7 @@
 #include "cc_scene.h"
 
 /* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, nreach, checks, contacts, check_path */
-#define PAPER_PR_F32_NW CC_SCENE_NW(5, 4, 6, 2, 2, 2, 16, 8, 3, 0)
+#define PAPER_PR_F32_NW CC_SCENE_NW(5, 4, 6, 2, 2, 2, 18, 8, 3, 0)
 typedef char paper_pr_f32_fits_cc_cone[(PAPER_PR_F32_NGEN <= CC_CONE_MAX_GEN && PAPER_PR_F32_NC <= CC_CONE_MAX_NC) ? 1 : -1];
 
 /* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
@@ -26,7 +26,7 @@ static const int paper_pr_f32_reach_kind[2] = { 0, 1 };
 /* The defaults: w, l, d, h, alpha, m, g, bx, by, lr, Theta, then the margins (0) */
 static const paper_pr_f32_params paper_pr_f32_defaults = {
     0.1f, 1.0f, 0.844f, 0.3f, 0.3f, 1.0f, 9.81f, 0.0f, 0.65f, 0.6f, 20.0f, 0.0f, 0.0f, 0.0f,
-    0.0f, 0.0f, 0.0f
+    0.0f, 0.0f, 0.0f, 0.0f, 0.0f
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
@@ -50,10 +50,11 @@ static void paper_pr_f32_k_checks(const void *vp, float *all, float *v, float *f
     all[0] = p->w; all[1] = p->l; all[2] = p->d; all[3] = p->h; all[4] = p->alpha;
     all[5] = p->m; all[6] = p->g; all[7] = p->bx; all[8] = p->by; all[9] = p->lr;
     all[10] = p->Theta; all[11] = p->margin_delta; all[12] = p->margin_delta_A;
-    all[13] = p->margin_delta_B; all[14] = p->margin_delta_C; all[15] = p->margin_fmin_C;
-    v[0] = p->m; v[1] = ((1.0f/3.0f))*p->m*((p->l*p->l) + (p->w*p->w)); v[2] = p->Theta;
-    v[3] = p->w; v[4] = p->l; v[5] = p->alpha; v[6] = p->alpha; v[7] = p->alpha;
-    fmin[0] = 0.0f; fmin[1] = 0.0f; fmin[2] = p->margin_fmin_C;
+    all[13] = p->margin_delta_B; all[14] = p->margin_delta_C; all[15] = p->margin_fmin_A;
+    all[16] = p->margin_fmin_B; all[17] = p->margin_fmin_C; v[0] = p->m;
+    v[1] = ((1.0f/3.0f))*p->m*((p->l*p->l) + (p->w*p->w)); v[2] = p->Theta; v[3] = p->w;
+    v[4] = p->l; v[5] = p->alpha; v[6] = p->alpha; v[7] = p->alpha;
+    fmin[0] = p->margin_fmin_A; fmin[1] = p->margin_fmin_B; fmin[2] = p->margin_fmin_C;
     /* the path's range (read once the checks pass) */
     range[0] = asinf((0.5f)*p->d/p->l);
     range[1] = (0.5f)*3.14159265f;
@@ -301,7 +302,7 @@ static void paper_pr_f32_k_kin(const void *vpp, float s, const cc_scene_kin *k)
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
 static const cc_scene_desc paper_pr_f32_desc = {
-    5, 4, 3, 2, 6, 2, 2, 16, 11, 5, 8, 0, paper_pr_f32_slide_index, paper_pr_f32_reach_kind,
+    5, 4, 3, 2, 6, 2, 2, 18, 11, 5, 8, 0, paper_pr_f32_slide_index, paper_pr_f32_reach_kind,
     sizeof(paper_pr_f32_params), offsetof(paper_pr_f32_prepared, s_min), offsetof(paper_pr_f32_prepared, s_max),
     offsetof(paper_pr_f32_prepared, theta), offsetof(paper_pr_f32_prepared, margins), offsetof(paper_pr_f32_prepared, mg),
     offsetof(paper_pr_f32_prepared, p), offsetof(paper_pr_f32_prepared, c), paper_pr_f32_k_checks, paper_pr_f32_k_prep, paper_pr_f32_k_reach, paper_pr_f32_k_path, paper_pr_f32_k_kin, paper_pr_f32_k_phase, paper_pr_f32_k_contacts,

@@ -12,7 +12,7 @@
 #include "cc_scene.h"
 
 /* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, nreach, checks, contacts, check_path */
-#define PAPER_RR_NW CC_SCENE_NW(5, 4, 6, 2, 2, 2, 17, 10, 3, 0)
+#define PAPER_RR_NW CC_SCENE_NW(5, 4, 6, 2, 2, 2, 19, 10, 3, 0)
 typedef char paper_rr_fits_cc_cone[(PAPER_RR_NGEN <= CC_CONE_MAX_GEN && PAPER_RR_NC <= CC_CONE_MAX_NC) ? 1 : -1];
 
 /* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
@@ -26,7 +26,7 @@ static const int paper_rr_reach_kind[2] = { 0, 1 };
 static const paper_rr_params paper_rr_defaults = {
     0.10000000000000001, 1.0, 0.84399999999999997, 0.29999999999999999, 0.29999999999999999,
     1.0, 9.8100000000000005, -2.2000000000000002, 0.59999999999999998, 1.2, 1.2, 20.0, 0.0,
-    0.0, 0.0, 0.0, 0.0, 0.0
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
@@ -52,10 +52,11 @@ static void paper_rr_k_checks(const void *vp, double *all, double *v, double *fm
     all[5] = p->m; all[6] = p->g; all[7] = p->bx; all[8] = p->by; all[9] = p->l1;
     all[10] = p->l2; all[11] = p->Theta; all[12] = p->margin_delta;
     all[13] = p->margin_delta_A; all[14] = p->margin_delta_B; all[15] = p->margin_delta_C;
-    all[16] = p->margin_fmin_C; v[0] = p->m;
-    v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w)); v[2] = p->Theta; v[3] = p->w;
-    v[4] = p->l; v[5] = p->l1; v[6] = p->l2; v[7] = p->alpha; v[8] = p->alpha;
-    v[9] = p->alpha; fmin[0] = 0.0; fmin[1] = 0.0; fmin[2] = p->margin_fmin_C;
+    all[16] = p->margin_fmin_A; all[17] = p->margin_fmin_B; all[18] = p->margin_fmin_C;
+    v[0] = p->m; v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w)); v[2] = p->Theta;
+    v[3] = p->w; v[4] = p->l; v[5] = p->l1; v[6] = p->l2; v[7] = p->alpha; v[8] = p->alpha;
+    v[9] = p->alpha; fmin[0] = p->margin_fmin_A; fmin[1] = p->margin_fmin_B;
+    fmin[2] = p->margin_fmin_C;
     /* the path's range (read once the checks pass) */
     range[0] = asin((0.5)*p->d/p->l);
     range[1] = (0.5)*3.1415926535897931;
@@ -374,7 +375,7 @@ static void paper_rr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
 static const cc_scene_desc paper_rr_desc = {
-    5, 4, 3, 2, 6, 2, 2, 17, 12, 7, 10, 0, paper_rr_slide_index, paper_rr_reach_kind,
+    5, 4, 3, 2, 6, 2, 2, 19, 12, 7, 10, 0, paper_rr_slide_index, paper_rr_reach_kind,
     sizeof(paper_rr_params), offsetof(paper_rr_prepared, s_min), offsetof(paper_rr_prepared, s_max),
     offsetof(paper_rr_prepared, theta), offsetof(paper_rr_prepared, margins), offsetof(paper_rr_prepared, mg),
     offsetof(paper_rr_prepared, p), offsetof(paper_rr_prepared, c), paper_rr_k_checks, paper_rr_k_prep, paper_rr_k_reach, paper_rr_k_path, paper_rr_k_kin, paper_rr_k_phase, paper_rr_k_contacts,

@@ -64,13 +64,17 @@
  *     alpha_B - (margin_delta + margin_delta_B)
  *   margin_delta_C: friction margin (rad) at C alone: its friction angle is
  *     alpha_C - (margin_delta + margin_delta_C)
+ *   margin_fmin_A: least normal force at A (N): sliding, its force is on the friction edge
+ *     with at least this normal force; sticking, this times n plus its cone
+ *   margin_fmin_B: least normal force at B (N): sliding, its force is on the friction edge
+ *     with at least this normal force; sticking, this times n plus its cone
  *   margin_fmin_C: least normal force at C (N): the force there is this times n plus its cone
  *   margin_fmax: greatest normal force at every contact (N; 0 or +inf: no cap): the s'' bounds become
  *     an LP (cc_lp.h); paper_rr_cone's F_A stays the uncapped cone's
  */
 typedef struct {
     double w, l, d, h, alpha, m, g, bx, by, l1, l2, Theta, margin_delta, margin_delta_A,
-        margin_delta_B, margin_delta_C, margin_fmin_C, margin_fmax;
+        margin_delta_B, margin_delta_C, margin_fmin_A, margin_fmin_B, margin_fmin_C, margin_fmax;
 } paper_rr_params;
 
 CC_SCENE_DECLARE(paper_rr, PAPER_RR, double);
