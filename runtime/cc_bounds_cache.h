@@ -25,17 +25,19 @@
 #endif
 
 /* The facets of one direction's cone: pairs (fi[f], fj[f]) of positions in
- * the selection sel[0..n-1] of generators, flip[f] = 1 when the row is
- * negated, and the signs of the generators' triple products they are the
- * facets of (bits); n = 0: nothing cached. */
+ * the selection of generators (sel: bit g for generator g, in their order),
+ * flip[f] = 1 when the row is negated, fp[f] the pair's rank among the
+ * cross products the signs are computed from (-1: not one of them), and the
+ * signs of the generators' triple products they are the facets of (bits);
+ * n = 0: nothing cached. */
 /* generators up to which a cone's facets are cached (its C(n, 3) signs fit in 20 bits) */
 #define CC_BOUNDS_CACHE_GEN 6
 
 typedef struct {
     long signs;
+    unsigned long sel;
     signed char n, nf;
-    signed char sel[CC_CONE_MAX_GEN];
-    signed char fi[CC_CONE_MAX_GEN], fj[CC_CONE_MAX_GEN], flip[CC_CONE_MAX_GEN];
+    signed char fi[CC_CONE_MAX_GEN], fj[CC_CONE_MAX_GEN], flip[CC_CONE_MAX_GEN], fp[CC_CONE_MAX_GEN];
 } cc_bounds_cache_dir;
 
 typedef struct {

@@ -33,9 +33,11 @@
 #define rowbuf rowbuf_f32
 #define chirotope chirotope_f32
 #define cached_row cached_row_f32
+#define warm warm_f32
 #define rowlog rowlog_f32
 #define log_row log_row_f32
-#define interval interval_f32
+#define interval_of interval_of_f32
+#define sink_init sink_init_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
 #define SIN sinf
@@ -68,6 +70,15 @@
 #define TOL_PATH_ABS 1e-24
 #define TOL_NULL 1e-20
 #define TOL_WARM 1e-10       /* a triple product's margin for the warm start (100 TOL_CLASSIFY) */
+#endif
+
+/* inlined where called (each caller of the bounds gets its own copy, with direct calls) */
+#if defined(__GNUC__)
+#define CC_CONE_INLINE inline __attribute__((always_inline))
+#define CC_CONE_NOINLINE __attribute__((noinline))
+#else
+#define CC_CONE_INLINE inline
+#define CC_CONE_NOINLINE
 #endif
 
 /* ---- small vector helpers ------------------------------------------------ */
@@ -108,9 +119,17 @@ struct sink {
     void *aux;
     cc_real v1[3], w[3];
     cc_real lo, hi;
-    cc_real s1, s23;               /* scales */
+    cc_real s1;                    /* |v1|: the scale of a */
+    const cc_real (*v)[3];         /* v1, v2, v3: the scale of b, s23 (below), only where a is zero */
+    cc_real sd2, theta;
     int empty;
 };
+
+/* the scale of b: |v2| s_dot^2 + |v3| + |v1| Theta */
+static cc_real s23(const sink *c)
+{
+    return norm3(c->v[1]) * c->sd2 + norm3(c->v[2]) + c->s1 * c->theta;
+}
 
 /* where other puts the rows: a list of object-space rows, or contact-space rows nv P of one pass */
 typedef struct {
@@ -122,13 +141,36 @@ typedef struct {
     int n, cap, overflow;
 } rowbuf;
 
+/* bound_row of an inequality row, for the warm start's loop */
+static inline void ineq_row(sink *c, const cc_real nv[3])
+{
+    const cc_real a = dot3(nv, c->v1);
+    const cc_real b = dot3(nv, c->w);
+    cc_real x;
+    if (FABS(a) <= TOL_ZERO * c->s1) {
+        if (b > TOL_FEAS * s23(c)) {
+            c->empty = 1;
+        }
+        return;
+    }
+    x = -b / a;
+    if (a > L(0.0)) {
+        if (x < c->hi) {
+            c->hi = x;
+        }
+    } else if (a < L(0.0) && x > c->lo) {
+        c->lo = x;
+    }
+}
+
 static void bound_row(sink *c, const cc_real nv[3], int eq)
 {
     cc_real a = dot3(nv, c->v1);
     cc_real b = dot3(nv, c->w);
     cc_real x;
     if (FABS(a) <= TOL_ZERO * c->s1) {
-        if (eq ? FABS(b) > TOL_FEAS * c->s23 : b > TOL_FEAS * c->s23) {
+        const cc_real tol = TOL_FEAS * s23(c);
+        if (eq ? FABS(b) > tol : b > tol) {
             c->empty = 1;
         }
         return;
@@ -372,35 +414,71 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
  * same to the bit.  Anything else (more generators, a margin not met, a
  * change of sign) enumerates and refills the entry. */
 
+/* The generators of a selection as the warm start reads them: g = b[idx[i]],
+ * their lengths, and the cross products g_i x g_j of the pairs i < j < n - 1
+ * (those the triple products are computed from), by rank j (j - 1) / 2 + i */
+#define WARM_PAIRS ((CC_BOUNDS_CACHE_GEN - 1) * (CC_BOUNDS_CACHE_GEN - 2) / 2)
+typedef struct {
+    const cc_real *g[CC_BOUNDS_CACHE_GEN];
+    cc_real len[CC_BOUNDS_CACHE_GEN];
+    cc_real cr[WARM_PAIRS][3];
+} warm;
+
+/* a selection's bit mask (sel of cc_bounds_cache_dir) needs a bit per generator */
+typedef char cc_cone_sel_fits_a_long[(CC_CONE_MAX_GEN <= 32) ? 1 : -1];
+
 /* The signs of the triple products det(g_i, g_j, g_k), i < j < k, of
  * g = b[idx[0..n-1]] as bits (n from 3 to CC_BOUNDS_CACHE_GEN), or -1 when
- * one is within the margin or a generator would be dropped as short */
-static long chirotope(const cc_real (*b)[3], const int *idx, int n)
+ * one is within the margin or a generator would be dropped as short; w gets
+ * the generators, their lengths and the pairs' cross products */
+static long chirotope(const cc_real (*b)[3], const int *idx, int n, warm *w)
 {
-    cc_real len[CC_CONE_MAX_GEN], c[3], big = L(0.0);
+    cc_real big = L(0.0);
     long bits = 0;
-    int i, j, k, t = 0;
+    int i, j, k, p = 0, t = 0;
     if (n < 3 || n > CC_BOUNDS_CACHE_GEN) {
         return -1;
     }
     for (i = 0; i < n; ++i) {
-        len[i] = norm3(b[idx[i]]);
-        if (len[i] > big) {
-            big = len[i];
+        w->g[i] = b[idx[i]];
+        w->len[i] = norm3(w->g[i]);
+        if (w->len[i] > big) {
+            big = w->len[i];
         }
     }
+    big *= TOL_PARALLEL;
     for (i = 0; i < n; ++i) {
-        if (!(len[i] > TOL_PARALLEL * big)) {
+        if (!(w->len[i] > big)) {
             return -1; /* the enumeration would drop it */
         }
     }
-    for (i = 0; i < n; ++i) {
-        for (j = i + 1; j + 1 < n; ++j) {
-            const cc_real lij = TOL_WARM * len[i] * len[j];
-            cross3(b[idx[i]], b[idx[j]], c);
+    if (n == 4) { /* the loops below unrolled (one edge per sliding contact, two fixed: the common case) */
+        const cc_real *const *g = w->g, *len = w->len;
+        const cc_real l01 = TOL_WARM * len[0] * len[1], l02 = TOL_WARM * len[0] * len[2];
+        const cc_real l12 = TOL_WARM * len[1] * len[2];
+        cc_real d0, d1, d2, d3;
+        cross3(g[0], g[1], w->cr[0]);
+        cross3(g[0], g[2], w->cr[1]);
+        cross3(g[1], g[2], w->cr[2]);
+        d0 = dot3(w->cr[0], g[2]);
+        d1 = dot3(w->cr[0], g[3]);
+        d2 = dot3(w->cr[1], g[3]);
+        d3 = dot3(w->cr[2], g[3]);
+        if (!(FABS(d0) > l01 * len[2]) || !(FABS(d1) > l01 * len[3]) || !(FABS(d2) > l02 * len[3])
+            || !(FABS(d3) > l12 * len[3])) {
+            return -1;
+        }
+        return (long)(d0 > L(0.0)) | (long)(d1 > L(0.0)) << 1 | (long)(d2 > L(0.0)) << 2
+             | (long)(d3 > L(0.0)) << 3;
+    }
+    for (j = 1; j + 1 < n; ++j) {
+        for (i = 0; i < j; ++i, ++p) {
+            const cc_real lij = TOL_WARM * w->len[i] * w->len[j];
+            cc_real *c = w->cr[p];
+            cross3(w->g[i], w->g[j], c);
             for (k = j + 1; k < n; ++k, ++t) {
-                const cc_real d = dot3(c, b[idx[k]]);
-                if (!(FABS(d) > lij * len[k])) {
+                const cc_real d = dot3(c, w->g[k]);
+                if (!(FABS(d) > lij * w->len[k])) {
                     return -1;
                 }
                 bits |= (long)(d > L(0.0)) << t;
@@ -411,11 +489,17 @@ static long chirotope(const cc_real (*b)[3], const int *idx, int n)
 }
 
 /* A facet row of the cache's entry, as the enumeration computes it: the
- * unit cross product of the pair, negated with flip */
-static void cached_row(const cc_real (*b)[3], const int *idx, const cc_bounds_cache_dir *rec, int f, cc_real c[3])
+ * unit cross product of the pair, negated with flip (x: the pair's cross
+ * product) */
+static void cached_row(const cc_real *x, int flip, cc_real c[3])
 {
-    cross3(b[idx[(int)rec->fi[f]]], b[idx[(int)rec->fj[f]]], c);
-    unit_row(c, norm3(c), rec->flip[f]);
+    const cc_real cn = norm3(x);
+    c[0] = x[0] / cn;
+    c[1] = x[1] / cn;
+    c[2] = x[2] / cn;
+    if (flip) {
+        scale3(c, L(-1.0));
+    }
 }
 
 /* The rows of an enumeration on their way to the interval (cached_facets
@@ -446,22 +530,26 @@ static void log_row(sink *c, const cc_real nv[3], int eq)
  * to its pair (the two generators nearest its plane; the flip from the sign),
  * and the entry is refilled only when every row is recomputed from its pair
  * bit for bit */
-static void cached_facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
-                          int direction)
+CC_CONE_NOINLINE static void cached_facets(const cc_real (*b)[3], const int *idx, int n, unsigned long sel, sink *out,
+                          cc_bounds_cache *cache, int direction)
 {
     cc_bounds_cache_dir *rec = &cache->dir[direction + 1];
-    const long bits = chirotope(b, idx, n);
+    warm w;
+    const long bits = chirotope(b, idx, n, &w);
     rowlog log;
-    cc_real c[3];
-    int f, i, k, same = bits >= 0 && rec->n == n && rec->signs == bits;
-    for (i = 0; same && i < n; ++i) {
-        same = rec->sel[i] == idx[i];
-    }
-    if (same) {
+    cc_real c[3], x[3];
+    int f, k;
+    if (bits >= 0 && rec->n == n && rec->signs == bits && rec->sel == sel) {
         ++cache->hits;
         for (f = 0; f < rec->nf; ++f) {
-            cached_row(b, idx, rec, f, c);
-            emit(out, c, 0);
+            const cc_real *xp = x;
+            if (rec->fp[f] >= 0) {
+                xp = w.cr[(int)rec->fp[f]];
+            } else {
+                cross3(w.g[(int)rec->fi[f]], w.g[(int)rec->fj[f]], x);
+            }
+            cached_row(xp, rec->flip[f], c);
+            ineq_row(out, c);
         }
         return;
     }
@@ -479,7 +567,7 @@ static void cached_facets(const cc_real (*b)[3], const int *idx, int n, sink *ou
     for (f = 0; f < log.n; ++f) {
         const cc_real *r = log.rows[f];
         cc_real dmin[2] = { L(-1.0), L(-1.0) };
-        int at[2] = { 0, 0 };
+        int at[2] = { 0, 0 }, fi, fj;
         for (k = 0; k < n; ++k) { /* the two generators nearest the row's plane (relative distance) */
             const cc_real dk = FABS(dot3(r, b[idx[k]])) / norm3(b[idx[k]]);
             if (dmin[0] < L(0.0) || dk < dmin[0]) {
@@ -492,34 +580,36 @@ static void cached_facets(const cc_real (*b)[3], const int *idx, int n, sink *ou
                 at[1] = k;
             }
         }
-        rec->fi[f] = (signed char)(at[0] < at[1] ? at[0] : at[1]);
-        rec->fj[f] = (signed char)(at[0] < at[1] ? at[1] : at[0]);
-        cross3(b[idx[(int)rec->fi[f]]], b[idx[(int)rec->fj[f]]], c);
-        rec->flip[f] = (signed char)(dot3(c, r) < L(0.0));
-        cached_row(b, idx, rec, f, c);
+        fi = at[0] < at[1] ? at[0] : at[1];
+        fj = at[0] < at[1] ? at[1] : at[0];
+        rec->fi[f] = (signed char)fi;
+        rec->fj[f] = (signed char)fj;
+        rec->fp[f] = (signed char)(fj + 1 < n ? fj * (fj - 1) / 2 + fi : -1);
+        cross3(w.g[fi], w.g[fj], x);
+        rec->flip[f] = (signed char)(dot3(x, r) < L(0.0));
+        cached_row(x, rec->flip[f], c);
         if (c[0] != r[0] || c[1] != r[1] || c[2] != r[2]) {
             return; /* not this pair's row to the bit: not cached */
         }
     }
     rec->nf = (signed char)log.n;
     rec->signs = bits;
-    for (i = 0; i < n; ++i) {
-        rec->sel[i] = (signed char)idx[i];
-    }
+    rec->sel = sel;
     rec->n = (signed char)n;
 }
 
 /* the enumeration alone (the uncached calls: none of the warm start's code is linked for them) */
-static void plain_facets(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
-                         int direction)
+static void plain_facets(const cc_real (*b)[3], const int *idx, int n, unsigned long sel, sink *out,
+                         cc_bounds_cache *cache, int direction)
 {
+    (void)sel;
     (void)cache;
     (void)direction;
     facets(b, idx, n, out);
 }
 
-typedef void (*facets_fn)(const cc_real (*b)[3], const int *idx, int n, sink *out, cc_bounds_cache *cache,
-                          int direction);
+typedef void (*facets_fn)(const cc_real (*b)[3], const int *idx, int n, unsigned long sel, sink *out,
+                          cc_bounds_cache *cache, int direction);
 
 int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)[3], int *eq, int cap,
                    int *n_rows)
@@ -542,89 +632,120 @@ int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)
 
 /* ---- edges and intervals --------------------------------------------------- */
 
-int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN])
+/* cc_cone_select, and the selection as bits (1 << idx[i]) in *sel */
+static int select_gens(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN], unsigned long *sel)
 {
-    int c, n = 0;
-    for (c = 0; c < k->ncontact && 2 * c + 1 < CC_CONE_MAX_GEN; ++c) {
-        int j = k->slide_index[c];
-        cc_real sl = j >= 0 ? k->slip[j] * (cc_real)direction : L(0.0);
-        if (j < 0 || direction == 0 || sl == L(0.0)) {
-            idx[n++] = 2 * c;
-            idx[n++] = 2 * c + 1;
-        } else if (sl > L(0.0)) {
-            idx[n++] = 2 * c + 1; /* slip along +t: friction along -t */
-        } else {
-            idx[n++] = 2 * c;
+    const int nct = k->ncontact < CC_CONE_MAX_GEN / 2 ? k->ncontact : CC_CONE_MAX_GEN / 2;
+    const cc_real dir = (cc_real)direction;
+    unsigned long bits = 0;
+    int c, e, n = 0;
+    for (c = 0, e = 0; c < nct; ++c, e += 2) { /* e: the contact's first edge */
+        const int j = direction != 0 ? k->slide_index[c] : -1;
+        if (j >= 0) {
+            const cc_real sl = k->slip[j] * dir;
+            if (sl != L(0.0)) { /* slip along +t: friction along -t (the second edge) */
+                const int g = sl > L(0.0) ? e + 1 : e;
+                idx[n++] = g;
+                bits |= 1UL << g;
+                continue;
+            }
         }
+        idx[n] = e; /* fixed, sticking (direction 0) or not slipping: both edges */
+        idx[n + 1] = e + 1;
+        n += 2;
+        bits |= 3UL << e;
     }
+    *sel = bits;
     return n;
 }
 
-static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
-                    cc_bounds_cache *cache, facets_fn fac, cc_real *lo, cc_real *hi);
+int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN])
+{
+    unsigned long sel;
+    return select_gens(k, direction, idx, &sel);
+}
+
+/* The sink of an s'' interval at s_dot = sd (its rows to be streamed) */
+static void sink_init(sink *c, const cc_real (*v)[3], cc_real sd, cc_real theta)
+{
+    const cc_real sd2 = sd * sd;
+    int i;
+    for (i = 0; i < 3; ++i) {
+        c->v1[i] = v[0][i];
+        c->w[i] = v[1][i] * sd2 + v[2][i];
+    }
+    c->s1 = norm3(c->v1);
+    c->v = v;
+    c->sd2 = sd2;
+    c->theta = theta;
+    c->other = 0;
+    c->aux = 0;
+}
+
+/* The s'' interval of the cone of the direction's generators, inside
+ * [-theta, theta] (c from sink_init): 1 and [*lo, *hi] when non-empty, else 0.
+ * Inlined where it is called, so each caller's fac is a direct call. */
+static CC_CONE_INLINE int interval_of(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache,
+                                      facets_fn fac, cc_real *lo, cc_real *hi)
+{
+    int idx[CC_CONE_MAX_GEN], n;
+    unsigned long sel;
+    cc_real slack;
+    c->lo = -c->theta;
+    c->hi = c->theta;
+    c->empty = 0;
+    n = select_gens(k, direction, idx, &sel);
+    fac(k->b, idx, n, sel, c, cache, direction);
+    if (c->empty) {
+        return 0;
+    }
+    slack = TOL_FEAS * ((FABS(c->lo) > L(1.0) ? FABS(c->lo) : L(1.0)));
+    if (c->lo > c->hi) {
+        if (c->lo - c->hi > slack) {
+            return 0;
+        }
+        c->lo = c->hi = L(0.5) * (c->lo + c->hi);
+    }
+    *lo = c->lo;
+    *hi = c->hi;
+    return 1;
+}
 
 int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
                      cc_real *lo, cc_real *hi)
 {
-    return interval(k, v, sd, theta, direction, 0, plain_facets, lo, hi);
-}
-
-static int interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
-                    cc_bounds_cache *cache, facets_fn fac, cc_real *lo, cc_real *hi)
-{
-    sink c; /* every field set below */
-    int idx[CC_CONE_MAX_GEN], n, i;
-    cc_real slack;
-    const cc_real sd2 = sd * sd;
-    for (i = 0; i < 3; ++i) {
-        c.v1[i] = v[0][i];
-        c.w[i] = v[1][i] * sd2 + v[2][i];
-    }
-    c.lo = -theta;
-    c.hi = theta;
-    c.s1 = norm3(c.v1);
-    c.s23 = norm3(v[1]) * sd2 + norm3(v[2]) + c.s1 * theta;
-    c.empty = 0;
-    c.other = 0;
-    c.aux = 0;
-    n = cc_cone_select(k, direction, idx);
-    fac(k->b, idx, n, &c, cache, direction);
-    if (c.empty) {
-        return 0;
-    }
-    slack = TOL_FEAS * ((FABS(c.lo) > L(1.0) ? FABS(c.lo) : L(1.0)));
-    if (c.lo > c.hi) {
-        if (c.lo - c.hi > slack) {
-            return 0;
-        }
-        c.lo = c.hi = L(0.5) * (c.lo + c.hi);
-    }
-    *lo = c.lo;
-    *hi = c.hi;
-    return 1;
+    sink c;
+    sink_init(&c, v, sd, theta);
+    return interval_of(&c, k, direction, 0, plain_facets, lo, hi);
 }
 
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
  * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
-static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta, cc_bounds_cache *cache,
-                   facets_fn fac, cc_real out[CC_CONE_MAX_INTERVALS][2], int *n_out)
+static CC_CONE_INLINE int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
+                                  cc_bounds_cache *cache, facets_fn fac, cc_real out[CC_CONE_MAX_INTERVALS][2],
+                                  int *n_out)
 {
     cc_real piece[3][2], lo, hi;
-    int n = 0, i;
-    if (interval(k, v, L(0.0), theta, -1, cache, fac, &lo, &hi) && lo <= L(0.0)) {
-        piece[n][0] = lo;
-        piece[n][1] = hi < L(0.0) ? hi : L(0.0);
-        ++n;
-    }
-    if (interval(k, v, L(0.0), theta, 0, cache, fac, &lo, &hi) && lo <= L(0.0) && hi >= L(0.0)) {
-        piece[n][0] = L(0.0);
-        piece[n][1] = L(0.0);
-        ++n;
-    }
-    if (interval(k, v, L(0.0), theta, 1, cache, fac, &lo, &hi) && hi >= L(0.0)) {
-        piece[n][0] = lo > L(0.0) ? lo : L(0.0);
-        piece[n][1] = hi;
-        ++n;
+    sink c;
+    int n = 0, i, dir;
+    sink_init(&c, v, L(0.0), theta); /* the same for the three directions */
+    for (dir = -1; dir <= 1; ++dir) {
+        if (!interval_of(&c, k, dir, cache, fac, &lo, &hi)) {
+            continue;
+        }
+        if (dir < 0 && lo <= L(0.0)) {
+            piece[n][0] = lo;
+            piece[n][1] = hi < L(0.0) ? hi : L(0.0);
+            ++n;
+        } else if (dir == 0 && lo <= L(0.0) && hi >= L(0.0)) {
+            piece[n][0] = L(0.0);
+            piece[n][1] = L(0.0);
+            ++n;
+        } else if (dir > 0 && hi >= L(0.0)) {
+            piece[n][0] = lo > L(0.0) ? lo : L(0.0);
+            piece[n][1] = hi;
+            ++n;
+        }
     }
     for (i = 0; i < n; ++i) {
         if (*n_out > 0 && piece[i][0] <= out[*n_out - 1][1]) {
@@ -646,23 +767,10 @@ static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta, c
     return *n_out > 0 ? CC_CONE_OK : CC_CONE_INFEASIBLE;
 }
 
-static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
-                       cc_bounds_cache *cache, facets_fn fac, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
-
-int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
-                   cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
-{
-    return bounds_with(k, v, mode, sd, theta, 0, plain_facets, lohi, n);
-}
-
-int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
-                          cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
-{
-    return bounds_with(k, v, mode, sd, theta, cache, cache ? cached_facets : plain_facets, lohi, n);
-}
-
-static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
-                       cc_bounds_cache *cache, facets_fn fac, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+/* cc_cone_bounds with the facets from fac (a constant in each caller: inlined, so a direct call) */
+static CC_CONE_INLINE int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd,
+                                      cc_real theta, cc_bounds_cache *cache, facets_fn fac,
+                                      cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     cc_real lo, hi;
     if (!k || !v || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
@@ -670,8 +778,10 @@ static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc
     }
     *n = 0;
     if (mode == CC_CONE_MODE_PAPER || sd != L(0.0)) {
-        int direction = (mode == CC_CONE_MODE_PAPER || sd > L(0.0)) ? 1 : -1;
-        if (!interval(k, v, sd, theta, direction, cache, fac, &lo, &hi)) {
+        const int direction = (mode == CC_CONE_MODE_PAPER || sd > L(0.0)) ? 1 : -1;
+        sink c;
+        sink_init(&c, v, sd, theta);
+        if (!interval_of(&c, k, direction, cache, fac, &lo, &hi)) {
             return CC_CONE_INFEASIBLE;
         }
         if (!ISFINITE(lo) || !ISFINITE(hi)) {
@@ -683,6 +793,21 @@ static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc
         return CC_CONE_OK;
     }
     return at_rest(k, v, theta, cache, fac, lohi, n);
+}
+
+int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                   cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    return bounds_with(k, v, mode, sd, theta, 0, plain_facets, lohi, n);
+}
+
+int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                          cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    if (!cache) {
+        return cc_cone_bounds(k, v, mode, sd, theta, lohi, n);
+    }
+    return bounds_with(k, v, mode, sd, theta, cache, cached_facets, lohi, n);
 }
 
 /* ---- G_c: Gram matrix, object-space terms ---------------------------------- */
@@ -886,14 +1011,26 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
 
 int cc_cone_finite(const cc_real *v, int n)
 {
-    /* four partial sums (independent additions: a quarter of the loop's steps) */
+    /* four partial sums (independent additions: a quarter of the loop's steps),
+     * eight values a step */
     cc_real a0 = L(0.0), a1 = L(0.0), a2 = L(0.0), a3 = L(0.0);
     int i;
-    for (i = 0; i + 3 < n; i += 4) {
+    for (i = 0; i + 7 < n; i += 8) {
         a0 += v[i];
         a1 += v[i + 1];
         a2 += v[i + 2];
         a3 += v[i + 3];
+        a0 += v[i + 4];
+        a1 += v[i + 5];
+        a2 += v[i + 6];
+        a3 += v[i + 7];
+    }
+    if (i + 3 < n) {
+        a0 += v[i];
+        a1 += v[i + 1];
+        a2 += v[i + 2];
+        a3 += v[i + 3];
+        i += 4;
     }
     for (; i < n; ++i) {
         a0 += v[i];

@@ -21,13 +21,21 @@
 #define begin begin_f32
 #define prep_set prep_set_f32
 #define plain_cone plain_cone_f32
-#define bounds_at bounds_at_f32
 #define bounds_checked bounds_checked_f32
+#define bounds_args bounds_args_f32
+#define kin_core kin_core_f32
 #define cone_fn cone_fn_f32
 #define scratch_n scratch_n_f32
 #define L(x) (x##f)
 #else
 #define L(x) (x)
+#endif
+
+/* inlined in every caller (the bounds calls: one copy each, no layer between them and the kernels) */
+#if defined(__GNUC__)
+#define CC_SCENE_INLINE inline __attribute__((always_inline))
+#else
+#define CC_SCENE_INLINE inline
 #endif
 
 #define OK CC_CONE_OK
@@ -117,7 +125,7 @@ int cc_scene_prepare(const cc_scene_desc *d, const void *p, void *pp, cc_real *w
 }
 
 /* r inside the reach of the closed forms (square roots, asin/acos arguments, logs) */
-static int in_reach(const cc_scene_desc *d, const cc_real *r)
+static inline int in_reach(const cc_scene_desc *d, const cc_real *r)
 {
     int i;
     for (i = 0; i < d->nreach; ++i) {
@@ -178,15 +186,17 @@ static int robot_side(const cc_scene_desc *d, const void *pp, cc_real s, cc_real
     return cc_cone_finite(u1, d->nc) && cc_cone_finite(u2, d->nc) && cc_cone_finite(u3, d->nc) ? OK : SINGULAR;
 }
 
-/* Everything Eqn 16 needs at s, in w (cc_scene_kin's order), and the cone library's view of it */
-static int kin_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w, cc_cone_kin *view)
+/* Everything Eqn 16 needs at a finite s, in w (cc_scene_kin's order), and the cone library's view of it
+ * (one copy in each bounds call, one out of line for the other calls: kin_at) */
+static CC_SCENE_INLINE int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w,
+                                    cc_cone_kin *view)
 {
     const int nk = 3 * d->nc + 9 + 3 * d->ngen + d->nslide; /* G_c^T, v, b, slip */
     cc_real *scratch = w + nk, *u = scratch + scratch_n(d);
     cc_scene_kin k;
-    int st = on_path(d, pp, s);
-    if (st != OK) {
-        return st;
+    int st = OK, i;
+    if (s < *field_c(pp, d->off_s_min) || s > *field_c(pp, d->off_s_max)) {
+        return DOMAIN;
     }
     k.GcT = (cc_real (*)[3])w;
     k.v = k.GcT + d->nc;
@@ -195,8 +205,13 @@ static int kin_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w,
     k.tau = scratch;
     k.r = scratch + d->ntau;
     d->kin(pp, s, &k);
-    if (in_reach(d, k.r) != OK || !cc_cone_unit_interval(scratch, d->ntau)) {
+    if (in_reach(d, k.r) != OK) {
         return DOMAIN;
+    }
+    for (i = 0; i < d->ntau; ++i) { /* the contacts on their edges (cc_cone_unit_interval) */
+        if (!(scratch[i] >= L(0.0) && scratch[i] <= L(1.0))) {
+            return DOMAIN;
+        }
     }
     if (!cc_cone_finite(w, nk)) { /* one sum of every output: non-finite if any is */
         return SINGULAR;
@@ -222,6 +237,12 @@ static int kin_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w,
     return st != OK ? st : cc_cone_check(view, (const cc_real (*)[3])k.v);
 }
 
+/* kin_at for the calls other than the bounds: s finite (NONFINITE) and on the path */
+static int kin_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w, cc_cone_kin *view)
+{
+    return isfinite(s) ? kin_core(d, pp, s, w, view) : NONFINITE;
+}
+
 /* A parameter set checked and prepared (cc_scene_prepare), or the status that refuses it */
 static int begin(const cc_scene_desc *d, const void *p, cc_real s, void *pp, cc_real *w)
 {
@@ -239,28 +260,9 @@ static int plain_cone(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_
     return cc_cone_bounds(k, v, mode, sd, theta, lohi, n);
 }
 
-static int bounds_at(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
-                     cc_bounds_cache *cache, cone_fn cone, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2],
-                     int *n);
-static int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
-                          cc_bounds_cache *cache, cone_fn cone, cc_real *w,
-                          cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
-
-int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
-                             cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
-{
-    return bounds_at(d, pp, mode, s, sd, 0, plain_cone, w, lohi, n);
-}
-
-int cc_scene_bounds_cached(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
-                           cc_bounds_cache *cache, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
-{
-    return bounds_at(d, pp, mode, s, sd, cache, cc_cone_bounds_cached, w, lohi, n);
-}
-
-static int bounds_at(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
-                     cc_bounds_cache *cache, cone_fn cone, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2],
-                     int *n)
+/* The arguments of a bounds call checked (pp: p for cc_scene_bounds), *n = 0 */
+static CC_SCENE_INLINE int bounds_args(const void *pp, int mode, cc_real s, cc_real sd,
+                                       cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     if (!pp || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
         return BAD_ARG;
@@ -269,38 +271,47 @@ static int bounds_at(const cc_scene_desc *d, const void *pp, int mode, cc_real s
     if (!isfinite(s) || !isfinite(sd * sd)) {
         return NONFINITE; /* NaN, infinite, or so large that s_dot^2 overflows */
     }
-    return bounds_checked(d, pp, mode, s, sd, cache, cone, w, lohi, n);
+    return OK;
 }
 
-/* bounds_at once its arguments are checked */
-static int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
-                          cc_bounds_cache *cache, cone_fn cone, cc_real *w,
-                          cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+/* The bounds at (s, sd) once the arguments are checked and pp is prepared: the
+ * kinematics, then the cone (cone: a constant in each caller, so each gets a
+ * direct call and links only its own) or margin_fmax's LP */
+static CC_SCENE_INLINE int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+                                          cc_bounds_cache *cache, cone_fn cone, cc_real *w,
+                                          cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     cc_cone_kin view;
-    int st = kin_at(d, pp, s, w, &view);
-    if (st == OK && *(const int *)(const void *)((const char *)pp + d->off_capped)) { /* margin_fmax: an LP */
-        st = cc_lp_bounds(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd, *field_c(pp, d->off_theta),
-                          field_c(pp, d->off_cap), lohi, n);
-    } else if (st == OK) {
-        st = cone(&view, (const cc_real (*)[3])&w[3 * d->nc], mode, sd, *field_c(pp, d->off_theta), cache, lohi,
-                  n);
+    const cc_real (*v)[3] = (const cc_real (*)[3])&w[3 * d->nc];
+    int st = kin_core(d, pp, s, w, &view);
+    if (st != OK) {
+        return st;
     }
-    return st;
+    if (*(const int *)(const void *)((const char *)pp + d->off_capped)) { /* margin_fmax: an LP */
+        return cc_lp_bounds(&view, v, mode, sd, *field_c(pp, d->off_theta), field_c(pp, d->off_cap), lohi, n);
+    }
+    return cone(&view, v, mode, sd, *field_c(pp, d->off_theta), cache, lohi, n);
+}
+
+int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+                             cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    const int st = bounds_args(pp, mode, s, sd, lohi, n);
+    return st != OK ? st : bounds_checked(d, pp, mode, s, sd, 0, plain_cone, w, lohi, n);
+}
+
+int cc_scene_bounds_cached(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+                           cc_bounds_cache *cache, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    const int st = bounds_args(pp, mode, s, sd, lohi, n);
+    return st != OK ? st : bounds_checked(d, pp, mode, s, sd, cache, cc_cone_bounds_cached, w, lohi, n);
 }
 
 int cc_scene_bounds(const cc_scene_desc *d, const void *p, void *pp, int mode, cc_real s, cc_real sd,
                     cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
-    int st;
-    if (!p || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
-        return BAD_ARG;
-    }
-    *n = 0;
-    if (!isfinite(s) || !isfinite(sd * sd)) {
-        return NONFINITE;
-    }
-    st = begin(d, p, s, pp, w);
+    int st = bounds_args(p, mode, s, sd, lohi, n);
+    st = st != OK ? st : prep_set(d, p, pp, w, 0);
     return st != OK ? st : bounds_checked(d, pp, mode, s, sd, 0, plain_cone, w, lohi, n);
 }
 
