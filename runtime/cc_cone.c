@@ -125,8 +125,8 @@ struct sink {
     int empty;
 };
 
-/* the scale of b: |v2| s_dot^2 + |v3| + |v1| Theta */
-static cc_real s23(const sink *c)
+/* the scale of b: |v2| s_dot^2 + |v3| + |v1| Theta (out of line: only where a is zero) */
+CC_CONE_NOINLINE static cc_real s23(const sink *c)
 {
     return norm3(c->v[1]) * c->sd2 + norm3(c->v[2]) + c->s1 * c->theta;
 }
@@ -452,7 +452,7 @@ static long chirotope(const cc_real (*b)[3], const int *idx, int n, warm *w)
             return -1; /* the enumeration would drop it */
         }
     }
-    if (n == 4) { /* the loops below unrolled (one edge per sliding contact, two fixed: the common case) */
+    if (n == 4) { /* the loops below unrolled (one edge per sliding contact, two per fixed one) */
         const cc_real *const *g = w->g, *len = w->len;
         const cc_real l01 = TOL_WARM * len[0] * len[1], l02 = TOL_WARM * len[0] * len[2];
         const cc_real l12 = TOL_WARM * len[1] * len[2];
@@ -637,12 +637,14 @@ static int select_gens(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_
 {
     const int nct = k->ncontact < CC_CONE_MAX_GEN / 2 ? k->ncontact : CC_CONE_MAX_GEN / 2;
     const cc_real dir = (cc_real)direction;
+    const int *const slide = k->slide_index;
+    const cc_real *const slip = k->slip;
     unsigned long bits = 0;
     int c, e, n = 0;
     for (c = 0, e = 0; c < nct; ++c, e += 2) { /* e: the contact's first edge */
-        const int j = direction != 0 ? k->slide_index[c] : -1;
+        const int j = direction != 0 ? slide[c] : -1;
         if (j >= 0) {
-            const cc_real sl = k->slip[j] * dir;
+            const cc_real sl = slip[j] * dir;
             if (sl != L(0.0)) { /* slip along +t: friction along -t (the second edge) */
                 const int g = sl > L(0.0) ? e + 1 : e;
                 idx[n++] = g;
@@ -666,7 +668,7 @@ int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN]
 }
 
 /* The sink of an s'' interval at s_dot = sd (its rows to be streamed) */
-static void sink_init(sink *c, const cc_real (*v)[3], cc_real sd, cc_real theta)
+static CC_CONE_INLINE void sink_init(sink *c, const cc_real (*v)[3], cc_real sd, cc_real theta)
 {
     const cc_real sd2 = sd * sd;
     int i;
@@ -683,9 +685,8 @@ static void sink_init(sink *c, const cc_real (*v)[3], cc_real sd, cc_real theta)
 }
 
 /* The s'' interval of the cone of the direction's generators, inside
- * [-theta, theta] (c from sink_init): 1 and [*lo, *hi] when non-empty, else 0.
- * Inlined where it is called, so each caller's fac is a direct call. */
-static CC_CONE_INLINE int interval_of(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache,
+ * [-theta, theta] (c from sink_init): 1 and [*lo, *hi] when non-empty, else 0. */
+static int interval_of(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache,
                                       facets_fn fac, cc_real *lo, cc_real *hi)
 {
     int idx[CC_CONE_MAX_GEN], n;
@@ -721,7 +722,7 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
 
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
  * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
-static CC_CONE_INLINE int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
+static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
                                   cc_bounds_cache *cache, facets_fn fac, cc_real out[CC_CONE_MAX_INTERVALS][2],
                                   int *n_out)
 {
@@ -767,8 +768,8 @@ static CC_CONE_INLINE int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], c
     return *n_out > 0 ? CC_CONE_OK : CC_CONE_INFEASIBLE;
 }
 
-/* cc_cone_bounds with the facets from fac (a constant in each caller: inlined, so a direct call) */
-static CC_CONE_INLINE int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd,
+/* cc_cone_bounds with the facets from fac */
+static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd,
                                       cc_real theta, cc_bounds_cache *cache, facets_fn fac,
                                       cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
@@ -846,9 +847,8 @@ int cc_cone_gram(const cc_cone_kin *k, cc_real a[3][3], cc_real *det)
 static int singular(const cc_cone_kin *k)
 {
     cc_real g00 = L(0.0), g01 = L(0.0), g02 = L(0.0), g11 = L(0.0), g12 = L(0.0), g22 = L(0.0);
-    int r;
-    for (r = 0; r < k->nc; ++r) {
-        const cc_real *x = &k->GcT[3 * r];
+    const cc_real *x = k->GcT, *const end = k->GcT + 3 * k->nc;
+    for (; x < end; x += 3) {
         g00 += x[0] * x[0];
         g01 += x[0] * x[1];
         g02 += x[0] * x[2];

@@ -187,8 +187,8 @@ static int robot_side(const cc_scene_desc *d, const void *pp, cc_real s, cc_real
 }
 
 /* Everything Eqn 16 needs at a finite s, in w (cc_scene_kin's order), and the cone library's view of it
- * (one copy in each bounds call, one out of line for the other calls: kin_at) */
-static CC_SCENE_INLINE int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w,
+ * (shared by the bounds calls and kin_at) */
+static int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w,
                                     cc_cone_kin *view)
 {
     const int nk = 3 * d->nc + 9 + 3 * d->ngen + d->nslide; /* G_c^T, v, b, slip */
@@ -275,9 +275,8 @@ static CC_SCENE_INLINE int bounds_args(const void *pp, int mode, cc_real s, cc_r
 }
 
 /* The bounds at (s, sd) once the arguments are checked and pp is prepared: the
- * kinematics, then the cone (cone: a constant in each caller, so each gets a
- * direct call and links only its own) or margin_fmax's LP */
-static CC_SCENE_INLINE int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+ * kinematics, then the cone or margin_fmax's LP */
+static int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
                                           cc_bounds_cache *cache, cone_fn cone, cc_real *w,
                                           cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
