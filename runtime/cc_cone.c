@@ -722,7 +722,7 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
 
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
  * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
-static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
+CC_CONE_NOINLINE static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
                                   cc_bounds_cache *cache, facets_fn fac, cc_real out[CC_CONE_MAX_INTERVALS][2],
                                   int *n_out)
 {
