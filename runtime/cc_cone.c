@@ -21,10 +21,12 @@
 #define unit_row unit_row_f32
 #define low_rank low_rank_f32
 #define facets facets_f32
-#define cached_facets cached_facets_f32
-#define plain_facets plain_facets_f32
+#define warm_miss warm_miss_f32
+#define warm_interval warm_interval_f32
+#define plain_interval plain_interval_f32
+#define interval_end interval_end_f32
 #define bounds_with bounds_with_f32
-#define facets_fn facets_fn_f32
+#define interval_fn interval_fn_f32
 #define at_rest at_rest_f32
 #define in_range in_range_f32
 #define singular singular_f32
@@ -36,7 +38,6 @@
 #define warm warm_f32
 #define rowlog rowlog_f32
 #define log_row log_row_f32
-#define interval_of interval_of_f32
 #define sink_init sink_init_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
@@ -502,7 +503,7 @@ static void cached_row(const cc_real *x, int flip, cc_real c[3])
     }
 }
 
-/* The rows of an enumeration on their way to the interval (cached_facets
+/* The rows of an enumeration on their way to the interval (warm_miss
  * collects them in aux: at most CC_CONE_MAX_GEN inequality rows, else none) */
 typedef struct {
     cc_real rows[CC_CONE_MAX_GEN][3];
@@ -525,34 +526,17 @@ static void log_row(sink *c, const cc_real nv[3], int eq)
     ++r->n;
 }
 
-/* The facets of cone(b[idx]) streamed to out, from the cache's entry when the
- * signs match, else enumerated: then each row of the enumeration is matched
+/* The miss of the warm start (warm_interval): the facets of cone(b[idx])
+ * enumerated and streamed to out; then each row of the enumeration is matched
  * to its pair (the two generators nearest its plane; the flip from the sign),
- * and the entry is refilled only when every row is recomputed from its pair
- * bit for bit */
-CC_CONE_NOINLINE static void cached_facets(const cc_real (*b)[3], const int *idx, int n, unsigned long sel, sink *out,
-                          cc_bounds_cache *cache, int direction)
+ * and the entry rec is refilled only when every row is recomputed from its
+ * pair bit for bit (bits, w: chirotope's) */
+CC_CONE_NOINLINE static void warm_miss(const cc_real (*b)[3], const int *idx, int n, unsigned long sel, long bits,
+                                       const warm *wp, sink *out, cc_bounds_cache *cache, cc_bounds_cache_dir *rec)
 {
-    cc_bounds_cache_dir *rec = &cache->dir[direction + 1];
-    warm w;
-    const long bits = chirotope(b, idx, n, &w);
     rowlog log;
     cc_real c[3], x[3];
     int f, k;
-    if (bits >= 0 && rec->n == n && rec->signs == bits && rec->sel == sel) {
-        ++cache->hits;
-        for (f = 0; f < rec->nf; ++f) {
-            const cc_real *xp = x;
-            if (rec->fp[f] >= 0) {
-                xp = w.cr[(int)rec->fp[f]];
-            } else {
-                cross3(w.g[(int)rec->fi[f]], w.g[(int)rec->fj[f]], x);
-            }
-            cached_row(xp, rec->flip[f], c);
-            ineq_row(out, c);
-        }
-        return;
-    }
     ++cache->misses;
     rec->n = 0;
     log.n = 0;
@@ -585,7 +569,7 @@ CC_CONE_NOINLINE static void cached_facets(const cc_real (*b)[3], const int *idx
         rec->fi[f] = (signed char)fi;
         rec->fj[f] = (signed char)fj;
         rec->fp[f] = (signed char)(fj + 1 < n ? fj * (fj - 1) / 2 + fi : -1);
-        cross3(w.g[fi], w.g[fj], x);
+        cross3(wp->g[fi], wp->g[fj], x);
         rec->flip[f] = (signed char)(dot3(x, r) < L(0.0));
         cached_row(x, rec->flip[f], c);
         if (c[0] != r[0] || c[1] != r[1] || c[2] != r[2]) {
@@ -597,19 +581,6 @@ CC_CONE_NOINLINE static void cached_facets(const cc_real (*b)[3], const int *idx
     rec->sel = sel;
     rec->n = (signed char)n;
 }
-
-/* the enumeration alone (the uncached calls: none of the warm start's code is linked for them) */
-static void plain_facets(const cc_real (*b)[3], const int *idx, int n, unsigned long sel, sink *out,
-                         cc_bounds_cache *cache, int direction)
-{
-    (void)sel;
-    (void)cache;
-    (void)direction;
-    facets(b, idx, n, out);
-}
-
-typedef void (*facets_fn)(const cc_real (*b)[3], const int *idx, int n, unsigned long sel, sink *out,
-                          cc_bounds_cache *cache, int direction);
 
 int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)[3], int *eq, int cap,
                    int *n_rows)
@@ -684,19 +655,10 @@ static CC_CONE_INLINE void sink_init(sink *c, const cc_real (*v)[3], cc_real sd,
     c->aux = 0;
 }
 
-/* The s'' interval of the cone of the direction's generators, inside
- * [-theta, theta] (c from sink_init): 1 and [*lo, *hi] when non-empty, else 0. */
-static int interval_of(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache,
-                                      facets_fn fac, cc_real *lo, cc_real *hi)
+/* The end of an interval: 1 and [*lo, *hi] when the rows leave one, else 0 */
+static CC_CONE_INLINE int interval_end(sink *c, cc_real *lo, cc_real *hi)
 {
-    int idx[CC_CONE_MAX_GEN], n;
-    unsigned long sel;
     cc_real slack;
-    c->lo = -c->theta;
-    c->hi = c->theta;
-    c->empty = 0;
-    n = select_gens(k, direction, idx, &sel);
-    fac(k->b, idx, n, sel, c, cache, direction);
     if (c->empty) {
         return 0;
     }
@@ -712,18 +674,73 @@ static int interval_of(sink *c, const cc_cone_kin *k, int direction, cc_bounds_c
     return 1;
 }
 
+/* The s'' interval of the cone of the direction's generators, inside
+ * [-theta, theta] (c from sink_init): 1 and [*lo, *hi] when non-empty, else 0 */
+typedef int (*interval_fn)(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache, cc_real *lo,
+                           cc_real *hi);
+
+/* interval_fn with the enumeration */
+static int plain_interval(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache, cc_real *lo,
+                          cc_real *hi)
+{
+    int idx[CC_CONE_MAX_GEN], n;
+    unsigned long sel;
+    (void)cache;
+    c->lo = -c->theta;
+    c->hi = c->theta;
+    c->empty = 0;
+    n = select_gens(k, direction, idx, &sel);
+    facets(k->b, idx, n, c);
+    return interval_end(c, lo, hi);
+}
+
+/* interval_fn with the warm start: the facets from the cache's entry when the
+ * signs match (the rows computed as the enumeration computes them), else
+ * enumerated (warm_miss) */
+static int warm_interval(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache, cc_real *lo,
+                         cc_real *hi)
+{
+    cc_bounds_cache_dir *rec = &cache->dir[direction + 1];
+    int idx[CC_CONE_MAX_GEN], n, f;
+    unsigned long sel;
+    long bits;
+    warm w;
+    c->lo = -c->theta;
+    c->hi = c->theta;
+    c->empty = 0;
+    n = select_gens(k, direction, idx, &sel);
+    bits = chirotope(k->b, idx, n, &w);
+    if (bits >= 0 && rec->n == n && rec->signs == bits && rec->sel == sel) {
+        ++cache->hits;
+        for (f = 0; f < rec->nf; ++f) {
+            cc_real x[3], row[3];
+            const cc_real *xp = x;
+            if (rec->fp[f] >= 0) {
+                xp = w.cr[(int)rec->fp[f]];
+            } else {
+                cross3(w.g[(int)rec->fi[f]], w.g[(int)rec->fj[f]], x);
+            }
+            cached_row(xp, rec->flip[f], row);
+            ineq_row(c, row);
+        }
+    } else {
+        warm_miss(k->b, idx, n, sel, bits, &w, c, cache, rec);
+    }
+    return interval_end(c, lo, hi);
+}
+
 int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
                      cc_real *lo, cc_real *hi)
 {
     sink c;
     sink_init(&c, v, sd, theta);
-    return interval_of(&c, k, direction, 0, plain_facets, lo, hi);
+    return plain_interval(&c, k, direction, 0, lo, hi);
 }
 
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
  * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
 CC_CONE_NOINLINE static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
-                                  cc_bounds_cache *cache, facets_fn fac, cc_real out[CC_CONE_MAX_INTERVALS][2],
+                                  cc_bounds_cache *cache, interval_fn ivl, cc_real out[CC_CONE_MAX_INTERVALS][2],
                                   int *n_out)
 {
     cc_real piece[3][2], lo, hi;
@@ -731,7 +748,7 @@ CC_CONE_NOINLINE static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3],
     int n = 0, i, dir;
     sink_init(&c, v, L(0.0), theta); /* the same for the three directions */
     for (dir = -1; dir <= 1; ++dir) {
-        if (!interval_of(&c, k, dir, cache, fac, &lo, &hi)) {
+        if (!ivl(&c, k, dir, cache, &lo, &hi)) {
             continue;
         }
         if (dir < 0 && lo <= L(0.0)) {
@@ -770,7 +787,7 @@ CC_CONE_NOINLINE static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3],
 
 /* cc_cone_bounds with the facets from fac */
 static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd,
-                                      cc_real theta, cc_bounds_cache *cache, facets_fn fac,
+                                      cc_real theta, cc_bounds_cache *cache, interval_fn ivl,
                                       cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     cc_real lo, hi;
@@ -782,7 +799,7 @@ static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc
         const int direction = (mode == CC_CONE_MODE_PAPER || sd > L(0.0)) ? 1 : -1;
         sink c;
         sink_init(&c, v, sd, theta);
-        if (!interval_of(&c, k, direction, cache, fac, &lo, &hi)) {
+        if (!ivl(&c, k, direction, cache, &lo, &hi)) {
             return CC_CONE_INFEASIBLE;
         }
         if (!ISFINITE(lo) || !ISFINITE(hi)) {
@@ -793,13 +810,13 @@ static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc
         *n = 1;
         return CC_CONE_OK;
     }
-    return at_rest(k, v, theta, cache, fac, lohi, n);
+    return at_rest(k, v, theta, cache, ivl, lohi, n);
 }
 
 int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                    cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
-    return bounds_with(k, v, mode, sd, theta, 0, plain_facets, lohi, n);
+    return bounds_with(k, v, mode, sd, theta, 0, plain_interval, lohi, n);
 }
 
 int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
@@ -808,7 +825,7 @@ int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode,
     if (!cache) {
         return cc_cone_bounds(k, v, mode, sd, theta, lohi, n);
     }
-    return bounds_with(k, v, mode, sd, theta, cache, cached_facets, lohi, n);
+    return bounds_with(k, v, mode, sd, theta, cache, warm_interval, lohi, n);
 }
 
 /* ---- G_c: Gram matrix, object-space terms ---------------------------------- */
