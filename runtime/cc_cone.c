@@ -34,6 +34,7 @@
 #define sink sink_f32
 #define rowbuf rowbuf_f32
 #define chirotope chirotope_f32
+#define select_out select_out_f32
 #define cached_row cached_row_f32
 #define warm warm_f32
 #define rowlog rowlog_f32
@@ -603,8 +604,9 @@ int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)
 
 /* ---- edges and intervals --------------------------------------------------- */
 
-/* cc_cone_select, and the selection as bits (1 << idx[i]) in *sel */
-static int select_gens(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN], unsigned long *sel)
+/* cc_cone_select, and the selection as bits (1 << idx[i]) in *sel (inlined in
+ * the warm start, out of line as select_out for the others) */
+static CC_CONE_INLINE int select_gens(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN], unsigned long *sel)
 {
     const int nct = k->ncontact < CC_CONE_MAX_GEN / 2 ? k->ncontact : CC_CONE_MAX_GEN / 2;
     const cc_real dir = (cc_real)direction;
@@ -632,10 +634,16 @@ static int select_gens(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_
     return n;
 }
 
+CC_CONE_NOINLINE static int select_out(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN],
+                                       unsigned long *sel)
+{
+    return select_gens(k, direction, idx, sel);
+}
+
 int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN])
 {
     unsigned long sel;
-    return select_gens(k, direction, idx, &sel);
+    return select_out(k, direction, idx, &sel);
 }
 
 /* The sink of an s'' interval at s_dot = sd (its rows to be streamed) */
@@ -689,7 +697,7 @@ static int plain_interval(sink *c, const cc_cone_kin *k, int direction, cc_bound
     c->lo = -c->theta;
     c->hi = c->theta;
     c->empty = 0;
-    n = select_gens(k, direction, idx, &sel);
+    n = select_out(k, direction, idx, &sel);
     facets(k->b, idx, n, c);
     return interval_end(c, lo, hi);
 }
