@@ -66,7 +66,7 @@ static const cc_real *field_c(const void *pp, size_t off)
  * order) and, when they pass, the set prepared in pp.  The margins' mixing
  * coefficients mg (a cos, and a sin per contact with a friction margin) are
  * computed only when a margin is set or with all_mg: nothing reads them
- * otherwise (kin_at applies them only when pp's margins flag is set), so a
+ * otherwise (kin_core applies them only when pp's margins flag is set), so a
  * call on an unprepared set does not pay for them. */
 static int prep_set(const cc_scene_desc *d, const void *p, void *pp, cc_real *w, int all_mg)
 {
