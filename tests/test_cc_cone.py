@@ -324,6 +324,71 @@ def test_bounds_modes_select_edges_and_merge_the_pieces_at_rest(precision):
     assert seen[1] > 20, seen
 
 
+def select_reference(slide, slip, direction):
+    """The documented rule of cc_cone_select: fixed contacts and direction 0 use both edges
+    (2c: e+, 2c + 1: e-); a sliding contact the edge opposing its slip times the direction
+    (slip along +t: e-), both when that is zero, e+ when it is NaN (not > 0)."""
+    out = []
+    for c, j in enumerate(slide):
+        sl = slip[j] * direction if j >= 0 else 0.0
+        if j < 0 or direction == 0 or sl == 0.0:
+            out += [2 * c, 2 * c + 1]
+        else:
+            out.append(2 * c + 1 if sl > 0.0 else 2 * c)
+    return out
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_select_follows_the_rule_for_every_slip(precision):
+    """Up to 4 contacts (CC_CONE_MAX_GEN = 8), each fixed or sliding, slips of every
+    sign including -0, NaN and infinities, the three directions."""
+    rng = np.random.default_rng(21)
+    ffi, _, _ = lib(precision)
+    select = fn(precision, "select")
+    idx = ffi.new("int[8]")
+    values = [1.5, -0.25, 0.0, -0.0, float("nan"), float("inf"), -float("inf"), 1e-30, -3e30]
+    seen = set()
+    for trial in range(400):
+        nct = int(rng.integers(1, 5))
+        slide, slip = [], []
+        for c in range(nct):
+            if rng.uniform() < 0.6:
+                slide.append(len(slip))
+                slip.append(values[int(rng.integers(len(values)))])
+            else:
+                slide.append(-1)
+        G = rng.normal(size=(3, 2 * nct))
+        kin = Kin(precision, G, slide=slide, slip=slip or None)
+        for direction in (-1, 0, 1):
+            n = select(kin.k, direction, idx)
+            got = [idx[i] for i in range(n)]
+            slip32 = [float(np.float32(x)) for x in slip] if precision == "float" else slip
+            assert got == select_reference(slide, slip32, direction), (slide, slip, direction, got)
+            seen.add(len(got))
+    assert seen >= {2, 4, 6, 8}, seen
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_finite_is_the_sum_test(precision):
+    """cc_cone_finite: 1 for finite values of moderate size, 0 with any NaN or infinity
+    at any position (lengths 0 to 45: every tail of the unrolled loop), 0 when the sum
+    overflows."""
+    rng = np.random.default_rng(22)
+    ffi, _, _ = lib(precision)
+    finite = fn(precision, "finite")
+    big = float(np.finfo(np.float32 if precision == "float" else np.float64).max) / 2
+    for n in range(0, 46):
+        x = rng.normal(size=n) * 1e3
+        assert finite(ffi.new(f"{precision}[]", list(x) or [0.0]), n) == 1, n
+        for pos in range(n):
+            for bad in (float("nan"), float("inf"), -float("inf")):
+                y = list(x)
+                y[pos] = bad
+                assert finite(ffi.new(f"{precision}[]", y), n) == 0, (n, pos, bad)
+        if n >= 12:  # at least three of the largest values in each partial sum
+            assert finite(ffi.new(f"{precision}[]", [big] * n), n) == 0, n
+
+
 @pytest.mark.parametrize("precision", PRECISIONS)
 def test_bounds_refuse_bad_arguments(precision):
     ffi, _, _ = lib(precision)
