@@ -45,10 +45,12 @@ def git_file(rev, path):
 
 
 def runtime_files(rev):
-    """The runtime files a generated scene of rev compiles with: cc_cone*, cc_scene*, cc_real.h."""
+    """The runtime files a generated scene of rev compiles with: cc_cone*, cc_scene*, cc_lp* (the
+    force cap), cc_bounds_cache.h (the warm start), cc_real.h."""
     r = subprocess.run(["git", "ls-tree", "--name-only", rev, "runtime/"], cwd=ROOT, capture_output=True, text=True)
     names = [Path(f).name for f in r.stdout.split()] if r.returncode == 0 else []
-    return sorted(f for f in names if f.startswith(("cc_cone", "cc_scene")) or f == "cc_real.h")
+    return sorted(f for f in names if f.startswith(("cc_cone", "cc_scene", "cc_lp"))
+                  or f in ("cc_real.h", "cc_bounds_cache.h"))
 
 
 def old_scene(rev, name, tmp):
