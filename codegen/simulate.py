@@ -1042,6 +1042,9 @@ def main(argv=None) -> int:
     cg.add_argument("--controller", choices=("open", "phase"), default="open")
     cg.add_argument("--time-constant", type=float, default=Controller().time_constant)
     cg.add_argument("--feedforward", action="store_true", help="joint forces from the rigid model")
+    cg.add_argument("--ff-margins", action="store_true",
+                    help="the feed-forward's forces within the plan's margins (--delta, --delta-contact, "
+                         "--f-min-contact; with --case)")
     for f, v in asdict(Settings()).items():
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             ap.add_argument("--" + f.replace("_", "-"), type=type(v), default=v)
@@ -1075,6 +1078,10 @@ def main(argv=None) -> int:
             pp = pairs(a.plan_param, "--plan-param")
             if dc and a.delta:
                 pp.setdefault(scene_mod.MARGIN_PREFIX + "delta", a.delta)  # the global margin with the per-contact
+            if a.ff_margins:  # the plan's friction angle at c: alpha_c - (delta + delta_c)
+                names = [c.name for c in scene_mod.load(a.scene).contacts]
+                ctl.ff_margins = {"f_min": fm if isinstance(fm, dict) else None,
+                                  "delta": {c: a.delta + dc.get(c, 0.0) for c in names}}
             try:
                 plan, info = plan_case(a.scene, a.case, mode=a.mode, f_min=fm, delta=dc or a.delta,
                                        sdd_margin=a.sdd_margin, plan_params=pp,

@@ -370,20 +370,16 @@ def fmax_map(out_path):
 # contacts): (f_max N, {contact: delta rad}, {contact: f_min N}), consistent mode, Theta 20
 CONTACT_PLANS = (
     (100.0, {}, {}), (100.0, {"C": 0.05}, {}), (100.0, {}, {"A": 3.0, "B": 3.0}),
-    (100.0, {"C": 0.05}, {"A": 3.0}), (100.0, {"C": 0.05}, {"A": 2.0}), (120.0, {"C": 0.05}, {"A": 3.0}),
-    (100.0, {"C": 0.05}, {"A": 5.0}), (150.0, {"C": 0.05}, {"A": 3.0, "B": 3.0}),
-    (100.0, {"C": 0.05}, {"A": 3.0, "B": 3.0}))
+    (100.0, {"C": 0.05}, {"A": 3.0}), (100.0, {"C": 0.05}, {"A": 3.0, "B": 3.0}))
 
 
 def contact_map(out_path):
     """fig4 (consistent mode) planned by cc_plan with the force cap and margins at
     single contacts, across the neighbourhood: open loop with the feed-forward of the
-    scene's cones, the same with the feed-forward's forces inside the plan's margins
-    (Controller.ff_margins), and that with the time-scaling feedback from the plan's rest
-    on (Controller kind phase, phase_from)."""
+    scene's cones, and the same with the feed-forward's forces inside the plan's margins
+    (Controller.ff_margins)."""
     P, sc = load("paper_pr")
-    heads = ("open loop + feed-forward", "+ feed-forward within the margins",
-             "+ phase feedback from the rest (T = 50 ms)")
+    heads = ("open loop + feed-forward", "open loop + feed-forward within the margins")
     lines = ["| f_max (N) | delta at | f_min at (N) | duration (s) | rest at | " + " | ".join(heads) + " |",
              "|---|---|---|---|---|" + "---|" * len(heads)]
     for fmax, dc, fm in CONTACT_PLANS:
@@ -398,8 +394,7 @@ def contact_map(out_path):
             continue
         rest = [(t, s) for k, t, s, _ in info["switches"] if k == "REST"]
         margins = {"f_min": fm or None, "delta": dc or 0.0}
-        ctls = (sim.Controller(feedforward=True), sim.Controller(feedforward=True, ff_margins=margins),
-                sim.Controller("phase", feedforward=True, ff_margins=margins, phase_from=rest[0][0] if rest else 0.0))
+        ctls = (sim.Controller(feedforward=True), sim.Controller(feedforward=True, ff_margins=margins))
         cells = [_map_cell(sc, plan, info, ctl) for ctl in ctls]
         lines.append(head + f" {plan.duration:.3f} | {rest[0][1] if rest else float('nan'):.3f} | "
                      + " | ".join(cells) + " |")

@@ -268,6 +268,60 @@ def knots_outside_lp(plan, model, qf, a, b, mode, tol=2e-3, stride=1):
             fails.append(f"knot {i}: t={plan.t[i]:.6f} s={s:.6f} s_dot={sd:.6g} s''={sdd:.5g}: LP {ref.intervals}")
     return fails
 
+def grid_values(spec, over=None):
+    """The parameter values of a grid spec (scene, label, margins): the label's set with the
+    margins over it (or with over instead of them)"""
+    scene, label, mg = spec
+    v = dict(R.parameter_sets(cload.scene_data(scene)))[label]
+    v.update(mg if over is None else over)
+    return v
+
+
+def margin_grid(scene, label, margins, mode):
+    """The Grid of a scene's parameter set (label, e.g. "case fig4") with margin fields
+    set over it (tests/test_margin_delta_contact.py, tests/test_fmin_contact.py): the C's
+    bounds and the reference's at the usual phase points, both with those margins.
+    Returns (grid, the reference's Model)."""
+    lib = cload.require(scene)
+    data = cload.scene_data(scene)
+    values = dict(R.parameter_sets(data))[label]
+    values.update(margins)
+    assert set(margins) <= set(R.margin_fields(data)) | {"margin_fmax"} <= set(lib.param_names)
+    p = lib.params_from(values)
+    st, a, b = lib.range(p)
+    assert st == lib.OK
+    model = R.Model(data, values)
+    starts = [R.evaluate(c["start"][0], values) for c in data.get("case", [])]
+    rows, skipped = _compute_rows(lib, p, model, a, b, starts, mode)
+    return Grid(scene, f"{label} with {margins}", mode, lib, p, values, (a, b), rows, skipped), model
+
+
+def coarse_against_lp(lib, values, modes=("paper", "consistent")):
+    """The C's bounds against the reference's at 15 s x 3 s_dot x the modes (a quick check
+    of an extreme margin: tests/test_margins.py, tests/test_margin_delta_contact.py):
+    the mismatches as messages, and how many points had an admissible set."""
+    data = cload.scene_data(lib.name.replace("_f32", ""))
+    p = lib.params_from(values)
+    st, a, b = lib.range(p)
+    model = R.Model(data, values)
+    qf = lib.qfun(p)
+    bad, n_ok = [], 0
+    for s in np.linspace(a + 0.01, b - 0.01, 15):
+        pp = R.path_point(model, qf, float(s), a, b)
+        for sd in (0.5, -0.5, 1.5):
+            for mode in modes:
+                ref = R.bounds(pp, sd, mode)
+                cst, civs, n = lib.bounds_raw(p, mode, float(s), sd)
+                got = civs[:max(0, min(n, lib.MAX_INTERVALS))]
+                lp = [iv for iv in ref.intervals if iv[1] - iv[0] >= WIDTH_TOL]
+                if bool(lp) != bool(cst == lib.OK and got) and (lp or got[0][1] - got[0][0] >= WIDTH_TOL):
+                    bad.append(f"s={s} sd={sd} {mode}: C {cst} {got}, LP {ref.intervals}")
+                elif lp and not all(close(x[0], y[0]) and close(x[1], y[1]) for x, y in zip(got, lp)):
+                    bad.append(f"s={s} sd={sd} {mode}: C {got}, LP {ref.intervals}")
+                n_ok += bool(lp)
+    return bad, n_ok
+
+
 def assert_grid_matches_lp(g, what):
     """A margin or cap grid (tests/test_margins.py, tests/test_fmax.py) against
     the LP: enough points, every status OK or INFEASIBLE, the same

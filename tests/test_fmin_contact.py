@@ -48,27 +48,16 @@ IDS = [f"{g}-{m}" for g, m in KEYS]
 
 
 def _values(key, over=None):
-    scene, label, mg = GRIDS[key]
-    v = dict(R.parameter_sets(cload.scene_data(scene)))[label]
-    v.update(mg if over is None else over)
-    return v
+    return B.grid_values(GRIDS[key], over)
 
 
 @functools.lru_cache(maxsize=None)
 def fmin_grid(key, mode):
-    scene = GRIDS[key][0]
-    lib = cload.require(scene)
-    data = cload.scene_data(scene)
-    values = _values(key)
-    assert set(GRIDS[key][2]) <= set(R.margin_fields(data)) | {"margin_fmax"} <= set(lib.param_names)
-    p = lib.params_from(values)
-    st, a, b = lib.range(p)
-    assert st == lib.OK
-    model = R.Model(data, values)
-    assert set(model.fmin) == {k[len("margin_fmin_"):] for k in GRIDS[key][2] if k.startswith("margin_fmin_")}
-    starts = [R.evaluate(c["start"][0], values) for c in data.get("case", [])]
-    rows, skipped = B._compute_rows(lib, p, model, a, b, starts, mode)
-    return B.Grid(scene, f"{GRIDS[key][1]} with {GRIDS[key][2]}", mode, lib, p, values, (a, b), rows, skipped)
+    scene, label, mg = GRIDS[key]
+    g, model = B.margin_grid(scene, label, mg, mode)
+    # the reference read the environment's f_min: only those contacts have one
+    assert set(model.fmin) == {k[len("margin_fmin_"):] for k in mg if k.startswith("margin_fmin_")}
+    return g
 
 
 @pytest.mark.parametrize("key,mode", KEYS, ids=IDS)

@@ -48,29 +48,17 @@ IDS = [f"{g}-{m}" for g, m in KEYS]
 
 
 def _values(key, over=None):
-    scene, label, mg = GRIDS[key]
-    v = dict(R.parameter_sets(cload.scene_data(scene)))[label]
-    v.update(mg if over is None else over)
-    return v
+    return B.grid_values(GRIDS[key], over)
 
 
 @functools.lru_cache(maxsize=None)
 def delta_grid(key, mode):
-    scene = GRIDS[key][0]
-    lib = cload.require(scene)
-    data = cload.scene_data(scene)
-    values = _values(key)
-    assert set(GRIDS[key][2]) <= set(R.margin_fields(data)) | {"margin_fmax"} <= set(lib.param_names)
-    p = lib.params_from(values)
-    st, a, b = lib.range(p)
-    assert st == lib.OK
-    model = R.Model(data, values)
+    scene, label, mg = GRIDS[key]
+    g, model = B.margin_grid(scene, label, mg, mode)
     # the reference read the per-contact margin: only that contact's is non-zero
-    assert {k for k, v in model.delta_c.items() if v} == {k[len("margin_delta_"):] for k in GRIDS[key][2]
+    assert {k for k, v in model.delta_c.items() if v} == {k[len("margin_delta_"):] for k in mg
                                                           if k.startswith("margin_delta_")}
-    starts = [R.evaluate(c["start"][0], values) for c in data.get("case", [])]
-    rows, skipped = B._compute_rows(lib, p, model, a, b, starts, mode)
-    return B.Grid(scene, f"{GRIDS[key][1]} with {GRIDS[key][2]}", mode, lib, p, values, (a, b), rows, skipped)
+    return g
 
 
 @pytest.mark.parametrize("key,mode", KEYS, ids=IDS)
@@ -151,24 +139,7 @@ def test_delta_at_C_equal_to_alpha_leaves_C_its_normal():
     data = cload.scene_data("paper_pr")
     values = dict(R.parameter_sets(data))["case fig4"]
     values["margin_delta_C"] = values["alpha"]
-    p = lib.params_from(values)
-    st, a, b = lib.range(p)
-    model = R.Model(data, values)
-    qf = lib.qfun(p)
-    bad, n_ok = [], 0
-    for s in np.linspace(a + 0.01, b - 0.01, 15):
-        pp = R.path_point(model, qf, float(s), a, b)
-        for sd in (0.5, -0.5, 1.5):
-            for mode in MODES:
-                ref = R.bounds(pp, sd, mode)
-                cst, civs, n = lib.bounds_raw(p, mode, float(s), sd)
-                got = civs[:max(0, min(n, lib.MAX_INTERVALS))]
-                lp = [iv for iv in ref.intervals if iv[1] - iv[0] >= B.WIDTH_TOL]
-                if bool(lp) != bool(cst == lib.OK and got) and (lp or got[0][1] - got[0][0] >= B.WIDTH_TOL):
-                    bad.append(f"s={s} sd={sd} {mode}: C {cst} {got}, LP {ref.intervals}")
-                elif lp and not all(B.close(x[0], y[0]) and B.close(x[1], y[1]) for x, y in zip(got, lp)):
-                    bad.append(f"s={s} sd={sd} {mode}: C {got}, LP {ref.intervals}")
-                n_ok += bool(lp)
+    bad, n_ok = B.coarse_against_lp(lib, values, MODES)
     assert not bad, "\n".join(bad[:10])
     assert n_ok > 20
 

@@ -116,26 +116,9 @@ def test_delta_equal_to_alpha_is_frictionless():
     """delta = alpha: the cones are the normals alone; the LP (alpha - delta = 0) agrees at a few points."""
     scene = "paper_pr"
     lib = cload.require(scene)
-    data = cload.scene_data(scene)
     values = _values(scene, margins=False)
     values["margin_delta"] = values["alpha"]
-    p = lib.params_from(values)
-    st, a, b = lib.range(p)
-    model = R.Model(data, values)
-    qf = lib.qfun(p)
-    bad = []
-    for s in np.linspace(a + 0.01, b - 0.01, 15):
-        pp = R.path_point(model, qf, float(s), a, b)
-        for sd in (0.5, -0.5, 1.5):
-            for mode in MODES:
-                ref = R.bounds(pp, sd, mode)
-                cst, civs, n = lib.bounds_raw(p, mode, float(s), sd)
-                got = civs[:max(0, min(n, lib.MAX_INTERVALS))]
-                lp = [iv for iv in ref.intervals if iv[1] - iv[0] >= B.WIDTH_TOL]
-                if bool(lp) != bool(cst == lib.OK and got) and (lp or got[0][1] - got[0][0] >= B.WIDTH_TOL):
-                    bad.append(f"s={s} sd={sd} {mode}: C {cst} {got}, LP {ref.intervals}")
-                elif lp and not all(B.close(x[0], y[0]) and B.close(x[1], y[1]) for x, y in zip(got, lp)):
-                    bad.append(f"s={s} sd={sd} {mode}: C {got}, LP {ref.intervals}")
+    bad, _ = B.coarse_against_lp(lib, values, MODES)
     assert not bad, "\n".join(bad[:10])
 
 
