@@ -38,6 +38,9 @@ PLANS = [  # (scene, label, case, mode, delta, Theta of the plan, planner-only p
     ("paper_pr", "fig4 delta 0.1 Theta 10", 1, "consistent", 0.1, 10.0, {}, {}),
     ("paper_pr", "fig4 f_min 2", 1, "consistent", 0.0, 20.0, {"margin_fmin_C": 2.0}, {}),
     ("paper_pr", "fig4 sdd_margin 1", 1, "consistent", 0.0, 20.0, {}, {"sdd_margin": 1.0}),
+    ("paper_pr", "fig4 cap 100", 1, "consistent", 0.0, 20.0, {"margin_fmax": 100.0}, {}),
+    ("paper_pr", "fig4 cap 100 dC .05 fA 3", 1, "consistent", 0.0, 20.0,
+     {"margin_fmax": 100.0, "margin_delta_C": 0.05, "margin_fmin_A": 3.0}, {}),
     ("paper_rr", "fig3 zero margin", 0, "paper", 0.0, 20.0, {}, {}),
     ("paper_rr", "fig3 Theta 1", 0, "paper", 0.0, 1.0, {}, {}),
 ]
@@ -45,6 +48,8 @@ CONTROLLED = [  # (scene, plan label, controller label, controller): wall time o
     ("paper_pr", "fig3 Theta 1", "phase", sim.Controller("phase")),
     ("paper_pr", "fig3 Theta 1", "open + feed-forward", sim.Controller(feedforward=True)),
     ("paper_pr", "fig4 zero margin", "open + feed-forward", sim.Controller(feedforward=True)),
+    ("paper_pr", "fig4 cap 100 dC .05 fA 3", "open + ff in margins",
+     sim.Controller(feedforward=True, ff_margins={"f_min": {"A": 3.0}, "delta": {"C": 0.05}})),
 ]
 
 

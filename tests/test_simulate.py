@@ -311,6 +311,33 @@ def test_fig4_fails_with_every_controller(pr):
             assert abs(r.s[-1] - math.pi / 2) > 0.3, (po, ctl, r.s[-1])
 
 
+@pytest.mark.slow
+def test_fig4_with_margins_at_single_contacts_passes_where_the_capped_plan_alone_fails(pr):
+    """fig4 (consistent mode, every normal force <= 100 N) planned with a friction margin of
+    0.05 at the fingertip C alone and 3 N of least normal force at the apex A
+    (docs/simulation.md, "Margins at single contacts"), played open loop with the
+    feed-forward's forces inside those margins: it passes in the four settings of the
+    neighbourhood where it does (dt 1 ms and 0.5 ms with the stiff contact, dt 0.5 ms with
+    the soft one, at gain 0.5; dt 1 ms stiff at gain 2) and the capped plan without the two
+    margins fails in each of them (docs/figures/sim_map_contact.md: 4/8 against 0/8)."""
+    gen = os.path.join(ROOT, "generated", "paper_pr")
+    f = scene_file("paper_pr")
+    plan, info = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
+                               generated=gen)
+    assert info["params"]["margin_delta_C"] == 0.05 and info["params"]["margin_fmin_A"] == 3.0
+    assert info["params"]["margin_fmin_C"] == 0.0 and info["params"]["margin_delta"] == 0.0
+    plan0, info0 = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, generated=gen)
+    ctl = sim.Controller(feedforward=True, ff_margins={"f_min": {"A": 3.0}, "delta": {"C": 0.05}})
+    settings = sim.neighbourhood()
+    for i in (2, 3, 4, 6):
+        st = settings[i]
+        st.record_every = 2
+        r = sim.rollout(f, plan, info["scene_params"], st, controller=ctl)
+        assert r.passed, (sim.label(st), r.reasons)
+        r0 = sim.rollout(f, plan0, info0["scene_params"], st, controller=sim.Controller(feedforward=True))
+        assert not r0.passed, sim.label(st)
+
+
 def test_cli_plans_a_case_itself(pr, capsys):
     gen = os.path.join(ROOT, "generated", "paper_pr")
     f = scene_file("paper_pr")
