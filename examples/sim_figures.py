@@ -158,7 +158,30 @@ def figures():
     r = sim.rollout(sc, pl, inf["scene_params"], st, controller=sim.Controller(feedforward=True))
     rows.append(("fig4, consistent mode, f_min = 2 N, open loop + feed-forward", pl, r))
     plot_rollouts(rows, FIG / "sim_fig4.png", "paper_pr fig4 (h = l), MuJoCo at " + sim.label(st))
+    fig4_margins_figure(sc)
     gif(sc, P, r_m3, mi3, FIG / "sim_fig3.gif")
+
+
+def fig4_margins_figure(sc):
+    """fig4 (consistent mode, 100 N cap) with and without the margins at single contacts
+    (docs/simulation.md, "Margins at single contacts"), open loop with the feed-forward
+    (within the margins where they are set), at a setting where the margin plan passes
+    and at one where it fails: docs/figures/sim_fig4_margins.png"""
+    gen = ROOT / "generated" / "paper_pr"
+    f = ROOT / "scenes" / "paper_pr.toml"
+    cap, ci = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, generated=gen)
+    mar, mi = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
+                            generated=gen)
+    ffm = sim.Controller(feedforward=True, ff_margins={"f_min": {"A": 3.0}, "delta": {"C": 0.05}})
+    rows = []
+    for i in (2, 5):
+        st = sim.neighbourhood(BASE["paper_pr"])[i]
+        rows.append((f"cap 100 N alone, {sim.label(st)}", cap,
+                     sim.rollout(sc, cap, ci["scene_params"], st, controller=sim.Controller(feedforward=True))))
+        rows.append((f"cap 100 N, delta 0.05 at C, f_min 3 N at A, {sim.label(st)}", mar,
+                     sim.rollout(sc, mar, mi["scene_params"], st, controller=ffm)))
+    plot_rollouts(rows, FIG / "sim_fig4_margins.png",
+                  "paper_pr fig4, consistent mode, open loop + feed-forward (within the margins), MuJoCo")
 
 
 # ------------------------------------------------------------------------ map
@@ -473,7 +496,13 @@ def main():
                     help="fig4 planned with the force cap margin_fmax (docs/figures/sim_map_fmax.md)")
     ap.add_argument("--contact-map", action="store_true",
                     help="fig4 with margins at single contacts (docs/figures/sim_map_contact.md)")
+    ap.add_argument("--fig4-margins", action="store_true",
+                    help="only the figure of fig4 with the margins at single contacts")
     a = ap.parse_args()
+    if a.fig4_margins:
+        P, sc = load("paper_pr")
+        fig4_margins_figure(sc)
+        return
     if a.contact_map:
         contact_map(FIG / "sim_map_contact.md")
     if a.fmax_map:
