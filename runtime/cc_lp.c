@@ -352,6 +352,12 @@ static int lp_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, 
         st = add_row(&T, row, nv, w[r] - v[0][r] * theta, 1);
     }
     st = st == CC_LP_OK ? solve(&T, nv, n, &tlo, &thi) : st;
+    if (st == CC_LP_UNBOUNDED) {
+        /* t <= 2 theta bounds the variable: an unbounded ray is the simplex's rounding
+         * with absurd magnitudes (the fuzzer: a 2e5 m block, a cap of 1.7e308), so no
+         * optimum was reached, which is LIMIT's meaning */
+        st = CC_LP_LIMIT;
+    }
     if (st != CC_LP_OK) {
         return st;
     }

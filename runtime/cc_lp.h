@@ -80,7 +80,8 @@ int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, const c
 /* cc_cone_bounds with the caps (cap[c] per contact; +inf: none at c): the
  * admissible s'' at (s, sd) for a mode, 1 to 3 sorted disjoint intervals.
  * OK, INFEASIBLE (*n = 0: no force within the caps moves the object so),
- * LIMIT, NONFINITE, BAD_ARG. */
+ * LIMIT (no optimum reached: the pivot cap, or an unbounded ray that only the
+ * rounding of absurd magnitudes can give, s'' being bounded), NONFINITE, BAD_ARG. */
 int cc_lp_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                  const cc_real *cap, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
 

@@ -185,6 +185,32 @@ def test_subnormal_theta_and_caps_give_a_valid_interval():
     assert not bad, bad
 
 
+def test_an_unbounded_ray_from_absurd_magnitudes_is_lp_limit_not_an_unknown_status():
+    """Found by the fuzzer (fuzz-long): paper_pr with a 2.2e5 m block, alpha 0.895 and a cap
+    of 1.7e308 (finite: the LP runs). The simplex's rounding found an unbounded ray although
+    t = s'' + Theta <= 2 Theta bounds the variable, and the bounds returned the LP's own
+    UNBOUNDED (9), which is no NAME_* status. No optimum was reached, so it is NAME_LP_LIMIT;
+    over neighbouring values every status is a named one and an OK interval is in
+    [-Theta, Theta]."""
+    lib = cload.require("paper_pr")
+    base = dict(R.parameter_sets(cload.scene_data("paper_pr")))["defaults"]
+    p = lib.params_from({**base, "l": 221183.99999999997, "alpha": 0.89531249999999996,
+                         "margin_fmax": 1.7e308})
+    st, ivs = lib.bounds(p, 0, 0.43565024362426458, -3.1960784313725492)
+    assert st in (lib.OK, lib.INFEASIBLE, lib.LP_LIMIT), st
+    bad = []
+    for l in (1e4, 221184.0, 1e7):
+        for fmax in (1e300, 1.7e308):
+            p = lib.params_from({**base, "l": l, "alpha": 0.89531249999999996, "margin_fmax": fmax})
+            for mode in (0, 1):
+                for sd in (-3.1960784313725492, 0.0, 1.0):
+                    st, ivs = lib.bounds(p, mode, 0.43565024362426458, sd)
+                    if st not in (lib.OK, lib.INFEASIBLE, lib.LP_LIMIT, lib.DOMAIN, lib.SINGULAR) or (
+                            st == lib.OK and not all(-20.0 <= lo <= hi <= 20.0 for lo, hi in ivs)):
+                        bad.append((l, fmax, mode, sd, st, ivs))
+    assert not bad, bad
+
+
 # ---------------------------------------------------------------- cc_lp_range
 
 def _lp_range(lib, A_eq, b_eq, A_ub, b_ub, j):
