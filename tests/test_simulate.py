@@ -336,6 +336,15 @@ def test_fig4_with_margins_at_single_contacts_passes_where_the_capped_plan_alone
         assert r.passed, (sim.label(st), r.reasons)
         r0 = sim.rollout(f, plan0, info0["scene_params"], st, controller=sim.Controller(feedforward=True))
         assert not r0.passed, sim.label(st)
+    # commands at 2 kHz (the plan resampled at 0.5 ms): the stiff servo at dt 0.5 ms and the
+    # soft contact passes too (5/8); with 1 kHz commands it fails there (C slips 27 mm)
+    fast, finfo = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
+                                generated=gen, period=5e-4)
+    st = settings[7]
+    st.record_every = 2
+    assert not sim.rollout(f, plan, info["scene_params"], st, controller=ctl).passed
+    r = sim.rollout(f, fast, finfo["scene_params"], st, controller=ctl)
+    assert r.passed, (sim.label(st), r.reasons)
 
 
 def test_cli_plans_a_case_itself(pr, capsys):
