@@ -450,7 +450,7 @@ def generators(pp, motion):
     return out
 
 
-def _system(pp, sd, motion):
+def _system(pp, sd, motion, edge_fmin=True):
     m, inertia = pp.model.mass, pp.model.inertia
     gens = generators(pp, motion)
     # margins: a least normal force f_min; where a contact uses both edges one more force,
@@ -459,9 +459,12 @@ def _system(pp, sd, motion):
     edges = {}
     for st, _ in gens:
         edges[st.name] = edges.get(st.name, 0) + 1
-    extra = [(st, st.n, fmin[st.name]) for st in pp.contacts if st.name in fmin and edges.get(st.name) == 2]
-    lam_gens = [(fmin[st.name] / float(np.dot(st.n, f)), None) if st.name in fmin and edges[st.name] == 1
-                else (0, None) for st, f in gens]
+    # (edge_fmin False: the extra normal at every contact, the fixed contacts' form, which is not
+    # the model's force at a sliding contact: only tests/test_fmin_contact.py's contrast uses it)
+    extra = [(st, st.n, fmin[st.name]) for st in pp.contacts
+             if st.name in fmin and (edges.get(st.name) == 2 or not edge_fmin)]
+    lam_gens = [(fmin[st.name] / float(np.dot(st.n, f)), None)
+                if edge_fmin and st.name in fmin and edges[st.name] == 1 else (0, None) for st, f in gens]
     cols = [st.wrench(f) for st, f in gens] + [st.wrench(n) for st, n, _ in extra]
     W = np.array(cols).T.reshape(3, len(cols))  # 3 x K
     a = np.array([m * pp.dq[0], m * pp.dq[1], inertia * pp.dq[2]])
@@ -501,9 +504,9 @@ def _lp(cvec, A_eq, b_eq, bounds, ub=None):
     return res
 
 
-def sdd_interval(pp, sd, motion, lo, hi):
+def sdd_interval(pp, sd, motion, lo, hi, edge_fmin=True):
     """[min, max] of s'' in [lo, hi] for which the object's dynamics hold with the given edges, or None."""
-    A_eq, b_eq, lam, ub = _system(pp, sd, motion)
+    A_eq, b_eq, lam, ub = _system(pp, sd, motion, edge_fmin)
     K = A_eq.shape[1]
     bounds = [(lo, hi)] + lam
     c = np.zeros(K)

@@ -268,6 +268,22 @@ def knots_outside_lp(plan, model, qf, a, b, mode, tol=2e-3, stride=1):
             fails.append(f"knot {i}: t={plan.t[i]:.6f} s={s:.6f} s_dot={sd:.6g} s''={sdd:.5g}: LP {ref.intervals}")
     return fails
 
+def param_check_problems(lib, base, s, cases):
+    """Parameter sets (over base) against the status each should give (cases: (over, want)):
+    check_params, range, bounds (paper mode at s, s_dot 0.5; INFEASIBLE counts as OK) and
+    prepare each, as messages for those that differ (the margin tests' checks)."""
+    problems = []
+    for over, want in cases:
+        p = lib.params_from({**base, **over})
+        got = [("check_params", lib.check_params(p)), ("range", lib.range(p)[0])]
+        b = lib.bounds(p, 0, s, 0.5)[0]
+        got.append(("bounds", b if want != lib.OK or b != lib.INFEASIBLE else lib.OK))
+        pp = lib.ffi.new(f"{lib.name}_prepared *")
+        got.append(("prepare", lib.fn("prepare")(p, pp)))
+        problems += [f"{over}: {n} returned {st}, expected {want}" for n, st in got if st != want]
+    return problems
+
+
 def grid_values(spec, over=None):
     """The parameter values of a grid spec (scene, label, margins): the label's set with the
     margins over it (or with over instead of them)"""

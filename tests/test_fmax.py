@@ -146,15 +146,7 @@ def test_cap_parameter_checks(scene):
     cases += [({"margin_fmax": 1.0, f: 1.5}, lib.BAD_PARAM) for f in fmins]
     cases += [({"margin_fmax": 1.5, f: 1.5}, lib.OK) for f in fmins]
     cases += [({"margin_fmax": math.inf, f: 1.5}, lib.OK) for f in fmins]
-    problems = []
-    for over, want in cases:
-        p = lib.params_from({**base, **over})
-        got = [("check_params", lib.check_params(p)), ("range", lib.range(p)[0])]
-        b = lib.bounds(p, 0, s, 0.5)[0]
-        got.append(("bounds", b if want != lib.OK or b != lib.INFEASIBLE else lib.OK))
-        pp = lib.ffi.new(f"{lib.name}_prepared *")
-        got.append(("prepare", lib.fn("prepare")(p, pp)))
-        problems += [f"{over}: {n} returned {st}, expected {want}" for n, st in got if st != want]
+    problems = B.param_check_problems(lib, base, s, cases)
     assert not problems, "\n".join(problems)
     assert lib.LP_LIMIT == 8
 

@@ -102,31 +102,8 @@ def _normal_shift_bounds(pp, sd, mode, model):
     """The reference's s'' interval moving (sd != 0) with f_min written as an extra normal
     force at every contact (the form a fixed contact gets), not on the sliding edge."""
     motion = 1 if (mode == "paper" or sd > 0) else -1
-    gens = R.generators(pp, motion)
-    extra = [(st, st.n, model.fmin[st.name]) for st in pp.contacts if st.name in model.fmin]
-    m, inertia = pp.model.mass, pp.model.inertia
-    cols = [st.wrench(f) for st, f in gens] + [st.wrench(n) for st, n, _ in extra]
-    W = np.array(cols).T.reshape(3, len(cols))
-    a = np.array([m * pp.dq[0], m * pp.dq[1], inertia * pp.dq[2]])
-    c = np.array([m * pp.ddq[0], m * pp.ddq[1], inertia * pp.ddq[2]]) * sd * sd
-    g = np.array([m * pp.model.gravity[0], m * pp.model.gravity[1], 0.0])
-    A_eq, b_eq = np.hstack([a.reshape(3, 1), -W]), g - c
-    th = model.sdd_bound
-    bounds = [(-th, th)] + [(0, None)] * len(gens) + [(fm, None) for _, _, fm in extra]
-    ub = None
-    if model.fmax is not None:
-        owners = [st for st, _ in gens] + [st for st, _, _ in extra]
-        dirs = [f for _, f in gens] + [n for _, n, _ in extra]
-        rows = [[0.0] + [float(np.dot(st.n, f)) if o.name == st.name else 0.0 for o, f in zip(owners, dirs)]
-                for st in pp.contacts]
-        ub = (np.array(rows), np.full(len(rows), model.fmax))
-    cvec = np.zeros(A_eq.shape[1])
-    cvec[0] = 1.0
-    r1 = R._lp(cvec, A_eq, b_eq, bounds, ub)
-    r2 = R._lp(-cvec, A_eq, b_eq, bounds, ub)
-    if r1 is None or r2 is None:
-        return None
-    return [(float(r1.x[0]), float(r2.x[0]))]
+    iv = R.sdd_interval(pp, sd, motion, -model.sdd_bound, model.sdd_bound, edge_fmin=False)
+    return None if iv is None else [iv]
 
 
 @pytest.mark.parametrize("mode", MODES)

@@ -120,15 +120,7 @@ def test_per_contact_delta_parameter_checks(scene):
                   ({f: -0.01, "margin_delta": 0.02}, lib.BAD_PARAM),
                   ({f: half, "margin_delta": half}, lib.OK), ({f: a}, lib.OK), ({f: 0.0}, lib.OK),
                   ({f: half, "margin_fmax": 50.0}, lib.OK)]
-    problems = []
-    for over, want in cases:
-        p = lib.params_from({**base, **over})
-        got = [("check_params", lib.check_params(p)), ("range", lib.range(p)[0])]
-        b = lib.bounds(p, 0, s, 0.5)[0]
-        got.append(("bounds", b if want != lib.OK or b != lib.INFEASIBLE else lib.OK))
-        pp = lib.ffi.new(f"{lib.name}_prepared *")
-        got.append(("prepare", lib.fn("prepare")(p, pp)))
-        problems += [f"{over}: {n} returned {st}, expected {want}" for n, st in got if st != want]
+    problems = B.param_check_problems(lib, base, s, cases)
     assert not problems, "\n".join(problems)
 
 

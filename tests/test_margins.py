@@ -100,15 +100,8 @@ def test_margin_parameter_checks(scene):
     bad_sets = [{"margin_delta": min(alphas) + 1e-9}, {"margin_delta": -1e-3}]
     bad_sets += [{f: -0.1} for f in fmins]
     ok_sets = [{"margin_delta": min(alphas)}, {"margin_delta": 0.0}] + [{f: 2.0} for f in fmins]
-    problems = []
-    for over, want in [(o, lib.BAD_PARAM) for o in bad_sets] + [(o, lib.OK) for o in ok_sets]:
-        p = lib.params_from({**base, **over})
-        got = [("check_params", lib.check_params(p)), ("range", lib.range(p)[0])]
-        b = lib.bounds(p, 0, s, 0.5)[0]
-        got.append(("bounds", b if want != lib.OK or b != lib.INFEASIBLE else lib.OK))
-        pp = lib.ffi.new(f"{scene}_prepared *")
-        got.append(("prepare", lib.fn("prepare")(p, pp)))
-        problems += [f"{over}: {n} returned {st}, expected {want}" for n, st in got if st != want]
+    cases = [(o, lib.BAD_PARAM) for o in bad_sets] + [(o, lib.OK) for o in ok_sets]
+    problems = B.param_check_problems(lib, base, s, cases)
     assert not problems, "\n".join(problems)
 
 
