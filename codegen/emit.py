@@ -173,6 +173,29 @@ class TemplateModel:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+GRAM_ENTRIES = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+
+
+def _gram_lines(printer, gct, m, ctype):
+    """G_c G_c^T's upper triangle (GRAM_ENTRIES) for the library's singularity
+    test, from the kernel's G_c^T outputs as written (k->GcT[r][c]) with its
+    constant entries folded: the products with its zeros and ones are not in
+    the C. Its own block after the kernel's, so the kernel's CSE (and so its
+    outputs, bit for bit) is that of a kernel without it."""
+    cells = sp.Matrix(m, 3, lambda r, c: gct[3 * r + c] if gct[3 * r + c].is_Number
+                      else sp.Symbol(f"_GcT_{r}_{c}"))
+    for r in range(m):
+        for c in range(3):
+            if not cells[r, c].is_Number:
+                printer.names[cells[r, c]] = f"k->GcT[{r}][{c}]"
+    gram = cells.T * cells
+    block = Block(printer, [(f"k->gram[{j}]", sp.expand(gram[a, b])) for j, (a, b) in enumerate(GRAM_ENTRIES)],
+                  ctype, "kg")
+    for x in cells:
+        printer.names.pop(x, None)
+    return block.lines
+
+
 def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     sc, kin, ph, cone = d.scene, d.kin, d.phase, d.cone
     ctype = "float" if single else "double"
@@ -225,6 +248,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     fused = [(lv, _expr(e).xreplace(subst)) for lv, e in outs]
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
+    blocks["kin"].lines += _gram_lines(printer, [e for _, e in fused[:3 * m]], m, ctype)
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     outs += [(f"normal[{i}][{j}]", ck.n[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     blocks["contacts"] = Block(printer, outs, ctype, "ct")

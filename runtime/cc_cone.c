@@ -893,18 +893,28 @@ int cc_cone_gram(const cc_cone_kin *k, cc_real a[3][3], cc_real *det)
     return CC_CONE_OK;
 }
 
-/* cc_cone_gram's test alone (the same determinant, without the adjugate's other entries) */
+/* cc_cone_gram's test alone (the same determinant, without the adjugate's
+ * other entries), on k->gram when it is given */
 static int singular(const cc_cone_kin *k)
 {
     cc_real g00 = L(0.0), g01 = L(0.0), g02 = L(0.0), g11 = L(0.0), g12 = L(0.0), g22 = L(0.0);
-    const cc_real *x = k->GcT, *const end = k->GcT + 3 * k->nc;
-    for (; x < end; x += 3) {
-        g00 += x[0] * x[0];
-        g01 += x[0] * x[1];
-        g02 += x[0] * x[2];
-        g11 += x[1] * x[1];
-        g12 += x[1] * x[2];
-        g22 += x[2] * x[2];
+    if (k->gram) {
+        g00 = k->gram[0];
+        g01 = k->gram[1];
+        g02 = k->gram[2];
+        g11 = k->gram[3];
+        g12 = k->gram[4];
+        g22 = k->gram[5];
+    } else {
+        const cc_real *x = k->GcT, *const end = k->GcT + 3 * k->nc;
+        for (; x < end; x += 3) {
+            g00 += x[0] * x[0];
+            g01 += x[0] * x[1];
+            g02 += x[0] * x[2];
+            g11 += x[1] * x[1];
+            g12 += x[1] * x[2];
+            g22 += x[2] * x[2];
+        }
     }
     return !(g00 * (g11 * g22 - g12 * g12) + g01 * (g02 * g12 - g01 * g22) + g02 * (g01 * g12 - g02 * g11)
              > TOL_SING * g00 * g11 * g22);
@@ -1061,29 +1071,49 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
 
 int cc_cone_finite(const cc_real *v, int n)
 {
-    /* four partial sums (independent additions: a quarter of the loop's steps),
-     * eight values a step */
+    /* four partial sums (independent additions), sixteen values a step: a
+     * sum is non-finite when a term is (or, harmlessly, when finite terms
+     * near the largest double overflow it: then NONFINITE/SINGULAR anyway) */
     cc_real a0 = L(0.0), a1 = L(0.0), a2 = L(0.0), a3 = L(0.0);
-    int i;
-    for (i = 0; i + 7 < n; i += 8) {
-        a0 += v[i];
-        a1 += v[i + 1];
-        a2 += v[i + 2];
-        a3 += v[i + 3];
-        a0 += v[i + 4];
-        a1 += v[i + 5];
-        a2 += v[i + 6];
-        a3 += v[i + 7];
+    const cc_real *const end = v + n;
+    for (; end - v >= 16; v += 16) {
+        a0 += v[0];
+        a1 += v[1];
+        a2 += v[2];
+        a3 += v[3];
+        a0 += v[4];
+        a1 += v[5];
+        a2 += v[6];
+        a3 += v[7];
+        a0 += v[8];
+        a1 += v[9];
+        a2 += v[10];
+        a3 += v[11];
+        a0 += v[12];
+        a1 += v[13];
+        a2 += v[14];
+        a3 += v[15];
     }
-    if (i + 3 < n) {
-        a0 += v[i];
-        a1 += v[i + 1];
-        a2 += v[i + 2];
-        a3 += v[i + 3];
-        i += 4;
+    if (end - v >= 8) {
+        a0 += v[0];
+        a1 += v[1];
+        a2 += v[2];
+        a3 += v[3];
+        a0 += v[4];
+        a1 += v[5];
+        a2 += v[6];
+        a3 += v[7];
+        v += 8;
     }
-    for (; i < n; ++i) {
-        a0 += v[i];
+    if (end - v >= 4) {
+        a0 += v[0];
+        a1 += v[1];
+        a2 += v[2];
+        a3 += v[3];
+        v += 4;
+    }
+    for (; v < end; ++v) {
+        a0 += *v;
     }
     return ISFINITE((a0 + a1) + (a2 + a3));
 }

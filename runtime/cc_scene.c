@@ -194,7 +194,7 @@ static int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *
                                     cc_cone_kin *view)
 {
     const int nk = 3 * d->nc + 9 + 3 * d->ngen + d->nslide; /* G_c^T, v, b, slip */
-    cc_real *scratch = w + nk, *u = scratch + scratch_n(d);
+    cc_real *scratch = w + nk + CC_SCENE_NGRAM, *u = scratch + scratch_n(d);
     cc_scene_kin k;
     int st = OK, i;
     if (s < *field_c(pp, d->off_s_min) || s > *field_c(pp, d->off_s_max)) {
@@ -206,6 +206,7 @@ static int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *
     k.slip = &k.b[d->ngen][0];
     k.tau = scratch;
     k.r = scratch + d->ntau;
+    k.gram = w + nk; /* outside the finiteness check: an entry that overflows fails the Gram test (SINGULAR) */
     d->kin(pp, s, &k);
     if (in_reach(d, k.r) != OK) {
         return DOMAIN;
@@ -237,6 +238,7 @@ static int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *
     view->b = (const cc_real (*)[3])k.b;
     view->slip = k.slip;
     view->check_path = d->check_path;
+    view->gram = k.gram;
     if (d->check_path) { /* user-given path coordinates: Theorem 2 is checked with these parameters */
         view->u1 = u;
         view->u2 = u + d->nc;

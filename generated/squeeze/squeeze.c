@@ -233,6 +233,12 @@ static void squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     k->b[3][2] = c[5]*(k23*k9 - k26*k7);
     k->tau[0] = k31*(k27*c[6] + c[6]*k29);
     k->tau[1] = k31*(2.0*p->b*k4*(p->b*k4 + k6) - 2.0*k32*(-k32 - k8));
+    k->gram[0] = 2.0;
+    k->gram[1] = 0.0;
+    k->gram[2] = k->GcT[0][2] + k->GcT[2][2];
+    k->gram[3] = 2.0;
+    k->gram[4] = k->GcT[1][2] + k->GcT[3][2];
+    k->gram[5] = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
     (void)p; (void)s; (void)c;
 }
 
