@@ -353,7 +353,7 @@ def main():
                 (S.get("bounds", -1), ", ".join("%s %d" % (k, v) for k, v in S.items() if k != "bounds")))
         globals().setdefault("QEMU", {})[b] = (qrc, C, S, R)
     for o in ("O2", "Os"):
-        rep = stack_report("fw_" + o, ["main", "paper_pr_f32_bounds", "cc_plan", "cc_eval", "paper_pr_f32_controls"],
+        rep = stack_report("fw_" + o, ["main", "paper_pr_f32_bounds_cached", "cc_plan", "cc_eval", "paper_pr_f32_controls"],
                            cis=["fw_example.ci", "scene.ci"] + [o.replace(".o", ".ci") for o in RUNTIME],
                            elf="fw.elf", cb="fw_bounds")
         say("   firmware example -%s:" % o)

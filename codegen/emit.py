@@ -177,11 +177,13 @@ GRAM_ENTRIES = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 
 
 def _gram_lines(printer, gct, m, ctype):
-    """G_c G_c^T's upper triangle (GRAM_ENTRIES) for the library's singularity
-    test, from the kernel's G_c^T outputs as written (k->GcT[r][c]) with its
-    constant entries folded: the products with its zeros and ones are not in
-    the C. Its own block after the kernel's, so the kernel's CSE (and so its
-    outputs, bit for bit) is that of a kernel without it."""
+    """The numbers of the library's singularity test: det(G_c G_c^T) and the
+    product of its diagonal (Hadamard: their ratio is in [0, 1]), from the
+    kernel's G_c^T outputs as written (k->GcT[r][c]) with its constant entries
+    folded, so the products with its zeros and ones are not in the C. Its own
+    block after the kernel's, so the kernel's CSE (and so its outputs, bit for
+    bit) is that of a kernel without it; the determinant in cofactor form over
+    the Gram entries (GRAM_ENTRIES), as cc_cone_gram computes it."""
     cells = sp.Matrix(m, 3, lambda r, c: gct[3 * r + c] if gct[3 * r + c].is_Number
                       else sp.Symbol(f"_GcT_{r}_{c}"))
     for r in range(m):
@@ -189,11 +191,18 @@ def _gram_lines(printer, gct, m, ctype):
             if not cells[r, c].is_Number:
                 printer.names[cells[r, c]] = f"k->GcT[{r}][{c}]"
     gram = cells.T * cells
-    block = Block(printer, [(f"k->gram[{j}]", sp.expand(gram[a, b])) for j, (a, b) in enumerate(GRAM_ENTRIES)],
-                  ctype, "kg")
-    for x in cells:
+    g = {ab: sp.Symbol(f"_g{ab[0]}{ab[1]}") for ab in GRAM_ENTRIES}
+    lines = []
+    for (a, b), x in g.items():
+        printer.names[x] = f"g{a}{b}"
+        lines.append(f"const {ctype} g{a}{b} = {printer.doprint(sp.expand(gram[a, b]))};")
+    det = (g[0, 0] * (g[1, 1] * g[2, 2] - g[1, 2] * g[1, 2]) + g[0, 1] * (g[0, 2] * g[1, 2] - g[0, 1] * g[2, 2])
+           + g[0, 2] * (g[0, 1] * g[1, 2] - g[0, 2] * g[1, 1]))
+    lines.append(f"k->gram[0] = {printer.doprint(det)};")
+    lines.append(f"k->gram[1] = {printer.doprint(g[0, 0] * g[1, 1] * g[2, 2])};")
+    for x in list(cells) + list(g.values()):
         printer.names.pop(x, None)
-    return block.lines
+    return lines
 
 
 def model(d, single=False, bake=False, source="scene.toml", prefix=None):

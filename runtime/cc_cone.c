@@ -894,27 +894,21 @@ int cc_cone_gram(const cc_cone_kin *k, cc_real a[3][3], cc_real *det)
 }
 
 /* cc_cone_gram's test alone (the same determinant, without the adjugate's
- * other entries), on k->gram when it is given */
+ * other entries), on k->gram's determinant and diagonal when they are given */
 static int singular(const cc_cone_kin *k)
 {
     cc_real g00 = L(0.0), g01 = L(0.0), g02 = L(0.0), g11 = L(0.0), g12 = L(0.0), g22 = L(0.0);
+    const cc_real *x = k->GcT, *const end = k->GcT + 3 * k->nc;
     if (k->gram) {
-        g00 = k->gram[0];
-        g01 = k->gram[1];
-        g02 = k->gram[2];
-        g11 = k->gram[3];
-        g12 = k->gram[4];
-        g22 = k->gram[5];
-    } else {
-        const cc_real *x = k->GcT, *const end = k->GcT + 3 * k->nc;
-        for (; x < end; x += 3) {
-            g00 += x[0] * x[0];
-            g01 += x[0] * x[1];
-            g02 += x[0] * x[2];
-            g11 += x[1] * x[1];
-            g12 += x[1] * x[2];
-            g22 += x[2] * x[2];
-        }
+        return !(k->gram[0] > TOL_SING * k->gram[1]);
+    }
+    for (; x < end; x += 3) {
+        g00 += x[0] * x[0];
+        g01 += x[0] * x[1];
+        g02 += x[0] * x[2];
+        g11 += x[1] * x[1];
+        g12 += x[1] * x[2];
+        g22 += x[2] * x[2];
     }
     return !(g00 * (g11 * g22 - g12 * g12) + g01 * (g02 * g12 - g01 * g22) + g02 * (g01 * g12 - g02 * g11)
              > TOL_SING * g00 * g11 * g22);

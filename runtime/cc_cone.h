@@ -93,8 +93,8 @@ typedef struct {
     int check_path;           /* 1: check Theorem 2 (u_i in the range of G_c^T): a user-given path */
     const cc_real (*mg)[3];   /* the margins' coefficients (cc_cone_margins) when a least normal force is
                                  set at a contact that can slide (cc_cone_slide_fmin), else NULL */
-    const cc_real *gram;      /* 6 or NULL: G_c G_c^T's upper triangle (00 01 02 11 12 22) for the
-                                 singularity test, e.g. from the derivation; NULL: from GcT */
+    const cc_real *gram;      /* 2 or NULL: det(G_c G_c^T) and the product of its diagonal for the
+                                 singularity test (e.g. from the derivation); NULL: from GcT */
 } cc_cone_kin;
 
 /* The generators used for a direction: +1 (s_dot > 0), -1 (s_dot < 0), 0 (all

@@ -62,7 +62,7 @@ typedef struct {
     cc_real *slip;      /* nslide: slip velocity per unit s_dot */
     cc_real *tau;       /* ntau: where the contacts are on their edges (in [0, 1]) */
     cc_real *r;         /* nreach: the closed forms' reach (as the reach kernel: one CSE with the rest) */
-    cc_real *gram;      /* 6: G_c G_c^T's upper triangle, 00 01 02 11 12 22 (cc_cone_kin's gram) */
+    cc_real *gram;      /* 2: det(G_c G_c^T) and the product of its diagonal (cc_cone_kin's gram) */
 } cc_scene_kin;
 
 /* A scene: its sizes, where NAME_prepared keeps what the library reads, and
@@ -97,7 +97,7 @@ typedef struct {
  * check_path, the robot-side u (3 nc) and a path */
 #define CC_SCENE_MAX_(a, b) ((a) > (b) ? (a) : (b))
 #define CC_SCENE_SCRATCH_(ntau, nreach) CC_SCENE_MAX_((ntau) + (nreach), 1)
-#define CC_SCENE_NGRAM 6 /* cc_scene_kin's gram */
+#define CC_SCENE_NGRAM 2 /* cc_scene_kin's gram */
 #define CC_SCENE_NW(nq, nc, ngen, nslide, ntau, nreach, nall, nchecks, ncontact, check_path) \
     CC_SCENE_MAX_(CC_SCENE_MAX_((nall) + (nchecks) + (ncontact) + 2, 3 * (nq) + CC_SCENE_SCRATCH_(ntau, nreach)), \
                   3 * (nc) + 9 + 3 * (ngen) + (nslide) + CC_SCENE_NGRAM + CC_SCENE_SCRATCH_(ntau, nreach) \

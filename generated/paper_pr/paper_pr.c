@@ -298,12 +298,14 @@ static void paper_pr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     k->tau[1] = k48*(-2.0*k2*(k15 - k2) - 2.0*k7*(-k17 - k7));
     k->r[0] = -(k49*k49)/(p->lr*p->lr) + 1.0;
     k->r[1] = k49/p->lr;
-    k->gram[0] = (k->GcT[0][0]*k->GcT[0][0]) + 1.0;
-    k->gram[1] = k->GcT[0][0]*k->GcT[0][1];
-    k->gram[2] = k->GcT[0][0]*k->GcT[0][2] + k->GcT[2][2];
-    k->gram[3] = (k->GcT[0][1]*k->GcT[0][1]) + 2.0;
-    k->gram[4] = k->GcT[0][1]*k->GcT[0][2] + k->GcT[1][2] + k->GcT[3][2];
-    k->gram[5] = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
+    const double g00 = (k->GcT[0][0]*k->GcT[0][0]) + 1.0;
+    const double g01 = k->GcT[0][0]*k->GcT[0][1];
+    const double g02 = k->GcT[0][0]*k->GcT[0][2] + k->GcT[2][2];
+    const double g11 = (k->GcT[0][1]*k->GcT[0][1]) + 2.0;
+    const double g12 = k->GcT[0][1]*k->GcT[0][2] + k->GcT[1][2] + k->GcT[3][2];
+    const double g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
+    k->gram[0] = g00*(g11*g22 - (g12*g12)) + g01*(-g01*g22 + g02*g12) + g02*(g01*g12 - g02*g11);
+    k->gram[1] = g00*g11*g22;
     (void)p; (void)s; (void)c;
 }
 

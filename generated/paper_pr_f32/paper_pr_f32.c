@@ -297,12 +297,14 @@ static void paper_pr_f32_k_kin(const void *vpp, float s, const cc_scene_kin *k)
     k->tau[1] = k48*(-2.0f*k2*(k15 - k2) - 2.0f*k7*(-k17 - k7));
     k->r[0] = -(k49*k49)/(p->lr*p->lr) + 1.0f;
     k->r[1] = k49/p->lr;
-    k->gram[0] = (k->GcT[0][0]*k->GcT[0][0]) + 1.0f;
-    k->gram[1] = k->GcT[0][0]*k->GcT[0][1];
-    k->gram[2] = k->GcT[0][0]*k->GcT[0][2] + k->GcT[2][2];
-    k->gram[3] = (k->GcT[0][1]*k->GcT[0][1]) + 2.0f;
-    k->gram[4] = k->GcT[0][1]*k->GcT[0][2] + k->GcT[1][2] + k->GcT[3][2];
-    k->gram[5] = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
+    const float g00 = (k->GcT[0][0]*k->GcT[0][0]) + 1.0f;
+    const float g01 = k->GcT[0][0]*k->GcT[0][1];
+    const float g02 = k->GcT[0][0]*k->GcT[0][2] + k->GcT[2][2];
+    const float g11 = (k->GcT[0][1]*k->GcT[0][1]) + 2.0f;
+    const float g12 = k->GcT[0][1]*k->GcT[0][2] + k->GcT[1][2] + k->GcT[3][2];
+    const float g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
+    k->gram[0] = g00*(g11*g22 - (g12*g12)) + g01*(-g01*g22 + g02*g12) + g02*(g01*g12 - g02*g11);
+    k->gram[1] = g00*g11*g22;
     (void)p; (void)s; (void)c;
 }
 

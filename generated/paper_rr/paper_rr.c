@@ -370,12 +370,14 @@ static void paper_rr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     k->tau[1] = k69*(-k67*(-k19 - k34 - k67) - k70*(k11 + k21 + k36 - k70));
     k->r[0] = -c[4]*(k71*k71) + 1.0;
     k->r[1] = c[5]*c[6]*k71;
-    k->gram[0] = (k->GcT[0][0]*k->GcT[0][0]) + 1.0;
-    k->gram[1] = k->GcT[0][0]*k->GcT[0][1];
-    k->gram[2] = k->GcT[0][0]*k->GcT[0][2] + k->GcT[2][2];
-    k->gram[3] = (k->GcT[0][1]*k->GcT[0][1]) + 2.0;
-    k->gram[4] = k->GcT[0][1]*k->GcT[0][2] + k->GcT[1][2] + k->GcT[3][2];
-    k->gram[5] = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
+    const double g00 = (k->GcT[0][0]*k->GcT[0][0]) + 1.0;
+    const double g01 = k->GcT[0][0]*k->GcT[0][1];
+    const double g02 = k->GcT[0][0]*k->GcT[0][2] + k->GcT[2][2];
+    const double g11 = (k->GcT[0][1]*k->GcT[0][1]) + 2.0;
+    const double g12 = k->GcT[0][1]*k->GcT[0][2] + k->GcT[1][2] + k->GcT[3][2];
+    const double g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
+    k->gram[0] = g00*(g11*g22 - (g12*g12)) + g01*(-g01*g22 + g02*g12) + g02*(g01*g12 - g02*g11);
+    k->gram[1] = g00*g11*g22;
     (void)p; (void)s; (void)c;
 }
 

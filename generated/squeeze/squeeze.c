@@ -233,12 +233,14 @@ static void squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     k->b[3][2] = c[5]*(k23*k9 - k26*k7);
     k->tau[0] = k31*(k27*c[6] + c[6]*k29);
     k->tau[1] = k31*(2.0*p->b*k4*(p->b*k4 + k6) - 2.0*k32*(-k32 - k8));
-    k->gram[0] = 2.0;
-    k->gram[1] = 0.0;
-    k->gram[2] = k->GcT[0][2] + k->GcT[2][2];
-    k->gram[3] = 2.0;
-    k->gram[4] = k->GcT[1][2] + k->GcT[3][2];
-    k->gram[5] = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
+    const double g00 = 2.0;
+    const double g01 = 0.0;
+    const double g02 = k->GcT[0][2] + k->GcT[2][2];
+    const double g11 = 2.0;
+    const double g12 = k->GcT[1][2] + k->GcT[3][2];
+    const double g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
+    k->gram[0] = g00*(g11*g22 - (g12*g12)) + g01*(-g01*g22 + g02*g12) + g02*(g01*g12 - g02*g11);
+    k->gram[1] = g00*g11*g22;
     (void)p; (void)s; (void)c;
 }
 
