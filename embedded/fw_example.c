@@ -35,13 +35,16 @@ typedef double cc_real;
 
 static cc_knot traj[FW_KNOTS], work[FW_WORK];   /* static: not on the stack */
 
-/* the 5-line adaptor from the generated bounds to the integrator's callback */
-typedef struct { const paper_pr_f32_params *p; int mode; } fw_ctx;
+/* the 5-line adaptor from the generated bounds to the integrator's callback:
+ * the parameters checked once (paper_pr_f32_prepare) and the facets of the
+ * last call's cone kept in a warm start (cc_bounds_cache: the results are
+ * bitwise those of paper_pr_f32_bounds, docs/c-interface.md) */
+typedef struct { const paper_pr_f32_prepared *pp; int mode; cc_bounds_cache *cache; } fw_ctx;
 static int fw_bounds(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
 {
     const fw_ctx *c = (const fw_ctx *)ctx;
     paper_pr_f32_interval iv[PAPER_PR_F32_MAX_INTERVALS]; int i, st;
-    st = paper_pr_f32_bounds(c->p, c->mode, (float)s, (float)sd, iv, n);
+    st = paper_pr_f32_bounds_cached(c->pp, c->cache, c->mode, (float)s, (float)sd, iv, n);
     for (i = 0; st == 0 && i < *n; ++i) { lohi[i][0] = (cc_real)iv[i].lo; lohi[i][1] = (cc_real)iv[i].hi; }
     return st;
 }
@@ -60,6 +63,8 @@ static void send_command(const float qr[], const float dqr[], const float ddqr[]
 int main(void)
 {
     paper_pr_f32_params p;
+    paper_pr_f32_prepared pp;
+    cc_bounds_cache cache = { 0 };  /* the warm start: mutable, owned here, one per plan */
     float start[2], goal[2], s_min, s_max;
     fw_ctx ctx;
     cc_config cfg;
@@ -73,8 +78,10 @@ int main(void)
     st = paper_pr_f32_case(0, &p, start, goal);
     if (st == 0) st = paper_pr_f32_check_params(&p);
     if (st == 0) st = paper_pr_f32_range(&p, &s_min, &s_max);
+    if (st == 0) st = paper_pr_f32_prepare(&p, &pp);
     if (st != 0) return 100 + st;
-    ctx.p = &p;
+    ctx.pp = &pp;
+    ctx.cache = &cache;
     ctx.mode = PAPER_PR_F32_MODE_PAPER;
 
     st = cc_config_default(&cfg, (cc_real)s_min, (cc_real)s_max, (cc_real)FW_PERIOD);
