@@ -162,6 +162,7 @@ class TemplateModel:
     checks: list[str]  # what the positive and friction checks are, in order
     nhoist: int
     hoisted: list[str]  # NAME_prepare's parameter-only terms
+    kin_tail: list[str]  # the kinematics kernel's tests and its status
     blocks: dict[str, list[str]]  # each CSE'd block's C lines
     ops: dict[str, int]  # each block's operation count (the report)
     check_path: bool
@@ -202,6 +203,46 @@ def _gram_lines(printer, gct, m, ctype):
     lines.append(f"k->gram[1] = {printer.doprint(g[0, 0] * g[1, 1] * g[2, 2])};")
     for x in list(cells) + list(g.values()):
         printer.names.pop(x, None)
+    return lines
+
+
+def _balanced_sum(terms):
+    """terms summed as a balanced tree (independent additions), parenthesised."""
+    while len(terms) > 1:
+        terms = [f"({terms[i]} + {terms[i + 1]})" if i + 1 < len(terms) else terms[i]
+                 for i in range(0, len(terms), 2)]
+    return terms[0]
+
+
+def _kin_tests(outputs, ntau, reach_kinds, params, lit, ctype):
+    """The kinematics kernel's last lines: DOMAIN where a closed form is out of
+    its reach or a contact is off its edge (tau_j outside [0, 1]), SINGULAR where
+    an output is not finite (one sum of the outputs that are not a number or a
+    parameter, which the parameter checks keep finite: non-finite if any term
+    is, or, harmlessly, where finite terms near the largest real overflow it),
+    else OK."""
+    zero, one = lit(0), lit(1)
+    tests = {"nonneg": "!(reach_{i} >= %s)" % zero, "unit": "!(reach_{i} >= %s && reach_{i} <= %s)" % (lit(-1), one),
+             "pos": "!(reach_{i} > %s)" % zero}
+    conds = [tests[k].format(i=i) for i, k in enumerate(reach_kinds)]
+    conds += [f"!(tau_{j} >= {zero} && tau_{j} <= {one})" for j in range(ntau)]
+    lines = []
+    terms = [lv for lv, e in outputs if not (e.is_Number or e in params)]
+    total = _balanced_sum(terms) if terms else zero
+    rows, cur = [], ""
+    for piece in total.split(" + "):  # wrapped at the additions
+        if cur and len(cur) + len(piece) > 150:
+            rows.append(cur + " +")
+            cur = piece
+        else:
+            cur = f"{cur} + {piece}" if cur else piece
+    rows.append(cur)
+    lines.append(f"const {ctype} sum = " + "\n        ".join(rows) + ";")
+    lines.append("(void)p; (void)s; (void)c;")
+    status = "isfinite(sum) ? CC_CONE_OK : CC_CONE_SINGULAR"
+    if conds:
+        status = "(" + " || ".join(conds) + ")\n        ? CC_SCENE_DOMAIN : " + status
+    lines.append(f"return {status};")
     return lines
 
 
@@ -252,12 +293,14 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     outs += [(f"k->v[2][{c}]", v3[c]) for c in range(3)]
     outs += [(f"k->b[{j}][{c}]", b[c]) for j, b in enumerate(cone.b) for c in range(3)]
     outs += [(f"k->slip[{j}]", e) for j, (_, e) in enumerate(ph.slip)]
-    outs += [(f"k->tau[{j}]", e) for j, (_, e) in enumerate(taus)]
-    outs += [(f"k->r[{i}]", e) for i, (e, _, _) in enumerate(reach)]
+    nk = len(outs)  # the outputs the library reads; tau and the reach are tested here
+    outs += [(f"const {ctype} tau_{j}", e) for j, (_, e) in enumerate(taus)]
+    outs += [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)]
     fused = [(lv, _expr(e).xreplace(subst)) for lv, e in outs]
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
     blocks["kin"].lines += _gram_lines(printer, [e for _, e in fused[:3 * m]], m, ctype)
+    kin_tail = _kin_tests(fused[:nk], len(taus), [k for _, k, _ in reach], set(params), lit, ctype)
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     outs += [(f"normal[{i}][{j}]", ck.n[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     blocks["contacts"] = Block(printer, outs, ctype, "ct")
@@ -313,7 +356,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
         nq=nq, nr=nr, nc=m, ncontact=len(sc.contacts), nslide=len(slide), ngen=K, fa_rows=fa_rows,
         ntau=len(taus), ncases=len(cases), desc_sizes=desc_sizes, nw_args=nw_args,
         contacts=contacts, reach=reach_kinds, margins=margins, cases=cases, checks=[name for name, _ in checks],
-        nhoist=len(blocks["kin"].hoisted), hoisted=blocks["kin"].hoisted,
+        nhoist=len(blocks["kin"].hoisted), hoisted=blocks["kin"].hoisted, kin_tail=kin_tail,
         blocks={k: b.lines for k, b in blocks.items()}, ops={k: b.ops for k, b in blocks.items()}, check_path=check_path,
         internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]),
     )

@@ -52,7 +52,7 @@
 #define TOL_PARALLEL 1e-5f   /* two generators parallel */
 #define TOL_ZERO 1e-6f       /* the coefficient of s_ddot is zero */
 #define TOL_FEAS 1e-5f       /* constraint slack */
-#define TOL_SING 1e-6f       /* det(G_c G_c^T) / prod(diag) */
+#define TOL_SING CC_CONE_TOL_SING /* det(G_c G_c^T) / prod(diag) (1e-6f) */
 #define TOL_PATH 1e-3f       /* Theorem 2 residual */
 #define TOL_PATH_ABS 1e-12f  /* Theorem 2 residual^2 that counts as zero */
 #define TOL_NULL 1e-10f      /* squared norm of a null-space column that counts as zero */
@@ -68,7 +68,7 @@
 #define TOL_PARALLEL 1e-10
 #define TOL_ZERO 1e-13
 #define TOL_FEAS 1e-10
-#define TOL_SING 1e-12
+#define TOL_SING CC_CONE_TOL_SING /* 1e-12 */
 #define TOL_PATH 1e-07
 #define TOL_PATH_ABS 1e-24
 #define TOL_NULL 1e-20
@@ -438,7 +438,7 @@ static long chirotope(const cc_real (*b)[3], const int *idx, int n, warm *w)
 {
     cc_real big = L(0.0);
     long bits = 0;
-    int i, j, k, p = 0, t = 0;
+    int i, j, k, p = 0;
     if (n < 3 || n > CC_BOUNDS_CACHE_GEN) {
         return -1;
     }
@@ -479,12 +479,12 @@ static long chirotope(const cc_real (*b)[3], const int *idx, int n, warm *w)
             const cc_real lij = TOL_WARM * w->len[i] * w->len[j];
             cc_real *c = w->cr[p];
             cross3(w->g[i], w->g[j], c);
-            for (k = j + 1; k < n; ++k, ++t) {
+            for (k = j + 1; k < n; ++k) {
                 const cc_real d = dot3(c, w->g[k]);
                 if (!(FABS(d) > lij * w->len[k])) {
                     return -1;
                 }
-                bits |= (long)(d > L(0.0)) << t;
+                bits = bits << 1 | (long)(d > L(0.0)); /* one bit per triple, in the loops' order */
             }
         }
     }
@@ -771,19 +771,28 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
 }
 
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
- * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch */
+ * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch.  The
+ * sticking cone gives at most the point 0, so it is computed only where
+ * neither sliding piece already holds 0 (the union is the same) */
 CC_CONE_NOINLINE static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
                                   cc_bounds_cache *cache, interval_fn ivl, cc_real out[CC_CONE_MAX_INTERVALS][2],
                                   int *n_out)
 {
-    cc_real piece[3][2], lo, hi;
+    cc_real piece[3][2], lo, hi, ends[3][2] = { { L(0.0), L(0.0) }, { L(0.0), L(0.0) }, { L(0.0), L(0.0) } };
     sink c;
-    int n = 0, i, dir;
+    int n = 0, i, dir, ok[3];
     sink_init(&c, v, L(0.0), theta); /* the same for the three directions */
+    ok[0] = ivl(&c, k, -1, cache, &ends[0][0], &ends[0][1]);
+    ok[2] = ivl(&c, k, 1, cache, &ends[2][0], &ends[2][1]);
+    ok[1] = (ok[0] && ends[0][0] <= L(0.0) && ends[0][1] >= L(0.0))
+         || (ok[2] && ends[2][0] <= L(0.0) && ends[2][1] >= L(0.0))
+         ? 0 : ivl(&c, k, 0, cache, &ends[1][0], &ends[1][1]);
     for (dir = -1; dir <= 1; ++dir) {
-        if (!ivl(&c, k, dir, cache, &lo, &hi)) {
+        if (!ok[dir + 1]) {
             continue;
         }
+        lo = ends[dir + 1][0];
+        hi = ends[dir + 1][1];
         if (dir < 0 && lo <= L(0.0)) {
             piece[n][0] = lo;
             piece[n][1] = hi < L(0.0) ? hi : L(0.0);

@@ -79,6 +79,14 @@ extern "C" {
 
 #define CC_CONE_MAX_INTERVALS 3
 
+/* G_c is (nearly) rank-deficient, SINGULAR, where det(G_c G_c^T) is at most
+ * this times the product of its diagonal (Hadamard: the ratio is in [0, 1]) */
+#ifdef CC_CONE_SINGLE
+#define CC_CONE_TOL_SING 1e-6f
+#else
+#define CC_CONE_TOL_SING 1e-12
+#endif
+
 /* What Eqn 15 and 16 need at one s, as a scene computes it. */
 typedef struct {
     int nc;                   /* rows of G_c^T: 3..CC_CONE_MAX_NC */

@@ -25,7 +25,6 @@
 #define bounds_args bounds_args_f32
 #define kin_core kin_core_f32
 #define cone_fn cone_fn_f32
-#define scratch_n scratch_n_f32
 #define L(x) (x##f)
 #else
 #define L(x) (x)
@@ -43,12 +42,6 @@
 #define NONFINITE CC_CONE_NONFINITE
 #define BAD_ARG CC_CONE_BAD_ARG
 #define DOMAIN CC_SCENE_DOMAIN
-
-/* The scratch of a path or kinematics call: tau, then the reach of the closed forms */
-static int scratch_n(const cc_scene_desc *d)
-{
-    return d->ntau + d->nreach > 1 ? d->ntau + d->nreach : 1;
-}
 
 /* A field of the scene's NAME_prepared, at its offset (cc_scene_desc) */
 static cc_real *field(void *pp, size_t off)
@@ -194,9 +187,9 @@ static int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *
                                     cc_cone_kin *view)
 {
     const int nk = 3 * d->nc + 9 + 3 * d->ngen + d->nslide; /* G_c^T, v, b, slip */
-    cc_real *scratch = w + nk + CC_SCENE_NGRAM, *u = scratch + scratch_n(d);
+    cc_real *u = w + nk + CC_SCENE_NGRAM;
     cc_scene_kin k;
-    int st = OK, i;
+    int st, i;
     if (s < *field_c(pp, d->off_s_min) || s > *field_c(pp, d->off_s_max)) {
         return DOMAIN;
     }
@@ -204,20 +197,11 @@ static int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *
     k.v = k.GcT + d->nc;
     k.b = k.v + 3;
     k.slip = &k.b[d->ngen][0];
-    k.tau = scratch;
-    k.r = scratch + d->ntau;
-    k.gram = w + nk; /* outside the finiteness check: an entry that overflows fails the Gram test (SINGULAR) */
-    d->kin(pp, s, &k);
-    if (in_reach(d, k.r) != OK) {
-        return DOMAIN;
-    }
-    for (i = 0; i < d->ntau; ++i) { /* the contacts on their edges (cc_cone_unit_interval) */
-        if (!(scratch[i] >= L(0.0) && scratch[i] <= L(1.0))) {
-            return DOMAIN;
-        }
-    }
-    if (!cc_cone_finite(w, nk)) { /* one sum of every output: non-finite if any is */
-        return SINGULAR;
+    k.gram = w + nk;
+    /* the reach of the closed forms, the contacts on their edges, the outputs finite: the kernel's tests */
+    st = d->kin(pp, s, &k);
+    if (st != OK) {
+        return st;
     }
     view->mg = 0;
     if (*(const int *)(const void *)((const char *)pp + d->off_margins)) {
@@ -244,8 +228,10 @@ static int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *
         view->u2 = u + d->nc;
         view->u3 = u + 2 * d->nc;
         st = robot_side(d, pp, s, u, u + d->nc, u + 2 * d->nc, u + 3 * d->nc);
+        return st != OK ? st : cc_cone_check(view, (const cc_real (*)[3])k.v);
     }
-    return st != OK ? st : cc_cone_check(view, (const cc_real (*)[3])k.v);
+    /* cc_cone_check's test without Theorem 2 (the scene's nc fits the library: its compile-time check) */
+    return k.gram[0] > CC_CONE_TOL_SING * k.gram[1] ? OK : SINGULAR;
 }
 
 /* kin_at for the calls other than the bounds: s finite (NONFINITE) and on the path */
@@ -287,7 +273,7 @@ static CC_SCENE_INLINE int bounds_args(const void *pp, int mode, cc_real s, cc_r
 
 /* The bounds at (s, sd) once the arguments are checked and pp is prepared: the
  * kinematics, then the cone or margin_fmax's LP */
-static int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
+static CC_SCENE_INLINE int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
                                           cc_bounds_cache *cache, cone_fn cone, cc_real *w,
                                           cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {

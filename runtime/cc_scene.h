@@ -60,8 +60,6 @@ typedef struct {
     cc_real (*v)[3];    /* q_o', q_o'', -M^-1 n_o: Eqn 15 in the object-side form u_i = G_c^T v_i */
     cc_real (*b)[3];    /* ngen: M^-1 w_k, the object accelerations of the cone edges */
     cc_real *slip;      /* nslide: slip velocity per unit s_dot */
-    cc_real *tau;       /* ntau: where the contacts are on their edges (in [0, 1]) */
-    cc_real *r;         /* nreach: the closed forms' reach (as the reach kernel: one CSE with the rest) */
     cc_real *gram;      /* 2: det(G_c G_c^T) and the product of its diagonal (cc_cone_kin's gram) */
 } cc_scene_kin;
 
@@ -83,7 +81,9 @@ typedef struct {
     cc_real (*prep)(const void *p, cc_real *c);  /* the parameter-only terms c; returns Theta */
     void (*reach)(const void *pp, cc_real s, cc_real *r);  /* r[nreach] (NULL when nreach is 0) */
     void (*path)(const void *pp, cc_real s, cc_real *q, cc_real *dq, cc_real *ddq, cc_real *tau);
-    void (*kin)(const void *pp, cc_real s, const cc_scene_kin *k);  /* the path substituted */
+    /* the path substituted; OK, DOMAIN (a closed form out of its reach, a contact off its edge)
+     * or SINGULAR (an output not finite) */
+    int (*kin)(const void *pp, cc_real s, const cc_scene_kin *k);
     void (*phase)(const void *pp, const cc_real *q, const cc_real *dq, const cc_real *ddq, cc_real *u1,
                   cc_real *u2, cc_real *u3);  /* Eqn 15, robot side */
     void (*contacts)(const void *pp, const cc_real *q, cc_real (*pos)[2], cc_real (*normal)[2]);
@@ -100,7 +100,7 @@ typedef struct {
 #define CC_SCENE_NGRAM 2 /* cc_scene_kin's gram */
 #define CC_SCENE_NW(nq, nc, ngen, nslide, ntau, nreach, nall, nchecks, ncontact, check_path) \
     CC_SCENE_MAX_(CC_SCENE_MAX_((nall) + (nchecks) + (ncontact) + 2, 3 * (nq) + CC_SCENE_SCRATCH_(ntau, nreach)), \
-                  3 * (nc) + 9 + 3 * (ngen) + (nslide) + CC_SCENE_NGRAM + CC_SCENE_SCRATCH_(ntau, nreach) \
+                  3 * (nc) + 9 + 3 * (ngen) + (nslide) + CC_SCENE_NGRAM \
                   + (check_path) * (3 * (nc) + 3 * (nq) + CC_SCENE_SCRATCH_(ntau, nreach)))
 
 /* The library behind NAME_* (same arguments and statuses; pp is caller storage

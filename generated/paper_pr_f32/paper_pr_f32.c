@@ -208,7 +208,7 @@ static void paper_pr_f32_k_contacts(const void *vpp, const float *q, float (*pos
 }
 
 /* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
-static void paper_pr_f32_k_kin(const void *vpp, float s, const cc_scene_kin *k)
+static int paper_pr_f32_k_kin(const void *vpp, float s, const cc_scene_kin *k)
 {
     const paper_pr_f32_params *p = &((const paper_pr_f32_prepared *)vpp)->p;
     const float *c = ((const paper_pr_f32_prepared *)vpp)->c;
@@ -293,10 +293,10 @@ static void paper_pr_f32_k_kin(const void *vpp, float s, const cc_scene_kin *k)
     k->b[5][2] = c[6]*(-k16*k45 + k18*k46);
     k->slip[0] = -k21*k23 - k9;
     k->slip[1] = -k22;
-    k->tau[0] = k48*(k19*c[1]*k8*p->l + k2*c[1]);
-    k->tau[1] = k48*(-2.0f*k2*(k15 - k2) - 2.0f*k7*(-k17 - k7));
-    k->r[0] = -(k49*k49)/(p->lr*p->lr) + 1.0f;
-    k->r[1] = k49/p->lr;
+    const float tau_0 = k48*(k19*c[1]*k8*p->l + k2*c[1]);
+    const float tau_1 = k48*(-2.0f*k2*(k15 - k2) - 2.0f*k7*(-k17 - k7));
+    const float reach_0 = -(k49*k49)/(p->lr*p->lr) + 1.0f;
+    const float reach_1 = k49/p->lr;
     const float g00 = (k->GcT[0][0]*k->GcT[0][0]) + 1.0f;
     const float g01 = k->GcT[0][0]*k->GcT[0][1];
     const float g02 = k->GcT[0][0]*k->GcT[0][2] + k->GcT[2][2];
@@ -305,7 +305,13 @@ static void paper_pr_f32_k_kin(const void *vpp, float s, const cc_scene_kin *k)
     const float g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
     k->gram[0] = g00*(g11*g22 - (g12*g12)) + g01*(-g01*g22 + g02*g12) + g02*(g01*g12 - g02*g11);
     k->gram[1] = g00*g11*g22;
+    const float sum = (((((k->GcT[0][0] + k->GcT[0][1]) + (k->GcT[0][2] + k->GcT[1][2])) + ((k->GcT[2][2] + k->GcT[3][2]) + (k->v[0][0] + k->v[0][1]))) + (((k->v[1][0] +
+        k->v[1][1]) + (k->b[0][0] + k->b[0][1])) + ((k->b[0][2] + k->b[1][0]) + (k->b[1][1] + k->b[1][2])))) + ((((k->b[2][0] + k->b[2][1]) + (k->b[2][2] +
+        k->b[3][0])) + ((k->b[3][1] + k->b[3][2]) + (k->b[4][0] + k->b[4][1]))) + (((k->b[4][2] + k->b[5][0]) + (k->b[5][1] + k->b[5][2])) + (k->slip[0] +
+        k->slip[1]))));
     (void)p; (void)s; (void)c;
+    return (!(reach_0 >= 0.0f) || !(reach_1 >= -1.0f && reach_1 <= 1.0f) || !(tau_0 >= 0.0f && tau_0 <= 1.0f) || !(tau_1 >= 0.0f && tau_1 <= 1.0f))
+        ? CC_SCENE_DOMAIN : isfinite(sum) ? CC_CONE_OK : CC_CONE_SINGULAR;
 }
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */

@@ -265,7 +265,7 @@ static void paper_rr_k_contacts(const void *vpp, const double *q, double (*pos)[
 }
 
 /* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
-static void paper_rr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
+static int paper_rr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
 {
     const paper_rr_params *p = &((const paper_rr_prepared *)vpp)->p;
     const double *c = ((const paper_rr_prepared *)vpp)->c;
@@ -366,10 +366,10 @@ static void paper_rr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     k->b[5][2] = c[12]*(k37*k66 - k64*k65);
     k->slip[0] = -k10 - k40*k42;
     k->slip[1] = -k41;
-    k->tau[0] = k69*(p->d*k67 + k38*c[7]*k9*p->l);
-    k->tau[1] = k69*(-k67*(-k19 - k34 - k67) - k70*(k11 + k21 + k36 - k70));
-    k->r[0] = -c[4]*(k71*k71) + 1.0;
-    k->r[1] = c[5]*c[6]*k71;
+    const double tau_0 = k69*(p->d*k67 + k38*c[7]*k9*p->l);
+    const double tau_1 = k69*(-k67*(-k19 - k34 - k67) - k70*(k11 + k21 + k36 - k70));
+    const double reach_0 = -c[4]*(k71*k71) + 1.0;
+    const double reach_1 = c[5]*c[6]*k71;
     const double g00 = (k->GcT[0][0]*k->GcT[0][0]) + 1.0;
     const double g01 = k->GcT[0][0]*k->GcT[0][1];
     const double g02 = k->GcT[0][0]*k->GcT[0][2] + k->GcT[2][2];
@@ -378,7 +378,13 @@ static void paper_rr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     const double g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
     k->gram[0] = g00*(g11*g22 - (g12*g12)) + g01*(-g01*g22 + g02*g12) + g02*(g01*g12 - g02*g11);
     k->gram[1] = g00*g11*g22;
+    const double sum = (((((k->GcT[0][0] + k->GcT[0][1]) + (k->GcT[0][2] + k->GcT[1][2])) + ((k->GcT[2][2] + k->GcT[3][2]) + (k->v[0][0] + k->v[0][1]))) + (((k->v[1][0] +
+        k->v[1][1]) + (k->b[0][0] + k->b[0][1])) + ((k->b[0][2] + k->b[1][0]) + (k->b[1][1] + k->b[1][2])))) + ((((k->b[2][0] + k->b[2][1]) + (k->b[2][2] +
+        k->b[3][0])) + ((k->b[3][1] + k->b[3][2]) + (k->b[4][0] + k->b[4][1]))) + (((k->b[4][2] + k->b[5][0]) + (k->b[5][1] + k->b[5][2])) + (k->slip[0] +
+        k->slip[1]))));
     (void)p; (void)s; (void)c;
+    return (!(reach_0 >= 0.0) || !(reach_1 >= -1.0 && reach_1 <= 1.0) || !(tau_0 >= 0.0 && tau_0 <= 1.0) || !(tau_1 >= 0.0 && tau_1 <= 1.0))
+        ? CC_SCENE_DOMAIN : isfinite(sum) ? CC_CONE_OK : CC_CONE_SINGULAR;
 }
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */

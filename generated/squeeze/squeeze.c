@@ -169,7 +169,7 @@ static void squeeze_k_contacts(const void *vpp, const double *q, double (*pos)[2
 }
 
 /* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
-static void squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
+static int squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
 {
     const squeeze_params *p = &((const squeeze_prepared *)vpp)->p;
     const double *c = ((const squeeze_prepared *)vpp)->c;
@@ -231,8 +231,8 @@ static void squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     k->b[3][0] = c[1]*k26;
     k->b[3][1] = c[1]*k23;
     k->b[3][2] = c[5]*(k23*k9 - k26*k7);
-    k->tau[0] = k31*(k27*c[6] + c[6]*k29);
-    k->tau[1] = k31*(2.0*p->b*k4*(p->b*k4 + k6) - 2.0*k32*(-k32 - k8));
+    const double tau_0 = k31*(k27*c[6] + c[6]*k29);
+    const double tau_1 = k31*(2.0*p->b*k4*(p->b*k4 + k6) - 2.0*k32*(-k32 - k8));
     const double g00 = 2.0;
     const double g01 = 0.0;
     const double g02 = k->GcT[0][2] + k->GcT[2][2];
@@ -241,7 +241,11 @@ static void squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     const double g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
     k->gram[0] = g00*(g11*g22 - (g12*g12)) + g01*(-g01*g22 + g02*g12) + g02*(g01*g12 - g02*g11);
     k->gram[1] = g00*g11*g22;
+    const double sum = (((((k->GcT[0][2] + k->GcT[1][2]) + (k->GcT[2][2] + k->GcT[3][2])) + ((k->v[0][1] + k->v[0][2]) + (k->v[1][1] + k->b[0][0]))) + (((k->b[0][1] +
+        k->b[0][2]) + (k->b[1][0] + k->b[1][1])) + ((k->b[1][2] + k->b[2][0]) + (k->b[2][1] + k->b[2][2])))) + ((k->b[3][0] + k->b[3][1]) + k->b[3][2]));
     (void)p; (void)s; (void)c;
+    return (!(tau_0 >= 0.0 && tau_0 <= 1.0) || !(tau_1 >= 0.0 && tau_1 <= 1.0))
+        ? CC_SCENE_DOMAIN : isfinite(sum) ? CC_CONE_OK : CC_CONE_SINGULAR;
 }
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
