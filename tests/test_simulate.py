@@ -347,6 +347,56 @@ def test_fig4_with_margins_at_single_contacts_passes_where_the_capped_plan_alone
     assert r.passed, (sim.label(st), r.reasons)
 
 
+def test_retimed_push_starts_stay_inside_the_generated_bounds(pr):
+    """The two re-timings of fig4's push start (docs/simulation.md, "The push's start"): a
+    jerk-limited brake before the rest (plan_case(brake_ramp=...)) and a force cap ramped up
+    after it (push_f0, push_ramp).  Before the re-timed stretch the samples are the plan's
+    own (resample_knots is cc_resample of the same knots); on it every knot is inside the
+    generated bounds of the plan's margins to 1e-7 and every sample to 1e-5 (s'' linear
+    between knots, the bounds curved), the ramped cap's samples also inside the bounds of
+    their own lower cap; the replanned rest of the push is the planner's."""
+    from codegen import api
+    gen = os.path.join(ROOT, "generated", "paper_pr")
+    f = scene_file("paper_pr")
+    kw = dict(mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0}, generated=gen)
+    plan0, info0 = sim.plan_case(f, "fig4", **kw)
+    lib = api.load(gen)
+    v0 = sim.bounds_violation(lib, info0["params"], "consistent", plan0.s, plan0.sd, plan0.sdd)
+    brake, bi = sim.plan_case(f, "fig4", brake_ramp=0.02, **kw)
+    push, pi = sim.plan_case(f, "fig4", push_f0=50.0, push_ramp=0.01, **kw)
+    rb, rp = bi["retime"], pi["retime"]
+    # the brake: s'' rises over 20 ms (943 rad/s^3) from earlier on the coast to the same rest
+    assert rb["t0"] < [t for k, t, _, _ in info0["switches"] if k == "RETREAT_BRAKE"][0] < rb["t1"]
+    assert 0 <= rb["plan_rest_s"] - rb["rest_s"] <= 1e-6 and rb["jerk"] == pytest.approx(943, abs=1)
+    assert bi["duration"] - info0["duration"] == pytest.approx(0.0014, abs=2e-4)
+    # the ramped cap: from the rest (s 0.4472) to s + 0.01 at 50 ... 100 N, 104 ms slower
+    assert rp["t0"] == pytest.approx([t for k, t, _, _ in info0["switches"] if k == "REST"][0])
+    assert pi["duration"] - info0["duration"] == pytest.approx(0.104, abs=2e-3)
+    for plan, info in ((brake, bi), (push, pi)):
+        ri = info["retime"]
+        before = plan.t < ri["t0"] - 1e-3
+        n = int(before.sum())
+        assert n > 1000 and np.array_equal(plan.t[:n], plan0.t[:n])
+        for a, b in ((plan.s, plan0.s), (plan.sd, plan0.sd), (plan.sdd, plan0.sdd), (plan.q_r, plan0.q_r)):
+            assert np.array_equal(a[:n], b[:n])
+        v = sim.bounds_violation(lib, info["params"], "consistent", plan.s, plan.sd, plan.sdd)
+        seg = (plan.t >= ri["t0"]) & (plan.t <= ri["t1"])
+        assert seg.sum() > 20 and v[seg].max() <= 1e-5 and info["bounds_violation_retimed"] == v[seg].max()
+        K = info["knots"]
+        kseg = (K[:, 0] > ri["t0"]) & (K[:, 0] < ri["t1"])
+        assert sim.bounds_violation(lib, info["params"], "consistent", *K[kseg, 1:].T).max() <= 1e-7
+        assert v.max() <= v0.max()  # elsewhere: the planner's own samples (0.030 at the push's end)
+    # the ramped cap's samples are inside the bounds of their own cap
+    seg = (push.t > rp["t0"]) & (push.t <= rp["t1"])
+    for s, sd, sdd in zip(push.s[seg], push.sd[seg], push.sdd[seg]):
+        cap = 50.0 + 50.0 * min((s - rp["rest_s"]) / 0.01, 1.0)
+        p = dict(pi["params"], margin_fmax=cap)
+        # (between knots s'' is linear, the bound curved: 2e-7 at the first sample)
+        assert sim.bounds_violation(lib, p, "consistent", [s], [sd], [sdd])[0] <= 1e-5, (s, cap)
+    with pytest.raises(ValueError):
+        sim.plan_case(f, "fig4", brake_ramp=0.02, push_f0=50.0, **kw)
+
+
 def test_cli_plans_a_case_itself(pr, capsys):
     gen = os.path.join(ROOT, "generated", "paper_pr")
     f = scene_file("paper_pr")

@@ -1,0 +1,72 @@
+"""fig4's best margin plan with its push's start re-timed, across the neighbourhood
+(docs/simulation.md, "The push's start (measured)"; issue 13).
+
+    .venv/bin/python examples/sim_push_start.py                                   # the plan as planned
+    .venv/bin/python examples/sim_push_start.py --brake-ramp 0.02 [--brake-sdd 2]   # (b) a jerk-limited brake
+    .venv/bin/python examples/sim_push_start.py --push-f0 50 --push-ramp 0.01       # (a) a ramped force cap
+    ... [--period 5e-4] [--settings 1 5]
+
+The plan: paper_pr fig4, consistent mode, margin_fmax 100 N, margin_delta_C 0.05,
+margin_fmin_A 3 N (codegen.simulate.plan_case), played open loop with the feed-forward
+within those margins; prints the plan's duration, how far its samples leave the generated
+bounds, and one markdown row per setting of codegen.simulate.neighbourhood() (about 10 s
+a setting at 1 kHz commands, 15 s at 2 kHz).  Writes no file.
+"""
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path[:0] = [str(ROOT)]
+from codegen import api  # noqa: E402
+from codegen import simulate as sim  # noqa: E402
+
+MARGINS = dict(mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0})
+FF = {"f_min": {"A": 3.0}, "delta": {"C": 0.05}}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--brake-ramp", type=float, default=0.0, help="s: the brake's s'' ramp (0: none)")
+    ap.add_argument("--brake-sdd", type=float, default=np.inf, help="rad/s^2: the brake's s'' at most this")
+    ap.add_argument("--push-f0", type=float, default=0.0, help="N: the force cap at the rest (0: none)")
+    ap.add_argument("--push-ramp", type=float, default=0.05, help="rad: the cap rises to 100 N over this")
+    ap.add_argument("--period", type=float, default=1e-3, help="s: the command period")
+    ap.add_argument("--settings", type=int, nargs="*", default=list(range(8)))
+    a = ap.parse_args(argv)
+    f, gen = ROOT / "scenes" / "paper_pr.toml", ROOT / "generated" / "paper_pr"
+    plan, info = sim.plan_case(f, "fig4", generated=gen, period=a.period, brake_ramp=a.brake_ramp,
+                               brake_sdd=a.brake_sdd, push_f0=a.push_f0, push_ramp=a.push_ramp, **MARGINS)
+    lib = api.load(gen)
+    viol = sim.bounds_violation(lib, info["params"], "consistent", plan.s, plan.sd, plan.sdd)
+    line = f"duration {info['duration']:.4f} s"
+    if "retime" in info:
+        ri = info["retime"]
+        line += (f" (as planned {info['plan_duration']:.4f} s), re-timed from t = {ri['t0']:.4f} to {ri['t1']:.4f} s: "
+                 f"samples outside the bounds there by at most {info['bounds_violation_retimed']:.2g}")
+    print(line + f"; the whole plan's samples by at most {viol.max():.2g} rad/s^2", flush=True)
+    print("| setting | verdict | s_end | max slip C (mm, at t) | max gap A / B / C (mm) | reasons |")
+    print("|---|---|---|---|---|---|")
+    S = sim.neighbourhood()
+    ctl = sim.Controller(feedforward=True, ff_margins=FF)
+    n = 0
+    for i in a.settings:
+        st = S[i]
+        st.record_every = 2
+        t0 = time.time()
+        r = sim.rollout(f, plan, info["scene_params"], st, controller=ctl)
+        n += r.passed
+        k = int(np.argmax(np.abs(r.slip["C"])))
+        gaps = " / ".join(f"{1e3 * np.abs(r.gap[c]).max():.2f}" for c in ("A", "B", "C"))
+        print(f"| {i}: {sim.label(st)} | {'PASS' if r.passed else 'FAIL'} | {r.final['s']:.3f} | "
+              f"{1e3 * abs(r.slip['C'][k]):.1f} at {r.t[k]:.3f} | {gaps} | {'; '.join(r.reasons) or '-'} |"
+              f" <!-- {time.time() - t0:.0f} s -->", flush=True)
+    print(f"passes: {n}/{len(a.settings)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
