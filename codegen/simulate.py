@@ -989,13 +989,18 @@ def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0
     info = dict(status=pl.status, duration=pl.duration, case=names[index], mode=mode,
                 switches=[(w.name, w.t, w.s, w.s_dot) for w in pl.switches],
                 params=lib.param_dict(p), scene_params=physical)
-    if brake_ramp and push_f0:
-        raise ValueError("brake_ramp and push_f0 re-time different parts of the plan: one at a time")
     if brake_ramp or push_f0:  # re-timed around the rest (docs/simulation.md, "The push's start")
+        rest = [(w.t, w.s) for w in pl.switches if w.name == "REST"]
+        if not rest:
+            raise ValueError("re-timing the push's start: the plan has no rest")
+        knots = np.stack([pl.t, pl.s, pl.s_dot, pl.s_ddot], axis=1)
+        ri = {}
         if brake_ramp:
             knots, ri = soft_brake(lib, p, mode, pl, float(brake_ramp), c.goal, dt=dt, sdd_cap=float(brake_sdd))
-        else:
-            knots, ri = ramped_push(lib, p, mode, pl, float(push_f0), float(push_ramp), c.goal, dt=dt)
+            rest = [(ri["rest_t"], ri["rest_s"])]
+        if push_f0:
+            knots, pi = ramped_push(lib, p, mode, knots, rest[0], float(push_f0), float(push_ramp), c.goal, dt=dt)
+            ri = dict(pi, t0=ri.get("t0", pi["t0"]), brake=ri or None)
         out = resample_knots(lib, p, knots, period)
         viol = bounds_violation(lib, p, mode, out.s, out.sd, out.sdd)
         seg = (out.t >= ri["t0"]) & (out.t <= ri["t1"])
@@ -1128,18 +1133,15 @@ def soft_brake(lib, p, mode, pl, ramp, goal, h=1e-4, dt=1e-3, sdd_cap=math.inf):
     return knots, info
 
 
-def ramped_push(lib, p, mode, pl, f0, length, goal, h=1e-4, dt=1e-3):
+def ramped_push(lib, p, mode, K, rest, f0, length, goal, h=1e-4, dt=1e-3):
     """Re-plan a plan's push after its rest (REST) with a ramped force cap: from the rest,
     s'' on the upper end of the generated bounds with margin_fmax = f0 + (f_max - f0)
     (s - s_rest) / length (f_max: the plan's own cap), knots every h, until s_rest + length;
     from there the planner again (lib.plan from that state, the plan's own cap).  Every
     knot is inside the bounds of a cap <= the plan's, so inside the plan's bounds.
+    K: the plan's knots (n, 4) (t, s, sd, sdd), rest: its rest (t, s).
     Returns (knots (n, 4), info)."""
-    sw = {w.name: w for w in pl.switches}
-    if "REST" not in sw:
-        raise ValueError("ramped push: the plan has no rest")
-    tr, s_rest = sw["REST"].t, sw["REST"].s
-    K = np.stack([pl.t, pl.s, pl.s_dot, pl.s_ddot], axis=1)
+    tr, s_rest = map(float, rest)
     d = lib.param_dict(p)
     f_max = d[scene_mod.MARGIN_PREFIX + "fmax"]
     if not (0 < f0 < f_max < math.inf):
@@ -1158,11 +1160,15 @@ def ramped_push(lib, p, mode, pl, f0, length, goal, h=1e-4, dt=1e-3):
     ir = int(np.flatnonzero((K[:, 0] >= tr) & (K[:, 2] == 0.0))[0])  # the rest's knot(s)
     t, s, sd = K[ir, 0], K[ir, 1], 0.0
     a = upper(s, 1e-9)
+    if not a > 0:  # the wedged block: below some cap the fingertip cannot start it forward
+        raise _retime_error(f"ramped push: at {f0:g} N the greatest s'' at the rest is {a:.3g} <= 0")
     R = [(t, s, sd, a)]
     while s < s_rest + length:
         a1 = a
         for _ in range(3):
             s1, sd1 = s + h * sd + h * h * (2 * a + a1) / 6, sd + h * (a + a1) / 2
+            if not sd1 > 0:  # stalled: the bounds of the backward motion would apply
+                raise _retime_error(f"ramped push: the block stops at s = {s1} under the ramped cap")
             a1 = upper(s1, sd1)
         s, sd, t, a = s + h * sd + h * h * (2 * a + a1) / 6, sd + h * (a + a1) / 2, t + h, a1
         R.append((t, s, sd, a))

@@ -386,6 +386,9 @@ def test_retimed_push_starts_stay_inside_the_generated_bounds(pr):
         kseg = (K[:, 0] > ri["t0"]) & (K[:, 0] < ri["t1"])
         assert sim.bounds_violation(lib, info["params"], "consistent", *K[kseg, 1:].T).max() <= 1e-7
         assert v.max() <= v0.max()  # elsewhere: the planner's own samples (0.030 at the push's end)
+    # below about 31 N the fingertip cannot start the wedged block forward (s'' <= 0 at the rest)
+    with pytest.raises(api.ContactgenError, match="greatest s'' at the rest is -0.0491"):
+        sim.plan_case(f, "fig4", push_f0=30.0, push_ramp=0.002, **kw)
     # the ramped cap's samples are inside the bounds of their own cap
     seg = (push.t > rp["t0"]) & (push.t <= rp["t1"])
     for s, sd, sdd in zip(push.s[seg], push.sd[seg], push.sdd[seg]):
@@ -393,8 +396,6 @@ def test_retimed_push_starts_stay_inside_the_generated_bounds(pr):
         p = dict(pi["params"], margin_fmax=cap)
         # (between knots s'' is linear, the bound curved: 2e-7 at the first sample)
         assert sim.bounds_violation(lib, p, "consistent", [s], [sd], [sdd])[0] <= 1e-5, (s, cap)
-    with pytest.raises(ValueError):
-        sim.plan_case(f, "fig4", brake_ramp=0.02, push_f0=50.0, **kw)
 
 
 def test_cli_plans_a_case_itself(pr, capsys):
