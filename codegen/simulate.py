@@ -941,7 +941,15 @@ def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0
     planner's parameters only (e.g. {"Theta": 1}).  Resampled at period with the
     robot's commands.  Returns (PlanArrays, info): info has status, duration,
     switches, the planner's params and the physical params of the case (what
-    rollout takes).  A plan that fails raises api.StatusError."""
+    rollout takes).  A plan that fails raises api.StatusError.
+
+    Re-timing around the plan's rest, inside the generated bounds (docs/simulation.md,
+    "The push's start"): brake_ramp (s) > 0, the retreat's brake with s'' rising over that
+    time (and at most brake_sdd) to the same rest (soft_brake); push_f0 (N) > 0, the force
+    cap ramped from push_f0 at the rest to f_max over push_ramp (rad) (ramped_push); both:
+    the brake, then the ramped cap.  info then also has retime (the re-timing's t0, t1 and
+    numbers), plan_duration, knots and the samples' bounds_violation (whole plan) and
+    bounds_violation_retimed (on [t0, t1])."""
     from . import api
     scene_file = Path(scene_file)
     sc = scene_mod.load(scene_file)
