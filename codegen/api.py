@@ -237,6 +237,29 @@ Bounds.lower = property(lambda b: _lower_upper(b)[0], doc="least admissible s'' 
 Bounds.upper = property(lambda b: _lower_upper(b)[1], doc="greatest admissible s'' (NaN where empty)")
 
 
+def _resample(sc, traj, n, duration, period, ctx):
+    """cc_resample of the n knots traj (a cc_knot[] lasting duration), with the robot's
+    commands through NAME_cc_controls on ctx (a NAME_cc_ctx *), or without them (ctx
+    None): Samples (q_r, q_r_dot, q_r_ddot of shape (samples, NQ_R), or None)."""
+    ffi, nr = sc.ffi, sc.sizes["NQ_R"]
+    cap = int(np.floor(duration / float(period))) + 3 if period > 0 else 1
+    smp = ffi.new("cc_knot[]", max(cap, 1))
+    qr, dqr, ddqr = (ffi.new(f"{sc.real}[]", max(cap * nr, 1)) for _ in range(3))
+    ns = ffi.new("int *")
+    cf = sc.fn("cc_controls") if ctx is not None else ffi.NULL
+    st = sc.lib.cc_resample(traj, n, period, cf, ctx if ctx is not None else ffi.NULL, nr,
+                            smp, qr, dqr, ddqr, max(cap, 1), ns)
+    if st != 0:
+        raise StatusError("cc_resample", st)
+    m = ns[0]
+    a = np.frombuffer(ffi.buffer(smp, m * ffi.sizeof("cc_knot")), dtype=sc.dtype).reshape(m, 4).copy()
+
+    def arr(x):
+        return np.frombuffer(ffi.buffer(x, m * nr * ffi.sizeof(sc.real)), dtype=sc.dtype).reshape(m, nr).copy()
+    Q = (arr(qr), arr(dqr), arr(ddqr)) if ctx is not None else (None, None, None)
+    return Samples(a[:, 0], a[:, 1], a[:, 2], a[:, 3], *Q)
+
+
 class Plan:
     """A planned time-scaling: arrays t, s, s_dot, s_ddot (the knots), the switch
     points, and cc_result's fields (status, phase, duration, ...)."""
@@ -269,26 +292,10 @@ class Plan:
     def resample(self, period, controls=True):
         """Samples at t_k = k period up to the end (the last sample is the end point),
         with the robot's commands q_r, q_r_dot, q_r_ddot of shape (samples, NQ_R)."""
-        sc, ffi = self._scene, self._scene.ffi
         if self.n_knots < 1:
             raise StatusError("cc_resample", 6, detail=": the plan has no knots")
-        nr = sc.sizes["NQ_R"]
-        cap = int(np.floor(self.duration / float(period))) + 3 if period > 0 else 1
-        smp = ffi.new("cc_knot[]", max(cap, 1))
-        qr, dqr, ddqr = (ffi.new(f"{sc.real}[]", max(cap * nr, 1)) for _ in range(3))
-        ns = ffi.new("int *")
-        cf = sc.fn("cc_controls") if controls else ffi.NULL
-        st = sc.lib.cc_resample(self._traj, self._n, period, cf, self._keep[0] if controls else ffi.NULL, nr,
-                                smp, qr, dqr, ddqr, max(cap, 1), ns)
-        if st != 0:
-            raise StatusError("cc_resample", st)
-        m = ns[0]
-        a = np.frombuffer(ffi.buffer(smp, m * ffi.sizeof("cc_knot")), dtype=sc.dtype).reshape(m, 4).copy()
-
-        def arr(x):
-            return np.frombuffer(ffi.buffer(x, m * nr * ffi.sizeof(sc.real)), dtype=sc.dtype).reshape(m, nr).copy()
-        Q = (arr(qr), arr(dqr), arr(ddqr)) if controls else (None, None, None)
-        return Samples(a[:, 0], a[:, 1], a[:, 2], a[:, 3], *Q)
+        return _resample(self._scene, self._traj, self._n, self.duration, period,
+                         self._keep[0] if controls else None)
 
     def at(self, t):
         """(s, s_dot, s_ddot) at times t (cc_eval: cubic Hermite between knots)."""

@@ -1196,27 +1196,16 @@ def ramped_push(lib, p, mode, K, rest, f0, length, goal, h=1e-4, dt=1e-3):
 
 def resample_knots(lib, params, knots, period):
     """cc_resample of a knot array (t, s, sd, sdd) with the robot's commands: PlanArrays"""
-    ffi, nr, params = lib.ffi, lib.sizes["NQ_R"], lib._p(params)
+    from .api import _resample
+    ffi, params = lib.ffi, lib._p(params)
     n = len(knots)
     traj = ffi.new("cc_knot[]", n)
     for i, (t, s, sd, sdd) in enumerate(knots):
         traj[i].t, traj[i].s, traj[i].sd, traj[i].sdd = float(t), float(s), float(sd), float(sdd)
     ctx = ffi.new(f"{lib.name}_cc_ctx *")
     ctx.p = params
-    cap = int(np.floor((knots[-1, 0] - knots[0, 0]) / period)) + 3
-    smp = ffi.new("cc_knot[]", cap)
-    qr, dqr, ddqr = (ffi.new(f"{lib.real}[]", cap * nr) for _ in range(3))
-    ns = ffi.new("int *")
-    st = lib.lib.cc_resample(traj, n, period, lib.fn("cc_controls"), ctx, nr, smp, qr, dqr, ddqr, cap, ns)
-    if st != 0:
-        from .api import StatusError
-        raise StatusError("cc_resample", st)
-    m = ns[0]
-    a = np.frombuffer(ffi.buffer(smp, m * ffi.sizeof("cc_knot")), dtype=lib.dtype).reshape(m, 4).copy()
-
-    def arr(x):
-        return np.frombuffer(ffi.buffer(x, m * nr * ffi.sizeof(lib.real)), dtype=lib.dtype).reshape(m, nr).copy()
-    return PlanArrays(a[:, 0] - a[0, 0], a[:, 1], a[:, 2], a[:, 3], arr(qr), arr(dqr), arr(ddqr))
+    r = _resample(lib, traj, n, float(knots[-1, 0] - knots[0, 0]), period, ctx)
+    return PlanArrays(r.t - r.t[0], r.s, r.s_dot, r.s_ddot, r.q_r, r.q_r_dot, r.q_r_ddot)
 
 
 def bounds_violation(lib, p, mode, s, sd, sdd):

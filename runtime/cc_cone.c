@@ -1074,49 +1074,29 @@ int cc_cone_rows(const cc_cone_kin *k, int direction, cc_real *F_A, int cap, int
 
 int cc_cone_finite(const cc_real *v, int n)
 {
-    /* four partial sums (independent additions), sixteen values a step: a
-     * sum is non-finite when a term is (or, harmlessly, when finite terms
-     * near the largest double overflow it: then NONFINITE/SINGULAR anyway) */
+    /* four partial sums (independent additions: a quarter of the loop's steps),
+     * eight values a step */
     cc_real a0 = L(0.0), a1 = L(0.0), a2 = L(0.0), a3 = L(0.0);
-    const cc_real *const end = v + n;
-    for (; end - v >= 16; v += 16) {
-        a0 += v[0];
-        a1 += v[1];
-        a2 += v[2];
-        a3 += v[3];
-        a0 += v[4];
-        a1 += v[5];
-        a2 += v[6];
-        a3 += v[7];
-        a0 += v[8];
-        a1 += v[9];
-        a2 += v[10];
-        a3 += v[11];
-        a0 += v[12];
-        a1 += v[13];
-        a2 += v[14];
-        a3 += v[15];
+    int i;
+    for (i = 0; i + 7 < n; i += 8) {
+        a0 += v[i];
+        a1 += v[i + 1];
+        a2 += v[i + 2];
+        a3 += v[i + 3];
+        a0 += v[i + 4];
+        a1 += v[i + 5];
+        a2 += v[i + 6];
+        a3 += v[i + 7];
     }
-    if (end - v >= 8) {
-        a0 += v[0];
-        a1 += v[1];
-        a2 += v[2];
-        a3 += v[3];
-        a0 += v[4];
-        a1 += v[5];
-        a2 += v[6];
-        a3 += v[7];
-        v += 8;
+    if (i + 3 < n) {
+        a0 += v[i];
+        a1 += v[i + 1];
+        a2 += v[i + 2];
+        a3 += v[i + 3];
+        i += 4;
     }
-    if (end - v >= 4) {
-        a0 += v[0];
-        a1 += v[1];
-        a2 += v[2];
-        a3 += v[3];
-        v += 4;
-    }
-    for (; v < end; ++v) {
-        a0 += *v;
+    for (; i < n; ++i) {
+        a0 += v[i];
     }
     return ISFINITE((a0 + a1) + (a2 + a3));
 }
