@@ -81,7 +81,6 @@ def _rows(items, width=88, sep=","):
     return rows + ([cur] if cur else [])
 
 
-REACH_KIND = {"nonneg": 0, "unit": 1, "pos": 2}  # CC_SCENE_REACH_* of runtime/cc_scene.h
 REACH_WHY = {"nonneg": "square root", "unit": "asin/acos", "pos": "log"}
 
 
@@ -105,8 +104,7 @@ class ContactView:
 
 @dataclass(frozen=True)
 class ReachView:
-    """A closed form's reach condition (cc_scene.h, CC_SCENE_REACH_*)."""
-    kind: int
+    """A closed form's reach condition, as the header's comment lists it."""
     why: str
 
 
@@ -214,6 +212,17 @@ def _balanced_sum(terms):
     return terms[0]
 
 
+def _reach_conds(reach_kinds, lit):
+    """C conditions, true where reach_i is out of its closed form's reach (NaN too):
+    a square root's argument below 0, an asin/acos argument outside [-1, 1], a log's
+    at most 0 (the reach kernel's and the kinematics kernel's tests)."""
+    zero = lit(0)
+    tests = {"nonneg": "!(reach_{i} >= %s)" % zero,
+             "unit": "!(reach_{i} >= %s && reach_{i} <= %s)" % (lit(-1), lit(1)),
+             "pos": "!(reach_{i} > %s)" % zero}
+    return [tests[k].format(i=i) for i, k in enumerate(reach_kinds)]
+
+
 def _kin_tests(outputs, ntau, reach_kinds, params, lit, ctype):
     """The kinematics kernel's last lines: DOMAIN where a closed form is out of
     its reach or a contact is off its edge (tau_j outside [0, 1]), SINGULAR where
@@ -222,10 +231,7 @@ def _kin_tests(outputs, ntau, reach_kinds, params, lit, ctype):
     is, or, harmlessly, where finite terms near the largest real overflow it),
     else OK."""
     zero, one = lit(0), lit(1)
-    tests = {"nonneg": "!(reach_{i} >= %s)" % zero, "unit": "!(reach_{i} >= %s && reach_{i} <= %s)" % (lit(-1), one),
-             "pos": "!(reach_{i} > %s)" % zero}
-    conds = [tests[k].format(i=i) for i, k in enumerate(reach_kinds)]
-    conds += [f"!(tau_{j} >= {zero} && tau_{j} <= {one})" for j in range(ntau)]
+    conds = _reach_conds(reach_kinds, lit) + [f"!(tau_{j} >= {zero} && tau_{j} <= {one})" for j in range(ntau)]
     lines = []
     terms = [lv for lv, e in outputs if not (e.is_Number or e in params)]
     total = _balanced_sum(terms) if terms else zero
@@ -265,8 +271,13 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     blocks = {}
     blocks["range"] = Block(printer, [("range[0]", sc.s_range[0]), ("range[1]", sc.s_range[1])], ctype, "rg")
     reach = d.path.reach
-    blocks["reach"] = Block(printer, [(f"r[{i}]", e) for i, (e, _, _) in enumerate(reach)], ctype, "rc")
-    reach_kinds = [ReachView(REACH_KIND[k], f"{REACH_WHY[k]} in {n}") for _, k, n in reach]
+    blocks["reach"] = Block(printer, [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)],
+                            ctype, "rc")
+    if reach:
+        blocks["reach"].lines += ["(void)p; (void)s;",
+                                  "return " + " || ".join(_reach_conds([k for _, k, _ in reach], lit))
+                                  + " ? CC_SCENE_DOMAIN : CC_CONE_OK;"]
+    reach_kinds = [ReachView(f"{REACH_WHY[k]} in {n}") for _, k, n in reach]
     outs = [(f"q[{i}]", e) for i, e in enumerate(d.path.q)]
     outs += [(f"dq[{i}]", e) for i, e in enumerate(d.dq)]
     outs += [(f"ddq[{i}]", e) for i, e in enumerate(d.ddq)]
@@ -347,7 +358,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     param_fields[-1] += ";"
     desc_sizes = [nq, m, len(sc.contacts), len(slide), K, len(taus), len(reach), nall, nparams, npos, len(checks),
                   int(check_path)]
-    nw_args = [nq, m, K, len(slide), len(taus), len(reach), nall, len(checks), len(sc.contacts), int(check_path)]
+    nw_args = [nq, m, K, len(slide), len(taus), nall, len(checks), len(sc.contacts), int(check_path)]
     return TemplateModel(
         version=__version__, source=source, title=sc.title, pfx=pfx, PFX=pfx.upper(), real=ctype,
         single=single, bake=bake, lit=lit,

@@ -14,7 +14,6 @@
 #define field_c field_c_f32
 #define domain domain_f32
 #define on_path on_path_f32
-#define in_reach in_reach_f32
 #define eval_path eval_path_f32
 #define robot_side robot_side_f32
 #define kin_at kin_at_f32
@@ -119,20 +118,6 @@ int cc_scene_prepare(const cc_scene_desc *d, const void *p, void *pp, cc_real *w
     return (!p || !pp) ? BAD_ARG : prep_set(d, p, pp, w, 1);
 }
 
-/* r inside the reach of the closed forms (square roots, asin/acos arguments, logs) */
-static inline int in_reach(const cc_scene_desc *d, const cc_real *r)
-{
-    int i;
-    for (i = 0; i < d->nreach; ++i) {
-        const int k = d->reach_kind[i];
-        if (k == CC_SCENE_REACH_NONNEG ? !(r[i] >= L(0.0))
-            : k == CC_SCENE_REACH_UNIT ? !(r[i] >= L(-1.0) && r[i] <= L(1.0)) : !(r[i] > L(0.0))) {
-            return DOMAIN;
-        }
-    }
-    return OK;
-}
-
 /* s finite and inside the range */
 static int on_path(const cc_scene_desc *d, const void *pp, cc_real s)
 {
@@ -142,22 +127,18 @@ static int on_path(const cc_scene_desc *d, const void *pp, cc_real s)
     return s < *field_c(pp, d->off_s_min) || s > *field_c(pp, d->off_s_max) ? DOMAIN : OK;
 }
 
-/* s inside the range and the reach of the closed forms */
-static int domain(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *r)
+/* s inside the range and the reach of the closed forms (the scene's reach kernel) */
+static int domain(const cc_scene_desc *d, const void *pp, cc_real s)
 {
-    int st = on_path(d, pp, s);
-    if (st == OK && d->nreach > 0) {
-        d->reach(pp, s, r);
-        st = in_reach(d, r);
-    }
-    return st;
+    const int st = on_path(d, pp, s);
+    return st == OK && d->nreach > 0 ? d->reach(pp, s) : st;
 }
 
 /* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
 static int eval_path(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *q, cc_real *dq, cc_real *ddq,
                      cc_real *scratch)
 {
-    int st = domain(d, pp, s, scratch);
+    int st = domain(d, pp, s);
     if (st != OK) {
         return st;
     }

@@ -49,11 +49,6 @@ extern "C" {
 
 #define CC_SCENE_DOMAIN 2   /* NAME_DOMAIN (the other codes: CC_CONE_*) */
 
-/* Kinds of a closed form's reach (the domain checks of square roots, asin/acos, logs) */
-#define CC_SCENE_REACH_NONNEG 0  /* r >= 0 */
-#define CC_SCENE_REACH_UNIT 1    /* -1 <= r <= 1 */
-#define CC_SCENE_REACH_POS 2     /* r > 0 */
-
 /* Where the kinematics kernel writes what Eqn 16 needs at s (pointers into w) */
 typedef struct {
     cc_real (*GcT)[3];  /* nc x 3: G_c^T (Eqn 3) */
@@ -72,14 +67,13 @@ typedef struct {
     int nall, idelta, npos, nchecks;
     int check_path;                   /* 1: user-given path coordinates (Theorem 2 checked) */
     const int *slide_index;           /* per contact: its index in slip, or -1 (fixed) */
-    const int *reach_kind;            /* nreach CC_SCENE_REACH_* */
     size_t size_p;                    /* sizeof(NAME_params) */
     size_t off_s_min, off_s_max, off_theta, off_margins, off_mg, off_p, off_c;  /* offsetof in NAME_prepared */
     /* all[nall] (every parameter: finite), v[nchecks] (positive, then friction angles), fmin[ncontact],
      * range[2] (the path's s_min, s_max: read once the checks pass) */
     void (*checks)(const void *p, cc_real *all, cc_real *v, cc_real *fmin, cc_real *range);
     cc_real (*prep)(const void *p, cc_real *c);  /* the parameter-only terms c; returns Theta */
-    void (*reach)(const void *pp, cc_real s, cc_real *r);  /* r[nreach] (NULL when nreach is 0) */
+    int (*reach)(const void *pp, cc_real s);  /* the closed forms' reach: OK or DOMAIN (NULL: nreach 0) */
     void (*path)(const void *pp, cc_real s, cc_real *q, cc_real *dq, cc_real *ddq, cc_real *tau);
     /* the path substituted; OK, DOMAIN (a closed form out of its reach, a contact off its edge)
      * or SINGULAR (an output not finite) */
@@ -92,16 +86,16 @@ typedef struct {
     size_t off_fmax, off_capped, off_cap;
 } cc_scene_desc;
 
-/* The reals of w a call needs: the checks; or the path (3 nq) and a scratch
- * of ntau + nreach (at least 1); or the kinematics, its scratch and, with
+/* The reals of w a call needs: the checks; or the path (3 nq) and its tau
+ * (ntau, at least 1); or the kinematics, the Gram numbers and, with
  * check_path, the robot-side u (3 nc) and a path */
 #define CC_SCENE_MAX_(a, b) ((a) > (b) ? (a) : (b))
-#define CC_SCENE_SCRATCH_(ntau, nreach) CC_SCENE_MAX_((ntau) + (nreach), 1)
+#define CC_SCENE_SCRATCH_(ntau) CC_SCENE_MAX_((ntau), 1)
 #define CC_SCENE_NGRAM 2 /* cc_scene_kin's gram */
-#define CC_SCENE_NW(nq, nc, ngen, nslide, ntau, nreach, nall, nchecks, ncontact, check_path) \
-    CC_SCENE_MAX_(CC_SCENE_MAX_((nall) + (nchecks) + (ncontact) + 2, 3 * (nq) + CC_SCENE_SCRATCH_(ntau, nreach)), \
+#define CC_SCENE_NW(nq, nc, ngen, nslide, ntau, nall, nchecks, ncontact, check_path) \
+    CC_SCENE_MAX_(CC_SCENE_MAX_((nall) + (nchecks) + (ncontact) + 2, 3 * (nq) + CC_SCENE_SCRATCH_(ntau)), \
                   3 * (nc) + 9 + 3 * (ngen) + (nslide) + CC_SCENE_NGRAM \
-                  + (check_path) * (3 * (nc) + 3 * (nq) + CC_SCENE_SCRATCH_(ntau, nreach)))
+                  + (check_path) * (3 * (nc) + 3 * (nq) + CC_SCENE_SCRATCH_(ntau)))
 
 /* The library behind NAME_* (same arguments and statuses; pp is caller storage
  * for a NAME_prepared where the public function takes only p) */

@@ -11,8 +11,8 @@
 
 #include "cc_scene.h"
 
-/* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, nreach, checks, contacts, check_path */
-#define PAPER_PR_NW CC_SCENE_NW(5, 4, 6, 2, 2, 2, 18, 8, 3, 0)
+/* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, all parameters, checks, contacts, check_path */
+#define PAPER_PR_NW CC_SCENE_NW(5, 4, 6, 2, 2, 18, 8, 3, 0)
 typedef char paper_pr_fits_cc_cone[(PAPER_PR_NGEN <= CC_CONE_MAX_GEN && PAPER_PR_NC <= CC_CONE_MAX_NC) ? 1 : -1];
 
 /* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
@@ -20,8 +20,6 @@ typedef char paper_pr_fits_cc_cone[(PAPER_PR_NGEN <= CC_CONE_MAX_GEN && PAPER_PR
 /* B: object.B on environment.floor, sliding, rows 1 of G_c^T */
 /* C: arm.tip on object.upper, fixed, rows 2, 3 of G_c^T */
 static const int paper_pr_slide_index[PAPER_PR_NCONTACT] = { 0, 1, -1 };
-/* square root in q1, asin/acos in q2 */
-static const int paper_pr_reach_kind[2] = { 0, 1 };
 /* The defaults: w, l, d, h, alpha, m, g, bx, by, lr, Theta, then the margins (0) */
 static const paper_pr_params paper_pr_defaults = {
     0.10000000000000001, 1.0, 0.84399999999999997, 0.29999999999999999, 0.29999999999999999,
@@ -80,15 +78,16 @@ static double paper_pr_k_prep(const void *vp, double *c)
     return theta;
 }
 
-/* The arguments of the closed forms' square roots, asin/acos and logs at s */
-static void paper_pr_k_reach(const void *vpp, double s, double *r)
+/* The closed forms' reach at s (square root in q1, asin/acos in q2): OK, else DOMAIN */
+static int paper_pr_k_reach(const void *vpp, double s)
 {
     const paper_pr_params *p = &((const paper_pr_prepared *)vpp)->p;
     const double rc0 = sin(s);
     const double rc1 = p->by - p->l*rc0 - rc0*(p->h - p->l) - 2.0*p->w*cos(s);
-    r[0] = 1.0 - (rc1*rc1)/(p->lr*p->lr);
-    r[1] = rc1/p->lr;
+    const double reach_0 = 1.0 - (rc1*rc1)/(p->lr*p->lr);
+    const double reach_1 = rc1/p->lr;
     (void)p; (void)s;
+    return !(reach_0 >= 0.0) || !(reach_1 >= -1.0 && reach_1 <= 1.0) ? CC_SCENE_DOMAIN : CC_CONE_OK;
 }
 
 /* q(s), q'(s), q''(s), and where the contacts are on their edges */
@@ -317,7 +316,7 @@ static int paper_pr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
 static const cc_scene_desc paper_pr_desc = {
-    5, 4, 3, 2, 6, 2, 2, 18, 11, 5, 8, 0, paper_pr_slide_index, paper_pr_reach_kind,
+    5, 4, 3, 2, 6, 2, 2, 18, 11, 5, 8, 0, paper_pr_slide_index,
     sizeof(paper_pr_params), offsetof(paper_pr_prepared, s_min), offsetof(paper_pr_prepared, s_max),
     offsetof(paper_pr_prepared, theta), offsetof(paper_pr_prepared, margins), offsetof(paper_pr_prepared, mg),
     offsetof(paper_pr_prepared, p), offsetof(paper_pr_prepared, c), paper_pr_k_checks, paper_pr_k_prep, paper_pr_k_reach, paper_pr_k_path, paper_pr_k_kin, paper_pr_k_phase, paper_pr_k_contacts,

@@ -11,8 +11,8 @@
 
 #include "cc_scene.h"
 
-/* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, nreach, checks, contacts, check_path */
-#define PAPER_RR_NW CC_SCENE_NW(5, 4, 6, 2, 2, 2, 19, 10, 3, 0)
+/* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, all parameters, checks, contacts, check_path */
+#define PAPER_RR_NW CC_SCENE_NW(5, 4, 6, 2, 2, 19, 10, 3, 0)
 typedef char paper_rr_fits_cc_cone[(PAPER_RR_NGEN <= CC_CONE_MAX_GEN && PAPER_RR_NC <= CC_CONE_MAX_NC) ? 1 : -1];
 
 /* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
@@ -20,8 +20,6 @@ typedef char paper_rr_fits_cc_cone[(PAPER_RR_NGEN <= CC_CONE_MAX_GEN && PAPER_RR
 /* B: object.B on environment.floor, sliding, rows 1 of G_c^T */
 /* C: arm.tip on object.upper, fixed, rows 2, 3 of G_c^T */
 static const int paper_rr_slide_index[PAPER_RR_NCONTACT] = { 0, 1, -1 };
-/* square root in q1, asin/acos in q2 */
-static const int paper_rr_reach_kind[2] = { 0, 1 };
 /* The defaults: w, l, d, h, alpha, m, g, bx, by, l1, l2, Theta, then the margins (0) */
 static const paper_rr_params paper_rr_defaults = {
     0.10000000000000001, 1.0, 0.84399999999999997, 0.29999999999999999, 0.29999999999999999,
@@ -87,8 +85,8 @@ static double paper_rr_k_prep(const void *vp, double *c)
     return theta;
 }
 
-/* The arguments of the closed forms' square roots, asin/acos and logs at s */
-static void paper_rr_k_reach(const void *vpp, double s, double *r)
+/* The closed forms' reach at s (square root in q1, asin/acos in q2): OK, else DOMAIN */
+static int paper_rr_k_reach(const void *vpp, double s)
 {
     const paper_rr_params *p = &((const paper_rr_prepared *)vpp)->p;
     const double rc0 = (p->l1*p->l1);
@@ -98,9 +96,10 @@ static void paper_rr_k_reach(const void *vpp, double s, double *r)
     const double rc4 = 2.0*p->w;
     const double rc5 = p->h - p->l;
     const double rc6 = -0.5*rc0 - 0.5*rc1 + (0.5)*((-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)*(-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)) + (0.5)*((-p->bx - p->d/tan(s) + p->l*rc3 - rc2*rc4 + rc3*rc5)*(-p->bx - p->d/tan(s) + p->l*rc3 - rc2*rc4 + rc3*rc5));
-    r[0] = 1.0 - (rc6*rc6)/(rc0*rc1);
-    r[1] = rc6/(p->l1*p->l2);
+    const double reach_0 = 1.0 - (rc6*rc6)/(rc0*rc1);
+    const double reach_1 = rc6/(p->l1*p->l2);
     (void)p; (void)s;
+    return !(reach_0 >= 0.0) || !(reach_1 >= -1.0 && reach_1 <= 1.0) ? CC_SCENE_DOMAIN : CC_CONE_OK;
 }
 
 /* q(s), q'(s), q''(s), and where the contacts are on their edges */
@@ -389,7 +388,7 @@ static int paper_rr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
 static const cc_scene_desc paper_rr_desc = {
-    5, 4, 3, 2, 6, 2, 2, 19, 12, 7, 10, 0, paper_rr_slide_index, paper_rr_reach_kind,
+    5, 4, 3, 2, 6, 2, 2, 19, 12, 7, 10, 0, paper_rr_slide_index,
     sizeof(paper_rr_params), offsetof(paper_rr_prepared, s_min), offsetof(paper_rr_prepared, s_max),
     offsetof(paper_rr_prepared, theta), offsetof(paper_rr_prepared, margins), offsetof(paper_rr_prepared, mg),
     offsetof(paper_rr_prepared, p), offsetof(paper_rr_prepared, c), paper_rr_k_checks, paper_rr_k_prep, paper_rr_k_reach, paper_rr_k_path, paper_rr_k_kin, paper_rr_k_phase, paper_rr_k_contacts,

@@ -11,8 +11,8 @@
 
 #include "cc_scene.h"
 
-/* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, nreach, checks, contacts, check_path */
-#define SQUEEZE_NW CC_SCENE_NW(7, 4, 4, 0, 2, 0, 16, 7, 2, 1)
+/* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, all parameters, checks, contacts, check_path */
+#define SQUEEZE_NW CC_SCENE_NW(7, 4, 4, 0, 2, 16, 7, 2, 1)
 typedef char squeeze_fits_cc_cone[(SQUEEZE_NGEN <= CC_CONE_MAX_GEN && SQUEEZE_NC <= CC_CONE_MAX_NC) ? 1 : -1];
 
 /* Contacts (edges 2i: e+, 2i + 1: e-) and the index of each sliding one's slip (or -1) */
@@ -250,7 +250,7 @@ static int squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
 
 /* The scene for the library: sizes (cc_scene_desc's order), its arrays, the fields of the prepared set, the kernels */
 static const cc_scene_desc squeeze_desc = {
-    7, 4, 2, 0, 4, 2, 0, 16, 11, 5, 7, 1, squeeze_slide_index, 0,
+    7, 4, 2, 0, 4, 2, 0, 16, 11, 5, 7, 1, squeeze_slide_index,
     sizeof(squeeze_params), offsetof(squeeze_prepared, s_min), offsetof(squeeze_prepared, s_max),
     offsetof(squeeze_prepared, theta), offsetof(squeeze_prepared, margins), offsetof(squeeze_prepared, mg),
     offsetof(squeeze_prepared, p), offsetof(squeeze_prepared, c), squeeze_k_checks, squeeze_k_prep, 0, squeeze_k_path, squeeze_k_kin, squeeze_k_phase, squeeze_k_contacts,
