@@ -95,7 +95,8 @@ FUZZ_SCENES  := $(filter-out runtime,$(notdir $(patsubst %/,%,$(dir $(wildcard g
 FUZZ_CC      := clang -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 FUZZERS      := $(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)) build/fuzz/fuzz_runtime build/fuzz/fuzz_runtime_f32
 .SECONDEXPANSION:
-$(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)): build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/$$*/$$*.c generated/$$*/$$*.h $(RUNTIME_SRC) $(RUNTIME_HDR)
+$(addprefix build/fuzz/fuzz_,$(FUZZ_SCENES)): build/fuzz/fuzz_%: fuzz/fuzz_scene.c generated/$$*/$$*.c generated/$$*/$$*.h \
+  generated/$$(subst _f32,,$$*)/$$(subst _f32,,$$*).c $(RUNTIME_SRC) $(RUNTIME_HDR)
 	@mkdir -p build/fuzz
 	$(FUZZ_CC) -DSCENE=$* -DSCENE_UPPER=$$(echo $* | tr a-z A-Z) -DSCENE_REAL=$(if $(findstring _f32,$*),float,double) \
 	  -include generated/$*/$*.h -Iruntime fuzz/fuzz_scene.c generated/$*/$*.c $(RUNTIME_SRC) -lm -o $@
@@ -104,7 +105,8 @@ build/fuzz/fuzz_runtime: fuzz/fuzz_runtime.c $(RUNTIME_SRC) $(RUNTIME_HDR) gener
 	@mkdir -p build/fuzz
 	$(FUZZ_CC) -Iruntime -Igenerated/paper_pr fuzz/fuzz_runtime.c $(RUNTIME_SRC) generated/paper_pr/paper_pr.c -lm -o $@
 
-build/fuzz/fuzz_runtime_f32: fuzz/fuzz_runtime.c $(RUNTIME_SRC) $(RUNTIME_HDR) generated/paper_pr_f32/paper_pr_f32.c generated/paper_pr_f32/paper_pr_f32.h
+build/fuzz/fuzz_runtime_f32: fuzz/fuzz_runtime.c $(RUNTIME_SRC) $(RUNTIME_HDR) generated/paper_pr_f32/paper_pr_f32.c generated/paper_pr_f32/paper_pr_f32.h \
+  generated/paper_pr/paper_pr.c generated/paper_pr/paper_pr.h
 	@mkdir -p build/fuzz
 	$(FUZZ_CC) -DFUZZ_F32 -DCC_SINGLE -Iruntime -Igenerated/paper_pr_f32 fuzz/fuzz_runtime.c $(RUNTIME_SRC) \
 	  generated/paper_pr_f32/paper_pr_f32.c -lm -o $@

@@ -6,7 +6,7 @@
 # include directories of the generated header and of the runtime's headers,
 # -DCC_SINGLE for a SINGLE (float) build, C99 without extensions (-std=c99:
 # no fused multiply-adds) and libm. The generated files go to
-# OUTPUT_DIR/NAME/ (NAME_f32/ for SINGLE), by default
+# OUTPUT_DIR/NAME/ (and NAME_f32/ for SINGLE, which compiles NAME/'s text in float), by default
 # ${CMAKE_CURRENT_BINARY_DIR}/contactgen/<target>/. Properties of <target>:
 # CONTACTGEN_PREFIX (the C prefix, NAME or NAME_f32), CONTACTGEN_DIR (the
 # generated directory).
@@ -50,7 +50,8 @@ function(contactgen_add_scene target scene)
   endif()
   set(prefix "${CMAKE_MATCH_1}")
   set(single_flag "")
-  if(ARG_SINGLE)
+  set(text_files "")
+  if(ARG_SINGLE) # NAME_f32/ compiles NAME/'s C text in float: both are written
     set(prefix "${prefix}_f32")
     set(single_flag "--single")
   endif()
@@ -60,9 +61,13 @@ function(contactgen_add_scene target scene)
     set(out "${CMAKE_CURRENT_BINARY_DIR}/contactgen/${target}")
   endif()
   set(gen "${out}/${prefix}")
+  if(ARG_SINGLE)
+    string(REGEX REPLACE "_f32$" "" _name "${prefix}")
+    set(text_files "${out}/${_name}/${_name}.c" "${out}/${_name}/${_name}.h")
+  endif()
   file(GLOB _templates CONFIGURE_DEPENDS "${CONTACTGEN_TEMPLATES_DIR}/*.j2")
   add_custom_command(
-    OUTPUT "${gen}/${prefix}.c" "${gen}/${prefix}.h"
+    OUTPUT "${gen}/${prefix}.c" "${gen}/${prefix}.h" ${text_files}
     COMMAND "${CONTACTGEN_EXECUTABLE}" generate "${scene}" --out "${out}" ${single_flag} --quiet
     DEPENDS "${scene}" ${_templates}
     COMMENT "contactgen: deriving ${prefix} from ${scene}"

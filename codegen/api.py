@@ -144,12 +144,18 @@ def header_cdef(headers, defines=(), cc=None, include_dirs=()):
     the header's own, never a hand-written copy."""
     headers = [Path(h) for h in headers]
     dirs = list(dict.fromkeys([Path(d) for d in include_dirs] + [h.parent for h in headers]))
+    # a float twin's header includes its double's from the sibling folder ("../NAME/NAME.h")
+    for h in headers:
+        for inc in re.findall(r'^\s*#\s*include\s*"([^"]*/[^"]*)"', h.read_text(), flags=re.M):
+            dirs.append((h.parent / inc).parent)
+    dirs = list(dict.fromkeys(dirs))
     with tempfile.TemporaryDirectory(prefix="contactgen-cdef-") as tmp:
         tmp = Path(tmp)
         for d in dirs:
             for h in sorted(d.glob("*.h")):
-                text = h.read_text()
-                (tmp / h.name).write_text(re.sub(r"^\s*#\s*include\s*<[^>]*>.*$", "", text, flags=re.M))
+                text = re.sub(r"^\s*#\s*include\s*<[^>]*>.*$", "", h.read_text(), flags=re.M)
+                text = re.sub(r'^(\s*#\s*include\s*")[^"]*/([^"/]*")', r"\1\2", text, flags=re.M)
+                (tmp / h.name).write_text(text)
         driver = "".join(f'#include "{h.name}"\n' for h in headers)
         cmd = [compiler(cc), "-E", "-P", "-x", "c", "-I", str(tmp)] + [f"-D{d}" for d in defines] + ["-"]
         r = subprocess.run(cmd, input=driver, capture_output=True, text=True)
@@ -191,6 +197,16 @@ def int_macros(header_text):
         except (SyntaxError, ValueError, ZeroDivisionError, RecursionError):
             continue
     return out
+
+
+def header_macros(path):
+    """int_macros of a generated header, after those of the header it includes from a
+    sibling folder (a float twin's "../NAME/NAME.h": its PFX_X are NAME's X)."""
+    path = Path(path)
+    text = path.read_text()
+    pre = [(path.parent / inc).read_text()
+           for inc in re.findall(r'^\s*#\s*include\s*"(\.\./[^"]*)"', text, flags=re.M)]
+    return int_macros("\n".join(pre + [text]))
 
 
 def _precision(header, prefix, include_dirs, cc):
@@ -328,9 +344,8 @@ class Scene:
         c, h = directory / f"{self.name}.c", directory / f"{self.name}.h"
         if not (c.is_file() and h.is_file()):
             raise FileNotFoundError(f"no generated C for {self.name!r} in {directory} ({c.name}, {h.name})")
-        header = h.read_text()
         P = self.name.upper() + "_"
-        self.macros = int_macros(header)
+        self.macros = header_macros(h)
         self.sizes = {k[len(P):]: v for k, v in self.macros.items() if k.startswith(P)}
         rt = resources.runtime_dir()
         self.single = _precision(h, self.name, [directory, rt], cc) == "float"
@@ -557,8 +572,8 @@ def _generator_digest():
 
 
 def generate(scene_file, out_root, single=False):
-    """Derive a scene and write its C into out_root/NAME/ (NAME_f32/ with single);
-    returns that directory. Scene errors raise codegen's SceneError."""
+    """Derive a scene and write its C into out_root/NAME/ (and, with single, its float
+    build into out_root/NAME_f32/); returns the directory of the precision asked for. Scene errors raise codegen's SceneError."""
     from . import emit
     from . import generate as gen
     from . import scene as scn
@@ -566,7 +581,7 @@ def generate(scene_file, out_root, single=False):
     d = gen.derive(sc)
     prefix = sc.name + ("_f32" if single else "")
     outdir = Path(out_root) / prefix
-    files, _ = emit.render(d, outdir, single=single, source=Path(scene_file).name, prefix=prefix)
+    files, _ = emit.render_scene(d, Path(out_root), sc.name, single=single, source=Path(scene_file).name)
     for path, text in files.items():
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         Path(path).write_text(text)

@@ -52,26 +52,24 @@ def source_name(scene_file):
 
 def generate_scene(scene_file, out_root, single=False, bake=False, precisions=None, log=None, source=None,
                    loaded=None):
-    """Derive one scene once and render it in each precision of `precisions` (default: float if
-    `single`, else double). Writes nothing; returns ({path: text}, derivation, template model of the
-    last rendering). `loaded`: the scene file's Scene when the caller has read it already."""
+    """Derive one scene once and render it: its C text in out_root/NAME/ (double, with its
+    report) and, for float (`single`, or True in `precisions`), out_root/NAME_f32/, which
+    compiles that same text in float. Writes nothing; returns ({path: text}, derivation,
+    template model of the double rendering). `loaded`: the scene file's Scene when the
+    caller has read it already."""
     from . import emit, generate, report, scene
     log = log or (lambda stage, seconds: None)
     t0 = time.perf_counter()
     sc = loaded if loaded is not None else scene.load(scene_file)
     log("scene file", time.perf_counter() - t0)
     d = generate.derive(sc, log=log)
-    files, mdl = {}, None
     src = source_name(scene_file if source is None else source)
-    for single in (precisions if precisions is not None else [single]):
-        t0 = time.perf_counter()
-        suffix = ("_f32" if single else "") + ("_baked" if bake else "")
-        outdir = Path(out_root) / (sc.name + suffix)
-        f, mdl = emit.render(d, outdir, single=single, bake=bake, source=src, prefix=sc.name + suffix)
-        files.update(f)
-        if not single and not bake:
-            files[outdir / f"{sc.name}_report.md"] = report.render(d, mdl, src)
-        log("printing " + ("float" if single else "double") + " C", time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    files, mdl = emit.render_scene(d, Path(out_root), sc.name, single=True in (precisions or [single]),
+                                   bake=bake, source=src)
+    if not bake:
+        files[Path(out_root) / sc.name / f"{sc.name}_report.md"] = report.render(d, mdl, src)
+    log("printing C", time.perf_counter() - t0)
     return files, d, mdl
 
 
@@ -175,7 +173,7 @@ def cmd_generate(args):
     names, loaded = {}, {}
     for sf in args.scenes:  # refuse two scenes that write the same directory before deriving either
         sc = loaded[sf] = scene.load(sf)
-        for suffix in ((["", "_f32"] if args.both else ["_f32" if args.single else ""])):
+        for suffix in ((["", "_f32"] if args.both or args.single else [""])):
             d = sc.name + suffix + ("_baked" if args.bake else "")
             if d in names:
                 raise SceneError(sf, "scene.name", f"{sc.name!r}: {names[d]} writes {out / d} too in this call")

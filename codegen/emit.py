@@ -1,5 +1,6 @@
 """Derivation -> plain data for the templates -> C files (byte-identical for the same input)."""
 
+import re
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Callable
@@ -133,13 +134,15 @@ class TemplateModel:
     title: str
     pfx: str
     PFX: str
-    real: str  # "double" or "float"
+    twin: str  # the prefix of the float build that compiles this double text (NAME_f32[_baked]), or ""
+    real: str  # "double" or "float": the header's type (the .c's is cc_real)
     single: bool
     bake: bool
-    lit: Callable[[float], str]  # a number as a C literal of the precision
+    lit: Callable[[float], str]  # a number as a C literal of either precision (CC_R(x))
     params: list[ParamView]
     coords: list[str]
     param_fields: list[str]  # the NAME_params body
+    param_macro: list[str]  # its fields as NAME_PARAM_FIELDS(R)'s lines (a float twin's too)
     default_rows: list[str]  # its initializer
     check_rows: list[str]  # the checks kernel's assignments
     nq: int
@@ -162,6 +165,7 @@ class TemplateModel:
     hoisted: list[str]  # NAME_prepare's parameter-only terms
     kin_tail: list[str]  # the kinematics kernel's tests and its status
     blocks: dict[str, list[str]]  # each CSE'd block's C lines
+    voids: dict[str, str]  # per kernel, the (void) of the arguments its lines do not use
     ops: dict[str, int]  # each block's operation count (the report)
     check_path: bool
     internal_moving: bool
@@ -223,6 +227,12 @@ def _reach_conds(reach_kinds, lit):
     return [tests[k].format(i=i) for i, k in enumerate(reach_kinds)]
 
 
+def _voids(lines, names):
+    """`(void)x;` for each of the kernel's arguments `names` its lines do not use."""
+    text = "\n".join(lines)
+    return " ".join(f"(void){n};" for n in names if not re.search(rf"\b{n}\b", text))
+
+
 def _kin_tests(outputs, ntau, reach_kinds, params, lit, ctype):
     """The kinematics kernel's last lines: DOMAIN where a closed form is out of
     its reach or a contact is off its edge (tau_j outside [0, 1]), SINGULAR where
@@ -244,7 +254,6 @@ def _kin_tests(outputs, ntau, reach_kinds, params, lit, ctype):
             cur = f"{cur} + {piece}" if cur else piece
     rows.append(cur)
     lines.append(f"const {ctype} sum = " + "\n        ".join(rows) + ";")
-    lines.append("(void)p; (void)s; (void)c;")
     status = "isfinite(sum) ? CC_CONE_OK : CC_CONE_SINGULAR"
     if conds:
         status = "(" + " || ".join(conds) + ")\n        ? CC_SCENE_DOMAIN : " + status
@@ -252,11 +261,14 @@ def _kin_tests(outputs, ntau, reach_kinds, params, lit, ctype):
     return lines
 
 
-def model(d, single=False, bake=False, source="scene.toml", prefix=None):
+def model(d, single=False, bake=False, source="scene.toml", prefix=None, twin=None):
     sc, kin, ph, cone = d.scene, d.kin, d.phase, d.cone
-    ctype = "float" if single else "double"
+    # the header's type is the precision's; the .c is one text for both (cc_real, CC_R(x),
+    # CC_SIN: runtime/cc_real.h), so a float build can be the double text compiled in float
+    real = "float" if single else "double"
+    ctype = "cc_real"
     names = {S: "s"}
-    printer = CPrinter(names, single=single)
+    printer = CPrinter(names, neutral=True)
     for p in sc.params:
         names[sc.symbols[p.name]] = printer._lit(p.default) if bake else f"p->{p.name}"
     for i, v in enumerate(ph.q):
@@ -274,8 +286,8 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     blocks["reach"] = Block(printer, [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)],
                             ctype, "rc")
     if reach:
-        blocks["reach"].lines += ["(void)p; (void)s;",
-                                  "return " + " || ".join(_reach_conds([k for _, k, _ in reach], lit))
+        blocks["reach"].lines += [x for x in [_voids(blocks["reach"].lines, ["p", "s"])] if x]
+        blocks["reach"].lines += ["return " + " || ".join(_reach_conds([k for _, k, _ in reach], lit))
                                   + " ? CC_SCENE_DOMAIN : CC_CONE_OK;"]
     reach_kinds = [ReachView(f"{REACH_WHY[k]} in {n}") for _, k, n in reach]
     outs = [(f"q[{i}]", e) for i, e in enumerate(d.path.q)]
@@ -312,6 +324,8 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
     blocks["kin"].lines += _gram_lines(printer, [e for _, e in fused[:3 * m]], m, ctype)
     kin_tail = _kin_tests(fused[:nk], len(taus), [k for _, k, _ in reach], set(params), lit, ctype)
+    v = _voids(blocks["kin"].lines + blocks["kin"].hoisted + kin_tail, ["p", "s", "c"])
+    kin_tail[-1:-1] = [v] if v else []
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     outs += [(f"normal[{i}][{j}]", ck.n[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     blocks["contacts"] = Block(printer, outs, ctype, "ct")
@@ -354,31 +368,68 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None):
     # margin_fmax (the force cap, cc_lp.h) last and outside `all`: +inf is allowed (no cap)
     defaults = [lit(p.default) for p in sc.params] + [lit(0)] * (2 + len(delta_fields) + len(margins))
     field_rows = _rows(all_fields + ["margin_fmax"])
-    param_fields = [f"{ctype} {field_rows[0]}"] + [f"    {r}" for r in field_rows[1:]]
+    param_fields = [f"{real} {field_rows[0]}"] + [f"    {r}" for r in field_rows[1:]]
     param_fields[-1] += ";"
+    # the same fields as a macro of the type, where a float twin shares them
+    param_macro = [f"    {r} \\" for r in ["R " + field_rows[0]] + [f"    {r}" for r in field_rows[1:]]]
+    param_macro[-1] = param_macro[-1][:-2] + ";"
     desc_sizes = [nq, m, len(sc.contacts), len(slide), K, len(taus), len(reach), nall, nparams, npos, len(checks),
                   int(check_path)]
     nw_args = [nq, m, K, len(slide), len(taus), nall, len(checks), len(sc.contacts), int(check_path)]
+    voids = {"cases": _voids([ln for c in cases for ln in c.block] + [f"i == {len(cases) - 1}"] * bool(cases),
+                             ["i", "p", "start", "goal"]),
+             "prep": _voids(blocks["kin"].hoisted + blocks["theta"].lines, ["p"]),
+             "path": _voids(blocks["path"].lines + blocks["tau"].lines, ["p", "s", "tau"]),
+             "phase": _voids(blocks["phase"].lines, ["p", "q", "dq", "ddq"]),
+             "contacts": _voids(blocks["contacts"].lines, ["p", "q"])}
     return TemplateModel(
-        version=__version__, source=source, title=sc.title, pfx=pfx, PFX=pfx.upper(), real=ctype,
+        version=__version__, source=source, title=sc.title, pfx=pfx, PFX=pfx.upper(), real=real,
+        twin=twin or "",
         single=single, bake=bake, lit=lit,
         params=[ParamView(p.name, lit(p.default), p.doc) for p in sc.params], coords=list(d.path.names),
-        param_fields=param_fields, default_rows=_rows(defaults), check_rows=_rows(check_lines, sep=""),
+        param_fields=param_fields, param_macro=param_macro, default_rows=_rows(defaults), check_rows=_rows(check_lines, sep=""),
         nq=nq, nr=nr, nc=m, ncontact=len(sc.contacts), nslide=len(slide), ngen=K, fa_rows=fa_rows,
         ntau=len(taus), ncases=len(cases), desc_sizes=desc_sizes, nw_args=nw_args,
         contacts=contacts, reach=reach_kinds, margins=margins, cases=cases, checks=[name for name, _ in checks],
         nhoist=len(blocks["kin"].hoisted), hoisted=blocks["kin"].hoisted, kin_tail=kin_tail,
-        blocks={k: b.lines for k, b in blocks.items()}, ops={k: b.ops for k, b in blocks.items()}, check_path=check_path,
+        blocks={k: b.lines for k, b in blocks.items()}, voids=voids, ops={k: b.ops for k, b in blocks.items()}, check_path=check_path,
         internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]),
     )
 
 
-def render(d, outdir, single=False, bake=False, source="scene.toml", prefix=None):
+def render(d, outdir, single=False, bake=False, source="scene.toml", prefix=None, twin_of=None, twin=None):
+    """The scene's .h and .c ({outdir}/{prefix}.h, .c). With `single` and `twin_of` (the
+    prefix of the double rendering in a sibling folder) the float build is that double
+    text compiled in float: a header of aliases and a .c that includes the double one.
+    `twin` (double): that float build's prefix, for the double text's few lines for it."""
     env = environment()
-    mdl = model(d, single=single, bake=bake, source=source, prefix=prefix)
+    mdl = model(d, single=single, bake=bake, source=source, prefix=prefix, twin=twin)
     outdir = Path(outdir)
     files = {}
-    for tpl, ext in (("scene.h.j2", ".h"), ("scene.c.j2", ".c")):
-        text = env.get_template(tpl).render(template=tpl, **mdl.context())
-        files[outdir / f"{mdl.pfx}{ext}"] = text
+    if single:  # the float build is always the double text compiled in float
+        if not twin_of:
+            raise ValueError("a float rendering needs the double text it compiles (twin_of)")
+        dh = env.get_template("scene.h.j2").render(template="scene.h.j2", **model(
+            d, bake=bake, source=source, prefix=twin_of, twin=prefix).context())
+        ctx = dict(mdl.context(), dpfx=twin_of, DPFX=twin_of.upper(),
+                   constants=re.findall(rf"^#define {twin_of.upper()}_(\w+) ", dh, re.M))
+        pairs = (("twin.h.j2", ".h"), ("twin.c.j2", ".c"))
+    else:
+        ctx, pairs = mdl.context(), (("scene.h.j2", ".h"), ("scene.c.j2", ".c"))
+    for tpl, ext in pairs:
+        files[outdir / f"{mdl.pfx}{ext}"] = env.get_template(tpl).render(template=tpl, **ctx)
+    return files, mdl
+
+
+def render_scene(d, out_root, name, single=False, bake=False, source="scene.toml"):
+    """A scene's files: out_root/NAME[_baked]/ holds its C text (double) and, with
+    `single`, out_root/NAME_f32[_baked]/ the float build of that same text. Returns
+    ({path: text}, the double rendering's template model)."""
+    suffix = "_baked" if bake else ""
+    dname, fname = name + suffix, name + "_f32" + suffix
+    files, mdl = render(d, Path(out_root) / dname, bake=bake, source=source, prefix=dname,
+                        twin=fname if single else None)
+    if single:
+        files.update(render(d, Path(out_root) / fname, single=True, bake=bake, source=source, prefix=fname,
+                            twin_of=dname)[0])
     return files, mdl

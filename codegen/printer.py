@@ -3,6 +3,8 @@
 - integer powers become products (x*x, 1.0/(x*x*x)); never pow(x, 2)
 - pi and other constants are literals (M_PI is not C99)
 - single precision: literals get an f suffix and sinf/cosf/sqrtf are used
+- neutral (the generated scenes): one text for both precisions, literals as
+  CC_R(x) and calls as CC_SIN(...) (runtime/cc_real.h: x or xf, sin or sinf)
 - symbols are mapped to C lvalues (p->w, q[2], ...) by the caller
 """
 
@@ -15,16 +17,20 @@ FUNCS = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "l
 
 
 class CPrinter(C99CodePrinter):
-    def __init__(self, names, single=False):
+    def __init__(self, names, single=False, neutral=False):
         super().__init__({"strict": False, "math_macros": {}})
         self.names = names  # sympy Symbol -> C text
-        self.single = single
+        self.single = single and not neutral
+        self.neutral = neutral
 
     # -- spelling of numbers --------------------------------------------------
     def _lit(self, v):
-        txt = ("%.9g" if self.single else "%.17g") % float(v)
+        # neutral: the shortest text that reads back as the same double (repr)
+        txt = repr(float(v)) if self.neutral else ("%.9g" if self.single else "%.17g") % float(v)
         if "e" not in txt and "." not in txt and "inf" not in txt and "nan" not in txt:
             txt += ".0"
+        if self.neutral:
+            return f"CC_R({txt})"  # parenthesised: a baked -2.2 negated is -(-2.2)
         return txt + ("f" if self.single else "")
 
     def _print_Float(self, expr):
@@ -61,8 +67,8 @@ class CPrinter(C99CodePrinter):
 
     # -- functions -------------------------------------------------------------
     def _fn(self, name, *args):
-        suffix = "f" if self.single else ""
-        return f"{name}{suffix}({', '.join(self._print(a) for a in args)})"
+        name = "CC_" + name.upper() if self.neutral else name + ("f" if self.single else "")
+        return f"{name}({', '.join(self._print(a) for a in args)})"
 
     def _print_Function(self, expr):
         name = type(expr).__name__

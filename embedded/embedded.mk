@@ -51,7 +51,7 @@ INC      := -Iruntime -Igenerated/paper_pr -Igenerated/paper_pr_f32
 # no heap: any reference to an allocator becomes an undefined __wrap_* symbol
 NOHEAP   := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
 # the float runtime, when runtime/cc_phase.h has it (else: double integrator)
-CC_SINGLE_FLAG := $(shell grep -q 'ifdef CC_SINGLE' runtime/cc_phase.h 2>/dev/null && echo -DCC_SINGLE)
+CC_SINGLE_FLAG := -DCC_SINGLE
 
 # (the QEMU machines QM_* are also in embedded/targets.py, for the tests and
 # bench/bench_embedded.py: keep the two in step)
@@ -81,6 +81,7 @@ RT_C     := $(wildcard runtime/cc_*.c)
 RT_OBJ    := $(notdir $(RT_SRC:.c=.o))
 SCENE_f32 := generated/paper_pr_f32/paper_pr_f32.c
 SCENE_f64 := generated/paper_pr/paper_pr.c
+SCENE_TEXT := $(SCENE_f64) $(SCENE_f64:.c=.h) # the float build compiles the double's text
 DEF_f32   := -DEMB_F32 $(CC_SINGLE_FLAG)
 DEF_f64   :=
 SCENE_mix := $(SCENE_f32)
@@ -104,7 +105,7 @@ host: $(HOSTS)
 # ---- targets: one object per module (-fstack-usage, call graph), then link
 # $(1) = m4f|m33|rv32, $(2) = f32|f64|mix
 define XBUILD
-$(OUT)/$(1)_$(2)/scene.o: $(SCENE_$(2)) $(SCENE_$(2):.c=.h) $(RT_H) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
+$(OUT)/$(1)_$(2)/scene.o: $(SCENE_$(2)) $(SCENE_$(2):.c=.h) $(SCENE_TEXT) $(RT_H) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
 $(OUT)/$(1)_$(2)/cc_%.o: runtime/cc_%.c $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/$(1)_$(2)/.d
 	$(CC_$(1)) $(MCU_$(1)) $(WARN) $(XFLAGS) $(INC) $(DEF_$(2)) -fstack-usage -fcallgraph-info=su -c $$< -o $$@
@@ -119,9 +120,9 @@ $(foreach b,$(BUILDS),$(eval $(call XBUILD,$(firstword $(subst _, ,$(b))),$(last
 # ---- the firmware example (float; no stdio): flash of bounds + integrator
 FWC = $(XCC) $(MCU_m4f) $(WARN) -$(1) $(XFLAGS) $(INC) $(CC_SINGLE_FLAG) -fstack-usage -fcallgraph-info=su
 define FWBUILD
-$(OUT)/fw_$(1)/fw_example.o: embedded/fw_example.c $(RT_H) generated/paper_pr_f32/paper_pr_f32.h embedded/embedded.mk | $(OUT)/fw_$(1)/.d
+$(OUT)/fw_$(1)/fw_example.o: embedded/fw_example.c $(RT_H) generated/paper_pr_f32/paper_pr_f32.h $(SCENE_TEXT) embedded/embedded.mk | $(OUT)/fw_$(1)/.d
 	$(FWC) -c $$< -o $$@
-$(OUT)/fw_$(1)/scene.o: $(SCENE_f32) generated/paper_pr_f32/paper_pr_f32.h $(RT_H) embedded/embedded.mk | $(OUT)/fw_$(1)/.d
+$(OUT)/fw_$(1)/scene.o: $(SCENE_f32) generated/paper_pr_f32/paper_pr_f32.h $(SCENE_TEXT) $(RT_H) embedded/embedded.mk | $(OUT)/fw_$(1)/.d
 	$(FWC) -c $$< -o $$@
 $(OUT)/fw_$(1)/cc_%.o: runtime/cc_%.c $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/fw_$(1)/.d
 	$(FWC) -c $$< -o $$@

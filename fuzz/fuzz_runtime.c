@@ -29,8 +29,7 @@
 #define paper_pr_controls paper_pr_f32_controls
 #define paper_pr_case paper_pr_f32_case
 #define paper_pr_range paper_pr_f32_range
-#define PAPER_PR_MAX_INTERVALS PAPER_PR_F32_MAX_INTERVALS
-#define PAPER_PR_NQ_R PAPER_PR_F32_NQ_R
+/* the sizes (PAPER_PR_MAX_INTERVALS, PAPER_PR_NQ_R) come with paper_pr_f32.h: it includes paper_pr.h */
 typedef float real;
 #else
 #include "paper_pr.h"

@@ -29,23 +29,10 @@ extern "C" {
 /* ---- precision: one typedef ------------------------------------------
  * Define CC_SINGLE (e.g. -DCC_SINGLE) to build the runtime in float; the
  * callbacks then take and return float (use a float build of the scene,
- * e.g. generated/paper_pr_f32).  CC_R(x) spells a literal in cc_real. */
+ * e.g. generated/paper_pr_f32).  CC_R(x) spells a literal in cc_real (cc_real.h). */
 #include "cc_real.h"
 #if defined(CC_SINGLE) ? !CC_REAL_IS_FLOAT : CC_REAL_IS_FLOAT
 #error "cc_phase.h and cc_cone.h are included with different precisions (CC_SINGLE)"
-#endif
-#ifdef CC_SINGLE
-#define CC_R(x) (x##f)
-#define CC_FABS fabsf
-#define CC_SQRT sqrtf
-#define CC_FLOOR floorf
-#define CC_EPS 1.1920929e-07f      /* FLT_EPSILON */
-#else
-#define CC_R(x) (x)
-#define CC_FABS fabs
-#define CC_SQRT sqrt
-#define CC_FLOOR floor
-#define CC_EPS 2.220446049250313e-16 /* DBL_EPSILON */
 #endif
 
 #define CC_MAX_INTERVALS 3   /* admissible s_ddot set: at most 3 intervals */

@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parent.parent)]
 import test_cc_cone as tc  # noqa: E402
+from codegen import api  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build" / "tests" / "bounds_cache"
@@ -257,8 +258,7 @@ def test_paper_plans_every_call_and_the_plans_are_bitwise_the_same():
 @pytest.mark.parametrize("scene", ["paper_pr", "paper_pr_f32", "paper_rr", "squeeze"])
 def test_every_scene_cached_walk_is_bitwise_the_prepared(scene):
     hdr = ROOT / "generated" / scene / f"{scene}.h"
-    text = hdr.read_text()
-    ncases = int(text.split(f"#define {scene.upper()}_NCASES")[1].split()[0])
+    ncases = api.header_macros(hdr)[f"{scene.upper()}_NCASES"]
     real = "float" if scene.endswith("_f32") else "double"
     out = build(f"walk_{scene}", WALK_C, [f"-DSCENE={scene}", f"-DNCASES={ncases}", f"-DSREAL={real}",
                                           "-include", str(hdr), f"-Igenerated/{scene}",

@@ -33,7 +33,8 @@ def test_checked_in_generated_code_is_not_stale(scene_file, precisions):
     files, _, _ = cli.generate_scene(scene_file, ROOT / "generated", precisions=precisions,
                                      source=scene_file.relative_to(ROOT).as_posix())
     stem = scene_file.stem
-    expect = ({f"{stem}.c", f"{stem}.h", f"{stem}_report.md"} if False in precisions else set()) | \
+    # the C text and its report always; the float build (compiling that text) with float
+    expect = {f"{stem}.c", f"{stem}.h", f"{stem}_report.md"} | \
              ({f"{stem}_f32.c", f"{stem}_f32.h"} if True in precisions else set())
     assert {p.name for p in files} == expect
     for path, text in files.items():
@@ -77,8 +78,34 @@ def test_float_build_has_no_double_anywhere(tmp_path):
                                          "-I", str(ROOT / "runtime"), "-c", str(src),
                                          "-o", str(tmp_path / "f.o")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    text = src.read_text()
-    assert "double" not in text, "the float build mentions double"
+    # the float build compiles the double's text (one text for both precisions), which
+    # spells no type but cc_real: `double` only in its #error for a float compile
+    text = (ROOT / "generated" / "paper_pr" / "paper_pr.c").read_text()
+    assert [ln for ln in text.splitlines() if "double" in ln and not ln.startswith("#error")] == []
+    if shutil.which("arm-none-eabi-gcc") and shutil.which("arm-none-eabi-nm"):
+        # on the Cortex-M4F (single-precision FPU) any double would call the soft-float library
+        obj = tmp_path / "m4f.o"
+        r = subprocess.run(["arm-none-eabi-gcc"] + WARN + COMPILERS[2][1] + ["-I", str(ROOT / "runtime"), "-c",
+                                                                            str(src), "-o", str(obj)],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        syms = subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], capture_output=True, text=True).stdout.split()
+        assert "sinf" in syms and not [x for x in syms if x.startswith(("__aeabi_d", "__aeabi_f2d"))
+                                       or x in ("sin", "cos", "sqrt", "asin", "atan2")], syms
+
+
+@pytest.mark.parametrize("scene_file", SCENES, ids=lambda p: p.stem)
+def test_baked_scenes_in_both_precisions_compile_without_warnings(scene_file, tmp_path):
+    """--bake prints the parameters as literals: a negative one negated is -(-2.2), not
+    --2.2 (paper_rr's bx = -2.2 made C that did not compile until the literals were
+    parenthesised)."""
+    subprocess.run([sys.executable, "-m", "codegen", "generate", "--bake", "--both", "-q", "--out", str(tmp_path),
+                    str(scene_file)], check=True)
+    for cc in [c for c in ("gcc", "clang") if shutil.which(c)]:
+        for src in sorted(tmp_path.glob("*/*.c")):
+            r = subprocess.run([cc] + WARN + ["-I", str(ROOT / "runtime"), "-c", str(src), "-o", str(tmp_path / "x.o")],
+                               capture_output=True, text=True)
+            assert r.returncode == 0, f"{cc} on {src.name}:\n{r.stderr}"
 
 
 def test_generated_c_uses_no_heap_no_pow_no_globals():

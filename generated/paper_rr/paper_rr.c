@@ -22,28 +22,27 @@ typedef char paper_rr_fits_cc_cone[(PAPER_RR_NGEN <= CC_CONE_MAX_GEN && PAPER_RR
 static const int paper_rr_slide_index[PAPER_RR_NCONTACT] = { 0, 1, -1 };
 /* The defaults: w, l, d, h, alpha, m, g, bx, by, l1, l2, Theta, then the margins (0) */
 static const paper_rr_params paper_rr_defaults = {
-    0.10000000000000001, 1.0, 0.84399999999999997, 0.29999999999999999, 0.29999999999999999,
-    1.0, 9.8100000000000005, -2.2000000000000002, 0.59999999999999998, 1.2, 1.2, 20.0, 0.0,
-    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    CC_R(0.1), CC_R(1.0), CC_R(0.844), CC_R(0.3), CC_R(0.3), CC_R(1.0), CC_R(9.81),
+    CC_R(-2.2), CC_R(0.6), CC_R(1.2), CC_R(1.2), CC_R(20.0), CC_R(0.0), CC_R(0.0),
+    CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.0)
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
-static void paper_rr_k_cases(int i, paper_rr_params *p, double *start, double *goal)
+static void paper_rr_k_cases(int i, paper_rr_params *p, cc_real *start, cc_real *goal)
 {
     if (i == 0) { /* fig3: h = 0.3 l, from rest at theta = 0.7 to rest at pi/2 */
-        p->h = 0.29999999999999999*p->l; start[0] = 0.69999999999999996; start[1] = 0.0;
-        goal[0] = (0.5)*3.1415926535897931; goal[1] = 0.0;
+        p->h = CC_R(0.3)*p->l; start[0] = CC_R(0.7); start[1] = CC_R(0.0);
+        goal[0] = (CC_R(0.5))*CC_R(3.141592653589793); goal[1] = CC_R(0.0);
     }
     if (i == 1) { /* fig4: h = l, from rest at theta = pi/3 to rest at pi/2 */
-        p->h = p->l; start[0] = ((1.0/3.0))*3.1415926535897931; start[1] = 0.0;
-        goal[0] = (0.5)*3.1415926535897931; goal[1] = 0.0;
+        p->h = p->l; start[0] = ((CC_R(1.0)/CC_R(3.0)))*CC_R(3.141592653589793); start[1] = CC_R(0.0);
+        goal[0] = (CC_R(0.5))*CC_R(3.141592653589793); goal[1] = CC_R(0.0);
     }
-    (void)i; (void)p; (void)start; (void)goal;
 }
 
 /* Every parameter (finite), then mass, inertia, bound, positive parameter w, positive parameter l, positive parameter l1, positive parameter l2, friction of contact A, friction of contact B, friction of contact C (positive, then friction angles),
  * the least normal force of each contact, and the path's range */
-static void paper_rr_k_checks(const void *vp, double *all, double *v, double *fmin, double *range)
+static void paper_rr_k_checks(const void *vp, cc_real *all, cc_real *v, cc_real *fmin, cc_real *range)
 {
     const paper_rr_params *p = (const paper_rr_params *)vp;
     all[0] = p->w; all[1] = p->l; all[2] = p->d; all[3] = p->h; all[4] = p->alpha;
@@ -51,183 +50,180 @@ static void paper_rr_k_checks(const void *vp, double *all, double *v, double *fm
     all[10] = p->l2; all[11] = p->Theta; all[12] = p->margin_delta;
     all[13] = p->margin_delta_A; all[14] = p->margin_delta_B; all[15] = p->margin_delta_C;
     all[16] = p->margin_fmin_A; all[17] = p->margin_fmin_B; all[18] = p->margin_fmin_C;
-    v[0] = p->m; v[1] = ((1.0/3.0))*p->m*((p->l*p->l) + (p->w*p->w)); v[2] = p->Theta;
-    v[3] = p->w; v[4] = p->l; v[5] = p->l1; v[6] = p->l2; v[7] = p->alpha; v[8] = p->alpha;
-    v[9] = p->alpha; fmin[0] = p->margin_fmin_A; fmin[1] = p->margin_fmin_B;
-    fmin[2] = p->margin_fmin_C;
+    v[0] = p->m; v[1] = ((CC_R(1.0)/CC_R(3.0)))*p->m*((p->l*p->l) + (p->w*p->w));
+    v[2] = p->Theta; v[3] = p->w; v[4] = p->l; v[5] = p->l1; v[6] = p->l2; v[7] = p->alpha;
+    v[8] = p->alpha; v[9] = p->alpha; fmin[0] = p->margin_fmin_A;
+    fmin[1] = p->margin_fmin_B; fmin[2] = p->margin_fmin_C;
     /* the path's range (read once the checks pass) */
-    range[0] = asin((0.5)*p->d/p->l);
-    range[1] = (0.5)*3.1415926535897931;
+    range[0] = CC_ASIN((CC_R(0.5))*p->d/p->l);
+    range[1] = (CC_R(0.5))*CC_R(3.141592653589793);
 }
 
 /* The kinematics' terms that depend on the parameters alone, and Theta */
-static double paper_rr_k_prep(const void *vp, double *c)
+static cc_real paper_rr_k_prep(const void *vp, cc_real *c)
 {
     const paper_rr_params *p = (const paper_rr_params *)vp;
     c[0] = -p->by;
     c[1] = p->h - p->l;
     c[2] = (p->l1*p->l1);
     c[3] = (p->l2*p->l2);
-    c[4] = 1.0/(c[2]*c[3]);
-    c[5] = (1.0/(p->l1));
-    c[6] = (1.0/(p->l2));
-    c[7] = 2.0*p->d;
-    c[8] = (1.0/(p->m));
-    c[9] = sin(p->alpha);
-    c[10] = cos(p->alpha);
+    c[4] = CC_R(1.0)/(c[2]*c[3]);
+    c[5] = (CC_R(1.0)/(p->l1));
+    c[6] = (CC_R(1.0)/(p->l2));
+    c[7] = CC_R(2.0)*p->d;
+    c[8] = (CC_R(1.0)/(p->m));
+    c[9] = CC_SIN(p->alpha);
+    c[10] = CC_COS(p->alpha);
     c[11] = (p->l*p->l);
-    c[12] = 3.0*c[8]/(c[11] + (p->w*p->w));
+    c[12] = CC_R(3.0)*c[8]/(c[11] + (p->w*p->w));
     c[13] = c[8]*c[9];
     c[14] = c[8]*c[10];
-    c[15] = 4.0*c[11];
-    const double theta = p->Theta;
-    (void)p; /* unused where the parameters are baked */
+    c[15] = CC_R(4.0)*c[11];
+    const cc_real theta = p->Theta;
     return theta;
 }
 
 /* The closed forms' reach at s (square root in q1, asin/acos in q2): OK, else DOMAIN */
-static int paper_rr_k_reach(const void *vpp, double s)
+static int paper_rr_k_reach(const void *vpp, cc_real s)
 {
     const paper_rr_params *p = &((const paper_rr_prepared *)vpp)->p;
-    const double rc0 = (p->l1*p->l1);
-    const double rc1 = (p->l2*p->l2);
-    const double rc2 = sin(s);
-    const double rc3 = cos(s);
-    const double rc4 = 2.0*p->w;
-    const double rc5 = p->h - p->l;
-    const double rc6 = -0.5*rc0 - 0.5*rc1 + (0.5)*((-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)*(-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)) + (0.5)*((-p->bx - p->d/tan(s) + p->l*rc3 - rc2*rc4 + rc3*rc5)*(-p->bx - p->d/tan(s) + p->l*rc3 - rc2*rc4 + rc3*rc5));
-    const double reach_0 = 1.0 - (rc6*rc6)/(rc0*rc1);
-    const double reach_1 = rc6/(p->l1*p->l2);
-    (void)p; (void)s;
-    return !(reach_0 >= 0.0) || !(reach_1 >= -1.0 && reach_1 <= 1.0) ? CC_SCENE_DOMAIN : CC_CONE_OK;
+    const cc_real rc0 = (p->l1*p->l1);
+    const cc_real rc1 = (p->l2*p->l2);
+    const cc_real rc2 = CC_SIN(s);
+    const cc_real rc3 = CC_COS(s);
+    const cc_real rc4 = CC_R(2.0)*p->w;
+    const cc_real rc5 = p->h - p->l;
+    const cc_real rc6 = -CC_R(0.5)*rc0 - CC_R(0.5)*rc1 + (CC_R(0.5))*((-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)*(-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)) + (CC_R(0.5))*((-p->bx - p->d/CC_TAN(s) + p->l*rc3 - rc2*rc4 + rc3*rc5)*(-p->bx - p->d/CC_TAN(s) + p->l*rc3 - rc2*rc4 + rc3*rc5));
+    const cc_real reach_0 = CC_R(1.0) - (rc6*rc6)/(rc0*rc1);
+    const cc_real reach_1 = rc6/(p->l1*p->l2);
+    return !(reach_0 >= CC_R(0.0)) || !(reach_1 >= CC_R(-1.0) && reach_1 <= CC_R(1.0)) ? CC_SCENE_DOMAIN : CC_CONE_OK;
 }
 
 /* q(s), q'(s), q''(s), and where the contacts are on their edges */
-static void paper_rr_k_path(const void *vpp, double s, double *q, double *dq, double *ddq, double *tau)
+static void paper_rr_k_path(const void *vpp, cc_real s, cc_real *q, cc_real *dq, cc_real *ddq, cc_real *tau)
 {
     const paper_rr_params *p = &((const paper_rr_prepared *)vpp)->p;
-    const double pa0 = sin(s);
-    const double pa1 = pa0*p->w;
-    const double pa2 = cos(s);
-    const double pa3 = p->l*pa2;
-    const double pa4 = pa2/pa0;
-    const double pa5 = p->d*pa4;
-    const double pa6 = -pa3 + pa5;
-    const double pa7 = p->l*pa0;
-    const double pa8 = pa2*p->w;
-    const double pa9 = pa7 + pa8;
-    const double pa10 = p->h - p->l;
-    const double pa11 = pa0*pa10;
-    const double pa12 = pa11 + pa7 + 2.0*pa8;
-    const double pa13 = -p->by + pa12;
-    const double pa14 = pa10*pa2;
-    const double pa15 = 2.0*pa1;
-    const double pa16 = -p->bx + pa14 - pa15 - pa6;
-    const double pa17 = (p->l1*p->l1);
-    const double pa18 = (1.0/(pa17));
-    const double pa19 = (p->l2*p->l2);
-    const double pa20 = (pa13*pa13);
-    const double pa21 = (pa16*pa16);
-    const double pa22 = -0.5*pa17 - 0.5*pa19 + (0.5)*pa20 + (0.5)*pa21;
-    const double pa23 = (pa22*pa22);
-    const double pa24 = -pa18*pa23/pa19 + 1.0;
-    const double pa25 = sqrt(pa24);
-    const double pa26 = p->l2*pa25;
-    const double pa27 = (1.0/(p->l1));
-    const double pa28 = pa22*pa27;
-    const double pa29 = p->l1 + pa28;
-    const double pa30 = (1.0/(p->l2));
-    const double pa31 = (pa2*pa2);
-    const double pa32 = (1.0/(pa0*pa0));
-    const double pa33 = -pa1 + pa3;
-    const double pa34 = pa14 - pa15 + pa3;
-    const double pa35 = pa20 + pa21;
-    const double pa36 = (1.0/(pa35));
-    const double pa37 = pa34*pa36;
-    const double pa38 = -pa13;
-    const double pa39 = p->d*pa31*pa32 + p->d - pa12;
-    const double pa40 = pa36*pa39;
-    const double pa41 = -4.0*pa1 + 2.0*pa14 + 2.0*pa3;
-    const double pa42 = pa13*pa41;
-    const double pa43 = 2.0*pa11 + 2.0*pa7 + 4.0*pa8;
-    const double pa44 = 2.0*p->d*pa31*pa32 + 2.0*p->d - pa43;
-    const double pa45 = pa16*pa44;
-    const double pa46 = (0.5)*pa42 + (0.5)*pa45;
-    const double pa47 = pa27*pa46;
-    const double pa48 = pa19*pa24 + (pa29*pa29);
-    const double pa49 = (1.0/(pa48));
-    const double pa50 = pa26*pa49;
-    const double pa51 = pa42 + pa45;
-    const double pa52 = pa22*pa51;
-    const double pa53 = pa18*pa52;
-    const double pa54 = pa30/pa25;
-    const double pa55 = pa29*pa49;
-    const double pa56 = pa54*pa55;
-    const double pa57 = (0.5)*pa56;
-    const double pa58 = 2.0*p->d;
-    const double pa59 = (pa2*pa2*pa2)/(pa0*pa0*pa0);
-    const double pa60 = pa4*pa58 + pa58*pa59;
-    const double pa61 = -pa51/(pa35*pa35);
-    const double pa62 = pa34*pa41;
-    const double pa63 = -pa13*pa43;
-    const double pa64 = pa39*pa44;
-    const double pa65 = pa16*(-4.0*p->d*pa59 - pa41 - 4.0*pa5);
-    const double pa66 = pa27*((0.5)*pa62 + (0.5)*pa63 + (0.5)*pa64 + (0.5)*pa65);
-    const double pa67 = 1.0/((p->l2*p->l2*p->l2)*(sqrt(pa24)*pa24));
-    const double pa68 = (0.5)*pa46;
-    const double pa69 = (pa18*pa22*pa51 - 2.0*pa29*pa47)/(pa48*pa48);
+    const cc_real pa0 = CC_SIN(s);
+    const cc_real pa1 = pa0*p->w;
+    const cc_real pa2 = CC_COS(s);
+    const cc_real pa3 = p->l*pa2;
+    const cc_real pa4 = pa2/pa0;
+    const cc_real pa5 = p->d*pa4;
+    const cc_real pa6 = -pa3 + pa5;
+    const cc_real pa7 = p->l*pa0;
+    const cc_real pa8 = pa2*p->w;
+    const cc_real pa9 = pa7 + pa8;
+    const cc_real pa10 = p->h - p->l;
+    const cc_real pa11 = pa0*pa10;
+    const cc_real pa12 = pa11 + pa7 + CC_R(2.0)*pa8;
+    const cc_real pa13 = -p->by + pa12;
+    const cc_real pa14 = pa10*pa2;
+    const cc_real pa15 = CC_R(2.0)*pa1;
+    const cc_real pa16 = -p->bx + pa14 - pa15 - pa6;
+    const cc_real pa17 = (p->l1*p->l1);
+    const cc_real pa18 = (CC_R(1.0)/(pa17));
+    const cc_real pa19 = (p->l2*p->l2);
+    const cc_real pa20 = (pa13*pa13);
+    const cc_real pa21 = (pa16*pa16);
+    const cc_real pa22 = -CC_R(0.5)*pa17 - CC_R(0.5)*pa19 + (CC_R(0.5))*pa20 + (CC_R(0.5))*pa21;
+    const cc_real pa23 = (pa22*pa22);
+    const cc_real pa24 = -pa18*pa23/pa19 + CC_R(1.0);
+    const cc_real pa25 = CC_SQRT(pa24);
+    const cc_real pa26 = p->l2*pa25;
+    const cc_real pa27 = (CC_R(1.0)/(p->l1));
+    const cc_real pa28 = pa22*pa27;
+    const cc_real pa29 = p->l1 + pa28;
+    const cc_real pa30 = (CC_R(1.0)/(p->l2));
+    const cc_real pa31 = (pa2*pa2);
+    const cc_real pa32 = (CC_R(1.0)/(pa0*pa0));
+    const cc_real pa33 = -pa1 + pa3;
+    const cc_real pa34 = pa14 - pa15 + pa3;
+    const cc_real pa35 = pa20 + pa21;
+    const cc_real pa36 = (CC_R(1.0)/(pa35));
+    const cc_real pa37 = pa34*pa36;
+    const cc_real pa38 = -pa13;
+    const cc_real pa39 = p->d*pa31*pa32 + p->d - pa12;
+    const cc_real pa40 = pa36*pa39;
+    const cc_real pa41 = -CC_R(4.0)*pa1 + CC_R(2.0)*pa14 + CC_R(2.0)*pa3;
+    const cc_real pa42 = pa13*pa41;
+    const cc_real pa43 = CC_R(2.0)*pa11 + CC_R(2.0)*pa7 + CC_R(4.0)*pa8;
+    const cc_real pa44 = CC_R(2.0)*p->d*pa31*pa32 + CC_R(2.0)*p->d - pa43;
+    const cc_real pa45 = pa16*pa44;
+    const cc_real pa46 = (CC_R(0.5))*pa42 + (CC_R(0.5))*pa45;
+    const cc_real pa47 = pa27*pa46;
+    const cc_real pa48 = pa19*pa24 + (pa29*pa29);
+    const cc_real pa49 = (CC_R(1.0)/(pa48));
+    const cc_real pa50 = pa26*pa49;
+    const cc_real pa51 = pa42 + pa45;
+    const cc_real pa52 = pa22*pa51;
+    const cc_real pa53 = pa18*pa52;
+    const cc_real pa54 = pa30/pa25;
+    const cc_real pa55 = pa29*pa49;
+    const cc_real pa56 = pa54*pa55;
+    const cc_real pa57 = (CC_R(0.5))*pa56;
+    const cc_real pa58 = CC_R(2.0)*p->d;
+    const cc_real pa59 = (pa2*pa2*pa2)/(pa0*pa0*pa0);
+    const cc_real pa60 = pa4*pa58 + pa58*pa59;
+    const cc_real pa61 = -pa51/(pa35*pa35);
+    const cc_real pa62 = pa34*pa41;
+    const cc_real pa63 = -pa13*pa43;
+    const cc_real pa64 = pa39*pa44;
+    const cc_real pa65 = pa16*(-CC_R(4.0)*p->d*pa59 - pa41 - CC_R(4.0)*pa5);
+    const cc_real pa66 = pa27*((CC_R(0.5))*pa62 + (CC_R(0.5))*pa63 + (CC_R(0.5))*pa64 + (CC_R(0.5))*pa65);
+    const cc_real pa67 = CC_R(1.0)/((p->l2*p->l2*p->l2)*(CC_SQRT(pa24)*pa24));
+    const cc_real pa68 = (CC_R(0.5))*pa46;
+    const cc_real pa69 = (pa18*pa22*pa51 - CC_R(2.0)*pa29*pa47)/(pa48*pa48);
     q[0] = -pa1 - pa6;
     q[1] = pa9;
     q[2] = s;
-    q[3] = atan2(pa13, pa16) - atan2(-pa26, pa29);
-    q[4] = -acos(pa28*pa30);
+    q[3] = CC_ATAN2(pa13, pa16) - CC_ATAN2(-pa26, pa29);
+    q[4] = -CC_ACOS(pa28*pa30);
     dq[0] = p->d*pa31*pa32 + p->d - pa7 - pa8;
     dq[1] = pa33;
-    dq[2] = 1.0;
+    dq[2] = CC_R(1.0);
     dq[3] = pa16*pa37 + pa38*pa40 - pa47*pa50 - pa53*pa57;
     dq[4] = pa47*pa54;
     ddq[0] = -pa33 - pa60;
     ddq[1] = -pa9;
-    ddq[2] = 0.0;
-    ddq[3] = -pa12*pa16*pa36 + pa16*pa34*pa61 - pa18*pa22*pa57*(pa62 + pa63 + pa64 + pa65) - pa18*pa51*pa56*pa68 - pa26*pa47*pa69 - 0.5*pa29*pa53*pa54*pa69 - pa34*pa40 + pa36*pa38*(-pa34 - pa60) + pa37*pa39 + pa38*pa39*pa61 - pa50*pa66 - (1.0/4.0)*pa23*(pa51*pa51)*pa55*pa67/(p->l1*p->l1*p->l1*p->l1);
+    ddq[2] = CC_R(0.0);
+    ddq[3] = -pa12*pa16*pa36 + pa16*pa34*pa61 - pa18*pa22*pa57*(pa62 + pa63 + pa64 + pa65) - pa18*pa51*pa56*pa68 - pa26*pa47*pa69 - CC_R(0.5)*pa29*pa53*pa54*pa69 - pa34*pa40 + pa36*pa38*(-pa34 - pa60) + pa37*pa39 + pa38*pa39*pa61 - pa50*pa66 - (CC_R(1.0)/CC_R(4.0))*pa23*(pa51*pa51)*pa55*pa67/(p->l1*p->l1*p->l1*p->l1);
     ddq[4] = pa54*pa66 + pa52*pa67*pa68/(p->l1*p->l1*p->l1);
-    const double ta0 = sin(q[2]);
-    const double ta1 = 4.0*(p->l*p->l);
-    const double ta2 = cos(q[2]);
-    const double ta3 = (1.0/(((ta0*ta0)*ta1 + ta1*(ta2*ta2))));
-    const double ta4 = p->l*ta2;
-    const double ta5 = ta0*p->w - ta4;
-    const double ta6 = 2.0*ta4;
-    const double ta7 = -q[1];
-    const double ta8 = p->l*ta0;
-    const double ta9 = ta2*p->w;
-    const double ta10 = 2.0*ta8;
-    const double ta11 = q[3] + q[4];
+    const cc_real ta0 = CC_SIN(q[2]);
+    const cc_real ta1 = CC_R(4.0)*(p->l*p->l);
+    const cc_real ta2 = CC_COS(q[2]);
+    const cc_real ta3 = (CC_R(1.0)/(((ta0*ta0)*ta1 + ta1*(ta2*ta2))));
+    const cc_real ta4 = p->l*ta2;
+    const cc_real ta5 = ta0*p->w - ta4;
+    const cc_real ta6 = CC_R(2.0)*ta4;
+    const cc_real ta7 = -q[1];
+    const cc_real ta8 = p->l*ta0;
+    const cc_real ta9 = ta2*p->w;
+    const cc_real ta10 = CC_R(2.0)*ta8;
+    const cc_real ta11 = q[3] + q[4];
     tau[0] = ta3*(ta10*(p->d + ta7 + ta8 + ta9) + ta6*(-ta5 - q[0]));
-    tau[1] = ta3*(-ta10*(p->by + p->l1*sin(q[3]) + p->l2*sin(ta11) + ta7 - ta8 - ta9) - ta6*(p->bx + p->l1*cos(q[3]) + p->l2*cos(ta11) + ta5 - q[0]));
-    (void)p; (void)s; (void)tau;
+    tau[1] = ta3*(-ta10*(p->by + p->l1*CC_SIN(q[3]) + p->l2*CC_SIN(ta11) + ta7 - ta8 - ta9) - ta6*(p->bx + p->l1*CC_COS(q[3]) + p->l2*CC_COS(ta11) + ta5 - q[0]));
 }
 
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
-static void paper_rr_k_phase(const void *vpp, const double *q, const double *dq, const double *ddq,
-    double *u1, double *u2, double *u3)
+static void paper_rr_k_phase(const void *vpp, const cc_real *q, const cc_real *dq, const cc_real *ddq,
+    cc_real *u1, cc_real *u2, cc_real *u3)
 {
     const paper_rr_params *p = &((const paper_rr_prepared *)vpp)->p;
-    const double ph0 = q[3] + q[4];
-    const double ph1 = p->l2*sin(ph0);
-    const double ph2 = dq[4]*ph1;
-    const double ph3 = -p->l1*sin(q[3]) - ph1;
-    const double ph4 = dq[3]*ph3 - ph2;
-    const double ph5 = p->l2*cos(ph0);
-    const double ph6 = dq[4]*ph5;
-    const double ph7 = p->l1*cos(q[3]) + ph5;
-    const double ph8 = cos(q[2]);
-    const double ph9 = dq[0]*ph8;
-    const double ph10 = sin(q[2]);
-    const double ph11 = dq[1]*ph10;
-    const double ph12 = -dq[3]*ph7 - ph6;
-    u1[0] = 0.0;
-    u1[1] = 0.0;
+    const cc_real ph0 = q[3] + q[4];
+    const cc_real ph1 = p->l2*CC_SIN(ph0);
+    const cc_real ph2 = dq[4]*ph1;
+    const cc_real ph3 = -p->l1*CC_SIN(q[3]) - ph1;
+    const cc_real ph4 = dq[3]*ph3 - ph2;
+    const cc_real ph5 = p->l2*CC_COS(ph0);
+    const cc_real ph6 = dq[4]*ph5;
+    const cc_real ph7 = p->l1*CC_COS(q[3]) + ph5;
+    const cc_real ph8 = CC_COS(q[2]);
+    const cc_real ph9 = dq[0]*ph8;
+    const cc_real ph10 = CC_SIN(q[2]);
+    const cc_real ph11 = dq[1]*ph10;
+    const cc_real ph12 = -dq[3]*ph7 - ph6;
+    u1[0] = CC_R(0.0);
+    u1[1] = CC_R(0.0);
     u1[2] = ph4;
     u1[3] = dq[3]*ph7 + ph6;
     u2[0] = dq[2]*ph11 + dq[2]*ph9 - dq[2]*(dq[2]*(ph10*q[0] - ph8*(-p->d + q[1])) - ph11 - ph9);
@@ -236,115 +232,113 @@ static void paper_rr_k_phase(const void *vpp, const double *q, const double *dq,
     u2[3] = dq[3]*ph4 + dq[4]*(-dq[3]*ph1 - ph2) - dq[2]*(dq[3]*ph3 - dq[0] - ph2) + ddq[3]*ph7 + ddq[4]*ph5;
     u3[0] = p->g*ph8;
     u3[1] = p->g;
-    u3[2] = 0.0;
+    u3[2] = CC_R(0.0);
     u3[3] = p->g;
-    (void)p; (void)q; (void)dq; (void)ddq;
 }
 
 /* Contact locations (world) and unit normals of the force on the object */
-static void paper_rr_k_contacts(const void *vpp, const double *q, double (*pos)[2], double (*normal)[2])
+static void paper_rr_k_contacts(const void *vpp, const cc_real *q, cc_real (*pos)[2], cc_real (*normal)[2])
 {
     const paper_rr_params *p = &((const paper_rr_prepared *)vpp)->p;
-    const double ct0 = sin(q[2]);
-    const double ct1 = cos(q[2]);
-    const double ct2 = q[3] + q[4];
-    pos[0][0] = 0.0;
+    const cc_real ct0 = CC_SIN(q[2]);
+    const cc_real ct1 = CC_COS(q[2]);
+    const cc_real ct2 = q[3] + q[4];
+    pos[0][0] = CC_R(0.0);
     pos[0][1] = p->d;
     pos[1][0] = ct0*p->w - ct1*p->l + q[0];
     pos[1][1] = -ct0*p->l - ct1*p->w + q[1];
-    pos[2][0] = p->bx + p->l1*cos(q[3]) + p->l2*cos(ct2);
-    pos[2][1] = p->by + p->l1*sin(q[3]) + p->l2*sin(ct2);
+    pos[2][0] = p->bx + p->l1*CC_COS(q[3]) + p->l2*CC_COS(ct2);
+    pos[2][1] = p->by + p->l1*CC_SIN(q[3]) + p->l2*CC_SIN(ct2);
     normal[0][0] = -ct0;
     normal[0][1] = ct1;
-    normal[1][0] = 0.0;
-    normal[1][1] = 1.0;
+    normal[1][0] = CC_R(0.0);
+    normal[1][1] = CC_R(1.0);
     normal[2][0] = ct0;
     normal[2][1] = -ct1;
-    (void)p; (void)q;
 }
 
 /* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
-static int paper_rr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
+static int paper_rr_k_kin(const void *vpp, cc_real s, const cc_scene_kin *k)
 {
     const paper_rr_params *p = &((const paper_rr_prepared *)vpp)->p;
-    const double *c = ((const paper_rr_prepared *)vpp)->c;
-    const double k0 = sin(s);
-    const double k1 = cos(s);
-    const double k2 = k0*p->l;
-    const double k3 = k1*p->w;
-    const double k4 = k2 + k3;
-    const double k5 = -p->d + k4;
-    const double k6 = k0*p->w;
-    const double k7 = k1*p->l;
-    const double k8 = -k7;
-    const double k9 = (1.0/(k0));
-    const double k10 = p->d*k1;
-    const double k11 = k10*k9;
-    const double k12 = k11 + k8;
-    const double k13 = k12 + k6;
-    const double k14 = -k13;
-    const double k15 = -k6 + k7;
-    const double k16 = -k15;
-    const double k19 = c[0] + 2.0*k3;
-    const double k20 = k0*c[1] + k19 + k2;
-    const double k21 = p->bx + 2.0*k6;
-    const double k22 = -k1*c[1] + k21;
-    const double k23 = -k12 - k22;
-    const double k26 = -0.5*(k20*k20) + (0.5)*c[2] + (0.5)*c[3];
-    const double k27 = (0.5)*(k23*k23) - k26;
-    const double k30 = k27*c[5];
-    const double k31 = -atan2(k20, k23) + atan2(-p->l2*sqrt(-(k27*k27)*c[4] + 1.0), k30 + p->l1);
-    const double k33 = k31 + acos(k30*c[6]);
-    const double k34 = p->l1*sin(k31) + p->l2*sin(k33);
-    const double k35 = c[0] + k34 + k4;
-    const double k36 = p->l1*cos(k31) + p->l2*cos(k33);
-    const double k37 = p->bx + k13 + k36;
-    const double k38 = (k1*k1);
-    const double k39 = (k0*k0);
-    const double k40 = p->d/k39;
-    const double k41 = p->d + k38*k40;
-    const double k42 = (k1*k1*k1);
-    const double k44 = -k4;
-    const double k47 = k1*c[9];
-    const double k49 = k0*c[10];
-    const double k50 = k47 + k49;
-    const double k51 = -k50;
-    const double k52 = k0*c[9];
-    const double k53 = k1*c[10];
-    const double k54 = k52 - k53;
-    const double k55 = -k54;
-    const double k56 = -k5;
-    const double k59 = k47 - k49;
-    const double k60 = k52 + k53;
-    const double k63 = k44*c[9];
-    const double k64 = -k35;
-    const double k65 = -k59;
-    const double k66 = -k60;
-    const double k67 = 2.0*k2;
-    const double k69 = (1.0/((k38*c[15] + k39*c[15])));
-    const double k70 = 2.0*k7;
-    const double k71 = -k26 + (0.5)*((-p->d/tan(s) - k22 - k8)*(-p->d/tan(s) - k22 - k8));
+    const cc_real *c = ((const paper_rr_prepared *)vpp)->c;
+    const cc_real k0 = CC_SIN(s);
+    const cc_real k1 = CC_COS(s);
+    const cc_real k2 = k0*p->l;
+    const cc_real k3 = k1*p->w;
+    const cc_real k4 = k2 + k3;
+    const cc_real k5 = -p->d + k4;
+    const cc_real k6 = k0*p->w;
+    const cc_real k7 = k1*p->l;
+    const cc_real k8 = -k7;
+    const cc_real k9 = (CC_R(1.0)/(k0));
+    const cc_real k10 = p->d*k1;
+    const cc_real k11 = k10*k9;
+    const cc_real k12 = k11 + k8;
+    const cc_real k13 = k12 + k6;
+    const cc_real k14 = -k13;
+    const cc_real k15 = -k6 + k7;
+    const cc_real k16 = -k15;
+    const cc_real k19 = c[0] + CC_R(2.0)*k3;
+    const cc_real k20 = k0*c[1] + k19 + k2;
+    const cc_real k21 = p->bx + CC_R(2.0)*k6;
+    const cc_real k22 = -k1*c[1] + k21;
+    const cc_real k23 = -k12 - k22;
+    const cc_real k26 = -CC_R(0.5)*(k20*k20) + (CC_R(0.5))*c[2] + (CC_R(0.5))*c[3];
+    const cc_real k27 = (CC_R(0.5))*(k23*k23) - k26;
+    const cc_real k30 = k27*c[5];
+    const cc_real k31 = -CC_ATAN2(k20, k23) + CC_ATAN2(-p->l2*CC_SQRT(-(k27*k27)*c[4] + CC_R(1.0)), k30 + p->l1);
+    const cc_real k33 = k31 + CC_ACOS(k30*c[6]);
+    const cc_real k34 = p->l1*CC_SIN(k31) + p->l2*CC_SIN(k33);
+    const cc_real k35 = c[0] + k34 + k4;
+    const cc_real k36 = p->l1*CC_COS(k31) + p->l2*CC_COS(k33);
+    const cc_real k37 = p->bx + k13 + k36;
+    const cc_real k38 = (k1*k1);
+    const cc_real k39 = (k0*k0);
+    const cc_real k40 = p->d/k39;
+    const cc_real k41 = p->d + k38*k40;
+    const cc_real k42 = (k1*k1*k1);
+    const cc_real k44 = -k4;
+    const cc_real k47 = k1*c[9];
+    const cc_real k49 = k0*c[10];
+    const cc_real k50 = k47 + k49;
+    const cc_real k51 = -k50;
+    const cc_real k52 = k0*c[9];
+    const cc_real k53 = k1*c[10];
+    const cc_real k54 = k52 - k53;
+    const cc_real k55 = -k54;
+    const cc_real k56 = -k5;
+    const cc_real k59 = k47 - k49;
+    const cc_real k60 = k52 + k53;
+    const cc_real k63 = k44*c[9];
+    const cc_real k64 = -k35;
+    const cc_real k65 = -k59;
+    const cc_real k66 = -k60;
+    const cc_real k67 = CC_R(2.0)*k2;
+    const cc_real k69 = (CC_R(1.0)/((k38*c[15] + k39*c[15])));
+    const cc_real k70 = CC_R(2.0)*k7;
+    const cc_real k71 = -k26 + (CC_R(0.5))*((-p->d/CC_TAN(s) - k22 - k8)*(-p->d/CC_TAN(s) - k22 - k8));
     k->GcT[0][0] = -k0;
     k->GcT[0][1] = k1;
     k->GcT[0][2] = -k0*k5 - k1*k14;
-    k->GcT[1][0] = 0.0;
-    k->GcT[1][1] = 1.0;
+    k->GcT[1][0] = CC_R(0.0);
+    k->GcT[1][1] = CC_R(1.0);
     k->GcT[1][2] = k16;
-    k->GcT[2][0] = 1.0;
-    k->GcT[2][1] = 0.0;
+    k->GcT[2][0] = CC_R(1.0);
+    k->GcT[2][1] = CC_R(0.0);
     k->GcT[2][2] = k35;
-    k->GcT[3][0] = 0.0;
-    k->GcT[3][1] = 1.0;
+    k->GcT[3][0] = CC_R(0.0);
+    k->GcT[3][1] = CC_R(1.0);
     k->GcT[3][2] = k37;
     k->v[0][0] = -k2 - k3 + k41;
     k->v[0][1] = k15;
-    k->v[0][2] = 1.0;
-    k->v[1][0] = -2.0*k11 - k15 - k42*c[7]/(k0*k0*k0);
+    k->v[0][2] = CC_R(1.0);
+    k->v[1][0] = -CC_R(2.0)*k11 - k15 - k42*c[7]/(k0*k0*k0);
     k->v[1][1] = k44;
-    k->v[1][2] = 0.0;
-    k->v[2][0] = 0.0;
+    k->v[1][2] = CC_R(0.0);
+    k->v[2][0] = CC_R(0.0);
     k->v[2][1] = p->g;
-    k->v[2][2] = 0.0;
+    k->v[2][2] = CC_R(0.0);
     k->b[0][0] = c[8]*k51;
     k->b[0][1] = c[8]*k55;
     k->b[0][2] = c[12]*(-k14*k55 - k51*k56);
@@ -365,24 +359,23 @@ static int paper_rr_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     k->b[5][2] = c[12]*(k37*k66 - k64*k65);
     k->slip[0] = -k10 - k40*k42;
     k->slip[1] = -k41;
-    const double tau_0 = k69*(p->d*k67 + k38*c[7]*k9*p->l);
-    const double tau_1 = k69*(-k67*(-k19 - k34 - k67) - k70*(k11 + k21 + k36 - k70));
-    const double reach_0 = -c[4]*(k71*k71) + 1.0;
-    const double reach_1 = c[5]*c[6]*k71;
-    const double g00 = (k->GcT[0][0]*k->GcT[0][0]) + 1.0;
-    const double g01 = k->GcT[0][0]*k->GcT[0][1];
-    const double g02 = k->GcT[0][0]*k->GcT[0][2] + k->GcT[2][2];
-    const double g11 = (k->GcT[0][1]*k->GcT[0][1]) + 2.0;
-    const double g12 = k->GcT[0][1]*k->GcT[0][2] + k->GcT[1][2] + k->GcT[3][2];
-    const double g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
+    const cc_real tau_0 = k69*(p->d*k67 + k38*c[7]*k9*p->l);
+    const cc_real tau_1 = k69*(-k67*(-k19 - k34 - k67) - k70*(k11 + k21 + k36 - k70));
+    const cc_real reach_0 = -c[4]*(k71*k71) + CC_R(1.0);
+    const cc_real reach_1 = c[5]*c[6]*k71;
+    const cc_real g00 = (k->GcT[0][0]*k->GcT[0][0]) + CC_R(1.0);
+    const cc_real g01 = k->GcT[0][0]*k->GcT[0][1];
+    const cc_real g02 = k->GcT[0][0]*k->GcT[0][2] + k->GcT[2][2];
+    const cc_real g11 = (k->GcT[0][1]*k->GcT[0][1]) + CC_R(2.0);
+    const cc_real g12 = k->GcT[0][1]*k->GcT[0][2] + k->GcT[1][2] + k->GcT[3][2];
+    const cc_real g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
     k->gram[0] = g00*(g11*g22 - (g12*g12)) + g01*(-g01*g22 + g02*g12) + g02*(g01*g12 - g02*g11);
     k->gram[1] = g00*g11*g22;
-    const double sum = (((((k->GcT[0][0] + k->GcT[0][1]) + (k->GcT[0][2] + k->GcT[1][2])) + ((k->GcT[2][2] + k->GcT[3][2]) + (k->v[0][0] + k->v[0][1]))) + (((k->v[1][0] +
+    const cc_real sum = (((((k->GcT[0][0] + k->GcT[0][1]) + (k->GcT[0][2] + k->GcT[1][2])) + ((k->GcT[2][2] + k->GcT[3][2]) + (k->v[0][0] + k->v[0][1]))) + (((k->v[1][0] +
         k->v[1][1]) + (k->b[0][0] + k->b[0][1])) + ((k->b[0][2] + k->b[1][0]) + (k->b[1][1] + k->b[1][2])))) + ((((k->b[2][0] + k->b[2][1]) + (k->b[2][2] +
         k->b[3][0])) + ((k->b[3][1] + k->b[3][2]) + (k->b[4][0] + k->b[4][1]))) + (((k->b[4][2] + k->b[5][0]) + (k->b[5][1] + k->b[5][2])) + (k->slip[0] +
         k->slip[1]))));
-    (void)p; (void)s; (void)c;
-    return (!(reach_0 >= 0.0) || !(reach_1 >= -1.0 && reach_1 <= 1.0) || !(tau_0 >= 0.0 && tau_0 <= 1.0) || !(tau_1 >= 0.0 && tau_1 <= 1.0))
+    return (!(reach_0 >= CC_R(0.0)) || !(reach_1 >= CC_R(-1.0) && reach_1 <= CC_R(1.0)) || !(tau_0 >= CC_R(0.0) && tau_0 <= CC_R(1.0)) || !(tau_1 >= CC_R(0.0) && tau_1 <= CC_R(1.0)))
         ? CC_SCENE_DOMAIN : isfinite(sum) ? CC_CONE_OK : CC_CONE_SINGULAR;
 }
 

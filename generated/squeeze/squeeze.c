@@ -21,23 +21,23 @@ typedef char squeeze_fits_cc_cone[(SQUEEZE_NGEN <= CC_CONE_MAX_GEN && SQUEEZE_NC
 static const int squeeze_slide_index[SQUEEZE_NCONTACT] = { -1, -1 };
 /* The defaults: a, b, e, m, g, alpha, xl, xr, lift, turn, Theta, then the margins (0) */
 static const squeeze_params squeeze_defaults = {
-    0.10000000000000001, 0.14999999999999999, 0.029999999999999999, 0.5, 9.8100000000000005,
-    0.40000000000000002, -0.5, 1.0, 0.20000000000000001, 0.29999999999999999, 5.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0
+    CC_R(0.1), CC_R(0.15), CC_R(0.03), CC_R(0.5), CC_R(9.81), CC_R(0.4), CC_R(-0.5),
+    CC_R(1.0), CC_R(0.2), CC_R(0.3), CC_R(5.0), CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.0),
+    CC_R(0.0), CC_R(0.0)
 };
 
 /* The scene file's cases over the defaults: parameters, start and goal (s, s_dot) */
-static void squeeze_k_cases(int i, squeeze_params *p, double *start, double *goal)
+static void squeeze_k_cases(int i, squeeze_params *p, cc_real *start, cc_real *goal)
 {
     if (i == 0) { /* carry: from rest at x = 0 to rest at x = 0.5 */
-        start[0] = 0.0; start[1] = 0.0; goal[0] = 0.5; goal[1] = 0.0;
+        start[0] = CC_R(0.0); start[1] = CC_R(0.0); goal[0] = CC_R(0.5); goal[1] = CC_R(0.0);
     }
-    (void)i; (void)p; (void)start; (void)goal;
+    (void)p;
 }
 
 /* Every parameter (finite), then mass, inertia, bound, positive parameter a, positive parameter b, friction of contact left, friction of contact right (positive, then friction angles),
  * the least normal force of each contact, and the path's range */
-static void squeeze_k_checks(const void *vp, double *all, double *v, double *fmin, double *range)
+static void squeeze_k_checks(const void *vp, cc_real *all, cc_real *v, cc_real *fmin, cc_real *range)
 {
     const squeeze_params *p = (const squeeze_params *)vp;
     all[0] = p->a; all[1] = p->b; all[2] = p->e; all[3] = p->m; all[4] = p->g;
@@ -45,55 +45,54 @@ static void squeeze_k_checks(const void *vp, double *all, double *v, double *fmi
     all[10] = p->Theta; all[11] = p->margin_delta; all[12] = p->margin_delta_left;
     all[13] = p->margin_delta_right; all[14] = p->margin_fmin_left;
     all[15] = p->margin_fmin_right; v[0] = p->m;
-    v[1] = ((1.0/3.0))*p->m*((p->a*p->a) + (p->b*p->b)); v[2] = p->Theta; v[3] = p->a;
-    v[4] = p->b; v[5] = p->alpha; v[6] = p->alpha; fmin[0] = p->margin_fmin_left;
-    fmin[1] = p->margin_fmin_right;
+    v[1] = ((CC_R(1.0)/CC_R(3.0)))*p->m*((p->a*p->a) + (p->b*p->b)); v[2] = p->Theta;
+    v[3] = p->a; v[4] = p->b; v[5] = p->alpha; v[6] = p->alpha;
+    fmin[0] = p->margin_fmin_left; fmin[1] = p->margin_fmin_right;
     /* the path's range (read once the checks pass) */
-    range[0] = 0.0;
-    range[1] = 0.5;
+    range[0] = CC_R(0.0);
+    range[1] = CC_R(0.5);
 }
 
 /* The kinematics' terms that depend on the parameters alone, and Theta */
-static double squeeze_k_prep(const void *vp, double *c)
+static cc_real squeeze_k_prep(const void *vp, cc_real *c)
 {
     const squeeze_params *p = (const squeeze_params *)vp;
-    c[0] = 2.0*p->turn;
-    c[1] = (1.0/(p->m));
-    c[2] = sin(p->alpha);
-    c[3] = cos(p->alpha);
+    c[0] = CC_R(2.0)*p->turn;
+    c[1] = (CC_R(1.0)/(p->m));
+    c[2] = CC_SIN(p->alpha);
+    c[3] = CC_COS(p->alpha);
     c[4] = (p->b*p->b);
-    c[5] = 3.0*c[1]/((p->a*p->a) + c[4]);
-    c[6] = 2.0*c[4];
-    c[7] = 4.0*c[4];
-    const double theta = p->Theta;
-    (void)p; /* unused where the parameters are baked */
+    c[5] = CC_R(3.0)*c[1]/((p->a*p->a) + c[4]);
+    c[6] = CC_R(2.0)*c[4];
+    c[7] = CC_R(4.0)*c[4];
+    const cc_real theta = p->Theta;
     return theta;
 }
 
 /* q(s), q'(s), q''(s), and where the contacts are on their edges */
-static void squeeze_k_path(const void *vpp, double s, double *q, double *dq, double *ddq, double *tau)
+static void squeeze_k_path(const void *vpp, cc_real s, cc_real *q, cc_real *dq, cc_real *ddq, cc_real *tau)
 {
     const squeeze_params *p = &((const squeeze_prepared *)vpp)->p;
-    const double pa0 = (s*s);
-    const double pa1 = p->lift*(12.0*pa0 - 16.0*(s*s*s)) + 0.29999999999999999;
-    const double pa2 = 2.0*p->turn;
-    const double pa3 = pa2*s;
-    const double pa4 = cos(pa3);
-    const double pa5 = p->a*pa4;
-    const double pa6 = sin(pa3);
-    const double pa7 = p->a*pa6;
-    const double pa8 = p->e*pa4;
-    const double pa9 = p->e*pa6;
-    const double pa10 = -48.0*pa0 + 24.0*s;
-    const double pa11 = p->lift*pa10;
-    const double pa12 = pa2*pa7;
-    const double pa13 = pa2*pa5;
-    const double pa14 = 24.0 - 96.0*s;
-    const double pa15 = p->lift*pa14;
-    const double pa16 = (p->turn*p->turn);
-    const double pa17 = 4.0*pa16;
-    const double pa18 = pa17*pa5;
-    const double pa19 = pa17*pa7;
+    const cc_real pa0 = (s*s);
+    const cc_real pa1 = p->lift*(CC_R(12.0)*pa0 - CC_R(16.0)*(s*s*s)) + CC_R(0.3);
+    const cc_real pa2 = CC_R(2.0)*p->turn;
+    const cc_real pa3 = pa2*s;
+    const cc_real pa4 = CC_COS(pa3);
+    const cc_real pa5 = p->a*pa4;
+    const cc_real pa6 = CC_SIN(pa3);
+    const cc_real pa7 = p->a*pa6;
+    const cc_real pa8 = p->e*pa4;
+    const cc_real pa9 = p->e*pa6;
+    const cc_real pa10 = -CC_R(48.0)*pa0 + CC_R(24.0)*s;
+    const cc_real pa11 = p->lift*pa10;
+    const cc_real pa12 = pa2*pa7;
+    const cc_real pa13 = pa2*pa5;
+    const cc_real pa14 = CC_R(24.0) - CC_R(96.0)*s;
+    const cc_real pa15 = p->lift*pa14;
+    const cc_real pa16 = (p->turn*p->turn);
+    const cc_real pa17 = CC_R(4.0)*pa16;
+    const cc_real pa18 = pa17*pa5;
+    const cc_real pa19 = pa17*pa7;
     q[0] = s;
     q[1] = pa1;
     q[2] = pa3;
@@ -101,41 +100,40 @@ static void squeeze_k_path(const void *vpp, double s, double *q, double *dq, dou
     q[4] = pa1 - pa7;
     q[5] = pa1 + pa7 + pa8;
     q[6] = pa5 - pa9 + s - p->xr;
-    dq[0] = 1.0;
+    dq[0] = CC_R(1.0);
     dq[1] = pa11;
     dq[2] = pa2;
-    dq[3] = pa12 + 1.0;
+    dq[3] = pa12 + CC_R(1.0);
     dq[4] = p->lift*pa10 - pa13;
     dq[5] = pa11 + pa13 - pa2*pa9;
-    dq[6] = -pa12 - pa2*pa8 + 1.0;
-    ddq[0] = 0.0;
+    dq[6] = -pa12 - pa2*pa8 + CC_R(1.0);
+    ddq[0] = CC_R(0.0);
     ddq[1] = pa15;
-    ddq[2] = 0.0;
+    ddq[2] = CC_R(0.0);
     ddq[3] = pa18;
     ddq[4] = pa15 + pa19;
     ddq[5] = p->lift*pa14 - pa17*pa8 - pa19;
-    ddq[6] = 4.0*p->e*pa16*pa6 - pa18;
-    const double ta0 = sin(q[2]);
-    const double ta1 = 4.0*(p->b*p->b);
-    const double ta2 = cos(q[2]);
-    const double ta3 = (1.0/(((ta0*ta0)*ta1 + ta1*(ta2*ta2))));
-    const double ta4 = p->b*ta2;
-    const double ta5 = p->a*ta0 - ta4;
-    const double ta6 = 2.0*ta4;
-    const double ta7 = p->b*ta0;
-    const double ta8 = p->a*ta2 + ta7;
-    tau[0] = ta3*(2.0*p->b*ta0*(q[3] + ta8 - q[0] + p->xl) - ta6*(q[4] + ta5 - q[1]));
-    tau[1] = ta3*(ta6*(q[5] - ta5 - q[1]) - 2.0*ta7*(q[6] - ta8 - q[0] + p->xr));
-    (void)p; (void)s; (void)tau;
+    ddq[6] = CC_R(4.0)*p->e*pa16*pa6 - pa18;
+    const cc_real ta0 = CC_SIN(q[2]);
+    const cc_real ta1 = CC_R(4.0)*(p->b*p->b);
+    const cc_real ta2 = CC_COS(q[2]);
+    const cc_real ta3 = (CC_R(1.0)/(((ta0*ta0)*ta1 + ta1*(ta2*ta2))));
+    const cc_real ta4 = p->b*ta2;
+    const cc_real ta5 = p->a*ta0 - ta4;
+    const cc_real ta6 = CC_R(2.0)*ta4;
+    const cc_real ta7 = p->b*ta0;
+    const cc_real ta8 = p->a*ta2 + ta7;
+    tau[0] = ta3*(CC_R(2.0)*p->b*ta0*(q[3] + ta8 - q[0] + p->xl) - ta6*(q[4] + ta5 - q[1]));
+    tau[1] = ta3*(ta6*(q[5] - ta5 - q[1]) - CC_R(2.0)*ta7*(q[6] - ta8 - q[0] + p->xr));
 }
 
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' */
-static void squeeze_k_phase(const void *vpp, const double *q, const double *dq, const double *ddq,
-    double *u1, double *u2, double *u3)
+static void squeeze_k_phase(const void *vpp, const cc_real *q, const cc_real *dq, const cc_real *ddq,
+    cc_real *u1, cc_real *u2, cc_real *u3)
 {
     const squeeze_params *p = &((const squeeze_prepared *)vpp)->p;
-    const double ph0 = -dq[1];
-    const double ph1 = -dq[0];
+    const cc_real ph0 = -dq[1];
+    const cc_real ph1 = -dq[0];
     u1[0] = dq[3];
     u1[1] = dq[4];
     u1[2] = dq[6];
@@ -144,19 +142,19 @@ static void squeeze_k_phase(const void *vpp, const double *q, const double *dq, 
     u2[1] = -dq[2]*(dq[3] + ph1) + ddq[4];
     u2[2] = -dq[2]*(-dq[5] - ph0) + ddq[6];
     u2[3] = -dq[2]*(dq[6] + ph1) + ddq[5];
-    u3[0] = 0.0;
+    u3[0] = CC_R(0.0);
     u3[1] = p->g;
-    u3[2] = 0.0;
+    u3[2] = CC_R(0.0);
     u3[3] = p->g;
-    (void)p; (void)q; (void)dq; (void)ddq;
+    (void)q;
 }
 
 /* Contact locations (world) and unit normals of the force on the object */
-static void squeeze_k_contacts(const void *vpp, const double *q, double (*pos)[2], double (*normal)[2])
+static void squeeze_k_contacts(const void *vpp, const cc_real *q, cc_real (*pos)[2], cc_real (*normal)[2])
 {
     const squeeze_params *p = &((const squeeze_prepared *)vpp)->p;
-    const double ct0 = cos(q[2]);
-    const double ct1 = sin(q[2]);
+    const cc_real ct0 = CC_COS(q[2]);
+    const cc_real ct1 = CC_SIN(q[2]);
     pos[0][0] = q[3] + p->xl;
     pos[0][1] = q[4];
     pos[1][0] = q[6] + p->xr;
@@ -165,60 +163,59 @@ static void squeeze_k_contacts(const void *vpp, const double *q, double (*pos)[2
     normal[0][1] = ct1;
     normal[1][0] = -ct0;
     normal[1][1] = -ct1;
-    (void)p; (void)q;
 }
 
 /* Everything Eqn 16 needs at s, the path substituted into the kinematics before CSE */
-static int squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
+static int squeeze_k_kin(const void *vpp, cc_real s, const cc_scene_kin *k)
 {
     const squeeze_params *p = &((const squeeze_prepared *)vpp)->p;
-    const double *c = ((const squeeze_prepared *)vpp)->c;
-    const double k1 = c[0]*s;
-    const double k2 = sin(k1);
-    const double k3 = p->a*k2;
-    const double k4 = cos(k1);
-    const double k5 = p->a*k4;
-    const double k6 = p->e*k4;
-    const double k7 = k3 + k6;
-    const double k8 = p->e*k2;
-    const double k9 = k5 - k8;
-    const double k12 = c[2]*k2;
-    const double k14 = c[3]*k4;
-    const double k15 = k12 - k14;
-    const double k16 = -k15;
-    const double k17 = c[2]*k4;
-    const double k18 = c[3]*k2;
-    const double k19 = k17 + k18;
-    const double k22 = k12 + k14;
-    const double k23 = k17 - k18;
-    const double k24 = -k23;
-    const double k25 = -k19;
-    const double k26 = -k22;
-    const double k27 = (k2*k2);
-    const double k29 = (k4*k4);
-    const double k31 = (1.0/((k27*c[7] + k29*c[7])));
-    const double k32 = p->b*k2;
-    k->GcT[0][0] = 1.0;
-    k->GcT[0][1] = 0.0;
+    const cc_real *c = ((const squeeze_prepared *)vpp)->c;
+    const cc_real k1 = c[0]*s;
+    const cc_real k2 = CC_SIN(k1);
+    const cc_real k3 = p->a*k2;
+    const cc_real k4 = CC_COS(k1);
+    const cc_real k5 = p->a*k4;
+    const cc_real k6 = p->e*k4;
+    const cc_real k7 = k3 + k6;
+    const cc_real k8 = p->e*k2;
+    const cc_real k9 = k5 - k8;
+    const cc_real k12 = c[2]*k2;
+    const cc_real k14 = c[3]*k4;
+    const cc_real k15 = k12 - k14;
+    const cc_real k16 = -k15;
+    const cc_real k17 = c[2]*k4;
+    const cc_real k18 = c[3]*k2;
+    const cc_real k19 = k17 + k18;
+    const cc_real k22 = k12 + k14;
+    const cc_real k23 = k17 - k18;
+    const cc_real k24 = -k23;
+    const cc_real k25 = -k19;
+    const cc_real k26 = -k22;
+    const cc_real k27 = (k2*k2);
+    const cc_real k29 = (k4*k4);
+    const cc_real k31 = (CC_R(1.0)/((k27*c[7] + k29*c[7])));
+    const cc_real k32 = p->b*k2;
+    k->GcT[0][0] = CC_R(1.0);
+    k->GcT[0][1] = CC_R(0.0);
     k->GcT[0][2] = k3;
-    k->GcT[1][0] = 0.0;
-    k->GcT[1][1] = 1.0;
+    k->GcT[1][0] = CC_R(0.0);
+    k->GcT[1][1] = CC_R(1.0);
     k->GcT[1][2] = -k5;
-    k->GcT[2][0] = 1.0;
-    k->GcT[2][1] = 0.0;
+    k->GcT[2][0] = CC_R(1.0);
+    k->GcT[2][1] = CC_R(0.0);
     k->GcT[2][2] = -k7;
-    k->GcT[3][0] = 0.0;
-    k->GcT[3][1] = 1.0;
+    k->GcT[3][0] = CC_R(0.0);
+    k->GcT[3][1] = CC_R(1.0);
     k->GcT[3][2] = k9;
-    k->v[0][0] = 1.0;
-    k->v[0][1] = p->lift*(-48.0*(s*s) + 24.0*s);
+    k->v[0][0] = CC_R(1.0);
+    k->v[0][1] = p->lift*(-CC_R(48.0)*(s*s) + CC_R(24.0)*s);
     k->v[0][2] = c[0];
-    k->v[1][0] = 0.0;
-    k->v[1][1] = p->lift*(24.0 - 96.0*s);
-    k->v[1][2] = 0.0;
-    k->v[2][0] = 0.0;
+    k->v[1][0] = CC_R(0.0);
+    k->v[1][1] = p->lift*(CC_R(24.0) - CC_R(96.0)*s);
+    k->v[1][2] = CC_R(0.0);
+    k->v[2][0] = CC_R(0.0);
     k->v[2][1] = p->g;
-    k->v[2][2] = 0.0;
+    k->v[2][2] = CC_R(0.0);
     k->b[0][0] = c[1]*k16;
     k->b[0][1] = c[1]*k19;
     k->b[0][2] = c[5]*(k16*k3 - k19*k5);
@@ -231,20 +228,19 @@ static int squeeze_k_kin(const void *vpp, double s, const cc_scene_kin *k)
     k->b[3][0] = c[1]*k26;
     k->b[3][1] = c[1]*k23;
     k->b[3][2] = c[5]*(k23*k9 - k26*k7);
-    const double tau_0 = k31*(k27*c[6] + c[6]*k29);
-    const double tau_1 = k31*(2.0*p->b*k4*(p->b*k4 + k6) - 2.0*k32*(-k32 - k8));
-    const double g00 = 2.0;
-    const double g01 = 0.0;
-    const double g02 = k->GcT[0][2] + k->GcT[2][2];
-    const double g11 = 2.0;
-    const double g12 = k->GcT[1][2] + k->GcT[3][2];
-    const double g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
+    const cc_real tau_0 = k31*(k27*c[6] + c[6]*k29);
+    const cc_real tau_1 = k31*(CC_R(2.0)*p->b*k4*(p->b*k4 + k6) - CC_R(2.0)*k32*(-k32 - k8));
+    const cc_real g00 = CC_R(2.0);
+    const cc_real g01 = CC_R(0.0);
+    const cc_real g02 = k->GcT[0][2] + k->GcT[2][2];
+    const cc_real g11 = CC_R(2.0);
+    const cc_real g12 = k->GcT[1][2] + k->GcT[3][2];
+    const cc_real g22 = (k->GcT[0][2]*k->GcT[0][2]) + (k->GcT[1][2]*k->GcT[1][2]) + (k->GcT[2][2]*k->GcT[2][2]) + (k->GcT[3][2]*k->GcT[3][2]);
     k->gram[0] = g00*(g11*g22 - (g12*g12)) + g01*(-g01*g22 + g02*g12) + g02*(g01*g12 - g02*g11);
     k->gram[1] = g00*g11*g22;
-    const double sum = (((((k->GcT[0][2] + k->GcT[1][2]) + (k->GcT[2][2] + k->GcT[3][2])) + ((k->v[0][1] + k->v[0][2]) + (k->v[1][1] + k->b[0][0]))) + (((k->b[0][1] +
+    const cc_real sum = (((((k->GcT[0][2] + k->GcT[1][2]) + (k->GcT[2][2] + k->GcT[3][2])) + ((k->v[0][1] + k->v[0][2]) + (k->v[1][1] + k->b[0][0]))) + (((k->b[0][1] +
         k->b[0][2]) + (k->b[1][0] + k->b[1][1])) + ((k->b[1][2] + k->b[2][0]) + (k->b[2][1] + k->b[2][2])))) + ((k->b[3][0] + k->b[3][1]) + k->b[3][2]));
-    (void)p; (void)s; (void)c;
-    return (!(tau_0 >= 0.0 && tau_0 <= 1.0) || !(tau_1 >= 0.0 && tau_1 <= 1.0))
+    return (!(tau_0 >= CC_R(0.0) && tau_0 <= CC_R(1.0)) || !(tau_1 >= CC_R(0.0) && tau_1 <= CC_R(1.0)))
         ? CC_SCENE_DOMAIN : isfinite(sum) ? CC_CONE_OK : CC_CONE_SINGULAR;
 }
 
