@@ -4,6 +4,7 @@
     .venv/bin/python examples/sim_push_start.py                                   # the plan as planned
     .venv/bin/python examples/sim_push_start.py --brake-ramp 0.02 [--brake-sdd 2]   # (b) a jerk-limited brake
     .venv/bin/python examples/sim_push_start.py --push-f0 50 --push-ramp 0.01       # (a) a ramped force cap
+    .venv/bin/python examples/sim_push_start.py --deflection                      # deflection-aware commands
     ... [--period 5e-4] [--settings 1 5]
 
 The plan: paper_pr fig4, consistent mode, margin_fmax 100 N, margin_delta_C 0.05,
@@ -36,6 +37,8 @@ def main(argv=None):
     ap.add_argument("--push-ramp", type=float, default=0.05, help="rad: the cap rises to 100 N over this")
     ap.add_argument("--period", type=float, default=1e-3, help="s: the command period")
     ap.add_argument("--settings", type=int, nargs="*", default=list(range(8)))
+    ap.add_argument("--deflection", action="store_true",
+                    help="deflection-aware commands (Controller(deflection=True); docs/simulation.md)")
     a = ap.parse_args(argv)
     f, gen = ROOT / "scenes" / "paper_pr.toml", ROOT / "generated" / "paper_pr"
     plan, info = sim.plan_case(f, "fig4", generated=gen, period=a.period, brake_ramp=a.brake_ramp,
@@ -51,7 +54,7 @@ def main(argv=None):
     print("| setting | verdict | s_end | max slip C (mm, at t) | max gap A / B / C (mm) | reasons |")
     print("|---|---|---|---|---|---|")
     S = sim.neighbourhood()
-    ctl = sim.Controller(feedforward=True, ff_margins=FF)
+    ctl = sim.Controller(feedforward=True, ff_margins=FF, deflection=a.deflection)
     n = 0
     for i in a.settings:
         st = S[i]
