@@ -449,3 +449,112 @@ def test_rr_arm_fig3_margin_passes_and_zero_margin_fails_across_the_neighbourhoo
         if sim.rollout(sc, zero, zinfo["scene_params"], st).passed:
             bad.append(f"RR zero margin passes at {sim.label(st, base)}")
     assert not bad, "\n".join(bad)
+
+
+def _pressed_capsule(st, load, push=0.0, settle=3000, slide_steps=0, fr=0.3093):
+    """A 1 kg body with a capsule across the plane (the scene's rounded points) on a floor,
+    MuJoCo's contact with the settings' solref/solimp, pressed down by `load` N (plus its
+    weight) and pushed along the floor by `push` N for slide_steps after settling.  Returns
+    (MjModel, MjData) at the end."""
+    si = f"{st.solimp_d0:.17g} 0.95 {st.solimp_width:.17g} 0.5 2"
+    xml = f"""<mujoco><option timestep="{st.timestep:.17g}" integrator="implicitfast" cone="elliptic"
+    impratio="{st.impratio:.17g}"/><default><geom contype="0" conaffinity="0"/></default>
+    <worldbody><geom name="floor" type="plane" size="0 0 1"/>
+    <body name="b" pos="0 0 {st.radius:.17g}"><joint type="slide" axis="0 0 1"/><joint type="slide" axis="1 0 0"/>
+    <joint type="hinge" axis="0 -1 0"/><inertial pos="0 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>
+    <geom name="g" type="capsule" size="{st.radius:.17g}" fromto="0 -0.1 0 0 0.1 0"/></body></worldbody>
+    <contact><pair geom1="g" geom2="floor" condim="3" friction="{fr} {fr} 0.005 0.0001 0.0001"
+    solref="{st.solref_timeconst:.17g} {st.solref_dampratio:.17g}" solimp="{si}"/></contact></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    for k in range(settle + slide_steps):
+        d.xfrc_applied[1, 2] = -load
+        d.xfrc_applied[1, 0] = push if k >= settle else 0.0
+        mujoco.mj_step(m, d)
+    mujoco.mj_forward(m, d)
+    return m, d
+
+
+@pytest.mark.parametrize("setting", [0, 2])
+def test_contact_depth_is_mujocos_measured_penetration(setting):
+    """contact_depth (the soft-contact statics the deflection-aware commands use) against the
+    penetration MuJoCo itself settles at: a body pressed onto the floor by known forces
+    (sticking) and one sliding along it (the elliptic cone's middle zone, at the measured
+    slip speed and acceleration), at the soft and the stiff contact of the neighbourhood."""
+    st = sim.neighbourhood()[setting]
+    for load in (0.0, 20.0, 60.0, 120.0):
+        m, d = _pressed_capsule(st, load)
+        assert d.ncon == 2 and abs(d.qvel[0]) < 1e-9
+        a_hat = float(m.body_invweight0[1, 0])
+        depth = -float(min(d.contact.dist[:d.ncon]))
+        model = sim.contact_depth(load + 9.81, a_hat, st, points=d.ncon)
+        assert depth > 0.3e-3 and abs(model - depth) < 1e-3 * depth, (load, depth, model)
+    # sliding under 60 N (+ the weight) pushed by 30 N (beyond the friction of 0.3093): shallower
+    b = 2.0 / (0.95 * st.solref_timeconst)
+    for steps in (300, 600):
+        m, d = _pressed_capsule(st, 60.0, push=30.0, slide_steps=steps)
+        fn = sum(float(d.efc_force[3 * i]) for i in range(d.ncon))
+        depth = -float(min(d.contact.dist[:d.ncon]))
+        j_t = abs(float(d.qacc[1]) + b * float(d.qvel[1]))
+        model = sim.contact_depth(fn, float(m.body_invweight0[1, 0]), st, points=d.ncon, slide=(j_t, 0.3093))
+        static = sim.contact_depth(fn, float(m.body_invweight0[1, 0]), st, points=d.ncon)
+        assert d.qvel[1] > 0.3 and depth < 0.8 * static, (steps, depth, static)
+        assert abs(model - depth) < 0.02 * depth, (steps, d.qvel[1], depth, model)
+
+
+def test_deflected_commands_put_the_fingertip_on_the_deflected_block(pr):
+    """deflected_commands: without forces the plan's references; with them the fingertip at
+    the block's point C on the pose whose A and B are pressed in by their depths (the angle
+    the plan's), C's own depth further into the upper face; the option is off by default."""
+    P, sc = pr
+    assert sim.Controller().deflection is False
+    G = sim.Geometry(sc, P.params_dict(P.case(1)[0]))  # fig4: C at the middle of the upper face
+    s = np.array([0.45, 0.9])
+    q_r = np.array([G.q(v)[3:] for v in s])
+    st = sim.Settings()
+    a_hat = {"A": 2 / 3, "B": 2 / 3, "C": 1.5}
+    zero = [{c.name: np.zeros(2) for c in sc.contacts} for _ in s]
+    q0, _ = sim.deflected_commands(G, s, q_r, zero, a_hat, st)
+    assert np.allclose(q0, q_r, atol=1e-12)
+    forces = [sim.rigid_contact_forces(G, v, 0.0, 2.0)[0] for v in s]
+    q1, info = sim.deflected_commands(G, s, q_r, forces, a_hat, st)
+    for i, v in enumerate(s):
+        q = G.q(v)
+        pose = info["pose"][i]
+        assert pose[2] == q[2]
+        for c in sc.contacts:
+            if c.name in ("A", "B"):  # pressed in by its depth: the contact's distance is -depth
+                n = sim._contact_normal(G, c, q)
+                assert abs(float(n @ (pose[:2] - q[:2])) + info["depth"][c.name][i]) < 1e-12
+                assert info["depth"][c.name][i] > 1e-4
+        up = sim._rot(q[2]) @ np.array([0.0, 1.0])
+        C = pose[:2] + sim._rot(pose[2]) @ G.obj_points["C"]
+        tip = sim._arm_tip(G, 0, q1[i], "tip")
+        assert np.linalg.norm(tip - (C - info["depth"]["C"][i] * up)) < 1e-10
+        assert info["depth"]["C"][i] > 1e-4
+
+
+@pytest.mark.slow
+def test_fig4_deflection_aware_commands_pass_where_the_rigid_references_fail(pr):
+    """fig4's best margin plan (consistent mode, 100 N cap, 0.05 at C, 3 N at A; the
+    feed-forward within those margins) with commands at 2 kHz: the deflection-aware references
+    (Controller(deflection=True)) pass at the soft contact where the rigid references fail --
+    C opening 5.03 mm at dt 1 ms and gain 0.5, C slipping 10.6 mm at dt 0.5 ms and gain 2 --
+    and at dt 0.5 ms, gain 0.5 (docs/simulation.md, "Deflection-aware commands": 7/8 against
+    5/8)."""
+    gen = os.path.join(ROOT, "generated", "paper_pr")
+    f = scene_file("paper_pr")
+    plan, info = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
+                               generated=gen, period=5e-4)
+    ff = {"f_min": {"A": 3.0}, "delta": {"C": 0.05}}
+    settings = sim.neighbourhood()
+    for i in (0, 4, 5):
+        st = settings[i]
+        st.record_every = 2
+        r = sim.rollout(f, plan, info["scene_params"], st,
+                        controller=sim.Controller(feedforward=True, ff_margins=ff, deflection=True))
+        assert r.passed, (sim.label(st), r.reasons)
+        assert np.abs(r.slip["C"]).max() < 4e-3 and max(np.abs(g).max() for g in r.gap.values()) < 4e-3
+        if i != 4:
+            r0 = sim.rollout(f, plan, info["scene_params"], st, controller=sim.Controller(feedforward=True, ff_margins=ff))
+            assert not r0.passed, sim.label(st)
