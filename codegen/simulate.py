@@ -149,6 +149,7 @@ class Controller:
     # first-order filter, forward and backward in plan time): the planned forces jump (the
     # brake, the rest), the contacts' depths cannot; its rate is added to the velocity reference
     deflection_smooth: float = 0.02
+    deflection_rate: bool = True  # the correction's rate added to the velocity reference
 
 
 @dataclass
@@ -1008,7 +1009,8 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                                       sd_pl=sd_pl, sdd_pl=sdd_pl)
         corr = _smooth(q_def - q_r, period, ctl.deflection_smooth)
         q_r = q_r + corr
-        qd_r = qd_r + np.gradient(corr, period, axis=0)
+        if ctl.deflection_rate:
+            qd_r = qd_r + np.gradient(corr, period, axis=0)
     if ctl.feedforward:
         robot_c = [c for c in model.contacts if c["point_body"] not in ("object", "environment")]
         ff = {c["name"]: np.array([f[c["name"]] for f in ffs]) for c in robot_c}

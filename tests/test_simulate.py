@@ -541,7 +541,7 @@ def test_fig4_deflection_aware_commands_pass_where_the_rigid_references_fail(pr)
     (Controller(deflection=True)) pass at the soft contact where the rigid references fail --
     C opening 5.03 mm at dt 1 ms and gain 0.5, C slipping 10.6 mm at dt 0.5 ms and gain 2 --
     and at dt 0.5 ms, gain 0.5 (docs/simulation.md, "Deflection-aware commands": 7/8 against
-    5/8)."""
+    5/8); fig3's margin plan still passes with them and its zero-margin plan still fails."""
     gen = os.path.join(ROOT, "generated", "paper_pr")
     f = scene_file("paper_pr")
     plan, info = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
@@ -558,3 +558,14 @@ def test_fig4_deflection_aware_commands_pass_where_the_rigid_references_fail(pr)
         if i != 4:
             r0 = sim.rollout(f, plan, info["scene_params"], st, controller=sim.Controller(feedforward=True, ff_margins=ff))
             assert not r0.passed, sim.label(st)
+    # fig3 (the acceleration margin, Theta 1) still passes with the option on, and its zero-margin
+    # plan still fails (8/8 and 0/8 across the neighbourhood, docs/simulation.md)
+    ctl = sim.Controller(deflection=True)
+    p3, i3 = sim.plan_case(f, "fig3", mode="paper", plan_params={"Theta": 1.0}, generated=gen)
+    z3, iz = sim.plan_case(f, "fig3", mode="paper", generated=gen)
+    for i in (1, 5):
+        st = settings[i]
+        st.record_every = 2
+        r = sim.rollout(f, p3, i3["scene_params"], st, controller=ctl)
+        assert r.passed, (sim.label(st), r.reasons)
+        assert not sim.rollout(f, z3, iz["scene_params"], st, controller=ctl).passed, sim.label(st)
