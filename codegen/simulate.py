@@ -1483,6 +1483,8 @@ def main(argv=None) -> int:
     cg.add_argument("--controller", choices=("open", "phase"), default="open")
     cg.add_argument("--time-constant", type=float, default=Controller().time_constant)
     cg.add_argument("--feedforward", action="store_true", help="joint forces from the rigid model")
+    cg.add_argument("--deflection", action="store_true",
+                    help="deflection-aware position references (the contacts' depths under the planned forces)")
     cg.add_argument("--ff-margins", action="store_true",
                     help="the feed-forward's forces within the plan's margins (--delta, --delta-contact, "
                          "--f-min-contact; with --case)")
@@ -1504,7 +1506,8 @@ def main(argv=None) -> int:
         params = pairs(a.param, "--param")
         st = Settings(**{f: getattr(a, f) for f, v in asdict(Settings()).items()
                          if isinstance(v, (int, float)) and not isinstance(v, bool)})
-        ctl = Controller(kind=a.controller, time_constant=a.time_constant, feedforward=a.feedforward)
+        ctl = Controller(kind=a.controller, time_constant=a.time_constant, feedforward=a.feedforward,
+                         deflection=a.deflection)
         if a.case is not None:
             from .api import ContactgenError
             dc = pairs(a.delta_contact, "--delta-contact")
