@@ -1039,6 +1039,7 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
         return np.clip(tau_ff, -lim, lim)
     rec_tau = []
     steps_per_ctrl = max(1, int(round(period / st.timestep)))
+    dt_ctrl = steps_per_ctrl * st.timestep  # the phase controller's update interval (period, or a step if longer)
     tau, t_done, si_o = 0.0, None, G.s_index
 
     def hold_end(t_done):  # past the plan's end: hold its last command; returns when that began
@@ -1065,7 +1066,7 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
                 s_ref, sd_ref = float(np.interp(tau, t_pl, s_pl)), float(np.interp(tau, t_pl, sd_pl))
                 lead = (s_m - s_ref) / sd_ref if abs(sd_ref) >= ctl.speed_floor and tau >= ctl.phase_from else 0.0
                 rate = min(max(1.0 + lead / ctl.time_constant, ctl.rate_min), ctl.rate_max)
-                tau_next = min(tau + rate * period, T_end)
+                tau_next = min(tau + rate * dt_ctrl, T_end)
                 cmd["q"], cmd["tau"] = interp_rows(q_r, tau), tau
                 d.ctrl[:] = cmd["q"] + ratio * interp_rows(qd_r, tau) * rate
                 if ff is not None:

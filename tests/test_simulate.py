@@ -296,6 +296,23 @@ def test_phase_controller_indexes_the_commands_by_the_blocks_progress(pr):
         sim.rollout(sc, plan, info["scene_params"], controller=sim.Controller("closed"))
 
 
+def test_phase_controller_keeps_time_with_commands_faster_than_the_engine_step(pr):
+    """With commands every 0.5 ms and the engine stepping 1 ms, the time-scaling feedback
+    (updated once a step) advances its plan time by the step, not by the command period:
+    the plan ends when it does with 1 ms commands (it ran at half speed, ending near twice
+    the duration, before the fix)."""
+    P, sc = pr
+    f = scene_file("paper_pr")
+    ends = []
+    for period in (1e-3, 5e-4):
+        plan, info = sim.plan_case(f, "fig3", mode="paper", plan_params={"Theta": 1.0}, period=period,
+                                   generated=os.path.join(ROOT, "generated", "paper_pr"))
+        r = sim.rollout(f, plan, info["scene_params"], sim.Settings(timestep=1e-3), controller=sim.Controller("phase"))
+        ends.append(r.t_plan_end)
+    assert ends[1] == pytest.approx(ends[0], rel=0.02), ends
+    assert ends[0] < 1.2 * plan.duration, (ends, plan.duration)
+
+
 @pytest.mark.slow
 def test_fig4_fails_with_every_controller(pr):
     """fig4 (consistent mode, zero margin and f_min = 2 N) fails at the default
