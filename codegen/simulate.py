@@ -152,6 +152,15 @@ class Controller:
     deflection_rate: bool = True  # the correction's rate added to the velocity reference
 
 
+def tracking_controller(ff_margins=None, time_constant=0.05, rate_min=0.5):
+    """The controller that plays fig4 across the neighbourhood (docs/simulation.md, "The
+    tracking controller"): the time-scaling feedback over the whole plan, its clock never
+    slower than rate_min (so it cannot stop while the object lags), the deflection-aware
+    references and the feed-forward, its forces within the plan's margins ff_margins."""
+    return Controller("phase", time_constant=time_constant, rate_min=rate_min, feedforward=True,
+                      ff_margins=ff_margins, deflection=True)
+
+
 @dataclass
 class Criteria:
     goal_tol: float = 0.05  # rad (or m): |s - s_goal| at the end and throughout the hold
@@ -1483,6 +1492,8 @@ def main(argv=None) -> int:
     cg = ap.add_argument_group("the controller (docs/simulation.md)")
     cg.add_argument("--controller", choices=("open", "phase"), default="open")
     cg.add_argument("--time-constant", type=float, default=Controller().time_constant)
+    cg.add_argument("--rate-min", type=float, default=Controller().rate_min,
+                    help="phase: the least rate of the plan's clock (0: it may stop while the object lags)")
     cg.add_argument("--feedforward", action="store_true", help="joint forces from the rigid model")
     cg.add_argument("--deflection", action="store_true",
                     help="deflection-aware position references (the contacts' depths under the planned forces)")
@@ -1507,8 +1518,10 @@ def main(argv=None) -> int:
         params = pairs(a.param, "--param")
         st = Settings(**{f: getattr(a, f) for f, v in asdict(Settings()).items()
                          if isinstance(v, (int, float)) and not isinstance(v, bool)})
-        ctl = Controller(kind=a.controller, time_constant=a.time_constant, feedforward=a.feedforward,
-                         deflection=a.deflection)
+        if not (0.0 <= a.rate_min <= 1.0):
+            raise ValueError(f"--rate-min {a.rate_min}: between 0 and 1")
+        ctl = Controller(kind=a.controller, time_constant=a.time_constant, rate_min=a.rate_min,
+                         feedforward=a.feedforward, deflection=a.deflection)
         if a.case is not None:
             from .api import ContactgenError
             dc = pairs(a.delta_contact, "--delta-contact")

@@ -5,6 +5,7 @@
     .venv/bin/python examples/sim_push_start.py --brake-ramp 0.02 [--brake-sdd 2]   # (b) a jerk-limited brake
     .venv/bin/python examples/sim_push_start.py --push-f0 50 --push-ramp 0.01       # (a) a ramped force cap
     .venv/bin/python examples/sim_push_start.py --deflection                      # deflection-aware commands
+    .venv/bin/python examples/sim_push_start.py --deflection --phase --period 5e-4  # and the time-scaling: 8/8
     ... [--period 5e-4] [--settings 1 5]
 
 The plan: paper_pr fig4, consistent mode, margin_fmax 100 N, margin_delta_C 0.05,
@@ -39,12 +40,18 @@ def main(argv=None):
     ap.add_argument("--settings", type=int, nargs="*", default=list(range(8)))
     ap.add_argument("--deflection", action="store_true",
                     help="deflection-aware commands (Controller(deflection=True); docs/simulation.md)")
+    ap.add_argument("--phase", action="store_true",
+                    help="the time-scaling feedback (Controller('phase')) over the whole plan")
+    ap.add_argument("--rate-min", type=float, default=0.5, help="with --phase: the plan clock's least rate")
+    ap.add_argument("--mode", choices=("consistent", "paper"), default="consistent", help="the planner's mode")
+    ap.add_argument("--time-constant", type=float, default=0.05, help="with --phase: its time constant (s)")
     a = ap.parse_args(argv)
     f, gen = ROOT / "scenes" / "paper_pr.toml", ROOT / "generated" / "paper_pr"
     plan, info = sim.plan_case(f, "fig4", generated=gen, period=a.period, brake_ramp=a.brake_ramp,
-                               brake_sdd=a.brake_sdd, push_f0=a.push_f0, push_ramp=a.push_ramp, **MARGINS)
+                               brake_sdd=a.brake_sdd, push_f0=a.push_f0, push_ramp=a.push_ramp,
+                               **dict(MARGINS, mode=a.mode))
     lib = api.load(gen)
-    viol = sim.bounds_violation(lib, info["params"], "consistent", plan.s, plan.sd, plan.sdd)
+    viol = sim.bounds_violation(lib, info["params"], a.mode, plan.s, plan.sd, plan.sdd)
     line = f"duration {info['duration']:.4f} s"
     if "retime" in info:
         ri = info["retime"]
@@ -54,7 +61,8 @@ def main(argv=None):
     print("| setting | verdict | s_end | max slip C (mm, at t) | max gap A / B / C (mm) | reasons |")
     print("|---|---|---|---|---|---|")
     S = sim.neighbourhood()
-    ctl = sim.Controller(feedforward=True, ff_margins=FF, deflection=a.deflection)
+    ctl = sim.Controller("phase" if a.phase else "open", time_constant=a.time_constant, rate_min=a.rate_min,
+                         feedforward=True, ff_margins=FF, deflection=a.deflection)
     n = 0
     for i in a.settings:
         st = S[i]

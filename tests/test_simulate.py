@@ -586,3 +586,48 @@ def test_fig4_deflection_aware_commands_pass_where_the_rigid_references_fail(pr)
         r = sim.rollout(f, p3, i3["scene_params"], st, controller=ctl)
         assert r.passed, (sim.label(st), r.reasons)
         assert not sim.rollout(f, z3, iz["scene_params"], st, controller=ctl).passed, sim.label(st)
+
+
+FIG4_MARGINS = dict(mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0})
+FIG4_FF = {"f_min": {"A": 3.0}, "delta": {"C": 0.05}}
+
+
+@pytest.mark.slow
+def test_fig4_with_margins_passes_across_the_neighbourhood_with_the_tracking_controller():
+    """Issue 13's acceptance for fig4 (docs/simulation.md, "The tracking controller"): the
+    consistent-mode plan with a 100 N cap, a friction margin of 0.05 at C and 3 N of least
+    normal force at A, commands at 2 kHz, played by sim.tracking_controller (the time-scaling
+    feedback with its clock at least half speed, the deflection-aware references, the
+    feed-forward within the margins) reaches pi/2, rests and holds with every gap and slip
+    under 5 mm in all 8 settings (at most 3.8 mm of slip and 1.4 mm of gap measured)."""
+    f = scene_file("paper_pr")
+    plan, info = sim.plan_case(f, "fig4", generated=os.path.join(ROOT, "generated", "paper_pr"), period=5e-4,
+                               **FIG4_MARGINS)
+    ctl = sim.tracking_controller(FIG4_FF)
+    for st in sim.neighbourhood():
+        st.record_every = 2
+        r = sim.rollout(f, plan, info["scene_params"], st, controller=ctl)
+        assert r.passed, (sim.label(st), r.reasons)
+        assert np.abs(r.slip["C"]).max() < 4.5e-3 and max(np.abs(g).max() for g in r.gap.values()) < 2.5e-3, \
+            sim.label(st)
+        assert r.t_plan_end < 1.05 * plan.duration, (sim.label(st), r.t_plan_end)  # the clock did not stall
+
+
+@pytest.mark.slow
+def test_the_tracking_controller_does_not_rescue_the_negative_controls():
+    """The same controller (2 kHz commands) with fig4's zero-margin plan and with fig4 pushed
+    forward directly (a quintic rest to rest in the time-optimal plan's 0.716 s) fails:
+    measured 0/8 each; four settings here, the soft and the stiff contact at both timesteps."""
+    f = scene_file("paper_pr")
+    gen = os.path.join(ROOT, "generated", "paper_pr")
+    zero, zi = sim.plan_case(f, "fig4", mode="consistent", generated=gen, period=5e-4)
+    P = sim_plans.planner("paper_pr")
+    fast, fi = P.plan(1, mode="paper", period=5e-4)
+    direct = P.direct(1, fast.duration, period=5e-4)
+    ctl = sim.tracking_controller()
+    S = sim.neighbourhood()
+    for i in (0, 3, 5, 6):
+        for what, pl, pp in (("zero margin", zero, zi["scene_params"]), ("direct", direct, fi["scene_params"])):
+            S[i].record_every = 4
+            r = sim.rollout(f, pl, pp, S[i], controller=ctl)
+            assert not r.passed, (what, sim.label(S[i]))
