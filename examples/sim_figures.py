@@ -4,7 +4,8 @@
     MPLBACKEND=Agg .venv/bin/python examples/sim_figures.py          # figures
     .venv/bin/python examples/sim_figures.py --map                   # + the map
 
-Figures (docs/figures/): sim_fig3.png and sim_fig4.png, s(t) of the plan and
+Figures (docs/figures/): sim_fig3.png and sim_fig4.png (and sim_fig4_tracking.png with
+sim_fig4.gif: fig4 under sim.tracking_controller), s(t) of the plan and
 of the rollout with each contact's state, with and without margins;
 sim_fig3.gif, an animation of block, step and arm from the fig3 rollout with
 its margin.  --controller-map and --force-bounded: the maps of docs/simulation.md,
@@ -159,6 +160,7 @@ def figures():
     rows.append(("fig4, consistent mode, f_min = 2 N, open loop + feed-forward", pl, r))
     plot_rollouts(rows, FIG / "sim_fig4.png", "paper_pr fig4 (h = l), MuJoCo at " + sim.label(st))
     fig4_margins_figure(sc)
+    fig4_tracking_figure(sc)
     gif(sc, P, r_m3, mi3, FIG / "sim_fig3.gif")
 
 
@@ -182,6 +184,30 @@ def fig4_margins_figure(sc):
                      sim.rollout(sc, mar, mi["scene_params"], st, controller=ffm)))
     plot_rollouts(rows, FIG / "sim_fig4_margins.png",
                   "paper_pr fig4, consistent mode, open loop + feed-forward (within the margins), MuJoCo")
+
+
+def fig4_tracking_figure(sc):
+    """fig4 with its margins (consistent mode, 100 N cap, 0.05 at C, 3 N at A; commands at
+    2 kHz) under sim.tracking_controller, open loop, and the zero-margin plan under the same
+    controller, at the hardest setting (dt 1 ms, the soft contact, the stiff servo)
+    (docs/simulation.md, "The tracking controller"): docs/figures/sim_fig4_tracking.png, and
+    the passing rollout's animation docs/figures/sim_fig4.gif"""
+    gen = ROOT / "generated" / "paper_pr"
+    f = ROOT / "scenes" / "paper_pr.toml"
+    ff = {"f_min": {"A": 3.0}, "delta": {"C": 0.05}}
+    mar, mi = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
+                            generated=gen, period=5e-4)
+    zero, zi = sim.plan_case(f, "fig4", mode="consistent", generated=gen, period=5e-4)
+    st = sim.neighbourhood(BASE["paper_pr"])[1]
+    r_t = sim.rollout(sc, mar, mi["scene_params"], st, controller=sim.tracking_controller(ff))
+    rows = [("margins, sim.tracking_controller", mar, r_t),
+            ("margins, open loop + feed-forward within them", mar,
+             sim.rollout(sc, mar, mi["scene_params"], st, controller=sim.Controller(feedforward=True, ff_margins=ff))),
+            ("zero margin, sim.tracking_controller", zero,
+             sim.rollout(sc, zero, zi["scene_params"], st, controller=sim.tracking_controller()))]
+    plot_rollouts(rows, FIG / "sim_fig4_tracking.png",
+                  "paper_pr fig4, consistent mode, commands at 2 kHz, MuJoCo at " + sim.label(st))
+    gif(sc, None, r_t, mi, FIG / "sim_fig4.gif")
 
 
 # ------------------------------------------------------------------------ map
@@ -498,7 +524,13 @@ def main():
                     help="fig4 with margins at single contacts (docs/figures/sim_map_contact.md)")
     ap.add_argument("--fig4-margins", action="store_true",
                     help="only the figure of fig4 with the margins at single contacts")
+    ap.add_argument("--fig4-tracking", action="store_true",
+                    help="only the figure and animation of fig4 under the tracking controller")
     a = ap.parse_args()
+    if a.fig4_tracking:
+        P, sc = load("paper_pr")
+        fig4_tracking_figure(sc)
+        return
     if a.fig4_margins:
         P, sc = load("paper_pr")
         fig4_margins_figure(sc)
