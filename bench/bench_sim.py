@@ -50,6 +50,8 @@ CONTROLLED = [  # (scene, plan label, controller label, controller): wall time o
     ("paper_pr", "fig4 zero margin", "open + feed-forward", sim.Controller(feedforward=True)),
     ("paper_pr", "fig4 cap 100 dC .05 fA 3", "open + ff in margins",
      sim.Controller(feedforward=True, ff_margins={"f_min": {"A": 3.0}, "delta": {"C": 0.05}})),
+    ("paper_pr", "fig4 cap 100 dC .05 fA 3", "tracking",  # its 8/8 is at 2 kHz commands; here the 1 kHz plan
+     sim.tracking_controller({"f_min": {"A": 3.0}, "delta": {"C": 0.05}})),
 ]
 
 
