@@ -1147,6 +1147,18 @@ class PlanArrays:
         return float(self.t[-1])
 
 
+def sweep(scene, plan, params, controller=None, indices=None, base=None, record_every=2):
+    """Rollouts of plan over the settings neighbourhood(base)[i], i in indices (all 8 by
+    default), recording every record_every steps: yields (i, settings, Rollout, wall s)."""
+    S = neighbourhood(base)
+    for i in (range(len(S)) if indices is None else indices):
+        st = S[i]
+        st.record_every = record_every
+        t0 = time.perf_counter()
+        r = rollout(scene, plan, params, st, controller=controller)
+        yield i, st, r, time.perf_counter() - t0
+
+
 def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0.0, plan_params=None,
               dt=1e-3, period=1e-3, generated=None, f_max=0.0, brake_ramp=0.0, brake_sdd=math.inf,
               push_f0=0.0, push_ramp=0.05):

@@ -16,7 +16,6 @@ a setting at 1 kHz commands, 15 s at 2 kHz).  Writes no file.
 """
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -60,21 +59,16 @@ def main(argv=None):
     print(line + f"; the whole plan's samples by at most {viol.max():.2g} rad/s^2", flush=True)
     print("| setting | verdict | s_end | max slip C (mm, at t) | max gap A / B / C (mm) | reasons |")
     print("|---|---|---|---|---|---|")
-    S = sim.neighbourhood()
     ctl = sim.Controller("phase" if a.phase else "open", time_constant=a.time_constant, rate_min=a.rate_min,
                          feedforward=True, ff_margins=FF, deflection=a.deflection)
     n = 0
-    for i in a.settings:
-        st = S[i]
-        st.record_every = 2
-        t0 = time.time()
-        r = sim.rollout(f, plan, info["scene_params"], st, controller=ctl)
+    for i, st, r, wall in sim.sweep(f, plan, info["scene_params"], ctl, a.settings):
         n += r.passed
         k = int(np.argmax(np.abs(r.slip["C"])))
         gaps = " / ".join(f"{1e3 * np.abs(r.gap[c]).max():.2f}" for c in ("A", "B", "C"))
         print(f"| {i}: {sim.label(st)} | {'PASS' if r.passed else 'FAIL'} | {r.final['s']:.3f} | "
               f"{1e3 * abs(r.slip['C'][k]):.1f} at {r.t[k]:.3f} | {gaps} | {'; '.join(r.reasons) or '-'} |"
-              f" <!-- {time.time() - t0:.0f} s -->", flush=True)
+              f" <!-- {wall:.0f} s -->", flush=True)
     print(f"passes: {n}/{len(a.settings)}")
     return 0
 

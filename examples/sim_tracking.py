@@ -13,7 +13,6 @@ writes no file.  fig4's own acceptance run is examples/sim_push_start.py --defle
 """
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -62,20 +61,15 @@ def main(argv=None):
     bad = [p for p in a.plans if p not in PLANS]
     if bad:
         ap.error(f"unknown plan {bad[0]!r}: one of {', '.join(PLANS)}")
-    S = sim.neighbourhood()
     for which in a.plans or PLANS:
         for name, f, plan, info, ff in plans(which, a.period):
-            ctl, n = sim.tracking_controller(ff), 0
-            for i in a.settings:
-                st = S[i]
-                st.record_every = 2
-                t0 = time.time()
-                r = sim.rollout(f, plan, info["scene_params"], st, controller=ctl)
+            n = 0
+            for i, st, r, wall in sim.sweep(f, plan, info["scene_params"], sim.tracking_controller(ff), a.settings):
                 n += r.passed
                 gaps = " / ".join(f"{1e3 * np.abs(r.gap[c]).max():.2f}" for c in sorted(r.gap))
                 print(f"{name} | {i}: {sim.label(st)} | {'PASS' if r.passed else 'FAIL'} | s_end {r.final['s']:.3f} | "
                       f"slip C {1e3 * np.abs(r.slip['C']).max():.2f} | gaps {gaps} | {'; '.join(r.reasons) or '-'}"
-                      f" ({time.time() - t0:.0f} s)", flush=True)
+                      f" ({wall:.0f} s)", flush=True)
             print(f"== {name}: {n}/{len(a.settings)}", flush=True)
     return 0
 
