@@ -7,8 +7,9 @@ controls, fig3's margin plan, the RR arm and fig4 in paper mode.
 
 Plans: fig4-zero (consistent, zero margin), fig4-direct (quintic rest to rest in the paper-mode
 plan's duration and in 3 times it), fig3 (PR, paper mode: Theta 1, zero margin, Theta 1
-compressed by 1.5), rr (RR fig3: Theta 1, zero margin), fig4-paper (paper mode with fig4's
-margins: 100 N cap, 0.05 at C, 3 N at A).  Prints a line per rollout and the passes per plan;
+compressed by 1.5), rr (RR fig3: Theta 1, zero margin), rr-fig4 (RR fig4 with fig4's margins),
+fig4-paper (paper mode with fig4's margins: 100 N cap, 0.05 at C, 3 N at A).  The RR arm's
+settings are the neighbourhood of its base gains (kp_revolute 4e4, as its tests use).  Prints a line per rollout and the passes per plan;
 writes no file.  fig4's own acceptance run is examples/sim_push_start.py --deflection --phase.
 """
 import argparse
@@ -22,7 +23,10 @@ sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 from codegen import simulate as sim  # noqa: E402
 import sim_plans  # noqa: E402  (the negative controls' plans, as the tests build them)
 
-PLANS = ("fig4-zero", "fig4-direct", "fig3", "rr", "fig4-paper")
+PLANS = ("fig4-zero", "fig4-direct", "fig3", "rr", "rr-fig4", "fig4-paper")
+FIG4 = dict(mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0})  # fig4's margins
+FIG4_FF = {"f_min": {"A": 3.0}, "delta": {"C": 0.05}}
+BASE = {"paper_pr": sim.Settings(), "paper_rr": sim.Settings(kp_revolute=4e4)}  # the RR arm's 1.2 m links
 
 
 def plans(which, period):
@@ -46,10 +50,12 @@ def plans(which, period):
         m, mi = R.plan(0, mode="paper", overrides=dict(Theta=1.0), period=period)
         z, zi = R.plan(0, mode="paper", period=period)
         return [("RR fig3 Theta 1", rr, m, mi, None), ("RR fig3 zero margin", rr, z, zi, None)]
-    ff = {"f_min": {"A": 3.0}, "delta": {"C": 0.05}}
-    pl, info = sim.plan_case(pr, "fig4", mode="paper", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
-                             generated=ROOT / "generated" / "paper_pr", period=period)
-    return [("fig4 paper mode with fig4's margins", pr, pl, info, ff)]
+    if which == "rr-fig4":
+        pl, info = sim.plan_case(rr, "fig4", generated=ROOT / "generated" / "paper_rr", period=period, **FIG4)
+        return [("RR fig4 with fig4's margins", rr, pl, info, FIG4_FF)]
+    pl, info = sim.plan_case(pr, "fig4", generated=ROOT / "generated" / "paper_pr", period=period,
+                             **dict(FIG4, mode="paper"))
+    return [("fig4 paper mode with fig4's margins", pr, pl, info, FIG4_FF)]
 
 
 def main(argv=None):
@@ -64,7 +70,8 @@ def main(argv=None):
     for which in a.plans or PLANS:
         for name, f, plan, info, ff in plans(which, a.period):
             n = 0
-            for i, st, r, wall in sim.sweep(f, plan, info["scene_params"], sim.tracking_controller(ff), a.settings):
+            for i, st, r, wall in sim.sweep(f, plan, info["scene_params"], sim.tracking_controller(ff), a.settings,
+                                            base=BASE[Path(f).stem]):
                 n += r.passed
                 gaps = " / ".join(f"{1e3 * np.abs(r.gap[c]).max():.2f}" for c in sorted(r.gap))
                 print(f"{name} | {i}: {sim.label(st)} | {'PASS' if r.passed else 'FAIL'} | s_end {r.final['s']:.3f} | "
