@@ -135,8 +135,7 @@ class TemplateModel:
     pfx: str
     PFX: str
     twin: str  # the prefix of the float build that compiles this double text (NAME_f32[_baked]), or ""
-    real: str  # "double" or "float": the header's type (the .c's is cc_real)
-    single: bool
+    real: str  # the header's type, "double" (the .c's is cc_real; its float build compiles it in float)
     bake: bool
     lit: Callable[[float], str]  # a number as a C literal of either precision (CC_R(x))
     params: list[ParamView]
@@ -261,11 +260,11 @@ def _kin_tests(outputs, ntau, reach_kinds, params, lit, ctype):
     return lines
 
 
-def model(d, single=False, bake=False, source="scene.toml", prefix=None, twin=None):
+def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     sc, kin, ph, cone = d.scene, d.kin, d.phase, d.cone
     # the header's type is the precision's; the .c is one text for both (cc_real, CC_R(x),
     # CC_SIN: runtime/cc_real.h), so a float build can be the double text compiled in float
-    real = "float" if single else "double"
+    real = "double"  # a float build is this text compiled in float (render_scene)
     ctype = "cc_real"
     names = {S: "s"}
     printer = CPrinter(names, neutral=True)
@@ -376,8 +375,9 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None, twin=No
     desc_sizes = [nq, m, len(sc.contacts), len(slide), K, len(taus), len(reach), nall, nparams, npos, len(checks),
                   int(check_path)]
     nw_args = [nq, m, K, len(slide), len(taus), nall, len(checks), len(sc.contacts), int(check_path)]
-    voids = {"cases": _voids([ln for c in cases for ln in c.block] + [f"i == {len(cases) - 1}"] * bool(cases),
-                             ["i", "p", "start", "goal"]),
+    # the cases kernel: its template tests i and every case sets start and goal
+    voids = {"cases": _voids([ln for c in cases for ln in c.block], ["p"]) if cases
+             else "(void)i; (void)p; (void)start; (void)goal;",
              "prep": _voids(blocks["kin"].hoisted + blocks["theta"].lines, ["p"]),
              "path": _voids(blocks["path"].lines + blocks["tau"].lines, ["p", "s", "tau"]),
              "phase": _voids(blocks["phase"].lines, ["p", "q", "dq", "ddq"]),
@@ -385,7 +385,7 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None, twin=No
     return TemplateModel(
         version=__version__, source=source, title=sc.title, pfx=pfx, PFX=pfx.upper(), real=real,
         twin=twin or "",
-        single=single, bake=bake, lit=lit,
+        bake=bake, lit=lit,
         params=[ParamView(p.name, lit(p.default), p.doc) for p in sc.params], coords=list(d.path.names),
         param_fields=param_fields, param_macro=param_macro, default_rows=_rows(defaults), check_rows=_rows(check_lines, sep=""),
         nq=nq, nr=nr, nc=m, ncontact=len(sc.contacts), nslide=len(slide), ngen=K, fa_rows=fa_rows,
@@ -397,39 +397,30 @@ def model(d, single=False, bake=False, source="scene.toml", prefix=None, twin=No
     )
 
 
-def render(d, outdir, single=False, bake=False, source="scene.toml", prefix=None, twin_of=None, twin=None):
-    """The scene's .h and .c ({outdir}/{prefix}.h, .c). With `single` and `twin_of` (the
-    prefix of the double rendering in a sibling folder) the float build is that double
-    text compiled in float: a header of aliases and a .c that includes the double one.
-    `twin` (double): that float build's prefix, for the double text's few lines for it."""
+def render(d, outdir, bake=False, source="scene.toml", prefix=None, twin=None):
+    """The scene's C text, {outdir}/{prefix}.h and .c (double; `twin`: the prefix of the float
+    build that compiles it, for the text's few lines for it). Returns ({path: text}, model)."""
     env = environment()
-    mdl = model(d, single=single, bake=bake, source=source, prefix=prefix, twin=twin)
-    outdir = Path(outdir)
-    files = {}
-    if single:  # the float build is always the double text compiled in float
-        if not twin_of:
-            raise ValueError("a float rendering needs the double text it compiles (twin_of)")
-        dh = env.get_template("scene.h.j2").render(template="scene.h.j2", **model(
-            d, bake=bake, source=source, prefix=twin_of, twin=prefix).context())
-        ctx = dict(mdl.context(), dpfx=twin_of, DPFX=twin_of.upper(),
-                   constants=re.findall(rf"^#define {twin_of.upper()}_(\w+) ", dh, re.M))
-        pairs = (("twin.h.j2", ".h"), ("twin.c.j2", ".c"))
-    else:
-        ctx, pairs = mdl.context(), (("scene.h.j2", ".h"), ("scene.c.j2", ".c"))
-    for tpl, ext in pairs:
-        files[outdir / f"{mdl.pfx}{ext}"] = env.get_template(tpl).render(template=tpl, **ctx)
+    mdl = model(d, bake=bake, source=source, prefix=prefix, twin=twin)
+    files = {Path(outdir) / f"{mdl.pfx}{ext}": env.get_template(tpl).render(template=tpl, **mdl.context())
+             for tpl, ext in (("scene.h.j2", ".h"), ("scene.c.j2", ".c"))}
     return files, mdl
 
 
 def render_scene(d, out_root, name, single=False, bake=False, source="scene.toml"):
     """A scene's files: out_root/NAME[_baked]/ holds its C text (double) and, with
-    `single`, out_root/NAME_f32[_baked]/ the float build of that same text. Returns
-    ({path: text}, the double rendering's template model)."""
+    `single`, out_root/NAME_f32[_baked]/ the float build of that same text: a header of
+    aliases over the double one (its #define'd names) and a .c that includes the double .c.
+    One model (one CSE of the derivation) serves both. Returns ({path: text}, the model)."""
     suffix = "_baked" if bake else ""
     dname, fname = name + suffix, name + "_f32" + suffix
     files, mdl = render(d, Path(out_root) / dname, bake=bake, source=source, prefix=dname,
                         twin=fname if single else None)
     if single:
-        files.update(render(d, Path(out_root) / fname, single=True, bake=bake, source=source, prefix=fname,
-                            twin_of=dname)[0])
+        dh = files[Path(out_root) / dname / f"{dname}.h"]
+        ctx = dict(mdl.context(), pfx=fname, PFX=fname.upper(), dpfx=dname, DPFX=dname.upper(),
+                   constants=re.findall(rf"^#define {dname.upper()}_(\w+) ", dh, re.M))
+        env = environment()
+        for tpl, ext in (("twin.h.j2", ".h"), ("twin.c.j2", ".c")):
+            files[Path(out_root) / fname / f"{fname}{ext}"] = env.get_template(tpl).render(template=tpl, **ctx)
     return files, mdl
