@@ -17,6 +17,11 @@
 #define lp_interval lp_interval_f32
 #define add_row add_row_f32
 #define solve solve_f32
+#define basis_columns basis_columns_f32
+#define phase1 phase1_f32
+#define drop_artificials drop_artificials_f32
+#define lp_rows lp_rows_f32
+#define lp_rest_pieces lp_rest_pieces_f32
 #define L(x) (x##f)
 #define FABS fabsf
 #define COS cosf
@@ -161,18 +166,20 @@ static int add_row(tableau *T, const cc_real *a, int n, cc_real rhs, int eq)
     return CC_LP_OK;
 }
 
-/* min and max of x[j] over the rows of T (add_row) and x >= 0 */
-static int solve(tableau *T, int n, int j, cc_real *lo, cc_real *hi)
+/* The slack of each inequality and the artificial of each equality basic in
+ * its row, the right-hand side moved from column MAXC to column ncol; returns
+ * the scale of the equalities' right-hand sides (phase 1's tolerance) */
+static cc_real basis_columns(tableau *T, int n)
 {
-    cc_real rhs_scale = L(1.0), infeas = L(0.0);
-    int k, r, st, nub = 0, neq = 0;
+    cc_real rhs_scale = L(1.0);
+    int k, r, nub = 0, neq = 0;
     for (r = 0; r < T->m; ++r) {
         nub += !T->eq[r];
     }
     T->art = n + nub;
     T->ncol = n + nub;
     T->iter = 0;
-    for (r = 0; r < T->m; ++r) { /* slacks basic in the inequalities, artificials in the equalities */
+    for (r = 0; r < T->m; ++r) {
         const cc_real rhs = T->t[r][MAXC];
         const int col = T->eq[r] ? T->art + neq++ : n + (r - neq);
         for (k = n; k <= MAXC; ++k) {
@@ -181,7 +188,7 @@ static int solve(tableau *T, int n, int j, cc_real *lo, cc_real *hi)
         T->t[r][col] = L(1.0);
         T->basis[r] = col;
         T->t[r][MAXC] = rhs;
-        if (T->eq[r]) { /* phase 1's tolerance: the scale of the equalities' right-hand sides */
+        if (T->eq[r]) {
             rhs_scale = rhs > rhs_scale ? rhs : rhs_scale;
         }
     }
@@ -189,7 +196,15 @@ static int solve(tableau *T, int n, int j, cc_real *lo, cc_real *hi)
     for (r = 0; r < T->m; ++r) {
         T->t[r][T->ncol] = T->t[r][MAXC];
     }
-    /* phase 1: minimise the sum of the artificials */
+    return rhs_scale;
+}
+
+/* Phase 1: minimise the sum of the artificials; INFEASIBLE when it stays
+ * above TOL_FEAS of the right-hand sides' scale */
+static int phase1(tableau *T, cc_real rhs_scale)
+{
+    cc_real infeas = L(0.0);
+    int k, r, st;
     for (k = 0; k <= T->ncol; ++k) {
         T->d[k] = L(0.0);
     }
@@ -208,10 +223,14 @@ static int solve(tableau *T, int n, int j, cc_real *lo, cc_real *hi)
             infeas += FABS(T->t[r][T->ncol]);
         }
     }
-    if (infeas > TOL_FEAS * rhs_scale) {
-        return CC_LP_INFEASIBLE;
-    }
-    /* artificials still basic (at ~0): pivot them out, or drop their row (redundant) */
+    return infeas > TOL_FEAS * rhs_scale ? CC_LP_INFEASIBLE : CC_LP_OK;
+}
+
+/* Artificials still basic after phase 1 (at ~0): pivot each out on its row's
+ * largest entry among the real columns, or drop the row (redundant) */
+static void drop_artificials(tableau *T)
+{
+    int k, r;
     for (r = 0; r < T->m; ++r) {
         if (T->basis[r] >= T->art) {
             int best = -1;
@@ -232,6 +251,16 @@ static int solve(tableau *T, int n, int j, cc_real *lo, cc_real *hi)
             }
         }
     }
+}
+
+/* min and max of x[j] over the rows of T (add_row) and x >= 0 */
+static int solve(tableau *T, int n, int j, cc_real *lo, cc_real *hi)
+{
+    int st = phase1(T, basis_columns(T, n));
+    if (st != CC_LP_OK) {
+        return st;
+    }
+    drop_artificials(T);
     /* phase 2: min x[j], then max x[j] from the optimum of the first */
     objective(T, j, L(1.0));
     st = simplex(T, T->art);
@@ -308,25 +337,25 @@ int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, const c
     return CC_LP_OK;
 }
 
-/* [lo, hi] of s'' in [-theta, theta] for the direction's edges within the caps
- * (the rows go straight into the tableau: no copy of the problem on the stack) */
-static int lp_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
-                       const cc_real *cap, cc_real *lo, cc_real *hi)
+/* The LP of the direction's edges within the caps, straight into the
+ * tableau (no copy of the problem on the stack): the edges' multipliers, then
+ * t = s'' + theta in [0, 2 theta]; returns the number of edges (the column
+ * of t) in *n, or INFEASIBLE for a row that cannot hold */
+static int lp_rows(tableau *T, const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta,
+                   int direction, const cc_real *cap, int *n_edges)
 {
-    tableau T;
-    cc_real row[CC_LP_MAX_VARS], tlo, thi;
+    cc_real row[CC_LP_MAX_VARS], w[3];
     const cc_real sd2 = sd * sd;
-    cc_real w[3];
-    int idx[CC_CONE_MAX_GEN], n, nv, c, i, r, st = CC_LP_OK;
+    int idx[CC_CONE_MAX_GEN], n, c, i, r, st = CC_LP_OK;
     n = cc_cone_select(k, direction, idx);
+    *n_edges = n;
     for (r = 0; r < 3; ++r) {
         w[r] = v[1][r] * sd2 + v[2][r];
     }
     if (k->mg) {
         (void)cc_cone_slide_fmin(k, idx, n, w); /* a least normal force at a sliding contact */
     }
-    nv = n + 1; /* the edges' multipliers, then t = s'' + theta in [0, 2 theta] */
-    T.m = 0;
+    T->m = 0;
     for (c = 0; st == CC_LP_OK && c < k->ncontact; ++c) { /* sum of contact c's multipliers <= cap_c */
         int any = 0;
         if (!isfinite(cap[c])) {
@@ -337,21 +366,31 @@ static int lp_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, 
             any |= idx[i] / 2 == c;
         }
         row[n] = L(0.0);
-        st = any ? add_row(&T, row, nv, cap[c], 0) : CC_LP_OK;
+        st = any ? add_row(T, row, n + 1, cap[c], 0) : CC_LP_OK;
     }
     for (i = 0; i < n; ++i) { /* t <= 2 theta */
         row[i] = L(0.0);
     }
     row[n] = L(1.0);
-    st = st == CC_LP_OK ? add_row(&T, row, nv, L(2.0) * theta, 0) : st;
+    st = st == CC_LP_OK ? add_row(T, row, n + 1, L(2.0) * theta, 0) : st;
     for (r = 0; st == CC_LP_OK && r < 3; ++r) { /* sum_k b_k lambda_k - v1 t = v2 sd^2 + v3 - v1 theta */
         for (i = 0; i < n; ++i) {
             row[i] = k->b[idx[i]][r];
         }
         row[n] = -v[0][r];
-        st = add_row(&T, row, nv, w[r] - v[0][r] * theta, 1);
+        st = add_row(T, row, n + 1, w[r] - v[0][r] * theta, 1);
     }
-    st = st == CC_LP_OK ? solve(&T, nv, n, &tlo, &thi) : st;
+    return st;
+}
+
+/* [lo, hi] of s'' in [-theta, theta] for the direction's edges within the caps */
+static int lp_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc_real theta, int direction,
+                       const cc_real *cap, cc_real *lo, cc_real *hi)
+{
+    tableau T;
+    cc_real tlo, thi;
+    int n, st = lp_rows(&T, k, v, sd, theta, direction, cap, &n);
+    st = st == CC_LP_OK ? solve(&T, n + 1, n, &tlo, &thi) : st;
     if (st == CC_LP_UNBOUNDED) {
         /* t <= 2 theta bounds the variable: an unbounded ray is the simplex's rounding
          * with absurd magnitudes (the fuzzer: a 2e5 m block, a cap of 1.7e308), so no
@@ -373,6 +412,28 @@ static int lp_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, 
         *lo = *hi = L(0.5) * *lo + L(0.5) * *hi;
     }
     return CC_LP_OK;
+}
+
+/* Consistent mode at rest (as cc_cone.c): the pieces of backward sliding for
+ * s'' < 0, sticking at s'' = 0 and forward sliding for s'' > 0, in order
+ * (an infeasible piece is left out) */
+static int lp_rest_pieces(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta, const cc_real *cap,
+                          cc_real piece[3][2], int *np)
+{
+    cc_real lo, hi;
+    int dir, st = CC_LP_OK;
+    *np = 0;
+    for (dir = -1; st == CC_LP_OK && dir <= 1; ++dir) {
+        st = lp_interval(k, v, L(0.0), theta, dir, cap, &lo, &hi);
+        /* the part of [lo, hi] with s'' <= 0, = 0 or >= 0 */
+        if (st == CC_LP_OK && (dir < 0 ? lo <= L(0.0) : (dir > 0 ? hi >= L(0.0) : lo <= L(0.0) && hi >= L(0.0)))) {
+            piece[*np][0] = dir < 0 ? lo : (lo > L(0.0) ? lo : L(0.0));
+            piece[*np][1] = dir > 0 ? hi : (hi < L(0.0) ? hi : L(0.0));
+            ++*np;
+        }
+        st = st == CC_LP_INFEASIBLE ? CC_LP_OK : st;
+    }
+    return st;
 }
 
 int cc_lp_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
@@ -399,33 +460,7 @@ int cc_lp_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real 
         *n = 1;
         return CC_CONE_OK;
     }
-    /* consistent mode at rest (as cc_cone.c): backward sliding for s'' < 0,
-     * sticking at s'' = 0, forward sliding for s'' > 0, merged where they touch */
-    st = lp_interval(k, v, L(0.0), theta, -1, cap, &lo, &hi);
-    if (st == CC_LP_OK && lo <= L(0.0)) {
-        piece[np][0] = lo;
-        piece[np][1] = hi < L(0.0) ? hi : L(0.0);
-        ++np;
-    }
-    st = st == CC_LP_INFEASIBLE ? CC_LP_OK : st;
-    if (st == CC_LP_OK) {
-        st = lp_interval(k, v, L(0.0), theta, 0, cap, &lo, &hi);
-        if (st == CC_LP_OK && lo <= L(0.0) && hi >= L(0.0)) {
-            piece[np][0] = L(0.0);
-            piece[np][1] = L(0.0);
-            ++np;
-        }
-        st = st == CC_LP_INFEASIBLE ? CC_LP_OK : st;
-    }
-    if (st == CC_LP_OK) {
-        st = lp_interval(k, v, L(0.0), theta, 1, cap, &lo, &hi);
-        if (st == CC_LP_OK && hi >= L(0.0)) {
-            piece[np][0] = lo > L(0.0) ? lo : L(0.0);
-            piece[np][1] = hi;
-            ++np;
-        }
-        st = st == CC_LP_INFEASIBLE ? CC_LP_OK : st;
-    }
+    st = lp_rest_pieces(k, v, theta, cap, piece, &np);
     if (st != CC_LP_OK) {
         return st;
     }
