@@ -18,8 +18,8 @@ import sympy as sp
 
 @dataclass
 class Cone:
-    edges: list  # (contact name, sign, force 2-vector)
-    b: list  # object-space generators M^-1 w_k (3-vectors), same order as edges
+    edges: list[tuple[str, int, sp.Matrix]]  # (contact name, sign, force 2-vector)
+    b: list[sp.Matrix]  # object-space generators M^-1 w_k (3-vectors), same order as edges
     Minv_no: sp.Matrix  # M^-1 n_o
     M: sp.Matrix
 

@@ -26,7 +26,7 @@ def perp(v):
 class ContactKin:
     name: str
     mode: str
-    rows: list  # indices of this contact's rows in G_c^T / J_c
+    rows: list[int]  # indices of this contact's rows in G_c^T / J_c
     p: sp.Matrix  # contact location (world)
     r: sp.Matrix  # lever arm from the object's centre of mass
     n: sp.Matrix  # unit normal of the force on the object (into the object)
@@ -34,16 +34,16 @@ class ContactKin:
     friction: sp.Expr
     v_rel_o: sp.Matrix  # 2x3: object-side material velocity at p = v_rel_o q_o_dot
     v_rel_r: sp.Matrix  # 2xnr: other side's material velocity at p = v_rel_r q_r_dot
-    position: list  # position-level constraint residuals (zero on a feasible path)
+    position: list[sp.Expr]  # position-level constraint residuals (zero on a feasible path)
     tau: sp.Expr | None  # location along a segment edge, in [0, 1] while the contact exists
     edge_name: str
 
 
 @dataclass
 class Kin:
-    q_o: tuple
-    q_r: tuple
-    contacts: list
+    q_o: tuple[sp.Symbol, ...]
+    q_r: tuple[sp.Symbol, ...]
+    contacts: list[ContactKin]
     GcT: sp.Matrix  # m x 3
     Jc: sp.Matrix  # m x nr
 

@@ -18,10 +18,10 @@ SOLVE_SECONDS = 20
 
 @dataclass
 class Path:
-    q: list  # expressions in s for (x, y, theta, q_r...)
-    names: list
-    solved: dict  # coordinate -> how it was obtained ("s", "given", "solved: ...")
-    reach: list  # (expr, kind, where): domain conditions from sqrt/asin/acos/log
+    q: list[sp.Expr]  # expressions in s for (x, y, theta, q_r...)
+    names: list[str]
+    solved: dict[str, str]  # coordinate -> how it was obtained ("s", "given", "solved: ...")
+    reach: list[tuple[sp.Expr, str, str]]  # (expr, kind, where): domain conditions from sqrt/asin/acos/log
 
 
 class _Timeout(Exception):

@@ -42,6 +42,7 @@ import sys
 import time
 from dataclasses import dataclass, field, asdict
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy as sp
@@ -50,6 +51,9 @@ from . import kinematics, path as path_mod
 from . import scene as scene_mod
 from .errors import SceneError
 from .scene import S
+
+if TYPE_CHECKING:  # mujoco is imported where a model is built (an optional dependency)
+    import mujoco
 
 
 # ----------------------------------------------------------------- settings
@@ -611,10 +615,10 @@ def _quat(phi):
 @dataclass
 class Model:
     xml: str
-    model: object
+    model: "mujoco.MjModel"
     geometry: Geometry
-    contacts: list  # per scene contact: dict(name, geom1, geom2, kind, ...)
-    arm_joints: list  # MuJoCo joint ids of the arm joints, scene order
+    contacts: list[dict]  # per scene contact: dict(name, geom1, geom2, kind, ...)
+    arm_joints: list[int]  # MuJoCo joint ids of the arm joints, scene order
     arm_kp: np.ndarray
     arm_kv: np.ndarray
     q0: np.ndarray  # the plan's start configuration (x, y, theta, q_r...)
