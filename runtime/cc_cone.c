@@ -21,7 +21,6 @@
 #define unit_row unit_row_f32
 #define low_rank low_rank_f32
 #define facets facets_f32
-#define warm_miss warm_miss_f32
 #define warm_interval warm_interval_f32
 #define plain_interval plain_interval_f32
 #define slid_interval slid_interval_f32
@@ -37,9 +36,11 @@
 #define chirotope chirotope_f32
 #define select_out select_out_f32
 #define cached_row cached_row_f32
+#define signed_facets signed_facets_f32
+#define signed_pair signed_pair_f32
+#define warm_miss warm_miss_f32
+#define pair_bits pair_bits_f32
 #define warm warm_f32
-#define rowlog rowlog_f32
-#define log_row log_row_f32
 #define sink_init sink_init_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
@@ -56,7 +57,7 @@
 #define TOL_PATH 1e-3f       /* Theorem 2 residual */
 #define TOL_PATH_ABS 1e-12f  /* Theorem 2 residual^2 that counts as zero */
 #define TOL_NULL 1e-10f      /* squared norm of a null-space column that counts as zero */
-#define TOL_WARM 1e-4f       /* a triple product's margin for the warm start (100 TOL_CLASSIFY) */
+#define TOL_WARM 1e-4f       /* a triple product's margin for the signs (100 TOL_CLASSIFY, 10 TOL_PARALLEL) */
 #else
 #define L(x) (x)
 #define SQRT sqrt
@@ -72,7 +73,7 @@
 #define TOL_PATH 1e-07
 #define TOL_PATH_ABS 1e-24
 #define TOL_NULL 1e-20
-#define TOL_WARM 1e-10       /* a triple product's margin for the warm start (100 TOL_CLASSIFY) */
+#define TOL_WARM 1e-9        /* a triple product's margin for the signs (1000 TOL_CLASSIFY, 10 TOL_PARALLEL) */
 #endif
 
 /* inlined where called (each caller of the bounds gets its own copy, with direct calls) */
@@ -404,9 +405,10 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
  * triple product: pair (i, j) against generator k tests
  * d = (g_i x g_j) . g_k, which is +/- det(g_i, g_j, g_k) up to rounding.  When
  * every det(g_i, g_j, g_k) exceeds TOL_WARM |g_i| |g_j| |g_k| in magnitude
- * (TOL_WARM = 100 TOL_CLASSIFY, far above the rounding), each d is clear of
- * its tolerance TOL_CLASSIFY |g_i x g_j| |g_k| (|g_i x g_j| <= |g_i| |g_j|),
- * no pair is parallel to TOL_PARALLEL (|g_i x g_j| >= |det| / |g_k|), and so
+ * (TOL_WARM at least 100 TOL_CLASSIFY and 10 TOL_PARALLEL, far above the
+ * rounding), each d is clear of its tolerance TOL_CLASSIFY |g_i x g_j| |g_k|
+ * (|g_i x g_j| <= |g_i| |g_j|), no pair is parallel to TOL_PARALLEL
+ * (|g_i x g_j| >= |det| / |g_k|), and so
  * the signs of the C(n, 3) determinants decide every test: which pairs are
  * facets, which rows are flipped, that no pair is coplanar (the cone is
  * pointed or the whole space).  The cache keeps the signs and the facets of
@@ -430,11 +432,16 @@ typedef struct {
 /* a selection's bit mask (sel of cc_bounds_cache_dir) needs a bit per generator */
 typedef char cc_cone_sel_fits_a_long[(CC_CONE_MAX_GEN <= 32) ? 1 : -1];
 
+/* The bit of triple i < j < k among the signs: its rank in colex order (by k,
+ * then j, then i), so that the triples of the first n generators are the
+ * bits below C(n, 3) whatever n */
+#define TRI_POS(i, j, k) ((i) + (j) * ((j) - 1) / 2 + (k) * ((k) - 1) * ((k) - 2) / 6)
+
 /* The signs of the triple products det(g_i, g_j, g_k), i < j < k, of
- * g = b[idx[0..n-1]] as bits (n from 3 to CC_BOUNDS_CACHE_GEN), or -1 when
+ * g = b[idx[0..n-1]] as bits TRI_POS(i, j, k) (n from 3 to CC_BOUNDS_CACHE_GEN), or -1 when
  * one is within the margin or a generator would be dropped as short; w gets
  * the generators, their lengths and the pairs' cross products */
-static long chirotope(const cc_real (*b)[3], const int *idx, int n, warm *w)
+static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int n, warm *w)
 {
     cc_real big = L(0.0);
     long bits = 0;
@@ -484,7 +491,7 @@ static long chirotope(const cc_real (*b)[3], const int *idx, int n, warm *w)
                 if (!(FABS(d) > lij * w->len[k])) {
                     return -1;
                 }
-                bits = bits << 1 | (long)(d > L(0.0)); /* one bit per triple, in the loops' order */
+                bits |= (long)(d > L(0.0)) << TRI_POS(i, j, k); /* p = i + j (j - 1) / 2 */
             }
         }
     }
@@ -494,7 +501,7 @@ static long chirotope(const cc_real (*b)[3], const int *idx, int n, warm *w)
 /* A facet row of the cache's entry, as the enumeration computes it: the
  * unit cross product of the pair, negated with flip (x: the pair's cross
  * product) */
-static void cached_row(const cc_real *x, int flip, cc_real c[3])
+static CC_CONE_INLINE void cached_row(const cc_real *x, int flip, cc_real c[3])
 {
     const cc_real cn = norm3(x);
     c[0] = x[0] / cn;
@@ -505,83 +512,82 @@ static void cached_row(const cc_real *x, int flip, cc_real c[3])
     }
 }
 
-/* The rows of an enumeration on their way to the interval (warm_miss
- * collects them in aux: at most CC_CONE_MAX_GEN inequality rows, else none) */
-typedef struct {
-    cc_real rows[CC_CONE_MAX_GEN][3];
-    int n;
-} rowlog;
+/* For pair (i, j), i < j < CC_BOUNDS_CACHE_GEN, and every other generator k:
+ * [0] the bits of the triples {i, j, k} among chirotope's signs, [1] those
+ * where (g_i x g_j) . g_k is minus the sorted triple's determinant (i < k < j,
+ * one transposition).  Constant expressions: no table typed by hand. */
+#define TRI_BIT(i, j, k) ((k) == (i) || (k) == (j) ? 0UL \
+    : 1UL << ((k) < (i) ? TRI_POS(k, i, j) : (k) < (j) ? TRI_POS(i, k, j) : TRI_POS(i, j, k)))
+#define TRI_ODD(i, j, k) ((k) > (i) && (k) < (j) ? TRI_BIT(i, j, k) : 0UL)
+#define PAIR_BITS(i, j, T) ((i) < (j) ? T(i, j, 0) | T(i, j, 1) | T(i, j, 2) | T(i, j, 3) | T(i, j, 4) | T(i, j, 5) : 0UL)
+#define PAIR(i, j) { PAIR_BITS(i, j, TRI_BIT), PAIR_BITS(i, j, TRI_ODD) }
+#define PAIRS_OF(i) { PAIR(i, 0), PAIR(i, 1), PAIR(i, 2), PAIR(i, 3), PAIR(i, 4), PAIR(i, 5) }
+typedef char cc_cone_pair_table_is_for_6[(CC_BOUNDS_CACHE_GEN == 6) ? 1 : -1];
+static const unsigned long pair_bits[6][6][2] = {
+    PAIRS_OF(0), PAIRS_OF(1), PAIRS_OF(2), PAIRS_OF(3), PAIRS_OF(4), PAIRS_OF(5)
+};
 
-static void log_row(sink *c, const cc_real nv[3], int eq)
+/* Pair (i, j) of signed_facets: a facet when (g_i x g_j) . g_k has one sign
+ * for every other k (x: the bits where it is positive, in_n the bits of the
+ * first n generators' triples), its row negated when that sign is +,
+ * computed from the pair's cross product as the enumeration computes it, and
+ * kept in rec (when given) as facet *nf */
+static CC_CONE_INLINE void signed_pair(sink *c, const warm *w, int n, unsigned long bits, unsigned long in_n,
+                                       int i, int j, cc_bounds_cache_dir *rec, int *nf)
 {
-    rowlog *r = (rowlog *)c->aux;
-    c->other = 0; /* the row to the interval, then back to this log */
-    emit(c, nv, eq);
-    c->other = log_row;
-    if (eq || r->n >= CC_CONE_MAX_GEN) {
-        r->n = CC_CONE_MAX_GEN + 1; /* not a pointed cone's facets: not cached */
+    const unsigned long m = pair_bits[i][j][0] & in_n;
+    const unsigned long x = (bits ^ pair_bits[i][j][1]) & m;
+    cc_real xr[3], row[3];
+    const cc_real *xp = xr;
+    if (x != 0UL && x != m) {
         return;
     }
-    r->rows[r->n][0] = nv[0];
-    r->rows[r->n][1] = nv[1];
-    r->rows[r->n][2] = nv[2];
-    ++r->n;
+    if (j + 1 < n) {
+        xp = w->cr[j * (j - 1) / 2 + i];
+    } else {
+        cross3(w->g[i], w->g[j], xr);
+    }
+    cached_row(xp, x != 0UL, row);
+    ineq_row(c, row);
+    if (rec && *nf < CC_CONE_MAX_GEN) {
+        rec->fi[*nf] = (signed char)i;
+        rec->fj[*nf] = (signed char)j;
+        rec->fp[*nf] = (signed char)(j + 1 < n ? j * (j - 1) / 2 + i : -1);
+        rec->flip[*nf] = (signed char)(x != 0UL);
+    }
+    ++*nf;
 }
 
-/* The miss of the warm start (warm_interval): the facets of cone(b[idx])
- * enumerated and streamed to out; then each row of the enumeration is matched
- * to its pair (the two generators nearest its plane; the flip from the sign),
- * and the entry rec is refilled only when every row is recomputed from its
- * pair bit for bit (bits, w: chirotope's) */
-CC_CONE_NOINLINE static void warm_miss(const cc_real (*b)[3], const int *idx, int n, unsigned long sel, long bits,
-                                       const warm *wp, sink *out, cc_bounds_cache *cache, cc_bounds_cache_dir *rec)
+/* The facets of cone(w->g[0..n-1]) from chirotope's signs (bits >= 0: every
+ * margin met), streamed to c in the enumeration's order (pairs i < j,
+ * lexicographic; the 4 generators of the cones while moving unrolled).  The
+ * argument above makes these the enumeration's decisions, so the interval is
+ * the same to the bit.  With rec, the facets are kept in it for the warm
+ * start (rec->n = 0: too many to keep, which no pointed cone of n
+ * generators has). */
+static CC_CONE_INLINE void signed_facets(sink *c, const warm *w, int n, long bits, cc_bounds_cache_dir *rec)
 {
-    rowlog log;
-    cc_real c[3], x[3];
-    int f, k;
-    ++cache->misses;
-    rec->n = 0;
-    log.n = 0;
-    out->other = log_row;
-    out->aux = &log;
-    facets(b, idx, n, out);
-    out->other = 0;
-    out->aux = 0;
-    if (bits < 0 || log.n > CC_CONE_MAX_GEN) {
-        return; /* a margin not met, or rows no pointed cone has */
-    }
-    for (f = 0; f < log.n; ++f) {
-        const cc_real *r = log.rows[f];
-        cc_real dmin[2] = { L(-1.0), L(-1.0) };
-        int at[2] = { 0, 0 }, fi, fj;
-        for (k = 0; k < n; ++k) { /* the two generators nearest the row's plane (relative distance) */
-            const cc_real dk = FABS(dot3(r, b[idx[k]])) / norm3(b[idx[k]]);
-            if (dmin[0] < L(0.0) || dk < dmin[0]) {
-                dmin[1] = dmin[0];
-                at[1] = at[0];
-                dmin[0] = dk;
-                at[0] = k;
-            } else if (dmin[1] < L(0.0) || dk < dmin[1]) {
-                dmin[1] = dk;
-                at[1] = k;
+    static const unsigned char triples[CC_BOUNDS_CACHE_GEN + 1] = { 0, 0, 0, 1, 4, 10, 20 }; /* C(n, 3) */
+    const unsigned long in_n = (1UL << triples[n]) - 1UL, ub = (unsigned long)bits;
+    int i, j, nf = 0;
+    if (n == 4) {
+        signed_pair(c, w, 4, ub, 15UL, 0, 1, rec, &nf);
+        signed_pair(c, w, 4, ub, 15UL, 0, 2, rec, &nf);
+        signed_pair(c, w, 4, ub, 15UL, 0, 3, rec, &nf);
+        signed_pair(c, w, 4, ub, 15UL, 1, 2, rec, &nf);
+        signed_pair(c, w, 4, ub, 15UL, 1, 3, rec, &nf);
+        signed_pair(c, w, 4, ub, 15UL, 2, 3, rec, &nf);
+    } else {
+        for (i = 0; i < n; ++i) {
+            for (j = i + 1; j < n; ++j) {
+                signed_pair(c, w, n, ub, in_n, i, j, rec, &nf);
             }
         }
-        fi = at[0] < at[1] ? at[0] : at[1];
-        fj = at[0] < at[1] ? at[1] : at[0];
-        rec->fi[f] = (signed char)fi;
-        rec->fj[f] = (signed char)fj;
-        rec->fp[f] = (signed char)(fj + 1 < n ? fj * (fj - 1) / 2 + fi : -1);
-        cross3(wp->g[fi], wp->g[fj], x);
-        rec->flip[f] = (signed char)(dot3(x, r) < L(0.0));
-        cached_row(x, rec->flip[f], c);
-        if (c[0] != r[0] || c[1] != r[1] || c[2] != r[2]) {
-            return; /* not this pair's row to the bit: not cached */
-        }
     }
-    rec->nf = (signed char)log.n;
-    rec->signs = bits;
-    rec->sel = sel;
-    rec->n = (signed char)n;
+    if (rec) {
+        rec->nf = (signed char)nf;
+        rec->n = (signed char)(nf <= CC_CONE_MAX_GEN ? n : 0);
+    }
 }
 
 int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)[3], int *eq, int cap,
@@ -712,21 +718,45 @@ static int plain_interval(sink *c, const cc_cone_kin *k, int direction, cc_bound
 {
     int idx[CC_CONE_MAX_GEN], n;
     unsigned long sel;
+    long bits;
+    warm w;
     (void)cache;
     c->lo = -c->theta;
     c->hi = c->theta;
     c->empty = 0;
-    n = select_out(k, direction, idx, &sel);
+    n = select_gens(k, direction, idx, &sel);
     if (k->mg) {
         return slid_interval(c, k, idx, n, lo, hi);
     }
-    facets(k->b, idx, n, c);
+    bits = chirotope(k->b, idx, n, &w); /* -1 (a margin not met, or n outside 3..6): enumerate */
+    if (bits >= 0) {
+        signed_facets(c, &w, n, bits, 0);
+    } else {
+        facets(k->b, idx, n, c);
+    }
     return interval_end(c, lo, hi);
 }
 
+/* The warm start's miss (out of line: the hit path stays small): the facets
+ * from the signs and the entry refilled with them, or, a margin not met,
+ * enumerated and the entry emptied */
+CC_CONE_NOINLINE static void warm_miss(sink *c, const cc_cone_kin *k, const int *idx, int n, unsigned long sel,
+                                       long bits, const warm *w, cc_bounds_cache_dir *rec)
+{
+    if (bits >= 0) {
+        signed_facets(c, w, n, bits, rec);
+        rec->signs = bits;
+        rec->sel = sel;
+    } else {
+        rec->n = 0;
+        facets(k->b, idx, n, c);
+    }
+}
+
 /* interval_fn with the warm start: the facets from the cache's entry when the
- * signs match (the rows computed as the enumeration computes them), else
- * enumerated (warm_miss) */
+ * signs and the selection are those it was filled with (the rows computed as
+ * the enumeration computes them), else from the signs (and the entry
+ * refilled), else, a margin not met, enumerated (and the entry emptied) */
 static int warm_interval(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache, cc_real *lo,
                          cc_real *hi)
 {
@@ -756,9 +786,10 @@ static int warm_interval(sink *c, const cc_cone_kin *k, int direction, cc_bounds
             cached_row(xp, rec->flip[f], row);
             ineq_row(c, row);
         }
-    } else {
-        warm_miss(k->b, idx, n, sel, bits, &w, c, cache, rec);
+        return interval_end(c, lo, hi);
     }
+    warm_miss(c, k, idx, n, sel, bits, &w, rec);
+    ++cache->misses;
     return interval_end(c, lo, hi);
 }
 
