@@ -107,11 +107,10 @@ def main():
         print(f"  aim: paper_pr under 10 s -> {'met' if gen.get('paper_pr', 99) < 10 else 'NOT met'}\n")
 
         print("C bounds per call (gcc -O2; 1,000 phase points, s_dot in [-2, 2] with 20% at rest);")
-        print("  'prepared': NAME_bounds_prepared on a NAME_prepare'd parameter set, else NAME_bounds;")
-        print("  'cached': NAME_bounds_cached on it, one cc_bounds_cache over the walk (the points in order of s)")
+        print("  'prepared': NAME_bounds_prepared on a NAME_prepare'd parameter set, else NAME_bounds")
         print(f"  {'scene':<12} {'mode':<11} {'ns/call':>8} {'instr/call':>11} {'prepared':>9} {'instr':>7} "
-              f"{'cached':>7} {'instr':>7} {'LP ms/pt':>9} {'LP/C':>9}")
-        cached = {}
+              f"{'LP ms/pt':>9} {'LP/C':>9}")
+        prepared = {}
         for sf in SCENES:
             name = sf.stem
             exe = build_bench(name, tmp)
@@ -121,24 +120,20 @@ def main():
                 lp = None
                 print(f"  ({name}: LP reference unavailable: {type(exc).__name__}: {exc})")
             for mode, label in ((0, "paper"), (1, "consistent")):
-                ns, nsp, nsc = c_ns(exe, mode), c_ns(exe, mode, 1), c_ns(exe, mode, 2)
+                ns, nsp = c_ns(exe, mode), c_ns(exe, mode, 1)
                 ins, insp = c_instructions(exe, mode, tmp), c_instructions(exe, mode, tmp, 1)
-                insc = c_instructions(exe, mode, tmp, 2)
-                cached[(name, label)] = insc
+                prepared[(name, label)] = insp
                 ratio = f"{lp * 1e9 / nsp:9.0f}" if lp else "        -"
                 lps = f"{lp * 1e3:9.2f}" if lp else "        -"
                 ins_s = f"{ins:11.0f}" if ins else "          -"
                 insp_s = f"{insp:7.0f}" if insp else "      -"
-                insc_s = f"{insc:7.0f}" if insc else "      -"
-                print(f"  {name:<12} {label:<11} {ns:8.1f} {ins_s} {nsp:9.1f} {insp_s} {nsc:7.1f} {insc_s} "
-                      f"{lps} {ratio}")
+                print(f"  {name:<12} {label:<11} {ns:8.1f} {ins_s} {nsp:9.1f} {insp_s} {lps} {ratio}")
         print("\n  aims: under 250 ns a call; LP/C (against the prepared call) at least 10,000;")
         print("  instructions per call (issue 12): at most 1,500 paper mode, 2,000 consistent mode, paper_pr;")
-        print("  the cached call gives bitwise the prepared call's results (tests/test_bounds_cache.py):")
         for label, aim in (("paper", 1500), ("consistent", 2000)):
-            got = cached.get(("paper_pr", label))
+            got = prepared.get(("paper_pr", label))
             verdict = "-" if got is None else ("met" if got <= aim else "NOT met")
-            print(f"    paper_pr {label:<10} cached {got if got is None else round(got):>6} against {aim}: {verdict}")
+            print(f"    paper_pr {label:<10} prepared {got if got is None else round(got):>6} against {aim}: {verdict}")
         print("  (LP per point: the reference's finite-difference path point and its two LPs, paper mode)")
 
 

@@ -207,8 +207,7 @@ def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
     def indirect(caller):
         if "emit" in caller:  # the cone library's row sinks (runtime/cc_cone.c)
             return [byname.get(f, f) for f in ("list", "store", "list_f32", "store_f32")]
-        # the facets and cone bounds behind a function pointer: the functions listed here are all
-        # uncached (NAME_bounds_cached, the warm start, is not in the table), so the plain ones
+        # the facets and cone bounds behind a function pointer (where an older runtime has one)
         if re.search(r"\binterval(_f32)?(\.\w+)?$", caller.split(":")[-1]):
             return [byname.get(f, f) for f in ("plain_facets", "plain_facets_f32") if f in byname]
         if re.search(r"\bbounds_at(_f32)?(\.\w+)?$", caller.split(":")[-1]):

@@ -72,12 +72,11 @@ int main(int argc, char **argv)
     int mode = argc > 3 ? atoi(argv[3]) : 0, r, st = 0;
     double dt = argc > 4 ? atof(argv[4]) : 1e-3, start[2], goal[2], smin, smax;
     int retreat = argc > 5 ? atoi(argv[5]) : CC_RETREAT_ALWAYS;
-    int cached = argc > 6 ? atoi(argv[6]) : 0;   /* 1: the prepared, warm-started adaptor */
+    int cached = argc > 6 ? atoi(argv[6]) : 0;   /* 1: the prepared adaptor */
     long calls = 0;
     paper_pr_params p;
     paper_pr_prepared pp;
-    cc_bounds_cache cache = { 0 };
-    paper_pr_cc_cctx cctx2;
+    paper_pr_cc_pctx cctx2;
     paper_pr_cc_ctx ctx;
     count_ctx cctx;
     cc_config cfg;
@@ -87,7 +86,7 @@ int main(int argc, char **argv)
     if (paper_pr_case(icase, &p, start, goal) != 0 || paper_pr_range(&p, &smin, &smax) != 0) return 2;
     if (paper_pr_prepare(&p, &pp) != 0) return 2;
     ctx.p = &p; ctx.mode = mode;
-    cctx2.pp = &pp; cctx2.mode = mode; cctx2.cache = &cache;
+    cctx2.pp = &pp; cctx2.mode = mode;
     cctx.inner = &ctx; cctx.calls = &calls;
     if (cc_config_default(&cfg, smin, smax, dt) != CC_OK) return 2;
     cfg.allow_retreat = retreat;
@@ -101,7 +100,7 @@ int main(int argc, char **argv)
         struct timespec a, b;
         clock_gettime(CLOCK_MONOTONIC, &a);
         if (cached)
-            st |= cc_plan(&cfg, paper_pr_cc_bounds_cached, &cctx2, start[0], start[1], goal[0], goal[1],
+            st |= cc_plan(&cfg, paper_pr_cc_bounds_prepared, &cctx2, start[0], start[1], goal[0], goal[1],
                           traj, NK, work, NW, &res);
         else
             st |= cc_plan(&cfg, paper_pr_cc_bounds, &ctx, start[0], start[1], goal[0], goal[1],
@@ -238,7 +237,7 @@ def main():
           "calls, wall time median %.1f us" % (CA["duration"], CA["bounds_calls"], 1e6 * CA["median_s"]))
     same = all(x["timed_duration"] == y["timed_duration"] and x["timed_knots"] == y["timed_knots"]
                for x, y in ((C, CC), (CA, CAC)))
-    print("  through the prepared, warm-started adaptor (paper_pr_cc_bounds_cached; the same duration to the bit "
+    print("  through the prepared adaptor (paper_pr_cc_bounds_prepared; the same duration to the bit "
           "and the same knots: %s): wall time median %.1f us (IF_STUCK), %.1f us (ALWAYS)"
           % ("yes" if same else "NO", 1e6 * CC["median_s"], 1e6 * CAC["median_s"]))
     if ir is not None:
@@ -296,7 +295,7 @@ def main():
     ratio_a = med_t / CA["median_s"]
     print("ratio toppra / cc_plan with the default CC_RETREAT_ALWAYS (which also proves that no retreat is "
           "faster, a larger class than toppra's): %.0f (aim >= 100: %s)" % (ratio_a, "met" if ratio_a >= 100 else "NOT met"))
-    print("the same two ratios through the prepared, warm-started adaptor: %.0f and %.0f"
+    print("the same two ratios through the prepared adaptor: %.0f and %.0f"
           % (med_t / CC["median_s"], med_t / CAC["median_s"]))
 
 

@@ -36,15 +36,14 @@ typedef double cc_real;
 static cc_knot traj[FW_KNOTS], work[FW_WORK];   /* static: not on the stack */
 
 /* the 5-line adaptor from the generated bounds to the integrator's callback:
- * the parameters checked once (paper_pr_f32_prepare) and the facets of the
- * last call's cone kept in a warm start (cc_bounds_cache: the results are
- * bitwise those of paper_pr_f32_bounds, docs/c-interface.md) */
-typedef struct { const paper_pr_f32_prepared *pp; int mode; cc_bounds_cache *cache; } fw_ctx;
+ * the parameters checked once (paper_pr_f32_prepare; the results are bitwise
+ * those of paper_pr_f32_bounds, docs/c-interface.md) */
+typedef struct { const paper_pr_f32_prepared *pp; int mode; } fw_ctx;
 static int fw_bounds(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
 {
     const fw_ctx *c = (const fw_ctx *)ctx;
     paper_pr_f32_interval iv[PAPER_PR_F32_MAX_INTERVALS]; int i, st;
-    st = paper_pr_f32_bounds_cached(c->pp, c->cache, c->mode, (float)s, (float)sd, iv, n);
+    st = paper_pr_f32_bounds_prepared(c->pp, c->mode, (float)s, (float)sd, iv, n);
     for (i = 0; st == 0 && i < *n; ++i) { lohi[i][0] = (cc_real)iv[i].lo; lohi[i][1] = (cc_real)iv[i].hi; }
     return st;
 }
@@ -64,7 +63,6 @@ int main(void)
 {
     paper_pr_f32_params p;
     paper_pr_f32_prepared pp;
-    cc_bounds_cache cache = { 0 };  /* the warm start: mutable, owned here, one per plan */
     float start[2], goal[2], s_min, s_max;
     fw_ctx ctx;
     cc_config cfg;
@@ -81,7 +79,6 @@ int main(void)
     if (st == 0) st = paper_pr_f32_prepare(&p, &pp);
     if (st != 0) return 100 + st;
     ctx.pp = &pp;
-    ctx.cache = &cache;
     ctx.mode = PAPER_PR_F32_MODE_PAPER;
 
     st = cc_config_default(&cfg, (cc_real)s_min, (cc_real)s_max, (cc_real)FW_PERIOD);

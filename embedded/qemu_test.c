@@ -449,8 +449,8 @@ int main(int argc, char **argv)
             t1 = ticks();
             printf("C bounds_%d", m); px((double)(t1 - t0)); printf(" %d\n", NB);
         }
-        /* the same points on a prepared set, without and with the warm start
-         * (one cache for the walk: s moves by 1/98 of the range per call) */
+        /* the same points on a prepared set, without and with the count of
+         * bounds_cached (one count for the walk: s moves by 1/98 of the range per call) */
         {
             SC(prepared) pp;
             cc_bounds_cache cache;

@@ -23,9 +23,9 @@
 #define PP_DT      1e-3
 #define PP_PERIOD  1e-3
 
-/* the callbacks are the generated adaptors paper_pr_cc_bounds_cached (the bounds on a
- * prepared parameter set, with a warm start: the plan's calls walk s in small steps,
- * and the results are bitwise those of paper_pr_cc_bounds) and paper_pr_cc_controls */
+/* the callbacks are the generated adaptors paper_pr_cc_bounds_prepared (the bounds on a
+ * prepared parameter set: checked once, the results bitwise those of paper_pr_cc_bounds)
+ * and paper_pr_cc_controls */
 
 static const char *sw_name(int kind)
 {
@@ -50,9 +50,8 @@ static int run(int icase, int mode, const char *name, buffers *B)
 {
     paper_pr_params p;
     paper_pr_prepared pp;
-    cc_bounds_cache cache = { 0 };  /* the warm start: mutable, owned here, one per plan */
     paper_pr_cc_ctx ctx;
-    paper_pr_cc_cctx bctx;
+    paper_pr_cc_pctx bctx;
     double start[2], goal[2], smin, smax, amax[PAPER_PR_NQ_R], vmax[PAPER_PR_NQ_R], smin_t;
     cc_config cfg;
     cc_result res;
@@ -67,14 +66,13 @@ static int run(int icase, int mode, const char *name, buffers *B)
     ctx.mode = mode;
     bctx.pp = &pp;
     bctx.mode = mode;
-    bctx.cache = &cache;
     st = cc_config_default(&cfg, smin, smax, PP_DT);
     /* the buffer sizes this plan needs (a dry run), then the plan in exactly those */
-    pb.cfg = &cfg; pb.bf = paper_pr_cc_bounds_cached; pb.ctx = &bctx;
+    pb.cfg = &cfg; pb.bf = paper_pr_cc_bounds_prepared; pb.ctx = &bctx;
     pb.s_start = start[0]; pb.sd_start = start[1]; pb.s_goal = goal[0]; pb.sd_goal = goal[1];
     if (st == CC_OK) st = cc_plan_size(&pb, B->traj, PP_ROOM, B->work, PP_ROOM, &traj_need, &work_need);
     if (st == CC_OK)
-        st = cc_plan(&cfg, paper_pr_cc_bounds_cached, &bctx, start[0], start[1], goal[0], goal[1],
+        st = cc_plan(&cfg, paper_pr_cc_bounds_prepared, &bctx, start[0], start[1], goal[0], goal[1],
                      B->traj, traj_need, B->work, work_need, &res);
     printf("%s, h = %.2f l, %s mode: theta %.5f -> %.5f at rest: %s\n", name, p.h / p.l,
            mode == PAPER_PR_MODE_PAPER ? "paper" : "consistent", start[0], goal[0],

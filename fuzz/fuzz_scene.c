@@ -19,7 +19,7 @@
  * - bounds: OK means 1..3 disjoint sorted intervals inside [-Theta, Theta];
  *   INFEASIBLE means n_out = 0 (the clipping to [-Theta, Theta] is checked by the LP tests);
  * - cone: 0 <= n_eq_rows <= n_rows <= FA_MAX_ROWS, n_eq_rows even;
- * - bounds_cached (the warm start) gives bitwise bounds_prepared's results and status.
+ * - bounds_cached (bounds_prepared with a count) gives bitwise its results and status.
  */
 #include <math.h>
 #include <stdint.h>
@@ -197,7 +197,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
     }
     {
-        /* the warm start: bitwise the prepared call, at s and a few points after it (one cache) */
+        /* the counting call: bitwise the prepared call, at s and a few points after it (one count) */
         F(prepared) pp;
         cc_bounds_cache cache;
         memset(&cache, 0, sizeof cache);

@@ -21,12 +21,10 @@
 #define unit_row unit_row_f32
 #define low_rank low_rank_f32
 #define facets facets_f32
-#define warm_interval warm_interval_f32
-#define plain_interval plain_interval_f32
 #define slid_interval slid_interval_f32
 #define interval_end interval_end_f32
 #define bounds_with bounds_with_f32
-#define interval_fn interval_fn_f32
+#define cone_interval cone_interval_f32
 #define at_rest at_rest_f32
 #define in_range in_range_f32
 #define singular singular_f32
@@ -35,12 +33,11 @@
 #define rowbuf rowbuf_f32
 #define chirotope chirotope_f32
 #define select_out select_out_f32
-#define cached_row cached_row_f32
+#define pair_row pair_row_f32
 #define signed_facets signed_facets_f32
 #define signed_pair signed_pair_f32
-#define warm_miss warm_miss_f32
 #define pair_bits pair_bits_f32
-#define warm warm_f32
+#define gens gens_f32
 #define sink_init sink_init_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
@@ -57,7 +54,7 @@
 #define TOL_PATH 1e-3f       /* Theorem 2 residual */
 #define TOL_PATH_ABS 1e-12f  /* Theorem 2 residual^2 that counts as zero */
 #define TOL_NULL 1e-10f      /* squared norm of a null-space column that counts as zero */
-#define TOL_WARM 1e-4f       /* a triple product's margin for the signs (100 TOL_CLASSIFY, 10 TOL_PARALLEL) */
+#define TOL_SIGNS 1e-4f      /* a triple product's margin for the signs (100 TOL_CLASSIFY, 10 TOL_PARALLEL) */
 #else
 #define L(x) (x)
 #define SQRT sqrt
@@ -73,7 +70,7 @@
 #define TOL_PATH 1e-07
 #define TOL_PATH_ABS 1e-24
 #define TOL_NULL 1e-20
-#define TOL_WARM 1e-9        /* a triple product's margin for the signs (1000 TOL_CLASSIFY, 10 TOL_PARALLEL) */
+#define TOL_SIGNS 1e-9       /* a triple product's margin for the signs (1000 TOL_CLASSIFY, 10 TOL_PARALLEL) */
 #endif
 
 /* inlined where called (each caller of the bounds gets its own copy, with direct calls) */
@@ -145,7 +142,7 @@ typedef struct {
     int n, cap, overflow;
 } rowbuf;
 
-/* bound_row of an inequality row, for the warm start's loop */
+/* bound_row of an inequality row, for the facets from the signs */
 static inline void ineq_row(sink *c, const cc_real nv[3])
 {
     const cc_real a = dot3(nv, c->v1);
@@ -397,40 +394,43 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
     }
 }
 
-/* ---- warm start (cc_bounds_cache.h) -----------------------------------------
+/* ---- facets from the signs -------------------------------------------------
  *
- * For 3 to CC_BOUNDS_CACHE_GEN generators (the paper's scenes: 4 while
- * moving, one edge per sliding contact and two per fixed one, 6 at rest with
- * every contact sticking) every decision of the enumeration is the sign of a
- * triple product: pair (i, j) against generator k tests
- * d = (g_i x g_j) . g_k, which is +/- det(g_i, g_j, g_k) up to rounding.  When
- * every det(g_i, g_j, g_k) exceeds TOL_WARM |g_i| |g_j| |g_k| in magnitude
- * (TOL_WARM at least 100 TOL_CLASSIFY and 10 TOL_PARALLEL, far above the
- * rounding), each d is clear of its tolerance TOL_CLASSIFY |g_i x g_j| |g_k|
- * (|g_i x g_j| <= |g_i| |g_j|), no pair is parallel to TOL_PARALLEL
- * (|g_i x g_j| >= |det| / |g_k|), and so
- * the signs of the C(n, 3) determinants decide every test: which pairs are
- * facets, which rows are flipped, that no pair is coplanar (the cone is
- * pointed or the whole space).  The cache keeps the signs and the facets of
- * an enumeration; a later call whose determinants have the same signs, each
- * with the margin, and drops no generator as short, gets exactly those facets
- * from the enumeration, so they are emitted without it, their rows computed
- * from the generators as the enumeration computes them: the interval is the
- * same to the bit.  Anything else (more generators, a margin not met, a
- * change of sign) enumerates and refills the entry. */
+ * For 3 to SIGNS_GEN generators (the paper's scenes: 4 while moving, one edge
+ * per sliding contact and two per fixed one, 6 at rest with every contact
+ * sticking) every decision of the enumeration is the sign of a triple
+ * product: pair (i, j) against generator k tests d = (g_i x g_j) . g_k, which
+ * is +/- det(g_i, g_j, g_k) up to rounding.  When every det(g_i, g_j, g_k)
+ * exceeds TOL_SIGNS |g_i| |g_j| |g_k| in magnitude (TOL_SIGNS at least 100
+ * TOL_CLASSIFY and 10 TOL_PARALLEL, far above the rounding), each d is clear
+ * of its tolerance TOL_CLASSIFY |g_i x g_j| |g_k| (|g_i x g_j| <= |g_i| |g_j|),
+ * no pair is parallel to TOL_PARALLEL (|g_i x g_j| >= |det| / |g_k|), no
+ * generator is dropped as short, and so the signs of the C(n, 3)
+ * determinants decide every test: which pairs are facets, which rows are
+ * flipped, that no pair is coplanar (the cone is pointed or the whole
+ * space).  The facets are then read off the signs (signed_facets), their
+ * rows computed from the generators as the enumeration computes them, in its
+ * order: the interval is the same to the bit.  Anything else (more
+ * generators, a margin not met) enumerates.  Built with
+ * -DCC_CONE_USE_SIGNS=0 every cone enumerates (the tests compare the two). */
 
-/* The generators of a selection as the warm start reads them: g = b[idx[i]],
+#ifndef CC_CONE_USE_SIGNS
+#define CC_CONE_USE_SIGNS 1
+#endif
+
+/* generators up to which a cone's facets are read from the signs (its C(n, 3)
+ * signs fit in 20 bits) */
+#define SIGNS_GEN 6
+
+/* The generators of a selection as the signs are computed from them: g = b[idx[i]],
  * their lengths, and the cross products g_i x g_j of the pairs i < j < n - 1
  * (those the triple products are computed from), by rank j (j - 1) / 2 + i */
-#define WARM_PAIRS ((CC_BOUNDS_CACHE_GEN - 1) * (CC_BOUNDS_CACHE_GEN - 2) / 2)
+#define SIGN_PAIRS ((SIGNS_GEN - 1) * (SIGNS_GEN - 2) / 2)
 typedef struct {
-    const cc_real *g[CC_BOUNDS_CACHE_GEN];
-    cc_real len[CC_BOUNDS_CACHE_GEN];
-    cc_real cr[WARM_PAIRS][3];
-} warm;
-
-/* a selection's bit mask (sel of cc_bounds_cache_dir) needs a bit per generator */
-typedef char cc_cone_sel_fits_a_long[(CC_CONE_MAX_GEN <= 32) ? 1 : -1];
+    const cc_real *g[SIGNS_GEN];
+    cc_real len[SIGNS_GEN];
+    cc_real cr[SIGN_PAIRS][3];
+} gens;
 
 /* The bit of triple i < j < k among the signs: its rank in colex order (by k,
  * then j, then i), so that the triples of the first n generators are the
@@ -438,15 +438,15 @@ typedef char cc_cone_sel_fits_a_long[(CC_CONE_MAX_GEN <= 32) ? 1 : -1];
 #define TRI_POS(i, j, k) ((i) + (j) * ((j) - 1) / 2 + (k) * ((k) - 1) * ((k) - 2) / 6)
 
 /* The signs of the triple products det(g_i, g_j, g_k), i < j < k, of
- * g = b[idx[0..n-1]] as bits TRI_POS(i, j, k) (n from 3 to CC_BOUNDS_CACHE_GEN), or -1 when
+ * g = b[idx[0..n-1]] as bits TRI_POS(i, j, k) (n from 3 to SIGNS_GEN), or -1 when
  * one is within the margin or a generator would be dropped as short; w gets
  * the generators, their lengths and the pairs' cross products */
-static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int n, warm *w)
+static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int n, gens *w)
 {
     cc_real big = L(0.0);
     long bits = 0;
     int i, j, k, p = 0;
-    if (n < 3 || n > CC_BOUNDS_CACHE_GEN) {
+    if (n < 3 || n > SIGNS_GEN) {
         return -1;
     }
     for (i = 0; i < n; ++i) {
@@ -464,8 +464,8 @@ static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int 
     }
     if (n == 4) { /* the loops below unrolled (one edge per sliding contact, two per fixed one) */
         const cc_real *const *g = w->g, *len = w->len;
-        const cc_real l01 = TOL_WARM * len[0] * len[1], l02 = TOL_WARM * len[0] * len[2];
-        const cc_real l12 = TOL_WARM * len[1] * len[2];
+        const cc_real l01 = TOL_SIGNS * len[0] * len[1], l02 = TOL_SIGNS * len[0] * len[2];
+        const cc_real l12 = TOL_SIGNS * len[1] * len[2];
         cc_real d0, d1, d2, d3;
         cross3(g[0], g[1], w->cr[0]);
         cross3(g[0], g[2], w->cr[1]);
@@ -483,7 +483,7 @@ static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int 
     }
     for (j = 1; j + 1 < n; ++j) {
         for (i = 0; i < j; ++i, ++p) {
-            const cc_real lij = TOL_WARM * w->len[i] * w->len[j];
+            const cc_real lij = TOL_SIGNS * w->len[i] * w->len[j];
             cc_real *c = w->cr[p];
             cross3(w->g[i], w->g[j], c);
             for (k = j + 1; k < n; ++k) {
@@ -498,10 +498,10 @@ static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int 
     return bits;
 }
 
-/* A facet row of the cache's entry, as the enumeration computes it: the
+/* A facet row from its pair, as the enumeration computes it: the
  * unit cross product of the pair, negated with flip (x: the pair's cross
  * product) */
-static CC_CONE_INLINE void cached_row(const cc_real *x, int flip, cc_real c[3])
+static CC_CONE_INLINE void pair_row(const cc_real *x, int flip, cc_real c[3])
 {
     const cc_real cn = norm3(x);
     c[0] = x[0] / cn;
@@ -512,7 +512,7 @@ static CC_CONE_INLINE void cached_row(const cc_real *x, int flip, cc_real c[3])
     }
 }
 
-/* For pair (i, j), i < j < CC_BOUNDS_CACHE_GEN, and every other generator k:
+/* For pair (i, j), i < j < SIGNS_GEN, and every other generator k:
  * [0] the bits of the triples {i, j, k} among chirotope's signs, [1] those
  * where (g_i x g_j) . g_k is minus the sorted triple's determinant (i < k < j,
  * one transposition).  Constant expressions: no table typed by hand. */
@@ -522,7 +522,7 @@ static CC_CONE_INLINE void cached_row(const cc_real *x, int flip, cc_real c[3])
 #define PAIR_BITS(i, j, T) ((i) < (j) ? T(i, j, 0) | T(i, j, 1) | T(i, j, 2) | T(i, j, 3) | T(i, j, 4) | T(i, j, 5) : 0UL)
 #define PAIR(i, j) { PAIR_BITS(i, j, TRI_BIT), PAIR_BITS(i, j, TRI_ODD) }
 #define PAIRS_OF(i) { PAIR(i, 0), PAIR(i, 1), PAIR(i, 2), PAIR(i, 3), PAIR(i, 4), PAIR(i, 5) }
-typedef char cc_cone_pair_table_is_for_6[(CC_BOUNDS_CACHE_GEN == 6) ? 1 : -1];
+typedef char cc_cone_pair_table_is_for_6[(SIGNS_GEN == 6) ? 1 : -1];
 static const unsigned long pair_bits[6][6][2] = {
     PAIRS_OF(0), PAIRS_OF(1), PAIRS_OF(2), PAIRS_OF(3), PAIRS_OF(4), PAIRS_OF(5)
 };
@@ -530,10 +530,9 @@ static const unsigned long pair_bits[6][6][2] = {
 /* Pair (i, j) of signed_facets: a facet when (g_i x g_j) . g_k has one sign
  * for every other k (x: the bits where it is positive, in_n the bits of the
  * first n generators' triples), its row negated when that sign is +,
- * computed from the pair's cross product as the enumeration computes it, and
- * kept in rec (when given) as facet *nf */
-static CC_CONE_INLINE void signed_pair(sink *c, const warm *w, int n, unsigned long bits, unsigned long in_n,
-                                       int i, int j, cc_bounds_cache_dir *rec, int *nf)
+ * computed from the pair's cross product as the enumeration computes it */
+static CC_CONE_INLINE void signed_pair(sink *c, const gens *w, int n, unsigned long bits, unsigned long in_n,
+                                       int i, int j)
 {
     const unsigned long m = pair_bits[i][j][0] & in_n;
     const unsigned long x = (bits ^ pair_bits[i][j][1]) & m;
@@ -547,46 +546,33 @@ static CC_CONE_INLINE void signed_pair(sink *c, const warm *w, int n, unsigned l
     } else {
         cross3(w->g[i], w->g[j], xr);
     }
-    cached_row(xp, x != 0UL, row);
+    pair_row(xp, x != 0UL, row);
     ineq_row(c, row);
-    if (rec && *nf < CC_CONE_MAX_GEN) {
-        rec->fi[*nf] = (signed char)i;
-        rec->fj[*nf] = (signed char)j;
-        rec->fp[*nf] = (signed char)(j + 1 < n ? j * (j - 1) / 2 + i : -1);
-        rec->flip[*nf] = (signed char)(x != 0UL);
-    }
-    ++*nf;
 }
 
 /* The facets of cone(w->g[0..n-1]) from chirotope's signs (bits >= 0: every
  * margin met), streamed to c in the enumeration's order (pairs i < j,
  * lexicographic; the 4 generators of the cones while moving unrolled).  The
  * argument above makes these the enumeration's decisions, so the interval is
- * the same to the bit.  With rec, the facets are kept in it for the warm
- * start (rec->n = 0: too many to keep, which no pointed cone of n
- * generators has). */
-static CC_CONE_INLINE void signed_facets(sink *c, const warm *w, int n, long bits, cc_bounds_cache_dir *rec)
+ * the same to the bit. */
+static CC_CONE_INLINE void signed_facets(sink *c, const gens *w, int n, long bits)
 {
-    static const unsigned char triples[CC_BOUNDS_CACHE_GEN + 1] = { 0, 0, 0, 1, 4, 10, 20 }; /* C(n, 3) */
+    static const unsigned char triples[SIGNS_GEN + 1] = { 0, 0, 0, 1, 4, 10, 20 }; /* C(n, 3) */
     const unsigned long in_n = (1UL << triples[n]) - 1UL, ub = (unsigned long)bits;
-    int i, j, nf = 0;
+    int i, j;
     if (n == 4) {
-        signed_pair(c, w, 4, ub, 15UL, 0, 1, rec, &nf);
-        signed_pair(c, w, 4, ub, 15UL, 0, 2, rec, &nf);
-        signed_pair(c, w, 4, ub, 15UL, 0, 3, rec, &nf);
-        signed_pair(c, w, 4, ub, 15UL, 1, 2, rec, &nf);
-        signed_pair(c, w, 4, ub, 15UL, 1, 3, rec, &nf);
-        signed_pair(c, w, 4, ub, 15UL, 2, 3, rec, &nf);
+        signed_pair(c, w, 4, ub, 15UL, 0, 1);
+        signed_pair(c, w, 4, ub, 15UL, 0, 2);
+        signed_pair(c, w, 4, ub, 15UL, 0, 3);
+        signed_pair(c, w, 4, ub, 15UL, 1, 2);
+        signed_pair(c, w, 4, ub, 15UL, 1, 3);
+        signed_pair(c, w, 4, ub, 15UL, 2, 3);
     } else {
         for (i = 0; i < n; ++i) {
             for (j = i + 1; j < n; ++j) {
-                signed_pair(c, w, n, ub, in_n, i, j, rec, &nf);
+                signed_pair(c, w, n, ub, in_n, i, j);
             }
         }
-    }
-    if (rec) {
-        rec->nf = (signed char)nf;
-        rec->n = (signed char)(nf <= CC_CONE_MAX_GEN ? n : 0);
     }
 }
 
@@ -611,15 +597,13 @@ int cc_cone_facets(const cc_real (*b)[3], const int *idx, int n, cc_real (*rows)
 
 /* ---- edges and intervals --------------------------------------------------- */
 
-/* cc_cone_select, and the selection as bits (1 << idx[i]) in *sel (inlined in
- * the warm start, out of line as select_out for the others) */
-static CC_CONE_INLINE int select_gens(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN], unsigned long *sel)
+/* cc_cone_select (inlined in cone_interval, out of line as select_out for the others) */
+static CC_CONE_INLINE int select_gens(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN])
 {
     const int nct = k->ncontact < CC_CONE_MAX_GEN / 2 ? k->ncontact : CC_CONE_MAX_GEN / 2;
     const cc_real dir = (cc_real)direction;
     const int *const slide = k->slide_index;
     const cc_real *const slip = k->slip;
-    unsigned long bits = 0;
     int c, e, n = 0;
     for (c = 0, e = 0; c < nct; ++c, e += 2) { /* e: the contact's first edge */
         const int j = direction != 0 ? slide[c] : -1;
@@ -628,29 +612,24 @@ static CC_CONE_INLINE int select_gens(const cc_cone_kin *k, int direction, int i
             if (sl != L(0.0)) { /* slip along +t: friction along -t (the second edge) */
                 const int g = sl > L(0.0) ? e + 1 : e;
                 idx[n++] = g;
-                bits |= 1UL << g;
                 continue;
             }
         }
         idx[n] = e; /* fixed, sticking (direction 0) or not slipping: both edges */
         idx[n + 1] = e + 1;
         n += 2;
-        bits |= 3UL << e;
     }
-    *sel = bits;
     return n;
 }
 
-CC_CONE_NOINLINE static int select_out(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN],
-                                       unsigned long *sel)
+CC_CONE_NOINLINE static int select_out(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN])
 {
-    return select_gens(k, direction, idx, sel);
+    return select_gens(k, direction, idx);
 }
 
 int cc_cone_select(const cc_cone_kin *k, int direction, int idx[CC_CONE_MAX_GEN])
 {
-    unsigned long sel;
-    return select_out(k, direction, idx, &sel);
+    return select_out(k, direction, idx);
 }
 
 /* The sink of an s'' interval at s_dot = sd (its rows to be streamed) */
@@ -689,15 +668,10 @@ static CC_CONE_INLINE int interval_end(sink *c, cc_real *lo, cc_real *hi)
     return 1;
 }
 
-/* The s'' interval of the cone of the direction's generators, inside
- * [-theta, theta] (c from sink_init): 1 and [*lo, *hi] when non-empty, else 0 */
-typedef int (*interval_fn)(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache, cc_real *lo,
-                           cc_real *hi);
-
 /* The interval with a least normal force at a contact that can slide (k->mg):
  * w shifted for the direction's edges (cc_cone_slide_fmin), the facets
  * enumerated, w restored (at rest the sink serves three directions).  Never
- * from the cache: the warm start serves the cones without it. */
+ * from the signs: cone_interval serves the cones without it. */
 CC_CONE_NOINLINE static int slid_interval(sink *c, const cc_cone_kin *k, const int *idx, int n, cc_real *lo,
                                           cc_real *hi)
 {
@@ -712,84 +686,32 @@ CC_CONE_NOINLINE static int slid_interval(sink *c, const cc_cone_kin *k, const i
     return r;
 }
 
-/* interval_fn with the enumeration */
-static int plain_interval(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache, cc_real *lo,
-                          cc_real *hi)
-{
-    int idx[CC_CONE_MAX_GEN], n;
-    unsigned long sel;
-    long bits;
-    warm w;
-    (void)cache;
-    c->lo = -c->theta;
-    c->hi = c->theta;
-    c->empty = 0;
-    n = select_gens(k, direction, idx, &sel);
-    if (k->mg) {
-        return slid_interval(c, k, idx, n, lo, hi);
-    }
-    bits = chirotope(k->b, idx, n, &w); /* -1 (a margin not met, or n outside 3..6): enumerate */
-    if (bits >= 0) {
-        signed_facets(c, &w, n, bits, 0);
-    } else {
-        facets(k->b, idx, n, c);
-    }
-    return interval_end(c, lo, hi);
-}
-
-/* The warm start's miss (out of line: the hit path stays small): the facets
- * from the signs and the entry refilled with them, or, a margin not met,
- * enumerated and the entry emptied */
-CC_CONE_NOINLINE static void warm_miss(sink *c, const cc_cone_kin *k, const int *idx, int n, unsigned long sel,
-                                       long bits, const warm *w, cc_bounds_cache_dir *rec)
-{
-    if (bits >= 0) {
-        signed_facets(c, w, n, bits, rec);
-        rec->signs = bits;
-        rec->sel = sel;
-    } else {
-        rec->n = 0;
-        facets(k->b, idx, n, c);
-    }
-}
-
-/* interval_fn with the warm start: the facets from the cache's entry when the
- * signs and the selection are those it was filled with (the rows computed as
- * the enumeration computes them), else from the signs (and the entry
- * refilled), else, a margin not met, enumerated (and the entry emptied) */
-static int warm_interval(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *cache, cc_real *lo,
+/* The s'' interval of the cone of the direction's generators, inside
+ * [-theta, theta] (c from sink_init): 1 and [*lo, *hi] when non-empty, else 0.
+ * The facets from the signs of the triple products where every margin is
+ * met, else enumerated; tally (when given) counts the two. */
+static int cone_interval(sink *c, const cc_cone_kin *k, int direction, cc_bounds_cache *tally, cc_real *lo,
                          cc_real *hi)
 {
-    cc_bounds_cache_dir *rec = &cache->dir[direction + 1];
-    int idx[CC_CONE_MAX_GEN], n, f;
-    unsigned long sel;
+    int idx[CC_CONE_MAX_GEN], n;
     long bits;
-    warm w;
+    gens w;
     c->lo = -c->theta;
     c->hi = c->theta;
     c->empty = 0;
-    n = select_gens(k, direction, idx, &sel);
+    n = select_gens(k, direction, idx);
     if (k->mg) {
         return slid_interval(c, k, idx, n, lo, hi);
     }
-    bits = chirotope(k->b, idx, n, &w);
-    if (bits >= 0 && rec->n == n && rec->signs == bits && rec->sel == sel) {
-        ++cache->hits;
-        for (f = 0; f < rec->nf; ++f) {
-            cc_real x[3], row[3];
-            const cc_real *xp = x;
-            if (rec->fp[f] >= 0) {
-                xp = w.cr[(int)rec->fp[f]];
-            } else {
-                cross3(w.g[(int)rec->fi[f]], w.g[(int)rec->fj[f]], x);
-            }
-            cached_row(xp, rec->flip[f], row);
-            ineq_row(c, row);
-        }
-        return interval_end(c, lo, hi);
+    bits = CC_CONE_USE_SIGNS ? chirotope(k->b, idx, n, &w) : -1; /* -1: a margin not met, or n outside 3..6 */
+    if (bits >= 0) {
+        signed_facets(c, &w, n, bits);
+    } else {
+        facets(k->b, idx, n, c);
     }
-    warm_miss(c, k, idx, n, sel, bits, &w, rec);
-    ++cache->misses;
+    if (tally) {
+        ++*(bits >= 0 ? &tally->hits : &tally->misses);
+    }
     return interval_end(c, lo, hi);
 }
 
@@ -798,7 +720,7 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
 {
     sink c;
     sink_init(&c, v, sd, theta);
-    return plain_interval(&c, k, direction, 0, lo, hi);
+    return cone_interval(&c, k, direction, 0, lo, hi);
 }
 
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
@@ -806,18 +728,17 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
  * sticking cone gives at most the point 0, so it is computed only where
  * neither sliding piece already holds 0 (the union is the same) */
 CC_CONE_NOINLINE static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3], cc_real theta,
-                                  cc_bounds_cache *cache, interval_fn ivl, cc_real out[CC_CONE_MAX_INTERVALS][2],
-                                  int *n_out)
+                                    cc_bounds_cache *tally, cc_real out[CC_CONE_MAX_INTERVALS][2], int *n_out)
 {
     cc_real piece[3][2], lo, hi, ends[3][2] = { { L(0.0), L(0.0) }, { L(0.0), L(0.0) }, { L(0.0), L(0.0) } };
     sink c;
     int n = 0, i, dir, ok[3];
     sink_init(&c, v, L(0.0), theta); /* the same for the three directions */
-    ok[0] = ivl(&c, k, -1, cache, &ends[0][0], &ends[0][1]);
-    ok[2] = ivl(&c, k, 1, cache, &ends[2][0], &ends[2][1]);
+    ok[0] = cone_interval(&c, k, -1, tally, &ends[0][0], &ends[0][1]);
+    ok[2] = cone_interval(&c, k, 1, tally, &ends[2][0], &ends[2][1]);
     ok[1] = (ok[0] && ends[0][0] <= L(0.0) && ends[0][1] >= L(0.0))
          || (ok[2] && ends[2][0] <= L(0.0) && ends[2][1] >= L(0.0))
-         ? 0 : ivl(&c, k, 0, cache, &ends[1][0], &ends[1][1]);
+         ? 0 : cone_interval(&c, k, 0, tally, &ends[1][0], &ends[1][1]);
     for (dir = -1; dir <= 1; ++dir) {
         if (!ok[dir + 1]) {
             continue;
@@ -858,10 +779,9 @@ CC_CONE_NOINLINE static int at_rest(const cc_cone_kin *k, const cc_real (*v)[3],
     return *n_out > 0 ? CC_CONE_OK : CC_CONE_INFEASIBLE;
 }
 
-/* cc_cone_bounds with the facets from fac */
-static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd,
-                                      cc_real theta, cc_bounds_cache *cache, interval_fn ivl,
-                                      cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+/* cc_cone_bounds, the intervals counted in tally (when given) */
+static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                       cc_bounds_cache *tally, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     cc_real lo, hi;
     if (!k || !v || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
@@ -872,7 +792,7 @@ static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc
         const int direction = (mode == CC_CONE_MODE_PAPER || sd > L(0.0)) ? 1 : -1;
         sink c;
         sink_init(&c, v, sd, theta);
-        if (!ivl(&c, k, direction, cache, &lo, &hi)) {
+        if (!cone_interval(&c, k, direction, tally, &lo, &hi)) {
             return CC_CONE_INFEASIBLE;
         }
         if (!ISFINITE(lo) || !ISFINITE(hi)) {
@@ -883,22 +803,19 @@ static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc
         *n = 1;
         return CC_CONE_OK;
     }
-    return at_rest(k, v, theta, cache, ivl, lohi, n);
+    return at_rest(k, v, theta, tally, lohi, n);
 }
 
 int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                    cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
-    return bounds_with(k, v, mode, sd, theta, 0, plain_interval, lohi, n);
+    return bounds_with(k, v, mode, sd, theta, 0, lohi, n);
 }
 
 int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                           cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
-    if (!cache) {
-        return cc_cone_bounds(k, v, mode, sd, theta, lohi, n);
-    }
-    return bounds_with(k, v, mode, sd, theta, cache, warm_interval, lohi, n);
+    return bounds_with(k, v, mode, sd, theta, cache, lohi, n);
 }
 
 /* ---- G_c: Gram matrix, object-space terms ---------------------------------- */

@@ -131,9 +131,9 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
 int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                    cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
 
-/* cc_cone_bounds with a warm start (cc_bounds_cache.h): the same results,
- * bitwise, and the same statuses; cache is read and updated (NULL: no
- * cache, cc_cone_bounds itself). */
+/* cc_cone_bounds, its cone intervals counted in *cache (cc_bounds_cache.h:
+ * those whose facets the triple products' signs decided, and those
+ * enumerated); the same results, bitwise, and statuses (NULL: no count). */
 int cc_cone_bounds_cached(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                           cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
 

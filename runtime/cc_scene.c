@@ -19,11 +19,9 @@
 #define kin_at kin_at_f32
 #define begin begin_f32
 #define prep_set prep_set_f32
-#define plain_cone plain_cone_f32
 #define bounds_checked bounds_checked_f32
 #define bounds_args bounds_args_f32
 #define kin_core kin_core_f32
-#define cone_fn cone_fn_f32
 #define L(x) (x##f)
 #else
 #define L(x) (x)
@@ -227,17 +225,6 @@ static int begin(const cc_scene_desc *d, const void *p, cc_real s, void *pp, cc_
     return isfinite(s) ? prep_set(d, p, pp, w, 0) : NONFINITE;
 }
 
-typedef int (*cone_fn)(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
-                       cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n);
-
-/* cc_cone_bounds as a cone_fn (the uncached calls link none of the warm start) */
-static int plain_cone(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
-                      cc_bounds_cache *cache, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
-{
-    (void)cache;
-    return cc_cone_bounds(k, v, mode, sd, theta, lohi, n);
-}
-
 /* The arguments of a bounds call checked (pp: p for cc_scene_bounds), *n = 0 */
 static CC_SCENE_INLINE int bounds_args(const void *pp, int mode, cc_real s, cc_real sd,
                                        cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
@@ -253,9 +240,10 @@ static CC_SCENE_INLINE int bounds_args(const void *pp, int mode, cc_real s, cc_r
 }
 
 /* The bounds at (s, sd) once the arguments are checked and pp is prepared: the
- * kinematics, then the cone or margin_fmax's LP */
+ * kinematics, then the cone (its intervals counted in cache, when given) or
+ * margin_fmax's LP */
 static CC_SCENE_INLINE int bounds_checked(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
-                                          cc_bounds_cache *cache, cone_fn cone, cc_real *w,
+                                          cc_bounds_cache *cache, cc_real *w,
                                           cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     cc_cone_kin view;
@@ -267,21 +255,21 @@ static CC_SCENE_INLINE int bounds_checked(const cc_scene_desc *d, const void *pp
     if (*(const int *)(const void *)((const char *)pp + d->off_capped)) { /* margin_fmax: an LP */
         return cc_lp_bounds(&view, v, mode, sd, *field_c(pp, d->off_theta), field_c(pp, d->off_cap), lohi, n);
     }
-    return cone(&view, v, mode, sd, *field_c(pp, d->off_theta), cache, lohi, n);
+    return cc_cone_bounds_cached(&view, v, mode, sd, *field_c(pp, d->off_theta), cache, lohi, n);
 }
 
 int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
                              cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     const int st = bounds_args(pp, mode, s, sd, lohi, n);
-    return st != OK ? st : bounds_checked(d, pp, mode, s, sd, 0, plain_cone, w, lohi, n);
+    return st != OK ? st : bounds_checked(d, pp, mode, s, sd, 0, w, lohi, n);
 }
 
 int cc_scene_bounds_cached(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
                            cc_bounds_cache *cache, cc_real *w, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
 {
     const int st = bounds_args(pp, mode, s, sd, lohi, n);
-    return st != OK ? st : bounds_checked(d, pp, mode, s, sd, cache, cc_cone_bounds_cached, w, lohi, n);
+    return st != OK ? st : bounds_checked(d, pp, mode, s, sd, cache, w, lohi, n);
 }
 
 int cc_scene_bounds(const cc_scene_desc *d, const void *p, void *pp, int mode, cc_real s, cc_real sd,
@@ -289,7 +277,7 @@ int cc_scene_bounds(const cc_scene_desc *d, const void *p, void *pp, int mode, c
 {
     int st = bounds_args(p, mode, s, sd, lohi, n);
     st = st != OK ? st : prep_set(d, p, pp, w, 0);
-    return st != OK ? st : bounds_checked(d, pp, mode, s, sd, 0, plain_cone, w, lohi, n);
+    return st != OK ? st : bounds_checked(d, pp, mode, s, sd, 0, w, lohi, n);
 }
 
 int cc_scene_path(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real *q, cc_real *dq,

@@ -10,7 +10,7 @@
 #ifndef CC_SCENE_API_H
 #define CC_SCENE_API_H
 
-#include "cc_bounds_cache.h" /* cc_bounds_cache: the warm start of NAME_bounds_cached */
+#include "cc_bounds_cache.h" /* cc_bounds_cache: what NAME_bounds_cached counts */
 
 /* P: the scene's prefix, U: the same in upper case (its macros), R: its real type.
  * P##_params is the scene's own (its parameters); U##_NPREP, U##_NCONTACT,
@@ -36,8 +36,8 @@
     int P##_prepare(const P##_params *p, P##_prepared *pp); \
     int P##_bounds_prepared(const P##_prepared *pp, int mode, R s, R sd, P##_interval out[U##_MAX_INTERVALS], \
                             int *n_out); \
-    /* bounds_prepared with a warm start the caller owns (cc_bounds_cache.h; zeroed: empty): \
-     * the same results, bitwise, usually cheaper along a path walked in small steps of s */ \
+    /* bounds_prepared with its cone intervals counted in *cache (cc_bounds_cache.h; zeroed: \
+     * a new count): the same results, bitwise (kept from the warm start it was) */ \
     int P##_bounds_cached(const P##_prepared *pp, cc_bounds_cache *cache, int mode, R s, R sd, \
                           P##_interval out[U##_MAX_INTERVALS], int *n_out); \
     int P##_controls(const P##_params *p, R s, R sd, R sdd, R qr[U##_NQ_R], R dqr[U##_NQ_R], R ddqr[U##_NQ_R]); \

@@ -35,32 +35,36 @@ MARGIN = {"double": 1e-6, "float": 1e-2}
 _LIBS = {}
 
 
-def lib(precision):
-    """(ffi, lib, suffix) of the library compiled in one precision."""
-    if precision in _LIBS:
-        return _LIBS[precision]
+def lib(precision, flags=()):
+    """(ffi, lib, suffix) of the library compiled in one precision (flags: extra -D for a test build)."""
+    key = (precision, tuple(flags))
+    if key in _LIBS:
+        return _LIBS[key]
     src = RUNTIME / ("cc_cone_f32.c" if precision == "float" else "cc_cone.c")
     hdr = (RUNTIME / "cc_cone.h").read_text()
     blob = (RUNTIME / "cc_cone.c").read_bytes() + hdr.encode() + (RUNTIME / "cc_real.h").read_bytes() + \
-        src.name.encode()
+        (RUNTIME / "cc_bounds_cache.h").read_bytes() + src.name.encode() + " ".join(flags).encode()
     BUILD.mkdir(parents=True, exist_ok=True)
     so = BUILD / f"libcc_cone_{precision}_{hashlib.sha1(blob).hexdigest()[:12]}.so"
     if not so.exists():
         tmp = str(so) + f".{os.getpid()}.tmp"
-        subprocess.run(["gcc"] + STRICT + ["-fPIC", "-shared", "-I", str(RUNTIME), str(src), "-o", tmp, "-lm"],
-                       check=True, capture_output=True, text=True)
+        subprocess.run(["gcc"] + STRICT + list(flags) + ["-fPIC", "-shared", "-I", str(RUNTIME), str(src), "-o", tmp,
+                                                         "-lm"], check=True, capture_output=True, text=True)
         os.replace(tmp, so)
-    defs = ["CC_CONE_SINGLE"] if precision == "float" else []
-    cdef = api.header_cdef([RUNTIME / "cc_cone.h"], defs)  # the header's own layout (and cc_real.h's)
-    ffi = FFI()
-    ffi.cdef(cdef)
+    if flags:  # the same ffi as the default build's, so that its cdata serve both
+        ffi = lib(precision)[0]
+    else:
+        defs = ["CC_CONE_SINGLE"] if precision == "float" else []
+        cdef = api.header_cdef([RUNTIME / "cc_cone.h"], defs)  # the header's own layout (and cc_real.h's)
+        ffi = FFI()
+        ffi.cdef(cdef)
     out = (ffi, ffi.dlopen(str(so)), "_f32" if precision == "float" else "")
-    _LIBS[precision] = out
+    _LIBS[key] = out
     return out
 
 
-def fn(precision, name):
-    ffi, L, sfx = lib(precision)
+def fn(precision, name, flags=()):
+    ffi, L, sfx = lib(precision, flags)
     return getattr(L, f"cc_cone_{name}{sfx}")
 
 
