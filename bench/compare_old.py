@@ -21,6 +21,7 @@ missing.
 import argparse
 import hashlib
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -64,8 +65,16 @@ def old_scene(rev, name, tmp):
     d.mkdir(parents=True, exist_ok=True)
     (d / f"{name}.c").write_bytes(c)
     (d / f"{name}.h").write_bytes(h)
+    text = c
+    for inc in re.findall(rb'#include "\.\./(\w+/\w+\.[ch])"', c + h):
+        # a float build that renders from its double's files (#include "../paper_pr/paper_pr.c")
+        other = git_file(rev, f"generated/{inc.decode()}")
+        if other is not None:
+            (d.parent / inc.decode()).parent.mkdir(parents=True, exist_ok=True)
+            (d.parent / inc.decode()).write_bytes(other)
+            text += other
     sources = [d / f"{name}.c"]
-    if b'#include "cc_cone.h"' in c or b'#include "cc_scene.h"' in c:
+    if b'#include "cc_cone.h"' in text or b'#include "cc_scene.h"' in text:
         # C after the cone library (issue 12): that commit's scene and cone libraries (and the
         # cc_real.h they include, where it has one), compiled in
         for f in runtime_files(rev):
@@ -74,11 +83,10 @@ def old_scene(rev, name, tmp):
                 sources.append(d / f)
     so = api.compile_shared(sources, [d], out_dir=d, stem=f"lib{name}_old")
     obj = cload.CScene.__new__(cload.CScene)
-    header = h.decode()
     L = api.Library(so, api.header_cdef([d / f"{name}.h"]))
     obj.name = name
     obj.so = so
-    obj.macros = api.int_macros(header)
+    obj.macros = api.header_macros(d / f"{name}.h")
     obj.ffi, obj.lib = L.ffi, L.lib
     obj.prefix = name + "_"
     P = name.upper() + "_"
