@@ -6,13 +6,17 @@
  * signs"), which costs fewer instructions than checking a kept entry did, so
  * nothing is kept: the struct counts the cone intervals of each kind, and
  * NAME_bounds_cached is NAME_bounds_prepared with the count (the same
- * results, bitwise).  The names stay so that callers keep compiling.
+ * results, bitwise).  The names stay so that callers that zero the struct and
+ * read hits and misses keep compiling; the layout changed (the warm start's
+ * dir[], cc_bounds_cache_dir and CC_BOUNDS_CACHE_GEN are gone), so code built
+ * against the old header is rebuilt.
  *
  * Plain data, no reals: the same type serves the float and the double
  * library, and a scene's header can name it without cc_cone.h.  A zeroed
  * struct (cc_bounds_cache c = { 0 }, or memset) starts the count; it is
  * mutable state the caller owns and passes non-const (one per thread of calls).
- * The intervals of a scene with a least normal force (fmin) are not counted.
+ * Not counted: the intervals of a scene with a least normal force at a
+ * sliding contact (margin_fmin) and the force cap's LP (margin_fmax).
  */
 #ifndef CC_BOUNDS_CACHE_H
 #define CC_BOUNDS_CACHE_H

@@ -55,6 +55,8 @@
 #define TOL_PATH_ABS 1e-12f  /* Theorem 2 residual^2 that counts as zero */
 #define TOL_NULL 1e-10f      /* squared norm of a null-space column that counts as zero */
 #define TOL_SIGNS 1e-4f      /* a triple product's margin for the signs (100 TOL_CLASSIFY, 10 TOL_PARALLEL) */
+#define SIGNS_LEN_MIN 1e-5f  /* generator lengths for the signs: TOL_SIGNS l^2 >> sqrt(FLT_MIN / FLT_EPSILON) */
+#define SIGNS_LEN_MAX 1e9f   /* ... and l^4 < FLT_MAX (no |g_i x g_j|^2 underflows or overflows) */
 #else
 #define L(x) (x)
 #define SQRT sqrt
@@ -71,6 +73,8 @@
 #define TOL_PATH_ABS 1e-24
 #define TOL_NULL 1e-20
 #define TOL_SIGNS 1e-9       /* a triple product's margin for the signs (1000 TOL_CLASSIFY, 10 TOL_PARALLEL) */
+#define SIGNS_LEN_MIN 1e-60  /* as the float's: TOL_SIGNS l^2 >> sqrt(DBL_MIN / DBL_EPSILON) = 1e-146 */
+#define SIGNS_LEN_MAX 1e70   /* l^4 < DBL_MAX */
 #endif
 
 /* inlined where called (each caller of the bounds gets its own copy, with direct calls) */
@@ -408,7 +412,11 @@ static void facets(const cc_real (*b)[3], const int *idx, int n, sink *out)
  * generator is dropped as short, and so the signs of the C(n, 3)
  * determinants decide every test: which pairs are facets, which rows are
  * flipped, that no pair is coplanar (the cone is pointed or the whole
- * space).  The facets are then read off the signs (signed_facets), their
+ * space).  The argument is rounding relative to the values, so it holds
+ * where every length is in [SIGNS_LEN_MIN, SIGNS_LEN_MAX]: no squared norm of
+ * a cross product, |g_i x g_j|^2 > (TOL_SIGNS |g_i| |g_j|)^2, underflows to
+ * where the enumeration would see a parallel pair, and none overflows.
+ * The facets are then read off the signs (signed_facets), their
  * rows computed from the generators as the enumeration computes them, in its
  * order: the interval is the same to the bit.  Anything else (more
  * generators, a margin not met) enumerates.  Built with
@@ -456,10 +464,16 @@ static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int 
             big = w->len[i];
         }
     }
+    if (!(big < SIGNS_LEN_MAX)) {
+        return -1; /* a cross product's squared norm could overflow (or a length is NaN) */
+    }
     big *= TOL_PARALLEL;
+    if (big < SIGNS_LEN_MIN) {
+        big = SIGNS_LEN_MIN;
+    }
     for (i = 0; i < n; ++i) {
         if (!(w->len[i] > big)) {
-            return -1; /* the enumeration would drop it */
+            return -1; /* the enumeration would drop it, or a squared norm could underflow */
         }
     }
     if (n == 4) { /* the loops below unrolled (one edge per sliding contact, two per fixed one) */

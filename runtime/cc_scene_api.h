@@ -37,7 +37,7 @@
     int P##_bounds_prepared(const P##_prepared *pp, int mode, R s, R sd, P##_interval out[U##_MAX_INTERVALS], \
                             int *n_out); \
     /* bounds_prepared with its cone intervals counted in *cache (cc_bounds_cache.h; zeroed: \
-     * a new count): the same results, bitwise (kept from the warm start it was) */ \
+     * a new count): the same results and statuses as bounds_prepared, bitwise */ \
     int P##_bounds_cached(const P##_prepared *pp, cc_bounds_cache *cache, int mode, R s, R sd, \
                           P##_interval out[U##_MAX_INTERVALS], int *n_out); \
     int P##_controls(const P##_params *p, R s, R sd, R sdd, R qr[U##_NQ_R], R dqr[U##_NQ_R], R ddqr[U##_NQ_R]); \

@@ -29,7 +29,7 @@ import pytest
 
 sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parent.parent)]
 import test_cc_cone as tc  # noqa: E402
-from codegen import api  # noqa: E402
+from contactgen import api  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build" / "tests" / "cone_signs"
@@ -158,6 +158,44 @@ def test_random_cones_of_three_to_eight_generators(precision):
     assert bad == 0, f"{bad} of {calls} calls differ"
     assert all(by_n[n] > 0 for n in (3, 4, 5, 6)) and by_n[7] == 0 and by_n[8] == 0, by_n
     assert tally_enum.hits == 0
+
+
+@pytest.mark.parametrize("precision", tc.PRECISIONS)
+def test_tiny_and_huge_generators(precision):
+    """Lengths where a pair's |g_i x g_j|^2 underflows (or overflows) while the triple
+    products do not: the signs must step aside (SIGNS_LEN_MIN, SIGNS_LEN_MAX) and the
+    call enumerate.  A pointed cone in which a(s'') = (0, 0, s'' - 1) lies for s'' >= 1,
+    at every scale, and random cones scaled over the precision's range."""
+    ffi, _, _ = tc.lib(precision)
+    signs, enum = tc.fn(precision, "bounds_cached"), tc.fn(precision, "bounds_cached", ENUM)
+    o1, n1, o2, n2 = ffi.new(f"{precision}[3][2]"), ffi.new("int *"), ffi.new(f"{precision}[3][2]"), ffi.new("int *")
+    span = 36 if precision == "float" else 300
+    pyramid = np.array([[1, 0, 1], [0, 1, 1], [-1, 0, 1], [0, -1, 1.0]]).T
+    vm = tc.vmat(precision, np.array([[0, 0, 1.0], [0, 0, 0], [0, 0, -1.0]]))
+    for e in range(-span, span + 1, 2):
+        kin = tc.Kin(precision, pyramid * 10.0 ** e, slide=[-1, -1])
+        tally = ffi.new("cc_bounds_cache *")
+        got = result(signs(kin.k, vm, 0, 1.0, 20.0, tally, o1, n1), n1, o1, precision)
+        ref = result(enum(kin.k, vm, 0, 1.0, 20.0, ffi.NULL, o2, n2), n2, o2, precision)
+        assert got == ref, (e, got[:2], ref[:2], o1[0][0], o1[0][1], o2[0][0], o2[0][1])
+        if abs(e) <= 4:  # the range the signs serve, and the exact answer
+            assert tally.hits == 1 and got[0] == 0 and o1[0][0] == 1.0 and o1[0][1] == 20.0, (e, tally.hits)
+    rng = np.random.default_rng(21)
+    bad, tally = [], ffi.new("cc_bounds_cache *")
+    for trial in range(1500):
+        e = rng.uniform(-span, span)
+        G = (rng.normal(size=(3, 4)) + [[0], [0], [2.0]]) * 10.0 ** e
+        kin = tc.Kin(precision, G, slide=[-1, -1])
+        v = rng.normal(size=(3, 3)) * 10.0 ** e
+        v[2] = G @ rng.uniform(0, 1, 4) - v[0] * 0.2
+        vm = tc.vmat(precision, v)
+        for mode, sd in ((0, 0.5), (1, 0.0)):
+            got = result(signs(kin.k, vm, mode, sd, 20.0, tally, o1, n1), n1, o1, precision)
+            ref = result(enum(kin.k, vm, mode, sd, 20.0, ffi.NULL, o2, n2), n2, o2, precision)
+            if got != ref:
+                bad.append((round(e, 1), mode, got[:2], ref[:2]))
+    assert not bad, f"{len(bad)} differ, e.g. {bad[:4]}"
+    assert tally.hits > 500 and tally.misses > 500, (tally.hits, tally.misses)
 
 
 HARNESS = r"""
