@@ -32,6 +32,7 @@
 #define sink sink_f32
 #define rowbuf rowbuf_f32
 #define chirotope chirotope_f32
+#define gens_lengths gens_lengths_f32
 #define select_out select_out_f32
 #define pair_row pair_row_f32
 #define signed_facets signed_facets_f32
@@ -445,18 +446,12 @@ typedef struct {
  * bits below C(n, 3) whatever n */
 #define TRI_POS(i, j, k) ((i) + (j) * ((j) - 1) / 2 + (k) * ((k) - 1) * ((k) - 2) / 6)
 
-/* The signs of the triple products det(g_i, g_j, g_k), i < j < k, of
- * g = b[idx[0..n-1]] as bits TRI_POS(i, j, k) (n from 3 to SIGNS_GEN), or -1 when
- * one is within the margin or a generator would be dropped as short; w gets
- * the generators, their lengths and the pairs' cross products */
-static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int n, gens *w)
+/* chirotope's generators and their lengths in w, 0 when one would be dropped
+ * as short (or is outside [SIGNS_LEN_MIN, SIGNS_LEN_MAX]) */
+static CC_CONE_INLINE int gens_lengths(const cc_real (*b)[3], const int *idx, int n, gens *w)
 {
     cc_real big = L(0.0);
-    long bits = 0;
-    int i, j, k, p = 0;
-    if (n < 3 || n > SIGNS_GEN) {
-        return -1;
-    }
+    int i;
     for (i = 0; i < n; ++i) {
         w->g[i] = b[idx[i]];
         w->len[i] = norm3(w->g[i]);
@@ -465,7 +460,7 @@ static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int 
         }
     }
     if (!(big < SIGNS_LEN_MAX)) {
-        return -1; /* a cross product's squared norm could overflow (or a length is NaN) */
+        return 0; /* a cross product's squared norm could overflow (or a length is NaN) */
     }
     big *= TOL_PARALLEL;
     if (big < SIGNS_LEN_MIN) {
@@ -473,8 +468,22 @@ static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int 
     }
     for (i = 0; i < n; ++i) {
         if (!(w->len[i] > big)) {
-            return -1; /* the enumeration would drop it, or a squared norm could underflow */
+            return 0; /* the enumeration would drop it, or a squared norm could underflow */
         }
+    }
+    return 1;
+}
+
+/* The signs of the triple products det(g_i, g_j, g_k), i < j < k, of
+ * g = b[idx[0..n-1]] as bits TRI_POS(i, j, k) (n from 3 to SIGNS_GEN), or -1 when
+ * one is within the margin or a generator would be dropped as short; w gets
+ * the generators, their lengths and the pairs' cross products */
+static CC_CONE_INLINE long chirotope(const cc_real (*b)[3], const int *idx, int n, gens *w)
+{
+    long bits = 0;
+    int i, j, k, p = 0;
+    if (n < 3 || n > SIGNS_GEN || !gens_lengths(b, idx, n, w)) {
+        return -1;
     }
     if (n == 4) { /* the loops below unrolled (one edge per sliding contact, two per fixed one) */
         const cc_real *const *g = w->g, *len = w->len;
