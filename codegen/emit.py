@@ -323,7 +323,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
     blocks["kin"].lines += _gram_lines(printer, [e for _, e in fused[:3 * m]], m, ctype)
     kin_tail = _kin_tests(fused[:nk], len(taus), [k for _, k, _ in reach], set(params), lit, ctype)
-    v = _voids(blocks["kin"].lines + blocks["kin"].hoisted + kin_tail, ["p", "s", "c"])
+    v = _voids(blocks["kin"].lines + kin_tail, ["p", "s", "c"])  # the hoisted lines are the prep kernel's
     kin_tail[-1:-1] = [v] if v else []
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     outs += [(f"normal[{i}][{j}]", ck.n[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
