@@ -8,10 +8,13 @@ Contact Manipulation": scene -> contact kinematics (G_c, J_c) -> friction cones
 
 __version__ = "0.1.0"
 
-_API = ("build", "load", "Scene", "Plan", "StatusError", "CompileError", "ContactgenError")
+_API = ("build", "load", "Scene", "Plan", "StatusError", "CompileError", "ContactgenError", "PaperModeWarning")
 
 
 def __getattr__(name):
+    if name == "SceneError":  # a mistake in a scene file: names the file and the key
+        from .errors import SceneError
+        return SceneError
     # contactgen.build and friends (codegen/api.py), imported on first use so that
     # the command line does not load NumPy and cffi
     if name in _API:

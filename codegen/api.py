@@ -32,7 +32,7 @@ import re
 import shutil
 import subprocess
 import tempfile
-import tomllib
+import warnings
 from collections import namedtuple
 from pathlib import Path
 
@@ -55,7 +55,26 @@ def _runtime_names():
 
 
 STATUS_NAMES, SWITCH_NAMES, PHASE_NAMES = _runtime_names()
+
+
+def _runtime_choices():
+    """cc_config's enumerated fields: {field: {name: value}} from cc_phase.h's CC_POLICY_* and
+    CC_RETREAT_* (names lower-cased: "max", "if_stuck", ...)."""
+    text = (resources.runtime_dir() / "cc_phase.h").read_text()
+    out = {}
+    for field, prefix in (("policy", "CC_POLICY_"), ("allow_retreat", "CC_RETREAT_")):
+        out[field] = {n.lower(): int(v) for n, v in re.findall(rf"^#define {prefix}(\w+)\s+(\d+)", text, re.M)}
+    return out
+
+
+CONFIG_CHOICES = _runtime_choices()
 MODES = {"paper": 0, "consistent": 1}
+# The physically consistent mode is the default everywhere; paper mode reproduces the paper's
+# numbers and is asked for by name (it keeps the friction edges of s_dot > 0 when the object
+# moves backward, so its plans can be physically wrong there: Plan.backward_sliding).
+DEFAULT_MODE = "consistent"
+MODE_CHOICES = ("consistent", "paper")
+DIRECTIONS = (1, -1, 0)
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
 
@@ -65,6 +84,11 @@ def status_name(st):
 
 class ContactgenError(RuntimeError):
     """Base of the API's errors."""
+
+
+class PaperModeWarning(UserWarning):
+    """A paper-mode plan moves backward over a sliding contact (its friction edges are those of
+    forward motion there): see Plan.backward_sliding."""
 
 
 class CompileError(ContactgenError):
@@ -294,6 +318,8 @@ class Plan:
         self.direct_status = int(res.direct_status)
         self.retreat_candidates = int(res.retreat_candidates)
         self.retreat_last = int(res.retreat_last)
+        self.mode = None  # the sliding-direction mode's name (set by Scene.plan)
+        self.backward_sliding = None  # paper mode: (s_lo, s_hi) where it moves backward over a sliding contact
         self.switches = [Switch(int(w.kind), SWITCH_NAMES.get(int(w.kind), str(w.kind)), float(w.t), float(w.s),
                                 float(w.sd)) for w in (res.sw[i] for i in range(res.n_switch))]
 
@@ -437,9 +463,16 @@ class Scene:
             raise StatusError(f"{self.name}_{func}", status[i], i)
 
     def _mode(self, mode):
-        return self.modes[mode] if isinstance(mode, str) else int(mode)
+        """The C value of a sliding-direction mode given by name ("consistent", "paper") or as the
+        C value itself; anything else is a ValueError listing the choices."""
+        if isinstance(mode, str) and mode in self.modes:
+            return self.modes[mode]
+        if isinstance(mode, (int, np.integer)) and not isinstance(mode, bool) and int(mode) in self.modes.values():
+            return int(mode)
+        raise ValueError(f"mode {mode!r}: one of {', '.join(repr(m) for m in MODE_CHOICES)} "
+                         f"(or their C values {', '.join(str(self.modes[m]) for m in MODE_CHOICES)})")
 
-    def bounds(self, s, s_dot, mode="paper", params=None, check=True):
+    def bounds(self, s, s_dot, mode=DEFAULT_MODE, params=None, check=True):
         """Admissible s'' at each (s, s_dot) (broadcast): Bounds(lo, hi, n, status), lo and hi of
         shape (..., MAX_INTERVALS). One C call for the whole array. With check, a status other
         than OK or INFEASIBLE raises StatusError; check=False returns every status."""
@@ -493,6 +526,8 @@ class Scene:
 
     def cone(self, s, direction=1, params=None):
         """F_A at s (one point, Eqn 16) for a direction (+1, -1, 0): (F_A rows, number of equality rows)."""
+        if isinstance(direction, bool) or direction not in DIRECTIONS:
+            raise ValueError(f"direction {direction!r}: one of +1 (forward), -1 (backward), 0 (at rest)")
         R, C = self.sizes["FA_MAX_ROWS"], self.sizes["NC"]
         F = self.ffi.new(f"{self.real}[{R}][{C}]")
         nr, ne = self.ffi.new("int *"), self.ffi.new("int *")
@@ -511,10 +546,10 @@ class Scene:
         for k, v in fields.items():
             if k not in names:
                 raise KeyError(f"cc_config has no field {k!r} (fields: {', '.join(names)})")
-            setattr(cfg, k, v)
+            setattr(cfg, k, _config_choice(k, v) if k in CONFIG_CHOICES else v)
         return cfg
 
-    def plan(self, start, goal, dt=1e-3, mode="paper", params=None, check=True, max_knots=1 << 20, **config):
+    def plan(self, start, goal, dt=1e-3, mode=DEFAULT_MODE, params=None, check=True, max_knots=1 << 20, **config):
         """Time-scale the path from start to goal (each s, at rest, or (s, s_dot)) with the
         phase-plane integrator (cc_plan) at step dt. The goal may lie below the start; the
         start may move either way; the goal's s_dot is zero or towards it (docs/integrator.md). config: cc_config fields (policy,
@@ -541,10 +576,43 @@ class Scene:
                 break
             cap *= 4
         plan = Plan(self, traj, int(res.n_knots) if st == 0 else 0, res, (ctx, p, cfg))
+        plan.mode = next((k for k, v in self.modes.items() if v == ctx.mode), str(ctx.mode))
         if check and st != 0:
             raise StatusError("cc_plan", st, detail=f" in phase {plan.phase_name} at s = {plan.fail_s!r}, "
                               f"s_dot = {plan.fail_sd!r} (callback status {status_name(plan.cb_status)})")
+        if plan.mode == "paper":
+            self._flag_backward_sliding(plan, p)
         return plan
+
+    def _flag_backward_sliding(self, plan, p):
+        """Paper mode keeps the friction edges of s_dot > 0: where the plan moves backward
+        (s_dot < 0) over a contact that slides, its forces are on the wrong edges and the plan
+        may be physically wrong. Sets plan.backward_sliding to the (s_lo, s_hi) extent of those
+        knots (None when there are none) and warns."""
+        if self.sizes.get("NSLIDE", 0) == 0 or plan.n_knots == 0:
+            return
+        back = np.flatnonzero(plan.s_dot < 0)
+        sliding = [i for i in back if np.any(np.abs(self.slip(float(plan.s[i]), params=p)) > 0)]
+        if not sliding:
+            return
+        s_b = plan.s[sliding]
+        plan.backward_sliding = (float(s_b.min()), float(s_b.max()))
+        warnings.warn(PaperModeWarning(
+            f"{self.name}: this paper-mode plan moves backward (s_dot < 0) over a sliding contact for s in "
+            f"[{s_b.min():.6g}, {s_b.max():.6g}], where paper mode keeps the friction edges of forward "
+            "motion: it may be physically wrong there; plan with mode=\"consistent\" (the default)"),
+            stacklevel=3)
+
+
+def _config_choice(field, value):
+    """An enumerated cc_config field by name ("max", "if_stuck", ...) or by its C value; anything
+    else is a ValueError listing the choices."""
+    choices = CONFIG_CHOICES[field]
+    if isinstance(value, str) and value.lower() in choices:
+        return choices[value.lower()]
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and int(value) in choices.values():
+        return int(value)
+    raise ValueError(f"{field} {value!r}: one of " + ", ".join(f"{n!r} ({v})" for n, v in choices.items()))
 
 
 _VEC_CDEF = """
@@ -571,13 +639,14 @@ def _generator_digest():
     return _digest([__version__] + [x for f in files for x in (f.name, f.read_bytes())])
 
 
-def generate(scene_file, out_root, single=False):
+def generate(scene_file, out_root, single=False, loaded=None):
     """Derive a scene and write its C into out_root/NAME/ (and, with single, its float
-    build into out_root/NAME_f32/); returns the directory of the precision asked for. Scene errors raise codegen's SceneError."""
+    build into out_root/NAME_f32/); returns the directory of the precision asked for.
+    `loaded`: the scene file's validated Scene when the caller has it. Scene errors raise SceneError."""
     from . import emit
     from . import generate as gen
     from . import scene as scn
-    sc = scn.load(scene_file)
+    sc = loaded if loaded is not None else scn.load(scene_file)
     d = gen.derive(sc)
     prefix = sc.name + ("_f32" if single else "")
     outdir = Path(out_root) / prefix
@@ -588,38 +657,52 @@ def generate(scene_file, out_root, single=False):
     return outdir
 
 
+_STEM_UNSAFE = re.compile(r"[^A-Za-z0-9_.-]")
+
+
+def _cached_prefix(entry, single):
+    """The generated directory's name inside a complete cache entry (written by build() after the
+    scene validated), or None when the entry is absent or incomplete."""
+    try:
+        dirs = sorted(d.name for d in entry.iterdir() if d.is_dir() and not d.is_symlink())
+    except OSError:
+        return None
+    for name in dirs:
+        if name.endswith("_f32") == bool(single) and re.fullmatch(r"[a-z][a-z0-9_]*", name) and \
+                (entry / name / f"{name}.c").is_file() and (entry / name / f"{name}.h").is_file():
+            return name
+    return None
+
+
 def build(scene_file, single=False, cache_dir=None, cc=None):
     """Generate (once, cached) and compile a scene file; returns its Scene.
 
-    The cache key is the scene file's bytes, the precision and the generator's
-    version and sources: the same file builds once per user and generator."""
+    The whole scene is validated before any of its fields is used (SceneError naming the file
+    and the key, also for a path that is not a readable file). The cache key is the scene
+    file's bytes, the precision and the generator's version and sources: the same file builds
+    once per user and generator, and a cached entry was validated when it was written."""
+    from . import scene as scn
     scene_file = Path(scene_file)
-    data = scene_file.read_bytes()
+    data = scn.read_bytes(scene_file)
     root = _cache_root(cache_dir)
     key = _digest([data, "single" if single else "double", _generator_digest()])[:20]
-    try:
-        name = tomllib.loads(data.decode())["scene"]["name"]
-    except Exception:
-        name = None  # the generator reports the problem, naming the file and key
-    entry = root / "scenes" / f"{scene_file.stem}-{key}"
-    prefix = (name or "") + ("_f32" if single else "")
-    gen_dir = entry / prefix
-    if not (name and (gen_dir / f"{prefix}.c").is_file() and (gen_dir / f"{prefix}.h").is_file()):
+    entry = root / "scenes" / f"{_STEM_UNSAFE.sub('_', scene_file.stem)[:40]}-{key}"
+    prefix = _cached_prefix(entry, single)
+    if prefix is None:
+        sc = scn.parse_bytes(data, scene_file)
         (root / "scenes").mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{scene_file.stem}-", dir=root / "scenes"))
+        tmp = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=root / "scenes"))
         try:
-            out = generate(scene_file, tmp, single=single)
-            prefix = out.name
+            prefix = generate(scene_file, tmp, single=single, loaded=sc).name
             try:
                 os.replace(tmp, entry)
             except OSError:  # another process built it first: use theirs
-                if not (entry / prefix / f"{prefix}.c").is_file():
+                if _cached_prefix(entry, single) != prefix:
                     raise
         finally:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
-        gen_dir = entry / prefix
-    return Scene(gen_dir, prefix=prefix, cache=root, cc=cc)
+    return Scene(entry / prefix, prefix=prefix, cache=root, cc=cc)
 
 
 def _cache_root(override):

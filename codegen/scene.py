@@ -313,6 +313,12 @@ def _reserved_why(name, scene_name):
 
 def load(path):
     """Read and validate a scene file. Raises SceneError on any mistake."""
+    return parse_bytes(read_bytes(path), path)
+
+
+def read_bytes(path):
+    """The bytes of a scene file; SceneError naming the file when it is not a readable regular file
+    of at most MAX_FILE_BYTES."""
     path = Path(path)
     try:
         st = os.stat(path)
@@ -331,6 +337,11 @@ def load(path):
         raise SceneError(path, "", f"cannot read the file: {exc.strerror}") from None
     if len(raw) > MAX_FILE_BYTES:
         raise SceneError(path, "", f"larger than {MAX_FILE_BYTES // 1024} KiB: not a scene file")
+    return raw
+
+
+def parse_bytes(raw, path="<scene>"):
+    """Validate a scene file's bytes (UTF-8 TOML); SceneError naming `path` and the key on any mistake."""
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:

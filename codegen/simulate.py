@@ -1163,7 +1163,7 @@ def sweep(scene, plan, params, controller=None, indices=None, base=None, record_
         yield i, st, r, time.perf_counter() - t0
 
 
-def plan_case(scene_file, case, mode="paper", f_min=0.0, delta=0.0, sdd_margin=0.0, plan_params=None,
+def plan_case(scene_file, case, mode="consistent", f_min=0.0, delta=0.0, sdd_margin=0.0, plan_params=None,
               dt=1e-3, period=1e-3, generated=None, f_max=0.0, brake_ramp=0.0, brake_sdd=math.inf,
               push_f0=0.0, push_ramp=0.05):
     """Plan a case of the scene file (its name or index) through the Python API
@@ -1474,6 +1474,33 @@ def _load_plan_file(path):
     return p
 
 
+def _number(lo=None, hi=None, lo_open=False, integer=False):
+    """An argparse type: a finite number in [lo, hi] ((lo, hi] with lo_open); argparse names the
+    option in its error ("argument --dt: ...")."""
+    def conv(text):
+        try:
+            v = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if integer else 'a number'}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{text!r}: a finite number is needed")
+        if lo is not None and (v <= lo if lo_open else v < lo):
+            raise argparse.ArgumentTypeError(f"{text!r}: must be {'>' if lo_open else '>='} {lo:g}")
+        if hi is not None and v > hi:
+            raise argparse.ArgumentTypeError(f"{text!r}: must be <= {hi:g}")
+        return v
+    return conv
+
+
+# The admissible values of the engine and servo settings on the command line (lower bound, open, upper)
+_SETTING_RANGES = {"timestep": (0, True, 0.1), "solref_timeconst": (0, True, None), "solref_dampratio": (0, True, None),
+                   "solimp_width": (0, True, None), "solimp_d0": (0, False, 0.9999), "impratio": (1, False, None),
+                   "kp_prismatic": (0, True, None), "kp_revolute": (0, True, None), "zeta": (0, False, None),
+                   "force_limit": (0, True, None), "torque_limit": (0, True, None), "link_mass": (0, False, None),
+                   "radius": (0, True, None), "depth": (0, True, None), "hold": (0, False, 60.0),
+                   "record_every": (1, False, None)}
+
+
 def main(argv=None) -> int:
     """contactgen simulate SCENE.toml --plan PLAN.npz [options]"""
     ap = argparse.ArgumentParser(prog="contactgen simulate",
@@ -1487,28 +1514,29 @@ def main(argv=None) -> int:
                     help="a physical parameter of the scene (e.g. h=0.3); repeatable (with --case: the "
                          "case's own values by default)")
     pg = ap.add_argument_group("planning a --case")
-    pg.add_argument("--mode", choices=("paper", "consistent"), default="paper")
-    pg.add_argument("--f-min", type=float, default=0.0, help="least normal force at every robot contact (N)")
+    pg.add_argument("--mode", choices=("consistent", "paper"), default="consistent",
+                    help="sliding-direction mode (default consistent; paper reproduces the paper's numbers)")
+    pg.add_argument("--f-min", type=_number(0.0), default=0.0, help="least normal force at every robot contact (N)")
     pg.add_argument("--f-min-contact", action="append", default=[], metavar="CONTACT=N",
                     help="least normal force (N) at one contact, the environment's too (margin_fmin_<contact>), "
                          "e.g. A=3; repeatable; replaces --f-min at that contact")
-    pg.add_argument("--delta", type=float, default=0.0,
+    pg.add_argument("--delta", type=_number(0.0, math.pi / 2), default=0.0,
                     help="friction margin (rad) at every contact: the planner's alpha - delta (margin_delta)")
     pg.add_argument("--delta-contact", action="append", default=[], metavar="CONTACT=RAD",
                     help="friction margin (rad) at one contact, added to --delta there (margin_delta_<contact>), "
                          "e.g. C=0.05; repeatable")
-    pg.add_argument("--f-max", type=float, default=0.0,
+    pg.add_argument("--f-max", type=_number(0.0), default=0.0,
                     help="greatest normal force at every contact (N; 0: no cap): margin_fmax")
-    pg.add_argument("--sdd-margin", type=float, default=0.0, help="cc_config.sdd_margin (rad/s^2)")
+    pg.add_argument("--sdd-margin", type=_number(0.0), default=0.0, help="cc_config.sdd_margin (rad/s^2)")
     pg.add_argument("--plan-param", action="append", default=[], metavar="NAME=VALUE",
                     help="a parameter of the planner only (e.g. Theta=1); repeatable")
-    pg.add_argument("--dt", type=float, default=1e-3, help="the planner's step (s)")
-    pg.add_argument("--period", type=float, default=1e-3, help="the control period of the commands (s)")
+    pg.add_argument("--dt", type=_number(0.0, 0.1, lo_open=True), default=1e-3, help="the planner's step (s)")
+    pg.add_argument("--period", type=_number(0.0, 1.0, lo_open=True), default=1e-3, help="the control period of the commands (s)")
     pg.add_argument("--generated", help="the scene's generated C directory (default: generate and cache)")
     cg = ap.add_argument_group("the controller (docs/simulation.md)")
     cg.add_argument("--controller", choices=("open", "phase"), default="open")
-    cg.add_argument("--time-constant", type=float, default=Controller().time_constant)
-    cg.add_argument("--rate-min", type=float, default=Controller().rate_min,
+    cg.add_argument("--time-constant", type=_number(0.0, lo_open=True), default=Controller().time_constant)
+    cg.add_argument("--rate-min", type=_number(0.0, 1.0), default=Controller().rate_min,
                     help="phase: the least rate of the plan's clock (0: it may stop while the object lags)")
     cg.add_argument("--feedforward", action="store_true", help="joint forces from the rigid model")
     cg.add_argument("--deflection", action="store_true",
@@ -1518,16 +1546,23 @@ def main(argv=None) -> int:
                          "--f-min-contact; with --case)")
     for f, v in asdict(Settings()).items():
         if isinstance(v, (int, float)) and not isinstance(v, bool):
-            ap.add_argument("--" + f.replace("_", "-"), type=type(v), default=v)
+            lo, lo_open, hi = _SETTING_RANGES.get(f, (None, False, None))
+            ap.add_argument("--" + f.replace("_", "-"), default=v,
+                            type=_number(lo, hi, lo_open=lo_open, integer=isinstance(v, int)))
     ap.add_argument("--save", help="write the rollout's arrays to this .npz")
     a = ap.parse_args(argv)
-    def pairs(items, what):
+    def pairs(items, what, nonneg=False):
         out = {}
         for kv in items:
             k, eq, v = kv.partition("=")
             if not eq:
                 raise ValueError(f"{what} {kv!r}: NAME=VALUE expected")
-            out[k] = float(v)
+            try:
+                out[k] = float(v)
+            except ValueError:
+                raise ValueError(f"{what} {kv!r}: {v!r} is not a number") from None
+            if not math.isfinite(out[k]) or (nonneg and out[k] < 0):
+                raise ValueError(f"{what} {kv!r}: a finite{' non-negative' if nonneg else ''} number is needed")
         return out
 
     try:
@@ -1540,8 +1575,8 @@ def main(argv=None) -> int:
                          feedforward=a.feedforward, deflection=a.deflection)
         if a.case is not None:
             from .api import ContactgenError
-            dc = pairs(a.delta_contact, "--delta-contact")
-            fc = pairs(a.f_min_contact, "--f-min-contact")
+            dc = pairs(a.delta_contact, "--delta-contact", nonneg=True)
+            fc = pairs(a.f_min_contact, "--f-min-contact", nonneg=True)
             if fc:
                 sc_ = scene_mod.load(a.scene)
                 arm_names = {x.name for x in sc_.arms}

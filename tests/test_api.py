@@ -64,7 +64,7 @@ def test_bounds_broadcast_and_extremes(both):
     a, b_ = sc.range()
     s = np.linspace(a, b_, 7)[1:-1]
     sd = np.array([0.0, 0.5])
-    b = sc.bounds(s[:, None], sd[None, :])  # (5, 2)
+    b = sc.bounds(s[:, None], sd[None, :], mode="paper")  # (5, 2)
     assert b.status.shape == (5, 2)
     for i in range(5):
         for j in range(2):
