@@ -301,6 +301,11 @@ class Plan:
     def ok(self):
         return self.status == 0
 
+    @property
+    def message(self):
+        """One line: OK, or why the plan failed (an infeasible start or goal named as such)."""
+        return "OK" if self.ok else f"{self.status_name}{_plan_detail(self)}"
+
     def __repr__(self):
         return (f"<Plan {self.status_name}: {self.n_knots} knots, duration {self.duration:.6g} s, "
                 f"{len(self.switches)} switches>")
@@ -542,9 +547,18 @@ class Scene:
             cap *= 4
         plan = Plan(self, traj, int(res.n_knots) if st == 0 else 0, res, (ctx, p, cfg))
         if check and st != 0:
-            raise StatusError("cc_plan", st, detail=f" in phase {plan.phase_name} at s = {plan.fail_s!r}, "
-                              f"s_dot = {plan.fail_sd!r} (callback status {status_name(plan.cb_status)})")
+            raise StatusError("cc_plan", st, detail=_plan_detail(plan))
         return plan
+
+
+def _plan_detail(plan):
+    """What a failed plan's StatusError adds to the status: the empty set at an end named, else where it failed."""
+    end = {"START_INFEASIBLE": "start", "GOAL_INFEASIBLE": "goal"}.get(plan.status_name)
+    if end:
+        return (f": the {end} (s={plan.fail_s!r}, s_dot={plan.fail_sd!r}) is infeasible: "
+                "the admissible set of s'' is empty")
+    return (f" in phase {plan.phase_name} at s = {plan.fail_s!r}, s_dot = {plan.fail_sd!r} "
+            f"(callback status {status_name(plan.cb_status)})")
 
 
 _VEC_CDEF = """

@@ -63,6 +63,13 @@ extern "C" {
                              direct curve's rest point (fail_s) and retreats
                              from there does (two reversals of s_dot from
                              rest): not planned                           */
+#define CC_START_INFEASIBLE 15 /* the admissible set of s_ddot at the start
+                             (s_start, sd_start) is empty (at rest: the set
+                             at s_dot = 0 itself, which in the consistent
+                             mode holds a static equilibrium s_ddot = 0
+                             where one exists); checked before any search */
+#define CC_GOAL_INFEASIBLE 16 /* the same at the goal (s_goal, sd_goal),
+                             after the start                              */
 
 /* ---- policies ---------------------------------------------------------- */
 #define CC_POLICY_MAX   0 /* greatest admissible s_ddot                     */

@@ -826,6 +826,33 @@ static int plan_args(const cc_config *cfg, const cc_real ends[4], int traj_cap, 
     return st;
 }
 
+/* 0. The ends' admissible sets, before any search: CC_START_INFEASIBLE
+ * where the planner's set (the callback's, shrunk by the margins) at the
+ * start is empty, then CC_GOAL_INFEASIBLE where the goal's is.  A state at
+ * rest is asked for the set at s_dot = 0 itself (side 0): in the consistent
+ * mode the union of backward sliding, sticking and forward sliding, so a
+ * static equilibrium (s_ddot = 0 admissible) is not infeasible.  Only the
+ * callback's INFEASIBLE (or a set the margins empty) is decided here; any
+ * other status goes on to the search as before (which reports it where it
+ * stops), so that every plan that was found before is found unchanged. */
+static int ends_feasible(plan *P, cc_real s_start, cc_real sd_start)
+{
+    cc_real a;
+    int last = P->c->last_cb;   /* kept: the probes do not change cb_status */
+    int st = ccp_eval_side(P->c, CC_POLICY_MAX, CC_R(0.0), s_start, sd_start, 0, &a);
+    if (st == CC_INFEASIBLE) {
+        ccp_set_fail(P->res, CC_START_INFEASIBLE, CC_PH_NONE, s_start, sd_start, P->c);
+        return CC_START_INFEASIBLE;
+    }
+    st = ccp_eval_side(P->c, CC_POLICY_MAX, CC_R(0.0), P->s_goal, P->sd_goal, 0, &a);
+    if (st == CC_INFEASIBLE) {
+        ccp_set_fail(P->res, CC_GOAL_INFEASIBLE, CC_PH_NONE, P->s_goal, P->sd_goal, P->c);
+        return CC_GOAL_INFEASIBLE;
+    }
+    P->c->last_cb = last;
+    return CC_OK;
+}
+
 /* 1. The goal curve: backward in time from the goal with the least s_ddot,
  * in the first half of work.  It must end by itself (MVC, domain, rest): cut
  * by the buffer, the forward curve could miss the part that is not there. */
@@ -981,6 +1008,9 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = ends[2]; P.sd_goal = ends[3]; P.res = res; P.t_limit = CCP_BIG;
+    st = ends_feasible(&P, s_start, sd_start);
+    if (c.junk) return ccp_junk_fail(res, &c);
+    if (st != CC_OK) { res->n_knots = 0; return st; }
     st = plan_goal(&P, work, work_cap);
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) return st;

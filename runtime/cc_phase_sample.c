@@ -99,6 +99,8 @@ const char *cc_status_str(int status)
     case CC_NO_RETREAT: return "no backward start reaches the goal";
     case CC_COARSE_DT: return "knots inconsistent with each other: lower dt";
     case CC_TWO_REVERSALS: return "only a plan with two reversals reaches the goal (not planned)";
+    case CC_START_INFEASIBLE: return "the admissible set at the start is empty (start infeasible)";
+    case CC_GOAL_INFEASIBLE: return "the admissible set at the goal is empty (goal infeasible)";
     default: return "unknown status";
     }
 }
