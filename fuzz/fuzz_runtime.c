@@ -8,7 +8,14 @@
  * - every call returns a known status (0..CC_GOAL_INFEASIBLE, the last code);
  * - cc_plan with OK: knots finite, times non-decreasing, the last knot at the goal,
  *   a finite duration; cc_resample / cc_eval with OK: finite outputs;
- * - the adversarial callback's malformed data is refused (never OK built on it).
+ * - the adversarial callback's malformed data is refused (never OK built on it);
+ * - a non-finite value anywhere in the inputs gives CC_NONFINITE (or CC_BAD_ARG
+ *   where a size or another argument is also wrong), never OK (issue 21): a
+ *   config field, a start or goal, dt, the period, and a knot of the arrays
+ *   given to cc_resample (every knot is checked) and cc_eval (which checks the
+ *   knots it reads: its OK is then bitwise the answer of the clean array, and
+ *   a bad first or last knot is always NONFINITE); a knot array whose times
+ *   decrease somewhere gives cc_resample CC_BAD_ARG.
  *
  * Two builds (Makefile): double (the paper scene and the double runtime) and,
  * with -DFUZZ_F32, float (generated/paper_pr_f32 and the runtime with
@@ -142,6 +149,38 @@ static int known(int st)
 static cc_knot traj[CAP], work[2 * CAP], samples[CAP];
 static cc_real qr[CAP * PAPER_PR_NQ_R], dqr[CAP * PAPER_PR_NQ_R], ddqr[CAP * PAPER_PR_NQ_R];
 
+static cc_knot bad[CAP];
+
+/* The knot arrays as inputs: traj[0..n-1] (a plan) with one field of one knot
+ * made non-finite, or two knots' times exchanged */
+static void knot_arrays(stream *st, int n, cc_real duration, const paper_ctx *pc)
+{
+    cc_knot k0, k1;
+    int j = byte(st) % n, f = byte(st) % 4, ns = 0, s0, s1, status = 0;
+    cc_real t = (cc_real)value(st, 0.0, (double)duration), period = (cc_real)value(st, 1e-3, 0.1);
+    cc_real v = byte(st) % 2 ? (cc_real)NAN : (byte(st) % 2 ? (cc_real)INFINITY : -(cc_real)INFINITY);
+    memcpy(bad, traj, sizeof(cc_knot) * (size_t)n);
+    ((cc_real *)(void *)&bad[j])[f] = v;   /* cc_knot: four cc_real, t, s, sd, sdd */
+    s0 = cc_eval(traj, n, t, &k0);
+    s1 = cc_eval(bad, n, t, &k1);
+    CHECK(known(s1));
+    CHECK(s1 != CC_OK || (s0 == CC_OK && memcmp(&k0, &k1, sizeof k0) == 0));
+    if (j == 0 || j == n - 1) {
+        CHECK(s1 == CC_NONFINITE || (s1 == CC_DOMAIN && s0 == CC_DOMAIN) || !isfinite(t));
+    }
+    status = cc_resample(bad, n, period, paper_controls, pc, PAPER_PR_NQ_R, samples, qr, dqr, ddqr, CAP, &ns);
+    CHECK(status == CC_NONFINITE || status == CC_BAD_ARG);
+    if (n >= 2) { /* two distinct times exchanged: the times decrease somewhere */
+        int a = byte(st) % n, b = byte(st) % n;
+        memcpy(bad, traj, sizeof(cc_knot) * (size_t)n);
+        bad[a].t = traj[b].t;
+        bad[b].t = traj[a].t;
+        status = cc_resample(bad, n, period, paper_controls, pc, PAPER_PR_NQ_R, samples, qr, dqr, ddqr, CAP, &ns);
+        CHECK(traj[a].t == traj[b].t || status == CC_BAD_ARG || (!isfinite(period) && status == CC_NONFINITE) ||
+              (!(period > 0) && status == CC_BAD_ARG));
+    }
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     stream st = { data, size, 0 };
@@ -149,8 +188,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     paper_ctx pc;
     cc_config cfg;
     cc_result res;
-    real start[2], goal[2], s0, s1, dt;
-    int status, i, n = 0, which = byte(&st) % 3;
+    real start[2], goal[2], s0 = 0, s1 = 1, dt;
+    int status, i, n = 0, which = byte(&st) % 3, bad_cfg = 0;
 
     (void)paper_pr_case(byte(&st) % 2, &p, start, goal);
     if (byte(&st) % 4 == 0) { /* perturb one parameter */
@@ -161,10 +200,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     dt = rv(&st, 2e-3, 0.05);
     status = cc_config_default(&cfg, s0, s1, dt);
     CHECK(known(status));
+    CHECK(isfinite(dt) || status == CC_NONFINITE);
     if (status != CC_OK) {
         return 0;
     }
     cfg.max_switch_search = 200;
+    if (byte(&st) % 8 == 0) { /* one real field of the configuration non-finite */
+        cc_real *cf[10];
+        cf[0] = &cfg.s_min; cf[1] = &cfg.s_max; cf[2] = &cfg.dt; cf[3] = &cfg.sdd_fixed; cf[4] = &cfg.mvc_ds;
+        cf[5] = &cfg.sd_cap; cf[6] = &cfg.rest_eps; cf[7] = &cfg.retreat_tol; cf[8] = &cfg.sdd_margin;
+        cf[9] = &cfg.sdd_margin_frac;
+        *cf[byte(&st) % 10] = byte(&st) % 2 ? (cc_real)NAN : (byte(&st) % 2 ? (cc_real)INFINITY : -(cc_real)INFINITY);
+        bad_cfg = 1;
+    }
     pc.p = &p;
     pc.mode = byte(&st) % 2;
 
@@ -177,6 +225,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         status = cc_integrate(&cfg, evil_cb, &ec, byte(&st) % 2 ? 1 : -1, CC_POLICY_MAX, (cc_real)0.0,
                               (cc_real)(0.5 * (s0 + s1)), (cc_real)0.1, (cc_real)(100.0 * dt), 1, traj, CAP, &n, &res);
         CHECK(known(status));
+        CHECK(!bad_cfg || status == CC_NONFINITE);
         if (calls > ec.bad_call && ec.kind % 6 != 5) {
             CHECK(status != CC_OK); /* the junk must have been refused */
         }
@@ -193,6 +242,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     status = cc_plan(&cfg, paper_cb, &pc, start[0], start[1], goal[0], goal[1], traj, CAP, work, 2 * CAP, &res);
     CHECK(known(status));
     CHECK(res.status == status);
+    CHECK(!bad_cfg || status == CC_NONFINITE);
+    CHECK((isfinite(start[0]) && isfinite(start[1]) && isfinite(goal[0]) && isfinite(goal[1])) ||
+          status == CC_NONFINITE || status == CC_BAD_ARG);
     if (status != CC_OK) {
         return 0;
     }
@@ -226,6 +278,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 CHECK(isfinite(qr[i]) && isfinite(dqr[i]) && isfinite(ddqr[i]));
             }
         }
+        CHECK(isfinite(period) || status == CC_NONFINITE);
     }
+    knot_arrays(&st, res.n_knots, res.duration, &pc);
     return 0;
 }

@@ -19,7 +19,12 @@
  * - bounds: OK means 1..3 disjoint sorted intervals inside [-Theta, Theta];
  *   INFEASIBLE means n_out = 0 (the clipping to [-Theta, Theta] is checked by the LP tests);
  * - cone: 0 <= n_eq_rows <= n_rows <= FA_MAX_ROWS, n_eq_rows even;
- * - bounds_cached (bounds_prepared with a count) gives bitwise its results and status.
+ * - bounds_cached (bounds_prepared with a count) gives bitwise its results and status;
+ * - a non-finite value anywhere in a call's inputs (a parameter field, s, s_dot,
+ *   s_ddot) gives NONFINITE, or BAD_ARG where a mode or direction is also wrong:
+ *   never OK nor another status (issue 21).  The one exception is the documented
+ *   value margin_fmax = +inf ("no cap").  NAME_bounds_prepared's parameters are
+ *   those NAME_prepare checked; its s and s_dot are checked on every call.
  */
 #include <math.h>
 #include <stdint.h>
@@ -82,6 +87,12 @@ static int known(int st)
     return st >= 0 && st <= 7;
 }
 
+/* the status of a call with a non-finite input (issue 21) */
+static int nonfinite_ok(int st)
+{
+    return st == 3 || st == 6;
+}
+
 static int finite_all(const real *v, int n)
 {
     int i;
@@ -103,7 +114,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     real *field = (real *)(void *)&p, *dfield = (real *)(void *)&d;
     const int nfield = (int)(sizeof p / sizeof(real));
     real s_min = 0, s_max = 1, s, sd, sdd;
-    int i, k, n, ne, status = 0, mode, dir;
+    int i, k, n, ne, status = 0, mode, dir, bad_p = 0, bad_s;
 
     F(default_params)(&d);
     p = d;
@@ -118,12 +129,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     sdd = (real)next_value(&st, 1.0, -30.0, 30.0);
     mode = next_byte(&st) % 3; /* 2 is not a mode: BAD_ARG */
     dir = next_byte(&st) % 4 - 1; /* 2 is not a direction */
+    for (i = 0; i < nfield; ++i) { /* a non-finite parameter (margin_fmax = +inf is a value: no cap) */
+        if (!isfinite(field[i]) && !(&field[i] == &p.margin_fmax && field[i] > 0)) {
+            bad_p = 1;
+        }
+    }
+    bad_s = bad_p || !isfinite(s);
 
-    CHECK(known(F(check_params)(&p)));
+    status = F(check_params)(&p);
+    CHECK(known(status));
+    CHECK(!bad_p || nonfinite_ok(status));
     {
         real a, b;
         status = F(range)(&p, &a, &b);
         CHECK(known(status));
+        CHECK(!bad_p || nonfinite_ok(status));
         if (status == 0) {
             CHECK(isfinite(a) && isfinite(b) && a < b);
         }
@@ -132,6 +152,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         real q[M(NQ)], dq[M(NQ)], ddq[M(NQ)];
         status = F(path)(&p, s, q, dq, ddq);
         CHECK(known(status));
+        CHECK(!bad_s || nonfinite_ok(status));
         if (status == 0) {
             CHECK(finite_all(q, M(NQ)) && finite_all(dq, M(NQ)) && finite_all(ddq, M(NQ)));
         }
@@ -140,11 +161,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         real u1[M(NC)], u2[M(NC)], u3[M(NC)];
         status = F(phase)(&p, s, u1, u2, u3);
         CHECK(known(status));
+        CHECK(!bad_s || nonfinite_ok(status));
         if (status == 0) {
             CHECK(finite_all(u1, M(NC)) && finite_all(u2, M(NC)) && finite_all(u3, M(NC)));
         }
         status = F(phase_alt)(&p, s, u1, u2);
         CHECK(known(status));
+        CHECK(!bad_s || nonfinite_ok(status));
         if (status == 0) {
             CHECK(finite_all(u1, M(NC)) && finite_all(u2, M(NC)));
         }
@@ -153,6 +176,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         real slip[M(NSLIDE) + 1];
         status = F(slip)(&p, s, slip);
         CHECK(known(status));
+        CHECK(!bad_s || nonfinite_ok(status));
         if (status == 0) {
             CHECK(finite_all(slip, M(NSLIDE)));
         }
@@ -161,6 +185,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         real pos[M(NCONTACT)][2], nrm[M(NCONTACT)][2];
         status = F(contacts)(&p, s, pos, nrm);
         CHECK(known(status));
+        CHECK(!bad_s || nonfinite_ok(status));
         if (status == 0) {
             CHECK(finite_all(&pos[0][0], 2 * M(NCONTACT)) && finite_all(&nrm[0][0], 2 * M(NCONTACT)));
         }
@@ -170,6 +195,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         real FA[M(FA_MAX_ROWS)][M(NC)];
         status = F(cone)(&p, s, dir, FA, &n, &ne);
         CHECK(known(status));
+        CHECK(!bad_s || nonfinite_ok(status));
         CHECK(dir >= -1 && dir <= 1 ? 1 : status == 6);
         if (status == 0) {
             CHECK(n >= zero && ne >= 0 && ne <= n && n <= M(FA_MAX_ROWS) && ne % 2 == 0);
@@ -183,6 +209,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (mode == 2) {
             CHECK(status == 6);
         }
+        CHECK(!(bad_s || !isfinite(sd)) || nonfinite_ok(status));
         if (status == 1) {
             CHECK(n == 0);
         }
@@ -201,7 +228,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         F(prepared) pp;
         cc_bounds_cache cache;
         memset(&cache, 0, sizeof cache);
-        if (F(prepare)(&p, &pp) == 0) {
+        status = F(prepare)(&p, &pp);
+        CHECK(!bad_p || nonfinite_ok(status));
+        if (status == 0) {
             int j;
             for (j = 0; j < 4; ++j) {
                 F(interval) a[M(MAX_INTERVALS)], b[M(MAX_INTERVALS)];
@@ -210,6 +239,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 sa = F(bounds_prepared)(&pp, mode, sj, sd, a, &na);
                 sb = F(bounds_cached)(&pp, &cache, mode, sj, sd, b, &nb);
                 CHECK(sa == sb && na == nb);
+                CHECK((isfinite(sj) && isfinite(sd)) || nonfinite_ok(sa));
                 if (sa == 0) {
                     CHECK(memcmp(a, b, sizeof a[0] * (size_t)na) == 0);
                 }
@@ -220,6 +250,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         real qr[M(NQ_R)], dqr[M(NQ_R)], ddqr[M(NQ_R)];
         status = F(controls)(&p, s, sd, sdd, qr, dqr, ddqr);
         CHECK(known(status));
+        CHECK(!(bad_s || !isfinite(sd) || !isfinite(sdd)) || nonfinite_ok(status));
         if (status == 0) {
             CHECK(finite_all(qr, M(NQ_R)) && finite_all(dqr, M(NQ_R)) && finite_all(ddqr, M(NQ_R)));
         }

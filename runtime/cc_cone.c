@@ -1088,7 +1088,7 @@ int cc_cone_check_params(const cc_real *v, int npos, int n)
     int i;
     for (i = 0; i < n; ++i) {
         if (!ISFINITE(v[i])) {
-            return CC_CONE_BAD_PARAM;
+            return CC_CONE_NONFINITE;
         }
     }
     for (i = 0; i < n; ++i) {
@@ -1108,8 +1108,16 @@ int cc_cone_margins(const cc_real *alpha, const cc_real *fmin, cc_real delta, co
     if (!alpha || !fmin || ncontact < 0) {
         return CC_CONE_BAD_ARG;
     }
-    if (!ISFINITE(delta) || !(delta >= L(0.0))) {
+    if (!ISFINITE(delta)) {
+        return CC_CONE_NONFINITE;
+    }
+    if (!(delta >= L(0.0))) {
         return CC_CONE_BAD_PARAM;
+    }
+    for (c = 0; c < ncontact; ++c) {
+        if (!ISFINITE(alpha[c]) || !ISFINITE(fmin[c]) || (dc && !ISFINITE(dc[c]))) {
+            return CC_CONE_NONFINITE;
+        }
     }
     nz = delta != L(0.0);
     for (c = 0; c < ncontact; ++c) {

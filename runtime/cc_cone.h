@@ -164,15 +164,17 @@ int cc_cone_finite(const cc_real *v, int n);
 /* 1 when every v[i] is in [0, 1] (a contact on its edge) */
 int cc_cone_unit_interval(const cc_real *v, int n);
 /* OK when v[0..npos-1] > 0 (mass, inertia, Theta) and v[npos..n-1] are
- * friction angles in [0, pi/2); BAD_PARAM otherwise (or non-finite) */
+ * friction angles in [0, pi/2); NONFINITE where a v[i] is not finite,
+ * BAD_PARAM otherwise */
 int cc_cone_check_params(const cc_real *v, int npos, int n);
 
 /* Margins (docs/c-interface.md, "Margins"): a friction margin delta for every
  * contact and dc[c] at contact c (the friction angle alpha_c becomes alpha_c -
  * (delta + dc[c]); dc NULL: 0 at every contact) and a minimum normal force
  * fmin[c] at contact c (the force there is fmin[c] n_c plus its cone).
- * cc_cone_margins checks them (finite, delta >= 0, dc[c] >= 0, fmin >= 0,
- * alpha_c - (delta + dc[c]) >= 0 at every contact: BAD_PARAM otherwise) and,
+ * cc_cone_margins checks them (finite, else NONFINITE; delta >= 0, dc[c] >= 0,
+ * fmin >= 0, alpha_c - (delta + dc[c]) >= 0 at every contact: BAD_PARAM
+ * otherwise) and,
  * with mg non-NULL, writes per contact the mixing and shift coefficients
  * mg[c] = { sin(2a - t) / sin(2a), sin(t) / sin(2a), fmin / (2 cos a) } (a =
  * alpha_c, t = delta + dc[c]; { 1, 0, .. } when t is 0) and *any = 1 when a

@@ -315,8 +315,8 @@ int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, const c
     if (!alpha || !fmin || ncontact < 0) {
         return CC_LP_BAD_ARG;
     }
-    if (isnan(fmax)) {
-        return CC_CONE_NONFINITE;
+    if (isnan(fmax) || (isinf(fmax) && fmax < L(0.0))) {
+        return CC_CONE_NONFINITE; /* NaN or -inf (+inf is a value: no cap) */
     }
     if (!(fmax >= L(0.0))) {
         return CC_CONE_BAD_PARAM;

@@ -6,12 +6,34 @@
  */
 #include "cc_phase_int.h"
 
+/* A knot whose four fields are finite */
+static int knot_finite(const cc_knot *k)
+{
+    return ccp_finite2(k->t, k->s) && ccp_finite2(k->sd, k->sdd);
+}
+
+/* The knots cc_eval reads, checked (O(1): cc_eval is called per control tick,
+ * so it does not walk the array; cc_resample checks every knot once):
+ * CC_NONFINITE where an end knot or the bracketing pair is not finite,
+ * CC_BAD_ARG where they are out of order (the ends reversed, the pair not
+ * bracketing t or not between the ends: an unsorted array), CC_OK. */
+static int knots_used_ok(const cc_knot *traj, int n, int lo, cc_real t)
+{
+    if (!knot_finite(&traj[0]) || !knot_finite(&traj[n - 1]) ||
+        !knot_finite(&traj[lo]) || !knot_finite(&traj[lo + 1]))
+        return CC_NONFINITE;
+    if (!(traj[0].t <= traj[lo].t && traj[lo].t <= t && t <= traj[lo + 1].t && traj[lo + 1].t <= traj[n - 1].t))
+        return CC_BAD_ARG;
+    return CC_OK;
+}
+
 int cc_eval(const cc_knot *traj, int n, cc_real t, cc_knot *out)
 {
-    int lo = 0;
+    int lo = 0, st;
     cc_real h, x, s, sd, sdd, tt;
     if (traj == NULL || out == NULL || n < 1) return CC_BAD_ARG;
-    if (!isfinite(t)) return CC_NONFINITE;
+    if (!isfinite(t) || !knot_finite(&traj[0]) || !knot_finite(&traj[n - 1])) return CC_NONFINITE;
+    if (!(traj[0].t <= traj[n - 1].t)) return CC_BAD_ARG;
     if (t < traj[0].t || t > traj[n - 1].t) return CC_DOMAIN;
     if (n == 1) { *out = traj[0]; return CC_OK; }
     /* largest j <= n-2 with traj[j].t <= t */
@@ -23,7 +45,11 @@ int cc_eval(const cc_knot *traj, int n, cc_real t, cc_knot *out)
         }
         lo = a;
     }
-    while (lo > 0 && !(traj[lo + 1].t > traj[lo].t)) lo--;
+    /* a pair (two knots at one time): the interval before it (equal times
+     * only: a non-finite or decreasing time stops here and is refused below) */
+    while (lo > 0 && traj[lo + 1].t == traj[lo].t) lo--;
+    st = knots_used_ok(traj, n, lo, t);
+    if (st != CC_OK) return st;
     h = traj[lo + 1].t - traj[lo].t;
     if (!(h > CC_R(0.0))) { *out = traj[lo]; return CC_OK; }
     x = (t - traj[lo].t) / h;
@@ -56,8 +82,14 @@ int cc_resample(const cc_knot *traj, int n, cc_real period,
     if (!isfinite(period)) return CC_NONFINITE;
     if (!(period > CC_R(0.0))) return CC_BAD_ARG;
     if (cf != NULL && (qr == NULL || dqr == NULL || ddqr == NULL || nq_r < 1)) return CC_BAD_ARG;
+    /* every knot once (O(n), against ns evaluations and controls calls):
+     * finite (else CC_NONFINITE) and in time order (else CC_BAD_ARG) */
+    for (k = 0; k < n; ++k)
+        if (!knot_finite(&traj[k])) return CC_NONFINITE;
+    for (k = 1; k < n; ++k)
+        if (!(traj[k].t >= traj[k - 1].t)) return CC_BAD_ARG;
     T = traj[n - 1].t - traj[0].t;
-    if (!isfinite(T) || T < CC_R(0.0)) return CC_NONFINITE;
+    if (!isfinite(T)) return CC_NONFINITE;
     if (T / period > CCP_MAX_SAMPLES) return CC_MAX_STEPS;
     ns = (int)CC_FLOOR(T / period + CCP_GRID_ULPS * CC_EPS * (CC_R(1.0) + T / period)) + 1;
     if ((cc_real)(ns - 1) * period < T - CCP_END_ULPS * CC_EPS * (CC_R(1.0) + T)) ns++;

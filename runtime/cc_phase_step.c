@@ -675,9 +675,9 @@ cc_real ccp_least_step(cc_real s_min, cc_real s_max)
     return CCP_LEAST_ULPS * CC_EPS * (m > CC_R(1.0) ? m : CC_R(1.0));
 }
 
-/* A configuration is refused up front: CC_NONFINITE for a non-finite
- * domain, dt or sdd_fixed (values, like the states); CC_BAD_ARG for a
- * setting out of its range, NaN and inf included: s_min >= s_max; dt or
+/* A configuration is refused up front: CC_NONFINITE for any non-finite
+ * real field (the domain, dt, sdd_fixed and every setting); CC_BAD_ARG for
+ * a setting out of its range: s_min >= s_max; dt or
  * mvc_ds / 4 not above the least step (no progress); sd_cap not above
  * rest_eps (no MVC bracket); rest_eps not in (0, 1e-3] (a one-sided limit,
  * not a speed); max_switch_search or retreat_stride < 1; allow_retreat not
@@ -687,8 +687,10 @@ cc_real ccp_least_step(cc_real s_min, cc_real s_max)
 int ccp_check_cfg(const cc_config *cfg)
 {
     cc_real ls;
-    if (!ccp_finite2(cfg->s_min, cfg->s_max) || !isfinite(cfg->dt) || !isfinite(cfg->sdd_fixed))
-        return CC_NONFINITE;
+    if (!ccp_finite2(cfg->s_min, cfg->s_max) || !ccp_finite2(cfg->dt, cfg->sdd_fixed) ||
+        !ccp_finite2(cfg->mvc_ds, cfg->sd_cap) || !ccp_finite2(cfg->rest_eps, cfg->retreat_tol) ||
+        !ccp_finite2(cfg->sdd_margin, cfg->sdd_margin_frac))
+        return CC_NONFINITE;   /* every real field (issue 21: NONFINITE wherever it is) */
     if (!(cfg->s_min < cfg->s_max)) return CC_BAD_ARG;
     ls = ccp_least_step(cfg->s_min, cfg->s_max);
     if (!(cfg->dt > ls) || !(cfg->mvc_ds * CCP_MVC_DEL > ls) || !isfinite(cfg->mvc_ds) ||

@@ -63,7 +63,10 @@ static int prep_set(const cc_scene_desc *d, const void *p, void *pp, cc_real *w,
     cc_real *all = w, *v = w + d->nall, *fmin = v + d->nchecks, *range = fmin + d->ncontact;
     int st, any = 0;
     d->checks(p, all, v, fmin, range);
-    if (!cc_cone_finite(all, d->nall)) {
+    /* every parameter finite (NONFINITE before any other check), margin_fmax outside `all`: +inf is a
+     * value (no cap), NaN and -inf are not */
+    if (!cc_cone_finite(all, d->nall) || isnan(*field_c(p, d->off_fmax)) ||
+        (isinf(*field_c(p, d->off_fmax)) && *field_c(p, d->off_fmax) < L(0.0))) {
         return NONFINITE;
     }
     st = cc_cone_check_params(v, d->npos, d->nchecks); /* positive, then friction angles in [0, pi/2) */

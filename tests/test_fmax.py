@@ -13,7 +13,7 @@
 * margin_fmax = 0 or +inf: the uncapped bounds, bitwise (and those of the commit
   before the cap: bench/compare_old.py, tests/test_cc_cone.py); a huge finite
   cap (the LP) gives the cone code's bounds to 1e-9.
-* The checks: NaN is NONFINITE, a negative cap or one below a contact's f_min is
+* The checks: NaN and -inf are NONFINITE, a negative cap or one below a contact's f_min is
   BAD_PARAM (check_params, range, prepare, bounds).
 * cc_lp_range itself against scipy's linprog on random small LPs (feasible,
   infeasible, unbounded, redundant equalities), double and float.
@@ -141,7 +141,7 @@ def test_cap_parameter_checks(scene):
     fmins = [f for f in lib.param_names if f.startswith("margin_fmin_")]
     s = 0.5 * sum(lib.range(lib.params_from(base))[1:])
     cases = [({"margin_fmax": math.nan}, lib.NONFINITE), ({"margin_fmax": -1.0}, lib.BAD_PARAM),
-             ({"margin_fmax": -math.inf}, lib.BAD_PARAM), ({"margin_fmax": 0.0}, lib.OK),
+             ({"margin_fmax": -math.inf}, lib.NONFINITE), ({"margin_fmax": 0.0}, lib.OK),
              ({"margin_fmax": math.inf}, lib.OK), ({"margin_fmax": 50.0}, lib.OK)]
     cases += [({"margin_fmax": 1.0, f: 1.5}, lib.BAD_PARAM) for f in fmins]
     cases += [({"margin_fmax": 1.5, f: 1.5}, lib.OK) for f in fmins]

@@ -315,12 +315,14 @@ def test_short_buffers_end_promptly_with_max_steps(drv, case, mode):
     ("sdd_margin_frac", -1e-12), ("sdd_margin_frac", 0.5), ("sdd_margin_frac", 1.0),
     ("sdd_margin_frac", "nan"), ("sdd_margin_frac", "inf")])
 def test_inconsistent_settings_are_refused_up_front(drv, field, value):
-    """CC_BAD_ARG before any bounds call.  dt and mvc_ds must exceed 64 units
+    """CC_BAD_ARG (CC_NONFINITE for NaN or inf) before any bounds call.  dt and mvc_ds must exceed 64 units
     in the last place of max(1, |s_min|, |s_max|) (4 times that for mvc_ds,
     whose central difference takes a quarter of it): below, a step at unit
     speed cannot move s.  cc_config_default refuses such a dt too."""
     st0, st, calls = map(int, run(drv, "cfg", field, value).split())
-    assert st == CC_STATUS["BAD_ARG"] and calls == 0, (field, value, st, calls)
+    # a non-finite setting is CC_NONFINITE, wherever it is (issue 21), an out-of-range one BAD_ARG
+    want = "NONFINITE" if isinstance(value, str) else "BAD_ARG"
+    assert st == CC_STATUS[want] and calls == 0, (field, value, st, calls)
     if field == "dt":
         assert st0 == CC_STATUS["BAD_ARG"], st0
 
