@@ -15,8 +15,10 @@ static int knot_finite(const cc_knot *k)
 /* The knots cc_eval reads, checked (O(1): cc_eval is called per control tick,
  * so it does not walk the array; cc_resample checks every knot once):
  * CC_NONFINITE where an end knot or the bracketing pair is not finite,
- * CC_BAD_ARG where they are out of order (the ends reversed, the pair not
- * bracketing t or not between the ends: an unsorted array), CC_OK. */
+ * CC_BAD_ARG where they are out of order (the pair not bracketing t between
+ * the ends; a safety net: the search keeps t_lo <= t < t_lo+1 wherever the
+ * times it read are finite), CC_OK.  An interior knot it does not read (a
+ * NaN, or out of order) is not seen: the answer is that of the knots read. */
 static int knots_used_ok(const cc_knot *traj, int n, int lo, cc_real t)
 {
     if (!knot_finite(&traj[0]) || !knot_finite(&traj[n - 1]) ||
