@@ -327,6 +327,11 @@ class Plan:
     def ok(self):
         return self.status == 0
 
+    @property
+    def message(self):
+        """One line: OK, or why the plan failed (an infeasible start or goal named as such)."""
+        return "OK" if self.ok else f"{self.status_name}{_plan_detail(self)}"
+
     def __repr__(self):
         return (f"<Plan {self.status_name}: {self.n_knots} knots, duration {self.duration:.6g} s, "
                 f"{len(self.switches)} switches>")
@@ -578,8 +583,7 @@ class Scene:
         plan = Plan(self, traj, int(res.n_knots) if st == 0 else 0, res, (ctx, p, cfg))
         plan.mode = next((k for k, v in self.modes.items() if v == ctx.mode), str(ctx.mode))
         if check and st != 0:
-            raise StatusError("cc_plan", st, detail=f" in phase {plan.phase_name} at s = {plan.fail_s!r}, "
-                              f"s_dot = {plan.fail_sd!r} (callback status {status_name(plan.cb_status)})")
+            raise StatusError("cc_plan", st, detail=_plan_detail(plan))
         if plan.mode == "paper":
             self._flag_backward_sliding(plan, p)
         return plan
@@ -613,6 +617,16 @@ def _config_choice(field, value):
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and int(value) in choices.values():
         return int(value)
     raise ValueError(f"{field} {value!r}: one of " + ", ".join(f"{n!r} ({v})" for n, v in choices.items()))
+
+
+def _plan_detail(plan):
+    """What a failed plan's StatusError adds to the status: the empty set at an end named, else where it failed."""
+    end = {"START_INFEASIBLE": "start", "GOAL_INFEASIBLE": "goal"}.get(plan.status_name)
+    if end:
+        return (f": the {end} (s={plan.fail_s!r}, s_dot={plan.fail_sd!r}) is infeasible: "
+                "the admissible set of s'' is empty")
+    return (f" in phase {plan.phase_name} at s = {plan.fail_s!r}, s_dot = {plan.fail_sd!r} "
+            f"(callback status {status_name(plan.cb_status)})")
 
 
 _VEC_CDEF = """
