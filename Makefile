@@ -24,10 +24,12 @@ venv: .venv/.done
 	.venv/bin/pip install -q -e '.[test]'
 	touch $@
 
-# Regenerate every scene's C under generated/ (deterministic, checked in)
+# Regenerate every scene's C under generated/ (deterministic, checked in, with each
+# directory's .contactgen-manifest). --force: generated/ is the generator's own and under
+# version control, so a merge that changed its C without its manifest is regenerated, not refused
 generate: venv
-	$(PY) -m contactgen generate $(filter-out scenes/paper_pr.toml,$(SCENES))
-	$(PY) -m contactgen generate --both scenes/paper_pr.toml
+	$(PY) -m contactgen generate --force $(filter-out scenes/paper_pr.toml,$(SCENES))
+	$(PY) -m contactgen generate --force --both scenes/paper_pr.toml
 
 # Fail (with the diff) if generated/ is stale
 check-generated: venv
@@ -56,8 +58,8 @@ generated/paper_pr/paper_pr.c: scenes/paper_pr.toml $(GENERATOR) | .venv/.base
 	    test -z "$$(git status --porcelain -- scenes/paper_pr.toml codegen templates generated/paper_pr)"; then \
 	  echo "generated/paper_pr: the checked-in C of the committed scene and generator, up to date"; \
 	  touch $@ generated/paper_pr/paper_pr.h; \
-	else echo "$(PY) -m contactgen generate scenes/paper_pr.toml"; \
-	  $(PY) -m contactgen generate scenes/paper_pr.toml; fi
+	else echo "$(PY) -m contactgen generate --force scenes/paper_pr.toml"; \
+	  $(PY) -m contactgen generate --force scenes/paper_pr.toml; fi
 
 # Every test (CI runs this)
 test: venv

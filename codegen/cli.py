@@ -6,23 +6,29 @@ one line on stderr and exit status 2 (130 on Ctrl-C), never a traceback. A
 scene's files are written into a temporary directory beside the target and
 swapped into place in one step, so a reader or a kill at any moment finds the
 complete old set or the complete new set.
+
+Output never removes what contactgen did not write (codegen/output.py). Each
+generated directory holds `.contactgen-manifest` (each file's SHA-256, in
+sha256sum's format). `generate` over a directory without one, or holding files
+it does not list, or listed files that were edited, is refused with one line
+(exit 2, nothing changed): choose another -o, or pass --force, which replaces
+the directory and removes what it held. Files that appear between that check
+and the swap are not removed: they are kept in NAME.kept/ beside it (reported).
+`runtime -o DIR` keeps `.contactgen-runtime-manifest` in DIR and overwrites only
+the cc_* files it lists unchanged (--force overrides); other files are untouched.
 """
 
 import _thread
 import argparse
-import ctypes
-import ctypes.util
 import difflib
 import os
 import re
-import shutil
 import signal
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-from . import __version__
+from . import __version__, output
 from .errors import SceneError, UnprintableError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -73,81 +79,12 @@ def generate_scene(scene_file, out_root, single=False, bake=False, precisions=No
     return files, d, mdl
 
 
-# -- atomic output --------------------------------------------------------------------------
+# -- output (codegen/output.py) ---------------------------------------------------------------
 
-_RENAME_EXCHANGE = 2
-_AT_FDCWD = -100
-
-
-def _exchange(a, b):
-    """Swap two directories atomically (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
-    try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-        fn = libc.renameat2
-    except (OSError, AttributeError):
-        return False
-    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
-    if fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
-        return True
-    err = ctypes.get_errno()
-    if err in (22, 38, 95):  # EINVAL, ENOSYS, EOPNOTSUPP: the file system cannot exchange
-        return False
-    raise OSError(err, os.strerror(err), str(b))
-
-
-def _tmp_prefix(target):
-    return f".{target.name}.tmp-"
-
-
-def _remove_stale_temporaries(target):
-    """Temporaries of writers that died (their pid is gone) are removed."""
-    parent = target.parent
-    if not parent.is_dir():
-        return
-    for p in parent.glob(_tmp_prefix(target) + "*"):
-        m = re.fullmatch(re.escape(_tmp_prefix(target)) + r"(\d+)-\w+", p.name)
-        if not m:
-            continue
-        pid = int(m.group(1))
-        try:
-            os.kill(pid, 0)
-            alive = pid != os.getpid()
-        except ProcessLookupError:
-            alive = False
-        except PermissionError:
-            alive = True
-        if not alive:
-            shutil.rmtree(p, ignore_errors=True)
-
-
-def write_atomically(target, files):
-    """Write {name: text} as the complete contents of directory `target`, swapped in at once."""
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    _remove_stale_temporaries(target)
-    tmp = Path(tempfile.mkdtemp(prefix=_tmp_prefix(target) + f"{os.getpid()}-", dir=target.parent))
-    try:
-        for name, text in files.items():
-            with open(tmp / name, "w", encoding="utf-8", newline="") as fh:
-                fh.write(text)
-                fh.flush()
-                os.fsync(fh.fileno())
-        os.chmod(tmp, 0o755)
-        if target.is_dir() and not target.is_symlink():
-            if _exchange(tmp, target):
-                shutil.rmtree(tmp)  # tmp now holds the old set
-                return
-            old = tmp.with_name(tmp.name + "-old")  # fallback: two renames, a short window
-            os.rename(target, old)
-            os.rename(tmp, target)
-            shutil.rmtree(old)
-            return
-        if target.exists() or target.is_symlink():
-            raise UsageError(f"{target}: exists and is not a directory")
-        os.rename(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+def write_atomically(target, files, force=False):
+    """Write {name: text} and its manifest as the complete contents of directory `target`,
+    swapped in at once; a target contactgen did not write is refused unless force."""
+    output.write_atomically(target, files, force=force)
 
 
 # -- the commands ----------------------------------------------------------------------------
@@ -205,9 +142,9 @@ def cmd_generate(args):
             by_dir.setdefault(path.parent, {})[path.name] = text
         for d, contents in by_dir.items():
             if args.check:
-                stale += _compare(d, contents)
+                stale += _compare(d, output.with_manifest(contents))
             else:
-                write_atomically(d, contents)
+                write_atomically(d, contents, force=args.force)
         if not args.quiet:
             what = "checked" if args.check else "wrote"
             print(f"{sf}: {what} {', '.join(str(p) for p in files)} ({time.perf_counter() - t0:.1f} s)",
@@ -247,14 +184,8 @@ def runtime_sources():
 def cmd_runtime(args):
     out = Path(args.out)
     _check_out_dir(out)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for src in runtime_sources():
-        dst = out / src.name
-        tmp = dst.with_name(f".{dst.name}.tmp-{os.getpid()}")
-        shutil.copyfile(src, tmp)
-        os.replace(tmp, dst)
-        written.append(dst)
+    files = {src.name: src.read_bytes() for src in runtime_sources()}
+    written = output.copy_into(out, files, force=args.force)
     if not args.quiet:
         print(f"runtime: wrote {', '.join(str(p) for p in written)}")
     return 0
@@ -280,10 +211,14 @@ def parser():
     g.add_argument("--both", action="store_true", help="double and float C from one derivation (NAME/, NAME_f32/)")
     g.add_argument("--bake", action="store_true", help="bake the default parameters in as constants")
     g.add_argument("--check", action="store_true", help="write nothing: fail if the files on disk differ")
+    g.add_argument("--force", action="store_true", help="replace an output directory even if contactgen did not "
+                   "write it or its files were changed (its contents are removed)")
     g.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     g.add_argument("-v", "--verbose", action="store_true", help="show each stage of the derivation with its time")
     rt = sub.add_parser("runtime", help="copy the scene-independent runtime C (cc_*.c, cc_*.h) into a directory")
     rt.add_argument("-o", "--out", required=True, help="directory to copy into")
+    rt.add_argument("--force", action="store_true", help="overwrite cc_* files even if contactgen did not write "
+                    "them or they were changed")
     rt.add_argument("-q", "--quiet", action="store_true")
     sub.add_parser("cmake-dir", help="print the directory of the CMake package (for -Dcontactgen_DIR=...)")
     sub.add_parser("simulate", help="play a scene's plan in MuJoCo (contactgen simulate --help)", add_help=False)
@@ -340,7 +275,7 @@ def main(argv=None):
         return cmd_runtime(args)
     except SceneError as e:
         print(f"error: {e}", file=sys.stderr)
-    except UsageError as e:
+    except (UsageError, output.OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from codegen import __version__, cli
+from codegen import __version__, cli, output
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable
@@ -41,7 +41,7 @@ def test_generate_writes_under_the_current_directory_and_prints_paths_as_given(t
     r = run(["generate", SQUEEZE], tmp_path)
     assert r.returncode == 0, r.stderr
     d = tmp_path / "generated" / "squeeze"
-    assert sorted(p.name for p in d.iterdir()) == ["squeeze.c", "squeeze.h", "squeeze_report.md"]
+    assert sorted(p.name for p in d.iterdir()) == [output.MANIFEST, "squeeze.c", "squeeze.h", "squeeze_report.md"]
     assert "generated/squeeze/squeeze.h" in r.stdout and str(tmp_path) not in r.stdout
     r = run(["generate", "-q", "-o", "out/x", SQUEEZE], tmp_path)
     assert r.returncode == 0 and r.stdout == ""
@@ -61,7 +61,7 @@ def test_verbose_shows_each_stage_with_its_time_as_it_happens(tmp_path):
 def test_runtime_copies_the_runtime_c(tmp_path):
     r = run(["runtime", "-o", "fw/lib"], tmp_path)
     assert r.returncode == 0, r.stderr
-    names = sorted(p.name for p in (tmp_path / "fw" / "lib").iterdir())
+    names = sorted(p.name for p in (tmp_path / "fw" / "lib").iterdir() if p.name != output.RUNTIME_MANIFEST)
     assert all(n.startswith("cc_") for n in names)
     assert names == sorted(p.name for p in (ROOT / "runtime").glob("cc_*.[ch]")), names
     assert "cc_phase.h" in names
@@ -157,7 +157,8 @@ def test_a_kill_at_any_moment_leaves_the_complete_old_or_the_complete_new_set(tm
     assert run(["generate", "-q", SQUEEZE, "-o", out], tmp_path).returncode == 0
     d = out / "squeeze"
     new = _snapshot(d)
-    old = {k: v.replace(b"squeeze", b"SQUEEZE_OLD") + b"/* old */\n" for k, v in new.items()}
+    old = {k: v.replace(b"squeeze", b"SQUEEZE_OLD") + b"/* old */\n" for k, v in new.items() if k != output.MANIFEST}
+    old[output.MANIFEST] = output.manifest_text(old).encode()  # an old set as contactgen wrote it
     rng = random.Random(7)
     seen = set()
     for trial in range(8):
@@ -184,7 +185,8 @@ def test_write_atomically_swaps_a_directory_in_one_step(tmp_path):
     d = tmp_path / "scene"
     cli.write_atomically(d, {"a.h": "old a", "b.c": "old b"})
     cli.write_atomically(d, {"a.h": "new a", "b.c": "new b"})
-    assert _snapshot(d) == {"a.h": b"new a", "b.c": b"new b"}
+    assert _snapshot(d) == {"a.h": b"new a", "b.c": b"new b",
+                            output.MANIFEST: output.manifest_text({"a.h": "new a", "b.c": "new b"}).encode()}
     assert [p.name for p in tmp_path.iterdir()] == ["scene"]
 
 
