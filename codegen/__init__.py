@@ -8,7 +8,8 @@ Contact Manipulation": scene -> contact kinematics (G_c, J_c) -> friction cones
 
 __version__ = "0.1.0"
 
-_API = ("build", "load", "Scene", "Plan", "StatusError", "CompileError", "ContactgenError")
+_API = ("build", "load", "Scene", "Plan", "StatusError", "CompileError", "ContactgenError", "CacheError",
+        "OutputError")
 
 
 def __getattr__(name):

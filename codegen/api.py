@@ -38,7 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, resources
+from . import __version__, output, resources
+from . import cache as _cache
+from .cache import CacheError  # noqa: F401 (contactgen.CacheError)
+from .errors import ContactgenError
 
 def _runtime_names():
     """The runtime's status, switch and phase names from cc_phase.h itself (one source of truth)."""
@@ -63,12 +66,12 @@ def status_name(st):
     return STATUS_NAMES.get(int(st), f"unknown status {int(st)}")
 
 
-class ContactgenError(RuntimeError):
-    """Base of the API's errors."""
-
-
 class CompileError(ContactgenError):
     """The C compiler or preprocessor failed (the message has the command and its output)."""
+
+
+class OutputError(ContactgenError):
+    """generate() would replace files contactgen did not write (codegen/output.py)."""
 
 
 class StatusError(ContactgenError):
@@ -108,7 +111,9 @@ def _digest(parts):
 def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib", flags=(), cc=None):
     """Compile C sources into one shared library, cached under out_dir by the
     sources' and the include directories' headers' contents and the command.
-    Returns its path. Written atomically: concurrent builds are safe."""
+    Returns its path, verified against the SHA-256 recorded when it was compiled (a
+    library without a record or with another hash is compiled again, never returned;
+    codegen/cache.py). Written atomically: concurrent builds are safe."""
     cc = compiler(cc)
     sources = [Path(s) for s in sources]
     include_dirs = [Path(d) for d in include_dirs]
@@ -120,10 +125,11 @@ def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib
         for h in sorted(d.glob("*.h")):
             parts += [h.name, h.read_bytes()]
     key = _digest(parts)[:16]
-    out_dir = Path(out_dir) if out_dir is not None else cache_dir() / "lib"
-    out_dir.mkdir(parents=True, exist_ok=True)
-    so = out_dir / f"{stem}-{key}.so"
-    if so.exists():
+    if out_dir is None:
+        _cache.private_dir(cache_dir())
+    out_dir = _cache.private_dir(Path(out_dir) if out_dir is not None else cache_dir() / "lib")
+    so = _cache.verified(out_dir, stem, key)
+    if so is not None:
         return so
     fd, tmp = tempfile.mkstemp(suffix=".so", prefix=f".{stem}-", dir=out_dir)
     os.close(fd)
@@ -133,7 +139,11 @@ def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib
     if r.returncode != 0:
         os.unlink(tmp)
         raise CompileError(f"{' '.join(cmd)}\nfailed:\n{r.stderr}")
-    os.replace(tmp, so)
+    _cache.install(tmp, out_dir, stem, key)
+    so = _cache.verified(out_dir, stem, key)
+    if so is None:
+        raise CacheError(f"{_cache.record_path(out_dir, stem, key)}: the library just compiled does not match "
+                         "its record (something else writes this cache); " + _cache._FIX)
     return so
 
 
@@ -354,6 +364,7 @@ class Scene:
         defines = [f"CG_P={self.name}", f"CG_PU={self.name.upper()}", f"CG_REAL={self.real}"]
         defines += ["CC_SINGLE"] if self.single else []
         cdir = cache_dir(cache) / "lib"
+        _cache.private_dir(cache_dir(cache))
         self.so = compile_shared([c, resources.vec_source()] + resources.runtime_sources(), [directory, rt],
                                  defines, cdir, stem=self.name, flags=["-include", str(h)], cc=cc)
         cdef = header_cdef(resources.runtime_headers() + [h], ["CC_SINGLE"] if self.single else [], cc=cc,
@@ -571,9 +582,12 @@ def _generator_digest():
     return _digest([__version__] + [x for f in files for x in (f.name, f.read_bytes())])
 
 
-def generate(scene_file, out_root, single=False):
+def generate(scene_file, out_root, single=False, force=False):
     """Derive a scene and write its C into out_root/NAME/ (and, with single, its float
-    build into out_root/NAME_f32/); returns the directory of the precision asked for. Scene errors raise codegen's SceneError."""
+    build into out_root/NAME_f32/); returns the directory of the precision asked for.
+    Scene errors raise codegen's SceneError. Each directory is written as the command line
+    writes it (codegen/output.py: a manifest, swapped in at once); one that contactgen did
+    not write, or whose files were changed, raises OutputError unless force."""
     from . import emit
     from . import generate as gen
     from . import scene as scn
@@ -582,44 +596,76 @@ def generate(scene_file, out_root, single=False):
     prefix = sc.name + ("_f32" if single else "")
     outdir = Path(out_root) / prefix
     files, _ = emit.render_scene(d, Path(out_root), sc.name, single=single, source=Path(scene_file).name)
+    by_dir = {}
     for path, text in files.items():
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(text)
+        by_dir.setdefault(Path(path).parent, {})[Path(path).name] = text
+    for where, contents in by_dir.items():
+        try:
+            output.write_atomically(where, contents, force=force)
+        except output.OutputError as e:
+            raise OutputError(str(e).replace("another -o", "another out_root").replace("--force", "force=True")) \
+                from None
     return outdir
+
+
+def _cached_entry(root, entry, prefix):
+    """Whether a cache entry holds the generated C of prefix as contactgen wrote it: every
+    directory in it with its manifest and nothing else (codegen/output.py), all private."""
+    gen = entry / prefix
+    if not (entry.is_dir() and (gen / f"{prefix}.c").is_file() and (gen / f"{prefix}.h").is_file()):
+        return False
+    _cache.check_tree(root, entry)
+    return all(d.is_dir() and not d.is_symlink() and output.foreign(d) is None for d in entry.iterdir())
 
 
 def build(scene_file, single=False, cache_dir=None, cc=None):
     """Generate (once, cached) and compile a scene file; returns its Scene.
 
     The cache key is the scene file's bytes, the precision and the generator's
-    version and sources: the same file builds once per user and generator."""
+    version and sources: the same file builds once per user and generator. The cached
+    C is used only while it is as generated (its manifests); else it is generated again."""
     scene_file = Path(scene_file)
     data = scene_file.read_bytes()
-    root = _cache_root(cache_dir)
+    root = _cache.private_dir(_cache_root(cache_dir))
     key = _digest([data, "single" if single else "double", _generator_digest()])[:20]
     try:
         name = tomllib.loads(data.decode())["scene"]["name"]
     except Exception:
         name = None  # the generator reports the problem, naming the file and key
-    entry = root / "scenes" / f"{scene_file.stem}-{key}"
+    scenes = _cache.private_dir(root / "scenes")
+    entry = scenes / f"{scene_file.stem}-{key}"
     prefix = (name or "") + ("_f32" if single else "")
-    gen_dir = entry / prefix
-    if not (name and (gen_dir / f"{prefix}.c").is_file() and (gen_dir / f"{prefix}.h").is_file()):
-        (root / "scenes").mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{scene_file.stem}-", dir=root / "scenes"))
+    if not (name and _cached_entry(root, entry, prefix)):
+        tmp = Path(tempfile.mkdtemp(prefix=f".{scene_file.stem}-", dir=scenes))
         try:
-            out = generate(scene_file, tmp, single=single)
-            prefix = out.name
-            try:
-                os.replace(tmp, entry)
-            except OSError:  # another process built it first: use theirs
-                if not (entry / prefix / f"{prefix}.c").is_file():
-                    raise
+            prefix = generate(scene_file, tmp, single=single).name
+            _cache.make_private(tmp)
+            _replace_entry(tmp, entry, prefix)
         finally:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
-        gen_dir = entry / prefix
-    return Scene(gen_dir, prefix=prefix, cache=root, cc=cc)
+    return Scene(entry / prefix, prefix=prefix, cache=root, cc=cc)
+
+
+def _replace_entry(tmp, entry, prefix):
+    """Move a fresh entry into place: over nothing, or over one that is not as generated."""
+    try:
+        os.replace(tmp, entry)
+        return
+    except OSError:
+        if _cached_entry(entry.parent.parent, entry, prefix):  # another process built it first: use theirs
+            return
+    bad = Path(tempfile.mkdtemp(prefix=f".{entry.name}.bad-", dir=entry.parent))
+    try:
+        os.replace(entry, bad / "entry")  # our own private cache: what does not match is discarded
+    except FileNotFoundError:
+        pass
+    shutil.rmtree(bad, ignore_errors=True)
+    try:
+        os.replace(tmp, entry)
+    except OSError:
+        if not _cached_entry(entry.parent.parent, entry, prefix):
+            raise
 
 
 def _cache_root(override):

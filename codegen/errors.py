@@ -19,3 +19,7 @@ class SceneError(Exception):
 
 class UnprintableError(ValueError):
     """The derivation produced something the C printer has no spelling for (e.g. DiracDelta)."""
+
+
+class ContactgenError(RuntimeError):
+    """Base of the Python API's errors (contactgen.ContactgenError)."""
