@@ -232,9 +232,11 @@ def remove_stale_temporaries(target, warn=_warn):
         if not m or not p.is_dir() or p.is_symlink():
             continue
         pid = int(m.group(1))
+        if pid == os.getpid():  # this process's (its threads'), or a dead one's of the same pid: left
+            continue
         try:
             os.kill(pid, 0)
-            alive = pid != os.getpid()
+            alive = True
         except ProcessLookupError:
             alive = False
         except PermissionError:
@@ -263,7 +265,7 @@ def write_atomically(target, files, force=False, warn=_warn):
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(target, warn)
-    _check_target(target, force)
+    existed = _check_target(target, force)
     files = with_manifest(files)
     tmp = Path(tempfile.mkdtemp(prefix=tmp_prefix(target) + f"{os.getpid()}-", dir=target.parent))
     try:
@@ -273,7 +275,7 @@ def write_atomically(target, files, force=False, warn=_warn):
                 _write_file(tmp / name, text)
         os.chmod(tmp, 0o755)
         before_swap(target)
-        _install(tmp, target, force, warn)
+        _install(tmp, target, force, warn, existed)
     except BaseException:
         if tmp.exists():  # before the swap our new files, after it the old set: only ours is removed
             remove_ours(tmp, target, warn=warn)
@@ -288,11 +290,15 @@ def _check_target(target, force):
         why = foreign(target)
         if why:
             raise OutputError(refusal(target, why))
+    return target.is_dir()
 
 
-def _install(tmp, target, force, warn):
-    """Put the complete set tmp at target; the set swapped out is removed as far as it is ours."""
+def _install(tmp, target, force, warn, checked):
+    """Put the complete set tmp at target; the set swapped out is removed as far as it is ours.
+    checked: whether the target was a directory when it was checked (else it is checked now)."""
     for _ in range(3):
+        if not checked and (target.is_dir() or target.is_symlink()):
+            checked = _check_target(target, force)  # it appeared meanwhile: ours (another writer) or refused
         if target.is_dir() and not target.is_symlink():
             if exchange(tmp, target):
                 remove_ours(tmp, target, force, warn)  # tmp now holds the old set
@@ -310,7 +316,7 @@ def _install(tmp, target, force, warn):
         except OSError as e:
             if e.errno not in (errno.EEXIST, errno.ENOTEMPTY):
                 raise
-        _check_target(target, force)  # it appeared meanwhile: ours (another writer) or refused
+        checked = False
     raise OutputError(f"{target}: keeps changing while contactgen writes it; nothing was changed: try again")
 
 
