@@ -13,7 +13,10 @@ array loops of vec.c with the system C compiler into one shared library that
 cffi opens (ABI mode: no Python headers needed). A second build() of the same
 scene reuses both. The cache is $CONTACTGEN_CACHE, else
 $XDG_CACHE_HOME/contactgen, else ~/.cache/contactgen; build(cache_dir=...)
-overrides it. The compiler is $CC, else `cc`.
+overrides it. The compiler is $CC, else `cc`. The cache is private (directories
+created 0700; one that others may write is refused with CacheError) and a library
+is loaded only when its bytes have the SHA-256 recorded when it was compiled
+(codegen/cache.py).
 
 load(directory) does the same for C that is already generated (e.g. the
 repository's generated/NAME/), without SymPy.
@@ -143,7 +146,7 @@ def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib
     so = _cache.verified(out_dir, stem, key)
     if so is None:
         raise CacheError(f"{_cache.record_path(out_dir, stem, key)}: the library just compiled does not match "
-                         "its record (something else writes this cache); " + _cache._FIX)
+                         "its record (something else writes this cache); " + _cache.FIX)
     return so
 
 
@@ -608,16 +611,6 @@ def generate(scene_file, out_root, single=False, force=False):
     return outdir
 
 
-def _cached_entry(root, entry, prefix):
-    """Whether a cache entry holds the generated C of prefix as contactgen wrote it: every
-    directory in it with its manifest and nothing else (codegen/output.py), all private."""
-    gen = entry / prefix
-    if not (entry.is_dir() and (gen / f"{prefix}.c").is_file() and (gen / f"{prefix}.h").is_file()):
-        return False
-    _cache.check_tree(root, entry)
-    return all(d.is_dir() and not d.is_symlink() and output.foreign(d) is None for d in entry.iterdir())
-
-
 def build(scene_file, single=False, cache_dir=None, cc=None):
     """Generate (once, cached) and compile a scene file; returns its Scene.
 
@@ -635,37 +628,16 @@ def build(scene_file, single=False, cache_dir=None, cc=None):
     scenes = _cache.private_dir(root / "scenes")
     entry = scenes / f"{scene_file.stem}-{key}"
     prefix = (name or "") + ("_f32" if single else "")
-    if not (name and _cached_entry(root, entry, prefix)):
+    if not (name and _cache.valid_entry(root, entry, prefix)):
         tmp = Path(tempfile.mkdtemp(prefix=f".{scene_file.stem}-", dir=scenes))
         try:
             prefix = generate(scene_file, tmp, single=single).name
             _cache.make_private(tmp)
-            _replace_entry(tmp, entry, prefix)
+            _cache.replace_entry(tmp, entry, prefix)
         finally:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
     return Scene(entry / prefix, prefix=prefix, cache=root, cc=cc)
-
-
-def _replace_entry(tmp, entry, prefix):
-    """Move a fresh entry into place: over nothing, or over one that is not as generated."""
-    try:
-        os.replace(tmp, entry)
-        return
-    except OSError:
-        if _cached_entry(entry.parent.parent, entry, prefix):  # another process built it first: use theirs
-            return
-    bad = Path(tempfile.mkdtemp(prefix=f".{entry.name}.bad-", dir=entry.parent))
-    try:
-        os.replace(entry, bad / "entry")  # our own private cache: what does not match is discarded
-    except FileNotFoundError:
-        pass
-    shutil.rmtree(bad, ignore_errors=True)
-    try:
-        os.replace(tmp, entry)
-    except OSError:
-        if not _cached_entry(entry.parent.parent, entry, prefix):
-            raise
 
 
 def _cache_root(override):

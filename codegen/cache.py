@@ -15,11 +15,13 @@ regular file, or a hash that differs means it is compiled again, never loaded.
 import hashlib
 import os
 import re
+import shutil
 import stat
 import tempfile
 from pathlib import Path
 
 from .errors import ContactgenError
+from . import output
 from .output import file_bytes
 
 
@@ -27,7 +29,7 @@ class CacheError(ContactgenError):
     """A cache directory or file that others could change, or a library that cannot be verified."""
 
 
-_FIX = "set CONTACTGEN_CACHE (or cache_dir=) to a directory of your own"
+FIX = "set CONTACTGEN_CACHE (or cache_dir=) to a directory of your own"
 
 
 def check(path, what="cache directory"):
@@ -37,13 +39,13 @@ def check(path, what="cache directory"):
     try:
         st = os.stat(path)
     except OSError as e:
-        raise CacheError(f"{path}: the {what} cannot be read ({e.strerror}); {_FIX}") from None
+        raise CacheError(f"{path}: the {what} cannot be read ({e.strerror}); {FIX}") from None
     if st.st_uid != os.getuid():
-        raise CacheError(f"{path}: the {what} is owned by another user (uid {st.st_uid}); {_FIX}")
+        raise CacheError(f"{path}: the {what} is owned by another user (uid {st.st_uid}); {FIX}")
     if st.st_mode & 0o022:
         who = "group and others" if st.st_mode & 0o022 == 0o022 else "group" if st.st_mode & 0o020 else "others"
         raise CacheError(f"{path}: the {what} is writable by {who} (mode {stat.S_IMODE(st.st_mode):04o}); "
-                         f"fix: chmod go-w {path}, or {_FIX}")
+                         f"fix: chmod go-w {path}, or {FIX}")
     return path
 
 
@@ -62,9 +64,9 @@ def private_dir(path):
         except FileExistsError:
             pass
         except OSError as e:
-            raise CacheError(f"{d}: cannot create the cache directory ({e.strerror}); {_FIX}") from None
+            raise CacheError(f"{d}: cannot create the cache directory ({e.strerror}); {FIX}") from None
     if not path.is_dir():
-        raise CacheError(f"{path}: the cache directory is not a directory; {_FIX}")
+        raise CacheError(f"{path}: the cache directory is not a directory; {FIX}")
     return check(path)
 
 
@@ -130,3 +132,34 @@ def make_private(top):
             os.chmod(Path(dirpath) / n, 0o700)
         for n in filenames:
             os.chmod(Path(dirpath) / n, 0o600)
+
+
+def valid_entry(root, entry, prefix):
+    """Whether a cache entry holds the generated C of prefix as contactgen wrote it: every
+    directory in it with its manifest and nothing else (codegen/output.py), all private."""
+    gen = entry / prefix
+    if not (entry.is_dir() and (gen / f"{prefix}.c").is_file() and (gen / f"{prefix}.h").is_file()):
+        return False
+    check_tree(root, entry)
+    return all(d.is_dir() and not d.is_symlink() and output.foreign(d) is None for d in entry.iterdir())
+
+
+def replace_entry(tmp, entry, prefix):
+    """Move a fresh entry into place: over nothing, or over one that is not as generated."""
+    try:
+        os.replace(tmp, entry)
+        return
+    except OSError:
+        if valid_entry(entry.parent.parent, entry, prefix):  # another process built it first: use theirs
+            return
+    bad = Path(tempfile.mkdtemp(prefix=f".{entry.name}.bad-", dir=entry.parent))
+    try:
+        os.replace(entry, bad / "entry")  # our own private cache: what does not match is discarded
+    except FileNotFoundError:
+        pass
+    shutil.rmtree(bad, ignore_errors=True)
+    try:
+        os.replace(tmp, entry)
+    except OSError:
+        if not valid_entry(entry.parent.parent, entry, prefix):
+            raise

@@ -128,7 +128,7 @@ def test_a_cache_writable_by_others_is_refused(tmp_path, where):
     assert f"chmod go-w {path}" in msg and "CONTACTGEN_CACHE" in msg, msg
 
 
-def test_a_group_writable_cache_dir_is_refused_on_the_command_of_build(tmp_path):
+def test_a_group_writable_cache_dir_is_refused_by_build(tmp_path):
     cache = tmp_path / "cache"
     cache.mkdir()
     os.chmod(cache, 0o770)
