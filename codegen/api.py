@@ -602,12 +602,14 @@ def generate(scene_file, out_root, single=False, force=False):
     by_dir = {}
     for path, text in files.items():
         by_dir.setdefault(Path(path).parent, {})[Path(path).name] = text
-    for where, contents in by_dir.items():
-        try:
+    try:
+        for where in by_dir:  # all refused before any is written
+            output.check_target(where, force)
+        for where, contents in by_dir.items():
             output.write_atomically(where, contents, force=force)
-        except output.OutputError as e:
-            raise OutputError(str(e).replace("another -o", "another out_root").replace("--force", "force=True")) \
-                from None
+    except output.OutputError as e:
+        raise OutputError(str(e).replace("another -o", "another out_root").replace("--force", "force=True")) \
+            from None
     return outdir
 
 

@@ -115,6 +115,8 @@ def cmd_generate(args):
             if d in names:
                 raise SceneError(sf, "scene.name", f"{sc.name!r}: {names[d]} writes {out / d} too in this call")
             names[d] = sf
+            if not args.check:  # a directory that is not ours is refused before anything is derived
+                output.check_target(out / d, args.force)
     stale = []
     for sf in args.scenes:
         t0 = time.perf_counter()

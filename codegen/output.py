@@ -265,7 +265,7 @@ def write_atomically(target, files, force=False, warn=_warn):
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(target, warn)
-    existed = _check_target(target, force)
+    existed = check_target(target, force)
     files = with_manifest(files)
     tmp = Path(tempfile.mkdtemp(prefix=tmp_prefix(target) + f"{os.getpid()}-", dir=target.parent))
     try:
@@ -282,7 +282,7 @@ def write_atomically(target, files, force=False, warn=_warn):
         raise
 
 
-def _check_target(target, force):
+def check_target(target, force):
     if target.is_symlink() or (target.exists() and not target.is_dir()):
         raise OutputError(f"{target}: exists and is not a directory; nothing was changed: "
                           "write elsewhere with another -o")
@@ -298,7 +298,7 @@ def _install(tmp, target, force, warn, checked):
     checked: whether the target was a directory when it was checked (else it is checked now)."""
     for _ in range(3):
         if not checked and (target.is_dir() or target.is_symlink()):
-            checked = _check_target(target, force)  # it appeared meanwhile: ours (another writer) or refused
+            checked = check_target(target, force)  # it appeared meanwhile: ours (another writer) or refused
         if target.is_dir() and not target.is_symlink():
             if exchange(tmp, target):
                 remove_ours(tmp, target, force, warn)  # tmp now holds the old set

@@ -77,6 +77,14 @@ def test_a_user_folder_named_like_the_scene_is_refused_and_left_intact(tmp_path,
     assert tree(proj) == before, "the user's folder was changed"
 
 
+def test_a_refusal_comes_before_the_derivation_and_before_any_directory_is_written(tmp_path):
+    (tmp_path / "o" / "paper_pr_f32").mkdir(parents=True)
+    (tmp_path / "o" / "paper_pr_f32" / "mine.c").write_text("/* mine */\n")
+    r = run(["generate", "-v", "--both", "-o", "o", ROOT / "scenes" / "paper_pr.toml"], tmp_path)
+    assert r.returncode == 2 and "paper_pr_f32" in one_error_line(r)  # -v: no stage was derived
+    assert tree(tmp_path / "o") == {"paper_pr_f32": None, "paper_pr_f32/mine.c": b"/* mine */\n"}
+
+
 def test_a_modified_generated_file_is_refused(tmp_path):
     assert run(["generate", "-q", "-o", "o", SQUEEZE], tmp_path).returncode == 0
     d = tmp_path / "o" / "squeeze"
