@@ -13,7 +13,10 @@ array loops of vec.c with the system C compiler into one shared library that
 cffi opens (ABI mode: no Python headers needed). A second build() of the same
 scene reuses both. The cache is $CONTACTGEN_CACHE, else
 $XDG_CACHE_HOME/contactgen, else ~/.cache/contactgen; build(cache_dir=...)
-overrides it. The compiler is $CC, else `cc`.
+overrides it. The compiler is $CC, else `cc`. The cache is private (directories
+created 0700; one that others may write is refused with CacheError) and a library
+is loaded only when its bytes have the SHA-256 recorded when it was compiled
+(codegen/cache.py).
 
 load(directory) does the same for C that is already generated (e.g. the
 repository's generated/NAME/), without SymPy.
@@ -38,7 +41,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, resources
+from . import __version__, output, resources
+from . import cache as _cache
+from .cache import CacheError  # noqa: F401 (contactgen.CacheError)
+from .errors import ContactgenError
 
 def _runtime_names():
     """The runtime's status, switch and phase names from cc_phase.h itself (one source of truth)."""
@@ -82,10 +88,6 @@ def status_name(st):
     return STATUS_NAMES.get(int(st), f"unknown status {int(st)}")
 
 
-class ContactgenError(RuntimeError):
-    """Base of the API's errors."""
-
-
 class PaperModeWarning(UserWarning):
     """A paper-mode plan moves backward over a sliding contact (its friction edges are those of
     forward motion there): see Plan.backward_sliding."""
@@ -93,6 +95,10 @@ class PaperModeWarning(UserWarning):
 
 class CompileError(ContactgenError):
     """The C compiler or preprocessor failed (the message has the command and its output)."""
+
+
+class OutputError(ContactgenError):
+    """generate() would replace files contactgen did not write (codegen/output.py)."""
 
 
 class StatusError(ContactgenError):
@@ -132,7 +138,9 @@ def _digest(parts):
 def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib", flags=(), cc=None):
     """Compile C sources into one shared library, cached under out_dir by the
     sources' and the include directories' headers' contents and the command.
-    Returns its path. Written atomically: concurrent builds are safe."""
+    Returns its path, verified against the SHA-256 recorded when it was compiled (a
+    library without a record or with another hash is compiled again, never returned;
+    codegen/cache.py). Written atomically: concurrent builds are safe."""
     cc = compiler(cc)
     sources = [Path(s) for s in sources]
     include_dirs = [Path(d) for d in include_dirs]
@@ -144,10 +152,11 @@ def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib
         for h in sorted(d.glob("*.h")):
             parts += [h.name, h.read_bytes()]
     key = _digest(parts)[:16]
-    out_dir = Path(out_dir) if out_dir is not None else cache_dir() / "lib"
-    out_dir.mkdir(parents=True, exist_ok=True)
-    so = out_dir / f"{stem}-{key}.so"
-    if so.exists():
+    if out_dir is None:
+        _cache.private_dir(cache_dir())
+    out_dir = _cache.private_dir(Path(out_dir) if out_dir is not None else cache_dir() / "lib")
+    so = _cache.verified(out_dir, stem, key)
+    if so is not None:
         return so
     fd, tmp = tempfile.mkstemp(suffix=".so", prefix=f".{stem}-", dir=out_dir)
     os.close(fd)
@@ -157,7 +166,11 @@ def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib
     if r.returncode != 0:
         os.unlink(tmp)
         raise CompileError(f"{' '.join(cmd)}\nfailed:\n{r.stderr}")
-    os.replace(tmp, so)
+    _cache.install(tmp, out_dir, stem, key)
+    so = _cache.verified(out_dir, stem, key)
+    if so is None:
+        raise CacheError(f"{_cache.record_path(out_dir, stem, key)}: the library just compiled does not match "
+                         "its record (something else writes this cache); " + _cache.FIX)
     return so
 
 
@@ -385,6 +398,7 @@ class Scene:
         defines = [f"CG_P={self.name}", f"CG_PU={self.name.upper()}", f"CG_REAL={self.real}"]
         defines += ["CC_SINGLE"] if self.single else []
         cdir = cache_dir(cache) / "lib"
+        _cache.private_dir(cache_dir(cache))
         self.so = compile_shared([c, resources.vec_source()] + resources.runtime_sources(), [directory, rt],
                                  defines, cdir, stem=self.name, flags=["-include", str(h)], cc=cc)
         cdef = header_cdef(resources.runtime_headers() + [h], ["CC_SINGLE"] if self.single else [], cc=cc,
@@ -653,10 +667,13 @@ def _generator_digest():
     return _digest([__version__] + [x for f in files for x in (f.name, f.read_bytes())])
 
 
-def generate(scene_file, out_root, single=False, loaded=None):
+def generate(scene_file, out_root, single=False, force=False, loaded=None):
     """Derive a scene and write its C into out_root/NAME/ (and, with single, its float
     build into out_root/NAME_f32/); returns the directory of the precision asked for.
-    `loaded`: the scene file's validated Scene when the caller has it. Scene errors raise SceneError."""
+    `loaded`: the scene file's validated Scene when the caller has it. Scene errors raise
+    SceneError. Each directory is written as the command line writes it (codegen/output.py:
+    a manifest, swapped in at once); one that contactgen did not write, or whose files were
+    changed, raises OutputError unless force."""
     from . import emit
     from . import generate as gen
     from . import scene as scn
@@ -665,9 +682,17 @@ def generate(scene_file, out_root, single=False, loaded=None):
     prefix = sc.name + ("_f32" if single else "")
     outdir = Path(out_root) / prefix
     files, _ = emit.render_scene(d, Path(out_root), sc.name, single=single, source=Path(scene_file).name)
+    by_dir = {}
     for path, text in files.items():
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(text)
+        by_dir.setdefault(Path(path).parent, {})[Path(path).name] = text
+    try:
+        for where in by_dir:  # all refused before any is written
+            output.check_target(where, force)
+        for where, contents in by_dir.items():
+            output.write_atomically(where, contents, force=force)
+    except output.OutputError as e:
+        raise OutputError(str(e).replace("another -o", "another out_root").replace("--force", "force=True")) \
+            from None
     return outdir
 
 
@@ -694,25 +719,23 @@ def build(scene_file, single=False, cache_dir=None, cc=None):
     The whole scene is validated before any of its fields is used (SceneError naming the file
     and the key, also for a path that is not a readable file). The cache key is the scene
     file's bytes, the precision and the generator's version and sources: the same file builds
-    once per user and generator, and a cached entry was validated when it was written."""
+    once per user and generator. A cached entry was validated when it was written, and its
+    C is used only while it is as generated (its manifests); else it is generated again."""
     from . import scene as scn
     scene_file = Path(scene_file)
     data = scn.read_bytes(scene_file)
-    root = _cache_root(cache_dir)
+    root = _cache.private_dir(_cache_root(cache_dir))
     key = _digest([data, "single" if single else "double", _generator_digest()])[:20]
-    entry = root / "scenes" / f"{_STEM_UNSAFE.sub('_', scene_file.stem)[:40]}-{key}"
+    scenes = _cache.private_dir(root / "scenes")
+    entry = scenes / f"{_STEM_UNSAFE.sub('_', scene_file.stem)[:40]}-{key}"
     prefix = _cached_prefix(entry, single)
-    if prefix is None:
+    if prefix is None or not _cache.valid_entry(root, entry, prefix):
         sc = scn.parse_bytes(data, scene_file)
-        (root / "scenes").mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=root / "scenes"))
+        tmp = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=scenes))
         try:
             prefix = generate(scene_file, tmp, single=single, loaded=sc).name
-            try:
-                os.replace(tmp, entry)
-            except OSError:  # another process built it first: use theirs
-                if _cached_prefix(entry, single) != prefix:
-                    raise
+            _cache.make_private(tmp)
+            _cache.replace_entry(tmp, entry, prefix)
         finally:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
