@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from . import cones, kinematics, path, phase
+from . import cones, kinematics, path, phase, reach
 from .errors import SceneError
 from .scene import S, Scene
 
@@ -43,6 +43,8 @@ def derive(scene, log=None):
     pth = path.solve(scene, kin)
     _check_environment_edges(scene, pth)
     done("path q(s)")
+    reach.check(scene, kin, pth)
+    done("reach (range, cases)")
     cone = cones.build(scene, kin)
     done("friction cones")
     ph = phase.build(scene, kin, cone)

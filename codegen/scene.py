@@ -811,15 +811,26 @@ def _check_geometry(r, sc, subs, label, where):
 
 def _check_case_states(r, sc, ci, subs, label, lo, hi):
     c = sc.cases[ci]
+    tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+    ends = []
     for what, state in (("start", c.start), ("goal", c.goal)):
         key = f"case[{ci}].{what}"
         s = _value(r, state[0], subs, f"{key}[0]", label)
         sd = _value(r, state[1], subs, f"{key}[1]", label)
-        tol = 1e-12 * max(1.0, abs(lo), abs(hi))
         if not (lo - tol <= s <= hi + tol):
             r.fail(f"{key}[0]", f"s = {s:.6g} is outside the path's range [{lo:.6g}, {hi:.6g}] with the {label}")
         if abs(sd) > 1e6:
             r.fail(f"{key}[1]", f"s_dot = {sd:g} is not a plausible speed")
+        ends.append(s)
+    _check_case_apart(r, c, ci, ends, tol)
+
+
+def _check_case_apart(r, c, ci, ends, tol):
+    """A case is a motion from its start to a goal apart from it: cc_plan refuses a goal at the start
+    (BAD_ARG), so such a case is refused here rather than planned as a zero-length plan."""
+    if abs(ends[1] - ends[0]) <= tol:
+        r.fail(f"case[{ci}].goal", f"case {c.name}: start equals goal (s = {ends[0]:.9g}): a case moves "
+               "the object along the path; give a goal apart from the start")
 
 
 def _check_object_edges(r, sc):
