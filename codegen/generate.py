@@ -43,8 +43,6 @@ def derive(scene, log=None):
     pth = path.solve(scene, kin)
     _check_environment_edges(scene, pth)
     done("path q(s)")
-    reach.check(scene, kin, pth)
-    done("reach (range, cases)")
     cone = cones.build(scene, kin)
     done("friction cones")
     ph = phase.build(scene, kin, cone)
@@ -59,6 +57,8 @@ def derive(scene, log=None):
     d = Derivation(scene, kin, pth, cone, ph, dq, ddq, {}, {})
     _check_path(d)
     done("checks (contacts, Theorem 2)")
+    reach.check(scene, kin, pth)
+    done("reach (range, cases)")
     _internal_forces(d)
     done("internal forces")
     return d

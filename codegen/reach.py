@@ -284,9 +284,11 @@ def findings(scene, kin, pth):
             for m, g, v in zip(mg.items, mg.slack(s, vals), raw):
                 if g < 0:
                     out.append(Finding(m, label, ci, s, s, s, v, what))
+    seen = []
     for label, ci, vals, (lo, hi, *_) in sets:
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            continue  # scene.py refuses it
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi) or vals in seen:
+            continue  # scene.py refuses it, or the parameters are an earlier set's (a case without overrides)
+        seen.append(vals)
         cols = list(zip(*[mg.slack(s, vals) for s in grid(lo, hi)]))
         for i, m in enumerate(mg.items):
             r = scan(lambda s, i=i: mg.slack(s, vals)[i], lo, hi, vs=list(cols[i]))
