@@ -198,8 +198,9 @@ def grid(lo, hi, n=REACH_POINTS):
 
 
 def scan(g, lo, hi, n=REACH_POINTS, vs=None):
-    """The first interval [a, b] of [lo, hi] where g < 0, with (s, g(s)) at its worst point, or None.
-    vs: g at grid(lo, hi, n) if already known."""
+    """An interval [a, b] of [lo, hi] where g < 0, with (s, g(s)) at its worst point, or None: the
+    first run of negative samples, its ends bisected; with none, a dip between samples around the
+    lowest sampled local minima. vs: g at grid(lo, hi, n) if already known."""
     ss = grid(lo, hi, n)
     vs = [g(s) for s in ss] if vs is None else vs
     bad = [i for i, v in enumerate(vs) if v < 0]
@@ -312,12 +313,12 @@ def message(scene, f):
     m = f.margin
     if f.state is not None:
         c, what = scene.cases[f.case], f.state
-        beyond = {"arm": "beyond the arm's reach", "object": "outside the domain of the object's pose",
+        beyond = {"arm": "beyond the arm's reach", "object": "where the path (the object's pose) is not defined",
                   "contact": "where a contact is off its edge"}[m.kind]
         return (f"case[{f.case}].{what}", f"case {c.name}: its {what} s = {f.lo:.9g} is {beyond} "
                 f"(reach margin {f.worst:.3g} at s = {f.s_worst:.9g} with its parameters: {_cause(f)})")
     key = "path.range" if f.case is None else f"case[{f.case}].parameters"
-    head = {"arm": "the arm cannot reach the path", "object": "the object's pose has no closed form",
+    head = {"arm": "the arm cannot reach the path", "object": "the path (the object's pose) is not defined",
             "contact": f"{m.who} is off its edge"}[m.kind]
     fix = {"arm": "move the arm or shorten the range", "object": "shorten the range",
            "contact": "shorten the range to where the contact holds"}[m.kind]
