@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from . import cones, kinematics, path, phase
+from . import cones, kinematics, path, phase, reach
 from .errors import SceneError
 from .scene import S, Scene
 
@@ -57,6 +57,8 @@ def derive(scene, log=None):
     d = Derivation(scene, kin, pth, cone, ph, dq, ddq, {}, {})
     _check_path(d)
     done("checks (contacts, Theorem 2)")
+    reach.check(scene, kin, pth)
+    done("reach (range, cases)")
     _internal_forces(d)
     done("internal forces")
     return d
