@@ -8,7 +8,7 @@ from typing import Callable
 import jinja2
 import sympy as sp
 
-from . import __version__, resources
+from . import __version__, resources, rounding
 from .printer import CPrinter
 from .scene import S
 
@@ -260,6 +260,17 @@ def _kin_tests(outputs, ntau, reach_kinds, params, lit, ctype):
     return lines
 
 
+def _check_scales(printer, ph, subst, reach, m, n_arith, lit, ctype):
+    """The kinematics kernel's lines for a user-given path: k->ubar[0 .. 2m - 1], the magnitudes
+    of the robot-side rows of u1 and u2, and k->ubar[2m], rho, the bound on the relative error
+    of the path's derivatives (codegen/rounding.py). Their own CSE block (prefix ub), so that
+    the kernel's other outputs are, bit for bit, those of a kernel without them."""
+    outs = [(f"k->ubar[{r}]", _expr(e).xreplace(subst)) for r, e in enumerate(rounding.robot_side_magnitudes(ph))]
+    outs += [(f"const {ctype} rd_{i}", e) for i, e in enumerate(rounding.reach_scales(reach))]
+    lines = Block(printer, outs, ctype, "ub").lines
+    return lines + [rounding.rho_line(reach, n_arith, lit, f"k->ubar[{2 * m}]")]
+
+
 def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     sc, kin, ph, cone = d.scene, d.kin, d.phase, d.cone
     # the header's type is the precision's; the .c is one text for both (cc_real, CC_R(x),
@@ -323,6 +334,9 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
     blocks["kin"].lines += _gram_lines(printer, [e for _, e in fused[:3 * m]], m, ctype)
     kin_tail = _kin_tests(fused[:nk], len(taus), [k for _, k, _ in reach], set(params), lit, ctype)
+    if check_path:  # the Theorem 2 check's rounding scales (codegen/rounding.py), before the return
+        kin_tail[-1:-1] = _check_scales(printer, ph, subst, reach, m, blocks["path"].ops + blocks["phase"].ops,
+                                        lit, ctype)
     v = _voids(blocks["kin"].lines + kin_tail, ["p", "s", "c"])  # the hoisted lines are the prep kernel's
     kin_tail[-1:-1] = [v] if v else []
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]

@@ -27,6 +27,7 @@
 #define cone_interval cone_interval_f32
 #define at_rest at_rest_f32
 #define in_range in_range_f32
+#define in_range_scaled in_range_scaled_f32
 #define singular singular_f32
 #define null_rows null_rows_f32
 #define sink sink_f32
@@ -908,6 +909,26 @@ static int in_range(const cc_cone_kin *k, const cc_real v[3], const cc_real *u)
     return !(res > TOL_PATH * TOL_PATH * un && res > TOL_PATH_ABS);
 }
 
+/* Theorem 2 judged against the rounding error (cc_cone.h, cc_cone_check), row by row: u_r = (G_c^T v)_r
+ * up to TOL_PATH times the magnitude of the terms of the residual, the robot side's (ubar_r, from the
+ * derivation) and the object side's (|G_c^T|_r |v|) */
+static int in_range_scaled(const cc_cone_kin *k, const cc_real v[3], const cc_real *u, const cc_real *ubar)
+{
+    int r;
+    for (r = 0; r < k->nc; ++r) {
+        const cc_real *g = &k->GcT[3 * r];
+        const cc_real e = g[0] * v[0] + g[1] * v[1] + g[2] * v[2] - u[r];
+        const cc_real m = ubar[r] + FABS(g[0] * v[0]) + FABS(g[1] * v[1]) + FABS(g[2] * v[2]);
+        if (!ISFINITE(e) || !ISFINITE(m)) {
+            return CC_CONE_SINGULAR; /* a scale that overflowed: nothing to compare with */
+        }
+        if (FABS(e) > TOL_PATH * m) {
+            return CC_CONE_CONTACT;
+        }
+    }
+    return CC_CONE_OK;
+}
+
 int cc_cone_check(const cc_cone_kin *k, const cc_real (*v)[3])
 {
     int st;
@@ -915,10 +936,19 @@ int cc_cone_check(const cc_cone_kin *k, const cc_real (*v)[3])
         return CC_CONE_BAD_ARG;
     }
     st = singular(k) ? CC_CONE_SINGULAR : CC_CONE_OK;
-    if (st == CC_CONE_OK && k->check_path && (!in_range(k, v[0], k->u1) || !in_range(k, v[1], k->u2))) {
-        return CC_CONE_CONTACT;
+    if (st != CC_CONE_OK || !k->check_path) {
+        return st;
     }
-    return st;
+    if (k->ubar) {
+        /* rho: the relative error of u1, u2 from their inputs (the path's derivatives); at the
+         * tolerance or above (or NaN) the residual cannot be told from rounding */
+        if (!(k->ubar[2 * k->nc] < TOL_PATH)) {
+            return CC_CONE_SINGULAR;
+        }
+        st = in_range_scaled(k, v[0], k->u1, k->ubar);
+        return st != CC_CONE_OK ? st : in_range_scaled(k, v[1], k->u2, k->ubar + k->nc);
+    }
+    return in_range(k, v[0], k->u1) && in_range(k, v[1], k->u2) ? CC_CONE_OK : CC_CONE_CONTACT;
 }
 
 int cc_cone_object_terms(const cc_cone_kin *k, cc_real v[3][3])

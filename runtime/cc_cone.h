@@ -103,6 +103,10 @@ typedef struct {
                                  set at a contact that can slide (cc_cone_slide_fmin), else NULL */
     const cc_real *gram;      /* 2 or NULL: det(G_c G_c^T) and the product of its diagonal for the
                                  singularity test (e.g. from the derivation); NULL: from GcT */
+    const cc_real *ubar;      /* 2 nc + 1 or NULL, read with check_path: the magnitudes of u1's and u2's
+                                 rows (each row with its terms by absolute value: the scale of its
+                                 rounding error) and rho, a bound on the relative error of u1, u2 from
+                                 their inputs (a closed form near its reach limit); cc_cone_check */
 } cc_cone_kin;
 
 /* The generators used for a direction: +1 (s_dot > 0), -1 (s_dot < 0), 0 (all
@@ -149,7 +153,13 @@ int cc_cone_object_terms(const cc_cone_kin *k, cc_real v[3][3]);
 /* The checks of object-side terms v (v1 = q_o', v2 = q_o'', v3 = -M^-1 n_o,
  * so that u_i = G_c^T v_i): SINGULAR where G_c is rank-deficient (as
  * cc_cone_gram), and with check_path CONTACT where the robot-side u1, u2
- * differ from G_c^T v1, G_c^T v2 (the path violates a contact). */
+ * differ from G_c^T v1, G_c^T v2 (the path violates a contact).  With ubar,
+ * the residual e = G_c^T v_i - u_i is judged against its rounding error:
+ * SINGULAR where rho >= the tolerance TOL (1e-7, float 1e-3: the residual
+ * cannot be told from rounding), else CONTACT where a row has |e_r| > TOL |e_r|~,
+ * |e_r|~ the magnitude of the terms it sums (ubar_i,r + |G_c^T|_r |v_i|), which
+ * its rounding error (at most about (rho + n eps) |e_r|~) cannot reach.  Without ubar: CONTACT
+ * where |e| > TOL |u_i| and |e| > 1e-12 (float 1e-6). */
 int cc_cone_check(const cc_cone_kin *k, const cc_real (*v)[3]);
 
 /* F_A in contact space (Eqn 16) for a direction: unit rows F_A g <= 0 of the

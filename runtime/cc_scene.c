@@ -169,7 +169,8 @@ static int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *
                                     cc_cone_kin *view)
 {
     const int nk = 3 * d->nc + 9 + 3 * d->ngen + d->nslide; /* G_c^T, v, b, slip */
-    cc_real *u = w + nk + CC_SCENE_NGRAM;
+    /* with check_path: the rounding scales (2 nc + 1), then the robot-side u (3 nc) and robot_side's work */
+    cc_real *u = w + nk + CC_SCENE_NGRAM + (d->check_path ? 2 * d->nc + 1 : 0);
     cc_scene_kin k;
     int st, i;
     if (s < *field_c(pp, d->off_s_min) || s > *field_c(pp, d->off_s_max)) {
@@ -180,6 +181,7 @@ static int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *
     k.b = k.v + 3;
     k.slip = &k.b[d->ngen][0];
     k.gram = w + nk;
+    k.ubar = d->check_path ? w + nk + CC_SCENE_NGRAM : 0;
     /* the reach of the closed forms, the contacts on their edges, the outputs finite: the kernel's tests */
     st = d->kin(pp, s, &k);
     if (st != OK) {
@@ -205,6 +207,7 @@ static int kin_core(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *
     view->slip = k.slip;
     view->check_path = d->check_path;
     view->gram = k.gram;
+    view->ubar = k.ubar;
     if (d->check_path) { /* user-given path coordinates: Theorem 2 is checked with these parameters */
         view->u1 = u;
         view->u2 = u + d->nc;

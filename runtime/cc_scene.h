@@ -56,6 +56,9 @@ typedef struct {
     cc_real (*b)[3];    /* ngen: M^-1 w_k, the object accelerations of the cone edges */
     cc_real *slip;      /* nslide: slip velocity per unit s_dot */
     cc_real *gram;      /* 2: det(G_c G_c^T) and the product of its diagonal (cc_cone_kin's gram) */
+    cc_real *ubar;      /* a user-given path only (check_path; else NULL), 2 nc + 1: the magnitudes of the
+                           robot-side rows of u1, u2 and rho, the relative error bound of the path's
+                           derivatives (cc_cone_kin's ubar; codegen/rounding.py) */
 } cc_scene_kin;
 
 /* A scene: its sizes, where NAME_prepared keeps what the library reads, and
@@ -88,14 +91,14 @@ typedef struct {
 
 /* The reals of w a call needs: the checks; or the path (3 nq) and its tau
  * (ntau, at least 1); or the kinematics, the Gram numbers and, with
- * check_path, the robot-side u (3 nc) and a path */
+ * check_path, the rounding scales (2 nc + 1), the robot-side u (3 nc) and a path */
 #define CC_SCENE_MAX_(a, b) ((a) > (b) ? (a) : (b))
 #define CC_SCENE_SCRATCH_(ntau) CC_SCENE_MAX_((ntau), 1)
 #define CC_SCENE_NGRAM 2 /* cc_scene_kin's gram */
 #define CC_SCENE_NW(nq, nc, ngen, nslide, ntau, nall, nchecks, ncontact, check_path) \
     CC_SCENE_MAX_(CC_SCENE_MAX_((nall) + (nchecks) + (ncontact) + 2, 3 * (nq) + CC_SCENE_SCRATCH_(ntau)), \
                   3 * (nc) + 9 + 3 * (ngen) + (nslide) + CC_SCENE_NGRAM \
-                  + (check_path) * (3 * (nc) + 3 * (nq) + CC_SCENE_SCRATCH_(ntau)))
+                  + (check_path) * (5 * (nc) + 1 + 3 * (nq) + CC_SCENE_SCRATCH_(ntau)))
 
 /* The library behind NAME_* (same arguments and statuses; pp is caller storage
  * for a NAME_prepared where the public function takes only p) */

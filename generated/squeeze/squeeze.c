@@ -240,6 +240,35 @@ static int squeeze_k_kin(const void *vpp, cc_real s, const cc_scene_kin *k)
     k->gram[1] = g00*g11*g22;
     const cc_real sum = (((((k->GcT[0][2] + k->GcT[1][2]) + (k->GcT[2][2] + k->GcT[3][2])) + ((k->v[0][1] + k->v[0][2]) + (k->v[1][1] + k->b[0][0]))) + (((k->b[0][1] +
         k->b[0][2]) + (k->b[1][0] + k->b[1][1])) + ((k->b[1][2] + k->b[2][0]) + (k->b[2][1] + k->b[2][2])))) + ((k->b[3][0] + k->b[3][1]) + k->b[3][2]));
+    const cc_real ub0 = CC_R(2.0)*p->turn;
+    const cc_real ub1 = s*ub0;
+    const cc_real ub2 = CC_SIN(ub1);
+    const cc_real ub3 = p->a*ub0;
+    const cc_real ub4 = ub2*ub3;
+    const cc_real ub5 = CC_FABS(ub4 + CC_R(1.0));
+    const cc_real ub6 = CC_COS(ub1);
+    const cc_real ub7 = ub3*ub6;
+    const cc_real ub8 = p->lift*(CC_R(48.0)*(s*s) - CC_R(24.0)*s);
+    const cc_real ub9 = CC_FABS(ub7 + ub8);
+    const cc_real ub10 = p->e*ub0;
+    const cc_real ub11 = CC_FABS(ub10*ub6 + ub4 + CC_R(-1.0));
+    const cc_real ub12 = CC_FABS(ub10*ub2 - ub7 + ub8);
+    const cc_real ub13 = CC_R(4.0)*(p->turn*p->turn);
+    const cc_real ub14 = p->a*ub13;
+    const cc_real ub15 = CC_FABS(ub8);
+    const cc_real ub16 = CC_R(2.0)*CC_FABS(p->turn);
+    const cc_real ub17 = CC_R(96.0)*s + CC_R(-24.0);
+    const cc_real ub18 = ub14*ub2;
+    const cc_real ub19 = p->e*ub13;
+    k->ubar[0] = ub5;
+    k->ubar[1] = ub9;
+    k->ubar[2] = ub11;
+    k->ubar[3] = ub12;
+    k->ubar[4] = ub14*CC_FABS(ub6) + ub16*(ub15 + ub9);
+    k->ubar[5] = ub16*(ub5 + CC_R(1.0)) + CC_FABS(p->lift*ub17 - ub18);
+    k->ubar[6] = ub16*(ub12 + ub15) + CC_FABS(ub14*ub6 - ub19*ub2);
+    k->ubar[7] = ub16*(ub11 + CC_R(1.0)) + CC_FABS(p->lift*ub17 + ub18 + ub19*ub6);
+    k->ubar[8] = CC_EPS*(CC_R(35.0));
     return (!(tau_0 >= CC_R(0.0) && tau_0 <= CC_R(1.0)) || !(tau_1 >= CC_R(0.0) && tau_1 <= CC_R(1.0)))
         ? CC_SCENE_DOMAIN : isfinite(sum) ? CC_CONE_OK : CC_CONE_SINGULAR;
 }
