@@ -832,16 +832,21 @@ def _check_case_states(r, sc, ci, subs, label, lo, hi):
             r.fail(f"{key}[0]", f"s = {s:.6g} is outside the path's range [{lo:.6g}, {hi:.6g}] with the {label}")
         if abs(sd) > 1e6:
             r.fail(f"{key}[1]", f"s_dot = {sd:g} is not a plausible speed")
-        ends.append(s)
+        ends.append((s, sd))
     _check_case_apart(r, c, ci, ends, tol)
 
 
 def _check_case_apart(r, c, ci, ends, tol):
-    """A case is a motion from its start to a goal apart from it: cc_plan refuses a goal at the start
-    (BAD_ARG), so such a case is refused here rather than planned as a zero-length plan."""
-    if abs(ends[1] - ends[0]) <= tol:
-        r.fail(f"case[{ci}].goal", f"case {c.name}: start equals goal (s = {ends[0]:.9g}): a case moves "
+    """A case is a motion from its start to a goal apart from it, reached moving towards it or at
+    rest: cc_plan refuses anything else (BAD_ARG), so such a case is refused here rather than
+    planned as a zero-length plan."""
+    (s0, _), (s1, sd1) = ends
+    if abs(s1 - s0) <= tol:
+        r.fail(f"case[{ci}].goal", f"case {c.name}: start equals goal (s = {s0:.9g}): a case moves "
                "the object along the path; give a goal apart from the start")
+    elif (s1 - s0) * sd1 < 0:
+        r.fail(f"case[{ci}].goal[1]", f"case {c.name}: the goal's s_dot = {sd1:g} points away from the start "
+               f"(s = {s0:.6g} -> {s1:.6g}): the goal is reached moving towards it or at rest")
 
 
 def _check_object_edges(r, sc):
