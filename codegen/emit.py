@@ -369,8 +369,10 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     field_rows = _rows(all_fields + ["margin_fmax"])
     param_fields = [f"{real} {field_rows[0]}"] + [f"    {r}" for r in field_rows[1:]]
     param_fields[-1] += ";"
-    # the same fields as a macro of the type, where a float twin shares them
-    param_macro = [f"    {r} \\" for r in ["R " + field_rows[0]] + [f"    {r}" for r in field_rows[1:]]]
+    # the same fields as a macro of the type, where a float twin shares them; its parameter is
+    # PFX_REAL, which no field can be (codegen/names.py: the scene's prefix), not a bare R
+    real_arg = f"{(prefix or sc.name).upper()}_REAL"
+    param_macro = [f"    {r} \\" for r in [f"{real_arg} " + field_rows[0]] + [f"    {r}" for r in field_rows[1:]]]
     param_macro[-1] = param_macro[-1][:-2] + ";"
     desc_sizes = [nq, m, len(sc.contacts), len(slide), K, len(taus), len(reach), nall, nparams, npos, len(checks),
                   int(check_path)]

@@ -20,6 +20,7 @@ from pathlib import Path
 import sympy as sp
 
 from . import expr as expr_parser
+from . import names as name_rules
 from .errors import SceneError
 
 S = sp.Symbol("s", real=True)
@@ -35,35 +36,9 @@ MAX_ITEMS = 64             # parameters, points, edges, arms, joints, contacts, 
 NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 SCENE_NAME_RE = re.compile(r"[a-z][a-z0-9_]*")
 
-# C and C++ keywords (the header is usable from C++), C11/C23 keywords included.
-C_KEYWORDS = frozenset("""
-    auto break case char const continue default do double else enum extern float for goto if inline int
-    long register restrict return short signed sizeof static struct switch typedef union unsigned void
-    volatile while _Bool _Complex _Imaginary _Alignas _Alignof _Atomic _Generic _Noreturn _Static_assert
-    _Thread_local bool true false alignas alignof constexpr nullptr static_assert thread_local typeof
-    typeof_unqual and and_eq asm bitand bitor catch char8_t char16_t char32_t class compl concept
-    consteval constinit const_cast co_await co_return co_yield decltype delete dynamic_cast explicit
-    export friend mutable namespace new noexcept not not_eq operator or or_eq private protected public
-    reinterpret_cast requires static_cast template this throw try typeid typename using virtual wchar_t
-    xor xor_eq
-""".split())
-# Object-like macros of <math.h>, <float.h> and the other standard headers a
-# firmware build is likely to include: a struct field of that name would be
-# replaced by the preprocessor.
-C_MACROS = frozenset("""
-    NAN INFINITY HUGE_VAL HUGE_VALF HUGE_VALL FP_NAN FP_INFINITE FP_ZERO FP_SUBNORMAL FP_NORMAL
-    FP_FAST_FMA FP_FAST_FMAF FP_FAST_FMAL FP_ILOGB0 FP_ILOGBNAN MATH_ERRNO MATH_ERREXCEPT
-    math_errhandling DECIMAL_DIG NULL EOF errno EDOM ERANGE EILSEQ assert offsetof
-    isfinite isinf isnan isnormal signbit fpclassify isgreater isgreaterequal isless islessequal
-    islessgreater isunordered complex imaginary I
-""".split())
-C_MACRO_PREFIXES = ("M_", "FLT_", "DBL_", "LDBL_", "FP_", "INT", "UINT", "SIZE_", "PTRDIFF_", "CC_", "cc_")
-# Names the derivation itself uses for its symbols (kinematics, path, phase).
-DERIVATION_NAMES = frozenset({"s", "x", "y", "theta", "target_x", "target_y", "E", "I"})
-DERIVATION_PREFIXES = ("d_", "dd_")
-# The fields the generator adds to every scene's params struct (margin_delta,
-# margin_delta_<contact>, margin_fmin_<contact>, margin_fmax: docs/c-interface.md, "Margins").
-MARGIN_PREFIX = "margin_"
+# The rules on names (keywords, the measured macros, reserved identifiers, the scene's
+# prefix, the derivation's names, the margin fields): codegen/names.py
+C_KEYWORDS, DERIVATION_NAMES, MARGIN_PREFIX = name_rules.C_KEYWORDS, name_rules.DERIVATION_NAMES, name_rules.MARGIN_PREFIX
 
 
 # -- the plain data ---------------------------------------------------------------
@@ -292,21 +267,8 @@ def _check_text(r, key, v):
 
 
 def _reserved_why(name, scene_name):
-    """Why `name` cannot name a parameter or joint, or None."""
-    if name in C_KEYWORDS:
-        return "a C or C++ keyword"
-    if name in C_MACROS or name.startswith(C_MACRO_PREFIXES):
-        return "a macro of the C library or of the runtime (<math.h>, <float.h>, CC_*)"
-    if name.upper().startswith(scene_name.upper() + "_") or name.upper() == scene_name.upper():
-        return f"the prefix of the scene's own {scene_name.upper()}_* macros and functions"
-    if name in expr_parser.FUNCTIONS or name in expr_parser.CONSTANTS:
-        return "a function or constant of the expressions"
-    if name in DERIVATION_NAMES or name.startswith(DERIVATION_PREFIXES):
-        return "a name the derivation uses (s, x, y, theta, d_*, dd_*, ...)"
-    if name.startswith(MARGIN_PREFIX):
-        return ("a margin field the generator adds to every scene (margin_delta, margin_delta_<contact>, "
-                "margin_fmin_<contact>, margin_fmax)")
-    return None
+    """Why `name` cannot name a parameter or joint, or None (codegen/names.py)."""
+    return name_rules.reserved_why(name, scene_name)
 
 
 # -- the file -------------------------------------------------------------------------
@@ -394,6 +356,9 @@ def _parse_scene_table(r, data):
         r.fail("scene.name", f"{name[:40]!r}: expected lower-case letters, digits and _ (a C prefix)")
     if len(name) > MAX_NAME - 8:
         r.fail("scene.name", f"at most {MAX_NAME - 8} characters (it prefixes every C name and file)")
+    why = name_rules.scene_name_why(name)
+    if why:
+        r.fail("scene.name", f"{name!r} cannot name a scene (the prefix of its C names): it is {why}")
     title = r.text(sc, "scene.title", default=name)
     return name, title
 

@@ -71,8 +71,8 @@
  *   margin_fmax: greatest normal force at every contact (N; 0 or +inf: no cap): the s'' bounds become
  *     an LP (cc_lp.h); paper_pr_cone's F_A stays the uncapped cone's
  */
-#define PAPER_PR_PARAM_FIELDS(R) /* once for both precisions: R is float in paper_pr_f32.h */ \
-    R w, l, d, h, alpha, m, g, bx, by, lr, Theta, margin_delta, margin_delta_A, \
+#define PAPER_PR_PARAM_FIELDS(PAPER_PR_REAL) /* both precisions: PAPER_PR_REAL is float in paper_pr_f32.h */ \
+    PAPER_PR_REAL w, l, d, h, alpha, m, g, bx, by, lr, Theta, margin_delta, margin_delta_A, \
         margin_delta_B, margin_delta_C, margin_fmin_A, margin_fmin_B, margin_fmin_C, margin_fmax;
 typedef struct { PAPER_PR_PARAM_FIELDS(double) } paper_pr_params;
 
