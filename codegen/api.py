@@ -27,6 +27,7 @@ or a struct from Scene.params()).
 
 import ast
 import hashlib
+import math
 import os
 import re
 import shutil
@@ -72,7 +73,10 @@ class CompileError(ContactgenError):
 
 
 class StatusError(ContactgenError):
-    """A C function returned a status other than OK: .function, .status, .status_name, .index."""
+    """A C function returned a status other than OK: .function, .status, .status_name, .index, and
+    .field: the parameter at fault of a NONFINITE or BAD_PARAM parameter set (else None)."""
+
+    field = None
 
     def __init__(self, function, status, index=None, detail=""):
         self.function, self.status, self.status_name, self.index = function, int(status), status_name(status), index
@@ -376,7 +380,22 @@ class Scene:
     def _call(self, name, *args):
         st = self.fn(name)(*args)
         if st != 0:
-            raise StatusError(f"{self.name}_{name}", st)
+            raise self._status_error(f"{self.name}_{name}", st, args[0] if args else None)
+
+    def _status_error(self, function, st, p, index=None):
+        """StatusError; for NONFINITE or BAD_PARAM of a parameter set p, naming the field at fault
+        (NAME_check_params_field) in its text and as .field."""
+        field, detail = None, ""
+        if int(st) in (3, 5) and isinstance(p, self.ffi.CData) and \
+                self.ffi.typeof(p) == self.ffi.typeof(f"{self.name}_params *"):
+            f = self.ffi.new("int *")
+            if self.fn("check_params_field")(p, f) in (3, 5) and 0 <= f[0] < len(self.param_names):
+                field = self.param_names[f[0]]
+                v = float(getattr(p, field))
+                detail = f": parameter {field} = {v:g} {_why_bad(field, v)}"
+        err = StatusError(function, st, index, detail)
+        err.field = field
+        return err
 
     # -- parameters -----------------------------------------------------------
     def params(self, **overrides):
@@ -430,11 +449,11 @@ class Scene:
     def _ptr(self, a, ctype=None):
         return self.ffi.from_buffer(f"{ctype or self.real}[]", a)
 
-    def _raise_first(self, func, status, allowed=(0,)):
+    def _raise_first(self, func, status, allowed=(0,), p=None):
         bad = ~np.isin(status, allowed)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise StatusError(f"{self.name}_{func}", status[i], i)
+            raise self._status_error(f"{self.name}_{func}", status[i], p, i)
 
     def _mode(self, mode):
         return self.modes[mode] if isinstance(mode, str) else int(mode)
@@ -448,12 +467,13 @@ class Scene:
         st = np.empty(N, dtype=np.intc)
         n = np.empty(N, dtype=np.intc)
         lo, hi = np.empty(N * K, dtype=self.dtype), np.empty(N * K, dtype=self.dtype)
-        r = self.fn("vec_bounds")(self._p(params), self._mode(mode), N, self._ptr(s_), self._ptr(sd_),
+        p = self._p(params)
+        r = self.fn("vec_bounds")(p, self._mode(mode), N, self._ptr(s_), self._ptr(sd_),
                                   self._ptr(st, "int"), self._ptr(n, "int"), self._ptr(lo), self._ptr(hi))
         if r != 0:
             raise StatusError(f"{self.name}_vec_bounds", r)
         if check:
-            self._raise_first("bounds", st, (0, 1))
+            self._raise_first("bounds", st, (0, 1), p)
         return Bounds(lo.reshape(shape + (K,)), hi.reshape(shape + (K,)), n.reshape(shape), st.reshape(shape))
 
     def _vec3(self, func, size, args, params, check):
@@ -461,12 +481,13 @@ class Scene:
         N, m = flat[0].size, size
         st = np.empty(N, dtype=np.intc)
         outs = [np.empty(N * m, dtype=self.dtype) for _ in range(3)]
-        r = self.fn(f"vec_{func}")(self._p(params), N, *[self._ptr(a) for a in flat], self._ptr(st, "int"),
+        p = self._p(params)
+        r = self.fn(f"vec_{func}")(p, N, *[self._ptr(a) for a in flat], self._ptr(st, "int"),
                                     *[self._ptr(o) for o in outs])
         if r != 0:
             raise StatusError(f"{self.name}_vec_{func}", r)
         if check:
-            self._raise_first(func, st)
+            self._raise_first(func, st, p=p)
         return [o.reshape(shape + (m,)) for o in outs], st.reshape(shape)
 
     def path(self, s, params=None, check=True):
@@ -545,6 +566,20 @@ class Scene:
             raise StatusError("cc_plan", st, detail=f" in phase {plan.phase_name} at s = {plan.fail_s!r}, "
                               f"s_dot = {plan.fail_sd!r} (callback status {status_name(plan.cb_status)})")
         return plan
+
+
+def _why_bad(field, v):
+    """Why NAME_check_params_field blamed field = v (its checks: codegen/emit.py's checks)."""
+    if not math.isfinite(v):
+        return "is not finite"
+    if field.startswith("margin_"):
+        return ("is not a valid margin (>= 0, below its contact's friction angle; margin_fmax 0, inf "
+                "or at least every margin_fmin)")
+    if v >= math.pi / 2:
+        return "is outside [0, pi/2) (a friction angle)"
+    if v <= 0:
+        return "is not positive" if v == 0 else "is negative"
+    return "is out of range (a mass, inertia or bound of it is not positive)"
 
 
 _VEC_CDEF = """

@@ -141,7 +141,10 @@ class TemplateModel:
     params: list[ParamView]
     coords: list[str]
     param_fields: list[str]  # the NAME_params body
-    param_macro: list[str]  # its fields as NAME_PARAM_FIELDS(R)'s lines (a float twin's too)
+    param_macro: list[str]  # its fields as NAME_PARAM_FIELDS(NAME_REAL)'s lines (a float twin's too)
+    param_names: list[str]  # NAME_PARAM_NAMES's lines: the fields' names, in order
+    nfields: int  # the fields of NAME_params
+    check_field: list[int]  # per check (checks): its field's index, or -1
     default_rows: list[str]  # its initializer
     check_rows: list[str]  # the checks kernel's assignments
     nq: int
@@ -374,6 +377,12 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     real_arg = f"{(prefix or sc.name).upper()}_REAL"
     param_macro = [f"    {r} \\" for r in [f"{real_arg} " + field_rows[0]] + [f"    {r}" for r in field_rows[1:]]]
     param_macro[-1] = param_macro[-1][:-2] + ";"
+    # the field of each check (cc_scene_check_params_field): the parameter itself, or the first in the
+    # struct's order of an expression's parameters (an inertia m (l^2 + w^2) / 3: w, first of the three), or -1
+    check_field = [min((params.index(x) for x in _expr(e).free_symbols if x in params), default=-1)
+                   for _, e in checks]
+    names_rows = _rows([f'"{f}"' for f in all_fields + ["margin_fmax"]])
+    param_names = [f"    {r} \\" for r in names_rows[:-1]] + [f"    {names_rows[-1]} }}"]
     desc_sizes = [nq, m, len(sc.contacts), len(slide), K, len(taus), len(reach), nall, nparams, npos, len(checks),
                   int(check_path)]
     nw_args = [nq, m, K, len(slide), len(taus), nall, len(checks), len(sc.contacts), int(check_path)]
@@ -389,7 +398,8 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         twin=twin or "",
         bake=bake, lit=lit,
         params=[ParamView(p.name, lit(p.default), p.doc) for p in sc.params], coords=list(d.path.names),
-        param_fields=param_fields, param_macro=param_macro, default_rows=_rows(defaults), check_rows=_rows(check_lines, sep=""),
+        param_fields=param_fields, param_macro=param_macro, param_names=param_names,
+        nfields=len(all_fields) + 1, check_field=check_field, default_rows=_rows(defaults), check_rows=_rows(check_lines, sep=""),
         nq=nq, nr=nr, nc=m, ncontact=len(sc.contacts), nslide=len(slide), ngen=K, fa_rows=fa_rows,
         ntau=len(taus), ncases=len(cases), desc_sizes=desc_sizes, nw_args=nw_args,
         contacts=contacts, reach=reach_kinds, margins=margins, cases=cases, checks=[name for name, _ in checks],

@@ -22,6 +22,7 @@
 #define bounds_checked bounds_checked_f32
 #define bounds_args bounds_args_f32
 #define kin_core kin_core_f32
+#define fault fault_f32
 #define L(x) (x##f)
 #else
 #define L(x) (x)
@@ -96,6 +97,60 @@ static int prep_set(const cc_scene_desc *d, const void *p, void *pp, cc_real *w,
 int cc_scene_check_params(const cc_scene_desc *d, const void *p, cc_real *w)
 {
     return p ? prep_set(d, p, 0, w, 0) : BAD_ARG;
+}
+
+/* The field at fault in a set prep_set refused with st (NONFINITE or BAD_PARAM), found in
+ * prep_set's order of checks from the values its checks left in w (all, v, fmin): the
+ * index of a NAME_params field (NAME_PARAM_NAMES), or -1.  Only a refused set comes here:
+ * the checks of every call stay as they are. */
+static int fault(const cc_scene_desc *d, const void *p, const cc_real *w, int st)
+{
+    const cc_real *all = w, *v = w + d->nall, *fmin = v + d->nchecks, *alpha = v + d->npos;
+    const int ifmin = d->idelta + 1 + d->ncontact, ifmax = d->nall; /* margin_fmin_<c>, margin_fmax */
+    const cc_real delta = all[d->idelta], fmax = *field_c(p, d->off_fmax);
+    int i;
+    for (i = 0; i < d->nall; ++i) { /* every field but margin_fmax: finite */
+        if (!isfinite(all[i])) {
+            return i;
+        }
+    }
+    if (st == NONFINITE) {
+        return isnan(fmax) ? ifmax : -1;
+    }
+    for (i = 0; i < d->nchecks; ++i) { /* cc_cone_check_params: finite, then positive or an angle */
+        if (!isfinite(v[i])) {
+            return d->check_field[i];
+        }
+    }
+    for (i = 0; i < d->nchecks; ++i) {
+        if (i < d->npos ? !(v[i] > L(0.0)) : !(v[i] >= L(0.0) && v[i] < L(1.5707963267948966))) {
+            return d->check_field[i];
+        }
+    }
+    if (!(delta >= L(0.0))) { /* cc_cone_margins */
+        return d->idelta;
+    }
+    for (i = 0; i < d->ncontact; ++i) {
+        const cc_real e = all[d->idelta + 1 + i];
+        if (!(fmin[i] >= L(0.0))) {
+            return ifmin + i;
+        }
+        if (!(e >= L(0.0)) || !(alpha[i] - (delta + e) >= L(0.0))) {
+            return e != L(0.0) ? d->idelta + 1 + i : d->idelta; /* a margin larger than the angle */
+        }
+    }
+    return !(fmax >= L(0.0)) || (fmax > L(0.0) && isfinite(fmax)) ? ifmax : -1; /* cc_lp_caps */
+}
+
+int cc_scene_check_params_field(const cc_scene_desc *d, const void *p, cc_real *w, int *field)
+{
+    int st;
+    if (!p || !field) {
+        return BAD_ARG;
+    }
+    st = prep_set(d, p, 0, w, 0);
+    *field = st == NONFINITE || st == CC_CONE_BAD_PARAM ? fault(d, p, w, st) : -1;
+    return st;
 }
 
 int cc_scene_range(const cc_scene_desc *d, const void *p, cc_real *s_min, cc_real *s_max, cc_real *w)

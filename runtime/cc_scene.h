@@ -33,6 +33,7 @@ extern "C" {
 
 #ifdef CC_CONE_SINGLE
 #define cc_scene_check_params cc_scene_check_params_f32
+#define cc_scene_check_params_field cc_scene_check_params_field_f32
 #define cc_scene_range cc_scene_range_f32
 #define cc_scene_prepare cc_scene_prepare_f32
 #define cc_scene_bounds_prepared cc_scene_bounds_prepared_f32
@@ -84,6 +85,9 @@ typedef struct {
     /* the force cap (cc_lp.h): margin_fmax's offsetof in NAME_params; capped (int) and cap[ncontact] in
      * NAME_prepared */
     size_t off_fmax, off_capped, off_cap;
+    /* per check of v (nchecks): the NAME_params field it is of (an expression of several: the first
+     * in the struct's order), or -1; what cc_scene_check_params_field reports */
+    const int *check_field;
 } cc_scene_desc;
 
 /* The reals of w a call needs: the checks; or the path (3 nq) and its tau
@@ -100,6 +104,9 @@ typedef struct {
 /* The library behind NAME_* (same arguments and statuses; pp is caller storage
  * for a NAME_prepared where the public function takes only p) */
 int cc_scene_check_params(const cc_scene_desc *d, const void *p, cc_real *w);
+/* cc_scene_check_params, and in *field the index of the NAME_params field at fault (NONFINITE,
+ * BAD_PARAM) or -1 (OK, DOMAIN); BAD_ARG for a NULL p or field */
+int cc_scene_check_params_field(const cc_scene_desc *d, const void *p, cc_real *w, int *field);
 int cc_scene_range(const cc_scene_desc *d, const void *p, cc_real *s_min, cc_real *s_max, cc_real *w);
 int cc_scene_prepare(const cc_scene_desc *d, const void *p, void *pp, cc_real *w);
 int cc_scene_bounds_prepared(const cc_scene_desc *d, const void *pp, int mode, cc_real s, cc_real sd,
@@ -133,6 +140,11 @@ int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s
         if (!p || !start || !goal || i < 0 || i >= U##_NCASES) { return U##_BAD_ARG; } \
         *p = DEF; CASES(i, p, start, goal); return U##_OK; } \
     int P##_check_params(const P##_params *p) { cc_real w[U##_NW]; return cc_scene_check_params(&D, p, w); } \
+    int P##_check_params_field(const P##_params *p, int *field) { \
+        cc_real w[U##_NW]; return cc_scene_check_params_field(&D, p, w, field); } \
+    int P##_param_name(int i, const char **name) { \
+        static const char *const names[U##_NFIELDS] = U##_PARAM_NAMES; \
+        if (!name || i < 0 || i >= U##_NFIELDS) { return U##_BAD_ARG; } *name = names[i]; return U##_OK; } \
     int P##_range(const P##_params *p, cc_real *s_min, cc_real *s_max) { \
         cc_real w[U##_NW]; return cc_scene_range(&D, p, s_min, s_max, w); } \
     int P##_prepare(const P##_params *p, P##_prepared *pp) { \

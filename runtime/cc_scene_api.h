@@ -24,6 +24,9 @@
     int P##_default_params(P##_params *p); \
     int P##_case(int i, P##_params *p, R start[2], R goal[2]); \
     int P##_check_params(const P##_params *p); \
+    /* check_params, and the field at fault: its index in P##_params (U##_PARAM_NAMES), or -1 */ \
+    int P##_check_params_field(const P##_params *p, int *field); \
+    int P##_param_name(int i, const char **name); /* field i's name (i in [0, U##_NFIELDS)) */ \
     int P##_range(const P##_params *p, R *s_min, R *s_max); \
     int P##_path(const P##_params *p, R s, R q[U##_NQ], R dq[U##_NQ], R ddq[U##_NQ]); \
     int P##_phase(const P##_params *p, R s, R u1[U##_NC], R u2[U##_NC], R u3[U##_NC]); \

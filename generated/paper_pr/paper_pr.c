@@ -30,6 +30,8 @@ typedef char paper_pr_fits_cc_cone[(PAPER_PR_NGEN <= CC_CONE_MAX_GEN && PAPER_PR
 /* B: object.B on environment.floor, sliding, rows 1 of G_c^T */
 /* C: arm.tip on object.upper, fixed, rows 2, 3 of G_c^T */
 static const int paper_pr_slide_index[PAPER_PR_NCONTACT] = { 0, 1, -1 };
+/* The field of each check (mass, inertia, bound, positive parameter w, positive parameter l, friction of contact A, friction of contact B, friction of contact C): what paper_pr_check_params_field reports */
+static const int paper_pr_check_field[8] = { 5, 0, 10, 0, 1, 4, 4, 4 };
 /* The defaults: w, l, d, h, alpha, m, g, bx, by, lr, Theta, then the margins (0) */
 static const paper_pr_params paper_pr_defaults = {
     CC_R(0.1), CC_R(1.0), CC_R(0.844), CC_R(0.3), CC_R(0.3), CC_R(1.0), CC_R(9.81),
@@ -323,7 +325,8 @@ static const cc_scene_desc paper_pr_desc = {
     sizeof(paper_pr_params), offsetof(paper_pr_prepared, s_min), offsetof(paper_pr_prepared, s_max),
     offsetof(paper_pr_prepared, theta), offsetof(paper_pr_prepared, margins), offsetof(paper_pr_prepared, mg),
     offsetof(paper_pr_prepared, p), offsetof(paper_pr_prepared, c), paper_pr_k_checks, paper_pr_k_prep, paper_pr_k_reach, paper_pr_k_path, paper_pr_k_kin, paper_pr_k_phase, paper_pr_k_contacts,
-    offsetof(paper_pr_params, margin_fmax), offsetof(paper_pr_prepared, capped), offsetof(paper_pr_prepared, cap)
+    offsetof(paper_pr_params, margin_fmax), offsetof(paper_pr_prepared, capped), offsetof(paper_pr_prepared, cap),
+    paper_pr_check_field
 };
 #ifdef PAPER_PR_F32_H
 CC_SCENE_DEFINE(paper_pr_f32, PAPER_PR_F32, paper_pr_desc, paper_pr_defaults, paper_pr_k_cases);

@@ -76,6 +76,14 @@
         margin_delta_B, margin_delta_C, margin_fmin_A, margin_fmin_B, margin_fmin_C, margin_fmax;
 typedef struct { PAPER_PR_PARAM_FIELDS(double) } paper_pr_params;
 
+/* The fields' names in order: field i of paper_pr_params is PAPER_PR_PARAM_NAMES[i] (paper_pr_param_name),
+ * the index paper_pr_check_params_field reports */
+#define PAPER_PR_NFIELDS 19
+#define PAPER_PR_PARAM_NAMES { \
+    "w", "l", "d", "h", "alpha", "m", "g", "bx", "by", "lr", "Theta", "margin_delta", \
+    "margin_delta_A", "margin_delta_B", "margin_delta_C", "margin_fmin_A", "margin_fmin_B", \
+    "margin_fmin_C", "margin_fmax" }
+
 CC_SCENE_DECLARE(paper_pr, PAPER_PR, double);
 
 #endif /* PAPER_PR_H */

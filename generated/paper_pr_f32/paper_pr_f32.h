@@ -37,6 +37,8 @@
 #define PAPER_PR_F32_LP_LIMIT PAPER_PR_LP_LIMIT
 #define PAPER_PR_F32_MODE_PAPER PAPER_PR_MODE_PAPER
 #define PAPER_PR_F32_MODE_CONSISTENT PAPER_PR_MODE_CONSISTENT
+#define PAPER_PR_F32_NFIELDS PAPER_PR_NFIELDS
+#define PAPER_PR_F32_PARAM_NAMES PAPER_PR_PARAM_NAMES
 
 /* paper_pr_params in float (the fields are documented in paper_pr.h) */
 typedef struct { PAPER_PR_PARAM_FIELDS(float) } paper_pr_f32_params;

@@ -20,6 +20,8 @@ typedef char paper_rr_fits_cc_cone[(PAPER_RR_NGEN <= CC_CONE_MAX_GEN && PAPER_RR
 /* B: object.B on environment.floor, sliding, rows 1 of G_c^T */
 /* C: arm.tip on object.upper, fixed, rows 2, 3 of G_c^T */
 static const int paper_rr_slide_index[PAPER_RR_NCONTACT] = { 0, 1, -1 };
+/* The field of each check (mass, inertia, bound, positive parameter w, positive parameter l, positive parameter l1, positive parameter l2, friction of contact A, friction of contact B, friction of contact C): what paper_rr_check_params_field reports */
+static const int paper_rr_check_field[10] = { 5, 0, 11, 0, 1, 9, 10, 4, 4, 4 };
 /* The defaults: w, l, d, h, alpha, m, g, bx, by, l1, l2, Theta, then the margins (0) */
 static const paper_rr_params paper_rr_defaults = {
     CC_R(0.1), CC_R(1.0), CC_R(0.844), CC_R(0.3), CC_R(0.3), CC_R(1.0), CC_R(9.81),
@@ -385,6 +387,7 @@ static const cc_scene_desc paper_rr_desc = {
     sizeof(paper_rr_params), offsetof(paper_rr_prepared, s_min), offsetof(paper_rr_prepared, s_max),
     offsetof(paper_rr_prepared, theta), offsetof(paper_rr_prepared, margins), offsetof(paper_rr_prepared, mg),
     offsetof(paper_rr_prepared, p), offsetof(paper_rr_prepared, c), paper_rr_k_checks, paper_rr_k_prep, paper_rr_k_reach, paper_rr_k_path, paper_rr_k_kin, paper_rr_k_phase, paper_rr_k_contacts,
-    offsetof(paper_rr_params, margin_fmax), offsetof(paper_rr_prepared, capped), offsetof(paper_rr_prepared, cap)
+    offsetof(paper_rr_params, margin_fmax), offsetof(paper_rr_prepared, capped), offsetof(paper_rr_prepared, cap),
+    paper_rr_check_field
 };
 CC_SCENE_DEFINE(paper_rr, PAPER_RR, paper_rr_desc, paper_rr_defaults, paper_rr_k_cases);

@@ -77,6 +77,14 @@ typedef struct {
         margin_delta_B, margin_delta_C, margin_fmin_A, margin_fmin_B, margin_fmin_C, margin_fmax;
 } paper_rr_params;
 
+/* The fields' names in order: field i of paper_rr_params is PAPER_RR_PARAM_NAMES[i] (paper_rr_param_name),
+ * the index paper_rr_check_params_field reports */
+#define PAPER_RR_NFIELDS 20
+#define PAPER_RR_PARAM_NAMES { \
+    "w", "l", "d", "h", "alpha", "m", "g", "bx", "by", "l1", "l2", "Theta", "margin_delta", \
+    "margin_delta_A", "margin_delta_B", "margin_delta_C", "margin_fmin_A", "margin_fmin_B", \
+    "margin_fmin_C", "margin_fmax" }
+
 CC_SCENE_DECLARE(paper_rr, PAPER_RR, double);
 
 #endif /* PAPER_RR_H */

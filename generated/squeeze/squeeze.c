@@ -19,6 +19,8 @@ typedef char squeeze_fits_cc_cone[(SQUEEZE_NGEN <= CC_CONE_MAX_GEN && SQUEEZE_NC
 /* left: left.tip on object.left, fixed, rows 0, 1 of G_c^T */
 /* right: right.tip on object.right, fixed, rows 2, 3 of G_c^T */
 static const int squeeze_slide_index[SQUEEZE_NCONTACT] = { -1, -1 };
+/* The field of each check (mass, inertia, bound, positive parameter a, positive parameter b, friction of contact left, friction of contact right): what squeeze_check_params_field reports */
+static const int squeeze_check_field[7] = { 3, 0, 10, 0, 1, 5, 5 };
 /* The defaults: a, b, e, m, g, alpha, xl, xr, lift, turn, Theta, then the margins (0) */
 static const squeeze_params squeeze_defaults = {
     CC_R(0.1), CC_R(0.15), CC_R(0.03), CC_R(0.5), CC_R(9.81), CC_R(0.4), CC_R(-0.5),
@@ -250,6 +252,7 @@ static const cc_scene_desc squeeze_desc = {
     sizeof(squeeze_params), offsetof(squeeze_prepared, s_min), offsetof(squeeze_prepared, s_max),
     offsetof(squeeze_prepared, theta), offsetof(squeeze_prepared, margins), offsetof(squeeze_prepared, mg),
     offsetof(squeeze_prepared, p), offsetof(squeeze_prepared, c), squeeze_k_checks, squeeze_k_prep, 0, squeeze_k_path, squeeze_k_kin, squeeze_k_phase, squeeze_k_contacts,
-    offsetof(squeeze_params, margin_fmax), offsetof(squeeze_prepared, capped), offsetof(squeeze_prepared, cap)
+    offsetof(squeeze_params, margin_fmax), offsetof(squeeze_prepared, capped), offsetof(squeeze_prepared, cap),
+    squeeze_check_field
 };
 CC_SCENE_DEFINE(squeeze, SQUEEZE, squeeze_desc, squeeze_defaults, squeeze_k_cases);

@@ -71,6 +71,14 @@ typedef struct {
         margin_delta_right, margin_fmin_left, margin_fmin_right, margin_fmax;
 } squeeze_params;
 
+/* The fields' names in order: field i of squeeze_params is SQUEEZE_PARAM_NAMES[i] (squeeze_param_name),
+ * the index squeeze_check_params_field reports */
+#define SQUEEZE_NFIELDS 17
+#define SQUEEZE_PARAM_NAMES { \
+    "a", "b", "e", "m", "g", "alpha", "xl", "xr", "lift", "turn", "Theta", "margin_delta", \
+    "margin_delta_left", "margin_delta_right", "margin_fmin_left", "margin_fmin_right", \
+    "margin_fmax" }
+
 CC_SCENE_DECLARE(squeeze, SQUEEZE, double);
 
 #endif /* SQUEEZE_H */
