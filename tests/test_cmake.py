@@ -151,3 +151,53 @@ def test_a_user_project(tmp_path, how):
     scene = src / "squeeze.toml"
     scene.write_text(scene.read_text() + "\n# changed\n")
     assert "contactgen: deriving squeeze" in run([CMAKE, "--build", b]).stdout
+
+
+# a path the generated build rules cannot quote is refused at configure time (issue 21, item 6):
+# without the check, ';' and a newline configured and broke the build (Make and Ninja), a
+# backslash failed in CMake's own words; '$', '"', '#', "'" and spaces build
+UNQUOTABLE = [(";", "';' (a CMake list separator)"), ("\n", "a newline"), ("\r", "a carriage return"),
+              ("\\", "'\\' (a backslash, an escape to CMake)")]
+QUOTABLE = "my $cenes \"+it's\" #1=@"
+
+
+def _configure_scene_in(tmp_path, dirname):
+    """Configure (only) a project whose scene stands in tmp_path/proj/<dirname>/squeeze.toml."""
+    src = tmp_path / "proj"
+    (src / dirname).mkdir(parents=True)
+    shutil.copy(ROOT / "scenes" / "squeeze.toml", src / dirname / "squeeze.toml")
+    quoted = dirname.replace("\\", "\\\\").replace('"', '\\"').replace("$", "\\$")
+    quoted = quoted.replace("\n", "\\n").replace("\r", "\\r")
+    (src / "CMakeLists.txt").write_text(f"""cmake_minimum_required(VERSION 3.17)
+project(user C)
+find_package(contactgen CONFIG REQUIRED PATHS "{ROOT / "cmake"}" NO_DEFAULT_PATH)
+contactgen_add_scene(squeeze_lib "{quoted}/squeeze.toml")
+""")
+    return subprocess.run([CMAKE, "-S", src, "-B", tmp_path / "b", f"-DCONTACTGEN_EXECUTABLE={CONTACTGEN}"],
+                          capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("char,why", UNQUOTABLE, ids=["semicolon", "newline", "return", "backslash"])
+def test_a_scene_path_cmake_cannot_quote_is_refused_at_configure_time(tmp_path, char, why):
+    r = _configure_scene_in(tmp_path, f"sc{char}enes")
+    assert r.returncode != 0, f"configure passed with {char!r} in the scene path:\n{r.stdout[-2000:]}"
+    err = " ".join(r.stderr.split())  # CMake wraps its messages
+    assert "contactgen_add_scene: the scene path" in err and why in err, r.stderr
+    shown = f"sc{char}enes".replace("\n", "\\n").replace("\r", "\\r")
+    assert f"{shown}/squeeze.toml" in err, r.stderr
+    assert not (tmp_path / "b" / "contactgen").exists()
+
+
+def test_a_scene_path_with_characters_the_rules_quote_configures(tmp_path):
+    """The control: $, ", #, ', =, @ and spaces pass the check."""
+    r = _configure_scene_in(tmp_path, QUOTABLE)
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.slow
+def test_a_scene_path_with_characters_the_rules_quote_builds(tmp_path):
+    """... and build (the check refuses nothing that works)."""
+    r = _configure_scene_in(tmp_path, QUOTABLE)
+    assert r.returncode == 0, r.stderr
+    out = run([CMAKE, "--build", tmp_path / "b"]).stdout
+    assert "contactgen: deriving squeeze" in out and "squeeze_lib" in out
