@@ -120,6 +120,23 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     dir = next_byte(&st) % 4 - 1; /* 2 is not a direction */
 
     CHECK(known(F(check_params)(&p)));
+    { /* the field at fault (check_params_field): check_params' status, a field that is there */
+        int fld = -2;
+        const char *name = 0;
+        const int st0 = F(check_params)(&p);
+        status = F(check_params_field)(&p, &fld);
+        CHECK(status == st0 && nfield == M(NFIELDS));
+        if (status == 3 || status == 5) {
+            CHECK(fld >= 0 && fld < nfield && F(param_name)(fld, &name) == 0 && name != 0);
+            /* NONFINITE: a field that is not, or (finite values whose sum overflows) the largest one
+             * but margin_fmax, the last field */
+            for (k = 0; status == 3 && isfinite(field[fld]) && k < nfield - 1; ++k) {
+                CHECK(fabs(field[k]) <= fabs(field[fld]));
+            }
+        } else {
+            CHECK(fld == -1);
+        }
+    }
     {
         real a, b;
         status = F(range)(&p, &a, &b);

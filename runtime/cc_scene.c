@@ -114,8 +114,12 @@ static int fault(const cc_scene_desc *d, const void *p, const cc_real *w, int st
             return i;
         }
     }
-    if (st == NONFINITE) {
-        return isnan(fmax) ? ifmax : -1;
+    if (st == NONFINITE) { /* else finite fields whose sum overflows (cc_cone_finite): the largest */
+        int big = 0;
+        for (i = 1; i < d->nall; ++i) {
+            big = CC_FABS(all[i]) > CC_FABS(all[big]) ? i : big;
+        }
+        return isnan(fmax) ? ifmax : big;
     }
     for (i = 0; i < d->nchecks; ++i) { /* cc_cone_check_params: finite, then positive or an angle */
         if (!isfinite(v[i])) {

@@ -112,6 +112,17 @@ def test_a_cap_below_the_least_force_names_the_cap(scene):
     assert blame(lib, p) == (lib.BAD_PARAM, "margin_fmax")
 
 
+@pytest.mark.parametrize("scene", SCENES)
+def test_finite_fields_whose_sum_overflows_name_the_largest(scene):
+    """cc_cone_finite sums the fields: two huge finite ones are NONFINITE; the largest is named
+    (found by the fuzzer: the field was -1 there)."""
+    lib = cload.load(scene)
+    big = 3e38 if scene.endswith("_f32") else 1.7e308
+    a, b = [f for f in lib.param_names if not f.startswith("margin_")][-2:]
+    assert blame(lib, lib.params(**{a: big / 2, b: big})) == (lib.NONFINITE, b)
+    assert blame(lib, lib.params(**{a: -big, b: -big / 2})) == (lib.NONFINITE, a)
+
+
 @settings(max_examples=150, deadline=None)
 @given(data=st.data())
 def test_one_broken_field_of_a_random_valid_set_is_named(data):
