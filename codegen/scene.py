@@ -38,7 +38,8 @@ SCENE_NAME_RE = re.compile(r"[a-z][a-z0-9_]*")
 
 # The rules on names (keywords, the measured macros, reserved identifiers, the scene's
 # prefix, the derivation's names, the margin fields): codegen/names.py
-C_KEYWORDS, DERIVATION_NAMES, MARGIN_PREFIX = name_rules.C_KEYWORDS, name_rules.DERIVATION_NAMES, name_rules.MARGIN_PREFIX
+C_KEYWORDS, DERIVATION_NAMES = name_rules.C_KEYWORDS, name_rules.DERIVATION_NAMES
+MARGIN_PREFIX = name_rules.MARGIN_PREFIX
 
 
 # -- the plain data ---------------------------------------------------------------

@@ -137,7 +137,8 @@ def test_every_accepted_name_compiles(label, argv, tmp_path):
     text, at = probe_source(ACCEPTED)
     src.write_text(text)
     api = ["-DCG_P=paper_pr", "-DCG_PU=PAPER_PR", "-DCG_REAL=double"]  # the API's -D's (codegen/api.py)
-    cmd = argv + CFLAGS + api + [f"-I{d}" for d in reserved.include_dirs()] + ["-c", "-o", str(tmp_path / "p.o"), str(src)]
+    cmd = argv + CFLAGS + api + [f"-I{d}" for d in reserved.include_dirs()]
+    cmd += ["-c", "-o", str(tmp_path / "p.o"), str(src)]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         bad = sorted({at.get(int(m.group(1)), f"line {m.group(1)}")
