@@ -418,22 +418,25 @@ def test_retimed_push_starts_stay_inside_the_generated_bounds(pr):
 def test_cli_plans_a_case_itself(pr, capsys):
     gen = os.path.join(ROOT, "generated", "paper_pr")
     f = scene_file("paper_pr")
-    assert sim.main([f, "--case", "fig3", "--plan-param", "Theta=1", "--generated", gen]) == 0
+    assert sim.main([f, "--case", "fig3", "--mode", "paper", "--plan-param", "Theta=1", "--generated", gen]) == 0
     out = capsys.readouterr().out
     assert out.startswith("plan: case fig3, paper mode") and "duration 2.42" in out and "\nPASS" in out
     # the margins reach the planner: f_min 0.5 N plans longer (2.684 s, docs/simulation.md)
-    assert sim.main([f, "--case", "0", "--plan-param", "Theta=1", "--f-min", "0.5", "--generated", gen]) == 0
+    assert sim.main([f, "--case", "0", "--mode", "paper", "--plan-param", "Theta=1", "--f-min", "0.5",
+                     "--generated", gen]) == 0
     assert "duration 2.68" in capsys.readouterr().out
-    assert sim.main([f, "--case", "fig3", "--generated", gen]) == 1  # zero margin
+    assert sim.main([f, "--case", "fig3", "--mode", "paper", "--generated", gen]) == 1  # zero margin
     assert "\nFAIL" in capsys.readouterr().out
     # the force cap reaches the planner: fig4 (consistent) with f_max 200 N plans longer than without
     # (1.176 s against 1.053 s: tests/test_fmax.py, docs/simulation.md) and fails in the rollout
     assert sim.main([f, "--case", "fig4", "--mode", "consistent", "--f-max", "200", "--generated", gen]) == 1
     out = capsys.readouterr().out
     assert "f_max 200 N" in out and "duration 1.17" in out and "\nFAIL" in out, out
-    assert sim.main([f, "--case", "fig4", "--f-max", "-1", "--generated", gen]) == 2  # BAD_PARAM
+    with pytest.raises(SystemExit) as e:  # argparse: a negative cap is refused by the option's name
+        sim.main([f, "--case", "fig4", "--f-max=-1", "--generated", gen])
+    assert e.value.code == 2 and "argument --f-max" in capsys.readouterr().err
     assert sim.main([f, "--case", "nope", "--generated", gen]) == 2
-    assert sim.main([f, "--case", "fig3", "--delta", "0.05", "--generated", gen]) == 2  # no plan (INFEASIBLE)
+    assert sim.main([f, "--case", "fig3", "--mode", "paper", "--delta", "0.05", "--generated", gen]) == 2  # no plan
     with pytest.raises(SystemExit) as e:  # argparse: --plan and --case exclude each other
         sim.main([f, "--case", "fig3", "--plan", "x.npz"])
     assert e.value.code == 2
