@@ -51,24 +51,28 @@ def source_name(scene_file):
 
 
 def generate_scene(scene_file, out_root, single=False, bake=False, precisions=None, log=None, source=None,
-                   loaded=None):
+                   loaded=None, budget=None):
     """Derive one scene once and render it: its C text in out_root/NAME/ (double, with its
     report) and, for float (`single`, or True in `precisions`), out_root/NAME_f32/, which
     compiles that same text in float. Writes nothing; returns ({path: text}, derivation,
     template model of the double rendering). `loaded`: the scene file's Scene when the
-    caller has read it already."""
-    from . import emit, generate, report, scene
+    caller has read it already. `budget` (a budget.Budget or seconds, default
+    budget.DEFAULT_SECONDS) bounds every stage: reading, deriving, printing."""
+    from . import budget as budgets
+    from . import emit, generate, path, report, scene
     log = log or (lambda stage, seconds: None)
+    bud = budgets.ensure(budget, scene_file)
     t0 = time.perf_counter()
-    sc = loaded if loaded is not None else scene.load(scene_file)
+    sc = loaded if loaded is not None else scene.load(scene_file, bud)
     log("scene file", time.perf_counter() - t0)
-    d = generate.derive(sc, log=log)
+    d = generate.derive(sc, log=log, budget=bud)
     src = source_name(scene_file if source is None else source)
     t0 = time.perf_counter()
-    files, mdl = emit.render_scene(d, Path(out_root), sc.name, single=True in (precisions or [single]),
-                                   bake=bake, source=src)
-    if not bake:
-        files[Path(out_root) / sc.name / f"{sc.name}_report.md"] = report.render(d, mdl, src)
+    with bud.running("printing C (CSE of the kernels)", path.given_key(sc)):
+        files, mdl = emit.render_scene(d, Path(out_root), sc.name, single=True in (precisions or [single]),
+                                       bake=bake, source=src)
+        if not bake:
+            files[Path(out_root) / sc.name / f"{sc.name}_report.md"] = report.render(d, mdl, src)
     log("printing C", time.perf_counter() - t0)
     return files, d, mdl
 
@@ -163,16 +167,32 @@ def _check_out_dir(out):
         raise UsageError(f"{out}: cannot write there (permission denied)")
 
 
+def _seconds(text):
+    """--budget's value: a positive finite number of seconds."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not (v > 0 and v != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return v
+
+
 def cmd_generate(args):
+    from . import budget as budgets
+    if args.budget is None:
+        args.budget = budgets.DEFAULT_SECONDS
     precisions = [False, True] if args.both else None
     verbose = args.verbose and not args.quiet
     out = Path(args.out)
     if not args.check:
         _check_out_dir(out)
     from . import scene
-    names, loaded = {}, {}
+    names, loaded, spent = {}, {}, {}
     for sf in args.scenes:  # refuse two scenes that write the same directory before deriving either
-        sc = loaded[sf] = scene.load(sf)
+        t0 = time.monotonic()
+        sc = loaded[sf] = scene.load(sf, budgets.Budget(args.budget, sf))
+        spent[sf] = time.monotonic() - t0  # reading counts against the scene's budget
         for suffix in ((["", "_f32"] if args.both or args.single else [""])):
             d = sc.name + suffix + ("_baked" if args.bake else "")
             if d in names:
@@ -187,7 +207,8 @@ def cmd_generate(args):
                 print(f"{sf}: {stage} ({seconds:.2f} s)", file=sys.stderr, flush=True)
         try:
             files, _, _ = generate_scene(sf, out, single=args.single, bake=args.bake, precisions=precisions,
-                                         log=log, loaded=loaded[sf])
+                                         log=log, loaded=loaded[sf],
+                                         budget=budgets.Budget(args.budget, sf, spent=spent[sf]))
         except (SceneError, KeyboardInterrupt):
             raise
         except UnprintableError as e:
@@ -282,6 +303,9 @@ def parser():
     g.add_argument("--check", action="store_true", help="write nothing: fail if the files on disk differ")
     g.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     g.add_argument("-v", "--verbose", action="store_true", help="show each stage of the derivation with its time")
+    g.add_argument("--budget", type=_seconds, default=None, metavar="SECONDS",
+                   help="wall time for each scene, every stage included: one that needs more is refused "
+                   "(default: 30)")
     rt = sub.add_parser("runtime", help="copy the scene-independent runtime C (cc_*.c, cc_*.h) into a directory")
     rt.add_argument("-o", "--out", required=True, help="directory to copy into")
     rt.add_argument("-q", "--quiet", action="store_true")

@@ -5,7 +5,8 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from . import cones, kinematics, path, phase
+from . import budget as budgets
+from . import cones, kinematics, numeric, path, phase
 from .errors import SceneError
 from .scene import S, Scene
 
@@ -28,38 +29,58 @@ class Derivation:
     samples: list[float] = field(default_factory=list)  # s values of the internal-force scan
 
 
-def derive(scene, log=None):
-    """The whole derivation; `log(stage, seconds)` is told of each stage as it ends."""
+def derive(scene, log=None, budget=None):
+    """The whole derivation; `log(stage, seconds)` is told of each stage as it ends. Every stage runs
+    under `budget` (a budget.Budget, or seconds; default budget.DEFAULT_SECONDS): one that runs out is
+    a SceneError naming the stage and the key."""
     import time
     log = log or (lambda stage, seconds: None)
+    bud = budgets.ensure(budget, scene.file)
+    key = path.given_key(scene)
     t0 = time.perf_counter()
 
     def done(stage):
         nonlocal t0
         log(stage, time.perf_counter() - t0)
         t0 = time.perf_counter()
-    kin = kinematics.build(scene)
+    with bud.running("deriving the contact kinematics", "contact"):
+        kin = kinematics.build(scene)
     done("kinematics (G_c^T, J_c)")
-    pth = path.solve(scene, kin)
-    _check_environment_edges(scene, pth)
+    pth = path.solve(scene, kin, bud)
+    with bud.running("checking the environment edges", "environment.edges"):
+        _check_environment_edges(scene, pth)
     done("path q(s)")
-    cone = cones.build(scene, kin)
+    with bud.running("deriving the friction cones", "contact"):
+        cone = cones.build(scene, kin)
     done("friction cones")
-    ph = phase.build(scene, kin, cone)
+    with bud.running("deriving the phase terms", "contact"):
+        ph = phase.build(scene, kin, cone)
     done("phase terms u1, u2, u3")
-    # tan and cot differentiate into large cancelling terms near their poles
-    # (x'' of the paper's block at theta = pi/2): write them as sin/cos first
-    pth.q = [e.replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a)).replace(sp.cot, lambda a: sp.cos(a) / sp.sin(a))
-             for e in pth.q]
-    dq = [sp.diff(e, S) for e in pth.q]
-    ddq = [sp.diff(e, S) for e in dq]
+    with bud.running("differentiating the path", key):
+        dq, ddq = _derivatives(scene, pth, bud)
     done("derivatives q', q''")
     d = Derivation(scene, kin, pth, cone, ph, dq, ddq, {}, {})
-    _check_path(d)
+    with bud.running("checking the path at sample points", key):
+        _check_path(d)
     done("checks (contacts, Theorem 2)")
-    _internal_forces(d)
+    with bud.running("looking for internal forces", key):
+        _internal_forces(d)
     done("internal forces")
     return d
+
+
+def _derivatives(scene, pth, bud):
+    """q'(s) and q''(s), each coordinate's under its key. tan and cot differentiate into large
+    cancelling terms near their poles (x'' of the paper's block at theta = pi/2): sin/cos first."""
+    pth.q = [e.replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a)).replace(sp.cot, lambda a: sp.cos(a) / sp.sin(a))
+             for e in pth.q]
+    dq, ddq = [], []
+    for n, e in zip(pth.names, pth.q):
+        if n in scene.given:
+            bud.at(f"path.given.{n}")
+        dq.append(sp.diff(e, S))
+        ddq.append(sp.diff(dq[-1], S))
+    return dq, ddq
 
 
 def _check_environment_edges(scene, pth):
@@ -72,8 +93,8 @@ def _check_environment_edges(scene, pth):
     for (body, name), e in scene.edges.items():
         if body != "environment" or (body, name) not in used:
             continue
-        a = [float(sp.N(v.subs(subs), 17)) for v in e.a]
-        n = [float(sp.N(v.subs(subs), 17)) for v in e.normal]
+        a = [numeric.real(v, subs) for v in e.a]
+        n = [numeric.real(v, subs) for v in e.normal]
         for s in sample_points(scene, subs):
             try:
                 x, y = (float(v) for v in qf(s, *[subs[k] for k in args]))
@@ -96,14 +117,13 @@ def _param_sets(scene):
     for c in scene.cases:
         sub = dict(base)
         for k, v in c.parameters.items():
-            sub[scene.symbols[k]] = float(sp.N(v.subs(base)))
+            sub[scene.symbols[k]] = numeric.real(v, base, 15)
         sets.append((f"case {c.name}", sub))
     return sets
 
 
 def sample_points(scene, subs, n=CHECK_POINTS):
-    s0 = float(sp.N(scene.s_range[0].subs(subs)))
-    s1 = float(sp.N(scene.s_range[1].subs(subs)))
+    s0, s1 = (numeric.real(e, subs, 15) for e in scene.s_range)
     return [s0 + (s1 - s0) * i / (n - 1) for i in range(n)]
 
 

@@ -3,17 +3,18 @@ closed form exists, otherwise given by the user; then checked (Theorem 2, Eqn 14
 """
 
 import math
-import signal
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 import sympy as sp
 
+from . import budget as budgets
+from . import numeric
+from .budget import StageTimeout
 from .errors import SceneError
 from .kinematics import Q_O, arm_frames, rot
 from .scene import S
 
-SOLVE_SECONDS = 20
+SOLVE_SECONDS = 20  # one sympy.solve call (within the budget): then the next method is tried
 
 
 @dataclass
@@ -24,36 +25,18 @@ class Path:
     reach: list[tuple[sp.Expr, str, str]]  # (expr, kind, where): domain conditions from sqrt/asin/acos/log
 
 
-class _Timeout(Exception):
-    pass
-
-
-@contextmanager
-def _time_limit(seconds):
-    def handler(signum, frame):
-        raise _Timeout()
-    old = signal.signal(signal.SIGALRM, handler)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
-
-
 def defaults(scene):
     return {scene.symbols[p.name]: p.default for p in scene.params}
 
 
 def _num(e, subs):
-    try:
-        v = complex(sp.N(e.subs(subs), 17))
-    except (TypeError, ValueError, ZeroDivisionError):
+    v = numeric.value(e, subs)  # bounded precision (numeric.py), never SymPy's arbitrary precision
+    if not (math.isfinite(v.real) and math.isfinite(v.imag)):
         return math.nan
     return v.real if abs(v.imag) < 1e-9 * max(1.0, abs(v.real)) else math.nan
 
 
-def _ik_two_joints(scene, arm, point, target, qsyms):
+def _ik_two_joints(scene, arm, point, target, qsyms, bud):
     """Closed-form inverse kinematics of a two-joint planar chain reaching a point.
 
     Returns a list of candidate solutions {joint symbol: expr}. RR chains use the
@@ -84,14 +67,22 @@ def _ik_two_joints(scene, arm, point, target, qsyms):
     o, phi = arm_frames(arm, qsyms)
     p = o + rot(phi) * tip
     TX, TY = sp.symbols("target_x target_y", real=True)
-    with _time_limit(SOLVE_SECONDS):
+    with bud.running(f"solving arm {arm.name}'s inverse kinematics", seconds=SOLVE_SECONDS):
         res = sp.solve(list(p - sp.Matrix([TX, TY])), [qsyms[j1.name], qsyms[j2.name]], dict=True)
     return [{k: v.subs({TX: target[0], TY: target[1]}) for k, v in r.items()} for r in res]
 
 
-def solve(scene, kin):
+def given_key(scene):
+    """The scene key of the user's path expressions, for a stage that works on all of them: the one
+    given coordinate that is not a number, or "path.given" (all of them, or none: then the path)."""
+    keys = [f"path.given.{n}" for n, e in scene.given.items() if not e.is_number]
+    return keys[0] if len(keys) == 1 else ("path.given" if scene.given else "path")
+
+
+def solve(scene, kin, budget=None):
     """Build q(s): s itself, the user's expressions, then closed forms from the contacts."""
     f = scene.file
+    bud = budgets.ensure(budget, f)
     sym = {"x": Q_O[0], "y": Q_O[1], "theta": Q_O[2]}
     qsyms = {n: s for n, s in zip(scene.joint_names, kin.q_r)}
     sym.update(qsyms)
@@ -103,63 +94,80 @@ def solve(scene, kin):
         known[sym[name]] = e
         how[name] = "given"
     subs0 = defaults(scene)
-    s0 = float(sp.N(scene.s_range[0].subs(subs0)))
-    s1 = float(sp.N(scene.s_range[1].subs(subs0)))
+    bud.at("path.range", "deriving the path")
+    s0, s1 = (numeric.real(e, subs0, 15) for e in scene.s_range)
     if not (math.isfinite(s0) and math.isfinite(s1)) or s1 <= s0:
         raise SceneError(f, "path.range", f"expected start < end with the default parameters, got [{s0}, {s1}]")
-
-    # 1. the object's pose from the environment contacts
-    obj_unknown = [sym[c] for c in ("x", "y", "theta") if sym[c] not in known]
-    env_eqs = []
-    for c, ck in zip(scene.contacts, kin.contacts):
-        if "environment" in (c.point_body, c.edge_body):
-            env_eqs += [e.subs(known) for e in ck.position]
-    if obj_unknown:
-        env_eqs = [e for e in env_eqs if e.free_symbols & set(obj_unknown)]
-        if len(env_eqs) < len(obj_unknown):
-            raise SceneError(f, "path.given", "the environment contacts do not fix the object's "
-                             f"{', '.join(str(u) for u in obj_unknown)}: give them as expressions in s")
-        sols = _solve_eqs(f, env_eqs, obj_unknown, "the object's pose")
-        sol = _pick(f, sols, obj_unknown, scene.branches.get("object", {}), subs0, s0, "object")
-        for u in obj_unknown:
-            known[u] = sp.simplify(sol[u])
-            how[str(u)] = "solved from the environment contacts"
-
-    # 2. each arm by inverse kinematics at its contacts
+    with bud.running("solving the object's pose", given_key(scene)):
+        _object_pose(scene, kin, sym, known, how, subs0, s0, bud)
     for arm in scene.arms:
-        unknown = [qsyms[j.name] for j in arm.joints if qsyms[j.name] not in known]
-        if not unknown:
-            continue
-        mine = [(c, ck) for c, ck in zip(scene.contacts, kin.contacts) if arm.name in (c.point_body, c.edge_body)]
-        sols = None
-        fixed = [(c, ck) for c, ck in mine if c.mode == "fixed"]
-        if len(unknown) == 2 and len(arm.joints) == 2 and fixed:
-            c, ck = fixed[0]
-            target = sp.Matrix([e for e in
-                                _world_at(scene, c, known)])
-            try:
-                sols = _ik_two_joints(scene, arm, c.point, target, qsyms)
-            except _Timeout:
-                sols = None
-        if sols is None:
-            eqs = [e.subs(known) for c, ck in mine for e in ck.position]
-            eqs = [e for e in eqs if e.free_symbols & set(unknown)]
-            sols = _solve_eqs(f, eqs, unknown, f"arm {arm.name}'s joints")
-        sol = _pick(f, sols, unknown, scene.branches.get(arm.name, {}), subs0, s0, arm.name)
-        for u in unknown:
-            known[u] = sol[u]
-            how[str(u)] = f"inverse kinematics at contact {', '.join(c.name for c, _ in mine)}"
-
+        with bud.running(f"solving arm {arm.name}'s inverse kinematics", f"path.branch.{arm.name}"):
+            _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud)
     names = ["x", "y", "theta"] + list(scene.joint_names)
     q = []
     for n in names:
         if sym[n] not in known:
             raise SceneError(f, f"path.given.{n}", "not fixed by the contacts: give it as an expression in s")
+        bud.at(f"path.given.{n}" if n in scene.given else given_key(scene), "composing the path")
         e = known[sym[n]]
         # substitute remaining dependencies (e.g. robot solutions depend on the pose)
         for _ in range(3):
             e = e.subs(known)
         q.append(e)
+    return Path(q, names, how, _dedupe(_reach(names, q)))
+
+
+def _object_pose(scene, kin, sym, known, how, subs0, s0, bud):
+    """1. the object's pose from the environment contacts."""
+    f = scene.file
+    obj_unknown = [sym[c] for c in ("x", "y", "theta") if sym[c] not in known]
+    env_eqs = []
+    for c, ck in zip(scene.contacts, kin.contacts):
+        if "environment" in (c.point_body, c.edge_body):
+            env_eqs += [e.subs(known) for e in ck.position]
+    if not obj_unknown:
+        return
+    env_eqs = [e for e in env_eqs if e.free_symbols & set(obj_unknown)]
+    if len(env_eqs) < len(obj_unknown):
+        raise SceneError(f, "path.given", "the environment contacts do not fix the object's "
+                         f"{', '.join(str(u) for u in obj_unknown)}: give them as expressions in s")
+    sols = _solve_eqs(f, env_eqs, obj_unknown, "the object's pose", bud)
+    sol = _pick(f, sols, obj_unknown, scene.branches.get("object", {}), subs0, s0, "object")
+    bud.stage = "simplifying the object's pose"
+    for u in obj_unknown:
+        known[u] = sp.simplify(sol[u])
+        how[str(u)] = "solved from the environment contacts"
+
+
+def _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud):
+    """2. an arm's joints by inverse kinematics at its contacts."""
+    f = scene.file
+    unknown = [qsyms[j.name] for j in arm.joints if qsyms[j.name] not in known]
+    if not unknown:
+        return
+    mine = [(c, ck) for c, ck in zip(scene.contacts, kin.contacts) if arm.name in (c.point_body, c.edge_body)]
+    sols = None
+    fixed = [(c, ck) for c, ck in mine if c.mode == "fixed"]
+    if len(unknown) == 2 and len(arm.joints) == 2 and fixed:
+        c, ck = fixed[0]
+        target = sp.Matrix([e for e in
+                            _world_at(scene, c, known)])
+        try:
+            sols = _ik_two_joints(scene, arm, c.point, target, qsyms, bud)
+        except StageTimeout:
+            sols = None
+    if sols is None:
+        eqs = [e.subs(known) for c, ck in mine for e in ck.position]
+        eqs = [e for e in eqs if e.free_symbols & set(unknown)]
+        sols = _solve_eqs(f, eqs, unknown, f"arm {arm.name}'s joints", bud)
+    sol = _pick(f, sols, unknown, scene.branches.get(arm.name, {}), subs0, s0, arm.name)
+    for u in unknown:
+        known[u] = sol[u]
+        how[str(u)] = f"inverse kinematics at contact {', '.join(c.name for c, _ in mine)}"
+
+
+def _reach(names, q):
+    """Domain conditions of the closed forms: square roots, asin/acos, log."""
     reach = []
     for n, e in zip(names, q):
         for a in sorted(e.atoms(sp.sqrt, sp.asin, sp.acos, sp.log, sp.Pow), key=sp.default_sort_key):
@@ -170,7 +178,7 @@ def solve(scene, kin):
                 reach.append((a.args[0], "unit", n))
             elif isinstance(a, sp.log):
                 reach.append((a.args[0], "pos", n))
-    return Path(q, names, how, _dedupe(reach))
+    return reach
 
 
 def _dedupe(reach):
@@ -195,7 +203,7 @@ def _world_at(scene, c, known):
     return [e.subs(known) for e in w]
 
 
-def _solve_eqs(f, eqs, unknown, what):
+def _solve_eqs(f, eqs, unknown, what, bud):
     """Closed forms of the unknowns. With more equations than unknowns (a given
     coordinate over-constrains the contacts), solve square subsets: the path
     check then names the contact that the solution violates."""
@@ -203,18 +211,18 @@ def _solve_eqs(f, eqs, unknown, what):
     subsets = [eqs] + ([list(c) for c in itertools.combinations(eqs, len(unknown))]
                        if len(eqs) > len(unknown) else [])
     for sub in subsets:
-        sols = _solve_once(f, sub, unknown, what)
+        sols = _solve_once(f, sub, unknown, what, bud)
         if sols:
             return sols
     raise SceneError(f, "path.given", f"SymPy found no closed form for {what}: give "
                      f"{', '.join(map(str, unknown))} as expressions in s")
 
 
-def _solve_once(f, eqs, unknown, what):
+def _solve_once(f, eqs, unknown, what, bud):
     try:
-        with _time_limit(SOLVE_SECONDS):
+        with bud.running(f"solving {what}", seconds=SOLVE_SECONDS):
             sols = sp.solve(eqs, unknown, dict=True)
-    except _Timeout:
+    except StageTimeout:
         raise SceneError(f, "path.given", f"SymPy found no closed form for {what} within {SOLVE_SECONDS} s: "
                          f"give {', '.join(map(str, unknown))} as expressions in s") from None
     except (NotImplementedError, ValueError, TypeError):

@@ -19,7 +19,9 @@ from pathlib import Path
 
 import sympy as sp
 
+from . import budget as budgets
 from . import expr as expr_parser
+from . import numeric
 from .errors import SceneError
 
 S = sp.Symbol("s", real=True)
@@ -168,8 +170,9 @@ class Scene:
 class _Reader:
     """Typed access to the TOML data; every refusal names the file and the key."""
 
-    def __init__(self, file):
+    def __init__(self, file, budget=None):
         self.file = str(file)
+        self.budget = budget  # told of each key read (budget.at), so a stage out of time names it
 
     def fail(self, key, msg):
         raise SceneError(self.file, key, msg)
@@ -253,6 +256,8 @@ class _Reader:
         allowed = dict(names)
         if allow_s:
             allowed["s"] = S
+        if self.budget is not None:
+            self.budget.at(key)
         try:
             return expr_parser.parse(value, allowed)
         except expr_parser.ExprError as exc:
@@ -311,8 +316,9 @@ def _reserved_why(name, scene_name):
 
 # -- the file -------------------------------------------------------------------------
 
-def load(path):
-    """Read and validate a scene file. Raises SceneError on any mistake."""
+def load(path, budget=None):
+    """Read and validate a scene file under `budget` (budget.Budget or seconds; default
+    budget.DEFAULT_SECONDS). Raises SceneError on any mistake."""
     path = Path(path)
     try:
         st = os.stat(path)
@@ -343,12 +349,17 @@ def load(path):
         raise SceneError(path, "", "not a scene file: arrays or tables nested too deeply") from None
     except (ValueError, OverflowError) as exc:  # e.g. an integer beyond Python's digit limit
         raise SceneError(path, "", f"not valid TOML: {str(exc).splitlines()[0][:120]}") from None
-    return parse(data, path)
+    return parse(data, path, budget)
 
 
-def parse(data, path="<scene>"):
-    """Validate the TOML data of a scene, section by section."""
-    r = _Reader(path)
+def parse(data, path="<scene>", budget=None):
+    """Validate the TOML data of a scene, section by section (under `budget`, as load)."""
+    bud = budgets.ensure(budget, path)
+    with bud.running("reading the scene", ""):
+        return _parse(_Reader(path, bud), data, path)
+
+
+def _parse(r, data, path):
     r.known(data, "", {"scene", "parameters", "object", "environment", "arm", "contact", "path", "case"})
     name, title = _parse_scene_table(r, data)
     params, symbols = _parse_parameters(r, data, name)
@@ -699,10 +710,9 @@ def _classify_params(sc):
 
 
 def _value(r, e, subs, key, label):
-    try:
-        v = complex(sp.N(e.subs(subs), 17))
-    except (TypeError, ValueError, ZeroDivisionError, OverflowError):
-        v = complex(math.nan)
+    if r.budget is not None:
+        r.budget.at(key)
+    v = numeric.value(e, subs)  # bounded precision (numeric.py)
     if not (math.isfinite(v.real) and math.isfinite(v.imag)) or abs(v.imag) > 1e-12 * max(1.0, abs(v.real)):
         r.fail(key, f"{_short(e)} is not a finite real number with the {label}")
     return v.real
@@ -781,19 +791,16 @@ def _check_geometry(r, sc, subs, label, where):
         _value(r, e, subs, where(f"environment.gravity[{j}]"), label)
     for (body, en), ed in sc.edges.items():
         key = f"{body}.edges.{en}"
-        try:
-            n = [float(sp.N(c.subs(subs), 17)) for c in ed.normal]
-        except (TypeError, ValueError, ZeroDivisionError, OverflowError):
-            n = [math.nan]
+        n = [numeric.real(c, subs) for c in ed.normal]
         if not all(math.isfinite(v) for v in n):
             r.fail(where(key), f"the edge has zero length (or its normal is zero) with the {label}")
     for k, c in enumerate(sc.contacts):
         if c.mode != "fixed":
             continue
         ed = sc.edges[(c.edge_body, c.edge)]
-        p = [float(sp.N(e.subs(subs), 17)) for e in sc.points_of(c.edge_body)[c.at]]
-        a = [float(sp.N(e.subs(subs), 17)) for e in ed.a]
-        n = [float(sp.N(e.subs(subs), 17)) for e in ed.normal]
+        p = [numeric.real(e, subs) for e in sc.points_of(c.edge_body)[c.at]]
+        a = [numeric.real(e, subs) for e in ed.a]
+        n = [numeric.real(e, subs) for e in ed.normal]
         scale = 1.0 + max(abs(v) for v in p + a)
         off = (p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1]
         if abs(off) > 1e-9 * scale:
@@ -801,7 +808,7 @@ def _check_geometry(r, sc, subs, label, where):
                    f"{c.edge_body}.{c.edge} with the {label}: the point a fixed contact stays on must lie on "
                    "its edge")
         if ed.is_segment:
-            b = [float(sp.N(e.subs(subs), 17)) for e in ed.b]
+            b = [numeric.real(e, subs) for e in ed.b]
             d = [b[0] - a[0], b[1] - a[1]]
             t = ((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / (d[0] ** 2 + d[1] ** 2)
             if not (-1e-9 <= t <= 1 + 1e-9):
@@ -828,8 +835,8 @@ def _check_object_edges(r, sc):
     for (body, name), e in sc.edges.items():
         if body != "object":
             continue
-        ax, ay = (float(sp.N(c.subs(subs), 17)) for c in e.a)
-        nx, ny = (float(sp.N(c.subs(subs), 17)) for c in e.normal)
+        ax, ay = (numeric.real(c, subs) for c in e.a)
+        nx, ny = (numeric.real(c, subs) for c in e.normal)
         if nx * ax + ny * ay <= 0:
             r.fail(f"object.edges.{name}", "its outward normal (on the right of first -> second) points "
                    "towards the centre of mass: list its two points the other way round")
