@@ -14,19 +14,20 @@ How the time is enforced:
 - In the main thread a SIGALRM timer (setitimer, repeating every 0.25 s until
   the stage ends, so a handler's exception swallowed by library code is raised
   again) interrupts SymPy wherever it is.
-- In any other thread signals cannot be used: a trace function (sys.settrace,
-  this thread only) checks the deadline every 1024 Python calls, so SymPy is
-  interrupted there too. Where a tracer is already installed (a debugger,
-  coverage) it is left alone and the deadline is only checked between steps
-  (``at``), so a single SymPy call may then overrun.
+- In any other thread signals cannot be used: a watcher thread raises the same
+  exception in the deriving thread once the deadline has passed
+  (PyThreadState_SetAsyncExc, delivered at its next bytecode, again every
+  0.25 s), so SymPy is interrupted there too at no cost while it runs. Where
+  that call does not exist (not CPython) the deadline is only checked between
+  steps (``at``), so a single SymPy call may then overrun.
 
 A stage may also take a shorter limit of its own (``seconds``): its expiry is a
 StageTimeout the stage handles (e.g. a solver falling back to another method),
 never the budget's SceneError.
 """
 
+import ctypes
 import signal
-import sys
 import threading
 import time
 from contextlib import contextmanager
@@ -35,7 +36,10 @@ from .errors import SceneError
 
 DEFAULT_SECONDS = 30.0   # one scene, every stage, on the development machine (2 cores)
 _REPEAT = 0.25           # seconds between repeated alarms once a deadline has passed
-_TRACE_EVERY = 1024      # Python calls between two deadline checks in a thread
+_WATCH_EVERY = 0.1       # seconds between a watcher's looks at the deadline (nested stages move it)
+
+# CPython's PyThreadState_SetAsyncExc: an exception raised in another thread at its next bytecode
+_ASYNC = getattr(getattr(ctypes, "pythonapi", None), "PyThreadState_SetAsyncExc", None)
 
 
 class StageTimeout(Exception):
@@ -59,6 +63,7 @@ class Budget:
         self.stage, self.key = "", ""
         self._stack = []   # deadlines of the running stages, innermost last
         self._old = None   # the SIGALRM handler before the outermost stage
+        self._watcher = None  # in another thread: (its id, the stop event, the watcher thread)
 
     def left(self):
         return self.deadline - time.monotonic()
@@ -111,9 +116,13 @@ class Budget:
             if len(self._stack) == 1:
                 self._old = signal.signal(signal.SIGALRM, self._on_alarm)
             self._arm()
-        elif len(self._stack) == 1 and sys.gettrace() is None:
-            sys.settrace(self._tracer())
-            self._traced = True
+        elif len(self._stack) == 1 and _ASYNC is not None:
+            stop = threading.Event()
+            tid = threading.get_ident()
+            watcher = threading.Thread(target=self._watch, args=(tid, stop), daemon=True,
+                                       name="contactgen-budget")
+            self._watcher = (tid, stop, watcher)
+            watcher.start()
 
     def _pop(self):
         self._stack.pop()
@@ -123,9 +132,17 @@ class Budget:
             else:
                 signal.setitimer(signal.ITIMER_REAL, 0)
                 signal.signal(signal.SIGALRM, self._old if self._old is not None else signal.SIG_DFL)
-        elif not self._stack and getattr(self, "_traced", False):
-            sys.settrace(None)
-            self._traced = False
+        elif not self._stack and self._watcher is not None:
+            tid, stop, watcher = self._watcher
+            self._watcher = None
+            while True:  # stop the watcher, then drop an exception it raised that is not delivered yet
+                try:
+                    stop.set()
+                    watcher.join()
+                    _ASYNC(ctypes.c_ulong(tid), None)
+                    return
+                except _Expired:
+                    continue
 
     def _arm(self):
         signal.setitimer(signal.ITIMER_REAL, max(1e-3, self._stack[-1] - time.monotonic()), _REPEAT)
@@ -134,16 +151,18 @@ class Budget:
         if self._stack and time.monotonic() >= self._stack[-1]:
             raise _Expired()
 
-    def _tracer(self):
-        count = 0
-
-        def trace(frame, event, arg):
-            nonlocal count
-            count += 1
-            if count % _TRACE_EVERY == 0 and self._stack and time.monotonic() >= self._stack[-1]:
-                raise _Expired()
-            return None
-        return trace
+    def _watch(self, tid, stop):
+        """In a thread of its own: raise _Expired in thread `tid` once the innermost deadline passed."""
+        while not stop.is_set():
+            try:
+                left = self._stack[-1] - time.monotonic()
+            except IndexError:
+                return
+            if left > 0:
+                stop.wait(min(left, _WATCH_EVERY))
+                continue
+            _ASYNC(ctypes.c_ulong(tid), ctypes.py_object(_Expired))
+            stop.wait(_REPEAT)
 
 
 def ensure(budget, file=""):

@@ -68,7 +68,7 @@ def generate_scene(scene_file, out_root, single=False, bake=False, precisions=No
     d = generate.derive(sc, log=log, budget=bud)
     src = source_name(scene_file if source is None else source)
     t0 = time.perf_counter()
-    with bud.running("printing C (CSE of the kernels)", path.given_key(sc)):
+    with bud.running("printing C (CSE of the kernels)" + path.given_what(sc), path.given_key(sc)):
         files, mdl = emit.render_scene(d, Path(out_root), sc.name, single=True in (precisions or [single]),
                                        bake=bake, source=src)
         if not bake:

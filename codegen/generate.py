@@ -36,7 +36,7 @@ def derive(scene, log=None, budget=None):
     import time
     log = log or (lambda stage, seconds: None)
     bud = budgets.ensure(budget, scene.file)
-    key = path.given_key(scene)
+    key, what = path.given_key(scene), path.given_what(scene)
     t0 = time.perf_counter()
 
     def done(stage):
@@ -56,14 +56,14 @@ def derive(scene, log=None, budget=None):
     with bud.running("deriving the phase terms", "contact"):
         ph = phase.build(scene, kin, cone)
     done("phase terms u1, u2, u3")
-    with bud.running("differentiating the path", key):
+    with bud.running("differentiating the path" + what, key):
         dq, ddq = _derivatives(scene, pth, bud)
     done("derivatives q', q''")
     d = Derivation(scene, kin, pth, cone, ph, dq, ddq, {}, {})
-    with bud.running("checking the path at sample points", key):
+    with bud.running("checking the path at sample points" + what, key):
         _check_path(d)
     done("checks (contacts, Theorem 2)")
-    with bud.running("looking for internal forces", key):
+    with bud.running("looking for internal forces" + what, key):
         _internal_forces(d)
     done("internal forces")
     return d
@@ -72,12 +72,11 @@ def derive(scene, log=None, budget=None):
 def _derivatives(scene, pth, bud):
     """q'(s) and q''(s), each coordinate's under its key. tan and cot differentiate into large
     cancelling terms near their poles (x'' of the paper's block at theta = pi/2): sin/cos first."""
-    pth.q = [e.replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a)).replace(sp.cot, lambda a: sp.cos(a) / sp.sin(a))
-             for e in pth.q]
     dq, ddq = [], []
-    for n, e in zip(pth.names, pth.q):
-        if n in scene.given:
-            bud.at(f"path.given.{n}")
+    for i, (n, e) in enumerate(zip(pth.names, pth.q)):
+        bud.at(f"path.given.{n}" if n in scene.given else path.given_key(scene))
+        pth.q[i] = e = e.replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a)).replace(
+            sp.cot, lambda a: sp.cos(a) / sp.sin(a))
         dq.append(sp.diff(e, S))
         ddq.append(sp.diff(dq[-1], S))
     return dq, ddq

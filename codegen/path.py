@@ -74,9 +74,16 @@ def _ik_two_joints(scene, arm, point, target, qsyms, bud):
 
 def given_key(scene):
     """The scene key of the user's path expressions, for a stage that works on all of them: the one
-    given coordinate that is not a number, or "path.given" (all of them, or none: then the path)."""
-    keys = [f"path.given.{n}" for n, e in scene.given.items() if not e.is_number]
-    return keys[0] if len(keys) == 1 else ("path.given" if scene.given else "path")
+    given coordinate that is not a number, or "path.given" (then the stage's name lists them; with
+    none given, "path")."""
+    keys = [n for n, e in scene.given.items() if not e.is_number]
+    return f"path.given.{keys[0]}" if len(keys) == 1 else ("path.given" if scene.given else "path")
+
+
+def given_what(scene):
+    """" (of x, y, theta)": the given coordinates a stage named by given_key's "path.given" works on."""
+    keys = [n for n, e in scene.given.items() if not e.is_number]
+    return f" (of path.given {', '.join(keys)})" if len(keys) > 1 else ""
 
 
 def solve(scene, kin, budget=None):
@@ -98,11 +105,15 @@ def solve(scene, kin, budget=None):
     s0, s1 = (numeric.real(e, subs0, 15) for e in scene.s_range)
     if not (math.isfinite(s0) and math.isfinite(s1)) or s1 <= s0:
         raise SceneError(f, "path.range", f"expected start < end with the default parameters, got [{s0}, {s1}]")
-    with bud.running("solving the object's pose", given_key(scene)):
-        _object_pose(scene, kin, sym, known, how, subs0, s0, bud)
-    for arm in scene.arms:
-        with bud.running(f"solving arm {arm.name}'s inverse kinematics", f"path.branch.{arm.name}"):
-            _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud)
+    try:
+        with bud.running("solving the object's pose", given_key(scene)):
+            _object_pose(scene, kin, sym, known, how, subs0, s0, bud)
+        for arm in scene.arms:
+            with bud.running(f"solving arm {arm.name}'s inverse kinematics", f"path.branch.{arm.name}"):
+                _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud)
+    except SceneError as exc:  # no real branch: blame a given coordinate that is no number there
+        _blame_given(scene, exc, subs0, s0)
+        raise
     names = ["x", "y", "theta"] + list(scene.joint_names)
     q = []
     for n in names:
@@ -115,6 +126,19 @@ def solve(scene, kin, budget=None):
             e = e.subs(known)
         q.append(e)
     return Path(q, names, how, _dedupe(_reach(names, q)))
+
+
+def _blame_given(scene, exc, subs0, s0):
+    """Raise instead of exc (no real branch at the start) an error naming the given coordinate that
+    is not a finite real number there (e.g. an exp that overflows a double), if there is one."""
+    if not exc.key.startswith("path.branch.") or "no real solution" not in exc.message:
+        return
+    at = dict(subs0)
+    at[S] = s0
+    for n, e in scene.given.items():
+        if not math.isfinite(numeric.real(e, at)):
+            raise SceneError(scene.file, f"path.given.{n}", f"not a finite real number at the start of the "
+                             f"range (s = {s0:g}) with the default parameters (in double precision)") from None
 
 
 def _object_pose(scene, kin, sym, known, how, subs0, s0, bud):
