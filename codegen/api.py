@@ -571,17 +571,22 @@ def _generator_digest():
     return _digest([__version__] + [x for f in files for x in (f.name, f.read_bytes())])
 
 
-def generate(scene_file, out_root, single=False):
+def generate(scene_file, out_root, single=False, budget=None):
     """Derive a scene and write its C into out_root/NAME/ (and, with single, its float
-    build into out_root/NAME_f32/); returns the directory of the precision asked for. Scene errors raise codegen's SceneError."""
+    build into out_root/NAME_f32/); returns the directory of the precision asked for. Scene errors raise codegen's SceneError.
+    `budget`: seconds for every stage together (default budget.DEFAULT_SECONDS, 30)."""
+    from . import budget as budgets
     from . import emit
     from . import generate as gen
+    from . import path as pth
     from . import scene as scn
-    sc = scn.load(scene_file)
-    d = gen.derive(sc)
+    bud = budgets.ensure(budget, scene_file)
+    sc = scn.load(scene_file, bud)
+    d = gen.derive(sc, budget=bud)
     prefix = sc.name + ("_f32" if single else "")
     outdir = Path(out_root) / prefix
-    files, _ = emit.render_scene(d, Path(out_root), sc.name, single=single, source=Path(scene_file).name)
+    with bud.running("printing C (CSE of the kernels)" + pth.given_what(sc), pth.given_key(sc)):
+        files, _ = emit.render_scene(d, Path(out_root), sc.name, single=single, source=Path(scene_file).name)
     for path, text in files.items():
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         Path(path).write_text(text)

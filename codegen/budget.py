@@ -13,7 +13,9 @@ How the time is enforced:
 
 - In the main thread a SIGALRM timer (setitimer, repeating every 0.25 s until
   the stage ends, so a handler's exception swallowed by library code is raised
-  again) interrupts SymPy wherever it is.
+  again) interrupts SymPy wherever it is. The caller's SIGALRM handler and
+  timer are put back when the outermost stage ends (an alarm of the caller's
+  that fell due during a stage fires then).
 - In any other thread signals cannot be used: a watcher thread raises the same
   exception in the deriving thread once the deadline has passed
   (PyThreadState_SetAsyncExc, delivered at its next bytecode, again every
@@ -113,8 +115,9 @@ class Budget:
     def _push(self, limit):
         self._stack.append(limit)
         if threading.current_thread() is threading.main_thread():
-            if len(self._stack) == 1:
+            if len(self._stack) == 1:  # the caller's handler and timer, given back by _pop
                 self._old = signal.signal(signal.SIGALRM, self._on_alarm)
+                self._old_timer = (signal.getitimer(signal.ITIMER_REAL), time.monotonic())
             self._arm()
         elif len(self._stack) == 1 and _ASYNC is not None:
             stop = threading.Event()
@@ -132,6 +135,9 @@ class Budget:
             else:
                 signal.setitimer(signal.ITIMER_REAL, 0)
                 signal.signal(signal.SIGALRM, self._old if self._old is not None else signal.SIG_DFL)
+                (delay, interval), t0 = self._old_timer
+                if delay > 0:  # due during the stage: at once now
+                    signal.setitimer(signal.ITIMER_REAL, max(1e-3, delay - (time.monotonic() - t0)), interval)
         elif not self._stack and self._watcher is not None:
             tid, stop, watcher = self._watcher
             self._watcher = None

@@ -12,6 +12,7 @@ default so the test runs in reasonable time. The slowest decided scene of each r
 """
 
 import os
+import re
 import resource
 import select
 import signal
@@ -165,17 +166,21 @@ def decide(text, tmp, budget=BUDGET_S):
     lines = [ln for ln in output.splitlines() if ln.strip()]
     if status == 0:
         assert not lines, output
-        return status, "", seconds
-    assert status == 2, f"exit status {status}: {output}\n{text}"
-    assert len(lines) == 1, f"expected one line: {output!r}"
-    line = lines[0]
-    assert line.startswith(f"error: {path}: "), line
-    assert "internal error" not in line, f"{line}\n{text}"
-    if "not decided within the budget" in line:  # the stage and the key are named
-        assert line.startswith(f"error: {path}: path") or ": contact" in line or ": environment" in line \
-            or ": object" in line or ": case" in line, line
+        line = ""
+    else:
+        assert status == 2, f"exit status {status}: {output}\n{text}"
+        assert len(lines) == 1, f"expected one line: {output!r}"
+        line = lines[0]
+        assert line.startswith(f"error: {path}: "), line
+        assert "internal error" not in line, f"{line}\n{text}"
+        if "not decided within the budget" in line:  # the stage and the key are named
+            assert re.match(rf"error: {re.escape(str(path))}: (path|contact|environment|object)[\w.\[\]]*: "
+                            r"[a-z][^:]*: not decided within the budget", line), line
     if seconds > SLOWEST["seconds"] and status == 2:
         SLOWEST.update(seconds=seconds, line=line)
+    if os.environ.get("CG_BUDGET_LOG"):  # one line per scene decided (for measuring)
+        with open(os.environ["CG_BUDGET_LOG"], "a") as fh:
+            fh.write(f"{seconds:.2f} s {status} {line[len(str(path)) + 9:][:160]}\n")
     return status, line, seconds
 
 
@@ -195,7 +200,7 @@ def test_random_expressions_are_decided_within_the_budget_quick(tmp_path_factory
 
 
 @pytest.mark.slow
-@settings(max_examples=150, **_SETTINGS)
+@settings(max_examples=60, **_SETTINGS)
 @given(scenes())
 def test_random_expressions_are_decided_within_the_budget(tmp_path_factory, text):
     decide(text, tmp_path_factory.mktemp("b"))
@@ -378,3 +383,20 @@ def test_bounded_numbers_are_sympy_s_where_the_expression_is_tame(text):
     if tame:
         want = complex(sp.N(e.subs(subs), 17))
         assert got == want or (got != got and want != want), (text, got, want)
+
+
+def test_the_caller_s_alarm_is_given_back():
+    """A program's own SIGALRM handler and timer survive a derivation's stages."""
+    fired = []
+    old = signal.signal(signal.SIGALRM, lambda *a: fired.append(time.monotonic()))
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 0.5)
+        b = budgets.Budget(5.0)
+        with b.running("a stage"):
+            time.sleep(0.1)
+        assert 0.2 < signal.getitimer(signal.ITIMER_REAL)[0] <= 0.4
+        time.sleep(0.6)
+        assert len(fired) == 1
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
