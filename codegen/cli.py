@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from . import __version__
+from . import budget as budgets
 from .errors import SceneError, UnprintableError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -58,7 +59,6 @@ def generate_scene(scene_file, out_root, single=False, bake=False, precisions=No
     template model of the double rendering). `loaded`: the scene file's Scene when the
     caller has read it already. `budget` (a budget.Budget or seconds, default
     budget.DEFAULT_SECONDS) bounds every stage: reading, deriving, printing."""
-    from . import budget as budgets
     from . import emit, generate, path, report, scene
     log = log or (lambda stage, seconds: None)
     bud = budgets.ensure(budget, scene_file)
@@ -179,9 +179,6 @@ def _seconds(text):
 
 
 def cmd_generate(args):
-    from . import budget as budgets
-    if args.budget is None:
-        args.budget = budgets.DEFAULT_SECONDS
     precisions = [False, True] if args.both else None
     verbose = args.verbose and not args.quiet
     out = Path(args.out)
@@ -303,7 +300,7 @@ def parser():
     g.add_argument("--check", action="store_true", help="write nothing: fail if the files on disk differ")
     g.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     g.add_argument("-v", "--verbose", action="store_true", help="show each stage of the derivation with its time")
-    g.add_argument("--budget", type=_seconds, default=None, metavar="SECONDS",
+    g.add_argument("--budget", type=_seconds, default=budgets.DEFAULT_SECONDS, metavar="SECONDS",
                    help="wall time for each scene, every stage included: one that needs more is refused "
                    "(default: 30)")
     rt = sub.add_parser("runtime", help="copy the scene-independent runtime C (cc_*.c, cc_*.h) into a directory")
