@@ -28,6 +28,18 @@ from .errors import SceneError, UnprintableError
 
 ROOT = Path(__file__).resolve().parent.parent
 EXIT_ERROR, EXIT_INTERRUPTED, EXIT_STALE = 2, 130, 1
+_STARTED = None  # as a process (run()): when it started; the first scene's budget counts the start too
+
+
+def _process_age():
+    """Seconds since this process started (Linux /proc; 0 where unknown)."""
+    try:
+        with open("/proc/self/stat") as fh:
+            start = int(fh.read().rsplit(")", 1)[1].split()[19]) / os.sysconf("SC_CLK_TCK")
+        with open("/proc/uptime") as fh:
+            return max(0.0, float(fh.read().split()[0]) - start)
+    except (OSError, ValueError, IndexError):
+        return 0.0
 _SAFE_PATH = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]*(/[A-Za-z0-9_][A-Za-z0-9_.+-]*)*")
 
 
@@ -187,8 +199,8 @@ def cmd_generate(args):
     from . import scene
     names, loaded, spent = {}, {}, {}
     for sf in args.scenes:  # refuse two scenes that write the same directory before deriving either
-        t0 = time.monotonic()
-        sc = loaded[sf] = scene.load(sf, budgets.Budget(args.budget, sf))
+        t0 = _STARTED if _STARTED is not None and not loaded else time.monotonic()
+        sc = loaded[sf] = scene.load(sf, budgets.Budget(args.budget, sf, spent=time.monotonic() - t0))
         spent[sf] = time.monotonic() - t0  # reading counts against the scene's budget
         for suffix in ((["", "_f32"] if args.both or args.single else [""])):
             d = sc.name + suffix + ("_baked" if args.bake else "")
@@ -317,6 +329,8 @@ def run():
     A Ctrl-C that lands inside code run by exec() (SciPy's lazy imports do that) leaves
     CPython marked as killed by SIGINT even after main() has handled it, and the process
     would then end with -SIGINT instead of 130. Handled interrupts end with _exit(130)."""
+    global _STARTED
+    _STARTED = time.monotonic() - _process_age()
     default_hook = sys.unraisablehook
 
     def redeliver(u):  # a Ctrl-C that lands in a finalizer is "ignored" by CPython: deliver it again

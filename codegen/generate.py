@@ -56,7 +56,7 @@ def derive(scene, log=None, budget=None):
     with bud.running("deriving the phase terms", "contact"):
         ph = phase.build(scene, kin, cone)
     done("phase terms u1, u2, u3")
-    with bud.running("differentiating the path" + what, key):
+    with bud.running("differentiating the path", key):
         dq, ddq = _derivatives(scene, pth, bud)
     done("derivatives q', q''")
     d = Derivation(scene, kin, pth, cone, ph, dq, ddq, {}, {})
