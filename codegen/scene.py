@@ -319,6 +319,12 @@ def _reserved_why(name, scene_name):
 def load(path, budget=None):
     """Read and validate a scene file under `budget` (budget.Budget or seconds; default
     budget.DEFAULT_SECONDS). Raises SceneError on any mistake."""
+    return parse_bytes(read_bytes(path), path, budget)
+
+
+def read_bytes(path):
+    """The bytes of a scene file; SceneError naming the file when it is not a readable regular file
+    of at most MAX_FILE_BYTES."""
     path = Path(path)
     try:
         st = os.stat(path)
@@ -337,6 +343,12 @@ def load(path, budget=None):
         raise SceneError(path, "", f"cannot read the file: {exc.strerror}") from None
     if len(raw) > MAX_FILE_BYTES:
         raise SceneError(path, "", f"larger than {MAX_FILE_BYTES // 1024} KiB: not a scene file")
+    return raw
+
+
+def parse_bytes(raw, path="<scene>", budget=None):
+    """Validate a scene file's bytes (UTF-8 TOML); SceneError naming `path` and the key on any mistake
+    (under `budget`, as load)."""
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
