@@ -49,7 +49,7 @@ class StageTimeout(Exception):
 
 
 class _Expired(BaseException):
-    """Raised into the running code by the alarm or the tracer (BaseException: `except Exception` in a
+    """Raised into the running code by the alarm or the watcher (BaseException: `except Exception` in a
     library does not swallow it)."""
 
 

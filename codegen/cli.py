@@ -348,13 +348,15 @@ def run():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     except (ValueError, OSError):
         pass
-    if rc == EXIT_INTERRUPTED:
+    if rc == EXIT_INTERRUPTED or rc == EXIT_ERROR:
+        # a refused scene may leave huge SymPy expressions behind: freeing them at shutdown took
+        # seconds past the budget (nothing is left to write or remove: the output is written atomically)
         for f in (sys.stdout, sys.stderr):
             try:
                 f.flush()
             except (OSError, ValueError):
                 pass
-        os._exit(EXIT_INTERRUPTED)
+        os._exit(rc)
     return rc
 
 
