@@ -23,7 +23,6 @@ import time
 from pathlib import Path
 
 from . import __version__
-from . import budget as budgets
 from .errors import SceneError, UnprintableError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -71,6 +70,7 @@ def generate_scene(scene_file, out_root, single=False, bake=False, precisions=No
     template model of the double rendering). `loaded`: the scene file's Scene when the
     caller has read it already. `budget` (a budget.Budget or seconds, default
     budget.DEFAULT_SECONDS) bounds every stage: reading, deriving, printing."""
+    from . import budget as budgets
     from . import emit, generate, path, report, scene
     log = log or (lambda stage, seconds: None)
     bud = budgets.ensure(budget, scene_file)
@@ -191,6 +191,7 @@ def _seconds(text):
 
 
 def cmd_generate(args):
+    from . import budget as budgets
     precisions = [False, True] if args.both else None
     verbose = args.verbose and not args.quiet
     out = Path(args.out)
@@ -299,6 +300,7 @@ def cmd_simulate(argv):
 
 
 def parser():
+    from .budget import DEFAULT_SECONDS
     ap = argparse.ArgumentParser(prog="contactgen", description="Symbolic code generator for dynamic contact "
                                  "manipulation controllers: scene file -> SymPy -> allocation-free C.")
     ap.add_argument("--version", action="version", version=f"contactgen {__version__}")
@@ -312,7 +314,7 @@ def parser():
     g.add_argument("--check", action="store_true", help="write nothing: fail if the files on disk differ")
     g.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     g.add_argument("-v", "--verbose", action="store_true", help="show each stage of the derivation with its time")
-    g.add_argument("--budget", type=_seconds, default=budgets.DEFAULT_SECONDS, metavar="SECONDS",
+    g.add_argument("--budget", type=_seconds, default=DEFAULT_SECONDS, metavar="SECONDS",
                    help="wall time for each scene, every stage included: one that needs more is refused "
                    "(default: 30)")
     rt = sub.add_parser("runtime", help="copy the scene-independent runtime C (cc_*.c, cc_*.h) into a directory")
