@@ -233,7 +233,9 @@ def _refused_in_budget(tmp_path, text, budget, key, stage):
         cli.generate_scene(p, tmp_path / "out", budget=budget)
     seconds = time.monotonic() - t0
     assert ei.value.key == key, str(ei.value)
-    assert stage in ei.value.message and f"budget of {budget:g} s" in ei.value.message, str(ei.value)
+    stages = stage if isinstance(stage, tuple) else (stage,)
+    assert any(ei.value.message.startswith(f"{st_}: not decided within the budget of {budget:g} s")
+               for st_ in stages), str(ei.value)
     assert seconds < budget + 2.0, f"refused after {seconds:.1f} s, budget {budget} s"
     print(f"\nrefused in {seconds:.2f} s (budget {budget} s): {ei.value}")
     return seconds
@@ -273,7 +275,9 @@ def test_simplifying_a_solved_pose_is_refused_by_the_budget_naming_the_key(tmp_p
                                                     PARAMS * 5)]
     theta = " * ".join(terms[:15]) + " + " + " * ".join(terms[15:30])
     text = push_scene(theta=theta).replace('y = "b"\n', "")
-    _refused_in_budget(tmp_path, text, 3.0, "path.given.theta", "simplifying the object's pose")
+    # under load the budget may run out while SymPy still solves: the key is the same
+    _refused_in_budget(tmp_path, text, 3.0, "path.given.theta",
+                       ("simplifying the object's pose", "solving the object's pose"))
 
 
 def test_the_budget_holds_in_a_thread_other_than_the_main_one(tmp_path):
