@@ -702,21 +702,26 @@ def _generator_digest():
     return _digest([__version__] + [x for f in files for x in (f.name, f.read_bytes())])
 
 
-def generate(scene_file, out_root, single=False, force=False, loaded=None):
+def generate(scene_file, out_root, single=False, force=False, loaded=None, budget=None):
     """Derive a scene and write its C into out_root/NAME/ (and, with single, its float
     build into out_root/NAME_f32/); returns the directory of the precision asked for.
     `loaded`: the scene file's validated Scene when the caller has it. Scene errors raise
-    SceneError. Each directory is written as the command line writes it (codegen/output.py:
-    a manifest, swapped in at once); one that contactgen did not write, or whose files were
+    SceneError. `budget`: seconds for every stage together (default budget.DEFAULT_SECONDS,
+    30). Each directory is written as the command line writes it (codegen/output.py: a
+    manifest, swapped in at once); one that contactgen did not write, or whose files were
     changed, raises OutputError unless force."""
+    from . import budget as budgets
     from . import emit
     from . import generate as gen
+    from . import path as pth
     from . import scene as scn
-    sc = loaded if loaded is not None else scn.load(scene_file)
-    d = gen.derive(sc)
+    bud = budgets.ensure(budget, scene_file)
+    sc = loaded if loaded is not None else scn.load(scene_file, bud)
+    d = gen.derive(sc, budget=bud)
     prefix = sc.name + ("_f32" if single else "")
     outdir = Path(out_root) / prefix
-    files, _ = emit.render_scene(d, Path(out_root), sc.name, single=single, source=Path(scene_file).name)
+    with bud.running("printing C (CSE of the kernels)" + pth.given_what(sc), pth.given_key(sc)):
+        files, _ = emit.render_scene(d, Path(out_root), sc.name, single=single, source=Path(scene_file).name)
     by_dir = {}
     for path, text in files.items():
         by_dir.setdefault(Path(path).parent, {})[Path(path).name] = text

@@ -33,6 +33,18 @@ from .errors import SceneError, UnprintableError
 
 ROOT = Path(__file__).resolve().parent.parent
 EXIT_ERROR, EXIT_INTERRUPTED, EXIT_STALE = 2, 130, 1
+_STARTED = None  # as a process (run()): when it started; the first scene's budget counts the start too
+
+
+def _process_age():
+    """Seconds since this process started (Linux /proc; 0 where unknown)."""
+    try:
+        with open("/proc/self/stat") as fh:
+            start = int(fh.read().rsplit(")", 1)[1].split()[19]) / os.sysconf("SC_CLK_TCK")
+        with open("/proc/uptime") as fh:
+            return max(0.0, float(fh.read().split()[0]) - start)
+    except (OSError, ValueError, IndexError):
+        return 0.0
 _SAFE_PATH = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]*(/[A-Za-z0-9_][A-Za-z0-9_.+-]*)*")
 
 
@@ -57,24 +69,28 @@ def source_name(scene_file):
 
 
 def generate_scene(scene_file, out_root, single=False, bake=False, precisions=None, log=None, source=None,
-                   loaded=None):
+                   loaded=None, budget=None):
     """Derive one scene once and render it: its C text in out_root/NAME/ (double, with its
     report) and, for float (`single`, or True in `precisions`), out_root/NAME_f32/, which
     compiles that same text in float. Writes nothing; returns ({path: text}, derivation,
     template model of the double rendering). `loaded`: the scene file's Scene when the
-    caller has read it already."""
-    from . import emit, generate, report, scene
+    caller has read it already. `budget` (a budget.Budget or seconds, default
+    budget.DEFAULT_SECONDS) bounds every stage: reading, deriving, printing."""
+    from . import budget as budgets
+    from . import emit, generate, path, report, scene
     log = log or (lambda stage, seconds: None)
+    bud = budgets.ensure(budget, scene_file)
     t0 = time.perf_counter()
-    sc = loaded if loaded is not None else scene.load(scene_file)
+    sc = loaded if loaded is not None else scene.load(scene_file, bud)
     log("scene file", time.perf_counter() - t0)
-    d = generate.derive(sc, log=log)
+    d = generate.derive(sc, log=log, budget=bud)
     src = source_name(scene_file if source is None else source)
     t0 = time.perf_counter()
-    files, mdl = emit.render_scene(d, Path(out_root), sc.name, single=True in (precisions or [single]),
-                                   bake=bake, source=src)
-    if not bake:
-        files[Path(out_root) / sc.name / f"{sc.name}_report.md"] = report.render(d, mdl, src)
+    with bud.running("printing C (CSE of the kernels)" + path.given_what(sc), path.given_key(sc)):
+        files, mdl = emit.render_scene(d, Path(out_root), sc.name, single=True in (precisions or [single]),
+                                       bake=bake, source=src)
+        if not bake:
+            files[Path(out_root) / sc.name / f"{sc.name}_report.md"] = report.render(d, mdl, src)
     log("printing C", time.perf_counter() - t0)
     return files, d, mdl
 
@@ -100,16 +116,30 @@ def _check_out_dir(out):
         raise UsageError(f"{out}: cannot write there (permission denied)")
 
 
+def _seconds(text):
+    """--budget's value: a positive finite number of seconds."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not (v > 0 and v != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return v
+
+
 def cmd_generate(args):
+    from . import budget as budgets
     precisions = [False, True] if args.both else None
     verbose = args.verbose and not args.quiet
     out = Path(args.out)
     if not args.check:
         _check_out_dir(out)
     from . import scene
-    names, loaded = {}, {}
+    names, loaded, spent = {}, {}, {}
     for sf in args.scenes:  # refuse two scenes that write the same directory before deriving either
-        sc = loaded[sf] = scene.load(sf)
+        t0 = _STARTED if _STARTED is not None and not loaded else time.monotonic()
+        sc = loaded[sf] = scene.load(sf, budgets.Budget(args.budget, sf, spent=time.monotonic() - t0))
+        spent[sf] = time.monotonic() - t0  # reading counts against the scene's budget
         for suffix in ((["", "_f32"] if args.both or args.single else [""])):
             d = sc.name + suffix + ("_baked" if args.bake else "")
             if d in names:
@@ -126,7 +156,8 @@ def cmd_generate(args):
                 print(f"{sf}: {stage} ({seconds:.2f} s)", file=sys.stderr, flush=True)
         try:
             files, _, _ = generate_scene(sf, out, single=args.single, bake=args.bake, precisions=precisions,
-                                         log=log, loaded=loaded[sf])
+                                         log=log, loaded=loaded[sf],
+                                         budget=budgets.Budget(args.budget, sf, spent=spent[sf]))
         except (SceneError, KeyboardInterrupt):
             raise
         except UnprintableError as e:
@@ -202,6 +233,7 @@ def cmd_simulate(argv):
 
 
 def parser():
+    from .budget import DEFAULT_SECONDS
     ap = argparse.ArgumentParser(prog="contactgen", description="Symbolic code generator for dynamic contact "
                                  "manipulation controllers: scene file -> SymPy -> allocation-free C.")
     ap.add_argument("--version", action="version", version=f"contactgen {__version__}")
@@ -217,6 +249,9 @@ def parser():
                    "write it or its files were changed (its contents are removed)")
     g.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     g.add_argument("-v", "--verbose", action="store_true", help="show each stage of the derivation with its time")
+    g.add_argument("--budget", type=_seconds, default=DEFAULT_SECONDS, metavar="SECONDS",
+                   help="wall time for each scene, every stage included: one that needs more is refused "
+                   "(default: 30)")
     rt = sub.add_parser("runtime", help="copy the scene-independent runtime C (cc_*.c, cc_*.h) into a directory")
     rt.add_argument("-o", "--out", required=True, help="directory to copy into")
     rt.add_argument("--force", action="store_true", help="overwrite cc_* files even if contactgen did not write "
@@ -233,6 +268,8 @@ def run():
     A Ctrl-C that lands inside code run by exec() (SciPy's lazy imports do that) leaves
     CPython marked as killed by SIGINT even after main() has handled it, and the process
     would then end with -SIGINT instead of 130. Handled interrupts end with _exit(130)."""
+    global _STARTED
+    _STARTED = time.monotonic() - _process_age()
     default_hook = sys.unraisablehook
 
     def redeliver(u):  # a Ctrl-C that lands in a finalizer is "ignored" by CPython: deliver it again
@@ -250,13 +287,15 @@ def run():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     except (ValueError, OSError):
         pass
-    if rc == EXIT_INTERRUPTED:
+    if rc == EXIT_INTERRUPTED or rc == EXIT_ERROR:
+        # a refused scene may leave huge SymPy expressions behind: freeing them at shutdown took
+        # seconds past the budget (nothing is left to write or remove: the output is written atomically)
         for f in (sys.stdout, sys.stderr):
             try:
                 f.flush()
             except (OSError, ValueError):
                 pass
-        os._exit(EXIT_INTERRUPTED)
+        os._exit(rc)
     return rc
 
 
