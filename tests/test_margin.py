@@ -130,18 +130,19 @@ def test_an_interval_narrower_than_twice_the_margin_is_dropped(L):
 
 
 def test_bad_margins_are_refused_up_front(L):
-    """NaN, inf, negative margins and fractions outside [0, 0.5): CC_BAD_ARG
-    from cc_plan and cc_integrate before any bounds call (bad_bounds would
-    make any call CC_CB_ERROR)."""
+    """NaN, inf, negative margins and fractions outside [0, 0.5): CC_NONFINITE for the
+    non-finite ones and CC_BAD_ARG for the others, from cc_plan and cc_integrate before any
+    bounds call (bad_bounds would make any call CC_CB_ERROR)."""
     nan, inf = float("nan"), float("inf")
     bad = [dict(sdd_margin=nan), dict(sdd_margin=inf), dict(sdd_margin=-1e-12), dict(sdd_margin=-inf),
            dict(sdd_margin_frac=nan), dict(sdd_margin_frac=-1e-12), dict(sdd_margin_frac=0.5),
            dict(sdd_margin_frac=0.7), dict(sdd_margin_frac=inf)]
     for kw in bad:
         cfg = L.config(-2, 3, 0.01, **kw)
-        assert L.plan(cfg, L.lib.bad_bounds, L.ffi.NULL, 0.0, 0.0, 1.0, 0.0)[0] == CC_STATUS["BAD_ARG"], kw
+        want = CC_STATUS["BAD_ARG"] if all(math.isfinite(v) for v in kw.values()) else CC_STATUS["NONFINITE"]
+        assert L.plan(cfg, L.lib.bad_bounds, L.ffi.NULL, 0.0, 0.0, 1.0, 0.0)[0] == want, kw
         st, _, _ = L.integrate(cfg, L.lib.bad_bounds, L.ffi.NULL, 1, POLICY_MAX, 0.0, 0.0, 1.0)
-        assert st == CC_STATUS["BAD_ARG"], kw
+        assert st == want, kw
     for kw in (dict(sdd_margin=0.0), dict(sdd_margin=-0.0), dict(sdd_margin_frac=0.5 - 2.0 ** -53),
                dict(sdd_margin=1e300)):
         cfg = L.config(-2, 3, 0.01, **kw)    # accepted: the callback is called (and refused)

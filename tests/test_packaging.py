@@ -275,10 +275,10 @@ def test_make_demo_derives_only_a_stale_scene(tmp_path):
     assert " generate " not in out and "pip install" not in out, f"make demo would derive or install:\n{out}"
     assert "paper_plan" in out
     os.utime(d / "scenes" / "paper_pr.toml", (t + 10, t + 10))  # the scene changed
-    assert "contactgen generate scenes/paper_pr.toml" in dry()
+    assert "contactgen generate --force scenes/paper_pr.toml" in dry()
     os.utime(d / "scenes" / "paper_pr.toml", (t - 10, t - 10))
     os.utime(d / "templates" / "scene.c.j2", (t + 10, t + 10))  # the generator changed
-    assert "contactgen generate scenes/paper_pr.toml" in dry()
+    assert "contactgen generate --force scenes/paper_pr.toml" in dry()
 
 
 def test_make_demo_does_not_derive_in_a_fresh_clone(tmp_path):
@@ -299,7 +299,7 @@ def test_make_demo_does_not_derive_in_a_fresh_clone(tmp_path):
     t = (c / "generated" / "paper_pr" / "paper_pr.c").stat().st_mtime + 5  # newer, whatever the clock's tick
     os.utime(c / "scenes" / "paper_pr.toml", (t, t))
     r = subprocess.run(target, cwd=c, capture_output=True, text=True)
-    assert r.returncode == 0 and "WOULD-DERIVE -m contactgen generate scenes/paper_pr.toml" in r.stdout, \
+    assert r.returncode == 0 and "WOULD-DERIVE -m contactgen generate --force scenes/paper_pr.toml" in r.stdout, \
         r.stdout + r.stderr
 
 
