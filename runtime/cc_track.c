@@ -257,7 +257,6 @@ int cc_track_tick(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_tr
     for (i = 0; st == CC_OK && i < ts->nq_r; ++i)
         if (!fin(o->qr[i]) || !fin(o->dqr[i]) || !fin(o->ddqr[i])) st = CC_CB_ERROR;
     if (st != CC_OK) return stop_clock(ts, now, o, st);
-    for (i = ts->nq_r; i < CC_TRACK_MAX_NQ; ++i) { o->qr[i] = CC_R(0.0); o->dqr[i] = CC_R(0.0); o->ddqr[i] = CC_R(0.0); }
     o->flags = flags;
 
     if (!ts->started || dtm > CC_R(0.0)) ts->t_meas = m->t;

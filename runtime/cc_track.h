@@ -105,6 +105,7 @@ typedef struct {
     int bounds_status;     /* the bounds callback's status                     */
     cc_real bounds_excess; /* distance of sdd outside the admissible set (0
                               inside; +inf where the set is empty)            */
+    /* the command: entries 0..nq_r-1 (a tick writes no others, the hold all) */
     cc_real qr[CC_TRACK_MAX_NQ], dqr[CC_TRACK_MAX_NQ], ddqr[CC_TRACK_MAX_NQ];
 } cc_track_out;
 
