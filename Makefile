@@ -77,6 +77,7 @@ bench: venv
 	$(PY) bench/bench_integrator.py
 	$(PY) bench/bench_api.py
 	$(PY) bench/bench_sim.py
+	$(PY) bench/bench_track.py
 
 # Cortex-M4F (and M33) builds under QEMU: docs/embedded.md
 cross:

@@ -59,6 +59,18 @@ static void ticks_start(void) { }
 
 static cc_knot traj[BT_KNOTS], work[BT_WORK];
 
+/* one name per loop, for callgrind's --toggle-collect */
+__attribute__((noinline)) int bt_tick_scene(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o);
+__attribute__((noinline)) int bt_tick_scene(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o)
+{
+    return cc_track_tick(ts, m, now, o);
+}
+__attribute__((noinline)) int bt_tick_toy(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o);
+__attribute__((noinline)) int bt_tick_toy(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o)
+{
+    return cc_track_tick(ts, m, now, o);
+}
+
 /* trivial callbacks: the controller's own cost */
 static int toy_bounds(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n)
 {
@@ -124,7 +136,7 @@ int main(void)
         m.sd = (cc_real)0.0; m.has_sd = 0;
         m.t = (cc_real)i * (cc_real)1e-3;
         t0 = ticks();
-        st = cc_track_tick(&ts, &m, now, &o);
+        st = bt_tick_scene(&ts, &m, now, &o);
         t1 = ticks();
         if (st != 0) ++bad;
         hist[i] = o.s;
@@ -144,7 +156,7 @@ int main(void)
             m.s = hist[j] + (cc_real)1e-3 * noise(&seed);
             m.t = (cc_real)j * (cc_real)1e-3;
             t0 = ticks();
-            if (cc_track_tick(&ts, &m, now, &o) != 0) ++bad;
+            if (bt_tick_toy(&ts, &m, now, &o) != 0) ++bad;
             t1 = ticks();
             so += t1 - t0;
         }
