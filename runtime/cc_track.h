@@ -52,8 +52,8 @@ typedef struct {
     cc_real rate_slew;     /* > 0: |d rate / dt| at most this (1/s; default 20)*/
     cc_real speed_floor;   /* >= 0: no lead where |s_dot_plan| < this (0.05)   */
     cc_real alpha, beta;   /* alpha-beta filter gains: 0 < alpha <= 1,
-                              0 <= beta < 4 - 2 alpha (defaults 0.1, 0.005:
-                              about 25 ms to settle at 1 kHz)                 */
+                              0 <= beta < 4 - 2 alpha (defaults 0.1, 0.005,
+                              Benedict-Bordner for a 1 kHz sensor)            */
     cc_real gamma;         /* in [0, 1]: weight of a measured s_dot (has_sd)   */
     cc_real latency;       /* >= 0: known delay added to now - t_meas (s; 0)   */
     cc_real latency_max;   /* > 0: oldest accepted measurement, now - t_meas +
