@@ -2,12 +2,13 @@
  * cc_track.c - the tracking controller of cc_track.h (docs/tracking.md).
  *
  * Per tick: an alpha-beta filter on the measured s (input: the last commanded
- * s''), a prediction across now - t_meas + latency, the plan clock advanced at
- * the last tick's rate, the rate law rate = clip(1 + e / T, rate_min,
- * rate_max) with e = (s_hat - s_plan(tau)) / s_dot_plan(tau) and a slew limit,
- * the command (s_plan, s_dot_plan rate, s''_plan rate^2 + s_dot_plan
- * d rate/dt) through the controls callback, and one bounds call at the
- * commanded (s, s_dot).
+ * s''), a prediction across now - t_meas + latency, the plan clock advanced
+ * with the rate and its change chosen at the last tick, the rate law (the
+ * change of the rate towards clip(1 + e / T, rate_min, rate_max), e = (s_hat
+ * - s_plan(tau)) / s_dot_plan(tau), within a slew limit), the command
+ * (s_plan, s_dot_plan rate, s''_plan rate^2 + s_dot_plan d rate/dt), one
+ * bounds call at the commanded (s, s_dot), with s'' clipped into the
+ * admissible set through d rate/dt (cfg.clip), and the controls callback.
  */
 #include <math.h>
 #include <stddef.h>
@@ -39,6 +40,7 @@ int cc_track_config_default(cc_track_config *cfg, cc_real period)
     cfg->latency_max = CC_R(0.1);
     cfg->track_tol = CC_R(0.05);
     cfg->bounds_tol = CC_R(0.0);
+    cfg->clip = 1;
     return st;
 }
 
@@ -59,7 +61,7 @@ int cc_track_config_check(const cc_track_config *c)
         !(c->beta < CC_R(4.0) - CC_R(2.0) * c->alpha) || c->gamma < CC_R(0.0) || c->gamma > CC_R(1.0))
         return CC_BAD_ARG;
     if (c->latency < CC_R(0.0) || !(c->latency_max > c->latency) || !(c->track_tol > CC_R(0.0)) ||
-        c->bounds_tol < CC_R(0.0))
+        c->bounds_tol < CC_R(0.0) || (c->clip != 0 && c->clip != 1))
         return CC_BAD_ARG;
     return CC_OK;
 }
@@ -93,7 +95,7 @@ int cc_track_init(cc_track_state *ts, const cc_track_config *cfg,
     ts->plan = plan; ts->n = n;
     ts->bf = bf; ts->bctx = bctx; ts->cf = cf; ts->cctx = cctx; ts->nq_r = nq_r;
     ts->started = 0; ts->ticks = 0;
-    ts->tau = plan[0].t; ts->rate = CC_R(1.0);
+    ts->tau = plan[0].t; ts->rate = CC_R(1.0); ts->rdot = CC_R(0.0);
     ts->now = CC_R(0.0); ts->t_meas = CC_R(0.0);
     ts->x = plan[0].s; ts->v = plan[0].sd;
     ts->a_cmd = CC_R(0.0); ts->s_cmd = plan[0].s;
@@ -126,7 +128,7 @@ static void hold_out(const cc_track_state *ts, cc_track_out *o, int flags)
 /* the clock has stopped (bad measurement, failed controls): hold from now on */
 static int stop_clock(cc_track_state *ts, cc_real now, cc_track_out *o, int st)
 {
-    if (ts->started) { ts->now = now; ts->rate = CC_R(0.0); ts->a_cmd = CC_R(0.0); }
+    if (ts->started) { ts->now = now; ts->rate = CC_R(0.0); ts->rdot = CC_R(0.0); ts->a_cmd = CC_R(0.0); }
     hold_out(ts, o, 0);
     return st;
 }
@@ -169,10 +171,17 @@ static int filter(const cc_track_state *ts, const cc_track_meas *m, cc_real dtm,
     return 0;
 }
 
-/* one bounds call at the commanded (s, sd): flags, status and excess of sdd */
-static int bounds_check(const cc_track_state *ts, cc_track_out *o)
+/* one bounds call at the commanded (s, sd): flags, status and excess of sdd;
+ * with cfg.clip and authority (|sd_p| >= speed_floor) an sdd outside the set
+ * becomes its nearest admissible value u, and *rdot the rate change that
+ * gives it, sdd_p rate^2 + sd_p rdot = u, where that slows the clock (rdot
+ * decreases): speeding it up to meet a lower bound (a braking arc at its
+ * limit) would take the state above the plan's braking curve, outside the
+ * controllable set, so that is only reported (CC_TRACK_BOUNDS) */
+static int bounds_check(const cc_track_state *ts, const cc_knot *k, cc_real rate, cc_real *rdot,
+                        cc_track_out *o)
 {
-    cc_real lohi[CC_MAX_INTERVALS][2], ex = CC_R(0.0);
+    cc_real lohi[CC_MAX_INTERVALS][2], ex = CC_R(0.0), u = o->sdd;
     int n = 0, i, st = ts->bf(ts->bctx, o->s, o->sd, lohi, &n);
     o->bounds_status = st;
     o->bounds_excess = CC_R(0.0);
@@ -183,28 +192,37 @@ static int bounds_check(const cc_track_state *ts, cc_track_out *o)
         cc_real lo = lohi[i][0], hi = lohi[i][1], d;
         if (!(lo <= hi) || !fin(lo) || !fin(hi)) { o->bounds_status = CC_CB_ERROR; return CC_TRACK_BOUNDS_ERR; }
         d = o->sdd < lo ? lo - o->sdd : (o->sdd > hi ? o->sdd - hi : CC_R(0.0));
-        if (i == 0 || d < ex) ex = d;
+        if (i == 0 || d < ex) { ex = d; u = o->sdd < lo ? lo : (o->sdd > hi ? hi : o->sdd); }
+    }
+    if (ex > CC_R(0.0) && ts->cfg.clip && k != NULL && CC_FABS(k->sd) >= ts->cfg.speed_floor &&
+        k->sd != CC_R(0.0)) {
+        cc_real w = (u - k->sdd * rate * rate) / k->sd;
+        if (w < *rdot) {   /* only a slower clock: a faster one can leave the controllable set */
+            *rdot = w;
+            o->sdd = u;
+            o->bounds_excess = CC_R(0.0);
+            return CC_TRACK_CLIPPED;
+        }
     }
     o->bounds_excess = ex;
     return ex > ts->cfg.bounds_tol ? CC_TRACK_BOUNDS : 0;
 }
 
-/* the rate law at plan state k: *rate, *lead; returns CC_TRACK_RATE_SAT or 0 */
-static int rate_law(const cc_track_state *ts, const cc_knot *k, cc_real s_hat, cc_real dt,
-                    cc_real *rate, cc_real *lead)
+/* the rate law at plan state k and clock rate `rate`: the rate's change *rdot
+ * towards the target, *lead; returns CC_TRACK_RATE_SAT or 0 */
+static int rate_law(const cc_track_config *c, const cc_knot *k, cc_real s_hat, cc_real rate,
+                    cc_real *rdot, cc_real *lead)
 {
-    const cc_track_config *c = &ts->cfg;
-    cc_real e = CC_R(0.0), r, lo, hi;
+    cc_real e = CC_R(0.0), r, w;
     int flags = 0;
     if (CC_FABS(k->sd) >= c->speed_floor && k->sd != CC_R(0.0)) e = (s_hat - k->s) / k->sd;
     r = CC_R(1.0) + e / c->time_constant;
     if (r < c->rate_min) { r = c->rate_min; flags = CC_TRACK_RATE_SAT; }
     if (r > c->rate_max) { r = c->rate_max; flags = CC_TRACK_RATE_SAT; }
-    lo = ts->rate - c->rate_slew * dt;
-    hi = ts->rate + c->rate_slew * dt;
-    if (r < lo) { r = lo; flags = CC_TRACK_RATE_SAT; }
-    if (r > hi) { r = hi; flags = CC_TRACK_RATE_SAT; }
-    *rate = r;
+    w = (r - rate) / c->period;
+    if (w < -c->rate_slew) { w = -c->rate_slew; flags = CC_TRACK_RATE_SAT; }
+    if (w > c->rate_slew) { w = c->rate_slew; flags = CC_TRACK_RATE_SAT; }
+    *rdot = w;
     *lead = e;
     return flags;
 }
@@ -212,7 +230,7 @@ static int rate_law(const cc_track_state *ts, const cc_knot *k, cc_real s_hat, c
 int cc_track_tick(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o)
 {
     const cc_track_config *c;
-    cc_real dt, dtm, L, x, v, tau, rate = CC_R(0.0), lead = CC_R(0.0);
+    cc_real dt, dtm, L, x, v, tau, rate, rdot = CC_R(0.0), lead = CC_R(0.0);
     cc_knot k;
     int st, i, flags;
     if (ts == NULL || o == NULL) return CC_BAD_ARG;
@@ -235,23 +253,31 @@ int cc_track_tick(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_tr
     o->s_hat = x + v * L + CC_R(0.5) * ts->a_cmd * L * L;
     o->sd_hat = v + ts->a_cmd * L;
 
-    tau = ts->started ? ts->tau + ts->rate * dt : ts->tau;
+    rate = ts->rate;
+    tau = ts->tau;
+    if (ts->started) {   /* the clock ran with the rate and change chosen at the last tick */
+        rate = ts->rate + ts->rdot * dt;
+        if (rate < CC_R(0.0)) rate = CC_R(0.0);
+        if (rate > c->rate_max) rate = c->rate_max;
+        tau = ts->tau + CC_R(0.5) * (ts->rate + rate) * dt;
+    }
     if (tau >= ts->plan[ts->n - 1].t) {
         tau = ts->plan[ts->n - 1].t;
+        rate = CC_R(0.0);
         flags |= CC_TRACK_DONE;
         o->s = ts->plan[ts->n - 1].s; o->sd = ts->plan[ts->n - 1].sd; o->sdd = CC_R(0.0);
     } else {
         st = cc_eval(ts->plan, ts->n, tau, &k);
         if (st != CC_OK) return stop_clock(ts, now, o, st);
-        flags |= rate_law(ts, &k, o->s_hat, dt, &rate, &lead);
+        flags |= rate_law(c, &k, o->s_hat, rate, &rdot, &lead);
         o->s = k.s;
         o->sd = k.sd * rate;
-        o->sdd = k.sdd * rate * rate + k.sd * ((rate - ts->rate) / dt);
+        o->sdd = k.sdd * rate * rate + k.sd * rdot;
     }
     o->tau = tau; o->rate = rate; o->lead = lead;
     o->track_err = o->s_hat - o->s;
     if (CC_FABS(o->track_err) > c->track_tol) flags |= CC_TRACK_OFF_PLAN;
-    flags |= bounds_check(ts, o);
+    flags |= bounds_check(ts, (flags & CC_TRACK_DONE) ? NULL : &k, rate, &rdot, o);
 
     st = ts->cf(ts->cctx, o->s, o->sd, o->sdd, ts->nq_r, o->qr, o->dqr, o->ddqr);
     for (i = 0; st == CC_OK && i < ts->nq_r; ++i)
@@ -262,7 +288,7 @@ int cc_track_tick(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_tr
     if (!ts->started || dtm > CC_R(0.0)) ts->t_meas = m->t;
     ts->x = x; ts->v = v;
     ts->started = 1; ts->ticks++;
-    ts->now = now; ts->tau = tau; ts->rate = rate;
+    ts->now = now; ts->tau = tau; ts->rate = rate; ts->rdot = rdot;
     ts->a_cmd = o->sdd; ts->s_cmd = o->s;
     for (i = 0; i < ts->nq_r; ++i) ts->q_hold[i] = o->qr[i];
     return CC_OK;

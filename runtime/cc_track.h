@@ -41,15 +41,21 @@ extern "C" {
                                    rate_max (or by the slew limit)            */
 #define CC_TRACK_NO_MEAS    128 /* the measurement's timestamp equals the last
                                    one: no filter update, prediction only     */
+#define CC_TRACK_CLIPPED    256 /* (cfg.clip) the commanded s'' was outside the
+                                   admissible set and was clipped to its
+                                   nearest admissible value by the rate's
+                                   change                                     */
 
 typedef struct {
     cc_real period;        /* nominal command period (s), > 0                  */
     cc_real dt_max;        /* longest accepted time between ticks (s), >= period
                               (default 10 periods); longer: CC_BAD_ARG         */
     cc_real time_constant; /* T of the rate law (s), > 0 (default 0.05)        */
-    cc_real rate_min;      /* plan clock rate limits, 0 <= rate_min <= 1       */
-    cc_real rate_max;      /*   <= rate_max (defaults 0.5, 2)                  */
-    cc_real rate_slew;     /* > 0: |d rate / dt| at most this (1/s; default 20)*/
+    cc_real rate_min;      /* the rate law's target in [rate_min, rate_max],   */
+    cc_real rate_max;      /*   0 <= rate_min <= 1 <= rate_max (0.5, 2); the
+                              rate itself stays in [0, rate_max]            */
+    cc_real rate_slew;     /* > 0: the rate law's |d rate / dt| at most this
+                              (1/s; default 20; a clip may exceed it)       */
     cc_real speed_floor;   /* >= 0: no lead where |s_dot_plan| < this (0.05)   */
     cc_real alpha, beta;   /* alpha-beta filter gains: 0 < alpha <= 1,
                               0 <= beta < 4 - 2 alpha (defaults 0.1, 0.005,
@@ -62,6 +68,9 @@ typedef struct {
                               CC_TRACK_OFF_PLAN (default 0.05)                */
     cc_real bounds_tol;    /* >= 0: s'' outside the admissible set by more
                               than this sets CC_TRACK_BOUNDS (default 0)       */
+    int clip;              /* 1 (default): clip s'' into the admissible set
+                              through d rate/dt where |s_dot_plan| >=
+                              speed_floor; 0: report only                   */
 } cc_track_config;
 
 /* One measurement of the object's path coordinate. */
@@ -86,7 +95,8 @@ typedef struct {
     int started;           /* 0 until the first accepted tick                  */
     long ticks;            /* accepted ticks                                   */
     cc_real tau;           /* plan clock                                       */
-    cc_real rate;          /* d tau / dt of the last tick                      */
+    cc_real rate;          /* d tau / dt at the last tick                      */
+    cc_real rdot;          /* d rate / dt chosen at the last tick              */
     cc_real now;           /* time of the last accepted tick                   */
     cc_real t_meas;        /* timestamp of the filter state                    */
     cc_real x, v;          /* filtered s and s_dot at t_meas                   */

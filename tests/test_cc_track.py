@@ -90,11 +90,12 @@ def replay(sc, K, seq, cfg=None, mode="consistent"):
 
 
 @pytest.mark.parametrize("prec,tol", [("paper_pr", 1e-12), ("paper_pr_f32", 1e-5)])
-@pytest.mark.parametrize("scale,with_sd,seed", [(0.93, False, 1), (1.08, False, 2), (0.93, True, 3)])
-def test_matches_reference(request, sc64, fig3, prec, tol, scale, with_sd, seed):
+@pytest.mark.parametrize("scale,with_sd,seed,clip", [(0.93, False, 1, 1), (1.08, False, 2, 1), (0.93, True, 3, 1),
+                                                     (1.08, False, 2, 0)])
+def test_matches_reference(request, sc64, fig3, prec, tol, scale, with_sd, seed, clip):
     sc = request.getfixturevalue("sc32" if prec.endswith("f32") else "sc64")
     K = fig3.astype(sc.dtype)
-    rows = replay(sc, K, sequences(fig3, seed, scale, with_sd=with_sd))
+    rows = replay(sc, K, sequences(fig3, seed, scale, with_sd=with_sd), dict(clip=clip))
     seen = 0
     for i, (st, o, ro) in enumerate(rows):
         assert st == tr.OK, i
@@ -105,6 +106,7 @@ def test_matches_reference(request, sc64, fig3, prec, tol, scale, with_sd, seed)
     assert rows[-1][1]["flags"] & F["DONE"]
     # the sequences exercise the branches: no new measurement, the rate law's clip, the end
     assert seen & F["NO_MEAS"] and seen & F["RATE_SAT"] and seen & F["DONE"]
+    assert bool(seen & F["CLIPPED"]) == bool(clip) and seen & F["BOUNDS"]
 
 
 def test_matches_reference_fig4_retreat(sc64, fig4):
@@ -117,10 +119,10 @@ def test_matches_reference_fig4_retreat(sc64, fig4):
     assert any(o["sd"] < 0 for _, o, _ in rows) and rows[-1][1]["flags"] & F["DONE"]
 
 
-def run_world(sc, K, scale, closed, seed=7, latency=2e-3, noise=1e-3, P=1e-3):
+def run_world(sc, K, scale, closed, seed=7, latency=2e-3, noise=1e-3, P=1e-3, clip=1):
     """The C controller against the scaled world; returns (max |s_world - s_cmd| before the
     end, time of DONE or None, OR of the flags)."""
-    cfg = {} if closed else dict(rate_min=1.0, rate_max=1.0)
+    cfg = dict(clip=clip) if closed else dict(rate_min=1.0, rate_max=1.0, clip=0)
     ct = tr.CTrack(sc, K, sc.case(0).params, **cfg)
     assert ct.init_status == tr.OK
     rng = np.random.default_rng(seed)
@@ -137,14 +139,19 @@ def run_world(sc, K, scale, closed, seed=7, latency=2e-3, noise=1e-3, P=1e-3):
 
 
 BOUND = 0.01  # rad: the tracking error the closed loop keeps (measured 5.8 mrad at both scales)
+# and the open loop exceeds twice over (measured 27 and 25 mrad)
 
 
-@pytest.mark.parametrize("scale", [0.9, 1.1])
-def test_closed_loop_tracks_scaled_world(sc64, fig3, scale):
-    err, t_done, flags = run_world(sc64, fig3, scale, closed=True)
+@pytest.mark.parametrize("scale,clip", [(0.9, 1), (1.1, 1), (0.9, 0), (1.1, 0)])
+def test_closed_loop_tracks_scaled_world(sc64, fig3, scale, clip):
+    """With clip, the 1.1 world accelerates beyond the admissible s'' of the plan's
+    acceleration arcs: the clipped clock cannot keep up there (measured 14 mrad), so its bound
+    is twice the other cases' (still below the open loop's, test_open_loop_drifts)."""
+    err, t_done, flags = run_world(sc64, fig3, scale, closed=True, clip=clip)
     T_world = fig3[-1, 0] / math.sqrt(scale)   # when the world reaches the goal
     assert t_done is not None and abs(t_done - T_world) < 0.05 * T_world, (t_done, T_world)
-    assert err < BOUND, err
+    assert err < (2 * BOUND if clip and scale > 1 else BOUND), err
+    assert bool(flags & F["CLIPPED"]) == bool(clip)
     assert not flags & (F["OFF_PLAN"] | F["HOLD"] | F["BOUNDS_ERR"])
 
 
@@ -156,12 +163,14 @@ def test_open_loop_drifts(sc64, fig3, scale):
     assert err > 2 * BOUND, err
 
 
-def test_flags_bounds_and_off_plan(sc64, fig3):
+@pytest.mark.parametrize("clip", [0, 1])
+def test_flags_bounds_and_off_plan(sc64, fig3, clip):
     """A world 1.5 times faster: the clock runs at up to rate_max, the commanded s'' leaves the
-    admissible set (checked here against the scene's bounds), and the object leaves the plan."""
+    admissible set (checked here against the scene's bounds) or, with clip, is clipped into it,
+    and the object leaves the plan."""
     c = sc64.case(0)
-    ct = tr.CTrack(sc64, fig3, c.params, track_tol=0.01)
-    hits = {"BOUNDS": 0, "OFF_PLAN": 0}
+    ct = tr.CTrack(sc64, fig3, c.params, track_tol=0.01, clip=clip)
+    hits = {"BOUNDS": 0, "OFF_PLAN": 0, "CLIPPED": 0, "MVC": 0}
     for k in range(1500):
         t = k * 1e-3
         st, o = ct.tick(world_s(fig3, t, 2.25), t, t)
@@ -178,7 +187,8 @@ def test_flags_bounds_and_off_plan(sc64, fig3):
             hits[name] += bool(o["flags"] & F[name])
         if o["flags"] & F["DONE"]:
             break
-    assert hits["BOUNDS"] > 0 and hits["OFF_PLAN"] > 0, hits
+    assert hits["OFF_PLAN"] > 0 and hits["BOUNDS"] + hits["MVC"] > 0, hits
+    assert (hits["CLIPPED"] > 0) == bool(clip), hits
 
 
 def test_done_gives_goal_command(sc64, fig3):

@@ -12,7 +12,7 @@ import numpy as np
 
 from contactgen import api
 
-FLAGS = dict(DONE=1, BOUNDS=2, MVC=4, BOUNDS_ERR=8, OFF_PLAN=16, HOLD=32, RATE_SAT=64, NO_MEAS=128)
+FLAGS = dict(DONE=1, BOUNDS=2, MVC=4, BOUNDS_ERR=8, OFF_PLAN=16, HOLD=32, RATE_SAT=64, NO_MEAS=128, CLIPPED=256)
 OK, INFEASIBLE, NONFINITE, BAD_ARG, CB_ERROR = 0, 1, 3, 6, 11
 FIELDS = ("tau", "rate", "s", "sd", "sdd", "s_hat", "sd_hat", "lead", "track_err", "bounds_excess")
 
@@ -109,10 +109,11 @@ class RefTrack:
         self.sc, self.R, self.p, self.mode = sc, sc.dtype, p, sc.modes[mode]
         R = self.R
         self.K = np.asarray(K, dtype=R)
-        self.c = {k: R(v) for k, v in cfg.items()}
+        self.clip = int(cfg.get("clip", 1))
+        self.c = {k: R(v) for k, v in cfg.items() if k != "clip"}
         self.nq = sc.sizes["NQ_R"]
         self.started = False
-        self.tau, self.rate = self.K[0, 0], R(1.0)
+        self.tau, self.rate, self.rdot = self.K[0, 0], R(1.0), R(0.0)
         self.x, self.v, self.a, self.now, self.tm = self.K[0, 1], self.K[0, 2], R(0.0), R(0.0), R(0.0)
 
     def _scene_bounds(self, s, sd):
@@ -155,24 +156,34 @@ class RefTrack:
             v = v + c["gamma"] * (sd - v)
         return x, v, 0
 
-    def _rate(self, ks, ksd, s_hat, dt):
+    def _rate(self, ks, ksd, s_hat, rate):
+        """The change of the rate towards clip(1 + e / T, rate_min, rate_max), slew-limited."""
         c, R, flags = self.c, self.R, 0
         e = (s_hat - ks) / ksd if abs(ksd) >= c["speed_floor"] and ksd != 0 else R(0.0)
         r = R(1.0) + e / c["time_constant"]
-        for lim, below in ((c["rate_min"], True), (c["rate_max"], False),
-                           (self.rate - c["rate_slew"] * dt, True), (self.rate + c["rate_slew"] * dt, False)):
-            if (r < lim) if below else (r > lim):
-                r, flags = lim, FLAGS["RATE_SAT"]
-        return r, e, flags
+        if r < c["rate_min"] or r > c["rate_max"]:
+            r, flags = min(max(r, c["rate_min"]), c["rate_max"]), FLAGS["RATE_SAT"]
+        w = (r - rate) / c["period"]
+        if abs(w) > c["rate_slew"]:
+            w, flags = (c["rate_slew"] if w > 0 else -c["rate_slew"]), FLAGS["RATE_SAT"]
+        return w, e, flags
 
-    def _bounds_flags(self, o):
+    def _bounds_flags(self, o, k, rate, rdot):
+        """Excess, flags and the rate change after the check (and the clip) of o's s''."""
         st, ivs = self._scene_bounds(o["s"], o["sd"])
         if st == INFEASIBLE:
-            return np.inf, FLAGS["MVC"]
+            return np.inf, FLAGS["MVC"], None
         if st != OK:
-            return 0.0, FLAGS["BOUNDS_ERR"]
-        ex = min(lo - o["sdd"] if o["sdd"] < lo else (o["sdd"] - hi if o["sdd"] > hi else self.R(0.0)) for lo, hi in ivs)
-        return ex, (FLAGS["BOUNDS"] if ex > self.c["bounds_tol"] else 0)
+            return 0.0, FLAGS["BOUNDS_ERR"], None
+        sdd = o["sdd"]
+        dist = [(lo - sdd, lo) if sdd < lo else ((sdd - hi, hi) if sdd > hi else (self.R(0.0), sdd)) for lo, hi in ivs]
+        ex, u = min(dist, key=lambda d: d[0])  # the first of equal distances, as the C
+        if ex > 0 and self.clip and k is not None and abs(k[1]) >= self.c["speed_floor"] and k[1] != 0:
+            w = (u - k[2] * rate * rate) / k[1]
+            if w < rdot:  # only a slower clock
+                o["sdd"] = u
+                return self.R(0.0), FLAGS["CLIPPED"], w
+        return ex, (FLAGS["BOUNDS"] if ex > self.c["bounds_tol"] else 0), None
 
     def tick(self, s, t, now, sd=None):
         R, c = self.R, self.c
@@ -185,29 +196,32 @@ class RefTrack:
         x, v, flags = self._filter(s, sd, dtm)
         L = (now - t) + c["latency"]
         o = dict(s_hat=x + v * L + R(0.5) * self.a * L * L, sd_hat=v + self.a * L)
-        tau = self.tau + self.rate * dt if self.started else self.tau
-        rate, e = R(0.0), R(0.0)
+        rate, tau, rdot, e, k = self.rate, self.tau, R(0.0), R(0.0), None
+        if self.started:  # the clock ran with the rate and its change chosen at the last tick
+            rate = min(max(self.rate + self.rdot * dt, R(0.0)), c["rate_max"])
+            tau = self.tau + R(0.5) * (self.rate + rate) * dt
         if tau >= self.K[-1, 0]:
-            tau, flags = self.K[-1, 0], flags | FLAGS["DONE"]
+            tau, rate, flags = self.K[-1, 0], R(0.0), flags | FLAGS["DONE"]
             o.update(s=self.K[-1, 1], sd=self.K[-1, 2], sdd=R(0.0))
         else:
-            ks, ksd, ksdd = plan_eval(self.K, tau, R)
-            rate, e, f = self._rate(ks, ksd, o["s_hat"], dt)
+            k = plan_eval(self.K, tau, R)
+            rdot, e, f = self._rate(k[0], k[1], o["s_hat"], rate)
             flags |= f
-            o.update(s=ks, sd=ksd * rate, sdd=ksdd * rate * rate + ksd * ((rate - self.rate) / dt))
+            o.update(s=k[0], sd=k[1] * rate, sdd=k[2] * rate * rate + k[1] * rdot)
         o.update(tau=tau, rate=rate, lead=e, track_err=o["s_hat"] - o["s"])
         if abs(o["track_err"]) > c["track_tol"]:
             flags |= FLAGS["OFF_PLAN"]
-        o["bounds_excess"], f = self._bounds_flags(o)
+        o["bounds_excess"], f, w = self._bounds_flags(o, k, rate, rdot)
+        rdot = rdot if w is None else w
         o["q"], o["dq"], o["ddq"] = self._scene_controls(o["s"], o["sd"], o["sdd"])
         o["flags"] = flags | f
         if not self.started or dtm > 0:
             self.tm = t
-        self.started, self.x, self.v, self.now, self.tau, self.rate = True, x, v, now, tau, rate
+        self.started, self.x, self.v, self.now, self.tau, self.rate, self.rdot = True, x, v, now, tau, rate, rdot
         self.a = o["sdd"]
         return OK, o
 
 
 def default_config_fields():
     return ("period", "dt_max", "time_constant", "rate_min", "rate_max", "rate_slew", "speed_floor", "alpha",
-            "beta", "gamma", "latency", "latency_max", "track_tol", "bounds_tol")
+            "beta", "gamma", "latency", "latency_max", "track_tol", "bounds_tol")  # the reals (clip is an int)
