@@ -97,7 +97,7 @@ def value(e, subs=None, digits=17):
     """The complex value of e (a SymPy expression, subs: symbol -> number) at bounded cost: SymPy's
     N(e, digits) with its precision capped where every intermediate is moderate, else double precision.
     nan where e is not a number (a free symbol, an operation SymPy and double both refuse)."""
-    e = sp.sympify(e)
+    e = sp.sympify(e, strict=True)  # a SymPy expression or a number, never text
     v, tame = float_value(e, subs)
     if not tame:
         return v

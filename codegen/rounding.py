@@ -30,7 +30,7 @@ import sympy as sp
 def magnitude(e):
     """|e|~: e with the terms of every sum and the factors of every product by absolute
     value (positive integer powers likewise); any other function, quotient or root as |value|."""
-    e = sp.sympify(e)
+    e = sp.sympify(e, strict=True)  # a SymPy expression or a number, never text
     if e.is_Number:
         return sp.Abs(e)
     if e.is_Add:

@@ -36,9 +36,9 @@ def expectation(path):
     return [k.strip() for k in key.split(" or ")], words.strip()
 
 
-def run_forked(argv, cwd, limit=WALL_S):
-    """cli.main(argv) in a forked child with cwd and LIMIT_S of CPU time; returns (exit status or None
-    if it hung, output, wall seconds). A child killed for its CPU time returns -SIGXCPU."""
+def run_forked(argv, cwd, limit=WALL_S, cpu_s=LIMIT_S):
+    """cli.main(argv) in a forked child with cwd and cpu_s seconds of CPU time; returns (exit status or
+    None if it hung, output, wall seconds). A child killed for its CPU time returns -SIGXCPU."""
     r, w = os.pipe()
     t0 = time.monotonic()
     pid = os.fork()
@@ -46,7 +46,7 @@ def run_forked(argv, cwd, limit=WALL_S):
         rc = 99
         try:
             os.close(r)
-            resource.setrlimit(resource.RLIMIT_CPU, (LIMIT_S, LIMIT_S + 1))
+            resource.setrlimit(resource.RLIMIT_CPU, (cpu_s, cpu_s + 1))
             os.chdir(cwd)
             stream = os.fdopen(w, "w", buffering=1)
             sys.stdout = sys.stderr = stream

@@ -13,8 +13,6 @@ default so the test runs in reasonable time. The slowest decided scene of each r
 
 import os
 import re
-import resource
-import select
 import signal
 import subprocess
 import sys
@@ -30,6 +28,7 @@ from hypothesis import strategies as st
 from codegen import budget as budgets
 from codegen import cli, expr, generate, numeric, scene
 from codegen.errors import SceneError
+import test_bad_scenes as bad_scenes
 
 ROOT = Path(__file__).resolve().parent.parent
 BUDGET_S = 6.0        # the tests' budget (the default is budget.DEFAULT_SECONDS)
@@ -109,44 +108,8 @@ def scenes():
 # -- one generation in a child with bounded CPU time -----------------------------------------
 
 def run_forked(argv, cwd, cpu_s, limit=WALL_S):
-    """cli.main(argv) in a forked child (cwd, RLIMIT_CPU cpu_s); (exit status or None if hung, output,
-    wall seconds). As tests/test_bad_scenes.py's run_forked, with the CPU limit an argument."""
-    r, w = os.pipe()
-    t0 = time.monotonic()
-    pid = os.fork()
-    if pid == 0:  # the child: never returns into pytest
-        rc = 99
-        try:
-            os.close(r)
-            resource.setrlimit(resource.RLIMIT_CPU, (cpu_s, cpu_s + 1))
-            os.chdir(cwd)
-            stream = os.fdopen(w, "w", buffering=1)
-            sys.stdout = sys.stderr = stream
-            os.dup2(w, 1)
-            os.dup2(w, 2)
-            rc = cli.main(argv)
-            stream.flush()
-        except BaseException:  # noqa: BLE001 - anything escaping main is the failure we look for
-            rc = 98
-        finally:
-            os._exit(rc if isinstance(rc, int) else 97)
-    os.close(w)
-    out, status = b"", None
-    while status is None:
-        if time.monotonic() - t0 > limit:
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
-            os.close(r)
-            return None, out.decode(errors="replace"), time.monotonic() - t0
-        if select.select([r], [], [], 0.05)[0]:
-            out += os.read(r, 65536)
-        done, st_ = os.waitpid(pid, os.WNOHANG)
-        if done:
-            status = os.waitstatus_to_exitcode(st_)
-    while chunk := os.read(r, 65536):
-        out += chunk
-    os.close(r)
-    return status, out.decode(errors="replace"), time.monotonic() - t0
+    """tests/test_bad_scenes.py's run_forked with the CPU limit an argument."""
+    return bad_scenes.run_forked(argv, cwd, limit=limit, cpu_s=cpu_s)
 
 
 SLOWEST = {"seconds": 0.0, "line": ""}
