@@ -53,7 +53,7 @@
 #define TOL_ZERO 1e-6f       /* the coefficient of s_ddot is zero */
 #define TOL_FEAS 1e-5f       /* constraint slack */
 #define TOL_SING CC_CONE_TOL_SING /* det(G_c G_c^T) / prod(diag) (1e-6f) */
-#define TOL_PATH 1e-3f       /* Theorem 2 residual */
+#define TOL_PATH CC_CONE_TOL_PATH /* Theorem 2 residual, and rho (1e-3f) */
 #define TOL_PATH_ABS 1e-12f  /* Theorem 2 residual^2 that counts as zero */
 #define TOL_NULL 1e-10f      /* squared norm of a null-space column that counts as zero */
 #define TOL_SIGNS 1e-4f      /* a triple product's margin for the signs (100 TOL_CLASSIFY, 10 TOL_PARALLEL) */
@@ -71,7 +71,7 @@
 #define TOL_ZERO 1e-13
 #define TOL_FEAS 1e-10
 #define TOL_SING CC_CONE_TOL_SING /* 1e-12 */
-#define TOL_PATH 1e-07
+#define TOL_PATH CC_CONE_TOL_PATH /* 1e-7 */
 #define TOL_PATH_ABS 1e-24
 #define TOL_NULL 1e-20
 #define TOL_SIGNS 1e-9       /* a triple product's margin for the signs (1000 TOL_CLASSIFY, 10 TOL_PARALLEL) */

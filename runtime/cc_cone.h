@@ -87,6 +87,15 @@ extern "C" {
 #define CC_CONE_TOL_SING 1e-12
 #endif
 
+/* With a user-given path (check_path): rho (cc_cone_kin's ubar[2 nc], the bound on the relative
+ * error of the path's derivatives q_r', q_r'') at least this is SINGULAR, in cc_cone_check and in
+ * the path and the controls (cc_scene_path, cc_scene_controls): the derivatives cannot be trusted */
+#ifdef CC_CONE_SINGLE
+#define CC_CONE_TOL_PATH 1e-3f
+#else
+#define CC_CONE_TOL_PATH 1e-7
+#endif
+
 /* What Eqn 15 and 16 need at one s, as a scene computes it. */
 typedef struct {
     int nc;                   /* rows of G_c^T: 3..CC_CONE_MAX_NC */

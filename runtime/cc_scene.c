@@ -209,6 +209,28 @@ static int eval_path(const cc_scene_desc *d, const void *pp, cc_real s, cc_real 
     return cc_cone_unit_interval(scratch, d->ntau) ? OK : DOMAIN;
 }
 
+/* A user-given path (check_path; else OK): SINGULAR where rho, the kinematics kernel's first-order
+ * bound on the relative error of q_r', q_r'' from the closed forms' reach margins (codegen/rounding.py),
+ * reaches CC_CONE_TOL_PATH (cc_cone_check's test), else OK.  The kernel runs in w (its outputs only; its
+ * other tests are eval_path's, done before); the path and the controls only, not the bounds (kin_core
+ * reads rho from its own call of the kernel) */
+static int derivatives_trusted(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w)
+{
+    const int nk = 3 * d->nc + 9 + 3 * d->ngen + d->nslide; /* G_c^T, v, b, slip (kin_core's layout) */
+    cc_scene_kin k;
+    if (!d->check_path) {
+        return OK;
+    }
+    k.GcT = (cc_real (*)[3])w;
+    k.v = k.GcT + d->nc;
+    k.b = k.v + 3;
+    k.slip = &k.b[d->ngen][0];
+    k.gram = w + nk;
+    k.ubar = w + nk + CC_SCENE_NGRAM;
+    (void)d->kin(pp, s, &k); /* rho is written whatever the kernel's status (NaN: not below the tolerance) */
+    return k.ubar[2 * d->nc] < CC_CONE_TOL_PATH ? OK : SINGULAR;
+}
+
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' (w: 3 nq + the scratch) */
 static int robot_side(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *u1, cc_real *u2, cc_real *u3,
                       cc_real *w)
@@ -349,7 +371,8 @@ int cc_scene_path(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc
                   cc_real *ddq, cc_real *w)
 {
     int st = (!p || !q || !dq || !ddq) ? BAD_ARG : begin(d, p, s, pp, w);
-    return st != OK ? st : eval_path(d, pp, s, q, dq, ddq, w);
+    st = st != OK ? st : eval_path(d, pp, s, q, dq, ddq, w);
+    return st != OK ? st : derivatives_trusted(d, pp, s, w);
 }
 
 int cc_scene_phase(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real *u1, cc_real *u2,
@@ -435,5 +458,5 @@ int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s
         ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
         st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? OK : NONFINITE;
     }
-    return st;
+    return st != OK ? st : derivatives_trusted(d, pp, s, w); /* after q, q', q'' in w are read */
 }

@@ -15,7 +15,8 @@ walk goes from 1e-3 to 1e-9 of the limit (float: 1e-1 to 1e-7) and calls every f
 depends on s; every status must be OK, SINGULAR or DOMAIN, and every OK is compared with
 independent references: the bounds with the LP on the object's Newton-Euler equations
 (tests/reference.py, q(s) from an mpmath inverse kinematics), the path and the controls with
-that inverse kinematics at 50 digits.
+that inverse kinematics at 50 digits (to 1e-6, float 1e-3: NAME_path and NAME_controls say SINGULAR
+where rho reaches the tolerance, as the bounds do).
 """
 
 import math
@@ -186,17 +187,22 @@ def test_every_ok_bound_near_the_reach_limit_agrees_with_the_lp(scenes, precisio
     assert not bad, "\n".join(bad[:8])
 
 
-def test_every_ok_path_and_controls_near_the_reach_limit_agree_with_the_ik_at_50_digits(scenes):
-    """q_r, q_r', q_r'' and the controls against the mpmath inverse kinematics, to the accuracy the
-    conditioning allows: relative 1e-6 down to 1e-9 of the limit (measured, q_r'': 1.9e-13 at 1e-3,
-    1.6e-10 at 1e-6, 1.4e-8 at 1e-8, 1.8e-9 at 1e-9; 1.1e-6 at 1e-10, where this would fail). The
-    float build's path is not held to this: its q_r'' is off by 1e-5 relative at 1e-3 of the
-    limit, 3e-2 at 1e-6 (NAME_path and NAME_controls do not say SINGULAR for it)."""
-    lib = scenes["double"]
-    p, ik, lim, walk = _walk(lib, "double")
-    bad = []
+# |C - IK| / max(1, |IK|) of every OK q_r, q_r', q_r'' and control (measured, q_r'' in double: 1.9e-13
+# at 1e-3 of the limit, 2.1e-10 at 1e-6; float: 5e-7 at 1e-1, 3.1e-6 at 3e-2; before the path and the
+# controls said SINGULAR where rho reaches the tolerance, float gave OK with 7e-4 at 1e-4, 3e-2 at 1e-6,
+# 0.66 at 1e-7, where this fails)
+DERIV_TOL = {"double": 1e-6, "float": 1e-3}
+
+
+def _path_controls_errors(lib, precision, walk, ik, lim):
+    """Per path/controls call of the walk: (distance, function, status, the largest relative error
+    against the 50-digit inverse kinematics or None where the status is not OK)."""
+    out = []
     for d, fn, (st, *rest) in walk:
-        if fn not in ("path", "controls") or st != lib.OK:
+        if fn not in ("path", "controls"):
+            continue
+        if st != lib.OK:
+            out.append((d, fn, st, None))
             continue
         ref = ik.derivatives(mp.mpf(lim) - mp.mpf(d))
         if fn == "path":
@@ -206,13 +212,47 @@ def test_every_ok_path_and_controls_near_the_reach_limit_agree_with_the_ik_at_50
             qr, dqr, ddqr = rest  # s_dot = 1, s'' = 0.5: q_r' and q_r' 0.5 + q_r''
             got = [(qr[j], dqr[j], ddqr[j]) for j in range(2)]
             ref = [[r[0], r[1], r[1] * mp.mpf("0.5") + r[2]] for r in ref]
-        for j in range(2):
-            for k in range(3):
-                err = abs(got[j][k] - float(ref[j][k])) / max(1.0, abs(float(ref[j][k])))
-                if err > 1e-6:
-                    bad.append(f"{d:g} from the limit, {fn} joint {j} derivative {k}: {got[j][k]!r} "
-                               f"against {float(ref[j][k])!r} (relative {err:.1e})")
+        out.append((d, fn, st, max(abs(got[j][k] - float(ref[j][k])) / max(1.0, abs(float(ref[j][k])))
+                                   for j in range(2) for k in range(3))))
+    return out
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_every_ok_path_and_controls_near_the_reach_limit_agree_with_the_ik_at_50_digits(scenes, precision):
+    """NAME_path and NAME_controls near the limit: OK with q_r, q_r', q_r'' (and the controls) within
+    DERIV_TOL of the mpmath inverse kinematics, else SINGULAR (rho, the bound on the derivatives'
+    relative error, at the tolerance: cc_scene.c, derivatives_trusted), never another status."""
+    lib = scenes[precision]
+    _, ik, lim, walk = _walk(lib, precision)
+    rows = _path_controls_errors(lib, precision, walk, ik, lim)
+    bad = [f"{d:g} from the limit, {fn}: {_status(lib, st)}" + (f", relative error {e:.1e}" if e is not None else "")
+           for d, fn, st, e in rows if (st == lib.OK and e > DERIV_TOL[precision]) or st not in (lib.OK, lib.SINGULAR)]
     assert not bad, "\n".join(bad[:8])
+    # not vacuous: OK outside the SINGULAR zone (as the bounds), SINGULAR close to the limit, for both functions
+    for fn in ("path", "controls"):
+        assert all(st == lib.OK for d, f, st, _ in rows if f == fn and d >= OK_DOWN_TO[precision]), fn
+        assert any(st == lib.SINGULAR for d, f, st, _ in rows if f == fn), fn
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_vec_path_and_vec_controls_near_the_reach_limit_are_the_scalar_calls(scenes, precision):
+    """NAME_vec_path and NAME_vec_controls give, point by point, the scalar calls' status and outputs
+    (SINGULAR near the limit included; NaN outputs where not OK)."""
+    lib = scenes[precision]
+    p = _at_limit(lib)
+    lim = float(IK(p).limit())
+    s = [lim - d for d in DISTANCES[precision]]
+    (q, dq, ddq), st = lib.api._vec3("path", lib.api.sizes["NQ"], (s,), p, False)
+    (qr, dqr, ddqr), stc = lib.api._vec3("controls", lib.api.sizes["NQ_R"], (s, [1.0] * len(s), [0.5] * len(s)),
+                                         p, False)
+    assert lib.SINGULAR in list(st) and lib.OK in list(st)
+    for i, si in enumerate(s):
+        one, onec = lib.path(p, si), lib.controls(p, si, 1.0, 0.5)
+        assert (st[i], stc[i]) == (one[0], onec[0]), f"{DISTANCES[precision][i]:g} from the limit"
+        if one[0] == lib.OK:
+            assert list(ddq[i]) == list(one[3]) and list(ddqr[i]) == list(onec[3])
+        else:
+            assert all(math.isnan(x) for x in list(ddq[i]) + list(ddqr[i]))
 
 
 @pytest.mark.parametrize("precision", ["double", "float"])
@@ -221,7 +261,8 @@ def test_the_reach_limit_is_where_the_ik_says_and_past_it_is_domain(scenes, prec
     p = _at_limit(lib)
     lim = float(IK(p).limit())
     ulp = 4e-8 if precision == "float" else 1e-14
-    assert lib.path(p, lim - 10 * ulp)[0] == lib.OK
+    # just inside: not DOMAIN (SINGULAR: rho, the derivatives' error bound, is far above the tolerance)
+    assert lib.path(p, lim - 10 * ulp)[0] == lib.SINGULAR
     for dist in (10 * ulp, 1e-6, 1e-3):
         assert lib.bounds(p, "consistent", lim + dist, 1.0)[0] == lib.DOMAIN
         assert lib.path(p, lim + dist)[0] == lib.DOMAIN
