@@ -15,23 +15,18 @@ from pathlib import Path
 import pytest
 
 from codegen import output
+import test_cli as cli_tests
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable
 SQUEEZE = ROOT / "scenes" / "squeeze.toml"   # the cheapest scene to derive
 MANIFEST = ".contactgen-manifest"
+one_error_line = cli_tests.one_error_line
 
 
 def run(args, cwd, timeout=180):
-    return subprocess.run([PY, "-m", "contactgen"] + [str(a) for a in args], cwd=cwd, capture_output=True,
-                          text=True, timeout=timeout)
-
-
-def one_error_line(r):
-    assert "Traceback" not in r.stderr, r.stderr
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: "), r.stderr
-    return lines[0]
+    """tests/test_cli.py's run, with more time (a scene is derived)."""
+    return cli_tests.run(args, cwd, timeout)
 
 
 def tree(d):
