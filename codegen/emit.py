@@ -274,6 +274,24 @@ def _check_scales(printer, ph, subst, reach, m, n_arith, lit, ctype):
     return lines + [rounding.rho_line(reach, n_arith, lit, f"k->ubar[{2 * m}]")]
 
 
+def _reach_block(printer, reach, n_arith, lit, ctype):
+    """The reach kernel: reach_i, the closed forms' arguments at s; with rho (not NULL), the bound on
+    the relative error of the path's derivatives from their margins (codegen/rounding.py: what
+    NAME_path and NAME_controls compare with CC_CONE_TOL_PATH); OK, or DOMAIN out of reach."""
+    b = Block(printer, [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)], ctype, "rc")
+    if not reach:
+        return b
+    scales = Block(printer, [(f"const {ctype} rd_{i}", e) for i, e in enumerate(rounding.reach_scales(reach))],
+                   ctype, "rr")
+    rho = scales.lines + [rounding.rho_line(reach, n_arith, lit, "*rho")]
+    b.lines += [x for x in [_voids(b.lines + rho, ["p", "s"])] if x]
+    b.ops += scales.ops
+    b.lines += ["if (rho) {"] + ["    " + ln for ln in rho] + ["}"]
+    b.lines += ["return " + " || ".join(_reach_conds([k for _, k, _ in reach], lit))
+                + " ? CC_SCENE_DOMAIN : CC_CONE_OK;"]
+    return b
+
+
 def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     sc, kin, ph, cone = d.scene, d.kin, d.phase, d.cone
     # the header's type is the precision's; the .c is one text for both (cc_real, CC_R(x),
@@ -296,12 +314,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     blocks = {}
     blocks["range"] = Block(printer, [("range[0]", sc.s_range[0]), ("range[1]", sc.s_range[1])], ctype, "rg")
     reach = d.path.reach
-    blocks["reach"] = Block(printer, [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)],
-                            ctype, "rc")
-    if reach:
-        blocks["reach"].lines += [x for x in [_voids(blocks["reach"].lines, ["p", "s"])] if x]
-        blocks["reach"].lines += ["return " + " || ".join(_reach_conds([k for _, k, _ in reach], lit))
-                                  + " ? CC_SCENE_DOMAIN : CC_CONE_OK;"]
+    blocks["reach"] = None  # after the phase block (its rho counts the path's and the phase's operations)
     reach_kinds = [ReachView(f"{REACH_WHY[k]} in {n}") for _, k, n in reach]
     outs = [(f"q[{i}]", e) for i, e in enumerate(d.path.q)]
     outs += [(f"dq[{i}]", e) for i, e in enumerate(d.dq)]
@@ -312,6 +325,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     # robot-side u1, u2, u3 of Eqn 15 in the configuration (after the path block)
     outs = [(f"u{i + 1}[{r}]", u[r]) for i, u in enumerate((ph.u1, ph.u2, ph.u3)) for r in range(m)]
     blocks["phase"] = Block(printer, outs, ctype, "ph")
+    blocks["reach"] = _reach_block(printer, reach, blocks["path"].ops + blocks["phase"].ops, lit, ctype)
     # what the bounds need at s, with the path substituted before CSE (so
     # sin(asin(x)) and repeated trigonometry fold away): G_c^T, the object-side
     # terms v of Eqn 15 (u_i = G_c^T v_i: v1 = q_o', v2 = q_o'', v3 = -M^-1 n_o;

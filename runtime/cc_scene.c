@@ -187,18 +187,23 @@ static int on_path(const cc_scene_desc *d, const void *pp, cc_real s)
     return s < *field_c(pp, d->off_s_min) || s > *field_c(pp, d->off_s_max) ? DOMAIN : OK;
 }
 
-/* s inside the range and the reach of the closed forms (the scene's reach kernel) */
-static int domain(const cc_scene_desc *d, const void *pp, cc_real s)
+/* s inside the range and the reach of the closed forms (the scene's reach kernel; with rho not NULL
+ * also its bound on the relative error of the path's derivatives, 0 without closed forms that have a
+ * reach) */
+static int domain(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *rho)
 {
     const int st = on_path(d, pp, s);
-    return st == OK && d->nreach > 0 ? d->reach(pp, s) : st;
+    if (rho) {
+        *rho = 0;
+    }
+    return st == OK && d->nreach > 0 ? d->reach(pp, s, rho) : st;
 }
 
-/* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]) */
+/* q(s), q'(s), q''(s) with every domain check (contacts on their edges: tau in [0, 1]); rho as domain's */
 static int eval_path(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *q, cc_real *dq, cc_real *ddq,
-                     cc_real *scratch)
+                     cc_real *scratch, cc_real *rho)
 {
-    int st = domain(d, pp, s);
+    int st = domain(d, pp, s, rho);
     if (st != OK) {
         return st;
     }
@@ -209,26 +214,14 @@ static int eval_path(const cc_scene_desc *d, const void *pp, cc_real s, cc_real 
     return cc_cone_unit_interval(scratch, d->ntau) ? OK : DOMAIN;
 }
 
-/* A user-given path (check_path; else OK): SINGULAR where rho, the kinematics kernel's first-order
- * bound on the relative error of q_r', q_r'' from the closed forms' reach margins (codegen/rounding.py),
- * reaches CC_CONE_TOL_PATH (cc_cone_check's test), else OK.  The kernel runs in w (its outputs only; its
- * other tests are eval_path's, done before); the path and the controls only, not the bounds (kin_core
- * reads rho from its own call of the kernel) */
-static int derivatives_trusted(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w)
+/* The path and the controls, after eval_path: SINGULAR where rho, the reach kernel's first-order bound
+ * on the relative error of the path's derivatives q', q'' from the closed forms' reach margins
+ * (codegen/rounding.py), reaches CC_CONE_TOL_PATH (cc_cone_check's test; NaN: not below it), else OK.
+ * Not for the bounds, which read the object-side terms (and, for a user-given path, rho from the
+ * kinematics kernel) */
+static int derivatives_trusted(cc_real rho)
 {
-    const int nk = 3 * d->nc + 9 + 3 * d->ngen + d->nslide; /* G_c^T, v, b, slip (kin_core's layout) */
-    cc_scene_kin k;
-    if (!d->check_path) {
-        return OK;
-    }
-    k.GcT = (cc_real (*)[3])w;
-    k.v = k.GcT + d->nc;
-    k.b = k.v + 3;
-    k.slip = &k.b[d->ngen][0];
-    k.gram = w + nk;
-    k.ubar = w + nk + CC_SCENE_NGRAM;
-    (void)d->kin(pp, s, &k); /* rho is written whatever the kernel's status (NaN: not below the tolerance) */
-    return k.ubar[2 * d->nc] < CC_CONE_TOL_PATH ? OK : SINGULAR;
+    return rho < CC_CONE_TOL_PATH ? OK : SINGULAR;
 }
 
 /* u1, u2, u3 of Eqn 15 in the robot-side form, from q, q', q'' (w: 3 nq + the scratch) */
@@ -236,7 +229,7 @@ static int robot_side(const cc_scene_desc *d, const void *pp, cc_real s, cc_real
                       cc_real *w)
 {
     cc_real *q = w, *dq = w + d->nq, *ddq = w + 2 * d->nq;
-    int st = eval_path(d, pp, s, q, dq, ddq, w + 3 * d->nq);
+    int st = eval_path(d, pp, s, q, dq, ddq, w + 3 * d->nq, 0);
     if (st != OK) {
         return st;
     }
@@ -370,9 +363,10 @@ int cc_scene_bounds(const cc_scene_desc *d, const void *p, void *pp, int mode, c
 int cc_scene_path(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real *q, cc_real *dq,
                   cc_real *ddq, cc_real *w)
 {
+    cc_real rho = 0;
     int st = (!p || !q || !dq || !ddq) ? BAD_ARG : begin(d, p, s, pp, w);
-    st = st != OK ? st : eval_path(d, pp, s, q, dq, ddq, w);
-    return st != OK ? st : derivatives_trusted(d, pp, s, w);
+    st = st != OK ? st : eval_path(d, pp, s, q, dq, ddq, w, &rho);
+    return st != OK ? st : derivatives_trusted(rho);
 }
 
 int cc_scene_phase(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real *u1, cc_real *u2,
@@ -403,7 +397,7 @@ int cc_scene_contacts(const cc_scene_desc *d, const void *p, void *pp, cc_real s
                       cc_real (*normal)[2], cc_real *w)
 {
     int st = (!p || !pos || !normal) ? BAD_ARG : begin(d, p, s, pp, w);
-    st = st != OK ? st : eval_path(d, pp, s, w, w + d->nq, w + 2 * d->nq, w + 3 * d->nq);
+    st = st != OK ? st : eval_path(d, pp, s, w, w + d->nq, w + 2 * d->nq, w + 3 * d->nq, 0);
     if (st != OK) {
         return st;
     }
@@ -446,17 +440,18 @@ int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s
                       cc_real *qr, cc_real *dqr, cc_real *ddqr, cc_real *w)
 {
     const cc_real *q = w, *dq = w + d->nq, *ddq = w + 2 * d->nq;
+    cc_real rho = 0;
     int i, st = (!p || !qr || !dqr || !ddqr) ? BAD_ARG : OK;
     if (st == OK && (!isfinite(sd) || !isfinite(sdd))) {
         st = NONFINITE;
     }
     st = st != OK ? st : begin(d, p, s, pp, w);
-    st = st != OK ? st : eval_path(d, pp, s, w, w + d->nq, w + 2 * d->nq, w + 3 * d->nq);
+    st = st != OK ? st : eval_path(d, pp, s, w, w + d->nq, w + 2 * d->nq, w + 3 * d->nq, &rho);
     for (i = 0; st == OK && i < d->nq - 3; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
         qr[i] = q[3 + i];
         dqr[i] = dq[3 + i] * sd;
         ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
         st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? OK : NONFINITE;
     }
-    return st != OK ? st : derivatives_trusted(d, pp, s, w); /* after q, q', q'' in w are read */
+    return st != OK ? st : derivatives_trusted(rho);
 }

@@ -77,7 +77,9 @@ typedef struct {
      * range[2] (the path's s_min, s_max: read once the checks pass) */
     void (*checks)(const void *p, cc_real *all, cc_real *v, cc_real *fmin, cc_real *range);
     cc_real (*prep)(const void *p, cc_real *c);  /* the parameter-only terms c; returns Theta */
-    int (*reach)(const void *pp, cc_real s);  /* the closed forms' reach: OK or DOMAIN (NULL: nreach 0) */
+    /* the closed forms' reach: OK or DOMAIN (NULL: nreach 0); with rho not NULL, also the first-order
+     * bound on the relative error of the path's derivatives from the reach margins (codegen/rounding.py) */
+    int (*reach)(const void *pp, cc_real s, cc_real *rho);
     void (*path)(const void *pp, cc_real s, cc_real *q, cc_real *dq, cc_real *ddq, cc_real *tau);
     /* the path substituted; OK, DOMAIN (a closed form out of its reach, a contact off its edge)
      * or SINGULAR (an output not finite) */

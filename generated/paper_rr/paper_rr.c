@@ -85,8 +85,9 @@ static cc_real paper_rr_k_prep(const void *vp, cc_real *c)
     return theta;
 }
 
-/* The closed forms' reach at s (square root in q1, asin/acos in q2): OK, else DOMAIN */
-static int paper_rr_k_reach(const void *vpp, cc_real s)
+/* The closed forms' reach at s (square root in q1, asin/acos in q2): OK, else DOMAIN;
+ * with rho, the bound on the relative error of the path's derivatives from the reach margins */
+static int paper_rr_k_reach(const void *vpp, cc_real s, cc_real *rho)
 {
     const paper_rr_params *p = &((const paper_rr_prepared *)vpp)->p;
     const cc_real rc0 = (p->l1*p->l1);
@@ -98,6 +99,18 @@ static int paper_rr_k_reach(const void *vpp, cc_real s)
     const cc_real rc6 = -CC_R(0.5)*rc0 - CC_R(0.5)*rc1 + (CC_R(0.5))*((-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)*(-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)) + (CC_R(0.5))*((-p->bx - p->d/CC_TAN(s) + p->l*rc3 - rc2*rc4 + rc3*rc5)*(-p->bx - p->d/CC_TAN(s) + p->l*rc3 - rc2*rc4 + rc3*rc5));
     const cc_real reach_0 = CC_R(1.0) - (rc6*rc6)/(rc0*rc1);
     const cc_real reach_1 = rc6/(p->l1*p->l2);
+    if (rho) {
+        const cc_real rr0 = (p->l1*p->l1);
+        const cc_real rr1 = (p->l2*p->l2);
+        const cc_real rr2 = CC_FABS(CC_SIN(s));
+        const cc_real rr3 = CC_FABS(CC_COS(s));
+        const cc_real rr4 = CC_R(2.0)*p->w;
+        const cc_real rr5 = p->l + CC_FABS(p->h);
+        const cc_real rr6 = (CC_R(0.5))*rr0 + (CC_R(0.5))*rr1 + (CC_R(0.5))*((p->l*rr2 + rr2*rr5 + rr3*rr4 + CC_FABS(p->by))*(p->l*rr2 + rr2*rr5 + rr3*rr4 + CC_FABS(p->by))) + (CC_R(0.5))*((p->l*rr3 + rr2*rr4 + rr3*rr5 + CC_FABS(p->bx) + CC_FABS(p->d)/CC_FABS(CC_TAN(s)))*(p->l*rr3 + rr2*rr4 + rr3*rr5 + CC_FABS(p->bx) + CC_FABS(p->d)/CC_FABS(CC_TAN(s))));
+        const cc_real rd_0 = CC_R(42.0) + CC_R(42.0)*(rr6*rr6)/(rr0*rr1);
+        const cc_real rd_1 = CC_R(38.0)*rr6/(p->l1*p->l2);
+        *rho = CC_EPS*(CC_R(142.0) + rd_0/reach_0 + rd_1/(CC_R(1.0) - CC_FABS(reach_1)));
+    }
     return !(reach_0 >= CC_R(0.0)) || !(reach_1 >= CC_R(-1.0) && reach_1 <= CC_R(1.0)) ? CC_SCENE_DOMAIN : CC_CONE_OK;
 }
 
