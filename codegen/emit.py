@@ -45,12 +45,14 @@ class Block:
     lines read them from `c[j]`.
     """
 
-    def __init__(self, printer, outputs, ctype, prefix="t", invariant=None):
-        # outputs: list of (C lvalue, sympy expr)
+    def __init__(self, printer, outputs, ctype, prefix="t", invariant=None, guard=None):
+        # outputs: list of (C lvalue, sympy expr); with guard (an index), the outputs from it on and
+        # the temporaries only they need go to `guarded` (lines a condition encloses)
         exprs = [_expr(e) for _, e in outputs]
         repl, reduced = sp.cse(exprs, symbols=sp.numbered_symbols(prefix), order="canonical")
-        self.lines, self.hoisted = [], []
+        self.lines, self.hoisted, self.guarded = [], [], []
         inv = set(invariant) if invariant is not None else None
+        outer = _needed(repl, reduced[:guard]) if guard is not None else None
         named = []
         for t, e in repl:
             if inv is not None and e.free_symbols <= inv:
@@ -59,14 +61,25 @@ class Block:
                 self.hoisted.append(f"{name} = {printer.doprint(e)};")
             else:
                 name = str(t)
-                self.lines.append(f"const {ctype} {t} = {printer.doprint(e)};")
+                dest = self.lines if outer is None or t in outer else self.guarded
+                dest.append(f"const {ctype} {t} = {printer.doprint(e)};")
             printer.names[t] = name
             named.append(t)
-        for (lv, _), e in zip(outputs, reduced):
-            self.lines.append(f"{lv} = {printer.doprint(e)};")
+        for i, ((lv, _), e) in enumerate(zip(outputs, reduced)):
+            dest = self.guarded if guard is not None and i >= guard else self.lines
+            dest.append(f"{lv} = {printer.doprint(e)};")
         for t in named:
             del printer.names[t]
         self.ops = sum(sp.count_ops(e) for _, e in repl) + sum(sp.count_ops(e) for e in reduced)
+
+
+def _needed(repl, exprs):
+    """The CSE temporaries of repl that exprs need, directly or through other temporaries."""
+    need = set().union(*[e.free_symbols for e in exprs]) if exprs else set()
+    for t, e in reversed(repl):
+        if t in need:
+            need |= e.free_symbols
+    return need
 
 
 def _rows(items, width=88, sep=","):
@@ -278,14 +291,13 @@ def _reach_block(printer, reach, n_arith, lit, ctype):
     """The reach kernel: reach_i, the closed forms' arguments at s; with rho (not NULL), the bound on
     the relative error of the path's derivatives from their margins (codegen/rounding.py: what
     NAME_path and NAME_controls compare with CC_CONE_TOL_PATH); OK, or DOMAIN out of reach."""
-    b = Block(printer, [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)], ctype, "rc")
+    outs = [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)]
+    outs += [(f"const {ctype} rd_{i}", e) for i, e in enumerate(rounding.reach_scales(reach))]
+    b = Block(printer, outs, ctype, "rc", guard=len(reach))  # rd_i (and what only they need) under rho
     if not reach:
         return b
-    scales = Block(printer, [(f"const {ctype} rd_{i}", e) for i, e in enumerate(rounding.reach_scales(reach))],
-                   ctype, "rr")
-    rho = scales.lines + [rounding.rho_line(reach, n_arith, lit, "*rho")]
+    rho = b.guarded + [rounding.rho_line(reach, n_arith, lit, "*rho")]
     b.lines += [x for x in [_voids(b.lines + rho, ["p", "s"])] if x]
-    b.ops += scales.ops
     b.lines += ["if (rho) {"] + ["    " + ln for ln in rho] + ["}"]
     b.lines += ["return " + " || ".join(_reach_conds([k for _, k, _ in reach], lit))
                 + " ? CC_SCENE_DOMAIN : CC_CONE_OK;"]

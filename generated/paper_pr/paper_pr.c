@@ -93,15 +93,18 @@ static cc_real paper_pr_k_prep(const void *vp, cc_real *c)
 static int paper_pr_k_reach(const void *vpp, cc_real s, cc_real *rho)
 {
     const paper_pr_params *p = &((const paper_pr_prepared *)vpp)->p;
-    const cc_real rc0 = CC_SIN(s);
-    const cc_real rc1 = p->by - p->l*rc0 - rc0*(p->h - p->l) - CC_R(2.0)*p->w*CC_COS(s);
-    const cc_real reach_0 = CC_R(1.0) - (rc1*rc1)/(p->lr*p->lr);
-    const cc_real reach_1 = rc1/p->lr;
+    const cc_real rc0 = (CC_R(1.0)/(p->lr*p->lr));
+    const cc_real rc1 = CC_SIN(s);
+    const cc_real rc2 = CC_COS(s);
+    const cc_real rc3 = CC_R(2.0)*p->w;
+    const cc_real rc4 = p->by - p->l*rc1 - rc1*(p->h - p->l) - rc2*rc3;
+    const cc_real reach_0 = -rc0*(rc4*rc4) + CC_R(1.0);
+    const cc_real reach_1 = rc4/p->lr;
     if (rho) {
-        const cc_real rr0 = CC_FABS(CC_SIN(s));
-        const cc_real rr1 = p->l*rr0 + rr0*(p->l + CC_FABS(p->h)) + CC_R(2.0)*p->w*CC_FABS(CC_COS(s)) + CC_FABS(p->by);
-        const cc_real rd_0 = CC_R(15.0) + CC_R(15.0)*(rr1*rr1)/(p->lr*p->lr);
-        const cc_real rd_1 = CC_R(12.0)*rr1/CC_FABS(p->lr);
+        const cc_real rc5 = CC_FABS(rc1);
+        const cc_real rc6 = p->l*rc5 + rc3*CC_FABS(rc2) + rc5*(p->l + CC_FABS(p->h)) + CC_FABS(p->by);
+        const cc_real rd_0 = CC_R(15.0)*rc0*(rc6*rc6) + CC_R(15.0);
+        const cc_real rd_1 = CC_R(12.0)*rc6/CC_FABS(p->lr);
         *rho = CC_EPS*(CC_R(76.5) + rd_0/reach_0 + rd_1/(CC_R(1.0) - CC_FABS(reach_1)));
     }
     return !(reach_0 >= CC_R(0.0)) || !(reach_1 >= CC_R(-1.0) && reach_1 <= CC_R(1.0)) ? CC_SCENE_DOMAIN : CC_CONE_OK;

@@ -90,25 +90,26 @@ static cc_real paper_rr_k_prep(const void *vp, cc_real *c)
 static int paper_rr_k_reach(const void *vpp, cc_real s, cc_real *rho)
 {
     const paper_rr_params *p = &((const paper_rr_prepared *)vpp)->p;
-    const cc_real rc0 = (p->l1*p->l1);
-    const cc_real rc1 = (p->l2*p->l2);
-    const cc_real rc2 = CC_SIN(s);
-    const cc_real rc3 = CC_COS(s);
-    const cc_real rc4 = CC_R(2.0)*p->w;
-    const cc_real rc5 = p->h - p->l;
-    const cc_real rc6 = -CC_R(0.5)*rc0 - CC_R(0.5)*rc1 + (CC_R(0.5))*((-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)*(-p->by + p->l*rc2 + rc2*rc5 + rc3*rc4)) + (CC_R(0.5))*((-p->bx - p->d/CC_TAN(s) + p->l*rc3 - rc2*rc4 + rc3*rc5)*(-p->bx - p->d/CC_TAN(s) + p->l*rc3 - rc2*rc4 + rc3*rc5));
-    const cc_real reach_0 = CC_R(1.0) - (rc6*rc6)/(rc0*rc1);
-    const cc_real reach_1 = rc6/(p->l1*p->l2);
+    const cc_real rc0 = CC_SIN(s);
+    const cc_real rc1 = CC_COS(s);
+    const cc_real rc2 = CC_R(2.0)*p->w;
+    const cc_real rc3 = p->h - p->l;
+    const cc_real rc4 = CC_TAN(s);
+    const cc_real rc5 = (p->l1*p->l1);
+    const cc_real rc6 = (p->l2*p->l2);
+    const cc_real rc7 = (CC_R(0.5))*rc5 + (CC_R(0.5))*rc6;
+    const cc_real rc8 = -rc7 + (CC_R(0.5))*((-p->by + p->l*rc0 + rc0*rc3 + rc1*rc2)*(-p->by + p->l*rc0 + rc0*rc3 + rc1*rc2)) + (CC_R(0.5))*((-p->bx - p->d/rc4 + p->l*rc1 - rc0*rc2 + rc1*rc3)*(-p->bx - p->d/rc4 + p->l*rc1 - rc0*rc2 + rc1*rc3));
+    const cc_real rc9 = CC_R(1.0)/(rc5*rc6);
+    const cc_real rc10 = CC_R(1.0)/(p->l1*p->l2);
+    const cc_real reach_0 = -(rc8*rc8)*rc9 + CC_R(1.0);
+    const cc_real reach_1 = rc10*rc8;
     if (rho) {
-        const cc_real rr0 = (p->l1*p->l1);
-        const cc_real rr1 = (p->l2*p->l2);
-        const cc_real rr2 = CC_FABS(CC_SIN(s));
-        const cc_real rr3 = CC_FABS(CC_COS(s));
-        const cc_real rr4 = CC_R(2.0)*p->w;
-        const cc_real rr5 = p->l + CC_FABS(p->h);
-        const cc_real rr6 = (CC_R(0.5))*rr0 + (CC_R(0.5))*rr1 + (CC_R(0.5))*((p->l*rr2 + rr2*rr5 + rr3*rr4 + CC_FABS(p->by))*(p->l*rr2 + rr2*rr5 + rr3*rr4 + CC_FABS(p->by))) + (CC_R(0.5))*((p->l*rr3 + rr2*rr4 + rr3*rr5 + CC_FABS(p->bx) + CC_FABS(p->d)/CC_FABS(CC_TAN(s)))*(p->l*rr3 + rr2*rr4 + rr3*rr5 + CC_FABS(p->bx) + CC_FABS(p->d)/CC_FABS(CC_TAN(s))));
-        const cc_real rd_0 = CC_R(42.0) + CC_R(42.0)*(rr6*rr6)/(rr0*rr1);
-        const cc_real rd_1 = CC_R(38.0)*rr6/(p->l1*p->l2);
+        const cc_real rc11 = CC_FABS(rc0);
+        const cc_real rc12 = CC_FABS(rc1);
+        const cc_real rc13 = p->l + CC_FABS(p->h);
+        const cc_real rc14 = rc7 + (CC_R(0.5))*((p->l*rc11 + rc11*rc13 + rc12*rc2 + CC_FABS(p->by))*(p->l*rc11 + rc11*rc13 + rc12*rc2 + CC_FABS(p->by))) + (CC_R(0.5))*((p->l*rc12 + rc11*rc2 + rc12*rc13 + CC_FABS(p->bx) + CC_FABS(p->d)/CC_FABS(rc4))*(p->l*rc12 + rc11*rc2 + rc12*rc13 + CC_FABS(p->bx) + CC_FABS(p->d)/CC_FABS(rc4)));
+        const cc_real rd_0 = CC_R(42.0)*(rc14*rc14)*rc9 + CC_R(42.0);
+        const cc_real rd_1 = CC_R(38.0)*rc10*rc14;
         *rho = CC_EPS*(CC_R(142.0) + rd_0/reach_0 + rd_1/(CC_R(1.0) - CC_FABS(reach_1)));
     }
     return !(reach_0 >= CC_R(0.0)) || !(reach_1 >= CC_R(-1.0) && reach_1 <= CC_R(1.0)) ? CC_SCENE_DOMAIN : CC_CONE_OK;
