@@ -468,8 +468,26 @@ class Scene:
         """Raise StatusError unless the parameters are valid."""
         self._call("check_params", self._p(params))
 
+    @property
+    def case_names(self):
+        """The scene file's case names, in order (NAME_case_name)."""
+        out, name = [], self.ffi.new("const char **")
+        for i in range(self.ncases):
+            self._call("case_name", i, name)
+            out.append(self.ffi.string(name[0]).decode())
+        return out
+
     def case(self, i):
-        """Case i of the scene file: Case(params struct, (s, s_dot) start, (s, s_dot) goal)."""
+        """A case of the scene file by name or index: Case(params struct, (s, s_dot) start,
+        (s, s_dot) goal). An unknown name is a KeyError listing the cases."""
+        if isinstance(i, str):
+            names = self.case_names
+            if i not in names:
+                raise KeyError(f"{self.name} has no case {i!r} (cases: {', '.join(names) or 'none'})")
+            i = names.index(i)
+        elif isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < self.ncases:
+            raise KeyError(f"{self.name} has no case {i!r} ({self.ncases} cases: index 0 to {self.ncases - 1}, "
+                           f"or a name)")
         p = self.ffi.new(f"{self.name}_params *")
         a, b = self.ffi.new(f"{self.real}[2]"), self.ffi.new(f"{self.real}[2]")
         self._call("case", int(i), p, a, b)

@@ -144,6 +144,9 @@ int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s
     int P##_case(int i, P##_params *p, cc_real start[2], cc_real goal[2]) { \
         if (!p || !start || !goal || i < 0 || i >= U##_NCASES) { return U##_BAD_ARG; } \
         *p = DEF; CASES(i, p, start, goal); return U##_OK; } \
+    int P##_case_name(int i, const char **name) { \
+        static const char *const names[U##_NCASES + 1] = U##_CASE_NAMES; \
+        if (!name || i < 0 || i >= U##_NCASES) { return U##_BAD_ARG; } *name = names[i]; return U##_OK; } \
     int P##_check_params(const P##_params *p) { cc_real w[U##_NW]; return cc_scene_check_params(&D, p, w); } \
     int P##_check_params_field(const P##_params *p, int *field) { \
         cc_real w[U##_NW]; return cc_scene_check_params_field(&D, p, w, field); } \

@@ -23,6 +23,7 @@
                      R mg[U##_NCONTACT][3]; int capped; R cap[U##_NCONTACT]; } P##_prepared; \
     int P##_default_params(P##_params *p); \
     int P##_case(int i, P##_params *p, R start[2], R goal[2]); \
+    int P##_case_name(int i, const char **name); /* case i's name (i in [0, U##_NCASES)) */ \
     int P##_check_params(const P##_params *p); \
     /* check_params, and the field at fault: its index in P##_params (U##_PARAM_NAMES), or -1 */ \
     int P##_check_params_field(const P##_params *p, int *field); \

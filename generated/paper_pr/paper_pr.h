@@ -84,6 +84,9 @@ typedef struct { PAPER_PR_PARAM_FIELDS(double) } paper_pr_params;
     "margin_delta_A", "margin_delta_B", "margin_delta_C", "margin_fmin_A", "margin_fmin_B", \
     "margin_fmin_C", "margin_fmax" }
 
+/* The scene file's cases in order: case i is PAPER_PR_CASE_NAMES[i] (paper_pr_case_name; a NULL ends the list) */
+#define PAPER_PR_CASE_NAMES { "fig3", "fig4", 0 }
+
 CC_SCENE_DECLARE(paper_pr, PAPER_PR, double);
 
 #endif /* PAPER_PR_H */

@@ -39,6 +39,7 @@
 #define PAPER_PR_F32_MODE_CONSISTENT PAPER_PR_MODE_CONSISTENT
 #define PAPER_PR_F32_NFIELDS PAPER_PR_NFIELDS
 #define PAPER_PR_F32_PARAM_NAMES PAPER_PR_PARAM_NAMES
+#define PAPER_PR_F32_CASE_NAMES PAPER_PR_CASE_NAMES
 
 /* paper_pr_params in float (the fields are documented in paper_pr.h) */
 typedef struct { PAPER_PR_PARAM_FIELDS(float) } paper_pr_f32_params;

@@ -85,6 +85,9 @@ typedef struct {
     "margin_delta_A", "margin_delta_B", "margin_delta_C", "margin_fmin_A", "margin_fmin_B", \
     "margin_fmin_C", "margin_fmax" }
 
+/* The scene file's cases in order: case i is PAPER_RR_CASE_NAMES[i] (paper_rr_case_name; a NULL ends the list) */
+#define PAPER_RR_CASE_NAMES { "fig3", "fig4", 0 }
+
 CC_SCENE_DECLARE(paper_rr, PAPER_RR, double);
 
 #endif /* PAPER_RR_H */

@@ -79,6 +79,9 @@ typedef struct {
     "margin_delta_left", "margin_delta_right", "margin_fmin_left", "margin_fmin_right", \
     "margin_fmax" }
 
+/* The scene file's cases in order: case i is SQUEEZE_CASE_NAMES[i] (squeeze_case_name; a NULL ends the list) */
+#define SQUEEZE_CASE_NAMES { "carry", 0 }
+
 CC_SCENE_DECLARE(squeeze, SQUEEZE, double);
 
 #endif /* SQUEEZE_H */
