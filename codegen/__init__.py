@@ -16,6 +16,9 @@ def __getattr__(name):
     if name == "SceneError":  # a mistake in a scene file: names the file and the key
         from .errors import SceneError
         return SceneError
+    if name == "PlanFileError":  # a plan file that cannot be read or does not fit the scene
+        from .planfile import PlanFileError
+        return PlanFileError
     # contactgen.build and friends (codegen/api.py), imported on first use so that
     # the command line does not load NumPy and cffi
     if name in _API:

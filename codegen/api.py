@@ -336,6 +336,7 @@ class Plan:
         self.retreat_candidates = int(res.retreat_candidates)
         self.retreat_last = int(res.retreat_last)
         self.mode = None  # the sliding-direction mode's name (set by Scene.plan)
+        self.start = self.goal = None  # (s, s_dot) planned from and to (set by Scene.plan)
         self.backward_sliding = None  # paper mode: (s_lo, s_hi) where it moves backward over a sliding contact
         self.switches = [Switch(int(w.kind), SWITCH_NAMES.get(int(w.kind), str(w.kind)), float(w.t), float(w.s),
                                 float(w.sd)) for w in (res.sw[i] for i in range(res.n_switch))]
@@ -352,6 +353,17 @@ class Plan:
     def __repr__(self):
         return (f"<Plan {self.status_name}: {self.n_knots} knots, duration {self.duration:.6g} s, "
                 f"{len(self.switches)} switches>")
+
+    def save(self, path):
+        """Write the plan to a JSON file (codegen/planfile.py: format "contactgen-plan", version 1)."""
+        from . import planfile
+        return planfile.save(self, path)
+
+    @staticmethod
+    def load(path, scene):
+        """The plan saved at path, for scene (the Scene that planned it; PlanFileError otherwise)."""
+        from . import planfile
+        return planfile.load(path, scene)
 
     def resample(self, period, controls=True):
         """Samples at t_k = k period up to the end (the last sample is the end point),
@@ -635,6 +647,7 @@ class Scene:
             cap *= 4
         plan = Plan(self, traj, int(res.n_knots) if st == 0 else 0, res, (ctx, p, cfg))
         plan.mode = next((k for k, v in self.modes.items() if v == ctx.mode), str(ctx.mode))
+        plan.start, plan.goal = (s0, sd0), (s1, sd1)
         if check and st != 0:
             raise StatusError("cc_plan", st, detail=_plan_detail(plan))
         if plan.mode == "paper":
