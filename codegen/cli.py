@@ -1,4 +1,4 @@
-"""Command line: contactgen generate SCENE.toml [...] | contactgen runtime -o DIR | contactgen simulate ...
+"""Command line: contactgen generate SCENE.toml [...] | runtime -o DIR | plan SCENE | check SCENE | simulate ...
 
 Conventions: output goes under the current directory (./generated/NAME/) or
 under -o/--out DIR, and the paths written are printed as given. Every failure is
@@ -259,6 +259,8 @@ def parser():
     rt.add_argument("-q", "--quiet", action="store_true")
     sub.add_parser("cmake-dir", help="print the directory of the CMake package (for -Dcontactgen_DIR=...)")
     sub.add_parser("simulate", help="play a scene's plan in MuJoCo (contactgen simulate --help)", add_help=False)
+    from . import cli_plan
+    cli_plan.add_parsers(sub)
     return ap
 
 
@@ -309,6 +311,9 @@ def main(argv=None):
             if args.single and args.both:
                 raise UsageError("--single and --both exclude each other")
             return cmd_generate(args)
+        if args.cmd in ("plan", "check"):
+            from . import cli_plan
+            return cli_plan.run(args, sys.stdout, sys.stderr)
         if args.cmd == "cmake-dir":
             from . import resources
             print(resources.cmake_dir())
