@@ -425,6 +425,7 @@ class Scene:
         self.param_names = [n for n, _ in self.ffi.typeof(f"{self.name}_params").fields]
         self.modes = {"paper": self.sizes.get("MODE_PAPER", 0), "consistent": self.sizes.get("MODE_CONSISTENT", 1)}
         self._defaults = self.params()
+        self.scene_file = self.scene_text = None  # the scene file it was built from (build())
 
     def __repr__(self):
         return f"<contactgen.Scene {self.name} ({self.real}) from {self.directory}>"
@@ -810,7 +811,9 @@ def build(scene_file, single=False, cache_dir=None, cc=None):
         finally:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
-    return Scene(entry / prefix, prefix=prefix, cache=root, cc=cc)
+    sc = Scene(entry / prefix, prefix=prefix, cache=root, cc=cc)
+    sc.scene_file, sc.scene_text = str(scene_file), data.decode("utf-8", errors="replace")
+    return sc
 
 
 def _cache_root(override):

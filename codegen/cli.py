@@ -311,7 +311,7 @@ def main(argv=None):
             if args.single and args.both:
                 raise UsageError("--single and --both exclude each other")
             return cmd_generate(args)
-        if args.cmd in ("plan", "check"):
+        if args.cmd in ("plan", "check", "plot"):
             from . import cli_plan
             return cli_plan.run(args, sys.stdout, sys.stderr)
         if args.cmd == "cmake-dir":

@@ -71,6 +71,7 @@ def _points(text):
 
 
 def add_parsers(sub):
+    add_plot_parser(sub)
     p = sub.add_parser("plan", help="plan a case (or a start and goal) of a scene; write the plan as JSON")
     p.add_argument("scene", metavar="SCENE.toml")
     p.add_argument("--case", help="a case of the scene file by name or index (default: the first)")
@@ -92,6 +93,41 @@ def add_parsers(sub):
                    help="points along the path (default 101)")
     c.add_argument("--single", action="store_true", help="check the float build")
     c.add_argument("--cache-dir", help="contactgen's cache (default: ~/.cache/contactgen)")
+
+
+def add_plot_parser(sub):
+    p = sub.add_parser("plot", help="draw a saved plan: phase plane with the MVC, commands, an animation")
+    p.add_argument("plan", metavar="PLAN.json")
+    p.add_argument("--scene", help="the scene file (default: the text the plan file keeps)")
+    p.add_argument("-o", "--out", help="prefix of the files written (default: the plan file's, without .json)")
+    p.add_argument("--animation", choices=("gif", "mp4", "none"), default="gif", help="the motion (default gif)")
+    p.add_argument("--fps", type=_points, default=25, help="frames per second of plan time (default 25)")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.add_argument("--cache-dir", help="contactgen's cache (default: ~/.cache/contactgen)")
+
+
+def cmd_plot(args, stdout, stderr):
+    from . import plot
+    prefix = Path(args.out) if args.out else Path(args.plan).with_suffix("")
+    outs = [Path(f"{prefix}_phase.png"), Path(f"{prefix}_controls.png")]
+    if args.animation != "none":
+        outs.append(Path(f"{prefix}.{args.animation}"))
+    if not prefix.parent.is_dir():
+        raise UsageError(f"-o {prefix}: no directory {prefix.parent}")
+    for f in outs:
+        if f.exists() and not args.force:
+            raise UsageError(f"{f}: exists: choose another -o, or --force")
+    try:
+        sc, plan = plot.scene_for(args.plan, args.scene, cache_dir=args.cache_dir)
+        plot.phase_figure(sc, plan, outs[0])
+        plot.controls_figure(sc, plan, outs[1])
+        if args.animation != "none":
+            plot.animation(sc, plan, outs[2], fps=args.fps)
+    except plot.PlotError as e:
+        raise UsageError(str(e)) from None
+    for f in outs:
+        print(f"wrote {f}", file=stdout)
+    return 0
 
 
 def _build(args):
@@ -161,7 +197,7 @@ def run(args, stdout, stderr):
     """plan or check; a contactgen error (a status, the compiler, the cache, a plan file) is one line."""
     from . import api, planfile
     try:
-        return (cmd_plan if args.cmd == "plan" else cmd_check)(args, stdout, stderr)
+        return {"plan": cmd_plan, "check": cmd_check, "plot": cmd_plot}[args.cmd](args, stdout, stderr)
     except (api.ContactgenError, planfile.PlanFileError) as e:
         raise UsageError(str(e).splitlines()[0] if str(e) else type(e).__name__) from None
 

@@ -3,7 +3,8 @@
 A plan file (format "contactgen-plan", version 1) holds what the plan is and where it came from:
 
     {"format": "contactgen-plan", "version": 1,
-     "scene": {"name": "paper_pr", "precision": "double", "sha256": "<the generated .c and .h>"},
+     "scene": {"name": "paper_pr", "precision": "double", "sha256": "<the generated .c and .h>",
+               "file": "scenes/paper_pr.toml", "toml": "<the scene file's text>"},
      "mode": "consistent", "params": {"w": 0.1, ...}, "start": [s, s_dot], "goal": [s, s_dot],
      "dt": 0.001, "status": "OK", "phase": "NONE", "duration": 1.23, "fail": [s, s_dot],
      "switches": [{"kind": "...", "t": ..., "s": ..., "s_dot": ...}],
@@ -47,7 +48,8 @@ def to_dict(plan):
     ctx, p, cfg = plan._keep
     return {
         "format": FORMAT, "version": VERSION,
-        "scene": {"name": sc.name, "precision": sc.real, "sha256": scene_digest(sc)},
+        "scene": {"name": sc.name, "precision": sc.real, "sha256": scene_digest(sc),
+                  **({"file": sc.scene_file, "toml": sc.scene_text} if sc.scene_text is not None else {})},
         "mode": plan.mode, "params": sc.param_dict(p),
         "start": list(plan.start), "goal": list(plan.goal), "dt": float(cfg.dt),
         "status": plan.status_name, "phase": plan.phase_name, "duration": plan.duration,
@@ -123,13 +125,13 @@ def read(path):
     return r
 
 
-def _check_scene(r, scene):
+def _check_scene(r, scene, digest=True):
     d = r.get(r.data, "scene", dict)
     want = {"name": scene.name, "precision": scene.real}
     for k, v in want.items():
         if r.get(d, k, str, f"scene.{k}") != v:
             r.fail(f"scene.{k}", f"the plan is for {d[k]!r}, the scene given is {v!r}")
-    if r.get(d, "sha256", str, "scene.sha256") != scene_digest(scene):
+    if r.get(d, "sha256", str, "scene.sha256") != scene_digest(scene) and digest:
         r.fail("scene.sha256", f"the plan was made with other generated C than {scene.directory}: plan again")
 
 
@@ -155,11 +157,12 @@ def _knots(r):
     return np.stack(arrs, axis=1) if len(t) else np.zeros((0, 4))
 
 
-def load(path, scene):
-    """The Plan saved at path, for scene (a contactgen Scene: the one it was planned with)."""
+def load(path, scene, digest=True):
+    """The Plan saved at path, for scene (a contactgen Scene: the one it was planned with; with
+    digest=False, one of the same name and precision whose C may differ, e.g. to draw the plan)."""
     from . import api
     r = read(path)
-    _check_scene(r, scene)
+    _check_scene(r, scene, digest)
     params = scene.params(**_params(r, scene))
     mode = r.get(r.data, "mode", str)
     if mode not in scene.modes:
