@@ -10,6 +10,7 @@ __version__ = "0.1.0"
 
 _API = ("build", "load", "Scene", "Plan", "StatusError", "CompileError", "ContactgenError", "CacheError",
         "OutputError", "PaperModeWarning")
+_TRACK = ("Tracker", "TrackConfig", "TrackResult", "TrackRun")  # the tracking controller (codegen/track.py)
 
 
 def __getattr__(name):
@@ -18,6 +19,9 @@ def __getattr__(name):
         return SceneError
     # contactgen.build and friends (codegen/api.py), imported on first use so that
     # the command line does not load NumPy and cffi
+    if name in _TRACK:
+        from . import track
+        return getattr(track, name)
     if name in _API:
         from . import api
         return getattr(api, name)
