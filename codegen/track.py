@@ -127,7 +127,8 @@ class TrackConfig:
         scene.lib.cc_track_config_default(c, float(period))
         vals = {f.name: getattr(c, f.name) for f in dataclasses.fields(self)}
         vals.update({k: v for k, v in dataclasses.asdict(self).items() if v is not None})
-        typed = {k: (bool(v) if k == "clip" else dt(v)) for k, v in vals.items()}
+        with np.errstate(over="ignore"):  # a value beyond the precision's range: inf, named below
+            typed = {k: (bool(v) if k == "clip" else dt(v)) for k, v in vals.items()}
         for k, (ok, want) in _RULES.items():
             if not math.isfinite(typed[k]):
                 raise _bad(k, vals[k], f"not finite in {scene.real}")
@@ -313,7 +314,8 @@ class Tracker:
         args = dict(now=now, t_meas=t, s_meas=s, sd_meas=sd)
         hold = "; the output is the safe hold"
         if st == 3:
-            bad = [k for k, v in args.items() if v is not None and not math.isfinite(R(v))]
+            with np.errstate(over="ignore"):
+                bad = [k for k, v in args.items() if v is not None and not math.isfinite(R(v))]
             if bad:
                 return f"{bad[0]} = {args[bad[0]]!r} is not finite in {self.scene.real}" + hold + \
                     (" and the plan clock stops" if bad[0] in ("s_meas", "sd_meas") else "")
@@ -346,10 +348,11 @@ def _time_error(R, ts, c, t, now):
 
 def _type_error(**args):
     for k, v in args.items():
-        if v is not None and (isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer,
-                                                                                   np.floating))):
+        if v is None and k == "sd_meas":
+            continue
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
             return f"{k} {v!r}: not a real number"
-    return "tick: every argument is a real number"
+    return f"tick: an argument is not a real number ({', '.join(f'{k}={v!r}' for k, v in args.items())})"
 
 
 def _stack(rows, nq, dtype):
