@@ -303,9 +303,9 @@ class Tracker:
             if v.ndim != 1 or v.shape[0] != n:
                 raise ValueError(f"run: {k} has shape {v.shape}; every input is 1-D of the length of times "
                                  f"({cols['times'].shape})")
-        sd = cols.get("sd_meas")
-        rows = [self.tick(cols["s_meas"][k], cols["t_meas"][k], cols["times"][k],
-                          None if sd is None else sd[k], check) for k in range(n)]
+        now, s, t = (cols[k].tolist() for k in ("times", "s_meas", "t_meas"))
+        sd = cols["sd_meas"].tolist() if "sd_meas" in cols else [None] * n
+        rows = [self.tick(s[k], t[k], now[k], sd[k], check) for k in range(n)]
         return _stack(rows, self.nq_r, self.scene.dtype)
 
     def _why(self, st, s, t, now, sd):
@@ -356,13 +356,11 @@ def _type_error(**args):
 
 
 def _stack(rows, nq, dtype):
-    out = {}
-    for f in TrackRun._fields:
-        vals = [getattr(r, f) for r in rows]
-        if f in ("q_r", "q_r_dot", "q_r_ddot"):
-            out[f] = np.array(vals, dtype=dtype).reshape(len(rows), nq)
-        else:
-            out[f] = np.array(vals, dtype=np.intc if f in ("status", "flags", "bounds_status") else dtype)
+    cols = dict(zip(TrackResult._fields, zip(*rows))) if rows else {f: () for f in TrackResult._fields}
+    ints = ("status", "flags", "bounds_status")
+    out = {f: np.array(cols[f], dtype=np.intc if f in ints else dtype) for f in TrackRun._fields}
+    for f in ("q_r", "q_r_dot", "q_r_ddot"):
+        out[f] = out[f].reshape(len(rows), nq)
     return TrackRun(**out)
 
 
