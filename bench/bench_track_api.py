@@ -21,6 +21,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 import contactgen  # noqa: E402
+from contactgen.track import FLAGS  # noqa: E402
 from track_ref import plan_eval  # noqa: E402
 
 OUT = ROOT / "build" / "bench"
@@ -82,7 +83,7 @@ def bench(name):
     ticks()
     tk.reset()
     r = tk.run(now, s, t)
-    done = int(np.argmax(r.flags & contactgen.track.FLAGS["DONE"] > 0))
+    done = int(np.argmax(r.flags & FLAGS["DONE"] > 0))
     assert (r.status == 0).all() and done > 0, "the rollout failed"
     say(f"{name} ({sc.real}): {n} ticks (DONE at tick {done}), ticks per second, median (best) of {REPS}:")
     for label, fn in (("Tracker.tick", ticks), ("Tracker.run", run), ("bare cffi cc_track_tick", bare)):
