@@ -99,6 +99,7 @@ int cc_track_init(cc_track_state *ts, const cc_track_config *cfg,
     ts->now = CC_R(0.0); ts->t_meas = CC_R(0.0);
     ts->x = plan[0].s; ts->v = plan[0].sd;
     ts->a_cmd = CC_R(0.0); ts->s_cmd = plan[0].s;
+    ts->table = NULL; ts->table_t0 = CC_R(0.0);
     for (i = 0; i < CC_TRACK_MAX_NQ; ++i) ts->q_hold[i] = CC_R(0.0);
     st = cf(cctx, plan[0].s, CC_R(0.0), CC_R(0.0), nq_r, ts->q_hold, dq, ddq);
     if (st != CC_OK) return st;
@@ -118,6 +119,7 @@ static void hold_out(const cc_track_state *ts, cc_track_out *o, int flags)
     o->s_hat = ts->x; o->sd_hat = ts->v;
     o->lead = CC_R(0.0); o->track_err = CC_R(0.0);
     o->bounds_status = CC_OK; o->bounds_excess = CC_R(0.0);
+    o->table_excess = CC_R(0.0); o->meas_excess = CC_R(0.0); o->table_j = -1;
     for (i = 0; i < CC_TRACK_MAX_NQ; ++i) {
         o->qr[i] = ts->q_hold[i];
         o->dqr[i] = CC_R(0.0);
@@ -171,6 +173,87 @@ static int filter(const cc_track_state *ts, const cc_track_meas *m, cc_real dtm,
     return 0;
 }
 
+/* the grid point ahead of the commanded s_c: the first at or beyond the
+ * next state's s_n = s_c + sd_c period and strictly beyond s_c; -1 where
+ * s_c is not on [s_0, s_N) */
+static int table_ahead(const cc_track_table *tb, cc_real s_c, cc_real s_n)
+{
+    cc_real dir = (cc_real)tb->dir, pc = dir * s_c, pn = dir * s_n;
+    int lo = 0, hi = tb->n - 1;
+    if (!(pc >= dir * tb->s[0]) || !(pc < dir * tb->s[hi])) return -1;
+    if (!(pn > pc)) pn = pc;
+    if (dir * tb->s[hi] < pn) return hi;
+    while (lo < hi) {
+        int mid = (lo + hi) / 2;
+        if (dir * tb->s[mid] >= pn) hi = mid; else lo = mid + 1;
+    }
+    if (!(dir * tb->s[lo] > pc)) ++lo;   /* s_n = s_c on a grid point: the next one */
+    return lo;
+}
+
+/* the measured state against K interpolated at s_hat: +1 above (too fast),
+ * -1 below, 0 inside within tol (or s_hat off the grid); *ex the distance */
+static int table_meas(const cc_track_table *tb, cc_real s, cc_real sd, cc_real *ex)
+{
+    cc_real dir = (cc_real)tb->dir, p = dir * s, x = dir * sd * CC_FABS(sd), w, lo, hi;
+    int a = 0, b = tb->n - 1;
+    *ex = CC_R(0.0);
+    if (!(p >= dir * tb->s[0]) || !(p <= dir * tb->s[b])) return 0;
+    while (b - a > 1) {
+        int mid = (a + b) / 2;
+        if (dir * tb->s[mid] <= p) a = mid; else b = mid;
+    }
+    w = (s - tb->s[a]) / (tb->s[b] - tb->s[a]);
+    lo = tb->x_lo[a] + w * (tb->x_lo[b] - tb->x_lo[a]);
+    hi = tb->x_hi[a] + w * (tb->x_hi[b] - tb->x_hi[a]);
+    if (x > hi) *ex = x - hi;
+    else if (x < lo) *ex = lo - x;
+    if (!(*ex > tb->tol * (CC_R(1.0) + hi))) return 0;
+    return x > hi ? 1 : -1;
+}
+
+/* Pham and Pham's projection at the commanded state: of the admissible
+ * s'' (n intervals lohi), the one whose next state x + 2 u d at grid point
+ * j (d = s_j - s_c) is nearest K_j, the nearest to the command among equals;
+ * a measured state outside K (meas = +-1) takes the hardest braking or
+ * acceleration instead.  The change goes through *rdot as the plain clip's
+ * (cfg.clip, |sd_p| >= speed_floor).  ex: the command's distance outside the
+ * admissible set (for CC_TRACK_BOUNDS) */
+static int table_clip(const cc_track_state *ts, const cc_track_table *tb, int j, const cc_knot *k,
+                      cc_real rate, cc_real *rdot, cc_track_out *o, cc_real lohi[][2], int n,
+                      int meas, cc_real ex)
+{
+    cc_real d = tb->s[j] - o->s, x = o->sd * o->sd, w = o->sdd, best = w;
+    cc_real bex = (cc_real)INFINITY, bdw = (cc_real)INFINITY, a, b, t2 = CC_R(2.0) * CC_FABS(d);
+    int i, flags = 0;
+    a = (tb->x_lo[j] - x) / (CC_R(2.0) * d);
+    b = (tb->x_hi[j] - x) / (CC_R(2.0) * d);
+    if (a > b) { cc_real v = a; a = b; b = v; }
+    for (i = 0; i < n; ++i) {
+        cc_real l = lohi[i][0], h = lohi[i][1], lo = l > a ? l : a, hi = h < b ? h : b, u, e, dw;
+        if (lo <= hi) { u = w < lo ? lo : (w > hi ? hi : w); e = CC_R(0.0); }
+        else if (h < a) { u = h; e = (a - h) * t2; }
+        else { u = l; e = (l - b) * t2; }
+        dw = CC_FABS(u - w);
+        if (e < bex || (e == bex && dw < bdw)) { bex = e; bdw = dw; best = u; }
+    }
+    if (meas != 0) {
+        flags |= CC_TRACK_MEAS_OUT;
+        best = meas * tb->dir > 0 ? lohi[0][0] : lohi[n - 1][1];
+    }
+    o->table_excess = bex;
+    o->table_j = j;
+    if (bex > tb->tol * (CC_R(1.0) + tb->x_hi[j])) flags |= CC_TRACK_UNCTRL;
+    if (best != w && ts->cfg.clip && CC_FABS(k->sd) >= ts->cfg.speed_floor && k->sd != CC_R(0.0)) {
+        *rdot = (best - k->sdd * rate * rate) / k->sd;
+        o->sdd = best;
+        o->bounds_excess = CC_R(0.0);
+        return flags | CC_TRACK_TABLE_CLIP;
+    }
+    o->bounds_excess = ex;
+    return flags | (ex > ts->cfg.bounds_tol ? CC_TRACK_BOUNDS : 0);
+}
+
 /* one bounds call at the commanded (s, sd): flags, status and excess of sdd;
  * with cfg.clip and authority (|sd_p| >= speed_floor) an sdd outside the set
  * becomes its nearest admissible value u, and *rdot the rate change that
@@ -179,7 +262,7 @@ static int filter(const cc_track_state *ts, const cc_track_meas *m, cc_real dtm,
  * limit) would take the state above the plan's braking curve, outside the
  * controllable set, so that is only reported (CC_TRACK_BOUNDS) */
 static int bounds_check(const cc_track_state *ts, const cc_knot *k, cc_real rate, cc_real *rdot,
-                        cc_track_out *o)
+                        cc_track_out *o, int j, int meas)
 {
     cc_real lohi[CC_MAX_INTERVALS][2], ex = CC_R(0.0), u = o->sdd;
     int n = 0, i, st = ts->bf(ts->bctx, o->s, o->sd, lohi, &n);
@@ -194,6 +277,7 @@ static int bounds_check(const cc_track_state *ts, const cc_knot *k, cc_real rate
         d = o->sdd < lo ? lo - o->sdd : (o->sdd > hi ? o->sdd - hi : CC_R(0.0));
         if (i == 0 || d < ex) { ex = d; u = o->sdd < lo ? lo : (o->sdd > hi ? hi : o->sdd); }
     }
+    if (j >= 0 && k != NULL) return table_clip(ts, ts->table, j, k, rate, rdot, o, lohi, n, meas, ex);
     if (ex > CC_R(0.0) && ts->cfg.clip && k != NULL && CC_FABS(k->sd) >= ts->cfg.speed_floor &&
         k->sd != CC_R(0.0)) {
         cc_real w = (u - k->sdd * rate * rate) / k->sd;
@@ -232,13 +316,14 @@ int cc_track_tick(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_tr
     const cc_track_config *c;
     cc_real dt, dtm, L, x, v, tau, rate, rdot = CC_R(0.0), lead = CC_R(0.0);
     cc_knot k;
-    int st, i, flags;
+    int st, i, flags, j = -1, meas = 0;
     if (ts == NULL || o == NULL) return CC_BAD_ARG;
     if (ts->magic != CC_TRACK_MAGIC) {
         for (i = 0; i < CC_TRACK_MAX_NQ; ++i) { o->qr[i] = CC_R(0.0); o->dqr[i] = CC_R(0.0); o->ddqr[i] = CC_R(0.0); }
         o->flags = CC_TRACK_HOLD; o->tau = o->rate = o->s = o->sd = o->sdd = CC_R(0.0);
         o->s_hat = o->sd_hat = o->lead = o->track_err = o->bounds_excess = CC_R(0.0);
         o->bounds_status = CC_BAD_ARG;
+        o->table_excess = o->meas_excess = CC_R(0.0); o->table_j = -1;
         return CC_BAD_ARG;
     }
     c = &ts->cfg;
@@ -277,7 +362,12 @@ int cc_track_tick(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_tr
     o->tau = tau; o->rate = rate; o->lead = lead;
     o->track_err = o->s_hat - o->s;
     if (CC_FABS(o->track_err) > c->track_tol) flags |= CC_TRACK_OFF_PLAN;
-    flags |= bounds_check(ts, (flags & CC_TRACK_DONE) ? NULL : &k, rate, &rdot, o);
+    o->table_excess = CC_R(0.0); o->meas_excess = CC_R(0.0); o->table_j = -1;
+    if (ts->table != NULL && !(flags & CC_TRACK_DONE) && tau >= ts->table_t0) {
+        j = table_ahead(ts->table, o->s, o->s + o->sd * c->period);
+        if (j >= 0) meas = table_meas(ts->table, o->s_hat, o->sd_hat, &o->meas_excess);
+    }
+    flags |= bounds_check(ts, (flags & CC_TRACK_DONE) ? NULL : &k, rate, &rdot, o, j, meas);
 
     st = ts->cf(ts->cctx, o->s, o->sd, o->sdd, ts->nq_r, o->qr, o->dqr, o->ddqr);
     for (i = 0; st == CC_OK && i < ts->nq_r; ++i)
@@ -291,5 +381,217 @@ int cc_track_tick(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_tr
     ts->now = now; ts->tau = tau; ts->rate = rate; ts->rdot = rdot;
     ts->a_cmd = o->sdd; ts->s_cmd = o->s;
     for (i = 0; i < ts->nq_r; ++i) ts->q_hold[i] = o->qr[i];
+    return CC_OK;
+}
+
+/* ======================================================================
+ * Controllable sets (docs/tracking.md, "The table").
+ * ==================================================================== */
+#define CC_TABLE_MAGIC 0x6b736574 /* "kset": set by cc_track_table_build */
+
+int cc_track_table_config_default(cc_track_table_config *tc)
+{
+    if (tc == NULL) return CC_BAD_ARG;
+    tc->sd_cap = CC_R(50.0);
+    tc->sd_tol = CC_R(1e-6);
+    tc->rest_eps = CC_R(1e-9);
+    tc->n_verify = 4;
+    tc->tol = CC_R(0.02);
+    return CC_OK;
+}
+
+static int table_config_check(const cc_track_table_config *tc)
+{
+    if (!fin(tc->sd_cap) || !fin(tc->sd_tol) || !fin(tc->rest_eps) || !fin(tc->tol)) return CC_NONFINITE;
+    if (!(tc->sd_cap > CC_R(0.0)) || !(tc->sd_tol > CC_R(0.0)) || !(tc->rest_eps > CC_R(0.0)) ||
+        tc->rest_eps >= tc->sd_cap || tc->n_verify < 0 || tc->n_verify > 64 || tc->tol < CC_R(0.0))
+        return CC_BAD_ARG;
+    return CC_OK;
+}
+
+int cc_track_table_grid(const cc_knot *plan, int n, int n_grid, cc_real *s, int cap, cc_real *t_begin)
+{
+    cc_real s0, s1, dir;
+    int j, k, st;
+    if (plan == NULL || s == NULL || t_begin == NULL || n < 2 || n_grid < 2) return CC_BAD_ARG;
+    st = plan_check(plan, n);
+    if (st != CC_OK) return st;
+    if (cap < n_grid) return CC_MAX_STEPS;
+    s1 = plan[n - 1].s;
+    j = n - 2;
+    while (j > 0 && plan[j].s == s1) --j;   /* the goal's own knots (a jump pair) */
+    dir = s1 > plan[j].s ? CC_R(1.0) : CC_R(-1.0);
+    while (j > 0 && plan[j].sd * dir > CC_R(0.0)) --j;   /* back to a rest or reversal */
+    s0 = plan[j].s;
+    if (!(s1 != s0)) return CC_BAD_ARG;
+    for (k = 0; k < n_grid; ++k) s[k] = s0 + (s1 - s0) * ((cc_real)k / (cc_real)(n_grid - 1));
+    s[n_grid - 1] = s1;
+    *t_begin = plan[j].t;
+    return CC_OK;
+}
+
+/* the one-step test of K_i at grid point s against K_{i+1} = [L, H] at
+ * distance d (signed) */
+typedef struct {
+    cc_bounds_fn bf;
+    const void *ctx;
+    cc_real s, d, L, H, eps, dir;
+    long calls;
+    int st;                /* first callback failure (else CC_OK)            */
+    cc_real e_lo, e_hi;    /* ends of the last admissible set seen            */
+    int seen;              /* 1 once a set was seen                           */
+} kstep;
+
+/* 1: one s'' admissible at (s, dir sqrt(x)) takes x into [L, H]; 0: none
+ * (or a failure, in k->st) */
+static int kstep_ok(kstep *k, cc_real x)
+{
+    cc_real lohi[CC_MAX_INTERVALS][2], sd = CC_SQRT(x), a, b, w;
+    int n = 0, i, r;
+    if (sd < k->eps) sd = k->eps;
+    r = k->bf(k->ctx, k->s, k->dir * sd, lohi, &n);
+    k->calls++;
+    if (r == CC_INFEASIBLE) return 0;
+    if (r != CC_OK) { if (k->st == CC_OK) k->st = r; return 0; }
+    if (n < 1 || n > CC_MAX_INTERVALS) { if (k->st == CC_OK) k->st = CC_CB_ERROR; return 0; }
+    k->e_lo = lohi[0][0]; k->e_hi = lohi[n - 1][1]; k->seen = 1;
+    a = (k->L - x) / (CC_R(2.0) * k->d);
+    b = (k->H - x) / (CC_R(2.0) * k->d);
+    if (a > b) { w = a; a = b; b = w; }
+    for (i = 0; i < n; ++i) {
+        if (!fin(lohi[i][0]) || !fin(lohi[i][1]) || !(lohi[i][0] <= lohi[i][1])) {
+            if (k->st == CC_OK) k->st = CC_CB_ERROR;
+            return 0;
+        }
+        if (lohi[i][0] <= b && lohi[i][1] >= a) return 1;
+    }
+    return 0;
+}
+
+static int kset_try(kstep *k, cc_real cap2, cc_real x, cc_real *xs)
+{
+    if (!(x >= CC_R(0.0)) || !(x <= cap2) || k->st != CC_OK) return 0;
+    if (!kstep_ok(k, x)) return 0;
+    *xs = x;
+    return 1;
+}
+
+/* a state of K_i: the goal-side candidates; then the states from which an
+ * end e of the last admissible set seen lands on an end or the middle of
+ * K_{i+1}, x = target - 2 e d (a fixed-point iteration: exact in one step
+ * where the set does not depend on s_dot); then a scan down from sd_cap by
+ * factors 0.8 */
+static int kset_seed(kstep *k, const cc_track_table_config *tc, cc_real *xs)
+{
+    cc_real cap2 = tc->sd_cap * tc->sd_cap, mid = CC_R(0.5) * (k->L + k->H), sd = tc->sd_cap;
+    int it, i;
+    if (kset_try(k, cap2, k->H, xs) || kset_try(k, cap2, k->L, xs) || kset_try(k, cap2, mid, xs) ||
+        kset_try(k, cap2, CC_R(0.0), xs))
+        return 1;
+    for (it = 0; it < 8 && k->seen && k->st == CC_OK; ++it) {
+        cc_real e[2], g[3];
+        e[0] = k->e_lo; e[1] = k->e_hi; g[0] = k->H; g[1] = k->L; g[2] = mid;
+        for (i = 0; i < 6; ++i)
+            if (kset_try(k, cap2, g[i % 3] - CC_R(2.0) * e[i / 3] * k->d, xs)) return 1;
+    }
+    for (i = 0; i < 200 && k->st == CC_OK && sd > tc->rest_eps; ++i, sd *= CC_R(0.8))
+        if (kset_try(k, cap2, sd * sd, xs)) return 1;
+    return 0;
+}
+
+/* bisection on s_dot between a passing a and a failing b: the passing end */
+static cc_real kset_bisect(kstep *k, const cc_track_table_config *tc, cc_real a, cc_real b)
+{
+    int it;
+    for (it = 0; it < 64 && CC_FABS(b - a) > tc->sd_tol && k->st == CC_OK; ++it) {
+        cc_real m = CC_R(0.5) * (a + b);
+        if (m == a || m == b) break;
+        if (kstep_ok(k, m * m)) a = m; else b = m;
+    }
+    return a;
+}
+
+/* K_i = [*lo, *hi]: bisection from a seed, then n_verify interior points in
+ * s_dot, the set cut back to the passing points around the seed */
+static int kset(kstep *k, const cc_track_table_config *tc, cc_real *lo, cc_real *hi)
+{
+    cc_real xs, ss, sa, sb, last, cap = tc->sd_cap;
+    int j, m = tc->n_verify;
+    if (!kset_seed(k, tc, &xs)) return k->st != CC_OK ? k->st : CC_INFEASIBLE;
+    ss = CC_SQRT(xs);
+    sb = kstep_ok(k, cap * cap) ? cap : kset_bisect(k, tc, ss, cap);
+    sa = (xs == CC_R(0.0) || kstep_ok(k, CC_R(0.0))) ? CC_R(0.0) : kset_bisect(k, tc, ss, CC_R(0.0));
+    last = ss;
+    for (j = 1; j <= m && k->st == CC_OK; ++j) {   /* upward from the seed */
+        cc_real v = sa + (sb - sa) * ((cc_real)j / (cc_real)(m + 1));
+        if (v <= ss) continue;
+        if (!kstep_ok(k, v * v)) { sb = last; break; }
+        last = v;
+    }
+    last = ss;
+    for (j = m; j >= 1 && k->st == CC_OK; --j) {   /* downward from the seed */
+        cc_real v = sa + (sb - sa) * ((cc_real)j / (cc_real)(m + 1));
+        if (v >= ss) continue;
+        if (!kstep_ok(k, v * v)) { sa = last; break; }
+        last = v;
+    }
+    if (k->st != CC_OK) return k->st;
+    *lo = sa * sa;
+    *hi = sb * sb;
+    if (sa == CC_R(0.0)) *lo = CC_R(0.0);
+    if (xs < *lo) *lo = xs;     /* rounding of sqrt: the seed itself passed */
+    if (xs > *hi) *hi = xs;
+    return CC_OK;
+}
+
+static int table_grid_check(cc_track_table *tab, const cc_real *s, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i)
+        if (!fin(s[i])) { tab->fail_index = i; return CC_NONFINITE; }
+    for (i = 1; i < n; ++i)
+        if (!((s[i] - s[i - 1]) * (cc_real)tab->dir > CC_R(0.0))) { tab->fail_index = i; return CC_BAD_ARG; }
+    return CC_OK;
+}
+
+int cc_track_table_build(cc_track_table *tab, const cc_track_table_config *tc,
+                         cc_bounds_fn bf, const void *bctx,
+                         const cc_real *s, int n_grid, cc_real x_goal_lo, cc_real x_goal_hi,
+                         cc_real *x_lo, cc_real *x_hi, int cap)
+{
+    kstep k;
+    int i, st;
+    if (tab == NULL) return CC_BAD_ARG;
+    tab->magic = 0; tab->fail_index = -1; tab->bounds_calls = 0; tab->n = 0;
+    if (tc == NULL || bf == NULL || s == NULL || x_lo == NULL || x_hi == NULL || n_grid < 2) return CC_BAD_ARG;
+    st = table_config_check(tc);
+    if (st != CC_OK) return st;
+    if (!fin(x_goal_lo) || !fin(x_goal_hi)) return CC_NONFINITE;
+    if (x_goal_lo < CC_R(0.0) || x_goal_hi < x_goal_lo) return CC_BAD_ARG;
+    if (cap < n_grid) return CC_MAX_STEPS;
+    tab->dir = s[n_grid - 1] > s[0] ? 1 : -1;
+    st = table_grid_check(tab, s, n_grid);
+    if (st != CC_OK) return st;
+    x_lo[n_grid - 1] = x_goal_lo;
+    x_hi[n_grid - 1] = x_goal_hi;
+    k.bf = bf; k.ctx = bctx; k.eps = tc->rest_eps; k.dir = (cc_real)tab->dir; k.calls = 0; k.st = CC_OK; k.seen = 0; k.e_lo = k.e_hi = CC_R(0.0);
+    for (i = n_grid - 2; i >= 0; --i) {
+        k.s = s[i]; k.d = s[i + 1] - s[i]; k.L = x_lo[i + 1]; k.H = x_hi[i + 1];
+        st = kset(&k, tc, &x_lo[i], &x_hi[i]);
+        if (st != CC_OK) { tab->fail_index = i; tab->bounds_calls = k.calls; return st; }
+    }
+    tab->s = s; tab->x_lo = x_lo; tab->x_hi = x_hi; tab->n = n_grid;
+    tab->tol = tc->tol; tab->bounds_calls = k.calls;
+    tab->magic = CC_TABLE_MAGIC;
+    return CC_OK;
+}
+
+int cc_track_set_table(cc_track_state *ts, const cc_track_table *tab, cc_real t_begin)
+{
+    if (ts == NULL || ts->magic != CC_TRACK_MAGIC) return CC_BAD_ARG;
+    if (tab != NULL && tab->magic != CC_TABLE_MAGIC) return CC_BAD_ARG;
+    if (!fin(t_begin)) return CC_NONFINITE;
+    ts->table = tab;
+    ts->table_t0 = t_begin;
     return CC_OK;
 }

@@ -45,6 +45,21 @@ extern "C" {
                                    admissible set and was clipped to its
                                    nearest admissible value by the rate's
                                    change                                     */
+#define CC_TRACK_TABLE_CLIP 512 /* (table attached, clip) the commanded s''
+                                   was moved so that the next state lies in
+                                   the controllable set of the grid point
+                                   ahead (Pham and Pham's projection)         */
+#define CC_TRACK_UNCTRL     1024 /* (table) the commanded state is outside the
+                                   controllable sets: no admissible s'' puts
+                                   the next state in K_j (by more than
+                                   table tol); with clip the command is the
+                                   admissible s'' whose next state is nearest
+                                   K_j (above it: the hardest braking)       */
+#define CC_TRACK_MEAS_OUT   2048 /* (table) the measured state (s_hat,
+                                   sd_hat^2) lies outside K interpolated at
+                                   s_hat by more than tol: with clip the
+                                   command is the hardest admissible braking
+                                   (above K) or acceleration (below K)       */
 
 typedef struct {
     cc_real period;        /* nominal command period (s), > 0                  */
@@ -103,6 +118,8 @@ typedef struct {
     cc_real a_cmd;         /* last commanded s'' (the filter's input)          */
     cc_real s_cmd;         /* last commanded s                                 */
     cc_real q_hold[CC_TRACK_MAX_NQ]; /* last commanded q_r                     */
+    const struct cc_track_table_s *table; /* cc_track_set_table (NULL: none)   */
+    cc_real table_t0;      /* plan time from which the table applies         */
 } cc_track_state;
 
 typedef struct {
@@ -117,7 +134,73 @@ typedef struct {
                               inside; +inf where the set is empty)            */
     /* the command: entries 0..nq_r-1 (a tick writes no others, the hold all) */
     cc_real qr[CC_TRACK_MAX_NQ], dqr[CC_TRACK_MAX_NQ], ddqr[CC_TRACK_MAX_NQ];
+    /* with a table (else 0): distance in x = s_dot^2 of the best next state
+     * outside K_j (commanded state), and of (s_hat, sd_hat^2) outside K at
+     * s_hat (interpolated); table_j the grid point ahead (-1: not applied) */
+    cc_real table_excess, meas_excess;
+    int table_j;
 } cc_track_out;
+
+/* ---- controllable sets (Pham and Pham; docs/tracking.md, "The table") ---
+ * Over a grid s_0..s_N strictly monotone towards the goal (dir = sign of
+ * s_N - s_0), K_i = [x_lo_i, x_hi_i] in x = s_dot^2 (s_dot of sign dir):
+ * the states at s_i from which one s'' admissible at (s_i, dir sqrt(x))
+ * reaches K_{i+1} at s_{i+1}, x_{i+1} = x + 2 s'' (s_{i+1} - s_i); K_N is
+ * the goal set.  Found backward by bisection on s_dot with the bounds
+ * callback: every stored end is a state that passed that test.          */
+typedef struct {
+    cc_real sd_cap;        /* > 0: largest s_dot searched (default 50)        */
+    cc_real sd_tol;        /* > 0: bisection stops at this width in s_dot
+                              (default 1e-6)                                  */
+    cc_real rest_eps;      /* > 0: x below rest_eps^2 is evaluated at s_dot =
+                              dir rest_eps, the one-sided limit (1e-9)       */
+    int n_verify;          /* 0..64: interior points of each K_i tested after
+                              the bisection (default 4)                      */
+    cc_real tol;           /* >= 0: the tick flags CC_TRACK_UNCTRL and
+                              CC_TRACK_MEAS_OUT when a distance in x exceeds
+                              tol (1 + x_hi) (default 0.02)                  */
+} cc_track_table_config;
+
+typedef struct cc_track_table_s {
+    const cc_real *s;      /* the grid (the caller's, n points)               */
+    const cc_real *x_lo, *x_hi; /* the sets (the caller's buffers)            */
+    int n;                 /* N + 1 >= 2                                       */
+    int dir;               /* +1: s increases towards the goal, -1 decreases   */
+    cc_real tol;           /* the configuration's tol                         */
+    int fail_index;        /* grid index of a failed set (-1 when none)       */
+    long bounds_calls;     /* callback calls the build made                   */
+    int magic;             /* set by a successful build                       */
+} cc_track_table;
+
+int cc_track_table_config_default(cc_track_table_config *tc);
+
+/* n_grid points s[0..n_grid-1] evenly over the plan's last monotone segment:
+ * from the last knot before the goal whose s_dot is zero or points away from
+ * the goal (the start, a rest, a reversal) to the goal.  *t_begin is that
+ * knot's time (cc_track_set_table's t_begin).  CC_BAD_ARG (NULL, n < 2,
+ * n_grid < 2, a segment of zero length), CC_NONFINITE, CC_MAX_STEPS (cap <
+ * n_grid). */
+int cc_track_table_grid(const cc_knot *plan, int n, int n_grid, cc_real *s, int cap, cc_real *t_begin);
+
+/* The sets over grid s[0..n_grid-1] for goal set [x_goal_lo, x_goal_hi]
+ * into x_lo, x_hi (capacity cap each; s, x_lo, x_hi must outlive tab).
+ * CC_OK; CC_BAD_ARG (NULL, n_grid < 2 (N = 0), the grid not strictly
+ * monotone (tab->fail_index the first bad point), a bad goal set or
+ * configuration); CC_NONFINITE (a non-finite grid point, goal or field);
+ * CC_MAX_STEPS (cap < n_grid); CC_INFEASIBLE (K_i empty: fail_index i);
+ * a callback's failure status (fail_index i; malformed data CC_CB_ERROR).
+ * No allocation; about 2 log2(sd_cap / sd_tol) + n_verify + 4 callback calls
+ * per point. */
+int cc_track_table_build(cc_track_table *tab, const cc_track_table_config *tc,
+                         cc_bounds_fn bf, const void *bctx,
+                         const cc_real *s, int n_grid, cc_real x_goal_lo, cc_real x_goal_hi,
+                         cc_real *x_lo, cc_real *x_hi, int cap);
+
+/* Attaches a built table to an initialised state (NULL detaches): the tick
+ * applies it from plan time t_begin on, where the commanded s lies on the
+ * grid before s_N.  The table must outlive the state.  CC_BAD_ARG (state not
+ * initialised, table not built), CC_NONFINITE (t_begin). */
+int cc_track_set_table(cc_track_state *ts, const cc_track_table *tab, cc_real t_begin);
 
 /* Defaults for command period `period` (> 0, finite; else CC_BAD_ARG /
  * CC_NONFINITE, and cfg is filled with period 1e-3). */

@@ -225,3 +225,47 @@ class RefTrack:
 def default_config_fields():
     return ("period", "dt_max", "time_constant", "rate_min", "rate_max", "rate_slew", "speed_floor", "alpha",
             "beta", "gamma", "latency", "latency_max", "track_tol", "bounds_tol")  # the reals (clip is an int)
+
+
+# ------------------------------------------------------------------ the table (controllable sets)
+TFLAGS = dict(TABLE_CLIP=512, UNCTRL=1024, MEAS_OUT=2048)
+MAX_STEPS = 8
+
+
+class CTable:
+    """cc_track_table_grid + cc_track_table_build with the scene's cc_bounds adaptor (params p,
+    mode) on knots K; the grid, the sets and the table kept alive here."""
+
+    def __init__(self, sc, K, p, n_grid, mode="consistent", grid=None, goal=None, build=True, **cfg):
+        self.sc, ffi = sc, sc.ffi
+        self.knots = ffi.new("cc_knot[]", len(K))
+        ffi.buffer(self.knots)[:] = np.ascontiguousarray(K, dtype=sc.dtype).tobytes()
+        self.cfg = ffi.new("cc_track_table_config *")
+        assert sc.lib.cc_track_table_config_default(self.cfg) == OK
+        for k, v in cfg.items():
+            setattr(self.cfg, k, v)
+        self.ctx = ffi.new(f"{sc.name}_cc_ctx *")
+        self.ctx.p, self.ctx.mode = p, sc.modes[mode]
+        self.t_begin = ffi.new(f"{sc.real} *")
+        self.grid_status = OK
+        if grid is None:
+            self.s = ffi.new(f"{sc.real}[]", max(n_grid, 1))
+            self.grid_status = sc.lib.cc_track_table_grid(self.knots, len(K), n_grid, self.s, n_grid, self.t_begin)
+        else:
+            self.s = ffi.new(f"{sc.real}[]", list(grid) or [0.0])
+        self.n = n_grid
+        self.lo, self.hi = ffi.new(f"{sc.real}[]", max(n_grid, 1)), ffi.new(f"{sc.real}[]", max(n_grid, 1))
+        self.tab = ffi.new("cc_track_table *")
+        g = float(K[-1, 2]) ** 2
+        self.goal = (g, g) if goal is None else goal
+        self.status = self.build() if build else None
+
+    def build(self, cap=None, n=None):
+        return self.sc.lib.cc_track_table_build(self.tab, self.cfg, self.sc.fn("cc_bounds"), self.ctx, self.s,
+                                                self.n if n is None else n, self.goal[0], self.goal[1],
+                                                self.lo, self.hi, self.n if cap is None else cap)
+
+    def arrays(self):
+        n = self.n
+        return (np.array([self.s[i] for i in range(n)]), np.array([self.lo[i] for i in range(n)]),
+                np.array([self.hi[i] for i in range(n)]))
