@@ -215,8 +215,9 @@ static int table_meas(const cc_track_table *tb, cc_real s, cc_real sd, cc_real *
 /* Pham and Pham's projection at the commanded state: of the admissible
  * s'' (n intervals lohi), the one whose next state x + 2 u d at grid point
  * j (d = s_j - s_c) is nearest K_j, the nearest to the command among equals;
- * a measured state outside K (meas = +-1) takes the hardest braking or
- * acceleration instead.  The change goes through *rdot as the plain clip's
+ * with a measured state outside K (meas = +1 above, -1 below) the hardest
+ * braking (acceleration) among equals instead: the hardest that keeps the
+ * next state in K_j where one does.  The change goes through *rdot as the plain clip's
  * (cfg.clip, |sd_p| >= speed_floor).  ex: the command's distance outside the
  * admissible set (for CC_TRACK_BOUNDS) */
 static int table_clip(const cc_track_state *ts, const cc_track_table *tb, int j, const cc_knot *k,
@@ -225,22 +226,23 @@ static int table_clip(const cc_track_state *ts, const cc_track_table *tb, int j,
 {
     cc_real d = tb->s[j] - o->s, x = o->sd * o->sd, w = o->sdd, best = w;
     cc_real bex = (cc_real)INFINITY, bdw = (cc_real)INFINITY, a, b, t2 = CC_R(2.0) * CC_FABS(d);
-    int i, flags = 0;
+    int i, flags = 0, brake = meas * tb->dir > 0;  /* the least s'' brakes */
     a = (tb->x_lo[j] - x) / (CC_R(2.0) * d);
     b = (tb->x_hi[j] - x) / (CC_R(2.0) * d);
     if (a > b) { cc_real v = a; a = b; b = v; }
     for (i = 0; i < n; ++i) {
         cc_real l = lohi[i][0], h = lohi[i][1], lo = l > a ? l : a, hi = h < b ? h : b, u, e, dw;
-        if (lo <= hi) { u = w < lo ? lo : (w > hi ? hi : w); e = CC_R(0.0); }
+        if (lo <= hi) {
+            e = CC_R(0.0);
+            if (meas == 0) u = w < lo ? lo : (w > hi ? hi : w);
+            else u = brake ? lo : hi;
+        }
         else if (h < a) { u = h; e = (a - h) * t2; }
         else { u = l; e = (l - b) * t2; }
-        dw = CC_FABS(u - w);
+        dw = meas == 0 ? CC_FABS(u - w) : (brake ? u : -u);
         if (e < bex || (e == bex && dw < bdw)) { bex = e; bdw = dw; best = u; }
     }
-    if (meas != 0) {
-        flags |= CC_TRACK_MEAS_OUT;
-        best = meas * tb->dir > 0 ? lohi[0][0] : lohi[n - 1][1];
-    }
+    if (meas != 0) flags |= CC_TRACK_MEAS_OUT;
     o->table_excess = bex;
     o->table_j = j;
     if (bex > tb->tol * (CC_R(1.0) + tb->x_hi[j])) flags |= CC_TRACK_UNCTRL;

@@ -58,13 +58,21 @@ class CTrack:
                                          self.sc.fn("cc_bounds"), self.ctx, self.sc.fn("cc_controls"), self.ctx,
                                          self.nq)
 
+    def set_table(self, table, t_begin=None):
+        """Attach a CTable (None detaches); returns cc_track_set_table's status."""
+        self.table = table  # keep it alive with the state
+        tab = self.sc.ffi.NULL if table is None else table.tab
+        t0 = (table.t_begin[0] if table is not None else 0.0) if t_begin is None else t_begin
+        return self.sc.lib.cc_track_set_table(self.ts, tab, t0)
+
     def tick(self, s, t, now, sd=None):
         self.m.s, self.m.t = s, t
         self.m.sd, self.m.has_sd = (0.0, 0) if sd is None else (sd, 1)
         st = self.sc.lib.cc_track_tick(self.ts, self.m, now, self.out)
         o = self.out
         d = {k: float(getattr(o, k)) for k in FIELDS}
-        d.update(flags=int(o.flags), bounds_status=int(o.bounds_status),
+        d.update(flags=int(o.flags), bounds_status=int(o.bounds_status), table_excess=float(o.table_excess),
+                 meas_excess=float(o.meas_excess), table_j=int(o.table_j),
                  q=np.array([o.qr[i] for i in range(self.nq)]), dq=np.array([o.dqr[i] for i in range(self.nq)]),
                  ddq=np.array([o.ddqr[i] for i in range(self.nq)]))
         return st, d
