@@ -222,7 +222,7 @@ static int table_meas(const cc_track_table *tb, cc_real s, cc_real sd, cc_real *
  * admissible set (for CC_TRACK_BOUNDS) */
 static int table_clip(const cc_track_state *ts, const cc_track_table *tb, int j, const cc_knot *k,
                       cc_real rate, cc_real *rdot, cc_track_out *o, cc_real lohi[][2], int n,
-                      int meas, cc_real ex)
+                      int meas, cc_real ex, cc_real u_plain)
 {
     cc_real d = tb->s[j] - o->s, x = o->sd * o->sd, w = o->sdd, best = w;
     cc_real bex = (cc_real)INFINITY, bdw = (cc_real)INFINITY, a, b, t2 = CC_R(2.0) * CC_FABS(d);
@@ -250,7 +250,7 @@ static int table_clip(const cc_track_state *ts, const cc_track_table *tb, int j,
         *rdot = (best - k->sdd * rate * rate) / k->sd;
         o->sdd = best;
         o->bounds_excess = CC_R(0.0);
-        return flags | CC_TRACK_TABLE_CLIP;
+        return flags | (best == u_plain && meas == 0 ? CC_TRACK_CLIPPED : CC_TRACK_TABLE_CLIP);
     }
     o->bounds_excess = ex;
     return flags | (ex > ts->cfg.bounds_tol ? CC_TRACK_BOUNDS : 0);
@@ -279,7 +279,7 @@ static int bounds_check(const cc_track_state *ts, const cc_knot *k, cc_real rate
         d = o->sdd < lo ? lo - o->sdd : (o->sdd > hi ? o->sdd - hi : CC_R(0.0));
         if (i == 0 || d < ex) { ex = d; u = o->sdd < lo ? lo : (o->sdd > hi ? hi : o->sdd); }
     }
-    if (j >= 0 && k != NULL) return table_clip(ts, ts->table, j, k, rate, rdot, o, lohi, n, meas, ex);
+    if (j >= 0 && k != NULL) return table_clip(ts, ts->table, j, k, rate, rdot, o, lohi, n, meas, ex, u);
     if (ex > CC_R(0.0) && ts->cfg.clip && k != NULL && CC_FABS(k->sd) >= ts->cfg.speed_floor &&
         k->sd != CC_R(0.0)) {
         cc_real w = (u - k->sdd * rate * rate) / k->sd;
@@ -399,6 +399,7 @@ int cc_track_table_config_default(cc_track_table_config *tc)
     tc->rest_eps = CC_R(1e-9);
     tc->n_verify = 4;
     tc->tol = CC_R(0.02);
+    tc->ends = 1;
     return CC_OK;
 }
 
@@ -406,7 +407,8 @@ static int table_config_check(const cc_track_table_config *tc)
 {
     if (!fin(tc->sd_cap) || !fin(tc->sd_tol) || !fin(tc->rest_eps) || !fin(tc->tol)) return CC_NONFINITE;
     if (!(tc->sd_cap > CC_R(0.0)) || !(tc->sd_tol > CC_R(0.0)) || !(tc->rest_eps > CC_R(0.0)) ||
-        tc->rest_eps >= tc->sd_cap || tc->n_verify < 0 || tc->n_verify > 64 || tc->tol < CC_R(0.0))
+        tc->rest_eps >= tc->sd_cap || tc->n_verify < 0 || tc->n_verify > 64 || tc->tol < CC_R(0.0) ||
+        (tc->ends != 0 && tc->ends != 1))
         return CC_BAD_ARG;
     return CC_OK;
 }
@@ -433,39 +435,83 @@ int cc_track_table_grid(const cc_knot *plan, int n, int n_grid, cc_real *s, int 
 }
 
 /* the one-step test of K_i at grid point s against K_{i+1} = [L, H] at
- * distance d (signed) */
+ * grid point s1, distance d = s1 - s (signed) */
 typedef struct {
     cc_bounds_fn bf;
     const void *ctx;
-    cc_real s, d, L, H, eps, dir;
+    cc_real s, s1, d, L, H, eps, dir;
+    int ends;              /* the configuration's ends                        */
     long calls;
     int st;                /* first callback failure (else CC_OK)            */
-    cc_real e_lo, e_hi;    /* ends of the last admissible set seen            */
+    cc_real e_lo, e_hi;    /* ends of the last admissible set seen at s       */
     int seen;              /* 1 once a set was seen                           */
+    cc_real u_fix;         /* the end-state set's value nearest the last u    */
+    int fix;               /* 1 when u_fix is set                             */
 } kstep;
 
-/* 1: one s'' admissible at (s, dir sqrt(x)) takes x into [L, H]; 0: none
- * (or a failure, in k->st) */
-static int kstep_ok(kstep *k, cc_real x)
+/* the admissible set at (s, dir sqrt(x)) (x < rest_eps^2: at rest_eps): 1,
+ * or 0 (empty, or a failure kept in k->st) */
+static int kbounds(kstep *k, cc_real s, cc_real x, cc_real lohi[][2], int *n)
 {
-    cc_real lohi[CC_MAX_INTERVALS][2], sd = CC_SQRT(x), a, b, w;
-    int n = 0, i, r;
+    cc_real sd = x > CC_R(0.0) ? CC_SQRT(x) : CC_R(0.0);
+    int r, i;
     if (sd < k->eps) sd = k->eps;
-    r = k->bf(k->ctx, k->s, k->dir * sd, lohi, &n);
+    *n = 0;
+    r = k->bf(k->ctx, s, k->dir * sd, lohi, n);
     k->calls++;
     if (r == CC_INFEASIBLE) return 0;
     if (r != CC_OK) { if (k->st == CC_OK) k->st = r; return 0; }
-    if (n < 1 || n > CC_MAX_INTERVALS) { if (k->st == CC_OK) k->st = CC_CB_ERROR; return 0; }
-    k->e_lo = lohi[0][0]; k->e_hi = lohi[n - 1][1]; k->seen = 1;
-    a = (k->L - x) / (CC_R(2.0) * k->d);
-    b = (k->H - x) / (CC_R(2.0) * k->d);
-    if (a > b) { w = a; a = b; b = w; }
-    for (i = 0; i < n; ++i) {
+    if (*n < 1 || *n > CC_MAX_INTERVALS) { if (k->st == CC_OK) k->st = CC_CB_ERROR; return 0; }
+    for (i = 0; i < *n; ++i)
         if (!fin(lohi[i][0]) || !fin(lohi[i][1]) || !(lohi[i][0] <= lohi[i][1])) {
             if (k->st == CC_OK) k->st = CC_CB_ERROR;
             return 0;
         }
-        if (lohi[i][0] <= b && lohi[i][1] >= a) return 1;
+    return 1;
+}
+
+/* s'' = u, taken at (s, x), also admissible at the step's end (s1, x + 2 u d)
+ * (ends = 1); else k->u_fix the end set's value nearest u */
+static int kend_ok(kstep *k, cc_real x, cc_real u)
+{
+    cc_real lohi[CC_MAX_INTERVALS][2], best = CC_R(0.0), dmin = (cc_real)INFINITY;
+    int n = 0, i;
+    if (!k->ends) return 1;
+    k->fix = 0;
+    if (!kbounds(k, k->s1, x + CC_R(2.0) * u * k->d, lohi, &n)) return 0;
+    for (i = 0; i < n; ++i) {
+        cc_real v = u < lohi[i][0] ? lohi[i][0] : (u > lohi[i][1] ? lohi[i][1] : u);
+        if (v == u) return 1;
+        if (CC_FABS(v - u) < dmin) { dmin = CC_FABS(v - u); best = v; }
+    }
+    k->u_fix = best;
+    k->fix = 1;
+    return 0;
+}
+
+/* 1: one s'' admissible at (s, dir sqrt(x)) (and, ends = 1, at the state it
+ * reaches) takes x into [L, H]; 0: none found (or a failure, in k->st).
+ * Candidates per interval: its top and bottom within the target, then up to
+ * three fixed-point steps towards the end state's set */
+static int kstep_ok(kstep *k, cc_real x)
+{
+    cc_real lohi[CC_MAX_INTERVALS][2], a, b, w;
+    int n = 0, i, it;
+    if (!kbounds(k, k->s, x, lohi, &n)) return 0;
+    k->e_lo = lohi[0][0]; k->e_hi = lohi[n - 1][1]; k->seen = 1;
+    a = (k->L - x) / (CC_R(2.0) * k->d);
+    b = (k->H - x) / (CC_R(2.0) * k->d);
+    if (a > b) { w = a; a = b; b = w; }
+    for (i = 0; i < n && k->st == CC_OK; ++i) {
+        cc_real p = lohi[i][0] > a ? lohi[i][0] : a, q = lohi[i][1] < b ? lohi[i][1] : b;
+        if (p > q) continue;
+        if (kend_ok(k, x, q)) return 1;
+        if (!(q > p)) continue;
+        if (kend_ok(k, x, p)) return 1;
+        for (it = 0; it < 3 && k->fix && k->st == CC_OK; ++it) {
+            cc_real u = k->u_fix < p ? p : (k->u_fix > q ? q : k->u_fix);
+            if (kend_ok(k, x, u)) return 1;
+        }
     }
     return 0;
 }
@@ -576,9 +622,10 @@ int cc_track_table_build(cc_track_table *tab, const cc_track_table_config *tc,
     if (st != CC_OK) return st;
     x_lo[n_grid - 1] = x_goal_lo;
     x_hi[n_grid - 1] = x_goal_hi;
-    k.bf = bf; k.ctx = bctx; k.eps = tc->rest_eps; k.dir = (cc_real)tab->dir; k.calls = 0; k.st = CC_OK; k.seen = 0; k.e_lo = k.e_hi = CC_R(0.0);
+    k.bf = bf; k.ctx = bctx; k.eps = tc->rest_eps; k.dir = (cc_real)tab->dir; k.ends = tc->ends;
+    k.calls = 0; k.st = CC_OK; k.seen = 0; k.e_lo = k.e_hi = CC_R(0.0); k.u_fix = CC_R(0.0); k.fix = 0;
     for (i = n_grid - 2; i >= 0; --i) {
-        k.s = s[i]; k.d = s[i + 1] - s[i]; k.L = x_lo[i + 1]; k.H = x_hi[i + 1];
+        k.s = s[i]; k.s1 = s[i + 1]; k.d = s[i + 1] - s[i]; k.L = x_lo[i + 1]; k.H = x_hi[i + 1];
         st = kset(&k, tc, &x_lo[i], &x_hi[i]);
         if (st != CC_OK) { tab->fail_index = i; tab->bounds_calls = k.calls; return st; }
     }

@@ -48,7 +48,9 @@ extern "C" {
 #define CC_TRACK_TABLE_CLIP 512 /* (table attached, clip) the commanded s''
                                    was moved so that the next state lies in
                                    the controllable set of the grid point
-                                   ahead (Pham and Pham's projection)         */
+                                   ahead (Pham and Pham's projection), to a
+                                   value other than the plain clip's (which
+                                   sets CC_TRACK_CLIPPED)                     */
 #define CC_TRACK_UNCTRL     1024 /* (table) the commanded state is outside the
                                    controllable sets: no admissible s'' puts
                                    the next state in K_j (by more than
@@ -145,8 +147,8 @@ typedef struct {
  * Over a grid s_0..s_N strictly monotone towards the goal (dir = sign of
  * s_N - s_0), K_i = [x_lo_i, x_hi_i] in x = s_dot^2 (s_dot of sign dir):
  * the states at s_i from which one s'' admissible at (s_i, dir sqrt(x))
- * reaches K_{i+1} at s_{i+1}, x_{i+1} = x + 2 s'' (s_{i+1} - s_i); K_N is
- * the goal set.  Found backward by bisection on s_dot with the bounds
+ * (and at the state it reaches: cfg ends) reaches K_{i+1} at s_{i+1},
+ * x_{i+1} = x + 2 s'' (s_{i+1} - s_i); K_N is the goal set.  Found backward by bisection on s_dot with the bounds
  * callback: every stored end is a state that passed that test.          */
 typedef struct {
     cc_real sd_cap;        /* > 0: largest s_dot searched (default 50)        */
@@ -159,6 +161,10 @@ typedef struct {
     cc_real tol;           /* >= 0: the tick flags CC_TRACK_UNCTRL and
                               CC_TRACK_MEAS_OUT when a distance in x exceeds
                               tol (1 + x_hi) (default 0.02)                  */
+    int ends;              /* 1 (default): each step's s'' admissible at both
+                              its ends, (s_i, x) and (s_{i+1}, x + 2 s'' d);
+                              0: at (s_i, x) only (TOPP-RA's collocation,
+                              which overestimates braking arcs by O(d))    */
 } cc_track_table_config;
 
 typedef struct cc_track_table_s {
@@ -189,8 +195,8 @@ int cc_track_table_grid(const cc_knot *plan, int n, int n_grid, cc_real *s, int 
  * configuration); CC_NONFINITE (a non-finite grid point, goal or field);
  * CC_MAX_STEPS (cap < n_grid); CC_INFEASIBLE (K_i empty: fail_index i);
  * a callback's failure status (fail_index i; malformed data CC_CB_ERROR).
- * No allocation; about 2 log2(sd_cap / sd_tol) + n_verify + 4 callback calls
- * per point. */
+ * No allocation; about 2 log2(sd_cap / sd_tol) + n_verify + 4 one-step
+ * tests per point, each one callback call (ends = 0) or 2 to 7 (ends = 1). */
 int cc_track_table_build(cc_track_table *tab, const cc_track_table_config *tc,
                          cc_bounds_fn bf, const void *bctx,
                          const cc_real *s, int n_grid, cc_real x_goal_lo, cc_real x_goal_hi,

@@ -7,7 +7,8 @@ tests/reference.py (scipy's HiGHS), not with the C bounds:
     -Theta <= s'' <= Theta,   lambda_k >= its margin's floor,   0 <= x <= x_cap,
     x_lo_{i+1} <= x + 2 s'' (s_{i+1} - s_i) <= x_hi_{i+1}
 
-min x and max x give K_i = [x_lo_i, x_hi_i] exactly: the sliding edges are fixed by the sign of the
+and (the scheme of both ends, the C's default) the same equations at s_{i+1} with x + 2 s'' d and
+their own multipliers. min x and max x give K_i = [x_lo_i, x_hi_i] exactly: the sliding edges are fixed by the sign of the
 motion (dir, the one-sided limit at x = 0), so the constraints are linear in (s'', lambda, x) and the
 one-step set is the projection of a polyhedron, an interval. The path's pose q(s) (and so q_o', q_o''
 by finite differences) comes from the compiled scene's path function, checked separately against
@@ -53,9 +54,25 @@ def _linear_system(pp, motion):
     return A, g, lam, cap
 
 
-def one_step(pp, motion, d, lo_next, hi_next, x_cap):
-    """[min x, max x] of the states at pp.s that reach [lo_next, hi_next] at distance d, or None."""
+def one_step(pp, motion, d, lo_next, hi_next, x_cap, pp_next=None):
+    """[min x, max x] of the states at pp.s that reach [lo_next, hi_next] at distance d, or None.
+    With pp_next (the scheme of both ends) the same s'' must also satisfy the dynamics at pp_next
+    with x + 2 d s'': variables [s'', lambda, lambda_next, x]."""
     A, g, lam, cap = _linear_system(pp, motion)
+    if pp_next is not None:
+        B, g1, lam1, cap1 = _linear_system(pp_next, motion)
+        k, k1 = A.shape[1] - 2, B.shape[1] - 2  # the multipliers' counts
+        top = np.hstack([A[:, :1 + k], np.zeros((3, k1)), A[:, -1:]])
+        u1 = B[:, :1] + 2.0 * d * B[:, -1:]  # s'' enters the next dynamics through x + 2 d s''
+        bot = np.hstack([u1, np.zeros((3, k)), B[:, 1:1 + k1], B[:, -1:]])
+        A, g, lam = np.vstack([top, bot]), np.r_[g, g1], list(lam) + list(lam1)
+        caps = []
+        if cap is not None:
+            caps.append((np.hstack([cap[0][:, :1 + k], np.zeros((len(cap[1]), k1)), cap[0][:, -1:]]), cap[1]))
+        if cap1 is not None:
+            M = cap1[0]
+            caps.append((np.hstack([M[:, :1], np.zeros((len(cap1[1]), k)), M[:, 1:1 + k1], M[:, -1:]]), cap1[1]))
+        cap = (np.vstack([c[0] for c in caps]), np.concatenate([c[1] for c in caps])) if caps else None
     n = A.shape[1]
     T = pp.model.sdd_bound
     row = np.zeros(n)
@@ -77,13 +94,15 @@ def one_step(pp, motion, d, lo_next, hi_next, x_cap):
     return out[0], out[1]
 
 
-def table(points, grid, goal, dir_=1, x_cap=2500.0):
-    """The reference sets (x_lo, x_hi) over grid for goal set goal, or (index, None) where one is empty."""
+def table(points, grid, goal, dir_=1, x_cap=2500.0, ends=True):
+    """The reference sets (x_lo, x_hi) over grid for goal set goal, or (index, None) where one is
+    empty; ends: the s'' of each step admissible at both its ends (cc_track_table_config.ends)."""
     n = len(grid)
     lo, hi = np.zeros(n), np.zeros(n)
     lo[-1], hi[-1] = goal
     for i in range(n - 2, -1, -1):
-        k = one_step(points.at(grid[i]), dir_, grid[i + 1] - grid[i], lo[i + 1], hi[i + 1], x_cap)
+        k = one_step(points.at(grid[i]), dir_, grid[i + 1] - grid[i], lo[i + 1], hi[i + 1], x_cap,
+                     points.at(grid[i + 1]) if ends else None)
         if k is None:
             return i, None
         lo[i], hi[i] = k
