@@ -29,6 +29,7 @@
 #define BT_KNOTS 4096
 #define BT_WORK  8192
 #define BT_MAXT  4000
+#define BT_GRID  201   /* table grid points (N = 200) */
 
 #ifdef BT_TARGET
 #define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
@@ -58,12 +59,30 @@ static void ticks_start(void) { }
 #endif
 
 static cc_knot traj[BT_KNOTS], work[BT_WORK];
+static cc_real grid[BT_GRID], kx_lo[BT_GRID], kx_hi[BT_GRID];
 
 /* one name per loop, for callgrind's --toggle-collect */
 __attribute__((noinline)) int bt_tick_scene(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o);
 __attribute__((noinline)) int bt_tick_scene(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o)
 {
     return cc_track_tick(ts, m, now, o);
+}
+__attribute__((noinline)) int bt_tick_table(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o);
+__attribute__((noinline)) int bt_tick_table(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o)
+{
+    return cc_track_tick(ts, m, now, o);
+}
+__attribute__((noinline)) int bt_tick_table_prep(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o);
+__attribute__((noinline)) int bt_tick_table_prep(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o)
+{
+    return cc_track_tick(ts, m, now, o);
+}
+__attribute__((noinline)) int bt_table_build(cc_track_table *tab, const cc_track_table_config *tc, cc_bounds_fn bf,
+                                             const void *bctx, int n, cc_real x_goal);
+__attribute__((noinline)) int bt_table_build(cc_track_table *tab, const cc_track_table_config *tc, cc_bounds_fn bf,
+                                             const void *bctx, int n, cc_real x_goal)
+{
+    return cc_track_table_build(tab, tc, bf, bctx, grid, n, x_goal, x_goal, kx_lo, kx_hi, BT_GRID);
 }
 __attribute__((noinline)) int bt_tick_toy(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o);
 __attribute__((noinline)) int bt_tick_toy(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_track_out *o)
@@ -109,7 +128,7 @@ int main(void)
     cc_track_meas m;
     cc_track_out o;
     cc_knot k;
-    uint64_t sum = 0, mx = 0, t0, t1, tb = 0, tcn = 0, te = 0;
+    uint64_t sum = 0, mx = 0, t0, t1, tb = 0, tcn = 0, te = 0, tpc = 0;
     uint32_t seed = 12345u;
     int st, i, n = 0, done_tick = -1, bad = 0, nt = 0, imx = -1, nover = 0;
 
@@ -162,6 +181,47 @@ int main(void)
         }
         printf("T own_sum %lu %d\n", (unsigned long)so, nt);
     }
+    {   /* the table: its build, then the scene run again with it attached */
+        cc_track_table_config ttc;
+        cc_track_table tab;
+        cc_real t_begin = (cc_real)0.0;
+        uint64_t s2 = 0, m2 = 0, tbuild;
+        int j, v, ntt = 0, nover2 = 0, nclip = 0;
+        (void)cc_track_table_config_default(&ttc);
+        st = cc_track_table_grid(traj, res.n_knots, BT_GRID, grid, BT_GRID, &t_begin);
+        t0 = ticks();
+        if (st == 0) st = bt_table_build(&tab, &ttc, SC(cc_bounds_prepared), &bctx, BT_GRID,
+                                         traj[res.n_knots - 1].sd * traj[res.n_knots - 1].sd);
+        t1 = ticks();
+        tbuild = t1 - t0;
+        printf("T table_status %d %ld %d\n", st, tab.bounds_calls, BT_GRID);
+        for (v = 0; v < 2; ++v) {   /* v = 1: the prepared controls (NAME_cc_controls_prepared) */
+            s2 = 0; m2 = 0; ntt = 0; nover2 = 0; nclip = 0;
+            if (st == 0) st = cc_track_init(&ts, &tc, traj, res.n_knots, SC(cc_bounds_prepared), &bctx,
+                                            v ? SC(cc_controls_prepared) : SC(cc_controls),
+                                            v ? (const void *)&bctx : (const void *)&cctx, SCM(NQ_R));
+            if (st == 0) st = cc_track_set_table(&ts, &tab, t_begin);
+            if (st != 0) ++bad;
+            for (j = 0; st == 0 && j < BT_MAXT; ++j) {
+                cc_real now = (cc_real)(j + 2) * (cc_real)1e-3;
+                m.s = (j >= 2 ? hist[j - 2] : traj[0].s) + (cc_real)1e-3 * noise(&seed);
+                m.t = (cc_real)j * (cc_real)1e-3;
+                t0 = ticks();
+                if ((v ? bt_tick_table_prep(&ts, &m, now, &o) : bt_tick_table(&ts, &m, now, &o)) != 0) ++bad;
+                t1 = ticks();
+                hist[j] = o.s;
+                s2 += t1 - t0;
+                if (t1 - t0 > m2) m2 = t1 - t0;
+                if ((t1 - t0) * 5u > 5000u * 4u) ++nover2;
+                if (o.flags & (CC_TRACK_TABLE_CLIP | CC_TRACK_CLIPPED)) ++nclip;
+                ++ntt;
+                if (o.flags & CC_TRACK_DONE) break;
+            }
+            printf("T ttick%d_sum %lu %d\n", v, (unsigned long)s2, ntt);
+            printf("T ttick%d_max %lu %d %d\n", v, (unsigned long)m2, nover2, nclip);
+        }
+        printf("T table_build %lu\n", (unsigned long)tbuild);
+    }
     printf("T done_tick %d\n", done_tick);
     printf("T bad %d\n", bad);
     /* the parts: a bounds call, a controls call, a cc_eval at the same points */
@@ -173,6 +233,9 @@ int main(void)
         t0 = ticks(); (void)SC(cc_bounds_prepared)(&bctx, k.s, k.sd, lohi, &n); t1 = ticks(); tb += t1 - t0;
         t0 = ticks(); (void)SC(cc_controls)(&cctx, k.s, k.sd, k.sdd, SCM(NQ_R), qr, dqr, ddqr); t1 = ticks();
         tcn += t1 - t0;
+        t0 = ticks(); (void)SC(cc_controls_prepared)(&bctx, k.s, k.sd, k.sdd, SCM(NQ_R), qr, dqr, ddqr);
+        t1 = ticks();
+        tpc += t1 - t0;
     }
 #ifdef BT_TARGET
     t0 = ticks(); known_loop(1000u); t1 = ticks(); known_loop(101000u);
@@ -187,9 +250,10 @@ int main(void)
     printf("T eval_sum %lu %d\n", (unsigned long)te, nt);
     printf("T bounds_sum %lu %d\n", (unsigned long)tb, nt);
     printf("T controls_sum %lu %d\n", (unsigned long)tcn, nt);
+    printf("T pcontrols_sum %lu %d\n", (unsigned long)tpc, nt);
     printf("T stack_state %d %d\n", (int)sizeof(cc_track_state), (int)sizeof(cc_track_out));
 #else
-    (void)sum; (void)mx; (void)imx; (void)nover; (void)te; (void)tb; (void)tcn;
+    (void)sum; (void)mx; (void)imx; (void)nover; (void)te; (void)tb; (void)tcn; (void)tpc;
 #endif
     return (bad == 0 && done_tick > 0) ? 0 : 2;
 }

@@ -9,6 +9,8 @@ over the plan with the scene's prepared bounds and its controls as callbacks:
     (docs/embedded.md, "Instructions"): mean and largest tick, the ticks above the aim,
     and the parts (cc_eval, one bounds call, one controls call, the controller with
     trivial callbacks).
+The same run with the controllable-set table attached (N = 200, built from the plan with
+cc_track_table_grid / cc_track_table_build, its build timed too).
 Aim (issue 22): at most 5,000 instructions per tick on the M4F, one bounds check included.
 Also written to build/bench/track.txt.
 """
@@ -57,14 +59,19 @@ def host():
     d = parse(run([str(exe)]).stdout)
     if shutil.which("valgrind") is None:
         return say("host: valgrind not installed (apt-get install valgrind): no instruction count")
-    n, ir = int(d["ticks"][0]), {}
-    for fn in ("bt_tick_scene", "bt_tick_toy"):
+    n, nt, nt1, ir = int(d["ticks"][0]), int(d["ttick0_sum"][1]), int(d["ttick1_sum"][1]), {}
+    for fn in ("bt_tick_scene", "bt_tick_toy", "bt_tick_table", "bt_tick_table_prep", "bt_table_build"):
         cg = OUT / f"track_{fn}.cg"
         r = run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={cg}", f"--toggle-collect={fn}",
                  str(exe)], env=GLIBC)
-        ir[fn] = next((int(x.split()[-1]) for x in r.stderr.splitlines() if "Collected" in x), 0) / n
+        ir[fn] = next((int(x.split()[-1]) for x in r.stderr.splitlines() if "Collected" in x), 0)
     say(f"host x86-64, double (callgrind Ir per cc_track_tick, callees included), fig3, {n} ticks: "
-        f"{ir['bt_tick_scene']:.0f} with the scene's callbacks, {ir['bt_tick_toy']:.0f} with trivial ones")
+        f"{ir['bt_tick_scene'] / n:.0f} with the scene's callbacks, {ir['bt_tick_toy'] / n:.0f} with trivial ones; "
+        f"with the table ({nt} ticks): {ir['bt_tick_table'] / nt:.0f}, and the prepared controls "
+        f"(NAME_cc_controls_prepared, {nt1} ticks): {ir['bt_tick_table_prep'] / nt1:.0f}")
+    calls, npts = int(d["table_status"][1]), int(d["table_status"][2])
+    say(f"  table build (cc_track_table_build, {npts} points, {calls} bounds calls): {ir['bt_table_build']} Ir, "
+        f"{ir['bt_table_build'] / npts:.0f} per point")
 
 
 def m4f():
@@ -91,8 +98,16 @@ def m4f():
     say(f"Cortex-M4F, float, -O2 (QEMU mps2-an386, -icount shift=5, SysTick x {scale:.4g}), fig3, {n} ticks:")
     say(f"  tick (bounds_prepared + controls callbacks): mean {per('tick_sum'):.0f}, "
         f"largest {(int(mx) - ov) * scale:.0f}, {nover} of {n} ticks above {AIM} (aim: at most {AIM})")
+    for v, what in ((0, "controls"), (1, "controls_prepared")):
+        tmx, tover, tclip = d[f"ttick{v}_max"]
+        nt = int(d[f"ttick{v}_sum"][1])
+        say(f"  tick with the table (N = {int(d['table_status'][2]) - 1}, bounds_prepared + {what}): mean "
+            f"{per(f'ttick{v}_sum'):.0f}, largest {(int(tmx) - ov) * scale:.0f}, {tover} of {nt} ticks above "
+            f"{AIM}, {tclip} ticks clipped")
+    calls = int(d["table_status"][1])
+    say(f"  table build: {(int(d['table_build'][0]) - ov) * scale:.0f} instructions, {calls} bounds calls")
     say(f"  parts: cc_eval {per('eval_sum'):.0f}, one bounds call {per('bounds_sum'):.0f}, "
-        f"one controls call {per('controls_sum'):.0f}")
+        f"one controls call {per('controls_sum'):.0f}, one prepared controls call {per('pcontrols_sum'):.0f}")
     say(f"  the controller with trivial callbacks (filter, prediction, rate law, cc_eval, checks): "
         f"{per('own_sum'):.0f}")
     st_, out_ = d["stack_state"]

@@ -460,3 +460,24 @@ int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s
     }
     return st != OK ? st : derivatives_trusted(d, pp, s, w); /* after q, q', q'' in w are read */
 }
+
+int cc_scene_controls_prepared(const cc_scene_desc *d, const void *pp, cc_real s, cc_real sd, cc_real sdd,
+                               cc_real *qr, cc_real *dqr, cc_real *ddqr, cc_real *w)
+{
+    const cc_real *q = w, *dq = w + d->nq, *ddq = w + 2 * d->nq;
+    int i, st = (!pp || !qr || !dqr || !ddqr) ? BAD_ARG : OK;
+    if (st == OK && (!isfinite(sd) || !isfinite(sdd))) {
+        st = NONFINITE;
+    }
+    if (st == OK && !isfinite(s)) {
+        st = NONFINITE;
+    }
+    st = st != OK ? st : eval_path(d, pp, s, w, w + d->nq, w + 2 * d->nq, w + 3 * d->nq);
+    for (i = 0; st == OK && i < d->nq - 3; ++i) { /* as cc_scene_controls */
+        qr[i] = q[3 + i];
+        dqr[i] = dq[3 + i] * sd;
+        ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
+        st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? OK : NONFINITE;
+    }
+    return st != OK ? st : derivatives_trusted(d, pp, s, w);
+}

@@ -46,6 +46,7 @@ extern "C" {
 #define cc_scene_slip cc_scene_slip_f32
 #define cc_scene_cone cc_scene_cone_f32
 #define cc_scene_controls cc_scene_controls_f32
+#define cc_scene_controls_prepared cc_scene_controls_prepared_f32
 #endif
 
 #define CC_SCENE_DOMAIN 2   /* NAME_DOMAIN (the other codes: CC_CONE_*) */
@@ -131,6 +132,10 @@ int cc_scene_cone(const cc_scene_desc *d, const void *p, void *pp, cc_real s, in
                   int cap, int *n_rows, int *n_eq_rows, cc_real *w);
 int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real sd, cc_real sdd,
                       cc_real *qr, cc_real *dqr, cc_real *ddqr, cc_real *w);
+/* cc_scene_controls on a prepared set (cc_scene_prepare): the same values and
+ * statuses, without re-deriving the parameters' terms */
+int cc_scene_controls_prepared(const cc_scene_desc *d, const void *pp, cc_real s, cc_real sd, cc_real sdd,
+                               cc_real *qr, cc_real *dqr, cc_real *ddqr, cc_real *w);
 
 /* The public functions of a scene (cc_scene_api.h) as calls of the library.
  * P, U: the prefix in lower and upper case; D: the scene's cc_scene_desc;
@@ -189,6 +194,9 @@ int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s
     int P##_controls(const P##_params *p, cc_real s, cc_real sd, cc_real sdd, cc_real qr[U##_NQ_R], \
                      cc_real dqr[U##_NQ_R], cc_real ddqr[U##_NQ_R]) { \
         P##_prepared pp; cc_real w[U##_NW]; return cc_scene_controls(&D, p, &pp, s, sd, sdd, qr, dqr, ddqr, w); } \
+    int P##_controls_prepared(const P##_prepared *pp, cc_real s, cc_real sd, cc_real sdd, cc_real qr[U##_NQ_R], \
+                              cc_real dqr[U##_NQ_R], cc_real ddqr[U##_NQ_R]) { \
+        cc_real w[U##_NW]; return cc_scene_controls_prepared(&D, pp, s, sd, sdd, qr, dqr, ddqr, w); } \
     int P##_cc_bounds(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n) { \
         const P##_cc_ctx *c = (const P##_cc_ctx *)ctx; P##_prepared pp; cc_real w[U##_NW]; \
         return !c || !lohi ? U##_BAD_ARG : cc_scene_bounds(&D, c->p, &pp, c->mode, s, sd, w, lohi, n); } \
@@ -202,6 +210,10 @@ int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s
                         cc_real *dqr, cc_real *ddqr) { \
         const P##_cc_ctx *c = (const P##_cc_ctx *)ctx; \
         return !c || nq_r != U##_NQ_R ? U##_BAD_ARG : P##_controls(c->p, s, sd, sdd, qr, dqr, ddqr); } \
+    int P##_cc_controls_prepared(const void *ctx, cc_real s, cc_real sd, cc_real sdd, int nq_r, cc_real *qr, \
+                                 cc_real *dqr, cc_real *ddqr) { \
+        const P##_cc_pctx *c = (const P##_cc_pctx *)ctx; \
+        return !c || nq_r != U##_NQ_R ? U##_BAD_ARG : P##_controls_prepared(c->pp, s, sd, sdd, qr, dqr, ddqr); } \
     typedef int P##_defined_ /* (the invocation's ';') */
 
 #ifdef __cplusplus

@@ -44,6 +44,9 @@
     int P##_bounds_cached(const P##_prepared *pp, cc_bounds_cache *cache, int mode, R s, R sd, \
                           P##_interval out[U##_MAX_INTERVALS], int *n_out); \
     int P##_controls(const P##_params *p, R s, R sd, R sdd, R qr[U##_NQ_R], R dqr[U##_NQ_R], R ddqr[U##_NQ_R]); \
+    /* controls on a prepared set: the same values and statuses, without re-deriving its terms */ \
+    int P##_controls_prepared(const P##_prepared *pp, R s, R sd, R sdd, R qr[U##_NQ_R], R dqr[U##_NQ_R], \
+                              R ddqr[U##_NQ_R]); \
     /* adaptors for the phase-plane integrator (cc_bounds_fn, cc_controls_fn of cc_phase.h) */ \
     typedef struct { const P##_params *p; int mode; } P##_cc_ctx; \
     typedef struct { const P##_prepared *pp; int mode; } P##_cc_pctx; \
@@ -51,6 +54,8 @@
     int P##_cc_bounds_prepared(const void *ctx, R s, R sd, R lohi[][2], int *n); \
     typedef struct { const P##_prepared *pp; int mode; cc_bounds_cache *cache; } P##_cc_cctx; \
     int P##_cc_bounds_cached(const void *ctx, R s, R sd, R lohi[][2], int *n); \
-    int P##_cc_controls(const void *ctx, R s, R sd, R sdd, int nq_r, R *qr, R *dqr, R *ddqr)
+    int P##_cc_controls(const void *ctx, R s, R sd, R sdd, int nq_r, R *qr, R *dqr, R *ddqr); \
+    /* cc_controls on a prepared set: its ctx a P##_cc_pctx (the mode is not read) */ \
+    int P##_cc_controls_prepared(const void *ctx, R s, R sd, R sdd, int nq_r, R *qr, R *dqr, R *ddqr)
 
 #endif /* CC_SCENE_API_H */

@@ -329,3 +329,36 @@ def test_grid_and_attach_bad_inputs(sc64, plans):
     U = tr.CTable(sc64, K, p, N_GRID, build=False)
     assert ct.set_table(U) == tr.BAD_ARG                    # table not built
     assert lib.cc_track_set_table(ffi.NULL, T.tab, 0.0) == tr.BAD_ARG
+
+
+# ------------------------------------------------------------------ the prepared controls
+@pytest.mark.parametrize("prec", ["paper_pr", "paper_pr_f32"])
+def test_controls_prepared_is_controls_bitwise(request, prec):
+    """NAME_cc_controls_prepared (a NAME_cc_pctx: the tracker's cheaper controls path) gives the
+    values and statuses of NAME_cc_controls bitwise: over the path, at its ends and beyond them,
+    with non-finite arguments and a wrong joint count."""
+    sc = request.getfixturevalue("sc32" if prec.endswith("f32") else "sc64")
+    ffi, lib, name = sc.ffi, sc.lib, sc.name
+    p = sc.case(0).params
+    pp = ffi.new(f"{name}_prepared *")
+    assert getattr(lib, f"{name}_prepare")(p, pp) == tr.OK
+    cctx, pctx = ffi.new(f"{name}_cc_ctx *"), ffi.new(f"{name}_cc_pctx *")
+    cctx.p, cctx.mode, pctx.pp, pctx.mode = p, 0, pp, 0
+    a, b = sc.range(p)
+    rng = np.random.default_rng(3)
+    pts = [(s, sd, sdd) for s, sd, sdd in zip(rng.uniform(a, b, 300), rng.uniform(-3, 3, 300), rng.uniform(-20, 20, 300))]
+    pts += [(a, 1.0, 0.0), (b, -1.0, 2.0), (a - 0.1, 1.0, 0.0), (b + 0.1, 1.0, 0.0), (math.nan, 1.0, 0.0),
+            (1.0, math.inf, 0.0), (1.0, 1.0, math.nan)]
+    f0, f1 = sc.fn("cc_controls"), sc.fn("cc_controls_prepared")
+    bufs = [[ffi.new(f"{sc.real}[16]") for _ in range(3)] for _ in range(2)]
+    seen = set()
+    for nq in (sc.sizes["NQ_R"], 3):
+        for s, sd, sdd in pts:
+            r0 = f0(cctx, s, sd, sdd, nq, *bufs[0])
+            r1 = f1(pctx, s, sd, sdd, nq, *bufs[1])
+            assert r0 == r1, (s, sd, sdd, nq)
+            seen.add(r0)
+            if r0 == tr.OK:
+                for x, y in zip(bufs[0], bufs[1]):
+                    assert ffi.buffer(x)[:] == ffi.buffer(y)[:]
+    assert {tr.OK, tr.NONFINITE, tr.BAD_ARG, 2} <= seen, seen   # 2: DOMAIN, off the path
