@@ -10,7 +10,9 @@
  *   cc_track_config cfg;  cc_track_state ts;  cc_track_meas m;  cc_track_out o;
  *   cc_track_config_default(&cfg, 1e-3);
  *   cc_track_init(&ts, &cfg, traj, res.n_knots, NAME_cc_bounds_prepared, &bctx,
- *                 NAME_cc_controls, &cctx, NAME_NQ_R);
+ *                 NAME_cc_controls_prepared, &bctx, NAME_NQ_R);
+ *   optional, the controllable sets (Pham and Pham): cc_track_table_grid,
+ *   cc_track_table_build, cc_track_set_table (docs/tracking.md, "The table")
  *   every period:  m.s = angle; m.t = stamp; m.has_sd = 0;
  *                  st = cc_track_tick(&ts, &m, now, &o);   -> o.qr, o.dqr, o.ddqr, o.flags
  */

@@ -8,8 +8,8 @@ tests/reference.py (scipy's HiGHS), not with the C bounds:
     x_lo_{i+1} <= x + 2 s'' (s_{i+1} - s_i) <= x_hi_{i+1}
 
 and (the scheme of both ends, the C's default) the same equations at s_{i+1} with x + 2 s'' d and
-their own multipliers. min x and max x give K_i = [x_lo_i, x_hi_i] exactly: the sliding edges are fixed by the sign of the
-motion (dir, the one-sided limit at x = 0), so the constraints are linear in (s'', lambda, x) and the
+their own multipliers. min x and max x give K_i = [x_lo_i, x_hi_i] exactly: the sliding edges are
+fixed by the sign of the motion (dir, the one-sided limit at x = 0), so the constraints are linear in (s'', lambda, x) and the
 one-step set is the projection of a polyhedron, an interval. The path's pose q(s) (and so q_o', q_o''
 by finite differences) comes from the compiled scene's path function, checked separately against
 the contacts by tests/test_bounds_vs_lp.py.

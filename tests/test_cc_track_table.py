@@ -75,8 +75,8 @@ def test_grid_is_the_last_monotone_segment(sc64, plans, case):
 def test_table_matches_lp_reference(refs, case, ends):
     """Step by step (the LP's one-step set from the C's K_{i+1}): the bisection stops at
     sd_tol = 1e-6 in s_dot, so each end is within 2 sd_tol sqrt(x) (plus rounding) of the exact
-    set, and inside it. The two whole recursions: within 1e-4 (1 + x) (measured 4.3e-5, fig4's
-    lower ends: the steps' errors add up along its braking-limited sets)."""
+    set, and inside it. The two whole recursions: within 1e-4 (1 + x) (measured 5.8e-6 on fig3,
+    4.7e-5 on fig4's lower ends: the steps' errors add up along its braking-limited sets)."""
     T, P, (rlo, rhi) = refs[case, ends]
     s, lo, hi = T.arrays()
     for i in range(len(s) - 1):
@@ -90,7 +90,7 @@ def test_table_matches_lp_reference(refs, case, ends):
     assert np.all(np.abs(hi - rhi) <= 1e-4 * (1 + rhi)), np.max(np.abs(hi - rhi))
     # not trivial: the sets are wide and bind (fig4's lower ends are positive mid-path)
     assert hi.max() > 5 and (case == 0 or lo.max() > 5)
-    assert T.tab.bounds_calls < (150 if ends else 70) * N_GRID  # measured 62 and 91 per point (ends), 33 and 54 (not)
+    assert T.tab.bounds_calls < (150 if ends else 70) * N_GRID  # measured 62 and 105 per point (ends), 32 and 53 (not)
 
 
 @pytest.mark.parametrize("case", [0, 1])
@@ -170,8 +170,8 @@ def excess_above(T, rows):
 def test_disturbed_state_is_clipped_back(sc64, plans, case):
     """A world 5 % faster: the rate law speeds the clock up (rate about 1.05). The plain clip
     only slows the clock where s'' leaves the admissible set, so the commanded state rides above
-    the braking curve (measured 23 % and 50 % above K); the table's projection brakes early
-    (measured 1.0 % and 0 %)."""
+    the braking curve (measured 24 % and 50 % above K); the table's projection brakes early
+    (measured 0.07 % and 0 %)."""
     K = plans[case]
     T = tr.CTable(sc64, K, sc64.case(case).params, 201)
     assert T.status == tr.OK
@@ -346,7 +346,7 @@ def test_controls_prepared_is_controls_bitwise(request, prec):
     cctx.p, cctx.mode, pctx.pp, pctx.mode = p, 0, pp, 0
     a, b = sc.range(p)
     rng = np.random.default_rng(3)
-    pts = [(s, sd, sdd) for s, sd, sdd in zip(rng.uniform(a, b, 300), rng.uniform(-3, 3, 300), rng.uniform(-20, 20, 300))]
+    pts = list(zip(rng.uniform(a, b, 300), rng.uniform(-3, 3, 300), rng.uniform(-20, 20, 300)))
     pts += [(a, 1.0, 0.0), (b, -1.0, 2.0), (a - 0.1, 1.0, 0.0), (b + 0.1, 1.0, 0.0), (math.nan, 1.0, 0.0),
             (1.0, math.inf, 0.0), (1.0, 1.0, math.nan)]
     f0, f1 = sc.fn("cc_controls"), sc.fn("cc_controls_prepared")
