@@ -11,7 +11,7 @@ The Tracker owns everything the C keeps a pointer to: its own copy of the plan's
 (resampled at the command period by cc_resample, as a firmware gets them), its own copy of
 the nominal parameters with their NAME_prepared, the two callback contexts, the state and
 the output. The callbacks are the library's own C functions (NAME_cc_bounds_prepared and
-NAME_cc_controls), passed as function pointers: no Python runs inside a tick. The only
+NAME_cc_controls_prepared, the same values as NAME_cc_controls), passed as function pointers: no Python runs inside a tick. The only
 inputs after construction are the measurements: a tracker cannot see a simulated world.
 
 A refused or failed tick is an answer, not an exception: the C outputs the safe hold (the
@@ -226,11 +226,11 @@ class Tracker:
         self._pp = ffi.new(f"{name}_prepared *")
         scene._call("prepare", self._p, self._pp)
         self.mode = _mode_name(scene, plan, mode)
-        self._bctx, self._cctx = ffi.new(f"{name}_cc_pctx *"), ffi.new(f"{name}_cc_ctx *")
+        self._bctx, self._cctx = ffi.new(f"{name}_cc_pctx *"), ffi.new(f"{name}_cc_pctx *")
         self._bctx.pp, self._bctx.mode = self._pp, scene._mode(self.mode)
-        self._cctx.p, self._cctx.mode = self._p, scene._mode(self.mode)
+        self._cctx.pp, self._cctx.mode = self._pp, scene._mode(self.mode)
         self._bf = ffi.addressof(scene.lib, f"{name}_cc_bounds_prepared")
-        self._cf = ffi.addressof(scene.lib, f"{name}_cc_controls")
+        self._cf = ffi.addressof(scene.lib, f"{name}_cc_controls_prepared")  # NAME_cc_controls' values, bitwise
         self.nq_r = scene.sizes["NQ_R"]
         self._ts, self._m, self._out = ffi.new("cc_track_state *"), ffi.new("cc_track_meas *"), \
             ffi.new("cc_track_out *")
@@ -321,7 +321,7 @@ class Tracker:
                     (" and the plan clock stops" if bad[0] in ("s_meas", "sd_meas") else "")
         if st == 6:
             return _time_error(R, ts, c, R(t), R(now)) + hold
-        return (f"the controls callback {self.scene.name}_cc_controls failed or gave a non-finite command"
+        return (f"the controls callback {self.scene.name}_cc_controls_prepared failed or gave a non-finite command"
                 + hold + " and the plan clock stops")
 
 

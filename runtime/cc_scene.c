@@ -436,22 +436,40 @@ int cc_scene_cone(const cc_scene_desc *d, const void *p, void *pp, cc_real s, in
     return st != OK ? st : cc_cone_rows(&view, direction, F_A, cap, n_rows, n_eq_rows);
 }
 
-int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real sd, cc_real sdd,
-                      cc_real *qr, cc_real *dqr, cc_real *ddqr, cc_real *w)
+/* The robot's commands at a finite s, sd, sdd of a prepared set (q_r_ddot = q_r' s_ddot + q_r'' s_dot^2),
+ * SINGULAR where the path's derivatives cannot be trusted (derivatives_trusted) */
+static int controls_at(const cc_scene_desc *d, const void *pp, cc_real s, cc_real sd, cc_real sdd, cc_real *qr,
+                       cc_real *dqr, cc_real *ddqr, cc_real *w)
 {
     const cc_real *q = w, *dq = w + d->nq, *ddq = w + 2 * d->nq;
     cc_real rho = 0;
-    int i, st = (!p || !qr || !dqr || !ddqr) ? BAD_ARG : OK;
-    if (st == OK && (!isfinite(sd) || !isfinite(sdd))) {
-        st = NONFINITE;
-    }
-    st = st != OK ? st : begin(d, p, s, pp, w);
-    st = st != OK ? st : eval_path(d, pp, s, w, w + d->nq, w + 2 * d->nq, w + 3 * d->nq, &rho);
-    for (i = 0; st == OK && i < d->nq - 3; ++i) { /* q_r_ddot = q_r' s_ddot + q_r'' s_dot^2 */
+    int i, st = eval_path(d, pp, s, w, w + d->nq, w + 2 * d->nq, w + 3 * d->nq, &rho);
+    for (i = 0; st == OK && i < d->nq - 3; ++i) {
         qr[i] = q[3 + i];
         dqr[i] = dq[3 + i] * sd;
         ddqr[i] = dq[3 + i] * sdd + ddq[3 + i] * sd * sd;
         st = isfinite(dqr[i]) && isfinite(ddqr[i]) ? OK : NONFINITE;
     }
     return st != OK ? st : derivatives_trusted(rho);
+}
+
+int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s, cc_real sd, cc_real sdd,
+                      cc_real *qr, cc_real *dqr, cc_real *ddqr, cc_real *w)
+{
+    int st = (!p || !qr || !dqr || !ddqr) ? BAD_ARG : OK;
+    if (st == OK && (!isfinite(sd) || !isfinite(sdd))) {
+        st = NONFINITE;
+    }
+    st = st != OK ? st : begin(d, p, s, pp, w);
+    return st != OK ? st : controls_at(d, pp, s, sd, sdd, qr, dqr, ddqr, w);
+}
+
+int cc_scene_controls_prepared(const cc_scene_desc *d, const void *pp, cc_real s, cc_real sd, cc_real sdd,
+                               cc_real *qr, cc_real *dqr, cc_real *ddqr, cc_real *w)
+{
+    int st = (!pp || !qr || !dqr || !ddqr) ? BAD_ARG : OK;
+    if (st == OK && (!isfinite(sd) || !isfinite(sdd) || !isfinite(s))) {
+        st = NONFINITE;
+    }
+    return st != OK ? st : controls_at(d, pp, s, sd, sdd, qr, dqr, ddqr, w);
 }

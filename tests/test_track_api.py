@@ -353,7 +353,7 @@ def test_params_are_a_copy_and_contexts_its_own(sc64):
     tk = contactgen.Tracker(sc64, plan, params=nominal)
     ffi = sc64.ffi
     addr = lambda x: int(ffi.cast("uintptr_t", x))  # noqa: E731
-    assert addr(tk._cctx.p) == addr(tk._p) != addr(nominal) and addr(tk._bctx.pp) == addr(tk._pp)
+    assert addr(tk._cctx.pp) == addr(tk._bctx.pp) == addr(tk._pp) and addr(tk._p) != addr(nominal)
     assert addr(tk._ts.cctx) == addr(tk._cctx) and addr(tk._ts.bctx) == addr(tk._bctx)
     assert all(v is not nominal and v is not plan for v in vars(tk).values())
     before = contactgen.Tracker(sc64, plan, params=nominal)

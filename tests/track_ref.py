@@ -58,13 +58,21 @@ class CTrack:
                                          self.sc.fn("cc_bounds"), self.ctx, self.sc.fn("cc_controls"), self.ctx,
                                          self.nq)
 
+    def set_table(self, table, t_begin=None):
+        """Attach a CTable (None detaches); returns cc_track_set_table's status."""
+        self.table = table  # keep it alive with the state
+        tab = self.sc.ffi.NULL if table is None else table.tab
+        t0 = (table.t_begin[0] if table is not None else 0.0) if t_begin is None else t_begin
+        return self.sc.lib.cc_track_set_table(self.ts, tab, t0)
+
     def tick(self, s, t, now, sd=None):
         self.m.s, self.m.t = s, t
         self.m.sd, self.m.has_sd = (0.0, 0) if sd is None else (sd, 1)
         st = self.sc.lib.cc_track_tick(self.ts, self.m, now, self.out)
         o = self.out
         d = {k: float(getattr(o, k)) for k in FIELDS}
-        d.update(flags=int(o.flags), bounds_status=int(o.bounds_status),
+        d.update(flags=int(o.flags), bounds_status=int(o.bounds_status), table_excess=float(o.table_excess),
+                 meas_excess=float(o.meas_excess), table_j=int(o.table_j),
                  q=np.array([o.qr[i] for i in range(self.nq)]), dq=np.array([o.dqr[i] for i in range(self.nq)]),
                  ddq=np.array([o.ddqr[i] for i in range(self.nq)]))
         return st, d
@@ -225,3 +233,47 @@ class RefTrack:
 def default_config_fields():
     return ("period", "dt_max", "time_constant", "rate_min", "rate_max", "rate_slew", "speed_floor", "alpha",
             "beta", "gamma", "latency", "latency_max", "track_tol", "bounds_tol")  # the reals (clip is an int)
+
+
+# ------------------------------------------------------------------ the table (controllable sets)
+TFLAGS = dict(TABLE_CLIP=512, UNCTRL=1024, MEAS_OUT=2048)
+MAX_STEPS = 8
+
+
+class CTable:
+    """cc_track_table_grid + cc_track_table_build with the scene's cc_bounds adaptor (params p,
+    mode) on knots K; the grid, the sets and the table kept alive here."""
+
+    def __init__(self, sc, K, p, n_grid, mode="consistent", grid=None, goal=None, build=True, **cfg):
+        self.sc, ffi = sc, sc.ffi
+        self.knots = ffi.new("cc_knot[]", len(K))
+        ffi.buffer(self.knots)[:] = np.ascontiguousarray(K, dtype=sc.dtype).tobytes()
+        self.cfg = ffi.new("cc_track_table_config *")
+        assert sc.lib.cc_track_table_config_default(self.cfg) == OK
+        for k, v in cfg.items():
+            setattr(self.cfg, k, v)
+        self.ctx = ffi.new(f"{sc.name}_cc_ctx *")
+        self.ctx.p, self.ctx.mode = p, sc.modes[mode]
+        self.t_begin = ffi.new(f"{sc.real} *")
+        self.grid_status = OK
+        if grid is None:
+            self.s = ffi.new(f"{sc.real}[]", max(n_grid, 1))
+            self.grid_status = sc.lib.cc_track_table_grid(self.knots, len(K), n_grid, self.s, n_grid, self.t_begin)
+        else:
+            self.s = ffi.new(f"{sc.real}[]", list(grid) or [0.0])
+        self.n = n_grid
+        self.lo, self.hi = ffi.new(f"{sc.real}[]", max(n_grid, 1)), ffi.new(f"{sc.real}[]", max(n_grid, 1))
+        self.tab = ffi.new("cc_track_table *")
+        g = float(K[-1, 2]) ** 2
+        self.goal = (g, g) if goal is None else goal
+        self.status = self.build() if build else None
+
+    def build(self, cap=None, n=None):
+        return self.sc.lib.cc_track_table_build(self.tab, self.cfg, self.sc.fn("cc_bounds"), self.ctx, self.s,
+                                                self.n if n is None else n, self.goal[0], self.goal[1],
+                                                self.lo, self.hi, self.n if cap is None else cap)
+
+    def arrays(self):
+        n = self.n
+        return (np.array([self.s[i] for i in range(n)]), np.array([self.lo[i] for i in range(n)]),
+                np.array([self.hi[i] for i in range(n)]))
