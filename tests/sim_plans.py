@@ -1,5 +1,5 @@
 """Plans of a generated scene as numpy arrays, for the MuJoCo rollouts
-(codegen/simulate.py, tests/test_simulate.py, examples/sim_figures.py,
+(codegen/simulate/, tests/test_simulate.py, examples/sim_figures.py,
 bench/bench_sim.py).
 
 Through contactgen's Python API (codegen/api.py: the one loader of the tests):
