@@ -40,7 +40,8 @@ geometry (the scene's numbers, the bodies' frames), rigid (the rigid model's con
 compliance (the soft contacts' depths, the deflection-aware commands), model (the MuJoCo
 model), sensing (what the controller measures: Measurement), controller (the control laws:
 Measurement in, Command out), record (the rollout's records of the true world), rollout,
-judge (Criteria and the verdict), plans (plan_case, resampling), retime (the push's start
+judge (Criteria and the verdict), world (World: how the simulated world differs from
+the model), plans (plan_case, resampling), retime (the push's start
 around the rest), cli (contactgen simulate).
 """
 
@@ -53,6 +54,7 @@ from .model import Model, build_model
 from .sensing import Measurement, Sensor
 from .controller import Controller, tracking_controller, Command, ControlLaw, OpenLoop, PhaseLaw, make_law
 from .judge import Criteria, judge
+from .world import World, robot_contacts, dimension_params, face_direction
 from .rollout import Rollout, rollout, sweep
 from .plans import PlanArrays, plan_case, resample_knots, bounds_violation
 from .retime import soft_brake, ramped_push
@@ -62,4 +64,4 @@ __all__ = ["Settings", "neighbourhood", "label", "Geometry", "rigid_sdd_interval
            "contact_depth", "deflected_pose", "deflected_commands", "Model", "build_model", "Measurement",
            "Sensor", "Controller", "tracking_controller", "Command", "ControlLaw", "OpenLoop", "PhaseLaw",
            "make_law", "Criteria", "judge", "Rollout", "rollout", "sweep", "PlanArrays", "plan_case",
-           "resample_knots", "bounds_violation", "soft_brake", "ramped_push", "main"]
+           "resample_knots", "bounds_violation", "soft_brake", "ramped_push", "main", "World"]

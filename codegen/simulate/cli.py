@@ -11,6 +11,7 @@ from .. import scene as scene_mod
 from ..errors import SceneError
 from .controller import Controller
 from .settings import Settings
+from .world import World
 
 
 # ----------------------------------------------------------------------- CLI
@@ -74,7 +75,9 @@ def _plan_options(ap):
     pg.add_argument("--plan-param", action="append", default=[], metavar="NAME=VALUE",
                     help="a parameter of the planner only (e.g. Theta=1); repeatable")
     pg.add_argument("--dt", type=_number(0.0, 0.1, lo_open=True), default=1e-3, help="the planner's step (s)")
-    pg.add_argument("--period", type=_number(0.0, 1.0, lo_open=True), default=1e-3, help="the control period of the commands (s)")
+    pg.add_argument("--period", type=_number(0.0, 1.0, lo_open=True), default=None,
+                    help="the control period of the commands (s; default 1e-3): with --case the plan is resampled "
+                         "at it; with --plan the controller runs at it (World.period; default: the plan's period)")
     pg.add_argument("--generated", help="the scene's generated C directory (default: generate and cache)")
 
 
@@ -92,6 +95,88 @@ def _controller_options(ap):
                          "--f-min-contact; with --case)")
 
 
+def _world_options(ap):
+    wg = ap.add_argument_group("a world that differs from the model (docs/simulation.md, \"Worlds that differ "
+                               "from the model\"); the plan and the controller keep the scene's values")
+    wg.add_argument("--friction", type=_number(0.0, lo_open=True), default=1.0,
+                    help="scale of the friction coefficient at every contact")
+    wg.add_argument("--friction-at", action="append", default=[], metavar="CONTACT=SCALE",
+                    help="scale of the friction coefficient at one contact (replaces --friction there); repeatable")
+    wg.add_argument("--friction-value", type=_number(0.0), default=None, help="the friction coefficient at every contact")
+    wg.add_argument("--friction-value-at", action="append", default=[], metavar="CONTACT=MU",
+                    help="the friction coefficient at one contact; repeatable")
+    wg.add_argument("--mass", type=_number(0.0, lo_open=True), default=1.0,
+                    help="scale of the object's mass (and of its inertia unless --inertia)")
+    wg.add_argument("--inertia", type=_number(0.0, lo_open=True), default=None, help="scale of the object's inertia")
+    wg.add_argument("--dims", action="append", default=[], metavar="PARAM=M",
+                    help="offset (m) of a dimension of the object (a parameter its points use, e.g. w=-0.0005)")
+    wg.add_argument("--dims-scale", action="append", default=[], metavar="PARAM=SCALE",
+                    help="scale of a dimension of the object (e.g. l=1.01)")
+    wg.add_argument("--registration", type=_number(), default=0.0,
+                    help="fingertip registration offset (m) along the face at every robot contact")
+    wg.add_argument("--registration-at", action="append", default=[], metavar="CONTACT=M",
+                    help="registration offset (m) at one robot contact; repeatable")
+    wg.add_argument("--solref", default=None, metavar="TC,DR", help="the world's contact solref at every contact")
+    wg.add_argument("--solref-at", action="append", default=[], metavar="CONTACT=TC,DR")
+    wg.add_argument("--solimp", default=None, metavar="D0,DMAX,WIDTH,MID,POWER",
+                    help="the world's contact solimp at every contact")
+    wg.add_argument("--solimp-at", action="append", default=[], metavar="CONTACT=D0,DMAX,WIDTH,MID,POWER")
+    wg.add_argument("--noise", type=_number(0.0), default=None,
+                    help="sensing noise: standard deviation on the measured s and on the joint positions (rad or m)")
+    wg.add_argument("--noise-s", type=_number(0.0), default=None, help="sensing noise on s alone (replaces --noise)")
+    wg.add_argument("--noise-q", type=_number(0.0), default=None,
+                    help="sensing noise on the joint positions alone (replaces --noise)")
+    wg.add_argument("--seed", type=_number(0, integer=True), default=0, help="seed of the sensing noise and jitter")
+    wg.add_argument("--latency", type=_number(0.0, 1.0), default=0.0, help="sensing latency (s)")
+    wg.add_argument("--jitter", type=_number(0.0, 1.0), default=0.0,
+                    help="sensing latency jitter (s): uniform in [0, jitter) on top of --latency")
+
+
+_WORLD_OPTIONS = {"friction_at": "--friction-at", "friction_value_at": "--friction-value-at", "dims": "--dims",
+                  "dims_scale": "--dims-scale", "registration_at": "--registration-at", "solref": "--solref",
+                  "solref_at": "--solref-at", "solimp": "--solimp", "solimp_at": "--solimp-at", "period": "--period"}
+
+
+def _numbers(text, what):
+    """a comma-separated list of numbers of an option (a ValueError naming it)"""
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise ValueError(f"{what} {text!r}: comma-separated numbers expected") from None
+    return v
+
+
+def _solver_pairs(items, what):
+    out = {}
+    for kv in items:
+        k, eq, v = kv.partition("=")
+        if not eq:
+            raise ValueError(f"{what} {kv!r}: CONTACT=NUMBERS expected")
+        out[k] = _numbers(v, f"{what} {k}=")
+    return out
+
+
+def _world(a, scene):
+    """the World of the options (a ValueError naming the option of a bad value or name)"""
+    noise = a.noise or 0.0
+    w = World(friction=a.friction, friction_at=_pairs(a.friction_at, "--friction-at"),
+              friction_value=a.friction_value, friction_value_at=_pairs(a.friction_value_at, "--friction-value-at"),
+              mass=a.mass, inertia=a.inertia, dims=_pairs(a.dims, "--dims"),
+              dims_scale=_pairs(a.dims_scale, "--dims-scale"), registration=a.registration,
+              registration_at=_pairs(a.registration_at, "--registration-at"),
+              solref=None if a.solref is None else _numbers(a.solref, "--solref"),
+              solref_at=_solver_pairs(a.solref_at, "--solref-at"),
+              solimp=None if a.solimp is None else _numbers(a.solimp, "--solimp"),
+              solimp_at=_solver_pairs(a.solimp_at, "--solimp-at"),
+              noise_s=noise if a.noise_s is None else a.noise_s, noise_q=noise if a.noise_q is None else a.noise_q,
+              seed=int(a.seed), latency=a.latency, jitter=a.jitter,
+              period=a.period if a.plan is not None else None)
+    w.check(scene, label=dict({f: "--" + f.replace("_", "-") for f in ("friction", "mass", "inertia",
+                                                                       "friction_value", "registration")},
+                              **_WORLD_OPTIONS))
+    return w
+
+
 def _parser():
     ap = argparse.ArgumentParser(prog="contactgen simulate",
                                  description="Play a resampled plan on a MuJoCo model of the scene (headless).")
@@ -105,6 +190,7 @@ def _parser():
                          "case's own values by default)")
     _plan_options(ap)
     _controller_options(ap)
+    _world_options(ap)
     for f, v in asdict(Settings()).items():
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             lo, lo_open, hi = _SETTING_RANGES.get(f, (None, False, None))
@@ -163,7 +249,7 @@ def _plan_from_case(a, ctl, params):
     try:
         plan, info = _package().plan_case(a.scene, a.case, mode=a.mode, f_min=fm, delta=dc or a.delta,
                                sdd_margin=a.sdd_margin, plan_params=pp,
-                               dt=a.dt, period=a.period, generated=a.generated, f_max=a.f_max)
+                               dt=a.dt, period=a.period or 1e-3, generated=a.generated, f_max=a.f_max)
     except ContactgenError as exc:
         raise ValueError(f"planning case {a.case}: {exc}") from exc
     print(f"plan: case {info['case']}, {a.mode} mode, f_min {a.f_min:g} N, delta {a.delta:g}, "
@@ -193,11 +279,12 @@ def main(argv=None) -> int:
             raise ValueError(f"--rate-min {a.rate_min}: between 0 and 1")
         ctl = Controller(kind=a.controller, time_constant=a.time_constant, rate_min=a.rate_min,
                          feedforward=a.feedforward, deflection=a.deflection)
+        world = _world(a, scene_mod.load(a.scene))
         if a.case is not None:
             plan, params = _plan_from_case(a, ctl, params)
         else:
             plan = _load_plan_file(a.plan)
-        res = _package().rollout(a.scene, plan, params, st, controller=ctl)
+        res = _package().rollout(a.scene, plan, params, st, controller=ctl, world=world)
     except (ValueError, OSError, SceneError) as exc:
         print(f"contactgen simulate: {exc}", file=sys.stderr)
         return 2

@@ -9,8 +9,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import scene as scene_mod
-from .geometry import Geometry, _rot
+from .geometry import Geometry, _rot, _values
 from .settings import Settings
+from .world import apply_to_geometry
 
 if TYPE_CHECKING:  # mujoco is imported where a model is built (an optional dependency)
     import mujoco
@@ -255,24 +256,49 @@ def _contact_ids(m, contacts):
         c["a_hat"] = float(m.body_invweight0[m.geom_bodyid[c["g1"]], 0] + m.body_invweight0[m.geom_bodyid[c["g2"]], 0])
 
 
-def build_model(scene, params=None, s0=None, q_r0=None, settings=None):
+def _apply_world_pairs(world, contacts, G, fr):
+    """the world's friction and contact compliance per pair; a fixed robot contact's slip is
+    measured from where its fingertip starts (registration and dimensions move it off the
+    at-point)"""
+    for c in contacts:
+        c["mu"] = world.mu(c["name"], c["mu"])
+        if world.solref_at.get(c["name"], world.solref) is not None:
+            c["solref"] = tuple(float(v) for v in world.solref_at.get(c["name"], world.solref))
+        if world.solimp_at.get(c["name"], world.solimp) is not None:
+            c["solimp"] = tuple(float(v) for v in world.solimp_at.get(c["name"], world.solimp))
+        if c["mode"] == "fixed" and c["point_body"] in G.arm_points:
+            tip_w = fr.to_world(c["point_body"], G.arm_points[c["point_body"]][c["point"]])
+            c["slip_ref"] = fr.to_local(c["edge_body"], tip_w)
+
+
+def build_model(scene, params=None, s0=None, q_r0=None, settings=None, world=None):
     """A MuJoCo model of the scene with exact touching geometry at s0 (the
-    path's start by default; q_r0 overrides the arm's start joints)."""
+    path's start by default; q_r0 overrides the arm's start joints); world (a World that
+    changes the model): the world's true values, the object at its touching pose for the
+    world's dimensions, the arm at the same start joints."""
     import mujoco
     st = settings or Settings()
     if isinstance(scene, (str, Path)):
         scene = scene_mod.load(scene)
+    world = world if world is not None and world.changes_model() else None
+    if world is not None:
+        world.check(scene)
+        params = world.true_params(scene, _values(scene, params))
     G = Geometry(scene, params)
     s0 = G.s_range[0] if s0 is None else float(s0)
     q0 = G.q(s0)
     if q_r0 is not None:
         q0[3:] = np.asarray(q_r0, float)
+    if world is not None:
+        apply_to_geometry(world, G, scene, q0, _rot(q0[2]))
     fr = _StartFrames(G, scene, q0)
     env_geoms, arm_geoms = [], {a["name"]: [] for a in G.arms}
     contacts = [_contact_info(c, G, fr, st.radius, env_geoms, arm_geoms) for c in scene.contacts]
     for c in contacts:
         c["solref"] = (st.solref_timeconst, st.solref_dampratio)
         c["solimp"] = f"{st.solimp_d0:.17g} 0.95 {st.solimp_width:.17g} 0.5 2"
+    if world is not None:
+        _apply_world_pairs(world, contacts, G, fr)
     L = _xml_world(scene, G, st, env_geoms)
     for a in G.arms:
         _xml_arm(L, a, G, st, arm_geoms)

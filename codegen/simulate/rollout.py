@@ -15,6 +15,7 @@ from .model import build_model
 from .record import Recorder
 from .sensing import Sensor
 from .settings import Settings, neighbourhood
+from .world import World
 
 
 # ------------------------------------------------------------------- rollout
@@ -42,6 +43,7 @@ class Rollout:
     # q_r, q_r_true) and what it commanded then (q, qd, rate, tau_ff, plan_time)
     measurements: dict = field(default_factory=dict)
     commands: dict = field(default_factory=dict)
+    world: dict = field(default_factory=dict)
 
     @property
     def real_time_factor(self):
@@ -169,39 +171,48 @@ def _result(rec, sim, model, law, t_done, T_end, s_goal, st, cr, wall):
 
 
 def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None, model=None,
-            controller=None):
+            controller=None, world=None):
     """Play plan (attributes t, s, sd, sdd, q_r, q_r_dot, q_r_ddot: numpy arrays
     at a control period) on the MuJoCo model of scene with the physical
     parameter values params through the controller (Controller(), open loop in
-    time, by default), hold the end for settings.hold, and judge it.  The controller
-    receives only measurements (sensing.Measurement)."""
+    time, by default), hold the end for settings.hold, and judge it.
+
+    world (a World; World() by default): how the simulated world differs from the model: the
+    MuJoCo model is built from the world's values, the controller keeps the nominal model
+    (model, or the one of params) and receives only measurements (sensing.Measurement)."""
     st = settings or Settings()
     ctl = controller or Controller()
     if ctl.kind not in ("open", "phase"):
         raise ValueError(f"unknown controller kind {ctl.kind!r} (open, phase)")
     cr = criteria or Criteria()
+    world = world or World()
     scene = _as_scene(scene)
+    world.check(scene)
     t_pl = np.asarray(plan.t, float)
     q_r = np.atleast_2d(np.asarray(plan.q_r, float))
     qd_r = np.atleast_2d(np.asarray(plan.q_r_dot, float))
     s_pl = np.asarray(plan.s, float)
     if model is None:
         model = build_model(scene, params, s0=s_pl[0], q_r0=q_r[0], settings=st)
-    sim = _Sim(model, plan, q_r[0], qd_r[0])
+    true = build_model(scene, model.geometry.values, s0=s_pl[0], q_r0=q_r[0], settings=st, world=world) \
+        if world.changes_model() else model
+    sim = _Sim(true, plan, q_r[0], qd_r[0])
     period = float(t_pl[1] - t_pl[0]) if len(t_pl) > 1 else st.timestep
     T_end = float(t_pl[-1])
     s_goal = float(s_pl[-1]) if s_goal is None else float(s_goal)
-    rec = Recorder(model, sim.d, sim.qadr_o, sim.vadr_o, sim.qadr_r, sim.vadr_r)
-    sensor = Sensor(sim.qadr_o[model.geometry.s_index], sim.qadr_r)
+    rec = Recorder(true, sim.d, sim.qadr_o, sim.vadr_o, sim.qadr_r, sim.vadr_r)
+    sensor = Sensor(sim.qadr_o[true.geometry.s_index], sim.qadr_r, latency=world.latency, jitter=world.jitter,
+                    noise_s=world.noise_s, noise_q=world.noise_q, seed=world.seed)
     wall0 = time.perf_counter()  # the wall time includes the feed-forward's LPs
-    steps_per_ctrl = max(1, int(round(period / st.timestep)))
+    ctl_period = period if world.period is None else float(world.period)
+    steps_per_ctrl = max(1, int(round(ctl_period / st.timestep)))
     law = make_law(ctl, plan, model, st, period, steps_per_ctrl * st.timestep)
     n_steps = _n_steps(law, st, T_end)
-    tick_every = steps_per_ctrl if ctl.kind == "phase" else 1
+    tick_every = steps_per_ctrl if ctl.kind == "phase" or world.period is not None else 1
     t_done, log = _run(sim, law, sensor, rec, st, n_steps, tick_every, q_r[0])
     wall = time.perf_counter() - wall0
-    r = _result(rec, sim, model, law, t_done, T_end, s_goal, st, cr, wall)
-    r.measurements, r.commands = sensor.records(), _command_records(log, q_r.shape[1])
+    r = _result(rec, sim, true, law, t_done, T_end, s_goal, st, cr, wall)
+    r.measurements, r.commands, r.world = sensor.records(), _command_records(log, q_r.shape[1]), asdict(world)
     return r
 
 
