@@ -348,14 +348,15 @@ def test_fig4_fails_with_ten_percent_more_friction_at_every_contact():
     """Issue 22's measured row: fig4's margin plan (consistent mode, 100 N cap, 0.05 at C, 3 N at
     A, commands at 2 kHz) under the tracking controller, which passes settings 1, 2 and 5 of the
     neighbourhood in the nominal world, fails all three with every friction coefficient x1.1
-    (0/3), C slipping beyond the criterion (measured here: see docs/simulation.md)."""
+    (0/3), C slipping 18 mm (docs/simulation.md, "Worlds that differ from the model")."""
     plan, params, ctl = _fig4()
     for i in (1, 2, 5):
         st = sim.neighbourhood()[i]
         st.record_every = 2
         r = sim.rollout(PR, plan, params, st, controller=ctl, world=sim.World(friction=1.1))
         assert not r.passed, sim.label(st)
-        assert np.abs(r.slip["C"]).max() > 5e-3, (sim.label(st), r.reasons)
+        # the issue's slip at C, 18 mm (measured 18.2-18.3 mm, at t = 1.41 s; nominal: 2.4-3.8 mm)
+        assert 15e-3 < np.abs(r.slip["C"]).max() < 21e-3, (sim.label(st), r.reasons)
 
 
 @pytest.mark.slow
