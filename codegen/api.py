@@ -385,6 +385,8 @@ class Scene:
     #define of the header), param_names, directory (the generated C), so (the
     shared library), ffi and lib (cffi, for direct calls)."""
 
+    source = None  # the scene file, when build() made it (Scene.robust reads its contacts)
+
     def __init__(self, directory, prefix=None, cache=None, cc=None):
         directory = Path(directory)
         self.name = prefix or directory.name
@@ -589,33 +591,42 @@ class Scene:
             setattr(cfg, k, _config_choice(k, v) if k in CONFIG_CHOICES else v)
         return cfg
 
-    def plan(self, start, goal, dt=1e-3, mode=DEFAULT_MODE, params=None, check=True, max_knots=1 << 20, **config):
+    def robust(self, box, params=None, mode=DEFAULT_MODE, reduce=True, extra=(), scene_file=None):
+        """Robust bounds over an uncertainty box around params (codegen/robust.py, docs/robust.md):
+        .bounds(s, s_dot), and Scene.plan(..., robust=it)."""
+        from . import robust as rb
+        return rb.robust(self, box, params, mode, reduce, extra, scene_file)
+
+    def plan(self, start, goal, dt=1e-3, mode=DEFAULT_MODE, params=None, check=True, max_knots=1 << 20,
+             robust=None, **config):
         """Time-scale the path from start to goal (each s, at rest, or (s, s_dot)) with the
         phase-plane integrator (cc_plan) at step dt. The goal may lie below the start; the
         start may move either way; the goal's s_dot is zero or towards it (docs/integrator.md). config: cc_config fields (policy,
         allow_retreat, ...). Returns a Plan; a failed plan raises StatusError with the
         phase and state it failed at, unless check=False. The knot buffers start at 8192 (the
         scratch at 4 times that) and grow by 4 while the plan runs out of them (CC_MAX_STEPS),
-        up to max_knots."""
+        up to max_knots. robust: a Scene.robust(...) whose bounds the plan keeps (its mode and
+        range; the commands are the nominal params')."""
         p = self._p(params)
         s0, sd0 = (float(start), 0.0) if np.ndim(start) == 0 else map(float, start)
         s1, sd1 = (float(goal), 0.0) if np.ndim(goal) == 0 else map(float, goal)
-        smin, smax = self.range(p)
+        smin, smax = self.range(p) if robust is None else robust.s_range
         # a narrower domain than the path's may be asked for (e.g. keep a retreat above s_min)
         smin, smax = config.pop("s_min", smin), config.pop("s_max", smax)
         cfg = self.config(smin, smax, dt, **config)
         ctx = self.ffi.new(f"{self.name}_cc_ctx *")
-        ctx.p, ctx.mode = p, self._mode(mode)
+        ctx.p, ctx.mode = p, self._mode(mode) if robust is None else robust.mode
+        bfn, bctx = (self.fn("cc_bounds"), ctx) if robust is None else (self.lib.cc_robust_bounds, robust.ctx)
         res = self.ffi.new("cc_result *")
         # buffers: a guess, multiplied by 4 while the plan runs out of them (CC_MAX_STEPS)
         cap = 8192
         while True:
             traj, work = self.ffi.new("cc_knot[]", cap), self.ffi.new("cc_knot[]", 4 * cap)
-            st = self.lib.cc_plan(cfg, self.fn("cc_bounds"), ctx, s0, sd0, s1, sd1, traj, cap, work, 4 * cap, res)
+            st = self.lib.cc_plan(cfg, bfn, bctx, s0, sd0, s1, sd1, traj, cap, work, 4 * cap, res)
             if st != 8 or 4 * cap > max_knots:
                 break
             cap *= 4
-        plan = Plan(self, traj, int(res.n_knots) if st == 0 else 0, res, (ctx, p, cfg))
+        plan = Plan(self, traj, int(res.n_knots) if st == 0 else 0, res, (ctx, p, cfg, robust))
         plan.mode = next((k for k, v in self.modes.items() if v == ctx.mode), str(ctx.mode))
         if check and st != 0:
             raise StatusError("cc_plan", st, detail=_plan_detail(plan))
@@ -779,7 +790,9 @@ def build(scene_file, single=False, cache_dir=None, cc=None):
         finally:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
-    return Scene(entry / prefix, prefix=prefix, cache=root, cc=cc)
+    out = Scene(entry / prefix, prefix=prefix, cache=root, cc=cc)
+    out.source = scene_file  # the scene file (Scene.robust reads its contacts)
+    return out
 
 
 def _cache_root(override):

@@ -1,0 +1,207 @@
+"""Robust s'' bounds over a parameter box (docs/robust.md).
+
+    import contactgen
+    sc = contactgen.build("scenes/paper_pr.toml")
+    box = {"friction_A": "x[0.8, 1.2]", "friction_B": "x[0.8, 1.2]", "friction_C": "x[0.8, 1.2]",
+           "m": "x[0.9, 1.1]", "w": "+-0.001", "l": "+-0.001", "h": "+-0.001", "d": "+-0.001"}
+    rb = sc.robust(box, params=sc.case(0).params)     # the box's corners, prepared
+    b = rb.bounds(s, s_dot)                            # Bounds, as Scene.bounds
+    plan = sc.plan(0.7, math.pi / 2, robust=rb)        # cc_plan with cc_robust_bounds
+
+A box entry is a parameter field's name or friction_<contact>, with an interval:
+"x[a, b]" (relative: the nominal value times a..b; for friction the coefficient mu = tan(angle)),
+"+-e" (absolute: nominal - e .. nominal + e) or [lo, hi] (absolute values; for friction mu values).
+The robust set is the intersection (runtime/cc_robust.c) of the admissible sets of the box's
+corners, reduced where a parameter provably takes its worst case at one end (docs/robust.md):
+a fixed contact's friction at its lower end, and the mass left out where the bounds do not depend
+on it (inertia from the object's box, no least or greatest normal force).
+"""
+
+import itertools
+import math
+import re
+import tomllib
+
+import numpy as np
+
+from .errors import ContactgenError
+
+_REL = re.compile(r"^\s*x\s*\[\s*([^,\]]+)\s*,\s*([^\]]+)\s*\]\s*$")
+_PM = re.compile(r"^\s*\+-\s*(\S+)\s*$")
+
+
+class BoxError(ContactgenError, ValueError):
+    """A malformed uncertainty box (the message names the key)."""
+
+
+def _num(key, text):
+    try:
+        v = float(text)
+    except (TypeError, ValueError):
+        raise BoxError(f"uncertainty {key}: {text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise BoxError(f"uncertainty {key}: {text!r} is not finite")
+    return v
+
+
+def interval(key, spec, nominal):
+    """The absolute [lo, hi] of one box entry around its nominal value."""
+    if isinstance(spec, str):
+        m = _REL.match(spec)
+        if m:
+            a, b = _num(key, m.group(1)), _num(key, m.group(2))
+            if not 0 < a <= b:
+                raise BoxError(f"uncertainty {key}: {spec!r} needs 0 < a <= b in x[a, b]")
+            return a * nominal, b * nominal
+        m = _PM.match(spec)
+        if m:
+            e = _num(key, m.group(1))
+            if e < 0:
+                raise BoxError(f"uncertainty {key}: {spec!r} needs e >= 0 in +-e")
+            return nominal - e, nominal + e
+        raise BoxError(f"uncertainty {key}: {spec!r} is not \"x[a, b]\", \"+-e\" or [lo, hi]")
+    if isinstance(spec, (list, tuple)) and len(spec) == 2 and not any(isinstance(v, (bool, str)) for v in spec):
+        lo, hi = _num(key, spec[0]), _num(key, spec[1])
+        if not lo <= nominal <= hi:
+            raise BoxError(f"uncertainty {key}: [{lo:g}, {hi:g}] does not hold the nominal value {nominal:g}")
+        return lo, hi
+    raise BoxError(f"uncertainty {key}: {spec!r} is not \"x[a, b]\", \"+-e\" or [lo, hi]")
+
+
+def scene_facts(toml_path):
+    """What the reductions need from the scene file: {contact: (mode, friction expression)}, the
+    object's mass expression, whether its inertia is derived from its box (proportional to the mass)."""
+    with open(toml_path, "rb") as f:
+        data = tomllib.load(f)
+    contacts = {c["name"]: (c["mode"], str(c["friction"]).strip()) for c in data["contact"]}
+    ob = data["object"]
+    return {"contacts": contacts, "mass": str(ob.get("mass", "")).strip(),
+            "inertia_from_box": "inertia" not in ob and "box" in ob}
+
+
+def axes(box, nominal, facts, reduce=True):
+    """[(key, values)] per box axis: the ends to take (one where a reduction applies)."""
+    fmin = any(v > 0 for k, v in nominal.items() if k.startswith("margin_fmin_"))
+    fmax = 0 < nominal.get("margin_fmax", 0.0) < math.inf
+    out = []
+    for key, spec in box.items():
+        if key.startswith("friction_"):
+            c = key[len("friction_"):]
+            if c not in facts["contacts"]:
+                raise BoxError(f"uncertainty {key}: no contact {c!r} (contacts: {', '.join(facts['contacts'])})")
+            mode, expr = facts["contacts"][c]
+            if expr not in nominal:
+                raise BoxError(f"uncertainty {key}: contact {c}'s friction {expr!r} is not one parameter; "
+                               "put the interval on its parameters")
+            lo, hi = interval(key, spec, math.tan(nominal[expr]))
+            if lo <= 0:
+                raise BoxError(f"uncertainty {key}: friction coefficients must be positive")
+            # a fixed contact's cone grows with mu: its admissible set too (docs/robust.md, R1)
+            out.append((key, (lo,) if reduce and mode == "fixed" else (lo, hi)))
+        elif key in nominal and not key.startswith("margin_"):
+            lo, hi = interval(key, spec, nominal[key])
+            if reduce and key == facts["mass"] and facts["inertia_from_box"] and not (fmin or fmax):
+                out.append((key, (nominal[key],)))  # R2: the bounds do not depend on the mass
+            elif reduce and key == facts["mass"] and facts["inertia_from_box"] and fmin != fmax:
+                out.append((key, (lo,) if fmin else (hi,)))  # R3: monotone with one force limit
+            else:
+                out.append((key, (lo, hi) if lo != hi else (lo,)))
+        else:
+            raise BoxError(f"uncertainty {key}: not a parameter field or friction_<contact>")
+    return out
+
+
+def corner_values(box, nominal, facts, reduce=True, extra=()):
+    """The parameter dicts of the box's corners (after the reductions), then the extra points
+    (dicts of box values, the rest nominal)."""
+    ax = axes(box, nominal, facts, reduce)
+    out = []
+    for combo in itertools.product(*[v for _, v in ax]):
+        out.append(realize(dict(zip([k for k, _ in ax], combo)), nominal, facts))
+    for e in extra:
+        out.append(realize(dict(e), nominal, facts))
+    return out
+
+
+def realize(point, nominal, facts):
+    """A parameter dict for a box point {key: value} (friction_<c>: mu): a contact's friction
+    through its parameter (raised to the greatest angle asked for) and margin_delta_<c> (the rest)."""
+    vals = dict(nominal)
+    for k, v in point.items():
+        if not k.startswith("friction_"):
+            vals[k] = float(v)
+    groups = {}
+    for c, (_, expr) in facts["contacts"].items():
+        groups.setdefault(expr, []).append(c)
+    for expr, cs in groups.items():
+        if not any(f"friction_{c}" in point for c in cs):
+            continue
+        a0 = nominal[expr]
+        target = {c: math.atan(point[f"friction_{c}"]) if f"friction_{c}" in point else a0 for c in cs}
+        top = max(target.values())
+        vals[expr] = top
+        for c in cs:
+            vals[f"margin_delta_{c}"] = nominal.get(f"margin_delta_{c}", 0.0) + (top - target[c])
+    return vals
+
+
+class Robust:
+    """K prepared parameter sets and the cc_robust_ctx over them (keeps every buffer alive)."""
+
+    def __init__(self, scene, sets, mode):
+        ffi, N = scene.ffi, scene.name
+        self.scene, self.values, self.K = scene, sets, len(sets)
+        self.mode = scene._mode(mode)
+        self.params = [scene.params(**v) for v in sets]
+        self.pp = ffi.new(f"{N}_prepared[]", self.K)
+        self.pctx = ffi.new(f"{N}_cc_pctx[]", self.K)
+        self.ptrs = ffi.new("void *[]", self.K)
+        lo, hi = -math.inf, math.inf
+        for k, p in enumerate(self.params):
+            st = scene.fn("prepare")(p, self.pp + k)
+            if st != 0:
+                raise scene._status_error(f"{N}_prepare (robust set {k}: {_diff(sets[k], scene)})", st, p)
+            self.pctx[k].pp, self.pctx[k].mode = self.pp + k, self.mode
+            self.ptrs[k] = self.pctx + k
+            a, b = scene.range(p)
+            lo, hi = max(lo, a), min(hi, b)
+        self.s_range = (lo, hi)
+        self.ctx = ffi.new("cc_robust_ctx *")
+        self.ctx.fn, self.ctx.ctx, self.ctx.n_sets = scene.fn("cc_bounds_prepared"), self.ptrs, self.K
+
+    def bounds(self, s, s_dot, check=True):
+        """The robust admissible s'' at each (s, s_dot): Bounds as Scene.bounds (status OK or
+        INFEASIBLE; another raises StatusError with check)."""
+        from .api import Bounds, StatusError
+        sc = self.scene
+        shape, (s_, sd_) = sc._in(s, s_dot)
+        N, K = s_.size, sc.sizes["MAX_INTERVALS"]
+        st, n = np.empty(N, dtype=np.intc), np.empty(N, dtype=np.intc)
+        lohi = np.full(N * K * 2, np.nan, dtype=sc.dtype)
+        r = sc.lib.cc_robust_bounds_vec(self.ctx, N, sc._ptr(s_), sc._ptr(sd_), sc._ptr(st, "int"),
+                                        sc._ptr(n, "int"), sc.ffi.cast(f"{sc.real} (*)[2]", sc._ptr(lohi)))
+        if r != 0:
+            raise StatusError("cc_robust_bounds_vec", r)
+        if check:
+            sc._raise_first("robust bounds", st, (0, 1))
+        a = lohi.reshape(N, K, 2)
+        mask = np.arange(K)[None, :] >= n[:, None]
+        lo, hi = np.where(mask, np.nan, a[..., 0]), np.where(mask, np.nan, a[..., 1])
+        return Bounds(lo.reshape(shape + (K,)), hi.reshape(shape + (K,)), n.reshape(shape), st.reshape(shape))
+
+
+def _diff(vals, scene):
+    d = scene.param_dict()
+    return ", ".join(f"{k}={v:.6g}" for k, v in vals.items() if d.get(k) != v) or "nominal"
+
+
+def robust(scene, box, params=None, mode="consistent", reduce=True, extra=(), scene_file=None):
+    """Robust bounds of a scene over a box (module docstring): a Robust with .bounds and
+    .s_range, for Scene.plan(robust=...)."""
+    src = scene_file or getattr(scene, "source", None)
+    if src is None:
+        raise BoxError("robust: the scene's file is needed (scene_file=...): the reductions and friction "
+                       "per contact read its contacts")
+    facts = scene_facts(src)
+    nominal = scene.param_dict(params)
+    return Robust(scene, corner_values(box, nominal, facts, reduce, extra), mode)
