@@ -248,3 +248,131 @@ def test_robust_inside_every_sampled_world_c(sc, case, label, mode):
     assert not misses, misses[:3]
     assert np.array_equal(r.n, rf.n) and np.allclose(r.lo, rf.lo, equal_nan=True) and \
         np.allclose(r.hi, rf.hi, equal_nan=True)  # the reductions lose nothing here
+
+
+# ---------------------------------------------------------------- (b) the LP reference
+
+def reference_model(data, nominal, pt):
+    """tests/reference.py's model of one world: the box's values, each contact's friction angle set
+    on the contact itself (atan of its mu), not through margins."""
+    vals = dict(nominal)
+    vals.update({k: v for k, v in pt.items() if not k.startswith("friction_")})
+    model = R.Model(data, vals)
+    for c in model.contacts:
+        if f"friction_{c.name}" in pt:
+            c.alpha = math.atan(pt[f"friction_{c.name}"])
+    return model, vals
+
+
+def _inside(ivs, lo, hi, tol):
+    return any(a - tol <= lo and hi <= b + tol for a, b in ivs)
+
+
+def lp_misses(sc, rob, mode, nominal, pts, s_vals, sds):
+    """Robust intervals not inside a world's LP set, and the points checked."""
+    data = cload.scene_data("paper_pr")
+    S, SD = np.meshgrid(s_vals, sds, indexing="ij")
+    r = rob.bounds(S.ravel(), SD.ravel())
+    rob_ivs = [[(r.lo[i, k], r.hi[i, k]) for k in range(r.n[i])] for i in range(r.n.size)]
+    misses, checked = [], 0
+    a, b = rob.s_range
+    for pt in pts:
+        model, vals = reference_model(data, nominal, pt)
+        p = sc.params(**{k: v for k, v in vals.items() if k in sc.param_names})
+        qf = lambda s, p=p: sc.path(s, params=p).q  # noqa: E731
+        for i_s, s in enumerate(s_vals):
+            pp = R.path_point(model, qf, float(s), *sc.range(p))
+            if any(abs(v) < R.SLIP_TOL for v in pp.slip.values()):
+                continue
+            for j, sd in enumerate(sds):
+                ivs = R.merge(R.bounds(pp, float(sd), mode).intervals, 1e-9)
+                for lo, hi in rob_ivs[i_s * len(sds) + j]:
+                    checked += 1
+                    if not _inside(ivs, lo, hi, TOL * max(1.0, abs(lo), abs(hi))):
+                        misses.append((s, sd, (lo, hi), ivs, pt))
+    return misses, checked
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["paper", "consistent"])
+@pytest.mark.parametrize("case,label", CASES)
+def test_robust_inside_every_sampled_world_lp(sc, case, label, mode):
+    """(b) the LP reference: 200 LHS worlds + 24 random corners, 8 s x 3-4 s_dot."""
+    c = sc.case(case)
+    rob = sc.robust(BOX, params=c.params, mode=mode, scene_file=SCENE_FILE)
+    nominal, pts = box_points(sc, c.params)
+    rng = np.random.default_rng(case)
+    worlds = [pts[i] for i in rng.choice(256, 24, replace=False)] + pts[256:]
+    a, b = rob.s_range
+    s_vals = np.linspace(a + 0.01, b - 0.01, 8)  # the FD stencil (3 x 2 mm) stays inside every range
+    sds = [0.0, 0.3, 1.0] + ([-0.3] if mode == "consistent" else [])
+    misses, checked = lp_misses(sc, rob, mode, nominal, worlds, s_vals, sds)
+    print(f"\n{label} {mode}: {checked} (interval, world) checks against the LP, {len(misses)} misses")
+    assert checked > 0.9 * len(worlds) * len(s_vals) * len(sds)
+    assert not misses, misses[:3]
+
+
+# ---------------------------------------------------------------- robust plans
+
+def _plan_checked(sc, case, mode, n_lhs=200):
+    c = sc.case(case)
+    rob = sc.robust(BOX, params=c.params, mode=mode, scene_file=SCENE_FILE)
+    nom = sc.plan(c.start, c.goal, params=c.params, mode=mode)
+    plan = sc.plan(c.start, c.goal, params=c.params, mode=mode, robust=rob)
+    nominal, pts = box_points(sc, c.params, n_lhs=n_lhs)
+    s, sd, sdd = plan.s, plan.s_dot, plan.s_ddot
+    keep = np.r_[s[1:] != s[:-1], True]  # of a pair of knots at one s (a left limit), the second
+    bad = []
+    for pt in pts:
+        wb = sc.bounds(s, sd, mode=mode, params=world_params(sc, nominal, pt))
+        for i in np.flatnonzero(keep):
+            ws = [(wb.lo[i, k], wb.hi[i, k]) for k in range(wb.n[i])]
+            tol = 1e-6 * max(1.0, abs(sdd[i]))
+            if not _inside(ws, sdd[i], sdd[i], tol):
+                bad.append((i, s[i], sd[i], sdd[i], ws))
+    return nom, plan, bad, rob
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["paper", "consistent"])
+@pytest.mark.filterwarnings("ignore::contactgen.api.PaperModeWarning")
+def test_fig4_robust_plan_admissible_in_every_world(sc, mode):
+    nom, plan, bad, rob = _plan_checked(sc, 1, mode)
+    print(f"\nfig4 {mode}: nominal {nom.duration:.4f} s, robust {plan.duration:.4f} s "
+          f"(+{100 * (plan.duration / nom.duration - 1):.1f} %), {plan.n_knots} knots, {len(bad)} inadmissible")
+    assert plan.ok and plan.duration >= nom.duration - 1e-9
+    assert not bad, bad[:3]
+    smp = plan.resample(1e-3)  # the pipeline: resample with the (nominal) robot commands
+    assert smp.q_r.shape == (smp.t.size, sc.sizes["NQ_R"]) and np.all(np.isfinite(smp.q_r))
+    assert abs(smp.t[-1] - plan.duration) < 1e-12
+
+
+def test_fig4_robust_plan_float_build():
+    """The float build plans with the robust bounds too (CC_SINGLE runtime)."""
+    f32 = api.load(cload.GENERATED / "paper_pr_f32", cache_dir=cload.BUILD)
+    c = f32.case(1)
+    rob = f32.robust(BOX, params=c.params, scene_file=SCENE_FILE)
+    plan = f32.plan(c.start, c.goal, params=c.params, robust=rob, dt=2e-3)
+    nom = f32.plan(c.start, c.goal, params=c.params, dt=2e-3)
+    assert plan.ok and plan.duration > nom.duration
+    assert np.all(np.isfinite(plan.resample(1e-3).q_r))
+
+
+def test_fig3_goal_not_robust_to_floor_friction(sc):
+    """fig3's rest at pi/2 does not survive friction at B (the floor) x0.8: the robust plan fails at
+    its goal, and the LP reference agrees: at pi/2 with mu_B x0.8 no static equilibrium (full cones)
+    and no s'' <= 0 at rest; with friction at B alone in x[1, 1.2] it plans."""
+    c = sc.case(0)
+    rob = sc.robust(BOX, params=c.params, scene_file=SCENE_FILE)
+    plan = sc.plan(c.start, c.goal, params=c.params, robust=rob, check=False)
+    assert not plan.ok and plan.phase_name == "GOAL"
+    data = cload.scene_data("paper_pr")
+    nominal = sc.param_dict(c.params)
+    model, vals = reference_model(data, nominal, {"friction_B": 0.8 * math.tan(nominal["alpha"])})
+    qf = lambda s: sc.path(s, params=c.params).q  # noqa: E731
+    a, b = sc.range(c.params)
+    pp = R.path_point(model, qf, b - 1e-6, a, b)
+    ivs = R.bounds(pp, 0.0, "consistent").intervals
+    assert ivs and min(lo for lo, _ in ivs) > 0.1  # must accelerate forward: no rest at the goal
+    assert sc.plan(c.start, c.goal, params=c.params,
+                   robust=sc.robust({"friction_B": "x[1, 1.2]"}, params=c.params, scene_file=SCENE_FILE)).ok
