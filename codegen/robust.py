@@ -165,9 +165,7 @@ class Robust:
             self.ptrs[k] = self.pctx + k
             a, b = scene.range(p)
             lo, hi = max(lo, a), min(hi, b)
-        # a few ulps inside: NAME_range's end can lie an ulp outside NAME_path's domain (measured:
-        # paper_pr with d = 0.845, l = 0.999 returns DOMAIN at exactly its s_min)
-        self.s_range = (float(np.nextafter(lo + 4 * np.spacing(lo), np.inf)), float(np.nextafter(hi - 4 * np.spacing(hi), -np.inf)))
+        self.s_range = (lo, hi)
         self.ctx = ffi.new("cc_robust_ctx *")
         self.ctx.fn, self.ctx.ctx, self.ctx.n_sets = scene.fn("cc_bounds_prepared"), self.ptrs, self.K
 
