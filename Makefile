@@ -80,6 +80,7 @@ bench: venv
 	$(PY) bench/bench_api.py
 	$(PY) bench/bench_sim.py
 	$(PY) bench/bench_track.py
+	$(PY) bench/bench_robust.py
 
 # Cortex-M4F (and M33) builds under QEMU: docs/embedded.md
 cross:

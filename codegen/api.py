@@ -591,9 +591,9 @@ class Scene:
             setattr(cfg, k, _config_choice(k, v) if k in CONFIG_CHOICES else v)
         return cfg
 
-    def robust(self, box, params=None, mode=DEFAULT_MODE, reduce=True, extra=(), scene_file=None):
-        """Robust bounds over an uncertainty box around params (codegen/robust.py, docs/robust.md):
-        .bounds(s, s_dot), and Scene.plan(..., robust=it)."""
+    def robust(self, box=None, params=None, mode=DEFAULT_MODE, reduce=True, extra=(), scene_file=None):
+        """Robust bounds over an uncertainty box (None: the scene file's [uncertainty]) around params
+        (codegen/robust.py, docs/robust.md): .bounds(s, s_dot), and Scene.plan(..., robust=it)."""
         from . import robust as rb
         return rb.robust(self, box, params, mode, reduce, extra, scene_file)
 

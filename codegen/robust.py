@@ -31,16 +31,25 @@ _PM = re.compile(r"^\s*\+-\s*(\S+)\s*$")
 
 
 class BoxError(ContactgenError, ValueError):
-    """A malformed uncertainty box (the message names the key)."""
+    """A malformed uncertainty box: .key (the entry) and .why; the message names both."""
+
+    def __init__(self, key, why):
+        self.key, self.why = key, why
+        super().__init__(f"uncertainty {key}: {why}")
+
+
+def _show(v):
+    """A value in one printable line (a scene's text is data)."""
+    return ascii(v)[:60]
 
 
 def _num(key, text):
     try:
         v = float(text)
     except (TypeError, ValueError):
-        raise BoxError(f"uncertainty {key}: {text!r} is not a number") from None
+        raise BoxError(key, f"{_show(text)} is not a number") from None
     if not math.isfinite(v):
-        raise BoxError(f"uncertainty {key}: {text!r} is not finite")
+        raise BoxError(key, f"{_show(text)} is not finite")
     return v
 
 
@@ -51,21 +60,21 @@ def interval(key, spec, nominal):
         if m:
             a, b = _num(key, m.group(1)), _num(key, m.group(2))
             if not 0 < a <= b:
-                raise BoxError(f"uncertainty {key}: {spec!r} needs 0 < a <= b in x[a, b]")
-            return a * nominal, b * nominal
+                raise BoxError(key, f"{_show(spec)} needs 0 < a <= b in x[a, b]")
+            return min(a * nominal, b * nominal), max(a * nominal, b * nominal)
         m = _PM.match(spec)
         if m:
             e = _num(key, m.group(1))
             if e < 0:
-                raise BoxError(f"uncertainty {key}: {spec!r} needs e >= 0 in +-e")
+                raise BoxError(key, f"{_show(spec)} needs e >= 0 in +-e")
             return nominal - e, nominal + e
-        raise BoxError(f"uncertainty {key}: {spec!r} is not \"x[a, b]\", \"+-e\" or [lo, hi]")
+        raise BoxError(key, f"{_show(spec)} is not \"x[a, b]\", \"+-e\" or [lo, hi]")
     if isinstance(spec, (list, tuple)) and len(spec) == 2 and not any(isinstance(v, (bool, str)) for v in spec):
         lo, hi = _num(key, spec[0]), _num(key, spec[1])
         if not lo <= nominal <= hi:
-            raise BoxError(f"uncertainty {key}: [{lo:g}, {hi:g}] does not hold the nominal value {nominal:g}")
+            raise BoxError(key, f"[{lo:g}, {hi:g}] does not hold the nominal value {nominal:g}")
         return lo, hi
-    raise BoxError(f"uncertainty {key}: {spec!r} is not \"x[a, b]\", \"+-e\" or [lo, hi]")
+    raise BoxError(key, f"{_show(spec)} is not \"x[a, b]\", \"+-e\" or [lo, hi]")
 
 
 def scene_facts(toml_path):
@@ -76,7 +85,7 @@ def scene_facts(toml_path):
     contacts = {c["name"]: (c["mode"], str(c["friction"]).strip()) for c in data["contact"]}
     ob = data["object"]
     return {"contacts": contacts, "mass": str(ob.get("mass", "")).strip(),
-            "inertia_from_box": "inertia" not in ob and "box" in ob}
+            "inertia_from_box": "inertia" not in ob and "box" in ob, "box": dict(data.get("uncertainty", {}))}
 
 
 def axes(box, nominal, facts, reduce=True):
@@ -88,14 +97,14 @@ def axes(box, nominal, facts, reduce=True):
         if key.startswith("friction_"):
             c = key[len("friction_"):]
             if c not in facts["contacts"]:
-                raise BoxError(f"uncertainty {key}: no contact {c!r} (contacts: {', '.join(facts['contacts'])})")
+                raise BoxError(key, f"no contact {c!r} (contacts: {', '.join(facts['contacts'])})")
             mode, expr = facts["contacts"][c]
             if expr not in nominal:
-                raise BoxError(f"uncertainty {key}: contact {c}'s friction {expr!r} is not one parameter; "
+                raise BoxError(key, f"contact {c}'s friction {expr!r} is not one parameter; "
                                "put the interval on its parameters")
             lo, hi = interval(key, spec, math.tan(nominal[expr]))
             if lo <= 0:
-                raise BoxError(f"uncertainty {key}: friction coefficients must be positive")
+                raise BoxError(key, "friction coefficients must be positive")
             # a fixed contact's cone grows with mu: its admissible set too (docs/robust.md, R1)
             out.append((key, (lo,) if reduce and mode == "fixed" else (lo, hi)))
         elif key in nominal and not key.startswith("margin_"):
@@ -107,7 +116,7 @@ def axes(box, nominal, facts, reduce=True):
             else:
                 out.append((key, (lo, hi) if lo != hi else (lo,)))
         else:
-            raise BoxError(f"uncertainty {key}: not a parameter field or friction_<contact>")
+            raise BoxError(key, "not a parameter field or friction_<contact>")
     return out
 
 
@@ -195,13 +204,16 @@ def _diff(vals, scene):
     return ", ".join(f"{k}={v:.6g}" for k, v in vals.items() if d.get(k) != v) or "nominal"
 
 
-def robust(scene, box, params=None, mode="consistent", reduce=True, extra=(), scene_file=None):
-    """Robust bounds of a scene over a box (module docstring): a Robust with .bounds and
-    .s_range, for Scene.plan(robust=...)."""
+def robust(scene, box=None, params=None, mode="consistent", reduce=True, extra=(), scene_file=None):
+    """Robust bounds of a scene over a box (module docstring; None: the scene file's [uncertainty]
+    table) around params: a Robust with .bounds and .s_range, for Scene.plan(robust=...)."""
     src = scene_file or getattr(scene, "source", None)
     if src is None:
-        raise BoxError("robust: the scene's file is needed (scene_file=...): the reductions and friction "
-                       "per contact read its contacts")
+        raise BoxError("scene_file", "the scene's file is needed (scene_file=...): the reductions and "
+                       "friction per contact read its contacts")
     facts = scene_facts(src)
     nominal = scene.param_dict(params)
+    box = facts["box"] if box is None else box
+    if not box:
+        raise BoxError("box", "empty: give a box, or an [uncertainty] table in the scene file")
     return Robust(scene, corner_values(box, nominal, facts, reduce, extra), mode)

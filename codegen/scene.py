@@ -125,6 +125,7 @@ class Scene:
     given: dict[str, sp.Expr]            # coordinate name -> expr in s
     branches: dict[str, dict[str, float]]  # "object" or an arm's name -> {coordinate: value}
     cases: list[Case] = field(default_factory=list)
+    uncertainty: dict = field(default_factory=dict)  # [uncertainty]: key -> its interval as written
 
     @property
     def joint_names(self):
@@ -335,7 +336,8 @@ def parse(data, path="<scene>", budget=None):
 
 
 def _parse(r, data, path):
-    r.known(data, "", {"scene", "parameters", "object", "environment", "arm", "contact", "path", "case"})
+    r.known(data, "", {"scene", "parameters", "object", "environment", "arm", "contact", "path", "case",
+                       "uncertainty"})
     name, title = _parse_scene_table(r, data)
     params, symbols = _parse_parameters(r, data, name)
 
@@ -367,6 +369,7 @@ def _parse(r, data, path):
                env_points, edges, arms, contacts, s_coord, s_range, sdd_bound, given, branches, cases)
     _classify_params(sc)
     _check_values(r, sc, ob)
+    sc.uncertainty = _parse_uncertainty(r, data, sc)
     return sc
 
 
@@ -834,3 +837,44 @@ def _check_object_edges(r, sc):
         if nx * ax + ny * ay <= 0:
             r.fail(f"object.edges.{name}", "its outward normal (on the right of first -> second) points "
                    "towards the centre of mass: list its two points the other way round")
+
+
+# -- [uncertainty] (docs/scene-format.md, docs/robust.md) ---------------------------------
+
+def _uncertain_nominal(r, sc, key, by_name):
+    """The nominal value a box entry's interval is taken around (friction_<c>: mu = tan of its angle),
+    and the range its ends must keep ((lo_min, hi_max), exclusive)."""
+    if key.startswith("friction_") and key[len("friction_"):] in {c.name for c in sc.contacts}:
+        c = next(c for c in sc.contacts if c.name == key[len("friction_"):])
+        if not (isinstance(c.friction, sp.Symbol) and c.friction.name in by_name):
+            r.fail(f"uncertainty.{key}", f"contact {c.name}'s friction is not one parameter: put the "
+                   "interval on its parameters")
+        return math.tan(by_name[c.friction.name].default), (0.0, math.inf)
+    if key in by_name:
+        p = by_name[key]
+        if p.kind == "friction":
+            return p.default, (-1e-300, math.pi / 2)
+        return p.default, ((0.0, math.inf) if p.kind in ("mass", "inertia", "bound", "positive")
+                           else (-math.inf, math.inf))
+    r.fail(f"uncertainty.{key}", "unknown key; expected a parameter's name or friction_<contact> (contacts: "
+           f"{', '.join(c.name for c in sc.contacts)})")
+
+
+def _parse_uncertainty(r, data, sc):
+    """The [uncertainty] table: per parameter (or friction_<contact>) an interval, "x[a, b]"
+    (relative), "+-e" or [lo, hi] (absolute), checked around the defaults."""
+    from . import robust
+    tbl = r.table(data, "uncertainty", required=False)
+    by_name = {p.name: p for p in sc.params}
+    out = {}
+    for key, spec in tbl.items():
+        nominal, (lo_min, hi_max) = _uncertain_nominal(r, sc, key, by_name)
+        try:
+            lo, hi = robust.interval(key, spec, nominal)
+        except robust.BoxError as e:
+            r.fail(f"uncertainty.{key}", e.why)
+        if not (lo > lo_min and hi < hi_max):
+            r.fail(f"uncertainty.{key}", f"[{lo:g}, {hi:g}] leaves the parameter's range "
+                   f"({'positive' if lo_min == 0 else '[0, pi/2) rad'})")
+        out[key] = spec if isinstance(spec, str) else [float(spec[0]), float(spec[1])]
+    return out

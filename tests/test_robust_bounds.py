@@ -376,3 +376,77 @@ def test_fig3_goal_not_robust_to_floor_friction(sc):
     assert ivs and min(lo for lo, _ in ivs) > 0.1  # must accelerate forward: no rest at the goal
     assert sc.plan(c.start, c.goal, params=c.params,
                    robust=sc.robust({"friction_B": "x[1, 1.2]"}, params=c.params, scene_file=SCENE_FILE)).ok
+
+
+# ---------------------------------------------------------------- the reductions with force limits
+
+@pytest.mark.parametrize("limits,k_reduced", [({"margin_fmin_C": 0.5}, 2), ({"margin_fmax": 60.0}, 2),
+                                              ({"margin_fmin_C": 0.5, "margin_fmax": 60.0}, 4),
+                                              ({"margin_fmin_A": 0.3}, 2)])
+def test_reductions_with_force_limits(sc, limits, k_reduced):
+    """R1 and R3 (docs/robust.md): with f_min the mass's lower end, with f_max its upper end, with both
+    both ends; a fixed contact's friction its lower end. Reduced = all 8 corners on the grid, and
+    both inside the C bounds of 100 LHS worlds of the box."""
+    box = {"m": "x[0.9, 1.1]", "friction_C": "x[0.8, 1.2]", "w": "+-0.001"}
+    for case in (0, 1):
+        p = sc.params(**{**sc.param_dict(sc.case(case).params), **limits})
+        for mode in ("paper", "consistent"):
+            r = sc.robust(box, params=p, mode=mode, scene_file=SCENE_FILE)
+            f = sc.robust(box, params=p, mode=mode, scene_file=SCENE_FILE, reduce=False)
+            assert (r.K, f.K) == (k_reduced, 8)
+            S, SD = phase_grid(r.s_range, mode, 80)
+            br, bf = r.bounds(S, SD), f.bounds(S, SD)
+            assert np.array_equal(br.n, bf.n)
+            assert np.allclose(br.lo, bf.lo, atol=1e-9, equal_nan=True)
+            assert np.allclose(br.hi, bf.hi, atol=1e-9, equal_nan=True)
+            nominal = sc.param_dict(p)
+            u = lhs(np.random.default_rng(case), 100, 3)
+            ends = [(0.9 * nominal["m"], 1.1 * nominal["m"]),
+                    (0.8 * math.tan(nominal["alpha"]), 1.2 * math.tan(nominal["alpha"])),
+                    (nominal["w"] - 0.001, nominal["w"] + 0.001)]
+            pts = [{k: lo + x * (hi - lo) for k, x, (lo, hi) in zip(("m", "friction_C", "w"), row, ends)}
+                   for row in u]
+            misses, _ = measure(br, [sc.bounds(S, SD, mode=mode, params=world_params(sc, nominal, pt))
+                                     for pt in pts])
+            assert not misses, misses[:2]
+
+
+# ---------------------------------------------------------------- the scene's table and the API's errors
+
+def test_scene_table_is_the_default_box(sc, tmp_path):
+    from contactgen import scene as scn
+    f = tmp_path / "paper_pr.toml"
+    f.write_text(SCENE_FILE.read_text() + '\n[uncertainty]\nfriction_B = "x[0.8, 1.2]"\nw = "+-0.001"\n')
+    assert scn.load(f).uncertainty == {"friction_B": "x[0.8, 1.2]", "w": "+-0.001"}
+    c = sc.case(1)
+    from_table = sc.robust(params=c.params, scene_file=f)
+    given = sc.robust({"friction_B": "x[0.8, 1.2]", "w": "+-0.001"}, params=c.params, scene_file=SCENE_FILE)
+    assert from_table.values == given.values and from_table.K == 4
+    with pytest.raises(rb.BoxError, match="box: empty"):
+        sc.robust(params=c.params, scene_file=SCENE_FILE)  # paper_pr.toml has no table
+
+
+@pytest.mark.parametrize("box,words", [
+    ({"friction_Q": "x[0.8, 1.2]"}, "uncertainty friction_Q: no contact 'Q'"),
+    ({"q": "+-1"}, "uncertainty q: not a parameter field"),
+    ({"margin_delta": "+-0.1"}, "uncertainty margin_delta: not a parameter field"),
+    ({"w": "x[1.2, 0.8]"}, "uncertainty w: 'x[1.2, 0.8]' needs 0 < a <= b"),
+    ({"w": [0.2, 0.3]}, "does not hold the nominal value 0.1"),
+    ({"w": "+-nan"}, "is not finite"),
+])
+def test_bad_boxes_name_the_entry(sc, box, words):
+    with pytest.raises(rb.BoxError, match=words.replace("[", r"\[").replace("]", r"\]")):
+        sc.robust(box, scene_file=SCENE_FILE)
+
+
+def test_realize_sets_each_contacts_angle(sc):
+    """A world's friction per contact (robust.realize) is the angle asked for, read back through the
+    C's own check of the margins: NAME_check_params accepts it and the effective angle
+    alpha - margin_delta_c is atan(mu_c)."""
+    nominal = sc.param_dict()
+    facts = rb.scene_facts(SCENE_FILE)
+    mus = {"friction_A": 0.25, "friction_B": 0.37, "friction_C": 0.31}
+    v = rb.realize(mus, nominal, facts)
+    sc.check_params(v)
+    for c in "ABC":
+        assert v["alpha"] - v["margin_delta"] - v[f"margin_delta_{c}"] == pytest.approx(math.atan(mus[f"friction_{c}"]))
