@@ -84,8 +84,31 @@ def scene_facts(toml_path):
         data = tomllib.load(f)
     contacts = {c["name"]: (c["mode"], str(c["friction"]).strip()) for c in data["contact"]}
     ob = data["object"]
-    return {"contacts": contacts, "mass": str(ob.get("mass", "")).strip(),
-            "inertia_from_box": "inertia" not in ob and "box" in ob, "box": dict(data.get("uncertainty", {}))}
+    mass = str(ob.get("mass", "")).strip()
+    # the expressions other than the contacts' friction and the object's mass: a parameter used there
+    # too changes more than its friction (or mass) when the box moves it
+    rest = dict(data)
+    rest.pop("parameters", None)
+    rest.pop("uncertainty", None)
+    rest["contact"] = [{k: v for k, v in c.items() if k != "friction"} for c in data["contact"]]
+    rest["object"] = {k: v for k, v in ob.items() if k != "mass"}
+    rest.pop("case", None)
+    text = " ".join(_strings(rest))
+    return {"contacts": contacts, "mass": mass, "inertia_from_box": "inertia" not in ob and "box" in ob,
+            "box": dict(data.get("uncertainty", {})),
+            "elsewhere": {n for n in data.get("parameters", {}) if re.search(rf"\b{re.escape(n)}\b", text)}}
+
+
+def _strings(v):
+    """Every string in a TOML value (tables, arrays)."""
+    if isinstance(v, str):
+        yield v
+    elif isinstance(v, dict):
+        for x in v.values():
+            yield from _strings(x)
+    elif isinstance(v, list):
+        for x in v:
+            yield from _strings(x)
 
 
 def axes(box, nominal, facts, reduce=True):
@@ -102,6 +125,9 @@ def axes(box, nominal, facts, reduce=True):
             if expr not in nominal:
                 raise BoxError(key, f"contact {c}'s friction {expr!r} is not one parameter; "
                                "put the interval on its parameters")
+            if expr in facts.get("elsewhere", ()) or expr in box:
+                raise BoxError(key, f"contact {c}'s friction parameter {expr!r} is also used elsewhere "
+                               "(in the scene or the box): put the interval on it")
             lo, hi = interval(key, spec, math.tan(nominal[expr]))
             if lo <= 0:
                 raise BoxError(key, "friction coefficients must be positive")
@@ -109,9 +135,10 @@ def axes(box, nominal, facts, reduce=True):
             out.append((key, (lo,) if reduce and mode == "fixed" else (lo, hi)))
         elif key in nominal and not key.startswith("margin_"):
             lo, hi = interval(key, spec, nominal[key])
-            if reduce and key == facts["mass"] and facts["inertia_from_box"] and not (fmin or fmax):
+            alone = key == facts["mass"] and facts["inertia_from_box"] and key not in facts.get("elsewhere", ())
+            if reduce and alone and not (fmin or fmax):
                 out.append((key, (nominal[key],)))  # R2: the bounds do not depend on the mass
-            elif reduce and key == facts["mass"] and facts["inertia_from_box"] and fmin != fmax:
+            elif reduce and alone and fmin != fmax:
                 out.append((key, (lo,) if fmin else (hi,)))  # R3: monotone with one force limit
             else:
                 out.append((key, (lo, hi) if lo != hi else (lo,)))

@@ -433,6 +433,7 @@ def test_scene_table_is_the_default_box(sc, tmp_path):
     ({"w": "x[1.2, 0.8]"}, "uncertainty w: 'x[1.2, 0.8]' needs 0 < a <= b"),
     ({"w": [0.2, 0.3]}, "does not hold the nominal value 0.1"),
     ({"w": "+-nan"}, "is not finite"),
+    ({"alpha": "+-0.01", "friction_A": "x[0.8, 1.2]"}, "friction parameter 'alpha' is also used elsewhere"),
 ])
 def test_bad_boxes_name_the_entry(sc, box, words):
     with pytest.raises(rb.BoxError, match=words.replace("[", r"\[").replace("]", r"\]")):
