@@ -81,6 +81,7 @@ bench: venv
 	$(PY) bench/bench_sim.py
 	$(PY) bench/bench_track.py
 	$(PY) bench/bench_track_api.py
+	$(PY) bench/bench_robust.py
 
 # Cortex-M4F (and M33) builds under QEMU: docs/embedded.md
 cross:

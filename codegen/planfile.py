@@ -45,13 +45,14 @@ def scene_digest(scene):
 def to_dict(plan):
     """The plan as the schema's dict."""
     sc = plan._scene
-    ctx, p, cfg = plan._keep
+    ctx, p, cfg = plan._keep[:3]
     return {
         "format": FORMAT, "version": VERSION,
         "scene": {"name": sc.name, "precision": sc.real, "sha256": scene_digest(sc),
                   **({"file": sc.scene_file, "toml": sc.scene_text} if sc.scene_text is not None else {})},
         "mode": plan.mode, "params": sc.param_dict(p),
         "start": list(plan.start), "goal": list(plan.goal), "dt": float(cfg.dt),
+        "robust": len(plan._keep) > 3 and plan._keep[3] is not None,  # planned on robust bounds (Scene.robust)
         "status": plan.status_name, "phase": plan.phase_name, "duration": plan.duration,
         "fail": [plan.fail_s, plan.fail_sd],
         "result": {k: getattr(plan, k) for k in RESULT_INTS},
@@ -179,7 +180,7 @@ def load(path, scene, digest=True):
     ctx.p, ctx.mode = params, scene.modes[mode]
     smin, smax = scene.range(params)
     cfg = scene.config(smin, smax, dt)
-    plan = api.Plan(scene, traj, len(knots), res, (ctx, params, cfg))
+    plan = api.Plan(scene, traj, len(knots), res, (ctx, params, cfg, None))
     plan.mode, plan.start, plan.goal = mode, start, goal
     return plan
 
