@@ -397,7 +397,6 @@ class Scene:
     #define of the header), param_names, directory (the generated C), so (the
     shared library), ffi and lib (cffi, for direct calls)."""
 
-    source = None  # the scene file, when build() made it (Scene.robust reads its contacts)
 
     def __init__(self, directory, prefix=None, cache=None, cc=None):
         directory = Path(directory)
@@ -427,7 +426,8 @@ class Scene:
         self.param_names = [n for n, _ in self.ffi.typeof(f"{self.name}_params").fields]
         self.modes = {"paper": self.sizes.get("MODE_PAPER", 0), "consistent": self.sizes.get("MODE_CONSISTENT", 1)}
         self._defaults = self.params()
-        self.scene_file = self.scene_text = None  # the scene file it was built from (build())
+        # the scene file it was built from, and its text (build(); Scene.robust reads its contacts)
+        self.scene_file = self.scene_text = None
 
     def __repr__(self):
         return f"<contactgen.Scene {self.name} ({self.real}) from {self.directory}>"
@@ -824,7 +824,6 @@ def build(scene_file, single=False, cache_dir=None, cc=None):
                 shutil.rmtree(tmp, ignore_errors=True)
     sc = Scene(entry / prefix, prefix=prefix, cache=root, cc=cc)
     sc.scene_file, sc.scene_text = str(scene_file), data.decode("utf-8", errors="replace")
-    sc.source = scene_file  # the scene file (Scene.robust reads its contacts)
     return sc
 
 

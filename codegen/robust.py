@@ -234,7 +234,7 @@ def _diff(vals, scene):
 def robust(scene, box=None, params=None, mode="consistent", reduce=True, extra=(), scene_file=None):
     """Robust bounds of a scene over a box (module docstring; None: the scene file's [uncertainty]
     table) around params: a Robust with .bounds and .s_range, for Scene.plan(robust=...)."""
-    src = scene_file or getattr(scene, "source", None)
+    src = scene_file or getattr(scene, "scene_file", None)
     if src is None:
         raise BoxError("scene_file", "the scene's file is needed (scene_file=...): the reductions and "
                        "friction per contact read its contacts")
