@@ -56,15 +56,23 @@ class Controller:
     # brake, the rest), the contacts' depths cannot; its rate is added to the velocity reference
     deflection_smooth: float = 0.02
     deflection_rate: bool = True  # the correction's rate added to the velocity reference
+    # kind "c": the C tracking controller (ctrack.CTrack: the compiled scene, its nominal
+    # parameters, mode and cc_track_config fields); time_constant, rate_min, rate_max and
+    # speed_floor above are its rate law's unless c.config sets them
+    c: object = None
 
 
-def tracking_controller(ff_margins=None, time_constant=0.05, rate_min=0.5):
+KINDS = ("open", "phase", "c")
+
+
+def tracking_controller(ff_margins=None, time_constant=0.05, rate_min=0.5, c=None):
     """The controller that plays fig4 across the neighbourhood (docs/simulation.md, "The
     tracking controller"): the time-scaling feedback over the whole plan, its clock never
     slower than rate_min (so it cannot stop while the object lags), the deflection-aware
-    references and the feed-forward, its forces within the plan's margins ff_margins."""
-    return Controller("phase", time_constant=time_constant, rate_min=rate_min, feedforward=True,
-                      ff_margins=ff_margins, deflection=True)
+    references and the feed-forward, its forces within the plan's margins ff_margins. With c (a
+    ctrack.CTrack), the clock is the C controller's (kind "c"), the code a firmware runs."""
+    return Controller("phase" if c is None else "c", time_constant=time_constant, rate_min=rate_min,
+                      feedforward=True, ff_margins=ff_margins, deflection=True, c=c)
 
 
 
@@ -234,13 +242,17 @@ class PhaseLaw(ControlLaw):
 def make_law(ctl, plan, model, st, period, dt_ctrl):
     """The control law of Controller ctl for plan, on the controller's (nominal) Model: the
     rigid model's planned forces, the deflection-aware references, the feed-forward as asked."""
-    if ctl.kind not in ("open", "phase"):
-        raise ValueError(f"unknown controller kind {ctl.kind!r} (open, phase)")
+    if ctl.kind not in KINDS:
+        raise ValueError(f"unknown controller kind {ctl.kind!r} ({', '.join(KINDS)})")
     ref = _References(plan, period)
+    plain_q = ref.q_r.copy()
     ffs = _planned_forces(ctl, model.geometry, ref) if ctl.feedforward or ctl.deflection else None
     if ctl.deflection:
         _deflect(ctl, model, st, ref, ffs)
     ff = Feedforward(model, st, ref, ffs) if ctl.feedforward else None
     if ctl.kind == "open":
         return OpenLoop(ref, ff)
+    if ctl.kind == "c":
+        from .ctrack import make_c_law
+        return make_c_law(ctl, plan, ref, plain_q, dt_ctrl, ff)
     return PhaseLaw(ref, ctl, dt_ctrl, ff)

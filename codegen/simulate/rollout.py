@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import scene as scene_mod
-from .controller import Controller, make_law
+from .controller import KINDS, Controller, make_law
 from .judge import Criteria, judge
 from .model import build_model
 from .record import Recorder
@@ -182,8 +182,8 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     (model, or the one of params) and receives only measurements (sensing.Measurement)."""
     st = settings or Settings()
     ctl = controller or Controller()
-    if ctl.kind not in ("open", "phase"):
-        raise ValueError(f"unknown controller kind {ctl.kind!r} (open, phase)")
+    if ctl.kind not in KINDS:
+        raise ValueError(f"unknown controller kind {ctl.kind!r} ({', '.join(KINDS)})")
     cr = criteria or Criteria()
     world = world or World()
     scene = _as_scene(scene)
@@ -208,7 +208,7 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     steps_per_ctrl = max(1, int(round(ctl_period / st.timestep)))
     law = make_law(ctl, plan, model, st, period, steps_per_ctrl * st.timestep)
     n_steps = _n_steps(law, st, T_end)
-    tick_every = steps_per_ctrl if ctl.kind == "phase" or world.period is not None else 1
+    tick_every = steps_per_ctrl if ctl.kind in ("phase", "c") or world.period is not None else 1
     t_done, log = _run(sim, law, sensor, rec, st, n_steps, tick_every, q_r[0])
     wall = time.perf_counter() - wall0
     r = _result(rec, sim, true, law, t_done, T_end, s_goal, st, cr, wall)
