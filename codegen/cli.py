@@ -259,8 +259,9 @@ def parser():
     rt.add_argument("-q", "--quiet", action="store_true")
     sub.add_parser("cmake-dir", help="print the directory of the CMake package (for -Dcontactgen_DIR=...)")
     sub.add_parser("simulate", help="play a scene's plan in MuJoCo (contactgen simulate --help)", add_help=False)
-    from . import cli_plan
+    from . import cli_plan, cli_sweep
     cli_plan.add_parsers(sub)
+    cli_sweep.add_parser(sub)
     return ap
 
 
@@ -314,6 +315,9 @@ def main(argv=None):
         if args.cmd in ("plan", "check", "plot"):
             from . import cli_plan
             return cli_plan.run(args, sys.stdout, sys.stderr)
+        if args.cmd == "sweep":
+            from . import cli_sweep
+            return cli_sweep.cmd_sweep(args, sys.stdout, sys.stderr)
         if args.cmd == "cmake-dir":
             from . import resources
             print(resources.cmake_dir())

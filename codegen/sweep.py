@@ -192,15 +192,55 @@ def run(jobs, fn, out=None, address=None, workers=None, progress=sys.stderr, eve
     return [by_key[job_key(j)] for j in jobs if job_key(j) in by_key]
 
 
+def get(job, key):
+    """job's value at a dotted key ("world.friction": job["world"]["friction"]; absent: None)."""
+    v = job
+    for part in key.split("."):
+        if not isinstance(v, dict) or part not in v:
+            return None
+        v = v[part]
+    return v
+
+
+def expand(spec):
+    """Jobs from a spec: a list of jobs as they are, or {"base": job, "grid": {dotted key: [values]}}
+    (every combination, the last key varying fastest), or {"base": job, "samples": [{dotted key:
+    value}, ...]} (each sample over the base)."""
+    import copy
+    import itertools
+    if isinstance(spec, list):
+        return spec
+    if not isinstance(spec, dict) or "base" not in spec or not isinstance(spec["base"], dict):
+        raise SweepError("a sweep spec is a list of jobs or {\"base\": job, \"grid\": ...} / {\"samples\": ...}")
+    grid, samples = spec.get("grid", {}), spec.get("samples")
+    if not isinstance(grid, dict) or any(not isinstance(v, list) or not v for v in grid.values()):
+        raise SweepError("grid: each dotted key takes a non-empty list of values")
+    combos = [dict(zip(grid, vals)) for vals in itertools.product(*grid.values())] if samples is None else samples
+    if not isinstance(combos, list) or any(not isinstance(c, dict) for c in combos):
+        raise SweepError("samples: a list of {dotted key: value}")
+    jobs = []
+    for c in combos:
+        job = copy.deepcopy(spec["base"])
+        for key, v in c.items():
+            node, parts = job, key.split(".")
+            for part in parts[:-1]:
+                node = node.setdefault(part, {})
+                if not isinstance(node, dict):
+                    raise SweepError(f"{key}: {part} is not a table of the base job")
+            node[parts[-1]] = v
+        jobs.append(job)
+    return jobs
+
+
 def plot_map(records, x, y, path, verdict="passed", title=None):
-    """A map figure: job[x] against job[y], each cell the fraction of its records whose result's
+    """A map figure: the jobs' x against their y (dotted keys), each cell the fraction of its records whose result's
     `verdict` is true (green 1 .. red 0; an error counts as a failure), the counts written in."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     cells = {}
     for r in records:
-        key = (r["job"][x], r["job"][y])
+        key = (get(r["job"], x), get(r["job"], y))
         ok = bool(r["result"].get(verdict)) and "error" not in r["result"]
         a, n = cells.get(key, (0, 0))
         cells[key] = (a + ok, n + 1)

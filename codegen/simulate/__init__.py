@@ -54,6 +54,7 @@ from .model import Model, build_model
 from .sensing import Measurement, Sensor
 from .controller import Controller, tracking_controller, Command, ControlLaw, OpenLoop, PhaseLaw, make_law
 from .ctrack import CTrack, CLaw
+from .sweepjob import rollout_job
 from .judge import Criteria, judge
 from .world import World, robot_contacts, dimension_params, face_direction
 from .rollout import Rollout, rollout, sweep
@@ -63,6 +64,6 @@ from .cli import main, _number, _load_plan_file
 
 __all__ = ["Settings", "neighbourhood", "label", "Geometry", "rigid_sdd_interval", "rigid_contact_forces",
            "contact_depth", "deflected_pose", "deflected_commands", "Model", "build_model", "Measurement",
-           "Sensor", "Controller", "tracking_controller", "CTrack", "CLaw", "Command", "ControlLaw", "OpenLoop", "PhaseLaw",
+           "Sensor", "Controller", "tracking_controller", "CTrack", "CLaw", "rollout_job", "Command", "ControlLaw", "OpenLoop", "PhaseLaw",
            "make_law", "Criteria", "judge", "Rollout", "rollout", "sweep", "PlanArrays", "plan_case",
            "resample_knots", "bounds_violation", "soft_brake", "ramped_push", "main", "World"]
