@@ -8,6 +8,7 @@
 #   make -f embedded/embedded.mk qemu-run    # only run the target programs (FULL=1: every plan)
 #   make -f embedded/embedded.mk fw          # the firmware example (-O2 and -Os)
 #   make -f embedded/embedded.mk nomalloc-check   # a program calling malloc must not link
+#   make -f embedded/embedded.mk profiles    # the firmware profiles (full, track, plan), run under QEMU
 # Tools: gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm (Debian);
 # for RISC-V gcc-riscv64-unknown-elf picolibc-riscv64-unknown-elf
 # qemu-system-misc (its builds are skipped when the compiler is missing).
@@ -95,7 +96,7 @@ ELFS     := $(foreach b,$(BUILDS),$(OUT)/$(b)/test.elf)
 HOSTS    := $(OUT)/host_f32/test $(OUT)/host_mix/test $(OUT)/host_f64/test
 FW_ELFS  := $(OUT)/fw_O2/fw.elf $(OUT)/fw_Os/fw.elf
 
-.PHONY: fw cross host qemu-test qemu-run size nomalloc-check clean-embedded
+.PHONY: fw cross host qemu-test qemu-run size nomalloc-check clean-embedded profiles profiles-run
 .SECONDARY:
 
 cross: $(ELFS) $(HOSTS) $(FW_ELFS)
@@ -136,6 +137,56 @@ $(foreach o,O2 Os,$(eval $(call FWBUILD,$(o))))
 $(OUT)/host_%/test: embedded/qemu_test.c $(RT_SRC) $(RT_H) $(SCENE_f32) $(SCENE_f64) | $(OUT)/host_%/.d
 	$(HOSTCC) $(WARN) $(INC) -DEMB_HOST $(DEF_$*) -o $@ embedded/qemu_test.c $(SCENE_$*) $(RT_SRC) -lm
 
+# ---- firmware profiles (docs/embedded.md, "Firmware profiles"; runtime/cc_profile.h):
+# embedded/profile_test.c, float, M4F, with the runtime and the scene built as
+# each profile builds them (PDEF_*: the macro, PFLAGS_*: the library's
+# optimisation, also given to the link: -flto; PSRC_*: its files; the test
+# program itself is -O2 in every profile), run under QEMU; the host builds
+# (gcc, clang) of the same macros beside them
+PROFILES     := full track plan
+PDEF_full    :=
+PDEF_track   := -DCC_PROFILE_TRACK
+PDEF_plan    := -DCC_PROFILE_PLAN
+PFLAGS_full  := -O2
+PFLAGS_track := -Os -flto
+PFLAGS_plan  := -Os -flto -fno-inline
+# the tracking firmware has no planner: its files leave cc_phase_plan.c and cc_phase_size.c out
+# (a call of cc_plan fails to link: undefined reference to cc_plan_left_out_by_CC_NO_PLANNER)
+PSRC_full    := $(SCENE_f32) $(RT_SRC)
+PSRC_track   := $(SCENE_f32) $(filter-out runtime/cc_phase_plan.c runtime/cc_phase_size.c,$(RT_SRC))
+PSRC_plan    := $(SCENE_f32) $(RT_SRC)
+PWARN        := $(filter-out -O2,$(WARN))
+HOSTCC2      ?= clang
+PROF_ELFS    := $(foreach p,$(PROFILES),$(OUT)/prof_$(p)/test.elf)
+PROF_HOSTS   := $(foreach p,$(PROFILES),$(OUT)/prof_$(p)/host_gcc $(OUT)/prof_$(p)/host_clang)
+
+define PROFBUILD
+$(OUT)/prof_$(1)/profile_test.o: embedded/profile_test.c $(RT_H) $(SCENE_f32:.c=.h) $(SCENE_TEXT) embedded/embedded.mk | $(OUT)/prof_$(1)/.d
+	$(XCC) $(MCU_m4f) $(WARN) $(XFLAGS) $(INC) -DCC_SINGLE $(PDEF_$(1)) -c $$< -o $$@
+$(OUT)/prof_$(1)/lib.stamp: $(PSRC_$(1)) $(SCENE_f32:.c=.h) $(SCENE_TEXT) $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/prof_$(1)/.d
+	rm -f $(OUT)/prof_$(1)/lib_*.o
+	set -e; for f in $(PSRC_$(1)); do b=$$$$(basename $$$$f .c); \
+	  $(XCC) $(MCU_m4f) $(PWARN) $(PFLAGS_$(1)) $(XFLAGS) $(INC) -DCC_SINGLE $(PDEF_$(1)) -c $$$$f -o $(OUT)/prof_$(1)/lib_$$$$b.o; done
+	touch $$@
+$(OUT)/prof_$(1)/test.elf: $(OUT)/prof_$(1)/profile_test.o $(OUT)/prof_$(1)/lib.stamp
+	$(XCC) $(MCU_m4f) $(XFLAGS) $(PFLAGS_$(1)) --oslib=semihost --crt0=semihost $(MEM_m4f) -Wl,--gc-sections $(NOHEAP) \
+	  -Wl,-Map=$$@.map -o $$@ $(OUT)/prof_$(1)/profile_test.o $(OUT)/prof_$(1)/lib_*.o -lm
+$(OUT)/prof_$(1)/host_gcc: embedded/profile_test.c $(PSRC_$(1)) $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/prof_$(1)/.d
+	$(HOSTCC) $(WARN) $(INC) -DEMB_HOST -DCC_SINGLE $(PDEF_$(1)) -o $$@ embedded/profile_test.c $(PSRC_$(1)) -lm
+$(OUT)/prof_$(1)/host_clang: embedded/profile_test.c $(PSRC_$(1)) $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/prof_$(1)/.d
+	$(HOSTCC2) $(WARN) $(INC) -DEMB_HOST -DCC_SINGLE $(PDEF_$(1)) -o $$@ embedded/profile_test.c $(PSRC_$(1)) -lm
+endef
+$(foreach p,$(PROFILES),$(eval $(call PROFBUILD,$(p))))
+
+# build every profile (target and host) and run it: prof_*/qemu.out, host_gcc.out, host_clang.out
+profiles: $(PROF_ELFS) $(PROF_HOSTS)
+	@set -e; for p in $(PROFILES); do d=$(OUT)/prof_$$p; rc=0; \
+	  timeout -k 2 120 $(QEMU) $(QM_m4f) -display none -monitor none -serial none \
+	    -chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0 \
+	    -kernel $$d/test.elf > $$d/qemu.out || rc=$$?; \
+	  $$d/host_gcc > $$d/host_gcc.out; $$d/host_clang > $$d/host_clang.out; \
+	  echo "profile $$p: QEMU exit status $$rc, $$(tail -1 $$d/qemu.out)"; test $$rc = 0; done
+
 $(OUT)/%/.d:
 	mkdir -p $(dir $@) && touch $@
 
@@ -165,8 +216,9 @@ nomalloc-check: | $(OUT)/nomalloc/.d
 	  echo "nomalloc-check: FAILED (a program calling malloc linked)"; exit 1; \
 	else echo "nomalloc-check: ok (malloc is refused: $$(grep -o 'undefined reference to .__wrap_malloc.' $(OUT)/nomalloc/link.err | head -1))"; fi
 
-size: cross
+size: cross profiles
 	$(PY) bench/bench_embedded.py
+	$(PY) embedded/profiles.py
 
 clean-embedded:
 	rm -rf $(OUT)

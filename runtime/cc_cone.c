@@ -747,6 +747,7 @@ int cc_cone_interval(const cc_cone_kin *k, const cc_real (*v)[3], cc_real sd, cc
     return cone_interval(&c, k, direction, 0, lo, hi);
 }
 
+#if !CC_NO_CONSISTENT
 /* consistent mode at rest: backward sliding for s_ddot < 0, sticking for
  * s_ddot = 0, forward sliding for s_ddot > 0, merged where they touch.  The
  * sticking cone gives at most the point 0, so it is computed only where
@@ -829,6 +830,36 @@ static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc
     }
     return at_rest(k, v, theta, tally, lohi, n);
 }
+
+#else /* CC_NO_CONSISTENT */
+/* cc_cone_bounds in paper mode only (CC_NO_CONSISTENT, runtime/cc_profile.h,
+ * docs/embedded.md "Firmware profiles"): mode CONSISTENT is BAD_ARG, *n = 0;
+ * paper mode as above, to the bit */
+static int bounds_with(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                       cc_bounds_cache *tally, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    cc_real lo, hi;
+    sink c;
+    if (!k || !v || !lohi || !n || (mode != CC_CONE_MODE_PAPER && mode != CC_CONE_MODE_CONSISTENT)) {
+        return CC_CONE_BAD_ARG;
+    }
+    *n = 0;
+    if (mode != CC_CONE_MODE_PAPER) {
+        return CC_CONE_BAD_ARG; /* left out */
+    }
+    sink_init(&c, v, sd, theta);
+    if (!cone_interval(&c, k, 1, tally, &lo, &hi)) {
+        return CC_CONE_INFEASIBLE;
+    }
+    if (!ISFINITE(lo) || !ISFINITE(hi)) {
+        return CC_CONE_NONFINITE; /* overflow inside: never a non-finite bound with OK */
+    }
+    lohi[0][0] = lo;
+    lohi[0][1] = hi;
+    *n = 1;
+    return CC_CONE_OK;
+}
+#endif /* CC_NO_CONSISTENT */
 
 int cc_cone_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
                    cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)

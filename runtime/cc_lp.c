@@ -50,6 +50,14 @@ typedef struct {
     int m, ncol, art, iter;
 } tableau;
 
+/* CC_NO_LP (runtime/cc_profile.h; set by the firmware profiles CC_PROFILE_TRACK
+ * and CC_PROFILE_PLAN, docs/embedded.md "Firmware profiles"): no simplex.  cc_lp_caps is kept (the
+ * parameter checks are the full build's), cc_lp_range and cc_lp_bounds
+ * return BAD_PARAM: with a force cap set (a finite margin_fmax > 0) every
+ * bounds call returns NAME_BAD_PARAM (cc_plan: CC_BAD_PARAM, cc_track: the
+ * tick's bounds_status and CC_TRACK_BOUNDS_ERR).  Without a cap (margin_fmax
+ * 0 or +inf, the default) every result is the full build's. */
+#if !CC_NO_LP
 static void pivot(tableau *T, int r, int j)
 {
     const int nc = T->ncol;
@@ -308,6 +316,8 @@ int cc_lp_range(int n, int meq, const cc_real *Aeq, const cc_real *beq, int mub,
     return st != CC_LP_OK ? st : solve(&T, n, j, lo, hi);
 }
 
+#endif /* CC_NO_LP */
+
 int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, const cc_real *dc, cc_real fmax,
                int ncontact, cc_real *cap, int *capped)
 {
@@ -337,6 +347,7 @@ int cc_lp_caps(const cc_real *alpha, const cc_real *fmin, cc_real delta, const c
     return CC_LP_OK;
 }
 
+#if !CC_NO_LP
 /* The LP of the direction's edges within the caps, straight into the
  * tableau (no copy of the problem on the stack): the edges' multipliers, then
  * t = s'' + theta in [0, 2 theta]; returns the number of edges (the column
@@ -483,3 +494,24 @@ int cc_lp_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real 
     }
     return *n > 0 ? CC_CONE_OK : CC_CONE_INFEASIBLE;
 }
+
+#else /* CC_NO_LP */
+
+int cc_lp_range(int n, int meq, const cc_real *Aeq, const cc_real *beq, int mub, const cc_real *Aub,
+                const cc_real *bub, int j, cc_real *lo, cc_real *hi)
+{
+    (void)n; (void)meq; (void)Aeq; (void)beq; (void)mub; (void)Aub; (void)bub; (void)j; (void)lo; (void)hi;
+    return CC_CONE_BAD_PARAM;
+}
+
+int cc_lp_bounds(const cc_cone_kin *k, const cc_real (*v)[3], int mode, cc_real sd, cc_real theta,
+                 const cc_real *cap, cc_real lohi[CC_CONE_MAX_INTERVALS][2], int *n)
+{
+    (void)k; (void)v; (void)mode; (void)sd; (void)theta; (void)cap; (void)lohi;
+    if (n) {
+        *n = 0;
+    }
+    return CC_CONE_BAD_PARAM;
+}
+
+#endif /* CC_NO_LP */

@@ -5,6 +5,9 @@
  */
 #include "cc_phase_int.h"
 
+/* CC_NO_PLANNER (runtime/cc_profile.h): no dry run without the planner */
+#if !CC_NO_PLANNER
+
 static int plan_with(const cc_problem *pb, cc_knot *traj, int traj_cap, cc_knot *work, int work_cap)
 {
     cc_result r;
@@ -42,3 +45,6 @@ int cc_plan_size(const cc_problem *pb, cc_knot *traj, int traj_cap, cc_knot *wor
     *traj_need = t;
     return CC_OK;
 }
+#else
+typedef int cc_phase_size_is_left_out; /* (ISO C wants a declaration in every file) */
+#endif /* !CC_NO_PLANNER */

@@ -7,6 +7,9 @@
  */
 #include "cc_phase_int.h"
 
+/* CC_NO_PLANNER (runtime/cc_profile.h, docs/embedded.md "Firmware profiles"):
+ * only the Hermite interpolation cc_eval uses (ccp_interp) is built */
+#if !CC_NO_PLANNER
 void ccp_ctx_init(ccp_ctx *c, const cc_config *cfg, cc_bounds_fn bf, const void *ctx, cc_real s, cc_real sd)
 {
     c->cfg = cfg; c->bf = bf; c->ctx = ctx; c->last_cb = 0; c->junk = 0;
@@ -740,6 +743,8 @@ int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     return st;
 }
 
+#endif /* !CC_NO_PLANNER */
+
 /* ------------------------------------------------------------------------ */
 /* Hermite dense output and curve lookup                                    */
 /* ------------------------------------------------------------------------ */
@@ -768,6 +773,7 @@ void ccp_interp(const cc_knot *k0, const cc_knot *k1, int dir, cc_real x,
     *t = k0->t + x * h;
 }
 
+#if !CC_NO_PLANNER
 /* Curve kn[0..n-1] with s monotone (increasing if inc) and sd >= 0.  If s is
  * within the curve's s range, sets sd, t (interpolated) and *seg (interval
  * index) and returns 1; else 0. */
@@ -810,3 +816,4 @@ int ccp_interval_ok(const cc_knot *k0, const cc_knot *k1, cc_real dt)
     return e <= CC_KNOT_RTOL * scale + CCP_KNOT_ULPS * CC_EPS * (CC_FABS(k0->s) + CC_FABS(k1->s)) &&
            ev <= CC_KNOT_VTOL * scale_v + CCP_KNOT_ULPS * CC_EPS * (CC_FABS(k0->sd) + CC_FABS(k1->sd));
 }
+#endif /* !CC_NO_PLANNER */

@@ -9,6 +9,8 @@
 #ifndef CC_REAL_H
 #define CC_REAL_H
 
+#include "cc_profile.h" /* firmware profiles: CC_PROFILE_TRACK, CC_PROFILE_PLAN, CC_NO_* */
+
 #if defined(CC_SINGLE) || defined(CC_CONE_SINGLE)
 typedef float cc_real;
 #define CC_REAL_IS_FLOAT 1

@@ -1,0 +1,115 @@
+"""Flash and stack of the firmware profiles (docs/embedded.md, "Firmware profiles").
+
+Reads what `make -f embedded/embedded.mk profiles` leaves in build/embedded/prof_*/:
+the linker map of each profile's test program (after --gc-sections) and its QEMU
+output (the painted stacks, `S name bytes`).  Flash counts what the scene, the
+runtime and libm put in the image (the library objects lib_*.o, or their LTO
+partitions, and libc.a's libm_* members), per section (code, constants,
+initialised data); not the test program, its printing, libc or crt0.
+
+    .venv/bin/python embedded/profiles.py        # the table (also build/embedded/profiles.txt)
+
+tests/test_embedded.py reads the same figures (sizes(), stacks()) for its budget test.
+"""
+import os
+import re
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OUT = os.path.join(ROOT, "build", "embedded")
+PROFILES = ("full", "track", "plan")
+# the budgets (issue 23 item 2): flash of scene + runtime + libm, painted stack (bytes)
+FLASH_LIMIT = {"track": 16 * 1024, "plan": 32 * 1024}
+STACK_LIMIT = {"track": ("track_tick", "resample", "bounds"), "plan": ("plan_0", "plan_1")}
+STACK_BYTES = {"track": 1024, "plan": 2048}
+KIND = {".text": "code", ".rodata": "const", ".data": "data", ".ARM.exidx": "code", ".ARM.extab": "code"}
+FLASH_OUT = (".init", ".text", ".data", ".ARM.exidx", ".ARM.extab", ".rodata")
+
+
+def _group(src):
+    """'lib' (scene + runtime), 'libm', or None (the test program, libc, crt0, libgcc)"""
+    base = os.path.basename(src)
+    if base.startswith("lib_") and base.endswith(".o") or ".ltrans" in base:
+        return "lib"
+    m = re.match(r".*/libc\.a\((.*)\)$", src)
+    if m and m.group(1).startswith("libm_"):
+        return "libm"
+    return None
+
+
+def sizes(profile, out=OUT):
+    """{'lib': {'code': n, 'const': n, 'data': n}, 'libm': {...}} from prof_<profile>/test.elf.map"""
+    txt = open(os.path.join(out, "prof_" + profile, "test.elf.map")).read()
+    txt = txt[txt.index("Linker script and memory map"):]
+    res = {"lib": {"code": 0, "const": 0, "data": 0}, "libm": {"code": 0, "const": 0, "data": 0}}
+    out_sec, pend = None, None
+    for line in txt.splitlines():
+        m = re.match(r"^(\.\S+|/DISCARD/)", line)
+        if m:
+            out_sec, pend = m.group(1), None
+            continue
+        m = re.match(r"^ (\.\S+)\s*$", line)
+        if m:
+            pend = m.group(1)
+            continue
+        m = re.match(r"^ (\.\S+)?\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S+)\s*$", line)
+        sec = (m.group(1) or pend) if m else None
+        pend = None
+        if not m or sec is None or out_sec not in FLASH_OUT:
+            continue
+        g = _group(m.group(4))
+        kind = next((v for k, v in KIND.items() if sec == k or sec.startswith(k + ".")), None)
+        if g and kind:
+            res[g][kind] += int(m.group(3), 16)
+    return res
+
+
+def flash(profile, out=OUT):
+    """bytes of flash of scene + runtime + libm"""
+    s = sizes(profile, out)
+    return sum(s["lib"].values()) + sum(s["libm"].values())
+
+
+def stacks(profile, out=OUT):
+    """{name: painted bytes} from prof_<profile>/qemu.out"""
+    res = {}
+    for line in open(os.path.join(out, "prof_" + profile, "qemu.out")):
+        f = line.split()
+        if len(f) == 3 and f[0] == "S":
+            res[f[1]] = int(f[2])
+    return res
+
+
+def report(out=OUT):
+    lines = ["== Firmware profiles (M4F, float; embedded/profile_test.c; flash of scene + runtime + libm "
+             "after --gc-sections, bytes; stack painted under QEMU, bytes)",
+             "   %-6s %6s %6s %6s %6s %6s %7s %7s   %s" % ("", "code", "const", "data", "libm", "flash",
+                                                          "limit", "", "painted stack")]
+    for p in PROFILES:
+        s, st = sizes(p, out), stacks(p, out)
+        fl = flash(p, out)
+        lim = FLASH_LIMIT.get(p)
+        slim = STACK_BYTES.get(p)
+        worst = max((st[k] for k in STACK_LIMIT.get(p, ()) if k in st), default=None)
+        lines.append("   %-6s %6d %6d %6d %6d %6d %7s %7s   %s%s" % (
+            p, s["lib"]["code"], s["lib"]["const"], s["lib"]["data"], sum(s["libm"].values()), fl,
+            lim or "-", ("ok" if fl <= lim else "OVER") if lim else "",
+            ", ".join("%s %d" % kv for kv in st.items()),
+            ("  (limit %d: %s)" % (slim, "ok" if worst is not None and worst <= slim else "OVER")) if slim else ""))
+    return lines
+
+
+def main():
+    try:
+        lines = report()
+    except (OSError, ValueError) as e:
+        print("profiles.py: %s (run `make -f embedded/embedded.mk profiles` first)" % e)
+        return 1
+    print("\n".join(lines))
+    with open(os.path.join(OUT, "profiles.txt"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,82 @@
+/*
+ * cc_profile.h - firmware profiles: build options that leave out of the
+ * runtime what a firmware does not call (docs/embedded.md, "Firmware
+ * profiles").  Included by cc_real.h, so every runtime and scene file sees
+ * the same options.  Set one profile for every file of the build (the scene,
+ * the runtime, the firmware):
+ *
+ *   -DCC_PROFILE_TRACK   a tracking firmware: the bounds, cc_track, cc_eval,
+ *                        cc_resample; no planner, no force-cap LP, paper mode
+ *                        only, the cone's facets always enumerated
+ *   -DCC_PROFILE_PLAN    a planning firmware: the above with the planner and
+ *                        both modes; no force-cap LP, facets enumerated
+ *
+ * or the finer options (0 or 1; a profile sets the ones it implies unless
+ * they are given, so -DCC_PROFILE_TRACK -DCC_NO_CONSISTENT=0 keeps the
+ * consistent mode):
+ *
+ *   CC_NO_PLANNER     no cc_plan, cc_integrate, cc_plan_size,
+ *                     cc_config_default: a call of one fails to link
+ *                     (undefined reference to cc_plan_left_out_by_CC_NO_PLANNER,
+ *                     ...); cc_eval, cc_resample, cc_track stay
+ *   CC_NO_LP          no simplex (runtime/cc_lp.c): with a force cap set (a
+ *                     finite margin_fmax > 0) the bounds return
+ *                     NAME_BAD_PARAM; without one every result is the full
+ *                     build's
+ *   CC_NO_CONSISTENT  the bounds in mode NAME_MODE_CONSISTENT return
+ *                     NAME_BAD_ARG (no interval); paper mode unchanged
+ *   CC_CONE_USE_SIGNS=0  (runtime/cc_cone.c) every cone's facets enumerated,
+ *                     not read from the signs: the same intervals to the bit,
+ *                     less code and stack, more instructions per bounds call
+ *
+ * Whatever the options, every result they keep is the full build's to the
+ * bit (tests/test_embedded.py runs each profile under QEMU against the full
+ * build).
+ */
+#ifndef CC_PROFILE_H
+#define CC_PROFILE_H
+
+#if defined(CC_PROFILE_TRACK) && defined(CC_PROFILE_PLAN)
+#error "cc_profile.h: CC_PROFILE_TRACK and CC_PROFILE_PLAN are both defined: choose one firmware profile"
+#endif
+
+#if defined(CC_PROFILE_TRACK) || defined(CC_PROFILE_PLAN)
+#define CC_PROFILE_ANY_ 1
+#else
+#define CC_PROFILE_ANY_ 0
+#endif
+
+#ifndef CC_NO_PLANNER
+#ifdef CC_PROFILE_TRACK
+#define CC_NO_PLANNER 1
+#else
+#define CC_NO_PLANNER 0
+#endif
+#endif
+
+#ifndef CC_NO_LP
+#define CC_NO_LP CC_PROFILE_ANY_
+#endif
+
+#ifndef CC_NO_CONSISTENT
+#ifdef CC_PROFILE_TRACK
+#define CC_NO_CONSISTENT 1
+#else
+#define CC_NO_CONSISTENT 0
+#endif
+#endif
+
+#if CC_PROFILE_ANY_ && !defined(CC_CONE_USE_SIGNS)
+#define CC_CONE_USE_SIGNS 0
+#endif
+
+/* a planner function called in a build without the planner: a link error
+ * that names the option */
+#if CC_NO_PLANNER
+#define cc_plan cc_plan_left_out_by_CC_NO_PLANNER
+#define cc_integrate cc_integrate_left_out_by_CC_NO_PLANNER
+#define cc_plan_size cc_plan_size_left_out_by_CC_NO_PLANNER
+#define cc_config_default cc_config_default_left_out_by_CC_NO_PLANNER
+#endif
+
+#endif /* CC_PROFILE_H */
