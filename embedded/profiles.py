@@ -80,6 +80,41 @@ def stacks(profile, out=OUT):
     return res
 
 
+def records(text):
+    """A profile_test run's records but I (which profile) and S (stack, which the build moves):
+    {(kind, key...): line}, key = the record's integer fields before its first real"""
+    res = {}
+    for line in text.splitlines():
+        f = line.split()
+        if not f or f[0] in ("I", "S"):
+            continue
+        key = tuple(f[:{"P": 3, "E": 2, "M": 4, "T": 2, "R": 2}.get(f[0], 1)])
+        res[key] = line
+    return res
+
+
+def mismatches(full, prof, profile):
+    """What a profile's run gives differently from the full build's (text of the two runs):
+    [] when every record is the same to the bit, except what the profile leaves out: the
+    track profile has no plans (R) and its consistent-mode bounds (P 1 ...) are BAD_ARG (6)
+    with no interval"""
+    a, b = records(full), records(prof)
+    bad = []
+    for k in sorted(set(a) | set(b)):
+        if profile == "track" and k[0] == "R":
+            if k in b:
+                bad.append(("a plan in the track profile", b[k]))
+            continue
+        if profile == "track" and k[:2] == ("P", "1"):
+            f = b.get(k, "").split()
+            if len(f) < 5 or f[3:5] != ["6", "0"]:
+                bad.append(("consistent mode not BAD_ARG", b.get(k)))
+            continue
+        if a.get(k) != b.get(k):
+            bad.append((a.get(k), b.get(k)))
+    return bad
+
+
 def report(out=OUT):
     lines = ["== Firmware profiles (M4F, float; embedded/profile_test.c; flash of scene + runtime + libm "
              "after --gc-sections, bytes; stack painted under QEMU, bytes)",

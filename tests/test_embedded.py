@@ -401,3 +401,144 @@ def test_firmware_example_runs_on_m4f(runs):
         cmd[-1] = os.path.join(OUT, "fw_" + o, "fw.elf")
         r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=200)
         assert r.returncode == 0, (o, r.returncode, r.stderr[-500:])
+
+
+# ---- firmware profiles (docs/embedded.md, "Firmware profiles"; runtime/cc_profile.h) ----------------
+import profiles  # noqa: E402  (embedded/profiles.py: the profiles' sizes, stacks and records)
+
+PROF_OUTS = ("qemu.out", "host_gcc.out", "host_clang.out")
+
+
+@pytest.fixture(scope="session")
+def profile_runs():
+    """make profiles: each profile's test program (embedded/profile_test.c) built for the M4F
+    (run under QEMU) and the host (gcc, clang), all under -Werror; their outputs"""
+    os.makedirs(OUT, exist_ok=True)
+    with open(os.path.join(OUT, ".pytest.lock"), "w") as lk:
+        fcntl.flock(lk, fcntl.LOCK_EX)
+        r = subprocess.run(MK + ["-j2", "profiles"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    return {(p, o): open(os.path.join(OUT, "prof_" + p, o)).read() for p in profiles.PROFILES for o in PROF_OUTS}
+
+
+def test_profiles_give_the_full_builds_numbers(profile_runs):
+    """Every record of the tracking and planning profiles (bounds at 80 points, cc_eval,
+    cc_resample, 80 of 2000 cc_track ticks, and for the plan profile cc_plan's duration,
+    knots and end state for fig3 and fig4) is the full build's to the bit, on the M4F and
+    on the host with gcc and clang; the track profile's consistent mode says BAD_ARG."""
+    for o in PROF_OUTS:
+        full = profile_runs[("full", o)]
+        rec = profiles.records(full)
+        assert full.rstrip().endswith("END 0"), o
+        # the comparison has something to compare: plans that reach the goal, ticks, feasible bounds
+        assert sum(k[0] == "R" and v.split()[2] == "0" for k, v in rec.items()) == 2, o
+        assert sum(k[0] == "T" for k in rec) >= 80 and sum(k[0] == "M" for k in rec) >= 20, o
+        assert sum(k[:2] == ("P", "1") and v.split()[3] == "0" for k, v in rec.items()) >= 20, o
+        for p in ("track", "plan"):
+            text = profile_runs[(p, o)]
+            assert "I profile %s" % p in text and text.rstrip().endswith("END 0"), (p, o)
+            assert profiles.mismatches(full, text, p) == [], (p, o)
+
+
+def test_profile_budgets(profile_runs):
+    """The budgets of issue 23 item 2 (measured here from the builds): tracking firmware at
+    most 16 KiB of flash with libm and 1 KiB of painted stack (a tick, a resample, the
+    bounds), planning firmware at most 32 KiB and cc_plan's painted stack at most 2 KiB."""
+    for p in ("full", "track", "plan"):
+        # the map's figures against the image: the flash sections the map lists add up to the
+        # image's flash (arm-none-eabi-size) to within the alignment padding
+        s = subprocess.run([tool("m4f", "size"), "-A", os.path.join(OUT, "prof_" + p, "test.elf")],
+                           capture_output=True, text=True).stdout.split()
+        image = sum(int(s[i + 1]) for i, w in enumerate(s) if w in (".init", ".text", ".data"))
+        fl = profiles.flash(p)
+        assert 0.3 * image < fl < image, (p, fl, image)
+    assert profiles.flash("track") <= 16 * 1024
+    assert profiles.flash("plan") <= 32 * 1024
+    assert profiles.flash("full") > 32 * 1024   # what the profiles leave out is there in the full build
+    st, sp, sf = profiles.stacks("track"), profiles.stacks("plan"), profiles.stacks("full")
+    assert set(st) == {"bounds", "resample", "track_tick"} and 0 < max(st.values()) <= 1024, st
+    assert 0 < max(sp["plan_0"], sp["plan_1"]) <= 2048, sp
+    assert max(sf["plan_0"], sf["plan_1"]) > 2048, sf   # the painting sees the full build's deeper chain
+
+
+def _host_prog(tmp_path, src, defs, files):
+    c = tmp_path / "prog.c"
+    c.write_text(src)
+    return subprocess.run(["gcc", "-std=c99", "-O1", "-Wall", "-Wextra", "-pedantic", "-Werror", "-Iruntime",
+                           "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32", "-DCC_SINGLE"] + defs +
+                          ["-o", str(tmp_path / "prog"), str(c)] + files + ["-lm"],
+                          cwd=ROOT, capture_output=True, text=True)
+
+
+TRACK_FILES = ["generated/paper_pr_f32/paper_pr_f32.c"] + [
+    f for f in RT_SRCS if f not in ("runtime/cc_phase_plan.c", "runtime/cc_phase_size.c")]
+CALLS_PLAN = """#include "cc_phase.h"
+#include "paper_pr_f32.h"
+static cc_knot traj[8], work[8];
+int main(void) { cc_config cfg; cc_result res; paper_pr_f32_params p; paper_pr_f32_cc_ctx c;
+    float st[2], go[2]; int s = paper_pr_f32_case(0, &p, st, go); c.p = &p; c.mode = 0;
+    s = s ? s : cc_config_default(&cfg, 0.5f, 1.5f, 1e-3f);
+    return s ? s : cc_plan(&cfg, paper_pr_f32_cc_bounds, &c, st[0], st[1], go[0], go[1], traj, 8, work, 8, &res); }
+"""
+
+
+def test_track_profile_leaves_the_planner_out(tmp_path):
+    """A tracking firmware (the track profile's files) that calls cc_plan fails to link, and the
+    error names the option; the same program links in the full build."""
+    r = _host_prog(tmp_path, CALLS_PLAN, ["-DCC_PROFILE_TRACK"], TRACK_FILES)
+    assert r.returncode != 0 and "cc_plan_left_out_by_CC_NO_PLANNER" in r.stderr, r.stderr[-800:]
+    assert "cc_config_default_left_out_by_CC_NO_PLANNER" in r.stderr
+    r = _host_prog(tmp_path, CALLS_PLAN, [], ["generated/paper_pr_f32/paper_pr_f32.c"] + list(RT_SRCS))
+    assert r.returncode == 0, r.stderr[-800:]
+
+
+CAPPED = """#include <math.h>
+#include <stdio.h>
+#include "cc_phase.h"
+#include "paper_pr_f32.h"
+int main(void) { paper_pr_f32_params p; paper_pr_f32_prepared pp; paper_pr_f32_interval iv[3];
+    float st[2], go[2]; int n = -1, s0, s1, s2;
+    (void)paper_pr_f32_case(0, &p, st, go);
+    p.margin_fmax = %s;
+    s0 = paper_pr_f32_prepare(&p, &pp);
+    s1 = paper_pr_f32_bounds_prepared(&pp, 0, 1.0f, 0.5f, iv, &n);
+    s2 = paper_pr_f32_bounds_prepared(&pp, 1, 1.0f, 0.0f, iv, &n);
+    printf("%%d %%d %%d %%d\\n", s0, s1, s2, n); return 0; }
+"""
+
+
+@pytest.mark.parametrize("defs,cap,expect", [
+    ([], "50.0f", "0 0 0 1"),                                     # the full build solves the LP
+    (["-DCC_PROFILE_PLAN"], "50.0f", "0 5 5 0"),                  # no LP: NAME_BAD_PARAM, no interval
+    (["-DCC_PROFILE_PLAN"], "INFINITY", "0 0 0 1"),               # no cap: the bounds as ever
+    (["-DCC_PROFILE_TRACK"], "INFINITY", "0 0 6 0"),              # no consistent mode: NAME_BAD_ARG
+    (["-DCC_PROFILE_TRACK", "-DCC_NO_CONSISTENT=0"], "INFINITY", "0 0 0 1")])
+def test_profile_statuses_of_what_is_left_out(tmp_path, defs, cap, expect):
+    """The named statuses of docs/embedded.md's table: a force cap without the LP is
+    NAME_BAD_PARAM at every bounds call, the consistent mode without it NAME_BAD_ARG."""
+    files = TRACK_FILES if "-DCC_PROFILE_TRACK" in defs else ["generated/paper_pr_f32/paper_pr_f32.c"] + list(RT_SRCS)
+    r = _host_prog(tmp_path, CAPPED % cap, defs, files)
+    assert r.returncode == 0, r.stderr[-800:]
+    out = subprocess.run([str(tmp_path / "prog")], capture_output=True, text=True).stdout.strip()
+    assert out == expect, (defs, cap, out)
+
+
+@pytest.mark.slow
+def test_profiles_build_clean_in_double_and_every_compiler():
+    """The guarded files and the double scene compile without a warning under each profile's
+    macros with gcc, clang and arm-none-eabi-gcc, in double (the float builds: make profiles)."""
+    flags = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-Iruntime", "-Igenerated/paper_pr", "-c"]
+    arm = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "--specs=picolibc.specs"]
+    srcs = ["generated/paper_pr/paper_pr.c"] + [f for f in RT_SRCS if os.path.basename(f) in (
+        "cc_lp.c", "cc_cone.c", "cc_phase_step.c", "cc_phase_size.c", "cc_scene.c", "cc_phase_sample.c")]
+    for cc, extra in (("gcc", []), ("clang", []), ("arm-none-eabi-gcc", arm)):
+        if not shutil.which(cc):
+            continue
+        for d in ("-DCC_PROFILE_TRACK", "-DCC_PROFILE_PLAN"):
+            for src in srcs:
+                r = subprocess.run([cc] + extra + flags + [d, src, "-o", os.devnull], cwd=ROOT,
+                                   capture_output=True, text=True)
+                assert r.returncode == 0 and not r.stderr, (cc, d, src, r.stderr)
+    r = subprocess.run(["gcc"] + flags + ["-DCC_PROFILE_TRACK", "-DCC_PROFILE_PLAN", "runtime/cc_lp.c", "-o",
+                                          os.devnull], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode != 0 and "choose one firmware profile" in r.stderr
