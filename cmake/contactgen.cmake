@@ -1,4 +1,4 @@
-# contactgen_add_scene(<target> <scene.toml> [SINGLE] [OUTPUT_DIR dir])
+# contactgen_add_scene(<target> <scene.toml> [SINGLE] [OUTPUT_DIR dir] [PROFILE full|track|plan])
 #
 # Runs the generator at build time (when the scene file or the templates
 # change) and builds a static library <target> of the scene's generated C and
@@ -10,6 +10,14 @@
 # ${CMAKE_CURRENT_BINARY_DIR}/contactgen/<target>/. Properties of <target>:
 # CONTACTGEN_PREFIX (the C prefix, NAME or NAME_f32), CONTACTGEN_DIR (the
 # generated directory).
+#
+# Firmware profiles (docs/embedded.md, "Firmware profiles"): PROFILE, by default the cache
+# variable CONTACTGEN_PROFILE (full): track builds the runtime without the planner
+# (cc_phase_plan.c, cc_phase_size.c left out: a call of cc_plan fails to link), the force-cap
+# LP and the consistent mode (-DCC_PROFILE_TRACK, PUBLIC: the firmware's files see the same
+# options); plan without the LP (-DCC_PROFILE_PLAN). Both compile the library -Os (plan: and
+# -fno-inline) with link-time optimisation where CMake supports it for the compiler, which
+# the documented flash and stack figures need.
 #
 # The generator: the cache variable CONTACTGEN_EXECUTABLE, by default the
 # `contactgen` command found next to this package (the virtual environment it
@@ -28,6 +36,8 @@ find_program(CONTACTGEN_EXECUTABLE contactgen
   HINTS "${_contactgen_root}/.venv/bin" "${_contactgen_root}/../../../../bin"
         "${_contactgen_root}/../../../../Scripts"
   DOC "the contactgen command (the generator)")
+set(CONTACTGEN_PROFILE "full" CACHE STRING "firmware profile of contactgen's runtime: full, track or plan")
+set_property(CACHE CONTACTGEN_PROFILE PROPERTY STRINGS full track plan)
 
 # Refuse, at configure time, a path the generated build rules cannot quote: a CMake list
 # separator (;) or a line break passes configure and breaks the build (Make and Ninja, as
@@ -57,10 +67,37 @@ function(_contactgen_check_path what path)
   endif()
 endfunction()
 
+# The profile's options on the scene's library <target>: the macro (PUBLIC), -Os and LTO
+function(_contactgen_profile target profile)
+  if(profile STREQUAL "full")
+    return()
+  endif()
+  string(TOUPPER "${profile}" _p)
+  target_compile_definitions(${target} PUBLIC CC_PROFILE_${_p})
+  if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -Os $<$<STREQUAL:${profile},plan>:-fno-inline>)
+  endif()
+  include(CheckIPOSupported)
+  check_ipo_supported(RESULT _ipo LANGUAGES C)
+  if(_ipo)
+    set_target_properties(${target} PROPERTIES INTERPROCEDURAL_OPTIMIZATION ON)
+  else()
+    message(STATUS "contactgen: no link-time optimisation for ${target} (profile ${profile}): "
+      "its flash and stack are above docs/embedded.md's figures")
+  endif()
+endfunction()
+
 function(contactgen_add_scene target scene)
-  cmake_parse_arguments(PARSE_ARGV 2 ARG "SINGLE" "OUTPUT_DIR" "")
+  cmake_parse_arguments(PARSE_ARGV 2 ARG "SINGLE" "OUTPUT_DIR;PROFILE" "")
   if(ARG_UNPARSED_ARGUMENTS)
     message(FATAL_ERROR "contactgen_add_scene: unknown arguments ${ARG_UNPARSED_ARGUMENTS}")
+  endif()
+  if(NOT ARG_PROFILE)
+    set(ARG_PROFILE "${CONTACTGEN_PROFILE}")
+  endif()
+  if(NOT ARG_PROFILE MATCHES "^(full|track|plan)$")
+    message(FATAL_ERROR "contactgen_add_scene: PROFILE (or CONTACTGEN_PROFILE) is '${ARG_PROFILE}': "
+      "use full, track or plan")
   endif()
   if(NOT CONTACTGEN_EXECUTABLE)
     message(FATAL_ERROR "contactgen_add_scene: no `contactgen` command found: "
@@ -105,13 +142,17 @@ function(contactgen_add_scene target scene)
     VERBATIM)
   file(GLOB _runtime CONFIGURE_DEPENDS "${CONTACTGEN_RUNTIME_DIR}/cc_*.c")
   list(SORT _runtime)
+  if(ARG_PROFILE STREQUAL "track") # no planner: its files are not built
+    list(FILTER _runtime EXCLUDE REGEX "/cc_phase_(plan|size)\\.c$")
+  endif()
   add_library(${target} STATIC "${gen}/${prefix}.c" ${_runtime})
+  _contactgen_profile(${target} ${ARG_PROFILE})
   target_include_directories(${target} PUBLIC "${gen}" "${CONTACTGEN_RUNTIME_DIR}")
   if(ARG_SINGLE)
     target_compile_definitions(${target} PUBLIC CC_SINGLE)
   endif()
   set_target_properties(${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
-    CONTACTGEN_PREFIX "${prefix}" CONTACTGEN_DIR "${gen}")
+    CONTACTGEN_PREFIX "${prefix}" CONTACTGEN_DIR "${gen}" CONTACTGEN_PROFILE "${ARG_PROFILE}")
   if(NOT MSVC)
     target_link_libraries(${target} PUBLIC m)
   endif()

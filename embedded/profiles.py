@@ -39,7 +39,13 @@ def _group(src):
 
 def sizes(profile, out=OUT):
     """{'lib': {'code': n, 'const': n, 'data': n}, 'libm': {...}} from prof_<profile>/test.elf.map"""
-    txt = open(os.path.join(out, "prof_" + profile, "test.elf.map")).read()
+    return map_sizes(os.path.join(out, "prof_" + profile, "test.elf.map"))
+
+
+def map_sizes(path, lib=None):
+    """sizes() of any linker map; lib(path of an input file) -> True for the scene's and the
+    runtime's objects (default: lib_*.o and LTO partitions, as embedded.mk names them)"""
+    txt = open(path).read()
     txt = txt[txt.index("Linker script and memory map"):]
     res = {"lib": {"code": 0, "const": 0, "data": 0}, "libm": {"code": 0, "const": 0, "data": 0}}
     out_sec, pend = None, None
@@ -57,7 +63,7 @@ def sizes(profile, out=OUT):
         pend = None
         if not m or sec is None or out_sec not in FLASH_OUT:
             continue
-        g = _group(m.group(4))
+        g = _group(m.group(4)) if lib is None else ("lib" if lib(m.group(4)) else _group(m.group(4)))
         kind = next((v for k, v in KIND.items() if sec == k or sec.startswith(k + ".")), None)
         if g and kind:
             res[g][kind] += int(m.group(3), 16)

@@ -201,3 +201,53 @@ def test_a_scene_path_with_characters_the_rules_quote_builds(tmp_path):
     assert r.returncode == 0, r.stderr
     out = run([CMAKE, "--build", tmp_path / "b"]).stdout
     assert "contactgen: deriving squeeze" in out and "squeeze_lib" in out
+
+
+# ---- firmware profiles (CONTACTGEN_PROFILE / PROFILE; docs/embedded.md, "Firmware profiles") --------
+def test_profile_track_for_the_host(tmp_path):
+    """CONTACTGEN_PROFILE=track: the library is built without the planner's files and with
+    -DCC_PROFILE_TRACK (PUBLIC), the tracking firmware embedded/fw_track.c builds under -Werror
+    and follows its plan to the end (exit status 0), and the planning example is not built."""
+    b = tmp_path / "track"
+    configure_build(ROOT / "cmake" / "example", b, "-DCONTACTGEN_PROFILE=track")
+    r = subprocess.run([b / "fw_track"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, f"fw_track: exit status {r.returncode}"
+    assert not (b / "fw_example").exists()
+    flags = (b / "CMakeFiles" / "fw_track.dir" / "flags.make").read_text()
+    assert "-DCC_PROFILE_TRACK" in flags and "-DCC_SINGLE" in flags, flags
+    objs = {p.name for p in (b / "CMakeFiles" / "paper_pr_f32.dir").rglob("*.o")}
+    assert "cc_track.c.o" in objs and "cc_phase_plan.c.o" not in objs and "cc_phase_size.c.o" not in objs, objs
+
+
+def test_profile_name_refused_at_configure_time(tmp_path):
+    r = subprocess.run([CMAKE, "-S", ROOT / "cmake" / "example", "-B", tmp_path / "b",
+                        f"-DCONTACTGEN_EXECUTABLE={CONTACTGEN}", "-DCONTACTGEN_PROFILE=tiny"],
+                       capture_output=True, text=True)
+    assert r.returncode != 0
+    assert "PROFILE (or CONTACTGEN_PROFILE) is 'tiny': use full, track or plan" in " ".join(r.stderr.split()), r.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("profile,programs,limit", [("track", ("fw_track",), 16 * 1024),
+                                                    ("plan", ("fw_track", "fw_example"), 32 * 1024)])
+def test_profiles_for_the_cortex_m4f_under_qemu(tmp_path, profile, programs, limit):
+    """The profiles through the CMake package for the M4F (-Os, LTO): each firmware runs under
+    QEMU to exit status 0 and its scene + runtime + libm (from the linker map) is within the
+    profile's flash budget."""
+    miss = arm_missing(("qemu-system-arm",))
+    if miss:
+        pytest.skip(f"cross tools missing ({', '.join(miss)}): apt-get install gcc-arm-none-eabi "
+                    "picolibc-arm-none-eabi qemu-system-arm")
+    import profiles
+    b = tmp_path / profile
+    configure_build(ROOT / "cmake" / "example", b, f"-DCONTACTGEN_PROFILE={profile}",
+                    f"-DCMAKE_TOOLCHAIN_FILE={ROOT / 'cmake' / 'arm-none-eabi-cortex-m4f.cmake'}")
+    for fw in programs:
+        q = subprocess.run(["timeout", "-k", "2", "60", "qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4",
+                            "-display", "none", "-monitor", "none", "-serial", "none", "-chardev", "stdio,id=sh0",
+                            "-semihosting-config", "enable=on,target=native,chardev=sh0", "-kernel",
+                            str(b / (fw + ".elf"))], capture_output=True, text=True)
+        assert q.returncode == 0, f"{fw} ({profile}) on the M4F: exit status {q.returncode}\n{q.stdout}{q.stderr}"
+        s = profiles.map_sizes(str(b / (fw + ".map")), lib=lambda f: "ltrans" in f or "libpaper_pr_f32.a" in f)
+        assert s["lib"]["code"] > 5000 and s["libm"]["code"] > 1000, s   # the map was read
+        assert sum(s["lib"].values()) + sum(s["libm"].values()) <= limit, (fw, s)
