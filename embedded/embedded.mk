@@ -156,7 +156,7 @@ PSRC_full    := $(SCENE_f32) $(RT_SRC)
 PSRC_track   := $(SCENE_f32) $(filter-out runtime/cc_phase_plan.c runtime/cc_phase_size.c,$(RT_SRC))
 PSRC_plan    := $(SCENE_f32) $(RT_SRC)
 PWARN        := $(filter-out -O2,$(WARN))
-HOSTCC2      ?= clang
+HOSTCC2      ?= $(shell command -v clang >/dev/null 2>&1 && echo clang || echo $(HOSTCC))  # (gcc again where clang is missing)
 PROF_ELFS    := $(foreach p,$(PROFILES),$(OUT)/prof_$(p)/test.elf)
 PROF_HOSTS   := $(foreach p,$(PROFILES),$(OUT)/prof_$(p)/host_gcc $(OUT)/prof_$(p)/host_clang)
 
