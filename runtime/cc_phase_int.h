@@ -125,6 +125,42 @@
  * or more every interval would shrink to nothing (or a point) */
 #define CCP_MARGIN_FRAC_MAX CC_R(0.5)
 
+/* ---- profiling (off by default) -----------------------------------------
+ * -DCC_PHASE_PROF builds a profile hook into the planner: at the entry of each
+ * part of the algorithm it calls cc_phase_prof(where) (CCP_PF_* below), which
+ * a profiling harness defines (bench/bench_plan.c: it counts the bounds calls
+ * per part) and which returns the part it replaces, restored on the way out.
+ * Without the macro the hooks are empty and the runtime is unchanged. */
+#define CCP_PF_ENDS      1  /* the ends' sets                               */
+#define CCP_PF_GOAL      2  /* the goal curve                               */
+#define CCP_PF_FORWARD   3  /* a forward curve's steps                      */
+#define CCP_PF_MVC_SCAN  4  /* the MVC scan (g at each scan point)          */
+#define CCP_PF_MVC_REF   5  /* the MVC: refining a sign change of g         */
+#define CCP_PF_MVC_BACK  6  /* the MVC: backward curves from switch points  */
+#define CCP_PF_RCURVE    7  /* the retreat's backward curve                 */
+#define CCP_PF_RCAND     8  /* the retreat: braking-candidate tests         */
+#define CCP_PF_BRAKE     9  /* the retreat: partial step, brake to rest     */
+#define CCP_PF_CROSS    10  /* crossings (goal, MVC backward curve)         */
+#define CCP_PF_CHECK    11  /* the final check of the knots                 */
+#define CCP_PF_JUMP     12  /* (step level) jump search in a step           */
+#define CCP_PF_REST     13  /* (step level) landing at rest                 */
+#define CCP_PF_KINK     14  /* (step level) kink search                     */
+#define CCP_PF_N        15
+/* the search a part runs in (the hook's where >= 16 sets it) */
+#define CCP_PF_DIRECT   16  /* the direct plan                              */
+#define CCP_PF_PROBE    32  /* the retreat probes                           */
+#define CCP_PF_SCAN     48  /* the retreat: candidates between the probes    */
+#define CCP_PF_GOLDEN   64  /* the retreat: golden-section search, rebuild  */
+#define CCP_PF_REBUILD  80  /* the direct plan rebuilt after the search     */
+#ifdef CC_PHASE_PROF
+int cc_phase_prof(int where);
+#define CCP_PROF_IN(v, w) int v = cc_phase_prof(w)
+#define CCP_PROF_OUT(v) ((void)cc_phase_prof(v))
+#else
+#define CCP_PROF_IN(v, w) int v = 0
+#define CCP_PROF_OUT(v) ((void)(v))
+#endif
+
 static inline int ccp_finite2(cc_real a, cc_real b) { return isfinite(a) && isfinite(b); }
 static inline int ccp_sgn(cc_real x) { return (x > CC_R(0.0)) - (x < CC_R(0.0)); }
 

@@ -220,7 +220,12 @@ static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
         if (o.cut) kx.sdd = o.a_pre;
         if (o.k1.s < F[0].s) return CC_NO_SWITCH;        /* passed the start */
         d1 = ccp_curve_at(F, P->n - f0, 1, 1, o.k1.s, &fsd, &ft, &fseg) ? (o.k1.sd - fsd) : -CC_R(1.0);
-        if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) return mvc_cross(P, f0, K, nK, &kx, ss, sds);
+        if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
+            CCP_PROF_IN(pv, CCP_PF_CROSS);
+            st = mvc_cross(P, f0, K, nK, &kx, ss, sds);
+            CCP_PROF_OUT(pv);
+            return st;
+        }
         if (st == CC_INFEASIBLE || o.at_rest) return CC_NO_SWITCH;
         dprev = d1;
         if (o.cut) {   /* the left limit at the jump, then the value after it */
@@ -240,8 +245,10 @@ static int mvc_try(plan *P, int f0, cc_real a, cc_real b, int refine)
     cc_real m, gm, sdmm, del = CCP_MVC_DEL * P->c->cfg->mvc_ds;
     int it, k, st;
     for (it = 0; refine && it < CCP_MVC_REFINE_ITERS; ++it) {
+        CCP_PROF_IN(pv, CCP_PF_MVC_REF);
         m = CC_R(0.5) * (a + b);
         st = mvc_g(P, m, del, &gm, &sdmm);
+        CCP_PROF_OUT(pv);
         if (st != CC_OK) break;
         if (gm > CC_R(0.0)) a = m; else b = m;
     }
@@ -249,7 +256,9 @@ static int mvc_try(plan *P, int f0, cc_real a, cc_real b, int refine)
     if (st != CC_OK) return CC_NO_SWITCH;
     for (k = 0; k < (int)(sizeof mvc_offsets / sizeof mvc_offsets[0]); ++k) {
         int n_save = P->n, nsw = P->res->n_switch;
+        CCP_PROF_IN(pv, CCP_PF_MVC_BACK);
         st = mvc_back(P, f0, b, sdmm * (CC_R(1.0) - mvc_offsets[k]));
+        CCP_PROF_OUT(pv);
         if (st == CC_OK) return CC_OK;
         P->n = n_save; P->res->n_switch = nsw;
         /* a buffer too short for the backward curve ends the search: a
@@ -385,10 +394,17 @@ static int forward_to_goal(plan *P)
             return CC_COARSE_DT;
         }
         d1 = goal_diff(P, o.k1.s, o.k1.sd);
-        if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) return goal_cross(P, &k0, &kx);
+        if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
+            CCP_PROF_IN(pv, CCP_PF_CROSS);
+            st = goal_cross(P, &k0, &kx);
+            CCP_PROF_OUT(pv);
+            return st;
+        }
         if (o.at_rest) { ccp_set_fail(P->res, CC_STUCK, CC_PH_FORWARD, o.k1.s, o.k1.sd, c); return CC_STUCK; }
         if (st1 == CC_INFEASIBLE && cfg->policy == CC_POLICY_MAX && k0.sd > CC_R(0.0)) {
+            CCP_PROF_IN(pv, CCP_PF_MVC_SCAN);
             st = mvc_detour(P, &f0, k0.s, &dprev);
+            CCP_PROF_OUT(pv);
             if (st != CC_OK) return st;
             fw.tcomp = CC_R(0.0);   /* the curve goes on from the switch point */
             continue;
@@ -430,8 +446,14 @@ typedef struct {
 static int retreat_candidate(ccp_ctx *c, const rsearch *R, int k)
 {
     cc_real a;
+    int ok;
     if (k + 1 < R->nA && !(R->A[k + 1].t > R->A[k].t)) return 0;
-    return ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), R->A[k].s, R->A[k].sd, &a) == CC_OK && a > CC_R(0.0);
+    {
+        CCP_PROF_IN(pv, CCP_PF_RCAND);
+        ok = ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), R->A[k].s, R->A[k].sd, &a) == CC_OK && a > CC_R(0.0);
+        CCP_PROF_OUT(pv);
+    }
+    return ok;
 }
 
 /* The first candidate in [from, to), or -1. */
@@ -521,11 +543,19 @@ static int try_at(plan *P, rsearch *R, cc_real tb, cc_real *T)
     int st;
     P->res->retreat_candidates++;
     P->res->n_switch = 0;
-    st = retreat_to(P, R, tb);
-    if (st == CC_OK && R->krev > 0)
-        st = add_switch(P, R->A[R->krev].t, R->A[R->krev].s, CC_R(0.0), CC_SW_REVERSE);
-    if (st == CC_OK) st = retreat_brake(P);
-    if (st == CC_OK) st = forward_to_goal(P);
+    {
+        CCP_PROF_IN(pv, CCP_PF_BRAKE);
+        st = retreat_to(P, R, tb);
+        if (st == CC_OK && R->krev > 0)
+            st = add_switch(P, R->A[R->krev].t, R->A[R->krev].s, CC_R(0.0), CC_SW_REVERSE);
+        if (st == CC_OK) st = retreat_brake(P);
+        CCP_PROF_OUT(pv);
+    }
+    if (st == CC_OK) {
+        CCP_PROF_IN(pv, CCP_PF_FORWARD);
+        st = forward_to_goal(P);
+        CCP_PROF_OUT(pv);
+    }
     else if (st == CC_MAX_STEPS) ccp_set_fail(P->res, st, CC_PH_BRAKE, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, P->c);
     if (st != CC_OK && st != CC_MAX_STEPS && st != CCP_SLOWER) R->last = st;
     *T = (st == CC_OK) ? P->traj[P->n - 1].t : CCP_BIG;
@@ -597,39 +627,93 @@ static cc_real gap_bound(cc_real a, cc_real x, cc_real b, const cc_real f[3])
     return (g1 > g2) ? g1 : g2;
 }
 
-/* Golden-section search for the least T(tb) on the bracket of the best
- * probe (its neighbouring probes, or the backward curve's ends), in
- * continuous time, until the bracket is retreat_tol wide; a failing plan
- * counts as CCP_BIG.  Reports the bracket and the gap bound; traj holds the
- * best plan on return (rebuilt if the last one tried was not it). */
+/* Brent's minimisation state over the brake time: the bracket [a, b], the
+ * best point x, the second best w, the one before v, their durations, and
+ * the last two steps d, e */
+typedef struct { cc_real a, b, x, w, v, fa, fx, fb, fw, fv, d, e; } brent;
+
+/* The next trial of Brent's method (parabolic through x, w, v when that
+ * step is inside the bracket and shorter than half the step before last,
+ * else golden section into the larger part), at least tol1 from x. */
+static cc_real brent_next(brent *B, cc_real tol1)
+{
+    cc_real xm = CC_R(0.5) * (B->a + B->b), p = CC_R(0.0), q = CC_R(0.0), r, etemp, d, u;
+    int golden = 1;
+    if (CC_FABS(B->e) > tol1 && B->fw < CCP_BIG && B->fv < CCP_BIG) {
+        r = (B->x - B->w) * (B->fx - B->fv);
+        q = (B->x - B->v) * (B->fx - B->fw);
+        p = (B->x - B->v) * q - (B->x - B->w) * r;
+        q = CC_R(2.0) * (q - r);
+        if (q > CC_R(0.0)) p = -p; else q = -q;
+        etemp = B->e;
+        golden = !(CC_FABS(p) < CC_FABS(CC_R(0.5) * q * etemp) && p > q * (B->a - B->x) && p < q * (B->b - B->x));
+        if (!golden) {
+            B->e = B->d;
+            d = p / q;
+            u = B->x + d;
+            if (u - B->a < CC_R(2.0) * tol1 || B->b - u < CC_R(2.0) * tol1) d = (xm >= B->x) ? tol1 : -tol1;
+            B->d = d;
+        }
+    }
+    if (golden) {
+        B->e = (B->x >= xm) ? B->a - B->x : B->b - B->x;
+        B->d = CCP_GOLD * B->e;
+    }
+    d = B->d;
+    if (CC_FABS(d) < tol1) d = (d >= CC_R(0.0)) ? tol1 : -tol1;
+    return B->x + d;
+}
+
+/* Brent's update with the trial u of duration T */
+static void brent_update(brent *B, cc_real u, cc_real T)
+{
+    if (T < B->fx) {
+        if (u >= B->x) { B->a = B->x; B->fa = B->fx; } else { B->b = B->x; B->fb = B->fx; }
+        B->v = B->w; B->fv = B->fw; B->w = B->x; B->fw = B->fx; B->x = u; B->fx = T;
+        return;
+    }
+    if (u < B->x) { B->a = u; B->fa = T; } else { B->b = u; B->fb = T; }
+    if (T <= B->fw || B->w == B->x) { B->v = B->w; B->fv = B->fw; B->w = u; B->fw = T; }
+    else if (T <= B->fv || B->v == B->x || B->v == B->w) { B->v = u; B->fv = T; }
+}
+
+/* Brent's minimisation (parabolic steps with golden-section safeguards) of
+ * T(tb) on the bracket of the best probe (its neighbouring probes, or the
+ * backward curve's ends), in continuous time, until the bracket is
+ * retreat_tol wide; a failing plan counts as CCP_BIG.  Reports the bracket
+ * and the gap bound; traj holds the best plan on return (rebuilt if the
+ * last one tried was not it). */
 static int retreat_golden(plan *P, rsearch *R)
 {
     const cc_knot *A = R->A;
-    cc_real a, b, x, f[3], u, T;   /* f: T(a), T(x), T(b) */
+    cc_real u, T, f[3], tol = P->c->cfg->retreat_tol, tol1 = CC_R(0.25) * tol;
+    brent B;
     int it, st;
     P->t_limit = CCP_BIG;          /* the bracket needs true durations */
-    a = (R->kb_prev >= 0) ? A[R->kb_prev].t : A[R->kb > 1 ? R->kb - 1 : 0].t;
-    b = (R->kb_next >= 0) ? A[R->kb_next].t : A[R->kend - 1].t;
-    x = A[R->kb].t;
-    f[0] = R->Ta; f[1] = R->T_best; f[2] = R->Tb;
-    for (it = 0; it < CCP_GOLD_ITERS && b - a > P->c->cfg->retreat_tol; ++it) {
-        u = (x - a > b - x) ? x - CCP_GOLD * (x - a) : x + CCP_GOLD * (b - x);
-        if (!(u > a && u < b) || u == x) break;   /* the bracket is at rounding level */
+    B.a = (R->kb_prev >= 0) ? A[R->kb_prev].t : A[R->kb > 1 ? R->kb - 1 : 0].t;
+    B.b = (R->kb_next >= 0) ? A[R->kb_next].t : A[R->kend - 1].t;
+    B.x = A[R->kb].t;
+    B.fa = R->Ta; B.fx = R->T_best; B.fb = R->Tb;
+    /* the first parabola through the bracket's ends and the best probe */
+    if (B.fa <= B.fb) { B.w = B.a; B.fw = B.fa; B.v = B.b; B.fv = B.fb; }
+    else { B.w = B.b; B.fw = B.fb; B.v = B.a; B.fv = B.fa; }
+    B.d = B.e = B.b - B.a;
+    for (it = 0; it < CCP_GOLD_ITERS && B.b - B.a > tol; ++it) {
+        u = brent_next(&B, tol1);
+        if (u <= B.a || u >= B.b) u = CC_R(0.5) * (B.a + B.b);   /* tol1 wider than the rest */
+        if (!(u > B.a && u < B.b) || u == B.x) break;   /* the bracket is at rounding level */
         st = try_at(P, R, u, &T);
         if (st == CC_MAX_STEPS) return st;
-        R->built = (T < f[1]);
-        if (T < f[1]) {
-            if (u < x) { b = x; f[2] = f[1]; } else { a = x; f[0] = f[1]; }
-            x = u; f[1] = T;
-        } else if (u < x) { a = u; f[0] = T; }
-        else { b = u; f[2] = T; }
+        R->built = (T < B.fx);
+        brent_update(&B, u, T);
     }
-    P->res->retreat_t_lo = a;
-    P->res->retreat_t_hi = b;
-    P->res->opt_gap = gap_bound(a, x, b, f);
-    R->T_best = f[1];
+    f[0] = B.fa; f[1] = B.fx; f[2] = B.fb;
+    P->res->retreat_t_lo = B.a;
+    P->res->retreat_t_hi = B.b;
+    P->res->opt_gap = gap_bound(B.a, B.x, B.b, f);
+    R->T_best = B.fx;
     if (R->built) return CC_OK;
-    st = try_at(P, R, x, &T);               /* rebuild the chosen plan */
+    st = try_at(P, R, B.x, &T);               /* rebuild the chosen plan */
     return (st == CC_OK || st == CC_MAX_STEPS) ? st : CC_NO_RETREAT;
 }
 
@@ -646,11 +730,24 @@ static int retreat_search(plan *P, rsearch *R)
     /* at most retreat_probes probes: the cost stays O(1/dt) */
     if (cfg->retreat_probes > 0 && nc / R->stride > cfg->retreat_probes)
         R->stride = (nc + cfg->retreat_probes - 1) / cfg->retreat_probes;
-    st = retreat_probe(P, R);
-    if (st == CC_OK && R->kb < 0 && R->stride > 1 && !direct_ok) st = retreat_rest(P, R);
+    {
+        CCP_PROF_IN(pv, CCP_PF_PROBE);
+        st = retreat_probe(P, R);
+        CCP_PROF_OUT(pv);
+    }
+    if (st == CC_OK && R->kb < 0 && R->stride > 1 && !direct_ok) {
+        CCP_PROF_IN(pv, CCP_PF_SCAN);
+        st = retreat_rest(P, R);
+        CCP_PROF_OUT(pv);
+    }
     if (st != CC_OK) return st;
     if (R->kb < 0) return CC_NO_RETREAT;
-    return retreat_golden(P, R);
+    {
+        CCP_PROF_IN(pv, CCP_PF_GOLDEN);
+        st = retreat_golden(P, R);
+        CCP_PROF_OUT(pv);
+    }
+    return st;
 }
 
 /* How far in time the backward curve of the retreats needs to go: a brake
@@ -714,7 +811,11 @@ static int plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int onl
     ccp_seg o;
     rsearch R;
     cc_real T;
-    st = retreat_curve(P, A, acap, T_direct, &o, &kbeg, &krev);
+    {
+        CCP_PROF_IN(pv, CCP_PF_RCURVE);
+        st = retreat_curve(P, A, acap, T_direct, &o, &kbeg, &krev);
+        CCP_PROF_OUT(pv);
+    }
     end_st = st;                      /* what closed the backward curve */
     if (st == CC_MAX_STEPS) {         /* cut by the buffer: candidates missing */
         ccp_set_fail(P->res, st, CC_PH_RETREAT, o.fs, o.fsd, c);
@@ -962,7 +1063,14 @@ static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st, int
         P->traj[0] = k0; P->n = 1;
         res->n_switch = 0;
         res->retreat_t_lo = res->retreat_t_hi = res->opt_gap = CC_R(0.0);
-        return forward_to_goal(P);
+        {
+            CCP_PROF_IN(pt, CCP_PF_REBUILD);
+            CCP_PROF_IN(pv, CCP_PF_FORWARD);
+            st2 = forward_to_goal(P);
+            CCP_PROF_OUT(pv);
+            CCP_PROF_OUT(pt);
+        }
+        return st2;
     }
     if (st == CC_COARSE_DT && st2 == CC_NO_RETREAT) {
         /* no retreat works either, and the direct curve's steps
@@ -977,7 +1085,12 @@ static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st, int
 static int plan_finish(plan *P)
 {
     cc_result *res = P->res;
-    int bad = 0, st = check_knots(P->c, P->traj, P->n, &bad);
+    int bad = 0, st;
+    {
+        CCP_PROF_IN(pv, CCP_PF_CHECK);
+        st = check_knots(P->c, P->traj, P->n, &bad);
+        CCP_PROF_OUT(pv);
+    }
     if (P->c->junk) return ccp_junk_fail(res, P->c);
     if (st != CC_OK) {
         ccp_set_fail(res, st, CC_PH_CHECK, P->traj[bad].s, P->traj[bad].sd, P->c);
@@ -1008,13 +1121,27 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = ends[2]; P.sd_goal = ends[3]; P.res = res; P.t_limit = CCP_BIG;
-    st = ends_feasible(&P, s_start, sd_start);
+    {
+        CCP_PROF_IN(pt, CCP_PF_DIRECT);
+        CCP_PROF_IN(pv, CCP_PF_ENDS);
+        st = ends_feasible(&P, s_start, sd_start);
+        CCP_PROF_OUT(pv);
+        (void)pt;
+    }
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) { res->n_knots = 0; return st; }
-    st = plan_goal(&P, work, work_cap);
+    {
+        CCP_PROF_IN(pv, CCP_PF_GOAL);
+        st = plan_goal(&P, work, work_cap);
+        CCP_PROF_OUT(pv);
+    }
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) return st;
-    st = plan_direct(&P, s_start, sd_start);
+    {
+        CCP_PROF_IN(pv, CCP_PF_FORWARD);
+        st = plan_direct(&P, s_start, sd_start);
+        CCP_PROF_OUT(pv);
+    }
     res->direct_status = st;
     if (sd_start < CC_R(0.0))     /* moving backward: brake first (the retreat family) */
         st = plan_backward_start(&P, work, work_cap, st, cfg->allow_retreat == CC_RETREAT_NEVER);

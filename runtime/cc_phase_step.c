@@ -551,16 +551,26 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
      * whole; a failure there is left to the caller's own evaluation */
     a1_ok = ccp_eval_side(cv->c, cv->policy, cv->fx, end.s, end.sd,
                           ccp_motion_side(cv->dir, end.sd, k0->sdd), &end.a) == CC_OK;
-    o->cut = a1_ok && cut_at_jump(cv, k0, slope, a_mid, &end, &o->a_pre);
+    {
+        CCP_PROF_IN(pv, CCP_PF_JUMP);
+        o->cut = a1_ok && cut_at_jump(cv, k0, slope, a_mid, &end, &o->a_pre);
+        CCP_PROF_OUT(pv);
+    }
     /* a kink: the trend one step before must be this curve's (kok) */
 #if CC_PHASE_KINKS
-    kinked = a1_ok && !o->cut && cv->kok && cv->kt == k0->t && ccp_sgn(end.sd) == ccp_sgn(k0->sd) &&
-             cut_at_kink(cv, k0, slope, cv->kslope, &end);
+    {
+        CCP_PROF_IN(pv, CCP_PF_KINK);
+        kinked = a1_ok && !o->cut && cv->kok && cv->kt == k0->t && ccp_sgn(end.sd) == ccp_sgn(k0->sd) &&
+                 cut_at_kink(cv, k0, slope, cv->kslope, &end);
+        CCP_PROF_OUT(pv);
+    }
 #else
     kinked = 0;
 #endif
     if (cv->stop_at_rest && k0->sd != CC_R(0.0) && ccp_sgn(end.sd) != ccp_sgn(k0->sd)) {
+        CCP_PROF_IN(pv, CCP_PF_REST);
         st = land_at_rest(cv, k0, &end);
+        CCP_PROF_OUT(pv);
         if (st != CC_OK) return st;
         end.sd = CC_R(0.0);
         o->at_rest = 1;
