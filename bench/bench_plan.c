@@ -6,6 +6,8 @@
  *
  * Builds:
  *   -DBP_F32 (+ -DCC_SINGLE)  float scene and runtime, else double
+ *   -DBP_PREPARED             the bounds of a prepared set (NAME_bounds_prepared)
+ *                             instead of NAME_bounds
  *   -DBP_HOST                 host (glibc): prints the bounds calls; with
  *                             -DCC_PHASE_PROF also where they go (the
  *                             planner's profile hook, cc_phase_int.h)
@@ -55,7 +57,7 @@ static cc_knot traj0[BP_KNOTS], work0[BP_WORK];
 static cc_knot traj[BP_KNOTS], work[BP_WORK];
 #endif
 
-typedef struct { const SC(params) *p; int mode; long *calls; } bp_ctx;
+typedef struct { const SC(params) *p; const SC(prepared) *pp; int mode; long *calls; } bp_ctx;
 
 #ifdef CC_PHASE_PROF
 /* the profile: bounds calls per (search, part) of the planner */
@@ -73,7 +75,12 @@ static int bp_bounds(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], 
 {
     const bp_ctx *c = (const bp_ctx *)ctx;
     SC(interval) iv[SCM(MAX_INTERVALS)];
+#ifdef BP_PREPARED
+    /* the prepared set (what a controller calls: no parameter checks) */
+    int i, st = SC(bounds_prepared)(c->pp, c->mode, (real)s, (real)sd, iv, n);
+#else
     int i, st = SC(bounds)(c->p, c->mode, (real)s, (real)sd, iv, n);
+#endif
     for (i = 0; st == 0 && i < *n; ++i) { lohi[i][0] = (cc_real)iv[i].lo; lohi[i][1] = (cc_real)iv[i].hi; }
     ++*c->calls;
 #ifdef CC_PHASE_PROF
@@ -122,13 +129,16 @@ static uint64_t ticks(void) { return 0; }
 
 typedef struct {
     SC(params) p;
+    SC(prepared) pp;
     real start[2], goal[2], smin, smax;
     cc_config cfg;
 } bp_case;
 
 static int case_init(int icase, bp_case *k)
 {
-    if (SC(case)(icase, &k->p, k->start, k->goal) != 0 || SC(range)(&k->p, &k->smin, &k->smax) != 0) return 1;
+    if (SC(case)(icase, &k->p, k->start, k->goal) != 0 || SC(range)(&k->p, &k->smin, &k->smax) != 0 ||
+        SC(prepare)(&k->p, &k->pp) != 0)
+        return 1;
     return cc_config_default(&k->cfg, (cc_real)k->smin, (cc_real)k->smax, (cc_real)BP_DT) != CC_OK;
 }
 
@@ -139,7 +149,7 @@ static int cold(const bp_case *k, int mode, cc_real s, cc_real sd, cc_knot *tr, 
     bp_ctx ctx;
     uint64_t t0;
     int st;
-    ctx.p = &k->p; ctx.mode = mode; ctx.calls = calls; *calls = 0;
+    ctx.p = &k->p; ctx.pp = &k->pp; ctx.mode = mode; ctx.calls = calls; *calls = 0;
     t0 = ticks();
     st = cc_plan(&k->cfg, bp_bounds, &ctx, s, sd, (cc_real)k->goal[0], (cc_real)k->goal[1], tr, BP_KNOTS, wk,
                  BP_WORK, res);
@@ -173,7 +183,7 @@ static int replans(const bp_case *k, int icase, int mode, const cc_result *r0, i
         int stc, stw;
         perturbed(k, traj0, n0, j, &s, &sd);
         stc = cold(k, mode, s, sd, traj, work, &rc, &cc, &tc);
-        ctx.p = &k->p; ctx.mode = mode; ctx.calls = &cw;
+        ctx.p = &k->p; ctx.pp = &k->pp; ctx.mode = mode; ctx.calls = &cw;
         t0 = ticks();
         stw = cc_replan(&k->cfg, bp_bounds, &ctx, traj0, n0, r0, s, sd, (cc_real)k->goal[0], (cc_real)k->goal[1],
                         traj, BP_KNOTS, work, BP_WORK, &rw);

@@ -29,7 +29,7 @@ XFLAGS = ["-ffunction-sections", "-fdata-sections", "--specs=picolibc.specs", "-
 PARTS = {1: "ends", 2: "goal curve", 3: "forward curves", 4: "MVC scan", 5: "MVC refine",
          6: "MVC backward", 7: "retreat curve", 8: "retreat candidates", 9: "brake",
          10: "crossings", 11: "knot check", 12: "jumps", 13: "rest landing", 14: "kinks"}
-TOPS = {1: "direct", 2: "probes", 3: "between probes", 4: "Brent/golden", 5: "rebuild"}
+TOPS = {1: "direct", 2: "probes", 3: "between probes", 4: "Brent", 5: "rebuild", 6: "polish"}
 NAMES = {(0, 0): "fig3 paper", (0, 1): "fig3 consistent", (1, 0): "fig4 paper", (1, 1): "fig4 consistent"}
 
 
@@ -56,14 +56,15 @@ def has_replan(rt):
     return "cc_replan" in open(os.path.join(rt, "cc_phase.h")).read()
 
 
-def build(rt, tag, f32, host, prof=False):
-    exe = os.path.join(OUT, "%s_%s_%s%s" % (tag, "f32" if f32 else "f64", "host" if host else "m4f",
-                                            "_prof" if prof else ""))
+def build(rt, tag, f32, host, prof=False, prepared=False):
+    exe = os.path.join(OUT, "%s_%s_%s%s%s" % (tag, "f32" if f32 else "f64", "host" if host else "m4f",
+                                              "_prof" if prof else "", "_prep" if prepared else ""))
     scene = "generated/paper_pr_f32/paper_pr_f32.c" if f32 else "generated/paper_pr/paper_pr.c"
     rts = sorted(os.path.join(rt, f) for f in os.listdir(rt) if f.startswith("cc_") and f.endswith(".c"))
     defs = (["-DBP_F32", "-DCC_SINGLE"] if f32 else []) + (["-DBP_REPLAN"] if has_replan(rt) else [])
     defs += ["-DBP_HOST"] if host else []
     defs += ["-DCC_PHASE_PROF"] if prof else []
+    defs += ["-DBP_PREPARED"] if prepared else []
     cc = ["gcc"] if host else ["arm-none-eabi-gcc"] + MCU
     cmd = cc + WARN + ["-I" + rt, "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32"] + defs + \
         ([] if host else XFLAGS) + ["-o", exe, "bench/bench_plan.c", scene] + rts + ["-lm"]
@@ -141,13 +142,15 @@ def main():
     for tag, rt in trees:
         print("== %s (%s)" % (tag, os.path.relpath(rt, ROOT)))
         m4f = parse(run(build(rt, tag, True, False), False))
+        m4p = parse(run(build(rt, tag, True, False, prepared=True), False))
         for f32 in (True, False):
             plans, warm, prof = parse(run(build(rt, tag, f32, True, prof="--no-prof" not in args), True))
             for key in sorted(plans):
                 p = plans[key]
                 extra = ""
                 if f32 and key in m4f[0]:
-                    extra = ", M4F float %.3g instructions (%d calls)" % (m4f[0][key]["instr"], m4f[0][key]["calls"])
+                    extra = ", M4F float %.3g instructions (%d calls; %.3g with NAME_bounds_prepared)" % (
+                        m4f[0][key]["instr"], m4f[0][key]["calls"], m4p[0][key]["instr"])
                 print("  %-16s %s status %d, %6d bounds calls, duration %.12g%s" %
                       (NAMES[key], "f32" if f32 else "f64", p["st"], p["calls"], p["T"], extra))
             if prof:
@@ -156,6 +159,8 @@ def main():
                 show_warm(warm, "host %s" % ("f32" if f32 else "f64"))
         if m4f[1]:
             show_warm(m4f[1], "M4F f32")
+        if m4p[1]:
+            show_warm(m4p[1], "M4F f32, NAME_bounds_prepared")
 
 
 if __name__ == "__main__":

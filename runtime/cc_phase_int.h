@@ -152,6 +152,7 @@
 #define CCP_PF_SCAN     48  /* the retreat: candidates between the probes    */
 #define CCP_PF_GOLDEN   64  /* the retreat: golden-section search, rebuild  */
 #define CCP_PF_REBUILD  80  /* the direct plan rebuilt after the search     */
+#define CCP_PF_POLISH   96  /* the retreat: the fine plans after the coarse pass */
 #ifdef CC_PHASE_PROF
 int cc_phase_prof(int where);
 #define CCP_PROF_IN(v, w) int v = cc_phase_prof(w)
@@ -221,6 +222,7 @@ void ccp_interp(const cc_knot *k0, const cc_knot *k1, int dir, cc_real x,
                 cc_real *s, cc_real *sd, cc_real *sdd, cc_real *t);
 int ccp_curve_at(const cc_knot *kn, int n, int dir, int inc, cc_real s,
                  cc_real *sd, cc_real *t, int *seg);
+int ccp_curve_below(const cc_knot *kn, int n, int inc, cc_real s, cc_real sd);
 int ccp_interval_ok(const cc_knot *k0, const cc_knot *k1, cc_real dt);
 void ccp_set_fail(cc_result *r, int st, int phase, cc_real s, cc_real sd, const ccp_ctx *c);
 int ccp_junk_fail(cc_result *r, const ccp_ctx *c);

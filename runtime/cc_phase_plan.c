@@ -40,6 +40,17 @@ typedef struct {
 #define CCP_FLOOR_SLACK CC_R(1e-6)
 /* golden-section steps at most (the bracket shrinks by 0.618 per step) */
 #define CCP_GOLD_ITERS 200
+/* the retreat search's coarse pass plans at this many times dt ... */
+#define CCP_COARSE_K CC_R(4.0)
+/* ... and its duration at the minimiser must be the fine plan's within 1e-3
+ * (relative; the O((K dt)^4) error is ~1e-6 at dt = 1 ms) */
+#define CCP_COARSE_TRUST CC_R(1e-3)
+/* the polish's Newton steps at most */
+#define CCP_POLISH_ITERS 6
+/* ... the first of them, without a curvature from the probes, 8 h long */
+#define CCP_POLISH_PROBE CC_R(8.0)
+/* durations within 256 ulps of each other differ by rounding (polish_noise) */
+#define CCP_POLISH_NOISE CC_R(256.0)
 
 static int add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind)
 {
@@ -58,6 +69,8 @@ static cc_real goal_diff(const plan *P, cc_real s, cc_real sd)
 {
     cc_real b, t; int seg;
     if (s >= P->s_goal) return (sd >= P->sd_goal) ? CC_R(1.0) : -CC_R(1.0);
+    /* well below the curve: only the sign is used (a crossing's test) */
+    if (ccp_curve_below(P->B, P->nB, 0, s, sd)) return -CC_R(1.0);
     if (!ccp_curve_at(P->B, P->nB, -1, 0, s, &b, &t, &seg)) return P->B_rest ? CC_R(1.0) : -CC_R(1.0);
     return sd - b;
 }
@@ -114,6 +127,9 @@ static int mvc_sd(plan *P, cc_real s, cc_real sd_hint, cc_real *sdm)
     }
     for (it = 0; it < CCP_BISECT_ITERS; ++it) {
         cc_real mid = CC_R(0.5) * (lo + hi);
+        /* at the rounding of the bracket: both ends are tested (lo feasible,
+         * hi not), another step changes nothing */
+        if (mid == lo || mid == hi) break;
         st = ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), s, mid, &a);
         if (st == CC_OK) lo = mid;
         else if (st == CC_INFEASIBLE) hi = mid;
@@ -148,13 +164,14 @@ static int mvc_cross(plan *P, int f0, const cc_knot *K, int nK, const cc_knot *k
 {
     ccp_ctx *c = P->c;
     const cc_knot *F = P->traj + f0;
-    int nF = P->n - f0, it, i, fseg, seg2 = 0, st;
+    int nF = P->n - f0, it, i, fseg, seg2 = 0, st, ta = 0, tb = 0;
     cc_real a = CC_R(0.0), b = CC_R(1.0), x, s, sd, sdd, t, tc, sc, sdc, fsd, ft, fsdd, tau;
     for (it = 0; it < CCP_BISECT_ITERS; ++it) {
         x = CC_R(0.5) * (a + b);
+        if ((x == a && ta) || (x == b && tb)) break;   /* at rounding: no change */
         ccp_interp(&K[nK - 1], kx, -1, x, &s, &sd, &sdd, &t);
-        if ((ccp_curve_at(F, nF, 1, 1, s, &fsd, &ft, &fseg) ? sd - fsd : -CC_R(1.0)) < CC_R(0.0)) a = x;
-        else b = x;
+        if ((ccp_curve_at(F, nF, 1, 1, s, &fsd, &ft, &fseg) ? sd - fsd : -CC_R(1.0)) < CC_R(0.0)) { a = x; ta = 1; }
+        else { b = x; tb = 1; }
     }
     ccp_interp(&K[nK - 1], kx, -1, b, &sc, &sdc, &sdd, &tau);
     if (!ccp_curve_at(F, nF, 1, 1, sc, &fsd, &tc, &seg2)) return CC_NO_SWITCH;
@@ -321,11 +338,12 @@ static int goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx)
     ccp_ctx *c = P->c;
     const cc_config *cfg = c->cfg;
     cc_real a = CC_R(0.0), b = CC_R(1.0), x, s, sd, sdd, t, bsd, tau;
-    int it, st, seg;
+    int it, st, seg, ta = 0, tb = 0;
     for (it = 0; it < CCP_BISECT_ITERS; ++it) {
         x = CC_R(0.5) * (a + b);
+        if ((x == a && ta) || (x == b && tb)) break;   /* at rounding: no change */
         ccp_interp(k0, kx, 1, x, &s, &sd, &sdd, &t);
-        if (goal_diff(P, s, sd) < CC_R(0.0)) a = x; else b = x;
+        if (goal_diff(P, s, sd) < CC_R(0.0)) { a = x; ta = 1; } else { b = x; tb = 1; }
     }
     ccp_interp(k0, kx, 1, b, &s, &sd, &sdd, &t);
     if (s > P->s_goal) s = P->s_goal;
@@ -438,6 +456,9 @@ typedef struct {
     cc_real tau0;         /* a lower bound on the time every retreat needs
                              after its brake time (goal_time)         */
     int built;            /* traj holds the best plan                      */
+    int coarse;           /* the coarse pass (retreat_search): no rebuild  */
+    cc_real tbx;          /* the brake time of the best plan (Brent's x)   */
+    cc_real curv;         /* T's curvature from the best probe's neighbours */
 } rsearch;
 
 /* Is knot k of the backward curve A a braking candidate: moving backward
@@ -712,24 +733,28 @@ static int retreat_golden(plan *P, rsearch *R)
     P->res->retreat_t_hi = B.b;
     P->res->opt_gap = gap_bound(B.a, B.x, B.b, f);
     R->T_best = B.fx;
-    if (R->built) return CC_OK;
+    R->tbx = B.x;
+    if (R->built || R->coarse) return CC_OK;
     st = try_at(P, R, B.x, &T);               /* rebuild the chosen plan */
     return (st == CC_OK || st == CC_MAX_STEPS) ? st : CC_NO_RETREAT;
 }
 
-/* The search over the brake time: probes, the candidates between them when
- * none works, then golden-section refinement of the best.  CC_NO_RETREAT
- * when no retreat works or (R->T_best given) none beats the direct plan. */
-static int retreat_search(plan *P, rsearch *R)
+/* The curvature of T(tb) from the best probe and its neighbours (second
+ * divided difference; 0 when a neighbour failed or is missing) */
+static cc_real probe_curvature(const rsearch *R, cc_real Tk)
 {
-    const cc_config *cfg = P->c->cfg;
+    cc_real ta, tk, tb;
+    if (R->kb_prev < 0 || R->kb_next < 0 || !(R->Ta < CCP_BIG) || !(R->Tb < CCP_BIG) || !(Tk < CCP_BIG)) return CC_R(0.0);
+    ta = R->A[R->kb_prev].t; tk = R->A[R->kb].t; tb = R->A[R->kb_next].t;
+    if (!(ta < tk && tk < tb)) return CC_R(0.0);
+    return ((R->Tb - Tk) / (tb - tk) - (Tk - R->Ta) / (tk - ta)) / (tb - ta);
+}
+
+/* The probes, the candidates between them when none works, then Brent's
+ * refinement of the best (at the step of P->c->cfg). */
+static int retreat_pass(plan *P, rsearch *R)
+{
     int st, direct_ok = (R->T_best < CCP_BIG);
-    int nc;
-    for (R->kend = R->kbeg > 0 ? R->kbeg : 1; R->kend < R->nA && R->A[R->kend].sd < CC_R(0.0); ++R->kend) { }
-    nc = R->kend - R->kbeg;
-    /* at most retreat_probes probes: the cost stays O(1/dt) */
-    if (cfg->retreat_probes > 0 && nc / R->stride > cfg->retreat_probes)
-        R->stride = (nc + cfg->retreat_probes - 1) / cfg->retreat_probes;
     {
         CCP_PROF_IN(pv, CCP_PF_PROBE);
         st = retreat_probe(P, R);
@@ -742,12 +767,143 @@ static int retreat_search(plan *P, rsearch *R)
     }
     if (st != CC_OK) return st;
     if (R->kb < 0) return CC_NO_RETREAT;
+    R->curv = probe_curvature(R, R->T_best);
     {
         CCP_PROF_IN(pv, CCP_PF_GOLDEN);
         st = retreat_golden(P, R);
         CCP_PROF_OUT(pv);
     }
     return st;
+}
+
+/* One plan of the polish at brake time tb (within the candidates' times):
+ * its duration (CCP_BIG when it fails); *last = tb when it was built. */
+static int polish_try(plan *P, rsearch *R, cc_real tb, cc_real *T, cc_real *last)
+{
+    int st;
+    if (tb < R->A[R->kbeg].t) tb = R->A[R->kbeg].t;
+    if (tb > R->A[R->kend - 1].t) tb = R->A[R->kend - 1].t;
+    st = try_at(P, R, tb, T);
+    *last = tb;
+    return (st == CC_MAX_STEPS) ? st : CC_OK;
+}
+
+/* The three durations f at x - h, x, x + h differ by rounding only: by
+ * less than CCP_POLISH_NOISE units in the last place of T (in float T(tb)
+ * is noisy at ~1e-6 relative near its minimum; in double the differences
+ * over h are ~1e-11 s, above the 3e-14 s this allows) */
+static int polish_noise(const cc_real f[3])
+{
+    cc_real lo = f[0], hi = f[0];
+    int k;
+    for (k = 1; k < 3; ++k) {
+        if (f[k] < lo) lo = f[k];
+        if (f[k] > hi) hi = f[k];
+    }
+    return hi < CCP_BIG && hi - lo <= CCP_POLISH_NOISE * CC_EPS * hi;
+}
+
+/* The polish's result: the least of f at x - h, x, x + h (x itself when
+ * bracketed), the bracket [x - h, x + h], the gap (the secant bound, or
+ * the spread of f where it is rounding only: polish_noise); traj rebuilt
+ * when the last plan tried (at last) was not the chosen one. */
+static int polish_accept(plan *P, rsearch *R, cc_real x, cc_real h, cc_real f[3], cc_real last, cc_real T_direct)
+{
+    cc_real xs = x, T;
+    int k = 1, st;
+    if (f[0] < f[k]) k = 0;
+    if (f[2] < f[k]) k = 2;
+    xs = x + (cc_real)(k - 1) * h;
+    if (!(f[k] < T_direct)) return CC_NO_RETREAT;
+    P->res->retreat_t_lo = x - h;
+    P->res->retreat_t_hi = x + h;
+    P->res->opt_gap = (k == 1) ? gap_bound(x - h, x, x + h, f)
+                               : ((f[0] > f[2] ? f[0] : f[2]) - f[k]);
+    if (P->res->opt_gap < CC_R(0.0)) P->res->opt_gap = CC_R(0.0);
+    R->T_best = f[k];
+    if (last == xs) return CC_OK;
+    st = try_at(P, R, xs, &T);               /* rebuild the chosen plan */
+    return (st == CC_OK || st == CC_MAX_STEPS) ? st : CCP_SLOWER;
+}
+
+/* The fine plans around the coarse pass's brake time x (retreat_search):
+ * at x -+ h (h = retreat_tol / 2) and x; while x is not the least of the
+ * three, a Newton step on the slope (f(x + h) - f(x - h)) / 2h with the
+ * curvature c (the probes', then the secant of two slopes), at most
+ * CCP_POLISH_ITERS times.  CC_OK with traj holding the plan at x and the
+ * result's bracket [x - h, x + h] and gap set; CC_NO_RETREAT when the
+ * direct plan (T_direct) is faster; CCP_SLOWER when the polish does not hold
+ * (a failing plan, no bracket, or the coarse duration off by more than
+ * CCP_COARSE_TRUST): the caller searches again at the fine step. */
+static int retreat_polish(plan *P, rsearch *R, cc_real x, cc_real Tc, cc_real c, cc_real T_direct)
+{
+    cc_real h = CC_R(0.5) * P->c->cfg->retreat_tol, f[3], last = x, g, gp = CC_R(0.0), xp = x, step;
+    cc_real span = R->A[R->kend - 1].t - R->A[R->kbeg].t;
+    int it, st;
+    P->t_limit = CCP_BIG;
+    for (it = 0; it < CCP_POLISH_ITERS; ++it) {
+        if ((st = polish_try(P, R, x - h, &f[0], &last)) != CC_OK) return st;
+        if ((st = polish_try(P, R, x + h, &f[2], &last)) != CC_OK) return st;
+        if (!(f[0] < CCP_BIG) || !(f[2] < CCP_BIG)) return CCP_SLOWER;
+        if (it == 0) {
+            if ((st = polish_try(P, R, x, &f[1], &last)) != CC_OK) return st;
+            if (f[0] >= f[1] && f[2] >= f[1]) break;
+            if (polish_noise(f)) return polish_accept(P, R, x, h, f, last, T_direct);
+        }
+        g = (f[2] - f[0]) / (CC_R(2.0) * h);
+        if (it > 0 && x != xp && (g - gp) / (x - xp) > CC_R(0.0)) c = CC_R(0.5) * (g - gp) / (x - xp);
+        if (c > CC_R(0.0)) step = -g / (CC_R(2.0) * c);
+        else if (it == 0) step = (g > CC_R(0.0) ? -CCP_POLISH_PROBE : CCP_POLISH_PROBE) * h;
+        else return CCP_SLOWER;
+        if (it > 0 && CC_FABS(step) <= h) {
+            if ((st = polish_try(P, R, x, &f[1], &last)) != CC_OK) return st;
+            break;
+        }
+        if (!(CC_FABS(step) < span)) return CCP_SLOWER;
+        xp = x; gp = g; x += step;
+    }
+    if (it >= CCP_POLISH_ITERS || !(f[1] < CCP_BIG) || f[0] < f[1] || f[2] < f[1] ||
+        !(CC_FABS(f[1] - Tc) <= CCP_COARSE_TRUST * f[1]))
+        return CCP_SLOWER;
+    return polish_accept(P, R, x, h, f, last, T_direct);
+}
+
+/* The search over the brake time.  First a coarse pass: the probes and
+ * Brent's refinement with plans at a step of CCP_COARSE_K dt (a quarter
+ * of the bounds calls; their durations are off by O((K dt)^4), a smooth
+ * function of the brake time, which moves the minimiser by far less than
+ * retreat_tol), then the fine plans around its minimiser (retreat_polish).
+ * Where that does not hold, the search runs again at dt.  CC_NO_RETREAT
+ * when no retreat works or (R->T_best given) none beats the direct plan. */
+static int retreat_search(plan *P, rsearch *R)
+{
+    const cc_config *cfg = P->c->cfg;
+    cc_config cc = *cfg;
+    rsearch R0;
+    cc_real T_direct = R->T_best;
+    int st, nc;
+    for (R->kend = R->kbeg > 0 ? R->kbeg : 1; R->kend < R->nA && R->A[R->kend].sd < CC_R(0.0); ++R->kend) { }
+    nc = R->kend - R->kbeg;
+    /* at most retreat_probes probes: the cost stays O(1/dt) */
+    if (cfg->retreat_probes > 0 && nc / R->stride > cfg->retreat_probes)
+        R->stride = (nc + cfg->retreat_probes - 1) / cfg->retreat_probes;
+    R0 = *R;
+    cc.dt = CCP_COARSE_K * cfg->dt;
+    R->coarse = 1;
+    P->c->cfg = &cc;
+    st = retreat_pass(P, R);
+    P->c->cfg = cfg;
+    R->coarse = 0;
+    if (st == CC_MAX_STEPS) return st;
+    if (st == CC_OK) {
+        CCP_PROF_IN(pv, CCP_PF_POLISH);
+        st = retreat_polish(P, R, R->tbx, R->T_best, R->curv, T_direct);
+        CCP_PROF_OUT(pv);
+        if (st != CCP_SLOWER) return st;
+    }
+    R0.last = R->last;
+    *R = R0;
+    return retreat_pass(P, R);
 }
 
 /* How far in time the backward curve of the retreats needs to go: a brake
@@ -824,6 +980,7 @@ static int plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int onl
     R.A = A; R.nA = o.n; R.kbeg = kbeg; R.krev = krev; R.kend = 1; R.stride = c->cfg->retreat_stride;
     R.last = CC_NO_RETREAT;
     R.T_best = T_direct; R.kb = R.kb_prev = R.kb_next = -1; R.Ta = R.Tb = CCP_BIG; R.built = 0;
+    R.coarse = 0; R.tbx = CC_R(0.0); R.curv = CC_R(0.0);
     R.tau0 = goal_time(P, A[krev].s);
     if (only_now) {
         st = (o.n < 1) ? CC_NO_RETREAT : try_at(P, &R, A[0].t, &T);

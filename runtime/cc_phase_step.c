@@ -781,22 +781,48 @@ void ccp_interp(const cc_knot *k0, const cc_knot *k1, int dir, cc_real x,
 /* Curve kn[0..n-1] with s monotone (increasing if inc) and sd >= 0.  If s is
  * within the curve's s range, sets sd, t (interpolated) and *seg (interval
  * index) and returns 1; else 0. */
-int ccp_curve_at(const cc_knot *kn, int n, int dir, int inc, cc_real s,
-                 cc_real *sd, cc_real *t, int *seg)
+/* The interval of kn[0..n-1] (s monotone, increasing if inc) that holds s:
+ * its index, or -1 when s is outside the curve's s range. */
+static int curve_seg(const cc_knot *kn, int n, int inc, cc_real s)
 {
-    int lo = 0, hi = n - 1, it;
-    cc_real a = CC_R(0.0), b = CC_R(1.0), x = CC_R(0.0), ss, sdd;
-    if (n < 2) return 0;
-    if (inc) { if (s < kn[0].s || s > kn[n - 1].s) return 0; }
-    else { if (s > kn[0].s || s < kn[n - 1].s) return 0; }
+    int lo = 0, hi = n - 1;
+    if (n < 2) return -1;
+    if (inc) { if (s < kn[0].s || s > kn[n - 1].s) return -1; }
+    else { if (s > kn[0].s || s < kn[n - 1].s) return -1; }
     while (hi - lo > 1) {
         int mid = lo + (hi - lo) / 2;
         if ((inc && kn[mid].s <= s) || (!inc && kn[mid].s >= s)) lo = mid; else hi = mid;
     }
+    return lo;
+}
+
+/* sd lies below every s_dot that ccp_curve_at can return at s (s in the
+ * curve's range): below the least s_dot of the interval that holds s by
+ * more than ccp_interp's overshoot guard allows.  A lookup's shortcut: the
+ * bisection is not needed to know the sign of sd - sd_curve(s). */
+int ccp_curve_below(const cc_knot *kn, int n, int inc, cc_real s, cc_real sd)
+{
+    int i = curve_seg(kn, n, inc, s);
+    cc_real lo, hi;
+    if (i < 0) return 0;
+    lo = (kn[i].sd < kn[i + 1].sd) ? kn[i].sd : kn[i + 1].sd;
+    hi = (kn[i].sd < kn[i + 1].sd) ? kn[i + 1].sd : kn[i].sd;
+    return sd < lo - (CCP_HERM_OVERSHOOT * (hi - lo) + CCP_FIXED_ULPS * CC_EPS * (CC_R(1.0) + CC_FABS(hi)));
+}
+
+int ccp_curve_at(const cc_knot *kn, int n, int dir, int inc, cc_real s,
+                 cc_real *sd, cc_real *t, int *seg)
+{
+    int lo, it, ta = 0, tb = 0;
+    cc_real a = CC_R(0.0), b = CC_R(1.0), x = CC_R(0.0), ss, sdd;
+    lo = curve_seg(kn, n, inc, s);
+    if (lo < 0) return 0;
     for (it = 0; it < CCP_BISECT_ITERS; ++it) {
         x = CC_R(0.5) * (a + b);
+        /* at the rounding of x: a tested end again, which changes nothing */
+        if ((x == a && ta) || (x == b && tb)) break;
         ccp_interp(&kn[lo], &kn[lo + 1], dir, x, &ss, sd, &sdd, t);
-        if ((inc && ss < s) || (!inc && ss > s)) a = x; else b = x;
+        if ((inc && ss < s) || (!inc && ss > s)) { a = x; ta = 1; } else { b = x; tb = 1; }
     }
     x = CC_R(0.5) * (a + b);
     ccp_interp(&kn[lo], &kn[lo + 1], dir, x, &ss, sd, &sdd, t);
