@@ -879,7 +879,6 @@ static int retreat_search(plan *P, rsearch *R)
 {
     const cc_config *cfg = P->c->cfg;
     cc_config cc = *cfg;
-    rsearch R0;
     cc_real T_direct = R->T_best;
     int st, nc;
     for (R->kend = R->kbeg > 0 ? R->kbeg : 1; R->kend < R->nA && R->A[R->kend].sd < CC_R(0.0); ++R->kend) { }
@@ -887,7 +886,6 @@ static int retreat_search(plan *P, rsearch *R)
     /* at most retreat_probes probes: the cost stays O(1/dt) */
     if (cfg->retreat_probes > 0 && nc / R->stride > cfg->retreat_probes)
         R->stride = (nc + cfg->retreat_probes - 1) / cfg->retreat_probes;
-    R0 = *R;
     cc.dt = CCP_COARSE_K * cfg->dt;
     R->coarse = 1;
     P->c->cfg = &cc;
@@ -901,8 +899,9 @@ static int retreat_search(plan *P, rsearch *R)
         CCP_PROF_OUT(pv);
         if (st != CCP_SLOWER) return st;
     }
-    R0.last = R->last;
-    *R = R0;
+    /* the search's state as it began (R->last kept) */
+    R->T_best = T_direct; R->kb = R->kb_prev = R->kb_next = -1; R->Ta = R->Tb = CCP_BIG; R->built = 0;
+    R->tbx = R->curv = CC_R(0.0);
     return retreat_pass(P, R);
 }
 
