@@ -40,6 +40,17 @@ typedef struct {
 #define CCP_FLOOR_SLACK CC_R(1e-6)
 /* golden-section steps at most (the bracket shrinks by 0.618 per step) */
 #define CCP_GOLD_ITERS 200
+/* the retreat search's coarse pass plans at this many times dt ... */
+#define CCP_COARSE_K CC_R(4.0)
+/* ... and its duration at the minimiser must be the fine plan's within 1e-3
+ * (relative; the O((K dt)^4) error is ~1e-6 at dt = 1 ms) */
+#define CCP_COARSE_TRUST CC_R(1e-3)
+/* the polish's Newton steps at most */
+#define CCP_POLISH_ITERS 6
+/* ... the first of them, without a curvature from the probes, 8 h long */
+#define CCP_POLISH_PROBE CC_R(8.0)
+/* durations within 256 ulps of each other differ by rounding (polish_noise) */
+#define CCP_POLISH_NOISE CC_R(256.0)
 
 static int add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind)
 {
@@ -58,6 +69,8 @@ static cc_real goal_diff(const plan *P, cc_real s, cc_real sd)
 {
     cc_real b, t; int seg;
     if (s >= P->s_goal) return (sd >= P->sd_goal) ? CC_R(1.0) : -CC_R(1.0);
+    /* well below the curve: only the sign is used (a crossing's test) */
+    if (ccp_curve_below(P->B, P->nB, 0, s, sd)) return -CC_R(1.0);
     if (!ccp_curve_at(P->B, P->nB, -1, 0, s, &b, &t, &seg)) return P->B_rest ? CC_R(1.0) : -CC_R(1.0);
     return sd - b;
 }
@@ -114,6 +127,9 @@ static int mvc_sd(plan *P, cc_real s, cc_real sd_hint, cc_real *sdm)
     }
     for (it = 0; it < CCP_BISECT_ITERS; ++it) {
         cc_real mid = CC_R(0.5) * (lo + hi);
+        /* at the rounding of the bracket: both ends are tested (lo feasible,
+         * hi not), another step changes nothing */
+        if (mid == lo || mid == hi) break;
         st = ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), s, mid, &a);
         if (st == CC_OK) lo = mid;
         else if (st == CC_INFEASIBLE) hi = mid;
@@ -148,13 +164,14 @@ static int mvc_cross(plan *P, int f0, const cc_knot *K, int nK, const cc_knot *k
 {
     ccp_ctx *c = P->c;
     const cc_knot *F = P->traj + f0;
-    int nF = P->n - f0, it, i, fseg, seg2 = 0, st;
+    int nF = P->n - f0, it, i, fseg, seg2 = 0, st, ta = 0, tb = 0;
     cc_real a = CC_R(0.0), b = CC_R(1.0), x, s, sd, sdd, t, tc, sc, sdc, fsd, ft, fsdd, tau;
     for (it = 0; it < CCP_BISECT_ITERS; ++it) {
         x = CC_R(0.5) * (a + b);
+        if ((x == a && ta) || (x == b && tb)) break;   /* at rounding: no change */
         ccp_interp(&K[nK - 1], kx, -1, x, &s, &sd, &sdd, &t);
-        if ((ccp_curve_at(F, nF, 1, 1, s, &fsd, &ft, &fseg) ? sd - fsd : -CC_R(1.0)) < CC_R(0.0)) a = x;
-        else b = x;
+        if ((ccp_curve_at(F, nF, 1, 1, s, &fsd, &ft, &fseg) ? sd - fsd : -CC_R(1.0)) < CC_R(0.0)) { a = x; ta = 1; }
+        else { b = x; tb = 1; }
     }
     ccp_interp(&K[nK - 1], kx, -1, b, &sc, &sdc, &sdd, &tau);
     if (!ccp_curve_at(F, nF, 1, 1, sc, &fsd, &tc, &seg2)) return CC_NO_SWITCH;
@@ -220,7 +237,12 @@ static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
         if (o.cut) kx.sdd = o.a_pre;
         if (o.k1.s < F[0].s) return CC_NO_SWITCH;        /* passed the start */
         d1 = ccp_curve_at(F, P->n - f0, 1, 1, o.k1.s, &fsd, &ft, &fseg) ? (o.k1.sd - fsd) : -CC_R(1.0);
-        if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) return mvc_cross(P, f0, K, nK, &kx, ss, sds);
+        if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
+            CCP_PROF_IN(pv, CCP_PF_CROSS);
+            st = mvc_cross(P, f0, K, nK, &kx, ss, sds);
+            CCP_PROF_OUT(pv);
+            return st;
+        }
         if (st == CC_INFEASIBLE || o.at_rest) return CC_NO_SWITCH;
         dprev = d1;
         if (o.cut) {   /* the left limit at the jump, then the value after it */
@@ -240,8 +262,10 @@ static int mvc_try(plan *P, int f0, cc_real a, cc_real b, int refine)
     cc_real m, gm, sdmm, del = CCP_MVC_DEL * P->c->cfg->mvc_ds;
     int it, k, st;
     for (it = 0; refine && it < CCP_MVC_REFINE_ITERS; ++it) {
+        CCP_PROF_IN(pv, CCP_PF_MVC_REF);
         m = CC_R(0.5) * (a + b);
         st = mvc_g(P, m, del, &gm, &sdmm);
+        CCP_PROF_OUT(pv);
         if (st != CC_OK) break;
         if (gm > CC_R(0.0)) a = m; else b = m;
     }
@@ -249,7 +273,9 @@ static int mvc_try(plan *P, int f0, cc_real a, cc_real b, int refine)
     if (st != CC_OK) return CC_NO_SWITCH;
     for (k = 0; k < (int)(sizeof mvc_offsets / sizeof mvc_offsets[0]); ++k) {
         int n_save = P->n, nsw = P->res->n_switch;
+        CCP_PROF_IN(pv, CCP_PF_MVC_BACK);
         st = mvc_back(P, f0, b, sdmm * (CC_R(1.0) - mvc_offsets[k]));
+        CCP_PROF_OUT(pv);
         if (st == CC_OK) return CC_OK;
         P->n = n_save; P->res->n_switch = nsw;
         /* a buffer too short for the backward curve ends the search: a
@@ -312,11 +338,12 @@ static int goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx)
     ccp_ctx *c = P->c;
     const cc_config *cfg = c->cfg;
     cc_real a = CC_R(0.0), b = CC_R(1.0), x, s, sd, sdd, t, bsd, tau;
-    int it, st, seg;
+    int it, st, seg, ta = 0, tb = 0;
     for (it = 0; it < CCP_BISECT_ITERS; ++it) {
         x = CC_R(0.5) * (a + b);
+        if ((x == a && ta) || (x == b && tb)) break;   /* at rounding: no change */
         ccp_interp(k0, kx, 1, x, &s, &sd, &sdd, &t);
-        if (goal_diff(P, s, sd) < CC_R(0.0)) a = x; else b = x;
+        if (goal_diff(P, s, sd) < CC_R(0.0)) { a = x; ta = 1; } else { b = x; tb = 1; }
     }
     ccp_interp(k0, kx, 1, b, &s, &sd, &sdd, &t);
     if (s > P->s_goal) s = P->s_goal;
@@ -385,10 +412,17 @@ static int forward_to_goal(plan *P)
             return CC_COARSE_DT;
         }
         d1 = goal_diff(P, o.k1.s, o.k1.sd);
-        if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) return goal_cross(P, &k0, &kx);
+        if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
+            CCP_PROF_IN(pv, CCP_PF_CROSS);
+            st = goal_cross(P, &k0, &kx);
+            CCP_PROF_OUT(pv);
+            return st;
+        }
         if (o.at_rest) { ccp_set_fail(P->res, CC_STUCK, CC_PH_FORWARD, o.k1.s, o.k1.sd, c); return CC_STUCK; }
         if (st1 == CC_INFEASIBLE && cfg->policy == CC_POLICY_MAX && k0.sd > CC_R(0.0)) {
+            CCP_PROF_IN(pv, CCP_PF_MVC_SCAN);
             st = mvc_detour(P, &f0, k0.s, &dprev);
+            CCP_PROF_OUT(pv);
             if (st != CC_OK) return st;
             fw.tcomp = CC_R(0.0);   /* the curve goes on from the switch point */
             continue;
@@ -422,6 +456,9 @@ typedef struct {
     cc_real tau0;         /* a lower bound on the time every retreat needs
                              after its brake time (goal_time)         */
     int built;            /* traj holds the best plan                      */
+    int coarse;           /* the coarse pass (retreat_search): no rebuild  */
+    cc_real tbx;          /* the brake time of the best plan (Brent's x)   */
+    cc_real curv;         /* T's curvature from the best probe's neighbours */
 } rsearch;
 
 /* Is knot k of the backward curve A a braking candidate: moving backward
@@ -430,8 +467,14 @@ typedef struct {
 static int retreat_candidate(ccp_ctx *c, const rsearch *R, int k)
 {
     cc_real a;
+    int ok;
     if (k + 1 < R->nA && !(R->A[k + 1].t > R->A[k].t)) return 0;
-    return ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), R->A[k].s, R->A[k].sd, &a) == CC_OK && a > CC_R(0.0);
+    {
+        CCP_PROF_IN(pv, CCP_PF_RCAND);
+        ok = ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), R->A[k].s, R->A[k].sd, &a) == CC_OK && a > CC_R(0.0);
+        CCP_PROF_OUT(pv);
+    }
+    return ok;
 }
 
 /* The first candidate in [from, to), or -1. */
@@ -521,11 +564,19 @@ static int try_at(plan *P, rsearch *R, cc_real tb, cc_real *T)
     int st;
     P->res->retreat_candidates++;
     P->res->n_switch = 0;
-    st = retreat_to(P, R, tb);
-    if (st == CC_OK && R->krev > 0)
-        st = add_switch(P, R->A[R->krev].t, R->A[R->krev].s, CC_R(0.0), CC_SW_REVERSE);
-    if (st == CC_OK) st = retreat_brake(P);
-    if (st == CC_OK) st = forward_to_goal(P);
+    {
+        CCP_PROF_IN(pv, CCP_PF_BRAKE);
+        st = retreat_to(P, R, tb);
+        if (st == CC_OK && R->krev > 0)
+            st = add_switch(P, R->A[R->krev].t, R->A[R->krev].s, CC_R(0.0), CC_SW_REVERSE);
+        if (st == CC_OK) st = retreat_brake(P);
+        CCP_PROF_OUT(pv);
+    }
+    if (st == CC_OK) {
+        CCP_PROF_IN(pv, CCP_PF_FORWARD);
+        st = forward_to_goal(P);
+        CCP_PROF_OUT(pv);
+    }
     else if (st == CC_MAX_STEPS) ccp_set_fail(P->res, st, CC_PH_BRAKE, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, P->c);
     if (st != CC_OK && st != CC_MAX_STEPS && st != CCP_SLOWER) R->last = st;
     *T = (st == CC_OK) ? P->traj[P->n - 1].t : CCP_BIG;
@@ -597,60 +648,261 @@ static cc_real gap_bound(cc_real a, cc_real x, cc_real b, const cc_real f[3])
     return (g1 > g2) ? g1 : g2;
 }
 
-/* Golden-section search for the least T(tb) on the bracket of the best
- * probe (its neighbouring probes, or the backward curve's ends), in
- * continuous time, until the bracket is retreat_tol wide; a failing plan
- * counts as CCP_BIG.  Reports the bracket and the gap bound; traj holds the
- * best plan on return (rebuilt if the last one tried was not it). */
+/* Brent's minimisation state over the brake time: the bracket [a, b], the
+ * best point x, the second best w, the one before v, their durations, and
+ * the last two steps d, e */
+typedef struct { cc_real a, b, x, w, v, fa, fx, fb, fw, fv, d, e; } brent;
+
+/* The next trial of Brent's method (parabolic through x, w, v when that
+ * step is inside the bracket and shorter than half the step before last,
+ * else golden section into the larger part), at least tol1 from x. */
+static cc_real brent_next(brent *B, cc_real tol1)
+{
+    cc_real xm = CC_R(0.5) * (B->a + B->b), p = CC_R(0.0), q = CC_R(0.0), r, etemp, d, u;
+    int golden = 1;
+    if (CC_FABS(B->e) > tol1 && B->fw < CCP_BIG && B->fv < CCP_BIG) {
+        r = (B->x - B->w) * (B->fx - B->fv);
+        q = (B->x - B->v) * (B->fx - B->fw);
+        p = (B->x - B->v) * q - (B->x - B->w) * r;
+        q = CC_R(2.0) * (q - r);
+        if (q > CC_R(0.0)) p = -p; else q = -q;
+        etemp = B->e;
+        golden = !(CC_FABS(p) < CC_FABS(CC_R(0.5) * q * etemp) && p > q * (B->a - B->x) && p < q * (B->b - B->x));
+        if (!golden) {
+            B->e = B->d;
+            d = p / q;
+            u = B->x + d;
+            if (u - B->a < CC_R(2.0) * tol1 || B->b - u < CC_R(2.0) * tol1) d = (xm >= B->x) ? tol1 : -tol1;
+            B->d = d;
+        }
+    }
+    if (golden) {
+        B->e = (B->x >= xm) ? B->a - B->x : B->b - B->x;
+        B->d = CCP_GOLD * B->e;
+    }
+    d = B->d;
+    if (CC_FABS(d) < tol1) d = (d >= CC_R(0.0)) ? tol1 : -tol1;
+    return B->x + d;
+}
+
+/* Brent's update with the trial u of duration T */
+static void brent_update(brent *B, cc_real u, cc_real T)
+{
+    if (T < B->fx) {
+        if (u >= B->x) { B->a = B->x; B->fa = B->fx; } else { B->b = B->x; B->fb = B->fx; }
+        B->v = B->w; B->fv = B->fw; B->w = B->x; B->fw = B->fx; B->x = u; B->fx = T;
+        return;
+    }
+    if (u < B->x) { B->a = u; B->fa = T; } else { B->b = u; B->fb = T; }
+    if (T <= B->fw || B->w == B->x) { B->v = B->w; B->fv = B->fw; B->w = u; B->fw = T; }
+    else if (T <= B->fv || B->v == B->x || B->v == B->w) { B->v = u; B->fv = T; }
+}
+
+/* Brent's minimisation (parabolic steps with golden-section safeguards) of
+ * T(tb) on the bracket of the best probe (its neighbouring probes, or the
+ * backward curve's ends), in continuous time, until the bracket is
+ * retreat_tol wide; a failing plan counts as CCP_BIG.  Reports the bracket
+ * and the gap bound; traj holds the best plan on return (rebuilt if the
+ * last one tried was not it). */
 static int retreat_golden(plan *P, rsearch *R)
 {
     const cc_knot *A = R->A;
-    cc_real a, b, x, f[3], u, T;   /* f: T(a), T(x), T(b) */
+    cc_real u, T, f[3], tol = P->c->cfg->retreat_tol, tol1 = CC_R(0.25) * tol;
+    brent B;
     int it, st;
     P->t_limit = CCP_BIG;          /* the bracket needs true durations */
-    a = (R->kb_prev >= 0) ? A[R->kb_prev].t : A[R->kb > 1 ? R->kb - 1 : 0].t;
-    b = (R->kb_next >= 0) ? A[R->kb_next].t : A[R->kend - 1].t;
-    x = A[R->kb].t;
-    f[0] = R->Ta; f[1] = R->T_best; f[2] = R->Tb;
-    for (it = 0; it < CCP_GOLD_ITERS && b - a > P->c->cfg->retreat_tol; ++it) {
-        u = (x - a > b - x) ? x - CCP_GOLD * (x - a) : x + CCP_GOLD * (b - x);
-        if (!(u > a && u < b) || u == x) break;   /* the bracket is at rounding level */
+    B.a = (R->kb_prev >= 0) ? A[R->kb_prev].t : A[R->kb > 1 ? R->kb - 1 : 0].t;
+    B.b = (R->kb_next >= 0) ? A[R->kb_next].t : A[R->kend - 1].t;
+    B.x = A[R->kb].t;
+    B.fa = R->Ta; B.fx = R->T_best; B.fb = R->Tb;
+    /* the first parabola through the bracket's ends and the best probe */
+    if (B.fa <= B.fb) { B.w = B.a; B.fw = B.fa; B.v = B.b; B.fv = B.fb; }
+    else { B.w = B.b; B.fw = B.fb; B.v = B.a; B.fv = B.fa; }
+    B.d = B.e = B.b - B.a;
+    for (it = 0; it < CCP_GOLD_ITERS && B.b - B.a > tol; ++it) {
+        u = brent_next(&B, tol1);
+        if (u <= B.a || u >= B.b) u = CC_R(0.5) * (B.a + B.b);   /* tol1 wider than the rest */
+        if (!(u > B.a && u < B.b) || u == B.x) break;   /* the bracket is at rounding level */
         st = try_at(P, R, u, &T);
         if (st == CC_MAX_STEPS) return st;
-        R->built = (T < f[1]);
-        if (T < f[1]) {
-            if (u < x) { b = x; f[2] = f[1]; } else { a = x; f[0] = f[1]; }
-            x = u; f[1] = T;
-        } else if (u < x) { a = u; f[0] = T; }
-        else { b = u; f[2] = T; }
+        R->built = (T < B.fx);
+        brent_update(&B, u, T);
     }
-    P->res->retreat_t_lo = a;
-    P->res->retreat_t_hi = b;
-    P->res->opt_gap = gap_bound(a, x, b, f);
-    R->T_best = f[1];
-    if (R->built) return CC_OK;
-    st = try_at(P, R, x, &T);               /* rebuild the chosen plan */
+    f[0] = B.fa; f[1] = B.fx; f[2] = B.fb;
+    P->res->retreat_t_lo = B.a;
+    P->res->retreat_t_hi = B.b;
+    P->res->opt_gap = gap_bound(B.a, B.x, B.b, f);
+    R->T_best = B.fx;
+    R->tbx = B.x;
+    if (R->built || R->coarse) return CC_OK;
+    st = try_at(P, R, B.x, &T);               /* rebuild the chosen plan */
     return (st == CC_OK || st == CC_MAX_STEPS) ? st : CC_NO_RETREAT;
 }
 
-/* The search over the brake time: probes, the candidates between them when
- * none works, then golden-section refinement of the best.  CC_NO_RETREAT
+/* The curvature of T(tb) from the best probe and its neighbours (second
+ * divided difference; 0 when a neighbour failed or is missing) */
+static cc_real probe_curvature(const rsearch *R, cc_real Tk)
+{
+    cc_real ta, tk, tb;
+    if (R->kb_prev < 0 || R->kb_next < 0 || !(R->Ta < CCP_BIG) || !(R->Tb < CCP_BIG) || !(Tk < CCP_BIG)) return CC_R(0.0);
+    ta = R->A[R->kb_prev].t; tk = R->A[R->kb].t; tb = R->A[R->kb_next].t;
+    if (!(ta < tk && tk < tb)) return CC_R(0.0);
+    return ((R->Tb - Tk) / (tb - tk) - (Tk - R->Ta) / (tk - ta)) / (tb - ta);
+}
+
+/* The probes, the candidates between them when none works, then Brent's
+ * refinement of the best (at the step of P->c->cfg). */
+static int retreat_pass(plan *P, rsearch *R)
+{
+    int st, direct_ok = (R->T_best < CCP_BIG);
+    {
+        CCP_PROF_IN(pv, CCP_PF_PROBE);
+        st = retreat_probe(P, R);
+        CCP_PROF_OUT(pv);
+    }
+    if (st == CC_OK && R->kb < 0 && R->stride > 1 && !direct_ok) {
+        CCP_PROF_IN(pv, CCP_PF_SCAN);
+        st = retreat_rest(P, R);
+        CCP_PROF_OUT(pv);
+    }
+    if (st != CC_OK) return st;
+    if (R->kb < 0) return CC_NO_RETREAT;
+    R->curv = probe_curvature(R, R->T_best);
+    {
+        CCP_PROF_IN(pv, CCP_PF_GOLDEN);
+        st = retreat_golden(P, R);
+        CCP_PROF_OUT(pv);
+    }
+    return st;
+}
+
+/* One plan of the polish at brake time tb (within the candidates' times):
+ * its duration (CCP_BIG when it fails); *last = tb when it was built. */
+static int polish_try(plan *P, rsearch *R, cc_real tb, cc_real *T, cc_real *last)
+{
+    int st;
+    if (tb < R->A[R->kbeg].t) tb = R->A[R->kbeg].t;
+    if (tb > R->A[R->kend - 1].t) tb = R->A[R->kend - 1].t;
+    st = try_at(P, R, tb, T);
+    *last = tb;
+    return (st == CC_MAX_STEPS) ? st : CC_OK;
+}
+
+/* The three durations f at x - h, x, x + h differ by rounding only: by
+ * less than CCP_POLISH_NOISE units in the last place of T (in float T(tb)
+ * is noisy at ~1e-6 relative near its minimum; in double the differences
+ * over h are ~1e-11 s, above the 3e-14 s this allows) */
+static int polish_noise(const cc_real f[3])
+{
+    cc_real lo = f[0], hi = f[0];
+    int k;
+    for (k = 1; k < 3; ++k) {
+        if (f[k] < lo) lo = f[k];
+        if (f[k] > hi) hi = f[k];
+    }
+    return hi < CCP_BIG && hi - lo <= CCP_POLISH_NOISE * CC_EPS * hi;
+}
+
+/* The polish's result: the least of f at x - h, x, x + h (x itself when
+ * bracketed), the bracket [x - h, x + h], the gap (the secant bound, or
+ * the spread of f where it is rounding only: polish_noise); traj rebuilt
+ * when the last plan tried (at last) was not the chosen one. */
+static int polish_accept(plan *P, rsearch *R, cc_real x, cc_real h, cc_real f[3], cc_real last, cc_real T_direct)
+{
+    cc_real xs = x, T;
+    int k = 1, st;
+    if (f[0] < f[k]) k = 0;
+    if (f[2] < f[k]) k = 2;
+    xs = x + (cc_real)(k - 1) * h;
+    if (!(f[k] < T_direct)) return CC_NO_RETREAT;
+    P->res->retreat_t_lo = x - h;
+    P->res->retreat_t_hi = x + h;
+    P->res->opt_gap = (k == 1) ? gap_bound(x - h, x, x + h, f)
+                               : ((f[0] > f[2] ? f[0] : f[2]) - f[k]);
+    if (P->res->opt_gap < CC_R(0.0)) P->res->opt_gap = CC_R(0.0);
+    R->T_best = f[k];
+    if (last == xs) return CC_OK;
+    st = try_at(P, R, xs, &T);               /* rebuild the chosen plan */
+    return (st == CC_OK || st == CC_MAX_STEPS) ? st : CCP_SLOWER;
+}
+
+/* The fine plans around the coarse pass's brake time x (retreat_search):
+ * at x -+ h (h = retreat_tol / 2) and x; while x is not the least of the
+ * three, a Newton step on the slope (f(x + h) - f(x - h)) / 2h with the
+ * curvature c (the probes', then the secant of two slopes), at most
+ * CCP_POLISH_ITERS times.  CC_OK with traj holding the plan at x and the
+ * result's bracket [x - h, x + h] and gap set; CC_NO_RETREAT when the
+ * direct plan (T_direct) is faster; CCP_SLOWER when the polish does not hold
+ * (a failing plan, no bracket, or the coarse duration off by more than
+ * CCP_COARSE_TRUST): the caller searches again at the fine step. */
+static int retreat_polish(plan *P, rsearch *R, cc_real x, cc_real Tc, cc_real c, cc_real T_direct)
+{
+    cc_real h = CC_R(0.5) * P->c->cfg->retreat_tol, f[3], last = x, g, gp = CC_R(0.0), xp = x, step;
+    cc_real span = R->A[R->kend - 1].t - R->A[R->kbeg].t;
+    int it, st;
+    P->t_limit = CCP_BIG;
+    for (it = 0; it < CCP_POLISH_ITERS; ++it) {
+        if ((st = polish_try(P, R, x - h, &f[0], &last)) != CC_OK) return st;
+        if ((st = polish_try(P, R, x + h, &f[2], &last)) != CC_OK) return st;
+        if (!(f[0] < CCP_BIG) || !(f[2] < CCP_BIG)) return CCP_SLOWER;
+        if (it == 0) {
+            if ((st = polish_try(P, R, x, &f[1], &last)) != CC_OK) return st;
+            if (f[0] >= f[1] && f[2] >= f[1]) break;
+            if (polish_noise(f)) return polish_accept(P, R, x, h, f, last, T_direct);
+        }
+        g = (f[2] - f[0]) / (CC_R(2.0) * h);
+        if (it > 0 && x != xp && (g - gp) / (x - xp) > CC_R(0.0)) c = CC_R(0.5) * (g - gp) / (x - xp);
+        if (c > CC_R(0.0)) step = -g / (CC_R(2.0) * c);
+        else if (it == 0) step = (g > CC_R(0.0) ? -CCP_POLISH_PROBE : CCP_POLISH_PROBE) * h;
+        else return CCP_SLOWER;
+        if (it > 0 && CC_FABS(step) <= h) {
+            if ((st = polish_try(P, R, x, &f[1], &last)) != CC_OK) return st;
+            break;
+        }
+        if (!(CC_FABS(step) < span)) return CCP_SLOWER;
+        xp = x; gp = g; x += step;
+    }
+    if (it >= CCP_POLISH_ITERS || !(f[1] < CCP_BIG) || f[0] < f[1] || f[2] < f[1] ||
+        !(CC_FABS(f[1] - Tc) <= CCP_COARSE_TRUST * f[1]))
+        return CCP_SLOWER;
+    return polish_accept(P, R, x, h, f, last, T_direct);
+}
+
+/* The search over the brake time.  First a coarse pass: the probes and
+ * Brent's refinement with plans at a step of CCP_COARSE_K dt (a quarter
+ * of the bounds calls; their durations are off by O((K dt)^4), a smooth
+ * function of the brake time, which moves the minimiser by far less than
+ * retreat_tol), then the fine plans around its minimiser (retreat_polish).
+ * Where that does not hold, the search runs again at dt.  CC_NO_RETREAT
  * when no retreat works or (R->T_best given) none beats the direct plan. */
 static int retreat_search(plan *P, rsearch *R)
 {
     const cc_config *cfg = P->c->cfg;
-    int st, direct_ok = (R->T_best < CCP_BIG);
-    int nc;
+    cc_config cc = *cfg;
+    cc_real T_direct = R->T_best;
+    int st, nc;
     for (R->kend = R->kbeg > 0 ? R->kbeg : 1; R->kend < R->nA && R->A[R->kend].sd < CC_R(0.0); ++R->kend) { }
     nc = R->kend - R->kbeg;
     /* at most retreat_probes probes: the cost stays O(1/dt) */
     if (cfg->retreat_probes > 0 && nc / R->stride > cfg->retreat_probes)
         R->stride = (nc + cfg->retreat_probes - 1) / cfg->retreat_probes;
-    st = retreat_probe(P, R);
-    if (st == CC_OK && R->kb < 0 && R->stride > 1 && !direct_ok) st = retreat_rest(P, R);
-    if (st != CC_OK) return st;
-    if (R->kb < 0) return CC_NO_RETREAT;
-    return retreat_golden(P, R);
+    cc.dt = CCP_COARSE_K * cfg->dt;
+    R->coarse = 1;
+    P->c->cfg = &cc;
+    st = retreat_pass(P, R);
+    P->c->cfg = cfg;
+    R->coarse = 0;
+    if (st == CC_MAX_STEPS) return st;
+    if (st == CC_OK) {
+        CCP_PROF_IN(pv, CCP_PF_POLISH);
+        st = retreat_polish(P, R, R->tbx, R->T_best, R->curv, T_direct);
+        CCP_PROF_OUT(pv);
+        if (st != CCP_SLOWER) return st;
+    }
+    /* the search's state as it began (R->last kept) */
+    R->T_best = T_direct; R->kb = R->kb_prev = R->kb_next = -1; R->Ta = R->Tb = CCP_BIG; R->built = 0;
+    R->tbx = R->curv = CC_R(0.0);
+    return retreat_pass(P, R);
 }
 
 /* How far in time the backward curve of the retreats needs to go: a brake
@@ -714,7 +966,11 @@ static int plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int onl
     ccp_seg o;
     rsearch R;
     cc_real T;
-    st = retreat_curve(P, A, acap, T_direct, &o, &kbeg, &krev);
+    {
+        CCP_PROF_IN(pv, CCP_PF_RCURVE);
+        st = retreat_curve(P, A, acap, T_direct, &o, &kbeg, &krev);
+        CCP_PROF_OUT(pv);
+    }
     end_st = st;                      /* what closed the backward curve */
     if (st == CC_MAX_STEPS) {         /* cut by the buffer: candidates missing */
         ccp_set_fail(P->res, st, CC_PH_RETREAT, o.fs, o.fsd, c);
@@ -723,6 +979,7 @@ static int plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int onl
     R.A = A; R.nA = o.n; R.kbeg = kbeg; R.krev = krev; R.kend = 1; R.stride = c->cfg->retreat_stride;
     R.last = CC_NO_RETREAT;
     R.T_best = T_direct; R.kb = R.kb_prev = R.kb_next = -1; R.Ta = R.Tb = CCP_BIG; R.built = 0;
+    R.coarse = 0; R.tbx = CC_R(0.0); R.curv = CC_R(0.0);
     R.tau0 = goal_time(P, A[krev].s);
     if (only_now) {
         st = (o.n < 1) ? CC_NO_RETREAT : try_at(P, &R, A[0].t, &T);
@@ -962,7 +1219,14 @@ static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st, int
         P->traj[0] = k0; P->n = 1;
         res->n_switch = 0;
         res->retreat_t_lo = res->retreat_t_hi = res->opt_gap = CC_R(0.0);
-        return forward_to_goal(P);
+        {
+            CCP_PROF_IN(pt, CCP_PF_REBUILD);
+            CCP_PROF_IN(pv, CCP_PF_FORWARD);
+            st2 = forward_to_goal(P);
+            CCP_PROF_OUT(pv);
+            CCP_PROF_OUT(pt);
+        }
+        return st2;
     }
     if (st == CC_COARSE_DT && st2 == CC_NO_RETREAT) {
         /* no retreat works either, and the direct curve's steps
@@ -977,7 +1241,12 @@ static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st, int
 static int plan_finish(plan *P)
 {
     cc_result *res = P->res;
-    int bad = 0, st = check_knots(P->c, P->traj, P->n, &bad);
+    int bad = 0, st;
+    {
+        CCP_PROF_IN(pv, CCP_PF_CHECK);
+        st = check_knots(P->c, P->traj, P->n, &bad);
+        CCP_PROF_OUT(pv);
+    }
     if (P->c->junk) return ccp_junk_fail(res, P->c);
     if (st != CC_OK) {
         ccp_set_fail(res, st, CC_PH_CHECK, P->traj[bad].s, P->traj[bad].sd, P->c);
@@ -1008,13 +1277,27 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = ends[2]; P.sd_goal = ends[3]; P.res = res; P.t_limit = CCP_BIG;
-    st = ends_feasible(&P, s_start, sd_start);
+    {
+        CCP_PROF_IN(pt, CCP_PF_DIRECT);
+        CCP_PROF_IN(pv, CCP_PF_ENDS);
+        st = ends_feasible(&P, s_start, sd_start);
+        CCP_PROF_OUT(pv);
+        (void)pt;
+    }
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) { res->n_knots = 0; return st; }
-    st = plan_goal(&P, work, work_cap);
+    {
+        CCP_PROF_IN(pv, CCP_PF_GOAL);
+        st = plan_goal(&P, work, work_cap);
+        CCP_PROF_OUT(pv);
+    }
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) return st;
-    st = plan_direct(&P, s_start, sd_start);
+    {
+        CCP_PROF_IN(pv, CCP_PF_FORWARD);
+        st = plan_direct(&P, s_start, sd_start);
+        CCP_PROF_OUT(pv);
+    }
     res->direct_status = st;
     if (sd_start < CC_R(0.0))     /* moving backward: brake first (the retreat family) */
         st = plan_backward_start(&P, work, work_cap, st, cfg->allow_retreat == CC_RETREAT_NEVER);
