@@ -52,6 +52,7 @@ typedef struct {
 /* durations within 256 ulps of each other differ by rounding (polish_noise) */
 #define CCP_POLISH_NOISE CC_R(256.0)
 
+static int check_knots(ccp_ctx *c, const cc_knot *kn, int n, int *bad);
 static int add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind)
 {
     cc_result *r = P->res;
@@ -880,7 +881,7 @@ static int retreat_search(plan *P, rsearch *R)
     const cc_config *cfg = P->c->cfg;
     cc_config cc = *cfg;
     cc_real T_direct = R->T_best;
-    int st, nc;
+    int st, nc, bad = 0;
     for (R->kend = R->kbeg > 0 ? R->kbeg : 1; R->kend < R->nA && R->A[R->kend].sd < CC_R(0.0); ++R->kend) { }
     nc = R->kend - R->kbeg;
     /* at most retreat_probes probes: the cost stays O(1/dt) */
@@ -896,6 +897,9 @@ static int retreat_search(plan *P, rsearch *R)
     if (st == CC_OK) {
         CCP_PROF_IN(pv, CCP_PF_POLISH);
         st = retreat_polish(P, R, R->tbx, R->T_best, R->curv, T_direct);
+        /* the polished plan must pass the final check (a brake time that
+         * neither pass sampled before): else the search at dt */
+        if (st == CC_OK && (check_knots(P->c, P->traj, P->n, &bad) != CC_OK || P->c->junk)) st = CCP_SLOWER;
         CCP_PROF_OUT(pv);
         if (st != CCP_SLOWER) return st;
     }
