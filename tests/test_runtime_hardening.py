@@ -280,7 +280,8 @@ def test_paper_plans_at_1ms_are_unchanged(drv):
         assert r["st"] == 0 and r["duration"] == T, (case, mode, r)
     r, _ = plan(drv, 1, 0, 1e-3)
     assert [sw[0] for sw in r["sw"]] == [4, 5, 1]
-    assert r["sw"][2][1:] == (0.607209, 1.453512, 2.165955)
+    # the two-pass retreat search (issue 23) brakes 1e-6 s later on the flat optimum: the same duration
+    assert r["sw"][2][1:] == (0.607208, 1.45351, 2.165973)
 
 
 # ------------------------------------------------------------------ item 9
