@@ -66,6 +66,16 @@
 #endif
 #endif
 
+/* the tick's projection into the controllable-set table (cc_track_set_table then refuses a table
+ * with CC_BAD_ARG): out of the track profile, whose 16 KiB it would exceed (17,250 bytes with it) */
+#ifndef CC_NO_TRACK_TABLE
+#ifdef CC_PROFILE_TRACK
+#define CC_NO_TRACK_TABLE 1
+#else
+#define CC_NO_TRACK_TABLE 0
+#endif
+#endif
+
 #if CC_PROFILE_ANY_ && !defined(CC_CONE_USE_SIGNS)
 #define CC_CONE_USE_SIGNS 0
 #endif

@@ -173,6 +173,7 @@ static int filter(const cc_track_state *ts, const cc_track_meas *m, cc_real dtm,
     return 0;
 }
 
+#if !CC_NO_TRACK_TABLE
 /* the grid point ahead of the commanded s_c: the first at or beyond the
  * next state's s_n = s_c + sd_c period and strictly beyond s_c; -1 where
  * s_c is not on [s_0, s_N) */
@@ -256,6 +257,8 @@ static int table_clip(const cc_track_state *ts, const cc_track_table *tb, int j,
     return flags | (ex > ts->cfg.bounds_tol ? CC_TRACK_BOUNDS : 0);
 }
 
+#endif /* !CC_NO_TRACK_TABLE */
+
 /* one bounds call at the commanded (s, sd): flags, status and excess of sdd;
  * with cfg.clip and authority (|sd_p| >= speed_floor) an sdd outside the set
  * becomes its nearest admissible value u, and *rdot the rate change that
@@ -279,7 +282,11 @@ static int bounds_check(const cc_track_state *ts, const cc_knot *k, cc_real rate
         d = o->sdd < lo ? lo - o->sdd : (o->sdd > hi ? o->sdd - hi : CC_R(0.0));
         if (i == 0 || d < ex) { ex = d; u = o->sdd < lo ? lo : (o->sdd > hi ? hi : o->sdd); }
     }
+#if !CC_NO_TRACK_TABLE
     if (j >= 0 && k != NULL) return table_clip(ts, ts->table, j, k, rate, rdot, o, lohi, n, meas, ex, u);
+#else
+    (void)j; (void)meas;
+#endif
     if (ex > CC_R(0.0) && ts->cfg.clip && k != NULL && CC_FABS(k->sd) >= ts->cfg.speed_floor &&
         k->sd != CC_R(0.0)) {
         cc_real w = (u - k->sdd * rate * rate) / k->sd;
@@ -365,10 +372,12 @@ int cc_track_tick(cc_track_state *ts, const cc_track_meas *m, cc_real now, cc_tr
     o->track_err = o->s_hat - o->s;
     if (CC_FABS(o->track_err) > c->track_tol) flags |= CC_TRACK_OFF_PLAN;
     o->table_excess = CC_R(0.0); o->meas_excess = CC_R(0.0); o->table_j = -1;
+#if !CC_NO_TRACK_TABLE
     if (ts->table != NULL && !(flags & CC_TRACK_DONE) && tau >= ts->table_t0) {
         j = table_ahead(ts->table, o->s, o->s + o->sd * c->period);
         if (j >= 0) meas = table_meas(ts->table, o->s_hat, o->sd_hat, &o->meas_excess);
     }
+#endif
     flags |= bounds_check(ts, (flags & CC_TRACK_DONE) ? NULL : &k, rate, &rdot, o, j, meas);
 
     st = ts->cf(ts->cctx, o->s, o->sd, o->sdd, ts->nq_r, o->qr, o->dqr, o->ddqr);
@@ -638,7 +647,7 @@ int cc_track_table_build(cc_track_table *tab, const cc_track_table_config *tc,
 int cc_track_set_table(cc_track_state *ts, const cc_track_table *tab, cc_real t_begin)
 {
     if (ts == NULL || ts->magic != CC_TRACK_MAGIC) return CC_BAD_ARG;
-    if (tab != NULL && tab->magic != CC_TABLE_MAGIC) return CC_BAD_ARG;
+    if (tab != NULL && (tab->magic != CC_TABLE_MAGIC || CC_NO_TRACK_TABLE)) return CC_BAD_ARG;
     if (!fin(t_begin)) return CC_NONFINITE;
     ts->table = tab;
     ts->table_t0 = t_begin;
