@@ -8,7 +8,7 @@ BUILD   := build
 RUNTIME_SRC := $(sort $(wildcard runtime/cc_*.c))
 RUNTIME_HDR := $(sort $(wildcard runtime/cc_*.h))
 
-.PHONY: all venv generate check-generated demo figures test test-quick bench fuzz fuzz-long cross qemu-test size clean
+.PHONY: all venv generate check-generated demo figures test test-quick bench fuzz fuzz-long cross qemu-test size dist clean
 
 all: demo
 
@@ -64,6 +64,16 @@ generated/paper_pr/paper_pr.c: scenes/paper_pr.toml $(GENERATOR) | .venv/.base
 # Every test (CI runs this)
 test: venv
 	$(PY) -m pytest -q -n 2
+
+# A source distribution and a wheel under $(DIST)/, the wheel built from the unpacked sdist
+# (so the sdist is known to be complete); tests/test_packaging.py installs it in a fresh venv
+DIST ?= dist
+dist: venv
+	rm -rf $(DIST) build/sdist && mkdir -p $(DIST) build/sdist
+	$(PY) -c "from setuptools import build_meta as b; print(b.build_sdist('$(DIST)'))"
+	tar -xzf $(DIST)/contactgen-*.tar.gz -C build/sdist
+	$(PY) -m pip wheel -q --no-deps --no-build-isolation -w $(DIST) build/sdist/contactgen-*/
+	@ls -l $(DIST)
 
 # The quick subset
 test-quick: venv

@@ -108,7 +108,11 @@ def wheel(tmp_path_factory):
 @pytest.fixture(scope="module")
 def fresh(wheel, tmp_path_factory):
     """A fresh venv with only the wheel installed (dependencies through a .pth); its env."""
-    d = tmp_path_factory.mktemp("fresh")
+    return fresh_venv(wheel, tmp_path_factory.mktemp("fresh"))
+
+
+def fresh_venv(wheel, d):
+    """Install `wheel` alone into a new venv under d: (its python, its environment, a work directory)."""
     venv = d / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
     py = venv / "bin" / "python"
@@ -192,6 +196,34 @@ def test_the_readme_own_scene_numbers_are_the_hand_calculation():
     for g, want in zip(got, [dur, v / T, x_sw, v]):
         assert abs(g - want) < 2e-3 * max(1.0, want), (got, [dur, v / T, x_sw, v])
     assert f"x'' = -{brake:.4f}" in sec and f"[-{brake:.4f}, +{T:.4f}]" in sec
+
+
+# ---------------------------------------------------------------- make dist
+
+@pytest.mark.slow
+def test_make_dist_builds_an_sdist_whose_wheel_works_alone(tmp_path):
+    """`make dist` in a copy of the sources: the sdist unpacks to a wheel that, installed alone in a fresh
+    venv, generates, compiles and plans the README's own scene; both carry the one version."""
+    src = tmp_path / "src"
+    src.mkdir()
+    for f in ("pyproject.toml", "README.md", "Makefile"):
+        shutil.copy(ROOT / f, src / f)
+    for sub in ("codegen", "templates", "runtime", "cmake"):
+        shutil.copytree(ROOT / sub, src / sub, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    (src / ".venv").mkdir()
+    for stamp in (".base", ".done"):  # this environment stands in for the venv: make builds no new one
+        (src / ".venv" / stamp).touch()
+    r = subprocess.run(["make", "-s", "dist", f"PY={sys.executable}"], cwd=src, capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, f"make dist failed:\n{r.stdout}\n{r.stderr}"
+    from contactgen import __version__
+    (sdist,) = (src / "dist").glob("contactgen-*.tar.gz")
+    (whl,) = (src / "dist").glob("contactgen-*.whl")
+    assert sdist.name == f"contactgen-{__version__}.tar.gz" and whl.name.startswith(f"contactgen-{__version__}-")
+    py, env, work = fresh_venv(whl, tmp_path / "fresh")
+    v = subprocess.run(["contactgen", "--version"], cwd=work, env=env, capture_output=True, text=True)
+    assert v.stdout.strip() == f"contactgen {__version__}", v.stdout + v.stderr
+    run_steps(work, env)
 
 
 # ---------------------------------------------------------------- make demo
