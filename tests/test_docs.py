@@ -1,0 +1,51 @@
+"""Every fenced code block of README.md and docs/*.md runs (tests/docblocks.py says how)."""
+
+import pytest
+
+from docblocks import markdown_files, parse, run_file
+
+
+def _param(path):
+    slow = any("slow" in b.opts for b in parse(path))
+    return pytest.param(path, id=path.name, marks=[pytest.mark.slow] if slow else [])
+
+
+@pytest.mark.parametrize("path", [_param(p) for p in markdown_files()])
+def test_every_block_of_the_file_runs(path, tmp_path):
+    n = run_file(path, tmp_path)
+    print(f"{path.name}: {n} blocks run")
+
+
+def test_every_block_has_a_language():
+    bare = [b.where for p in markdown_files() for b in parse(p) if not b.lang]
+    assert not bare, f"blocks with no language (say what they are: sh, python, c, toml, text...): {bare}"
+
+
+BROKEN = {
+    "an output that differs": "```sh\necho 1\n```\n\n```text\n2\n```\n",
+    "an output that goes on": "```sh\nprintf '1\\n2\\n'\n```\n\n```text\n1\n```\n",
+    "a command that fails": "```sh\nfalse\n```\n",
+    "a Python block that raises": "```python\nraise SystemExit(3)\n```\n",
+    "an excerpt that is not in its file": "<!-- test: excerpt=scenes/paper_pr.toml -->\n```toml\nl = 7\n```\n",
+    "a prototype that is not the header's":
+        "<!-- test: prototypes=paper_pr -->\n```c\nint NAME_range(const NAME_params *p, float *a, float *b);\n```\n",
+    "a C file that does not compile": "<!-- test: compile=paper_pr -->\n```c\nint f(void) { return g; }\n```\n",
+    "a scene with a mistake": "<!-- test: scene merge=scenes/paper_pr.toml -->\n```toml\n[uncertainty]\nm = \"x[2, 1]\"\n```\n",
+    "an option the command does not have": "<!-- test: help=contactgen+plan -->\n```text\n--no-such-option\n```\n",
+    "a text block after no command": "```text\nhello\n```\n",
+    "a block with no test": "```yaml\na: 1\n```\n",
+}
+
+
+@pytest.mark.parametrize("what", sorted(BROKEN))
+def test_the_harness_fails_a_broken_block(what, tmp_path):
+    md = tmp_path / "broken.md"
+    md.write_text("# a page\n\n" + BROKEN[what])
+    with pytest.raises(AssertionError, match="broken.md:"):
+        run_file(md, tmp_path / "run")
+
+
+def test_the_harness_passes_a_matching_output(tmp_path):
+    md = tmp_path / "fine.md"
+    md.write_text("```sh\nprintf 'a 1\\nb\\nc\\nd 2\\n'\n```\n\n```text\na ...\n...\nd 2\n```\n")
+    assert run_file(md, tmp_path / "run") == 2
