@@ -108,10 +108,10 @@ def run_sh(b, cwd, env):
     return _run(b, ["bash", "-e", "-o", "pipefail", "-c", "\n".join(lines)], cwd, env)
 
 
-def run_python(b, cwd, env):
+def run_python(b, cwd, env, python=sys.executable):
     f = cwd / f"_doc_block_{b.line}.py"
     f.write_text(b.body)
-    return _run(b, [sys.executable, f.name], cwd, env)
+    return _run(b, [str(python), f.name], cwd, env)
 
 
 def _line_pattern(ln):
@@ -218,13 +218,33 @@ def check_help(b, cwd, env):
 
 def run_file(path, tmp):
     """Every block of one Markdown file; returns the number of blocks run."""
+    blocks = parse(path)
     repo = scratch(tmp / "repo")
-    cwd, env = repo, environment()
+    run_blocks(blocks, repo, repo, environment())
+    return len(blocks)
+
+
+def section_blocks(path, title):
+    """The blocks of the section `title` (a Markdown heading line) of a file."""
+    text = path.read_text()
+    assert f"\n{title}\n" in text, f"{path.name} has no section {title!r}"
+    start = text.index(f"\n{title}\n")
+    level = title.split()[0]
+    m = re.compile(rf"^#{{1,{len(level)}}} ", re.M).search(text, start + len(title) + 2)
+    lo, hi = text[:start].count("\n") + 1, text[:m.start()].count("\n") + 1 if m else 10 ** 9
+    return [b for b in parse(path) if lo <= b.line <= hi]
+
+
+def run_blocks(blocks, repo, cwd, env, python=sys.executable, base=None):
+    """Run blocks in order: repo is the copy excerpts and C read, cwd the directory to start in,
+    base where `dir=NAME` directories are made (default: beside repo), python the interpreter
+    of the python blocks."""
+    base = base or repo.parent
     last = None  # (block, stdout) of the last sh/python block
-    for b in parse(path):
+    for b in blocks:
         o = b.opts
         if "dir" in o:
-            cwd = repo if o["dir"] == "." else tmp / o["dir"]
+            cwd = repo if o["dir"] == "." else base / o["dir"]
             cwd.mkdir(exist_ok=True)
         if "file" in o:
             (cwd / o["file"]).parent.mkdir(parents=True, exist_ok=True)
@@ -246,7 +266,7 @@ def run_file(path, tmp):
             last = (b, run_sh(b, cwd, env))
             continue
         elif b.lang == "python":
-            last = (b, run_python(b, cwd, env))
+            last = (b, run_python(b, cwd, env, python))
             continue
         elif b.lang == "text":
             assert last is not None, f"{b.where}: a text block that follows no command"
@@ -255,4 +275,3 @@ def run_file(path, tmp):
             raise AssertionError(f"{b.where}: a ```{b.lang} block with no test: give it a directive "
                                  f"(tests/docblocks.py)")
         last = None
-    return len(parse(path))

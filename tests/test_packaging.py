@@ -6,10 +6,10 @@
   dependencies come from this environment through a .pth file, so that no
   network is needed; contactgen itself only from the wheel), `contactgen` and
   `python -m contactgen` work with the current directory outside the repository;
-* the README's section "Use it on your own scene" run there, block by block: its
-  files written, its commands run, its sample outputs compared with the real ones;
-  its Python part also against this environment's package;
-  its numbers against the closed-form bang-bang plan;
+* the README's section "Use it on your own scene" run there, block by block (tests/docblocks.py:
+  its files written, its commands run, its sample outputs compared with the real ones; with this
+  environment's package it runs in tests/test_docs.py); its numbers against the closed-form
+  bang-bang plan;
 * the `make demo` output block of the README against examples/paper_demo.c and
   paper_plan.c compiled from the checked-in C;
 * `make demo` derives a scene only when its generated C is older than its inputs.
@@ -26,6 +26,8 @@ from pathlib import Path
 
 import pytest
 
+import docblocks
+
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 OWN = "## Use it on your own scene"
@@ -34,55 +36,21 @@ CC = os.environ.get("CC") or "cc"
 
 # ---------------------------------------------------------------- the README's section
 
+def own_scene_blocks():
+    return docblocks.section_blocks(README, OWN)
+
+
+def run_own_scene(py, env, work):
+    """The section's blocks (tests/docblocks.py) with this python and environment, in new directories
+    under work (the section starts in an empty one)."""
+    work.mkdir(exist_ok=True)
+    docblocks.run_blocks(own_scene_blocks(), ROOT, work, env, python=py, base=work)
+
+
 def section(title=OWN):
     text = README.read_text()
     assert title in text, f"README.md has no section {title!r}"
-    body = text.split(title, 1)[1]
-    return body.split("\n## ", 1)[0]
-
-
-def blocks(text):
-    """[(language, body, the paragraph before it)] of the fenced blocks, in order."""
-    out, pos = [], 0
-    for m in re.finditer(r"^```(\w*)\n(.*?)^```\s*$", text, re.M | re.S):
-        before = text[pos:m.start()].strip().split("\n\n")[-1] if text[pos:m.start()].strip() else ""
-        out.append((m.group(1), m.group(2), before))
-        pos = m.end()
-    return out
-
-
-EXT = {"toml": "toml", "c": "c", "python": "py"}
-INSTALL = re.compile(r"^\s*(python3? -m venv|pip install)\b")
-
-
-def steps():
-    """The section as steps: ('file', name, text), ('sh', command lines, expected output or None)."""
-    out, bl = [], blocks(section())
-    for i, (lang, body, before) in enumerate(bl):
-        if lang in EXT:
-            m = re.search(r"`([\w.-]+\." + EXT[lang] + r")`", before)
-            assert m, f"README {OWN}: no `file.{EXT[lang]}` named before a ```{lang} block"
-            out.append(("file", m.group(1), body))
-        elif lang == "sh":
-            cmds = [ln for ln in body.splitlines() if ln.strip() and not INSTALL.match(ln)]
-            expect = bl[i + 1][1] if i + 1 < len(bl) and bl[i + 1][0] == "text" else None
-            out.append(("sh", cmds, expect))
-    return out
-
-
-def run_steps(cwd, env, only_python=False):
-    for kind, a, b in steps():
-        if kind == "file":
-            (cwd / a).write_text(b)
-            continue
-        if only_python and not all(c.startswith("python ") for c in a):
-            continue
-        for cmd in a:
-            r = subprocess.run(["bash", "-ec", cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
-            assert r.returncode == 0, f"README {OWN}: `{cmd}` failed ({r.returncode}):\n{r.stdout}\n{r.stderr}"
-            if b is not None and cmd == a[-1]:
-                got = "\n".join(ln.rstrip() for ln in r.stdout.strip().splitlines())
-                assert got == b.strip(), f"README {OWN}: `{cmd}` printed\n{got}\ninstead of the README's\n{b.strip()}"
+    return text.split(title, 1)[1].split("\n## ", 1)[0]
 
 
 # ---------------------------------------------------------------- the wheel
@@ -170,21 +138,14 @@ def _cli_has_runtime(py, env, cwd):
 def test_the_readme_own_scene_section_from_the_wheel(fresh):
     py, env, work = fresh
     assert _cli_has_runtime(py, env, work), "the installed wheel has no `contactgen runtime`"
-    run_steps(work, env)
-
-
-def test_the_readme_own_scene_python_part(tmp_path):
-    """The section's Python program with this environment's package (needs no new CLI)."""
-    env = dict(os.environ, CONTACTGEN_CACHE=str(tmp_path / "cache"))
-    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
-    run_steps(tmp_path, env, only_python=True)
+    run_own_scene(py, env, work / "own")
 
 
 def test_the_readme_own_scene_numbers_are_the_hand_calculation():
     """Its sample output against the closed form: push at Theta, friction alone brakes at g tan(mu)."""
     import math
     sec = section()
-    toml = next(s[2] for s in steps() if s[0] == "file" and s[1].endswith(".toml"))
+    toml = next(b.body for b in own_scene_blocks() if b.opts.get("file", "").endswith(".toml"))
     vals = {k: float(v) for k, v in re.findall(r"^(\w+) = \{ value = ([\d.]+)", toml, re.M)}
     T, brake = vals["Theta"], vals["g"] * math.tan(vals["mu"])
     x_sw = 0.5 * brake / (T + brake)
@@ -223,7 +184,7 @@ def test_make_dist_builds_an_sdist_whose_wheel_works_alone(tmp_path):
     py, env, work = fresh_venv(whl, tmp_path / "fresh")
     v = subprocess.run(["contactgen", "--version"], cwd=work, env=env, capture_output=True, text=True)
     assert v.stdout.strip() == f"contactgen {__version__}", v.stdout + v.stderr
-    run_steps(work, env)
+    run_own_scene(py, env, work)
 
 
 # ---------------------------------------------------------------- make demo
