@@ -19,7 +19,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = sorted((ROOT / "scenes").glob("*.toml"))
 
-# a box pushed along the floor by an (x, y) fingertip (README's own scene, numbers changed)
+# a box pushed along the floor by an (x, y) fingertip (the tutorial's own scene, numbers changed)
 PUSH = textwrap.dedent("""
     [scene]
     name = "cli_push"

@@ -49,3 +49,11 @@ def test_the_harness_passes_a_matching_output(tmp_path):
     md = tmp_path / "fine.md"
     md.write_text("```sh\nprintf 'a 1\\nb\\nc\\nd 2\\n'\n```\n\n```text\na ...\n...\nd 2\n```\n")
     assert run_file(md, tmp_path / "run") == 2
+
+
+def test_the_command_line_reference_is_current():
+    """docs/cli.md's generated part is what the parsers say now (python -m contactgen.cli_doc --write)."""
+    from contactgen import cli_doc
+    from docblocks import ROOT
+    text = (ROOT / "docs" / "cli.md").read_text()
+    assert cli_doc.updated(text) == text, "docs/cli.md is stale: run python -m contactgen.cli_doc --write"

@@ -6,7 +6,7 @@
   dependencies come from this environment through a .pth file, so that no
   network is needed; contactgen itself only from the wheel), `contactgen` and
   `python -m contactgen` work with the current directory outside the repository;
-* the README's section "Use it on your own scene" run there, block by block (tests/docblocks.py:
+* the tutorial's own scene (docs/tutorial.md, sections 3 and 4) run there, block by block (tests/docblocks.py:
   its files written, its commands run, its sample outputs compared with the real ones; with this
   environment's package it runs in tests/test_docs.py); its numbers against the closed-form
   bang-bang plan;
@@ -30,14 +30,17 @@ import docblocks
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
-OWN = "## Use it on your own scene"
+TUTORIAL = ROOT / "docs" / "tutorial.md"
+OWN = "## 3. A scene of your own"
+NO_CODE = "## 4. Check, plan and plot it without writing code"
 CC = os.environ.get("CC") or "cc"
 
 
 # ---------------------------------------------------------------- the README's section
 
 def own_scene_blocks():
-    return docblocks.section_blocks(README, OWN)
+    """The tutorial's own scene: its C and Python, then the command line's check, plan and plot."""
+    return docblocks.section_blocks(TUTORIAL, OWN) + docblocks.section_blocks(TUTORIAL, NO_CODE)
 
 
 def run_own_scene(py, env, work):
@@ -48,8 +51,8 @@ def run_own_scene(py, env, work):
 
 
 def section(title=OWN):
-    text = README.read_text()
-    assert title in text, f"README.md has no section {title!r}"
+    text = TUTORIAL.read_text()
+    assert title in text, f"docs/tutorial.md has no section {title!r}"
     return text.split(title, 1)[1].split("\n## ", 1)[0]
 
 
@@ -152,7 +155,7 @@ def test_the_readme_own_scene_numbers_are_the_hand_calculation():
     v = math.sqrt(2 * T * x_sw)
     dur = v / T + v / brake
     m = re.search(r"in ([\d.]+) s .*\nswitch at t = ([\d.]+) s: x = ([\d.]+) m, x' = ([\d.]+) m/s", sec)
-    assert m, "README: no plan output in the own-scene section"
+    assert m, "docs/tutorial.md: no plan output in the own-scene section"
     got = [float(x) for x in m.groups()]
     for g, want in zip(got, [dur, v / T, x_sw, v]):
         assert abs(g - want) < 2e-3 * max(1.0, want), (got, [dur, v / T, x_sw, v])
@@ -164,7 +167,7 @@ def test_the_readme_own_scene_numbers_are_the_hand_calculation():
 @pytest.mark.slow
 def test_make_dist_builds_an_sdist_whose_wheel_works_alone(tmp_path):
     """`make dist` in a copy of the sources: the sdist unpacks to a wheel that, installed alone in a fresh
-    venv, generates, compiles and plans the README's own scene; both carry the one version."""
+    venv, generates, compiles and plans the tutorial's own scene; both carry the one version."""
     src = tmp_path / "src"
     src.mkdir()
     for f in ("pyproject.toml", "README.md", "Makefile"):

@@ -1,6 +1,6 @@
 """Issue 21 item 7: near an arm's reach limit the answer is correct or SINGULAR, never CONTACT.
 
-The scene (tests/user_scenes/push_rr.toml) is README's push scene with an RR arm: the box's
+The scene (tests/user_scenes/push_rr.toml) is the tutorial's push scene (docs/tutorial.md) with an RR arm: the box's
 pose is given ([path.given]), the arm's joints are the law-of-cosines inverse kinematics, so the
 runtime checks Theorem 2 with the robot-side u1, u2, whose terms grow like m^(-1/2), m^(-3/2)
 near the arm's full stretch (m: the closed form's margin) and cancel. The check used to compare

@@ -271,7 +271,7 @@ def test_every_ok_plan_integrates_and_is_admissible(drv, dt):
 
 
 def test_paper_plans_at_1ms_are_unchanged(drv):
-    """The README's durations and switch points (dt = 1 ms; fig4 with the
+    """The durations and switch points of the README's make demo output (dt = 1 ms; fig4 with the
     optimal retreat of issue 11, before it 0.785927 and 1.109536 s; fig4
     consistent 1.052834 s before the kink cuts)."""
     want = {(0, 0): 1.512842, (0, 1): 1.512842, (1, 0): 0.715507, (1, 1): 1.052833}
