@@ -28,6 +28,8 @@ Every call takes params= (None for the scene's defaults, a dict of overrides,
 or a struct from Scene.params()).
 """
 
+from __future__ import annotations
+
 import ast
 import hashlib
 import math
@@ -37,10 +39,12 @@ import shutil
 import subprocess
 import tempfile
 import warnings
-from collections import namedtuple
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any, NamedTuple, Union
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import __version__, output, resources
 from . import cache as _cache
@@ -85,7 +89,7 @@ DIRECTIONS = (1, -1, 0)
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
 
-def status_name(st):
+def status_name(st: int) -> str:
     return STATUS_NAMES.get(int(st), f"unknown status {int(st)}")
 
 
@@ -106,9 +110,9 @@ class StatusError(ContactgenError):
     """A C function returned a status other than OK: .function, .status, .status_name, .index, and
     .field: the parameter at fault of a NONFINITE or BAD_PARAM parameter set (else None)."""
 
-    field = None
+    field: str | None = None
 
-    def __init__(self, function, status, index=None, detail=""):
+    def __init__(self, function: str, status: int, index: int | None = None, detail: str = "") -> None:
         self.function, self.status, self.status_name, self.index = function, int(status), status_name(status), index
         where = "" if index is None else f" at point {index}"
         super().__init__(f"{function} returned {self.status_name} ({self.status}){where}{detail}")
@@ -116,7 +120,7 @@ class StatusError(ContactgenError):
 
 # ---------------------------------------------------------------- compiling
 
-def cache_dir(override=None):
+def cache_dir(override: str | os.PathLike[str] | None = None) -> Path:
     """The cache root: the argument, else $CONTACTGEN_CACHE, else the user cache directory."""
     if override is not None:
         return Path(override)
@@ -126,7 +130,7 @@ def cache_dir(override=None):
     return Path(base) / "contactgen"
 
 
-def compiler(cc=None):
+def compiler(cc: str | None = None) -> str:
     """The C compiler: the argument, else $CC, else `cc`."""
     return cc or os.environ.get("CC") or "cc"
 
@@ -139,20 +143,22 @@ def _digest(parts):
     return h.hexdigest()
 
 
-def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib", flags=(), cc=None):
+def compile_shared(sources: Sequence[str | os.PathLike[str]], include_dirs: Sequence[str | os.PathLike[str]] = (),
+                   defines: Sequence[str] = (), out_dir: str | os.PathLike[str] | None = None, stem: str = "lib",
+                   flags: Sequence[str] = (), cc: str | None = None) -> Path:
     """Compile C sources into one shared library, cached under out_dir by the
     sources' and the include directories' headers' contents and the command.
     Returns its path, verified against the SHA-256 recorded when it was compiled (a
     library without a record or with another hash is compiled again, never returned;
     codegen/cache.py). Written atomically: concurrent builds are safe."""
     cc = compiler(cc)
-    sources = [Path(s) for s in sources]
-    include_dirs = [Path(d) for d in include_dirs]
+    srcs = [Path(s) for s in sources]
+    incs = [Path(d) for d in include_dirs]
     cmd_flags = CFLAGS + ["-shared"] + list(flags) + [f"-D{d}" for d in defines]
-    parts = [cc] + cmd_flags
-    for s in sources:
+    parts: list[str | bytes] = [cc, *cmd_flags]
+    for s in srcs:
         parts += [s.name, s.read_bytes()]
-    for d in include_dirs:
+    for d in incs:
         for h in sorted(d.glob("*.h")):
             parts += [h.name, h.read_bytes()]
     key = _digest(parts)[:16]
@@ -178,7 +184,8 @@ def compile_shared(sources, include_dirs=(), defines=(), out_dir=None, stem="lib
     return so
 
 
-def header_cdef(headers, defines=(), cc=None, include_dirs=()):
+def header_cdef(headers: Sequence[str | os.PathLike[str]], defines: Sequence[str] = (), cc: str | None = None,
+                include_dirs: Sequence[str | os.PathLike[str]] = ()) -> str:
     """cffi declarations of C headers: each header (and the project headers it
     includes, from its own directory or include_dirs) is preprocessed without its
     system #include <...> lines, so the sizes are substituted and the layout is
@@ -190,8 +197,8 @@ def header_cdef(headers, defines=(), cc=None, include_dirs=()):
         for inc in re.findall(r'^\s*#\s*include\s*"([^"]*/[^"]*)"', h.read_text(), flags=re.M):
             dirs.append((h.parent / inc).parent)
     dirs = list(dict.fromkeys(dirs))
-    with tempfile.TemporaryDirectory(prefix="contactgen-cdef-") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="contactgen-cdef-") as tmp_name:
+        tmp = Path(tmp_name)
         for d in dirs:
             for h in sorted(d.glob("*.h")):
                 text = re.sub(r"^\s*#\s*include\s*<[^>]*>.*$", "", h.read_text(), flags=re.M)
@@ -225,9 +232,9 @@ def _int_expr(node, known):
     raise ValueError("not an integer constant")
 
 
-def int_macros(header_text):
+def int_macros(header_text: str) -> dict[str, int]:
     """The integer-valued object-like #defines of a header, in order (no eval)."""
-    out = {}
+    out: dict[str, int] = {}
     for m in re.finditer(r"^\s*#\s*define\s+(\w+)[ \t]+(.+?)\s*$", header_text, re.M):
         val = re.sub(r"/\*.*?\*/|//.*$", "", m.group(2)).strip()
         val = re.sub(r"\b(0[xX][0-9a-fA-F]+|\d+)[uUlL]+\b", r"\1", val)
@@ -240,7 +247,7 @@ def int_macros(header_text):
     return out
 
 
-def header_macros(path):
+def header_macros(path: str | os.PathLike[str]) -> dict[str, int]:
     """int_macros of a generated header, after those of the header it includes from a
     sibling folder (a float twin's "../NAME/NAME.h": its PFX_X are NAME's X)."""
     path = Path(path)
@@ -261,7 +268,7 @@ def _precision(header, prefix, include_dirs, cc):
 class Library:
     """A compiled shared library opened through cffi, declared from headers."""
 
-    def __init__(self, so, cdef):
+    def __init__(self, so: str | os.PathLike[str], cdef: str) -> None:
         from cffi import FFI
         self.so = Path(so)
         self.ffi = FFI()
@@ -271,27 +278,86 @@ class Library:
 
 # ---------------------------------------------------------------- results
 
-Bounds = namedtuple("Bounds", "lo hi n status")
-Bounds.__doc__ = """Admissible s'' per point: intervals [lo[..., k], hi[..., k]] for k < n (NaN beyond),
-status per point (OK, or INFEASIBLE with n = 0)."""
-PathValues = namedtuple("PathValues", "q dq ddq")
-Phase = namedtuple("Phase", "u1 u2 u3")
-Controls = namedtuple("Controls", "q_r q_r_dot q_r_ddot")
-Switch = namedtuple("Switch", "kind name t s s_dot")
-Case = namedtuple("Case", "params start goal")
-Samples = namedtuple("Samples", "t s s_dot s_ddot q_r q_r_dot q_r_ddot")
+#: parameters as every call takes them: None (the scene's defaults), a mapping of fields to
+#: change (an unknown field is a KeyError naming it), or a struct from Scene.params()
+Params = Union[None, Mapping[str, float], Any]
+#: a start or goal: s (at rest) or (s, s_dot)
+State = Union[float, Sequence[float]]
 
 
-def _lower_upper(b):
+class Bounds(NamedTuple):
+    """Admissible s'' per point: intervals [lo[..., k], hi[..., k]] for k < n (NaN beyond),
+    status per point (OK, or INFEASIBLE with n = 0)."""
+    lo: NDArray[Any]
+    hi: NDArray[Any]
+    n: NDArray[Any]
+    status: NDArray[Any]
+
+    @property
+    def lower(self) -> NDArray[Any]:
+        """least admissible s'' (NaN where empty)"""
+        return _lower_upper(self)[0]
+
+    @property
+    def upper(self) -> NDArray[Any]:
+        """greatest admissible s'' (NaN where empty)"""
+        return _lower_upper(self)[1]
+
+
+class PathValues(NamedTuple):
+    """q(s), q'(s), q''(s), each of shape (..., NQ)."""
+    q: NDArray[Any]
+    dq: NDArray[Any]
+    ddq: NDArray[Any]
+
+
+class Phase(NamedTuple):
+    """The phase terms u1, u2, u3 of Eqn 15, each of shape (..., NC)."""
+    u1: NDArray[Any]
+    u2: NDArray[Any]
+    u3: NDArray[Any]
+
+
+class Controls(NamedTuple):
+    """The robot's joint commands, each of shape (..., NQ_R)."""
+    q_r: NDArray[Any]
+    q_r_dot: NDArray[Any]
+    q_r_ddot: NDArray[Any]
+
+
+class Switch(NamedTuple):
+    """A switch point of a plan: its kind (the C value and its name), time and state."""
+    kind: int
+    name: str
+    t: float
+    s: float
+    s_dot: float
+
+
+class Case(NamedTuple):
+    """A case of the scene file: its parameter struct, start and goal (s, s_dot)."""
+    params: Any
+    start: tuple[float, float]
+    goal: tuple[float, float]
+
+
+class Samples(NamedTuple):
+    """A plan sampled at a fixed period; q_r and its derivatives of shape (samples, NQ_R), or None."""
+    t: NDArray[Any]
+    s: NDArray[Any]
+    s_dot: NDArray[Any]
+    s_ddot: NDArray[Any]
+    q_r: NDArray[Any] | None
+    q_r_dot: NDArray[Any] | None
+    q_r_ddot: NDArray[Any] | None
+
+
+def _lower_upper(b: Bounds) -> tuple[NDArray[Any], NDArray[Any]]:
     """The least and the greatest admissible s'' of a Bounds (NaN where empty)."""
     lo = b.lo[..., 0]
     k = np.clip(b.n - 1, 0, b.hi.shape[-1] - 1)
     hi = np.take_along_axis(b.hi, k[..., None], axis=-1)[..., 0]
     return lo, np.where(b.n > 0, hi, np.nan)
-
-
-Bounds.lower = property(lambda b: _lower_upper(b)[0], doc="least admissible s'' (NaN where empty)")
-Bounds.upper = property(lambda b: _lower_upper(b)[1], doc="greatest admissible s'' (NaN where empty)")
 
 
 def _resample(sc, traj, n, duration, period, ctx):
@@ -321,7 +387,7 @@ class Plan:
     """A planned time-scaling: arrays t, s, s_dot, s_ddot (the knots), the switch
     points, and cc_result's fields (status, phase, duration, ...)."""
 
-    def __init__(self, scene, traj, n, res, ctx_keep):
+    def __init__(self, scene: Scene, traj: Any, n: int, res: Any, ctx_keep: Any) -> None:
         self._scene, self._traj, self._n, self._keep = scene, traj, n, ctx_keep
         ffi = scene.ffi
         a = np.frombuffer(ffi.buffer(traj, n * ffi.sizeof("cc_knot")), dtype=scene.dtype).reshape(n, 4).copy()
@@ -335,37 +401,40 @@ class Plan:
         self.direct_status = int(res.direct_status)
         self.retreat_candidates = int(res.retreat_candidates)
         self.retreat_last = int(res.retreat_last)
-        self.mode = None  # the sliding-direction mode's name (set by Scene.plan)
-        self.start = self.goal = None  # (s, s_dot) planned from and to (set by Scene.plan)
-        self.backward_sliding = None  # paper mode: (s_lo, s_hi) where it moves backward over a sliding contact
+        self.mode: str | None = None  # the sliding-direction mode's name (set by Scene.plan)
+        # (s, s_dot) planned from and to (set by Scene.plan)
+        self.start: tuple[float, float] | None = None
+        self.goal: tuple[float, float] | None = None
+        # paper mode: (s_lo, s_hi) where it moves backward over a sliding contact
+        self.backward_sliding: tuple[float, float] | None = None
         self.switches = [Switch(int(w.kind), SWITCH_NAMES.get(int(w.kind), str(w.kind)), float(w.t), float(w.s),
                                 float(w.sd)) for w in (res.sw[i] for i in range(res.n_switch))]
 
     @property
-    def ok(self):
+    def ok(self) -> bool:
         return self.status == 0
 
     @property
-    def message(self):
+    def message(self) -> str:
         """One line: OK, or why the plan failed (an infeasible start or goal named as such)."""
         return "OK" if self.ok else f"{self.status_name}{_plan_detail(self)}"
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (f"<Plan {self.status_name}: {self.n_knots} knots, duration {self.duration:.6g} s, "
                 f"{len(self.switches)} switches>")
 
-    def save(self, path):
+    def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the plan to a JSON file (codegen/planfile.py: format "contactgen-plan", version 1)."""
         from . import planfile
         return planfile.save(self, path)
 
     @staticmethod
-    def load(path, scene):
+    def load(path: str | os.PathLike[str], scene: Scene) -> Plan:
         """The plan saved at path, for scene (the Scene that planned it; PlanFileError otherwise)."""
         from . import planfile
         return planfile.load(path, scene)
 
-    def resample(self, period, controls=True):
+    def resample(self, period: float, controls: bool = True) -> Samples:
         """Samples at t_k = k period up to the end (the last sample is the end point),
         with the robot's commands q_r, q_r_dot, q_r_ddot of shape (samples, NQ_R)."""
         if self.n_knots < 1:
@@ -373,7 +442,7 @@ class Plan:
         return _resample(self._scene, self._traj, self._n, self.duration, period,
                          self._keep[0] if controls else None)
 
-    def at(self, t):
+    def at(self, t: ArrayLike) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
         """(s, s_dot, s_ddot) at times t (cc_eval: cubic Hermite between knots)."""
         sc, ffi = self._scene, self._scene.ffi
         t = np.asarray(t, dtype=float)
@@ -398,7 +467,8 @@ class Scene:
     shared library), ffi and lib (cffi, for direct calls)."""
 
 
-    def __init__(self, directory, prefix=None, cache=None, cc=None):
+    def __init__(self, directory: str | os.PathLike[str], prefix: str | None = None,
+                 cache: str | os.PathLike[str] | None = None, cc: str | None = None) -> None:
         directory = Path(directory)
         self.name = prefix or directory.name
         self.directory = directory
@@ -427,13 +497,14 @@ class Scene:
         self.modes = {"paper": self.sizes.get("MODE_PAPER", 0), "consistent": self.sizes.get("MODE_CONSISTENT", 1)}
         self._defaults = self.params()
         # the scene file it was built from, and its text (build(); Scene.robust reads its contacts)
-        self.scene_file = self.scene_text = None
+        self.scene_file: str | None = None
+        self.scene_text: str | None = None
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"<contactgen.Scene {self.name} ({self.real}) from {self.directory}>"
 
     # -- access ---------------------------------------------------------------
-    def fn(self, name):
+    def fn(self, name: str) -> Any:
         """The C function NAME_<name>."""
         return getattr(self.lib, f"{self.name}_{name}")
 
@@ -458,7 +529,7 @@ class Scene:
         return err
 
     # -- parameters -----------------------------------------------------------
-    def params(self, **overrides):
+    def params(self, **overrides: float) -> Any:
         """A new parameter struct: the scene's defaults with these fields changed."""
         p = self.ffi.new(f"{self.name}_params *")
         self._call("default_params", p)
@@ -468,7 +539,8 @@ class Scene:
             setattr(p, k, float(v))
         return p
 
-    def param_dict(self, params=None):
+    def param_dict(self, params: Params = None) -> dict[str, float]:
+        """The parameters as a dict of every field (the defaults with params applied)."""
         p = self._p(params)
         return {k: float(getattr(p, k)) for k in self.param_names}
 
@@ -479,12 +551,12 @@ class Scene:
             return self.params(**params)
         return params
 
-    def check_params(self, params=None):
+    def check_params(self, params: Params = None) -> None:
         """Raise StatusError unless the parameters are valid."""
         self._call("check_params", self._p(params))
 
     @property
-    def case_names(self):
+    def case_names(self) -> list[str]:
         """The scene file's case names, in order (NAME_case_name)."""
         out, name = [], self.ffi.new("const char **")
         for i in range(self.ncases):
@@ -492,7 +564,7 @@ class Scene:
             out.append(self.ffi.string(name[0]).decode())
         return out
 
-    def case(self, i):
+    def case(self, i: int | str) -> Case:
         """A case of the scene file by name or index: Case(params struct, (s, s_dot) start,
         (s, s_dot) goal). An unknown name is a KeyError listing the cases."""
         if isinstance(i, str):
@@ -509,10 +581,11 @@ class Scene:
         return Case(p, (float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
 
     @property
-    def ncases(self):
+    def ncases(self) -> int:
+        """The number of cases in the scene file."""
         return self.sizes.get("NCASES", 0)
 
-    def range(self, params=None):
+    def range(self, params: Params = None) -> tuple[float, float]:
         """(s_min, s_max): the path's domain with these parameters."""
         a, b = self.ffi.new(f"{self.real} *"), self.ffi.new(f"{self.real} *")
         self._call("range", self._p(params), a, b)
@@ -543,7 +616,8 @@ class Scene:
         raise ValueError(f"mode {mode!r}: one of {', '.join(repr(m) for m in MODE_CHOICES)} "
                          f"(or their C values {', '.join(str(self.modes[m]) for m in MODE_CHOICES)})")
 
-    def bounds(self, s, s_dot, mode=DEFAULT_MODE, params=None, check=True):
+    def bounds(self, s: ArrayLike, s_dot: ArrayLike, mode: str | int = DEFAULT_MODE, params: Params = None,
+               check: bool = True) -> Bounds:
         """Admissible s'' at each (s, s_dot) (broadcast): Bounds(lo, hi, n, status), lo and hi of
         shape (..., MAX_INTERVALS). One C call for the whole array. With check, a status other
         than OK or INFEASIBLE raises StatusError; check=False returns every status."""
@@ -575,29 +649,30 @@ class Scene:
             self._raise_first(func, st, p=p)
         return [o.reshape(shape + (m,)) for o in outs], st.reshape(shape)
 
-    def path(self, s, params=None, check=True):
+    def path(self, s: ArrayLike, params: Params = None, check: bool = True) -> PathValues:
         """q(s), q'(s), q''(s) at each s: PathValues(q, dq, ddq), each of shape (..., NQ)."""
         outs, _ = self._vec3("path", self.sizes["NQ"], (s,), params, check)
         return PathValues(*outs)
 
-    def phase(self, s, params=None, check=True):
+    def phase(self, s: ArrayLike, params: Params = None, check: bool = True) -> Phase:
         """The phase terms u1, u2, u3 (Eqn 15) at each s: Phase(u1, u2, u3), each (..., NC)."""
         outs, _ = self._vec3("phase", self.sizes["NC"], (s,), params, check)
         return Phase(*outs)
 
-    def controls(self, s, s_dot, s_ddot, params=None, check=True):
+    def controls(self, s: ArrayLike, s_dot: ArrayLike, s_ddot: ArrayLike, params: Params = None,
+                 check: bool = True) -> Controls:
         """The robot's q_r, q_r_dot, q_r_ddot realising (s, s_dot, s_ddot), each (..., NQ_R)."""
         outs, _ = self._vec3("controls", self.sizes["NQ_R"], (s, s_dot, s_ddot), params, check)
         return Controls(*outs)
 
-    def slip(self, s, params=None):
+    def slip(self, s: float, params: Params = None) -> NDArray[Any]:
         """Slip velocity per unit s_dot of each sliding contact at s (one point): array (NSLIDE,)."""
         n = self.sizes["NSLIDE"]
         a = self.ffi.new(f"{self.real}[{max(n, 1)}]")
         self._call("slip", self._p(params), float(s), a if n else self.ffi.NULL)
         return np.array([a[i] for i in range(n)], dtype=self.dtype)
 
-    def cone(self, s, direction=1, params=None):
+    def cone(self, s: float, direction: int = 1, params: Params = None) -> tuple[NDArray[Any], int]:
         """F_A at s (one point, Eqn 16) for a direction (+1, -1, 0): (F_A rows, number of equality rows)."""
         if isinstance(direction, bool) or direction not in DIRECTIONS:
             raise ValueError(f"direction {direction!r}: one of +1 (forward), -1 (backward), 0 (at rest)")
@@ -609,7 +684,7 @@ class Scene:
         return A, int(ne[0])
 
     # -- time-scaling ---------------------------------------------------------
-    def config(self, s_min, s_max, dt, **fields):
+    def config(self, s_min: float, s_max: float, dt: float, **fields: Any) -> Any:
         """A cc_config with the runtime's defaults for [s_min, s_max] and dt, these fields changed."""
         cfg = self.ffi.new("cc_config *")
         st = self.lib.cc_config_default(cfg, s_min, s_max, dt)
@@ -622,14 +697,17 @@ class Scene:
             setattr(cfg, k, _config_choice(k, v) if k in CONFIG_CHOICES else v)
         return cfg
 
-    def robust(self, box=None, params=None, mode=DEFAULT_MODE, reduce=True, extra=(), scene_file=None):
+    def robust(self, box: Mapping[str, Any] | None = None, params: Params = None, mode: str | int = DEFAULT_MODE,
+               reduce: bool = True, extra: Sequence[Any] = (),
+               scene_file: str | os.PathLike[str] | None = None) -> Any:
         """Robust bounds over an uncertainty box (None: the scene file's [uncertainty]) around params
         (codegen/robust.py, docs/robust.md): .bounds(s, s_dot), and Scene.plan(..., robust=it)."""
         from . import robust as rb
         return rb.robust(self, box, params, mode, reduce, extra, scene_file)
 
-    def plan(self, start, goal, dt=1e-3, mode=DEFAULT_MODE, params=None, check=True, max_knots=1 << 20,
-             robust=None, **config):
+    def plan(self, start: State, goal: State, dt: float = 1e-3, mode: str | int = DEFAULT_MODE,
+             params: Params = None, check: bool = True, max_knots: int = 1 << 20, robust: Any = None,
+             **config: Any) -> Plan:
         """Time-scale the path from start to goal (each s, at rest, or (s, s_dot)) with the
         phase-plane integrator (cc_plan) at step dt. The goal may lie below the start; the
         start may move either way; the goal's s_dot is zero or towards it (docs/integrator.md). config: cc_config fields (policy,
@@ -639,8 +717,8 @@ class Scene:
         up to max_knots. robust: a Scene.robust(...) whose bounds the plan keeps (its mode and
         range; the commands are the nominal params')."""
         p = self._p(params)
-        s0, sd0 = (float(start), 0.0) if np.ndim(start) == 0 else map(float, start)
-        s1, sd1 = (float(goal), 0.0) if np.ndim(goal) == 0 else map(float, goal)
+        s0, sd0 = _state(start)
+        s1, sd1 = _state(goal)
         smin, smax = self.range(p) if robust is None else robust.s_range
         # a narrower domain than the path's may be asked for (e.g. keep a retreat above s_min)
         smin, smax = config.pop("s_min", smin), config.pop("s_max", smax)
@@ -684,6 +762,14 @@ class Scene:
             f"[{s_b.min():.6g}, {s_b.max():.6g}], where paper mode keeps the friction edges of forward "
             "motion: it may be physically wrong there; plan with mode=\"consistent\" (the default)"),
             stacklevel=3)
+
+
+def _state(x: State) -> tuple[float, float]:
+    """(s, s_dot) of a start or goal given as s (at rest) or (s, s_dot)."""
+    if np.ndim(x) == 0:
+        return float(x), 0.0  # type: ignore[arg-type]
+    s, sd = x  # type: ignore[misc]
+    return float(s), float(sd)
 
 
 def _config_choice(field, value):
@@ -731,7 +817,8 @@ int PFX_vec_controls(const PFX_params *p, long n, const REAL *s, const REAL *sd,
 """
 
 
-def load(directory, prefix=None, cache_dir=None, cc=None):
+def load(directory: str | os.PathLike[str], prefix: str | None = None,
+         cache_dir: str | os.PathLike[str] | None = None, cc: str | None = None) -> Scene:
     """Compile and open C that is already generated (directory/NAME.c, NAME.h; NAME defaults
     to the directory's name), with the runtime. No SymPy."""
     return Scene(directory, prefix=prefix, cache=cache_dir, cc=cc)
@@ -745,7 +832,8 @@ def _generator_digest():
     return _digest([__version__] + [x for f in files for x in (f.name, f.read_bytes())])
 
 
-def generate(scene_file, out_root, single=False, force=False, loaded=None, budget=None):
+def generate(scene_file: str | os.PathLike[str], out_root: str | os.PathLike[str], single: bool = False,
+             force: bool = False, loaded: Any = None, budget: float | None = None) -> Path:
     """Derive a scene and write its C into out_root/NAME/ (and, with single, its float
     build into out_root/NAME_f32/); returns the directory of the precision asked for.
     `loaded`: the scene file's validated Scene when the caller has it. Scene errors raise
@@ -765,7 +853,7 @@ def generate(scene_file, out_root, single=False, force=False, loaded=None, budge
     outdir = Path(out_root) / prefix
     with bud.running("printing C (CSE of the kernels)" + pth.given_what(sc), pth.given_key(sc)):
         files, _ = emit.render_scene(d, Path(out_root), sc.name, single=single, source=Path(scene_file).name)
-    by_dir = {}
+    by_dir: dict[Path, dict[str, str]] = {}
     for path, text in files.items():
         by_dir.setdefault(Path(path).parent, {})[Path(path).name] = text
     try:
@@ -796,7 +884,8 @@ def _cached_prefix(entry, single):
     return None
 
 
-def build(scene_file, single=False, cache_dir=None, cc=None):
+def build(scene_file: str | os.PathLike[str], single: bool = False,
+          cache_dir: str | os.PathLike[str] | None = None, cc: str | None = None) -> Scene:
     """Generate (once, cached) and compile a scene file; returns its Scene.
 
     The whole scene is validated before any of its fields is used (SceneError naming the file

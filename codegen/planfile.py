@@ -18,12 +18,19 @@ parameter by name (unknown and missing names refused), finite numbers, equal kno
 times that start at 0 and never decrease. Each mistake is a PlanFileError naming the file and the key.
 """
 
+from __future__ import annotations
+
 import hashlib
 import json
 import math
+import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .api import Plan, Scene
 
 FORMAT, VERSION = "contactgen-plan", 1
 MAX_BYTES = 1 << 28  # a plan file larger than this is refused before it is read
@@ -34,7 +41,7 @@ class PlanFileError(ValueError):
     """A plan file that cannot be read or does not fit the scene (names the file and the key)."""
 
 
-def scene_digest(scene):
+def scene_digest(scene: Scene) -> str:
     """SHA-256 of the scene's generated C (NAME.c then NAME.h)."""
     h = hashlib.sha256()
     for f in (scene.directory / f"{scene.name}.c", scene.directory / f"{scene.name}.h"):
@@ -42,7 +49,7 @@ def scene_digest(scene):
     return h.hexdigest()
 
 
-def to_dict(plan):
+def to_dict(plan: Plan) -> dict[str, Any]:
     """The plan as the schema's dict."""
     sc = plan._scene
     ctx, p, cfg = plan._keep[:3]
@@ -51,7 +58,7 @@ def to_dict(plan):
         "scene": {"name": sc.name, "precision": sc.real, "sha256": scene_digest(sc),
                   **({"file": sc.scene_file, "toml": sc.scene_text} if sc.scene_text is not None else {})},
         "mode": plan.mode, "params": sc.param_dict(p),
-        "start": list(plan.start), "goal": list(plan.goal), "dt": float(cfg.dt),
+        "start": list(plan.start or ()), "goal": list(plan.goal or ()), "dt": float(cfg.dt),
         "robust": len(plan._keep) > 3 and plan._keep[3] is not None,  # planned on robust bounds (Scene.robust)
         "status": plan.status_name, "phase": plan.phase_name, "duration": plan.duration,
         "fail": [plan.fail_s, plan.fail_sd],
@@ -61,7 +68,7 @@ def to_dict(plan):
     }
 
 
-def save(plan, path):
+def save(plan: Plan, path: str | os.PathLike[str]) -> Path:
     """Write the plan to path (JSON; replaced atomically)."""
     path = Path(path)
     text = json.dumps(to_dict(plan), indent=1, allow_nan=False) + "\n"
@@ -107,8 +114,8 @@ class _Reader:
         return a
 
 
-def read(path):
-    """The file's dict, checked for its format and version."""
+def read(path: str | os.PathLike[str]) -> _Reader:
+    """The file as a checked reader of its dict (format and version checked)."""
     path = Path(path)
     try:
         if path.stat().st_size > MAX_BYTES:
@@ -158,7 +165,7 @@ def _knots(r):
     return np.stack(arrs, axis=1) if len(t) else np.zeros((0, 4))
 
 
-def load(path, scene, digest=True):
+def load(path: str | os.PathLike[str], scene: Scene, digest: bool = True) -> Plan:
     """The Plan saved at path, for scene (a contactgen Scene: the one it was planned with; with
     digest=False, one of the same name and precision whose C may differ, e.g. to draw the plan)."""
     from . import api
