@@ -57,3 +57,11 @@ def test_the_command_line_reference_is_current():
     from docblocks import ROOT
     text = (ROOT / "docs" / "cli.md").read_text()
     assert cli_doc.updated(text) == text, "docs/cli.md is stale: run python -m contactgen.cli_doc --write"
+
+
+def test_the_python_api_reference_is_current():
+    """docs/api-reference.md is what the signatures and docstrings say now (python -m contactgen.api_doc --write)."""
+    from contactgen import api_doc
+    from docblocks import ROOT
+    assert (ROOT / "docs" / "api-reference.md").read_text() == api_doc.render(), \
+        "docs/api-reference.md is stale: run python -m contactgen.api_doc --write"
