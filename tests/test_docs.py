@@ -65,3 +65,22 @@ def test_the_python_api_reference_is_current():
     from docblocks import ROOT
     assert (ROOT / "docs" / "api-reference.md").read_text() == api_doc.render(), \
         "docs/api-reference.md is stale: run python -m contactgen.api_doc --write"
+
+
+def test_every_public_c_function_is_in_a_tested_prototypes_block():
+    """The C reference shows every function a user calls: the scene's (runtime/cc_scene_api.h), the
+    integrator's, the tracker's and the robust bounds' (the cc_cone, cc_lp and cc_scene libraries are
+    what the generated code calls, not the user)."""
+    import re
+    from docblocks import ROOT
+    shown = set()
+    for p in markdown_files():
+        for b in parse(p):
+            if "prototypes" in b.opts:
+                shown |= set(re.findall(r"\b((?:NAME_|cc_)\w+)\s*\(", b.body))
+    api = (ROOT / "runtime" / "cc_scene_api.h").read_text()
+    want = {f"NAME_{f}" for f in re.findall(r"\bint P##_(\w+)\(", api)}
+    for h in ("cc_phase.h", "cc_track.h", "cc_robust.h"):
+        text = (ROOT / "runtime" / h).read_text()
+        want |= set(re.findall(r"^\s*(?:int|const char \*)\s*(cc_\w+)\s*\(", text, re.M))
+    assert want and not want - shown, f"not in any prototypes block of the docs: {sorted(want - shown)}"
