@@ -1,14 +1,14 @@
 """Derivation -> plain data for the templates -> C files (byte-identical for the same input)."""
 
 import re
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Callable
 
 import jinja2
 import sympy as sp
 
-from . import __version__, resources, rounding
+from . import __version__, numik, numik_c, resources, rounding
 from .printer import CPrinter
 from .scene import S
 
@@ -185,6 +185,9 @@ class TemplateModel:
     check_path: bool
     internal_moving: bool
     internal_rest: bool
+    ik_funcs: list[str] = field(default_factory=list)  # numeric inverse kinematics (codegen/numik_c.py)
+    ik_path: list[str] = field(default_factory=list)  # its lines in NAME_path_ik, after the path block
+    ntau_ik: int = 0  # the path kernel's scratch slot of its status (DOMAIN: 2)
 
     def context(self):
         """The template variables (the fields, one level deep: views stay objects)."""
@@ -331,6 +334,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     outs = [(f"q[{i}]", e) for i, e in enumerate(d.path.q)]
     outs += [(f"dq[{i}]", e) for i, e in enumerate(d.dq)]
     outs += [(f"ddq[{i}]", e) for i, e in enumerate(d.ddq)]
+    outs = [(lv, e) for lv, e in outs if not numik.is_ik(e)] if d.path.ik else outs  # numeric joints: ik_path
     blocks["path"] = Block(printer, outs, ctype, "pa")
     taus = [(i, ck.tau) for i, ck in enumerate(kin.contacts) if ck.tau is not None]
     blocks["tau"] = Block(printer, [(f"tau[{j}]", e) for j, (_, e) in enumerate(taus)], ctype, "ta")
@@ -366,6 +370,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     if check_path:  # the Theorem 2 check's rounding scales (codegen/rounding.py), before the return
         kin_tail[-1:-1] = _check_scales(printer, ph, subst, reach, m, blocks["path"].ops + blocks["phase"].ops,
                                         lit, ctype)
+    ik = _ik_fields(d, printer, prefix or sc.name, ctype, len(taus), kin_tail)
     v = _voids(blocks["kin"].lines + kin_tail, ["p", "s", "c"])  # the hoisted lines are the prep kernel's
     kin_tail[-1:-1] = [v] if v else []
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
@@ -423,9 +428,10 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
                    for _, e in checks]
     names_rows = _rows([f'"{f}"' for f in all_fields + ["margin_fmax"]])
     param_names = [f"    {r} \\" for r in names_rows[:-1]] + [f"    {names_rows[-1]} }}"]
-    desc_sizes = [nq, m, len(sc.contacts), len(slide), K, len(taus), len(reach), nall, nparams, npos, len(checks),
+    ntau = len(taus) + (1 if d.path.ik else 0)  # numeric IK: its status's slot
+    desc_sizes = [nq, m, len(sc.contacts), len(slide), K, ntau, len(reach), nall, nparams, npos, len(checks),
                   int(check_path)]
-    nw_args = [nq, m, K, len(slide), len(taus), nall, len(checks), len(sc.contacts), int(check_path)]
+    nw_args = [nq, m, K, len(slide), ntau, nall, len(checks), len(sc.contacts), int(check_path)]
     # the cases kernel: its template tests i and every case sets start and goal
     voids = {"cases": _voids([ln for c in cases for ln in c.block], ["p"]) if cases
              else "(void)i; (void)p; (void)start; (void)goal;",
@@ -445,8 +451,22 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         contacts=contacts, reach=reach_kinds, margins=margins, cases=cases, checks=[name for name, _ in checks],
         nhoist=len(blocks["kin"].hoisted), hoisted=blocks["kin"].hoisted, kin_tail=kin_tail,
         blocks={k: b.lines for k, b in blocks.items()}, voids=voids, ops={k: b.ops for k, b in blocks.items()}, check_path=check_path,
-        internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]),
+        internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]), **ik,
     )
+
+
+def _ik_fields(d, printer, pfx, ctype, ntau, kin_tail):
+    """Numeric inverse kinematics (codegen/numik_c.py): the template's fields, and the kinematics
+    kernel's call of the path (its status: the bounds are DOMAIN or SINGULAR where the arm is)."""
+    if not d.path.ik:
+        return {}
+    index = {n: i for i, n in enumerate(d.path.names)}
+    funcs, lines = numik_c.c_model(d, printer, pfx, ctype, index)
+    nq = len(d.path.names)
+    kin_tail[-1:-1] = ["{", f"    {ctype} ik_q[{nq}], ik_dq[{nq}], ik_ddq[{nq}], ik_tau[{ntau + 1}];",
+                       f"    const int ik_st = {pfx}_path_ik(vpp, s, 0, ik_q, ik_dq, ik_ddq, ik_tau);",
+                       "    if (ik_st != CC_CONE_OK) {", "        return ik_st;", "    }", "}"]
+    return {"ik_funcs": funcs, "ik_path": lines, "ntau_ik": ntau}
 
 
 def render(d, outdir, bake=False, source="scene.toml", prefix=None, twin=None):

@@ -47,6 +47,8 @@ def derive(scene, log=None, budget=None):
         kin = kinematics.build(scene)
     done("kinematics (G_c^T, J_c)")
     pth = path.solve(scene, kin, bud)
+    if pth.ik:  # numeric inverse kinematics: the bounds' terms in the object-side form (no arm joint)
+        kin = kinematics.build(scene, object_side=True)
     with bud.running("checking the environment edges", "environment.edges"):
         _check_environment_edges(scene, pth)
     done("path q(s)")

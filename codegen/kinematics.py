@@ -64,7 +64,10 @@ def arm_frames(arm, qsyms):
     return o, phi
 
 
-def build(scene):
+def build(scene, object_side=False):
+    """G_c^T, J_c and each contact's terms. With object_side (numeric inverse kinematics: the arm's
+    joints have no expressions in s), a fixed contact's location is its edge body's point (`at`),
+    equal to the arm's point on the path, so G_c^T, the cones and tau hold no arm joint."""
     qsyms = {n: sp.Symbol(n, real=True) for n in scene.joint_names}
     q_r = tuple(qsyms[n] for n in scene.joint_names)
     nr = len(q_r)
@@ -94,6 +97,9 @@ def build(scene):
     for c in scene.contacts:
         pt_local = scene.points_of(c.point_body)[c.point]
         p = world(c.point_body, pt_local)
+        p_arm = p
+        if object_side and c.mode == "fixed" and c.point_body not in ("object", "environment"):
+            p = world(c.edge_body, scene.points_of(c.edge_body)[c.at])
         e = scene.edges[(c.edge_body, c.edge)]
         n_out = world_dir(c.edge_body, e.normal)
         n = -n_out if c.edge_body == "object" else n_out
@@ -105,14 +111,14 @@ def build(scene):
         if other == "environment":
             v_r = sp.zeros(2, nr)
         else:
-            v_r = p.jacobian(sp.Matrix(q_r))  # the arm's side is always its point here
+            v_r = p_arm.jacobian(sp.Matrix(q_r))  # the arm's side is always its point here
         ea = world(c.edge_body, e.a)
         if c.mode == "sliding":
             position = [sp.expand(n_out.dot(p - ea))]
             proj = [n]
         else:
             at = world(c.edge_body, scene.points_of(c.edge_body)[c.at])
-            position = list(p - at)
+            position = list(p_arm - at)
             proj = [sp.Matrix([1, 0]), sp.Matrix([0, 1])]
         tau = None
         if e.is_segment:

@@ -3,18 +3,19 @@ closed form exists, otherwise given by the user; then checked (Theorem 2, Eqn 14
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import sympy as sp
 
 from . import budget as budgets
-from . import numeric
+from . import numeric, numik
 from .budget import StageTimeout
 from .errors import SceneError
 from .kinematics import Q_O, arm_frames, rot
 from .scene import S
 
 SOLVE_SECONDS = 20  # one sympy.solve call (within the budget): then the next method is tried
+ARM_SOLVE_SECONDS = 2  # an arm's sympy.solve, then numeric inverse kinematics (codegen/numik.py)
 
 
 @dataclass
@@ -23,6 +24,7 @@ class Path:
     names: list[str]
     solved: dict[str, str]  # coordinate -> how it was obtained ("s", "given", "solved: ...")
     reach: list[tuple[sp.Expr, str, str]]  # (expr, kind, where): domain conditions from sqrt/asin/acos/log
+    ik: list = field(default_factory=list)  # numik.IkArm of each arm solved at run time (numeric IK)
 
 
 def defaults(scene):
@@ -36,7 +38,7 @@ def _num(e, subs):
     return v.real if abs(v.imag) < 1e-9 * max(1.0, abs(v.real)) else math.nan
 
 
-def _ik_two_joints(scene, arm, point, target, qsyms, bud):
+def _ik_two_joints(scene, arm, point, target, qsyms, bud, seconds=SOLVE_SECONDS):
     """Closed-form inverse kinematics of a two-joint planar chain reaching a point.
 
     Returns a list of candidate solutions {joint symbol: expr}. RR chains use the
@@ -67,7 +69,7 @@ def _ik_two_joints(scene, arm, point, target, qsyms, bud):
     o, phi = arm_frames(arm, qsyms)
     p = o + rot(phi) * tip
     TX, TY = sp.symbols("target_x target_y", real=True)
-    with bud.running(f"solving arm {arm.name}'s inverse kinematics", seconds=SOLVE_SECONDS):
+    with bud.running(f"solving arm {arm.name}'s inverse kinematics", seconds=seconds):
         res = sp.solve(list(p - sp.Matrix([TX, TY])), [qsyms[j1.name], qsyms[j2.name]], dict=True)
     return [{k: v.subs({TX: target[0], TY: target[1]}) for k, v in r.items()} for r in res]
 
@@ -93,7 +95,7 @@ def solve(scene, kin, budget=None):
     sym = {"x": Q_O[0], "y": Q_O[1], "theta": Q_O[2]}
     qsyms = {n: s for n, s in zip(scene.joint_names, kin.q_r)}
     sym.update(qsyms)
-    known, how = {}, {}
+    known, how, iks = {}, {}, []
     if scene.s_coord:
         known[sym[scene.s_coord]] = S
         how[scene.s_coord] = "s"
@@ -110,7 +112,7 @@ def solve(scene, kin, budget=None):
             _object_pose(scene, kin, sym, known, how, subs0, s0, bud)
         for arm in scene.arms:
             with bud.running(f"solving arm {arm.name}'s inverse kinematics", f"path.branch.{arm.name}"):
-                _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud)
+                _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud, iks)
     except SceneError as exc:  # no real branch: blame a given coordinate that is no number there
         _blame_given(scene, exc, subs0, s0)
         raise
@@ -125,7 +127,7 @@ def solve(scene, kin, budget=None):
         for _ in range(3):
             e = e.subs(known)
         q.append(e)
-    return Path(q, names, how, _dedupe(_reach(names, q)))
+    return Path(q, names, how, _dedupe(_reach(names, q)), iks)
 
 
 def _blame_given(scene, exc, subs0, s0):
@@ -163,8 +165,9 @@ def _object_pose(scene, kin, sym, known, how, subs0, s0, bud):
         how[str(u)] = "solved from the environment contacts"
 
 
-def _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud):
-    """2. an arm's joints by inverse kinematics at its contacts."""
+def _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud, iks=None):
+    """2. an arm's joints by inverse kinematics at its contacts: closed forms, else (or with
+    path.ik = "numeric") numeric inverse kinematics at run time (codegen/numik.py)."""
     f = scene.file
     unknown = [qsyms[j.name] for j in arm.joints if qsyms[j.name] not in known]
     if not unknown:
@@ -177,14 +180,23 @@ def _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud):
         target = sp.Matrix([e for e in
                             _world_at(scene, c, known)])
         try:
-            sols = _ik_two_joints(scene, arm, c.point, target, qsyms, bud)
+            sols = _ik_two_joints(scene, arm, c.point, target, qsyms, bud, ARM_SOLVE_SECONDS)
         except StageTimeout:
             sols = None
     if sols is None:
         eqs = [e.subs(known) for c, ck in mine for e in ck.position]
         eqs = [e for e in eqs if e.free_symbols & set(unknown)]
-        sols = _solve_eqs(f, eqs, unknown, f"arm {arm.name}'s joints", bud)
+        try:
+            sols = _solve_eqs(f, eqs, unknown, f"arm {arm.name}'s joints", bud, ARM_SOLVE_SECONDS)
+        except SceneError as exc:
+            if "no closed form" not in exc.message or not all(c.mode == "fixed" for c, _ in mine):
+                raise
+            iks.append(numik.solve_arm(scene, kin, arm, unknown, known, how, subs0, s0))
+            return
     sol = _pick(f, sols, unknown, scene.branches.get(arm.name, {}), subs0, s0, arm.name)
+    if getattr(scene, "ik", "closed") == "numeric":
+        iks.append(numik.solve_arm(scene, kin, arm, unknown, known, how, subs0, s0, sol))
+        return
     for u in unknown:
         known[u] = sol[u]
         how[str(u)] = f"inverse kinematics at contact {', '.join(c.name for c, _ in mine)}"
@@ -227,7 +239,7 @@ def _world_at(scene, c, known):
     return [e.subs(known) for e in w]
 
 
-def _solve_eqs(f, eqs, unknown, what, bud):
+def _solve_eqs(f, eqs, unknown, what, bud, seconds=SOLVE_SECONDS):
     """Closed forms of the unknowns. With more equations than unknowns (a given
     coordinate over-constrains the contacts), solve square subsets: the path
     check then names the contact that the solution violates."""
@@ -235,19 +247,19 @@ def _solve_eqs(f, eqs, unknown, what, bud):
     subsets = [eqs] + ([list(c) for c in itertools.combinations(eqs, len(unknown))]
                        if len(eqs) > len(unknown) else [])
     for sub in subsets:
-        sols = _solve_once(f, sub, unknown, what, bud)
+        sols = _solve_once(f, sub, unknown, what, bud, seconds)
         if sols:
             return sols
     raise SceneError(f, "path.given", f"SymPy found no closed form for {what}: give "
                      f"{', '.join(map(str, unknown))} as expressions in s")
 
 
-def _solve_once(f, eqs, unknown, what, bud):
+def _solve_once(f, eqs, unknown, what, bud, seconds=SOLVE_SECONDS):
     try:
-        with bud.running(f"solving {what}", seconds=SOLVE_SECONDS):
+        with bud.running(f"solving {what}", seconds=seconds):
             sols = sp.solve(eqs, unknown, dict=True)
     except StageTimeout:
-        raise SceneError(f, "path.given", f"SymPy found no closed form for {what} within {SOLVE_SECONDS} s: "
+        raise SceneError(f, "path.given", f"SymPy found no closed form for {what} within {seconds} s: "
                          f"give {', '.join(map(str, unknown))} as expressions in s") from None
     except (NotImplementedError, ValueError, TypeError):
         sols = []

@@ -126,6 +126,8 @@ class Scene:
     branches: dict[str, dict[str, float]]  # "object" or an arm's name -> {coordinate: value}
     cases: list[Case] = field(default_factory=list)
     uncertainty: dict = field(default_factory=dict)  # [uncertainty]: key -> its interval as written
+    ik: str = "closed"  # path.ik: "closed" (closed forms where SymPy finds them) or "numeric" (codegen/numik.py)
+    ik_centre: dict = field(default_factory=dict)  # path.ik_centre: arm -> {joint: centre} (redundant arms)
 
     @property
     def joint_names(self):
@@ -370,6 +372,7 @@ def _parse(r, data, path):
     _classify_params(sc)
     _check_values(r, sc, ob)
     sc.uncertainty = _parse_uncertainty(r, data, sc)
+    sc.ik, sc.ik_centre = _parse_ik(r, pa, arms)
     return sc
 
 
@@ -553,8 +556,29 @@ def _parse_contacts(r, data, bodies, edges, arms, ex):
     return contacts
 
 
+def _parse_ik(r, pa, arms):
+    """path.ik ("closed" or "numeric") and path.ik_centre: arm -> {joint: centre} (codegen/numik.py)."""
+    ik = pa.get("ik", "closed")
+    if ik not in ("closed", "numeric"):
+        r.fail("path.ik", 'expected "closed" (closed forms where they exist) or "numeric"')
+    centre = {}
+    for an, tbl in r.table(pa, "path.ik_centre", required=False).items():
+        arm = next((a for a in arms if a.name == an), None)
+        if arm is None or not isinstance(tbl, dict):
+            r.fail(f"path.ik_centre.{an}", "expected an arm's name = { joint = centre, ... }")
+        names = {j.name for j in arm.joints}
+        for k, v in tbl.items():
+            if k not in names:
+                r.fail(f"path.ik_centre.{an}.{k}", f"not a joint of {an}; expected one of {', '.join(sorted(names))}")
+        missing = sorted(names - set(tbl))
+        if missing:
+            r.fail(f"path.ik_centre.{an}", f"missing the centre of {', '.join(missing)}")
+        centre[an] = {k: r.number(v, f"path.ik_centre.{an}.{k}") for k, v in tbl.items()}
+    return ik, centre
+
+
 def _parse_path(r, pa, arms, symbols, ex):
-    r.known(pa, "path", {"s", "range", "sdd_bound", "given", "branch"})
+    r.known(pa, "path", {"s", "range", "sdd_bound", "given", "branch", "ik", "ik_centre"})
     s_coord = pa.get("s")
     if s_coord is not None and s_coord not in OBJECT_COORDS:
         shown = repr(s_coord[:20]) if isinstance(s_coord, str) else _kind(s_coord)
