@@ -362,15 +362,16 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     nk = len(outs)  # the outputs the library reads; tau and the reach are tested here
     outs += [(f"const {ctype} tau_{j}", e) for j, (_, e) in enumerate(taus)]
     outs += [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)]
+    ik = _ik_fields(d, printer, prefix or sc.name, ctype, len(taus), subst, ph)  # numeric joints: C arrays
     fused = [(lv, _expr(e).xreplace(subst)) for lv, e in outs]
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
+    blocks["kin"].lines[:0] = ik.pop("kin_head", [])
     blocks["kin"].lines += _gram_lines(printer, [e for _, e in fused[:3 * m]], m, ctype)
     kin_tail = _kin_tests(fused[:nk], len(taus), [k for _, k, _ in reach], set(params), lit, ctype)
     if check_path:  # the Theorem 2 check's rounding scales (codegen/rounding.py), before the return
         kin_tail[-1:-1] = _check_scales(printer, ph, subst, reach, m, blocks["path"].ops + blocks["phase"].ops,
                                         lit, ctype)
-    ik = _ik_fields(d, printer, prefix or sc.name, ctype, len(taus), kin_tail)
     v = _voids(blocks["kin"].lines + kin_tail, ["p", "s", "c"])  # the hoisted lines are the prep kernel's
     kin_tail[-1:-1] = [v] if v else []
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
@@ -455,18 +456,24 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     )
 
 
-def _ik_fields(d, printer, pfx, ctype, ntau, kin_tail):
+def _ik_fields(d, printer, pfx, ctype, ntau, subst, ph):
     """Numeric inverse kinematics (codegen/numik_c.py): the template's fields, and the kinematics
-    kernel's call of the path (its status: the bounds are DOMAIN or SINGULAR where the arm is)."""
+    kernel's first lines (kin_head): the path solved into ik_q, ik_dq, ik_ddq (its status: the bounds
+    are DOMAIN or SINGULAR where the arm is), which subst's numeric joints become."""
     if not d.path.ik:
         return {}
     index = {n: i for i, n in enumerate(d.path.names)}
     funcs, lines = numik_c.c_model(d, printer, pfx, ctype, index)
     nq = len(d.path.names)
-    kin_tail[-1:-1] = ["{", f"    {ctype} ik_q[{nq}], ik_dq[{nq}], ik_ddq[{nq}], ik_tau[{ntau + 1}];",
-                       f"    const int ik_st = {pfx}_path_ik(vpp, s, 0, ik_q, ik_dq, ik_ddq, ik_tau);",
-                       "    if (ik_st != CC_CONE_OK) {", "        return ik_st;", "    }", "}"]
-    return {"ik_funcs": funcs, "ik_path": lines, "ntau_ik": ntau}
+    for i, e in enumerate(d.path.q):
+        if numik.is_ik(e):
+            for arr, v in (("ik_q", ph.q[i]), ("ik_dq", ph.dq[i]), ("ik_ddq", ph.ddq[i])):
+                subst[v] = sp.Symbol(f"_{arr}_{i}")
+                printer.names[subst[v]] = f"{arr}[{i}]"
+    head = [f"{ctype} ik_q[{nq}], ik_dq[{nq}], ik_ddq[{nq}], ik_tau[{ntau + 1}];",
+            f"const int ik_st = {pfx}_path_ik(vpp, s, 0, ik_q, ik_dq, ik_ddq, ik_tau);",
+            "if (ik_st != CC_CONE_OK) {", "    return ik_st;", "}"]
+    return {"ik_funcs": funcs, "ik_path": lines, "ntau_ik": ntau, "kin_head": head}
 
 
 def render(d, outdir, bake=False, source="scene.toml", prefix=None, twin=None):

@@ -215,7 +215,7 @@ def _seed(ik, hint, pv, s0):
             continue
         if not np.all(np.isfinite(x)) or not _rcond(J) >= IK_RCOND:
             continue
-        x = np.array([math.remainder(v, 2 * math.pi) for v in x])  # revolute angles mod 2 pi
+        x = np.array([math.remainder(v, 2 * math.pi) if r else v for v, r in zip(x, _revolute(ik))])
         if not any(np.max(np.abs(x - y)) < 1e-6 for y in found):
             found.append(x)
     if not found:
@@ -229,6 +229,12 @@ def _seed(ik, hint, pv, s0):
     del n
     return min(found, key=lambda x: sum((x[i] - hint[str(u)]) ** 2 for i, u in enumerate(ik.unknown)
                                          if str(u) in hint))
+
+
+def _revolute(ik):
+    """Per unknown: a revolute joint (its angle is taken mod 2 pi among the seeds)."""
+    kind = {j.name: j.type for j in ik.arm.joints}
+    return [kind[str(u)] == "revolute" for u in ik.unknown]
 
 
 def _check_range(scene, ik, n=41):

@@ -1,0 +1,139 @@
+"""Numeric inverse kinematics (codegen/numik.py): the landed scenes built with `[path] ik = "numeric"`
+agree with their closed-form builds (generated/), the numeric q', q'' with finite differences of the
+numeric q, and the caller-seeded NAME_ik_path reports a lost branch instead of a wrong OK."""
+
+import re
+
+import numpy as np
+import pytest
+
+from contactgen import api
+
+from cload import GENERATED, ROOT
+
+SCENES = ["paper_pr", "paper_rr", "squeeze"]
+
+# each scene's numeric build is a SymPy derivation (10-30 s on a shared machine)
+pytestmark = pytest.mark.slow
+
+
+def numeric_variant(name, tmp):
+    """scenes/NAME.toml as NAME_num with path.ik = "numeric", generated and compiled under tmp."""
+    text = (ROOT / "scenes" / f"{name}.toml").read_text()
+    text = re.sub(r'^name = "[^"]*"', f'name = "{name}_num"', text, count=1, flags=re.M)
+    text = re.sub(r"^\[path\]$", '[path]\nik = "numeric"', text, count=1, flags=re.M)
+    f = tmp / f"{name}_num.toml"
+    f.write_text(text)
+    out = api.generate(f, tmp / "gen")
+    return api.load(out)
+
+
+@pytest.fixture(scope="module", params=SCENES)
+def pair(request, tmp_path_factory):
+    name = request.param
+    num = numeric_variant(name, tmp_path_factory.mktemp(name))
+    return name, num, api.load(GENERATED / name)
+
+
+def _grid(sc, n=301):
+    lo, hi = sc.range()
+    return np.linspace(lo, hi, n)
+
+
+def test_path_and_controls_agree_with_closed_form(pair):
+    name, num, closed = pair
+    s = _grid(closed)
+    (qa, st_a), (qb, st_b) = (sc._vec3("path", sc.sizes["NQ"], (s,), None, False) for sc in (num, closed))
+    assert np.array_equal(st_a, st_b)
+    ok = st_b == 0
+    assert ok.sum() > 250
+    for x, y in zip(qa, qb):
+        assert np.max(np.abs(x[ok] - y[ok])) < 1e-10
+    for sd, sdd in ((0.7, -1.3), (0.0, 2.0), (-1.1, 0.4)):
+        (ca, sa), (cb, sb) = (sc._vec3("controls", sc.sizes["NQ_R"], (s, np.full_like(s, sd), np.full_like(s, sdd)),
+                                       None, False) for sc in (num, closed))
+        assert np.array_equal(sa, sb)
+        for x, y in zip(ca, cb):
+            assert np.max(np.abs(x[sa == 0] - y[sa == 0])) < 1e-10
+
+
+def test_bounds_agree_with_closed_form(pair):
+    name, num, closed = pair
+    s = _grid(closed, 121)
+    for mode in ("paper", "consistent"):
+        for sd in (0.0, 0.3, -0.8, 2.0):
+            a = num.bounds(s, np.full_like(s, sd), mode, check=False)
+            b = closed.bounds(s, np.full_like(s, sd), mode, check=False)
+            assert np.array_equal(a.status, b.status) and np.array_equal(a.n, b.n)
+            for k in range(b.lo.shape[-1]):
+                live = (b.status == 0) & (b.n > k)
+                assert np.all(np.abs(a.lo[live, k] - b.lo[live, k]) <= 1e-12 * (1 + np.abs(b.lo[live, k])))
+                assert np.all(np.abs(a.hi[live, k] - b.hi[live, k]) <= 1e-12 * (1 + np.abs(b.hi[live, k])))
+
+
+def test_derivatives_match_finite_differences_of_numeric_q(pair):
+    """Independent of the implicit-function formulas: central differences of the solver's own q."""
+    name, num, _ = pair
+    lo, hi = num.range()
+    h = 1e-5
+    s = np.linspace(lo + 10 * h, hi - 10 * h, 60)
+    q0, dq0, ddq0 = num.path(s)
+    qp, dqp, _ = num.path(s + h)
+    qm, dqm, _ = num.path(s - h)
+    nr = num.sizes["NQ_R"]
+    fd1 = (qp - qm)[:, -nr:] / (2 * h)
+    fd2 = (qp - 2 * q0 + qm)[:, -nr:] / (h * h)
+    fd2b = (dqp - dqm)[:, -nr:] / (2 * h)
+    scale = 1 + np.abs(ddq0[:, -nr:])
+    assert np.max(np.abs(fd1 - dq0[:, -nr:]) / (1 + np.abs(dq0[:, -nr:]))) < 1e-7
+    assert np.max(np.abs(fd2b - ddq0[:, -nr:]) / scale) < 1e-6
+    assert np.max(np.abs(fd2 - ddq0[:, -nr:]) / scale) < 1e-3  # second difference: ~eps / h^2
+
+
+def _ik_path(sc, name, s, seed):
+    ffi, nq, nr = sc.ffi, sc.sizes["NQ"], sc.sizes["NQ_R"]
+    q, dq, ddq = (ffi.new(f"double[{nq}]") for _ in range(3))
+    sd = ffi.new(f"double[{nr}]", list(seed)) if seed is not None else ffi.NULL
+    st = sc.fn("ik_path")(sc._p(None), s, sd, q, dq, ddq)
+    return st, np.array(list(q)), np.array(list(dq)), np.array(list(ddq))
+
+
+def test_seeded_ik_path(pair):
+    """From the previous solution: NAME_path's values; from a seed farther than IK_JUMP: DOMAIN."""
+    name, num, closed = pair
+    nr = num.sizes["NQ_R"]
+    s = _grid(closed, 41)[1:-1]
+    q, dq, ddq = closed.path(s)
+    prev = q[0, -nr:]
+    for i, si in enumerate(s):
+        st, qi, dqi, ddqi = _ik_path(num, name, si, prev)
+        assert st == 0
+        assert np.max(np.abs(qi - q[i])) < 1e-10 and np.max(np.abs(dqi - dq[i])) < 1e-10
+        assert np.max(np.abs(ddqi - ddq[i])) < 1e-9
+        prev = qi[-nr:]
+    st0, q0, _, _ = _ik_path(num, name, s[5], None)
+    assert st0 == 0 and np.max(np.abs(q0 - q[5])) < 1e-10
+    far = q[5, -nr:] + 1.5
+    st, qf, _, _ = _ik_path(num, name, s[5], far)
+    assert st == num.sizes["DOMAIN"] or (st == 0 and np.max(np.abs(qf[-nr:] - far)) <= 0.5)
+    assert _ik_path(num, name, float("nan"), prev)[0] == num.sizes["NONFINITE"]
+    assert _ik_path(num, name, closed.range()[1] + 1.0, prev)[0] == num.sizes["DOMAIN"]
+
+
+def test_out_of_reach_is_domain_not_ok(pair):
+    """paper_rr with shorter links: where the closed form is out of its reach the numeric build is
+    not OK either (DOMAIN or SINGULAR), in the path and the bounds."""
+    name, num, closed = pair
+    if name != "paper_rr":
+        pytest.skip("paper_rr's links")
+    s = _grid(closed, 201)
+    for l1 in (1.0, 0.9, 0.8):  # out of reach from s[194], s[132], s[86] on
+        pa, pb = num.params(l1=l1, l2=l1), closed.params(l1=l1, l2=l1)
+        (_, st_a), (_, st_b) = (sc._vec3("path", sc.sizes["NQ"], (s,), p, False)
+                                for sc, p in ((num, pa), (closed, pb)))
+        assert np.any(st_b != 0)
+        assert not np.any((st_a == 0) & (st_b != 0))
+        assert np.array_equal(st_a == 0, st_b == 0)  # and OK where the closed form is
+        ba = num.bounds(s, np.zeros_like(s), "paper", params=pa, check=False)
+        bb = closed.bounds(s, np.zeros_like(s), "paper", params=pb, check=False)
+        assert not np.any((ba.status <= 1) & (bb.status > 1))
