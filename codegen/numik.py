@@ -61,6 +61,7 @@ class IkArm:
         self._fj = sp.lambdify(args, [list(self.F), self.J.tolist()], "math", docstring_limit=0)
         self._fs = sp.lambdify(args, list(self.Fs), "math", docstring_limit=0)
         self._r2 = sp.lambdify(args + self.dx, list(self.R2), "math", docstring_limit=0)
+        self._range = sp.lambdify(self.params, list(scene.s_range), "math", docstring_limit=0)
         self.seed = None  # at the start of the range with the defaults (choose_seed)
         self._cache = {}
         self.funcs = [_ik_function(self, i, k) for k in range(3) for i in range(n)]
@@ -98,17 +99,24 @@ class IkArm:
         return d1, d2
 
     def solve_at(self, s, pv, s0):
-        """(x, x', x'') at s by the continuation from s0 (the C's algorithm); ValueError where it fails."""
+        """(x, x', x'') at s by continuation (the C's algorithm: steps of at most span / IK_STEPS,
+        each seeded by x' ds, refused beyond IK_JUMP) from s0, or from the nearest s already solved
+        with these parameters (the generation's many checks); ValueError where it fails."""
         key = (s, tuple(pv))
         if key in self._cache:
             return self._cache[key]
-        x, J = self.newton(s0, self.seed, pv)
-        steps = int(math.ceil(IK_STEPS * abs(s - s0) / max(self._span(pv), 1e-300))) if s != s0 else 0
-        steps = min(max(steps, 0), IK_STEPS)
+        done = self._cache.setdefault(tuple(pv), {})
+        if not done:
+            x, J = self.newton(s0, self.seed, pv)
+            done[s0] = (x, J)
+        near = min(done, key=lambda t: abs(t - s))
+        x, J = done[near]
+        h_max = max(self._span(pv), 1e-300) / IK_STEPS
+        steps = int(math.ceil(abs(s - near) / h_max)) if s != near else 0
         for k in range(1, steps + 1):
-            sk = s0 + (s - s0) * k / steps
-            d1, _ = self.derivs(sk - (s - s0) / steps, x, J, pv)
-            pred = x + d1 * (s - s0) / steps
+            sk = near + (s - near) * k / steps
+            d1, _ = self.derivs(sk - (s - near) / steps, x, J, pv)
+            pred = x + d1 * (s - near) / steps
             x, J = self.newton(sk, pred, pv)
             if np.max(np.abs(x - pred)) > IK_JUMP:
                 raise ValueError("numeric inverse kinematics lost its branch")
@@ -120,17 +128,15 @@ class IkArm:
         if len(self._cache) > 4096:
             self._cache.clear()
         self._cache[key] = out
+        self._cache.setdefault(tuple(pv), {})[s] = (x, J)
         return out
 
     def _span(self, pv):
-        from . import numeric
-        subs = dict(zip(self.params, pv))
-        a, b = (numeric.real(e, subs, 15) for e in self.scene.s_range)
-        return b - a
+        a, b = self._range(*pv)
+        return float(b) - float(a)
 
     def start(self, pv):
-        from . import numeric
-        return numeric.real(self.scene.s_range[0], dict(zip(self.params, pv)), 15)
+        return float(self._range(*pv)[0])
 
 
 def _rcond(J):

@@ -13,8 +13,6 @@ from cload import GENERATED, ROOT
 
 SCENES = ["paper_pr", "paper_rr", "squeeze"]
 
-# each scene's numeric build is a SymPy derivation (10-30 s on a shared machine)
-pytestmark = pytest.mark.slow
 
 
 def numeric_variant(name, tmp):
@@ -28,7 +26,8 @@ def numeric_variant(name, tmp):
     return api.load(out)
 
 
-@pytest.fixture(scope="module", params=SCENES)
+# each scene's numeric build is a SymPy derivation (10-30 s on a shared machine): slow
+@pytest.fixture(scope="module", params=[pytest.param(n, marks=pytest.mark.slow) for n in SCENES])
 def pair(request, tmp_path_factory):
     name = request.param
     num = numeric_variant(name, tmp_path_factory.mktemp(name))
@@ -137,3 +136,42 @@ def test_out_of_reach_is_domain_not_ok(pair):
         ba = num.bounds(s, np.zeros_like(s), "paper", params=pa, check=False)
         bb = closed.bounds(s, np.zeros_like(s), "paper", params=pb, check=False)
         assert not np.any((ba.status <= 1) & (bb.status > 1))
+
+
+def _rot(a):
+    return np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+
+
+@pytest.mark.skipif(not (GENERATED / "block_3r" / "block_3r.c").exists(), reason="generated/block_3r")
+@pytest.mark.parametrize("case", [None, "fig3", "fig4"])
+def test_block_3r_fingertip_on_contact_point(case):
+    """scenes/block_3r.toml (numeric IK, q3 given): forward kinematics written here, from the
+    scene file's numbers, puts the fingertip on the object's point C to 1e-10, q3 is the given
+    expression, and q', q'' match central differences of q."""
+    import tomllib
+    spec = tomllib.loads((ROOT / "scenes" / "block_3r.toml").read_text())
+    v = {k: p["value"] for k, p in spec["parameters"].items()}
+    sc = api.load(GENERATED / "block_3r")
+    p = None
+    if case is not None:
+        v["h"] = {"fig3": 0.3 * v["l"], "fig4": v["l"]}[case]
+        p = sc.params(h=v["h"])
+    lo, hi = np.arcsin(v["d"] / (2 * v["l"])), np.pi / 2
+    s = np.linspace(lo, hi, 101)
+    q, dq, ddq = sc.path(s, params=p)
+    for qi, si in zip(q, s):
+        x, y, th, q1, q2, q3 = qi
+        assert th == si
+        tip = (np.array([v["bx"], v["by"]]) + _rot(q1) @ [v["l1"], 0] + _rot(q1 + q2) @ [v["l2"], 0]
+               + _rot(q1 + q2 + q3) @ [v["l3"], 0])
+        c = np.array([x, y]) + _rot(th) @ [v["h"] - v["l"], v["w"]]
+        assert np.max(np.abs(tip - c)) < 1e-10
+        assert abs(q3 - (-0.3 - 0.4 * (si - 0.4))) < 1e-14
+        assert abs(y - (np.sin(th) * v["l"] + np.cos(th) * v["w"])) < 1e-12  # corner B on the floor
+    h = 1e-5
+    t = np.linspace(lo + 1e-3, hi - 1e-3, 30)
+    qp, dqp, _ = sc.path(t + h, params=p)
+    qm, dqm, _ = sc.path(t - h, params=p)
+    _, dq0, ddq0 = sc.path(t, params=p)
+    assert np.max(np.abs((qp - qm) / (2 * h) - dq0)) < 1e-7
+    assert np.max(np.abs((dqp - dqm) / (2 * h) - ddq0)) < 1e-6
