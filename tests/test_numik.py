@@ -175,3 +175,36 @@ def test_block_3r_fingertip_on_contact_point(case):
     _, dq0, ddq0 = sc.path(t, params=p)
     assert np.max(np.abs((qp - qm) / (2 * h) - dq0)) < 1e-7
     assert np.max(np.abs((dqp - dqm) / (2 * h) - ddq0)) < 1e-6
+
+
+@pytest.mark.slow
+def test_redundant_arm_centring(tmp_path):
+    """block_3r's arm without a given joint, path.ik_centre instead: the fingertip on C to 1e-10
+    (numpy forward kinematics) and q - centre orthogonal to the null space of the fingertip's
+    Jacobian (the stationarity of |q - centre|^2 on the constraint), the null space by SVD here."""
+    import tomllib
+    text = (ROOT / "scenes" / "block_3r.toml").read_text().replace('name = "block_3r"', 'name = "block_3c"')
+    text = re.sub(r"^given = .*$", "ik_centre = { arm = { q1 = 0.5, q2 = -1.2, q3 = -0.5 } }", text, flags=re.M)
+    f = tmp_path / "block_3c.toml"
+    f.write_text(text)
+    sc = api.load(api.generate(f, tmp_path / "gen"))
+    v = {k: p["value"] for k, p in tomllib.loads(text)["parameters"].items()}
+    centre = np.array([0.5, -1.2, -0.5])
+    s = np.linspace(*sc.range(), 61)
+    q, dq, ddq = sc.path(s)
+    worst = 0.0
+    for qi in q:
+        x, y, th, q1, q2, q3 = qi
+        j2 = np.array([v["bx"], v["by"]]) + _rot(q1) @ [v["l1"], 0]
+        j3 = j2 + _rot(q1 + q2) @ [v["l2"], 0]
+        tip = j3 + _rot(q1 + q2 + q3) @ [v["l3"], 0]
+        c = np.array([x, y]) + _rot(th) @ [v["h"] - v["l"], v["w"]]
+        assert np.max(np.abs(tip - c)) < 1e-10
+        J = np.array([[-(tip - o)[1], (tip - o)[0]] for o in (np.array([v["bx"], v["by"]]), j2, j3)]).T
+        null = np.linalg.svd(J)[2][-1]
+        worst = max(worst, abs(null @ (qi[3:] - centre)) / (1 + np.linalg.norm(qi[3:] - centre)))
+    assert worst < 1e-10
+    h = 1e-5
+    t = s[1:-1]
+    qp, qm = sc.path(t + h)[0], sc.path(t - h)[0]
+    assert np.max(np.abs((qp - qm) / (2 * h) - sc.path(t)[1])) < 1e-7
