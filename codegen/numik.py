@@ -177,27 +177,20 @@ def is_ik(e):
                for f in sp.sympify(e).atoms(sp.Function))
 
 
-def solve_arm(scene, kin, arm, unknown, known, how, subs0, s0, closed=None):
+def solve_arm(scene, kin, arm, unknown, known, how, subs0, s0):
     """Numeric inverse kinematics for `unknown` (arm's joints): known gets their functions of s.
-    `closed`: a closed-form solution to seed from (a forced numeric build), else the seed nearest
-    path.branch of the solutions found from a grid of starts. Returns the IkArm."""
+    The seed: the solution nearest path.branch of those found from a grid of starts. Returns the IkArm."""
     f = scene.file
     mine = [(c, ck) for c, ck in zip(scene.contacts, kin.contacts) if arm.name in (c.point_body, c.edge_body)]
-    sliding = [c.name for c, _ in mine if c.mode != "fixed"]
+    sliding = [c.name for c, _ in mine if c.mode != "fixed" or c.edge_body == arm.name]
     if sliding:
         raise SceneError(f, f"contact {sliding[0]}", f"numeric inverse kinematics of arm {arm.name} handles "
-                         "fixed contacts only; this one slides: give the joints in path.given")
+                         "fixed contacts of its points only: give the joints in path.given")
     eqs = [e.subs(known) for _, ck in mine for e in ck.position]
     eqs = [sp.expand(e) for e in eqs if e.free_symbols & set(unknown)]
     ik = IkArm(scene, arm, unknown, eqs, getattr(scene, "ik_centre", {}).get(arm.name))
     pv = [subs0[p] for p in ik.params]
-    if closed is not None:
-        at = dict(subs0)
-        at[S] = s0
-        from . import numeric
-        start = [numeric.real(closed[u].subs(known), at, 15) for u in unknown]
-    else:
-        start = _seed(ik, scene.branches.get(arm.name, {}), pv, s0)
+    start = _seed(ik, scene.branches.get(arm.name, {}), pv, s0)
     ik.seed = list(ik.newton(s0, start, pv)[0])
     _check_range(scene, ik)
     for i, u in enumerate(unknown):
@@ -211,7 +204,6 @@ def _seed(ik, hint, pv, s0):
     when several are found and there is no hint (as for closed forms' branches)."""
     import itertools
     f, who = ik.scene.file, ik.arm.name
-    n = len(ik.unknown)
     grid = [-math.pi + 2 * math.pi * (k + 0.5) / SEED_GRID for k in range(SEED_GRID)]
     found = []
     for start in itertools.product(*[[hint[str(u)]] if str(u) in hint else grid for u in ik.unknown]):
@@ -232,7 +224,6 @@ def _seed(ik, hint, pv, s0):
         listing = "; ".join(", ".join(f"{u} = {v:.4g}" for u, v in zip(ik.unknown, x)) for x in found[:4])
         raise SceneError(f, f"path.branch.{who}", f"{len(found)} branches ({listing}) at s = {s0:g}: choose one "
                          f"with path.branch.{who} = {{ joint = value near the start }}")
-    del n
     return min(found, key=lambda x: sum((x[i] - hint[str(u)]) ** 2 for i, u in enumerate(ik.unknown)
                                          if str(u) in hint))
 

@@ -69,8 +69,8 @@ def _ik_two_joints(scene, arm, point, target, qsyms, bud, seconds=SOLVE_SECONDS)
     o, phi = arm_frames(arm, qsyms)
     p = o + rot(phi) * tip
     TX, TY = sp.symbols("target_x target_y", real=True)
-    with bud.running(f"solving arm {arm.name}'s inverse kinematics", seconds=seconds):
-        res = sp.solve(list(p - sp.Matrix([TX, TY])), [qsyms[j1.name], qsyms[j2.name]], dict=True)
+    res = _timed(bud, f"solving arm {arm.name}'s inverse kinematics", seconds,
+                 lambda: sp.solve(list(p - sp.Matrix([TX, TY])), [qsyms[j1.name], qsyms[j2.name]], dict=True))
     return [{k: v.subs({TX: target[0], TY: target[1]}) for k, v in r.items()} for r in res]
 
 
@@ -174,6 +174,9 @@ def _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud, iks=None):
         return
     mine = [(c, ck) for c, ck in zip(scene.contacts, kin.contacts) if arm.name in (c.point_body, c.edge_body)]
     sols = None
+    if getattr(scene, "ik", "closed") == "numeric":  # path.ik: no SymPy solve for the arms
+        iks.append(numik.solve_arm(scene, kin, arm, unknown, known, how, subs0, s0))
+        return
     fixed = [(c, ck) for c, ck in mine if c.mode == "fixed"]
     if len(unknown) == 2 and len(arm.joints) == 2 and fixed:
         c, ck = fixed[0]
@@ -194,9 +197,6 @@ def _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud, iks=None):
             iks.append(numik.solve_arm(scene, kin, arm, unknown, known, how, subs0, s0))
             return
     sol = _pick(f, sols, unknown, scene.branches.get(arm.name, {}), subs0, s0, arm.name)
-    if getattr(scene, "ik", "closed") == "numeric":
-        iks.append(numik.solve_arm(scene, kin, arm, unknown, known, how, subs0, s0, sol))
-        return
     for u in unknown:
         known[u] = sol[u]
         how[str(u)] = f"inverse kinematics at contact {', '.join(c.name for c, _ in mine)}"
@@ -256,14 +256,29 @@ def _solve_eqs(f, eqs, unknown, what, bud, seconds=SOLVE_SECONDS):
 
 def _solve_once(f, eqs, unknown, what, bud, seconds=SOLVE_SECONDS):
     try:
-        with bud.running(f"solving {what}", seconds=seconds):
-            sols = sp.solve(eqs, unknown, dict=True)
+        sols = _timed(bud, f"solving {what}", seconds, lambda: sp.solve(eqs, unknown, dict=True))
     except StageTimeout:
         raise SceneError(f, "path.given", f"SymPy found no closed form for {what} within {seconds} s: "
                          f"give {', '.join(map(str, unknown))} as expressions in s") from None
     except (NotImplementedError, ValueError, TypeError):
         sols = []
     return [s for s in sols if all(u in s for u in unknown)]
+
+
+def _timed(bud, stage, seconds, solve):
+    """solve() under `seconds`; a shorter limit than SOLVE_SECONDS (an arm's, ARM_SOLVE_SECONDS, then
+    numeric inverse kinematics) counts this process's CPU time: a wall-clock timeout after less (a
+    loaded machine) runs it again under SOLVE_SECONDS, so the generated C does not depend on the load."""
+    import time
+    t0 = time.process_time()
+    try:
+        with bud.running(stage, seconds=seconds):
+            return solve()
+    except StageTimeout:
+        if seconds >= SOLVE_SECONDS or time.process_time() - t0 >= seconds:
+            raise
+    with bud.running(stage, seconds=SOLVE_SECONDS):
+        return solve()
 
 
 def _pick(f, sols, unknown, hint, subs0, s0, who):
