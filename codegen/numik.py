@@ -235,20 +235,21 @@ def _revolute(ik):
 
 
 def _check_range(scene, ik, n=41):
-    """The run-time algorithm succeeds over the range with the defaults and every case's parameters."""
+    """The run-time algorithm succeeds over the range (n points) with the defaults and every case's
+    parameters, and at every case's start and goal with its parameters."""
     from . import numeric
-    sets = [("default parameters", [p.default for p in scene.params])]
+    sets = [("default parameters", [p.default for p in scene.params])]  # (label, values[, case's ends])
     base = {scene.symbols[p.name]: p.default for p in scene.params}
     for c in scene.cases:
         sub = dict(base)
         for k, v in c.parameters.items():
             sub[scene.symbols[k]] = numeric.real(v, base, 15)
-        sets.append((f"parameters of case {c.name}", [sub[p] for p in ik.params]))
-    for label, pv in sets:
+        ends = [numeric.real(e, sub, 15) for e in (c.start[0], c.goal[0])]
+        sets.append((f"parameters of case {c.name}", [sub[p] for p in ik.params], ends))
+    for label, pv, *ends in sets:
         s0 = ik.start(pv)
         span = ik._span(pv)
-        for k in range(n):
-            s = s0 + span * k / (n - 1)
+        for s in [s0 + span * k / (n - 1) for k in range(n)] + (ends[0] if ends else []):
             try:
                 ik.solve_at(s, pv, s0)
             except (ValueError, np.linalg.LinAlgError, ZeroDivisionError, OverflowError) as exc:

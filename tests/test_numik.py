@@ -208,3 +208,19 @@ def test_redundant_arm_centring(tmp_path):
     t = s[1:-1]
     qp, qm = sc.path(t + h)[0], sc.path(t - h)[0]
     assert np.max(np.abs((qp - qm) / (2 * h) - sc.path(t)[1])) < 1e-7
+
+
+def test_unreachable_numeric_arm_is_refused_in_one_line(tmp_path):
+    """block_3r with a shorter upper arm: the continuation fails inside the range, and the scene
+    is refused naming path.branch.arm and the s where it fails (no traceback, no C)."""
+    from contactgen.errors import SceneError
+    text = (ROOT / "scenes" / "block_3r.toml").read_text()
+    text = re.sub(r'^l1 = \{ value = 1.2,', "l1 = { value = 0.7,", text, flags=re.M)
+    f = tmp_path / "short.toml"
+    f.write_text(text)
+    with pytest.raises(SceneError) as e:
+        api.generate(f, tmp_path / "gen")
+    msg = str(e.value)
+    assert "\n" not in msg and "path.branch.arm" in msg
+    assert "numeric inverse kinematics" in msg
+    assert not (tmp_path / "gen").exists() or not any((tmp_path / "gen").rglob("*.c"))
