@@ -12,8 +12,9 @@ solution near path.branch with the default parameters) in at most IK_STEPS steps
 the previous solution moved by x' ds. q' and q'' by the implicit function theorem:
 J x' = -F_s, J x'' = -(d/ds (J x' + F_s) at fixed x'), from SymPy's derivatives, solved in C.
 Statuses: SINGULAR where J's condition estimate (min |pivot| / max |pivot| of its elimination
-with partial pivoting) is below IK_RCOND; DOMAIN where it does not converge or the solution is
-farther than IK_JUMP (in each coordinate) from its seed (a lost branch).
+with partial pivoting) is below IK_RCOND; DOMAIN where it does not converge, the solution is
+farther than IK_JUMP (in each coordinate) from its seed, or det J has another sign than at the
+generation's seed (a lost branch: an RR arm's elbow flipped).
 """
 
 import math
@@ -62,7 +63,8 @@ class IkArm:
         self._fs = sp.lambdify(args, list(self.Fs), "math", docstring_limit=0)
         self._r2 = sp.lambdify(args + self.dx, list(self.R2), "math", docstring_limit=0)
         self._range = sp.lambdify(self.params, list(scene.s_range), "math", docstring_limit=0)
-        self.seed = None  # at the start of the range with the defaults (choose_seed)
+        self.seed = None  # at the start of the range with the defaults (solve_arm)
+        self.sign = 0.0  # the sign of det J there: the branch
         self._cache = {}
         self.funcs = [_ik_function(self, i, k) for k in range(3) for i in range(n)]
 
@@ -108,6 +110,8 @@ class IkArm:
         done = self._cache.setdefault(tuple(pv), {})
         if not done:
             x, J = self.newton(s0, self.seed, pv)
+            if np.sign(np.linalg.det(J)) != self.sign:
+                raise ValueError("numeric inverse kinematics lost its branch")
             done[s0] = (x, J)
         near = min(done, key=lambda t: abs(t - s))
         x, J = done[near]
@@ -118,7 +122,7 @@ class IkArm:
             d1, _ = self.derivs(sk - (s - near) / steps, x, J, pv)
             pred = x + d1 * (s - near) / steps
             x, J = self.newton(sk, pred, pv)
-            if np.max(np.abs(x - pred)) > IK_JUMP:
+            if np.max(np.abs(x - pred)) > IK_JUMP or np.sign(np.linalg.det(J)) != self.sign:
                 raise ValueError("numeric inverse kinematics lost its branch")
         rc = _rcond(J)
         if not rc >= IK_RCOND:
@@ -191,7 +195,8 @@ def solve_arm(scene, kin, arm, unknown, known, how, subs0, s0):
     ik = IkArm(scene, arm, unknown, eqs, getattr(scene, "ik_centre", {}).get(arm.name))
     pv = [subs0[p] for p in ik.params]
     start = _seed(ik, scene.branches.get(arm.name, {}), pv, s0)
-    ik.seed = list(ik.newton(s0, start, pv)[0])
+    x, J = ik.newton(s0, start, pv)
+    ik.seed, ik.sign = list(x), float(np.sign(np.linalg.det(J)))
     _check_range(scene, ik)
     for i, u in enumerate(unknown):
         known[u] = ik.expr(i)

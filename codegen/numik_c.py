@@ -11,7 +11,8 @@ SOLVER = r"""
  * contacts; a redundant arm also n(x, s) . (x - centre) = 0) by damped Newton; x' and x'' by the
  * implicit function theorem, J x' = -F_s, J x'' = -R2. Statuses: SINGULAR where J's condition
  * estimate (min |pivot| / max |pivot|) is below {P}_IK_RCOND, DOMAIN where the solve does not
- * converge in {P}_IK_MAXIT iterations or lands farther than {P}_IK_JUMP from its seed (a lost branch). */
+ * converge in {P}_IK_MAXIT iterations, lands farther than {P}_IK_JUMP from its seed or where det J has
+ * another sign than at the generation's seed (a lost branch). */
 #define {P}_IK_N {N}
 #define {P}_IK_MAXIT {MAXIT}
 #define {P}_IK_STEPS {STEPS}
@@ -23,6 +24,7 @@ typedef struct {{
     void (*fs)(const {pfx}_params *p, cc_real s, const cc_real *x, cc_real *b);
     void (*r2)(const {pfx}_params *p, cc_real s, const cc_real *x, const cc_real *dx, cc_real *b);
     const cc_real *seed; /* the solution at the start of the range with the default parameters */
+    cc_real sign;        /* the sign of det J there: the branch (a solution with the other sign is another) */
 }} {pfx}_ik_arm;
 
 static cc_real {pfx}_ik_max(const cc_real *v, int n)
@@ -77,6 +79,43 @@ static cc_real {pfx}_ik_lin(int n, cc_real (*A)[{P}_IK_N], cc_real *b, cc_real *
         y[k] = t / A[k][k];
     }}
     return lo / hi;
+}}
+
+/* The sign of det J (elimination with partial pivoting on a copy; 0: singular) */
+static cc_real {pfx}_ik_sign(int n, cc_real (*J)[{P}_IK_N])
+{{
+    cc_real A[{P}_IK_N][{P}_IK_N], sign = CC_R(1.0);
+    int i, j, k;
+    for (i = 0; i < n; ++i) {{
+        for (j = 0; j < n; ++j) {{
+            A[i][j] = J[i][j];
+        }}
+    }}
+    for (k = 0; k < n; ++k) {{
+        int r = k;
+        for (i = k + 1; i < n; ++i) {{
+            r = fabs(A[i][k]) > fabs(A[r][k]) ? i : r;
+        }}
+        if (r != k) {{
+            sign = -sign;
+            for (j = 0; j < n; ++j) {{
+                const cc_real t = A[k][j];
+                A[k][j] = A[r][j];
+                A[r][j] = t;
+            }}
+        }}
+        if (!(fabs(A[k][k]) > CC_R(0.0))) {{
+            return CC_R(0.0);
+        }}
+        sign = A[k][k] < CC_R(0.0) ? -sign : sign;
+        for (i = k + 1; i < n; ++i) {{
+            const cc_real f = A[i][k] / A[k][k];
+            for (j = k; j < n; ++j) {{
+                A[i][j] -= f * A[k][j];
+            }}
+        }}
+    }}
+    return sign;
 }}
 
 /* x solving F(x, s) = 0 from x0: (J^T J + lam diag(J^T J)) dx = -J^T F, lam / 10 on a step that lowers
@@ -179,7 +218,9 @@ static int {pfx}_ik_solve(const {pfx}_ik_arm *a, const {pfx}_params *p, cc_real 
             pred[i] = x[i] + d1[i] * h;
         }}
         st = {pfx}_ik_newton(a, p, s0 + (s - s0) * (cc_real)k / (cc_real)steps, pred, x, J);
+        st = st == CC_CONE_OK && {pfx}_ik_sign(n, J) != a->sign ? CC_SCENE_DOMAIN : st;
     }}
+    st = st == CC_CONE_OK && {pfx}_ik_sign(n, J) != a->sign ? CC_SCENE_DOMAIN : st; /* another branch */
     for (i = 0; st == CC_CONE_OK && (seed || steps > 0) && i < n; ++i) {{
         st = fabs(x[i] - pred[i]) <= {P}_IK_JUMP ? CC_CONE_OK : CC_SCENE_DOMAIN;
     }}
@@ -236,7 +277,7 @@ def c_model(d, printer, pfx, ctype, joint_index):
         out += [""] + _kernel(printer, ctype, f"static void {a}_r2{sig}, const {ctype} *dx, {ctype} *b)",
                               [(f"b[{i}]", -ik.R2[i]) for i in range(n)], {**xs, **dxs}, ["p", "s", "x", "dx"])
         out += ["", f"static const {ctype} {a}_seed[{n}] = {{ {', '.join(lit(v) for v in ik.seed)} }};",
-                f"static const {pfx}_ik_arm {a}_arm = {{ {n}, {a}_fj, {a}_fs, {a}_r2, {a}_seed }};"]
+                f"static const {pfx}_ik_arm {a}_arm = {{ {n}, {a}_fj, {a}_fs, {a}_r2, {a}_seed, {lit(ik.sign)} }};"]
     return out, _path_lines(iks, pfx, ctype, joint_index)
 
 

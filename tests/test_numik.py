@@ -119,6 +119,24 @@ def test_seeded_ik_path(pair):
     assert _ik_path(num, name, closed.range()[1] + 1.0, prev)[0] == num.sizes["DOMAIN"]
 
 
+def test_other_branch_seed_is_domain(pair):
+    """paper_rr seeded exactly on the elbow-down solution (the elbow reflected across the line from
+    the shoulder to the fingertip, checked here by forward kinematics): a valid solution, but not
+    the scene's branch (det J's sign): DOMAIN, never OK."""
+    name, num, closed = pair
+    if name != "paper_rr":
+        pytest.skip("paper_rr's RR arm")
+    v = num.param_dict()
+    for si in _grid(closed, 9)[1:-1]:
+        q = closed.path(np.array([si]))[0][0]
+        q1, q2 = q[3:]
+        r1 = q1 + 2 * np.arctan2(v["l2"] * np.sin(q2), v["l1"] + v["l2"] * np.cos(q2))
+        tip = lambda a, b: _rot(a) @ [v["l1"], 0] + _rot(a + b) @ [v["l2"], 0]
+        assert np.max(np.abs(tip(r1, -q2) - tip(q1, q2))) < 1e-12
+        assert _ik_path(num, name, si, [r1, -q2])[0] == num.sizes["DOMAIN"]
+        assert _ik_path(num, name, si, [q1 + 0.01, q2 - 0.01])[0] == 0
+
+
 def test_out_of_reach_is_domain_not_ok(pair):
     """paper_rr with shorter links: where the closed form is out of its reach the numeric build is
     not OK either (DOMAIN or SINGULAR), in the path and the bounds."""

@@ -83,7 +83,8 @@ static cc_real block_3r_k_prep(const void *vp, cc_real *c)
  * contacts; a redundant arm also n(x, s) . (x - centre) = 0) by damped Newton; x' and x'' by the
  * implicit function theorem, J x' = -F_s, J x'' = -R2. Statuses: SINGULAR where J's condition
  * estimate (min |pivot| / max |pivot|) is below BLOCK_3R_IK_RCOND, DOMAIN where the solve does not
- * converge in BLOCK_3R_IK_MAXIT iterations or lands farther than BLOCK_3R_IK_JUMP from its seed (a lost branch). */
+ * converge in BLOCK_3R_IK_MAXIT iterations, lands farther than BLOCK_3R_IK_JUMP from its seed or where det J has
+ * another sign than at the generation's seed (a lost branch). */
 #define BLOCK_3R_IK_N 2
 #define BLOCK_3R_IK_MAXIT 40
 #define BLOCK_3R_IK_STEPS 16
@@ -95,6 +96,7 @@ typedef struct {
     void (*fs)(const block_3r_params *p, cc_real s, const cc_real *x, cc_real *b);
     void (*r2)(const block_3r_params *p, cc_real s, const cc_real *x, const cc_real *dx, cc_real *b);
     const cc_real *seed; /* the solution at the start of the range with the default parameters */
+    cc_real sign;        /* the sign of det J there: the branch (a solution with the other sign is another) */
 } block_3r_ik_arm;
 
 static cc_real block_3r_ik_max(const cc_real *v, int n)
@@ -149,6 +151,43 @@ static cc_real block_3r_ik_lin(int n, cc_real (*A)[BLOCK_3R_IK_N], cc_real *b, c
         y[k] = t / A[k][k];
     }
     return lo / hi;
+}
+
+/* The sign of det J (elimination with partial pivoting on a copy; 0: singular) */
+static cc_real block_3r_ik_sign(int n, cc_real (*J)[BLOCK_3R_IK_N])
+{
+    cc_real A[BLOCK_3R_IK_N][BLOCK_3R_IK_N], sign = CC_R(1.0);
+    int i, j, k;
+    for (i = 0; i < n; ++i) {
+        for (j = 0; j < n; ++j) {
+            A[i][j] = J[i][j];
+        }
+    }
+    for (k = 0; k < n; ++k) {
+        int r = k;
+        for (i = k + 1; i < n; ++i) {
+            r = fabs(A[i][k]) > fabs(A[r][k]) ? i : r;
+        }
+        if (r != k) {
+            sign = -sign;
+            for (j = 0; j < n; ++j) {
+                const cc_real t = A[k][j];
+                A[k][j] = A[r][j];
+                A[r][j] = t;
+            }
+        }
+        if (!(fabs(A[k][k]) > CC_R(0.0))) {
+            return CC_R(0.0);
+        }
+        sign = A[k][k] < CC_R(0.0) ? -sign : sign;
+        for (i = k + 1; i < n; ++i) {
+            const cc_real f = A[i][k] / A[k][k];
+            for (j = k; j < n; ++j) {
+                A[i][j] -= f * A[k][j];
+            }
+        }
+    }
+    return sign;
 }
 
 /* x solving F(x, s) = 0 from x0: (J^T J + lam diag(J^T J)) dx = -J^T F, lam / 10 on a step that lowers
@@ -251,7 +290,9 @@ static int block_3r_ik_solve(const block_3r_ik_arm *a, const block_3r_params *p,
             pred[i] = x[i] + d1[i] * h;
         }
         st = block_3r_ik_newton(a, p, s0 + (s - s0) * (cc_real)k / (cc_real)steps, pred, x, J);
+        st = st == CC_CONE_OK && block_3r_ik_sign(n, J) != a->sign ? CC_SCENE_DOMAIN : st;
     }
+    st = st == CC_CONE_OK && block_3r_ik_sign(n, J) != a->sign ? CC_SCENE_DOMAIN : st; /* another branch */
     for (i = 0; st == CC_CONE_OK && (seed || steps > 0) && i < n; ++i) {
         st = fabs(x[i] - pred[i]) <= BLOCK_3R_IK_JUMP ? CC_CONE_OK : CC_SCENE_DOMAIN;
     }
@@ -321,7 +362,7 @@ static void block_3r_ik_arm_r2(const block_3r_params *p, cc_real s, const cc_rea
 }
 
 static const cc_real block_3r_ik_arm_seed[2] = { CC_R(0.8074325901833035), CC_R(-2.490608142428289) };
-static const block_3r_ik_arm block_3r_ik_arm_arm = { 2, block_3r_ik_arm_fj, block_3r_ik_arm_fs, block_3r_ik_arm_r2, block_3r_ik_arm_seed };
+static const block_3r_ik_arm block_3r_ik_arm_arm = { 2, block_3r_ik_arm_fj, block_3r_ik_arm_fs, block_3r_ik_arm_r2, block_3r_ik_arm_seed, CC_R(-1.0) };
 
 /* q(s), q'(s), q''(s), where the contacts are on their edges, and the arms' joints by numeric inverse
  * kinematics from seed (NQ_R joints; NULL: the continuation from the start of the range): OK, SINGULAR
