@@ -139,6 +139,8 @@ def cmd_generate(args):
     for sf in args.scenes:  # refuse two scenes that write the same directory before deriving either
         t0 = _STARTED if _STARTED is not None and not loaded else time.monotonic()
         sc = loaded[sf] = scene.load(sf, budgets.Budget(args.budget, sf, spent=time.monotonic() - t0))
+        if getattr(args, "ik", None) == "numeric":  # --ik numeric: as the scene's path.ik = "numeric"
+            sc.ik = "numeric"
         spent[sf] = time.monotonic() - t0  # reading counts against the scene's budget
         for suffix in ((["", "_f32"] if args.both or args.single else [""])):
             d = sc.name + suffix + ("_baked" if args.bake else "")
@@ -244,6 +246,8 @@ def parser():
     g.add_argument("--single", action="store_true", help="single-precision (float) C, prefix NAME_f32")
     g.add_argument("--both", action="store_true", help="double and float C from one derivation (NAME/, NAME_f32/)")
     g.add_argument("--bake", action="store_true", help="bake the default parameters in as constants")
+    g.add_argument("--ik", choices=["numeric"], help="every arm by numeric inverse kinematics (as path.ik = "
+                   "\"numeric\" in each scene: docs/scene-format.md)")
     g.add_argument("--check", action="store_true", help="write nothing: fail if the files on disk differ")
     g.add_argument("--force", action="store_true", help="replace an output directory even if contactgen did not "
                    "write it or its files were changed (its contents are removed)")
