@@ -22,7 +22,7 @@ def numeric_variant(name, tmp):
     text = re.sub(r"^\[path\]$", '[path]\nik = "numeric"', text, count=1, flags=re.M)
     f = tmp / f"{name}_num.toml"
     f.write_text(text)
-    out = api.generate(f, tmp / "gen")
+    out = api.generate(f, tmp / "gen", budget=240)  # a shared machine: wall-clock budget
     return api.load(out)
 
 
@@ -205,7 +205,7 @@ def test_redundant_arm_centring(tmp_path):
     text = re.sub(r"^given = .*$", "ik_centre = { arm = { q1 = 0.5, q2 = -1.2, q3 = -0.5 } }", text, flags=re.M)
     f = tmp_path / "block_3c.toml"
     f.write_text(text)
-    sc = api.load(api.generate(f, tmp_path / "gen"))
+    sc = api.load(api.generate(f, tmp_path / "gen", budget=240))
     v = {k: p["value"] for k, p in tomllib.loads(text)["parameters"].items()}
     centre = np.array([0.5, -1.2, -0.5])
     s = np.linspace(*sc.range(), 61)
@@ -237,7 +237,7 @@ def test_unreachable_numeric_arm_is_refused_in_one_line(tmp_path):
     f = tmp_path / "short.toml"
     f.write_text(text)
     with pytest.raises(SceneError) as e:
-        api.generate(f, tmp_path / "gen")
+        api.generate(f, tmp_path / "gen", budget=240)
     msg = str(e.value)
     assert "\n" not in msg and "path.branch.arm" in msg
     assert "numeric inverse kinematics" in msg
