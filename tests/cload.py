@@ -50,11 +50,6 @@ def sources(scene):
     return d / f"{scene}.c", d / f"{scene}.h"
 
 
-def runtime_sources():
-    """The scene-independent C every scene links (sorted runtime/cc_*.c)."""
-    return sorted(RUNTIME.glob("cc_*.c"))
-
-
 def available(scene):
     c, h = sources(scene)
     return c.is_file() and h.is_file()
