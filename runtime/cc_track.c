@@ -265,7 +265,8 @@ static int table_clip(const cc_track_state *ts, const cc_track_table *tb, int j,
  * gives it, sdd_p rate^2 + sd_p rdot = u, where that slows the clock (rdot
  * decreases): speeding it up to meet a lower bound (a braking arc at its
  * limit) would take the state above the plan's braking curve, outside the
- * controllable set, so that is only reported (CC_TRACK_BOUNDS) */
+ * controllable set, so that is only reported (CC_TRACK_BOUNDS); so is a
+ * slowing that moves sdd_p rate^2 away from u (the stall, below) */
 static int bounds_check(const cc_track_state *ts, const cc_knot *k, cc_real rate, cc_real *rdot,
                         cc_track_out *o, int j, int meas)
 {
@@ -290,7 +291,13 @@ static int bounds_check(const cc_track_state *ts, const cc_knot *k, cc_real rate
     if (ex > CC_R(0.0) && ts->cfg.clip && k != NULL && CC_FABS(k->sd) >= ts->cfg.speed_floor &&
         k->sd != CC_R(0.0)) {
         cc_real w = (u - k->sdd * rate * rate) / k->sd;
-        if (w < *rdot) {   /* only a slower clock: a faster one can leave the controllable set */
+        /* only a slower clock (a faster one can leave the controllable set), and only
+         * where slowing moves the time-scaled plan's own s'', sdd_p rate^2, towards u:
+         * (u - sdd) sdd_p <= 0.  Where it moves it away (a braking arc whose least
+         * braking is the bound: gravity), each slower tick needs a slower next one and
+         * the rate runs to 0 short of the goal (the clip stall: fig4 with margins,
+         * tau 1.928 of 1.98 s); that case is reported (CC_TRACK_BOUNDS) */
+        if (w < *rdot && (u - o->sdd) * k->sdd <= CC_R(0.0)) {
             *rdot = w;
             o->sdd = u;
             o->bounds_excess = CC_R(0.0);

@@ -170,14 +170,15 @@ def excess_above(T, rows):
 def test_disturbed_state_is_clipped_back(sc64, plans, case):
     """A world 5 % faster: the rate law speeds the clock up (rate about 1.05). The plain clip
     only slows the clock where s'' leaves the admissible set, so the commanded state rides above
-    the braking curve (measured 24 % and 50 % above K); the table's projection brakes early
-    (measured 0.07 % and 0 %)."""
+    the braking curve (measured 24 % and 8 % above K; fig4 50 % before the clip stopped slowing
+    the clock where that brakes less than the bound, tests/test_clip_stall.py); the table's
+    projection brakes early (measured 0.07 % and 0 %)."""
     K = plans[case]
     T = tr.CTable(sc64, K, sc64.case(case).params, 201)
     assert T.status == tr.OK
     plain, _ = world_run(sc64, K, case, None)
     table, _ = world_run(sc64, K, case, T)
-    assert excess_above(T, plain) > 0.10
+    assert excess_above(T, plain) > 0.05
     assert excess_above(T, table) < 0.02
     seen = 0
     for o in table:

@@ -188,7 +188,7 @@ class RefTrack:
         ex, u = min(dist, key=lambda d: d[0])  # the first of equal distances, as the C
         if ex > 0 and self.clip and k is not None and abs(k[1]) >= self.c["speed_floor"] and k[1] != 0:
             w = (u - k[2] * rate * rate) / k[1]
-            if w < rdot:  # only a slower clock
+            if w < rdot and (u - sdd) * k[2] <= 0:  # only a slower clock, moving sdd_p rate^2 towards u
                 o["sdd"] = u
                 return self.R(0.0), FLAGS["CLIPPED"], w
         return ex, (FLAGS["BOUNDS"] if ex > self.c["bounds_tol"] else 0), None

@@ -54,9 +54,10 @@ def make_c_law(ctl, plan, ref, plain_q, dt_ctrl, feedforward):
     c = ctl.c
     if not isinstance(c, CTrack):
         raise ValueError("controller kind 'c' needs Controller.c = CTrack(scene, params, ...)")
-    # the clip of s'' into the admissible set off by default: with a plan that rides its bounds it
-    # clips almost every tick and, braking to the goal, can drive the rate to 0 short of the goal,
-    # where s'' > 0 is not admissible at rest (fig4 with margins: the clock stopped at 1.928 of 1.98 s)
+    # the clip of s'' into the admissible set off by default: on a plan that rides its upper bound
+    # it holds the clock back (up to 5 %) where the object runs ahead, and fig4 with margins then
+    # fails setting 1 (8.0 mm of slip at C after the plan's end; clip off passes settings 1, 2, 5).
+    # Its stall braking to the goal is fixed (docs/tracking.md, "Checks")
     fields = dict(time_constant=ctl.time_constant, rate_min=ctl.rate_min, rate_max=ctl.rate_max,
                   speed_floor=ctl.speed_floor, clip=False)
     fields.update(c.config or {})
