@@ -30,7 +30,7 @@ class PlanArrays:
 
 def plan_case(scene_file, case, mode="consistent", f_min=0.0, delta=0.0, sdd_margin=0.0, plan_params=None,
               dt=1e-3, period=1e-3, generated=None, f_max=0.0, brake_ramp=0.0, brake_sdd=math.inf,
-              push_f0=0.0, push_ramp=0.05):
+              push_f0=0.0, push_ramp=0.05, robust=None, goal=None, speed=1.0):
     """Plan a case of the scene file (its name or index) through the Python API
     (codegen.api.build: generated and compiled once, cached; or api.load of the
     already generated directory `generated`) with the margins: f_min (N) on the
@@ -52,7 +52,12 @@ def plan_case(scene_file, case, mode="consistent", f_min=0.0, delta=0.0, sdd_mar
     cap ramped from push_f0 at the rest to f_max over push_ramp (rad) (ramped_push); both:
     the brake, then the ramped cap.  info then also has retime (the re-timing's t0, t1 and
     numbers), plan_duration, knots and the samples' bounds_violation (whole plan) and
-    bounds_violation_retimed (on [t0, t1])."""
+    bounds_violation_retimed (on [t0, t1]).
+
+    robust: an uncertainty box (Scene.robust's, docs/robust.md): the plan keeps the robust bounds
+    of the box around the planner's parameters (margins included); goal: the goal's s instead of
+    the case's (at rest); speed > 0: the resampled plan played that many times faster (t / speed,
+    s_dot x speed, s'' x speed^2; a negative control: it leaves the bounds)."""
     from .. import api
     scene_file = Path(scene_file)
     sc = scene_mod.load(scene_file)
@@ -70,14 +75,30 @@ def plan_case(scene_file, case, mode="consistent", f_min=0.0, delta=0.0, sdd_mar
         if k not in lib.param_names:
             raise ValueError(f"{scene_file.name}: no parameter {k!r}")
         setattr(p, k, float(v))
-    pl = lib.plan(c.start, c.goal, dt=dt, mode=mode, params=p, sdd_margin=float(sdd_margin))
+    goal = c.goal if goal is None else float(goal)
+    rb = None if robust is None else lib.robust(robust, params=p, mode=mode, scene_file=scene_file)
+    pl = lib.plan(c.start, goal, dt=dt, mode=mode, params=p, sdd_margin=float(sdd_margin), robust=rb)
     info = dict(status=pl.status, duration=pl.duration, case=names[index], mode=mode,
                 switches=[(w.name, w.t, w.s, w.s_dot) for w in pl.switches],
                 params=lib.param_dict(p), scene_params=physical)
     if brake_ramp or push_f0:  # re-timed around the rest (docs/simulation.md, "The push's start")
-        return _retimed(lib, p, mode, pl, c.goal, info, dt, period, brake_ramp, brake_sdd, push_f0, push_ramp)
+        return _retimed(lib, p, mode, pl, goal, info, dt, period, brake_ramp, brake_sdd, push_f0, push_ramp)
     r = pl.resample(period)
-    return PlanArrays(r.t, r.s, r.s_dot, r.s_ddot, r.q_r, r.q_r_dot, r.q_r_ddot), info
+    return faster(PlanArrays(r.t, r.s, r.s_dot, r.s_ddot, r.q_r, r.q_r_dot, r.q_r_ddot), info, speed)
+
+
+def faster(plan, info, speed):
+    """plan played speed times faster (the same path; speed 1: plan itself); info's duration too"""
+    speed = float(speed)
+    if not (math.isfinite(speed) and speed > 0):
+        raise ValueError(f"speed {speed!r}: a finite number > 0 is needed")
+    if speed == 1.0:
+        return plan, info
+    k, k2 = speed, speed * speed
+    info["duration"] = info["duration"] / k
+    info["speed"] = speed
+    return PlanArrays(plan.t / k, plan.s, plan.sd * k, plan.sdd * k2, plan.q_r, plan.q_r_dot * k,
+                      plan.q_r_ddot * k2), info
 
 
 def _case_index(scene_file, names, case):
