@@ -81,14 +81,30 @@ def worlds(n_interior=20, seed=22):
     return res
 
 
-def jobs(plans=None, settings=None, corners=None, interior=20, seed=22):
+def stretch_worlds():
+    """The stretch box (reported, not certified): friction x[0.7, 1.3] at every contact, mass
+    x[0.7, 1.3], latency 10 to 20 ms (10 ms and a uniform jitter of 10 ms; the controller is told
+    2 ms), noise 5 mrad on the angle and 0.5 mm on the joints: each axis alone at its ends, then the
+    four friction x mass corners with the latency and the noise."""
+    base = {"noise_s": NOISE, "latency": LATENCY, "period": PERIOD, "seed": 7000}
+    sense = {"latency": 0.010, "jitter": 0.010, "noise_s": 5e-3, "noise_q": 5e-4}
+    alone = [("friction0.7", {"friction": 0.7}), ("friction1.3", {"friction": 1.3}), ("mass0.7", {"mass": 0.7}),
+             ("mass1.3", {"mass": 1.3}), ("latency10-20ms", {"latency": 0.010, "jitter": 0.010}),
+             ("noise5mrad", {"noise_s": 5e-3, "noise_q": 5e-4})]
+    both = [(f"f{f}_m{m}_sensing", dict(sense, friction=f, mass=m)) for f in (0.7, 1.3) for m in (0.7, 1.3)]
+    return [(f"stretch_{n}", dict(base, seed=7000 + i, **w)) for i, (n, w) in enumerate(alone + both)]
+
+
+def jobs(plans=None, settings=None, corners=None, interior=20, seed=22, stretch=False):
     """Every (plan, setting, world) job; corners: the first that many of a seeded shuffle of the
-    2^7 corners (None: all)."""
+    2^7 corners (None: all); stretch: the stretch box's worlds instead."""
     ws = worlds(interior, seed)
     cs, ins = [w for w in ws if w[0].startswith("corner")], [w for w in ws if w[0].startswith("interior")]
     if corners is not None:
         random.Random(seed).shuffle(cs)
         cs = sorted(cs[:corners])
+    if stretch:
+        cs, ins = stretch_worlds(), []
     out = []
     for p in plans or PLANS:
         case, desc, ff = PLANS[p]
@@ -109,14 +125,21 @@ def summary(recs):
         row["n"] += 1
         if "error" in res:
             row["errors"] += 1
-            row["fails"].append((r["job"]["setting"], t["world"], [res["error"]]))
+            row["fails"].append((r["job"]["setting"], t["world"], [res["error"]], ""))
             continue
         row["durations"].add(round(res["duration"], 4))
         if res["passed"]:
             row["passed"] += 1
         else:
-            row["fails"].append((r["job"]["setting"], t["world"], res["reasons"]))
+            row["fails"].append((r["job"]["setting"], t["world"], res["reasons"], _flags(res)))
     return table
+
+
+def _flags(res):
+    """the C controller's warning flags of a rollout (ticks, first time), as one short string"""
+    fl = res.get("track_flags") or {}
+    keep = [n for n in ("BOUNDS", "MVC", "OFF_PLAN", "HOLD", "status") if n in fl]
+    return ", ".join(f"{n} x{fl[n][0]} from {fl[n][1]:.3f} s" for n in keep)
 
 
 def figure(recs, path):
@@ -155,7 +178,8 @@ def _args(argv):
     ap.add_argument("--corners", type=int, default=None, help="a seeded sample of this many corners (default: all 128)")
     ap.add_argument("--interior", type=int, default=20, help="random interior worlds (default 20)")
     ap.add_argument("--seed", type=int, default=22)
-    ap.add_argument("--out", default=str(OUT))
+    ap.add_argument("--stretch", action="store_true", help="the stretch box's worlds (default out: stretch.jsonl)")
+    ap.add_argument("--out", default=None, help=f"results (default {OUT.relative_to(ROOT)})")
     ap.add_argument("--workers", type=int, default=2, help="LocalCluster workers (0: serially here)")
     ap.add_argument("--address", default=None, help="a Dask scheduler instead of a LocalCluster")
     ap.add_argument("--seconds", type=float, default=12.0, help="--dry-run: one rollout's wall time (s)")
@@ -174,7 +198,8 @@ def main(argv=None, stdout=sys.stdout):
         print(f"--plans: no plan {bad[0]!r} (plans: {', '.join(PLANS)})", file=sys.stderr)
         return 2
     settings = None if a.settings is None else [int(s) for s in a.settings.split(",")]
-    js = jobs(plans, settings, a.corners, a.interior, a.seed)
+    js = jobs(plans, settings, a.corners, a.interior, a.seed, a.stretch)
+    a.out = a.out or str(OUT.with_name("stretch.jsonl") if a.stretch else OUT)
     if a.dry_run:
         cores = max(a.workers, 1)
         print(f"{len(js)} rollouts; at {a.seconds:g} s each {len(js) * a.seconds / 3600:.1f} core-hours, "
@@ -193,8 +218,8 @@ def report(recs, stdout):
     for p, row in summary(recs).items():
         print(f"{p}: {row['passed']}/{row['n']} passed, {row['errors']} errors, duration "
               f"{', '.join(f'{d:.4f}' for d in sorted(row['durations']))} s", file=stdout)
-        for st, w, why in row["fails"][:12]:
-            print(f"  setting {st} {w}: {'; '.join(why)}", file=stdout)
+        for st, w, why, fl in row["fails"][:12]:
+            print(f"  setting {st} {w}: {'; '.join(why)}" + (f" [C flags: {fl}]" if fl else ""), file=stdout)
         if len(row["fails"]) > 12:
             print(f"  ... {len(row['fails']) - 12} more", file=stdout)
 

@@ -44,6 +44,8 @@ class Rollout:
     measurements: dict = field(default_factory=dict)
     commands: dict = field(default_factory=dict)
     world: dict = field(default_factory=dict)
+    # the C controller's ticks (kind "c": (time, status, flags, tau, rate) each; else empty)
+    track: list = field(default_factory=list)
 
     @property
     def real_time_factor(self):
@@ -213,6 +215,7 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     wall = time.perf_counter() - wall0
     r = _result(rec, sim, true, law, t_done, T_end, s_goal, st, cr, wall)
     r.measurements, r.commands, r.world = sensor.records(), _command_records(log, q_r.shape[1]), asdict(world)
+    r.track = list(getattr(law, "results", ()))
     return r
 
 

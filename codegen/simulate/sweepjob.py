@@ -59,4 +59,18 @@ def rollout_job(job):
     gap = max((float(np.abs(v).max()) for v in r.gap.values()), default=0.0)
     return {"passed": bool(r.passed), "reasons": [str(x) for x in r.reasons], "slip_mm": 1e3 * slip,
             "gap_mm": 1e3 * gap, "t_plan_end": float(r.t_plan_end), "duration": float(info["duration"]),
-            "setting": label(st)}
+            "setting": label(st), "track_flags": track_flags(r.track)}
+
+
+def track_flags(ticks):
+    """What the C controller reported over a rollout's ticks ((time, status, flags, tau, rate) each):
+    {flag name: [ticks that set it, the first one's time]}, and "status" for ticks not OK."""
+    from ..track import FLAGS
+    out = {}
+    for t, status, flags, _, _ in ticks:
+        names = [n for n, b in FLAGS.items() if flags & b] + (["status"] if status != 0 else [])
+        for n in names:
+            if n not in out:
+                out[n] = [0, float(t)]
+            out[n][0] += 1
+    return out
