@@ -45,7 +45,7 @@ def test_full_map_cost_is_stated():
 
 @pytest.mark.slow
 def test_tiny_map_on_a_local_cluster_equals_the_serial_run(tmp_path):
-    """fig3's robust plan, setting 1, 2 corners: about 4 rollouts of 10-16 s."""
+    """fig3's robust plan, setting 1, 2 corners: 4 rollouts (measured 115 s on the shared machine)."""
     args = ["--plans", "fig3_robust", "--settings", "1", "--corners", "2", "--interior", "0"]
     runs = {}
     for name, workers in (("serial", "0"), ("dask", "2")):
