@@ -253,6 +253,30 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
             cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
             cc_result *res);
 
+/* Replan from a measured state (s_start, sd_start) near a previous plan
+ * prev[0..n_prev-1] with result prev_res (cc_plan's or cc_replan's, OK, to
+ * the same goal, with the same cfg, bounds and ctx: the caller's promise),
+ * reusing what it knows (docs/integrator.md, "Replanning from a measured
+ * state"): its goal curve from its switch to it (continued backward in time
+ * only where a curve needs it), and, for a start moving backward near its
+ * backward part, its braking curve and the plan from its rest point (the
+ * least s_ddot until the braking curve through that rest point, or its
+ * continuation, is met; brake there; its knots from there, moved in time).
+ * The knots taken from prev are not checked again.  Otherwise the same
+ * search as cc_plan's.  A prev that is not of use (NULL, not OK, another
+ * goal, fewer than 32 knots of work beyond n_prev) gives cc_plan's result;
+ * so does a warm start that runs out of buffer (CC_MAX_STEPS: then cc_plan
+ * with the whole of work).  prev may be traj itself and prev_res res
+ * (replanning in place: both are read before anything is written), but
+ * prev must not lie in work, whose top n_prev knots receive a copy of it.
+ * Arguments and statuses as cc_plan's; opt_gap is -1 where the rest point is
+ * taken from prev (nothing is bounded), retreat_t_lo = retreat_t_hi the
+ * brake time. */
+int cc_replan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
+              const cc_knot *prev, int n_prev, const cc_result *prev_res,
+              cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
+              cc_knot *traj, int traj_cap, cc_knot *work, int work_cap, cc_result *res);
+
 /* ---- buffer sizes: a dry run (as CasADi's work-size queries) ----------- */
 /* A planning problem: what cc_plan takes besides its buffers. */
 typedef struct {

@@ -26,7 +26,22 @@ typedef struct {
                                     with CCP_SLOWER (a retreat probe that is
                                     already slower than the best plan)    */
     cc_result *res;
+    /* cc_replan (all 0 in cc_plan, where B_room = nB): */
+    cc_knot *Bw; int B_cap;      /* B's storage and its capacity          */
+    int B_cut;                   /* B is the previous plan's goal curve from
+                                    its crossing on, not yet ended by itself:
+                                    extended where a curve needs more     */
+    int B_room;                  /* work knots before the retreat's part   */
+    int nB_ok;                   /* B[0..nB_ok-1] were checked before     */
+    int n_ok_tail;               /* the last n_ok_tail knots of traj were
+                                    checked in the previous plan          */
 } plan;
+
+/* internal: the forward curve met the reused goal curve above its lowest
+ * knot from a state above it (the crossing lies below): extend, redo */
+#define CCP_EXTEND (-2)
+/* the reused goal curve is extended this many steps at a time */
+#define CCP_EXT_STEPS CC_R(32.0)
 
 /* internal: a retreat probe abandoned because it is slower than the best
  * plan so far (never returned by the API) */
@@ -52,7 +67,7 @@ typedef struct {
 /* durations within 256 ulps of each other differ by rounding (polish_noise) */
 #define CCP_POLISH_NOISE CC_R(256.0)
 
-static int check_knots(ccp_ctx *c, const cc_knot *kn, int n, int *bad);
+static int check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_adm, int *bad);
 static int add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind)
 {
     cc_result *r = P->res;
@@ -102,6 +117,7 @@ static int join_goal(plan *P, cc_real t_c, cc_real s_c, cc_real sd_c, cc_real sd
     }
     P->traj[P->n - 1].s = P->s_goal;
     P->traj[P->n - 1].sd = P->sd_goal;
+    P->n_ok_tail = (seg + 1 < P->nB_ok) ? seg + 1 : P->nB_ok;
     return add_switch(P, t_c, s_c, sd_c, CC_SW_ACC_TO_DEC);
 }
 
@@ -377,13 +393,14 @@ static int mvc_detour(plan *P, int *f0, cc_real s_hit, cc_real *dprev)
 }
 
 /* Forward from traj[n-1] (its sdd = forward policy) to the goal curve. */
-static int forward_to_goal(plan *P)
+static int forward_run(plan *P)
 {
     ccp_ctx *c = P->c;
     const cc_config *cfg = c->cfg;
     int f0 = P->n - 1, st;
     ccp_curve fw;
     cc_real dprev = goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
+    P->n_ok_tail = 0;
     ccp_curve_init(&fw, c, 1, cfg->policy, cfg->sdd_fixed);
     if (dprev > CC_R(0.0)) {
         ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_FORWARD, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, c);
@@ -414,6 +431,8 @@ static int forward_to_goal(plan *P)
         }
         d1 = goal_diff(P, o.k1.s, o.k1.sd);
         if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
+            /* a reused goal curve cut above k0: the crossing may lie below */
+            if (P->B_cut && k0.s < P->B[P->nB - 1].s) return CCP_EXTEND;
             CCP_PROF_IN(pv, CCP_PF_CROSS);
             st = goal_cross(P, &k0, &kx);
             CCP_PROF_OUT(pv);
@@ -437,6 +456,48 @@ static int forward_to_goal(plan *P)
         if (o.cut) P->traj[P->n++] = kx;   /* left limit at the jump */
         P->traj[P->n++] = o.k1;
         dprev = d1;
+    }
+}
+
+/* cc_replan: the reused goal curve (the previous plan's, from its crossing
+ * to the goal) continued backward in time with the least s_ddot, as the
+ * goal curve of cc_plan goes on, until its lowest knot is at or below s_to
+ * or it ends by itself (then B_cut = 0).  A no-op in cc_plan. */
+static int extend_goal(plan *P, cc_real s_to)
+{
+    ccp_ctx *c = P->c;
+    ccp_curve gc;
+    ccp_seg o;
+    int st;
+    while (P->B_cut && P->B[P->nB - 1].s > s_to) {
+        cc_knot *kn = P->Bw + P->nB - 1;
+        CCP_PROF_IN(pv, CCP_PF_GOAL);
+        ccp_curve_init(&gc, c, -1, CC_POLICY_MIN, CC_R(0.0));
+        st = ccp_segment(&gc, kn->t + CCP_EXT_STEPS * c->cfg->dt, kn, P->B_cap - (P->nB - 1), &o);
+        CCP_PROF_OUT(pv);
+        if (c->junk) return CC_CB_ERROR;
+        if (o.n > 1) P->nB += o.n - 1;
+        if (st == CC_OK && o.why == 0) continue;
+        P->B_cut = 0;
+        if (st == CC_OK || st == CC_INFEASIBLE || st == CC_DOMAIN) { P->B_rest = (st == CC_OK && o.why == 1); break; }
+        ccp_set_fail(P->res, st, CC_PH_GOAL, o.fs, o.fsd, c);
+        return st;
+    }
+    return CC_OK;
+}
+
+/* Forward from traj[n-1] to the goal curve; where a reused goal curve is too
+ * short (CCP_EXTEND) it is extended to cover the curve's start and the
+ * curve integrated again (its s never falls below its start). */
+static int forward_to_goal(plan *P)
+{
+    int n0 = P->n, nsw = P->res->n_switch, st;
+    for (;;) {
+        st = forward_run(P);
+        if (st != CCP_EXTEND) return st;
+        st = extend_goal(P, P->traj[n0 - 1].s);
+        if (st != CC_OK) return st;
+        P->n = n0; P->res->n_switch = nsw;
     }
 }
 
@@ -899,7 +960,8 @@ static int retreat_search(plan *P, rsearch *R)
         st = retreat_polish(P, R, R->tbx, R->T_best, R->curv, T_direct);
         /* the polished plan must pass the final check (a brake time that
          * neither pass sampled before): else the search at dt */
-        if (st == CC_OK && (check_knots(P->c, P->traj, P->n, &bad) != CC_OK || P->c->junk)) st = CCP_SLOWER;
+        if (st == CC_OK && (check_knots(P->c, P->traj, P->n, P->n - P->n_ok_tail, &bad) != CC_OK || P->c->junk))
+            st = CCP_SLOWER;
         CCP_PROF_OUT(pv);
         if (st != CCP_SLOWER) return st;
     }
@@ -937,13 +999,18 @@ static int retreat_curve(plan *P, cc_knot *A, int acap, cc_real T_direct, ccp_se
     ccp_curve_init(&bw, c, 1, CC_POLICY_MIN, CC_R(0.0));
     *krev = 0;
     *kbeg = (A[0].sd < CC_R(0.0)) ? 0 : 1;
-    if (!(A[0].sd > CC_R(0.0))) return ccp_segment(&bw, retreat_horizon(P, A[0].s, T_direct), A, acap, o);
+    if (!(A[0].sd > CC_R(0.0))) {
+        o->n = 0; o->fs = A[0].s; o->fsd = A[0].sd;
+        if ((st = extend_goal(P, A[0].s)) != CC_OK) return st;
+        return ccp_segment(&bw, retreat_horizon(P, A[0].s, T_direct), A, acap, o);
+    }
     st = ccp_segment(&bw, CC_R(0.0), A, acap, o);
     if (st != CC_OK || o->why != 1) return (st != CC_OK) ? st : CC_STUCK;
     n1 = o->n;
     if (n1 + 2 > acap) return CC_MAX_STEPS;
     A[n1] = A[n1 - 1];                 /* the departure knot at the turn */
     A[n1].sd = CC_R(0.0);
+    if ((st = extend_goal(P, A[n1].s)) != CC_OK) return st;
     st = ccp_segment(&bw, retreat_horizon(P, A[n1].s, T_direct), A + n1, acap - n1, o);
     o->n += n1;
     *krev = n1;
@@ -1023,7 +1090,7 @@ static int knot_side(const cc_knot *kn, int n, int i)
  * the first knot of a pair holds the left limit of a jump or a switch and
  * is exempt, unless the state is on its side of the jump: then it is
  * checked in place of the second).  *bad receives the first knot that fails. */
-static int check_knots(ccp_ctx *c, const cc_knot *kn, int n, int *bad)
+static int check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_adm, int *bad)
 {
     int i;
     cc_real a;
@@ -1031,6 +1098,7 @@ static int check_knots(ccp_ctx *c, const cc_knot *kn, int n, int *bad)
         *bad = i;
         if (i + 1 < n && !ccp_interval_ok(&kn[i], &kn[i + 1], c->cfg->dt)) return CC_COARSE_DT;
         if (i + 1 < n && !(kn[i + 1].t > kn[i].t)) continue;   /* a left limit */
+        if (i >= n_adm) continue;    /* cc_replan: a knot the previous plan's check passed */
         if (ccp_eval_side(c, CC_POLICY_FIXED, kn[i].sdd, kn[i].s, kn[i].sd, knot_side(kn, n, i), &a) != CC_OK) {
             /* the right limit of a pair whose state lies on the left
              * limit's side of the jump (a curve integrated backward in
@@ -1138,7 +1206,7 @@ static int plan_goal(plan *P, cc_knot *work, int work_cap)
         ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_GOAL, P->s_goal, P->sd_goal, c);
         return CC_INFEASIBLE;
     }
-    P->B = work; P->nB = o.n;
+    P->B = work; P->nB = o.n; P->B_room = o.n;
     P->scratch = work + o.n; P->scap = work_cap - o.n;
     P->B_rest = (st == CC_OK && o.why == 1);
     return CC_OK;
@@ -1193,7 +1261,7 @@ static int two_reversals(plan *P, cc_knot *A, int acap, cc_real fs)
 static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st, int only_now)
 {
     cc_result *res = P->res;
-    int nB = P->nB, half = (work_cap - nB) / 2, st2, phase = res->phase, cb = res->cb_status;
+    int nB = P->B_room, half = (work_cap - nB) / 2, st2, phase = res->phase, cb = res->cb_status;
     cc_real fs = res->fail_s, fsd = res->fail_sd;   /* the direct attempt's failure */
     cc_real T_direct = (st == CC_OK) ? P->traj[P->n - 1].t : CCP_BIG;
     cc_knot k0 = P->traj[0];
@@ -1248,7 +1316,7 @@ static int plan_finish(plan *P)
     int bad = 0, st;
     {
         CCP_PROF_IN(pv, CCP_PF_CHECK);
-        st = check_knots(P->c, P->traj, P->n, &bad);
+        st = check_knots(P->c, P->traj, P->n, P->n - P->n_ok_tail, &bad);
         CCP_PROF_OUT(pv);
     }
     if (P->c->junk) return ccp_junk_fail(res, P->c);
@@ -1264,13 +1332,24 @@ static int plan_finish(plan *P)
     return CC_OK;
 }
 
-/* cc_plan with s_goal > s_start (the arguments checked) */
 /* the buffers cc_plan was given */
 typedef struct { cc_knot *traj; int traj_cap; cc_knot *work; int work_cap; } plan_bufs;
 
-/* A plan with s_goal > s_start; ends = (s_start, sd_start, s_goal, sd_goal). */
+/* cc_replan: the previous plan in the planning variable (mirrored when the
+ * goal lies below the start: a copy in work), its switches as given */
+typedef struct {
+    const cc_knot *K; int n;       /* its knots                                */
+    cc_switch sw[CC_MAX_SWITCHES]; int nsw; /* its switches (times, kinds;
+                                      s and s_dot in the caller's variable) */
+    cc_real sg;                    /* +1, or -1 when mirrored                 */
+} prev_plan;
+static int warm_goal(plan *P, cc_knot *work, int work_cap, const prev_plan *pv);
+static int warm_brake(plan *P, const prev_plan *pv, cc_knot *A, int cap);
+
+/* A plan with s_goal > s_start; ends = (s_start, sd_start, s_goal, sd_goal);
+ * pv: the previous plan (cc_replan) or NULL (cc_plan). */
 static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const cc_real ends[4],
-                   const plan_bufs *b, cc_result *res)
+                   const plan_bufs *b, const prev_plan *pv, cc_result *res)
 {
     ccp_ctx c;
     plan P;
@@ -1281,6 +1360,7 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = ends[2]; P.sd_goal = ends[3]; P.res = res; P.t_limit = CCP_BIG;
+    P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0;
     {
         CCP_PROF_IN(pt, CCP_PF_DIRECT);
         CCP_PROF_IN(pv, CCP_PF_ENDS);
@@ -1290,20 +1370,23 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     }
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) { res->n_knots = 0; return st; }
-    {
-        CCP_PROF_IN(pv, CCP_PF_GOAL);
+    if (pv == NULL || !warm_goal(&P, work, work_cap, pv)) {
+        CCP_PROF_IN(pf, CCP_PF_GOAL);
         st = plan_goal(&P, work, work_cap);
-        CCP_PROF_OUT(pv);
+        CCP_PROF_OUT(pf);
     }
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) return st;
     {
-        CCP_PROF_IN(pv, CCP_PF_FORWARD);
+        CCP_PROF_IN(pf, CCP_PF_FORWARD);
         st = plan_direct(&P, s_start, sd_start);
-        CCP_PROF_OUT(pv);
+        CCP_PROF_OUT(pf);
     }
     res->direct_status = st;
-    if (sd_start < CC_R(0.0))     /* moving backward: brake first (the retreat family) */
+    if (sd_start < CC_R(0.0) && pv != NULL && cfg->allow_retreat != CC_RETREAT_NEVER &&
+        warm_brake(&P, pv, work + P.B_room, work_cap - P.B_room) == CC_OK)
+        st = CC_OK;               /* cc_replan: braking onto the previous plan's braking curve */
+    else if (sd_start < CC_R(0.0))     /* moving backward: brake first (the retreat family) */
         st = plan_backward_start(&P, work, work_cap, st, cfg->allow_retreat == CC_RETREAT_NEVER);
     else if (cfg->allow_retreat != CC_RETREAT_NEVER &&
         (st == CC_STUCK || st == CC_INFEASIBLE || st == CC_NO_SWITCH || st == CC_COARSE_DT ||
@@ -1356,30 +1439,456 @@ static void unmirror(cc_knot *traj, int n, cc_result *res)
     }
 }
 
-int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
-            cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
-            cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
-            cc_result *res)
+/* A plan (the arguments checked), in -s when the goal lies below the start. */
+static int plan_any(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const cc_real ends[4],
+                    const plan_bufs *b, const prev_plan *pv, cc_result *res)
 {
-    cc_real ends[4], mends[4];
+    cc_real mends[4];
     cc_config mc;
     mirror_ctx m;
-    plan_bufs b;
     int st, k;
-    if (cfg == NULL || bf == NULL || traj == NULL || work == NULL || res == NULL) return CC_BAD_ARG;
-    ccp_res_init(res);
-    ends[0] = s_start; ends[1] = sd_start; ends[2] = s_goal; ends[3] = sd_goal;
-    st = plan_args(cfg, ends, traj_cap, work_cap);
-    if (st != CC_OK) { res->status = st; res->fail_s = s_start; res->fail_sd = sd_start; return st; }
-    b.traj = traj; b.traj_cap = traj_cap; b.work = work; b.work_cap = work_cap;
-    if (s_goal > s_start) return plan_up(cfg, bf, ctx, ends, &b, res);
+    if (ends[2] > ends[0]) return plan_up(cfg, bf, ctx, ends, b, pv, res);
     mc = *cfg;
     mc.s_min = CC_R(0.0) - cfg->s_max;
     mc.s_max = CC_R(0.0) - cfg->s_min;
     mc.sdd_fixed = CC_R(0.0) - cfg->sdd_fixed;
     m.bf = bf; m.ctx = ctx;
     for (k = 0; k < 4; ++k) mends[k] = CC_R(0.0) - ends[k];
-    st = plan_up(&mc, mirror_bounds, &m, mends, &b, res);
-    unmirror(traj, (st == CC_OK) ? res->n_knots : 0, res);
+    st = plan_up(&mc, mirror_bounds, &m, mends, b, pv, res);
+    unmirror(b->traj, (st == CC_OK) ? res->n_knots : 0, res);
+    return st;
+}
+
+int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
+            cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
+            cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
+            cc_result *res)
+{
+    cc_real ends[4];
+    plan_bufs b;
+    int st;
+    if (cfg == NULL || bf == NULL || traj == NULL || work == NULL || res == NULL) return CC_BAD_ARG;
+    ccp_res_init(res);
+    ends[0] = s_start; ends[1] = sd_start; ends[2] = s_goal; ends[3] = sd_goal;
+    st = plan_args(cfg, ends, traj_cap, work_cap);
+    if (st != CC_OK) { res->status = st; res->fail_s = s_start; res->fail_sd = sd_start; return st; }
+    b.traj = traj; b.traj_cap = traj_cap; b.work = work; b.work_cap = work_cap;
+    return plan_any(cfg, bf, ctx, ends, &b, NULL, res);
+}
+
+/* ------------------------------------------------------------------------ */
+/* warm-started replanning (cc_replan; docs/integrator.md, "Replanning from */
+/* a measured state")                                                       */
+/* ------------------------------------------------------------------------ */
+/* a start moving backward is near the previous plan's backward part when a
+ * knot of that part lies within CCP_NEAR_S of the domain's length in s and
+ * within CCP_NEAR_SD of the part's greatest |s_dot| in s_dot (2.5 and 2
+ * times the perturbations of bench/bench_plan.c); farther, the brake time
+ * is searched as cc_plan searches it */
+#define CCP_NEAR_S CC_R(0.05)
+#define CCP_NEAR_SD CC_R(0.1)
+/* the backward curve and the braking curve's continuation are integrated
+ * this many steps at a time (each piece costs one bounds call more) */
+#define CCP_WARM_CHUNK CC_R(32.0)
+/* the plan at the brake time tb_x so found is checked against the plans
+ * (at CCP_COARSE_K dt) braking CCP_WARM_H dt earlier and later: kept when
+ * neither is faster (where T is smooth, a better brake time then lies
+ * within dt of tb_x and gains at most T'' dt^2 / 2, 5e-6 s at T'' = 10
+ * s/s^2 and dt = 1 ms; on fig4 T is not smooth at its minimum: a corner,
+ * or the plans braking earlier fail); else a local search (at most
+ * CCP_WARM_WALK doublings of the bracket downhill, then Brent's
+ * minimisation down to a bracket CCP_WARM_TOL dt wide), and the plan at its
+ * minimiser at dt */
+#define CCP_WARM_H CC_R(2.0)
+#define CCP_WARM_WALK 12
+/* ... and always searched when tb_x lies within CCP_WARM_EDGE steps h of
+ * the start (braking at once is a plan: fig4's T is rough there) */
+#define CCP_WARM_EDGE CC_R(4.0)
+#define CCP_WARM_TOL CC_R(0.05)
+/* internal (warm_meet): the start is at or below the family already */
+#define CCP_BELOW (-3)
+
+/* 1'. The goal curve from the previous plan: the knots after its last
+ * switch to the goal curve (CC_SW_ACC_TO_DEC), reversed into work, their
+ * times counted back from the goal as plan_goal's are.  B_cut: the part
+ * below the crossing is not there; extend_goal integrates it where a curve
+ * needs it.  0 when the previous plan has no such tail (plan_goal then
+ * integrates the goal curve). */
+static int warm_goal(plan *P, cc_knot *work, int work_cap, const prev_plan *pv)
+{
+    const cc_knot *K = pv->K;
+    int k, i, j, ic = -1, nB;
+    cc_real T = K[pv->n - 1].t, tc;
+    for (k = pv->nsw - 1; k >= 0 && pv->sw[k].kind != CC_SW_ACC_TO_DEC; --k) { }
+    if (k < 0) return 0;
+    tc = pv->sw[k].t;
+    /* the crossing: a knot pair at its time (the forward policy's s_ddot,
+     * then the goal curve's); the goal curve's knots follow */
+    for (i = pv->n - 1; i >= 1 && ic < 0; --i)
+        if (K[i].t <= tc && K[i - 1].t == K[i].t && K[i - 1].s == K[i].s && K[i - 1].sd == K[i].sd) ic = i;
+    nB = pv->n - 1 - ic;
+    if (ic < 0 || nB < 2 || nB > work_cap / 4) return 0;
+    for (j = 0; j < nB; ++j) {
+        work[j] = K[pv->n - 1 - j];
+        work[j].t = T - K[pv->n - 1 - j].t;
+    }
+    work[0].t = CC_R(0.0);
+    if (!(work[1].sd > CC_R(0.0))) return 0;
+    P->B = P->Bw = work; P->nB = nB; P->nB_ok = nB; P->B_cap = work_cap / 4; P->B_cut = 1; P->B_rest = 0;
+    P->B_room = work_cap / 4;
+    P->scratch = work + P->B_room; P->scap = work_cap - P->B_room;
+    return 1;
+}
+
+/* the braking curves that end at the previous plan's rest point: its
+ * braking curve C (knots of the previous plan, forward in time, s
+ * decreasing, from the brake point at tb0 to rest) and E, C continued
+ * backward in time from the brake point (the greatest s_ddot; s increasing,
+ * times counted back from the brake point), integrated here */
+typedef struct {
+    const cc_knot *C; int nC; cc_real tb0;
+    cc_knot *E; int nE, ecap, e_end;   /* e_end: E ended by itself */
+} brake_family;
+
+/* The family's s_dot at s and the time from the brake point (tau: after it
+ * on C, before it on E, negative); *seg the interval, *onE which curve. */
+static int family_at(const brake_family *F, cc_real s, cc_real *sd, cc_real *tau, int *seg, int *onE)
+{
+    cc_real t;
+    if (s <= F->C[0].s) {
+        if (!ccp_curve_at(F->C, F->nC, 1, 0, s, sd, &t, seg)) return 0;
+        *tau = t - F->tb0; *onE = 0;
+        return 1;
+    }
+    if (!ccp_curve_at(F->E, F->nE, -1, 1, s, sd, &t, seg)) return 0;
+    *tau = CC_R(0.0) - t; *onE = 1;
+    return 1;
+}
+
+/* E continued until it reaches s_to or ends by itself. */
+static int family_extend(plan *P, brake_family *F, cc_real s_to)
+{
+    ccp_curve cv;
+    ccp_seg o;
+    int st;
+    while (!F->e_end && F->E[F->nE - 1].s < s_to) {
+        cc_knot *kn = F->E + F->nE - 1;
+        CCP_PROF_IN(pv, CCP_PF_BRAKE);
+        ccp_curve_init(&cv, P->c, -1, CC_POLICY_MAX, CC_R(0.0));
+        st = ccp_segment(&cv, kn->t + CCP_WARM_CHUNK * P->c->cfg->dt, kn, F->ecap - (F->nE - 1), &o);
+        CCP_PROF_OUT(pv);
+        if (P->c->junk) return CC_CB_ERROR;
+        if (o.n > 1) F->nE += o.n - 1;
+        if (st == CC_MAX_STEPS) return st;
+        if (st != CC_OK || o.why != 0) F->e_end = 1;
+    }
+    return CC_OK;
+}
+
+/* Is the start near the previous plan's knots K[0..ir] (CCP_NEAR_*)? */
+static int warm_near(const plan *P, const prev_plan *pv, int ir)
+{
+    const cc_config *cfg = P->c->cfg;
+    cc_real s = P->traj[0].s, sd = P->traj[0].sd, ds = CCP_NEAR_S * (cfg->s_max - cfg->s_min), m = CC_R(0.0);
+    int i;
+    for (i = 0; i <= ir; ++i)
+        if (CC_FABS(pv->K[i].sd) > m) m = CC_FABS(pv->K[i].sd);
+    m *= CCP_NEAR_SD;
+    for (i = 0; i <= ir; ++i)
+        if (CC_FABS(pv->K[i].s - s) <= ds && CC_FABS(pv->K[i].sd - sd) <= m) return 1;
+    return 0;
+}
+
+/* The previous plan's braking curve: its knots C = K[ib..ir] (CC_OK), or
+ * CCP_SLOWER when it has no brake switch followed by a rest. */
+static int warm_family(const prev_plan *pv, brake_family *F, int *kb, int *ib)
+{
+    const cc_knot *K = pv->K;
+    int i, ir = -1;
+    cc_real tr0;
+    for (*kb = 0; *kb + 1 < pv->nsw; ++*kb)
+        if (pv->sw[*kb].kind == CC_SW_RETREAT_BRAKE && pv->sw[*kb + 1].kind == CC_SW_REST) break;
+    if (*kb + 1 >= pv->nsw) return CCP_SLOWER;
+    F->tb0 = pv->sw[*kb].t; tr0 = pv->sw[*kb + 1].t;
+    for (*ib = -1, i = 0; i + 1 < pv->n && *ib < 0; ++i)
+        if (K[i].t == F->tb0 && K[i + 1].t == F->tb0) *ib = i + 1;
+    for (i = (*ib > 0 ? *ib : pv->n); i < pv->n && ir < 0; ++i)
+        if (K[i].t >= tr0) ir = i;
+    if (*ib < 0 || ir < *ib + 1) return CCP_SLOWER;
+    F->C = K + *ib; F->nC = ir - *ib + 1;
+    if (!(F->C[0].s > F->C[F->nC - 1].s) || !(F->C[0].sd < CC_R(0.0))) return CCP_SLOWER;
+    return CC_OK;
+}
+
+/* The backward curve A from the start (the least s_ddot, piece by piece)
+ * until it meets the family from above (slower than the family there):
+ * *k, the first knot at or below it (A[*k - 1] above).  CCP_SLOWER when
+ * the start is at or below the family already, or A ends or passes the
+ * rest point without meeting it. */
+static int warm_meet(plan *P, const brake_family *F, cc_knot *A, int acap, int *nA, int *k)
+{
+    ccp_ctx *c = P->c;
+    ccp_curve bw;
+    ccp_seg o;
+    cc_real sd, tau;
+    int i = 0, inside = 0, ended = 0, seg, onE, st;
+    A[0] = P->traj[0];
+    *nA = 1;
+    ccp_curve_init(&bw, c, 1, CC_POLICY_MIN, CC_R(0.0));
+    for (;;) {
+        for (; i < *nA; ++i) {
+            if (!family_at(F, A[i].s, &sd, &tau, &seg, &onE)) {
+                if (inside) return CCP_SLOWER;
+                continue;
+            }
+            if (!(A[i].sd > sd)) {
+                if (!inside) return (i == 0) ? CCP_BELOW : CCP_SLOWER;
+                *k = i;
+                return CC_OK;
+            }
+            inside = 1;
+        }
+        if (ended || A[*nA - 1].s < F->C[F->nC - 1].s) return CCP_SLOWER;
+        {
+            CCP_PROF_IN(pv, CCP_PF_RCURVE);
+            st = ccp_segment(&bw, A[*nA - 1].t + CCP_WARM_CHUNK * c->cfg->dt, A + *nA - 1, acap - (*nA - 1), &o);
+            CCP_PROF_OUT(pv);
+        }
+        if (c->junk) return CC_CB_ERROR;
+        if (o.n > 1) *nA += o.n - 1;
+        ended = (st != CC_OK || o.why != 0);
+    }
+}
+
+/* The crossing of A's step A[k-1] -> A[k] with the family (bisection on
+ * the step's Hermite, as goal_cross), on the family: *X. */
+static int warm_cross(const brake_family *F, const cc_knot *A, int k, cc_knot *X, cc_real *tau, int *seg, int *onE)
+{
+    cc_real a = CC_R(0.0), b = CC_R(1.0), x, s, sd, sdd, t, fsd;
+    int it, ta = 0, tb = 0;
+    if (A[k].t > A[k - 1].t)
+        for (it = 0; it < CCP_BISECT_ITERS; ++it) {
+            x = CC_R(0.5) * (a + b);
+            if ((x == a && ta) || (x == b && tb)) break;
+            ccp_interp(&A[k - 1], &A[k], 1, x, &s, &sd, &sdd, &t);
+            if (family_at(F, s, &fsd, tau, seg, onE) && sd > fsd) { a = x; ta = 1; } else { b = x; tb = 1; }
+        }
+    ccp_interp(&A[k - 1], &A[k], 1, b, &X->s, &X->sd, &X->sdd, &X->t);
+    if (!family_at(F, X->s, &fsd, tau, seg, onE)) return CCP_SLOWER;
+    X->sd = fsd;
+    return CC_OK;
+}
+
+/* Append knot k at time t to traj; the first after the brake pair (nx
+ * knots) is left out where it would share the pair's time (rounding: it
+ * would read as a jump pair). */
+static void warm_push(plan *P, cc_knot k, cc_real t, int nx)
+{
+    k.t = t;
+    if (P->n == nx && !(k.t > P->traj[P->n - 1].t)) return;
+    P->traj[P->n++] = k;
+}
+
+/* A retreat plan braking at tb on the step of P->c->cfg: its duration *T
+ * (CCP_BIG when it fails); CC_MAX_STEPS ends the search. */
+static int warm_T(plan *P, rsearch *R, cc_real tb, cc_real *T, cc_real limit)
+{
+    int st;
+    P->t_limit = limit;
+    st = try_at(P, R, tb, T);
+    return (st == CC_MAX_STEPS) ? st : CC_OK;
+}
+
+/* The local search from the bracket B (a <= x <= b, their durations at
+ * CCP_COARSE_K dt): walked downhill until x is the least of the three,
+ * Brent's minimisation, then the plan at x at dt (traj), whose duration must
+ * be the coarse one's within CCP_COARSE_TRUST.  CCP_SLOWER when it does not
+ * hold. */
+static int warm_search(plan *P, rsearch *R, brent *B, cc_real tb_max)
+{
+    const cc_config *cfg = P->c->cfg;
+    cc_config cc = *cfg;
+    cc_real tol = CCP_WARM_TOL * cfg->dt, u, T;
+    int it, st = CC_OK;
+    cc.dt = CCP_COARSE_K * cfg->dt;
+    P->c->cfg = &cc;
+    for (it = 0; st == CC_OK && it < CCP_WARM_WALK; ++it) {
+        if (B->fa < B->fx && B->a < B->x) {            /* downhill: earlier */
+            B->b = B->x; B->fb = B->fx; B->x = B->a; B->fx = B->fa;
+            B->a = B->x - CC_R(2.0) * (B->b - B->x);
+            if (B->a < CC_R(0.0)) B->a = CC_R(0.0);
+            if (B->a < B->x) st = warm_T(P, R, B->a, &B->fa, CCP_BIG);
+            else B->fa = B->fx;
+        } else if (B->fb < B->fx && B->b < tb_max) {   /* downhill: later */
+            B->a = B->x; B->fa = B->fx; B->x = B->b; B->fx = B->fb;
+            B->b = B->x + CC_R(2.0) * (B->x - B->a);
+            if (B->b > tb_max) B->b = tb_max;
+            st = warm_T(P, R, B->b, &B->fb, CCP_BIG);
+        } else break;
+    }
+    if (st == CC_OK && (!(B->fx < CCP_BIG) || B->fa < B->fx || B->fb < B->fx)) st = CCP_SLOWER;
+    if (B->fa <= B->fb) { B->w = B->a; B->fw = B->fa; B->v = B->b; B->fv = B->fb; }
+    else { B->w = B->b; B->fw = B->fb; B->v = B->a; B->fv = B->fa; }
+    B->d = B->e = B->b - B->a;
+    for (it = 0; st == CC_OK && it < CCP_GOLD_ITERS && B->b - B->a > tol; ++it) {
+        u = brent_next(B, CC_R(0.25) * tol);
+        if (u <= B->a || u >= B->b) u = CC_R(0.5) * (B->a + B->b);
+        if (!(u > B->a && u < B->b) || u == B->x) break;
+        st = warm_T(P, R, u, &T, CCP_BIG);
+        if (st == CC_OK) brent_update(B, u, T);
+    }
+    P->c->cfg = cfg;
+    if (st != CC_OK) return st;
+    st = try_at(P, R, B->x, &T);
+    if (st != CC_OK) return (st == CC_MAX_STEPS) ? st : CCP_SLOWER;
+    if (!(CC_FABS(T - B->fx) <= CCP_COARSE_TRUST * T)) return CCP_SLOWER;
+    P->res->retreat_t_lo = B->a;
+    P->res->retreat_t_hi = B->b;
+    P->res->opt_gap = -CC_R(1.0);
+    return CC_OK;
+}
+
+/* The plan braking at the crossing X (family time tau, on E or C, interval
+ * seg) of A's step A[k-1] -> A[k]: A to the crossing, the brake pair, the
+ * family from there and the previous plan from its rest point, moved in
+ * time.  CCP_SLOWER where it does not fit or braking is not admissible. */
+static int warm_reuse(plan *P, const prev_plan *pv, const brake_family *F, int kb, int ib,
+                      const cc_knot *A, int k, cc_knot X, cc_real tau, int seg, int onE)
+{
+    ccp_ctx *c = P->c;
+    cc_real a, shift;
+    int i, st, nx, nk;
+    if (k + 2 + (onE ? seg : 0) + (pv->n - ib) > P->cap) return CCP_SLOWER;
+    for (P->n = 0, i = 0; i < k; ++i) P->traj[P->n++] = A[i];
+    if (ccp_eval(c, CC_POLICY_MIN, CC_R(0.0), X.s, X.sd, &a) == CC_OK) X.sdd = a;
+    if (X.t < P->traj[P->n - 1].t) X.t = P->traj[P->n - 1].t;
+    P->traj[P->n++] = X;
+    st = ccp_eval(c, CC_POLICY_MAX, CC_R(0.0), X.s, X.sd, &a);
+    if (st != CC_OK || !(a > CC_R(0.0))) return CCP_SLOWER;
+    X.sdd = a;
+    P->traj[P->n++] = X;
+    P->res->n_switch = 0;
+    (void)add_switch(P, X.t, X.s, X.sd, CC_SW_RETREAT_BRAKE);
+    /* then the family: E's knots after the crossing, C and the rest of the
+     * previous plan (a family time tau is the plan's time shift + tau) */
+    shift = X.t - tau;
+    nx = P->n;
+    if (onE)
+        for (i = seg; i >= 1; --i) warm_push(P, F->E[i], shift - F->E[i].t, nx);
+    nk = P->n;
+    for (i = onE ? ib : ib + seg + 1; i < pv->n; ++i) warm_push(P, pv->K[i], shift + (pv->K[i].t - F->tb0), nx);
+    P->n_ok_tail = P->n - nk;
+    for (i = kb + 1; i < pv->nsw; ++i)
+        if (add_switch(P, pv->sw[i].t + (shift - F->tb0), pv->sw[i].s * pv->sg, pv->sw[i].sd * pv->sg,
+                       pv->sw[i].kind) != CC_OK) return CCP_SLOWER;
+    P->res->retreat_t_lo = P->res->retreat_t_hi = X.t;
+    P->res->opt_gap = -CC_R(1.0);
+    return CC_OK;
+}
+
+/* 3'. A start moving backward near the previous plan's backward part:
+ * follow the least s_ddot until the braking curve through the previous
+ * plan's rest point (C, or its continuation E) is met, brake there along it,
+ * and go on as the previous plan did from its rest point (its knots, moved
+ * in time).  By the principle of optimality that brake time tb_x is the
+ * optimum for a start on the previous plan; for a start nearby it is
+ * checked against the plans braking CCP_WARM_H dt earlier and later
+ * (CCP_WARM_EXCESS), else searched locally from there (warm_search), as it
+ * is from tb = 0 when the start is at or below the family already.
+ * CCP_SLOWER when none of this applies (the caller searches as cc_plan
+ * does); on CC_OK traj holds the plan (plan_finish checks the knots not
+ * taken from the previous plan).  A and the rest of work (cap knots) are
+ * scratch. */
+static int warm_brake(plan *P, const prev_plan *pv, cc_knot *A, int cap)
+{
+    ccp_ctx *c = P->c;
+    brake_family F;
+    rsearch R;
+    brent B;
+    cc_knot X;
+    cc_real tau, h = CCP_WARM_H * c->cfg->dt, tb_max;
+    int kb, ib, nA = 1, k = 0, seg = 0, onE = 0, st, acap = cap / 2;
+    if (warm_family(pv, &F, &kb, &ib) != CC_OK || !warm_near(P, pv, ib + F.nC - 1)) return CCP_SLOWER;
+    if (acap < CCP_MIN_CAP || cap - acap < CCP_MIN_CAP) return CCP_SLOWER;
+    F.E = A + acap; F.ecap = cap - acap; F.E[0] = F.C[0]; F.E[0].t = CC_R(0.0); F.nE = 1; F.e_end = 0;
+    if (family_extend(P, &F, P->traj[0].s) != CC_OK) return CCP_SLOWER;
+    st = warm_meet(P, &F, A, acap, &nA, &k);
+    if (st == CC_OK) st = warm_cross(&F, A, k, &X, &tau, &seg, &onE);
+    if (c->junk || (st != CC_OK && st != CCP_BELOW)) return CCP_SLOWER;
+    R.A = A; R.nA = nA; R.kbeg = 0; R.kend = nA; R.krev = 0; R.stride = 1; R.last = CC_NO_RETREAT;
+    R.T_best = CCP_BIG; R.kb = R.kb_prev = R.kb_next = -1; R.Ta = R.Tb = CCP_BIG; R.built = 0;
+    R.coarse = 1; R.tbx = CC_R(0.0); R.curv = CC_R(0.0); R.tau0 = CC_R(0.0);
+    tb_max = CC_R(2.0) * pv->K[pv->n - 1].t;
+    B.x = (st == CC_OK) ? X.t : CC_R(0.0);
+    B.a = (B.x > h) ? B.x - h : CC_R(0.0);
+    B.b = B.x + h;
+    B.fx = CCP_BIG;
+    if (st == CC_OK) {
+        /* the plan at the crossing, at dt: its duration is fx */
+        if (warm_reuse(P, pv, &F, kb, ib, A, k, X, tau, seg, onE) != CC_OK) return CCP_SLOWER;
+        B.fx = P->traj[P->n - 1].t;
+    }
+    {
+        /* the plans around it (only whether they are faster matters until
+         * one is: slower ones are abandoned) */
+        const cc_config *cfg = c->cfg;
+        cc_config cc = *cfg;
+        cc.dt = CCP_COARSE_K * cfg->dt;
+        c->cfg = &cc;
+        st = (B.a < B.x) ? warm_T(P, &R, B.a, &B.fa, B.fx) : CC_OK;
+        if (st == CC_OK) st = warm_T(P, &R, B.b, &B.fb, B.fx);
+        if (st == CC_OK && !(B.a < B.x)) st = warm_T(P, &R, B.x, &B.fx, CCP_BIG);
+        c->cfg = cfg;
+    }
+    if (st != CC_OK) return st;
+    if (!(B.a < B.x)) B.fa = B.fx;
+    else if (B.fx <= B.fa && B.fx <= B.fb && B.x >= CCP_WARM_EDGE * h)
+        return warm_reuse(P, pv, &F, kb, ib, A, k, X, tau, seg, onE);   /* traj again */
+    return warm_search(P, &R, &B, tb_max);
+}
+
+
+/* The previous plan is of use: planned OK (n_knots knots) towards the same
+ * goal, which lies on the same side of its start as of the new one. */
+static int prev_usable(const cc_knot *prev, int n_prev, const cc_result *pr, const cc_real ends[4], int work_cap)
+{
+    cc_real sg = (ends[2] > ends[0]) ? CC_R(1.0) : -CC_R(1.0);
+    if (prev == NULL || pr == NULL || pr->status != CC_OK || n_prev < 2 || n_prev != pr->n_knots ||
+        pr->n_switch < 0 || pr->n_switch > CC_MAX_SWITCHES || work_cap - n_prev < 4 * CCP_MIN_CAP)
+        return 0;
+    return prev[n_prev - 1].s == ends[2] && prev[n_prev - 1].sd == ends[3] && sg * (ends[2] - prev[0].s) > CC_R(0.0);
+}
+
+int cc_replan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
+              const cc_knot *prev, int n_prev, const cc_result *prev_res,
+              cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
+              cc_knot *traj, int traj_cap, cc_knot *work, int work_cap, cc_result *res)
+{
+    cc_real ends[4];
+    prev_plan pv;
+    plan_bufs b;
+    cc_knot *K;
+    int st, i, W = work_cap - n_prev;
+    if (cfg == NULL || bf == NULL || traj == NULL || work == NULL || res == NULL) return CC_BAD_ARG;
+    ends[0] = s_start; ends[1] = sd_start; ends[2] = s_goal; ends[3] = sd_goal;
+    if (plan_args(cfg, ends, traj_cap, work_cap) != CC_OK || !prev_usable(prev, n_prev, prev_res, ends, work_cap))
+        return cc_plan(cfg, bf, ctx, s_start, sd_start, s_goal, sd_goal, traj, traj_cap, work, work_cap, res);
+    /* the previous plan into the top of work, in the planning variable
+     * (prev may be traj itself, and prev_res res: read before writing) */
+    pv.sg = (s_goal > s_start) ? CC_R(1.0) : -CC_R(1.0);
+    pv.nsw = prev_res->n_switch;
+    for (i = 0; i < pv.nsw; ++i) pv.sw[i] = prev_res->sw[i];
+    K = work + W;
+    for (i = 0; i < n_prev; ++i) {
+        K[i] = prev[i];
+        K[i].s *= pv.sg; K[i].sd *= pv.sg; K[i].sdd *= pv.sg;
+    }
+    pv.K = K; pv.n = n_prev;
+    ccp_res_init(res);
+    b.traj = traj; b.traj_cap = traj_cap; b.work = work; b.work_cap = W;
+    st = plan_any(cfg, bf, ctx, ends, &b, &pv, res);
+    /* the warm start's parts of work are smaller than cc_plan's */
+    if (st == CC_MAX_STEPS)
+        st = cc_plan(cfg, bf, ctx, s_start, sd_start, s_goal, sd_goal, traj, traj_cap, work, work_cap, res);
     return st;
 }

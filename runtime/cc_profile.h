@@ -15,7 +15,7 @@
  * they are given, so -DCC_PROFILE_TRACK -DCC_NO_CONSISTENT=0 keeps the
  * consistent mode):
  *
- *   CC_NO_PLANNER     no cc_plan, cc_integrate, cc_plan_size,
+ *   CC_NO_PLANNER     no cc_plan, cc_replan, cc_integrate, cc_plan_size,
  *                     cc_config_default: a call of one fails to link
  *                     (undefined reference to cc_plan_left_out_by_CC_NO_PLANNER,
  *                     ...); cc_eval, cc_resample, cc_track stay
@@ -84,6 +84,7 @@
  * that names the option */
 #if CC_NO_PLANNER
 #define cc_plan cc_plan_left_out_by_CC_NO_PLANNER
+#define cc_replan cc_replan_left_out_by_CC_NO_PLANNER
 #define cc_integrate cc_integrate_left_out_by_CC_NO_PLANNER
 #define cc_plan_size cc_plan_size_left_out_by_CC_NO_PLANNER
 #define cc_config_default cc_config_default_left_out_by_CC_NO_PLANNER
