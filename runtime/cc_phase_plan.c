@@ -653,13 +653,16 @@ static int retreat_probe(plan *P, rsearch *R)
 {
     ccp_ctx *c = P->c;
     int k, st, prev = -1, after = 0;
-    cc_real T, Tprev = CCP_BIG;
+    cc_real T, Tprev = CCP_BIG, tau;
     for (k = retreat_next(c, R, R->kbeg, R->kend); k >= 0; k = next_probe(c, R, k)) {
         if (R->A[k].t >= R->T_best) break;
         /* no later brake can beat the best (its duration is at least
-         * A[k].t + tau0, which grows with k): stop, unless this probe is
-         * the bracket's end after the best one */
-        if (!after && R->A[k].t + R->tau0 * (CC_R(1.0) - CCP_FLOOR_SLACK) >= R->T_best) break;
+         * A[k].t + tau_B(A[k].s) >= A[k].t + tau0: its forward curve passes
+         * A[k].s again below the goal curve; both grow with k): stop,
+         * unless this probe is the bracket's end after the best one */
+        tau = goal_time(P, R->A[k].s);
+        if (tau < R->tau0) tau = R->tau0;
+        if (!after && R->A[k].t + tau * (CC_R(1.0) - CCP_FLOOR_SLACK) >= R->T_best) break;
         P->t_limit = R->T_best;
         st = try_at(P, R, R->A[k].t, &T);
         if (st == CC_MAX_STEPS) return st;
@@ -1264,7 +1267,21 @@ static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st, int
     int nB = P->B_room, half = (work_cap - nB) / 2, st2, phase = res->phase, cb = res->cb_status;
     cc_real fs = res->fail_s, fsd = res->fail_sd;   /* the direct attempt's failure */
     cc_real T_direct = (st == CC_OK) ? P->traj[P->n - 1].t : CCP_BIG;
-    cc_knot k0 = P->traj[0];
+    cc_knot k0 = P->traj[0], *save = NULL;
+    int n_dir = P->n, nsw_dir = res->n_switch, tail_dir = P->n_ok_tail, i;
+    if (st == CC_OK && P->nB_ok > 0 && n_dir + nsw_dir <= (work_cap - nB) / 4) {
+        /* cc_replan: the direct plan is kept in the top of work (its knots,
+         * then its switches as knots: t, s, s_dot, kind) to be restored
+         * instead of rebuilt */
+        work_cap -= n_dir + nsw_dir;
+        save = work + work_cap;
+        for (i = 0; i < n_dir; ++i) save[i] = P->traj[i];
+        for (i = 0; i < nsw_dir; ++i) {
+            save[n_dir + i].t = res->sw[i].t; save[n_dir + i].s = res->sw[i].s;
+            save[n_dir + i].sd = res->sw[i].sd; save[n_dir + i].sdd = (cc_real)res->sw[i].kind;
+        }
+        half = (work_cap - nB) / 2;
+    }
     P->scratch = work + nB + half; P->scap = work_cap - nB - half;
     P->n = 1;
     res->n_switch = 0;
@@ -1291,6 +1308,13 @@ static int plan_backward_start(plan *P, cc_knot *work, int work_cap, int st, int
         P->traj[0] = k0; P->n = 1;
         res->n_switch = 0;
         res->retreat_t_lo = res->retreat_t_hi = res->opt_gap = CC_R(0.0);
+        if (save != NULL) {
+            for (i = 0; i < n_dir; ++i) P->traj[i] = save[i];
+            for (i = 0; i < nsw_dir; ++i)
+                (void)add_switch(P, save[n_dir + i].t, save[n_dir + i].s, save[n_dir + i].sd, (int)save[n_dir + i].sdd);
+            P->n = n_dir; P->n_ok_tail = tail_dir;
+            return CC_OK;
+        }
         {
             CCP_PROF_IN(pt, CCP_PF_REBUILD);
             CCP_PROF_IN(pv, CCP_PF_FORWARD);
