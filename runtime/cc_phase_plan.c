@@ -1524,6 +1524,10 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
  * minimisation down to a bracket CCP_WARM_TOL dt wide), and the plan at its
  * minimiser at dt */
 #define CCP_WARM_H CC_R(2.0)
+/* the warm start's coarse plans are at this many times dt */
+#ifndef CCP_WARM_K
+#define CCP_WARM_K CC_R(8.0)
+#endif
 #define CCP_WARM_WALK 12
 /* ... and always searched when tb_x lies within CCP_WARM_EDGE steps h of
  * the start (braking at once is a plan: fig4's T is rough there) */
@@ -1734,7 +1738,7 @@ static int warm_search(plan *P, rsearch *R, brent *B, cc_real tb_max)
     cc_config cc = *cfg;
     cc_real tol = CCP_WARM_TOL * cfg->dt, u, T;
     int it, st = CC_OK;
-    cc.dt = CCP_COARSE_K * cfg->dt;
+    cc.dt = CCP_WARM_K * cfg->dt;
     P->c->cfg = &cc;
     for (it = 0; st == CC_OK && it < CCP_WARM_WALK; ++it) {
         if (B->fa < B->fx && B->a < B->x) {            /* downhill: earlier */
@@ -1857,7 +1861,7 @@ static int warm_brake(plan *P, const prev_plan *pv, cc_knot *A, int cap)
          * one is: slower ones are abandoned) */
         const cc_config *cfg = c->cfg;
         cc_config cc = *cfg;
-        cc.dt = CCP_COARSE_K * cfg->dt;
+        cc.dt = CCP_WARM_K * cfg->dt;
         c->cfg = &cc;
         st = (B.a < B.x) ? warm_T(P, &R, B.a, &B.fa, B.fx) : CC_OK;
         if (st == CC_OK) st = warm_T(P, &R, B.b, &B.fb, B.fx);
