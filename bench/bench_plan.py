@@ -122,12 +122,18 @@ def show_warm(warm, label):
                                                            len(ws), same)
         if rel:
             line += ", worst |T_warm - T_cold| / T_cold %.2e" % max(rel)
+        if rel:
+            line += ", above 1e-4: %d" % sum(r > 1e-4 for r in rel)
+        ok = [w for w in ws if w["stc"] == 0 and w["stw"] == 0]
         for k in ("c", "w"):
             calls = [w["c" + k] for w in ws]
-            line += "\n    %s: bounds calls median %d worst %d" % ("cold  " if k == "c" else "replan", statistics.median(calls), max(calls))
+            line += "\n    %s: bounds calls median %d worst %d (worst of the %d planned: %d)" % (
+                "cold  " if k == "c" else "replan", statistics.median(calls), max(calls), len(ok),
+                max([w["c" + k] for w in ok] or [0]))
             if ws[0]["i" + k] > 0:
                 ins = [w["i" + k] for w in ws]
-                line += ", instructions median %.3g worst %.3g" % (statistics.median(ins), max(ins))
+                line += ", instructions median %.3g worst %.3g (planned: %.3g)" % (
+                    statistics.median(ins), max(ins), max([w["i" + k] for w in ok] or [0]))
         print(line)
 
 

@@ -37,9 +37,6 @@ typedef struct {
                                     checked in the previous plan          */
 } plan;
 
-/* internal: the forward curve met the reused goal curve above its lowest
- * knot from a state above it (the crossing lies below): extend, redo */
-#define CCP_EXTEND (-2)
 /* the reused goal curve is extended this many steps at a time */
 #define CCP_EXT_STEPS CC_R(32.0)
 
@@ -68,6 +65,7 @@ typedef struct {
 #define CCP_POLISH_NOISE CC_R(256.0)
 
 static int check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_adm, int *bad);
+static int extend_goal(plan *P, cc_real s_to);
 static int add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind)
 {
     cc_result *r = P->res;
@@ -393,11 +391,11 @@ static int mvc_detour(plan *P, int *f0, cc_real s_hit, cc_real *dprev)
 }
 
 /* Forward from traj[n-1] (its sdd = forward policy) to the goal curve. */
-static int forward_run(plan *P)
+static int forward_to_goal(plan *P)
 {
     ccp_ctx *c = P->c;
     const cc_config *cfg = c->cfg;
-    int f0 = P->n - 1, st;
+    int f0 = P->n - 1, st, n0 = P->n, nsw = P->res->n_switch;
     ccp_curve fw;
     cc_real dprev = goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
     P->n_ok_tail = 0;
@@ -431,8 +429,21 @@ static int forward_run(plan *P)
         }
         d1 = goal_diff(P, o.k1.s, o.k1.sd);
         if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
-            /* a reused goal curve cut above k0: the crossing may lie below */
-            if (P->B_cut && k0.s < P->B[P->nB - 1].s) return CCP_EXTEND;
+            if (P->B_cut && k0.s < P->B[P->nB - 1].s) {
+                /* cc_replan: the reused goal curve is cut above k0 and the
+                 * crossing may lie below: extend it to cover the curve's
+                 * start (its s never falls below it) and integrate again */
+                st = extend_goal(P, P->traj[n0 - 1].s);
+                if (st != CC_OK) return st;
+                P->n = n0; P->res->n_switch = nsw; f0 = n0 - 1;
+                ccp_curve_init(&fw, c, 1, cfg->policy, cfg->sdd_fixed);
+                dprev = goal_diff(P, P->traj[n0 - 1].s, P->traj[n0 - 1].sd);
+                if (dprev > CC_R(0.0)) {
+                    ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_FORWARD, P->traj[n0 - 1].s, P->traj[n0 - 1].sd, c);
+                    return CC_INFEASIBLE;
+                }
+                continue;
+            }
             CCP_PROF_IN(pv, CCP_PF_CROSS);
             st = goal_cross(P, &k0, &kx);
             CCP_PROF_OUT(pv);
@@ -484,21 +495,6 @@ static int extend_goal(plan *P, cc_real s_to)
         return st;
     }
     return CC_OK;
-}
-
-/* Forward from traj[n-1] to the goal curve; where a reused goal curve is too
- * short (CCP_EXTEND) it is extended to cover the curve's start and the
- * curve integrated again (its s never falls below its start). */
-static int forward_to_goal(plan *P)
-{
-    int n0 = P->n, nsw = P->res->n_switch, st;
-    for (;;) {
-        st = forward_run(P);
-        if (st != CCP_EXTEND) return st;
-        st = extend_goal(P, P->traj[n0 - 1].s);
-        if (st != CC_OK) return st;
-        P->n = n0; P->res->n_switch = nsw;
-    }
 }
 
 /* ------------------------------------------------------------------------ */
