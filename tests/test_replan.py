@@ -87,17 +87,22 @@ def planner(mode):
 
 
 def assert_admissible(P, K):
-    """Every knot's s_ddot (right limits; away from rest) in the scene's set."""
+    """Every knot's s_ddot in the scene's set, away from rest (a one-sided
+    limit there).  A knot pair (a jump of the bounds or a switch: one time,
+    one state) needs one of its two values admissible at the state: which one
+    depends on the side of the jump the state was rounded to (cc_phase.h,
+    CC_KNOT_RTOL)."""
     for i in range(len(K)):
         t, s, sd, sdd = K[i]
         if i + 1 < len(K) and not K[i + 1][0] > t:
-            continue                                   # a left limit
+            continue                                   # checked with its partner
         if abs(sd) < 1e-6:
-            continue                                   # at rest: a one-sided limit
+            continue
         st, ivs = P.sc.bounds(P.p_cl, P.mode, s, sd)
         assert st == 0, (i, s, sd, st)
-        tol = 1e-9 * (1 + abs(sdd))
-        assert any(lo - tol <= sdd <= hi + tol for lo, hi in ivs), (i, s, sd, sdd, ivs)
+        vals = [sdd] + ([K[i - 1][3]] if i > 0 and not t > K[i - 1][0] else [])
+        ok = [any(lo - 1e-9 * (1 + abs(v)) <= v <= hi + 1e-9 * (1 + abs(v)) for lo, hi in ivs) for v in vals]
+        assert any(ok), (i, s, sd, vals, ivs)
 
 
 @pytest.mark.parametrize("mode", ["paper", "consistent"])
@@ -187,3 +192,28 @@ def test_warm_plans_are_the_reference_optimum(mode, j):
     assert math.isfinite(r["T"])
     assert r["T"] == pytest.approx(rw.duration, rel=1e-3)
     assert r["T"] >= rw.duration * (1 - 1e-3)
+
+
+def test_goal_below_the_start_is_replanned_in_minus_s():
+    """A plan down the path (fig4's scene from 1.2 to 0.7 rad, direct): the
+    previous plan is used in -s as cc_plan plans it; at 8 perturbed states the
+    cold status and duration (1e-4), admissible knots."""
+    P = planner("paper")
+    goal = (0.7, 0.0)
+    st, r0, t0, _ = P.plan(1.2, 0.0, goal=goal)
+    assert st == 0 and r0.sw[0].kind == 1
+    n_ok = 0
+    for j in range(0, NPERT, 3):
+        k = P.ffi.new("cc_knot *")
+        assert P.lib.cc_eval(t0, r0.n_knots, r0.duration * (j + 0.5) / NPERT, k) == 0
+        a, b = SIGNS[j % 4]
+        s, sd = k.s + 0.02 * (P.smax - P.smin) * a, k.sd * (1 + 0.05 * b)
+        stc, rc, tc, cc = P.plan(s, sd, goal=goal)
+        stw, rw, tw, cw = P.plan(s, sd, goal=goal, prev=(t0, r0))
+        assert stw == stc, (j, s, sd)
+        if stc == 0:
+            n_ok += 1
+            assert rw.duration == pytest.approx(rc.duration, rel=REL), (j, s, sd)
+            assert_admissible(P, P.knots(tw, rw))
+            assert cw < cc, (j, cw, cc)        # the goal curve is not integrated again
+    assert n_ok >= 4
