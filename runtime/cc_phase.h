@@ -264,11 +264,12 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
  * continuation, is met; brake there; its knots from there, moved in time).
  * The knots taken from prev are not checked again.  Otherwise the same
  * search as cc_plan's.  A prev that is not of use (NULL, not OK, another
- * goal, fewer than 32 knots of work beyond n_prev) gives cc_plan's result;
- * so does a warm start that runs out of buffer (CC_MAX_STEPS: then cc_plan
- * with the whole of work).  prev may be traj itself and prev_res res
- * (replanning in place: both are read before anything is written), but
- * prev must not lie in work, whose top n_prev knots receive a copy of it.
+ * goal, fewer than 32 knots of work beyond n_prev + its n_switch) gives
+ * cc_plan's result; so does a warm start that runs out of buffer
+ * (CC_MAX_STEPS: then cc_plan with the whole of work).  prev may be traj
+ * itself and prev_res res (replanning in place: both are read before
+ * anything is written), but prev must not lie in work, whose top n_prev +
+ * n_switch knots receive a copy of it and of its switches.
  * Arguments and statuses as cc_plan's; opt_gap is -1 where the rest point is
  * taken from prev (nothing is bounded), retreat_t_lo = retreat_t_hi the
  * brake time. */

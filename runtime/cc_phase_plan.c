@@ -15,7 +15,7 @@ static const cc_real mvc_offsets[4] = { CC_R(1e-9), CC_R(1e-6), CC_R(1e-4), CC_R
 /* ------------------------------------------------------------------------ */
 /* planner state                                                            */
 /* ------------------------------------------------------------------------ */
-typedef struct {
+typedef struct plan_s {
     ccp_ctx *c;
     cc_knot *traj; int cap; int n;
     const cc_knot *B; int nB;   /* goal curve, reversed time, s decreasing */
@@ -35,6 +35,9 @@ typedef struct {
     int nB_ok;                   /* B[0..nB_ok-1] were checked before     */
     int n_ok_tail;               /* the last n_ok_tail knots of traj were
                                     checked in the previous plan          */
+    int (*extend)(struct plan_s *P, cc_real s_to); /* extend_goal where B_cut
+                                    (set by warm_goal: cc_plan alone does not
+                                    link it)                              */
 } plan;
 
 /* the reused goal curve is extended this many steps at a time */
@@ -433,7 +436,7 @@ static int forward_to_goal(plan *P)
                 /* cc_replan: the reused goal curve is cut above k0 and the
                  * crossing may lie below: extend it to cover the curve's
                  * start (its s never falls below it) and integrate again */
-                st = extend_goal(P, P->traj[n0 - 1].s);
+                st = P->extend(P, P->traj[n0 - 1].s);
                 if (st != CC_OK) return st;
                 P->n = n0; P->res->n_switch = nsw; f0 = n0 - 1;
                 ccp_curve_init(&fw, c, 1, cfg->policy, cfg->sdd_fixed);
@@ -1000,7 +1003,7 @@ static int retreat_curve(plan *P, cc_knot *A, int acap, cc_real T_direct, ccp_se
     *kbeg = (A[0].sd < CC_R(0.0)) ? 0 : 1;
     if (!(A[0].sd > CC_R(0.0))) {
         o->n = 0; o->fs = A[0].s; o->fsd = A[0].sd;
-        if ((st = extend_goal(P, A[0].s)) != CC_OK) return st;
+        if (P->B_cut && (st = P->extend(P, A[0].s)) != CC_OK) return st;
         return ccp_segment(&bw, retreat_horizon(P, A[0].s, T_direct), A, acap, o);
     }
     st = ccp_segment(&bw, CC_R(0.0), A, acap, o);
@@ -1009,7 +1012,7 @@ static int retreat_curve(plan *P, cc_knot *A, int acap, cc_real T_direct, ccp_se
     if (n1 + 2 > acap) return CC_MAX_STEPS;
     A[n1] = A[n1 - 1];                 /* the departure knot at the turn */
     A[n1].sd = CC_R(0.0);
-    if ((st = extend_goal(P, A[n1].s)) != CC_OK) return st;
+    if (P->B_cut && (st = P->extend(P, A[n1].s)) != CC_OK) return st;
     st = ccp_segment(&bw, retreat_horizon(P, A[n1].s, T_direct), A + n1, acap - n1, o);
     o->n += n1;
     *krev = n1;
@@ -1357,14 +1360,17 @@ typedef struct { cc_knot *traj; int traj_cap; cc_knot *work; int work_cap; } pla
 
 /* cc_replan: the previous plan in the planning variable (mirrored when the
  * goal lies below the start: a copy in work), its switches as given */
-typedef struct {
+typedef struct prev_plan_s prev_plan;
+struct prev_plan_s {
     const cc_knot *K; int n;       /* its knots                                */
-    cc_switch sw[CC_MAX_SWITCHES]; int nsw; /* its switches (times, kinds;
-                                      s and s_dot in the caller's variable) */
+    const cc_knot *sw; int nsw;    /* its switches, as knots in work (t, s,
+                                      s_dot in the caller's variable, kind) */
     cc_real sg;                    /* +1, or -1 when mirrored                 */
-} prev_plan;
-static int warm_goal(plan *P, cc_knot *work, int work_cap, const prev_plan *pv);
-static int warm_brake(plan *P, const prev_plan *pv, cc_knot *A, int cap);
+    /* the warm start's steps (warm_goal, warm_brake), called through these
+     * so that a firmware calling cc_plan only does not link them */
+    int (*goal)(plan *P, cc_knot *work, int work_cap, const prev_plan *pv);
+    int (*brake)(plan *P, const prev_plan *pv, cc_knot *A, int cap);
+};
 
 /* A plan with s_goal > s_start; ends = (s_start, sd_start, s_goal, sd_goal);
  * pv: the previous plan (cc_replan) or NULL (cc_plan). */
@@ -1380,7 +1386,7 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = ends[2]; P.sd_goal = ends[3]; P.res = res; P.t_limit = CCP_BIG;
-    P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0;
+    P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.extend = NULL;
     {
         CCP_PROF_IN(pt, CCP_PF_DIRECT);
         CCP_PROF_IN(pv, CCP_PF_ENDS);
@@ -1390,7 +1396,7 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     }
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) { res->n_knots = 0; return st; }
-    if (pv == NULL || !warm_goal(&P, work, work_cap, pv)) {
+    if (pv == NULL || !pv->goal(&P, work, work_cap, pv)) {
         CCP_PROF_IN(pf, CCP_PF_GOAL);
         st = plan_goal(&P, work, work_cap);
         CCP_PROF_OUT(pf);
@@ -1404,7 +1410,7 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     }
     res->direct_status = st;
     if (sd_start < CC_R(0.0) && pv != NULL && cfg->allow_retreat != CC_RETREAT_NEVER &&
-        warm_brake(&P, pv, work + P.B_room, work_cap - P.B_room) == CC_OK)
+        pv->brake(&P, pv, work + P.B_room, work_cap - P.B_room) == CC_OK)
         st = CC_OK;               /* cc_replan: braking onto the previous plan's braking curve */
     else if (sd_start < CC_R(0.0))     /* moving backward: brake first (the retreat family) */
         st = plan_backward_start(&P, work, work_cap, st, cfg->allow_retreat == CC_RETREAT_NEVER);
@@ -1543,7 +1549,7 @@ static int warm_goal(plan *P, cc_knot *work, int work_cap, const prev_plan *pv)
     const cc_knot *K = pv->K;
     int k, i, j, ic = -1, nB;
     cc_real T = K[pv->n - 1].t, tc;
-    for (k = pv->nsw - 1; k >= 0 && pv->sw[k].kind != CC_SW_ACC_TO_DEC; --k) { }
+    for (k = pv->nsw - 1; k >= 0 && (int)pv->sw[k].sdd != CC_SW_ACC_TO_DEC; --k) { }
     if (k < 0) return 0;
     tc = pv->sw[k].t;
     /* the crossing: a knot pair at its time (the forward policy's s_ddot,
@@ -1559,6 +1565,7 @@ static int warm_goal(plan *P, cc_knot *work, int work_cap, const prev_plan *pv)
     work[0].t = CC_R(0.0);
     if (!(work[1].sd > CC_R(0.0))) return 0;
     P->B = P->Bw = work; P->nB = nB; P->nB_ok = nB; P->B_cap = work_cap / 4; P->B_cut = 1; P->B_rest = 0;
+    P->extend = extend_goal;
     P->B_room = work_cap / 4;
     P->scratch = work + P->B_room; P->scap = work_cap - P->B_room;
     return 1;
@@ -1631,7 +1638,7 @@ static int warm_family(const prev_plan *pv, brake_family *F, int *kb, int *ib)
     int i, ir = -1;
     cc_real tr0;
     for (*kb = 0; *kb + 1 < pv->nsw; ++*kb)
-        if (pv->sw[*kb].kind == CC_SW_RETREAT_BRAKE && pv->sw[*kb + 1].kind == CC_SW_REST) break;
+        if ((int)pv->sw[*kb].sdd == CC_SW_RETREAT_BRAKE && (int)pv->sw[*kb + 1].sdd == CC_SW_REST) break;
     if (*kb + 1 >= pv->nsw) return CCP_SLOWER;
     F->tb0 = pv->sw[*kb].t; tr0 = pv->sw[*kb + 1].t;
     for (*ib = -1, i = 0; i + 1 < pv->n && *ib < 0; ++i)
@@ -1804,7 +1811,7 @@ static int warm_reuse(plan *P, const prev_plan *pv, const brake_family *F, int k
     P->n_ok_tail = P->n - nk;
     for (i = kb + 1; i < pv->nsw; ++i)
         if (add_switch(P, pv->sw[i].t + (shift - F->tb0), pv->sw[i].s * pv->sg, pv->sw[i].sd * pv->sg,
-                       pv->sw[i].kind) != CC_OK) return CCP_SLOWER;
+                       (int)pv->sw[i].sdd) != CC_OK) return CCP_SLOWER;
     P->res->retreat_t_lo = P->res->retreat_t_hi = X.t;
     P->res->opt_gap = -CC_R(1.0);
     return CC_OK;
@@ -1878,7 +1885,7 @@ static int prev_usable(const cc_knot *prev, int n_prev, const cc_result *pr, con
 {
     cc_real sg = (ends[2] > ends[0]) ? CC_R(1.0) : -CC_R(1.0);
     if (prev == NULL || pr == NULL || pr->status != CC_OK || n_prev < 2 || n_prev != pr->n_knots ||
-        pr->n_switch < 0 || pr->n_switch > CC_MAX_SWITCHES || work_cap - n_prev < 4 * CCP_MIN_CAP)
+        pr->n_switch < 0 || pr->n_switch > CC_MAX_SWITCHES || work_cap - n_prev - pr->n_switch < 4 * CCP_MIN_CAP)
         return 0;
     return prev[n_prev - 1].s == ends[2] && prev[n_prev - 1].sd == ends[3] && sg * (ends[2] - prev[0].s) > CC_R(0.0);
 }
@@ -1891,23 +1898,30 @@ int cc_replan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     cc_real ends[4];
     prev_plan pv;
     plan_bufs b;
-    cc_knot *K;
-    int st, i, W = work_cap - n_prev;
+    cc_knot *K, *SW;
+    int st, i, W;
     if (cfg == NULL || bf == NULL || traj == NULL || work == NULL || res == NULL) return CC_BAD_ARG;
     ends[0] = s_start; ends[1] = sd_start; ends[2] = s_goal; ends[3] = sd_goal;
     if (plan_args(cfg, ends, traj_cap, work_cap) != CC_OK || !prev_usable(prev, n_prev, prev_res, ends, work_cap))
         return cc_plan(cfg, bf, ctx, s_start, sd_start, s_goal, sd_goal, traj, traj_cap, work, work_cap, res);
-    /* the previous plan into the top of work, in the planning variable
-     * (prev may be traj itself, and prev_res res: read before writing) */
+    /* the previous plan into the top of work, in the planning variable, and
+     * its switches after it (prev may be traj itself, and prev_res res:
+     * read before anything is written) */
     pv.sg = (s_goal > s_start) ? CC_R(1.0) : -CC_R(1.0);
     pv.nsw = prev_res->n_switch;
-    for (i = 0; i < pv.nsw; ++i) pv.sw[i] = prev_res->sw[i];
+    W = work_cap - n_prev - pv.nsw;
     K = work + W;
+    SW = K + n_prev;
+    for (i = 0; i < pv.nsw; ++i) {
+        SW[i].t = prev_res->sw[i].t; SW[i].s = prev_res->sw[i].s; SW[i].sd = prev_res->sw[i].sd;
+        SW[i].sdd = (cc_real)prev_res->sw[i].kind;
+    }
     for (i = 0; i < n_prev; ++i) {
         K[i] = prev[i];
         K[i].s *= pv.sg; K[i].sd *= pv.sg; K[i].sdd *= pv.sg;
     }
-    pv.K = K; pv.n = n_prev;
+    pv.K = K; pv.n = n_prev; pv.sw = SW;
+    pv.goal = warm_goal; pv.brake = warm_brake;
     ccp_res_init(res);
     b.traj = traj; b.traj_cap = traj_cap; b.work = work; b.work_cap = W;
     st = plan_any(cfg, bf, ctx, ends, &b, &pv, res);
