@@ -1838,10 +1838,13 @@ static int warm_brake(plan *P, const prev_plan *pv, cc_knot *A, int cap)
     brent B;
     cc_knot X;
     cc_real tau, h = CCP_WARM_H * c->cfg->dt, tb_max;
-    int kb, ib, nA = 1, k = 0, seg = 0, onE = 0, st, acap = cap / 2;
+    int kb, ib, nA = 1, k = 0, seg = 0, onE = 0, st, acap = cap / 3;
     if (warm_family(pv, &F, &kb, &ib) != CC_OK || !warm_near(P, pv, ib + F.nC - 1)) return CCP_SLOWER;
-    if (acap < CCP_MIN_CAP || cap - acap < CCP_MIN_CAP) return CCP_SLOWER;
-    F.E = A + acap; F.ecap = cap - acap; F.E[0] = F.C[0]; F.E[0].t = CC_R(0.0); F.nE = 1; F.e_end = 0;
+    if (acap < CCP_MIN_CAP) return CCP_SLOWER;
+    /* thirds: the backward curve A, the family's E, and the scratch of the
+     * MVC's backward curves (the plans tried below may meet the MVC) */
+    F.E = A + acap; F.ecap = acap; F.E[0] = F.C[0]; F.E[0].t = CC_R(0.0); F.nE = 1; F.e_end = 0;
+    P->scratch = A + 2 * acap; P->scap = cap - 2 * acap;
     if (family_extend(P, &F, P->traj[0].s) != CC_OK) return CCP_SLOWER;
     st = warm_meet(P, &F, A, acap, &nA, &k);
     if (st == CC_OK) st = warm_cross(&F, A, k, &X, &tau, &seg, &onE);
