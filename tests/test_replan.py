@@ -111,7 +111,8 @@ def test_warm_plans_are_the_cold_plans(mode):
     relative), admissible knots, far fewer bounds calls where the start moves
     backward (the retreat search the cold plan runs)."""
     P = planner(mode)
-    worst, back_c, back_w = 0.0, 0, 0
+    worst, back_c, back_w, kept = 0.0, 0, 0, 0
+    r0 = P.prev[1]
     for j in range(NPERT):
         s, sd = P.perturbed(*P.prev, j)
         stc, rc, tc, cc = P.plan(s, sd)
@@ -126,8 +127,12 @@ def test_warm_plans_are_the_cold_plans(mode):
         if sd < 0:
             back_c += cc
             back_w += cw
-    print(mode, "worst relative duration gap", worst, "calls (backward starts) cold", back_c, "warm", back_w)
+            # the previous plan's rest point kept (its knots reused from there)
+            kept += rw.n_switch >= 2 and rw.sw[1].kind == 5 and rw.sw[1].s == r0.sw[1].s and rw.opt_gap == -1
+    print(mode, "worst relative duration gap", worst, "calls (backward starts) cold", back_c, "warm", back_w,
+          "rest point kept", kept)
     assert back_w <= 0.4 * back_c
+    assert kept >= 3
 
 
 def test_replanning_in_place_is_the_same_plan():
