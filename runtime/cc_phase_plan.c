@@ -1373,9 +1373,9 @@ struct prev_plan_s {
 };
 
 /* A plan with s_goal > s_start; ends = (s_start, sd_start, s_goal, sd_goal);
- * pv: the previous plan (cc_replan) or NULL (cc_plan). */
+ * prev: the previous plan (cc_replan) or NULL (cc_plan). */
 static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const cc_real ends[4],
-                   const plan_bufs *b, const prev_plan *pv, cc_result *res)
+                   const plan_bufs *b, const prev_plan *prev, cc_result *res)
 {
     ccp_ctx c;
     plan P;
@@ -1396,7 +1396,7 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     }
     if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) { res->n_knots = 0; return st; }
-    if (pv == NULL || !pv->goal(&P, work, work_cap, pv)) {
+    if (prev == NULL || !prev->goal(&P, work, work_cap, prev)) {
         CCP_PROF_IN(pf, CCP_PF_GOAL);
         st = plan_goal(&P, work, work_cap);
         CCP_PROF_OUT(pf);
@@ -1409,8 +1409,8 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
         CCP_PROF_OUT(pf);
     }
     res->direct_status = st;
-    if (sd_start < CC_R(0.0) && pv != NULL && cfg->allow_retreat != CC_RETREAT_NEVER &&
-        pv->brake(&P, pv, work + P.B_room, work_cap - P.B_room) == CC_OK)
+    if (sd_start < CC_R(0.0) && prev != NULL && cfg->allow_retreat != CC_RETREAT_NEVER &&
+        prev->brake(&P, prev, work + P.B_room, work_cap - P.B_room) == CC_OK)
         st = CC_OK;               /* cc_replan: braking onto the previous plan's braking curve */
     else if (sd_start < CC_R(0.0))     /* moving backward: brake first (the retreat family) */
         st = plan_backward_start(&P, work, work_cap, st, cfg->allow_retreat == CC_RETREAT_NEVER);
