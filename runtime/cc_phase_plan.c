@@ -35,8 +35,6 @@ typedef struct plan_s {
     int nB_ok;                   /* B[0..nB_ok-1] were checked before     */
     int n_ok_tail;               /* the last n_ok_tail knots of traj were
                                     checked in the previous plan          */
-    cc_real coarse_k;            /* the retreat search's coarse step in dt:
-                                    CCP_COARSE_K (cc_replan: CCP_WARM_K)  */
     int (*extend)(struct plan_s *P, cc_real s_to); /* extend_goal where B_cut
                                     (set by warm_goal: cc_plan alone does not
                                     link it)                              */
@@ -952,7 +950,7 @@ static int retreat_search(plan *P, rsearch *R)
     /* at most retreat_probes probes: the cost stays O(1/dt) */
     if (cfg->retreat_probes > 0 && nc / R->stride > cfg->retreat_probes)
         R->stride = (nc + cfg->retreat_probes - 1) / cfg->retreat_probes;
-    cc.dt = P->coarse_k * cfg->dt;
+    cc.dt = CCP_COARSE_K * cfg->dt;
     R->coarse = 1;
     P->c->cfg = &cc;
     st = retreat_pass(P, R);
@@ -1389,7 +1387,6 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = ends[2]; P.sd_goal = ends[3]; P.res = res; P.t_limit = CCP_BIG;
     P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.extend = NULL;
-    P.coarse_k = CCP_COARSE_K;
     {
         CCP_PROF_IN(pt, CCP_PF_DIRECT);
         CCP_PROF_IN(pv, CCP_PF_ENDS);
@@ -1569,7 +1566,6 @@ static int warm_goal(plan *P, cc_knot *work, int work_cap, const prev_plan *pv)
     if (!(work[1].sd > CC_R(0.0))) return 0;
     P->B = P->Bw = work; P->nB = nB; P->nB_ok = nB; P->B_cap = work_cap / 4; P->B_cut = 1; P->B_rest = 0;
     P->extend = extend_goal;
-    P->coarse_k = CCP_WARM_K;
     P->B_room = work_cap / 4;
     P->scratch = work + P->B_room; P->scap = work_cap - P->B_room;
     return 1;
