@@ -264,7 +264,8 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
  * continuation, is met; brake there; its knots from there, moved in time).
  * The knots taken from prev are not checked again.  Otherwise the same
  * search as cc_plan's.  A prev that is not of use (NULL, not OK, another
- * goal, fewer than 32 knots of work beyond n_prev + its n_switch) gives
+ * goal, a non-finite knot or one out of time order, fewer than 32 knots of
+ * work beyond n_prev + its n_switch) gives
  * cc_plan's result; so does a warm start that runs out of buffer
  * (CC_MAX_STEPS: then cc_plan with the whole of work).  prev may be traj
  * itself and prev_res res (replanning in place: both are read before

@@ -1882,15 +1882,26 @@ static int warm_brake(plan *P, const prev_plan *pv, cc_knot *A, int cap)
 }
 
 
-/* The previous plan is of use: planned OK (n_knots knots) towards the same
- * goal, which lies on the same side of its start as of the new one. */
+/* The previous plan is of use: planned OK (n_knots knots, finite, in time
+ * order) towards the same goal, which lies on the same side of its start as
+ * of the new one. */
 static int prev_usable(const cc_knot *prev, int n_prev, const cc_result *pr, const cc_real ends[4], int work_cap)
 {
     cc_real sg = (ends[2] > ends[0]) ? CC_R(1.0) : -CC_R(1.0);
+    int i;
     if (prev == NULL || pr == NULL || pr->status != CC_OK || n_prev < 2 || n_prev != pr->n_knots ||
         pr->n_switch < 0 || pr->n_switch > CC_MAX_SWITCHES || work_cap - n_prev - pr->n_switch < 4 * CCP_MIN_CAP)
         return 0;
-    return prev[n_prev - 1].s == ends[2] && prev[n_prev - 1].sd == ends[3] && sg * (ends[2] - prev[0].s) > CC_R(0.0);
+    if (!(prev[n_prev - 1].s == ends[2] && prev[n_prev - 1].sd == ends[3] && sg * (ends[2] - prev[0].s) > CC_R(0.0)))
+        return 0;
+    /* its knots finite, in time order from 0 (they are reused unchecked) */
+    for (i = 0; i < n_prev; ++i)
+        if (!ccp_finite2(prev[i].t, prev[i].s) || !ccp_finite2(prev[i].sd, prev[i].sdd) ||
+            !(i > 0 ? prev[i].t >= prev[i - 1].t : prev[i].t == CC_R(0.0)))
+            return 0;
+    for (i = 0; i < pr->n_switch; ++i)
+        if (!ccp_finite2(pr->sw[i].t, pr->sw[i].s) || !isfinite(pr->sw[i].sd)) return 0;
+    return 1;
 }
 
 int cc_replan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,

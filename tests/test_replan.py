@@ -174,6 +174,12 @@ def test_far_or_unusable_previous_plans_give_the_cold_plan(mode):
     assert stw == stc
     if stc == 0:
         assert np.array_equal(P.knots(tw, rw), P.knots(tc, rc))
+    bad = P.ffi.new("cc_knot[]", CAP)                            # a NaN in its goal curve
+    P.ffi.memmove(bad, P.prev[0], P.prev[1].n_knots * P.ffi.sizeof("cc_knot"))
+    bad[P.prev[1].n_knots - 3].sd = float("nan")
+    stw, rw, tw, _ = P.plan(s, sd, prev=(bad, P.prev[1]))
+    stc, rc, tc, _ = P.plan(s, sd)
+    assert stw == stc == 0 and np.array_equal(P.knots(tw, rw), P.knots(tc, rc))
     failed = P.ffi.new("cc_result *")
     P.ffi.memmove(failed, P.prev[1], P.ffi.sizeof("cc_result"))
     failed.status = 12
