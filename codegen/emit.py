@@ -8,7 +8,7 @@ from typing import Callable
 import jinja2
 import sympy as sp
 
-from . import __version__, resources, rounding
+from . import __version__, resources, rounding, waypoints
 from .printer import CPrinter
 from .scene import S
 
@@ -185,6 +185,7 @@ class TemplateModel:
     check_path: bool
     internal_moving: bool
     internal_rest: bool
+    spline: waypoints.SplineView | None = None  # [path.waypoints]: the runtime spline's lines (waypoints.py)
 
     def context(self):
         """The template variables (the fields, one level deep: views stay objects)."""
@@ -320,7 +321,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         names[ph.ddq[i]] = f"ddq[{i}]"
     nq, nr, m, K = len(ph.q), len(kin.q_r), kin.GcT.shape[0], len(cone.b)
     slide = [i for i, c in enumerate(sc.contacts) if c.mode == "sliding"]
-    check_path = any(v == "given" for v in d.path.solved.values())
+    check_path = any(v in ("given", "waypoints") for v in d.path.solved.values())
     lit = printer._lit
 
     blocks = {}
@@ -366,6 +367,8 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     if check_path:  # the Theorem 2 check's rounding scales (codegen/rounding.py), before the return
         kin_tail[-1:-1] = _check_scales(printer, ph, subst, reach, m, blocks["path"].ops + blocks["phase"].ops,
                                         lit, ctype)
+    if sc.waypoints:  # the contacts' position residuals along the runtime spline (waypoints.py)
+        kin_tail[-1:-1] = waypoints.residual_lines(printer, kin, subst, ctype)
     v = _voids(blocks["kin"].lines + kin_tail, ["p", "s", "c"])  # the hoisted lines are the prep kernel's
     kin_tail[-1:-1] = [v] if v else []
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
@@ -375,6 +378,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     # parameters declared positive (the derivation assumed it: |l| became l) are checked like the mass
     checks += [(f"positive parameter {p.name}", sc.symbols[p.name]) for p in sc.params
                if sc.symbols[p.name].is_positive]
+    checks += sc.waypoints.checks(sc.symbols) if sc.waypoints else []  # count and knots (waypoints.py)
     npos = len(checks)
     checks += [(f"friction of contact {c.name}", c.friction) for c in sc.contacts]
     blocks["theta"] = Block(printer, [(f"const {ctype} theta", sc.sdd_bound)], ctype, "th")
@@ -446,6 +450,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         nhoist=len(blocks["kin"].hoisted), hoisted=blocks["kin"].hoisted, kin_tail=kin_tail,
         blocks={k: b.lines for k, b in blocks.items()}, voids=voids, ops={k: b.ops for k, b in blocks.items()}, check_path=check_path,
         internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]),
+        spline=waypoints.view(sc, printer, len(blocks["kin"].hoisted), pfx) if sc.waypoints else None,
     )
 
 

@@ -58,6 +58,9 @@ def _node(e, vals):
         return b ** x
     if isinstance(e, sp.atan2):
         return _atan2(*vals)
+    imp = getattr(type(e), "_numeric", None)  # a function of numbers with its own value (waypoints.py)
+    if imp is not None:
+        return imp(vals)
     fn = _F1.get(type(e))
     return fn(vals[0]) if fn is not None and len(vals) == 1 else None
 

@@ -100,6 +100,10 @@ def solve(scene, kin, budget=None):
     for name, e in scene.given.items():
         known[sym[name]] = e
         how[name] = "given"
+    if scene.waypoints is not None:  # [path.waypoints]: the runtime spline of the pose (waypoints.py)
+        for name, e in scene.waypoints.pose(scene.symbols, S).items():
+            known[sym[name]] = e
+            how[name] = "waypoints"
     subs0 = defaults(scene)
     bud.at("path.range", "deriving the path")
     s0, s1 = (numeric.real(e, subs0, 15) for e in scene.s_range)

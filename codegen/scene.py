@@ -23,6 +23,7 @@ from . import budget as budgets
 from . import expr as expr_parser
 from . import names as name_rules
 from . import numeric
+from . import waypoints as waypoints_mod
 from .errors import SceneError
 
 S = sp.Symbol("s", real=True)
@@ -126,6 +127,7 @@ class Scene:
     branches: dict[str, dict[str, float]]  # "object" or an arm's name -> {coordinate: value}
     cases: list[Case] = field(default_factory=list)
     uncertainty: dict = field(default_factory=dict)  # [uncertainty]: key -> its interval as written
+    waypoints: object = None  # [path.waypoints]: a waypoints.Waypoints (runtime spline of the pose), or None
 
     @property
     def joint_names(self):
@@ -362,7 +364,8 @@ def _parse(r, data, path):
     contacts = _parse_contacts(r, data, bodies, edges, arms, ex)
 
     pa = r.table(data, "path")
-    s_coord, s_range, sdd_bound, given, branches = _parse_path(r, pa, arms, symbols, ex)
+    wp = waypoints_mod.parse(r, pa, params, symbols, Param)  # its fields join the parameters
+    s_coord, s_range, sdd_bound, given, branches = _parse_path(r, pa, arms, symbols, ex, wp)
     cases = _parse_cases(r, data, symbols, ex)
 
     sc = Scene(str(path), name, title, params, symbols, mass, inertia, gravity, obj_points,
@@ -370,6 +373,7 @@ def _parse(r, data, path):
     _classify_params(sc)
     _check_values(r, sc, ob)
     sc.uncertainty = _parse_uncertainty(r, data, sc)
+    sc.waypoints = wp
     return sc
 
 
@@ -553,17 +557,17 @@ def _parse_contacts(r, data, bodies, edges, arms, ex):
     return contacts
 
 
-def _parse_path(r, pa, arms, symbols, ex):
-    r.known(pa, "path", {"s", "range", "sdd_bound", "given", "branch"})
+def _parse_path(r, pa, arms, symbols, ex, wp=None):
+    r.known(pa, "path", {"s", "range", "sdd_bound", "given", "branch", "waypoints", "max_waypoints"})
     s_coord = pa.get("s")
     if s_coord is not None and s_coord not in OBJECT_COORDS:
         shown = repr(s_coord[:20]) if isinstance(s_coord, str) else _kind(s_coord)
         r.fail("path.s", f"{shown}: expected one of {', '.join(OBJECT_COORDS)} "
                "(or omit it and give every coordinate)")
-    rng = pa.get("range")
+    rng = pa.get("range") if wp is None else list(wp.s_range(symbols))
     if not isinstance(rng, list) or len(rng) != 2:
         r.fail("path.range", "expected [start, end] (numbers or expressions of the parameters)")
-    s_range = (ex(rng[0], "path.range[0]"), ex(rng[1], "path.range[1]"))
+    s_range = (ex(rng[0], "path.range[0]"), ex(rng[1], "path.range[1]")) if wp is None else tuple(rng)
     if "sdd_bound" not in pa:
         r.fail("path.sdd_bound", "missing: expected the user bound Theta on |s''| (number or parameter)")
     sdd_bound = ex(pa["sdd_bound"], "path.sdd_bound")
@@ -575,6 +579,8 @@ def _parse_path(r, pa, arms, symbols, ex):
             r.fail(f"path.given.{gn}", f"not a coordinate; expected one of {', '.join(sorted(coords))}")
         if gn == s_coord:
             r.fail(f"path.given.{gn}", "this coordinate is the path parameter s itself")
+        if wp is not None and gn in wp.coords:
+            r.fail(f"path.given.{gn}", "also given by path.waypoints: give it once")
         given[gn] = ex(gv, f"path.given.{gn}", allow_s=True)
     branches = {}
     for an, bv in r.table(pa, "path.branch", required=False).items():

@@ -98,6 +98,25 @@ def default_values(data):
     out = {}
     for name, v in data["parameters"].items():
         out[name] = float(v["value"] if isinstance(v, dict) else v)
+    out.update(waypoint_values(data))
+    return out
+
+
+def waypoint_values(data):
+    """The runtime fields of [path.waypoints] (docs/scene-format.md): wp_s_<i> and wp_<coord>_<i> for
+    i < max_waypoints (slots past the given waypoints: knots continued by +1, values repeated), wp_n."""
+    pa = data.get("path", {})
+    wp = pa.get("waypoints")
+    if wp is None:
+        return {}
+    knots = [float(v) for v in wp["s"]]
+    n, nmax = len(knots), int(pa.get("max_waypoints", len(knots)))
+    out = {f"wp_s_{i}": knots[i] if i < n else knots[-1] + (i - n + 1) for i in range(nmax)}
+    for c in ("x", "y", "theta"):
+        if c in wp:
+            vals = [float(v) for v in wp[c]]
+            out.update({f"wp_{c}_{i}": vals[min(i, n - 1)] for i in range(nmax)})
+    out["wp_n"] = float(n)
     return out
 
 
@@ -275,7 +294,10 @@ class Model:
         self.fmax = fmax if 0.0 < fmax < math.inf else None
 
         pa = data["path"]
-        self.s_range = (ev(pa["range"][0]), ev(pa["range"][1]))
+        if "waypoints" in pa:  # the knots' span: wp_s_0 .. wp_s_<wp_n - 1>
+            self.s_range = (float(values["wp_s_0"]), float(values[f"wp_s_{int(values['wp_n']) - 1}"]))
+        else:
+            self.s_range = (ev(pa["range"][0]), ev(pa["range"][1]))
         self.sdd_bound = ev(pa["sdd_bound"])
 
     def ev(self, e):
