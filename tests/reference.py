@@ -294,8 +294,10 @@ class Model:
         self.fmax = fmax if 0.0 < fmax < math.inf else None
 
         pa = data["path"]
+        self.knots = ()  # a waypoint path's knots: its pieces are polynomials, its third derivative jumps
         if "waypoints" in pa:  # the knots' span: wp_s_0 .. wp_s_<wp_n - 1>
-            self.s_range = (float(values["wp_s_0"]), float(values[f"wp_s_{int(values['wp_n']) - 1}"]))
+            self.knots = tuple(float(values[f"wp_s_{i}"]) for i in range(int(values["wp_n"])))
+            self.s_range = (self.knots[0], self.knots[-1])
         else:
             self.s_range = (ev(pa["range"][0]), ev(pa["range"][1]))
         self.sdd_bound = ev(pa["sdd_bound"])
@@ -420,9 +422,19 @@ class PathPoint:
     model: "Model" = field(repr=False)
 
 
+def piece(s, s_min, s_max, knots=()):
+    """The part of [s_min, s_max] between the knots around s (a waypoint path is a cubic there: a
+    stencil across a knot would see its third derivative jump), or [s_min, s_max] without knots."""
+    inner = [k for k in knots if s_min < k < s_max]
+    lo = max([s_min] + [k for k in inner if k <= s])
+    hi = min([s_max] + [k for k in inner if k > s])
+    return lo, hi
+
+
 def path_point(model, qfun, s, s_min, s_max, h=FD_STEP):
-    """q(s) from qfun (whatever qfun raises passes through), derivatives and slips by FD."""
-    pts, w1, w2 = stencil(s, s_min, s_max, h)
+    """q(s) from qfun (whatever qfun raises passes through), derivatives and slips by FD (within the
+    piece of a waypoint path that holds s)."""
+    pts, w1, w2 = stencil(s, *piece(s, s_min, s_max, getattr(model, "knots", ())), h)
     Q = np.array([qfun(float(x)) for x in pts])  # n_pts x nq
     q = np.asarray(qfun(float(s)), dtype=float)
     dq = w1 @ Q
@@ -442,8 +454,8 @@ def path_point(model, qfun, s, s_min, s_max, h=FD_STEP):
     return PathPoint(float(s), q, dq, ddq, cs, slip, model)
 
 
-def fd_derivatives(qfun, s, s_min, s_max, h=FD_STEP):
-    pts, w1, w2 = stencil(s, s_min, s_max, h)
+def fd_derivatives(qfun, s, s_min, s_max, h=FD_STEP, knots=()):
+    pts, w1, w2 = stencil(s, *piece(s, s_min, s_max, knots), h)
     Q = np.array([qfun(float(x)) for x in pts])
     return w1 @ Q, w2 @ Q
 
