@@ -1,0 +1,90 @@
+"""The cost of a path given as data (issue 24 item 2): scenes/block_waypoints.toml's spline path
+against the same scene with an expression path of the same shape (theta = 0.2 + 0.5 s,
+x = -0.1 s + l cos theta - w sin theta: the waypoints are this curve's values at the knots), on
+the host in double:
+
+* a plan from rest at s = 0 to rest at s = 1 (cc_plan through contactgen.Scene.plan, dt = 1e-3):
+  the median wall time of REPS plans, and its duration and knots;
+* the s'' bounds (NAME_vec_bounds: one C loop) over N phase points: ns per call;
+* the generated kinematics kernel's size (lines of NAME_k_kin).
+
+    .venv/bin/python bench/bench_spline.py [REPS]
+
+Run from the repository root (generates the expression scene into build/bench_spline/).
+"""
+import re
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+from codegen import api  # noqa: E402
+
+OUT = ROOT / "build" / "bench_spline"
+EXPR_PATH = '''[path]
+s = "theta"
+range = ["0.2", "0.7"]
+sdd_bound = "Theta/2"  # |theta''| <= Theta/2: |s''| <= Theta of the waypoint path (theta = 0.2 + 0.5 s)
+branch = { arm = { q2 = 1.5 } }
+
+[path.given]
+x = "-0.2*(s - 0.2) + l*cos(s) - w*sin(s)"
+'''
+
+
+def expression_scene():
+    """block_waypoints with [path] as expressions: s = theta in [0.2, 0.7] (the waypoints' theta is
+    0.2 + 0.5 s on s in [0, 1]: the same curve, traversed by theta instead of s)."""
+    text = (ROOT / "scenes" / "block_waypoints.toml").read_text()
+    text = text.replace('name = "block_waypoints"', 'name = "block_expr"')
+    text = re.sub(r"\[path\].*?(?=\n\[\[case\]\])", EXPR_PATH, text, flags=re.S)
+    text = text.replace("start = [0.0, 0]\ngoal = [1.0, 0]", "start = [0.2, 0]\ngoal = [0.7, 0]")
+    OUT.mkdir(parents=True, exist_ok=True)
+    f = OUT / "block_expr.toml"
+    f.write_text(text)
+    api.generate(f, OUT)
+    return api.load(OUT / "block_expr", cache_dir=OUT / "cache")
+
+
+def kin_lines(directory, name):
+    c = (Path(directory) / f"{name}.c").read_text()
+    body = c.split(f"static int {name}_k_kin(")[1].split("\n}\n")[0]
+    return body.count("\n")
+
+
+def measure(S, start, goal, reps, n=20000):
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        plan = S.plan(start, goal, dt=1e-3)
+        times.append(time.perf_counter() - t0)
+    rng = np.random.default_rng(1)
+    s = rng.uniform(start, goal, n)
+    sd = rng.uniform(0.0, 1.0, n)
+    S.bounds(s[:100], sd[:100])
+    t0 = time.perf_counter()
+    b = S.bounds(s, sd, check=False)
+    per = (time.perf_counter() - t0) / n
+    return statistics.median(times), plan, per, int(np.sum(b.status == 0))
+
+
+def main():
+    reps = int(sys.argv[1]) if len(sys.argv) > 1 else 15
+    spline = api.load(ROOT / "generated" / "block_waypoints", cache_dir=OUT / "cache")
+    expr = expression_scene()
+    rows = [("spline (waypoints)", spline, 0.0, 1.0, ROOT / "generated" / "block_waypoints"),
+            ("expression", expr, 0.2, 0.7, OUT / "block_expr")]
+    print(f"{'path':<20} {'plan (ms, median)':>18} {'duration (s)':>13} {'knots':>6} {'bounds (ns/call)':>17} "
+          f"{'OK of 20000':>11} {'k_kin lines':>12}")
+    for label, S, a, b, d in rows:
+        t, plan, per, ok = measure(S, a, b, reps)
+        print(f"{label:<20} {1e3 * t:>18.2f} {plan.duration:>13.6f} {plan.n_knots:>6} {1e9 * per:>17.0f} "
+              f"{ok:>11} {kin_lines(d, S.name):>12}")
+
+
+if __name__ == "__main__":
+    main()
