@@ -134,6 +134,14 @@ class WpSpline(_Numeric):
         j, k = int(self.args[0]), int(self.args[1])
         return f"spl[{4 * j + k}]"
 
+    def _sympystr(self, printer):
+        """x_spline(s), theta_spline''(s) (the report); the full form where the values are numbers."""
+        first = self.args[4 + (len(self.args) - 4) // 2]
+        if not (isinstance(first, sp.Symbol) and first.name.startswith(PREFIX)):
+            return printer._print_Function(self)
+        coord = first.name[len(PREFIX):].rsplit("_", 1)[0]
+        return f"{coord}_spline{chr(39) * int(self.args[1])}({printer._print(self.args[2])})"
+
 
 class WpEnd(_Numeric):
     """WpEnd(n, knots...): the n-th knot, the end of the range."""
@@ -146,6 +154,13 @@ class WpEnd(_Numeric):
         for i in range(len(knots) - 2, 0, -1):  # n < i + 1.5: the (i + 1)-th knot, index i
             text = f"{n} < {printer._lit(i + 1.5)} ? {knots[i]} : {text}"
         return f"({text})"
+
+
+def _end_str(self, printer):
+    return f"wp_s_<{printer._print(self.args[0])} - 1>"
+
+
+WpEnd._sympystr = _end_str
 
 
 class WpCount(_Numeric):
