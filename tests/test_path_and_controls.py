@@ -56,7 +56,7 @@ class Setup:
         return f"{self.scene} [{self.label}] s={s!r}"
 
     def fd(self, s):
-        return R.fd_derivatives(self.qf, s, self.a, self.b)
+        return R.fd_derivatives(self.qf, s, self.a, self.b, knots=self.model.knots)  # within a waypoint piece
 
 
 def setup(scene, label="defaults"):
