@@ -96,6 +96,15 @@ def float_value(e, subs=None):
     return memo[e], tame
 
 
+def _bound(e, subs):
+    """e with subs substituted: subs(), or at once (xreplace) where e has a function with its own value
+    (codegen/waypoints.py: a spline of the runtime waypoints), whose arguments SymPy's one-by-one
+    substitution would leave half numeric on the way (atan2 of them then spends seconds on signs)."""
+    if any(hasattr(type(f), "_numeric") for f in e.atoms(sp.Function)):
+        return e.xreplace({k: sp.sympify(v) for k, v in subs.items()})
+    return e.subs(subs)
+
+
 def value(e, subs=None, digits=17):
     """The complex value of e (a SymPy expression, subs: symbol -> number) at bounded cost: SymPy's
     N(e, digits) with its precision capped where every intermediate is moderate, else double precision.
@@ -105,7 +114,7 @@ def value(e, subs=None, digits=17):
     if not tame:
         return v
     try:
-        z = complex(sp.N(e.subs(subs) if subs else e, digits, maxn=MAXN))
+        z = complex(sp.N(_bound(e, subs) if subs else e, digits, maxn=MAXN))
     except (TypeError, ValueError, ZeroDivisionError, OverflowError):
         return _NAN
     return z

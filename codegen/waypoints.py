@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
+import mpmath
 import sympy as sp
 
 MAX_WAYPOINTS = 32  # CC_SPLINE_MAX (runtime/cc_spline.h)
@@ -67,7 +68,7 @@ def evaluate(knots, vals, s, k):
 
 
 def _count(n, nmax):
-    return int(n) if (n >= 2 and n <= nmax and n == math.floor(n)) else None
+    return int(n) if (n >= 2 and n <= nmax and n == int(n)) else None
 
 
 def _spline_value(j, k, s, n, *rest):
@@ -105,13 +106,16 @@ class _Numeric(sp.Function):
             return complex(math.nan, math.nan)
 
     def _eval_evalf(self, prec):
+        """The value at SymPy's working precision (the formulas are arithmetic: mpmath at prec bits),
+        so that its adaptive evaluation does not raise the precision in vain."""
         if not all(a.is_number for a in self.args):
             return None
         try:
-            v = type(self)._pyvalue(*[float(a) for a in self.args])
+            with mpmath.workprec(prec + 20):
+                v = type(self)._pyvalue(*[a._to_mpmath(prec + 20) for a in self.args])
         except (TypeError, ValueError, ZeroDivisionError, OverflowError):
             return None
-        return sp.Float(v, prec) if math.isfinite(v) else None
+        return sp.Float(mpmath.mpf(v), precision=prec) if math.isfinite(v) else None
 
     def _eval_is_real(self):
         return True
@@ -306,6 +310,8 @@ class SplineView:
     nmax: int
     prep: list[str]
     eval: list[str]
+    decl: list[str]  # NAME_set_waypoints in the header (its real type)
+    body: list[str]  # and in the .c (cc_real)
 
 
 def view(sc, printer, nhoist, pfx):
@@ -330,7 +336,7 @@ def view(sc, printer, nhoist, pfx):
     ev = [f"cc_real spl[{4 * nc}] = {{ {printer._lit(0)} }}; /* {', '.join(wp.coords)}: the spline and its "
           "s-derivatives at s */",
           f"(void)cc_spline_eval(((const {pfx}_prepared *)vpp)->c + {off}, {wp.nmax}, {nc}, s, spl);"]
-    return SplineView(wp.size, off, nc, wp.nmax, prep, ev)
+    return SplineView(wp.size, off, nc, wp.nmax, prep, ev, *setter(sc, pfx, "double"))
 
 
 def residual_lines(printer, kin, subst, ctype):
@@ -350,3 +356,32 @@ def residual_lines(printer, kin, subst, ctype):
     conds = [f"CC_FABS(res_{i}) > CC_CONE_TOL_PATH * ({one} + mag_{i})" for i in range(len(res))]
     return lines + ["if (" + "\n        || ".join(conds) + ") {", "    return CC_CONE_CONTACT; /* the waypoints break a "
                     "contact (position residual) */", "}"]
+
+
+def setter(sc, pfx, real):
+    """NAME_set_waypoints: its declaration (header type `real`) and its definition (the .c's cc_real):
+    n waypoints from arrays (knots, then one array per given coordinate) into the fields, then
+    NAME_check_params' status; BAD_ARG (p unchanged) for a NULL pointer or n outside [2, max]."""
+    wp = sc.waypoints
+    args = ["s"] + list(wp.coords)
+
+    def sig(t):
+        return f"int {pfx}_set_waypoints({pfx}_params *p, int n, " + ", ".join(f"const {t} *{a}" for a in args) + ")"
+
+    def table(a):
+        what = "s" if a == "s" else a
+        return f"        cc_real *const f_{a}[{wp.nmax}] = {{ " + ", ".join(
+            f"&p->{wp.field(what, i)}" for i in range(wp.nmax)) + " };"
+    nulls = " || ".join(f"!{a}" for a in ["p"] + args)
+    body = [sig("cc_real"), "{", "    int i;", f"    if ({nulls} || n < 2 || n > {wp.nmax}) {{",
+            f"        return {pfx.upper()}_BAD_ARG;", "    }", "    {"] + [table(a) for a in args]
+    body += ["        for (i = 0; i < n; ++i) {",
+             "            " + " ".join(f"*f_{a}[i] = {a}[i];" for a in args), "        }", "    }",
+             f"    p->{wp.count_field} = (cc_real)n;", f"    return {pfx}_check_params(p);", "}"]
+    decl = [f"/* [path.waypoints] from arrays: n waypoints (2 .. {pfx.upper()}_MAX_WAYPOINTS), the knots s[n] and "
+            f"{', '.join(f'{c}[n]' for c in wp.coords)},",
+            f" * into p's fields wp_* (wp_n = n), then {pfx}_check_params(p)'s status; BAD_ARG for a NULL pointer "
+            "or n out of range (p unchanged) */",
+            f"#define {pfx.upper()}_MAX_WAYPOINTS {wp.nmax}",
+            sig(real) + ";"]
+    return decl, body

@@ -21,6 +21,10 @@
 #ifndef CC_SPLINE_H
 #define CC_SPLINE_H
 
+#if defined(CC_SINGLE) && !defined(CC_CONE_SINGLE)
+#define CC_CONE_SINGLE /* the build's float switch (as cc_cone.h) */
+#endif
+
 #include "cc_real.h"
 
 #ifdef __cplusplus

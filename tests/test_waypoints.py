@@ -174,6 +174,24 @@ def test_bad_waypoints_are_statuses(lib):
     assert [q[0], dq[0], ddq[0], q[2], dq[2], ddq[2]] == pytest.approx([0.4525, -0.07, 0.0, 0.225, 0.1, 0.0])
 
 
+def test_set_waypoints_from_arrays(lib):
+    """NAME_set_waypoints: the arrays into the fields, then NAME_check_params' status."""
+    ffi, fn = lib.ffi, lib.fn("set_waypoints")
+    arr = [ffi.new("double[]", v) for v in (KNOTS, XS, THETA)]
+    p = lib.default_params()
+    assert fn(p, len(KNOTS), *arr) == lib.OK
+    want = new_params(lib)
+    assert lib.param_dict(p) == lib.param_dict(want)
+    assert lib.path(p, 1.1)[1] == pytest.approx(lib.path(want, 1.1)[1], abs=0)
+    assert lib.MAX_WAYPOINTS == 8
+    for n in (1, 9):
+        q = lib.default_params()
+        assert fn(q, n, *arr) == lib.BAD_ARG and lib.param_dict(q) == lib.param_dict(lib.default_params())
+    assert fn(p, 3, arr[0], ffi.NULL, arr[2]) == lib.BAD_ARG
+    bad = ffi.new("double[]", [0.0, 0.5, 0.4])
+    assert fn(p, 3, bad, arr[1], arr[2]) == lib.BAD_PARAM
+
+
 def _variant_text():
     """The scene with y given by waypoints too: the floor contact then holds only where they agree."""
     text = (cload.SCENES_DIR / f"{NAME}.toml").read_text()
@@ -191,21 +209,24 @@ def variant(tmp_path_factory):
     d = tmp_path_factory.mktemp("wp")
     f = d / "block_waypoints_y.toml"
     f.write_text(_variant_text())
-    api.generate(f, d / "out")
-    return api.load(d / "out" / "block_waypoints_y", cache_dir=cload.BUILD)
+    api.generate(f, d / "out", single=True)  # and its float build
+    return (api.load(d / "out" / "block_waypoints_y", cache_dir=cload.BUILD),
+            api.load(d / "out" / "block_waypoints_y_f32", cache_dir=cload.BUILD))
 
 
-def test_runtime_contact_check_of_waypoints(variant):
-    S = variant
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_runtime_contact_check_of_waypoints(variant, precision):
+    S = variant[precision == "float"]
     ok = S.params()
-    st = S.lib.block_waypoints_y_check_params(ok)
-    assert st == 0
+    assert S.fn("check_params")(ok) == 0
     CONTACT, OK, INFEASIBLE = S.sizes["CONTACT"], S.sizes["OK"], S.sizes["INFEASIBLE"]
-    out, n = S.ffi.new("block_waypoints_y_interval[3]"), S.ffi.new("int *")
+    out, n = S.ffi.new(f"{S.name}_interval[3]"), S.ffi.new("int *")
 
     def status(p, s, sd=0.3):
-        return S.lib.block_waypoints_y_bounds(p, 0, s, sd, out, n)
-    assert all(status(ok, s) in (OK, INFEASIBLE) for s in np.linspace(0, 1, 11))
+        return S.fn("bounds")(p, 0, s, sd, out, n)
+    # (in float the rounding bound rho of the arm's closed forms reaches 1e-3 for s < 0.2: SINGULAR there)
+    a = 0.3 if precision == "float" else 0.0
+    assert all(status(ok, s) in (OK, INFEASIBLE) for s in np.linspace(a, 1, 11))
     lifted = S.params(wp_y_3=0.12)  # one waypoint 2 cm above the floor: B leaves it around s = 0.6
     assert status(lifted, 0.6) == CONTACT
     assert status(lifted, 0.5) == CONTACT  # the spline moves y between the knots too
@@ -213,6 +234,18 @@ def test_runtime_contact_check_of_waypoints(variant):
     assert status(high, 0.5, 0.0) == CONTACT
     tilted = S.params(**{f"wp_theta_{i}": 0.05 for i in range(8)})  # theta 0.05: B below y = w
     assert status(tilted, 0.5) == CONTACT
+
+
+def test_float_build_follows_the_double_one(variant):
+    """The float build of a waypoint scene (the double text compiled in float): the runtime spline in
+    float, within float rounding of the double path and plan."""
+    D, F = variant
+    p, pf = D.params(wp_x_2=0.35, wp_s_5=1.3), F.params(wp_x_2=0.35, wp_s_5=1.3)
+    assert F.range(pf) == pytest.approx(D.range(p), abs=1e-7)
+    s = np.linspace(0.3, 1.3, 27)  # (float: SINGULAR below 0.2, the rounding bound of the arm's closed forms)
+    for a, b in zip(D.path(s, params=p), F.path(s, params=pf)):
+        assert np.asarray(b, dtype=float) == pytest.approx(np.asarray(a), abs=2e-4, rel=1e-4)
+    assert F.plan(0.3, 1.3, params=pf).duration == pytest.approx(D.plan(0.3, 1.3, params=p).duration, rel=1e-3)
 
 
 BASE = tomllib.loads((cload.SCENES_DIR / f"{NAME}.toml").read_text())

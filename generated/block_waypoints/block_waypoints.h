@@ -116,4 +116,9 @@ typedef struct {
 
 CC_SCENE_DECLARE(block_waypoints, BLOCK_WAYPOINTS, double);
 
+/* [path.waypoints] from arrays: n waypoints (2 .. BLOCK_WAYPOINTS_MAX_WAYPOINTS), the knots s[n] and x[n], theta[n],
+ * into p's fields wp_* (wp_n = n), then block_waypoints_check_params(p)'s status; BAD_ARG for a NULL pointer or n out of range (p unchanged) */
+#define BLOCK_WAYPOINTS_MAX_WAYPOINTS 8
+int block_waypoints_set_waypoints(block_waypoints_params *p, int n, const double *s, const double *x, const double *theta);
+
 #endif /* BLOCK_WAYPOINTS_H */
