@@ -57,7 +57,8 @@ int cc_spline_check(int n, int nmax, const cc_real *knots);
 int cc_spline_prepare(int n, int nmax, int ncoord, const cc_real *knots, const cc_real *vals, cc_real *c);
 
 /* At s (finite, else NONFINITE), per coordinate j: out[4 j .. 4 j + 3] = y, y', y'', y'''
- * of the spline prepared in c; BAD_ARG for NULL pointers or a c not prepared for nmax */
+ * of the spline prepared in c (for the same nmax and ncoord); BAD_ARG for NULL pointers, nmax out of
+ * [2, CC_SPLINE_MAX] or a count c[0] outside [2, nmax] (not a prepared spline) */
 int cc_spline_eval(const cc_real *c, int nmax, int ncoord, cc_real s, cc_real *out);
 
 #ifdef __cplusplus

@@ -71,6 +71,37 @@ def test_python_spline_is_scipys_natural_spline():
                 assert got == pytest.approx(want, rel=1e-9, abs=1e-9 * (1 + abs(want))), (n, s, k)
 
 
+def test_runtime_spline_is_scipys_and_refuses_bad_arguments(lib):
+    """runtime/cc_spline.c called directly: three coordinates of random waypoints against scipy (four
+    derivatives), then its statuses: OK 0, NONFINITE 3, BAD_PARAM 5, BAD_ARG 6."""
+    ffi, C = lib.ffi, lib.lib
+    rng = np.random.default_rng(8)
+    for n, nmax in ((2, 2), (4, 6), (9, 32)):
+        knots = np.r_[np.cumsum(rng.uniform(0.01, 2.0, n)), np.zeros(nmax - n)]
+        vals = rng.normal(size=(3, nmax))
+        c = ffi.new("double[]", 1 + nmax + 6 * nmax)
+        assert C.cc_spline_prepare(n, nmax, 3, ffi.new("double[]", list(knots)),
+                                   ffi.new("double[]", list(vals.ravel())), c) == 0
+        out = ffi.new("double[12]")
+        refs = [CubicSpline(knots[:n], vals[j, :n], bc_type="natural") for j in range(3)]
+        for s in np.r_[knots[:n], rng.uniform(knots[0], knots[n - 1], 30)]:
+            assert C.cc_spline_eval(c, nmax, 3, float(s), out) == 0
+            for j in range(3):
+                want = [float(refs[j](s, nu=k)) for k in range(3)]
+                assert list(out[4 * j:4 * j + 3]) == pytest.approx(want, rel=1e-10, abs=1e-10)
+        assert C.cc_spline_eval(c, nmax, 3, math.nan, out) == 3
+        assert C.cc_spline_eval(c, n - 1, 3, 0.5, out) == 6  # its count above nmax: not prepared for it
+        assert C.cc_spline_eval(ffi.NULL, nmax, 3, 0.5, out) == 6
+    k = ffi.new("double[]", [0.0, 1.0, 1.0, 2.0])
+    assert C.cc_spline_check(4, 4, k) == 5 and C.cc_spline_check(3, 4, k) == 5 and C.cc_spline_check(2, 4, k) == 0
+    assert C.cc_spline_check(1, 4, k) == 5 and C.cc_spline_check(5, 4, k) == 5 and C.cc_spline_check(2, 33, k) == 5
+    assert C.cc_spline_check(2, 4, ffi.NULL) == 6
+    assert C.cc_spline_check(2, 2, ffi.new("double[]", [0.0, math.inf])) == 3
+    c = ffi.new("double[]", 9)
+    assert C.cc_spline_prepare(2, 2, 1, ffi.new("double[]", [0.0, 1.0]), ffi.new("double[]", [0.0, math.nan]), c) == 3
+    assert C.cc_spline_prepare(2, 2, 0, ffi.new("double[]", [0.0, 1.0]), ffi.new("double[]", [0.0, 1.0]), c) == 6
+
+
 def test_new_waypoints_at_run_time_are_scipys_spline(lib):
     p = new_params(lib)
     assert lib.check_params(p) == lib.OK
