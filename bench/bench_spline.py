@@ -4,14 +4,15 @@ x = -0.1 s + l cos theta - w sin theta: the waypoints are this curve's values at
 the host in double:
 
 * a plan from rest at s = 0 to rest at s = 1 (cc_plan through contactgen.Scene.plan, dt = 1e-3):
-  the median wall time of REPS plans, and its duration and knots;
-* the s'' bounds (NAME_vec_bounds: one C loop) over N phase points: ns per call;
+  the CPU time of REPS plans each (the two interleaved; min and median), its duration and knots;
+* the s'' bounds (NAME_vec_bounds: one C loop) over 20,000 phase points: CPU ns per call (min of 5);
 * the generated kinematics kernel's size (lines of NAME_k_kin).
 
     .venv/bin/python bench/bench_spline.py [REPS]
 
 Run from the repository root (generates the expression scene into build/bench_spline/).
 """
+import math
 import re
 import statistics
 import sys
@@ -56,20 +57,23 @@ def kin_lines(directory, name):
     return body.count("\n")
 
 
-def measure(S, start, goal, reps, n=20000):
-    times = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        plan = S.plan(start, goal, dt=1e-3)
-        times.append(time.perf_counter() - t0)
+def plan_once(S, start, goal):
+    t0 = time.process_time()  # CPU time: the machine is shared
+    plan = S.plan(start, goal, dt=1e-3)
+    return time.process_time() - t0, plan
+
+
+def bounds_cost(S, start, goal, n=20000):
     rng = np.random.default_rng(1)
     s = rng.uniform(start, goal, n)
     sd = rng.uniform(0.0, 1.0, n)
     S.bounds(s[:100], sd[:100])
-    t0 = time.perf_counter()
-    b = S.bounds(s, sd, check=False)
-    per = (time.perf_counter() - t0) / n
-    return statistics.median(times), plan, per, int(np.sum(b.status == 0))
+    best = math.inf
+    for _ in range(5):
+        t0 = time.process_time()
+        b = S.bounds(s, sd, check=False)
+        best = min(best, (time.process_time() - t0) / n)
+    return best, int(np.sum(b.status == 0))
 
 
 def main():
@@ -78,12 +82,19 @@ def main():
     expr = expression_scene()
     rows = [("spline (waypoints)", spline, 0.0, 1.0, ROOT / "generated" / "block_waypoints"),
             ("expression", expr, 0.2, 0.7, OUT / "block_expr")]
-    print(f"{'path':<20} {'plan (ms, median)':>18} {'duration (s)':>13} {'knots':>6} {'bounds (ns/call)':>17} "
-          f"{'OK of 20000':>11} {'k_kin lines':>12}")
+    times = {label: [] for label, *_ in rows}
+    plans = {}
+    for _ in range(reps):  # interleaved, so that both see the same machine
+        for label, S, a, b, _ in rows:
+            t, plans[label] = plan_once(S, a, b)
+            times[label].append(t)
+    print(f"{'path':<20} {'plan CPU ms (min, median)':>26} {'duration (s)':>13} {'knots':>6} "
+          f"{'bounds (ns/call, min)':>22} {'OK of 20000':>11} {'k_kin lines':>12}")
     for label, S, a, b, d in rows:
-        t, plan, per, ok = measure(S, a, b, reps)
-        print(f"{label:<20} {1e3 * t:>18.2f} {plan.duration:>13.6f} {plan.n_knots:>6} {1e9 * per:>17.0f} "
-              f"{ok:>11} {kin_lines(d, S.name):>12}")
+        per, ok = bounds_cost(S, a, b)
+        ts, plan = times[label], plans[label]
+        print(f"{label:<20} {1e3 * min(ts):>12.2f} {1e3 * statistics.median(ts):>13.2f} {plan.duration:>13.6f} "
+              f"{plan.n_knots:>6} {1e9 * per:>22.0f} {ok:>11} {kin_lines(d, S.name):>12}")
 
 
 if __name__ == "__main__":

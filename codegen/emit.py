@@ -359,6 +359,8 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     nk = len(outs)  # the outputs the library reads; tau and the reach are tested here
     outs += [(f"const {ctype} tau_{j}", e) for j, (_, e) in enumerate(taus)]
     outs += [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)]
+    nres = len(outs)  # and with waypoints, the contacts' position residuals (tested in kin_tail: waypoints.py)
+    outs += waypoints.residual_outputs(kin, subst, ctype) if sc.waypoints else []
     fused = [(lv, _expr(e).xreplace(subst)) for lv, e in outs]
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
@@ -368,7 +370,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         kin_tail[-1:-1] = _check_scales(printer, ph, subst, reach, m, blocks["path"].ops + blocks["phase"].ops,
                                         lit, ctype)
     if sc.waypoints:  # the contacts' position residuals along the runtime spline (waypoints.py)
-        kin_tail[-1:-1] = waypoints.residual_lines(printer, kin, subst, ctype)
+        kin_tail[-1:-1] = waypoints.residual_tests(printer, (len(outs) - nres) // 2)
     v = _voids(blocks["kin"].lines + kin_tail, ["p", "s", "c"])  # the hoisted lines are the prep kernel's
     kin_tail[-1:-1] = [v] if v else []
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]

@@ -339,23 +339,26 @@ def view(sc, printer, nhoist, pfx):
     return SplineView(wp.size, off, nc, wp.nmax, prep, ev, *setter(sc, pfx, "double"))
 
 
-def residual_lines(printer, kin, subst, ctype):
-    """The kinematics kernel's test of the contacts' position residuals along the runtime spline:
-    CONTACT where a residual exceeds CC_CONE_TOL_PATH times (1 + its magnitude, rounding.magnitude)
-    (NaN compares false: a closed form out of its reach stays the kernel's DOMAIN). Its own CSE block
-    (prefix pr), before the kernel's return."""
+def residual_outputs(kin, subst, ctype):
+    """The contacts' position residuals along the runtime spline (those not 0 by their form) and their
+    magnitudes (rounding.magnitude), as outputs res_i, mag_i of the kinematics kernel's CSE block
+    (sharing its trigonometry); residual_tests tests them."""
     from . import rounding
-    res = [e for ck in kin.contacts for e in ck.position if sp.sympify(e).xreplace(subst) != 0]  # not 0 by form
-    if not res:
+    res = [e for ck in kin.contacts for e in ck.position if sp.sympify(e).xreplace(subst) != 0]
+    return ([(f"const {ctype} res_{i}", e) for i, e in enumerate(res)]
+            + [(f"const {ctype} mag_{i}", rounding.magnitude(e)) for i, e in enumerate(res)])
+
+
+def residual_tests(printer, n):
+    """The kinematics kernel's test of residual_outputs (n of them), before its return: CONTACT where
+    a residual exceeds CC_CONE_TOL_PATH times (1 + its magnitude) (NaN compares false: a closed form
+    out of its reach stays the kernel's DOMAIN)."""
+    if not n:
         return []
-    outs = [(f"const {ctype} res_{i}", sp.sympify(e).xreplace(subst)) for i, e in enumerate(res)]
-    outs += [(f"const {ctype} mag_{i}", rounding.magnitude(e).xreplace(subst)) for i, e in enumerate(res)]
-    from .emit import Block
-    lines = Block(printer, outs, ctype, "pr").lines
     one = printer._lit(1)
-    conds = [f"CC_FABS(res_{i}) > CC_CONE_TOL_PATH * ({one} + mag_{i})" for i in range(len(res))]
-    return lines + ["if (" + "\n        || ".join(conds) + ") {", "    return CC_CONE_CONTACT; /* the waypoints break a "
-                    "contact (position residual) */", "}"]
+    conds = [f"CC_FABS(res_{i}) > CC_CONE_TOL_PATH * ({one} + mag_{i})" for i in range(n)]
+    return ["if (" + "\n        || ".join(conds) + ") {", "    return CC_CONE_CONTACT; /* the waypoints break a "
+            "contact (position residual) */", "}"]
 
 
 def setter(sc, pfx, real):

@@ -20,7 +20,7 @@
 #define BLOCK_WAYPOINTS_FA_MAX_ROWS 16
 #define BLOCK_WAYPOINTS_MAX_INTERVALS 3
 #define BLOCK_WAYPOINTS_NCASES 1
-#define BLOCK_WAYPOINTS_NPREP 53          /* parameter-only terms kept by block_waypoints_prepare */
+#define BLOCK_WAYPOINTS_NPREP 56          /* parameter-only terms kept by block_waypoints_prepare */
 #define BLOCK_WAYPOINTS_BAKED 0          /* 1: parameters are compile-time constants */
 /* Internal forces (Sec. IV-B) found with the default parameters: the bounds
  * are then necessary but not sufficient; the controller must also choose the
