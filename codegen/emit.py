@@ -1,14 +1,14 @@
 """Derivation -> plain data for the templates -> C files (byte-identical for the same input)."""
 
 import re
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Callable
 
 import jinja2
 import sympy as sp
 
-from . import __version__, resources, rounding, waypoints
+from . import __version__, numik, numik_c, resources, rounding, waypoints
 from .printer import CPrinter
 from .scene import S
 
@@ -185,6 +185,9 @@ class TemplateModel:
     check_path: bool
     internal_moving: bool
     internal_rest: bool
+    ik_funcs: list[str] = field(default_factory=list)  # numeric inverse kinematics (codegen/numik_c.py)
+    ik_path: list[str] = field(default_factory=list)  # its lines in NAME_path_ik, after the path block
+    ntau_ik: int = 0  # the path kernel's scratch slot of its status (DOMAIN: 2)
     spline: waypoints.SplineView | None = None  # [path.waypoints]: the runtime spline's lines (waypoints.py)
 
     def context(self):
@@ -332,6 +335,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     outs = [(f"q[{i}]", e) for i, e in enumerate(d.path.q)]
     outs += [(f"dq[{i}]", e) for i, e in enumerate(d.dq)]
     outs += [(f"ddq[{i}]", e) for i, e in enumerate(d.ddq)]
+    outs = [(lv, e) for lv, e in outs if not numik.is_ik(e)] if d.path.ik else outs  # numeric joints: ik_path
     blocks["path"] = Block(printer, outs, ctype, "pa")
     taus = [(i, ck.tau) for i, ck in enumerate(kin.contacts) if ck.tau is not None]
     blocks["tau"] = Block(printer, [(f"tau[{j}]", e) for j, (_, e) in enumerate(taus)], ctype, "ta")
@@ -359,11 +363,13 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     nk = len(outs)  # the outputs the library reads; tau and the reach are tested here
     outs += [(f"const {ctype} tau_{j}", e) for j, (_, e) in enumerate(taus)]
     outs += [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)]
+    ik = _ik_fields(d, printer, prefix or sc.name, ctype, len(taus), subst, ph)  # numeric joints: C arrays
     nres = len(outs)  # and with waypoints, the contacts' position residuals (tested in kin_tail: waypoints.py)
     outs += waypoints.residual_outputs(kin, subst, ctype) if sc.waypoints else []
     fused = [(lv, _expr(e).xreplace(subst)) for lv, e in outs]
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
+    blocks["kin"].lines[:0] = ik.pop("kin_head", [])
     blocks["kin"].lines += _gram_lines(printer, [e for _, e in fused[:3 * m]], m, ctype)
     kin_tail = _kin_tests(fused[:nk], len(taus), [k for _, k, _ in reach], set(params), lit, ctype)
     if check_path:  # the Theorem 2 check's rounding scales (codegen/rounding.py), before the return
@@ -429,9 +435,10 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
                    for _, e in checks]
     names_rows = _rows([f'"{f}"' for f in all_fields + ["margin_fmax"]])
     param_names = [f"    {r} \\" for r in names_rows[:-1]] + [f"    {names_rows[-1]} }}"]
-    desc_sizes = [nq, m, len(sc.contacts), len(slide), K, len(taus), len(reach), nall, nparams, npos, len(checks),
+    ntau = len(taus) + (1 if d.path.ik else 0)  # numeric IK: its status's slot
+    desc_sizes = [nq, m, len(sc.contacts), len(slide), K, ntau, len(reach), nall, nparams, npos, len(checks),
                   int(check_path)]
-    nw_args = [nq, m, K, len(slide), len(taus), nall, len(checks), len(sc.contacts), int(check_path)]
+    nw_args = [nq, m, K, len(slide), ntau, nall, len(checks), len(sc.contacts), int(check_path)]
     # the cases kernel: its template tests i and every case sets start and goal
     voids = {"cases": _voids([ln for c in cases for ln in c.block], ["p"]) if cases
              else "(void)i; (void)p; (void)start; (void)goal;",
@@ -451,9 +458,29 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         contacts=contacts, reach=reach_kinds, margins=margins, cases=cases, checks=[name for name, _ in checks],
         nhoist=len(blocks["kin"].hoisted), hoisted=blocks["kin"].hoisted, kin_tail=kin_tail,
         blocks={k: b.lines for k, b in blocks.items()}, voids=voids, ops={k: b.ops for k, b in blocks.items()}, check_path=check_path,
-        internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]),
+        internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]), **ik,
         spline=waypoints.view(sc, printer, len(blocks["kin"].hoisted), pfx) if sc.waypoints else None,
     )
+
+
+def _ik_fields(d, printer, pfx, ctype, ntau, subst, ph):
+    """Numeric inverse kinematics (codegen/numik_c.py): the template's fields, and the kinematics
+    kernel's first lines (kin_head): the path solved into ik_q, ik_dq, ik_ddq (its status: the bounds
+    are DOMAIN or SINGULAR where the arm is), which subst's numeric joints become."""
+    if not d.path.ik:
+        return {}
+    index = {n: i for i, n in enumerate(d.path.names)}
+    funcs, lines = numik_c.c_model(d, printer, pfx, ctype, index)
+    nq = len(d.path.names)
+    for i, e in enumerate(d.path.q):
+        if numik.is_ik(e):
+            for arr, v in (("ik_q", ph.q[i]), ("ik_dq", ph.dq[i]), ("ik_ddq", ph.ddq[i])):
+                subst[v] = sp.Symbol(f"_{arr}_{i}")
+                printer.names[subst[v]] = f"{arr}[{i}]"
+    head = [f"{ctype} ik_q[{nq}], ik_dq[{nq}], ik_ddq[{nq}], ik_tau[{ntau + 1}];",
+            f"const int ik_st = {pfx}_path_ik(vpp, s, 0, ik_q, ik_dq, ik_ddq, ik_tau);",
+            "if (ik_st != CC_CONE_OK) {", "    return ik_st;", "}"]
+    return {"ik_funcs": funcs, "ik_path": lines, "ntau_ik": ntau, "kin_head": head}
 
 
 def render(d, outdir, bake=False, source="scene.toml", prefix=None, twin=None):

@@ -301,3 +301,14 @@ def test_scene_file_mistakes(change, key):
     with pytest.raises(SceneError) as e:
         scene_mod.parse(data, "w.toml")
     assert e.value.key == key and "\n" not in str(e.value)
+
+
+def test_numeric_inverse_kinematics_is_refused():
+    """The numeric IK's C does not evaluate the runtime spline: the combination is one line."""
+    import copy
+    from contactgen import generate
+    data = copy.deepcopy(BASE)
+    data["path"]["ik"] = "numeric"
+    with pytest.raises(SceneError) as e:
+        generate.derive(scene_mod.parse(data, "w.toml"))
+    assert e.value.key == "path.waypoints" and "numeric inverse kinematics" in str(e.value)
