@@ -102,6 +102,10 @@ def solve(scene, kin, budget=None):
     for name, e in scene.given.items():
         known[sym[name]] = e
         how[name] = "given"
+    if scene.waypoints is not None:  # [path.waypoints]: the runtime spline of the pose (waypoints.py)
+        for name, e in scene.waypoints.pose(scene.symbols, S).items():
+            known[sym[name]] = e
+            how[name] = "waypoints"
     subs0 = defaults(scene)
     bud.at("path.range", "deriving the path")
     s0, s1 = (numeric.real(e, subs0, 15) for e in scene.s_range)
@@ -127,6 +131,9 @@ def solve(scene, kin, budget=None):
         for _ in range(3):
             e = e.subs(known)
         q.append(e)
+    if scene.waypoints is not None and iks:  # (the numeric IK's C does not evaluate the runtime spline)
+        raise SceneError(f, "path.waypoints", "not with numeric inverse kinematics (path.ik or an arm without "
+                         "a closed form): give the pose as expressions in s, or the arm a closed form")
     return Path(q, names, how, _dedupe(_reach(names, q)), iks)
 
 

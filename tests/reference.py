@@ -98,6 +98,25 @@ def default_values(data):
     out = {}
     for name, v in data["parameters"].items():
         out[name] = float(v["value"] if isinstance(v, dict) else v)
+    out.update(waypoint_values(data))
+    return out
+
+
+def waypoint_values(data):
+    """The runtime fields of [path.waypoints] (docs/scene-format.md): wp_s_<i> and wp_<coord>_<i> for
+    i < max_waypoints (slots past the given waypoints: knots continued by +1, values repeated), wp_n."""
+    pa = data.get("path", {})
+    wp = pa.get("waypoints")
+    if wp is None:
+        return {}
+    knots = [float(v) for v in wp["s"]]
+    n, nmax = len(knots), int(pa.get("max_waypoints", len(knots)))
+    out = {f"wp_s_{i}": knots[i] if i < n else knots[-1] + (i - n + 1) for i in range(nmax)}
+    for c in ("x", "y", "theta"):
+        if c in wp:
+            vals = [float(v) for v in wp[c]]
+            out.update({f"wp_{c}_{i}": vals[min(i, n - 1)] for i in range(nmax)})
+    out["wp_n"] = float(n)
     return out
 
 
@@ -275,7 +294,12 @@ class Model:
         self.fmax = fmax if 0.0 < fmax < math.inf else None
 
         pa = data["path"]
-        self.s_range = (ev(pa["range"][0]), ev(pa["range"][1]))
+        self.knots = ()  # a waypoint path's knots: its pieces are polynomials, its third derivative jumps
+        if "waypoints" in pa:  # the knots' span: wp_s_0 .. wp_s_<wp_n - 1>
+            self.knots = tuple(float(values[f"wp_s_{i}"]) for i in range(int(values["wp_n"])))
+            self.s_range = (self.knots[0], self.knots[-1])
+        else:
+            self.s_range = (ev(pa["range"][0]), ev(pa["range"][1]))
         self.sdd_bound = ev(pa["sdd_bound"])
 
     def ev(self, e):
@@ -398,9 +422,19 @@ class PathPoint:
     model: "Model" = field(repr=False)
 
 
+def piece(s, s_min, s_max, knots=()):
+    """The part of [s_min, s_max] between the knots around s (a waypoint path is a cubic there: a
+    stencil across a knot would see its third derivative jump), or [s_min, s_max] without knots."""
+    inner = [k for k in knots if s_min < k < s_max]
+    lo = max([s_min] + [k for k in inner if k <= s])
+    hi = min([s_max] + [k for k in inner if k > s])
+    return lo, hi
+
+
 def path_point(model, qfun, s, s_min, s_max, h=FD_STEP):
-    """q(s) from qfun (whatever qfun raises passes through), derivatives and slips by FD."""
-    pts, w1, w2 = stencil(s, s_min, s_max, h)
+    """q(s) from qfun (whatever qfun raises passes through), derivatives and slips by FD (within the
+    piece of a waypoint path that holds s)."""
+    pts, w1, w2 = stencil(s, *piece(s, s_min, s_max, getattr(model, "knots", ())), h)
     Q = np.array([qfun(float(x)) for x in pts])  # n_pts x nq
     q = np.asarray(qfun(float(s)), dtype=float)
     dq = w1 @ Q
@@ -420,8 +454,8 @@ def path_point(model, qfun, s, s_min, s_max, h=FD_STEP):
     return PathPoint(float(s), q, dq, ddq, cs, slip, model)
 
 
-def fd_derivatives(qfun, s, s_min, s_max, h=FD_STEP):
-    pts, w1, w2 = stencil(s, s_min, s_max, h)
+def fd_derivatives(qfun, s, s_min, s_max, h=FD_STEP, knots=()):
+    pts, w1, w2 = stencil(s, *piece(s, s_min, s_max, knots), h)
     Q = np.array([qfun(float(x)) for x in pts])
     return w1 @ Q, w2 @ Q
 
