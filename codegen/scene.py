@@ -21,6 +21,7 @@ import sympy as sp
 
 from . import budget as budgets
 from . import expr as expr_parser
+from . import limits
 from . import names as name_rules
 from . import numeric
 from .errors import SceneError
@@ -73,6 +74,7 @@ class Joint:
     type: str              # "prismatic" | "revolute"
     offset: Vec2           # fixed translation in the current frame before the joint
     axis: Vec2             # prismatic direction in the current frame
+    limits: object = None  # codegen/limits.py JointLimits: the robot's limits and link (or None)
 
 
 @dataclass
@@ -81,6 +83,7 @@ class Arm:
     base: tuple[sp.Expr, sp.Expr, sp.Expr]  # x, y, angle
     joints: list[Joint]
     points: dict[str, Vec2]
+    payload: object = None  # codegen/limits.py Link: a payload rigid in the last frame (or None)
 
 
 @dataclass
@@ -466,7 +469,7 @@ def _parse_arms(r, data, symbols, ex, scene_name):
         key = f"arm[{i}]"
         if not isinstance(a, dict):
             r.fail(key, "expected a table")
-        r.known(a, key, {"name", "base", "joints", "points"})
+        r.known(a, key, {"name", "base", "joints", "points"} | limits.ARM_KEYS)
         aname = r.name(r.string(a, f"{key}.name"), f"{key}.name", "an arm's name")
         if aname in ("object", "environment"):
             r.fail(f"{key}.name", f"{aname!r} is a body of every scene: it cannot name an arm")
@@ -481,14 +484,15 @@ def _parse_arms(r, data, symbols, ex, scene_name):
         joints = []
         for k, j in enumerate(jl):
             joints.append(_parse_joint(r, f"{key}.joints[{k}]", j, symbols, seen_joints, scene_name))
-        arms.append(Arm(aname, base, joints, _points(r, a, f"{key}.points", ex)))
+        arms.append(Arm(aname, base, joints, _points(r, a, f"{key}.points", ex),
+                        limits.parse_payload(r, key, a, symbols)))
     return arms
 
 
 def _parse_joint(r, jk, j, symbols, seen_joints, scene_name):
     if not isinstance(j, dict):
         r.fail(jk, "expected a table")
-    r.known(j, jk, {"name", "type", "offset", "axis"})
+    r.known(j, jk, {"name", "type", "offset", "axis"} | limits.JOINT_KEYS)
     jn = r.name(r.string(j, f"{jk}.name"), f"{jk}.name", "a joint's name")
     why = _reserved_why(jn, scene_name)
     if why:
@@ -503,7 +507,7 @@ def _parse_joint(r, jk, j, symbols, seen_joints, scene_name):
         r.fail(f"{jk}.axis", "a revolute joint of a planar arm has no axis to give")
     off = r.vec(j.get("offset", [0, 0]), f"{jk}.offset", symbols)
     axis = r.vec(j.get("axis", [1, 0]), f"{jk}.axis", symbols)
-    return Joint(jn, jt, off, axis)
+    return Joint(jn, jt, off, axis, limits.parse_joint(r, jk, j, symbols))
 
 
 def _parse_contacts(r, data, bodies, edges, arms, ex):
@@ -747,6 +751,7 @@ def _check_values(r, sc, ob):
         if ci is not None:
             _check_case_states(r, sc, ci, subs, label, lo, hi)
     _check_object_edges(r, sc)
+    limits.check(r, sc, _param_sets(r, sc))
 
 
 def _check_geometry(r, sc, subs, label, where):
