@@ -8,7 +8,7 @@ from typing import Callable
 import jinja2
 import sympy as sp
 
-from . import __version__, resources, rounding
+from . import __version__, limits_emit, resources, rounding
 from .printer import CPrinter
 from .scene import S
 
@@ -185,6 +185,7 @@ class TemplateModel:
     check_path: bool
     internal_moving: bool
     internal_rest: bool
+    limits: object = None  # codegen/limits_emit.py LimitsView: the robot's limits kernel, or None
 
     def context(self):
         """The template variables (the fields, one level deep: views stay objects)."""
@@ -446,6 +447,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         nhoist=len(blocks["kin"].hoisted), hoisted=blocks["kin"].hoisted, kin_tail=kin_tail,
         blocks={k: b.lines for k, b in blocks.items()}, voids=voids, ops={k: b.ops for k, b in blocks.items()}, check_path=check_path,
         internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]),
+        limits=limits_emit.view(d, printer, ctype),
     )
 
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from . import budget as budgets
-from . import cones, kinematics, numeric, path, phase, reach
+from . import cones, kinematics, limits, limits_check, numeric, path, phase, reach
 from .errors import SceneError
 from .scene import S, Scene
 
@@ -66,6 +66,10 @@ def derive(scene, log=None, budget=None):
     with bud.running("checking the arm's reach over the range and the cases" + what, "path.range"):
         reach.check(scene, kin, pth)
     done("reach (range, cases)")
+    if limits.has_limits(scene):  # the robot's limits (codegen/limits.py): its joints' ranges
+        with bud.running("checking the joints' position limits" + what, "path.range"):
+            limits_check.check(scene, pth)
+        done("joint position limits")
     with bud.running("looking for internal forces" + what, key):
         _internal_forces(d)
     done("internal forces")

@@ -473,3 +473,10 @@ int cc_scene_controls_prepared(const cc_scene_desc *d, const void *pp, cc_real s
     }
     return st != OK ? st : controls_at(d, pp, s, sd, sdd, qr, dqr, ddqr, w);
 }
+
+/* The cone library's view of the kinematics at a finite s of a prepared set, in w (kin_core):
+ * for the robot's limits (cc_limits.c), whose coupled torque rows solve their own LP */
+int cc_scene_kin_view(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w, cc_cone_kin *view)
+{
+    return !d || !pp || !w || !view ? BAD_ARG : kin_at(d, pp, s, w, view);
+}

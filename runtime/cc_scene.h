@@ -47,6 +47,7 @@ extern "C" {
 #define cc_scene_cone cc_scene_cone_f32
 #define cc_scene_controls cc_scene_controls_f32
 #define cc_scene_controls_prepared cc_scene_controls_prepared_f32
+#define cc_scene_kin_view cc_scene_kin_view_f32
 #endif
 
 #define CC_SCENE_DOMAIN 2   /* NAME_DOMAIN (the other codes: CC_CONE_*) */
@@ -139,12 +140,21 @@ int cc_scene_controls(const cc_scene_desc *d, const void *p, void *pp, cc_real s
 int cc_scene_controls_prepared(const cc_scene_desc *d, const void *pp, cc_real s, cc_real sd, cc_real sdd,
                                cc_real *qr, cc_real *dqr, cc_real *ddqr, cc_real *w);
 
+/* The cone library's view of the kinematics at s of a prepared set (the bounds' kinematics in w:
+ * G_c^T, then v at w + 3 nc, ...): OK, NONFINITE, DOMAIN, SINGULAR, BAD_ARG (cc_limits.c's LP) */
+int cc_scene_kin_view(const cc_scene_desc *d, const void *pp, cc_real s, cc_real *w, cc_cone_kin *view);
+
 /* The public functions of a scene (cc_scene_api.h) as calls of the library.
  * P, U: the prefix in lower and upper case; D: the scene's cc_scene_desc;
  * DEF: its const P##_params of defaults; CASES: void CASES(int i, P##_params *p,
  * cc_real *start, cc_real *goal), the scene file's cases over the defaults;
  * U##_NW: the reals of the work array (CC_SCENE_NW). */
-#define CC_SCENE_DEFINE(P, U, D, DEF, CASES) \
+#define CC_SCENE_DEFINE(P, U, D, DEF, CASES) CC_SCENE_DEFINE_WITH(P, U, D, DEF, CASES, cc_scene, D)
+/* A scene with the robot's limits (cc_limits.h): LIM its cc_limits_desc; the bounds, the path
+ * and the controls are cc_limits_*'s */
+#define CC_SCENE_DEFINE_LIMITED(P, U, D, LIM, DEF, CASES) CC_SCENE_DEFINE_WITH(P, U, D, DEF, CASES, cc_limits, LIM)
+/* LIB: cc_scene or cc_limits, LD: D or the limits' descriptor (the bounds', the path's, the controls' first argument) */
+#define CC_SCENE_DEFINE_WITH(P, U, D, DEF, CASES, LIB, LD) \
     int P##_default_params(P##_params *p) { if (!p) { return U##_BAD_ARG; } *p = DEF; return U##_OK; } \
     int P##_case(int i, P##_params *p, cc_real start[2], cc_real goal[2]) { \
         if (!p || !start || !goal || i < 0 || i >= U##_NCASES) { return U##_BAD_ARG; } \
@@ -168,20 +178,20 @@ int cc_scene_controls_prepared(const cc_scene_desc *d, const void *pp, cc_real s
     int P##_bounds_prepared(const P##_prepared *pp, int mode, cc_real s, cc_real sd, \
                             P##_interval out[U##_MAX_INTERVALS], int *n_out) { \
         cc_real w[U##_NW], lohi[CC_CONE_MAX_INTERVALS][2]; \
-        return !out ? U##_BAD_ARG : P##_out_(cc_scene_bounds_prepared(&D, pp, mode, s, sd, w, lohi, n_out), \
+        return !out ? U##_BAD_ARG : P##_out_(LIB##_bounds_prepared(&LD, pp, mode, s, sd, w, lohi, n_out), \
                                              lohi, out, n_out); } \
     int P##_bounds_cached(const P##_prepared *pp, cc_bounds_cache *cache, int mode, cc_real s, cc_real sd, \
                           P##_interval out[U##_MAX_INTERVALS], int *n_out) { \
         cc_real w[U##_NW], lohi[CC_CONE_MAX_INTERVALS][2]; \
-        return !out ? U##_BAD_ARG : P##_out_(cc_scene_bounds_cached(&D, pp, mode, s, sd, cache, w, lohi, n_out), \
+        return !out ? U##_BAD_ARG : P##_out_(LIB##_bounds_cached(&LD, pp, mode, s, sd, cache, w, lohi, n_out), \
                                              lohi, out, n_out); } \
     int P##_bounds(const P##_params *p, int mode, cc_real s, cc_real sd, P##_interval out[U##_MAX_INTERVALS], \
                    int *n_out) { \
         P##_prepared pp; cc_real w[U##_NW], lohi[CC_CONE_MAX_INTERVALS][2]; \
-        return !out ? U##_BAD_ARG : P##_out_(cc_scene_bounds(&D, p, &pp, mode, s, sd, w, lohi, n_out), \
+        return !out ? U##_BAD_ARG : P##_out_(LIB##_bounds(&LD, p, &pp, mode, s, sd, w, lohi, n_out), \
                                              lohi, out, n_out); } \
     int P##_path(const P##_params *p, cc_real s, cc_real q[U##_NQ], cc_real dq[U##_NQ], cc_real ddq[U##_NQ]) { \
-        P##_prepared pp; cc_real w[U##_NW]; return cc_scene_path(&D, p, &pp, s, q, dq, ddq, w); } \
+        P##_prepared pp; cc_real w[U##_NW]; return LIB##_path(&LD, p, &pp, s, q, dq, ddq, w); } \
     int P##_phase(const P##_params *p, cc_real s, cc_real u1[U##_NC], cc_real u2[U##_NC], cc_real u3[U##_NC]) { \
         P##_prepared pp; cc_real w[U##_NW]; return cc_scene_phase(&D, p, &pp, s, u1, u2, u3, w); } \
     int P##_phase_alt(const P##_params *p, cc_real s, cc_real u1[U##_NC], cc_real u2[U##_NC]) { \
@@ -198,19 +208,19 @@ int cc_scene_controls_prepared(const cc_scene_desc *d, const void *pp, cc_real s
                              n_eq_rows, w); } \
     int P##_controls(const P##_params *p, cc_real s, cc_real sd, cc_real sdd, cc_real qr[U##_NQ_R], \
                      cc_real dqr[U##_NQ_R], cc_real ddqr[U##_NQ_R]) { \
-        P##_prepared pp; cc_real w[U##_NW]; return cc_scene_controls(&D, p, &pp, s, sd, sdd, qr, dqr, ddqr, w); } \
+        P##_prepared pp; cc_real w[U##_NW]; return LIB##_controls(&LD, p, &pp, s, sd, sdd, qr, dqr, ddqr, w); } \
     int P##_controls_prepared(const P##_prepared *pp, cc_real s, cc_real sd, cc_real sdd, cc_real qr[U##_NQ_R], \
                               cc_real dqr[U##_NQ_R], cc_real ddqr[U##_NQ_R]) { \
-        cc_real w[U##_NW]; return cc_scene_controls_prepared(&D, pp, s, sd, sdd, qr, dqr, ddqr, w); } \
+        cc_real w[U##_NW]; return LIB##_controls_prepared(&LD, pp, s, sd, sdd, qr, dqr, ddqr, w); } \
     int P##_cc_bounds(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n) { \
         const P##_cc_ctx *c = (const P##_cc_ctx *)ctx; P##_prepared pp; cc_real w[U##_NW]; \
-        return !c || !lohi ? U##_BAD_ARG : cc_scene_bounds(&D, c->p, &pp, c->mode, s, sd, w, lohi, n); } \
+        return !c || !lohi ? U##_BAD_ARG : LIB##_bounds(&LD, c->p, &pp, c->mode, s, sd, w, lohi, n); } \
     int P##_cc_bounds_prepared(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n) { \
         const P##_cc_pctx *c = (const P##_cc_pctx *)ctx; cc_real w[U##_NW]; \
-        return !c || !lohi ? U##_BAD_ARG : cc_scene_bounds_prepared(&D, c->pp, c->mode, s, sd, w, lohi, n); } \
+        return !c || !lohi ? U##_BAD_ARG : LIB##_bounds_prepared(&LD, c->pp, c->mode, s, sd, w, lohi, n); } \
     int P##_cc_bounds_cached(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], int *n) { \
         const P##_cc_cctx *c = (const P##_cc_cctx *)ctx; cc_real w[U##_NW]; \
-        return !c || !lohi ? U##_BAD_ARG : cc_scene_bounds_cached(&D, c->pp, c->mode, s, sd, c->cache, w, lohi, n); } \
+        return !c || !lohi ? U##_BAD_ARG : LIB##_bounds_cached(&LD, c->pp, c->mode, s, sd, c->cache, w, lohi, n); } \
     int P##_cc_controls(const void *ctx, cc_real s, cc_real sd, cc_real sdd, int nq_r, cc_real *qr, \
                         cc_real *dqr, cc_real *ddqr) { \
         const P##_cc_ctx *c = (const P##_cc_ctx *)ctx; \
