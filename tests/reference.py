@@ -277,6 +277,9 @@ class Model:
         pa = data["path"]
         self.s_range = (ev(pa["range"][0]), ev(pa["range"][1]))
         self.sdd_bound = ev(pa["sdd_bound"])
+        # the robot's limits and links (tests/limits_reference.py), None for a scene without them
+        import limits_reference
+        self.limits = limits_reference.parse(data, self)
 
     def ev(self, e):
         return evaluate(e, self.values)
@@ -578,6 +581,9 @@ def merge(intervals, gap=0.0):
 
 def bounds(pp, sd, mode):
     """The admissible s'' set at (pp.s, sd) in the given mode ('paper' or 'consistent')."""
+    if getattr(pp.model, "limits", None) is not None:  # with the joints' rows (tests/limits_reference.py)
+        import limits_reference
+        return limits_reference.bounds(pp, sd, mode)
     T = pp.model.sdd_bound
     ambiguous = [k for k, v in pp.slip.items() if abs(v) < SLIP_TOL]
     if mode == "paper":

@@ -1,0 +1,174 @@
+"""The robot's own limits (issue 24; runtime/cc_limits.c, codegen/limits*.py): the generated
+bounds of scenes with joint limits against an independent LP (tests/limits_reference.py over
+tests/reference.py: the contact cone's LP with the joints' velocity, acceleration and torque rows,
+the arm's dynamics written there from the geometry), DOMAIN outside a joint's range at run time,
+and non-binding limits leaving the contact bounds as they are."""
+
+import math
+
+import numpy as np
+import pytest
+
+import cload
+import reference as R
+
+ROOT = cload.ROOT
+VALUE_TOL = 1e-6   # interval ends: |C - LP| <= VALUE_TOL * max(1, |LP|)
+WIDTH_TOL = 1e-7   # sets narrower than this may disagree on feasibility (tangency)
+
+
+def _points(rng, a, b, n):
+    s = rng.uniform(a, b, n)
+    sd = rng.uniform(-1.5, 1.5, n)
+    sd[: n // 5] = 0.0
+    return s, sd
+
+
+def _compare(lib, p, values, n, seed, modes=("paper", "consistent")):
+    """C bounds vs the reference at n random points per mode: the list of disagreements."""
+    model = R.Model(lib_data(lib), values)
+    a, b = model.s_range
+    qf = lib.qfun(p)
+    rng = np.random.default_rng(seed)
+    bad, checked = [], 0
+    for mode in modes:
+        for s, sd in zip(*_points(rng, a + 1e-6, b - 1e-6, n)):
+            pp = R.path_point(model, qf, s, a, b)
+            if any(abs(v) < R.SLIP_TOL for v in pp.slip.values()):
+                continue
+            ref = R.bounds(pp, sd, mode)
+            st, civs, k = lib.bounds_raw(p, mode, s, sd)
+            civs = [tuple(x) for x in civs[:max(0, k)]] if st == lib.OK else []
+            checked += 1
+            if not _agree(civs, ref.intervals):
+                bad.append((mode, s, sd, st, civs, ref.intervals))
+    return bad, checked
+
+
+def _agree(c, r):
+    width = sum(hi - lo for lo, hi in r) + sum(hi - lo for lo, hi in c)
+    if len(c) != len(r):
+        return width < WIDTH_TOL
+    return all(abs(x - y) <= VALUE_TOL * max(1.0, abs(y)) for ci, ri in zip(c, r) for x, y in zip(ci, ri))
+
+
+def lib_data(lib):
+    return cload.scene_data(lib.name)
+
+
+def test_torque_bounds_agree_with_an_independent_lp():
+    """paper_pr_torque (force limit on the rail, torque limit on the revolute joint, link masses,
+    the contact C on the arm coupling the torques to C's force): 500 points per mode with fig4's
+    and with fig3's parameters, and with limits low enough to bind at most points."""
+    lib = cload.require("paper_pr_torque")
+    data = lib_data(lib)
+    for label, values in R.parameter_sets(data)[1:]:
+        for over in ({}, {"f1max": 25.0, "t2max": 4.0}):
+            vals = dict(values, **over)
+            bad, checked = _compare(lib, lib.params_from(vals), vals, 250, seed=len(label) + len(over))
+            assert checked >= 400, (label, checked)
+            assert not bad, f"{label} {over}: {len(bad)} of {checked} disagree, e.g. {bad[:3]}"
+
+
+def test_binding_torque_limits_narrow_the_contact_bounds():
+    """The test above is not vacuous: with low limits most feasible points are narrower than the
+    contact bounds alone (paper_pr with the same parameters)."""
+    lib, base = cload.require("paper_pr_torque"), cload.require("paper_pr")
+    vals = dict(R.parameter_sets(lib_data(lib))[2][1], f1max=25.0, t2max=4.0)
+    p, pb = lib.params_from(vals), base.params_from({k: v for k, v in vals.items() if k in base.param_names})
+    narrower = total = 0
+    for s in np.linspace(1.05, 1.5, 10):
+        for sd in (0.2, 0.6, 1.0):
+            st, civs, k = lib.bounds_raw(p, "consistent", s, sd)
+            stb, bivs, kb = base.bounds_raw(pb, "consistent", s, sd)
+            assert stb == base.OK
+            total += 1
+            w = sum(hi - lo for lo, hi in civs[:k]) if st == lib.OK else 0.0
+            narrower += w < sum(hi - lo for lo, hi in bivs[:kb]) - 1e-6
+    assert narrower >= total // 2, (narrower, total)
+
+
+def test_limits_that_do_not_bind_leave_the_contact_bounds_unchanged():
+    lib, base = cload.require("paper_pr_torque"), cload.require("paper_pr")
+    vals = dict(R.parameter_sets(lib_data(lib))[2][1], f1max=1e9, t2max=1e9)
+    p, pb = lib.params_from(vals), base.params_from({k: v for k, v in vals.items() if k in base.param_names})
+    rng = np.random.default_rng(3)
+    a, b = lib.api.range(p)
+    for mode in ("paper", "consistent"):
+        s, sd = _points(rng, a, b, 300)
+        x = lib.api.bounds(s, sd, mode=mode, params=p, check=False)
+        y = base.api.bounds(s, sd, mode=mode, params=pb, check=False)
+        assert np.array_equal(x.status, y.status) and np.array_equal(x.n, y.n)
+        assert np.allclose(np.nan_to_num(x.lo), np.nan_to_num(y.lo), rtol=1e-9, atol=1e-9)
+        assert np.allclose(np.nan_to_num(x.hi), np.nan_to_num(y.hi), rtol=1e-9, atol=1e-9)
+
+
+KINEMATIC = '''  { name = "q1", type = "prismatic", vmax = "v1", amax = "a1" },
+  { name = "q2", type = "revolute", limits = ["-q2lim", "q2lim"], vmax = "2*pi" },'''
+
+
+@pytest.fixture(scope="module")
+def kinematic(tmp_path_factory):
+    """paper_pr with velocity, acceleration and position limits (parameters v1, a1, q2lim)."""
+    import contactgen
+    text = (ROOT / "scenes" / "paper_pr.toml").read_text()
+    text = text.replace('name = "paper_pr"', 'name = "lim_kin"')
+    text = text.replace('''  { name = "q1", type = "prismatic" },
+  { name = "q2", type = "revolute" },''', KINEMATIC)
+    text = text.replace("[object]", 'v1 = 0.5\na1 = 3.0\nq2lim = 1.0\n\n[object]', 1)
+    d = tmp_path_factory.mktemp("lim")
+    f = d / "lim_kin.toml"
+    f.write_text(text)
+    return contactgen.build(f, cache_dir=d / "cache"), text
+
+
+def test_velocity_and_acceleration_limits_agree_with_the_reference(kinematic):
+    sc, text = kinematic
+    import tomllib
+    data = tomllib.loads(text)
+    values = dict(R.parameter_sets(data)[1][1])
+    model = R.Model(data, values)
+    p = sc.params(**{k: v for k, v in values.items()})
+    a, b = model.s_range
+    qf = _qfun(sc, p)
+    rng = np.random.default_rng(5)
+    s_all, sd_all = _points(rng, a + 1e-6, b - 1e-6, 300)
+    empty = 0
+    for s, sd in zip(s_all, sd_all):
+        pp = R.path_point(model, qf, s, a, b)
+        if any(abs(v) < R.SLIP_TOL for v in pp.slip.values()):
+            continue
+        ref = R.bounds(pp, sd, "consistent").intervals
+        bd = sc.bounds(s, sd, mode="consistent", params=p, check=False)
+        c = [(float(bd.lo[i]), float(bd.hi[i])) for i in range(int(bd.n))] if bd.status == 0 else []
+        empty += not ref
+        assert _agree(c, ref), (s, sd, c, ref)
+    assert 10 < empty < 280  # the velocity limits' curve cuts through the sampled box
+
+
+def _qfun(sc, p):
+    def q(s):
+        r = sc.path(s, params=p, check=False)
+        return np.asarray(r.q, dtype=float)
+    return q
+
+
+def test_a_joint_outside_its_range_is_domain_at_run_time(kinematic):
+    """q2lim lowered at run time (the generator checked the defaults): the path, the controls and
+    the bounds return DOMAIN where |q2| > q2lim, OK elsewhere."""
+    sc, _ = kinematic
+    p = sc.params(h=1.0, q2lim=0.3)
+    a, b = sc.range(p)
+    s = np.linspace(a + 1e-6, b - 1e-6, 60)
+    wide = sc.params(h=1.0, q2lim=10.0)
+    q2 = np.array([sc.path(x, params=wide).q[4] for x in s])
+    out = np.abs(q2) > 0.3
+    assert 0 < out.sum() < len(s)
+    DOMAIN = 2
+    _, st_path = sc._vec3("path", sc.sizes["NQ"], (s,), p, False)
+    _, st_ctrl = sc._vec3("controls", sc.sizes["NQ_R"], (s, 0.1 + 0 * s, 0 * s), p, False)
+    assert list(st_path) == [DOMAIN if o else 0 for o in out]
+    assert list(st_ctrl) == [DOMAIN if o else 0 for o in out]
+    for x, o in zip(s, out):
+        st = int(sc.bounds(x, 0.0, params=p, check=False).status)
+        assert (st == DOMAIN) == bool(o), (x, st)
