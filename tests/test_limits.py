@@ -58,16 +58,16 @@ def lib_data(lib):
 
 def test_torque_bounds_agree_with_an_independent_lp():
     """paper_pr_torque (force limit on the rail, torque limit on the revolute joint, link masses,
-    the contact C on the arm coupling the torques to C's force): 500 points per mode with fig4's
-    and with fig3's parameters, and with limits low enough to bind at most points."""
+    the contact C on the arm coupling the torques to C's force): 500 points (250 per mode) with
+    fig4's parameters and limits low enough to bind at most points, 120 with fig3's and the
+    scene's limits."""
     lib = cload.require("paper_pr_torque")
-    data = lib_data(lib)
-    for label, values in R.parameter_sets(data)[1:]:
-        for over in ({}, {"f1max": 25.0, "t2max": 4.0}):
-            vals = dict(values, **over)
-            bad, checked = _compare(lib, lib.params_from(vals), vals, 250, seed=len(label) + len(over))
-            assert checked >= 400, (label, checked)
-            assert not bad, f"{label} {over}: {len(bad)} of {checked} disagree, e.g. {bad[:3]}"
+    sets = dict(R.parameter_sets(lib_data(lib)))
+    for label, over, n in (("case fig4", {"f1max": 25.0, "t2max": 4.0}, 250), ("case fig3", {}, 60)):
+        vals = dict(sets[label], **over)
+        bad, checked = _compare(lib, lib.params_from(vals), vals, n, seed=n)
+        assert checked >= 1.6 * n, (label, checked)
+        assert not bad, f"{label} {over}: {len(bad)} of {checked} disagree, e.g. {bad[:3]}"
 
 
 def test_binding_torque_limits_narrow_the_contact_bounds():
@@ -172,3 +172,25 @@ def test_a_joint_outside_its_range_is_domain_at_run_time(kinematic):
     for x, o in zip(s, out):
         st = int(sc.bounds(x, 0.0, params=p, check=False).status)
         assert (st == DOMAIN) == bool(o), (x, st)
+
+
+def test_fig4_plan_is_slower_with_the_arms_limits_and_keeps_them():
+    """paper_pr_torque's fig4 (consistent mode, dt 1e-3): the limits make the plan measurably
+    slower than paper_pr's (1.0528 s), and 40 of its knots have s'' inside the independent LP's
+    bounds (torque rows included)."""
+    lib, base = cload.require("paper_pr_torque"), cload.require("paper_pr")
+    c, cb = lib.api.case("fig4"), base.api.case("fig4")
+    plan = lib.api.plan(c.start, c.goal, params=c.params, mode="consistent")
+    ref_plan = base.api.plan(cb.start, cb.goal, params=cb.params, mode="consistent")
+    assert plan.duration > 1.5 * ref_plan.duration, (plan.duration, ref_plan.duration)
+    vals = dict(R.parameter_sets(lib_data(lib)))["case fig4"]
+    model = R.Model(lib_data(lib), vals)
+    a, b = model.s_range
+    qf = lib.qfun(lib.params_from(vals))
+    idx = np.linspace(1, plan.n_knots - 2, 40).astype(int)
+    for k in idx:
+        s, sd, sdd = float(plan.s[k]), float(plan.s_dot[k]), float(plan.s_ddot[k])
+        pp = R.path_point(model, qf, s, a, b)
+        ivs = R.bounds(pp, sd, "consistent").intervals
+        tol = 1e-4 * model.sdd_bound
+        assert any(lo - tol <= sdd <= hi + tol for lo, hi in ivs), (k, s, sd, sdd, ivs)

@@ -28,7 +28,7 @@ static const int paper_pr_torque_check_field[8] = { 5, 0, 10, 0, 1, 4, 4, 4 };
 /* The defaults: w, l, d, h, alpha, m, g, bx, by, lr, Theta, m1, m2, f1max, t2max, then the margins (0) */
 static const paper_pr_torque_params paper_pr_torque_defaults = {
     CC_R(0.1), CC_R(1.0), CC_R(0.844), CC_R(0.3), CC_R(0.3), CC_R(1.0), CC_R(9.81),
-    CC_R(0.0), CC_R(0.65), CC_R(0.6), CC_R(20.0), CC_R(2.0), CC_R(1.0), CC_R(60.0),
+    CC_R(0.0), CC_R(0.65), CC_R(0.6), CC_R(20.0), CC_R(2.0), CC_R(1.0), CC_R(80.0),
     CC_R(30.0), CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.0), CC_R(0.0),
     CC_R(0.0)
 };
