@@ -1,0 +1,121 @@
+"""Time-optimal durations with joint acceleration limits against toppra (toppra==0.6.10, the
+test extras): the paper's block pushed by the PR arm (scenes/paper_pr.toml) and by the RR arm
+(scenes/paper_rr.toml), each with `amax` on its joints, from rest to rest forward along two
+paths (two positions h of the fingertip on the block), planned by cc_plan (paper mode, dt 1e-3)
+and by toppra's TOPPRA with its own JointAccelerationConstraint and the contact cone as a
+toppra LinearConstraint (a = u1, b = u2, c = u3 of Eqn 15, F = F_A from NAME_cone, g = 0,
+|s''| <= Theta): the same constraints, an independent time-optimal algorithm.
+
+toppra's collocation converges to first order in its grid (measured: the differences halve with
+the grid), so its duration is extrapolated from 2000 and 4000 segments (Richardson, 2 T_4000 -
+T_2000); the two agree to 1e-3 relative. Not covered: velocity limits (cc_plan does not follow
+a velocity-limit boundary arc: docs/scene-format.md, "The robot's limits"), torque limits
+(toppra cannot express the contact force that couples them), an arm without contacts.
+"""
+
+import numpy as np
+import pytest
+
+import cload
+
+toppra = pytest.importorskip("toppra")
+from toppra import algorithm as algo  # noqa: E402
+from toppra import constraint  # noqa: E402
+from toppra.interpolator import AbstractGeometricPath  # noqa: E402
+
+ROOT = cload.ROOT
+ARMS = {
+    "paper_pr": ('  { name = "q1", type = "prismatic" },\n  { name = "q2", type = "revolute" },',
+                 '  { name = "q1", type = "prismatic", amax = 3.0 },\n  { name = "q2", type = "revolute", amax = 4.0 },',
+                 [3.0, 4.0]),
+    "paper_rr": ('  { name = "q1", type = "revolute" },\n  { name = "q2", type = "revolute", offset = ["l1", 0] },',
+                 '  { name = "q1", type = "revolute", amax = 2.0 },\n'
+                 '  { name = "q2", type = "revolute", offset = ["l1", 0], amax = 3.0 },',
+                 [2.0, 3.0]),
+}
+PATHS = [(0.3, 0.7), (0.5, 0.8)]  # (h in units of l, the start s); the goal is pi/2 at rest
+
+
+class CPath(AbstractGeometricPath):
+    """The arm's joints along s from the generated path (checked against the contacts elsewhere)."""
+
+    def __init__(self, sc, p, a, b):
+        self.sc, self.p, self.a, self.b = sc, p, a, b
+
+    def __call__(self, ss, order=0):
+        scalar = np.isscalar(ss)
+        ss = np.clip(np.atleast_1d(np.asarray(ss, dtype=float)), self.a, self.b)
+        r = self.sc.path(ss, params=self.p)
+        out = [r.q, r.dq, r.ddq][order][:, 3:]
+        return out[0] if scalar else out
+
+    @property
+    def dof(self):
+        return 2
+
+    @property
+    def path_interval(self):
+        return np.array([self.a, self.b])
+
+
+class Cone(constraint.LinearConstraint):
+    """u1 s'' + u2 s_dot^2 + u3 in A(s) = {y: F_A y <= 0} (forward edges), |s''| <= Theta."""
+
+    def __init__(self, sc, p, theta):
+        super().__init__()
+        self.sc, self.p, self.theta = sc, p, theta
+        self.identical = False
+        self.discretization_type = constraint.DiscretizationType.Collocation
+
+    def compute_constraint_params(self, path, gridpoints):
+        ph = self.sc.phase(gridpoints, params=self.p)
+        Fs = [self.sc.cone(s, 1, params=self.p)[0] for s in gridpoints]
+        m, n = max(len(F) for F in Fs), ph.u1.shape[1]
+        F, g = np.zeros((len(gridpoints), m, n)), np.zeros((len(gridpoints), m))
+        for i, Fi in enumerate(Fs):
+            F[i, :len(Fi)] = Fi
+            g[i, len(Fi):] = 1.0  # padding rows 0 <= 1
+        ub = np.tile([-self.theta, self.theta], (len(gridpoints), 1))
+        return ph.u1, ph.u2, ph.u3, F, g, ub, None
+
+
+def toppra_duration(sc, p, a, b, amax, theta, n):
+    alim = np.array([[-x, x] for x in amax])
+    grid = np.linspace(a, b, n + 1)
+    inst = algo.TOPPRA([constraint.JointAccelerationConstraint(alim), Cone(sc, p, theta)], CPath(sc, p, a, b),
+                       gridpoints=grid, solver_wrapper="seidel")
+    _, sd, _, _ = inst.compute_parameterization(0, 0, return_data=True)
+    assert sd is not None and np.all(np.isfinite(sd))
+    return float(np.sum(2 * np.diff(grid) / (sd[:-1] + sd[1:])))
+
+
+@pytest.fixture(scope="module")
+def limited(tmp_path_factory):
+    import contactgen
+    out, d = {}, tmp_path_factory.mktemp("toppra")
+    for name, (old, new, amax) in ARMS.items():
+        text = (ROOT / "scenes" / f"{name}.toml").read_text()
+        assert old in text
+        f = d / f"{name}_amax.toml"
+        f.write_text(text.replace(old, new).replace(f'name = "{name}"', f'name = "{name}_amax"'))
+        out[name] = (contactgen.build(f, cache_dir=d / "cache"), amax)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", sorted(ARMS))
+@pytest.mark.parametrize("h, start", PATHS)
+def test_acceleration_limited_duration_agrees_with_toppra(limited, arm, h, start):
+    sc, amax = limited[arm]
+    p = sc.params(h=h * float(sc.params().l))
+    goal = float(np.pi / 2)
+    plan = sc.plan((start, 0.0), (goal, 0.0), params=p, mode="paper", dt=1e-3)
+    theta = float(p.Theta)
+    t2, t4 = (toppra_duration(sc, p, start, goal, amax, theta, n) for n in (2000, 4000))
+    t1 = toppra_duration(sc, p, start, goal, amax, theta, 1000)
+    assert abs((t2 - t1) / (t4 - t2) - 2.0) < 0.3, (t1, t2, t4)  # first order: the extrapolation holds
+    extrapolated = 2 * t4 - t2
+    assert abs(plan.duration - extrapolated) <= 1e-3 * extrapolated, (plan.duration, extrapolated, t2, t4)
+    base = cload.require(arm).api  # the same scene without limits: the limits bind
+    free = base.plan((start, 0.0), (goal, 0.0), params=base.params(h=h * float(base.params().l)), mode="paper")
+    assert plan.duration > 1.01 * free.duration, (plan.duration, free.duration)
