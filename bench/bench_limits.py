@@ -8,8 +8,9 @@ figures, not a test: `.venv/bin/python bench/bench_limits.py` (after `make gener
   * the plans: fig3 and fig4 in consistent mode at dt 1e-3, duration and wall time, paper_pr
     against paper_pr_torque with its limits.
 
-A toppra comparison (issue 24 item 4a) is not here: the scene format cannot express an arm
-without contacts yet (docs/scene-format.md, "The robot's limits").
+  * toppra (tests/test_limits_toppra.py's constraints): the acceleration-limited PR and RR arms,
+    two paths each, cc_plan's duration and wall time against toppra's at 2000 and 4000 segments
+    and its extrapolation (2 T_4000 - T_2000).
 Also written to build/bench/limits.txt.
 """
 import statistics
@@ -72,8 +73,32 @@ def main():
         t2 = time.perf_counter()
         say(f"  {name}: paper_pr {p0.duration:.6f} ({t1 - t0:.3f})   paper_pr_torque {p1.duration:.6f} "
             f"({t2 - t1:.3f})   +{100 * (p1.duration / p0.duration - 1):.1f}%")
+    toppra_table()
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "limits.txt").write_text("\n".join(LINES) + "\n")
+
+
+def toppra_table():
+    import tempfile
+    sys.path.insert(0, str(ROOT / "tests"))
+    import test_limits_toppra as T
+    say("toppra vs cc_plan (paper mode, dt 1e-3, acceleration limits): duration s (wall s)")
+    with tempfile.TemporaryDirectory() as d:
+        for name, (old, new, amax) in T.ARMS.items():
+            f = Path(d) / f"{name}_amax.toml"
+            f.write_text((ROOT / "scenes" / f"{name}.toml").read_text().replace(old, new)
+                         .replace(f'name = "{name}"', f'name = "{name}_amax"'))
+            sc = contactgen.build(f, cache_dir=Path(d) / "cache")
+            for h, start in T.PATHS:
+                p = sc.params(h=h * float(sc.params().l))
+                t0 = time.perf_counter()
+                plan = sc.plan((start, 0.0), (float(np.pi / 2), 0.0), params=p, mode="paper", dt=1e-3)
+                t1 = time.perf_counter()
+                tt = [T.toppra_duration(sc, p, start, float(np.pi / 2), amax, float(p.Theta), n) for n in (2000, 4000)]
+                t2 = time.perf_counter()
+                ex = 2 * tt[1] - tt[0]
+                say(f"  {name} h={h}l from {start}: cc_plan {plan.duration:.6f} ({t1 - t0:.3f})   toppra "
+                    f"{tt[0]:.6f}, {tt[1]:.6f} -> {ex:.6f} ({t2 - t1:.3f})   rel diff {plan.duration / ex - 1:+.1e}")
 
 
 if __name__ == "__main__":
