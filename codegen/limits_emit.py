@@ -9,7 +9,7 @@ import sympy as sp
 
 from . import dynamics, limits
 
-INF = "HUGE_VAL"
+INF = "(cc_real)HUGE_VAL"
 
 
 @dataclass(frozen=True)

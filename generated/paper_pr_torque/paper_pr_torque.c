@@ -382,14 +382,14 @@ static void paper_pr_torque_k_limits(const void *vpp, const cc_real *q, const cc
     lim[27] = CC_R(0.0);
     lim[28] = -lm13*lm2 + lm6*(lm18 - lm19);
     lim[29] = -lm14*lm2 + lm6*(-lm18 - lm19);
-    lim[0] = -HUGE_VAL;
-    lim[1] = HUGE_VAL;
-    lim[2] = HUGE_VAL;
-    lim[3] = HUGE_VAL;
-    lim[15] = -HUGE_VAL;
-    lim[16] = HUGE_VAL;
-    lim[17] = HUGE_VAL;
-    lim[18] = HUGE_VAL;
+    lim[0] = -(cc_real)HUGE_VAL;
+    lim[1] = (cc_real)HUGE_VAL;
+    lim[2] = (cc_real)HUGE_VAL;
+    lim[3] = (cc_real)HUGE_VAL;
+    lim[15] = -(cc_real)HUGE_VAL;
+    lim[16] = (cc_real)HUGE_VAL;
+    lim[17] = (cc_real)HUGE_VAL;
+    lim[18] = (cc_real)HUGE_VAL;
 }
 
 static const cc_limits_desc paper_pr_torque_limits = {
