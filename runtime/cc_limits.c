@@ -456,7 +456,7 @@ static int limit_bounds(const cc_limits_desc *L, const void *pp, int mode, cc_re
         clip(dq[3 + i], ddq[3 + i] * sd2, -r[3], r[3], ab);
         if (has_h(r + 9, d->ngen)) {
             coupled = 1;
-        } else if (r[4] > -HUGE_VAL || r[5] < HUGE_VAL) {
+        } else if (!isinf(r[4]) || !isinf(r[5])) {
             clip(r[6], r[7] * sd2 + r[8], r[4], r[5], ab);
         }
     }
