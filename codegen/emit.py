@@ -8,7 +8,7 @@ from typing import Callable
 import jinja2
 import sympy as sp
 
-from . import __version__, numik, numik_c, resources, rounding, waypoints
+from . import __version__, limits_emit, numik, numik_c, resources, rounding, waypoints
 from .printer import CPrinter
 from .scene import S
 
@@ -189,6 +189,7 @@ class TemplateModel:
     ik_path: list[str] = field(default_factory=list)  # its lines in NAME_path_ik, after the path block
     ntau_ik: int = 0  # the path kernel's scratch slot of its status (DOMAIN: 2)
     spline: waypoints.SplineView | None = None  # [path.waypoints]: the runtime spline's lines (waypoints.py)
+    limits: object = None  # codegen/limits_emit.py LimitsView: the robot's limits kernel, or None
 
     def context(self):
         """The template variables (the fields, one level deep: views stay objects)."""
@@ -460,6 +461,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         blocks={k: b.lines for k, b in blocks.items()}, voids=voids, ops={k: b.ops for k, b in blocks.items()}, check_path=check_path,
         internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]), **ik,
         spline=waypoints.view(sc, printer, len(blocks["kin"].hoisted), pfx) if sc.waypoints else None,
+        limits=limits_emit.view(d, printer, ctype),
     )
 
 
