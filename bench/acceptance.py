@@ -17,7 +17,6 @@ comparable across plans."""
 
 import argparse
 import itertools
-import json
 import os
 import random
 import sys

@@ -21,7 +21,6 @@ RISC-V rv32imafc (when its tools are installed):
     calibrated on a 2-instruction loop), and on the host with callgrind.
 Prints a text report (also written to build/embedded/figures.txt).
 """
-import glob
 import os
 import re
 import shutil
@@ -79,22 +78,17 @@ def map_contrib(mapfile):
     txt = txt[txt.index("Linker script and memory map"):]
     contrib = {}
     out_sec = None
-    pend = None
     for line in txt.splitlines():
         m = re.match(r"^(\.\S+|/DISCARD/)", line)
         if m:
             out_sec = m.group(1)
-            pend = None
             continue
         m = re.match(r"^ (\.\S+|COMMON)\s*$", line)
         if m:
-            pend = m.group(1)
             continue
         m = re.match(r"^ (\.\S+|COMMON)?\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S+\.(?:o|a\(.*\)|obj))\s*$", line)
         if not m:
-            pend = None
             continue
-        pend = None
         size = int(m.group(3), 16)
         if size == 0 or out_sec is None:
             continue

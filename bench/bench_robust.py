@@ -12,7 +12,6 @@ contact, mass x[0.9, 1.1], w, l, h, d +-1 mm (codegen/robust.py, docs/robust.md)
 Aim (issue 22): robust bounds at most twice the nominal bounds' cost per prepared call.
 """
 
-import math
 import statistics
 import sys
 import time

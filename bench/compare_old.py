@@ -20,7 +20,6 @@ missing.
 
 import argparse
 import hashlib
-import os
 import re
 import subprocess
 import sys

@@ -230,7 +230,7 @@ def cmd_simulate(argv):
     try:
         from . import simulate
     except ImportError as exc:
-        raise UsageError(f"simulate needs the simulation extra (pip install 'contactgen[sim]'): {exc}")
+        raise UsageError(f"simulate needs the simulation extra (pip install 'contactgen[sim]'): {exc}") from None
     return simulate.main(argv)
 
 

@@ -270,7 +270,6 @@ def mvc(sc, params, mode, s, sd_max=1e3, iters=50):
 
 
 def cmd_check(args, stdout, stderr):
-    import numpy as np
     sc = _build(args)
     params = sc.params(**_params(sc, args.param))
     try:

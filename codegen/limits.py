@@ -7,7 +7,7 @@ and `check` (hooks). Every value is an expression over the parameters, like othe
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import sympy as sp
 

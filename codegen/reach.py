@@ -292,7 +292,7 @@ def findings(scene, kin, pth):
         seen.append(vals)
         cols = list(zip(*[mg.slack(s, vals) for s in grid(lo, hi)]))
         for i, m in enumerate(mg.items):
-            r = scan(lambda s, i=i: mg.slack(s, vals)[i], lo, hi, vs=list(cols[i]))
+            r = scan(lambda s, i=i, vals=vals: mg.slack(s, vals)[i], lo, hi, vs=list(cols[i]))
             if r is not None:
                 a, b, sw, _ = r
                 out.append(Finding(m, label, ci, a, b, sw, mg.raw(sw, vals)[i]))

@@ -26,7 +26,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from codegen import budget as budgets
-from codegen import cli, expr, generate, numeric, scene
+from codegen import cli, expr, numeric, scene
 from codegen.errors import SceneError
 import test_bad_scenes as bad_scenes
 

@@ -293,7 +293,7 @@ def test_bounds_modes_select_edges_and_merge_the_pieces_at_rest(precision):
         v[2] = G @ rng.uniform(0, 1, 4) - v[0] * rng.uniform(-3, 3)
         theta = 10.0
 
-        def edges(direction):
+        def edges(direction, G=G, slip=slip):
             if direction == 0:
                 return G
             keep = [1 if slip * direction > 0 else 0, 2, 3]  # slip along +t: the e- edge

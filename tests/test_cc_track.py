@@ -237,11 +237,14 @@ def test_bad_init(sc64, fig3):
     p = sc64.case(0).params
     assert tr.CTrack(sc64, fig3, p).init_status == tr.OK
     assert tr.CTrack(sc64, fig3, p, init=False).init(n=1) == tr.BAD_ARG
-    K = fig3.copy(); K[5, 1] = math.nan
+    K = fig3.copy()
+    K[5, 1] = math.nan
     assert tr.CTrack(sc64, K, p).init_status == tr.NONFINITE
-    K = fig3.copy(); K[5, 0] = K[4, 0] - 1e-3
+    K = fig3.copy()
+    K[5, 0] = K[4, 0] - 1e-3
     assert tr.CTrack(sc64, K, p).init_status == tr.BAD_ARG
-    K = fig3.copy(); K[:, 0] = 0.0
+    K = fig3.copy()
+    K[:, 0] = 0.0
     assert tr.CTrack(sc64, K, p).init_status == tr.BAD_ARG
     for nq in (0, 17):
         assert tr.CTrack(sc64, fig3, p, nq_r=nq).init_status == tr.BAD_ARG

@@ -9,7 +9,6 @@ import textwrap
 import numpy as np
 import pytest
 
-import cload
 import contactgen
 import reference as R
 from contactgen import cli

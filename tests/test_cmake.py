@@ -11,7 +11,6 @@ time and builds a static library of the scene and the runtime.
 Skipped, with the reason, where cmake or the cross tools are missing.
 """
 
-import os
 import shutil
 import subprocess
 import sys

@@ -44,7 +44,7 @@ RT_OBJS = tuple(os.path.basename(p)[:-2] + ".o" for p in RT_SRCS)
 MK = ["make", "-s", "-f", "embedded/embedded.mk"]
 U32 = 2.0 ** -24
 U64 = 2.0 ** -53
-import sys
+import sys  # noqa: E402 (embedded/ on the path before its modules are imported)
 sys.path.insert(0, os.path.join(ROOT, "embedded"))
 from targets import arm_missing, qemu_cmd as _qemu_cmd, rv_ok, tool  # noqa: E402  (QEMU machines, binutils per target)
 

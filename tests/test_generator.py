@@ -4,13 +4,12 @@ import os
 import shutil
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import pytest
 import sympy as sp
 
-from codegen import cli, scene
+from codegen import cli
 from codegen.errors import SceneError
 
 ROOT = Path(__file__).resolve().parent.parent

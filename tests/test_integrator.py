@@ -4,7 +4,6 @@ Analytic toy bounds (tests/integrator_harness.py) against scipy's solve_ivp,
 then the generated paper_pr scene (skipped when generated/paper_pr is absent).
 Run:  .venv/bin/python -m pytest tests/test_integrator.py -q
 """
-import glob
 import math
 import os
 import shutil
@@ -509,7 +508,7 @@ def _at_s(pieces, s):
     for t_off, sol in pieces:
         s_a, s_b = sol.y[0, 0], sol.y[0, -1]
         if min(s_a, s_b) <= s <= max(s_a, s_b):
-            t = brentq(lambda t: sol.sol(t)[0] - s, sol.t[0], sol.t[-1], xtol=1e-15, rtol=1e-15)
+            t = brentq(lambda t, sol=sol: sol.sol(t)[0] - s, sol.t[0], sol.t[-1], xtol=1e-15, rtol=1e-15)
             return sol.sol(t)[1], t_off + t
     return None
 
@@ -1105,8 +1104,8 @@ def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
         if case == "failing_sliver":
             zone = [1e-7 if precision == "float" else 1e-14, 0.0, 4]
     # the thin layer at 20 places of the jump within a step
-    for sj in ([sj + 1e-4 * k / 20 for k in range(20)] if case == "thin_layer" else [sj]):
-        _check_jump_run(exe, case, precision, sj, alo, ahi, s0, sd0, t_end, zone)
+    for sj_k in ([sj + 1e-4 * k / 20 for k in range(20)] if case == "thin_layer" else [sj]):
+        _check_jump_run(exe, case, precision, sj_k, alo, ahi, s0, sd0, t_end, zone)
 
 
 def _check_jump_run(exe, case, precision, sj, alo, ahi, s0, sd0, t_end, zone):

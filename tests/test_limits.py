@@ -4,7 +4,6 @@ tests/reference.py: the contact cone's LP with the joints' velocity, acceleratio
 the arm's dynamics written there from the geometry), DOMAIN outside a joint's range at run time,
 and non-binding limits leaving the contact bounds as they are."""
 
-import math
 
 import numpy as np
 import pytest

@@ -5,7 +5,6 @@ between the check and the swap is kept, never deleted. The same for `contactgen 
 Manifests are checked here with hashlib and with coreutils' sha256sum, not with output.py."""
 
 import hashlib
-import os
 import shutil
 import subprocess
 import sys

@@ -14,7 +14,6 @@ import math
 
 import mpmath as mp
 
-import numpy as np
 import pytest
 
 import cload

@@ -92,7 +92,7 @@ def test_the_candidates_cover_what_they_should():
 def test_the_checked_in_set_holds_every_name_measured_here():
     where, per, skipped = reserved.measure()
     for label, why in skipped:
-        warnings.warn(f"reserved names: {label} skipped: {why}")
+        warnings.warn(f"reserved names: {label} skipped: {why}", stacklevel=2)
     if not per:
         pytest.skip("no C compiler installed: nothing to measure")
     assert {"linux", "unix", "NAN", "CG_FN", "CC_OK"} <= set(where)  # the measurement itself works

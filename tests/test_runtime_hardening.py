@@ -15,7 +15,6 @@ built with clang under AddressSanitizer and UndefinedBehaviorSanitizer
 The expected numbers come from the scene (its bounds, called from Python
 through the test harness) and from the exact motion, not from the runtime.
 """
-import math
 import os
 import shutil
 import subprocess

@@ -43,8 +43,7 @@ def paper_pr():
 def test_the_consistent_mode_is_the_default_of_the_api(paper_pr):
     s = np.linspace(0.8, 1.4, 13)
     for sd in (-1.0, 0.0, 1.0):
-        d, c, p = (paper_pr.bounds(s, sd), paper_pr.bounds(s, sd, mode="consistent"),
-                   paper_pr.bounds(s, sd, mode="paper"))
+        d, c = paper_pr.bounds(s, sd), paper_pr.bounds(s, sd, mode="consistent")
         assert np.array_equal(d.n, c.n) and np.array_equal(d.lo, c.lo, equal_nan=True)
     # at rest the two modes differ at fig4's start (README: [-20, -10.83] against [-2.35, 0])
     assert not np.array_equal(paper_pr.bounds(1.0472, 0.0).lo, paper_pr.bounds(1.0472, 0.0, mode="paper").lo)

@@ -225,7 +225,7 @@ def test_rigid_model_of_the_feedforward_matches_the_generated_bounds(pr, case):
         f, resid = sim.rigid_contact_forces(G, s[i], sd[i], mid)
         assert resid == 0.0
         # Newton-Euler by hand: the sum of the forces and the gravity is m a
-        q, dq, ddq = G.q(s[i]), G.dq(s[i]), G.ddq(s[i])
+        dq, ddq = G.dq(s[i]), G.ddq(s[i])
         acc = dq[:3] * mid + ddq[:3] * sd[i] ** 2
         np.testing.assert_allclose(sum(f.values()) + G.mass * G.gravity, G.mass * acc[:2], atol=1e-7)
         checked += 1

@@ -314,11 +314,13 @@ def test_bad_measurement_values_are_named(scenes, sc64):
 def test_bad_knots_and_params_are_named(sc64):
     c, plan = fig(sc64, 0)
     K = contactgen.Tracker(sc64, plan).knots
-    bad = K.copy(); bad[5, 2] = math.nan
+    bad = K.copy()
+    bad[5, 2] = math.nan
     with pytest.raises(contactgen.StatusError, match=r"NONFINITE.*knot 5 \(") as e:
         contactgen.Tracker(sc64, bad)
     assert e.value.index == 5
-    bad = K.copy(); bad[7, 0] = bad[6, 0] - 1e-3
+    bad = K.copy()
+    bad[7, 0] = bad[6, 0] - 1e-3
     with pytest.raises(contactgen.StatusError, match=r"BAD_ARG.*knot 7's time"):
         contactgen.Tracker(sc64, bad)
     with pytest.raises(contactgen.StatusError, match="1 knots"):

@@ -1,4 +1,4 @@
-"""The public API is type-hinted and mypy accepts it (pyproject.toml's [tool.mypy])."""
+"""The public API is type-hinted and mypy accepts it (pyproject.toml's [tool.mypy]); ruff lint finds nothing."""
 
 import inspect
 import subprocess
@@ -41,4 +41,11 @@ def test_every_public_function_is_fully_annotated(module):
 
 def test_mypy_accepts_the_public_api():
     r = subprocess.run([sys.executable, "-m", "mypy"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_ruff_finds_nothing():
+    """Lint: pyflakes, pycodestyle and bugbear (pyproject.toml's [tool.ruff])."""
+    r = subprocess.run([sys.executable, "-m", "ruff", "check", "codegen", "tests", "bench", "examples", "embedded"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr

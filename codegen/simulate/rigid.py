@@ -99,7 +99,7 @@ def rigid_contact_forces(G, s, sd, sdd, f_min=None, delta=0.0):
     > 0 is the least-squares misfit where no such forces exist."""
     from scipy.optimize import linprog, nnls
     sc = G.scene
-    q, dq, ddq = G.q(s), G.dq(s), G.ddq(s)
+    dq, ddq = G.dq(s), G.ddq(s)
     motion = sd if abs(sd) > 1e-9 else sdd
     # at rest with s'' = 0 (a hold) every contact sticks: full cones
     W, owner, lo = _rigid_columns(G, s, 0 if motion == 0 else (1 if motion > 0 else -1), f_min, delta)
