@@ -17,12 +17,18 @@ a fixed contact's friction at its lower end, and the mass left out where the bou
 on it (inertia from the object's box, no least or greatest normal force).
 """
 
+from __future__ import annotations
+
 import itertools
 import math
+import os
 import re
 import tomllib
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import ContactgenError
 
@@ -166,7 +172,7 @@ def realize(point, nominal, facts):
     for k, v in point.items():
         if not k.startswith("friction_"):
             vals[k] = float(v)
-    groups = {}
+    groups: dict[str, list[str]] = {}
     for c, (_, expr) in facts["contacts"].items():
         groups.setdefault(expr, []).append(c)
     for expr, cs in groups.items():
@@ -184,7 +190,7 @@ def realize(point, nominal, facts):
 class Robust:
     """K prepared parameter sets and the cc_robust_ctx over them (keeps every buffer alive)."""
 
-    def __init__(self, scene, sets, mode):
+    def __init__(self, scene: Any, sets: Sequence[Mapping[str, float]], mode: str | int) -> None:
         ffi, N = scene.ffi, scene.name
         self.scene, self.values, self.K = scene, sets, len(sets)
         self.mode = scene._mode(mode)
@@ -205,7 +211,7 @@ class Robust:
         self.ctx = ffi.new("cc_robust_ctx *")
         self.ctx.fn, self.ctx.ctx, self.ctx.n_sets = scene.fn("cc_bounds_prepared"), self.ptrs, self.K
 
-    def bounds(self, s, s_dot, check=True):
+    def bounds(self, s: ArrayLike, s_dot: ArrayLike, check: bool = True) -> Any:
         """The robust admissible s'' at each (s, s_dot): Bounds as Scene.bounds (status OK or
         INFEASIBLE; another raises StatusError with check)."""
         from .api import Bounds, StatusError
@@ -231,7 +237,8 @@ def _diff(vals, scene):
     return ", ".join(f"{k}={v:.6g}" for k, v in vals.items() if d.get(k) != v) or "nominal"
 
 
-def robust(scene, box=None, params=None, mode="consistent", reduce=True, extra=(), scene_file=None):
+def robust(scene: Any, box: Mapping[str, Any] | None = None, params: Any = None, mode: str | int = "consistent",
+           reduce: bool = True, extra: Sequence[Any] = (), scene_file: str | os.PathLike[str] | None = None) -> Robust:
     """Robust bounds of a scene over a box (module docstring; None: the scene file's [uncertainty]
     table) around params: a Robust with .bounds and .s_range, for Scene.plan(robust=...)."""
     src = scene_file or getattr(scene, "scene_file", None)

@@ -21,12 +21,16 @@ last commanded q_r at rest, flag HOLD) and the TrackResult carries the status, i
 parameters raise StatusError naming the knot or the parameter. docs/tracking.md, "From Python".
 """
 
+from __future__ import annotations
+
 import dataclasses
 import math
 import re
-from collections import namedtuple
+from collections.abc import Mapping
+from typing import Any, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import api, resources
 from .api import StatusError, status_name
@@ -40,10 +44,10 @@ def _flag_bits():
 
 
 FLAGS = _flag_bits()
-_NAMES_OF = {}
+_NAMES_OF: dict[int, tuple[str, ...]] = {}
 
 
-def flag_names(flags):
+def flag_names(flags: int) -> tuple[str, ...]:
     """The names of the CC_TRACK_* bits set in flags, in the header's order ("DONE", "HOLD", ...)."""
     names = _NAMES_OF.get(flags)
     if names is None:
@@ -95,28 +99,28 @@ class TrackConfig:
     period (cc_track_config_default: dt_max 10 periods, time_constant 0.05 s, ...)."""
 
     period: float = 1e-3
-    dt_max: float = None
-    time_constant: float = None
-    rate_min: float = None
-    rate_max: float = None
-    rate_slew: float = None
-    speed_floor: float = None
-    alpha: float = None
-    beta: float = None
-    gamma: float = None
-    latency: float = None
-    latency_max: float = None
-    track_tol: float = None
-    bounds_tol: float = None
-    clip: bool = None
+    dt_max: float | None = None
+    time_constant: float | None = None
+    rate_min: float | None = None
+    rate_max: float | None = None
+    rate_slew: float | None = None
+    speed_floor: float | None = None
+    alpha: float | None = None
+    beta: float | None = None
+    gamma: float | None = None
+    latency: float | None = None
+    latency_max: float | None = None
+    track_tol: float | None = None
+    bounds_tol: float | None = None
+    clip: bool | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if v is not None or f.name == "period":
                 object.__setattr__(self, f.name, _clip_field(v) if f.name == "clip" else _real_field(f.name, v))
 
-    def resolve(self, scene):
+    def resolve(self, scene: api.Scene) -> TrackConfig:
         """The complete configuration in scene's precision: the C's defaults where None, every field
         checked by its rule (ValueError naming the field), values as the C stores them."""
         dt = scene.dtype
@@ -134,7 +138,7 @@ class TrackConfig:
                 raise _bad(k, vals[k], f"not finite in {scene.real}")
             if not ok(typed[k], typed):
                 raise _bad(k, vals[k], f"must be {want}" + _relative(k, typed))
-        return TrackConfig(**{k: (v if k == "clip" else float(v)) for k, v in typed.items()})
+        return TrackConfig(**{k: (v if k == "clip" else float(v)) for k, v in typed.items()})  # type: ignore[arg-type]
 
 
 def _relative(k, c):
@@ -163,25 +167,64 @@ _SCALARS = ("flags", "tau", "rate", "s", "sd", "sdd", "s_hat", "sd_hat", "lead",
             "bounds_excess")
 
 
-class TrackResult(namedtuple("TrackResult", ("status", "status_name", "flag_names") + _SCALARS +
-                             ("q_r", "q_r_dot", "q_r_ddot", "error"))):
+class TrackResult(NamedTuple):
     """One tick: the C status and its name, the CC_TRACK_* flags (bits and names), cc_track_out's
     fields (tau, rate, the commanded s, sd, sdd, the prediction s_hat, sd_hat, ...), the command
     q_r, q_r_dot, q_r_ddot (arrays of NQ_R) and error (None, or one line: why not OK)."""
 
-    __slots__ = ()
+    status: int
+    status_name: str
+    flag_names: tuple[str, ...]
+    flags: int
+    tau: float
+    rate: float
+    s: float
+    sd: float
+    sdd: float
+    s_hat: float
+    sd_hat: float
+    lead: float
+    track_err: float
+    bounds_status: int
+    bounds_excess: float
+    q_r: NDArray[Any]
+    q_r_dot: NDArray[Any]
+    q_r_ddot: NDArray[Any]
+    error: str | None
 
     @property
-    def ok(self):
+    def ok(self) -> bool:
+        """Whether the tick's status is OK."""
         return self.status == 0
 
-    def has(self, name):
+    def has(self, name: str) -> bool:
         """Whether flag `name` ("DONE", "HOLD", "OFF_PLAN", ...) is set."""
         return bool(self.flags & FLAGS[name])
 
 
-TrackRun = namedtuple("TrackRun", ("status", "flags") + _SCALARS[1:] + ("q_r", "q_r_dot", "q_r_ddot"))
-TrackRun.__doc__ = """Tracker.run: one row per tick, arrays (q_r, q_r_dot, q_r_ddot of shape (ticks, NQ_R))."""
+class TrackRun(NamedTuple):
+    """Tracker.run: one row per tick, arrays (q_r, q_r_dot, q_r_ddot of shape (ticks, NQ_R))."""
+
+    status: NDArray[Any]
+    flags: NDArray[Any]
+    tau: NDArray[Any]
+    rate: NDArray[Any]
+    s: NDArray[Any]
+    sd: NDArray[Any]
+    sdd: NDArray[Any]
+    s_hat: NDArray[Any]
+    sd_hat: NDArray[Any]
+    lead: NDArray[Any]
+    track_err: NDArray[Any]
+    bounds_status: NDArray[Any]
+    bounds_excess: NDArray[Any]
+    q_r: NDArray[Any]
+    q_r_dot: NDArray[Any]
+    q_r_ddot: NDArray[Any]
+
+
+assert TrackResult._fields[3:3 + len(_SCALARS)] == _SCALARS and TrackRun._fields[2:2 + len(_SCALARS) - 1] == \
+    _SCALARS[1:], "TrackResult/TrackRun fields out of step with _SCALARS"
 
 
 def _scalar_dtype(ffi):
@@ -205,7 +248,8 @@ class Tracker:
     copied. mode: the sliding-direction mode (None: the plan's, else "consistent"). config: a
     TrackConfig, a dict of its fields, or None (the C's defaults at 1 ms)."""
 
-    def __init__(self, scene, plan, params=None, mode=None, config=None):
+    def __init__(self, scene: api.Scene, plan: api.Plan | ArrayLike, params: api.Params = None,
+                 mode: str | None = None, config: TrackConfig | Mapping[str, Any] | None = None) -> None:
         if not isinstance(scene, api.Scene):
             raise TypeError(f"scene {scene!r}: a contactgen.Scene (contactgen.build or contactgen.load)")
         self.scene = scene
@@ -245,29 +289,31 @@ class Tracker:
                 f"{self.duration:.6g} s, period {self.config.period:g} s, mode {self.mode}>")
 
     @property
-    def knots(self):
+    def knots(self) -> NDArray[Any]:
         """A copy of the knots the C tracks (its own memory): array (n, 4) of t, s, s_dot, s_ddot."""
         ffi = self.scene.ffi
         return np.frombuffer(ffi.buffer(self._knots, self._n * ffi.sizeof("cc_knot")),
                              dtype=self.scene.dtype).reshape(self._n, 4).copy()
 
     @property
-    def duration(self):
+    def duration(self) -> float:
+        """The plan's duration (its last knot's time less its first's)."""
         return float(self._knots[self._n - 1].t - self._knots[0].t) if self._n else 0.0
 
     @property
-    def params(self):
+    def params(self) -> dict[str, float]:
         """The nominal parameters the tracker assumes, as a dict (a copy: its own struct is not given out)."""
         return {k: float(getattr(self._p, k)) for k in self.scene.param_names}
 
-    def reset(self):
+    def reset(self) -> None:
         """Start again at the plan's start (cc_track_init): the clock at t_0 with rate 1, no measurement yet."""
         st = self.scene.lib.cc_track_init(self._ts, self._cfg, self._knots, self._n, self._bf, self._bctx,
                                           self._cf, self._cctx, self.nq_r)
         if st != 0:
             raise StatusError("cc_track_init", st, *_init_detail(self.knots, st))
 
-    def tick(self, s_meas, t_meas, now, sd_meas=None, check=False):
+    def tick(self, s_meas: float, t_meas: float, now: float, sd_meas: float | None = None,
+             check: bool = False) -> TrackResult:
         """One control tick at time `now` with the measurement s_meas taken at t_meas (and a measured
         s_dot, sd_meas). Returns a TrackResult; a status other than OK is the safe hold with
         .error saying why (check=True: StatusError with .result instead)."""
@@ -283,21 +329,22 @@ class Tracker:
             raise TypeError(_type_error(s_meas=s_meas, t_meas=t_meas, now=now, sd_meas=sd_meas)) from None
         rec = self._rec[0].item()
         err = None if st == 0 else self._why(st, s_meas, t_meas, now, sd_meas)
-        r = TrackResult(st, status_name(st), flag_names(rec[0]), *rec, self._q[0].copy(), self._q[1].copy(),
-                        self._q[2].copy(), err)
+        r = TrackResult(st, status_name(st), flag_names(rec[0]), *rec, self._q[0].copy(),  # type: ignore[call-arg]
+                        self._q[1].copy(), self._q[2].copy(), err)
         if check and st != 0:
-            e = StatusError("cc_track_tick", st, detail=": " + err)
-            e.result = r
+            e = StatusError("cc_track_tick", st, detail=f": {err}")
+            e.result = r  # type: ignore[attr-defined]
             raise e
         return r
 
-    def run(self, times, s_meas, t_meas, sd_meas=None, check=False):
+    def run(self, times: ArrayLike, s_meas: ArrayLike, t_meas: ArrayLike, sd_meas: ArrayLike | None = None,
+            check: bool = False) -> TrackRun:
         """tick at each times[k] with (s_meas[k], t_meas[k]) (and sd_meas[k]), from the current state
         (reset() first for a fresh start): a TrackRun of arrays, one row per tick."""
-        cols = {"times": times, "s_meas": s_meas, "t_meas": t_meas}
+        given = {"times": times, "s_meas": s_meas, "t_meas": t_meas}
         if sd_meas is not None:
-            cols["sd_meas"] = sd_meas
-        cols = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+            given["sd_meas"] = sd_meas
+        cols = {k: np.asarray(v, dtype=float) for k, v in given.items()}
         n = cols["times"].shape[0] if cols["times"].ndim == 1 else -1
         for k, v in cols.items():
             if v.ndim != 1 or v.shape[0] != n:

@@ -9,7 +9,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 # the modules whose public functions, classes and methods are the Python API (contactgen.__init__)
-PUBLIC = ("api", "planfile")
+PUBLIC = ("api", "planfile", "track")
 
 
 def _public_callables(mod):
