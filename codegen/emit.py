@@ -470,6 +470,8 @@ def _ik_fields(d, printer, pfx, ctype, ntau, subst, ph):
             for arr, v in (("ik_q", ph.q[i]), ("ik_dq", ph.dq[i]), ("ik_ddq", ph.ddq[i])):
                 subst[v] = sp.Symbol(f"_{arr}_{i}")
                 printer.names[subst[v]] = f"{arr}[{i}]"
+            for arr, v in (("ik_q", e), ("ik_dq", d.dq[i]), ("ik_ddq", d.ddq[i])):  # v = q_o', q_o'' (a numeric pose)
+                subst.setdefault(v, sp.Symbol(f"_{arr}_{i}"))
     head = [f"{ctype} ik_q[{nq}], ik_dq[{nq}], ik_ddq[{nq}], ik_tau[{ntau + 1}];",
             f"const int ik_st = {pfx}_path_ik(vpp, s, 0, ik_q, ik_dq, ik_ddq, ik_tau);",
             "if (ik_st != CC_CONE_OK) {", "    return ik_st;", "}"]

@@ -4,7 +4,7 @@ solve (Levenberg-Marquardt), the continuation from the start of the range and th
 solves (Gaussian elimination with partial pivoting). C99: fixed sizes, no heap, no recursion,
 the arms' tables static const."""
 
-from . import numik
+from . import numik, numpose
 
 SOLVER = r"""
 /* Numeric inverse kinematics (codegen/numik.py): an arm's joints x solve F(x, s) = 0 (its fixed
@@ -286,6 +286,9 @@ def _path_lines(iks, pfx, ctype, joint_index):
     NQ_R, or the continuation), q, q', q'' filled, ik_st its status."""
     lines = [f"const {pfx}_prepared *ik_pp = (const {pfx}_prepared *)vpp;", "int ik_st = CC_CONE_OK;"]
     for ik in iks:
+        if getattr(ik, "npose", 0):  # the object's pose and the arms (codegen/numpose.py)
+            lines += numpose.path_lines(ik, pfx, ctype, joint_index)
+            continue
         a = f"{pfx}_ik_{ik.arm.name}"
         n = len(ik.unknown)
         idx = [joint_index[str(u)] for u in ik.unknown]

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from . import budget as budgets
-from . import numeric, numik
+from . import numeric, numik, numpose
 from .budget import StageTimeout
 from .errors import SceneError
 from .kinematics import Q_O, arm_frames, rot
@@ -16,6 +16,7 @@ from .scene import S
 
 SOLVE_SECONDS = 20  # one sympy.solve call (within the budget): then the next method is tried
 ARM_SOLVE_SECONDS = 2  # an arm's sympy.solve, then numeric inverse kinematics (codegen/numik.py)
+POSE_SOLVE_SECONDS = 2  # the object's pose's sympy.solve, then its numeric solution (codegen/numpose.py)
 
 
 @dataclass
@@ -109,7 +110,7 @@ def solve(scene, kin, budget=None):
         raise SceneError(f, "path.range", f"expected start < end with the default parameters, got [{s0}, {s1}]")
     try:
         with bud.running("solving the object's pose", given_key(scene)):
-            _object_pose(scene, kin, sym, known, how, subs0, s0, bud)
+            iks += [ik for ik in [_object_pose(scene, kin, sym, known, how, subs0, s0, bud)] if ik]
         for arm in scene.arms:
             with bud.running(f"solving arm {arm.name}'s inverse kinematics", f"path.branch.{arm.name}"):
                 _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud, iks)
@@ -157,12 +158,26 @@ def _object_pose(scene, kin, sym, known, how, subs0, s0, bud):
     if len(env_eqs) < len(obj_unknown):
         raise SceneError(f, "path.given", "the environment contacts do not fix the object's "
                          f"{', '.join(str(u) for u in obj_unknown)}: give them as expressions in s")
-    sols = _solve_eqs(f, env_eqs, obj_unknown, "the object's pose", bud)
+    sols = None if getattr(scene, "ik", "closed") == "numeric" else _pose_closed(f, env_eqs, obj_unknown, bud)
+    if sols is None:  # no closed form within POSE_SOLVE_SECONDS, or path.ik: at run time (codegen/numpose.py)
+        qsyms = {n: sym[n] for n in scene.joint_names}
+        return numpose.solve_pose(scene, kin, obj_unknown, env_eqs, known, how, subs0, s0, qsyms)
     sol = _pick(f, sols, obj_unknown, scene.branches.get("object", {}), subs0, s0, "object")
     bud.stage = "simplifying the object's pose"
     for u in obj_unknown:
         known[u] = sp.simplify(sol[u])
         how[str(u)] = "solved from the environment contacts"
+
+
+def _pose_closed(f, env_eqs, obj_unknown, bud):
+    """The object's pose's closed forms, or None where SymPy finds none within POSE_SOLVE_SECONDS."""
+    try:
+        return numpose.cpu_limited(POSE_SOLVE_SECONDS, lambda seconds: _solve_eqs(
+            f, env_eqs, obj_unknown, "the object's pose", bud, seconds))
+    except SceneError as exc:
+        if "no closed form" not in exc.message:
+            raise
+        return None
 
 
 def _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud, iks=None):
