@@ -158,8 +158,8 @@ def _object_pose(scene, kin, sym, known, how, subs0, s0, bud):
     if len(env_eqs) < len(obj_unknown):
         raise SceneError(f, "path.given", "the environment contacts do not fix the object's "
                          f"{', '.join(str(u) for u in obj_unknown)}: give them as expressions in s")
-    sols = None if getattr(scene, "ik", "closed") == "numeric" else _pose_closed(f, env_eqs, obj_unknown, bud)
-    if sols is None:  # no closed form within POSE_SOLVE_SECONDS, or path.ik: at run time (codegen/numpose.py)
+    sols = None if getattr(scene, "pose", "closed") == "numeric" else _pose_closed(f, env_eqs, obj_unknown, bud)
+    if sols is None:  # no closed form within POSE_SOLVE_SECONDS, or path.pose: at run time (codegen/numpose.py)
         qsyms = {n: sym[n] for n in scene.joint_names}
         return numpose.solve_pose(scene, kin, obj_unknown, env_eqs, known, how, subs0, s0, qsyms)
     sol = _pick(f, sols, obj_unknown, scene.branches.get("object", {}), subs0, s0, "object")

@@ -128,6 +128,7 @@ class Scene:
     uncertainty: dict = field(default_factory=dict)  # [uncertainty]: key -> its interval as written
     ik: str = "closed"  # path.ik: "closed" (closed forms where SymPy finds them) or "numeric" (codegen/numik.py)
     ik_centre: dict = field(default_factory=dict)  # path.ik_centre: arm -> {joint: centre} (redundant arms)
+    pose: str = "closed"  # path.pose: "closed" (closed forms where SymPy finds them) or "numeric" (codegen/numpose.py)
 
     @property
     def joint_names(self):
@@ -373,6 +374,9 @@ def _parse(r, data, path):
     _check_values(r, sc, ob)
     sc.uncertainty = _parse_uncertainty(r, data, sc)
     sc.ik, sc.ik_centre = _parse_ik(r, pa, arms)
+    sc.pose = pa.get("pose", "closed")
+    if sc.pose not in ("closed", "numeric"):
+        r.fail("path.pose", 'expected "closed" (closed forms where they exist) or "numeric"')
     return sc
 
 
@@ -578,7 +582,7 @@ def _parse_ik(r, pa, arms):
 
 
 def _parse_path(r, pa, arms, symbols, ex):
-    r.known(pa, "path", {"s", "range", "sdd_bound", "given", "branch", "ik", "ik_centre"})
+    r.known(pa, "path", {"s", "range", "sdd_bound", "given", "branch", "ik", "ik_centre", "pose"})
     s_coord = pa.get("s")
     if s_coord is not None and s_coord not in OBJECT_COORDS:
         shown = repr(s_coord[:20]) if isinstance(s_coord, str) else _kind(s_coord)
