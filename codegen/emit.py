@@ -363,6 +363,8 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     outs += [(f"const {ctype} tau_{j}", e) for j, (_, e) in enumerate(taus)]
     outs += [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)]
     ik = _ik_fields(d, printer, prefix or sc.name, ctype, len(taus), subst, ph)  # numeric joints: C arrays
+    if any(getattr(x, "npose", 0) for x in d.path.ik):  # a numeric pose (numpose.py): tau after its solve
+        ik["ik_path"], blocks["tau"].lines = ik["ik_path"] + blocks["tau"].lines, []
     fused = [(lv, _expr(e).xreplace(subst)) for lv, e in outs]
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)

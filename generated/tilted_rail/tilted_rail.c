@@ -415,12 +415,7 @@ static int tilted_rail_path_ik(const void *vpp, cc_real s, const cc_real *seed, 
     q[0] = s;
     dq[0] = CC_R(1.0);
     ddq[0] = CC_R(0.0);
-    const cc_real ta0 = (CC_SIN(q[2])*CC_SIN(q[2]));
-    const cc_real ta1 = (p->b*p->b);
-    const cc_real ta2 = CC_R(2.0)*ta1;
-    const cc_real ta3 = (CC_COS(q[2])*CC_COS(q[2]));
-    const cc_real ta4 = CC_R(4.0)*ta1;
-    tau[0] = (ta0*ta2 + ta2*ta3)/(ta0*ta4 + ta3*ta4);
+
     const tilted_rail_prepared *ik_pp = (const tilted_rail_prepared *)vpp;
     int ik_st = CC_CONE_OK;
     if (ik_st == CC_CONE_OK) {
@@ -446,6 +441,12 @@ static int tilted_rail_path_ik(const void *vpp, cc_real s, const cc_real *seed, 
         dq[4] = d1[3];
         ddq[4] = d2[3];
     }
+    const cc_real ta0 = (CC_SIN(q[2])*CC_SIN(q[2]));
+    const cc_real ta1 = (p->b*p->b);
+    const cc_real ta2 = CC_R(2.0)*ta1;
+    const cc_real ta3 = (CC_COS(q[2])*CC_COS(q[2]));
+    const cc_real ta4 = CC_R(4.0)*ta1;
+    tau[0] = (ta0*ta2 + ta2*ta3)/(ta0*ta4 + ta3*ta4);
     tau[1] = ik_st == CC_CONE_OK ? CC_R(0.5) : CC_R(2.0);
     if (ik_st == CC_CONE_SINGULAR) {
         dq[4] = NAN;
