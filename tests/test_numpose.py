@@ -93,6 +93,17 @@ def test_tilted_rail_out_of_reach_is_not_ok(rail):
     assert np.all(bd.status[out] > 1)
 
 
+def test_tilted_rail_braking_bound_is_friction_and_gravity(rail):
+    """Sliding up the rail (s_dot > 0) the finger can only push: the least s'' = x'' is friction and
+    gravity alone, -g (sin beta + tan mu cos beta) cos beta (the box's acceleration along the rail, in x)."""
+    v = rail.param_dict()
+    s = np.linspace(0.05, 0.45, 9)
+    bd = rail.bounds(s, np.full_like(s, 1.0), "consistent")
+    want = -v["g"] * (np.sin(v["beta"]) + np.tan(v["mu"]) * np.cos(v["beta"])) * np.cos(v["beta"])
+    assert np.all(bd.n >= 1)
+    assert np.max(np.abs(bd.lo[:, 0] - want)) < 1e-9
+
+
 # paper_pr with a numeric pose: a SymPy derivation of ~6-9 s here
 @pytest.fixture(scope="module")
 def paper_pair(tmp_path_factory):
