@@ -146,3 +146,41 @@ def test_paper_pr_numeric_pose_agrees_with_closed_form(paper_pair):
                     live = (b.status == 0) & (b.n > k)
                     assert np.all(np.abs(a.lo[live, k] - b.lo[live, k]) <= 1e-12 * (1 + np.abs(b.lo[live, k])))
                     assert np.all(np.abs(a.hi[live, k] - b.hi[live, k]) <= 1e-12 * (1 + np.abs(b.hi[live, k])))
+
+
+def test_bad_path_pose_is_one_line_naming_the_key(tmp_path):
+    import subprocess
+    import sys
+    text = (ROOT / "scenes" / "tilted_rail.toml").read_text().replace("[path]\n", '[path]\npose = "sympy"\n', 1)
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    r = subprocess.run([sys.executable, "-m", "contactgen", "generate", "-o", str(tmp_path / "o"), str(f)],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "path.pose" in lines[0] and '"numeric"' in lines[0]
+
+
+def _ik_path(sc, s, seed):
+    ffi, nq, nr = sc.ffi, sc.sizes["NQ"], sc.sizes["NQ_R"]
+    q, dq, ddq = (ffi.new(f"double[{nq}]") for _ in range(3))
+    sd = ffi.new(f"double[{nr}]", list(seed)) if seed is not None else ffi.NULL
+    st = sc.fn("ik_path")(sc._p(None), s, sd, q, dq, ddq)
+    return st, np.array(list(q))
+
+
+def test_tilted_rail_seeded_ik_path(rail):
+    """The caller's seed chooses the arm's branch: the previous solution gives NAME_path's q; the other
+    elbow (reflected across shoulder-fingertip, checked by forward kinematics) is DOMAIN, never OK."""
+    v = rail.param_dict()
+    lo, hi = rail.range()
+    s = np.linspace(lo, hi, 23)[1:-1]
+    q = rail.path(s).q
+    tip = lambda a, b: _rot(a) @ [v["l1"], 0] + _rot(a + b) @ [v["l2"], 0]
+    for i, si in enumerate(s):
+        st, qi = _ik_path(rail, si, q[max(i - 1, 0), 3:])
+        assert st == 0 and np.max(np.abs(qi - q[i])) < 1e-10
+        q1, q2 = q[i, 3:]
+        r1 = q1 + 2 * np.arctan2(v["l2"] * np.sin(q2), v["l1"] + v["l2"] * np.cos(q2))
+        assert np.max(np.abs(tip(r1, -q2) - tip(q1, q2))) < 1e-12
+        assert _ik_path(rail, si, [r1, -q2])[0] == rail.sizes["DOMAIN"]
