@@ -184,3 +184,14 @@ def test_tilted_rail_seeded_ik_path(rail):
         r1 = q1 + 2 * np.arctan2(v["l2"] * np.sin(q2), v["l1"] + v["l2"] * np.cos(q2))
         assert np.max(np.abs(tip(r1, -q2) - tip(q1, q2))) < 1e-12
         assert _ik_path(rail, si, [r1, -q2])[0] == rail.sizes["DOMAIN"]
+
+
+def test_tilted_rail_degenerate_box_is_not_ok(rail):
+    """A box of half-width 1e-9: both corners nearly one point, theta barely fixed by the contacts (the
+    pose's Jacobian nearly singular): SINGULAR or DOMAIN in the path and the bounds, never OK."""
+    p = rail.params(a=1e-9)
+    s = np.linspace(0.0, 0.5, 11)
+    _, st = rail._vec3("path", rail.sizes["NQ"], (s,), p, False)
+    assert np.all(np.isin(st, [rail.sizes["SINGULAR"], rail.sizes["DOMAIN"]]))
+    bd = rail.bounds(s, np.zeros_like(s), "consistent", params=p, check=False)
+    assert np.all(np.isin(bd.status, [rail.sizes["SINGULAR"], rail.sizes["DOMAIN"]]))
