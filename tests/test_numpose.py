@@ -195,3 +195,20 @@ def test_tilted_rail_degenerate_box_is_not_ok(rail):
     assert np.all(np.isin(st, [rail.sizes["SINGULAR"], rail.sizes["DOMAIN"]]))
     bd = rail.bounds(s, np.zeros_like(s), "consistent", params=p, check=False)
     assert np.all(np.isin(bd.status, [rail.sizes["SINGULAR"], rail.sizes["DOMAIN"]]))
+
+
+def test_two_poses_without_a_branch_are_refused_in_one_line(tmp_path):
+    """Without path.branch.object the upright box and the box upside down (theta = beta + pi) both put
+    the corners on the rail: refused, naming path.branch.object, as for closed-form branches."""
+    import subprocess
+    import sys
+    text = (ROOT / "scenes" / "tilted_rail.toml").read_text()
+    text = text.replace("branch = { object = { theta = 0.0 }, arm", "branch = { arm")
+    assert "object = {" not in text
+    f = tmp_path / "two.toml"
+    f.write_text(text)
+    r = subprocess.run([sys.executable, "-m", "contactgen", "generate", "-o", str(tmp_path / "o"), str(f)],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "path.branch.object" in lines[0] and "2 branches" in lines[0], lines
