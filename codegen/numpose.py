@@ -70,7 +70,7 @@ def solve_pose(scene, kin, obj_unknown, env_eqs, known, how, subs0, s0, qsyms):
             raise SceneError(f, f"contact {bad[0]}", f"a numeric object pose solves arm {arm.name} numerically too, "
                              "which handles fixed contacts of its points only: give the object's pose in path.given")
         eqs = [sp.expand(e.subs(known)) for _, ck in mine for e in ck.position]
-        eqs = [e for e in eqs if e.free_symbols & set(unk)]
+        eqs = _centred([e for e in eqs if e.free_symbols & set(unk)], unk, scene.ik_centre.get(arm.name))
         arms.append((arm, unk, eqs))
         eqs_arm += eqs
         unknown_arm += unk
@@ -81,7 +81,7 @@ def solve_pose(scene, kin, obj_unknown, env_eqs, known, how, subs0, s0, qsyms):
     seed = list(numik._seed(pose, scene.branches.get("object", {}), pv, s0))
     at = dict(zip(obj_unknown, seed))
     for arm, unk, eqs in arms:  # each arm at the seed's pose (s = s0 there: eqs are in s too)
-        sub = numik.IkArm(scene, arm, unk, [e.subs(at) for e in eqs], scene.ik_centre.get(arm.name))
+        sub = numik.IkArm(scene, arm, unk, [e.subs(at) for e in eqs], None)
         seed += list(numik._seed(sub, scene.branches.get(arm.name, {}), pv, s0))
     body.joints = joints + [j for arm, unk, _ in arms for j in arm.joints if any(str(u) == j.name for u in unk)]
     ik = numik.IkArm(scene, body, list(obj_unknown) + unknown_arm, list(env_eqs) + eqs_arm, None)
@@ -94,6 +94,18 @@ def solve_pose(scene, kin, obj_unknown, env_eqs, known, how, subs0, s0, qsyms):
         how[str(u)] = ("solved numerically from the environment contacts" if i < ik.npose else
                        "numeric inverse kinematics at the numeric object pose")
     return ik
+
+
+def _centred(eqs, unk, centre):
+    """A redundant arm (one joint more than its constraints) with path.ik_centre: its centring
+    equation n(x, s) . (x - c) = 0 appended (numik.IkArm's, n from the arm's own rows: the pose
+    rows do not hold its joints, so the combined system's stationarity is the arm's)."""
+    n = len(unk)
+    if len(eqs) != n - 1 or not centre:
+        return eqs
+    J0 = sp.Matrix(eqs).jacobian(sp.Matrix(unk))
+    null = [(-1) ** k * J0[:, [c for c in range(n) if c != k]].det() for k in range(n)]
+    return eqs + [sum(nk * (u - centre[str(u)]) for nk, u in zip(null, unk))]
 
 
 def path_lines(ik, pfx, ctype, joint_index):

@@ -212,3 +212,38 @@ def test_two_poses_without_a_branch_are_refused_in_one_line(tmp_path):
     assert r.returncode != 0 and "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "path.branch.object" in lines[0] and "2 branches" in lines[0], lines
+
+
+@pytest.mark.slow
+def test_redundant_arm_with_numeric_pose(tmp_path):
+    """block_3r's 3R arm without its given wrist (path.ik_centre instead) and a numeric pose: the block's
+    corner B on the floor and its face on the apex (the geometry here), the fingertip on C (numpy
+    forward kinematics), q - centre orthogonal to the fingertip Jacobian's null space (SVD here)."""
+    import tomllib
+    text = (ROOT / "scenes" / "block_3r.toml").read_text().replace('name = "block_3r"', 'name = "block_3p"')
+    text = re.sub(r"^given = .*$", 'pose = "numeric"\nik_centre = { arm = { q1 = 0.5, q2 = -1.2, q3 = -0.5 } }',
+                  text, flags=re.M)
+    f = tmp_path / "block_3p.toml"
+    f.write_text(text)
+    out = api.generate(f, tmp_path / "gen", budget=240)
+    assert "block_3p_ik_object_fj" in (out / "block_3p.c").read_text()
+    sc = api.load(out)
+    v = {k: p["value"] for k, p in tomllib.loads(text)["parameters"].items()}
+    centre = np.array([0.5, -1.2, -0.5])
+    lo, hi = sc.range()
+    s = np.linspace(lo, hi, 61)[1:-1]
+    q = sc.path(s)[0]
+    worst = 0.0
+    for qi in q:
+        x, y, th, q1, q2, q3 = qi
+        B = np.array([x, y]) + _rot(th) @ [-v["l"], -v["w"]]
+        n_lower = _rot(th) @ [0, -1]  # outward normal of the lower face
+        assert abs(B[1]) < 1e-10 and abs(n_lower @ (np.array([0, v["d"]]) - B)) < 1e-10
+        j2 = np.array([v["bx"], v["by"]]) + _rot(q1) @ [v["l1"], 0]
+        j3 = j2 + _rot(q1 + q2) @ [v["l2"], 0]
+        tip = j3 + _rot(q1 + q2 + q3) @ [v["l3"], 0]
+        assert np.max(np.abs(tip - (np.array([x, y]) + _rot(th) @ [v["h"] - v["l"], v["w"]]))) < 1e-10
+        J = np.array([[-(tip - o)[1], (tip - o)[0]] for o in (np.array([v["bx"], v["by"]]), j2, j3)]).T
+        null = np.linalg.svd(J)[2][-1]
+        worst = max(worst, abs(null @ (qi[3:] - centre)) / (1 + np.linalg.norm(qi[3:] - centre)))
+    assert worst < 1e-10
