@@ -247,3 +247,15 @@ def test_redundant_arm_with_numeric_pose(tmp_path):
         null = np.linalg.svd(J)[2][-1]
         worst = max(worst, abs(null @ (qi[3:] - centre)) / (1 + np.linalg.norm(qi[3:] - centre)))
     assert worst < 1e-10
+
+
+def test_tilted_rail_controls_are_the_chain_rule_of_the_path(rail):
+    """NAME_controls from the numeric path: q_r, q_r' s_dot, q_r'' s_dot^2 + q_r' s_ddot."""
+    lo, hi = rail.range()
+    s = np.linspace(lo, hi, 41)
+    q, dq, ddq = rail.path(s)
+    for sd, sdd in ((0.7, -1.3), (0.0, 2.0), (-1.1, 0.4)):
+        c = rail.controls(s, np.full_like(s, sd), np.full_like(s, sdd))
+        assert np.max(np.abs(c[0] - q[:, 3:])) < 1e-12
+        assert np.max(np.abs(c[1] - dq[:, 3:] * sd)) < 1e-12
+        assert np.max(np.abs(c[2] - (ddq[:, 3:] * sd * sd + dq[:, 3:] * sdd))) < 1e-11
