@@ -367,6 +367,8 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     ik = _ik_fields(d, printer, prefix or sc.name, ctype, len(taus), subst, ph)  # numeric joints: C arrays
     nres = len(outs)  # and with waypoints, the contacts' position residuals (tested in kin_tail: waypoints.py)
     outs += waypoints.residual_outputs(kin, subst, ctype) if sc.waypoints else []
+    if any(getattr(x, "npose", 0) for x in d.path.ik):  # a numeric pose (numpose.py): tau after its solve
+        ik["ik_path"], blocks["tau"].lines = ik["ik_path"] + blocks["tau"].lines, []
     fused = [(lv, _expr(e).xreplace(subst)) for lv, e in outs]
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
@@ -479,6 +481,8 @@ def _ik_fields(d, printer, pfx, ctype, ntau, subst, ph):
             for arr, v in (("ik_q", ph.q[i]), ("ik_dq", ph.dq[i]), ("ik_ddq", ph.ddq[i])):
                 subst[v] = sp.Symbol(f"_{arr}_{i}")
                 printer.names[subst[v]] = f"{arr}[{i}]"
+            for arr, v in (("ik_q", e), ("ik_dq", d.dq[i]), ("ik_ddq", d.ddq[i])):  # v = q_o', q_o'' (a numeric pose)
+                subst.setdefault(v, sp.Symbol(f"_{arr}_{i}"))
     head = [f"{ctype} ik_q[{nq}], ik_dq[{nq}], ik_ddq[{nq}], ik_tau[{ntau + 1}];",
             f"const int ik_st = {pfx}_path_ik(vpp, s, 0, ik_q, ik_dq, ik_ddq, ik_tau);",
             "if (ik_st != CC_CONE_OK) {", "    return ik_st;", "}"]

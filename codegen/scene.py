@@ -133,6 +133,7 @@ class Scene:
     ik: str = "closed"  # path.ik: "closed" (closed forms where SymPy finds them) or "numeric" (codegen/numik.py)
     ik_centre: dict = field(default_factory=dict)  # path.ik_centre: arm -> {joint: centre} (redundant arms)
     waypoints: object = None  # [path.waypoints]: a waypoints.Waypoints (runtime spline of the pose), or None
+    pose: str = "closed"  # path.pose: "closed" (closed forms where SymPy finds them) or "numeric" (codegen/numpose.py)
 
     @property
     def joint_names(self):
@@ -380,6 +381,9 @@ def _parse(r, data, path):
     sc.uncertainty = _parse_uncertainty(r, data, sc)
     sc.ik, sc.ik_centre = _parse_ik(r, pa, arms)
     sc.waypoints = wp
+    sc.pose = pa.get("pose", "closed")
+    if sc.pose not in ("closed", "numeric"):
+        r.fail("path.pose", 'expected "closed" (closed forms where they exist) or "numeric"')
     return sc
 
 
@@ -586,7 +590,7 @@ def _parse_ik(r, pa, arms):
 
 
 def _parse_path(r, pa, arms, symbols, ex, wp=None):
-    r.known(pa, "path", {"s", "range", "sdd_bound", "given", "branch", "ik", "ik_centre", "waypoints",
+    r.known(pa, "path", {"s", "range", "sdd_bound", "given", "branch", "ik", "ik_centre", "pose", "waypoints",
                          "max_waypoints"})
     s_coord = pa.get("s")
     if s_coord is not None and s_coord not in OBJECT_COORDS:
