@@ -32,7 +32,7 @@ static cc_real {pfx}_ik_max(const cc_real *v, int n)
     cc_real m = CC_R(0.0);
     int i;
     for (i = 0; i < n; ++i) {{
-        m = fabs(v[i]) > m || v[i] != v[i] ? fabs(v[i]) : m;
+        m = isnan(v[i]) || fabs(v[i]) > m ? fabs(v[i]) : m;
     }}
     return m;
 }}
@@ -196,7 +196,7 @@ static cc_real {pfx}_ik_apply(int n, cc_real (*J)[{P}_IK_N], cc_real *b, cc_real
 static int {pfx}_ik_solve(const {pfx}_ik_arm *a, const {pfx}_params *p, cc_real s, cc_real s0, cc_real span,
     const cc_real *seed, cc_real *x, cc_real *d1, cc_real *d2)
 {{
-    cc_real J[{P}_IK_N][{P}_IK_N], b[{P}_IK_N], pred[{P}_IK_N];
+    cc_real J[{P}_IK_N][{P}_IK_N], b[{P}_IK_N], pred[{P}_IK_N] = {{ CC_R(0.0) }};
     const int n = a->n;
     int i, k, steps = 0, st;
     st = {pfx}_ik_newton(a, p, seed ? s : s0, seed ? seed : a->seed, x, J);
@@ -301,4 +301,7 @@ def _path_lines(iks, pfx, ctype, joint_index):
         for k, i in enumerate(idx):
             lines += [f"    q[{i}] = x[{k}];", f"    dq[{i}] = d1[{k}];", f"    ddq[{i}] = d2[{k}];"]
         lines += ["}"]
+    # the first solve needs no test of ik_st, which is OK there (cppcheck: a condition always true)
+    if len(lines) > 2 and lines[2] == "if (ik_st == CC_CONE_OK) {":
+        lines[2] = "{"
     return lines

@@ -376,8 +376,8 @@ def setter(sc, pfx, real):
         return f"        cc_real *const f_{a}[{wp.nmax}] = {{ " + ", ".join(
             f"&p->{wp.field(what, i)}" for i in range(wp.nmax)) + " };"
     nulls = " || ".join(f"!{a}" for a in ["p"] + args)
-    body = [sig("cc_real"), "{", "    int i;", f"    if ({nulls} || n < 2 || n > {wp.nmax}) {{",
-            f"        return {pfx.upper()}_BAD_ARG;", "    }", "    {"] + [table(a) for a in args]
+    body = [sig("cc_real"), "{", f"    if ({nulls} || n < 2 || n > {wp.nmax}) {{",
+            f"        return {pfx.upper()}_BAD_ARG;", "    }", "    {", "        int i;"] + [table(a) for a in args]
     body += ["        for (i = 0; i < n; ++i) {",
              "            " + " ".join(f"*f_{a}[i] = {a}[i];" for a in args), "        }", "    }",
              f"    p->{wp.count_field} = (cc_real)n;", f"    return {pfx}_check_params(p);", "}"]

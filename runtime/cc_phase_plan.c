@@ -1144,15 +1144,18 @@ int cc_config_default(cc_config *cfg, cc_real s_min, cc_real s_max, cc_real dt)
 }
 
 /* cc_plan's arguments: CC_OK, or the status that refuses them */
-static int plan_args(const cc_config *cfg, const cc_real ends[4], int traj_cap, int work_cap)
+/* A problem's ends: (s, s_dot) at the start and at the goal. */
+typedef struct { cc_real s0, sd0, s1, sd1; } ccp_ends;
+
+static int plan_args(const cc_config *cfg, const ccp_ends *ends, int traj_cap, int work_cap)
 {
     int st = ccp_check_cfg(cfg);
-    if (st == CC_OK && (!ccp_finite2(ends[0], ends[1]) || !ccp_finite2(ends[2], ends[3]))) st = CC_NONFINITE;
+    if (st == CC_OK && (!ccp_finite2(ends->s0, ends->sd0) || !ccp_finite2(ends->s1, ends->sd1))) st = CC_NONFINITE;
     if (st == CC_OK && (traj_cap < CCP_MIN_CAP || work_cap < CCP_MIN_CAP)) st = CC_BAD_ARG;
-    if (st == CC_OK && (ends[0] < cfg->s_min || ends[0] > cfg->s_max ||
-                        ends[2] < cfg->s_min || ends[2] > cfg->s_max)) st = CC_DOMAIN;
+    if (st == CC_OK && (ends->s0 < cfg->s_min || ends->s0 > cfg->s_max ||
+                        ends->s1 < cfg->s_min || ends->s1 > cfg->s_max)) st = CC_DOMAIN;
     /* a goal apart from the start, reached moving towards it or at rest */
-    if (st == CC_OK && (!(ends[2] != ends[0]) || (ends[2] > ends[0] ? ends[3] < CC_R(0.0) : ends[3] > CC_R(0.0))))
+    if (st == CC_OK && (!(ends->s1 != ends->s0) || (ends->s1 > ends->s0 ? ends->sd1 < CC_R(0.0) : ends->sd1 > CC_R(0.0))))
         st = CC_BAD_ARG;
     return st;
 }
@@ -1374,18 +1377,18 @@ struct prev_plan_s {
 
 /* A plan with s_goal > s_start; ends = (s_start, sd_start, s_goal, sd_goal);
  * prev: the previous plan (cc_replan) or NULL (cc_plan). */
-static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const cc_real ends[4],
+static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const ccp_ends *ends,
                    const plan_bufs *b, const prev_plan *prev, cc_result *res)
 {
     ccp_ctx c;
     plan P;
     cc_knot *work = b->work;
-    cc_real s_start = ends[0], sd_start = ends[1];
+    cc_real s_start = ends->s0, sd_start = ends->sd0;
     int st, work_cap = b->work_cap;
     ccp_ctx_init(&c, cfg, bf, ctx, s_start, sd_start);
     P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
-    P.s_goal = ends[2]; P.sd_goal = ends[3]; P.res = res; P.t_limit = CCP_BIG;
+    P.s_goal = ends->s1; P.sd_goal = ends->sd1; P.res = res; P.t_limit = CCP_BIG;
     P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.extend = NULL;
     {
         CCP_PROF_IN(pt, CCP_PF_DIRECT);
@@ -1466,21 +1469,22 @@ static void unmirror(cc_knot *traj, int n, cc_result *res)
 }
 
 /* A plan (the arguments checked), in -s when the goal lies below the start. */
-static int plan_any(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const cc_real ends[4],
+static int plan_any(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const ccp_ends *ends,
                     const plan_bufs *b, const prev_plan *pv, cc_result *res)
 {
-    cc_real mends[4];
+    ccp_ends mends;
     cc_config mc;
     mirror_ctx m;
-    int st, k;
-    if (ends[2] > ends[0]) return plan_up(cfg, bf, ctx, ends, b, pv, res);
+    int st;
+    if (ends->s1 > ends->s0) return plan_up(cfg, bf, ctx, ends, b, pv, res);
     mc = *cfg;
     mc.s_min = CC_R(0.0) - cfg->s_max;
     mc.s_max = CC_R(0.0) - cfg->s_min;
     mc.sdd_fixed = CC_R(0.0) - cfg->sdd_fixed;
     m.bf = bf; m.ctx = ctx;
-    for (k = 0; k < 4; ++k) mends[k] = CC_R(0.0) - ends[k];
-    st = plan_up(&mc, mirror_bounds, &m, mends, b, pv, res);
+    mends.s0 = CC_R(0.0) - ends->s0; mends.sd0 = CC_R(0.0) - ends->sd0;
+    mends.s1 = CC_R(0.0) - ends->s1; mends.sd1 = CC_R(0.0) - ends->sd1;
+    st = plan_up(&mc, mirror_bounds, &m, &mends, b, pv, res);
     unmirror(b->traj, (st == CC_OK) ? res->n_knots : 0, res);
     return st;
 }
@@ -1490,16 +1494,16 @@ int cc_plan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
             cc_knot *traj, int traj_cap, cc_knot *work, int work_cap,
             cc_result *res)
 {
-    cc_real ends[4];
+    ccp_ends ends;
     plan_bufs b;
     int st;
     if (cfg == NULL || bf == NULL || traj == NULL || work == NULL || res == NULL) return CC_BAD_ARG;
     ccp_res_init(res);
-    ends[0] = s_start; ends[1] = sd_start; ends[2] = s_goal; ends[3] = sd_goal;
-    st = plan_args(cfg, ends, traj_cap, work_cap);
+    ends.s0 = s_start; ends.sd0 = sd_start; ends.s1 = s_goal; ends.sd1 = sd_goal;
+    st = plan_args(cfg, &ends, traj_cap, work_cap);
     if (st != CC_OK) { res->status = st; res->fail_s = s_start; res->fail_sd = sd_start; return st; }
     b.traj = traj; b.traj_cap = traj_cap; b.work = work; b.work_cap = work_cap;
-    return plan_any(cfg, bf, ctx, ends, &b, NULL, res);
+    return plan_any(cfg, bf, ctx, &ends, &b, NULL, res);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -1885,14 +1889,14 @@ static int warm_brake(plan *P, const prev_plan *pv, cc_knot *A, int cap)
 /* The previous plan is of use: planned OK (n_knots knots, finite, in time
  * order) towards the same goal, which lies on the same side of its start as
  * of the new one. */
-static int prev_usable(const cc_knot *prev, int n_prev, const cc_result *pr, const cc_real ends[4], int work_cap)
+static int prev_usable(const cc_knot *prev, int n_prev, const cc_result *pr, const ccp_ends *ends, int work_cap)
 {
-    cc_real sg = (ends[2] > ends[0]) ? CC_R(1.0) : -CC_R(1.0);
+    cc_real sg = (ends->s1 > ends->s0) ? CC_R(1.0) : -CC_R(1.0);
     int i;
     if (prev == NULL || pr == NULL || pr->status != CC_OK || n_prev < 2 || n_prev != pr->n_knots ||
         pr->n_switch < 0 || pr->n_switch > CC_MAX_SWITCHES || work_cap - n_prev - pr->n_switch < 4 * CCP_MIN_CAP)
         return 0;
-    if (!(prev[n_prev - 1].s == ends[2] && prev[n_prev - 1].sd == ends[3] && sg * (ends[2] - prev[0].s) > CC_R(0.0)))
+    if (!(prev[n_prev - 1].s == ends->s1 && prev[n_prev - 1].sd == ends->sd1 && sg * (ends->s1 - prev[0].s) > CC_R(0.0)))
         return 0;
     /* its knots finite, in time order from 0 (they are reused unchecked) */
     for (i = 0; i < n_prev; ++i)
@@ -1909,14 +1913,14 @@ int cc_replan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
               cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
               cc_knot *traj, int traj_cap, cc_knot *work, int work_cap, cc_result *res)
 {
-    cc_real ends[4];
+    ccp_ends ends;
     prev_plan pv;
     plan_bufs b;
     cc_knot *K, *SW;
     int st, i, W;
     if (cfg == NULL || bf == NULL || traj == NULL || work == NULL || res == NULL) return CC_BAD_ARG;
-    ends[0] = s_start; ends[1] = sd_start; ends[2] = s_goal; ends[3] = sd_goal;
-    if (plan_args(cfg, ends, traj_cap, work_cap) != CC_OK || !prev_usable(prev, n_prev, prev_res, ends, work_cap))
+    ends.s0 = s_start; ends.sd0 = sd_start; ends.s1 = s_goal; ends.sd1 = sd_goal;
+    if (plan_args(cfg, &ends, traj_cap, work_cap) != CC_OK || !prev_usable(prev, n_prev, prev_res, &ends, work_cap))
         return cc_plan(cfg, bf, ctx, s_start, sd_start, s_goal, sd_goal, traj, traj_cap, work, work_cap, res);
     /* the previous plan into the top of work, in the planning variable, and
      * its switches after it (prev may be traj itself, and prev_res res:
@@ -1938,7 +1942,7 @@ int cc_replan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     pv.goal = warm_goal; pv.brake = warm_brake;
     ccp_res_init(res);
     b.traj = traj; b.traj_cap = traj_cap; b.work = work; b.work_cap = W;
-    st = plan_any(cfg, bf, ctx, ends, &b, &pv, res);
+    st = plan_any(cfg, bf, ctx, &ends, &b, &pv, res);
     /* the warm start's parts of work are smaller than cc_plan's */
     if (st == CC_MAX_STEPS)
         st = cc_plan(cfg, bf, ctx, s_start, sd_start, s_goal, sd_goal, traj, traj_cap, work, work_cap, res);

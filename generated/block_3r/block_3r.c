@@ -104,7 +104,7 @@ static cc_real block_3r_ik_max(const cc_real *v, int n)
     cc_real m = CC_R(0.0);
     int i;
     for (i = 0; i < n; ++i) {
-        m = fabs(v[i]) > m || v[i] != v[i] ? fabs(v[i]) : m;
+        m = isnan(v[i]) || fabs(v[i]) > m ? fabs(v[i]) : m;
     }
     return m;
 }
@@ -268,7 +268,7 @@ static cc_real block_3r_ik_apply(int n, cc_real (*J)[BLOCK_3R_IK_N], cc_real *b,
 static int block_3r_ik_solve(const block_3r_ik_arm *a, const block_3r_params *p, cc_real s, cc_real s0, cc_real span,
     const cc_real *seed, cc_real *x, cc_real *d1, cc_real *d2)
 {
-    cc_real J[BLOCK_3R_IK_N][BLOCK_3R_IK_N], b[BLOCK_3R_IK_N], pred[BLOCK_3R_IK_N];
+    cc_real J[BLOCK_3R_IK_N][BLOCK_3R_IK_N], b[BLOCK_3R_IK_N], pred[BLOCK_3R_IK_N] = { CC_R(0.0) };
     const int n = a->n;
     int i, k, steps = 0, st;
     st = block_3r_ik_newton(a, p, seed ? s : s0, seed ? seed : a->seed, x, J);
@@ -405,7 +405,7 @@ static int block_3r_path_ik(const void *vpp, cc_real s, const cc_real *seed, cc_
     tau[1] = ta3*(-ta5*(ta2*ta8 - ta4) - ta7*(ta0*ta8 - ta6));
     const block_3r_prepared *ik_pp = (const block_3r_prepared *)vpp;
     int ik_st = CC_CONE_OK;
-    if (ik_st == CC_CONE_OK) {
+    {
         cc_real x[2] = { CC_R(0.0) }, d1[2] = { CC_R(0.0) }, d2[2] = { CC_R(0.0) }, x0[2];
         x0[0] = seed ? seed[0] : CC_R(0.0);
         x0[1] = seed ? seed[1] : CC_R(0.0);

@@ -529,11 +529,11 @@ CC_SCENE_DEFINE(block_waypoints, BLOCK_WAYPOINTS, block_waypoints_desc, block_wa
 
 int block_waypoints_set_waypoints(block_waypoints_params *p, int n, const cc_real *s, const cc_real *x, const cc_real *theta)
 {
-    int i;
     if (!p || !s || !x || !theta || n < 2 || n > 8) {
         return BLOCK_WAYPOINTS_BAD_ARG;
     }
     {
+        int i;
         cc_real *const f_s[8] = { &p->wp_s_0, &p->wp_s_1, &p->wp_s_2, &p->wp_s_3, &p->wp_s_4, &p->wp_s_5, &p->wp_s_6, &p->wp_s_7 };
         cc_real *const f_x[8] = { &p->wp_x_0, &p->wp_x_1, &p->wp_x_2, &p->wp_x_3, &p->wp_x_4, &p->wp_x_5, &p->wp_x_6, &p->wp_x_7 };
         cc_real *const f_theta[8] = { &p->wp_theta_0, &p->wp_theta_1, &p->wp_theta_2, &p->wp_theta_3, &p->wp_theta_4, &p->wp_theta_5, &p->wp_theta_6, &p->wp_theta_7 };

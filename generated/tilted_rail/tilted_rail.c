@@ -117,7 +117,7 @@ static cc_real tilted_rail_ik_max(const cc_real *v, int n)
     cc_real m = CC_R(0.0);
     int i;
     for (i = 0; i < n; ++i) {
-        m = fabs(v[i]) > m || v[i] != v[i] ? fabs(v[i]) : m;
+        m = isnan(v[i]) || fabs(v[i]) > m ? fabs(v[i]) : m;
     }
     return m;
 }
@@ -281,7 +281,7 @@ static cc_real tilted_rail_ik_apply(int n, cc_real (*J)[TILTED_RAIL_IK_N], cc_re
 static int tilted_rail_ik_solve(const tilted_rail_ik_arm *a, const tilted_rail_params *p, cc_real s, cc_real s0, cc_real span,
     const cc_real *seed, cc_real *x, cc_real *d1, cc_real *d2)
 {
-    cc_real J[TILTED_RAIL_IK_N][TILTED_RAIL_IK_N], b[TILTED_RAIL_IK_N], pred[TILTED_RAIL_IK_N];
+    cc_real J[TILTED_RAIL_IK_N][TILTED_RAIL_IK_N], b[TILTED_RAIL_IK_N], pred[TILTED_RAIL_IK_N] = { CC_R(0.0) };
     const int n = a->n;
     int i, k, steps = 0, st;
     st = tilted_rail_ik_newton(a, p, seed ? s : s0, seed ? seed : a->seed, x, J);
@@ -418,7 +418,7 @@ static int tilted_rail_path_ik(const void *vpp, cc_real s, const cc_real *seed, 
 
     const tilted_rail_prepared *ik_pp = (const tilted_rail_prepared *)vpp;
     int ik_st = CC_CONE_OK;
-    if (ik_st == CC_CONE_OK) {
+    {
         cc_real x[4] = { CC_R(0.0) }, d1[4] = { CC_R(0.0) }, d2[4] = { CC_R(0.0) }, x0[4];
         ik_st = tilted_rail_ik_solve(&tilted_rail_ik_object_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, 0, x, d1, d2);
         if (ik_st == CC_CONE_OK && seed) {
