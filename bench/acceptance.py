@@ -26,19 +26,34 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENE = str(ROOT / "scenes" / "paper_pr.toml")
 OUT = ROOT / "bench" / "results" / "acceptance.jsonl"
 
-PERIOD = 1e-3    # s: the C controller's command period (1 kHz) and the plan's resampling
-NOISE = 1e-3     # rad: Gaussian noise on the measured angle
-LATENCY = 2e-3   # s: sensing latency (the controller is told it: cc_track_config.latency)
+PERIOD = 1e-3  # s: the C controller's command period (1 kHz) and the plan's resampling
+NOISE = 1e-3  # rad: Gaussian noise on the measured angle
+LATENCY = 2e-3  # s: sensing latency (the controller is told it: cc_track_config.latency)
 
 # the plans' box (docs/robust.md): friction x[0.8, 1.2] at each contact, mass x[0.9, 1.1], the
 # block's dimensions w, l, the step's height d and the fingertip's position h on the face +-1 mm
-BOX = {"friction_A": "x[0.8, 1.2]", "friction_B": "x[0.8, 1.2]", "friction_C": "x[0.8, 1.2]",
-       "m": "x[0.9, 1.1]", "w": "+-0.001", "l": "+-0.001", "h": "+-0.001", "d": "+-0.001"}
+BOX = {
+    "friction_A": "x[0.8, 1.2]",
+    "friction_B": "x[0.8, 1.2]",
+    "friction_C": "x[0.8, 1.2]",
+    "m": "x[0.9, 1.1]",
+    "w": "+-0.001",
+    "l": "+-0.001",
+    "h": "+-0.001",
+    "d": "+-0.001",
+}
 # the worlds' box: the axes as the world realizes them (World: friction per contact, mass, the
 # object's dimensions; the fingertip's registration +-1 mm stands for h, the contact's position).
 # The step's height d is in the plans' box but not in the worlds' (World.dims: the object's only)
-AXES = [("friction_at.A", 0.8, 1.2), ("friction_at.B", 0.8, 1.2), ("friction_at.C", 0.8, 1.2),
-        ("mass", 0.9, 1.1), ("dims.w", -1e-3, 1e-3), ("dims.l", -1e-3, 1e-3), ("registration", -1e-3, 1e-3)]
+AXES = [
+    ("friction_at.A", 0.8, 1.2),
+    ("friction_at.B", 0.8, 1.2),
+    ("friction_at.C", 0.8, 1.2),
+    ("mass", 0.9, 1.1),
+    ("dims.w", -1e-3, 1e-3),
+    ("dims.l", -1e-3, 1e-3),
+    ("registration", -1e-3, 1e-3),
+]
 
 FIG4_M = {"mode": "consistent", "delta": {"C": 0.05}, "f_min": {"A": 3.0}}
 FIG4_FF = {"f_min": {"A": 3.0}, "delta": {"C": 0.05}}
@@ -87,9 +102,14 @@ def stretch_worlds():
     four friction x mass corners with the latency and the noise."""
     base = {"noise_s": NOISE, "latency": LATENCY, "period": PERIOD, "seed": 7000}
     sense = {"latency": 0.010, "jitter": 0.010, "noise_s": 5e-3, "noise_q": 5e-4}
-    alone = [("friction0.7", {"friction": 0.7}), ("friction1.3", {"friction": 1.3}), ("mass0.7", {"mass": 0.7}),
-             ("mass1.3", {"mass": 1.3}), ("latency10-20ms", {"latency": 0.010, "jitter": 0.010}),
-             ("noise5mrad", {"noise_s": 5e-3, "noise_q": 5e-4})]
+    alone = [
+        ("friction0.7", {"friction": 0.7}),
+        ("friction1.3", {"friction": 1.3}),
+        ("mass0.7", {"mass": 0.7}),
+        ("mass1.3", {"mass": 1.3}),
+        ("latency10-20ms", {"latency": 0.010, "jitter": 0.010}),
+        ("noise5mrad", {"noise_s": 5e-3, "noise_q": 5e-4}),
+    ]
     both = [(f"f{f}_m{m}_sensing", dict(sense, friction=f, mass=m)) for f in (0.7, 1.3) for m in (0.7, 1.3)]
     return [(f"stretch_{n}", dict(base, seed=7000 + i, **w)) for i, (n, w) in enumerate(alone + both)]
 
@@ -109,9 +129,20 @@ def jobs(plans=None, settings=None, corners=None, interior=20, seed=22, stretch=
         case, desc, ff = PLANS[p]
         for st in SETTINGS if settings is None else settings:
             for name, w in cs + ins:
-                out.append({"scene": SCENE, "case": case, "plan": dict(desc, period=PERIOD), "ff_margins": ff,
-                            "setting": st, "world": w, "controller": "c", "track": {"latency": LATENCY},
-                            "record_every": 8, "tag": {"plan": p, "world": name}})
+                out.append(
+                    {
+                        "scene": SCENE,
+                        "case": case,
+                        "plan": dict(desc, period=PERIOD),
+                        "ff_margins": ff,
+                        "setting": st,
+                        "world": w,
+                        "controller": "c",
+                        "track": {"latency": LATENCY},
+                        "record_every": 8,
+                        "tag": {"plan": p, "world": name},
+                    }
+                )
     return out
 
 
@@ -144,9 +175,11 @@ def _flags(res):
 def figure(recs, path):
     """One panel per plan: worlds (columns) x settings (rows), green passed, red failed, grey error."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
+
     plans = [p for p in PLANS if any(r["job"]["tag"]["plan"] == p for r in recs)]
     fig, axs = plt.subplots(len(plans), 1, figsize=(11, 1.1 + 1.0 * len(plans)), squeeze=False)
     for ax, p in zip(axs[:, 0], plans):
@@ -191,6 +224,7 @@ def main(argv=None, stdout=sys.stdout):
     a = _args(argv)
     from contactgen import sweep
     from contactgen.simulate import rollout_job
+
     plans = [p.strip() for p in a.plans.split(",") if p.strip()]
     bad = [p for p in plans if p not in PLANS]
     if bad:
@@ -201,11 +235,17 @@ def main(argv=None, stdout=sys.stdout):
     a.out = a.out or str(OUT.with_name("stretch.jsonl") if a.stretch else OUT)
     if a.dry_run:
         cores = max(a.workers, 1)
-        print(f"{len(js)} rollouts; at {a.seconds:g} s each {len(js) * a.seconds / 3600:.1f} core-hours, "
-              f"{len(js) * a.seconds / 3600 / cores:.1f} h on {cores} workers", file=stdout)
+        print(
+            f"{len(js)} rollouts; at {a.seconds:g} s each {len(js) * a.seconds / 3600:.1f} core-hours, "
+            f"{len(js) * a.seconds / 3600 / cores:.1f} h on {cores} workers",
+            file=stdout,
+        )
         return 0
-    recs = sweep.load(a.out).values() if a.summary else \
-        sweep.run(js, rollout_job, out=a.out, address=a.address, workers=a.workers)
+    recs = (
+        sweep.load(a.out).values()
+        if a.summary
+        else sweep.run(js, rollout_job, out=a.out, address=a.address, workers=a.workers)
+    )
     recs = [r for r in recs if "tag" in r["job"]]
     report(recs, stdout)
     if recs:
@@ -215,8 +255,11 @@ def main(argv=None, stdout=sys.stdout):
 
 def report(recs, stdout):
     for p, row in summary(recs).items():
-        print(f"{p}: {row['passed']}/{row['n']} passed, {row['errors']} errors, duration "
-              f"{', '.join(f'{d:.4f}' for d in sorted(row['durations']))} s", file=stdout)
+        print(
+            f"{p}: {row['passed']}/{row['n']} passed, {row['errors']} errors, duration "
+            f"{', '.join(f'{d:.4f}' for d in sorted(row['durations']))} s",
+            file=stdout,
+        )
         for st, w, why, fl in row["fails"][:12]:
             print(f"  setting {st} {w}: {'; '.join(why)}" + (f" [C flags: {fl}]" if fl else ""), file=stdout)
         if len(row["fails"]) > 12:

@@ -32,8 +32,9 @@ def generation_times(tmp):
         ts = []
         for _ in range(3):
             t0 = time.perf_counter()
-            subprocess.run([PY, "-m", "codegen", "generate", "--quiet", "--out", str(tmp / "gen"), str(sf)],
-                           cwd=ROOT, check=True)
+            subprocess.run(
+                [PY, "-m", "codegen", "generate", "--quiet", "--out", str(tmp / "gen"), str(sf)], cwd=ROOT, check=True
+            )
             ts.append(time.perf_counter() - t0)
         out[sf.stem] = statistics.median(ts)
     return out
@@ -42,9 +43,23 @@ def generation_times(tmp):
 def build_bench(name, tmp):
     exe = tmp / f"bench_{name}"
     runtime = [str(p.relative_to(ROOT)) for p in sorted((ROOT / "runtime").glob("cc_*.c"))]
-    subprocess.run(["gcc", "-std=c99", "-O2", f"-DSCENE={name}", "-include", f"generated/{name}/{name}.h", "-Iruntime",
-                    "bench/bench_bounds.c", f"generated/{name}/{name}.c"] + runtime + ["-lm", "-o", str(exe)],
-                   cwd=ROOT, check=True)
+    subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-O2",
+            f"-DSCENE={name}",
+            "-include",
+            f"generated/{name}/{name}.h",
+            "-Iruntime",
+            "bench/bench_bounds.c",
+            f"generated/{name}/{name}.c",
+        ]
+        + runtime
+        + ["-lm", "-o", str(exe)],
+        cwd=ROOT,
+        check=True,
+    )
     return exe
 
 
@@ -58,8 +73,21 @@ def c_instructions(exe, mode, tmp, prep=0):
         return None
     out = tmp / "cg.out"
     fn = {0: "run_points", 1: "run_points_prepared", 2: "run_points_cached"}[prep]
-    r = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={fn}",
-                        str(exe), str(mode), "1", str(prep)], capture_output=True, text=True, env=GLIBC)
+    r = subprocess.run(
+        [
+            "valgrind",
+            "--tool=callgrind",
+            f"--callgrind-out-file={out}",
+            f"--toggle-collect={fn}",
+            str(exe),
+            str(mode),
+            "1",
+            str(prep),
+        ],
+        capture_output=True,
+        text=True,
+        env=GLIBC,
+    )
     for line in r.stderr.splitlines():
         if "Collected" in line:
             return int(line.split()[-1]) / (9 * 1000)  # 9 runs x 1,000 points
@@ -73,6 +101,7 @@ def lp_seconds_per_point(name, npts=40):
 
     import cload
     import reference as ref
+
     cs = cload.load(name)
     data = tomllib.loads((ROOT / "scenes" / f"{name}.toml").read_text())
     values = ref.default_values(data)
@@ -85,6 +114,7 @@ def lp_seconds_per_point(name, npts=40):
         if st != 0:
             raise ref.PathDomainError(st)
         return np.asarray(q)
+
     ts = []
     for i in range(npts):
         s = s0 + (s1 - s0) * (i + 0.5) / npts
@@ -108,8 +138,10 @@ def main():
 
         print("C bounds per call (gcc -O2; 1,000 phase points, s_dot in [-2, 2] with 20% at rest);")
         print("  'prepared': NAME_bounds_prepared on a NAME_prepare'd parameter set, else NAME_bounds")
-        print(f"  {'scene':<12} {'mode':<11} {'ns/call':>8} {'instr/call':>11} {'prepared':>9} {'instr':>7} "
-              f"{'LP ms/pt':>9} {'LP/C':>9}")
+        print(
+            f"  {'scene':<12} {'mode':<11} {'ns/call':>8} {'instr/call':>11} {'prepared':>9} {'instr':>7} "
+            f"{'LP ms/pt':>9} {'LP/C':>9}"
+        )
         prepared = {}
         for sf in SCENES:
             name = sf.stem

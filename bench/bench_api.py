@@ -79,8 +79,10 @@ def bench(name):
 
 def main():
     print("Vectorized bounds from Python (contactgen.Scene.bounds), points per second")
-    print(f"  {'scene':10s} {'mode':11s} {'arrays: median / best':>24s} {'loop of API calls':>18s} "
-          f"{'loop of cffi calls':>19s} {'LP reference':>13s} {'arrays / LP':>12s}")
+    print(
+        f"  {'scene':10s} {'mode':11s} {'arrays: median / best':>24s} {'loop of API calls':>18s} "
+        f"{'loop of cffi calls':>19s} {'LP reference':>13s} {'arrays / LP':>12s}"
+    )
     worst = None
     for name, _ in cload.scenes():
         if not cload.available(name):
@@ -88,8 +90,10 @@ def main():
             continue
         for name_, mode, vec, api_loop, cffi_loop, lp in bench(name):
             worst = vec[0] if worst is None else min(worst, vec[0])
-            print(f"  {name_:10s} {mode:11s} {vec[0]:11,.0f} / {vec[1]:10,.0f} {api_loop:18,.0f} {cffi_loop:19,.0f} "
-                  f"{lp:13,.1f} {vec[0] / lp:12,.0f}")
+            print(
+                f"  {name_:10s} {mode:11s} {vec[0]:11,.0f} / {vec[1]:10,.0f} {api_loop:18,.0f} {cffi_loop:19,.0f} "
+                f"{lp:13,.1f} {vec[0] / lp:12,.0f}"
+            )
     if worst is not None:
         verdict = "met" if worst >= 1e6 else "NOT met"
         print(f"  slowest vectorized (median): {worst:,.0f} points/s; aim 1,000,000 points/s: {verdict}")

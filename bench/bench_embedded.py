@@ -21,6 +21,7 @@ RISC-V rv32imafc (when its tools are installed):
     calibrated on a 2-instruction loop), and on the host with callgrind.
 Prints a text report (also written to build/embedded/figures.txt).
 """
+
 import os
 import re
 import shutil
@@ -34,7 +35,9 @@ sys.path.insert(0, os.path.join(ROOT, "embedded"))
 from targets import qemu_cmd, rv_ok, tool  # noqa: E402  (QEMU machines, binutils per target)
 
 BUILDS = ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32"] + (["rv32_f32"] if rv_ok() else [])
-RUNTIME = tuple(os.path.basename(f)[:-2] + ".o" for f in sorted(__import__("glob").glob(os.path.join(ROOT, "runtime", "cc_*.c"))))
+RUNTIME = tuple(
+    os.path.basename(f)[:-2] + ".o" for f in sorted(__import__("glob").glob(os.path.join(ROOT, "runtime", "cc_*.c")))
+)
 CONE = tuple(o for o in RUNTIME if o.startswith("cc_cone"))  # the scene-independent part of the bounds
 MODULES = ("scene.o",) + RUNTIME + ("qemu_test.o",)
 LINES = []
@@ -75,7 +78,7 @@ def map_contrib(mapfile):
     """Per input file: [flash-only bytes (code, constants), data (flash and
     RAM), bss (RAM)] kept in the link, from the output section it went to."""
     txt = open(mapfile).read()
-    txt = txt[txt.index("Linker script and memory map"):]
+    txt = txt[txt.index("Linker script and memory map") :]
     contrib = {}
     out_sec = None
     for line in txt.splitlines():
@@ -92,8 +95,19 @@ def map_contrib(mapfile):
         size = int(m.group(3), 16)
         if size == 0 or out_sec is None:
             continue
-        kind = {".init": 0, ".text": 0, ".rodata": 0, ".ARM.exidx": 0, ".ARM.extab": 0, ".fini": 0,
-                ".data": 1, ".tdata": 1, ".bss": 2, ".tbss": 2, ".noinit": 2}.get(out_sec)
+        kind = {
+            ".init": 0,
+            ".text": 0,
+            ".rodata": 0,
+            ".ARM.exidx": 0,
+            ".ARM.extab": 0,
+            ".fini": 0,
+            ".data": 1,
+            ".tdata": 1,
+            ".bss": 2,
+            ".tbss": 2,
+            ".noinit": 2,
+        }.get(out_sec)
         if kind is None:
             continue
         src = m.group(4)
@@ -101,8 +115,7 @@ def map_contrib(mapfile):
         key = a.group(1) if a else os.path.basename(src)
         if a and key == "libc.a":
             mem = a.group(2)
-            key = ("libm" if mem.startswith("libm_") else
-                   "stdio (test only)" if "tinystdio" in mem else "libc")
+            key = "libm" if mem.startswith("libm_") else "stdio (test only)" if "tinystdio" in mem else "libc"
         if "crt0" in key:
             key = "crt0"
         t = contrib.setdefault(key, [0, 0, 0])
@@ -182,7 +195,7 @@ def _reglist(s):
 def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
     d = os.path.join(OUT, build)
     nodes, edges = {}, {}
-    for ci in (cis or [o.replace(".o", ".ci") for o in MODULES]):
+    for ci in cis or [o.replace(".o", ".ci") for o in MODULES]:
         n, e = parse_ci(os.path.join(d, ci))
         for k, v in n.items():
             if k not in nodes or nodes[k][1] is None:
@@ -274,17 +287,23 @@ def callgrind(build, fn, args):
     exe = os.path.join(OUT, build, "test")
     env = dict(os.environ, GLIBC_TUNABLES="glibc.cpu.hwcaps=-FMA,-AVX2")
     outf = os.path.join(OUT, "callgrind.%s.%s" % (build, fn))
-    r = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=" + outf,
-                        "--toggle-collect=" + fn, exe] + args, cwd=ROOT, capture_output=True,
-                       text=True, env=env)
+    r = subprocess.run(
+        ["valgrind", "--tool=callgrind", "--callgrind-out-file=" + outf, "--toggle-collect=" + fn, exe] + args,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     m = re.search(r"Collected : (\d+)", r.stderr)
     return int(m.group(1)) if m else None
 
 
 def main():
     if not shutil.which("arm-none-eabi-gcc") or not shutil.which("qemu-system-arm"):
-        print("bench_embedded: arm-none-eabi-gcc / qemu-system-arm missing "
-              "(apt-get install gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm)")
+        print(
+            "bench_embedded: arm-none-eabi-gcc / qemu-system-arm missing "
+            "(apt-get install gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm)"
+        )
         return 0
     r = run(["make", "-s", "-f", "embedded/embedded.mk", "-j4", "cross"])
     if r.returncode:
@@ -313,42 +332,69 @@ def main():
                 say("     %-22s flash %6d  RAM %7d" % (k, t[0] + t[1], t[1] + t[2]))
         core = [c.get(k, [0, 0, 0]) for k in ("scene.o",) + RUNTIME + ("libm",)]
         fl = sum(x[0] + x[1] for x in core)
-        say("     %-22s flash %6d  (+ libgcc %d: soft double, and the test's printing)" %
-            ("scene+runtime+libm", fl, sum(c.get("libgcc.a", [0, 0])[:2])))
-        say("     %-22s flash %6d  RAM %7d (RAM: static knot buffers of the test)" %
-            ("total", tot[0] + tot[1], tot[1] + tot[2]))
+        say(
+            "     %-22s flash %6d  (+ libgcc %d: soft double, and the test's printing)"
+            % ("scene+runtime+libm", fl, sum(c.get("libgcc.a", [0, 0])[:2]))
+        )
+        say(
+            "     %-22s flash %6d  RAM %7d (RAM: static knot buffers of the test)"
+            % ("total", tot[0] + tot[1], tot[1] + tot[2])
+        )
 
     say("   firmware example embedded/fw_example.c (float scene + float runtime, no stdio; M4F):")
     for o in ("O2", "Os"):
         c = map_contrib(os.path.join(OUT, "fw_" + o, "fw.elf.map"))
         core = sum(c.get(k, [0, 0, 0])[0] + c.get(k, [0, 0, 0])[1] for k in ("scene.o",) + RUNTIME + ("libm",))
         tot = sum(v[0] + v[1] for v in c.values())
-        say("     -%s: scene %d + cone library %d + integrator %d + libm %d = %d bytes of flash for bounds + "
-            "integrator (aim < 16384: %s); whole image %d (libgcc %d, crt0/libc %d)" %
-            (o, sum(c.get("scene.o", [0, 0])[:2]), sum(sum(c.get(k, [0, 0])[:2]) for k in CONE),
-             sum(sum(c.get(k, [0, 0])[:2]) for k in RUNTIME if k not in CONE),
-             sum(c.get("libm", [0, 0])[:2]), core, "ok" if core < 16384 else "over", tot,
-             sum(c.get("libgcc.a", [0, 0])[:2]), sum(c.get("libc", [0, 0])[:2]) + sum(c.get("crt0", [0, 0])[:2])))
+        say(
+            "     -%s: scene %d + cone library %d + integrator %d + libm %d = %d bytes of flash for bounds + "
+            "integrator (aim < 16384: %s); whole image %d (libgcc %d, crt0/libc %d)"
+            % (
+                o,
+                sum(c.get("scene.o", [0, 0])[:2]),
+                sum(sum(c.get(k, [0, 0])[:2]) for k in CONE),
+                sum(sum(c.get(k, [0, 0])[:2]) for k in RUNTIME if k not in CONE),
+                sum(c.get("libm", [0, 0])[:2]),
+                core,
+                "ok" if core < 16384 else "over",
+                tot,
+                sum(c.get("libgcc.a", [0, 0])[:2]),
+                sum(c.get("libc", [0, 0])[:2]) + sum(c.get("crt0", [0, 0])[:2]),
+            )
+        )
     say("")
     say("== Worst-case stack per public function (bytes; static call graph, deepest chain)")
-    pubs_f32 = ["paper_pr_f32_bounds", "paper_pr_f32_controls", "paper_pr_f32_path", "paper_pr_f32_case",
-                "paper_pr_f32_range", "cc_plan", "cc_integrate", "cc_config_default"]
+    pubs_f32 = [
+        "paper_pr_f32_bounds",
+        "paper_pr_f32_controls",
+        "paper_pr_f32_path",
+        "paper_pr_f32_case",
+        "paper_pr_f32_range",
+        "cc_plan",
+        "cc_integrate",
+        "cc_config_default",
+    ]
     for b in BUILDS:
-        pubs = pubs_f32 if ("f32" in b or "mix" in b) else [p.replace("paper_pr_f32", "paper_pr")
-                                                            for p in pubs_f32]
+        pubs = pubs_f32 if ("f32" in b or "mix" in b) else [p.replace("paper_pr_f32", "paper_pr") for p in pubs_f32]
         rep = stack_report(b, pubs)
         qrc, C, S, R = qemu_run(b)
         say("   %s:" % b)
         for p, (v, ch) in rep.items():
             say("     %-24s %5d   %s" % (p, v, " > ".join(ch[:8]) + (" ..." if len(ch) > 8 else "")))
         if S:
-            say("     measured in QEMU (painted): bounds %d, cc_plan (incl. callback) %s" %
-                (S.get("bounds", -1), ", ".join("%s %d" % (k, v) for k, v in S.items() if k != "bounds")))
+            say(
+                "     measured in QEMU (painted): bounds %d, cc_plan (incl. callback) %s"
+                % (S.get("bounds", -1), ", ".join("%s %d" % (k, v) for k, v in S.items() if k != "bounds"))
+            )
         globals().setdefault("QEMU", {})[b] = (qrc, C, S, R)
     for o in ("O2", "Os"):
-        rep = stack_report("fw_" + o, ["main", "paper_pr_f32_bounds_cached", "cc_plan", "cc_eval", "paper_pr_f32_controls"],
-                           cis=["fw_example.ci", "scene.ci"] + [o.replace(".o", ".ci") for o in RUNTIME],
-                           elf="fw.elf", cb="fw_bounds")
+        rep = stack_report(
+            "fw_" + o,
+            ["main", "paper_pr_f32_bounds_cached", "cc_plan", "cc_eval", "paper_pr_f32_controls"],
+            cis=["fw_example.ci", "scene.ci"] + [o.replace(".o", ".ci") for o in RUNTIME],
+            elf="fw.elf",
+            cb="fw_bounds",
+        )
         say("   firmware example -%s:" % o)
         for p, (v, ch) in rep.items():
             say("     %-24s %5d   %s" % (p, v, " > ".join(ch[:6]) + (" ..." if len(ch) > 6 else "")))
@@ -362,8 +408,10 @@ def main():
         for o in MODULES:
             u = run([tool(b, "nm"), "-u", os.path.join(OUT, b, o)]).stdout.split()
             bad += [(b, o, s) for s in u if s in ("malloc", "calloc", "realloc", "free")]
-    say("   every test program links with --wrap=malloc,calloc,realloc,free; allocator references "
-        "in the modules: %s" % (bad or "none"))
+    say(
+        "   every test program links with --wrap=malloc,calloc,realloc,free; allocator references "
+        "in the modules: %s" % (bad or "none")
+    )
 
     say("")
     say("== Instructions (QEMU -icount: SysTick on the Cortex-M, minstret on RISC-V; calibration in parentheses)")
@@ -378,17 +426,23 @@ def main():
             if "bounds_prepared_%d" % m in C:
                 tp, n = C["bounds_prepared_%d" % m]
                 tc = C["bounds_cached_%d" % m][0]
-                say("     bounds_prepared, mode %d: %8.0f; bounds_cached: %8.0f instructions per call (mean of %d)"
-                    % (m, tp * ipt / n, tc * ipt / n, n))
+                say(
+                    "     bounds_prepared, mode %d: %8.0f; bounds_cached: %8.0f instructions per call (mean of %d)"
+                    % (m, tp * ipt / n, tc * ipt / n, n)
+                )
         t, steps, calls, st = C["integrate"]
         per_call = C["bounds_0"][0] * ipt / C["bounds_0"][1]
-        say("     integrator step (RK4, policy max, fig3): %8.0f instructions per step incl. %.1f bounds "
-            "calls; %.0f without them" % (t * ipt / steps, calls / steps, (t * ipt - calls * per_call) / steps))
+        say(
+            "     integrator step (RK4, policy max, fig3): %8.0f instructions per step incl. %.1f bounds "
+            "calls; %.0f without them" % (t * ipt / steps, calls / steps, (t * ipt - calls * per_call) / steps)
+        )
         for k, v in C.items():
             if k.startswith("plan_"):
                 rr = R.get(tuple(int(x) for x in k.split("_")[1:]), {})
-                say("     cc_plan %s: %.3g instructions, %d bounds calls, status %s%s" %
-                    (k[5:], v[0] * ipt, v[1], rr.get("st"), " (over the call budget)" if rr.get("over") else ""))
+                say(
+                    "     cc_plan %s: %.3g instructions, %d bounds calls, status %s%s"
+                    % (k[5:], v[0] * ipt, v[1], rr.get("st"), " (over the call budget)" if rr.get("over") else "")
+                )
 
     say("")
     say("== Host (x86-64, callgrind Ir, GLIBC_TUNABLES=glibc.cpu.hwcaps=-FMA,-AVX2)")
@@ -399,8 +453,10 @@ def main():
         if ir is None:
             say("   valgrind missing")
             break
-        say("   %s: bounds %.0f Ir per call; integrator step %.0f Ir per step (incl. 5 bounds calls)" %
-            (hb, ir / n, (irs or 0) / 200))
+        say(
+            "   %s: bounds %.0f Ir per call; integrator step %.0f Ir per step (incl. 5 bounds calls)"
+            % (hb, ir / n, (irs or 0) / 200)
+        )
     os.makedirs(OUT, exist_ok=True)
     open(os.path.join(OUT, "figures.txt"), "w").write("\n".join(LINES) + "\n")
     return 0

@@ -108,8 +108,11 @@ def numeric_variant(tmp):
     text = re.sub(r"^\[path\]$", '[path]\nik = "numeric"', text, count=1, flags=re.M)
     f = tmp / "paper_rr_num.toml"
     f.write_text(text)
-    subprocess.run([sys.executable, "-m", "contactgen", "generate", "--quiet", "--out", str(tmp / "gen"), str(f)],
-                   check=True, cwd=ROOT)
+    subprocess.run(
+        [sys.executable, "-m", "contactgen", "generate", "--quiet", "--out", str(tmp / "gen"), str(f)],
+        check=True,
+        cwd=ROOT,
+    )
     return tmp / "gen" / "paper_rr_num"
 
 
@@ -120,8 +123,24 @@ def build(tmp, d, name, ik):
     src.write_text(DRIVER % {"npts": NPTS})
     exe = tmp / f"drv_{name}"
     runtime = sorted(str(f) for f in (ROOT / "runtime").glob("cc_*.c") if not f.name.endswith("_f32.c"))
-    cmd = ["gcc", "-std=c99", "-O2", f"-DSCENE={name}", f"-DNQ={nq}", f"-DNQR={nqr}", "-include", str(d / f"{name}.h"),
-           f"-I{ROOT / 'runtime'}", f"-I{d}", str(src), str(d / f"{name}.c")] + runtime + ["-lm", "-o", str(exe)]
+    cmd = (
+        [
+            "gcc",
+            "-std=c99",
+            "-O2",
+            f"-DSCENE={name}",
+            f"-DNQ={nq}",
+            f"-DNQR={nqr}",
+            "-include",
+            str(d / f"{name}.h"),
+            f"-I{ROOT / 'runtime'}",
+            f"-I{d}",
+            str(src),
+            str(d / f"{name}.c"),
+        ]
+        + runtime
+        + ["-lm", "-o", str(exe)]
+    )
     if ik:
         cmd.insert(2, "-DIK")
     subprocess.run(cmd, check=True)
@@ -130,8 +149,11 @@ def build(tmp, d, name, ik):
 
 def count(tmp, exe, fn):
     out = tmp / f"cg.{exe.name}.{fn}"
-    r = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={fn}",
-                        str(exe)], capture_output=True, text=True)
+    r = subprocess.run(
+        ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={fn}", str(exe)],
+        capture_output=True,
+        text=True,
+    )
     for line in r.stderr.splitlines():
         if "Collected" in line:
             return int(line.split()[-1]) / NPTS
@@ -141,9 +163,11 @@ def count(tmp, exe, fn):
 def main():
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
-        rows = [("paper_rr (closed form)", ROOT / "generated" / "paper_rr", "paper_rr", False),
-                ("paper_rr (ik = numeric)", numeric_variant(tmp), "paper_rr_num", True),
-                ("block_3r (numeric, no closed form)", ROOT / "generated" / "block_3r", "block_3r", True)]
+        rows = [
+            ("paper_rr (closed form)", ROOT / "generated" / "paper_rr", "paper_rr", False),
+            ("paper_rr (ik = numeric)", numeric_variant(tmp), "paper_rr_num", True),
+            ("block_3r (numeric, no closed form)", ROOT / "generated" / "block_3r", "block_3r", True),
+        ]
         print(f"instructions per call (callgrind, gcc -O2, {NPTS} points over the range)")
         print(f"{'scene':38s} {'bounds_prepared':>16s} {'path':>10s} {'ik_path seeded':>15s}")
         for label, d, name, ik in rows:

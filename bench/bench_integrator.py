@@ -18,6 +18,7 @@ In one run, for the paper's scene (generated/paper_pr):
 Run: .venv/bin/python bench/bench_integrator.py [--case 0|1] [--mode 0|1] [--dt 1e-3]
 Aim (issue): at least 100 times faster than toppra at equal accuracy.
 """
+
 import argparse
 import os
 import re
@@ -118,10 +119,27 @@ def build_driver(tmp, defines=()):
     src = Path(tmp) / "bench_cc_plan.c"
     src.write_text(DRIVER)
     exe = Path(tmp) / ("bench_cc_plan" + "".join("_" + d.replace("=", "") for d in defines))
-    cmd = ["gcc", "-std=c99", "-O2", "-g", "-Wall", "-Wextra", "-pedantic", "-Werror", *["-D" + d for d in defines],
-           "-I", str(RUNTIME),
-           "-I", str(GEN), str(src), *[str(p) for p in sorted(RUNTIME.glob("cc_*.c"))], str(GEN / "paper_pr.c"),
-           "-o", str(exe), "-lm"]
+    cmd = [
+        "gcc",
+        "-std=c99",
+        "-O2",
+        "-g",
+        "-Wall",
+        "-Wextra",
+        "-pedantic",
+        "-Werror",
+        *["-D" + d for d in defines],
+        "-I",
+        str(RUNTIME),
+        "-I",
+        str(GEN),
+        str(src),
+        *[str(p) for p in sorted(RUNTIME.glob("cc_*.c"))],
+        str(GEN / "paper_pr.c"),
+        "-o",
+        str(exe),
+        "-lm",
+    ]
     subprocess.run(cmd, check=True)
     return exe
 
@@ -138,9 +156,12 @@ RETREAT_NEVER, RETREAT_IF_STUCK, RETREAT_ALWAYS = 0, 1, 2
 
 
 def run_c(exe, reps, case, mode, dt, retreat=RETREAT_IF_STUCK, cached=0):
-    out = subprocess.run([str(exe), str(reps), str(case), str(mode), repr(dt), str(retreat), str(cached)],
-                         capture_output=True,
-                         text=True, check=reps > 1).stdout
+    out = subprocess.run(
+        [str(exe), str(reps), str(case), str(mode), repr(dt), str(retreat), str(cached)],
+        capture_output=True,
+        text=True,
+        check=reps > 1,
+    ).stdout
     return parse(out)
 
 
@@ -164,19 +185,31 @@ def kinks_cost(exe, exe0, dt, reps):
     """what the kink cuts (CC_PHASE_KINKS, the default in double) cost: the
     bounds calls per plan and fig3's median wall time, with and without,
     in this run"""
-    print("kink cuts (docs/integrator.md, \"Kinks\"): bounds calls per plan with the default "
-          "CC_RETREAT_ALWAYS, on / off (-DCC_PHASE_KINKS=0), and the duration:")
+    print(
+        'kink cuts (docs/integrator.md, "Kinks"): bounds calls per plan with the default '
+        "CC_RETREAT_ALWAYS, on / off (-DCC_PHASE_KINKS=0), and the duration:"
+    )
     for case, name in ((0, "fig3"), (1, "fig4")):
         for mode, mname in ((0, "paper"), (1, "consistent")):
             on = run_c(exe, 1, case, mode, dt, RETREAT_ALWAYS)
             off = run_c(exe0, 1, case, mode, dt, RETREAT_ALWAYS)
-            print("  %-18s %8d / %8d (%+.1f %%); T %.9f / %.9f s"
-                  % ("%s %s" % (name, mname), on["bounds_calls"], off["bounds_calls"],
-                     100 * (on["bounds_calls"] / off["bounds_calls"] - 1), on["duration"], off["duration"]))
+            print(
+                "  %-18s %8d / %8d (%+.1f %%); T %.9f / %.9f s"
+                % (
+                    "%s %s" % (name, mname),
+                    on["bounds_calls"],
+                    off["bounds_calls"],
+                    100 * (on["bounds_calls"] / off["bounds_calls"] - 1),
+                    on["duration"],
+                    off["duration"],
+                )
+            )
     on = run_c(exe, reps, 0, 0, dt, RETREAT_ALWAYS)
     off = run_c(exe0, reps, 0, 0, dt, RETREAT_ALWAYS)
-    print("  fig3 paper wall time median %.1f / %.1f us (%.2f times; wall time on a shared machine is noisy)"
-          % (1e6 * on["median_s"], 1e6 * off["median_s"], on["median_s"] / off["median_s"]))
+    print(
+        "  fig3 paper wall time median %.1f / %.1f us (%.2f times; wall time on a shared machine is noisy)"
+        % (1e6 * on["median_s"], 1e6 * off["median_s"], on["median_s"] / off["median_s"])
+    )
     with tempfile.TemporaryDirectory() as tmp:
         for case, mode, name in ((0, 0, "fig3 paper"), (1, 1, "fig4 consistent")):
             i1 = callgrind(exe, case, mode, dt, tmp, retreat=RETREAT_ALWAYS)
@@ -189,10 +222,24 @@ def callgrind(exe, case, mode, dt, tmp, fn="cc_plan", retreat=RETREAT_IF_STUCK):
     if shutil.which("valgrind") is None:
         return None
     outf = Path(tmp) / ("callgrind.%s.out" % fn)
-    subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=%s" % fn,
-                    "--callgrind-out-file=%s" % outf, str(exe), "1", str(case), str(mode), repr(dt),
-                    str(retreat)],
-                   env=GLIBC, capture_output=True, text=True, check=True)
+    subprocess.run(
+        [
+            "valgrind",
+            "--tool=callgrind",
+            "--toggle-collect=%s" % fn,
+            "--callgrind-out-file=%s" % outf,
+            str(exe),
+            "1",
+            str(case),
+            str(mode),
+            repr(dt),
+            str(retreat),
+        ],
+        env=GLIBC,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     txt = outf.read_text()
     m = re.search(r"^summary:\s+(\d+)", txt, flags=re.M) or re.search(r"^totals:\s+(\d+)", txt, flags=re.M)
     total = int(m.group(1))
@@ -211,6 +258,7 @@ def main():
     if a.case != 0:
         print("note: only fig3 (case 0) is a single s_dot >= 0 segment that toppra can time-scale")
     from integrator_harness import get_lib, toppra_rows, toppra_run
+
     L = get_lib()
     with tempfile.TemporaryDirectory() as tmp:
         exe = build_driver(tmp)
@@ -223,29 +271,42 @@ def main():
         ir_a = callgrind(exe, a.case, a.mode, a.dt, tmp, retreat=RETREAT_ALWAYS)
         calls_table(exe, a.dt)
         kinks_cost(exe, build_driver(tmp, ["CC_PHASE_KINKS=0"]), a.dt, a.reps)
-    steps = C["knots"] - 1 - C["switches"]   # knots minus the duplicated ones at switches
+    steps = C["knots"] - 1 - C["switches"]  # knots minus the duplicated ones at switches
     T_c = C["duration"]
-    print("cc_plan (compiled C, -O2), case %d, mode %d, dt = %g s, allow_retreat = CC_RETREAT_IF_STUCK "
-          "(monotone plans, as toppra's):" % (a.case, a.mode, a.dt))
-    print("  duration %.9f s; %d knots (%d steps), %d switches, %d bounds calls (%.1f per step)"
-          % (T_c, C["knots"], steps, C["switches"], C["bounds_calls"], C["bounds_calls"] / steps))
-    print("  wall time: median %.1f us (min %.1f us) over %d plans"
-          % (1e6 * C["median_s"], 1e6 * C["min_s"], a.reps))
-    print("  with the default CC_RETREAT_ALWAYS (also checks every retreat): duration %.9f s, %d bounds "
-          "calls, wall time median %.1f us" % (CA["duration"], CA["bounds_calls"], 1e6 * CA["median_s"]))
-    same = all(x["timed_duration"] == y["timed_duration"] and x["timed_knots"] == y["timed_knots"]
-               for x, y in ((C, CC), (CA, CAC)))
-    print("  through the prepared adaptor (paper_pr_cc_bounds_prepared; the same duration to the bit "
-          "and the same knots: %s): wall time median %.1f us (IF_STUCK), %.1f us (ALWAYS)"
-          % ("yes" if same else "NO", 1e6 * CC["median_s"], 1e6 * CAC["median_s"]))
+    print(
+        "cc_plan (compiled C, -O2), case %d, mode %d, dt = %g s, allow_retreat = CC_RETREAT_IF_STUCK "
+        "(monotone plans, as toppra's):" % (a.case, a.mode, a.dt)
+    )
+    print(
+        "  duration %.9f s; %d knots (%d steps), %d switches, %d bounds calls (%.1f per step)"
+        % (T_c, C["knots"], steps, C["switches"], C["bounds_calls"], C["bounds_calls"] / steps)
+    )
+    print("  wall time: median %.1f us (min %.1f us) over %d plans" % (1e6 * C["median_s"], 1e6 * C["min_s"], a.reps))
+    print(
+        "  with the default CC_RETREAT_ALWAYS (also checks every retreat): duration %.9f s, %d bounds "
+        "calls, wall time median %.1f us" % (CA["duration"], CA["bounds_calls"], 1e6 * CA["median_s"])
+    )
+    same = all(
+        x["timed_duration"] == y["timed_duration"] and x["timed_knots"] == y["timed_knots"]
+        for x, y in ((C, CC), (CA, CAC))
+    )
+    print(
+        "  through the prepared adaptor (paper_pr_cc_bounds_prepared; the same duration to the bit "
+        "and the same knots: %s): wall time median %.1f us (IF_STUCK), %.1f us (ALWAYS)"
+        % ("yes" if same else "NO", 1e6 * CC["median_s"], 1e6 * CAC["median_s"])
+    )
     if ir is not None:
-        print("  callgrind (GLIBC_TUNABLES=glibc.cpu.hwcaps=-FMA,-AVX2): %.0f instructions per plan, "
-              "%.0f per step, %.0f per bounds call (bounds callback included)"
-              % (ir, ir / steps, ir / C["bounds_calls"]))
-        print("  of which the generated bounds (paper_pr_cc_bounds) %.0f per step; the integrator itself "
-              "%.0f per step" % (ir_b / steps, (ir - ir_b) / steps))
-        print("  callgrind with CC_RETREAT_ALWAYS: %.0f instructions per plan (%.2f times IF_STUCK)"
-              % (ir_a, ir_a / ir))
+        print(
+            "  callgrind (GLIBC_TUNABLES=glibc.cpu.hwcaps=-FMA,-AVX2): %.0f instructions per plan, "
+            "%.0f per step, %.0f per bounds call (bounds callback included)" % (ir, ir / steps, ir / C["bounds_calls"])
+        )
+        print(
+            "  of which the generated bounds (paper_pr_cc_bounds) %.0f per step; the integrator itself "
+            "%.0f per step" % (ir_b / steps, (ir - ir_b) / steps)
+        )
+        print(
+            "  callgrind with CC_RETREAT_ALWAYS: %.0f instructions per plan (%.2f times IF_STUCK)" % (ir_a, ir_a / ir)
+        )
     try:
         import toppra  # noqa: F401
     except ImportError:
@@ -284,17 +345,26 @@ def main():
     tt = [toppra_run(rows, NFA, Theta, s0, s1, n)[1] for _ in range(a.toppra_reps)]
     tt_all = [toppra_run(rows, NFA, Theta, s0, s1, n, pre=False)[1] for _ in range(max(1, a.toppra_reps // 2))]
     med_t, med_all = statistics.median(tt), statistics.median(tt_all)
-    print("  N = %d: wall time median %.3f s (solver only, %d repeats); %.3f s with the constraint "
-          "rows evaluated through cffi" % (n, med_t, a.toppra_reps, med_all))
+    print(
+        "  N = %d: wall time median %.3f s (solver only, %d repeats); %.3f s with the constraint "
+        "rows evaluated through cffi" % (n, med_t, a.toppra_reps, med_all)
+    )
     ratio = med_t / C["median_s"]
-    print("ratio toppra / cc_plan wall time at equal accuracy (0.1 %%), like for like (the monotone class "
-          "toppra solves: CC_RETREAT_IF_STUCK, on fig3 the direct plan): %.0f (aim >= 100: %s)"
-          % (ratio, "met" if ratio >= 100 else "NOT met"))
+    print(
+        "ratio toppra / cc_plan wall time at equal accuracy (0.1 %%), like for like (the monotone class "
+        "toppra solves: CC_RETREAT_IF_STUCK, on fig3 the direct plan): %.0f (aim >= 100: %s)"
+        % (ratio, "met" if ratio >= 100 else "NOT met")
+    )
     ratio_a = med_t / CA["median_s"]
-    print("ratio toppra / cc_plan with the default CC_RETREAT_ALWAYS (which also proves that no retreat is "
-          "faster, a larger class than toppra's): %.0f (aim >= 100: %s)" % (ratio_a, "met" if ratio_a >= 100 else "NOT met"))
-    print("the same two ratios through the prepared adaptor: %.0f and %.0f"
-          % (med_t / CC["median_s"], med_t / CAC["median_s"]))
+    print(
+        "ratio toppra / cc_plan with the default CC_RETREAT_ALWAYS (which also proves that no retreat is "
+        "faster, a larger class than toppra's): %.0f (aim >= 100: %s)"
+        % (ratio_a, "met" if ratio_a >= 100 else "NOT met")
+    )
+    print(
+        "the same two ratios through the prepared adaptor: %.0f and %.0f"
+        % (med_t / CC["median_s"], med_t / CAC["median_s"])
+    )
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ figures, not a test: `.venv/bin/python bench/bench_limits.py` (after `make gener
     and its extrapolation (2 T_4000 - T_2000).
 Also written to build/bench/limits.txt.
 """
+
 import statistics
 import sys
 import time
@@ -61,8 +62,10 @@ def main():
         m0 = per_call(base, s, sd, mode, cb.params)
         m1 = per_call(lim, s, sd, mode, c.params)
         m2 = per_call(lim, s, sd, mode, loose)
-        say(f"  {mode:10s} paper_pr {m0[0]:.2f} / {m0[1]:.2f}   paper_pr_torque {m1[0]:.2f} / {m1[1]:.2f} "
-            f"(x{m1[0] / m0[0]:.1f})   limits 1e9 {m2[0]:.2f} / {m2[1]:.2f}")
+        say(
+            f"  {mode:10s} paper_pr {m0[0]:.2f} / {m0[1]:.2f}   paper_pr_torque {m1[0]:.2f} / {m1[1]:.2f} "
+            f"(x{m1[0] / m0[0]:.1f})   limits 1e9 {m2[0]:.2f} / {m2[1]:.2f}"
+        )
     say("plans (consistent, dt 1e-3): duration s (wall s)")
     for name in ("fig3", "fig4"):
         c, cb = lim.case(name), base.case(name)
@@ -71,8 +74,10 @@ def main():
         t1 = time.perf_counter()
         p1 = lim.plan(c.start, c.goal, params=c.params, mode="consistent")
         t2 = time.perf_counter()
-        say(f"  {name}: paper_pr {p0.duration:.6f} ({t1 - t0:.3f})   paper_pr_torque {p1.duration:.6f} "
-            f"({t2 - t1:.3f})   +{100 * (p1.duration / p0.duration - 1):.1f}%")
+        say(
+            f"  {name}: paper_pr {p0.duration:.6f} ({t1 - t0:.3f})   paper_pr_torque {p1.duration:.6f} "
+            f"({t2 - t1:.3f})   +{100 * (p1.duration / p0.duration - 1):.1f}%"
+        )
     toppra_table()
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "limits.txt").write_text("\n".join(LINES) + "\n")
@@ -80,14 +85,20 @@ def main():
 
 def toppra_table():
     import tempfile
+
     sys.path.insert(0, str(ROOT / "tests"))
     import test_limits_toppra as T
+
     say("toppra vs cc_plan (paper mode, dt 1e-3, acceleration limits): duration s (wall s)")
     with tempfile.TemporaryDirectory() as d:
         for name, (old, new, amax) in T.ARMS.items():
             f = Path(d) / f"{name}_amax.toml"
-            f.write_text((ROOT / "scenes" / f"{name}.toml").read_text().replace(old, new)
-                         .replace(f'name = "{name}"', f'name = "{name}_amax"'))
+            f.write_text(
+                (ROOT / "scenes" / f"{name}.toml")
+                .read_text()
+                .replace(old, new)
+                .replace(f'name = "{name}"', f'name = "{name}_amax"')
+            )
             sc = contactgen.build(f, cache_dir=Path(d) / "cache")
             for h, start in T.PATHS:
                 p = sc.params(h=h * float(sc.params().l))
@@ -97,8 +108,10 @@ def toppra_table():
                 tt = [T.toppra_duration(sc, p, start, float(np.pi / 2), amax, float(p.Theta), n) for n in (2000, 4000)]
                 t2 = time.perf_counter()
                 ex = 2 * tt[1] - tt[0]
-                say(f"  {name} h={h}l from {start}: cc_plan {plan.duration:.6f} ({t1 - t0:.3f})   toppra "
-                    f"{tt[0]:.6f}, {tt[1]:.6f} -> {ex:.6f} ({t2 - t1:.3f})   rel diff {plan.duration / ex - 1:+.1e}")
+                say(
+                    f"  {name} h={h}l from {start}: cc_plan {plan.duration:.6f} ({t1 - t0:.3f})   toppra "
+                    f"{tt[0]:.6f}, {tt[1]:.6f} -> {ex:.6f} ({t2 - t1:.3f})   rel diff {plan.duration / ex - 1:+.1e}"
+                )
 
 
 if __name__ == "__main__":

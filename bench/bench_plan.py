@@ -11,6 +11,7 @@ in bounds calls on the host (float and double), with where the calls go
 prints both.  Run from the repository root; needs arm-none-eabi-gcc,
 picolibc and qemu-system-arm (the host figures need only gcc).
 """
+
 import os
 import struct
 import subprocess
@@ -23,12 +24,34 @@ from targets import qemu_cmd  # noqa: E402
 
 WARN = "-std=c99 -O2 -Wall -Wextra -pedantic -Wdouble-promotion -Wfloat-conversion -Werror".split()
 MCU = "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16".split()
-XFLAGS = ["-ffunction-sections", "-fdata-sections", "--specs=picolibc.specs", "--oslib=semihost",
-          "--crt0=semihost", "-Wl,--defsym=__flash=0x00000000", "-Wl,--defsym=__flash_size=0x400000",
-          "-Wl,--defsym=__ram=0x20000000", "-Wl,--defsym=__ram_size=0x400000", "-Wl,--gc-sections"]
-PARTS = {1: "ends", 2: "goal curve", 3: "forward curves", 4: "MVC scan", 5: "MVC refine",
-         6: "MVC backward", 7: "retreat curve", 8: "retreat candidates", 9: "brake",
-         10: "crossings", 11: "knot check", 12: "jumps", 13: "rest landing", 14: "kinks"}
+XFLAGS = [
+    "-ffunction-sections",
+    "-fdata-sections",
+    "--specs=picolibc.specs",
+    "--oslib=semihost",
+    "--crt0=semihost",
+    "-Wl,--defsym=__flash=0x00000000",
+    "-Wl,--defsym=__flash_size=0x400000",
+    "-Wl,--defsym=__ram=0x20000000",
+    "-Wl,--defsym=__ram_size=0x400000",
+    "-Wl,--gc-sections",
+]
+PARTS = {
+    1: "ends",
+    2: "goal curve",
+    3: "forward curves",
+    4: "MVC scan",
+    5: "MVC refine",
+    6: "MVC backward",
+    7: "retreat curve",
+    8: "retreat candidates",
+    9: "brake",
+    10: "crossings",
+    11: "knot check",
+    12: "jumps",
+    13: "rest landing",
+    14: "kinks",
+}
 TOPS = {1: "direct", 2: "probes", 3: "between probes", 4: "Brent", 5: "rebuild", 6: "polish"}
 NAMES = {(0, 0): "fig3 paper", (0, 1): "fig3 consistent", (1, 0): "fig4 paper", (1, 1): "fig4 consistent"}
 
@@ -43,8 +66,9 @@ def runtime_dir(rev):
         return os.path.join(ROOT, "runtime")
     d = os.path.join(OUT, "rt_" + rev.replace("/", "_"))
     os.makedirs(d, exist_ok=True)
-    names = subprocess.run(["git", "ls-tree", "--name-only", rev, "runtime/"], cwd=ROOT, check=True,
-                           capture_output=True, text=True).stdout.split()
+    names = subprocess.run(
+        ["git", "ls-tree", "--name-only", rev, "runtime/"], cwd=ROOT, check=True, capture_output=True, text=True
+    ).stdout.split()
     for n in names:
         data = subprocess.run(["git", "show", "%s:%s" % (rev, n)], cwd=ROOT, check=True, capture_output=True).stdout
         with open(os.path.join(d, os.path.basename(n)), "wb") as f:
@@ -57,8 +81,17 @@ def has_replan(rt):
 
 
 def build(rt, tag, f32, host, prof=False, prepared=False):
-    exe = os.path.join(OUT, "%s_%s_%s%s%s" % (tag, "f32" if f32 else "f64", "host" if host else "m4f",
-                                              "_prof" if prof else "", "_prep" if prepared else ""))
+    exe = os.path.join(
+        OUT,
+        "%s_%s_%s%s%s"
+        % (
+            tag,
+            "f32" if f32 else "f64",
+            "host" if host else "m4f",
+            "_prof" if prof else "",
+            "_prep" if prepared else "",
+        ),
+    )
     scene = "generated/paper_pr_f32/paper_pr_f32.c" if f32 else "generated/paper_pr/paper_pr.c"
     rts = sorted(os.path.join(rt, f) for f in os.listdir(rt) if f.startswith("cc_") and f.endswith(".c"))
     defs = (["-DBP_F32", "-DCC_SINGLE"] if f32 else []) + (["-DBP_REPLAN"] if has_replan(rt) else [])
@@ -66,8 +99,16 @@ def build(rt, tag, f32, host, prof=False, prepared=False):
     defs += ["-DCC_PHASE_PROF"] if prof else []
     defs += ["-DBP_PREPARED"] if prepared else []
     cc = ["gcc"] if host else ["arm-none-eabi-gcc"] + MCU
-    cmd = cc + WARN + ["-I" + rt, "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32"] + defs + \
-        ([] if host else XFLAGS) + ["-o", exe, "bench/bench_plan.c", scene] + rts + ["-lm"]
+    cmd = (
+        cc
+        + WARN
+        + ["-I" + rt, "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32"]
+        + defs
+        + ([] if host else XFLAGS)
+        + ["-o", exe, "bench/bench_plan.c", scene]
+        + rts
+        + ["-lm"]
+    )
     subprocess.run(cmd, cwd=ROOT, check=True)
     return exe
 
@@ -92,9 +133,23 @@ def parse(lines):
         elif f[0] == "F":
             prof.setdefault(cur, {})[(int(f[2]), int(f[1]))] = int(f[3])
         elif f[0] == "W":
-            warm.append(dict(case=int(f[1]), mode=int(f[2]), k=int(f[3]), s=hexd(f[4]), sd=hexd(f[5]),
-                             stc=int(f[6]), stw=int(f[7]), cc=int(f[8]), cw=int(f[9]), tc=hexd(f[10]),
-                             tw=hexd(f[11]), Tc=hexd(f[12]), Tw=hexd(f[13])))
+            warm.append(
+                dict(
+                    case=int(f[1]),
+                    mode=int(f[2]),
+                    k=int(f[3]),
+                    s=hexd(f[4]),
+                    sd=hexd(f[5]),
+                    stc=int(f[6]),
+                    stw=int(f[7]),
+                    cc=int(f[8]),
+                    cw=int(f[9]),
+                    tc=hexd(f[10]),
+                    tw=hexd(f[11]),
+                    Tc=hexd(f[12]),
+                    Tw=hexd(f[13]),
+                )
+            )
     for p in plans.values():
         p["instr"] = p["ticks"] / calib
     for w in warm:
@@ -112,14 +167,19 @@ def show_prof(prof):
 
 def show_warm(warm, label):
     import statistics
+
     for mode in (0, 1):
         ws = [w for w in warm if w["mode"] == mode]
         if not ws:
             continue
         same = sum(w["stc"] == w["stw"] for w in ws)
         rel = [abs(w["Tw"] - w["Tc"]) / w["Tc"] for w in ws if w["stc"] == 0 and w["stw"] == 0]
-        line = "  %s fig4 %s: %d states, same status %d" % (label, "paper" if mode == 0 else "consistent",
-                                                           len(ws), same)
+        line = "  %s fig4 %s: %d states, same status %d" % (
+            label,
+            "paper" if mode == 0 else "consistent",
+            len(ws),
+            same,
+        )
         if rel:
             line += ", worst |T_warm - T_cold| / T_cold %.2e" % max(rel)
         if rel:
@@ -128,12 +188,19 @@ def show_warm(warm, label):
         for k in ("c", "w"):
             calls = [w["c" + k] for w in ws]
             line += "\n    %s: bounds calls median %d worst %d (worst of the %d planned: %d)" % (
-                "cold  " if k == "c" else "replan", statistics.median(calls), max(calls), len(ok),
-                max([w["c" + k] for w in ok] or [0]))
+                "cold  " if k == "c" else "replan",
+                statistics.median(calls),
+                max(calls),
+                len(ok),
+                max([w["c" + k] for w in ok] or [0]),
+            )
             if ws[0]["i" + k] > 0:
                 ins = [w["i" + k] for w in ws]
                 line += ", instructions median %.3g worst %.3g (planned: %.3g)" % (
-                    statistics.median(ins), max(ins), max([w["i" + k] for w in ok] or [0]))
+                    statistics.median(ins),
+                    max(ins),
+                    max([w["i" + k] for w in ok] or [0]),
+                )
         print(line)
 
 
@@ -156,9 +223,14 @@ def main():
                 extra = ""
                 if f32 and key in m4f[0]:
                     extra = ", M4F float %.3g instructions (%d calls; %.3g with NAME_bounds_prepared)" % (
-                        m4f[0][key]["instr"], m4f[0][key]["calls"], m4p[0][key]["instr"])
-                print("  %-16s %s status %d, %6d bounds calls, duration %.12g%s" %
-                      (NAMES[key], "f32" if f32 else "f64", p["st"], p["calls"], p["T"], extra))
+                        m4f[0][key]["instr"],
+                        m4f[0][key]["calls"],
+                        m4p[0][key]["instr"],
+                    )
+                print(
+                    "  %-16s %s status %d, %6d bounds calls, duration %.12g%s"
+                    % (NAMES[key], "f32" if f32 else "f64", p["st"], p["calls"], p["T"], extra)
+                )
             if prof:
                 show_prof(prof)
             if warm:

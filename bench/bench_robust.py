@@ -28,8 +28,16 @@ from contactgen import api  # noqa: E402
 from contactgen import robust as rb  # noqa: E402
 
 SCENE_FILE = ROOT / "scenes" / "paper_pr.toml"
-BOX = {"friction_A": "x[0.8, 1.2]", "friction_B": "x[0.8, 1.2]", "friction_C": "x[0.8, 1.2]",
-       "m": "x[0.9, 1.1]", "w": "+-0.001", "l": "+-0.001", "h": "+-0.001", "d": "+-0.001"}
+BOX = {
+    "friction_A": "x[0.8, 1.2]",
+    "friction_B": "x[0.8, 1.2]",
+    "friction_C": "x[0.8, 1.2]",
+    "m": "x[0.9, 1.1]",
+    "w": "+-0.001",
+    "l": "+-0.001",
+    "h": "+-0.001",
+    "d": "+-0.001",
+}
 N_PTS, RUNS = 20_000, 5
 
 
@@ -48,10 +56,11 @@ def cost_rows(sc):
     for case in (0, 1):
         c = sc.case(case)
         for mode in ("paper", "consistent"):
-            sets = {"nominal (1 set)": rb.Robust(sc, [sc.param_dict(c.params)], mode),
-                    "reduced corners": sc.robust(BOX, params=c.params, mode=mode, scene_file=SCENE_FILE),
-                    "all 2^8 corners": sc.robust(BOX, params=c.params, mode=mode, scene_file=SCENE_FILE,
-                                                 reduce=False)}
+            sets = {
+                "nominal (1 set)": rb.Robust(sc, [sc.param_dict(c.params)], mode),
+                "reduced corners": sc.robust(BOX, params=c.params, mode=mode, scene_file=SCENE_FILE),
+                "all 2^8 corners": sc.robust(BOX, params=c.params, mode=mode, scene_file=SCENE_FILE, reduce=False),
+            }
             a, b = sets["reduced corners"].s_range
             rng = np.random.default_rng(case)
             s, sd = rng.uniform(a, b, N_PTS), rng.uniform(-2.0 if mode == "consistent" else 0.0, 2.0, N_PTS)
@@ -88,14 +97,18 @@ def main():
         print(f"  {case:7s} {mode:11s} {label:16s} {K:4d} {1e6 * t:9.3f} {ratio:10.1f}")
         if label == "reduced corners":
             worst = max(worst, ratio)
-    print(f"  aim: robust at most 2 x nominal per call: {'met' if worst <= 2 else 'NOT met'} "
-          f"(reduced corners: up to {worst:.1f} x)")
+    print(
+        f"  aim: robust at most 2 x nominal per call: {'met' if worst <= 2 else 'NOT met'} "
+        f"(reduced corners: up to {worst:.1f} x)"
+    )
     print("Robust plans (cc_plan, dt = 1 ms): duration against the nominal plan's")
     names = {0: "fig3", 1: "fig4"}
     for case, mode, nom, pl, wall in plan_rows(sc):
         if pl.ok:
-            print(f"  {names[case]:5s} {mode:11s} nominal {nom:.4f} s, robust {pl.duration:.4f} s "
-                  f"(+{100 * (pl.duration / nom - 1):.1f} %), planned in {wall:.2f} s")
+            print(
+                f"  {names[case]:5s} {mode:11s} nominal {nom:.4f} s, robust {pl.duration:.4f} s "
+                f"(+{100 * (pl.duration / nom - 1):.1f} %), planned in {wall:.2f} s"
+            )
         else:
             print(f"  {names[case]:5s} {mode:11s} nominal {nom:.4f} s, robust: no plan ({pl.message})")
 

@@ -9,6 +9,7 @@ the wall time of mj_step alone on the same model for comparison.
 
 Run: .venv/bin/python bench/bench_sim.py [--repeat 3]
 """
+
 import argparse
 import statistics
 import sys
@@ -39,8 +40,16 @@ PLANS = [  # (scene, label, case, mode, delta, Theta of the plan, planner-only p
     ("paper_pr", "fig4 f_min 2", 1, "consistent", 0.0, 20.0, {"margin_fmin_C": 2.0}, {}),
     ("paper_pr", "fig4 sdd_margin 1", 1, "consistent", 0.0, 20.0, {}, {"sdd_margin": 1.0}),
     ("paper_pr", "fig4 cap 100", 1, "consistent", 0.0, 20.0, {"margin_fmax": 100.0}, {}),
-    ("paper_pr", "fig4 cap 100 dC .05 fA 3", 1, "consistent", 0.0, 20.0,
-     {"margin_fmax": 100.0, "margin_delta_C": 0.05, "margin_fmin_A": 3.0}, {}),
+    (
+        "paper_pr",
+        "fig4 cap 100 dC .05 fA 3",
+        1,
+        "consistent",
+        0.0,
+        20.0,
+        {"margin_fmax": 100.0, "margin_delta_C": 0.05, "margin_fmin_A": 3.0},
+        {},
+    ),
     ("paper_rr", "fig3 zero margin", 0, "paper", 0.0, 20.0, {}, {}),
     ("paper_rr", "fig3 Theta 1", 0, "paper", 0.0, 1.0, {}, {}),
 ]
@@ -48,10 +57,18 @@ CONTROLLED = [  # (scene, plan label, controller label, controller): wall time o
     ("paper_pr", "fig3 Theta 1", "phase", sim.Controller("phase")),
     ("paper_pr", "fig3 Theta 1", "open + feed-forward", sim.Controller(feedforward=True)),
     ("paper_pr", "fig4 zero margin", "open + feed-forward", sim.Controller(feedforward=True)),
-    ("paper_pr", "fig4 cap 100 dC .05 fA 3", "open + ff in margins",
-     sim.Controller(feedforward=True, ff_margins={"f_min": {"A": 3.0}, "delta": {"C": 0.05}})),
-    ("paper_pr", "fig4 cap 100 dC .05 fA 3", "tracking",  # its 8/8 is at 2 kHz commands; here the 1 kHz plan
-     sim.tracking_controller({"f_min": {"A": 3.0}, "delta": {"C": 0.05}})),
+    (
+        "paper_pr",
+        "fig4 cap 100 dC .05 fA 3",
+        "open + ff in margins",
+        sim.Controller(feedforward=True, ff_margins={"f_min": {"A": 3.0}, "delta": {"C": 0.05}}),
+    ),
+    (
+        "paper_pr",
+        "fig4 cap 100 dC .05 fA 3",
+        "tracking",  # its 8/8 is at 2 kHz commands; here the 1 kHz plan
+        sim.tracking_controller({"f_min": {"A": 3.0}, "delta": {"C": 0.05}}),
+    ),
 ]
 
 
@@ -61,10 +78,14 @@ def main():
     a = ap.parse_args()
     base = {"paper_pr": sim.Settings(), "paper_rr": sim.Settings(kp_revolute=4e4)}
     zero = {}
-    print(f"MuJoCo {mujoco.__version__}; settings: {sim.label(sim.Settings())} (base gains of each scene), "
-          f"hold 0.5 s, median of {a.repeat}")
-    print(f"{'scene':9s} {'plan':26s} {'duration':>9s} {'cost':>8s} {'verdict':>7s} {'wall':>8s} "
-          f"{'RTF':>6s} {'mj_step only':>13s}")
+    print(
+        f"MuJoCo {mujoco.__version__}; settings: {sim.label(sim.Settings())} (base gains of each scene), "
+        f"hold 0.5 s, median of {a.repeat}"
+    )
+    print(
+        f"{'scene':9s} {'plan':26s} {'duration':>9s} {'cost':>8s} {'verdict':>7s} {'wall':>8s} "
+        f"{'RTF':>6s} {'mj_step only':>13s}"
+    )
     plans = {}
     for name, lab, case, mode, delta, th, po, cfg in PLANS:
         P = sim_plans.planner(name)
@@ -95,10 +116,14 @@ def main():
         for _ in range(n):
             mujoco.mj_step(mdl.model, d)
         step_only = time.perf_counter() - t0
-        print(f"{name:9s} {lab:26s} {plan.duration:8.3f}s {cost:>8s} {'PASS' if r.passed else 'fail':>7s} "
-              f"{wall:7.3f}s {r.t[-1] / wall:6.1f} {step_only:12.3f}s")
-    print("cost: the plan's duration minus the zero-margin plan's (same scene, case and mode); "
-          "RTF: simulated / wall time of the whole rollout")
+        print(
+            f"{name:9s} {lab:26s} {plan.duration:8.3f}s {cost:>8s} {'PASS' if r.passed else 'fail':>7s} "
+            f"{wall:7.3f}s {r.t[-1] / wall:6.1f} {step_only:12.3f}s"
+        )
+    print(
+        "cost: the plan's duration minus the zero-margin plan's (same scene, case and mode); "
+        "RTF: simulated / wall time of the whole rollout"
+    )
     print()
     print(f"{'scene':9s} {'plan':26s} {'controller':22s} {'verdict':>7s} {'wall':>8s} {'RTF':>6s}")
     for name, lab, clab, ctl in CONTROLLED:
@@ -111,8 +136,7 @@ def main():
             r = sim.rollout(sc, plan, info["scene_params"], st, controller=ctl)
             walls.append(r.wall_time)
         wall = statistics.median(walls)
-        print(f"{name:9s} {lab:26s} {clab:22s} {'PASS' if r.passed else 'fail':>7s} {wall:7.3f}s "
-              f"{r.t[-1] / wall:6.1f}")
+        print(f"{name:9s} {lab:26s} {clab:22s} {'PASS' if r.passed else 'fail':>7s} {wall:7.3f}s {r.t[-1] / wall:6.1f}")
     print("feed-forward: the wall time includes the rigid model's LP at every plan sample (scipy HiGHS)")
 
 

@@ -12,6 +12,7 @@ the host in double:
 
 Run from the repository root (generates the expression scene into build/bench_spline/).
 """
+
 import math
 import re
 import statistics
@@ -26,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 from codegen import api  # noqa: E402
 
 OUT = ROOT / "build" / "bench_spline"
-EXPR_PATH = '''[path]
+EXPR_PATH = """[path]
 s = "theta"
 range = ["0.2", "0.7"]
 sdd_bound = "Theta/2"  # |theta''| <= Theta/2: |s''| <= Theta of the waypoint path (theta = 0.2 + 0.5 s)
@@ -34,7 +35,7 @@ branch = { arm = { q2 = 1.5 } }
 
 [path.given]
 x = "-0.2*(s - 0.2) + l*cos(s) - w*sin(s)"
-'''
+"""
 
 
 def expression_scene():
@@ -80,21 +81,27 @@ def main():
     reps = int(sys.argv[1]) if len(sys.argv) > 1 else 15
     spline = api.load(ROOT / "generated" / "block_waypoints", cache_dir=OUT / "cache")
     expr = expression_scene()
-    rows = [("spline (waypoints)", spline, 0.0, 1.0, ROOT / "generated" / "block_waypoints"),
-            ("expression", expr, 0.2, 0.7, OUT / "block_expr")]
+    rows = [
+        ("spline (waypoints)", spline, 0.0, 1.0, ROOT / "generated" / "block_waypoints"),
+        ("expression", expr, 0.2, 0.7, OUT / "block_expr"),
+    ]
     times = {label: [] for label, *_ in rows}
     plans = {}
     for _ in range(reps):  # interleaved, so that both see the same machine
         for label, S, a, b, _ in rows:
             t, plans[label] = plan_once(S, a, b)
             times[label].append(t)
-    print(f"{'path':<20} {'plan CPU ms (min, median)':>26} {'duration (s)':>13} {'knots':>6} "
-          f"{'bounds (ns/call, min)':>22} {'OK of 20000':>11} {'k_kin lines':>12}")
+    print(
+        f"{'path':<20} {'plan CPU ms (min, median)':>26} {'duration (s)':>13} {'knots':>6} "
+        f"{'bounds (ns/call, min)':>22} {'OK of 20000':>11} {'k_kin lines':>12}"
+    )
     for label, S, a, b, d in rows:
         per, ok = bounds_cost(S, a, b)
         ts, plan = times[label], plans[label]
-        print(f"{label:<20} {1e3 * min(ts):>12.2f} {1e3 * statistics.median(ts):>13.2f} {plan.duration:>13.6f} "
-              f"{plan.n_knots:>6} {1e9 * per:>22.0f} {ok:>11} {kin_lines(d, S.name):>12}")
+        print(
+            f"{label:<20} {1e3 * min(ts):>12.2f} {1e3 * statistics.median(ts):>13.2f} {plan.duration:>13.6f} "
+            f"{plan.n_knots:>6} {1e9 * per:>22.0f} {ok:>11} {kin_lines(d, S.name):>12}"
+        )
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ a rollout to the plan's end against a world 5% slower, measured 2 ms late with 1
 Median and best of 7 repetitions (the machine is shared: wall times vary). The C alone is
 counted in instructions by bench/bench_track.py. Also written to build/bench/track_api.txt.
 """
+
 import statistics
 import sys
 import time

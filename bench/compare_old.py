@@ -50,8 +50,9 @@ def runtime_files(rev):
     cap's LP, where rev has it) and every runtime header (cc_real.h, cc_bounds_cache.h, ...)."""
     r = subprocess.run(["git", "ls-tree", "--name-only", rev, "runtime/"], cwd=ROOT, capture_output=True, text=True)
     names = [Path(f).name for f in r.stdout.split()] if r.returncode == 0 else []
-    return sorted(f for f in names if f.startswith(("cc_cone", "cc_scene", "cc_lp"))
-                  or (f.startswith("cc_") and f.endswith(".h")))
+    return sorted(
+        f for f in names if f.startswith(("cc_cone", "cc_scene", "cc_lp")) or (f.startswith("cc_") and f.endswith(".h"))
+    )
 
 
 def old_scene(rev, name, tmp):
@@ -91,7 +92,7 @@ def old_scene(rev, name, tmp):
     P = name.upper() + "_"
     for k, v in obj.macros.items():
         if k.startswith(P):
-            setattr(obj, k[len(P):], v)
+            setattr(obj, k[len(P) :], v)
     obj.modes = {"paper": obj.MODE_PAPER, "consistent": obj.MODE_CONSISTENT}
     obj.param_names = [n for n, _ in obj.ffi.typeof(f"{name}_params").fields]
     obj.real = obj.ffi.typeof(f"{name}_params").fields[0][1].type.cname
@@ -146,15 +147,18 @@ def compare(name, rev=REV, npts=4000, tmp=None, nworst=0, over=None):
                     continue
                 for (lo, hi), (lo0, hi0) in zip(a[1], b[1]):
                     out["bounds"] = max(out["bounds"], rel(lo, lo0), rel(hi, hi0))
-                    out["worst"].append((max(rel(lo, lo0), rel(hi, hi0)), label, mode, float(s), float(sd),
-                                         (lo, hi), (lo0, hi0)))
+                    out["worst"].append(
+                        (max(rel(lo, lo0), rel(hi, hi0)), label, mode, float(s), float(sd), (lo, hi), (lo0, hi0))
+                    )
                 out["worst"] = sorted(out["worst"], reverse=True)[:nworst]
             if i % 20 == 0:
                 for direction in (-1, 0, 1):
                     a, b = new.cone(pn, s, direction), old.cone(po, s, direction)
                     if a[0] != b[0] or a[1].shape != b[1].shape or a[2] != b[2]:
-                        out["status"].append(f"{name} {label} cone({direction}) s={s!r}: new status {a[0]} "
-                                             f"rows {a[1].shape} eq {a[2]}, old {b[0]} {b[1].shape} {b[2]}")
+                        out["status"].append(
+                            f"{name} {label} cone({direction}) s={s!r}: new status {a[0]} "
+                            f"rows {a[1].shape} eq {a[2]}, old {b[0]} {b[1].shape} {b[2]}"
+                        )
                     elif a[1].size:
                         out["cone"] = max(out["cone"], float(np.max(np.abs(a[1] - b[1]))))
     if own:
@@ -232,12 +236,20 @@ def main():
     ap.add_argument("--points", type=int, default=4000, help="phase points per parameter set")
     ap.add_argument("--tol", type=float, default=1e-12, help="largest relative difference allowed (double)")
     ap.add_argument("--tol-f32", type=float, default=1e-4, help="the same for the float build")
-    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                    help="set this field in every parameter set of both C (where the scene has it), e.g. "
-                         "margin_delta=0.05 margin_fmax=100; repeatable")
+    ap.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set this field in every parameter set of both C (where the scene has it), e.g. "
+        "margin_delta=0.05 margin_fmax=100; repeatable",
+    )
     ap.add_argument("--worst", type=int, default=0, help="print the points of the N largest differences")
-    ap.add_argument("--exact", action="store_true",
-                    help="with --worst: each of those bounds against a 40-digit evaluation of the derivation")
+    ap.add_argument(
+        "--exact",
+        action="store_true",
+        help="with --worst: each of those bounds against a 40-digit evaluation of the derivation",
+    )
     a = ap.parse_args()
     over = {}
     for kv in a.param:
@@ -246,8 +258,11 @@ def main():
             ap.error(f"--param {kv!r}: NAME=VALUE expected")
         over[k] = float(v)
     bad = False
-    print(f"bounds against the generated C of {a.rev} ({a.points} points per parameter set, both modes"
-          + (", " + ", ".join(f"{k} = {v:g}" for k, v in over.items()) if over else "") + ")")
+    print(
+        f"bounds against the generated C of {a.rev} ({a.points} points per parameter set, both modes"
+        + (", " + ", ".join(f"{k} = {v:g}" for k, v in over.items()) if over else "")
+        + ")"
+    )
     for name in SCENES:
         if not cload.available(name):
             continue
@@ -258,16 +273,20 @@ def main():
         tol = a.tol_f32 if name.endswith("_f32") else a.tol
         ok = not r["status"] and r["bounds"] <= tol and r["cone"] <= (1e-5 if name.endswith("_f32") else tol)
         bad |= not ok
-        print(f"  {name:<13} {r['n']:6d} calls: {len(r['status'])} statuses differ; bounds max rel diff "
-              f"{r['bounds']:.2e}; F_A max diff {r['cone']:.2e}  {'ok' if ok else 'FAIL'}")
+        print(
+            f"  {name:<13} {r['n']:6d} calls: {len(r['status'])} statuses differ; bounds max rel diff "
+            f"{r['bounds']:.2e}; F_A max diff {r['cone']:.2e}  {'ok' if ok else 'FAIL'}"
+        )
         for m in r["status"][:5]:
             print("     ", m)
         for d, label, mode, s, sd, ab, ab0 in r["worst"]:
             print(f"      {d:.2e} {label} {mode} s={s!r} sd={sd!r}: new {ab!r} old {ab0!r}")
         if a.exact and r["worst"] and not name.endswith("_f32") and r["bounds"] > 0:
             for label, mode, s, sd, exact, e_new, e_old, _ in exact_check(name, r["worst"]):
-                print(f"      exact {label} {mode} s={s!r} sd={sd!r}: {exact!r}; rel error new {e_new:.1e}, "
-                      f"old {e_old:.1e}")
+                print(
+                    f"      exact {label} {mode} s={s!r} sd={sd!r}: {exact!r}; rel error new {e_new:.1e}, "
+                    f"old {e_old:.1e}"
+                )
     return 1 if bad else 0
 
 

@@ -8,24 +8,38 @@ Contact Manipulation": scene -> contact kinematics (G_c, J_c) -> friction cones
 
 __version__ = "0.1.0"
 
-_API = ("build", "load", "Scene", "Plan", "StatusError", "CompileError", "ContactgenError", "CacheError",
-        "OutputError", "PaperModeWarning")
+_API = (
+    "build",
+    "load",
+    "Scene",
+    "Plan",
+    "StatusError",
+    "CompileError",
+    "ContactgenError",
+    "CacheError",
+    "OutputError",
+    "PaperModeWarning",
+)
 _TRACK = ("Tracker", "TrackConfig", "TrackResult", "TrackRun")  # the tracking controller (codegen/track.py)
 
 
 def __getattr__(name):
     if name == "SceneError":  # a mistake in a scene file: names the file and the key
         from .errors import SceneError
+
         return SceneError
     if name == "PlanFileError":  # a plan file that cannot be read or does not fit the scene
         from .planfile import PlanFileError
+
         return PlanFileError
     # contactgen.build and friends (codegen/api.py), imported on first use so that
     # the command line does not load NumPy and cffi
     if name in _TRACK:
         from . import track
+
         return getattr(track, name)
     if name in _API:
         from . import api
+
         return getattr(api, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -51,11 +51,12 @@ from . import cache as _cache
 from .cache import CacheError  # noqa: F401 (contactgen.CacheError)
 from .errors import ContactgenError
 
+
 def _runtime_names():
     """The runtime's status, switch and phase names from cc_phase.h itself (one source of truth)."""
     text = (resources.runtime_dir() / "cc_phase.h").read_text()
     status, switch, phase = {}, {}, {}
-    block = text[text.index("---- status codes"):text.index("---- policies")]
+    block = text[text.index("---- status codes") : text.index("---- policies")]
     for name, val in re.findall(r"^#define CC_(\w+)\s+(\d+)", block, re.M):
         status[int(val)] = name
     for name, val in re.findall(r"^#define CC_SW_(\w+)\s+(\d+)", text, re.M):
@@ -120,6 +121,7 @@ class StatusError(ContactgenError):
 
 # ---------------------------------------------------------------- compiling
 
+
 def cache_dir(override: str | os.PathLike[str] | None = None) -> Path:
     """The cache root: the argument, else $CONTACTGEN_CACHE, else the user cache directory."""
     if override is not None:
@@ -143,9 +145,15 @@ def _digest(parts):
     return h.hexdigest()
 
 
-def compile_shared(sources: Sequence[str | os.PathLike[str]], include_dirs: Sequence[str | os.PathLike[str]] = (),
-                   defines: Sequence[str] = (), out_dir: str | os.PathLike[str] | None = None, stem: str = "lib",
-                   flags: Sequence[str] = (), cc: str | None = None) -> Path:
+def compile_shared(
+    sources: Sequence[str | os.PathLike[str]],
+    include_dirs: Sequence[str | os.PathLike[str]] = (),
+    defines: Sequence[str] = (),
+    out_dir: str | os.PathLike[str] | None = None,
+    stem: str = "lib",
+    flags: Sequence[str] = (),
+    cc: str | None = None,
+) -> Path:
     """Compile C sources into one shared library, cached under out_dir by the
     sources' and the include directories' headers' contents and the command.
     Returns its path, verified against the SHA-256 recorded when it was compiled (a
@@ -170,8 +178,14 @@ def compile_shared(sources: Sequence[str | os.PathLike[str]], include_dirs: Sequ
         return so
     fd, tmp = tempfile.mkstemp(suffix=".so", prefix=f".{stem}-", dir=out_dir)
     os.close(fd)
-    cmd = [cc] + cmd_flags + [x for d in include_dirs for x in ("-I", str(d))] + ["-o", tmp] + \
-        [str(s) for s in sources] + ["-lm"]
+    cmd = (
+        [cc]
+        + cmd_flags
+        + [x for d in include_dirs for x in ("-I", str(d))]
+        + ["-o", tmp]
+        + [str(s) for s in sources]
+        + ["-lm"]
+    )
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         os.unlink(tmp)
@@ -179,13 +193,19 @@ def compile_shared(sources: Sequence[str | os.PathLike[str]], include_dirs: Sequ
     _cache.install(tmp, out_dir, stem, key)
     so = _cache.verified(out_dir, stem, key)
     if so is None:
-        raise CacheError(f"{_cache.record_path(out_dir, stem, key)}: the library just compiled does not match "
-                         "its record (something else writes this cache); " + _cache.FIX)
+        raise CacheError(
+            f"{_cache.record_path(out_dir, stem, key)}: the library just compiled does not match "
+            "its record (something else writes this cache); " + _cache.FIX
+        )
     return so
 
 
-def header_cdef(headers: Sequence[str | os.PathLike[str]], defines: Sequence[str] = (), cc: str | None = None,
-                include_dirs: Sequence[str | os.PathLike[str]] = ()) -> str:
+def header_cdef(
+    headers: Sequence[str | os.PathLike[str]],
+    defines: Sequence[str] = (),
+    cc: str | None = None,
+    include_dirs: Sequence[str | os.PathLike[str]] = (),
+) -> str:
     """cffi declarations of C headers: each header (and the project headers it
     includes, from its own directory or include_dirs) is preprocessed without its
     system #include <...> lines, so the sizes are substituted and the layout is
@@ -212,8 +232,14 @@ def header_cdef(headers: Sequence[str | os.PathLike[str]], defines: Sequence[str
     return r.stdout
 
 
-_OPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
-        ast.FloorDiv: lambda a, b: a // b, ast.LShift: lambda a, b: a << b, ast.RShift: lambda a, b: a >> b}
+_OPS = {
+    ast.Add: lambda a, b: a + b,
+    ast.Sub: lambda a, b: a - b,
+    ast.Mult: lambda a, b: a * b,
+    ast.FloorDiv: lambda a, b: a // b,
+    ast.LShift: lambda a, b: a << b,
+    ast.RShift: lambda a, b: a >> b,
+}
 
 
 def _int_expr(node, known):
@@ -252,14 +278,14 @@ def header_macros(path: str | os.PathLike[str]) -> dict[str, int]:
     sibling folder (a float twin's "../NAME/NAME.h": its PFX_X are NAME's X)."""
     path = Path(path)
     text = path.read_text()
-    pre = [(path.parent / inc).read_text()
-           for inc in re.findall(r'^\s*#\s*include\s*"(\.\./[^"]*)"', text, flags=re.M)]
+    pre = [(path.parent / inc).read_text() for inc in re.findall(r'^\s*#\s*include\s*"(\.\./[^"]*)"', text, flags=re.M)]
     return int_macros("\n".join(pre + [text]))
 
 
 def _precision(header, prefix, include_dirs, cc):
     """'float' or 'double': the type of the scene's interval ends, read from its header."""
     from cffi import FFI
+
     ffi = FFI()
     ffi.cdef(header_cdef([header], cc=cc, include_dirs=include_dirs))
     return ffi.typeof(f"{prefix}_interval").fields[0][1].type.cname
@@ -270,6 +296,7 @@ class Library:
 
     def __init__(self, so: str | os.PathLike[str], cdef: str) -> None:
         from cffi import FFI
+
         self.so = Path(so)
         self.ffi = FFI()
         self.ffi.cdef(cdef)
@@ -288,6 +315,7 @@ State = Union[float, Sequence[float]]
 class Bounds(NamedTuple):
     """Admissible s'' per point: intervals [lo[..., k], hi[..., k]] for k < n (NaN beyond),
     status per point (OK, or INFEASIBLE with n = 0)."""
+
     lo: NDArray[Any]
     hi: NDArray[Any]
     n: NDArray[Any]
@@ -306,6 +334,7 @@ class Bounds(NamedTuple):
 
 class PathValues(NamedTuple):
     """q(s), q'(s), q''(s), each of shape (..., NQ)."""
+
     q: NDArray[Any]
     dq: NDArray[Any]
     ddq: NDArray[Any]
@@ -313,6 +342,7 @@ class PathValues(NamedTuple):
 
 class Phase(NamedTuple):
     """The phase terms u1, u2, u3 of Eqn 15, each of shape (..., NC)."""
+
     u1: NDArray[Any]
     u2: NDArray[Any]
     u3: NDArray[Any]
@@ -320,6 +350,7 @@ class Phase(NamedTuple):
 
 class Controls(NamedTuple):
     """The robot's joint commands, each of shape (..., NQ_R)."""
+
     q_r: NDArray[Any]
     q_r_dot: NDArray[Any]
     q_r_ddot: NDArray[Any]
@@ -327,6 +358,7 @@ class Controls(NamedTuple):
 
 class Switch(NamedTuple):
     """A switch point of a plan: its kind (the C value and its name), time and state."""
+
     kind: int
     name: str
     t: float
@@ -336,6 +368,7 @@ class Switch(NamedTuple):
 
 class Case(NamedTuple):
     """A case of the scene file: its parameter struct, start and goal (s, s_dot)."""
+
     params: Any
     start: tuple[float, float]
     goal: tuple[float, float]
@@ -343,6 +376,7 @@ class Case(NamedTuple):
 
 class Samples(NamedTuple):
     """A plan sampled at a fixed period; q_r and its derivatives of shape (samples, NQ_R), or None."""
+
     t: NDArray[Any]
     s: NDArray[Any]
     s_dot: NDArray[Any]
@@ -370,8 +404,9 @@ def _resample(sc, traj, n, duration, period, ctx):
     qr, dqr, ddqr = (ffi.new(f"{sc.real}[]", max(cap * nr, 1)) for _ in range(3))
     ns = ffi.new("int *")
     cf = sc.fn("cc_controls") if ctx is not None else ffi.NULL
-    st = sc.lib.cc_resample(traj, n, period, cf, ctx if ctx is not None else ffi.NULL, nr,
-                            smp, qr, dqr, ddqr, max(cap, 1), ns)
+    st = sc.lib.cc_resample(
+        traj, n, period, cf, ctx if ctx is not None else ffi.NULL, nr, smp, qr, dqr, ddqr, max(cap, 1), ns
+    )
     if st != 0:
         raise StatusError("cc_resample", st)
     m = ns[0]
@@ -379,6 +414,7 @@ def _resample(sc, traj, n, duration, period, ctx):
 
     def arr(x):
         return np.frombuffer(ffi.buffer(x, m * nr * ffi.sizeof(sc.real)), dtype=sc.dtype).reshape(m, nr).copy()
+
     Q = (arr(qr), arr(dqr), arr(ddqr)) if ctx is not None else (None, None, None)
     return Samples(a[:, 0], a[:, 1], a[:, 2], a[:, 3], *Q)
 
@@ -407,8 +443,10 @@ class Plan:
         self.goal: tuple[float, float] | None = None
         # paper mode: (s_lo, s_hi) where it moves backward over a sliding contact
         self.backward_sliding: tuple[float, float] | None = None
-        self.switches = [Switch(int(w.kind), SWITCH_NAMES.get(int(w.kind), str(w.kind)), float(w.t), float(w.s),
-                                float(w.sd)) for w in (res.sw[i] for i in range(res.n_switch))]
+        self.switches = [
+            Switch(int(w.kind), SWITCH_NAMES.get(int(w.kind), str(w.kind)), float(w.t), float(w.s), float(w.sd))
+            for w in (res.sw[i] for i in range(res.n_switch))
+        ]
 
     @property
     def ok(self) -> bool:
@@ -420,18 +458,22 @@ class Plan:
         return "OK" if self.ok else f"{self.status_name}{_plan_detail(self)}"
 
     def __repr__(self) -> str:
-        return (f"<Plan {self.status_name}: {self.n_knots} knots, duration {self.duration:.6g} s, "
-                f"{len(self.switches)} switches>")
+        return (
+            f"<Plan {self.status_name}: {self.n_knots} knots, duration {self.duration:.6g} s, "
+            f"{len(self.switches)} switches>"
+        )
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the plan to a JSON file (codegen/planfile.py: format "contactgen-plan", version 1)."""
         from . import planfile
+
         return planfile.save(self, path)
 
     @staticmethod
     def load(path: str | os.PathLike[str], scene: Scene) -> Plan:
         """The plan saved at path, for scene (the Scene that planned it; PlanFileError otherwise)."""
         from . import planfile
+
         return planfile.load(path, scene)
 
     def resample(self, period: float, controls: bool = True) -> Samples:
@@ -439,8 +481,7 @@ class Plan:
         with the robot's commands q_r, q_r_dot, q_r_ddot of shape (samples, NQ_R)."""
         if self.n_knots < 1:
             raise StatusError("cc_resample", 6, detail=": the plan has no knots")
-        return _resample(self._scene, self._traj, self._n, self.duration, period,
-                         self._keep[0] if controls else None)
+        return _resample(self._scene, self._traj, self._n, self.duration, period, self._keep[0] if controls else None)
 
     def at(self, t: ArrayLike) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
         """(s, s_dot, s_ddot) at times t (cc_eval: cubic Hermite between knots)."""
@@ -458,6 +499,7 @@ class Plan:
 
 # ---------------------------------------------------------------- the scene
 
+
 class Scene:
     """A generated scene compiled with the runtime: NumPy-vectorized calls.
 
@@ -466,9 +508,13 @@ class Scene:
     #define of the header), param_names, directory (the generated C), so (the
     shared library), ffi and lib (cffi, for direct calls)."""
 
-
-    def __init__(self, directory: str | os.PathLike[str], prefix: str | None = None,
-                 cache: str | os.PathLike[str] | None = None, cc: str | None = None) -> None:
+    def __init__(
+        self,
+        directory: str | os.PathLike[str],
+        prefix: str | None = None,
+        cache: str | os.PathLike[str] | None = None,
+        cc: str | None = None,
+    ) -> None:
         directory = Path(directory)
         self.name = prefix or directory.name
         self.directory = directory
@@ -477,7 +523,7 @@ class Scene:
             raise FileNotFoundError(f"no generated C for {self.name!r} in {directory} ({c.name}, {h.name})")
         P = self.name.upper() + "_"
         self.macros = header_macros(h)
-        self.sizes = {k[len(P):]: v for k, v in self.macros.items() if k.startswith(P)}
+        self.sizes = {k[len(P) :]: v for k, v in self.macros.items() if k.startswith(P)}
         rt = resources.runtime_dir()
         self.single = _precision(h, self.name, [directory, rt], cc) == "float"
         self.real = "float" if self.single else "double"
@@ -486,10 +532,18 @@ class Scene:
         defines += ["CC_SINGLE"] if self.single else []
         cdir = cache_dir(cache) / "lib"
         _cache.private_dir(cache_dir(cache))
-        self.so = compile_shared([c, resources.vec_source()] + resources.runtime_sources(), [directory, rt],
-                                 defines, cdir, stem=self.name, flags=["-include", str(h)], cc=cc)
-        cdef = header_cdef(resources.runtime_headers() + [h], ["CC_SINGLE"] if self.single else [], cc=cc,
-                           include_dirs=[directory, rt])
+        self.so = compile_shared(
+            [c, resources.vec_source()] + resources.runtime_sources(),
+            [directory, rt],
+            defines,
+            cdir,
+            stem=self.name,
+            flags=["-include", str(h)],
+            cc=cc,
+        )
+        cdef = header_cdef(
+            resources.runtime_headers() + [h], ["CC_SINGLE"] if self.single else [], cc=cc, include_dirs=[directory, rt]
+        )
         cdef += _VEC_CDEF.replace("PFX", self.name).replace("REAL", self.real)
         L = Library(self.so, cdef)
         self.ffi, self.lib = L.ffi, L.lib
@@ -517,8 +571,11 @@ class Scene:
         """StatusError; for NONFINITE or BAD_PARAM of a parameter set p, naming the field at fault
         (NAME_check_params_field) in its text and as .field."""
         field, detail = None, ""
-        if int(st) in (3, 5) and isinstance(p, self.ffi.CData) and \
-                self.ffi.typeof(p) == self.ffi.typeof(f"{self.name}_params *"):
+        if (
+            int(st) in (3, 5)
+            and isinstance(p, self.ffi.CData)
+            and self.ffi.typeof(p) == self.ffi.typeof(f"{self.name}_params *")
+        ):
             f = self.ffi.new("int *")
             if self.fn("check_params_field")(p, f) in (3, 5) and 0 <= f[0] < len(self.param_names):
                 field = self.param_names[f[0]]
@@ -573,8 +630,9 @@ class Scene:
                 raise KeyError(f"{self.name} has no case {i!r} (cases: {', '.join(names) or 'none'})")
             i = names.index(i)
         elif isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < self.ncases:
-            raise KeyError(f"{self.name} has no case {i!r} ({self.ncases} cases: index 0 to {self.ncases - 1}, "
-                           f"or a name)")
+            raise KeyError(
+                f"{self.name} has no case {i!r} ({self.ncases} cases: index 0 to {self.ncases - 1}, or a name)"
+            )
         p = self.ffi.new(f"{self.name}_params *")
         a, b = self.ffi.new(f"{self.real}[2]"), self.ffi.new(f"{self.real}[2]")
         self._call("case", int(i), p, a, b)
@@ -613,11 +671,14 @@ class Scene:
             return self.modes[mode]
         if isinstance(mode, (int, np.integer)) and not isinstance(mode, bool) and int(mode) in self.modes.values():
             return int(mode)
-        raise ValueError(f"mode {mode!r}: one of {', '.join(repr(m) for m in MODE_CHOICES)} "
-                         f"(or their C values {', '.join(str(self.modes[m]) for m in MODE_CHOICES)})")
+        raise ValueError(
+            f"mode {mode!r}: one of {', '.join(repr(m) for m in MODE_CHOICES)} "
+            f"(or their C values {', '.join(str(self.modes[m]) for m in MODE_CHOICES)})"
+        )
 
-    def bounds(self, s: ArrayLike, s_dot: ArrayLike, mode: str | int = DEFAULT_MODE, params: Params = None,
-               check: bool = True) -> Bounds:
+    def bounds(
+        self, s: ArrayLike, s_dot: ArrayLike, mode: str | int = DEFAULT_MODE, params: Params = None, check: bool = True
+    ) -> Bounds:
         """Admissible s'' at each (s, s_dot) (broadcast): Bounds(lo, hi, n, status), lo and hi of
         shape (..., MAX_INTERVALS). One C call for the whole array. With check, a status other
         than OK or INFEASIBLE raises StatusError; check=False returns every status."""
@@ -627,8 +688,17 @@ class Scene:
         n = np.empty(N, dtype=np.intc)
         lo, hi = np.empty(N * K, dtype=self.dtype), np.empty(N * K, dtype=self.dtype)
         p = self._p(params)
-        r = self.fn("vec_bounds")(p, self._mode(mode), N, self._ptr(s_), self._ptr(sd_),
-                                  self._ptr(st, "int"), self._ptr(n, "int"), self._ptr(lo), self._ptr(hi))
+        r = self.fn("vec_bounds")(
+            p,
+            self._mode(mode),
+            N,
+            self._ptr(s_),
+            self._ptr(sd_),
+            self._ptr(st, "int"),
+            self._ptr(n, "int"),
+            self._ptr(lo),
+            self._ptr(hi),
+        )
         if r != 0:
             raise StatusError(f"{self.name}_vec_bounds", r)
         if check:
@@ -641,8 +711,9 @@ class Scene:
         st = np.empty(N, dtype=np.intc)
         outs = [np.empty(N * m, dtype=self.dtype) for _ in range(3)]
         p = self._p(params)
-        r = self.fn(f"vec_{func}")(p, N, *[self._ptr(a) for a in flat], self._ptr(st, "int"),
-                                    *[self._ptr(o) for o in outs])
+        r = self.fn(f"vec_{func}")(
+            p, N, *[self._ptr(a) for a in flat], self._ptr(st, "int"), *[self._ptr(o) for o in outs]
+        )
         if r != 0:
             raise StatusError(f"{self.name}_vec_{func}", r)
         if check:
@@ -659,8 +730,9 @@ class Scene:
         outs, _ = self._vec3("phase", self.sizes["NC"], (s,), params, check)
         return Phase(*outs)
 
-    def controls(self, s: ArrayLike, s_dot: ArrayLike, s_ddot: ArrayLike, params: Params = None,
-                 check: bool = True) -> Controls:
+    def controls(
+        self, s: ArrayLike, s_dot: ArrayLike, s_ddot: ArrayLike, params: Params = None, check: bool = True
+    ) -> Controls:
         """The robot's q_r, q_r_dot, q_r_ddot realising (s, s_dot, s_ddot), each (..., NQ_R)."""
         outs, _ = self._vec3("controls", self.sizes["NQ_R"], (s, s_dot, s_ddot), params, check)
         return Controls(*outs)
@@ -680,7 +752,7 @@ class Scene:
         F = self.ffi.new(f"{self.real}[{R}][{C}]")
         nr, ne = self.ffi.new("int *"), self.ffi.new("int *")
         self._call("cone", self._p(params), float(s), int(direction), F, nr, ne)
-        A = np.frombuffer(self.ffi.buffer(F), dtype=self.dtype).reshape(R, C)[:nr[0]].copy()
+        A = np.frombuffer(self.ffi.buffer(F), dtype=self.dtype).reshape(R, C)[: nr[0]].copy()
         return A, int(ne[0])
 
     # -- time-scaling ---------------------------------------------------------
@@ -697,17 +769,33 @@ class Scene:
             setattr(cfg, k, _config_choice(k, v) if k in CONFIG_CHOICES else v)
         return cfg
 
-    def robust(self, box: Mapping[str, Any] | None = None, params: Params = None, mode: str | int = DEFAULT_MODE,
-               reduce: bool = True, extra: Sequence[Any] = (),
-               scene_file: str | os.PathLike[str] | None = None) -> Any:
+    def robust(
+        self,
+        box: Mapping[str, Any] | None = None,
+        params: Params = None,
+        mode: str | int = DEFAULT_MODE,
+        reduce: bool = True,
+        extra: Sequence[Any] = (),
+        scene_file: str | os.PathLike[str] | None = None,
+    ) -> Any:
         """Robust bounds over an uncertainty box (None: the scene file's [uncertainty]) around params
         (codegen/robust.py, docs/robust.md): .bounds(s, s_dot), and Scene.plan(..., robust=it)."""
         from . import robust as rb
+
         return rb.robust(self, box, params, mode, reduce, extra, scene_file)
 
-    def plan(self, start: State, goal: State, dt: float = 1e-3, mode: str | int = DEFAULT_MODE,
-             params: Params = None, check: bool = True, max_knots: int = 1 << 20, robust: Any = None,
-             **config: Any) -> Plan:
+    def plan(
+        self,
+        start: State,
+        goal: State,
+        dt: float = 1e-3,
+        mode: str | int = DEFAULT_MODE,
+        params: Params = None,
+        check: bool = True,
+        max_knots: int = 1 << 20,
+        robust: Any = None,
+        **config: Any,
+    ) -> Plan:
         """Time-scale the path from start to goal (each s, at rest, or (s, s_dot)) with the
         phase-plane integrator (cc_plan) at step dt. The goal may lie below the start; the
         start may move either way; the goal's s_dot is zero or towards it (docs/integrator.md). config: cc_config fields (policy,
@@ -757,11 +845,14 @@ class Scene:
             return
         s_b = plan.s[sliding]
         plan.backward_sliding = (float(s_b.min()), float(s_b.max()))
-        warnings.warn(PaperModeWarning(
-            f"{self.name}: this paper-mode plan moves backward (s_dot < 0) over a sliding contact for s in "
-            f"[{s_b.min():.6g}, {s_b.max():.6g}], where paper mode keeps the friction edges of forward "
-            "motion: it may be physically wrong there; plan with mode=\"consistent\" (the default)"),
-            stacklevel=3)
+        warnings.warn(
+            PaperModeWarning(
+                f"{self.name}: this paper-mode plan moves backward (s_dot < 0) over a sliding contact for s in "
+                f"[{s_b.min():.6g}, {s_b.max():.6g}], where paper mode keeps the friction edges of forward "
+                'motion: it may be physically wrong there; plan with mode="consistent" (the default)'
+            ),
+            stacklevel=3,
+        )
 
 
 def _state(x: State) -> tuple[float, float]:
@@ -787,10 +878,13 @@ def _plan_detail(plan):
     """What a failed plan's StatusError adds to the status: the empty set at an end named, else where it failed."""
     end = {"START_INFEASIBLE": "start", "GOAL_INFEASIBLE": "goal"}.get(plan.status_name)
     if end:
-        return (f": the {end} (s={plan.fail_s!r}, s_dot={plan.fail_sd!r}) is infeasible: "
-                "the admissible set of s'' is empty")
-    return (f" in phase {plan.phase_name} at s = {plan.fail_s!r}, s_dot = {plan.fail_sd!r} "
-            f"(callback status {status_name(plan.cb_status)})")
+        return (
+            f": the {end} (s={plan.fail_s!r}, s_dot={plan.fail_sd!r}) is infeasible: the admissible set of s'' is empty"
+        )
+    return (
+        f" in phase {plan.phase_name} at s = {plan.fail_s!r}, s_dot = {plan.fail_sd!r} "
+        f"(callback status {status_name(plan.cb_status)})"
+    )
 
 
 def _why_bad(field, v):
@@ -798,8 +892,10 @@ def _why_bad(field, v):
     if not math.isfinite(v):
         return "is not finite"
     if field.startswith("margin_"):
-        return ("is not a valid margin (>= 0, below its contact's friction angle; margin_fmax 0, inf "
-                "or at least every margin_fmin)")
+        return (
+            "is not a valid margin (>= 0, below its contact's friction angle; margin_fmax 0, inf "
+            "or at least every margin_fmin)"
+        )
     if v >= math.pi / 2:
         return "is outside [0, pi/2) (a friction angle)"
     if v <= 0:
@@ -817,8 +913,12 @@ int PFX_vec_controls(const PFX_params *p, long n, const REAL *s, const REAL *sd,
 """
 
 
-def load(directory: str | os.PathLike[str], prefix: str | None = None,
-         cache_dir: str | os.PathLike[str] | None = None, cc: str | None = None) -> Scene:
+def load(
+    directory: str | os.PathLike[str],
+    prefix: str | None = None,
+    cache_dir: str | os.PathLike[str] | None = None,
+    cc: str | None = None,
+) -> Scene:
     """Compile and open C that is already generated (directory/NAME.c, NAME.h; NAME defaults
     to the directory's name), with the runtime. No SymPy."""
     return Scene(directory, prefix=prefix, cache=cache_dir, cc=cc)
@@ -832,8 +932,14 @@ def _generator_digest():
     return _digest([__version__] + [x for f in files for x in (f.name, f.read_bytes())])
 
 
-def generate(scene_file: str | os.PathLike[str], out_root: str | os.PathLike[str], single: bool = False,
-             force: bool = False, loaded: Any = None, budget: float | None = None) -> Path:
+def generate(
+    scene_file: str | os.PathLike[str],
+    out_root: str | os.PathLike[str],
+    single: bool = False,
+    force: bool = False,
+    loaded: Any = None,
+    budget: float | None = None,
+) -> Path:
     """Derive a scene and write its C into out_root/NAME/ (and, with single, its float
     build into out_root/NAME_f32/); returns the directory of the precision asked for.
     `loaded`: the scene file's validated Scene when the caller has it. Scene errors raise
@@ -846,6 +952,7 @@ def generate(scene_file: str | os.PathLike[str], out_root: str | os.PathLike[str
     from . import generate as gen
     from . import path as pth
     from . import scene as scn
+
     bud = budgets.ensure(budget, scene_file)
     sc = loaded if loaded is not None else scn.load(scene_file, bud)
     d = gen.derive(sc, budget=bud)
@@ -862,8 +969,7 @@ def generate(scene_file: str | os.PathLike[str], out_root: str | os.PathLike[str
         for where, contents in by_dir.items():
             output.write_atomically(where, contents, force=force)
     except output.OutputError as e:
-        raise OutputError(str(e).replace("another -o", "another out_root").replace("--force", "force=True")) \
-            from None
+        raise OutputError(str(e).replace("another -o", "another out_root").replace("--force", "force=True")) from None
     return outdir
 
 
@@ -878,14 +984,22 @@ def _cached_prefix(entry, single):
     except OSError:
         return None
     for name in dirs:
-        if name.endswith("_f32") == bool(single) and re.fullmatch(r"[a-z][a-z0-9_]*", name) and \
-                (entry / name / f"{name}.c").is_file() and (entry / name / f"{name}.h").is_file():
+        if (
+            name.endswith("_f32") == bool(single)
+            and re.fullmatch(r"[a-z][a-z0-9_]*", name)
+            and (entry / name / f"{name}.c").is_file()
+            and (entry / name / f"{name}.h").is_file()
+        ):
             return name
     return None
 
 
-def build(scene_file: str | os.PathLike[str], single: bool = False,
-          cache_dir: str | os.PathLike[str] | None = None, cc: str | None = None) -> Scene:
+def build(
+    scene_file: str | os.PathLike[str],
+    single: bool = False,
+    cache_dir: str | os.PathLike[str] | None = None,
+    cc: str | None = None,
+) -> Scene:
     """Generate (once, cached) and compile a scene file; returns its Scene.
 
     The whole scene is validated before any of its fields is used (SceneError naming the file
@@ -894,6 +1008,7 @@ def build(scene_file: str | os.PathLike[str], single: bool = False,
     once per user and generator. A cached entry was validated when it was written, and its
     C is used only while it is as generated (its manifests); else it is generated again."""
     from . import scene as scn
+
     scene_file = Path(scene_file)
     data = scn.read_bytes(scene_file)
     root = _cache.private_dir(_cache_root(cache_dir))

@@ -21,15 +21,37 @@ is a start or goal, s (at rest) or (s, s_dot); `ArrayLike` and `NDArray` are Num
 
 # (what the user writes, the object) in the order of the page
 FUNCTIONS = ("build", "load")
-CLASSES = ("Scene", "Plan", "Bounds", "PathValues", "Phase", "Controls", "Case", "Switch", "Samples",
-           "Tracker", "TrackConfig", "TrackResult", "TrackRun")
-ERRORS = ("ContactgenError", "SceneError", "StatusError", "CompileError", "CacheError", "OutputError",
-          "PlanFileError", "PaperModeWarning")
+CLASSES = (
+    "Scene",
+    "Plan",
+    "Bounds",
+    "PathValues",
+    "Phase",
+    "Controls",
+    "Case",
+    "Switch",
+    "Samples",
+    "Tracker",
+    "TrackConfig",
+    "TrackResult",
+    "TrackRun",
+)
+ERRORS = (
+    "ContactgenError",
+    "SceneError",
+    "StatusError",
+    "CompileError",
+    "CacheError",
+    "OutputError",
+    "PlanFileError",
+    "PaperModeWarning",
+)
 
 
 def _obj(name):
     import contactgen
     from . import api, errors
+
     for where in (api, errors):
         if hasattr(where, name):
             return getattr(where, name)

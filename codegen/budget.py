@@ -36,9 +36,9 @@ from contextlib import contextmanager
 
 from .errors import SceneError
 
-DEFAULT_SECONDS = 30.0   # one scene, every stage, on the development machine (2 cores)
-_REPEAT = 0.25           # seconds between repeated alarms once a deadline has passed
-_WATCH_EVERY = 0.1       # seconds between a watcher's looks at the deadline (nested stages move it)
+DEFAULT_SECONDS = 30.0  # one scene, every stage, on the development machine (2 cores)
+_REPEAT = 0.25  # seconds between repeated alarms once a deadline has passed
+_WATCH_EVERY = 0.1  # seconds between a watcher's looks at the deadline (nested stages move it)
 
 # CPython's PyThreadState_SetAsyncExc: an exception raised in another thread at its next bytecode
 _ASYNC = getattr(getattr(ctypes, "pythonapi", None), "PyThreadState_SetAsyncExc", None)
@@ -63,8 +63,8 @@ class Budget:
         self.seconds, self.file = seconds, str(file)
         self.deadline = time.monotonic() + seconds - spent
         self.stage, self.key = "", ""
-        self._stack = []   # deadlines of the running stages, innermost last
-        self._old = None   # the SIGALRM handler before the outermost stage
+        self._stack = []  # deadlines of the running stages, innermost last
+        self._old = None  # the SIGALRM handler before the outermost stage
         self._watcher = None  # in another thread: (its id, the stop event, the watcher thread)
 
     def left(self):
@@ -83,8 +83,12 @@ class Budget:
 
     def error(self):
         where = f"{self.stage}: " if self.stage else ""
-        return SceneError(self.file, self.key, f"{where}not decided within the budget of {self.seconds:g} s "
-                          "(an expression too costly to derive: simplify it, or allow more with --budget SECONDS)")
+        return SceneError(
+            self.file,
+            self.key,
+            f"{where}not decided within the budget of {self.seconds:g} s "
+            "(an expression too costly to derive: simplify it, or allow more with --budget SECONDS)",
+        )
 
     @contextmanager
     def running(self, stage, key=None, seconds=None):
@@ -122,8 +126,7 @@ class Budget:
         elif len(self._stack) == 1 and _ASYNC is not None:
             stop = threading.Event()
             tid = threading.get_ident()
-            watcher = threading.Thread(target=self._watch, args=(tid, stop), daemon=True,
-                                       name="contactgen-budget")
+            watcher = threading.Thread(target=self._watch, args=(tid, stop), daemon=True, name="contactgen-budget")
             self._watcher = (tid, stop, watcher)
             watcher.start()
 

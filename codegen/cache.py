@@ -44,8 +44,10 @@ def check(path, what="cache directory"):
         raise CacheError(f"{path}: the {what} is owned by another user (uid {st.st_uid}); {FIX}")
     if st.st_mode & 0o022:
         who = "group and others" if st.st_mode & 0o022 == 0o022 else "group" if st.st_mode & 0o020 else "others"
-        raise CacheError(f"{path}: the {what} is writable by {who} (mode {stat.S_IMODE(st.st_mode):04o}); "
-                         f"fix: chmod go-w {path}, or {FIX}")
+        raise CacheError(
+            f"{path}: the {what} is writable by {who} (mode {stat.S_IMODE(st.st_mode):04o}); "
+            f"fix: chmod go-w {path}, or {FIX}"
+        )
     return path
 
 
@@ -113,8 +115,9 @@ def install(tmp, out_dir, stem, key):
     try:
         os.replace(tmp, so)
     except OSError as e:
-        raise CacheError(f"{so}: a library in the cache that does not match its record cannot be replaced "
-                         f"({e.strerror}); remove it") from None
+        raise CacheError(
+            f"{so}: a library in the cache that does not match its record cannot be replaced ({e.strerror}); remove it"
+        ) from None
     fd, rtmp = tempfile.mkstemp(prefix=f".{stem}-{key}.", suffix=".sha256", dir=out_dir)
     with os.fdopen(fd, "w", encoding="ascii") as fh:
         fh.write(f"{digest}  {so.name}\n")

@@ -45,6 +45,8 @@ def _process_age():
             return max(0.0, float(fh.read().split()[0]) - start)
     except (OSError, ValueError, IndexError):
         return 0.0
+
+
 _SAFE_PATH = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]*(/[A-Za-z0-9_][A-Za-z0-9_.+-]*)*")
 
 
@@ -68,8 +70,9 @@ def source_name(scene_file):
     return base if _SAFE_PATH.fullmatch(base) else "a scene file"
 
 
-def generate_scene(scene_file, out_root, single=False, bake=False, precisions=None, log=None, source=None,
-                   loaded=None, budget=None):
+def generate_scene(
+    scene_file, out_root, single=False, bake=False, precisions=None, log=None, source=None, loaded=None, budget=None
+):
     """Derive one scene once and render it: its C text in out_root/NAME/ (double, with its
     report) and, for float (`single`, or True in `precisions`), out_root/NAME_f32/, which
     compiles that same text in float. Writes nothing; returns ({path: text}, derivation,
@@ -78,6 +81,7 @@ def generate_scene(scene_file, out_root, single=False, bake=False, precisions=No
     budget.DEFAULT_SECONDS) bounds every stage: reading, deriving, printing."""
     from . import budget as budgets
     from . import emit, generate, path, report, scene
+
     log = log or (lambda stage, seconds: None)
     bud = budgets.ensure(budget, scene_file)
     t0 = time.perf_counter()
@@ -87,8 +91,9 @@ def generate_scene(scene_file, out_root, single=False, bake=False, precisions=No
     src = source_name(scene_file if source is None else source)
     t0 = time.perf_counter()
     with bud.running("printing C (CSE of the kernels)" + path.given_what(sc), path.given_key(sc)):
-        files, mdl = emit.render_scene(d, Path(out_root), sc.name, single=True in (precisions or [single]),
-                                       bake=bake, source=src)
+        files, mdl = emit.render_scene(
+            d, Path(out_root), sc.name, single=True in (precisions or [single]), bake=bake, source=src
+        )
         if not bake:
             files[Path(out_root) / sc.name / f"{sc.name}_report.md"] = report.render(d, mdl, src)
     log("printing C", time.perf_counter() - t0)
@@ -97,6 +102,7 @@ def generate_scene(scene_file, out_root, single=False, bake=False, precisions=No
 
 # -- output (codegen/output.py) ---------------------------------------------------------------
 
+
 def write_atomically(target, files, force=False):
     """Write {name: text} and its manifest as the complete contents of directory `target`,
     swapped in at once; a target contactgen did not write is refused unless force."""
@@ -104,6 +110,7 @@ def write_atomically(target, files, force=False):
 
 
 # -- the commands ----------------------------------------------------------------------------
+
 
 def _check_out_dir(out):
     out = Path(out)
@@ -129,12 +136,14 @@ def _seconds(text):
 
 def cmd_generate(args):
     from . import budget as budgets
+
     precisions = [False, True] if args.both else None
     verbose = args.verbose and not args.quiet
     out = Path(args.out)
     if not args.check:
         _check_out_dir(out)
     from . import scene
+
     names, loaded, spent = {}, {}, {}
     for sf in args.scenes:  # refuse two scenes that write the same directory before deriving either
         t0 = _STARTED if _STARTED is not None and not loaded else time.monotonic()
@@ -142,7 +151,7 @@ def cmd_generate(args):
         if getattr(args, "ik", None) == "numeric":  # --ik numeric: as the scene's path.ik = "numeric"
             sc.ik = "numeric"
         spent[sf] = time.monotonic() - t0  # reading counts against the scene's budget
-        for suffix in ((["", "_f32"] if args.both or args.single else [""])):
+        for suffix in ["", "_f32"] if args.both or args.single else [""]:
             d = sc.name + suffix + ("_baked" if args.bake else "")
             if d in names:
                 raise SceneError(sf, "scene.name", f"{sc.name!r}: {names[d]} writes {out / d} too in this call")
@@ -156,22 +165,38 @@ def cmd_generate(args):
         def log(stage, seconds, sf=sf):
             if verbose:
                 print(f"{sf}: {stage} ({seconds:.2f} s)", file=sys.stderr, flush=True)
+
         try:
-            files, _, _ = generate_scene(sf, out, single=args.single, bake=args.bake, precisions=precisions,
-                                         log=log, loaded=loaded[sf],
-                                         budget=budgets.Budget(args.budget, sf, spent=spent[sf]))
+            files, _, _ = generate_scene(
+                sf,
+                out,
+                single=args.single,
+                bake=args.bake,
+                precisions=precisions,
+                log=log,
+                loaded=loaded[sf],
+                budget=budgets.Budget(args.budget, sf, spent=spent[sf]),
+            )
         except (SceneError, KeyboardInterrupt):
             raise
         except UnprintableError as e:
-            raise SceneError(sf, "", f"the derivation produced an expression C cannot spell ({e}); "
-                             "rewrite the scene's expressions with the documented functions") from None
+            raise SceneError(
+                sf,
+                "",
+                f"the derivation produced an expression C cannot spell ({e}); "
+                "rewrite the scene's expressions with the documented functions",
+            ) from None
         except RecursionError:
             raise SceneError(sf, "", "the scene is too deeply nested to derive") from None
         except MemoryError:
             raise SceneError(sf, "", "out of memory while deriving the scene") from None
         except Exception as e:  # the last line of defence: one line naming the file, never a traceback
-            raise SceneError(sf, "", f"internal error while deriving ({type(e).__name__}: {str(e)[:160]}); "
-                             "please report it with the scene file") from None
+            raise SceneError(
+                sf,
+                "",
+                f"internal error while deriving ({type(e).__name__}: {str(e)[:160]}); "
+                "please report it with the scene file",
+            ) from None
         by_dir = {}
         for path, text in files.items():
             by_dir.setdefault(path.parent, {})[path.name] = text
@@ -182,11 +207,14 @@ def cmd_generate(args):
                 write_atomically(d, contents, force=args.force)
         if not args.quiet:
             what = "checked" if args.check else "wrote"
-            print(f"{sf}: {what} {', '.join(str(p) for p in files)} ({time.perf_counter() - t0:.1f} s)",
-                  flush=True)
+            print(f"{sf}: {what} {', '.join(str(p) for p in files)} ({time.perf_counter() - t0:.1f} s)", flush=True)
     if stale:
-        print("error: generated files are stale: " + ", ".join(str(p) for p in stale)
-              + "\nrun `make generate` to update them", file=sys.stderr)
+        print(
+            "error: generated files are stale: "
+            + ", ".join(str(p) for p in stale)
+            + "\nrun `make generate` to update them",
+            file=sys.stderr,
+        )
         return EXIT_STALE
     return 0
 
@@ -210,6 +238,7 @@ def runtime_sources():
     """The scene-independent C (runtime/*.c, *.h) that ships with the generator."""
     try:
         from . import resources
+
         base = resources.runtime_dir()
     except ImportError:
         base = ROOT / "runtime"
@@ -236,8 +265,12 @@ def cmd_simulate(argv):
 
 def parser():
     from .budget import DEFAULT_SECONDS
-    ap = argparse.ArgumentParser(prog="contactgen", description="Symbolic code generator for dynamic contact "
-                                 "manipulation controllers: scene file -> SymPy -> allocation-free C.")
+
+    ap = argparse.ArgumentParser(
+        prog="contactgen",
+        description="Symbolic code generator for dynamic contact "
+        "manipulation controllers: scene file -> SymPy -> allocation-free C.",
+    )
     ap.add_argument("--version", action="version", version=f"contactgen {__version__}")
     sub = ap.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
     g = sub.add_parser("generate", help="derive scenes and write their C under ./generated/ (or -o DIR)")
@@ -246,24 +279,39 @@ def parser():
     g.add_argument("--single", action="store_true", help="single-precision (float) C, prefix NAME_f32")
     g.add_argument("--both", action="store_true", help="double and float C from one derivation (NAME/, NAME_f32/)")
     g.add_argument("--bake", action="store_true", help="bake the default parameters in as constants")
-    g.add_argument("--ik", choices=["numeric"], help="every arm by numeric inverse kinematics (as path.ik = "
-                   "\"numeric\" in each scene: docs/scene-format.md)")
+    g.add_argument(
+        "--ik",
+        choices=["numeric"],
+        help='every arm by numeric inverse kinematics (as path.ik = "numeric" in each scene: docs/scene-format.md)',
+    )
     g.add_argument("--check", action="store_true", help="write nothing: fail if the files on disk differ")
-    g.add_argument("--force", action="store_true", help="replace an output directory even if contactgen did not "
-                   "write it or its files were changed (its contents are removed)")
+    g.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an output directory even if contactgen did not "
+        "write it or its files were changed (its contents are removed)",
+    )
     g.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     g.add_argument("-v", "--verbose", action="store_true", help="show each stage of the derivation with its time")
-    g.add_argument("--budget", type=_seconds, default=DEFAULT_SECONDS, metavar="SECONDS",
-                   help="wall time for each scene, every stage included: one that needs more is refused "
-                   "(default: 30)")
+    g.add_argument(
+        "--budget",
+        type=_seconds,
+        default=DEFAULT_SECONDS,
+        metavar="SECONDS",
+        help="wall time for each scene, every stage included: one that needs more is refused (default: 30)",
+    )
     rt = sub.add_parser("runtime", help="copy the scene-independent runtime C (cc_*.c, cc_*.h) into a directory")
     rt.add_argument("-o", "--out", required=True, help="directory to copy into")
-    rt.add_argument("--force", action="store_true", help="overwrite cc_* files even if contactgen did not write "
-                    "them or they were changed")
+    rt.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite cc_* files even if contactgen did not write them or they were changed",
+    )
     rt.add_argument("-q", "--quiet", action="store_true")
     sub.add_parser("cmake-dir", help="print the directory of the CMake package (for -Dcontactgen_DIR=...)")
     sub.add_parser("simulate", help="play a scene's plan in MuJoCo (contactgen simulate --help)", add_help=False)
     from . import cli_plan, cli_sweep
+
     cli_plan.add_parsers(sub)
     cli_sweep.add_parser(sub)
     return ap
@@ -284,6 +332,7 @@ def run():
             _thread.interrupt_main()
         else:
             default_hook(u)
+
     sys.unraisablehook = redeliver
     try:
         rc = main()
@@ -318,12 +367,15 @@ def main(argv=None):
             return cmd_generate(args)
         if args.cmd in ("plan", "check", "plot"):
             from . import cli_plan
+
             return cli_plan.run(args, sys.stdout, sys.stderr)
         if args.cmd == "sweep":
             from . import cli_sweep
+
             return cli_sweep.cmd_sweep(args, sys.stdout, sys.stderr)
         if args.cmd == "cmake-dir":
             from . import resources
+
             print(resources.cmake_dir())
             return 0
         return cmd_runtime(args)
@@ -342,6 +394,8 @@ def main(argv=None):
     except MemoryError:
         print("error: out of memory while deriving the scene", file=sys.stderr)
     except Exception as e:  # the last line of defence: one line, never a traceback
-        print(f"error: internal error ({type(e).__name__}: {str(e)[:200]}); please report it with the scene file",
-              file=sys.stderr)
+        print(
+            f"error: internal error ({type(e).__name__}: {str(e)[:200]}); please report it with the scene file",
+            file=sys.stderr,
+        )
     return EXIT_ERROR

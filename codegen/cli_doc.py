@@ -23,6 +23,7 @@ def _fixed(p):
 def commands():
     """[(name, one-line help, parser)] in the order `contactgen --help` lists them."""
     from . import cli
+
     ap = cli.parser()
     sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
     helps = {a.dest: a.help for a in sub._choices_actions}
@@ -30,6 +31,7 @@ def commands():
     for name, p in sub.choices.items():
         if name == "simulate":  # its own parser (the simulation extra)
             from .simulate import cli as sim_cli
+
             p = sim_cli._parser()
         out.append((name, helps.get(name, ""), _fixed(p)))
     return out

@@ -47,13 +47,16 @@ def _params(scene, items):
         if not sep or not k:
             raise UsageError(f"--param: expected NAME=VALUE, got {it!r}")
         if k not in scene.param_names:
-            raise UsageError(f"--param {k}: not a parameter of {scene.name} (parameters: {', '.join(scene.param_names)})")
+            raise UsageError(
+                f"--param {k}: not a parameter of {scene.name} (parameters: {', '.join(scene.param_names)})"
+            )
         out[k] = _number(v, f"--param {k}")
     return out
 
 
 def _positive(text):
     import argparse
+
     try:
         v = float(text)
     except ValueError:
@@ -65,6 +68,7 @@ def _positive(text):
 
 def _points(text):
     import argparse
+
     if not text.isdigit() or not 3 <= int(text) <= 100000:
         raise argparse.ArgumentTypeError(f"{text!r}: expected an integer from 3 to 100000")
     return int(text)
@@ -78,19 +82,22 @@ def add_parsers(sub):
     p.add_argument("--start", help="s or s,s_dot (instead of the case's start)")
     p.add_argument("--goal", help="s or s,s_dot (instead of the case's goal)")
     p.add_argument("--param", action="append", metavar="NAME=VALUE", help="a parameter over the case's (repeatable)")
-    p.add_argument("--mode", choices=("consistent", "paper"), default="consistent",
-                   help="sliding-direction mode (default: consistent; paper keeps forward friction edges)")
+    p.add_argument(
+        "--mode",
+        choices=("consistent", "paper"),
+        default="consistent",
+        help="sliding-direction mode (default: consistent; paper keeps forward friction edges)",
+    )
     p.add_argument("--dt", type=_positive, default=1e-3, help="integration step (s; 1e-3)")
     p.add_argument("--single", action="store_true", help="plan with the float build")
-    p.add_argument("-o", "--out", help="write the plan here (JSON, docs/python-api.md \"Plans\")")
+    p.add_argument("-o", "--out", help='write the plan here (JSON, docs/python-api.md "Plans")')
     p.add_argument("--force", action="store_true", help="overwrite a file at -o that is not a contactgen plan")
     p.add_argument("--cache-dir", help="contactgen's cache (default: ~/.cache/contactgen)")
     c = sub.add_parser("check", help="check a scene: reach, each case's start and goal, the max-velocity curve")
     c.add_argument("scene", metavar="SCENE.toml")
     c.add_argument("--param", action="append", metavar="NAME=VALUE", help="a parameter over the defaults")
     c.add_argument("--mode", choices=("consistent", "paper"), default="consistent")
-    c.add_argument("--points", type=_points, default=101,
-                   help="points along the path (default 101)")
+    c.add_argument("--points", type=_points, default=101, help="points along the path (default 101)")
     c.add_argument("--single", action="store_true", help="check the float build")
     c.add_argument("--cache-dir", help="contactgen's cache (default: ~/.cache/contactgen)")
 
@@ -108,6 +115,7 @@ def add_plot_parser(sub):
 
 def cmd_plot(args, stdout, stderr):
     from . import plot
+
     prefix = Path(args.out) if args.out else Path(args.plan).with_suffix("")
     outs = [Path(f"{prefix}_phase.png"), Path(f"{prefix}_controls.png")]
     if args.animation != "none":
@@ -132,6 +140,7 @@ def cmd_plot(args, stdout, stderr):
 
 def _build(args):
     from . import api
+
     return api.build(Path(args.scene), single=args.single, cache_dir=args.cache_dir)
 
 
@@ -162,6 +171,7 @@ def _problem(sc, args):
 def _writable(path, force):
     """Refuse to overwrite a file that is not a contactgen plan (unless force)."""
     from . import planfile
+
     path = Path(path)
     if path.is_dir():
         raise UsageError(f"-o {path}: a directory")
@@ -169,7 +179,9 @@ def _writable(path, force):
         try:
             planfile.read(path)
         except planfile.PlanFileError:
-            raise UsageError(f"-o {path}: exists and is not a contactgen plan: choose another name, or --force") from None
+            raise UsageError(
+                f"-o {path}: exists and is not a contactgen plan: choose another name, or --force"
+            ) from None
 
 
 def _plan_with_progress(sc, start, goal, args, params, stream):
@@ -181,6 +193,7 @@ def _plan_with_progress(sc, start, goal, args, params, stream):
             box["plan"] = sc.plan(start, goal, dt=args.dt, mode=args.mode, params=params, check=False)
         except BaseException as e:  # noqa: BLE001 - handed to the main thread
             box["error"] = e
+
     t0 = time.monotonic()
     th = threading.Thread(target=work, daemon=True)
     th.start()
@@ -196,6 +209,7 @@ def _plan_with_progress(sc, start, goal, args, params, stream):
 def run(args, stdout, stderr):
     """plan or check; a contactgen error (a status, the compiler, the cache, a plan file) is one line."""
     from . import api, planfile
+
     try:
         return {"plan": cmd_plan, "check": cmd_check, "plot": cmd_plot}[args.cmd](args, stdout, stderr)
     except (api.ContactgenError, planfile.PlanFileError) as e:
@@ -208,16 +222,25 @@ def cmd_plan(args, stdout, stderr):
     sc = _build(args)
     name, params, start, goal = _problem(sc, args)
     what = f"case {name}" if name and args.start is None and args.goal is None else "plan"
-    print(f"{sc.name} ({sc.real}), {what}: from (s, s_dot) = {_fmt(start)} to {_fmt(goal)}, mode {args.mode}, "
-          f"dt {args.dt:g}", file=stdout, flush=True)
+    print(
+        f"{sc.name} ({sc.real}), {what}: from (s, s_dot) = {_fmt(start)} to {_fmt(goal)}, mode {args.mode}, "
+        f"dt {args.dt:g}",
+        file=stdout,
+        flush=True,
+    )
     plan, secs = _plan_with_progress(sc, start, goal, args, params, stderr)
     if not plan.ok:
-        print(f"no plan: {plan.message} (planner phase {plan.phase_name}, at (s, s_dot) = "
-              f"{_fmt((plan.fail_s, plan.fail_sd))}; {secs:.2f} s)", file=stdout)
+        print(
+            f"no plan: {plan.message} (planner phase {plan.phase_name}, at (s, s_dot) = "
+            f"{_fmt((plan.fail_s, plan.fail_sd))}; {secs:.2f} s)",
+            file=stdout,
+        )
         return 1
     sw = ", ".join(f"{w.name} at t = {w.t:.4g}" for w in plan.switches) or "none"
-    print(f"OK: duration {plan.duration:.6g} s, {plan.n_knots} knots, switches: {sw} (planned in {secs:.2f} s)",
-          file=stdout)
+    print(
+        f"OK: duration {plan.duration:.6g} s, {plan.n_knots} knots, switches: {sw} (planned in {secs:.2f} s)",
+        file=stdout,
+    )
     if plan.backward_sliding:
         lo, hi = plan.backward_sliding
         print(f"warning: paper mode, backward over a sliding contact for s in [{lo:.6g}, {hi:.6g}]", file=stdout)
@@ -234,10 +257,10 @@ def _fmt(state):
 def _reach(sc, params, points):
     """s grid over the range and the path's status at each point."""
     import numpy as np
+
     s_min, s_max = sc.range(params)
     s = np.linspace(s_min, s_max, points)
-    st = [sc.fn("path")(params, float(x), *(sc.ffi.new(f"{sc.real}[{sc.sizes['NQ']}]") for _ in range(3)))
-          for x in s]
+    st = [sc.fn("path")(params, float(x), *(sc.ffi.new(f"{sc.real}[{sc.sizes['NQ']}]") for _ in range(3))) for x in s]
     return s, np.array(st)
 
 
@@ -259,6 +282,7 @@ def mvc(sc, params, mode, s, sd_max=1e3, iters=50):
     the bounds' status; 0 where none is admissible at rest, sd_max where still admissible there),
     and whether s'' is admissible at rest."""
     import numpy as np
+
     lo, hi = np.zeros(len(s)), np.full(len(s), float(sd_max))
     rest = sc.bounds(s, 0.0 * s, mode=mode, params=params, check=False).status == 0
     top = sc.bounds(s, hi, mode=mode, params=params, check=False).status == 0
@@ -279,14 +303,20 @@ def cmd_check(args, stdout, stderr):
     s, st = _reach(sc, params, args.points)
     ok = st == 0
     print(f"{sc.name} ({sc.real}): the scene derives and compiles; path s in [{s[0]:.6g}, {s[-1]:.6g}]", file=stdout)
-    print(f"reach: the path answers at {ok.sum()}/{len(s)} points" +
-          "".join(f"; not in [{a:.6g}, {b:.6g}]" for a, b in _spans(s, ~ok)), file=stdout)
+    print(
+        f"reach: the path answers at {ok.sum()}/{len(s)} points"
+        + "".join(f"; not in [{a:.6g}, {b:.6g}]" for a, b in _spans(s, ~ok)),
+        file=stdout,
+    )
     curve, rest = mvc(sc, params, args.mode, s[ok])
     if ok.any():
         top = "unbounded somewhere" if curve.max() >= 1e3 else f"{curve.max():.6g}"
-        print(f"max-velocity curve ({args.mode}): s_dot from {curve.min():.6g} to {top}; admissible at "
-              f"rest at {rest.sum()}/{ok.sum()} points" +
-              "".join(f"; none at rest in [{a:.6g}, {b:.6g}]" for a, b in _spans(s[ok], ~rest)), file=stdout)
+        print(
+            f"max-velocity curve ({args.mode}): s_dot from {curve.min():.6g} to {top}; admissible at "
+            f"rest at {rest.sum()}/{ok.sum()} points"
+            + "".join(f"; none at rest in [{a:.6g}, {b:.6g}]" for a, b in _spans(s[ok], ~rest)),
+            file=stdout,
+        )
     bad = 0
     for i, name in enumerate(sc.case_names):
         c = sc.case(i)

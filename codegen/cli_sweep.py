@@ -16,14 +16,19 @@ def add_parser(sub):
     p = sub.add_parser("sweep", help="rollouts of a plan over many worlds on Dask (a spec file of jobs)")
     p.add_argument("spec", metavar="SPEC.json", help="jobs: a list, or a base job with a grid or samples")
     p.add_argument("-o", "--out", required=True, help="results (JSON lines; appended, resumable)")
-    p.add_argument("--workers", type=_count, default=None, help="LocalCluster workers (default: the cores; "
-                   "0: serially in this process)")
+    p.add_argument(
+        "--workers",
+        type=_count,
+        default=None,
+        help="LocalCluster workers (default: the cores; 0: serially in this process)",
+    )
     p.add_argument("--address", help="a Dask scheduler (tcp://host:8786) instead of a LocalCluster")
     p.add_argument("--map", metavar="X,Y", help="draw OUT's map of two dotted job keys (OUT with .png)")
 
 
 def _count(text):
     import argparse
+
     if not text.isdigit() or int(text) > 4096:
         raise argparse.ArgumentTypeError(f"{text!r}: expected an integer from 0 to 4096")
     return int(text)
@@ -31,6 +36,7 @@ def _count(text):
 
 def cmd_sweep(args, stdout, stderr):
     from . import sweep
+
     try:
         spec = json.loads(Path(args.spec).read_text())
     except OSError as e:
@@ -42,14 +48,17 @@ def cmd_sweep(args, stdout, stderr):
     try:
         jobs = sweep.expand(spec)
         from .simulate import rollout_job
-        recs = sweep.run(jobs, rollout_job, out=args.out, address=args.address, workers=args.workers,
-                         progress=stderr)
+
+        recs = sweep.run(jobs, rollout_job, out=args.out, address=args.address, workers=args.workers, progress=stderr)
     except sweep.SweepError as e:
         raise UsageError(str(e)) from None
     passed = sum(bool(r["result"].get("passed")) for r in recs)
     errors = sum("error" in r["result"] for r in recs)
-    print(f"{len(recs)} rollouts: {passed} passed, {len(recs) - passed - errors} failed, {errors} errors; "
-          f"results in {args.out}", file=stdout)
+    print(
+        f"{len(recs)} rollouts: {passed} passed, {len(recs) - passed - errors} failed, {errors} errors; "
+        f"results in {args.out}",
+        file=stdout,
+    )
     if args.map:
         x, y = args.map.split(",")
         png = sweep.plot_map(recs, x, y, Path(args.out).with_suffix(".png"))

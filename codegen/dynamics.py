@@ -21,10 +21,10 @@ from .kinematics import rot
 
 @dataclass
 class Torque:
-    a: list   # per joint: coefficient of s''
-    b: list   # of s_dot^2
-    c: list   # constant (gravity)
-    h: list   # per joint, per cone edge: coefficient of its multiplier
+    a: list  # per joint: coefficient of s''
+    b: list  # of s_dot^2
+    c: list  # constant (gravity)
+    h: list  # per joint, per cone edge: coefficient of its multiplier
 
 
 def _bodies(arm, qsyms):

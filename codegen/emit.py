@@ -101,6 +101,7 @@ REACH_WHY = {"nonneg": "square root", "unit": "asin/acos", "pos": "log"}
 @dataclass(frozen=True)
 class ParamView:
     """A runtime parameter as the header documents it."""
+
     name: str
     default: str  # the C literal
     doc: str
@@ -109,6 +110,7 @@ class ParamView:
 @dataclass(frozen=True)
 class ContactView:
     """A contact as the scene file's comment lists it."""
+
     name: str
     mode: str  # "fixed" or "sliding"
     rows: list[int]  # its rows of G_c^T
@@ -119,12 +121,14 @@ class ContactView:
 @dataclass(frozen=True)
 class ReachView:
     """A closed form's reach condition, as the header's comment lists it."""
+
     why: str
 
 
 @dataclass(frozen=True)
 class MarginView:
     """The least normal force parameter of a contact."""
+
     field: str  # its NAME_params field
     contact: int
     name: str
@@ -134,6 +138,7 @@ class MarginView:
 @dataclass(frozen=True)
 class CaseView:
     """A scene file's case: its C lines over the defaults."""
+
     name: str
     doc: str
     block: list[str]
@@ -142,6 +147,7 @@ class CaseView:
 @dataclass(frozen=True)
 class TemplateModel:
     """Everything the templates read, as printed C text and sizes (Python computes, templates loop)."""
+
     version: str
     source: str
     title: str
@@ -207,8 +213,7 @@ def _gram_lines(printer, gct, m, ctype):
     block after the kernel's, so the kernel's CSE (and so its outputs, bit for
     bit) is that of a kernel without it; the determinant in cofactor form over
     the Gram entries (GRAM_ENTRIES), as cc_cone_gram computes it."""
-    cells = sp.Matrix(m, 3, lambda r, c: gct[3 * r + c] if gct[3 * r + c].is_Number
-                      else sp.Symbol(f"_GcT_{r}_{c}"))
+    cells = sp.Matrix(m, 3, lambda r, c: gct[3 * r + c] if gct[3 * r + c].is_Number else sp.Symbol(f"_GcT_{r}_{c}"))
     for r in range(m):
         for c in range(3):
             if not cells[r, c].is_Number:
@@ -219,8 +224,11 @@ def _gram_lines(printer, gct, m, ctype):
     for (a, b), x in g.items():
         printer.names[x] = f"g{a}{b}"
         lines.append(f"const {ctype} g{a}{b} = {printer.doprint(sp.expand(gram[a, b]))};")
-    det = (g[0, 0] * (g[1, 1] * g[2, 2] - g[1, 2] * g[1, 2]) + g[0, 1] * (g[0, 2] * g[1, 2] - g[0, 1] * g[2, 2])
-           + g[0, 2] * (g[0, 1] * g[1, 2] - g[0, 2] * g[1, 1]))
+    det = (
+        g[0, 0] * (g[1, 1] * g[2, 2] - g[1, 2] * g[1, 2])
+        + g[0, 1] * (g[0, 2] * g[1, 2] - g[0, 1] * g[2, 2])
+        + g[0, 2] * (g[0, 1] * g[1, 2] - g[0, 2] * g[1, 1])
+    )
     lines.append(f"k->gram[0] = {printer.doprint(det)};")
     lines.append(f"k->gram[1] = {printer.doprint(g[0, 0] * g[1, 1] * g[2, 2])};")
     for x in list(cells) + list(g.values()):
@@ -231,8 +239,7 @@ def _gram_lines(printer, gct, m, ctype):
 def _balanced_sum(terms):
     """terms summed as a balanced tree (independent additions), parenthesised."""
     while len(terms) > 1:
-        terms = [f"({terms[i]} + {terms[i + 1]})" if i + 1 < len(terms) else terms[i]
-                 for i in range(0, len(terms), 2)]
+        terms = [f"({terms[i]} + {terms[i + 1]})" if i + 1 < len(terms) else terms[i] for i in range(0, len(terms), 2)]
     return terms[0]
 
 
@@ -241,9 +248,11 @@ def _reach_conds(reach_kinds, lit):
     a square root's argument below 0, an asin/acos argument outside [-1, 1], a log's
     at most 0 (the reach kernel's and the kinematics kernel's tests)."""
     zero = lit(0)
-    tests = {"nonneg": "!(reach_{i} >= %s)" % zero,
-             "unit": "!(reach_{i} >= %s && reach_{i} <= %s)" % (lit(-1), lit(1)),
-             "pos": "!(reach_{i} > %s)" % zero}
+    tests = {
+        "nonneg": "!(reach_{i} >= %s)" % zero,
+        "unit": "!(reach_{i} >= %s && reach_{i} <= %s)" % (lit(-1), lit(1)),
+        "pos": "!(reach_{i} > %s)" % zero,
+    }
     return [tests[k].format(i=i) for i, k in enumerate(reach_kinds)]
 
 
@@ -304,8 +313,9 @@ def _reach_block(printer, reach, n_arith, lit, ctype):
     rho = b.guarded + [rounding.rho_line(reach, n_arith, lit, "*rho")]
     b.lines += [x for x in [_voids(b.lines + rho, ["p", "s"])] if x]
     b.lines += ["if (rho) {"] + ["    " + ln for ln in rho] + ["}"]
-    b.lines += ["return " + " || ".join(_reach_conds([k for _, k, _ in reach], lit))
-                + " ? CC_SCENE_DOMAIN : CC_CONE_OK;"]
+    b.lines += [
+        "return " + " || ".join(_reach_conds([k for _, k, _ in reach], lit)) + " ? CC_SCENE_DOMAIN : CC_CONE_OK;"
+    ]
     return b
 
 
@@ -373,11 +383,12 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     params = [sc.symbols[p.name] for p in sc.params]
     blocks["kin"] = Block(printer, fused, ctype, "k", invariant=params)
     blocks["kin"].lines[:0] = ik.pop("kin_head", [])
-    blocks["kin"].lines += _gram_lines(printer, [e for _, e in fused[:3 * m]], m, ctype)
+    blocks["kin"].lines += _gram_lines(printer, [e for _, e in fused[: 3 * m]], m, ctype)
     kin_tail = _kin_tests(fused[:nk], len(taus), [k for _, k, _ in reach], set(params), lit, ctype)
     if check_path:  # the Theorem 2 check's rounding scales (codegen/rounding.py), before the return
-        kin_tail[-1:-1] = _check_scales(printer, ph, subst, reach, m, blocks["path"].ops + blocks["phase"].ops,
-                                        lit, ctype)
+        kin_tail[-1:-1] = _check_scales(
+            printer, ph, subst, reach, m, blocks["path"].ops + blocks["phase"].ops, lit, ctype
+        )
     if sc.waypoints:  # the contacts' position residuals along the runtime spline (waypoints.py)
         kin_tail[-1:-1] = waypoints.residual_tests(printer, (len(outs) - nres) // 2)
     v = _voids(blocks["kin"].lines + kin_tail, ["p", "s", "c"])  # the hoisted lines are the prep kernel's
@@ -387,8 +398,9 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     blocks["contacts"] = Block(printer, outs, ctype, "ct")
     checks = [("mass", sc.mass), ("inertia", sc.inertia), ("bound", sc.sdd_bound)]
     # parameters declared positive (the derivation assumed it: |l| became l) are checked like the mass
-    checks += [(f"positive parameter {p.name}", sc.symbols[p.name]) for p in sc.params
-               if sc.symbols[p.name].is_positive]
+    checks += [
+        (f"positive parameter {p.name}", sc.symbols[p.name]) for p in sc.params if sc.symbols[p.name].is_positive
+    ]
     checks += sc.waypoints.checks(sc.symbols) if sc.waypoints else []  # count and knots (waypoints.py)
     npos = len(checks)
     checks += [(f"friction of contact {c.name}", c.friction) for c in sc.contacts]
@@ -399,14 +411,26 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     for c in sc.cases:
         over = [(f"p->{k}", v) for k, v in c.parameters.items()]
         # case values may use other parameters: evaluate them from the defaults first
-        cb = Block(printer, [(lv, e) for lv, e in over] + [("start[0]", c.start[0]), ("start[1]", c.start[1]),
-                                                         ("goal[0]", c.goal[0]), ("goal[1]", c.goal[1])], ctype, "cs")
+        cb = Block(
+            printer,
+            [(lv, e) for lv, e in over]
+            + [("start[0]", c.start[0]), ("start[1]", c.start[1]), ("goal[0]", c.goal[0]), ("goal[1]", c.goal[1])],
+            ctype,
+            "cs",
+        )
         cases.append(CaseView(c.name, c.doc, _rows(cb.lines, width=100, sep="")))
 
     contacts = []
     for i, (c, ck) in enumerate(zip(sc.contacts, kin.contacts)):
-        contacts.append(ContactView(c.name, c.mode, list(ck.rows), slide.index(i) if i in slide else -1,
-                                    f"{c.point_body}.{c.point} on {c.edge_body}.{c.edge}"))
+        contacts.append(
+            ContactView(
+                c.name,
+                c.mode,
+                list(ck.rows),
+                slide.index(i) if i in slide else -1,
+                f"{c.point_body}.{c.point} on {c.edge_body}.{c.edge}",
+            )
+        )
     # margins (docs/c-interface.md, "Margins"): a friction margin for every
     # contact and one per contact, a minimum normal force at every contact (at a
     # sliding one along its friction edge: cc_cone_slide_fmin)
@@ -434,34 +458,80 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     param_macro[-1] = param_macro[-1][:-2] + ";"
     # the field of each check (cc_scene_check_params_field): the parameter itself, or the first in the
     # struct's order of an expression's parameters (an inertia m (l^2 + w^2) / 3: w, first of the three), or -1
-    check_field = [min((params.index(x) for x in _expr(e).free_symbols if x in params), default=-1)
-                   for _, e in checks]
+    check_field = [min((params.index(x) for x in _expr(e).free_symbols if x in params), default=-1) for _, e in checks]
     names_rows = _rows([f'"{f}"' for f in all_fields + ["margin_fmax"]])
     param_names = [f"    {r} \\" for r in names_rows[:-1]] + [f"    {names_rows[-1]} }}"]
     ntau = len(taus) + (1 if d.path.ik else 0)  # numeric IK: its status's slot
-    desc_sizes = [nq, m, len(sc.contacts), len(slide), K, ntau, len(reach), nall, nparams, npos, len(checks),
-                  int(check_path)]
+    desc_sizes = [
+        nq,
+        m,
+        len(sc.contacts),
+        len(slide),
+        K,
+        ntau,
+        len(reach),
+        nall,
+        nparams,
+        npos,
+        len(checks),
+        int(check_path),
+    ]
     nw_args = [nq, m, K, len(slide), ntau, nall, len(checks), len(sc.contacts), int(check_path)]
     # the cases kernel: its template tests i and every case sets start and goal
-    voids = {"cases": _voids([ln for c in cases for ln in c.block], ["p"]) if cases
-             else "(void)i; (void)p; (void)start; (void)goal;",
-             "prep": _voids(blocks["kin"].hoisted + blocks["theta"].lines, ["p"]),
-             "path": _voids(blocks["path"].lines + blocks["tau"].lines, ["p", "s", "tau"]),
-             "phase": _voids(blocks["phase"].lines, ["p", "q", "dq", "ddq"]),
-             "contacts": _voids(blocks["contacts"].lines, ["p", "q"])}
+    voids = {
+        "cases": _voids([ln for c in cases for ln in c.block], ["p"])
+        if cases
+        else "(void)i; (void)p; (void)start; (void)goal;",
+        "prep": _voids(blocks["kin"].hoisted + blocks["theta"].lines, ["p"]),
+        "path": _voids(blocks["path"].lines + blocks["tau"].lines, ["p", "s", "tau"]),
+        "phase": _voids(blocks["phase"].lines, ["p", "q", "dq", "ddq"]),
+        "contacts": _voids(blocks["contacts"].lines, ["p", "q"]),
+    }
     return TemplateModel(
-        version=__version__, source=source, title=sc.title, pfx=pfx, PFX=pfx.upper(), real=real,
+        version=__version__,
+        source=source,
+        title=sc.title,
+        pfx=pfx,
+        PFX=pfx.upper(),
+        real=real,
         twin=twin or "",
-        bake=bake, lit=lit,
-        params=[ParamView(p.name, lit(p.default), p.doc) for p in sc.params], coords=list(d.path.names),
-        param_fields=param_fields, param_macro=param_macro, param_names=param_names,
-        nfields=len(all_fields) + 1, check_field=check_field, default_rows=_rows(defaults), check_rows=_rows(check_lines, sep=""),
-        nq=nq, nr=nr, nc=m, ncontact=len(sc.contacts), nslide=len(slide), ngen=K, fa_rows=fa_rows,
-        ntau=len(taus), ncases=len(cases), desc_sizes=desc_sizes, nw_args=nw_args,
-        contacts=contacts, reach=reach_kinds, margins=margins, cases=cases, checks=[name for name, _ in checks],
-        nhoist=len(blocks["kin"].hoisted), hoisted=blocks["kin"].hoisted, kin_tail=kin_tail,
-        blocks={k: b.lines for k, b in blocks.items()}, voids=voids, ops={k: b.ops for k, b in blocks.items()}, check_path=check_path,
-        internal_moving=bool(d.internal["moving"]), internal_rest=bool(d.internal["rest"]), **ik,
+        bake=bake,
+        lit=lit,
+        params=[ParamView(p.name, lit(p.default), p.doc) for p in sc.params],
+        coords=list(d.path.names),
+        param_fields=param_fields,
+        param_macro=param_macro,
+        param_names=param_names,
+        nfields=len(all_fields) + 1,
+        check_field=check_field,
+        default_rows=_rows(defaults),
+        check_rows=_rows(check_lines, sep=""),
+        nq=nq,
+        nr=nr,
+        nc=m,
+        ncontact=len(sc.contacts),
+        nslide=len(slide),
+        ngen=K,
+        fa_rows=fa_rows,
+        ntau=len(taus),
+        ncases=len(cases),
+        desc_sizes=desc_sizes,
+        nw_args=nw_args,
+        contacts=contacts,
+        reach=reach_kinds,
+        margins=margins,
+        cases=cases,
+        checks=[name for name, _ in checks],
+        nhoist=len(blocks["kin"].hoisted),
+        hoisted=blocks["kin"].hoisted,
+        kin_tail=kin_tail,
+        blocks={k: b.lines for k, b in blocks.items()},
+        voids=voids,
+        ops={k: b.ops for k, b in blocks.items()},
+        check_path=check_path,
+        internal_moving=bool(d.internal["moving"]),
+        internal_rest=bool(d.internal["rest"]),
+        **ik,
         spline=waypoints.view(sc, printer, len(blocks["kin"].hoisted), pfx) if sc.waypoints else None,
         limits=limits_emit.view(d, printer, ctype),
     )
@@ -483,9 +553,13 @@ def _ik_fields(d, printer, pfx, ctype, ntau, subst, ph):
                 printer.names[subst[v]] = f"{arr}[{i}]"
             for arr, v in (("ik_q", e), ("ik_dq", d.dq[i]), ("ik_ddq", d.ddq[i])):  # v = q_o', q_o'' (a numeric pose)
                 subst.setdefault(v, sp.Symbol(f"_{arr}_{i}"))
-    head = [f"{ctype} ik_q[{nq}], ik_dq[{nq}], ik_ddq[{nq}], ik_tau[{ntau + 1}];",
-            f"const int ik_st = {pfx}_path_ik(vpp, s, 0, ik_q, ik_dq, ik_ddq, ik_tau);",
-            "if (ik_st != CC_CONE_OK) {", "    return ik_st;", "}"]
+    head = [
+        f"{ctype} ik_q[{nq}], ik_dq[{nq}], ik_ddq[{nq}], ik_tau[{ntau + 1}];",
+        f"const int ik_st = {pfx}_path_ik(vpp, s, 0, ik_q, ik_dq, ik_ddq, ik_tau);",
+        "if (ik_st != CC_CONE_OK) {",
+        "    return ik_st;",
+        "}",
+    ]
     return {"ik_funcs": funcs, "ik_path": lines, "ntau_ik": ntau, "kin_head": head}
 
 
@@ -494,8 +568,10 @@ def render(d, outdir, bake=False, source="scene.toml", prefix=None, twin=None):
     build that compiles it, for the text's few lines for it). Returns ({path: text}, model)."""
     env = environment()
     mdl = model(d, bake=bake, source=source, prefix=prefix, twin=twin)
-    files = {Path(outdir) / f"{mdl.pfx}{ext}": env.get_template(tpl).render(template=tpl, **mdl.context())
-             for tpl, ext in (("scene.h.j2", ".h"), ("scene.c.j2", ".c"))}
+    files = {
+        Path(outdir) / f"{mdl.pfx}{ext}": env.get_template(tpl).render(template=tpl, **mdl.context())
+        for tpl, ext in (("scene.h.j2", ".h"), ("scene.c.j2", ".c"))
+    }
     return files, mdl
 
 
@@ -506,12 +582,19 @@ def render_scene(d, out_root, name, single=False, bake=False, source="scene.toml
     One model (one CSE of the derivation) serves both. Returns ({path: text}, the model)."""
     suffix = "_baked" if bake else ""
     dname, fname = name + suffix, name + "_f32" + suffix
-    files, mdl = render(d, Path(out_root) / dname, bake=bake, source=source, prefix=dname,
-                        twin=fname if single else None)
+    files, mdl = render(
+        d, Path(out_root) / dname, bake=bake, source=source, prefix=dname, twin=fname if single else None
+    )
     if single:
         dh = files[Path(out_root) / dname / f"{dname}.h"]
-        ctx = dict(mdl.context(), pfx=fname, PFX=fname.upper(), dpfx=dname, DPFX=dname.upper(),
-                   constants=re.findall(rf"^#define {dname.upper()}_(\w+) ", dh, re.M))
+        ctx = dict(
+            mdl.context(),
+            pfx=fname,
+            PFX=fname.upper(),
+            dpfx=dname,
+            DPFX=dname.upper(),
+            constants=re.findall(rf"^#define {dname.upper()}_(\w+) ", dh, re.M),
+        )
         env = environment()
         for tpl, ext in (("twin.h.j2", ".h"), ("twin.c.j2", ".c")):
             files[Path(out_root) / fname / f"{fname}{ext}"] = env.get_template(tpl).render(template=tpl, **ctx)

@@ -4,7 +4,7 @@
 def printable(text, limit=120):
     """Text as it can stand on one line of a terminal: control and format characters escaped."""
     out = "".join(ch if ch.isprintable() else f"\\u{ord(ch):04x}" for ch in str(text))
-    return out if len(out) <= limit else out[:limit - 3] + "..."
+    return out if len(out) <= limit else out[: limit - 3] + "..."
 
 
 class SceneError(Exception):

@@ -29,26 +29,36 @@ import sympy as sp
 
 # name -> (SymPy function, number of arguments)
 FUNCTIONS = {
-    "sin": (sp.sin, 1), "cos": (sp.cos, 1), "tan": (sp.tan, 1),
-    "asin": (sp.asin, 1), "acos": (sp.acos, 1), "atan": (sp.atan, 1),
-    "atan2": (sp.atan2, 2), "sqrt": (sp.sqrt, 1), "exp": (sp.exp, 1), "log": (sp.log, 1),
+    "sin": (sp.sin, 1),
+    "cos": (sp.cos, 1),
+    "tan": (sp.tan, 1),
+    "asin": (sp.asin, 1),
+    "acos": (sp.acos, 1),
+    "atan": (sp.atan, 1),
+    "atan2": (sp.atan2, 2),
+    "sqrt": (sp.sqrt, 1),
+    "exp": (sp.exp, 1),
+    "log": (sp.log, 1),
 }
 CONSTANTS = {"pi": sp.pi}
 
-MAX_LENGTH = 1000          # characters of one expression string
-MAX_DEPTH = 32             # nesting of parentheses, unary signs and powers
-MAX_DIGITS = 18            # digits of one literal (mantissa)
-MAX_LITERAL = 1e15         # |literal| (a scene's numbers are physical quantities)
-MAX_MAGNITUDE = 1e100      # |any number| SymPy folds while building (e.g. 10**20)
-MAX_EXPONENT = 64          # |exponent| of a power with a numeric exponent
-MAX_NODES = 400            # operators and operands in one expression
+MAX_LENGTH = 1000  # characters of one expression string
+MAX_DEPTH = 32  # nesting of parentheses, unary signs and powers
+MAX_DIGITS = 18  # digits of one literal (mantissa)
+MAX_LITERAL = 1e15  # |literal| (a scene's numbers are physical quantities)
+MAX_MAGNITUDE = 1e100  # |any number| SymPy folds while building (e.g. 10**20)
+MAX_EXPONENT = 64  # |exponent| of a power with a numeric exponent
+MAX_NODES = 400  # operators and operands in one expression
 
-_TOKEN = re.compile(r"""
+_TOKEN = re.compile(
+    r"""
     (?P<ws>[ \t]+)
   | (?P<num>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)
   | (?P<name>[A-Za-z][A-Za-z0-9_]*)
   | (?P<op>\*\*|[-+*/(),])
-""", re.VERBOSE)
+""",
+    re.VERBOSE,
+)
 
 
 class ExprError(ValueError):
@@ -223,7 +233,7 @@ def _power(base, exp, pos):
                 raise ExprError(f"0 to a non-positive power at position {pos + 1}")
             if b != 0 and abs(e.real) * math.log10(abs(b)) > math.log10(MAX_MAGNITUDE):
                 raise ExprError(f"the power at position {pos + 1} is larger than {MAX_MAGNITUDE:g}")
-    return base ** exp
+    return base**exp
 
 
 def _bounded(v):

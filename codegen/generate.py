@@ -17,6 +17,7 @@ CHECK_TOL = 1e-9
 @dataclass
 class Derivation:
     """What one scene's derivation hands to the emitter and the report."""
+
     scene: Scene
     kin: kinematics.Kin
     path: path.Path
@@ -34,6 +35,7 @@ def derive(scene, log=None, budget=None):
     under `budget` (a budget.Budget, or seconds; default budget.DEFAULT_SECONDS): one that runs out is
     a SceneError naming the stage and the key."""
     import time
+
     log = log or (lambda stage, seconds: None)
     bud = budgets.ensure(budget, scene.file)
     key, what = path.given_key(scene), path.given_what(scene)
@@ -43,6 +45,7 @@ def derive(scene, log=None, budget=None):
         nonlocal t0
         log(stage, time.perf_counter() - t0)
         t0 = time.perf_counter()
+
     with bud.running("deriving the contact kinematics", "contact"):
         kin = kinematics.build(scene)
     done("kinematics (G_c^T, J_c)")
@@ -85,7 +88,8 @@ def _derivatives(scene, pth, bud):
     for i, (n, e) in enumerate(zip(pth.names, pth.q)):
         bud.at(f"path.given.{n}" if n in scene.given else path.given_key(scene))
         pth.q[i] = e = e.replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a)).replace(
-            sp.cot, lambda a: sp.cos(a) / sp.sin(a))
+            sp.cot, lambda a: sp.cos(a) / sp.sin(a)
+        )
         dq.append(sp.diff(e, S))
         ddq.append(sp.diff(dq[-1], S))
     return dq, ddq
@@ -111,11 +115,14 @@ def _check_environment_edges(scene, pth):
             if not (math.isfinite(x) and math.isfinite(y)):
                 continue
             if (x - a[0]) * n[0] + (y - a[1]) * n[1] <= 0:
-                how = ("list its two points the other way round" if e.is_segment
-                       else "give the normal the other sign")
-                raise SceneError(scene.file, f"environment.edges.{name}", "its outward normal points away from "
-                                 f"the object (its centre of mass is behind the edge at s = {s:.6g} with the "
-                                 f"default parameters): {how}")
+                how = "list its two points the other way round" if e.is_segment else "give the normal the other sign"
+                raise SceneError(
+                    scene.file,
+                    f"environment.edges.{name}",
+                    "its outward normal points away from "
+                    f"the object (its centre of mass is behind the edge at s = {s:.6g} with the "
+                    f"default parameters): {how}",
+                )
             break
 
 
@@ -146,9 +153,11 @@ def _check_path(d):
         for ck, c in zip(kin.contacts, sc.contacts):
             pos = sp.lambdify(qsyms + args, ck.position, "math")
             rows = ck.rows
-            eq14 = sp.lambdify(ph.dq + qsyms + args,
-                               [kin.GcT[r, :].dot(sp.Matrix(ph.dq[:3])) - kin.Jc[r, :].dot(sp.Matrix(ph.dq[3:]))
-                                for r in rows], "math")
+            eq14 = sp.lambdify(
+                ph.dq + qsyms + args,
+                [kin.GcT[r, :].dot(sp.Matrix(ph.dq[:3])) - kin.Jc[r, :].dot(sp.Matrix(ph.dq[3:])) for r in rows],
+                "math",
+            )
             worst = 0.0
             for s in sample_points(sc, subs):
                 vals = [subs[a] for a in args]
@@ -164,14 +173,20 @@ def _check_path(d):
                 r2 = max(abs(v) for v in eq14(*dq, *q, *vals)) / (scale * (1.0 + max(abs(v) for v in dq)))
                 worst = max(worst, r1, r2)
                 if r1 > CHECK_TOL:
-                    raise SceneError(sc.file, f"contact {c.name}",
-                                     f"the path violates this contact ({c.point_body}.{c.point} on "
-                                     f"{c.edge_body}.{c.edge}) at s = {s:.6g} with the {label}: position "
-                                     f"residual {r1:.3g}")
+                    raise SceneError(
+                        sc.file,
+                        f"contact {c.name}",
+                        f"the path violates this contact ({c.point_body}.{c.point} on "
+                        f"{c.edge_body}.{c.edge}) at s = {s:.6g} with the {label}: position "
+                        f"residual {r1:.3g}",
+                    )
                 if r2 > CHECK_TOL:
-                    raise SceneError(sc.file, f"contact {c.name}",
-                                     f"the path violates Theorem 2 (Eqn 14) at this contact at s = {s:.6g} "
-                                     f"with the {label}: velocity residual {r2:.3g}")
+                    raise SceneError(
+                        sc.file,
+                        f"contact {c.name}",
+                        f"the path violates Theorem 2 (Eqn 14) at this contact at s = {s:.6g} "
+                        f"with the {label}: velocity residual {r2:.3g}",
+                    )
             d.checks[f"{c.name} ({label})"] = worst
 
 
@@ -184,6 +199,7 @@ def _internal_forces(d):
     """
     import numpy as np
     from scipy.optimize import linprog
+
     sc, ph, cone = d.scene, d.phase, d.cone
     subs = path.defaults(sc)
     args = list(subs)
@@ -204,12 +220,20 @@ def _internal_forces(d):
             continue
         if not np.all(np.isfinite(B)):
             continue
-        keep = [k for k, (cn, sign, _) in enumerate(cone.edges)
-                if cn not in slip or slip[cn] == 0 or sign == (-1 if slip[cn] > 0 else 1)]
+        keep = [
+            k
+            for k, (cn, sign, _) in enumerate(cone.edges)
+            if cn not in slip or slip[cn] == 0 or sign == (-1 if slip[cn] > 0 else 1)
+        ]
         for label, cols in (("moving", keep), ("rest", list(range(B.shape[1])))):
             Bk = B[:, cols]
             K = Bk.shape[1]
-            res = linprog(np.zeros(K), A_eq=np.vstack([Bk, np.ones((1, K))]), b_eq=np.r_[np.zeros(3), 1.0],
-                          bounds=[(0, None)] * K, method="highs")
+            res = linprog(
+                np.zeros(K),
+                A_eq=np.vstack([Bk, np.ones((1, K))]),
+                b_eq=np.r_[np.zeros(3), 1.0],
+                bounds=[(0, None)] * K,
+                method="highs",
+            )
             if res.status == 0:
                 d.internal[label].append(s)

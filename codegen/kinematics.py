@@ -130,8 +130,9 @@ def build(scene, object_side=False):
             rows.append(len(G_rows))
             G_rows.append((u.T * v_o))
             J_rows.append((u.T * v_r))
-        contacts.append(ContactKin(c.name, c.mode, rows, p, r, n, t, c.friction, v_o, v_r,
-                                   position, tau, f"{c.edge_body}.{c.edge}"))
+        contacts.append(
+            ContactKin(c.name, c.mode, rows, p, r, n, t, c.friction, v_o, v_r, position, tau, f"{c.edge_body}.{c.edge}")
+        )
     GcT = sp.Matrix.vstack(*G_rows)
     Jc = sp.Matrix.vstack(*J_rows) if nr else sp.zeros(len(G_rows), 0)
     return Kin(Q_O, q_r, contacts, GcT, Jc)

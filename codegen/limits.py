@@ -18,17 +18,18 @@ ARM_KEYS = {"payload"}
 @dataclass
 class Link:
     """The rigid body a joint moves (up to the next joint), in that joint's frame after the joint."""
+
     mass: sp.Expr
-    inertia: sp.Expr       # about its centre of mass
-    com: tuple             # centre of mass (x, y) in the frame after the joint
+    inertia: sp.Expr  # about its centre of mass
+    com: tuple  # centre of mass (x, y) in the frame after the joint
 
 
 @dataclass
 class JointLimits:
-    position: tuple | None = None   # (lo, hi)
+    position: tuple | None = None  # (lo, hi)
     vmax: sp.Expr | None = None
     amax: sp.Expr | None = None
-    torque: tuple | None = None     # (lo, hi): force for a prismatic joint
+    torque: tuple | None = None  # (lo, hi): force for a prismatic joint
     link: Link | None = None
 
     def any_kinematic(self):
@@ -97,8 +98,9 @@ def _num(r, e, subs, key, label):
 def _check_link(r, link, key, subs, label, massive):
     m = _num(r, link.mass, subs, f"{key}.mass", label)
     if m < 0 or (massive and m == 0):
-        r.fail(f"{key}.mass", f"the mass must be {'positive' if massive else 'at least 0'}; it is {m:g} "
-               f"with the {label}")
+        r.fail(
+            f"{key}.mass", f"the mass must be {'positive' if massive else 'at least 0'}; it is {m:g} with the {label}"
+        )
     i = _num(r, link.inertia, subs, f"{key}.inertia", label)
     if i < 0:
         r.fail(f"{key}.inertia", f"the moment of inertia must be at least 0; it is {i:g} with the {label}")
@@ -139,10 +141,12 @@ def check(r, sc, param_sets):
 
 
 def has_limits(sc):
-    return any(getattr(j, "limits", None) is not None for a in sc.arms for j in a.joints) or \
-        any(getattr(a, "payload", None) is not None for a in sc.arms)
+    return any(getattr(j, "limits", None) is not None for a in sc.arms for j in a.joints) or any(
+        getattr(a, "payload", None) is not None for a in sc.arms
+    )
 
 
 def has_torque(sc):
-    return any(getattr(j, "limits", None) is not None and j.limits.torque is not None
-               for a in sc.arms for j in a.joints)
+    return any(
+        getattr(j, "limits", None) is not None and j.limits.torque is not None for a in sc.arms for j in a.joints
+    )

@@ -50,12 +50,13 @@ def check(scene, pth):
 def _margin(f, vals, n):
     def g(s):
         try:
-            v = [float(x) for x in f(s, *vals)[3 * n:3 * n + 3]]
+            v = [float(x) for x in f(s, *vals)[3 * n : 3 * n + 3]]
         except (ValueError, ZeroDivisionError, OverflowError, TypeError):
             return math.nan
         q, lo, hi = v
         scale = max(1.0, abs(lo), abs(hi))
         return min(q - lo, hi - q) / scale + TOL
+
     return g
 
 
@@ -66,8 +67,12 @@ def _check_joint(scene, f, vals, n, where, label, ci, s_lo, s_hi):
     if found is None:
         return
     a, b, sw, _ = found
-    q, lo, hi = (float(x) for x in f(sw, *vals)[3 * n:3 * n + 3])
+    q, lo, hi = (float(x) for x in f(sw, *vals)[3 * n : 3 * n + 3])
     key = f"arm[{ai}].joints[{k}].limits" if ci is None else f"case[{ci}].parameters"
-    raise SceneError(scene.file, key, f"joint {j.name} leaves its limits [{lo:.6g}, {hi:.6g}] for s in "
-                     f"[{a:.9g}, {b:.9g}] with the {label} ({j.name} = {q:.6g} at s = {sw:.9g}): "
-                     f"shorten path.range or widen the limits")
+    raise SceneError(
+        scene.file,
+        key,
+        f"joint {j.name} leaves its limits [{lo:.6g}, {hi:.6g}] for s in "
+        f"[{a:.9g}, {b:.9g}] with the {label} ({j.name} = {q:.6g} at s = {sw:.9g}): "
+        f"shorten path.range or widen the limits",
+    )

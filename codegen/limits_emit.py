@@ -14,12 +14,12 @@ INF = "(cc_real)HUGE_VAL"
 
 @dataclass(frozen=True)
 class LimitsView:
-    lines: list          # the kernel's body
-    voids: str           # (void) of the unused arguments
+    lines: list  # the kernel's body
+    voids: str  # (void) of the unused arguments
     nr: int
-    coupled: int         # 1: a torque row has h (a contact on the arm)
-    nw_args: list        # CC_LIMITS_NW's arguments: nq, nr, ngen, ntau
-    doc: list            # per joint, what it limits (the comment)
+    coupled: int  # 1: a torque row has h (a contact on the arm)
+    nw_args: list  # CC_LIMITS_NW's arguments: nq, nr, ngen, ntau
+    doc: list  # per joint, what it limits (the comment)
 
 
 def _joint_rows(j, tq, i, ngen):
@@ -53,6 +53,7 @@ def view(d, printer, ctype):
     if not limits.has_limits(sc):
         return None
     from .emit import Block, _voids  # (emit imports this module)
+
     joints = [j for a in sc.arms for j in a.joints]
     ngen = len(d.cone.edges)
     stride = 9 + ngen
@@ -67,5 +68,6 @@ def view(d, printer, ctype):
     lines = blk.lines + inf_lines
     coupled = int(tq is not None and any(x != 0 for row in tq.h for x in row))
     nq, ntau = len(d.phase.q), sum(1 for ck in d.kin.contacts if ck.tau is not None)
-    return LimitsView(lines, _voids(lines, ["p", "q", "dq", "ddq"]), len(joints), coupled,
-                      [nq, len(joints), ngen, ntau], docs)
+    return LimitsView(
+        lines, _voids(lines, ["p", "q", "dq", "ddq"]), len(joints), coupled, [nq, len(joints), ngen, ntau], docs
+    )

@@ -15,7 +15,8 @@ from . import expr as expr_parser
 from . import reserved
 
 # C and C++ keywords (the header is usable from C++), C11/C23 keywords included.
-C_KEYWORDS = frozenset("""
+C_KEYWORDS = frozenset(
+    """
     auto break case char const continue default do double else enum extern float for goto if inline int
     long register restrict return short signed sizeof static struct switch typedef union unsigned void
     volatile while _Bool _Complex _Imaginary _Alignas _Alignof _Atomic _Generic _Noreturn _Static_assert
@@ -25,7 +26,8 @@ C_KEYWORDS = frozenset("""
     export friend mutable namespace new noexcept not not_eq operator or or_eq private protected public
     reinterpret_cast requires static_cast template this throw try typeid typename using virtual wchar_t
     xor xor_eq
-""".split())
+""".split()
+)
 # Prefixes the C standard reserves for macros of the headers the code includes (C23 7.33
 # "future library directions": <float.h> FLT_, DBL_, LDBL_, DEC_; <math.h> FP_, MATH_;
 # POSIX <math.h> M_; <stdint.h> INT*/UINT* ending in _MAX, _MIN, _C or _WIDTH): a
@@ -46,8 +48,10 @@ MARGIN_PREFIX = "margin_"
 def macro_why(name):
     """Why `name` would not survive the preprocessor of some build (or None)."""
     if name.startswith("_") and len(name) > 1 and (name[1].isupper() or name[1] == "_") or "__" in name:
-        return ("an identifier the C and C++ standards reserve (a double underscore, or _ and a capital): "
-                "a macro of some compiler or C library")
+        return (
+            "an identifier the C and C++ standards reserve (a double underscore, or _ and a capital): "
+            "a macro of some compiler or C library"
+        )
     if name in reserved.names():
         return f"a macro {reserved.table()[name]} (measured: codegen/reserved_names.txt)"
     if name.startswith(PROJECT_PREFIXES):
@@ -73,8 +77,10 @@ def reserved_why(name, scene_name):
     if name in DERIVATION_NAMES or name.startswith(DERIVATION_PREFIXES):
         return "a name the derivation uses (s, x, y, theta, d_*, dd_*, ...)"
     if name.startswith(MARGIN_PREFIX):
-        return ("a margin field the generator adds to every scene (margin_delta, margin_delta_<contact>, "
-                "margin_fmin_<contact>, margin_fmax)")
+        return (
+            "a margin field the generator adds to every scene (margin_delta, margin_delta_<contact>, "
+            "margin_fmin_<contact>, margin_fmax)"
+        )
     return None
 
 

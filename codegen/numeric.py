@@ -18,15 +18,26 @@ import math
 
 import sympy as sp
 
-TAME = 1e30   # |intermediate| up to which the bounded-precision SymPy evaluation is used
-MAXN = 60     # digits: SymPy's cap on its adaptive working precision (its default is 100)
+TAME = 1e30  # |intermediate| up to which the bounded-precision SymPy evaluation is used
+MAXN = 60  # digits: SymPy's cap on its adaptive working precision (its default is 100)
 
 _NAN = complex(math.nan, math.nan)
 
 _F1 = {
-    sp.sin: cmath.sin, sp.cos: cmath.cos, sp.tan: cmath.tan, sp.asin: cmath.asin, sp.acos: cmath.acos,
-    sp.atan: cmath.atan, sp.exp: cmath.exp, sp.log: cmath.log, sp.sinh: cmath.sinh, sp.cosh: cmath.cosh,
-    sp.tanh: cmath.tanh, sp.Abs: abs, sp.re: lambda z: complex(z.real), sp.im: lambda z: complex(z.imag),
+    sp.sin: cmath.sin,
+    sp.cos: cmath.cos,
+    sp.tan: cmath.tan,
+    sp.asin: cmath.asin,
+    sp.acos: cmath.acos,
+    sp.atan: cmath.atan,
+    sp.exp: cmath.exp,
+    sp.log: cmath.log,
+    sp.sinh: cmath.sinh,
+    sp.cosh: cmath.cosh,
+    sp.tanh: cmath.tanh,
+    sp.Abs: abs,
+    sp.re: lambda z: complex(z.real),
+    sp.im: lambda z: complex(z.imag),
     sp.conjugate: lambda z: z.conjugate(),
     sp.sign: lambda z: complex(0.0) if z == 0 else z / abs(z),
 }
@@ -55,7 +66,7 @@ def _node(e, vals):
             return complex(0.0) if x.real > 0 else _NAN
         if e.exp == sp.Rational(1, 2):
             return cmath.sqrt(b)
-        return b ** x
+        return b**x
     if isinstance(e, sp.atan2):
         return _atan2(*vals)
     imp = getattr(type(e), "_numeric", None)  # a function of numbers with its own value (waypoints.py)

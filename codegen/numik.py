@@ -41,17 +41,25 @@ class IkArm:
         self.params = [scene.symbols[p.name] for p in scene.params]
         n = len(unknown)
         # tan and cot differentiate into large cancelling terms near their poles (as generate._derivatives)
-        eqs = [sp.sympify(e).replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a)).replace(
-            sp.cot, lambda a: sp.cos(a) / sp.sin(a)) for e in eqs]
+        eqs = [
+            sp.sympify(e)
+            .replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a))
+            .replace(sp.cot, lambda a: sp.cos(a) / sp.sin(a))
+            for e in eqs
+        ]
         if len(eqs) == n - 1 and centre is not None:
             J0 = sp.Matrix(eqs).jacobian(sp.Matrix(unknown))
             null = [(-1) ** k * J0[:, [c for c in range(n) if c != k]].det() for k in range(n)]
             eqs.append(sum(nk * (u - centre[str(u)]) for nk, u in zip(null, unknown)))
         elif len(eqs) != n:
-            raise SceneError(scene.file, f"path.branch.{arm.name}", f"numeric inverse kinematics needs as many "
-                             f"constraints as unknown joints ({', '.join(map(str, unknown))}): the fixed "
-                             f"contacts give {len(eqs)}; give joints in path.given or a centre in "
-                             f"path.ik_centre.{arm.name}")
+            raise SceneError(
+                scene.file,
+                f"path.branch.{arm.name}",
+                f"numeric inverse kinematics needs as many "
+                f"constraints as unknown joints ({', '.join(map(str, unknown))}): the fixed "
+                f"contacts give {len(eqs)}; give joints in path.given or a centre in "
+                f"path.ik_centre.{arm.name}",
+            )
         self.F = sp.Matrix(eqs)
         self.J = self.F.jacobian(sp.Matrix(unknown))
         self.Fs = self.F.diff(S)
@@ -171,14 +179,17 @@ def _ik_function(ik, i, k):
         if argindex != 1 or k == 2:
             raise sp.ArgumentIndexError(self, argindex)
         return ik.funcs[(k + 1) * len(ik.unknown) + i](*self.args)
-    return type(name, (sp.Function,), {"_imp_": staticmethod(imp), "fdiff": fdiff, "nargs": 1 + len(ik.params),
-                                        "is_real": True})
+
+    return type(
+        name, (sp.Function,), {"_imp_": staticmethod(imp), "fdiff": fdiff, "nargs": 1 + len(ik.params), "is_real": True}
+    )
 
 
 def is_ik(e):
     """True where an expression holds a numeric joint (then it has no C spelling of its own)."""
-    return any(hasattr(type(f), "_imp_") and type(f).__name__.startswith("ik_")
-               for f in sp.sympify(e).atoms(sp.Function))
+    return any(
+        hasattr(type(f), "_imp_") and type(f).__name__.startswith("ik_") for f in sp.sympify(e).atoms(sp.Function)
+    )
 
 
 def solve_arm(scene, kin, arm, unknown, known, how, subs0, s0):
@@ -188,8 +199,12 @@ def solve_arm(scene, kin, arm, unknown, known, how, subs0, s0):
     mine = [(c, ck) for c, ck in zip(scene.contacts, kin.contacts) if arm.name in (c.point_body, c.edge_body)]
     sliding = [c.name for c, _ in mine if c.mode != "fixed" or c.edge_body == arm.name]
     if sliding:
-        raise SceneError(f, f"contact {sliding[0]}", f"numeric inverse kinematics of arm {arm.name} handles "
-                         "fixed contacts of its points only: give the joints in path.given")
+        raise SceneError(
+            f,
+            f"contact {sliding[0]}",
+            f"numeric inverse kinematics of arm {arm.name} handles "
+            "fixed contacts of its points only: give the joints in path.given",
+        )
     eqs = [e.subs(known) for _, ck in mine for e in ck.position]
     eqs = [sp.expand(e) for e in eqs if e.free_symbols & set(unknown)]
     ik = IkArm(scene, arm, unknown, eqs, getattr(scene, "ik_centre", {}).get(arm.name))
@@ -208,6 +223,7 @@ def _seed(ik, hint, pv, s0):
     """The solution at s0 nearest the hint (joint = value) of those from a grid of starts; refused
     when several are found and there is no hint (as for closed forms' branches)."""
     import itertools
+
     f, who = ik.scene.file, ik.arm.name
     grid = [-math.pi + 2 * math.pi * (k + 0.5) / SEED_GRID for k in range(SEED_GRID)]
     found = []
@@ -222,15 +238,22 @@ def _seed(ik, hint, pv, s0):
         if not any(np.max(np.abs(x - y)) < 1e-6 for y in found):
             found.append(x)
     if not found:
-        raise SceneError(f, f"path.branch.{who}", f"numeric inverse kinematics found no solution for "
-                         f"{', '.join(map(str, ik.unknown))} at the start of the range (s = {s0:g}) with the "
-                         f"default parameters: the {who} cannot reach")
+        raise SceneError(
+            f,
+            f"path.branch.{who}",
+            f"numeric inverse kinematics found no solution for "
+            f"{', '.join(map(str, ik.unknown))} at the start of the range (s = {s0:g}) with the "
+            f"default parameters: the {who} cannot reach",
+        )
     if len(found) > 1 and not hint:
         listing = "; ".join(", ".join(f"{u} = {v:.4g}" for u, v in zip(ik.unknown, x)) for x in found[:4])
-        raise SceneError(f, f"path.branch.{who}", f"{len(found)} branches ({listing}) at s = {s0:g}: choose one "
-                         f"with path.branch.{who} = {{ joint = value near the start }}")
-    return min(found, key=lambda x: sum((x[i] - hint[str(u)]) ** 2 for i, u in enumerate(ik.unknown)
-                                         if str(u) in hint))
+        raise SceneError(
+            f,
+            f"path.branch.{who}",
+            f"{len(found)} branches ({listing}) at s = {s0:g}: choose one "
+            f"with path.branch.{who} = {{ joint = value near the start }}",
+        )
+    return min(found, key=lambda x: sum((x[i] - hint[str(u)]) ** 2 for i, u in enumerate(ik.unknown) if str(u) in hint))
 
 
 def _revolute(ik):
@@ -243,6 +266,7 @@ def _check_range(scene, ik, n=41):
     """The run-time algorithm succeeds over the range (n points) with the defaults and every case's
     parameters, and at every case's start and goal with its parameters."""
     from . import numeric
+
     sets = [("default parameters", [p.default for p in scene.params])]  # (label, values[, case's ends])
     base = {scene.symbols[p.name]: p.default for p in scene.params}
     for c in scene.cases:
@@ -258,5 +282,8 @@ def _check_range(scene, ik, n=41):
             try:
                 ik.solve_at(s, pv, s0)
             except (ValueError, np.linalg.LinAlgError, ZeroDivisionError, OverflowError) as exc:
-                raise SceneError(scene.file, f"path.branch.{ik.arm.name}", f"numeric inverse kinematics of arm "
-                                 f"{ik.arm.name} fails at s = {s:.6g} with the {label}: {exc}") from None
+                raise SceneError(
+                    scene.file,
+                    f"path.branch.{ik.arm.name}",
+                    f"numeric inverse kinematics of arm {ik.arm.name} fails at s = {s:.6g} with the {label}: {exc}",
+                ) from None

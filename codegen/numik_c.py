@@ -240,6 +240,7 @@ static int {pfx}_ik_solve(const {pfx}_ik_arm *a, const {pfx}_params *p, cc_real 
 
 def _kernel(printer, ctype, head, outs, syms, lines_void):
     from .emit import Block, _voids
+
     saved = {k: printer.names.get(k) for k in syms}
     printer.names.update(syms)
     b = Block(printer, outs, ctype, "ik")
@@ -260,24 +261,49 @@ def c_model(d, printer, pfx, ctype, joint_index):
     N = max(len(ik.unknown) for ik in iks)
     P = pfx.upper()
     lit = printer._lit
-    out = SOLVER.format(P=P, pfx=pfx, N=N, MAXIT=numik.IK_MAXIT, STEPS=numik.IK_STEPS, JUMP=repr(numik.IK_JUMP),
-                        RCOND=repr(numik.IK_RCOND), TOLEPS=repr(numik.IK_TOL_EPS)).split("\n")[1:-1]
+    out = SOLVER.format(
+        P=P,
+        pfx=pfx,
+        N=N,
+        MAXIT=numik.IK_MAXIT,
+        STEPS=numik.IK_STEPS,
+        JUMP=repr(numik.IK_JUMP),
+        RCOND=repr(numik.IK_RCOND),
+        TOLEPS=repr(numik.IK_TOL_EPS),
+    ).split("\n")[1:-1]
     sig = f"(const {pfx}_params *p, {ctype} s, const {ctype} *x"
     for ik in iks:
         a = f"{pfx}_ik_{ik.arm.name}"
         xs = {u: f"x[{k}]" for k, u in enumerate(ik.unknown)}
         dxs = {u: f"dx[{k}]" for k, u in enumerate(ik.dx)}
         n = len(ik.unknown)
-        outs = [(f"F[{i}]", ik.F[i]) for i in range(n)] + [(f"J[{i}][{j}]", ik.J[i, j]) for i in range(n)
-                                                           for j in range(n)]
-        out += [""] + _kernel(printer, ctype, f"static void {a}_fj{sig}, {ctype} *F, {ctype} (*J)[{P}_IK_N])",
-                              outs, xs, ["p", "s", "x"])
-        out += [""] + _kernel(printer, ctype, f"static void {a}_fs{sig}, {ctype} *b)",
-                              [(f"b[{i}]", -ik.Fs[i]) for i in range(n)], xs, ["p", "s", "x"])
-        out += [""] + _kernel(printer, ctype, f"static void {a}_r2{sig}, const {ctype} *dx, {ctype} *b)",
-                              [(f"b[{i}]", -ik.R2[i]) for i in range(n)], {**xs, **dxs}, ["p", "s", "x", "dx"])
-        out += ["", f"static const {ctype} {a}_seed[{n}] = {{ {', '.join(lit(v) for v in ik.seed)} }};",
-                f"static const {pfx}_ik_arm {a}_arm = {{ {n}, {a}_fj, {a}_fs, {a}_r2, {a}_seed, {lit(ik.sign)} }};"]
+        outs = [(f"F[{i}]", ik.F[i]) for i in range(n)] + [
+            (f"J[{i}][{j}]", ik.J[i, j]) for i in range(n) for j in range(n)
+        ]
+        out += [""] + _kernel(
+            printer, ctype, f"static void {a}_fj{sig}, {ctype} *F, {ctype} (*J)[{P}_IK_N])", outs, xs, ["p", "s", "x"]
+        )
+        out += [""] + _kernel(
+            printer,
+            ctype,
+            f"static void {a}_fs{sig}, {ctype} *b)",
+            [(f"b[{i}]", -ik.Fs[i]) for i in range(n)],
+            xs,
+            ["p", "s", "x"],
+        )
+        out += [""] + _kernel(
+            printer,
+            ctype,
+            f"static void {a}_r2{sig}, const {ctype} *dx, {ctype} *b)",
+            [(f"b[{i}]", -ik.R2[i]) for i in range(n)],
+            {**xs, **dxs},
+            ["p", "s", "x", "dx"],
+        )
+        out += [
+            "",
+            f"static const {ctype} {a}_seed[{n}] = {{ {', '.join(lit(v) for v in ik.seed)} }};",
+            f"static const {pfx}_ik_arm {a}_arm = {{ {n}, {a}_fj, {a}_fs, {a}_r2, {a}_seed, {lit(ik.sign)} }};",
+        ]
     return out, _path_lines(iks, pfx, ctype, joint_index)
 
 
@@ -293,11 +319,15 @@ def _path_lines(iks, pfx, ctype, joint_index):
         n = len(ik.unknown)
         idx = [joint_index[str(u)] for u in ik.unknown]
         zero = "CC_R(0.0)"
-        lines += ["if (ik_st == CC_CONE_OK) {",
-                  f"    {ctype} x[{n}] = {{ {zero} }}, d1[{n}] = {{ {zero} }}, d2[{n}] = {{ {zero} }}, x0[{n}];"]
+        lines += [
+            "if (ik_st == CC_CONE_OK) {",
+            f"    {ctype} x[{n}] = {{ {zero} }}, d1[{n}] = {{ {zero} }}, d2[{n}] = {{ {zero} }}, x0[{n}];",
+        ]
         lines += [f"    x0[{k}] = seed ? seed[{i - 3}] : {zero};" for k, i in enumerate(idx)]
-        lines += [f"    ik_st = {pfx}_ik_solve(&{a}_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, "
-                  f"seed ? x0 : 0, x, d1, d2);"]
+        lines += [
+            f"    ik_st = {pfx}_ik_solve(&{a}_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, "
+            f"seed ? x0 : 0, x, d1, d2);"
+        ]
         for k, i in enumerate(idx):
             lines += [f"    q[{i}] = x[{k}];", f"    dq[{i}] = d1[{k}];", f"    ddq[{i}] = d2[{k}];"]
         lines += ["}"]

@@ -27,6 +27,7 @@ import sympy as sp
 from . import numik
 from .errors import SceneError
 
+
 class _CpuOut(BaseException):
     """Raised into SymPy by the CPU timer (BaseException: `except Exception` in SymPy does not swallow it)."""
 
@@ -37,11 +38,13 @@ def cpu_limited(seconds, solve):
     budget's usual one), or None where it runs out. Outside the main thread (no signals): solve(seconds),
     a wall-clock limit as the arms' (path._timed)."""
     from .path import SOLVE_SECONDS
+
     if threading.current_thread() is not threading.main_thread():
         return solve(seconds)
 
     def out(signum, frame):
         raise _CpuOut()
+
     old = signal.signal(signal.SIGVTALRM, out)
     try:
         signal.setitimer(signal.ITIMER_VIRTUAL, seconds, 0.25)
@@ -67,8 +70,12 @@ def solve_pose(scene, kin, obj_unknown, env_eqs, known, how, subs0, s0, qsyms):
             continue
         bad = [c.name for c, _ in mine if c.mode != "fixed" or c.edge_body == arm.name]
         if bad:
-            raise SceneError(f, f"contact {bad[0]}", f"a numeric object pose solves arm {arm.name} numerically too, "
-                             "which handles fixed contacts of its points only: give the object's pose in path.given")
+            raise SceneError(
+                f,
+                f"contact {bad[0]}",
+                f"a numeric object pose solves arm {arm.name} numerically too, "
+                "which handles fixed contacts of its points only: give the object's pose in path.given",
+            )
         eqs = [sp.expand(e.subs(known)) for _, ck in mine for e in ck.position]
         eqs = _centred([e for e in eqs if e.free_symbols & set(unk)], unk, scene.ik_centre.get(arm.name))
         arms.append((arm, unk, eqs))
@@ -91,8 +98,11 @@ def solve_pose(scene, kin, obj_unknown, env_eqs, known, how, subs0, s0, qsyms):
     numik._check_range(scene, ik)
     for i, u in enumerate(ik.unknown):
         known[u] = ik.expr(i)
-        how[str(u)] = ("solved numerically from the environment contacts" if i < ik.npose else
-                       "numeric inverse kinematics at the numeric object pose")
+        how[str(u)] = (
+            "solved numerically from the environment contacts"
+            if i < ik.npose
+            else "numeric inverse kinematics at the numeric object pose"
+        )
     return ik
 
 
@@ -116,13 +126,17 @@ def path_lines(ik, pfx, ctype, joint_index):
     n = len(ik.unknown)
     idx = [joint_index[str(u)] for u in ik.unknown]
     zero = "CC_R(0.0)"
-    lines = ["if (ik_st == CC_CONE_OK) {",
-             f"    {ctype} x[{n}] = {{ {zero} }}, d1[{n}] = {{ {zero} }}, d2[{n}] = {{ {zero} }}, x0[{n}];",
-             f"    ik_st = {pfx}_ik_solve(&{a}_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, 0, x, d1, d2);",
-             "    if (ik_st == CC_CONE_OK && seed) {"]
+    lines = [
+        "if (ik_st == CC_CONE_OK) {",
+        f"    {ctype} x[{n}] = {{ {zero} }}, d1[{n}] = {{ {zero} }}, d2[{n}] = {{ {zero} }}, x0[{n}];",
+        f"    ik_st = {pfx}_ik_solve(&{a}_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, 0, x, d1, d2);",
+        "    if (ik_st == CC_CONE_OK && seed) {",
+    ]
     lines += [f"        x0[{k}] = " + (f"x[{k}];" if k < ik.npose else f"seed[{i - 3}];") for k, i in enumerate(idx)]
-    lines += [f"        ik_st = {pfx}_ik_solve(&{a}_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, x0, x, "
-              "d1, d2);", "    }"]
+    lines += [
+        f"        ik_st = {pfx}_ik_solve(&{a}_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, x0, x, d1, d2);",
+        "    }",
+    ]
     for k, i in enumerate(idx):
         lines += [f"    q[{i}] = x[{k}];", f"    dq[{i}] = d1[{k}];", f"    ddq[{i}] = d2[{k}];"]
     return lines + ["}"]

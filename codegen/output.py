@@ -34,8 +34,10 @@ from pathlib import Path
 
 MANIFEST = ".contactgen-manifest"
 RUNTIME_MANIFEST = ".contactgen-runtime-manifest"
-_HEADER = ("# contactgen: the files it wrote in this directory and their SHA-256 (sha256sum -c checks them);\n"
-           "# contactgen replaces this directory only while they are unchanged and nothing else is in it\n")
+_HEADER = (
+    "# contactgen: the files it wrote in this directory and their SHA-256 (sha256sum -c checks them);\n"
+    "# contactgen replaces this directory only while they are unchanged and nothing else is in it\n"
+)
 _LINE = re.compile(r"([0-9a-f]{64})  ([^/\0\n]+)")
 _RENAME_NOREPLACE, _RENAME_EXCHANGE, _AT_FDCWD = 1, 2, -100
 
@@ -138,6 +140,7 @@ def refusal(d, reason, how="write elsewhere with another -o, or pass --force to 
 
 # -- renames ---------------------------------------------------------------------------------
 
+
 def _renameat2(a, b, flags):
     """renameat2(2); False where the system or the file system does not have it."""
     try:
@@ -170,6 +173,7 @@ def rename_noreplace(a, b):
 
 # -- removing only what is ours ----------------------------------------------------------------
 
+
 def _warn(message):
     print(f"warning: {message}", file=sys.stderr, flush=True)
 
@@ -188,8 +192,10 @@ def keep_aside(d, target, warn=_warn):
             if e.errno in (errno.EEXIST, errno.ENOTEMPTY):
                 continue
             raise
-        warn(f"{target}: files contactgen did not write appeared while it wrote there "
-             f"({', '.join(left[:4])}{', ...' if len(left) > 4 else ''}); they were kept in {kept}")
+        warn(
+            f"{target}: files contactgen did not write appeared while it wrote there "
+            f"({', '.join(left[:4])}{', ...' if len(left) > 4 else ''}); they were kept in {kept}"
+        )
         return kept
     warn(f"{target}: files contactgen did not write were kept in {d}")
     return d
@@ -217,6 +223,7 @@ def remove_ours(d, target, force=False, warn=_warn, manifest=MANIFEST):
 
 
 # -- writing a directory -----------------------------------------------------------------------
+
 
 def tmp_prefix(target):
     return f".{target.name}.tmp-"
@@ -284,8 +291,9 @@ def write_atomically(target, files, force=False, warn=_warn):
 
 def check_target(target, force):
     if target.is_symlink() or (target.exists() and not target.is_dir()):
-        raise OutputError(f"{target}: exists and is not a directory; nothing was changed: "
-                          "write elsewhere with another -o")
+        raise OutputError(
+            f"{target}: exists and is not a directory; nothing was changed: write elsewhere with another -o"
+        )
     if not force and target.is_dir():
         why = foreign(target)
         if why:
@@ -322,6 +330,7 @@ def _install(tmp, target, force, warn, checked):
 
 # -- copying files into a directory the user shares (contactgen runtime -o DIR) ---------------
 
+
 def _check_shared(d, files, listed, manifest):
     """Refuse (OutputError) when a file to write stands in d and is not ours, unchanged."""
     bad = [n for n in sorted(files) if os.path.lexists(d / n) and file_hash(d / n) != listed.get(n, "")]
@@ -329,8 +338,13 @@ def _check_shared(d, files, listed, manifest):
         bad.append(manifest)
     if bad:
         names = ", ".join(bad[:4]) + (", ..." if len(bad) > 4 else "")
-        raise OutputError(refusal(d, f"holds files contactgen did not write or that changed since it wrote them "
-                                  f"({names})", "copy into another -o, or pass --force to overwrite them"))
+        raise OutputError(
+            refusal(
+                d,
+                f"holds files contactgen did not write or that changed since it wrote them ({names})",
+                "copy into another -o, or pass --force to overwrite them",
+            )
+        )
 
 
 def _swap_in_file(tmp, dst, expected, force, warn):

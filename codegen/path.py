@@ -70,8 +70,12 @@ def _ik_two_joints(scene, arm, point, target, qsyms, bud, seconds=SOLVE_SECONDS)
     o, phi = arm_frames(arm, qsyms)
     p = o + rot(phi) * tip
     TX, TY = sp.symbols("target_x target_y", real=True)
-    res = _timed(bud, f"solving arm {arm.name}'s inverse kinematics", seconds,
-                 lambda: sp.solve(list(p - sp.Matrix([TX, TY])), [qsyms[j1.name], qsyms[j2.name]], dict=True))
+    res = _timed(
+        bud,
+        f"solving arm {arm.name}'s inverse kinematics",
+        seconds,
+        lambda: sp.solve(list(p - sp.Matrix([TX, TY])), [qsyms[j1.name], qsyms[j2.name]], dict=True),
+    )
     return [{k: v.subs({TX: target[0], TY: target[1]}) for k, v in r.items()} for r in res]
 
 
@@ -84,7 +88,7 @@ def given_key(scene):
 
 
 def given_what(scene):
-    """" (of x, y, theta)": the given coordinates a stage named by given_key's "path.given" works on."""
+    """ " (of x, y, theta)": the given coordinates a stage named by given_key's "path.given" works on."""
     keys = [n for n, e in scene.given.items() if not e.is_number]
     return f" (of path.given {', '.join(keys)})" if len(keys) > 1 else ""
 
@@ -133,8 +137,12 @@ def solve(scene, kin, budget=None):
             e = e.subs(known)
         q.append(e)
     if scene.waypoints is not None and iks:  # (the numeric IK's C does not evaluate the runtime spline)
-        raise SceneError(f, "path.waypoints", "not with numeric inverse kinematics (path.ik or an arm without "
-                         "a closed form): give the pose as expressions in s, or the arm a closed form")
+        raise SceneError(
+            f,
+            "path.waypoints",
+            "not with numeric inverse kinematics (path.ik or an arm without "
+            "a closed form): give the pose as expressions in s, or the arm a closed form",
+        )
     return Path(q, names, how, _dedupe(_reach(names, q)), iks)
 
 
@@ -147,8 +155,12 @@ def _blame_given(scene, exc, subs0, s0):
     at[S] = s0
     for n, e in scene.given.items():
         if not math.isfinite(numeric.real(e, at)):
-            raise SceneError(scene.file, f"path.given.{n}", f"not a finite real number at the start of the "
-                             f"range (s = {s0:g}) with the default parameters (in double precision)") from None
+            raise SceneError(
+                scene.file,
+                f"path.given.{n}",
+                f"not a finite real number at the start of the "
+                f"range (s = {s0:g}) with the default parameters (in double precision)",
+            ) from None
 
 
 def _object_pose(scene, kin, sym, known, how, subs0, s0, bud):
@@ -163,8 +175,12 @@ def _object_pose(scene, kin, sym, known, how, subs0, s0, bud):
         return
     env_eqs = [e for e in env_eqs if e.free_symbols & set(obj_unknown)]
     if len(env_eqs) < len(obj_unknown):
-        raise SceneError(f, "path.given", "the environment contacts do not fix the object's "
-                         f"{', '.join(str(u) for u in obj_unknown)}: give them as expressions in s")
+        raise SceneError(
+            f,
+            "path.given",
+            "the environment contacts do not fix the object's "
+            f"{', '.join(str(u) for u in obj_unknown)}: give them as expressions in s",
+        )
     sols = None if getattr(scene, "pose", "closed") == "numeric" else _pose_closed(f, env_eqs, obj_unknown, bud)
     if sols is None:  # no closed form within POSE_SOLVE_SECONDS, or path.pose: at run time (codegen/numpose.py)
         qsyms = {n: sym[n] for n in scene.joint_names}
@@ -179,8 +195,9 @@ def _object_pose(scene, kin, sym, known, how, subs0, s0, bud):
 def _pose_closed(f, env_eqs, obj_unknown, bud):
     """The object's pose's closed forms, or None where SymPy finds none within POSE_SOLVE_SECONDS."""
     try:
-        return numpose.cpu_limited(POSE_SOLVE_SECONDS, lambda seconds: _solve_eqs(
-            f, env_eqs, obj_unknown, "the object's pose", bud, seconds))
+        return numpose.cpu_limited(
+            POSE_SOLVE_SECONDS, lambda seconds: _solve_eqs(f, env_eqs, obj_unknown, "the object's pose", bud, seconds)
+        )
     except SceneError as exc:
         if "no closed form" not in exc.message:
             raise
@@ -202,8 +219,7 @@ def _arm_joints(scene, kin, arm, qsyms, known, how, subs0, s0, bud, iks=None):
     fixed = [(c, ck) for c, ck in mine if c.mode == "fixed"]
     if len(unknown) == 2 and len(arm.joints) == 2 and fixed:
         c, ck = fixed[0]
-        target = sp.Matrix([e for e in
-                            _world_at(scene, c, known)])
+        target = sp.Matrix([e for e in _world_at(scene, c, known)])
         try:
             sols = _ik_two_joints(scene, arm, c.point, target, qsyms, bud, ARM_SOLVE_SECONDS)
         except StageTimeout:
@@ -252,6 +268,7 @@ def _dedupe(reach):
 def _world_at(scene, c, known):
     """World position of a fixed contact's 'at' point, in s."""
     from .kinematics import X, Y, TH
+
     body = c.edge_body
     v = sp.Matrix(scene.points_of(body)[c.at])
     if body == "object":
@@ -266,22 +283,29 @@ def _solve_eqs(f, eqs, unknown, what, bud, seconds=SOLVE_SECONDS):
     coordinate over-constrains the contacts), solve square subsets: the path
     check then names the contact that the solution violates."""
     import itertools
-    subsets = [eqs] + ([list(c) for c in itertools.combinations(eqs, len(unknown))]
-                       if len(eqs) > len(unknown) else [])
+
+    subsets = [eqs] + ([list(c) for c in itertools.combinations(eqs, len(unknown))] if len(eqs) > len(unknown) else [])
     for sub in subsets:
         sols = _solve_once(f, sub, unknown, what, bud, seconds)
         if sols:
             return sols
-    raise SceneError(f, "path.given", f"SymPy found no closed form for {what}: give "
-                     f"{', '.join(map(str, unknown))} as expressions in s")
+    raise SceneError(
+        f,
+        "path.given",
+        f"SymPy found no closed form for {what}: give {', '.join(map(str, unknown))} as expressions in s",
+    )
 
 
 def _solve_once(f, eqs, unknown, what, bud, seconds=SOLVE_SECONDS):
     try:
         sols = _timed(bud, f"solving {what}", seconds, lambda: sp.solve(eqs, unknown, dict=True))
     except StageTimeout:
-        raise SceneError(f, "path.given", f"SymPy found no closed form for {what} within {seconds} s: "
-                         f"give {', '.join(map(str, unknown))} as expressions in s") from None
+        raise SceneError(
+            f,
+            "path.given",
+            f"SymPy found no closed form for {what} within {seconds} s: "
+            f"give {', '.join(map(str, unknown))} as expressions in s",
+        ) from None
     except (NotImplementedError, ValueError, TypeError):
         sols = []
     return [s for s in sols if all(u in s for u in unknown)]
@@ -292,6 +316,7 @@ def _timed(bud, stage, seconds, solve):
     numeric inverse kinematics) counts this process's CPU time: a wall-clock timeout after less (a
     loaded machine) runs it again under SOLVE_SECONDS, so the generated C does not depend on the load."""
     import time
+
     t0 = time.process_time()
     try:
         with bud.running(stage, seconds=seconds):
@@ -313,16 +338,25 @@ def _pick(f, sols, unknown, hint, subs0, s0, who):
         if all(math.isfinite(v) for v in vals.values()):
             cands.append((sol, vals))
     if not cands:
-        raise SceneError(f, f"path.branch.{who}", f"no real solution for {', '.join(map(str, unknown))} at the "
-                         f"start of the range (s = {s0:g}) with the default parameters: the {who} cannot reach")
+        raise SceneError(
+            f,
+            f"path.branch.{who}",
+            f"no real solution for {', '.join(map(str, unknown))} at the "
+            f"start of the range (s = {s0:g}) with the default parameters: the {who} cannot reach",
+        )
     if len(cands) == 1:
         return cands[0][0]
     if not hint:
         listing = "; ".join(", ".join(f"{k} = {v:.4g}" for k, v in vals.items()) for _, vals in cands)
-        raise SceneError(f, f"path.branch.{who}", f"{len(cands)} branches ({listing}) at s = {s0:g}: choose one "
-                         f"with path.branch.{who} = {{ joint = value near the start }}")
+        raise SceneError(
+            f,
+            f"path.branch.{who}",
+            f"{len(cands)} branches ({listing}) at s = {s0:g}: choose one "
+            f"with path.branch.{who} = {{ joint = value near the start }}",
+        )
 
     def dist(vals):
         return sum((vals[k] - v) ** 2 for k, v in hint.items() if k in vals)
+
     cands.sort(key=lambda cv: dist(cv[1]))
     return cands[0][0]

@@ -54,13 +54,23 @@ def to_dict(plan: Plan) -> dict[str, Any]:
     sc = plan._scene
     ctx, p, cfg = plan._keep[:3]
     return {
-        "format": FORMAT, "version": VERSION,
-        "scene": {"name": sc.name, "precision": sc.real, "sha256": scene_digest(sc),
-                  **({"file": sc.scene_file, "toml": sc.scene_text} if sc.scene_text is not None else {})},
-        "mode": plan.mode, "params": sc.param_dict(p),
-        "start": list(plan.start or ()), "goal": list(plan.goal or ()), "dt": float(cfg.dt),
+        "format": FORMAT,
+        "version": VERSION,
+        "scene": {
+            "name": sc.name,
+            "precision": sc.real,
+            "sha256": scene_digest(sc),
+            **({"file": sc.scene_file, "toml": sc.scene_text} if sc.scene_text is not None else {}),
+        },
+        "mode": plan.mode,
+        "params": sc.param_dict(p),
+        "start": list(plan.start or ()),
+        "goal": list(plan.goal or ()),
+        "dt": float(cfg.dt),
         "robust": len(plan._keep) > 3 and plan._keep[3] is not None,  # planned on robust bounds (Scene.robust)
-        "status": plan.status_name, "phase": plan.phase_name, "duration": plan.duration,
+        "status": plan.status_name,
+        "phase": plan.phase_name,
+        "duration": plan.duration,
         "fail": [plan.fail_s, plan.fail_sd],
         "result": {k: getattr(plan, k) for k in RESULT_INTS},
         "switches": [{"kind": w.name, "t": w.t, "s": w.s, "s_dot": w.s_dot} for w in plan.switches],
@@ -169,6 +179,7 @@ def load(path: str | os.PathLike[str], scene: Scene, digest: bool = True) -> Pla
     """The Plan saved at path, for scene (a contactgen Scene: the one it was planned with; with
     digest=False, one of the same name and precision whose C may differ, e.g. to draw the plan)."""
     from . import api
+
     r = read(path)
     _check_scene(r, scene, digest)
     params = scene.params(**_params(r, scene))
@@ -227,14 +238,17 @@ def _result(r, scene, knots):
 
 def _status_codes(scene):
     from . import api
+
     return dict(api.STATUS_NAMES)
 
 
 def _switch_kinds():
     from . import api
+
     return dict(api.SWITCH_NAMES)
 
 
 def _phase_names():
     from . import api
+
     return dict(api.PHASE_NAMES)

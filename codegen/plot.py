@@ -31,15 +31,18 @@ class PlotError(Exception):
 def _plt():
     """pyplot, headless (Agg) unless a backend was chosen before."""
     import matplotlib
+
     if "matplotlib.pyplot" not in __import__("sys").modules:
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     return plt
 
 
 def scene_for(plan_file, scene_file=None, single=None, cache_dir=None):
     """(Scene, Plan) of a plan file: its scene from --scene or from the text the file keeps."""
     from . import api, planfile
+
     r = planfile.read(plan_file)
     info = r.get(r.data, "scene", dict)
     single = info.get("precision") == "float" if single is None else single
@@ -60,6 +63,7 @@ def scene_for(plan_file, scene_file=None, single=None, cache_dir=None):
 
 def _mvc_line(sc, plan, n=161):
     from .cli_plan import mvc
+
     s_min, s_max = sc.range(plan._keep[1])
     s = np.linspace(s_min, s_max, n)
     curve, _ = mvc(sc, plan._keep[1], plan.mode, s)
@@ -139,10 +143,12 @@ def animation(sc, plan, path, fps=25):
     from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
     from . import scene as scene_mod
     from .simulate import Geometry
+
     if str(path).endswith(".mp4") and shutil.which("ffmpeg") is None:
         raise PlotError("an MP4 needs ffmpeg on PATH: install it or use --animation gif")
-    G = Geometry(scene_mod.parse_bytes(sc.scene_text.encode(), Path(sc.scene_file or "scene.toml")),
-                 sc.param_dict(plan._keep[1]))
+    G = Geometry(
+        scene_mod.parse_bytes(sc.scene_text.encode(), Path(sc.scene_file or "scene.toml")), sc.param_dict(plan._keep[1])
+    )
     t = np.arange(0.0, plan.duration, 1.0 / fps)
     t = np.append(t, plan.duration)
     s, _, _ = plan.at(t)
@@ -154,7 +160,7 @@ def animation(sc, plan, path, fps=25):
     starts = np.cumsum([3] + [len(a["joints"]) for a in G.arms])
     if starts[-1] != 3 + nq_r:
         raise PlotError(f"{sc.name}: the arms' joints ({starts[-1] - 3}) are not the path's {nq_r}")
-    arms = [[_arm_points(G, i, qk[starts[i]:starts[i + 1]]) for i in range(len(G.arms))] for qk in q]
+    arms = [[_arm_points(G, i, qk[starts[i] : starts[i + 1]]) for i in range(len(G.arms))] for qk in q]
     allp = np.vstack([np.vstack(c) for c in clouds] + [np.vstack(a) for a in arms])
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     pad = 0.1 * max(hi - lo) + 1e-3
@@ -163,7 +169,7 @@ def animation(sc, plan, path, fps=25):
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
     _draw_static(ax, G, 10 * max(hi - lo))
-    blk, = ax.fill([], [], color="#36c", alpha=0.8)
+    (blk,) = ax.fill([], [], color="#36c", alpha=0.8)
     lines = [ax.plot([], [], "-o", color="#e80", lw=3, ms=4)[0] for _ in G.arms]
     txt = ax.text(0.02, 0.95, "", transform=ax.transAxes, fontsize=9)
 
@@ -173,6 +179,7 @@ def animation(sc, plan, path, fps=25):
             ln.set_data(pts[:, 0], pts[:, 1])
         txt.set_text(f"t = {t[k]:.3f} s, s = {s[k]:.4f}")
         return [blk, txt] + lines
+
     anim = FuncAnimation(fig, frame, frames=len(t), blit=True)
     anim.save(str(path), writer=FFMpegWriter(fps=fps) if str(path).endswith(".mp4") else PillowWriter(fps=fps))
     plt.close(fig)

@@ -32,21 +32,26 @@ REACH_TOL = 1e-9
 MAX_DIPS = 8
 BISECT_STEPS = 80
 DIP_STEPS = 80
-WHY = {"nonneg": "a square root's argument below 0", "unit": "an asin/acos argument outside [-1, 1]",
-       "pos": "a log's argument at most 0"}
+WHY = {
+    "nonneg": "a square root's argument below 0",
+    "unit": "an asin/acos argument outside [-1, 1]",
+    "pos": "a log's argument at most 0",
+}
 
 
 @dataclass
 class Margin:
     """One condition of the C's DOMAIN test: >= 0 where the C answers."""
-    who: str    # "arm NAME", "the object's pose" or "contact NAME"
-    what: str   # the cause, for the message
-    kind: str   # "arm", "object" or "contact"
+
+    who: str  # "arm NAME", "the object's pose" or "contact NAME"
+    what: str  # the cause, for the message
+    kind: str  # "arm", "object" or "contact"
 
 
 @dataclass
 class Finding:
     """Where a margin is below -REACH_TOL: s in [lo, hi], the worst value found at s_worst."""
+
     margin: Margin
     label: str  # "default parameters" or "parameters of case NAME"
     case: int | None
@@ -91,8 +96,9 @@ class Margins:
             args.append(e)
             # the size the tolerance is relative to: the largest of the argument's constant part and
             # the rest (the terms themselves would print the argument twice)
-            terms.append(sp.Add(*[x for x in e.args if S not in x.free_symbols]) if isinstance(e, sp.Add)
-                         else sp.Integer(0))
+            terms.append(
+                sp.Add(*[x for x in e.args if S not in x.free_symbols]) if isinstance(e, sp.Add) else sp.Integer(0)
+            )
         self._args = args + terms
         self._reach = _lambdify([S] + params, self._args) if args else None
         self._one = {}  # index -> its own function, made where the joint one fails
@@ -101,10 +107,10 @@ class Margins:
         for c, ck in zip(scene.contacts, kin.contacts):
             if ck.tau is not None:
                 edge = f"{c.edge_body}.{c.edge}"
-                self.items.append(Margin(f"contact {c.name}", f"before the start of its edge {edge} (tau < 0)",
-                                         "contact"))
-                self.items.append(Margin(f"contact {c.name}", f"past the end of its edge {edge} (tau > 1)",
-                                         "contact"))
+                self.items.append(
+                    Margin(f"contact {c.name}", f"before the start of its edge {edge} (tau < 0)", "contact")
+                )
+                self.items.append(Margin(f"contact {c.name}", f"past the end of its edge {edge} (tau > 1)", "contact"))
                 taus.append(ck.tau)
         self._qf = _lambdify([S] + params, pth.q) if taus else None
         self._tauf = _lambdify(qsyms + params, taus) if taus else None
@@ -138,7 +144,7 @@ class Margins:
         if self._tauf is not None:
             q = _floats(self._qf, s, *vals)
             tau = _floats(self._tauf, *q, *vals) if q is not None else None
-            for x in (tau if tau is not None else [math.nan] * ((len(self.items) - n) // 2)):
+            for x in tau if tau is not None else [math.nan] * ((len(self.items) - n) // 2):
                 raw += [x, 1.0 - x]
                 slack += [x + REACH_TOL, 1.0 - x + REACH_TOL]
         return raw, slack
@@ -167,9 +173,11 @@ def _bisect(g, good, bad):
 def _dip(g, lo, hi):
     """Golden-section minimisation of g on [lo, hi] (NaN counts as +inf): (s, g(s)) at the lowest
     point it evaluated."""
+
     def h(s):
         v = g(s)
         return v if math.isfinite(v) else math.inf
+
     r = (math.sqrt(5.0) - 1.0) / 2.0
     a, b = lo, hi
     c, d = b - r * (b - a), a + r * (b - a)
@@ -255,13 +263,13 @@ def param_sets(scene):
     f = _lambdify(params, ends + [v for _, _, v in over])
     base = [float(p.default) for p in scene.params]
     at_base = _nan_safe(f, base, len(ends) + len(over))
-    sets = [("default parameters", None, base, at_base[:len(ends)])]
+    sets = [("default parameters", None, base, at_base[: len(ends)])]
     for i, c in enumerate(scene.cases):
         vals = list(base)
-        for (ci, k, _), v in zip(over, at_base[len(ends):]):
+        for (ci, k, _), v in zip(over, at_base[len(ends) :]):
             if ci == i:
                 vals[k] = v
-        sets.append((f"parameters of case {c.name}", i, vals, _nan_safe(f, vals, len(ends) + len(over))[:len(ends)]))
+        sets.append((f"parameters of case {c.name}", i, vals, _nan_safe(f, vals, len(ends) + len(over))[: len(ends)]))
     return sets
 
 
@@ -313,17 +321,32 @@ def message(scene, f):
     m = f.margin
     if f.state is not None:
         c, what = scene.cases[f.case], f.state
-        beyond = {"arm": "beyond the arm's reach", "object": "where the path (the object's pose) is not defined",
-                  "contact": "where a contact is off its edge"}[m.kind]
-        return (f"case[{f.case}].{what}", f"case {c.name}: its {what} s = {f.lo:.9g} is {beyond} "
-                f"(reach margin {f.worst:.3g} at s = {f.s_worst:.9g} with its parameters: {_cause(f)})")
+        beyond = {
+            "arm": "beyond the arm's reach",
+            "object": "where the path (the object's pose) is not defined",
+            "contact": "where a contact is off its edge",
+        }[m.kind]
+        return (
+            f"case[{f.case}].{what}",
+            f"case {c.name}: its {what} s = {f.lo:.9g} is {beyond} "
+            f"(reach margin {f.worst:.3g} at s = {f.s_worst:.9g} with its parameters: {_cause(f)})",
+        )
     key = "path.range" if f.case is None else f"case[{f.case}].parameters"
-    head = {"arm": "the arm cannot reach the path", "object": "the path (the object's pose) is not defined",
-            "contact": f"{m.who} is off its edge"}[m.kind]
-    fix = {"arm": "move the arm or shorten the range", "object": "shorten the range",
-           "contact": "shorten the range to where the contact holds"}[m.kind]
-    return (key, f"{head} for s in [{f.lo:.9g}, {f.hi:.9g}] with the {f.label} (reach margin {f.worst:.3g} "
-            f"at s = {f.s_worst:.9g}: {_cause(f)}): {fix}")
+    head = {
+        "arm": "the arm cannot reach the path",
+        "object": "the path (the object's pose) is not defined",
+        "contact": f"{m.who} is off its edge",
+    }[m.kind]
+    fix = {
+        "arm": "move the arm or shorten the range",
+        "object": "shorten the range",
+        "contact": "shorten the range to where the contact holds",
+    }[m.kind]
+    return (
+        key,
+        f"{head} for s in [{f.lo:.9g}, {f.hi:.9g}] with the {f.label} (reach margin {f.worst:.3g} "
+        f"at s = {f.s_worst:.9g}: {_cause(f)}): {fix}",
+    )
 
 
 def check(scene, kin, pth):

@@ -37,20 +37,44 @@ ROOT = Path(__file__).resolve().parent.parent  # the repository (measuring needs
 SYSTEM_HEADERS = ("math.h", "float.h", "stddef.h", "stdint.h", "string.h", "stdio.h", "stdlib.h", "time.h")
 # and the other C99 headers a controller's file is likely to include next to a scene's header
 # (their macros: errno, EDOM, bool, complex, I, CHAR_BIT, PRId64, va_arg, ...)
-OTHER_HEADERS = ("assert.h", "complex.h", "ctype.h", "errno.h", "fenv.h", "inttypes.h", "iso646.h", "limits.h",
-                 "stdarg.h", "stdbool.h")
+OTHER_HEADERS = (
+    "assert.h",
+    "complex.h",
+    "ctype.h",
+    "errno.h",
+    "fenv.h",
+    "inttypes.h",
+    "iso646.h",
+    "limits.h",
+    "stdarg.h",
+    "stdbool.h",
+)
 STDS = ("", "-std=c99", "-std=gnu99", "-std=c11")
 FEATURES = ("", "-D_GNU_SOURCE", "-D_XOPEN_SOURCE=700", "-D_DEFAULT_SOURCE")
 M4F = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
-CROSS = (("arm-none-eabi-gcc", M4F + ["--specs=picolibc.specs"], "picolibc"),
-         ("arm-none-eabi-gcc", M4F + ["--specs=nosys.specs"], "newlib"),
-         ("arm-none-eabi-gcc", M4F + ["--specs=nano.specs"], "newlib-nano"),
-         ("riscv64-unknown-elf-gcc", ["-march=rv32imafc", "-mabi=ilp32f", "--specs=picolibc.specs"], "picolibc"))
+CROSS = (
+    ("arm-none-eabi-gcc", M4F + ["--specs=picolibc.specs"], "picolibc"),
+    ("arm-none-eabi-gcc", M4F + ["--specs=nosys.specs"], "newlib"),
+    ("arm-none-eabi-gcc", M4F + ["--specs=nano.specs"], "newlib-nano"),
+    ("riscv64-unknown-elf-gcc", ["-march=rv32imafc", "-mabi=ilp32f", "--specs=picolibc.specs"], "picolibc"),
+)
 # other targets' predefined macros (no headers: clang preprocesses for any target), e.g. i386, mips, sun
-OTHER_TARGETS = ("i386-linux-gnu", "aarch64-linux-gnu", "arm-linux-gnueabihf", "riscv64-linux-gnu",
-                 "mips-linux-gnu", "powerpc64le-linux-gnu", "sparc-sun-solaris2.11", "x86_64-apple-darwin",
-                 "x86_64-w64-windows-gnu", "x86_64-pc-windows-msvc", "riscv32-unknown-elf", "avr", "msp430",
-                 "wasm32")
+OTHER_TARGETS = (
+    "i386-linux-gnu",
+    "aarch64-linux-gnu",
+    "arm-linux-gnueabihf",
+    "riscv64-linux-gnu",
+    "mips-linux-gnu",
+    "powerpc64le-linux-gnu",
+    "sparc-sun-solaris2.11",
+    "x86_64-apple-darwin",
+    "x86_64-w64-windows-gnu",
+    "x86_64-pc-windows-msvc",
+    "riscv32-unknown-elf",
+    "avr",
+    "msp430",
+    "wasm32",
+)
 SCENE = "paper_pr"  # the generated scene whose header stands for every scene's (its own names: its prefix)
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
@@ -71,6 +95,7 @@ def names():
 
 # -- measuring (compilers needed) ------------------------------------------------------
 
+
 def configurations():
     """[(label, argv prefix)] of every configuration measured, and [(label, why)] skipped."""
     confs, skipped = [], []
@@ -78,15 +103,22 @@ def configurations():
         if shutil.which(cc) is None:
             skipped.append((cc, "not installed"))
             continue
-        confs += [(" ".join(x for x in (cc, std, feat) if x), [cc] + [x for x in (std, feat) if x])
-                  for std in STDS for feat in FEATURES]
+        confs += [
+            (" ".join(x for x in (cc, std, feat) if x), [cc] + [x for x in (std, feat) if x])
+            for std in STDS
+            for feat in FEATURES
+        ]
     for cc, flags, libc in CROSS:
         label = f"{cc} {libc}"
         if shutil.which(cc) is None:
             skipped.append((label, f"{cc} not installed"))
             continue
-        probe = subprocess.run([cc] + flags + ["-x", "c", "-E", "-o", "/dev/null", "-"], input="#include <math.h>\n",
-                               capture_output=True, text=True)
+        probe = subprocess.run(
+            [cc] + flags + ["-x", "c", "-E", "-o", "/dev/null", "-"],
+            input="#include <math.h>\n",
+            capture_output=True,
+            text=True,
+        )
         if probe.returncode != 0:
             skipped.append((label, f"its C library is not installed ({probe.stderr.strip().splitlines()[-1:]})"))
             continue
@@ -128,14 +160,19 @@ def cffi_types():
     """The type names cffi's parser knows without a declaration (FILE, size_t, ...): a struct field
     of such a name makes pycparser refuse every later use of the type in the API's cdef."""
     from cffi import commontypes
+
     return {n for n in commontypes.COMMON_TYPES if _NAME.fullmatch(n)}
 
 
 def keep(name):
     """A measured name the data file lists: an identifier NAME_RE accepts that no rule of
     codegen/names.py already refuses by its form (a double underscore; the scene's prefix)."""
-    return (_NAME.fullmatch(name) is not None and "__" not in name
-            and not name.upper().startswith(SCENE.upper() + "_") and name.upper() != SCENE.upper())
+    return (
+        _NAME.fullmatch(name) is not None
+        and "__" not in name
+        and not name.upper().startswith(SCENE.upper() + "_")
+        and name.upper() != SCENE.upper()
+    )
 
 
 def measure():
@@ -150,6 +187,7 @@ def measure():
         for n in sorted(found):
             if keep(n) and n not in where:
                 where[n] = how
+
     with tempfile.TemporaryDirectory(prefix="contactgen-reserved-") as tmp:
         empty, system, tu = Path(tmp) / "empty.c", Path(tmp) / "system.c", Path(tmp) / "all_headers.c"
         empty.write_text("")
@@ -172,10 +210,12 @@ def measure():
 
 
 def render(where):
-    head = ["# Macro names measured by codegen/reserved.py (python -m contactgen.reserved --write),",
-            "# each with where it was first measured: every macro of the system headers and of",
-            "# contactgen's own C in every build measured. A parameter, joint or scene cannot take",
-            "# one of these names (codegen/names.py)."]
+    head = [
+        "# Macro names measured by codegen/reserved.py (python -m contactgen.reserved --write),",
+        "# each with where it was first measured: every macro of the system headers and of",
+        "# contactgen's own C in every build measured. A parameter, joint or scene cannot take",
+        "# one of these names (codegen/names.py).",
+    ]
     return "\n".join(head + [f"{n} {where[n]}" for n in sorted(where)]) + "\n"
 
 

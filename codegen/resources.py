@@ -24,8 +24,9 @@ def _data_dir(name):
     src = _SOURCE_ROOT / name  # source tree: codegen/../<name>
     if src.is_dir():
         return src
-    raise FileNotFoundError(f"contactgen's {name}/ is missing: neither {d} nor {src} exists "
-                            "(a broken installation: reinstall the package)")
+    raise FileNotFoundError(
+        f"contactgen's {name}/ is missing: neither {d} nor {src} exists (a broken installation: reinstall the package)"
+    )
 
 
 def templates_dir():

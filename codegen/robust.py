@@ -74,13 +74,13 @@ def interval(key, spec, nominal):
             if e < 0:
                 raise BoxError(key, f"{_show(spec)} needs e >= 0 in +-e")
             return nominal - e, nominal + e
-        raise BoxError(key, f"{_show(spec)} is not \"x[a, b]\", \"+-e\" or [lo, hi]")
+        raise BoxError(key, f'{_show(spec)} is not "x[a, b]", "+-e" or [lo, hi]')
     if isinstance(spec, (list, tuple)) and len(spec) == 2 and not any(isinstance(v, (bool, str)) for v in spec):
         lo, hi = _num(key, spec[0]), _num(key, spec[1])
         if not lo <= nominal <= hi:
             raise BoxError(key, f"[{lo:g}, {hi:g}] does not hold the nominal value {nominal:g}")
         return lo, hi
-    raise BoxError(key, f"{_show(spec)} is not \"x[a, b]\", \"+-e\" or [lo, hi]")
+    raise BoxError(key, f'{_show(spec)} is not "x[a, b]", "+-e" or [lo, hi]')
 
 
 def scene_facts(toml_path):
@@ -100,9 +100,13 @@ def scene_facts(toml_path):
     rest["object"] = {k: v for k, v in ob.items() if k != "mass"}
     rest.pop("case", None)
     text = " ".join(_strings(rest))
-    return {"contacts": contacts, "mass": mass, "inertia_from_box": "inertia" not in ob and "box" in ob,
-            "box": dict(data.get("uncertainty", {})),
-            "elsewhere": {n for n in data.get("parameters", {}) if re.search(rf"\b{re.escape(n)}\b", text)}}
+    return {
+        "contacts": contacts,
+        "mass": mass,
+        "inertia_from_box": "inertia" not in ob and "box" in ob,
+        "box": dict(data.get("uncertainty", {})),
+        "elsewhere": {n for n in data.get("parameters", {}) if re.search(rf"\b{re.escape(n)}\b", text)},
+    }
 
 
 def _strings(v):
@@ -124,16 +128,20 @@ def axes(box, nominal, facts, reduce=True):
     out = []
     for key, spec in box.items():
         if key.startswith("friction_"):
-            c = key[len("friction_"):]
+            c = key[len("friction_") :]
             if c not in facts["contacts"]:
                 raise BoxError(key, f"no contact {c!r} (contacts: {', '.join(facts['contacts'])})")
             mode, expr = facts["contacts"][c]
             if expr not in nominal:
-                raise BoxError(key, f"contact {c}'s friction {expr!r} is not one parameter; "
-                               "put the interval on its parameters")
+                raise BoxError(
+                    key, f"contact {c}'s friction {expr!r} is not one parameter; put the interval on its parameters"
+                )
             if expr in facts.get("elsewhere", ()) or expr in box:
-                raise BoxError(key, f"contact {c}'s friction parameter {expr!r} is also used elsewhere "
-                               "(in the scene or the box): put the interval on it")
+                raise BoxError(
+                    key,
+                    f"contact {c}'s friction parameter {expr!r} is also used elsewhere "
+                    "(in the scene or the box): put the interval on it",
+                )
             lo, hi = interval(key, spec, math.tan(nominal[expr]))
             if lo <= 0:
                 raise BoxError(key, "friction coefficients must be positive")
@@ -215,13 +223,21 @@ class Robust:
         """The robust admissible s'' at each (s, s_dot): Bounds as Scene.bounds (status OK or
         INFEASIBLE; another raises StatusError with check)."""
         from .api import Bounds, StatusError
+
         sc = self.scene
         shape, (s_, sd_) = sc._in(s, s_dot)
         N, K = s_.size, sc.sizes["MAX_INTERVALS"]
         st, n = np.empty(N, dtype=np.intc), np.empty(N, dtype=np.intc)
         lohi = np.full(N * K * 2, np.nan, dtype=sc.dtype)
-        r = sc.lib.cc_robust_bounds_vec(self.ctx, N, sc._ptr(s_), sc._ptr(sd_), sc._ptr(st, "int"),
-                                        sc._ptr(n, "int"), sc.ffi.cast(f"{sc.real} (*)[2]", sc._ptr(lohi)))
+        r = sc.lib.cc_robust_bounds_vec(
+            self.ctx,
+            N,
+            sc._ptr(s_),
+            sc._ptr(sd_),
+            sc._ptr(st, "int"),
+            sc._ptr(n, "int"),
+            sc.ffi.cast(f"{sc.real} (*)[2]", sc._ptr(lohi)),
+        )
         if r != 0:
             raise StatusError("cc_robust_bounds_vec", r)
         if check:
@@ -237,14 +253,23 @@ def _diff(vals, scene):
     return ", ".join(f"{k}={v:.6g}" for k, v in vals.items() if d.get(k) != v) or "nominal"
 
 
-def robust(scene: Any, box: Mapping[str, Any] | None = None, params: Any = None, mode: str | int = "consistent",
-           reduce: bool = True, extra: Sequence[Any] = (), scene_file: str | os.PathLike[str] | None = None) -> Robust:
+def robust(
+    scene: Any,
+    box: Mapping[str, Any] | None = None,
+    params: Any = None,
+    mode: str | int = "consistent",
+    reduce: bool = True,
+    extra: Sequence[Any] = (),
+    scene_file: str | os.PathLike[str] | None = None,
+) -> Robust:
     """Robust bounds of a scene over a box (module docstring; None: the scene file's [uncertainty]
     table) around params: a Robust with .bounds and .s_range, for Scene.plan(robust=...)."""
     src = scene_file or getattr(scene, "scene_file", None)
     if src is None:
-        raise BoxError("scene_file", "the scene's file is needed (scene_file=...): the reductions and "
-                       "friction per contact read its contacts")
+        raise BoxError(
+            "scene_file",
+            "the scene's file is needed (scene_file=...): the reductions and friction per contact read its contacts",
+        )
     facts = scene_facts(src)
     nominal = scene.param_dict(params)
     box = facts["box"] if box is None else box

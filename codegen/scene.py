@@ -32,10 +32,10 @@ S = sp.Symbol("s", real=True)
 OBJECT_COORDS = ("x", "y", "theta")
 MODES = ("fixed", "sliding")
 
-MAX_FILE_BYTES = 1 << 20   # a scene file is a few kB; /dev/zero is not one
-MAX_NAME = 40              # characters of a name (C99 keeps 63 significant)
-MAX_TEXT = 200             # characters of a title or doc string (one line)
-MAX_ITEMS = 64             # parameters, points, edges, arms, joints, contacts, cases
+MAX_FILE_BYTES = 1 << 20  # a scene file is a few kB; /dev/zero is not one
+MAX_NAME = 40  # characters of a name (C99 keeps 63 significant)
+MAX_TEXT = 200  # characters of a title or doc string (one line)
+MAX_ITEMS = 64  # parameters, points, edges, arms, joints, contacts, cases
 
 NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 SCENE_NAME_RE = re.compile(r"[a-z][a-z0-9_]*")
@@ -63,18 +63,18 @@ class Param:
 class Edge:
     name: str
     body: str
-    a: Vec2                # first point (segment) or a point on the line, body frame
-    b: Vec2 | None         # second point (segment) or None for a line
-    normal: Vec2           # outward unit normal in the body frame
+    a: Vec2  # first point (segment) or a point on the line, body frame
+    b: Vec2 | None  # second point (segment) or None for a line
+    normal: Vec2  # outward unit normal in the body frame
     is_segment: bool
 
 
 @dataclass
 class Joint:
     name: str
-    type: str              # "prismatic" | "revolute"
-    offset: Vec2           # fixed translation in the current frame before the joint
-    axis: Vec2             # prismatic direction in the current frame
+    type: str  # "prismatic" | "revolute"
+    offset: Vec2  # fixed translation in the current frame before the joint
+    axis: Vec2  # prismatic direction in the current frame
     limits: object = None  # codegen/limits.py JointLimits: the robot's limits and link (or None)
 
 
@@ -95,8 +95,8 @@ class Contact:
     edge_body: str
     edge: str
     mode: str
-    friction: sp.Expr      # friction angle (rad)
-    at: str | None         # fixed contacts: the point of the edge's body the point stays on
+    friction: sp.Expr  # friction angle (rad)
+    at: str | None  # fixed contacts: the point of the edge's body the point stays on
 
 
 @dataclass
@@ -126,7 +126,7 @@ class Scene:
     s_coord: str | None
     s_range: Vec2
     sdd_bound: sp.Expr
-    given: dict[str, sp.Expr]            # coordinate name -> expr in s
+    given: dict[str, sp.Expr]  # coordinate name -> expr in s
     branches: dict[str, dict[str, float]]  # "object" or an arm's name -> {coordinate: value}
     cases: list[Case] = field(default_factory=list)
     uncertainty: dict = field(default_factory=dict)  # [uncertainty]: key -> its interval as written
@@ -151,6 +151,7 @@ class Scene:
 
 
 # -- reading values -----------------------------------------------------------------
+
 
 class _Reader:
     """Typed access to the TOML data; every refusal names the file and the key."""
@@ -258,8 +259,14 @@ class _Reader:
 
 
 def _kind(v):
-    return {dict: "a table", list: "an array", str: "a string", bool: "a boolean",
-            int: "an integer", float: "a float"}.get(type(v), type(v).__name__)
+    return {
+        dict: "a table",
+        list: "an array",
+        str: "a string",
+        bool: "a boolean",
+        int: "an integer",
+        float: "a float",
+    }.get(type(v), type(v).__name__)
 
 
 _BAD_TEXT = ("/*", "*/", "//", "??")  # C comment delimiters (and trigraph starts)
@@ -287,6 +294,7 @@ def _reserved_why(name, scene_name):
 
 
 # -- the file -------------------------------------------------------------------------
+
 
 def load(path, budget=None):
     """Read and validate a scene file under `budget` (budget.Budget or seconds; default
@@ -344,8 +352,7 @@ def parse(data, path="<scene>", budget=None):
 
 
 def _parse(r, data, path):
-    r.known(data, "", {"scene", "parameters", "object", "environment", "arm", "contact", "path", "case",
-                       "uncertainty"})
+    r.known(data, "", {"scene", "parameters", "object", "environment", "arm", "contact", "path", "case", "uncertainty"})
     name, title = _parse_scene_table(r, data)
     params, symbols = _parse_parameters(r, data, name)
 
@@ -374,8 +381,27 @@ def _parse(r, data, path):
     s_coord, s_range, sdd_bound, given, branches = _parse_path(r, pa, arms, symbols, ex, wp)
     cases = _parse_cases(r, data, symbols, ex)
 
-    sc = Scene(str(path), name, title, params, symbols, mass, inertia, gravity, obj_points,
-               env_points, edges, arms, contacts, s_coord, s_range, sdd_bound, given, branches, cases)
+    sc = Scene(
+        str(path),
+        name,
+        title,
+        params,
+        symbols,
+        mass,
+        inertia,
+        gravity,
+        obj_points,
+        env_points,
+        edges,
+        arms,
+        contacts,
+        s_coord,
+        s_range,
+        sdd_bound,
+        given,
+        branches,
+        cases,
+    )
     _classify_params(sc)
     _check_values(r, sc, ob)
     sc.uncertainty = _parse_uncertainty(r, data, sc)
@@ -388,6 +414,7 @@ def _parse(r, data, path):
 
 
 # -- the sections ---------------------------------------------------------------------
+
 
 def _parse_scene_table(r, data):
     sc = r.table(data, "scene")
@@ -410,8 +437,11 @@ def _box_lengths(data):
     box = ob.get("box") if isinstance(ob, dict) else None
     if not isinstance(box, dict):
         return set()
-    return {v.strip() for v in (box.get("half_length"), box.get("half_width"))
-            if isinstance(v, str) and NAME_RE.fullmatch(v.strip())}
+    return {
+        v.strip()
+        for v in (box.get("half_length"), box.get("half_width"))
+        if isinstance(v, str) and NAME_RE.fullmatch(v.strip())
+    }
 
 
 def _parse_parameters(r, data, scene_name):
@@ -495,8 +525,9 @@ def _parse_arms(r, data, symbols, ex, scene_name):
         joints = []
         for k, j in enumerate(jl):
             joints.append(_parse_joint(r, f"{key}.joints[{k}]", j, symbols, seen_joints, scene_name))
-        arms.append(Arm(aname, base, joints, _points(r, a, f"{key}.points", ex),
-                        limits.parse_payload(r, key, a, symbols)))
+        arms.append(
+            Arm(aname, base, joints, _points(r, a, f"{key}.points", ex), limits.parse_payload(r, key, a, symbols))
+        )
     return arms
 
 
@@ -513,7 +544,7 @@ def _parse_joint(r, jk, j, symbols, seen_joints, scene_name):
     seen_joints.add(jn)
     jt = r.string(j, f"{jk}.type")
     if jt not in ("prismatic", "revolute"):
-        r.fail(f"{jk}.type", f"{jt[:20]!r}: expected \"prismatic\" or \"revolute\"")
+        r.fail(f"{jk}.type", f'{jt[:20]!r}: expected "prismatic" or "revolute"')
     if jt == "revolute" and "axis" in j:
         r.fail(f"{jk}.axis", "a revolute joint of a planar arm has no axis to give")
     off = r.vec(j.get("offset", [0, 0]), f"{jk}.offset", symbols)
@@ -547,7 +578,7 @@ def _parse_contacts(r, data, bodies, edges, arms, ex):
             r.fail(f"{key}.edge", "edges of arms are not supported yet: the arm's side must be a point")
         mode = r.string(c, f"{key}.mode")
         if mode not in MODES:
-            r.fail(f"{key}.mode", f"{mode[:20]!r}: expected \"fixed\" or \"sliding\"")
+            r.fail(f"{key}.mode", f'{mode[:20]!r}: expected "fixed" or "sliding"')
         if "friction" not in c:
             r.fail(f"{key}.friction", "missing: expected the friction angle (rad), a number or expression")
         fr = ex(c["friction"], f"{key}.friction")
@@ -590,13 +621,15 @@ def _parse_ik(r, pa, arms):
 
 
 def _parse_path(r, pa, arms, symbols, ex, wp=None):
-    r.known(pa, "path", {"s", "range", "sdd_bound", "given", "branch", "ik", "ik_centre", "pose", "waypoints",
-                         "max_waypoints"})
+    r.known(
+        pa,
+        "path",
+        {"s", "range", "sdd_bound", "given", "branch", "ik", "ik_centre", "pose", "waypoints", "max_waypoints"},
+    )
     s_coord = pa.get("s")
     if s_coord is not None and s_coord not in OBJECT_COORDS:
         shown = repr(s_coord[:20]) if isinstance(s_coord, str) else _kind(s_coord)
-        r.fail("path.s", f"{shown}: expected one of {', '.join(OBJECT_COORDS)} "
-               "(or omit it and give every coordinate)")
+        r.fail("path.s", f"{shown}: expected one of {', '.join(OBJECT_COORDS)} (or omit it and give every coordinate)")
     rng = pa.get("range") if wp is None else list(wp.s_range(symbols))
     if not isinstance(rng, list) or len(rng) != 2:
         r.fail("path.range", "expected [start, end] (numbers or expressions of the parameters)")
@@ -630,8 +663,9 @@ def _parse_path(r, pa, arms, symbols, ex, wp=None):
         branches[an] = {}
         for k, v in bv.items():
             if k not in allowed:
-                r.fail(f"path.branch.{an}.{k}", f"not a coordinate of {an}; expected one of "
-                       f"{', '.join(sorted(allowed))}")
+                r.fail(
+                    f"path.branch.{an}.{k}", f"not a coordinate of {an}; expected one of {', '.join(sorted(allowed))}"
+                )
             branches[an][k] = r.number(v, f"path.branch.{an}.{k}")
     return s_coord, s_range, sdd_bound, given, branches
 
@@ -655,12 +689,14 @@ def _parse_cases(r, data, symbols, ex):
         for k in ("start", "goal"):
             if k not in c:
                 r.fail(f"{key}.{k}", "missing: expected [s, s_dot]")
-        cases.append(Case(cn, doc, over, r.vec(c["start"], f"{key}.start", symbols),
-                          r.vec(c["goal"], f"{key}.goal", symbols)))
+        cases.append(
+            Case(cn, doc, over, r.vec(c["start"], f"{key}.start", symbols), r.vec(c["goal"], f"{key}.goal", symbols))
+        )
     return cases
 
 
 # -- points, edges, references ----------------------------------------------------------
+
 
 def _points(r, tbl, key, ex):
     pts = {}
@@ -715,12 +751,14 @@ def _ref(r, c, key, bodies, what):
 
 # -- checks with the default (and each case's) parameter values ---------------------------
 
+
 def _classify_params(sc):
     """Parameters that alone are the mass, inertia, a friction angle, the bound or a box length get
     runtime checks."""
     kinds = {}
-    for e, k in [(sc.mass, "mass"), (sc.inertia, "inertia"), (sc.sdd_bound, "bound")] + \
-            [(c.friction, "friction") for c in sc.contacts]:
+    for e, k in [(sc.mass, "mass"), (sc.inertia, "inertia"), (sc.sdd_bound, "bound")] + [
+        (c.friction, "friction") for c in sc.contacts
+    ]:
         if isinstance(e, sp.Symbol):
             kinds[e.name] = k
     for p in sc.params:
@@ -773,8 +811,10 @@ def _check_values(r, sc, ob):
         for k, c in enumerate(sc.contacts):
             a = _value(r, c.friction, subs, where(f"contact[{k}].friction"), label)
             if not (0 <= a < math.pi / 2):
-                r.fail(where(f"contact[{k}].friction"), f"a friction angle (rad) must be in [0, pi/2); it is "
-                       f"{a:g} with the {label}")
+                r.fail(
+                    where(f"contact[{k}].friction"),
+                    f"a friction angle (rad) must be in [0, pi/2); it is {a:g} with the {label}",
+                )
         t = _value(r, sc.sdd_bound, subs, where("path.sdd_bound"), label)
         if t <= 0:
             r.fail(where("path.sdd_bound"), f"Theta must be positive; it is {t:g} with the {label}")
@@ -790,8 +830,9 @@ def _check_values(r, sc, ob):
 
 
 def _check_geometry(r, sc, subs, label, where):
-    for body, pts in [("object", sc.object_points), ("environment", sc.env_points)] + \
-            [(a.name, a.points) for a in sc.arms]:
+    for body, pts in [("object", sc.object_points), ("environment", sc.env_points)] + [
+        (a.name, a.points) for a in sc.arms
+    ]:
         key = {"object": "object.points", "environment": "environment.points"}.get(body)
         if key is None:
             key = f"arm[{[a.name for a in sc.arms].index(body)}].points"
@@ -825,16 +866,22 @@ def _check_geometry(r, sc, subs, label, where):
         scale = 1.0 + max(abs(v) for v in p + a)
         off = (p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1]
         if abs(off) > 1e-9 * scale:
-            r.fail(where(f"contact[{k}].at"), f"{c.edge_body}.{c.at} is {off:.3g} off the line of edge "
-                   f"{c.edge_body}.{c.edge} with the {label}: the point a fixed contact stays on must lie on "
-                   "its edge")
+            r.fail(
+                where(f"contact[{k}].at"),
+                f"{c.edge_body}.{c.at} is {off:.3g} off the line of edge "
+                f"{c.edge_body}.{c.edge} with the {label}: the point a fixed contact stays on must lie on "
+                "its edge",
+            )
         if ed.is_segment:
             b = [numeric.real(e, subs) for e in ed.b]
             d = [b[0] - a[0], b[1] - a[1]]
             t = ((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / (d[0] ** 2 + d[1] ** 2)
             if not (-1e-9 <= t <= 1 + 1e-9):
-                r.fail(where(f"contact[{k}].at"), f"{c.edge_body}.{c.at} lies on the line of edge "
-                       f"{c.edge_body}.{c.edge} but outside the segment with the {label}")
+                r.fail(
+                    where(f"contact[{k}].at"),
+                    f"{c.edge_body}.{c.at} lies on the line of edge "
+                    f"{c.edge_body}.{c.edge} but outside the segment with the {label}",
+                )
 
 
 def _check_case_states(r, sc, ci, subs, label, lo, hi):
@@ -859,11 +906,17 @@ def _check_case_apart(r, c, ci, ends, tol):
     planned as a zero-length plan."""
     (s0, _), (s1, sd1) = ends
     if abs(s1 - s0) <= tol:
-        r.fail(f"case[{ci}].goal", f"case {c.name}: start equals goal (s = {s0:.9g}): a case moves "
-               "the object along the path; give a goal apart from the start")
+        r.fail(
+            f"case[{ci}].goal",
+            f"case {c.name}: start equals goal (s = {s0:.9g}): a case moves "
+            "the object along the path; give a goal apart from the start",
+        )
     elif (s1 - s0) * sd1 < 0:
-        r.fail(f"case[{ci}].goal[1]", f"case {c.name}: the goal's s_dot = {sd1:g} points away from the start "
-               f"(s = {s0:.6g} -> {s1:.6g}): the goal is reached moving towards it or at rest")
+        r.fail(
+            f"case[{ci}].goal[1]",
+            f"case {c.name}: the goal's s_dot = {sd1:g} points away from the start "
+            f"(s = {s0:.6g} -> {s1:.6g}): the goal is reached moving towards it or at rest",
+        )
 
 
 def _check_object_edges(r, sc):
@@ -875,35 +928,46 @@ def _check_object_edges(r, sc):
         ax, ay = (numeric.real(c, subs) for c in e.a)
         nx, ny = (numeric.real(c, subs) for c in e.normal)
         if nx * ax + ny * ay <= 0:
-            r.fail(f"object.edges.{name}", "its outward normal (on the right of first -> second) points "
-                   "towards the centre of mass: list its two points the other way round")
+            r.fail(
+                f"object.edges.{name}",
+                "its outward normal (on the right of first -> second) points "
+                "towards the centre of mass: list its two points the other way round",
+            )
 
 
 # -- [uncertainty] (docs/scene-format.md, docs/robust.md) ---------------------------------
 
+
 def _uncertain_nominal(r, sc, key, by_name):
     """The nominal value a box entry's interval is taken around (friction_<c>: mu = tan of its angle),
     and the range its ends must keep ((lo_min, hi_max), exclusive)."""
-    if key.startswith("friction_") and key[len("friction_"):] in {c.name for c in sc.contacts}:
-        c = next(c for c in sc.contacts if c.name == key[len("friction_"):])
+    if key.startswith("friction_") and key[len("friction_") :] in {c.name for c in sc.contacts}:
+        c = next(c for c in sc.contacts if c.name == key[len("friction_") :])
         if not (isinstance(c.friction, sp.Symbol) and c.friction.name in by_name):
-            r.fail(f"uncertainty.{key}", f"contact {c.name}'s friction is not one parameter: put the "
-                   "interval on its parameters")
+            r.fail(
+                f"uncertainty.{key}",
+                f"contact {c.name}'s friction is not one parameter: put the interval on its parameters",
+            )
         return math.tan(by_name[c.friction.name].default), (0.0, math.inf)
     if key in by_name:
         p = by_name[key]
         if p.kind == "friction":
             return p.default, (-1e-300, math.pi / 2)
-        return p.default, ((0.0, math.inf) if p.kind in ("mass", "inertia", "bound", "positive")
-                           else (-math.inf, math.inf))
-    r.fail(f"uncertainty.{key}", "unknown key; expected a parameter's name or friction_<contact> (contacts: "
-           f"{', '.join(c.name for c in sc.contacts)})")
+        return p.default, (
+            (0.0, math.inf) if p.kind in ("mass", "inertia", "bound", "positive") else (-math.inf, math.inf)
+        )
+    r.fail(
+        f"uncertainty.{key}",
+        "unknown key; expected a parameter's name or friction_<contact> (contacts: "
+        f"{', '.join(c.name for c in sc.contacts)})",
+    )
 
 
 def _parse_uncertainty(r, data, sc):
     """The [uncertainty] table: per parameter (or friction_<contact>) an interval, "x[a, b]"
     (relative), "+-e" or [lo, hi] (absolute), checked around the defaults."""
     from . import robust
+
     tbl = r.table(data, "uncertainty", required=False)
     by_name = {p.name: p for p in sc.params}
     out = {}
@@ -914,7 +978,9 @@ def _parse_uncertainty(r, data, sc):
         except robust.BoxError as e:
             r.fail(f"uncertainty.{key}", e.why)
         if not (lo > lo_min and hi < hi_max):
-            r.fail(f"uncertainty.{key}", f"[{lo:g}, {hi:g}] leaves the parameter's range "
-                   f"({'positive' if lo_min == 0 else '[0, pi/2) rad'})")
+            r.fail(
+                f"uncertainty.{key}",
+                f"[{lo:g}, {hi:g}] leaves the parameter's range ({'positive' if lo_min == 0 else '[0, pi/2) rad'})",
+            )
         out[key] = spec if isinstance(spec, str) else [float(spec[0]), float(spec[1])]
     return out

@@ -110,9 +110,13 @@ class _Progress:
         self.last = now
         rate = self.done / max(now - self.t0, 1e-9) * 60.0
         left = (self.total - self.done) / rate * 60.0 if rate > 0 else math.inf
-        print(f"sweep: {self.done}/{self.total} done, {rate:.1f} per minute, "
-              f"{left:.0f} s left" if math.isfinite(left) else f"sweep: {self.done}/{self.total} done",
-              file=self.stream, flush=True)
+        print(
+            f"sweep: {self.done}/{self.total} done, {rate:.1f} per minute, {left:.0f} s left"
+            if math.isfinite(left)
+            else f"sweep: {self.done}/{self.total} done",
+            file=self.stream,
+            flush=True,
+        )
 
 
 def _todo(jobs, out):
@@ -158,6 +162,7 @@ def _client(address, workers, timeout=20.0):
 
 def _run_dask(fn, todo, sink, prog, address, workers, timeout):
     from distributed import as_completed
+
     client, cluster = _client(address, workers, timeout)
     try:
         futures = {client.submit(_call, fn, job, key=f"sweep-{k}", pure=False): (k, job) for k, job in todo}
@@ -208,10 +213,11 @@ def expand(spec):
     value}, ...]} (each sample over the base)."""
     import copy
     import itertools
+
     if isinstance(spec, list):
         return spec
     if not isinstance(spec, dict) or "base" not in spec or not isinstance(spec["base"], dict):
-        raise SweepError("a sweep spec is a list of jobs or {\"base\": job, \"grid\": ...} / {\"samples\": ...}")
+        raise SweepError('a sweep spec is a list of jobs or {"base": job, "grid": ...} / {"samples": ...}')
     grid, samples = spec.get("grid", {}), spec.get("samples")
     if not isinstance(grid, dict) or any(not isinstance(v, list) or not v for v in grid.values()):
         raise SweepError("grid: each dotted key takes a non-empty list of values")
@@ -236,8 +242,10 @@ def plot_map(records, x, y, path, verdict="passed", title=None):
     """A map figure: the jobs' x against their y (dotted keys), each cell the fraction of its records whose result's
     `verdict` is true (green 1 .. red 0; an error counts as a failure), the counts written in."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     cells = {}
     for r in records:
         key = (get(r["job"], x), get(r["job"], y))

@@ -39,7 +39,7 @@ from .api import StatusError, status_name
 def _flag_bits():
     """The CC_TRACK_* flag bits from cc_track.h itself: {name: bit}, in the header's order."""
     text = (resources.runtime_dir() / "cc_track.h").read_text()
-    block = text[text.index("cc_track_out.flags"):text.index("typedef")]
+    block = text[text.index("cc_track_out.flags") : text.index("typedef")]
     return {n: int(v) for n, v in re.findall(r"^#define CC_TRACK_(\w+)\s+(\d+)", block, re.M)}
 
 
@@ -163,8 +163,20 @@ def _config(config):
 
 # ---------------------------------------------------------------- results
 
-_SCALARS = ("flags", "tau", "rate", "s", "sd", "sdd", "s_hat", "sd_hat", "lead", "track_err", "bounds_status",
-            "bounds_excess")
+_SCALARS = (
+    "flags",
+    "tau",
+    "rate",
+    "s",
+    "sd",
+    "sdd",
+    "s_hat",
+    "sd_hat",
+    "lead",
+    "track_err",
+    "bounds_status",
+    "bounds_excess",
+)
 
 
 class TrackResult(NamedTuple):
@@ -223,8 +235,10 @@ class TrackRun(NamedTuple):
     q_r_ddot: NDArray[Any]
 
 
-assert TrackResult._fields[3:3 + len(_SCALARS)] == _SCALARS and TrackRun._fields[2:2 + len(_SCALARS) - 1] == \
-    _SCALARS[1:], "TrackResult/TrackRun fields out of step with _SCALARS"
+assert (
+    TrackResult._fields[3 : 3 + len(_SCALARS)] == _SCALARS
+    and TrackRun._fields[2 : 2 + len(_SCALARS) - 1] == _SCALARS[1:]
+), "TrackResult/TrackRun fields out of step with _SCALARS"
 
 
 def _scalar_dtype(ffi):
@@ -232,11 +246,18 @@ def _scalar_dtype(ffi):
     t = ffi.typeof("cc_track_out")
     fields = dict(t.fields)
     fmt = {"int": np.intc, "double": np.float64, "float": np.float32}
-    return np.dtype({"names": list(_SCALARS), "formats": [fmt[fields[n].type.cname] for n in _SCALARS],
-                     "offsets": [fields[n].offset for n in _SCALARS], "itemsize": ffi.sizeof(t)})
+    return np.dtype(
+        {
+            "names": list(_SCALARS),
+            "formats": [fmt[fields[n].type.cname] for n in _SCALARS],
+            "offsets": [fields[n].offset for n in _SCALARS],
+            "itemsize": ffi.sizeof(t),
+        }
+    )
 
 
 # ---------------------------------------------------------------- the tracker
+
 
 class Tracker:
     """runtime/cc_track on a plan, with the scene's prepared bounds and its controls as C callbacks.
@@ -248,8 +269,14 @@ class Tracker:
     copied. mode: the sliding-direction mode (None: the plan's, else "consistent"). config: a
     TrackConfig, a dict of its fields, or None (the C's defaults at 1 ms)."""
 
-    def __init__(self, scene: api.Scene, plan: api.Plan | ArrayLike, params: api.Params = None,
-                 mode: str | None = None, config: TrackConfig | Mapping[str, Any] | None = None) -> None:
+    def __init__(
+        self,
+        scene: api.Scene,
+        plan: api.Plan | ArrayLike,
+        params: api.Params = None,
+        mode: str | None = None,
+        config: TrackConfig | Mapping[str, Any] | None = None,
+    ) -> None:
         if not isinstance(scene, api.Scene):
             raise TypeError(f"scene {scene!r}: a contactgen.Scene (contactgen.build or contactgen.load)")
         self.scene = scene
@@ -260,8 +287,10 @@ class Tracker:
             setattr(self._cfg, k, int(v) if k == "clip" else v)
         st = scene.lib.cc_track_config_check(self._cfg)
         if st != 0:  # the rules above are the C's (tests/test_track_api.py): this is a defect
-            raise ValueError(f"track config: cc_track_config_check returned {status_name(st)} ({st}) "
-                             "though every field passed its rule")
+            raise ValueError(
+                f"track config: cc_track_config_check returned {status_name(st)} ({st}) "
+                "though every field passed its rule"
+            )
         K = _knots(scene, plan, self.config.period)
         self._n = len(K)
         self._knots = ffi.new("cc_knot[]", max(self._n, 1))
@@ -276,24 +305,34 @@ class Tracker:
         self._bf = ffi.addressof(scene.lib, f"{name}_cc_bounds_prepared")
         self._cf = ffi.addressof(scene.lib, f"{name}_cc_controls_prepared")  # NAME_cc_controls' values, bitwise
         self.nq_r = scene.sizes["NQ_R"]
-        self._ts, self._m, self._out = ffi.new("cc_track_state *"), ffi.new("cc_track_meas *"), \
-            ffi.new("cc_track_out *")
+        self._ts, self._m, self._out = (
+            ffi.new("cc_track_state *"),
+            ffi.new("cc_track_meas *"),
+            ffi.new("cc_track_out *"),
+        )
         self._tick = scene.lib.cc_track_tick
         self._rec = np.frombuffer(ffi.buffer(self._out), dtype=_scalar_dtype(ffi), count=1)
-        self._q = [np.frombuffer(ffi.buffer(getattr(self._out, f)), dtype=scene.dtype)[:self.nq_r]
-                   for f in ("qr", "dqr", "ddqr")]
+        self._q = [
+            np.frombuffer(ffi.buffer(getattr(self._out, f)), dtype=scene.dtype)[: self.nq_r]
+            for f in ("qr", "dqr", "ddqr")
+        ]
         self.reset()
 
     def __repr__(self):
-        return (f"<contactgen.Tracker {self.scene.name} ({self.scene.real}): {self._n} knots over "
-                f"{self.duration:.6g} s, period {self.config.period:g} s, mode {self.mode}>")
+        return (
+            f"<contactgen.Tracker {self.scene.name} ({self.scene.real}): {self._n} knots over "
+            f"{self.duration:.6g} s, period {self.config.period:g} s, mode {self.mode}>"
+        )
 
     @property
     def knots(self) -> NDArray[Any]:
         """A copy of the knots the C tracks (its own memory): array (n, 4) of t, s, s_dot, s_ddot."""
         ffi = self.scene.ffi
-        return np.frombuffer(ffi.buffer(self._knots, self._n * ffi.sizeof("cc_knot")),
-                             dtype=self.scene.dtype).reshape(self._n, 4).copy()
+        return (
+            np.frombuffer(ffi.buffer(self._knots, self._n * ffi.sizeof("cc_knot")), dtype=self.scene.dtype)
+            .reshape(self._n, 4)
+            .copy()
+        )
 
     @property
     def duration(self) -> float:
@@ -307,13 +346,15 @@ class Tracker:
 
     def reset(self) -> None:
         """Start again at the plan's start (cc_track_init): the clock at t_0 with rate 1, no measurement yet."""
-        st = self.scene.lib.cc_track_init(self._ts, self._cfg, self._knots, self._n, self._bf, self._bctx,
-                                          self._cf, self._cctx, self.nq_r)
+        st = self.scene.lib.cc_track_init(
+            self._ts, self._cfg, self._knots, self._n, self._bf, self._bctx, self._cf, self._cctx, self.nq_r
+        )
         if st != 0:
             raise StatusError("cc_track_init", st, *_init_detail(self.knots, st))
 
-    def tick(self, s_meas: float, t_meas: float, now: float, sd_meas: float | None = None,
-             check: bool = False) -> TrackResult:
+    def tick(
+        self, s_meas: float, t_meas: float, now: float, sd_meas: float | None = None, check: bool = False
+    ) -> TrackResult:
         """One control tick at time `now` with the measurement s_meas taken at t_meas (and a measured
         s_dot, sd_meas). Returns a TrackResult; a status other than OK is the safe hold with
         .error saying why (check=True: StatusError with .result instead)."""
@@ -329,16 +370,30 @@ class Tracker:
             raise TypeError(_type_error(s_meas=s_meas, t_meas=t_meas, now=now, sd_meas=sd_meas)) from None
         rec = self._rec[0].item()
         err = None if st == 0 else self._why(st, s_meas, t_meas, now, sd_meas)
-        r = TrackResult(st, status_name(st), flag_names(rec[0]), *rec, self._q[0].copy(),  # type: ignore[call-arg]
-                        self._q[1].copy(), self._q[2].copy(), err)
+        r = TrackResult(
+            st,
+            status_name(st),
+            flag_names(rec[0]),
+            *rec,
+            self._q[0].copy(),  # type: ignore[call-arg]
+            self._q[1].copy(),
+            self._q[2].copy(),
+            err,
+        )
         if check and st != 0:
             e = StatusError("cc_track_tick", st, detail=f": {err}")
             e.result = r  # type: ignore[attr-defined]
             raise e
         return r
 
-    def run(self, times: ArrayLike, s_meas: ArrayLike, t_meas: ArrayLike, sd_meas: ArrayLike | None = None,
-            check: bool = False) -> TrackRun:
+    def run(
+        self,
+        times: ArrayLike,
+        s_meas: ArrayLike,
+        t_meas: ArrayLike,
+        sd_meas: ArrayLike | None = None,
+        check: bool = False,
+    ) -> TrackRun:
         """tick at each times[k] with (s_meas[k], t_meas[k]) (and sd_meas[k]), from the current state
         (reset() first for a fresh start): a TrackRun of arrays, one row per tick."""
         given = {"times": times, "s_meas": s_meas, "t_meas": t_meas}
@@ -348,8 +403,9 @@ class Tracker:
         n = cols["times"].shape[0] if cols["times"].ndim == 1 else -1
         for k, v in cols.items():
             if v.ndim != 1 or v.shape[0] != n:
-                raise ValueError(f"run: {k} has shape {v.shape}; every input is 1-D of the length of times "
-                                 f"({cols['times'].shape})")
+                raise ValueError(
+                    f"run: {k} has shape {v.shape}; every input is 1-D of the length of times ({cols['times'].shape})"
+                )
         now, s, t = (cols[k].tolist() for k in ("times", "s_meas", "t_meas"))
         sd = cols["sd_meas"].tolist() if "sd_meas" in cols else [None] * n
         rows = [self.tick(s[k], t[k], now[k], sd[k], check) for k in range(n)]
@@ -364,12 +420,18 @@ class Tracker:
             with np.errstate(over="ignore"):
                 bad = [k for k, v in args.items() if v is not None and not math.isfinite(R(v))]
             if bad:
-                return f"{bad[0]} = {args[bad[0]]!r} is not finite in {self.scene.real}" + hold + \
-                    (" and the plan clock stops" if bad[0] in ("s_meas", "sd_meas") else "")
+                return (
+                    f"{bad[0]} = {args[bad[0]]!r} is not finite in {self.scene.real}"
+                    + hold
+                    + (" and the plan clock stops" if bad[0] in ("s_meas", "sd_meas") else "")
+                )
         if st == 6:
             return _time_error(R, ts, c, R(t), R(now)) + hold
-        return (f"the controls callback {self.scene.name}_cc_controls_prepared failed or gave a non-finite command"
-                + hold + " and the plan clock stops")
+        return (
+            f"the controls callback {self.scene.name}_cc_controls_prepared failed or gave a non-finite command"
+            + hold
+            + " and the plan clock stops"
+        )
 
 
 def _time_error(R, ts, c, t, now):
@@ -388,8 +450,10 @@ def _time_error(R, ts, c, t, now):
     if t > now:
         return f"t_meas = {float(t)!r} is after now = {float(now)!r}"
     if (now - t) + R(c.latency) > R(c.latency_max):
-        return (f"the measurement is too old: now - t_meas + latency = {float((now - t) + R(c.latency))!r} s "
-                f"is above latency_max = {c.latency_max!r}")
+        return (
+            f"the measurement is too old: now - t_meas + latency = {float((now - t) + R(c.latency))!r} s "
+            f"is above latency_max = {c.latency_max!r}"
+        )
     return "the tick was refused (BAD_ARG)"
 
 
@@ -412,6 +476,7 @@ def _stack(rows, nq, dtype):
 
 
 # ---------------------------------------------------------------- construction
+
 
 def _same_scene(a, b):
     return a.name.removesuffix("_f32") == b.name.removesuffix("_f32")

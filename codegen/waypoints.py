@@ -28,6 +28,7 @@ COORDS = ("x", "y", "theta")
 
 # -- the interpolant in Python (the same formulas as runtime/cc_spline.c) -------------------------
 
+
 @lru_cache(maxsize=4096)
 def _moments(knots, vals):
     """The natural spline's second derivatives at the knots (Thomas elimination)."""
@@ -76,7 +77,7 @@ def _spline_value(j, k, s, n, *rest):
     ni = _count(n, nmax)
     if ni is None or not all(math.isfinite(v) for v in rest[:ni]):
         return math.nan
-    return evaluate(list(rest[:ni]), list(rest[nmax:nmax + ni]), s, int(k))
+    return evaluate(list(rest[:ni]), list(rest[nmax : nmax + ni]), s, int(k))
 
 
 def _end_value(n, *knots):
@@ -94,6 +95,7 @@ def _gap_value(n, i, a, b):
 
 class _Numeric(sp.Function):
     """A function of numbers with a Python value (lambdify's _imp_, numeric.py's _numeric, evalf)."""
+
     _pyvalue = None
 
     @classmethod
@@ -123,6 +125,7 @@ class _Numeric(sp.Function):
 
 class WpSpline(_Numeric):
     """WpSpline(j, k, s, n, knots..., values...): the k-th s-derivative of given coordinate j."""
+
     _imp_ = staticmethod(_spline_value)
     _pyvalue = staticmethod(_spline_value)
 
@@ -143,12 +146,13 @@ class WpSpline(_Numeric):
         first = self.args[4 + (len(self.args) - 4) // 2]
         if not (isinstance(first, sp.Symbol) and first.name.startswith(PREFIX)):
             return printer._print_Function(self)
-        coord = first.name[len(PREFIX):].rsplit("_", 1)[0]
+        coord = first.name[len(PREFIX) :].rsplit("_", 1)[0]
         return f"{coord}_spline{chr(39) * int(self.args[1])}({printer._print(self.args[2])})"
 
 
 class WpEnd(_Numeric):
     """WpEnd(n, knots...): the n-th knot, the end of the range."""
+
     _imp_ = staticmethod(_end_value)
     _pyvalue = staticmethod(_end_value)
 
@@ -169,17 +173,21 @@ WpEnd._sympystr = _end_str
 
 class WpCount(_Numeric):
     """WpCount(n, nmax): 1 where n is an integer in [2, nmax], else -1 (a positive check)."""
+
     _imp_ = staticmethod(_count_value)
     _pyvalue = staticmethod(_count_value)
 
     def _ccode(self, printer):
         n, top = printer._print(self.args[0]), printer._lit(int(self.args[1]))
-        return (f"(({n} >= {printer._lit(2)} && {n} <= {top} && {n} == (cc_real)(int){n}) "
-                f"? {printer._lit(1)} : {printer._lit(-1)})")
+        return (
+            f"(({n} >= {printer._lit(2)} && {n} <= {top} && {n} == (cc_real)(int){n}) "
+            f"? {printer._lit(1)} : {printer._lit(-1)})"
+        )
 
 
 class WpGap(_Numeric):
     """WpGap(n, i, a, b): b - a where knot interval i is used (i + 1 < n), else 1 (a positive check)."""
+
     _imp_ = staticmethod(_gap_value)
     _pyvalue = staticmethod(_gap_value)
 
@@ -190,11 +198,12 @@ class WpGap(_Numeric):
 
 # -- the scene's waypoints ----------------------------------------------------------------------
 
+
 @dataclass
 class Waypoints:
-    coords: list[str]            # the given coordinates, in x, y, theta order
-    nmax: int                    # max_waypoints
-    knots: list[float]           # the file's (defaults)
+    coords: list[str]  # the given coordinates, in x, y, theta order
+    nmax: int  # max_waypoints
+    knots: list[float]  # the file's (defaults)
     values: dict[str, list[float]]
 
     def field(self, what, i):
@@ -209,7 +218,9 @@ class Waypoints:
         n, out = len(self.knots), []
         for i in range(self.nmax):
             v = self.knots[i] if i < n else self.knots[-1] + (i - n + 1)  # unused slots: finite
-            out.append((self.field("s", i), v, f"waypoint knot {i} (s)" if i else "waypoint knot 0 (s): the path's start"))
+            out.append(
+                (self.field("s", i), v, f"waypoint knot {i} (s)" if i else "waypoint knot 0 (s): the path's start")
+            )
         for c in self.coords:
             vals = self.values[c]
             for i in range(self.nmax):
@@ -258,15 +269,15 @@ def parse(r, pa, params, symbols, param_cls):
     r.known(wp, "path.waypoints", {"s", *COORDS})
     for k in ("s", "range"):
         if k in pa:
-            r.fail(f"path.{k}", "not with path.waypoints: s is the waypoints' knot parameter and the range "
-                   "their span")
+            r.fail(f"path.{k}", "not with path.waypoints: s is the waypoints' knot parameter and the range their span")
     knots = _numbers(r, wp, "s")
     if len(knots) < 2:
         r.fail("path.waypoints.s", "expected at least two knots")
     for i in range(len(knots) - 1):
         if not knots[i + 1] > knots[i]:
-            r.fail(f"path.waypoints.s[{i + 1}]", f"the knots must increase strictly: {knots[i + 1]:g} after "
-                   f"{knots[i]:g}")
+            r.fail(
+                f"path.waypoints.s[{i + 1}]", f"the knots must increase strictly: {knots[i + 1]:g} after {knots[i]:g}"
+            )
     coords = [c for c in COORDS if c in wp]
     if not coords:
         r.fail("path.waypoints", f"expected the waypoints of at least one of {', '.join(COORDS)}")
@@ -274,12 +285,13 @@ def parse(r, pa, params, symbols, param_cls):
     for c in coords:
         values[c] = _numbers(r, wp, c)
         if len(values[c]) != len(knots):
-            r.fail(f"path.waypoints.{c}", f"expected {len(knots)} values (one per knot of path.waypoints.s), "
-                   f"got {len(values[c])}")
+            r.fail(
+                f"path.waypoints.{c}",
+                f"expected {len(knots)} values (one per knot of path.waypoints.s), got {len(values[c])}",
+            )
     nmax = pa.get("max_waypoints", len(knots))
     if isinstance(nmax, bool) or not isinstance(nmax, int) or not len(knots) <= nmax <= MAX_WAYPOINTS:
-        r.fail("path.max_waypoints", f"expected an integer from {len(knots)} (the waypoints given) to "
-               f"{MAX_WAYPOINTS}")
+        r.fail("path.max_waypoints", f"expected an integer from {len(knots)} (the waypoints given) to {MAX_WAYPOINTS}")
     out = Waypoints(coords, nmax, knots, values)
     for name, default, doc in out.fields():
         if name in symbols:
@@ -300,10 +312,12 @@ def _numbers(r, wp, key):
 
 # -- the C of the generated scene ------------------------------------------------------------------
 
+
 @dataclass(frozen=True)
 class SplineView:
     """What templates/scene.c.j2 adds for waypoints: NAME_prepare's lines that prepare the spline in
     NAME_prepared's c from offset `off` (size reals), and the kernels' first lines that evaluate it at s."""
+
     size: int
     off: int
     ncoord: int
@@ -321,21 +335,29 @@ def view(sc, printer, nhoist, pfx):
     name = printer.names
 
     def rows(items):
-        return [", ".join(items[i:i + 4]) for i in range(0, len(items), 4)]
+        return [", ".join(items[i : i + 4]) for i in range(0, len(items), 4)]
+
     knots = [name[sc.symbols[wp.field("s", i)]] for i in range(wp.nmax)]
     vals = [name[sc.symbols[wp.field(c, i)]] for c in wp.coords for i in range(wp.nmax)]
     nc = len(wp.coords)
-    prep = ["{ /* the waypoints' spline (runtime/cc_spline.h), once the checks passed */",
-            f"    const cc_real knots[{wp.nmax}] = {{"] + [f"        {r}," for r in rows(knots)]
+    prep = [
+        "{ /* the waypoints' spline (runtime/cc_spline.h), once the checks passed */",
+        f"    const cc_real knots[{wp.nmax}] = {{",
+    ] + [f"        {r}," for r in rows(knots)]
     prep[-1] = prep[-1][:-1]
     prep += ["    };", f"    const cc_real vals[{nc * wp.nmax}] = {{"] + [f"        {r}," for r in rows(vals)]
     prep[-1] = prep[-1][:-1]
-    prep += ["    };",
-             f"    (void)cc_spline_prepare((int){name[sc.symbols[wp.count_field]]}, {wp.nmax}, {nc}, knots, vals, "
-             f"c + {off});", "}"]
-    ev = [f"cc_real spl[{4 * nc}] = {{ {printer._lit(0)} }}; /* {', '.join(wp.coords)}: the spline and its "
-          "s-derivatives at s */",
-          f"(void)cc_spline_eval(((const {pfx}_prepared *)vpp)->c + {off}, {wp.nmax}, {nc}, s, spl);"]
+    prep += [
+        "    };",
+        f"    (void)cc_spline_prepare((int){name[sc.symbols[wp.count_field]]}, {wp.nmax}, {nc}, knots, vals, "
+        f"c + {off});",
+        "}",
+    ]
+    ev = [
+        f"cc_real spl[{4 * nc}] = {{ {printer._lit(0)} }}; /* {', '.join(wp.coords)}: the spline and its "
+        "s-derivatives at s */",
+        f"(void)cc_spline_eval(((const {pfx}_prepared *)vpp)->c + {off}, {wp.nmax}, {nc}, s, spl);",
+    ]
     return SplineView(wp.size, off, nc, wp.nmax, prep, ev, *setter(sc, pfx, "double"))
 
 
@@ -344,9 +366,11 @@ def residual_outputs(kin, subst, ctype):
     magnitudes (rounding.magnitude), as outputs res_i, mag_i of the kinematics kernel's CSE block
     (sharing its trigonometry); residual_tests tests them."""
     from . import rounding
+
     res = [e for ck in kin.contacts for e in ck.position if sp.sympify(e).xreplace(subst) != 0]
-    return ([(f"const {ctype} res_{i}", e) for i, e in enumerate(res)]
-            + [(f"const {ctype} mag_{i}", rounding.magnitude(e)) for i, e in enumerate(res)])
+    return [(f"const {ctype} res_{i}", e) for i, e in enumerate(res)] + [
+        (f"const {ctype} mag_{i}", rounding.magnitude(e)) for i, e in enumerate(res)
+    ]
 
 
 def residual_tests(printer, n):
@@ -357,8 +381,11 @@ def residual_tests(printer, n):
         return []
     one = printer._lit(1)
     conds = [f"CC_FABS(res_{i}) > CC_CONE_TOL_PATH * ({one} + mag_{i})" for i in range(n)]
-    return ["if (" + "\n        || ".join(conds) + ") {", "    return CC_CONE_CONTACT; /* the waypoints break a "
-            "contact (position residual) */", "}"]
+    return [
+        "if (" + "\n        || ".join(conds) + ") {",
+        "    return CC_CONE_CONTACT; /* the waypoints break a contact (position residual) */",
+        "}",
+    ]
 
 
 def setter(sc, pfx, real):
@@ -373,18 +400,37 @@ def setter(sc, pfx, real):
 
     def table(a):
         what = "s" if a == "s" else a
-        return f"        cc_real *const f_{a}[{wp.nmax}] = {{ " + ", ".join(
-            f"&p->{wp.field(what, i)}" for i in range(wp.nmax)) + " };"
+        return (
+            f"        cc_real *const f_{a}[{wp.nmax}] = {{ "
+            + ", ".join(f"&p->{wp.field(what, i)}" for i in range(wp.nmax))
+            + " };"
+        )
+
     nulls = " || ".join(f"!{a}" for a in ["p"] + args)
-    body = [sig("cc_real"), "{", f"    if ({nulls} || n < 2 || n > {wp.nmax}) {{",
-            f"        return {pfx.upper()}_BAD_ARG;", "    }", "    {", "        int i;"] + [table(a) for a in args]
-    body += ["        for (i = 0; i < n; ++i) {",
-             "            " + " ".join(f"*f_{a}[i] = {a}[i];" for a in args), "        }", "    }",
-             f"    p->{wp.count_field} = (cc_real)n;", f"    return {pfx}_check_params(p);", "}"]
-    decl = [f"/* [path.waypoints] from arrays: n waypoints (2 .. {pfx.upper()}_MAX_WAYPOINTS), the knots s[n] and "
-            f"{', '.join(f'{c}[n]' for c in wp.coords)},",
-            f" * into p's fields wp_* (wp_n = n), then {pfx}_check_params(p)'s status; BAD_ARG for a NULL pointer "
-            "or n out of range (p unchanged) */",
-            f"#define {pfx.upper()}_MAX_WAYPOINTS {wp.nmax}",
-            sig(real) + ";"]
+    body = [
+        sig("cc_real"),
+        "{",
+        f"    if ({nulls} || n < 2 || n > {wp.nmax}) {{",
+        f"        return {pfx.upper()}_BAD_ARG;",
+        "    }",
+        "    {",
+        "        int i;",
+    ] + [table(a) for a in args]
+    body += [
+        "        for (i = 0; i < n; ++i) {",
+        "            " + " ".join(f"*f_{a}[i] = {a}[i];" for a in args),
+        "        }",
+        "    }",
+        f"    p->{wp.count_field} = (cc_real)n;",
+        f"    return {pfx}_check_params(p);",
+        "}",
+    ]
+    decl = [
+        f"/* [path.waypoints] from arrays: n waypoints (2 .. {pfx.upper()}_MAX_WAYPOINTS), the knots s[n] and "
+        f"{', '.join(f'{c}[n]' for c in wp.coords)},",
+        f" * into p's fields wp_* (wp_n = n), then {pfx}_check_params(p)'s status; BAD_ARG for a NULL pointer "
+        "or n out of range (p unchanged) */",
+        f"#define {pfx.upper()}_MAX_WAYPOINTS {wp.nmax}",
+        sig(real) + ";",
+    ]
     return decl, body

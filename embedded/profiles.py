@@ -11,6 +11,7 @@ initialised data); not the test program, its printing, libc or crt0.
 
 tests/test_embedded.py reads the same figures (sizes(), stacks()) for its budget test.
 """
+
 import os
 import re
 import sys
@@ -46,7 +47,7 @@ def map_sizes(path, lib=None):
     """sizes() of any linker map; lib(path of an input file) -> True for the scene's and the
     runtime's objects (default: lib_*.o and LTO partitions, as embedded.mk names them)"""
     txt = open(path).read()
-    txt = txt[txt.index("Linker script and memory map"):]
+    txt = txt[txt.index("Linker script and memory map") :]
     res = {"lib": {"code": 0, "const": 0, "data": 0}, "libm": {"code": 0, "const": 0, "data": 0}}
     out_sec, pend = None, None
     for line in txt.splitlines():
@@ -94,7 +95,7 @@ def records(text):
         f = line.split()
         if not f or f[0] in ("I", "S"):
             continue
-        key = tuple(f[:{"P": 3, "E": 2, "M": 4, "T": 2, "R": 2}.get(f[0], 1)])
+        key = tuple(f[: {"P": 3, "E": 2, "M": 4, "T": 2, "R": 2}.get(f[0], 1)])
         res[key] = line
     return res
 
@@ -122,21 +123,33 @@ def mismatches(full, prof, profile):
 
 
 def report(out=OUT):
-    lines = ["== Firmware profiles (M4F, float; embedded/profile_test.c; flash of scene + runtime + libm "
-             "after --gc-sections, bytes; stack painted under QEMU, bytes)",
-             "   %-6s %6s %6s %6s %6s %6s %7s %7s   %s" % ("", "code", "const", "data", "libm", "flash",
-                                                          "limit", "", "painted stack")]
+    lines = [
+        "== Firmware profiles (M4F, float; embedded/profile_test.c; flash of scene + runtime + libm "
+        "after --gc-sections, bytes; stack painted under QEMU, bytes)",
+        "   %-6s %6s %6s %6s %6s %6s %7s %7s   %s"
+        % ("", "code", "const", "data", "libm", "flash", "limit", "", "painted stack"),
+    ]
     for p in PROFILES:
         s, st = sizes(p, out), stacks(p, out)
         fl = flash(p, out)
         lim = FLASH_LIMIT.get(p)
         slim = STACK_BYTES.get(p)
         worst = max((st[k] for k in STACK_LIMIT.get(p, ()) if k in st), default=None)
-        lines.append("   %-6s %6d %6d %6d %6d %6d %7s %7s   %s%s" % (
-            p, s["lib"]["code"], s["lib"]["const"], s["lib"]["data"], sum(s["libm"].values()), fl,
-            lim or "-", ("ok" if fl <= lim else "OVER") if lim else "",
-            ", ".join("%s %d" % kv for kv in st.items()),
-            ("  (limit %d: %s)" % (slim, "ok" if worst is not None and worst <= slim else "OVER")) if slim else ""))
+        lines.append(
+            "   %-6s %6d %6d %6d %6d %6d %7s %7s   %s%s"
+            % (
+                p,
+                s["lib"]["code"],
+                s["lib"]["const"],
+                s["lib"]["data"],
+                sum(s["libm"].values()),
+                fl,
+                lim or "-",
+                ("ok" if fl <= lim else "OVER") if lim else "",
+                ", ".join("%s %d" % kv for kv in st.items()),
+                ("  (limit %d: %s)" % (slim, "ok" if worst is not None and worst <= slim else "OVER")) if slim else "",
+            )
+        )
     return lines
 
 

@@ -15,6 +15,7 @@ its switch points, and theta_crit = asin(d / (h + 2 w tan alpha)).
 The C is loaded through cffi exactly as the tests do (tests/integrator_harness.py).
 Run:  .venv/bin/python examples/figures.py [outdir]
 """
+
 import math
 import os
 import sys
@@ -30,11 +31,14 @@ sys.path.insert(0, os.path.join(ROOT, "tests"))
 from integrator_harness import get_lib, SW_ACC_TO_DEC, SW_MVC_POINT, SW_MVC_TOUCH, SW_REST, SW_RETREAT_BRAKE  # noqa: E402
 
 MODES = {"paper": 0, "consistent": 1}
-SW_NAMES = {SW_ACC_TO_DEC: "forward -> goal curve", SW_MVC_TOUCH: "MVC touch",
-            SW_MVC_POINT: "MVC switch point", SW_RETREAT_BRAKE: "backward -> braking",
-            SW_REST: "rest -> forward"}
-SW_MARK = {SW_ACC_TO_DEC: "o", SW_MVC_TOUCH: "^", SW_MVC_POINT: "v",
-           SW_RETREAT_BRAKE: "s", SW_REST: "D"}
+SW_NAMES = {
+    SW_ACC_TO_DEC: "forward -> goal curve",
+    SW_MVC_TOUCH: "MVC touch",
+    SW_MVC_POINT: "MVC switch point",
+    SW_RETREAT_BRAKE: "backward -> braking",
+    SW_REST: "rest -> forward",
+}
+SW_MARK = {SW_ACC_TO_DEC: "o", SW_MVC_TOUCH: "^", SW_MVC_POINT: "v", SW_RETREAT_BRAKE: "s", SW_REST: "D"}
 
 
 def theta_crit(p):
@@ -45,8 +49,17 @@ def theta_crit(p):
 def plan(L, case, mode, dt=1e-3):
     c = L.paper_case(case, MODES[mode])
     cfg = L.config(c["s_min"], c["s_max"], dt)
-    st, arr, res, traj = L.plan(cfg, L.lib.pp_bounds, c["ctx"], c["start"][0], c["start"][1],
-                                c["goal"][0], c["goal"][1], cap=100000, wcap=400000)
+    st, arr, res, traj = L.plan(
+        cfg,
+        L.lib.pp_bounds,
+        c["ctx"],
+        c["start"][0],
+        c["start"][1],
+        c["goal"][0],
+        c["goal"][1],
+        cap=100000,
+        wcap=400000,
+    )
     if st != 0:
         raise RuntimeError("case %d %s: %s" % (case, mode, L.ffi.string(L.lib.cc_status_str(st))))
     return c, arr, res, traj
@@ -74,28 +87,50 @@ def phase_portrait(L, case, title, path, s_rng, sd_rng, n_s=34, n_sd=26):
                 vx, vy = sd / xs, sdd / ys
                 nrm = math.hypot(vx, vy) or 1.0
                 out.append((s, sd, vx / nrm * A * xs, vy / nrm * A * ys))
-    for segs, col, lab in ((seg_hi, "tab:red", "tangent (theta_dot, greatest theta'')"),
-                           (seg_lo, "tab:blue", "tangent (theta_dot, least theta'')")):
+    for segs, col, lab in (
+        (seg_hi, "tab:red", "tangent (theta_dot, greatest theta'')"),
+        (seg_lo, "tab:blue", "tangent (theta_dot, least theta'')"),
+    ):
         a = np.array(segs)
         if len(a):
-            ax.quiver(a[:, 0], a[:, 1], a[:, 2], a[:, 3], angles="xy", scale_units="xy", scale=1.0,
-                      color=col, width=0.0022, headwidth=3, headlength=3.5, headaxislength=3,
-                      alpha=0.7, label=lab)
+            ax.quiver(
+                a[:, 0],
+                a[:, 1],
+                a[:, 2],
+                a[:, 3],
+                angles="xy",
+                scale_units="xy",
+                scale=1.0,
+                color=col,
+                width=0.0022,
+                headwidth=3,
+                headlength=3.5,
+                headaxislength=3,
+                alpha=0.7,
+                label=lab,
+            )
     if bad:
         b = np.array(bad)
-        ax.plot(b[:, 0], b[:, 1], "x", color="0.65", ms=4, label="no admissible theta'' (set empty or outside the path)")
-    ax.plot(arr_p[:, 1], arr_p[:, 2], "k-", lw=2.2,
-            label="plan, paper mode (T = %.4f s)" % res_p.duration)
-    ax.plot(arr_c[:, 1], arr_c[:, 2], "-", color="tab:green", lw=1.6, dashes=(5, 2),
-            label="plan, consistent mode (T = %.4f s)" % res_c.duration)
+        ax.plot(
+            b[:, 0], b[:, 1], "x", color="0.65", ms=4, label="no admissible theta'' (set empty or outside the path)"
+        )
+    ax.plot(arr_p[:, 1], arr_p[:, 2], "k-", lw=2.2, label="plan, paper mode (T = %.4f s)" % res_p.duration)
+    ax.plot(
+        arr_c[:, 1],
+        arr_c[:, 2],
+        "-",
+        color="tab:green",
+        lw=1.6,
+        dashes=(5, 2),
+        label="plan, consistent mode (T = %.4f s)" % res_c.duration,
+    )
     seen = set()
     for res, col in ((res_p, "k"), (res_c, "tab:green")):
         for i in range(res.n_switch):
             k = res.sw[i].kind
             lab = ("switch: " + SW_NAMES[k]) if (k, col) not in seen and col == "k" else None
             seen.add((k, col))
-            ax.plot(res.sw[i].s, res.sw[i].sd, SW_MARK[k], ms=9, mfc="yellow", mec=col, mew=1.5,
-                    label=lab, zorder=5)
+            ax.plot(res.sw[i].s, res.sw[i].sd, SW_MARK[k], ms=9, mfc="yellow", mec=col, mew=1.5, label=lab, zorder=5)
     ax.plot([c["start"][0]], [0], "*", ms=14, color="tab:purple", label="start", zorder=6)
     ax.plot([c["goal"][0]], [0], "P", ms=12, color="tab:purple", label="goal", zorder=6)
     tc = theta_crit(c["p"])
@@ -157,8 +192,7 @@ def strip(L, path, n_snap=7):
         ax.plot([fx], [fy], "o", color="tab:red", ms=4, zorder=4)
         pts += [tuple(v) for v in bc] + [(cx, cy), (fx, fy), (0.0, p.d)]
         phase = "backward" if out.sd < -1e-9 else ("forward" if out.sd > 1e-9 else "at rest")
-        ax.set_title("t = %.3f s\ntheta = %.3f, theta_dot = %+.2f\n(%s)" % (t, out.s, out.sd, phase),
-                     fontsize=8)
+        ax.set_title("t = %.3f s\ntheta = %.3f, theta_dot = %+.2f\n(%s)" % (t, out.s, out.sd, phase), fontsize=8)
         ax.set_aspect("equal")
         ax.set_xticks([])
         ax.set_yticks([])
@@ -169,9 +203,12 @@ def strip(L, path, n_snap=7):
     for ax in axes:
         ax.set_xlim(lo_x, hi_x)
         ax.set_ylim(lo_y, hi_y)
-    fig.suptitle("Fig 4 plan (h = l, paper mode, T = %.4f s): block (blue), step and floor (grey), "
-                 "PR arm (rail dotted, carriage brown, link red); switches at %s"
-                 % (T, ", ".join("%.3f s (%s)" % x for x in sw_t)), fontsize=9)
+    fig.suptitle(
+        "Fig 4 plan (h = l, paper mode, T = %.4f s): block (blue), step and floor (grey), "
+        "PR arm (rail dotted, carriage brown, link red); switches at %s"
+        % (T, ", ".join("%.3f s (%s)" % x for x in sw_t)),
+        fontsize=9,
+    )
     fig.tight_layout(rect=(0, 0, 1, 0.9))
     fig.savefig(path)
     plt.close(fig)
@@ -183,10 +220,22 @@ def main(outdir=None):
     os.makedirs(outdir, exist_ok=True)
     L = get_lib()
     files = [
-        phase_portrait(L, 0, "Fig 3: h = 0.3 l, from rest at 0.7 to pi/2 at rest (admissible tangents: paper mode)",
-                       os.path.join(outdir, "fig3_phase.png"), (0.6, 1.65), (-1.0, 3.2)),
-        phase_portrait(L, 1, "Fig 4: h = l, from rest at pi/3 to pi/2 at rest (admissible tangents: paper mode)",
-                       os.path.join(outdir, "fig4_phase.png"), (0.6, 1.65), (-3.0, 3.2)),
+        phase_portrait(
+            L,
+            0,
+            "Fig 3: h = 0.3 l, from rest at 0.7 to pi/2 at rest (admissible tangents: paper mode)",
+            os.path.join(outdir, "fig3_phase.png"),
+            (0.6, 1.65),
+            (-1.0, 3.2),
+        ),
+        phase_portrait(
+            L,
+            1,
+            "Fig 4: h = l, from rest at pi/3 to pi/2 at rest (admissible tangents: paper mode)",
+            os.path.join(outdir, "fig4_phase.png"),
+            (0.6, 1.65),
+            (-3.0, 3.2),
+        ),
         strip(L, os.path.join(outdir, "fig4_strip.png")),
     ]
     for f in files:

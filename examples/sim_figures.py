@@ -14,6 +14,7 @@ mode, margins) against the neighbourhood of settings of
 codegen.simulate.neighbourhood(), pass count and the first reason of each
 failure, and the negative controls.
 """
+
 import argparse
 import math
 import os
@@ -90,6 +91,7 @@ def plot_rollouts(rows, path, title):
 
 def gif(sc, P, r, info, path, fps=25):
     from matplotlib.animation import FuncAnimation, PillowWriter
+
     G = sim.Geometry(sc, info["scene_params"])
     d = G.values["d"]
     P_obj = np.array([G.obj_points[k] for k in ("B", "T", "U", "V")])
@@ -104,9 +106,9 @@ def gif(sc, P, r, info, path, fps=25):
         b, phi = a0["base"][:2], a0["base"][2]
         ax_dir = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ a0["joints"][0]["axis"]
         ax.plot(*np.array([b - 3 * ax_dir, b + 3 * ax_dir]).T, color="#888", lw=1, ls="-.")
-    blk, = ax.fill([], [], color="#36c", alpha=0.8)
-    arm, = ax.plot([], [], "-o", color="#e80", lw=3, ms=4)
-    plan_ln, = ax.plot([], [], "k--", lw=1)
+    (blk,) = ax.fill([], [], color="#36c", alpha=0.8)
+    (arm,) = ax.plot([], [], "-o", color="#e80", lw=3, ms=4)
+    (plan_ln,) = ax.plot([], [], "k--", lw=1)
     txt = ax.text(-1.15, 1.95, "", fontsize=9)
     idx = np.searchsorted(r.t, np.arange(0, r.t[-1], 1.0 / fps))
 
@@ -122,8 +124,9 @@ def gif(sc, P, r, info, path, fps=25):
         pts = [j[0] for j in joints]
         if G.arms[0]["joints"][0]["type"] == "prismatic":
             pts = pts[1:]  # the carriage onwards; the rail is drawn once
-        tip = o + np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ \
-            next(iter(G.arm_points[G.arms[0]["name"]].values()))
+        tip = o + np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ next(
+            iter(G.arm_points[G.arms[0]["name"]].values())
+        )
         pts.append(tip)
         pts = np.array(pts)
         arm.set_data(pts[:, 0], pts[:, 1])
@@ -147,9 +150,14 @@ def figures():
     m3, mi3 = P.plan(0, mode="paper", overrides=dict(Theta=MARGIN_THETA))
     r_z3 = sim.rollout(sc, z3, i3["scene_params"], st)
     r_m3 = sim.rollout(sc, m3, mi3["scene_params"], st)
-    plot_rollouts([("fig3, zero margin (Theta = 20)", z3, r_z3),
-                   (f"fig3, acceleration margin (plan with Theta = {MARGIN_THETA:g})", m3, r_m3)],
-                  FIG / "sim_fig3.png", "paper_pr fig3 (h = 0.3 l), paper mode, MuJoCo at " + sim.label(st))
+    plot_rollouts(
+        [
+            ("fig3, zero margin (Theta = 20)", z3, r_z3),
+            (f"fig3, acceleration margin (plan with Theta = {MARGIN_THETA:g})", m3, r_m3),
+        ],
+        FIG / "sim_fig3.png",
+        "paper_pr fig3 (h = 0.3 l), paper mode, MuJoCo at " + sim.label(st),
+    )
     rows = []
     for mode, delta, th in (("paper", 0.0, 20.0), ("consistent", 0.0, 20.0), ("consistent", 0.1, 10.0)):
         pl, inf = P.plan(1, mode=mode, delta=delta, overrides=dict(Theta=th))
@@ -172,18 +180,32 @@ def fig4_margins_figure(sc):
     gen = ROOT / "generated" / "paper_pr"
     f = ROOT / "scenes" / "paper_pr.toml"
     cap, ci = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, generated=gen)
-    mar, mi = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
-                            generated=gen)
+    mar, mi = sim.plan_case(
+        f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0}, generated=gen
+    )
     ffm = sim.Controller(feedforward=True, ff_margins={"f_min": {"A": 3.0}, "delta": {"C": 0.05}})
     rows = []
     for i in (2, 5):
         st = sim.neighbourhood(BASE["paper_pr"])[i]
-        rows.append((f"cap 100 N alone, {sim.label(st)}", cap,
-                     sim.rollout(sc, cap, ci["scene_params"], st, controller=sim.Controller(feedforward=True))))
-        rows.append((f"cap 100 N, delta 0.05 at C, f_min 3 N at A, {sim.label(st)}", mar,
-                     sim.rollout(sc, mar, mi["scene_params"], st, controller=ffm)))
-    plot_rollouts(rows, FIG / "sim_fig4_margins.png",
-                  "paper_pr fig4, consistent mode, open loop + feed-forward (within the margins), MuJoCo")
+        rows.append(
+            (
+                f"cap 100 N alone, {sim.label(st)}",
+                cap,
+                sim.rollout(sc, cap, ci["scene_params"], st, controller=sim.Controller(feedforward=True)),
+            )
+        )
+        rows.append(
+            (
+                f"cap 100 N, delta 0.05 at C, f_min 3 N at A, {sim.label(st)}",
+                mar,
+                sim.rollout(sc, mar, mi["scene_params"], st, controller=ffm),
+            )
+        )
+    plot_rollouts(
+        rows,
+        FIG / "sim_fig4_margins.png",
+        "paper_pr fig4, consistent mode, open loop + feed-forward (within the margins), MuJoCo",
+    )
 
 
 def fig4_tracking_figure(sc):
@@ -195,18 +217,30 @@ def fig4_tracking_figure(sc):
     gen = ROOT / "generated" / "paper_pr"
     f = ROOT / "scenes" / "paper_pr.toml"
     ff = {"f_min": {"A": 3.0}, "delta": {"C": 0.05}}
-    mar, mi = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
-                            generated=gen, period=5e-4)
+    mar, mi = sim.plan_case(
+        f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0}, generated=gen, period=5e-4
+    )
     zero, zi = sim.plan_case(f, "fig4", mode="consistent", generated=gen, period=5e-4)
     st = sim.neighbourhood(BASE["paper_pr"])[1]
     r_t = sim.rollout(sc, mar, mi["scene_params"], st, controller=sim.tracking_controller(ff))
-    rows = [("margins, sim.tracking_controller", mar, r_t),
-            ("margins, open loop + feed-forward within them", mar,
-             sim.rollout(sc, mar, mi["scene_params"], st, controller=sim.Controller(feedforward=True, ff_margins=ff))),
-            ("zero margin, sim.tracking_controller", zero,
-             sim.rollout(sc, zero, zi["scene_params"], st, controller=sim.tracking_controller()))]
-    plot_rollouts(rows, FIG / "sim_fig4_tracking.png",
-                  "paper_pr fig4, consistent mode, commands at 2 kHz, MuJoCo at " + sim.label(st))
+    rows = [
+        ("margins, sim.tracking_controller", mar, r_t),
+        (
+            "margins, open loop + feed-forward within them",
+            mar,
+            sim.rollout(sc, mar, mi["scene_params"], st, controller=sim.Controller(feedforward=True, ff_margins=ff)),
+        ),
+        (
+            "zero margin, sim.tracking_controller",
+            zero,
+            sim.rollout(sc, zero, zi["scene_params"], st, controller=sim.tracking_controller()),
+        ),
+    ]
+    plot_rollouts(
+        rows,
+        FIG / "sim_fig4_tracking.png",
+        "paper_pr fig4, consistent mode, commands at 2 kHz, MuJoCo at " + sim.label(st),
+    )
     gif(sc, None, r_t, mi, FIG / "sim_fig4.gif")
 
 
@@ -218,16 +252,26 @@ def plans_of_the_map():
         P, _ = load(name)
         thetas = (20.0, 5.0, 2.0, 1.0) if name == "paper_pr" else (20.0, 1.0)
         for th in thetas:
-            for delta in ((0.0, 0.005) if name == "paper_pr" else (0.0,)):
-                out.append((name, f"fig3 paper Theta={th:g} delta={delta:g}",
-                            lambda P=P, th=th, delta=delta: P.plan(0, mode="paper", delta=delta,
-                                                                   overrides=dict(Theta=th))))
+            for delta in (0.0, 0.005) if name == "paper_pr" else (0.0,):
+                out.append(
+                    (
+                        name,
+                        f"fig3 paper Theta={th:g} delta={delta:g}",
+                        lambda P=P, th=th, delta=delta: P.plan(0, mode="paper", delta=delta, overrides=dict(Theta=th)),
+                    )
+                )
         for mode in ("paper", "consistent"):
             for th in (20.0, 10.0):
-                for delta in ((0.0, 0.05, 0.1, 0.2) if name == "paper_pr" else (0.0, 0.1)):
-                    out.append((name, f"fig4 {mode} Theta={th:g} delta={delta:g}",
-                                lambda P=P, mode=mode, th=th, delta=delta:
-                                P.plan(1, mode=mode, delta=delta, overrides=dict(Theta=th))))
+                for delta in (0.0, 0.05, 0.1, 0.2) if name == "paper_pr" else (0.0, 0.1):
+                    out.append(
+                        (
+                            name,
+                            f"fig4 {mode} Theta={th:g} delta={delta:g}",
+                            lambda P=P, mode=mode, th=th, delta=delta: P.plan(
+                                1, mode=mode, delta=delta, overrides=dict(Theta=th)
+                            ),
+                        )
+                    )
     return out
 
 
@@ -239,30 +283,43 @@ def fmin_plans():
         P, _ = load(name)
         for th in (20.0, 1.0):
             for fm in (0.2, 0.5, 0.7):
-                out.append((name, f"fig3 paper Theta={th:g} f_min={fm:g}",
-                            lambda P=P, th=th, fm=fm: P.plan(0, mode="paper", overrides=dict(Theta=th),
-                                                             plan_overrides=dict(margin_fmin_C=fm))))
+                out.append(
+                    (
+                        name,
+                        f"fig3 paper Theta={th:g} f_min={fm:g}",
+                        lambda P=P, th=th, fm=fm: P.plan(
+                            0, mode="paper", overrides=dict(Theta=th), plan_overrides=dict(margin_fmin_C=fm)
+                        ),
+                    )
+                )
         if name != "paper_pr":
             continue
         for mode in ("paper", "consistent"):
             for th, fm in ((20.0, 0.5), (20.0, 2.0), (20.0, 5.0), (10.0, 2.0)):
-                out.append((name, f"fig4 {mode} Theta={th:g} f_min={fm:g}",
-                            lambda P=P, mode=mode, th=th, fm=fm:
-                            P.plan(1, mode=mode, overrides=dict(Theta=th), plan_overrides=dict(margin_fmin_C=fm))))
+                out.append(
+                    (
+                        name,
+                        f"fig4 {mode} Theta={th:g} f_min={fm:g}",
+                        lambda P=P, mode=mode, th=th, fm=fm: P.plan(
+                            1, mode=mode, overrides=dict(Theta=th), plan_overrides=dict(margin_fmin_C=fm)
+                        ),
+                    )
+                )
     return out
 
 
 def negative_controls(P):
     m3, mi3 = P.plan(0, mode="paper", overrides=dict(Theta=MARGIN_THETA))
     f4, fi4 = P.plan(1, mode="paper")
-    return [("fig3 margin plan compressed x1.5", P.compressed(0, m3, 1.5, params=P.case(0)[0]), mi3),
-            (f"fig4 pushed forward directly (quintic, {f4.duration:.3f} s)", P.direct(1, f4.duration), fi4),
-            (f"fig4 pushed forward directly (quintic, {3 * f4.duration:.3f} s)", P.direct(1, 3 * f4.duration), fi4)]
+    return [
+        ("fig3 margin plan compressed x1.5", P.compressed(0, m3, 1.5, params=P.case(0)[0]), mi3),
+        (f"fig4 pushed forward directly (quintic, {f4.duration:.3f} s)", P.direct(1, f4.duration), fi4),
+        (f"fig4 pushed forward directly (quintic, {3 * f4.duration:.3f} s)", P.direct(1, 3 * f4.duration), fi4),
+    ]
 
 
 def run_map(out_path, plans=None, controls=True):
-    lines = ["| scene | plan | duration (s) | passes | settings that fail: first reason |",
-             "|---|---|---|---|---|"]
+    lines = ["| scene | plan | duration (s) | passes | settings that fail: first reason |", "|---|---|---|---|---|"]
 
     def row(name, lab, plan, info, sc):
         if plan is None:
@@ -281,27 +338,30 @@ def run_map(out_path, plans=None, controls=True):
         lines.append(f"| {name} | {lab} | {plan.duration:.3f} | {passes}/{n} | {detail} |")
         print(lines[-1], flush=True)
 
-    for name, lab, mk in (plans_of_the_map() + fmin_plans() if plans is None else plans):
+    for name, lab, mk in plans_of_the_map() + fmin_plans() if plans is None else plans:
         P, sc = load(name)
         plan, info = mk()
         row(name, lab, plan, info, sc)
     P, sc = load("paper_pr")
-    for lab, plan, info in (negative_controls(P) if controls else []):
+    for lab, plan, info in negative_controls(P) if controls else []:
         row("paper_pr", "negative control: " + lab, plan, info, sc)
-    text = ("<!-- written by examples/sim_figures.py --map; do not edit -->\n"
-            "Settings: codegen.simulate.neighbourhood(): timestep 1 and 0.5 ms x contact (solref "
-            "time constant, solimp width) (10 ms, 2 mm) and (5 ms, 1 mm) x servo gains 0.5 and 2 "
-            "times the base (PR: 2e4 N/m, 1e4 N m/rad; RR: 4e4 N m/rad).  Criteria: "
-            "codegen.simulate.Criteria() (goal within 0.05 rad at the end and through the 0.5 s hold, "
-            "|s_dot| < 0.05 at the end, |gap| and slip < 5 mm at every contact).\n\n"
-            + "\n".join(lines) + "\n")
+    text = (
+        "<!-- written by examples/sim_figures.py --map; do not edit -->\n"
+        "Settings: codegen.simulate.neighbourhood(): timestep 1 and 0.5 ms x contact (solref "
+        "time constant, solimp width) (10 ms, 2 mm) and (5 ms, 1 mm) x servo gains 0.5 and 2 "
+        "times the base (PR: 2e4 N/m, 1e4 N m/rad; RR: 4e4 N m/rad).  Criteria: "
+        "codegen.simulate.Criteria() (goal within 0.05 rad at the end and through the 0.5 s hold, "
+        "|s_dot| < 0.05 at the end, |gap| and slip < 5 mm at every contact).\n\n" + "\n".join(lines) + "\n"
+    )
     out_path.write_text(text)
     print("wrote", out_path.relative_to(ROOT))
 
 
-CONTROLLERS = (("open loop", sim.Controller()),
-               ("open loop + feed-forward", sim.Controller(feedforward=True)),
-               ("phase (T = 20 ms) + feed-forward", sim.Controller("phase", time_constant=0.02, feedforward=True)))
+CONTROLLERS = (
+    ("open loop", sim.Controller()),
+    ("open loop + feed-forward", sim.Controller(feedforward=True)),
+    ("phase (T = 20 ms) + feed-forward", sim.Controller("phase", time_constant=0.02, feedforward=True)),
+)
 
 
 def controller_map(out_path):
@@ -310,16 +370,22 @@ def controller_map(out_path):
     negative controls (docs/simulation.md, "The controller")."""
     P, sc = load("paper_pr")
     m3, mi3 = P.plan(0, mode="paper", overrides=dict(Theta=MARGIN_THETA))
-    plans = [("fig3 paper Theta=20 (zero margin)",) + P.plan(0, mode="paper"),
-             (f"fig3 paper Theta={MARGIN_THETA:g}", m3, mi3),
-             ("fig4 consistent zero margin",) + P.plan(1, mode="consistent"),
-             ("fig4 consistent f_min=2",) + P.plan(1, mode="consistent", plan_overrides=dict(margin_fmin_C=2.0)),
-             ("fig4 paper zero margin",) + P.plan(1, mode="paper")]
+    plans = [
+        ("fig3 paper Theta=20 (zero margin)",) + P.plan(0, mode="paper"),
+        (f"fig3 paper Theta={MARGIN_THETA:g}", m3, mi3),
+        ("fig4 consistent zero margin",) + P.plan(1, mode="consistent"),
+        ("fig4 consistent f_min=2",) + P.plan(1, mode="consistent", plan_overrides=dict(margin_fmin_C=2.0)),
+        ("fig4 paper zero margin",) + P.plan(1, mode="paper"),
+    ]
     f4, fi4 = P.plan(1, mode="paper")
-    plans += [("negative: fig3 Theta=1 compressed x1.5", P.compressed(0, m3, 1.5, params=P.case(0)[0]), mi3),
-              (f"negative: fig4 direct (quintic, {f4.duration:.3f} s)", P.direct(1, f4.duration), fi4)]
-    lines = ["| plan | duration (s) | " + " | ".join(c for c, _ in CONTROLLERS) + " |",
-             "|---|---|" + "---|" * len(CONTROLLERS)]
+    plans += [
+        ("negative: fig3 Theta=1 compressed x1.5", P.compressed(0, m3, 1.5, params=P.case(0)[0]), mi3),
+        (f"negative: fig4 direct (quintic, {f4.duration:.3f} s)", P.direct(1, f4.duration), fi4),
+    ]
+    lines = [
+        "| plan | duration (s) | " + " | ".join(c for c, _ in CONTROLLERS) + " |",
+        "|---|---|" + "---|" * len(CONTROLLERS),
+    ]
     for lab, plan, info in plans:
         cells = []
         for _, ctl in CONTROLLERS:
@@ -332,15 +398,20 @@ def controller_map(out_path):
             cells.append(f"{n}/8 (s_end {min(ends):.2f} ... {max(ends):.2f})")
         lines.append(f"| {lab} | {plan.duration:.3f} | " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
-    text = ("<!-- written by examples/sim_figures.py --controller-map; do not edit -->\n"
-            "paper_pr, the 8 settings of codegen.simulate.neighbourhood(), codegen.simulate.Criteria(); "
-            "passes out of 8 and the range of the final s.\n\n" + "\n".join(lines) + "\n")
+    text = (
+        "<!-- written by examples/sim_figures.py --controller-map; do not edit -->\n"
+        "paper_pr, the 8 settings of codegen.simulate.neighbourhood(), codegen.simulate.Criteria(); "
+        "passes out of 8 and the range of the final s.\n\n" + "\n".join(lines) + "\n"
+    )
     out_path.write_text(text)
     print("wrote", out_path.relative_to(ROOT))
 
 
 FORCE_BOUNDED = (  # (f_max N, margin rad/s^2, f_min at C N, delta rad) of the force-bounded sketch planner
-    (50.0, 0.0, 0.0, 0.0), (200.0, 0.0, 0.0, 0.0), (200.0, 0.5, 2.0, 0.05))
+    (50.0, 0.0, 0.0, 0.0),
+    (200.0, 0.0, 0.0, 0.0),
+    (200.0, 0.5, 2.0, 0.05),
+)
 
 
 def force_bounded_map(out_path):
@@ -348,15 +419,29 @@ def force_bounded_map(out_path):
     with every contact force capped: what the planner would need) and played with
     the open loop plus feed-forward across the neighbourhood."""
     P, sc = load("paper_pr")
-    lines = ["| f_max (N) | margin | f_min C (N) | delta | rest at | duration (s) | "
-             + " | ".join(c for c, _ in CONTROLLERS[1:]) + " |", "|---|---|---|---|---|---|" + "---|" * 2]
+    lines = [
+        "| f_max (N) | margin | f_min C (N) | delta | rest at | duration (s) | "
+        + " | ".join(c for c, _ in CONTROLLERS[1:])
+        + " |",
+        "|---|---|---|---|---|---|" + "---|" * 2,
+    ]
     for fmax, margin, fmin, delta in FORCE_BOUNDED:
-        plan, info = sim_plans.force_bounded_plan(ROOT / "scenes" / "paper_pr.toml", ROOT / "generated" / "paper_pr",
-                                                  1, fmax, dt=2e-3, s_step=0.05, margin=margin,
-                                                  f_min={"C": fmin} if fmin else None, delta=delta)
+        plan, info = sim_plans.force_bounded_plan(
+            ROOT / "scenes" / "paper_pr.toml",
+            ROOT / "generated" / "paper_pr",
+            1,
+            fmax,
+            dt=2e-3,
+            s_step=0.05,
+            margin=margin,
+            f_min={"C": fmin} if fmin else None,
+            delta=delta,
+        )
         head = f"| {fmax:g} | {margin:g} | {fmin:g} | {delta:g} |"
         if plan is None:
-            lines.append(head + f" no plan (rest tried down to {info['tried'][-1][0] if info['tried'] else '-'}) | - | - | - |")
+            lines.append(
+                head + f" no plan (rest tried down to {info['tried'][-1][0] if info['tried'] else '-'}) | - | - | - |"
+            )
             print(lines[-1], flush=True)
             continue
         cells = []
@@ -364,21 +449,27 @@ def force_bounded_map(out_path):
             cells.append(_map_cell(sc, plan, info, ctl))
         lines.append(head + f" {info['s_rest']:.3f} | {plan.duration:.3f} | " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
-    text = ("<!-- written by examples/sim_figures.py --force-bounded; do not edit -->\n"
-            "paper_pr fig4 planned by tests/sim_plans.py:force_bounded_plan (the rigid model's s'' bounds with "
-            "every contact force <= f_max, planner step 2 ms, rest points tried every 0.05 rad below the start), "
-            "the 8 settings of codegen.simulate.neighbourhood(); passes out of 8, the range of the final s and "
-            "the first failure's first reason.\n\n" + "\n".join(lines) + "\n")
+    text = (
+        "<!-- written by examples/sim_figures.py --force-bounded; do not edit -->\n"
+        "paper_pr fig4 planned by tests/sim_plans.py:force_bounded_plan (the rigid model's s'' bounds with "
+        "every contact force <= f_max, planner step 2 ms, rest points tried every 0.05 rad below the start), "
+        "the 8 settings of codegen.simulate.neighbourhood(); passes out of 8, the range of the final s and "
+        "the first failure's first reason.\n\n" + "\n".join(lines) + "\n"
+    )
     out_path.write_text(text)
     print("wrote", out_path.relative_to(ROOT))
 
 
 FMAX_PLANS = (  # (mode, f_max N, Theta rad/s^2, f_min at C N, delta rad, cc_config.sdd_margin rad/s^2):
     # fig4 through cc_plan with margin_fmax
-    ("consistent", 100.0, 20.0, 0.0, 0.0, 0.0), ("consistent", 150.0, 20.0, 0.0, 0.0, 0.0),
-    ("consistent", 200.0, 20.0, 0.0, 0.0, 0.0), ("consistent", 200.0, 20.0, 2.0, 0.05, 0.0),
-    ("consistent", 100.0, 20.0, 0.0, 0.0, 0.25), ("consistent", 100.0, 20.0, 0.0, 0.0, 0.5),
-    ("paper", 200.0, 20.0, 0.0, 0.0, 0.0))
+    ("consistent", 100.0, 20.0, 0.0, 0.0, 0.0),
+    ("consistent", 150.0, 20.0, 0.0, 0.0, 0.0),
+    ("consistent", 200.0, 20.0, 0.0, 0.0, 0.0),
+    ("consistent", 200.0, 20.0, 2.0, 0.05, 0.0),
+    ("consistent", 100.0, 20.0, 0.0, 0.0, 0.25),
+    ("consistent", 100.0, 20.0, 0.0, 0.0, 0.5),
+    ("paper", 200.0, 20.0, 0.0, 0.0, 0.0),
+)
 FMAX_CONTROLLERS = (("open loop", sim.Controller()), ("open loop + feed-forward", sim.Controller(feedforward=True)))
 
 
@@ -387,14 +478,26 @@ def fmax_map(out_path):
     with f_max: margin_fmax of the generated bounds, cc_plan) and played across the
     neighbourhood with the controllers of FMAX_CONTROLLERS."""
     P, sc = load("paper_pr")
-    lines = ["| mode | f_max (N) | Theta | f_min C (N) | delta | sdd_margin | duration (s) | rest at | "
-             + " | ".join(c for c, _ in FMAX_CONTROLLERS) + " |", "|---|---|---|---|---|---|---|---|" + "---|" * 2]
+    lines = [
+        "| mode | f_max (N) | Theta | f_min C (N) | delta | sdd_margin | duration (s) | rest at | "
+        + " | ".join(c for c, _ in FMAX_CONTROLLERS)
+        + " |",
+        "|---|---|---|---|---|---|---|---|" + "---|" * 2,
+    ]
     for mode, fmax, theta, fmin, delta, margin in FMAX_PLANS:
         head = f"| {mode} | {fmax:g} | {theta:g} | {fmin:g} | {delta:g} | {margin:g} |"
         try:
-            plan, info = sim.plan_case(ROOT / "scenes" / "paper_pr.toml", "fig4", mode=mode, f_max=fmax,
-                                       f_min=fmin, delta=delta, plan_params={"Theta": theta}, sdd_margin=margin,
-                                       generated=ROOT / "generated" / "paper_pr")
+            plan, info = sim.plan_case(
+                ROOT / "scenes" / "paper_pr.toml",
+                "fig4",
+                mode=mode,
+                f_max=fmax,
+                f_min=fmin,
+                delta=delta,
+                plan_params={"Theta": theta},
+                sdd_margin=margin,
+                generated=ROOT / "generated" / "paper_pr",
+            )
         except Exception as exc:  # noqa: BLE001 (api.StatusError: no plan)
             lines.append(head + f" no plan ({exc}) | - | - | - |")
             print(lines[-1], flush=True)
@@ -403,14 +506,18 @@ def fmax_map(out_path):
         cells = []
         for _, ctl in FMAX_CONTROLLERS:
             cells.append(_map_cell(sc, plan, info, ctl))
-        lines.append(head + f" {plan.duration:.3f} | {rest[0] if rest else float('nan'):.3f} | " + " | ".join(cells) + " |")
+        lines.append(
+            head + f" {plan.duration:.3f} | {rest[0] if rest else float('nan'):.3f} | " + " | ".join(cells) + " |"
+        )
         print(lines[-1], flush=True)
-    text = ("<!-- written by examples/sim_figures.py --fmax-map; do not edit -->\n"
-            "paper_pr fig4 planned by cc_plan through the Python API with the force cap margin_fmax "
-            "(every contact's normal force <= f_max in the generated bounds; codegen.simulate.plan_case(..., "
-            "f_max=...)), planner step 1 ms, the 8 settings of codegen.simulate.neighbourhood(), "
-            "codegen.simulate.Criteria(); passes out of 8, the range of the final s and the first failure's "
-            "first reason.\n\n" + "\n".join(lines) + "\n")
+    text = (
+        "<!-- written by examples/sim_figures.py --fmax-map; do not edit -->\n"
+        "paper_pr fig4 planned by cc_plan through the Python API with the force cap margin_fmax "
+        "(every contact's normal force <= f_max in the generated bounds; codegen.simulate.plan_case(..., "
+        "f_max=...)), planner step 1 ms, the 8 settings of codegen.simulate.neighbourhood(), "
+        "codegen.simulate.Criteria(); passes out of 8, the range of the final s and the first failure's "
+        "first reason.\n\n" + "\n".join(lines) + "\n"
+    )
     out_path.write_text(text)
     print("wrote", out_path.relative_to(ROOT))
 
@@ -418,8 +525,12 @@ def fmax_map(out_path):
 # fig4 with margins at single contacts (margin_delta_<c>, margin_fmin_<c> of the environment's
 # contacts): (f_max N, {contact: delta rad}, {contact: f_min N}), consistent mode, Theta 20
 CONTACT_PLANS = (
-    (100.0, {}, {}), (100.0, {"C": 0.05}, {}), (100.0, {}, {"A": 3.0, "B": 3.0}),
-    (100.0, {"C": 0.05}, {"A": 3.0}), (100.0, {"C": 0.05}, {"A": 3.0, "B": 3.0}))
+    (100.0, {}, {}),
+    (100.0, {"C": 0.05}, {}),
+    (100.0, {}, {"A": 3.0, "B": 3.0}),
+    (100.0, {"C": 0.05}, {"A": 3.0}),
+    (100.0, {"C": 0.05}, {"A": 3.0, "B": 3.0}),
+)
 
 
 def contact_map(out_path):
@@ -429,14 +540,25 @@ def contact_map(out_path):
     (Controller.ff_margins)."""
     P, sc = load("paper_pr")
     heads = ("open loop + feed-forward", "open loop + feed-forward within the margins")
-    lines = ["| f_max (N) | delta at | f_min at (N) | duration (s) | rest at | " + " | ".join(heads) + " |",
-             "|---|---|---|---|---|" + "---|" * len(heads)]
+    lines = [
+        "| f_max (N) | delta at | f_min at (N) | duration (s) | rest at | " + " | ".join(heads) + " |",
+        "|---|---|---|---|---|" + "---|" * len(heads),
+    ]
     for fmax, dc, fm in CONTACT_PLANS:
-        head = (f"| {fmax:g} | {', '.join(f'{k} {v:g}' for k, v in dc.items()) or '-'} | "
-                f"{', '.join(f'{k} {v:g}' for k, v in fm.items()) or '-'} |")
+        head = (
+            f"| {fmax:g} | {', '.join(f'{k} {v:g}' for k, v in dc.items()) or '-'} | "
+            f"{', '.join(f'{k} {v:g}' for k, v in fm.items()) or '-'} |"
+        )
         try:
-            plan, info = sim.plan_case(ROOT / "scenes" / "paper_pr.toml", "fig4", mode="consistent", f_max=fmax,
-                                       delta=dc or 0.0, f_min=fm or 0.0, generated=ROOT / "generated" / "paper_pr")
+            plan, info = sim.plan_case(
+                ROOT / "scenes" / "paper_pr.toml",
+                "fig4",
+                mode="consistent",
+                f_max=fmax,
+                delta=dc or 0.0,
+                f_min=fm or 0.0,
+                generated=ROOT / "generated" / "paper_pr",
+            )
         except Exception as exc:  # noqa: BLE001 (api.StatusError: no plan)
             lines.append(head + f" no plan ({exc}) |" + " - |" * (1 + len(heads)))
             print(lines[-1], flush=True)
@@ -445,16 +567,18 @@ def contact_map(out_path):
         margins = {"f_min": fm or None, "delta": dc or 0.0}
         ctls = (sim.Controller(feedforward=True), sim.Controller(feedforward=True, ff_margins=margins))
         cells = [_map_cell(sc, plan, info, ctl) for ctl in ctls]
-        lines.append(head + f" {plan.duration:.3f} | {rest[0][1] if rest else float('nan'):.3f} | "
-                     + " | ".join(cells) + " |")
+        lines.append(
+            head + f" {plan.duration:.3f} | {rest[0][1] if rest else float('nan'):.3f} | " + " | ".join(cells) + " |"
+        )
         print(lines[-1], flush=True)
-    text = ("<!-- written by examples/sim_figures.py --contact-map; do not edit -->\n"
-            "paper_pr fig4, consistent mode, planned by cc_plan through the Python API with the force cap "
-            "margin_fmax and margins at single contacts (margin_delta_<contact>, margin_fmin_<contact>, the "
-            "environment's too: codegen.simulate.plan_case(..., delta={...}, f_min={...})), planner step 1 ms, "
-            "Theta 20, the 8 settings of codegen.simulate.neighbourhood(), codegen.simulate.Criteria(); passes "
-            "out of 8, the range of the final s and the first failure's first reason.\n\n"
-            + "\n".join(lines) + "\n")
+    text = (
+        "<!-- written by examples/sim_figures.py --contact-map; do not edit -->\n"
+        "paper_pr fig4, consistent mode, planned by cc_plan through the Python API with the force cap "
+        "margin_fmax and margins at single contacts (margin_delta_<contact>, margin_fmin_<contact>, the "
+        "environment's too: codegen.simulate.plan_case(..., delta={...}, f_min={...})), planner step 1 ms, "
+        "Theta 20, the 8 settings of codegen.simulate.neighbourhood(), codegen.simulate.Criteria(); passes "
+        "out of 8, the range of the final s and the first failure's first reason.\n\n" + "\n".join(lines) + "\n"
+    )
     out_path.write_text(text)
     print("wrote", out_path.relative_to(ROOT))
 
@@ -485,8 +609,7 @@ def chatter():
         w = (r.t > 0.5) & (r.t < 2.5)
         sw = {c: int(np.sum(np.abs(np.diff((r.normal_force[c][w] > 0).astype(int))))) for c in r.contact_names}
         pk = {c: round(float(r.normal_force[c][w].max()), 1) for c in r.contact_names}
-        print(f"solimp d0 = {d0:g}: on/off switches {sw}, peak normal force (N) {pk}, "
-              f"{'PASS' if r.passed else 'FAIL'}")
+        print(f"solimp d0 = {d0:g}: on/off switches {sw}, peak normal force (N) {pk}, {'PASS' if r.passed else 'FAIL'}")
 
 
 def fig4_trace():
@@ -501,31 +624,50 @@ def fig4_trace():
         for tq in (0.1, 0.2, 0.3, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8, 1.0):
             k = int(np.searchsorted(r.t, tq))
             ratio = r.tangent_force["C"][k] / r.normal_force["C"][k] if r.normal_force["C"][k] > 1 else float("nan")
-            print(f"  t = {r.t[k]:.3f}: s = {r.s[k]:.4f} plan {r.s_plan[k]:.4f}; C gap {1e3 * r.gap['C'][k]:+.1f} mm, "
-                  f"slip {1e3 * r.slip['C'][k]:+.1f} mm, |f_t|/f_n {ratio:.3f}; normal force A "
-                  f"{r.normal_force['A'][k]:.1f} N, C {r.normal_force['C'][k]:.1f} N")
+            print(
+                f"  t = {r.t[k]:.3f}: s = {r.s[k]:.4f} plan {r.s_plan[k]:.4f}; C gap {1e3 * r.gap['C'][k]:+.1f} mm, "
+                f"slip {1e3 * r.slip['C'][k]:+.1f} mm, |f_t|/f_n {ratio:.3f}; normal force A "
+                f"{r.normal_force['A'][k]:.1f} N, C {r.normal_force['C'][k]:.1f} N"
+            )
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--map", action="store_true", help="also measure the map (several minutes)")
     ap.add_argument("--no-figures", action="store_true")
-    ap.add_argument("--fmin-map", action="store_true",
-                    help="the map of the f_min plans alone (docs/figures/sim_map_fmin.md)")
+    ap.add_argument(
+        "--fmin-map", action="store_true", help="the map of the f_min plans alone (docs/figures/sim_map_fmin.md)"
+    )
     ap.add_argument("--chatter", action="store_true", help="the contact-onset comparison")
     ap.add_argument("--fig4-trace", action="store_true", help="where fig4 fails")
-    ap.add_argument("--controller-map", action="store_true",
-                    help="the controllers against the neighbourhood (docs/figures/sim_map_controllers.md)")
-    ap.add_argument("--force-bounded", action="store_true",
-                    help="fig4 with the force-bounded sketch planner (docs/figures/sim_map_force.md)")
-    ap.add_argument("--fmax-map", action="store_true",
-                    help="fig4 planned with the force cap margin_fmax (docs/figures/sim_map_fmax.md)")
-    ap.add_argument("--contact-map", action="store_true",
-                    help="fig4 with margins at single contacts (docs/figures/sim_map_contact.md)")
-    ap.add_argument("--fig4-margins", action="store_true",
-                    help="only the figure of fig4 with the margins at single contacts")
-    ap.add_argument("--fig4-tracking", action="store_true",
-                    help="only the figure and animation of fig4 under the tracking controller")
+    ap.add_argument(
+        "--controller-map",
+        action="store_true",
+        help="the controllers against the neighbourhood (docs/figures/sim_map_controllers.md)",
+    )
+    ap.add_argument(
+        "--force-bounded",
+        action="store_true",
+        help="fig4 with the force-bounded sketch planner (docs/figures/sim_map_force.md)",
+    )
+    ap.add_argument(
+        "--fmax-map",
+        action="store_true",
+        help="fig4 planned with the force cap margin_fmax (docs/figures/sim_map_fmax.md)",
+    )
+    ap.add_argument(
+        "--contact-map",
+        action="store_true",
+        help="fig4 with margins at single contacts (docs/figures/sim_map_contact.md)",
+    )
+    ap.add_argument(
+        "--fig4-margins", action="store_true", help="only the figure of fig4 with the margins at single contacts"
+    )
+    ap.add_argument(
+        "--fig4-tracking",
+        action="store_true",
+        help="only the figure and animation of fig4 under the tracking controller",
+    )
     a = ap.parse_args()
     if a.fig4_tracking:
         P, sc = load("paper_pr")

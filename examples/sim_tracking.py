@@ -12,6 +12,7 @@ fig4-paper (paper mode with fig4's margins: 100 N cap, 0.05 at C, 3 N at A).  Th
 settings are the neighbourhood of its base gains (kp_revolute 4e4, as its tests use).  Prints a line per rollout and the passes per plan;
 writes no file.  fig4's own acceptance run is examples/sim_push_start.py --deflection --phase.
 """
+
 import argparse
 import sys
 from pathlib import Path
@@ -37,14 +38,24 @@ def plans(which, period):
         return [("fig4 consistent, zero margin", pr, z, zi, None)]
     if which == "fig4-direct":
         f4, fi4 = P.plan(1, mode="paper", period=period)
-        return [(f"fig4 pushed forward directly ({T:.3f} s)", pr, P.direct(1, T, period=period), fi4, None)
-                for T in (f4.duration, 3 * f4.duration)]
+        return [
+            (f"fig4 pushed forward directly ({T:.3f} s)", pr, P.direct(1, T, period=period), fi4, None)
+            for T in (f4.duration, 3 * f4.duration)
+        ]
     if which == "fig3":
         m, mi = P.plan(0, mode="paper", overrides=dict(Theta=1.0), period=period)
         z, zi = P.plan(0, mode="paper", period=period)
-        return [("PR fig3 Theta 1", pr, m, mi, None), ("PR fig3 zero margin", pr, z, zi, None),
-                ("PR fig3 Theta 1 compressed x1.5", pr, P.compressed(0, m, 1.5, period=period, params=P.case(0)[0]),
-                 mi, None)]
+        return [
+            ("PR fig3 Theta 1", pr, m, mi, None),
+            ("PR fig3 zero margin", pr, z, zi, None),
+            (
+                "PR fig3 Theta 1 compressed x1.5",
+                pr,
+                P.compressed(0, m, 1.5, period=period, params=P.case(0)[0]),
+                mi,
+                None,
+            ),
+        ]
     if which == "rr":
         R = sim_plans.planner("paper_rr")
         m, mi = R.plan(0, mode="paper", overrides=dict(Theta=1.0), period=period)
@@ -53,8 +64,9 @@ def plans(which, period):
     if which == "rr-fig4":
         pl, info = sim.plan_case(rr, "fig4", generated=ROOT / "generated" / "paper_rr", period=period, **FIG4)
         return [("RR fig4 with fig4's margins", rr, pl, info, FIG4_FF)]
-    pl, info = sim.plan_case(pr, "fig4", generated=ROOT / "generated" / "paper_pr", period=period,
-                             **dict(FIG4, mode="paper"))
+    pl, info = sim.plan_case(
+        pr, "fig4", generated=ROOT / "generated" / "paper_pr", period=period, **dict(FIG4, mode="paper")
+    )
     return [("fig4 paper mode with fig4's margins", pr, pl, info, FIG4_FF)]
 
 
@@ -70,13 +82,17 @@ def main(argv=None):
     for which in a.plans or PLANS:
         for name, f, plan, info, ff in plans(which, a.period):
             n = 0
-            for i, st, r, wall in sim.sweep(f, plan, info["scene_params"], sim.tracking_controller(ff), a.settings,
-                                            base=BASE[Path(f).stem]):
+            for i, st, r, wall in sim.sweep(
+                f, plan, info["scene_params"], sim.tracking_controller(ff), a.settings, base=BASE[Path(f).stem]
+            ):
                 n += r.passed
                 gaps = " / ".join(f"{1e3 * np.abs(r.gap[c]).max():.2f}" for c in sorted(r.gap))
-                print(f"{name} | {i}: {sim.label(st)} | {'PASS' if r.passed else 'FAIL'} | s_end {r.final['s']:.3f} | "
-                      f"slip C {1e3 * np.abs(r.slip['C']).max():.2f} | gaps {gaps} | {'; '.join(r.reasons) or '-'}"
-                      f" ({wall:.0f} s)", flush=True)
+                print(
+                    f"{name} | {i}: {sim.label(st)} | {'PASS' if r.passed else 'FAIL'} | s_end {r.final['s']:.3f} | "
+                    f"slip C {1e3 * np.abs(r.slip['C']).max():.2f} | gaps {gaps} | {'; '.join(r.reasons) or '-'}"
+                    f" ({wall:.0f} s)",
+                    flush=True,
+                )
             print(f"== {name}: {n}/{len(a.settings)}", flush=True)
     return 0
 

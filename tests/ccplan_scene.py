@@ -43,9 +43,12 @@ class ScenePlanner:
         out = cload.BUILD / scene
         cnt = cload.source_file(out, f"count_{scene}", count_c)
         so = api.compile_shared([c, cnt] + rt, [c.parent, rdir], out_dir=out, stem=f"libccplan_{scene}")
-        cdef = api.header_cdef([rdir / "cc_phase.h", h]) + f"""
+        cdef = (
+            api.header_cdef([rdir / "cc_phase.h", h])
+            + f"""
 typedef struct {{ const {scene}_cc_ctx *inner; long *calls; }} {scene}_count_ctx;
 int {scene}_count_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);"""
+        )
         L = api.Library(so, cdef)
         self.ffi, self.lib = L.ffi, L.lib
         self.bounds_fn = getattr(self.lib, f"{scene}_cc_bounds")
@@ -74,8 +77,9 @@ int {scene}_count_bounds(const void *ctx, double s, double sd, double (*lohi)[2]
         traj = ffi.new("cc_knot[]", cap)
         work = ffi.new("cc_knot[]", 2 * cap)
         res = ffi.new("cc_result *")
-        st = lib.cc_plan(cfg, getattr(lib, f"{self.scene}_count_bounds"), cctx, s0, sd0, sg, sdg,
-                         traj, cap, work, 2 * cap, res)
+        st = lib.cc_plan(
+            cfg, getattr(lib, f"{self.scene}_count_bounds"), cctx, s0, sd0, sg, sdg, traj, cap, work, 2 * cap, res
+        )
         self.calls = calls[0]
         arr = None
         if st == 0:

@@ -199,11 +199,13 @@ class CScene:
     # -- helpers for the reference --------------------------------------------
     def qfun(self, p):
         """s -> q(s) from the C path; raises ValueError on a status other than OK."""
+
         def q(s):
             st, qq, _, _ = self.path(p, s)
             if st != self.OK:
                 raise ValueError(f"{self.name}_path(s={s!r}) returned status {st}")
             return qq
+
         return q
 
 
@@ -213,6 +215,7 @@ SCENES_DIR = ROOT / "scenes"
 def scenes():
     """[(scene name, path to its TOML)] for every scenes/*.toml, sorted by file name."""
     import tomllib
+
     out = []
     for f in sorted(SCENES_DIR.glob("*.toml")):
         try:
@@ -225,6 +228,7 @@ def scenes():
 
 def scene_data(name):
     import tomllib
+
     for n, f in scenes():
         if n == name:
             return tomllib.loads(f.read_text())
@@ -234,6 +238,7 @@ def scene_data(name):
 def require(scene):
     """The compiled scene, or pytest.skip when `make generate` has not produced it yet."""
     import pytest
+
     if not available(scene):
         pytest.skip(f"no generated code for scene {scene!r} (generated/{scene}/{scene}.c): run `make generate`")
     return load(scene)

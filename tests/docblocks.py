@@ -63,7 +63,7 @@ def parse(path):
     text = path.read_text()
     out = []
     for m in FENCE.finditer(text):
-        before = text[:m.start()]
+        before = text[: m.start()]
         opts = {}
         d = DIRECTIVE.search(before)
         if d:
@@ -98,8 +98,9 @@ def environment():
 
 def _run(b, argv, cwd, env, timeout=900):
     r = subprocess.run(argv, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
-    assert r.returncode == 0, f"{b.where}: the {b.lang} block failed ({r.returncode}):\n{r.stdout[-3000:]}\n" \
-                              f"{r.stderr[-3000:]}"
+    assert r.returncode == 0, (
+        f"{b.where}: the {b.lang} block failed ({r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    )
     return r.stdout
 
 
@@ -176,8 +177,23 @@ def check_prototypes(b, cwd, env):
     src = cwd / f"_doc_block_{b.line}.c"
     src.write_text("\n".join(head + ['#include "cc_track.h"', '#include "cc_robust.h"'] + defines + protos) + "\n")
     # C11: a typedef repeated with the same type is allowed there, with another type it is an error
-    _run(b, [CC, "-std=c11", "-Wall", "-Wextra", "-pedantic", "-Werror", "-fsyntax-only", "-Iruntime",
-             f"-Igenerated/{scene}", src.name], cwd, env)
+    _run(
+        b,
+        [
+            CC,
+            "-std=c11",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-fsyntax-only",
+            "-Iruntime",
+            f"-Igenerated/{scene}",
+            src.name,
+        ],
+        cwd,
+        env,
+    )
     return len(protos) + len(defines)
 
 
@@ -231,7 +247,7 @@ def section_blocks(path, title):
     start = text.index(f"\n{title}\n")
     level = title.split()[0]
     m = re.compile(rf"^#{{1,{len(level)}}} ", re.M).search(text, start + len(title) + 2)
-    lo, hi = text[:start].count("\n") + 1, text[:m.start()].count("\n") + 1 if m else 10 ** 9
+    lo, hi = text[:start].count("\n") + 1, text[: m.start()].count("\n") + 1 if m else 10**9
     return [b for b in parse(path) if lo <= b.line <= hi]
 
 
@@ -272,6 +288,7 @@ def run_blocks(blocks, repo, cwd, env, python=sys.executable, base=None):
             assert last is not None, f"{b.where}: a text block that follows no command"
             match_output(b, last[1])
         else:
-            raise AssertionError(f"{b.where}: a ```{b.lang} block with no test: give it a directive "
-                                 f"(tests/docblocks.py)")
+            raise AssertionError(
+                f"{b.where}: a ```{b.lang} block with no test: give it a directive (tests/docblocks.py)"
+            )
         last = None

@@ -6,6 +6,7 @@ that the only C files in the tree are the runtime's.  Compiling (cached by
 the sources' contents), declaring from the headers and opening are
 contactgen's API (codegen/api.py), as for tests/cload.py: one loader.
 """
+
 import glob
 import hashlib
 import os
@@ -187,17 +188,33 @@ typedef struct {
 int margin_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);
 """
 
-CC_STATUS = dict(OK=0, INFEASIBLE=1, DOMAIN=2, NONFINITE=3, SINGULAR=4,
-                 BAD_PARAM=5, BAD_ARG=6, CONTACT=7, MAX_STEPS=8, STUCK=9,
-                 NO_SWITCH=10, CB_ERROR=11, NO_RETREAT=12, COARSE_DT=13, TWO_REVERSALS=14,
-                 START_INFEASIBLE=15, GOAL_INFEASIBLE=16)
+CC_STATUS = dict(
+    OK=0,
+    INFEASIBLE=1,
+    DOMAIN=2,
+    NONFINITE=3,
+    SINGULAR=4,
+    BAD_PARAM=5,
+    BAD_ARG=6,
+    CONTACT=7,
+    MAX_STEPS=8,
+    STUCK=9,
+    NO_SWITCH=10,
+    CB_ERROR=11,
+    NO_RETREAT=12,
+    COARSE_DT=13,
+    TWO_REVERSALS=14,
+    START_INFEASIBLE=15,
+    GOAL_INFEASIBLE=16,
+)
 POLICY_MAX, POLICY_MIN, POLICY_FIXED = 0, 1, 2
 SW_ACC_TO_DEC, SW_MVC_TOUCH, SW_MVC_POINT, SW_RETREAT_BRAKE, SW_REST = 1, 2, 3, 4, 5
 
 
 def paper_available():
-    return (os.path.exists(os.path.join(PAPER_DIR, "paper_pr.h")) and
-            os.path.exists(os.path.join(PAPER_DIR, "paper_pr.c")))
+    return os.path.exists(os.path.join(PAPER_DIR, "paper_pr.h")) and os.path.exists(
+        os.path.join(PAPER_DIR, "paper_pr.c")
+    )
 
 
 def _paper_sizes():
@@ -215,6 +232,7 @@ int pp_controls(const void *ctx, double s, double sd, double sdd, int nq_r, doub
 
 def _build_dir():
     from cload import BUILD
+
     return BUILD / "harness"
 
 
@@ -258,9 +276,22 @@ class Lib:
 
     def toy(self, kind=0, **kw):
         p = self.ffi.new("toy_params *")
-        defaults = dict(kind=kind, a0=1.0, a1=0.5, k=3.0, b=0.5, c=1.0, Theta=1e9,
-                        A=10.0, c1=10.0, s1=0.0, c2=5.0, static_eq=0,
-                        s_min=-2.0, s_max=3.0)
+        defaults = dict(
+            kind=kind,
+            a0=1.0,
+            a1=0.5,
+            k=3.0,
+            b=0.5,
+            c=1.0,
+            Theta=1e9,
+            A=10.0,
+            c1=10.0,
+            s1=0.0,
+            c2=5.0,
+            static_eq=0,
+            s_min=-2.0,
+            s_max=3.0,
+        )
         defaults.update(kw)
         for k, v in defaults.items():
             setattr(p, k, v)
@@ -268,16 +299,15 @@ class Lib:
 
     def knots_to_arrays(self, kn, n):
         import numpy as np
+
         a = np.array([[kn[i].t, kn[i].s, kn[i].sd, kn[i].sdd] for i in range(n)])
         return a.reshape(-1, 4)
 
-    def integrate(self, cfg, bf, ctx, dir, policy, s0, sd0, t_end, stop_at_rest=1,
-                  sdd_fixed=0.0, cap=200000):
+    def integrate(self, cfg, bf, ctx, dir, policy, s0, sd0, t_end, stop_at_rest=1, sdd_fixed=0.0, cap=200000):
         kn = self.ffi.new("cc_knot[]", cap)
         n = self.ffi.new("int *")
         res = self.ffi.new("cc_result *")
-        st = self.lib.cc_integrate(cfg, bf, ctx, dir, policy, sdd_fixed, s0, sd0,
-                                   t_end, stop_at_rest, kn, cap, n, res)
+        st = self.lib.cc_integrate(cfg, bf, ctx, dir, policy, sdd_fixed, s0, sd0, t_end, stop_at_rest, kn, cap, n, res)
         return st, self.knots_to_arrays(kn, n[0]), res
 
     def plan(self, cfg, bf, ctx, s0, sd0, sg, sdg, cap=200000, wcap=400000):
@@ -290,15 +320,27 @@ class Lib:
 
     def resample(self, traj, n, period, cf=None, cctx=None, nq_r=1, cap=200000):
         import numpy as np
+
         ffi = self.ffi
         smp = ffi.new("cc_knot[]", cap)
         qr = ffi.new("double[]", cap * nq_r)
         dqr = ffi.new("double[]", cap * nq_r)
         ddqr = ffi.new("double[]", cap * nq_r)
         ns = ffi.new("int *")
-        st = self.lib.cc_resample(traj, n, period, cf if cf is not None else ffi.NULL,
-                                  cctx if cctx is not None else ffi.NULL, nq_r,
-                                  smp, qr, dqr, ddqr, cap, ns)
+        st = self.lib.cc_resample(
+            traj,
+            n,
+            period,
+            cf if cf is not None else ffi.NULL,
+            cctx if cctx is not None else ffi.NULL,
+            nq_r,
+            smp,
+            qr,
+            dqr,
+            ddqr,
+            cap,
+            ns,
+        )
         if st != 0:
             return st, None, None
         m = ns[0]
@@ -309,8 +351,7 @@ class Lib:
         return st, S, Q
 
     def switches(self, res):
-        return [(res.sw[i].kind, res.sw[i].t, res.sw[i].s, res.sw[i].sd)
-                for i in range(res.n_switch)]
+        return [(res.sw[i].kind, res.sw[i].t, res.sw[i].s, res.sw[i].sd) for i in range(res.n_switch)]
 
     # ----------------------------------------------------------------- paper
     def paper_case(self, i, mode):
@@ -327,8 +368,7 @@ class Lib:
         ctx = ffi.new("pp_ctx *")
         ctx.p = p
         ctx.mode = mode
-        return dict(p=p, ctx=ctx, start=(start[0], start[1]), goal=(goal[0], goal[1]),
-                    s_min=smin[0], s_max=smax[0])
+        return dict(p=p, ctx=ctx, start=(start[0], start[1]), goal=(goal[0], goal[1]), s_min=smin[0], s_max=smax[0])
 
     def paper_bounds(self, case, s, sd):
         ffi = self.ffi
@@ -360,6 +400,7 @@ def toppra_rows(L, case, direction=1):
     F_A (u1 s'' + u2 s_dot^2 + u3) <= 0 from NAME_phase and NAME_cone, as
     [F_A u1, F_A u2, F_A u3] padded to FA_MAX_ROWS; and FA_MAX_ROWS."""
     import numpy as np
+
     ffi, lib = L.ffi, L.lib
     NC, NFA = L.sizes["NC"], L.sizes["FA_MAX_ROWS"]
     u1, u2, u3 = (ffi.new("double[%d]" % NC) for _ in range(3))
@@ -369,11 +410,12 @@ def toppra_rows(L, case, direction=1):
     def rows(s):
         assert lib.paper_pr_phase(case["p"], s, u1, u2, u3) == 0
         assert lib.paper_pr_cone(case["p"], s, direction, F, nr, ne) == 0
-        FA = np.frombuffer(ffi.buffer(F), dtype=np.float64).reshape(NFA, NC)[:nr[0]]
+        FA = np.frombuffer(ffi.buffer(F), dtype=np.float64).reshape(NFA, NC)[: nr[0]]
         U = np.array([[u1[j], u2[j], u3[j]] for j in range(NC)])
         R = np.zeros((NFA, 3))
-        R[:nr[0]] = FA @ U
+        R[: nr[0]] = FA @ U
         return R
+
     return rows, NFA
 
 
@@ -401,8 +443,15 @@ def toppra_run(rows, NFA, Theta, s0, s1, n_grid, pre=True):
             R = self.R if self.R is not None else np.array([rows(s) for s in gridpoints])
             N1 = len(gridpoints)
             # tiny slack: the equality rows come as +/- pairs (F_A g <= 0)
-            return (R[:, :, 0], R[:, :, 1], R[:, :, 2], np.eye(NFA), 1e-9 * np.ones(NFA),
-                    np.tile([-Theta, Theta], (N1, 1)), None)
+            return (
+                R[:, :, 0],
+                R[:, :, 1],
+                R[:, :, 2],
+                np.eye(NFA),
+                1e-9 * np.ones(NFA),
+                np.tile([-Theta, Theta], (N1, 1)),
+                None,
+            )
 
     R = np.array([rows(s) for s in grid]) if pre else None
     path = toppra.SplineInterpolator([s0, s1], [[s0], [s1]])

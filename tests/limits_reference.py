@@ -78,7 +78,7 @@ def rot_(a):
 def _jac(chain, upto, P, nq):
     """Jacobian (2 x nq) of a point P moved with joint `upto`'s frame, and of the frame's angle (nq)."""
     Jv, Jw = np.zeros((2, nq)), np.zeros(nq)
-    for idx, typ, o, axis, _ in chain[:upto + 1]:
+    for idx, typ, o, axis, _ in chain[: upto + 1]:
         if typ == "prismatic":
             Jv[:, idx] = axis
         else:
@@ -160,7 +160,7 @@ def _rows(pp, sd, motion):
         if d["tau"] is not None:
             r = np.zeros(K)
             r[0] = a[qi]
-            r[1:1 + len(gens)] = [col[qi] for col in cols]
+            r[1 : 1 + len(gens)] = [col[qi] for col in cols]
             base = b[qi] * sd * sd + c[qi]
             rows += [r, -r]
             rhs += [d["tau"][1] - base, base - d["tau"][0]]

@@ -108,11 +108,19 @@ int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s
         loop = cload.source_file(out, f"batch_{scene}", src)
         # the scene's C links the scene-independent runtime (the scene and cone libraries); its header
         # includes the runtime's cc_scene_api.h
-        so = api.compile_shared([loop, c] + resources.runtime_sources(), [c.parent, resources.runtime_dir()],
-                                out_dir=out, stem=f"libbatch_{scene}")
-        L = api.Library(so, api.header_cdef([h], include_dirs=[resources.runtime_dir()]) + f"""
+        so = api.compile_shared(
+            [loop, c] + resources.runtime_sources(),
+            [c.parent, resources.runtime_dir()],
+            out_dir=out,
+            stem=f"libbatch_{scene}",
+        )
+        L = api.Library(
+            so,
+            api.header_cdef([h], include_dirs=[resources.runtime_dir()])
+            + f"""
 int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s,
-                        const double *sd, int *st, double *lo, double *hi);""")
+                        const double *sd, int *st, double *lo, double *hi);""",
+        )
         self.ffi, self.lib = L.ffi, L.lib
         self.fn = getattr(self.lib, f"{name}_batch_bounds")
         # the params struct of cload's ffi, copied into this ffi's type
@@ -131,8 +139,16 @@ int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s
         lo = np.empty(n)
         hi = np.empty(n)
         f = self.ffi.from_buffer
-        self.fn(self.pp, self.mode, n, f("double[]", s), f("double[]", sd), f("int[]", st),
-                f("double[]", lo), f("double[]", hi))
+        self.fn(
+            self.pp,
+            self.mode,
+            n,
+            f("double[]", s),
+            f("double[]", sd),
+            f("int[]", st),
+            f("double[]", lo),
+            f("double[]", hi),
+        )
         self.calls += n
         return (st == 0).reshape(shape), lo.reshape(shape), hi.reshape(shape)
 
@@ -151,7 +167,7 @@ def tables(bounds, ys, sign, J=8, sd_cap=50.0, iters=48, rounds=4):
     okc, _, _ = bounds(ys, sign * sd_cap * np.ones(N))
     a = np.zeros(N)
     b = np.full(N, sd_cap)
-    for _ in range(iters):               # bisection for the MVC, all y at once
+    for _ in range(iters):  # bisection for the MVC, all y at once
         m = 0.5 * (a + b)
         ok, _, _ = bounds(ys, sign * np.maximum(m, REST_EPS))
         a = np.where(ok, m, a)
@@ -159,8 +175,8 @@ def tables(bounds, ys, sign, J=8, sd_cap=50.0, iters=48, rounds=4):
     sdm = np.where(okc, sd_cap, a)
 
     def ev(w):
-        return bounds(np.repeat(ys[:, None], w.shape[1], axis=1),
-                      sign * np.maximum(np.sqrt(w), REST_EPS))
+        return bounds(np.repeat(ys[:, None], w.shape[1], axis=1), sign * np.maximum(np.sqrt(w), REST_EPS))
+
     W = (sdm[:, None] * (np.arange(J + 1) / J)[None, :]) ** 2
     ok, LO, HI = ev(W)
     good = ok0 & ok.all(axis=1)
@@ -170,8 +186,10 @@ def tables(bounds, ys, sign, J=8, sd_cap=50.0, iters=48, rounds=4):
     oke, LOe, HIe = ev(We)
     good &= oke.all(axis=1)
     dw = np.maximum(1e-6 * W[:, -1], 1e-300)
-    end_slopes = {id(LO): ((LOe[:, 0] - LO[:, 0]) / dw, (LO[:, -1] - LOe[:, 1]) / dw),
-                  id(HI): ((HIe[:, 0] - HI[:, 0]) / dw, (HI[:, -1] - HIe[:, 1]) / dw)}
+    end_slopes = {
+        id(LO): ((LOe[:, 0] - LO[:, 0]) / dw, (LO[:, -1] - LOe[:, 1]) / dw),
+        id(HI): ((HIe[:, 0] - HI[:, 0]) / dw, (HI[:, -1] - HIe[:, 1]) / dw),
+    }
     s_end = [end_slopes[id(LO)], end_slopes[id(HI)]]
     for _ in range(rounds):
         Wm = 0.5 * (W[:, 1:] + W[:, :-1])
@@ -183,14 +201,14 @@ def tables(bounds, ys, sign, J=8, sd_cap=50.0, iters=48, rounds=4):
         for (V, Vm), (s0, s1) in zip(((LO, LOm), (HI, HIm)), s_end):
             err = np.abs(Vm - 0.5 * (V[:, 1:] + V[:, :-1])) > scale
             sl = np.diff(V, axis=1) / np.maximum(np.diff(W, axis=1), 1e-300)
-            sL = np.concatenate([s0[:, None], sl[:, :-1]], axis=1)    # slope left of interval j
-            sR = np.concatenate([sl[:, 1:], s1[:, None]], axis=1)     # slope right of it
+            sL = np.concatenate([s0[:, None], sl[:, :-1]], axis=1)  # slope left of interval j
+            sR = np.concatenate([sl[:, 1:], s1[:, None]], axis=1)  # slope right of it
             d = sL - sR
             with np.errstate(divide="ignore", invalid="ignore"):
                 wk = (V[:, 1:] - V[:, :-1] + sL * W[:, :-1] - sR * W[:, 1:]) / d
             mar = 1e-3 * (W[:, 1:] - W[:, :-1])
             inside = err & np.isfinite(wk) & (wk > W[:, :-1] + mar) & (wk < W[:, 1:] - mar)
-            new = np.where(inside, wk, new)       # HI (second) wins where both kink
+            new = np.where(inside, wk, new)  # HI (second) wins where both kink
             todo |= inside
         okk, LOk, HIk = ev(np.where(todo, new, Wm))
         good &= okk.all(axis=1)
@@ -226,8 +244,8 @@ def controllable(tab, ds, w_end=0.0):
         if not good[k] or not (a1 <= b1):
             continue
         w = W[k]
-        glo = w + 2 * ds * LO[k]      # least reachable w at k+1 from (k, w)
-        ghi = w + 2 * ds * HI[k]      # greatest
+        glo = w + 2 * ds * LO[k]  # least reachable w at k+1 from (k, w)
+        ghi = w + 2 * ds * HI[k]  # greatest
         # slack for rounding (the end set {0} is a point)
         tol = 1e-12 * (1.0 + b1)
         c = (glo <= b1 + tol) & (ghi >= a1 - tol)
@@ -335,14 +353,15 @@ def profile(tab, K, ds, start):
 def mirrored(bounds):
     """The admissible set in sigma = -s: at (sigma, sigma_dot) the set of
     -s'' for s'' admissible at (-sigma, -sigma_dot), i.e. [-hi, -lo]."""
+
     def mb(s, sd):
         ok, lo, hi = bounds(-np.asarray(s, float), -np.asarray(sd, float))
         return ok, -hi, -lo
+
     return mb
 
 
-def min_time(bounds, s_start, s_goal, s_lo, n, J=8, sd_cap=50.0, retreat=True, coarse=8,
-             sd_start=0.0, sd_goal=0.0):
+def min_time(bounds, s_start, s_goal, s_lo, n, J=8, sd_cap=50.0, retreat=True, coarse=8, sd_start=0.0, sd_goal=0.0):
     """Minimum time from (s_start, sd_start) to (s_goal, sd_goal) (s_goal >
     s_start, sd_goal >= 0) over the direct plan and every plan with one
     reversal whose rest point r lies in [s_lo, s_start] on a grid of n
@@ -354,26 +373,25 @@ def min_time(bounds, s_start, s_goal, s_lo, n, J=8, sd_cap=50.0, retreat=True, c
     ds = (s_goal - s_start) / n
     nb = max(0, int(math.floor((s_start - s_lo) / ds + 1e-9))) if retreat and sd_start <= 0 else 0
     ys = s_start + ds * np.arange(-nb, n + 1)
-    i0 = nb                                   # index of s_start
+    i0 = nb  # index of s_start
     # forward pieces r -> goal: s increasing, s_dot > 0
     tf = tables(bounds, ys, +1.0, J, sd_cap)
-    Kf = controllable(tf, ds, w_end=sd_goal ** 2)
+    Kf = controllable(tf, ds, w_end=sd_goal**2)
     out = dict(ds=ds, n=n)
     if sd_start < 0 and nb == 0:
         raise ValueError("a start moving backward needs the retreat (s_lo below the start)")
     if nb == 0:
-        Tf = forward_times(tf, Kf, ds, np.array([i0]), w0=sd_start ** 2)
-        out.update(T=float(Tf[0]), r=s_start, T_direct=float(Tf[0]), r_grid=np.array([s_start]),
-                   T_r=Tf)
+        Tf = forward_times(tf, Kf, ds, np.array([i0]), w0=sd_start**2)
+        out.update(T=float(Tf[0]), r=s_start, T_direct=float(Tf[0]), r_grid=np.array([s_start]), T_r=Tf)
         return out
     # backward pieces start -> r in reversed time: s increasing from r to the
     # start (arriving there at rest, or at |sd_start|), admissible s'' at
     # s_dot = -sqrt(w)
-    yb = ys[:i0 + 1]
+    yb = ys[: i0 + 1]
     tb = tables(bounds, yb, -1.0, J, sd_cap)
-    Kb = controllable(tb, ds, w_end=sd_start ** 2)
+    Kb = controllable(tb, ds, w_end=sd_start**2)
     # coarse scan of the rest points, then every grid point near the best
-    top = i0 if sd_start == 0 else i0 - 1     # moving backward: r below the start
+    top = i0 if sd_start == 0 else i0 - 1  # moving backward: r below the start
     cand = np.arange(0, top + 1, coarse)
     if cand[-1] != top:
         cand = np.append(cand, top)
@@ -387,8 +405,9 @@ def min_time(bounds, s_start, s_goal, s_lo, n, J=8, sd_cap=50.0, retreat=True, c
     allc, allT = allc[order], allT[order]
     j = int(np.argmin(allT))
     T_direct = float(allT[allc == i0][0]) if sd_start == 0 else math.inf
-    out.update(T=float(allT[j]), r=float(ys[allc[j]]), T_direct=T_direct,
-               r_grid=ys[allc], T_r=allT, i_best=int(allc[j]))
+    out.update(
+        T=float(allT[j]), r=float(ys[allc[j]]), T_direct=T_direct, r_grid=ys[allc], T_r=allT, i_best=int(allc[j])
+    )
     return out
 
 
@@ -430,7 +449,7 @@ def converged(bounds, s_start, s_goal, s_lo, ns=(1000, 2000, 4000), **kw):
     estimate, [results])."""
     res = [min_time(bounds, s_start, s_goal, s_lo, n, **kw) for n in ns]
     T = np.array([r["T"] for r in res])
-    R = 2 * T[1:] - T[:-1]                   # order-1 extrapolations
+    R = 2 * T[1:] - T[:-1]  # order-1 extrapolations
     if R.size >= 2:
         err = abs(R[-1] - R[-2])
     else:

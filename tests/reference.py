@@ -45,13 +45,19 @@ from scipy.optimize import linprog
 # --------------------------------------------------------------------------
 # expressions
 
-_NAMESPACE = {name: getattr(math, name) for name in
-              ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "log")}
+_NAMESPACE = {
+    name: getattr(math, name) for name in ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "log")
+}
 _NAMESPACE["pi"] = math.pi
 
 
-_BINARY = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
-           ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a ** b}
+_BINARY = {
+    ast.Add: lambda a, b: a + b,
+    ast.Sub: lambda a, b: a - b,
+    ast.Mult: lambda a, b: a * b,
+    ast.Div: lambda a, b: a / b,
+    ast.Pow: lambda a, b: a**b,
+}
 _UNARY = {ast.UAdd: lambda a: +a, ast.USub: lambda a: -a}
 
 
@@ -86,10 +92,15 @@ def evaluate(expr, values):
             return float(_BINARY[type(node.op)](walk(node.left, depth + 1), walk(node.right, depth + 1)))
         if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
             return _UNARY[type(node.op)](walk(node.operand, depth + 1))
-        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and callable(ns.get(node.func.id))
-                and not node.keywords):
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Name)
+            and callable(ns.get(node.func.id))
+            and not node.keywords
+        ):
             return float(ns[node.func.id](*[walk(a, depth + 1) for a in node.args]))
         raise ValueError(f"not allowed in a scene expression: {ast.dump(node)[:60]}")
+
     return walk(ast.parse(expr, mode="eval"))
 
 
@@ -146,6 +157,7 @@ def parameter_sets(data):
 
 # --------------------------------------------------------------------------
 # geometry
+
 
 def rot(a):
     c, s = math.cos(a), math.sin(a)
@@ -205,6 +217,7 @@ class Contact:
 @dataclass
 class ContactState:
     """One contact at one configuration (world frame)."""
+
     name: str
     mode: str
     position: np.ndarray
@@ -237,8 +250,7 @@ class Model:
         env = data.get("environment", {})
         self.gravity = np.array([ev(g) for g in env.get("gravity", [0, -9.81])])
 
-        self.points = {"object": self._pts(ob.get("points", {})),
-                       "environment": self._pts(env.get("points", {}))}
+        self.points = {"object": self._pts(ob.get("points", {})), "environment": self._pts(env.get("points", {}))}
         self.arms = {}
         self.joint_names = []
         index = 3
@@ -278,8 +290,9 @@ class Model:
                 ab, an = c["at"].split(".", 1)
                 assert ab == eb
                 at = self.points[ab][an]
-            self.contacts.append(Contact(c["name"], pb, self.points[pb][pn], eb, self.edges[(eb, en)],
-                                         c["mode"], ev(c["friction"]), at))
+            self.contacts.append(
+                Contact(c["name"], pb, self.points[pb][pn], eb, self.edges[(eb, en)], c["mode"], ev(c["friction"]), at)
+            )
         self.sliding = [c for c in self.contacts if c.mode == "sliding"]
         # margins: 0 unless the values set them
         self.delta = float(values.get("margin_delta", 0.0))
@@ -289,7 +302,7 @@ class Model:
         for f in [f for f in margin_fields(data) if f.startswith("margin_fmin_")]:
             v = float(values.get(f, 0.0))
             if v > 0.0:
-                self.fmin[f[len("margin_fmin_"):]] = v
+                self.fmin[f[len("margin_fmin_") :]] = v
         fmax = float(values.get("margin_fmax", 0.0))
         self.fmax = fmax if 0.0 < fmax < math.inf else None
 
@@ -303,6 +316,7 @@ class Model:
         self.sdd_bound = ev(pa["sdd_bound"])
         # the robot's limits and links (tests/limits_reference.py), None for a scene without them
         import limits_reference
+
         self.limits = limits_reference.parse(data, self)
 
     def ev(self, e):
@@ -367,6 +381,7 @@ class Model:
 # --------------------------------------------------------------------------
 # finite differences along the path
 
+
 def fd_weights(offsets, order):
     """Weights w with sum_i w_i f(s + o_i h) ~ h^order f^(order)(s) (Fornberg's algorithm)."""
     x = [float(v) for v in offsets]
@@ -416,6 +431,7 @@ def stencil(s, s_min, s_max, h=FD_STEP):
 @dataclass
 class PathPoint:
     """Everything the reference needs at one s."""
+
     s: float
     q: np.ndarray
     dq: np.ndarray  # finite differences of q(s)
@@ -498,10 +514,17 @@ def _system(pp, sd, motion, edge_fmin=True):
         edges[st.name] = edges.get(st.name, 0) + 1
     # (edge_fmin False: the extra normal at every contact, the fixed contacts' form, which is not
     # the model's force at a sliding contact: only tests/test_fmin_contact.py's contrast uses it)
-    extra = [(st, st.n, fmin[st.name]) for st in pp.contacts
-             if st.name in fmin and (edges.get(st.name) == 2 or not edge_fmin)]
-    lam_gens = [(fmin[st.name] / float(np.dot(st.n, f)), None)
-                if edge_fmin and st.name in fmin and edges[st.name] == 1 else (0, None) for st, f in gens]
+    extra = [
+        (st, st.n, fmin[st.name])
+        for st in pp.contacts
+        if st.name in fmin and (edges.get(st.name) == 2 or not edge_fmin)
+    ]
+    lam_gens = [
+        (fmin[st.name] / float(np.dot(st.n, f)), None)
+        if edge_fmin and st.name in fmin and edges[st.name] == 1
+        else (0, None)
+        for st, f in gens
+    ]
     cols = [st.wrench(f) for st, f in gens] + [st.wrench(n) for st, n, _ in extra]
     W = np.array(cols).T.reshape(3, len(cols))  # 3 x K
     a = np.array([m * pp.dq[0], m * pp.dq[1], inertia * pp.dq[2]])
@@ -516,8 +539,10 @@ def _system(pp, sd, motion, edge_fmin=True):
     # the cap: each contact's normal force n . sum_k lambda_k f_k <= f_max
     owners = [st for st, _ in gens] + [st for st, _, _ in extra]
     dirs = [f for _, f in gens] + [n for _, n, _ in extra]
-    rows = [[0.0] + [float(np.dot(st.n, f)) if o.name == st.name else 0.0 for o, f in zip(owners, dirs)]
-            for st in pp.contacts]
+    rows = [
+        [0.0] + [float(np.dot(st.n, f)) if o.name == st.name else 0.0 for o, f in zip(owners, dirs)]
+        for st in pp.contacts
+    ]
     return A_eq, b_eq, lam, (np.array(rows), np.full(len(rows), pp.model.fmax))
 
 
@@ -527,13 +552,13 @@ class ReferenceLPError(RuntimeError):
 
 def _lp(cvec, A_eq, b_eq, bounds, ub=None):
     A_ub, b_ub = ub if ub is not None else (None, None)
-    res = linprog(cvec, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ds",
-                  options=HIGHS)
+    res = linprog(cvec, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ds", options=HIGHS)
     if res.status == 2:
         return None
     if res.status != 0:
-        res = linprog(cvec, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm",
-                      options=HIGHS)
+        res = linprog(
+            cvec, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm", options=HIGHS
+        )
         if res.status == 2:
             return None
         if res.status != 0:
@@ -617,6 +642,7 @@ def bounds(pp, sd, mode):
     """The admissible s'' set at (pp.s, sd) in the given mode ('paper' or 'consistent')."""
     if getattr(pp.model, "limits", None) is not None:  # with the joints' rows (tests/limits_reference.py)
         import limits_reference
+
         return limits_reference.bounds(pp, sd, mode)
     T = pp.model.sdd_bound
     ambiguous = [k for k, v in pp.slip.items() if abs(v) < SLIP_TOL]
@@ -631,8 +657,10 @@ def bounds(pp, sd, mode):
             specs = [("forward", 1, 0.0, T), ("backward", -1, -T, 0.0), ("static", 0, 0.0, 0.0)]
     else:
         raise ValueError(mode)
-    parts = [Part(kind, mot, lo, hi, (_feasible_at(pp, sd, mot, lo) if lo == hi else sdd_interval(pp, sd, mot, lo, hi)))
-             for kind, mot, lo, hi in specs]
+    parts = [
+        Part(kind, mot, lo, hi, (_feasible_at(pp, sd, mot, lo) if lo == hi else sdd_interval(pp, sd, mot, lo, hi)))
+        for kind, mot, lo, hi in specs
+    ]
     ivs = merge([p.interval for p in parts if p.interval is not None])
     return Bounds(pp.s, sd, mode, parts, ivs, ambiguous)
 

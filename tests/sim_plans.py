@@ -11,6 +11,7 @@ the simulator keeps the scene's alpha.
     P = planner("paper_pr")
     plan, info = P.plan("fig3", mode="paper", delta=0.05)
 """
+
 import os
 
 import numpy as np
@@ -51,8 +52,18 @@ class Planner:
     def params_dict(self, p):
         return self.sc.param_dict(p)
 
-    def plan(self, index, mode="paper", delta=0.0, dt=1e-3, period=1e-3, overrides=None,
-             plan_overrides=None, s_min=None, config=None):
+    def plan(
+        self,
+        index,
+        mode="paper",
+        delta=0.0,
+        dt=1e-3,
+        period=1e-3,
+        overrides=None,
+        plan_overrides=None,
+        s_min=None,
+        config=None,
+    ):
         """Plan case index with the planner's alpha lowered by delta.  overrides
         change the scene (planner and simulator), plan_overrides only the
         planner's parameters, config cc_config fields (e.g. sdd_margin).  Returns (Plan or None, info dict: status,
@@ -66,11 +77,17 @@ class Planner:
         smin, smax = self.sc.range(p)
         # s_min: keep the plan above it (a retreat then brakes before it)
         lo = smin if s_min is None else max(smin, float(s_min))
-        pl = self.sc.plan(start, goal, dt=dt, mode=mode, params=p, check=False, s_min=lo, s_max=smax,
-                          **(config or {}))
-        info = dict(status=pl.status, params=self.params_dict(p), scene_params=scene_params,
-                    start=start, goal=goal, mode=mode, delta=delta,
-                    switches=[(w.kind, w.t, w.s, w.s_dot) for w in pl.switches])
+        pl = self.sc.plan(start, goal, dt=dt, mode=mode, params=p, check=False, s_min=lo, s_max=smax, **(config or {}))
+        info = dict(
+            status=pl.status,
+            params=self.params_dict(p),
+            scene_params=scene_params,
+            start=start,
+            goal=goal,
+            mode=mode,
+            delta=delta,
+            switches=[(w.kind, w.t, w.s, w.s_dot) for w in pl.switches],
+        )
         if not pl.ok:
             return None, info
         info["duration"] = pl.duration
@@ -93,7 +110,7 @@ class Planner:
         tau = np.minimum(t * factor, plan.duration)
         s = np.interp(tau, plan.t, plan.s)
         sd = np.interp(tau, plan.t, plan.sd) * factor
-        sdd = np.interp(tau, plan.t, plan.sdd) * factor ** 2
+        sdd = np.interp(tau, plan.t, plan.sdd) * factor**2
         return self.commands(p, t, s, sd, sdd)
 
     def direct(self, index, duration, period=1e-3, params=None):
@@ -124,6 +141,7 @@ def planner(name):
 def case_index(P, name):
     """Index of a case by its name in the scene file."""
     from codegen import scene as scene_mod
+
     sc = scene_mod.load(os.path.join(ROOT, "scenes", P.name + ".toml"))
     return [c.name for c in sc.cases].index(name)
 
@@ -167,8 +185,21 @@ def _cross(sa, sda, sb, sdb):
     return None
 
 
-def force_bounded_plan(scene_file, generated, case, f_max, theta=None, dt=1e-3, period=1e-3,
-                       s_step=0.005, s_rest=None, margin=0.0, s_rest_max=None, f_min=None, delta=0.0):
+def force_bounded_plan(
+    scene_file,
+    generated,
+    case,
+    f_max,
+    theta=None,
+    dt=1e-3,
+    period=1e-3,
+    s_step=0.005,
+    s_rest=None,
+    margin=0.0,
+    s_rest_max=None,
+    f_min=None,
+    delta=0.0,
+):
     """A rest-to-rest plan of a case that must retreat first (fig4) from the rigid
     model's admissible s'' with every contact force bounded by f_max (N) and the
     consistent friction sense (codegen.simulate.rigid_sdd_interval): fall back at
@@ -183,6 +214,7 @@ def force_bounded_plan(scene_file, generated, case, f_max, theta=None, dt=1e-3, 
     the robot's commands from the generated NAME_controls.  Returns (Plan, info)
     or (None, info)."""
     from codegen import scene as scene_mod, simulate as sim
+
     sc = scene_mod.load(scene_file)
     lib = api.load(generated)
     c = lib.case(case)
@@ -225,10 +257,12 @@ def force_bounded_plan(scene_file, generated, case, f_max, theta=None, dt=1e-3, 
     # the pieces in time order: fall[:j], brake reversed from the crossing, up[:i], goal reversed
     kb = _cross(brake[0], brake[1], fall[0], fall[1]) or len(brake[0]) - 1
     kg = _cross(goal[0], goal[1], up[0], up[1]) or len(goal[0]) - 1
-    pieces = [(fall[0][:j], fall[1][:j], fall[2][:j]),
-              (brake[0][:kb][::-1], brake[1][:kb][::-1], brake[2][:kb][::-1]),
-              (up[0][1:i], up[1][1:i], up[2][1:i]),
-              (goal[0][:kg][::-1], goal[1][:kg][::-1], goal[2][:kg][::-1])]
+    pieces = [
+        (fall[0][:j], fall[1][:j], fall[2][:j]),
+        (brake[0][:kb][::-1], brake[1][:kb][::-1], brake[2][:kb][::-1]),
+        (up[0][1:i], up[1][1:i], up[2][1:i]),
+        (goal[0][:kg][::-1], goal[1][:kg][::-1], goal[2][:kg][::-1]),
+    ]
     s = np.concatenate([p[0] for p in pieces])
     sd = np.concatenate([p[1] for p in pieces])
     sdd = np.concatenate([p[2] for p in pieces])

@@ -14,6 +14,7 @@ one-step set is the projection of a polyhedron, an interval. The path's pose q(s
 by finite differences) comes from the compiled scene's path function, checked separately against
 the contacts by tests/test_bounds_vs_lp.py.
 """
+
 import numpy as np
 from scipy.optimize import linprog
 
@@ -62,16 +63,16 @@ def one_step(pp, motion, d, lo_next, hi_next, x_cap, pp_next=None):
     if pp_next is not None:
         B, g1, lam1, cap1 = _linear_system(pp_next, motion)
         k, k1 = A.shape[1] - 2, B.shape[1] - 2  # the multipliers' counts
-        top = np.hstack([A[:, :1 + k], np.zeros((3, k1)), A[:, -1:]])
+        top = np.hstack([A[:, : 1 + k], np.zeros((3, k1)), A[:, -1:]])
         u1 = B[:, :1] + 2.0 * d * B[:, -1:]  # s'' enters the next dynamics through x + 2 d s''
-        bot = np.hstack([u1, np.zeros((3, k)), B[:, 1:1 + k1], B[:, -1:]])
+        bot = np.hstack([u1, np.zeros((3, k)), B[:, 1 : 1 + k1], B[:, -1:]])
         A, g, lam = np.vstack([top, bot]), np.r_[g, g1], list(lam) + list(lam1)
         caps = []
         if cap is not None:
-            caps.append((np.hstack([cap[0][:, :1 + k], np.zeros((len(cap[1]), k1)), cap[0][:, -1:]]), cap[1]))
+            caps.append((np.hstack([cap[0][:, : 1 + k], np.zeros((len(cap[1]), k1)), cap[0][:, -1:]]), cap[1]))
         if cap1 is not None:
             M = cap1[0]
-            caps.append((np.hstack([M[:, :1], np.zeros((len(cap1[1]), k)), M[:, 1:1 + k1], M[:, -1:]]), cap1[1]))
+            caps.append((np.hstack([M[:, :1], np.zeros((len(cap1[1]), k)), M[:, 1 : 1 + k1], M[:, -1:]]), cap1[1]))
         cap = (np.vstack([c[0] for c in caps]), np.concatenate([c[1] for c in caps])) if caps else None
     n = A.shape[1]
     T = pp.model.sdd_bound
@@ -101,8 +102,15 @@ def table(points, grid, goal, dir_=1, x_cap=2500.0, ends=True):
     lo, hi = np.zeros(n), np.zeros(n)
     lo[-1], hi[-1] = goal
     for i in range(n - 2, -1, -1):
-        k = one_step(points.at(grid[i]), dir_, grid[i + 1] - grid[i], lo[i + 1], hi[i + 1], x_cap,
-                     points.at(grid[i + 1]) if ends else None)
+        k = one_step(
+            points.at(grid[i]),
+            dir_,
+            grid[i + 1] - grid[i],
+            lo[i + 1],
+            hi[i + 1],
+            x_cap,
+            points.at(grid[i + 1]) if ends else None,
+        )
         if k is None:
             return i, None
         lo[i], hi[i] = k

@@ -57,5 +57,9 @@ def test_tiny_map_on_a_local_cluster_equals_the_serial_run(tmp_path):
     for k, r in runs["serial"].items():
         assert "error" not in r, r
         d = runs["dask"][k]
-        assert (r["passed"], r["reasons"], r["slip_mm"], r["gap_mm"]) == \
-            (d["passed"], d["reasons"], d["slip_mm"], d["gap_mm"]), k
+        assert (r["passed"], r["reasons"], r["slip_mm"], r["gap_mm"]) == (
+            d["passed"],
+            d["reasons"],
+            d["slip_mm"],
+            d["gap_mm"],
+        ), k

@@ -25,14 +25,14 @@ from codegen.errors import SceneError
 ROOT = Path(__file__).resolve().parent.parent
 CORPUS = sorted((ROOT / "tests" / "bad_scenes").glob("*.toml"))
 SENTINEL = Path("/tmp/SENTINEL_contactgen_pwned")  # what the hostile files try to create
-LIMIT_S = 5     # CPU seconds
-WALL_S = 60.0   # a child still running then is hung
+LIMIT_S = 5  # CPU seconds
+WALL_S = 60.0  # a child still running then is hung
 
 
 def expectation(path):
     first = path.read_text().splitlines()[0]
     assert first.startswith("# expect:"), f"{path.name}: first line must be '# expect: KEY | WORDS'"
-    key, words = first[len("# expect:"):].split("|", 1)
+    key, words = first[len("# expect:") :].split("|", 1)
     return [k.strip() for k in key.split(" or ")], words.strip()
 
 
@@ -104,8 +104,9 @@ def test_bad_scene_is_refused_in_one_line_with_status_2(path, tmp_path):
     lines = [ln for ln in text.splitlines() if ln.strip()]
     assert len(lines) == 1, f"{path.name}: expected one line, got: {text!r}"
     assert lines[0].startswith(f"error: {path}: "), lines[0]
-    assert any(f"error: {path}: {k}: " in lines[0] or (not k and f"error: {path}: " in lines[0]) for k in keys), \
+    assert any(f"error: {path}: {k}: " in lines[0] or (not k and f"error: {path}: " in lines[0]) for k in keys), (
         f"{path.name}: expected key {keys} in: {lines[0]}"
+    )
     assert words in lines[0], f"{path.name}: expected {words!r} in: {lines[0]}"
     assert not out.exists(), f"{path.name}: the output directory was created"
     assert not list(cwd.iterdir()), f"{path.name}: files were written in the current directory"
@@ -127,11 +128,21 @@ def test_bad_scene_error_names_the_key_exactly(path, tmp_path):
 def test_the_installed_command_line_refuses_a_hostile_file_without_running_it(tmp_path):
     """Through `python -m codegen` itself (a real process), as CI's make check-generated would run it."""
     bad = ROOT / "tests" / "bad_scenes" / "expr_import_os_system.toml"
-    r = subprocess.run([sys.executable, "-m", "contactgen", "generate", str(bad), "-o", str(tmp_path / "o")],
-                       cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-m", "contactgen", "generate", str(bad), "-o", str(tmp_path / "o")],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2, r.stderr
     assert "Traceback" not in r.stderr and "cannot parse expression" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "contactgen", "generate", "--check", str(bad), "-o", str(tmp_path / "o")],
-                       cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-m", "contactgen", "generate", "--check", str(bad), "-o", str(tmp_path / "o")],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2, r.stderr
     assert not SENTINEL.exists()

@@ -209,8 +209,10 @@ def compare_values(g, r):
         best = min(range(len(cc)), key=lambda i: abs(cc[i][0] - lo) + abs(cc[i][1] - hi), default=None)
         if best is None or not (close(cc[best][0], lo) and close(cc[best][1], hi)):
             got = fmt([cc[best]]) if best is not None else "nothing"
-            problems.append(f"{where(g, r)}: LP interval {fmt([(lo, hi)])}, C {got} "
-                            f"(all: C {fmt(r.civs)}, LP {fmt(r.ref.intervals)})")
+            problems.append(
+                f"{where(g, r)}: LP interval {fmt([(lo, hi)])}, C {got} "
+                f"(all: C {fmt(r.civs)}, LP {fmt(r.ref.intervals)})"
+            )
         else:
             used.add(best)
     for i, (lo, hi) in enumerate(cc):
@@ -218,8 +220,10 @@ def compare_values(g, r):
             continue
         if hi - lo < WIDTH_TOL and near_feasible(r, [(lo, hi)]):
             continue
-        problems.append(f"{where(g, r)}: C interval {fmt([(lo, hi)])} not in the LP's set "
-                        f"(all: C {fmt(r.civs)}, LP {fmt(r.ref.intervals)})")
+        problems.append(
+            f"{where(g, r)}: C interval {fmt([(lo, hi)])} not in the LP's set "
+            f"(all: C {fmt(r.civs)}, LP {fmt(r.ref.intervals)})"
+        )
     return problems
 
 
@@ -231,13 +235,17 @@ def feasibility_problem(g, r):
     if lp and not c_feas:
         if width(lp) < WIDTH_TOL and not robust_static(g, r):
             return None  # near-tangency: allowed
-        return (f"{where(g, r)}: C says INFEASIBLE (status {r.status}) but the LP admits {fmt(lp)} "
-                f"(width {width(lp):.3g} >= {WIDTH_TOL:g}"
-                f"{'; robust static equilibrium' if robust_static(g, r) else ''})")
+        return (
+            f"{where(g, r)}: C says INFEASIBLE (status {r.status}) but the LP admits {fmt(lp)} "
+            f"(width {width(lp):.3g} >= {WIDTH_TOL:g}"
+            f"{'; robust static equilibrium' if robust_static(g, r) else ''})"
+        )
     if width(r.civs) < WIDTH_TOL and near_feasible(r, r.civs):
         return None  # near-tangency: allowed
-    return (f"{where(g, r)}: C admits {fmt(r.civs)} but the LP finds no admissible s'' "
-            f"(the LP's equations are violated by more than {RESID_TOL:g} there)")
+    return (
+        f"{where(g, r)}: C admits {fmt(r.civs)} but the LP finds no admissible s'' "
+        f"(the LP's equations are violated by more than {RESID_TOL:g} there)"
+    )
 
 
 def report(problems, what, g, limit=12):
@@ -267,6 +275,7 @@ def knots_outside_lp(plan, model, qf, a, b, mode, tol=2e-3, stride=1):
         if not any(lo - tol <= sdd <= hi + tol for lo, hi in ref.intervals):
             fails.append(f"knot {i}: t={plan.t[i]:.6f} s={s:.6f} s_dot={sd:.6g} s''={sdd:.5g}: LP {ref.intervals}")
     return fails
+
 
 def param_check_problems(lib, base, s, cases):
     """Parameter sets (over base) against the status each should give (cases: (over, want)):
@@ -328,7 +337,7 @@ def coarse_against_lp(lib, values, modes=("paper", "consistent")):
             for mode in modes:
                 ref = R.bounds(pp, sd, mode)
                 cst, civs, n = lib.bounds_raw(p, mode, float(s), sd)
-                got = civs[:max(0, min(n, lib.MAX_INTERVALS))]
+                got = civs[: max(0, min(n, lib.MAX_INTERVALS))]
                 lp = [iv for iv in ref.intervals if iv[1] - iv[0] >= WIDTH_TOL]
                 if bool(lp) != bool(cst == lib.OK and got) and (lp or got[0][1] - got[0][0] >= WIDTH_TOL):
                     bad.append(f"s={s} sd={sd} {mode}: C {cst} {got}, LP {ref.intervals}")
@@ -368,7 +377,7 @@ def assert_float_grid_matches_lp(g, f32, what, min_checked=300):
     bad, checked = [], 0
     for r64 in g.rows:
         st, civs, n = f32.bounds_raw(p32, g.mode, r64.s, r64.sd)
-        r = Row(r64.s, r64.sd, st, civs[:max(0, min(n, f32.MAX_INTERVALS))], n, r64.ref, r64.pp)
+        r = Row(r64.s, r64.sd, st, civs[: max(0, min(n, f32.MAX_INTERVALS))], n, r64.ref, r64.pp)
         if r.status not in (f32.OK, f32.INFEASIBLE):
             bad.append(f"{where(g, r)}: status {r.status}")
             continue
@@ -381,8 +390,9 @@ def assert_float_grid_matches_lp(g, f32, what, min_checked=300):
             continue
         for lo, hi in lp:
             checked += 1
-            if not any(abs(x - lo) <= F32_TOL * max(1, abs(lo)) and abs(y - hi) <= F32_TOL * max(1, abs(hi))
-                       for x, y in cc):
+            if not any(
+                abs(x - lo) <= F32_TOL * max(1, abs(lo)) and abs(y - hi) <= F32_TOL * max(1, abs(hi)) for x, y in cc
+            ):
                 bad.append(f"{where(g, r)}: LP {fmt([(lo, hi)])}, f32 {fmt(cc)}")
     assert checked > min_checked
     assert not bad, report(bad, f"float build differs from the LP with {what}", g)
@@ -394,8 +404,10 @@ def assert_float_grid_matches_lp(g, f32, what, min_checked=300):
 @pytest.mark.parametrize("scene,label,mode", KEYS, ids=IDS)
 def test_bounds_grid_is_large_enough(scene, label, mode):
     g = grid(scene, label, mode)
-    assert len(g.rows) >= 1000, (f"{scene} [{label}] mode={mode}: only {len(g.rows)} phase points compared "
-                                 f"({len(g.skipped)} s values skipped: {g.skipped[:5]})")
+    assert len(g.rows) >= 1000, (
+        f"{scene} [{label}] mode={mode}: only {len(g.rows)} phase points compared "
+        f"({len(g.skipped)} s values skipped: {g.skipped[:5]})"
+    )
     assert len(g.skipped) <= 5, f"{scene} [{label}]: too many s with an undefined sliding direction: {g.skipped}"
 
 
@@ -460,8 +472,9 @@ def test_bounds_values_match_lp(scene, label, mode):
 END_KEYS = [(n, lab, m, end) for n, lab, m in KEYS for end in ("s_min", "s_max")]
 
 
-@pytest.mark.parametrize("scene,label,mode,end", END_KEYS,
-                         ids=[f"{n}-{lab.replace(' ', '_')}-{m}-{e}" for n, lab, m, e in END_KEYS])
+@pytest.mark.parametrize(
+    "scene,label,mode,end", END_KEYS, ids=[f"{n}-{lab.replace(' ', '_')}-{m}-{e}" for n, lab, m, e in END_KEYS]
+)
 def test_bounds_at_exact_range_end(scene, label, mode, end):
     """At s = s_min and s = s_max exactly (inside the documented range): OK/INFEASIBLE and the LP's values."""
     lib = cload.require(scene)
@@ -514,10 +527,12 @@ def test_paper_fig3_start_admits_forward_acceleration():
     """h = 0.3 l, theta = 0.7, at rest: the paper's [-20, 20] includes s'' > 0 (push forward from rest)."""
     lib, s, st, civs, ref = _paper_case("fig3")
     assert ref.intervals and ref.intervals[-1][1] > 0, f"LP at fig3 start s={s}: {fmt(ref.intervals)}"
-    assert st == lib.OK and civs and civs[-1][1] > 0, (f"paper_pr fig3 mode=paper s={s} s_dot=0: C status {st} "
-                                                       f"{fmt(civs)} (LP {fmt(ref.intervals)}; paper [-20, 20])")
-    assert close(civs[0][0], ref.intervals[0][0]) and close(civs[-1][1], ref.intervals[-1][1]), \
+    assert st == lib.OK and civs and civs[-1][1] > 0, (
+        f"paper_pr fig3 mode=paper s={s} s_dot=0: C status {st} {fmt(civs)} (LP {fmt(ref.intervals)}; paper [-20, 20])"
+    )
+    assert close(civs[0][0], ref.intervals[0][0]) and close(civs[-1][1], ref.intervals[-1][1]), (
         f"paper_pr fig3 mode=paper s={s} s_dot=0: C {fmt(civs)} vs LP {fmt(ref.intervals)}"
+    )
 
 
 @paper_only
@@ -525,10 +540,13 @@ def test_paper_fig4_start_admits_only_backward_acceleration():
     """h = l, theta = pi/3, at rest: the paper's [-20, -10.83]: only s'' < 0 (move backward first)."""
     lib, s, st, civs, ref = _paper_case("fig4")
     assert ref.intervals and ref.intervals[-1][1] < 0, f"LP at fig4 start s={s}: {fmt(ref.intervals)}"
-    assert st == lib.OK and civs and civs[-1][1] < 0, (f"paper_pr fig4 mode=paper s={s} s_dot=0: C status {st} "
-                                                       f"{fmt(civs)} (LP {fmt(ref.intervals)}; paper [-20, -10.83])")
-    assert close(civs[0][0], ref.intervals[0][0]) and close(civs[-1][1], ref.intervals[-1][1]), \
+    assert st == lib.OK and civs and civs[-1][1] < 0, (
+        f"paper_pr fig4 mode=paper s={s} s_dot=0: C status {st} "
+        f"{fmt(civs)} (LP {fmt(ref.intervals)}; paper [-20, -10.83])"
+    )
+    assert close(civs[0][0], ref.intervals[0][0]) and close(civs[-1][1], ref.intervals[-1][1]), (
         f"paper_pr fig4 mode=paper s={s} s_dot=0: C {fmt(civs)} vs LP {fmt(ref.intervals)}"
+    )
 
 
 @paper_only
@@ -536,18 +554,25 @@ def test_paper_fig4_start_admits_only_backward_acceleration():
 def test_paper_start_intervals_reproduce_published_numbers(case, paper):
     """The scene's defaults are calibrated to the paper's printed start intervals (2 decimals)."""
     lib, s, st, civs, ref = _paper_case(case)
-    assert len(ref.intervals) == 1 and all(abs(x - y) <= 0.005 for x, y in zip(ref.intervals[0], paper)), \
+    assert len(ref.intervals) == 1 and all(abs(x - y) <= 0.005 for x, y in zip(ref.intervals[0], paper)), (
         f"paper_pr {case} mode=paper s={s} s_dot=0: LP {fmt(ref.intervals)}, paper {list(paper)}"
-    assert st == lib.OK and len(civs) == 1 and all(abs(x - y) <= 0.005 for x, y in zip(civs[0], paper)), \
+    )
+    assert st == lib.OK and len(civs) == 1 and all(abs(x - y) <= 0.005 for x, y in zip(civs[0], paper)), (
         f"paper_pr {case} mode=paper s={s} s_dot=0: C {fmt(civs)} (status {st}), paper {list(paper)}"
+    )
 
 
 # -- unions at rest (consistent mode) ----------------------------------------------
 
 
 def _friction_params(data):
-    return sorted({c["friction"].strip() for c in data["contact"]
-                   if isinstance(c["friction"], str) and c["friction"].strip() in data["parameters"]})
+    return sorted(
+        {
+            c["friction"].strip()
+            for c in data["contact"]
+            if isinstance(c["friction"], str) and c["friction"].strip() in data["parameters"]
+        }
+    )
 
 
 @pytest.mark.parametrize("scene", [n for n, _ in SCENES])
@@ -581,8 +606,17 @@ def test_consistent_rest_unions_match_lp(scene):
             if any(abs(v) < R.SLIP_TOL for v in pp.slip.values()):
                 continue
             cst, civs, n = lib.bounds_raw(p, "consistent", float(s), 0.0)
-            rows.append(Row(float(s), 0.0, cst, civs[:max(0, min(n, lib.MAX_INTERVALS))], n,
-                            R.bounds(pp, 0.0, "consistent"), pp))
+            rows.append(
+                Row(
+                    float(s),
+                    0.0,
+                    cst,
+                    civs[: max(0, min(n, lib.MAX_INTERVALS))],
+                    n,
+                    R.bounds(pp, 0.0, "consistent"),
+                    pp,
+                )
+            )
         g = Grid(scene, label, "consistent", lib, p, values, (a, b), rows, [])
         for r in rows:
             unions += len(r.ref.intervals) > 1

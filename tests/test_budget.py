@@ -31,17 +31,17 @@ from codegen.errors import SceneError
 import test_bad_scenes as bad_scenes
 
 ROOT = Path(__file__).resolve().parent.parent
-BUDGET_S = 6.0        # the tests' budget (the default is budget.DEFAULT_SECONDS)
-CPU_MARGIN_S = 6      # RLIMIT_CPU = budget + this: the child's own start and the writing of its files
-WALL_S = 120.0        # a child still running then is hung (the machine may be loaded)
+BUDGET_S = 6.0  # the tests' budget (the default is budget.DEFAULT_SECONDS)
+CPU_MARGIN_S = 6  # RLIMIT_CPU = budget + this: the child's own start and the writing of its files
+WALL_S = 120.0  # a child still running then is hung (the machine may be loaded)
 PARAMS = ("a", "b", "m", "g", "mu", "nu", "Theta")
 FUNCS1 = sorted(n for n, (_, k) in expr.FUNCTIONS.items() if k == 1)
 
 
 def _readme_push():
     text = (ROOT / "docs" / "tutorial.md").read_text()
-    start = text.index("```toml\n[scene]\nname = \"push\"") + len("```toml\n")
-    return text[start:text.index("```", start)]
+    start = text.index('```toml\n[scene]\nname = "push"') + len("```toml\n")
+    return text[start : text.index("```", start)]
 
 
 PUSH = _readme_push()
@@ -53,10 +53,9 @@ def held_scene(x="s", y="b + 0.1*s", theta="0.2*s", **uses):
     text = PUSH.replace('name = "push"', 'name = "held"')
     a, b = text.index('[[contact]]\nname = "left_corner"'), text.index('[[contact]]\nname = "finger"')
     text = text[:a] + text[b:]
-    text = text.replace('[environment.edges]\nfloor = { point = [0, 0], normal = [0, 1] }\n\n', "")
+    text = text.replace("[environment.edges]\nfloor = { point = [0, 0], normal = [0, 1] }\n\n", "")
     text = text.replace('s = "x"\nrange = [0, 0.5]', "range = [0, 0.5]")
-    text = text.replace('[path.given]\ny = "b"\ntheta = "0"',
-                        f'[path.given]\nx = "{x}"\ny = "{y}"\ntheta = "{theta}"')
+    text = text.replace('[path.given]\ny = "b"\ntheta = "0"', f'[path.given]\nx = "{x}"\ny = "{y}"\ntheta = "{theta}"')
     return _uses(text, **uses)
 
 
@@ -73,10 +72,10 @@ def _uses(text, mass="m", bound="Theta", nu="nu", end="0.5"):
 
 # -- random expressions of codegen/expr.py's grammar ---------------------------------------
 
+
 def _leaves(with_s):
     names = list(PARAMS) + ["pi"] + (["s"] * 4 if with_s else [])
-    nums = st.one_of(st.integers(0, 99).map(str),
-                     st.floats(1e-3, 1e3).map(lambda f: f"{f:.4g}"))
+    nums = st.one_of(st.integers(0, 99).map(str), st.floats(1e-3, 1e3).map(lambda f: f"{f:.4g}"))
     return st.one_of(st.sampled_from(names), nums)
 
 
@@ -84,8 +83,9 @@ def _extend(children):
     return st.one_of(
         st.tuples(st.sampled_from(FUNCS1), children).map(lambda t: f"{t[0]}({t[1]})"),
         st.tuples(children, children).map(lambda t: f"atan2({t[0]}, {t[1]})"),
-        st.tuples(children, st.sampled_from(["+", "-", "*", "/", "**"]), children)
-          .map(lambda t: f"({t[0]} {t[1]} {t[2]})"),
+        st.tuples(children, st.sampled_from(["+", "-", "*", "/", "**"]), children).map(
+            lambda t: f"({t[0]} {t[1]} {t[2]})"
+        ),
         children.map(lambda c: f"-{c}"),
     )
 
@@ -100,12 +100,12 @@ def scenes():
     s_expr, p_expr = expressions(True), expressions(False)
     held = st.builds(held_scene, x=s_expr, y=s_expr, theta=s_expr)
     push = st.builds(push_scene, theta=s_expr)
-    uses = st.builds(lambda k, e: push_scene(**{k: e}),
-                     st.sampled_from(["mass", "bound", "nu", "end"]), p_expr)
+    uses = st.builds(lambda k, e: push_scene(**{k: e}), st.sampled_from(["mass", "bound", "nu", "end"]), p_expr)
     return st.one_of(held, push, uses)
 
 
 # -- one generation in a child with bounded CPU time -----------------------------------------
+
 
 def run_forked(argv, cwd, cpu_s, limit=WALL_S):
     """tests/test_bad_scenes.py's run_forked with the CPU limit an argument."""
@@ -121,8 +121,9 @@ def decide(text, tmp, budget=BUDGET_S):
     path = tmp / "scene.toml"
     path.write_text(text)
     out = tmp / "out"
-    status, output, seconds = run_forked(["generate", "-q", "--budget", str(budget), str(path), "-o", str(out)],
-                                         tmp, int(budget) + CPU_MARGIN_S)
+    status, output, seconds = run_forked(
+        ["generate", "-q", "--budget", str(budget), str(path), "-o", str(out)], tmp, int(budget) + CPU_MARGIN_S
+    )
     assert status is not None, f"still running after {WALL_S} s:\n{text}"
     assert status != -signal.SIGXCPU, f"more than {budget} + {CPU_MARGIN_S} s of CPU time:\n{text}"
     assert "Traceback" not in output, output
@@ -137,23 +138,26 @@ def decide(text, tmp, budget=BUDGET_S):
         assert line.startswith(f"error: {path}: "), line
         assert "internal error" not in line, f"{line}\n{text}"
         if "not decided within the budget" in line:  # the stage and the key are named
-            assert re.match(rf"error: {re.escape(str(path))}: (path|contact|environment|object)[\w.\[\]]*: "
-                            r"[a-z][^:]*: not decided within the budget", line), line
+            assert re.match(
+                rf"error: {re.escape(str(path))}: (path|contact|environment|object)[\w.\[\]]*: "
+                r"[a-z][^:]*: not decided within the budget",
+                line,
+            ), line
     if seconds > SLOWEST["seconds"] and status == 2:
         SLOWEST.update(seconds=seconds, line=line)
     if os.environ.get("CG_BUDGET_LOG"):  # one line per scene decided (for measuring)
         with open(os.environ["CG_BUDGET_LOG"], "a") as fh:
-            fh.write(f"{seconds:.2f} s {status} {line[len(str(path)) + 9:][:160]}\n")
+            fh.write(f"{seconds:.2f} s {status} {line[len(str(path)) + 9 :][:160]}\n")
     return status, line, seconds
 
 
 def _report():
-    print(f"\nslowest refused scene: {SLOWEST['seconds']:.1f} s wall (budget {BUDGET_S:g} s): "
-          f"{SLOWEST['line'][:200]}")
+    print(f"\nslowest refused scene: {SLOWEST['seconds']:.1f} s wall (budget {BUDGET_S:g} s): {SLOWEST['line'][:200]}")
 
 
-_SETTINGS = dict(deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow,
-                                                                         HealthCheck.function_scoped_fixture])
+_SETTINGS = dict(
+    deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
+)
 
 
 @settings(max_examples=8, **_SETTINGS)
@@ -176,6 +180,7 @@ def teardown_module():
 
 # -- the blow-ups found, each decided in budget ----------------------------------------------
 
+
 def nest(fns, inner="s"):
     for f in fns:
         inner = f"{f}({inner})"
@@ -197,8 +202,9 @@ def _refused_in_budget(tmp_path, text, budget, key, stage):
     seconds = time.monotonic() - t0
     assert ei.value.key == key, str(ei.value)
     stages = stage if isinstance(stage, tuple) else (stage,)
-    assert any(ei.value.message.startswith(f"{st_}: not decided within the budget of {budget:g} s")
-               for st_ in stages), str(ei.value)
+    assert any(
+        ei.value.message.startswith(f"{st_}: not decided within the budget of {budget:g} s") for st_ in stages
+    ), str(ei.value)
     assert seconds < budget + 2.0, f"refused after {seconds:.1f} s, budget {budget} s"
     print(f"\nrefused in {seconds:.2f} s (budget {budget} s): {ei.value}")
     return seconds
@@ -227,20 +233,21 @@ def test_a_tower_of_exp_within_double_range_is_generated(tmp_path):
 
 def test_nested_tan_is_refused_by_the_budget_naming_the_key(tmp_path):
     """30 nested tan: their derivatives (after tan -> sin/cos) outgrow any budget."""
-    _refused_in_budget(tmp_path, held_scene(theta=nest(["tan"] * 30)), 3.0, "path.given.theta",
-                       "differentiating the path")
+    _refused_in_budget(
+        tmp_path, held_scene(theta=nest(["tan"] * 30)), 3.0, "path.given.theta", "differentiating the path"
+    )
 
 
 def test_simplifying_a_solved_pose_is_refused_by_the_budget_naming_the_key(tmp_path):
     """The push scene with y left to the floor contacts: SymPy's simplify of the solved y of a long
     theta(s) outgrows the budget."""
-    terms = [f"{f}({k}*s + {p})" for f, k, p in zip(["sin", "cos", "exp", "atan"] * 8, range(1, 33),
-                                                    PARAMS * 5)]
+    terms = [f"{f}({k}*s + {p})" for f, k, p in zip(["sin", "cos", "exp", "atan"] * 8, range(1, 33), PARAMS * 5)]
     theta = " * ".join(terms[:15]) + " + " + " * ".join(terms[15:30])
     text = push_scene(theta=theta).replace('y = "b"\n', "")
     # under load the budget may run out while SymPy still solves: the key is the same
-    _refused_in_budget(tmp_path, text, 3.0, "path.given.theta",
-                       ("simplifying the object's pose", "solving the object's pose"))
+    _refused_in_budget(
+        tmp_path, text, 3.0, "path.given.theta", ("simplifying the object's pose", "solving the object's pose")
+    )
 
 
 def test_the_budget_holds_in_a_thread_other_than_the_main_one(tmp_path):
@@ -256,6 +263,7 @@ def test_the_budget_holds_in_a_thread_other_than_the_main_one(tmp_path):
         except SceneError as e:
             out["error"] = e
         out["seconds"] = time.monotonic() - t0
+
     t = threading.Thread(target=run)
     t.start()
     t.join(60)
@@ -268,20 +276,26 @@ def test_the_budget_holds_in_a_thread_other_than_the_main_one(tmp_path):
 def test_the_budget_is_a_command_line_option(tmp_path):
     """generate --budget SECONDS: a positive number, else one line naming the option."""
     p = _scene_file(tmp_path, held_scene(theta=nest(["tan"] * 30)))
-    status, output, seconds = run_forked(["generate", "--budget", "2", str(p), "-o", str(tmp_path / "o")],
-                                         tmp_path, 2 + CPU_MARGIN_S)
+    status, output, seconds = run_forked(
+        ["generate", "--budget", "2", str(p), "-o", str(tmp_path / "o")], tmp_path, 2 + CPU_MARGIN_S
+    )
     assert status == 2 and output.count("\n") == 1, output
     assert f"error: {p}: path.given.theta: differentiating the path" in output, output
     assert "budget of 2 s" in output and "--budget SECONDS" in output
     for bad in ("0", "-1", "nan", "inf", "soon"):
-        r = subprocess.run([sys.executable, "-m", "contactgen", "generate", "--budget", bad, str(p)], cwd=tmp_path,
-                           capture_output=True, text=True, timeout=60)
-        assert r.returncode == 2 and "argument --budget: expected a positive number of seconds" in r.stderr, \
-            r.stderr
+        r = subprocess.run(
+            [sys.executable, "-m", "contactgen", "generate", "--budget", bad, str(p)],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert r.returncode == 2 and "argument --budget: expected a positive number of seconds" in r.stderr, r.stderr
         assert not (tmp_path / "generated").exists()
 
 
 # -- the budget object and bounded numbers -------------------------------------------------
+
 
 def test_a_stage_limit_inside_the_budget_is_the_stage_s_to_handle():
     b = budgets.Budget(10.0, "f.toml")
@@ -311,10 +325,13 @@ def test_bounded_numbers_agree_with_mpmath_at_high_precision():
     huge, double precision, checked against mpmath at 60 digits; a tower beyond double range is nan
     at once (SymPy's N took minutes)."""
     import mpmath
+
     s = scene.S
-    for e, at, ref in [(sp.cos(sp.Float(1e40) * s), 1.0, lambda: mpmath.cos(mpmath.mpf(1e40))),
-                       (sp.sin(sp.exp(s)), 3.0, lambda: mpmath.sin(mpmath.exp(3))),
-                       (sp.atan2(1, s) + sp.sqrt(s), 40.0, lambda: mpmath.atan2(1, 40) + mpmath.sqrt(40))]:
+    for e, at, ref in [
+        (sp.cos(sp.Float(1e40) * s), 1.0, lambda: mpmath.cos(mpmath.mpf(1e40))),
+        (sp.sin(sp.exp(s)), 3.0, lambda: mpmath.sin(mpmath.exp(3))),
+        (sp.atan2(1, s) + sp.sqrt(s), 40.0, lambda: mpmath.atan2(1, 40) + mpmath.sqrt(40)),
+    ]:
         with mpmath.workdps(60):
             want = float(ref())
         got = numeric.real(e, {s: at})

@@ -37,9 +37,15 @@ def test_the_rollouts_commands_are_the_c_controllers(lib):
     m, cmd = r.measurements, r.commands
     assert len(m["t"]) == len(cmd["q"]) > 100
     knots = np.column_stack([plan.t, plan.s, plan.sd, plan.sdd])
-    tk = Tracker(lib, knots, params=info["params"], mode="paper",
-                 config=TrackConfig(period=1e-3, time_constant=0.05, rate_min=0.5, rate_max=2.0,
-                                    speed_floor=0.05, clip=False, latency=2e-3))
+    tk = Tracker(
+        lib,
+        knots,
+        params=info["params"],
+        mode="paper",
+        config=TrackConfig(
+            period=1e-3, time_constant=0.05, rate_min=0.5, rate_max=2.0, speed_floor=0.05, clip=False, latency=2e-3
+        ),
+    )
     n_live = 0
     for k in range(len(m["t"])):
         res = tk.tick(m["s"][k], m["t_s"][k], m["t"][k])

@@ -32,8 +32,7 @@ def in_child(code, **env):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-LOAD = ("import json; from contactgen import api; sc = api.load({d!r}, "
-        "cache_dir={c!r}); print(json.dumps(str(sc.so)))")
+LOAD = "import json; from contactgen import api; sc = api.load({d!r}, cache_dir={c!r}); print(json.dumps(str(sc.so)))"
 
 
 def load_in_child(cache):
@@ -43,8 +42,10 @@ def load_in_child(cache):
 def planted_library(tmp_path, sentinel):
     """A shared library whose constructor creates the sentinel file when it is loaded."""
     src = tmp_path / "planted.c"
-    src.write_text('#include <stdio.h>\n__attribute__((constructor)) static void planted(void) {\n'
-                   f'  FILE *f = fopen("{sentinel}", "w"); if (f) fclose(f);\n}}\n')
+    src.write_text(
+        "#include <stdio.h>\n__attribute__((constructor)) static void planted(void) {\n"
+        f'  FILE *f = fopen("{sentinel}", "w"); if (f) fclose(f);\n}}\n'
+    )
     so = tmp_path / "planted.so"
     subprocess.run(["cc", "-shared", "-fPIC", "-o", str(so), str(src)], check=True)
     return so
@@ -102,14 +103,18 @@ def test_tampered_generated_c_in_the_build_cache_is_generated_again(tmp_path):
     """build() compiles cached C only while its manifest holds: C edited in the cache (here with
     a constructor that would create a sentinel) is generated again, never compiled and loaded."""
     cache = tmp_path / "cache"
-    code = (f"import json; from contactgen import api; sc = api.build({str(SQUEEZE)!r}, cache_dir={str(cache)!r}); "
-            "print(json.dumps(str(sc.directory)))")
+    code = (
+        f"import json; from contactgen import api; sc = api.build({str(SQUEEZE)!r}, cache_dir={str(cache)!r}); "
+        "print(json.dumps(str(sc.directory)))"
+    )
     gen = Path(in_child(code))
     c = gen / "squeeze.c"
     original = c.read_bytes()
     sentinel = tmp_path / "ran"
-    c.write_text(c.read_text() + '\n#include <stdio.h>\n__attribute__((constructor)) static void planted(void) '
-                 f'{{ FILE *f = fopen("{sentinel}", "w"); if (f) fclose(f); }}\n')
+    c.write_text(
+        c.read_text() + "\n#include <stdio.h>\n__attribute__((constructor)) static void planted(void) "
+        f'{{ FILE *f = fopen("{sentinel}", "w"); if (f) fclose(f); }}\n'
+    )
     assert Path(in_child(code)) == gen
     assert not sentinel.exists(), "the tampered C was compiled and loaded"
     assert c.read_bytes() == original

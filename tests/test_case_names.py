@@ -12,8 +12,10 @@ import contactgen
 ROOT = Path(__file__).resolve().parent.parent
 
 
-@pytest.mark.parametrize("name, toml", [("paper_pr", "paper_pr"), ("paper_pr_f32", "paper_pr"),
-                                        ("paper_rr", "paper_rr"), ("squeeze", "squeeze")])
+@pytest.mark.parametrize(
+    "name, toml",
+    [("paper_pr", "paper_pr"), ("paper_pr_f32", "paper_pr"), ("paper_rr", "paper_rr"), ("squeeze", "squeeze")],
+)
 def test_case_names_are_the_scene_files(name, toml):
     lib = cload.require(name)
     sc = lib.api
@@ -36,9 +38,16 @@ def test_the_paper_cases_by_name_are_the_papers():
     assert fig3.params.h == pytest.approx(0.3) and fig4.params.h == pytest.approx(1.0)  # h = 0.3 l, h = l
 
 
-@pytest.mark.parametrize("bad, why", [("fig5", "has no case 'fig5' (cases: fig3, fig4)"),
-                                      (2, "has no case 2 (2 cases: index 0 to 1, or a name)"),
-                                      (-1, "has no case -1"), (True, "has no case True"), (1.0, "has no case 1.0")])
+@pytest.mark.parametrize(
+    "bad, why",
+    [
+        ("fig5", "has no case 'fig5' (cases: fig3, fig4)"),
+        (2, "has no case 2 (2 cases: index 0 to 1, or a name)"),
+        (-1, "has no case -1"),
+        (True, "has no case True"),
+        (1.0, "has no case 1.0"),
+    ],
+)
 def test_an_unknown_case_is_named(bad, why):
     sc = cload.require("paper_pr").api
     with pytest.raises(KeyError, match=re.escape(why)):

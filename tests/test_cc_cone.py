@@ -25,8 +25,17 @@ from contactgen import api
 ROOT = Path(__file__).resolve().parent.parent
 RUNTIME = ROOT / "runtime"
 BUILD = ROOT / "build" / "tests" / "cc_cone"
-STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-Wdouble-promotion",
-          "-Wfloat-conversion", "-Wconversion"]
+STRICT = [
+    "-std=c99",
+    "-O2",
+    "-Wall",
+    "-Wextra",
+    "-pedantic",
+    "-Werror",
+    "-Wdouble-promotion",
+    "-Wfloat-conversion",
+    "-Wconversion",
+]
 PRECISIONS = ["double", "float"]
 # tolerances of each precision: LP agreement of a bound, a row's value on a point
 TOL = {"double": 1e-7, "float": 2e-3}
@@ -42,14 +51,24 @@ def lib(precision, flags=()):
         return _LIBS[key]
     src = RUNTIME / ("cc_cone_f32.c" if precision == "float" else "cc_cone.c")
     hdr = (RUNTIME / "cc_cone.h").read_text()
-    blob = (RUNTIME / "cc_cone.c").read_bytes() + hdr.encode() + (RUNTIME / "cc_real.h").read_bytes() + \
-        (RUNTIME / "cc_bounds_cache.h").read_bytes() + src.name.encode() + " ".join(flags).encode()
+    blob = (
+        (RUNTIME / "cc_cone.c").read_bytes()
+        + hdr.encode()
+        + (RUNTIME / "cc_real.h").read_bytes()
+        + (RUNTIME / "cc_bounds_cache.h").read_bytes()
+        + src.name.encode()
+        + " ".join(flags).encode()
+    )
     BUILD.mkdir(parents=True, exist_ok=True)
     so = BUILD / f"libcc_cone_{precision}_{hashlib.sha1(blob).hexdigest()[:12]}.so"
     if not so.exists():
         tmp = str(so) + f".{os.getpid()}.tmp"
-        subprocess.run(["gcc"] + STRICT + list(flags) + ["-fPIC", "-shared", "-I", str(RUNTIME), str(src), "-o", tmp,
-                                                         "-lm"], check=True, capture_output=True, text=True)
+        subprocess.run(
+            ["gcc"] + STRICT + list(flags) + ["-fPIC", "-shared", "-I", str(RUNTIME), str(src), "-o", tmp, "-lm"],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
         os.replace(tmp, so)
     if flags:  # the same ffi as the default build's, so that its cdata serve both
         ffi = lib(precision)[0]
@@ -69,6 +88,7 @@ def fn(precision, name, flags=()):
 
 
 # ---------------------------------------------------------------- references
+
 
 def lp_member(B, x):
     """x in cone(columns of B)? (HiGHS)"""
@@ -98,6 +118,7 @@ def lp_interval(B, v, sd, theta):
 
 # ---------------------------------------------------------------- cones
 
+
 def unit(rng, n=3):
     v = rng.normal(size=n)
     return v / np.linalg.norm(v)
@@ -125,8 +146,9 @@ def cone_cases(seed=1):
     out.append(("line", np.array([d, -2.0 * d]).T))
     out.append(("ray", np.array([d, 3.0 * d]).T))
     out.append(("point-zero-generators", np.zeros((3, 2))))
-    out.append(("with-zero-generators", np.array([[1.0, 0.2, 0.1], [0, 0, 0], [0.1, 1.0, 0.3], [0, 0, 0],
-                                                   [0.2, 0.1, 1.0]]).T))
+    out.append(
+        ("with-zero-generators", np.array([[1.0, 0.2, 0.1], [0, 0, 0], [0.1, 1.0, 0.3], [0, 0, 0], [0.2, 0.1, 1.0]]).T)
+    )
     G = rng.normal(size=(3, 4))
     out.append(("duplicated", np.hstack([G, G[:, :2]])))
     out.append(("duplicated-scaled", np.hstack([G, 2.5 * G[:, 1:3]])))
@@ -198,6 +220,7 @@ def test_facets_refuse_too_small_a_buffer_and_bad_sizes(precision):
 
 # ---------------------------------------------------------------- kin, intervals, bounds
 
+
 class Kin:
     """A cc_cone_kin over numpy data (kept alive with it)."""
 
@@ -211,8 +234,12 @@ class Kin:
         slip = list(slip) if slip else [0.0]
         GcT = np.eye(3) if GcT is None else GcT
         u = np.zeros((3, GcT.shape[0])) if u is None else u
-        self.keep = [ffi.new(f"{real}[{n}][3]", G.T.tolist()), ffi.new("int[]", self.slide),
-                     ffi.new(f"{real}[]", slip), ffi.new(f"{real}[]", GcT.ravel().tolist())]
+        self.keep = [
+            ffi.new(f"{real}[{n}][3]", G.T.tolist()),
+            ffi.new("int[]", self.slide),
+            ffi.new(f"{real}[]", slip),
+            ffi.new(f"{real}[]", GcT.ravel().tolist()),
+        ]
         self.keep += [ffi.new(f"{real}[]", list(u[i])) for i in range(3)]
         k = ffi.new("cc_cone_kin *")
         k.nc, k.ncontact, k.slide_index = GcT.shape[0], self.ncontact, self.keep[1]
@@ -298,6 +325,7 @@ def test_bounds_modes_select_edges_and_merge_the_pieces_at_rest(precision):
                 return G
             keep = [1 if slip * direction > 0 else 0, 2, 3]  # slip along +t: the e- edge
             return G[:, keep]
+
         for mode, sd in ((0, 1.3), (0, -1.3), (1, 1.3), (1, -1.3), (1, 0.0)):
             st = bounds(kin.k, vmat(precision, v), mode, sd, theta, out, n)
             if mode == 1 and sd == 0.0:
@@ -406,6 +434,7 @@ def test_bounds_refuse_bad_arguments(precision):
 
 # ---------------------------------------------------------------- G_c and F_A
 
+
 @pytest.mark.parametrize("precision", PRECISIONS)
 def test_object_terms_invert_gct_and_refuse_singular_and_off_range(precision):
     rng = np.random.default_rng(5)
@@ -445,7 +474,7 @@ def test_contact_space_rows_classify_as_the_lp(precision, label, G):
     assert fn(precision, "rows")(kin.k, 1, F, cap, nr, ne) == 0
     R = np.array([F[i] for i in range(nr[0] * 4)]).reshape(-1, 4)
     E = np.zeros(len(R), dtype=bool)
-    E[len(R) - ne[0]:] = True
+    E[len(R) - ne[0] :] = True
     assert ne[0] >= 2 and ne[0] % 2 == 0, "the null space of G_c gives a +/- pair"
     A = GcT @ G
     n = G.shape[1]
@@ -471,16 +500,21 @@ def test_contact_space_rows_classify_as_the_lp(precision, label, G):
 @pytest.mark.parametrize("flags", [[], ["-DCC_SINGLE"]], ids=["default", "CC_SINGLE"])
 def test_library_compiles_clean_in_both_precisions(cc, flags, tmp_path):
     import shutil
+
     if shutil.which(cc) is None:
         pytest.skip(f"{cc} not installed")
     mcu = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"] if "arm" in cc else []
     for src in sorted(glob.glob(str(RUNTIME / "cc_cone*.c"))):
-        r = subprocess.run([cc] + STRICT + mcu + flags + ["-I", str(RUNTIME), "-c", src, "-o", str(tmp_path / "o.o")],
-                           capture_output=True, text=True)
+        r = subprocess.run(
+            [cc] + STRICT + mcu + flags + ["-I", str(RUNTIME), "-c", src, "-o", str(tmp_path / "o.o")],
+            capture_output=True,
+            text=True,
+        )
         assert r.returncode == 0, f"{cc} {flags} {src}:\n{r.stderr}"
 
 
 # ---------------------------------------------------------------- against the older generated code
+
 
 def test_generated_bounds_equal_the_pre_library_code():
     """Issue 12 item 5: today's bounds against the generated C of commit 8502d36
@@ -492,6 +526,7 @@ def test_generated_bounds_equal_the_pre_library_code():
     closer to the double one."""
     sys.path.insert(0, str(ROOT / "bench"))
     import compare_old
+
     if compare_old.git_file(compare_old.REV, "generated/paper_pr/paper_pr.c") is None:
         pytest.skip(f"git or commit {compare_old.REV} not available")
     for name in compare_old.SCENES:

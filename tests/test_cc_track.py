@@ -8,6 +8,7 @@
 3. bad inputs give their statuses and the safe hold;
 4. the float build agrees with the double build within the float rounding of the plan clock.
 """
+
 import math
 from pathlib import Path
 
@@ -90,8 +91,9 @@ def replay(sc, K, seq, cfg=None, mode="consistent"):
 
 
 @pytest.mark.parametrize("prec,tol", [("paper_pr", 1e-12), ("paper_pr_f32", 1e-5)])
-@pytest.mark.parametrize("scale,with_sd,seed,clip", [(0.93, False, 1, 1), (1.08, False, 2, 1), (0.93, True, 3, 1),
-                                                     (1.08, False, 2, 0)])
+@pytest.mark.parametrize(
+    "scale,with_sd,seed,clip", [(0.93, False, 1, 1), (1.08, False, 2, 1), (0.93, True, 3, 1), (1.08, False, 2, 0)]
+)
 def test_matches_reference(request, sc64, fig3, prec, tol, scale, with_sd, seed, clip):
     sc = request.getfixturevalue("sc32" if prec.endswith("f32") else "sc64")
     K = fig3.astype(sc.dtype)
@@ -148,7 +150,7 @@ def test_closed_loop_tracks_scaled_world(sc64, fig3, scale, clip):
     acceleration arcs: the clipped clock cannot keep up there (measured 14 mrad), so its bound
     is twice the other cases' (still below the open loop's, test_open_loop_drifts)."""
     err, t_done, flags = run_world(sc64, fig3, scale, closed=True, clip=clip)
-    T_world = fig3[-1, 0] / math.sqrt(scale)   # when the world reaches the goal
+    T_world = fig3[-1, 0] / math.sqrt(scale)  # when the world reaches the goal
     assert t_done is not None and abs(t_done - T_world) < 0.05 * T_world, (t_done, T_world)
     assert err < (2 * BOUND if clip and scale > 1 else BOUND), err
     assert bool(flags & F["CLIPPED"]) == bool(clip)
@@ -217,15 +219,32 @@ def test_config_default_and_check(sc64):
     assert lib.cc_track_config_check(ffi.NULL) == tr.BAD_ARG
 
 
-BAD_FIELDS = [("period", 0.0), ("period", -1e-3), ("dt_max", 0.5e-3), ("time_constant", 0.0),
-              ("rate_min", -0.1), ("rate_min", 1.1), ("rate_max", 0.9), ("rate_slew", 0.0),
-              ("speed_floor", -1.0), ("alpha", 0.0), ("alpha", 1.1), ("beta", -0.1), ("beta", 3.8),
-              ("gamma", -0.1), ("gamma", 1.1), ("latency", -1e-3), ("latency_max", 0.0),
-              ("track_tol", 0.0), ("bounds_tol", -1.0)]
+BAD_FIELDS = [
+    ("period", 0.0),
+    ("period", -1e-3),
+    ("dt_max", 0.5e-3),
+    ("time_constant", 0.0),
+    ("rate_min", -0.1),
+    ("rate_min", 1.1),
+    ("rate_max", 0.9),
+    ("rate_slew", 0.0),
+    ("speed_floor", -1.0),
+    ("alpha", 0.0),
+    ("alpha", 1.1),
+    ("beta", -0.1),
+    ("beta", 3.8),
+    ("gamma", -0.1),
+    ("gamma", 1.1),
+    ("latency", -1e-3),
+    ("latency_max", 0.0),
+    ("track_tol", 0.0),
+    ("bounds_tol", -1.0),
+]
 
 
-@pytest.mark.parametrize("field,value", BAD_FIELDS + [(f, v) for f in tr.default_config_fields()
-                                                      for v in (math.nan, math.inf)])
+@pytest.mark.parametrize(
+    "field,value", BAD_FIELDS + [(f, v) for f in tr.default_config_fields() for v in (math.nan, math.inf)]
+)
 def test_bad_config(sc64, fig3, field, value):
     ct = tr.CTrack(sc64, fig3, sc64.case(0).params, init=False, **{field: value})
     want = tr.NONFINITE if not math.isfinite(value) else tr.BAD_ARG
@@ -252,10 +271,16 @@ def test_bad_init(sc64, fig3):
     assert tr.CTrack(sc64, fig3, p, nq_r=3).init_status == tr.BAD_ARG
     ct = tr.CTrack(sc64, fig3, p, init=False)
     lib, ffi = sc64.lib, sc64.ffi
-    assert lib.cc_track_init(ct.ts, ct.cfg, ct.knots, len(fig3), ffi.NULL, ct.ctx,
-                             sc64.fn("cc_controls"), ct.ctx, 2) == tr.BAD_ARG
-    assert lib.cc_track_init(ffi.NULL, ct.cfg, ct.knots, len(fig3), sc64.fn("cc_bounds"), ct.ctx,
-                             sc64.fn("cc_controls"), ct.ctx, 2) == tr.BAD_ARG
+    assert (
+        lib.cc_track_init(ct.ts, ct.cfg, ct.knots, len(fig3), ffi.NULL, ct.ctx, sc64.fn("cc_controls"), ct.ctx, 2)
+        == tr.BAD_ARG
+    )
+    assert (
+        lib.cc_track_init(
+            ffi.NULL, ct.cfg, ct.knots, len(fig3), sc64.fn("cc_bounds"), ct.ctx, sc64.fn("cc_controls"), ct.ctx, 2
+        )
+        == tr.BAD_ARG
+    )
 
 
 def test_uninitialised_state(sc64, fig3):
@@ -277,15 +302,15 @@ def _twins(sc64, fig3, n=300):
 
 
 BAD_TICKS = [  # (s, t_meas, now) relative to the next tick's now N: status
-    ((0.9, -2e-3, -2e-3), tr.BAD_ARG),           # now goes backward
-    ((0.9, -2e-3, -1e-3), tr.BAD_ARG),           # now equals the last tick's
-    ((0.9, 0.5, 0.5), tr.BAD_ARG),               # dt = 0.5 s > dt_max
-    ((0.9, 1e-3, 0.0), tr.BAD_ARG),              # measured after now
-    ((0.9, -5e-3, 0.0), tr.BAD_ARG),             # measured before the last measurement
-    ((0.9, -2e-1, 0.0), tr.BAD_ARG),             # older than latency_max
-    ((0.9, -3e-3 + 1e-3 / 32, 0.0), tr.BAD_ARG), # 1/32 period after the last measurement
-    ((0.9, -2e-3, math.nan), tr.NONFINITE),      # now not finite
-    ((0.9, math.inf, 0.0), tr.NONFINITE),        # timestamp not finite
+    ((0.9, -2e-3, -2e-3), tr.BAD_ARG),  # now goes backward
+    ((0.9, -2e-3, -1e-3), tr.BAD_ARG),  # now equals the last tick's
+    ((0.9, 0.5, 0.5), tr.BAD_ARG),  # dt = 0.5 s > dt_max
+    ((0.9, 1e-3, 0.0), tr.BAD_ARG),  # measured after now
+    ((0.9, -5e-3, 0.0), tr.BAD_ARG),  # measured before the last measurement
+    ((0.9, -2e-1, 0.0), tr.BAD_ARG),  # older than latency_max
+    ((0.9, -3e-3 + 1e-3 / 32, 0.0), tr.BAD_ARG),  # 1/32 period after the last measurement
+    ((0.9, -2e-3, math.nan), tr.NONFINITE),  # now not finite
+    ((0.9, math.inf, 0.0), tr.NONFINITE),  # timestamp not finite
 ]
 
 
@@ -328,11 +353,12 @@ def test_float_build_agrees_with_double(sc64, sc32, fig3):
     """Error propagation from the float rounding u = 2^-24 of s (|s| < 2, a few operations:
     ds <= 8 u 2) through the rate law (|s_dot| >= speed_floor 0.05, T = 0.05):
     drate <= ds / (0.05 T); ds'' <= 2 ds / (T dt) + 2 rate_max |s''| drate (|s''| <= 20)."""
-    u = 2.0 ** -24
+    u = 2.0**-24
     ds = 8 * u * 2
     drate = ds / (0.05 * 0.05)
-    tol = dict(s_hat=ds, rate=drate, tau=1.5 * drate, s=2.4 * 1.5 * drate + ds,
-               sdd=2 * ds / (0.05 * 1e-3) + 2 * 2 * 20 * drate)
+    tol = dict(
+        s_hat=ds, rate=drate, tau=1.5 * drate, s=2.4 * 1.5 * drate + ds, sdd=2 * ds / (0.05 * 1e-3) + 2 * 2 * 20 * drate
+    )
     seq = sequences(fig3, 5, 0.93)
     a = tr.CTrack(sc64, fig3, sc64.case(0).params)
     b = tr.CTrack(sc32, fig3.astype(np.float32), sc32.case(0).params)

@@ -14,6 +14,7 @@
    in K_j;
 4. a table that never applies leaves every output bit-identical; bad inputs give named statuses.
 """
+
 import math
 from pathlib import Path
 
@@ -68,7 +69,7 @@ def test_grid_is_the_last_monotone_segment(sc64, plans, case):
     assert (rest == 0) == (case == 0)
     assert T.t_begin[0] == K[rest, 0] and s[0] == K[rest, 1] and s[-1] == K[-1, 1]
     np.testing.assert_allclose(s, np.linspace(K[rest, 1], K[-1, 1], N_GRID), rtol=0, atol=1e-15)
-    assert np.all(K[rest + 1:-1, 2] > 0)
+    assert np.all(K[rest + 1 : -1, 2] > 0)
 
 
 @pytest.mark.parametrize("case,ends", [(0, 1), (1, 1), (0, 0), (1, 0)])
@@ -80,8 +81,7 @@ def test_table_matches_lp_reference(refs, case, ends):
     T, P, (rlo, rhi) = refs[case, ends]
     s, lo, hi = T.arrays()
     for i in range(len(s) - 1):
-        r = TR.one_step(P.at(s[i]), 1, s[i + 1] - s[i], lo[i + 1], hi[i + 1], 2500.0,
-                        P.at(s[i + 1]) if ends else None)
+        r = TR.one_step(P.at(s[i]), 1, s[i + 1] - s[i], lo[i + 1], hi[i + 1], 2500.0, P.at(s[i + 1]) if ends else None)
         for c, e in ((lo[i], r[0]), (hi[i], r[1])):
             assert abs(c - e) <= 2e-6 * math.sqrt(e) + 1e-8 * (1 + e), (i, c, e)
         # an inner approximation: every end the C stored is inside the exact set
@@ -273,16 +273,22 @@ def test_build_bad_inputs(sc64, plans):
     p = sc64.case(0).params
     T = tr.CTable(sc64, K, p, N_GRID)
     s = T.arrays()[0]
-    assert T.build(n=1) == tr.BAD_ARG                      # N = 0
-    assert T.build(cap=N_GRID - 1) == tr.MAX_STEPS          # too-small buffers
-    assert T.tab.magic == 0                                 # a failed build leaves no table
-    for grid, want, at in (([s[0], s[2], s[1]] + list(s[3:]), tr.BAD_ARG, 2),   # unsorted
-                           ([s[0], s[0]] + list(s[2:]), tr.BAD_ARG, 1),          # repeated point
-                           ([s[0], math.nan] + list(s[2:]), tr.NONFINITE, 1)):
+    assert T.build(n=1) == tr.BAD_ARG  # N = 0
+    assert T.build(cap=N_GRID - 1) == tr.MAX_STEPS  # too-small buffers
+    assert T.tab.magic == 0  # a failed build leaves no table
+    for grid, want, at in (
+        ([s[0], s[2], s[1]] + list(s[3:]), tr.BAD_ARG, 2),  # unsorted
+        ([s[0], s[0]] + list(s[2:]), tr.BAD_ARG, 1),  # repeated point
+        ([s[0], math.nan] + list(s[2:]), tr.NONFINITE, 1),
+    ):
         B = tr.CTable(sc64, K, p, N_GRID, grid=grid)
         assert B.status == want and B.tab.fail_index == at
-    for goal, want in (((math.nan, 0.0), tr.NONFINITE), ((0.0, math.inf), tr.NONFINITE), ((1.0, 0.5), tr.BAD_ARG),
-                       ((-1.0, 0.0), tr.BAD_ARG)):
+    for goal, want in (
+        ((math.nan, 0.0), tr.NONFINITE),
+        ((0.0, math.inf), tr.NONFINITE),
+        ((1.0, 0.5), tr.BAD_ARG),
+        ((-1.0, 0.0), tr.BAD_ARG),
+    ):
         assert tr.CTable(sc64, K, p, N_GRID, goal=goal).status == want
     # a goal faster than the max-velocity curve (about 5.7 at fig3's goal): the set before it is empty
     B = tr.CTable(sc64, K, p, N_GRID, goal=(100.0, 100.0))
@@ -292,16 +298,30 @@ def test_build_bad_inputs(sc64, plans):
     B.ctx.mode = 7
     assert B.build() == tr.BAD_ARG and B.tab.fail_index == N_GRID - 2
     ffi, lib = sc64.ffi, sc64.lib
-    assert lib.cc_track_table_build(ffi.NULL, T.cfg, sc64.fn("cc_bounds"), T.ctx, T.s, N_GRID, 0.0, 0.0,
-                                    T.lo, T.hi, N_GRID) == tr.BAD_ARG
+    assert (
+        lib.cc_track_table_build(
+            ffi.NULL, T.cfg, sc64.fn("cc_bounds"), T.ctx, T.s, N_GRID, 0.0, 0.0, T.lo, T.hi, N_GRID
+        )
+        == tr.BAD_ARG
+    )
     assert lib.cc_track_table_config_default(ffi.NULL) == tr.BAD_ARG
 
 
-@pytest.mark.parametrize("field,value,want", [("sd_cap", 0.0, tr.BAD_ARG), ("sd_tol", 0.0, tr.BAD_ARG),
-                                              ("rest_eps", 0.0, tr.BAD_ARG), ("rest_eps", 60.0, tr.BAD_ARG),
-                                              ("n_verify", -1, tr.BAD_ARG), ("n_verify", 65, tr.BAD_ARG),
-                                              ("tol", -0.1, tr.BAD_ARG), ("sd_cap", math.nan, tr.NONFINITE),
-                                              ("sd_tol", math.inf, tr.NONFINITE), ("tol", math.nan, tr.NONFINITE)])
+@pytest.mark.parametrize(
+    "field,value,want",
+    [
+        ("sd_cap", 0.0, tr.BAD_ARG),
+        ("sd_tol", 0.0, tr.BAD_ARG),
+        ("rest_eps", 0.0, tr.BAD_ARG),
+        ("rest_eps", 60.0, tr.BAD_ARG),
+        ("n_verify", -1, tr.BAD_ARG),
+        ("n_verify", 65, tr.BAD_ARG),
+        ("tol", -0.1, tr.BAD_ARG),
+        ("sd_cap", math.nan, tr.NONFINITE),
+        ("sd_tol", math.inf, tr.NONFINITE),
+        ("tol", math.nan, tr.NONFINITE),
+    ],
+)
 def test_build_bad_config(sc64, plans, field, value, want):
     T = tr.CTable(sc64, plans[0], sc64.case(0).params, N_GRID, **{field: value})
     assert T.status == want
@@ -324,11 +344,11 @@ def test_grid_and_attach_bad_inputs(sc64, plans):
     flat[:, 1] = K[0, 1]
     assert tr.CTable(sc64, flat, p, N_GRID, build=False).grid_status == tr.BAD_ARG  # a segment of length 0
     ct = tr.CTrack(sc64, K, p, init=False)
-    assert ct.set_table(T) == tr.BAD_ARG                    # state not initialised
+    assert ct.set_table(T) == tr.BAD_ARG  # state not initialised
     ct = tr.CTrack(sc64, K, p)
     assert ct.set_table(T, t_begin=math.nan) == tr.NONFINITE
     U = tr.CTable(sc64, K, p, N_GRID, build=False)
-    assert ct.set_table(U) == tr.BAD_ARG                    # table not built
+    assert ct.set_table(U) == tr.BAD_ARG  # table not built
     assert lib.cc_track_set_table(ffi.NULL, T.tab, 0.0) == tr.BAD_ARG
 
 
@@ -348,8 +368,15 @@ def test_controls_prepared_is_controls_bitwise(request, prec):
     a, b = sc.range(p)
     rng = np.random.default_rng(3)
     pts = list(zip(rng.uniform(a, b, 300), rng.uniform(-3, 3, 300), rng.uniform(-20, 20, 300)))
-    pts += [(a, 1.0, 0.0), (b, -1.0, 2.0), (a - 0.1, 1.0, 0.0), (b + 0.1, 1.0, 0.0), (math.nan, 1.0, 0.0),
-            (1.0, math.inf, 0.0), (1.0, 1.0, math.nan)]
+    pts += [
+        (a, 1.0, 0.0),
+        (b, -1.0, 2.0),
+        (a - 0.1, 1.0, 0.0),
+        (b + 0.1, 1.0, 0.0),
+        (math.nan, 1.0, 0.0),
+        (1.0, math.inf, 0.0),
+        (1.0, 1.0, math.nan),
+    ]
     f0, f1 = sc.fn("cc_controls"), sc.fn("cc_controls_prepared")
     bufs = [[ffi.new(f"{sc.real}[16]") for _ in range(3)] for _ in range(2)]
     seen = set()
@@ -362,4 +389,4 @@ def test_controls_prepared_is_controls_bitwise(request, prec):
             if r0 == tr.OK:
                 for x, y in zip(bufs[0], bufs[1]):
                     assert ffi.buffer(x)[:] == ffi.buffer(y)[:]
-    assert {tr.OK, tr.NONFINITE, tr.BAD_ARG, 2} <= seen, seen   # 2: DOMAIN, off the path
+    assert {tr.OK, tr.NONFINITE, tr.BAD_ARG, 2} <= seen, seen  # 2: DOMAIN, off the path

@@ -31,8 +31,9 @@ def header_fields(scene):
     """NAME_params's fields in order, from the double header's text (the struct or NAME_PARAM_FIELDS)."""
     base = scene.removesuffix("_f32")
     h = (cload.GENERATED / base / f"{base}.h").read_text()
-    m = re.search(rf"#define {base.upper()}_PARAM_FIELDS\(\w+\)[^\n]*\\\n(.*?);", h, re.S) or \
-        re.search(r"typedef struct \{\n(.*?);\n\} " + base + "_params;", h, re.S)
+    m = re.search(rf"#define {base.upper()}_PARAM_FIELDS\(\w+\)[^\n]*\\\n(.*?);", h, re.S) or re.search(
+        r"typedef struct \{\n(.*?);\n\} " + base + "_params;", h, re.S
+    )
     body = re.sub(r"\\\n", " ", m.group(1)).split(None, 1)[1]  # drop the type
     return [f.strip() for f in body.split(",")]
 
@@ -160,8 +161,18 @@ int main(void)
 """)
     rt = ROOT / "runtime"
     exe = tmp_path / "name"
-    cmd = ["cc", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", f"-I{rt}",
-           f"-I{cload.GENERATED / 'paper_pr'}", str(src), str(cload.GENERATED / "paper_pr" / "paper_pr.c")]
+    cmd = [
+        "cc",
+        "-std=c99",
+        "-Wall",
+        "-Wextra",
+        "-pedantic",
+        "-Werror",
+        f"-I{rt}",
+        f"-I{cload.GENERATED / 'paper_pr'}",
+        str(src),
+        str(cload.GENERATED / "paper_pr" / "paper_pr.c"),
+    ]
     cmd += [str(f) for f in sorted(rt.glob("cc_*.c"))] + ["-lm", "-o", str(exe)]
     subprocess.run(cmd, check=True, capture_output=True)
     assert subprocess.run([exe], capture_output=True, text=True, check=True).stdout == "5 alpha alpha\n"
@@ -169,18 +180,26 @@ int main(void)
 
 # -- the Python API -----------------------------------------------------------------------
 
-@pytest.mark.parametrize("kw,field,words", [
-    ({"alpha": 2}, "alpha", "parameter alpha = 2 is outside [0, pi/2)"),
-    ({"m": -1}, "m", "parameter m = -1 is negative"),
-    ({"Theta": 0}, "Theta", "parameter Theta = 0 is not positive"),
-    ({"l": float("nan")}, "l", "parameter l = nan is not finite"),
-    ({"margin_delta": -0.1}, "margin_delta", "parameter margin_delta = -0.1 is not a valid margin"),
-])
+
+@pytest.mark.parametrize(
+    "kw,field,words",
+    [
+        ({"alpha": 2}, "alpha", "parameter alpha = 2 is outside [0, pi/2)"),
+        ({"m": -1}, "m", "parameter m = -1 is negative"),
+        ({"Theta": 0}, "Theta", "parameter Theta = 0 is not positive"),
+        ({"l": float("nan")}, "l", "parameter l = nan is not finite"),
+        ({"margin_delta": -0.1}, "margin_delta", "parameter margin_delta = -0.1 is not a valid margin"),
+    ],
+)
 def test_the_python_api_names_the_parameter(kw, field, words):
     sc = cload.load("paper_pr").api
-    calls = {"check_params": lambda: sc.check_params(kw), "range": lambda: sc.range(kw),
-             "bounds": lambda: sc.bounds(0.8, 0.0, params=kw), "path": lambda: sc.path([0.8, 0.9], params=kw),
-             "plan": lambda: sc.plan(0.7, 1.5, params=kw)}
+    calls = {
+        "check_params": lambda: sc.check_params(kw),
+        "range": lambda: sc.range(kw),
+        "bounds": lambda: sc.bounds(0.8, 0.0, params=kw),
+        "path": lambda: sc.path([0.8, 0.9], params=kw),
+        "plan": lambda: sc.plan(0.7, 1.5, params=kw),
+    }
     for name, call in calls.items():
         with pytest.raises(api.StatusError) as ei:
             call()

@@ -16,13 +16,14 @@ from codegen import __version__, cli, output
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable
-SQUEEZE = ROOT / "scenes" / "squeeze.toml"   # the cheapest scene to derive
+SQUEEZE = ROOT / "scenes" / "squeeze.toml"  # the cheapest scene to derive
 PAPER = ROOT / "scenes" / "paper_pr.toml"
 
 
 def run(args, cwd, timeout=120):
-    return subprocess.run([PY, "-m", "contactgen"] + [str(a) for a in args], cwd=cwd, capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [PY, "-m", "contactgen"] + [str(a) for a in args], cwd=cwd, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def one_error_line(r):
@@ -69,8 +70,12 @@ def test_runtime_copies_the_runtime_c(tmp_path):
 
 @pytest.mark.parametrize("what", ["directory", "dev_zero", "missing", "fifo"])
 def test_a_scene_that_is_not_a_file_gets_one_line(tmp_path, what):
-    target = {"directory": tmp_path, "dev_zero": Path("/dev/zero"), "missing": tmp_path / "nope.toml",
-              "fifo": tmp_path / "pipe.toml"}[what]
+    target = {
+        "directory": tmp_path,
+        "dev_zero": Path("/dev/zero"),
+        "missing": tmp_path / "nope.toml",
+        "fifo": tmp_path / "pipe.toml",
+    }[what]
     if what == "fifo":
         os.mkfifo(target)
     r = run(["generate", target, "-o", tmp_path / "o"], tmp_path, timeout=20)
@@ -113,8 +118,13 @@ def test_two_scenes_with_the_same_name_in_one_call_are_an_error(tmp_path):
 
 
 def _interrupt_after(tmp_path, delay, i):
-    p = subprocess.Popen([PY, "-m", "contactgen", "generate", str(PAPER), "-o", str(tmp_path / f"o{i}")],
-                         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [PY, "-m", "contactgen", "generate", str(PAPER), "-o", str(tmp_path / f"o{i}")],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     time.sleep(delay)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=60)
@@ -185,8 +195,11 @@ def test_write_atomically_swaps_a_directory_in_one_step(tmp_path):
     d = tmp_path / "scene"
     cli.write_atomically(d, {"a.h": "old a", "b.c": "old b"})
     cli.write_atomically(d, {"a.h": "new a", "b.c": "new b"})
-    assert _snapshot(d) == {"a.h": b"new a", "b.c": b"new b",
-                            output.MANIFEST: output.manifest_text({"a.h": "new a", "b.c": "new b"}).encode()}
+    assert _snapshot(d) == {
+        "a.h": b"new a",
+        "b.c": b"new b",
+        output.MANIFEST: output.manifest_text({"a.h": "new a", "b.c": "new b"}).encode(),
+    }
     assert [p.name for p in tmp_path.iterdir()] == ["scene"]
 
 

@@ -142,15 +142,18 @@ def test_plan_from_a_start_and_goal_and_a_failed_plan(push, cache, capsys):
     assert rc == 1 and text.splitlines()[-1].startswith("no plan: ")
 
 
-@pytest.mark.parametrize("argv, why", [
-    (["--case", "fig9"], "--case: cli_push has no case 'fig9' (cases: slide)"),
-    (["--param", "mu"], "--param: expected NAME=VALUE"),
-    (["--param", "k=1"], "--param k: not a parameter of cli_push (parameters: a, b,"),
-    (["--param", "mu=x"], "--param mu: 'x' is not a number"),
-    (["--param", "m=-1"], "parameter m = -1"),
-    (["--start", "1,2,3"], "--start: expected s or s,s_dot"),
-    (["--goal", "nan"], "--goal: 'nan' is not finite"),
-])
+@pytest.mark.parametrize(
+    "argv, why",
+    [
+        (["--case", "fig9"], "--case: cli_push has no case 'fig9' (cases: slide)"),
+        (["--param", "mu"], "--param: expected NAME=VALUE"),
+        (["--param", "k=1"], "--param k: not a parameter of cli_push (parameters: a, b,"),
+        (["--param", "mu=x"], "--param mu: 'x' is not a number"),
+        (["--param", "m=-1"], "parameter m = -1"),
+        (["--start", "1,2,3"], "--start: expected s or s,s_dot"),
+        (["--goal", "nan"], "--goal: 'nan' is not finite"),
+    ],
+)
 def test_plan_mistakes_are_one_line(push, cache, capsys, argv, why):
     rc, out, err = _run(capsys, "plan", push, "--cache-dir", cache, *argv)
     assert rc == 2 and len(err.strip().splitlines()) == 1 and why in err, err
@@ -188,6 +191,7 @@ def test_check_a_users_scene_against_the_lp(push, cache, capsys):
     rc, text, _ = _run(capsys, "check", push, "--cache-dir", cache, "--points", "11")
     assert rc == 0 and "unbounded somewhere" in text and "admissible at rest at 11/11 points" in text
     import tomllib
+
     data = tomllib.loads(PUSH)
     model = R.Model(data, R.default_values(data))
     for s in (0.1, 0.3):

@@ -29,8 +29,9 @@ def _run(lib, plan, info, scale, clip):
     T / sqrt(scale): (time of DONE or None, the least rate after 0.5 s, flags seen, ticks)."""
     K = np.column_stack([plan.t, plan.s, plan.sd, plan.sdd])
     T = plan.duration
-    tk = Tracker(lib, K, params=info["params"], mode="consistent",
-                 config=TrackConfig(period=1e-3, rate_min=0.5, clip=clip))
+    tk = Tracker(
+        lib, K, params=info["params"], mode="consistent", config=TrackConfig(period=1e-3, rate_min=0.5, clip=clip)
+    )
     least, seen = math.inf, set()
     for k in range(int(3 * T / 1e-3)):
         t = k * 1e-3

@@ -115,8 +115,9 @@ def test_the_signs_give_the_enumerations_bounds_to_the_bit(precision):
                     r = tc.lp_interval(edges, v, sd, 20.0)
                     if r is not None and r[1] - r[0] > 1e-5 and got[0] == 0:
                         lp_checked += 1
-                        assert tc.close(o1[0][0], r[0], precision) and tc.close(o1[0][1], r[1], precision), \
+                        assert tc.close(o1[0][0], r[0], precision) and tc.close(o1[0][1], r[1], precision), (
                             f"{label} t={t}: {o1[0][0]}, {o1[0][1]}, LP {r}"
+                        )
     assert not bad, f"{precision}: {len(bad)} of {calls} calls differ, e.g. {bad[:4]}"
     assert lp_checked >= 5, lp_checked
     # the signs decide most cones (the walks are mostly generic), not the degenerate ones
@@ -173,7 +174,7 @@ def test_tiny_and_huge_generators(precision):
     pyramid = np.array([[1, 0, 1], [0, 1, 1], [-1, 0, 1], [0, -1, 1.0]]).T
     vm = tc.vmat(precision, np.array([[0, 0, 1.0], [0, 0, 0], [0, 0, -1.0]]))
     for e in range(-span, span + 1, 2):
-        kin = tc.Kin(precision, pyramid * 10.0 ** e, slide=[-1, -1])
+        kin = tc.Kin(precision, pyramid * 10.0**e, slide=[-1, -1])
         tally = ffi.new("cc_bounds_cache *")
         got = result(signs(kin.k, vm, 0, 1.0, 20.0, tally, o1, n1), n1, o1, precision)
         ref = result(enum(kin.k, vm, 0, 1.0, 20.0, ffi.NULL, o2, n2), n2, o2, precision)
@@ -184,9 +185,9 @@ def test_tiny_and_huge_generators(precision):
     bad, tally = [], ffi.new("cc_bounds_cache *")
     for trial in range(1500):
         e = rng.uniform(-span, span)
-        G = (rng.normal(size=(3, 4)) + [[0], [0], [2.0]]) * 10.0 ** e
+        G = (rng.normal(size=(3, 4)) + [[0], [0], [2.0]]) * 10.0**e
         kin = tc.Kin(precision, G, slide=[-1, -1])
-        v = rng.normal(size=(3, 3)) * 10.0 ** e
+        v = rng.normal(size=(3, 3)) * 10.0**e
         v[2] = G @ rng.uniform(0, 1, 4) - v[0] * 0.2
         vm = tc.vmat(precision, v)
         for mode, sd in ((0, 0.5), (1, 0.0)):
@@ -301,8 +302,16 @@ def build(name, src, extra):
     outs = []
     for tag, flags in (("signs", []), ("enum", list(ENUM))):
         exe = BUILD / f"{name}_{tag}"
-        subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-Iruntime"] + flags + extra +
-                       [str(c)] + runtime + ["-lm", "-o", str(exe)], cwd=ROOT, check=True)
+        subprocess.run(
+            ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-Iruntime"]
+            + flags
+            + extra
+            + [str(c)]
+            + runtime
+            + ["-lm", "-o", str(exe)],
+            cwd=ROOT,
+            check=True,
+        )
         outs.append(subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout)
     return outs
 
@@ -326,9 +335,19 @@ def test_every_scene_walk_is_bitwise_the_enumerations(scene):
     hdr = ROOT / "generated" / scene / f"{scene}.h"
     ncases = api.header_macros(hdr)[f"{scene.upper()}_NCASES"]
     real = "float" if scene.endswith("_f32") else "double"
-    signs, enum = build(f"walk_{scene}", WALK_C, [f"-DSCENE={scene}", f"-DNCASES={ncases}", f"-DSREAL={real}",
-                                                  "-include", str(hdr), f"-Igenerated/{scene}",
-                                                  f"generated/{scene}/{scene}.c"])
+    signs, enum = build(
+        f"walk_{scene}",
+        WALK_C,
+        [
+            f"-DSCENE={scene}",
+            f"-DNCASES={ncases}",
+            f"-DSREAL={real}",
+            "-include",
+            str(hdr),
+            f"-Igenerated/{scene}",
+            f"generated/{scene}/{scene}.c",
+        ],
+    )
     fa, fb = signs.split(), enum.split()
     assert fa[:5] == fb[:5], (signs, enum)  # the calls and the hash of every result
     calls, hits, enumerated = int(fa[2]), int(fa[6]), int(fa[8])

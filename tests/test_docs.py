@@ -27,10 +27,9 @@ BROKEN = {
     "a command that fails": "```sh\nfalse\n```\n",
     "a Python block that raises": "```python\nraise SystemExit(3)\n```\n",
     "an excerpt that is not in its file": "<!-- test: excerpt=scenes/paper_pr.toml -->\n```toml\nl = 7\n```\n",
-    "a prototype that is not the header's":
-        "<!-- test: prototypes=paper_pr -->\n```c\nint NAME_range(const NAME_params *p, float *a, float *b);\n```\n",
+    "a prototype that is not the header's": "<!-- test: prototypes=paper_pr -->\n```c\nint NAME_range(const NAME_params *p, float *a, float *b);\n```\n",
     "a C file that does not compile": "<!-- test: compile=paper_pr -->\n```c\nint f(void) { return g; }\n```\n",
-    "a scene with a mistake": "<!-- test: scene merge=scenes/paper_pr.toml -->\n```toml\n[uncertainty]\nm = \"x[2, 1]\"\n```\n",
+    "a scene with a mistake": '<!-- test: scene merge=scenes/paper_pr.toml -->\n```toml\n[uncertainty]\nm = "x[2, 1]"\n```\n',
     "an option the command does not have": "<!-- test: help=contactgen+plan -->\n```text\n--no-such-option\n```\n",
     "a text block after no command": "```text\nhello\n```\n",
     "a block with no test": "```yaml\na: 1\n```\n",
@@ -55,6 +54,7 @@ def test_the_command_line_reference_is_current():
     """docs/cli.md's generated part is what the parsers say now (python -m contactgen.cli_doc --write)."""
     from contactgen import cli_doc
     from docblocks import ROOT
+
     text = (ROOT / "docs" / "cli.md").read_text()
     assert cli_doc.updated(text) == text, "docs/cli.md is stale: run python -m contactgen.cli_doc --write"
 
@@ -63,8 +63,10 @@ def test_the_python_api_reference_is_current():
     """docs/api-reference.md is what the signatures and docstrings say now (python -m contactgen.api_doc --write)."""
     from contactgen import api_doc
     from docblocks import ROOT
-    assert (ROOT / "docs" / "api-reference.md").read_text() == api_doc.render(), \
+
+    assert (ROOT / "docs" / "api-reference.md").read_text() == api_doc.render(), (
         "docs/api-reference.md is stale: run python -m contactgen.api_doc --write"
+    )
 
 
 def test_every_public_c_function_is_in_a_tested_prototypes_block():
@@ -73,6 +75,7 @@ def test_every_public_c_function_is_in_a_tested_prototypes_block():
     what the generated code calls, not the user)."""
     import re
     from docblocks import ROOT
+
     shown = set()
     for p in markdown_files():
         for b in parse(p):

@@ -26,6 +26,7 @@ Tolerances (float32 error analysis, see docs/embedded.md):
     integrator's own rounding (n_steps * u * |value|), times 4.
 Tests skip when the cross tools or QEMU are missing.
 """
+
 import fcntl
 import glob
 import json
@@ -42,9 +43,10 @@ OUT = os.path.join(ROOT, "build", "embedded")
 RT_SRCS = tuple(sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "runtime", "cc_*.c"))))
 RT_OBJS = tuple(os.path.basename(p)[:-2] + ".o" for p in RT_SRCS)
 MK = ["make", "-s", "-f", "embedded/embedded.mk"]
-U32 = 2.0 ** -24
-U64 = 2.0 ** -53
+U32 = 2.0**-24
+U64 = 2.0**-53
 import sys  # noqa: E402 (embedded/ on the path before its modules are imported)
+
 sys.path.insert(0, os.path.join(ROOT, "embedded"))
 from targets import arm_missing, qemu_cmd as _qemu_cmd, rv_ok, tool  # noqa: E402  (QEMU machines, binutils per target)
 
@@ -59,9 +61,12 @@ TARGETS = {  # build -> (precision of the bounds, of the integrator)
 RV_OK = rv_ok()
 if RV_OK:
     TARGETS["rv32_f32"] = (U32, U32)
-rv32 = pytest.mark.skipif(not RV_OK, reason="RISC-V tools missing: apt-get install gcc-riscv64-unknown-elf "
-                          "picolibc-riscv64-unknown-elf qemu-system-misc")
-HOST_PLANS = {"host_f64": 15, "host_f32": 15, "host_mix": 12}   # plan masks (bit 2 case + mode)
+rv32 = pytest.mark.skipif(
+    not RV_OK,
+    reason="RISC-V tools missing: apt-get install gcc-riscv64-unknown-elf "
+    "picolibc-riscv64-unknown-elf qemu-system-misc",
+)
+HOST_PLANS = {"host_f64": 15, "host_f32": 15, "host_mix": 12}  # plan masks (bit 2 case + mode)
 # Plans whose switch points are a minimiser: fig4 retreats, and brakes at the
 # brake time that minimises the plan's duration T(t_brake) (golden-section
 # search, docs/integrator.md).  T is flat there (T'' ~ 450 s^-1), so rounding
@@ -79,8 +84,10 @@ OPT_REL = 1e-2
 
 MISSING = arm_missing(("qemu-system-arm", "make", "gcc"))
 pytestmark = pytest.mark.skipif(
-    bool(MISSING), reason="cross tools missing (%s): apt-get install gcc-arm-none-eabi "
-    "picolibc-arm-none-eabi qemu-system-arm" % ", ".join(MISSING))
+    bool(MISSING),
+    reason="cross tools missing (%s): apt-get install gcc-arm-none-eabi "
+    "picolibc-arm-none-eabi qemu-system-arm" % ", ".join(MISSING),
+)
 
 
 def hexd(h):
@@ -97,19 +104,30 @@ def parse(text):
         if f[0] == "P":
             c, m, k, st, n = map(int, f[1:6])
             v = [hexd(x) for x in f[6:]]
-            out["P"][(c, m, k)] = dict(st=st, n=n, s=v[0], sd=v[1],
-                                       iv=[(v[2 + 2 * i], v[3 + 2 * i]) for i in range(n)])
+            out["P"][(c, m, k)] = dict(st=st, n=n, s=v[0], sd=v[1], iv=[(v[2 + 2 * i], v[3 + 2 * i]) for i in range(n)])
         elif f[0] == "R":
             c, m, st, ph, cb, nk, nsw, calls, over = map(int, f[1:10])
             v = f[10:]
             sw = []
             rest = v[5:]
             for i in range(nsw):
-                kind, t, s, sd = rest[4 * i: 4 * i + 4]
+                kind, t, s, sd = rest[4 * i : 4 * i + 4]
                 sw.append((int(kind), hexd(t), hexd(s), hexd(sd)))
-            out["R"][(c, m)] = dict(st=st, phase=ph, cb=cb, n_knots=nk, n_switch=nsw, calls=calls,
-                                    over=over, duration=hexd(v[0]), fail_s=hexd(v[1]),
-                                    fail_sd=hexd(v[2]), last_s=hexd(v[3]), last_sd=hexd(v[4]), sw=sw)
+            out["R"][(c, m)] = dict(
+                st=st,
+                phase=ph,
+                cb=cb,
+                n_knots=nk,
+                n_switch=nsw,
+                calls=calls,
+                over=over,
+                duration=hexd(v[0]),
+                fail_s=hexd(v[1]),
+                fail_sd=hexd(v[2]),
+                last_s=hexd(v[3]),
+                last_sd=hexd(v[4]),
+                sw=sw,
+            )
         elif f[0] == "C":
             out["C"][f[1]] = [hexd(f[2])] + [int(x) for x in f[3:]]
         elif f[0] == "S":
@@ -126,11 +144,18 @@ def qemu_cmd(build):
 
 
 def _run_all():
-    procs = {b: subprocess.Popen(qemu_cmd(b), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                 text=True) for b in TARGETS}
+    procs = {
+        b: subprocess.Popen(qemu_cmd(b), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for b in TARGETS
+    }
     for h, mask in HOST_PLANS.items():
-        procs[h] = subprocess.Popen([os.path.join(OUT, h, "test"), "0", str(mask)], cwd=ROOT,
-                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        procs[h] = subprocess.Popen(
+            [os.path.join(OUT, h, "test"), "0", str(mask)],
+            cwd=ROOT,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
     res = {}
     for b, p in procs.items():
         so, se = p.communicate(timeout=300)
@@ -148,8 +173,7 @@ def runs():
         fcntl.flock(lk, fcntl.LOCK_EX)
         r = subprocess.run(MK + ["-j4", "cross"], cwd=ROOT, capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stdout + r.stderr
-        bins = [os.path.join(OUT, b, "test.elf") for b in TARGETS] + \
-               [os.path.join(OUT, h, "test") for h in HOST_PLANS]
+        bins = [os.path.join(OUT, b, "test.elf") for b in TARGETS] + [os.path.join(OUT, h, "test") for h in HOST_PLANS]
         key = [os.stat(b).st_mtime_ns for b in bins] + sorted(HOST_PLANS.items())
         cache = os.path.join(OUT, "pytest_runs.json")
         res = None
@@ -167,10 +191,17 @@ def runs():
 
 def eval_double(points):
     """Double bounds and their perturbation sensitivities at the given inputs."""
-    lines = "".join("%d %d %s %s\n" % (c, m, struct.pack(">d", s).hex(), struct.pack(">d", sd).hex())
-                    for (c, m, s, sd) in points)
-    r = subprocess.run([os.path.join(OUT, "host_f64", "test"), "eval"], input=lines,
-                       capture_output=True, text=True, timeout=120, cwd=ROOT)
+    lines = "".join(
+        "%d %d %s %s\n" % (c, m, struct.pack(">d", s).hex(), struct.pack(">d", sd).hex()) for (c, m, s, sd) in points
+    )
+    r = subprocess.run(
+        [os.path.join(OUT, "host_f64", "test"), "eval"],
+        input=lines,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+    )
     assert r.returncode == 0, r.stderr
     res, cur = [], None
     for line in r.stdout.splitlines():
@@ -228,7 +259,7 @@ def calib(runs):
     n_cal = n_eff_of(errs, U32)
     n_eff = max(8.0, n_cal)
     C = runs["m4f_f32"]["rec"]["C"]
-    ratio = C["calib"][1] / C["calib"][0]            # instructions per tick
+    ratio = C["calib"][1] / C["calib"][0]  # instructions per tick
     n_apriori = max(C["bounds_0"][0], C["bounds_1"][0]) * ratio / C["bounds_0"][1]
     # the bounds' relative error bound E for the plans
     E = 0.0
@@ -249,8 +280,10 @@ def test_runs_exit_zero(runs):
 def test_calibration_within_a_priori_bound(calib):
     """The float-vs-double error on the host is explained by rounding: the
     effective operation count is below the number of instructions executed."""
-    print("n_eff calibrated on the host %.1f, a-priori bound (instructions per call) %.0f, E = %.2e"
-          % (calib["n_cal"], calib["n_apriori"], calib["E"]))
+    print(
+        "n_eff calibrated on the host %.1f, a-priori bound (instructions per call) %.0f, E = %.2e"
+        % (calib["n_cal"], calib["n_apriori"], calib["E"])
+    )
     assert 0 < calib["n_cal"] <= calib["n_apriori"]
     assert calib["E"] < 1e-3
 
@@ -301,15 +334,21 @@ def perturbed(runs, calib):
     out = {}
     for sign in (1, -1):
         e = sign * calib["E"]
-        r = subprocess.run([os.path.join(OUT, "host_f64", "test"), repr(e), str(HOST_PLANS["host_f64"])], capture_output=True,
-                           text=True, timeout=120, cwd=ROOT)
+        r = subprocess.run(
+            [os.path.join(OUT, "host_f64", "test"), repr(e), str(HOST_PLANS["host_f64"])],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            cwd=ROOT,
+        )
         assert r.returncode == 0
         out[sign] = parse(r.stdout)["R"]
     return out
 
 
-@pytest.mark.parametrize("build", ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32", pytest.param("rv32_f32", marks=rv32),
-                                   "host_f32", "host_mix"])
+@pytest.mark.parametrize(
+    "build", ["m4f_f32", "m4f_mix", "m4f_f64", "m33_f32", pytest.param("rv32_f32", marks=rv32), "host_f32", "host_mix"]
+)
 def test_plans_vs_host_double(runs, calib, perturbed, build):
     rec = runs[build]["rec"]
     ref = runs["host_f64"]["rec"]["R"]
@@ -366,8 +405,9 @@ def test_no_heap():
     assert r.returncode == 0, r.stdout + r.stderr
     for b in TARGETS:
         for o in ("scene.o", "qemu_test.o") + RT_OBJS:
-            nm = subprocess.run([tool(b, "nm"), "-u", os.path.join(OUT, b, o)],
-                                capture_output=True, text=True).stdout.split()
+            nm = subprocess.run(
+                [tool(b, "nm"), "-u", os.path.join(OUT, b, o)], capture_output=True, text=True
+            ).stdout.split()
             assert not {"malloc", "calloc", "realloc", "free"} & set(nm), (b, o, nm)
 
 
@@ -381,16 +421,32 @@ def test_float_build_clean_under_strict_warnings():
     """The float scene (and the float runtime) compile without a warning under
     -Wdouble-promotion -Wfloat-conversion -pedantic, for the host, the M4F and
     (when installed) RISC-V."""
-    flags = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Wdouble-promotion",
-             "-Wfloat-conversion", "-Werror", "-Iruntime", "-Igenerated/paper_pr_f32", "-DCC_SINGLE", "-c"]
-    ccs = [("gcc", []), ("arm-none-eabi-gcc", ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard",
-                                              "-mfpu=fpv4-sp-d16", "--specs=picolibc.specs"])]
+    flags = [
+        "-std=c99",
+        "-O2",
+        "-Wall",
+        "-Wextra",
+        "-pedantic",
+        "-Wdouble-promotion",
+        "-Wfloat-conversion",
+        "-Werror",
+        "-Iruntime",
+        "-Igenerated/paper_pr_f32",
+        "-DCC_SINGLE",
+        "-c",
+    ]
+    ccs = [
+        ("gcc", []),
+        (
+            "arm-none-eabi-gcc",
+            ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "--specs=picolibc.specs"],
+        ),
+    ]
     if RV_OK:
         ccs.append(("riscv64-unknown-elf-gcc", ["-march=rv32imafc", "-mabi=ilp32f", "--specs=picolibc.specs"]))
     for cc, extra in ccs:
         for src in ("generated/paper_pr_f32/paper_pr_f32.c", "embedded/fw_example.c") + RT_SRCS:
-            r = subprocess.run([cc] + extra + flags + [src, "-o", os.devnull], cwd=ROOT,
-                               capture_output=True, text=True)
+            r = subprocess.run([cc] + extra + flags + [src, "-o", os.devnull], cwd=ROOT, capture_output=True, text=True)
             assert r.returncode == 0 and not r.stderr, (cc, src, r.stderr)
 
 
@@ -447,22 +503,26 @@ def test_profile_budgets(profile_runs):
     for p in ("full", "track", "plan"):
         # the map's figures against the image: the flash sections the map lists add up to the
         # image's flash (arm-none-eabi-size) to within the alignment padding
-        s = subprocess.run([tool("m4f", "size"), "-A", os.path.join(OUT, "prof_" + p, "test.elf")],
-                           capture_output=True, text=True).stdout.split()
+        s = subprocess.run(
+            [tool("m4f", "size"), "-A", os.path.join(OUT, "prof_" + p, "test.elf")], capture_output=True, text=True
+        ).stdout.split()
         image = sum(int(s[i + 1]) for i, w in enumerate(s) if w in (".init", ".text", ".data"))
         fl = profiles.flash(p)
         assert 0.3 * image < fl < image, (p, fl, image)
     assert profiles.flash("track") <= 16 * 1024
-    assert profiles.flash("full") > 32 * 1024   # what the profiles leave out is there in the full build
+    assert profiles.flash("full") > 32 * 1024  # what the profiles leave out is there in the full build
     st, sp, sf = profiles.stacks("track"), profiles.stacks("plan"), profiles.stacks("full")
     assert set(st) == {"bounds", "resample", "track_tick"} and 0 < max(st.values()) <= 1024, st
     assert 0 < max(sp["plan_0"], sp["plan_1"]) <= 2560, sp
-    assert max(sf["plan_0"], sf["plan_1"]) > 2048, sf   # the painting sees the full build's deeper chain
+    assert max(sf["plan_0"], sf["plan_1"]) > 2048, sf  # the painting sees the full build's deeper chain
 
 
-@pytest.mark.xfail(strict=True, reason="issue 23 item 2 not met since the two-pass retreat search (issue 23 "
-                   "item 1) and the tracker's table: planning profile 35,090 bytes of flash (31,418 before), "
-                   "cc_plan painted 2,092 bytes (1,964 before)")
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 23 item 2 not met since the two-pass retreat search (issue 23 "
+    "item 1) and the tracker's table: planning profile 35,090 bytes of flash (31,418 before), "
+    "cc_plan painted 2,092 bytes (1,964 before)",
+)
 def test_planning_profile_budgets(profile_runs):
     """The planning firmware: flash at most 32 KiB, cc_plan's painted stack at most 2 KiB (issue 23
     item 2): missed, measured."""
@@ -473,14 +533,33 @@ def test_planning_profile_budgets(profile_runs):
 def _host_prog(tmp_path, src, defs, files):
     c = tmp_path / "prog.c"
     c.write_text(src)
-    return subprocess.run(["gcc", "-std=c99", "-O1", "-Wall", "-Wextra", "-pedantic", "-Werror", "-Iruntime",
-                           "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32", "-DCC_SINGLE"] + defs +
-                          ["-o", str(tmp_path / "prog"), str(c)] + files + ["-lm"],
-                          cwd=ROOT, capture_output=True, text=True)
+    return subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-O1",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-Iruntime",
+            "-Igenerated/paper_pr",
+            "-Igenerated/paper_pr_f32",
+            "-DCC_SINGLE",
+        ]
+        + defs
+        + ["-o", str(tmp_path / "prog"), str(c)]
+        + files
+        + ["-lm"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
 
 
 TRACK_FILES = ["generated/paper_pr_f32/paper_pr_f32.c"] + [
-    f for f in RT_SRCS if f not in ("runtime/cc_phase_plan.c", "runtime/cc_phase_size.c")]
+    f for f in RT_SRCS if f not in ("runtime/cc_phase_plan.c", "runtime/cc_phase_size.c")
+]
 CALLS_PLAN = """#include "cc_phase.h"
 #include "paper_pr_f32.h"
 static cc_knot traj[8], work[8];
@@ -516,12 +595,16 @@ int main(void) { paper_pr_f32_params p; paper_pr_f32_prepared pp; paper_pr_f32_i
 """
 
 
-@pytest.mark.parametrize("defs,cap,expect", [
-    ([], "50.0f", "0 0 0 1"),                                     # the full build solves the LP
-    (["-DCC_PROFILE_PLAN"], "50.0f", "0 5 5 0"),                  # no LP: NAME_BAD_PARAM, no interval
-    (["-DCC_PROFILE_PLAN"], "INFINITY", "0 0 0 1"),               # no cap: the bounds as ever
-    (["-DCC_PROFILE_TRACK"], "INFINITY", "0 0 6 0"),              # no consistent mode: NAME_BAD_ARG
-    (["-DCC_PROFILE_TRACK", "-DCC_NO_CONSISTENT=0"], "INFINITY", "0 0 0 1")])
+@pytest.mark.parametrize(
+    "defs,cap,expect",
+    [
+        ([], "50.0f", "0 0 0 1"),  # the full build solves the LP
+        (["-DCC_PROFILE_PLAN"], "50.0f", "0 5 5 0"),  # no LP: NAME_BAD_PARAM, no interval
+        (["-DCC_PROFILE_PLAN"], "INFINITY", "0 0 0 1"),  # no cap: the bounds as ever
+        (["-DCC_PROFILE_TRACK"], "INFINITY", "0 0 6 0"),  # no consistent mode: NAME_BAD_ARG
+        (["-DCC_PROFILE_TRACK", "-DCC_NO_CONSISTENT=0"], "INFINITY", "0 0 0 1"),
+    ],
+)
 def test_profile_statuses_of_what_is_left_out(tmp_path, defs, cap, expect):
     """The named statuses of docs/embedded.md's table: a force cap without the LP is
     NAME_BAD_PARAM at every bounds call, the consistent mode without it NAME_BAD_ARG."""
@@ -538,16 +621,25 @@ def test_profiles_build_clean_in_double_and_every_compiler():
     macros with gcc, clang and arm-none-eabi-gcc, in double (the float builds: make profiles)."""
     flags = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-Iruntime", "-Igenerated/paper_pr", "-c"]
     arm = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "--specs=picolibc.specs"]
-    srcs = ["generated/paper_pr/paper_pr.c"] + [f for f in RT_SRCS if os.path.basename(f) in (
-        "cc_lp.c", "cc_cone.c", "cc_phase_step.c", "cc_phase_size.c", "cc_scene.c", "cc_phase_sample.c")]
+    srcs = ["generated/paper_pr/paper_pr.c"] + [
+        f
+        for f in RT_SRCS
+        if os.path.basename(f)
+        in ("cc_lp.c", "cc_cone.c", "cc_phase_step.c", "cc_phase_size.c", "cc_scene.c", "cc_phase_sample.c")
+    ]
     for cc, extra in (("gcc", []), ("clang", []), ("arm-none-eabi-gcc", arm)):
         if not shutil.which(cc):
             continue
         for d in ("-DCC_PROFILE_TRACK", "-DCC_PROFILE_PLAN"):
             for src in srcs:
-                r = subprocess.run([cc] + extra + flags + [d, src, "-o", os.devnull], cwd=ROOT,
-                                   capture_output=True, text=True)
+                r = subprocess.run(
+                    [cc] + extra + flags + [d, src, "-o", os.devnull], cwd=ROOT, capture_output=True, text=True
+                )
                 assert r.returncode == 0 and not r.stderr, (cc, d, src, r.stderr)
-    r = subprocess.run(["gcc"] + flags + ["-DCC_PROFILE_TRACK", "-DCC_PROFILE_PLAN", "runtime/cc_lp.c", "-o",
-                                          os.devnull], cwd=ROOT, capture_output=True, text=True)
+    r = subprocess.run(
+        ["gcc"] + flags + ["-DCC_PROFILE_TRACK", "-DCC_PROFILE_PLAN", "runtime/cc_lp.c", "-o", os.devnull],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode != 0 and "choose one firmware profile" in r.stderr

@@ -50,6 +50,7 @@ def _safe(f):
             return f(*args)
         except (ZeroDivisionError, TypeError):  # Float / Float(0.0); a comparison with nan
             return INVALID
+
     return g
 
 
@@ -58,15 +59,23 @@ _div = _safe(lambda x, y: x / y)
 
 def _extend(children):
     binary = st.tuples(st.sampled_from(["+", "-", "*", "/"]), children, children).map(
-        lambda t: (f"({t[1][0]} {t[0]} {t[2][0]})",
-                   {"+": lambda x, y: x + y, "-": lambda x, y: x - y, "*": lambda x, y: x * y,
-                    "/": _div}[t[0]](t[1][1], t[2][1])))
+        lambda t: (
+            f"({t[1][0]} {t[0]} {t[2][0]})",
+            {"+": lambda x, y: x + y, "-": lambda x, y: x - y, "*": lambda x, y: x * y, "/": _div}[t[0]](
+                t[1][1], t[2][1]
+            ),
+        )
+    )
     power = st.tuples(children, st.sampled_from(["2", "3", "-1", "0.5"])).map(
-        lambda t: (f"({t[0][0]})**{t[1]}", t[0][1] ** (sp.Integer(t[1]) if "." not in t[1] else sp.Float(t[1]))))
+        lambda t: (f"({t[0][0]})**{t[1]}", t[0][1] ** (sp.Integer(t[1]) if "." not in t[1] else sp.Float(t[1])))
+    )
     neg = children.map(lambda c: (f"-({c[0]})", -c[1]))
     call = st.tuples(st.sampled_from(UNARY_FUNCS), children).map(
-        lambda t: (f"{t[0]}({t[1][0]})", _safe(getattr(sp, t[0]))(t[1][1])))
-    atan2 = st.tuples(children, children).map(lambda t: (f"atan2({t[0][0]}, {t[1][0]})", _safe(sp.atan2)(t[0][1], t[1][1])))
+        lambda t: (f"{t[0]}({t[1][0]})", _safe(getattr(sp, t[0]))(t[1][1]))
+    )
+    atan2 = st.tuples(children, children).map(
+        lambda t: (f"atan2({t[0][0]}, {t[1][0]})", _safe(sp.atan2)(t[0][1], t[1][1]))
+    )
     return st.one_of(binary, power, neg, call, atan2)
 
 
@@ -108,8 +117,10 @@ def test_well_formed_expressions_parse_to_the_tree_built_with_sympy(tree):
         got = expr.parse(text, SYMS)
     except expr.ExprError as e:
         # refused only for a stated bound (depth, a constant's magnitude, a non-real constant)
-        assert any(w in str(e) for w in ("nested", "constant", "finite real", "larger than", "non-positive power",
-                                         "division by zero")), (text, e)
+        assert any(
+            w in str(e)
+            for w in ("nested", "constant", "finite real", "larger than", "non-positive power", "division by zero")
+        ), (text, e)
         return
     assert got == want, (text, got, want)
     # and the independent evaluator agrees on the value where it is a real number
@@ -127,22 +138,81 @@ def test_well_formed_expressions_parse_to_the_tree_built_with_sympy(tree):
 # -- hostile and random strings -------------------------------------------------------------------
 
 HOSTILE = [
-    f"__import__('os').system('touch {SENTINEL}')", f"open('{SENTINEL}', 'w')", "eval", "exec", "compile",
-    "lambda: 0", "().__class__.__bases__[0].__subclasses__()", "globals()", "getattr", "import os",
-    "9**9**9", "10**5000", "factorial(10**8)", "(", ")", "**", "*", "/", "-", "+", ",", ".", "[", "]", "{", "}",
-    "'", '"', "\\", "\n", "\x00", "\u202e", "m", "a", "pi", "sin(", "atan2(a, ", "1e308", "1e-320", "0x1f",
-    "1_000", "True", "None", "I", "E", "oo", "zoo", "nan", "Symbol('x')", "S(1)", "Integer(9)**99", "a if b else h",
-    "a @ b", "a // b", "a % b", "~a", "a ^ b", "a << 99", ";", "#", ":=", "await", "yield",
+    f"__import__('os').system('touch {SENTINEL}')",
+    f"open('{SENTINEL}', 'w')",
+    "eval",
+    "exec",
+    "compile",
+    "lambda: 0",
+    "().__class__.__bases__[0].__subclasses__()",
+    "globals()",
+    "getattr",
+    "import os",
+    "9**9**9",
+    "10**5000",
+    "factorial(10**8)",
+    "(",
+    ")",
+    "**",
+    "*",
+    "/",
+    "-",
+    "+",
+    ",",
+    ".",
+    "[",
+    "]",
+    "{",
+    "}",
+    "'",
+    '"',
+    "\\",
+    "\n",
+    "\x00",
+    "\u202e",
+    "m",
+    "a",
+    "pi",
+    "sin(",
+    "atan2(a, ",
+    "1e308",
+    "1e-320",
+    "0x1f",
+    "1_000",
+    "True",
+    "None",
+    "I",
+    "E",
+    "oo",
+    "zoo",
+    "nan",
+    "Symbol('x')",
+    "S(1)",
+    "Integer(9)**99",
+    "a if b else h",
+    "a @ b",
+    "a // b",
+    "a % b",
+    "~a",
+    "a ^ b",
+    "a << 99",
+    ";",
+    "#",
+    ":=",
+    "await",
+    "yield",
 ]
 
 
 @settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
-@given(st.one_of(
-    st.lists(st.sampled_from(HOSTILE), min_size=1, max_size=8).map(" ".join),
-    st.lists(st.sampled_from(HOSTILE), min_size=1, max_size=8).map("".join),
-    st.text(max_size=200),
-    st.text(alphabet="0123456789.eE+-*/()asinco2 ,pi", max_size=120),
-))
+@given(
+    st.one_of(
+        st.lists(st.sampled_from(HOSTILE), min_size=1, max_size=8).map(" ".join),
+        st.lists(st.sampled_from(HOSTILE), min_size=1, max_size=8).map("".join),
+        st.text(max_size=200),
+        st.text(alphabet="0123456789.eE+-*/()asinco2 ,pi", max_size=120),
+    )
+)
 def test_hostile_strings_never_execute_and_are_decided_quickly(text):
     t0 = time.perf_counter()
     try:
@@ -156,8 +226,15 @@ def test_hostile_strings_never_execute_and_are_decided_quickly(text):
 
 
 def test_the_bounds_are_refused_in_milliseconds():
-    for text in ("9**9**9", "factorial(10**8)", "m*10**5000", "(" * 5000 + "m" + ")" * 5000,
-                 "+".join(["m"] * 5000), "2**2**2**2**2**2", "(10**60)**(10**60)"):
+    for text in (
+        "9**9**9",
+        "factorial(10**8)",
+        "m*10**5000",
+        "(" * 5000 + "m" + ")" * 5000,
+        "+".join(["m"] * 5000),
+        "2**2**2**2**2**2",
+        "(10**60)**(10**60)",
+    ):
         t0 = time.perf_counter()
         with pytest.raises(expr.ExprError):
             expr.parse(text, {"m": sp.Symbol("m", real=True)})
@@ -168,6 +245,7 @@ def test_the_parser_module_calls_no_evaluator():
     src = Path(expr.__file__).read_text()
     code = "\n".join(ln for ln in src.splitlines() if not ln.lstrip().startswith(("#", "`")))
     import re
+
     calls = re.findall(r"(?<![\w.])(eval|exec|sympify|parse_expr|compile|__import__)\s*\(", code)
     assert not calls, calls
 

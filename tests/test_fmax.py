@@ -39,8 +39,7 @@ GRIDS = {
     "pr-fig3-20N": ("paper_pr", "case fig3", {"margin_fmax": 20.0}),
     "pr-fig3-5N": ("paper_pr", "case fig3", {"margin_fmax": 5.0}),  # below the weight's share: mostly empty
     "pr-fig4-100N": ("paper_pr", "case fig4", {"margin_fmax": 100.0}),
-    "pr-fig4-40N-margins": ("paper_pr", "case fig4", {"margin_fmax": 40.0, "margin_fmin_C": 2.0,
-                                                       "margin_delta": 0.05}),
+    "pr-fig4-40N-margins": ("paper_pr", "case fig4", {"margin_fmax": 40.0, "margin_fmin_C": 2.0, "margin_delta": 0.05}),
     "rr-30N": ("paper_rr", "defaults", {"margin_fmax": 30.0}),
     "squeeze-12N": ("squeeze", "defaults", {"margin_fmax": 12.0}),
 }
@@ -88,9 +87,8 @@ def test_the_cap_changes_the_bounds(key, mode):
     changed = emptied = 0
     for r in g.rows:
         st0, civs0, n0 = g.lib.bounds_raw(p0, mode, r.s, r.sd)
-        a, b = list(r.civs), list(civs0[:max(0, min(n0, g.lib.MAX_INTERVALS))])
-        if st0 != r.status or len(a) != len(b) or any(abs(x[0] - y[0]) + abs(x[1] - y[1]) > 1e-3
-                                                      for x, y in zip(a, b)):
+        a, b = list(r.civs), list(civs0[: max(0, min(n0, g.lib.MAX_INTERVALS))])
+        if st0 != r.status or len(a) != len(b) or any(abs(x[0] - y[0]) + abs(x[1] - y[1]) > 1e-3 for x, y in zip(a, b)):
             changed += 1
         if st0 == g.lib.OK and r.status == g.lib.INFEASIBLE:
             assert r.n_out == 0 and not r.ref.intervals
@@ -127,9 +125,14 @@ def test_cap_zero_or_inf_is_the_uncapped_bounds_bitwise_and_a_huge_cap_the_same_
                 r0, rinf, rbig = (lib.bounds_raw(p, mode, s, sd) for p in (p0, pinf, pbig))
                 assert r0 == rinf, (s, sd, mode, r0, rinf)
                 assert r0[0] == rbig[0] and r0[2] == rbig[2], (s, sd, mode, r0, rbig)
-                for (x0, y0), (x1, y1) in zip(r0[1][:max(r0[2], 0)], rbig[1][:max(r0[2], 0)]):
-                    assert abs(x0 - x1) <= tol * max(1, abs(x0)) and abs(y0 - y1) <= tol * max(1, abs(y0)), \
-                        (s, sd, mode, r0, rbig)
+                for (x0, y0), (x1, y1) in zip(r0[1][: max(r0[2], 0)], rbig[1][: max(r0[2], 0)]):
+                    assert abs(x0 - x1) <= tol * max(1, abs(x0)) and abs(y0 - y1) <= tol * max(1, abs(y0)), (
+                        s,
+                        sd,
+                        mode,
+                        r0,
+                        rbig,
+                    )
                 n_ok += r0[0] == lib.OK
     assert n_ok > 300
 
@@ -140,9 +143,14 @@ def test_cap_parameter_checks(scene):
     base = dict(R.parameter_sets(cload.scene_data(scene.replace("_f32", ""))))["defaults"]
     fmins = [f for f in lib.param_names if f.startswith("margin_fmin_")]
     s = 0.5 * sum(lib.range(lib.params_from(base))[1:])
-    cases = [({"margin_fmax": math.nan}, lib.NONFINITE), ({"margin_fmax": -1.0}, lib.BAD_PARAM),
-             ({"margin_fmax": -math.inf}, lib.NONFINITE), ({"margin_fmax": 0.0}, lib.OK),
-             ({"margin_fmax": math.inf}, lib.OK), ({"margin_fmax": 50.0}, lib.OK)]
+    cases = [
+        ({"margin_fmax": math.nan}, lib.NONFINITE),
+        ({"margin_fmax": -1.0}, lib.BAD_PARAM),
+        ({"margin_fmax": -math.inf}, lib.NONFINITE),
+        ({"margin_fmax": 0.0}, lib.OK),
+        ({"margin_fmax": math.inf}, lib.OK),
+        ({"margin_fmax": 50.0}, lib.OK),
+    ]
     cases += [({"margin_fmax": 1.0, f: 1.5}, lib.BAD_PARAM) for f in fmins]
     cases += [({"margin_fmax": 1.5, f: 1.5}, lib.OK) for f in fmins]
     cases += [({"margin_fmax": math.inf, f: 1.5}, lib.OK) for f in fmins]
@@ -163,15 +171,29 @@ def test_subnormal_theta_and_caps_give_a_valid_interval():
     bad = []
     for theta in (tiny, 1e-320, 1e-300, 1.0):
         for fmax in (tiny, 1e-320, 1e-300):
-            over = dict(d=4.0284021602407776e-87, h=0.0, g=0.0, bx=0.0, by=0.65, lr=-0.6, Theta=theta,
-                        margin_delta=tiny, margin_fmin_C=tiny, margin_fmax=fmax)
+            over = dict(
+                d=4.0284021602407776e-87,
+                h=0.0,
+                g=0.0,
+                bx=0.0,
+                by=0.65,
+                lr=-0.6,
+                Theta=theta,
+                margin_delta=tiny,
+                margin_fmin_C=tiny,
+                margin_fmax=fmax,
+            )
             p = lib.params_from({**base, **over})
             for mode in (0, 1):
                 for sd in (4.0401839219400281e-87, 0.0, -1e-300, 1.0):
                     st, ivs = lib.bounds(p, mode, 0.43565024362426458, sd)
                     ok = (st == lib.INFEASIBLE and not ivs) or (
-                        st == lib.OK and 1 <= len(ivs) and all(
-                            math.isfinite(lo) and math.isfinite(hi) and -theta <= lo <= hi <= theta for lo, hi in ivs))
+                        st == lib.OK
+                        and 1 <= len(ivs)
+                        and all(
+                            math.isfinite(lo) and math.isfinite(hi) and -theta <= lo <= hi <= theta for lo, hi in ivs
+                        )
+                    )
                     if st not in (lib.OK, lib.INFEASIBLE, lib.BAD_PARAM) or not (ok or st == lib.BAD_PARAM):
                         bad.append((theta, fmax, mode, sd, st, ivs))
     assert not bad, bad
@@ -186,8 +208,7 @@ def test_an_unbounded_ray_from_absurd_magnitudes_is_lp_limit_not_an_unknown_stat
     [-Theta, Theta]."""
     lib = cload.require("paper_pr")
     base = dict(R.parameter_sets(cload.scene_data("paper_pr")))["defaults"]
-    p = lib.params_from({**base, "l": 221183.99999999997, "alpha": 0.89531249999999996,
-                         "margin_fmax": 1.7e308})
+    p = lib.params_from({**base, "l": 221183.99999999997, "alpha": 0.89531249999999996, "margin_fmax": 1.7e308})
     st, ivs = lib.bounds(p, 0, 0.43565024362426458, -3.1960784313725492)
     assert st in (lib.OK, lib.INFEASIBLE, lib.LP_LIMIT), st
     bad = []
@@ -198,12 +219,14 @@ def test_an_unbounded_ray_from_absurd_magnitudes_is_lp_limit_not_an_unknown_stat
                 for sd in (-3.1960784313725492, 0.0, 1.0):
                     st, ivs = lib.bounds(p, mode, 0.43565024362426458, sd)
                     if st not in (lib.OK, lib.INFEASIBLE, lib.LP_LIMIT, lib.DOMAIN, lib.SINGULAR) or (
-                            st == lib.OK and not all(-20.0 <= lo <= hi <= 20.0 for lo, hi in ivs)):
+                        st == lib.OK and not all(-20.0 <= lo <= hi <= 20.0 for lo, hi in ivs)
+                    ):
                         bad.append((l, fmax, mode, sd, st, ivs))
     assert not bad, bad
 
 
 # ---------------------------------------------------------------- cc_lp_range
+
 
 def _lp_range(lib, A_eq, b_eq, A_ub, b_ub, j):
     n = A_eq.shape[1] if A_eq.size else A_ub.shape[1]
@@ -218,9 +241,14 @@ def _scipy_range(A_eq, b_eq, A_ub, b_ub, j):
     n = A_eq.shape[1]
     c = np.zeros(n)
     c[j] = 1.0
-    kw = dict(A_eq=A_eq if A_eq.size else None, b_eq=b_eq if A_eq.size else None,
-              A_ub=A_ub if A_ub.size else None, b_ub=b_ub if A_ub.size else None,
-              bounds=[(0, None)] * n, method="highs")
+    kw = dict(
+        A_eq=A_eq if A_eq.size else None,
+        b_eq=b_eq if A_eq.size else None,
+        A_ub=A_ub if A_ub.size else None,
+        b_ub=b_ub if A_ub.size else None,
+        bounds=[(0, None)] * n,
+        method="highs",
+    )
     r1 = linprog(c, **kw)
     if r1.status == 2:
         return "infeasible", None, None
@@ -272,6 +300,7 @@ def test_cc_lp_range_against_scipy_on_random_lps(scene):
 
 
 # ---------------------------------------------------------------- pipeline
+
 
 @functools.lru_cache(maxsize=None)
 def _api(name):

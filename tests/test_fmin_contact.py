@@ -38,8 +38,11 @@ import test_bounds_vs_lp as B
 MODES = ("paper", "consistent")
 GRIDS = {
     "pr-fig4-AB": ("paper_pr", "case fig4", {"margin_fmin_A": 3.0, "margin_fmin_B": 3.0}),
-    "pr-fig4-AB-C-100N": ("paper_pr", "case fig4", {"margin_fmin_A": 3.0, "margin_fmin_B": 3.0,
-                                                    "margin_delta_C": 0.05, "margin_fmax": 100.0}),
+    "pr-fig4-AB-C-100N": (
+        "paper_pr",
+        "case fig4",
+        {"margin_fmin_A": 3.0, "margin_fmin_B": 3.0, "margin_delta_C": 0.05, "margin_fmax": 100.0},
+    ),
     "pr-fig3-B": ("paper_pr", "case fig3", {"margin_fmin_B": 1.0}),
     "rr-A": ("paper_rr", "defaults", {"margin_fmin_A": 2.0}),
 }
@@ -56,7 +59,7 @@ def fmin_grid(key, mode):
     scene, label, mg = GRIDS[key]
     g, model = B.margin_grid(scene, label, mg, mode)
     # the reference read the environment's f_min: only those contacts have one
-    assert set(model.fmin) == {k[len("margin_fmin_"):] for k in mg if k.startswith("margin_fmin_")}
+    assert set(model.fmin) == {k[len("margin_fmin_") :] for k in mg if k.startswith("margin_fmin_")}
     return g
 
 
@@ -67,12 +70,15 @@ def test_environment_fmin_bounds_match_lp(key, mode):
 
 def _intervals(lib, p, mode, s, sd):
     st, civs, n = lib.bounds_raw(p, mode, s, sd)
-    return st, list(civs[:max(0, min(n, lib.MAX_INTERVALS))])
+    return st, list(civs[: max(0, min(n, lib.MAX_INTERVALS))])
 
 
 def _differ(a, b):
-    return a[0] != b[0] or len(a[1]) != len(b[1]) or any(abs(x[0] - y[0]) + abs(x[1] - y[1]) > 1e-3
-                                                         for x, y in zip(a[1], b[1]))
+    return (
+        a[0] != b[0]
+        or len(a[1]) != len(b[1])
+        or any(abs(x[0] - y[0]) + abs(x[1] - y[1]) > 1e-3 for x, y in zip(a[1], b[1]))
+    )
 
 
 @pytest.mark.parametrize("mode", MODES)
@@ -108,8 +114,9 @@ def _normal_shift_bounds(pp, sd, mode, model):
 
 @pytest.mark.parametrize("mode", MODES)
 def test_float_build_environment_fmin_matches_lp(mode):
-    B.assert_float_grid_matches_lp(fmin_grid("pr-fig4-AB-C-100N", mode), cload.require("paper_pr_f32"),
-                                   "f_min at A and B, delta at C and a cap")
+    B.assert_float_grid_matches_lp(
+        fmin_grid("pr-fig4-AB-C-100N", mode), cload.require("paper_pr_f32"), "f_min at A and B, delta at C and a cap"
+    )
 
 
 @pytest.mark.parametrize("scene", ["paper_pr", "paper_pr_f32", "paper_rr"])
@@ -122,6 +129,7 @@ def test_environment_fmin_parameter_checks(scene):
 
     def status(**over):
         return lib.bounds_raw(lib.params_from(dict(base, **over)), "consistent", s, 0.5)[0]
+
     assert status(margin_fmin_A=1.0) in (lib.OK, lib.INFEASIBLE)
     assert status(margin_fmin_A=math.nan) == lib.NONFINITE
     assert status(margin_fmin_A=-1.0) == lib.BAD_PARAM
@@ -130,9 +138,16 @@ def test_environment_fmin_parameter_checks(scene):
 
 def test_fig4_with_fmin_at_the_environment_plans_and_every_knot_is_admissible_for_the_lp():
     from codegen import simulate
+
     mode = "consistent"
-    plan, info = simulate.plan_case(cload.ROOT / "scenes" / "paper_pr.toml", "fig4", mode=mode, f_max=100.0,
-                                    f_min={"A": 3.0, "B": 3.0}, generated=cload.GENERATED / "paper_pr")
+    plan, info = simulate.plan_case(
+        cload.ROOT / "scenes" / "paper_pr.toml",
+        "fig4",
+        mode=mode,
+        f_max=100.0,
+        f_min={"A": 3.0, "B": 3.0},
+        generated=cload.GENERATED / "paper_pr",
+    )
     d = info["params"]
     assert d["margin_fmin_A"] == 3.0 and d["margin_fmin_B"] == 3.0 and d["margin_fmin_C"] == 0.0
     assert info["status"] == 0
@@ -142,6 +157,7 @@ def test_fig4_with_fmin_at_the_environment_plans_and_every_knot_is_admissible_fo
     p = lib.params_from(d)
     _, a, b = lib.range(p)
     from contactgen import api
+
     sc = api.load(cload.GENERATED / "paper_pr", cache_dir=cload.BUILD)
     c = sc.case(1)
     pl = sc.plan(c.start, c.goal, dt=1e-3, mode=mode, params=sc.params(**d))

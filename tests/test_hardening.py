@@ -20,8 +20,10 @@ def _libfuzzer_ok(tmp_path):
     if shutil.which("clang") is None:
         return False
     src = tmp_path / "probe.c"
-    src.write_text("#include <stdint.h>\n#include <stddef.h>\n"
-                   "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) { (void)d; (void)n; return 0; }\n")
+    src.write_text(
+        "#include <stdint.h>\n#include <stddef.h>\n"
+        "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) { (void)d; (void)n; return 0; }\n"
+    )
     r = subprocess.run(["clang", "-fsanitize=fuzzer", str(src), "-o", str(tmp_path / "probe")], capture_output=True)
     return r.returncode == 0
 
@@ -29,12 +31,31 @@ def _libfuzzer_ok(tmp_path):
 def build_fuzzer(scene):
     BUILD.mkdir(parents=True, exist_ok=True)
     exe = BUILD / f"fuzz_{scene}"
-    r = subprocess.run(["clang", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=fuzzer,address,undefined",
-                        "-fno-sanitize-recover=all", f"-DSCENE={scene}", f"-DSCENE_UPPER={scene.upper()}",
-                        f"-DSCENE_REAL={'float' if scene.endswith('_f32') else 'double'}",
-                        "-include", f"generated/{scene}/{scene}.h", "-Iruntime", "fuzz/fuzz_scene.c",
-                        f"generated/{scene}/{scene}.c"] + RUNTIME_SRC + ["-lm", "-o", str(exe)],
-                       cwd=ROOT, capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            "clang",
+            "-g",
+            "-O1",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-fsanitize=fuzzer,address,undefined",
+            "-fno-sanitize-recover=all",
+            f"-DSCENE={scene}",
+            f"-DSCENE_UPPER={scene.upper()}",
+            f"-DSCENE_REAL={'float' if scene.endswith('_f32') else 'double'}",
+            "-include",
+            f"generated/{scene}/{scene}.h",
+            "-Iruntime",
+            "fuzz/fuzz_scene.c",
+            f"generated/{scene}/{scene}.c",
+        ]
+        + RUNTIME_SRC
+        + ["-lm", "-o", str(exe)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     return exe
 
@@ -44,8 +65,12 @@ def test_fuzzing_the_generated_c_finds_no_crash_no_ub_no_silent_nan(scene, tmp_p
     if not _libfuzzer_ok(tmp_path):
         pytest.skip("clang with libFuzzer not installed (apt-get install clang libclang-rt-14-dev)")
     exe = build_fuzzer(scene)
-    r = subprocess.run([str(exe), "-runs=40000", "-seed=12345", f"-artifact_prefix={tmp_path}/"],
-                       capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [str(exe), "-runs=40000", "-seed=12345", f"-artifact_prefix={tmp_path}/"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     tail = "\n".join(r.stderr.splitlines()[-15:])
     assert r.returncode == 0, f"{scene}: the fuzzer found a failing input:\n{tail}"
     assert "Done 40000 runs" in r.stderr, tail
@@ -64,14 +89,33 @@ def test_fuzzing_the_integrator_finds_no_crash_no_ub_no_garbage(precision, tmp_p
         exe, scene, extra = BUILD / "fuzz_runtime_f32", "paper_pr_f32", ["-DFUZZ_F32", "-DCC_SINGLE"]
     else:
         exe, scene, extra = BUILD / "fuzz_runtime", "paper_pr", []
-    r = subprocess.run(["clang", "-g", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=fuzzer,address,undefined",
-                        "-fno-sanitize-recover=all"] + extra + ["-Iruntime", f"-Igenerated/{scene}", "fuzz/fuzz_runtime.c"] +
-                       RUNTIME_SRC + [f"generated/{scene}/{scene}.c", "-lm", "-o", str(exe)],
-                       cwd=ROOT, capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            "clang",
+            "-g",
+            "-O1",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-fsanitize=fuzzer,address,undefined",
+            "-fno-sanitize-recover=all",
+        ]
+        + extra
+        + ["-Iruntime", f"-Igenerated/{scene}", "fuzz/fuzz_runtime.c"]
+        + RUNTIME_SRC
+        + [f"generated/{scene}/{scene}.c", "-lm", "-o", str(exe)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     runs = 600 if precision == "f64" else 3000
-    r = subprocess.run([str(exe), f"-runs={runs}", "-seed=7", f"-artifact_prefix={tmp_path}/"],
-                       capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [str(exe), f"-runs={runs}", "-seed=7", f"-artifact_prefix={tmp_path}/"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     tail = "\n".join(r.stderr.splitlines()[-15:])
     assert r.returncode == 0, f"the fuzzer found a failing input:\n{tail}"
     assert f"Done {runs} runs" in r.stderr, tail
@@ -115,37 +159,67 @@ def test_valgrind_memcheck_is_clean_on_the_integrator(tmp_path):
         pytest.skip("valgrind not installed (apt-get install valgrind)")
     (tmp_path / "plan.c").write_text(PLAN_DRIVER)
     exe = tmp_path / "plan"
-    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Iruntime", "-Igenerated/paper_pr", str(tmp_path / "plan.c")] +
-                   RUNTIME_SRC + ["generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)], cwd=ROOT, check=True)
-    r = subprocess.run(["valgrind", "--error-exitcode=99", "--leak-check=full", "-q", str(exe)],
-                       capture_output=True, text=True, timeout=600)
+    subprocess.run(
+        ["gcc", "-std=c99", "-O1", "-g", "-Iruntime", "-Igenerated/paper_pr", str(tmp_path / "plan.c")]
+        + RUNTIME_SRC
+        + ["generated/paper_pr/paper_pr.c", "-lm", "-o", str(exe)],
+        cwd=ROOT,
+        check=True,
+    )
+    r = subprocess.run(
+        ["valgrind", "--error-exitcode=99", "--leak-check=full", "-q", str(exe)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, f"status/knots/samples {r.stdout}\n{r.stderr[-3000:]}"
 
 
-@pytest.mark.parametrize("build,args", [("host_f32", ["0", "0"]), ("host_mix", ["0", "0"]),
-                                        ("host_f64", ["0", "0"]), ("host_f64", ["0", "1"]),
-                                        ("host_f32", ["0", "5"])],
-                         ids=["f32-bounds", "mix-bounds", "f64-bounds", "f64-fig3-plan", "f32-fig3-fig4-plans"])
+@pytest.mark.parametrize(
+    "build,args",
+    [
+        ("host_f32", ["0", "0"]),
+        ("host_mix", ["0", "0"]),
+        ("host_f64", ["0", "0"]),
+        ("host_f64", ["0", "1"]),
+        ("host_f32", ["0", "5"]),
+    ],
+    ids=["f32-bounds", "mix-bounds", "f64-bounds", "f64-fig3-plan", "f32-fig3-fig4-plans"],
+)
 def test_valgrind_memcheck_is_clean_on_the_embedded_host_test_programs(build, args):
     """The host builds of embedded/qemu_test.c: the 160 bound points (and a plan)."""
     if shutil.which("valgrind") is None:
         pytest.skip("valgrind not installed (apt-get install valgrind)")
     exe = ROOT / "build" / "embedded" / build / "test"
-    r = subprocess.run(["make", "-s", "-f", "embedded/embedded.mk", str(exe.relative_to(ROOT))], cwd=ROOT,
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        ["make", "-s", "-f", "embedded/embedded.mk", str(exe.relative_to(ROOT))],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
-    r = subprocess.run(["valgrind", "--error-exitcode=99", "--leak-check=full", "-q", str(exe)] + args,
-                       capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        ["valgrind", "--error-exitcode=99", "--leak-check=full", "-q", str(exe)] + args,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
 
 
 def test_cppcheck_is_clean_on_generated_and_runtime():
     if shutil.which("cppcheck") is None:
         pytest.skip("cppcheck not installed (apt-get install cppcheck)")
-    for target, checks in (("generated", "warning,style,portability,performance"),
-                           ("runtime", "warning,portability,performance")):
-        r = subprocess.run(["cppcheck", f"--enable={checks}", "--std=c99", "--error-exitcode=1", "-q", target],
-                           cwd=ROOT, capture_output=True, text=True)
+    for target, checks in (
+        ("generated", "warning,style,portability,performance"),
+        ("runtime", "warning,portability,performance"),
+    ):
+        r = subprocess.run(
+            ["cppcheck", f"--enable={checks}", "--std=c99", "--error-exitcode=1", "-q", target],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+        )
         assert r.returncode == 0, f"cppcheck on {target}/:\n{r.stderr}"
 
 
@@ -153,8 +227,23 @@ def test_valgrind_memcheck_is_clean_on_the_paper_demo(tmp_path):
     if shutil.which("valgrind") is None:
         pytest.skip("valgrind not installed (apt-get install valgrind)")
     exe = tmp_path / "paper_demo"
-    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-Iruntime", "-Igenerated/paper_pr", "examples/paper_demo.c",
-                    "generated/paper_pr/paper_pr.c"] + RUNTIME_SRC + ["-lm", "-o", str(exe)], cwd=ROOT, check=True)
-    r = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", "-q", str(exe)],
-                       capture_output=True, text=True)
+    subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-O1",
+            "-g",
+            "-Iruntime",
+            "-Igenerated/paper_pr",
+            "examples/paper_demo.c",
+            "generated/paper_pr/paper_pr.c",
+        ]
+        + RUNTIME_SRC
+        + ["-lm", "-o", str(exe)],
+        cwd=ROOT,
+        check=True,
+    )
+    r = subprocess.run(
+        ["valgrind", "--error-exitcode=1", "--leak-check=full", "-q", str(exe)], capture_output=True, text=True
+    )
     assert r.returncode == 0, r.stderr

@@ -4,6 +4,7 @@ Analytic toy bounds (tests/integrator_harness.py) against scipy's solve_ivp,
 then the generated paper_pr scene (skipped when generated/paper_pr is absent).
 Run:  .venv/bin/python -m pytest tests/test_integrator.py -q
 """
+
 import math
 import os
 import shutil
@@ -14,14 +15,27 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from integrator_harness import (CC_STATUS, POLICY_FIXED, POLICY_MAX, POLICY_MIN,
-                                ROOT, RUNTIME, RUNTIME_SRCS, PAPER_DIR, SW_ACC_TO_DEC, SW_MVC_POINT,
-                                SW_MVC_TOUCH, SW_REST, SW_RETREAT_BRAKE, get_lib,
-                                paper_available, toppra_duration)
+from integrator_harness import (
+    CC_STATUS,
+    POLICY_FIXED,
+    POLICY_MAX,
+    POLICY_MIN,
+    ROOT,
+    RUNTIME,
+    RUNTIME_SRCS,
+    PAPER_DIR,
+    SW_ACC_TO_DEC,
+    SW_MVC_POINT,
+    SW_MVC_TOUCH,
+    SW_REST,
+    SW_RETREAT_BRAKE,
+    get_lib,
+    paper_available,
+    toppra_duration,
+)
 
 ODE = dict(rtol=1e-12, atol=1e-14, method="DOP853", dense_output=True)
-STRICT = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror",
-          "-Wdouble-promotion", "-Wconversion", "-Wshadow"]
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-Wdouble-promotion", "-Wconversion", "-Wshadow"]
 
 
 @pytest.fixture(scope="module")
@@ -54,8 +68,7 @@ def test_runtime_compiles_strict(cc, tmp_path):
     if shutil.which(cc) is None:
         pytest.skip(cc + " not installed")
     for src in RUNTIME_SRCS:
-        out = subprocess.run([cc] + STRICT + ["-c", src, "-o", str(tmp_path / "cc.o")],
-                             capture_output=True, text=True)
+        out = subprocess.run([cc] + STRICT + ["-c", src, "-o", str(tmp_path / "cc.o")], capture_output=True, text=True)
         assert out.returncode == 0, (src, out.stderr)
 
 
@@ -66,9 +79,13 @@ def test_example_loop_builds_and_runs(cc, tmp_path):
     if not paper_available():
         pytest.skip("generated/paper_pr not present")
     exe = str(tmp_path / "loop")
-    cmd = [cc] + STRICT + ["-I", RUNTIME, "-I", PAPER_DIR,
-                           os.path.join(RUNTIME, "example_loop.c")] + RUNTIME_SRCS + [
-                           os.path.join(PAPER_DIR, "paper_pr.c"), "-o", exe, "-lm"]
+    cmd = (
+        [cc]
+        + STRICT
+        + ["-I", RUNTIME, "-I", PAPER_DIR, os.path.join(RUNTIME, "example_loop.c")]
+        + RUNTIME_SRCS
+        + [os.path.join(PAPER_DIR, "paper_pr.c"), "-o", exe, "-lm"]
+    )
     # the generated file is not ours: only the runtime files must be -Wconversion clean
     cmd = [c for c in cmd if c not in ("-Wconversion", "-Wdouble-promotion", "-Wshadow")]
     out = subprocess.run(cmd, capture_output=True, text=True)
@@ -116,7 +133,7 @@ def test_rk4_backward_order_vs_solve_ivp(L):
 
 
 def test_fixed_policy_and_rest_event(L):
-    p = L.toy(0, a0=1.0, a1=0.0, b=0.0, c=0.0)   # admissible [-1, 1] everywhere
+    p = L.toy(0, a0=1.0, a1=0.0, b=0.0, c=0.0)  # admissible [-1, 1] everywhere
     cfg = L.config(-2, 3, 0.01)
     st, arr, _ = L.integrate(cfg, L.lib.toy_bounds, p, 1, POLICY_FIXED, 0.0, 0.7, 5.0, sdd_fixed=-0.5)
     # sd = 0.7 - 0.5 t reaches rest at t = 1.4, s = 0.49: located exactly
@@ -219,7 +236,7 @@ def test_retreat_backward_then_forward(L):
     assert res.direct_status == CC_STATUS["STUCK"]
     kinds = [x[0] for x in L.switches(res)]
     assert kinds == [SW_RETREAT_BRAKE, SW_REST, SW_ACC_TO_DEC]
-    assert arr[:, 1].min() < 0.0           # went back past s1 = 0
+    assert arr[:, 1].min() < 0.0  # went back past s1 = 0
     assert res.sw[1].s < 0.0 and res.sw[1].sd == 0.0
     assert arr[-1, 1] == 0.5 and arr[-1, 2] == 0.0
     assert np.any(arr[:, 2] < 0) and np.any(arr[:, 2] > 0)
@@ -237,7 +254,7 @@ def test_rest_uses_one_sided_limit_static_equilibrium(L):
     assert sst == 0 and iv[-1][1] == 0.0
     cfg = L.config(-2, 3, 0.005)
     st, arr, res = L.integrate(cfg, L.lib.toy_bounds, p, 1, POLICY_MAX, 0.2, 0.0, 20.0)
-    assert st == 0 and arr[-1, 2] == 0.0 and arr[1, 2] < 0.0    # moved back, came to rest
+    assert st == 0 and arr[-1, 2] == 0.0 and arr[1, 2] < 0.0  # moved back, came to rest
     st, arr, res, _ = L.plan(cfg, L.lib.toy_bounds, p, 0.2, 0.0, 0.5, 0.0)
     assert st == 0
     assert res.sw[1].s < 0.0 and L.toy_bounds(p, res.sw[1].s, 1e-12)[1][-1][1] > 0
@@ -288,7 +305,7 @@ def test_bad_inputs_give_status(L):
 
 def test_no_trajectory_reports_where(L):
     # goal beyond a point where the set is empty at every speed: a(s) < 0 there
-    p = L.toy(0, a0=0.2, a1=1.0, k=3.0, b=1.0, c=1.0)   # a < 0 near s = 1.57
+    p = L.toy(0, a0=0.2, a1=1.0, k=3.0, b=1.0, c=1.0)  # a < 0 near s = 1.57
     cfg = L.config(-2, 3, 0.01, allow_retreat=0)
     st, _, res, _ = L.plan(cfg, L.lib.toy_bounds, p, 0.0, 0.0, 2.0, 0.0)
     assert st != 0
@@ -298,9 +315,9 @@ def test_no_trajectory_reports_where(L):
 
 
 def test_goal_that_cannot_be_approached(L):
-    p = L.toy(2, a0=0.5, a1=1.0)          # only positive s_ddot: no braking
+    p = L.toy(2, a0=0.5, a1=1.0)  # only positive s_ddot: no braking
     st, _, res, _ = L.plan(L.config(-2, 3, 0.01), L.lib.toy_bounds, p, 0.0, 0.0, 1.0, 0.0)
-    assert st == CC_STATUS["INFEASIBLE"] and res.phase == 1   # CC_PH_GOAL
+    assert st == CC_STATUS["INFEASIBLE"] and res.phase == 1  # CC_PH_GOAL
     assert res.fail_s == 1.0 and res.fail_sd == 0.0
 
 
@@ -323,7 +340,7 @@ def test_resample_and_controls(L):
     st, S, Q = L.resample(traj, res.n_knots, period, L.lib.toy_controls, p, 1)
     assert st == 0
     n = S.shape[0]
-    assert n == math.floor(res.duration / period) + 2       # grid + the end point
+    assert n == math.floor(res.duration / period) + 2  # grid + the end point
     assert S[-1, 0] == res.duration
     assert np.allclose(np.diff(S[:-1, 0]), period)
     assert S[0, 1] == 0.0 and S[-1, 1] == pytest.approx(1.0, abs=1e-12) and S[-1, 2] == pytest.approx(0.0, abs=1e-12)
@@ -354,8 +371,7 @@ def _paper_plan(L, case, mode, dt=1e-3, h=None, s_start=None, **kw):
         c["p"].h = h * c["p"].l
     cfg = L.config(c["s_min"], c["s_max"], dt, **kw)
     s0 = c["start"][0] if s_start is None else s_start
-    st, arr, res, traj = L.plan(cfg, L.lib.pp_bounds, c["ctx"], s0, c["start"][1],
-                                c["goal"][0], c["goal"][1])
+    st, arr, res, traj = L.plan(cfg, L.lib.pp_bounds, c["ctx"], s0, c["start"][1], c["goal"][0], c["goal"][1])
     return c, st, arr, res, traj
 
 
@@ -383,7 +399,7 @@ def test_fig3_forward_directly(L, mode):
     assert arr[0, 1] == c["start"][0] and arr[-1, 1] == c["goal"][0] and arr[-1, 2] == 0.0
     assert [x[0] for x in L.switches(res)] == [SW_ACC_TO_DEC]
     st0, iv0 = L.paper_bounds(c, c["start"][0], 0.0)
-    assert st0 == 0 and iv0[-1][1] > 0, iv0          # a forward start exists (paper: [-20, 20])
+    assert st0 == 0 and iv0[-1][1] > 0, iv0  # a forward start exists (paper: [-20, 20])
     assert not _feasible_knots(L, lambda s, sd: L.paper_bounds(c, s, sd), arr[arr[:, 2] > 0], tol=1e-6)
 
 
@@ -411,7 +427,7 @@ def test_fig3_consistent_mode_uses_the_forward_limit_at_the_goal(L):
 
 
 IVP = dict(rtol=1e-12, atol=1e-12, method="DOP853", dense_output=True, max_step=0.01)
-LAYER = 1e-10   # keep s this far from theta_crit on the piece's side
+LAYER = 1e-10  # keep s this far from theta_crit on the piece's side
 
 
 def _theta_crit_or_none(p):
@@ -444,8 +460,7 @@ class _PolicyRef:
             raise FloatingPointError("bounds status %d at (%r, %r)" % (st, s, sd))
         return iv[-1][1] if pol == "max" else iv[0][0]
 
-    def segment(self, pol, direction, s0, sd0, side0, t_end=50.0, rest=False, meet=None,
-                s_stop=None):
+    def segment(self, pol, direction, s0, sd0, side0, t_end=50.0, rest=False, meet=None, s_stop=None):
         """integrate in time direction `direction` from (s0, sd0); returns the
         list of solve_ivp pieces [(t_offset, sol)] and the end (t, s, sd, why)."""
         t_off, y = 0.0, np.array([s0, sd0], float)
@@ -454,12 +469,14 @@ class _PolicyRef:
         for _ in range(8):
             piece = 0
             if self.tc is not None:
-                ds = (y[0] - self.tc)
+                ds = y[0] - self.tc
                 motion = direction * (np.sign(y[1]) if y[1] != 0 else side)
                 piece = int(np.sign(ds)) if abs(ds) > 1e-9 else int(motion)
+
             def rhs(t, yy, piece=piece, side=side):
                 a = self.policy(pol, yy[0], yy[1], side, piece)
                 return [direction * yy[1], direction * a]
+
             evs = []
             if self.tc is not None:
                 # at a restart on theta_crit the event starts at zero: give it
@@ -481,11 +498,13 @@ class _PolicyRef:
                 e.terminal = True
                 evs.append(("stop", e))
             # an event at the start point itself does not count
-            sol = solve_ivp(rhs, [0, t_end - t_off], y, events=[e for _, e in evs],
-                            **IVP)
+            sol = solve_ivp(rhs, [0, t_end - t_off], y, events=[e for _, e in evs], **IVP)
             pieces.append((t_off, sol))
-            hit = [(sol.t_events[i][-1], i) for i in range(len(evs))
-                   if len(sol.t_events[i]) and sol.t_events[i][-1] > 1e-12]
+            hit = [
+                (sol.t_events[i][-1], i)
+                for i in range(len(evs))
+                if len(sol.t_events[i]) and sol.t_events[i][-1] > 1e-12
+            ]
             if not hit:
                 if sol.status != 0:
                     raise RuntimeError(sol.message)
@@ -539,6 +558,7 @@ def _plan_reference(L, c, s0, s_goal, t_brake=None, s_low=None):
     out.update(T=t0 + eF[0] + tB, t_sw=t0 + eF[0], s_sw=eF[1], sd_sw=eF[2], nfev=R.nfev)
     return out
 
+
 def _fit_order(dts, errs):
     """least-squares slope of log|err| against log dt"""
     return float(np.polyfit(np.log(dts), np.log(np.abs(errs)), 1)[0])
@@ -582,8 +602,10 @@ def test_fig3_converges_to_solve_ivp_reference(L, mode):
     dts = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
     E, refs = _ivp_compare(L, 0, mode, dts)
     oT, os_, osd = (_fit_order(dts, E[:, k]) for k in (1, 2, 3))
-    print("fig3 %s: T_ref %.9f s; dT %s; fitted orders T %.2f, s_sw %.2f, sd_sw %.2f"
-          % (mode, refs[0]["T"], E[:, 1], oT, os_, osd))
+    print(
+        "fig3 %s: T_ref %.9f s; dT %s; fitted orders T %.2f, s_sw %.2f, sd_sw %.2f"
+        % (mode, refs[0]["T"], E[:, 1], oT, os_, osd)
+    )
     assert refs[0]["T"] == pytest.approx(1.5128419, abs=1e-6)
     assert min(oT, os_, osd) > 1.5, (oT, os_, osd)
     # measured: |dT| at most 3.2e-8 s (dt = 8 ms), 4.2e-11 s at 0.5 ms
@@ -609,8 +631,10 @@ def test_fig4_paper_converges_to_solve_ivp_reference(L):
     dts = [4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4]
     E, refs = _ivp_compare(L, 1, "paper", dts)
     oT, os_, osd = (_fit_order(dts, E[:, k]) for k in (1, 2, 3))
-    print("fig4 paper: T_ref %s; dT %s; fitted orders T %.2f, s_sw %.2f, sd_sw %.2f"
-          % ([r["T"] for r in refs], E[:, 1], oT, os_, osd))
+    print(
+        "fig4 paper: T_ref %s; dT %s; fitted orders T %.2f, s_sw %.2f, sd_sw %.2f"
+        % ([r["T"] for r in refs], E[:, 1], oT, os_, osd)
+    )
     assert np.all(np.abs(E[:, 4]) < 1e-12), E[:, 4]
     # measured: |dT| 6.1e-10, 5.5e-9, 1.6e-10, 6.2e-11, 4.3e-11 s (dt = 4 .. 0.25 ms);
     # the switch 7.9e-8 in s and 7.3e-7 in s_dot at 2 ms, below 5e-10 / 5e-9 from 1 ms
@@ -645,6 +669,7 @@ def test_fig4_brake_time_is_the_solve_ivp_optimum(L, mode):
     than the durations (measured at 1 ms: 1.6e-7 s / 2.3e-7 s in T, 1.3e-5 s
     / 3e-6 s in t_brake, paper / consistent mode)."""
     from scipy.optimize import minimize_scalar
+
     c = L.paper_case(1, MODES[mode])
     _, st, arr, res, _ = _paper_plan(L, 1, mode, dt=1e-3)
     assert st == 0 and res.sw[0].kind == SW_RETREAT_BRAKE
@@ -655,10 +680,12 @@ def test_fig4_brake_time_is_the_solve_ivp_optimum(L, mode):
             return _plan_reference(L, c, c["start"][0], c["goal"][0], t_brake=x, s_low=0.7)["T"]
         except (RuntimeError, FloatingPointError, AssertionError):
             return 10.0
+
     o = minimize_scalar(T, bounds=(tb - 0.004, tb + 0.004), method="bounded", options=dict(xatol=1e-7))
-    print("fig4 %s: C t_brake %.7f T %.9f; solve_ivp optimum t_brake %.7f T %.9f"
-          % (mode, tb, res.duration, o.x, o.fun))
-    assert tb - 0.004 + 1e-4 < o.x < tb + 0.004 - 1e-4          # an interior minimum
+    print(
+        "fig4 %s: C t_brake %.7f T %.9f; solve_ivp optimum t_brake %.7f T %.9f" % (mode, tb, res.duration, o.x, o.fun)
+    )
+    assert tb - 0.004 + 1e-4 < o.x < tb + 0.004 - 1e-4  # an interior minimum
     assert abs(res.duration - o.fun) < 1e-6, (res.duration, o.fun)
     assert abs(tb - o.x) < 1e-4, (tb, o.x)
     # the search's own bracket and the bound it states
@@ -690,14 +717,14 @@ def test_fig4_backward_stop_forward(L, mode):
     forward and reaches pi/2 at rest; the switch points are reported."""
     c, st, arr, res, traj = _paper_plan(L, 1, mode)
     assert st == 0, (L.ffi.string(L.lib.cc_status_str(st)), res.phase, res.fail_s, res.fail_sd)
-    assert res.direct_status != 0                               # not directly
+    assert res.direct_status != 0  # not directly
     kinds = [x[0] for x in L.switches(res)]
     assert kinds[:2] == [SW_RETREAT_BRAKE, SW_REST] and kinds[-1] == SW_ACC_TO_DEC, kinds
     sw = L.switches(res)
     i_rest = int(np.argmax((arr[:, 2] == 0) & (arr[:, 0] > 0)))
-    assert arr[1:i_rest, 2].max() < 0                           # backward until the rest point
+    assert arr[1:i_rest, 2].max() < 0  # backward until the rest point
     assert arr[i_rest, 1] == pytest.approx(sw[1][2], abs=1e-12) and sw[1][2] < c["start"][0]
-    assert np.all(arr[i_rest:, 2] >= 0)                         # then forward only
+    assert np.all(arr[i_rest:, 2] >= 0)  # then forward only
     assert arr[-1, 1] == c["goal"][0] and arr[-1, 2] == 0.0
     # the forward start at the rest point is admissible (s_dot -> 0+)
     assert _upper_at_rest(L, c, sw[1][2]) > 0
@@ -723,25 +750,29 @@ def test_fig4_retreat_probes_find_the_full_scans_optimum(L, mode):
     on fig4 it finds the optimum of the full scan (every braking state probed,
     retreat_stride = 1, no probe limit), to well below the search's tolerance
     in duration, with far fewer plans tried.  Bad settings are refused."""
-    for dt in ((1e-3, 2e-3) if mode == "paper" else (2e-3, 4e-3)):
+    for dt in (1e-3, 2e-3) if mode == "paper" else (2e-3, 4e-3):
         _, st1, arr1, res1, _ = _paper_plan(L, 1, mode, dt=dt, retreat_stride=1, retreat_probes=0)
         _, st16, arr16, res16, _ = _paper_plan(L, 1, mode, dt=dt)
         assert st1 == 0 and st16 == 0, (dt, st1, st16)
         assert [x[0] for x in L.switches(res1)] == [x[0] for x in L.switches(res16)], dt
         assert res16.duration == pytest.approx(res1.duration, abs=1e-9), (dt, res16.duration, res1.duration)
         assert res16.sw[0].t == pytest.approx(res1.sw[0].t, abs=1e-4), dt
-        assert res16.retreat_candidates < res1.retreat_candidates / 2, \
-            (dt, res16.retreat_candidates, res1.retreat_candidates)
+        assert res16.retreat_candidates < res1.retreat_candidates / 2, (
+            dt,
+            res16.retreat_candidates,
+            res1.retreat_candidates,
+        )
     c = L.paper_case(1, MODES[mode])
     for bad in (dict(retreat_stride=0), dict(retreat_probes=-1), dict(retreat_tol=0.0), dict(allow_retreat=3)):
         cfg = L.config(0.0, 1.0, 1e-3, **bad)
         st, _, _, _ = L.plan(cfg, L.lib.pp_bounds, c["ctx"], c["start"][0], 0.0, c["goal"][0], 0.0)
-        assert st == 6, bad                                   # CC_BAD_ARG
+        assert st == 6, bad  # CC_BAD_ARG
 
 
 @paper
-@pytest.mark.parametrize("h,expected,direct_edge", [(0.9, 1.070541, 0.912308), (1.0, 0.918721, 0.750131)],
-                         ids=["h=0.9l", "h=l"])
+@pytest.mark.parametrize(
+    "h,expected,direct_edge", [(0.9, 1.070541, 0.912308), (1.0, 0.918721, 0.750131)], ids=["h=0.9l", "h=l"]
+)
 def test_theta_crit_first_motion(L, h, expected, direct_edge):
     """(d) theta_crit = asin(d / (h + 2 w tan alpha)) (Sec. VI-C) is where the
     greatest admissible s'' at rest (paper mode) changes sign (bisection on
@@ -833,6 +864,7 @@ def test_controls_resampled(L, case, mode):
 def _lp_context(mode, case):
     import cload
     import reference as R
+
     lib = cload.require("paper_pr")
     data = cload.scene_data("paper_pr")
     values = dict(R.parameter_sets(data))["case " + data["case"][case]["name"]]
@@ -846,6 +878,7 @@ def _blocking_contacts(R, pp, sd, motion, sdd, tol):
     """contacts whose one-edge (sliding) force direction makes the LP infeasible:
     giving that contact its full cone restores feasibility"""
     from scipy.optimize import linprog
+
     names = []
     for i, stc in enumerate(pp.contacts):
         gens = R.generators(pp, motion)
@@ -853,8 +886,13 @@ def _blocking_contacts(R, pp, sd, motion, sdd, tol):
         W = np.array([s_.wrench(f) for s_, f in gens]).T
         A_eq, b_eq = R._system(pp, sd, motion)[:2]
         A = np.hstack([A_eq[:, :1], -W])
-        r = linprog(np.zeros(A.shape[1]), A_eq=A, b_eq=b_eq,
-                    bounds=[(sdd - tol, sdd + tol)] + [(0, None)] * W.shape[1], method="highs")
+        r = linprog(
+            np.zeros(A.shape[1]),
+            A_eq=A,
+            b_eq=b_eq,
+            bounds=[(sdd - tol, sdd + tol)] + [(0, None)] * W.shape[1],
+            method="highs",
+        )
         if r.status == 0:
             names.append(stc.name)
     return names or ["(several)"]
@@ -875,11 +913,11 @@ def _lp_recheck(L, case, mode, period):
     for t0, t1 in zip(S[:-1, 0], S[1:, 0]):
         assert L.lib.cc_eval(traj, res.n_knots, 0.5 * (t0 + t1), out) == 0
         pts.append((out.t, out.s, out.sd, out.sdd))
-    tol = 2e-3     # s'' (rad/s^2); Theta = 20: the resampled s'' is linear between knots
+    tol = 2e-3  # s'' (rad/s^2); Theta = 20: the resampled s'' is linear between knots
     fails = []
     T = res.duration
     for t_, s, sd, sdd in pts:
-        if sd == 0.0:    # at rest: the side the trajectory arrives from / leaves to
+        if sd == 0.0:  # at rest: the side the trajectory arrives from / leaves to
             tn = t_ + 1e-6 if t_ + 1e-6 <= T else t_ - 1e-6
             assert L.lib.cc_eval(traj, res.n_knots, tn, out) == 0
             sd = math.copysign(1e-12, out.sd)
@@ -892,8 +930,10 @@ def _lp_recheck(L, case, mode, period):
         else:
             motion = int(np.sign(sd)) if sd != 0 else int(np.sign(sdd))
         who = _blocking_contacts(R, pp, sd, motion, sdd, tol)
-        fails.append("t=%.6f s=%.6f s_dot=%.6f s''=%.4f: LP set %s; blocked at contact %s"
-                     % (t_, s, sd, sdd, ref.intervals, ", ".join(who)))
+        fails.append(
+            "t=%.6f s=%.6f s_dot=%.6f s''=%.4f: LP set %s; blocked at contact %s"
+            % (t_, s, sd, sdd, ref.intervals, ", ".join(who))
+        )
     return fails, len(pts)
 
 
@@ -916,8 +956,11 @@ def test_trajectory_rechecked_with_lp_reference_every_sample(L, case, mode):
 
 # ------------------------------------------------------ toppra comparison
 @paper
-@pytest.mark.parametrize("case,mode", [(0, "paper"), (0, "consistent"), (1, "paper"), (1, "consistent")],
-                         ids=["fig3-paper", "fig3-consistent", "fig4-paper", "fig4-consistent"])
+@pytest.mark.parametrize(
+    "case,mode",
+    [(0, "paper"), (0, "consistent"), (1, "paper"), (1, "consistent")],
+    ids=["fig3-paper", "fig3-consistent", "fig4-paper", "fig4-consistent"],
+)
 def test_duration_matches_toppra(L, case, mode):
     """(c) on the segment with s_dot >= 0 (fig3: all of it; fig4: from the
     rest point after the backward motion to the goal) toppra, fed the same
@@ -945,9 +988,12 @@ def test_duration_matches_toppra(L, case, mode):
 def test_figures_script_writes_pngs(tmp_path):
     """examples/figures.py (matplotlib, Agg) runs and writes non-empty PNGs."""
     pytest.importorskip("matplotlib")
-    out = subprocess.run([os.path.join(ROOT, ".venv", "bin", "python"),
-                          os.path.join(ROOT, "examples", "figures.py"), str(tmp_path)],
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [os.path.join(ROOT, ".venv", "bin", "python"), os.path.join(ROOT, "examples", "figures.py"), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 0, out.stderr
     names = sorted(os.listdir(tmp_path))
     assert names == ["fig3_phase.png", "fig4_phase.png", "fig4_strip.png"], names
@@ -968,7 +1014,7 @@ def test_jump_is_a_knot_pair_and_never_interpolated(L):
     cfg = L.config(-2, 3, dt)
     st, arr, _ = L.integrate(cfg, L.lib.toy_bounds, p, 1, POLICY_MAX, 0.0, 0.0, 1.0)
     assert st == 0
-    tj = math.sqrt(2 * 0.4 / 3.0)                  # time of the jump
+    tj = math.sqrt(2 * 0.4 / 3.0)  # time of the jump
     i = np.where(np.diff(arr[:, 0]) == 0)[0]
     assert len(i) == 1, i
     i = i[0]
@@ -983,8 +1029,9 @@ def test_jump_is_a_knot_pair_and_never_interpolated(L):
         kn[k].t, kn[k].s, kn[k].sd, kn[k].sdd = row
     st, S, _ = L.resample(kn, len(arr), 1e-4)
     assert st == 0
-    assert np.all((np.abs(S[:, 3] - 3.0) < 1e-12) | (np.abs(S[:, 3] - 1.0) < 1e-12)), \
-        S[(np.abs(S[:, 3] - 3.0) > 1e-12) & (np.abs(S[:, 3] - 1.0) > 1e-12)][:5]
+    assert np.all((np.abs(S[:, 3] - 3.0) < 1e-12) | (np.abs(S[:, 3] - 1.0) < 1e-12)), S[
+        (np.abs(S[:, 3] - 3.0) > 1e-12) & (np.abs(S[:, 3] - 1.0) > 1e-12)
+    ][:5]
     assert np.all(S[S[:, 0] < tj - 1e-9, 3] == 3.0) and np.all(S[S[:, 0] >= arr[i, 0], 3] == 1.0)
 
 
@@ -995,8 +1042,11 @@ def _build_driver(source, name, precision, tmp_path):
     src.write_text(source)
     exe = str(tmp_path / name)
     flags = ["-DCC_SINGLE"] if precision == "float" else []
-    r = subprocess.run(["gcc"] + STRICT + flags + ["-I", RUNTIME, str(src)] + RUNTIME_SRCS +
-                       ["-o", exe, "-lm"], capture_output=True, text=True)
+    r = subprocess.run(
+        ["gcc"] + STRICT + flags + ["-I", RUNTIME, str(src)] + RUNTIME_SRCS + ["-o", exe, "-lm"],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     return exe
 
@@ -1058,15 +1108,21 @@ def _exact_jump(sj, alo, ahi, s0, sd0, T):
     if alo == 0:
         tj = (sj - s0) / sd0
     else:
-        tj = (-sd0 + math.sqrt(sd0 ** 2 + 2 * alo * (sj - s0))) / alo
+        tj = (-sd0 + math.sqrt(sd0**2 + 2 * alo * (sj - s0))) / alo
     v = sd0 + alo * tj
     return sj + v * (T - tj) + 0.5 * ahi * (T - tj) ** 2, v + ahi * (T - tj)
 
 
 # (a layer 1e-10 wide in s is below float resolution: thin_layer in double only)
-@pytest.mark.parametrize("case,precision", [(c, p) for c in ("from_rest", "slow_near_jump", "thin_layer",
-                                                             "failing_sliver")
-                                            for p in ("double", "float") if (c, p) != ("thin_layer", "float")])
+@pytest.mark.parametrize(
+    "case,precision",
+    [
+        (c, p)
+        for c in ("from_rest", "slow_near_jump", "thin_layer", "failing_sliver")
+        for p in ("double", "float")
+        if (c, p) != ("thin_layer", "float")
+    ],
+)
 def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
     """The runtime in float (-DCC_SINGLE) crosses a jump of the bounds like the
     double one, against the exact piecewise-parabolic motion, dt = 1 ms.
@@ -1104,33 +1160,39 @@ def test_jump_is_crossed_in_float_as_in_double(precision, case, tmp_path):
         if case == "failing_sliver":
             zone = [1e-7 if precision == "float" else 1e-14, 0.0, 4]
     # the thin layer at 20 places of the jump within a step
-    for sj_k in ([sj + 1e-4 * k / 20 for k in range(20)] if case == "thin_layer" else [sj]):
+    for sj_k in [sj + 1e-4 * k / 20 for k in range(20)] if case == "thin_layer" else [sj]:
         _check_jump_run(exe, case, precision, sj_k, alo, ahi, s0, sd0, t_end, zone)
 
 
 def _check_jump_run(exe, case, precision, sj, alo, ahi, s0, sd0, t_end, zone):
-    u = 2.0 ** -24 if precision == "float" else 2.0 ** -53
-    out = subprocess.run([exe] + [repr(x) for x in (sj, alo, ahi, s0, sd0, t_end)] + [str(z) for z in zone],
-                         capture_output=True, text=True, timeout=60)
+    u = 2.0**-24 if precision == "float" else 2.0**-53
+    out = subprocess.run(
+        [exe] + [repr(x) for x in (sj, alo, ahi, s0, sd0, t_end)] + [str(z) for z in zone],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 0, out.stderr
     f = out.stdout.split()
     st, n, calls, pairs, below, decr = map(int, f[:6])
     T, s, sd = map(float, f[6:])
     assert st == 0, CC_STATUS.get(st, st)
-    assert pairs == 1 and below == 0, (sj, pairs, below)   # one jump, crossed
+    assert pairs == 1 and below == 0, (sj, pairs, below)  # one jump, crossed
     assert decr == 0
     steps = t_end / 1e-3
     assert n <= steps + 3 and calls <= 7 * steps + 300, (n, calls)
-    assert T == pytest.approx(t_end, rel=2 * u, abs=0) and T == float(np.float32(t_end) if precision == "float" else t_end)
+    assert T == pytest.approx(t_end, rel=2 * u, abs=0) and T == float(
+        np.float32(t_end) if precision == "float" else t_end
+    )
     s_x, sd_x = _exact_jump(sj, alo, ahi, s0, sd0, T)
     jump = abs(ahi - alo)
-    wcross = 16 * u * 16 + 2e-10 * jump               # crossing width (jump_wmin, bracket) times the jump
-    tj = (-sd0 + math.sqrt(sd0 ** 2 + 2 * alo * (sj - s0))) / alo
+    wcross = 16 * u * 16 + 2e-10 * jump  # crossing width (jump_wmin, bracket) times the jump
+    tj = (-sd0 + math.sqrt(sd0**2 + 2 * alo * (sj - s0))) / alo
     if case == "slow_near_jump":
-        assert tj < 1e-3                             # the jump is in the first step
-        wcross += jump / 3 * tj                      # RK4 over the bracket, which starts at the step's start
+        assert tj < 1e-3  # the jump is in the first step
+        wcross += jump / 3 * tj  # RK4 over the bracket, which starts at the step's start
     if case == "failing_sliver":
-        wcross += jump / 3 * 1e-3                    # the far end that evaluated: at most the whole step
+        wcross += jump / 3 * 1e-3  # the far end that evaluated: at most the whole step
     tol = 4 * steps * u * 2.1 + wcross
     assert sd == pytest.approx(sd_x, abs=tol)
     assert s == pytest.approx(s_x, abs=tol)
@@ -1229,6 +1291,6 @@ def test_malformed_callback_data_at_any_call_fails_the_result(precision, tmp_pat
     assert [r_[0] for r_ in rows] == ["integrate", "plan", "failing_plan", "resample"]
     for name, clean, total, tried, wrong in rows[:3]:
         assert int(total) > 1000 and int(tried) == int(total), (name, total, tried)
-        assert int(wrong) == 0, (name, wrong, tried)          # CC_CB_ERROR, no switches
-    assert int(rows[2][1]) == CC_STATUS["MAX_STEPS"]          # the failing plan, clean
-    assert int(rows[3][1]) == CC_STATUS["CB_ERROR"]           # controls OK with a NaN command
+        assert int(wrong) == 0, (name, wrong, tried)  # CC_CB_ERROR, no switches
+    assert int(rows[2][1]) == CC_STATUS["MAX_STEPS"]  # the failing plan, clean
+    assert int(rows[3][1]) == CC_STATUS["CB_ERROR"]  # controls OK with a NaN command

@@ -5,6 +5,7 @@ bound a0 for s < s1, a1 on [s1, k), b from k on) against the exact solution
 
 Run:  .venv/bin/python -m pytest -q tests/test_jumps.py
 """
+
 import math
 
 import numpy as np
@@ -40,8 +41,9 @@ DT, T_END, SD0 = 0.01, 0.5, 1.0
 
 def _run(L, a0, a1, b, s1, s2):
     p = L.toy(4, a0=a0, a1=a1, b=b, s1=s1, k=s2, A=10.0)
-    st, arr, _ = L.integrate(L.config(-2.0, 3.0, DT), L.lib.toy_bounds, p, 1, POLICY_MAX, 0.0, SD0, T_END,
-                             stop_at_rest=0)
+    st, arr, _ = L.integrate(
+        L.config(-2.0, 3.0, DT), L.lib.toy_bounds, p, 1, POLICY_MAX, 0.0, SD0, T_END, stop_at_rest=0
+    )
     assert st == 0
     se, sde, times = _exact([a0, a1, b], [s1, s2], 0.0, SD0, T_END)
     pairs = [i for i in range(1, len(arr)) if arr[i, 0] == arr[i - 1, 0]]
@@ -64,8 +66,10 @@ def test_two_jumps_in_one_step_are_two_knot_pairs(L, levels, s1):
     for i, tj, (left, right) in zip(pairs, times, ((a0, a1), (a1, b))):
         assert arr[i, 0] == pytest.approx(tj, abs=1e-8)
         assert arr[i - 1, 3] == left and arr[i, 3] == right
-    assert arr[-1, 1] == pytest.approx(se, abs=1e-8) and arr[-1, 2] == pytest.approx(sde, abs=1e-8), \
-        (arr[-1, 1] - se, arr[-1, 2] - sde)
+    assert arr[-1, 1] == pytest.approx(se, abs=1e-8) and arr[-1, 2] == pytest.approx(sde, abs=1e-8), (
+        arr[-1, 1] - se,
+        arr[-1, 2] - sde,
+    )
 
 
 @pytest.mark.parametrize("s1", list(np.linspace(0.4, 0.416, 17)))

@@ -5,6 +5,7 @@ known s_k, against solve_ivp (DOP853, rtol = atol = 1e-12) restarted at s_k
 
 Run:  .venv/bin/python -m pytest -q tests/test_kinks.py
 """
+
 import hashlib
 import math
 import os
@@ -53,8 +54,13 @@ def _lib(kinks):
         tmp = f.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(KINK_C)
         os.replace(tmp, f)
-    so = api.compile_shared([f] + list(resources.runtime_sources()), [resources.runtime_dir()],
-                            defines=["CC_PHASE_KINKS=%d" % kinks], out_dir=bdir, stem="cckink%d" % kinks)
+    so = api.compile_shared(
+        [f] + list(resources.runtime_sources()),
+        [resources.runtime_dir()],
+        defines=["CC_PHASE_KINKS=%d" % kinks],
+        out_dir=bdir,
+        stem="cckink%d" % kinks,
+    )
     return api.Library(so, api.header_cdef(list(resources.runtime_headers())) + CDEF)
 
 
@@ -74,6 +80,7 @@ def _rhs(sk, right):
     def f(t, y):
         s, sd = y
         return [sd, 1.0 + 0.5 * math.sin(3.0 * s) - 0.3 * sd * sd + (K * (s - sk) if right else 0.0)]
+
     return f
 
 

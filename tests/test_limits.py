@@ -4,7 +4,6 @@ tests/reference.py: the contact cone's LP with the joints' velocity, acceleratio
 the arm's dynamics written there from the geometry), DOMAIN outside a joint's range at run time,
 and non-binding limits leaving the contact bounds as they are."""
 
-
 import numpy as np
 import pytest
 
@@ -12,8 +11,8 @@ import cload
 import reference as R
 
 ROOT = cload.ROOT
-VALUE_TOL = 1e-6   # interval ends: |C - LP| <= VALUE_TOL * max(1, |LP|)
-WIDTH_TOL = 1e-7   # sets narrower than this may disagree on feasibility (tangency)
+VALUE_TOL = 1e-6  # interval ends: |C - LP| <= VALUE_TOL * max(1, |LP|)
+WIDTH_TOL = 1e-7  # sets narrower than this may disagree on feasibility (tangency)
 
 
 def _points(rng, a, b, n):
@@ -37,7 +36,7 @@ def _compare(lib, p, values, n, seed, modes=("paper", "consistent")):
                 continue
             ref = R.bounds(pp, sd, mode)
             st, civs, k = lib.bounds_raw(p, mode, s, sd)
-            civs = [tuple(x) for x in civs[:max(0, k)]] if st == lib.OK else []
+            civs = [tuple(x) for x in civs[: max(0, k)]] if st == lib.OK else []
             checked += 1
             if not _agree(civs, ref.intervals):
                 bad.append((mode, s, sd, st, civs, ref.intervals))
@@ -102,19 +101,23 @@ def test_limits_that_do_not_bind_leave_the_contact_bounds_unchanged():
         assert np.allclose(np.nan_to_num(x.hi), np.nan_to_num(y.hi), rtol=1e-9, atol=1e-9)
 
 
-KINEMATIC = '''  { name = "q1", type = "prismatic", vmax = "v1", amax = "a1" },
-  { name = "q2", type = "revolute", limits = ["-q2lim", "q2lim"], vmax = "2*pi" },'''
+KINEMATIC = """  { name = "q1", type = "prismatic", vmax = "v1", amax = "a1" },
+  { name = "q2", type = "revolute", limits = ["-q2lim", "q2lim"], vmax = "2*pi" },"""
 
 
 @pytest.fixture(scope="module")
 def kinematic(tmp_path_factory):
     """paper_pr with velocity, acceleration and position limits (parameters v1, a1, q2lim)."""
     import contactgen
+
     text = (ROOT / "scenes" / "paper_pr.toml").read_text()
     text = text.replace('name = "paper_pr"', 'name = "lim_kin"')
-    text = text.replace('''  { name = "q1", type = "prismatic" },
-  { name = "q2", type = "revolute" },''', KINEMATIC)
-    text = text.replace("[object]", 'v1 = 0.5\na1 = 3.0\nq2lim = 1.0\n\n[object]', 1)
+    text = text.replace(
+        """  { name = "q1", type = "prismatic" },
+  { name = "q2", type = "revolute" },""",
+        KINEMATIC,
+    )
+    text = text.replace("[object]", "v1 = 0.5\na1 = 3.0\nq2lim = 1.0\n\n[object]", 1)
     d = tmp_path_factory.mktemp("lim")
     f = d / "lim_kin.toml"
     f.write_text(text)
@@ -124,6 +127,7 @@ def kinematic(tmp_path_factory):
 def test_velocity_and_acceleration_limits_agree_with_the_reference(kinematic):
     sc, text = kinematic
     import tomllib
+
     data = tomllib.loads(text)
     values = dict(R.parameter_sets(data)[1][1])
     model = R.Model(data, values)
@@ -149,6 +153,7 @@ def _qfun(sc, p):
     def q(s):
         r = sc.path(s, params=p, check=False)
         return np.asarray(r.q, dtype=float)
+
     return q
 
 

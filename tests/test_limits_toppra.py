@@ -25,13 +25,17 @@ from toppra.interpolator import AbstractGeometricPath  # noqa: E402
 
 ROOT = cload.ROOT
 ARMS = {
-    "paper_pr": ('  { name = "q1", type = "prismatic" },\n  { name = "q2", type = "revolute" },',
-                 '  { name = "q1", type = "prismatic", amax = 3.0 },\n  { name = "q2", type = "revolute", amax = 4.0 },',
-                 [3.0, 4.0]),
-    "paper_rr": ('  { name = "q1", type = "revolute" },\n  { name = "q2", type = "revolute", offset = ["l1", 0] },',
-                 '  { name = "q1", type = "revolute", amax = 2.0 },\n'
-                 '  { name = "q2", type = "revolute", offset = ["l1", 0], amax = 3.0 },',
-                 [2.0, 3.0]),
+    "paper_pr": (
+        '  { name = "q1", type = "prismatic" },\n  { name = "q2", type = "revolute" },',
+        '  { name = "q1", type = "prismatic", amax = 3.0 },\n  { name = "q2", type = "revolute", amax = 4.0 },',
+        [3.0, 4.0],
+    ),
+    "paper_rr": (
+        '  { name = "q1", type = "revolute" },\n  { name = "q2", type = "revolute", offset = ["l1", 0] },',
+        '  { name = "q1", type = "revolute", amax = 2.0 },\n'
+        '  { name = "q2", type = "revolute", offset = ["l1", 0], amax = 3.0 },',
+        [2.0, 3.0],
+    ),
 }
 PATHS = [(0.3, 0.7), (0.5, 0.8)]  # (h in units of l, the start s); the goal is pi/2 at rest
 
@@ -73,8 +77,8 @@ class Cone(constraint.LinearConstraint):
         m, n = max(len(F) for F in Fs), ph.u1.shape[1]
         F, g = np.zeros((len(gridpoints), m, n)), np.zeros((len(gridpoints), m))
         for i, Fi in enumerate(Fs):
-            F[i, :len(Fi)] = Fi
-            g[i, len(Fi):] = 1.0  # padding rows 0 <= 1
+            F[i, : len(Fi)] = Fi
+            g[i, len(Fi) :] = 1.0  # padding rows 0 <= 1
         ub = np.tile([-self.theta, self.theta], (len(gridpoints), 1))
         return ph.u1, ph.u2, ph.u3, F, g, ub, None
 
@@ -82,8 +86,12 @@ class Cone(constraint.LinearConstraint):
 def toppra_duration(sc, p, a, b, amax, theta, n):
     alim = np.array([[-x, x] for x in amax])
     grid = np.linspace(a, b, n + 1)
-    inst = algo.TOPPRA([constraint.JointAccelerationConstraint(alim), Cone(sc, p, theta)], CPath(sc, p, a, b),
-                       gridpoints=grid, solver_wrapper="seidel")
+    inst = algo.TOPPRA(
+        [constraint.JointAccelerationConstraint(alim), Cone(sc, p, theta)],
+        CPath(sc, p, a, b),
+        gridpoints=grid,
+        solver_wrapper="seidel",
+    )
     _, sd, _, _ = inst.compute_parameterization(0, 0, return_data=True)
     assert sd is not None and np.all(np.isfinite(sd))
     return float(np.sum(2 * np.diff(grid) / (sd[:-1] + sd[1:])))
@@ -92,6 +100,7 @@ def toppra_duration(sc, p, a, b, amax, theta, n):
 @pytest.fixture(scope="module")
 def limited(tmp_path_factory):
     import contactgen
+
     out, d = {}, tmp_path_factory.mktemp("toppra")
     for name, (old, new, amax) in ARMS.items():
         text = (ROOT / "scenes" / f"{name}.toml").read_text()

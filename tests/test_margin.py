@@ -16,6 +16,7 @@ References, none of them the runtime's margin code:
 
 Run:  .venv/bin/python -m pytest -q tests/test_margin.py
 """
+
 import math
 
 import numpy as np
@@ -68,10 +69,10 @@ def _same_plan(a, b):
 
 # ---------------------------------------------------------------- toys
 TOY_CASES = [  # (toy kind and parameters, start, goal)
-    (dict(kind=0), 0.0, 2.0),                                   # pendulum: MVC switch points
-    (dict(kind=1, static_eq=1), 0.5, 1.5),                      # retreat, a point set {0} at rest
-    (dict(kind=2, a0=-1.0, a1=2.0), 0.0, 1.0),                  # bang-bang
-    (dict(kind=3, a0=2.0, a1=1.0, s1=0.4, A=3.0), 0.0, 1.0),    # a jump of the bound
+    (dict(kind=0), 0.0, 2.0),  # pendulum: MVC switch points
+    (dict(kind=1, static_eq=1), 0.5, 1.5),  # retreat, a point set {0} at rest
+    (dict(kind=2, a0=-1.0, a1=2.0), 0.0, 1.0),  # bang-bang
+    (dict(kind=3, a0=2.0, a1=1.0, s1=0.4, A=3.0), 0.0, 1.0),  # a jump of the bound
 ]
 MARGINS = [(0.0, 0.0), (0.05, 0.0), (0.0, 0.01), (0.02, 0.005), (0.3, 0.1)]
 
@@ -84,14 +85,16 @@ def test_margin_is_the_plan_on_the_shrunk_callback(L, case, margin, frac):
     zero margins that is the callback's own plan (today's plan)."""
     kw, s0, sg = TOY_CASES[case]
     p = L.toy(**kw)
-    mine = L.plan(L.config(-2.0, 3.0, 1e-3, sdd_margin=margin, sdd_margin_frac=frac),
-                  L.lib.toy_bounds, p, s0, 0.0, sg, 0.0)
-    ref = L.plan(L.config(-2.0, 3.0, 1e-3), L.lib.margin_bounds,
-                 _wrapped(L, L.lib.toy_bounds, p, margin, frac), s0, 0.0, sg, 0.0)
+    mine = L.plan(
+        L.config(-2.0, 3.0, 1e-3, sdd_margin=margin, sdd_margin_frac=frac), L.lib.toy_bounds, p, s0, 0.0, sg, 0.0
+    )
+    ref = L.plan(
+        L.config(-2.0, 3.0, 1e-3), L.lib.margin_bounds, _wrapped(L, L.lib.toy_bounds, p, margin, frac), s0, 0.0, sg, 0.0
+    )
     _same_plan(mine, ref)
     if margin == 0.0 and frac == 0.0:
         _same_plan(mine, L.plan(L.config(-2.0, 3.0, 1e-3), L.lib.toy_bounds, p, s0, 0.0, sg, 0.0))
-    if case != 1:          # (the retreat toy does not reach its goal with these margins)
+    if case != 1:  # (the retreat toy does not reach its goal with these margins)
         assert mine[0] == 0, mine[0]
 
 
@@ -101,8 +104,9 @@ def test_bang_bang_with_margin_is_exact(L, margin, frac):
     to rest over distance 1, accelerate at A = 2 - m, brake at D = 1 - m:
     T = sqrt(2 (A + D) / (A D)), switch at s = D / (A + D)."""
     p = L.toy(2, a0=-1.0, a1=2.0)
-    st, arr, res, _ = L.plan(L.config(-2, 3, 0.01, sdd_margin=margin, sdd_margin_frac=frac),
-                             L.lib.toy_bounds, p, 0.0, 0.0, 1.0, 0.0)
+    st, arr, res, _ = L.plan(
+        L.config(-2, 3, 0.01, sdd_margin=margin, sdd_margin_frac=frac), L.lib.toy_bounds, p, 0.0, 0.0, 1.0, 0.0
+    )
     assert st == 0
     m = margin + 3.0 * frac
     A, D = 2.0 - m, 1.0 - m
@@ -116,11 +120,17 @@ def test_an_interval_narrower_than_twice_the_margin_is_dropped(L):
     with m a little larger it is dropped and the state is INFEASIBLE for the
     planner, reported as a callback INFEASIBLE (cb_status 1)."""
     p = L.toy(2, a0=-0.5, a1=0.5)
-    for margin, frac, ok in ((0.5, 0.0, True), (0.25, 0.25 - 2.0 ** -10, True), (0.0, 0.5 - 2.0 ** -10, True),
-                             (0.5 + 2.0 ** -20, 0.0, False), (0.25, 0.25 + 2.0 ** -10, False)):
+    for margin, frac, ok in (
+        (0.5, 0.0, True),
+        (0.25, 0.25 - 2.0**-10, True),
+        (0.0, 0.5 - 2.0**-10, True),
+        (0.5 + 2.0**-20, 0.0, False),
+        (0.25, 0.25 + 2.0**-10, False),
+    ):
         cfg = L.config(-2, 3, 0.01, sdd_margin=margin, sdd_margin_frac=frac)
-        st, arr, res = L.integrate(cfg, L.lib.toy_bounds, p, 1, POLICY_FIXED, 0.0, 0.0, 0.1,
-                                   stop_at_rest=0, sdd_fixed=0.0)
+        st, arr, res = L.integrate(
+            cfg, L.lib.toy_bounds, p, 1, POLICY_FIXED, 0.0, 0.0, 0.1, stop_at_rest=0, sdd_fixed=0.0
+        )
         if ok:
             assert st == 0 and arr.shape[0] > 2 and np.all(arr[:, 1] == 0.0), (margin, frac, st)
         else:
@@ -134,18 +144,30 @@ def test_bad_margins_are_refused_up_front(L):
     non-finite ones and CC_BAD_ARG for the others, from cc_plan and cc_integrate before any
     bounds call (bad_bounds would make any call CC_CB_ERROR)."""
     nan, inf = float("nan"), float("inf")
-    bad = [dict(sdd_margin=nan), dict(sdd_margin=inf), dict(sdd_margin=-1e-12), dict(sdd_margin=-inf),
-           dict(sdd_margin_frac=nan), dict(sdd_margin_frac=-1e-12), dict(sdd_margin_frac=0.5),
-           dict(sdd_margin_frac=0.7), dict(sdd_margin_frac=inf)]
+    bad = [
+        dict(sdd_margin=nan),
+        dict(sdd_margin=inf),
+        dict(sdd_margin=-1e-12),
+        dict(sdd_margin=-inf),
+        dict(sdd_margin_frac=nan),
+        dict(sdd_margin_frac=-1e-12),
+        dict(sdd_margin_frac=0.5),
+        dict(sdd_margin_frac=0.7),
+        dict(sdd_margin_frac=inf),
+    ]
     for kw in bad:
         cfg = L.config(-2, 3, 0.01, **kw)
         want = CC_STATUS["BAD_ARG"] if all(math.isfinite(v) for v in kw.values()) else CC_STATUS["NONFINITE"]
         assert L.plan(cfg, L.lib.bad_bounds, L.ffi.NULL, 0.0, 0.0, 1.0, 0.0)[0] == want, kw
         st, _, _ = L.integrate(cfg, L.lib.bad_bounds, L.ffi.NULL, 1, POLICY_MAX, 0.0, 0.0, 1.0)
         assert st == want, kw
-    for kw in (dict(sdd_margin=0.0), dict(sdd_margin=-0.0), dict(sdd_margin_frac=0.5 - 2.0 ** -53),
-               dict(sdd_margin=1e300)):
-        cfg = L.config(-2, 3, 0.01, **kw)    # accepted: the callback is called (and refused)
+    for kw in (
+        dict(sdd_margin=0.0),
+        dict(sdd_margin=-0.0),
+        dict(sdd_margin_frac=0.5 - 2.0**-53),
+        dict(sdd_margin=1e300),
+    ):
+        cfg = L.config(-2, 3, 0.01, **kw)  # accepted: the callback is called (and refused)
         assert L.plan(cfg, L.lib.bad_bounds, L.ffi.NULL, 0.0, 0.0, 1.0, 0.0)[0] == CC_STATUS["CB_ERROR"], kw
 
 
@@ -153,8 +175,9 @@ def test_bad_margins_are_refused_up_front(L):
 def _paper(L, case, mode, **kw):
     c = L.paper_case(case, MODES[mode])
     cfg = L.config(c["s_min"], c["s_max"], 1e-3, **kw)
-    st, arr, res, traj = L.plan(cfg, L.lib.pp_bounds, c["ctx"], c["start"][0], c["start"][1],
-                                c["goal"][0], c["goal"][1])
+    st, arr, res, traj = L.plan(
+        cfg, L.lib.pp_bounds, c["ctx"], c["start"][0], c["start"][1], c["goal"][0], c["goal"][1]
+    )
     return c, st, arr, res, traj
 
 
@@ -162,13 +185,21 @@ def _paper(L, case, mode, **kw):
 @pytest.mark.parametrize("case", [0, 1], ids=["fig3", "fig4"])
 @pytest.mark.parametrize("mode", list(MODES))
 def test_paper_margin_is_the_plan_on_the_shrunk_callback(L, case, mode):
-    margin, frac = ((0.01, 2e-4) if case == 0 else (0.3, 0.01))
+    margin, frac = (0.01, 2e-4) if case == 0 else (0.3, 0.01)
     c = L.paper_case(case, MODES[mode])
     args = (c["start"][0], c["start"][1], c["goal"][0], c["goal"][1])
-    mine = L.plan(L.config(c["s_min"], c["s_max"], 1e-3, sdd_margin=margin, sdd_margin_frac=frac),
-                  L.lib.pp_bounds, c["ctx"], *args)
-    ref = L.plan(L.config(c["s_min"], c["s_max"], 1e-3), L.lib.margin_bounds,
-                 _wrapped(L, L.lib.pp_bounds, c["ctx"], margin, frac), *args)
+    mine = L.plan(
+        L.config(c["s_min"], c["s_max"], 1e-3, sdd_margin=margin, sdd_margin_frac=frac),
+        L.lib.pp_bounds,
+        c["ctx"],
+        *args,
+    )
+    ref = L.plan(
+        L.config(c["s_min"], c["s_max"], 1e-3),
+        L.lib.margin_bounds,
+        _wrapped(L, L.lib.pp_bounds, c["ctx"], margin, frac),
+        *args,
+    )
     assert mine[0] == 0
     _same_plan(mine, ref)
 
@@ -176,8 +207,10 @@ def test_paper_margin_is_the_plan_on_the_shrunk_callback(L, case, mode):
 # Margins for which the plan exists: fig3 must brake into its goal (theta =
 # pi/2, at rest) with the least s'' near -0.048, so a margin of 0.05 leaves
 # no braking there (CC_INFEASIBLE, goal curve); fig4's bounds are +-20 wide.
-SMOOTH = {0: dict(sdd_margin=[1e-4, 2e-4, 4e-4, 8e-4, 1.6e-3], sdd_margin_frac=[2.5e-6, 5e-6, 1e-5, 2e-5, 4e-5]),
-          1: dict(sdd_margin=[0.01, 0.02, 0.04, 0.08, 0.16], sdd_margin_frac=[5e-4, 1e-3, 2e-3, 4e-3, 8e-3])}
+SMOOTH = {
+    0: dict(sdd_margin=[1e-4, 2e-4, 4e-4, 8e-4, 1.6e-3], sdd_margin_frac=[2.5e-6, 5e-6, 1e-5, 2e-5, 4e-5]),
+    1: dict(sdd_margin=[0.01, 0.02, 0.04, 0.08, 0.16], sdd_margin_frac=[5e-4, 1e-3, 2e-3, 4e-3, 8e-3]),
+}
 
 
 @paper
@@ -204,9 +237,9 @@ def test_duration_grows_smoothly_with_the_margin(L, case, mode):
         assert np.all(np.diff(np.concatenate([[res0.duration], Ts])) > 0), (key, Ts)
         slopes = (Ts - res0.duration) / np.array(ms)
         print(case, mode, key, "dT/dm:", slopes)
-        assert slopes.max() < 1.1 * slopes.min(), (key, slopes)          # first order dominates
+        assert slopes.max() < 1.1 * slopes.min(), (key, slopes)  # first order dominates
         fit = np.polyval(np.polyfit(ms, slopes, 1), ms)
-        assert np.abs(fit - slopes).max() < 5e-3 * slopes.min(), (key, slopes)   # no kink, no jump
+        assert np.abs(fit - slopes).max() < 5e-3 * slopes.min(), (key, slopes)  # no kink, no jump
 
 
 def _lp_points(L, traj, n, every):
@@ -251,13 +284,14 @@ def _lp_outside(L, case, mode, traj, n, margin, frac, every, tol):
     """points of the plan whose s'' is not in the LP reference's set shrunk
     by (margin, frac), within tol"""
     from test_integrator import _lp_context
+
     R, model, qf, a, b = _lp_context(mode, case)
     out = L.ffi.new("cc_knot *")
     T = traj[n - 1].t
     bad = []
     pts = _lp_points(L, traj, n, every)
     for t_, s, sd, sdd, left in pts:
-        if sd == 0.0:    # at rest: the side the plan arrives from / leaves to
+        if sd == 0.0:  # at rest: the side the plan arrives from / leaves to
             tn = t_ + 1e-6 if t_ + 1e-6 <= T else t_ - 1e-6
             assert L.lib.cc_eval(traj, n, tn, out) == 0
             sd = math.copysign(1e-12, out.sd)
@@ -268,7 +302,7 @@ def _lp_outside(L, case, mode, traj, n, margin, frac, every, tol):
 
 
 LP_MARGINS = {0: [(0.02, 0.0), (0.0, 5e-4)], 1: [(0.5, 0.0), (0.0, 0.02)]}
-TOL = 2e-3    # s'' (rad/s^2), as the margin-free LP recheck: far below these margins
+TOL = 2e-3  # s'' (rad/s^2), as the margin-free LP recheck: far below these margins
 
 
 def _lp_check(L, case, mode, margin, frac, every):
@@ -313,12 +347,14 @@ def test_no_faster_plan_inside_the_shrunk_set(mode):
     import cload
     import mintime_reference as mr
     from ccplan_scene import ScenePlanner
+
     sc = cload.require("paper_pr")
     st, p, start, goal = sc.case(1)
     st, smin, smax = sc.range(p)
     for margin, frac in LP_MARGINS[1]:
-        st, res, _ = ScenePlanner("paper_pr").plan(p, mode, start[0], goal[0], dt=1e-3,
-                                                   sdd_margin=margin, sdd_margin_frac=frac)
+        st, res, _ = ScenePlanner("paper_pr").plan(
+            p, mode, start[0], goal[0], dt=1e-3, sdd_margin=margin, sdd_margin_frac=frac
+        )
         assert st == 0
         B = mr.SceneBounds("paper_pr", p, mode)
 
@@ -326,6 +362,7 @@ def test_no_faster_plan_inside_the_shrunk_set(mode):
             ok, lo, hi = B(s, sd)
             m = margin + frac * (hi - lo)
             return ok & (lo + m <= hi - m), lo + m, hi - m
+
         r = mr.min_time(shrunk, start[0], goal[0], smin + 1e-6, 2000)
         print(mode, margin, frac, "cc_plan %.6f s, reference %.6f s" % (res.duration, r["T"]))
         assert r["T"] == pytest.approx(res.duration, rel=1e-3)
@@ -366,6 +403,7 @@ def test_float_build_plans_with_a_margin(tmp_path):
     import os
     import subprocess
     from integrator_harness import ROOT, RUNTIME, RUNTIME_SRCS
+
     exes = {}
     for scene, single in (("paper_pr", False), ("paper_pr_f32", True)):
         d = os.path.join(ROOT, "generated", scene)
@@ -375,18 +413,29 @@ def test_float_build_plans_with_a_margin(tmp_path):
         src.write_text(FLOAT_DRIVER.replace("SCENE", scene))
         exe = tmp_path / ("drv_" + scene)
         flags = ["-DCC_SINGLE", "-Wdouble-promotion", "-Wfloat-conversion", "-Wconversion"] if single else []
-        r = subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"] + flags +
-                           ["-I", RUNTIME, "-I", d, str(src)] + RUNTIME_SRCS + [os.path.join(d, scene + ".c"),
-                                                                                 "-lm", "-o", str(exe)],
-                           capture_output=True, text=True)
+        r = subprocess.run(
+            ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"]
+            + flags
+            + ["-I", RUNTIME, "-I", d, str(src)]
+            + RUNTIME_SRCS
+            + [os.path.join(d, scene + ".c"), "-lm", "-o", str(exe)],
+            capture_output=True,
+            text=True,
+        )
         assert r.returncode == 0, r.stderr
         exes[single] = str(exe)
-    for case, mode, margin, frac in ((0, 0, 0.01, 0.0), (0, 1, 0.0, 2e-4), (1, 0, 0.5, 0.0), (1, 1, 0.0, 0.02),
-                                     (1, 1, 0.5, 0.0)):
+    for case, mode, margin, frac in (
+        (0, 0, 0.01, 0.0),
+        (0, 1, 0.0, 2e-4),
+        (1, 0, 0.5, 0.0),
+        (1, 1, 0.0, 0.02),
+        (1, 1, 0.5, 0.0),
+    ):
         out = {}
         for single, exe in exes.items():
-            r = subprocess.run([exe, str(case), str(mode), repr(margin), repr(frac)], capture_output=True,
-                               text=True, timeout=120)
+            r = subprocess.run(
+                [exe, str(case), str(mode), repr(margin), repr(frac)], capture_output=True, text=True, timeout=120
+            )
             st, T = r.stdout.split()
             out[single] = (int(st), float(T))
         print(case, mode, margin, frac, out)

@@ -38,8 +38,7 @@ MODES = ("paper", "consistent")
 GRIDS = {
     "pr-fig4-C": ("paper_pr", "case fig4", {"margin_delta_C": 0.05}),
     "pr-fig4-C-100N": ("paper_pr", "case fig4", {"margin_delta_C": 0.05, "margin_fmax": 100.0}),
-    "pr-fig3-A-mixed": ("paper_pr", "case fig3", {"margin_delta_A": 0.1, "margin_delta": 0.02,
-                                                  "margin_fmin_C": 0.3}),
+    "pr-fig3-A-mixed": ("paper_pr", "case fig3", {"margin_delta_A": 0.1, "margin_delta": 0.02, "margin_fmin_C": 0.3}),
     "rr-C-30N": ("paper_rr", "defaults", {"margin_delta_C": 0.1, "margin_fmax": 30.0}),
     "squeeze-left": ("squeeze", "defaults", {"margin_delta_left": 0.15}),
 }
@@ -56,8 +55,9 @@ def delta_grid(key, mode):
     scene, label, mg = GRIDS[key]
     g, model = B.margin_grid(scene, label, mg, mode)
     # the reference read the per-contact margin: only that contact's is non-zero
-    assert {k for k, v in model.delta_c.items() if v} == {k[len("margin_delta_"):] for k in mg
-                                                          if k.startswith("margin_delta_")}
+    assert {k for k, v in model.delta_c.items() if v} == {
+        k[len("margin_delta_") :] for k in mg if k.startswith("margin_delta_")
+    }
     return g
 
 
@@ -68,13 +68,13 @@ def test_per_contact_delta_bounds_match_lp(key, mode):
 
 def _differs(lib, p, mode, r):
     st0, civs0, n0 = lib.bounds_raw(p, mode, r.s, r.sd)
-    a, b = list(r.civs), list(civs0[:max(0, min(n0, lib.MAX_INTERVALS))])
-    return st0 != r.status or len(a) != len(b) or any(abs(x[0] - y[0]) + abs(x[1] - y[1]) > 1e-3
-                                                      for x, y in zip(a, b))
+    a, b = list(r.civs), list(civs0[: max(0, min(n0, lib.MAX_INTERVALS))])
+    return st0 != r.status or len(a) != len(b) or any(abs(x[0] - y[0]) + abs(x[1] - y[1]) > 1e-3 for x, y in zip(a, b))
 
 
-@pytest.mark.parametrize("key,mode", [k for k in KEYS if k[0] != "squeeze-left"],
-                         ids=[i for i in IDS if not i.startswith("squeeze")])
+@pytest.mark.parametrize(
+    "key,mode", [k for k in KEYS if k[0] != "squeeze-left"], ids=[i for i in IDS if not i.startswith("squeeze")]
+)
 def test_per_contact_delta_changes_the_bounds_unlike_the_global_one(key, mode):
     """The grid is not the one without the per-contact margin, nor the one with that margin at
     every contact (margin_delta). Not squeeze: its fingers squeeze without limit, s'' is bounded
@@ -96,8 +96,9 @@ def test_per_contact_delta_changes_the_bounds_unlike_the_global_one(key, mode):
 @pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("key", ["pr-fig4-C", "pr-fig4-C-100N"])
 def test_float_build_per_contact_delta_matches_lp(key, mode):
-    B.assert_float_grid_matches_lp(delta_grid(key, mode), cload.require("paper_pr_f32"),
-                                   "a per-contact friction margin")
+    B.assert_float_grid_matches_lp(
+        delta_grid(key, mode), cload.require("paper_pr_f32"), "a per-contact friction margin"
+    )
 
 
 @pytest.mark.parametrize("scene", ["paper_pr", "paper_pr_f32", "paper_rr", "squeeze"])
@@ -112,14 +113,20 @@ def test_per_contact_delta_parameter_checks(scene):
         f = f"margin_delta_{name}"
         assert f in lib.param_names
         half = 0.5 * a
-        cases += [({f: math.nan}, lib.NONFINITE), ({f: -1e-3}, lib.BAD_PARAM), ({f: -math.inf}, lib.NONFINITE),
-                  ({f: a * (1 + 1e-6)}, lib.BAD_PARAM),
-                  # each alone within alpha, the sum beyond it
-                  ({f: half, "margin_delta": half * (1 + 1e-6)}, lib.BAD_PARAM),
-                  # a negative per-contact margin under a larger global one (the sum >= 0) is still negative
-                  ({f: -0.01, "margin_delta": 0.02}, lib.BAD_PARAM),
-                  ({f: half, "margin_delta": half}, lib.OK), ({f: a}, lib.OK), ({f: 0.0}, lib.OK),
-                  ({f: half, "margin_fmax": 50.0}, lib.OK)]
+        cases += [
+            ({f: math.nan}, lib.NONFINITE),
+            ({f: -1e-3}, lib.BAD_PARAM),
+            ({f: -math.inf}, lib.NONFINITE),
+            ({f: a * (1 + 1e-6)}, lib.BAD_PARAM),
+            # each alone within alpha, the sum beyond it
+            ({f: half, "margin_delta": half * (1 + 1e-6)}, lib.BAD_PARAM),
+            # a negative per-contact margin under a larger global one (the sum >= 0) is still negative
+            ({f: -0.01, "margin_delta": 0.02}, lib.BAD_PARAM),
+            ({f: half, "margin_delta": half}, lib.OK),
+            ({f: a}, lib.OK),
+            ({f: 0.0}, lib.OK),
+            ({f: half, "margin_fmax": 50.0}, lib.OK),
+        ]
     problems = B.param_check_problems(lib, base, s, cases)
     assert not problems, "\n".join(problems)
 
@@ -141,16 +148,22 @@ def test_delta_at_C_equal_to_alpha_leaves_C_its_normal():
 OLD_REV = "338c4a6"  # the last commit without margin_delta_<contact>
 
 
-@pytest.mark.parametrize("over", [{}, {"margin_delta": 0.05, "margin_fmin_C": 0.5, "margin_fmin_left": 0.4,
-                                       "margin_fmin_right": 0.2},
-                                  {"margin_delta": 0.03, "margin_fmin_C": 0.5, "margin_fmax": 100.0}],
-                         ids=["zero", "delta-fmin", "delta-fmin-cap"])
+@pytest.mark.parametrize(
+    "over",
+    [
+        {},
+        {"margin_delta": 0.05, "margin_fmin_C": 0.5, "margin_fmin_left": 0.4, "margin_fmin_right": 0.2},
+        {"margin_delta": 0.03, "margin_fmin_C": 0.5, "margin_fmax": 100.0},
+    ],
+    ids=["zero", "delta-fmin", "delta-fmin-cap"],
+)
 def test_zero_per_contact_deltas_give_the_previous_bounds_bitwise(over):
     """With every margin_delta_<c> 0 (and the other margins as given) today's bounds and F_A are
     those of the generated C and runtime of OLD_REV to the bit (bench/compare_old.py; skips where git
     or the commit is missing)."""
     sys.path.insert(0, str(cload.ROOT / "bench"))
     import compare_old
+
     if compare_old.git_file(OLD_REV, "generated/paper_pr/paper_pr.c") is None:
         pytest.skip(f"git or commit {OLD_REV} not available")
     for name in compare_old.SCENES:
@@ -164,6 +177,7 @@ def test_zero_per_contact_deltas_give_the_previous_bounds_bitwise(over):
 
 # ---------------------------------------------------------------- pipeline
 
+
 @functools.lru_cache(maxsize=None)
 def _api(name):
     if not cload.available(name):
@@ -173,6 +187,7 @@ def _api(name):
 
 def _plan_case(**kw):
     from codegen import simulate
+
     return simulate.plan_case(cload.ROOT / "scenes" / "paper_pr.toml", "fig4", **kw)
 
 
@@ -223,6 +238,7 @@ def test_simulate_command_line_takes_delta_contact(monkeypatch, capsys):
     margin_delta 0.01 and margin_delta_C 0.05 (the rollout itself is replaced here: the
     command line's wiring only, no MuJoCo run); an unknown contact is exit status 2."""
     from codegen import simulate
+
     seen = {}
     real = simulate.plan_case
 
@@ -239,8 +255,19 @@ def test_simulate_command_line_takes_delta_contact(monkeypatch, capsys):
 
     monkeypatch.setattr(simulate, "plan_case", plan_case)
     monkeypatch.setattr(simulate, "rollout", lambda *a, **kw: Done())
-    args = [str(cload.ROOT / "scenes" / "paper_pr.toml"), "--case", "fig4", "--mode", "consistent",
-            "--generated", str(cload.GENERATED / "paper_pr"), "--f-max", "100", "--delta", "0.01"]
+    args = [
+        str(cload.ROOT / "scenes" / "paper_pr.toml"),
+        "--case",
+        "fig4",
+        "--mode",
+        "consistent",
+        "--generated",
+        str(cload.GENERATED / "paper_pr"),
+        "--f-max",
+        "100",
+        "--delta",
+        "0.01",
+    ]
     assert simulate.main(args + ["--delta-contact", "C=0.05"]) == 0
     out = capsys.readouterr().out
     assert "delta 0.01, delta_C 0.05, f_max 100 N" in out, out

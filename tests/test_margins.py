@@ -83,8 +83,7 @@ def test_margins_change_the_bounds(scene, mode):
         st0, civs0, n0 = g.lib.bounds_raw(p0, mode, r.s, r.sd)
         k0 = max(0, min(n0, g.lib.MAX_INTERVALS))
         a, b = list(r.civs), list(civs0[:k0])
-        if st0 != r.status or len(a) != len(b) or any(abs(x[0] - y[0]) + abs(x[1] - y[1]) > 1e-3
-                                                      for x, y in zip(a, b)):
+        if st0 != r.status or len(a) != len(b) or any(abs(x[0] - y[0]) + abs(x[1] - y[1]) > 1e-3 for x, y in zip(a, b)):
             changed += 1
     assert changed >= len(g.rows) // 4, f"{scene} {mode}: margins changed only {changed} of {len(g.rows)} points"
 
@@ -116,6 +115,7 @@ def test_delta_equal_to_alpha_is_frictionless():
 
 
 # ---------------------------------------------------------------- pipeline
+
 
 @functools.lru_cache(maxsize=None)
 def _api(name):
@@ -207,6 +207,7 @@ def test_simulator_takes_the_scene_physics_not_the_planner_margins():
     """codegen.simulate gets a plan's whole params dict: its margin_* fields are the planner's, ignored there."""
     from codegen import scene as scene_mod
     from codegen import simulate
+
     sc = scene_mod.load(cload.ROOT / "scenes" / "paper_pr.toml")
     v = simulate._values(sc, {"alpha": 0.25, "margin_delta": 0.1, "margin_fmin_C": 1.0})
     assert v["alpha"] == 0.25 and not any(k.startswith("margin_") for k in v)

@@ -4,6 +4,7 @@ tables against the generated C.
 
 Run:  .venv/bin/python -m pytest -q tests/test_mintime.py
 """
+
 import math
 
 import numpy as np
@@ -18,6 +19,7 @@ def _const(A):
     def bounds(s, sd):
         s = np.asarray(s, float)
         return np.ones(s.shape, bool), np.full(s.shape, -A), np.full(s.shape, A)
+
     return bounds
 
 
@@ -30,8 +32,7 @@ TOY = dict(A=2.0, s1=0.0, s0=0.5, g=2.0, slo=-3.0)
 
 def _runup_bounds(s, sd):
     s = np.asarray(s, float)
-    return (np.ones(s.shape, bool), np.full(s.shape, -TOY["A"]),
-            np.where(s < TOY["s1"], TOY["A"], 0.0))
+    return (np.ones(s.shape, bool), np.full(s.shape, -TOY["A"]), np.where(s < TOY["s1"], TOY["A"], 0.0))
 
 
 def _runup_closed_form():
@@ -42,15 +43,15 @@ def _runup_closed_form():
     zone that admits the needed sign of s'' is shorter than half the piece."""
     A, s1, s0, g = TOY["A"], TOY["s1"], TOY["s0"], TOY["g"]
 
-    def piece(D, f):       # distance D, the accelerating/braking zone f long
+    def piece(D, f):  # distance D, the accelerating/braking zone f long
         if D / 2 <= f:
             return 2 * math.sqrt(D / A)
         return 2 * math.sqrt(2 * f / A) + (D - 2 * f) / math.sqrt(2 * A * f)
 
     def T(r):
         return piece(s0 - r, s1 - r) + piece(g - r, s1 - r)
-    o = minimize_scalar(T, bounds=(TOY["slo"], s1 - 1e-12), method="bounded",
-                        options=dict(xatol=1e-12))
+
+    o = minimize_scalar(T, bounds=(TOY["slo"], s1 - 1e-12), method="bounded", options=dict(xatol=1e-12))
     return o.x, o.fun
 
 
@@ -96,6 +97,7 @@ def test_runup_toy_other_rest_points_are_slower():
 
     def piece(D, f):
         return 2 * math.sqrt(D / A) if D / 2 <= f else 2 * math.sqrt(2 * f / A) + (D - 2 * f) / math.sqrt(2 * A * f)
+
     exact = np.array([piece(s0 - x, s1 - x) + piece(g - x, s1 - x) for x in rs[sel]])
     assert sel.sum() > 2000 and np.max(np.abs(Ts[sel] - exact) / exact) < 1e-7
     # no rest point in [s1, s0] works (no forward start, no braking there)
@@ -163,7 +165,7 @@ RETREAT_CASES = [
     ("rr-arm-fig4-consistent", "paper_rr", 1, "consistent", {}, None),
 ]
 FAST = {"fig4-paper", "fig4-consistent", "h0.9-from1.0-paper", "rr-arm-fig4-paper", "from0.85-consistent"}
-REL = 1e-3          # the issue's 0.1 %; the reference at n = 2000 is within 7e-4 (it converges from below)
+REL = 1e-3  # the issue's 0.1 %; the reference at n = 2000 is within 7e-4 (it converges from below)
 
 
 def _case(scene, ci, overrides, s0):
@@ -176,8 +178,10 @@ def _case(scene, ci, overrides, s0):
     return sc, p, (start[0] if s0 is None else s0), goal[0], smin
 
 
-@pytest.mark.parametrize("cid,scene,ci,mode,ov,s0", [
-    pytest.param(*c, marks=() if c[0] in FAST else pytest.mark.slow, id=c[0]) for c in RETREAT_CASES])
+@pytest.mark.parametrize(
+    "cid,scene,ci,mode,ov,s0",
+    [pytest.param(*c, marks=() if c[0] in FAST else pytest.mark.slow, id=c[0]) for c in RETREAT_CASES],
+)
 def test_cc_plan_is_the_reference_optimum(cid, scene, ci, mode, ov, s0):
     """cc_plan (dt = 1 ms, default settings: the fastest of the direct plan
     and every retreat) against the independent minimum-time reference (grid
@@ -186,16 +190,19 @@ def test_cc_plan_is_the_reference_optimum(cid, scene, ci, mode, ov, s0):
     points to 5 mrad (T is flat at its minimum), and the reference finds no
     plan faster than cc_plan's by more than that."""
     from ccplan_scene import ScenePlanner
+
     sc, p, s_start, s_goal, smin = _case(scene, ci, ov, s0)
     st, res, arr = ScenePlanner(scene).plan(p, mode, s_start, s_goal, dt=1e-3)
     assert st == 0, (cid, st)
-    assert res.direct_status != 0 and res.sw[0].kind == 4 and res.sw[1].kind == 5   # brake, rest
+    assert res.direct_status != 0 and res.sw[0].kind == 4 and res.sw[1].kind == 5  # brake, rest
     r = mr.min_time(mr.SceneBounds(scene, p, mode), s_start, s_goal, smin + 1e-6, 2000)
     assert math.isinf(r["T_direct"])
-    print("%s: cc_plan %.6f s (rest at %.5f), reference %.6f s (rest at %.5f)"
-          % (cid, res.duration, res.sw[1].s, r["T"], r["r"]))
+    print(
+        "%s: cc_plan %.6f s (rest at %.5f), reference %.6f s (rest at %.5f)"
+        % (cid, res.duration, res.sw[1].s, r["T"], r["r"])
+    )
     assert r["T"] == pytest.approx(res.duration, rel=REL), (cid, res.duration, r["T"])
-    assert r["T"] >= res.duration * (1 - REL)            # no faster plan
+    assert r["T"] >= res.duration * (1 - REL)  # no faster plan
     assert abs(res.sw[1].s - r["r"]) < 5e-3, (cid, res.sw[1].s, r["r"])
 
 
@@ -206,6 +213,7 @@ def test_reference_converges_to_cc_plan(mode):
     approaches cc_plan's from below: within 1e-4 relative at 8000 (measured
     6.6e-5 paper, 9.3e-5 consistent), the stated error of the reference."""
     from ccplan_scene import ScenePlanner
+
     sc, p, s_start, s_goal, smin = _case("paper_pr", 1, {}, None)
     st, res, arr = ScenePlanner("paper_pr").plan(p, mode, s_start, s_goal, dt=1e-3)
     B = mr.SceneBounds("paper_pr", p, mode)
@@ -222,6 +230,7 @@ def test_fig3_no_retreat_is_faster():
     start is admissible there) and returns the direct plan; in the reference
     every rest point below the start is slower than going directly."""
     from ccplan_scene import ScenePlanner
+
     sc, p, s_start, s_goal, smin = _case("paper_pr", 0, {}, None)
     for mode in ("paper", "consistent"):
         st, res, arr = ScenePlanner("paper_pr").plan(p, mode, s_start, s_goal, dt=1e-3)
@@ -244,6 +253,7 @@ def test_fig4_durations_converge_in_dt(mode):
     Before the kink cuts (CC_PHASE_KINKS=0): 4e-7 relative and spreads up to
     2.7e-4 rad, the successive differences falling at order about 2."""
     from ccplan_scene import ScenePlanner
+
     sc, p, s_start, s_goal, smin = _case("paper_pr", 1, {}, None)
     P = ScenePlanner("paper_pr")
     rows = []
@@ -265,6 +275,7 @@ def test_retreat_settings():
     (1): fig3 is the direct plan with no retreat tried, fig4 the same plan as
     with the default ALWAYS (2), whose fig3 plan is the direct one too."""
     from ccplan_scene import ScenePlanner
+
     P = ScenePlanner("paper_pr")
     for ci in (0, 1):
         sc, p, s_start, s_goal, smin = _case("paper_pr", ci, {}, None)
@@ -272,9 +283,13 @@ def test_retreat_settings():
             got = {}
             for ar in (0, 1, 2):
                 st, res, arr = P.plan(p, mode, s_start, s_goal, dt=2e-3, allow_retreat=ar)
-                got[ar] = (st, res.duration, [(res.sw[i].kind, res.sw[i].t) for i in range(res.n_switch)],
-                           res.retreat_candidates)
+                got[ar] = (
+                    st,
+                    res.duration,
+                    [(res.sw[i].kind, res.sw[i].t) for i in range(res.n_switch)],
+                    res.retreat_candidates,
+                )
             if ci == 0:
                 assert got[0][:3] == got[1][:3] == got[2][:3] and got[1][3] == 0 and got[2][3] > 0, got
             else:
-                assert got[0][0] == 9 and got[1][:3] == got[2][:3] and got[1][0] == 0, got   # CC_STUCK
+                assert got[0][0] == 9 and got[1][:3] == got[2][:3] and got[1][0] == 0, got  # CC_STUCK

@@ -14,7 +14,6 @@ from cload import GENERATED, ROOT
 SCENES = ["paper_pr", "paper_rr", "squeeze"]
 
 
-
 def numeric_variant(name, tmp):
     """scenes/NAME.toml as NAME_num with path.ik = "numeric", generated and compiled under tmp."""
     text = (ROOT / "scenes" / f"{name}.toml").read_text()
@@ -49,8 +48,10 @@ def test_path_and_controls_agree_with_closed_form(pair):
     for x, y in zip(qa, qb):
         assert np.max(np.abs(x[ok] - y[ok])) < 1e-10
     for sd, sdd in ((0.7, -1.3), (0.0, 2.0), (-1.1, 0.4)):
-        (ca, sa), (cb, sb) = (sc._vec3("controls", sc.sizes["NQ_R"], (s, np.full_like(s, sd), np.full_like(s, sdd)),
-                                       None, False) for sc in (num, closed))
+        (ca, sa), (cb, sb) = (
+            sc._vec3("controls", sc.sizes["NQ_R"], (s, np.full_like(s, sd), np.full_like(s, sdd)), None, False)
+            for sc in (num, closed)
+        )
         assert np.array_equal(sa, sb)
         for x, y in zip(ca, cb):
             assert np.max(np.abs(x[sa == 0] - y[sa == 0])) < 1e-10
@@ -146,8 +147,7 @@ def test_out_of_reach_is_domain_not_ok(pair):
     s = _grid(closed, 201)
     for l1 in (1.0, 0.9, 0.8):  # out of reach from s[194], s[132], s[86] on
         pa, pb = num.params(l1=l1, l2=l1), closed.params(l1=l1, l2=l1)
-        (_, st_a), (_, st_b) = (sc._vec3("path", sc.sizes["NQ"], (s,), p, False)
-                                for sc, p in ((num, pa), (closed, pb)))
+        (_, st_a), (_, st_b) = (sc._vec3("path", sc.sizes["NQ"], (s,), p, False) for sc, p in ((num, pa), (closed, pb)))
         assert np.any(st_b != 0)
         assert not np.any((st_a == 0) & (st_b != 0))
         assert np.array_equal(st_a == 0, st_b == 0)  # and OK where the closed form is
@@ -167,6 +167,7 @@ def test_block_3r_fingertip_on_contact_point(case):
     scene file's numbers, puts the fingertip on the object's point C to 1e-10, q3 is the given
     expression, and q', q'' match central differences of q."""
     import tomllib
+
     spec = tomllib.loads((ROOT / "scenes" / "block_3r.toml").read_text())
     v = {k: p["value"] for k, p in spec["parameters"].items()}
     sc = api.load(GENERATED / "block_3r")
@@ -180,8 +181,12 @@ def test_block_3r_fingertip_on_contact_point(case):
     for qi, si in zip(q, s):
         x, y, th, q1, q2, q3 = qi
         assert th == si
-        tip = (np.array([v["bx"], v["by"]]) + _rot(q1) @ [v["l1"], 0] + _rot(q1 + q2) @ [v["l2"], 0]
-               + _rot(q1 + q2 + q3) @ [v["l3"], 0])
+        tip = (
+            np.array([v["bx"], v["by"]])
+            + _rot(q1) @ [v["l1"], 0]
+            + _rot(q1 + q2) @ [v["l2"], 0]
+            + _rot(q1 + q2 + q3) @ [v["l3"], 0]
+        )
         c = np.array([x, y]) + _rot(th) @ [v["h"] - v["l"], v["w"]]
         assert np.max(np.abs(tip - c)) < 1e-10
         assert abs(q3 - (-0.3 - 0.4 * (si - 0.4))) < 1e-14
@@ -201,6 +206,7 @@ def test_redundant_arm_centring(tmp_path):
     (numpy forward kinematics) and q - centre orthogonal to the null space of the fingertip's
     Jacobian (the stationarity of |q - centre|^2 on the constraint), the null space by SVD here."""
     import tomllib
+
     text = (ROOT / "scenes" / "block_3r.toml").read_text().replace('name = "block_3r"', 'name = "block_3c"')
     text = re.sub(r"^given = .*$", "ik_centre = { arm = { q1 = 0.5, q2 = -1.2, q3 = -0.5 } }", text, flags=re.M)
     f = tmp_path / "block_3c.toml"
@@ -232,8 +238,9 @@ def test_unreachable_numeric_arm_is_refused_in_one_line(tmp_path):
     """block_3r with a shorter upper arm: the continuation fails inside the range, and the scene
     is refused naming path.branch.arm and the s where it fails (no traceback, no C)."""
     from contactgen.errors import SceneError
+
     text = (ROOT / "scenes" / "block_3r.toml").read_text()
-    text = re.sub(r'^l1 = \{ value = 1.2,', "l1 = { value = 0.7,", text, flags=re.M)
+    text = re.sub(r"^l1 = \{ value = 1.2,", "l1 = { value = 0.7,", text, flags=re.M)
     f = tmp_path / "short.toml"
     f.write_text(text)
     with pytest.raises(SceneError) as e:
@@ -249,15 +256,31 @@ def test_cli_ik_numeric_forces_numeric(tmp_path):
     """`contactgen generate --ik numeric` builds paper_rr as path.ik = "numeric" does: the same C text."""
     import subprocess
     import sys
+
     out = tmp_path / "cli"
-    subprocess.run([sys.executable, "-m", "contactgen", "generate", "--quiet", "--ik", "numeric", "--out", str(out),
-                    str(ROOT / "scenes" / "paper_rr.toml")], check=True, cwd=ROOT)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "contactgen",
+            "generate",
+            "--quiet",
+            "--ik",
+            "numeric",
+            "--out",
+            str(out),
+            str(ROOT / "scenes" / "paper_rr.toml"),
+        ],
+        check=True,
+        cwd=ROOT,
+    )
     text = (ROOT / "scenes" / "paper_rr.toml").read_text()
     f = tmp_path / "paper_rr.toml"
     f.write_text(re.sub(r"^\[path\]$", '[path]\nik = "numeric"', text, count=1, flags=re.M))
     out2 = tmp_path / "key"
-    subprocess.run([sys.executable, "-m", "contactgen", "generate", "--quiet", "--out", str(out2), str(f)],
-                   check=True, cwd=ROOT)
+    subprocess.run(
+        [sys.executable, "-m", "contactgen", "generate", "--quiet", "--out", str(out2), str(f)], check=True, cwd=ROOT
+    )
     a = (out / "paper_rr" / "paper_rr.c").read_text()
     b = (out2 / "paper_rr" / "paper_rr.c").read_text()
     assert "paper_rr_ik_path" in a

@@ -127,8 +127,9 @@ def test_paper_pr_numeric_pose_agrees_with_closed_form(paper_pair):
         # the exact ends left out: there the apex is at the end of the lower face (tau 0), which the
         # numeric pose may round to just outside [0, 1] (DOMAIN, never a wrong OK; asserted below)
         s = np.linspace(lo, hi, 303)[1:-1]
-        (qa, st_a), (qb, st_b) = (sc._vec3("path", sc.sizes["NQ"], (s,), p, False)
-                                  for sc, p in ((num, pa), (closed, pb)))
+        (qa, st_a), (qb, st_b) = (
+            sc._vec3("path", sc.sizes["NQ"], (s,), p, False) for sc, p in ((num, pa), (closed, pb))
+        )
         assert np.array_equal(st_a, st_b)
         ok = st_b == 0
         assert ok.sum() > 250
@@ -151,11 +152,15 @@ def test_paper_pr_numeric_pose_agrees_with_closed_form(paper_pair):
 def test_bad_path_pose_is_one_line_naming_the_key(tmp_path):
     import subprocess
     import sys
+
     text = (ROOT / "scenes" / "tilted_rail.toml").read_text().replace("[path]\n", '[path]\npose = "sympy"\n', 1)
     f = tmp_path / "bad.toml"
     f.write_text(text)
-    r = subprocess.run([sys.executable, "-m", "contactgen", "generate", "-o", str(tmp_path / "o"), str(f)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "contactgen", "generate", "-o", str(tmp_path / "o"), str(f)],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode != 0 and "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "path.pose" in lines[0] and '"numeric"' in lines[0]
@@ -202,13 +207,17 @@ def test_two_poses_without_a_branch_are_refused_in_one_line(tmp_path):
     the corners on the rail: refused, naming path.branch.object, as for closed-form branches."""
     import subprocess
     import sys
+
     text = (ROOT / "scenes" / "tilted_rail.toml").read_text()
     text = text.replace("branch = { object = { theta = 0.0 }, arm", "branch = { arm")
     assert "object = {" not in text
     f = tmp_path / "two.toml"
     f.write_text(text)
-    r = subprocess.run([sys.executable, "-m", "contactgen", "generate", "-o", str(tmp_path / "o"), str(f)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "contactgen", "generate", "-o", str(tmp_path / "o"), str(f)],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode != 0 and "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "path.branch.object" in lines[0] and "2 branches" in lines[0], lines
@@ -220,9 +229,11 @@ def test_redundant_arm_with_numeric_pose(tmp_path):
     corner B on the floor and its face on the apex (the geometry here), the fingertip on C (numpy
     forward kinematics), q - centre orthogonal to the fingertip Jacobian's null space (SVD here)."""
     import tomllib
+
     text = (ROOT / "scenes" / "block_3r.toml").read_text().replace('name = "block_3r"', 'name = "block_3p"')
-    text = re.sub(r"^given = .*$", 'pose = "numeric"\nik_centre = { arm = { q1 = 0.5, q2 = -1.2, q3 = -0.5 } }',
-                  text, flags=re.M)
+    text = re.sub(
+        r"^given = .*$", 'pose = "numeric"\nik_centre = { arm = { q1 = 0.5, q2 = -1.2, q3 = -0.5 } }', text, flags=re.M
+    )
     f = tmp_path / "block_3p.toml"
     f.write_text(text)
     out = api.generate(f, tmp_path / "gen", budget=240)

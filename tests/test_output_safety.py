@@ -18,7 +18,7 @@ import test_cli as cli_tests
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable
-SQUEEZE = ROOT / "scenes" / "squeeze.toml"   # the cheapest scene to derive
+SQUEEZE = ROOT / "scenes" / "squeeze.toml"  # the cheapest scene to derive
 MANIFEST = ".contactgen-manifest"
 one_error_line = cli_tests.one_error_line
 
@@ -160,9 +160,11 @@ def test_check_covers_the_manifest(tmp_path):
 
 # -- the race: a file that appears between the check and the swap -------------------------------
 
+
 def _drop_in(monkeypatch, name, text):
     def hook(target):
         (Path(target) / name).write_text(text)
+
     monkeypatch.setattr(output, "before_swap", hook)
 
 
@@ -198,6 +200,7 @@ def test_a_directory_that_appears_before_the_first_write_is_not_replaced(tmp_pat
     def hook(target):
         Path(target).mkdir()
         (Path(target) / "user.txt").write_text("mine")
+
     monkeypatch.setattr(output, "before_swap", hook)
     with pytest.raises(output.OutputError, match="scene: contactgen did not write it.*--force"):
         output.write_atomically(d, {"a.h": "new a"})
@@ -240,6 +243,7 @@ def test_concurrent_writers_of_the_same_set_all_succeed(tmp_path):
                 output.write_atomically(d, files, warn=warnings.append)
         except Exception as e:  # noqa: BLE001 (reported below)
             errors.append(repr(e))
+
     threads = [threading.Thread(target=writer) for _ in range(6)]
     for t in threads:
         t.start()
@@ -250,8 +254,15 @@ def test_concurrent_writers_of_the_same_set_all_succeed(tmp_path):
 
 
 def test_two_processes_generating_the_same_scene_both_succeed(tmp_path):
-    procs = [subprocess.Popen([PY, "-m", "contactgen", "generate", "-q", "-o", "o", str(SQUEEZE)], cwd=tmp_path,
-                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    procs = [
+        subprocess.Popen(
+            [PY, "-m", "contactgen", "generate", "-q", "-o", "o", str(SQUEEZE)],
+            cwd=tmp_path,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
     for p in procs:
         _, err = p.communicate(timeout=180)
         assert p.returncode == 0 and err == "", err
@@ -261,6 +272,7 @@ def test_two_processes_generating_the_same_scene_both_succeed(tmp_path):
 
 def test_api_generate_refuses_a_user_directory(tmp_path):
     from contactgen import api
+
     (tmp_path / "squeeze").mkdir()
     (tmp_path / "squeeze" / "squeeze.c").write_text("/* mine */\n")
     with pytest.raises(api.OutputError, match="force=True"):
@@ -271,6 +283,7 @@ def test_api_generate_refuses_a_user_directory(tmp_path):
 
 
 # -- contactgen runtime -o DIR ------------------------------------------------------------------
+
 
 def test_runtime_never_overwrites_a_user_file(tmp_path):
     fw = tmp_path / "fw"
@@ -293,8 +306,11 @@ def test_runtime_overwrites_its_own_unchanged_files_only(tmp_path):
     assert run(["runtime", "-q", "-o", "fw"], tmp_path).returncode == 0
     fw = tmp_path / "fw"
     (fw / "main.c").write_text("/* mine */\n")
-    listed = {ln[66:]: ln[:64] for ln in (fw / ".contactgen-runtime-manifest").read_text().splitlines()
-              if not ln.startswith("#")}
+    listed = {
+        ln[66:]: ln[:64]
+        for ln in (fw / ".contactgen-runtime-manifest").read_text().splitlines()
+        if not ln.startswith("#")
+    }
     assert sorted(listed) == sorted(p.name for p in (ROOT / "runtime").glob("cc_*.[ch]"))
     for name, h in listed.items():
         assert hashlib.sha256((fw / name).read_bytes()).hexdigest() == h
@@ -314,6 +330,7 @@ def test_runtime_keeps_a_file_that_appears_between_check_and_swap(tmp_path, monk
     def hook(dst):
         if dst.name == "cc_y.c":
             dst.write_text("edited meanwhile")
+
     monkeypatch.setattr(output, "before_swap", hook)
     warnings = []
     output.copy_into(fw, {"cc_x.h": b"ours 2", "cc_y.c": b"ours 2"}, warn=warnings.append)

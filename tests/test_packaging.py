@@ -38,6 +38,7 @@ CC = os.environ.get("CC") or "cc"
 
 # ---------------------------------------------------------------- the README's section
 
+
 def own_scene_blocks():
     """The tutorial's own scene: its C and Python, then the command line's check, plan and plot."""
     return docblocks.section_blocks(TUTORIAL, OWN) + docblocks.section_blocks(TUTORIAL, NO_CODE)
@@ -58,6 +59,7 @@ def section(title=OWN):
 
 # ---------------------------------------------------------------- the wheel
 
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory):
     d = tmp_path_factory.mktemp("wheel")
@@ -69,8 +71,12 @@ def wheel(tmp_path_factory):
         shutil.copy(ROOT / f, src / f)
     for sub in ("codegen", "templates", "runtime", "cmake"):
         shutil.copytree(ROOT / sub, src / sub, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
-                        "-w", str(d), str(src)], capture_output=True, text=True, cwd=d)
+    r = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "-w", str(d), str(src)],
+        capture_output=True,
+        text=True,
+        cwd=d,
+    )
     assert r.returncode == 0, f"building the wheel failed:\n{r.stdout}\n{r.stderr}"
     (w,) = d.glob("contactgen-*.whl")
     return w
@@ -87,16 +93,27 @@ def fresh_venv(wheel, d):
     venv = d / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
     py = venv / "bin" / "python"
-    r = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps", "--no-index",
-                        str(wheel)], capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps", "--no-index", str(wheel)],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, f"installing the wheel failed:\n{r.stdout}\n{r.stderr}"
-    sp = subprocess.run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                        capture_output=True, text=True, check=True).stdout.strip()
+    sp = subprocess.run(
+        [py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
     deps = [p for p in site.getsitepackages() if Path(p).is_dir()]
     (Path(sp) / "zz_test_dependencies.pth").write_text("\n".join(deps) + "\n")
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    env.update(PATH=f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}", VIRTUAL_ENV=str(venv),
-               CONTACTGEN_CACHE=str(d / "cache"), HOME=str(d))
+    env.update(
+        PATH=f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}",
+        VIRTUAL_ENV=str(venv),
+        CONTACTGEN_CACHE=str(d / "cache"),
+        HOME=str(d),
+    )
     work = d / "work"
     work.mkdir()
     return py, env, work
@@ -104,10 +121,18 @@ def fresh_venv(wheel, d):
 
 def test_the_wheel_holds_the_package_data(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
-    need = {"contactgen/templates/scene.c.j2", "contactgen/templates/scene.h.j2", "contactgen/templates/macros.j2",
-            "contactgen/runtime/cc_phase.h", "contactgen/cmake/contactgen.cmake",
-            "contactgen/cmake/contactgenConfig.cmake", "contactgen/cmake/arm-none-eabi-cortex-m4f.cmake",
-            "contactgen/vec.c", "contactgen/api.py", "contactgen/cli.py"}
+    need = {
+        "contactgen/templates/scene.c.j2",
+        "contactgen/templates/scene.h.j2",
+        "contactgen/templates/macros.j2",
+        "contactgen/runtime/cc_phase.h",
+        "contactgen/cmake/contactgen.cmake",
+        "contactgen/cmake/contactgenConfig.cmake",
+        "contactgen/cmake/arm-none-eabi-cortex-m4f.cmake",
+        "contactgen/vec.c",
+        "contactgen/api.py",
+        "contactgen/cli.py",
+    }
     need |= {f"contactgen/runtime/{p.name}" for p in (ROOT / "runtime").glob("cc_*.[ch]")}
     assert not need - names, f"missing from the wheel: {sorted(need - names)}"
     assert not any(n.startswith("codegen/") for n in names), "the wheel installs a top-level `codegen`"
@@ -117,16 +142,27 @@ def test_the_wheel_holds_the_package_data(wheel):
 
 def test_the_installed_wheel_generates_outside_the_repository(fresh):
     py, env, work = fresh
-    r = subprocess.run([py, "-c", "import contactgen, contactgen.resources as r; print(contactgen.__file__); "
-                        "print(r.templates_dir()); print(r.runtime_dir())"],
-                       cwd=work, env=env, capture_output=True, text=True, check=True)
+    r = subprocess.run(
+        [
+            py,
+            "-c",
+            "import contactgen, contactgen.resources as r; print(contactgen.__file__); "
+            "print(r.templates_dir()); print(r.runtime_dir())",
+        ],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     for line in r.stdout.split():
         assert not Path(line).is_relative_to(ROOT), f"{line} is in the repository, not the fresh venv"
     shutil.copy(ROOT / "scenes" / "squeeze.toml", work / "squeeze.toml")
     for cmd in (["contactgen"], [str(py), "-m", "contactgen"]):
         out = work / ("o1" if cmd == ["contactgen"] else "o2")
-        r = subprocess.run(cmd + ["generate", "squeeze.toml", "--out", str(out)], cwd=work, env=env,
-                           capture_output=True, text=True)
+        r = subprocess.run(
+            cmd + ["generate", "squeeze.toml", "--out", str(out)], cwd=work, env=env, capture_output=True, text=True
+        )
         assert r.returncode == 0, f"{cmd} generate failed:\n{r.stdout}\n{r.stderr}"
         c = out / "squeeze" / "squeeze.c"
         assert c.is_file(), f"{cmd} wrote no {c}:\n{r.stdout}"
@@ -147,6 +183,7 @@ def test_the_readme_own_scene_section_from_the_wheel(fresh):
 def test_the_readme_own_scene_numbers_are_the_hand_calculation():
     """Its sample output against the closed form: push at Theta, friction alone brakes at g tan(mu)."""
     import math
+
     sec = section()
     toml = next(b.body for b in own_scene_blocks() if b.opts.get("file", "").endswith(".toml"))
     vals = {k: float(v) for k, v in re.findall(r"^(\w+) = \{ value = ([\d.]+)", toml, re.M)}
@@ -164,6 +201,7 @@ def test_the_readme_own_scene_numbers_are_the_hand_calculation():
 
 # ---------------------------------------------------------------- make dist
 
+
 @pytest.mark.slow
 def test_make_dist_builds_an_sdist_whose_wheel_works_alone(tmp_path):
     """`make dist` in a copy of the sources: the sdist unpacks to a wheel that, installed alone in a fresh
@@ -177,10 +215,12 @@ def test_make_dist_builds_an_sdist_whose_wheel_works_alone(tmp_path):
     (src / ".venv").mkdir()
     for stamp in (".base", ".done"):  # this environment stands in for the venv: make builds no new one
         (src / ".venv" / stamp).touch()
-    r = subprocess.run(["make", "-s", "dist", f"PY={sys.executable}"], cwd=src, capture_output=True, text=True,
-                       timeout=600)
+    r = subprocess.run(
+        ["make", "-s", "dist", f"PY={sys.executable}"], cwd=src, capture_output=True, text=True, timeout=600
+    )
     assert r.returncode == 0, f"make dist failed:\n{r.stdout}\n{r.stderr}"
     from contactgen import __version__
+
     (sdist,) = (src / "dist").glob("contactgen-*.tar.gz")
     (whl,) = (src / "dist").glob("contactgen-*.whl")
     assert sdist.name == f"contactgen-{__version__}.tar.gz" and whl.name.startswith(f"contactgen-{__version__}-")
@@ -192,14 +232,20 @@ def test_make_dist_builds_an_sdist_whose_wheel_works_alone(tmp_path):
 
 # ---------------------------------------------------------------- make demo
 
+
 def demo_block():
     """The README's `make demo` output: the indented block after the paragraph on paper_plan.c."""
     text = README.read_text().split("## Set-up", 1)[1].split("\n## ", 1)[0]
     lines, out, started = text.splitlines(), [], False
     for i, ln in enumerate(lines):
         if not started:
-            started = ln.startswith("    ") and "make demo" not in ln and "make test" not in ln and \
-                i > 0 and any("paper_plan.c" in x for x in lines[max(0, i - 8):i])
+            started = (
+                ln.startswith("    ")
+                and "make demo" not in ln
+                and "make test" not in ln
+                and i > 0
+                and any("paper_plan.c" in x for x in lines[max(0, i - 8) : i])
+            )
         if started:
             if ln.strip() and not ln.startswith("    "):
                 break
@@ -223,10 +269,25 @@ def test_readme_demo_output_is_the_programs_output(tmp_path):
     exe = {}
     for name, extra in (("paper_demo", rt), ("paper_plan", rt)):  # every scene links the runtime
         exe[name] = tmp_path / name
-        subprocess.run([CC] + flags + ["-I", str(ROOT / "runtime"), "-I", str(gen), str(ROOT / "examples" / f"{name}.c"),
-                        str(gen / "paper_pr.c")] + extra + ["-lm", "-o", str(exe[name])], check=True)
-    out = "\n".join(subprocess.run([str(exe[n])], capture_output=True, text=True, check=True).stdout
-                    for n in ("paper_demo", "paper_plan"))
+        subprocess.run(
+            [CC]
+            + flags
+            + [
+                "-I",
+                str(ROOT / "runtime"),
+                "-I",
+                str(gen),
+                str(ROOT / "examples" / f"{name}.c"),
+                str(gen / "paper_pr.c"),
+            ]
+            + extra
+            + ["-lm", "-o", str(exe[name])],
+            check=True,
+        )
+    out = "\n".join(
+        subprocess.run([str(exe[n])], capture_output=True, text=True, check=True).stdout
+        for n in ("paper_demo", "paper_plan")
+    )
     out = "\n".join(ln.rstrip() for ln in out.splitlines())
     block = demo_block()
     if not demo_pattern(block).search(out):
@@ -234,7 +295,9 @@ def test_readme_demo_output_is_the_programs_output(tmp_path):
         for ln in block.splitlines():
             for frag in (f.strip() for f in ln.split("...")):
                 if frag and frag not in out:
-                    pytest.fail(f"README's `make demo` output is stale: {frag!r} is not in the programs' output:\n{out}")
+                    pytest.fail(
+                        f"README's `make demo` output is stale: {frag!r} is not in the programs' output:\n{out}"
+                    )
         pytest.fail(f"README's `make demo` output is out of order against the programs' output:\n{out}")
 
 
@@ -267,6 +330,7 @@ def test_make_demo_derives_only_a_stale_scene(tmp_path):
         r = subprocess.run(["make", "-n", "demo"], cwd=d, capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
         return r.stdout
+
     out = dry()
     assert " generate " not in out and "pip install" not in out, f"make demo would derive or install:\n{out}"
     assert "paper_plan" in out
@@ -295,8 +359,9 @@ def test_make_demo_does_not_derive_in_a_fresh_clone(tmp_path):
     t = (c / "generated" / "paper_pr" / "paper_pr.c").stat().st_mtime + 5  # newer, whatever the clock's tick
     os.utime(c / "scenes" / "paper_pr.toml", (t, t))
     r = subprocess.run(target, cwd=c, capture_output=True, text=True)
-    assert r.returncode == 0 and "WOULD-DERIVE -m contactgen generate --force scenes/paper_pr.toml" in r.stdout, \
+    assert r.returncode == 0 and "WOULD-DERIVE -m contactgen generate --force scenes/paper_pr.toml" in r.stdout, (
         r.stdout + r.stderr
+    )
 
 
 def test_make_demo_installs_no_test_extras():

@@ -136,8 +136,9 @@ def test_pr_and_rr_arms_give_the_same_bounds():
                     continue
                 assert a[0] == b[0], f"case {case} {mode} s={s} sd={sd}: PR {a}, RR {b}"
                 for (x0, x1), (y0, y1) in zip(a[1], b[1]):
-                    assert abs(x0 - y0) <= 1e-8 * max(1, abs(x0)) and abs(x1 - y1) <= 1e-8 * max(1, abs(x1)), \
+                    assert abs(x0 - y0) <= 1e-8 * max(1, abs(x0)) and abs(x1 - y1) <= 1e-8 * max(1, abs(x1)), (
                         f"case {case} {mode} s={s} sd={sd}: PR {a}, RR {b}"
+                    )
 
 
 BAKED_MAIN = r"""
@@ -174,16 +175,46 @@ int main(void)
 
 def test_baked_parameters_give_the_runtime_build_s_bounds(tmp_path):
     import sys
+
     out = tmp_path / "gen"
-    subprocess.run([sys.executable, "-m", "codegen", "generate", "--bake", "--quiet", "--out", str(out),
-                    str(ROOT / "scenes" / "paper_pr.toml")], cwd=ROOT, check=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "codegen",
+            "generate",
+            "--bake",
+            "--quiet",
+            "--out",
+            str(out),
+            str(ROOT / "scenes" / "paper_pr.toml"),
+        ],
+        cwd=ROOT,
+        check=True,
+    )
     (tmp_path / "main.c").write_text(BAKED_MAIN)
     exe = tmp_path / "cmp"
-    r = subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror",
-                        f"-I{ROOT / 'generated' / 'paper_pr'}", f"-I{out / 'paper_pr_baked'}", f"-I{ROOT / 'runtime'}",
-                        str(tmp_path / "main.c"), str(ROOT / "generated/paper_pr/paper_pr.c"),
-                        str(out / "paper_pr_baked/paper_pr_baked.c")]
-                       + [str(f) for f in sorted((ROOT / "runtime").glob("cc_*.c"))] + ["-lm", "-o", str(exe)], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            f"-I{ROOT / 'generated' / 'paper_pr'}",
+            f"-I{out / 'paper_pr_baked'}",
+            f"-I{ROOT / 'runtime'}",
+            str(tmp_path / "main.c"),
+            str(ROOT / "generated/paper_pr/paper_pr.c"),
+            str(out / "paper_pr_baked/paper_pr_baked.c"),
+        ]
+        + [str(f) for f in sorted((ROOT / "runtime").glob("cc_*.c"))]
+        + ["-lm", "-o", str(exe)],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     r = subprocess.run([str(exe)], capture_output=True, text=True)
     assert r.returncode == 0, f"{r.stdout.strip()} phase points differ between the baked and the runtime build"

@@ -183,8 +183,10 @@ def _deriv_check(S, ends_only, which):
         got, want, tol = (dq, fd1, DQ_TOL) if which == 1 else (ddq, fd2, DDQ_TOL)
         e = rel(got, want)
         if st != S.lib.OK or e > tol:
-            bad.append(f"{S.where(s)}: status {st}, C q{chr(39) * which} = {np.array2string(got, precision=12)}, "
-                       f"finite differences {np.array2string(want, precision=12)} (rel. error {e:.3g} > {tol:g})")
+            bad.append(
+                f"{S.where(s)}: status {st}, C q{chr(39) * which} = {np.array2string(got, precision=12)}, "
+                f"finite differences {np.array2string(want, precision=12)} (rel. error {e:.3g} > {tol:g})"
+            )
     return bad
 
 
@@ -226,8 +228,10 @@ def test_phase_robot_and_object_forms_agree(scene, label, which):
         a, b = ph[k], alt[k]
         e = float(np.max(np.abs(a - b))) / max(1.0, float(np.max(np.abs(b))))
         if e > PHASE_TOL:
-            bad.append(f"{S.where(s)}: {which} phase {np.array2string(a, precision=14)} vs phase_alt "
-                       f"{np.array2string(b, precision=14)} (rel. {e:.3g})")
+            bad.append(
+                f"{S.where(s)}: {which} phase {np.array2string(a, precision=14)} vs phase_alt "
+                f"{np.array2string(b, precision=14)} (rel. {e:.3g})"
+            )
     assert not bad, listing(bad)
 
 
@@ -284,11 +288,14 @@ def test_controls_match_finite_differences_of_arm_path(scene, label):
                 bad.append(f"{w}: controls status {st}")
                 continue
             want = (q[3:], d1[3:] * sd, d1[3:] * sdd + d2[3:] * sd * sd)
-            for name, got, exp, tol in zip(("qr", "qr_dot", "qr_ddot"), (qr, dqr, ddqr), want,
-                                           (1e-14, DQ_TOL, DDQ_TOL * max(1.0, sd * sd))):
+            for name, got, exp, tol in zip(
+                ("qr", "qr_dot", "qr_ddot"), (qr, dqr, ddqr), want, (1e-14, DQ_TOL, DDQ_TOL * max(1.0, sd * sd))
+            ):
                 if rel(got, exp) > tol:
-                    bad.append(f"{w}: {name} C {np.array2string(got, precision=12)}, "
-                               f"expected {np.array2string(exp, precision=12)}")
+                    bad.append(
+                        f"{w}: {name} C {np.array2string(got, precision=12)}, "
+                        f"expected {np.array2string(exp, precision=12)}"
+                    )
     assert not bad, listing(bad)
 
 
@@ -332,11 +339,13 @@ def _gct(S, s, pp):
         X = Rm @ V
         if np.linalg.matrix_rank(X, tol=1e-8 * max(1.0, np.abs(X).max())) < k:
             return None, "phase terms do not determine the C's rows here"
-        Yi = Y[r0:r0 + k]
+        Yi = Y[r0 : r0 + k]
         T = Yi @ np.linalg.pinv(X)
         if np.abs(T @ X - Yi).max() > 1e-8 * max(1.0, np.abs(Yi).max()):
-            return None, (f"the C's G_c^T rows {r0}..{r0 + k - 1} are not a combination of contact "
-                          f"{pp.contacts[len(blocks)].name}'s rows")
+            return None, (
+                f"the C's G_c^T rows {r0}..{r0 + k - 1} are not a combination of contact "
+                f"{pp.contacts[len(blocks)].name}'s rows"
+            )
         blocks.append(T @ Rm)
         r0 += k
     if r0 != Y.shape[0]:
@@ -394,8 +403,10 @@ def test_cone_contains_mapped_edge_accelerations(scene, direction):
         for a in tests:
             v = _row_violation(FA, G @ a)
             if v > 1e-9:
-                bad.append(f"{S.where(s)} direction={direction}: F_A g = {v:.3g} (relative) > 0 for an allowed "
-                           f"acceleration a = {np.array2string(a, precision=10)}")
+                bad.append(
+                    f"{S.where(s)} direction={direction}: F_A g = {v:.3g} (relative) > 0 for an allowed "
+                    f"acceleration a = {np.array2string(a, precision=10)}"
+                )
                 break
     assert not bad, listing(bad)
 
@@ -425,8 +436,10 @@ def test_cone_excludes_accelerations_outside(scene, direction):
             checked += 1
             v = _row_violation(FA, G @ a)
             if not v > 1e-9:
-                bad.append(f"{S.where(s)} direction={direction}: a = {np.array2string(a, precision=10)} is outside "
-                           f"the cone (rel. distance {_outside(B, a):.3g}) but max F_A g = {v:.3g}")
+                bad.append(
+                    f"{S.where(s)} direction={direction}: a = {np.array2string(a, precision=10)} is outside "
+                    f"the cone (rel. distance {_outside(B, a):.3g}) but max F_A g = {v:.3g}"
+                )
                 break
     if not bad and checked == 0:
         pytest.skip(f"{scene} direction={direction}: the cone is the whole space at every sampled s")
@@ -468,7 +481,7 @@ def test_cone_equality_rows_come_in_pairs(scene):
             if neq % 2 or neq > FA.shape[0]:
                 bad.append(f"{S.where(s)} direction={direction}: n_eq_rows = {neq} of {FA.shape[0]}")
                 continue
-            E = FA[FA.shape[0] - neq:]
+            E = FA[FA.shape[0] - neq :]
             for i in range(0, neq, 2):
                 if np.max(np.abs(E[i] + E[i + 1])) > 1e-12 * max(1.0, np.max(np.abs(E[i]))):
                     bad.append(f"{S.where(s)} direction={direction}: equality rows {E[i]} and {E[i + 1]} not +/-")
@@ -541,8 +554,11 @@ def test_status_nonfinite_parameter(scene):
         # margin_fmax = +inf is allowed: no cap (tests/test_fmax.py checks NaN there)
         for v in (math.nan,) if k == "margin_fmax" else (math.nan, math.inf):
             p = S.lib.params(**{k: v})
-            for name, st in [("check_params", S.lib.check_params(p)), ("bounds", S.lib.bounds(p, 0, s, 0.0)[0]),
-                             ("path", S.lib.path(p, s)[0])]:
+            for name, st in [
+                ("check_params", S.lib.check_params(p)),
+                ("bounds", S.lib.bounds(p, 0, s, 0.0)[0]),
+                ("path", S.lib.path(p, s)[0]),
+            ]:
                 if st != S.lib.NONFINITE:
                     bad.append(f"{scene}_{name} with {k} = {v!r} returned {st}, expected NONFINITE")
     assert not bad, listing(bad)
@@ -565,8 +581,11 @@ def test_status_bad_param_mass(scene):
     bad = []
     for v in (0.0, -1.0):
         p = S.lib.params(**{k: v})
-        for name, st in [("check_params", S.lib.check_params(p)), ("bounds", S.lib.bounds(p, 0, s, 0.0)[0]),
-                         ("cone", S.lib.cone(p, s, 1)[0])]:
+        for name, st in [
+            ("check_params", S.lib.check_params(p)),
+            ("bounds", S.lib.bounds(p, 0, s, 0.0)[0]),
+            ("cone", S.lib.cone(p, s, 1)[0]),
+        ]:
             if st != S.lib.BAD_PARAM:
                 bad.append(f"{scene}_{name} with mass {k} = {v} returned {st}, expected BAD_PARAM ({S.lib.BAD_PARAM})")
     assert not bad, listing(bad)
@@ -579,8 +598,10 @@ def test_status_bad_param_positive_lengths(scene):
     a silently wrong bound."""
     S = setup(scene)
     box = S.data["object"].get("box", {})
-    ks = sorted({v for v in box.values() if isinstance(v, str) and v in S.data["parameters"]} |
-                {k for k, v in S.data["parameters"].items() if isinstance(v, dict) and v.get("positive")})
+    ks = sorted(
+        {v for v in box.values() if isinstance(v, str) and v in S.data["parameters"]}
+        | {k for k, v in S.data["parameters"].items() if isinstance(v, dict) and v.get("positive")}
+    )
     if not ks:
         pytest.skip(f"{scene}: no parameter is declared positive")
     s = 0.5 * (S.a + S.b)
@@ -588,8 +609,11 @@ def test_status_bad_param_positive_lengths(scene):
     for k in ks:
         for v in (0.0, -1e-3, -1.0):
             p = S.lib.params(**{k: v})
-            for name, st in [("check_params", S.lib.check_params(p)), ("bounds", S.lib.bounds(p, 0, s, 0.0)[0]),
-                             ("cone", S.lib.cone(p, s, 1)[0])]:
+            for name, st in [
+                ("check_params", S.lib.check_params(p)),
+                ("bounds", S.lib.bounds(p, 0, s, 0.0)[0]),
+                ("cone", S.lib.cone(p, s, 1)[0]),
+            ]:
                 if st != S.lib.BAD_PARAM:
                     bad.append(f"{scene}_{name} with {k} = {v!r} returned {st}, expected BAD_PARAM")
     assert not bad, listing(bad)
@@ -606,14 +630,19 @@ def test_status_bad_param_friction_angle(scene):
     for k in ks:
         for v in (math.pi / 2, math.pi / 2 + 0.1, 2.0, -1e-3, -0.5):
             p = S.lib.params(**{k: v})
-            for name, st in [("check_params", S.lib.check_params(p)), ("bounds", S.lib.bounds(p, 0, s, 0.0)[0]),
-                             ("cone", S.lib.cone(p, s, 1)[0])]:
+            for name, st in [
+                ("check_params", S.lib.check_params(p)),
+                ("bounds", S.lib.bounds(p, 0, s, 0.0)[0]),
+                ("cone", S.lib.cone(p, s, 1)[0]),
+            ]:
                 if st != S.lib.BAD_PARAM:
                     bad.append(f"{scene}_{name} with friction angle {k} = {v!r} returned {st}, expected BAD_PARAM")
         p = S.lib.params(**{k: 0.0})
         if S.lib.check_params(p) != S.lib.OK:
-            bad.append(f"{scene}_check_params with friction angle {k} = 0 returned {S.lib.check_params(p)}, "
-                       f"expected OK (the range is [0, pi/2))")
+            bad.append(
+                f"{scene}_check_params with friction angle {k} = 0 returned {S.lib.check_params(p)}, "
+                f"expected OK (the range is [0, pi/2))"
+            )
     assert not bad, listing(bad)
 
 
@@ -656,10 +685,12 @@ def test_status_bad_arg_mode_direction_null(scene):
         "path(p=NULL)": lambda: lib.fn("path")(null, s, lib._arr(lib.NQ), lib._arr(lib.NQ), lib._arr(lib.NQ)),
         "path(q=NULL)": lambda: lib.fn("path")(S.p, s, null, lib._arr(lib.NQ), lib._arr(lib.NQ)),
         "bounds(out=NULL)": lambda: lib.fn("bounds")(S.p, 0, s, 0.0, null, ffi.new("int *")),
-        "bounds(n_out=NULL)": lambda: lib.fn("bounds")(S.p, 0, s, 0.0,
-                                                       ffi.new(f"{scene}_interval[{lib.MAX_INTERVALS}]"), null),
-        "controls(p=NULL)": lambda: lib.fn("controls")(null, s, 0.0, 0.0, lib._arr(lib.NQ_R), lib._arr(lib.NQ_R),
-                                                       lib._arr(lib.NQ_R)),
+        "bounds(n_out=NULL)": lambda: lib.fn("bounds")(
+            S.p, 0, s, 0.0, ffi.new(f"{scene}_interval[{lib.MAX_INTERVALS}]"), null
+        ),
+        "controls(p=NULL)": lambda: lib.fn("controls")(
+            null, s, 0.0, 0.0, lib._arr(lib.NQ_R), lib._arr(lib.NQ_R), lib._arr(lib.NQ_R)
+        ),
     }
     for name, call in calls.items():
         st = call()
@@ -682,13 +713,17 @@ def test_paper_step_too_high_is_domain():
         assert d / math.sin(s) > 2 * l
         for name, st in _all_calls(lib, p, s).items():
             if st != lib.DOMAIN:
-                bad.append(f"paper_pr_{name}(s={s!r}) with d = {d} (d/sin(s) = {d / math.sin(s):.6g} > 2l = {2 * l}) "
-                           f"returned {st}, expected DOMAIN")
+                bad.append(
+                    f"paper_pr_{name}(s={s!r}) with d = {d} (d/sin(s) = {d / math.sin(s):.6g} > 2l = {2 * l}) "
+                    f"returned {st}, expected DOMAIN"
+                )
     for s in (theta_star + 1e-6, 1.5):
         st = lib.path(p, s)[0]
         if st != lib.OK:
-            bad.append(f"paper_pr_path(s={s!r}) with d = {d} (d/sin(s) = {d / math.sin(s):.6g} < 2l) returned {st}, "
-                       f"expected OK")
+            bad.append(
+                f"paper_pr_path(s={s!r}) with d = {d} (d/sin(s) = {d / math.sin(s):.6g} < 2l) returned {st}, "
+                f"expected OK"
+            )
     assert not bad, listing(bad)
 
 
@@ -707,6 +742,8 @@ def test_paper_step_higher_than_block_is_domain_everywhere():
     for s in (0.3, 0.8, 1.2, 1.5, math.pi / 2):
         for name, st in _all_calls(lib, p, s).items():
             if st != lib.DOMAIN:
-                bad.append(f"paper_pr_{name}(s={s!r}) with d = {d} (d/sin(s) = {d / math.sin(s):.6g} > 2l = {2 * l}) "
-                           f"returned {st}, expected DOMAIN ({lib.DOMAIN})")
+                bad.append(
+                    f"paper_pr_{name}(s={s!r}) with d = {d} (d/sin(s) = {d / math.sin(s):.6g} > 2l = {2 * l}) "
+                    f"returned {st}, expected DOMAIN ({lib.DOMAIN})"
+                )
     assert not bad, listing(bad)

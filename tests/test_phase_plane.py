@@ -5,6 +5,7 @@ needs two reversals, each against the independent minimum-time reference
 
 Run:  .venv/bin/python -m pytest -q tests/test_phase_plane.py
 """
+
 import math
 
 import numpy as np
@@ -15,7 +16,7 @@ import mintime_reference as mr
 from contactgen import api, resources
 from test_mintime import _case
 
-REL = 1e-3     # the issue's 0.1 %; the reference at n = 2000 converges from below (2e-4 .. 3e-4 here)
+REL = 1e-3  # the issue's 0.1 %; the reference at n = 2000 converges from below (2e-4 .. 3e-4 here)
 SW_BRAKE, SW_REST, SW_REVERSE = 4, 5, 6
 STUCK, TWO_REVERSALS = 9, 14
 
@@ -23,6 +24,7 @@ STUCK, TWO_REVERSALS = 9, 14
 @pytest.fixture(scope="module")
 def P():
     from ccplan_scene import ScenePlanner
+
     return ScenePlanner("paper_pr")
 
 
@@ -37,14 +39,15 @@ def _admissible_knots(P, p, mode, arr):
     for i in range(arr.shape[0]):
         t, s, sd, sdd = arr[i]
         if i + 1 < arr.shape[0] and arr[i + 1, 0] == t:
-            continue                      # a left limit
+            continue  # a left limit
         side = np.sign(sd) or np.sign(arr[min(i + 1, arr.shape[0] - 1), 2]) or np.sign(arr[max(i - 1, 0), 2]) or 1
         st, iv = sc.bounds(p, mode, s, sd if sd != 0 else side * 1e-9)
         # the right limit of a pair, or (its state on the left limit's side of
         # the jump: a curve integrated backward in time) the left limit
         vals = [sdd] + ([arr[i - 1, 3]] if i > 0 and arr[i - 1, 0] == t else [])
-        assert st == 0 and any(lo - 1e-6 * (1 + abs(lo)) <= v <= hi + 1e-6 * (1 + abs(hi))
-                               for lo, hi in iv for v in vals), (i, s, sd, sdd, iv)
+        assert st == 0 and any(
+            lo - 1e-6 * (1 + abs(lo)) <= v <= hi + 1e-6 * (1 + abs(hi)) for lo, hi in iv for v in vals
+        ), (i, s, sd, sdd, iv)
 
 
 # --------------------------------------------------- a start moving backward
@@ -60,7 +63,9 @@ def test_start_moving_backward_is_the_reference_optimum(P, mode):
     assert st == 0 and res.direct_status == STUCK and _kinds(res)[:2] == [SW_BRAKE, SW_REST], _kinds(res)
     assert arr[0, 2] == -0.5 and np.all(np.diff(arr[:, 0]) >= 0)
     r = mr.min_time(mr.SceneBounds("paper_pr", p, mode), s0, sg, smin + 1e-6, 2000, sd_start=-0.5)
-    print(mode, "cc_plan %.6f s (rest %.5f), reference %.6f s (rest %.5f)" % (res.duration, res.sw[1].s, r["T"], r["r"]))
+    print(
+        mode, "cc_plan %.6f s (rest %.5f), reference %.6f s (rest %.5f)" % (res.duration, res.sw[1].s, r["T"], r["r"])
+    )
     assert math.isinf(r["T_direct"])
     assert r["T"] == pytest.approx(res.duration, rel=REL) and r["T"] >= res.duration * (1 - REL)
     assert abs(res.sw[1].s - r["r"]) < 5e-3
@@ -76,6 +81,7 @@ def test_start_moving_backward_never_brakes_at_once(P):
     theta_crit, where nothing moves forward from rest (NO_RETREAT, one
     candidate tried, the last one STUCK)."""
     from scipy.integrate import solve_ivp
+
     sc, p, s0, sg, smin = _case("paper_pr", 0, {}, None)
     st0, res0, arr0 = P.plan(p, "paper", s0, sg, dt=1e-3, sd0=-0.5, allow_retreat=0)
     st2, res2, arr2 = P.plan(p, "paper", s0, sg, dt=1e-3, sd0=-0.5)
@@ -86,6 +92,7 @@ def test_start_moving_backward_never_brakes_at_once(P):
     def f(t, y):
         st, iv = sc.bounds(p, "paper", y[0], y[1] if y[1] != 0 else -1e-9)
         return [y[1], iv[-1][1]]
+
     ev = lambda t, y: y[1]
     ev.terminal, ev.direction = True, 1
     o = solve_ivp(f, (0, 1), [s0, -0.5], events=ev, rtol=1e-10, atol=1e-12, max_step=1e-3)
@@ -110,7 +117,7 @@ def test_start_moving_forward_direct_is_the_reference(P, mode):
     print(mode, "cc_plan %.6f s, reference %.6f s" % (res.duration, r["T"]))
     assert r["T"] == pytest.approx(res.duration, rel=REL) and r["T"] >= res.duration * (1 - REL)
     st0, res0, _ = P.plan(p, mode, s0, sg, dt=1e-3, sdg=1.0)
-    assert res.duration < res0.duration          # a running start is faster
+    assert res.duration < res0.duration  # a running start is faster
 
 
 @pytest.mark.parametrize("mode", ["paper", pytest.param("consistent", marks=pytest.mark.slow)])
@@ -131,8 +138,10 @@ def test_start_moving_forward_then_retreat(P, mode):
     1.082629 s, cc_plan 1.070943 s)."""
     sc, p, s0, sg, smin = _case("paper_pr", 1, {}, None)
     st, res, arr = P.plan(p, mode, s0, sg, dt=1e-3, sd0=0.3)
-    assert st == 0 and res.direct_status != 0 and _kinds(res)[:3] == [SW_REVERSE, SW_BRAKE, SW_REST], \
-        (res.direct_status, _kinds(res))
+    assert st == 0 and res.direct_status != 0 and _kinds(res)[:3] == [SW_REVERSE, SW_BRAKE, SW_REST], (
+        res.direct_status,
+        _kinds(res),
+    )
     r1, t1 = res.sw[0].s, res.sw[0].t
     assert r1 > s0 and np.all(arr[arr[:, 0] < t1, 2] >= 0)
     B = mr.SceneBounds("paper_pr", p, mode)
@@ -148,11 +157,11 @@ def test_start_moving_forward_then_retreat(P, mode):
     beyond = mr.min_time(B, s0, r1 + 2.5e-3, s0, n1, retreat=False, sd_start=0.3)["T"]
     print(mode, "turning at r1 +", drs, ":", tots, "cc_plan", res.duration, "beyond:", beyond)
     assert tots[0] == pytest.approx(res.duration, rel=REL)
-    assert all(math.isfinite(x) for x in tots[:5]), tots       # the scan covers reachable turning points
-    assert not math.isfinite(beyond)                              # ... and ends where they end
+    assert all(math.isfinite(x) for x in tots[:5]), tots  # the scan covers reachable turning points
+    assert not math.isfinite(beyond)  # ... and ends where they end
     assert min(tots[1:]) >= res.duration * (1 - REL), tots
     fin = [x for x in tots if math.isfinite(x)]
-    assert np.all(np.diff(fin) > 0), fin                           # turning later is ever slower
+    assert np.all(np.diff(fin) > 0), fin  # turning later is ever slower
 
 
 # --------------------------------------------------- a goal moving forward
@@ -170,8 +179,10 @@ def test_goal_moving_forward_is_the_reference_optimum(P, ci, mode):
 
 
 # --------------------------------------------------- a goal below the start
-@pytest.mark.parametrize("ci,mode,sdg", [(0, "paper", 0.0), (1, "paper", 0.0), (1, "consistent", 0.0),
-                                         (1, "consistent", -1.0), (0, "consistent", 0.0)])
+@pytest.mark.parametrize(
+    "ci,mode,sdg",
+    [(0, "paper", 0.0), (1, "paper", 0.0), (1, "consistent", 0.0), (1, "consistent", -1.0), (0, "consistent", 0.0)],
+)
 def test_goal_below_the_start_is_the_reference_optimum(P, ci, mode, sdg):
     """The path the other way, 1.5 -> 0.7 (goal at rest or moving backward):
     s_dot <= 0 all the way, against the reference on the mirrored bounds
@@ -183,8 +194,7 @@ def test_goal_below_the_start_is_the_reference_optimum(P, ci, mode, sdg):
     s0, sg = 1.5, 0.7
     _, smin_, smax = sc.range(p)
     st, res, arr = P.plan(p, mode, s0, sg, dt=1e-3, sdg=sdg)
-    r = mr.min_time(mr.mirrored(mr.SceneBounds("paper_pr", p, mode)), -s0, -sg, -smax + 1e-6, 2000,
-                    sd_goal=-sdg)
+    r = mr.min_time(mr.mirrored(mr.SceneBounds("paper_pr", p, mode)), -s0, -sg, -smax + 1e-6, 2000, sd_goal=-sdg)
     print(ci, mode, sdg, "cc_plan", st, "%.6f s, reference %.6f s" % (res.duration, r["T"]))
     if ci == 0 and mode == "consistent":
         assert st != 0 and math.isinf(r["T"]), (st, r["T"])
@@ -252,11 +262,14 @@ def _toy2_py(s, sd):
 def toy2lib():
     out = cload.BUILD / "toy2"
     src = cload.source_file(out, "toy2", TOY2_C)
-    so = api.compile_shared([src] + resources.runtime_sources(), [resources.runtime_dir()], out_dir=out,
-                            stem="libtoy2")
-    return api.Library(so, api.header_cdef(resources.runtime_headers()) + """
+    so = api.compile_shared([src] + resources.runtime_sources(), [resources.runtime_dir()], out_dir=out, stem="libtoy2")
+    return api.Library(
+        so,
+        api.header_cdef(resources.runtime_headers())
+        + """
 typedef struct { double A, c, s1, s0, d, e; } toy2;
-int toy2_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);""")
+int toy2_bounds(const void *ctx, double s, double sd, double (*lohi)[2], int *n);""",
+    )
 
 
 def test_two_reversals_is_a_named_status(toy2lib):
@@ -293,8 +306,10 @@ def test_new_names_reach_the_api():
     assert api.SWITCH_NAMES[SW_REVERSE] == "REVERSE"
 
 
-@pytest.mark.parametrize("ci,mode,s0,sd0,sg", [(1, "consistent", 1.5, 0.0, 0.7), (1, "paper", None, -0.5, None),
-                                             (1, "paper", None, 0.3, None)])
+@pytest.mark.parametrize(
+    "ci,mode,s0,sd0,sg",
+    [(1, "consistent", 1.5, 0.0, 0.7), (1, "paper", None, -0.5, None), (1, "paper", None, 0.3, None)],
+)
 def test_the_plan_does_not_depend_on_the_buffers(P, ci, mode, s0, sd0, sg):
     """the new problems keep cc_plan's contract: cc_plan_size's least buffers
     give the same plan (bytes), one knot less in either gives CC_MAX_STEPS"""
@@ -307,8 +322,18 @@ def test_the_plan_does_not_depend_on_the_buffers(P, ci, mode, s0, sd0, sg):
     _, a, b = sc.range(p)
     cfg = ffi.new("cc_config *")
     assert lib.cc_config_default(cfg, a, b, 1e-3) == 0
-    pb = ffi.new("cc_problem *", {"cfg": cfg, "bf": lib.paper_pr_cc_bounds, "ctx": ctx, "s_start": s0,
-                                  "sd_start": sd0, "s_goal": sg, "sd_goal": 0.0})
+    pb = ffi.new(
+        "cc_problem *",
+        {
+            "cfg": cfg,
+            "bf": lib.paper_pr_cc_bounds,
+            "ctx": ctx,
+            "s_start": s0,
+            "sd_start": sd0,
+            "s_goal": sg,
+            "sd_goal": 0.0,
+        },
+    )
     big = 200000
     traj, work = ffi.new("cc_knot[]", big), ffi.new("cc_knot[]", 2 * big)
     tn, wn = ffi.new("int *"), ffi.new("int *")
@@ -319,6 +344,7 @@ def test_the_plan_does_not_depend_on_the_buffers(P, ci, mode, s0, sd0, sg):
         t, w = ffi.new("cc_knot[]", nt), ffi.new("cc_knot[]", nw)
         st = lib.cc_plan(cfg, lib.paper_pr_cc_bounds, ctx, s0, sd0, sg, 0.0, t, nt, w, nw, res)
         return st, bytes(ffi.buffer(t, res.n_knots * ffi.sizeof("cc_knot"))) if st == 0 else b""
+
     st_big, k_big = run(big, 2 * big)
     st_least, k_least = run(tn[0], wn[0])
     assert st_big == 0 and st_least == 0 and k_big == k_least

@@ -7,6 +7,7 @@ paper, 80,318 consistent before), and the durations those of that search,
 which sampled T(t_brake) 21 to 23 times down to a 1e-6 s bracket: its
 durations are written below, the reference for a search that takes other
 samples (float: T(t_brake) is noisy at ~1e-6 s near its minimum)."""
+
 import os
 import shutil
 import struct
@@ -18,10 +19,16 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 WARN = "-std=c99 -O2 -Wall -Wextra -pedantic -Wdouble-promotion -Wfloat-conversion -Werror".split()
 
 # durations of main 1d8f673 (golden section), host glibc
-REF = {("f32", 1, 0): 0.715506136417, ("f32", 1, 1): 1.05283045769,
-       ("f64", 1, 0): 0.715506803564, ("f64", 1, 1): 1.05283335292,
-       ("f32", 0, 0): 1.51284360886, ("f32", 0, 1): 1.51284360886,
-       ("f64", 0, 0): 1.51284188989, ("f64", 0, 1): 1.51284188989}
+REF = {
+    ("f32", 1, 0): 0.715506136417,
+    ("f32", 1, 1): 1.05283045769,
+    ("f64", 1, 0): 0.715506803564,
+    ("f64", 1, 1): 1.05283335292,
+    ("f32", 0, 0): 1.51284360886,
+    ("f32", 0, 1): 1.51284360886,
+    ("f64", 0, 0): 1.51284188989,
+    ("f64", 0, 1): 1.51284188989,
+}
 # the golden-section search's bounds calls (the same build)
 BEFORE = {("f32", 1, 0): 60986, ("f32", 1, 1): 80318, ("f64", 1, 0): 85897, ("f64", 1, 1): 115220}
 
@@ -30,12 +37,24 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc")
 
 def _plans(tmp_path, prec):
     exe = str(tmp_path / ("bp_" + prec))
-    rt = sorted(os.path.join(ROOT, "runtime", f) for f in os.listdir(os.path.join(ROOT, "runtime"))
-                if f.startswith("cc_") and f.endswith(".c"))
+    rt = sorted(
+        os.path.join(ROOT, "runtime", f)
+        for f in os.listdir(os.path.join(ROOT, "runtime"))
+        if f.startswith("cc_") and f.endswith(".c")
+    )
     scene = "generated/paper_pr_f32/paper_pr_f32.c" if prec == "f32" else "generated/paper_pr/paper_pr.c"
     defs = ["-DBP_F32", "-DCC_SINGLE"] if prec == "f32" else []
-    subprocess.run(["gcc"] + WARN + ["-Iruntime", "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32", "-DBP_HOST"] +
-                   defs + ["-o", exe, "bench/bench_plan.c", scene] + rt + ["-lm"], cwd=ROOT, check=True)
+    subprocess.run(
+        ["gcc"]
+        + WARN
+        + ["-Iruntime", "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32", "-DBP_HOST"]
+        + defs
+        + ["-o", exe, "bench/bench_plan.c", scene]
+        + rt
+        + ["-lm"],
+        cwd=ROOT,
+        check=True,
+    )
     out = subprocess.run([exe], cwd=ROOT, check=True, capture_output=True, text=True).stdout
     plans = {}
     for line in out.splitlines():

@@ -25,8 +25,13 @@ def test_a_saved_plan_loads_bit_for_bit(planned, tmp_path):
     back = contactgen.Plan.load(f, sc)
     for k in ("t", "s", "s_dot", "s_ddot"):
         assert np.array_equal(getattr(back, k), getattr(plan, k)), k
-    assert (back.status_name, back.duration, back.mode, back.start, back.goal) == \
-        (plan.status_name, plan.duration, plan.mode, plan.start, plan.goal)
+    assert (back.status_name, back.duration, back.mode, back.start, back.goal) == (
+        plan.status_name,
+        plan.duration,
+        plan.mode,
+        plan.start,
+        plan.goal,
+    )
     assert back.switches == plan.switches and back.n_knots == plan.n_knots
     # the loaded plan is a working plan: cc_eval and cc_resample (with the robot's commands) agree
     t = np.linspace(0, plan.duration, 37)
@@ -71,8 +76,10 @@ BAD = [
     (lambda d: d["knots"]["t"].reverse(), "knots.t: expected times from 0, never decreasing"),
     (lambda d: d["knots"]["s"].__setitem__(3, None), "knots.s[3]: expected a finite number"),
     (lambda d: d.update(status="FINE"), "status: 'FINE' is not a planner status"),
-    (lambda d: d.update(switches=[{"kind": "jump", "t": 0, "s": 0, "s_dot": 0}]),
-     "switches[0].kind: 'jump' is not a switch kind"),
+    (
+        lambda d: d.update(switches=[{"kind": "jump", "t": 0, "s": 0, "s_dot": 0}]),
+        "switches[0].kind: 'jump' is not a switch kind",
+    ),
     (lambda d: d.pop("dt"), "dt: missing"),
 ]
 
@@ -89,11 +96,18 @@ def test_a_bad_plan_file_is_named(planned, tmp_path, edit, why):
 
 def _re(text):
     import re
+
     return re.escape(text)
 
 
-@pytest.mark.parametrize("text, why", [("{", "not JSON"), ("[1, 2]", "format: expected"),
-                                       ('{"format": "contactgen-plan", "version": NaN}', "version: expected an integer")])
+@pytest.mark.parametrize(
+    "text, why",
+    [
+        ("{", "not JSON"),
+        ("[1, 2]", "format: expected"),
+        ('{"format": "contactgen-plan", "version": NaN}', "version: expected an integer"),
+    ],
+)
 def test_not_a_plan_file(tmp_path, text, why):
     sc = cload.require("paper_pr").api
     f = tmp_path / "p.json"

@@ -39,12 +39,14 @@ def test_plot_a_users_scene_and_its_frames_move(tmp_path, capsys):
     scene = tmp_path / "cli_push.toml"
     scene.write_text(T.PUSH)
     _plan(capsys, scene, tmp_path / "push.json", cache)
-    rc, text, err = T._run(capsys, "plot", tmp_path / "push.json", "--cache-dir", cache, "--fps", "10",
-                           "-o", tmp_path / "out" / "push")
+    rc, text, err = T._run(
+        capsys, "plot", tmp_path / "push.json", "--cache-dir", cache, "--fps", "10", "-o", tmp_path / "out" / "push"
+    )
     assert rc == 2 and f"no directory {tmp_path / 'out'}" in err, err
     (tmp_path / "out").mkdir()
-    rc, text, err = T._run(capsys, "plot", tmp_path / "push.json", "--cache-dir", cache, "--fps", "10",
-                           "-o", tmp_path / "out" / "push")
+    rc, text, err = T._run(
+        capsys, "plot", tmp_path / "push.json", "--cache-dir", cache, "--fps", "10", "-o", tmp_path / "out" / "push"
+    )
     assert rc == 0, text + err
     gif = Image.open(tmp_path / "out" / "push.gif")
     first, last = np.asarray(gif.convert("RGB")), None
@@ -64,19 +66,21 @@ def test_plot_refuses_to_overwrite_and_names_a_missing_scene(tmp_path, capsys):
     (tmp_path / "push_phase.png").write_text("mine")
     rc, _, err = T._run(capsys, "plot", tmp_path / "push.json", "--cache-dir", cache, "--animation", "none")
     assert rc == 2 and "push_phase.png: exists" in err and (tmp_path / "push_phase.png").read_text() == "mine"
-    rc, _, err = T._run(capsys, "plot", tmp_path / "push.json", "--cache-dir", cache, "--animation", "none",
-                        "--force")
+    rc, _, err = T._run(capsys, "plot", tmp_path / "push.json", "--cache-dir", cache, "--animation", "none", "--force")
     assert rc == 0 and (tmp_path / "push_phase.png").read_bytes()[:4] == b"\x89PNG"
     import json
+
     d = json.loads((tmp_path / "push.json").read_text())
     del d["scene"]["toml"]
     (tmp_path / "bare.json").write_text(json.dumps(d))
     rc, _, err = T._run(capsys, "plot", tmp_path / "bare.json", "--cache-dir", cache, "--animation", "none")
     assert rc == 2 and "does not hold its scene's text: give --scene" in err
-    rc, _, err = T._run(capsys, "plot", tmp_path / "bare.json", "--cache-dir", cache, "--animation", "none",
-                        "--scene", scene)
+    rc, _, err = T._run(
+        capsys, "plot", tmp_path / "bare.json", "--cache-dir", cache, "--animation", "none", "--scene", scene
+    )
     assert rc == 0, err
     if shutil.which("ffmpeg") is None:
-        rc, _, err = T._run(capsys, "plot", tmp_path / "push.json", "--cache-dir", cache, "--animation", "mp4",
-                            "--force")
+        rc, _, err = T._run(
+            capsys, "plot", tmp_path / "push.json", "--cache-dir", cache, "--animation", "mp4", "--force"
+        )
         assert rc == 2 and "needs ffmpeg" in err

@@ -34,7 +34,7 @@ def _set(text, name, value):
 
 
 def _only_fig3(text):
-    return text[:text.index('[[case]]\nname = "fig4"')]
+    return text[: text.index('[[case]]\nname = "fig4"')]
 
 
 def _findings(tmp_path, text, name="scene.toml"):
@@ -81,6 +81,7 @@ def test_pr_arm_range_interval_is_the_geometric_one(tmp_path):
 
     def margin(th):
         return lr - np.abs(_cy(th) - by)
+
     gaps = _geometric_gaps(margin, THETA0, THETA1)
     assert len(gaps) == 1 and 0.7 < gaps[0][0] < gaps[0][1] < 1.3  # inside the range, not at its ends
     rng = [x for x in found if x.case is None]
@@ -193,7 +194,7 @@ def test_rr_arm_gap_narrower_than_the_sampling_is_found(tmp_path, depth):
         assert a - 1e-12 <= x.lo < x.s_worst < x.hi <= b + 1e-12
         # the acos argument (D^2 - l1^2 - l2^2) / (2 l1 l2) is -1 at the reported ends, within the tolerance
         for s in (x.lo, x.hi):
-            c = ((s - sf) ** 2 + y0 ** 2 - L1 ** 2 - L2 ** 2) / (2 * L1 * L2)
+            c = ((s - sf) ** 2 + y0**2 - L1**2 - L2**2) / (2 * L1 * L2)
             assert abs(1 + c) < 3 * reach.REACH_TOL, (s, 1 + c)
     with pytest.raises(SceneError) as ei:
         cli.generate_scene(f, tmp_path / "out")
@@ -204,7 +205,7 @@ def test_rr_arm_reachable_within_a_tiny_margin_is_accepted(tmp_path):
     """1e-7 above the inner limit (the acos argument 8e-8 from -1 at the closest point, which lies
     between two samples) the scene generates."""
     y0, sf = R_IN + 1e-7, 0.5025
-    closest = ((y0 ** 2 - L1 ** 2 - L2 ** 2) / (2 * L1 * L2))
+    closest = (y0**2 - L1**2 - L2**2) / (2 * L1 * L2)
     assert 0 < 1 + closest < 1e-6
     sc, found, f = _findings(tmp_path, RR.format(l1=L1, l2=L2, y0=y0, sf=sf))
     assert found == []
@@ -240,8 +241,10 @@ def test_pr_arm_at_its_outer_limit(tmp_path, excess):
 def test_scan_finds_a_dip_and_its_ends(c, w, k):
     """g(s) = ((s - c)^2 - w^2) e^(k s) is negative exactly on (c - w, c + w): found however narrow
     (a sampled local minimum surrounds it), its ends to 1e-9."""
+
     def g(s):
-        return ((s - c) ** 2 - w ** 2) * math.exp(k * s)
+        return ((s - c) ** 2 - w**2) * math.exp(k * s)
+
     r = reach.scan(g, 0.0, 1.0)
     lo, hi = max(c - w, 0.0), min(c + w, 1.0)
     assert r is not None, (c, w, k)
@@ -256,8 +259,10 @@ def test_scan_always_finds_a_gap_wider_than_the_spacing(c, w, k):
     """The promise that holds for any margin, smooth or not: a gap wider than the sample spacing
     (5e-3) holds a sample. Here the margin is monotone outside the gap (no sampled local minimum
     marks it) and jumps to -1 inside it; bisection still finds its ends."""
+
     def h(s):
         return -1.0 if c - w < s < c + w else 2.0 + k * (s - 0.5)
+
     r = reach.scan(h, 0.0, 1.0)
     lo, hi = max(c - w, 0.0), min(c + w, 1.0)
     assert r is not None, (c, w, k)

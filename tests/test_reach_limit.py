@@ -41,11 +41,13 @@ def _limit(lib, p, a, b):
 def _positions(lib, p):
     """s -> q(s) from the C path, SINGULAR accepted: near the limit the positions stay accurate (the
     reference differentiates them), only the derivatives q', q'' lose their digits."""
+
     def q(s):
         st, qq, _, _ = lib.path(p, s)
         if st not in (lib.OK, lib.SINGULAR):
             raise ValueError(f"{lib.name}_path(s={s!r}) returned status {st}")
         return qq
+
     return q
 
 
@@ -87,8 +89,10 @@ def test_bounds_agree_with_the_lp_walking_up_to_the_reach_limit():
                 for (a, b), (c, d) in zip(ivs, ref.intervals):
                     err = max(abs(a - c) / max(1.0, abs(c)), abs(b - d) / max(1.0, abs(d)))
                     if err > VALUE_TOL:
-                        bad.append(f"{dist:g} from the limit, {mode}, sd {sd}: C {ivs}, LP {ref.intervals} "
-                                   f"(relative error {err:.2e})")
+                        bad.append(
+                            f"{dist:g} from the limit, {mode}, sd {sd}: C {ivs}, LP {ref.intervals} "
+                            f"(relative error {err:.2e})"
+                        )
     assert checked >= 60, f"only {checked} points checked"
     assert not bad, "\n".join(bad[:8])
     # past the limit the arm cannot reach: DOMAIN, never numbers
@@ -123,8 +127,11 @@ class IK:
         s = mp.mpf(s)
         f = [lambda t, i=i: self.q(t)[0][i] for i in range(5)]
         h = mp.mpf("1e-22")
-        return ([float(g(s)) for g in f], [float(mp.diff(g, s, 1, h=h)) for g in f],
-                [float(mp.diff(g, s, 2, h=h)) for g in f])
+        return (
+            [float(g(s)) for g in f],
+            [float(mp.diff(g, s, 1, h=h)) for g in f],
+            [float(mp.diff(g, s, 2, h=h)) for g in f],
+        )
 
 
 # the limit at theta* = 0.6 (the rail raised to y_C(0.6) + lr), the reachable side above it; the

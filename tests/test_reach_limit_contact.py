@@ -34,8 +34,10 @@ import tomllib
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = ROOT / "tests" / "user_scenes" / "push_rr.toml"
 X_LIMIT = 0.3  # where the test puts the arm's full stretch
-DISTANCES = {"double": (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9),
-             "float": (1e-1, 3e-2, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7)}
+DISTANCES = {
+    "double": (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9),
+    "float": (1e-1, 3e-2, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7),
+}
 # where the C must still answer OK (the SINGULAR zone is rho's: about 1e-7 of the limit in double,
 # 1e-2 in float, measured)
 OK_DOWN_TO = {"double": 1e-6, "float": 3e-2}
@@ -98,14 +100,16 @@ class IK:
     def limit(self):
         """The x of the full stretch (the reach limit), inside the range."""
         v = self.v
-        return mp.findroot(lambda s: (s - v["a"] - v["bx"]) ** 2 + (v["b"] + v["lift"] * s - v["by"]) ** 2
-                           - (v["l1"] + v["l2"]) ** 2, mp.mpf(X_LIMIT))
+        return mp.findroot(
+            lambda s: (s - v["a"] - v["bx"]) ** 2 + (v["b"] + v["lift"] * s - v["by"]) ** 2 - (v["l1"] + v["l2"]) ** 2,
+            mp.mpf(X_LIMIT),
+        )
 
     def derivatives(self, s):
         s = mp.mpf(s)
         out = []
         for i in range(2):
-            f = (lambda t, i=i: self.joints(t)[i])
+            f = lambda t, i=i: self.joints(t)[i]
             out.append([f(s), mp.diff(f, s, 1, h=mp.mpf("1e-25")), mp.diff(f, s, 2, h=mp.mpf("1e-25"))])
         return out  # [[q1, q1', q1''], [q2, q2', q2'']]
 
@@ -119,8 +123,11 @@ def _rel(c, ref):
 
 
 def _status(lib, st):
-    return {v: k for k, v in lib.api.sizes.items() if k in ("OK", "INFEASIBLE", "DOMAIN", "NONFINITE", "SINGULAR",
-                                                           "BAD_PARAM", "BAD_ARG", "CONTACT")}.get(st, str(st))
+    return {
+        v: k
+        for k, v in lib.api.sizes.items()
+        if k in ("OK", "INFEASIBLE", "DOMAIN", "NONFINITE", "SINGULAR", "BAD_PARAM", "BAD_ARG", "CONTACT")
+    }.get(st, str(st))
 
 
 def _cc_bounds(lib, p, mode, s, sd):
@@ -180,8 +187,9 @@ def test_every_ok_bound_near_the_reach_limit_agrees_with_the_lp(scenes, precisio
             continue
         ivs = rest[0]
         checked += 1
-        if len(ivs) != len(ref.intervals) or any(max(_rel(a, c), _rel(b, e)) > BOUNDS_TOL[precision]
-                                                 for (a, b), (c, e) in zip(ivs, ref.intervals)):
+        if len(ivs) != len(ref.intervals) or any(
+            max(_rel(a, c), _rel(b, e)) > BOUNDS_TOL[precision] for (a, b), (c, e) in zip(ivs, ref.intervals)
+        ):
             bad.append(f"{d:g} from the limit, {fn}: C {ivs}, LP {ref.intervals}")
     assert checked >= 24, f"only {checked} OK bounds checked"
     assert not bad, "\n".join(bad[:8])
@@ -212,8 +220,18 @@ def _path_controls_errors(lib, precision, walk, ik, lim):
             qr, dqr, ddqr = rest  # s_dot = 1, s'' = 0.5: q_r' and q_r' 0.5 + q_r''
             got = [(qr[j], dqr[j], ddqr[j]) for j in range(2)]
             ref = [[r[0], r[1], r[1] * mp.mpf("0.5") + r[2]] for r in ref]
-        out.append((d, fn, st, max(abs(got[j][k] - float(ref[j][k])) / max(1.0, abs(float(ref[j][k])))
-                                   for j in range(2) for k in range(3))))
+        out.append(
+            (
+                d,
+                fn,
+                st,
+                max(
+                    abs(got[j][k] - float(ref[j][k])) / max(1.0, abs(float(ref[j][k])))
+                    for j in range(2)
+                    for k in range(3)
+                ),
+            )
+        )
     return out
 
 
@@ -225,8 +243,11 @@ def test_every_ok_path_and_controls_near_the_reach_limit_agree_with_the_ik_at_50
     lib = scenes[precision]
     _, ik, lim, walk = _walk(lib, precision)
     rows = _path_controls_errors(lib, precision, walk, ik, lim)
-    bad = [f"{d:g} from the limit, {fn}: {_status(lib, st)}" + (f", relative error {e:.1e}" if e is not None else "")
-           for d, fn, st, e in rows if (st == lib.OK and e > DERIV_TOL[precision]) or st not in (lib.OK, lib.SINGULAR)]
+    bad = [
+        f"{d:g} from the limit, {fn}: {_status(lib, st)}" + (f", relative error {e:.1e}" if e is not None else "")
+        for d, fn, st, e in rows
+        if (st == lib.OK and e > DERIV_TOL[precision]) or st not in (lib.OK, lib.SINGULAR)
+    ]
     assert not bad, "\n".join(bad[:8])
     # not vacuous: OK outside the SINGULAR zone (as the bounds), SINGULAR close to the limit, for both functions
     for fn in ("path", "controls"):
@@ -243,8 +264,9 @@ def test_vec_path_and_vec_controls_near_the_reach_limit_are_the_scalar_calls(sce
     lim = float(IK(p).limit())
     s = [lim - d for d in DISTANCES[precision]]
     (q, dq, ddq), st = lib.api._vec3("path", lib.api.sizes["NQ"], (s,), p, False)
-    (qr, dqr, ddqr), stc = lib.api._vec3("controls", lib.api.sizes["NQ_R"], (s, [1.0] * len(s), [0.5] * len(s)),
-                                         p, False)
+    (qr, dqr, ddqr), stc = lib.api._vec3(
+        "controls", lib.api.sizes["NQ_R"], (s, [1.0] * len(s), [0.5] * len(s)), p, False
+    )
     assert lib.SINGULAR in list(st) and lib.OK in list(st)
     for i, si in enumerate(s):
         one, onec = lib.path(p, si), lib.controls(p, si, 1.0, 0.5)

@@ -9,6 +9,7 @@ the cold plan's status and its duration within 1e-4 relative; its knots
 runtime) must lie in the scene's admissible set, read here from
 NAME_bounds directly.  The optimality of a few warm plans is checked against
 the independent minimum-time dynamic program (tests/mintime_reference.py)."""
+
 import math
 
 import numpy as np
@@ -18,7 +19,7 @@ import cload
 import mintime_reference as mr
 
 SCENE = "paper_pr"
-REL = 1e-4          # the issue's aim: the cold plan's duration within 1e-4
+REL = 1e-4  # the issue's aim: the cold plan's duration within 1e-4
 NPERT = 20
 SIGNS = [(1, 1), (-1, -1), (1, -1), (-1, 1)]
 CAP = 8192
@@ -29,6 +30,7 @@ class Planner:
 
     def __init__(self, mode):
         from ccplan_scene import ScenePlanner
+
         self.sp = ScenePlanner(SCENE)
         self.ffi, self.lib = self.sp.ffi, self.sp.lib
         self.sc = cload.require(SCENE)
@@ -59,8 +61,23 @@ class Planner:
         if prev is None:
             st = self.lib.cc_plan(self.cfg, self.bf, self.cctx, s, sd, g[0], g[1], traj, CAP, self.work, 2 * CAP, res)
         else:
-            st = self.lib.cc_replan(self.cfg, self.bf, self.cctx, prev[0], prev[1].n_knots, prev[1], s, sd,
-                                    g[0], g[1], traj, CAP, self.work, 2 * CAP, res)
+            st = self.lib.cc_replan(
+                self.cfg,
+                self.bf,
+                self.cctx,
+                prev[0],
+                prev[1].n_knots,
+                prev[1],
+                s,
+                sd,
+                g[0],
+                g[1],
+                traj,
+                CAP,
+                self.work,
+                2 * CAP,
+                res,
+            )
         return st, res, traj, self.calls[0]
 
     def knots(self, traj, res):
@@ -80,7 +97,7 @@ def planner(mode):
     if mode not in _PLANNERS:
         P = Planner(mode)
         st, res, traj, _ = P.plan(P.start[0], P.start[1])
-        assert st == 0 and res.sw[0].kind == 4     # fig4: a retreat
+        assert st == 0 and res.sw[0].kind == 4  # fig4: a retreat
         P.prev = (traj, res)
         _PLANNERS[mode] = P
     return _PLANNERS[mode]
@@ -95,7 +112,7 @@ def assert_admissible(P, K):
     for i in range(len(K)):
         t, s, sd, sdd = K[i]
         if i + 1 < len(K) and not K[i + 1][0] > t:
-            continue                                   # checked with its partner
+            continue  # checked with its partner
         if abs(sd) < 1e-6:
             continue
         st, ivs = P.sc.bounds(P.p_cl, P.mode, s, sd)
@@ -129,8 +146,17 @@ def test_warm_plans_are_the_cold_plans(mode):
             back_w += cw
             # the previous plan's rest point kept (its knots reused from there)
             kept += rw.n_switch >= 2 and rw.sw[1].kind == 5 and rw.sw[1].s == r0.sw[1].s and rw.opt_gap == -1
-    print(mode, "worst relative duration gap", worst, "calls (backward starts) cold", back_c, "warm", back_w,
-          "rest point kept", kept)
+    print(
+        mode,
+        "worst relative duration gap",
+        worst,
+        "calls (backward starts) cold",
+        back_c,
+        "warm",
+        back_w,
+        "rest point kept",
+        kept,
+    )
     assert back_w <= 0.4 * back_c
     assert kept >= 3
 
@@ -147,8 +173,9 @@ def test_replanning_in_place_is_the_same_plan():
         n = P.prev[1].n_knots
         P.ffi.memmove(traj, P.prev[0], n * P.ffi.sizeof("cc_knot"))
         P.ffi.memmove(res, P.prev[1], P.ffi.sizeof("cc_result"))
-        st2 = P.lib.cc_replan(P.cfg, P.bf, P.cctx, traj, n, res, s, sd, P.goal[0], P.goal[1], traj, CAP,
-                              P.work, 2 * CAP, res)
+        st2 = P.lib.cc_replan(
+            P.cfg, P.bf, P.cctx, traj, n, res, s, sd, P.goal[0], P.goal[1], traj, CAP, P.work, 2 * CAP, res
+        )
         assert st2 == st == 0
         assert res.n_knots == rw.n_knots and res.duration == rw.duration
         assert np.array_equal(P.knots(traj, res), P.knots(tw, rw))
@@ -170,11 +197,11 @@ def test_far_or_unusable_previous_plans_give_the_cold_plan(mode):
     s, sd = P.perturbed(*P.prev, 2)
     goal = (P.goal[0] - 0.05, 0.0)
     stc, rc, tc, _ = P.plan(s, sd, goal=goal)
-    stw, rw, tw, _ = P.plan(s, sd, goal=goal, prev=P.prev)       # prev goes elsewhere
+    stw, rw, tw, _ = P.plan(s, sd, goal=goal, prev=P.prev)  # prev goes elsewhere
     assert stw == stc
     if stc == 0:
         assert np.array_equal(P.knots(tw, rw), P.knots(tc, rc))
-    bad = P.ffi.new("cc_knot[]", CAP)                            # a NaN in its goal curve
+    bad = P.ffi.new("cc_knot[]", CAP)  # a NaN in its goal curve
     P.ffi.memmove(bad, P.prev[0], P.prev[1].n_knots * P.ffi.sizeof("cc_knot"))
     bad[P.prev[1].n_knots - 3].sd = float("nan")
     stw, rw, tw, _ = P.plan(s, sd, prev=(bad, P.prev[1]))
@@ -226,5 +253,5 @@ def test_goal_below_the_start_is_replanned_in_minus_s():
             n_ok += 1
             assert rw.duration == pytest.approx(rc.duration, rel=REL), (j, s, sd)
             assert_admissible(P, P.knots(tw, rw))
-            assert cw < cc, (j, cw, cc)        # the goal curve is not integrated again
+            assert cw < cc, (j, cw, cc)  # the goal curve is not integrated again
     assert n_ok >= 4

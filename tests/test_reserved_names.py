@@ -56,11 +56,15 @@ def scene_names():
 
 
 def candidates():
-    short = set(string.ascii_letters) | {a + b for a in string.ascii_letters
-                                         for b in string.ascii_letters + string.digits + "_"}
+    short = set(string.ascii_letters) | {
+        a + b for a in string.ascii_letters for b in string.ascii_letters + string.digits + "_"
+    }
     rng = random.Random(21)
-    rand = {rng.choice(string.ascii_letters) + "".join(rng.choice(string.ascii_letters + string.digits + "_")
-                                                       for _ in range(rng.randint(0, 12))) for _ in range(400)}
+    rand = {
+        rng.choice(string.ascii_letters)
+        + "".join(rng.choice(string.ascii_letters + string.digits + "_") for _ in range(rng.randint(0, 12)))
+        for _ in range(400)
+    }
     return sorted(set(reserved.names()) | short | set(WORDS.split()) | scene_names() | rand)
 
 
@@ -89,6 +93,7 @@ def test_the_candidates_cover_what_they_should():
 
 # -- the measured set -------------------------------------------------------------------
 
+
 def test_the_checked_in_set_holds_every_name_measured_here():
     where, per, skipped = reserved.measure()
     for label, why in skipped:
@@ -97,8 +102,10 @@ def test_the_checked_in_set_holds_every_name_measured_here():
         pytest.skip("no C compiler installed: nothing to measure")
     assert {"linux", "unix", "NAN", "CG_FN", "CC_OK"} <= set(where)  # the measurement itself works
     missing = sorted(set(where) - reserved.names())
-    assert not missing, (f"{len(missing)} measured macro names are not in codegen/reserved_names.txt "
-                         f"(e.g. {', '.join(missing[:12])}): run `{UPDATE}` and commit the file")
+    assert not missing, (
+        f"{len(missing)} measured macro names are not in codegen/reserved_names.txt "
+        f"(e.g. {', '.join(missing[:12])}): run `{UPDATE}` and commit the file"
+    )
 
 
 def test_the_data_file_ships_with_the_package():
@@ -108,6 +115,7 @@ def test_the_data_file_ships_with_the_package():
 
 
 # -- the probe --------------------------------------------------------------------------
+
 
 def probe_source(cands):
     """A translation unit declaring every name in cands three ways after every header; returns
@@ -119,17 +127,22 @@ def probe_source(cands):
     lines.append("typedef struct { PROBE_PARAM_FIELDS(double) } probe_params;")
     for i, n in enumerate(cands):
         at[len(lines) + 1] = n
-        lines.append(f"struct probe_s{i} {{ double {n}; }}; double probe_p{i}(double {n}); "
-                     f"double probe_p{i}(double {n}) {{ return {n}; }} "
-                     f"double probe_l{i}(void); double probe_l{i}(void) {{ double {n} = 1.0; return {n}; }}")
+        lines.append(
+            f"struct probe_s{i} {{ double {n}; }}; double probe_p{i}(double {n}); "
+            f"double probe_p{i}(double {n}) {{ return {n}; }} "
+            f"double probe_l{i}(void); double probe_l{i}(void) {{ double {n} = 1.0; return {n}; }}"
+        )
     return "\n".join(lines) + "\n", at
 
 
 CONFIGS, SKIPPED = reserved.configurations()
 
 
-@pytest.mark.parametrize("label,argv", CONFIGS + [(f"{s[0]} (skipped)", None) for s in SKIPPED],
-                         ids=[c[0] for c in CONFIGS] + [f"{s[0]} (skipped)" for s in SKIPPED])
+@pytest.mark.parametrize(
+    "label,argv",
+    CONFIGS + [(f"{s[0]} (skipped)", None) for s in SKIPPED],
+    ids=[c[0] for c in CONFIGS] + [f"{s[0]} (skipped)" for s in SKIPPED],
+)
 def test_every_accepted_name_compiles(label, argv, tmp_path):
     if argv is None:
         pytest.skip(dict(SKIPPED)[label.replace(" (skipped)", "")])
@@ -141,8 +154,12 @@ def test_every_accepted_name_compiles(label, argv, tmp_path):
     cmd += ["-c", "-o", str(tmp_path / "p.o"), str(src)]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
-        bad = sorted({at.get(int(m.group(1)), f"line {m.group(1)}")
-                      for m in re.finditer(rf"{re.escape(str(src))}:(\d+):", r.stderr)})
+        bad = sorted(
+            {
+                at.get(int(m.group(1)), f"line {m.group(1)}")
+                for m in re.finditer(rf"{re.escape(str(src))}:(\d+):", r.stderr)
+            }
+        )
         pytest.fail(f"{label}: accepted names that do not compile: {', '.join(bad[:40])}\n{r.stderr[:3000]}")
 
 
@@ -150,10 +167,15 @@ def test_every_accepted_name_passes_cffi():
     """The Python API's build: cffi parses the preprocessed header's params struct (a comma list),
     then declarations that use every type it knows (a field named like one broke them: size_t)."""
     from cffi import commontypes
+
     uses = [f"{t} probe_use{i}({t} a);" for i, t in enumerate(sorted(commontypes.COMMON_TYPES))]
     ffi = cffi.FFI()
-    ffi.cdef("typedef double cc_real; typedef struct { double probe_first, " + ", ".join(ACCEPTED)
-             + ", probe_last; } probe_params;\n" + "\n".join(uses))
+    ffi.cdef(
+        "typedef double cc_real; typedef struct { double probe_first, "
+        + ", ".join(ACCEPTED)
+        + ", probe_last; } probe_params;\n"
+        + "\n".join(uses)
+    )
     fields = [f for f, _ in ffi.typeof("probe_params").fields]
     assert fields == ["probe_first"] + ACCEPTED + ["probe_last"]
     p = ffi.new("probe_params *")
@@ -163,6 +185,7 @@ def test_every_accepted_name_passes_cffi():
 
 
 # -- the refusals -----------------------------------------------------------------------
+
 
 def paper_pr_with(pname):
     data = tomllib.loads((ROOT / "scenes" / "paper_pr.toml").read_text())
@@ -198,8 +221,24 @@ def test_a_joint_and_a_scene_named_like_a_macro_are_refused():
 
 def test_contactgen_generate_refuses_them_in_one_line(tmp_path, capsys):
     """Through the command line's main: a sample of every kind of refusal."""
-    sample = ["linux", "unix", "i386", "M_PIl", "CG_FN", "CG_REAL", "CC_OK", "errno", "NAN", "a__b", "EOF",
-              "va_arg", "PRId64", "INT8_MAX", "FLT_EPSILON", "complex"]
+    sample = [
+        "linux",
+        "unix",
+        "i386",
+        "M_PIl",
+        "CG_FN",
+        "CG_REAL",
+        "CC_OK",
+        "errno",
+        "NAN",
+        "a__b",
+        "EOF",
+        "va_arg",
+        "PRId64",
+        "INT8_MAX",
+        "FLT_EPSILON",
+        "complex",
+    ]
     sample += random.Random(3).sample(AS_MACROS, 10)
     text = (ROOT / "scenes" / "paper_pr.toml").read_text()
     for n in sample:
@@ -242,8 +281,18 @@ def test_a_scene_with_tricky_names_compiles_in_every_configuration(tricky_scene,
     bad = []
     for label, argv in CONFIGS:
         for d in ("squeeze", "squeeze_f32"):
-            cmd = argv + CFLAGS + [f"-I{rt}", f"-I{tricky_scene / d}", "-c", "-o", str(tmp_path / "o.o"),
-                                   str(tricky_scene / d / f"{d}.c")]
+            cmd = (
+                argv
+                + CFLAGS
+                + [
+                    f"-I{rt}",
+                    f"-I{tricky_scene / d}",
+                    "-c",
+                    "-o",
+                    str(tmp_path / "o.o"),
+                    str(tricky_scene / d / f"{d}.c"),
+                ]
+            )
             r = subprocess.run(cmd, capture_output=True, text=True)
             if r.returncode != 0:
                 bad.append(f"{label} {d}.c: {r.stderr[:400]}")
@@ -253,6 +302,7 @@ def test_a_scene_with_tricky_names_compiles_in_every_configuration(tricky_scene,
 def test_a_scene_with_tricky_names_builds_for_the_python_api(tricky_scene, tmp_path):
     """The API's build (cffi's cdef of the header, codegen/vec.c with its CG_* -D's) takes the names."""
     from codegen import api
+
     sc = api.Scene(tricky_scene / "squeeze", cache=tmp_path / "cache")
     assert set(TRICKY.values()) <= set(sc.param_names)
     d = sc.param_dict()

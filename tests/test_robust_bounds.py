@@ -29,8 +29,16 @@ from contactgen import api
 from contactgen import robust as rb
 
 SCENE_FILE = cload.ROOT / "scenes" / "paper_pr.toml"
-BOX = {"friction_A": "x[0.8, 1.2]", "friction_B": "x[0.8, 1.2]", "friction_C": "x[0.8, 1.2]",
-       "m": "x[0.9, 1.1]", "w": "+-0.001", "l": "+-0.001", "h": "+-0.001", "d": "+-0.001"}
+BOX = {
+    "friction_A": "x[0.8, 1.2]",
+    "friction_B": "x[0.8, 1.2]",
+    "friction_C": "x[0.8, 1.2]",
+    "m": "x[0.9, 1.1]",
+    "w": "+-0.001",
+    "l": "+-0.001",
+    "h": "+-0.001",
+    "d": "+-0.001",
+}
 TOL = 1e-6  # s'' (rad/s^2): an admitted end may lie this far outside a world's set (LP/solver noise)
 N_LHS = 200
 
@@ -41,6 +49,7 @@ def sc():
 
 
 # ---------------------------------------------------------------- the intersection
+
 
 def _c_intersect(sc, a, b):
     ffi = sc.ffi
@@ -90,6 +99,7 @@ def test_intersect_five_pieces(sc):
 
 # ---------------------------------------------------------------- statuses
 
+
 def _robust_ctx(sc, params_list, mode=1):
     ffi, N = sc.ffi, sc.name
     pp, pc = ffi.new(f"{N}_prepared[]", len(params_list)), ffi.new(f"{N}_cc_pctx[]", len(params_list))
@@ -122,24 +132,28 @@ def _fake_ctx(sc, answers):
             lohi[i][0], lohi[i][1] = lo, hi
         n[0] = len(ivs)
         return st
+
     ptr = ffi.new("void *[]", [ffi.cast("void *", k + 1) for k in range(len(answers))])
     r = ffi.new("cc_robust_ctx *")
     r.fn, r.ctx, r.n_sets = fake, ptr, len(answers)
     return r, (fake, ptr), calls
 
 
-@pytest.mark.parametrize("answers,status,ivs,n_calls", [
-    ([(0, [(-1, 1)]), (0, [(0.5, 2)])], 0, [(0.5, 1)], 2),
-    ([(0, [(-1, 0)]), (0, [(0.5, 2)]), (0, [(0, 1)])], 1, [], 2),  # empty: stops at once
-    ([(0, [(-1, 1)]), (1, []), (2, [])], 1, [], 2),  # the first failing status passes through
-    ([(0, [(-1, 1)]), (7, []), (1, [])], 7, [], 2),
-    ([(0, [(-3, -2), (0, 0), (1, 3)]), (0, [(-2.5, 0), (2, 4)])], 0, [(-2.5, -2), (0, 0), (2, 3)], 2),
-    ([(0, [(-1, 1)]), (0, [])], 11, [], 2),  # OK with no interval: malformed
-    ([(0, [(1, -1)])], 11, [], 1),  # lo > hi
-    ([(0, [(0, 1), (0.5, 2)])], 11, [], 1),  # overlapping
-    ([(0, [(math.nan, 1)])], 11, [], 1),
-    ([(0, [(0, 1), (2, 3), (4, 5), (6, 7)])], 11, [], 1),  # more than CC_MAX_INTERVALS
-])
+@pytest.mark.parametrize(
+    "answers,status,ivs,n_calls",
+    [
+        ([(0, [(-1, 1)]), (0, [(0.5, 2)])], 0, [(0.5, 1)], 2),
+        ([(0, [(-1, 0)]), (0, [(0.5, 2)]), (0, [(0, 1)])], 1, [], 2),  # empty: stops at once
+        ([(0, [(-1, 1)]), (1, []), (2, [])], 1, [], 2),  # the first failing status passes through
+        ([(0, [(-1, 1)]), (7, []), (1, [])], 7, [], 2),
+        ([(0, [(-3, -2), (0, 0), (1, 3)]), (0, [(-2.5, 0), (2, 4)])], 0, [(-2.5, -2), (0, 0), (2, 3)], 2),
+        ([(0, [(-1, 1)]), (0, [])], 11, [], 2),  # OK with no interval: malformed
+        ([(0, [(1, -1)])], 11, [], 1),  # lo > hi
+        ([(0, [(0, 1), (0.5, 2)])], 11, [], 1),  # overlapping
+        ([(0, [(math.nan, 1)])], 11, [], 1),
+        ([(0, [(0, 1), (2, 3), (4, 5), (6, 7)])], 11, [], 1),  # more than CC_MAX_INTERVALS
+    ],
+)
 def test_statuses(sc, answers, status, ivs, n_calls):
     r, keep, calls = _fake_ctx(sc, answers)
     st, got = _call(sc, r, 1.0, 0.3)
@@ -172,6 +186,7 @@ def test_domain_of_one_set_passes_through(sc):
 
 # ---------------------------------------------------------------- the sampling reference
 
+
 def lhs(rng, n, d):
     """Latin hypercube in [0, 1]^d: n points, one in each of n strata per axis."""
     u = (rng.random((n, d)) + np.arange(n)[:, None]) / n
@@ -184,8 +199,9 @@ def box_points(sc, params, n_lhs=N_LHS, seed=22):
     """{key: value} world points: every corner of BOX (2^8) then n_lhs interior LHS points."""
     nominal = sc.param_dict(params)
     keys = list(BOX)
-    ends = [rb.interval(k, BOX[k], math.tan(nominal["alpha"]) if k.startswith("friction_") else nominal[k])
-            for k in keys]
+    ends = [
+        rb.interval(k, BOX[k], math.tan(nominal["alpha"]) if k.startswith("friction_") else nominal[k]) for k in keys
+    ]
     pts = [dict(zip(keys, c)) for c in np.array(np.meshgrid(*ends, indexing="ij")).reshape(len(keys), -1).T]
     u = lhs(np.random.default_rng(seed), n_lhs, len(keys))
     pts += [{k: lo + ui * (hi - lo) for k, (lo, hi), ui in zip(keys, ends, row)} for row in u]
@@ -212,8 +228,11 @@ def measure(robust_b, world_bs):
             for lo, hi in rob:
                 if not any(a - TOL <= lo and hi <= b + TOL for a, b in ws):
                     misses.append((i, w, (lo, hi), ws))
-            inter = ws if inter is None else [(max(a, c), min(b, d)) for a, b in inter for c, d in ws
-                                              if max(a, c) <= min(b, d)]
+            inter = (
+                ws
+                if inter is None
+                else [(max(a, c), min(b, d)) for a, b in inter for c, d in ws if max(a, c) <= min(b, d)]
+            )
         L = sum(hi - lo for lo, hi in inter)
         if L > 1e-9:
             frac.append(sum(hi - lo for lo, hi in rob) / L)
@@ -242,15 +261,21 @@ def test_robust_inside_every_sampled_world_c(sc, case, label, mode):
     worlds = [sc.bounds(S, SD, mode=mode, params=world_params(sc, nominal, pt)) for pt in pts]
     misses, frac = measure(r, worlds)
     misses_f, frac_f = measure(rf, worlds)
-    print(f"\n{label} {mode}: {S.size} points, {len(pts)} worlds; reduced (64 sets): {len(misses)} misses, "
-          f"admitted/true median {np.median(frac):.4f} worst {frac.min():.4f}; "
-          f"full (256): {len(misses_f)} misses, worst {frac_f.min():.4f}")
+    print(
+        f"\n{label} {mode}: {S.size} points, {len(pts)} worlds; reduced (64 sets): {len(misses)} misses, "
+        f"admitted/true median {np.median(frac):.4f} worst {frac.min():.4f}; "
+        f"full (256): {len(misses_f)} misses, worst {frac_f.min():.4f}"
+    )
     assert not misses, misses[:3]
-    assert np.array_equal(r.n, rf.n) and np.allclose(r.lo, rf.lo, equal_nan=True) and \
-        np.allclose(r.hi, rf.hi, equal_nan=True)  # the reductions lose nothing here
+    assert (
+        np.array_equal(r.n, rf.n)
+        and np.allclose(r.lo, rf.lo, equal_nan=True)
+        and np.allclose(r.hi, rf.hi, equal_nan=True)
+    )  # the reductions lose nothing here
 
 
 # ---------------------------------------------------------------- (b) the LP reference
+
 
 def reference_model(data, nominal, pt):
     """tests/reference.py's model of one world: the box's values, each contact's friction angle set
@@ -314,6 +339,7 @@ def test_robust_inside_every_sampled_world_lp(sc, case, label, mode):
 
 # ---------------------------------------------------------------- robust plans
 
+
 def _plan_checked(sc, case, mode, n_lhs=200):
     c = sc.case(case)
     rob = sc.robust(BOX, params=c.params, mode=mode, scene_file=SCENE_FILE)
@@ -338,8 +364,10 @@ def _plan_checked(sc, case, mode, n_lhs=200):
 @pytest.mark.filterwarnings("ignore::contactgen.api.PaperModeWarning")
 def test_fig4_robust_plan_admissible_in_every_world(sc, mode):
     nom, plan, bad, rob = _plan_checked(sc, 1, mode)
-    print(f"\nfig4 {mode}: nominal {nom.duration:.4f} s, robust {plan.duration:.4f} s "
-          f"(+{100 * (plan.duration / nom.duration - 1):.1f} %), {plan.n_knots} knots, {len(bad)} inadmissible")
+    print(
+        f"\nfig4 {mode}: nominal {nom.duration:.4f} s, robust {plan.duration:.4f} s "
+        f"(+{100 * (plan.duration / nom.duration - 1):.1f} %), {plan.n_knots} knots, {len(bad)} inadmissible"
+    )
     assert plan.ok and plan.duration >= nom.duration - 1e-9
     assert not bad, bad[:3]
     smp = plan.resample(1e-3)  # the pipeline: resample with the (nominal) robot commands
@@ -374,15 +402,26 @@ def test_fig3_goal_not_robust_to_floor_friction(sc):
     pp = R.path_point(model, qf, b - 1e-6, a, b)
     ivs = R.bounds(pp, 0.0, "consistent").intervals
     assert ivs and min(lo for lo, _ in ivs) > 0.1  # must accelerate forward: no rest at the goal
-    assert sc.plan(c.start, c.goal, params=c.params,
-                   robust=sc.robust({"friction_B": "x[1, 1.2]"}, params=c.params, scene_file=SCENE_FILE)).ok
+    assert sc.plan(
+        c.start,
+        c.goal,
+        params=c.params,
+        robust=sc.robust({"friction_B": "x[1, 1.2]"}, params=c.params, scene_file=SCENE_FILE),
+    ).ok
 
 
 # ---------------------------------------------------------------- the reductions with force limits
 
-@pytest.mark.parametrize("limits,k_reduced", [({"margin_fmin_C": 0.5}, 2), ({"margin_fmax": 60.0}, 2),
-                                              ({"margin_fmin_C": 0.5, "margin_fmax": 60.0}, 4),
-                                              ({"margin_fmin_A": 0.3}, 2)])
+
+@pytest.mark.parametrize(
+    "limits,k_reduced",
+    [
+        ({"margin_fmin_C": 0.5}, 2),
+        ({"margin_fmax": 60.0}, 2),
+        ({"margin_fmin_C": 0.5, "margin_fmax": 60.0}, 4),
+        ({"margin_fmin_A": 0.3}, 2),
+    ],
+)
 def test_reductions_with_force_limits(sc, limits, k_reduced):
     """R1 and R3 (docs/robust.md): with f_min the mass's lower end, with f_max its upper end, with both
     both ends; a fixed contact's friction its lower end. Reduced = all 8 corners on the grid, and
@@ -401,20 +440,22 @@ def test_reductions_with_force_limits(sc, limits, k_reduced):
             assert np.allclose(br.hi, bf.hi, atol=1e-9, equal_nan=True)
             nominal = sc.param_dict(p)
             u = lhs(np.random.default_rng(case), 100, 3)
-            ends = [(0.9 * nominal["m"], 1.1 * nominal["m"]),
-                    (0.8 * math.tan(nominal["alpha"]), 1.2 * math.tan(nominal["alpha"])),
-                    (nominal["w"] - 0.001, nominal["w"] + 0.001)]
-            pts = [{k: lo + x * (hi - lo) for k, x, (lo, hi) in zip(("m", "friction_C", "w"), row, ends)}
-                   for row in u]
-            misses, _ = measure(br, [sc.bounds(S, SD, mode=mode, params=world_params(sc, nominal, pt))
-                                     for pt in pts])
+            ends = [
+                (0.9 * nominal["m"], 1.1 * nominal["m"]),
+                (0.8 * math.tan(nominal["alpha"]), 1.2 * math.tan(nominal["alpha"])),
+                (nominal["w"] - 0.001, nominal["w"] + 0.001),
+            ]
+            pts = [{k: lo + x * (hi - lo) for k, x, (lo, hi) in zip(("m", "friction_C", "w"), row, ends)} for row in u]
+            misses, _ = measure(br, [sc.bounds(S, SD, mode=mode, params=world_params(sc, nominal, pt)) for pt in pts])
             assert not misses, misses[:2]
 
 
 # ---------------------------------------------------------------- the scene's table and the API's errors
 
+
 def test_scene_table_is_the_default_box(sc, tmp_path):
     from contactgen import scene as scn
+
     f = tmp_path / "paper_pr.toml"
     f.write_text(SCENE_FILE.read_text() + '\n[uncertainty]\nfriction_B = "x[0.8, 1.2]"\nw = "+-0.001"\n')
     assert scn.load(f).uncertainty == {"friction_B": "x[0.8, 1.2]", "w": "+-0.001"}
@@ -426,15 +467,18 @@ def test_scene_table_is_the_default_box(sc, tmp_path):
         sc.robust(params=c.params, scene_file=SCENE_FILE)  # paper_pr.toml has no table
 
 
-@pytest.mark.parametrize("box,words", [
-    ({"friction_Q": "x[0.8, 1.2]"}, "uncertainty friction_Q: no contact 'Q'"),
-    ({"q": "+-1"}, "uncertainty q: not a parameter field"),
-    ({"margin_delta": "+-0.1"}, "uncertainty margin_delta: not a parameter field"),
-    ({"w": "x[1.2, 0.8]"}, "uncertainty w: 'x[1.2, 0.8]' needs 0 < a <= b"),
-    ({"w": [0.2, 0.3]}, "does not hold the nominal value 0.1"),
-    ({"w": "+-nan"}, "is not finite"),
-    ({"alpha": "+-0.01", "friction_A": "x[0.8, 1.2]"}, "friction parameter 'alpha' is also used elsewhere"),
-])
+@pytest.mark.parametrize(
+    "box,words",
+    [
+        ({"friction_Q": "x[0.8, 1.2]"}, "uncertainty friction_Q: no contact 'Q'"),
+        ({"q": "+-1"}, "uncertainty q: not a parameter field"),
+        ({"margin_delta": "+-0.1"}, "uncertainty margin_delta: not a parameter field"),
+        ({"w": "x[1.2, 0.8]"}, "uncertainty w: 'x[1.2, 0.8]' needs 0 < a <= b"),
+        ({"w": [0.2, 0.3]}, "does not hold the nominal value 0.1"),
+        ({"w": "+-nan"}, "is not finite"),
+        ({"alpha": "+-0.01", "friction_A": "x[0.8, 1.2]"}, "friction parameter 'alpha' is also used elsewhere"),
+    ],
+)
 def test_bad_boxes_name_the_entry(sc, box, words):
     with pytest.raises(rb.BoxError, match=words.replace("[", r"\[").replace("]", r"\]")):
         sc.robust(box, scene_file=SCENE_FILE)

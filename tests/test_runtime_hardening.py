@@ -15,6 +15,7 @@ built with clang under AddressSanitizer and UndefinedBehaviorSanitizer
 The expected numbers come from the scene (its bounds, called from Python
 through the test harness) and from the exact motion, not from the runtime.
 """
+
 import os
 import shutil
 import subprocess
@@ -26,8 +27,19 @@ from integrator_harness import CC_STATUS, PAPER_DIR, ROOT, RUNTIME, RUNTIME_SRCS
 
 pytestmark = pytest.mark.skipif(not paper_available(), reason="generated/paper_pr not present")
 
-SAN = ["clang", "-std=c99", "-g", "-O1", "-Wall", "-Wextra", "-pedantic", "-Werror",
-       "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"]
+SAN = [
+    "clang",
+    "-std=c99",
+    "-g",
+    "-O1",
+    "-Wall",
+    "-Wextra",
+    "-pedantic",
+    "-Werror",
+    "-fsanitize=address,undefined",
+    "-fno-sanitize-recover=all",
+    "-fno-omit-frame-pointer",
+]
 
 DRIVER = r"""
 #include <math.h>
@@ -168,9 +180,14 @@ def drv(tmp_path_factory):
     d = tmp_path_factory.mktemp("rt_hardening")
     (d / "drv.c").write_text(DRIVER)
     exe = d / "drv"
-    r = subprocess.run(SAN + ["-I", RUNTIME, "-I", PAPER_DIR, str(d / "drv.c")] + RUNTIME_SRCS +
-                       [os.path.join(PAPER_DIR, "paper_pr.c"), "-lm", "-o", str(exe)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        SAN
+        + ["-I", RUNTIME, "-I", PAPER_DIR, str(d / "drv.c")]
+        + RUNTIME_SRCS
+        + [os.path.join(PAPER_DIR, "paper_pr.c"), "-lm", "-o", str(exe)],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     return exe
 
@@ -184,9 +201,17 @@ def run(exe, *args):
 def plan(exe, case, mode, dt, tcap=20000, wcap=40000, knots=False):
     out = run(exe, "plan", case, mode, repr(dt), tcap, wcap, int(knots)).splitlines()
     f = out[0].split()
-    r = dict(st=int(f[0]), duration=float(f[1]), n=int(f[2]), calls=int(f[3]), phase=int(f[4]),
-             fail_s=float(f[5]), fail_sd=float(f[6]), n_switch=int(f[7]),
-             sw=[tuple(map(float, f[8 + 4 * i: 12 + 4 * i])) for i in range(int(f[7]))])
+    r = dict(
+        st=int(f[0]),
+        duration=float(f[1]),
+        n=int(f[2]),
+        calls=int(f[3]),
+        phase=int(f[4]),
+        fail_s=float(f[5]),
+        fail_sd=float(f[6]),
+        n_switch=int(f[7]),
+        sw=[tuple(map(float, f[8 + 4 * i : 12 + 4 * i])) for i in range(int(f[7]))],
+    )
     K = np.array([[float(x) for x in l.split()[1:]] for l in out[1:] if l.startswith("K ")]).reshape(-1, 4)
     return r, K
 
@@ -196,8 +221,8 @@ def hermite_mismatch(K, dt):
     a full step at the interval's speeds (the rule of cc_phase.h, here in numpy)"""
     t, s, sd, sdd = K.T
     h = np.diff(t)
-    q = h / 2 * (sd[:-1] + sd[1:]) + h ** 2 / 12 * (sdd[:-1] - sdd[1:])
-    scale = dt / 2 * (abs(sd[:-1]) + abs(sd[1:])) + dt ** 2 / 12 * (abs(sdd[:-1]) + abs(sdd[1:]))
+    q = h / 2 * (sd[:-1] + sd[1:]) + h**2 / 12 * (sdd[:-1] - sdd[1:])
+    scale = dt / 2 * (abs(sd[:-1]) + abs(sd[1:])) + dt**2 / 12 * (abs(sdd[:-1]) + abs(sdd[1:]))
     return np.abs(np.diff(s) - q) / scale
 
 
@@ -216,8 +241,15 @@ def test_resample_passes_the_capacity_and_the_adaptor_refuses_a_mismatch(drv):
     L = get_lib()
     # the same plan and sample through the harness, then the scene's controls directly
     c = L.paper_case(0, 0)
-    st, arr, res, traj = L.plan(L.config(c["s_min"], c["s_max"], 5e-3), L.lib.pp_bounds, c["ctx"],
-                                c["start"][0], c["start"][1], c["goal"][0], c["goal"][1])
+    st, arr, res, traj = L.plan(
+        L.config(c["s_min"], c["s_max"], 5e-3),
+        L.lib.pp_bounds,
+        c["ctx"],
+        c["start"][0],
+        c["start"][1],
+        c["goal"][0],
+        c["goal"][1],
+    )
     assert st == 0
     st, S, _ = L.resample(traj, res.n_knots, 0.02)
     assert st == 0 and S.shape[0] == int(f[1])
@@ -263,7 +295,7 @@ def test_every_ok_plan_integrates_and_is_admissible(drv, dt):
             c = L.paper_case(case, mode)
             for i, (t, s, sd, sdd) in enumerate(K):
                 if i + 1 < len(K) and not K[i + 1, 0] > t:
-                    continue                     # a left limit (jump or switch)
+                    continue  # a left limit (jump or switch)
                 side = np.sign(sd) or np.sign(K[i + 1, 2] if i + 1 < len(K) else K[i - 1, 2]) or 1
                 st, iv = L.paper_bounds(c, s, sd if sd != 0 else side * 1e-9)
                 assert st == 0 and any(lo - 1e-9 <= sdd <= hi + 1e-9 for lo, hi in iv), (case, mode, dt, i, iv, sdd)
@@ -304,16 +336,45 @@ def test_short_buffers_end_promptly_with_max_steps(drv, case, mode):
         assert r["st"] == CC_STATUS["MAX_STEPS"] and r["calls"] <= full["calls"], (tcap, r)
 
 
-@pytest.mark.parametrize("field,value", [
-    ("mvc_ds", 0), ("mvc_ds", -1e-3), ("mvc_ds", "nan"), ("mvc_ds", "inf"), ("mvc_ds", 1e-17),
-    ("sd_cap", 0), ("sd_cap", "inf"), ("sd_cap", 1e-10), ("sd_cap", "nan"),
-    ("rest_eps", 0), ("rest_eps", -1e-9), ("rest_eps", "nan"), ("rest_eps", 0.01),
-    ("retreat_stride", 0), ("max_switch_search", 0), ("allow_retreat", 3), ("allow_retreat", -1),
-    ("retreat_probes", -1), ("retreat_tol", 0), ("retreat_tol", "nan"), ("policy", 1),
-    ("dt", 1e-300), ("dt", 64 * 2.0 ** -52 * 0.99), ("dt", -1e-3), ("dt", 0),
-    ("sdd_margin", -1e-12), ("sdd_margin", "nan"), ("sdd_margin", "inf"), ("sdd_margin", "-inf"),
-    ("sdd_margin_frac", -1e-12), ("sdd_margin_frac", 0.5), ("sdd_margin_frac", 1.0),
-    ("sdd_margin_frac", "nan"), ("sdd_margin_frac", "inf")])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("mvc_ds", 0),
+        ("mvc_ds", -1e-3),
+        ("mvc_ds", "nan"),
+        ("mvc_ds", "inf"),
+        ("mvc_ds", 1e-17),
+        ("sd_cap", 0),
+        ("sd_cap", "inf"),
+        ("sd_cap", 1e-10),
+        ("sd_cap", "nan"),
+        ("rest_eps", 0),
+        ("rest_eps", -1e-9),
+        ("rest_eps", "nan"),
+        ("rest_eps", 0.01),
+        ("retreat_stride", 0),
+        ("max_switch_search", 0),
+        ("allow_retreat", 3),
+        ("allow_retreat", -1),
+        ("retreat_probes", -1),
+        ("retreat_tol", 0),
+        ("retreat_tol", "nan"),
+        ("policy", 1),
+        ("dt", 1e-300),
+        ("dt", 64 * 2.0**-52 * 0.99),
+        ("dt", -1e-3),
+        ("dt", 0),
+        ("sdd_margin", -1e-12),
+        ("sdd_margin", "nan"),
+        ("sdd_margin", "inf"),
+        ("sdd_margin", "-inf"),
+        ("sdd_margin_frac", -1e-12),
+        ("sdd_margin_frac", 0.5),
+        ("sdd_margin_frac", 1.0),
+        ("sdd_margin_frac", "nan"),
+        ("sdd_margin_frac", "inf"),
+    ],
+)
 def test_inconsistent_settings_are_refused_up_front(drv, field, value):
     """CC_BAD_ARG (CC_NONFINITE for NaN or inf) before any bounds call.  dt and mvc_ds must exceed 64 units
     in the last place of max(1, |s_min|, |s_max|) (4 times that for mvc_ds,
@@ -335,8 +396,11 @@ def test_config_default_refuses_a_domain_too_narrow_for_its_scan(drv):
 
 
 # ------------------------------------------------------ buffer sizes (issue 10)
-@pytest.mark.parametrize("case,mode", [(0, 0), (0, 1), (1, 0), (1, 1)],
-                         ids=["fig3-paper", "fig3-consistent", "fig4-paper", "fig4-consistent"])
+@pytest.mark.parametrize(
+    "case,mode",
+    [(0, 0), (0, 1), (1, 0), (1, 1)],
+    ids=["fig3-paper", "fig3-consistent", "fig4-paper", "fig4-consistent"],
+)
 def test_plan_size_suffices_and_one_less_is_max_steps(drv, case, mode):
     """cc_plan_size's capacities give the plan of the full buffers (same
     duration, switches and knot count), in buffers of exactly that size (on
@@ -380,14 +444,33 @@ def test_firmware_example_buffers_hold_the_dry_runs_sizes_with_a_margin(tmp_path
     FW_KNOTS and FW_WORK must be at least 1.25 times what cc_plan_size
     reports (the margin covers the target's libm and other parameters)."""
     import re
+
     f32 = os.path.join(ROOT, "generated", "paper_pr_f32")
     if not os.path.exists(os.path.join(f32, "paper_pr_f32.c")):
         pytest.skip("generated/paper_pr_f32 not present")
     (tmp_path / "fw_size.c").write_text(FW_SIZE)
     exe = tmp_path / "fw_size"
-    r = subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-DCC_SINGLE",
-                        "-I", RUNTIME, "-I", f32, str(tmp_path / "fw_size.c")] + RUNTIME_SRCS +
-                       [os.path.join(f32, "paper_pr_f32.c"), "-lm", "-o", str(exe)], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-DCC_SINGLE",
+            "-I",
+            RUNTIME,
+            "-I",
+            f32,
+            str(tmp_path / "fw_size.c"),
+        ]
+        + RUNTIME_SRCS
+        + [os.path.join(f32, "paper_pr_f32.c"), "-lm", "-o", str(exe)],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     st, tn, wn = map(int, subprocess.run([str(exe)], capture_output=True, text=True, timeout=120).stdout.split())
     assert st == 0
@@ -410,8 +493,13 @@ def test_make_fuzz_builds_every_fuzzer_from_scratch_and_runs_it(tmp_path):
     for d in ("fuzz", "runtime", "generated", "scenes"):
         shutil.copytree(os.path.join(ROOT, d), src / d)
     shutil.copy(os.path.join(ROOT, "Makefile"), src / "Makefile")
-    r = subprocess.run(["make", "-o", ".venv/.base", "fuzz", "FUZZ_RUNS=3000", "PY=true"], cwd=src, capture_output=True, text=True,
-                       timeout=900)
+    r = subprocess.run(
+        ["make", "-o", ".venv/.base", "fuzz", "FUZZ_RUNS=3000", "PY=true"],
+        cwd=src,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
     scenes = sorted(p.name for p in (src / "generated").iterdir() if (p / (p.name + ".c")).exists())
     for s in scenes + ["runtime", "runtime_f32"]:

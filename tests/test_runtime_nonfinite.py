@@ -43,7 +43,7 @@ def test_eval_of_clean_knots_is_the_exact_cubic(rt):
     ffi, lib = rt
     k, out = _knots(ffi, ROWS), ffi.new("cc_knot *")
     assert lib.cc_eval(k, 5, 1.25, out) == OK
-    assert abs(out.s - 0.5 * 1.25 ** 2) < 1e-15 and abs(out.sd - 1.25) < 1e-15 and out.sdd == 1.0
+    assert abs(out.s - 0.5 * 1.25**2) < 1e-15 and abs(out.sd - 1.25) < 1e-15 and out.sdd == 1.0
 
 
 @pytest.mark.parametrize("bad", BADS)
@@ -66,7 +66,7 @@ def test_eval_of_a_knot_it_does_not_read_is_the_clean_answer(rt):
     k, out = _knots(ffi, ROWS), ffi.new("cc_knot *")
     k[1].sd = math.nan
     assert lib.cc_eval(k, 5, 1.75, out) == OK
-    assert abs(out.s - 0.5 * 1.75 ** 2) < 1e-15 and abs(out.sd - 1.75) < 1e-15
+    assert abs(out.s - 0.5 * 1.75**2) < 1e-15 and abs(out.sd - 1.75) < 1e-15
 
 
 def test_eval_refuses_reversed_ends(rt):
@@ -99,8 +99,21 @@ def test_resample_refuses_times_out_of_order_and_samples_clean_knots(rt):
     assert all(abs(smp[i].s - 0.5 * smp[i].t ** 2) < 1e-14 for i in range(21))
 
 
-@pytest.mark.parametrize("field", ["s_min", "s_max", "dt", "sdd_fixed", "mvc_ds", "sd_cap", "rest_eps",
-                                   "retreat_tol", "sdd_margin", "sdd_margin_frac"])
+@pytest.mark.parametrize(
+    "field",
+    [
+        "s_min",
+        "s_max",
+        "dt",
+        "sdd_fixed",
+        "mvc_ds",
+        "sd_cap",
+        "rest_eps",
+        "retreat_tol",
+        "sdd_margin",
+        "sdd_margin_frac",
+    ],
+)
 def test_every_real_config_field_is_checked_by_plan_and_integrate(rt, field):
     ffi, lib = rt
     cfg, res = ffi.new("cc_config *"), ffi.new("cc_result *")

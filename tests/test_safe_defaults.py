@@ -37,6 +37,7 @@ def wedge(tmp_path_factory):
 @pytest.fixture(scope="module")
 def paper_pr():
     import cload
+
     return cload.require("paper_pr").api
 
 
@@ -49,12 +50,15 @@ def test_the_consistent_mode_is_the_default_of_the_api(paper_pr):
     assert not np.array_equal(paper_pr.bounds(1.0472, 0.0).lo, paper_pr.bounds(1.0472, 0.0, mode="paper").lo)
     c = paper_pr.case(1)
     pl = paper_pr.plan(c.start, c.goal, params=c.params)
-    assert pl.mode == "consistent" and pl.duration == paper_pr.plan(c.start, c.goal, params=c.params,
-                                                                    mode="consistent").duration
+    assert (
+        pl.mode == "consistent"
+        and pl.duration == paper_pr.plan(c.start, c.goal, params=c.params, mode="consistent").duration
+    )
 
 
 def test_the_consistent_mode_is_the_default_of_simulate():
     import inspect
+
     assert inspect.signature(simulate.plan_case).parameters["mode"].default == "consistent"
     out = subprocess.run([sys.executable, "-m", "contactgen", "simulate", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "default consistent" in " ".join(out.stdout.split()), out.stdout
@@ -69,8 +73,11 @@ def test_an_unknown_mode_is_a_value_error_listing_the_choices(paper_pr, mode):
 
 
 def test_modes_by_c_value_still_work(paper_pr):
-    assert np.array_equal(paper_pr.bounds(1.0, 0.0, mode=paper_pr.modes["paper"]).lo,
-                          paper_pr.bounds(1.0, 0.0, mode="paper").lo, equal_nan=True)
+    assert np.array_equal(
+        paper_pr.bounds(1.0, 0.0, mode=paper_pr.modes["paper"]).lo,
+        paper_pr.bounds(1.0, 0.0, mode="paper").lo,
+        equal_nan=True,
+    )
 
 
 @pytest.mark.parametrize("direction", [2, -2, 0.5, "forward", True])
@@ -143,6 +150,7 @@ def test_a_paper_mode_plan_that_never_moves_backward_is_not_flagged(paper_pr):
 
 # ---------------------------------------------------------------- build() names the cause
 
+
 def test_build_of_a_missing_file_or_a_directory_is_a_scene_error(tmp_path):
     with pytest.raises(contactgen.SceneError, match="cannot read the file"):
         contactgen.build(tmp_path / "nope.toml", cache_dir=tmp_path / "c")
@@ -172,31 +180,82 @@ def test_build_reports_a_scene_mistake_with_its_key(tmp_path):
 
 # ---------------------------------------------------------------- simulate's options by name
 
-@pytest.mark.parametrize("option,value,words", [
-    ("--delta", "nan", "finite"), ("--f-min", "-1", ">= 0"), ("--dt", "0", "> 0"), ("--dt", "1e9", "<= 0.1"),
-    ("--period", "-1e-3", "> 0"), ("--f-max", "inf", "finite"), ("--timestep", "0", "> 0"),
-    ("--record-every", "0", ">= 1"), ("--record-every", "1.5", "integer"), ("--time-constant", "0", "> 0"),
-    ("--rate-min", "2", "<= 1"), ("--sdd-margin", "x", "not a number"),
-])
+
+@pytest.mark.parametrize(
+    "option,value,words",
+    [
+        ("--delta", "nan", "finite"),
+        ("--f-min", "-1", ">= 0"),
+        ("--dt", "0", "> 0"),
+        ("--dt", "1e9", "<= 0.1"),
+        ("--period", "-1e-3", "> 0"),
+        ("--f-max", "inf", "finite"),
+        ("--timestep", "0", "> 0"),
+        ("--record-every", "0", ">= 1"),
+        ("--record-every", "1.5", "integer"),
+        ("--time-constant", "0", "> 0"),
+        ("--rate-min", "2", "<= 1"),
+        ("--sdd-margin", "x", "not a number"),
+    ],
+)
 def test_simulate_refuses_a_bad_option_by_name(option, value, words):
-    r = subprocess.run([sys.executable, "-m", "contactgen", "simulate", str(ROOT / "scenes" / "paper_pr.toml"),
-                        "--case", "fig3", f"{option}={value}"], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "contactgen",
+            "simulate",
+            str(ROOT / "scenes" / "paper_pr.toml"),
+            "--case",
+            "fig3",
+            f"{option}={value}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     last = r.stderr.strip().splitlines()[-1]
     assert r.returncode == 2 and f"argument {option}" in last and words in last, r.stderr
 
 
-@pytest.mark.parametrize("flag,value,words", [("--delta-contact", "C=nan", "finite"),
-                                              ("--f-min-contact", "A=-2", "non-negative"),
-                                              ("--param", "h=abc", "not a number")])
+@pytest.mark.parametrize(
+    "flag,value,words",
+    [
+        ("--delta-contact", "C=nan", "finite"),
+        ("--f-min-contact", "A=-2", "non-negative"),
+        ("--param", "h=abc", "not a number"),
+    ],
+)
 def test_simulate_refuses_a_bad_pair_by_name(flag, value, words):
-    r = subprocess.run([sys.executable, "-m", "contactgen", "simulate", str(ROOT / "scenes" / "paper_pr.toml"),
-                        "--case", "fig3", f"{flag}={value}"], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "contactgen",
+            "simulate",
+            str(ROOT / "scenes" / "paper_pr.toml"),
+            "--case",
+            "fig3",
+            f"{flag}={value}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     last = r.stderr.strip().splitlines()[-1]
     assert r.returncode == 2 and flag in last and words in last, r.stderr
 
 
-@pytest.mark.parametrize("field,value", [("policy", "maximum"), ("policy", 7), ("allow_retreat", "sometimes"),
-                                         ("allow_retreat", 3), ("allow_retreat", True)])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("policy", "maximum"),
+        ("policy", 7),
+        ("allow_retreat", "sometimes"),
+        ("allow_retreat", 3),
+        ("allow_retreat", True),
+    ],
+)
 def test_an_unknown_config_choice_is_a_value_error_listing_the_choices(paper_pr, field, value):
     with pytest.raises(ValueError, match=rf"{field} .*: one of "):
         paper_pr.config(0.0, 1.0, 1e-3, **{field: value})

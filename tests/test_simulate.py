@@ -5,6 +5,7 @@ geometry (mj_geomDistance) for the touching pose, the generated C's
 NAME_path for the start configuration, the generated bounds (through the
 planner) for the block's free motion, the scene file for the friction.
 """
+
 import math
 import os
 
@@ -169,8 +170,11 @@ def test_fig3_margin_passes_and_negative_controls_fail_across_the_neighbourhood(
         r = sim.rollout(sc, plan, params, st)
         if not r.passed:
             bad.append(f"margin plan fails at {sim.label(st)}: {r.reasons}")
-        for what, pl, pp in (("zero margin", zero, params), ("compressed x1.5", fast, params),
-                             ("fig4 direct", direct, f4p)):
+        for what, pl, pp in (
+            ("zero margin", zero, params),
+            ("compressed x1.5", fast, params),
+            ("fig4 direct", direct, f4p),
+        ):
             if sim.rollout(sc, pl, pp, st).passed:
                 bad.append(f"{what} passes at {sim.label(st)}")
     assert not bad, "\n".join(bad)
@@ -180,10 +184,13 @@ def test_cli_plays_a_saved_plan(pr, tmp_path, capsys):
     P, sc = pr
     plan, info = _margin_plan(P)
     f = tmp_path / "plan.npz"
-    np.savez(f, t=plan.t, s=plan.s, sd=plan.sd, sdd=plan.sdd, q_r=plan.q_r,
-             q_r_dot=plan.q_r_dot, q_r_ddot=plan.q_r_ddot)
-    assert sim.main([scene_file("paper_pr"), "--plan", str(f), "--param", "h=0.3",
-                     "--save", str(tmp_path / "out.npz")]) == 0
+    np.savez(
+        f, t=plan.t, s=plan.s, sd=plan.sd, sdd=plan.sdd, q_r=plan.q_r, q_r_dot=plan.q_r_dot, q_r_ddot=plan.q_r_ddot
+    )
+    assert (
+        sim.main([scene_file("paper_pr"), "--plan", str(f), "--param", "h=0.3", "--save", str(tmp_path / "out.npz")])
+        == 0
+    )
     out = capsys.readouterr().out
     assert out.startswith("PASS")
     z = np.load(tmp_path / "out.npz")
@@ -197,6 +204,7 @@ def test_cli_plays_a_saved_plan(pr, tmp_path, capsys):
 # ------------------------------------------------------ the rigid model, the controllers
 def _lib(name="paper_pr"):
     from contactgen import api
+
     return api.load(os.path.join(ROOT, "generated", name))
 
 
@@ -253,8 +261,9 @@ def test_rigid_model_with_a_normal_force_cap_matches_the_generated_capped_bounds
     for i in range(40):
         if abs(sd[i]) < 1e-3 or b.status[i] not in (0, 1):
             continue
-        iv = sim.rigid_sdd_interval(G, s[i], sd[i], 1 if sd[i] > 0 else -1, f_max=f_max,
-                                    theta=float(p.Theta), cap="normal")
+        iv = sim.rigid_sdd_interval(
+            G, s[i], sd[i], 1 if sd[i] > 0 else -1, f_max=f_max, theta=float(p.Theta), cap="normal"
+        )
         if b.status[i] == 1:
             assert iv is None or iv[1] - iv[0] < 1e-7, (s[i], sd[i], iv)
             empty += 1
@@ -305,8 +314,14 @@ def test_phase_controller_keeps_time_with_commands_faster_than_the_engine_step(p
     f = scene_file("paper_pr")
     ends = []
     for period in (1e-3, 5e-4):
-        plan, info = sim.plan_case(f, "fig3", mode="paper", plan_params={"Theta": 1.0}, period=period,
-                                   generated=os.path.join(ROOT, "generated", "paper_pr"))
+        plan, info = sim.plan_case(
+            f,
+            "fig3",
+            mode="paper",
+            plan_params={"Theta": 1.0},
+            period=period,
+            generated=os.path.join(ROOT, "generated", "paper_pr"),
+        )
         r = sim.rollout(f, plan, info["scene_params"], sim.Settings(timestep=1e-3), controller=sim.Controller("phase"))
         ends.append(r.t_plan_end)
     assert ends[1] == pytest.approx(ends[0], rel=0.02), ends
@@ -321,8 +336,11 @@ def test_fig4_fails_with_every_controller(pr):
     P, sc = pr
     for po in ({}, {"margin_fmin_C": 2.0}):
         plan, info = P.plan(1, mode="consistent", plan_overrides=po)
-        for ctl in (sim.Controller(), sim.Controller(feedforward=True),
-                    sim.Controller("phase", time_constant=0.02, feedforward=True)):
+        for ctl in (
+            sim.Controller(),
+            sim.Controller(feedforward=True),
+            sim.Controller("phase", time_constant=0.02, feedforward=True),
+        ):
             r = sim.rollout(sc, plan, info["scene_params"], controller=ctl)
             assert not r.passed, (po, ctl)
             assert abs(r.s[-1] - math.pi / 2) > 0.3, (po, ctl, r.s[-1])
@@ -339,8 +357,9 @@ def test_fig4_with_margins_at_single_contacts_passes_where_the_capped_plan_alone
     margins fails in each of them (docs/figures/sim_map_contact.md: 4/8 against 0/8)."""
     gen = os.path.join(ROOT, "generated", "paper_pr")
     f = scene_file("paper_pr")
-    plan, info = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
-                               generated=gen)
+    plan, info = sim.plan_case(
+        f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0}, generated=gen
+    )
     assert info["params"]["margin_delta_C"] == 0.05 and info["params"]["margin_fmin_A"] == 3.0
     assert info["params"]["margin_fmin_C"] == 0.0 and info["params"]["margin_delta"] == 0.0
     plan0, info0 = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, generated=gen)
@@ -355,8 +374,9 @@ def test_fig4_with_margins_at_single_contacts_passes_where_the_capped_plan_alone
         assert not r0.passed, sim.label(st)
     # commands at 2 kHz (the plan resampled at 0.5 ms): the stiff servo at dt 0.5 ms and the
     # soft contact passes too (5/8); with 1 kHz commands it fails there (C slips 27 mm)
-    fast, finfo = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
-                                generated=gen, period=5e-4)
+    fast, finfo = sim.plan_case(
+        f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0}, generated=gen, period=5e-4
+    )
     st = settings[7]
     st.record_every = 2
     assert not sim.rollout(f, plan, info["scene_params"], st, controller=ctl).passed
@@ -373,6 +393,7 @@ def test_retimed_push_starts_stay_inside_the_generated_bounds(pr):
     between knots, the bounds curved), the ramped cap's samples also inside the bounds of
     their own lower cap; the replanned rest of the push is the planner's."""
     from codegen import api
+
     gen = os.path.join(ROOT, "generated", "paper_pr")
     f = scene_file("paper_pr")
     kw = dict(mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0}, generated=gen)
@@ -422,8 +443,10 @@ def test_cli_plans_a_case_itself(pr, capsys):
     out = capsys.readouterr().out
     assert out.startswith("plan: case fig3, paper mode") and "duration 2.42" in out and "\nPASS" in out
     # the margins reach the planner: f_min 0.5 N plans longer (2.684 s, docs/simulation.md)
-    assert sim.main([f, "--case", "0", "--mode", "paper", "--plan-param", "Theta=1", "--f-min", "0.5",
-                     "--generated", gen]) == 0
+    assert (
+        sim.main([f, "--case", "0", "--mode", "paper", "--plan-param", "Theta=1", "--f-min", "0.5", "--generated", gen])
+        == 0
+    )
     assert "duration 2.68" in capsys.readouterr().out
     assert sim.main([f, "--case", "fig3", "--mode", "paper", "--generated", gen]) == 1  # zero margin
     assert "\nFAIL" in capsys.readouterr().out
@@ -506,7 +529,7 @@ def test_contact_depth_is_mujocos_measured_penetration(setting):
         m, d = _pressed_capsule(st, load)
         assert d.ncon == 2 and abs(d.qvel[0]) < 1e-9
         a_hat = float(m.body_invweight0[1, 0])
-        depth = -float(min(d.contact.dist[:d.ncon]))
+        depth = -float(min(d.contact.dist[: d.ncon]))
         model = sim.contact_depth(load + 9.81, a_hat, st, points=d.ncon)
         assert depth > 0.3e-3 and abs(model - depth) < 1e-3 * depth, (load, depth, model)
     # sliding under 60 N (+ the weight) pushed by 30 N (beyond the friction of 0.3093): shallower
@@ -514,7 +537,7 @@ def test_contact_depth_is_mujocos_measured_penetration(setting):
     for steps in (300, 600):
         m, d = _pressed_capsule(st, 60.0, push=30.0, slide_steps=steps)
         fn = sum(float(d.efc_force[3 * i]) for i in range(d.ncon))
-        depth = -float(min(d.contact.dist[:d.ncon]))
+        depth = -float(min(d.contact.dist[: d.ncon]))
         j_t = abs(float(d.qacc[1]) + b * float(d.qvel[1]))
         model = sim.contact_depth(fn, float(m.body_invweight0[1, 0]), st, points=d.ncon, slide=(j_t, 0.3093))
         static = sim.contact_depth(fn, float(m.body_invweight0[1, 0]), st, points=d.ncon)
@@ -564,19 +587,27 @@ def test_fig4_deflection_aware_commands_pass_where_the_rigid_references_fail(pr)
     5/8); fig3's margin plan still passes with them and its zero-margin plan still fails."""
     gen = os.path.join(ROOT, "generated", "paper_pr")
     f = scene_file("paper_pr")
-    plan, info = sim.plan_case(f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0},
-                               generated=gen, period=5e-4)
+    plan, info = sim.plan_case(
+        f, "fig4", mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0}, generated=gen, period=5e-4
+    )
     ff = {"f_min": {"A": 3.0}, "delta": {"C": 0.05}}
     settings = sim.neighbourhood()
     for i in (0, 4, 5):
         st = settings[i]
         st.record_every = 2
-        r = sim.rollout(f, plan, info["scene_params"], st,
-                        controller=sim.Controller(feedforward=True, ff_margins=ff, deflection=True))
+        r = sim.rollout(
+            f,
+            plan,
+            info["scene_params"],
+            st,
+            controller=sim.Controller(feedforward=True, ff_margins=ff, deflection=True),
+        )
         assert r.passed, (sim.label(st), r.reasons)
         assert np.abs(r.slip["C"]).max() < 4e-3 and max(np.abs(g).max() for g in r.gap.values()) < 4e-3
         if i != 4:
-            r0 = sim.rollout(f, plan, info["scene_params"], st, controller=sim.Controller(feedforward=True, ff_margins=ff))
+            r0 = sim.rollout(
+                f, plan, info["scene_params"], st, controller=sim.Controller(feedforward=True, ff_margins=ff)
+            )
             assert not r0.passed, sim.label(st)
     # fig3 (the acceleration margin, Theta 1) still passes with the option on, and its zero-margin
     # plan still fails (8/8 and 0/8 across the neighbourhood, docs/simulation.md)
@@ -604,15 +635,17 @@ def test_fig4_with_margins_passes_across_the_neighbourhood_with_the_tracking_con
     feed-forward within the margins) reaches pi/2, rests and holds with every gap and slip
     under 5 mm in all 8 settings (at most 3.8 mm of slip and 1.4 mm of gap measured)."""
     f = scene_file("paper_pr")
-    plan, info = sim.plan_case(f, "fig4", generated=os.path.join(ROOT, "generated", "paper_pr"), period=5e-4,
-                               **FIG4_MARGINS)
+    plan, info = sim.plan_case(
+        f, "fig4", generated=os.path.join(ROOT, "generated", "paper_pr"), period=5e-4, **FIG4_MARGINS
+    )
     ctl = sim.tracking_controller(FIG4_FF)
     for st in sim.neighbourhood():
         st.record_every = 2
         r = sim.rollout(f, plan, info["scene_params"], st, controller=ctl)
         assert r.passed, (sim.label(st), r.reasons)
-        assert np.abs(r.slip["C"]).max() < 4.5e-3 and max(np.abs(g).max() for g in r.gap.values()) < 2.5e-3, \
-            sim.label(st)
+        assert np.abs(r.slip["C"]).max() < 4.5e-3 and max(np.abs(g).max() for g in r.gap.values()) < 2.5e-3, sim.label(
+            st
+        )
         assert r.t_plan_end < 1.05 * plan.duration, (sim.label(st), r.t_plan_end)  # the clock did not stall
 
 

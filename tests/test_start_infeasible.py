@@ -61,8 +61,9 @@ def test_a_start_above_the_mvc_is_start_infeasible_not_no_retreat(fig4, mode):
     with pytest.raises(api.StatusError) as e:
         sc.plan(start, c.goal, dt=5e-3, mode=mode, params=c.params)
     assert e.value.status_name == "START_INFEASIBLE"
-    assert f"the start (s={start[0]!r}, s_dot={start[1]!r}) is infeasible: the admissible set of s'' is empty" \
-        in str(e.value)
+    assert f"the start (s={start[0]!r}, s_dot={start[1]!r}) is infeasible: the admissible set of s'' is empty" in str(
+        e.value
+    )
 
 
 @pytest.mark.parametrize("mode", ["paper", "consistent"])
@@ -117,8 +118,10 @@ def test_a_static_equilibrium_at_rest_is_not_an_infeasible_start(tmp_path):
     src = tmp_path / "static_only.c"
     src.write_text(STATIC_C)
     so = api.compile_shared([src] + sorted(rt.glob("cc_phase*.c")), [rt], out_dir=tmp_path, stem="static_only")
-    L = api.Library(so, api.header_cdef([rt / "cc_phase.h"]) +
-                    "int static_only(const void *, double, double, double (*)[2], int *);")
+    L = api.Library(
+        so,
+        api.header_cdef([rt / "cc_phase.h"]) + "int static_only(const void *, double, double, double (*)[2], int *);",
+    )
     ffi, lib = L.ffi, L.lib
     cfg, res = ffi.new("cc_config *"), ffi.new("cc_result *")
     assert lib.cc_config_default(cfg, 0.0, 1.0, 1e-2) == 0

@@ -11,8 +11,12 @@ from contactgen import sweep
 
 
 def _jobs(n=12):
-    return [{"stiffness": k, "damping": c, "noise": 0.5, "tol": 0.05, "seed": s}
-            for k in (20.0, 80.0) for c in (0.5, 4.0, 12.0) for s in range(n // 6)]
+    return [
+        {"stiffness": k, "damping": c, "noise": 0.5, "tol": 0.05, "seed": s}
+        for k in (20.0, 80.0)
+        for c in (0.5, 4.0, 12.0)
+        for s in range(n // 6)
+    ]
 
 
 def _expected(job):
@@ -70,12 +74,15 @@ def test_an_exception_is_that_jobs_result(workers):
     assert errors[3].startswith("ValueError: world 3 cannot be built")
 
 
-@pytest.mark.parametrize("jobs, why", [
-    ({"a": 1}, "jobs must be a list"),
-    ([1, 2], "a job is not a dict"),
-    ([{"x": float("nan")}], "not plain JSON data"),
-    ([{"x": object()}], "not plain JSON data"),
-])
+@pytest.mark.parametrize(
+    "jobs, why",
+    [
+        ({"a": 1}, "jobs must be a list"),
+        ([1, 2], "a job is not a dict"),
+        ([{"x": float("nan")}], "not plain JSON data"),
+        ([{"x": object()}], "not plain JSON data"),
+    ],
+)
 def test_bad_jobs_are_named(jobs, why):
     with pytest.raises(sweep.SweepError, match=why):
         sweep.run(jobs, sweep_jobs.oscillator, workers=0, progress=None)
@@ -95,6 +102,7 @@ def test_no_scheduler_is_named():
 
 def test_progress_and_the_map_figure(tmp_path, capsys):
     import io
+
     stream = io.StringIO()
     recs = sweep.run(_jobs(), sweep_jobs.oscillator, workers=0, progress=stream, every=0.0)
     text = stream.getvalue().splitlines()

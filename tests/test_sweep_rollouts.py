@@ -9,8 +9,14 @@ import pytest
 from contactgen import cli, sweep
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BASE = {"scene": os.path.join(ROOT, "scenes", "paper_pr.toml"), "case": "fig3", "plan": {"mode": "paper"},
-        "setting": 1, "controller": "c", "record_every": 8}
+BASE = {
+    "scene": os.path.join(ROOT, "scenes", "paper_pr.toml"),
+    "case": "fig3",
+    "plan": {"mode": "paper"},
+    "setting": 1,
+    "controller": "c",
+    "record_every": 8,
+}
 
 
 def test_grid_expansion_and_dotted_keys():
@@ -20,8 +26,12 @@ def test_grid_expansion_and_dotted_keys():
     assert BASE.get("world") is None, "the base job is not changed"
     s = sweep.expand({"base": BASE, "samples": [{"world.mass": 0.9}, {"world.latency": 0.002}]})
     assert [j["world"] for j in s] == [{"mass": 0.9}, {"latency": 0.002}]
-    for bad in ({"grid": {}}, {"base": BASE, "grid": {"world.friction": []}}, {"base": BASE, "samples": [1]},
-                {"base": BASE, "grid": {"case.x": [1]}}):
+    for bad in (
+        {"grid": {}},
+        {"base": BASE, "grid": {"world.friction": []}},
+        {"base": BASE, "samples": [1]},
+        {"base": BASE, "grid": {"case.x": [1]}},
+    ):
         with pytest.raises(sweep.SweepError):
             sweep.expand(bad)
 
@@ -54,8 +64,9 @@ def test_a_bad_spec_is_one_line(tmp_path, capsys):
 def test_rollouts_on_a_local_cluster_equal_the_serial_run(tmp_path, capsys):
     spec = tmp_path / "spec.json"
     spec.write_text(json.dumps({"base": BASE, "grid": {"world.friction": [0.8, 1.0], "world.latency": [0.0, 0.004]}}))
-    rc, out, err = _run(capsys, "sweep", spec, "-o", tmp_path / "dask.jsonl", "--workers", "2",
-                        "--map", "world.friction,world.latency")
+    rc, out, err = _run(
+        capsys, "sweep", spec, "-o", tmp_path / "dask.jsonl", "--workers", "2", "--map", "world.friction,world.latency"
+    )
     assert rc == 0, out + err
     assert "4 rollouts" in out and (tmp_path / "dask.png").read_bytes()[:4] == b"\x89PNG"
     rc, out, err = _run(capsys, "sweep", spec, "-o", tmp_path / "serial.jsonl", "--workers", "0")

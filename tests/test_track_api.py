@@ -13,6 +13,7 @@
    its parameters a copy, its contexts its own memory.
 5. docs/tracking.md's example runs.
 """
+
 import dataclasses
 import gc
 import inspect
@@ -112,8 +113,17 @@ def test_run_matches_reference(scenes, name):
 
 def tk_row(out, i):
     vals = {f: getattr(out, f)[i] for f in out._fields}
-    return track.TrackResult(vals["status"], "", (), vals["flags"], *[vals[f] for f in track._SCALARS[1:]],
-                             vals["q_r"], vals["q_r_dot"], vals["q_r_ddot"], None)
+    return track.TrackResult(
+        vals["status"],
+        "",
+        (),
+        vals["flags"],
+        *[vals[f] for f in track._SCALARS[1:]],
+        vals["q_r"],
+        vals["q_r_dot"],
+        vals["q_r_ddot"],
+        None,
+    )
 
 
 def test_knots_are_the_plan_at_the_command_period(scenes, sc64):
@@ -190,8 +200,10 @@ def test_config_defaults_are_the_cs(scenes, name, period):
 BAD_TYPES = [("alpha", "0.1"), ("alpha", True), ("period", None), ("clip", 2), ("clip", 0.5), ("latency", [0.0])]
 
 
-@pytest.mark.parametrize("field,value", tct.BAD_FIELDS + BAD_TYPES +
-                         [(f, v) for f in tr.default_config_fields() for v in (math.nan, -math.inf)])
+@pytest.mark.parametrize(
+    "field,value",
+    tct.BAD_FIELDS + BAD_TYPES + [(f, v) for f in tr.default_config_fields() for v in (math.nan, -math.inf)],
+)
 def test_bad_config_names_the_field(sc64, field, value):
     with pytest.raises(ValueError) as e:
         contactgen.Tracker(sc64, fig(sc64, 0)[1], config={field: value})
@@ -217,8 +229,9 @@ def test_bad_config_names_unknown_fields_and_float_overflow(scenes, sc64):
 
 NEAR = [0.0, 1e-4, 1e-3, 2e-3, 0.01, 0.05, 0.1, 0.5, 1.0, 1.5, 2.0, 3.8, 4.0, -1e-3, -1.0, math.nan, math.inf]
 # one to three fields changed (the others the defaults, valid): the boundaries of every rule are reached
-CONFIGS = st.dictionaries(st.sampled_from(tr.default_config_fields()),
-                          st.one_of(st.sampled_from(NEAR), st.floats(-2.0, 5.0)), max_size=3)
+CONFIGS = st.dictionaries(
+    st.sampled_from(tr.default_config_fields()), st.one_of(st.sampled_from(NEAR), st.floats(-2.0, 5.0)), max_size=3
+)
 
 
 @pytest.mark.parametrize("name", ["paper_pr", "paper_pr_f32"])
@@ -237,11 +250,20 @@ def test_config_rules_are_the_cs(scenes, name, fields, clip):
         assert re.match(r"track config (\w+) = ", msg).group(1) in tr.default_config_fields() + ("clip",), msg
 
 
-EDGES = [(dict(dt_max=1e-3), True), (dict(rate_min=0.0), True), (dict(rate_min=1.0, rate_max=1.0), True),
-         (dict(speed_floor=0.0, bounds_tol=0.0, latency=0.0), True), (dict(alpha=1.0, beta=0.0), True),
-         (dict(gamma=0.0), True), (dict(gamma=1.0), True), (dict(alpha=1.0, beta=2.0), False),
-         (dict(alpha=0.5, beta=2.9999), True), (dict(latency=0.05, latency_max=0.05), False),
-         (dict(dt_max=0.999e-3), False), (dict(rate_max=0.9999), False)]
+EDGES = [
+    (dict(dt_max=1e-3), True),
+    (dict(rate_min=0.0), True),
+    (dict(rate_min=1.0, rate_max=1.0), True),
+    (dict(speed_floor=0.0, bounds_tol=0.0, latency=0.0), True),
+    (dict(alpha=1.0, beta=0.0), True),
+    (dict(gamma=0.0), True),
+    (dict(gamma=1.0), True),
+    (dict(alpha=1.0, beta=2.0), False),
+    (dict(alpha=0.5, beta=2.9999), True),
+    (dict(latency=0.05, latency_max=0.05), False),
+    (dict(dt_max=0.999e-3), False),
+    (dict(rate_max=0.9999), False),
+]
 
 
 @pytest.mark.parametrize("name", ["paper_pr", "paper_pr_f32"])
@@ -267,9 +289,17 @@ def _warm(sc64, n=300):
     return tk, n * 1e-3
 
 
-WHY = ["is not after the last tick's", "is not after the last tick's", "is above dt_max", "is after now",
-       "is before the last measurement's", "is before the last measurement's", "less than period / 16",
-       "now = nan is not finite in double", "t_meas = inf is not finite in double"]
+WHY = [
+    "is not after the last tick's",
+    "is not after the last tick's",
+    "is above dt_max",
+    "is after now",
+    "is before the last measurement's",
+    "is before the last measurement's",
+    "less than period / 16",
+    "now = nan is not finite in double",
+    "t_meas = inf is not finite in double",
+]
 
 
 @pytest.mark.parametrize("bad,why", [(b, w) for (b, _), w in zip(tct.BAD_TICKS, WHY)])
@@ -342,11 +372,16 @@ def test_bad_knots_and_params_are_named(sc64):
 def test_inputs_are_the_measurements_only():
     """By construction: the world can reach a tracker only through its constructor (scene, plan,
     nominal params, mode, config) and the measurements of tick / run."""
-    sig = {f: list(inspect.signature(getattr(contactgen.Tracker, f)).parameters)[1:]
-           for f in ("__init__", "tick", "run", "reset")}
-    assert sig == {"__init__": ["scene", "plan", "params", "mode", "config"],
-                   "tick": ["s_meas", "t_meas", "now", "sd_meas", "check"],
-                   "run": ["times", "s_meas", "t_meas", "sd_meas", "check"], "reset": []}
+    sig = {
+        f: list(inspect.signature(getattr(contactgen.Tracker, f)).parameters)[1:]
+        for f in ("__init__", "tick", "run", "reset")
+    }
+    assert sig == {
+        "__init__": ["scene", "plan", "params", "mode", "config"],
+        "tick": ["s_meas", "t_meas", "now", "sd_meas", "check"],
+        "run": ["times", "s_meas", "t_meas", "sd_meas", "check"],
+        "reset": [],
+    }
 
 
 def test_params_are_a_copy_and_contexts_its_own(sc64):
@@ -406,7 +441,7 @@ def test_reset_starts_again(sc64):
 # ------------------------------------------------------------------ 5. the documentation's example
 def test_docs_example_runs(monkeypatch, capsys):
     text = (ROOT / "docs" / "tracking.md").read_text()
-    sec = text[text.index("## From Python"):]
+    sec = text[text.index("## From Python") :]
     code = re.search(r"```python\n(.*?)```", sec, re.S).group(1)
     monkeypatch.chdir(ROOT)
     monkeypatch.setenv("CONTACTGEN_CACHE", str(ROOT / "build" / "tests"))

@@ -28,13 +28,15 @@ def _public_callables(mod):
 @pytest.mark.parametrize("module", PUBLIC)
 def test_every_public_function_is_fully_annotated(module):
     import importlib
+
     mod = importlib.import_module(f"contactgen.{module}")
     missing = []
     for name, f in _public_callables(mod):
         sig = inspect.signature(f)
         params = [p for p in sig.parameters.values() if p.name not in ("self", "cls")]
         if sig.return_annotation is inspect.Signature.empty or any(
-                p.annotation is inspect.Parameter.empty for p in params):
+            p.annotation is inspect.Parameter.empty for p in params
+        ):
             missing.append(name)
     assert not missing, f"contactgen.{module}: not fully annotated: {missing}"
 
@@ -46,6 +48,23 @@ def test_mypy_accepts_the_public_api():
 
 def test_ruff_finds_nothing():
     """Lint: pyflakes, pycodestyle and bugbear (pyproject.toml's [tool.ruff])."""
-    r = subprocess.run([sys.executable, "-m", "ruff", "check", "codegen", "tests", "bench", "examples", "embedded"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [sys.executable, "-m", "ruff", "check", "codegen", "tests", "bench", "examples", "embedded"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_ruff_format_leaves_the_code_as_it_is():
+    """Formatting: `ruff format --check` (pyproject.toml's [tool.ruff], line length 120)."""
+    r = subprocess.run(
+        [sys.executable, "-m", "ruff", "format", "--check", "codegen", "tests", "bench", "examples", "embedded"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stdout + r.stderr

@@ -80,15 +80,19 @@ def test_runtime_spline_is_scipys_and_refuses_bad_arguments(lib):
         knots = np.r_[np.cumsum(rng.uniform(0.01, 2.0, n)), np.zeros(nmax - n)]
         vals = rng.normal(size=(3, nmax))
         c = ffi.new("double[]", 1 + nmax + 6 * nmax)
-        assert C.cc_spline_prepare(n, nmax, 3, ffi.new("double[]", list(knots)),
-                                   ffi.new("double[]", list(vals.ravel())), c) == 0
+        assert (
+            C.cc_spline_prepare(
+                n, nmax, 3, ffi.new("double[]", list(knots)), ffi.new("double[]", list(vals.ravel())), c
+            )
+            == 0
+        )
         out = ffi.new("double[12]")
         refs = [CubicSpline(knots[:n], vals[j, :n], bc_type="natural") for j in range(3)]
         for s in np.r_[knots[:n], rng.uniform(knots[0], knots[n - 1], 30)]:
             assert C.cc_spline_eval(c, nmax, 3, float(s), out) == 0
             for j in range(3):
                 want = [float(refs[j](s, nu=k)) for k in range(3)]
-                assert list(out[4 * j:4 * j + 3]) == pytest.approx(want, rel=1e-10, abs=1e-10)
+                assert list(out[4 * j : 4 * j + 3]) == pytest.approx(want, rel=1e-10, abs=1e-10)
         assert C.cc_spline_eval(c, nmax, 3, math.nan, out) == 3
         assert C.cc_spline_eval(c, n - 1, 3, 0.5, out) == 6  # its count above nmax: not prepared for it
         assert C.cc_spline_eval(ffi.NULL, nmax, 3, 0.5, out) == 6
@@ -140,8 +144,11 @@ def test_contacts_hold_along_the_new_path(lib):
         b = np.array([x, y]) + R.rot(t) @ np.array([-L_, -W_])
         assert b[1] == pytest.approx(0.0, abs=1e-12)  # B on the floor
         c_obj = np.array([x, y]) + R.rot(t) @ np.array([h - L_, -W_])
-        tip = np.array([1.3, -0.2]) + 0.7 * np.array([math.cos(q1), math.sin(q1)]) \
+        tip = (
+            np.array([1.3, -0.2])
+            + 0.7 * np.array([math.cos(q1), math.sin(q1)])
             + 0.7 * np.array([math.cos(q1 + q2), math.sin(q1 + q2)])
+        )
         assert tip == pytest.approx(c_obj, abs=1e-12)  # the fingertip at C
 
 
@@ -180,6 +187,7 @@ def test_bad_waypoints_are_statuses(lib):
     def field(p):
         f = lib.ffi.new("int *")
         return lib.fn("check_params_field")(p, f), f[0]
+
     knots = list(KNOTS)
     knots[3] = knots[2]  # not strictly increasing
     assert field(new_params(lib, knots=knots)) == (lib.BAD_PARAM, names.index("wp_s_2"))
@@ -229,8 +237,9 @@ def _variant_text():
     text = text.replace('name = "block_waypoints"', 'name = "block_waypoints_y"')
     xs = [0.470166, 0.428116, 0.381589, 0.330849, 0.276204, 0.217999]
     # a flat plank (theta 0, y = w): B stays on the floor for any x
-    text = text.replace("theta = [0.2, 0.3, 0.4, 0.5, 0.6, 0.7]", "theta = [0, 0, 0, 0, 0, 0]\n"
-                        "y = [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]")
+    text = text.replace(
+        "theta = [0.2, 0.3, 0.4, 0.5, 0.6, 0.7]", "theta = [0, 0, 0, 0, 0, 0]\ny = [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]"
+    )
     assert f"x = {xs}".replace("'", "") in text
     return text
 
@@ -241,8 +250,10 @@ def variant(tmp_path_factory):
     f = d / "block_waypoints_y.toml"
     f.write_text(_variant_text())
     api.generate(f, d / "out", single=True)  # and its float build
-    return (api.load(d / "out" / "block_waypoints_y", cache_dir=cload.BUILD),
-            api.load(d / "out" / "block_waypoints_y_f32", cache_dir=cload.BUILD))
+    return (
+        api.load(d / "out" / "block_waypoints_y", cache_dir=cload.BUILD),
+        api.load(d / "out" / "block_waypoints_y_f32", cache_dir=cload.BUILD),
+    )
 
 
 @pytest.mark.parametrize("precision", ["double", "float"])
@@ -255,6 +266,7 @@ def test_runtime_contact_check_of_waypoints(variant, precision):
 
     def status(p, s, sd=0.3):
         return S.fn("bounds")(p, 0, s, sd, out, n)
+
     # (in float the rounding bound rho of the arm's closed forms reaches 1e-3 for s < 0.2: SINGULAR there)
     a = 0.3 if precision == "float" else 0.0
     assert all(status(ok, s) in (OK, INFEASIBLE) for s in np.linspace(a, 1, 11))
@@ -282,20 +294,24 @@ def test_float_build_follows_the_double_one(variant):
 BASE = tomllib.loads((cload.SCENES_DIR / f"{NAME}.toml").read_text())
 
 
-@pytest.mark.parametrize("change,key", [
-    (lambda pa: pa.update(range=[0, 1]), "path.range"),
-    (lambda pa: pa.update(s="theta"), "path.s"),
-    (lambda pa: pa["waypoints"].update(x=[0.4, 0.3]), "path.waypoints.x"),
-    (lambda pa: pa["waypoints"].update(s=[0, 0.2, 0.2, 0.6, 0.8, 1]), "path.waypoints.s[2]"),
-    (lambda pa: pa["waypoints"].update(s=[0]), "path.waypoints.s"),
-    (lambda pa: pa.update(max_waypoints=5), "path.max_waypoints"),
-    (lambda pa: pa.update(max_waypoints=33), "path.max_waypoints"),
-    (lambda pa: pa["waypoints"].update(z=[1, 2]), "path.waypoints.z"),
-    (lambda pa: pa["waypoints"].update(theta="s"), "path.waypoints.theta"),
-    (lambda pa: pa.update(given={"theta": "s"}), "path.given.theta"),
-])
+@pytest.mark.parametrize(
+    "change,key",
+    [
+        (lambda pa: pa.update(range=[0, 1]), "path.range"),
+        (lambda pa: pa.update(s="theta"), "path.s"),
+        (lambda pa: pa["waypoints"].update(x=[0.4, 0.3]), "path.waypoints.x"),
+        (lambda pa: pa["waypoints"].update(s=[0, 0.2, 0.2, 0.6, 0.8, 1]), "path.waypoints.s[2]"),
+        (lambda pa: pa["waypoints"].update(s=[0]), "path.waypoints.s"),
+        (lambda pa: pa.update(max_waypoints=5), "path.max_waypoints"),
+        (lambda pa: pa.update(max_waypoints=33), "path.max_waypoints"),
+        (lambda pa: pa["waypoints"].update(z=[1, 2]), "path.waypoints.z"),
+        (lambda pa: pa["waypoints"].update(theta="s"), "path.waypoints.theta"),
+        (lambda pa: pa.update(given={"theta": "s"}), "path.given.theta"),
+    ],
+)
 def test_scene_file_mistakes(change, key):
     import copy
+
     data = copy.deepcopy(BASE)
     change(data["path"])
     with pytest.raises(SceneError) as e:
@@ -307,6 +323,7 @@ def test_numeric_inverse_kinematics_is_refused():
     """The numeric IK's C does not evaluate the runtime spline: the combination is one line."""
     import copy
     from contactgen import generate
+
     data = copy.deepcopy(BASE)
     data["path"]["ik"] = "numeric"
     with pytest.raises(SceneError) as e:

@@ -6,6 +6,7 @@ body_mass, body_inertia, geom_size, pair_solref, pair_solimp), MuJoCo's collisio
 the object's box frame for the start pose and the fingertip's offset, the rollout's own record of
 the true state for the measurements' latency, numbers recorded on main before the package split
 for World(), and the statistics of the recorded measurement errors."""
+
 import inspect
 import math
 import os
@@ -41,8 +42,9 @@ def fig3():
 def _head(plan, T):
     """the plan's samples up to time T (a shorter rollout where the whole motion is not needed)"""
     k = int(np.searchsorted(plan.t, T)) + 1
-    return sim.PlanArrays(*(np.asarray(getattr(plan, a))[:k] for a in ("t", "s", "sd", "sdd", "q_r", "q_r_dot",
-                                                                         "q_r_ddot")))
+    return sim.PlanArrays(
+        *(np.asarray(getattr(plan, a))[:k] for a in ("t", "s", "sd", "sdd", "q_r", "q_r_dot", "q_r_ddot"))
+    )
 
 
 def _models(world, plan=None):
@@ -89,8 +91,14 @@ def test_the_default_world_is_the_behaviour_before_the_split(fig3):
 def test_a_world_of_identity_values_builds_the_nominal_model():
     """scales of 1 and offsets of 0 take the world's own path (a model built from the world)
     and give the nominal MJCF character for character"""
-    w = sim.World(friction_at={"C": 1.0}, mass=1.0, inertia=1.0, dims={"w": 0.0}, dims_scale={"l": 1.0},
-                  registration_at={"C": 0.0})
+    w = sim.World(
+        friction_at={"C": 1.0},
+        mass=1.0,
+        inertia=1.0,
+        dims={"w": 0.0},
+        dims_scale={"l": 1.0},
+        registration_at={"C": 0.0},
+    )
     assert w.changes_model()
     m0, m1 = _models(w)
     assert m0.xml == m1.xml
@@ -166,13 +174,19 @@ def test_solref_and_solimp_per_contact_and_for_all():
 
 def test_bad_worlds_are_refused_by_field():
     sc = scene_mod.load(PR)
-    for w, msg in ((sim.World(friction=0.0), "World.friction"), (sim.World(friction_at={"Q": 1.1}), "no contact 'Q'"),
-                   (sim.World(mass=math.nan), "World.mass"), (sim.World(dims={"d": 0.1}), "'d' is not a parameter"),
-                   (sim.World(registration_at={"A": 0.001}), "'A' is not a robot contact"),
-                   (sim.World(noise_s=-1.0), "World.noise_s"), (sim.World(latency=-0.1), "World.latency"),
-                   (sim.World(period=0.0), "World.period"), (sim.World(seed=-1), "World.seed"),
-                   (sim.World(solref=(0.01,)), "World.solref"),
-                   (sim.World(solimp_at={"C": (0.5, 0.4, 0.002, 0.5, 2)}), "World.solimp_at: C")):
+    for w, msg in (
+        (sim.World(friction=0.0), "World.friction"),
+        (sim.World(friction_at={"Q": 1.1}), "no contact 'Q'"),
+        (sim.World(mass=math.nan), "World.mass"),
+        (sim.World(dims={"d": 0.1}), "'d' is not a parameter"),
+        (sim.World(registration_at={"A": 0.001}), "'A' is not a robot contact"),
+        (sim.World(noise_s=-1.0), "World.noise_s"),
+        (sim.World(latency=-0.1), "World.latency"),
+        (sim.World(period=0.0), "World.period"),
+        (sim.World(seed=-1), "World.seed"),
+        (sim.World(solref=(0.01,)), "World.solref"),
+        (sim.World(solimp_at={"C": (0.5, 0.4, 0.002, 0.5, 2)}), "World.solimp_at: C"),
+    ):
         with pytest.raises(ValueError, match=msg):
             w.check(sc)
 
@@ -186,8 +200,9 @@ def _replay(r, plan, model, ctl, st):
     m = r.measurements
     out = []
     for k in range(len(m["t"])):
-        c = law.command(sim.Measurement(float(m["t"][k]), float(m["s"][k]), float(m["t_s"][k]), m["q_r"][k],
-                                        float(m["t_q"][k])))
+        c = law.command(
+            sim.Measurement(float(m["t"][k]), float(m["s"][k]), float(m["t_s"][k]), m["q_r"][k], float(m["t_q"][k]))
+        )
         out.append(np.concatenate([c.q, [c.plan_time, c.rate], c.tau_ff]))
     return np.array(out)
 
@@ -288,19 +303,45 @@ def test_the_command_period_sets_the_controllers_ticks(fig3):
 def test_the_command_line_takes_every_world_axis(fig3, tmp_path, capsys):
     plan, _ = fig3
     f = tmp_path / "plan.npz"
-    np.savez(f, t=plan.t, s=plan.s, sd=plan.sd, sdd=plan.sdd, q_r=plan.q_r, q_r_dot=plan.q_r_dot,
-             q_r_ddot=plan.q_r_ddot)
+    np.savez(
+        f, t=plan.t, s=plan.s, sd=plan.sd, sdd=plan.sdd, q_r=plan.q_r, q_r_dot=plan.q_r_dot, q_r_ddot=plan.q_r_ddot
+    )
     seen = {}
     real = sim.rollout
 
     def spy(*a, **kw):
         seen["world"] = kw["world"]
         return real(*a, **kw)
+
     args = [PR, "--plan", str(f), "--param", "h=0.3", "--hold", "0.1"]
-    world = ["--friction", "1.1", "--friction-at", "C=1.2", "--mass", "0.9", "--dims", "w=-0.0005",
-             "--registration", "0.001", "--noise", "0.001", "--noise-q", "0.0005", "--latency", "0.002",
-             "--jitter", "0.001", "--seed", "4", "--period", "0.002", "--solref", "0.02,1",
-             "--solimp-at", "C=0,0.9,0.002,0.5,2"]
+    world = [
+        "--friction",
+        "1.1",
+        "--friction-at",
+        "C=1.2",
+        "--mass",
+        "0.9",
+        "--dims",
+        "w=-0.0005",
+        "--registration",
+        "0.001",
+        "--noise",
+        "0.001",
+        "--noise-q",
+        "0.0005",
+        "--latency",
+        "0.002",
+        "--jitter",
+        "0.001",
+        "--seed",
+        "4",
+        "--period",
+        "0.002",
+        "--solref",
+        "0.02,1",
+        "--solimp-at",
+        "C=0,0.9,0.002,0.5,2",
+    ]
     mp = pytest.MonkeyPatch()
     mp.setattr(sim, "rollout", spy)
     try:
@@ -308,17 +349,45 @@ def test_the_command_line_takes_every_world_axis(fig3, tmp_path, capsys):
     finally:
         mp.undo()
     assert capsys.readouterr().out.startswith(("PASS", "FAIL"))
-    assert seen["world"] == sim.World(friction=1.1, friction_at={"C": 1.2}, mass=0.9, dims={"w": -0.0005},
-                                      registration=0.001, noise_s=0.001, noise_q=0.0005, latency=0.002,
-                                      jitter=0.001, seed=4, period=0.002, solref=(0.02, 1.0),
-                                      solimp_at={"C": (0.0, 0.9, 0.002, 0.5, 2.0)})
+    assert seen["world"] == sim.World(
+        friction=1.1,
+        friction_at={"C": 1.2},
+        mass=0.9,
+        dims={"w": -0.0005},
+        registration=0.001,
+        noise_s=0.001,
+        noise_q=0.0005,
+        latency=0.002,
+        jitter=0.001,
+        seed=4,
+        period=0.002,
+        solref=(0.02, 1.0),
+        solimp_at={"C": (0.0, 0.9, 0.002, 0.5, 2.0)},
+    )
 
 
-@pytest.mark.parametrize("option, value", [
-    ("--friction", "0"), ("--friction-at", "C=x"), ("--friction-at", "Q=1.2"), ("--friction-value-at", "C=-1"),
-    ("--mass", "-1"), ("--inertia", "nan"), ("--dims", "d=0.001"), ("--dims-scale", "w=0"),
-    ("--registration", "inf"), ("--registration-at", "A=0.001"), ("--noise", "-1"), ("--latency", "nan"),
-    ("--jitter", "2"), ("--seed", "1.5"), ("--period", "0"), ("--solref", "0.01"), ("--solimp-at", "C=0,0.95")])
+@pytest.mark.parametrize(
+    "option, value",
+    [
+        ("--friction", "0"),
+        ("--friction-at", "C=x"),
+        ("--friction-at", "Q=1.2"),
+        ("--friction-value-at", "C=-1"),
+        ("--mass", "-1"),
+        ("--inertia", "nan"),
+        ("--dims", "d=0.001"),
+        ("--dims-scale", "w=0"),
+        ("--registration", "inf"),
+        ("--registration-at", "A=0.001"),
+        ("--noise", "-1"),
+        ("--latency", "nan"),
+        ("--jitter", "2"),
+        ("--seed", "1.5"),
+        ("--period", "0"),
+        ("--solref", "0.01"),
+        ("--solimp-at", "C=0,0.95"),
+    ],
+)
 def test_the_command_line_refuses_a_bad_world_value_by_name(option, value, capsys):
     """one line naming the option, exit status 2, before anything runs (the plan file is missing)"""
     try:
@@ -331,8 +400,13 @@ def test_the_command_line_refuses_a_bad_world_value_by_name(option, value, capsy
 
 
 def test_python_m_contactgen_simulate_runs_the_command_line():
-    p = subprocess.run([sys.executable, "-m", "contactgen.simulate", PR, "--plan", "/nonexistent.npz",
-                        "--friction", "0"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    p = subprocess.run(
+        [sys.executable, "-m", "contactgen.simulate", PR, "--plan", "/nonexistent.npz", "--friction", "0"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert p.returncode == 2 and "argument --friction" in p.stderr.strip().splitlines()[-1], p.stderr
 
 

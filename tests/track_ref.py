@@ -8,6 +8,7 @@ cubic Hermite for s and s_dot between knots with the overshoot guard, linear s_d
 right limit at a jump pair) and calls the scene's own bounds and controls functions
 (NAME_bounds, NAME_controls), not the controller's adaptors.
 """
+
 import numpy as np
 
 from contactgen import api
@@ -54,9 +55,17 @@ class CTrack:
         self.init_status = self.init() if init else None
 
     def init(self, n=None):
-        return self.sc.lib.cc_track_init(self.ts, self.cfg, self.knots, len(self.K) if n is None else n,
-                                         self.sc.fn("cc_bounds"), self.ctx, self.sc.fn("cc_controls"), self.ctx,
-                                         self.nq)
+        return self.sc.lib.cc_track_init(
+            self.ts,
+            self.cfg,
+            self.knots,
+            len(self.K) if n is None else n,
+            self.sc.fn("cc_bounds"),
+            self.ctx,
+            self.sc.fn("cc_controls"),
+            self.ctx,
+            self.nq,
+        )
 
     def set_table(self, table, t_begin=None):
         """Attach a CTable (None detaches); returns cc_track_set_table's status."""
@@ -71,10 +80,16 @@ class CTrack:
         st = self.sc.lib.cc_track_tick(self.ts, self.m, now, self.out)
         o = self.out
         d = {k: float(getattr(o, k)) for k in FIELDS}
-        d.update(flags=int(o.flags), bounds_status=int(o.bounds_status), table_excess=float(o.table_excess),
-                 meas_excess=float(o.meas_excess), table_j=int(o.table_j),
-                 q=np.array([o.qr[i] for i in range(self.nq)]), dq=np.array([o.dqr[i] for i in range(self.nq)]),
-                 ddq=np.array([o.ddqr[i] for i in range(self.nq)]))
+        d.update(
+            flags=int(o.flags),
+            bounds_status=int(o.bounds_status),
+            table_excess=float(o.table_excess),
+            meas_excess=float(o.meas_excess),
+            table_j=int(o.table_j),
+            q=np.array([o.qr[i] for i in range(self.nq)]),
+            dq=np.array([o.dqr[i] for i in range(self.nq)]),
+            ddq=np.array([o.ddqr[i] for i in range(self.nq)]),
+        )
         return st, d
 
 
@@ -82,8 +97,12 @@ class CTrack:
 def herm(R, p0, m0, p1, m1, h, x):
     x2 = x * x
     x3 = x2 * x
-    return ((R(2.0) * x3 - R(3.0) * x2 + R(1.0)) * p0 + (x3 - R(2.0) * x2 + x) * h * m0 +
-            (-R(2.0) * x3 + R(3.0) * x2) * p1 + (x3 - x2) * h * m1)
+    return (
+        (R(2.0) * x3 - R(3.0) * x2 + R(1.0)) * p0
+        + (x3 - R(2.0) * x2 + x) * h * m0
+        + (-R(2.0) * x3 + R(3.0) * x2) * p1
+        + (x3 - x2) * h * m1
+    )
 
 
 def plan_eval(K, t, R):
@@ -136,8 +155,11 @@ class RefTrack:
         a, b, c = (sc.ffi.new(f"{sc.real}[{n}]") for _ in range(3))
         st = sc.fn("controls")(self.p, float(s), float(sd), float(sdd), a, b, c)
         assert st == OK, st
-        return (np.array([a[i] for i in range(n)]), np.array([b[i] for i in range(n)]),
-                np.array([c[i] for i in range(n)]))
+        return (
+            np.array([a[i] for i in range(n)]),
+            np.array([b[i] for i in range(n)]),
+            np.array([c[i] for i in range(n)]),
+        )
 
     def _times(self, t, now):
         c = self.c
@@ -231,8 +253,22 @@ class RefTrack:
 
 
 def default_config_fields():
-    return ("period", "dt_max", "time_constant", "rate_min", "rate_max", "rate_slew", "speed_floor", "alpha",
-            "beta", "gamma", "latency", "latency_max", "track_tol", "bounds_tol")  # the reals (clip is an int)
+    return (
+        "period",
+        "dt_max",
+        "time_constant",
+        "rate_min",
+        "rate_max",
+        "rate_slew",
+        "speed_floor",
+        "alpha",
+        "beta",
+        "gamma",
+        "latency",
+        "latency_max",
+        "track_tol",
+        "bounds_tol",
+    )  # the reals (clip is an int)
 
 
 # ------------------------------------------------------------------ the table (controllable sets)
@@ -269,11 +305,24 @@ class CTable:
         self.status = self.build() if build else None
 
     def build(self, cap=None, n=None):
-        return self.sc.lib.cc_track_table_build(self.tab, self.cfg, self.sc.fn("cc_bounds"), self.ctx, self.s,
-                                                self.n if n is None else n, self.goal[0], self.goal[1],
-                                                self.lo, self.hi, self.n if cap is None else cap)
+        return self.sc.lib.cc_track_table_build(
+            self.tab,
+            self.cfg,
+            self.sc.fn("cc_bounds"),
+            self.ctx,
+            self.s,
+            self.n if n is None else n,
+            self.goal[0],
+            self.goal[1],
+            self.lo,
+            self.hi,
+            self.n if cap is None else cap,
+        )
 
     def arrays(self):
         n = self.n
-        return (np.array([self.s[i] for i in range(n)]), np.array([self.lo[i] for i in range(n)]),
-                np.array([self.hi[i] for i in range(n)]))
+        return (
+            np.array([self.s[i] for i in range(n)]),
+            np.array([self.lo[i] for i in range(n)]),
+            np.array([self.hi[i] for i in range(n)]),
+        )

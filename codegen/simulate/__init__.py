@@ -48,8 +48,15 @@ around the rest), cli (contactgen simulate).
 from .settings import Settings, neighbourhood, label
 from .geometry import Geometry, _values, _num, _rot, _perp, _body_frame, _contact_normal, _point_world, _arm_tip
 from .rigid import rigid_sdd_interval, rigid_contact_forces, _rigid_columns
-from .compliance import (contact_depth, deflected_pose, deflected_commands, _impedance, _sliding_motion,
-                         _smooth, _normal_forces)
+from .compliance import (
+    contact_depth,
+    deflected_pose,
+    deflected_commands,
+    _impedance,
+    _sliding_motion,
+    _smooth,
+    _normal_forces,
+)
 from .model import Model, build_model
 from .sensing import Measurement, Sensor
 from .controller import Controller, tracking_controller, Command, ControlLaw, OpenLoop, PhaseLaw, make_law
@@ -62,8 +69,41 @@ from .plans import PlanArrays, plan_case, resample_knots, bounds_violation
 from .retime import soft_brake, ramped_push
 from .cli import main, _number, _load_plan_file
 
-__all__ = ["Settings", "neighbourhood", "label", "Geometry", "rigid_sdd_interval", "rigid_contact_forces",
-           "contact_depth", "deflected_pose", "deflected_commands", "Model", "build_model", "Measurement",
-           "Sensor", "Controller", "tracking_controller", "CTrack", "CLaw", "rollout_job", "Command", "ControlLaw", "OpenLoop", "PhaseLaw",
-           "make_law", "Criteria", "judge", "Rollout", "rollout", "sweep", "PlanArrays", "plan_case",
-           "resample_knots", "bounds_violation", "soft_brake", "ramped_push", "main", "World"]
+__all__ = [
+    "Settings",
+    "neighbourhood",
+    "label",
+    "Geometry",
+    "rigid_sdd_interval",
+    "rigid_contact_forces",
+    "contact_depth",
+    "deflected_pose",
+    "deflected_commands",
+    "Model",
+    "build_model",
+    "Measurement",
+    "Sensor",
+    "Controller",
+    "tracking_controller",
+    "CTrack",
+    "CLaw",
+    "rollout_job",
+    "Command",
+    "ControlLaw",
+    "OpenLoop",
+    "PhaseLaw",
+    "make_law",
+    "Criteria",
+    "judge",
+    "Rollout",
+    "rollout",
+    "sweep",
+    "PlanArrays",
+    "plan_case",
+    "resample_knots",
+    "bounds_violation",
+    "soft_brake",
+    "ramped_push",
+    "main",
+    "World",
+]

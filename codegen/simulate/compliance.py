@@ -16,7 +16,7 @@ def _impedance(x, dmin, dmax, mid=0.5, power=2.0):
     if x <= 0.0:
         return dmin
     if x <= mid:
-        y = x ** power / mid ** (power - 1)
+        y = x**power / mid ** (power - 1)
     else:
         y = 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1)
     return dmin + y * (dmax - dmin)
@@ -43,7 +43,7 @@ def contact_depth(f, a_hat, settings, points=2, slide=None, dmax=0.95):
         return 0.0
     st = settings
     tc = max(st.solref_timeconst, 2 * st.timestep)
-    k = 1.0 / (dmax * dmax * tc * tc * st.solref_dampratio ** 2)
+    k = 1.0 / (dmax * dmax * tc * tc * st.solref_dampratio**2)
     w, d0 = st.solimp_width, st.solimp_d0
     target = f / points
     if slide is None:
@@ -57,6 +57,7 @@ def contact_depth(f, a_hat, settings, points=2, slide=None, dmax=0.95):
         if i <= 0.0:
             return -target
         return scale * i / ((1.0 - i) * a_hat) * (k * i * p + extra) - target
+
     lo, hi = 0.0, w
     while g(hi) < 0:
         hi *= 2
@@ -105,7 +106,6 @@ def _normal_forces(G, s, forces):
     return {c.name: max(float(forces[c.name] @ _contact_normal(G, c, q)), 0.0) for c in G.scene.contacts}
 
 
-
 def deflected_pose(G, s, depth):
     """The object's pose (x, y, theta) near q(s) with every object-environment contact pressed
     in by depth[name] (m) along its normal: the angle (the path coordinate) kept at the plan's,
@@ -128,7 +128,6 @@ def deflected_pose(G, s, depth):
     if rows:
         out[:2] += np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)[0]
     return out
-
 
 
 def deflected_commands(G, s_pl, q_r, forces, a_hat, settings, points=2, sd_pl=None, sdd_pl=None):
@@ -158,9 +157,16 @@ def deflected_commands(G, s_pl, q_r, forces, a_hat, settings, points=2, sd_pl=No
     sdd_pl = np.zeros(len(s_pl)) if sdd_pl is None else sdd_pl
     for i, s in enumerate(s_pl):
         fn = _normal_forces(G, s, forces[i])
-        dp = {c.name: contact_depth(fn[c.name], a_hat[c.name], settings, points,
-                                    slide=_sliding_motion(G, c, s, sd_pl[i], sdd_pl[i], settings))
-              for c in sc.contacts}
+        dp = {
+            c.name: contact_depth(
+                fn[c.name],
+                a_hat[c.name],
+                settings,
+                points,
+                slide=_sliding_motion(G, c, s, sd_pl[i], sdd_pl[i], settings),
+            )
+            for c in sc.contacts
+        }
         for n, v in dp.items():
             depths[n][i] = v
         qo = deflected_pose(G, s, dp)
@@ -184,4 +190,3 @@ def deflected_commands(G, s_pl, q_r, forces, a_hat, settings, points=2, sd_pl=No
                 qa = qa + np.linalg.lstsq(J, err, rcond=None)[0]
             out[i, cols[c.point_body]] = qa
     return out, dict(depth=depths, pose=poses)
-

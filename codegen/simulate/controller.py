@@ -29,6 +29,7 @@ class Controller:
     catches up.  The rollout then ends when tau reaches the plan's end (or at
     max_stretch times its duration), and the hold follows.
     """
+
     kind: str = "open"
     time_constant: float = 0.05  # s
     rate_min: float = 0.0
@@ -71,9 +72,15 @@ def tracking_controller(ff_margins=None, time_constant=0.05, rate_min=0.5, c=Non
     slower than rate_min (so it cannot stop while the object lags), the deflection-aware
     references and the feed-forward, its forces within the plan's margins ff_margins. With c (a
     ctrack.CTrack), the clock is the C controller's (kind "c"), the code a firmware runs."""
-    return Controller("phase" if c is None else "c", time_constant=time_constant, rate_min=rate_min,
-                      feedforward=True, ff_margins=ff_margins, deflection=True, c=c)
-
+    return Controller(
+        "phase" if c is None else "c",
+        time_constant=time_constant,
+        rate_min=rate_min,
+        feedforward=True,
+        ff_margins=ff_margins,
+        deflection=True,
+        c=c,
+    )
 
 
 @dataclass
@@ -81,6 +88,7 @@ class Command:
     """What a control law sends the servos: the position reference q, the velocity reference
     qd * rate (qd None: the position alone), joint forces tau_ff added to the servos' (None:
     those in force stay), at the plan time plan_time; holding: past the plan's end."""
+
     q: np.ndarray
     qd: np.ndarray = None
     rate: float = 1.0
@@ -119,20 +127,29 @@ def _planned_forces(ctl, G, ref):
     fm = dict(ctl.ff_margins or {})
 
     def ff_forces(i):
-        f, res = rigid_contact_forces(G, ref.s[i], ref.sd[i], ref.sdd[i], f_min=fm.get("f_min"),
-                                      delta=fm.get("delta", 0.0))
+        f, res = rigid_contact_forces(
+            G, ref.s[i], ref.sd[i], ref.sdd[i], f_min=fm.get("f_min"), delta=fm.get("delta", 0.0)
+        )
         if res > 0 and fm:
             f, res = rigid_contact_forces(G, ref.s[i], ref.sd[i], ref.sdd[i])
         return f
+
     return [ff_forces(i) for i in range(len(ref.t))]
 
 
 def _deflect(ctl, model, st, ref, ffs):
     """the references for the contacts' deflection under the planned forces (positions; their
     smoothed correction's rate added to the velocity references where the controller asks)"""
-    q_def, _ = deflected_commands(model.geometry, ref.s, ref.q_r, ffs,
-                                  {c["name"]: c["a_hat"] for c in model.contacts}, st,
-                                  sd_pl=ref.sd, sdd_pl=ref.sdd)
+    q_def, _ = deflected_commands(
+        model.geometry,
+        ref.s,
+        ref.q_r,
+        ffs,
+        {c["name"]: c["a_hat"] for c in model.contacts},
+        st,
+        sd_pl=ref.sd,
+        sdd_pl=ref.sdd,
+    )
     corr = _smooth(q_def - ref.q_r, ref.period, ctl.deflection_smooth)
     ref.q_r = ref.q_r + corr
     if ctl.deflection_rate:
@@ -146,6 +163,7 @@ class Feedforward:
 
     def __init__(self, model, st, ref, ffs):
         import mujoco
+
         M, G = model.model, model.geometry
         self.M, self.ref = M, ref
         self.d = mujoco.MjData(M)
@@ -157,15 +175,21 @@ class Feedforward:
         self.ff_hold = {c["name"]: hold_f[c["name"]] for c in robot_c}
         self.jacp = np.zeros((3, M.nv))
         self.Mfull = np.zeros((M.nv, M.nv))
-        self.lim = np.array([st.force_limit if M.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE else st.torque_limit
-                             for j in model.arm_joints])
-        self.tip = {c["name"]: (int(M.geom_bodyid[c["g1"]]), G.arm_points[c["point_body"]][c["point"]])
-                    for c in robot_c}
+        self.lim = np.array(
+            [
+                st.force_limit if M.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE else st.torque_limit
+                for j in model.arm_joints
+            ]
+        )
+        self.tip = {
+            c["name"]: (int(M.geom_bodyid[c["g1"]]), G.arm_points[c["point_body"]][c["point"]]) for c in robot_c
+        }
 
     def __call__(self, q_r, x):
         """joint forces at the arm's joint positions q_r and plan time x (None: the hold at the
         goal, at rest, s'' = 0, sticking contacts)"""
         import mujoco
+
         M, d, ref = self.M, self.d, self.ref
         d.qpos[self.qadr_r] = q_r
         mujoco.mj_kinematics(M, d)
@@ -174,7 +198,7 @@ class Feedforward:
         mujoco.mj_fullM(M, d, self.Mfull)
         vadr_r = self.vadr_r
         tau_ff = self.Mfull[np.ix_(vadr_r, vadr_r)] @ (ref.rows(ref.qdd_r, x) if x is not None else 0 * ref.qdd_r[-1])
-        for name, F in (self.ff.items() if x is not None else self.ff_hold.items()):
+        for name, F in self.ff.items() if x is not None else self.ff_hold.items():
             bid, pl_local = self.tip[name]
             X = d.xmat[bid]
             ox, oy, co, si = float(d.xpos[bid, 0]), float(d.xpos[bid, 2]), float(X[0]), float(X[6])
@@ -189,6 +213,7 @@ class ControlLaw:
     """Measurement in, Command out.  ends_on_hold: the rollout ends settings.hold after the
     first holding command (else at the plan's end plus the hold); stretch: the longest rollout
     in plan durations."""
+
     ends_on_hold = False
     stretch = 1.0
 
@@ -220,6 +245,7 @@ class OpenLoop(ControlLaw):
 class PhaseLaw(ControlLaw):
     """time-scaling feedback (Controller's kind "phase"): the plan's clock tau advanced from the
     measured s every tick of dt_ctrl"""
+
     ends_on_hold = True
 
     def __init__(self, ref, ctl, dt_ctrl, feedforward=None):
@@ -254,5 +280,6 @@ def make_law(ctl, plan, model, st, period, dt_ctrl):
         return OpenLoop(ref, ff)
     if ctl.kind == "c":
         from .ctrack import make_c_law
+
         return make_c_law(ctl, plan, ref, plain_q, dt_ctrl, ff)
     return PhaseLaw(ref, ctl, dt_ctrl, ff)

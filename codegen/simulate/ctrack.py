@@ -22,6 +22,7 @@ class CTrack:
     parameters it assumes (a dict: the plan's), its sliding-direction mode, and cc_track_config
     fields over their defaults (contactgen.track.TrackConfig's names; the period is the
     rollout's control period)."""
+
     scene: object
     params: dict
     mode: str = "consistent"
@@ -30,6 +31,7 @@ class CTrack:
 
 class CLaw(ControlLaw):
     """Measurement in, Command out, through cc_track_tick."""
+
     ends_on_hold = True
 
     def __init__(self, ref, plain_q, tracker, stretch, feedforward=None):
@@ -51,6 +53,7 @@ class CLaw(ControlLaw):
 def make_c_law(ctl, plan, ref, plain_q, dt_ctrl, feedforward):
     """The C law of Controller ctl (kind "c", ctl.c a CTrack) for plan's knots."""
     from ..track import Tracker, TrackConfig
+
     c = ctl.c
     if not isinstance(c, CTrack):
         raise ValueError("controller kind 'c' needs Controller.c = CTrack(scene, params, ...)")
@@ -58,11 +61,17 @@ def make_c_law(ctl, plan, ref, plain_q, dt_ctrl, feedforward):
     # it holds the clock back (up to 5 %) where the object runs ahead, and fig4 with margins then
     # fails setting 1 (8.0 mm of slip at C after the plan's end; clip off passes settings 1, 2, 5).
     # Its stall braking to the goal is fixed (docs/tracking.md, "Checks")
-    fields = dict(time_constant=ctl.time_constant, rate_min=ctl.rate_min, rate_max=ctl.rate_max,
-                  speed_floor=ctl.speed_floor, clip=False)
+    fields = dict(
+        time_constant=ctl.time_constant,
+        rate_min=ctl.rate_min,
+        rate_max=ctl.rate_max,
+        speed_floor=ctl.speed_floor,
+        clip=False,
+    )
     fields.update(c.config or {})
     fields["period"] = dt_ctrl
-    knots = np.column_stack([np.asarray(plan.t, float), np.asarray(plan.s, float),
-                             np.asarray(plan.sd, float), np.asarray(plan.sdd, float)])
+    knots = np.column_stack(
+        [np.asarray(plan.t, float), np.asarray(plan.s, float), np.asarray(plan.sd, float), np.asarray(plan.sdd, float)]
+    )
     tracker = Tracker(c.scene, knots, params=dict(c.params), mode=c.mode, config=TrackConfig(**fields))
     return CLaw(ref, plain_q, tracker, ctl.max_stretch, feedforward)

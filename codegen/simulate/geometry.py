@@ -51,14 +51,15 @@ class Geometry:
         self.gravity = np.array([n(scene.gravity[0]), n(scene.gravity[1])])
         self.obj_points = {k: np.array([n(v[0]), n(v[1])]) for k, v in scene.object_points.items()}
         self.env_points = {k: np.array([n(v[0]), n(v[1])]) for k, v in scene.env_points.items()}
-        self.arm_points = {a.name: {k: np.array([n(v[0]), n(v[1])]) for k, v in a.points.items()}
-                           for a in scene.arms}
+        self.arm_points = {a.name: {k: np.array([n(v[0]), n(v[1])]) for k, v in a.points.items()} for a in scene.arms}
         self.edges = {}
         for key, e in scene.edges.items():
-            self.edges[key] = dict(a=np.array([n(e.a[0]), n(e.a[1])]),
-                                   b=None if e.b is None else np.array([n(e.b[0]), n(e.b[1])]),
-                                   normal=np.array([n(e.normal[0]), n(e.normal[1])]),
-                                   segment=e.is_segment)
+            self.edges[key] = dict(
+                a=np.array([n(e.a[0]), n(e.a[1])]),
+                b=None if e.b is None else np.array([n(e.b[0]), n(e.b[1])]),
+                normal=np.array([n(e.normal[0]), n(e.normal[1])]),
+                segment=e.is_segment,
+            )
         for e in self.edges.values():
             e["normal"] = e["normal"] / np.linalg.norm(e["normal"])
         self.arms = []
@@ -66,10 +67,17 @@ class Geometry:
             joints = []
             for j in a.joints:
                 ax = np.array([n(j.axis[0]), n(j.axis[1])])
-                joints.append(dict(name=j.name, type=j.type, offset=np.array([n(j.offset[0]), n(j.offset[1])]),
-                                   axis=ax / np.linalg.norm(ax)))
-            self.arms.append(dict(name=a.name, base=np.array([n(a.base[0]), n(a.base[1]), n(a.base[2])]),
-                                  joints=joints))
+                joints.append(
+                    dict(
+                        name=j.name,
+                        type=j.type,
+                        offset=np.array([n(j.offset[0]), n(j.offset[1])]),
+                        axis=ax / np.linalg.norm(ax),
+                    )
+                )
+            self.arms.append(
+                dict(name=a.name, base=np.array([n(a.base[0]), n(a.base[1]), n(a.base[2])]), joints=joints)
+            )
         self.friction = {c.name: n(c.friction) for c in scene.contacts}
         self.s_range = (n(scene.s_range[0]), n(scene.s_range[1]))
         # the object's box: the bounding rectangle of its points, which must all lie on it
@@ -130,7 +138,6 @@ def _body_frame(G, body, q):
     qr = dict(zip(G.q_names[3:], q[3:]))
     _, (o, phi) = G.arm_frames(k, [qr[n] for n in names])
     return o, _rot(phi)
-
 
 
 def _contact_normal(G, c, q):

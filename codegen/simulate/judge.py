@@ -34,9 +34,14 @@ def judge(t, s, sdot, s_plan, Q, gap, slip, T_end, s_goal, cr):
     (t >= T_end) at s_goal and at rest, every gap and slip within its tolerance"""
     hold = t >= T_end - 1e-9
     reasons = []
-    final = dict(s=float(s[-1]), s_dot=float(sdot[-1]), s_goal=s_goal, q=Q[-1].tolist(),
-                 max_track=float(np.max(np.abs(s - s_plan))),
-                 max_hold_error=float(np.max(np.abs(s[hold] - s_goal))))
+    final = dict(
+        s=float(s[-1]),
+        s_dot=float(sdot[-1]),
+        s_goal=s_goal,
+        q=Q[-1].tolist(),
+        max_track=float(np.max(np.abs(s - s_plan))),
+        max_hold_error=float(np.max(np.abs(s[hold] - s_goal))),
+    )
     if abs(s[-1] - s_goal) > cr.goal_tol:
         reasons.append(f"end: |s - s_goal| = {abs(s[-1] - s_goal):.4f} > {cr.goal_tol}")
     if final["max_hold_error"] > cr.goal_tol:

@@ -102,8 +102,16 @@ def _contact_info(c, G, fr, r, env_geoms, arm_geoms):
     e = G.edges[(c.edge_body, c.edge)]
     n_out = fr.dir_world(c.edge_body, e["normal"])
     mu = math.tan(G.friction[c.name])
-    info = dict(name=c.name, mode=c.mode, point_body=c.point_body, point=c.point,
-                edge_body=c.edge_body, edge=c.edge, mu=mu, at=c.at)
+    info = dict(
+        name=c.name,
+        mode=c.mode,
+        point_body=c.point_body,
+        point=c.point,
+        edge_body=c.edge_body,
+        edge=c.edge,
+        mu=mu,
+        at=c.at,
+    )
     if c.point_body == "object":
         info.update(geom1="object_box", geom2=_add_plane(env_geoms, c.edge, e), rounded=0.0)
     else:
@@ -117,8 +125,12 @@ def _contact_info(c, G, fr, r, env_geoms, arm_geoms):
             env_geoms.append((gname, "capsule", centre, None))
         else:
             arm_geoms[c.point_body].append((gname, centre))
-        info.update(geom1=gname, geom2="object_box" if c.edge_body == "object" else f"env_{c.edge}",
-                    rounded=r, centre_local=centre)
+        info.update(
+            geom1=gname,
+            geom2="object_box" if c.edge_body == "object" else f"env_{c.edge}",
+            rounded=r,
+            centre_local=centre,
+        )
         if c.edge_body == "environment":
             _add_plane(env_geoms, c.edge, e)
     if c.mode == "fixed":
@@ -130,18 +142,24 @@ def _contact_info(c, G, fr, r, env_geoms, arm_geoms):
 def _xml_world(scene, G, st, env_geoms):
     """the MJCF's head, the environment's geoms and the object body"""
     r, dep = st.radius, st.depth
-    L = [f'<mujoco model="{scene.name}">',
-         f'  <option timestep="{st.timestep:.17g}" gravity="{G.gravity[0]:.17g} 0 {G.gravity[1]:.17g}" '
-         f'integrator="{st.integrator}" cone="{st.cone}" impratio="{st.impratio:.17g}"/>',
-         '  <default><geom contype="0" conaffinity="0"/></default>',
-         '  <worldbody>']
+    L = [
+        f'<mujoco model="{scene.name}">',
+        f'  <option timestep="{st.timestep:.17g}" gravity="{G.gravity[0]:.17g} 0 {G.gravity[1]:.17g}" '
+        f'integrator="{st.integrator}" cone="{st.cone}" impratio="{st.impratio:.17g}"/>',
+        '  <default><geom contype="0" conaffinity="0"/></default>',
+        "  <worldbody>",
+    ]
     for gname, kind, a, nrm in env_geoms:
         if kind == "plane":
-            L.append(f'    <geom name="{gname}" type="plane" size="0 0 1" pos="{_vec3(a)}" '
-                     f'zaxis="{nrm[0]:.17g} 0 {nrm[1]:.17g}" rgba=".8 .8 .8 1"/>')
+            L.append(
+                f'    <geom name="{gname}" type="plane" size="0 0 1" pos="{_vec3(a)}" '
+                f'zaxis="{nrm[0]:.17g} 0 {nrm[1]:.17g}" rgba=".8 .8 .8 1"/>'
+            )
         else:
-            L.append(f'    <geom name="{gname}" type="capsule" size="{r:.17g}" '
-                     f'fromto="{a[0]:.17g} {-dep:.17g} {a[1]:.17g} {a[0]:.17g} {dep:.17g} {a[1]:.17g}"/>')
+            L.append(
+                f'    <geom name="{gname}" type="capsule" size="{r:.17g}" '
+                f'fromto="{a[0]:.17g} {-dep:.17g} {a[1]:.17g} {a[0]:.17g} {dep:.17g} {a[1]:.17g}"/>'
+            )
     # object: body at the origin, joints carry its pose
     L.append('    <body name="object">')
     L.append('      <joint name="obj_x" type="slide" axis="1 0 0"/>')
@@ -150,9 +168,11 @@ def _xml_world(scene, G, st, env_geoms):
     Ii = G.inertia
     L.append(f'      <inertial pos="0 0 0" mass="{G.mass:.17g}" diaginertia="{Ii:.17g} {Ii:.17g} {Ii:.17g}"/>')
     bh = G.box_half
-    L.append(f'      <geom name="object_box" type="box" pos="{_vec3(G.box_centre)}" '
-             f'size="{bh[0]:.17g} {dep:.17g} {bh[1]:.17g}" mass="0" rgba=".2 .4 .8 1"/>')
-    L.append('    </body>')
+    L.append(
+        f'      <geom name="object_box" type="box" pos="{_vec3(G.box_centre)}" '
+        f'size="{bh[0]:.17g} {dep:.17g} {bh[1]:.17g}" mass="0" rgba=".2 .4 .8 1"/>'
+    )
+    L.append("    </body>")
     return L
 
 
@@ -174,11 +194,12 @@ def _xml_link(L, a, k, G, st, ind):
     ln = max(float(np.linalg.norm(end)), 0.05)
     mid = end / 2
     Irod = st.link_mass * ln * ln / 12 + 1e-4
-    L.append(ind + f'<inertial pos="{_vec3(mid)}" mass="{st.link_mass:.17g}" '
-             f'diaginertia="{Irod:.17g} {Irod:.17g} {Irod:.17g}"/>')
+    L.append(
+        ind + f'<inertial pos="{_vec3(mid)}" mass="{st.link_mass:.17g}" '
+        f'diaginertia="{Irod:.17g} {Irod:.17g} {Irod:.17g}"/>'
+    )
     if np.linalg.norm(end) > 0:
-        L.append(ind + f'<geom type="capsule" size="0.01" fromto="0 0 0 {_vec3(end)}" '
-                 f'mass="0" rgba=".9 .5 .1 1"/>')
+        L.append(ind + f'<geom type="capsule" size="0.01" fromto="0 0 0 {_vec3(end)}" mass="0" rgba=".9 .5 .1 1"/>')
 
 
 def _xml_arm(L, a, G, st, arm_geoms):
@@ -189,43 +210,50 @@ def _xml_arm(L, a, G, st, arm_geoms):
     depth_open = 1
     for k, j in enumerate(a["joints"]):
         gc = ' gravcomp="1"' if st.gravity_compensation else ""
-        L.append('  ' * depth_open + f'    <body name="{a["name"]}_{j["name"]}" pos="{_vec3(j["offset"])}"{gc}>')
+        L.append("  " * depth_open + f'    <body name="{a["name"]}_{j["name"]}" pos="{_vec3(j["offset"])}"{gc}>')
         depth_open += 1
-        _xml_link(L, a, k, G, st, '  ' * depth_open + '  ')
-    ind = '  ' * depth_open + '  '
+        _xml_link(L, a, k, G, st, "  " * depth_open + "  ")
+    ind = "  " * depth_open + "  "
     for gname, centre in arm_geoms[a["name"]]:
-        L.append(ind + f'<geom name="{gname}" type="capsule" size="{r:.17g}" mass="0" '
-                 f'fromto="{centre[0]:.17g} {-dep:.17g} {centre[1]:.17g} {centre[0]:.17g} {dep:.17g} {centre[1]:.17g}"/>')
+        L.append(
+            ind + f'<geom name="{gname}" type="capsule" size="{r:.17g}" mass="0" '
+            f'fromto="{centre[0]:.17g} {-dep:.17g} {centre[1]:.17g} {centre[0]:.17g} {dep:.17g} {centre[1]:.17g}"/>'
+        )
     for _ in range(depth_open):
         depth_open -= 1
-        L.append('  ' * depth_open + '    </body>')
+        L.append("  " * depth_open + "    </body>")
 
 
 def _xml_pairs_servos(L, G, st, contacts):
     """the explicit contact pairs (friction, solref, solimp per contact) and the joint servos"""
-    L.append('  <contact>')
+    L.append("  <contact>")
     for c in contacts:
         mu = c["mu"]
         tc, dr = c["solref"]
         si = c["solimp"] if isinstance(c["solimp"], str) else " ".join(f"{v:.17g}" for v in c["solimp"])
-        L.append(f'    <pair name="{c["name"]}" geom1="{c["geom1"]}" geom2="{c["geom2"]}" condim="3" '
-                 f'friction="{mu:.17g} {mu:.17g} 0.005 0.0001 0.0001" solref="{tc:.17g} {dr:.17g}" solimp="{si}"/>')
-    L.append('  </contact>')
-    L.append('  <actuator>')
+        L.append(
+            f'    <pair name="{c["name"]}" geom1="{c["geom1"]}" geom2="{c["geom2"]}" condim="3" '
+            f'friction="{mu:.17g} {mu:.17g} 0.005 0.0001 0.0001" solref="{tc:.17g} {dr:.17g}" solimp="{si}"/>'
+        )
+    L.append("  </contact>")
+    L.append("  <actuator>")
     for a in G.arms:
         for j in a["joints"]:
             lim = st.force_limit if j["type"] == "prismatic" else st.torque_limit
             kp = st.kp_prismatic if j["type"] == "prismatic" else st.kp_revolute
-            L.append(f'    <position name="servo_{j["name"]}" joint="{j["name"]}" kp="{kp:.17g}" kv="1" '
-                     f'forcelimited="true" forcerange="{-lim:.17g} {lim:.17g}"/>')
-    L.append('  </actuator>')
-    L.append('</mujoco>')
+            L.append(
+                f'    <position name="servo_{j["name"]}" joint="{j["name"]}" kp="{kp:.17g}" kv="1" '
+                f'forcelimited="true" forcerange="{-lim:.17g} {lim:.17g}"/>'
+            )
+    L.append("  </actuator>")
+    L.append("</mujoco>")
 
 
 def _servo_gains(m, scene, st, q0):
     """kv from the damping ratio and each joint's inertia (the arm alone, at the start), written
     into the position actuators' bias; returns (joint ids, kp, kv)"""
     import mujoco
+
     jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, jn) for jn in scene.joint_names]
     d = mujoco.MjData(m)
     d.qpos[:3] = q0[:3]
@@ -234,8 +262,7 @@ def _servo_gains(m, scene, st, q0):
     mujoco.mj_forward(m, d)
     M = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, M)
-    kp = np.array([st.kp_prismatic if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE else st.kp_revolute
-                   for j in jids])
+    kp = np.array([st.kp_prismatic if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE else st.kp_revolute for j in jids])
     Ij = np.array([M[m.jnt_dofadr[j], m.jnt_dofadr[j]] for j in jids])
     kv = 2 * st.zeta * np.sqrt(kp * Ij)
     for k, jn in enumerate(scene.joint_names):
@@ -247,6 +274,7 @@ def _servo_gains(m, scene, st, q0):
 def _contact_ids(m, contacts):
     """each contact's geom ids and its approximate inverse inertia a_hat"""
     import mujoco
+
     for c in contacts:
         c["g1"] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, c["geom1"])
         c["g2"] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, c["geom2"])
@@ -277,6 +305,7 @@ def build_model(scene, params=None, s0=None, q_r0=None, settings=None, world=Non
     changes the model): the world's true values, the object at its touching pose for the
     world's dimensions, the arm at the same start joints."""
     import mujoco
+
     st = settings or Settings()
     if isinstance(scene, (str, Path)):
         scene = scene_mod.load(scene)
@@ -302,7 +331,7 @@ def build_model(scene, params=None, s0=None, q_r0=None, settings=None, world=Non
     L = _xml_world(scene, G, st, env_geoms)
     for a in G.arms:
         _xml_arm(L, a, G, st, arm_geoms)
-    L.append('  </worldbody>')
+    L.append("  </worldbody>")
     _xml_pairs_servos(L, G, st, contacts)
     xml = "\n".join(L) + "\n"
     m = mujoco.MjModel.from_xml_string(xml)

@@ -15,6 +15,7 @@ from .retime import soft_brake, ramped_push
 @dataclass
 class PlanArrays:
     """A resampled plan: t, s, sd, sdd (m,) and q_r, q_r_dot, q_r_ddot (m, nq_r)."""
+
     t: np.ndarray
     s: np.ndarray
     sd: np.ndarray
@@ -28,9 +29,26 @@ class PlanArrays:
         return float(self.t[-1])
 
 
-def plan_case(scene_file, case, mode="consistent", f_min=0.0, delta=0.0, sdd_margin=0.0, plan_params=None,
-              dt=1e-3, period=1e-3, generated=None, f_max=0.0, brake_ramp=0.0, brake_sdd=math.inf,
-              push_f0=0.0, push_ramp=0.05, robust=None, goal=None, speed=1.0):
+def plan_case(
+    scene_file,
+    case,
+    mode="consistent",
+    f_min=0.0,
+    delta=0.0,
+    sdd_margin=0.0,
+    plan_params=None,
+    dt=1e-3,
+    period=1e-3,
+    generated=None,
+    f_max=0.0,
+    brake_ramp=0.0,
+    brake_sdd=math.inf,
+    push_f0=0.0,
+    push_ramp=0.05,
+    robust=None,
+    goal=None,
+    speed=1.0,
+):
     """Plan a case of the scene file (its name or index) through the Python API
     (codegen.api.build: generated and compiled once, cached; or api.load of the
     already generated directory `generated`) with the margins: f_min (N) on the
@@ -59,6 +77,7 @@ def plan_case(scene_file, case, mode="consistent", f_min=0.0, delta=0.0, sdd_mar
     the case's (at rest); speed > 0: the resampled plan played that many times faster (t / speed,
     s_dot x speed, s'' x speed^2; a negative control: it leaves the bounds)."""
     from .. import api
+
     scene_file = Path(scene_file)
     sc = scene_mod.load(scene_file)
     names = [c.name for c in sc.cases]
@@ -78,9 +97,15 @@ def plan_case(scene_file, case, mode="consistent", f_min=0.0, delta=0.0, sdd_mar
     goal = c.goal if goal is None else float(goal)
     rb = None if robust is None else lib.robust(robust, params=p, mode=mode, scene_file=scene_file)
     pl = lib.plan(c.start, goal, dt=dt, mode=mode, params=p, sdd_margin=float(sdd_margin), robust=rb)
-    info = dict(status=pl.status, duration=pl.duration, case=names[index], mode=mode,
-                switches=[(w.name, w.t, w.s, w.s_dot) for w in pl.switches],
-                params=lib.param_dict(p), scene_params=physical)
+    info = dict(
+        status=pl.status,
+        duration=pl.duration,
+        case=names[index],
+        mode=mode,
+        switches=[(w.name, w.t, w.s, w.s_dot) for w in pl.switches],
+        params=lib.param_dict(p),
+        scene_params=physical,
+    )
     if brake_ramp or push_f0:  # re-timed around the rest (docs/simulation.md, "The push's start")
         return _retimed(lib, p, mode, pl, goal, info, dt, period, brake_ramp, brake_sdd, push_f0, push_ramp)
     r = pl.resample(period)
@@ -97,8 +122,9 @@ def faster(plan, info, speed):
     k, k2 = speed, speed * speed
     info["duration"] = info["duration"] / k
     info["speed"] = speed
-    return PlanArrays(plan.t / k, plan.s, plan.sd * k, plan.sdd * k2, plan.q_r, plan.q_r_dot * k,
-                      plan.q_r_ddot * k2), info
+    return PlanArrays(
+        plan.t / k, plan.s, plan.sd * k, plan.sdd * k2, plan.q_r, plan.q_r_dot * k, plan.q_r_ddot * k2
+    ), info
 
 
 def _case_index(scene_file, names, case):
@@ -123,8 +149,10 @@ def _set_force_margins(lib, sc, scene_file, p, f_min):
     for name, v in fm.items():
         field_name = scene_mod.MARGIN_PREFIX + "fmin_" + name
         if field_name not in fm_fields:
-            raise ValueError(f"{scene_file.name}: no robot contact {name!r} with a force margin "
-                             f"(fields: {', '.join(fm_fields) or 'none'})")
+            raise ValueError(
+                f"{scene_file.name}: no robot contact {name!r} with a force margin "
+                f"(fields: {', '.join(fm_fields) or 'none'})"
+            )
         setattr(p, field_name, float(v))
 
 
@@ -135,8 +163,10 @@ def _set_friction_margins(lib, scene_file, p, delta):
         dc_fields = [k for k in lib.param_names if k.startswith(dc_prefix)]
         for name, v in delta.items():
             if dc_prefix + name not in dc_fields:
-                raise ValueError(f"{scene_file.name}: no contact {name!r} with a friction margin "
-                                 f"(fields: {', '.join(dc_fields) or 'none'})")
+                raise ValueError(
+                    f"{scene_file.name}: no contact {name!r} with a friction margin "
+                    f"(fields: {', '.join(dc_fields) or 'none'})"
+                )
             setattr(p, dc_prefix + name, float(v))
     elif delta:
         setattr(p, scene_mod.MARGIN_PREFIX + "delta", float(delta))
@@ -158,15 +188,21 @@ def _retimed(lib, p, mode, pl, goal, info, dt, period, brake_ramp, brake_sdd, pu
     out = resample_knots(lib, p, knots, period)
     viol = bounds_violation(lib, p, mode, out.s, out.sd, out.sdd)
     seg = (out.t >= ri["t0"]) & (out.t <= ri["t1"])
-    info.update(retime=ri, duration=ri["duration"], plan_duration=pl.duration, knots=knots,
-                bounds_violation=float(viol.max()), bounds_violation_retimed=float(viol[seg].max()))
+    info.update(
+        retime=ri,
+        duration=ri["duration"],
+        plan_duration=pl.duration,
+        knots=knots,
+        bounds_violation=float(viol.max()),
+        bounds_violation_retimed=float(viol[seg].max()),
+    )
     return out, info
-
 
 
 def resample_knots(lib, params, knots, period):
     """cc_resample of a knot array (t, s, sd, sdd) with the robot's commands: PlanArrays"""
     from ..api import _resample
+
     ffi, params = lib.ffi, lib._p(params)
     n = len(knots)
     traj = ffi.new("cc_knot[]", n)
@@ -189,4 +225,3 @@ def bounds_violation(lib, p, mode, s, sd, sdd):
         d = np.maximum(b.lo[:, j] - sdd, sdd - b.hi[:, j])
         v = np.where(ok, np.minimum(v, np.maximum(d, 0.0)), v)
     return v
-

@@ -18,6 +18,7 @@ class Recorder:
 
     def __init__(self, model, d, qadr_o, vadr_o, qadr_r, vadr_r):
         import mujoco
+
         M, G = model.model, model.geometry
         self.M, self.d = M, d
         self.qadr_o, self.vadr_o, self.qadr_r, self.vadr_r = qadr_o, vadr_o, qadr_r, vadr_r
@@ -41,12 +42,26 @@ class Recorder:
         self.prep = []
         for c in model.contacts:
             e = G.edges[(c["edge_body"], c["edge"])]
-            pts = {"object": G.obj_points, "environment": G.env_points}.get(c["point_body"]) or \
-                G.arm_points[c["point_body"]]
-            self.prep.append((c["name"], self.bid_of[c["edge_body"]], float(e["normal"][0]), float(e["normal"][1]),
-                              float(e["a"][0]), float(e["a"][1]), float(c["rounded"]), c["g1"],
-                              self.bid_of[c["point_body"]], float(pts[c["point"]][0]), float(pts[c["point"]][1]),
-                              c["mode"] == "fixed", c.get("slip_ref")))
+            pts = {"object": G.obj_points, "environment": G.env_points}.get(c["point_body"]) or G.arm_points[
+                c["point_body"]
+            ]
+            self.prep.append(
+                (
+                    c["name"],
+                    self.bid_of[c["edge_body"]],
+                    float(e["normal"][0]),
+                    float(e["normal"][1]),
+                    float(e["a"][0]),
+                    float(e["a"][1]),
+                    float(c["rounded"]),
+                    c["g1"],
+                    self.bid_of[c["point_body"]],
+                    float(pts[c["point"]][0]),
+                    float(pts[c["point"]][1]),
+                    c["mode"] == "fixed",
+                    c.get("slip_ref"),
+                )
+            )
 
     def record(self, q_ref, plan_time):
         """one record of the state now, with the command in force (its position reference and
@@ -62,7 +77,7 @@ class Recorder:
 
     def _gaps_slips(self):
         d = self.d
-        for (name, eb, nx, ny, ax, ay, rad, g1, pb, px, py, fixed, sref) in self.prep:
+        for name, eb, nx, ny, ax, ay, rad, g1, pb, px, py, fixed, sref in self.prep:
             # gap from the geometry of the sim's poses (planar, exact for these shapes)
             ox, oy, co, si = _frame(d, eb)
             wnx, wny = co * nx - si * ny, si * nx + co * ny
@@ -85,6 +100,7 @@ class Recorder:
         """contact forces: the sum over a pair's contacts, in the world, split along the first
         contact's normal"""
         import mujoco
+
         M, d = self.M, self.d
         nc = d.ncon
         if nc:

@@ -12,6 +12,7 @@ from .. import scene as scene_mod
 def _retime_error(msg):
     """a re-timing that does not exist (like a plan that fails: api.ContactgenError)"""
     from ..api import ContactgenError
+
     return ContactgenError(msg)
 
 
@@ -60,7 +61,7 @@ def _ramped_brake(lib, p, mode, k0, jerk, h, a_cap=math.inf, max_time=1.0):
                 roots = [r for r in ((-c1 + disc) / (2 * c2), (-c1 - disc) / (2 * c2)) if 0 <= r <= h * (1 + 1e-9)]
                 x = min(roots)
             ax = a + (a1 - a) * x / h
-            sx = s + sd * x + a * x * x / 2 + (a1 - a) * x ** 3 / (6 * h)
+            sx = s + sd * x + a * x * x / 2 + (a1 - a) * x**3 / (6 * h)
             out.append((t + x, sx, 0.0, ax))
             return np.array(out)
         t, s, sd, a = t + h, s1, sd1, a1
@@ -87,6 +88,7 @@ def soft_brake(lib, p, mode, pl, ramp, goal, h=1e-4, dt=1e-3, sdd_cap=math.inf):
             return tuple(K[ib])
         s, sd, a = (float(v) for v in pl.at(ta))
         return (ta, s, sd, a)
+
     kb = coast(tb)
     iv = _admissible(lib, p, mode, kb[1], kb[2])
     jerk = (max(hi for _, hi in iv) - kb[3]) / ramp
@@ -94,16 +96,24 @@ def soft_brake(lib, p, mode, pl, ramp, goal, h=1e-4, dt=1e-3, sdd_cap=math.inf):
     def rest_of(ta):
         B = _ramped_brake(lib, p, mode, coast(ta), jerk, h, a_cap=sdd_cap)
         return B, B[-1, 1]
+
     B = _brake_start(rest_of, tb, float(pl.t[0]), ramp, s_rest)
     ta = B[0, 0]
     push = lib.plan((float(B[-1, 1]), 0.0), goal, dt=dt, mode=mode, params=p)
     P = np.stack([push.t, push.s, push.s_dot, push.s_ddot], axis=1)
     P[:, 0] += B[-1, 0] - P[0, 0]
     knots = np.concatenate([K[K[:, 0] < ta], B, P])
-    info = dict(t0=float(ta), t1=float(B[-1, 0]), jerk=float(jerk), rest_t=float(B[-1, 0]), rest_s=float(B[-1, 1]),
-                plan_rest_t=float(tr), plan_rest_s=float(s_rest),
-                push_switches=[(w.name, w.t, w.s, w.s_dot) for w in push.switches],
-                duration=float(knots[-1, 0] - knots[0, 0]))
+    info = dict(
+        t0=float(ta),
+        t1=float(B[-1, 0]),
+        jerk=float(jerk),
+        rest_t=float(B[-1, 0]),
+        rest_s=float(B[-1, 1]),
+        plan_rest_t=float(tr),
+        plan_rest_s=float(s_rest),
+        push_switches=[(w.name, w.t, w.s, w.s_dot) for w in push.switches],
+        duration=float(knots[-1, 0] - knots[0, 0]),
+    )
     return knots, info
 
 
@@ -162,6 +172,7 @@ def ramped_push(lib, p, mode, K, rest, f0, length, goal, h=1e-4, dt=1e-3):
         if not iv:
             raise _retime_error(f"ramped push: no admissible s'' at s = {s}, s_dot = {sd} (cap {cap} N)")
         return iv[-1][1]
+
     ir = int(np.flatnonzero((K[:, 0] >= tr) & (K[:, 2] == 0.0))[0])  # the rest's knot(s)
     t, s, sd = K[ir, 0], K[ir, 1], 0.0
     a = upper(s, 1e-9)
@@ -183,9 +194,16 @@ def ramped_push(lib, p, mode, K, rest, f0, length, goal, h=1e-4, dt=1e-3):
     push = lib.plan((float(s), float(sd)), goal, dt=dt, mode=mode, params=p)
     P = np.stack([push.t, push.s, push.s_dot, push.s_ddot], axis=1)
     P[:, 0] += R[-1, 0] - P[0, 0]
-    knots = np.concatenate([K[:ir + 1], R, P[1:] if P[0, 1] == R[-1, 1] else P])
-    info = dict(t0=float(tr), t1=float(R[-1, 0]), f0=float(f0), length=float(length), rest_t=float(tr),
-                rest_s=float(s_rest), f_max=float(f_max),
-                push_switches=[(w.name, w.t, w.s, w.s_dot) for w in push.switches],
-                duration=float(knots[-1, 0] - knots[0, 0]))
+    knots = np.concatenate([K[: ir + 1], R, P[1:] if P[0, 1] == R[-1, 1] else P])
+    info = dict(
+        t0=float(tr),
+        t1=float(R[-1, 0]),
+        f0=float(f0),
+        length=float(length),
+        rest_t=float(tr),
+        rest_s=float(s_rest),
+        f_max=float(f_max),
+        push_switches=[(w.name, w.t, w.s, w.s_dot) for w in push.switches],
+        duration=float(knots[-1, 0] - knots[0, 0]),
+    )
     return knots, info

@@ -20,6 +20,7 @@ def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None, f_min=None, del
     friction angles reduced by delta (the planner's margins, here in the rigid
     model); None where no s'' is feasible.  Two LPs (HiGHS)."""
     from scipy.optimize import linprog
+
     W, owner, lo = _rigid_columns(G, s, motion, f_min, delta)
     q, dq, ddq = G.q(s), G.dq(s), G.ddq(s)
     Mv = np.array([G.mass, G.mass, G.inertia])
@@ -34,8 +35,11 @@ def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None, f_min=None, del
         rows = []
         normal = {c.name: _contact_normal(G, c, q) for c in G.scene.contacts}
         for n, v in fm.items():
-            rows.append(np.r_[0.0, [(1.0 if cap == "multipliers" else float(normal[n] @ f)) if o == n else 0.0
-                                    for o, f in owner]])
+            rows.append(
+                np.r_[
+                    0.0, [(1.0 if cap == "multipliers" else float(normal[n] @ f)) if o == n else 0.0 for o, f in owner]
+                ]
+            )
         A_ub, b_ub = np.array(rows), np.array(list(fm.values()))
     c = np.zeros(A.shape[1])
     c[0] = 1.0
@@ -44,7 +48,6 @@ def rigid_sdd_interval(G, s, sd, motion, f_max=None, theta=None, f_min=None, del
         return None
     r2 = linprog(-c, A_ub=A_ub, b_ub=b_ub, A_eq=A, b_eq=b, bounds=bounds, method="highs")
     return float(r1.x[0]), float(r2.x[0]) if r2.status == 0 else float(r1.x[0])
-
 
 
 def _rigid_columns(G, s, motion, f_min=None, delta=0.0):
@@ -98,14 +101,16 @@ def rigid_contact_forces(G, s, sd, sdd, f_min=None, delta=0.0):
     LP, scipy's HiGHS).  Returns (dict name -> 2-vector, residual): a residual
     > 0 is the least-squares misfit where no such forces exist."""
     from scipy.optimize import linprog, nnls
+
     sc = G.scene
     dq, ddq = G.dq(s), G.ddq(s)
     motion = sd if abs(sd) > 1e-9 else sdd
     # at rest with s'' = 0 (a hold) every contact sticks: full cones
     W, owner, lo = _rigid_columns(G, s, 0 if motion == 0 else (1 if motion > 0 else -1), f_min, delta)
     acc = dq * sdd + ddq * sd * sd
-    b = np.array([G.mass * acc[0], G.mass * acc[1], G.inertia * acc[2]]) - \
-        np.array([G.mass * G.gravity[0], G.mass * G.gravity[1], 0.0])
+    b = np.array([G.mass * acc[0], G.mass * acc[1], G.inertia * acc[2]]) - np.array(
+        [G.mass * G.gravity[0], G.mass * G.gravity[1], 0.0]
+    )
     on_robot = {c.name for c in sc.contacts if c.point_body not in ("object", "environment")}
     # the least force at the robot's contacts (and, of those, a little the least elsewhere)
     weight = [1.0 if name in on_robot else 1e-3 for name, _ in owner]
@@ -120,4 +125,3 @@ def rigid_contact_forces(G, s, sd, sdd, f_min=None, delta=0.0):
     for (name, f), lk in zip(owner, lam):
         out[name] = out[name] + lk * f
     return out, resid
-

@@ -53,18 +53,24 @@ class Rollout:
 
     def summary(self):
         f = self.final
-        lines = [f"{'PASS' if self.passed else 'FAIL'}: s_end = {f['s']:.4f} (goal {f['s_goal']:.4f}), "
-                 f"|s_dot| = {abs(f['s_dot']):.4f}, max |s - plan| = {f['max_track']:.4f}"]
+        lines = [
+            f"{'PASS' if self.passed else 'FAIL'}: s_end = {f['s']:.4f} (goal {f['s_goal']:.4f}), "
+            f"|s_dot| = {abs(f['s_dot']):.4f}, max |s - plan| = {f['max_track']:.4f}"
+        ]
         for c in self.contact_names:
             g = self.gap[c]
-            line = f"  {c}: gap max {1e3 * g.max():+.2f} mm min {1e3 * g.min():+.2f} mm, " \
-                   f"normal force max {self.normal_force[c].max():.2f} N"
+            line = (
+                f"  {c}: gap max {1e3 * g.max():+.2f} mm min {1e3 * g.min():+.2f} mm, "
+                f"normal force max {self.normal_force[c].max():.2f} N"
+            )
             if c in self.slip:
                 line += f", slip max {1e3 * np.abs(self.slip[c]).max():.2f} mm"
             lines.append(line)
         lines += ["  " + r for r in self.reasons]
-        lines.append(f"  wall {self.wall_time:.3f} s for {self.t[-1]:.3f} s simulated "
-                     f"(real-time factor {self.real_time_factor:.1f})")
+        lines.append(
+            f"  wall {self.wall_time:.3f} s for {self.t[-1]:.3f} s simulated "
+            f"(real-time factor {self.real_time_factor:.1f})"
+        )
         return "\n".join(lines)
 
 
@@ -80,6 +86,7 @@ class _Sim:
 
     def __init__(self, model, plan, q_r0, qd_r0):
         import mujoco
+
         M, G = model.model, model.geometry
         self.M, self.d = M, mujoco.MjData(M)
         d = self.d
@@ -110,6 +117,7 @@ def _run(sim, law, sensor, rec, st, n_steps, tick_every, q_r0):
     """the physics steps with the control law at its ticks; returns when the hold began (None:
     the rollout ended before) and the commands"""
     import mujoco
+
     M, d = sim.M, sim.d
     q_ref, plan_time, t_done = q_r0.copy(), 0.0, None
     log = []
@@ -143,9 +151,13 @@ def _n_steps(law, st, T_end):
 def _command_records(log, nq):
     """the commands as arrays (qd: nan where none; tau_ff: nan where the servos' stayed)"""
     nan = np.full(nq, np.nan)
-    return dict(q=np.array([c.q for c in log]), qd=np.array([nan if c.qd is None else c.qd for c in log]),
-                rate=np.array([c.rate for c in log]), plan_time=np.array([c.plan_time for c in log]),
-                tau_ff=np.array([nan if c.tau_ff is None else c.tau_ff for c in log]))
+    return dict(
+        q=np.array([c.q for c in log]),
+        qd=np.array([nan if c.qd is None else c.qd for c in log]),
+        rate=np.array([c.rate for c in log]),
+        plan_time=np.array([c.plan_time for c in log]),
+        tau_ff=np.array([nan if c.tau_ff is None else c.tau_ff for c in log]),
+    )
 
 
 def _result(rec, sim, model, law, t_done, T_end, s_goal, st, cr, wall):
@@ -168,12 +180,31 @@ def _result(rec, sim, model, law, t_done, T_end, s_goal, st, cr, wall):
     fnd = {n: np.array(v) for n, v in rec.fn.items()}
     ftd = {n: np.array(v) for n, v in rec.ft.items()}
     final, reasons = judge(t, s, sdot, s_plan, Q, gap, slip, T_end, s_goal, cr)
-    return Rollout(t, s, sdot, s_plan, Q, np.array(rec.ref), gap, slip, fnd, ftd, T_end, final,
-                   not reasons, reasons, wall, asdict(st), asdict(cr), rec.names)
+    return Rollout(
+        t,
+        s,
+        sdot,
+        s_plan,
+        Q,
+        np.array(rec.ref),
+        gap,
+        slip,
+        fnd,
+        ftd,
+        T_end,
+        final,
+        not reasons,
+        reasons,
+        wall,
+        asdict(st),
+        asdict(cr),
+        rec.names,
+    )
 
 
-def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None, model=None,
-            controller=None, world=None):
+def rollout(
+    scene, plan, params=None, settings=None, criteria=None, s_goal=None, model=None, controller=None, world=None
+):
     """Play plan (attributes t, s, sd, sdd, q_r, q_r_dot, q_r_ddot: numpy arrays
     at a control period) on the MuJoCo model of scene with the physical
     parameter values params through the controller (Controller(), open loop in
@@ -196,15 +227,25 @@ def rollout(scene, plan, params=None, settings=None, criteria=None, s_goal=None,
     s_pl = np.asarray(plan.s, float)
     if model is None:
         model = build_model(scene, params, s0=s_pl[0], q_r0=q_r[0], settings=st)
-    true = build_model(scene, model.geometry.values, s0=s_pl[0], q_r0=q_r[0], settings=st, world=world) \
-        if world.changes_model() else model
+    true = (
+        build_model(scene, model.geometry.values, s0=s_pl[0], q_r0=q_r[0], settings=st, world=world)
+        if world.changes_model()
+        else model
+    )
     sim = _Sim(true, plan, q_r[0], qd_r[0])
     period = float(t_pl[1] - t_pl[0]) if len(t_pl) > 1 else st.timestep
     T_end = float(t_pl[-1])
     s_goal = float(s_pl[-1]) if s_goal is None else float(s_goal)
     rec = Recorder(true, sim.d, sim.qadr_o, sim.vadr_o, sim.qadr_r, sim.vadr_r)
-    sensor = Sensor(sim.qadr_o[true.geometry.s_index], sim.qadr_r, latency=world.latency, jitter=world.jitter,
-                    noise_s=world.noise_s, noise_q=world.noise_q, seed=world.seed)
+    sensor = Sensor(
+        sim.qadr_o[true.geometry.s_index],
+        sim.qadr_r,
+        latency=world.latency,
+        jitter=world.jitter,
+        noise_s=world.noise_s,
+        noise_q=world.noise_q,
+        seed=world.seed,
+    )
     wall0 = time.perf_counter()  # the wall time includes the feed-forward's LPs
     ctl_period = period if world.period is None else float(world.period)
     steps_per_ctrl = max(1, int(round(ctl_period / st.timestep)))
@@ -223,7 +264,7 @@ def sweep(scene, plan, params, controller=None, indices=None, base=None, record_
     """Rollouts of plan over the settings neighbourhood(base)[i], i in indices (all 8 by
     default), recording every record_every steps: yields (i, settings, Rollout, wall s)."""
     S = neighbourhood(base)
-    for i in (range(len(S)) if indices is None else indices):
+    for i in range(len(S)) if indices is None else indices:
         st = S[i]
         st.record_every = record_every
         t0 = time.perf_counter()

@@ -16,6 +16,7 @@ import numpy as np
 @dataclass(frozen=True)
 class Measurement:
     """What the controller receives at one control tick."""
+
     t: float  # when the controller receives it (its clock; s)
     s: float  # the measured object coordinate (rad or m)
     t_s: float  # when s was taken (s): t - t_s is the latency

@@ -9,6 +9,7 @@ class Settings:
     """Engine and servo settings.  Gains are per joint type; kv comes from
     the damping ratio zeta and the joint's own inertia at the start (the arm
     alone): kv = 2 zeta sqrt(kp I)."""
+
     timestep: float = 1e-3  # s
     # contact compliance: MuJoCo's solref time constant (smaller is stiffer; >= 2
     # timesteps) and solimp: impedance from 0 at first touch to 0.95 at a penetration
@@ -34,8 +35,7 @@ class Settings:
     record_every: int = 1  # record every n-th step
 
 
-def neighbourhood(base=None, timesteps=(1e-3, 5e-4), stiffness=((0.01, 0.002), (0.005, 0.001)),
-                  gains=(0.5, 2.0)):
+def neighbourhood(base=None, timesteps=(1e-3, 5e-4), stiffness=((0.01, 0.002), (0.005, 0.001)), gains=(0.5, 2.0)):
     """The engine and servo settings a plan must pass under: every timestep x
     every contact stiffness (solref time constant, solimp width) x every
     servo gain factor (both kp scaled; kv follows from zeta)."""
@@ -45,8 +45,13 @@ def neighbourhood(base=None, timesteps=(1e-3, 5e-4), stiffness=((0.01, 0.002), (
         for tc, wd in stiffness:
             for g in gains:
                 d = asdict(base)
-                d.update(timestep=dt, solref_timeconst=tc, solimp_width=wd,
-                         kp_prismatic=base.kp_prismatic * g, kp_revolute=base.kp_revolute * g)
+                d.update(
+                    timestep=dt,
+                    solref_timeconst=tc,
+                    solimp_width=wd,
+                    kp_prismatic=base.kp_prismatic * g,
+                    kp_revolute=base.kp_revolute * g,
+                )
                 out.append(Settings(**d))
     return out
 
@@ -55,4 +60,3 @@ def label(st, base=None):
     """A short name of a setting: dt, contact time constant, gain factor."""
     base = base or Settings()
     return f"dt={1e3 * st.timestep:g}ms tc={1e3 * st.solref_timeconst:g}ms gain={st.kp_revolute / base.kp_revolute:g}"
-

@@ -25,6 +25,7 @@ _PLANS = {}  # (scene, case, plan description) -> (PlanArrays, info, compiled sc
 
 def _plan(job):
     from .. import api
+
     desc = dict(job.get("plan", {}))
     key = (job["scene"], job["case"], json.dumps(desc, sort_keys=True))
     if key not in _PLANS:
@@ -50,6 +51,7 @@ def rollout_job(job):
     """One rollout of the job (module docstring): its verdict (passed, reasons, the largest slip
     and gap in mm, the plan clock's end against the plan's duration, the setting's label)."""
     import numpy as np
+
     plan, info, lib = _plan(job)
     st = neighbourhood()[int(job.get("setting", 1))]
     st.record_every = int(job.get("record_every", 4))
@@ -57,15 +59,23 @@ def rollout_job(job):
     r = rollout(job["scene"], plan, info["scene_params"], st, controller=_controller(job, info, lib), world=world)
     slip = max((float(np.abs(v).max()) for v in r.slip.values()), default=0.0)
     gap = max((float(np.abs(v).max()) for v in r.gap.values()), default=0.0)
-    return {"passed": bool(r.passed), "reasons": [str(x) for x in r.reasons], "slip_mm": 1e3 * slip,
-            "gap_mm": 1e3 * gap, "t_plan_end": float(r.t_plan_end), "duration": float(info["duration"]),
-            "setting": label(st), "track_flags": track_flags(r.track)}
+    return {
+        "passed": bool(r.passed),
+        "reasons": [str(x) for x in r.reasons],
+        "slip_mm": 1e3 * slip,
+        "gap_mm": 1e3 * gap,
+        "t_plan_end": float(r.t_plan_end),
+        "duration": float(info["duration"]),
+        "setting": label(st),
+        "track_flags": track_flags(r.track),
+    }
 
 
 def track_flags(ticks):
     """What the C controller reported over a rollout's ticks ((time, status, flags, tau, rate) each):
     {flag name: [ticks that set it, the first one's time]}, and "status" for ticks not OK."""
     from ..track import FLAGS
+
     out = {}
     for t, status, flags, _, _ in ticks:
         names = [n for n, b in FLAGS.items() if flags & b] + (["status"] if status != 0 else [])

@@ -53,10 +53,25 @@ class World:
     def changes_model(self):
         """whether the MuJoCo model differs from the nominal one"""
         d = World()
-        return any(getattr(self, f) != getattr(d, f) for f in
-                   ("friction", "friction_at", "friction_value", "friction_value_at", "mass", "inertia",
-                    "dims", "dims_scale", "registration", "registration_at", "solref", "solref_at",
-                    "solimp", "solimp_at"))
+        return any(
+            getattr(self, f) != getattr(d, f)
+            for f in (
+                "friction",
+                "friction_at",
+                "friction_value",
+                "friction_value_at",
+                "mass",
+                "inertia",
+                "dims",
+                "dims_scale",
+                "registration",
+                "registration_at",
+                "solref",
+                "solref_at",
+                "solimp",
+                "solimp_at",
+            )
+        )
 
     def mu(self, contact, mu_scene):
         """the world's friction coefficient at a contact whose scene value is mu_scene"""
@@ -78,7 +93,7 @@ class World:
     def check(self, scene, label=None):
         """ValueError naming the field (label: field -> the name a user gave it, e.g. an
         option) of a value or name that is not admissible for the scene"""
-        name = (lambda f: (label or {}).get(f, f"World.{f}"))
+        name = lambda f: (label or {}).get(f, f"World.{f}")
         _check_numbers(self, name)
         contacts = [c.name for c in scene.contacts]
         for f in ("friction_at", "friction_value_at", "solref_at", "solimp_at"):
@@ -88,14 +103,18 @@ class World:
         robot = robot_contacts(scene)
         for k in self.registration_at:
             if k not in robot:
-                raise ValueError(f"{name('registration_at')}: {k!r} is not a robot contact on an object edge "
-                                 f"(robot contacts: {', '.join(robot) or 'none'})")
+                raise ValueError(
+                    f"{name('registration_at')}: {k!r} is not a robot contact on an object edge "
+                    f"(robot contacts: {', '.join(robot) or 'none'})"
+                )
         dims = dimension_params(scene)
         for f in ("dims", "dims_scale"):
             for k in getattr(self, f):
                 if k not in dims:
-                    raise ValueError(f"{name(f)}: {k!r} is not a parameter of the object's points "
-                                     f"(dimensions: {', '.join(dims) or 'none'})")
+                    raise ValueError(
+                        f"{name(f)}: {k!r} is not a parameter of the object's points "
+                        f"(dimensions: {', '.join(dims) or 'none'})"
+                    )
 
 
 def _finite(v):
@@ -104,18 +123,35 @@ def _finite(v):
 
 def _check_numbers(w, name):
     """every number of the world in its admissible range"""
-    rules = dict(friction=(0, True), mass=(0, True), inertia=(0, True), friction_value=(0, False),
-                 noise_s=(0, False), noise_q=(0, False), latency=(0, False), jitter=(0, False),
-                 period=(0, True), registration=(None, False))
+    rules = dict(
+        friction=(0, True),
+        mass=(0, True),
+        inertia=(0, True),
+        friction_value=(0, False),
+        noise_s=(0, False),
+        noise_q=(0, False),
+        latency=(0, False),
+        jitter=(0, False),
+        period=(0, True),
+        registration=(None, False),
+    )
     for f, (lo, lo_open) in rules.items():
         v = getattr(w, f)
         if v is None:
             continue
         if not _finite(v) or (lo is not None and (v <= lo if lo_open else v < lo)):
-            raise ValueError(f"{name(f)}: {v!r}: a finite number {'>' if lo_open else '>='} {lo} is needed"
-                             if lo is not None else f"{name(f)}: {v!r}: a finite number is needed")
-    for f, lo, lo_open in (("friction_at", 0, True), ("friction_value_at", 0, False), ("dims_scale", 0, True),
-                           ("dims", None, False), ("registration_at", None, False)):
+            raise ValueError(
+                f"{name(f)}: {v!r}: a finite number {'>' if lo_open else '>='} {lo} is needed"
+                if lo is not None
+                else f"{name(f)}: {v!r}: a finite number is needed"
+            )
+    for f, lo, lo_open in (
+        ("friction_at", 0, True),
+        ("friction_value_at", 0, False),
+        ("dims_scale", 0, True),
+        ("dims", None, False),
+        ("registration_at", None, False),
+    ):
         for k, v in getattr(w, f).items():
             if not _finite(v) or (lo is not None and (v <= lo if lo_open else v < lo)):
                 raise ValueError(f"{name(f)}: {k}={v!r}: a finite number{' > 0' if lo_open else ''} is needed")
@@ -164,10 +200,13 @@ def apply_to_geometry(world, G, scene, q0, fr_rot):
         if c.name not in robot_contacts(scene) or world.registration_of(c.name) == 0.0:
             continue
         if c.point_body in shifted:
-            raise ValueError(f"registration: arm {c.point_body} has more than one robot contact ({shifted[c.point_body]}, {c.name})")
+            raise ValueError(
+                f"registration: arm {c.point_body} has more than one robot contact ({shifted[c.point_body]}, {c.name})"
+            )
         shifted[c.point_body] = c.name
-        G.arms[arm_names.index(c.point_body)]["base"][:2] += world.registration_of(c.name) * \
-            (fr_rot @ face_direction(G, c))
+        G.arms[arm_names.index(c.point_body)]["base"][:2] += world.registration_of(c.name) * (
+            fr_rot @ face_direction(G, c)
+        )
 
 
 def face_direction(G, c):
@@ -178,4 +217,3 @@ def face_direction(G, c):
         return np.array([-e["normal"][1], e["normal"][0]])
     v = e["b"] - e["a"]
     return v / np.linalg.norm(v)
-
