@@ -147,15 +147,16 @@ def animation(sc, plan, path, fps=25):
     if str(path).endswith(".mp4") and shutil.which("ffmpeg") is None:
         raise PlotError("an MP4 needs ffmpeg on PATH: install it or use --animation gif")
     G = Geometry(
-        scene_mod.parse_bytes(sc.scene_text.encode(), Path(sc.scene_file or "scene.toml")), sc.param_dict(plan._keep[1])
+        scene_mod.parse_bytes(sc.scene_text.encode(), Path(sc.scene_file or "scene.toml")),
+        sc.param_dict(plan._keep[1]),
+        path=False,
     )
     t = np.arange(0.0, plan.duration, 1.0 / fps)
     t = np.append(t, plan.duration)
     s, _, _ = plan.at(t)
     q = sc.path(s, params=plan._keep[1]).q
     nq_r = sc.sizes["NQ_R"]
-    body = [np.array([G.box_centre + G.box_half * np.array(c)]) for c in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-    body = np.vstack(body)
+    body = _outline(np.array(list(G.obj_points.values())))
     clouds = [(_rot2(qk[2]) @ body.T).T + qk[:2] for qk in q]
     starts = np.cumsum([3] + [len(a["joints"]) for a in G.arms])
     if starts[-1] != 3 + nq_r:
@@ -184,6 +185,24 @@ def animation(sc, plan, path, fps=25):
     anim.save(str(path), writer=FFMpegWriter(fps=fps) if str(path).endswith(".mp4") else PillowWriter(fps=fps))
     plt.close(fig)
     return len(t)
+
+
+def _outline(P):
+    """The object as drawn: the convex hull of its points (counter-clockwise), a thin bar where they
+    lie on one line (its thickness 4 % of their extent)."""
+    c = P.mean(axis=0)
+    ang = np.arctan2(P[:, 1] - c[1], P[:, 0] - c[0])
+    H = P[np.argsort(ang)]
+    area = 0.5 * abs(np.sum(H[:, 0] * np.roll(H[:, 1], -1) - np.roll(H[:, 0], -1) * H[:, 1]))
+    ext = float(np.max(np.ptp(P, axis=0))) or 1.0
+    if area > 1e-6 * ext**2 and len(P) >= 3:
+        from scipy.spatial import ConvexHull
+
+        return P[ConvexHull(P).vertices]
+    u, v = P[np.argmin(P @ [1.0, 0.3])], P[np.argmax(P @ [1.0, 0.3])]
+    d = (v - u) / (np.linalg.norm(v - u) or 1.0)
+    nrm = 0.02 * ext * np.array([-d[1], d[0]])
+    return np.array([u - nrm, v - nrm, v + nrm, u + nrm])
 
 
 def _rot2(a):

@@ -40,7 +40,8 @@ class Geometry:
     inertia, points, edges, arm chains, the path q(s) (solved symbolically by
     codegen.path, independent of the generated C)."""
 
-    def __init__(self, scene, params=None):
+    def __init__(self, scene, params=None, path=True):
+        """path=False: the numbers only (no box from the points, no path q(s)), e.g. to draw the scene."""
         self.scene = scene
         self.values = _values(scene, params)
         subs = {scene.symbols[k]: v for k, v in self.values.items()}
@@ -80,6 +81,8 @@ class Geometry:
             )
         self.friction = {c.name: n(c.friction) for c in scene.contacts}
         self.s_range = (n(scene.s_range[0]), n(scene.s_range[1]))
+        if not path:
+            return
         # the object's box: the bounding rectangle of its points, which must all lie on it
         P = np.array(list(self.obj_points.values()))
         lo, hi = P.min(axis=0), P.max(axis=0)
