@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from .numeric import as_expr
+
 JOINT_KEYS = {"limits", "vmax", "amax", "tmax", "mass", "inertia", "com"}
 ARM_KEYS = {"payload"}
 
@@ -87,7 +89,7 @@ def parse_payload(r, key, a, symbols):
 
 def _num(r, e, subs, key, label):
     try:
-        v = float(sp.N(sp.sympify(e).xreplace(subs), 17))
+        v = float(sp.N(as_expr(e).xreplace(subs), 17))
     except (TypeError, ValueError):
         r.fail(key, f"not a finite real number with the {label}")
     if not math.isfinite(v):

@@ -107,12 +107,22 @@ def float_value(e, subs=None):
     return memo[e], tame
 
 
+def as_expr(x):
+    """x as a SymPy expression without parsing anything: a SymPy object as it is, a Python number as a
+    SymPy number; anything else (a string from a scene file) is a TypeError, never evaluated."""
+    if isinstance(x, sp.Basic):
+        return x
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise TypeError(f"not a SymPy expression or a number: {x!r}")
+    return sp.Integer(x) if isinstance(x, int) else sp.Float(x)
+
+
 def _bound(e, subs):
     """e with subs substituted: subs(), or at once (xreplace) where e has a function with its own value
     (codegen/waypoints.py: a spline of the runtime waypoints), whose arguments SymPy's one-by-one
     substitution would leave half numeric on the way (atan2 of them then spends seconds on signs)."""
     if any(hasattr(type(f), "_numeric") for f in e.atoms(sp.Function)):
-        return e.xreplace({k: sp.sympify(v) for k, v in subs.items()})
+        return e.xreplace({k: as_expr(v) for k, v in subs.items()})
     return e.subs(subs)
 
 

@@ -23,6 +23,7 @@ import numpy as np
 import sympy as sp
 
 from .errors import SceneError
+from .numeric import as_expr
 from .scene import S
 
 IK_MAXIT = 40
@@ -42,9 +43,7 @@ class IkArm:
         n = len(unknown)
         # tan and cot differentiate into large cancelling terms near their poles (as generate._derivatives)
         eqs = [
-            sp.sympify(e)
-            .replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a))
-            .replace(sp.cot, lambda a: sp.cos(a) / sp.sin(a))
+            as_expr(e).replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a)).replace(sp.cot, lambda a: sp.cos(a) / sp.sin(a))
             for e in eqs
         ]
         if len(eqs) == n - 1 and centre is not None:
@@ -187,9 +186,7 @@ def _ik_function(ik, i, k):
 
 def is_ik(e):
     """True where an expression holds a numeric joint (then it has no C spelling of its own)."""
-    return any(
-        hasattr(type(f), "_imp_") and type(f).__name__.startswith("ik_") for f in sp.sympify(e).atoms(sp.Function)
-    )
+    return any(hasattr(type(f), "_imp_") and type(f).__name__.startswith("ik_") for f in as_expr(e).atoms(sp.Function))
 
 
 def solve_arm(scene, kin, arm, unknown, known, how, subs0, s0):

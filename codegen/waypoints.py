@@ -21,6 +21,8 @@ from functools import lru_cache
 import mpmath
 import sympy as sp
 
+from .numeric import as_expr
+
 MAX_WAYPOINTS = 32  # CC_SPLINE_MAX (runtime/cc_spline.h)
 PREFIX = "wp_"
 COORDS = ("x", "y", "theta")
@@ -367,7 +369,7 @@ def residual_outputs(kin, subst, ctype):
     (sharing its trigonometry); residual_tests tests them."""
     from . import rounding
 
-    res = [e for ck in kin.contacts for e in ck.position if sp.sympify(e).xreplace(subst) != 0]
+    res = [e for ck in kin.contacts for e in ck.position if as_expr(e).xreplace(subst) != 0]
     return [(f"const {ctype} res_{i}", e) for i, e in enumerate(res)] + [
         (f"const {ctype} mag_{i}", rounding.magnitude(e)) for i, e in enumerate(res)
     ]
