@@ -32,6 +32,14 @@ pytestmark = [
 ]
 
 
+def qemu_m4f(elf):
+    """Run an M4F ELF under QEMU's mps2-an386 with semihosting (60 s at most): its CompletedProcess."""
+    cmd = ["timeout", "-k", "2", "60", "qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-display", "none"]
+    cmd += ["-monitor", "none", "-serial", "none", "-chardev", "stdio,id=sh0"]
+    cmd += ["-semihosting-config", "enable=on,target=native,chardev=sh0", "-kernel", str(elf)]
+    return subprocess.run(cmd, capture_output=True, text=True)
+
+
 def run(cmd, **kw):
     r = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
     assert r.returncode == 0, (
@@ -86,33 +94,7 @@ def test_fw_example_for_the_cortex_m4f_under_qemu(tmp_path):
     assert "ARM" in r and "Tag_FP_arch: VFPv4-D16" in r, r
     if not shutil.which("qemu-system-arm"):
         pytest.skip("qemu-system-arm missing (apt-get install qemu-system-arm): built, not run")
-    q = subprocess.run(
-        [
-            "timeout",
-            "-k",
-            "2",
-            "60",
-            "qemu-system-arm",
-            "-M",
-            "mps2-an386",
-            "-cpu",
-            "cortex-m4",
-            "-display",
-            "none",
-            "-monitor",
-            "none",
-            "-serial",
-            "none",
-            "-chardev",
-            "stdio,id=sh0",
-            "-semihosting-config",
-            "enable=on,target=native,chardev=sh0",
-            "-kernel",
-            str(elf),
-        ],
-        capture_output=True,
-        text=True,
-    )
+    q = qemu_m4f(str(elf))
     assert q.returncode == 0, (
         f"fw_example on the M4F: exit status {q.returncode} (the plan's status)\n{q.stdout}{q.stderr}"
     )
@@ -306,33 +288,7 @@ def test_profiles_for_the_cortex_m4f_under_qemu(tmp_path, profile, programs, lim
         f"-DCMAKE_TOOLCHAIN_FILE={ROOT / 'cmake' / 'arm-none-eabi-cortex-m4f.cmake'}",
     )
     for fw in programs:
-        q = subprocess.run(
-            [
-                "timeout",
-                "-k",
-                "2",
-                "60",
-                "qemu-system-arm",
-                "-M",
-                "mps2-an386",
-                "-cpu",
-                "cortex-m4",
-                "-display",
-                "none",
-                "-monitor",
-                "none",
-                "-serial",
-                "none",
-                "-chardev",
-                "stdio,id=sh0",
-                "-semihosting-config",
-                "enable=on,target=native,chardev=sh0",
-                "-kernel",
-                str(b / (fw + ".elf")),
-            ],
-            capture_output=True,
-            text=True,
-        )
+        q = qemu_m4f(str(b / (fw + ".elf")))
         assert q.returncode == 0, f"{fw} ({profile}) on the M4F: exit status {q.returncode}\n{q.stdout}{q.stderr}"
         s = profiles.map_sizes(str(b / (fw + ".map")), lib=lambda f: "ltrans" in f or "libpaper_pr_f32.a" in f)
         assert s["lib"]["code"] > 5000 and s["libm"]["code"] > 1000, s  # the map was read
