@@ -78,14 +78,14 @@ def timed(steps, name, fn):
 
 
 def tutorial_steps(clone, own, env):
-    """The tutorial's own-scene blocks, run from the clone's docs/tutorial.md: [(name, thunk)]."""
+    """The tutorial's own-scene blocks, run from the clone's docs/tutorial.md in `own` with `env`
+    (whose PATH finds the `contactgen` to time): [(name, thunk)]."""
     sys.path.insert(0, str(clone / "tests"))
     import docblocks  # the clone's: the same rules as tests/test_docs.py
 
     tut = clone / "docs" / "tutorial.md"
     (toml,) = [b for b in docblocks.section_blocks(tut, OWN) if b.opts.get("file") == "push.toml"]
     blocks = docblocks.section_blocks(tut, NO_CODE)
-    env = dict(env, PATH=f"{clone / '.venv' / 'bin'}{os.pathsep}{env['PATH']}")
     steps = [("write push.toml (section 3)", lambda: (own / "push.toml").write_text(toml.body))]
     for i, b in enumerate(blocks):
         if b.lang != "sh":
@@ -111,15 +111,17 @@ def main(argv=None):
     try:
         wh = None
         if not a.network:
+            t0 = time.perf_counter()
             wh = a.wheelhouse or make_wheelhouse(tmp / "wheelhouse")
-            print(f"wheelhouse: {wh} (PIP_NO_INDEX=1)")
+            print(f"wheelhouse: {wh} (PIP_NO_INDEX=1; ready in {time.perf_counter() - t0:.1f} s, not counted)")
         env = environment(tmp, wh)
         steps = []
         clone, own = tmp / "contactgen", tmp / "own"
         timed(steps, "git clone (HEAD)", lambda: run(["git", "clone", "-q", str(ROOT), str(clone)], tmp, env, "clone"))
         timed(steps, "make venv (section 1)", lambda: run(["make", "venv"], clone, env, "make venv"))
         own.mkdir()
-        for name, fn in tutorial_steps(clone, own, env):
+        venv_env = dict(env, PATH=f"{clone / '.venv' / 'bin'}{os.pathsep}{env['PATH']}")
+        for name, fn in tutorial_steps(clone, own, venv_env):
             timed(steps, name, fn)
         missing = [p for p in PLOTS if not (own / p).is_file()]
         if missing:
