@@ -1,4 +1,4 @@
-"""The arm's rigid-body dynamics along the path (issue 24, torque limits).
+"""The arm's rigid-body dynamics along the path (for the torque limits).
 
 For the links a scene gives (per joint `mass`, `inertia`, `com`; an arm's `payload` rigid in its
 last frame) the planar chain's mass matrix M_r(q) (Lagrange: the sum over bodies of

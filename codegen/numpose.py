@@ -1,4 +1,4 @@
-"""The object's pose by numeric solution at run time (issue 24 item 5): where SymPy finds no closed
+"""The object's pose by numeric solution at run time: where SymPy finds no closed
 form for the object's unknown pose coordinates within POSE_SOLVE_SECONDS of CPU (codegen/path.py),
 or `[path] ik = "numeric"` forces it.
 

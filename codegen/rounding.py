@@ -1,4 +1,4 @@
-"""Rounding-error scales for the Theorem 2 check of a user-given path (issue 21 item 7).
+"""Rounding-error scales for the Theorem 2 check of a user-given path.
 
 With path coordinates given in the scene file, the runtime checks Theorem 2 (u_i in the
 range of G_c^T) by comparing the robot-side u1 = J_c q_r', u2 = J_c q_r'' + J_c' q_r' -

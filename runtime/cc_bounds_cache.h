@@ -1,15 +1,10 @@
 /*
- * cc_bounds_cache.h - what the NAME_bounds_cached calls count.  Until
- * 2026-12 this was a warm start: the facets of the last call's cone, checked
- * against the next call's.  Every call now reads the facets off the signs of
- * its generators' triple products (runtime/cc_cone.c, "facets from the
- * signs"), which costs fewer instructions than checking a kept entry did, so
- * nothing is kept: the struct counts the cone intervals of each kind, and
- * NAME_bounds_cached is NAME_bounds_prepared with the count (the same
- * results, bitwise).  The names stay so that callers that zero the struct and
- * read hits and misses keep compiling; the layout changed (the warm start's
- * dir[], cc_bounds_cache_dir and CC_BOUNDS_CACHE_GEN are gone), so code built
- * against the old header is rebuilt.
+ * cc_bounds_cache.h - what the NAME_bounds_cached calls count.  Every bounds
+ * call reads the facets off the signs of its generators' triple products
+ * (runtime/cc_cone.c, "facets from the signs"), so nothing is kept between
+ * calls: the struct counts the cone intervals of each kind (hits: decided by
+ * the signs; misses: enumerated), and NAME_bounds_cached is
+ * NAME_bounds_prepared with the count (the same results, bitwise).
  *
  * Plain data, no reals: the same type serves the float and the double
  * library, and a scene's header can name it without cc_cone.h.  A zeroed

@@ -1,5 +1,5 @@
 /*
- * cc_limits.h - the robot's own limits (issue 24; docs/scene-format.md, "The robot's limits"):
+ * cc_limits.h - the robot's own limits (docs/scene-format.md, "The robot's limits"):
  * per joint position, velocity, acceleration and torque (force) limits on top of a scene's
  * contact bounds.  A scene with limits (its [[arm]] joints give limits, vmax, amax or tmax)
  * has a kernel that writes, per joint i of q_r at s, CC_LIMITS_STRIDE(ngen) reals:

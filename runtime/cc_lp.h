@@ -1,6 +1,6 @@
 /*
- * cc_lp.h - the s'' bounds with a force cap per contact (issue 13;
- * docs/c-interface.md, "Margins", margin_fmax), and the small dense simplex
+ * cc_lp.h - the s'' bounds with a force cap per contact
+ * (docs/c-interface.md, "Margins", margin_fmax), and the small dense simplex
  * that computes them.
  *
  * With every contact's normal force bounded, f_n,c <= f_max, the object's

@@ -5,8 +5,8 @@ measurement delivered at time t is the newest sample taken at or before t - late
 plus a uniform jitter in [0, jitter), drawn per measurement), with Gaussian noise of the stated
 standard deviations on s and on the arm's joint positions (rad or m), from a seeded generator.
 The joint positions are those of the sample before it (one physics step older: the arm's
-kinematics the feed-forward used before the split were those MuJoCo leaves in MjData after a
-step, computed at the step's start), so every Measurement carries both timestamps."""
+kinematics the feed-forward uses are those MuJoCo leaves in MjData after a step, computed at the
+step's start), so every Measurement carries both timestamps."""
 
 from dataclasses import dataclass
 
