@@ -108,6 +108,7 @@ def main(argv=None):
     ap.add_argument("--keep", action="store_true", help="keep the temporary directory")
     a = ap.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="bench_tutorial_"))
+    print("load average at the start: %.1f %.1f %.1f (the machine is shared)" % os.getloadavg())
     try:
         wh = None
         if not a.network:
@@ -129,6 +130,7 @@ def main(argv=None):
         total = sum(t for _, t in steps)
         print(f"{'total: clone to the plot of the own scene':<58} {total:7.1f} s")
         print(f"{'of which after the install':<58} {sum(t for _, t in steps[2:]):7.1f} s")
+        print("load average at the end: %.1f %.1f %.1f" % os.getloadavg())
     finally:
         if a.keep:
             print(f"kept {tmp}")
