@@ -57,7 +57,7 @@
 #define CCP_JUMP_ULPS CC_R(16.0)
 /* kinks of the policy (docs/integrator.md, "Kinks") are detected and the
  * step cut there by default in double (the paper plans' duration errors at
- * dt = 1 ms fall from ~4e-8 to ~2e-9 s, at 2 to 14 % more bounds calls per plan); in float
+ * dt = 1 ms fall from ~4e-8 to ~2e-9 s, for 1.2 to 1.4 times the bounds calls per plan); in float
  * (CC_SINGLE) not: the bounds' rounding (~3e-6 relative) is far above the
  * test's 1e-9 and would be taken for kinks, and float's own error (~3e-5 s
  * on fig3) is far above what the cuts gain.  -DCC_PHASE_KINKS=0 / 1 forces

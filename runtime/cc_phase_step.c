@@ -703,7 +703,7 @@ int ccp_check_cfg(const cc_config *cfg)
     if (!ccp_finite2(cfg->s_min, cfg->s_max) || !ccp_finite2(cfg->dt, cfg->sdd_fixed) ||
         !ccp_finite2(cfg->mvc_ds, cfg->sd_cap) || !ccp_finite2(cfg->rest_eps, cfg->retreat_tol) ||
         !ccp_finite2(cfg->sdd_margin, cfg->sdd_margin_frac))
-        return CC_NONFINITE;   /* every real field (issue 21: NONFINITE wherever it is) */
+        return CC_NONFINITE;   /* every real field: NONFINITE wherever it is */
     if (!(cfg->s_min < cfg->s_max)) return CC_BAD_ARG;
     ls = ccp_least_step(cfg->s_min, cfg->s_max);
     if (!(cfg->dt > ls) || !(cfg->mvc_ds * CCP_MVC_DEL > ls) || !isfinite(cfg->mvc_ds) ||
