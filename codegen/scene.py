@@ -21,6 +21,7 @@ import sympy as sp
 
 from . import budget as budgets
 from . import expr as expr_parser
+from . import free_arm
 from . import limits
 from . import names as name_rules
 from . import numeric
@@ -134,6 +135,7 @@ class Scene:
     ik_centre: dict = field(default_factory=dict)  # path.ik_centre: arm -> {joint: centre} (redundant arms)
     waypoints: object = None  # [path.waypoints]: a waypoints.Waypoints (runtime spline of the pose), or None
     pose: str = "closed"  # path.pose: "closed" (closed forms where SymPy finds them) or "numeric" (codegen/numpose.py)
+    free_arm: bool = False  # no [[contact]], no [object]: lowered onto a held object (codegen/free_arm.py)
 
     @property
     def joint_names(self):
@@ -353,6 +355,7 @@ def parse(data, path="<scene>", budget=None):
 
 def _parse(r, data, path):
     r.known(data, "", {"scene", "parameters", "object", "environment", "arm", "contact", "path", "case", "uncertainty"})
+    data, free = free_arm.lower(r, data)  # a free arm: no [[contact]], no [object]
     name, title = _parse_scene_table(r, data)
     params, symbols = _parse_parameters(r, data, name)
 
@@ -374,7 +377,7 @@ def _parse(r, data, path):
         for en, ev in r.table(tbl, key, required=False).items():
             r.name(en, f"{key}.{en}", "an edge's name")
             edges[(body, en)] = _edge(r, f"{key}.{en}", body, en, ev, bodies[body], ex)
-    contacts = _parse_contacts(r, data, bodies, edges, arms, ex)
+    contacts = _parse_contacts(r, data, bodies, edges, arms, ex, free)
 
     pa = r.table(data, "path")
     wp = waypoints_mod.parse(r, pa, params, symbols, Param)  # its fields join the parameters
@@ -408,6 +411,7 @@ def _parse(r, data, path):
     sc.ik, sc.ik_centre = _parse_ik(r, pa, arms)
     sc.waypoints = wp
     sc.pose = pa.get("pose", "closed")
+    sc.free_arm = free
     if sc.pose not in ("closed", "numeric"):
         r.fail("path.pose", 'expected "closed" (closed forms where they exist) or "numeric"')
     return sc
@@ -552,7 +556,7 @@ def _parse_joint(r, jk, j, symbols, seen_joints, scene_name):
     return Joint(jn, jt, off, axis, limits.parse_joint(r, jk, j, symbols))
 
 
-def _parse_contacts(r, data, bodies, edges, arms, ex):
+def _parse_contacts(r, data, bodies, edges, arms, ex, free=False):
     contacts = []
     cl = r.array(data, "contact")
     if not cl:
@@ -594,7 +598,7 @@ def _parse_contacts(r, data, bodies, edges, arms, ex):
             r.fail(f"{key}.at", "only a fixed contact has an 'at' point")
         contacts.append(Contact(cn, pb, pn, eb, en, mode, fr, at))
     for i, a in enumerate(arms):
-        if not any(a.name in (c.point_body, c.edge_body) for c in contacts):
+        if not free and not any(a.name in (c.point_body, c.edge_body) for c in contacts):
             r.fail(f"arm[{i}]", f"arm {a.name} touches nothing: every arm needs a contact")
     return contacts
 
