@@ -66,6 +66,20 @@ def _check_path(r, data):
     branch = pa.get("branch")
     if isinstance(branch, dict) and "object" in branch:
         _fail(r, "path.branch.object", f"{why} to choose a branch of")
+    given = given if isinstance(given, dict) else {}
+    for j in _joint_names(data):
+        if j not in given:
+            _fail(r, f"path.given.{j}", "missing: a free arm's path gives every joint as an expression in s")
+
+
+def _joint_names(data):
+    """The joints' names of well-formed [[arm]] tables (scene.py refuses the others)."""
+    arms = data.get("arm")
+    for a in arms if isinstance(arms, list) else []:
+        joints = a.get("joints") if isinstance(a, dict) else None
+        for j in joints if isinstance(joints, list) else []:
+            if isinstance(j, dict) and isinstance(j.get("name"), str):
+                yield j["name"]
 
 
 def _check_env(r, env):
