@@ -112,7 +112,7 @@ def lower(r, data):
         _fail(r, "arm", "missing: a scene without [[contact]] and [object] is a free arm: give its [[arm]]")
     _check_path(r, data)
     env = data.get("environment", {})
-    if not isinstance(env, dict):
+    if not isinstance(env, dict) or any(not isinstance(env.get(k, {}), dict) for k in ("points", "edges")):
         return data, False  # scene.py refuses it
     _check_env(r, env)
     points, normal = _hold_geometry(_gravity(data))

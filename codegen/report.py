@@ -44,10 +44,15 @@ def render(d, mdl, source):
         for e, kind, coord in d.path.reach:
             cond = {"nonneg": ">= 0", "unit": "in [-1, 1]", "pos": "> 0"}[kind]
             L.append(f"- {_m(e)} {cond}  (in {coord})")
+    L += ["", "## Contacts", ""]
+    if getattr(sc, "free_arm", False):
+        L += [
+            "A free arm (no contacts in the scene file): the object stays at the origin, held by the "
+            "frictionless supports below; they bound nothing and push nothing on the arm "
+            "(codegen/free_arm.py).",
+            "",
+        ]
     L += [
-        "",
-        "## Contacts",
-        "",
         "| contact | point on edge | mode | rows of G_c^T | friction angle |",
         "|---|---|---|---|---|",
     ]

@@ -10,24 +10,26 @@ the Newton-Euler equations of each body with its acceleration from the forward r
 chain (exact, no differences), projected on the joints by the bodies' Jacobian columns (Kane);
 codegen/dynamics.py derives M, C and g from the Lagrangian symbolically, a different route.
 
-* bounds: at 300 random (s, s_dot) per arm and path, the generator's s'' interval (paper mode) is
-  the intersection of |s''| <= Theta, -amax <= q' s'' + q'' s_dot^2 <= amax and
-  tau_lo <= a s'' + b s_dot^2 + c <= tau_hi (a, b, c from the reference's torques at s_dot = 0,
-  1 and s'' = 0, 1), empty above a velocity limit |q_i'| s_dot > vmax_i;
-* durations: rest to rest over [0, 1], cc_plan (paper mode, dt 1e-3) against toppra's TOPPRA with
-  its JointVelocityConstraint, JointAccelerationConstraint and JointTorqueConstraint (inv_dyn:
-  the reference), extrapolated from 2000 and 4000 grid segments (Richardson, as
-  tests/test_limits_toppra.py: toppra's collocation converges to first order): 1e-3 relative.
-  Each plan is also checked to be bound by the limits (slower than the Theta-only plan) and the
-  torque limits to bind (slower than the plan without them).
+* bounds: at 300 random (s, s_dot) per arm and path (30 at rest), the generator's s'' interval
+  (paper and consistent mode) is the intersection of |s''| <= Theta, -amax <= q' s'' + q'' s_dot^2
+  <= amax and tau_lo <= a s'' + b s_dot^2 + c <= tau_hi (a, b, c from the reference's torques),
+  empty above a velocity limit |q_i'| s_dot > vmax_i; amax, tmax and vmax each decide some points;
+* durations: rest to rest over [0, 1], cc_plan (paper and consistent mode, dt 1e-3) against
+  toppra's TOPPRA with its JointVelocityConstraint, JointAccelerationConstraint and
+  JointTorqueConstraint (inv_dyn: the reference), extrapolated from 2000 and 4000 grid segments
+  (Richardson, as tests/test_limits_toppra.py: toppra's collocation converges to first order):
+  1e-3 relative. The torque limits bind (toppra without them is faster by more than 1%), Theta
+  does not.
 
-The velocity limits are chosen to bind at isolated points of the time-optimal profile at most
-(the maximum-velocity curve touched, not followed; cc_plan does not follow a velocity-limit
-boundary arc today: docs/scene-format.md, "The robot's limits"); the case `vmax_arc`, where
-q1's vmax is followed along an arc, is xfail(strict) for that reason.
+The velocity limits here do not reach the time-optimal profile: cc_plan does not follow a
+velocity-limit boundary arc today (docs/scene-format.md, "The robot's limits"), and fails even
+where a vmax only touches the profile (measured on free_2r's path 0, q0 reaching 2.2 without it:
+vmax at 1.0 and 0.999 of that peak, NO_RETREAT; at 1.003 it plans). The case with q0's vmax at
+1.76 (an arc) is xfail(strict, raises StatusError) for that reason.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -39,6 +41,7 @@ from toppra.interpolator import AbstractGeometricPath  # noqa: E402
 
 from contactgen.api import StatusError  # noqa: E402
 
+ROOT = Path(__file__).resolve().parent.parent
 G = 9.81
 THETA = 1000.0
 # per joint: type, offset (before the joint, current frame), axis (prismatic), mass, inertia, com
@@ -279,18 +282,40 @@ def built(tmp_path_factory):
     return build
 
 
-SLOW_ARMS = [pytest.param(n, marks=pytest.mark.slow) for n in ("free_3r", "free_prr")]
+def test_a_free_arm_is_lowered_onto_a_held_object(tmp_path):
+    """The scene as parsed (no derivation): the arm's joints as given, the object fixed at the
+    origin on the two frictionless supports, and no contact on the arm."""
+    from contactgen import scene
+
+    f = tmp_path / "free_3r.toml"
+    f.write_text(scene_text("free_3r"))
+    sc = scene.load(f)
+    assert sc.free_arm and [c.name for c in sc.contacts] == ["hold1", "hold2"]
+    assert all(c.mode == "fixed" and c.friction == 0 and "arm" not in (c.point_body, c.edge_body) for c in sc.contacts)
+    assert {k: str(v) for k, v in sc.given.items() if k in ("x", "y", "theta")} == {"x": "0", "y": "0", "theta": "0"}
+    assert str(sc.given["q2"]) == "c20 + c21*s + c22*s**2 + c23*s**3"
+    g = np.array([float(v) for v in sc.gravity])
+    n = np.array([float(v) for v in sc.edges[("environment", "hold")].normal])
+    assert np.allclose(n, -g / np.linalg.norm(g))  # the supports push against gravity
+    assert not scene.load(ROOT / "scenes" / "paper_pr.toml").free_arm
 
 
-@pytest.mark.parametrize("name", ["free_2r"] + SLOW_ARMS)
+@pytest.mark.slow  # (the build: about 10 s of CPU per arm)
+@pytest.mark.parametrize("name", sorted(ARMS))
 @pytest.mark.parametrize("k", [0, 1])
 def test_bounds_agree_with_newton_euler(built, name, k):
     sc = built(name)
     p = path_params(sc, name, k)
     rng = np.random.default_rng(24 + k)
     s, sd = rng.uniform(0.0, 1.0, 300), rng.uniform(0.0, 3.0, 300)
-    b = sc.bounds(s, sd, mode="paper", params=p, check=False)
+    sd[:30] = 0.0  # at rest: consistent mode's union of its parts is the one interval
     active = set()
+    for mode in ("paper", "consistent"):
+        _check_bounds(name, k, s, sd, sc.bounds(s, sd, mode=mode, params=p, check=False), active)
+    assert {"empty", "amax", "tmax"} <= active, active  # each kind of limit bounds some points
+
+
+def _check_bounds(name, k, s, sd, b, active):
     for i in range(len(s)):
         ref = reference_interval(name, k, s[i], sd[i])
         if ref is None:
@@ -301,7 +326,6 @@ def test_bounds_agree_with_newton_euler(built, name, k):
         tol = 1e-9 * (1.0 + abs(ref[0]) + abs(ref[1]))
         assert abs(b.lo[i, 0] - ref[0]) <= tol and abs(b.hi[i, 0] - ref[1]) <= tol, (s[i], sd[i], b.lo[i], ref)
         active.update(ref[2:])
-    assert {"empty", "amax", "tmax"} <= active, active  # each kind of limit bounds some points
 
 
 _EXTRAPOLATED = {}
@@ -325,6 +349,8 @@ def test_duration_agrees_with_toppra(built, name, k):
     plan = sc.plan((0.0, 0.0), (1.0, 0.0), params=path_params(sc, name, k), mode="paper", dt=1e-3)
     ref = _extrapolated(name, k)
     assert abs(plan.duration - ref) <= 1e-3 * ref, (plan.duration, ref)
+    both = sc.plan((0.0, 0.0), (1.0, 0.0), params=path_params(sc, name, k), mode="consistent", dt=1e-3)
+    assert abs(both.duration - ref) <= 1e-3 * ref, (both.duration, ref)
     # the torque limits bind (the duration without them is shorter), and Theta does not
     assert toppra_duration(name, k, 1000, torque=False)[0] < 0.99 * ref
     assert plan.duration > 10 * 2 * math.sqrt(1.0 / THETA)
