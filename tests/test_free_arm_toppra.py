@@ -161,7 +161,7 @@ def _carry(frame, d):
 def _bodies(name, q, qd, qdd):
     """Per body (mass, inertia, com acceleration, angular acceleration, index of its joint), and per
     joint its (type, world point on the axis, world axis): the forward recursion of the chain."""
-    arm = ARMS[name]
+    arm = ARMS[name] if isinstance(name, str) else name
     frame = (np.zeros(2), np.zeros(2), np.zeros(2), 0.0, 0.0, 0.0)
     bodies, joints = [], []
     for i, (typ, off, axis, m, inertia, com, *_lim) in enumerate(arm["joints"]):
@@ -280,6 +280,29 @@ def built(tmp_path_factory):
         return _BUILT[name]
 
     return build
+
+
+def test_the_reference_dynamics_is_the_textbook_2r():
+    """The Newton-Euler reference against the closed-form dynamics of a planar 2R arm (Spong,
+    Hutchinson, Vidyasagar, Sec. 7.4) at random states: the reference is right on its own."""
+    m1, m2, l1, c1, c2, i1, i2 = 2.0, 1.3, 0.5, 0.2, 0.15, 0.04, 0.02
+    arm = {
+        "joints": [("revolute", (0, 0), None, m1, i1, (c1, 0)), ("revolute", (l1, 0), None, m2, i2, (c2, 0))],
+        "payload": (0.0, 0.0, (0.0, 0.0)),
+    }
+    rng = np.random.default_rng(7)
+    for q, qd, qdd in rng.uniform(-2, 2, (50, 3, 2)):
+        m11 = m1 * c1**2 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * math.cos(q[1])) + i1 + i2
+        m12 = m2 * (c2**2 + l1 * c2 * math.cos(q[1])) + i2
+        m22 = m2 * c2**2 + i2
+        h = -m2 * l1 * c2 * math.sin(q[1])
+        g2 = m2 * c2 * G * math.cos(q[0] + q[1])
+        g1 = (m1 * c1 + m2 * l1) * G * math.cos(q[0]) + g2
+        tau = [
+            m11 * qdd[0] + m12 * qdd[1] + h * qd[1] ** 2 + 2 * h * qd[0] * qd[1] + g1,
+            m12 * qdd[0] + m22 * qdd[1] - h * qd[0] ** 2 + g2,
+        ]
+        assert np.allclose(inverse_dynamics(arm, q, qd, qdd), tau, rtol=1e-12, atol=1e-12)
 
 
 def test_a_free_arm_is_lowered_onto_a_held_object(tmp_path):
