@@ -13,7 +13,7 @@
 #
 # Firmware profiles (docs/embedded.md, "Firmware profiles"): PROFILE, by default the cache
 # variable CONTACTGEN_PROFILE (full): track builds the runtime without the planner
-# (cc_phase_plan.c, cc_phase_size.c left out: a call of cc_plan fails to link), the force-cap
+# (cc_phase_plan*.c, cc_phase_size.c left out: a call of cc_plan fails to link), the force-cap
 # LP and the consistent mode (-DCC_PROFILE_TRACK, PUBLIC: the firmware's files see the same
 # options); plan without the LP (-DCC_PROFILE_PLAN). Both compile the library -Os (plan: and
 # -fno-inline) with link-time optimisation where CMake supports it for the compiler, which
@@ -143,7 +143,7 @@ function(contactgen_add_scene target scene)
   file(GLOB _runtime CONFIGURE_DEPENDS "${CONTACTGEN_RUNTIME_DIR}/cc_*.c")
   list(SORT _runtime)
   if(ARG_PROFILE STREQUAL "track") # no planner: its files are not built
-    list(FILTER _runtime EXCLUDE REGEX "/cc_phase_(plan|size)\\.c$")
+    list(FILTER _runtime EXCLUDE REGEX "/cc_phase_(plan[a-z_]*|size)\\.c$")
   endif()
   add_library(${target} STATIC "${gen}/${prefix}.c" ${_runtime})
   _contactgen_profile(${target} ${ARG_PROFILE})

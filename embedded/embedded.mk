@@ -150,10 +150,10 @@ PDEF_plan    := -DCC_PROFILE_PLAN
 PFLAGS_full  := -O2
 PFLAGS_track := -Os -flto
 PFLAGS_plan  := -Os -flto -fno-inline
-# the tracking firmware has no planner: its files leave cc_phase_plan.c and cc_phase_size.c out
+# the tracking firmware has no planner: its files leave cc_phase_plan*.c and cc_phase_size.c out
 # (a call of cc_plan fails to link: undefined reference to cc_plan_left_out_by_CC_NO_PLANNER)
 PSRC_full    := $(SCENE_f32) $(RT_SRC)
-PSRC_track   := $(SCENE_f32) $(filter-out runtime/cc_phase_plan.c runtime/cc_phase_size.c,$(RT_SRC))
+PSRC_track   := $(SCENE_f32) $(filter-out runtime/cc_phase_plan%.c runtime/cc_phase_size.c,$(RT_SRC))
 PSRC_plan    := $(SCENE_f32) $(RT_SRC)
 PWARN        := $(filter-out -O2,$(WARN))
 HOSTCC2      ?= $(shell command -v clang >/dev/null 2>&1 && echo clang || echo $(HOSTCC))  # (gcc again where clang is missing)

@@ -5,8 +5,10 @@
  *   cc_phase_step.c    stepping and event location: the admissible set and
  *                      the policy, RK4 steps, jumps of the bounds, landing
  *                      at rest, one curve (cc_integrate), dense output
- *   cc_phase_plan.c    planning: goal and forward curves, the MVC search,
- *                      the retreat search, the check of the knots (cc_plan)
+ *   cc_phase_plan*.c   planning: goal and forward curves, the MVC search,
+ *                      the retreat search, the check of the knots (cc_plan),
+ *                      warm starts (cc_replan); their own declarations are
+ *                      in cc_phase_plan_int.h
  *   cc_phase_sample.c  sampling and evaluation (cc_eval, cc_resample)
  *   cc_phase_size.c    the buffer sizes a plan needs (cc_plan_size)
  */

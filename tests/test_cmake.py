@@ -243,7 +243,8 @@ def test_profile_track_for_the_host(tmp_path):
     flags = (b / "CMakeFiles" / "fw_track.dir" / "flags.make").read_text()
     assert "-DCC_PROFILE_TRACK" in flags and "-DCC_SINGLE" in flags, flags
     objs = {p.name for p in (b / "CMakeFiles" / "paper_pr_f32.dir").rglob("*.o")}
-    assert "cc_track.c.o" in objs and "cc_phase_plan.c.o" not in objs and "cc_phase_size.c.o" not in objs, objs
+    assert "cc_track.c.o" in objs and "cc_phase_size.c.o" not in objs, objs
+    assert not [o for o in objs if o.startswith("cc_phase_plan")], objs  # cc_phase_plan*.c: the planner
 
 
 def test_profile_name_refused_at_configure_time(tmp_path):

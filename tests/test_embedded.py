@@ -558,7 +558,7 @@ def _host_prog(tmp_path, src, defs, files):
 
 
 TRACK_FILES = ["generated/paper_pr_f32/paper_pr_f32.c"] + [
-    f for f in RT_SRCS if f not in ("runtime/cc_phase_plan.c", "runtime/cc_phase_size.c")
+    f for f in RT_SRCS if not f.startswith("runtime/cc_phase_plan") and f != "runtime/cc_phase_size.c"
 ]
 CALLS_PLAN = """#include "cc_phase.h"
 #include "paper_pr_f32.h"

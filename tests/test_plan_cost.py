@@ -1,6 +1,6 @@
 """The cost of a cold plan (issue 23 item 1): fig4's retreat search runs a
 coarse pass (plans at 4 dt) and then the fine plans around its minimiser
-(runtime/cc_phase_plan.c, retreat_search).  bench/bench_plan.c is built on
+(runtime/cc_phase_plan_retreat.c, retreat_search).  bench/bench_plan.c is built on
 the host in float and double and plans fig3 and fig4 in both modes; the
 bounds calls must be far below the golden-section search's (float: 60,986
 paper, 80,318 consistent before), and the durations those of that search,
