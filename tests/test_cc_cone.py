@@ -49,14 +49,16 @@ def lib(precision, flags=()):
     key = (precision, tuple(flags))
     if key in _LIBS:
         return _LIBS[key]
-    src = RUNTIME / ("cc_cone_f32.c" if precision == "float" else "cc_cone.c")
+    # the library's files: cc_cone.c and its parts (cc_cone_*.c), or the float wrapper of all of them
+    parts = [RUNTIME / "cc_cone.c"] + sorted(p for p in RUNTIME.glob("cc_cone_*.c") if not p.name.endswith("_f32.c"))
+    srcs = [RUNTIME / "cc_cone_f32.c"] if precision == "float" else parts
     hdr = (RUNTIME / "cc_cone.h").read_text()
     blob = (
-        (RUNTIME / "cc_cone.c").read_bytes()
+        b"".join(p.read_bytes() for p in parts + [RUNTIME / "cc_cone_f32.c", RUNTIME / "cc_cone_int.h"])
         + hdr.encode()
         + (RUNTIME / "cc_real.h").read_bytes()
         + (RUNTIME / "cc_bounds_cache.h").read_bytes()
-        + src.name.encode()
+        + " ".join(p.name for p in srcs).encode()
         + " ".join(flags).encode()
     )
     BUILD.mkdir(parents=True, exist_ok=True)
@@ -64,7 +66,7 @@ def lib(precision, flags=()):
     if not so.exists():
         tmp = str(so) + f".{os.getpid()}.tmp"
         subprocess.run(
-            ["gcc"] + STRICT + list(flags) + ["-fPIC", "-shared", "-I", str(RUNTIME), str(src), "-o", tmp, "-lm"],
+            ["gcc"] + STRICT + list(flags) + ["-fPIC", "-shared", "-I", str(RUNTIME)] + [str(p) for p in srcs] + ["-o", tmp, "-lm"],
             check=True,
             capture_output=True,
             text=True,
