@@ -212,7 +212,7 @@ def stack_report(build, publics, cis=None, elf="test.elf", cb="emb_bounds"):
     frames, calls = elf_frames(os.path.join(d, elf), build)
 
     def indirect(caller):
-        if "emit" in caller:  # the cone library's row sinks (runtime/cc_cone.c)
+        if "emit" in caller:  # the cone library's row sinks (runtime/cc_cone.c, ccc_emit)
             return [byname.get(f, f) for f in ("list", "store", "list_f32", "store_f32")]
         # the facets and cone bounds behind a function pointer (where an older runtime has one)
         if re.search(r"\binterval(_f32)?(\.\w+)?$", caller.split(":")[-1]):

@@ -34,7 +34,7 @@ CC="arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
     -DCC_SINGLE -Iruntime -Igenerated/paper_pr_f32 -I$T/squeeze_f32
     -Wl,--defsym=__flash=0x00000000 -Wl,--defsym=__flash_size=0x400000
     -Wl,--defsym=__ram=0x20000000 -Wl,--defsym=__ram_size=0x400000"
-RT="runtime/cc_cone.c runtime/cc_cone_f32.c runtime/cc_lp.c runtime/cc_lp_f32.c runtime/cc_scene.c runtime/cc_scene_f32.c"
+RT="$(ls runtime/cc_cone*.c | tr "\n" " ") runtime/cc_lp.c runtime/cc_lp_f32.c runtime/cc_scene.c runtime/cc_scene_f32.c"
 $CC "$T/zero.c" -lm -o "$T/zero.elf"
 $CC "$T/one.c" generated/paper_pr_f32/paper_pr_f32.c $RT -lm -o "$T/one.elf"
 $CC "$T/two.c" generated/paper_pr_f32/paper_pr_f32.c "$T/squeeze_f32/squeeze_f32.c" $RT -lm -o "$T/two.elf"

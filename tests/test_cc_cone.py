@@ -66,7 +66,12 @@ def lib(precision, flags=()):
     if not so.exists():
         tmp = str(so) + f".{os.getpid()}.tmp"
         subprocess.run(
-            ["gcc"] + STRICT + list(flags) + ["-fPIC", "-shared", "-I", str(RUNTIME)] + [str(p) for p in srcs] + ["-o", tmp, "-lm"],
+            ["gcc"]
+            + STRICT
+            + list(flags)
+            + ["-fPIC", "-shared", "-I", str(RUNTIME)]
+            + [str(p) for p in srcs]
+            + ["-o", tmp, "-lm"],
             check=True,
             capture_output=True,
             text=True,
