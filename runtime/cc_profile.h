@@ -7,9 +7,11 @@
  *
  *   -DCC_PROFILE_TRACK   a tracking firmware: the bounds, cc_track, cc_eval,
  *                        cc_resample; no planner, no force-cap LP, paper mode
- *                        only, the cone's facets always enumerated
+ *                        only, the cone's facets always enumerated, no
+ *                        controllable-set table in the tick
  *   -DCC_PROFILE_PLAN    a planning firmware: the above with the planner and
- *                        both modes; no force-cap LP, facets enumerated
+ *                        both modes; no force-cap LP, facets enumerated, no
+ *                        table
  *
  * or the finer options (0 or 1; a profile sets the ones it implies unless
  * they are given, so -DCC_PROFILE_TRACK -DCC_NO_CONSISTENT=0 keeps the
@@ -25,6 +27,8 @@
  *                     build's
  *   CC_NO_CONSISTENT  the bounds in mode NAME_MODE_CONSISTENT return
  *                     NAME_BAD_ARG (no interval); paper mode unchanged
+ *   CC_NO_TRACK_TABLE cc_track_set_table refuses a table (CC_BAD_ARG): the
+ *                     tick never projects into one (runtime/cc_track.c)
  *   CC_CONE_USE_SIGNS=0  (runtime/cc_cone.c) every cone's facets enumerated,
  *                     not read from the signs: the same intervals to the bit,
  *                     less code and stack, more instructions per bounds call
@@ -67,13 +71,10 @@
 #endif
 
 /* the tick's projection into the controllable-set table (cc_track_set_table then refuses a table
- * with CC_BAD_ARG): out of the track profile, whose 16 KiB it would exceed (17,250 bytes with it) */
+ * with CC_BAD_ARG): out of both profiles, whose flash budgets it would exceed (docs/embedded.md);
+ * -DCC_NO_TRACK_TABLE=0 keeps it */
 #ifndef CC_NO_TRACK_TABLE
-#ifdef CC_PROFILE_TRACK
-#define CC_NO_TRACK_TABLE 1
-#else
-#define CC_NO_TRACK_TABLE 0
-#endif
+#define CC_NO_TRACK_TABLE CC_PROFILE_ANY_
 #endif
 
 #if CC_PROFILE_ANY_ && !defined(CC_CONE_USE_SIGNS)

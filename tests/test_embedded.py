@@ -517,11 +517,40 @@ def test_profile_budgets(profile_runs):
     assert max(sf["plan_0"], sf["plan_1"]) > 2048, sf  # the painting sees the full build's deeper chain
 
 
+def test_profiles_leave_the_table_out_of_the_tick(profile_runs, tmp_path):
+    """Both profiles build the tick without the controllable-set table (CC_NO_TRACK_TABLE, 1 in
+    each: runtime/cc_profile.h): none of the projection's functions (table_clip, table_meas,
+    table_ahead) is in their images; cc_track.c compiled -fno-inline has all of them with
+    -DCC_NO_TRACK_TABLE=0 and none under the plan profile's default."""
+    names = {"table_clip", "table_meas", "table_ahead"}
+
+    def syms(path):
+        out = subprocess.run([tool("m4f", "nm"), path], capture_output=True, text=True).stdout
+        return {ln.split()[-1].split(".")[0] for ln in out.splitlines() if ln.strip()}
+
+    for p in ("track", "plan"):
+        assert not names & syms(os.path.join(OUT, "prof_" + p, "test.elf")), p
+    cc = [tool("m4f", "gcc"), "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
+    cc += [
+        "-std=c99",
+        "-Os",
+        "-fno-inline",
+        "-Iruntime",
+        "-DCC_SINGLE",
+        "-DCC_PROFILE_PLAN",
+        "-c",
+        "runtime/cc_track.c",
+    ]
+    for extra, want in (([], set()), (["-DCC_NO_TRACK_TABLE=0"], names)):
+        o = str(tmp_path / "t.o")
+        subprocess.run(cc + extra + ["-o", o], cwd=ROOT, check=True, capture_output=True)
+        assert syms(o) & names == want, extra
+
+
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 23 item 2 not met since the two-pass retreat search (issue 23 "
-    "item 1) and the tracker's table: planning profile 35,090 bytes of flash (31,418 before), "
-    "cc_plan painted 2,092 bytes (1,964 before)",
+    reason="issue 23 item 2 not met: planning profile 34,438 bytes of flash (budget 32,768), fig4's "
+    "cc_plan painted 2,068 bytes (budget 2,048); bench/results.md, 'Firmware profiles'",
 )
 def test_planning_profile_budgets(profile_runs):
     """The planning firmware: flash at most 32 KiB, cc_plan's painted stack at most 2 KiB (issue 23
@@ -625,7 +654,15 @@ def test_profiles_build_clean_in_double_and_every_compiler():
         f
         for f in RT_SRCS
         if os.path.basename(f)
-        in ("cc_lp.c", "cc_cone.c", "cc_phase_step.c", "cc_phase_size.c", "cc_scene.c", "cc_phase_sample.c")
+        in (
+            "cc_lp.c",
+            "cc_cone.c",
+            "cc_phase_step.c",
+            "cc_phase_size.c",
+            "cc_scene.c",
+            "cc_phase_sample.c",
+            "cc_track.c",
+        )
     ]
     for cc, extra in (("gcc", []), ("clang", []), ("arm-none-eabi-gcc", arm)):
         if not shutil.which(cc):
