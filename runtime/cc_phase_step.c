@@ -342,24 +342,20 @@ static int mid_departs(jump *J, cc_real a_mid, trial *far)
     return 1;
 }
 
-/* Locate the first jump in the step: bisect, and while the state a little
- * before the jump found (CCP_JUMP_SEP crossing widths before its near end:
- * not the numerical layer that can lie right before a jump, which in float
- * is about a crossing wide) departs from the trend, an earlier jump lies
- * there (two jumps in one step, the later one the larger departure):
- * bisect again up to that state (at most CCP_JUMP_MULTI times; one RK4
- * trial and one value per jump found). */
-static void jump_first(jump *J, cc_real wmin, trial *near, trial *far, int *far_ok, trial *good)
+/* After the first bisection (cut_at_jump): while the state a little before
+ * the jump found (CCP_JUMP_SEP crossing widths before its near end: not the
+ * numerical layer that can lie right before a jump, which in float is about
+ * a crossing wide) departs from the trend, an earlier jump lies there (two
+ * jumps in one step, the later one the larger departure): bisect again up
+ * to that state (at most CCP_JUMP_MULTI times; one RK4 trial and one value
+ * per jump found).  Its own function, so that the first bisection, on the
+ * planner's deepest chain, does not run under this frame. */
+static void jump_earlier(jump *J, cc_real wmin, trial *near, trial *far, int *far_ok, trial *good)
 {
-    /* a step that crosses rest (its end on the other side of s_dot = 0, where
-     * a mode's set may switch) is left to the landing at rest; a departure
-     * below CCP_JUMP_MULTI_MIN is not searched for a second jump */
-    int k, crosses = ccp_sgn(far->sd) != ccp_sgn(J->k0->sd);
-    int small = !(J->big > CCP_JUMP_MULTI_MIN * (CC_R(1.0) + CC_FABS(J->k0->sdd)));
+    int k;
     cc_real dep;
     trial m;
-    jump_bisect(J, wmin, near, far, far_ok, good);
-    for (k = 0; !crosses && !small && k < CCP_JUMP_MULTI; ++k) {
+    for (k = 0; k < CCP_JUMP_MULTI; ++k) {
         /* only behind a jump: a bracket without a step in the value is a
          * smooth departure (cut_at_jump keeps the full step), whose probes
          * would depart too (by half, each time) */
@@ -396,7 +392,15 @@ static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc
     near.h = CC_R(0.0); near.s = k0->s; near.sd = k0->sd; near.a = k0->sdd;
     good = far;
     wmin = jump_wmin(k0, end->h);
-    jump_first(&J, wmin, &near, &far, &far_ok, &good);
+    {   /* locate the first jump in the step: bisect, then look for an earlier one (jump_earlier) */
+        /* a step that crosses rest (its end on the other side of s_dot = 0, where
+         * a mode's set may switch) is left to the landing at rest; a departure
+         * below CCP_JUMP_MULTI_MIN is not searched for a second jump */
+        const int crosses = ccp_sgn(far.sd) != ccp_sgn(k0->sd);
+        const int small = !(J.big > CCP_JUMP_MULTI_MIN * (CC_R(1.0) + CC_FABS(k0->sdd)));
+        jump_bisect(&J, wmin, &near, &far, &far_ok, &good);
+        if (!crosses && !small) jump_earlier(&J, wmin, &near, &far, &far_ok, &good);
+    }
     if (!(near.h > CC_R(0.0))) return 0;   /* jump at the start: nothing to cut */
     /* no step in the value across the bracket: the departure was smooth (e.g.
      * no trend yet at the start of a curve), not a jump; keep the full step */

@@ -547,16 +547,23 @@ def test_profiles_leave_the_table_out_of_the_tick(profile_runs, tmp_path):
         assert syms(o) & names == want, extra
 
 
+def test_planning_profile_stack_budget(profile_runs):
+    """The planning firmware: cc_plan's painted stack at most 2 KiB for fig3 and fig4 (issue 23
+    item 2; fig4's deepest chain locates a jump of the bounds under the retreat search's coarse
+    pass: its first bisection runs under cut_at_jump's frame, not under a second one)."""
+    sp = profiles.stacks("plan")
+    assert 0 < min(sp["plan_0"], sp["plan_1"]) and max(sp["plan_0"], sp["plan_1"]) <= 2048, sp
+
+
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 23 item 2 not met: planning profile 34,438 bytes of flash (budget 32,768), fig4's "
-    "cc_plan painted 2,068 bytes (budget 2,048); bench/results.md, 'Firmware profiles'",
+    reason="issue 23 item 2 not met: planning profile 34,440 bytes of flash (budget 32,768); "
+    "bench/results.md, 'Firmware profiles'",
 )
-def test_planning_profile_budgets(profile_runs):
-    """The planning firmware: flash at most 32 KiB, cc_plan's painted stack at most 2 KiB (issue 23
-    item 2): missed, measured."""
-    sp = profiles.stacks("plan")
-    assert profiles.flash("plan") <= 32 * 1024 and max(sp["plan_0"], sp["plan_1"]) <= 2048, sp
+def test_planning_profile_flash_budget(profile_runs):
+    """The planning firmware: flash of scene + runtime + libm at most 32 KiB (issue 23 item 2):
+    missed, measured."""
+    assert profiles.flash("plan") <= 32 * 1024, profiles.flash("plan")
 
 
 def _host_prog(tmp_path, src, defs, files):
