@@ -517,17 +517,53 @@ def test_profile_budgets(profile_runs):
     assert max(sf["plan_0"], sf["plan_1"]) > 2048, sf  # the painting sees the full build's deeper chain
 
 
+def test_profiles_leave_the_table_out_of_the_tick(profile_runs, tmp_path):
+    """Both profiles build the tick without the controllable-set table (CC_NO_TRACK_TABLE, 1 in
+    each: runtime/cc_profile.h): none of the projection's functions (table_clip, table_meas,
+    table_ahead) is in their images; cc_track.c compiled -fno-inline has all of them with
+    -DCC_NO_TRACK_TABLE=0 and none under the plan profile's default."""
+    names = {"table_clip", "table_meas", "table_ahead"}
+
+    def syms(path):
+        out = subprocess.run([tool("m4f", "nm"), path], capture_output=True, text=True).stdout
+        return {ln.split()[-1].split(".")[0] for ln in out.splitlines() if ln.strip()}
+
+    for p in ("track", "plan"):
+        assert not names & syms(os.path.join(OUT, "prof_" + p, "test.elf")), p
+    cc = [tool("m4f", "gcc"), "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
+    cc += [
+        "-std=c99",
+        "-Os",
+        "-fno-inline",
+        "-Iruntime",
+        "-DCC_SINGLE",
+        "-DCC_PROFILE_PLAN",
+        "-c",
+        "runtime/cc_track.c",
+    ]
+    for extra, want in (([], set()), (["-DCC_NO_TRACK_TABLE=0"], names)):
+        o = str(tmp_path / "t.o")
+        subprocess.run(cc + extra + ["-o", o], cwd=ROOT, check=True, capture_output=True)
+        assert syms(o) & names == want, extra
+
+
+def test_planning_profile_stack_budget(profile_runs):
+    """The planning firmware: cc_plan's painted stack at most 2 KiB for fig3 and fig4 (issue 23
+    item 2; fig4's deepest chain locates a jump of the bounds under the retreat search's coarse
+    pass: its first bisection runs under cut_at_jump's frame, not under a second one)."""
+    sp = profiles.stacks("plan")
+    assert 0 < min(sp["plan_0"], sp["plan_1"]) and max(sp["plan_0"], sp["plan_1"]) <= 2048, sp
+
+
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 23 item 2 not met since the two-pass retreat search (issue 23 "
-    "item 1) and the tracker's table: planning profile 35,090 bytes of flash (31,418 before), "
-    "cc_plan painted 2,092 bytes (1,964 before)",
+    reason="issue 23 item 2 not met: planning profile 34,440 bytes of flash (budget 32,768); "
+    "bench/results.md, 'Firmware profiles'",
 )
-def test_planning_profile_budgets(profile_runs):
-    """The planning firmware: flash at most 32 KiB, cc_plan's painted stack at most 2 KiB (issue 23
-    item 2): missed, measured."""
-    sp = profiles.stacks("plan")
-    assert profiles.flash("plan") <= 32 * 1024 and max(sp["plan_0"], sp["plan_1"]) <= 2048, sp
+def test_planning_profile_flash_budget(profile_runs):
+    """The planning firmware: flash of scene + runtime + libm at most 32 KiB (issue 23 item 2):
+    missed, measured."""
+    assert profiles.flash("plan") <= 32 * 1024, profiles.flash("plan")
 
 
 def _host_prog(tmp_path, src, defs, files):
@@ -558,7 +594,7 @@ def _host_prog(tmp_path, src, defs, files):
 
 
 TRACK_FILES = ["generated/paper_pr_f32/paper_pr_f32.c"] + [
-    f for f in RT_SRCS if f not in ("runtime/cc_phase_plan.c", "runtime/cc_phase_size.c")
+    f for f in RT_SRCS if not f.startswith("runtime/cc_phase_plan") and f != "runtime/cc_phase_size.c"
 ]
 CALLS_PLAN = """#include "cc_phase.h"
 #include "paper_pr_f32.h"
@@ -625,7 +661,15 @@ def test_profiles_build_clean_in_double_and_every_compiler():
         f
         for f in RT_SRCS
         if os.path.basename(f)
-        in ("cc_lp.c", "cc_cone.c", "cc_phase_step.c", "cc_phase_size.c", "cc_scene.c", "cc_phase_sample.c")
+        in (
+            "cc_lp.c",
+            "cc_cone.c",
+            "cc_phase_step.c",
+            "cc_phase_size.c",
+            "cc_scene.c",
+            "cc_phase_sample.c",
+            "cc_track.c",
+        )
     ]
     for cc, extra in (("gcc", []), ("clang", []), ("arm-none-eabi-gcc", arm)):
         if not shutil.which(cc):
