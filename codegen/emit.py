@@ -487,6 +487,7 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         "phase": _voids(blocks["phase"].lines, ["p", "q", "dq", "ddq"]),
         "contacts": _voids(blocks["contacts"].lines, ["p", "q"]),
     }
+    spline = waypoints.view(sc, printer, len(blocks["kin"].hoisted), pfx) if sc.waypoints else None
     return TemplateModel(
         version=__version__,
         source=source,
@@ -531,10 +532,15 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         check_path=check_path,
         internal_moving=bool(d.internal["moving"]),
         internal_rest=bool(d.internal["rest"]),
-        **ik,
-        spline=waypoints.view(sc, printer, len(blocks["kin"].hoisted), pfx) if sc.waypoints else None,
+        **_with_spline(ik, spline),
+        spline=spline,
         limits=limits_emit.view(d, printer, ctype),
     )
+
+
+def _with_spline(ik, spline):
+    """The ik fields with the runtime spline's evaluation in the kernels that read it (numik_c.SPLINE_MARK)."""
+    return {**ik, "ik_funcs": numik_c.with_spline(ik["ik_funcs"], spline)} if ik and spline else ik
 
 
 def _ik_fields(d, printer, pfx, ctype, ntau, subst, ph):

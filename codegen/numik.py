@@ -26,6 +26,8 @@ from .errors import SceneError
 from .numeric import as_expr
 from .scene import S
 
+# the solver's constants: runtime/cc_ik.h's CC_IK_* (tests/test_cc_ik.py checks they agree)
+IK_MAX = 8  # the most unknowns of one system
 IK_MAXIT = 40
 IK_STEPS = 16
 IK_JUMP = 0.5
@@ -58,6 +60,13 @@ class IkArm:
                 f"constraints as unknown joints ({', '.join(map(str, unknown))}): the fixed "
                 f"contacts give {len(eqs)}; give joints in path.given or a centre in "
                 f"path.ik_centre.{arm.name}",
+            )
+        if len(eqs) > IK_MAX:
+            raise SceneError(
+                scene.file,
+                f"path.branch.{arm.name}",
+                f"numeric inverse kinematics solves at most {IK_MAX} unknowns at once (runtime/cc_ik.h "
+                f"CC_IK_MAX), {arm.name} has {len(eqs)}: give joints in path.given",
             )
         self.F = sp.Matrix(eqs)
         self.J = self.F.jacobian(sp.Matrix(unknown))

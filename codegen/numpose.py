@@ -129,12 +129,12 @@ def path_lines(ik, pfx, ctype, joint_index):
     lines = [
         "if (ik_st == CC_CONE_OK) {",
         f"    {ctype} x[{n}] = {{ {zero} }}, d1[{n}] = {{ {zero} }}, d2[{n}] = {{ {zero} }}, x0[{n}];",
-        f"    ik_st = {pfx}_ik_solve(&{a}_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, 0, x, d1, d2);",
+        f"    ik_st = cc_ik_solve(&{a}_arm, vpp, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, 0, x, d1, d2);",
         "    if (ik_st == CC_CONE_OK && seed) {",
     ]
     lines += [f"        x0[{k}] = " + (f"x[{k}];" if k < ik.npose else f"seed[{i - 3}];") for k, i in enumerate(idx)]
     lines += [
-        f"        ik_st = {pfx}_ik_solve(&{a}_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, x0, x, d1, d2);",
+        f"        ik_st = cc_ik_solve(&{a}_arm, vpp, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, x0, x, d1, d2);",
         "    }",
     ]
     for k, i in enumerate(idx):

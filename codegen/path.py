@@ -136,13 +136,6 @@ def solve(scene, kin, budget=None):
         for _ in range(3):
             e = e.subs(known)
         q.append(e)
-    if scene.waypoints is not None and iks:  # (the numeric IK's C does not evaluate the runtime spline)
-        raise SceneError(
-            f,
-            "path.waypoints",
-            "not with numeric inverse kinematics (path.ik or an arm without "
-            "a closed form): give the pose as expressions in s, or the arm a closed form",
-        )
     return Path(q, names, how, _dedupe(_reach(names, q)), iks)
 
 

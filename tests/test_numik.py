@@ -11,7 +11,7 @@ from contactgen import api
 
 from cload import GENERATED, ROOT
 
-SCENES = ["paper_pr", "paper_rr", "squeeze"]
+SCENES = ["paper_pr", "paper_rr", "squeeze", "block_waypoints"]  # block_waypoints: the IK on the runtime spline
 
 
 def numeric_variant(name, tmp):

@@ -319,13 +319,14 @@ def test_scene_file_mistakes(change, key):
     assert e.value.key == key and "\n" not in str(e.value)
 
 
-def test_numeric_inverse_kinematics_is_refused():
-    """The numeric IK's C does not evaluate the runtime spline: the combination is one line."""
+def test_numeric_inverse_kinematics_on_the_spline():
+    """Waypoints with path.ik = "numeric": the arm's joints are numeric inverse kinematics of the
+    spline's pose (tests/test_waypoints_numik.py checks its C against the closed form and the LP)."""
     import copy
     from contactgen import generate
 
     data = copy.deepcopy(BASE)
     data["path"]["ik"] = "numeric"
-    with pytest.raises(SceneError) as e:
-        generate.derive(scene_mod.parse(data, "w.toml"))
-    assert e.value.key == "path.waypoints" and "numeric inverse kinematics" in str(e.value)
+    d = generate.derive(scene_mod.parse(data, "w.toml"))
+    assert [str(u) for ik in d.path.ik for u in ik.unknown] == ["q1", "q2"]
+    assert d.path.solved["x"] == "waypoints" and d.path.solved["q1"].startswith("numeric inverse kinematics")

@@ -10,6 +10,7 @@
 #include <stddef.h>
 
 #include "cc_scene.h"
+#include "cc_ik.h"
 
 /* The work array of a call (cc_scene.h): nq, nc, ngen, nslide, ntau, all parameters, checks, contacts, check_path */
 #define TILTED_RAIL_NW CC_SCENE_NW(5, 4, 6, 2, 2, 19, 10, 3, 0)
@@ -92,237 +93,9 @@ static cc_real tilted_rail_k_prep(const void *vp, cc_real *c)
     return theta;
 }
 
-/* Numeric inverse kinematics (codegen/numik.py): an arm's joints x solve F(x, s) = 0 (its fixed
- * contacts; a redundant arm also n(x, s) . (x - centre) = 0) by damped Newton; x' and x'' by the
- * implicit function theorem, J x' = -F_s, J x'' = -R2. Statuses: SINGULAR where J's condition
- * estimate (min |pivot| / max |pivot|) is below TILTED_RAIL_IK_RCOND, DOMAIN where the solve does not
- * converge in TILTED_RAIL_IK_MAXIT iterations, lands farther than TILTED_RAIL_IK_JUMP from its seed or where det J has
- * another sign than at the generation's seed (a lost branch). */
-#define TILTED_RAIL_IK_N 4
-#define TILTED_RAIL_IK_MAXIT 40
-#define TILTED_RAIL_IK_STEPS 16
-#define TILTED_RAIL_IK_JUMP CC_R(0.5)
-#define TILTED_RAIL_IK_RCOND CC_R(1e-09)
-typedef struct {
-    int n;
-    void (*fj)(const tilted_rail_params *p, cc_real s, const cc_real *x, cc_real *F, cc_real (*J)[TILTED_RAIL_IK_N]);
-    void (*fs)(const tilted_rail_params *p, cc_real s, const cc_real *x, cc_real *b);
-    void (*r2)(const tilted_rail_params *p, cc_real s, const cc_real *x, const cc_real *dx, cc_real *b);
-    const cc_real *seed; /* the solution at the start of the range with the default parameters */
-    cc_real sign;        /* the sign of det J there: the branch (a solution with the other sign is another) */
-} tilted_rail_ik_arm;
-
-static cc_real tilted_rail_ik_max(const cc_real *v, int n)
+static void tilted_rail_ik_object_fj(const void *vpp, cc_real s, const cc_real *x, cc_real *F, cc_real (*J)[CC_IK_MAX])
 {
-    cc_real m = CC_R(0.0);
-    int i;
-    for (i = 0; i < n; ++i) {
-        m = isnan(v[i]) || fabs(v[i]) > m ? fabs(v[i]) : m;
-    }
-    return m;
-}
-
-/* y = A^-1 b (A, b overwritten): elimination with partial pivoting; returns min |pivot| / max |pivot|
- * (0 for a zero pivot: y not written) */
-static cc_real tilted_rail_ik_lin(int n, cc_real (*A)[TILTED_RAIL_IK_N], cc_real *b, cc_real *y)
-{
-    cc_real lo = CC_R(0.0), hi = CC_R(0.0);
-    int i, j, k;
-    for (k = 0; k < n; ++k) {
-        int r = k;
-        for (i = k + 1; i < n; ++i) {
-            r = fabs(A[i][k]) > fabs(A[r][k]) ? i : r;
-        }
-        for (j = 0; j < n; ++j) {
-            const cc_real t = A[k][j];
-            A[k][j] = A[r][j];
-            A[r][j] = t;
-        }
-        {
-            const cc_real t = b[k];
-            b[k] = b[r];
-            b[r] = t;
-        }
-        if (!(fabs(A[k][k]) > CC_R(0.0))) {
-            return CC_R(0.0);
-        }
-        lo = k == 0 || fabs(A[k][k]) < lo ? fabs(A[k][k]) : lo;
-        hi = fabs(A[k][k]) > hi ? fabs(A[k][k]) : hi;
-        for (i = k + 1; i < n; ++i) {
-            const cc_real f = A[i][k] / A[k][k];
-            for (j = k; j < n; ++j) {
-                A[i][j] -= f * A[k][j];
-            }
-            b[i] -= f * b[k];
-        }
-    }
-    for (k = n - 1; k >= 0; --k) {
-        cc_real t = b[k];
-        for (j = k + 1; j < n; ++j) {
-            t -= A[k][j] * y[j];
-        }
-        y[k] = t / A[k][k];
-    }
-    return lo / hi;
-}
-
-/* The sign of det J (elimination with partial pivoting on a copy; 0: singular) */
-static cc_real tilted_rail_ik_sign(int n, cc_real (*J)[TILTED_RAIL_IK_N])
-{
-    cc_real A[TILTED_RAIL_IK_N][TILTED_RAIL_IK_N], sign = CC_R(1.0);
-    int i, j, k;
-    for (i = 0; i < n; ++i) {
-        for (j = 0; j < n; ++j) {
-            A[i][j] = J[i][j];
-        }
-    }
-    for (k = 0; k < n; ++k) {
-        int r = k;
-        for (i = k + 1; i < n; ++i) {
-            r = fabs(A[i][k]) > fabs(A[r][k]) ? i : r;
-        }
-        if (r != k) {
-            sign = -sign;
-            for (j = 0; j < n; ++j) {
-                const cc_real t = A[k][j];
-                A[k][j] = A[r][j];
-                A[r][j] = t;
-            }
-        }
-        if (!(fabs(A[k][k]) > CC_R(0.0))) {
-            return CC_R(0.0);
-        }
-        sign = A[k][k] < CC_R(0.0) ? -sign : sign;
-        for (i = k + 1; i < n; ++i) {
-            const cc_real f = A[i][k] / A[k][k];
-            for (j = k; j < n; ++j) {
-                A[i][j] -= f * A[k][j];
-            }
-        }
-    }
-    return sign;
-}
-
-/* x solving F(x, s) = 0 from x0: (J^T J + lam diag(J^T J)) dx = -J^T F, lam / 10 on a step that lowers
- * max |F|, lam * 10 (the step refused) else; J at x. OK, or DOMAIN (not converged) */
-static int tilted_rail_ik_newton(const tilted_rail_ik_arm *a, const tilted_rail_params *p, cc_real s, const cc_real *x0,
-    cc_real *x, cc_real (*J)[TILTED_RAIL_IK_N])
-{
-    cc_real F[TILTED_RAIL_IK_N], F2[TILTED_RAIL_IK_N], J2[TILTED_RAIL_IK_N][TILTED_RAIL_IK_N], A[TILTED_RAIL_IK_N][TILTED_RAIL_IK_N], g[TILTED_RAIL_IK_N];
-    cc_real dx[TILTED_RAIL_IK_N], xt[TILTED_RAIL_IK_N], lam = CC_R(1e-3);
-    const int n = a->n;
-    int i, j, k, it;
-    for (i = 0; i < n; ++i) {
-        x[i] = x0[i];
-    }
-    a->fj(p, s, x, F, J);
-    for (it = 0; it < TILTED_RAIL_IK_MAXIT; ++it) {
-        const cc_real nf = tilted_rail_ik_max(F, n);
-        if (nf <= CC_R(64.0) * CC_EPS * (CC_R(1.0) + tilted_rail_ik_max(x, n))) {
-            return CC_CONE_OK;
-        }
-        if (!(nf == nf) || !(tilted_rail_ik_max(x, n) < CC_R(1e30))) {
-            return CC_SCENE_DOMAIN;
-        }
-        for (i = 0; i < n; ++i) {
-            g[i] = CC_R(0.0);
-            for (k = 0; k < n; ++k) {
-                g[i] -= J[k][i] * F[k];
-            }
-            for (j = 0; j < n; ++j) {
-                A[i][j] = CC_R(0.0);
-                for (k = 0; k < n; ++k) {
-                    A[i][j] += J[k][i] * J[k][j];
-                }
-            }
-        }
-        for (i = 0; i < n; ++i) {
-            A[i][i] += lam * A[i][i];
-        }
-        if (!(tilted_rail_ik_lin(n, A, g, dx) > CC_R(0.0))) {
-            lam *= CC_R(10.0);
-            continue;
-        }
-        for (i = 0; i < n; ++i) {
-            xt[i] = x[i] + dx[i];
-        }
-        a->fj(p, s, xt, F2, J2);
-        if (tilted_rail_ik_max(F2, n) < nf) {
-            for (i = 0; i < n; ++i) {
-                x[i] = xt[i];
-                F[i] = F2[i];
-                for (j = 0; j < n; ++j) {
-                    J[i][j] = J2[i][j];
-                }
-            }
-            lam = lam / CC_R(10.0) > CC_R(1e-12) ? lam / CC_R(10.0) : CC_R(1e-12);
-        } else {
-            lam *= CC_R(10.0);
-        }
-    }
-    return CC_SCENE_DOMAIN;
-}
-
-/* b overwritten by J^-1 b, J kept; the condition estimate */
-static cc_real tilted_rail_ik_apply(int n, cc_real (*J)[TILTED_RAIL_IK_N], cc_real *b, cc_real *y)
-{
-    cc_real A[TILTED_RAIL_IK_N][TILTED_RAIL_IK_N];
-    int i, j;
-    for (i = 0; i < n; ++i) {
-        for (j = 0; j < n; ++j) {
-            A[i][j] = J[i][j];
-        }
-    }
-    return tilted_rail_ik_lin(n, A, b, y);
-}
-
-/* x, x', x'' of an arm at s: with seed, one solve from it; without, the continuation from the start
- * of the range s0 (span: the range's length) in at most TILTED_RAIL_IK_STEPS steps of x' ds from a->seed */
-static int tilted_rail_ik_solve(const tilted_rail_ik_arm *a, const tilted_rail_params *p, cc_real s, cc_real s0, cc_real span,
-    const cc_real *seed, cc_real *x, cc_real *d1, cc_real *d2)
-{
-    cc_real J[TILTED_RAIL_IK_N][TILTED_RAIL_IK_N], b[TILTED_RAIL_IK_N], pred[TILTED_RAIL_IK_N] = { CC_R(0.0) };
-    const int n = a->n;
-    int i, k, steps = 0, st;
-    st = tilted_rail_ik_newton(a, p, seed ? s : s0, seed ? seed : a->seed, x, J);
-    if (st == CC_CONE_OK && seed) {
-        for (i = 0; i < n; ++i) {
-            pred[i] = seed[i];
-        }
-    } else if (st == CC_CONE_OK && s != s0) {
-        const cc_real r = (cc_real)TILTED_RAIL_IK_STEPS * fabs(s - s0) / span;
-        steps = !(r < (cc_real)TILTED_RAIL_IK_STEPS) ? TILTED_RAIL_IK_STEPS : (int)ceil(r);
-    }
-    for (k = 1; st == CC_CONE_OK && k <= steps; ++k) {
-        const cc_real h = (s - s0) / (cc_real)steps;
-        a->fs(p, s0 + (s - s0) * (cc_real)k / (cc_real)steps - h, x, b);
-        if (!(tilted_rail_ik_apply(n, J, b, d1) > CC_R(0.0))) {
-            return CC_CONE_SINGULAR;
-        }
-        for (i = 0; i < n; ++i) {
-            pred[i] = x[i] + d1[i] * h;
-        }
-        st = tilted_rail_ik_newton(a, p, s0 + (s - s0) * (cc_real)k / (cc_real)steps, pred, x, J);
-        st = st == CC_CONE_OK && tilted_rail_ik_sign(n, J) != a->sign ? CC_SCENE_DOMAIN : st;
-    }
-    st = st == CC_CONE_OK && tilted_rail_ik_sign(n, J) != a->sign ? CC_SCENE_DOMAIN : st; /* another branch */
-    for (i = 0; st == CC_CONE_OK && (seed || steps > 0) && i < n; ++i) {
-        st = fabs(x[i] - pred[i]) <= TILTED_RAIL_IK_JUMP ? CC_CONE_OK : CC_SCENE_DOMAIN;
-    }
-    if (st != CC_CONE_OK) {
-        return st;
-    }
-    a->fs(p, s, x, b);
-    if (!(tilted_rail_ik_apply(n, J, b, d1) >= TILTED_RAIL_IK_RCOND)) {
-        return CC_CONE_SINGULAR;
-    }
-    a->r2(p, s, x, d1, b);
-    (void)tilted_rail_ik_apply(n, J, b, d2);
-    return CC_CONE_OK;
-}
-
-static void tilted_rail_ik_object_fj(const tilted_rail_params *p, cc_real s, const cc_real *x, cc_real *F, cc_real (*J)[TILTED_RAIL_IK_N])
-{
+    const tilted_rail_params *p = &((const tilted_rail_prepared *)vpp)->p;
     const cc_real ik0 = CC_SIN(x[1]);
     const cc_real ik1 = p->a*ik0;
     const cc_real ik2 = CC_COS(p->beta);
@@ -366,8 +139,9 @@ static void tilted_rail_ik_object_fj(const tilted_rail_params *p, cc_real s, con
     J[3][3] = ik15;
 }
 
-static void tilted_rail_ik_object_fs(const tilted_rail_params *p, cc_real s, const cc_real *x, cc_real *b)
+static void tilted_rail_ik_object_fs(const void *vpp, cc_real s, const cc_real *x, cc_real *b)
 {
+    const tilted_rail_params *p = &((const tilted_rail_prepared *)vpp)->p;
     const cc_real ik0 = CC_SIN(p->beta);
     const cc_real ik1 = ik0/CC_SQRT((ik0*ik0) + (CC_COS(p->beta)*CC_COS(p->beta)));
     b[0] = ik1;
@@ -377,8 +151,9 @@ static void tilted_rail_ik_object_fs(const tilted_rail_params *p, cc_real s, con
     (void)s; (void)x;
 }
 
-static void tilted_rail_ik_object_r2(const tilted_rail_params *p, cc_real s, const cc_real *x, const cc_real *dx, cc_real *b)
+static void tilted_rail_ik_object_r2(const void *vpp, cc_real s, const cc_real *x, const cc_real *dx, cc_real *b)
 {
+    const tilted_rail_params *p = &((const tilted_rail_prepared *)vpp)->p;
     const cc_real ik0 = (dx[1]*dx[1]);
     const cc_real ik1 = CC_SIN(x[1]);
     const cc_real ik2 = CC_SIN(p->beta);
@@ -403,7 +178,7 @@ static void tilted_rail_ik_object_r2(const tilted_rail_params *p, cc_real s, con
 }
 
 static const cc_real tilted_rail_ik_object_seed[4] = { CC_R(0.05101694224705963), CC_R(0.19999999999999998), CC_R(-1.459411790728744), CC_R(2.2075496146626676) };
-static const tilted_rail_ik_arm tilted_rail_ik_object_arm = { 4, tilted_rail_ik_object_fj, tilted_rail_ik_object_fs, tilted_rail_ik_object_r2, tilted_rail_ik_object_seed, CC_R(1.0) };
+static const cc_ik_system tilted_rail_ik_object_arm = { 4, tilted_rail_ik_object_fj, tilted_rail_ik_object_fs, tilted_rail_ik_object_r2, tilted_rail_ik_object_seed, CC_R(1.0) };
 
 /* q(s), q'(s), q''(s), where the contacts are on their edges, and the arms' joints by numeric inverse
  * kinematics from seed (NQ_R joints; NULL: the continuation from the start of the range): OK, SINGULAR
@@ -420,13 +195,13 @@ static int tilted_rail_path_ik(const void *vpp, cc_real s, const cc_real *seed, 
     int ik_st = CC_CONE_OK;
     {
         cc_real x[4] = { CC_R(0.0) }, d1[4] = { CC_R(0.0) }, d2[4] = { CC_R(0.0) }, x0[4];
-        ik_st = tilted_rail_ik_solve(&tilted_rail_ik_object_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, 0, x, d1, d2);
+        ik_st = cc_ik_solve(&tilted_rail_ik_object_arm, vpp, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, 0, x, d1, d2);
         if (ik_st == CC_CONE_OK && seed) {
             x0[0] = x[0];
             x0[1] = x[1];
             x0[2] = seed[0];
             x0[3] = seed[1];
-            ik_st = tilted_rail_ik_solve(&tilted_rail_ik_object_arm, p, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, x0, x, d1, d2);
+            ik_st = cc_ik_solve(&tilted_rail_ik_object_arm, vpp, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, x0, x, d1, d2);
         }
         q[1] = x[0];
         dq[1] = d1[0];
