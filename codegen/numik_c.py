@@ -74,7 +74,11 @@ def c_model(d, printer, pfx, ctype, joint_index):
 def _path_lines(iks, pfx, ctype, joint_index):
     """The path kernel's lines after its block: each arm solved (from seed, its joints' entries of
     NQ_R, or the continuation), q, q', q'' filled, ik_st its status."""
-    lines = [f"const {pfx}_prepared *ik_pp = (const {pfx}_prepared *)vpp;", "int ik_st = CC_CONE_OK;"]
+    lines = [
+        f"const {pfx}_prepared *ik_pp = (const {pfx}_prepared *)vpp;",
+        "int ik_st = CC_CONE_OK;",
+        "(void)p; /* (a baked build's path block reads no field) */",
+    ]
     for ik in iks:
         if getattr(ik, "npose", 0):  # the object's pose and the arms (codegen/numpose.py)
             lines += numpose.path_lines(ik, pfx, ctype, joint_index)
@@ -96,6 +100,6 @@ def _path_lines(iks, pfx, ctype, joint_index):
             lines += [f"    q[{i}] = x[{k}];", f"    dq[{i}] = d1[{k}];", f"    ddq[{i}] = d2[{k}];"]
         lines += ["}"]
     # the first solve needs no test of ik_st, which is OK there (cppcheck: a condition always true)
-    if len(lines) > 2 and lines[2] == "if (ik_st == CC_CONE_OK) {":
-        lines[2] = "{"
+    if len(lines) > 3 and lines[3] == "if (ik_st == CC_CONE_OK) {":
+        lines[3] = "{"
     return lines

@@ -20,7 +20,7 @@ static cc_real ik_max(const cc_real *v, int n)
     cc_real m = CC_R(0.0);
     int i;
     for (i = 0; i < n; ++i) {
-        m = isnan(v[i]) || fabs(v[i]) > m ? fabs(v[i]) : m;
+        m = isnan(v[i]) || CC_FABS(v[i]) > m ? CC_FABS(v[i]) : m;
     }
     return m;
 }
@@ -34,7 +34,7 @@ static cc_real ik_lin(int n, cc_real (*A)[CC_IK_MAX], cc_real *b, cc_real *y)
     for (k = 0; k < n; ++k) {
         int r = k;
         for (i = k + 1; i < n; ++i) {
-            r = fabs(A[i][k]) > fabs(A[r][k]) ? i : r;
+            r = CC_FABS(A[i][k]) > CC_FABS(A[r][k]) ? i : r;
         }
         for (j = 0; j < n; ++j) {
             const cc_real t = A[k][j];
@@ -46,11 +46,11 @@ static cc_real ik_lin(int n, cc_real (*A)[CC_IK_MAX], cc_real *b, cc_real *y)
             b[k] = b[r];
             b[r] = t;
         }
-        if (!(fabs(A[k][k]) > CC_R(0.0))) {
+        if (!(CC_FABS(A[k][k]) > CC_R(0.0))) {
             return CC_R(0.0);
         }
-        lo = k == 0 || fabs(A[k][k]) < lo ? fabs(A[k][k]) : lo;
-        hi = fabs(A[k][k]) > hi ? fabs(A[k][k]) : hi;
+        lo = k == 0 || CC_FABS(A[k][k]) < lo ? CC_FABS(A[k][k]) : lo;
+        hi = CC_FABS(A[k][k]) > hi ? CC_FABS(A[k][k]) : hi;
         for (i = k + 1; i < n; ++i) {
             const cc_real f = A[i][k] / A[k][k];
             for (j = k; j < n; ++j) {
@@ -82,7 +82,7 @@ static cc_real ik_sign(int n, cc_real (*J)[CC_IK_MAX])
     for (k = 0; k < n; ++k) {
         int r = k;
         for (i = k + 1; i < n; ++i) {
-            r = fabs(A[i][k]) > fabs(A[r][k]) ? i : r;
+            r = CC_FABS(A[i][k]) > CC_FABS(A[r][k]) ? i : r;
         }
         if (r != k) {
             sign = -sign;
@@ -92,7 +92,7 @@ static cc_real ik_sign(int n, cc_real (*J)[CC_IK_MAX])
                 A[r][j] = t;
             }
         }
-        if (!(fabs(A[k][k]) > CC_R(0.0))) {
+        if (!(CC_FABS(A[k][k]) > CC_R(0.0))) {
             return CC_R(0.0);
         }
         sign = A[k][k] < CC_R(0.0) ? -sign : sign;
@@ -216,13 +216,13 @@ int cc_ik_solve(const cc_ik_system *a, const void *ctx, cc_real s, cc_real s0, c
             pred[i] = seed[i];
         }
     } else if (st == CC_IK_OK && s != s0) {
-        const cc_real r = (cc_real)CC_IK_STEPS * fabs(s - s0) / span;
-        steps = !(r < (cc_real)CC_IK_STEPS) ? CC_IK_STEPS : (int)ceil(r);
+        const cc_real r = (cc_real)CC_IK_STEPS * CC_FABS(s - s0) / span;
+        steps = !(r < (cc_real)CC_IK_STEPS) ? CC_IK_STEPS : (int)-CC_FLOOR(-r);
     }
     st = st == CC_IK_OK ? ik_continue(a, ctx, s, s0, steps, x, J, pred, d1) : st;
     st = st == CC_IK_OK && ik_sign(n, J) != a->sign ? CC_IK_DOMAIN : st; /* another branch */
     for (i = 0; st == CC_IK_OK && (seed || steps > 0) && i < n; ++i) {
-        st = fabs(x[i] - pred[i]) <= CC_IK_JUMP ? CC_IK_OK : CC_IK_DOMAIN;
+        st = CC_FABS(x[i] - pred[i]) <= CC_IK_JUMP ? CC_IK_OK : CC_IK_DOMAIN;
     }
     if (st != CC_IK_OK) {
         return st;

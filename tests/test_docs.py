@@ -71,7 +71,7 @@ def test_the_python_api_reference_is_current():
 
 def test_every_public_c_function_is_in_a_tested_prototypes_block():
     """The C reference shows every function a user calls: the scene's (runtime/cc_scene_api.h), the
-    integrator's, the tracker's and the robust bounds' (the cc_cone, cc_lp and cc_scene libraries are
+    integrator's, the tracker's, the robust bounds' and the numeric IK's solver (the cc_cone, cc_lp and cc_scene libraries are
     what the generated code calls, not the user)."""
     import re
     from docblocks import ROOT
@@ -83,7 +83,7 @@ def test_every_public_c_function_is_in_a_tested_prototypes_block():
                 shown |= set(re.findall(r"\b((?:NAME_|cc_)\w+)\s*\(", b.body))
     api = (ROOT / "runtime" / "cc_scene_api.h").read_text()
     want = {f"NAME_{f}" for f in re.findall(r"\bint P##_(\w+)\(", api)}
-    for h in ("cc_phase.h", "cc_track.h", "cc_robust.h"):
+    for h in ("cc_phase.h", "cc_track.h", "cc_robust.h", "cc_ik.h"):
         text = (ROOT / "runtime" / h).read_text()
         want |= set(re.findall(r"^\s*(?:int|const char \*)\s*(cc_\w+)\s*\(", text, re.M))
     assert want and not want - shown, f"not in any prototypes block of the docs: {sorted(want - shown)}"

@@ -15,6 +15,7 @@ import re
 
 import numpy as np
 import pytest
+from scipy.interpolate import CubicSpline
 
 import cload
 import reference as R
@@ -23,7 +24,7 @@ from contactgen import api
 from test_waypoints import KNOTS, NAME, THETA, XS, new_params
 
 NUM = f"{NAME}_num"
-pytestmark = pytest.mark.slow  # the module's build: a derivation and two compiles, ~20 s on a shared machine
+SLOW = pytest.mark.slow  # the fixture's build: a derivation and two compiles, ~20 s on a shared machine
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +46,7 @@ def libs(tmp_path_factory):
     return num, closed
 
 
+@SLOW
 def test_numeric_joints_agree_with_closed_form_on_new_waypoints(libs):
     num, closed = libs
     pn, pc = new_params(num), new_params(closed)
@@ -62,6 +64,7 @@ def test_numeric_joints_agree_with_closed_form_on_new_waypoints(libs):
             assert abs(lo - rlo) <= 1e-10 * (1 + abs(rlo)) and abs(hi - rhi) <= 1e-10 * (1 + abs(rhi))
 
 
+@SLOW
 def test_fingertip_holds_c_along_the_new_path(libs):
     num, _ = libs
     p = new_params(num)
@@ -80,6 +83,7 @@ def test_fingertip_holds_c_along_the_new_path(libs):
         assert q2 > 0  # the file's branch (elbow down, q2 = 1.5 near the start)
 
 
+@SLOW
 def test_numeric_bounds_against_the_lp(libs):
     num, _ = libs
     p = new_params(num)
@@ -100,6 +104,7 @@ def test_numeric_bounds_against_the_lp(libs):
     assert checked >= 30
 
 
+@SLOW
 def test_plan_over_new_waypoints_matches_closed_form(libs):
     num, closed = libs
     a = num.api.plan(0.0, 1.6, dt=1e-3, params=new_params(num))
@@ -107,3 +112,40 @@ def test_plan_over_new_waypoints_matches_closed_form(libs):
     assert a.ok and b.ok
     assert a.t[-1] == pytest.approx(b.t[-1], rel=1e-9)
     assert len(THETA) == len(XS) == len(KNOTS)
+
+
+# scenes/block_3r_waypoints.toml: the 3R arm (no closed form) on the step, new waypoints at run time
+STEP = "block_3r_waypoints"
+STEP_KNOTS = [0.0, 0.2, 0.5, 0.8, 1.1, 1.3]
+STEP_THETA = [0.75, 0.8, 1.0, 1.25, 1.45, 1.5]  # 6 of the 8 slots: a slower start, stopping short of upright
+
+
+def test_block_3r_waypoints_keeps_its_contacts_on_new_waypoints():
+    """From the C's q with new waypoints: B on the floor, the apex (0, d) on the lower face, the 3R
+    fingertip (the arm's geometry written here) at C, the wrist the given -0.42 - 0.35 s."""
+    lib = cload.require(STEP)
+    fields = {f"wp_s_{i}": v for i, v in enumerate(STEP_KNOTS)}
+    fields.update({f"wp_theta_{i}": v for i, v in enumerate(STEP_THETA)})
+    p = lib.params(wp_n=len(STEP_KNOTS), **fields)
+    assert lib.check_params(p) == lib.OK and lib.range(p) == (lib.OK, 0.0, 1.3)
+    v = lib.param_dict(p)
+    L, W, d, h = v["l"], v["w"], v["d"], v["h"]
+    theta = CubicSpline(STEP_KNOTS, STEP_THETA, bc_type="natural")
+    for s in np.linspace(0.0, 1.3, 27):
+        st, q, _, _ = lib.path(p, s)
+        assert st == lib.OK, s
+        x, y, t, q1, q2, q3 = q
+        assert t == pytest.approx(float(theta(s)), abs=1e-12)  # the spline's pose
+        b = np.array([x, y]) + R.rot(t) @ np.array([-L, -W])
+        assert b[1] == pytest.approx(0.0, abs=1e-12)
+        apex_local = R.rot(t).T @ (np.array([0.0, d]) - np.array([x, y]))
+        assert apex_local[1] == pytest.approx(-W, abs=1e-12) and -L < apex_local[0] < L
+        c_obj = np.array([x, y]) + R.rot(t) @ np.array([h - L, W])
+        a1, a2, a3 = q1, q1 + q2, q1 + q2 + q3
+        tip = np.array([v["bx"], v["by"]]) + sum(
+            ln * np.array([math.cos(a), math.sin(a)]) for ln, a in ((v["l1"], a1), (v["l2"], a2), (v["l3"], a3))
+        )
+        assert tip == pytest.approx(c_obj, abs=1e-12)
+        assert q3 == pytest.approx(-0.42 - 0.35 * s, abs=1e-15)
+    plan = lib.api.plan(0.0, 1.3, dt=1e-3, params=p)
+    assert plan.ok and plan.s[-1] == pytest.approx(1.3)

@@ -180,6 +180,7 @@ static int block_3r_path_ik(const void *vpp, cc_real s, const cc_real *seed, cc_
     tau[1] = ta3*(-ta5*(ta2*ta8 - ta4) - ta7*(ta0*ta8 - ta6));
     const block_3r_prepared *ik_pp = (const block_3r_prepared *)vpp;
     int ik_st = CC_CONE_OK;
+    (void)p; /* (a baked build's path block reads no field) */
     {
         cc_real x[2] = { CC_R(0.0) }, d1[2] = { CC_R(0.0) }, d2[2] = { CC_R(0.0) }, x0[2];
         x0[0] = seed ? seed[0] : CC_R(0.0);

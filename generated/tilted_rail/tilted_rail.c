@@ -193,6 +193,7 @@ static int tilted_rail_path_ik(const void *vpp, cc_real s, const cc_real *seed, 
 
     const tilted_rail_prepared *ik_pp = (const tilted_rail_prepared *)vpp;
     int ik_st = CC_CONE_OK;
+    (void)p; /* (a baked build's path block reads no field) */
     {
         cc_real x[4] = { CC_R(0.0) }, d1[4] = { CC_R(0.0) }, d2[4] = { CC_R(0.0) }, x0[4];
         ik_st = cc_ik_solve(&tilted_rail_ik_object_arm, vpp, s, ik_pp->s_min, ik_pp->s_max - ik_pp->s_min, 0, x, d1, d2);
