@@ -175,7 +175,10 @@ def check_prototypes(b, cwd, env):
     assert protos or defines, f"{b.where}: a prototypes block with no prototype"
     head = [f'#include "{scene}.h"'] if (cwd / "generated" / scene).is_dir() else []
     src = cwd / f"_doc_block_{b.line}.c"
-    src.write_text("\n".join(head + ['#include "cc_track.h"', '#include "cc_robust.h"', '#include "cc_ik.h"'] + defines + protos) + "\n")
+    src.write_text(
+        "\n".join(head + ['#include "cc_track.h"', '#include "cc_robust.h"', '#include "cc_ik.h"'] + defines + protos)
+        + "\n"
+    )
     # C11: a typedef repeated with the same type is allowed there, with another type it is an error
     _run(
         b,

@@ -109,3 +109,18 @@ def test_bad_arguments(ik):
     for n in (0, 9):
         bad = ffi.new("cc_ik_system *", [n, fj, fs, r2, seed, 1.0])
         assert C.cc_ik_solve(bad, ffi.NULL, 0.5, 0.0, 3.0, ffi.NULL, x, d1, d2) == 6
+
+
+def test_more_unknowns_than_the_runtime_holds_is_refused_in_one_line():
+    """A system of CC_IK_MAX + 1 unknowns: a SceneError naming the arm's branch key, at generation."""
+    from types import SimpleNamespace
+
+    import sympy as sp
+
+    from contactgen.errors import SceneError
+
+    xs = sp.symbols(f"x0:{numik.IK_MAX + 1}", real=True)
+    scene = SimpleNamespace(params=[], symbols={}, file="big.toml", s_range=(0, 1))
+    with pytest.raises(SceneError) as e:
+        numik.IkArm(scene, SimpleNamespace(name="arm"), xs, [x - 1 for x in xs], None)
+    assert e.value.key == "path.branch.arm" and "at most 8 unknowns" in str(e.value) and "\n" not in str(e.value)
