@@ -538,7 +538,7 @@ static int vlc_brake(plan *P, int f0, cc_real s_from, cc_real sd_from)
         st = vlc_point(P, b, g, &k);
         if (st == CC_OK) st = vlc_set(P, b, k.sd, &lo, &hi, &wide);
         if (st != CC_OK) return st;
-        if (!wide) return mvc_switch(P, f0, b);
+        if (!wide) return mvc_switch(P, f0, a);
         found = ccp_eval(P->c, CC_POLICY_FIXED, k.sdd, b, k.sd, &x) == CC_OK;
         if (!found) { a = b; g = k.sd; }
     }
@@ -547,8 +547,9 @@ static int vlc_brake(plan *P, int f0, cc_real s_from, cc_real sd_from)
         cc_real m = CC_R(0.5) * (a + b);
         if (m == a || m == b) break;
         st = vlc_point(P, m, g, &k);
+        if (st == CC_OK) st = vlc_set(P, m, k.sd, &lo, &hi, &wide);
         if (st != CC_OK) break;
-        if (ccp_eval(P->c, CC_POLICY_FIXED, k.sdd, m, k.sd, &x) == CC_OK) b = m; else a = m;
+        if (wide && ccp_eval(P->c, CC_POLICY_FIXED, k.sdd, m, k.sd, &x) == CC_OK) b = m; else a = m;
     }
     st = vlc_sd(P, b, g, &g);
     if (st != CC_OK) return st;
