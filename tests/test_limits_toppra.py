@@ -1,16 +1,18 @@
-"""Time-optimal durations with joint acceleration limits against toppra (toppra==0.6.10, the
-test extras): the paper's block pushed by the PR arm (scenes/paper_pr.toml) and by the RR arm
-(scenes/paper_rr.toml), each with `amax` on its joints, from rest to rest forward along two
-paths (two positions h of the fingertip on the block), planned by cc_plan (paper mode, dt 1e-3)
-and by toppra's TOPPRA with its own JointAccelerationConstraint and the contact cone as a
-toppra LinearConstraint (a = u1, b = u2, c = u3 of Eqn 15, F = F_A from NAME_cone, g = 0,
-|s''| <= Theta): the same constraints, an independent time-optimal algorithm.
+"""Time-optimal durations with joint acceleration and velocity limits against toppra
+(toppra==0.6.10, the test extras): the paper's block pushed by the PR arm (scenes/paper_pr.toml)
+and by the RR arm (scenes/paper_rr.toml), each with `amax` (or `vmax`) on its joints, from rest to
+rest forward along two paths (two positions h of the fingertip on the block), planned by cc_plan
+(paper mode, dt 1e-3) and by toppra's TOPPRA with its own JointAccelerationConstraint (or
+JointVelocityConstraint) and the contact cone as a toppra LinearConstraint (a = u1, b = u2, c = u3
+of Eqn 15, F = F_A from NAME_cone, g = 0, |s''| <= Theta): the same constraints, an independent
+time-optimal algorithm. The velocity limits bind over an interval of each path (cc_plan rides the
+velocity-limit curve there: docs/scene-format.md, "The robot's limits"); those plans are also
+compared with the dynamic program of tests/mintime_reference.py over the same generated bounds.
 
 toppra's collocation converges to first order in its grid (measured: the differences halve with
 the grid), so its duration is extrapolated from 2000 and 4000 segments (Richardson, 2 T_4000 -
-T_2000); the two agree to 1e-3 relative. Not covered: velocity limits (cc_plan does not follow
-a velocity-limit boundary arc: docs/scene-format.md, "The robot's limits"), torque limits
-(toppra cannot express the contact force that couples them), an arm without contacts.
+T_2000); the two agree to 1e-3 relative. Not covered: torque limits (toppra cannot express the
+contact force that couples them), an arm without contacts.
 """
 
 import numpy as np
@@ -83,11 +85,16 @@ class Cone(constraint.LinearConstraint):
         return ph.u1, ph.u2, ph.u3, F, g, ub, None
 
 
-def toppra_duration(sc, p, a, b, amax, theta, n):
-    alim = np.array([[-x, x] for x in amax])
+def toppra_duration(sc, p, a, b, amax, theta, n, vmax=None):
+    """toppra's duration on n grid segments with the cone, amax (or None) and vmax (or None)."""
     grid = np.linspace(a, b, n + 1)
+    cons = [Cone(sc, p, theta)]
+    if amax is not None:
+        cons.insert(0, constraint.JointAccelerationConstraint(np.array([[-x, x] for x in amax])))
+    if vmax is not None:
+        cons.insert(0, constraint.JointVelocityConstraint(np.array([[-x, x] for x in vmax])))
     inst = algo.TOPPRA(
-        [constraint.JointAccelerationConstraint(alim), Cone(sc, p, theta)],
+        cons,
         CPath(sc, p, a, b),
         gridpoints=grid,
         solver_wrapper="seidel",
@@ -128,3 +135,78 @@ def test_acceleration_limited_duration_agrees_with_toppra(limited, arm, h, start
     base = cload.require(arm).api  # the same scene without limits: the limits bind
     free = base.plan((start, 0.0), (goal, 0.0), params=base.params(h=h * float(base.params().l)), mode="paper")
     assert plan.duration > 1.01 * free.duration, (plan.duration, free.duration)
+
+
+# the velocity limits: q1's binds over the middle of both paths, q2's near the goal (PR) or over
+# most of the path (RR); the limiting joint changes along the curve (a kink of sd_v)
+VEL_ARMS = {
+    "paper_pr": (
+        ARMS["paper_pr"][0],
+        '  { name = "q1", type = "prismatic", vmax = 0.6 },\n  { name = "q2", type = "revolute", vmax = 0.25 },',
+        [0.6, 0.25],
+    ),
+    "paper_rr": (
+        ARMS["paper_rr"][0],
+        '  { name = "q1", type = "revolute", vmax = 0.3 },\n'
+        '  { name = "q2", type = "revolute", offset = ["l1", 0], vmax = 1.0 },',
+        [0.3, 1.0],
+    ),
+}
+
+
+@pytest.fixture(scope="module")
+def vlimited(tmp_path_factory):
+    import contactgen
+
+    out, d = {}, tmp_path_factory.mktemp("toppra_v")
+    for name, (old, new, vmax) in VEL_ARMS.items():
+        text = (ROOT / "scenes" / f"{name}.toml").read_text()
+        assert old in text
+        f = d / f"{name}_vmax.toml"
+        f.write_text(text.replace(old, new).replace(f'name = "{name}"', f'name = "{name}_vmax"'))
+        out[name] = (contactgen.build(f, cache_dir=d / "cache"), vmax)
+    return out
+
+
+def scene_bounds(sc, p, mode):
+    """The generated bounds as tests/mintime_reference.py takes them: f(s, sd) -> (ok, lo, hi)."""
+
+    def flat(s, sd):
+        b = sc.bounds(s, sd, mode=mode, params=p, check=False)
+        n, lo, hi = np.asarray(b.n), np.asarray(b.lo), np.asarray(b.hi)
+        ok = (np.asarray(b.status) == 0) & (n > 0)
+        top = np.take_along_axis(hi, np.clip(n - 1, 0, None)[:, None], 1)[:, 0]
+        return ok, np.where(ok, lo[:, 0], np.nan), np.where(ok, top, np.nan)
+
+    def f(s, sd):
+        s, sd = np.broadcast_arrays(np.asarray(s, float), np.asarray(sd, float))
+        return tuple(x.reshape(s.shape) for x in flat(s.ravel(), sd.ravel()))
+
+    return f
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", sorted(VEL_ARMS))
+@pytest.mark.parametrize("h, start", PATHS)
+def test_velocity_limited_duration_agrees_with_toppra(vlimited, arm, h, start):
+    import mintime_reference as mr
+
+    sc, vmax = vlimited[arm]
+    p = sc.params(h=h * float(sc.params().l))
+    goal = float(np.pi / 2)
+    plan = sc.plan((start, 0.0), (goal, 0.0), params=p, mode="paper", dt=1e-3)
+    theta = float(p.Theta)
+    t1, t2, t4 = (toppra_duration(sc, p, start, goal, None, theta, n, vmax=vmax) for n in (1000, 2000, 4000))
+    assert abs((t2 - t1) / (t4 - t2) - 2.0) < 0.3, (t1, t2, t4)
+    extrapolated = 2 * t4 - t2
+    assert abs(plan.duration - extrapolated) <= 1e-3 * extrapolated, (plan.duration, extrapolated, t2, t4)
+    ref, err, _ = mr.converged(scene_bounds(sc, p, "paper"), start, goal, float(sc.range(p)[0]) + 1e-6, retreat=False)
+    assert err < 2e-3 * ref and abs(plan.duration - ref) <= 1e-3 * ref, (plan.duration, ref, err)
+    # the limits hold at every knot (q' from the generated path) and bind: the plan rides them
+    dq = np.abs(np.asarray(sc.path(plan.s, params=p).dq, dtype=float)[:, 3:])
+    use = dq * np.abs(plan.s_dot)[:, None] / np.asarray(vmax)
+    assert use.max() <= 1 + 1e-9, use.max()
+    assert np.mean(use.max(axis=1) > 1 - 1e-9) > 0.2
+    base = cload.require(arm).api
+    free = base.plan((start, 0.0), (goal, 0.0), params=base.params(h=h * float(base.params().l)), mode="paper")
+    assert plan.duration > 1.2 * free.duration, (plan.duration, free.duration)
