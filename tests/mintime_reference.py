@@ -154,6 +154,25 @@ int {name}_batch_bounds(const {name}_params *p, int mode, int n, const double *s
 
 
 # ---------------------------------------------------------------- tables
+def api_bounds(sc, p, mode):
+    """The bounds of a scene loaded or built through the Python API (contactgen.build: e.g. a
+    scene written by a test, not in generated/) as min_time takes them: f(s, sd) -> (ok, lo, hi),
+    lo / hi the outermost ends."""
+
+    def flat(s, sd):
+        b = sc.bounds(s, sd, mode=mode, params=p, check=False)
+        n, lo, hi = np.asarray(b.n), np.asarray(b.lo), np.asarray(b.hi)
+        ok = (np.asarray(b.status) == 0) & (n > 0)
+        top = np.take_along_axis(hi, np.clip(n - 1, 0, None)[:, None], 1)[:, 0]
+        return ok, np.where(ok, lo[:, 0], np.nan), np.where(ok, top, np.nan)
+
+    def f(s, sd):
+        s, sd = np.broadcast_arrays(np.asarray(s, float), np.asarray(sd, float))
+        return tuple(x.reshape(s.shape) for x in flat(s.ravel(), sd.ravel()))
+
+    return f
+
+
 def tables(bounds, ys, sign, J=8, sd_cap=50.0, iters=48, rounds=4):
     """Per grid point y_k: the MVC w_mvc[k] (-1 where even rest is not
     admissible), table nodes W[k, :] in w and the set's ends LO/HI there,

@@ -198,3 +198,32 @@ def test_fig4_plan_is_slower_with_the_arms_limits_and_keeps_them():
         ivs = R.bounds(pp, sd, "consistent").intervals
         tol = 1e-4 * model.sdd_bound
         assert any(lo - tol <= sdd <= hi + tol for lo, hi in ivs), (k, s, sd, sdd, ivs)
+
+
+@pytest.mark.parametrize("a1", [1e6, 3.0])
+def test_a_plan_that_must_ride_a_velocity_limit_plans_ok_and_time_optimal(kinematic, a1):
+    """paper_pr's fig3 path with |q1'| s_dot <= v1 = 0.5 (the limit's curve 0.5 / |q1'(s)| is 0.31
+    at the start, 0.79 at most, far below the contact bounds' MVC): cc_plan rides the curve (it
+    returned NO_RETREAT before boundary arcs). Checked independently: the time spent on the arc
+    is the quadrature of |q1'(s)| / v1 over it (the path's own derivative, scipy's quad), the
+    duration is the dynamic program's (tests/mintime_reference.py over the generated bounds, to
+    1e-3), both modes give the same plan, and the limit holds at every knot."""
+    import mintime_reference as mr
+    from scipy.integrate import quad
+
+    sc, _ = kinematic
+    p = sc.params(h=0.3, v1=0.5, a1=a1)
+    goal = float(np.pi / 2)
+    plans = [sc.plan((0.7, 0.0), (goal, 0.0), params=p, mode=m, dt=1e-3) for m in ("paper", "consistent")]
+    assert abs(plans[0].duration - plans[1].duration) < 1e-9, [x.duration for x in plans]
+    plan = plans[0]
+    q1d = lambda s: abs(float(np.asarray(sc.path(s, params=p).dq, dtype=float)[3]))  # noqa: E731
+    use = np.array([q1d(s) * sd / 0.5 for s, sd in zip(plan.s, plan.s_dot)])
+    assert use.max() <= 1 + 1e-9, use.max()
+    on = np.flatnonzero(use > 1 - 1e-9)
+    assert len(on) > 0.3 * plan.n_knots and np.all(np.diff(on) == 1), (len(on), plan.n_knots)
+    i, j = on[0], on[-1]
+    arc = quad(lambda s: q1d(s) / 0.5, float(plan.s[i]), float(plan.s[j]), epsabs=1e-12, epsrel=1e-12)[0]
+    assert abs((plan.t[j] - plan.t[i]) - arc) <= 1e-7 * arc, (plan.t[j] - plan.t[i], arc)
+    ref, err, _ = mr.converged(mr.api_bounds(sc, p, "paper"), 0.7, goal, float(sc.range(p)[0]) + 1e-6, retreat=False)
+    assert err < 2e-3 * ref and abs(plan.duration - ref) <= 1e-3 * ref, (plan.duration, ref, err)

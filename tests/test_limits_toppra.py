@@ -168,23 +168,6 @@ def vlimited(tmp_path_factory):
     return out
 
 
-def scene_bounds(sc, p, mode):
-    """The generated bounds as tests/mintime_reference.py takes them: f(s, sd) -> (ok, lo, hi)."""
-
-    def flat(s, sd):
-        b = sc.bounds(s, sd, mode=mode, params=p, check=False)
-        n, lo, hi = np.asarray(b.n), np.asarray(b.lo), np.asarray(b.hi)
-        ok = (np.asarray(b.status) == 0) & (n > 0)
-        top = np.take_along_axis(hi, np.clip(n - 1, 0, None)[:, None], 1)[:, 0]
-        return ok, np.where(ok, lo[:, 0], np.nan), np.where(ok, top, np.nan)
-
-    def f(s, sd):
-        s, sd = np.broadcast_arrays(np.asarray(s, float), np.asarray(sd, float))
-        return tuple(x.reshape(s.shape) for x in flat(s.ravel(), sd.ravel()))
-
-    return f
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("arm", sorted(VEL_ARMS))
 @pytest.mark.parametrize("h, start", PATHS)
@@ -200,7 +183,7 @@ def test_velocity_limited_duration_agrees_with_toppra(vlimited, arm, h, start):
     assert abs((t2 - t1) / (t4 - t2) - 2.0) < 0.3, (t1, t2, t4)
     extrapolated = 2 * t4 - t2
     assert abs(plan.duration - extrapolated) <= 1e-3 * extrapolated, (plan.duration, extrapolated, t2, t4)
-    ref, err, _ = mr.converged(scene_bounds(sc, p, "paper"), start, goal, float(sc.range(p)[0]) + 1e-6, retreat=False)
+    ref, err, _ = mr.converged(mr.api_bounds(sc, p, "paper"), start, goal, float(sc.range(p)[0]) + 1e-6, retreat=False)
     assert err < 2e-3 * ref and abs(plan.duration - ref) <= 1e-3 * ref, (plan.duration, ref, err)
     # the limits hold at every knot (q' from the generated path) and bind: the plan rides them
     dq = np.abs(np.asarray(sc.path(plan.s, params=p).dq, dtype=float)[:, 3:])
