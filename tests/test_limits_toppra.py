@@ -138,15 +138,22 @@ def test_acceleration_limited_duration_agrees_with_toppra(limited, arm, h, start
 
 
 # the velocity limits: q1's binds over the middle of both paths, q2's near the goal (PR) or over
-# most of the path (RR); the limiting joint changes along the curve (a kink of sd_v)
+# most of the path (RR); the limiting joint changes along the curve (a kink of sd_v). In "pr_q2"
+# q2' changes sign mid-path, so its limit's curve 0.1 / |q2'| rises steeper than the greatest s''
+# (the plan leaves it) and falls steeper than the least (the plan brakes to a switch point on it).
 VEL_ARMS = {
-    "paper_pr": (
-        ARMS["paper_pr"][0],
+    "pr": (
+        "paper_pr",
         '  { name = "q1", type = "prismatic", vmax = 0.6 },\n  { name = "q2", type = "revolute", vmax = 0.25 },',
         [0.6, 0.25],
     ),
-    "paper_rr": (
-        ARMS["paper_rr"][0],
+    "pr_q2": (
+        "paper_pr",
+        '  { name = "q1", type = "prismatic", vmax = 100 },\n  { name = "q2", type = "revolute", vmax = 0.1 },',
+        [100.0, 0.1],
+    ),
+    "rr": (
+        "paper_rr",
         '  { name = "q1", type = "revolute", vmax = 0.3 },\n'
         '  { name = "q2", type = "revolute", offset = ["l1", 0], vmax = 1.0 },',
         [0.3, 1.0],
@@ -159,12 +166,12 @@ def vlimited(tmp_path_factory):
     import contactgen
 
     out, d = {}, tmp_path_factory.mktemp("toppra_v")
-    for name, (old, new, vmax) in VEL_ARMS.items():
+    for key, (name, new, vmax) in VEL_ARMS.items():
         text = (ROOT / "scenes" / f"{name}.toml").read_text()
-        assert old in text
-        f = d / f"{name}_vmax.toml"
-        f.write_text(text.replace(old, new).replace(f'name = "{name}"', f'name = "{name}_vmax"'))
-        out[name] = (contactgen.build(f, cache_dir=d / "cache"), vmax)
+        assert ARMS[name][0] in text
+        f = d / f"vmax_{key}.toml"
+        f.write_text(text.replace(ARMS[name][0], new).replace(f'name = "{name}"', f'name = "vmax_{key}"'))
+        out[key] = (contactgen.build(f, cache_dir=d / "cache"), vmax, name)
     return out
 
 
@@ -174,7 +181,7 @@ def vlimited(tmp_path_factory):
 def test_velocity_limited_duration_agrees_with_toppra(vlimited, arm, h, start):
     import mintime_reference as mr
 
-    sc, vmax = vlimited[arm]
+    sc, vmax, name = vlimited[arm]
     p = sc.params(h=h * float(sc.params().l))
     goal = float(np.pi / 2)
     plan = sc.plan((start, 0.0), (goal, 0.0), params=p, mode="paper", dt=1e-3)
@@ -190,6 +197,6 @@ def test_velocity_limited_duration_agrees_with_toppra(vlimited, arm, h, start):
     use = dq * np.abs(plan.s_dot)[:, None] / np.asarray(vmax)
     assert use.max() <= 1 + 1e-9, use.max()
     assert np.mean(use.max(axis=1) > 1 - 1e-9) > 0.2
-    base = cload.require(arm).api
+    base = cload.require(name).api
     free = base.plan((start, 0.0), (goal, 0.0), params=base.params(h=h * float(base.params().l)), mode="paper")
     assert plan.duration > 1.2 * free.duration, (plan.duration, free.duration)
