@@ -10,7 +10,8 @@ figures, not a test: `.venv/bin/python bench/bench_limits.py` (after `make gener
 
   * toppra (tests/test_limits_toppra.py's constraints): the acceleration-limited PR and RR arms,
     two paths each, cc_plan's duration and wall time against toppra's at 2000 and 4000 segments
-    and its extrapolation (2 T_4000 - T_2000).
+    and its extrapolation (2 T_4000 - T_2000); the same for the velocity-limited arms
+    (test_limits_toppra.VEL_ARMS: toppra's JointVelocityConstraint).
 Also written to build/bench/limits.txt.
 """
 
@@ -79,6 +80,7 @@ def main():
             f"({t2 - t1:.3f})   +{100 * (p1.duration / p0.duration - 1):.1f}%"
         )
     toppra_table()
+    velocity_table()
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "limits.txt").write_text("\n".join(LINES) + "\n")
 
@@ -110,6 +112,34 @@ def toppra_table():
                 ex = 2 * tt[1] - tt[0]
                 say(
                     f"  {name} h={h}l from {start}: cc_plan {plan.duration:.6f} ({t1 - t0:.3f})   toppra "
+                    f"{tt[0]:.6f}, {tt[1]:.6f} -> {ex:.6f} ({t2 - t1:.3f})   rel diff {plan.duration / ex - 1:+.1e}"
+                )
+
+
+def velocity_table():
+    import tempfile
+
+    sys.path.insert(0, str(ROOT / "tests"))
+    import test_limits_toppra as T
+
+    say("toppra vs cc_plan (paper mode, dt 1e-3, velocity limits): duration s (wall s)")
+    with tempfile.TemporaryDirectory() as d:
+        for key, (name, new, vmax) in T.VEL_ARMS.items():
+            f = Path(d) / f"vmax_{key}.toml"
+            text = (ROOT / "scenes" / f"{name}.toml").read_text()
+            f.write_text(text.replace(T.ARMS[name][0], new).replace(f'name = "{name}"', f'name = "vmax_{key}"'))
+            sc = contactgen.build(f, cache_dir=Path(d) / "cache")
+            for h, start in T.PATHS:
+                p = sc.params(h=h * float(sc.params().l))
+                goal = float(np.pi / 2)
+                t0 = time.perf_counter()
+                plan = sc.plan((start, 0.0), (goal, 0.0), params=p, mode="paper", dt=1e-3)
+                t1 = time.perf_counter()
+                tt = [T.toppra_duration(sc, p, start, goal, None, float(p.Theta), n, vmax=vmax) for n in (2000, 4000)]
+                t2 = time.perf_counter()
+                ex = 2 * tt[1] - tt[0]
+                say(
+                    f"  {key} vmax={vmax} h={h}l from {start}: cc_plan {plan.duration:.6f} ({t1 - t0:.3f})   toppra "
                     f"{tt[0]:.6f}, {tt[1]:.6f} -> {ex:.6f} ({t2 - t1:.3f})   rel diff {plan.duration / ex - 1:+.1e}"
                 )
 
