@@ -873,6 +873,7 @@ static int extend_goal(plan *P, cc_real s_to)
         if (o.n > 1) P->nB += o.n - 1;
         if (st == CC_OK && o.why == 0) continue;
         P->B_cut = 0;
+        if (st == CC_INFEASIBLE) vlc_goal_end(P, P->Bw, P->B_cap, &P->nB);
         if (st == CC_OK || st == CC_INFEASIBLE || st == CC_DOMAIN) { P->B_rest = (st == CC_OK && o.why == 1); break; }
         ccp_set_fail(P->res, st, CC_PH_GOAL, o.fs, o.fsd, c);
         return st;

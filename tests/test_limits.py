@@ -227,3 +227,29 @@ def test_a_plan_that_must_ride_a_velocity_limit_plans_ok_and_time_optimal(kinema
     assert abs((plan.t[j] - plan.t[i]) - arc) <= 1e-7 * arc, (plan.t[j] - plan.t[i], arc)
     ref, err, _ = mr.converged(mr.api_bounds(sc, p, "paper"), 0.7, goal, float(sc.range(p)[0]) + 1e-6, retreat=False)
     assert err < 2e-3 * ref and abs(plan.duration - ref) <= 1e-3 * ref, (plan.duration, ref, err)
+
+
+def test_replanning_on_a_velocity_limit_gives_the_cold_plan(kinematic):
+    """cc_replan from states near the plan above (the fig3 path, v1 = 0.5) while it rides the
+    limit's curve: the same status and duration as cc_plan from there (1e-9), in both modes (the
+    reused goal curve also ends on the curve: it was COARSE_DT, a jump of 1e-3 in s_dot there)."""
+    sc, _ = kinematic
+    p = sc.params(h=0.3, v1=0.5, a1=1e6)
+    ffi, lib, bfn = sc.ffi, sc.lib, sc.fn("cc_bounds")
+    a, b = sc.range(p)
+    cfg, cap, goal = sc.config(a, b, 1e-3), 16384, float(np.pi / 2)
+    work, k = ffi.new("cc_knot[]", 4 * cap), ffi.new("cc_knot *")
+    for mode in ("paper", "consistent"):
+        ctx = ffi.new(f"{sc.name}_cc_ctx *")
+        ctx.p, ctx.mode = p, sc._mode(mode)
+        prev, r0 = ffi.new("cc_knot[]", cap), ffi.new("cc_result *")
+        assert lib.cc_plan(cfg, bfn, ctx, 0.7, 0.0, goal, 0.0, prev, cap, work, 4 * cap, r0) == 0
+        for j in range(5):
+            assert lib.cc_eval(prev, r0.n_knots, r0.duration * (j + 0.5) / 10, k) == 0
+            s, sd = k.s + 0.005 * (-1) ** j, k.sd * 0.98
+            t1, t2 = ffi.new("cc_knot[]", cap), ffi.new("cc_knot[]", cap)
+            r1, r2 = ffi.new("cc_result *"), ffi.new("cc_result *")
+            st1 = lib.cc_plan(cfg, bfn, ctx, s, sd, goal, 0.0, t1, cap, work, 4 * cap, r1)
+            st2 = lib.cc_replan(cfg, bfn, ctx, prev, r0.n_knots, r0, s, sd, goal, 0.0, t2, cap, work, 4 * cap, r2)
+            assert st1 == 0 and st2 == 0, (mode, j, st1, st2)
+            assert abs(r1.duration - r2.duration) <= 1e-9 * r1.duration, (mode, j, r1.duration, r2.duration)
