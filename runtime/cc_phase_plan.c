@@ -146,6 +146,7 @@ int ccp_plan_goal(plan *P, cc_knot *work, int work_cap)
         ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_GOAL, P->s_goal, P->sd_goal, c);
         return CC_INFEASIBLE;
     }
+    if (st == CC_INFEASIBLE) ccp_vlc_goal_end(P, work, work_cap / 2, &o.n);
     P->B = work; P->nB = o.n; P->B_room = o.n;
     P->scratch = work + o.n; P->scap = work_cap - o.n;
     P->B_rest = (st == CC_OK && o.why == 1);

@@ -7,9 +7,7 @@
  */
 #include "cc_phase_plan_int.h"
 
-/* offsets below the MVC at which the backward curve from a switch point is
- * tried, in turn: on the MVC itself the set is a single point or empty */
-static const cc_real mvc_offsets[4] = { CC_R(1e-9), CC_R(1e-6), CC_R(1e-4), CC_R(1e-2) };
+static const cc_real mvc_offsets[4] = CCP_MVC_OFFSETS;
 
 int ccp_add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind)
 {
@@ -24,7 +22,7 @@ int ccp_add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind)
 }
 
 /* sd - beta(s) for the goal curve; +1 beyond the goal, -1 left of its end. */
-static cc_real goal_diff(const plan *P, cc_real s, cc_real sd)
+cc_real ccp_goal_diff(const plan *P, cc_real s, cc_real sd)
 {
     cc_real b, t; int seg;
     if (s >= P->s_goal) return (sd >= P->sd_goal) ? CC_R(1.0) : -CC_R(1.0);
@@ -36,7 +34,7 @@ static cc_real goal_diff(const plan *P, cc_real s, cc_real sd)
 
 /* Append the goal curve from the crossing state (s_c, sd_c) at time t_c.
  * sddf: forward policy value at the crossing (left limit). */
-static int join_goal(plan *P, cc_real t_c, cc_real s_c, cc_real sd_c, cc_real sddf)
+int ccp_join_goal(plan *P, cc_real t_c, cc_real s_c, cc_real sd_c, cc_real sddf)
 {
     cc_real b, tau, a;
     int seg, i, st;
@@ -68,7 +66,7 @@ static int join_goal(plan *P, cc_real t_c, cc_real s_c, cc_real sd_c, cc_real sd
 /* the max-velocity curve (Bobrow)                                          */
 /* ------------------------------------------------------------------------ */
 /* largest feasible sd at s (bisection); *sdm = feasible lower end. */
-static int mvc_sd(plan *P, cc_real s, cc_real sd_hint, cc_real *sdm)
+int ccp_mvc_sd(plan *P, cc_real s, cc_real sd_hint, cc_real *sdm)
 {
     ccp_ctx *c = P->c;
     cc_real lo = CC_R(0.0), hi, a;
@@ -103,11 +101,11 @@ static int mvc_sd(plan *P, cc_real s, cc_real sd_hint, cc_real *sdm)
 static int mvc_g(plan *P, cc_real s, cc_real del, cc_real *g, cc_real *sdm)
 {
     cc_real sm0, sm1, a;
-    int st = mvc_sd(P, s, CC_R(0.0), sdm);
+    int st = ccp_mvc_sd(P, s, CC_R(0.0), sdm);
     if (st != CC_OK) return st;
-    st = mvc_sd(P, s - del, *sdm, &sm0);
+    st = ccp_mvc_sd(P, s - del, *sdm, &sm0);
     if (st != CC_OK) return st;
-    st = mvc_sd(P, s + del, *sdm, &sm1);
+    st = ccp_mvc_sd(P, s + del, *sdm, &sm1);
     if (st != CC_OK) return st;
     st = ccp_eval(P->c, CC_POLICY_MAX, CC_R(0.0), s, *sdm, &a);
     if (st != CC_OK) return st;
@@ -166,7 +164,7 @@ static int mvc_cross(plan *P, int f0, const cc_knot *K, int nK, const cc_knot *k
 /* From a switch point (s*, sd*) on the MVC integrate backward in time with
  * the least s_ddot until the curve meets the forward curve traj[f0..n-1].
  * On success rewrites traj (truncate + append) and returns CC_OK. */
-static int mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
+int ccp_mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
 {
     ccp_ctx *c = P->c;
     cc_knot *K = P->scratch;
@@ -229,12 +227,12 @@ static int mvc_try(plan *P, int f0, cc_real a, cc_real b, int refine)
         if (st != CC_OK) break;
         if (gm > CC_R(0.0)) a = m; else b = m;
     }
-    st = mvc_sd(P, b, CC_R(0.0), &sdmm);
+    st = ccp_mvc_sd(P, b, CC_R(0.0), &sdmm);
     if (st != CC_OK) return CC_NO_SWITCH;
     for (k = 0; k < (int)(sizeof mvc_offsets / sizeof mvc_offsets[0]); ++k) {
         int n_save = P->n, nsw = P->res->n_switch;
         CCP_PROF_IN(pv, CCP_PF_MVC_BACK);
-        st = mvc_back(P, f0, b, sdmm * (CC_R(1.0) - mvc_offsets[k]));
+        st = ccp_mvc_back(P, f0, b, sdmm * (CC_R(1.0) - mvc_offsets[k]));
         CCP_PROF_OUT(pv);
         if (st == CC_OK) return CC_OK;
         P->n = n_save; P->res->n_switch = nsw;
@@ -247,7 +245,7 @@ static int mvc_try(plan *P, int f0, cc_real a, cc_real b, int refine)
 
 /* Bobrow-style search along the MVC from s_hit; on success traj continues
  * at a switch point (last knot, forward policy s_ddot). */
-static int mvc_switch(plan *P, int f0, cc_real s_hit)
+int ccp_mvc_switch(plan *P, int f0, cc_real s_hit)
 {
     const cc_config *cfg = P->c->cfg;
     cc_real ds = cfg->mvc_ds, del = CCP_MVC_DEL * cfg->mvc_ds, gprev = CC_R(0.0), sprev = s_hit, sdm = CC_R(0.0),
@@ -303,7 +301,7 @@ int ccp_goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx)
         x = CC_R(0.5) * (a + b);
         if ((x == a && ta) || (x == b && tb)) break;   /* at rounding: no change */
         ccp_interp(k0, kx, 1, x, &s, &sd, &sdd, &t);
-        if (goal_diff(P, s, sd) < CC_R(0.0)) { a = x; ta = 1; } else { b = x; tb = 1; }
+        if (ccp_goal_diff(P, s, sd) < CC_R(0.0)) { a = x; ta = 1; } else { b = x; tb = 1; }
     }
     ccp_interp(k0, kx, 1, b, &s, &sd, &sdd, &t);
     if (s > P->s_goal) s = P->s_goal;
@@ -311,7 +309,7 @@ int ccp_goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx)
     else sd = P->sd_goal;
     st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, s, sd, &sdd);
     if (st != CC_OK) sdd = k0->sdd;
-    st = join_goal(P, t, s, sd, sdd);
+    st = ccp_join_goal(P, t, s, sd, sdd);
     if (st != CC_OK) ccp_set_fail(P->res, st, CC_PH_FORWARD, s, sd, c);
     return st;
 }
@@ -320,14 +318,14 @@ int ccp_goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx)
  * the MVC for a switch point (traj then continues there: *f0, *dprev). */
 static int mvc_detour(plan *P, int *f0, cc_real s_hit, cc_real *dprev)
 {
-    int nsw = P->res->n_switch, st = mvc_switch(P, *f0, s_hit);
+    int nsw = P->res->n_switch, st = ccp_mvc_switch(P, *f0, s_hit);
     if (st != CC_OK) {
         P->res->n_switch = nsw;
         ccp_set_fail(P->res, st, CC_PH_MVC, P->res->fail_s, P->res->fail_sd, P->c);
         return st;
     }
     *f0 = P->n - 1;
-    *dprev = goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
+    *dprev = ccp_goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
     if (*dprev >= CC_R(0.0)) { /* switch point is above the goal curve */
         ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_MVC, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, P->c);
         return CC_INFEASIBLE;
@@ -342,7 +340,7 @@ int ccp_forward_to_goal(plan *P)
     const cc_config *cfg = c->cfg;
     int f0 = P->n - 1, st, n0 = P->n, nsw = P->res->n_switch;
     ccp_curve fw;
-    cc_real dprev = goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
+    cc_real dprev = ccp_goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
     P->n_ok_tail = 0;
     ccp_curve_init(&fw, c, 1, cfg->policy, cfg->sdd_fixed);
     if (dprev > CC_R(0.0)) {
@@ -372,7 +370,7 @@ int ccp_forward_to_goal(plan *P)
             ccp_set_fail(P->res, CC_COARSE_DT, CC_PH_FORWARD, k0.s, k0.sd, c);
             return CC_COARSE_DT;
         }
-        d1 = goal_diff(P, o.k1.s, o.k1.sd);
+        d1 = ccp_goal_diff(P, o.k1.s, o.k1.sd);
         if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
             if (P->B_cut && k0.s < P->B[P->nB - 1].s) {
                 /* cc_replan: the reused goal curve is cut above k0 and the
@@ -382,7 +380,7 @@ int ccp_forward_to_goal(plan *P)
                 if (st != CC_OK) return st;
                 P->n = n0; P->res->n_switch = nsw; f0 = n0 - 1;
                 ccp_curve_init(&fw, c, 1, cfg->policy, cfg->sdd_fixed);
-                dprev = goal_diff(P, P->traj[n0 - 1].s, P->traj[n0 - 1].sd);
+                dprev = ccp_goal_diff(P, P->traj[n0 - 1].s, P->traj[n0 - 1].sd);
                 if (dprev > CC_R(0.0)) {
                     ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_FORWARD, P->traj[n0 - 1].s, P->traj[n0 - 1].sd, c);
                     return CC_INFEASIBLE;
@@ -396,10 +394,14 @@ int ccp_forward_to_goal(plan *P)
         }
         if (o.at_rest) { ccp_set_fail(P->res, CC_STUCK, CC_PH_FORWARD, o.k1.s, o.k1.sd, c); return CC_STUCK; }
         if (st1 == CC_INFEASIBLE && cfg->policy == CC_POLICY_MAX && k0.sd > CC_R(0.0)) {
+            int done = 0;
             CCP_PROF_IN(pv, CCP_PF_MVC_SCAN);
-            st = mvc_detour(P, &f0, k0.s, &dprev);
+            st = ccp_vlc_detour(P, &f0, &k0, &kx, &dprev, &done);
+            if (st == CCP_NOT_VLC) st = mvc_detour(P, &f0, k0.s, &dprev);
+            else if (st != CC_OK && st != CCP_SLOWER && !done)
+                ccp_set_fail(P->res, st, CC_PH_MVC, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, c);
             CCP_PROF_OUT(pv);
-            if (st != CC_OK) return st;
+            if (st != CC_OK || done) return st;
             fw.tcomp = CC_R(0.0);   /* the curve goes on from the switch point */
             continue;
         }
@@ -435,6 +437,7 @@ int ccp_extend_goal(plan *P, cc_real s_to)
         if (o.n > 1) P->nB += o.n - 1;
         if (st == CC_OK && o.why == 0) continue;
         P->B_cut = 0;
+        if (st == CC_INFEASIBLE) ccp_vlc_goal_end(P, P->Bw, P->B_cap, &P->nB);
         if (st == CC_OK || st == CC_INFEASIBLE || st == CC_DOMAIN) { P->B_rest = (st == CC_OK && o.why == 1); break; }
         ccp_set_fail(P->res, st, CC_PH_GOAL, o.fs, o.fsd, c);
         return st;

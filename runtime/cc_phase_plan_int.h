@@ -117,11 +117,27 @@ struct prev_plan_s {
 };
 
 /* ---- cc_phase_plan_goal.c ------------------------------------------------ */
+/* offsets below the MVC at which the backward curve from a switch point is
+ * tried, in turn: on the MVC itself the set is a single point or empty */
+#define CCP_MVC_OFFSETS { CC_R(1e-9), CC_R(1e-6), CC_R(1e-4), CC_R(1e-2) }
 int ccp_add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind);
 cc_real ccp_goal_time(const plan *P, cc_real s_star);
 int ccp_goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx);
 int ccp_forward_to_goal(plan *P);
 int ccp_extend_goal(plan *P, cc_real s_to);
+cc_real ccp_goal_diff(const plan *P, cc_real s, cc_real sd);
+int ccp_join_goal(plan *P, cc_real t_c, cc_real s_c, cc_real sd_c, cc_real sddf);
+int ccp_mvc_sd(plan *P, cc_real s, cc_real sd_hint, cc_real *sdm);
+int ccp_mvc_back(plan *P, int f0, cc_real ss, cc_real sds);
+int ccp_mvc_switch(plan *P, int f0, cc_real s_hit);
+
+/* ---- cc_phase_plan_vlc.c ------------------------------------------------- */
+/* ccp_vlc_detour's answer where the forward curve left the set at a point
+ * that is not on a velocity-limit arc (the set there is a point: the contact
+ * MVC); the caller then searches the MVC */
+#define CCP_NOT_VLC (-2)
+int ccp_vlc_detour(plan *P, int *f0, const cc_knot *k0, const cc_knot *kx, cc_real *dprev, int *done);
+int ccp_vlc_goal_end(plan *P, cc_knot *work, int cap, int *n);
 
 /* ---- cc_phase_plan_retreat.c --------------------------------------------- */
 int ccp_try_at(plan *P, rsearch *R, cc_real tb, cc_real *T);

@@ -21,11 +21,9 @@ codegen/dynamics.py derives M, C and g from the Lagrangian symbolically, a diffe
   1e-3 relative. The torque limits bind (toppra without them is faster by more than 1%), Theta
   does not.
 
-The velocity limits here do not reach the time-optimal profile: cc_plan does not follow a
-velocity-limit boundary arc today (docs/scene-format.md, "The robot's limits"), and fails even
-where a vmax only touches the profile (measured on free_2r's path 0, q0 reaching 2.2 without it:
-vmax at 1.0 and 0.999 of that peak, NO_RETREAT; at 1.003 it plans). The case with q0's vmax at
-1.76 (an arc) is xfail(strict, raises StatusError) for that reason.
+The velocity limits of the random bounds points decide which points are infeasible; on
+free_2r's path 0 a vmax of 1.76 on q0 (2.2 without it) makes the plan ride a velocity-limit arc,
+and that duration agrees with toppra's too.
 """
 
 import math
@@ -39,7 +37,6 @@ from toppra import algorithm as algo  # noqa: E402
 from toppra import constraint  # noqa: E402
 from toppra.interpolator import AbstractGeometricPath  # noqa: E402
 
-from contactgen.api import StatusError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 G = 9.81
@@ -380,11 +377,6 @@ def test_duration_agrees_with_toppra(built, name, k):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    raises=StatusError,
-    reason="cc_plan does not follow a velocity-limit boundary arc (NO_RETREAT): another developer's fix",
-)
 def test_duration_with_a_binding_velocity_limit(built):
     """q0's vmax 1.76 below the 2.2 it reaches on free_2r's path 0 without it: an arc of the MVC."""
     name, k, vmax = "free_2r", 0, {0: 1.76}

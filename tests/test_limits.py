@@ -198,3 +198,58 @@ def test_fig4_plan_is_slower_with_the_arms_limits_and_keeps_them():
         ivs = R.bounds(pp, sd, "consistent").intervals
         tol = 1e-4 * model.sdd_bound
         assert any(lo - tol <= sdd <= hi + tol for lo, hi in ivs), (k, s, sd, sdd, ivs)
+
+
+@pytest.mark.parametrize("a1", [1e6, 3.0])
+def test_a_plan_that_must_ride_a_velocity_limit_plans_ok_and_time_optimal(kinematic, a1):
+    """paper_pr's fig3 path with |q1'| s_dot <= v1 = 0.5 (the limit's curve 0.5 / |q1'(s)| is 0.31
+    at the start, 0.79 at most, far below the contact bounds' MVC): cc_plan rides the curve (it
+    returned NO_RETREAT before boundary arcs). Checked independently: the time spent on the arc
+    is the quadrature of |q1'(s)| / v1 over it (the path's own derivative, scipy's quad), the
+    duration is the dynamic program's (tests/mintime_reference.py over the generated bounds, to
+    1e-3), both modes give the same plan, and the limit holds at every knot."""
+    import mintime_reference as mr
+    from scipy.integrate import quad
+
+    sc, _ = kinematic
+    p = sc.params(h=0.3, v1=0.5, a1=a1)
+    goal = float(np.pi / 2)
+    plans = [sc.plan((0.7, 0.0), (goal, 0.0), params=p, mode=m, dt=1e-3) for m in ("paper", "consistent")]
+    assert abs(plans[0].duration - plans[1].duration) < 1e-9, [x.duration for x in plans]
+    plan = plans[0]
+    q1d = lambda s: abs(float(np.asarray(sc.path(s, params=p).dq, dtype=float)[3]))  # noqa: E731
+    use = np.array([q1d(s) * sd / 0.5 for s, sd in zip(plan.s, plan.s_dot)])
+    assert use.max() <= 1 + 1e-9, use.max()
+    on = np.flatnonzero(use > 1 - 1e-9)
+    assert len(on) > 0.3 * plan.n_knots and np.all(np.diff(on) == 1), (len(on), plan.n_knots)
+    i, j = on[0], on[-1]
+    arc = quad(lambda s: q1d(s) / 0.5, float(plan.s[i]), float(plan.s[j]), epsabs=1e-12, epsrel=1e-12)[0]
+    assert abs((plan.t[j] - plan.t[i]) - arc) <= 1e-7 * arc, (plan.t[j] - plan.t[i], arc)
+    ref, err, _ = mr.converged(mr.api_bounds(sc, p, "paper"), 0.7, goal, float(sc.range(p)[0]) + 1e-6, retreat=False)
+    assert err < 2e-3 * ref and abs(plan.duration - ref) <= 1e-3 * ref, (plan.duration, ref, err)
+
+
+def test_replanning_on_a_velocity_limit_gives_the_cold_plan(kinematic):
+    """cc_replan from states near the plan above (the fig3 path, v1 = 0.5) while it rides the
+    limit's curve: the same status and duration as cc_plan from there (1e-9), in both modes (the
+    reused goal curve also ends on the curve: it was COARSE_DT, a jump of 1e-3 in s_dot there)."""
+    sc, _ = kinematic
+    p = sc.params(h=0.3, v1=0.5, a1=1e6)
+    ffi, lib, bfn = sc.ffi, sc.lib, sc.fn("cc_bounds")
+    a, b = sc.range(p)
+    cfg, cap, goal = sc.config(a, b, 1e-3), 16384, float(np.pi / 2)
+    work, k = ffi.new("cc_knot[]", 4 * cap), ffi.new("cc_knot *")
+    for mode in ("paper", "consistent"):
+        ctx = ffi.new(f"{sc.name}_cc_ctx *")
+        ctx.p, ctx.mode = p, sc._mode(mode)
+        prev, r0 = ffi.new("cc_knot[]", cap), ffi.new("cc_result *")
+        assert lib.cc_plan(cfg, bfn, ctx, 0.7, 0.0, goal, 0.0, prev, cap, work, 4 * cap, r0) == 0
+        for j in range(5):
+            assert lib.cc_eval(prev, r0.n_knots, r0.duration * (j + 0.5) / 10, k) == 0
+            s, sd = k.s + 0.005 * (-1) ** j, k.sd * 0.98
+            t1, t2 = ffi.new("cc_knot[]", cap), ffi.new("cc_knot[]", cap)
+            r1, r2 = ffi.new("cc_result *"), ffi.new("cc_result *")
+            st1 = lib.cc_plan(cfg, bfn, ctx, s, sd, goal, 0.0, t1, cap, work, 4 * cap, r1)
+            st2 = lib.cc_replan(cfg, bfn, ctx, prev, r0.n_knots, r0, s, sd, goal, 0.0, t2, cap, work, 4 * cap, r2)
+            assert st1 == 0 and st2 == 0, (mode, j, st1, st2)
+            assert abs(r1.duration - r2.duration) <= 1e-9 * r1.duration, (mode, j, r1.duration, r2.duration)
