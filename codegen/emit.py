@@ -1,14 +1,24 @@
 """Derivation -> plain data for the templates -> C files (byte-identical for the same input)."""
 
 import re
-from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Callable
 
 import jinja2
 import sympy as sp
 
 from . import __version__, limits_emit, numik, numik_c, resources, rounding, waypoints
+from .blocks import (
+    REACH_WHY,
+    Block,
+    CaseView,
+    ContactView,
+    MarginView,
+    ParamView,
+    ReachView,
+    TemplateModel,
+    _expr,
+    _rows,
+)
 from .printer import CPrinter
 from .scene import S
 
@@ -24,182 +34,6 @@ def environment():
         keep_trailing_newline=True,
         autoescape=False,
     )
-
-
-def _expr(e):
-    """A derived quantity as a SymPy expression: SymPy objects as they are, Python numbers as SymPy
-    numbers; text is refused (scene text never reaches the printer, and nothing here parses)."""
-    if isinstance(e, sp.Basic):
-        return e
-    if isinstance(e, bool) or not isinstance(e, (int, float)):
-        raise TypeError(f"not a derived expression: {type(e).__name__}")
-    return sp.Integer(e) if isinstance(e, int) else sp.Float(e)
-
-
-class Block:
-    """One CSE'd block of straight-line C: temporaries, then output assignments.
-
-    With `invariant` (the parameter symbols), the temporaries that depend on
-    the parameters alone are split off into `hoisted`: assignments to
-    `c[j]` that NAME_prepare runs once per parameter set; the block's own
-    lines read them from `c[j]`.
-    """
-
-    def __init__(self, printer, outputs, ctype, prefix="t", invariant=None, guard=None):
-        # outputs: list of (C lvalue, sympy expr); with guard (an index), the outputs from it on and
-        # the temporaries only they need go to `guarded` (lines a condition encloses)
-        exprs = [_expr(e) for _, e in outputs]
-        repl, reduced = sp.cse(exprs, symbols=sp.numbered_symbols(prefix), order="canonical")
-        self.lines, self.hoisted, self.guarded = [], [], []
-        inv = set(invariant) if invariant is not None else None
-        outer = _needed(repl, reduced[:guard]) if guard is not None else None
-        named = []
-        for t, e in repl:
-            if inv is not None and e.free_symbols <= inv:
-                inv.add(t)
-                name = f"c[{len(self.hoisted)}]"
-                self.hoisted.append(f"{name} = {printer.doprint(e)};")
-            else:
-                name = str(t)
-                dest = self.lines if outer is None or t in outer else self.guarded
-                dest.append(f"const {ctype} {t} = {printer.doprint(e)};")
-            printer.names[t] = name
-            named.append(t)
-        for i, ((lv, _), e) in enumerate(zip(outputs, reduced)):
-            dest = self.guarded if guard is not None and i >= guard else self.lines
-            dest.append(f"{lv} = {printer.doprint(e)};")
-        for t in named:
-            del printer.names[t]
-        self.ops = sum(sp.count_ops(e) for _, e in repl) + sum(sp.count_ops(e) for e in reduced)
-
-
-def _needed(repl, exprs):
-    """The CSE temporaries of repl that exprs need, directly or through other temporaries."""
-    need = set().union(*[e.free_symbols for e in exprs]) if exprs else set()
-    for t, e in reversed(repl):
-        if t in need:
-            need |= e.free_symbols
-    return need
-
-
-def _rows(items, width=88, sep=","):
-    """Items joined by sep, wrapped into lines (an initializer's body, a long sum)."""
-    rows, cur = [], ""
-    for i, it in enumerate(items):
-        piece = it + (sep if i < len(items) - 1 else "")
-        if cur and len(cur) + 1 + len(piece) > width:
-            rows.append(cur)
-            cur = piece
-        else:
-            cur = f"{cur} {piece}" if cur else piece
-    return rows + ([cur] if cur else [])
-
-
-REACH_WHY = {"nonneg": "square root", "unit": "asin/acos", "pos": "log"}
-
-
-@dataclass(frozen=True)
-class ParamView:
-    """A runtime parameter as the header documents it."""
-
-    name: str
-    default: str  # the C literal
-    doc: str
-
-
-@dataclass(frozen=True)
-class ContactView:
-    """A contact as the scene file's comment lists it."""
-
-    name: str
-    mode: str  # "fixed" or "sliding"
-    rows: list[int]  # its rows of G_c^T
-    slide_index: int  # its index in slip, or -1 (fixed)
-    desc: str  # which point on which edge
-
-
-@dataclass(frozen=True)
-class ReachView:
-    """A closed form's reach condition, as the header's comment lists it."""
-
-    why: str
-
-
-@dataclass(frozen=True)
-class MarginView:
-    """The least normal force parameter of a contact."""
-
-    field: str  # its NAME_params field
-    contact: int
-    name: str
-    slides: bool  # a contact that can slide: its force on the friction edge while it does
-
-
-@dataclass(frozen=True)
-class CaseView:
-    """A scene file's case: its C lines over the defaults."""
-
-    name: str
-    doc: str
-    block: list[str]
-
-
-@dataclass(frozen=True)
-class TemplateModel:
-    """Everything the templates read, as printed C text and sizes (Python computes, templates loop)."""
-
-    version: str
-    source: str
-    title: str
-    pfx: str
-    PFX: str
-    twin: str  # the prefix of the float build that compiles this double text (NAME_f32[_baked]), or ""
-    real: str  # the header's type, "double" (the .c's is cc_real; its float build compiles it in float)
-    bake: bool
-    lit: Callable[[float], str]  # a number as a C literal of either precision (CC_R(x))
-    params: list[ParamView]
-    coords: list[str]
-    param_fields: list[str]  # the NAME_params body
-    param_macro: list[str]  # its fields as NAME_PARAM_FIELDS(NAME_REAL)'s lines (a float twin's too)
-    param_names: list[str]  # NAME_PARAM_NAMES's lines: the fields' names, in order
-    nfields: int  # the fields of NAME_params
-    check_field: list[int]  # per check (checks): its field's index, or -1
-    default_rows: list[str]  # its initializer
-    check_rows: list[str]  # the checks kernel's assignments
-    nq: int
-    nr: int
-    nc: int
-    ncontact: int
-    nslide: int
-    ngen: int
-    fa_rows: int
-    ntau: int
-    ncases: int
-    desc_sizes: list[int]  # cc_scene_desc's sizes, in its order
-    nw_args: list[int]  # CC_SCENE_NW's arguments
-    contacts: list[ContactView]
-    reach: list[ReachView]
-    margins: list[MarginView]
-    cases: list[CaseView]
-    checks: list[str]  # what the positive and friction checks are, in order
-    nhoist: int
-    hoisted: list[str]  # NAME_prepare's parameter-only terms
-    kin_tail: list[str]  # the kinematics kernel's tests and its status
-    blocks: dict[str, list[str]]  # each CSE'd block's C lines
-    voids: dict[str, str]  # per kernel, the (void) of the arguments its lines do not use
-    ops: dict[str, int]  # each block's operation count (the report)
-    check_path: bool
-    internal_moving: bool
-    internal_rest: bool
-    ik_funcs: list[str] = field(default_factory=list)  # numeric inverse kinematics (codegen/numik_c.py)
-    ik_path: list[str] = field(default_factory=list)  # its lines in NAME_path_ik, after the path block
-    ntau_ik: int = 0  # the path kernel's scratch slot of its status (DOMAIN: 2)
-    spline: waypoints.SplineView | None = None  # [path.waypoints]: the runtime spline's lines (waypoints.py)
-    limits: object = None  # codegen/limits_emit.py LimitsView: the robot's limits kernel, or None
-
-    def context(self):
-        """The template variables (the fields, one level deep: views stay objects)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 GRAM_ENTRIES = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
@@ -319,12 +153,9 @@ def _reach_block(printer, reach, n_arith, lit, ctype):
     return b
 
 
-def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
-    sc, kin, ph, cone = d.scene, d.kin, d.phase, d.cone
-    # the header's type is the precision's; the .c is one text for both (cc_real, CC_R(x),
-    # CC_SIN: runtime/cc_real.h), so a float build can be the double text compiled in float
-    real = "double"  # a float build is this text compiled in float (render_scene)
-    ctype = "cc_real"
+def _printer(sc, ph, bake):
+    """The printer of the scene's C: parameters as p->NAME (their literals when baked), the
+    configuration as q[i], dq[i], ddq[i]."""
     names = {S: "s"}
     printer = CPrinter(names, neutral=True)
     for p in sc.params:
@@ -333,32 +164,37 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         names[v] = f"q[{i}]"
         names[ph.dq[i]] = f"dq[{i}]"
         names[ph.ddq[i]] = f"ddq[{i}]"
-    nq, nr, m, K = len(ph.q), len(kin.q_r), kin.GcT.shape[0], len(cone.b)
-    slide = [i for i, c in enumerate(sc.contacts) if c.mode == "sliding"]
-    check_path = any(v in ("given", "waypoints") for v in d.path.solved.values())
-    lit = printer._lit
+    return printer
 
+
+def _path_blocks(d, printer, ctype, m, taus):
+    """The range, path, tau, phase and reach blocks (in the order of the text)."""
+    sc, ph = d.scene, d.phase
+    lit = printer._lit
     blocks = {}
     blocks["range"] = Block(printer, [("range[0]", sc.s_range[0]), ("range[1]", sc.s_range[1])], ctype, "rg")
     reach = d.path.reach
     blocks["reach"] = None  # after the phase block (its rho counts the path's and the phase's operations)
-    reach_kinds = [ReachView(f"{REACH_WHY[k]} in {n}") for _, k, n in reach]
     outs = [(f"q[{i}]", e) for i, e in enumerate(d.path.q)]
     outs += [(f"dq[{i}]", e) for i, e in enumerate(d.dq)]
     outs += [(f"ddq[{i}]", e) for i, e in enumerate(d.ddq)]
     outs = [(lv, e) for lv, e in outs if not numik.is_ik(e)] if d.path.ik else outs  # numeric joints: ik_path
     blocks["path"] = Block(printer, outs, ctype, "pa")
-    taus = [(i, ck.tau) for i, ck in enumerate(kin.contacts) if ck.tau is not None]
     blocks["tau"] = Block(printer, [(f"tau[{j}]", e) for j, (_, e) in enumerate(taus)], ctype, "ta")
     # robot-side u1, u2, u3 of Eqn 15 in the configuration (after the path block)
     outs = [(f"u{i + 1}[{r}]", u[r]) for i, u in enumerate((ph.u1, ph.u2, ph.u3)) for r in range(m)]
     blocks["phase"] = Block(printer, outs, ctype, "ph")
     blocks["reach"] = _reach_block(printer, reach, blocks["path"].ops + blocks["phase"].ops, lit, ctype)
-    # what the bounds need at s, with the path substituted before CSE (so
-    # sin(asin(x)) and repeated trigonometry fold away): G_c^T, the object-side
-    # terms v of Eqn 15 (u_i = G_c^T v_i: v1 = q_o', v2 = q_o'', v3 = -M^-1 n_o;
-    # accurate where the robot-side form cancels, near a reach limit), the cone
-    # generators M^-1 w_k, the slip, and where the contacts are on their edges
+    return blocks
+
+
+def _kin_outputs(d, ctype, m, taus):
+    """What the bounds need at s, with the path substituted before CSE (so sin(asin(x)) and
+    repeated trigonometry fold away): G_c^T, the object-side terms v of Eqn 15 (u_i = G_c^T v_i:
+    v1 = q_o', v2 = q_o'', v3 = -M^-1 n_o; accurate where the robot-side form cancels, near a
+    reach limit), the cone generators M^-1 w_k, the slip, and where the contacts are on their
+    edges. Returns (outputs, the substitution, how many outputs the library reads)."""
+    kin, ph, cone = d.kin, d.phase, d.cone
     subst = {}
     for i, v in enumerate(ph.q):
         subst[v] = d.path.q[i]
@@ -373,7 +209,16 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     outs += [(f"k->slip[{j}]", e) for j, (_, e) in enumerate(ph.slip)]
     nk = len(outs)  # the outputs the library reads; tau and the reach are tested here
     outs += [(f"const {ctype} tau_{j}", e) for j, (_, e) in enumerate(taus)]
-    outs += [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(reach)]
+    outs += [(f"const {ctype} reach_{i}", e) for i, (e, _, _) in enumerate(d.path.reach)]
+    return outs, subst, nk
+
+
+def _kin_block(d, printer, blocks, ctype, m, taus, prefix):
+    """The kinematics kernel (blocks["kin"]) and its tail of tests; returns (kin_tail, the
+    numeric IK's template fields)."""
+    sc, kin, ph, reach, lit = d.scene, d.kin, d.phase, d.path.reach, printer._lit
+    check_path = any(v in ("given", "waypoints") for v in d.path.solved.values())
+    outs, subst, nk = _kin_outputs(d, ctype, m, taus)
     ik = _ik_fields(d, printer, prefix or sc.name, ctype, len(taus), subst, ph)  # numeric joints: C arrays
     nres = len(outs)  # and with waypoints, the contacts' position residuals (tested in kin_tail: waypoints.py)
     outs += waypoints.residual_outputs(kin, subst, ctype) if sc.waypoints else []
@@ -393,6 +238,11 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         kin_tail[-1:-1] = waypoints.residual_tests(printer, (len(outs) - nres) // 2)
     v = _voids(blocks["kin"].lines + kin_tail, ["p", "s", "c"])  # the hoisted lines are the prep kernel's
     kin_tail[-1:-1] = [v] if v else []
+    return kin_tail, ik
+
+
+def _check_blocks(sc, kin, printer, blocks, ctype):
+    """The contacts, theta and parameter-check blocks; returns (the checks, how many are positive)."""
     outs = [(f"pos[{i}][{j}]", ck.p[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     outs += [(f"normal[{i}][{j}]", ck.n[j]) for i, ck in enumerate(kin.contacts) for j in range(2)]
     blocks["contacts"] = Block(printer, outs, ctype, "ct")
@@ -406,7 +256,10 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     checks += [(f"friction of contact {c.name}", c.friction) for c in sc.contacts]
     blocks["theta"] = Block(printer, [(f"const {ctype} theta", sc.sdd_bound)], ctype, "th")
     blocks["pchk"] = Block(printer, [(f"v[{i}]", e) for i, (_, e) in enumerate(checks)], ctype, "pc")
+    return checks, npos
 
+
+def _case_views(sc, printer, ctype):
     cases = []
     for c in sc.cases:
         over = [(f"p->{k}", v) for k, v in c.parameters.items()]
@@ -419,7 +272,10 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
             "cs",
         )
         cases.append(CaseView(c.name, c.doc, _rows(cb.lines, width=100, sep="")))
+    return cases
 
+
+def _contact_views(sc, kin, slide):
     contacts = []
     for i, (c, ck) in enumerate(zip(sc.contacts, kin.contacts)):
         contacts.append(
@@ -431,18 +287,21 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
                 f"{c.point_body}.{c.point} on {c.edge_body}.{c.edge}",
             )
         )
-    # margins (docs/c-interface.md, "Margins"): a friction margin for every
-    # contact and one per contact, a minimum normal force at every contact (at a
-    # sliding one along its friction edge: cc_cone_slide_fmin)
+    return contacts
+
+
+def _field_views(sc, blocks, checks, lit, pfx, real):
+    """NAME_params: its fields, defaults and names, the checks kernel's lines and each check's field.
+    Margins (docs/c-interface.md, "Margins"): a friction margin for every contact and one per
+    contact, a minimum normal force at every contact (at a sliding one along its friction edge:
+    cc_cone_slide_fmin)."""
+    slide = [i for i, c in enumerate(sc.contacts) if c.mode == "sliding"]
     margins = [MarginView(f"margin_fmin_{c.name}", i, c.name, i in slide) for i, c in enumerate(sc.contacts)]
     by_contact = {g.contact: g.field for g in margins}
     fmin_init = [f"p->{by_contact[i]}" if i in by_contact else lit(0) for i in range(len(sc.contacts))]
-    pfx = prefix or sc.name
-    fa_rows = K * (K - 1) // 2 + K + 6 + 2 * max(0, m - 3)
     # margin_delta, then one friction margin per contact right after it (the runtime reads
     # margin_delta_<contact c> at all[idelta + 1 + c]: cc_scene.c, prep_set), then the f_min fields
     delta_fields = [f"margin_delta_{c.name}" for c in sc.contacts]
-    nparams, nall = len(sc.params), len(sc.params) + 1 + len(delta_fields) + len(margins)
     all_fields = [p.name for p in sc.params] + ["margin_delta"] + delta_fields + [g.field for g in margins]
     check_lines = [f"all[{i}] = p->{f};" for i, f in enumerate(all_fields)] + blocks["pchk"].lines
     check_lines += [f"fmin[{i}] = {v};" for i, v in enumerate(fmin_init)]
@@ -453,32 +312,36 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
     param_fields[-1] += ";"
     # the same fields as a macro of the type, where a float twin shares them; its parameter is
     # PFX_REAL, which no field can be (codegen/names.py: the scene's prefix), not a bare R
-    real_arg = f"{(prefix or sc.name).upper()}_REAL"
+    real_arg = f"{pfx.upper()}_REAL"
     param_macro = [f"    {r} \\" for r in [f"{real_arg} " + field_rows[0]] + [f"    {r}" for r in field_rows[1:]]]
     param_macro[-1] = param_macro[-1][:-2] + ";"
     # the field of each check (cc_scene_check_params_field): the parameter itself, or the first in the
     # struct's order of an expression's parameters (an inertia m (l^2 + w^2) / 3: w, first of the three), or -1
+    params = [sc.symbols[p.name] for p in sc.params]
     check_field = [min((params.index(x) for x in _expr(e).free_symbols if x in params), default=-1) for _, e in checks]
     names_rows = _rows([f'"{f}"' for f in all_fields + ["margin_fmax"]])
     param_names = [f"    {r} \\" for r in names_rows[:-1]] + [f"    {names_rows[-1]} }}"]
-    ntau = len(taus) + (1 if d.path.ik else 0)  # numeric IK: its status's slot
-    desc_sizes = [
-        nq,
-        m,
-        len(sc.contacts),
-        len(slide),
-        K,
-        ntau,
-        len(reach),
-        nall,
-        nparams,
-        npos,
-        len(checks),
-        int(check_path),
-    ]
-    nw_args = [nq, m, K, len(slide), ntau, nall, len(checks), len(sc.contacts), int(check_path)]
-    # the cases kernel: its template tests i and every case sets start and goal
-    voids = {
+    fields_ = dict(param_fields=param_fields, param_macro=param_macro, param_names=param_names)
+    fields_.update(nfields=len(all_fields) + 1, check_field=check_field, margins=margins)
+    fields_.update(default_rows=_rows(defaults), check_rows=_rows(check_lines, sep=""))
+    return fields_, len(delta_fields) + len(margins)
+
+
+def _sizes(d, m, K, ntaus, npos, nchecks, nmargin):
+    """cc_scene_desc's sizes, in its order, and CC_SCENE_NW's arguments."""
+    sc = d.scene
+    nq, nslide, ncont = len(d.phase.q), sum(c.mode == "sliding" for c in sc.contacts), len(sc.contacts)
+    check_path = int(any(v in ("given", "waypoints") for v in d.path.solved.values()))
+    nparams, nall = len(sc.params), len(sc.params) + 1 + nmargin
+    ntau = ntaus + (1 if d.path.ik else 0)  # numeric IK: its status's slot
+    desc = [nq, m, ncont, nslide, K, ntau, len(d.path.reach), nall, nparams, npos, nchecks, check_path]
+    return desc, [nq, m, K, nslide, ntau, nall, nchecks, ncont, check_path]
+
+
+def _voids_of(blocks, cases):
+    """Per kernel, the (void) of the arguments its lines do not use; the cases kernel's template
+    tests i and every case sets start and goal."""
+    return {
         "cases": _voids([ln for c in cases for ln in c.block], ["p"])
         if cases
         else "(void)i; (void)p; (void)start; (void)goal;",
@@ -487,6 +350,28 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         "phase": _voids(blocks["phase"].lines, ["p", "q", "dq", "ddq"]),
         "contacts": _voids(blocks["contacts"].lines, ["p", "q"]),
     }
+
+
+def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
+    """The derivation as the templates' TemplateModel. The header's type is the precision's; the .c
+    is one text for both (cc_real, CC_R(x), CC_SIN: runtime/cc_real.h), so a float build is this
+    double text compiled in float (render_scene)."""
+    sc, kin, ph, cone = d.scene, d.kin, d.phase, d.cone
+    real, ctype = "double", "cc_real"
+    printer = _printer(sc, ph, bake)
+    nq, nr, m, K = len(ph.q), len(kin.q_r), kin.GcT.shape[0], len(cone.b)
+    slide = [i for i, c in enumerate(sc.contacts) if c.mode == "sliding"]
+    check_path = any(v in ("given", "waypoints") for v in d.path.solved.values())
+    lit, pfx = printer._lit, prefix or sc.name
+    taus = [(i, ck.tau) for i, ck in enumerate(kin.contacts) if ck.tau is not None]
+    blocks = _path_blocks(d, printer, ctype, m, taus)
+    kin_tail, ik = _kin_block(d, printer, blocks, ctype, m, taus, prefix)
+    checks, npos = _check_blocks(sc, kin, printer, blocks, ctype)
+    cases, contacts = _case_views(sc, printer, ctype), _contact_views(sc, kin, slide)
+    fields_, nmargin = _field_views(sc, blocks, checks, lit, pfx, real)
+    desc_sizes, nw_args = _sizes(d, m, K, len(taus), npos, len(checks), nmargin)
+    counts = dict(nq=nq, nr=nr, nc=m, ncontact=len(sc.contacts), nslide=len(slide), ngen=K)
+    counts.update(fa_rows=K * (K - 1) // 2 + K + 6 + 2 * max(0, m - 3), ntau=len(taus), ncases=len(cases))
     return TemplateModel(
         version=__version__,
         source=source,
@@ -499,34 +384,19 @@ def model(d, bake=False, source="scene.toml", prefix=None, twin=None):
         lit=lit,
         params=[ParamView(p.name, lit(p.default), p.doc) for p in sc.params],
         coords=list(d.path.names),
-        param_fields=param_fields,
-        param_macro=param_macro,
-        param_names=param_names,
-        nfields=len(all_fields) + 1,
-        check_field=check_field,
-        default_rows=_rows(defaults),
-        check_rows=_rows(check_lines, sep=""),
-        nq=nq,
-        nr=nr,
-        nc=m,
-        ncontact=len(sc.contacts),
-        nslide=len(slide),
-        ngen=K,
-        fa_rows=fa_rows,
-        ntau=len(taus),
-        ncases=len(cases),
+        **fields_,
+        **counts,
         desc_sizes=desc_sizes,
         nw_args=nw_args,
         contacts=contacts,
-        reach=reach_kinds,
-        margins=margins,
+        reach=[ReachView(f"{REACH_WHY[k]} in {n}") for _, k, n in d.path.reach],
         cases=cases,
         checks=[name for name, _ in checks],
         nhoist=len(blocks["kin"].hoisted),
         hoisted=blocks["kin"].hoisted,
         kin_tail=kin_tail,
         blocks={k: b.lines for k, b in blocks.items()},
-        voids=voids,
+        voids=_voids_of(blocks, cases),
         ops={k: b.ops for k, b in blocks.items()},
         check_path=check_path,
         internal_moving=bool(d.internal["moving"]),
