@@ -134,18 +134,14 @@ def _seconds(text):
     return v
 
 
-def cmd_generate(args):
+def _load_all(args, out):
+    """Every scene read (its reading counts against its budget), and two scenes that write the
+    same directory refused before deriving either. Returns ({file: Scene}, {file: seconds spent})."""
     from . import budget as budgets
-
-    precisions = [False, True] if args.both else None
-    verbose = args.verbose and not args.quiet
-    out = Path(args.out)
-    if not args.check:
-        _check_out_dir(out)
     from . import scene
 
     names, loaded, spent = {}, {}, {}
-    for sf in args.scenes:  # refuse two scenes that write the same directory before deriving either
+    for sf in args.scenes:
         t0 = _STARTED if _STARTED is not None and not loaded else time.monotonic()
         sc = loaded[sf] = scene.load(sf, budgets.Budget(args.budget, sf, spent=time.monotonic() - t0))
         if getattr(args, "ik", None) == "numeric":  # --ik numeric: as the scene's path.ik = "numeric"
@@ -158,6 +154,52 @@ def cmd_generate(args):
             names[d] = sf
             if not args.check:  # a directory that is not ours is refused before anything is derived
                 output.check_target(out / d, args.force)
+    return loaded, spent
+
+
+def _derive_one(args, sf, out, loaded, spent, log):
+    """One scene's files, every failure one line naming the file (never a traceback)."""
+    from . import budget as budgets
+
+    try:
+        files, _, _ = generate_scene(
+            sf,
+            out,
+            single=args.single,
+            bake=args.bake,
+            precisions=[False, True] if args.both else None,
+            log=log,
+            loaded=loaded[sf],
+            budget=budgets.Budget(args.budget, sf, spent=spent[sf]),
+        )
+    except (SceneError, KeyboardInterrupt):
+        raise
+    except UnprintableError as e:
+        raise SceneError(
+            sf,
+            "",
+            f"the derivation produced an expression C cannot spell ({e}); "
+            "rewrite the scene's expressions with the documented functions",
+        ) from None
+    except RecursionError:
+        raise SceneError(sf, "", "the scene is too deeply nested to derive") from None
+    except MemoryError:
+        raise SceneError(sf, "", "out of memory while deriving the scene") from None
+    except Exception as e:  # the last line of defence: one line naming the file, never a traceback
+        raise SceneError(
+            sf,
+            "",
+            f"internal error while deriving ({type(e).__name__}: {str(e)[:160]}); please report it with the scene file",
+        ) from None
+    return files
+
+
+def cmd_generate(args):
+    verbose = args.verbose and not args.quiet
+    out = Path(args.out)
+    if not args.check:
+        _check_out_dir(out)
+    loaded, spent = _load_all(args, out)
     stale = []
     for sf in args.scenes:
         t0 = time.perf_counter()
@@ -166,37 +208,7 @@ def cmd_generate(args):
             if verbose:
                 print(f"{sf}: {stage} ({seconds:.2f} s)", file=sys.stderr, flush=True)
 
-        try:
-            files, _, _ = generate_scene(
-                sf,
-                out,
-                single=args.single,
-                bake=args.bake,
-                precisions=precisions,
-                log=log,
-                loaded=loaded[sf],
-                budget=budgets.Budget(args.budget, sf, spent=spent[sf]),
-            )
-        except (SceneError, KeyboardInterrupt):
-            raise
-        except UnprintableError as e:
-            raise SceneError(
-                sf,
-                "",
-                f"the derivation produced an expression C cannot spell ({e}); "
-                "rewrite the scene's expressions with the documented functions",
-            ) from None
-        except RecursionError:
-            raise SceneError(sf, "", "the scene is too deeply nested to derive") from None
-        except MemoryError:
-            raise SceneError(sf, "", "out of memory while deriving the scene") from None
-        except Exception as e:  # the last line of defence: one line naming the file, never a traceback
-            raise SceneError(
-                sf,
-                "",
-                f"internal error while deriving ({type(e).__name__}: {str(e)[:160]}); "
-                "please report it with the scene file",
-            ) from None
+        files = _derive_one(args, sf, out, loaded, spent, log)
         by_dir = {}
         for path, text in files.items():
             by_dir.setdefault(path.parent, {})[path.name] = text

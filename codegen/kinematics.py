@@ -64,16 +64,9 @@ def arm_frames(arm, qsyms):
     return o, phi
 
 
-def build(scene, object_side=False):
-    """G_c^T, J_c and each contact's terms. With object_side (numeric inverse kinematics: the arm's
-    joints have no expressions in s), a fixed contact's location is its edge body's point (`at`),
-    equal to the arm's point on the path, so G_c^T, the cones and tau hold no arm joint."""
-    qsyms = {n: sp.Symbol(n, real=True) for n in scene.joint_names}
-    q_r = tuple(qsyms[n] for n in scene.joint_names)
-    nr = len(q_r)
-    com = sp.Matrix([X, Y])
+def _placers(scene, qsyms, com):
+    """world(body, local) and world_dir(body, local): a body's point and direction in the world."""
     R = rot(TH)
-
     ends = {a.name: arm_frames(a, qsyms) for a in scene.arms}
 
     def world(body, local):
@@ -93,6 +86,18 @@ def build(scene, object_side=False):
             return v
         return rot(ends[body][1]) * v
 
+    return world, world_dir
+
+
+def build(scene, object_side=False):
+    """G_c^T, J_c and each contact's terms. With object_side (numeric inverse kinematics: the arm's
+    joints have no expressions in s), a fixed contact's location is its edge body's point (`at`),
+    equal to the arm's point on the path, so G_c^T, the cones and tau hold no arm joint."""
+    qsyms = {n: sp.Symbol(n, real=True) for n in scene.joint_names}
+    q_r = tuple(qsyms[n] for n in scene.joint_names)
+    nr = len(q_r)
+    com = sp.Matrix([X, Y])
+    world, world_dir = _placers(scene, qsyms, com)
     contacts, G_rows, J_rows = [], [], []
     for c in scene.contacts:
         pt_local = scene.points_of(c.point_body)[c.point]

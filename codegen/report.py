@@ -22,15 +22,9 @@ def _runs(pts, samples):
     return runs
 
 
-def render(d, mdl, source):
-    sc, kin, ph = d.scene, d.kin, d.phase
+def _path_lines(d):
+    sc = d.scene
     L = [
-        f"# {sc.title}",
-        "",
-        f"Derived by contactgen {mdl.version} from `{source}`. Do not edit: run `make generate`.",
-        "",
-    ]
-    L += [
         "## Configuration and path",
         "",
         f"q = ({', '.join(d.path.names)}); s is {sc.s_coord or 'a path parameter'} in "
@@ -44,7 +38,12 @@ def render(d, mdl, source):
         for e, kind, coord in d.path.reach:
             cond = {"nonneg": ">= 0", "unit": "in [-1, 1]", "pos": "> 0"}[kind]
             L.append(f"- {_m(e)} {cond}  (in {coord})")
-    L += [
+    return L
+
+
+def _contact_lines(d):
+    sc, kin = d.scene, d.kin
+    L = [
         "",
         "## Contacts",
         "",
@@ -62,7 +61,11 @@ def render(d, mdl, source):
     L += ["", f"J_c (columns: {', '.join(map(str, kin.q_r))}):", ""]
     for r in range(kin.Jc.shape[0]):
         L.append(f"- row {r}: {_m(list(kin.Jc[r, :]))}")
-    L += [
+    return L
+
+
+def _cone_lines(d):
+    L = [
         "",
         "## Friction cones (Eqn 4) and the acceleration cone (Theorem 1)",
         "",
@@ -84,9 +87,13 @@ def render(d, mdl, source):
         "and sign(s_ddot) at rest.",
         "",
     ]
-    for name, e in ph.slip:
+    for name, e in d.phase.slip:
         L.append(f"- {name}: {_m(e)}")
-    L += [
+    return L
+
+
+def _check_lines(d, mdl):
+    L = [
         "",
         "## Checks made at generation (default parameters and every case)",
         "",
@@ -111,4 +118,15 @@ def render(d, mdl, source):
     for k, v in mdl.ops.items():
         L.append(f"- {k}: {v}")
     L.append("")
+    return L
+
+
+def render(d, mdl, source):
+    L = [
+        f"# {d.scene.title}",
+        "",
+        f"Derived by contactgen {mdl.version} from `{source}`. Do not edit: run `make generate`.",
+        "",
+    ]
+    L += _path_lines(d) + _contact_lines(d) + _cone_lines(d) + _check_lines(d, mdl)
     return "\n".join(L)

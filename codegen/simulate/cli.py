@@ -156,6 +156,14 @@ def _world_options(ap):
         'a world that differs from the model (docs/simulation.md, "Worlds that differ '
         "from the model\"); the plan and the controller keep the scene's values"
     )
+    _friction_options(wg)
+    _body_options(wg)
+    _contact_options(wg)
+    _sensing_options(wg)
+
+
+def _friction_options(wg):
+    """The friction coefficients of the world."""
     wg.add_argument(
         "--friction",
         type=_number(0.0, lo_open=True),
@@ -179,6 +187,10 @@ def _world_options(ap):
         metavar="CONTACT=MU",
         help="the friction coefficient at one contact; repeatable",
     )
+
+
+def _body_options(wg):
+    """The object's mass, inertia and dimensions, and the fingertips' registration."""
     wg.add_argument(
         "--mass",
         type=_number(0.0, lo_open=True),
@@ -213,12 +225,20 @@ def _world_options(ap):
         metavar="CONTACT=M",
         help="registration offset (m) at one robot contact; repeatable",
     )
+
+
+def _contact_options(wg):
+    """The world's contact softness (MuJoCo solref and solimp)."""
     wg.add_argument("--solref", default=None, metavar="TC,DR", help="the world's contact solref at every contact")
     wg.add_argument("--solref-at", action="append", default=[], metavar="CONTACT=TC,DR")
     wg.add_argument(
         "--solimp", default=None, metavar="D0,DMAX,WIDTH,MID,POWER", help="the world's contact solimp at every contact"
     )
     wg.add_argument("--solimp-at", action="append", default=[], metavar="CONTACT=D0,DMAX,WIDTH,MID,POWER")
+
+
+def _sensing_options(wg):
+    """Sensing noise, latency and jitter."""
     wg.add_argument(
         "--noise",
         type=_number(0.0),

@@ -76,15 +76,48 @@ def plan_case(
     of the box around the planner's parameters (margins included); goal: the goal's s instead of
     the case's (at rest); speed > 0: the resampled plan played that many times faster (t / speed,
     s_dot x speed, s'' x speed^2; a negative control: it leaves the bounds)."""
+    scene_file = Path(scene_file)
+    sc, names, index = _which_case(scene_file, case)
+    lib = _library(scene_file, generated)
+    c, physical = lib.case(index), lib.param_dict(lib.case(index).params)
+    p = _planner_params(lib, sc, scene_file, index, f_min, delta, f_max, plan_params)
+    goal = c.goal if goal is None else float(goal)
+    rb = None if robust is None else lib.robust(robust, params=p, mode=mode, scene_file=scene_file)
+    pl = lib.plan(c.start, goal, dt=dt, mode=mode, params=p, sdd_margin=float(sdd_margin), robust=rb)
+    info = _info(pl, names[index], mode, lib.param_dict(p), physical)
+    if brake_ramp or push_f0:  # re-timed around the rest (docs/simulation.md, "The push's start")
+        return _retimed(lib, p, mode, pl, goal, info, dt, period, brake_ramp, brake_sdd, push_f0, push_ramp)
+    return faster(_arrays(pl.resample(period)), info, speed)
+
+
+def _arrays(r):
+    return PlanArrays(r.t, r.s, r.s_dot, r.s_ddot, r.q_r, r.q_r_dot, r.q_r_ddot)
+
+
+def _library(scene_file, generated):
+    """The compiled scene (api.build: cached), or api.load of the already generated directory."""
     from .. import api
 
-    scene_file = Path(scene_file)
+    return api.load(generated) if generated else api.build(scene_file)
+
+
+def _which_case(scene_file, case):
+    """The scene, its cases' names and the index of `case` (a name or an index)."""
     sc = scene_mod.load(scene_file)
     names = [c.name for c in sc.cases]
-    index = _case_index(scene_file, names, case)
-    lib = api.load(generated) if generated else api.build(scene_file)
-    c = lib.case(index)
-    physical = lib.param_dict(c.params)
+    return sc, names, _case_index(scene_file, names, case)
+
+
+def _info(pl, case, mode, params, physical):
+    """What rollout takes of a plan: its status, duration, switches and parameters."""
+    info = dict(status=pl.status, duration=pl.duration, case=case, mode=mode)
+    info.update(switches=[(w.name, w.t, w.s, w.s_dot) for w in pl.switches], params=params)
+    info.update(scene_params=physical)
+    return info
+
+
+def _planner_params(lib, sc, scene_file, index, f_min, delta, f_max, plan_params):
+    """The planner's parameters of case `index`: its own, with the margins and plan_params set."""
     p = lib.case(index).params
     _set_force_margins(lib, sc, scene_file, p, f_min)
     _set_friction_margins(lib, scene_file, p, delta)
@@ -94,22 +127,7 @@ def plan_case(
         if k not in lib.param_names:
             raise ValueError(f"{scene_file.name}: no parameter {k!r}")
         setattr(p, k, float(v))
-    goal = c.goal if goal is None else float(goal)
-    rb = None if robust is None else lib.robust(robust, params=p, mode=mode, scene_file=scene_file)
-    pl = lib.plan(c.start, goal, dt=dt, mode=mode, params=p, sdd_margin=float(sdd_margin), robust=rb)
-    info = dict(
-        status=pl.status,
-        duration=pl.duration,
-        case=names[index],
-        mode=mode,
-        switches=[(w.name, w.t, w.s, w.s_dot) for w in pl.switches],
-        params=lib.param_dict(p),
-        scene_params=physical,
-    )
-    if brake_ramp or push_f0:  # re-timed around the rest (docs/simulation.md, "The push's start")
-        return _retimed(lib, p, mode, pl, goal, info, dt, period, brake_ramp, brake_sdd, push_f0, push_ramp)
-    r = pl.resample(period)
-    return faster(PlanArrays(r.t, r.s, r.s_dot, r.s_ddot, r.q_r, r.q_r_dot, r.q_r_ddot), info, speed)
+    return p
 
 
 def faster(plan, info, speed):
