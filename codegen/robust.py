@@ -30,57 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import ContactgenError
-
-_REL = re.compile(r"^\s*x\s*\[\s*([^,\]]+)\s*,\s*([^\]]+)\s*\]\s*$")
-_PM = re.compile(r"^\s*\+-\s*(\S+)\s*$")
-
-
-class BoxError(ContactgenError, ValueError):
-    """A malformed uncertainty box: .key (the entry) and .why; the message names both."""
-
-    def __init__(self, key, why):
-        self.key, self.why = key, why
-        super().__init__(f"uncertainty {key}: {why}")
-
-
-def _show(v):
-    """A value in one printable line (a scene's text is data)."""
-    return ascii(v)[:60]
-
-
-def _num(key, text):
-    try:
-        v = float(text)
-    except (TypeError, ValueError):
-        raise BoxError(key, f"{_show(text)} is not a number") from None
-    if not math.isfinite(v):
-        raise BoxError(key, f"{_show(text)} is not finite")
-    return v
-
-
-def interval(key, spec, nominal):
-    """The absolute [lo, hi] of one box entry around its nominal value."""
-    if isinstance(spec, str):
-        m = _REL.match(spec)
-        if m:
-            a, b = _num(key, m.group(1)), _num(key, m.group(2))
-            if not 0 < a <= b:
-                raise BoxError(key, f"{_show(spec)} needs 0 < a <= b in x[a, b]")
-            return min(a * nominal, b * nominal), max(a * nominal, b * nominal)
-        m = _PM.match(spec)
-        if m:
-            e = _num(key, m.group(1))
-            if e < 0:
-                raise BoxError(key, f"{_show(spec)} needs e >= 0 in +-e")
-            return nominal - e, nominal + e
-        raise BoxError(key, f'{_show(spec)} is not "x[a, b]", "+-e" or [lo, hi]')
-    if isinstance(spec, (list, tuple)) and len(spec) == 2 and not any(isinstance(v, (bool, str)) for v in spec):
-        lo, hi = _num(key, spec[0]), _num(key, spec[1])
-        if not lo <= nominal <= hi:
-            raise BoxError(key, f"[{lo:g}, {hi:g}] does not hold the nominal value {nominal:g}")
-        return lo, hi
-    raise BoxError(key, f'{_show(spec)} is not "x[a, b]", "+-e" or [lo, hi]')
+from .uncertainty import BoxError, interval  # noqa: F401 (contactgen.robust.BoxError)
 
 
 def scene_facts(toml_path):
