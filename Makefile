@@ -51,7 +51,7 @@ demo: .venv/.base generated/paper_pr/paper_pr.c
 # A scene is derived again only when its file or the generator is newer than its
 # C, and not even then when all of them are as committed (a fresh clone's file
 # times say nothing): the staleness test keeps the checked-in C current.
-GENERATOR := $(wildcard codegen/*.py templates/*.j2)
+GENERATOR := $(wildcard codegen/*.py codegen/*/*.py templates/*.j2)
 generated/paper_pr/paper_pr.c: scenes/paper_pr.toml $(GENERATOR) | .venv/.base
 	@if git rev-parse --is-inside-work-tree >/dev/null 2>&1 && \
 	    git ls-files --error-unmatch $@ >/dev/null 2>&1 && \

@@ -222,7 +222,7 @@ def _args(argv):
 
 def main(argv=None, stdout=sys.stdout):
     a = _args(argv)
-    from contactgen import sweep
+    from contactgen.api import sweep
     from contactgen.simulate import rollout_job
 
     plans = [p.strip() for p in a.plans.split(",") if p.strip()]

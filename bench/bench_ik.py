@@ -1,4 +1,4 @@
-"""Cost of numeric inverse kinematics (codegen/numik.py) against the closed form on the same scene.
+"""Cost of numeric inverse kinematics (codegen/derive/numik.py) against the closed form on the same scene.
 
 paper_rr (its RR arm has the law-of-cosines closed form) is generated again with
 `[path] ik = "numeric"` (prefix paper_rr_num) into a temporary directory; both builds are compiled

@@ -1,7 +1,7 @@
 """Robust bounds' cost and the robust plans' time penalty (printed figures, not a test): `make bench`.
 
 The box of issue 22 around each of paper_pr's cases (fig3, fig4): friction x[0.8, 1.2] at each
-contact, mass x[0.9, 1.1], w, l, h, d +-1 mm (codegen/robust.py, docs/robust.md).
+contact, mass x[0.9, 1.1], w, l, h, d +-1 mm (codegen/api/robust.py, docs/robust.md).
 
 - cost per call, host: cc_robust_bounds_vec over 20,000 phase points inside the box's range (20 %
   at rest), median of 5 runs, for 1 set (the nominal prepared bounds through the same loop), the
@@ -24,8 +24,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
 import cload  # noqa: E402
-from contactgen import api  # noqa: E402
-from contactgen import robust as rb  # noqa: E402
+from contactgen.api import api  # noqa: E402
+from contactgen.api import robust as rb  # noqa: E402
 
 SCENE_FILE = ROOT / "scenes" / "paper_pr.toml"
 BOX = {

@@ -22,7 +22,7 @@ sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 import mujoco  # noqa: E402
 
 import sim_plans  # noqa: E402
-from codegen import scene as scene_mod  # noqa: E402
+from codegen.scene import scene as scene_mod  # noqa: E402
 from codegen import simulate as sim  # noqa: E402
 
 PLANS = [  # (scene, label, case, mode, delta, Theta of the plan, planner-only params, cc_config fields)

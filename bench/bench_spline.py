@@ -24,7 +24,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-from codegen import api  # noqa: E402
+from codegen.api import api  # noqa: E402
 
 OUT = ROOT / "build" / "bench_spline"
 EXPR_PATH = """[path]

@@ -1,5 +1,5 @@
 """Wall time of a tick of the tracking controller through the Python API (contactgen.Tracker,
-codegen/track.py): `make bench`. Printed figures, not a test.
+codegen/api/track.py): `make bench`. Printed figures, not a test.
 
 For the paper's fig3 plan (consistent mode, 1 ms period), in double and in float, the ticks of
 a rollout to the plan's end against a world 5% slower, measured 2 ms late with 1 mrad noise
@@ -22,7 +22,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 import contactgen  # noqa: E402
-from contactgen.track import FLAGS  # noqa: E402
+from contactgen.api.track import FLAGS  # noqa: E402
 from track_ref import plan_eval  # noqa: E402
 
 OUT = ROOT / "build" / "bench"

@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
 import cload  # noqa: E402
-from contactgen import api  # noqa: E402
+from contactgen.api import api  # noqa: E402
 
 REV = "8502d36"
 SCENES = ["paper_pr", "paper_pr_f32", "paper_rr", "squeeze"]
@@ -173,8 +173,9 @@ def exact_candidates(name, values, s, sd, digits=40):
     import mpmath
     import sympy as sp
 
-    from contactgen import generate, scene as scene_mod
-    from contactgen.scene import S
+    from contactgen.derive import pipeline as generate
+    from contactgen.scene import scene as scene_mod
+    from contactgen.scene.scene import S
 
     key = name
     if key not in _DERIVED:

@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
 import cload  # noqa: E402
-from contactgen import api  # noqa: E402
+from contactgen.api import api  # noqa: E402
 
 DELTAS = (0.0, 0.005, 0.01, 0.05, 0.1)
 CAPS = (0.0, 100.0)

@@ -20,7 +20,7 @@ _API = (
     "OutputError",
     "PaperModeWarning",
 )
-_TRACK = ("Tracker", "TrackConfig", "TrackResult", "TrackRun")  # the tracking controller (codegen/track.py)
+_TRACK = ("Tracker", "TrackConfig", "TrackResult", "TrackRun")  # the tracking controller (codegen/api/track.py)
 
 
 def __getattr__(name):
@@ -29,17 +29,17 @@ def __getattr__(name):
 
         return SceneError
     if name == "PlanFileError":  # a plan file that cannot be read or does not fit the scene
-        from .planfile import PlanFileError
+        from .api.planfile import PlanFileError
 
         return PlanFileError
-    # contactgen.build and friends (codegen/api.py), imported on first use so that
+    # contactgen.build and friends (codegen/api/api.py), imported on first use so that
     # the command line does not load NumPy and cffi
     if name in _TRACK:
-        from . import track
+        from .api import track
 
         return getattr(track, name)
     if name in _API:
-        from . import api
+        from .api import api
 
         return getattr(api, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

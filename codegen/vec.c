@@ -1,6 +1,6 @@
 /*
  * vec.c - array loops over a generated scene's functions, for the Python API
- * (codegen/api.py): one C call per array instead of one per point.
+ * (codegen/api/api.py): one C call per array instead of one per point.
  *
  * Compiled once per scene with the scene's header forced in and its prefix
  * given on the command line, e.g.

@@ -30,7 +30,7 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 import sim_plans  # noqa: E402
-from codegen import scene as scene_mod  # noqa: E402
+from codegen.scene import scene as scene_mod  # noqa: E402
 from codegen import simulate as sim  # noqa: E402
 
 FIG = ROOT / "docs" / "figures"

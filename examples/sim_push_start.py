@@ -23,7 +23,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(ROOT)]
-from codegen import api  # noqa: E402
+from codegen.api import api  # noqa: E402
 from codegen import simulate as sim  # noqa: E402
 
 MARGINS = dict(mode="consistent", f_max=100.0, delta={"C": 0.05}, f_min={"A": 3.0})

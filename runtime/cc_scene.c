@@ -216,7 +216,7 @@ static int eval_path(const cc_scene_desc *d, const void *pp, cc_real s, cc_real 
 
 /* The path and the controls, after eval_path: SINGULAR where rho, the reach kernel's first-order bound
  * on the relative error of the path's derivatives q', q'' from the closed forms' reach margins
- * (codegen/rounding.py), reaches CC_CONE_TOL_PATH (cc_cone_check's test; NaN: not below it), else OK.
+ * (codegen/scene/rounding.py), reaches CC_CONE_TOL_PATH (cc_cone_check's test; NaN: not below it), else OK.
  * Not for the bounds, which read the object-side terms (and, for a user-given path, rho from the
  * kinematics kernel) */
 static int derivatives_trusted(cc_real rho)

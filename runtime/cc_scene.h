@@ -61,7 +61,7 @@ typedef struct {
     cc_real *gram;      /* 2: det(G_c G_c^T) and the product of its diagonal (cc_cone_kin's gram) */
     cc_real *ubar;      /* a user-given path only (check_path; else NULL), 2 nc + 1: the magnitudes of the
                            robot-side rows of u1, u2 and rho, the relative error bound of the path's
-                           derivatives (cc_cone_kin's ubar; codegen/rounding.py) */
+                           derivatives (cc_cone_kin's ubar; codegen/scene/rounding.py) */
 } cc_scene_kin;
 
 /* A scene: its sizes, where NAME_prepared keeps what the library reads, and
@@ -80,7 +80,7 @@ typedef struct {
     void (*checks)(const void *p, cc_real *all, cc_real *v, cc_real *fmin, cc_real *range);
     cc_real (*prep)(const void *p, cc_real *c);  /* the parameter-only terms c; returns Theta */
     /* the closed forms' reach: OK or DOMAIN (NULL: nreach 0); with rho not NULL, also the first-order
-     * bound on the relative error of the path's derivatives from the reach margins (codegen/rounding.py) */
+     * bound on the relative error of the path's derivatives from the reach margins (codegen/scene/rounding.py) */
     int (*reach)(const void *pp, cc_real s, cc_real *rho);
     void (*path)(const void *pp, cc_real s, cc_real *q, cc_real *dq, cc_real *ddq, cc_real *tau);
     /* the path substituted; OK, DOMAIN (a closed form out of its reach, a contact off its edge)

@@ -13,7 +13,7 @@ minimum-time reference on scenes other than paper_pr.
 import numpy as np
 
 import cload
-from contactgen import api
+from contactgen.api import api
 
 RUNTIME = cload.ROOT / "runtime"
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from contactgen import api  # the one loader: compile (cached), declare from the headers, dlopen
+from contactgen.api import api  # the one loader: compile (cached), declare from the headers, dlopen
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = Path(os.environ.get("CONTACTGEN_GENERATED", ROOT / "generated"))  # override: test a copy

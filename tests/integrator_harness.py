@@ -4,14 +4,15 @@ generated paper_pr scene with a 5-line adaptor) as a shared library via cffi.
 The C sources of the toy bounds and of the adaptor live here as strings so
 that the only C files in the tree are the runtime's.  Compiling (cached by
 the sources' contents), declaring from the headers and opening are
-contactgen's API (codegen/api.py), as for tests/cload.py: one loader.
+contactgen's API (codegen/api/api.py), as for tests/cload.py: one loader.
 """
 
 import glob
 import hashlib
 import os
 
-from contactgen import api, resources
+from contactgen.api import api
+from contactgen import resources
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUNTIME = os.path.join(ROOT, "runtime")

@@ -68,7 +68,8 @@ import math
 import numpy as np
 
 import cload
-from contactgen import api, resources
+from contactgen.api import api
+from contactgen import resources
 
 REST_EPS = 1e-9
 

@@ -2,7 +2,7 @@
 (codegen/simulate/, tests/test_simulate.py, examples/sim_figures.py,
 bench/bench_sim.py).
 
-Through contactgen's Python API (codegen/api.py: the one loader of the tests):
+Through contactgen's Python API (codegen/api/api.py: the one loader of the tests):
 plans a case with cc_plan and resamples it with cc_resample at a control
 period.  Margins are planned through the
 runtime parameters: a friction margin delta plans with alpha - delta while
@@ -16,7 +16,7 @@ import os
 
 import numpy as np
 
-from contactgen import api
+from contactgen.api import api
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -140,7 +140,7 @@ def planner(name):
 
 def case_index(P, name):
     """Index of a case by its name in the scene file."""
-    from codegen import scene as scene_mod
+    from codegen.scene import scene as scene_mod
 
     sc = scene_mod.load(os.path.join(ROOT, "scenes", P.name + ".toml"))
     return [c.name for c in sc.cases].index(name)
@@ -213,7 +213,8 @@ def force_bounded_plan(
     runtime's sense (a Python phase-plane sketch of what the planner would need);
     the robot's commands from the generated NAME_controls.  Returns (Plan, info)
     or (None, info)."""
-    from codegen import scene as scene_mod, simulate as sim
+    from codegen.scene import scene as scene_mod
+    from codegen import simulate as sim
 
     sc = scene_mod.load(scene_file)
     lib = api.load(generated)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from contactgen import sweep
+from contactgen.api import sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 _spec = importlib.util.spec_from_file_location("acceptance", ROOT / "bench" / "acceptance.py")

@@ -1,4 +1,4 @@
-"""contactgen's Python API (codegen/api.py) for every shipped scene:
+"""contactgen's Python API (codegen/api/api.py) for every shipped scene:
 
 * its vectorized calls against the compiled C called one point at a time
   (tests/cload.py: each point's status and outputs, bit for bit, in any shape
@@ -18,7 +18,7 @@ import pytest
 
 import cload
 import reference as R
-from contactgen import api
+from contactgen.api import api
 
 SCENES = [n for n, _ in cload.scenes()]
 VALUE_TOL = 1e-6  # interval ends against the LP, relative to max(1, |value|)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from codegen import cli
+from codegen.cli import cli
 from codegen.errors import SceneError
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -1,8 +1,8 @@
 """The derivation is bounded (docs/guarantees.md, "The generator"): any scene within the
-documented limits of codegen/expr.py is generated or refused with one line naming the key within
+documented limits of codegen/scene/expr.py is generated or refused with one line naming the key within
 the budget (generate --budget SECONDS, default 30 s), never a traceback.
 
-Random expression trees of codegen/expr.py's grammar (its functions with their arity, + - * / **,
+Random expression trees of codegen/scene/expr.py's grammar (its functions with their arity, + - * / **,
 unary minus, numbers, pi, the parameters and s) are put in the path coordinates and in the
 parameters' uses of two small valid scenes (the tutorial's push scene, and a box held by the fingertip
 alone, where any path is consistent with the contacts so every stage runs: solve, derivatives,
@@ -26,7 +26,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from codegen import budget as budgets
-from codegen import cli, expr, numeric, scene
+from codegen.cli import cli
+from codegen.scene import expr, numeric, scene
 from codegen.errors import SceneError
 import test_bad_scenes as bad_scenes
 
@@ -70,7 +71,7 @@ def _uses(text, mass="m", bound="Theta", nu="nu", end="0.5"):
     return text.replace("range = [0, 0.5]", f'range = [0, "{end}"]')
 
 
-# -- random expressions of codegen/expr.py's grammar ---------------------------------------
+# -- random expressions of codegen/scene/expr.py's grammar ---------------------------------------
 
 
 def _leaves(with_s):

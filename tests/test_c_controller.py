@@ -9,7 +9,7 @@ import pytest
 
 import contactgen
 from contactgen import simulate as sim
-from contactgen.track import Tracker, TrackConfig
+from contactgen.api.track import Tracker, TrackConfig
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENE = os.path.join(ROOT, "scenes", "paper_pr.toml")

@@ -1,4 +1,4 @@
-"""The cache of contactgen.build / load (codegen/cache.py): a library is loaded only when its
+"""The cache of contactgen.build / load (codegen/api/cache.py): a library is loaded only when its
 bytes have the SHA-256 recorded when it was compiled, the generated C only while its manifests
 hold, and a cache that others may write is refused. The proof that nothing planted is loaded is
 a library whose constructor creates a sentinel file: it does when loaded directly (the control),
@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 import contactgen
-from contactgen import api
-from contactgen import cache as cache_mod
+from contactgen.api import api
+from contactgen.api import cache as cache_mod
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable

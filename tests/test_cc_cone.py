@@ -20,7 +20,7 @@ import pytest
 from cffi import FFI
 from scipy.optimize import linprog
 
-from contactgen import api
+from contactgen.api import api
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNTIME = ROOT / "runtime"

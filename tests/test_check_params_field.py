@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cload
-from contactgen import api
+from contactgen.api import api
 
 SCENES = [s for s in ("paper_pr", "paper_rr", "squeeze", "paper_pr_f32") if cload.available(s)]
 ROOT = cload.ROOT

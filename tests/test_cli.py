@@ -12,7 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from codegen import __version__, cli, output
+from codegen import __version__
+from codegen.cli import cli
+from codegen.emit import output
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable

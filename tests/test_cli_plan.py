@@ -11,7 +11,7 @@ import pytest
 
 import contactgen
 import reference as R
-from contactgen import cli
+from contactgen.cli import cli
 
 from pathlib import Path
 

@@ -12,7 +12,7 @@ import pytest
 
 import contactgen
 from contactgen import simulate as sim
-from contactgen.track import Tracker, TrackConfig
+from contactgen.api.track import Tracker, TrackConfig
 
 from test_c_controller import FIG4_MARGINS, GEN, SCENE
 

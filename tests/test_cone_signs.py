@@ -29,7 +29,7 @@ import pytest
 
 sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parent.parent)]
 import test_cc_cone as tc  # noqa: E402
-from contactgen import api  # noqa: E402
+from contactgen.api import api  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build" / "tests" / "cone_signs"

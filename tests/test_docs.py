@@ -51,21 +51,21 @@ def test_the_harness_passes_a_matching_output(tmp_path):
 
 
 def test_the_command_line_reference_is_current():
-    """docs/cli.md's generated part is what the parsers say now (python -m contactgen.cli_doc --write)."""
-    from contactgen import cli_doc
+    """docs/cli.md's generated part is what the parsers say now (python -m contactgen.cli.cli_doc --write)."""
+    from contactgen.cli import cli_doc
     from docblocks import ROOT
 
     text = (ROOT / "docs" / "cli.md").read_text()
-    assert cli_doc.updated(text) == text, "docs/cli.md is stale: run python -m contactgen.cli_doc --write"
+    assert cli_doc.updated(text) == text, "docs/cli.md is stale: run python -m contactgen.cli.cli_doc --write"
 
 
 def test_the_python_api_reference_is_current():
-    """docs/api-reference.md is what the signatures and docstrings say now (python -m contactgen.api_doc --write)."""
-    from contactgen import api_doc
+    """docs/api-reference.md is what the signatures and docstrings say now (python -m contactgen.cli.api_doc --write)."""
+    from contactgen.cli import api_doc
     from docblocks import ROOT
 
     assert (ROOT / "docs" / "api-reference.md").read_text() == api_doc.render(), (
-        "docs/api-reference.md is stale: run python -m contactgen.api_doc --write"
+        "docs/api-reference.md is stale: run python -m contactgen.cli.api_doc --write"
     )
 
 

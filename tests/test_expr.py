@@ -1,4 +1,4 @@
-"""Property tests of the scene-expression parser (codegen/expr.py).
+"""Property tests of the scene-expression parser (codegen/scene/expr.py).
 
 - Well-formed expressions over the whitelist, drawn at random as syntax trees, parse to exactly the
   SymPy expression built from the same tree with SymPy's operators (what SymPy's own parser
@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import reference as R
-from codegen import expr
+from codegen.scene import expr
 
 SYMS = {n: sp.Symbol(n, real=True) for n in ("a", "b", "h", "l")}
 VALUES = {"a": 0.7, "b": 1.3, "h": 0.4, "l": 2.1}

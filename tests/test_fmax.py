@@ -31,7 +31,7 @@ from scipy.optimize import linprog
 import cload
 import reference as R
 import test_bounds_vs_lp as B
-from contactgen import api
+from contactgen.api import api
 
 MODES = ("paper", "consistent")
 # (scene, parameter set, values over it): the caps (N) and the other margins with them

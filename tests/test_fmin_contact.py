@@ -156,7 +156,7 @@ def test_fig4_with_fmin_at_the_environment_plans_and_every_knot_is_admissible_fo
     assert model.fmin == {"A": 3.0, "B": 3.0}
     p = lib.params_from(d)
     _, a, b = lib.range(p)
-    from contactgen import api
+    from contactgen.api import api
 
     sc = api.load(cload.GENERATED / "paper_pr", cache_dir=cload.BUILD)
     c = sc.case(1)

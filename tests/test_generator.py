@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import sympy as sp
 
-from codegen import cli
+from codegen.cli import cli
 from codegen.errors import SceneError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -283,7 +283,7 @@ def test_the_printer_refuses_what_c_cannot_spell(make):
     """Scene text cannot name these (the whitelist parser refuses them); should a derivation produce
     one, the printer refuses it instead of writing C that does not compile or means something else."""
     from codegen.errors import UnprintableError
-    from codegen.printer import CPrinter
+    from codegen.emit.printer import CPrinter
 
     x = sp.Symbol("x", real=True)
     with pytest.raises(UnprintableError):

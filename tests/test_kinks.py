@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from contactgen import api, resources
+from contactgen.api import api
+from contactgen import resources
 from integrator_harness import POLICY_MAX, _build_dir
 
 KINK_C = r"""

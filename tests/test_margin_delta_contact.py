@@ -31,7 +31,7 @@ import pytest
 import cload
 import reference as R
 import test_bounds_vs_lp as B
-from contactgen import api
+from contactgen.api import api
 
 MODES = ("paper", "consistent")
 # (scene, parameter set, margins over it): a friction margin at one contact, with other margins or not

@@ -27,7 +27,7 @@ import pytest
 import cload
 import reference as R
 import test_bounds_vs_lp as B
-from contactgen import api
+from contactgen.api import api
 
 MODES = ("paper", "consistent")
 # per scene: the parameter set compared and its margins
@@ -205,7 +205,7 @@ def test_fig3_with_fmin_1N_cannot_rest_at_the_goal(mode):
 
 def test_simulator_takes_the_scene_physics_not_the_planner_margins():
     """codegen.simulate gets a plan's whole params dict: its margin_* fields are the planner's, ignored there."""
-    from codegen import scene as scene_mod
+    from codegen.scene import scene as scene_mod
     from codegen import simulate
 
     sc = scene_mod.load(cload.ROOT / "scenes" / "paper_pr.toml")

@@ -1,4 +1,4 @@
-"""Numeric inverse kinematics (codegen/numik.py): the landed scenes built with `[path] ik = "numeric"`
+"""Numeric inverse kinematics (codegen/derive/numik.py): the landed scenes built with `[path] ik = "numeric"`
 agree with their closed-form builds (generated/), the numeric q', q'' with finite differences of the
 numeric q, and the caller-seeded NAME_ik_path reports a lost branch instead of a wrong OK."""
 
@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from contactgen import api
+from contactgen.api import api
 
 from cload import GENERATED, ROOT
 

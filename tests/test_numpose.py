@@ -1,4 +1,4 @@
-"""The object's pose solved numerically at run time (codegen/numpose.py): scenes/tilted_rail.toml (no
+"""The object's pose solved numerically at run time (codegen/derive/numpose.py): scenes/tilted_rail.toml (no
 closed form within the 2 s CPU budget) against the rail's geometry written here, its derivatives
 against finite differences, its arm against forward kinematics, the statuses where the arm cannot
 reach; and paper_pr forced to a numeric pose (path.pose = "numeric") against its closed form."""
@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from contactgen import api
+from contactgen.api import api
 
 from cload import GENERATED, ROOT
 

@@ -1,4 +1,4 @@
-"""Output never removes what contactgen did not write (codegen/output.py): a directory is
+"""Output never removes what contactgen did not write (codegen/emit/output.py): a directory is
 replaced only while its .contactgen-manifest lists every file in it with its SHA-256; else
 the write is refused with one line and exit status 2 unless --force. A file that appears
 between the check and the swap is kept, never deleted. The same for `contactgen runtime -o`.
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from codegen import output
+from codegen.emit import output
 import test_cli as cli_tests
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -271,7 +271,7 @@ def test_two_processes_generating_the_same_scene_both_succeed(tmp_path):
 
 
 def test_api_generate_refuses_a_user_directory(tmp_path):
-    from contactgen import api
+    from contactgen.api import api
 
     (tmp_path / "squeeze").mkdir()
     (tmp_path / "squeeze" / "squeeze.c").write_text("/* mine */\n")

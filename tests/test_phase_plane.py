@@ -13,7 +13,8 @@ import pytest
 
 import cload
 import mintime_reference as mr
-from contactgen import api, resources
+from contactgen.api import api
+from contactgen import resources
 from test_mintime import _case
 
 REL = 1e-3  # the 0.1 %; the reference at n = 2000 converges from below (2e-4 .. 3e-4 here)

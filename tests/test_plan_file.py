@@ -9,7 +9,7 @@ import pytest
 
 import cload
 import contactgen
-from contactgen import planfile
+from contactgen.api import planfile
 
 
 @pytest.fixture(scope="module", params=["paper_pr", "paper_pr_f32"])

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from contactgen import plot
+from contactgen.cli import plot
 
 import test_cli_plan as T
 

@@ -1,4 +1,4 @@
-"""Reach at generation (codegen/reach.py): the unreachable intervals the generator reports against
+"""Reach at generation (codegen/derive/reach.py): the unreachable intervals the generator reports against
 the arm's geometry computed here with numpy from the scene's numbers, narrow gaps between two
 samples, scenes reachable to within tiny margins of the limit, and the landed scenes.
 
@@ -17,8 +17,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from codegen import cli, kinematics, path, reach
-from codegen import scene as scene_mod
+from codegen.cli import cli
+from codegen.derive import kinematics, path, reach
+from codegen.scene import scene as scene_mod
 from codegen.errors import SceneError
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -6,7 +6,7 @@ runtime checks Theorem 2 with the robot-side u1, u2, whose terms grow like m^(-1
 near the arm's full stretch (m: the closed form's margin) and cancel. The check used to compare
 the residual with 1e-7 |u| and an absolute 1e-12 (float 1e-3, 1e-6): with u2 = 0 on this path
 (x'' = 0) it returned CONTACT from 3e-3 of the limit on (float: everywhere). It now judges the
-residual against its rounding error (codegen/rounding.py, cc_cone_check): SINGULAR where rho,
+residual against its rounding error (codegen/scene/rounding.py, cc_cone_check): SINGULAR where rho,
 the bound on the path derivatives' relative error, reaches the tolerance; CONTACT only where a
 row's residual exceeds the tolerance times the magnitude of its terms.
 

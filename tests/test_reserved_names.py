@@ -1,7 +1,7 @@
-"""Names compile everywhere (issue 21, item 3): the reserved set of codegen/names.py is measured.
+"""Names compile everywhere (issue 21, item 3): the reserved set of codegen/scene/names.py is measured.
 
-* The checked-in codegen/reserved_names.txt holds every macro name measured on this machine
-  (codegen/reserved.py: gcc and clang in their default mode, c99, gnu99 and c11, each with no
+* The checked-in codegen/scene/reserved_names.txt holds every macro name measured on this machine
+  (codegen/scene/reserved.py: gcc and clang in their default mode, c99, gnu99 and c11, each with no
   feature macro, _GNU_SOURCE, _XOPEN_SOURCE=700, _DEFAULT_SOURCE; arm-none-eabi-gcc with
   picolibc, newlib and newlib-nano; riscv64-unknown-elf-gcc with picolibc; other targets'
   predefined macros; contactgen's own headers and codegen/vec.c). A compiler that is not
@@ -29,11 +29,12 @@ from pathlib import Path
 import cffi
 import pytest
 
-from codegen import cli, names, reserved, scene
+from codegen.cli import cli
+from codegen.scene import names, reserved, scene
 from codegen.errors import SceneError
 
 ROOT = Path(__file__).resolve().parent.parent
-UPDATE = ".venv/bin/python -m contactgen.reserved --write"
+UPDATE = ".venv/bin/python -m contactgen.scene.reserved --write"
 CFLAGS = ["-Wall", "-Wextra", "-pedantic", "-Werror"]
 WORDS = """mass mu alpha beta gamma delta eps epsilon friction length width height radius gravity time
     index count size min max abs pow exp2 log10 sinh cosh tanh floor ceil round trunc fmod hypot cbrt
@@ -103,7 +104,7 @@ def test_the_checked_in_set_holds_every_name_measured_here():
     assert {"linux", "unix", "NAN", "CG_FN", "CC_OK"} <= set(where)  # the measurement itself works
     missing = sorted(set(where) - reserved.names())
     assert not missing, (
-        f"{len(missing)} measured macro names are not in codegen/reserved_names.txt "
+        f"{len(missing)} measured macro names are not in codegen/scene/reserved_names.txt "
         f"(e.g. {', '.join(missing[:12])}): run `{UPDATE}` and commit the file"
     )
 
@@ -149,7 +150,7 @@ def test_every_accepted_name_compiles(label, argv, tmp_path):
     src = tmp_path / "probe.c"
     text, at = probe_source(ACCEPTED)
     src.write_text(text)
-    api = ["-DCG_P=paper_pr", "-DCG_PU=PAPER_PR", "-DCG_REAL=double"]  # the API's -D's (codegen/api.py)
+    api = ["-DCG_P=paper_pr", "-DCG_PU=PAPER_PR", "-DCG_REAL=double"]  # the API's -D's (codegen/api/api.py)
     cmd = argv + CFLAGS + api + [f"-I{d}" for d in reserved.include_dirs()]
     cmd += ["-c", "-o", str(tmp_path / "p.o"), str(src)]
     r = subprocess.run(cmd, capture_output=True, text=True)
@@ -301,7 +302,7 @@ def test_a_scene_with_tricky_names_compiles_in_every_configuration(tricky_scene,
 
 def test_a_scene_with_tricky_names_builds_for_the_python_api(tricky_scene, tmp_path):
     """The API's build (cffi's cdef of the header, codegen/vec.c with its CG_* -D's) takes the names."""
-    from codegen import api
+    from codegen.api import api
 
     sc = api.Scene(tricky_scene / "squeeze", cache=tmp_path / "cache")
     assert set(TRICKY.values()) <= set(sc.param_names)

@@ -1,4 +1,4 @@
-"""Robust s'' bounds (runtime/cc_robust.c, codegen/robust.py, docs/robust.md).
+"""Robust s'' bounds (runtime/cc_robust.c, codegen/api/robust.py, docs/robust.md).
 
 * cc_robust_intersect against a brute-force intersection on a fine grid of s'' (random
   interval sets, including the 5-piece intersections it must cut to 3, keeping a subset);
@@ -25,8 +25,8 @@ import pytest
 
 import cload
 import reference as R
-from contactgen import api
-from contactgen import robust as rb
+from contactgen.api import api
+from contactgen.api import robust as rb
 
 SCENE_FILE = cload.ROOT / "scenes" / "paper_pr.toml"
 BOX = {
@@ -361,7 +361,7 @@ def _plan_checked(sc, case, mode, n_lhs=200):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", ["paper", "consistent"])
-@pytest.mark.filterwarnings("ignore::contactgen.api.PaperModeWarning")
+@pytest.mark.filterwarnings("ignore::contactgen.api.api.PaperModeWarning")
 def test_fig4_robust_plan_admissible_in_every_world(sc, mode):
     nom, plan, bad, rob = _plan_checked(sc, 1, mode)
     print(
@@ -454,7 +454,7 @@ def test_reductions_with_force_limits(sc, limits, k_reduced):
 
 
 def test_scene_table_is_the_default_box(sc, tmp_path):
-    from contactgen import scene as scn
+    from contactgen.scene import scene as scn
 
     f = tmp_path / "paper_pr.toml"
     f.write_text(SCENE_FILE.read_text() + '\n[uncertainty]\nfriction_B = "x[0.8, 1.2]"\nw = "+-0.001"\n')

@@ -12,7 +12,7 @@ import math
 import pytest
 
 import cload
-from contactgen import api
+from contactgen.api import api
 
 NONFINITE, BAD_ARG, OK = 3, 6, 0
 BADS = (math.nan, math.inf, -math.inf)

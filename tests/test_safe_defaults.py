@@ -22,7 +22,8 @@ import pytest
 
 import contactgen
 import reference as R
-from contactgen import api, simulate
+from contactgen.api import api
+from contactgen import simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 WEDGE = ROOT / "tests" / "user_scenes" / "wedge_ramp.toml"

@@ -16,7 +16,7 @@ mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (pip inst
 
 import cload  # noqa: E402
 import sim_plans  # noqa: E402
-from codegen import scene as scene_mod  # noqa: E402
+from codegen.scene import scene as scene_mod  # noqa: E402
 from codegen import simulate as sim  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -203,7 +203,7 @@ def test_cli_plays_a_saved_plan(pr, tmp_path, capsys):
 
 # ------------------------------------------------------ the rigid model, the controllers
 def _lib(name="paper_pr"):
-    from contactgen import api
+    from contactgen.api import api
 
     return api.load(os.path.join(ROOT, "generated", name))
 
@@ -392,7 +392,7 @@ def test_retimed_push_starts_stay_inside_the_generated_bounds(pr):
     generated bounds of the plan's margins to 1e-7 and every sample to 1e-5 (s'' linear
     between knots, the bounds curved), the ramped cap's samples also inside the bounds of
     their own lower cap; the replanned rest of the push is the planner's."""
-    from codegen import api
+    from codegen.api import api
 
     gen = os.path.join(ROOT, "generated", "paper_pr")
     f = scene_file("paper_pr")

@@ -16,7 +16,7 @@ import pytest
 
 import cload
 import reference as R
-from contactgen import api
+from contactgen.api import api
 
 START_INFEASIBLE, GOAL_INFEASIBLE, NO_RETREAT = 15, 16, 12
 FIG4 = 1  # paper_pr's case 1 (Fig 4): start theta = pi/3, goal pi/2, both at rest

@@ -1,4 +1,4 @@
-"""Sweeps on Dask distributed (codegen/sweep.py): the same verdicts serially and on a LocalCluster,
+"""Sweeps on Dask distributed (codegen/api/sweep.py): the same verdicts serially and on a LocalCluster,
 results appended as they come and resumed after a kill, errors as results, a map figure."""
 
 import cmath
@@ -7,7 +7,7 @@ import json
 import pytest
 
 import sweep_jobs
-from contactgen import sweep
+from contactgen.api import sweep
 
 
 def _jobs(n=12):

@@ -6,7 +6,8 @@ import os
 
 import pytest
 
-from contactgen import cli, sweep
+from contactgen.cli import cli
+from contactgen.api import sweep
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BASE = {

@@ -1,4 +1,4 @@
-"""contactgen.Tracker (codegen/track.py): runtime/cc_track from Python (docs/tracking.md, "From Python").
+"""contactgen.Tracker (codegen/api/track.py): runtime/cc_track from Python (docs/tracking.md, "From Python").
 
 1. Its ticks equal tests/track_ref.py's RefTrack (the documented equations in NumPy, with the
    scene's unprepared NAME_bounds / NAME_controls: independent of cc_track.c and of the
@@ -30,7 +30,7 @@ from hypothesis import strategies as st
 import contactgen
 import test_cc_track as tct
 import track_ref as tr
-from contactgen import track
+from contactgen.api import track
 
 ROOT = Path(__file__).resolve().parent.parent
 F = tr.FLAGS

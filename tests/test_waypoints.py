@@ -1,4 +1,4 @@
-"""Paths as data: [path.waypoints] (codegen/waypoints.py, runtime/cc_spline.c, docs/scene-format.md).
+"""Paths as data: [path.waypoints] (codegen/scene/waypoints.py, runtime/cc_spline.c, docs/scene-format.md).
 
 scenes/block_waypoints.toml gives the plank's x and theta as waypoints; here a firmware-style caller
 sets a different set of waypoints at run time (another count, other knots and values: no
@@ -26,7 +26,8 @@ from scipy.interpolate import CubicSpline
 
 import cload
 import reference as R
-from contactgen import api, scene as scene_mod, waypoints as W
+from contactgen.api import api
+from contactgen.scene import scene as scene_mod, waypoints as W
 from contactgen.errors import SceneError
 
 NAME = "block_waypoints"
@@ -57,7 +58,7 @@ def model_for(lib, p):
 
 
 def test_python_spline_is_scipys_natural_spline():
-    """codegen/waypoints.py's evaluate (the generator's numbers) against scipy, all four derivatives."""
+    """codegen/scene/waypoints.py's evaluate (the generator's numbers) against scipy, all four derivatives."""
     rng = np.random.default_rng(3)
     for n in (2, 3, 5, 8, 32):
         knots = np.cumsum(rng.uniform(0.05, 1.0, n))
@@ -322,7 +323,7 @@ def test_scene_file_mistakes(change, key):
 def test_numeric_inverse_kinematics_is_refused():
     """The numeric IK's C does not evaluate the runtime spline: the combination is one line."""
     import copy
-    from contactgen import generate
+    from contactgen.derive import pipeline as generate
 
     data = copy.deepcopy(BASE)
     data["path"]["ik"] = "numeric"

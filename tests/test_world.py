@@ -20,7 +20,7 @@ mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (pip inst
 
 import cload  # noqa: E402
 import sim_plans  # noqa: E402
-from codegen import scene as scene_mod  # noqa: E402
+from codegen.scene import scene as scene_mod  # noqa: E402
 from codegen import simulate as sim  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

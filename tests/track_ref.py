@@ -11,7 +11,7 @@ right limit at a jump pair) and calls the scene's own bounds and controls functi
 
 import numpy as np
 
-from contactgen import api
+from contactgen.api import api
 
 FLAGS = dict(DONE=1, BOUNDS=2, MVC=4, BOUNDS_ERR=8, OFF_PLAN=16, HOLD=32, RATE_SAT=64, NO_MEAS=128, CLIPPED=256)
 OK, INFEASIBLE, NONFINITE, BAD_ARG, CB_ERROR = 0, 1, 3, 6, 11

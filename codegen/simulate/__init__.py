@@ -29,7 +29,7 @@ edges of an arm, object points touching object edges, a path parameter that
 is not an object coordinate.
 
 The core API is data-only: `rollout(scene, plan, params, ...)` takes the
-scene (codegen.scene.load's result or a file), the parameter values of the
+scene (codegen.scene.scene.load's result or a file), the parameter values of the
 physical scene (a dict of every parameter; the scene's defaults where
 missing) and the plan as numpy arrays at a control period, and returns a
 `Rollout` with s(t), every contact's gap, slip and force, the final state and

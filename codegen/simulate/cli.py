@@ -7,7 +7,7 @@ from dataclasses import asdict
 
 import numpy as np
 
-from .. import scene as scene_mod
+from ..scene import scene as scene_mod
 from ..errors import SceneError
 from .controller import Controller
 from .settings import Settings
@@ -394,7 +394,7 @@ def _package():
 def _plan_from_case(a, ctl, params):
     """--case: plan it (the controller's ff_margins set from the plan's with --ff-margins);
     returns (plan, the rollout's physical parameters)"""
-    from ..api import ContactgenError
+    from ..api.api import ContactgenError
 
     dc = _pairs(a.delta_contact, "--delta-contact", nonneg=True)
     fc = _pairs(a.f_min_contact, "--f-min-contact", nonneg=True)

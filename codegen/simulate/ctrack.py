@@ -20,7 +20,7 @@ from .controller import Command, ControlLaw
 class CTrack:
     """What the C controller is given: the compiled scene (a contactgen.Scene), the nominal
     parameters it assumes (a dict: the plan's), its sliding-direction mode, and cc_track_config
-    fields over their defaults (contactgen.track.TrackConfig's names; the period is the
+    fields over their defaults (contactgen.api.track.TrackConfig's names; the period is the
     rollout's control period)."""
 
     scene: object
@@ -52,7 +52,7 @@ class CLaw(ControlLaw):
 
 def make_c_law(ctl, plan, ref, plain_q, dt_ctrl, feedforward):
     """The C law of Controller ctl (kind "c", ctl.c a CTrack) for plan's knots."""
-    from ..track import Tracker, TrackConfig
+    from ..api.track import Tracker, TrackConfig
 
     c = ctl.c
     if not isinstance(c, CTrack):

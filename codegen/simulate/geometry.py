@@ -5,9 +5,9 @@ import math
 import numpy as np
 import sympy as sp
 
-from .. import kinematics, path as path_mod
-from .. import scene as scene_mod
-from ..scene import S
+from ..derive import kinematics, path as path_mod
+from ..scene import scene as scene_mod
+from ..scene.scene import S
 
 
 # ------------------------------------------------------------------ geometry

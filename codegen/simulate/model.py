@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .. import scene as scene_mod
+from ..scene import scene as scene_mod
 from .geometry import Geometry, _rot, _values
 from .settings import Settings
 from .world import apply_to_geometry

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import scene as scene_mod
+from ..scene import scene as scene_mod
 from .retime import soft_brake, ramped_push
 
 
@@ -50,7 +50,7 @@ def plan_case(
     speed=1.0,
 ):
     """Plan a case of the scene file (its name or index) through the Python API
-    (codegen.api.build: generated and compiled once, cached; or api.load of the
+    (codegen.api.api.build: generated and compiled once, cached; or api.load of the
     already generated directory `generated`) with the margins: f_min (N) on the
     margin_fmin_<contact> fields (a float: every contact with a robot; a dict contact
     -> N: those contacts, the environment's too, e.g. {"A": 3, "B": 3}), delta (rad) on
@@ -96,7 +96,7 @@ def _arrays(r):
 
 def _library(scene_file, generated):
     """The compiled scene (api.build: cached), or api.load of the already generated directory."""
-    from .. import api
+    from ..api import api
 
     return api.load(generated) if generated else api.build(scene_file)
 
@@ -219,7 +219,7 @@ def _retimed(lib, p, mode, pl, goal, info, dt, period, brake_ramp, brake_sdd, pu
 
 def resample_knots(lib, params, knots, period):
     """cc_resample of a knot array (t, s, sd, sdd) with the robot's commands: PlanArrays"""
-    from ..api import _resample
+    from ..api.api import _resample
 
     ffi, params = lib.ffi, lib._p(params)
     n = len(knots)

@@ -5,13 +5,13 @@ import math
 
 import numpy as np
 
-from .. import scene as scene_mod
+from ..scene import scene as scene_mod
 
 
 # ------------------------------------------- re-timing the push's start (around the rest)
 def _retime_error(msg):
     """a re-timing that does not exist (like a plan that fails: api.ContactgenError)"""
-    from ..api import ContactgenError
+    from ..api.api import ContactgenError
 
     return ContactgenError(msg)
 

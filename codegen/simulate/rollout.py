@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import scene as scene_mod
+from ..scene import scene as scene_mod
 from .controller import KINDS, Controller, make_law
 from .judge import Criteria, judge
 from .model import build_model

@@ -1,4 +1,4 @@
-"""Rollouts as sweep jobs (codegen/sweep.py): one JSON job is one rollout of a scene's case in
+"""Rollouts as sweep jobs (codegen/api/sweep.py): one JSON job is one rollout of a scene's case in
 one world under one engine setting, its verdict a small dict.
 
     job = {"scene": "scenes/paper_pr.toml", "case": "fig4", "plan": {"mode": "consistent",
@@ -24,7 +24,7 @@ _PLANS = {}  # (scene, case, plan description) -> (PlanArrays, info, compiled sc
 
 
 def _plan(job):
-    from .. import api
+    from ..api import api
 
     desc = dict(job.get("plan", {}))
     key = (job["scene"], job["case"], json.dumps(desc, sort_keys=True))
@@ -74,7 +74,7 @@ def rollout_job(job):
 def track_flags(ticks):
     """What the C controller reported over a rollout's ticks ((time, status, flags, tau, rate) each):
     {flag name: [ticks that set it, the first one's time]}, and "status" for ticks not OK."""
-    from ..track import FLAGS
+    from ..api.track import FLAGS
 
     out = {}
     for t, status, flags, _, _ in ticks:
