@@ -130,14 +130,17 @@ def test_the_wheel_holds_the_package_data(wheel):
         "contactgen/cmake/contactgenConfig.cmake",
         "contactgen/cmake/arm-none-eabi-cortex-m4f.cmake",
         "contactgen/vec.c",
-        "contactgen/api.py",
-        "contactgen/cli.py",
+        "contactgen/api/api.py",
+        "contactgen/cli/cli.py",
+        "contactgen/scene/reserved_names.txt",
     }
+    # every subpackage (codegen/*/__init__.py), so that a new one missing from pyproject's packages fails here
+    need |= {f"contactgen/{p.parent.name}/__init__.py" for p in (ROOT / "codegen").glob("*/__init__.py")}
     need |= {f"contactgen/runtime/{p.name}" for p in (ROOT / "runtime").glob("cc_*.[ch]")}
     assert not need - names, f"missing from the wheel: {sorted(need - names)}"
     assert not any(n.startswith("codegen/") for n in names), "the wheel installs a top-level `codegen`"
     ep = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith("entry_points.txt"))).decode()
-    assert re.search(r"^contactgen = contactgen\.cli:run$", ep, re.M), ep
+    assert re.search(r"^contactgen = contactgen\.cli\.cli:run$", ep, re.M), ep
 
 
 def test_the_installed_wheel_generates_outside_the_repository(fresh):

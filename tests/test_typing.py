@@ -9,7 +9,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 # the modules whose public functions, classes and methods are the Python API (contactgen.__init__)
-PUBLIC = ("api", "native", "results", "planfile", "track")
+PUBLIC = ("api.api", "api.native", "api.results", "api.planfile", "api.track")
 
 
 def _public_callables(mod):

@@ -1,6 +1,6 @@
 """Sweeps: one function run over many jobs (worlds x settings x seeds), on Dask distributed.
 
-    from contactgen import sweep
+    from contactgen.api import sweep
     results = sweep.run(jobs, fn, out="map.jsonl")                 # a LocalCluster on this machine's cores
     results = sweep.run(jobs, fn, out="map.jsonl", address="tcp://host:8786")   # the user's cluster
     results = sweep.run(jobs, fn, workers=0)                        # in this process, one after another
