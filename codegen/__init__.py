@@ -4,6 +4,15 @@ The chain follows Srinivasa, Erdmann and Mason, "Control Synthesis for Dynamic
 Contact Manipulation": scene -> contact kinematics (G_c, J_c) -> friction cones
 (F) -> contact acceleration cone A and its face normals F_A -> phase terms
 (u1, u2, u3) -> s'' bounds -> C.
+
+The package by job, each subpackage's docstring saying what it owns and what it may import
+(tests/test_layout.py enforces it): contactgen.scene (the scene file and its validation) <-
+contactgen.derive (the derivation) <- contactgen.emit (the C) <- contactgen.api (the Python API
+and its build cache) <- contactgen.simulate (MuJoCo rollouts) <- contactgen.cli (the command line).
+
+Leaves: contactgen.errors, contactgen.resources, contactgen.budget and this module's own names
+(__version__) may be imported by every subpackage. May import: the leaves import only each other;
+this module imports the API lazily (contactgen.build, ...: contactgen.api).
 """
 
 __version__ = "0.1.0"

@@ -43,6 +43,9 @@ Measurement in, Command out), record (the rollout's records of the true world), 
 judge (Criteria and the verdict), world (World: how the simulated world differs from
 the model), plans (plan_case, resampling), retime (the push's start
 around the rest), cli (contactgen simulate).
+
+May import: contactgen.api, contactgen.derive, contactgen.scene, contactgen.errors,
+contactgen.budget, contactgen.resources and its own modules; nothing of emit or cli.
 """
 
 from .settings import Settings, neighbourhood, label
