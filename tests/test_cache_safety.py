@@ -32,7 +32,9 @@ def in_child(code, **env):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-LOAD = "import json; from contactgen import api; sc = api.load({d!r}, cache_dir={c!r}); print(json.dumps(str(sc.so)))"
+LOAD = (
+    "import json; from contactgen.api import api; sc = api.load({d!r}, cache_dir={c!r}); print(json.dumps(str(sc.so)))"
+)
 
 
 def load_in_child(cache):
@@ -104,7 +106,7 @@ def test_tampered_generated_c_in_the_build_cache_is_generated_again(tmp_path):
     a constructor that would create a sentinel) is generated again, never compiled and loaded."""
     cache = tmp_path / "cache"
     code = (
-        f"import json; from contactgen import api; sc = api.build({str(SQUEEZE)!r}, cache_dir={str(cache)!r}); "
+        f"import json; from contactgen.api import api; sc = api.build({str(SQUEEZE)!r}, cache_dir={str(cache)!r}); "
         "print(json.dumps(str(sc.directory)))"
     )
     gen = Path(in_child(code))

@@ -226,3 +226,21 @@ def test_the_function_measure_counts_from_def_to_the_last_line(tmp_path, body_li
     assert any(n.startswith("outer") for n in names) == (body_lines + 5 > 60)
     assert any(n.startswith("inner") for n in names) == flagged  # def + body_lines + return
     assert module_lines(f) == body_lines + 5
+
+
+def test_the_public_names_resolve_where_the_docs_show_them():
+    """`from contactgen import ...` (every name contactgen forwards lazily), contactgen.simulate and
+    the modules the docs name keep working after the move into subpackages."""
+    import importlib
+
+    import contactgen
+
+    public = list(contactgen._API) + list(contactgen._TRACK) + ["SceneError", "PlanFileError"]
+    missing = [n for n in public if not hasattr(contactgen, n)]
+    assert not missing, f"contactgen has no {missing}"
+    assert issubclass(contactgen.StatusError, contactgen.ContactgenError)
+    for mod in ("contactgen.simulate", "contactgen.api.sweep", "contactgen.api.robust", "contactgen.cli.cli"):
+        importlib.import_module(mod)
+    from contactgen.api.robust import BoxError
+
+    assert issubclass(BoxError, contactgen.ContactgenError)
