@@ -111,7 +111,7 @@ def test_the_checked_in_set_holds_every_name_measured_here():
 
 def test_the_data_file_ships_with_the_package():
     text = (ROOT / "pyproject.toml").read_text()
-    assert re.search(r'^contactgen = \[[^\]]*"\*\.txt"', text, re.M), "reserved_names.txt is not package data"
+    assert re.search(r'^"contactgen\.scene" = \[[^\]]*"\*\.txt"', text, re.M), "reserved_names.txt is not package data"
     assert (ROOT / "codegen" / "scene" / reserved.DATA).is_file() and len(reserved.names()) > 1000
 
 
