@@ -45,7 +45,7 @@ from .. import __version__, resources
 from ..emit import output
 from . import cache as _cache
 from .cache import CacheError  # noqa: F401 (contactgen.CacheError)
-from ..errors import ContactgenError  # noqa: F401 (contactgen.api.ContactgenError)
+from ..errors import ContactgenError  # noqa: F401 (contactgen.api.api.ContactgenError)
 from .native import (  # noqa: F401 (the API's names: contactgen.api.api.StatusError, ...)
     CFLAGS,
     CONFIG_CHOICES,
