@@ -1,7 +1,7 @@
 /*
  * cc_ik.h - numeric inverse kinematics for the generated scenes whose arms
  * (or object pose) have no closed form, or `[path] ik = "numeric"`
- * (docs/scene-format.md, codegen/numik.py): the unknowns x solve F(x, s) = 0
+ * (docs/scene-format.md, codegen/derive/numik.py): the unknowns x solve F(x, s) = 0
  * by damped Newton (Levenberg-Marquardt), by continuation from the start of
  * the range; x' and x'' by the implicit function theorem, J x' = -F_s and
  * J x'' = -R2 (R2 = d/ds (J x' + F_s) at fixed x').  A generated scene holds
@@ -40,7 +40,7 @@ extern "C" {
 #define cc_ik_r2_fn cc_ik_r2_fn_f32
 #endif
 
-#define CC_IK_MAX 8          /* the most unknowns of a system (codegen/numik.py IK_MAX) */
+#define CC_IK_MAX 8          /* the most unknowns of a system (codegen/derive/numik.py IK_MAX) */
 #define CC_IK_MAXIT 40       /* Newton iterations per solve (IK_MAXIT) */
 #define CC_IK_STEPS 16       /* the continuation's most steps over the range (IK_STEPS) */
 #define CC_IK_JUMP CC_R(0.5) /* the farthest a solution may land from its prediction (IK_JUMP) */

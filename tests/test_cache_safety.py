@@ -1,4 +1,4 @@
-"""The cache of contactgen.build / load (codegen/cache.py): a library is loaded only when its
+"""The cache of contactgen.build / load (codegen/api/cache.py): a library is loaded only when its
 bytes have the SHA-256 recorded when it was compiled, the generated C only while its manifests
 hold, and a cache that others may write is refused. The proof that nothing planted is loaded is
 a library whose constructor creates a sentinel file: it does when loaded directly (the control),
@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 import contactgen
-from contactgen import api
-from contactgen import cache as cache_mod
+from contactgen.api import api
+from contactgen.api import cache as cache_mod
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable
@@ -32,7 +32,9 @@ def in_child(code, **env):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-LOAD = "import json; from contactgen import api; sc = api.load({d!r}, cache_dir={c!r}); print(json.dumps(str(sc.so)))"
+LOAD = (
+    "import json; from contactgen.api import api; sc = api.load({d!r}, cache_dir={c!r}); print(json.dumps(str(sc.so)))"
+)
 
 
 def load_in_child(cache):
@@ -104,7 +106,7 @@ def test_tampered_generated_c_in_the_build_cache_is_generated_again(tmp_path):
     a constructor that would create a sentinel) is generated again, never compiled and loaded."""
     cache = tmp_path / "cache"
     code = (
-        f"import json; from contactgen import api; sc = api.build({str(SQUEEZE)!r}, cache_dir={str(cache)!r}); "
+        f"import json; from contactgen.api import api; sc = api.build({str(SQUEEZE)!r}, cache_dir={str(cache)!r}); "
         "print(json.dumps(str(sc.directory)))"
     )
     gen = Path(in_child(code))

@@ -1,6 +1,6 @@
 """runtime/cc_ik.c called directly (the solver every numeric-IK scene calls): kernels written here
 as cffi callbacks, for systems whose solutions are known in closed form, and its constants against
-the generator's (codegen/numik.py, whose Python copy of the algorithm checks scenes at generation).
+the generator's (codegen/derive/numik.py, whose Python copy of the algorithm checks scenes at generation).
 
 * F(x, s) = (x0^2 - (1 + s), x1 - s x0): x0 = sqrt(1 + s), x1 = s sqrt(1 + s), with x', x''
   differentiated by hand;
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import cload
-from contactgen import numik
+from contactgen.derive import numik
 
 CDEF = """
 typedef void (*cc_ik_fj_fn)(const void *ctx, double s, const double *x, double *F, double (*J)[8]);

@@ -1,4 +1,4 @@
-"""A free arm (no contacts: codegen/free_arm.py, docs/scene-format.md "A free arm") against toppra
+"""A free arm (no contacts: codegen/scene/free_arm.py, docs/scene-format.md "A free arm") against toppra
 (toppra==0.6.10, the test extras) and an independent inverse dynamics (issue 24, item 4a).
 
 Three arms in a vertical plane (2R, 3R, PRR: link masses, inertias and a payload), each along two
@@ -8,7 +8,7 @@ scene's parameters, so that one build serves both paths), with per joint amax, t
 The reference, written here from the geometry alone (nothing from codegen/): the joint torques by
 the Newton-Euler equations of each body with its acceleration from the forward recursion of the
 chain (exact, no differences), projected on the joints by the bodies' Jacobian columns (Kane);
-codegen/dynamics.py derives M, C and g from the Lagrangian symbolically, a different route.
+codegen/derive/dynamics.py derives M, C and g from the Lagrangian symbolically, a different route.
 
 * bounds: at 300 random (s, s_dot) per arm and path (30 at rest), the generator's s'' interval
   (paper and consistent mode) is the intersection of |s''| <= Theta, -amax <= q' s'' + q'' s_dot^2
@@ -305,7 +305,7 @@ def test_the_reference_dynamics_is_the_textbook_2r():
 def test_a_free_arm_is_lowered_onto_a_held_object(tmp_path):
     """The scene as parsed (no derivation): the arm's joints as given, the object fixed at the
     origin on the two frictionless supports, and no contact on the arm."""
-    from contactgen import scene
+    from contactgen.scene import scene
 
     f = tmp_path / "free_3r.toml"
     f.write_text(scene_text("free_3r"))

@@ -19,7 +19,7 @@ from scipy.interpolate import CubicSpline
 
 import cload
 import reference as R
-from contactgen import api
+from contactgen.api import api
 
 from test_waypoints import KNOTS, NAME, THETA, XS, new_params
 

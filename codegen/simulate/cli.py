@@ -7,7 +7,7 @@ from dataclasses import asdict
 
 import numpy as np
 
-from .. import scene as scene_mod
+from ..scene import scene as scene_mod
 from ..errors import SceneError
 from .controller import Controller
 from .settings import Settings
@@ -156,6 +156,14 @@ def _world_options(ap):
         'a world that differs from the model (docs/simulation.md, "Worlds that differ '
         "from the model\"); the plan and the controller keep the scene's values"
     )
+    _friction_options(wg)
+    _body_options(wg)
+    _contact_options(wg)
+    _sensing_options(wg)
+
+
+def _friction_options(wg):
+    """The friction coefficients of the world."""
     wg.add_argument(
         "--friction",
         type=_number(0.0, lo_open=True),
@@ -179,6 +187,10 @@ def _world_options(ap):
         metavar="CONTACT=MU",
         help="the friction coefficient at one contact; repeatable",
     )
+
+
+def _body_options(wg):
+    """The object's mass, inertia and dimensions, and the fingertips' registration."""
     wg.add_argument(
         "--mass",
         type=_number(0.0, lo_open=True),
@@ -213,12 +225,20 @@ def _world_options(ap):
         metavar="CONTACT=M",
         help="registration offset (m) at one robot contact; repeatable",
     )
+
+
+def _contact_options(wg):
+    """The world's contact softness (MuJoCo solref and solimp)."""
     wg.add_argument("--solref", default=None, metavar="TC,DR", help="the world's contact solref at every contact")
     wg.add_argument("--solref-at", action="append", default=[], metavar="CONTACT=TC,DR")
     wg.add_argument(
         "--solimp", default=None, metavar="D0,DMAX,WIDTH,MID,POWER", help="the world's contact solimp at every contact"
     )
     wg.add_argument("--solimp-at", action="append", default=[], metavar="CONTACT=D0,DMAX,WIDTH,MID,POWER")
+
+
+def _sensing_options(wg):
+    """Sensing noise, latency and jitter."""
     wg.add_argument(
         "--noise",
         type=_number(0.0),
@@ -374,7 +394,7 @@ def _package():
 def _plan_from_case(a, ctl, params):
     """--case: plan it (the controller's ff_margins set from the plan's with --ff-margins);
     returns (plan, the rollout's physical parameters)"""
-    from ..api import ContactgenError
+    from ..api.api import ContactgenError
 
     dc = _pairs(a.delta_contact, "--delta-contact", nonneg=True)
     fc = _pairs(a.f_min_contact, "--f-min-contact", nonneg=True)
