@@ -1,4 +1,4 @@
-"""Joint position limits at generation (issue 24, item 3): the path must keep every joint inside
+"""Joint position limits at generation: the path must keep every joint inside
 its `limits = [lo, hi]` over the whole range, with the defaults and with every case's parameters.
 A scene whose path leaves a joint's range is refused (not clipped), naming the joint and the s
 interval; the generated C also returns DOMAIN there (cc_limits.h), for parameters set at run time.

@@ -1,4 +1,4 @@
-"""Numeric inverse kinematics (issue 24 item 1): an arm's joints where SymPy finds no closed form
+"""Numeric inverse kinematics: an arm's joints where SymPy finds no closed form
 (or `[path] ik = "numeric"` forces it), solved at run time by damped Newton.
 
 The constraints F(x, s) = 0 are the arm's fixed contacts (fingertip at the object's point, the

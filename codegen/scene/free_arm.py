@@ -1,4 +1,4 @@
-"""A free arm (issue 24, item 4a): a scene with no [[contact]] and no [object] is an arm moving
+"""A free arm: a scene with no [[contact]] and no [object] is an arm moving
 along a path its joints give in [path.given] (docs/scene-format.md, "A free arm"). Its s''
 bounds are the arm's own limits (codegen/scene/limits.py: vmax, amax, tmax with its links' dynamics
 and payload) within |s''| <= Theta.

@@ -1,4 +1,4 @@
-"""The robot's own limits (issue 24, item 3): per joint position, velocity, acceleration and
+"""The robot's own limits: per joint position, velocity, acceleration and
 torque limits, and per link mass, inertia and centre of mass (and an arm's payload), read from
 `[[arm]]` (docs/scene-format.md, "The robot's limits").
 
