@@ -92,6 +92,11 @@ bench: venv
 	$(PY) bench/bench_track.py
 	$(PY) bench/bench_track_api.py
 	$(PY) bench/bench_robust.py
+	$(PY) bench/bench_plan.py
+	$(PY) bench/bench_ik.py
+	$(PY) bench/bench_spline.py
+	$(PY) bench/bench_limits.py
+	$(PY) bench/bench_free_arm.py
 
 # Cortex-M4F (and M33) builds under QEMU: docs/embedded.md
 cross:
