@@ -19,7 +19,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OUT = os.path.join(ROOT, "build", "embedded")
 PROFILES = ("full", "track", "plan")
-# the budgets (issue 23 item 2): flash of scene + runtime + libm, painted stack (bytes)
+# the budgets of the firmware profiles (docs/embedded.md): flash of scene + runtime + libm, painted stack (bytes)
 FLASH_LIMIT = {"track": 16 * 1024, "plan": 32 * 1024}
 STACK_LIMIT = {"track": ("track_tick", "resample", "bounds"), "plan": ("plan_0", "plan_1")}
 STACK_BYTES = {"track": 1024, "plan": 2048}

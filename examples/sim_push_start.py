@@ -1,5 +1,5 @@
 """fig4's best margin plan with its push's start re-timed, across the neighbourhood
-(docs/simulation.md, "The push's start (measured)"; issue 13).
+(bench/results/simulation.md, "The push's start (measured)").
 
     .venv/bin/python examples/sim_push_start.py                                   # the plan as planned
     .venv/bin/python examples/sim_push_start.py --brake-ramp 0.02 [--brake-sdd 2]   # (b) a jerk-limited brake

@@ -1,5 +1,5 @@
 """Other plans under sim.tracking_controller, commands at 2 kHz, across the neighbourhood
-(docs/simulation.md, "The tracking controller (measured)"; issue 13): the negative
+(bench/results/simulation.md, "The tracking controller (measured)"): the negative
 controls, fig3's margin plan, the RR arm and fig4 in paper mode.
 
     .venv/bin/python examples/sim_tracking.py                  # every plan below (about 12 minutes)
