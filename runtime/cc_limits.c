@@ -18,6 +18,7 @@
 #define lp_solve lp_solve_f32
 #define lp_edges lp_edges_f32
 #define lp_piece lp_piece_f32
+#define lp_torque_h lp_torque_h_f32
 #define coupled_bounds coupled_bounds_f32
 #define clip clip_f32
 #define has_h has_h_f32
@@ -260,23 +261,59 @@ static int has_h(const cc_real *h, int ngen)
 
 /* The LP of a direction's edges: the multipliers, then t = s'' - A in [0, B - A]; rows for the
  * object's dynamics, t's range, the caps (cap NULL: none) and the coupled joints' torques */
+/* The torque row's h over the selected edges (row[0..n)) and the torque of the least normal
+ * forces (returned, added to the row's constant).  mg NULL (no margins): h itself, 0.  Else the
+ * edges of angle a - t at contact c are e'+ = m0 e+ + m1 e-, e'- = m1 e+ + m0 e- (cc_cone_margins),
+ * so h' likewise, and the least normal force fmin_c is a fixed multiplier on the selected edges:
+ * fmin_c / cos(a - t) on a sliding contact's one edge, half of it on each of both (sticking or
+ * fixed: fmin_c n_c), i.e. m2 (2 or 1) / (m0 + m1) (cc_cone_slide_fmin's shift) */
+static cc_real lp_torque_h(const cc_real *h, const cc_real (*mg)[3], const int *idx, int n, cc_real *row)
+{
+    cc_real shift = L_(0.0);
+    int e, j;
+    for (e = 0; e < n; ++e) {
+        const int c = idx[e] / 2, plus = idx[e] % 2 == 0;
+        int both = 0;
+        if (!mg) {
+            row[e] = h[idx[e]];
+            continue;
+        }
+        row[e] = plus ? mg[c][0] * h[2 * c] + mg[c][1] * h[2 * c + 1]
+                      : mg[c][1] * h[2 * c] + mg[c][0] * h[2 * c + 1];
+        for (j = 0; j < n; ++j) {
+            both |= j != e && idx[j] / 2 == c;
+        }
+        if (mg[c][2] != L_(0.0)) {
+            shift += (both ? mg[c][2] : L_(2.0) * mg[c][2]) / (mg[c][0] + mg[c][1]) * row[e];
+        }
+    }
+    return shift;
+}
+
 static int lp_edges(lim_lp *T, const cc_limits_desc *L, const cc_cone_kin *k, const cc_real (*v)[3],
-                    int direction, cc_real sd, const cc_real ab[2], const cc_real *lim, const cc_real *cap)
+                    int direction, cc_real sd, const cc_real ab[2], const cc_real *lim, const cc_real *cap,
+                    const cc_real (*mg)[3])
 {
     const cc_scene_desc *d = L->scene;
     const int stride = CC_LIMITS_STRIDE(d->ngen);
     const cc_real sd2 = sd * sd, A = ab[0];
-    cc_real row[NV];
+    cc_real row[NV], w[3];
     int idx[CC_CONE_MAX_GEN], n, i, c, r, st = OK;
     n = cc_cone_select(k, direction, idx);
     T->m = 0;
     T->nv = n + 1;
+    for (r = 0; r < 3; ++r) {
+        w[r] = v[1][r] * sd2 + v[2][r];
+    }
+    if (k->mg) {
+        (void)cc_cone_slide_fmin(k, idx, n, w); /* a least normal force at a sliding contact */
+    }
     for (r = 0; st == OK && r < 3; ++r) { /* sum_k b_k lambda_k - v1 t = v2 sd^2 + v3 + v1 A */
         for (i = 0; i < n; ++i) {
             row[i] = k->b[idx[i]][r];
         }
         row[n] = -v[0][r];
-        st = lp_add(T, row, v[1][r] * sd2 + v[2][r] + v[0][r] * A, 1);
+        st = lp_add(T, row, w[r] + v[0][r] * A, 1);
     }
     for (i = 0; i < n; ++i) {
         row[i] = L_(0.0);
@@ -291,14 +328,14 @@ static int lp_edges(lim_lp *T, const cc_limits_desc *L, const cc_cone_kin *k, co
         st = lp_add(T, row, cap[c], 0);
     }
     for (i = 0; st == OK && i < L->nr; ++i) { /* tau_lo <= a (t + A) + b sd^2 + c + h lambda <= tau_hi */
-        const cc_real *q = lim + i * stride, base = q[6] * A + q[7] * sd2 + q[8];
+        const cc_real *q = lim + i * stride;
+        cc_real base = q[6] * A + q[7] * sd2 + q[8], shift;
         int e;
         if (!has_h(q + 9, d->ngen)) {
             continue;
         }
-        for (e = 0; e < n; ++e) {
-            row[e] = q[9 + idx[e]];
-        }
+        shift = lp_torque_h(q + 9, mg, idx, n, row);
+        base = mg ? base + shift : base; /* margin-free: the constant untouched (to the bit) */
         row[n] = q[6];
         st = lp_add(T, row, q[5] - base, 0);
         for (e = 0; e <= n; ++e) {
@@ -311,12 +348,12 @@ static int lp_edges(lim_lp *T, const cc_limits_desc *L, const cc_cone_kin *k, co
 
 /* [lo, hi] of s'' in [A, B] for a direction's edges with the coupled torque rows */
 static int lp_piece(const cc_limits_desc *L, const cc_cone_kin *k, const cc_real (*v)[3], int direction,
-                    cc_real sd, const cc_real ab[2], const cc_real *lim, const cc_real *cap, cc_real *lo,
-                    cc_real *hi)
+                    cc_real sd, const cc_real ab[2], const cc_real *lim, const cc_real *cap,
+                    const cc_real (*mg)[3], cc_real *lo, cc_real *hi)
 {
     lim_lp T;
     cc_real tlo = L_(0.0), thi = L_(0.0);
-    int st = lp_edges(&T, L, k, v, direction, sd, ab, lim, cap);
+    int st = lp_edges(&T, L, k, v, direction, sd, ab, lim, cap, mg);
     st = st == OK ? lp_solve(&T, T.nv - 1, &tlo, &thi) : st;
     *lo = ab[0] + tlo;
     *hi = ab[0] + thi;
@@ -334,20 +371,20 @@ static int coupled_bounds(const cc_limits_desc *L, const void *pp, int mode, cc_
     const char *base = (const char *)pp;
     const cc_real *cap = *(const int *)(const void *)(base + d->off_capped)
         ? (const cc_real *)(const void *)(base + d->off_cap) : 0;
+    /* the margins' coefficients (cc_cone_margins, prepared with pp) when a margin is set */
+    const cc_real (*mg)[3] = *(const int *)(const void *)(base + d->off_margins)
+        ? (const cc_real (*)[3])(const void *)(base + d->off_mg) : 0;
     cc_cone_kin view;
     cc_real lo, hi;
     int dir, st;
     *n = 0;
-    if (*(const int *)(const void *)(base + d->off_margins)) {
-        return BAD_PARAM; /* the coupled rows do not model the friction margins and least normal forces */
-    }
     st = cc_scene_kin_view(d, pp, s, w, &view);
     if (st != OK) {
         return st;
     }
     if (mode == CC_CONE_MODE_PAPER || sd != L_(0.0)) {
         dir = (mode == CC_CONE_MODE_PAPER || sd > L_(0.0)) ? 1 : -1;
-        st = lp_piece(L, &view, (const cc_real (*)[3])&w[3 * d->nc], dir, sd, ab, lim, cap, &lo, &hi);
+        st = lp_piece(L, &view, (const cc_real (*)[3])&w[3 * d->nc], dir, sd, ab, lim, cap, mg, &lo, &hi);
         if (st == OK) {
             lohi[0][0] = lo;
             lohi[0][1] = hi;
@@ -356,7 +393,8 @@ static int coupled_bounds(const cc_limits_desc *L, const void *pp, int mode, cc_
         return st;
     }
     for (dir = -1; dir <= 1; ++dir) { /* at rest: s'' <= 0 sliding back, 0 sticking, >= 0 sliding forward */
-        st = lp_piece(L, &view, (const cc_real (*)[3])&w[3 * d->nc], dir, L_(0.0), ab, lim, cap, &lo, &hi);
+        st = lp_piece(L, &view, (const cc_real (*)[3])&w[3 * d->nc], dir, L_(0.0), ab, lim, cap, mg,
+                      &lo, &hi);
         if (st == INFEASIBLE) {
             continue;
         }

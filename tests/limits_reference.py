@@ -13,6 +13,11 @@ arm's payload (rigid in the last frame). Along the path, at a reference.PathPoin
   the Coriolis vector c = (dM/ds) q' - 1/2 grad_q (q'^T M q') by central differences of M in q.
   tau = M q' s'' + (M q'' + c) s_dot^2 + g_r + sum_k lambda_k J_p^T f_k over the edges f_k (force
   on the object) of the contacts whose point is on the arm (the object pushes back with -f_k).
+
+Margins are reference._system's: the edges f_k are those of the shrunk cones (alpha_c - delta -
+delta_c), a least normal force is a multiplier's lower bound (on a sliding contact's edge, or on
+the extra normal n of a contact that uses both edges, whose torque column is J_p^T n), and the
+force cap its rows; the torque rows are added over all of these columns.
 """
 
 import math
@@ -139,12 +144,23 @@ def contact_columns(pp, gens):
     return cols
 
 
+def _fmin_normals(pp, motion):
+    """The forces reference._system adds after the edges for the least normal forces: at a contact
+    with margin_fmin_<contact> > 0 that uses both edges (fixed, or all at rest), its normal n with
+    a multiplier >= f_min (a sliding contact's one edge has its lower bound on the edge's own
+    multiplier instead). Their torques are J_p^T n like the edges' (contact_columns)."""
+    fmin = {k for k, v in pp.model.fmin.items() if v > 0}
+    both = [st for st in pp.contacts if st.mode == "fixed" or motion == 0]
+    return [(st, st.n) for st in both if st.name in fmin]
+
+
 def _rows(pp, sd, motion):
     """reference._system with the joints' rows: (A_eq, b_eq, bounds, (A_ub, b_ub)) or None (too fast)."""
     lim = pp.model.limits
     A_eq, b_eq, lam, ub = R._system(pp, sd, motion)
     K = A_eq.shape[1]
-    gens = R.generators(pp, motion)
+    gens = R.generators(pp, motion) + _fmin_normals(pp, motion)
+    assert len(gens) == K - 1, (len(gens), K)  # reference._system's force columns, in its order
     rows, rhs = ([], []) if ub is None else (list(ub[0]), list(ub[1]))
     a, b, c = torque_terms(pp, lim) if any(d["tau"] for d in lim["joints"]) else (None, None, None)
     cols = contact_columns(pp, gens) if a is not None else None
