@@ -21,9 +21,10 @@
  *   - torque rows with h (a contact on the arm): the s'' range of the LP over the cone edges'
  *     multipliers and s'' (the contact bounds' LP, cc_lp.h, with these rows; its modes the same).
  *
- * The coupled LP does not model the margins' friction margin and least normal force: with torque
- * rows that couple and a margin_delta* or margin_fmin_* set, the bounds are BAD_PARAM (the force
- * cap margin_fmax is modelled).
+ * The coupled LP has the contact bounds' margins: its multipliers are those of the shrunk cones'
+ * edges (margin_delta*: h mixed as the edges are, cc_cone_margins), a least normal force
+ * (margin_fmin_*) is a fixed part of the multipliers (its torque added to the rows' constant, its
+ * wrench shifted as the contact bounds shift it) and the force cap margin_fmax bounds the rest.
  *
  * The functions are cc_scene.h's with the scene's cc_limits_desc first; w has CC_SCENE_NW +
  * CC_LIMITS_NW reals.  C99, no heap, no recursion, no VLAs, no mutable globals; float functions
