@@ -44,7 +44,8 @@ def _grid(lib, vals):
     model = R.Model(TL.lib_data(lib), vals)
     a, b = model.s_range
     p = lib.params_from(vals)
-    return model, p, lib.qfun(p), a, b, [(s, sd) for s in np.linspace(a + 0.01, b - 0.01, 12) for sd in (0.0, 0.4, -0.5)]
+    pts = [(s, sd) for s in np.linspace(a + 0.01, b - 0.01, 12) for sd in (0.0, 0.4, -0.5)]
+    return model, p, lib.qfun(p), a, b, pts
 
 
 def test_the_margins_change_the_coupled_bounds_and_are_not_refused():
