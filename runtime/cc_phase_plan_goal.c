@@ -161,6 +161,51 @@ static int mvc_cross(plan *P, int f0, const cc_knot *K, int nK, const cc_knot *k
     return ccp_add_switch(P, P->traj[P->n - 1].t, ss, sds, CC_SW_MVC_POINT);
 }
 
+/* Do the backward curve's step from k (its start) to kx (its end, the
+ * s_ddot seen from the start) integrate each other, in the plan's order
+ * (kx first)?  The plan's own check (ccp_interval_ok, the times negated),
+ * its tolerances scaled by the step's length h (dt: the plan's check). */
+static int back_ok(const cc_knot *kx, const cc_knot *k, cc_real dt)
+{
+    cc_knot a = *kx, b = *k;
+    a.t = CC_R(0.0) - kx->t;
+    b.t = CC_R(0.0) - k->t;
+    return ccp_interval_ok(&a, &b, dt);
+}
+
+/* One step of the backward curve bk from K[nK-1], *h long (dt, or less after
+ * a halved step): o as ccp_advance sets it, its end's least s_ddot in
+ * o->k1.sdd (the start's where the end is infeasible: *st_end), kx the end
+ * as seen from the start.  A step whose ends contradict each other (back_ok)
+ * (at its own length: a halved step is held to its own scale) is taken
+ * again with half the length, up to CCP_BACK_HALVINGS times: where
+ * the set changes faster than dt resolves (next to a zero of a joint's
+ * q_i'(s), where its acceleration row bounds s_dot alone and the least
+ * s_ddot below it grows as 1 / q_i', a singular point of the MVC) the curve
+ * is stiff, stable backward, and a step of dt jumps across it.  A step of
+ * dt that passes is the step as before. */
+static int back_step(ccp_curve *bk, const cc_knot *K, int nK, cc_real *h, ccp_step *o, cc_knot *kx, int *st_end)
+{
+    ccp_ctx *c = bk->c;
+    const ccp_curve save = *bk;
+    int st, j;
+    for (j = 0;; ++j) {
+        st = ccp_advance(bk, &K[nK - 1], ccp_trend(K, nK - 1, 0), *h, o);
+        if (st != CC_OK) return st;
+        /* the step's own end value when it holds (moving: either side) */
+        if (o->a1_ok && o->k1.sd != CC_R(0.0)) { o->k1.sdd = o->a1; st = CC_OK; }
+        else st = ccp_eval(c, CC_POLICY_MIN, CC_R(0.0), o->k1.s, o->k1.sd, &o->k1.sdd);
+        if (st != CC_OK && st != CC_INFEASIBLE) return st;
+        if (st == CC_INFEASIBLE) o->k1.sdd = K[nK - 1].sdd;
+        *kx = o->k1;                   /* the step's end as seen from its start */
+        if (o->cut) kx->sdd = o->a_pre;
+        *st_end = st;
+        if (st != CC_OK || j >= CCP_BACK_HALVINGS || back_ok(kx, &K[nK - 1], *h)) return CC_OK;
+        *bk = save;
+        *h *= CC_R(0.5);
+    }
+}
+
 /* From a switch point (s*, sd*) on the MVC integrate backward in time with
  * the least s_ddot until the curve meets the forward curve traj[f0..n-1].
  * On success rewrites traj (truncate + append) and returns CC_OK. */
@@ -168,9 +213,9 @@ int ccp_mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
 {
     ccp_ctx *c = P->c;
     cc_knot *K = P->scratch;
-    int nK = 0, st;
+    int nK = 0, st, st_end;
     const cc_knot *F = P->traj + f0;
-    cc_real dprev = -CC_R(1.0);
+    cc_real dprev = -CC_R(1.0), h = c->cfg->dt;
     ccp_curve bk;
     ccp_curve_init(&bk, c, -1, CC_POLICY_MIN, CC_R(0.0));
     if (P->scap < 2) return CC_MAX_STEPS;
@@ -184,15 +229,11 @@ int ccp_mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
         cc_real fsd, ft, d1;
         int fseg;
         if (nK >= P->scap) return CC_MAX_STEPS;
-        st = ccp_advance(&bk, &K[nK - 1], ccp_trend(K, nK - 1, 0), c->cfg->dt, &o);
+        st = back_step(&bk, K, nK, &h, &o, &kx, &st_end);
         if (st != CC_OK) return st;
-        /* the step's own end value when it holds (moving: either side) */
-        if (o.a1_ok && o.k1.sd != CC_R(0.0)) { o.k1.sdd = o.a1; st = CC_OK; }
-        else st = ccp_eval(c, CC_POLICY_MIN, CC_R(0.0), o.k1.s, o.k1.sd, &o.k1.sdd);
-        if (st != CC_OK && st != CC_INFEASIBLE) return st;
-        if (st == CC_INFEASIBLE) o.k1.sdd = K[nK - 1].sdd;
-        kx = o.k1;                     /* the step's end as seen from its start */
-        if (o.cut) kx.sdd = o.a_pre;
+        st = st_end;
+        /* after a halved step the next one is at most twice as long */
+        h = (h < c->cfg->dt && CC_R(2.0) * h < c->cfg->dt) ? CC_R(2.0) * h : c->cfg->dt;
         if (o.k1.s < F[0].s) return CC_NO_SWITCH;        /* passed the start */
         d1 = ccp_curve_at(F, P->n - f0, 1, 1, o.k1.s, &fsd, &ft, &fseg) ? (o.k1.sd - fsd) : -CC_R(1.0);
         if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
@@ -231,6 +272,12 @@ static int mvc_try(plan *P, int f0, cc_real a, cc_real b, int refine)
     if (st != CC_OK) return CC_NO_SWITCH;
     for (k = 0; k < (int)(sizeof mvc_offsets / sizeof mvc_offsets[0]); ++k) {
         int n_save = P->n, nsw = P->res->n_switch;
+        if (k == CCP_VERTEX_AFTER) {
+            /* none just below the MVC: a singular point of it, where it has
+             * a corner (cc_phase_plan_vlc.c), before the deeper offsets */
+            st = ccp_mvc_vertex(P, f0, b);
+            if (st != CC_NO_SWITCH) return st;
+        }
         CCP_PROF_IN(pv, CCP_PF_MVC_BACK);
         st = ccp_mvc_back(P, f0, b, sdmm * (CC_R(1.0) - mvc_offsets[k]));
         CCP_PROF_OUT(pv);

@@ -11,6 +11,8 @@
  *                            switch (Sec. V-B), the search along the MVC (Bobrow)
  *   cc_phase_plan_retreat.c  the retreat search (a backward start, Fig 4)
  *   cc_phase_plan_warm.c     warm-started replanning (cc_replan)
+ *   cc_phase_plan_vlc.c      velocity-limit arcs, and the MVC's corners at
+ *                            a zero of a joint's q_i'(s) (singular points)
  */
 #ifndef CC_PHASE_PLAN_INT_H
 #define CC_PHASE_PLAN_INT_H
@@ -120,6 +122,12 @@ struct prev_plan_s {
 /* offsets below the MVC at which the backward curve from a switch point is
  * tried, in turn: on the MVC itself the set is a single point or empty */
 #define CCP_MVC_OFFSETS { CC_R(1e-9), CC_R(1e-6), CC_R(1e-4), CC_R(1e-2) }
+/* a backward curve's step that contradicts its ends is halved at most this
+ * many times (ccp_mvc_back) */
+#define CCP_BACK_HALVINGS 40
+/* mvc_try looks for a corner of the MVC (ccp_mvc_vertex) when the backward
+ * curves from the first this many offsets fail */
+#define CCP_VERTEX_AFTER 2
 int ccp_add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind);
 cc_real ccp_goal_time(const plan *P, cc_real s_star);
 int ccp_goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx);
@@ -138,6 +146,7 @@ int ccp_mvc_switch(plan *P, int f0, cc_real s_hit);
 #define CCP_NOT_VLC (-2)
 int ccp_vlc_detour(plan *P, int *f0, const cc_knot *k0, const cc_knot *kx, cc_real *dprev, int *done);
 int ccp_vlc_goal_end(plan *P, cc_knot *work, int cap, int *n);
+int ccp_mvc_vertex(plan *P, int f0, cc_real b);
 
 /* ---- cc_phase_plan_retreat.c --------------------------------------------- */
 int ccp_try_at(plan *P, rsearch *R, cc_real tb, cc_real *T);

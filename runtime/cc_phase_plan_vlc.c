@@ -378,3 +378,94 @@ int ccp_vlc_goal_end(plan *P, cc_knot *work, int cap, int *n)
     work[(*n)++] = k;
     return CC_OK;
 }
+
+/* The forward curve's first steps from a corner of the MVC (traj[n-1], its
+ * s_ddot the forward policy's): just beyond the corner the greatest s_ddot
+ * grows as 1 / |q_i'| below the MVC, a stiff curve (stable forward) that a
+ * step of dt overshoots out of the set.  A step that ends outside the set
+ * or contradicts its ends (ccp_interval_ok at its own length) is halved, up
+ * to CCP_BACK_HALVINGS times, the next one at most twice the last, until a
+ * step of dt holds: the forward curve goes on from there as before.  Ends
+ * before a step that would meet the goal curve (the caller's crossing). */
+static int vertex_forward(plan *P)
+{
+    ccp_ctx *c = P->c;
+    const cc_config *cfg = c->cfg;
+    cc_real h = cfg->dt;
+    ccp_curve fw;
+    int j, k, st;
+    ccp_curve_init(&fw, c, 1, cfg->policy, cfg->sdd_fixed);
+    for (k = 0; k < 4 * CCP_BACK_HALVINGS; ++k) {
+        const cc_knot k0 = P->traj[P->n - 1];
+        cc_knot kx;
+        ccp_step o;
+        const ccp_curve save = fw;
+        if (P->n + 2 >= P->cap) return CC_MAX_STEPS;
+        for (j = 0;; ++j) {
+            st = ccp_advance(&fw, &k0, ccp_trend(P->traj, P->n - 1, P->n - 1), h, &o);
+            if (st != CC_OK) return st;
+            st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, o.k1.s, o.k1.sd, &o.k1.sdd);
+            if (st != CC_OK && st != CC_INFEASIBLE) return st;
+            kx = o.k1;
+            if (o.cut) kx.sdd = o.a_pre;
+            if (st == CC_OK && ccp_interval_ok(&k0, &kx, h)) break;
+            if (j >= CCP_BACK_HALVINGS) return CC_OK;   /* left to the forward curve */
+            fw = save;
+            h *= CC_R(0.5);
+        }
+        if (o.at_rest || ccp_goal_diff(P, o.k1.s, o.k1.sd) >= CC_R(0.0)) return CC_OK;
+        if (o.cut) P->traj[P->n++] = kx;
+        P->traj[P->n++] = o.k1;
+        if (!(h < cfg->dt)) return CC_OK;
+        h = (CC_R(2.0) * h < cfg->dt) ? CC_R(2.0) * h : cfg->dt;
+    }
+    return CC_OK;
+}
+
+/* The golden-section steps of the search for an MVC corner (the bracket
+ * shrinks to 0.618^n of 2 mvc_ds CCP_MVC_DEL: below 1e-10 of it) */
+#define CCP_VERTEX_ITERS 48
+
+/* A singular point of the MVC: where a joint's q_i'(s) is zero, its
+ * acceleration row (-amax_i <= q_i' s_ddot + q_i'' s_dot^2 <= amax_i)
+ * bounds s_dot alone (a velocity limit of the acceleration limits), and
+ * the MVC has a corner there: a V, whose left side falls steeply (the least
+ * s_ddot grows as 1 / q_i' above sqrt(amax_i / |q_i''|)) and whose right
+ * side rises.  g changes sign at the corner, but its central difference
+ * (mvc_ds / 4 wide) smears it: mvc_try's refined point lies on a side, from
+ * which the backward curve leaves the set at once.  The switch point is the
+ * corner itself (the set just below it is wide): the least MVC value within
+ * the difference's width of b (golden section), and the backward curve from
+ * just below it (mvc_back, the MVC's offsets; its steps halve where they
+ * contradict their ends).  CC_NO_SWITCH where the MVC has no such corner
+ * there (the scan goes on as before). */
+int ccp_mvc_vertex(plan *P, int f0, cc_real b)
+{
+    const cc_config *cfg = P->c->cfg;
+    cc_real del = CCP_MVC_DEL * cfg->mvc_ds, a = b - del, c = b + del, x1, x2, f1, f2, sd, lo, hi;
+    int it, st, wide, j;
+    if (a < cfg->s_min) a = cfg->s_min;
+    if (c > cfg->s_max) c = cfg->s_max;
+    if (c > P->s_goal) c = P->s_goal;
+    x1 = c - (CC_R(1.0) - CCP_GOLD) * (c - a); x2 = a + (CC_R(1.0) - CCP_GOLD) * (c - a);
+    if (ccp_mvc_sd(P, x1, CC_R(0.0), &f1) != CC_OK || ccp_mvc_sd(P, x2, f1, &f2) != CC_OK) return CC_NO_SWITCH;
+    for (it = 0; it < CCP_VERTEX_ITERS; ++it) {
+        if (f1 <= f2) { c = x2; x2 = x1; f2 = f1; x1 = c - (CC_R(1.0) - CCP_GOLD) * (c - a); st = ccp_mvc_sd(P, x1, f2, &f1); }
+        else { a = x1; x1 = x2; f1 = f2; x2 = a + (CC_R(1.0) - CCP_GOLD) * (c - a); st = ccp_mvc_sd(P, x2, f1, &f2); }
+        if (st != CC_OK) return CC_NO_SWITCH;
+    }
+    if (f2 < f1) { x1 = x2; f1 = f2; }
+    /* a corner, not the end of the bracket, and a wide set below it */
+    if (!(x1 > a && x1 < c) || !(f1 > CC_R(0.0))) return CC_NO_SWITCH;
+    st = vlc_set(P, x1, f1, &lo, &hi, &wide);
+    if (st != CC_OK || !wide) return CC_NO_SWITCH;
+    for (j = 0; j < (int)(sizeof mvc_offsets / sizeof mvc_offsets[0]); ++j) {
+        int n_save = P->n, nsw = P->res->n_switch;
+        sd = f1 * (CC_R(1.0) - mvc_offsets[j]);
+        st = ccp_mvc_back(P, f0, x1, sd);
+        if (st == CC_OK) return vertex_forward(P);
+        P->n = n_save; P->res->n_switch = nsw;
+        if (st != CC_NO_SWITCH && st != CC_INFEASIBLE) return st;
+    }
+    return CC_NO_SWITCH;
+}
