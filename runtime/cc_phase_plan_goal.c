@@ -213,7 +213,7 @@ int ccp_mvc_back(plan *P, int f0, cc_real ss, cc_real sds)
 {
     ccp_ctx *c = P->c;
     cc_knot *K = P->scratch;
-    int nK = 0, st, st_end;
+    int nK = 0, st, st_end = CC_OK;
     const cc_knot *F = P->traj + f0;
     cc_real dprev = -CC_R(1.0), h = c->cfg->dt;
     ccp_curve bk;
