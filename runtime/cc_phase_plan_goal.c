@@ -176,9 +176,9 @@ static int back_ok(const cc_knot *kx, const cc_knot *k, cc_real dt)
 /* One step of the backward curve bk from K[nK-1], *h long (dt, or less after
  * a halved step): o as ccp_advance sets it, its end's least s_ddot in
  * o->k1.sdd (the start's where the end is infeasible: *st_end), kx the end
- * as seen from the start.  A step whose ends contradict each other (back_ok)
- * (at its own length: a halved step is held to its own scale) is taken
- * again with half the length, up to CCP_BACK_HALVINGS times: where
+ * as seen from the start.  A step whose ends contradict each other (back_ok
+ * at the step's own length: a halved step is held to its own scale) is
+ * taken again with half the length, up to CCP_BACK_HALVINGS times: where
  * the set changes faster than dt resolves (next to a zero of a joint's
  * q_i'(s), where its acceleration row bounds s_dot alone and the least
  * s_ddot below it grows as 1 / q_i', a singular point of the MVC) the curve
