@@ -7,6 +7,8 @@
  */
 #include "cc_phase_plan_int.h"
 
+#if !CC_NO_LIMIT_ARCS
+
 static const cc_real mvc_offsets[4] = CCP_MVC_OFFSETS;
 
 /* Where the set ends abruptly above s_dot = sd_v(s) (a joint velocity limit,
@@ -469,3 +471,26 @@ int ccp_mvc_vertex(plan *P, int f0, cc_real b)
     }
     return CC_NO_SWITCH;
 }
+
+#else /* CC_NO_LIMIT_ARCS: the planner as for the contact bounds alone */
+
+int ccp_vlc_detour(plan *P, int *f0, const cc_knot *k0, const cc_knot *kx, cc_real *dprev, int *done)
+{
+    (void)P; (void)f0; (void)k0; (void)kx; (void)dprev;
+    *done = 0;
+    return CCP_NOT_VLC;
+}
+
+int ccp_vlc_goal_end(plan *P, cc_knot *work, int cap, int *n)
+{
+    (void)P; (void)work; (void)cap; (void)n;
+    return CC_OK;
+}
+
+int ccp_mvc_vertex(plan *P, int f0, cc_real b)
+{
+    (void)P; (void)f0; (void)b;
+    return CC_NO_SWITCH;
+}
+
+#endif /* CC_NO_LIMIT_ARCS */

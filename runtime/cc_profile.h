@@ -11,7 +11,7 @@
  *                        controllable-set table in the tick
  *   -DCC_PROFILE_PLAN    a planning firmware: the above with the planner and
  *                        both modes; no force-cap LP, facets enumerated, no
- *                        table
+ *                        table, no joint-limit arcs in the planner
  *
  * or the finer options (0 or 1; a profile sets the ones it implies unless
  * they are given, so -DCC_PROFILE_TRACK -DCC_NO_CONSISTENT=0 keeps the
@@ -29,6 +29,12 @@
  *                     NAME_BAD_ARG (no interval); paper mode unchanged
  *   CC_NO_TRACK_TABLE cc_track_set_table refuses a table (CC_BAD_ARG): the
  *                     tick never projects into one (runtime/cc_track.c)
+ *   CC_NO_LIMIT_ARCS  the planner leaves out what only the robot's joint limits
+ *                     need (runtime/cc_phase_plan_vlc.c): riding a velocity
+ *                     limit's arc and switching at a corner of the
+ *                     acceleration limits' max-velocity curve; a plan that
+ *                     needs one fails with the planner's status (never a
+ *                     wrong OK), every other plan is the full build's
  *   CC_CONE_USE_SIGNS=0  (runtime/cc_cone.c) every cone's facets enumerated,
  *                     not read from the signs: the same intervals to the bit,
  *                     less code and stack, more instructions per bounds call
@@ -75,6 +81,13 @@
  * -DCC_NO_TRACK_TABLE=0 keeps it */
 #ifndef CC_NO_TRACK_TABLE
 #define CC_NO_TRACK_TABLE CC_PROFILE_ANY_
+#endif
+
+/* the planner's joint-limit arcs (cc_phase_plan_vlc.c): out of both profiles;
+ * -DCC_NO_LIMIT_ARCS=0 keeps them for a scene with joint velocity or
+ * acceleration limits */
+#ifndef CC_NO_LIMIT_ARCS
+#define CC_NO_LIMIT_ARCS CC_PROFILE_ANY_
 #endif
 
 #if CC_PROFILE_ANY_ && !defined(CC_CONE_USE_SIGNS)

@@ -557,7 +557,7 @@ def test_planning_profile_stack_budget(profile_runs):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 23 item 2 not met: planning profile 34,440 bytes of flash (budget 32,768); "
+    reason="issue 23 item 2 not met: planning profile 34,818 bytes of flash (budget 32,768); "
     "bench/results.md, 'Firmware profiles'",
 )
 def test_planning_profile_flash_budget(profile_runs):
