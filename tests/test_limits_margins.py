@@ -112,3 +112,28 @@ def test_plans_with_margins_plan_ok_and_keep_the_bounds(case, over):
             ivs = R.bounds(R.path_point(model, qf, s, a, b), sd, mode).intervals
             tol = 1e-4 * model.sdd_bound
             assert any(lo - tol <= sdd <= hi + tol for lo, hi in ivs), (mode, k, s, sd, sdd, ivs)
+
+
+def test_a_margin_that_leaves_no_plan_is_no_retreat_as_the_dynamic_program_finds():
+    """fig4 on paper_pr_torque with a friction margin of 0.05 at C (paper mode): cc_plan returns
+    NO_RETREAT, and the minimum-time dynamic program over the same bounds (tests/mintime_reference.py:
+    the direct plan and every one-reversal plan) finds no plan either: the status is the problem's,
+    not the planner's."""
+    import mintime_reference as mr
+
+    from contactgen import StatusError
+
+    lib = cload.require("paper_pr_torque")
+    c = lib.api.case("fig4")
+    allp = {k: float(getattr(c.params, k)) for k in lib.param_names}
+    p = lib.api.params(**{**allp, "margin_delta_C": 0.05})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(StatusError, match="NO_RETREAT"):
+            lib.api.plan(c.start, c.goal, params=p, mode="paper")
+    lo, s0, s1 = float(lib.api.range(p)[0]), float(np.atleast_1d(c.start)[0]), float(np.atleast_1d(c.goal)[0])
+    ref = mr.min_time(mr.api_bounds(lib.api, p, "paper"), s0, s1, lo + 1e-6, 500)
+    assert not np.isfinite(ref["T"]) and not np.isfinite(ref["T_direct"]), ref["T"]
+    # the same reference finds the margin-free plan
+    free = mr.min_time(mr.api_bounds(lib.api, c.params, "paper"), s0, s1, lo + 1e-6, 500)
+    assert np.isfinite(free["T"]), free["T"]
