@@ -23,6 +23,7 @@ Usage: .venv/bin/python bench/bench_ik.py [--host-only]
 """
 
 import re
+import shutil
 import struct
 import subprocess
 import sys
@@ -264,15 +265,19 @@ def table(rows):
     for label, name, calls in rows:
         for call, (host, m4f, ok) in calls.items():
             rh = rm = "-"
-            if name == "paper_rr_num" and m4f is not None:
+            if name == "paper_rr_num":
                 rh = f"{host / closed[ref[call]][0]:.1f}"
-                rm = f"{m4f / closed[ref[call]][1]:.1f}"
+                rm = f"{m4f / closed[ref[call]][1]:.1f}" if m4f is not None else "-"
             oks = f"{ok}/{NPTS}" if ok is not None else "-"
             print(f"{label:36s} {call:16s} {fmt(host, 10)} {fmt(m4f, 10)} {oks:>7s} {rh:>11s} {rm:>10s}")
 
 
 def main():
     host_only = "--host-only" in sys.argv[1:]
+    missing = [x for x in ("arm-none-eabi-gcc", "qemu-system-arm") if not shutil.which(x)]
+    if missing and not host_only:
+        print(f"bench_ik: {', '.join(missing)} not found: the M4F figures are left out (host only)")
+        host_only = True
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
         rows = [
