@@ -126,6 +126,9 @@ def _interrupt_after(tmp_path, delay, i):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # a terminal's Ctrl-C reaches a process whose SIGINT is the default; a test run started in the
+        # background by a shell inherits SIGINT ignored (POSIX), and Python then keeps it ignored
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     time.sleep(delay)
     p.send_signal(signal.SIGINT)
