@@ -33,23 +33,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 NPTS = 1000
 sys.path.insert(0, str(ROOT / "embedded"))
-from targets import qemu_cmd  # noqa: E402
+from targets import M4F_LINK, M4F_MCU, NO_HEAP, qemu_cmd  # noqa: E402
 
-MCU = "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16".split()
 WARN = "-std=c99 -O2 -Wall -Wextra -pedantic -Wdouble-promotion -Wfloat-conversion -Werror".split()
-XFLAGS = [
-    "-ffunction-sections",
-    "-fdata-sections",
-    "--specs=picolibc.specs",
-    "--oslib=semihost",
-    "--crt0=semihost",
-    "-Wl,--defsym=__flash=0x00000000",
-    "-Wl,--defsym=__flash_size=0x400000",
-    "-Wl,--defsym=__ram=0x20000000",
-    "-Wl,--defsym=__ram_size=0x400000",
-    "-Wl,--gc-sections",
-    "-Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free",
-]
 
 DRIVER = r"""
 #include <stdio.h>
@@ -202,7 +188,7 @@ def m4f_build(tmp, name, ik, npts=NPTS):
         defs += ["-DIK", f"-DNTAU={ntau}", f"-DNTAU_BUF={nbuf}"]
     elf = tmp / f"m4f_{name}_{npts}.elf"
     runtime = sorted(str(f) for f in (ROOT / "runtime").glob("cc_*.c"))
-    cmd = ["arm-none-eabi-gcc"] + MCU + WARN + XFLAGS + defs + [f"-I{ROOT / 'runtime'}", f"-I{twin}"]
+    cmd = ["arm-none-eabi-gcc"] + M4F_MCU + WARN + M4F_LINK + NO_HEAP + defs + [f"-I{ROOT / 'runtime'}", f"-I{twin}"]
     subprocess.run(cmd + ["-o", str(elf), str(ROOT / "bench" / "bench_ik.c")] + runtime + ["-lm"], check=True)
     return elf
 

@@ -20,22 +20,9 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OUT = os.path.join(ROOT, "build", "bench_plan")
 sys.path.insert(0, os.path.join(ROOT, "embedded"))
-from targets import qemu_cmd  # noqa: E402
+from targets import M4F_LINK, M4F_MCU, qemu_cmd  # noqa: E402
 
 WARN = "-std=c99 -O2 -Wall -Wextra -pedantic -Wdouble-promotion -Wfloat-conversion -Werror".split()
-MCU = "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16".split()
-XFLAGS = [
-    "-ffunction-sections",
-    "-fdata-sections",
-    "--specs=picolibc.specs",
-    "--oslib=semihost",
-    "--crt0=semihost",
-    "-Wl,--defsym=__flash=0x00000000",
-    "-Wl,--defsym=__flash_size=0x400000",
-    "-Wl,--defsym=__ram=0x20000000",
-    "-Wl,--defsym=__ram_size=0x400000",
-    "-Wl,--gc-sections",
-]
 PARTS = {
     1: "ends",
     2: "goal curve",
@@ -98,13 +85,13 @@ def build(rt, tag, f32, host, prof=False, prepared=False):
     defs += ["-DBP_HOST"] if host else []
     defs += ["-DCC_PHASE_PROF"] if prof else []
     defs += ["-DBP_PREPARED"] if prepared else []
-    cc = ["gcc"] if host else ["arm-none-eabi-gcc"] + MCU
+    cc = ["gcc"] if host else ["arm-none-eabi-gcc"] + M4F_MCU
     cmd = (
         cc
         + WARN
         + ["-I" + rt, "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32"]
         + defs
-        + ([] if host else XFLAGS)
+        + ([] if host else M4F_LINK)
         + ["-o", exe, "bench/bench_plan.c", scene]
         + rts
         + ["-lm"]

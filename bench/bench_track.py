@@ -24,25 +24,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "build" / "bench"
 sys.path.insert(0, str(ROOT / "embedded"))
-from targets import arm_missing, qemu_cmd  # noqa: E402
+from targets import M4F_LINK, M4F_MCU, NO_HEAP, arm_missing, qemu_cmd  # noqa: E402
 
 GLIBC = dict(os.environ, GLIBC_TUNABLES="glibc.cpu.hwcaps=-FMA,-AVX2")
 RUNTIME = [str(p) for p in sorted((ROOT / "runtime").glob("cc_*.c"))]
 WARN = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Wdouble-promotion", "-Wfloat-conversion", "-Werror"]
-MCU = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
-XLINK = [
-    "-ffunction-sections",
-    "-fdata-sections",
-    "--specs=picolibc.specs",
-    "--oslib=semihost",
-    "--crt0=semihost",
-    "-Wl,--defsym=__flash=0x00000000",
-    "-Wl,--defsym=__flash_size=0x400000",
-    "-Wl,--defsym=__ram=0x20000000",
-    "-Wl,--defsym=__ram_size=0x400000",
-    "-Wl,--gc-sections",
-    "-Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free",
-]
 INC = ["-Iruntime", "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32"]
 AIM = 5000
 LINES = []
@@ -107,9 +93,10 @@ def m4f():
     elf = OUT / "track_m4f.elf"
     r = run(
         ["arm-none-eabi-gcc"]
-        + MCU
+        + M4F_MCU
         + WARN
-        + XLINK
+        + M4F_LINK
+        + NO_HEAP
         + INC
         + ["-DBT_F32", "-DBT_TARGET", "-DCC_SINGLE", "bench/bench_track.c", "generated/paper_pr_f32/paper_pr_f32.c"]
         + RUNTIME

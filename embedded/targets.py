@@ -28,6 +28,24 @@ SEMIHOST = [
 ]
 
 
+# the Cortex-M4F build of a bench or test program: the core, and the link with picolibc's semihosting
+# crt0 into QEMU's memory map; NO_HEAP turns any call of the allocator into a link error
+M4F_MCU = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
+M4F_LINK = [
+    "-ffunction-sections",
+    "-fdata-sections",
+    "--specs=picolibc.specs",
+    "--oslib=semihost",
+    "--crt0=semihost",
+    "-Wl,--defsym=__flash=0x00000000",
+    "-Wl,--defsym=__flash_size=0x400000",
+    "-Wl,--defsym=__ram=0x20000000",
+    "-Wl,--defsym=__ram_size=0x400000",
+    "-Wl,--gc-sections",
+]
+NO_HEAP = ["-Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free"]
+
+
 def target(build):
     """'m4f_f32' -> 'm4f'; the firmware builds (fw_O2, fw_Os) are M4F"""
     t = build.split("_")[0]
