@@ -67,16 +67,17 @@ def has_replan(rt):
     return "cc_replan" in open(os.path.join(rt, "cc_phase.h")).read()
 
 
-def build(rt, tag, f32, host, prof=False, prepared=False):
+def build(rt, tag, f32, host, prof=False, prepared=False, trig=False):
     exe = os.path.join(
         OUT,
-        "%s_%s_%s%s%s"
+        "%s_%s_%s%s%s%s"
         % (
             tag,
             "f32" if f32 else "f64",
             "host" if host else "m4f",
             "_prof" if prof else "",
             "_prep" if prepared else "",
+            "_trig" if trig else "",
         ),
     )
     scene = "generated/paper_pr_f32/paper_pr_f32.c" if f32 else "generated/paper_pr/paper_pr.c"
@@ -85,6 +86,7 @@ def build(rt, tag, f32, host, prof=False, prepared=False):
     defs += ["-DBP_HOST"] if host else []
     defs += ["-DCC_PHASE_PROF"] if prof else []
     defs += ["-DBP_PREPARED"] if prepared else []
+    defs += ["-DCC_COMPACT_TRIG=1"] if trig else []  # the firmware profiles' sin and cos (cc_trig.h)
     cc = ["gcc"] if host else ["arm-none-eabi-gcc"] + M4F_MCU
     cmd = (
         cc
@@ -203,17 +205,25 @@ def main():
         print("== %s (%s)" % (tag, os.path.relpath(rt, ROOT)))
         m4f = parse(run(build(rt, tag, True, False), False))
         m4p = parse(run(build(rt, tag, True, False, prepared=True), False))
+        trig = os.path.exists(os.path.join(rt, "cc_trig.h"))
+        m4t = parse(run(build(rt, tag, True, False, prepared=True, trig=True), False)) if trig else None
         for f32 in (True, False):
             plans, warm, prof = parse(run(build(rt, tag, f32, True, prof="--no-prof" not in args), True))
             for key in sorted(plans):
                 p = plans[key]
                 extra = ""
                 if f32 and key in m4f[0]:
-                    extra = ", M4F float %.3g instructions (%d calls; %.3g with NAME_bounds_prepared)" % (
+                    extra = ", M4F float %.3g instructions (%d calls; %.3g with NAME_bounds_prepared" % (
                         m4f[0][key]["instr"],
                         m4f[0][key]["calls"],
                         m4p[0][key]["instr"],
                     )
+                    if m4t:
+                        extra += ", %.3g with it and CC_COMPACT_TRIG (%d calls)" % (
+                            m4t[0][key]["instr"],
+                            m4t[0][key]["calls"],
+                        )
+                    extra += ")"
                 print(
                     "  %-16s %s status %d, %6d bounds calls, duration %.12g%s"
                     % (NAMES[key], "f32" if f32 else "f64", p["st"], p["calls"], p["T"], extra)
@@ -226,6 +236,8 @@ def main():
             show_warm(m4f[1], "M4F f32")
         if m4p[1]:
             show_warm(m4p[1], "M4F f32, NAME_bounds_prepared")
+        if m4t and m4t[1]:
+            show_warm(m4t[1], "M4F f32, NAME_bounds_prepared, CC_COMPACT_TRIG")
 
 
 if __name__ == "__main__":

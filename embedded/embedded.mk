@@ -157,8 +157,10 @@ PSRC_track   := $(SCENE_f32) $(filter-out runtime/cc_phase_plan%.c runtime/cc_ph
 PSRC_plan    := $(SCENE_f32) $(RT_SRC)
 PWARN        := $(filter-out -O2,$(WARN))
 HOSTCC2      ?= $(shell command -v clang >/dev/null 2>&1 && echo clang || echo $(HOSTCC))  # (gcc again where clang is missing)
-PROF_ELFS    := $(foreach p,$(PROFILES),$(OUT)/prof_$(p)/test.elf)
-PROF_HOSTS   := $(foreach p,$(PROFILES),$(OUT)/prof_$(p)/host_gcc $(OUT)/prof_$(p)/host_clang)
+# (test_norp.elf: the same program without its call of cc_replan, linked only for its size)
+PROF_ELFS    := $(foreach p,$(PROFILES),$(OUT)/prof_$(p)/test.elf $(OUT)/prof_$(p)/test_norp.elf)
+# (host_gcc_libm: the profile with libm's sin and cos, -DCC_COMPACT_TRIG=0: the full build's numbers to the bit)
+PROF_HOSTS   := $(foreach p,$(PROFILES),$(OUT)/prof_$(p)/host_gcc $(OUT)/prof_$(p)/host_clang $(OUT)/prof_$(p)/host_gcc_libm)
 
 define PROFBUILD
 $(OUT)/prof_$(1)/profile_test.o: embedded/profile_test.c $(RT_H) $(SCENE_f32:.c=.h) $(SCENE_TEXT) embedded/embedded.mk | $(OUT)/prof_$(1)/.d
@@ -171,10 +173,17 @@ $(OUT)/prof_$(1)/lib.stamp: $(PSRC_$(1)) $(SCENE_f32:.c=.h) $(SCENE_TEXT) $(RT_H
 $(OUT)/prof_$(1)/test.elf: $(OUT)/prof_$(1)/profile_test.o $(OUT)/prof_$(1)/lib.stamp
 	$(XCC) $(MCU_m4f) $(XFLAGS) $(PFLAGS_$(1)) --oslib=semihost --crt0=semihost $(MEM_m4f) -Wl,--gc-sections $(NOHEAP) \
 	  -Wl,-Map=$$@.map -o $$@ $(OUT)/prof_$(1)/profile_test.o $(OUT)/prof_$(1)/lib_*.o -lm
+$(OUT)/prof_$(1)/profile_test_norp.o: embedded/profile_test.c $(RT_H) $(SCENE_f32:.c=.h) $(SCENE_TEXT) embedded/embedded.mk | $(OUT)/prof_$(1)/.d
+	$(XCC) $(MCU_m4f) $(WARN) $(XFLAGS) $(INC) -DCC_SINGLE $(PDEF_$(1)) -DPT_NO_REPLAN -c $$< -o $$@
+$(OUT)/prof_$(1)/test_norp.elf: $(OUT)/prof_$(1)/profile_test_norp.o $(OUT)/prof_$(1)/lib.stamp
+	$(XCC) $(MCU_m4f) $(XFLAGS) $(PFLAGS_$(1)) --oslib=semihost --crt0=semihost $(MEM_m4f) -Wl,--gc-sections $(NOHEAP) \
+	  -Wl,-Map=$$@.map -o $$@ $(OUT)/prof_$(1)/profile_test_norp.o $(OUT)/prof_$(1)/lib_*.o -lm
 $(OUT)/prof_$(1)/host_gcc: embedded/profile_test.c $(PSRC_$(1)) $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/prof_$(1)/.d
 	$(HOSTCC) $(WARN) $(INC) -DEMB_HOST -DCC_SINGLE $(PDEF_$(1)) -o $$@ embedded/profile_test.c $(PSRC_$(1)) -lm
 $(OUT)/prof_$(1)/host_clang: embedded/profile_test.c $(PSRC_$(1)) $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/prof_$(1)/.d
 	$(HOSTCC2) $(WARN) $(INC) -DEMB_HOST -DCC_SINGLE $(PDEF_$(1)) -o $$@ embedded/profile_test.c $(PSRC_$(1)) -lm
+$(OUT)/prof_$(1)/host_gcc_libm: embedded/profile_test.c $(PSRC_$(1)) $(RT_H) $(RT_C) embedded/embedded.mk | $(OUT)/prof_$(1)/.d
+	$(HOSTCC) $(WARN) $(INC) -DEMB_HOST -DCC_SINGLE $(PDEF_$(1)) -DCC_COMPACT_TRIG=0 -o $$@ embedded/profile_test.c $(PSRC_$(1)) -lm
 endef
 $(foreach p,$(PROFILES),$(eval $(call PROFBUILD,$(p))))
 
@@ -184,7 +193,7 @@ profiles: $(PROF_ELFS) $(PROF_HOSTS)
 	  timeout -k 2 120 $(QEMU) $(QM_m4f) -display none -monitor none -serial none \
 	    -chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0 \
 	    -kernel $$d/test.elf > $$d/qemu.out || rc=$$?; \
-	  $$d/host_gcc > $$d/host_gcc.out; $$d/host_clang > $$d/host_clang.out; \
+	  $$d/host_gcc > $$d/host_gcc.out; $$d/host_clang > $$d/host_clang.out; $$d/host_gcc_libm > $$d/host_gcc_libm.out; \
 	  echo "profile $$p: QEMU exit status $$rc, $$(tail -1 $$d/qemu.out)"; test $$rc = 0; done
 
 $(OUT)/%/.d:

@@ -31,6 +31,7 @@
 
 #include "cc_phase.h"
 #include "cc_track.h"
+#include "cc_trig.h"
 #include "paper_pr_f32.h"
 
 #define SC(x) paper_pr_f32_##x
@@ -93,7 +94,8 @@ static uint32_t get_sp(void)
 #define PAINT_END(name) }
 #endif
 
-/* the test plan: s = s0 + (s1 - s0) (1 - cos(pi t / T)) / 2 */
+/* the test plan: s = s0 + (s1 - s0) (1 - cos(pi t / T)) / 2 (cc_sinf, cc_cosf in every
+ * profile, so that every profile is given the same plan and measurements) */
 static void test_plan(float s0, float s1)
 {
     const float w = 3.14159265f / TEST_T, a = 0.5f * (s1 - s0);
@@ -101,9 +103,9 @@ static void test_plan(float s0, float s1)
     for (k = 0; k < TEST_N; ++k) {
         const float t = (float)k * 1e-3f;
         plan[k].t = t;
-        plan[k].s = s0 + a * (1.0f - cosf(w * t));
-        plan[k].sd = a * w * sinf(w * t);
-        plan[k].sdd = a * w * w * cosf(w * t);
+        plan[k].s = s0 + a * (1.0f - cc_cosf(w * t));
+        plan[k].sd = a * w * cc_sinf(w * t);
+        plan[k].sdd = a * w * w * cc_cosf(w * t);
     }
     plan[TEST_N - 1].s = s1;
     plan[TEST_N - 1].sd = 0.0f;
@@ -195,7 +197,7 @@ static int run_track(const SC(cc_pctx) *bctx, const SC(cc_ctx) *cctx)
         const float now = (float)k * 1e-3f, tm = now - 2e-3f;
         /* measured: the plan 2 ms late (and a fixed ripple), stamped 2 ms ago */
         (void)cc_eval(plan, TEST_N, tm > 0.0f ? tm : 0.0f, &at);
-        m.s = at.s + 2e-4f * sinf(0.37f * (float)k);
+        m.s = at.s + 2e-4f * cc_sinf(0.37f * (float)k);
         m.sd = 0.0f;
         m.t = tm > 0.0f ? tm : 0.0f;
         m.has_sd = 0;
@@ -211,6 +213,27 @@ static int run_track(const SC(cc_pctx) *bctx, const SC(cc_ctx) *cctx)
     }
     return bad;
 }
+
+#if !CC_NO_PLANNER && !defined(PT_NO_REPLAN)
+/* cc_replan from a measured state off the plan in traj (res): a third of the way along it, s_dot
+ * 3 % slower; the new plan replaces the old one in traj (replanning in place) */
+static int run_replan(const cc_config *cfg, const SC(cc_pctx) *bctx, const cc_result *res, const float *goal)
+{
+    const int k = res->n_knots / 3;
+    const float s0 = traj[k].s, sd0 = 0.97f * traj[k].sd;
+    cc_result wres;
+    int st;
+    memset(&wres, 0, sizeof wres);
+    PAINT_BEGIN
+    st = cc_replan(cfg, SC(cc_bounds_prepared), bctx, traj, res->n_knots, res, s0, sd0, goal[0], goal[1], traj,
+                   PL_KNOTS, work, PL_WORK, &wres);
+    PAINT_END("replan_1")
+    printf("W 1 %d %d %d", st, st == CC_OK ? wres.n_knots : 0, wres.n_switch);
+    px((double)wres.duration); px((double)s0); px((double)sd0);
+    printf("\n");
+    return st != CC_OK || wres.duration <= 0.0f;
+}
+#endif
 
 #if !CC_NO_PLANNER
 static int run_plan(const SC(cc_pctx) *bctx, int icase, float smin, float smax)
@@ -236,7 +259,12 @@ static int run_plan(const SC(cc_pctx) *bctx, int icase, float smin, float smax)
     printf("R %d %d %d %d", icase, st, st == CC_OK ? res.n_knots : 0, res.n_switch);
     px((double)res.duration); px(ls); px(lsd);
     printf("\n");
-    return st != CC_OK || ls != (double)goal[0] || lsd != (double)goal[1];
+    if (st != CC_OK || ls != (double)goal[0] || lsd != (double)goal[1]) return 1;
+#ifdef PT_NO_REPLAN
+    return 0;
+#else
+    return icase ? run_replan(&cfg, bctx, &res, goal) : 0;
+#endif
 }
 #endif
 

@@ -14,6 +14,7 @@ tests/test_embedded.py reads the same figures (sizes(), stacks()) for its budget
 
 import os
 import re
+import struct
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -38,9 +39,10 @@ def _group(src):
     return None
 
 
-def sizes(profile, out=OUT):
-    """{'lib': {'code': n, 'const': n, 'data': n}, 'libm': {...}} from prof_<profile>/test.elf.map"""
-    return map_sizes(os.path.join(out, "prof_" + profile, "test.elf.map"))
+def sizes(profile, out=OUT, replan=True):
+    """{'lib': {'code': n, 'const': n, 'data': n}, 'libm': {...}} from prof_<profile>/test.elf.map
+    (replan False: test_norp.elf.map, the same program without its call of cc_replan)"""
+    return map_sizes(os.path.join(out, "prof_" + profile, "test.elf.map" if replan else "test_norp.elf.map"))
 
 
 def map_sizes(path, lib=None):
@@ -71,9 +73,9 @@ def map_sizes(path, lib=None):
     return res
 
 
-def flash(profile, out=OUT):
-    """bytes of flash of scene + runtime + libm"""
-    s = sizes(profile, out)
+def flash(profile, out=OUT, replan=True):
+    """bytes of flash of scene + runtime + libm (replan False: without cc_replan)"""
+    s = sizes(profile, out, replan)
     return sum(s["lib"].values()) + sum(s["libm"].values())
 
 
@@ -95,20 +97,46 @@ def records(text):
         f = line.split()
         if not f or f[0] in ("I", "S"):
             continue
-        key = tuple(f[: {"P": 3, "E": 2, "M": 4, "T": 2, "R": 2}.get(f[0], 1)])
+        key = tuple(f[: {"P": 3, "E": 2, "M": 4, "T": 2, "R": 2, "W": 2}.get(f[0], 1)])
         res[key] = line
     return res
 
 
-def mismatches(full, prof, profile):
+def _hexd(h):
+    return struct.unpack(">d", bytes.fromhex(h))[0]
+
+
+def _differ(a, b, rtol):
+    """two records' lines differ: any field to the bit (rtol 0), or an integer field, or a real
+    (16 hex digits) by more than rtol max(1, |value|)"""
+    if a == b:
+        return False
+    if a is None or b is None or rtol == 0:
+        return True
+    fa, fb = a.split(), b.split()
+    if len(fa) != len(fb):
+        return True
+    for x, y in zip(fa, fb):
+        if x == y:
+            continue
+        if len(x) != 16 or len(y) != 16:
+            return True
+        u, v = _hexd(x), _hexd(y)
+        if not abs(u - v) <= rtol * max(1.0, abs(u)):
+            return True
+    return False
+
+
+def mismatches(full, prof, profile, rtol=0.0):
     """What a profile's run gives differently from the full build's (text of the two runs):
-    [] when every record is the same to the bit, except what the profile leaves out: the
-    track profile has no plans (R) and its consistent-mode bounds (P 1 ...) are BAD_ARG (6)
-    with no interval"""
+    [] when every record is the same (to the bit with rtol 0; with rtol, its statuses, counts
+    and flags to the bit and its reals within rtol max(1, |full's value|)), except what the
+    profile leaves out: the track profile has no plans (R) and its consistent-mode bounds
+    (P 1 ...) are BAD_ARG (6) with no interval"""
     a, b = records(full), records(prof)
     bad = []
     for k in sorted(set(a) | set(b)):
-        if profile == "track" and k[0] == "R":
+        if profile == "track" and k[0] in ("R", "W"):
             if k in b:
                 bad.append(("a plan in the track profile", b[k]))
             continue
@@ -117,9 +145,21 @@ def mismatches(full, prof, profile):
             if len(f) < 5 or f[3:5] != ["6", "0"]:
                 bad.append(("consistent mode not BAD_ARG", b.get(k)))
             continue
-        if a.get(k) != b.get(k):
+        if _differ(a.get(k), b.get(k), rtol):
             bad.append((a.get(k), b.get(k)))
     return bad
+
+
+def worst_rtol(full, prof):
+    """the largest |profile - full| / max(1, |full|) over the reals of the records both runs have"""
+    a, b = records(full), records(prof)
+    w = 0.0
+    for k in set(a) & set(b):
+        for x, y in zip(a[k].split(), b[k].split()):
+            if x != y and len(x) == len(y) == 16:
+                u = _hexd(x)
+                w = max(w, abs(u - _hexd(y)) / max(1.0, abs(u)))
+    return w
 
 
 def report(out=OUT):
@@ -150,6 +190,12 @@ def report(out=OUT):
                 ("  (limit %d: %s)" % (slim, "ok" if worst is not None and worst <= slim else "OVER")) if slim else "",
             )
         )
+        if "replan_1" in st:
+            fn = flash(p, out, replan=False)
+            lines.append(
+                "   %-6s without cc_replan: flash %d%s"
+                % ("", fn, (" (limit %d: %s)" % (lim, "ok" if fn <= lim else "OVER")) if lim else "")
+            )
     return lines
 
 

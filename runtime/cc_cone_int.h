@@ -58,8 +58,8 @@
 #define sink_init sink_init_f32
 #define L(x) (x##f)
 #define SQRT sqrtf
-#define SIN sinf
-#define COS cosf
+#define SIN CC_SINF
+#define COS CC_COSF
 #define FABS fabsf
 #define ISFINITE(x) (isfinite(x) != 0)
 /* Tolerances, relative to the scale of the quantities compared. */

@@ -24,7 +24,7 @@
 #define lp_rest_pieces lp_rest_pieces_f32
 #define L(x) (x##f)
 #define FABS fabsf
-#define COS cosf
+#define COS CC_COSF
 #define TOL_PIV 1e-6f    /* a pivot element (rows scaled to unit max-norm) */
 #define TOL_COST 1e-6f   /* a reduced cost that counts as negative */
 #define TOL_FEAS 1e-5f   /* phase 1's residual, relative to the right-hand side's scale */

@@ -35,13 +35,21 @@
  *                     acceleration limits' max-velocity curve; a plan that
  *                     needs one fails with the planner's status (never a
  *                     wrong OK), every other plan is the full build's
+ *   CC_COMPACT_TRIG   the float builds call the runtime's cc_sinf and cc_cosf
+ *                     (runtime/cc_trig.h) for sin and cos: |x| <= 4096 rad,
+ *                     less than one ulp from the exact value, NaN (a status)
+ *                     outside; libm's exact reduction of any argument and its
+ *                     table (about 2.7 KB on the M4F) are left out.  Results
+ *                     differ from the full build's by the two functions'
+ *                     rounding (tests/test_embedded.py bounds the difference);
+ *                     double builds always call libm
  *   CC_CONE_USE_SIGNS=0  (runtime/cc_cone.c) every cone's facets enumerated,
  *                     not read from the signs: the same intervals to the bit,
  *                     less code and stack, more instructions per bounds call
  *
- * Whatever the options, every result they keep is the full build's to the
- * bit (tests/test_embedded.py runs each profile under QEMU against the full
- * build).
+ * Whatever the other options, every result they keep is the full build's to
+ * the bit (tests/test_embedded.py runs each profile under QEMU against the full
+ * build, and with -DCC_COMPACT_TRIG=0 on the host to the bit).
  */
 #ifndef CC_PROFILE_H
 #define CC_PROFILE_H
@@ -88,6 +96,12 @@
  * acceleration limits */
 #ifndef CC_NO_LIMIT_ARCS
 #define CC_NO_LIMIT_ARCS CC_PROFILE_ANY_
+#endif
+
+/* the compact sin and cos of runtime/cc_trig.c in float builds: in both profiles;
+ * -DCC_COMPACT_TRIG=0 keeps libm's */
+#ifndef CC_COMPACT_TRIG
+#define CC_COMPACT_TRIG CC_PROFILE_ANY_
 #endif
 
 #if CC_PROFILE_ANY_ && !defined(CC_CONE_USE_SIGNS)

@@ -10,6 +10,7 @@
 #define CC_REAL_H
 
 #include "cc_profile.h" /* firmware profiles: CC_PROFILE_TRACK, CC_PROFILE_PLAN, CC_NO_* */
+#include "cc_trig.h"   /* CC_SINF, CC_COSF: libm's or the compact ones (CC_COMPACT_TRIG) */
 
 #if defined(CC_SINGLE) || defined(CC_CONE_SINGLE)
 typedef float cc_real;
@@ -21,13 +22,13 @@ typedef double cc_real;
 
 /* One text for both precisions (the runtime, the generated scenes): a literal
  * CC_R(0.5) is (0.5f) or (0.5) (pasted, so exactly the literal of the precision),
- * CC_SIN(x) is sinf(x) or sin(x), CC_EPS the type's epsilon.  Use <math.h>. */
+ * CC_SIN(x) is CC_SINF(x) (sinf, or cc_sinf with CC_COMPACT_TRIG) or sin(x), CC_EPS the type's epsilon.  Use <math.h>. */
 #if CC_REAL_IS_FLOAT
 #define CC_R(x) (x##f)
 #define CC_EPS 1.1920929e-07f /* FLT_EPSILON */
 #define CC_FLOOR floorf
-#define CC_SIN sinf
-#define CC_COS cosf
+#define CC_SIN CC_SINF
+#define CC_COS CC_COSF
 #define CC_TAN tanf
 #define CC_ASIN asinf
 #define CC_ACOS acosf

@@ -292,5 +292,5 @@ def test_profiles_for_the_cortex_m4f_under_qemu(tmp_path, profile, programs, lim
         q = qemu_m4f(str(b / (fw + ".elf")))
         assert q.returncode == 0, f"{fw} ({profile}) on the M4F: exit status {q.returncode}\n{q.stdout}{q.stderr}"
         s = profiles.map_sizes(str(b / (fw + ".map")), lib=lambda f: "ltrans" in f or "libpaper_pr_f32.a" in f)
-        assert s["lib"]["code"] > 5000 and s["libm"]["code"] > 1000, s  # the map was read
+        assert s["lib"]["code"] > 5000 and s["libm"]["code"] > 300, s  # the map was read (asinf, floorf)
         assert sum(s["lib"].values()) + sum(s["libm"].values()) <= limit, (fw, s)

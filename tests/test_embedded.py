@@ -474,14 +474,18 @@ def profile_runs():
         fcntl.flock(lk, fcntl.LOCK_EX)
         r = subprocess.run(MK + ["-j2", "profiles"], cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    return {(p, o): open(os.path.join(OUT, "prof_" + p, o)).read() for p in profiles.PROFILES for o in PROF_OUTS}
+    outs = PROF_OUTS + ("host_gcc_libm.out",)
+    return {(p, o): open(os.path.join(OUT, "prof_" + p, o)).read() for p in profiles.PROFILES for o in outs}
 
 
 def test_profiles_give_the_full_builds_numbers(profile_runs):
     """Every record of the tracking and planning profiles (bounds at 80 points, cc_eval,
     cc_resample, 80 of 2000 cc_track ticks, and for the plan profile cc_plan's duration,
-    knots and end state for fig3 and fig4) is the full build's to the bit, on the M4F and
-    on the host with gcc and clang; the track profile's consistent mode says BAD_ARG."""
+    knots and end state for fig3 and fig4) is the full build's, on the M4F and on the host
+    with gcc and clang: every status, count and flag to the bit and every real within 1e-5
+    relative (the profiles' compact sin and cos, CC_COMPACT_TRIG, round differently from
+    libm's: measured 5.6e-7 at most); built with libm's (-DCC_COMPACT_TRIG=0) every record is
+    the full build's to the bit.  The track profile's consistent mode says BAD_ARG."""
     for o in PROF_OUTS:
         full = profile_runs[("full", o)]
         rec = profiles.records(full)
@@ -490,10 +494,16 @@ def test_profiles_give_the_full_builds_numbers(profile_runs):
         assert sum(k[0] == "R" and v.split()[2] == "0" for k, v in rec.items()) == 2, o
         assert sum(k[0] == "T" for k in rec) >= 80 and sum(k[0] == "M" for k in rec) >= 20, o
         assert sum(k[:2] == ("P", "1") and v.split()[3] == "0" for k, v in rec.items()) >= 20, o
+        assert rec[("W", "1")].split()[2] == "0", o  # cc_replan from a state off fig4's plan plans
         for p in ("track", "plan"):
             text = profile_runs[(p, o)]
             assert "I profile %s" % p in text and text.rstrip().endswith("END 0"), (p, o)
-            assert profiles.mismatches(full, text, p) == [], (p, o)
+            assert profiles.mismatches(full, text, p, rtol=1e-5) == [], (p, o)
+            # the compact trig is what differs: the comparison sees it, and it stays small
+            assert 0 < profiles.worst_rtol(full, text) <= 1e-5, (p, o)
+            if o == "host_gcc.out":
+                libm = profile_runs[(p, "host_gcc_libm.out")]
+                assert profiles.mismatches(full, libm, p) == [], (p, "libm")
 
 
 def test_profile_budgets(profile_runs):
@@ -553,17 +563,31 @@ def test_planning_profile_stack_budget(profile_runs):
     pass: its first bisection runs under cut_at_jump's frame, not under a second one)."""
     sp = profiles.stacks("plan")
     assert 0 < min(sp["plan_0"], sp["plan_1"]) and max(sp["plan_0"], sp["plan_1"]) <= 2048, sp
+    # cc_replan (fig4, from a state a third of the way along its plan) is painted too: its warm
+    # chain runs deeper than cc_plan's (measured 2,108 bytes), within 2.5 KiB
+    assert max(sp["plan_0"], sp["plan_1"]) < sp["replan_1"] <= 2560, sp
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 23 item 2 not met: planning profile 34,818 bytes of flash (budget 32,768); "
-    "bench/results.md, 'Firmware profiles'",
+    reason="issue 23 item 2 not met: the planning profile with cc_replan linked has 36,628 bytes of "
+    "flash (budget 32,768; 31,688 without cc_replan); bench/results.md, 'Firmware profiles'",
 )
 def test_planning_profile_flash_budget(profile_runs):
-    """The planning firmware: flash of scene + runtime + libm at most 32 KiB (issue 23 item 2):
-    missed, measured."""
+    """The planning firmware with replanning (the test program calls cc_plan and cc_replan):
+    flash of scene + runtime + libm at most 32 KiB (issue 23 item 2): missed, measured."""
     assert profiles.flash("plan") <= 32 * 1024, profiles.flash("plan")
+
+
+def test_planning_profile_flash_without_replanning(profile_runs):
+    """The planning firmware that plans but does not replan (the same program without its call
+    of cc_replan) is within 32 KiB: the compact sin and cos (CC_COMPACT_TRIG) leave libm's
+    reduction of huge arguments out; the call of cc_replan is what adds the rest."""
+    without, with_replan = profiles.flash("plan", replan=False), profiles.flash("plan")
+    assert without <= 32 * 1024, without
+    assert with_replan - without > 2000, (with_replan, without)  # cc_replan's code is linked in the other
+    s = profiles.sizes("plan", replan=False)
+    assert 300 < sum(s["libm"].values()) < 1000, s  # asinf and floorf, no sinf, cosf, __kernel_rem_pio2f
 
 
 def _host_prog(tmp_path, src, defs, files):
