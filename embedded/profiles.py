@@ -81,8 +81,14 @@ def flash(profile, out=OUT, replan=True):
 
 def stacks(profile, out=OUT):
     """{name: painted bytes} from prof_<profile>/qemu.out"""
+    with open(os.path.join(out, "prof_" + profile, "qemu.out")) as f:
+        return stacks_in(f.read())
+
+
+def stacks_in(text):
+    """{name: painted bytes} of a profile_test run's output (its S records)"""
     res = {}
-    for line in open(os.path.join(out, "prof_" + profile, "qemu.out")):
+    for line in text.splitlines():
         f = line.split()
         if len(f) == 3 and f[0] == "S":
             res[f[1]] = int(f[2])

@@ -473,9 +473,10 @@ def profile_runs():
     with open(os.path.join(OUT, ".pytest.lock"), "w") as lk:
         fcntl.flock(lk, fcntl.LOCK_EX)
         r = subprocess.run(MK + ["-j2", "profiles"], cwd=ROOT, capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    outs = PROF_OUTS + ("host_gcc_libm.out",)
-    return {(p, o): open(os.path.join(OUT, "prof_" + p, o)).read() for p in profiles.PROFILES for o in outs}
+        assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+        # read under the lock: another test process's `make profiles` runs the programs again
+        outs = PROF_OUTS + ("host_gcc_libm.out",)
+        return {(p, o): open(os.path.join(OUT, "prof_" + p, o)).read() for p in profiles.PROFILES for o in outs}
 
 
 def test_profiles_give_the_full_builds_numbers(profile_runs):
@@ -521,7 +522,7 @@ def test_profile_budgets(profile_runs):
         assert 0.3 * image < fl < image, (p, fl, image)
     assert profiles.flash("track") <= 16 * 1024
     assert profiles.flash("full") > 32 * 1024  # what the profiles leave out is there in the full build
-    st, sp, sf = profiles.stacks("track"), profiles.stacks("plan"), profiles.stacks("full")
+    st, sp, sf = (profiles.stacks_in(profile_runs[(p, "qemu.out")]) for p in ("track", "plan", "full"))
     assert set(st) == {"bounds", "resample", "track_tick"} and 0 < max(st.values()) <= 1024, st
     assert 0 < max(sp["plan_0"], sp["plan_1"]) <= 2560, sp
     assert max(sf["plan_0"], sf["plan_1"]) > 2048, sf  # the painting sees the full build's deeper chain
@@ -561,7 +562,7 @@ def test_planning_profile_stack_budget(profile_runs):
     """The planning firmware: cc_plan's painted stack at most 2 KiB for fig3 and fig4 (issue 23
     item 2; fig4's deepest chain locates a jump of the bounds under the retreat search's coarse
     pass: its first bisection runs under cut_at_jump's frame, not under a second one)."""
-    sp = profiles.stacks("plan")
+    sp = profiles.stacks_in(profile_runs[("plan", "qemu.out")])
     assert 0 < min(sp["plan_0"], sp["plan_1"]) and max(sp["plan_0"], sp["plan_1"]) <= 2048, sp
     # cc_replan (fig4, from a state a third of the way along its plan) is painted too: its warm
     # chain runs deeper than cc_plan's (measured 2,108 bytes), within 2.5 KiB
