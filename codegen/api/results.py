@@ -140,6 +140,7 @@ class Plan:
 
     def __init__(self, scene: Scene, traj: Any, n: int, res: Any, ctx_keep: Any) -> None:
         self._scene, self._traj, self._n, self._keep = scene, traj, n, ctx_keep
+        self._res = res  # the cc_result (kept: cc_replan reads it as prev_res)
         ffi = scene.ffi
         a = np.frombuffer(ffi.buffer(traj, n * ffi.sizeof("cc_knot")), dtype=scene.dtype).reshape(n, 4).copy()
         self.t, self.s, self.s_dot, self.s_ddot = a[:, 0], a[:, 1], a[:, 2], a[:, 3]
@@ -197,6 +198,15 @@ class Plan:
         if self.n_knots < 1:
             raise StatusError("cc_resample", 6, detail=": the plan has no knots")
         return _resample(self._scene, self._traj, self._n, self.duration, period, self._keep[0] if controls else None)
+
+    def replan(self, s: float, s_dot: float = 0.0, check: bool = True) -> Plan:
+        """A new plan from the measured state (s, s_dot) to this plan's goal, with its config,
+        parameters, mode and bounds: cc_replan warm-started on this plan (codegen/api/replan.py).
+        A non-finite s or s_dot or an s outside the domain is a ValueError naming it; a start above
+        the max-velocity curve (or any failed plan) a StatusError naming the start."""
+        from . import replan
+
+        return replan.replan(self, s, s_dot, check)
 
     def at(self, t: ArrayLike) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
         """(s, s_dot, s_ddot) at times t (cc_eval: cubic Hermite between knots)."""
