@@ -43,6 +43,10 @@ def __getattr__(name):
         return PlanFileError
     # contactgen.build and friends (codegen/api/api.py), imported on first use so that
     # the command line does not load NumPy and cffi
+    if name == "ActPolicy":  # the tracker's response policy (codegen/api/act.py)
+        from .api import act
+
+        return act.ActPolicy
     if name in _TRACK:
         from .api import track
 

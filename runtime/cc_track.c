@@ -15,7 +15,6 @@
 
 #include "cc_track.h"
 
-#define CC_TRACK_MAGIC 0x7472616b /* "trak": set by cc_track_init */
 
 static int fin(cc_real x) { return isfinite(x) ? 1 : 0; }
 

@@ -26,6 +26,7 @@ extern "C" {
 #endif
 
 #define CC_TRACK_MAX_NQ 16 /* most robot joints a command holds */
+#define CC_TRACK_MAGIC 0x7472616b /* "trak": cc_track_state.magic once initialised */
 
 /* ---- cc_track_out.flags: what the tick saw (bits, OR-ed) ---------------- */
 #define CC_TRACK_DONE       1   /* the plan clock reached the plan's end: the
@@ -64,6 +65,10 @@ extern "C" {
                                    s_hat by more than tol: with clip the
                                    command is the hardest admissible braking
                                    (above K) or acceleration (below K)       */
+#define CC_TRACK_ACT        4096 /* never set by the tick: cc_track_act_update's
+                                   answer that the response policy fired (the
+                                   firmware stops or replans), OR-ed with the
+                                   bits of the violation it counted           */
 
 typedef struct {
     cc_real period;        /* nominal command period (s), > 0                  */
@@ -144,6 +149,45 @@ typedef struct {
     cc_real table_excess, meas_excess;
     int table_j;
 } cc_track_out;
+
+/* ---- the response policy (docs/tracking.md, "When to act") -------------
+ * The tick reports what it sees and acts on nothing.  A firmware that must
+ * know when to stop or replan calls cc_track_act_update after every tick
+ * with the tick's status and output: a tick whose status is not CC_OK (its
+ * output is the safe hold), or whose flags hold a bit of mask, continues a
+ * run of violating ticks; any other tick ends the run.  When the run
+ * reaches `ticks`, *act is CC_TRACK_ACT OR-ed with the bits seen over the
+ * run (CC_TRACK_HOLD for a failed tick), `fired` counts it, and a new run
+ * starts: the firmware acts once per `ticks` violating ticks.  Not called
+ * by the tick (no cost in it); state in the caller's struct. */
+typedef struct {
+    int mask;              /* CC_TRACK_* bits that count (default OFF_PLAN |
+                              MVC | UNCTRL); bits of the tick's flags only    */
+    int ticks;             /* >= 1: consecutive violating ticks to act
+                              (default 20: 20 ms at 1 kHz)                   */
+    int run;               /* violating ticks in the current run             */
+    int seen;              /* the bits seen over the current run             */
+    long fired;            /* times the policy fired                         */
+} cc_track_act;
+
+/* mask and ticks the defaults, the counters 0.  CC_OK, CC_BAD_ARG (NULL). */
+int cc_track_act_default(cc_track_act *a);
+
+/* After a tick: *act = 0, or CC_TRACK_ACT | the run's bits (above).
+ * CC_OK; CC_BAD_ARG (NULL, ticks < 1, mask 0 or with a bit that is not one
+ * of the tick's flags, a negative counter: *act = 0 when act is valid, the
+ * counters unchanged). */
+int cc_track_act_update(cc_track_act *a, int tick_status, const cc_track_out *o, int *act);
+
+/* Replanning (the planner's moving start: cc_replan from out.s_hat,
+ * out.sd_hat): after cc_track_init of ts on the new plan, takes the filter
+ * and clock state of from (the state that tracked the old plan: its last
+ * tick's time, measurement time, filtered s and s_dot and last commanded
+ * s''), so that the next tick continues the filter at the new plan's start
+ * with rate 1.  ts and from may be the same object only if initialised
+ * (then nothing changes).  CC_OK; CC_BAD_ARG (NULL, either not
+ * initialised, other periods).  No callback, no allocation. */
+int cc_track_take_filter(cc_track_state *ts, const cc_track_state *from);
 
 /* ---- controllable sets (Pham and Pham; docs/tracking.md, "The table") ---
  * Over a grid s_0..s_N strictly monotone towards the goal (dir = sign of

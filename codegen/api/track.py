@@ -353,6 +353,16 @@ class Tracker:
         if st != 0:
             raise StatusError("cc_track_init", st, *_init_detail(self.knots, st))
 
+    def take_filter(self, other: Tracker) -> None:
+        """After a replan: this tracker (on the new plan) continues other's filter and clock
+        (cc_track_take_filter: its last tick's time, the filtered s, s_dot, the last s''); the
+        next tick starts at the new plan's start with rate 1. Same scene and period."""
+        if not isinstance(other, Tracker) or other.scene is not self.scene:
+            raise ValueError("take_filter: a Tracker of the same scene")
+        st = self.scene.lib.cc_track_take_filter(self._ts, other._ts)
+        if st != 0:
+            raise StatusError("cc_track_take_filter", st, detail=": the two trackers' periods differ")
+
     def tick(
         self, s_meas: float, t_meas: float, now: float, sd_meas: float | None = None, check: bool = False
     ) -> TrackResult:
