@@ -129,7 +129,33 @@ def _plan_options(ap):
 
 def _controller_options(ap):
     cg = ap.add_argument_group("the controller (docs/simulation.md)")
-    cg.add_argument("--controller", choices=("open", "phase"), default="open")
+    cg.add_argument(
+        "--controller",
+        choices=("open", "phase", "c"),
+        default="open",
+        help="open: the plan's commands by time; phase: the time-scaling feedback; c: the same with the C "
+        "tracking controller (runtime/cc_track.c; with --case)",
+    )
+    cg.add_argument(
+        "--on-violation",
+        choices=("report", "stop", "replan"),
+        default="report",
+        help="c: what the controller does when its response policy fires (--act-ticks consecutive ticks "
+        "OFF_PLAN, MVC or UNCTRL): report (default: record the flags only), stop (the safe hold; the "
+        "verdict says 'stopped: FLAG') or replan (cc_replan from the predicted state, go on)",
+    )
+    cg.add_argument(
+        "--act-ticks",
+        type=_number(1, integer=True),
+        default=20,
+        help="c: consecutive violating ticks before the controller acts (default 20)",
+    )
+    cg.add_argument(
+        "--track-latency",
+        type=_number(0.0, 1.0),
+        default=0.0,
+        help="c: the sensing latency the C tracker is told (s; cc_track_config.latency; the world's is --latency)",
+    )
     cg.add_argument("--time-constant", type=_number(0.0, lo_open=True), default=Controller().time_constant)
     cg.add_argument(
         "--rate-min",
@@ -432,7 +458,20 @@ def _plan_from_case(a, ctl, params):
         + f"sdd_margin {a.sdd_margin:g}: duration {info['duration']:.4f} s, "
         f"switches {', '.join(f'{k} at t = {t:.3f}' for k, t, _, _ in info['switches']) or 'none'}"
     )
+    if ctl.kind == "c":
+        _c_controller(a, ctl, info)
     return plan, dict(info["scene_params"], **params)
+
+
+def _c_controller(a, ctl, info):
+    """--controller c: the C tracker on the plan's scene, parameters and mode (told --track-latency)"""
+    from ..api import api
+    from .ctrack import CTrack
+
+    lib = api.load(a.generated) if a.generated else api.build(a.scene)
+    track = {"latency": a.track_latency} if a.track_latency else None
+    ctl.c = CTrack(lib, info["params"], info["mode"], track, on_violation=a.on_violation,
+                   act_ticks=int(a.act_ticks), plan=info.get("api_plan"))
 
 
 def _save(path, res):
@@ -470,6 +509,10 @@ def main(argv=None) -> int:
             deflection=a.deflection,
         )
         world = _world(a, scene_mod.load(a.scene))
+        if a.controller == "c" and a.case is None:
+            raise ValueError("--controller c: needs --case (the C tracker plans the case itself)")
+        if a.on_violation != "report" and a.controller != "c":
+            raise ValueError(f"--on-violation {a.on_violation}: with --controller c only")
         if a.case is not None:
             plan, params = _plan_from_case(a, ctl, params)
         else:

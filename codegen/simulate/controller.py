@@ -265,21 +265,29 @@ class PhaseLaw(ControlLaw):
         return Command(ref.rows(ref.q_r, tau), ref.rows(ref.qd_r, tau), rate, tau_ff, tau)
 
 
-def make_law(ctl, plan, model, st, period, dt_ctrl):
-    """The control law of Controller ctl for plan, on the controller's (nominal) Model: the
-    rigid model's planned forces, the deflection-aware references, the feed-forward as asked."""
-    if ctl.kind not in KINDS:
-        raise ValueError(f"unknown controller kind {ctl.kind!r} ({', '.join(KINDS)})")
+def prepare_references(ctl, plan, model, st, period):
+    """(references, the plain q_r, the feed-forward or None) of plan for Controller ctl on the
+    controller's (nominal) Model: the rigid model's planned forces, the deflection-aware
+    references, the feed-forward as asked"""
     ref = _References(plan, period)
     plain_q = ref.q_r.copy()
     ffs = _planned_forces(ctl, model.geometry, ref) if ctl.feedforward or ctl.deflection else None
     if ctl.deflection:
         _deflect(ctl, model, st, ref, ffs)
     ff = Feedforward(model, st, ref, ffs) if ctl.feedforward else None
+    return ref, plain_q, ff
+
+
+def make_law(ctl, plan, model, st, period, dt_ctrl):
+    """The control law of Controller ctl for plan, on the controller's (nominal) Model
+    (prepare_references); kind "c" gets the same for the plans it replans."""
+    if ctl.kind not in KINDS:
+        raise ValueError(f"unknown controller kind {ctl.kind!r} ({', '.join(KINDS)})")
+    ref, plain_q, ff = prepare_references(ctl, plan, model, st, period)
     if ctl.kind == "open":
         return OpenLoop(ref, ff)
     if ctl.kind == "c":
         from .ctrack import make_c_law
 
-        return make_c_law(ctl, plan, ref, plain_q, dt_ctrl, ff)
+        return make_c_law(ctl, plan, ref, plain_q, dt_ctrl, ff, lambda p: prepare_references(ctl, p, model, st, period))
     return PhaseLaw(ref, ctl, dt_ctrl, ff)

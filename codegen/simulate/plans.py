@@ -62,7 +62,7 @@ def plan_case(
     planner's parameters only (e.g. {"Theta": 1}).  Resampled at period with the
     robot's commands.  Returns (PlanArrays, info): info has status, duration,
     switches, the planner's params and the physical params of the case (what
-    rollout takes).  A plan that fails raises api.StatusError.
+    rollout takes), and api_plan, the contactgen.Plan.  A plan that fails raises api.StatusError.
 
     Re-timing around the plan's rest, inside the generated bounds (docs/simulation.md,
     "The push's start"): brake_ramp (s) > 0, the retreat's brake with s'' rising over that
@@ -113,6 +113,7 @@ def _info(pl, case, mode, params, physical):
     info = dict(status=pl.status, duration=pl.duration, case=case, mode=mode)
     info.update(switches=[(w.name, w.t, w.s, w.s_dot) for w in pl.switches], params=params)
     info.update(scene_params=physical)
+    info["api_plan"] = pl  # the contactgen.Plan itself (a replan warm-starts on it)
     return info
 
 

@@ -46,6 +46,17 @@ class Rollout:
     world: dict = field(default_factory=dict)
     # the C controller's ticks (kind "c": (time, status, flags, tau, rate) each; else empty)
     track: list = field(default_factory=list)
+    # kind "c" with on_violation stop or replan: each time the response policy fired (t, flags,
+    # s_hat, sd_hat, tau, action "stop" or "replan", and the new plan's duration or why it stopped)
+    actions: list = field(default_factory=list)
+
+    @property
+    def replans(self):
+        return sum(a["action"] == "replan" for a in self.actions)
+
+    @property
+    def stopped(self):
+        return next((a for a in self.actions if a["action"] == "stop"), None)
 
     @property
     def real_time_factor(self):
@@ -66,6 +77,12 @@ class Rollout:
             if c in self.slip:
                 line += f", slip max {1e3 * np.abs(self.slip[c]).max():.2f} mm"
             lines.append(line)
+        for a in self.actions:
+            what = f"replan {a['replan']}: {a['duration']:.4f} s" if a["action"] == "replan" else f"stop ({a['why']})"
+            lines.append(
+                f"  t = {a['t']:.3f} s: {'/'.join(a['flags'])} -> {what} from s_hat {a['s_hat']:.4f}, "
+                f"sd_hat {a['sd_hat']:.4f}"
+            )
         lines += ["  " + r for r in self.reasons]
         lines.append(
             f"  wall {self.wall_time:.3f} s for {self.t[-1]:.3f} s simulated "
@@ -171,7 +188,8 @@ def _result(rec, sim, model, law, t_done, T_end, s_goal, st, cr, wall):
     sdot = V[:, si]
     ref = law.ref
     # the plan at the same times: by time (open loop) or at the controller's plan time tau
-    s_plan = np.interp(np.array(rec.tau) if law.ends_on_hold else t, ref.t, ref.s)
+    ref_t, ref_s = law.plan_track if hasattr(law, "plan_track") else (ref.t, ref.s)
+    s_plan = np.interp(np.array(rec.tau) if law.ends_on_hold else t, ref_t, ref_s)
     if t_done is None:
         t_done = sim.d.time
     T_end = float(t_done) if law.ends_on_hold else T_end
@@ -257,7 +275,19 @@ def rollout(
     r = _result(rec, sim, true, law, t_done, T_end, s_goal, st, cr, wall)
     r.measurements, r.commands, r.world = sensor.records(), _command_records(log, q_r.shape[1]), asdict(world)
     r.track = list(getattr(law, "results", ()))
+    _stopped_verdict(r, getattr(law, "actions", []))
     return r
+
+
+def _stopped_verdict(r, actions):
+    """the response policy's actions into the Rollout; a stop fails it, said first"""
+    r.actions = list(actions)
+    stop = r.stopped
+    if stop is not None:
+        r.reasons.insert(
+            0, f"stopped: {'/'.join(stop['flags'])} at t = {stop['t']:.3f} s ({stop['why']}; the safe hold)"
+        )
+        r.passed = False
 
 
 def sweep(scene, plan, params, controller=None, indices=None, base=None, record_every=2):

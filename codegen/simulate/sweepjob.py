@@ -7,7 +7,8 @@ one world under one engine setting, its verdict a small dict.
     sweep.run(jobs, rollout_job, out="map.jsonl")
 
 controller: "open" (the plan's commands by time), "phase" (the Python time-scaling feedback of
-tracking_controller), "c" (the same with the C controller's clock, ctrack.CTrack). The plan is
+tracking_controller), "c" (the same with the C controller's clock, ctrack.CTrack; "on_violation":
+"report" (default), "stop" or "replan", "act_ticks": the response policy's ticks, default 20). The plan is
 made in the worker (cached there per plan description), from the scene's nominal parameters: the
 world never reaches the plan or the controller."""
 
@@ -43,7 +44,8 @@ def _controller(job, info, lib):
     if kind == "phase":
         return tracking_controller(ff)
     if kind == "c":
-        return tracking_controller(ff, c=CTrack(lib, info["params"], info["mode"], job.get("track")))
+        act = dict(on_violation=job.get("on_violation", "report"), act_ticks=int(job.get("act_ticks", 20)))
+        return tracking_controller(ff, c=CTrack(lib, info["params"], info["mode"], job.get("track"), plan=info["api_plan"], **act))
     raise ValueError(f"controller {kind!r}: open, phase or c")
 
 
@@ -68,6 +70,10 @@ def rollout_job(job):
         "duration": float(info["duration"]),
         "setting": label(st),
         "track_flags": track_flags(r.track),
+        "goal_error": abs(float(r.final["s"]) - float(r.final["s_goal"])),
+        "replans": [round(a["t"], 4) for a in r.actions if a["action"] == "replan"],
+        "replan_wall": sum(a.get("replan_wall", 0.0) for a in r.actions),
+        "stopped": None if r.stopped is None else [round(r.stopped["t"], 4), "/".join(r.stopped["flags"])],
     }
 
 
