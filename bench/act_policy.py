@@ -41,9 +41,22 @@ def jobs(plans, ticks, tol):
         for w, dw in WORLDS.items():
             for pol in POLICIES:
                 track = {"latency": A.LATENCY} | ({"track_tol": tol} if tol else {})
-                out.append(dict(scene=A.SCENE, case=case, plan=dict(desc, period=A.PERIOD), ff_margins=ff, setting=1,
-                                world=dict(BASE, **dw), controller="c", track=track, record_every=8,
-                                on_violation=pol, act_ticks=ticks, tag={"plan": p, "world": w}))
+                out.append(
+                    dict(
+                        scene=A.SCENE,
+                        case=case,
+                        plan=dict(desc, period=A.PERIOD),
+                        ff_margins=ff,
+                        setting=1,
+                        world=dict(BASE, **dw),
+                        controller="c",
+                        track=track,
+                        record_every=8,
+                        on_violation=pol,
+                        act_ticks=ticks,
+                        tag={"plan": p, "world": w},
+                    )
+                )
     return out
 
 
@@ -75,17 +88,23 @@ def _row(rec):
     verdict = "PASS" if r["passed"] else ("stopped: " + r["stopped"][1] if r["stopped"] else "FAIL")
     acts = (f"{len(r['replans'])} at " + ", ".join(f"{t:.3f}" for t in r["replans"])) if r["replans"] else "-"
     stop = f"{r['stopped'][0]:.3f}" if r["stopped"] else "-"
-    return (f"| {j['tag']['plan']} | {j['tag']['world']} | {j['on_violation']} | {verdict} | {r['goal_error']:.3f} | "
-            f"{r['slip_mm']:.1f} | {r['gap_mm']:.1f} | {acts} | {stop} | {r['replan_wall']:.0f} |")
+    return (
+        f"| {j['tag']['plan']} | {j['tag']['world']} | {j['on_violation']} | {verdict} | {r['goal_error']:.3f} | "
+        f"{r['slip_mm']:.1f} | {r['gap_mm']:.1f} | {acts} | {stop} | {r['replan_wall']:.1f} |"
+    )
 
 
 def summary(plans=None):
-    print("| plan | world | on_violation | verdict | goal error (rad) | slip (mm) | gap (mm) | replans (t, s) | "
-          "stop (t, s) | replan wall (s) |")
+    print(
+        "| plan | world | on_violation | verdict | goal error (rad) | slip (mm) | gap (mm) | replans (t, s) | "
+        "stop (t, s) | replan wall (s) |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for rec in _records():
-        if plans is None or rec["job"]["tag"]["plan"] in plans:
-            print(_row(rec))
+    order = {w: i for i, w in enumerate(WORLDS)} | {p: i for i, p in enumerate(POLICIES)}
+    recs = [r for r in _records() if plans is None or r["job"]["tag"]["plan"] in plans]
+    recs.sort(key=lambda r: (r["job"]["tag"]["plan"], order[r["job"]["tag"]["world"]], order[r["job"]["on_violation"]]))
+    for rec in recs:
+        print(_row(rec))
 
 
 def main():

@@ -65,8 +65,18 @@ def test_defaults(sc64):
     assert sc64.lib.cc_track_act_default(sc64.ffi.NULL) == BAD_ARG
 
 
-flag_bits = st.sampled_from([0, F["OFF_PLAN"], F["MVC"], F["UNCTRL"], F["RATE_SAT"], F["DONE"] | F["OFF_PLAN"],
-                             F["CLIPPED"] | F["MVC"], F["NO_MEAS"]])
+flag_bits = st.sampled_from(
+    [
+        0,
+        F["OFF_PLAN"],
+        F["MVC"],
+        F["UNCTRL"],
+        F["RATE_SAT"],
+        F["DONE"] | F["OFF_PLAN"],
+        F["CLIPPED"] | F["MVC"],
+        F["NO_MEAS"],
+    ]
+)
 
 
 @settings(max_examples=60, deadline=None)
@@ -154,8 +164,21 @@ int main(void)
 def test_compiled_as_a_firmware(tmp_path):
     (tmp_path / "fw.c").write_text(FIRMWARE)
     exe = tmp_path / "fw"
-    cmd = ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-I", str(ROOT / "runtime"),
-           str(tmp_path / "fw.c"), str(ROOT / "runtime" / "cc_track_act.c"), "-o", str(exe)]
+    cmd = [
+        "gcc",
+        "-std=c99",
+        "-O2",
+        "-Wall",
+        "-Wextra",
+        "-pedantic",
+        "-Werror",
+        "-I",
+        str(ROOT / "runtime"),
+        str(tmp_path / "fw.c"),
+        str(ROOT / "runtime" / "cc_track_act.c"),
+        "-o",
+        str(exe),
+    ]
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split("\n")

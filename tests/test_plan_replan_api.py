@@ -78,8 +78,11 @@ def _assert_chain(sc, c, mode, w):
         assert abs(w2.duration - cold2.duration) <= REL * cold2.duration
 
 
-@pytest.mark.xfail(strict=True, reason="runtime defect (cc_phase_plan_warm.c, not this module): a warm start "
-                   "on a warm plan that retreats gives COARSE_DT where cc_plan and cc_replan on the first plan are OK")
+@pytest.mark.xfail(
+    strict=True,
+    reason="runtime defect (cc_phase_plan_warm.c, not this module): a warm start "
+    "on a warm plan that retreats gives COARSE_DT where cc_plan and cc_replan on the first plan are OK",
+)
 def test_replan_of_a_replan_paper(sc):
     c, plan = _fig4(sc, "paper")
     with warnings.catch_warnings():

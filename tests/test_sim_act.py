@@ -34,7 +34,9 @@ def _roll(fig3, world, **c):
     st = sim.Settings()
     st.hold = 0.2
     w = sim.World(latency=2e-3, noise_s=1e-3, seed=3, **world)
-    return sim.rollout(SCENE, plan, info["scene_params"], st, controller=sim.Controller("c", rate_min=0.5, c=ct), world=w)
+    return sim.rollout(
+        SCENE, plan, info["scene_params"], st, controller=sim.Controller("c", rate_min=0.5, c=ct), world=w
+    )
 
 
 def test_report_is_the_rollout_as_before(fig3):

@@ -470,8 +470,15 @@ def _c_controller(a, ctl, info):
 
     lib = api.load(a.generated) if a.generated else api.build(a.scene)
     track = {"latency": a.track_latency} if a.track_latency else None
-    ctl.c = CTrack(lib, info["params"], info["mode"], track, on_violation=a.on_violation,
-                   act_ticks=int(a.act_ticks), plan=info.get("api_plan"))
+    ctl.c = CTrack(
+        lib,
+        info["params"],
+        info["mode"],
+        track,
+        on_violation=a.on_violation,
+        act_ticks=int(a.act_ticks),
+        plan=info.get("api_plan"),
+    )
 
 
 def _save(path, res):

@@ -128,8 +128,9 @@ class _Response:
 
     def act(self, law, m, r, fired, cmd):
         names = tuple(n for n in fired if n != "ACT")
-        a = dict(t=float(m.t), flags=list(names), s_hat=float(r.s_hat), sd_hat=float(r.sd_hat),
-                 tau=float(law.tau0 + r.tau))
+        a = dict(
+            t=float(m.t), flags=list(names), s_hat=float(r.s_hat), sd_hat=float(r.sd_hat), tau=float(law.tau0 + r.tau)
+        )
         self.actions.append(a)
         if self.c.on_violation == "replan" and len(self.plans) <= self.c.max_replans:
             t0 = time.perf_counter()

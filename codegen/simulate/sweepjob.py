@@ -45,7 +45,9 @@ def _controller(job, info, lib):
         return tracking_controller(ff)
     if kind == "c":
         act = dict(on_violation=job.get("on_violation", "report"), act_ticks=int(job.get("act_ticks", 20)))
-        return tracking_controller(ff, c=CTrack(lib, info["params"], info["mode"], job.get("track"), plan=info["api_plan"], **act))
+        return tracking_controller(
+            ff, c=CTrack(lib, info["params"], info["mode"], job.get("track"), plan=info["api_plan"], **act)
+        )
     raise ValueError(f"controller {kind!r}: open, phase or c")
 
 
