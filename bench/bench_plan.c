@@ -214,6 +214,9 @@ int main(void)
             uint64_t tk = 0;
             int st;
             if (case_init(c, &k)) { printf("X case %d\n", c); return 1; }
+#ifdef CC_PHASE_PROF
+            memset(prof, 0, sizeof prof);   /* this cold plan's calls only (not the replans before) */
+#endif
             st = cold(&k, m, (cc_real)k.start[0], (cc_real)k.start[1], traj0, work0, &r, &calls, &tk);
             printf("P %d %d %d %ld", c, m, st, calls); px((double)tk); px((double)r.duration);
             printf(" %d %d\n", r.n_knots, r.n_switch);

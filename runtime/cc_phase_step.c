@@ -149,15 +149,22 @@ static int rest_depart(const ccp_curve *cv, cc_real s, cc_real *sdd)
 /* One classical RK4 step of  s' = dir*sd,  sd' = dir*a(s, sd)  with step h
  * from k0 (k0->sdd: the policy value there).  When an inner stage is outside
  * the admissible set or the domain, falls back to an explicit Euler step
- * (first order locally; documented).  Returns CC_OK or a hard error. */
+ * (first order locally; documented).  Returns CC_OK or a hard error.
+ * *a4_ok (if a4_ok is not NULL) is set when the end (s1, sd1), moving
+ * (sd1 != 0), is the fourth stage's state to the bit: then *a4 is the policy
+ * value there, the bounds call the caller would make at the end (the same
+ * state, policy and value: where the policy value is constant along the
+ * step, RK4's end is that stage's state; half the steps of a curve braking
+ * or sliding with a constant s_ddot in float). */
 static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, cc_real *s1, cc_real *sd1,
-                    cc_real *a_mid)
+                    cc_real *a_mid, cc_real *a4, int *a4_ok)
 {
     ccp_ctx *c = cv->c;
     int policy = cv->policy;
     cc_real fx = cv->fx, s = k0->s, sd = k0->sd, d = (cc_real)cv->dir;
-    cc_real k1s = d * sd, k1v = d * k0->sdd, k2s, k2v, k3s, k3v, k4s, k4v, a;
+    cc_real k1s = d * sd, k1v = d * k0->sdd, k2s, k2v, k3s, k3v, k4s, k4v, a, s4, sd4;
     int st, side = ccp_motion_side(cv->dir, sd, k0->sdd);
+    if (a4_ok != NULL) *a4_ok = 0;
     st = ccp_eval_side(c, policy, fx, s + CC_R(0.5) * h * k1s, sd + CC_R(0.5) * h * k1v, side, &a);
     if (st != CC_OK) goto fallback;
     k2s = d * (sd + CC_R(0.5) * h * k1v); k2v = d * a;
@@ -165,11 +172,16 @@ static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, cc_real *
     if (st != CC_OK) goto fallback;
     k3s = d * (sd + CC_R(0.5) * h * k2v); k3v = d * a;
     if (a_mid != NULL) *a_mid = a;   /* the policy near the step's middle */
-    st = ccp_eval_side(c, policy, fx, s + h * k3s, sd + h * k3v, side, &a);
+    s4 = s + h * k3s; sd4 = sd + h * k3v;
+    st = ccp_eval_side(c, policy, fx, s4, sd4, side, &a);
     if (st != CC_OK) goto fallback;
-    k4s = d * (sd + h * k3v); k4v = d * a;
+    k4s = d * sd4; k4v = d * a;
     *s1 = s + h / CC_R(6.0) * (k1s + CC_R(2.0) * k2s + CC_R(2.0) * k3s + k4s);
     *sd1 = sd + h / CC_R(6.0) * (k1v + CC_R(2.0) * k2v + CC_R(2.0) * k3v + k4v);
+    if (a4_ok != NULL && *s1 == s4 && *sd1 == sd4 && sd4 != CC_R(0.0)) {
+        *a4 = a;
+        *a4_ok = 1;
+    }
     return ccp_finite2(*s1, *sd1) ? CC_OK : CC_NONFINITE;
 fallback:
     if (st == CC_INFEASIBLE || st == CC_DOMAIN) {
@@ -253,6 +265,16 @@ static int value_at(const jump *J, cc_real s, cc_real sd, cc_real *a)
     return ccp_eval_side(cv->c, cv->policy, cv->fx, s, sd, ccp_motion_side(cv->dir, sd, J->k0->sdd), a);
 }
 
+/* A trial end: the RK4 step of length m->h from the step's start and the
+ * policy value there (the fourth stage's, when the end is its state) */
+static int trial_at(const jump *J, trial *m)
+{
+    int st, known = 0;
+    m->a = CC_R(0.0);
+    st = rk4_step(J->cv, J->k0, m->h, &m->s, &m->sd, NULL, &m->a, &known);
+    return (st == CC_OK && !known) ? value_at(J, m->s, m->sd, &m->a) : st;
+}
+
 /* Bisection of the step length between near (before the jump) and far
  * (past it, or failing to evaluate: far_ok = 0).  good: the nearest far end
  * that evaluated past the jump. */
@@ -262,9 +284,7 @@ static void jump_bisect(const jump *J, cc_real wmin, trial *near, trial *far, in
     for (it = 0; it < CCP_JUMP_ITERS && far->h - near->h > CC_R(0.5) * wmin; ++it) {
         trial m;
         m.h = CC_R(0.5) * (near->h + far->h);
-        m.a = CC_R(0.0);
-        st = rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL);
-        if (st == CC_OK) st = value_at(J, m.s, m.sd, &m.a);
+        st = trial_at(J, &m);
         if (st != CC_OK) { far->h = m.h; *far_ok = 0; continue; }
         if (past(J, m.h, m.a)) { *far = m; *far_ok = 1; *good = m; }
         else *near = m;
@@ -333,9 +353,7 @@ static int mid_departs(jump *J, cc_real a_mid, trial *far)
           CCP_JUMP_ABS * (CC_R(1.0) + CC_FABS(a0));
     if (!(CC_FABS(a_mid - CC_R(0.5) * (a0 + far->a)) > lim)) return 0;
     m.h = CC_R(0.5) * far->h;
-    m.a = CC_R(0.0);
-    if (rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL) != CC_OK || value_at(J, m.s, m.sd, &m.a) != CC_OK ||
-        !departs(J, m.h, m.a, &dep))
+    if (trial_at(J, &m) != CC_OK || !departs(J, m.h, m.a, &dep))
         return 0;
     J->big = dep;
     *far = m;
@@ -361,9 +379,7 @@ static void jump_earlier(jump *J, cc_real wmin, trial *near, trial *far, int *fa
          * would depart too (by half, each time) */
         if (*far_ok && CC_FABS(far->a - near->a) < CCP_JUMP_SMOOTH * J->big) return;
         m.h = near->h - CCP_JUMP_SEP * wmin;
-        m.a = CC_R(0.0);
-        if (!(m.h > CC_R(0.0)) || rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL) != CC_OK ||
-            value_at(J, m.s, m.sd, &m.a) != CC_OK || !departs(J, m.h, m.a, &dep) ||
+        if (!(m.h > CC_R(0.0)) || trial_at(J, &m) != CC_OK || !departs(J, m.h, m.a, &dep) ||
             !(dep > CCP_JUMP_EARLIER * J->big))
             return;
         *far = m;
@@ -428,10 +444,8 @@ static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc
 /* the value at step length h (a full RK4 trial from k0) */
 static int kink_trial(const jump *J, cc_real h, trial *m)
 {
-    int st;
-    m->h = h; m->a = CC_R(0.0);
-    st = rk4_step(J->cv, J->k0, h, &m->s, &m->sd, NULL);
-    return (st == CC_OK) ? value_at(J, m->s, m->sd, &m->a) : st;
+    m->h = h;
+    return trial_at(J, m);
 }
 
 static int cut_at_kink(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real sprev, trial *end)
@@ -506,7 +520,7 @@ static int land_at_rest(const ccp_curve *cv, const cc_knot *k0, trial *end)
     for (it = 0; it < CCP_REST_ITERS; ++it) {
         hm = hb - fb * (hb - ha) / (fb - fa);
         if (!(hm > ha && hm < hb)) hm = CC_R(0.5) * (ha + hb);
-        st = rk4_step(cv, k0, hm, &sm, &sdm, NULL);
+        st = rk4_step(cv, k0, hm, &sm, &sdm, NULL, NULL, NULL);
         if (st != CC_OK) return st;
         if (CC_FABS(sdm) <= tol || hb - ha <= CCP_REST_HULPS * CC_EPS * end->h) break;
         if (ccp_sgn(sdm) == ccp_sgn(fa)) {
@@ -547,8 +561,8 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
     int st;
     end.h = h; end.s = CC_R(0.0); end.sd = CC_R(0.0); end.a = CC_R(0.0);
     cc_real a_mid = CC_R(0.0);
-    int kinked, a1_ok;
-    st = rk4_step(cv, k0, h, &end.s, &end.sd, &a_mid);
+    int kinked, a1_ok, known;
+    st = rk4_step(cv, k0, h, &end.s, &end.sd, &a_mid, &end.a, &known);
     o->at_rest = 0;
     o->cut = 0;
     o->a_pre = k0->sdd;
@@ -556,8 +570,8 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
     /* the value at the step's end on the side of its motion: what the jump
      * and kink tests look at, and the end knot's value when the step is kept
      * whole; a failure there is left to the caller's own evaluation */
-    a1_ok = ccp_eval_side(cv->c, cv->policy, cv->fx, end.s, end.sd,
-                          ccp_motion_side(cv->dir, end.sd, k0->sdd), &end.a) == CC_OK;
+    a1_ok = known || ccp_eval_side(cv->c, cv->policy, cv->fx, end.s, end.sd,
+                                   ccp_motion_side(cv->dir, end.sd, k0->sdd), &end.a) == CC_OK;
     {
         CCP_PROF_IN(pv, CCP_PF_JUMP);
         o->cut = a1_ok && cut_at_jump(cv, k0, slope, a_mid, &end, &o->a_pre);
