@@ -146,25 +146,30 @@ static int rest_depart(const ccp_curve *cv, cc_real s, cc_real *sdd)
     return st;
 }
 
-/* One classical RK4 step of  s' = dir*sd,  sd' = dir*a(s, sd)  with step h
- * from k0 (k0->sdd: the policy value there).  When an inner stage is outside
- * the admissible set or the domain, falls back to an explicit Euler step
- * (first order locally; documented).  Returns CC_OK or a hard error.
- * *a4_ok (if a4_ok is not NULL) is set when the end (s1, sd1), moving
- * (sd1 != 0), is the fourth stage's state to the bit: then *a4 is the policy
- * value there, the bounds call the caller would make at the end (the same
- * state, policy and value: where the policy value is constant along the
- * step, RK4's end is that stage's state; half the steps of a curve braking
- * or sliding with a constant s_ddot in float). */
-static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, cc_real *s1, cc_real *sd1,
-                    cc_real *a_mid, cc_real *a4, int *a4_ok)
+/* a trial end of a step: its length, state and policy value */
+typedef struct { cc_real h, s, sd, a; } trial;
+
+/* rk4_step's answer when the step is fine but the value at its end is not
+ * (the end outside the set or the domain, or a failed call there) */
+#define CCP_NO_END (-3)
+
+/* One classical RK4 step of  s' = dir*sd,  sd' = dir*a(s, sd)  of length
+ * m->h from k0 (k0->sdd: the policy value there), its end in m->s, m->sd.
+ * When an inner stage is outside the admissible set or the domain, falls
+ * back to an explicit Euler step (first order locally; documented).
+ * Returns CC_OK or a hard error.  With end, also the policy value at the
+ * end on the side of its motion, m->a (CCP_NO_END where that fails): the
+ * fourth stage's value when the end, moving, is that stage's state to the
+ * bit (the same call: where s_ddot is constant along the step RK4's end is
+ * that stage's state, in float about every other step of a curve braking or
+ * sliding with a constant s_ddot), else one bounds call. */
+static int rk4_step(const ccp_curve *cv, const cc_knot *k0, trial *m, cc_real *a_mid, int end)
 {
     ccp_ctx *c = cv->c;
     int policy = cv->policy;
-    cc_real fx = cv->fx, s = k0->s, sd = k0->sd, d = (cc_real)cv->dir;
-    cc_real k1s = d * sd, k1v = d * k0->sdd, k2s, k2v, k3s, k3v, k4s, k4v, a, s4, sd4;
-    int st, side = ccp_motion_side(cv->dir, sd, k0->sdd);
-    if (a4_ok != NULL) *a4_ok = 0;
+    cc_real fx = cv->fx, s = k0->s, sd = k0->sd, d = (cc_real)cv->dir, h = m->h;
+    cc_real k1s = d * sd, k1v = d * k0->sdd, k2s, k2v, k3s, k3v, k4s, k4v, a;
+    int st, side = ccp_motion_side(cv->dir, sd, k0->sdd), side1 = ccp_motion_side(cv->dir, CC_R(0.0), k0->sdd);
     st = ccp_eval_side(c, policy, fx, s + CC_R(0.5) * h * k1s, sd + CC_R(0.5) * h * k1v, side, &a);
     if (st != CC_OK) goto fallback;
     k2s = d * (sd + CC_R(0.5) * h * k1v); k2v = d * a;
@@ -172,24 +177,25 @@ static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, cc_real *
     if (st != CC_OK) goto fallback;
     k3s = d * (sd + CC_R(0.5) * h * k2v); k3v = d * a;
     if (a_mid != NULL) *a_mid = a;   /* the policy near the step's middle */
-    s4 = s + h * k3s; sd4 = sd + h * k3v;
-    st = ccp_eval_side(c, policy, fx, s4, sd4, side, &a);
+    m->s = s + h * k3s; m->sd = sd + h * k3v;   /* the fourth stage's state */
+    st = ccp_eval_side(c, policy, fx, m->s, m->sd, side, &a);
     if (st != CC_OK) goto fallback;
-    k4s = d * sd4; k4v = d * a;
-    *s1 = s + h / CC_R(6.0) * (k1s + CC_R(2.0) * k2s + CC_R(2.0) * k3s + k4s);
-    *sd1 = sd + h / CC_R(6.0) * (k1v + CC_R(2.0) * k2v + CC_R(2.0) * k3v + k4v);
-    if (a4_ok != NULL && *s1 == s4 && *sd1 == sd4 && sd4 != CC_R(0.0)) {
-        *a4 = a;
-        *a4_ok = 1;
-    }
-    return ccp_finite2(*s1, *sd1) ? CC_OK : CC_NONFINITE;
+    k4s = d * m->sd; k4v = d * a;
+    k1s = s + h / CC_R(6.0) * (k1s + CC_R(2.0) * k2s + CC_R(2.0) * k3s + k4s);
+    k1v = sd + h / CC_R(6.0) * (k1v + CC_R(2.0) * k2v + CC_R(2.0) * k3v + k4v);
+    if (!ccp_finite2(k1s, k1v)) return CC_NONFINITE;
+    if (end && k1s == m->s && k1v == m->sd && k1v != CC_R(0.0)) { m->a = a; return CC_OK; }
+    m->s = k1s; m->sd = k1v;
+    goto value;
 fallback:
-    if (st == CC_INFEASIBLE || st == CC_DOMAIN) {
-        *s1 = s + h * k1s;
-        *sd1 = sd + h * k1v;
-        return ccp_finite2(*s1, *sd1) ? CC_OK : CC_NONFINITE;
-    }
-    return st;
+    if (st != CC_INFEASIBLE && st != CC_DOMAIN) return st;
+    m->s = s + h * k1s;
+    m->sd = sd + h * k1v;
+    if (!ccp_finite2(m->s, m->sd)) return CC_NONFINITE;
+value:
+    if (!end) return CC_OK;
+    /* the side of the end's motion (side1 at rest: ccp_motion_side) */
+    return ccp_eval_side(c, policy, fx, m->s, m->sd, side1, &m->a) == CC_OK ? CC_OK : CCP_NO_END;
 }
 
 /* Trend of the policy value along a curve (d s_ddot / dt) from the knot
@@ -223,8 +229,6 @@ cc_real ccp_trend(const cc_knot *kn, int i, int first)
  * step of the bisection's final width, at least jump_wmin.  The step ends
  * there, off the time grid. */
 
-/* a trial end of the step: its length, state and policy value */
-typedef struct { cc_real h, s, sd, a; } trial;
 
 /* what a jump's search knows: the curve, the step's start, the trend, and
  * the departure at the full step's end */
@@ -265,16 +269,6 @@ static int value_at(const jump *J, cc_real s, cc_real sd, cc_real *a)
     return ccp_eval_side(cv->c, cv->policy, cv->fx, s, sd, ccp_motion_side(cv->dir, sd, J->k0->sdd), a);
 }
 
-/* A trial end: the RK4 step of length m->h from the step's start and the
- * policy value there (the fourth stage's, when the end is its state) */
-static int trial_at(const jump *J, trial *m)
-{
-    int st, known = 0;
-    m->a = CC_R(0.0);
-    st = rk4_step(J->cv, J->k0, m->h, &m->s, &m->sd, NULL, &m->a, &known);
-    return (st == CC_OK && !known) ? value_at(J, m->s, m->sd, &m->a) : st;
-}
-
 /* Bisection of the step length between near (before the jump) and far
  * (past it, or failing to evaluate: far_ok = 0).  good: the nearest far end
  * that evaluated past the jump. */
@@ -284,7 +278,7 @@ static void jump_bisect(const jump *J, cc_real wmin, trial *near, trial *far, in
     for (it = 0; it < CCP_JUMP_ITERS && far->h - near->h > CC_R(0.5) * wmin; ++it) {
         trial m;
         m.h = CC_R(0.5) * (near->h + far->h);
-        st = trial_at(J, &m);
+        st = rk4_step(J->cv, J->k0, &m, NULL, 1);
         if (st != CC_OK) { far->h = m.h; *far_ok = 0; continue; }
         if (past(J, m.h, m.a)) { *far = m; *far_ok = 1; *good = m; }
         else *near = m;
@@ -353,7 +347,7 @@ static int mid_departs(jump *J, cc_real a_mid, trial *far)
           CCP_JUMP_ABS * (CC_R(1.0) + CC_FABS(a0));
     if (!(CC_FABS(a_mid - CC_R(0.5) * (a0 + far->a)) > lim)) return 0;
     m.h = CC_R(0.5) * far->h;
-    if (trial_at(J, &m) != CC_OK || !departs(J, m.h, m.a, &dep))
+    if (rk4_step(J->cv, J->k0, &m, NULL, 1) != CC_OK || !departs(J, m.h, m.a, &dep))
         return 0;
     J->big = dep;
     *far = m;
@@ -379,7 +373,7 @@ static void jump_earlier(jump *J, cc_real wmin, trial *near, trial *far, int *fa
          * would depart too (by half, each time) */
         if (*far_ok && CC_FABS(far->a - near->a) < CCP_JUMP_SMOOTH * J->big) return;
         m.h = near->h - CCP_JUMP_SEP * wmin;
-        if (!(m.h > CC_R(0.0)) || trial_at(J, &m) != CC_OK || !departs(J, m.h, m.a, &dep) ||
+        if (!(m.h > CC_R(0.0)) || rk4_step(J->cv, J->k0, &m, NULL, 1) != CC_OK || !departs(J, m.h, m.a, &dep) ||
             !(dep > CCP_JUMP_EARLIER * J->big))
             return;
         *far = m;
@@ -445,7 +439,7 @@ static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc
 static int kink_trial(const jump *J, cc_real h, trial *m)
 {
     m->h = h;
-    return trial_at(J, m);
+    return rk4_step(J->cv, J->k0, m, NULL, 1);
 }
 
 static int cut_at_kink(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real sprev, trial *end)
@@ -516,11 +510,14 @@ static int land_at_rest(const ccp_curve *cv, const cc_knot *k0, trial *end)
     cc_real ha = CC_R(0.0), fa = k0->sd, hb = end->h, fb = end->sd, hm = end->h, sm = end->s, sdm = end->sd;
     cc_real tol = CCP_REST_ULPS * CC_EPS * (CC_R(1.0) + CC_FABS(k0->sd));
     int it, side = 0, st;
+    trial tr;
     if (end->sd == CC_R(0.0)) return CC_OK;
     for (it = 0; it < CCP_REST_ITERS; ++it) {
         hm = hb - fb * (hb - ha) / (fb - fa);
         if (!(hm > ha && hm < hb)) hm = CC_R(0.5) * (ha + hb);
-        st = rk4_step(cv, k0, hm, &sm, &sdm, NULL, NULL, NULL);
+        tr.h = hm;
+        st = rk4_step(cv, k0, &tr, NULL, 0);
+        sm = tr.s; sdm = tr.sd;
         if (st != CC_OK) return st;
         if (CC_FABS(sdm) <= tol || hb - ha <= CCP_REST_HULPS * CC_EPS * end->h) break;
         if (ccp_sgn(sdm) == ccp_sgn(fa)) {
@@ -561,17 +558,17 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
     int st;
     end.h = h; end.s = CC_R(0.0); end.sd = CC_R(0.0); end.a = CC_R(0.0);
     cc_real a_mid = CC_R(0.0);
-    int kinked, a1_ok, known;
-    st = rk4_step(cv, k0, h, &end.s, &end.sd, &a_mid, &end.a, &known);
+    int kinked, a1_ok;
+    /* with the value at the step's end on the side of its motion: what the
+     * jump and kink tests look at, and the end knot's value when the step is
+     * kept whole; a failure there is left to the caller's own evaluation */
+    st = rk4_step(cv, k0, &end, &a_mid, 1);
     o->at_rest = 0;
     o->cut = 0;
     o->a_pre = k0->sdd;
+    a1_ok = (st == CC_OK);
+    if (st == CCP_NO_END) st = CC_OK;
     if (st != CC_OK) return st;
-    /* the value at the step's end on the side of its motion: what the jump
-     * and kink tests look at, and the end knot's value when the step is kept
-     * whole; a failure there is left to the caller's own evaluation */
-    a1_ok = known || ccp_eval_side(cv->c, cv->policy, cv->fx, end.s, end.sd,
-                                   ccp_motion_side(cv->dir, end.sd, k0->sdd), &end.a) == CC_OK;
     {
         CCP_PROF_IN(pv, CCP_PF_JUMP);
         o->cut = a1_ok && cut_at_jump(cv, k0, slope, a_mid, &end, &o->a_pre);
