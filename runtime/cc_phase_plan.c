@@ -29,8 +29,12 @@ static int knot_side(const cc_knot *kn, int n, int i)
  * state, within the tolerance of a fixed policy (one bounds call per knot;
  * the first knot of a pair holds the left limit of a jump or a switch and
  * is exempt, unless the state is on its side of the jump: then it is
- * checked in place of the second).  *bad receives the first knot that fails. */
-int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_adm, int *bad)
+ * checked in place of the second).  The knots before n_lo that move (s_dot
+ * != 0) hold the least s_ddot of the set at their own state (the retreat's
+ * backward curve, copied: ccp_check_knots' caller in the retreat search), an
+ * end of the set, which the test passes: not called again.  *bad receives
+ * the first knot that fails. */
+int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_lo, int n_adm, int *bad)
 {
     int i;
     cc_real a;
@@ -38,7 +42,7 @@ int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_adm, int *bad)
         *bad = i;
         if (i + 1 < n && !ccp_interval_ok(&kn[i], &kn[i + 1], c->cfg->dt)) return CC_COARSE_DT;
         if (i + 1 < n && !(kn[i + 1].t > kn[i].t)) continue;   /* a left limit */
-        if (i >= n_adm) continue;    /* cc_replan: a knot the previous plan's check passed */
+        if (i >= n_adm || (i < n_lo && kn[i].sd != CC_R(0.0))) continue;   /* cc_replan: a knot the previous plan's check passed */
         if (ccp_eval_side(c, CC_POLICY_FIXED, kn[i].sdd, kn[i].s, kn[i].sd, knot_side(kn, n, i), &a) != CC_OK) {
             /* the right limit of a pair whose state lies on the left
              * limit's side of the jump (a curve integrated backward in
@@ -278,7 +282,7 @@ int ccp_plan_finish(plan *P)
     int bad = 0, st;
     {
         CCP_PROF_IN(pv, CCP_PF_CHECK);
-        st = ccp_check_knots(P->c, P->traj, P->n, P->n - P->n_ok_tail, &bad);
+        st = ccp_check_knots(P->c, P->traj, P->n, 0, P->n - P->n_ok_tail, &bad);
         CCP_PROF_OUT(pv);
     }
     if (P->c->junk) return ccp_junk_fail(res, P->c);

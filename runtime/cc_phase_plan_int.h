@@ -155,7 +155,7 @@ void ccp_brent_update(brent *B, cc_real u, cc_real T);
 int ccp_plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int only_now);
 
 /* ---- cc_phase_plan.c ----------------------------------------------------- */
-int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_adm, int *bad);
+int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_lo, int n_adm, int *bad);
 int ccp_plan_args(const cc_config *cfg, const ccp_ends *ends, int traj_cap, int work_cap);
 int ccp_plan_goal(plan *P, cc_knot *work, int work_cap);
 int ccp_plan_finish(plan *P);
