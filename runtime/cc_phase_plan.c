@@ -31,9 +31,11 @@ static int knot_side(const cc_knot *kn, int n, int i)
  * is exempt, unless the state is on its side of the jump: then it is
  * checked in place of the second).  The knots before n_lo that move (s_dot
  * != 0) hold the least s_ddot of the set at their own state (the retreat's
- * backward curve, copied: ccp_check_knots' caller in the retreat search), an
- * end of the set, which the test passes: not called again.  *bad receives
- * the first knot that fails. */
+ * backward curve, copied: the caller in the retreat search), an end of the
+ * set, which the test passes: the bounds are not called there again (the
+ * left limits of the curve's jumps among them are exempt as their pairs are
+ * whole: the copy ends at a right limit).  *bad receives the first knot that
+ * fails. */
 int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_lo, int n_adm, int *bad)
 {
     int i;
@@ -312,7 +314,7 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = ends->s1; P.sd_goal = ends->sd1; P.res = res; P.t_limit = CCP_BIG;
-    P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.extend = NULL;
+    P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.n_head = 0; P.extend = NULL;
     {
         CCP_PROF_IN(pt, CCP_PF_DIRECT);
         CCP_PROF_IN(pv, CCP_PF_ENDS);

@@ -41,7 +41,12 @@ typedef struct plan_s {
     int B_room;                  /* work knots before the retreat's part   */
     int nB_ok;                   /* B[0..nB_ok-1] were checked before     */
     int n_ok_tail;               /* the last n_ok_tail knots of traj were
-                                    checked in the previous plan          */
+                                    checked in the previous plan (or in the
+                                    retreat search)                       */
+    int n_head;                  /* traj[0..n_head-1] are the retreat's
+                                    backward curve's knots, copied (each
+                                    moving one holds the least s_ddot at its
+                                    own state): set by the retreat search */
     int (*extend)(struct plan_s *P, cc_real s_to); /* extend_goal where B_cut
                                     (set by warm_goal: cc_plan alone does not
                                     link it)                              */

@@ -56,7 +56,7 @@ static int retreat_to(plan *P, const rsearch *R, cc_real tb)
     }
     if (lo + 4 > P->cap) return CC_MAX_STEPS;
     for (i = 0; i <= lo; ++i) P->traj[i] = R->A[i];
-    P->n = lo + 1;
+    P->n = P->n_head = lo + 1;
     if (tb > R->A[lo].t) {
         ccp_curve_init(&bw, c, 1, CC_POLICY_MIN, CC_R(0.0));
         st = ccp_segment(&bw, tb, P->traj + lo, P->cap - lo, &o);
@@ -413,19 +413,6 @@ static int retreat_polish(plan *P, rsearch *R, cc_real x, cc_real Tc, cc_real c,
     return polish_accept(P, R, x, h, f, last, T_direct);
 }
 
-/* How many knots kn begins with that are the backward curve's, A[0..], bit
- * for bit: each holds the least s_ddot at its own state (the value
- * ccp_segment stored), but for the left limits of A's jumps, which the check
- * exempts where their right limits follow them (not the last one counted) */
-static int a_prefix(const rsearch *R, const cc_knot *kn, int n)
-{
-    const cc_knot *A = R->A;
-    int i;
-    for (i = 0; i < n && i < R->nA; ++i)
-        if (!(kn[i].t == A[i].t && kn[i].s == A[i].s && kn[i].sd == A[i].sd && kn[i].sdd == A[i].sdd)) break;
-    return (i > 0 && i < R->nA && !(A[i].t > A[i - 1].t)) ? i - 1 : i;
-}
-
 /* The search over the brake time.  First a coarse pass: the probes and
  * Brent's refinement with plans at a step of CCP_COARSE_K dt (a quarter
  * of the bounds calls; their durations are off by O((K dt)^4), a smooth
@@ -457,7 +444,7 @@ static int retreat_search(plan *P, rsearch *R)
         /* the polished plan must pass the final check (a brake time that
          * neither pass sampled before): else the search at dt; passed, it
          * is not checked again (cc_plan's final check: n_ok_tail) */
-        if (st == CC_OK && (ccp_check_knots(P->c, P->traj, P->n, a_prefix(R, P->traj, P->n), P->n - P->n_ok_tail, &bad) != CC_OK ||
+        if (st == CC_OK && (ccp_check_knots(P->c, P->traj, P->n, P->n_head, P->n - P->n_ok_tail, &bad) != CC_OK ||
                             P->c->junk))
             st = CCP_SLOWER;
         if (st == CC_OK) P->n_ok_tail = P->n;
