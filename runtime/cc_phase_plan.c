@@ -30,12 +30,12 @@ static int knot_side(const cc_knot *kn, int n, int i)
  * the first knot of a pair holds the left limit of a jump or a switch and
  * is exempt, unless the state is on its side of the jump: then it is
  * checked in place of the second).  The knots before n_lo that move (s_dot
- * != 0) hold the least s_ddot of the set at their own state (the retreat's
- * backward curve, copied: the caller in the retreat search), an end of the
- * set, which the test passes: the bounds are not called there again (the
- * left limits of the curve's jumps among them are exempt as their pairs are
- * whole: the copy ends at a right limit).  *bad receives the first knot that
- * fails. */
+ * != 0) hold the value the policy of their curve took at their own state,
+ * an end of the set (or the fixed s_ddot found admissible there), which the
+ * test passes: the bounds are not called there again (a retreat's curves up
+ * to the goal curve: the caller in the retreat search, plan.n_head; the left
+ * limits of jumps among them are exempt, their pairs whole).  *bad receives
+ * the first knot that fails. */
 int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_lo, int n_adm, int *bad)
 {
     int i;

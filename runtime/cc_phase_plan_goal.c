@@ -434,6 +434,8 @@ int ccp_forward_to_goal(plan *P)
                 }
                 continue;
             }
+            /* this curve's knots (no detour) extend the retreat's head */
+            if (P->n_head == n0 && f0 == n0 - 1) P->n_head = P->n;
             CCP_PROF_IN(pv, CCP_PF_CROSS);
             st = ccp_goal_cross(P, &k0, &kx);
             CCP_PROF_OUT(pv);

@@ -43,10 +43,12 @@ typedef struct plan_s {
     int n_ok_tail;               /* the last n_ok_tail knots of traj were
                                     checked in the previous plan (or in the
                                     retreat search)                       */
-    int n_head;                  /* traj[0..n_head-1] are the retreat's
-                                    backward curve's knots, copied (each
-                                    moving one holds the least s_ddot at its
-                                    own state): set by the retreat search */
+    int n_head;                  /* each knot of traj[0..n_head-1] that
+                                    moves holds an end of the set (or the
+                                    fixed policy's value) at its own state:
+                                    a retreat's curves before its crossing
+                                    of the goal curve (ccp_try_at), the
+                                    polish's check skips them           */
     int (*extend)(struct plan_s *P, cc_real s_to); /* extend_goal where B_cut
                                     (set by warm_goal: cc_plan alone does not
                                     link it)                              */

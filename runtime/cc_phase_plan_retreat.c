@@ -56,7 +56,7 @@ static int retreat_to(plan *P, const rsearch *R, cc_real tb)
     }
     if (lo + 4 > P->cap) return CC_MAX_STEPS;
     for (i = 0; i <= lo; ++i) P->traj[i] = R->A[i];
-    P->n = P->n_head = lo + 1;
+    P->n = lo + 1;
     if (tb > R->A[lo].t) {
         ccp_curve_init(&bw, c, 1, CC_POLICY_MIN, CC_R(0.0));
         st = ccp_segment(&bw, tb, P->traj + lo, P->cap - lo, &o);
@@ -121,6 +121,7 @@ int ccp_try_at(plan *P, rsearch *R, cc_real tb, cc_real *T)
     }
     if (st == CC_OK) {
         CCP_PROF_IN(pv, CCP_PF_FORWARD);
+        P->n_head = P->n;      /* A's knots, the brake's, the rest point */
         st = ccp_forward_to_goal(P);
         CCP_PROF_OUT(pv);
     }
