@@ -780,13 +780,21 @@ static cc_real herm(cc_real p0, cc_real m0, cc_real p1, cc_real m1, cc_real h, c
            (-CC_R(2.0) * x3 + CC_R(3.0) * x2) * p1 + (x3 - x2) * h * m1;
 }
 
+/* s at fraction x of the interval k0 -> k1 (as ccp_interp: a lookup's
+ * bisection needs s alone) */
+static cc_real interp_s(const cc_knot *k0, const cc_knot *k1, int dir, cc_real x)
+{
+    cc_real d = (cc_real)dir;
+    return herm(k0->s, d * k0->sd, k1->s, d * k1->sd, k1->t - k0->t, x);
+}
+
 /* State at fraction x of the interval k0 -> k1 of a curve whose time runs in
  * direction dir (ds/dt = dir*sd, dsd/dt = dir*sdd). */
 void ccp_interp(const cc_knot *k0, const cc_knot *k1, int dir, cc_real x,
                 cc_real *s, cc_real *sd, cc_real *sdd, cc_real *t)
 {
     cc_real h = k1->t - k0->t, d = (cc_real)dir;
-    *s = herm(k0->s, d * k0->sd, k1->s, d * k1->sd, h, x);
+    *s = interp_s(k0, k1, dir, x);
     *sd = herm(k0->sd, d * k0->sdd, k1->sd, d * k1->sdd, h, x);
     {   /* guard against Hermite overshoot in stiff intervals */
         cc_real lo = (k0->sd < k1->sd) ? k0->sd : k1->sd;
@@ -842,7 +850,7 @@ int ccp_curve_at(const cc_knot *kn, int n, int dir, int inc, cc_real s,
         x = CC_R(0.5) * (a + b);
         /* at the rounding of x: a tested end again, which changes nothing */
         if ((x == a && ta) || (x == b && tb)) break;
-        ccp_interp(&kn[lo], &kn[lo + 1], dir, x, &ss, sd, &sdd, t);
+        ss = interp_s(&kn[lo], &kn[lo + 1], dir, x);
         if ((inc && ss < s) || (!inc && ss > s)) { a = x; ta = 1; } else { b = x; tb = 1; }
     }
     x = CC_R(0.5) * (a + b);
