@@ -169,7 +169,7 @@ static int rk4_step(const ccp_curve *cv, const cc_knot *k0, trial *m, cc_real *a
     int policy = cv->policy;
     cc_real fx = cv->fx, s = k0->s, sd = k0->sd, d = (cc_real)cv->dir, h = m->h;
     cc_real k1s = d * sd, k1v = d * k0->sdd, k2s, k2v, k3s, k3v, k4s, k4v, a;
-    int st, side = ccp_motion_side(cv->dir, sd, k0->sdd), side1 = ccp_motion_side(cv->dir, CC_R(0.0), k0->sdd);
+    int st, same = 0, side = ccp_motion_side(cv->dir, sd, k0->sdd);
     st = ccp_eval_side(c, policy, fx, s + CC_R(0.5) * h * k1s, sd + CC_R(0.5) * h * k1v, side, &a);
     if (st != CC_OK) goto fallback;
     k2s = d * (sd + CC_R(0.5) * h * k1v); k2v = d * a;
@@ -183,19 +183,19 @@ static int rk4_step(const ccp_curve *cv, const cc_knot *k0, trial *m, cc_real *a
     k4s = d * m->sd; k4v = d * a;
     k1s = s + h / CC_R(6.0) * (k1s + CC_R(2.0) * k2s + CC_R(2.0) * k3s + k4s);
     k1v = sd + h / CC_R(6.0) * (k1v + CC_R(2.0) * k2v + CC_R(2.0) * k3v + k4v);
-    if (!ccp_finite2(k1s, k1v)) return CC_NONFINITE;
-    if (end && k1s == m->s && k1v == m->sd && k1v != CC_R(0.0)) { m->a = a; return CC_OK; }
+    same = k1s == m->s && k1v == m->sd && k1v != CC_R(0.0);
     m->s = k1s; m->sd = k1v;
-    goto value;
+    goto done;
 fallback:
     if (st != CC_INFEASIBLE && st != CC_DOMAIN) return st;
     m->s = s + h * k1s;
     m->sd = sd + h * k1v;
+done:
     if (!ccp_finite2(m->s, m->sd)) return CC_NONFINITE;
-value:
     if (!end) return CC_OK;
-    /* the side of the end's motion (side1 at rest: ccp_motion_side) */
-    return ccp_eval_side(c, policy, fx, m->s, m->sd, side1, &m->a) == CC_OK ? CC_OK : CCP_NO_END;
+    if (same) { m->a = a; return CC_OK; }
+    return ccp_eval_side(c, policy, fx, m->s, m->sd, ccp_motion_side(cv->dir, m->sd, k0->sdd), &m->a) == CC_OK
+               ? CC_OK : CCP_NO_END;
 }
 
 /* Trend of the policy value along a curve (d s_ddot / dt) from the knot
