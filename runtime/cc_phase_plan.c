@@ -116,13 +116,11 @@ static int ends_feasible(plan *P, cc_real s_start, cc_real sd_start)
     int last = P->c->last_cb;   /* kept: the probes do not change cb_status */
     int st = ccp_eval_side(P->c, CC_POLICY_MAX, CC_R(0.0), s_start, sd_start, 0, &a);
     if (st == CC_INFEASIBLE) {
-        ccp_set_fail(P->res, CC_START_INFEASIBLE, CC_PH_NONE, s_start, sd_start, P->c);
-        return CC_START_INFEASIBLE;
+        return ccp_fail(P, CC_START_INFEASIBLE, CC_PH_NONE, s_start, sd_start);
     }
     st = ccp_eval_side(P->c, CC_POLICY_MAX, CC_R(0.0), P->s_goal, P->sd_goal, 0, &a);
     if (st == CC_INFEASIBLE) {
-        ccp_set_fail(P->res, CC_GOAL_INFEASIBLE, CC_PH_NONE, P->s_goal, P->sd_goal, P->c);
-        return CC_GOAL_INFEASIBLE;
+        return ccp_fail(P, CC_GOAL_INFEASIBLE, CC_PH_NONE, P->s_goal, P->sd_goal);
     }
     P->c->last_cb = last;
     return CC_OK;
@@ -143,14 +141,12 @@ int ccp_plan_goal(plan *P, cc_knot *work, int work_cap)
     if (c->junk) return CC_CB_ERROR;
     if (o.n < 2 || (st != CC_OK && st != CC_INFEASIBLE && st != CC_DOMAIN)) {
         if (st == CC_OK) st = CC_STUCK;
-        ccp_set_fail(P->res, st, CC_PH_GOAL, o.fs, o.fsd, c);
-        return st;
+        return ccp_fail(P, st, CC_PH_GOAL, o.fs, o.fsd);
     }
     if (!(work[1].sd > CC_R(0.0))) {
         /* the least s_ddot at the goal is >= 0: it cannot be reached from
          * below (s < s_goal) with s_dot >= 0 */
-        ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_GOAL, P->s_goal, P->sd_goal, c);
-        return CC_INFEASIBLE;
+        return ccp_fail(P, CC_INFEASIBLE, CC_PH_GOAL, P->s_goal, P->sd_goal);
     }
     if (st == CC_INFEASIBLE) ccp_vlc_goal_end(P, work, work_cap / 2, &o.n);
     P->B = work; P->nB = o.n; P->B_room = o.n;
@@ -167,20 +163,18 @@ static int plan_direct(plan *P, cc_real s_start, cc_real sd_start)
     cc_real a;
     int st;
     P->traj[0].t = CC_R(0.0); P->traj[0].s = s_start; P->traj[0].sd = sd_start; P->traj[0].sdd = CC_R(0.0);
-    if (sd_start < CC_R(0.0)) {
-        /* moving away from the goal: no direct plan (it must brake first) */
-        ccp_set_fail(P->res, CC_STUCK, CC_PH_FORWARD, s_start, sd_start, c);
-        return CC_STUCK;
+    /* moving away from the goal: no direct plan (it must brake first) */
+    st = CC_STUCK;
+    if (!(sd_start < CC_R(0.0))) {
+        st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, s_start, sd_start, &a);
+        if (st == CC_OK && (sd_start > CC_R(0.0) || a > CC_R(0.0))) {
+            P->traj[0].sdd = a;
+            P->n = 1;
+            return ccp_forward_to_goal(P);
+        }
+        if (st == CC_OK) st = CC_STUCK;
     }
-    st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, s_start, sd_start, &a);
-    if (st == CC_OK && (sd_start > CC_R(0.0) || a > CC_R(0.0))) {
-        P->traj[0].sdd = a;
-        P->n = 1;
-        return ccp_forward_to_goal(P);
-    }
-    if (st == CC_OK) st = CC_STUCK;
-    ccp_set_fail(P->res, st, CC_PH_FORWARD, s_start, sd_start, c);
-    return st;
+    return ccp_fail(P, st, CC_PH_FORWARD, s_start, sd_start);
 }
 
 /* A plan with two reversals: the direct curve came to rest at (fs, 0)

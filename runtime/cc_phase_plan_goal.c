@@ -336,6 +336,13 @@ cc_real ccp_goal_time(const plan *P, cc_real s_star)
     return CC_R(0.0);
 }
 
+/* The plan fails with st in phase ph at (s, sd): recorded, st returned. */
+int ccp_fail(const plan *P, int st, int ph, cc_real s, cc_real sd)
+{
+    ccp_set_fail(P->res, st, ph, s, sd, P->c);
+    return st;
+}
+
 /* The forward step k0 -> kx crosses the goal curve: locate the crossing and
  * append the goal curve from there. */
 int ccp_goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx)
@@ -357,8 +364,7 @@ int ccp_goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx)
     st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, s, sd, &sdd);
     if (st != CC_OK) sdd = k0->sdd;
     st = ccp_join_goal(P, t, s, sd, sdd);
-    if (st != CC_OK) ccp_set_fail(P->res, st, CC_PH_FORWARD, s, sd, c);
-    return st;
+    return (st != CC_OK) ? ccp_fail(P, st, CC_PH_FORWARD, s, sd) : st;
 }
 
 /* The forward curve ran into the empty set at k0 (above the MVC): search
@@ -368,14 +374,12 @@ static int mvc_detour(plan *P, int *f0, cc_real s_hit, cc_real *dprev)
     int nsw = P->res->n_switch, st = ccp_mvc_switch(P, *f0, s_hit);
     if (st != CC_OK) {
         P->res->n_switch = nsw;
-        ccp_set_fail(P->res, st, CC_PH_MVC, P->res->fail_s, P->res->fail_sd, P->c);
-        return st;
+        return ccp_fail(P, st, CC_PH_MVC, P->res->fail_s, P->res->fail_sd);
     }
     *f0 = P->n - 1;
     *dprev = ccp_goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
     if (*dprev >= CC_R(0.0)) { /* switch point is above the goal curve */
-        ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_MVC, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, P->c);
-        return CC_INFEASIBLE;
+        return ccp_fail(P, CC_INFEASIBLE, CC_PH_MVC, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
     }
     return CC_OK;
 }
@@ -390,21 +394,15 @@ int ccp_forward_to_goal(plan *P)
     cc_real dprev = ccp_goal_diff(P, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
     P->n_ok_tail = 0;
     ccp_curve_init(&fw, c, 1, cfg->policy, cfg->sdd_fixed);
-    if (dprev > CC_R(0.0)) {
-        ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_FORWARD, P->traj[P->n - 1].s, P->traj[P->n - 1].sd, c);
-        return CC_INFEASIBLE;
-    }
+    if (dprev > CC_R(0.0)) return ccp_fail(P, CC_INFEASIBLE, CC_PH_FORWARD, P->traj[P->n - 1].s, P->traj[P->n - 1].sd);
     for (;;) {
         cc_knot k0 = P->traj[P->n - 1], kx;
         ccp_step o;
         int st1;
         cc_real d1;
-        if (P->n + 1 >= P->cap) {
-            ccp_set_fail(P->res, CC_MAX_STEPS, CC_PH_FORWARD, k0.s, k0.sd, c);
-            return CC_MAX_STEPS;
-        }
+        if (P->n + 1 >= P->cap) return ccp_fail(P, CC_MAX_STEPS, CC_PH_FORWARD, k0.s, k0.sd);
         st = ccp_advance(&fw, &k0, ccp_trend(P->traj, P->n - 1, f0), cfg->dt, &o);
-        if (st != CC_OK) { ccp_set_fail(P->res, st, CC_PH_FORWARD, k0.s, k0.sd, c); return st; }
+        if (st != CC_OK) return ccp_fail(P, st, CC_PH_FORWARD, k0.s, k0.sd);
         if (o.a1_ok && o.k1.sd != CC_R(0.0)) { o.k1.sdd = o.a1; st1 = CC_OK; }
         else st1 = ccp_eval(c, cfg->policy, cfg->sdd_fixed, o.k1.s, o.k1.sd, &o.k1.sdd);
         if (st1 != CC_OK) o.k1.sdd = k0.sdd;
@@ -414,8 +412,7 @@ int ccp_forward_to_goal(plan *P)
             /* a step whose ends contradict each other: too coarse, or a
              * curve chattering at s_dot = 0 (its RK stages on the other
              * side of rest) that would creep on until the buffer is full */
-            ccp_set_fail(P->res, CC_COARSE_DT, CC_PH_FORWARD, k0.s, k0.sd, c);
-            return CC_COARSE_DT;
+            return ccp_fail(P, CC_COARSE_DT, CC_PH_FORWARD, k0.s, k0.sd);
         }
         d1 = ccp_goal_diff(P, o.k1.s, o.k1.sd);
         if (dprev < CC_R(0.0) && d1 >= CC_R(0.0)) {
@@ -428,10 +425,7 @@ int ccp_forward_to_goal(plan *P)
                 P->n = n0; P->res->n_switch = nsw; f0 = n0 - 1;
                 ccp_curve_init(&fw, c, 1, cfg->policy, cfg->sdd_fixed);
                 dprev = ccp_goal_diff(P, P->traj[n0 - 1].s, P->traj[n0 - 1].sd);
-                if (dprev > CC_R(0.0)) {
-                    ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_FORWARD, P->traj[n0 - 1].s, P->traj[n0 - 1].sd, c);
-                    return CC_INFEASIBLE;
-                }
+                if (dprev > CC_R(0.0)) return ccp_fail(P, CC_INFEASIBLE, CC_PH_FORWARD, P->traj[n0 - 1].s, P->traj[n0 - 1].sd);
                 continue;
             }
             /* this curve's knots (no detour) extend the retreat's head */
@@ -441,7 +435,7 @@ int ccp_forward_to_goal(plan *P)
             CCP_PROF_OUT(pv);
             return st;
         }
-        if (o.at_rest) { ccp_set_fail(P->res, CC_STUCK, CC_PH_FORWARD, o.k1.s, o.k1.sd, c); return CC_STUCK; }
+        if (o.at_rest) return ccp_fail(P, CC_STUCK, CC_PH_FORWARD, o.k1.s, o.k1.sd);
         if (st1 == CC_INFEASIBLE && cfg->policy == CC_POLICY_MAX && k0.sd > CC_R(0.0)) {
             int done = 0;
             CCP_PROF_IN(pv, CCP_PF_MVC_SCAN);
@@ -454,7 +448,7 @@ int ccp_forward_to_goal(plan *P)
             fw.tcomp = CC_R(0.0);   /* the curve goes on from the switch point */
             continue;
         }
-        if (st1 != CC_OK) { ccp_set_fail(P->res, st1, CC_PH_FORWARD, o.k1.s, o.k1.sd, c); return st1; }
+        if (st1 != CC_OK) return ccp_fail(P, st1, CC_PH_FORWARD, o.k1.s, o.k1.sd);
         if (o.k1.t > P->t_limit) return CCP_SLOWER;
         /* a probe that cannot beat the best any more (below the goal curve,
          * the rest takes at least its time from here) */
@@ -488,8 +482,7 @@ int ccp_extend_goal(plan *P, cc_real s_to)
         P->B_cut = 0;
         if (st == CC_INFEASIBLE) ccp_vlc_goal_end(P, P->Bw, P->B_cap, &P->nB);
         if (st == CC_OK || st == CC_INFEASIBLE || st == CC_DOMAIN) { P->B_rest = (st == CC_OK && o.why == 1); break; }
-        ccp_set_fail(P->res, st, CC_PH_GOAL, o.fs, o.fsd, c);
-        return st;
+        return ccp_fail(P, st, CC_PH_GOAL, o.fs, o.fsd);
     }
     return CC_OK;
 }

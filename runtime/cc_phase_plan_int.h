@@ -136,6 +136,7 @@ struct prev_plan_s {
  * curves from the first this many offsets fail */
 #define CCP_VERTEX_AFTER 2
 int ccp_add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind);
+int ccp_fail(const plan *P, int st, int ph, cc_real s, cc_real sd);
 cc_real ccp_goal_time(const plan *P, cc_real s_star);
 int ccp_goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx);
 int ccp_forward_to_goal(plan *P);

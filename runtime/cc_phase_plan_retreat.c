@@ -531,8 +531,7 @@ int ccp_plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int only_n
     }
     end_st = st;                      /* what closed the backward curve */
     if (st == CC_MAX_STEPS) {         /* cut by the buffer: candidates missing */
-        ccp_set_fail(P->res, st, CC_PH_RETREAT, o.fs, o.fsd, c);
-        return st;
+        return ccp_fail(P, st, CC_PH_RETREAT, o.fs, o.fsd);
     }
     R.A = A; R.nA = o.n; R.kbeg = kbeg; R.krev = krev; R.kend = 1; R.stride = c->cfg->retreat_stride;
     R.last = CC_NO_RETREAT;

@@ -230,8 +230,7 @@ static int vlc_goal_cross(plan *P, const cc_knot *k0, const cc_knot *k1)
     if (ccp_curve_at(P->B, P->nB, -1, 0, s, &bsd, &tau, &seg)) sd = bsd;
     else sd = P->sd_goal;
     st = ccp_join_goal(P, t, s, sd, sdd);
-    if (st != CC_OK) ccp_set_fail(P->res, st, CC_PH_FORWARD, s, sd, P->c);
-    return st;
+    return (st != CC_OK) ? ccp_fail(P, st, CC_PH_FORWARD, s, sd) : st;
 }
 
 /* Ride the arc from traj[n-1] (on it, s_ddot its slope) until it crosses

@@ -719,15 +719,16 @@ int ccp_check_cfg(const cc_config *cfg)
         !ccp_finite2(cfg->mvc_ds, cfg->sd_cap) || !ccp_finite2(cfg->rest_eps, cfg->retreat_tol) ||
         !ccp_finite2(cfg->sdd_margin, cfg->sdd_margin_frac))
         return CC_NONFINITE;   /* every real field: NONFINITE wherever it is */
+    /* (every real field is finite from here on) */
     if (!(cfg->s_min < cfg->s_max)) return CC_BAD_ARG;
     ls = ccp_least_step(cfg->s_min, cfg->s_max);
-    if (!(cfg->dt > ls) || !(cfg->mvc_ds * CCP_MVC_DEL > ls) || !isfinite(cfg->mvc_ds) ||
+    if (!(cfg->dt > ls) || !(cfg->mvc_ds * CCP_MVC_DEL > ls) ||
         !(cfg->rest_eps > CC_R(0.0)) || !(cfg->rest_eps <= CCP_REST_EPS_MAX) ||
-        !(cfg->sd_cap > cfg->rest_eps) || !isfinite(cfg->sd_cap) ||
+        !(cfg->sd_cap > cfg->rest_eps) ||
         cfg->max_switch_search < 1 || cfg->retreat_stride < 1 || cfg->retreat_probes < 0 ||
-        !(cfg->retreat_tol > CC_R(0.0)) || !isfinite(cfg->retreat_tol) ||
+        !(cfg->retreat_tol > CC_R(0.0)) ||
         cfg->allow_retreat < CC_RETREAT_NEVER || cfg->allow_retreat > CC_RETREAT_ALWAYS ||
-        !(cfg->sdd_margin >= CC_R(0.0)) || !isfinite(cfg->sdd_margin) ||
+        !(cfg->sdd_margin >= CC_R(0.0)) ||
         !(cfg->sdd_margin_frac >= CC_R(0.0)) || !(cfg->sdd_margin_frac < CCP_MARGIN_FRAC_MAX))
         return CC_BAD_ARG;
     if (cfg->policy != CC_POLICY_MAX && cfg->policy != CC_POLICY_FIXED) return CC_BAD_ARG;
