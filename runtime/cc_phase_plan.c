@@ -40,6 +40,9 @@ int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_lo, int n_adm, i
 {
     int i;
     cc_real a;
+#ifdef CCP_CHECK_ALL
+    n_lo = 0;   /* every knot evaluated (tests/test_plan_skip.py: the same plans) */
+#endif
     for (i = 0; i < n; ++i) {
         *bad = i;
         if (i + 1 < n && !ccp_interval_ok(&kn[i], &kn[i + 1], c->cfg->dt)) return CC_COARSE_DT;
