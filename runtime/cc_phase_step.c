@@ -154,7 +154,7 @@ typedef struct { cc_real h, s, sd, a; } trial;
 #define CCP_NO_END (-3)
 
 /* One classical RK4 step of  s' = dir*sd,  sd' = dir*a(s, sd)  of length
- * m->h from k0 (k0->sdd: the policy value there), its end in m->s, m->sd.
+ * h from k0 (k0->sdd: the policy value there), its end in m->s, m->sd.
  * When an inner stage is outside the admissible set or the domain, falls
  * back to an explicit Euler step (first order locally; documented).
  * Returns CC_OK or a hard error.  With end, also the policy value at the
@@ -163,11 +163,11 @@ typedef struct { cc_real h, s, sd, a; } trial;
  * bit (the same call: where s_ddot is constant along the step RK4's end is
  * that stage's state, in float about every other step of a curve braking or
  * sliding with a constant s_ddot), else one bounds call. */
-static int rk4_step(const ccp_curve *cv, const cc_knot *k0, trial *m, cc_real *a_mid, int end)
+static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, trial *m, cc_real *a_mid, int end)
 {
     ccp_ctx *c = cv->c;
     int policy = cv->policy;
-    cc_real fx = cv->fx, s = k0->s, sd = k0->sd, d = (cc_real)cv->dir, h = m->h;
+    cc_real fx = cv->fx, s = k0->s, sd = k0->sd, d = (cc_real)cv->dir;
     cc_real k1s = d * sd, k1v = d * k0->sdd, k2s, k2v, k3s, k3v, k4s, k4v, a;
     int st, same = 0, side = ccp_motion_side(cv->dir, sd, k0->sdd);
     st = ccp_eval_side(c, policy, fx, s + CC_R(0.5) * h * k1s, sd + CC_R(0.5) * h * k1v, side, &a);
@@ -278,7 +278,8 @@ static void jump_bisect(const jump *J, cc_real wmin, trial *near, trial *far, in
     for (it = 0; it < CCP_JUMP_ITERS && far->h - near->h > CC_R(0.5) * wmin; ++it) {
         trial m;
         m.h = CC_R(0.5) * (near->h + far->h);
-        st = rk4_step(J->cv, J->k0, &m, NULL, 1);
+        m.a = CC_R(0.0);
+        st = rk4_step(J->cv, J->k0, m.h, &m, NULL, 1);
         if (st != CC_OK) { far->h = m.h; *far_ok = 0; continue; }
         if (past(J, m.h, m.a)) { *far = m; *far_ok = 1; *good = m; }
         else *near = m;
@@ -347,7 +348,8 @@ static int mid_departs(jump *J, cc_real a_mid, trial *far)
           CCP_JUMP_ABS * (CC_R(1.0) + CC_FABS(a0));
     if (!(CC_FABS(a_mid - CC_R(0.5) * (a0 + far->a)) > lim)) return 0;
     m.h = CC_R(0.5) * far->h;
-    if (rk4_step(J->cv, J->k0, &m, NULL, 1) != CC_OK || !departs(J, m.h, m.a, &dep))
+    m.a = CC_R(0.0);
+    if (rk4_step(J->cv, J->k0, m.h, &m, NULL, 1) != CC_OK || !departs(J, m.h, m.a, &dep))
         return 0;
     J->big = dep;
     *far = m;
@@ -373,7 +375,8 @@ static void jump_earlier(jump *J, cc_real wmin, trial *near, trial *far, int *fa
          * would depart too (by half, each time) */
         if (*far_ok && CC_FABS(far->a - near->a) < CCP_JUMP_SMOOTH * J->big) return;
         m.h = near->h - CCP_JUMP_SEP * wmin;
-        if (!(m.h > CC_R(0.0)) || rk4_step(J->cv, J->k0, &m, NULL, 1) != CC_OK || !departs(J, m.h, m.a, &dep) ||
+        m.a = CC_R(0.0);
+        if (!(m.h > CC_R(0.0)) || rk4_step(J->cv, J->k0, m.h, &m, NULL, 1) != CC_OK || !departs(J, m.h, m.a, &dep) ||
             !(dep > CCP_JUMP_EARLIER * J->big))
             return;
         *far = m;
@@ -439,7 +442,7 @@ static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc
 static int kink_trial(const jump *J, cc_real h, trial *m)
 {
     m->h = h;
-    return rk4_step(J->cv, J->k0, m, NULL, 1);
+    return rk4_step(J->cv, J->k0, h, m, NULL, 1);
 }
 
 static int cut_at_kink(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real sprev, trial *end)
@@ -515,8 +518,7 @@ static int land_at_rest(const ccp_curve *cv, const cc_knot *k0, trial *end)
     for (it = 0; it < CCP_REST_ITERS; ++it) {
         hm = hb - fb * (hb - ha) / (fb - fa);
         if (!(hm > ha && hm < hb)) hm = CC_R(0.5) * (ha + hb);
-        tr.h = hm;
-        st = rk4_step(cv, k0, &tr, NULL, 0);
+        st = rk4_step(cv, k0, hm, &tr, NULL, 0);
         sm = tr.s; sdm = tr.sd;
         if (st != CC_OK) return st;
         if (CC_FABS(sdm) <= tol || hb - ha <= CCP_REST_HULPS * CC_EPS * end->h) break;
@@ -562,7 +564,7 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
     /* with the value at the step's end on the side of its motion: what the
      * jump and kink tests look at, and the end knot's value when the step is
      * kept whole; a failure there is left to the caller's own evaluation */
-    st = rk4_step(cv, k0, &end, &a_mid, 1);
+    st = rk4_step(cv, k0, h, &end, &a_mid, 1);
     o->at_rest = 0;
     o->cut = 0;
     o->a_pre = k0->sdd;
