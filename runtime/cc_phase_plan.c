@@ -29,16 +29,25 @@ static int knot_side(const cc_knot *kn, int n, int i)
  * state, within the tolerance of a fixed policy (one bounds call per knot;
  * the first knot of a pair holds the left limit of a jump or a switch and
  * is exempt, unless the state is on its side of the jump: then it is
- * checked in place of the second).  *bad receives the first knot that fails. */
-int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_adm, int *bad)
+ * checked in place of the second).  The knots before n_lo that move (s_dot
+ * != 0) hold the value the policy of their curve took at their own state,
+ * an end of the set (or the fixed s_ddot found admissible there), which the
+ * test passes: the bounds are not called there again (a retreat's curves up
+ * to the goal curve: the caller in the retreat search, plan.n_head; the left
+ * limits of jumps among them are exempt, their pairs whole).  *bad receives
+ * the first knot that fails. */
+int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_lo, int n_adm, int *bad)
 {
     int i;
     cc_real a;
+#ifdef CCP_CHECK_ALL
+    n_lo = 0;   /* every knot evaluated (tests/test_plan_skip.py: the same plans) */
+#endif
     for (i = 0; i < n; ++i) {
         *bad = i;
         if (i + 1 < n && !ccp_interval_ok(&kn[i], &kn[i + 1], c->cfg->dt)) return CC_COARSE_DT;
         if (i + 1 < n && !(kn[i + 1].t > kn[i].t)) continue;   /* a left limit */
-        if (i >= n_adm) continue;    /* cc_replan: a knot the previous plan's check passed */
+        if (i >= n_adm || (i < n_lo && kn[i].sd != CC_R(0.0))) continue;   /* cc_replan: a knot the previous plan's check passed */
         if (ccp_eval_side(c, CC_POLICY_FIXED, kn[i].sdd, kn[i].s, kn[i].sd, knot_side(kn, n, i), &a) != CC_OK) {
             /* the right limit of a pair whose state lies on the left
              * limit's side of the jump (a curve integrated backward in
@@ -110,13 +119,11 @@ static int ends_feasible(plan *P, cc_real s_start, cc_real sd_start)
     int last = P->c->last_cb;   /* kept: the probes do not change cb_status */
     int st = ccp_eval_side(P->c, CC_POLICY_MAX, CC_R(0.0), s_start, sd_start, 0, &a);
     if (st == CC_INFEASIBLE) {
-        ccp_set_fail(P->res, CC_START_INFEASIBLE, CC_PH_NONE, s_start, sd_start, P->c);
-        return CC_START_INFEASIBLE;
+        return ccp_fail(P, CC_START_INFEASIBLE, CC_PH_NONE, s_start, sd_start);
     }
     st = ccp_eval_side(P->c, CC_POLICY_MAX, CC_R(0.0), P->s_goal, P->sd_goal, 0, &a);
     if (st == CC_INFEASIBLE) {
-        ccp_set_fail(P->res, CC_GOAL_INFEASIBLE, CC_PH_NONE, P->s_goal, P->sd_goal, P->c);
-        return CC_GOAL_INFEASIBLE;
+        return ccp_fail(P, CC_GOAL_INFEASIBLE, CC_PH_NONE, P->s_goal, P->sd_goal);
     }
     P->c->last_cb = last;
     return CC_OK;
@@ -137,14 +144,12 @@ int ccp_plan_goal(plan *P, cc_knot *work, int work_cap)
     if (c->junk) return CC_CB_ERROR;
     if (o.n < 2 || (st != CC_OK && st != CC_INFEASIBLE && st != CC_DOMAIN)) {
         if (st == CC_OK) st = CC_STUCK;
-        ccp_set_fail(P->res, st, CC_PH_GOAL, o.fs, o.fsd, c);
-        return st;
+        return ccp_fail(P, st, CC_PH_GOAL, o.fs, o.fsd);
     }
     if (!(work[1].sd > CC_R(0.0))) {
         /* the least s_ddot at the goal is >= 0: it cannot be reached from
          * below (s < s_goal) with s_dot >= 0 */
-        ccp_set_fail(P->res, CC_INFEASIBLE, CC_PH_GOAL, P->s_goal, P->sd_goal, c);
-        return CC_INFEASIBLE;
+        return ccp_fail(P, CC_INFEASIBLE, CC_PH_GOAL, P->s_goal, P->sd_goal);
     }
     if (st == CC_INFEASIBLE) ccp_vlc_goal_end(P, work, work_cap / 2, &o.n);
     P->B = work; P->nB = o.n; P->B_room = o.n;
@@ -161,20 +166,18 @@ static int plan_direct(plan *P, cc_real s_start, cc_real sd_start)
     cc_real a;
     int st;
     P->traj[0].t = CC_R(0.0); P->traj[0].s = s_start; P->traj[0].sd = sd_start; P->traj[0].sdd = CC_R(0.0);
-    if (sd_start < CC_R(0.0)) {
-        /* moving away from the goal: no direct plan (it must brake first) */
-        ccp_set_fail(P->res, CC_STUCK, CC_PH_FORWARD, s_start, sd_start, c);
-        return CC_STUCK;
+    /* moving away from the goal: no direct plan (it must brake first) */
+    st = CC_STUCK;
+    if (!(sd_start < CC_R(0.0))) {
+        st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, s_start, sd_start, &a);
+        if (st == CC_OK && (sd_start > CC_R(0.0) || a > CC_R(0.0))) {
+            P->traj[0].sdd = a;
+            P->n = 1;
+            return ccp_forward_to_goal(P);
+        }
+        if (st == CC_OK) st = CC_STUCK;
     }
-    st = ccp_eval(c, cfg->policy, cfg->sdd_fixed, s_start, sd_start, &a);
-    if (st == CC_OK && (sd_start > CC_R(0.0) || a > CC_R(0.0))) {
-        P->traj[0].sdd = a;
-        P->n = 1;
-        return ccp_forward_to_goal(P);
-    }
-    if (st == CC_OK) st = CC_STUCK;
-    ccp_set_fail(P->res, st, CC_PH_FORWARD, s_start, sd_start, c);
-    return st;
+    return ccp_fail(P, st, CC_PH_FORWARD, s_start, sd_start);
 }
 
 /* A plan with two reversals: the direct curve came to rest at (fs, 0)
@@ -278,7 +281,7 @@ int ccp_plan_finish(plan *P)
     int bad = 0, st;
     {
         CCP_PROF_IN(pv, CCP_PF_CHECK);
-        st = ccp_check_knots(P->c, P->traj, P->n, P->n - P->n_ok_tail, &bad);
+        st = ccp_check_knots(P->c, P->traj, P->n, 0, P->n - P->n_ok_tail, &bad);
         CCP_PROF_OUT(pv);
     }
     if (P->c->junk) return ccp_junk_fail(res, P->c);
@@ -308,7 +311,7 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = ends->s1; P.sd_goal = ends->sd1; P.res = res; P.t_limit = CCP_BIG;
-    P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.extend = NULL;
+    P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.n_head = 0; P.extend = NULL;
     {
         CCP_PROF_IN(pt, CCP_PF_DIRECT);
         CCP_PROF_IN(pv, CCP_PF_ENDS);

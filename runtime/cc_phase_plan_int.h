@@ -41,7 +41,14 @@ typedef struct plan_s {
     int B_room;                  /* work knots before the retreat's part   */
     int nB_ok;                   /* B[0..nB_ok-1] were checked before     */
     int n_ok_tail;               /* the last n_ok_tail knots of traj were
-                                    checked in the previous plan          */
+                                    checked in the previous plan (or in the
+                                    retreat search)                       */
+    int n_head;                  /* each knot of traj[0..n_head-1] that
+                                    moves holds an end of the set (or the
+                                    fixed policy's value) at its own state:
+                                    a retreat's curves before its crossing
+                                    of the goal curve (ccp_try_at), the
+                                    polish's check skips them           */
     int (*extend)(struct plan_s *P, cc_real s_to); /* extend_goal where B_cut
                                     (set by warm_goal: cc_plan alone does not
                                     link it)                              */
@@ -129,6 +136,7 @@ struct prev_plan_s {
  * curves from the first this many offsets fail */
 #define CCP_VERTEX_AFTER 2
 int ccp_add_switch(plan *P, cc_real t, cc_real s, cc_real sd, int kind);
+int ccp_fail(const plan *P, int st, int ph, cc_real s, cc_real sd);
 cc_real ccp_goal_time(const plan *P, cc_real s_star);
 int ccp_goal_cross(plan *P, const cc_knot *k0, const cc_knot *kx);
 int ccp_forward_to_goal(plan *P);
@@ -155,7 +163,7 @@ void ccp_brent_update(brent *B, cc_real u, cc_real T);
 int ccp_plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int only_now);
 
 /* ---- cc_phase_plan.c ----------------------------------------------------- */
-int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_adm, int *bad);
+int ccp_check_knots(ccp_ctx *c, const cc_knot *kn, int n, int n_lo, int n_adm, int *bad);
 int ccp_plan_args(const cc_config *cfg, const ccp_ends *ends, int traj_cap, int work_cap);
 int ccp_plan_goal(plan *P, cc_knot *work, int work_cap);
 int ccp_plan_finish(plan *P);

@@ -121,6 +121,7 @@ int ccp_try_at(plan *P, rsearch *R, cc_real tb, cc_real *T)
     }
     if (st == CC_OK) {
         CCP_PROF_IN(pv, CCP_PF_FORWARD);
+        P->n_head = P->n;      /* A's knots, the brake's, the rest point */
         st = ccp_forward_to_goal(P);
         CCP_PROF_OUT(pv);
     }
@@ -442,9 +443,12 @@ static int retreat_search(plan *P, rsearch *R)
         CCP_PROF_IN(pv, CCP_PF_POLISH);
         st = retreat_polish(P, R, R->tbx, R->T_best, R->curv, T_direct);
         /* the polished plan must pass the final check (a brake time that
-         * neither pass sampled before): else the search at dt */
-        if (st == CC_OK && (ccp_check_knots(P->c, P->traj, P->n, P->n - P->n_ok_tail, &bad) != CC_OK || P->c->junk))
+         * neither pass sampled before): else the search at dt; passed, it
+         * is not checked again (cc_plan's final check: n_ok_tail) */
+        if (st == CC_OK && (ccp_check_knots(P->c, P->traj, P->n, P->n_head, P->n - P->n_ok_tail, &bad) != CC_OK ||
+                            P->c->junk))
             st = CCP_SLOWER;
+        if (st == CC_OK) P->n_ok_tail = P->n;
         CCP_PROF_OUT(pv);
         if (st != CCP_SLOWER) return st;
     }
@@ -527,8 +531,7 @@ int ccp_plan_retreat(plan *P, cc_knot *A, int acap, cc_real T_direct, int only_n
     }
     end_st = st;                      /* what closed the backward curve */
     if (st == CC_MAX_STEPS) {         /* cut by the buffer: candidates missing */
-        ccp_set_fail(P->res, st, CC_PH_RETREAT, o.fs, o.fsd, c);
-        return st;
+        return ccp_fail(P, st, CC_PH_RETREAT, o.fs, o.fsd);
     }
     R.A = A; R.nA = o.n; R.kbeg = kbeg; R.krev = krev; R.kend = 1; R.stride = c->cfg->retreat_stride;
     R.last = CC_NO_RETREAT;

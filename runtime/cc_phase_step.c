@@ -146,18 +146,30 @@ static int rest_depart(const ccp_curve *cv, cc_real s, cc_real *sdd)
     return st;
 }
 
-/* One classical RK4 step of  s' = dir*sd,  sd' = dir*a(s, sd)  with step h
- * from k0 (k0->sdd: the policy value there).  When an inner stage is outside
- * the admissible set or the domain, falls back to an explicit Euler step
- * (first order locally; documented).  Returns CC_OK or a hard error. */
-static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, cc_real *s1, cc_real *sd1,
-                    cc_real *a_mid)
+/* a trial end of a step: its length, state and policy value */
+typedef struct { cc_real h, s, sd, a; } trial;
+
+/* rk4_step's answer when the step is fine but the value at its end is not
+ * (the end outside the set or the domain, or a failed call there) */
+#define CCP_NO_END (-3)
+
+/* One classical RK4 step of  s' = dir*sd,  sd' = dir*a(s, sd)  of length
+ * h from k0 (k0->sdd: the policy value there), its end in m->s, m->sd.
+ * When an inner stage is outside the admissible set or the domain, falls
+ * back to an explicit Euler step (first order locally; documented).
+ * Returns CC_OK or a hard error.  With end, also the policy value at the
+ * end on the side of its motion, m->a (CCP_NO_END where that fails): the
+ * fourth stage's value when the end, moving, is that stage's state to the
+ * bit (the same call: where s_ddot is constant along the step RK4's end is
+ * that stage's state, in float about every other step of a curve braking or
+ * sliding with a constant s_ddot), else one bounds call. */
+static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, trial *m, cc_real *a_mid, int end)
 {
     ccp_ctx *c = cv->c;
     int policy = cv->policy;
     cc_real fx = cv->fx, s = k0->s, sd = k0->sd, d = (cc_real)cv->dir;
     cc_real k1s = d * sd, k1v = d * k0->sdd, k2s, k2v, k3s, k3v, k4s, k4v, a;
-    int st, side = ccp_motion_side(cv->dir, sd, k0->sdd);
+    int st, same = 0, side = ccp_motion_side(cv->dir, sd, k0->sdd);
     st = ccp_eval_side(c, policy, fx, s + CC_R(0.5) * h * k1s, sd + CC_R(0.5) * h * k1v, side, &a);
     if (st != CC_OK) goto fallback;
     k2s = d * (sd + CC_R(0.5) * h * k1v); k2v = d * a;
@@ -165,19 +177,25 @@ static int rk4_step(const ccp_curve *cv, const cc_knot *k0, cc_real h, cc_real *
     if (st != CC_OK) goto fallback;
     k3s = d * (sd + CC_R(0.5) * h * k2v); k3v = d * a;
     if (a_mid != NULL) *a_mid = a;   /* the policy near the step's middle */
-    st = ccp_eval_side(c, policy, fx, s + h * k3s, sd + h * k3v, side, &a);
+    m->s = s + h * k3s; m->sd = sd + h * k3v;   /* the fourth stage's state */
+    st = ccp_eval_side(c, policy, fx, m->s, m->sd, side, &a);
     if (st != CC_OK) goto fallback;
-    k4s = d * (sd + h * k3v); k4v = d * a;
-    *s1 = s + h / CC_R(6.0) * (k1s + CC_R(2.0) * k2s + CC_R(2.0) * k3s + k4s);
-    *sd1 = sd + h / CC_R(6.0) * (k1v + CC_R(2.0) * k2v + CC_R(2.0) * k3v + k4v);
-    return ccp_finite2(*s1, *sd1) ? CC_OK : CC_NONFINITE;
+    k4s = d * m->sd; k4v = d * a;
+    k1s = s + h / CC_R(6.0) * (k1s + CC_R(2.0) * k2s + CC_R(2.0) * k3s + k4s);
+    k1v = sd + h / CC_R(6.0) * (k1v + CC_R(2.0) * k2v + CC_R(2.0) * k3v + k4v);
+    same = k1s == m->s && k1v == m->sd && k1v != CC_R(0.0);
+    m->s = k1s; m->sd = k1v;
+    goto done;
 fallback:
-    if (st == CC_INFEASIBLE || st == CC_DOMAIN) {
-        *s1 = s + h * k1s;
-        *sd1 = sd + h * k1v;
-        return ccp_finite2(*s1, *sd1) ? CC_OK : CC_NONFINITE;
-    }
-    return st;
+    if (st != CC_INFEASIBLE && st != CC_DOMAIN) return st;
+    m->s = s + h * k1s;
+    m->sd = sd + h * k1v;
+done:
+    if (!ccp_finite2(m->s, m->sd)) return CC_NONFINITE;
+    if (!end) return CC_OK;
+    if (same) { m->a = a; return CC_OK; }
+    return ccp_eval_side(c, policy, fx, m->s, m->sd, ccp_motion_side(cv->dir, m->sd, k0->sdd), &m->a) == CC_OK
+               ? CC_OK : CCP_NO_END;
 }
 
 /* Trend of the policy value along a curve (d s_ddot / dt) from the knot
@@ -211,8 +229,6 @@ cc_real ccp_trend(const cc_knot *kn, int i, int first)
  * step of the bisection's final width, at least jump_wmin.  The step ends
  * there, off the time grid. */
 
-/* a trial end of the step: its length, state and policy value */
-typedef struct { cc_real h, s, sd, a; } trial;
 
 /* what a jump's search knows: the curve, the step's start, the trend, and
  * the departure at the full step's end */
@@ -263,8 +279,7 @@ static void jump_bisect(const jump *J, cc_real wmin, trial *near, trial *far, in
         trial m;
         m.h = CC_R(0.5) * (near->h + far->h);
         m.a = CC_R(0.0);
-        st = rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL);
-        if (st == CC_OK) st = value_at(J, m.s, m.sd, &m.a);
+        st = rk4_step(J->cv, J->k0, m.h, &m, NULL, 1);
         if (st != CC_OK) { far->h = m.h; *far_ok = 0; continue; }
         if (past(J, m.h, m.a)) { *far = m; *far_ok = 1; *good = m; }
         else *near = m;
@@ -334,8 +349,7 @@ static int mid_departs(jump *J, cc_real a_mid, trial *far)
     if (!(CC_FABS(a_mid - CC_R(0.5) * (a0 + far->a)) > lim)) return 0;
     m.h = CC_R(0.5) * far->h;
     m.a = CC_R(0.0);
-    if (rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL) != CC_OK || value_at(J, m.s, m.sd, &m.a) != CC_OK ||
-        !departs(J, m.h, m.a, &dep))
+    if (rk4_step(J->cv, J->k0, m.h, &m, NULL, 1) != CC_OK || !departs(J, m.h, m.a, &dep))
         return 0;
     J->big = dep;
     *far = m;
@@ -362,8 +376,7 @@ static void jump_earlier(jump *J, cc_real wmin, trial *near, trial *far, int *fa
         if (*far_ok && CC_FABS(far->a - near->a) < CCP_JUMP_SMOOTH * J->big) return;
         m.h = near->h - CCP_JUMP_SEP * wmin;
         m.a = CC_R(0.0);
-        if (!(m.h > CC_R(0.0)) || rk4_step(J->cv, J->k0, m.h, &m.s, &m.sd, NULL) != CC_OK ||
-            value_at(J, m.s, m.sd, &m.a) != CC_OK || !departs(J, m.h, m.a, &dep) ||
+        if (!(m.h > CC_R(0.0)) || rk4_step(J->cv, J->k0, m.h, &m, NULL, 1) != CC_OK || !departs(J, m.h, m.a, &dep) ||
             !(dep > CCP_JUMP_EARLIER * J->big))
             return;
         *far = m;
@@ -428,10 +441,8 @@ static int cut_at_jump(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc
 /* the value at step length h (a full RK4 trial from k0) */
 static int kink_trial(const jump *J, cc_real h, trial *m)
 {
-    int st;
-    m->h = h; m->a = CC_R(0.0);
-    st = rk4_step(J->cv, J->k0, h, &m->s, &m->sd, NULL);
-    return (st == CC_OK) ? value_at(J, m->s, m->sd, &m->a) : st;
+    m->h = h;
+    return rk4_step(J->cv, J->k0, h, m, NULL, 1);
 }
 
 static int cut_at_kink(const ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real sprev, trial *end)
@@ -502,11 +513,13 @@ static int land_at_rest(const ccp_curve *cv, const cc_knot *k0, trial *end)
     cc_real ha = CC_R(0.0), fa = k0->sd, hb = end->h, fb = end->sd, hm = end->h, sm = end->s, sdm = end->sd;
     cc_real tol = CCP_REST_ULPS * CC_EPS * (CC_R(1.0) + CC_FABS(k0->sd));
     int it, side = 0, st;
+    trial tr;
     if (end->sd == CC_R(0.0)) return CC_OK;
     for (it = 0; it < CCP_REST_ITERS; ++it) {
         hm = hb - fb * (hb - ha) / (fb - fa);
         if (!(hm > ha && hm < hb)) hm = CC_R(0.5) * (ha + hb);
-        st = rk4_step(cv, k0, hm, &sm, &sdm, NULL);
+        st = rk4_step(cv, k0, hm, &tr, NULL, 0);
+        sm = tr.s; sdm = tr.sd;
         if (st != CC_OK) return st;
         if (CC_FABS(sdm) <= tol || hb - ha <= CCP_REST_HULPS * CC_EPS * end->h) break;
         if (ccp_sgn(sdm) == ccp_sgn(fa)) {
@@ -548,16 +561,16 @@ int ccp_advance(ccp_curve *cv, const cc_knot *k0, cc_real slope, cc_real h, ccp_
     end.h = h; end.s = CC_R(0.0); end.sd = CC_R(0.0); end.a = CC_R(0.0);
     cc_real a_mid = CC_R(0.0);
     int kinked, a1_ok;
-    st = rk4_step(cv, k0, h, &end.s, &end.sd, &a_mid);
+    /* with the value at the step's end on the side of its motion: what the
+     * jump and kink tests look at, and the end knot's value when the step is
+     * kept whole; a failure there is left to the caller's own evaluation */
+    st = rk4_step(cv, k0, h, &end, &a_mid, 1);
     o->at_rest = 0;
     o->cut = 0;
     o->a_pre = k0->sdd;
+    a1_ok = (st == CC_OK);
+    if (st == CCP_NO_END) st = CC_OK;
     if (st != CC_OK) return st;
-    /* the value at the step's end on the side of its motion: what the jump
-     * and kink tests look at, and the end knot's value when the step is kept
-     * whole; a failure there is left to the caller's own evaluation */
-    a1_ok = ccp_eval_side(cv->c, cv->policy, cv->fx, end.s, end.sd,
-                          ccp_motion_side(cv->dir, end.sd, k0->sdd), &end.a) == CC_OK;
     {
         CCP_PROF_IN(pv, CCP_PF_JUMP);
         o->cut = a1_ok && cut_at_jump(cv, k0, slope, a_mid, &end, &o->a_pre);
@@ -708,15 +721,16 @@ int ccp_check_cfg(const cc_config *cfg)
         !ccp_finite2(cfg->mvc_ds, cfg->sd_cap) || !ccp_finite2(cfg->rest_eps, cfg->retreat_tol) ||
         !ccp_finite2(cfg->sdd_margin, cfg->sdd_margin_frac))
         return CC_NONFINITE;   /* every real field: NONFINITE wherever it is */
+    /* (every real field is finite from here on) */
     if (!(cfg->s_min < cfg->s_max)) return CC_BAD_ARG;
     ls = ccp_least_step(cfg->s_min, cfg->s_max);
-    if (!(cfg->dt > ls) || !(cfg->mvc_ds * CCP_MVC_DEL > ls) || !isfinite(cfg->mvc_ds) ||
+    if (!(cfg->dt > ls) || !(cfg->mvc_ds * CCP_MVC_DEL > ls) ||
         !(cfg->rest_eps > CC_R(0.0)) || !(cfg->rest_eps <= CCP_REST_EPS_MAX) ||
-        !(cfg->sd_cap > cfg->rest_eps) || !isfinite(cfg->sd_cap) ||
+        !(cfg->sd_cap > cfg->rest_eps) ||
         cfg->max_switch_search < 1 || cfg->retreat_stride < 1 || cfg->retreat_probes < 0 ||
-        !(cfg->retreat_tol > CC_R(0.0)) || !isfinite(cfg->retreat_tol) ||
+        !(cfg->retreat_tol > CC_R(0.0)) ||
         cfg->allow_retreat < CC_RETREAT_NEVER || cfg->allow_retreat > CC_RETREAT_ALWAYS ||
-        !(cfg->sdd_margin >= CC_R(0.0)) || !isfinite(cfg->sdd_margin) ||
+        !(cfg->sdd_margin >= CC_R(0.0)) ||
         !(cfg->sdd_margin_frac >= CC_R(0.0)) || !(cfg->sdd_margin_frac < CCP_MARGIN_FRAC_MAX))
         return CC_BAD_ARG;
     if (cfg->policy != CC_POLICY_MAX && cfg->policy != CC_POLICY_FIXED) return CC_BAD_ARG;
@@ -769,13 +783,21 @@ static cc_real herm(cc_real p0, cc_real m0, cc_real p1, cc_real m1, cc_real h, c
            (-CC_R(2.0) * x3 + CC_R(3.0) * x2) * p1 + (x3 - x2) * h * m1;
 }
 
+/* s at fraction x of the interval k0 -> k1 (as ccp_interp: a lookup's
+ * bisection needs s alone) */
+static cc_real interp_s(const cc_knot *k0, const cc_knot *k1, int dir, cc_real x)
+{
+    cc_real d = (cc_real)dir;
+    return herm(k0->s, d * k0->sd, k1->s, d * k1->sd, k1->t - k0->t, x);
+}
+
 /* State at fraction x of the interval k0 -> k1 of a curve whose time runs in
  * direction dir (ds/dt = dir*sd, dsd/dt = dir*sdd). */
 void ccp_interp(const cc_knot *k0, const cc_knot *k1, int dir, cc_real x,
                 cc_real *s, cc_real *sd, cc_real *sdd, cc_real *t)
 {
     cc_real h = k1->t - k0->t, d = (cc_real)dir;
-    *s = herm(k0->s, d * k0->sd, k1->s, d * k1->sd, h, x);
+    *s = interp_s(k0, k1, dir, x);
     *sd = herm(k0->sd, d * k0->sdd, k1->sd, d * k1->sdd, h, x);
     {   /* guard against Hermite overshoot in stiff intervals */
         cc_real lo = (k0->sd < k1->sd) ? k0->sd : k1->sd;
@@ -831,7 +853,7 @@ int ccp_curve_at(const cc_knot *kn, int n, int dir, int inc, cc_real s,
         x = CC_R(0.5) * (a + b);
         /* at the rounding of x: a tested end again, which changes nothing */
         if ((x == a && ta) || (x == b && tb)) break;
-        ccp_interp(&kn[lo], &kn[lo + 1], dir, x, &ss, sd, &sdd, t);
+        ss = interp_s(&kn[lo], &kn[lo + 1], dir, x);
         if ((inc && ss < s) || (!inc && ss > s)) { a = x; ta = 1; } else { b = x; tb = 1; }
     }
     x = CC_R(0.5) * (a + b);

@@ -571,8 +571,8 @@ def test_planning_profile_stack_budget(profile_runs):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 23 item 2 not met: the planning profile with cc_replan linked has 36,628 bytes of "
-    "flash (budget 32,768; 31,688 without cc_replan); bench/results.md, 'Firmware profiles'",
+    reason="issue 23 item 2 not met: the planning profile with cc_replan linked has 36,416 bytes of "
+    "flash (budget 32,768; 31,544 without cc_replan); bench/results.md, 'Firmware profiles'",
 )
 def test_planning_profile_flash_budget(profile_runs):
     """The planning firmware with replanning (the test program calls cc_plan and cc_replan):
