@@ -53,6 +53,7 @@ def _run(tmp_path, prec, extra):
     return res, calls
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("prec", ["f32", "f64"])
 def test_skipped_knots_leave_every_plan_unchanged(tmp_path, prec):
     skip, calls_skip = _run(tmp_path, prec, [])
