@@ -43,6 +43,16 @@
 /* internal (warm_meet): the start is at or below the family already */
 #define CCP_BELOW (-3)
 
+/* A switch's time and the time of its knots agree within this many ulps of
+ * the plan's duration: in a plan of cc_replan the knots taken from the
+ * previous plan are moved in time as shift + (t - tb0), its switches as
+ * t + (shift - tb0), which can round apart (a replan of a replan) */
+#define CCP_SW_ULPS CC_R(64.0)
+static cc_real sw_tol(const prev_plan *pv)
+{
+    return CCP_SW_ULPS * CC_EPS * pv->K[pv->n - 1].t;
+}
+
 /* 1'. The goal curve from the previous plan: the knots after its last
  * switch to the goal curve (CC_SW_ACC_TO_DEC), reversed into work, their
  * times counted back from the goal as plan_goal's are.  B_cut: the part
@@ -53,14 +63,15 @@ static int warm_goal(plan *P, cc_knot *work, int work_cap, const prev_plan *pv)
 {
     const cc_knot *K = pv->K;
     int k, i, j, ic = -1, nB;
-    cc_real T = K[pv->n - 1].t, tc;
+    cc_real T = K[pv->n - 1].t, tc, sc, sdc, tol = sw_tol(pv);
     for (k = pv->nsw - 1; k >= 0 && (int)pv->sw[k].sdd != CC_SW_ACC_TO_DEC; --k) { }
     if (k < 0) return 0;
-    tc = pv->sw[k].t;
-    /* the crossing: a knot pair at its time (the forward policy's s_ddot,
-     * then the goal curve's); the goal curve's knots follow */
+    tc = pv->sw[k].t; sc = pv->sw[k].s * pv->sg; sdc = pv->sw[k].sd * pv->sg;
+    /* the crossing: a knot pair at its time and state (the forward policy's
+     * s_ddot, then the goal curve's); the goal curve's knots follow */
     for (i = pv->n - 1; i >= 1 && ic < 0; --i)
-        if (K[i].t <= tc && K[i - 1].t == K[i].t && K[i - 1].s == K[i].s && K[i - 1].sd == K[i].sd) ic = i;
+        if (CC_FABS(K[i].t - tc) <= tol && K[i].s == sc && K[i].sd == sdc &&
+            K[i - 1].t == K[i].t && K[i - 1].s == K[i].s && K[i - 1].sd == K[i].sd) ic = i;
     nB = pv->n - 1 - ic;
     if (ic < 0 || nB < 2 || nB > work_cap / 4) return 0;
     for (j = 0; j < nB; ++j) {
@@ -145,9 +156,9 @@ static int warm_family(const prev_plan *pv, brake_family *F, int *kb, int *ib)
     for (*kb = 0; *kb + 1 < pv->nsw; ++*kb)
         if ((int)pv->sw[*kb].sdd == CC_SW_RETREAT_BRAKE && (int)pv->sw[*kb + 1].sdd == CC_SW_REST) break;
     if (*kb + 1 >= pv->nsw) return CCP_SLOWER;
-    F->tb0 = pv->sw[*kb].t; tr0 = pv->sw[*kb + 1].t;
+    F->tb0 = pv->sw[*kb].t; tr0 = pv->sw[*kb + 1].t - sw_tol(pv);
     for (*ib = -1, i = 0; i + 1 < pv->n && *ib < 0; ++i)
-        if (K[i].t == F->tb0 && K[i + 1].t == F->tb0) *ib = i + 1;
+        if (CC_FABS(K[i].t - F->tb0) <= sw_tol(pv) && K[i + 1].t == K[i].t) *ib = i + 1;
     for (i = (*ib > 0 ? *ib : pv->n); i < pv->n && ir < 0; ++i)
         if (K[i].t >= tr0) ir = i;
     if (*ib < 0 || ir < *ib + 1) return CCP_SLOWER;

@@ -63,7 +63,7 @@ def test_replan_is_the_cold_plan(sc, mode):
             assert (b.n > 0).all()
             tol = 1e-6 * (1 + np.abs(w.s_ddot[keep]))
             assert ((w.s_ddot[keep] >= b.lower - tol) & (w.s_ddot[keep] <= b.upper + tol)).all()
-            if mode == "consistent" and j < 4:  # paper mode: test_replan_of_a_replan_paper (a runtime defect)
+            if j < 4:
                 _assert_chain(sc, c, mode, w)
     assert n_ok >= 5
 
@@ -78,12 +78,9 @@ def _assert_chain(sc, c, mode, w):
         assert abs(w2.duration - cold2.duration) <= REL * cold2.duration
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="runtime defect (cc_phase_plan_warm.c, not this module): a warm start "
-    "on a warm plan that retreats gives COARSE_DT where cc_plan and cc_replan on the first plan are OK",
-)
 def test_replan_of_a_replan_paper(sc):
+    """was COARSE_DT: the warm plan's ACC_TO_DEC switch time and its knot pair's time one ulp apart
+    (knots and switches moved in time by differently rounded sums), so warm_goal took the wrong pair"""
     c, plan = _fig4(sc, "paper")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", contactgen.PaperModeWarning)
