@@ -70,6 +70,10 @@ extern "C" {
                              where one exists); checked before any search */
 #define CC_GOAL_INFEASIBLE 16 /* the same at the goal (s_goal, sd_goal),
                              after the start                              */
+#define CC_BUDGET     17  /* bounds-call budget exhausted: cc_plan or
+                             cc_replan would call the bounds more than
+                             cfg->max_calls times (the search ends there:
+                             no plan, never a partial one)              */
 
 /* ---- policies ---------------------------------------------------------- */
 #define CC_POLICY_MAX   0 /* greatest admissible s_ddot                     */
@@ -161,6 +165,13 @@ typedef struct {
                               give exactly the plan without them           */
     cc_real sdd_margin_frac; /* in [0, 0.5) (default 0): the margin's part
                               proportional to each interval's width        */
+    int    max_calls;     /* >= 0 (default 0: no cap): cc_plan and cc_replan
+                              end with CC_BUDGET at the bounds call that
+                              would be the (max_calls + 1)-th of the call
+                              (a firmware's bound on a failing search's
+                              time); a plan found within it is the plan
+                              found without it, bit for bit.  cc_integrate
+                              ignores it                                  */
 } cc_config;
 
 /* cc_config.allow_retreat.  A retreat is a plan that moves backward from the
@@ -214,6 +225,9 @@ typedef struct {
                               duration is convex there (secant bound; 0 when
                               the plan does not retreat, -1 when a bracket
                               end failed and nothing is bounded)            */
+    int    n_calls;       /* bounds calls made (cc_plan, cc_replan; at most
+                              cfg->max_calls when that is > 0; saturates at
+                              INT_MAX)                                     */
 } cc_result;
 
 /* Fill cfg with defaults for the domain [s_min, s_max] and step dt. */

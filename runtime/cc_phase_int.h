@@ -17,6 +17,7 @@
 
 #include "cc_phase.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stddef.h>
 
@@ -179,6 +180,10 @@ typedef struct {
                              (a probe that swallows a failure, e.g. in a
                              bisection, must not swallow this one)       */
     cc_real junk_s, junk_sd; /* where it first did                        */
+    int calls;            /* bounds calls so far (cc_result.n_calls)       */
+    int over;             /* the budget cfg->max_calls ran out: junk is set
+                             too (every search ends as on junk), and the
+                             result is CC_BUDGET instead of CC_CB_ERROR  */
 } ccp_ctx;
 
 /* a curve being integrated: time direction, policy, and its compensated

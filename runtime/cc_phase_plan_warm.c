@@ -455,8 +455,19 @@ int cc_replan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     ccp_res_init(res);
     b.traj = traj; b.traj_cap = traj_cap; b.work = work; b.work_cap = W;
     st = ccp_plan_any(cfg, bf, ctx, &ends, &b, &pv, res);
-    /* the warm start's parts of work are smaller than cc_plan's */
-    if (st == CC_MAX_STEPS)
-        st = cc_plan(cfg, bf, ctx, s_start, sd_start, s_goal, sd_goal, traj, traj_cap, work, work_cap, res);
+    /* the warm start's parts of work are smaller than cc_plan's: cc_plan,
+     * within what is left of the budget */
+    if (st == CC_MAX_STEPS) {
+        cc_config c2 = *cfg;
+        int used = res->n_calls;
+        if (cfg->max_calls > 0 && used >= cfg->max_calls) {
+            ccp_res_init(res);
+            res->status = CC_BUDGET; res->fail_s = s_start; res->fail_sd = sd_start; res->n_calls = used;
+            return CC_BUDGET;
+        }
+        if (cfg->max_calls > 0) c2.max_calls = cfg->max_calls - used;
+        st = cc_plan(&c2, bf, ctx, s_start, sd_start, s_goal, sd_goal, traj, traj_cap, work, work_cap, res);
+        res->n_calls = (res->n_calls > INT_MAX - used) ? INT_MAX : res->n_calls + used;
+    }
     return st;
 }

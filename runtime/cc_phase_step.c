@@ -13,7 +13,7 @@
 void ccp_ctx_init(ccp_ctx *c, const cc_config *cfg, cc_bounds_fn bf, const void *ctx, cc_real s, cc_real sd)
 {
     c->cfg = cfg; c->bf = bf; c->ctx = ctx; c->last_cb = 0; c->junk = 0;
-    c->junk_s = s; c->junk_sd = sd;
+    c->junk_s = s; c->junk_sd = sd; c->calls = 0; c->over = 0;
 }
 
 void ccp_curve_init(ccp_curve *cv, ccp_ctx *c, int dir, int policy, cc_real fx)
@@ -83,6 +83,13 @@ int ccp_eval_side(ccp_ctx *c, int policy, cc_real sdd_fixed, cc_real s, cc_real 
     if (!ccp_finite2(s, sd)) return CC_NONFINITE;
     if (s < c->cfg->s_min || s > c->cfg->s_max) return CC_DOMAIN;
     if (sd == CC_R(0.0) && side != 0) sd = (cc_real)side * c->cfg->rest_eps;
+    if (c->cfg->max_calls > 0 && c->calls >= c->cfg->max_calls) {
+        /* the budget: the search ends as on junk (never a result built on
+         * a state the bounds were not asked about), reported CC_BUDGET */
+        c->over = 1;
+        return mark_junk(c, s, sd);
+    }
+    if (c->calls < INT_MAX) ++c->calls;
     st = c->bf(c->ctx, s, sd, iv, &n);
     if (st != 0) {
         c->last_cb = st;
@@ -677,9 +684,10 @@ void ccp_set_fail(cc_result *r, int st, int phase, cc_real s, cc_real sd, const 
  * any phase, including a probe), no switches. */
 int ccp_junk_fail(cc_result *r, const ccp_ctx *c)
 {
-    ccp_set_fail(r, CC_CB_ERROR, CC_PH_NONE, c->junk_s, c->junk_sd, c);
+    int st = c->over ? CC_BUDGET : CC_CB_ERROR;
+    ccp_set_fail(r, st, CC_PH_NONE, c->junk_s, c->junk_sd, c);
     r->n_switch = 0;
-    return CC_CB_ERROR;
+    return st;
 }
 
 void ccp_res_init(cc_result *r)
@@ -690,6 +698,7 @@ void ccp_res_init(cc_result *r)
     r->n_knots = 0; r->n_switch = 0; r->direct_status = CC_OK;
     r->retreat_candidates = 0; r->retreat_last = CC_OK;
     r->retreat_t_lo = CC_R(0.0); r->retreat_t_hi = CC_R(0.0); r->opt_gap = CC_R(0.0);
+    r->n_calls = 0;
     for (i = 0; i < CC_MAX_SWITCHES; ++i) {
         r->sw[i].t = CC_R(0.0); r->sw[i].s = CC_R(0.0); r->sw[i].sd = CC_R(0.0); r->sw[i].kind = 0;
     }
@@ -727,7 +736,7 @@ int ccp_check_cfg(const cc_config *cfg)
     if (!(cfg->dt > ls) || !(cfg->mvc_ds * CCP_MVC_DEL > ls) ||
         !(cfg->rest_eps > CC_R(0.0)) || !(cfg->rest_eps <= CCP_REST_EPS_MAX) ||
         !(cfg->sd_cap > cfg->rest_eps) ||
-        cfg->max_switch_search < 1 || cfg->retreat_stride < 1 || cfg->retreat_probes < 0 ||
+        cfg->max_switch_search < 1 || cfg->retreat_stride < 1 || cfg->retreat_probes < 0 || cfg->max_calls < 0 ||
         !(cfg->retreat_tol > CC_R(0.0)) ||
         cfg->allow_retreat < CC_RETREAT_NEVER || cfg->allow_retreat > CC_RETREAT_ALWAYS ||
         !(cfg->sdd_margin >= CC_R(0.0)) ||
@@ -752,6 +761,7 @@ int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     *n = 0;
     cfg2 = *cfg;
     cfg2.policy = CC_POLICY_MAX; /* integrate() takes the policy argument */
+    cfg2.max_calls = 0;          /* the budget is cc_plan's and cc_replan's */
     st = ccp_check_cfg(&cfg2);
     if (st == CC_OK && (dir != 1 && dir != -1)) st = CC_BAD_ARG;
     if (st == CC_OK && policy != CC_POLICY_MAX && policy != CC_POLICY_MIN && policy != CC_POLICY_FIXED) st = CC_BAD_ARG;
