@@ -225,9 +225,10 @@ typedef struct {
                               duration is convex there (secant bound; 0 when
                               the plan does not retreat, -1 when a bracket
                               end failed and nothing is bounded)            */
-    int    n_calls;       /* bounds calls made (cc_plan, cc_replan; at most
-                              cfg->max_calls when that is > 0; saturates at
-                              INT_MAX)                                     */
+    int    n_calls;       /* bounds calls made (cc_plan, cc_replan and
+                              cc_integrate; at most cfg->max_calls when
+                              that is > 0 in cc_plan / cc_replan;
+                              saturates at INT_MAX)                        */
 } cc_result;
 
 /* Fill cfg with defaults for the domain [s_min, s_max] and step dt. */

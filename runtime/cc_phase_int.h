@@ -175,15 +175,14 @@ typedef struct {
     cc_bounds_fn bf;
     const void *ctx;
     int last_cb;          /* last non-zero status returned by bf           */
-    int junk;             /* bf returned malformed data at some call: the
+    int junk;             /* 1: bf returned malformed data at some call: the
                              result is CC_CB_ERROR whatever else happened
                              (a probe that swallows a failure, e.g. in a
-                             bisection, must not swallow this one)       */
+                             bisection, must not swallow this one); 2:
+                             the budget cfg->max_calls ran out, and the
+                             search ends the same way with CC_BUDGET     */
     cc_real junk_s, junk_sd; /* where it first did                        */
-    int calls;            /* bounds calls so far (cc_result.n_calls)       */
-    int over;             /* the budget cfg->max_calls ran out: junk is set
-                             too (every search ends as on junk), and the
-                             result is CC_BUDGET instead of CC_CB_ERROR  */
+    int *calls;           /* bounds calls so far: the result's n_calls     */
 } ccp_ctx;
 
 /* a curve being integrated: time direction, policy, and its compensated
@@ -217,7 +216,7 @@ typedef struct {
 } ccp_seg;
 
 /* ---- cc_phase_step.c ------------------------------------------------------ */
-void ccp_ctx_init(ccp_ctx *c, const cc_config *cfg, cc_bounds_fn bf, const void *ctx, cc_real s, cc_real sd);
+void ccp_ctx_init(ccp_ctx *c, const cc_config *cfg, cc_bounds_fn bf, const void *ctx, cc_real s, cc_real sd, int *calls);
 void ccp_curve_init(ccp_curve *cv, ccp_ctx *c, int dir, int policy, cc_real fx);
 int ccp_eval_side(ccp_ctx *c, int policy, cc_real sdd_fixed, cc_real s, cc_real sd, int side, cc_real *sdd);
 int ccp_eval(ccp_ctx *c, int policy, cc_real sdd_fixed, cc_real s, cc_real sd, cc_real *sdd);

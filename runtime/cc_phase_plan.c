@@ -299,19 +299,20 @@ int ccp_plan_finish(plan *P)
 }
 
 /* A plan with s_goal > s_start; ends = (s_start, sd_start, s_goal, sd_goal);
- * prev: the previous plan (cc_replan) or NULL (cc_plan); cp, its context. */
-static int plan_in(ccp_ctx *cp, const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const ccp_ends *ends,
+ * prev: the previous plan (cc_replan) or NULL (cc_plan). */
+static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const ccp_ends *ends,
                    const plan_bufs *b, const prev_plan *prev, cc_result *res)
 {
+    ccp_ctx c;
     plan P;
     cc_knot *work = b->work;
     cc_real s_start = ends->s0, sd_start = ends->sd0;
     int st, work_cap = b->work_cap;
-    ccp_ctx_init(cp, cfg, bf, ctx, s_start, sd_start);
-    P.c = cp; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
+    ccp_ctx_init(&c, cfg, bf, ctx, s_start, sd_start, &res->n_calls);
+    P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = ends->s1; P.sd_goal = ends->sd1; P.res = res; P.t_limit = CCP_BIG;
-    P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.n_head = 0; P.extend = NULL;
+    P.Bw = NULL; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.n_head = 0; P.extend = NULL;
     {
         CCP_PROF_IN(pt, CCP_PF_DIRECT);
         CCP_PROF_IN(pv, CCP_PF_ENDS);
@@ -319,14 +320,14 @@ static int plan_in(ccp_ctx *cp, const cc_config *cfg, cc_bounds_fn bf, const voi
         CCP_PROF_OUT(pv);
         (void)pt;
     }
-    if (cp->junk) return ccp_junk_fail(res, cp);
+    if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) { res->n_knots = 0; return st; }
     if (prev == NULL || !prev->goal(&P, work, work_cap, prev)) {
         CCP_PROF_IN(pf, CCP_PF_GOAL);
         st = ccp_plan_goal(&P, work, work_cap);
         CCP_PROF_OUT(pf);
     }
-    if (cp->junk) return ccp_junk_fail(res, cp);
+    if (c.junk) return ccp_junk_fail(res, &c);
     if (st != CC_OK) return st;
     {
         CCP_PROF_IN(pf, CCP_PF_FORWARD);
@@ -343,22 +344,12 @@ static int plan_in(ccp_ctx *cp, const cc_config *cfg, cc_bounds_fn bf, const voi
         (st == CC_STUCK || st == CC_INFEASIBLE || st == CC_NO_SWITCH || st == CC_COARSE_DT ||
          (st == CC_OK && cfg->allow_retreat == CC_RETREAT_ALWAYS)))
         st = plan_backward_start(&P, work, work_cap, st, 0);
-    if (cp->junk) {   /* malformed data somewhere: never a result built on it */
+    if (c.junk) {   /* malformed data somewhere: never a result built on it */
         res->n_knots = 0;
-        return ccp_junk_fail(res, cp);
+        return ccp_junk_fail(res, &c);
     }
     if (st != CC_OK) { res->status = st; res->n_knots = 0; return st; }
     return ccp_plan_finish(&P);
-}
-
-/* plan_in, and the bounds calls it made into res->n_calls */
-static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const ccp_ends *ends,
-                   const plan_bufs *b, const prev_plan *prev, cc_result *res)
-{
-    ccp_ctx c;
-    int st = plan_in(&c, cfg, bf, ctx, ends, b, prev, res);
-    res->n_calls = c.calls;
-    return st;
 }
 
 /* A goal below the start: the same problem in sigma = -s (time unchanged),

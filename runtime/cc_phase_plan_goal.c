@@ -474,13 +474,13 @@ int ccp_extend_goal(plan *P, cc_real s_to)
         cc_knot *kn = P->Bw + P->nB - 1;
         CCP_PROF_IN(pv, CCP_PF_GOAL);
         ccp_curve_init(&gc, c, -1, CC_POLICY_MIN, CC_R(0.0));
-        st = ccp_segment(&gc, kn->t + CCP_EXT_STEPS * c->cfg->dt, kn, P->B_cap - (P->nB - 1), &o);
+        st = ccp_segment(&gc, kn->t + CCP_EXT_STEPS * c->cfg->dt, kn, P->B_room - (P->nB - 1), &o);
         CCP_PROF_OUT(pv);
         if (c->junk) return CC_CB_ERROR;
         if (o.n > 1) P->nB += o.n - 1;
         if (st == CC_OK && o.why == 0) continue;
         P->B_cut = 0;
-        if (st == CC_INFEASIBLE) ccp_vlc_goal_end(P, P->Bw, P->B_cap, &P->nB);
+        if (st == CC_INFEASIBLE) ccp_vlc_goal_end(P, P->Bw, P->B_room, &P->nB);
         if (st == CC_OK || st == CC_INFEASIBLE || st == CC_DOMAIN) { P->B_rest = (st == CC_OK && o.why == 1); break; }
         return ccp_fail(P, st, CC_PH_GOAL, o.fs, o.fsd);
     }

@@ -34,7 +34,7 @@ typedef struct plan_s {
                                     already slower than the best plan)    */
     cc_result *res;
     /* cc_replan (all 0 in cc_plan, where B_room = nB): */
-    cc_knot *Bw; int B_cap;      /* B's storage and its capacity          */
+    cc_knot *Bw;                 /* B's storage (its capacity: B_room)    */
     int B_cut;                   /* B is the previous plan's goal curve from
                                     its crossing on, not yet ended by itself:
                                     extended where a curve needs more     */

@@ -80,7 +80,7 @@ static int warm_goal(plan *P, cc_knot *work, int work_cap, const prev_plan *pv)
     }
     work[0].t = CC_R(0.0);
     if (!(work[1].sd > CC_R(0.0))) return 0;
-    P->B = P->Bw = work; P->nB = nB; P->nB_ok = nB; P->B_cap = work_cap / 4; P->B_cut = 1; P->B_rest = 0;
+    P->B = P->Bw = work; P->nB = nB; P->nB_ok = nB; P->B_cut = 1; P->B_rest = 0;
     P->extend = ccp_extend_goal;
     P->B_room = work_cap / 4;
     P->scratch = work + P->B_room; P->scap = work_cap - P->B_room;
@@ -420,6 +420,24 @@ static int prev_usable(const cc_knot *prev, int n_prev, const cc_result *pr, con
     return 1;
 }
 
+/* cc_replan's fallback, cc_plan, within what is left of the budget (its own
+ * function: the config's copy is on the stack only then) */
+static int replan_cold(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const ccp_ends *e,
+                       cc_knot *traj, int traj_cap, cc_knot *work, int work_cap, cc_result *res)
+{
+    cc_config c2 = *cfg;
+    int used = res->n_calls, st;
+    if (cfg->max_calls > 0 && used >= cfg->max_calls) {
+        ccp_res_init(res);
+        res->status = CC_BUDGET; res->fail_s = e->s0; res->fail_sd = e->sd0; res->n_calls = used;
+        return CC_BUDGET;
+    }
+    if (cfg->max_calls > 0) c2.max_calls = cfg->max_calls - used;
+    st = cc_plan(&c2, bf, ctx, e->s0, e->sd0, e->s1, e->sd1, traj, traj_cap, work, work_cap, res);
+    res->n_calls = (res->n_calls > INT_MAX - used) ? INT_MAX : res->n_calls + used;
+    return st;
+}
+
 int cc_replan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
               const cc_knot *prev, int n_prev, const cc_result *prev_res,
               cc_real s_start, cc_real sd_start, cc_real s_goal, cc_real sd_goal,
@@ -455,19 +473,7 @@ int cc_replan(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     ccp_res_init(res);
     b.traj = traj; b.traj_cap = traj_cap; b.work = work; b.work_cap = W;
     st = ccp_plan_any(cfg, bf, ctx, &ends, &b, &pv, res);
-    /* the warm start's parts of work are smaller than cc_plan's: cc_plan,
-     * within what is left of the budget */
-    if (st == CC_MAX_STEPS) {
-        cc_config c2 = *cfg;
-        int used = res->n_calls;
-        if (cfg->max_calls > 0 && used >= cfg->max_calls) {
-            ccp_res_init(res);
-            res->status = CC_BUDGET; res->fail_s = s_start; res->fail_sd = sd_start; res->n_calls = used;
-            return CC_BUDGET;
-        }
-        if (cfg->max_calls > 0) c2.max_calls = cfg->max_calls - used;
-        st = cc_plan(&c2, bf, ctx, s_start, sd_start, s_goal, sd_goal, traj, traj_cap, work, work_cap, res);
-        res->n_calls = (res->n_calls > INT_MAX - used) ? INT_MAX : res->n_calls + used;
-    }
+    /* the warm start's parts of work are smaller than cc_plan's */
+    if (st == CC_MAX_STEPS) st = replan_cold(cfg, bf, ctx, &ends, traj, traj_cap, work, work_cap, res);
     return st;
 }

@@ -10,10 +10,10 @@
 /* CC_NO_PLANNER (runtime/cc_profile.h, docs/embedded.md "Firmware profiles"):
  * only the Hermite interpolation cc_eval uses (ccp_interp) is built */
 #if !CC_NO_PLANNER
-void ccp_ctx_init(ccp_ctx *c, const cc_config *cfg, cc_bounds_fn bf, const void *ctx, cc_real s, cc_real sd)
+void ccp_ctx_init(ccp_ctx *c, const cc_config *cfg, cc_bounds_fn bf, const void *ctx, cc_real s, cc_real sd, int *calls)
 {
     c->cfg = cfg; c->bf = bf; c->ctx = ctx; c->last_cb = 0; c->junk = 0;
-    c->junk_s = s; c->junk_sd = sd; c->calls = 0; c->over = 0;
+    c->junk_s = s; c->junk_sd = sd; c->calls = calls;
 }
 
 void ccp_curve_init(ccp_curve *cv, ccp_ctx *c, int dir, int policy, cc_real fx)
@@ -83,13 +83,13 @@ int ccp_eval_side(ccp_ctx *c, int policy, cc_real sdd_fixed, cc_real s, cc_real 
     if (!ccp_finite2(s, sd)) return CC_NONFINITE;
     if (s < c->cfg->s_min || s > c->cfg->s_max) return CC_DOMAIN;
     if (sd == CC_R(0.0) && side != 0) sd = (cc_real)side * c->cfg->rest_eps;
-    if (c->cfg->max_calls > 0 && c->calls >= c->cfg->max_calls) {
+    if (c->cfg->max_calls > 0 && *c->calls >= c->cfg->max_calls) {
         /* the budget: the search ends as on junk (never a result built on
          * a state the bounds were not asked about), reported CC_BUDGET */
-        c->over = 1;
-        return mark_junk(c, s, sd);
+        if (!c->junk) { c->junk = 2; c->junk_s = s; c->junk_sd = sd; }
+        return CC_CB_ERROR;
     }
-    if (c->calls < INT_MAX) ++c->calls;
+    if (*c->calls < INT_MAX) ++*c->calls;
     st = c->bf(c->ctx, s, sd, iv, &n);
     if (st != 0) {
         c->last_cb = st;
@@ -684,7 +684,7 @@ void ccp_set_fail(cc_result *r, int st, int phase, cc_real s, cc_real sd, const 
  * any phase, including a probe), no switches. */
 int ccp_junk_fail(cc_result *r, const ccp_ctx *c)
 {
-    int st = c->over ? CC_BUDGET : CC_CB_ERROR;
+    int st = (c->junk == 2) ? CC_BUDGET : CC_CB_ERROR;
     ccp_set_fail(r, st, CC_PH_NONE, c->junk_s, c->junk_sd, c);
     r->n_switch = 0;
     return st;
@@ -768,7 +768,7 @@ int cc_integrate(const cc_config *cfg, cc_bounds_fn bf, const void *ctx,
     if (st == CC_OK && cap < 1) st = CC_BAD_ARG;
     if (st == CC_OK && (!ccp_finite2(s0, sd0) || !ccp_finite2(t_end, sdd_fixed))) st = CC_NONFINITE;
     if (st != CC_OK) { res->status = st; return st; }
-    ccp_ctx_init(&c, &cfg2, bf, ctx, s0, sd0);
+    ccp_ctx_init(&c, &cfg2, bf, ctx, s0, sd0, &res->n_calls);
     ccp_curve_init(&cv, &c, dir, policy, sdd_fixed);
     cv.stop_at_rest = stop_at_rest;
     knots[0].t = CC_R(0.0); knots[0].s = s0; knots[0].sd = sd0; knots[0].sdd = CC_R(0.0);
