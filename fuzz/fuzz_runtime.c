@@ -5,7 +5,7 @@
  * an adversarial callback that returns malformed data (too many intervals, lo > hi,
  * NaN bounds, unknown status codes) chosen by the input. Properties (abort on
  * violation; ASan and UBSan catch the rest):
- * - every call returns a known status (0..CC_GOAL_INFEASIBLE, the last code);
+ * - every call returns a known status (0..CC_BUDGET, the last code);
  * - cc_plan with OK: knots finite, times non-decreasing, the last knot at the goal,
  *   a finite duration; cc_resample / cc_eval with OK: finite outputs;
  * - the adversarial callback's malformed data is refused (never OK built on it);
@@ -143,7 +143,7 @@ static int evil_cb(const void *ctx, cc_real s, cc_real sd, cc_real lohi[][2], in
 
 static int known(int st)
 {
-    return st >= 0 && st <= CC_GOAL_INFEASIBLE;
+    return st >= 0 && st <= CC_BUDGET;
 }
 
 static cc_knot traj[CAP], work[2 * CAP], samples[CAP];
