@@ -87,6 +87,7 @@ int cc_config_default(cc_config *cfg, cc_real s_min, cc_real s_max, cc_real dt)
     cfg->retreat_tol = CCP_RETREAT_TOL;
     cfg->sdd_margin = CC_R(0.0);
     cfg->sdd_margin_frac = CC_R(0.0);
+    cfg->max_calls = 0;
     return CC_OK;
 }
 
@@ -307,11 +308,11 @@ static int plan_up(const cc_config *cfg, cc_bounds_fn bf, const void *ctx, const
     cc_knot *work = b->work;
     cc_real s_start = ends->s0, sd_start = ends->sd0;
     int st, work_cap = b->work_cap;
-    ccp_ctx_init(&c, cfg, bf, ctx, s_start, sd_start);
+    ccp_ctx_init(&c, cfg, bf, ctx, s_start, sd_start, &res->n_calls);
     P.c = &c; P.traj = b->traj; P.cap = b->traj_cap; P.n = 0;
     P.B = NULL; P.nB = 0; P.scratch = NULL; P.scap = 0; P.B_rest = 0;
     P.s_goal = ends->s1; P.sd_goal = ends->sd1; P.res = res; P.t_limit = CCP_BIG;
-    P.Bw = NULL; P.B_cap = 0; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.n_head = 0; P.extend = NULL;
+    P.Bw = NULL; P.B_cut = 0; P.B_room = 0; P.nB_ok = 0; P.n_ok_tail = 0; P.n_head = 0; P.extend = NULL;
     {
         CCP_PROF_IN(pt, CCP_PF_DIRECT);
         CCP_PROF_IN(pv, CCP_PF_ENDS);
