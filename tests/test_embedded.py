@@ -565,14 +565,14 @@ def test_planning_profile_stack_budget(profile_runs):
     sp = profiles.stacks_in(profile_runs[("plan", "qemu.out")])
     assert 0 < min(sp["plan_0"], sp["plan_1"]) and max(sp["plan_0"], sp["plan_1"]) <= 2048, sp
     # cc_replan (fig4, from a state a third of the way along its plan) is painted too: its warm
-    # chain runs deeper than cc_plan's (measured 2,108 bytes), within 2.5 KiB
+    # chain runs deeper than cc_plan's (measured 2,116 bytes), within 2.5 KiB
     assert max(sp["plan_0"], sp["plan_1"]) < sp["replan_1"] <= 2560, sp
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 23 item 2 not met: the planning profile with cc_replan linked has 36,416 bytes of "
-    "flash (budget 32,768; 31,544 without cc_replan); bench/results.md, 'Firmware profiles'",
+    reason="issue 23 item 2 not met: the planning profile with cc_replan linked has 36,754 bytes of "
+    "flash (budget 32,768; 31,626 without cc_replan); bench/results.md, 'Firmware profiles'",
 )
 def test_planning_profile_flash_budget(profile_runs):
     """The planning firmware with replanning (the test program calls cc_plan and cc_replan):
