@@ -46,7 +46,8 @@ def _lp_empty(fig, s, sd, mode):
 def test_status_names_follow_the_header():
     assert api.STATUS_NAMES[START_INFEASIBLE] == "START_INFEASIBLE"
     assert api.STATUS_NAMES[GOAL_INFEASIBLE] == "GOAL_INFEASIBLE"
-    assert max(api.STATUS_NAMES) == 17 and api.STATUS_NAMES[17] == "BUDGET"  # the last code (fuzz/fuzz_runtime.c's known())
+    # the last code (fuzz/fuzz_runtime.c's known())
+    assert max(api.STATUS_NAMES) == 17 and api.STATUS_NAMES[17] == "BUDGET"
 
 
 @pytest.mark.parametrize("mode", ["paper", "consistent"])
