@@ -8,15 +8,12 @@ which sampled T(t_brake) 21 to 23 times down to a 1e-6 s bracket: its
 durations are written below, the reference for a search that takes other
 samples (float: T(t_brake) is noisy at ~1e-6 s near its minimum)."""
 
-import os
 import shutil
 import struct
-import subprocess
 
+import bench_plan_host
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-WARN = "-std=c99 -O2 -Wall -Wextra -pedantic -Wdouble-promotion -Wfloat-conversion -Werror".split()
 
 # durations of main 1d8f673 (golden section), host glibc
 REF = {
@@ -37,25 +34,7 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc")
 
 def _plans(tmp_path, prec):
     exe = str(tmp_path / ("bp_" + prec))
-    rt = sorted(
-        os.path.join(ROOT, "runtime", f)
-        for f in os.listdir(os.path.join(ROOT, "runtime"))
-        if f.startswith("cc_") and f.endswith(".c")
-    )
-    scene = "generated/paper_pr_f32/paper_pr_f32.c" if prec == "f32" else "generated/paper_pr/paper_pr.c"
-    defs = ["-DBP_F32", "-DCC_SINGLE"] if prec == "f32" else []
-    subprocess.run(
-        ["gcc"]
-        + WARN
-        + ["-Iruntime", "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32", "-DBP_HOST"]
-        + defs
-        + ["-o", exe, "bench/bench_plan.c", scene]
-        + rt
-        + ["-lm"],
-        cwd=ROOT,
-        check=True,
-    )
-    out = subprocess.run([exe], cwd=ROOT, check=True, capture_output=True, text=True).stdout
+    out = bench_plan_host.run(exe, prec)
     plans = {}
     for line in out.splitlines():
         f = line.split()

@@ -7,14 +7,11 @@ per mode) is built on the host twice, as it is and with -DCCP_CHECK_ALL
 (every knot evaluated): the same statuses and durations to the bit, and
 fewer bounds calls with the skip (it is not vacuous)."""
 
-import os
 import shutil
-import subprocess
 
+import bench_plan_host
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-WARN = "-std=c99 -O2 -Wall -Wextra -pedantic -Wdouble-promotion -Wfloat-conversion -Werror".split()
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc")
 
@@ -22,25 +19,7 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc")
 def _run(tmp_path, prec, extra):
     """{(kind, case, mode, k): (status, duration hex)} and the bounds calls in all"""
     exe = str(tmp_path / ("bp_%s%s" % (prec, "_all" if extra else "")))
-    rt = sorted(
-        os.path.join(ROOT, "runtime", f)
-        for f in os.listdir(os.path.join(ROOT, "runtime"))
-        if f.startswith("cc_") and f.endswith(".c")
-    )
-    scene = "generated/paper_pr_f32/paper_pr_f32.c" if prec == "f32" else "generated/paper_pr/paper_pr.c"
-    defs = (["-DBP_F32", "-DCC_SINGLE"] if prec == "f32" else []) + extra
-    subprocess.run(
-        ["gcc"]
-        + WARN
-        + ["-Iruntime", "-Igenerated/paper_pr", "-Igenerated/paper_pr_f32", "-DBP_HOST", "-DBP_REPLAN", "-DBP_NPERT=8"]
-        + defs
-        + ["-o", exe, "bench/bench_plan.c", scene]
-        + rt
-        + ["-lm"],
-        cwd=ROOT,
-        check=True,
-    )
-    out = subprocess.run([exe], cwd=ROOT, check=True, capture_output=True, text=True).stdout
+    out = bench_plan_host.run(exe, prec, ["-DBP_REPLAN", "-DBP_NPERT=8"] + list(extra))
     res, calls = {}, 0
     for line in out.splitlines():
         f = line.split()
